@@ -1,0 +1,1 @@
+"""The viser design dashboard (no numerics here: everything is computed in core)."""

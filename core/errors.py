@@ -1,0 +1,32 @@
+"""One exception type per kind of failure (shared/DESIGN.md, "Conventions").
+
+Every message names the offending value and the limit it broke, so that the
+CLI can print it as is and the dashboard can show it as a notification.
+"""
+
+from __future__ import annotations
+
+
+class MRTrackError(Exception):
+    """Base class of every error the library raises on purpose."""
+
+
+class InputError(MRTrackError, ValueError):
+    """Bad input: a wrong shape, a non-finite value, a value outside its range."""
+
+
+class SynthesisError(MRTrackError):
+    """A design whose existence conditions fail.
+
+    ``condition`` is a short machine-readable name of the failed condition
+    (for example ``"stabilizable"`` or ``"unit-circle zero"``); the message
+    says the same in words, with the evidence.
+    """
+
+    def __init__(self, message: str, condition: str):
+        super().__init__(message)
+        self.condition = condition
+
+
+class TrimError(MRTrackError):
+    """No admissible trim: a limit of the flight envelope or the solver failed."""

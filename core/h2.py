@@ -1,0 +1,150 @@
+"""Periodic H2 output-feedback synthesis (paper Sec. V.D, Eq. 32-33).
+
+Plant P, h-periodic, in python-control's partition (the last ``nmeas``
+outputs are measurements, the last ``ncon`` inputs are controls):
+
+    x_{k+1} = A_k x_k + B1_k w_k + B2_k u_k
+    z_k     = C1_k x_k            + D12_k u_k      (D11 = 0)
+    y_k     = C2_k x_k + D21_k w_k                 (D22 = 0)
+
+The optimal controller uses the current measurement, so it has a
+feedthrough D_K (current-estimator form, as SLICOT SB10SD does for LTI
+plants; Chen & Francis, "Optimal Sampled-Data Control Systems", 1995, ch. 6).
+With X_k the control and Y_k the filter Riccati solutions (core.riccati):
+
+    F_k  = -(R_k + B2'X_{k+1}B2)^{-1} (B2'X_{k+1}A + D12'C1),  R_k = D12'D12
+    L_k  = (A Y_k C2' + B1 D21') W_k^{-1},                    W_k = D21 D21' + C2 Y_k C2'
+    F0_k = (F_k Y_k C2' - (R_k + B2'X_{k+1}B2)^{-1} B2'X_{k+1}B1 D21') W_k^{-1}
+    A_K = A + B2 F - (B2 F0 + L) C2,  B_K = B2 F0 + L,  C_K = F - F0 C2,  D_K = F0.
+
+The controller state is the one-step prediction of the plant state, so
+controllers designed at different operating points share coordinates and
+may be interpolated entry by entry (shared/MATH.md §5).
+
+Multi-rate sampling: a measurement channel whose row of [C2_k D21_k] is all
+zero at tick k is not sampled then. It is dropped from the filter at that
+tick (time-varying measurement dimension) and the gains L_k, F0_k get zero
+columns for it. No fictitious noise is added (shared/MATH.md §3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.errors import InputError, SynthesisError
+from core.periodic import PeriodicSS, h2norm, lft
+from core.riccati import ControlRiccati, FilterRiccati, solve_control_riccati, solve_filter_riccati
+
+__all__ = ["H2Result", "h2syn", "partition", "sampled_channels"]
+
+
+@dataclass(frozen=True)
+class H2Result:
+    """Result of :func:`h2syn`.
+
+    controller: PeriodicSS y -> u (state = predicted plant state).
+    closed_loop: PeriodicSS w -> z, state [x_P; x_K].
+    norm: the closed-loop H2 norm (Eq. 33 convention, core.periodic.h2norm).
+    sampled: (h, nmeas) bool, the channels used at each tick.
+    F, F0: (h, ncon, n), (h, ncon, nmeas); L: (h, n, nmeas) (zero columns where not sampled).
+    control, filter: the Riccati solutions.
+    """
+
+    controller: PeriodicSS
+    closed_loop: PeriodicSS
+    norm: float
+    sampled: np.ndarray
+    F: np.ndarray
+    F0: np.ndarray
+    L: np.ndarray
+    control: ControlRiccati
+    filter: FilterRiccati
+
+
+def partition(P: PeriodicSS, nmeas: int, ncon: int):
+    """Split P into (A, B1, B2, C1, C2, D11, D12, D21, D22), each (h, ., .)."""
+    for name, val, top in (("nmeas", nmeas, P.noutputs), ("ncon", ncon, P.ninputs)):
+        if int(val) != val or not 1 <= val < top:
+            raise InputError(
+                f"h2syn: {name} = {val} is out of range: it must be an integer from 1 to {top - 1} "
+                f"(P has {top} {'outputs' if name == 'nmeas' else 'inputs'}, and at least one must remain "
+                f"for the {'performance output z' if name == 'nmeas' else 'disturbance w'})"
+            )
+    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
+    return (
+        P.A,
+        P.B[:, :, :nw],
+        P.B[:, :, nw:],
+        P.C[:, :nz, :],
+        P.C[:, nz:, :],
+        P.D[:, :nz, :nw],
+        P.D[:, :nz, nw:],
+        P.D[:, nz:, :nw],
+        P.D[:, nz:, nw:],
+    )
+
+
+def sampled_channels(C2: np.ndarray, D21: np.ndarray) -> np.ndarray:
+    """(h, nmeas) bool: channel i is sampled at tick k unless its row of [C2_k D21_k] is all zero."""
+    return np.any(C2 != 0, axis=2) | np.any(D21 != 0, axis=2)
+
+
+def h2syn(P: PeriodicSS, nmeas: int, ncon: int) -> H2Result:
+    """Optimal periodic H2 output-feedback controller (module docstring).
+
+    Raises InputError for bad sizes or D11, D22 != 0, and SynthesisError
+    naming the failed condition: (A, B2) not stabilizable, (C2, A) not
+    detectable, D12 or D21 rank deficient at a tick, or an invariant zero on
+    the unit circle (no stabilizing Riccati solution).
+    """
+    if not isinstance(P, PeriodicSS):
+        raise InputError(f"h2syn: P must be a PeriodicSS, got {type(P).__name__}")
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
+    for name, M in (("D11", D11), ("D22", D22)):
+        if np.any(M != 0):
+            k = int(np.argwhere(M != 0)[0][0])
+            raise InputError(
+                f"h2syn: requires {name} = 0, but {name} at tick {k} has max |entry| {np.abs(M[k]).max():.3g}"
+            )
+    h, n = P.h, P.n
+    sampled = sampled_channels(C2, D21)
+    try:
+        ctrl = solve_control_riccati(A, B2, C1, D12)
+    except SynthesisError as exc:
+        raise SynthesisError(f"h2syn: {exc}".replace("(A, B)", "(A, B2)").replace("D'D", "D12'D12"), exc.condition) from exc
+    try:
+        filt = solve_filter_riccati(
+            A, B1, [C2[k][sampled[k]] for k in range(h)], [D21[k][sampled[k]] for k in range(h)]
+        )
+    except SynthesisError as exc:
+        raise SynthesisError(f"h2syn: {exc}".replace("(C, A)", "(C2, A)").replace("D D'", "D21 D21'"), exc.condition) from exc
+
+    F = np.stack(ctrl.F)
+    F0 = np.zeros((h, ncon, nmeas))
+    L = np.zeros((h, n, nmeas))
+    for k in range(h):
+        s = sampled[k]
+        if not s.any():
+            continue
+        Xn = ctrl.X[(k + 1) % h]
+        C2s, D21s = C2[k][s], D21[k][s]
+        W = filt.W[k]
+        L[k][:, s] = filt.L[k]
+        rhs = F[k] @ filt.Y[k] @ C2s.T - np.linalg.solve(ctrl.H[k], B2[k].T @ Xn @ B1[k] @ D21s.T)
+        F0[k][:, s] = np.linalg.solve(W.T, rhs.T).T
+    BK = B2 @ F0 + L
+    AK = A + B2 @ F - BK @ C2
+    CK = F - F0 @ C2
+    K = PeriodicSS(AK, BK, CK, F0)
+    cl = lft(P, K, nmeas, ncon)
+    if not cl.is_stable():
+        raise SynthesisError(
+            f"h2syn: the closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}): "
+            "the Riccati solutions are inaccurate for this plant",
+            "closed-loop stability",
+        )
+    return H2Result(
+        controller=K, closed_loop=cl, norm=h2norm(cl), sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt
+    )

@@ -1,0 +1,173 @@
+"""Component forces and moments of the X-Cell 60 (Gavrilets 2015, ch. 15, Sect. 15.4).
+
+Plain scalar ``math`` code on floats: these functions sit in the inner loop of
+the truth-model integrator and of the finite-difference Jacobians, where
+numpy's per-call overhead on 3-vectors would dominate.
+
+Signs (the chapter's text extraction drops every minus sign; each sign below is
+taken from the physics and confirmed by the trim checks of xcell60.md):
+
+* main-rotor inflow ``mu_z = w_a / (Omega R)`` is positive for a descending
+  rotor (flow from below raises the blade angle of attack, hence thrust);
+* the main-rotor downwash moves the air *down* through the fuselage and the
+  tail surfaces: the fuselage sees ``w_a - V_imr`` (Sect. 15.4.3, download
+  at hover), the tail ``w_a + l q - K_lambda V_imr`` (Eqs. 15.37, 15.39);
+* drag and lift forces oppose the air-relative velocity (fuselage, fin,
+  stabilizer); the stabilizer's lift opposes ``w_ht``;
+* the tail-rotor thrust points to -y (it must cancel the reaction torque
+  ``-Q_e`` of the clockwise-turning main rotor): ``Y_tr < 0``,
+  ``N_tr = -Y_tr l_tr > 0``; its induced flow blows +y over the fin,
+  ``v_vf = v_a - eps V_itr - l_tr r`` (Eq. 15.36).
+
+The tail rotor thrust is computed with the same thrust-inflow iteration as the
+main rotor (Eqs. 15.4-15.6 with the tail-rotor parameters, blade pitch
+``dr_cmd + dr_trim`` of Eq. 15.51, normal flow ``v_tr``), reduced by the fin
+blockage factor f_t; the chapter's Eq. 15.47 is the linearization of exactly
+this about the no-sideslip trim.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Newton iterations of the inflow solve: the first ``N_RELAX`` steps use the
+#: chapter's relaxation f_j (Padfield), the rest full Newton steps (quadratic
+#: convergence, so a trim can be exact to ~1e-15 and finite differences smooth).
+N_RELAX = 2
+MAX_ITER = 30
+TOL = 1e-15
+#: Momentum-theory denominator separated from zero (vortex ring, Sect. 15.4.1.1).
+LAMBDA_MIN = 1e-10
+
+
+def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
+           ct_max: float, f_relax: float) -> tuple[float, float, bool]:
+    """Thrust coefficient and inflow ratio, Eqs. 15.4-15.6 (Padfield's scheme).
+
+    ``k = a sigma / 2``, ``two_eta = 2 eta_w``, ``mu2`` the squared advance
+    ratio, ``mu_z`` the normal flow ratio. Returns ``(C_T, lambda_0, converged)``.
+    """
+    base = k * theta0 * (1.0 / 3.0 + 0.5 * mu2)
+    half_k = 0.5 * k
+    ct0 = base
+    if ct0 > ct_max:
+        ct0 = ct_max
+    elif ct0 < -ct_max:
+        ct0 = -ct_max
+    lam = mu_z + ct0 / (two_eta * math.sqrt(mu2 + abs(ct0) / two_eta + 1e-12))
+    converged = False
+    for j in range(MAX_ITER):
+        d = lam - mu_z
+        big = mu2 + d * d
+        if big < LAMBDA_MIN:
+            big = LAMBDA_MIN
+        s = math.sqrt(big)
+        ct = base + half_k * (mu_z - lam)
+        dct = -half_k
+        if ct > ct_max:
+            ct, dct = ct_max, 0.0
+        elif ct < -ct_max:
+            ct, dct = -ct_max, 0.0
+        den = two_eta * s
+        g = lam - ct / den
+        dg = 1.0 - dct / den + ct * d / (den * big)
+        step = g / dg
+        if j < N_RELAX:
+            lam -= f_relax * step
+        else:
+            lam -= step
+            if abs(step) < TOL:
+                converged = True
+                break
+    ct = base + half_k * (mu_z - lam)
+    if ct > ct_max:
+        ct = ct_max
+    elif ct < -ct_max:
+        ct = -ct_max
+    return ct, lam, converged
+
+
+def loads(c, ua: float, va: float, wa: float, p: float, q: float, r: float,
+          Om: float, col: float, dr_cmd: float) -> tuple:
+    """Every force, moment and rotor quantity that does not depend on a1, b1.
+
+    ``c`` is ``XCellParams.consts``; velocities are air-relative body axes.
+    Returns ``(T, lam0, Q_mr, Q_tr, da1_dmu, da1_dmuz, X, Y, Z, L, M, N, conv)``
+    where X..N exclude the flapping terms of the main rotor (``X_mr = -T a1``,
+    ``Y_mr = T b1``, ``L_mr``, ``M_mr``) and the engine torque; Z contains
+    ``Z_mr = -T``.
+    """
+    OmR = Om * c.R_mr
+    # --- main rotor thrust and inflow (Eqs. 15.3-15.7)
+    mu2 = (ua * ua + va * va) / (OmR * OmR)
+    mu_z = wa / OmR
+    ct, lam0, conv_mr = inflow(col, mu2, mu_z, 0.5 * c.a_sig_mr, 2.0 * c.eta_w,
+                               c.CT_max_mr, c.f_relax)
+    qdyn = c.rho * OmR * OmR * c.A_mr
+    T = ct * qdyn
+    Vi = lam0 * OmR
+    # --- main rotor torque (Eqs. 15.11-15.12)
+    cq = ct * (lam0 - mu_z) + c.CD0_mr * c.sigma_mr / 8.0 * (1.0 + 7.0 / 3.0 * mu2)
+    Q_mr = cq * qdyn * c.R_mr
+    # --- flapping derivatives (Eqs. 15.25, 15.27); mu^2 sign(mu) -> mu mu_x (smooth)
+    mu = math.sqrt(mu2)
+    mu_x = ua / OmR
+    da1_dmu = 2.0 * c.K_mu * (4.0 * col / 3.0 - lam0)
+    da1_dmuz = c.K_mu * 16.0 * mu * mu_x / ((1.0 - 0.5 * mu2) * (8.0 * mu + c.a_sig_mr))
+    # --- fuselage (Sect. 15.4.3): drag on air-relative velocity plus downwash
+    wf = wa - Vi
+    Vinf = math.sqrt(ua * ua + va * va + wf * wf)
+    hr = c.half_rho
+    X_fus = -hr * c.S_x * ua * Vinf
+    Y_fus = -hr * c.S_y * va * Vinf
+    Z_fus = -hr * c.S_z * wf * Vinf
+    # --- wake intensity factor at the tail (Eqs. 15.48-15.49)
+    den = Vi - wa
+    if den <= 0.0:
+        K_lam = 0.0
+    else:
+        ratio = ua / den
+        if ratio <= c.g_i:
+            K_lam = 0.0
+        elif ratio >= c.g_f:
+            K_lam = 1.5
+        else:
+            K_lam = 1.5 * (ratio - c.g_i) / (c.g_f - c.g_i)
+    # --- tail rotor (Sect. 15.4.6)
+    Om_tr = c.n_tr * Om
+    OmR_tr = Om_tr * c.R_tr
+    w_tr = wa + c.l_tr * q - K_lam * Vi
+    v_tr = va - c.l_tr * r + c.h_tr * p
+    mu2_tr = (ua * ua + w_tr * w_tr) / (OmR_tr * OmR_tr)
+    mu_z_tr = v_tr / OmR_tr
+    ct_tr, lam_tr, conv_tr = inflow(dr_cmd + c.dr_trim, mu2_tr, mu_z_tr, 0.5 * c.a_sig_tr,
+                                    2.0 * c.eta_w_tr, c.CT_max_tr, c.f_relax)
+    qdyn_tr = c.rho * OmR_tr * OmR_tr * c.A_tr
+    Y_tr = -c.f_t * ct_tr * qdyn_tr
+    cq_tr = ct_tr * (lam_tr - mu_z_tr) + c.CD0_tr * c.sigma_tr / 8.0 * (1.0 + 7.0 / 3.0 * mu2_tr)
+    Q_tr = cq_tr * qdyn_tr * c.R_tr
+    Vi_tr = lam_tr * OmR_tr
+    # --- vertical fin (Eqs. 15.35-15.38)
+    v_vf = va - c.eps_vf_tr * Vi_tr - c.l_tr * r
+    Vinf_tr = math.sqrt(ua * ua + w_tr * w_tr)
+    Y_vf = -hr * c.S_vf * (c.CLa_vf * Vinf_tr + abs(v_vf)) * v_vf
+    ymax = hr * c.S_vf * (Vinf_tr * Vinf_tr + v_vf * v_vf)
+    if Y_vf > ymax:
+        Y_vf = ymax
+    elif Y_vf < -ymax:
+        Y_vf = -ymax
+    # --- horizontal stabilizer (Eqs. 15.39-15.42)
+    w_ht = wa + c.l_ht * q - K_lam * Vi
+    Z_ht = -hr * c.S_ht * (c.CLa_ht * abs(ua) * w_ht + abs(w_ht) * w_ht)
+    zmax = hr * c.S_ht * (ua * ua + w_ht * w_ht)
+    if Z_ht > zmax:
+        Z_ht = zmax
+    elif Z_ht < -zmax:
+        Z_ht = -zmax
+    X = X_fus
+    Y = Y_fus + Y_tr + Y_vf
+    Z = -T + Z_fus + Z_ht
+    L = (Y_vf + Y_tr) * c.h_tr
+    M = Z_ht * c.l_ht
+    N = -(Y_vf + Y_tr) * c.l_tr
+    return (T, lam0, Q_mr, Q_tr, da1_dmu, da1_dmuz, X, Y, Z, L, M, N, conv_mr and conv_tr)

@@ -1,0 +1,170 @@
+"""Generalized error space (paper Sec. V.B, Eqs. 28-31).
+
+Error state (Eq. 29), for a trimming trajectory C::
+
+    x_e = [v - v_C; omega - omega_C; R^-1(lambda) (p - p_C(t)); Q^-1(phi, theta) (lambda - lambda_C(t))]
+
+with Q evaluated at the vehicle's roll and pitch and the yaw difference
+wrapped to (-pi, pi] before the product. Error dynamics (Eq. 30)::
+
+    v_e_dot      = v_dot
+    omega_e_dot  = omega_dot
+    p_e_dot      = v - R^-1 R_C v_C - S(omega) p_e
+    lambda_e_dot = omega - Q^-1 Q_C omega_C + (d/dt Q^-1) Q lambda_e
+
+The last sign is "+": it follows from differentiating Eq. 29,
+``d/dt (Q^-1 (lambda - lambda_C)) = (d/dt Q^-1)(lambda - lambda_C) + Q^-1
+(Q omega - Q_C omega_C)``; the paper prints "-" (a typo or another sign
+convention for the derivative; tests check this module against a numerical
+derivative of Eq. 29 along a simulated trajectory). States past the first 12
+(truth-model flapping, rotor, servo states) pass through unchanged.
+
+The linearization about (x_e = 0, u = u_C) is time-invariant along the
+trajectory (Eq. 31); ``error_jacobians`` computes it by central differences.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from core.errors import InputError
+from core.rotorcraft import model as mdl
+from core.rotorcraft.kinematics import (euler_rate_matrix, euler_rate_matrix_inv,
+                                        euler_rate_matrix_inv_dot, rot_zyx, skew, wrap_pi)
+from core.rotorcraft.trajectory import TrimmingTrajectory
+from core.rotorcraft.trim import Trim
+
+#: Central-difference steps for A_e (states) and B_e (inputs): about
+#: (3 eps)^(1/3) times the variables' scale (1 for m/s, rad/s, m, rad; 0.1 rad
+#: for inputs), which balances truncation (h^2) against round-off (eps/h).
+STEP_X = 1e-5
+STEP_U = 1e-6
+_FIXED_POINT_TOL = 1e-15
+_FIXED_POINT_MAX = 500
+
+
+def error_state(x: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
+    """x_e = T(x, t), paper Eq. 29; extra states after index 11 are copied."""
+    x = np.asarray(x, dtype=float)
+    phi, th, psi = x[9], x[10], x[11]
+    lam_C = traj.lambda_C(t)
+    d_lam = np.array([phi - lam_C[0], th - lam_C[1], wrap_pi(psi - lam_C[2])])
+    out = x.copy()
+    out[0:3] = x[0:3] - traj.trim.v_C
+    out[3:6] = x[3:6] - traj.trim.omega_C
+    out[6:9] = rot_zyx(phi, th, psi).T @ (x[6:9] - traj.p_C(t))
+    out[9:12] = euler_rate_matrix_inv(phi, th) @ d_lam
+    return out
+
+
+def state_from_error(x_e: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
+    """x = T^-1(x_e, t): solves lambda - lambda_C = Q(phi, theta) lambda_e for the
+    angles (fixed point, a contraction for |lambda_e| < ~1 rad), then p."""
+    x_e = np.asarray(x_e, dtype=float)
+    lam_C = traj.lambda_C(t)
+    le1, le2, le3 = float(x_e[9]), float(x_e[10]), float(x_e[11])
+    phi, th = lam_C[0] + le1, lam_C[1] + le2
+    for _ in range(_FIXED_POINT_MAX):
+        sf, cf, tt = math.sin(phi), math.cos(phi), math.tan(th)
+        phi_n = lam_C[0] + le1 + tt * (sf * le2 + cf * le3)
+        th_n = lam_C[1] + cf * le2 - sf * le3
+        done = abs(phi_n - phi) < _FIXED_POINT_TOL and abs(th_n - th) < _FIXED_POINT_TOL
+        phi, th = phi_n, th_n
+        if done:
+            break
+    else:
+        raise InputError(f"error state lambda_e = {x_e[9:12]} too large to invert Eq. 29")
+    psi = lam_C[2] + (math.sin(phi) * le2 + math.cos(phi) * le3) / math.cos(th)
+    x = x_e.copy()
+    x[0:3] = x_e[0:3] + traj.trim.v_C
+    x[3:6] = x_e[3:6] + traj.trim.omega_C
+    x[6:9] = traj.p_C(t) + rot_zyx(phi, th, psi) @ x_e[6:9]
+    x[9], x[10], x[11] = phi, th, psi
+    return x
+
+
+def error_rhs_from_state(x: np.ndarray, xdot: np.ndarray, x_e: np.ndarray, t: float,
+                         traj: TrimmingTrajectory) -> np.ndarray:
+    """Eq. 30 given the state x, its rate xdot and x_e = T(x, t)."""
+    phi, th, psi = float(x[9]), float(x[10]), float(x[11])
+    tr = traj.trim
+    omega = x[3:6]
+    R_B = rot_zyx(phi, th, psi)
+    R_C = rot_zyx(tr.phi, tr.theta, traj.lambda_C(t)[2])
+    out = xdot.copy()
+    out[6:9] = x[0:3] - R_B.T @ (R_C @ tr.v_C) - skew(omega) @ x_e[6:9]
+    Qi = euler_rate_matrix_inv(phi, th)
+    Qi_dot = euler_rate_matrix_inv_dot(phi, th, xdot[9], xdot[10])
+    QC_wC = np.array([0.0, 0.0, tr.yaw_rate])  # Q_C omega_C = [0, 0, psidot_C]
+    out[9:12] = omega - Qi @ QC_wC + Qi_dot @ (euler_rate_matrix(phi, th) @ x_e[9:12])
+    return out
+
+
+def error_rhs(x_e: np.ndarray, u: np.ndarray, t: float, traj: TrimmingTrajectory,
+              wind=None) -> np.ndarray:
+    """Error dynamics G of Eq. 30: design model for len(x_e) == 12, truth model for 16 / 27."""
+    x = state_from_error(x_e, t, traj)
+    params = traj.trim.params
+    xdot = mdl.design_rhs(x, u, params, wind) if x.size == mdl.N_DESIGN else mdl.truth_rhs(x, u, params, wind)
+    return error_rhs_from_state(x, xdot, np.asarray(x_e, float), t, traj)
+
+
+def error_jacobians(trim: Trim, t: float = 0.0, psi0: float = 0.0, model: str = "design",
+                    step_x: float = STEP_X, step_u: float = STEP_U) -> tuple[np.ndarray, np.ndarray]:
+    """A_e, B_e of Eq. 31: the linearization of Eq. 30 about x_e = 0, u = u_C at time t.
+
+    Central differences with steps ``step_x`` (states) and ``step_u`` (inputs).
+    ``model="design"`` gives the 12-state matrices the paper designs on;
+    ``"truth"`` the 16-state ones (flapping, rotor speed, governor).
+    """
+    traj = TrimmingTrajectory(trim, psi0)
+    n = mdl.N_DESIGN if model == "design" else mdl.N_TRUTH
+    xe0 = np.zeros(n)
+    if model == "truth":
+        xe0[12:16] = trim.flap_rotor
+    elif model != "design":
+        raise InputError(f"model = {model!r} must be 'design' or 'truth'")
+    u0 = np.asarray(trim.u_C, float)
+    A = np.empty((n, n))
+    B = np.empty((n, mdl.N_INPUTS))
+    for j in range(n):
+        h = step_x * max(1.0, abs(xe0[j]))
+        e = np.zeros(n)
+        e[j] = h
+        A[:, j] = (error_rhs(xe0 + e, u0, t, traj) - error_rhs(xe0 - e, u0, t, traj)) / (2.0 * h)
+    for j in range(mdl.N_INPUTS):
+        e = np.zeros(mdl.N_INPUTS)
+        e[j] = step_u
+        B[:, j] = (error_rhs(xe0, u0 + e, t, traj) - error_rhs(xe0, u0 - e, t, traj)) / (2.0 * step_u)
+    return A, B
+
+
+def regulated_output_matrix() -> np.ndarray:
+    """C_er of Eq. 31: y_er = [p_e; psi_e] = C_er x_e (4 x 12)."""
+    C = np.zeros((4, mdl.N_DESIGN))
+    C[0:3, 6:9] = np.eye(3)
+    C[3, 11] = 1.0
+    return C
+
+
+def scheduling_variables(x: np.ndarray, psi0: float = 0.0) -> tuple[float, float, float, float]:
+    """xi = (V, gamma, psidot, psi) of Eq. 28 from a state.
+
+    gamma = atan2(-w', sqrt(u'^2 + v'^2)) with [u', v', w'] = R v the inertial
+    velocity: Eq. 28's arctan(-w'/u') for paths along +x (the paper's
+    maneuvers), made independent of the heading.
+    """
+    x = np.asarray(x, dtype=float)
+    phi, th, psi = x[9], x[10], x[11]
+    vi = rot_zyx(phi, th, psi) @ x[0:3]
+    V = float(np.linalg.norm(x[0:3]))
+    gamma = math.atan2(-vi[2], math.hypot(vi[0], vi[1]))
+    psid = float((euler_rate_matrix(phi, th) @ x[3:6])[2])
+    return V, gamma, psid, float(psi - psi0)
+
+
+def scheduling_gamma(x: np.ndarray) -> float:
+    """The scheduling variable alpha = gamma of Eq. 28 (see ``scheduling_variables``)."""
+    return scheduling_variables(x)[1]

@@ -1,0 +1,86 @@
+"""Trimming trajectories p_C(t), lambda_C(t) (paper Sec. V.B, the formula after Eq. 27).
+
+Helix (yaw rate psidot_C != 0)::
+
+    lambda_C = [phi_C, theta_C, psidot_C t + psi_0 + psi_CT]
+    p_C = [ V/psidot cos(gamma) sin(psidot t + psi_0),
+           -V/psidot cos(gamma) cos(psidot t + psi_0),
+           -V sin(gamma) t ] + p_0
+
+and its limit, the straight line, when psidot_C = 0. z is down: a climb
+(gamma > 0) has p_z decreasing; a positive yaw rate turns the path heading
+psidot t + psi_0 from north towards east, clockwise seen from above.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.errors import InputError
+from core.rotorcraft import model as mdl
+from core.rotorcraft.trim import Trim
+
+
+@dataclass(frozen=True)
+class TrimmingTrajectory:
+    """The trimming trajectory of ``trim`` with initial path heading ``psi0`` [rad]
+    and the paper's offset ``p0`` [m] (the helix axis point; for a line, p_C(0))."""
+
+    trim: Trim
+    psi0: float = 0.0
+    p0: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(float(self.psi0)):
+            raise InputError(f"psi0 = {self.psi0!r} must be finite")
+        p0 = np.asarray(self.p0, dtype=float).reshape(-1)
+        if p0.shape != (3,) or not np.all(np.isfinite(p0)):
+            raise InputError(f"p0 = {self.p0!r} must be 3 finite numbers")
+        object.__setattr__(self, "p0", p0)
+
+    @classmethod
+    def through(cls, trim: Trim, p_start, psi0: float = 0.0) -> "TrimmingTrajectory":
+        """The trajectory with p_C(0) = p_start."""
+        tr = cls(trim, psi0, np.zeros(3))
+        return cls(trim, psi0, np.asarray(p_start, float) - tr.p_C(0.0))
+
+    def heading(self, t: float) -> float:
+        """Path heading chi(t) = psidot_C t + psi_0 [rad]."""
+        return self.trim.yaw_rate * t + self.psi0
+
+    def p_C(self, t: float) -> np.ndarray:
+        """Position on the trajectory at time t [m] (paper formula after Eq. 27)."""
+        V, g, r = self.trim.speed, self.trim.gamma, self.trim.yaw_rate
+        chi = self.heading(t)
+        if r == 0.0:
+            d = np.array([V * math.cos(g) * math.cos(chi) * t, V * math.cos(g) * math.sin(chi) * t,
+                          -V * math.sin(g) * t])
+        else:
+            k = V / r * math.cos(g)
+            d = np.array([k * math.sin(chi), -k * math.cos(chi), -V * math.sin(g) * t])
+        return d + self.p0
+
+    def pdot_C(self, t: float) -> np.ndarray:
+        """Inertial velocity on the trajectory [m/s]."""
+        V, g = self.trim.speed, self.trim.gamma
+        chi = self.heading(t)
+        return V * np.array([math.cos(g) * math.cos(chi), math.cos(g) * math.sin(chi), -math.sin(g)])
+
+    def lambda_C(self, t: float) -> np.ndarray:
+        """Euler angles [phi_C, theta_C, psidot_C t + psi_0 + psi_CT] [rad]."""
+        return np.array([self.trim.phi, self.trim.theta, self.heading(t) + self.trim.psi_ct])
+
+    def state(self, t: float, model: str = "design", servos: bool = False) -> np.ndarray:
+        """The trim state on the trajectory at time t: 12 states (design), 16 or 27 (truth)."""
+        x = np.concatenate([self.trim.v_C, self.trim.omega_C, self.p_C(t), self.lambda_C(t)])
+        if model == "design":
+            return x
+        if model != "truth":
+            raise InputError(f"model = {model!r} must be 'design' or 'truth'")
+        x = np.concatenate([x, self.trim.flap_rotor])
+        if servos:
+            x = np.concatenate([x, mdl.servo_steady_state(self.trim.u_C, self.trim.params)])
+        return x

@@ -433,29 +433,10 @@ def feedback(G: PeriodicSS, K: PeriodicSS, sign: float = -1.0) -> PeriodicSS:
             f"feedback: K must be {G.ninputs}x{G.noutputs} for G with {G.ninputs} inputs and "
             f"{G.noutputs} outputs, got {K.noutputs}x{K.ninputs}"
         )
-    G, K = _common_period(G, K)
-    h, nG, nK = G.h, G.n, K.n
-    m, p = G.ninputs, G.noutputs
-    A = np.zeros((h, nG + nK, nG + nK))
-    B = np.zeros((h, nG + nK, m))
-    C = np.zeros((h, p, nG + nK))
-    D = np.zeros((h, p, m))
-    for k in range(h):
-        Ag, Bg, Cg, Dg = G.at(k)
-        Ak, Bk, Ck, Dk = K.at(k)
-        M = np.eye(m) - sign * Dk @ Dg  # (I - s D_K D_G) u = r + s D_K C_G x_G + s C_K x_K
-        if np.linalg.cond(M) > 1e12:
-            raise InputError(f"feedback: the loop is ill-posed at tick {k} (I - sign D_K D_G is singular)")
-        Mi = np.linalg.inv(M)
-        Ux = sign * Mi @ np.hstack([Dk @ Cg, Ck])  # u as a function of [x_G; x_K]
-        Yx = np.hstack([Cg, np.zeros((p, nK))]) + Dg @ Ux
-        A[k, :nG, :nG] = Ag
-        A[k, nG:, nG:] = Ak
-        A[k] += np.vstack([Bg @ Ux, Bk @ Yx])
-        B[k] = np.vstack([Bg @ Mi, Bk @ Dg @ Mi])
-        C[k] = Yx
-        D[k] = Dg @ Mi
-    return PeriodicSS(A, B, C, D)
+    # u = r + v, v = s K y: the lower LFT of P = [[G, G], [G, G]] with the controller s K.
+    P = PeriodicSS(G.A, np.concatenate([G.B, G.B], axis=2), np.concatenate([G.C, G.C], axis=1),
+                   np.tile(G.D, (1, 2, 2)))
+    return lft(P, PeriodicSS(K.A, K.B, sign * K.C, sign * K.D), G.noutputs, G.ninputs)
 
 
 def lft(P: PeriodicSS, K: PeriodicSS, nmeas: int, ncon: int) -> PeriodicSS:

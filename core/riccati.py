@@ -168,21 +168,25 @@ def _compose(outer, inner):
     return A2 @ WA, 0.5 * (G + G.T), H1 + 0.5 * (A1.T @ H2 @ WA + (A1.T @ H2 @ WA).T)
 
 
-def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 80) -> np.ndarray | None:
+def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray | None:
     """Stabilizing solution of X = H + A' X (I + G X)^{-1} A by doubling, or None.
 
     Converges quadratically when the closed loop is stable: about
     log2(log(eps) / log(rho)) steps for closed-loop spectral radius rho, so 17
     steps even at rho = 0.9999. Returns None when it does not converge
-    (unit-circle eigenvalues, or a loss of stabilizability).
+    (unit-circle eigenvalues, or a loss of stabilizability). maxit = 40 covers
+    rho up to 1 - 1e-10; past that many doublings round-off alone can drive
+    A_k to zero for a unitary A, so more iterations would prove nothing.
     """
     for _ in range(maxit):
         A, G, Hn = _compose((A, G, H), (A, G, H))
         if not np.all(np.isfinite(Hn)):
             return None
-        done = np.linalg.norm(Hn - H) <= 1e-15 * max(np.linalg.norm(Hn), 1e-300)
+        # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
+        # settled H alone is not enough (H = 0 is a fixed point for a zero cost).
+        settled = np.linalg.norm(Hn - H) <= 1e-15 * max(np.linalg.norm(Hn), 1e-300)
         H = Hn
-        if done:
+        if settled and np.linalg.norm(A) <= 1e-8:
             return H
     return None
 
@@ -239,7 +243,7 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
         F[k], H[k] = Fk, Hk
     residual = float(np.linalg.norm(X[0] - X0) / max(np.linalg.norm(X0), 1e-300))
     radius = _radius([A[k] + B[k] @ F[k] for k in range(h)])
-    if not radius < 1.0:
+    if not radius < 1.0 - 1e-10:
         raise SynthesisError(
             f"{terms['what']}: the solution found is not stabilizing (closed-loop multiplier modulus {radius:.6g} >= 1): "
             f"{terms['zero']}",

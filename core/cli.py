@@ -28,6 +28,52 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     return 1
 
 
+def _cmd_trim(args: argparse.Namespace) -> int:
+    """Trim the X-Cell 60 on a trimming trajectory (paper Sec. V.B); angles in degrees."""
+    import math
+
+    from core.rotorcraft.trim import trim
+
+    tr = trim(args.speed, math.radians(args.gamma_deg), math.radians(args.yaw_rate_deg),
+              math.radians(args.psi_ct_deg))
+    d = [math.degrees(float(v)) for v in tr.u_C]
+    payload = {
+        "speed_mps": tr.speed,
+        "gamma_deg": args.gamma_deg,
+        "yaw_rate_deg_s": args.yaw_rate_deg,
+        "psi_ct_deg": args.psi_ct_deg,
+        "phi_deg": math.degrees(tr.phi),
+        "theta_deg": math.degrees(tr.theta),
+        "collective_deg": d[0],
+        "lon_cyclic_deg": d[1],
+        "lat_cyclic_deg": d[2],
+        "tail_collective_deg": d[3],
+        "main_rotor_torque_Nm": tr.main_rotor_torque,
+        "induced_velocity_mps": tr.induced_velocity,
+        "residual": tr.residual,
+        "margins": {k: (math.degrees(v) if k != "advance ratio" else v)
+                    for k, v in tr.margins().items()},
+    }
+    print(f"trim V = {tr.speed:g} m/s, gamma = {args.gamma_deg:g} deg, "
+          f"yaw rate = {args.yaw_rate_deg:g} deg/s, psi_CT = {args.psi_ct_deg:g} deg")
+    print(f"  roll phi            {payload['phi_deg']:9.4f} deg")
+    print(f"  pitch theta         {payload['theta_deg']:9.4f} deg")
+    print(f"  collective          {d[0]:9.4f} deg")
+    print(f"  longitudinal cyclic {d[1]:9.4f} deg")
+    print(f"  lateral cyclic      {d[2]:9.4f} deg")
+    print(f"  tail collective     {d[3]:9.4f} deg (command; blade pitch adds "
+          f"{math.degrees(tr.params.dr_trim):.2f} deg)")
+    print(f"  main-rotor torque   {tr.main_rotor_torque:9.4f} N m")
+    print(f"  induced velocity    {tr.induced_velocity:9.4f} m/s")
+    print(f"  residual            {tr.residual:9.2e}")
+    print("  envelope margins:")
+    for k, v in payload["margins"].items():
+        unit = "" if k == "advance ratio" else " deg"
+        print(f"    {k:36s} {v:9.4f}{unit}")
+    write_json(args.json, payload)
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="mrtrack",
@@ -41,6 +87,14 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8080)
     p.add_argument("--export-dir", default="exports")
     p.set_defaults(func=_cmd_serve)
+
+    p = sub.add_parser("trim", help="trim the X-Cell 60 on a helix or line (angles in degrees)")
+    p.add_argument("--speed", type=float, required=True, help="path speed V_C [m/s]")
+    p.add_argument("--gamma-deg", type=float, required=True, help="flight-path angle [deg]")
+    p.add_argument("--yaw-rate-deg", type=float, required=True, help="yaw rate [deg/s]")
+    p.add_argument("--psi-ct-deg", type=float, default=0.0, help="yaw relative to the path [deg]")
+    p.add_argument("--json", default=None, help="write the trim to this JSON file")
+    p.set_defaults(func=_cmd_trim)
 
     return parser
 

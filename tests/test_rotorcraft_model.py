@@ -1,0 +1,173 @@
+"""X-Cell 60 truth and design models: kinematics, inflow, flapping, servos, wind."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from scipy.spatial.transform import Rotation
+
+from core.errors import InputError
+from core.rotorcraft import model as mdl
+from core.rotorcraft.aero import inflow
+from core.rotorcraft.kinematics import (euler_rate_matrix, euler_rate_matrix_inv,
+                                        euler_rate_matrix_inv_dot, rot_zyx, wrap_pi)
+from core.rotorcraft.params import DEFAULT_PARAMS as PAR, XCellParams
+
+RNG = np.random.default_rng(7)
+
+
+def _random_state(n=mdl.N_DESIGN):
+    x = np.zeros(n)
+    x[0:3] = [3.0, 0.5, 0.3] + 0.5 * RNG.standard_normal(3)
+    x[3:6] = 0.2 * RNG.standard_normal(3)
+    x[6:9] = RNG.standard_normal(3)
+    x[9:12] = [0.1, -0.05, 1.0] + 0.1 * RNG.standard_normal(3)
+    if n >= mdl.N_TRUTH:
+        x[12:14] = 0.01 * RNG.standard_normal(2)
+        x[14] = 160.0
+        x[15] = 25.0
+    return x
+
+
+U_TYP = np.array([0.09, 0.01, -0.01, 0.15])
+
+
+def test_rotation_matches_scipy_zyx():
+    for _ in range(5):
+        phi, th, psi = RNG.uniform(-1, 1, 3)
+        ref = Rotation.from_euler("ZYX", [psi, th, phi]).as_matrix()
+        assert np.allclose(rot_zyx(phi, th, psi), ref, atol=1e-14)
+
+
+def test_euler_rate_matrix_against_rotation_derivative():
+    # R^T R_dot = S(omega) with lambda_dot = Q omega; checked by finite differences of R
+    phi, th, psi = 0.3, -0.4, 2.0
+    omega = np.array([0.2, -0.5, 0.7])
+    lam_dot = euler_rate_matrix(phi, th) @ omega
+    h = 1e-6
+    lp = np.array([phi, th, psi]) + h * lam_dot
+    lm = np.array([phi, th, psi]) - h * lam_dot
+    Rdot = (rot_zyx(*lp) - rot_zyx(*lm)) / (2 * h)
+    S = rot_zyx(phi, th, psi).T @ Rdot
+    assert np.allclose([S[2, 1], S[0, 2], S[1, 0]], omega, atol=1e-8)
+    assert np.allclose(euler_rate_matrix_inv(phi, th) @ euler_rate_matrix(phi, th), np.eye(3), atol=1e-14)
+    # d/dt Q^-1 against finite differences
+    pd, td = 0.3, -0.2
+    D = (euler_rate_matrix_inv(phi + h * pd, th + h * td) - euler_rate_matrix_inv(phi - h * pd, th - h * td)) / (2 * h)
+    assert np.allclose(euler_rate_matrix_inv_dot(phi, th, pd, td), D, atol=1e-8)
+
+
+def test_wrap_pi_interval():
+    assert wrap_pi(math.pi) == pytest.approx(math.pi)
+    assert wrap_pi(-math.pi) == pytest.approx(math.pi)
+    assert wrap_pi(3 * math.pi + 0.1) == pytest.approx(-math.pi + 0.1)
+    assert wrap_pi(-0.2 - 4 * math.pi) == pytest.approx(-0.2)
+
+
+@pytest.mark.parametrize("theta0, mu, mu_z", [(0.1, 0.0, 0.0), (0.09, 0.04, 0.01), (0.12, 0.1, -0.05)])
+def test_inflow_solves_momentum_and_blade_element_equations(theta0, mu, mu_z):
+    k = 0.5 * PAR.a_mr * PAR.sigma_mr
+    ct, lam, conv = inflow(theta0, mu * mu, mu_z, k, 2 * PAR.eta_w, PAR.CT_max_mr, PAR.f_relax)
+    assert conv
+    # Eq. 15.5 and Eq. 15.4, evaluated directly
+    ct_be = PAR.a_mr * PAR.sigma_mr / 2 * (theta0 * (1 / 3 + mu**2 / 2) + (mu_z - lam) / 2)
+    assert ct == pytest.approx(ct_be, rel=1e-13)
+    assert lam == pytest.approx(ct / (2 * PAR.eta_w * math.sqrt(mu**2 + (lam - mu_z) ** 2)), rel=1e-12)
+
+    # an independent root finder on the same scalar equation
+    def g(la):
+        c = k * (theta0 * (1 / 3 + mu**2 / 2) + (mu_z - la) / 2)
+        return la - c / (2 * PAR.eta_w * math.sqrt(mu**2 + (la - mu_z) ** 2))
+
+    lam_ref = brentq(g, mu_z + 1e-4, 0.2, xtol=1e-16)
+    assert lam == pytest.approx(lam_ref, rel=1e-10)
+
+
+def test_thrust_clipped_at_ct_max():
+    k = 0.5 * PAR.a_mr * PAR.sigma_mr
+    ct, _, conv = inflow(0.5, 0.0, 0.0, k, 2 * PAR.eta_w, PAR.CT_max_mr, PAR.f_relax)
+    assert conv and ct == PAR.CT_max_mr
+
+
+def test_quasi_steady_flapping_is_truth_steady_state():
+    for _ in range(4):
+        xt = _random_state(mdl.N_TRUTH)
+        xt[14] = PAR.Omega_nom
+        a1, b1 = mdl.quasi_steady_flapping(xt, U_TYP, PAR)
+        xt[12], xt[13] = a1, b1
+        rates = mdl.truth_rhs(xt, U_TYP, PAR)
+        assert abs(rates[mdl.A1]) < 1e-12 and abs(rates[mdl.B1]) < 1e-12
+        # and the truth relaxes to it: integrate the flapping alone (tau_e ~ 0.12 s)
+        xt2 = xt.copy()
+        xt2[12:14] += [0.02, -0.03]
+
+        def flap_only(t, ab):
+            y = xt2.copy()
+            y[12:14] = ab
+            return mdl.truth_rhs(y, U_TYP, PAR)[12:14]
+
+        sol = solve_ivp(flap_only, (0, 3.0), xt2[12:14], rtol=1e-11, atol=1e-13)
+        assert np.allclose(sol.y[:, -1], [a1, b1], atol=1e-9)
+
+
+def test_design_model_equals_truth_at_quasi_steady_flapping_and_balanced_governor():
+    x = _random_state()
+    a1, b1 = mdl.quasi_steady_flapping(x, U_TYP, PAR)
+    diag = mdl.rotor_outputs(x, U_TYP, PAR)
+    d_t = diag["engine_torque_Nm"] * PAR.Omega_nom / PAR.P_max
+    xt = np.concatenate([x, [a1, b1, PAR.Omega_nom, d_t / PAR.K_i]])
+    assert np.allclose(mdl.design_rhs(x, U_TYP, PAR), mdl.truth_rhs(xt, U_TYP, PAR)[:12], atol=1e-12)
+
+
+def test_truth_clips_inputs_to_actuator_limits():
+    xt = _random_state(mdl.N_TRUTH)
+    big = np.array([0.5, -0.5, 0.5, -1.0])
+    lim = np.array(PAR.u_max) * np.sign(big)
+    assert np.array_equal(mdl.truth_rhs(xt, big, PAR), mdl.truth_rhs(xt, lim, PAR))
+    assert not np.array_equal(mdl.design_rhs(xt[:12], big, PAR), mdl.design_rhs(xt[:12], lim, PAR))
+
+
+def test_body_wind_is_relative_airflow():
+    # at omega = 0 the forces depend on v - wind only, so v_dot and omega_dot agree
+    x = _random_state()
+    x[3:6] = 0.0
+    wind = np.array([1.5, -0.7, 0.4])
+    x_w = x.copy()
+    x_w[0:3] += wind
+    a = mdl.design_rhs(x, U_TYP, PAR)
+    b = mdl.design_rhs(x_w, U_TYP, PAR, wind=wind)
+    assert np.allclose(a[0:6], b[0:6], atol=1e-12)
+    assert not np.allclose(a[0:6], mdl.design_rhs(x_w, U_TYP, PAR)[0:6], atol=1e-3)
+
+
+def test_servo_steady_state_and_dc_gain():
+    xt = _random_state(mdl.N_TRUTH)
+    xs = np.concatenate([xt, mdl.servo_steady_state(U_TYP, PAR)])
+    r_servo = mdl.truth_rhs(xs, U_TYP, PAR)
+    assert np.allclose(r_servo[mdl.SERVO0:], 0.0, atol=1e-12)
+    # with servos at rest on the command, the body rates equal those without servos
+    assert np.allclose(r_servo[:mdl.N_TRUTH], mdl.truth_rhs(xt, U_TYP, PAR), atol=1e-12)
+    # step response: settles on the new command (unit DC gain), with the 2nd-order overshoot
+    u2 = U_TYP + np.array([0.02, 0.02, -0.02, 0.05])
+
+    def servo_only(t, s):
+        y = xs.copy()
+        y[mdl.SERVO0:] = s
+        return mdl.truth_rhs(y, u2, PAR)[mdl.SERVO0:]
+
+    sol = solve_ivp(servo_only, (0, 2.0), xs[mdl.SERVO0:], rtol=1e-9, atol=1e-12, dense_output=True)
+    act = sol.y[[1, 4, 7, 9], -1]
+    assert np.allclose(act, u2, atol=1e-6)
+    peak = np.max(sol.sol(np.linspace(0, 0.3, 301))[9])
+    assert peak > u2[3] + 0.01 * (u2[3] - U_TYP[3])  # zeta = 0.6: about 9 % overshoot
+
+
+def test_params_validation():
+    with pytest.raises(InputError, match="m"):
+        XCellParams(m=float("nan"))
+    with pytest.raises(InputError, match="Ixx"):
+        XCellParams(Ixx=-1.0)

@@ -106,3 +106,10 @@ def test_bad_input_named_errors():
         trim(20.0, 0.0, 0.0)
     with pytest.raises(TrimError, match=r"collective.*0\.183"):
         trim(12.0, math.radians(60.0), 0.0)
+
+
+def test_solver_failure_reports_residual():
+    with pytest.raises(TrimError, match=r"did not converge.*residual"):
+        trim(1.0, 0.0, 0.0, guess=np.array([1.5, 1.5, 5.0, 5.0, 5.0, 5.0]))
+    with pytest.raises(InputError, match="guess"):
+        trim(1.0, 0.0, 0.0, guess=np.zeros(3))

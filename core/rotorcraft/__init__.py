@@ -1,0 +1,16 @@
+"""The X-Cell 60 helicopter as truth and design model, trims and the error space.
+
+Paper: Antunes, Silvestre, Cunha, Sec. V.A-B (Eqs. 27-31); helicopter model:
+Gavrilets, "Dynamic Model for a Miniature Aerobatic Helicopter" (Handbook of
+UAVs, Springer 2015, ch. 15), parameters in shared/reference/xcell60.md.
+
+Modules, one job each:
+
+- ``params``      XCellParams (Table 15.1), actuator limits, derived constants
+- ``kinematics``  Z-Y-X rotation R(lambda), Euler-rate matrix Q, wrap to (-pi, pi]
+- ``aero``        inflow iteration and component forces (Sect. 15.4)
+- ``model``       state layout, ``truth_rhs`` (16 / 27 states), ``design_rhs`` (12)
+- ``trim``        ``trim(speed, gamma, yaw_rate, psi_ct, model)`` -> ``Trim``
+- ``trajectory``  ``TrimmingTrajectory``: p_C(t), lambda_C(t) of helices and lines
+- ``error_space`` Eq. 29 transform and inverse, Eq. 30 dynamics, A_e, B_e, C_er, Eq. 28
+"""

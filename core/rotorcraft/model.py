@@ -168,8 +168,10 @@ def servo_steady_state(u, params: XCellParams = DEFAULT_PARAMS) -> np.ndarray:
 
 def clip_inputs(u, params: XCellParams = DEFAULT_PARAMS) -> list[float]:
     """Clip [d_col, d_lon, d_lat, d_r_cmd] to the actuator limits of Sect. 15.5."""
+    c = params.consts
     out = []
-    for val, lim in zip(u, params.u_max):
+    for val, lim in zip(u.tolist() if isinstance(u, np.ndarray) else u,
+                        (c.d_col_max, c.d_lon_max, c.d_lat_max, c.d_r_cmd_max)):
         val = float(val)
         out.append(lim if val > lim else (-lim if val < -lim else val))
     return out

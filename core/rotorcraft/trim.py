@@ -145,6 +145,8 @@ def trim(speed: float, gamma: float, yaw_rate: float, psi_ct: float = 0.0, model
         return mdl.design_rhs(x, z[2:], params)[0:6]
 
     z0 = np.array([0.08, 0.0, 0.1, 0.0, 0.0, 0.14]) if guess is None else np.asarray(guess, float)
+    if z0.shape != (6,):
+        raise InputError(f"guess must be [phi, theta, u1..u4] (6 values), got shape {z0.shape}")
     sol = root(resid, z0, method="hybr", options={"xtol": 1e-14})
     z = sol.x
     # Newton polish: hybr's stopping test is on the step; drive the residual to round-off.

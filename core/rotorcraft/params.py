@@ -40,7 +40,9 @@ class XCellParams:
     c_mr: float = 0.058  #: main-rotor chord [m]
     a_mr: float = 5.5  #: main-rotor blade lift-curve slope [1/rad]
     CD0_mr: float = 0.024  #: main-rotor blade zero-lift drag coefficient [-]
-    CT_max_mr: float = 0.0055  #: main-rotor max thrust coefficient [-]
+    #: main-rotor max thrust coefficient [-] (Table 15.1; Eq. 15.7 with T_max = 2.5 m g
+    #: would give 0.0052 at nominal speed; the table value is used)
+    CT_max_mr: float = 0.0055
     I_beta_mr: float = 0.038  #: main-rotor blade flapping inertia [kg m^2]
     eta_w: float = 0.9  #: coefficient of non-ideal wake contraction [-]
     f_relax: float = 0.6  #: Newton relaxation of the inflow iteration [-]

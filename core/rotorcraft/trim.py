@@ -192,8 +192,10 @@ def trim(speed: float, gamma: float, yaw_rate: float, psi_ct: float = 0.0, model
                   kinematic_residual(xt, xtd, speed, gamma, yaw_rate, psi_ct))
         if res > RESIDUAL_TOL:
             raise TrimError(f"truth-model trim residual {res:.3e} > {RESIDUAL_TOL:.0e}")
+    for arr in (x, u_C, flap_rotor):
+        arr.setflags(write=False)
     return Trim(speed=speed, gamma=gamma, yaw_rate=yaw_rate, psi_ct=psi_ct,
-                phi=float(z[0]), theta=float(z[1]), v_C=x[0:3].copy(), omega_C=x[3:6].copy(),
+                phi=float(z[0]), theta=float(z[1]), v_C=x[0:3], omega_C=x[3:6],
                 u_C=u_C, main_rotor_torque=float(diag["main_rotor_torque_Nm"]),
                 induced_velocity=float(diag["induced_velocity_mps"]), residual=res,
                 model=model, flap_rotor=flap_rotor, params=params)

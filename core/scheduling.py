@@ -1,0 +1,308 @@
+"""Gain scheduling of periodic controllers (paper Sec. IV and V.D, Eq. 23-26).
+
+Plant-independent: the helicopter enters only through the callables the
+caller passes (a linearization at alpha_0, a scheduling function).
+
+- :func:`fit_quadratic` fits every entry of the stacked controller matrix
+  M_k = [[A^K_k, B^K_k], [C^K_k, D^K_k]], tick by tick, by least squares in
+  alpha: M_k(alpha) = M_k1 + alpha M_k2 + alpha^2 M_k3 (Sec. V.D). The
+  controllers must share coordinates (h2syn's observer form does: its state
+  estimates G_a's state, shared/MATH.md §5); nothing is balanced or reduced.
+- :class:`ScheduledController` is the implementation of Eq. 23: C_K
+  scheduled on alpha_k, the differentiator C_D on y_m (23.2), the
+  integrator C_I at the plant input (23.3), and alpha_k from the held
+  outputs (23.4-23.5). Its one-step map :meth:`ScheduledController.step_map`
+  is a pure function, used both to run it and to linearize it.
+- :func:`linearization_jacobian` finite-differences that map at an
+  equilibrium (Eq. 26) for the linearization property (Theorem IV.1).
+- :class:`TrimFeedforwardController` is the contrast: the same family
+  applied to deviations from scheduled trims, u = u_0(alpha_k) + delta u,
+  with the integrator on the error side of the loop. Its linearization
+  carries the hidden coupling terms d u_0/d alpha * d alpha/d y.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from core.errors import InputError
+from core.periodic import PeriodicSS
+
+__all__ = [
+    "QuadraticFamily",
+    "fit_quadratic",
+    "ControllerState",
+    "ScheduledController",
+    "TrimFeedforwardController",
+    "linearization_jacobian",
+]
+
+
+@dataclass(frozen=True)
+class QuadraticFamily:
+    """M_k(alpha) = coeffs[0, k] + alpha coeffs[1, k] + alpha^2 coeffs[2, k].
+
+    M_k is the stacked C_K matrix [[A^K_k, B^K_k], [C^K_k, D^K_k]] of size
+    (nK + nu, nK + ny). ``alpha_range`` is the fitted grid's span; evaluating
+    outside it is extrapolation and is refused by :meth:`matrices` unless
+    ``clip`` is set (the running controller clips, a design query does not).
+    ``fit_residual`` is the largest entry-wise least-squares residual on the grid,
+    relative to the largest entry.
+    """
+
+    coeffs: np.ndarray
+    nK: int
+    ny: int
+    nu: int
+    alpha_grid: np.ndarray
+    fit_residual: float
+
+    @property
+    def h(self) -> int:
+        return self.coeffs.shape[1]
+
+    @property
+    def alpha_range(self) -> tuple[float, float]:
+        return float(self.alpha_grid.min()), float(self.alpha_grid.max())
+
+    def matrices(self, alpha: float, clip: bool = False) -> np.ndarray:
+        """All h stacked matrices at alpha, shape (h, nK + nu, nK + ny)."""
+        lo, hi = self.alpha_range
+        if not np.isfinite(alpha):
+            raise InputError(f"scheduling variable alpha = {alpha} is not finite")
+        if clip:
+            alpha = min(max(alpha, lo), hi)
+        elif not lo - 1e-12 <= alpha <= hi + 1e-12:
+            raise InputError(f"alpha = {alpha:.6g} rad is outside the designed range [{lo:.6g}, {hi:.6g}] rad")
+        c = self.coeffs
+        return c[0] + alpha * (c[1] + alpha * c[2])
+
+    def at(self, k: int, alpha: float) -> np.ndarray:
+        """M_k(alpha) at one tick (alpha clipped to the designed range, as the running controller does)."""
+        lo, hi = self.alpha_range
+        alpha = min(max(alpha, lo), hi)
+        c = self.coeffs[:, k % self.h]
+        return c[0] + alpha * (c[1] + alpha * c[2])
+
+    def controller(self, alpha: float) -> PeriodicSS:
+        """The frozen-alpha interpolated C_K as a PeriodicSS."""
+        M = self.matrices(alpha)
+        n = self.nK
+        return PeriodicSS(M[:, :n, :n], M[:, :n, n:], M[:, n:, :n], M[:, n:, n:])
+
+
+def fit_quadratic(alphas: np.ndarray, controllers: list[PeriodicSS]) -> QuadraticFamily:
+    """Least-squares quadratic fit in alpha of every entry of every C_K, per tick (Sec. V.D).
+
+    Needs at least 3 grid points. With exactly 3 the fit interpolates. The
+    controllers must have the same sizes and period (same coordinates).
+    """
+    alphas = np.asarray(alphas, dtype=float)
+    if alphas.ndim != 1 or alphas.size != len(controllers):
+        raise InputError(f"fit_quadratic: {alphas.size} alpha values for {len(controllers)} controllers")
+    if alphas.size < 3:
+        raise InputError(f"fit_quadratic: needs at least 3 grid points, got {alphas.size}")
+    if np.unique(alphas).size != alphas.size:
+        raise InputError("fit_quadratic: the alpha grid has repeated values")
+    K0 = controllers[0]
+    for i, K in enumerate(controllers):
+        if (K.h, K.n, K.ninputs, K.noutputs) != (K0.h, K0.n, K0.ninputs, K0.noutputs):
+            raise InputError(
+                f"fit_quadratic: controller {i} is {K!r}, controller 0 is {K0!r}: they must share sizes and period"
+            )
+    stacked = np.stack(
+        [np.concatenate([np.concatenate([K.A, K.B], axis=2), np.concatenate([K.C, K.D], axis=2)], axis=1) for K in controllers]
+    )  # (N, h, r, c)
+    V = np.vander(alphas, 3, increasing=True)  # columns 1, alpha, alpha^2
+    flat = stacked.reshape(alphas.size, -1)
+    coef, *_ = np.linalg.lstsq(V, flat, rcond=None)
+    resid = np.abs(V @ coef - flat).max() / max(np.abs(flat).max(), 1e-300)
+    return QuadraticFamily(
+        coeffs=coef.reshape((3,) + stacked.shape[1:]),
+        nK=K0.n,
+        ny=K0.ninputs,
+        nu=K0.noutputs,
+        alpha_grid=alphas.copy(),
+        fit_residual=float(resid),
+    )
+
+
+@dataclass
+class ControllerState:
+    """State of the Eq. 23 controller: x^K, x^D (differentiator), x^I (integrator), x^Y (output hold), tick."""
+
+    xK: np.ndarray
+    xD: np.ndarray
+    xI: np.ndarray
+    xY: np.ndarray
+    k: int = 0
+
+    def copy(self) -> "ControllerState":
+        return ControllerState(self.xK.copy(), self.xD.copy(), self.xI.copy(), self.xY.copy(), self.k)
+
+    def vector(self) -> np.ndarray:
+        """[x^K; x^D; x^I] (the ordering of C(alpha_0)'s state, Eq. 21) followed by x^Y."""
+        return np.concatenate([self.xK, self.xD, self.xI, self.xY])
+
+
+@dataclass
+class ScheduledController:
+    """The gain-scheduled multi-rate controller of Eq. 23.
+
+    family: the quadratic C_K family, whose inputs are [y^D; e] (ny = nym + ne)
+        and whose outputs are y^K (nu).
+    gamma_m: (h, nym) 0/1, the measured outputs sampled at each tick.
+    gamma_r: (h, ne) 0/1, the regulated errors sampled at each tick.
+    omega: (h, nu) 0/1, the inputs updated at each tick.
+    alpha_of: alpha_k = v(y~_k, k) (Eq. 23.4) from the held outputs y~
+        (Eq. 23.5); y~ holds [y_m; e].
+    u_min, u_max: actuator limits. Anti-windup: the integrator state is
+        kept inside them, u_k = clip(x^I + Omega y^K) and x^I_{k+1} = u_k on the
+        updated channels, so the integrator never winds up (Sec. V.D, i).
+
+    ``step_map`` is pure; ``step`` advances ``self.state``.
+    """
+
+    family: QuadraticFamily
+    gamma_m: np.ndarray
+    gamma_r: np.ndarray
+    omega: np.ndarray
+    alpha_of: Callable[[np.ndarray, int], float]
+    u_min: np.ndarray | None = None
+    u_max: np.ndarray | None = None
+    state: ControllerState = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.gamma_m = np.asarray(self.gamma_m, dtype=float)
+        self.gamma_r = np.asarray(self.gamma_r, dtype=float)
+        self.omega = np.asarray(self.omega, dtype=float)
+        h = self.family.h
+        nym, ne = self.gamma_m.shape[1], self.gamma_r.shape[1]
+        if self.gamma_m.shape[0] != h or self.gamma_r.shape[0] != h or self.omega.shape[0] != h:
+            raise InputError(f"ScheduledController: the sampling patterns must have h = {h} rows")
+        if nym + ne != self.family.ny or self.omega.shape[1] != self.family.nu:
+            raise InputError(
+                f"ScheduledController: C_K takes {self.family.ny} inputs and gives {self.family.nu}; the patterns give "
+                f"{nym} + {ne} measured/regulated channels and {self.omega.shape[1]} inputs"
+            )
+        self.nym, self.ne = nym, ne
+        self.reset(np.zeros(self.family.nu), np.zeros(nym))
+
+    def reset(self, u0: np.ndarray, ym0: np.ndarray, k0: int = 0) -> None:
+        """Bumpless start: x^I = u0 (the trim), x^D = x^Y = the first measurement, x^K = 0 (Eq. 26)."""
+        ym0 = np.asarray(ym0, dtype=float)
+        self.state = ControllerState(
+            xK=np.zeros(self.family.nK),
+            xD=ym0.copy(),
+            xI=np.asarray(u0, dtype=float).copy(),
+            xY=np.concatenate([ym0, np.zeros(self.ne)]),
+            k=k0,
+        )
+
+    def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray) -> tuple[ControllerState, np.ndarray, float]:
+        """One tick of Eq. 23: returns (next state, u_k, alpha_k). y_m, e are the unsampled signals;
+        the sampling patterns of tick k are applied here (S = Gamma_d S_ts, Eq. 5)."""
+        h = self.family.h
+        j = s.k % h
+        gm, gr, om = self.gamma_m[j], self.gamma_r[j], self.omega[j]
+        g = np.concatenate([gm, gr])
+        y_full = np.concatenate([y_m, e])
+        y_held = (1.0 - g) * s.xY + g * y_full  # Eq. 23.5
+        alpha = float(self.alpha_of(y_held, s.k))  # Eq. 23.4
+        yD = gm * (y_m - s.xD)  # Eq. 23.2: y^D = -Gamma x^D + Gamma y_m
+        xD_next = (1.0 - gm) * s.xD + gm * y_m
+        uK = np.concatenate([yD, gr * e])
+        M = self.family.at(j, alpha)
+        n = self.family.nK
+        xK_next = M[:n, :n] @ s.xK + M[:n, n:] @ uK  # Eq. 23.1
+        yK = M[n:, :n] @ s.xK + M[n:, n:] @ uK
+        u = s.xI + om * yK  # Eq. 23.3
+        if self.u_min is not None:
+            u = np.clip(u, self.u_min, self.u_max)
+        xI_next = (1.0 - om) * s.xI + om * u  # = x^I + Omega y^K when not saturated
+        return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), u, alpha
+
+    def step(self, y_m: np.ndarray, e: np.ndarray) -> np.ndarray:
+        self.state, u, self.alpha = self.step_map(self.state, y_m, e)
+        return u
+
+
+@dataclass
+class TrimFeedforwardController(ScheduledController):
+    """A naive scheduled implementation, for contrast with Eq. 23 (Sec. IV.B).
+
+    The same C(alpha) family acts on deviations from scheduled trim values,
+    u_k = u_0(alpha_k) + delta u_k, with y_m measured against y_m0(alpha_k) and
+    the integrator holding the input deviation. At an equilibrium its frozen
+    linearization is C(alpha_0), but the scheduled trims add the hidden
+    coupling d u_0/d alpha * d alpha/d y to the true linearization.
+    """
+
+    u0_of: Callable[[float], np.ndarray] | None = None
+    ym0_of: Callable[[float], np.ndarray] | None = None
+
+    def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray):
+        h = self.family.h
+        j = s.k % h
+        gm, gr, om = self.gamma_m[j], self.gamma_r[j], self.omega[j]
+        g = np.concatenate([gm, gr])
+        y_held = (1.0 - g) * s.xY + g * np.concatenate([y_m, e])
+        alpha = float(self.alpha_of(y_held, s.k))
+        dy = y_m - self.ym0_of(alpha)
+        yD = gm * (dy - s.xD)
+        xD_next = (1.0 - gm) * s.xD + gm * dy
+        uK = np.concatenate([yD, gr * e])
+        M = self.family.at(j, alpha)
+        n = self.family.nK
+        xK_next = M[:n, :n] @ s.xK + M[:n, n:] @ uK
+        yK = M[n:, :n] @ s.xK + M[n:, n:] @ uK
+        du = s.xI + om * yK
+        u = self.u0_of(alpha) + du
+        xI_next = (1.0 - om) * s.xI + om * du
+        return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), u, alpha
+
+
+def linearization_jacobian(
+    ctrl: ScheduledController, s0: ControllerState, ym0: np.ndarray, step: float = 1e-6
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Central-difference linearization of the one-step map at an equilibrium (Theorem IV.1).
+
+    Perturbs the controller state [x^K; x^D; x^I; x^Y] and the inputs
+    [y_m; e] about (s0, y_m0, e = 0). Returns (Ac, Bc, Cc, Dc) in the
+    ordering of Eq. 21 (state [x^K; x^D; x^I], inputs [y_m; e]) plus, in
+    Ac and Cc, the columns of x^Y appended last: for a correct
+    implementation these last columns are zero (the hidden coupling terms
+    cancel, Eq. 26). The map is affine in the state for frozen alpha and
+    quadratic in alpha, so the central difference is exact up to round-off
+    of order eps / step ~ 1e-10.
+    """
+    x0 = s0.vector()
+    nK, nym, nu = ctrl.family.nK, len(s0.xD), len(s0.xI)
+    ne = ctrl.ne
+    sizes = np.cumsum([nK, nym, nu])
+
+    def unpack(v: np.ndarray) -> ControllerState:
+        return ControllerState(v[: sizes[0]], v[sizes[0] : sizes[1]], v[sizes[1] : sizes[2]], v[sizes[2] :], s0.k)
+
+    def f(z: np.ndarray) -> np.ndarray:
+        x, y_m, e = z[: x0.size], z[x0.size : x0.size + nym], z[x0.size + nym :]
+        s1, u, _ = ctrl.step_map(unpack(x), y_m, e)
+        return np.concatenate([s1.vector(), u])
+
+    z0 = np.concatenate([x0, ym0, np.zeros(ne)])
+    scale = np.maximum(1.0, np.abs(z0))
+    J = np.empty((x0.size + nu, z0.size))
+    for i in range(z0.size):
+        dz = np.zeros_like(z0)
+        dz[i] = step * scale[i]
+        J[:, i] = (f(z0 + dz) - f(z0 - dz)) / (2 * dz[i])
+    nc = sizes[2]  # rows/cols of [x^K; x^D; x^I]
+    nx = x0.size
+    Ac = np.hstack([J[:nc, :nc], J[:nc, nc:nx]])
+    Bc = J[:nc, nx:]
+    Cc = np.hstack([J[nx:, :nc], J[nx:, nc:nx]])
+    Dc = J[nx:, nx:]
+    return Ac, Bc, Cc, Dc

@@ -169,6 +169,16 @@ class Schedule:
         omega.setflags(write=False)
         object.__setattr__(self, "patterns", (gamma, omega))
 
+    def _key(self) -> tuple:
+        g, o = self.patterns
+        return (self.base_period, self.n_regulated, self.output_names, self.input_names, g.tobytes(), g.shape, o.tobytes(), o.shape)
+
+    def __eq__(self, other: object) -> bool:  # two schedules are equal when their patterns are
+        return isinstance(other, Schedule) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
     @classmethod
     def from_patterns(
         cls,

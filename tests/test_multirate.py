@@ -420,3 +420,12 @@ def test_plant_sizes_are_checked_against_the_schedule():
     Ad, Bd, Cm, Cr = _good_plant()
     with pytest.raises(InputError, match=r"C_dm has shape \(3, 4\), expected \(2, 4\)"):
         theorem_iii3(Ad, Bd, Cm, Cr, Schedule(0.1, (0.1,) * 4, (0.1, 0.1), n_regulated=2))
+
+
+def test_schedules_compare_by_their_patterns():
+    assert Schedule.paper(0.4) == Schedule.paper() and Schedule.paper(0.4) != Schedule.paper(0.2)
+    assert len({Schedule.paper(0.4), Schedule.paper(), Schedule.paper(0.2)}) == 2
+    g = np.ones((2, 2))
+    g2 = g.copy()
+    g2[1, 1] = 0
+    assert Schedule.from_patterns(0.1, g, np.ones((2, 1))) != Schedule.from_patterns(0.1, g2, np.ones((2, 1)))

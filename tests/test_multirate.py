@@ -429,3 +429,40 @@ def test_schedules_compare_by_their_patterns():
     g2 = g.copy()
     g2[1, 1] = 0
     assert Schedule.from_patterns(0.1, g, np.ones((2, 1))) != Schedule.from_patterns(0.1, g2, np.ones((2, 1)))
+
+
+def test_condition_iii_a_unit_circle_eigenvalue_colliding_with_the_integrators():
+    # a real eigenvalue -1 (no partner in A_d): (-1)^2 = 1 is the integrators' eigenvalue
+    Ad = np.diag([-1.0, 0.5])
+    Bd = np.array([[1.0], [1.0]])
+    Cm, Cr = np.array([[1.0, 0.0]]), np.array([[1.0, 1.0]])
+    two = Schedule(0.1, (0.2, 0.2), (0.1,), n_regulated=1)
+    rep = theorem_iii3(Ad, Bd, Cm, Cr, two)
+    assert not rep["iii"].passed and "integrators' eigenvalue is 1" in rep["iii"].evidence
+    assert _ga_is_stabilizable_and_detectable(Ad, Bd, Cm, Cr, two) != (True, True)
+    three = Schedule(0.1, (0.3, 0.3), (0.1,), n_regulated=1)
+    assert theorem_iii3(Ad, Bd, Cm, Cr, three).passed
+    assert _ga_is_stabilizable_and_detectable(Ad, Bd, Cm, Cr, three) == (True, True)
+
+
+def test_single_rate_local_controller_is_the_velocity_implementation():
+    # Sec. IV.B with Gamma = Omega = I: x^D+ = y_m, x^I+ = u, u = x^I + C^K x^K + D^K_1 (y_m - x^D) + D^K_2 e
+    s = Schedule(0.02, (0.02,) * 4, (0.02,) * 2, n_regulated=1)
+    pm, pr, m, nK = 3, 1, 2, 3
+    rng = np.random.default_rng(11)
+    AK, BK, CK, DK = (rng.standard_normal(sh) for sh in ((nK, nK), (nK, pm + pr), (m, nK), (m, pm + pr)))
+    Cc = local_controller(PeriodicSS(AK, BK, CK, DK), s)
+    B1, B2, D1, D2 = BK[:, :pm], BK[:, pm:], DK[:, :pm], DK[:, pm:]
+    xK, xD, xI = np.zeros(nK), np.zeros(pm), np.zeros(m)
+    xc = np.zeros(Cc.n)
+    for _ in range(12):
+        ym, e = rng.standard_normal(pm), rng.standard_normal(pr)
+        dy = ym - xD
+        u = xI + CK @ xK + D1 @ dy + D2 @ e
+        xK, xD, xI = AK @ xK + B1 @ dy + B2 @ e, ym, u
+        A, B, C, D = Cc.at(0)
+        inp = np.r_[ym, e]
+        uc = C @ xc + D @ inp
+        xc = A @ xc + B @ inp
+        np.testing.assert_allclose(uc, u, atol=1e-12)
+        np.testing.assert_allclose(xc, np.r_[xK, xD, xI], atol=1e-12)

@@ -310,29 +310,34 @@ class H2Weights:
     - input_rate (m, > 0): z weight on y^C, the input increment (D12 full rank);
     - process_noise (n): standard deviation of the noise added to each plant
       state per tick (0: none);
-    - integrator_noise (m, > 0): noise added to each integrator state x^I per
-      tick, a random-walk input disturbance; the filter needs it, since
-      without noise the integrators' eigenvalue 1 is unreachable from w and
-      the filter Riccati equation has no stabilizing solution;
     - measurement_noise_std (n_ym, > 0): noise on each measured output, added
       before the differentiator;
     - regulated_noise_std (n_yr, > 0): noise on each regulated error Gamma_rk e
       (the filter needs noise on every sampled measurement row);
+    - integrator_noise (m, > 0): noise added to each integrator state x^I per
+      tick, a random-walk input disturbance; the filter needs it, since
+      without noise the integrators' eigenvalue 1 is unreachable from w and
+      the filter Riccati equation has no stabilizing solution;
     - increment_noise_std (n_ym, > 0): an independent noise on each increment
       y^D at its samples. Needed: noise entering only before the
       differentiator satisfies y^D_k = x^D_{k+1} - x^D_k exactly, an invariant
       zero at z = 1 of the noise-to-measurement channel (n_ym of them), and
       the filter Riccati equation then has no stabilizing solution. The
-      smaller it is, the slower the filter settles the absolute level of x^D.
+      smaller it is, the slower the filter settles the absolute level of x^D
+      (the increments y^D tell little about absolute levels): check
+      ``LocalDesign.h2.filter.closed_loop_radius`` when tuning.
+
+    The first six fields are in the order of the issue that specified them;
+    the two noises the synthesis needs besides come last.
     """
 
     state: float | Sequence[float] = 1.0
     integrator: float | Sequence[float] = 0.0
     input_rate: float | Sequence[float] = 1.0
     process_noise: float | Sequence[float] = 1.0
-    integrator_noise: float | Sequence[float] = 1e-1
     measurement_noise_std: float | Sequence[float] = 1e-2
     regulated_noise_std: float | Sequence[float] = 1e-2
+    integrator_noise: float | Sequence[float] = 1e-1
     increment_noise_std: float | Sequence[float] = 1e-2
 
     def __post_init__(self) -> None:

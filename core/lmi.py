@@ -1,0 +1,690 @@
+"""The LMI route to periodic H2 analysis and synthesis (cvxpy + Clarabel).
+
+The paper (Sec. V.D) notes that the periodic H2 problem "can be obtained by
+solving two periodic Riccati equations or by the solution of two LMI
+optimization problems" (its Ref. 2: Wisniewski & Stoustrup, periodic H2
+synthesis for spacecraft attitude control). core.riccati / core.h2 is the
+fast route; this module is the independent cross-check. Periodic Lyapunov
+inequalities follow Bittanti & Colaneri, "Periodic Systems" (Springer 2009,
+ch. 3 and 13) and de Souza & Trofino ("An LMI approach to the stabilization
+of linear discrete-time periodic systems", IJC 73(8), 2000); the output-
+feedback change of variables is the discrete-time one of de Oliveira,
+Geromel & Bernussou (IJC 75(9), 2002), after Scherer, Gahinet & Chilali
+(IEEE TAC 42(7), 1997), written tick by tick with periodic variables.
+
+Convention: the paper's Eq. 33, the average over the period (as
+core.periodic.h2norm), every tick index taken modulo h:
+
+    ||G||_2^2 = (1/h) sum_k tr(C_k P_k C_k' + D_k D_k'),
+    P_{k+1} = A_k P_k A_k' + B_k B_k'.
+
+The SDPs replace the equation by the inequality P_{k+1} >= A_k P_k A_k' +
+B_k B_k' (Schur complement form) and minimize the same cost: any feasible
+P_k bounds the Gramian from above, so the minimum is the norm.
+
+Numerics. Clarabel is run with tight tolerances (1e-9 by default, see
+``SOLVER_OPTIONS``; 1e-10 often stalls, and a stalled solve is repeated
+once at 1e-8, ``RETRY_OPTIONS``) and the data are normalized (the w, z, u, y channels
+are scaled by scalars so that their blocks have entries of size 1)
+before the problem is built; the scaling is undone on the results. The
+route is weak where an interior-point method is: near-singular optimal
+Gramians (w reaches some state direction only weakly), closed loops with
+multipliers close to the unit circle (the Lyapunov matrices grow without
+bound), and large problems (memory and time grow like (h n^2)^2..3: the
+paper-sized plant, 28 states and h = 20, takes seconds for the norm and the
+state-feedback design; see benchmarks/bench_lmi.py). The solver's objective is
+reported as ``bound``; ``norm`` is always recomputed from the returned
+closed loop by the periodic Lyapunov equation (core.periodic.h2norm).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import cvxpy as cp
+import numpy as np
+
+from core.errors import InputError, SynthesisError
+from core.periodic import PeriodicSS, h2norm, lft
+
+__all__ = [
+    "SOLVER_OPTIONS",
+    "RETRY_OPTIONS",
+    "SolveInfo",
+    "NormLMI",
+    "StateFeedbackLMI",
+    "OutputFeedbackLMI",
+    "Certificate",
+    "h2norm_lmi",
+    "h2syn_state_feedback_lmi",
+    "h2syn_lmi",
+    "certify_family",
+]
+
+#: Clarabel settings used unless the caller passes ``solver_options``.
+SOLVER_OPTIONS: dict[str, Any] = {
+    "tol_gap_abs": 1e-9,
+    "tol_gap_rel": 1e-9,
+    "tol_feas": 1e-9,
+    "tol_infeas_abs": 1e-9,
+    "tol_infeas_rel": 1e-9,
+    "tol_ktratio": 1e-7,
+    "max_iter": 400,
+}
+#: When Clarabel stalls short of SOLVER_OPTIONS ("optimal_inaccurate"), the solve
+#: is repeated once with these looser (still tight) tolerances; 1e-10 stalls often.
+RETRY_OPTIONS: dict[str, Any] = {k: (v * 10 if k.startswith("tol") else v) for k, v in SOLVER_OPTIONS.items()}
+
+_OK = ("optimal",)
+_INFEASIBLE = ("infeasible", "infeasible_inaccurate")
+
+
+@dataclass(frozen=True)
+class SolveInfo:
+    """What one cvxpy/Clarabel solve cost and returned.
+
+    status: cvxpy's status string. compile_s: cvxpy's canonicalization time
+    (``problem.compilation_time``); solve_s: Clarabel's own time
+    (``solver_stats.solve_time``); total_s: wall time of the whole call,
+    problem construction included. iterations: interior-point iterations.
+    variables / constraints: scalar variables and PSD constraints.
+    """
+
+    status: str
+    compile_s: float
+    solve_s: float
+    total_s: float
+    iterations: int
+    variables: int
+    constraints: int
+
+
+@dataclass(frozen=True)
+class NormLMI:
+    """Result of :func:`h2norm_lmi`: norm = sqrt of the SDP optimum; P: (h, n, n) Gramian bound."""
+
+    norm: float
+    P: np.ndarray
+    info: SolveInfo
+
+
+@dataclass(frozen=True)
+class StateFeedbackLMI:
+    """Result of :func:`h2syn_state_feedback_lmi`.
+
+    F: (h, ncon, n), u_k = F_k x_k. closed_loop: w -> z, (A + B2 F, B1, C1 + D12 F, 0).
+    norm: h2norm(closed_loop) (Lyapunov); bound: sqrt of the SDP optimum.
+    P: (h, n, n), the Gramian bound of the closed loop.
+    """
+
+    F: np.ndarray
+    closed_loop: PeriodicSS
+    norm: float
+    bound: float
+    P: np.ndarray
+    info: SolveInfo
+
+
+@dataclass(frozen=True)
+class OutputFeedbackLMI:
+    """Result of :func:`h2syn_lmi`.
+
+    controller: PeriodicSS y -> u, full order (n states), with feedthrough D_K.
+    closed_loop: w -> z. norm: h2norm(closed_loop); bound: sqrt of the SDP optimum.
+    X, Y: (h, n, n), the LMI variables (X_k the plant block of the closed-loop
+    Gramian bound, Y_k the plant block of its inverse; for form = "dual" those of
+    the dual, re-indexed to P's ticks). sampled: (h, nmeas) bool. form: "primal" or "dual".
+    """
+
+    controller: PeriodicSS
+    closed_loop: PeriodicSS
+    norm: float
+    bound: float
+    X: np.ndarray
+    Y: np.ndarray
+    sampled: np.ndarray
+    form: str
+    info: SolveInfo
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Result of :func:`certify_family`.
+
+    found: True when periodic P_k > 0 common to all systems were found with
+    A_k' P_{k+1} A_k <= rho^2 P_k for every system and tick, rho < 1.
+    rho: the per-tick contraction rate verified a posteriori from the P_k
+    returned (max over systems and ticks of sqrt(lambda_max(P_k^{-1} A_k' P_{k+1} A_k)));
+    rate = rho^h, the guaranteed decrease of the P-norm over one period
+    (every frozen system's multipliers satisfy |lambda| <= rate);
+    margin = 1 - rate (> 0 when found). None of these are set when nothing was found.
+    lower_bound: max over the systems of (spectral radius)^(1/h): no common
+    certificate can have a smaller rho. P: (h, n, n) or None. message: in words.
+    solves: one SolveInfo per SDP of the bisection.
+    """
+
+    found: bool
+    rho: float | None
+    rate: float | None
+    margin: float | None
+    lower_bound: float
+    P: np.ndarray | None
+    message: str
+    solves: list[SolveInfo] = field(default_factory=list)
+
+
+# -- helpers ---------------------------------------------------------------------------
+def _sym(M):
+    return 0.5 * (M + M.T)
+
+
+def _solve(prob: cp.Problem, options: dict[str, Any] | None, t0: float) -> SolveInfo:
+    """Solve with Clarabel; one retry with RETRY_OPTIONS if it stalls ("optimal_inaccurate")."""
+    iters = 0
+    compile_s = solve_s = 0.0
+    for attempt in (SOLVER_OPTIONS, RETRY_OPTIONS):
+        opts = dict(attempt)
+        if options:
+            opts.update(options)
+        try:
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+                prob.solve(solver="CLARABEL", **opts)
+        except cp.error.SolverError as exc:
+            raise SynthesisError(f"LMI: Clarabel failed: {exc}", "solver") from exc
+        stats = prob.solver_stats
+        compile_s += float(prob.compilation_time or 0.0)
+        solve_s += float(stats.solve_time or 0.0) if stats is not None else 0.0
+        iters += int(stats.num_iters or 0) if stats is not None else 0
+        if prob.status != "optimal_inaccurate" or options:
+            break
+    return SolveInfo(
+        status=str(prob.status),
+        compile_s=compile_s,
+        solve_s=solve_s,
+        total_s=time.perf_counter() - t0,
+        iterations=iters,
+        variables=int(sum(v.size for v in prob.variables())),
+        constraints=len(prob.constraints),
+    )
+
+
+def _require_optimal(info: SolveInfo, what: str, inaccurate_ok: bool = False) -> None:
+    """Raise SynthesisError unless the solve is optimal (or merely inaccurate, when allowed).
+
+    The synthesis routes allow Clarabel's "optimal_inaccurate" (AlmostSolved:
+    gap and residuals within the reduced tolerances, about 1e-5): their norm is
+    recomputed from the closed loop they return, so the controller is checked
+    independently; the status is kept in ``info``.
+    """
+    if info.status in _INFEASIBLE:
+        raise SynthesisError(
+            f"{what}: the LMIs are infeasible (Clarabel status '{info.status}' after {info.iterations} iterations): "
+            "no periodic controller makes the closed loop stable with a finite H2 norm",
+            "infeasible",
+        )
+    if info.status not in _OK and not (inaccurate_ok and info.status == "optimal_inaccurate"):
+        raise SynthesisError(
+            f"{what}: Clarabel did not reach an optimum (status '{info.status}' after {info.iterations} iterations)",
+            "solver",
+        )
+
+
+def _scale(*blocks: np.ndarray) -> float:
+    """A positive scalar that brings the largest entry of the given blocks to about 1."""
+    s = max((float(np.abs(b).max()) for b in blocks if b.size), default=1.0)
+    return s if s > 0 else 1.0
+
+
+def _check_system(sys: Any, who: str) -> PeriodicSS:
+    if not isinstance(sys, PeriodicSS):
+        raise InputError(f"{who}: expected a PeriodicSS, got {type(sys).__name__}")
+    if sys.n == 0:
+        raise InputError(f"{who}: the system has no state (n = 0); nothing to solve")
+    return sys
+
+
+# -- H2 norm -----------------------------------------------------------------------------
+def h2norm_lmi(sys: PeriodicSS, solver_options: dict[str, Any] | None = None) -> NormLMI:
+    """Periodic H2 norm (Eq. 33 convention) as an SDP over periodic Gramians.
+
+        minimize   (1/h) sum_k tr(C_k P_k C_k') + (1/h) sum_k ||D_k||_F^2
+        subject to [[P_{k+1} - B_k B_k',  A_k P_k],
+                    [P_k A_k',            P_k    ]] >= 0,   k = 0..h-1, P_h = P_0,
+
+    the Schur complement of P_{k+1} >= A_k P_k A_k' + B_k B_k' (Bittanti &
+    Colaneri 2009, ch. 3). The minimizer is the periodic Gramian of
+    core.periodic.gramian. The system must be stable: the inequality alone
+    does not see an unstable mode that B_k does not excite, so stability is
+    checked first from the multipliers (InputError, as h2norm does).
+    Data are normalized by sB = max|B| and sC = max|C|: P -> P / sB^2, the
+    cost by (sB sC)^2.
+    """
+    sys = _check_system(sys, "h2norm_lmi")
+    if not sys.is_stable():
+        raise InputError(
+            f"h2norm_lmi: the system is not stable (largest multiplier modulus {sys.spectral_radius():.6g} >= 1); "
+            "its H2 norm is infinite"
+        )
+    t0 = time.perf_counter()
+    h, n = sys.h, sys.n
+    sB, sC = _scale(sys.B), _scale(sys.C)
+    A, B, C = sys.A, sys.B / sB, sys.C / sC
+    P = [cp.Variable((n, n), symmetric=True) for _ in range(h)]
+    cons = []
+    cost = 0
+    for k in range(h):
+        Pn = P[(k + 1) % h]
+        AP = A[k] @ P[k]
+        M = cp.bmat([[Pn - B[k] @ B[k].T, AP], [AP.T, P[k]]])
+        cons.append(_sym(M) >> 0)
+        cost = cost + cp.sum(cp.multiply(C[k].T @ C[k], P[k]))
+    prob = cp.Problem(cp.Minimize(cost / h), cons)
+    info = _solve(prob, solver_options, t0)
+    _require_optimal(info, "h2norm_lmi")
+    val = float(prob.value) * (sB * sC) ** 2 + float(np.sum(sys.D**2)) / h
+    Pv = np.stack([_sym(p.value) * sB**2 for p in P])
+    return NormLMI(norm=float(np.sqrt(max(val, 0.0))), P=Pv, info=info)
+
+
+# -- state feedback -------------------------------------------------------------------------
+def _split(P: PeriodicSS, nmeas: int, ncon: int, who: str):
+    from core.h2 import partition  # core.h2 imports this module lazily; no cycle at import time
+
+    parts = partition(P, nmeas, ncon) if nmeas else None
+    if parts is None:
+        if int(ncon) != ncon or not 1 <= ncon < P.ninputs:
+            raise InputError(f"{who}: ncon = {ncon} is out of range: it must be an integer from 1 to {P.ninputs - 1}")
+        nw = P.ninputs - ncon
+        z = P.noutputs
+        parts = (P.A, P.B[:, :, :nw], P.B[:, :, nw:], P.C, P.C[:, z:], P.D[:, :, :nw], P.D[:, :, nw:],
+                 P.D[:, z:, :nw], P.D[:, z:, nw:])
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = parts
+    for name, M in (("D11", D11), ("D22", D22)):
+        if np.any(M != 0):
+            k = int(np.argwhere(M != 0)[0][0])
+            raise InputError(f"{who}: requires {name} = 0, but {name} at tick {k} has max |entry| {np.abs(M[k]).max():.3g}")
+    return A, B1, B2, C1, C2, D12, D21
+
+
+def h2syn_state_feedback_lmi(
+    P: PeriodicSS, ncon: int, nmeas: int = 0, solver_options: dict[str, Any] | None = None
+) -> StateFeedbackLMI:
+    """Optimal periodic state feedback u_k = F_k x_k for the H2 norm, by LMIs.
+
+    Plant x+ = A x + B1 w + B2 u, z = C1 x + D12 u (D11 = 0); the last ``ncon``
+    inputs are u; the last ``nmeas`` outputs (if any) are measurements and are
+    ignored (the state is measured). With the change of variables L_k = F_k P_k:
+
+        minimize   (1/h) sum_k tr W_k
+        subject to [[P_{k+1} - B1_k B1_k',  A_k P_k + B2_k L_k],
+                    [(.)',                  P_k               ]] >= 0,
+                   [[W_k,  C1_k P_k + D12_k L_k],
+                    [(.)', P_k                 ]] >= 0,
+
+    the Schur complements of P_{k+1} >= (A + B2 F) P (A + B2 F)' + B1 B1' and
+    W_k >= (C1 + D12 F) P (C1 + D12 F)' (de Souza & Trofino 2000 for the
+    periodic stabilization LMI; the H2 cost as in Bittanti & Colaneri 2009).
+    F_k = L_k P_k^{-1}: weak when P_k is nearly singular, i.e. when w barely
+    reaches some state direction within a period. Infeasible LMIs (no
+    stabilizing periodic feedback) raise SynthesisError("infeasible").
+    """
+    P = _check_system(P, "h2syn_state_feedback_lmi")
+    A, B1, B2, C1, _, D12, _ = _split(P, nmeas, ncon, "h2syn_state_feedback_lmi")
+    t0 = time.perf_counter()
+    h, n, m = P.h, P.n, B2.shape[2]
+    sw, sz, su = _scale(B1), _scale(C1, D12), _scale(B2)
+    B1s, C1s, B2s, D12s = B1 / sw, C1 / sz, B2 / su, D12 / (sz * su)  # u_s = su u
+    # The cost and the constraints scale by sw^2: P_s = P / sw^2.
+    Pv = [cp.Variable((n, n), symmetric=True) for _ in range(h)]
+    L = [cp.Variable((m, n)) for _ in range(h)]
+    W = [cp.Variable((C1.shape[1], C1.shape[1]), symmetric=True) for _ in range(h)]
+    cons = []
+    for k in range(h):
+        Pn = Pv[(k + 1) % h]
+        T = A[k] @ Pv[k] + B2s[k] @ L[k]
+        cons.append(_sym(cp.bmat([[Pn - B1s[k] @ B1s[k].T, T], [T.T, Pv[k]]])) >> 0)
+        Z = C1s[k] @ Pv[k] + D12s[k] @ L[k]
+        cons.append(_sym(cp.bmat([[W[k], Z], [Z.T, Pv[k]]])) >> 0)
+    prob = cp.Problem(cp.Minimize(sum(cp.trace(w) for w in W) / h), cons)
+    info = _solve(prob, solver_options, t0)
+    _require_optimal(info, "h2syn_state_feedback_lmi", inaccurate_ok=True)
+    bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
+    Ps = np.stack([_sym(p.value) for p in Pv])
+    F = np.stack([np.linalg.solve(Ps[k], L[k].value.T).T for k in range(h)]) / su
+    cl = PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((h, C1.shape[1], B1.shape[2])))
+    if not cl.is_stable():
+        raise SynthesisError(
+            f"h2syn_state_feedback_lmi: the recovered closed loop is not stable (multiplier modulus "
+            f"{cl.spectral_radius():.6g}); the LMI solution is too inaccurate (solver status '{info.status}')",
+            "closed-loop stability",
+        )
+    return StateFeedbackLMI(F=F, closed_loop=cl, norm=h2norm(cl), bound=bound, P=Ps * sw**2, info=info)
+
+
+# -- output feedback ----------------------------------------------------------------------------
+def h2syn_lmi(
+    P: PeriodicSS,
+    nmeas: int,
+    ncon: int,
+    form: str = "auto",
+    solver_options: dict[str, Any] | None = None,
+) -> OutputFeedbackLMI:
+    """Optimal full-order periodic H2 output feedback with feedthrough D_K, by LMIs.
+
+    Plant as core.h2 (python-control partition, D11 = D22 = 0); controller
+    xK+ = AK xK + BK y, u = CK xK + DK y, every matrix h-periodic. With the
+    closed-loop Gramian bound Pcl_k = [[X_k, M_k], [M_k', .]] and
+    Pcl_k^{-1} = [[Y_k, N_k], [N_k', .]] (so X_k Y_k + M_k N_k' = I), the
+    congruences with T_k = [[I, Y_k], [0, N_k']] turn Pcl_{k+1} >= Acl Pcl_k Acl'
+    + Bcl Bcl' and W_k >= Ccl Pcl_k Ccl' + Dcl Dcl' into LMIs in the new
+    variables (de Oliveira, Geromel & Bernussou, IJC 2002, made periodic:
+    the left factor uses tick k+1, the right one tick k):
+
+        Ah_k = Y_{k+1}(A + B2 DK C2) X_k + Y_{k+1} B2 CK M_k' + N_{k+1} BK C2 X_k + N_{k+1} AK M_k'
+        Bh_k = Y_{k+1} B2 DK + N_{k+1} BK,   Ch_k = DK C2 X_k + CK M_k',   Dh_k = DK
+
+        [[X_{k+1}, I,       A X_k + B2 Ch,  A + B2 Dh C2,      B1 + B2 Dh D21 ],
+         [I,       Y_{k+1}, Ah,             Y_{k+1} A + Bh C2, Y_{k+1} B1 + Bh D21],
+         [(.)',    (.)',    X_k,            I,                 0              ],
+         [(.)',    (.)',    I,              Y_k,               0              ],
+         [(.)',    (.)',    0,              0,                 I              ]] >= 0
+
+        [[W_k,  C1 X_k + D12 Ch,  C1 + D12 Dh C2,  D12 Dh D21],
+         [(.)', X_k,              I,               0         ],
+         [(.)', I,                Y_k,             0         ],
+         [(.)', 0,                0,               I         ]] >= 0
+
+    minimize (1/h) sum_k tr W_k. D_K is a variable (the current-estimator
+    controller needs it; fixing D_K = 0 would give the strictly proper, larger,
+    optimum). Dcl = D12 DK D21 is part of the cost. Unsampled measurement
+    channels (zero rows of [C2_k D21_k]) get no columns in Bh_k, Dh_k, and
+    controls that do not act at tick k (zero columns of [B2_k; D12_k]) no rows
+    in Ch_k, Dh_k: the controller has zero gains there, and the SDP has no
+    free variables that no constraint sees.
+
+    Recovery: M_k = X_k, N_k = X_k^{-1} - Y_k (nonsingular because
+    [[X, I], [I, Y]] > 0 makes X - Y^{-1} > 0), then DK, CK, BK, AK from the
+    definitions above.
+
+    ``form``: "primal" is the above (controllability Gramian);
+    "dual" applies it to the dual plant P.transpose() (time-reversed,
+    transposed; its controllability Gramian is P's observability Gramian) and
+    transposes the controller back (F_l(P, K)~ = F_l(P~, K~), same norm);
+    "auto" takes the dual when the measurements are sampled more sparsely than
+    the controls act. Why: the primal Gramian's controller block is excited
+    only through BK at the sampled ticks, so with rare samples it is nearly
+    singular, the optimum sits at the edge of the cone and Clarabel stalls
+    (observed: 1e-2 relative error with one measurement sampled once per
+    period); in the dual the controller block is seen through CK at every
+    tick. Still numerically weak when X_k - Y_k^{-1} is nearly singular (the
+    recovery divides by N_k) and for large h n (LMIs of size 4n + nw per tick).
+    """
+    P = _check_system(P, "h2syn_lmi")
+    from core.h2 import sampled_channels
+
+    A, B1, B2, C1, C2, D12, D21 = _split(P, nmeas, ncon, "h2syn_lmi")
+    if form not in ("auto", "primal", "dual"):
+        raise InputError(f"h2syn_lmi: form = {form!r}; it must be 'auto', 'primal' or 'dual'")
+    sampled = sampled_channels(C2, D21)
+    active = np.any(B2 != 0, axis=1) | np.any(D12 != 0, axis=1)
+    if form == "auto":
+        form = "dual" if sampled.mean() < active.mean() else "primal"
+    t0 = time.perf_counter()
+    if form == "primal":
+        K, bound, Xv, Yv, info = _of_primal(P, nmeas, ncon, solver_options, t0)
+    else:
+        Kd, bound, Xv, Yv, info = _of_primal(P.transpose(), ncon, nmeas, solver_options, t0)
+        K = Kd.transpose()
+        idx = (P.h - np.arange(P.h)) % P.h  # dual tick j holds the costate of tick h - j
+        Xv, Yv = Xv[idx], Yv[idx]
+    cl = lft(P, K, nmeas, ncon)
+    if not cl.is_stable():
+        raise SynthesisError(
+            f"h2syn_lmi: the recovered closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}); "
+            f"the LMI solution is too inaccurate to invert the change of variables (solver status '{info.status}')",
+            "closed-loop stability",
+        )
+    return OutputFeedbackLMI(
+        controller=K, closed_loop=cl, norm=h2norm(cl), bound=bound, X=Xv, Y=Yv, sampled=sampled, form=form, info=info
+    )
+
+
+def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float):
+    """The primal SDP of :func:`h2syn_lmi`: returns (K, bound, X, Y, info)."""
+    from core.h2 import sampled_channels
+
+    A, B1, B2, C1, C2, D12, D21 = _split(P, nmeas, ncon, "h2syn_lmi")
+    h, n = P.h, P.n
+    nw, nz = B1.shape[2], C1.shape[1]
+    sampled = sampled_channels(C2, D21)
+    active = np.any(B2 != 0, axis=1) | np.any(D12 != 0, axis=1)
+    # Scalar channel scalings: w = w_s / sw, z_s = z / sz, u = u_s / su, y_s = y / sy.
+    sw = _scale(B1, D21)
+    sz = _scale(C1, D12)
+    su = _scale(B2, D12)
+    sy = _scale(C2, D21)
+    B1s, D21s = B1 / sw, D21 / (sw * sy)
+    C1s, D12s = C1 / sz, D12 / (sz * su)
+    B2s, C2s = B2 / su, C2 / sy
+    I = np.eye(n)
+    X = [cp.Variable((n, n), symmetric=True) for _ in range(h)]
+    Y = [cp.Variable((n, n), symmetric=True) for _ in range(h)]
+    W = [cp.Variable((nz, nz), symmetric=True) for _ in range(h)]
+    Ah = [cp.Variable((n, n)) for _ in range(h)]
+    Ch, Bh, Dh = [], [], []
+    for k in range(h):
+        s, a = int(sampled[k].sum()), int(active[k].sum())
+        Ch.append(cp.Variable((a, n)) if a else None)
+        Bh.append(cp.Variable((n, s)) if s else None)
+        Dh.append(cp.Variable((a, s)) if s and a else None)
+    cons = []
+    Zw = np.zeros((n, nw))
+    for k in range(h):
+        kn = (k + 1) % h
+        s, a = sampled[k], active[k]
+        Xk, Yk, Xn, Yn = X[k], Y[k], X[kn], Y[kn]
+        B2a, D12a = B2s[k][:, a], D12s[k][:, a]
+        C2k, D21k = C2s[k][s], D21s[k][s]
+        r13, q2 = A[k] @ Xk, C1s[k] @ Xk
+        r14, r15 = A[k], B1s[k]
+        q3, q4 = C1s[k], np.zeros((nz, nw))
+        r24, r25 = Yn @ A[k], Yn @ B1s[k]
+        if Ch[k] is not None:
+            r13 = r13 + B2a @ Ch[k]
+            q2 = q2 + D12a @ Ch[k]
+        if Dh[k] is not None:
+            r14 = r14 + B2a @ Dh[k] @ C2k
+            r15 = r15 + B2a @ Dh[k] @ D21k
+            q3 = q3 + D12a @ Dh[k] @ C2k
+            q4 = q4 + D12a @ Dh[k] @ D21k
+        if Bh[k] is not None:
+            r24 = r24 + Bh[k] @ C2k
+            r25 = r25 + Bh[k] @ D21k
+        r13, r14, r15, q2, q3, q4 = (cp.Constant(v) if isinstance(v, np.ndarray) else v for v in (r13, r14, r15, q2, q3, q4))
+        M1 = cp.bmat(
+            [
+                [Xn, I, r13, r14, r15],
+                [I, Yn, Ah[k], r24, r25],
+                [r13.T, Ah[k].T, Xk, I, Zw],
+                [r14.T, r24.T, I, Yk, Zw],
+                [r15.T, r25.T, Zw.T, Zw.T, np.eye(nw)],
+            ]
+        )
+        cons.append(_sym(M1) >> 0)
+        M2 = cp.bmat(
+            [
+                [W[k], q2, q3, q4],
+                [q2.T, Xk, I, Zw],
+                [q3.T, I, Yk, Zw],
+                [q4.T, Zw.T, Zw.T, np.eye(nw)],
+            ]
+        )
+        cons.append(_sym(M2) >> 0)
+    prob = cp.Problem(cp.Minimize(sum(cp.trace(w) for w in W) / h), cons)
+    info = _solve(prob, solver_options, t0)
+    _require_optimal(info, "h2syn_lmi", inaccurate_ok=True)
+    bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
+
+    Xv = np.stack([_sym(x.value) for x in X])
+    Yv = np.stack([_sym(y.value) for y in Y])
+    Nv = np.stack([np.linalg.inv(Xv[k]) - Yv[k] for k in range(h)])
+    AK = np.zeros((h, n, n))
+    BK = np.zeros((h, n, nmeas))
+    CK = np.zeros((h, ncon, n))
+    DK = np.zeros((h, ncon, nmeas))
+    for k in range(h):
+        kn = (k + 1) % h
+        s, a = sampled[k], active[k]
+        if Dh[k] is not None:
+            DK[k][np.ix_(a, s)] = Dh[k].value
+        if Bh[k] is not None:
+            BK[k][:, s] = np.linalg.solve(Nv[kn], Bh[k].value - Yv[kn] @ B2s[k] @ DK[k][:, s])
+        Chk = np.zeros((ncon, n))
+        if Ch[k] is not None:
+            Chk[a] = Ch[k].value
+        CK[k] = np.linalg.solve(Xv[k], (Chk - DK[k] @ C2s[k] @ Xv[k]).T).T  # M_k = X_k
+        rest = (
+            Ah[k].value
+            - Yv[kn] @ (A[k] + B2s[k] @ DK[k] @ C2s[k]) @ Xv[k]
+            - Yv[kn] @ B2s[k] @ CK[k] @ Xv[k]
+            - Nv[kn] @ BK[k] @ C2s[k] @ Xv[k]
+        )
+        AK[k] = np.linalg.solve(Xv[k], np.linalg.solve(Nv[kn], rest).T).T
+    # Undo the channel scalings: K maps y = sy y_s to u = u_s / su.
+    K = PeriodicSS(AK, BK / sy, CK / su, DK / (su * sy))
+    return K, bound, Xv * sw**2, Yv / sw**2, info
+
+
+# -- common Lyapunov certificate for a family -------------------------------------------------------
+def certify_family(
+    systems: Sequence[PeriodicSS],
+    tol: float = 1e-3,
+    rho_max: float = 1.0 - 1e-6,
+    solver_options: dict[str, Any] | None = None,
+) -> Certificate:
+    """Search for periodic Lyapunov matrices P_k common to a family of frozen closed loops.
+
+    For systems i = 1..N (the frozen-alpha closed loops on the scheduling grid
+    and its midpoints; every system with the same state size and period),
+    find P_k = P_{k+h} > 0 and the smallest rho with
+
+        [[rho^2 P_k,      A_k^(i)' P_{k+1}],
+         [P_{k+1} A_k^(i), P_{k+1}        ]] >= 0,    P_k >= I,   all i, k,
+
+    the Schur complement of A_k^(i)' P_{k+1} A_k^(i) <= rho^2 P_k (periodic
+    Lyapunov inequality, Bittanti & Colaneri 2009 ch. 3; de Souza & Trofino
+    2000). P_k >= I only normalizes the homogeneous problem. For fixed rho
+    the LMIs are an SDP feasibility problem; rho is found by bisection on
+    [lower_bound, rho_max] to ``tol`` (a generalized eigenvalue problem).
+
+    What a certificate means: the P-norm x_k' P_k x_k decreases by at least
+    rho^2 per tick for every system, hence also when the closed loop switches
+    arbitrarily between the systems (or convex combinations of their A_k)
+    from tick to tick; over one period it decreases by rate^2 = rho^(2h).
+    It covers the alpha values between the grid points only to the extent
+    that those closed loops lie in the convex hull of the sampled ones
+    (midpoints are in the list to check that). The rho reported is verified
+    a posteriori from the P_k returned, by eigenvalues, not taken from the
+    solver. No certificate is information, not a failure: the family may be
+    stable point by point with no common quadratic Lyapunov function.
+    Weak for large families of large systems (N h LMIs of size 2n).
+    """
+    systems = list(systems)
+    if not systems:
+        raise InputError("certify_family: the list of closed-loop systems is empty")
+    for i, s in enumerate(systems):
+        if not isinstance(s, PeriodicSS):
+            raise InputError(f"certify_family: system {i} is a {type(s).__name__}, not a PeriodicSS")
+        if (s.n, s.h) != (systems[0].n, systems[0].h):
+            raise InputError(
+                f"certify_family: system {i} has n = {s.n}, h = {s.h}; system 0 has n = {systems[0].n}, h = {systems[0].h}"
+            )
+    if not 0 < tol < 1 or not 0 < rho_max <= 1:
+        raise InputError(f"certify_family: need 0 < tol < 1 and 0 < rho_max <= 1, got tol = {tol}, rho_max = {rho_max}")
+    h, n = systems[0].h, systems[0].n
+    radii = [s.spectral_radius() for s in systems]
+    lower = max(r ** (1.0 / h) for r in radii)
+    solves: list[SolveInfo] = []
+    worst = int(np.argmax(radii))
+    if lower >= rho_max:
+        return Certificate(
+            found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None,
+            message=(
+                f"no common certificate: system {worst} is itself not stable "
+                f"(largest multiplier modulus {radii[worst]:.6g} >= 1)"
+            ),
+            solves=solves,
+        )
+
+    rho2 = cp.Parameter(nonneg=True)
+    Pv = [cp.Variable((n, n), symmetric=True) for _ in range(h)]
+    cons = [p >> np.eye(n) for p in Pv]
+    for s in systems:
+        for k in range(h):
+            Pn = Pv[(k + 1) % h]
+            PA = Pn @ s.A[k]
+            cons.append(_sym(cp.bmat([[rho2 * Pv[k], PA.T], [PA, Pn]])) >> 0)
+    prob = cp.Problem(cp.Minimize(0), cons)
+
+    def attempt(rho: float) -> np.ndarray | None:
+        rho2.value = rho**2
+        t0 = time.perf_counter()
+        info = _solve(prob, solver_options, t0)
+        solves.append(info)
+        if info.status not in ("optimal", "optimal_inaccurate"):
+            return None
+        return np.stack([_sym(p.value) for p in Pv])
+
+    def verified(Pk: np.ndarray) -> float:
+        worst_ = 0.0
+        for k in range(h):
+            if np.linalg.eigvalsh(Pk[k])[0] <= 0:
+                return np.inf
+            Lc = np.linalg.cholesky(Pk[k])
+            for s in systems:
+                G = np.linalg.solve(Lc, s.A[k].T @ Pk[(k + 1) % h] @ s.A[k])
+                G = np.linalg.solve(Lc, G.T).T
+                worst_ = max(worst_, float(np.linalg.eigvalsh(_sym(G))[-1]))
+        return float(np.sqrt(max(worst_, 0.0)))
+
+    best_P, best_rho = None, np.inf
+    Pk = attempt(rho_max)
+    if Pk is not None:
+        r = verified(Pk)
+        if r < 1.0:
+            best_P, best_rho = Pk, r
+    if best_P is None:
+        return Certificate(
+            found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None,
+            message=(
+                f"no common periodic Lyapunov certificate found for the {len(systems)} systems "
+                f"(every one is stable: largest multiplier modulus {radii[worst]:.6g}, system {worst}); "
+                f"the SDP at rho = {rho_max:g} returned '{solves[-1].status}'"
+            ),
+            solves=solves,
+        )
+    lo, hi = lower, min(best_rho, rho_max)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        Pk = attempt(mid)
+        r = verified(Pk) if Pk is not None else np.inf
+        if r < best_rho:
+            best_P, best_rho = Pk, r
+        if Pk is not None and r <= mid * (1 + 1e-6):
+            hi = min(mid, r)
+        else:
+            lo = mid
+    rate = best_rho**h
+    return Certificate(
+        found=True, rho=best_rho, rate=rate, margin=1.0 - rate, lower_bound=lower, P=best_P,
+        message=(
+            f"common periodic Lyapunov certificate for {len(systems)} systems: per-tick contraction "
+            f"rho = {best_rho:.6g}, per period {rate:.6g} (decay margin {1.0 - rate:.6g}); "
+            f"no certificate can beat rho = {lower:.6g}, the worst system's multiplier {radii[worst]:.6g} ^ (1/{h})"
+        ),
+        solves=solves,
+    )

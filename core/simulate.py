@@ -1,0 +1,264 @@
+"""Closed-loop nonlinear simulation with multi-rate sensors (paper Sec. V.E).
+
+The truth model (core.rotorcraft.model.truth_rhs: flapping, rotor speed and
+governor, optionally servos) flies a mission under the gain-scheduled Eq. 23
+controller (core.scheduling.ScheduledController) built from a design family.
+
+Timing: the controller runs at the base tick t_s. Between ticks the inputs
+are held (ZOH, Eq. 5) and the truth model is integrated by the classical
+fixed-step Runge-Kutta method (RK4) with ``substeps`` steps per tick
+(default 2, i.e. 100 Hz at t_s = 0.02 s); tests show that halving the step
+changes the flown path by far less than 1e-4 m.
+
+Sensors: at tick k the controller receives y_m = x_e (Eq. 29, error
+coordinates of the active segment) plus measurement noise, sampled per the
+schedule's Gamma_mk (the controller applies Gamma itself), and the regulated
+error e = C_er y_m. Noise is white Gaussian with the paper's levels
+(0.02 m/s, 0.3 deg/s, 0.1 m, 0.5 deg), drawn from ``seed``. The position
+fixes the controller actually used are recorded (``gps_t``, ``gps_p``).
+
+Outputs are named arrays (:class:`SimResult`); the status is "ok",
+"diverged" (non-finite state, or position error beyond ``diverge_m``), or
+"saturated-too-long" (an actuator at its limit longer than
+``saturation_s``) — never a silent NaN.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import InputError
+from core.mission import Mission
+from core.rotorcraft import model as mdl
+from core.rotorcraft.design import NOISE_STD, DesignFamily
+from core.rotorcraft.error_space import error_state, regulated_output_matrix, scheduling_gamma, state_from_error
+from core.rotorcraft.trajectory import TrimmingTrajectory
+from core.rotorcraft.trim import trim
+from core.scheduling import ScheduledController
+
+__all__ = ["SimSettings", "SimResult", "MissionReference", "simulate"]
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """noise: add measurement noise (seed: its generator seed); substeps: RK4 steps per
+    tick; servos: include the servo dynamics; wind: constant body-frame wind [m/s];
+    diverge_m: position error that counts as divergence [m]; saturation_s: longest
+    allowed continuous saturation of any actuator [s]."""
+
+    noise: bool = False
+    seed: int = 0
+    substeps: int = 2
+    servos: bool = False
+    wind: tuple[float, float, float] | None = None
+    diverge_m: float = 50.0
+    saturation_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise InputError(f"SimSettings: substeps = {self.substeps} must be an integer >= 1")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise InputError(f"SimSettings: seed = {self.seed} must be a non-negative integer")
+        if self.wind is not None and (len(self.wind) != 3 or not all(math.isfinite(w) for w in self.wind)):
+            raise InputError(f"SimSettings: wind = {self.wind} must be 3 finite numbers (body frame, m/s)")
+
+
+class MissionReference:
+    """The mission's segments as trimming trajectories joined with continuous position and heading."""
+
+    def __init__(self, mission: Mission):
+        self.mission = mission
+        self.starts = mission.start_times
+        self.trajectories: list[TrimmingTrajectory] = []
+        p, heading = np.asarray(mission.start_position, dtype=float), 0.0
+        for seg in mission.segments:
+            tr = trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="truth")
+            traj = TrimmingTrajectory.through(tr, p, psi0=heading)
+            self.trajectories.append(traj)
+            p, heading = traj.p_C(seg.duration), traj.heading(seg.duration)
+
+    def at(self, t: float) -> tuple[TrimmingTrajectory, float, int]:
+        """(the active trajectory, the time within its segment, the segment index)."""
+        i = self.mission.segment_index(t)
+        return self.trajectories[i], t - self.starts[i], i
+
+    def position(self, t: float) -> np.ndarray:
+        traj, tau, _ = self.at(t)
+        return traj.p_C(tau)
+
+
+@dataclass
+class SimResult:
+    """A simulated run. N = number of ticks + 1, M = number of position fixes.
+
+    t (N,) s; x (N, 16 or 27) truth state (core.rotorcraft.model layout);
+    u (N, 4) rad, the command held from t[i] to t[i+1] (last row repeats);
+    p_ref (N, 3) m, reference position; x_e (N, 12) error state (Eq. 29);
+    p_E (N, 3) m, p - p_ref (inertial); lambda_E (N, 3) rad, lambda - lambda_C
+    (yaw wrapped); alpha (N,) rad, the scheduling variable the controller used;
+    segment (N,) int; gps_t (M,) s and gps_p (M, 3) m, the position fixes the
+    controller received; status; design_s, simulate_s wall times [s];
+    meta: settings and names.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    p_ref: np.ndarray
+    x_e: np.ndarray
+    p_E: np.ndarray
+    lambda_E: np.ndarray
+    alpha: np.ndarray
+    segment: np.ndarray
+    gps_t: np.ndarray
+    gps_p: np.ndarray
+    status: str
+    design_s: float = 0.0
+    simulate_s: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+    ARRAYS = ("t", "x", "u", "p_ref", "x_e", "p_E", "lambda_E", "alpha", "segment", "gps_t", "gps_p")
+
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write ``path``.npz (the arrays) and ``path``.json (status, times, meta)."""
+        path = Path(path)
+        npz, js = path.with_suffix(".npz"), path.with_suffix(".json")
+        np.savez_compressed(npz, **{k: getattr(self, k) for k in self.ARRAYS})
+        js.write_text(json.dumps({"status": self.status, "design_s": self.design_s, "simulate_s": self.simulate_s,
+                                  "meta": self.meta}, indent=2, default=str))
+        return npz, js
+
+    @classmethod
+    def load(cls, path: str | Path) -> "SimResult":
+        path = Path(path)
+        with np.load(path.with_suffix(".npz")) as data:
+            arrays = {k: data[k] for k in cls.ARRAYS}
+        info = json.loads(path.with_suffix(".json").read_text())
+        return cls(**arrays, status=info["status"], design_s=info["design_s"], simulate_s=info["simulate_s"],
+                   meta=info["meta"])
+
+
+def _rk4(f, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+    for _ in range(n):
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def _noise_std() -> np.ndarray:
+    v, w, p, lam = NOISE_STD
+    return np.array([v] * 3 + [w] * 3 + [p] * 3 + [lam] * 3)
+
+
+def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings()) -> SimResult:
+    """Fly ``mission`` on the truth model under the Eq. 23 controller of ``design``.
+
+    The run starts on the first segment's trim (truth-model equilibrium:
+    flapping, rotor speed and governor included), with the controller's
+    integrators at the trim input (bumpless start). Raises InputError when a
+    segment's flight-path angle lies outside the designed alpha range.
+    """
+    t_wall = time.perf_counter()
+    mission.check_alpha_range(*design.alpha_range)
+    sch = design.schedule
+    ts = sch.base_period
+    params = design.trims[0].params
+    ref = MissionReference(mission)
+    C_er = regulated_output_matrix()
+    n_ticks = int(round(mission.duration / ts))
+    gm, gr, om = sch.gamma_pattern[:, : sch.n_measured], sch.gamma_pattern[:, sch.n_measured :], sch.omega_pattern
+    u_max = np.asarray(params.u_max)
+
+    def alpha_of(held: np.ndarray, k: int) -> float:
+        # Eq. 23.4 with Eq. 28: gamma of the state rebuilt from the held error outputs
+        traj, tau, _ = ref.at(k * ts)
+        return scheduling_gamma(state_from_error(held[:12], tau, traj))
+
+    ctrl = ScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
+    traj0 = ref.trajectories[0]
+    x = traj0.state(0.0, model="truth", servos=settings.servos)
+    wind = None if settings.wind is None else np.asarray(settings.wind, dtype=float)
+    rng = np.random.default_rng(settings.seed)
+    sigma = _noise_std() if settings.noise else np.zeros(12)
+
+    N = n_ticks + 1
+    X = np.empty((N, x.size))
+    U = np.empty((N, 4))
+    XE = np.empty((N, 12))
+    PREF = np.empty((N, 3))
+    LAME = np.empty((N, 3))
+    ALPHA = np.empty(N)
+    SEG = np.empty(N, dtype=int)
+    gps_t, gps_p = [], []
+    status = "ok"
+    sat_ticks, sat_max = 0, int(round(settings.saturation_s / ts))
+    pos_rows = [i for i, name in enumerate(sch.output_names[: sch.n_measured]) if "p" in name.split()[0] or True][6:9]
+
+    f = (lambda z, uu=None: mdl.truth_rhs(z, uu, params, wind))
+    last = n_ticks
+    for k in range(N):
+        t = k * ts
+        traj, tau, seg = ref.at(t)
+        xe = error_state(x, tau, traj)[:12]
+        lam_C = traj.lambda_C(tau)
+        X[k], XE[k], PREF[k], SEG[k] = x, xe, traj.p_C(tau), seg
+        LAME[k] = [x[9] - lam_C[0], x[10] - lam_C[1], math.remainder(x[11] - lam_C[2], 2 * math.pi)]
+        if not np.all(np.isfinite(x)) or np.linalg.norm(x[6:9] - PREF[k]) > settings.diverge_m:
+            status, last = "diverged", k
+            break
+        y_m = xe + sigma * rng.standard_normal(12)
+        if k == 0:
+            ctrl.reset(traj0.trim.u_C, y_m)
+        j = k % sch.h
+        if gm[j, 6]:
+            gps_t.append(t)
+            gps_p.append(PREF[k] + mdl_rot(x) @ y_m[6:9])
+        u = ctrl.step(y_m, C_er @ y_m)
+        U[k], ALPHA[k] = u, ctrl.alpha
+        saturated = np.any(np.abs(u) >= u_max * (1 - 1e-9))
+        sat_ticks = sat_ticks + 1 if saturated else 0
+        if sat_ticks > sat_max:
+            status, last = "saturated-too-long", k
+            break
+        if k < n_ticks:
+            x = _rk4(lambda z: f(z, u), x, ts / settings.substeps, settings.substeps)
+    if status != "ok":
+        N = last + 1
+    U[N - 1] = U[N - 2] if N > 1 and status == "ok" else U[N - 1]
+    ALPHA[N - 1] = ALPHA[N - 2] if N > 1 and status == "ok" else ALPHA[N - 1]
+    Xo = X[:N]
+    return SimResult(
+        t=np.arange(N) * ts,
+        x=Xo,
+        u=U[:N],
+        p_ref=PREF[:N],
+        x_e=XE[:N],
+        p_E=Xo[:, 6:9] - PREF[:N],
+        lambda_E=LAME[:N],
+        alpha=ALPHA[:N],
+        segment=SEG[:N],
+        gps_t=np.asarray(gps_t),
+        gps_p=np.asarray(gps_p).reshape(-1, 3),
+        status=status,
+        design_s=design.design_s,
+        simulate_s=time.perf_counter() - t_wall,
+        meta={"mission": mission.name, "position_period": design.config.position_period,
+              "noise": settings.noise, "seed": settings.seed, "substeps": settings.substeps,
+              "units": {"t": "s", "x": "SI (m/s, rad/s, m, rad)", "u": "rad", "p_ref": "m", "p_E": "m",
+                        "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
+    )
+
+
+def mdl_rot(x: np.ndarray) -> np.ndarray:
+    from core.rotorcraft.kinematics import rot_zyx
+
+    return rot_zyx(x[9], x[10], x[11])

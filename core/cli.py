@@ -24,8 +24,10 @@ def write_json(path: str | None, payload: dict[str, Any]) -> None:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    print("mrtrack serve: the dashboard is not built yet (see the dashboard issue).")
-    return 1
+    """Run the viser design dashboard (app/); fails when the port is taken instead of moving."""
+    from app.server import serve
+
+    return serve(args.host, args.port, args.export_dir)
 
 
 def _cmd_trim(args: argparse.Namespace) -> int:

@@ -1,0 +1,569 @@
+"""The dashboard: GUI panels, callbacks and publishing (no numerics: core computes, this shows).
+
+Shape of the app (shared/DESIGN.md, "Dashboard"):
+
+- :class:`app.state.AppState` holds the newest request and the last good result;
+- GUI callbacks (run by viser in its thread pool) validate the browser's value,
+  build a new :class:`app.state.Settings` and record it; nothing else;
+- :class:`app.worker.Dispatcher` runs designs and simulations in one worker
+  process and calls :meth:`Dashboard.publish`, which updates the scene and the
+  plots inside ``server.atomic()``;
+- the GUI is built from the small tables below (``SEGMENT_FIELDS``, ...).
+
+The GUI and the scene are server-level, so every browser sees the same
+design; each browser keeps its own camera.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import socket
+import threading
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import viser
+
+from app import export
+from app.scene import COLORS, SceneView
+from app.state import AppState, Published, Settings, check_range, segment_fields, segment_from_fields
+from app.worker import Dispatcher
+from core.errors import InputError, MRTrackError
+from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_toml
+
+# (key, label, min, max, step, hint) of the numeric segment fields, degrees at the edge
+SEGMENT_FIELDS = (
+    ("duration", "duration [s]", 0.1, 600.0, 0.5, "segment duration"),
+    ("speed", "speed [m/s]", 0.0, 15.0, 0.1, "path speed V"),
+    ("gamma_deg", "flight-path angle [deg]", -60.0, 60.0, 0.1, "gamma; must lie in the designed alpha range"),
+    ("yaw_rate_deg", "yaw rate [deg/s]", -60.0, 60.0, 0.1, "helix only"),
+    ("psi_ct_deg", "psi_CT [deg]", -180.0, 180.0, 1.0, "yaw relative to the path"),
+)
+BASE_TICKS = ("0.01", "0.02", "0.04")
+# DesignConfig fields the GUI sets elsewhere (the rest that are floats appear in Sensors as noise levels)
+_DESIGN_OWN = {"position_period", "base_period", "speed", "yaw_rate", "psi_ct", "alpha_grid_deg", "weights"}
+PLOT_HEIGHT = 180
+SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
+
+
+def _float_fields(obj: Any, skip: set[str] = frozenset()) -> list[tuple[str, Any]]:
+    out = []
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if f.name in skip:
+            continue
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            out.append((f.name, v))
+        elif isinstance(v, tuple) and v and all(isinstance(e, (int, float)) for e in v):
+            out.append((f.name, v))
+    return out
+
+
+def port_available(host: str, port: int) -> bool:
+    """True when ``host:port`` can be bound now (viser itself would silently move to another port)."""
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+class Dashboard:
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, export_dir: str | Path = "exports",
+                 mission: str = "paper-ramp", verbose: bool = False) -> None:
+        if not 0 < int(port) < 65536:
+            raise InputError(f"--port {port} is not a TCP port (1-65535)")
+        if not port_available(host, port):
+            raise InputError(f"port {port} on {host} is in use: stop what holds it or pass --port")
+        self.export_dir = Path(export_dir)
+        self.server = viser.ViserServer(host=host, port=port, label="mrtrack: multi-rate tracking design",
+                                        verbose=verbose)
+        if self.server.get_port() != port:
+            got = self.server.get_port()
+            self.server.stop()
+            raise InputError(f"port {port} on {host} could not be had (viser offered {got}); pass a free --port")
+        try:
+            self._setup(mission)
+        except BaseException:
+            self.server.stop()
+            raise
+
+    def _setup(self, mission: str) -> None:
+        self.state = AppState(requested=Settings.initial(mission))
+        self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
+        self._publish_lock = threading.Lock()
+        self.published_count = 0
+        self.scene = SceneView(self.server)
+        self._segment = 0
+        self._build_gui()
+        self._sync_gui_from(self.state.requested)
+        self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
+                                     self.show_table1)
+        self._stop = threading.Event()
+        self._anim = threading.Thread(target=self._animate, name="mrtrack-playback", daemon=True)
+        self.dispatcher.start()
+        self._anim.start()
+        self.state.request(self.state.requested)  # request id 1: the initial mission
+
+    # -- lifecycle -----------------------------------------------------------------------
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def wait_published(self, request_id: int | None = None, timeout: float = 60.0) -> Published:
+        """Block until a result for ``request_id`` (default: the newest request) or later is published."""
+        deadline = time.monotonic() + timeout
+        with self.state.cond:
+            rid = self.state.request_id if request_id is None else request_id
+            ok = self.state.cond.wait_for(
+                lambda: self.state.published is not None and self.state.published.request_id >= rid,
+                max(0.0, deadline - time.monotonic()))
+            if not ok:
+                raise TimeoutError(f"no result for request {rid} within {timeout} s (last error: {self.state.last_error})")
+            return self.state.published
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.dispatcher.stop()
+        self.server.stop()
+        self._anim.join(2.0)
+
+    # -- GUI construction ----------------------------------------------------------------
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_width="large", dark_mode=False)
+        self.status = gui.add_markdown("**starting:** designing the paper-ramp family ...")
+        self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+        with gui.add_folder("Playback"):
+            self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 60.0)
+            self.play = gui.add_checkbox("play", False)
+            self.play_speed = gui.add_dropdown("playback speed", ("1x", "2x", "5x", "10x"), initial_value="5x")
+            self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
+            self.show_gps = gui.add_checkbox("GPS fixes", True)
+        self.time_slider.on_update(lambda e: self._guarded(lambda: self.scene.set_time(float(self.time_slider.value))))
+        self.show_single.on_update(lambda e: self._edit(e, lambda: self.state.update(single_rate=bool(self.show_single.value))))
+        self.show_gps.on_update(lambda e: self._set_gps_visible())
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Mission"):
+            self._build_mission_tab(gui)
+        with tabs.add_tab("Sensors"):
+            self._build_sensors_tab(gui)
+        with tabs.add_tab("Design"):
+            self._build_design_tab(gui)
+        with tabs.add_tab("Analysis"):
+            self._build_analysis_tab(gui)
+        with tabs.add_tab("Export"):
+            self._build_export_tab(gui)
+
+    def _build_mission_tab(self, gui) -> None:
+        self.builtin = gui.add_dropdown("built-in mission", tuple(BUILTIN_MISSIONS), initial_value="paper-ramp")
+        self.builtin.on_update(lambda e: self._edit(e, lambda: self._set_mission(load_mission(self.builtin.value))))
+        self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
+        self.upload.on_upload(lambda e: self._edit(e, self._load_uploaded))
+        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=0.0, max=15.0, step=0.1,
+                                           hint="the speed phi_0 the family is designed for")
+        self.design_speed.on_update(lambda e: self._edit(e, self._set_design_speed))
+        self.segments_md = gui.add_markdown("")
+        self.seg_select = gui.add_dropdown("segment", ("1",), initial_value="1")
+        self.seg_select.on_update(lambda e: self._guarded(self._select_segment))
+        self.seg_kind = gui.add_dropdown("kind", ("line", "helix"), initial_value="line")
+        self.seg_kind.on_update(lambda e: self._edit(e, self._edit_segment))
+        self.seg_fields = {}
+        for key, label, lo, hi, step, hint in SEGMENT_FIELDS:
+            h = gui.add_number(label, float(np.clip(0.0, lo, hi)), min=lo, max=hi, step=step, hint=hint)
+            h.on_update(lambda e: self._edit(e, self._edit_segment))
+            self.seg_fields[key] = h
+        buttons = gui.add_button_group("segments", ("add", "remove", "up", "down"))
+        buttons.on_click(lambda e: self._edit(e, lambda: self._segment_action(e.target.value)))
+
+    def _build_sensors_tab(self, gui) -> None:
+        self.base_tick = gui.add_dropdown("base tick t_s [s]", BASE_TICKS, initial_value="0.02")
+        self.base_tick.on_update(lambda e: self._edit(e, self._set_base_tick))
+        self.pos_period = gui.add_slider("position period [s]", 0.02, 1.0, 0.02, 0.4,
+                                         hint="GPS sampling period, a multiple of the base tick")
+        self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
+        self.noise = gui.add_checkbox("sensor noise", False)
+        self.noise.on_update(lambda e: self._edit(e, lambda: self.state.update(noise=bool(self.noise.value))))
+        self.noise_levels = {}
+        for name, v in _float_fields(self.state.requested.design, _DESIGN_OWN):
+            if isinstance(v, tuple):
+                continue
+            h = gui.add_number(name.replace("_", " "), float(v), min=0.0, step=1e-3)
+            h.on_update(lambda e, name=name: self._edit(e, lambda: self._set_design_number(name, e.target.value)))
+            self.noise_levels[name] = h
+        self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
+        self.seed.on_update(lambda e: self._edit(e, lambda: self.state.update(
+            seed=int(check_range("seed", self.seed.value)))))
+
+    def _build_design_tab(self, gui) -> None:
+        self.weight_fields = {}
+        w = self.state.requested.design.weights
+        for name, v in _float_fields(w):
+            h = gui.add_number(name.replace("_", " "), float(np.atleast_1d(v)[0]), min=0.0, step=1e-3,
+                               hint=f"H2Weights.{name}; a scalar here sets every channel")
+            h.on_update(lambda e, name=name: self._edit(e, lambda: self._set_weight(name, e.target.value)))
+            self.weight_fields[name] = h
+        self.alpha_grid = gui.add_text("alpha grid [deg]", "")
+        self.alpha_grid.on_update(lambda e: self._edit(e, self._set_alpha_grid))
+
+    def _build_analysis_tab(self, gui) -> None:
+        self.analysis_md = gui.add_markdown("")
+        x_scale = {"x": {"time": False, "auto": True}}
+        self.plots = {}
+        for title, _, _, labels, _ in export.FIG6_GROUPS:
+            series = ({"label": "t [s]"},) + tuple(
+                {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels))
+            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels)
+            self.plots[title] = gui.add_uplot(data, series, title=title, scales=x_scale, height=PLOT_HEIGHT)
+        self.table1_plot = gui.add_uplot(
+            (np.array([0.02, 0.4]), np.zeros(2)),
+            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": "#d64028", "width": 2,
+                                                  "points": {"show": True, "size": 7}}),
+            title="H2 norm vs position sampling period (Table 1)", scales=x_scale, height=PLOT_HEIGHT)
+        self.mult_plot = gui.add_uplot(
+            (np.zeros(2), np.zeros(2), np.ones(2)),
+            ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
+             {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
+            title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
+
+    def _build_export_tab(self, gui) -> None:
+        self.export_name = gui.add_text("file name", "mrtrack")
+        self.render_w = gui.add_number("PNG width [px]", 1280, min=64, max=4096, step=1)
+        self.render_h = gui.add_number("PNG height [px]", 720, min=64, max=4096, step=1)
+        specs: tuple[tuple[str, Callable[[Any], None]], ...] = (
+            ("3-D view (PNG)", self.export_view),
+            ("figures (PNG)", lambda c: self.export_figures(c, "png")),
+            ("figures (PDF)", lambda c: self.export_figures(c, "pdf")),
+            ("run (.npz + JSON)", self.export_run),
+        )
+        for label, fn in specs:
+            b = gui.add_button(label)
+            b.on_click(lambda e, fn=fn: self._export(e, fn))
+        self.export_md = gui.add_markdown(f"files are also saved in `{self.export_dir}`")
+
+    # -- callbacks: validate, record, nothing else ---------------------------------------------
+    def _guarded(self, fn: Callable[[], None]) -> None:
+        if not getattr(self._local, "syncing", False):
+            fn()
+
+    def _edit(self, event, fn: Callable[[], Any]) -> None:
+        """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification."""
+        if getattr(self._local, "syncing", False):
+            return
+        try:
+            fn()
+        except MRTrackError as exc:
+            self.notify_error(str(exc))
+
+    def _set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
+        with self.state.cond:
+            s = self.state.requested
+            from app.state import design_config_for
+
+            design = design_config_for(mission, s.design)
+            self.state.request(dataclasses.replace(s, mission=mission, design=design))
+        if not keep_segment:
+            self._segment = 0
+        self._sync_gui_from(self.state.requested)
+
+    def _load_uploaded(self) -> None:
+        f = self.upload.value
+        if len(f.content) > 1_000_000:
+            raise InputError(f"mission file {f.name!r} is {len(f.content)} bytes; the limit is 1 MB")
+        try:
+            text = f.content.decode("utf-8")
+        except UnicodeDecodeError:
+            raise InputError(f"mission file {f.name!r} is not UTF-8 text") from None
+        self._set_mission(mission_from_toml(text, source=export.sanitize(f.name)))
+
+    def _set_design_speed(self) -> None:
+        v = check_range("speed", self.design_speed.value, " m/s")
+        m = self.state.requested.mission
+        self._set_mission(dataclasses.replace(m, design_speed=v), keep_segment=True)
+
+    def _select_segment(self) -> None:
+        self._segment = int(self.seg_select.value) - 1
+        self._sync_gui_from(self.state.requested)
+
+    def _edit_segment(self) -> None:
+        fields = {k: h.value for k, h in self.seg_fields.items()}
+        fields["kind"] = self.seg_kind.value
+        if fields["kind"] == "helix" and fields["yaw_rate_deg"] == 0:
+            fields["yaw_rate_deg"] = 10.0
+        seg = segment_from_fields(fields)
+        m = self.state.requested.mission
+        i = min(self._segment, len(m.segments) - 1)
+        segs = list(m.segments)
+        segs[i] = seg
+        self._set_mission(dataclasses.replace(m, segments=tuple(segs)), keep_segment=True)
+
+    def _segment_action(self, action: str) -> None:
+        m = self.state.requested.mission
+        segs = list(m.segments)
+        i = min(self._segment, len(segs) - 1)
+        if action == "add":
+            segs.insert(i + 1, segs[i])
+            i += 1
+        elif action == "remove":
+            if len(segs) == 1:
+                raise InputError("a mission needs at least one segment: the last one cannot be removed")
+            segs.pop(i)
+            i = min(i, len(segs) - 1)
+        elif action in ("up", "down"):
+            j = i - 1 if action == "up" else i + 1
+            if 0 <= j < len(segs):
+                segs[i], segs[j] = segs[j], segs[i]
+                i = j
+        else:
+            raise InputError(f"segment action {action!r} is unknown")
+        self._segment = i
+        self._set_mission(dataclasses.replace(m, segments=tuple(segs)), keep_segment=True)
+
+    def _set_base_tick(self) -> None:
+        if self.base_tick.value not in BASE_TICKS:
+            raise InputError(f"base tick {self.base_tick.value!r} s is not one of {', '.join(BASE_TICKS)}")
+        base = float(self.base_tick.value)
+        ticks = max(1, round(self.state.requested.design.position_period / base))
+        self.state.update_design(base_period=base, position_period=round(ticks * base, 12))
+        self._sync_gui_from(self.state.requested)
+
+    def _set_position_period(self) -> None:
+        base = self.state.requested.design.base_period
+        v = float(self.pos_period.value)
+        ticks = round(v / base) if math.isfinite(v) else 0
+        if not 1 <= ticks <= 100 or abs(ticks * base - v) > 1e-6 * max(1.0, v):
+            raise InputError(f"position period = {v!r} s is not 1 to 100 base ticks of {base:g} s")
+        self.state.update_design(position_period=round(ticks * base, 12))
+
+    def _set_design_number(self, name: str, value: Any) -> None:
+        v = float(value)
+        if not math.isfinite(v) or v < 0:
+            raise InputError(f"{name} = {value!r} must be finite and non-negative")
+        self.state.update_design(**{name: v})
+
+    def _set_weight(self, name: str, value: Any) -> None:
+        from core.multirate import H2Weights  # noqa: F401  (validation happens in H2Weights)
+
+        w = dataclasses.replace(self.state.requested.design.weights, **{name: float(value)})
+        self.state.update_design(weights=w)
+
+    def _set_alpha_grid(self) -> None:
+        text = self.alpha_grid.value
+        try:
+            grid = tuple(float(s) for s in text.replace(";", ",").split(",") if s.strip())
+        except ValueError:
+            raise InputError(f"alpha grid {text!r} is not a comma-separated list of degrees") from None
+        if len(grid) < 3 or len(grid) > 40 or any(not math.isfinite(g) or abs(g) >= 80 for g in grid):
+            raise InputError(f"alpha grid {text!r}: give 3 to 40 finite angles within (-80, 80) deg")
+        self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
+
+    def _set_gps_visible(self) -> None:
+        h = self.scene.handles.get("gps")
+        if h is not None:
+            h.visible = bool(self.show_gps.value)
+
+    # -- writing the GUI from state (server side; callbacks ignored meanwhile) ----------------------
+    def _sync_gui_from(self, s: Settings) -> None:
+        self._local.syncing = True
+        try:
+            m = s.mission
+            n = len(m.segments)
+            i = min(self._segment, n - 1)
+            self.seg_select.options = tuple(str(k + 1) for k in range(n))
+            self.seg_select.value = str(i + 1)
+            f = segment_fields(m.segments[i])
+            self.seg_kind.value = f["kind"]
+            for k, h in self.seg_fields.items():
+                h.value = round(f[k], 6)
+            self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
+            self.design_speed.value = float(m.design_speed)
+            if m.name in BUILTIN_MISSIONS:
+                self.builtin.value = m.name
+            rows = ["| # | kind | T [s] | V [m/s] | gamma [deg] | yaw rate [deg/s] |", "|---|---|---|---|---|---|"]
+            for k, seg in enumerate(m.segments):
+                g = segment_fields(seg)
+                mark = "**" if k == i else ""
+                rows.append(f"| {mark}{k + 1}{mark} | {g['kind']} | {g['duration']:g} | {g['speed']:g} | "
+                            f"{g['gamma_deg']:.4g} | {g['yaw_rate_deg']:.4g} |")
+            self.segments_md.content = f"**{m.name}** ({m.duration:g} s)\n\n" + "\n".join(rows)
+            d = s.design
+            self.base_tick.value = f"{d.base_period:g}" if f"{d.base_period:g}" in BASE_TICKS else self.base_tick.value
+            self.pos_period.min = d.base_period
+            self.pos_period.step = d.base_period
+            self.pos_period.max = round(50 * d.base_period, 12)
+            self.pos_period.value = d.position_period
+            for name, h in self.weight_fields.items():
+                h.value = float(np.atleast_1d(getattr(d.weights, name))[0])
+            for name, h in self.noise_levels.items():
+                h.value = float(getattr(d, name))
+            self.alpha_grid.value = ", ".join(f"{a:g}" for a in d.alpha_grid_deg)
+        finally:
+            self._local.syncing = False
+
+    # -- from the dispatcher ---------------------------------------------------------------------
+    def notify_error(self, message: str) -> None:
+        with self.state.cond:
+            self.state.last_error = message
+        for client in self.server.get_clients().values():
+            client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
+
+    def show_progress(self, busy: bool, fraction: float, text: str) -> None:
+        with self.state.cond:
+            self.state.busy, self.state.progress, self.state.progress_text = busy, fraction, text
+        self.progress.visible = busy
+        self.progress.value = float(np.clip(100.0 * fraction, 0.0, 100.0))
+
+    def publish(self, pub: Published) -> None:
+        """Show ``pub`` in the scene and the plots, atomically for every client."""
+        run, fam, s = pub.run, pub.family, pub.settings
+        with self._publish_lock, self.server.atomic():
+            first = self.state.published is None
+            self.scene.show_run(run, pub.single_run)
+            self._set_gps_visible()
+            t_end = float(run.t[-1]) if len(run.t) else 0.0
+            self.time_slider.max = max(t_end, 0.02)
+            self.time_slider.value = t_end
+            for title, t, series in export.time_series(run):
+                self.plots[title].data = (t,) + tuple(y for _, y in series)
+            if pub.dense is not None:
+                a, r = (np.asarray(v, dtype=float) for v in pub.dense)
+                self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
+            if pub.table1 is not None:
+                self._table1_data(*pub.table1)
+            self.status.content = self._status_text(pub)
+            self.analysis_md.content = self._analysis_text(pub)
+            if first:
+                pos, look = self.scene.camera_for(np.vstack(list(self.scene.view.values())))
+                self.server.initial_camera.position = tuple(pos)
+                self.server.initial_camera.look_at = tuple(look)
+                self.server.initial_camera.up = (0.0, 0.0, 1.0)
+                for c in self.server.get_clients().values():
+                    c.camera.position, c.camera.look_at = tuple(pos), tuple(look)
+        with self.state.cond:
+            self.state.published = pub
+            self.published_count += 1
+            self.state.cond.notify_all()
+
+    def show_table1(self, design: Any, periods: Any, norms: Any) -> None:
+        pub = self.state.published
+        if pub is not None and pub.settings.design == design:
+            pub.table1 = (periods, norms)
+        with self.server.atomic():
+            self._table1_data(periods, norms)
+
+    def _table1_data(self, periods: Any, norms: Any) -> None:
+        self.table1_plot.data = (np.asarray(periods, dtype=float), np.asarray(norms, dtype=float))
+
+    @staticmethod
+    def h2_at_zero(fam: Any) -> float:
+        """The family's H2 norm at the grid point nearest alpha = 0."""
+        a, n = np.asarray(fam.alphas, dtype=float), np.asarray(fam.norms, dtype=float)
+        return float(n[int(np.argmin(np.abs(a)))])
+
+    def _status_text(self, pub: Published) -> str:
+        s, run, fam = pub.settings, pub.run, pub.family
+        d = s.design
+        lo, hi = (math.degrees(v) for v in fam.alpha_range)
+        single = f" | single-rate: {pub.single_run.status}" if pub.single_run is not None else ""
+        return (
+            f"**{s.mission.name}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
+            f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
+            f"run: **{run.status}**{single}  \n"
+            f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
+            f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s"
+        )
+
+    def _analysis_text(self, pub: Published) -> str:
+        fam = pub.family
+        rows = ["| alpha [deg] | H2 norm |", "|---|---|"]
+        rows += [f"| {math.degrees(a):.4g} | {n:.6g} |" for a, n in zip(fam.alphas, fam.norms)]
+        theorem = self._theorem_text(fam)
+        stable = ""
+        if pub.dense is not None:
+            rmax = float(np.max(pub.dense[1]))
+            stable = f"largest multiplier over the range: {rmax:.4f} ({'stable' if rmax < 1 else 'NOT stable'})\n\n"
+        return stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
+
+    @staticmethod
+    def _theorem_text(fam: Any) -> str:
+        reports = None
+        for name in ("reports", "theorem", "report", "theorem_reports"):
+            reports = getattr(fam, name, None)
+            if reports is not None:
+                break
+        if reports is None:
+            return "not reported by this design"
+        if not isinstance(reports, (list, tuple)):
+            reports = [reports]
+        failed = [str(c.name) for r in reports for c in getattr(r, "failed", ())]
+        if not failed:
+            return f"all four conditions pass at every grid point ({len(reports)})"
+        return "FAILED: " + "; ".join(sorted(set(failed)))
+
+    # -- exports ---------------------------------------------------------------------------
+    def _export(self, event, fn: Callable[[Any], None]) -> None:
+        client = event.client
+        if client is None:
+            return
+        try:
+            fn(client)
+        except (MRTrackError, TimeoutError, OSError) as exc:
+            client.add_notification("Export failed", str(exc) or type(exc).__name__, color="red",
+                                    auto_close_seconds=10.0)
+
+    def _offer(self, client, filename: str, content: bytes) -> Path:
+        path = export.save(self.export_dir, filename, content)
+        client.send_file_download(path.name, content, save_immediately=False)
+        self.export_md.content = f"saved `{path}`"
+        return path
+
+    def _require_run(self) -> Published:
+        pub = self.state.published
+        if pub is None:
+            raise InputError("nothing to export yet: the first design is still running")
+        return pub
+
+    def render_view(self, client, width: int, height: int) -> np.ndarray:
+        if not 64 <= int(width) <= 4096 or not 64 <= int(height) <= 4096:
+            raise InputError(f"PNG size {width} x {height} px is outside 64-4096 px")
+        return client.get_render(int(height), int(width), transport_format="png", timeout=20.0)
+
+    def export_view(self, client) -> Path:
+        img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
+        return self._offer(client, export.stamped(self.export_name.value) + "-view.png", export.png_bytes(img))
+
+    def export_figures(self, client, fmt: str) -> Path:
+        pub = self._require_run()
+        title = f"{pub.settings.mission.name}: position every {pub.settings.design.position_period:g} s"
+        content = export.figure_bytes(pub.run, fmt, title, pub.single_run)
+        return self._offer(client, export.stamped(self.export_name.value) + f"-figures.{fmt}", content)
+
+    def export_run(self, client) -> list[Path]:
+        pub = self._require_run()
+        self.export_dir.mkdir(parents=True, exist_ok=True)
+        stem = export.stamped(self.export_name.value) + "-run"
+        pub.run.save(str(self.export_dir / stem))
+        out = []
+        for ext in (".npz", ".json"):
+            p = self.export_dir / (stem + ext)
+            if p.is_file():
+                client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
+                out.append(p)
+        self.export_md.content = "saved " + ", ".join(f"`{p}`" for p in out)
+        return out
+
+    # -- playback ----------------------------------------------------------------------------
+    def _animate(self) -> None:
+        dt = 0.05
+        while not self._stop.wait(dt):
+            if not self.play.value or self.scene.run is None:
+                continue
+            speed = float(str(self.play_speed.value).rstrip("x") or 1)
+            t_end = float(self.time_slider.max)
+            t = float(self.time_slider.value) + dt * speed
+            self.time_slider.value = round(t if t <= t_end else 0.0, 2)

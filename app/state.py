@@ -1,0 +1,161 @@
+"""The dashboard's state, in one place.
+
+:class:`Settings` is one complete, validated request (a mission, a design
+configuration and the simulation options); it is frozen and hashable, so two
+requests compare by value and a design is cached by its configuration.
+:class:`AppState` holds the newest request, the last published result and the
+bookkeeping the background dispatcher needs; GUI callbacks only call
+:meth:`AppState.request`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+from core.errors import InputError
+from core.mission import Mission, Segment, load_mission
+
+DEFAULT_MISSION = "paper-ramp"
+
+# Bounds the GUI offers; the server refuses anything outside them (values from
+# the browser are never trusted: a client can send any number).
+LIMITS = {
+    "duration": (0.1, 600.0),
+    "speed": (0.0, 15.0),
+    "gamma_deg": (-60.0, 60.0),
+    "yaw_rate_deg": (-60.0, 60.0),
+    "psi_ct_deg": (-180.0, 180.0),
+    "base_period": (0.005, 0.1),
+    "position_ticks": (1, 100),
+    "seed": (0, 2**31 - 1),
+}
+
+
+def check_range(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float within LIMITS[name]; InputError naming the value and the limit otherwise."""
+    lo, hi = LIMITS[name]
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} is not a number") from None
+    if not math.isfinite(v) or not lo <= v <= hi:
+        raise InputError(f"{name} = {value!r}{unit} is outside the allowed range [{lo:g}, {hi:g}]{unit}")
+    return v
+
+
+def segment_from_fields(d: dict[str, Any]) -> Segment:
+    """A Segment from the GUI's fields (degrees at the edge, radians inside); every value checked here."""
+    kind = str(d.get("kind", ""))
+    if kind not in ("line", "helix"):
+        raise InputError(f"segment kind = {kind!r} is unknown: use line or helix")
+    duration = d.get("duration")
+    if isinstance(duration, (int, float)) and duration <= 0:
+        raise InputError(f"segment duration = {duration} s must be positive")
+    yaw = math.radians(check_range("yaw_rate_deg", d.get("yaw_rate_deg", 0.0), " deg/s")) if kind == "helix" else 0.0
+    return Segment(
+        kind=kind,
+        duration=check_range("duration", duration, " s"),
+        speed=check_range("speed", d.get("speed"), " m/s"),
+        gamma=math.radians(check_range("gamma_deg", d.get("gamma_deg", 0.0), " deg")),
+        yaw_rate=yaw,
+        psi_ct=math.radians(check_range("psi_ct_deg", d.get("psi_ct_deg", 0.0), " deg")),
+    )
+
+
+def segment_fields(s: Segment) -> dict[str, Any]:
+    """The GUI's fields of a Segment (degrees)."""
+    return {
+        "kind": s.kind,
+        "duration": float(s.duration),
+        "speed": float(s.speed),
+        "gamma_deg": math.degrees(s.gamma),
+        "yaw_rate_deg": math.degrees(s.yaw_rate),
+        "psi_ct_deg": math.degrees(s.psi_ct),
+    }
+
+
+def design_config_for(mission: Mission, base: Any | None = None, **changes: Any) -> Any:
+    """The DesignConfig for ``mission``: ``base`` (or the defaults) with the mission's design point and ``changes``."""
+    from core.rotorcraft.design import DesignConfig
+
+    point = {"speed": float(mission.design_speed), "yaw_rate": float(mission.design_yaw_rate),
+             "psi_ct": float(mission.design_psi_ct)}
+    point.update(changes)
+    if base is None:
+        return DesignConfig(**point)
+    return dataclasses.replace(base, **point)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """One complete request: what to design (``design``) and how to fly it."""
+
+    mission: Mission
+    design: Any  # core.rotorcraft.design.DesignConfig
+    noise: bool = False
+    seed: int = 0
+    single_rate: bool = False
+
+    @classmethod
+    def initial(cls, mission_name: str = DEFAULT_MISSION) -> "Settings":
+        m = load_mission(mission_name)
+        return cls(m, design_config_for(m))
+
+    def single_rate_design(self) -> Any:
+        """The comparison design: every channel, position included, sampled at the base tick."""
+        return dataclasses.replace(self.design, position_period=self.design.base_period)
+
+
+@dataclass
+class Published:
+    """The last good result, everything the scene and the plots show."""
+
+    request_id: int
+    settings: Settings
+    family: Any
+    run: Any
+    single_run: Any | None
+    dense: tuple[Any, Any] | None
+    table1: tuple[Any, Any] | None = None
+    designed: bool = False
+    elapsed_s: float = 0.0
+
+
+@dataclass
+class AppState:
+    """The newest request, the published result and the dispatcher's bookkeeping (guarded by ``cond``)."""
+
+    requested: Settings
+    request_id: int = 0
+    published: Published | None = None
+    busy: bool = False
+    progress: float = 0.0
+    progress_text: str = ""
+    last_error: str | None = None
+    stopping: bool = False
+    cond: threading.Condition = field(default_factory=threading.Condition, repr=False)
+
+    def request(self, settings: Settings) -> int:
+        """Record ``settings`` as the newest request (older pending ones are dropped); returns its id."""
+        with self.cond:
+            if settings == self.requested and self.request_id > 0:
+                return self.request_id
+            self.requested = settings
+            self.request_id += 1
+            self.cond.notify_all()
+            return self.request_id
+
+    def update(self, **changes: Any) -> int:
+        """Request the current settings with ``changes`` applied (read-modify-write under the lock)."""
+        with self.cond:
+            return self.request(dataclasses.replace(self.requested, **changes))
+
+    def update_design(self, **changes: Any) -> int:
+        """Request the current settings with the DesignConfig fields ``changes`` replaced."""
+        with self.cond:
+            design = dataclasses.replace(self.requested.design, **changes)
+            return self.request(dataclasses.replace(self.requested, design=design))

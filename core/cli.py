@@ -76,6 +76,73 @@ def _cmd_trim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_table1(args: argparse.Namespace) -> int:
+    """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level)."""
+    from core.report import table1_payload
+
+    payload = table1_payload()
+    print("t_sp [s]   H2 norm   (paper)")
+    for T, v, ref in zip(payload["t_sp"], payload["h2"], payload["paper_h2"]):
+        print(f"{T:7.2f}  {v:9.5f}   ({ref:.2f})")
+    print(f"t_sp = 0.02 s as a standard LTI H2 problem (scipy DARE + python-control): {payload['lti_h2']:.6f}")
+    print(f"ratio h2(0.4)/h2(0.02) = {payload['ratio_last_first']:.4f} (paper: {payload['paper_ratio_last_first']:.4f})")
+    write_json(args.json, payload)
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    """Fly a mission on the truth model under the Eq. 23 controller."""
+    from core.mission import load_mission
+    from core.report import design_for, run_summary, terminal_progress
+    from core.simulate import SimSettings, simulate
+
+    mission = load_mission(args.mission)
+    design = design_for(mission, args.sensors, terminal_progress())
+    run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed))
+    payload = run_summary(run, mission, design.trims[0].params.u_max)
+    if args.out:
+        out = Path(args.out)
+        run.save(out.with_suffix(""))
+        print(f"wrote {out.with_suffix('.npz')} and {out.with_suffix('.json')}")
+    print(f"{mission.name}, {args.sensors}-rate sensors{', noise' if args.noise else ''}: status {payload['status']}")
+    for i, seg in enumerate(payload["segments"]):
+        if seg["p_e_m"] is not None:
+            print(f"  segment {i} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg (last 2 s)")
+    print(f"  peak |p_E| {payload['peak_p_E_m']:.4g} m; peak actuator use "
+          + ", ".join(f"{v:.0%}" for v in payload["peak_actuator_fraction"]))
+    print(f"  design {payload['design_s']:.2f} s, simulation {payload['simulate_s']:.2f} s")
+    write_json(args.json, payload)
+    return 0 if run.status == "ok" else 1
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    """Theorem III.3 per grid point, dense-grid stability, the linearization property."""
+    from core.mission import load_mission
+    from core.report import check_payload, design_for, terminal_progress
+
+    design = design_for(load_mission(args.mission), "multi", terminal_progress())
+    payload = check_payload(design, certify=args.certify)
+    for row in payload["theorem_iii3"]:
+        ok = all(row["conditions"].values())
+        print(f"  gamma {row['alpha_deg']:6.1f} deg: Theorem III.3 {'holds' if ok else 'FAILS'}")
+    print(f"largest closed-loop multiplier on 201 frozen alphas: {payload['dense_grid_max_multiplier']:.6f}")
+    print(f"linearization mismatch, Eq. 23 controller: {payload['linearization_mismatch']:.3e}")
+    print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")
+    if "certificate" in payload:
+        print(f"common periodic Lyapunov certificate: {payload['certificate']}")
+    write_json(args.json, payload)
+    return 0
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
+    from core.report import figures, terminal_progress
+
+    for p in figures(args.out, terminal_progress()):
+        print(f"wrote {p}")
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="mrtrack",
@@ -97,6 +164,29 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--psi-ct-deg", type=float, default=0.0, help="yaw relative to the path [deg]")
     p.add_argument("--json", default=None, help="write the trim to this JSON file")
     p.set_defaults(func=_cmd_trim)
+
+    p = sub.add_parser("table1", help="reproduce Table 1: H2 norm against the position sampling period")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=_cmd_table1)
+
+    p = sub.add_parser("simulate", help="fly a mission on the truth model")
+    p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
+    p.add_argument("--sensors", choices=("multi", "single"), default="multi")
+    p.add_argument("--noise", action="store_true", help="add the paper's sensor noise")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=None, help="save the run as OUT.npz + OUT.json")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("check", help="Theorem III.3, dense-grid stability and the linearization property")
+    p.add_argument("--mission", default="paper-ramp", help="the mission whose design family is checked")
+    p.add_argument("--certify", action="store_true", help="also search a common periodic Lyapunov certificate (LMI)")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("figures", help="Figs. 6-8 analogs and Table 1 as PNG/PDF")
+    p.add_argument("--out", default="figures")
+    p.set_defaults(func=_cmd_figures)
 
     return parser
 

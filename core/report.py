@@ -1,0 +1,263 @@
+"""Reproductions of the paper's results: Table 1, run summaries, Figs. 6-8 analogs (matplotlib).
+
+Everything here composes core computations into the payloads the CLI writes
+(``mrtrack table1 | simulate | check | figures``) and the figures it saves.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import scipy.linalg as sla
+
+from core.h2 import partition
+from core.mission import Mission, load_mission
+from core.multirate import Schedule, h2_plant, theorem_iii3, zoh
+from core.rotorcraft.design import DesignConfig, DesignFamily, design_family, dense_check, linearize, table1
+from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
+from core.rotorcraft.trim import trim
+from core.simulate import SimResult, SimSettings, simulate
+
+__all__ = ["terminal_progress", "table1_payload", "lti_h2_norm", "run_summary", "check_payload", "figures",
+           "design_for"]
+
+TABLE1_PERIODS = (0.02, 0.04, 0.1, 0.2, 0.4)
+PAPER_TABLE1 = (10.40, 11.08, 12.18, 13.15, 14.27)
+
+
+def terminal_progress(label: str = "design family") -> Callable[[float, str], None]:
+    """A progress bar on stderr for design_family's progress callback."""
+
+    def show(frac: float, text: str) -> None:
+        n = int(round(30 * frac))
+        sys.stderr.write(f"\r{label} [{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  {text[:50]:<50}")
+        if frac >= 1.0:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return show
+
+
+def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4) -> DesignFamily:
+    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors."""
+    cfg = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
+                       position_period=position_period)
+    if sensors == "single":
+        cfg = cfg.single_rate()
+    elif sensors != "multi":
+        raise ValueError(f"sensors = {sensors!r} must be 'multi' or 'single'")
+    return design_family(cfg, progress=progress)
+
+
+def lti_h2_norm(config: DesignConfig, alpha: float = 0.0) -> float:
+    """Closed-loop H2 norm of the single-rate (t_sp = t_s) design as a standard LTI problem.
+
+    Independent of core.h2: the textbook discrete-time H2 controller (current
+    estimator) from scipy.linalg.solve_discrete_are on the unlifted plant,
+    the closed loop assembled by python-control (``control.lft``) and its
+    norm from python-control's ``control.norm(sys, 2)``.
+    """
+    import control
+
+    tr = trim(config.speed, alpha, config.yaw_rate, config.psi_ct)
+    A_e, B_e = error_jacobians(tr)
+    Ad, Bd = zoh(A_e, B_e, config.base_period)
+    sch = Schedule.paper(position_period=config.base_period, base_period=config.base_period)
+    P = h2_plant(Ad, Bd, np.eye(12), regulated_output_matrix(), sch, config.weights)
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = (M[0] for M in partition(P, sch.n_outputs, sch.n_inputs))
+    R = D12.T @ D12
+    X = sla.solve_discrete_are(A, B2, C1.T @ C1, R, s=C1.T @ D12)
+    Y = sla.solve_discrete_are(A.T, C2.T, B1 @ B1.T, D21 @ D21.T, s=B1 @ D21.T)
+    Hc = R + B2.T @ X @ B2
+    F = -np.linalg.solve(Hc, B2.T @ X @ A + D12.T @ C1)
+    W = D21 @ D21.T + C2 @ Y @ C2.T
+    L = (A @ Y @ C2.T + B1 @ D21.T) @ np.linalg.inv(W)
+    F0 = (F @ Y @ C2.T - np.linalg.solve(Hc, B2.T @ X @ B1 @ D21.T)) @ np.linalg.inv(W)
+    K = control.ss(A + B2 @ F - (B2 @ F0 + L) @ C2, B2 @ F0 + L, F - F0 @ C2, F0, config.base_period)
+    Pss = control.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), P.D[0], config.base_period)
+    # python-control's lft is the lower LFT with positive feedback u = K y, as ours
+    cl = Pss.lft(K, ny=sch.n_outputs, nu=sch.n_inputs)
+    return float(control.norm(cl, 2))
+
+
+def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -> dict:
+    """Table 1: closed-loop H2 norm against t_sp at V = 1 m/s, gamma = 0, yaw rate 0, psi_CT = 0."""
+    config = config or DesignConfig(speed=1.0)
+    sweep = table1(config, periods)
+    for T, err in zip(sweep.periods, sweep.errors):
+        if err:
+            raise RuntimeError(f"Table 1 point t_sp = {T} s failed: {err}")
+    h2 = [float(v) for v in sweep.norms]
+    return {
+        "t_sp": [float(T) for T in sweep.periods],
+        "h2": h2,
+        "lti_h2": lti_h2_norm(config),
+        "ratio_last_first": h2[-1] / h2[0],
+        "paper_h2": list(PAPER_TABLE1),
+        "paper_ratio_last_first": PAPER_TABLE1[-1] / PAPER_TABLE1[0],
+    }
+
+
+def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
+    """The JSON of ``mrtrack simulate``: per-segment steady errors over the last 2 s, peaks, times."""
+    segs = []
+    for i, seg in enumerate(mission.segments):
+        sel = run.segment == i
+        if not sel.any():
+            segs.append({"kind": seg.kind, "p_e_m": None, "psi_e_deg": None})
+            continue
+        t_end = run.t[sel].max()
+        last = sel & (run.t >= t_end - 2.0)
+        segs.append({
+            "kind": seg.kind,
+            "p_e_m": float(np.linalg.norm(run.x_e[last, 6:9], axis=1).mean()),
+            "psi_e_deg": float(np.degrees(np.abs(run.x_e[last, 11]).mean())),
+        })
+    return {
+        "status": run.status,
+        "segments": segs,
+        "peak_p_E_m": float(np.linalg.norm(run.p_E, axis=1).max()),
+        "peak_actuator_fraction": [float(v) for v in (np.abs(run.u) / np.asarray(u_max)).max(axis=0)],
+        "design_s": float(run.design_s),
+        "simulate_s": float(run.simulate_s),
+    }
+
+
+def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = False) -> dict:
+    """Theorem III.3 per grid point, the dense-grid multiplier, and the linearization mismatches."""
+    from core.rotorcraft.checks import linearization_mismatch
+
+    rows = []
+    for a, tr in zip(design.alphas, design.trims):
+        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a), tr)
+        rep = theorem_iii3(Ad, Bd, Cm, Cr, design.schedule)
+        rows.append({"alpha_deg": float(np.degrees(a)), "conditions": {c.name: bool(c.passed) for c in rep.conditions}})
+    _, radii = dense_check(design, dense_n)
+    good, naive = linearization_mismatch(design)
+    out = {
+        "theorem_iii3": rows,
+        "dense_grid_max_multiplier": float(radii.max()),
+        "linearization_mismatch": float(good),
+        "naive_linearization_mismatch": float(naive),
+    }
+    if certify:
+        out["certificate"] = certificate_payload(design)
+    return out
+
+
+def certificate_payload(design: DesignFamily) -> dict:
+    """Common periodic Lyapunov certificate over the grid and midpoints (core.lmi.certify_family)."""
+    from core import lmi
+    from core.periodic import PeriodicSS, lft
+    from core.multirate import augmented_plant
+
+    g = design.alphas
+    alphas = np.sort(np.concatenate([g, 0.5 * (g[1:] + g[:-1])]))
+    loops = []
+    sch = design.schedule
+    for a in alphas:
+        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a))
+        Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
+        m = sch.n_inputs
+        P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
+                       np.zeros((sch.h, 2 * Ga.noutputs, 2 * m)))
+        loops.append(lft(P, design.fit.controller(float(a)), Ga.noutputs, m))
+    res = lmi.certify_family(loops)
+    return {k: (float(v) if isinstance(v, (np.floating, float)) else v) for k, v in vars(res).items()
+            if isinstance(v, (bool, int, float, str, np.floating))}
+
+
+# -- figures -----------------------------------------------------------------------------
+def _time_history(fig, runs: list[tuple[str, SimResult]]):
+    axes = fig.subplots(5, 1, sharex=True)
+    labels = [("actuation [deg]", lambda r: np.degrees(r.u), ["theta_0", "theta_1s", "theta_1c", "theta_0t"]),
+              ("v [m/s]", lambda r: r.x[:, 0:3], ["u", "v", "w"]),
+              ("omega [deg/s]", lambda r: np.degrees(r.x[:, 3:6]), ["p", "q", "r"]),
+              ("p_E [m]", lambda r: r.p_E, ["x_E", "y_E", "z_E"]),
+              ("lambda_E [deg]", lambda r: np.degrees(r.lambda_E), ["phi_E", "theta_E", "psi_E"])]
+    styles = ["-", "--"]
+    for ax, (ylabel, get, names) in zip(axes, labels):
+        for (name, run), ls in zip(runs, styles):
+            vals = get(run)
+            for j in range(vals.shape[1]):
+                ax.plot(run.t, vals[:, j], ls, lw=1.0, color=f"C{j}", label=f"{names[j]} ({name})")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=4, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+
+
+def figures(out_dir: str | Path, progress=None) -> list[Path]:
+    """Fig. 6-8 analogs and Table 1 (plot and CSV) as PNG and PDF files in out_dir."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+
+    def save(fig, stem):
+        for ext in ("png", "pdf"):
+            p = out / f"{stem}.{ext}"
+            fig.savefig(p, dpi=120)
+            written.append(p)
+        plt.close(fig)
+
+    ramp, helix = load_mission("paper-ramp"), load_mission("paper-helix")
+    fam_m = design_for(ramp, "multi", progress)
+    fam_s = design_for(ramp, "single", progress)
+    multi, single = simulate(fam_m, ramp), simulate(fam_s, ramp)
+    fig = plt.figure(figsize=(8, 11))
+    _time_history(fig, [("multi-rate", multi), ("single-rate", single)])
+    fig.suptitle("Fig. 6 analog: paper-ramp, multi-rate (solid) vs single-rate (dashed)")
+    save(fig, "fig6_paper_ramp")
+
+    fam_h = design_for(helix, "multi", progress)
+    hel = simulate(fam_h, helix, SimSettings(noise=True, seed=1))
+    fig = plt.figure(figsize=(8, 11))
+    _time_history(fig, [("multi-rate, noise", hel)])
+    fig.suptitle("Fig. 7 analog: paper-helix with sensor noise")
+    save(fig, "fig7_paper_helix_noise")
+
+    fig = plt.figure(figsize=(11, 5))
+    for i, (name, run) in enumerate((("paper-ramp", multi), ("paper-helix (noise)", hel))):
+        ax = fig.add_subplot(1, 2, i + 1, projection="3d")
+        ax.plot(run.p_ref[:, 0], run.p_ref[:, 1], -run.p_ref[:, 2], "k--", lw=1, label="reference")
+        ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], "C0", lw=1.2, label="flown")
+        if run.gps_p.size:
+            ax.scatter(run.gps_p[:, 0], run.gps_p[:, 1], -run.gps_p[:, 2], s=2, c="C3", label="position fixes")
+        ax.set_xlabel("north [m]")
+        ax.set_ylabel("east [m]")
+        ax.set_zlabel("up [m]")
+        ax.set_title(name)
+        ax.legend(fontsize=7)
+    fig.suptitle("Fig. 8 analog: the two maneuvers")
+    save(fig, "fig8_maneuvers_3d")
+
+    t1 = table1_payload()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(t1["t_sp"], t1["h2"], "o-", label="this toolkit (X-Cell 60)")
+    ax.set_xlabel("position sampling period t_sp [s]")
+    ax.set_ylabel("closed-loop H2 norm")
+    ax2 = ax.twinx()
+    ax2.plot(t1["t_sp"], t1["paper_h2"], "s--", color="C1", label="paper (Vario X-treme)")
+    ax2.set_ylabel("paper's H2 norm", color="C1")
+    ax.set_title(f"Table 1: ratio h2(0.4)/h2(0.02) = {t1['ratio_last_first']:.3f} (paper {t1['paper_ratio_last_first']:.3f})")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    save(fig, "table1")
+    csv_path = out / "table1.csv"
+    with csv_path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t_sp_s", "h2", "paper_h2"])
+        for row in zip(t1["t_sp"], t1["h2"], t1["paper_h2"]):
+            w.writerow(row)
+    written.append(csv_path)
+    return written

@@ -62,6 +62,17 @@ def _float_fields(obj: Any, skip: set[str] = frozenset()) -> list[tuple[str, Any
     return out
 
 
+def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
+    """Comma-separated finite numbers, ``lo`` to ``hi`` of them; InputError naming the text otherwise."""
+    try:
+        vals = tuple(float(v) for v in str(text).replace(";", ",").split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"{what} = {text!r} is not a comma-separated list of numbers") from None
+    if not lo <= len(vals) <= hi or not all(math.isfinite(v) for v in vals):
+        raise InputError(f"{what} = {text!r}: give {lo} to {hi} finite numbers")
+    return vals
+
+
 def port_available(host: str, port: int) -> bool:
     """True when ``host:port`` can be bound now (viser itself would silently move to another port)."""
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
@@ -103,7 +114,7 @@ class Dashboard:
         self._build_gui()
         self._sync_gui_from(self.state.requested)
         self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
-                                     self.show_table1)
+                                     self.show_analysis)
         self._stop = threading.Event()
         self._anim = threading.Thread(target=self._animate, name="mrtrack-playback", daemon=True)
         self.dispatcher.start()
@@ -196,19 +207,24 @@ class Dashboard:
             h = gui.add_number(name.replace("_", " "), float(v), min=0.0, step=1e-3)
             h.on_update(lambda e, name=name: self._edit(e, lambda: self._set_design_number(name, e.target.value)))
             self.noise_levels[name] = h
+        from core.rotorcraft.design import NOISE_STD
+
+        v, w, p, lam = NOISE_STD
+        gui.add_markdown(f"sensor noise (paper Sec. V.E, set in core): v {v:g} m/s, omega "
+                         f"{math.degrees(w):.2g} deg/s, p {p:g} m, lambda {math.degrees(lam):.2g} deg")
         self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
         self.seed.on_update(lambda e: self._edit(e, lambda: self.state.update(
             seed=int(check_range("seed", self.seed.value)))))
 
     def _build_design_tab(self, gui) -> None:
+        gui.add_markdown("H2 weights (core.multirate.H2Weights): one value for every channel, "
+                         "or one per channel, comma-separated.")
         self.weight_fields = {}
-        w = self.state.requested.design.weights
-        for name, v in _float_fields(w):
-            h = gui.add_number(name.replace("_", " "), float(np.atleast_1d(v)[0]), min=0.0, step=1e-3,
-                               hint=f"H2Weights.{name}; a scalar here sets every channel")
-            h.on_update(lambda e, name=name: self._edit(e, lambda: self._set_weight(name, e.target.value)))
-            self.weight_fields[name] = h
-        self.alpha_grid = gui.add_text("alpha grid [deg]", "")
+        for f in dataclasses.fields(self.state.requested.design.weights):
+            h = gui.add_text(f.name.replace("_", " "), "", hint=f"H2Weights.{f.name}")
+            h.on_update(lambda e, name=f.name: self._edit(e, lambda: self._set_weight(name, e.target.value)))
+            self.weight_fields[f.name] = h
+        self.alpha_grid = gui.add_text("alpha grid [deg]", "", hint="flight-path angles of the design grid points")
         self.alpha_grid.on_update(lambda e: self._edit(e, self._set_alpha_grid))
 
     def _build_analysis_tab(self, gui) -> None:
@@ -346,20 +362,15 @@ class Dashboard:
             raise InputError(f"{name} = {value!r} must be finite and non-negative")
         self.state.update_design(**{name: v})
 
-    def _set_weight(self, name: str, value: Any) -> None:
-        from core.multirate import H2Weights  # noqa: F401  (validation happens in H2Weights)
-
-        w = dataclasses.replace(self.state.requested.design.weights, **{name: float(value)})
-        self.state.update_design(weights=w)
+    def _set_weight(self, name: str, text: str) -> None:
+        values = _parse_floats(f"weight {name}", text, 1, 64)
+        w = dataclasses.replace(self.state.requested.design.weights, **{name: values[0] if len(values) == 1 else values})
+        self.state.update_design(weights=w)  # H2Weights names a bad entry, DesignConfig a wrong length later
 
     def _set_alpha_grid(self) -> None:
-        text = self.alpha_grid.value
-        try:
-            grid = tuple(float(s) for s in text.replace(";", ",").split(",") if s.strip())
-        except ValueError:
-            raise InputError(f"alpha grid {text!r} is not a comma-separated list of degrees") from None
-        if len(grid) < 3 or len(grid) > 40 or any(not math.isfinite(g) or abs(g) >= 80 for g in grid):
-            raise InputError(f"alpha grid {text!r}: give 3 to 40 finite angles within (-80, 80) deg")
+        grid = _parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
+        if any(abs(g) >= 80 for g in grid):
+            raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
         self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
 
     def _set_gps_visible(self) -> None:
@@ -398,7 +409,8 @@ class Dashboard:
             self.pos_period.max = round(50 * d.base_period, 12)
             self.pos_period.value = d.position_period
             for name, h in self.weight_fields.items():
-                h.value = float(np.atleast_1d(getattr(d.weights, name))[0])
+                v = tuple(np.atleast_1d(getattr(d.weights, name)))
+                h.value = ", ".join(f"{x:g}" for x in (v[:1] if len(set(v)) == 1 else v))
             for name, h in self.noise_levels.items():
                 h.value = float(getattr(d, name))
             self.alpha_grid.value = ", ".join(f"{a:g}" for a in d.alpha_grid_deg)
@@ -430,11 +442,7 @@ class Dashboard:
             self.time_slider.value = t_end
             for title, t, series in export.time_series(run):
                 self.plots[title].data = (t,) + tuple(y for _, y in series)
-            if pub.dense is not None:
-                a, r = (np.asarray(v, dtype=float) for v in pub.dense)
-                self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
-            if pub.table1 is not None:
-                self._table1_data(*pub.table1)
+            self._analysis_plots(pub.analysis)
             self.status.content = self._status_text(pub)
             self.analysis_md.content = self._analysis_text(pub)
             if first:
@@ -449,15 +457,23 @@ class Dashboard:
             self.published_count += 1
             self.state.cond.notify_all()
 
-    def show_table1(self, design: Any, periods: Any, norms: Any) -> None:
+    def show_analysis(self, design: Any, analysis: dict) -> None:
+        """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""
         pub = self.state.published
-        if pub is not None and pub.settings.design == design:
-            pub.table1 = (periods, norms)
-        with self.server.atomic():
-            self._table1_data(periods, norms)
+        if pub is None or pub.settings.design != design:
+            return  # a newer design is on screen; the dispatcher will analyse that one
+        pub.analysis = analysis
+        with self._publish_lock, self.server.atomic():
+            self._analysis_plots(analysis)
+            self.analysis_md.content = self._analysis_text(pub)
 
-    def _table1_data(self, periods: Any, norms: Any) -> None:
-        self.table1_plot.data = (np.asarray(periods, dtype=float), np.asarray(norms, dtype=float))
+    def _analysis_plots(self, analysis: dict | None) -> None:
+        if not analysis:
+            return
+        a, r = (np.asarray(v, dtype=float) for v in analysis["dense"])
+        self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
+        periods, norms = (np.asarray(v, dtype=float) for v in analysis["table1"])
+        self.table1_plot.data = (periods, norms)
 
     @staticmethod
     def h2_at_zero(fam: Any) -> float:
@@ -483,27 +499,23 @@ class Dashboard:
         rows = ["| alpha [deg] | H2 norm |", "|---|---|"]
         rows += [f"| {math.degrees(a):.4g} | {n:.6g} |" for a, n in zip(fam.alphas, fam.norms)]
         theorem = self._theorem_text(fam)
-        stable = ""
-        if pub.dense is not None:
-            rmax = float(np.max(pub.dense[1]))
-            stable = f"largest multiplier over the range: {rmax:.4f} ({'stable' if rmax < 1 else 'NOT stable'})\n\n"
+        stable = "dense multiplier check: running ...\n\n"
+        if pub.analysis:
+            rmax = float(np.max(pub.analysis["dense"][1]))
+            verdict = "stable" if rmax < 1 else "NOT stable"
+            stable = f"largest closed-loop multiplier over the alpha range: {rmax:.4f} ({verdict})\n\n"
         return stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
 
     @staticmethod
     def _theorem_text(fam: Any) -> str:
-        reports = None
-        for name in ("reports", "theorem", "report", "theorem_reports"):
-            reports = getattr(fam, name, None)
-            if reports is not None:
-                break
-        if reports is None:
+        """Summary of the Theorem III.3 reports core wrote per grid point ("(i) ...: pass - evidence" lines)."""
+        reports = tuple(getattr(fam, "reports", ()) or ())
+        if not reports:
             return "not reported by this design"
-        if not isinstance(reports, (list, tuple)):
-            reports = [reports]
-        failed = [str(c.name) for r in reports for c in getattr(r, "failed", ())]
+        failed = sorted({line.split(":")[0] for r in reports for line in str(r).splitlines() if ": FAIL" in line})
         if not failed:
-            return f"all four conditions pass at every grid point ({len(reports)})"
-        return "FAILED: " + "; ".join(sorted(set(failed)))
+            return f"conditions (i)-(iv) pass at all {len(reports)} grid points"
+        return "FAILED: " + "; ".join(failed)
 
     # -- exports ---------------------------------------------------------------------------
     def _export(self, event, fn: Callable[[Any], None]) -> None:

@@ -7,9 +7,7 @@ from __future__ import annotations
 
 import io
 import re
-import tempfile
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -53,9 +51,9 @@ FIG6_GROUPS = (
     ("actuation [deg]", "u", slice(0, 4), ("theta_0", "theta_1s", "theta_1c", "theta_0t"), True),
     ("v_E [m/s]", "x_e", slice(0, 3), ("u", "v", "w"), False),
     ("omega_E [deg/s]", "x_e", slice(3, 6), ("p", "q", "r"), True),
-    ("p_E [m]", "x_e", slice(6, 9), ("x", "y", "z"), False),
-    ("lambda_E [deg]", "x_e", slice(9, 12), ("phi", "theta", "psi"), True),
-)
+    ("p_E [m]", "p_E", slice(0, 3), ("x", "y", "z"), False),
+    ("lambda_E [deg]", "lambda_E", slice(0, 3), ("phi", "theta", "psi"), True),
+)  # (title, SimResult array, columns, labels, shown in degrees); x_e = [v, omega, p, lambda] (Eq. 29)
 
 
 def time_series(run) -> list[tuple[str, np.ndarray, list[tuple[str, np.ndarray]]]]:
@@ -107,15 +105,3 @@ def figure_bytes(run, fmt: str, title: str = "", single_run=None) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=110)
     return buf.getvalue()
-
-
-def run_archive(run, stem: str) -> bytes:
-    """The run saved by core (``SimResult.save``: .npz + .json) zipped into one download."""
-    with tempfile.TemporaryDirectory() as d:
-        base = Path(d) / sanitize(stem)
-        run.save(str(base))
-        buf = io.BytesIO()
-        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-            for f in sorted(Path(d).iterdir()):
-                z.write(f, f.name)
-        return buf.getvalue()

@@ -57,58 +57,57 @@ class JobResult:
     job_id: int
     design: Any
     family: Any | None
-    dense: tuple[Any, Any] | None
     run: Any
     single_run: Any | None
-    single_family: Any | None
     designed: bool
     design_s: float
     simulate_s: float
 
 
-def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, Any, bool]:
-    """The design family for ``config`` (cached) and its dense multiplier check; True when designed now."""
-    from core.rotorcraft.design import dense_check, design_family
+def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
+    """The design family for ``config`` (cached here, and on disk by core); True when designed now."""
+    from core.rotorcraft.design import design_family
 
     if config in _families:
         _families.move_to_end(config)
-        return (*_families[config], False)
+        return _families[config], False
     fam = design_family(config, progress=lambda f, s: _progress(job_id, lo + (hi - lo) * f, s))
-    dense = dense_check(fam)
-    _families[config] = (fam, dense)
+    _families[config] = fam
     while len(_families) > _CACHE:
         _families.popitem(last=False)
-    return fam, dense, True
+    return fam, True
 
 
 def run_job(job: Job) -> JobResult:
     """Design (only when ``job.design`` is not cached), check the mission against it, fly it."""
-    from core.simulate import simulate
+    from core.simulate import SimSettings, simulate
 
     t0 = time.perf_counter()
-    share = 0.8 if job.single_rate_design is None else 0.4
-    fam, dense, designed = _family(job.job_id, job.design, 0.0, share)
+    share = 0.6 if job.single_rate_design is None else 0.3
+    fam, designed = _family(job.job_id, job.design, 0.0, share)
     job.mission.check_alpha_range(*fam.alpha_range)
     single_fam = None
     if job.single_rate_design is not None:
-        single_fam, _, d2 = _family(job.job_id, job.single_rate_design, share, 0.8)
+        single_fam, d2 = _family(job.job_id, job.single_rate_design, share, 0.6)
         designed = designed or d2
     t1 = time.perf_counter()
-    _progress(job.job_id, 0.85, "simulating")
-    run = simulate(fam, job.mission, noise=job.noise, seed=job.seed)
-    single = None
-    if single_fam is not None:
-        single = simulate(single_fam, job.mission, noise=job.noise, seed=job.seed)
+    _progress(job.job_id, 0.65, "simulating")
+    sim = SimSettings(noise=job.noise, seed=job.seed)
+    run = simulate(fam, job.mission, sim)
+    single = simulate(single_fam, job.mission, sim) if single_fam is not None else None
     t2 = time.perf_counter()
     _progress(job.job_id, 1.0, "done")
-    return JobResult(
-        job.job_id, job.design, fam if (designed or job.send_family) else None, dense, run, single,
-        None, designed, t1 - t0, t2 - t1,
-    )
+    return JobResult(job.job_id, job.design, fam if (designed or job.send_family) else None, run, single,
+                     designed, t1 - t0, t2 - t1)
 
 
-def run_table1(config: Any, periods: tuple[float, ...]) -> tuple[Any, Any]:
-    """H2 norm against the position sampling period (paper Table 1) for ``config``."""
-    from core.rotorcraft.design import table1
+def run_analysis(config: Any, periods: tuple[float, ...]) -> dict[str, Any]:
+    """The slower analyses of a design: the dense multiplier check over alpha and Table 1."""
+    from core.rotorcraft.design import dense_check, table1
 
-    return table1(config, periods)
+    fam, _ = _family(-1, config, 0.0, 0.5)
+    _progress(-1, 0.5, "dense multiplier check")
+    alphas, radii = dense_check(fam)
+    _progress(-1, 0.9, "Table 1 sweep")
+    sweep = table1(config, periods)
+    return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors}

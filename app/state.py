@@ -107,7 +107,7 @@ class Settings:
 
     def single_rate_design(self) -> Any:
         """The comparison design: every channel, position included, sampled at the base tick."""
-        return dataclasses.replace(self.design, position_period=self.design.base_period)
+        return self.design.single_rate()
 
 
 @dataclass
@@ -119,8 +119,7 @@ class Published:
     family: Any
     run: Any
     single_run: Any | None
-    dense: tuple[Any, Any] | None
-    table1: tuple[Any, Any] | None = None
+    analysis: dict | None = None  # {"dense": (alphas, radii), "table1": (periods, norms)} when computed
     designed: bool = False
     elapsed_s: float = 0.0
 

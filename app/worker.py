@@ -5,7 +5,8 @@ the newest one (the ones in between are dropped), sends one job to the
 process, relays its progress, and hands the result to ``publish`` only if no
 newer request arrived meanwhile (a stale result only fills the family cache).
 A failure is reported through ``on_error`` and leaves the published result
-alone. When idle, it computes the Table 1 sweep of the published design.
+alone. When idle, it runs the slower analyses of the published design (the
+dense multiplier check and Table 1) and hands them to ``on_analysis``.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from app.state import AppState, Published, Settings
 from core.errors import MRTrackError
 
 TABLE1_TICKS = (1, 2, 5, 10, 20)  # position period in base ticks (paper Table 1: 0.02 ... 0.4 s)
-TABLE1_IDLE_S = 0.8  # wait this long without a new request before the sweep
+IDLE_S = 0.5  # wait this long without a new request before the analyses
 
 
 class Dispatcher:
@@ -35,18 +36,18 @@ class Dispatcher:
         publish: Callable[[Published], None],
         on_error: Callable[[str], None],
         on_progress: Callable[[bool, float, str], None],
-        on_table1: Callable[[Any, Any, Any], None],
+        on_analysis: Callable[[Any, dict], None],
     ) -> None:
         self.state = state
         self.publish = publish
         self.on_error = on_error
         self.on_progress = on_progress
-        self.on_table1 = on_table1
+        self.on_analysis = on_analysis
         self._ctx = mp.get_context("spawn")
         self._queue = self._ctx.Queue()
         self._pool = self._new_pool()
         self._families: "OrderedDict[Any, Any]" = OrderedDict()
-        self._table1: dict[Any, tuple[Any, Any]] = {}
+        self._analysis: dict[Any, dict | None] = {}
         self._handled = 0
         self._thread = threading.Thread(target=self._loop, name="mrtrack-dispatcher", daemon=True)
 
@@ -92,10 +93,10 @@ class Dispatcher:
 
     def _loop(self) -> None:
         while not self.state.stopping:
-            req = self._wait_request(TABLE1_IDLE_S)
+            req = self._wait_request(IDLE_S)
             if req is None:
                 if not self.state.stopping:
-                    self._maybe_table1()
+                    self._maybe_analysis()
                 continue
             try:
                 self._run(*req)
@@ -158,33 +159,24 @@ class Dispatcher:
         fam = self._families[settings.design]
         self.publish(Published(
             request_id=req_id, settings=settings, family=fam, run=res.run, single_run=res.single_run,
-            dense=res.dense, table1=self._table1.get(_table1_key(settings.design)),
+            analysis=self._analysis.get(settings.design),
             designed=res.designed, elapsed_s=time.perf_counter() - t0,
         ))
 
-    def _maybe_table1(self) -> None:
+    def _maybe_analysis(self) -> None:
         pub = self.state.published
-        if pub is None:
+        if pub is None or pub.settings.design in self._analysis:
             return
-        key = _table1_key(pub.settings.design)
-        if key in self._table1:
-            return
-        base = pub.settings.design.base_period
-        periods = tuple(round(k * base, 12) for k in TABLE1_TICKS)
-        self.on_progress(True, 0.0, "Table 1 sweep")
+        design = pub.settings.design
+        periods = tuple(round(k * design.base_period, 12) for k in TABLE1_TICKS)
+        self.on_progress(True, 0.0, "analysis")
         try:
-            out = self._submit(jobs.run_table1, pub.settings.design, periods)
+            out = self._submit(jobs.run_analysis, design, periods)
         except MRTrackError as exc:
-            self.on_error(f"Table 1 sweep: {exc}")
-            self._table1[key] = None
-            return
+            self.on_error(f"analysis of the design: {exc}")
+            out = None
         finally:
             self.on_progress(False, 1.0, "")
-        self._table1[key] = out
-        self.on_table1(pub.settings.design, *out)
-
-
-def _table1_key(design: Any) -> Any:
-    import dataclasses
-
-    return dataclasses.replace(design, position_period=design.base_period * TABLE1_TICKS[-1])
+        self._analysis[design] = out
+        if out is not None:
+            self.on_analysis(design, out)

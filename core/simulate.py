@@ -19,8 +19,9 @@ fixes the controller actually used are recorded (``gps_t``, ``gps_p``).
 
 Outputs are named arrays (:class:`SimResult`); the status is "ok",
 "diverged" (non-finite state, or position error beyond ``diverge_m``), or
-"saturated-too-long" (an actuator at its limit longer than
-``saturation_s``) — never a silent NaN.
+"saturated-too-long" (actuators at their limits for ``saturation_s`` net of
+the unsaturated ticks in between: a leaky count, so a limit cycle that keeps
+hitting the stops is caught too) — never a silent NaN.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ __all__ = ["SimSettings", "SimResult", "MissionReference", "simulate"]
 class SimSettings:
     """noise: add measurement noise (seed: its generator seed); substeps: RK4 steps per
     tick; servos: include the servo dynamics; wind: constant body-frame wind [m/s];
+    start_offset: initial position off the reference, inertial [m];
     diverge_m: position error that counts as divergence [m]; saturation_s: longest
     allowed continuous saturation of any actuator [s]."""
 
@@ -59,12 +61,15 @@ class SimSettings:
     wind: tuple[float, float, float] | None = None
     diverge_m: float = 50.0
     saturation_s: float = 3.0
+    start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise InputError(f"SimSettings: substeps = {self.substeps} must be an integer >= 1")
         if int(self.seed) != self.seed or self.seed < 0:
             raise InputError(f"SimSettings: seed = {self.seed} must be a non-negative integer")
+        if len(self.start_offset) != 3 or not all(math.isfinite(v) for v in self.start_offset):
+            raise InputError(f"SimSettings: start_offset = {self.start_offset} must be 3 finite numbers (m)")
         if self.wind is not None and (len(self.wind) != 3 or not all(math.isfinite(w) for w in self.wind)):
             raise InputError(f"SimSettings: wind = {self.wind} must be 3 finite numbers (body frame, m/s)")
 
@@ -186,6 +191,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     ctrl = ScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
     traj0 = ref.trajectories[0]
     x = traj0.state(0.0, model="truth", servos=settings.servos)
+    x[6:9] += np.asarray(settings.start_offset, dtype=float)
     wind = None if settings.wind is None else np.asarray(settings.wind, dtype=float)
     rng = np.random.default_rng(settings.seed)
     sigma = _noise_std() if settings.noise else np.zeros(12)
@@ -201,7 +207,6 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     gps_t, gps_p = [], []
     status = "ok"
     sat_ticks, sat_max = 0, int(round(settings.saturation_s / ts))
-    pos_rows = [i for i, name in enumerate(sch.output_names[: sch.n_measured]) if "p" in name.split()[0] or True][6:9]
 
     f = (lambda z, uu=None: mdl.truth_rhs(z, uu, params, wind))
     last = n_ticks
@@ -225,7 +230,8 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
         u = ctrl.step(y_m, C_er @ y_m)
         U[k], ALPHA[k] = u, ctrl.alpha
         saturated = np.any(np.abs(u) >= u_max * (1 - 1e-9))
-        sat_ticks = sat_ticks + 1 if saturated else 0
+        # leaky count: bursts of saturation that outweigh the unsaturated ticks between them add up
+        sat_ticks = sat_ticks + 1 if saturated else max(sat_ticks - 1, 0)
         if sat_ticks > sat_max:
             status, last = "saturated-too-long", k
             break

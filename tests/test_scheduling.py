@@ -1,0 +1,87 @@
+"""Gain scheduling: the quadratic fit, the Eq. 23 controller, and the linearization property."""
+
+import math
+
+import numpy as np
+import pytest
+
+from core.errors import InputError
+from core.multirate import Schedule, local_controller
+from core.periodic import PeriodicSS
+from core.rotorcraft.checks import linearization_mismatch
+from core.rotorcraft.design import DesignConfig, design_family, dense_check
+from core.scheduling import ScheduledController, fit_quadratic
+
+
+def quadratic_controllers(rng, alphas, h=3, nK=3, ny=4, nu=2):
+    c = rng.standard_normal((3, h, nK + nu, nK + ny))
+    Ks = []
+    for a in alphas:
+        M = c[0] + a * c[1] + a * a * c[2]
+        Ks.append(PeriodicSS(M[:, :nK, :nK], M[:, :nK, nK:], M[:, nK:, :nK], M[:, nK:, nK:]))
+    return c, Ks
+
+
+def test_fit_recovers_an_exact_quadratic_family():
+    rng = np.random.default_rng(0)
+    alphas = np.radians(np.arange(-50, 51, 10))
+    c, Ks = quadratic_controllers(rng, alphas)
+    fam = fit_quadratic(alphas, Ks)
+    np.testing.assert_allclose(fam.coeffs, c, atol=1e-10)
+    a = 0.123
+    K = fam.controller(a)
+    np.testing.assert_allclose(K.A, c[0, :, :3, :3] + a * c[1, :, :3, :3] + a * a * c[2, :, :3, :3], atol=1e-10)
+    assert fam.fit_residual < 1e-12
+    with pytest.raises(InputError, match="outside the designed range"):
+        fam.matrices(math.radians(60))
+
+
+def test_fit_refuses_mismatched_controllers():
+    rng = np.random.default_rng(1)
+    _, Ks = quadratic_controllers(rng, [0.0, 0.1, 0.2])
+    _, other = quadratic_controllers(rng, [0.3], nK=4)
+    with pytest.raises(InputError, match="must share sizes"):
+        fit_quadratic([0.0, 0.1, 0.2, 0.3], Ks + other)
+    with pytest.raises(InputError, match="at least 3 grid points"):
+        fit_quadratic([0.0, 0.1], Ks[:2])
+
+
+def test_frozen_alpha_controller_equals_the_local_controller_of_eq22():
+    # With alpha fixed, Eq. 23 is the linear C(alpha_0) of Eq. 21-22: simulate both and compare.
+    rng = np.random.default_rng(2)
+    sch = Schedule.from_patterns(0.1, np.array([[1, 1, 1, 1], [1, 0, 1, 1], [1, 1, 1, 0]]), np.ones((3, 2)),
+                                 n_regulated=1)
+    alphas = np.array([-0.2, 0.0, 0.2])
+    _, Ks = quadratic_controllers(rng, alphas, h=3, nK=3, ny=4, nu=2)
+    fam = fit_quadratic(alphas, Ks)
+    a0 = 0.07
+    gm, gr, om = sch.gamma_pattern[:, :3], sch.gamma_pattern[:, 3:], sch.omega_pattern
+    ctrl = ScheduledController(fam, gm, gr, om, alpha_of=lambda y, k: a0)
+    ym0, u0 = rng.standard_normal(3), rng.standard_normal(2)
+    ctrl.reset(u0, ym0)
+    Cloc = local_controller(fam.controller(a0), sch)
+    xc = np.concatenate([np.zeros(3), ym0, u0])  # [x^K; x^D; x^I]
+    for k in range(9):
+        ym, e = ym0 + 0.1 * rng.standard_normal(3), rng.standard_normal(1)
+        u = ctrl.step(ym, e)
+        A, B, C, D = Cloc.at(k)
+        # C(alpha_0) acts on deviations from the equilibrium (y_m0, u0): x^D and x^I carry them
+        inp = np.concatenate([gm[k % 3] * ym, gr[k % 3] * e])
+        np.testing.assert_allclose(u, C @ xc + D @ inp, rtol=1e-12, atol=1e-12)
+        xc = A @ xc + B @ inp
+
+
+@pytest.fixture(scope="module")
+def ramp_family():
+    return design_family(DesignConfig(speed=1.0))
+
+
+def test_dense_grid_is_stable(ramp_family):
+    alphas, radii = dense_check(ramp_family, n=21)
+    assert alphas.size == 21 and radii.max() < 1.0
+
+
+def test_linearization_property_holds_for_eq23_and_fails_for_the_naive_implementation(ramp_family):
+    good, naive = linearization_mismatch(ramp_family)
+    assert good <= 1e-6
+    assert naive >= 1e-3

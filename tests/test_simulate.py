@@ -1,0 +1,95 @@
+"""Closed-loop flights on the truth model (paper Sec. V.E), noise-free unless said."""
+
+import numpy as np
+import pytest
+
+from core.errors import InputError
+from core.mission import Mission, Segment, load_mission
+from core.report import design_for, run_summary
+from core.rotorcraft.trim import trim
+from core.simulate import SimResult, SimSettings, simulate
+
+U_RANGE = 2 * np.array([0.183, 0.096, 0.096, 0.38])  # each actuator's full range [rad]
+
+
+@pytest.fixture(scope="module")
+def flights():
+    out = {}
+    for name in ("paper-ramp", "paper-helix"):
+        m = load_mission(name)
+        fam = design_for(m, "multi")
+        out[name] = (m, fam, simulate(fam, m))
+    return out
+
+
+@pytest.mark.parametrize("name", ["paper-ramp", "paper-helix"])
+def test_zero_steady_state_error_and_auto_trim(flights, name):
+    m, fam, run = flights[name]
+    assert run.status == "ok"
+    summary = run_summary(run, m, fam.trims[0].params.u_max)
+    for i, (seg, s) in enumerate(zip(m.segments, summary["segments"])):
+        assert s["p_e_m"] < 0.01, (i, s)
+        assert s["psi_e_deg"] < 0.1, (i, s)
+        # the integrators (= the held input) acquire the truth model's trim without feedforward
+        end = np.flatnonzero(run.segment == i)[-2]
+        tr = trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="truth")
+        assert np.all(np.abs(run.u[end] - tr.u_C) < 0.01 * U_RANGE), (i, run.u[end], tr.u_C)
+
+
+@pytest.mark.parametrize("name", ["paper-ramp", "paper-helix"])
+def test_actuators_within_limits_with_noise_and_multirate_peak_error_bounded(flights, name):
+    m, fam, clean = flights[name]
+    noisy = simulate(fam, m, SimSettings(noise=True, seed=3))
+    assert noisy.status == "ok"
+    u_max = np.asarray(fam.trims[0].params.u_max)
+    assert np.all(np.abs(noisy.u) <= u_max + 1e-12)
+    assert np.all(np.abs(clean.u) < u_max)
+    single = simulate(design_for(m, "single"), m)
+    peak = lambda r: np.linalg.norm(r.p_E, axis=1).max()  # noqa: E731
+    assert peak(clean) <= 3 * peak(single)
+    # the multi-rate controller only ever received fixes every 0.4 s; the single-rate one every tick
+    assert np.allclose(np.diff(clean.gps_t), 0.4)
+    assert np.allclose(np.diff(single.gps_t), 0.02)
+
+
+def test_halving_the_integration_step_changes_the_path_by_less_than_1e4_m(flights):
+    m, fam, run = flights["paper-ramp"]
+    fine = simulate(fam, m, SimSettings(substeps=4))
+    assert np.abs(fine.x[:, 6:9] - run.x[:, 6:9]).max() < 1e-4
+
+
+def test_run_saves_and_loads(tmp_path, flights):
+    _, _, run = flights["paper-ramp"]
+    run.save(tmp_path / "run")
+    back = SimResult.load(tmp_path / "run")
+    np.testing.assert_array_equal(back.x, run.x)
+    assert back.status == run.status and back.meta["mission"] == "paper-ramp"
+
+
+def test_divergence_is_a_status_not_a_nan():
+    # A high-bandwidth design that is stable on the 12-state design model but not with the truth
+    # model's flapping (core.rotorcraft.design, DEFAULT_WEIGHTS): the run must end with a status.
+    import dataclasses
+
+    from core.rotorcraft.design import DEFAULT_WEIGHTS, DesignConfig, design_family
+
+    w = dataclasses.replace(DEFAULT_WEIGHTS, input_rate=(20.0, 20.0, 20.0, 10.0), increment_noise_std=0.01)
+    fam = design_family(DesignConfig(alpha_grid_deg=(-10.0, 0.0, 10.0), weights=w))
+    run = simulate(fam, Mission("hold", (Segment("line", 30.0, 1.0),), 1.0), SimSettings(start_offset=(0.5, 0.0, 0.0)))
+    assert run.status in ("diverged", "saturated-too-long")
+    assert run.t[-1] < 30.0
+    assert np.all(np.isfinite(run.x)) and np.all(np.isfinite(run.u))
+
+
+def test_a_start_off_the_path_converges(flights):
+    m, fam, _ = flights["paper-ramp"]
+    run = simulate(fam, m, SimSettings(start_offset=(0.5, -0.5, 0.3)))
+    assert run.status == "ok"
+    assert np.linalg.norm(run.x_e[-1, 6:9]) < 0.01
+
+
+def test_mission_outside_the_designed_range_is_refused(flights):
+    _, fam, _ = flights["paper-ramp"]
+    steep = Mission("steep", (Segment("line", 15.0, 1.0, gamma=np.radians(60)),), 1.0)
+    with pytest.raises(InputError, match="outside the designed range"):
+        simulate(fam, steep)

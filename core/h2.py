@@ -30,6 +30,7 @@ columns for it. No fictitious noise is added (shared/MATH.md §3).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Optional
 
 import numpy as np
 
@@ -50,17 +51,23 @@ class H2Result:
     sampled: (h, nmeas) bool, the channels used at each tick.
     F, F0: (h, ncon, n), (h, ncon, nmeas); L: (h, n, nmeas) (zero columns where not sampled).
     control, filter: the Riccati solutions.
+    method: "riccati" or "lmi". The LMI route (core.lmi) has no Riccati
+    solutions and its controller is not in observer form: F, F0, L, control
+    and filter are None there, and ``lmi`` holds its core.lmi.OutputFeedbackLMI
+    (the SDP bound, the LMI variables, solver statistics).
     """
 
     controller: PeriodicSS
     closed_loop: PeriodicSS
     norm: float
     sampled: np.ndarray
-    F: np.ndarray
-    F0: np.ndarray
-    L: np.ndarray
-    control: ControlRiccati
-    filter: FilterRiccati
+    F: Optional[np.ndarray] = None
+    F0: Optional[np.ndarray] = None
+    L: Optional[np.ndarray] = None
+    control: Optional[ControlRiccati] = None
+    filter: Optional[FilterRiccati] = None
+    method: str = "riccati"
+    lmi: Any = None
 
 
 def partition(P: PeriodicSS, nmeas: int, ncon: int):
@@ -91,8 +98,13 @@ def sampled_channels(C2: np.ndarray, D21: np.ndarray) -> np.ndarray:
     return np.any(C2 != 0, axis=2) | np.any(D21 != 0, axis=2)
 
 
-def h2syn(P: PeriodicSS, nmeas: int, ncon: int) -> H2Result:
+def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Result:
     """Optimal periodic H2 output-feedback controller (module docstring).
+
+    method="riccati" (default) solves the two periodic Riccati equations;
+    method="lmi" solves the SDP of core.lmi.h2syn_lmi (cvxpy + Clarabel), the
+    independent and much slower cross-check; its norm is that of its own
+    closed loop, computed here in the same way.
 
     Raises InputError for bad sizes or D11, D22 != 0, and SynthesisError
     naming the failed condition: (A, B2) not stabilizable, (C2, A) not
@@ -101,6 +113,14 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int) -> H2Result:
     """
     if not isinstance(P, PeriodicSS):
         raise InputError(f"h2syn: P must be a PeriodicSS, got {type(P).__name__}")
+    if method == "lmi":
+        from core.lmi import h2syn_lmi  # imported here: core.lmi imports this module
+
+        res = h2syn_lmi(P, nmeas, ncon)
+        return H2Result(controller=res.controller, closed_loop=res.closed_loop, norm=res.norm,
+                        sampled=res.sampled, method="lmi", lmi=res)
+    if method != "riccati":
+        raise InputError(f"h2syn: method = {method!r}; it must be 'riccati' or 'lmi'")
     A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
     for name, M in (("D11", D11), ("D22", D22)):
         if np.any(M != 0):

@@ -69,8 +69,6 @@ SOLVER_OPTIONS: dict[str, Any] = {
     "tol_gap_abs": 1e-9,
     "tol_gap_rel": 1e-9,
     "tol_feas": 1e-9,
-    "tol_infeas_abs": 1e-9,
-    "tol_infeas_rel": 1e-9,
     "tol_ktratio": 1e-7,
     "max_iter": 400,
 }
@@ -194,7 +192,9 @@ def _solve(prob: cp.Problem, options: dict[str, Any] | None, t0: float) -> Solve
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
                 prob.solve(solver="CLARABEL", **opts)
         except cp.error.SolverError as exc:
-            raise SynthesisError(f"LMI: Clarabel failed: {exc}", "solver") from exc
+            raise SynthesisError(
+                f"LMI: Clarabel stopped with a numerical error ({exc}); the problem is too badly conditioned", "solver"
+            ) from exc
         stats = prob.solver_stats
         compile_s += float(prob.compilation_time or 0.0)
         solve_s += float(stats.solve_time or 0.0) if stats is not None else 0.0
@@ -230,6 +230,25 @@ def _require_optimal(info: SolveInfo, what: str, inaccurate_ok: bool = False) ->
         raise SynthesisError(
             f"{what}: Clarabel did not reach an optimum (status '{info.status}' after {info.iterations} iterations)",
             "solver",
+        )
+
+
+#: Bound on the mean eigenvalue of the (normalized) Lyapunov variables and of
+#: the cost variables W_k of the synthesis SDPs. Without it a plant with no stabilizing controller gives a
+#: weakly infeasible SDP (the cost grows without bound while the residuals
+#: shrink) and Clarabel ends in a numerical error instead of a certificate;
+#: with it the SDP is strictly infeasible and Clarabel says so.
+CAP = 1e6
+
+
+def _check_cap(values, count: int, who: str, info: SolveInfo) -> None:
+    total = sum(float(np.trace(v)) for v in values)
+    if total >= 0.5 * CAP * count:
+        raise SynthesisError(
+            f"{who}: the Lyapunov variables reach the bound CAP = {CAP:g} (mean eigenvalue "
+            f"{total / count:.3g}, Clarabel status '{info.status}'): the LMIs are infeasible for any "
+            "reasonable H2 norm, there is no stabilizing controller or only one with an enormous norm",
+            "infeasible",
         )
 
 
@@ -349,9 +368,13 @@ def h2syn_state_feedback_lmi(
         cons.append(_sym(cp.bmat([[Pn - B1s[k] @ B1s[k].T, T], [T.T, Pv[k]]])) >> 0)
         Z = C1s[k] @ Pv[k] + D12s[k] @ L[k]
         cons.append(_sym(cp.bmat([[W[k], Z], [Z.T, Pv[k]]])) >> 0)
+    cons.append(sum(cp.trace(p) for p in Pv) <= CAP * h * n)
+    cons.append(sum(cp.trace(w) for w in W) <= CAP * h * W[0].shape[0])
     prob = cp.Problem(cp.Minimize(sum(cp.trace(w) for w in W) / h), cons)
     info = _solve(prob, solver_options, t0)
     _require_optimal(info, "h2syn_state_feedback_lmi", inaccurate_ok=True)
+    _check_cap([p.value for p in Pv], h * n, "h2syn_state_feedback_lmi", info)
+    _check_cap([w.value for w in W], h * W[0].shape[0], "h2syn_state_feedback_lmi", info)
     bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
     Ps = np.stack([_sym(p.value) for p in Pv])
     F = np.stack([np.linalg.solve(Ps[k], L[k].value.T).T for k in range(h)]) / su
@@ -414,8 +437,9 @@ def h2syn_lmi(
     "dual" applies it to the dual plant P.transpose() (time-reversed,
     transposed; its controllability Gramian is P's observability Gramian) and
     transposes the controller back (F_l(P, K)~ = F_l(P~, K~), same norm);
-    "auto" takes the dual when the measurements are sampled more sparsely than
-    the controls act. Why: the primal Gramian's controller block is excited
+    "auto" takes the dual when some tick has no measurement sampled at all
+    while the controls act at every tick; "best" solves both and returns the
+    one whose closed loop has the smaller norm (twice the time). Why: the primal Gramian's controller block is excited
     only through BK at the sampled ticks, so with rare samples it is nearly
     singular, the optimum sits at the edge of the cone and Clarabel stalls
     (observed: 1e-2 relative error with one measurement sampled once per
@@ -427,18 +451,35 @@ def h2syn_lmi(
     from core.h2 import sampled_channels
 
     A, B1, B2, C1, C2, D12, D21 = _split(P, nmeas, ncon, "h2syn_lmi")
-    if form not in ("auto", "primal", "dual"):
-        raise InputError(f"h2syn_lmi: form = {form!r}; it must be 'auto', 'primal' or 'dual'")
+    if form not in ("auto", "primal", "dual", "best"):
+        raise InputError(f"h2syn_lmi: form = {form!r}; it must be 'auto', 'primal', 'dual' or 'best'")
     sampled = sampled_channels(C2, D21)
     active = np.any(B2 != 0, axis=1) | np.any(D12 != 0, axis=1)
+    if form == "best":
+        results = []
+        for f in ("primal", "dual"):
+            try:
+                results.append(h2syn_lmi(P, nmeas, ncon, form=f, solver_options=solver_options))
+            except SynthesisError:
+                if f == "dual" and not results:
+                    raise
+        return min(results, key=lambda r: r.norm)
     if form == "auto":
-        form = "dual" if sampled.mean() < active.mean() else "primal"
+        no_sample = not sampled.sum(axis=1).min()
+        form = "dual" if no_sample and active.sum(axis=1).min() else "primal"
     t0 = time.perf_counter()
-    if form == "primal":
-        K, bound, Xv, Yv, info = _of_primal(P, nmeas, ncon, solver_options, t0)
-    else:
-        Kd, bound, Xv, Yv, info = _of_primal(P.transpose(), ncon, nmeas, solver_options, t0)
-        K = Kd.transpose()
+    try:
+        if form == "primal":
+            K, bound, Xv, Yv, info = _of_primal(P, nmeas, ncon, solver_options, t0)
+        else:
+            Kd, bound, Xv, Yv, info = _of_primal(P.transpose(), ncon, nmeas, solver_options, t0)
+    except SynthesisError as exc:
+        if exc.condition == "infeasible":
+            raise
+        _explain_failure(P, nmeas, ncon, solver_options, exc)
+        raise
+    if form != "primal":
+        K = Kd.transpose()  # noqa: F821 (set in the dual branch above)
         idx = (P.h - np.arange(P.h)) % P.h  # dual tick j holds the costate of tick h - j
         Xv, Yv = Xv[idx], Yv[idx]
     cl = lft(P, K, nmeas, ncon)
@@ -453,9 +494,73 @@ def h2syn_lmi(
     )
 
 
-def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float):
-    """The primal SDP of :func:`h2syn_lmi`: returns (K, bound, X, Y, info)."""
+PILOT_OPTIONS: dict[str, Any] = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6, "max_iter": 200}
+
+
+def _balancing(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """T_k and T_k^{-1} with T X T' = T^{-T} Y T^{-1} = diag(sqrt(eig(X Y))), per tick."""
+    h, n = X.shape[0], X.shape[1]
+    T = np.empty((h, n, n))
+    Ti = np.empty((h, n, n))
+    for k in range(h):
+        R = np.linalg.cholesky(_sym(X[k]))
+        lam, U = np.linalg.eigh(_sym(R.T @ Y[k] @ R))
+        sig = np.sqrt(np.sqrt(np.maximum(lam, 1e-300)))  # Sigma^(1/2), Sigma = sqrt(lam)
+        T[k] = (sig[:, None] * U.T) @ np.linalg.inv(R)
+        Ti[k] = R @ U / sig[None, :]
+    return T, Ti
+
+
+def _explain_failure(P: PeriodicSS, nmeas: int, ncon: int, solver_options, exc: SynthesisError) -> None:
+    """After a numerical failure of the output-feedback SDP: is it infeasible?
+
+    The full-order LMIs are feasible exactly when the state-feedback LMIs of P
+    (stabilizability by u) and of its dual P~ (detectability from y, the
+    filtering problem) are (the coupling [[X, I], [I, Y]] >= 0 can then be met
+    by scaling X up). Without a stabilizing controller the output-feedback SDP
+    is only weakly infeasible (the cost grows without bound as the residuals
+    shrink) and Clarabel stops with a numerical error rather than a
+    certificate; the two smaller SDPs are strictly infeasible and say so.
+    Raises SynthesisError("infeasible") naming the failed half; returns if both
+    are feasible.
+    """
+    for plant, m, c, what in ((P, nmeas, ncon, "(A, B2): no periodic state feedback stabilizes the plant"),
+                              (P.transpose(), ncon, nmeas, "(C2, A): no periodic filter is stable (the dual has no stabilizing feedback)")):
+        try:
+            h2syn_state_feedback_lmi(plant, c, nmeas=m, solver_options=solver_options)
+        except SynthesisError as sub:
+            if sub.condition == "infeasible":
+                raise SynthesisError(f"h2syn_lmi: the LMIs are infeasible, {what}: {sub}", "infeasible") from exc
+
+
+def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float, precondition: bool = True):
+    """The primal SDP of :func:`h2syn_lmi`: returns (K, bound, X, Y, info).
+
+    With ``precondition``, a pilot solve at loose tolerances (PILOT_OPTIONS)
+    gives X_k, Y_k; the plant is then rewritten in the state coordinates
+    x~_k = T_k x_k that balance them (T X T' = T^{-T} Y T^{-1} diagonal, as
+    in balanced truncation), and solved again at the tight tolerances. The
+    controller maps y to u, so it serves the original plant unchanged. This
+    takes the condition numbers of the LMI variables to about their square
+    roots; without it Clarabel stalls ("optimal_inaccurate") on plants whose
+    Gramians have condition numbers of 1e4 and more.
+    """
     from core.h2 import sampled_channels
+
+    if precondition:
+        _, _, Xp, Yp, pilot = _of_primal(P, nmeas, ncon, PILOT_OPTIONS, t0, precondition=False)
+        T, Ti = _balancing(Xp, Yp)
+        Tn = np.roll(T, -1, axis=0)  # T_{k+1}
+        Pt = PeriodicSS(Tn @ P.A @ Ti, Tn @ P.B, P.C @ Ti, P.D)
+        K, bound, Xv, Yv, info = _of_primal(Pt, nmeas, ncon, solver_options, t0, precondition=False)
+        Xv = Ti @ Xv @ np.swapaxes(Ti, 1, 2)
+        Yv = np.swapaxes(T, 1, 2) @ Yv @ T
+        info = SolveInfo(
+            status=info.status, compile_s=info.compile_s + pilot.compile_s, solve_s=info.solve_s + pilot.solve_s,
+            total_s=time.perf_counter() - t0, iterations=info.iterations + pilot.iterations,
+            variables=info.variables, constraints=info.constraints,
+        )
+        return K, bound, Xv, Yv, info
 
     A, B1, B2, C1, C2, D12, D21 = _split(P, nmeas, ncon, "h2syn_lmi")
     h, n = P.h, P.n
@@ -524,9 +629,13 @@ def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float):
             ]
         )
         cons.append(_sym(M2) >> 0)
+    cons.append(sum(cp.trace(x) + cp.trace(y) for x, y in zip(X, Y)) <= CAP * 2 * h * n)
+    cons.append(sum(cp.trace(w) for w in W) <= CAP * h * nz)
     prob = cp.Problem(cp.Minimize(sum(cp.trace(w) for w in W) / h), cons)
     info = _solve(prob, solver_options, t0)
     _require_optimal(info, "h2syn_lmi", inaccurate_ok=True)
+    _check_cap([x.value for x in X] + [y.value for y in Y], 2 * h * n, "h2syn_lmi", info)
+    _check_cap([w.value for w in W], h * nz, "h2syn_lmi", info)
     bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
 
     Xv = np.stack([_sym(x.value) for x in X])

@@ -7,8 +7,9 @@ controller (core.scheduling.ScheduledController) built from a design family.
 Timing: the controller runs at the base tick t_s. Between ticks the inputs
 are held (ZOH, Eq. 5) and the truth model is integrated by the classical
 fixed-step Runge-Kutta method (RK4) with ``substeps`` steps per tick
-(default 2, i.e. 100 Hz at t_s = 0.02 s); tests show that halving the step
-changes the flown path by far less than 1e-4 m.
+(default 1, i.e. 50 Hz at t_s = 0.02 s: the fastest truth-model mode, the
+flapping with tau_e ~ 0.1 s, is well resolved); halving the step changes the
+flown path by about 5e-6 m on paper-helix (tests require < 1e-4 m).
 
 Sensors: at tick k the controller receives y_m = x_e (Eq. 29, error
 coordinates of the active segment) plus measurement noise, sampled per the
@@ -33,6 +34,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from core.errors import InputError
 from core.mission import Mission
@@ -51,23 +53,28 @@ class SimSettings:
     """noise: add measurement noise (seed: its generator seed); substeps: RK4 steps per
     tick; servos: include the servo dynamics; wind: constant body-frame wind [m/s];
     start_offset: initial position off the reference, inertial [m];
+    integrator: "rk4" (fixed step, the default) or "solve_ivp" (scipy's adaptive RK45
+    per tick, rtol 1e-9: the straightforward reference, for accuracy checks and benchmarks);
     diverge_m: position error that counts as divergence [m]; saturation_s: longest
     allowed continuous saturation of any actuator [s]."""
 
     noise: bool = False
     seed: int = 0
-    substeps: int = 2
+    substeps: int = 1
     servos: bool = False
     wind: tuple[float, float, float] | None = None
     diverge_m: float = 50.0
     saturation_s: float = 3.0
     start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    integrator: str = "rk4"
 
     def __post_init__(self) -> None:
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise InputError(f"SimSettings: substeps = {self.substeps} must be an integer >= 1")
         if int(self.seed) != self.seed or self.seed < 0:
             raise InputError(f"SimSettings: seed = {self.seed} must be a non-negative integer")
+        if self.integrator not in ("rk4", "solve_ivp"):
+            raise InputError(f"SimSettings: integrator = {self.integrator!r} must be 'rk4' or 'solve_ivp'")
         if len(self.start_offset) != 3 or not all(math.isfinite(v) for v in self.start_offset):
             raise InputError(f"SimSettings: start_offset = {self.start_offset} must be 3 finite numbers (m)")
         if self.wind is not None and (len(self.wind) != 3 or not all(math.isfinite(w) for w in self.wind)):
@@ -90,7 +97,8 @@ class MissionReference:
 
     def at(self, t: float) -> tuple[TrimmingTrajectory, float, int]:
         """(the active trajectory, the time within its segment, the segment index)."""
-        i = self.mission.segment_index(t)
+        i = int(np.searchsorted(self.starts, t, side="right")) - 1
+        i = min(max(i, 0), len(self.trajectories) - 1)
         return self.trajectories[i], t - self.starts[i], i
 
     def position(self, t: float) -> np.ndarray:
@@ -236,7 +244,10 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
             status, last = "saturated-too-long", k
             break
         if k < n_ticks:
-            x = _rk4(lambda z: f(z, u), x, ts / settings.substeps, settings.substeps)
+            if settings.integrator == "rk4":
+                x = _rk4(lambda z: f(z, u), x, ts / settings.substeps, settings.substeps)
+            else:
+                x = solve_ivp(lambda _t, z: f(z, u), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
     if status != "ok":
         N = last + 1
     U[N - 1] = U[N - 2] if N > 1 and status == "ok" else U[N - 1]

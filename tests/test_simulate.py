@@ -54,8 +54,16 @@ def test_actuators_within_limits_with_noise_and_multirate_peak_error_bounded(fli
 
 def test_halving_the_integration_step_changes_the_path_by_less_than_1e4_m(flights):
     m, fam, run = flights["paper-ramp"]
-    fine = simulate(fam, m, SimSettings(substeps=4))
+    fine = simulate(fam, m, SimSettings(substeps=2))
     assert np.abs(fine.x[:, 6:9] - run.x[:, 6:9]).max() < 1e-4
+
+
+def test_fixed_step_rk4_agrees_with_an_adaptive_integrator(flights):
+    m, fam, run = flights["paper-ramp"]
+    short = Mission("ramp-start", (m.segments[0], m.segments[1]), 1.0)
+    a = simulate(fam, short, SimSettings(start_offset=(0.3, 0.0, 0.0)))
+    b = simulate(fam, short, SimSettings(start_offset=(0.3, 0.0, 0.0), integrator="solve_ivp"))
+    assert np.abs(a.x[:, 6:9] - b.x[:, 6:9]).max() < 1e-4
 
 
 def test_run_saves_and_loads(tmp_path, flights):

@@ -82,10 +82,10 @@ class QuadraticFamily:
 
     def at(self, k: int, alpha: float) -> np.ndarray:
         """M_k(alpha) at one tick (alpha clipped to the designed range, as the running controller does)."""
-        lo, hi = self.alpha_range
+        lo, hi = float(self.alpha_grid[0]), float(self.alpha_grid[-1])
         alpha = min(max(alpha, lo), hi)
         c = self.coeffs[:, k % self.h]
-        return c[0] + alpha * (c[1] + alpha * c[2])
+        return np.dot((1.0, alpha, alpha * alpha), c.reshape(3, -1)).reshape(c.shape[1:])
 
     def controller(self, alpha: float) -> PeriodicSS:
         """The frozen-alpha interpolated C_K as a PeriodicSS."""
@@ -125,7 +125,7 @@ def fit_quadratic(alphas: np.ndarray, controllers: list[PeriodicSS]) -> Quadrati
         nK=K0.n,
         ny=K0.ninputs,
         nu=K0.noutputs,
-        alpha_grid=alphas.copy(),
+        alpha_grid=np.sort(alphas),
         fit_residual=float(resid),
     )
 

@@ -40,7 +40,7 @@ from core.errors import InputError
 from core.mission import Mission
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, DesignFamily
-from core.rotorcraft.error_space import error_state, regulated_output_matrix, scheduling_gamma, state_from_error
+from core.rotorcraft.error_space import error_state, regulated_output_matrix, scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
 from core.scheduling import ScheduledController
@@ -194,7 +194,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     def alpha_of(held: np.ndarray, k: int) -> float:
         # Eq. 23.4 with Eq. 28: gamma of the state rebuilt from the held error outputs
         traj, tau, _ = ref.at(k * ts)
-        return scheduling_gamma(state_from_error(held[:12], tau, traj))
+        return scheduling_gamma_from_error(held, tau, traj)
 
     ctrl = ScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
     traj0 = ref.trajectories[0]

@@ -71,6 +71,19 @@ def test_frozen_alpha_controller_equals_the_local_controller_of_eq22():
         xc = A @ xc + B @ inp
 
 
+def test_fast_scheduling_variable_equals_the_state_route():
+    from core.rotorcraft.error_space import scheduling_gamma, scheduling_gamma_from_error, state_from_error
+    from core.rotorcraft.trajectory import TrimmingTrajectory
+    from core.rotorcraft.trim import trim
+
+    traj = TrimmingTrajectory(trim(5.0, 0.29, 0.26), psi0=0.7)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        xe = 0.2 * rng.standard_normal(12)
+        ref = scheduling_gamma(state_from_error(xe, 3.1, traj))
+        assert abs(scheduling_gamma_from_error(xe, 3.1, traj) - ref) < 1e-14
+
+
 @pytest.fixture(scope="module")
 def ramp_family():
     return design_family(DesignConfig(speed=1.0))

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.rotorcraft.design import DesignFamily
-from core.rotorcraft.error_space import scheduling_gamma, state_from_error
+from core.rotorcraft.error_space import scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.scheduling import ControllerState, ScheduledController, TrimFeedforwardController, linearization_jacobian
 
@@ -30,7 +30,7 @@ def _blockwise(got: tuple, ref: tuple) -> float:
 def _relative_mismatch(ctrl: ScheduledController, design: DesignFamily, alpha0: float, xI0: np.ndarray) -> float:
     sch = design.schedule
     traj = TrimmingTrajectory(design.trim_at(alpha0))
-    ctrl.alpha_of = lambda held, k: scheduling_gamma(state_from_error(held[:12], 0.0, traj))
+    ctrl.alpha_of = lambda held, k: scheduling_gamma_from_error(held, 0.0, traj)  # as in flight
     Cloc = design.local_controller(alpha0)
     nc = Cloc.n
     worst = 0.0

@@ -165,6 +165,36 @@ def scheduling_variables(x: np.ndarray, psi0: float = 0.0) -> tuple[float, float
     return V, gamma, psid, float(psi - psi0)
 
 
+def scheduling_gamma_from_error(x_e: np.ndarray, t: float, traj: TrimmingTrajectory) -> float:
+    """gamma of Eq. 28 straight from an error state: the same value as
+    ``scheduling_gamma(state_from_error(x_e, t, traj))``, cheaper.
+
+    The vertical inertial speed -w' = sin(theta) u - sin(phi) cos(theta) v - cos(phi) cos(theta) w
+    and the horizontal speed sqrt(|v|^2 - w'^2) depend on roll and pitch only, so
+    neither the yaw nor the position has to be rebuilt; roll and pitch come from the
+    fixed point of Eq. 29's attitude map, as in :func:`state_from_error`.
+    """
+    lam_C0, lam_C1 = traj.trim.phi, traj.trim.theta
+    le1, le2, le3 = float(x_e[9]), float(x_e[10]), float(x_e[11])
+    phi, th = lam_C0 + le1, lam_C1 + le2
+    for _ in range(_FIXED_POINT_MAX):
+        sf, cf, tt = math.sin(phi), math.cos(phi), math.tan(th)
+        phi_n = lam_C0 + le1 + tt * (sf * le2 + cf * le3)
+        th_n = lam_C1 + cf * le2 - sf * le3
+        done = abs(phi_n - phi) < _FIXED_POINT_TOL and abs(th_n - th) < _FIXED_POINT_TOL
+        phi, th = phi_n, th_n
+        if done:
+            break
+    else:
+        raise InputError(f"error state lambda_e = {x_e[9:12]} too large to invert Eq. 29")
+    vC = traj.trim.v_C
+    u, v, w = float(x_e[0]) + vC[0], float(x_e[1]) + vC[1], float(x_e[2]) + vC[2]
+    sth, cth, sph, cph = math.sin(th), math.cos(th), math.sin(phi), math.cos(phi)
+    climb = sth * u - sph * cth * v - cph * cth * w
+    horiz = math.sqrt(max(u * u + v * v + w * w - climb * climb, 0.0))
+    return math.atan2(climb, horiz)
+
+
 def scheduling_gamma(x: np.ndarray) -> float:
     """The scheduling variable alpha = gamma of Eq. 28 (see ``scheduling_variables``)."""
     return scheduling_variables(x)[1]

@@ -233,6 +233,12 @@ def figures(out_dir: str | Path, progress=None) -> list[Path]:
         ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], "C0", lw=1.2, label="flown")
         if run.gps_p.size:
             ax.scatter(run.gps_p[:, 0], run.gps_p[:, 1], -run.gps_p[:, 2], s=2, c="C3", label="position fixes")
+        pts = np.column_stack([run.p_ref[:, 0], run.p_ref[:, 1], -run.p_ref[:, 2]])
+        mid, half = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * (pts.max(0) - pts.min(0)).max() + 1.0
+        ax.set_xlim(mid[0] - half, mid[0] + half)  # equal scales: a path is shown as flown
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_zlim(mid[2] - half, mid[2] + half)
+        ax.set_box_aspect((1, 1, 1))
         ax.set_xlabel("north [m]")
         ax.set_ylabel("east [m]")
         ax.set_zlabel("up [m]")

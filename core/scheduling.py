@@ -8,10 +8,10 @@ caller passes (a linearization at alpha_0, a scheduling function).
   alpha: M_k(alpha) = M_k1 + alpha M_k2 + alpha^2 M_k3 (Sec. V.D). The
   controllers must share coordinates (h2syn's observer form does: its state
   estimates G_a's state, shared/MATH.md §5); nothing is balanced or reduced.
-- :class:`ScheduledController` is the implementation of Eq. 23: C_K
+- :class:`GainScheduledController` is the implementation of Eq. 23: C_K
   scheduled on alpha_k, the differentiator C_D on y_m (23.2), the
   integrator C_I at the plant input (23.3), and alpha_k from the held
-  outputs (23.4-23.5). Its one-step map :meth:`ScheduledController.step_map`
+  outputs (23.4-23.5). Its one-step map :meth:`GainScheduledController.step_map`
   is a pure function, used both to run it and to linearize it.
 - :func:`linearization_jacobian` finite-differences that map at an
   equilibrium (Eq. 26) for the linearization property (Theorem IV.1).
@@ -35,7 +35,7 @@ __all__ = [
     "QuadraticFamily",
     "fit_quadratic",
     "ControllerState",
-    "ScheduledController",
+    "GainScheduledController",
     "TrimFeedforwardController",
     "linearization_jacobian",
 ]
@@ -149,7 +149,7 @@ class ControllerState:
 
 
 @dataclass
-class ScheduledController:
+class GainScheduledController:
     """The gain-scheduled multi-rate controller of Eq. 23.
 
     family: the quadratic C_K family, whose inputs are [y^D; e] (ny = nym + ne)
@@ -182,10 +182,10 @@ class ScheduledController:
         h = self.family.h
         nym, ne = self.gamma_m.shape[1], self.gamma_r.shape[1]
         if self.gamma_m.shape[0] != h or self.gamma_r.shape[0] != h or self.omega.shape[0] != h:
-            raise InputError(f"ScheduledController: the sampling patterns must have h = {h} rows")
+            raise InputError(f"GainScheduledController: the sampling patterns must have h = {h} rows")
         if nym + ne != self.family.ny or self.omega.shape[1] != self.family.nu:
             raise InputError(
-                f"ScheduledController: C_K takes {self.family.ny} inputs and gives {self.family.nu}; the patterns give "
+                f"GainScheduledController: C_K takes {self.family.ny} inputs and gives {self.family.nu}; the patterns give "
                 f"{nym} + {ne} measured/regulated channels and {self.omega.shape[1]} inputs"
             )
         self.nym, self.ne = nym, ne
@@ -231,7 +231,7 @@ class ScheduledController:
 
 
 @dataclass
-class TrimFeedforwardController(ScheduledController):
+class TrimFeedforwardController(GainScheduledController):
     """A naive scheduled implementation, for contrast with Eq. 23 (Sec. IV.B).
 
     The same C(alpha) family acts on deviations from scheduled trim values,
@@ -266,7 +266,7 @@ class TrimFeedforwardController(ScheduledController):
 
 
 def linearization_jacobian(
-    ctrl: ScheduledController, s0: ControllerState, ym0: np.ndarray, step: float = 1e-6
+    ctrl: GainScheduledController, s0: ControllerState, ym0: np.ndarray, step: float = 1e-6
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Central-difference linearization of the one-step map at an equilibrium (Theorem IV.1).
 

@@ -2,7 +2,7 @@
 
 The truth model (core.rotorcraft.model.truth_rhs: flapping, rotor speed and
 governor, optionally servos) flies a mission under the gain-scheduled Eq. 23
-controller (core.scheduling.ScheduledController) built from a design family.
+controller (core.scheduling.GainScheduledController) built from a design family.
 
 Timing: the controller runs at the base tick t_s. Between ticks the inputs
 are held (ZOH, Eq. 5) and the truth model is integrated by the classical
@@ -43,7 +43,7 @@ from core.rotorcraft.design import NOISE_STD, DesignFamily
 from core.rotorcraft.error_space import error_state, regulated_output_matrix, scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
-from core.scheduling import ScheduledController
+from core.scheduling import GainScheduledController
 
 __all__ = ["SimSettings", "SimResult", "MissionReference", "simulate"]
 
@@ -196,7 +196,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
         traj, tau, _ = ref.at(k * ts)
         return scheduling_gamma_from_error(held, tau, traj)
 
-    ctrl = ScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
+    ctrl = GainScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
     traj0 = ref.trajectories[0]
     x = traj0.state(0.0, model="truth", servos=settings.servos)
     x[6:9] += np.asarray(settings.start_offset, dtype=float)

@@ -10,7 +10,7 @@ from core.multirate import Schedule, local_controller
 from core.periodic import PeriodicSS
 from core.rotorcraft.checks import linearization_mismatch
 from core.rotorcraft.design import DesignConfig, design_family, dense_check
-from core.scheduling import ScheduledController, fit_quadratic
+from core.scheduling import GainScheduledController, fit_quadratic
 
 
 def quadratic_controllers(rng, alphas, h=3, nK=3, ny=4, nu=2):
@@ -56,7 +56,7 @@ def test_frozen_alpha_controller_equals_the_local_controller_of_eq22():
     fam = fit_quadratic(alphas, Ks)
     a0 = 0.07
     gm, gr, om = sch.gamma_pattern[:, :3], sch.gamma_pattern[:, 3:], sch.omega_pattern
-    ctrl = ScheduledController(fam, gm, gr, om, alpha_of=lambda y, k: a0)
+    ctrl = GainScheduledController(fam, gm, gr, om, alpha_of=lambda y, k: a0)
     ym0, u0 = rng.standard_normal(3), rng.standard_normal(2)
     ctrl.reset(u0, ym0)
     Cloc = local_controller(fam.controller(a0), sch)

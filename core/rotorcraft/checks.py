@@ -17,7 +17,7 @@ import numpy as np
 from core.rotorcraft.design import DesignFamily
 from core.rotorcraft.error_space import scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
-from core.scheduling import ControllerState, ScheduledController, TrimFeedforwardController, linearization_jacobian
+from core.scheduling import ControllerState, GainScheduledController, TrimFeedforwardController, linearization_jacobian
 
 __all__ = ["linearization_mismatch"]
 
@@ -27,7 +27,7 @@ def _blockwise(got: tuple, ref: tuple) -> float:
     return max(np.abs(g - r).max() / max(np.abs(r).max(), 1e-300) for g, r in zip(got, ref))
 
 
-def _relative_mismatch(ctrl: ScheduledController, design: DesignFamily, alpha0: float, xI0: np.ndarray) -> float:
+def _relative_mismatch(ctrl: GainScheduledController, design: DesignFamily, alpha0: float, xI0: np.ndarray) -> float:
     sch = design.schedule
     traj = TrimmingTrajectory(design.trim_at(alpha0))
     ctrl.alpha_of = lambda held, k: scheduling_gamma_from_error(held, 0.0, traj)  # as in flight
@@ -60,7 +60,7 @@ def linearization_mismatch(design: DesignFamily, alphas: np.ndarray | None = Non
         alphas = np.array([g[mid], g[-1], 0.5 * (g[mid] + g[mid + 1]), 0.5 * (g[0] + g[1])])
     sch = design.schedule
     gm, gr, om = sch.gamma_pattern[:, : sch.n_measured], sch.gamma_pattern[:, sch.n_measured :], sch.omega_pattern
-    good = ScheduledController(design.fit, gm, gr, om, alpha_of=lambda y, k: 0.0)
+    good = GainScheduledController(design.fit, gm, gr, om, alpha_of=lambda y, k: 0.0)
     # the naive one schedules trim tables: a quadratic fit of u_C over the grid
     coef = np.polyfit(design.alphas, np.array([t.u_C for t in design.trims]), 2)
     naive = TrimFeedforwardController(

@@ -40,6 +40,7 @@ from core.errors import InputError
 from core.mission import Mission
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, DesignFamily
+from core.rotorcraft.kinematics import rot_zyx
 from core.rotorcraft.error_space import error_state, regulated_output_matrix, scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
@@ -191,67 +192,71 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     gm, gr, om = sch.gamma_pattern[:, : sch.n_measured], sch.gamma_pattern[:, sch.n_measured :], sch.omega_pattern
     u_max = np.asarray(params.u_max)
 
+    cur: list = [None, 0.0]  # the active trajectory and segment time, shared with alpha_of
+
     def alpha_of(held: np.ndarray, k: int) -> float:
         # Eq. 23.4 with Eq. 28: gamma of the state rebuilt from the held error outputs
-        traj, tau, _ = ref.at(k * ts)
-        return scheduling_gamma_from_error(held, tau, traj)
+        return scheduling_gamma_from_error(held, cur[1], cur[0])
 
     ctrl = GainScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
     traj0 = ref.trajectories[0]
     x = traj0.state(0.0, model="truth", servos=settings.servos)
     x[6:9] += np.asarray(settings.start_offset, dtype=float)
     wind = None if settings.wind is None else np.asarray(settings.wind, dtype=float)
-    rng = np.random.default_rng(settings.seed)
-    sigma = _noise_std() if settings.noise else np.zeros(12)
-
     N = n_ticks + 1
+    # one draw for the whole run: the same stream as drawing 12 values per tick
+    noise = _noise_std() * np.random.default_rng(settings.seed).standard_normal((N, 12)) if settings.noise else None
+
     X = np.empty((N, x.size))
     U = np.empty((N, 4))
     XE = np.empty((N, 12))
     PREF = np.empty((N, 3))
-    LAME = np.empty((N, 3))
+    LAMC = np.empty((N, 3))
     ALPHA = np.empty(N)
     SEG = np.empty(N, dtype=int)
     gps_t, gps_p = [], []
     status = "ok"
     sat_ticks, sat_max = 0, int(round(settings.saturation_s / ts))
+    u_sat = u_max * (1 - 1e-9)
+    pos_fix = gm[:, 6].astype(bool)  # the ticks at which the position is sampled
+    rhs = mdl.truth_rhs
+    dt, nsub = ts / settings.substeps, settings.substeps
 
-    f = (lambda z, uu=None: mdl.truth_rhs(z, uu, params, wind))
-    last = n_ticks
+    n_rec = N
     for k in range(N):
         t = k * ts
         traj, tau, seg = ref.at(t)
-        xe = error_state(x, tau, traj)[:12]
-        lam_C = traj.lambda_C(tau)
-        X[k], XE[k], PREF[k], SEG[k] = x, xe, traj.p_C(tau), seg
-        LAME[k] = [x[9] - lam_C[0], x[10] - lam_C[1], math.remainder(x[11] - lam_C[2], 2 * math.pi)]
-        if not np.all(np.isfinite(x)) or np.linalg.norm(x[6:9] - PREF[k]) > settings.diverge_m:
-            status, last = "diverged", k
+        cur[0], cur[1] = traj, tau
+        if not np.isfinite(x).all():
+            status, n_rec = "diverged", k  # the non-finite state is not recorded
             break
-        y_m = xe + sigma * rng.standard_normal(12)
+        xe = error_state(x, tau, traj)[:12]
+        p_C = traj.p_C(tau)
+        X[k], XE[k], PREF[k], LAMC[k], SEG[k] = x, xe, p_C, traj.lambda_C(tau), seg
+        y_m = xe if noise is None else xe + noise[k]
         if k == 0:
             ctrl.reset(traj0.trim.u_C, y_m)
-        j = k % sch.h
-        if gm[j, 6]:
+        if pos_fix[k % sch.h]:
             gps_t.append(t)
-            gps_p.append(PREF[k] + mdl_rot(x) @ y_m[6:9])
+            gps_p.append(p_C + rot_zyx(x[9], x[10], x[11]) @ y_m[6:9])
         u = ctrl.step(y_m, C_er @ y_m)
         U[k], ALPHA[k] = u, ctrl.alpha
-        saturated = np.any(np.abs(u) >= u_max * (1 - 1e-9))
+        if math.dist(x[6:9], p_C) > settings.diverge_m:
+            status, n_rec = "diverged", k + 1
+            break
         # leaky count: bursts of saturation that outweigh the unsaturated ticks between them add up
-        sat_ticks = sat_ticks + 1 if saturated else max(sat_ticks - 1, 0)
+        sat_ticks = sat_ticks + 1 if (np.abs(u) >= u_sat).any() else max(sat_ticks - 1, 0)
         if sat_ticks > sat_max:
-            status, last = "saturated-too-long", k
+            status, n_rec = "saturated-too-long", k + 1
             break
         if k < n_ticks:
             if settings.integrator == "rk4":
-                x = _rk4(lambda z: f(z, u), x, ts / settings.substeps, settings.substeps)
+                x = _rk4(lambda z: rhs(z, u, params, wind), x, dt, nsub)
             else:
-                x = solve_ivp(lambda _t, z: f(z, u), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
-    if status != "ok":
-        N = last + 1
-    U[N - 1] = U[N - 2] if N > 1 and status == "ok" else U[N - 1]
-    ALPHA[N - 1] = ALPHA[N - 2] if N > 1 and status == "ok" else ALPHA[N - 1]
+                x = solve_ivp(lambda _t, z: rhs(z, u, params, wind), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
+    N = n_rec
+    LAME = X[:N, 9:12] - LAMC[:N]
+    LAME[:, 2] = np.remainder(LAME[:, 2] + np.pi, 2 * np.pi) - np.pi  # yaw error wrapped
     Xo = X[:N]
     return SimResult(
         t=np.arange(N) * ts,
@@ -274,8 +279,3 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
                         "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
     )
 
-
-def mdl_rot(x: np.ndarray) -> np.ndarray:
-    from core.rotorcraft.kinematics import rot_zyx
-
-    return rot_zyx(x[9], x[10], x[11])

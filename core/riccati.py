@@ -12,18 +12,26 @@ Filter (forward in time), for x_{k+1} = A_k x_k + B_k w_k, y_k = C_k x_k + D_k w
               - (A_k Y_k C_k' + B_k D_k')(D_k D_k' + C_k Y_k C_k')^{-1}(.)'
 
 Method (shared/MATH.md §3; Bittanti & Colaneri, "Periodic Systems", 2009,
-ch. 13; Hench & Laub, IEEE TAC 39(6), 1994, for the periodic Schur
-alternative): the solution at tick 0 is the stabilizing solution of the DARE
-of the lifted LQ problem (Eq. 13 applied to the cost), solved by scipy's
-generalized-eigenvalue method; the other ticks follow by one pass of the
-recursion in the Joseph form (A + B F)' X (A + B F) + (C + D F)'(C + D F),
-which stays symmetric positive semidefinite. The backward pass contracts
-errors along the closed loop, so no iteration to convergence is needed.
+ch. 13): each tick's Riccati map is written X -> H_k + At_k' X (I + G_k X)^{-1} At_k
+(the cross term removed by a QR of D_k) and the h maps are composed into the
+one-period map X_h -> X_0. That map is the condensed form of the DARE of
+the lifted problem (Eq. 13 applied to the cost), obtained without forming
+the lifted matrices, whose input dimension is h times larger. Its
+stabilizing fixed point X_0 is found by structure-preserving doubling (Chu,
+Fan, Lin & Wang 2004), and one backward pass of the recursion in Joseph form
+(A + B F)' X (A + B F) + (C + D F)'(C + D F), symmetrized, gives every other
+tick. The backward pass contracts errors along the closed loop, so no
+iteration to convergence is needed, and the plain-recursion divergence of
+MATH.md §3 cannot occur. :func:`lifted_control_dare` keeps the naive route
+(scipy's DARE of the lifted problem at one phase) for cross-checks.
 
 Numerically weak where the lift is: for long periods with strongly unstable
-A_k, Phi(h, 0) has a large condition number and the lifted DARE loses digits
-(a periodic Schur method would not). The ``residual`` of each result reports
-how well the recursion closes on itself after one period.
+A_k the composed map, like Phi(h, 0), is badly conditioned and loses digits
+(a periodic Schur method would not). Doubling converges quadratically but
+needs about log2(log(eps)/log(rho)) steps for a closed-loop spectral radius
+rho, so it gives up (and a SynthesisError is raised) when rho is within
+1e-10 of 1. The ``residual`` of each result reports how well the backward
+pass closes on X_0 after one period.
 
 The measurement dimension may change from tick to tick (multi-rate sampling):
 B, C and D are given as lists whose k-th entries may have different numbers

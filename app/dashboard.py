@@ -36,7 +36,7 @@ from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_t
 
 # (key, label, min, max, step, hint) of the numeric segment fields, degrees at the edge
 SEGMENT_FIELDS = (
-    ("duration", "duration [s]", 0.1, 600.0, 0.5, "segment duration"),
+    ("duration", "duration [s]", 0.0, 600.0, 0.5, "segment duration (> 0)"),
     ("speed", "speed [m/s]", 0.0, 15.0, 0.1, "path speed V"),
     ("gamma_deg", "flight-path angle [deg]", -60.0, 60.0, 0.1, "gamma; must lie in the designed alpha range"),
     ("yaw_rate_deg", "yaw rate [deg/s]", -60.0, 60.0, 0.1, "helix only"),
@@ -139,6 +139,9 @@ class Dashboard:
             return self.state.published
 
     def stop(self) -> None:
+        """Stop playback, the worker process and the server (idempotent)."""
+        if self._stop.is_set():
+            return
         self._stop.set()
         self.dispatcher.stop()
         self.server.stop()
@@ -151,7 +154,7 @@ class Dashboard:
         self.status = gui.add_markdown("**starting:** designing the paper-ramp family ...")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         with gui.add_folder("Playback"):
-            self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 60.0)
+            self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
             self.play_speed = gui.add_dropdown("playback speed", ("1x", "2x", "5x", "10x"), initial_value="5x")
             self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
@@ -439,14 +442,17 @@ class Dashboard:
             self._set_gps_visible()
             t_end = float(run.t[-1]) if len(run.t) else 0.0
             self.time_slider.max = max(t_end, 0.02)
-            self.time_slider.value = t_end
+            self.time_slider.value = min(float(self.time_slider.value), t_end)
+            self.scene.set_time(float(self.time_slider.value))
             for title, t, series in export.time_series(run):
                 self.plots[title].data = (t,) + tuple(y for _, y in series)
             self._analysis_plots(pub.analysis)
             self.status.content = self._status_text(pub)
             self.analysis_md.content = self._analysis_text(pub)
+            pts = np.vstack(list(self.scene.view.values()))
+            self.scene.fit_grid(pts)
             if first:
-                pos, look = self.scene.camera_for(np.vstack(list(self.scene.view.values())))
+                pos, look = self.scene.camera_for(pts)
                 self.server.initial_camera.position = tuple(pos)
                 self.server.initial_camera.look_at = tuple(look)
                 self.server.initial_camera.up = (0.0, 0.0, 1.0)

@@ -16,8 +16,8 @@ _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
 def sanitize(name: str, default: str = "export") -> str:
-    """A file-name stem safe anywhere: [A-Za-z0-9._-] only, no leading dot, at most 80 characters."""
-    stem = _SAFE.sub("_", str(name)).strip("._-")[:80]
+    """A file-name stem safe anywhere: [A-Za-z0-9._-] only, no "..", no leading dot, at most 80 characters."""
+    stem = re.sub(r"\.{2,}", "_", _SAFE.sub("_", str(name))).strip("._-")[:80]
     return stem or default
 
 

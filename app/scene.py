@@ -28,6 +28,17 @@ POSITION = slice(6, 9)  # truth state: p (NED) at indices 6-8, Euler angles at 9
 EULER = slice(9, 12)
 
 
+def _mesh_bytes() -> bytes:
+    """The shipped mesh; built in memory (app/make_mesh.py) if the package was installed without it."""
+    if MESH.is_file():
+        return MESH.read_bytes()
+    import trimesh
+
+    from app.make_mesh import helicopter
+
+    return trimesh.exchange.gltf.export_glb(trimesh.Scene(helicopter()))
+
+
 def to_view(p_ned: np.ndarray) -> np.ndarray:
     """NED points (..., 3) -> viser world (x, -y, -z)."""
     p = np.asarray(p_ned, dtype=float)
@@ -59,9 +70,10 @@ class SceneView:
         self.run = None
         self.view = {}
         server.scene.set_up_direction("+z")
-        server.scene.add_grid("/grid", width=200.0, height=200.0, cell_size=5.0, section_size=25.0,
-                              plane="xy", position=(0.0, 0.0, 0.0))
-        self.heli = server.scene.add_glb("/helicopter", MESH.read_bytes(), scale=2.0)
+        self.grid = server.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
+                                          plane="xy", position=(0.0, 0.0, 0.0))
+        # drawn at 3x its size (rotor radius 0.775 m) to be seen next to a 60 m path
+        self.heli = server.scene.add_glb("/helicopter", _mesh_bytes(), scale=3.0)
         self.handles: dict = {}
 
     def show_run(self, run, single_run=None) -> None:
@@ -76,7 +88,7 @@ class SceneView:
                                              thickness=2.0, thickness_units="screen")
         h["flown"] = s.add_line_segments("/paths/flown", _segments(flown), COLORS["flown"], thickness=3.0,
                                          thickness_units="screen")
-        h["gps"] = s.add_point_cloud("/paths/gps", gps.astype(np.float32), COLORS["gps"], point_size=0.3,
+        h["gps"] = s.add_point_cloud("/paths/gps", gps.astype(np.float32), COLORS["gps"], point_size=0.15,
                                      point_shape="circle", visible=len(run.gps_p) > 0)
         if single_run is not None:
             single = to_view(np.asarray(single_run.x)[:, POSITION])
@@ -87,7 +99,7 @@ class SceneView:
             h.pop("single").remove()
             self.view.pop("single", None)
         self.run = run
-        self.set_time(float(run.t[-1]) if len(run.t) else 0.0)
+        self.set_time(0.0)
 
     def set_time(self, t: float) -> None:
         run = self.run
@@ -99,8 +111,15 @@ class SceneView:
         self.heli.wxyz = tuple(attitude_wxyz(x[EULER]))
 
     def camera_for(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A camera (position, look_at) that frames ``points`` from the south-west, above."""
+        """A camera (position, look_at) that frames ``points`` from the side (east of the path: -y), above."""
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = (lo + hi) / 2
         size = max(float(np.max(hi - lo)), 10.0)
-        return centre + np.array([-0.6, -1.1, 0.7]) * size, centre
+        look = centre + np.array([0.15, 0.0, 0.0]) * size  # the GUI panel covers the right of the view
+        return look + np.array([-0.15, -0.75, 0.3]) * size, look
+
+    def fit_grid(self, points: np.ndarray) -> None:
+        """Centre the grid under the path, on the ground plane z = 0 (NED altitude 0)."""
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        c = (lo + hi) / 2
+        self.grid.position = (float(c[0]), float(c[1]), min(0.0, float(lo[2])))

@@ -1,0 +1,246 @@
+"""The dashboard in a real browser: headless Debian chromium via playwright, a real server.
+
+One in-process server (app.dashboard.Dashboard, its worker a real process
+running the real core) and one browser for the whole module; the tests run
+in file order and each leaves the dashboard in a valid state for the next.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import re
+import socket
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+playwright = pytest.importorskip("playwright.sync_api")
+CHROMIUM = "/usr/bin/chromium"
+if not os.path.exists(CHROMIUM):
+    pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
+
+from app.dashboard import Dashboard  # noqa: E402
+
+FLAGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+    "--disable-sync", "--no-first-run", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+]
+VIEWPORT = {"width": 1100, "height": 750}
+H2_RE = re.compile(r"H2 norm \(alpha = 0\): ([-+0-9.eE]+)")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dash(tmp_path_factory):
+    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path_factory.mktemp("exports"))
+    try:
+        d.wait_published(timeout=90)
+        yield d
+    finally:
+        d.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    pw = playwright.sync_playwright().start()
+    b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    try:
+        yield b
+    finally:
+        b.close()
+        pw.stop()
+
+
+@pytest.fixture(scope="module")
+def page(dash, browser):
+    """One browser tab shared by the tests (a page load costs seconds in software WebGL)."""
+    p = open_page(browser, dash)
+    yield p
+    p.context.close()
+
+
+def open_page(browser, dash):
+    page = browser.new_context(viewport=VIEWPORT).new_page()
+    page.goto(f"http://127.0.0.1:{dash.port}/")
+    page.locator("#h2norm").wait_for(timeout=20_000)
+    return page
+
+
+def label_of(page, label: str):
+    lab = page.locator("label", has_text=re.compile(rf"^{re.escape(label)}$")).first
+    lab.wait_for(timeout=10_000)
+    return lab
+
+
+def by_label(page, label: str):
+    """The element a viser GUI label points at (its `for` id)."""
+    return page.locator(f"[id='{label_of(page, label).get_attribute('for')}']")
+
+
+def input_of(page, label: str):
+    """The visible text/number box in the GUI row of ``label`` (for a slider: its number box)."""
+    row = label_of(page, label).locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+    return row.locator("input:not([type=hidden])").first
+
+
+def set_number(page, label: str, value) -> None:
+    box = input_of(page, label)
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def tab(page, name: str) -> None:
+    page.get_by_role("tab", name=name).click()
+
+
+def shown_norm(page) -> float:
+    return float(page.locator("#h2norm").inner_text())
+
+
+def wait_until(cond, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.05)
+    raise AssertionError(f"not within {timeout} s: {what}")
+
+
+def flown(dash) -> np.ndarray:
+    return dash.scene.view["flown"].copy()
+
+
+def test_page_loads_with_tabs_and_paths(dash, page):
+    tabs = page.get_by_role("tab").all_inner_texts()
+    assert tabs == ["Mission", "Sensors", "Design", "Analysis", "Export"]
+    assert "paper-ramp" in page.inner_text("body")
+    # the scene holds the reference and the flown path of the paper-ramp run, and the GPS fixes
+    pub = dash.state.published
+    assert pub.settings.mission.name == "paper-ramp" and pub.run.status == "ok"
+    for key in ("reference", "flown", "gps"):
+        assert key in dash.scene.handles
+    assert dash.scene.view["reference"].shape == (len(pub.run.t), 3)
+    assert np.ptp(dash.scene.view["flown"][:, 2]) > 5.0  # the ramp climbs (z up in the view)
+    assert page.locator("canvas").count() >= 1  # the pixels are checked by the PNG export test
+
+
+def test_position_slider_redesigns(dash, page):
+    before_norm, before_path = shown_norm(page), flown(dash)
+    tab(page, "Sensors")
+    t0 = time.monotonic()
+    set_number(page, "position period [s]", 0.2)
+    wait_until(lambda: shown_norm(page) != before_norm, 10.0, "the shown H2 norm changes")
+    assert time.monotonic() - t0 < 10.0
+    pub = dash.state.published
+    assert pub.settings.design.position_period == pytest.approx(0.2)
+    assert dash.h2_at_zero(pub.family) == pytest.approx(shown_norm(page), rel=1e-5)
+    after = flown(dash)
+    assert after.shape != before_path.shape or np.abs(after - before_path).max() > 1e-6
+
+
+def test_fifty_slider_changes_stay_responsive(dash, page):
+    tab(page, "Sensors")
+    thumb = by_label(page, "position period [s]").locator("[role=slider]")
+    start = float(thumb.get_attribute("aria-valuenow"))
+    published_before = dash.published_count
+    rid_before = dash.state.request_id
+    thumb.focus()
+    # 50 keyboard steps, paced like a fast drag; dispatched in the page, since a playwright
+    # round trip per key costs more than the 100 ms a step may take here
+    ms = thumb.evaluate("""async (el) => {
+        const t0 = performance.now();
+        const keys = Array(35).fill('ArrowRight').concat(Array(15).fill('ArrowLeft'));
+        for (const k of keys) {
+            el.dispatchEvent(new KeyboardEvent('keydown', {key: k, bubbles: true}));
+            await new Promise(r => setTimeout(r, 40));
+        }
+        return performance.now() - t0; }""")
+    assert ms < 5000.0
+    time.sleep(0.3)
+    target = float(thumb.get_attribute("aria-valuenow"))
+    assert target != start
+    # responsive: the HTTP server answers at once while the worker catches up
+    t1 = time.monotonic()
+    with urllib.request.urlopen(f"http://127.0.0.1:{dash.port}/", timeout=5) as r:
+        assert r.status == 200
+    assert time.monotonic() - t1 < 2.0
+    wait_until(lambda: abs(dash.state.requested.design.position_period - target) < 1e-9, 5.0,
+               "the server recorded the last value")
+    pub = dash.wait_published(timeout=20)
+    assert pub.settings.design.position_period == pytest.approx(target)
+    page.get_by_text(f"position every {target:g} s").first.wait_for(timeout=10_000)
+    assert dash.state.request_id - rid_before >= 10  # many requests arrived ...
+    assert dash.published_count - published_before < dash.state.request_id - rid_before  # ... stale ones dropped
+
+
+def test_bad_segment_is_refused_and_result_stays(dash, page):
+    pub = dash.state.published
+    norm, path = shown_norm(page), flown(dash)
+    tab(page, "Mission")
+    set_number(page, "flight-path angle [deg]", 55)  # the family spans [-50, 50] deg
+    note = page.get_by_text(re.compile("outside the designed range")).first
+    note.wait_for(timeout=15_000)
+    assert "55" in note.inner_text()
+    assert dash.state.published is pub and shown_norm(page) == norm
+    np.testing.assert_array_equal(flown(dash), path)
+    set_number(page, "flight-path angle [deg]", 0)
+    dash.wait_published(timeout=20)
+    pub = dash.state.published
+    set_number(page, "duration [s]", 0)
+    page.get_by_text(re.compile(r"duration = 0(\.0)? s must be positive")).first.wait_for(timeout=10_000)
+    time.sleep(0.3)
+    assert dash.state.published is pub and dash.state.requested.mission.segments[0].duration == 20.0
+    set_number(page, "duration [s]", 20)
+
+
+def test_screenshot_export_png(dash, page):
+    import matplotlib.image as mpimg
+
+    tab(page, "Export")
+    set_number(page, "PNG width [px]", 640)
+    set_number(page, "PNG height [px]", 360)
+    wait_until(lambda: dash.render_w.value == 640 and dash.render_h.value == 360, 5.0, "size recorded")
+    input_of(page, "file name").fill("view test/../x")
+    page.get_by_role("button", name="3-D view (PNG)").click()
+    pngs = wait_until(lambda: sorted(dash.export_dir.glob("*-view.png")), 30.0, "a PNG in the export folder")
+    assert re.fullmatch(r"[A-Za-z0-9._-]+-view\.png", pngs[-1].name) and ".." not in pngs[-1].name
+    img = mpimg.imread(pngs[-1])
+    assert img.shape[:2] == (360, 640)
+    assert float(np.var(img[..., :3])) > 0.0
+    page.get_by_role("button", name="run (.npz + JSON)").click()
+    npz = wait_until(lambda: [p for p in sorted(dash.export_dir.glob("*-run.npz")) if p.with_suffix(".json").is_file()],
+                     15.0, "the run saved as .npz + .json")
+    with np.load(npz[-1]) as data:
+        assert data["x"].shape[1] >= 16 and data["t"].size == dash.state.published.run.t.size
+    page.get_by_role("button", name="figures (PDF)").click()
+    pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-figures.pdf")), 30.0, "the figures saved")
+    assert pdf[-1].read_bytes()[:4] == b"%PDF"
+
+
+def test_two_browsers_see_one_update(dash, browser, page):
+    a, b = page, open_page(browser, dash)
+    tab(a, "Sensors")
+    set_number(a, "position period [s]", 0.3)
+    for p in (a, b):
+        p.get_by_text("position every 0.3 s").first.wait_for(timeout=15_000)
+    assert shown_norm(a) == shown_norm(b)
+    b.context.close()
+
+
+def test_shutdown_leaves_no_worker_processes(dash):
+    pids = dash.dispatcher.worker_pids()
+    assert pids, "the worker process was running"
+    dash.stop()
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    assert mp.active_children() == []

@@ -1,0 +1,63 @@
+"""Dashboard pieces without a browser: port handling, validation of browser values, names, state."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+
+import pytest
+
+from app.export import sanitize
+from app.state import AppState, Settings, segment_fields, segment_from_fields
+from core.errors import InputError
+from core.mission import load_mission
+
+
+def test_taken_port_fails_instead_of_moving():
+    from app.dashboard import Dashboard
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(InputError, match=f"port {port}"):
+            Dashboard(host="127.0.0.1", port=port)
+        out = subprocess.run([sys.executable, "-m", "core.cli", "serve", "--port", str(port)],
+                             capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    assert f"port {port} on 127.0.0.1 is in use" in out.stderr
+
+
+def test_segment_fields_are_validated_on_the_server():
+    seg = load_mission("paper-ramp").segments[1]
+    assert segment_from_fields(segment_fields(seg)) == seg
+    good = segment_fields(seg)
+    for key, bad, word in (
+        ("duration", 0.0, "duration = 0.0 s must be positive"),
+        ("duration", float("nan"), "duration"),
+        ("speed", 1e9, "speed = 1000000000.0 m/s is outside"),
+        ("gamma_deg", "abc", "gamma_deg = 'abc' is not a number"),
+        ("kind", "loop", "kind = 'loop' is unknown"),
+    ):
+        with pytest.raises(InputError, match=word.replace("(", r"\(").replace(".", r"\.")):
+            segment_from_fields({**good, key: bad})
+
+
+def test_file_names_are_sanitized():
+    assert sanitize("../../etc/passwd") == "etc_passwd"
+    assert sanitize("my run (1)") == "my_run_1"
+    assert sanitize("") == "export" and sanitize("...") == "export"
+    assert len(sanitize("x" * 500)) == 80
+
+
+def test_requests_coalesce_to_the_newest():
+    st = AppState(requested=Settings.initial())
+    first = st.request(st.requested)
+    assert st.request(st.requested) == first  # the same settings again: no new request
+    ids = [st.update_design(position_period=round(0.02 * k, 12)) for k in range(1, 11)]
+    assert ids == list(range(first + 1, first + 11))
+    assert st.requested.design.position_period == pytest.approx(0.2)
+    with pytest.raises(InputError, match="position_period|period"):
+        st.update_design(position_period=0.03)  # not a multiple of the 0.02 s tick
+    assert st.requested.design.position_period == pytest.approx(0.2)  # a refused value changes nothing

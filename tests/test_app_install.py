@@ -1,0 +1,102 @@
+"""The project installed the way the Dockerfile installs it (non-editable), then ``mrtrack serve``.
+
+A fresh venv with --system-site-packages (the dependencies are not downloaded
+again) gets the project itself by ``pip install`` of a clean copy of the
+source tree, so nothing here imports the checkout.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+IGNORE = shutil.ignore_patterns(".git", "*.egg-info", "build", "dist", "__pycache__", "exports", ".venv*",
+                                ".pytest_cache", "docs")
+
+
+def _have_build_tools() -> bool:
+    try:
+        import setuptools
+        import wheel  # noqa: F401
+    except ImportError:
+        return False
+    return int(setuptools.__version__.split(".")[0]) >= 68
+
+
+@pytest.fixture(scope="module")
+def venv(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("install")
+    src = tmp / "src"
+    shutil.copytree(ROOT, src, ignore=IGNORE)
+    env_dir = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(env_dir)], check=True, timeout=120)
+    py = env_dir / "bin" / "python"
+    # the Dockerfile's `pip install .`: with build isolation (setuptools and wheel from the index)
+    # unless the build tools are already here
+    isolation = ["--no-build-isolation"] if _have_build_tools() else []
+    subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", *isolation,
+                    str(src)], check=True, timeout=300, cwd=tmp)
+    return env_dir
+
+
+def _site_app(env_dir: Path) -> Path:
+    out = subprocess.run([str(env_dir / "bin" / "python"), "-c", "import app; print(app.__file__)"],
+                         capture_output=True, text=True, check=True, cwd=env_dir, timeout=60)
+    return Path(out.stdout.strip()).parent
+
+
+def test_installed_not_editable(venv):
+    app_dir = _site_app(venv)
+    assert str(app_dir).startswith(str(venv)), f"app imported from {app_dir}, not from the venv"
+
+
+def test_installed_package_ships_the_mesh(venv):
+    if "app" not in (ROOT / "pyproject.toml").read_text().split("[tool.setuptools.package-data]")[-1][:200]:
+        pytest.skip("pyproject.toml has no [tool.setuptools.package-data] for app (the mesh is built at start-up)")
+    assert (_site_app(venv) / "static" / "helicopter.glb").is_file()
+
+
+def test_serve_answers_http_200(venv, tmp_path):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen([str(venv / "bin" / "mrtrack"), "serve", "--host", "0.0.0.0", "--port", str(port),
+                             "--export-dir", str(tmp_path / "exports")],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        deadline = time.monotonic() + 60
+        status = None
+        while time.monotonic() < deadline and proc.poll() is None:
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2) as r:
+                    status = r.status
+                    break
+            except OSError:
+                time.sleep(0.3)
+        assert status == 200, f"no HTTP 200 from mrtrack serve (exit {proc.poll()})"
+        lines = []
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "designed and flown" in line or not line:
+                break
+        assert any("paper-ramp designed and flown" in ln for ln in lines), "".join(lines)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0

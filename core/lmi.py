@@ -271,12 +271,16 @@ def h2norm_lmi(sys: PeriodicSS, solver_options: dict[str, Any] | None = None) ->
     """Periodic H2 norm (Eq. 33 convention) as an SDP over periodic Gramians.
 
         minimize   (1/h) sum_k tr(C_k P_k C_k') + (1/h) sum_k ||D_k||_F^2
-        subject to [[P_{k+1} - B_k B_k',  A_k P_k],
-                    [P_k A_k',            P_k    ]] >= 0,   k = 0..h-1, P_h = P_0,
+        subject to P_{k+1} - A_k P_k A_k' - B_k B_k' >= 0,   k = 0..h-1, P_h = P_0
 
-    the Schur complement of P_{k+1} >= A_k P_k A_k' + B_k B_k' (Bittanti &
-    Colaneri 2009, ch. 3). The minimizer is the periodic Gramian of
-    core.periodic.gramian. The system must be stable: the inequality alone
+    (Bittanti & Colaneri 2009, ch. 3). A_k is data, so the inequality is
+    already linear in P: it is imposed as it stands, an n x n cone per tick,
+    rather than as its Schur complement [[P_{k+1} - B_k B_k', A_k P_k],
+    [P_k A_k', P_k]] >= 0, which is equivalent but twice the size; Clarabel's
+    cost grows like the cube of the cone's entries, so this matters (a 56-state
+    closed loop with h = 2 took 450 s and 5 GB in the Schur form). P_k >= 0
+    follows from the inequalities for a stable system. The minimizer is the
+    periodic Gramian of core.periodic.gramian. The system must be stable: the inequality alone
     does not see an unstable mode that B_k does not excite, so stability is
     checked first from the multipliers (InputError, as h2norm does).
     Data are normalized by sB = max|B| and sC = max|C|: P -> P / sB^2, the
@@ -297,9 +301,7 @@ def h2norm_lmi(sys: PeriodicSS, solver_options: dict[str, Any] | None = None) ->
     cost = 0
     for k in range(h):
         Pn = P[(k + 1) % h]
-        AP = A[k] @ P[k]
-        M = cp.bmat([[Pn - B[k] @ B[k].T, AP], [AP.T, P[k]]])
-        cons.append(_sym(M) >> 0)
+        cons.append(_sym(Pn - A[k] @ P[k] @ A[k].T - B[k] @ B[k].T) >> 0)
         cost = cost + cp.sum(cp.multiply(C[k].T @ C[k], P[k]))
     prob = cp.Problem(cp.Minimize(cost / h), cons)
     info = _solve(prob, solver_options, t0)
@@ -681,12 +683,12 @@ def certify_family(
     and its midpoints; every system with the same state size and period),
     find P_k = P_{k+h} > 0 and the smallest rho with
 
-        [[rho^2 P_k,      A_k^(i)' P_{k+1}],
-         [P_{k+1} A_k^(i), P_{k+1}        ]] >= 0,    P_k >= I,   all i, k,
+        rho^2 P_k - A_k^(i)' P_{k+1} A_k^(i) >= 0,    P_k >= I,   all i, k,
 
-    the Schur complement of A_k^(i)' P_{k+1} A_k^(i) <= rho^2 P_k (periodic
-    Lyapunov inequality, Bittanti & Colaneri 2009 ch. 3; de Souza & Trofino
-    2000). P_k >= I only normalizes the homogeneous problem. For fixed rho
+    the periodic Lyapunov inequality (Bittanti & Colaneri 2009 ch. 3; de
+    Souza & Trofino 2000), linear in P as it stands (n x n cones; the Schur
+    form [[rho^2 P_k, A' P_{k+1}], [P_{k+1} A, P_{k+1}]] >= 0 is equivalent
+    and twice the size). P_k >= I only normalizes the homogeneous problem. For fixed rho
     the LMIs are an SDP feasibility problem; rho is found by bisection on
     [lower_bound, rho_max] to ``tol`` (a generalized eigenvalue problem).
 
@@ -700,7 +702,8 @@ def certify_family(
     a posteriori from the P_k returned, by eigenvalues, not taken from the
     solver. No certificate is information, not a failure: the family may be
     stable point by point with no common quadratic Lyapunov function.
-    Weak for large families of large systems (N h LMIs of size 2n).
+    Weak for large families of large systems (N h LMIs of size n, each solve
+    cubic in n^2), and near rho = 1 the P_k grow without bound.
     """
     systems = list(systems)
     if not systems:
@@ -735,8 +738,7 @@ def certify_family(
     for s in systems:
         for k in range(h):
             Pn = Pv[(k + 1) % h]
-            PA = Pn @ s.A[k]
-            cons.append(_sym(cp.bmat([[rho2 * Pv[k], PA.T], [PA, Pn]])) >> 0)
+            cons.append(_sym(rho2 * Pv[k] - s.A[k].T @ Pn @ s.A[k]) >> 0)
     prob = cp.Problem(cp.Minimize(0), cons)
 
     def attempt(rho: float) -> np.ndarray | None:

@@ -1,0 +1,155 @@
+"""Benchmark: the Riccati route against the LMI route (cvxpy + Clarabel) at the paper's size.
+
+Plant: core.random_plants.paper_sized_plant, a random stand-in with the sizes
+and sampling pattern of the paper's G_a (28 states, 20 disturbances, 4
+controls, 32 performance outputs, 16 measurements, h = 20); the real G_a is
+not built yet.
+
+Timed in one run:
+- state-feedback synthesis: Riccati (core.riccati.solve_control_riccati, the
+  gains, the closed loop A + B2 F, C1 + D12 F, B1 and its Lyapunov norm)
+  against core.lmi.h2syn_state_feedback_lmi;
+- norm: core.periodic.h2norm (Lyapunov) against core.lmi.h2norm_lmi, on the
+  Riccati state-feedback closed loop (28 states);
+- with --full-norm, also the LMI norm of the Riccati output-feedback closed
+  loop (h2syn, 56 states; minutes and GBs: see the printed sizes);
+- with --output-feedback, core.lmi.h2syn_lmi at this size (not advised:
+  the cones are 4n + nw = 132 wide, far beyond what Clarabel's dense cone
+  algebra does in minutes).
+
+For each LMI solve: cvxpy's compile time (problem.compilation_time),
+Clarabel's solve time (solver_stats.solve_time), iterations, and the peak
+resident memory of the process after the step.
+
+Usage: python3 benchmarks/bench_lmi.py [--repeats N] [--json PATH] [--full-norm] [--output-feedback]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import time
+
+import numpy as np
+
+from core import lmi
+from core.h2 import h2syn, partition
+from core.periodic import PeriodicSS, h2norm
+from core.random_plants import paper_sized_plant
+from core.riccati import solve_control_riccati
+
+
+def peak_gb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6  # KiB on Linux
+
+
+def timed(fn, repeats: int):
+    out, val = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        val = fn()
+        out.append(time.perf_counter() - t0)
+    return statistics.median(out), val
+
+
+def riccati_state_feedback(P: PeriodicSS, nmeas: int, ncon: int):
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
+    F = np.stack(solve_control_riccati(A, B2, C1, D12).F)
+    cl = PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((P.h, C1.shape[1], B1.shape[2])))
+    return cl, h2norm(cl)
+
+
+def info_dict(info: lmi.SolveInfo) -> dict:
+    return {
+        "status": info.status,
+        "total_s": info.total_s,
+        "cvxpy_compile_s": info.compile_s,
+        "clarabel_solve_s": info.solve_s,
+        "other_s (problem construction, result extraction)": info.total_s - info.compile_s - info.solve_s,
+        "iterations": info.iterations,
+        "cvxpy_variables": info.variables,
+        "psd_constraints": info.constraints,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--full-norm", action="store_true")
+    ap.add_argument("--output-feedback", action="store_true")
+    args = ap.parse_args()
+
+    P = paper_sized_plant(np.random.default_rng(0))
+    nmeas, ncon = 16, 4
+    out: dict = {
+        "plant": "core.random_plants.paper_sized_plant(default_rng(0)): a stand-in for G_a (not built yet)",
+        "sizes": {"n": P.n, "h": P.h, "nw": P.ninputs - ncon, "ncon": ncon, "nz": P.noutputs - nmeas, "nmeas": nmeas},
+        "solver_options": lmi.SOLVER_OPTIONS,
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores (shared), Python {platform.python_version()}, "
+        f"numpy {np.__version__}",
+    }
+
+    # -- Riccati route ------------------------------------------------------------------------
+    t_sf_ric, (cl_sf, ref_sf) = timed(lambda: riccati_state_feedback(P, nmeas, ncon), args.repeats)
+    t_norm_lyap, _ = timed(lambda: h2norm(cl_sf), args.repeats)
+    t_h2syn, res = timed(lambda: h2syn(P, nmeas, ncon), max(3, args.repeats // 4))
+    print(f"Riccati state feedback (gains + closed loop + norm) median {1e3 * t_sf_ric:8.2f} ms, norm {ref_sf:.10g}")
+    print(f"Lyapunov h2norm of that closed loop               median {1e3 * t_norm_lyap:8.2f} ms")
+    print(f"h2syn (output feedback)                           median {1e3 * t_h2syn:8.2f} ms, norm {res.norm:.10g}")
+    out["riccati"] = {
+        "state_feedback_median_s": t_sf_ric,
+        "state_feedback_norm": ref_sf,
+        "lyapunov_norm_median_s": t_norm_lyap,
+        "h2syn_median_s": t_h2syn,
+        "h2syn_norm": res.norm,
+    }
+
+    # -- LMI route ------------------------------------------------------------------------------
+    nl = lmi.h2norm_lmi(cl_sf)
+    rel_norm = abs(nl.norm - ref_sf) / ref_sf
+    print(f"LMI norm of the SF closed loop: {nl.info.total_s:8.2f} s (compile {nl.info.compile_s:.2f}, "
+          f"Clarabel {nl.info.solve_s:.2f}, {nl.info.iterations} it), rel. diff {rel_norm:.2e}, peak {peak_gb():.2f} GB")
+    out["lmi_norm_state_feedback_closed_loop"] = {
+        **info_dict(nl.info), "norm": nl.norm, "relative_difference": rel_norm,
+        "speedup_lyapunov_vs_lmi": nl.info.total_s / t_norm_lyap, "peak_rss_gb_after": peak_gb(),
+    }
+
+    sf = lmi.h2syn_state_feedback_lmi(P, ncon, nmeas=nmeas)
+    rel_sf, rel_bound = abs(sf.norm - ref_sf) / ref_sf, abs(sf.bound - ref_sf) / ref_sf
+    print(f"LMI state feedback: {sf.info.total_s:8.2f} s (compile {sf.info.compile_s:.2f}, Clarabel {sf.info.solve_s:.2f}, "
+          f"{sf.info.iterations} it), norm rel. diff {rel_sf:.2e}, bound rel. diff {rel_bound:.2e}, peak {peak_gb():.2f} GB")
+    out["lmi_state_feedback"] = {
+        **info_dict(sf.info), "norm": sf.norm, "bound": sf.bound,
+        "relative_difference_norm": rel_sf, "relative_difference_bound": rel_bound,
+        "speedup_riccati_vs_lmi": sf.info.total_s / t_sf_ric, "peak_rss_gb_after": peak_gb(),
+    }
+    print(f"speed-up of the Riccati route: state feedback {sf.info.total_s / t_sf_ric:.0f}x, "
+          f"norm {nl.info.total_s / t_norm_lyap:.0f}x")
+
+    if args.full_norm:
+        nf = lmi.h2norm_lmi(res.closed_loop)
+        rel_full = abs(nf.norm - res.norm) / res.norm
+        print(f"LMI norm of the h2syn closed loop (56 states): {nf.info.total_s:8.2f} s (Clarabel {nf.info.solve_s:.2f}, "
+              f"{nf.info.iterations} it), rel. diff {rel_full:.2e}, peak {peak_gb():.2f} GB")
+        out["lmi_norm_output_feedback_closed_loop"] = {
+            **info_dict(nf.info), "norm": nf.norm, "relative_difference": rel_full, "peak_rss_gb_after": peak_gb(),
+        }
+    if args.output_feedback:
+        of = lmi.h2syn_lmi(P, nmeas, ncon)
+        rel_of = abs(of.norm - res.norm) / res.norm
+        print(f"LMI output feedback: {of.info.total_s:8.2f} s, rel. diff {rel_of:.2e}, peak {peak_gb():.2f} GB")
+        out["lmi_output_feedback"] = {**info_dict(of.info), "norm": of.norm, "bound": of.bound,
+                                      "relative_difference_norm": rel_of, "peak_rss_gb_after": peak_gb()}
+
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()

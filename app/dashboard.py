@@ -497,7 +497,8 @@ class Dashboard:
             f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
             f"run: **{run.status}**{single}  \n"
             f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
-            f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s"
+            f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
+            f"result <span id='result'>{pub.request_id}</span>"
         )
 
     def _analysis_text(self, pub: Published) -> str:

@@ -43,6 +43,7 @@ SEGMENT_FIELDS = (
     ("psi_ct_deg", "psi_CT [deg]", -180.0, 180.0, 1.0, "yaw relative to the path"),
 )
 BASE_TICKS = ("0.01", "0.02", "0.04")
+PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 # DesignConfig fields the GUI sets elsewhere (the rest that are floats appear in Sensors as noise levels)
 _DESIGN_OWN = {"position_period", "base_period", "speed", "yaw_rate", "psi_ct", "alpha_grid_deg", "weights"}
 PLOT_HEIGHT = 180
@@ -156,10 +157,10 @@ class Dashboard:
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
-            self.play_speed = gui.add_dropdown("playback speed", ("1x", "2x", "5x", "10x"), initial_value="5x")
+            self.play_speed = gui.add_dropdown("playback speed", tuple(PLAYBACK_SPEEDS), initial_value="5x")
             self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
             self.show_gps = gui.add_checkbox("GPS fixes", True)
-        self.time_slider.on_update(lambda e: self._guarded(lambda: self.scene.set_time(float(self.time_slider.value))))
+        self.time_slider.on_update(lambda e: self._edit(e, self._set_time))
         self.show_single.on_update(lambda e: self._edit(e, lambda: self.state.update(single_rate=bool(self.show_single.value))))
         self.show_gps.on_update(lambda e: self._set_gps_visible())
         tabs = gui.add_tab_group()
@@ -184,7 +185,7 @@ class Dashboard:
         self.design_speed.on_update(lambda e: self._edit(e, self._set_design_speed))
         self.segments_md = gui.add_markdown("")
         self.seg_select = gui.add_dropdown("segment", ("1",), initial_value="1")
-        self.seg_select.on_update(lambda e: self._guarded(self._select_segment))
+        self.seg_select.on_update(lambda e: self._edit(e, self._select_segment))
         self.seg_kind = gui.add_dropdown("kind", ("line", "helix"), initial_value="line")
         self.seg_kind.on_update(lambda e: self._edit(e, self._edit_segment))
         self.seg_fields = {}
@@ -266,10 +267,6 @@ class Dashboard:
         self.export_md = gui.add_markdown(f"files are also saved in `{self.export_dir}`")
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
-    def _guarded(self, fn: Callable[[], None]) -> None:
-        if not getattr(self._local, "syncing", False):
-            fn()
-
     def _edit(self, event, fn: Callable[[], Any]) -> None:
         """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification."""
         if getattr(self._local, "syncing", False):
@@ -306,7 +303,11 @@ class Dashboard:
         self._set_mission(dataclasses.replace(m, design_speed=v), keep_segment=True)
 
     def _select_segment(self) -> None:
-        self._segment = int(self.seg_select.value) - 1
+        n = len(self.state.requested.mission.segments)
+        value = str(self.seg_select.value)
+        if not value.isdigit() or not 1 <= int(value) <= n:
+            raise InputError(f"segment {value!r} does not exist: the mission has segments 1 to {n}")
+        self._segment = int(value) - 1
         self._sync_gui_from(self.state.requested)
 
     def _edit_segment(self) -> None:
@@ -375,6 +376,12 @@ class Dashboard:
         if any(abs(g) >= 80 for g in grid):
             raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
         self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
+
+    def _set_time(self) -> None:
+        t = float(self.time_slider.value)
+        if not math.isfinite(t):
+            raise InputError(f"time = {self.time_slider.value!r} s is not a finite number")
+        self.scene.set_time(t)  # set_time clips to the run
 
     def _set_gps_visible(self) -> None:
         h = self.scene.handles.get("gps")
@@ -582,7 +589,7 @@ class Dashboard:
         while not self._stop.wait(dt):
             if not self.play.value or self.scene.run is None:
                 continue
-            speed = float(str(self.play_speed.value).rstrip("x") or 1)
+            speed = PLAYBACK_SPEEDS.get(self.play_speed.value, 1.0)  # an unknown value from a client: 1x
             t_end = float(self.time_slider.max)
             t = float(self.time_slider.value) + dt * speed
             self.time_slider.value = round(t if t <= t_end else 0.0, 2)

@@ -202,6 +202,46 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     set_number(page, "duration [s]", 20)
 
 
+def choose(page, label: str, option: str) -> None:
+    """Pick ``option`` in the viser dropdown (a Mantine Select) labelled ``label``."""
+    by_label(page, label).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def test_segment_editor_mission_file_and_playback(dash, page):
+    tab(page, "Mission")
+    segs0 = dash.state.requested.mission.segments
+    page.get_by_role("button", name="add", exact=True).click()  # a copy of segment 1 after it, selected
+    wait_until(lambda: len(dash.state.requested.mission.segments) == len(segs0) + 1, 5.0, "a segment added")
+    choose(page, "kind", "helix")
+    set_number(page, "yaw rate [deg/s]", 12)
+    wait_until(lambda: dash.state.requested.mission.segments[1].kind == "helix"
+               and abs(dash.state.requested.mission.segments[1].yaw_rate - np.radians(12)) < 1e-9,
+               5.0, "segment 2 became a 12 deg/s helix")
+    page.get_by_role("button", name="up", exact=True).click()
+    wait_until(lambda: dash.state.requested.mission.segments[0].kind == "helix", 5.0, "the helix moved up")
+    page.get_by_role("button", name="remove", exact=True).click()
+    wait_until(lambda: dash.state.requested.mission.segments == segs0, 5.0, "back to the three segments")
+    pub = dash.wait_published(timeout=30)
+    assert pub.settings.mission.segments == segs0
+    toml = (b'name = "short hop"\ndesign_speed = 2.0\n[[segment]]\nkind = "line"\nduration = 8.0\n'
+            b'speed = 2.0\ngamma_deg = 10.0\n')
+    page.locator("input[type=file]").first.set_input_files(
+        files=[{"name": "hop.toml", "mimeType": "text/plain", "buffer": toml}])
+    page.get_by_text("short hop").first.wait_for(timeout=30_000)
+    pub = dash.wait_published(timeout=30)
+    assert pub.settings.mission.name == "short hop" and pub.run.t[-1] == pytest.approx(8.0)
+    assert pub.settings.design.speed == 2.0  # the family is designed at the file's design speed
+    page.locator("label", has_text=re.compile("^play$")).first.click()
+    pos = tuple(dash.scene.heli.position)
+    wait_until(lambda: tuple(dash.scene.heli.position) != pos, 5.0, "the helicopter moves while playing")
+    page.locator("label", has_text=re.compile("^play$")).first.click()
+    choose(page, "built-in mission", "paper-helix")
+    choose(page, "built-in mission", "paper-ramp")
+    pub = dash.wait_published(timeout=30)
+    assert pub.settings.mission.name == "paper-ramp" and pub.settings.mission.segments == segs0
+
+
 def test_screenshot_export_png(dash, page):
     import matplotlib.image as mpimg
 

@@ -19,8 +19,14 @@ _CACHE = 6
 
 
 def init_worker(queue) -> None:
-    """Pool initializer: keep the progress queue and import core ahead of the first job."""
+    """Pool initializer: keep the progress queue and import core ahead of the first job.
+
+    The worker ignores Ctrl-C: the dashboard shuts it down (a terminal sends SIGINT to the
+    whole process group)."""
+    import signal
+
     global _queue
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _queue = queue
     import core.rotorcraft.design  # noqa: F401
     import core.simulate  # noqa: F401

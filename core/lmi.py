@@ -2,8 +2,9 @@
 
 The paper (Sec. V.D) notes that the periodic H2 problem "can be obtained by
 solving two periodic Riccati equations or by the solution of two LMI
-optimization problems" (its Ref. 2: Wisniewski & Stoustrup, periodic H2
-synthesis for spacecraft attitude control). core.riccati / core.h2 is the
+optimization problems" (its Ref. 2: Wisniewski & Stoustrup, "Periodic H2
+Synthesis for Spacecraft Attitude Control with Magnetometers", JGCD 27(5),
+2004). core.riccati / core.h2 is the
 fast route; this module is the independent cross-check. Periodic Lyapunov
 inequalities follow Bittanti & Colaneri, "Periodic Systems" (Springer 2009,
 ch. 3 and 13) and de Souza & Trofino ("An LMI approach to the stabilization
@@ -19,8 +20,9 @@ core.periodic.h2norm), every tick index taken modulo h:
     P_{k+1} = A_k P_k A_k' + B_k B_k'.
 
 The SDPs replace the equation by the inequality P_{k+1} >= A_k P_k A_k' +
-B_k B_k' (Schur complement form) and minimize the same cost: any feasible
-P_k bounds the Gramian from above, so the minimum is the norm.
+B_k B_k' (as it stands when A_k is data, in Schur complement form when the
+closed loop depends on decision variables) and minimize the same cost: any
+feasible P_k bounds the Gramian from above, so the minimum is the norm.
 
 Numerics. Clarabel is run with tight tolerances (1e-9 by default, see
 ``SOLVER_OPTIONS``; 1e-10 often stalls, and a stalled solve is repeated

@@ -26,17 +26,26 @@ feasible P_k bounds the Gramian from above, so the minimum is the norm.
 
 Numerics. Clarabel is run with tight tolerances (1e-9 by default, see
 ``SOLVER_OPTIONS``; 1e-10 often stalls, and a stalled solve is repeated
-once at 1e-8, ``RETRY_OPTIONS``) and the data are normalized (the w, z, u, y channels
-are scaled by scalars so that their blocks have entries of size 1)
-before the problem is built; the scaling is undone on the results. The
-route is weak where an interior-point method is: near-singular optimal
-Gramians (w reaches some state direction only weakly), closed loops with
-multipliers close to the unit circle (the Lyapunov matrices grow without
-bound), and large problems (memory and time grow like (h n^2)^2..3: the
-paper-sized plant, 28 states and h = 20, takes seconds for the norm and the
-state-feedback design; see benchmarks/bench_lmi.py). The solver's objective is
-reported as ``bound``; ``norm`` is always recomputed from the returned
-closed loop by the periodic Lyapunov equation (core.periodic.h2norm).
+once at 1e-8, ``RETRY_OPTIONS``; options passed by the caller are laid over
+SOLVER_OPTIONS and disable the retry). The data are normalized (the w, z,
+u, y channels scaled by scalars so that their blocks have entries of size
+1) before the problem is built, and the scaling is undone on the results;
+the output-feedback SDP is also preconditioned by a balancing state
+transformation from a pilot solve (see :func:`h2syn_lmi`).
+
+Where the route is weak: near-singular optimal Gramians (w, or in the
+output-feedback case the sampled measurements, reach some state direction
+only weakly: Clarabel then stalls at "optimal_inaccurate"), closed loops
+with multipliers close to the unit circle (the Lyapunov matrices grow
+without bound), plants with no stabilizing controller (the SDP is only
+weakly infeasible; see ``CAP``), and size: Clarabel's cost per iteration
+grows steeply with the size of each PSD cone (its dense cone algebra). On
+the paper-sized stand-in (28 states, h = 20; benchmarks/bench_lmi.py, 2
+shared cores) the norm of a 28-state closed loop takes about 20 s and 1 GB,
+the state-feedback synthesis about 4.5 min and 7 GB; output feedback at that
+size (cones of 4n + nw = 132 rows per tick) is out of reach. The solver's
+objective is reported as ``bound``; ``norm`` is always recomputed from the
+returned closed loop by the periodic Lyapunov equation (core.periodic.h2norm).
 """
 
 from __future__ import annotations

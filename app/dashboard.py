@@ -29,7 +29,8 @@ import viser
 
 from app import export
 from app.scene import COLORS, SceneView
-from app.state import AppState, Published, Settings, check_range, segment_fields, segment_from_fields
+from app.state import (AppState, Published, Settings, check_range, design_config_for, segment_fields,
+                       segment_from_fields)
 from app.worker import Dispatcher
 from core.errors import InputError, MRTrackError
 from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_toml
@@ -44,23 +45,8 @@ SEGMENT_FIELDS = (
 )
 BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
-# DesignConfig fields the GUI sets elsewhere (the rest that are floats appear in Sensors as noise levels)
-_DESIGN_OWN = {"position_period", "base_period", "speed", "yaw_rate", "psi_ct", "alpha_grid_deg", "weights"}
 PLOT_HEIGHT = 180
 SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
-
-
-def _float_fields(obj: Any, skip: set[str] = frozenset()) -> list[tuple[str, Any]]:
-    out = []
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        if f.name in skip:
-            continue
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            out.append((f.name, v))
-        elif isinstance(v, tuple) and v and all(isinstance(e, (int, float)) for e in v):
-            out.append((f.name, v))
-    return out
 
 
 def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
@@ -154,6 +140,7 @@ class Dashboard:
         gui.configure_theme(control_width="large", dark_mode=False)
         self.status = gui.add_markdown("**starting:** designing the paper-ramp family ...")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+        self.progress_md = gui.add_markdown("", visible=False)
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
@@ -204,13 +191,6 @@ class Dashboard:
         self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
         self.noise = gui.add_checkbox("sensor noise", False)
         self.noise.on_update(lambda e: self._edit(e, lambda: self.state.update(noise=bool(self.noise.value))))
-        self.noise_levels = {}
-        for name, v in _float_fields(self.state.requested.design, _DESIGN_OWN):
-            if isinstance(v, tuple):
-                continue
-            h = gui.add_number(name.replace("_", " "), float(v), min=0.0, step=1e-3)
-            h.on_update(lambda e, name=name: self._edit(e, lambda: self._set_design_number(name, e.target.value)))
-            self.noise_levels[name] = h
         from core.rotorcraft.design import NOISE_STD
 
         v, w, p, lam = NOISE_STD
@@ -279,8 +259,6 @@ class Dashboard:
     def _set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
         with self.state.cond:
             s = self.state.requested
-            from app.state import design_config_for
-
             design = design_config_for(mission, s.design)
             self.state.request(dataclasses.replace(s, mission=mission, design=design))
         if not keep_segment:
@@ -360,12 +338,6 @@ class Dashboard:
             raise InputError(f"position period = {v!r} s is not 1 to 100 base ticks of {base:g} s")
         self.state.update_design(position_period=round(ticks * base, 12))
 
-    def _set_design_number(self, name: str, value: Any) -> None:
-        v = float(value)
-        if not math.isfinite(v) or v < 0:
-            raise InputError(f"{name} = {value!r} must be finite and non-negative")
-        self.state.update_design(**{name: v})
-
     def _set_weight(self, name: str, text: str) -> None:
         values = _parse_floats(f"weight {name}", text, 1, 64)
         w = dataclasses.replace(self.state.requested.design.weights, **{name: values[0] if len(values) == 1 else values})
@@ -421,8 +393,6 @@ class Dashboard:
             for name, h in self.weight_fields.items():
                 v = tuple(np.atleast_1d(getattr(d.weights, name)))
                 h.value = ", ".join(f"{x:g}" for x in (v[:1] if len(set(v)) == 1 else v))
-            for name, h in self.noise_levels.items():
-                h.value = float(getattr(d, name))
             self.alpha_grid.value = ", ".join(f"{a:g}" for a in d.alpha_grid_deg)
         finally:
             self._local.syncing = False
@@ -437,8 +407,12 @@ class Dashboard:
     def show_progress(self, busy: bool, fraction: float, text: str) -> None:
         with self.state.cond:
             self.state.busy, self.state.progress, self.state.progress_text = busy, fraction, text
+        pct = float(np.clip(100.0 * fraction, 0.0, 100.0))
         self.progress.visible = busy
-        self.progress.value = float(np.clip(100.0 * fraction, 0.0, 100.0))
+        self.progress.value = pct
+        self.progress_md.visible = busy
+        if busy:
+            self.progress_md.content = f"*working: {text} ({pct:.0f} %)*"
 
     def publish(self, pub: Published) -> None:
         """Show ``pub`` in the scene and the plots, atomically for every client."""

@@ -138,10 +138,10 @@ class Dispatcher:
     def _run(self, req_id: int, settings: Settings) -> None:
         t0 = time.perf_counter()
         single = settings.single_rate_design() if settings.single_rate else None
+        known = settings.design in self._families
         job = jobs.Job(req_id, settings.design, settings.mission, settings.noise, settings.seed,
-                       single, send_family=settings.design not in self._families)
-        redesign = settings.design not in self._families
-        self.on_progress(True, 0.0, "designing" if redesign else "simulating")
+                       single, send_family=not known)
+        self.on_progress(True, 0.0, "simulating" if known else "designing")
         try:
             res: jobs.JobResult = self._submit(jobs.run_job, job)
         except MRTrackError as exc:

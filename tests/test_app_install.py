@@ -91,7 +91,10 @@ def test_serve_answers_http_200(venv, tmp_path):
             lines.append(line)
             if "designed and flown" in line or not line:
                 break
-        assert any("paper-ramp designed and flown" in ln for ln in lines), "".join(lines)
+        done = [ln for ln in lines if "paper-ramp designed and flown" in ln]
+        assert done, "".join(lines)
+        launch_s = float(done[0].split("flown")[1].split()[0])
+        assert launch_s < 10.0, f"paper-ramp took {launch_s} s from launch to its first flight"
     finally:
         proc.send_signal(signal.SIGTERM)
         try:

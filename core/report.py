@@ -7,15 +7,14 @@ Everything here composes core computations into the payloads the CLI writes
 from __future__ import annotations
 
 import csv
-import math
 import sys
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
-import scipy.linalg as sla
 
 from core.h2 import partition
+from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
 from core.multirate import Schedule, h2_plant, theorem_iii3, zoh
 from core.rotorcraft.design import DesignConfig, DesignFamily, design_family, dense_check, linearize, table1
@@ -57,8 +56,8 @@ def design_for(mission: Mission, sensors: str = "multi", progress=None, position
 def lti_h2_norm(config: DesignConfig, alpha: float = 0.0) -> float:
     """Closed-loop H2 norm of the single-rate (t_sp = t_s) design as a standard LTI problem.
 
-    Independent of core.h2: the textbook discrete-time H2 controller (current
-    estimator) from scipy.linalg.solve_discrete_are on the unlifted plant,
+    Independent of core.h2: the textbook discrete-time H2 controller
+    (core.lti_h2, scipy.linalg.solve_discrete_are on the unlifted plant),
     the closed loop assembled by python-control (``control.lft``) and its
     norm from python-control's ``control.norm(sys, 2)``.
     """
@@ -70,15 +69,8 @@ def lti_h2_norm(config: DesignConfig, alpha: float = 0.0) -> float:
     sch = Schedule.paper(position_period=config.base_period, base_period=config.base_period)
     P = h2_plant(Ad, Bd, np.eye(12), regulated_output_matrix(), sch, config.weights)
     A, B1, B2, C1, C2, D11, D12, D21, D22 = (M[0] for M in partition(P, sch.n_outputs, sch.n_inputs))
-    R = D12.T @ D12
-    X = sla.solve_discrete_are(A, B2, C1.T @ C1, R, s=C1.T @ D12)
-    Y = sla.solve_discrete_are(A.T, C2.T, B1 @ B1.T, D21 @ D21.T, s=B1 @ D21.T)
-    Hc = R + B2.T @ X @ B2
-    F = -np.linalg.solve(Hc, B2.T @ X @ A + D12.T @ C1)
-    W = D21 @ D21.T + C2 @ Y @ C2.T
-    L = (A @ Y @ C2.T + B1 @ D21.T) @ np.linalg.inv(W)
-    F0 = (F @ Y @ C2.T - np.linalg.solve(Hc, B2.T @ X @ B1 @ D21.T)) @ np.linalg.inv(W)
-    K = control.ss(A + B2 @ F - (B2 @ F0 + L) @ C2, B2 @ F0 + L, F - F0 @ C2, F0, config.base_period)
+    AK, BK, CK, DK = lti_h2_controller(A, B1, B2, C1, C2, D12, D21)
+    K = control.ss(AK, BK, CK, DK, config.base_period)
     Pss = control.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), P.D[0], config.base_period)
     # python-control's lft is the lower LFT with positive feedback u = K y, as ours
     cl = Pss.lft(K, ny=sch.n_outputs, nu=sch.n_inputs)

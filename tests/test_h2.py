@@ -14,6 +14,7 @@ import scipy.linalg as sla
 
 from core.errors import InputError, SynthesisError
 from core.h2 import h2syn, partition
+from core.lti_h2 import lti_h2_controller
 from core.periodic import PeriodicSS, h2norm, lft
 from core.random_plants import paper_sized_plant, random_h2_plant
 from core.riccati import lifted_control_dare, solve_control_riccati, solve_filter_riccati
@@ -119,19 +120,6 @@ def test_unit_circle_mode_unseen_by_the_cost_is_named():
 
 
 # -- h2syn ---------------------------------------------------------------------------
-def lti_h2_controller(A, B1, B2, C1, C2, D12, D21):
-    """Textbook discrete-time H2 controller (current-estimator form) from scipy's DARE."""
-    R = D12.T @ D12
-    X = sla.solve_discrete_are(A, B2, C1.T @ C1, R, s=C1.T @ D12)
-    Y = sla.solve_discrete_are(A.T, C2.T, B1 @ B1.T, D21 @ D21.T, s=B1 @ D21.T)
-    Hc = R + B2.T @ X @ B2
-    F = -np.linalg.solve(Hc, B2.T @ X @ A + D12.T @ C1)
-    W = D21 @ D21.T + C2 @ Y @ C2.T
-    L = (A @ Y @ C2.T + B1 @ D21.T) @ np.linalg.inv(W)
-    F0 = (F @ Y @ C2.T - np.linalg.solve(Hc, B2.T @ X @ B1 @ D21.T)) @ np.linalg.inv(W)
-    return A + B2 @ F - (B2 @ F0 + L) @ C2, B2 @ F0 + L, F - F0 @ C2, F0
-
-
 def test_h_equal_one_equals_the_lti_solution():
     rng = np.random.default_rng(21)
     P = random_h2_plant(rng, 1, n=5, nw=4, nu=2, nz=4, ny=3)

@@ -59,23 +59,29 @@ def error_state(x: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray
     return out
 
 
+def _roll_pitch(phi_C: float, theta_C: float, x_e: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch from lambda - lambda_C = Q(phi, theta) lambda_e (Eq. 29) by fixed-point
+    iteration (a contraction for |lambda_e| < ~1 rad)."""
+    le1, le2, le3 = float(x_e[9]), float(x_e[10]), float(x_e[11])
+    phi, th = phi_C + le1, theta_C + le2
+    for _ in range(_FIXED_POINT_MAX):
+        sf, cf, tt = math.sin(phi), math.cos(phi), math.tan(th)
+        phi_n = phi_C + le1 + tt * (sf * le2 + cf * le3)
+        th_n = theta_C + cf * le2 - sf * le3
+        done = abs(phi_n - phi) < _FIXED_POINT_TOL and abs(th_n - th) < _FIXED_POINT_TOL
+        phi, th = phi_n, th_n
+        if done:
+            return phi, th
+    raise InputError(f"error state lambda_e = {x_e[9:12]} too large to invert Eq. 29")
+
+
 def state_from_error(x_e: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
     """x = T^-1(x_e, t): solves lambda - lambda_C = Q(phi, theta) lambda_e for the
     angles (fixed point, a contraction for |lambda_e| < ~1 rad), then p."""
     x_e = np.asarray(x_e, dtype=float)
     lam_C = traj.lambda_C(t)
-    le1, le2, le3 = float(x_e[9]), float(x_e[10]), float(x_e[11])
-    phi, th = lam_C[0] + le1, lam_C[1] + le2
-    for _ in range(_FIXED_POINT_MAX):
-        sf, cf, tt = math.sin(phi), math.cos(phi), math.tan(th)
-        phi_n = lam_C[0] + le1 + tt * (sf * le2 + cf * le3)
-        th_n = lam_C[1] + cf * le2 - sf * le3
-        done = abs(phi_n - phi) < _FIXED_POINT_TOL and abs(th_n - th) < _FIXED_POINT_TOL
-        phi, th = phi_n, th_n
-        if done:
-            break
-    else:
-        raise InputError(f"error state lambda_e = {x_e[9:12]} too large to invert Eq. 29")
+    le2, le3 = float(x_e[10]), float(x_e[11])
+    phi, th = _roll_pitch(lam_C[0], lam_C[1], x_e)
     psi = lam_C[2] + (math.sin(phi) * le2 + math.cos(phi) * le3) / math.cos(th)
     x = x_e.copy()
     x[0:3] = x_e[0:3] + traj.trim.v_C
@@ -174,19 +180,7 @@ def scheduling_gamma_from_error(x_e: np.ndarray, t: float, traj: TrimmingTraject
     neither the yaw nor the position has to be rebuilt; roll and pitch come from the
     fixed point of Eq. 29's attitude map, as in :func:`state_from_error`.
     """
-    lam_C0, lam_C1 = traj.trim.phi, traj.trim.theta
-    le1, le2, le3 = float(x_e[9]), float(x_e[10]), float(x_e[11])
-    phi, th = lam_C0 + le1, lam_C1 + le2
-    for _ in range(_FIXED_POINT_MAX):
-        sf, cf, tt = math.sin(phi), math.cos(phi), math.tan(th)
-        phi_n = lam_C0 + le1 + tt * (sf * le2 + cf * le3)
-        th_n = lam_C1 + cf * le2 - sf * le3
-        done = abs(phi_n - phi) < _FIXED_POINT_TOL and abs(th_n - th) < _FIXED_POINT_TOL
-        phi, th = phi_n, th_n
-        if done:
-            break
-    else:
-        raise InputError(f"error state lambda_e = {x_e[9:12]} too large to invert Eq. 29")
+    phi, th = _roll_pitch(traj.trim.phi, traj.trim.theta, x_e)
     vC = traj.trim.v_C
     u, v, w = float(x_e[0]) + vC[0], float(x_e[1]) + vC[1], float(x_e[2]) + vC[2]
     sth, cth, sph, cph = math.sin(th), math.cos(th), math.sin(phi), math.cos(phi)

@@ -29,7 +29,7 @@ import viser
 
 from app import export
 from app.scene import COLORS, SceneView
-from app.state import (AppState, Published, Settings, check_range, design_config_for, segment_fields,
+from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_range, design_config_for, segment_fields,
                        segment_from_fields)
 from app.worker import Dispatcher
 from core.errors import InputError, MRTrackError
@@ -191,14 +191,19 @@ class Dashboard:
         self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
         self.noise = gui.add_checkbox("sensor noise", False)
         self.noise.on_update(lambda e: self._edit(e, lambda: self.state.update(noise=bool(self.noise.value))))
-        from core.rotorcraft.design import NOISE_STD
-
-        v, w, p, lam = NOISE_STD
-        gui.add_markdown(f"sensor noise (paper Sec. V.E, set in core): v {v:g} m/s, omega "
-                         f"{math.degrees(w):.2g} deg/s, p {p:g} m, lambda {math.degrees(lam):.2g} deg")
+        self.noise_fields = []
+        for (label, to_si), level in zip(NOISE_FIELDS, self.state.requested.noise_std):
+            h = gui.add_number(label, round(level / to_si, 6), min=LIMITS[label][0], max=LIMITS[label][1],
+                               step=1e-3, hint="standard deviation of the white measurement noise (paper Sec. V.E)")
+            h.on_update(lambda e: self._edit(e, self._set_noise_levels))
+            self.noise_fields.append(h)
         self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
         self.seed.on_update(lambda e: self._edit(e, lambda: self.state.update(
             seed=int(check_range("seed", self.seed.value)))))
+
+    def _set_noise_levels(self) -> None:
+        levels = tuple(check_range(label, h.value) * to_si for (label, to_si), h in zip(NOISE_FIELDS, self.noise_fields))
+        self.state.update(noise_std=levels)
 
     def _build_design_tab(self, gui) -> None:
         gui.add_markdown("H2 weights (core.multirate.H2Weights): one value for every channel, "

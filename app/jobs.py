@@ -54,6 +54,7 @@ class Job:
     mission: Any  # Mission
     noise: bool
     seed: int
+    noise_std: tuple[float, float, float, float]  # v m/s, omega rad/s, p m, lambda rad
     single_rate_design: Any | None  # DesignConfig of the comparison run, or None
     send_family: bool  # the dashboard does not hold this family yet
 
@@ -98,7 +99,7 @@ def run_job(job: Job) -> JobResult:
         designed = designed or d2
     t1 = time.perf_counter()
     _progress(job.job_id, 0.65, "simulating")
-    sim = SimSettings(noise=job.noise, seed=job.seed)
+    sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
     run = simulate(fam, job.mission, sim)
     single = simulate(single_fam, job.mission, sim) if single_fam is not None else None
     t2 = time.perf_counter()

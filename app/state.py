@@ -18,6 +18,7 @@ from typing import Any
 
 from core.errors import InputError
 from core.mission import Mission, Segment, load_mission
+from core.rotorcraft.design import NOISE_STD
 
 DEFAULT_MISSION = "paper-ramp"
 
@@ -32,7 +33,15 @@ LIMITS = {
     "base_period": (0.005, 0.1),
     "position_ticks": (1, 100),
     "seed": (0, 2**31 - 1),
+    "noise v [m/s]": (0.0, 1.0),
+    "noise omega [deg/s]": (0.0, 10.0),
+    "noise p [m]": (0.0, 10.0),
+    "noise lambda [deg]": (0.0, 10.0),
 }
+
+#: the Sensors tab's noise fields: label, factor from the shown unit to SI
+NOISE_FIELDS = (("noise v [m/s]", 1.0), ("noise omega [deg/s]", math.pi / 180), ("noise p [m]", 1.0),
+                ("noise lambda [deg]", math.pi / 180))
 
 
 def check_range(name: str, value: Any, unit: str = "") -> float:
@@ -98,6 +107,7 @@ class Settings:
     design: Any  # core.rotorcraft.design.DesignConfig
     noise: bool = False
     seed: int = 0
+    noise_std: tuple[float, float, float, float] = NOISE_STD  # v m/s, omega rad/s, p m, lambda rad
     single_rate: bool = False
 
     @classmethod

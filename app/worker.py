@@ -140,7 +140,7 @@ class Dispatcher:
         single = settings.single_rate_design() if settings.single_rate else None
         known = settings.design in self._families
         job = jobs.Job(req_id, settings.design, settings.mission, settings.noise, settings.seed,
-                       single, send_family=not known)
+                       settings.noise_std, single, send_family=not known)
         self.on_progress(True, 0.0, "simulating" if known else "designing")
         try:
             res: jobs.JobResult = self._submit(jobs.run_job, job)

@@ -51,7 +51,8 @@ __all__ = ["SimSettings", "SimResult", "MissionReference", "simulate"]
 
 @dataclass(frozen=True)
 class SimSettings:
-    """noise: add measurement noise (seed: its generator seed); substeps: RK4 steps per
+    """noise: add measurement noise (seed: its generator seed); noise_std: its standard
+    deviations (v [m/s], omega [rad/s], p [m], lambda [rad]; default the paper's); substeps: RK4 steps per
     tick; servos: include the servo dynamics; wind: constant body-frame wind [m/s];
     start_offset: initial position off the reference, inertial [m];
     integrator: "rk4" (fixed step, the default) or "solve_ivp" (scipy's adaptive RK45
@@ -61,6 +62,7 @@ class SimSettings:
 
     noise: bool = False
     seed: int = 0
+    noise_std: tuple[float, float, float, float] = NOISE_STD
     substeps: int = 1
     servos: bool = False
     wind: tuple[float, float, float] | None = None
@@ -72,6 +74,10 @@ class SimSettings:
     def __post_init__(self) -> None:
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise InputError(f"SimSettings: substeps = {self.substeps} must be an integer >= 1")
+        if len(self.noise_std) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+                                                  for v in self.noise_std):
+            raise InputError(f"SimSettings: noise_std = {self.noise_std} must be 4 finite non-negative numbers "
+                             "(v m/s, omega rad/s, p m, lambda rad)")
         if int(self.seed) != self.seed or self.seed < 0:
             raise InputError(f"SimSettings: seed = {self.seed} must be a non-negative integer")
         if self.integrator not in ("rk4", "solve_ivp"):
@@ -168,9 +174,9 @@ def _rk4(f, x: np.ndarray, dt: float, n: int) -> np.ndarray:
     return x
 
 
-def _noise_std() -> np.ndarray:
-    v, w, p, lam = NOISE_STD
-    return np.array([v] * 3 + [w] * 3 + [p] * 3 + [lam] * 3)
+def _noise_std(levels) -> np.ndarray:
+    v, w, p, lam = levels
+    return np.array([v] * 3 + [w] * 3 + [p] * 3 + [lam] * 3, dtype=float)
 
 
 def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings()) -> SimResult:
@@ -205,7 +211,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     wind = None if settings.wind is None else np.asarray(settings.wind, dtype=float)
     N = n_ticks + 1
     # one draw for the whole run: the same stream as drawing 12 values per tick
-    noise = _noise_std() * np.random.default_rng(settings.seed).standard_normal((N, 12)) if settings.noise else None
+    noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((N, 12)) if settings.noise else None
 
     X = np.empty((N, x.size))
     U = np.empty((N, 4))
@@ -274,7 +280,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
         design_s=design.design_s,
         simulate_s=time.perf_counter() - t_wall,
         meta={"mission": mission.name, "position_period": design.config.position_period,
-              "noise": settings.noise, "seed": settings.seed, "substeps": settings.substeps,
+              "noise": settings.noise, "noise_std": list(settings.noise_std), "seed": settings.seed, "substeps": settings.substeps,
               "units": {"t": "s", "x": "SI (m/s, rad/s, m, rad)", "u": "rad", "p_ref": "m", "p_E": "m",
                         "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
     )

@@ -61,3 +61,17 @@ def test_requests_coalesce_to_the_newest():
     with pytest.raises(InputError, match="position_period|period"):
         st.update_design(position_period=0.03)  # not a multiple of the 0.02 s tick
     assert st.requested.design.position_period == pytest.approx(0.2)  # a refused value changes nothing
+
+
+def test_noise_levels_are_validated_and_converted_to_si():
+    import math
+
+    from app.state import NOISE_FIELDS, check_range
+
+    st = AppState(requested=Settings.initial())
+    shown = (0.05, 1.0, 0.2, 2.0)  # m/s, deg/s, m, deg as the Sensors tab shows them
+    levels = tuple(check_range(label, v) * k for (label, k), v in zip(NOISE_FIELDS, shown))
+    st.update(noise_std=levels)
+    assert st.requested.noise_std == pytest.approx((0.05, math.radians(1.0), 0.2, math.radians(2.0)))
+    with pytest.raises(InputError, match=r"noise p \[m\] = -1 is outside the allowed range"):
+        check_range("noise p [m]", -1)

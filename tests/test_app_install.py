@@ -61,8 +61,6 @@ def test_installed_not_editable(venv):
 
 
 def test_installed_package_ships_the_mesh(venv):
-    if "app" not in (ROOT / "pyproject.toml").read_text().split("[tool.setuptools.package-data]")[-1][:200]:
-        pytest.skip("pyproject.toml has no [tool.setuptools.package-data] for app (the mesh is built at start-up)")
     assert (_site_app(venv) / "static" / "helicopter.glb").is_file()
 
 

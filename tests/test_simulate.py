@@ -52,6 +52,18 @@ def test_actuators_within_limits_with_noise_and_multirate_peak_error_bounded(fli
     assert np.allclose(np.diff(single.gps_t), 0.02)
 
 
+def test_noise_levels_scale_the_measurement_noise(flights):
+    m, fam, clean = flights["paper-ramp"]
+    silent = simulate(fam, m, SimSettings(noise=True, noise_std=(0.0, 0.0, 0.0, 0.0)))
+    np.testing.assert_array_equal(silent.x, clean.x)
+    small = simulate(fam, m, SimSettings(noise=True, seed=4))
+    large = simulate(fam, m, SimSettings(noise=True, seed=4, noise_std=(0.04, 0.0104, 0.2, 0.0174)))
+    spread = lambda r: np.std(r.x_e[-500:, 6:9])  # noqa: E731
+    assert spread(large) > 1.5 * spread(small)
+    with pytest.raises(InputError, match="noise_std"):
+        SimSettings(noise_std=(0.1, -1.0, 0.1, 0.1))
+
+
 def test_halving_the_integration_step_changes_the_path_by_less_than_1e4_m(flights):
     m, fam, run = flights["paper-ramp"]
     fine = simulate(fam, m, SimSettings(substeps=2))

@@ -24,13 +24,10 @@ IGNORE = shutil.ignore_patterns(".git", "*.egg-info", "build", "dist", "__pycach
                                 ".pytest_cache", "docs")
 
 
-def _have_build_tools() -> bool:
-    try:
-        import setuptools
-        import wheel  # noqa: F401
-    except ImportError:
-        return False
-    return int(setuptools.__version__.split(".")[0]) >= 68
+def _have_build_tools(py: Path) -> bool:
+    """setuptools >= 68 and wheel importable by the venv's own interpreter (what a build without isolation needs)."""
+    code = "import setuptools, wheel, sys; sys.exit(0 if int(setuptools.__version__.split('.')[0]) >= 68 else 1)"
+    return subprocess.run([str(py), "-c", code], capture_output=True, timeout=60).returncode == 0
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +40,7 @@ def venv(tmp_path_factory):
     py = env_dir / "bin" / "python"
     # the Dockerfile's `pip install .`: with build isolation (setuptools and wheel from the index)
     # unless the build tools are already here
-    isolation = ["--no-build-isolation"] if _have_build_tools() else []
+    isolation = ["--no-build-isolation"] if _have_build_tools(py) else []
     subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", *isolation,
                     str(src)], check=True, timeout=300, cwd=tmp)
     return env_dir

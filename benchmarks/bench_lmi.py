@@ -22,6 +22,12 @@ Clarabel's solve time (solver_stats.solve_time), iterations, and the peak
 resident memory of the process after the step.
 
 Usage: python3 benchmarks/bench_lmi.py [--repeats N] [--json PATH] [--full-norm] [--output-feedback]
+
+Recorded: benchmarks/results/lmi.json / lmi.txt (default run) and
+lmi.full.json / lmi.full.txt (--full-norm; that run shared the 2 cores with
+a test run during its state-feedback step, so its timings there are ~10-40%
+high). Memory: the default run peaks near 7 GB, --full-norm near 12 GB; run
+it under `ulimit -v` on a shared machine.
 """
 
 from __future__ import annotations

@@ -245,10 +245,13 @@ def _require_optimal(info: SolveInfo, what: str, inaccurate_ok: bool = False) ->
 
 
 #: Bound on the mean eigenvalue of the (normalized) Lyapunov variables and of
-#: the cost variables W_k of the synthesis SDPs. Without it a plant with no stabilizing controller gives a
-#: weakly infeasible SDP (the cost grows without bound while the residuals
-#: shrink) and Clarabel ends in a numerical error instead of a certificate;
-#: with it the SDP is strictly infeasible and Clarabel says so.
+#: the cost variables W_k of the state-feedback SDP. Without it a plant with
+#: no stabilizing controller gives a weakly infeasible SDP (the cost grows
+#: without bound while the residuals shrink) and Clarabel may end in a
+#: numerical error instead of a certificate; with it the SDP is strictly
+#: infeasible and Clarabel says so. The output-feedback SDP is not capped (a
+#: cap there cost accuracy); its failures are explained by the two
+#: state-feedback SDPs instead (:func:`_explain_failure`).
 CAP = 1e6
 
 
@@ -561,7 +564,12 @@ def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float, 
     from core.h2 import sampled_channels
 
     if precondition:
-        _, _, Xp, Yp, pilot = _of_primal(P, nmeas, ncon, PILOT_OPTIONS, t0, precondition=False)
+        try:
+            _, _, Xp, Yp, pilot = _of_primal(P, nmeas, ncon, PILOT_OPTIONS, t0, precondition=False)
+        except SynthesisError as exc:
+            if exc.condition != "solver":
+                raise
+            return _of_primal(P, nmeas, ncon, solver_options, t0, precondition=False)  # no pilot: solve as is
         T, Ti = _balancing(Xp, Yp)
         Tn = np.roll(T, -1, axis=0)  # T_{k+1}
         Pt = PeriodicSS(Tn @ P.A @ Ti, Tn @ P.B, P.C @ Ti, P.D)
@@ -642,13 +650,9 @@ def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float, 
             ]
         )
         cons.append(_sym(M2) >> 0)
-    cons.append(sum(cp.trace(x) + cp.trace(y) for x, y in zip(X, Y)) <= CAP * 2 * h * n)
-    cons.append(sum(cp.trace(w) for w in W) <= CAP * h * nz)
     prob = cp.Problem(cp.Minimize(sum(cp.trace(w) for w in W) / h), cons)
     info = _solve(prob, solver_options, t0)
     _require_optimal(info, "h2syn_lmi", inaccurate_ok=True)
-    _check_cap([x.value for x in X] + [y.value for y in Y], 2 * h * n, "h2syn_lmi", info)
-    _check_cap([w.value for w in W], h * nz, "h2syn_lmi", info)
     bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
 
     Xv = np.stack([_sym(x.value) for x in X])

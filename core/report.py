@@ -17,7 +17,8 @@ from core.h2 import partition
 from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
 from core.multirate import Schedule, h2_plant, theorem_iii3, zoh
-from core.rotorcraft.design import DesignConfig, DesignFamily, design_family, dense_check, linearize, table1
+from core.rotorcraft.design import (DesignConfig, DesignFamily, design_family, dense_check, frozen_closed_loops,
+                                   linearize, table1)
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
@@ -142,26 +143,37 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
     return out
 
 
-def certificate_payload(design: DesignFamily) -> dict:
-    """Common periodic Lyapunov certificate over the grid and midpoints (core.lmi.certify_family)."""
-    from core import lmi
-    from core.periodic import PeriodicSS, lft
-    from core.multirate import augmented_plant
+#: The largest closed-loop state size for which the common-certificate SDP is attempted.
+#: Measured here: one 56-state monodromy LMI (the paper-size G_a loop) did not finish its
+#: bisection in 5 minutes, and 21 of them ran out of memory (a 9.9 GB allocation) in
+#: cvxpy + Clarabel; 16-state periodic families take seconds (tests/test_lmi.py).
+CERTIFY_MAX_STATES = 24
 
+
+def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STATES) -> dict:
+    """Common periodic Lyapunov certificate over the grid and its midpoints (core.lmi.certify_family).
+
+    Attempted only when the closed loops have at most ``max_states`` states;
+    otherwise the payload says so and why (``attempted`` false), which is
+    information, not a failure.
+    """
     g = design.alphas
     alphas = np.sort(np.concatenate([g, 0.5 * (g[1:] + g[:-1])]))
-    loops = []
-    sch = design.schedule
-    for a in alphas:
-        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a))
-        Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
-        m = sch.n_inputs
-        P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
-                       np.zeros((sch.h, 2 * Ga.noutputs, 2 * m)))
-        loops.append(lft(P, design.fit.controller(float(a)), Ga.noutputs, m))
-    res = lmi.certify_family(loops)
-    return {k: (float(v) if isinstance(v, (np.floating, float)) else v) for k, v in vars(res).items()
-            if isinstance(v, (bool, int, float, str, np.floating))}
+    n_cl = design.fit.nK + design.controllers[0].n  # plant G_a states = C_K states (observer form)
+    if n_cl > max_states:
+        return {
+            "attempted": False,
+            "systems": int(alphas.size),
+            "states": int(n_cl),
+            "message": (f"not attempted: {alphas.size} closed loops of {n_cl} states and period {design.schedule.h} "
+                        f"exceed what the cvxpy + Clarabel SDP handles on this machine (limit {max_states} states: "
+                        "one 56-state monodromy LMI did not finish in 5 min, 21 of them ran out of memory)"),
+        }
+    from core import lmi
+
+    res = lmi.certify_family(frozen_closed_loops(design, alphas))
+    return {"attempted": True, "systems": int(alphas.size), "states": int(n_cl), "found": bool(res.found),
+            "rate": res.rate, "margin": res.margin, "lower_bound": float(res.lower_bound), "message": res.message}
 
 
 # -- figures -----------------------------------------------------------------------------

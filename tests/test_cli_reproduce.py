@@ -37,6 +37,14 @@ def test_check_json(tmp_path):
     assert d["linearization_mismatch"] <= 1e-6 and d["naive_linearization_mismatch"] >= 1e-3
 
 
+def test_check_certify_reports_plainly_when_not_attempted(tmp_path):
+    js = tmp_path / "c.json"
+    assert main(["check", "--certify", "--json", str(js)]) == 0
+    cert = json.loads(js.read_text())["certificate"]
+    assert cert["attempted"] is False and cert["states"] == 56 and cert["systems"] == 21
+    assert "not attempted" in cert["message"]
+
+
 def test_bad_mission_file_exits_2(tmp_path, capsys):
     bad = tmp_path / "m.toml"
     bad.write_text('[[segment]]\nkind = "line"\nduration = 0\nspeed = 1\n')

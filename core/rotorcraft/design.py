@@ -30,7 +30,8 @@ from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.trim import Trim, trim
 from core.scheduling import QuadraticFamily, fit_quadratic
 
-__all__ = ["DesignConfig", "DesignFamily", "design_family", "dense_check", "linearize", "table1", "DEFAULT_WEIGHTS"]
+__all__ = ["DesignConfig", "DesignFamily", "design_family", "dense_check", "frozen_closed_loops", "linearize", "table1",
+           "DEFAULT_WEIGHTS"]
 
 Progress = Callable[[float, str], None]
 
@@ -233,6 +234,24 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
     return fam
 
 
+def frozen_closed_loops(design: DesignFamily, alphas) -> list[PeriodicSS]:
+    """The frozen-alpha loops y^A -> C_K(alpha) -> y^C around G_a(alpha), each with its own
+    trim and linearization and the interpolated C_K (the reference input left out)."""
+    from core.multirate import augmented_plant
+
+    sch = design.schedule
+    m = sch.n_inputs
+    loops = []
+    for a in alphas:
+        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a))
+        Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
+        # [w; u] -> [y; y] with w entering like u: lft closes u = C_K y, the loop matrix is what counts
+        P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
+                       np.zeros((sch.h, 2 * Ga.noutputs, 2 * m)))
+        loops.append(lft(P, design.fit.controller(float(a)), Ga.noutputs, m))
+    return loops
+
+
 def dense_check(design: DesignFamily, n: int = 201) -> tuple[np.ndarray, np.ndarray]:
     """A posteriori check (Sec. V.D): the largest closed-loop multiplier modulus with the
     interpolated controller, on n frozen alpha values spanning the grid.
@@ -240,22 +259,9 @@ def dense_check(design: DesignFamily, n: int = 201) -> tuple[np.ndarray, np.ndar
     Each point uses the true linearization at that alpha (its own trim), not an
     interpolated plant. Returns (alphas [rad], radii).
     """
-    from core.multirate import augmented_plant
-
     lo, hi = design.alpha_range
     alphas = np.linspace(lo, hi, int(n))
-    sch = design.schedule
-    radii = np.empty(alphas.size)
-    for i, a in enumerate(alphas):
-        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a))
-        Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
-        # drop the reference input: the loop y^A -> C_K -> y^C only
-        Gu = PeriodicSS(Ga.A, Ga.B[:, :, : sch.n_inputs], Ga.C, Ga.D[:, :, : sch.n_inputs])
-        K = design.fit.controller(float(a))
-        P = PeriodicSS(Gu.A, np.concatenate([Gu.B, Gu.B], axis=2), np.concatenate([Gu.C, Gu.C], axis=1),
-                       np.zeros((sch.h, 2 * Gu.noutputs, 2 * Gu.ninputs)))
-        radii[i] = lft(P, K, Gu.noutputs, Gu.ninputs).spectral_radius()
-    return alphas, radii
+    return alphas, np.array([cl.spectral_radius() for cl in frozen_closed_loops(design, alphas)])
 
 
 def table1(config: DesignConfig, periods: Sequence[float] = (0.02, 0.04, 0.1, 0.2, 0.4), alpha: float = 0.0):

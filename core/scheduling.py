@@ -189,6 +189,9 @@ class GainScheduledController:
                 f"{nym} + {ne} measured/regulated channels and {self.omega.shape[1]} inputs"
             )
         self.nym, self.ne = nym, ne
+        self._g = np.concatenate([self.gamma_m, self.gamma_r], axis=1) != 0  # masks of Gamma_k and Omega_k
+        self._gm = self.gamma_m != 0
+        self._om = self.omega != 0
         self.reset(np.zeros(self.family.nu), np.zeros(nym))
 
     def reset(self, u0: np.ndarray, ym0: np.ndarray, k0: int = 0) -> None:
@@ -202,27 +205,30 @@ class GainScheduledController:
             k=k0,
         )
 
+    def _held_alpha(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, float]:
+        """Eq. 23.5 (hold each channel's last sample) and Eq. 23.4 (alpha_k from the held outputs)."""
+        y_held = np.where(self._g[s.k % self.family.h], np.concatenate([y_m, e]), s.xY)
+        return y_held, float(self.alpha_of(y_held, s.k))
+
+    def _ck(self, s: ControllerState, y: np.ndarray, e: np.ndarray, alpha: float):
+        """Eq. 23.2 (differentiator on y) and Eq. 23.1 (C_K at alpha): (x^K_{k+1}, x^D_{k+1}, y^K_k)."""
+        j = s.k % self.family.h
+        gm = self.gamma_m[j]
+        uK = np.concatenate([gm * (y - s.xD), self.gamma_r[j] * e])  # y^D = -Gamma x^D + Gamma y_m
+        out = self.family.at(j, alpha) @ np.concatenate([s.xK, uK])  # [x^K_{k+1}; y^K_k] in one product
+        n = self.family.nK
+        return out[:n], np.where(self._gm[j], y, s.xD), out[n:]
+
     def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray) -> tuple[ControllerState, np.ndarray, float]:
         """One tick of Eq. 23: returns (next state, u_k, alpha_k). y_m, e are the unsampled signals;
         the sampling patterns of tick k are applied here (S = Gamma_d S_ts, Eq. 5)."""
-        h = self.family.h
-        j = s.k % h
-        gm, gr, om = self.gamma_m[j], self.gamma_r[j], self.omega[j]
-        g = np.concatenate([gm, gr])
-        y_full = np.concatenate([y_m, e])
-        y_held = (1.0 - g) * s.xY + g * y_full  # Eq. 23.5
-        alpha = float(self.alpha_of(y_held, s.k))  # Eq. 23.4
-        yD = gm * (y_m - s.xD)  # Eq. 23.2: y^D = -Gamma x^D + Gamma y_m
-        xD_next = (1.0 - gm) * s.xD + gm * y_m
-        uK = np.concatenate([yD, gr * e])
-        M = self.family.at(j, alpha)
-        n = self.family.nK
-        xK_next = M[:n, :n] @ s.xK + M[:n, n:] @ uK  # Eq. 23.1
-        yK = M[n:, :n] @ s.xK + M[n:, n:] @ uK
-        u = s.xI + om * yK  # Eq. 23.3
+        y_held, alpha = self._held_alpha(s, y_m, e)
+        xK_next, xD_next, yK = self._ck(s, y_m, e, alpha)
+        j = s.k % self.family.h
+        u = s.xI + self.omega[j] * yK  # Eq. 23.3
         if self.u_min is not None:
             u = np.clip(u, self.u_min, self.u_max)
-        xI_next = (1.0 - om) * s.xI + om * u  # = x^I + Omega y^K when not saturated
+        xI_next = np.where(self._om[j], u, s.xI)  # = x^I + Omega y^K when not saturated
         return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), u, alpha
 
     def step(self, y_m: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -245,24 +251,12 @@ class TrimFeedforwardController(GainScheduledController):
     ym0_of: Callable[[float], np.ndarray] | None = None
 
     def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray):
-        h = self.family.h
-        j = s.k % h
-        gm, gr, om = self.gamma_m[j], self.gamma_r[j], self.omega[j]
-        g = np.concatenate([gm, gr])
-        y_held = (1.0 - g) * s.xY + g * np.concatenate([y_m, e])
-        alpha = float(self.alpha_of(y_held, s.k))
-        dy = y_m - self.ym0_of(alpha)
-        yD = gm * (dy - s.xD)
-        xD_next = (1.0 - gm) * s.xD + gm * dy
-        uK = np.concatenate([yD, gr * e])
-        M = self.family.at(j, alpha)
-        n = self.family.nK
-        xK_next = M[:n, :n] @ s.xK + M[:n, n:] @ uK
-        yK = M[n:, :n] @ s.xK + M[n:, n:] @ uK
-        du = s.xI + om * yK
-        u = self.u0_of(alpha) + du
-        xI_next = (1.0 - om) * s.xI + om * du
-        return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), u, alpha
+        y_held, alpha = self._held_alpha(s, y_m, e)
+        xK_next, xD_next, yK = self._ck(s, y_m - self.ym0_of(alpha), e, alpha)
+        j = s.k % self.family.h
+        du = s.xI + self.omega[j] * yK
+        xI_next = np.where(self._om[j], du, s.xI)
+        return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), self.u0_of(alpha) + du, alpha
 
 
 def linearization_jacobian(

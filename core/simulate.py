@@ -165,12 +165,13 @@ class SimResult:
 
 
 def _rk4(f, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+    half, sixth = 0.5 * dt, dt / 6.0
     for _ in range(n):
         k1 = f(x)
-        k2 = f(x + 0.5 * dt * k1)
-        k3 = f(x + 0.5 * dt * k2)
+        k2 = f(x + half * k1)
+        k3 = f(x + half * k2)
         k4 = f(x + dt * k3)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x = x + sixth * (k1 + 2.0 * (k2 + k3) + k4)
     return x
 
 
@@ -233,7 +234,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
         t = k * ts
         traj, tau, seg = ref.at(t)
         cur[0], cur[1] = traj, tau
-        if not np.isfinite(x).all():
+        if not math.isfinite(x.sum()):  # any NaN or inf makes the sum non-finite
             status, n_rec = "diverged", k  # the non-finite state is not recorded
             break
         xe = error_state(x, tau, traj)[:12]
@@ -251,7 +252,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
             status, n_rec = "diverged", k + 1
             break
         # leaky count: bursts of saturation that outweigh the unsaturated ticks between them add up
-        sat_ticks = sat_ticks + 1 if (np.abs(u) >= u_sat).any() else max(sat_ticks - 1, 0)
+        sat_ticks = sat_ticks + 1 if (abs(u) >= u_sat).any() else max(sat_ticks - 1, 0)
         if sat_ticks > sat_max:
             status, n_rec = "saturated-too-long", k + 1
             break

@@ -265,17 +265,27 @@ def _lift_blocks(A, B, C, D):
 
 # -- structural properties (Lemma III.1) ---------------------------------------
 def _pbh_failures(Abar: np.ndarray, Mbar: np.ndarray, tol: float) -> list[complex]:
-    """Multipliers lambda with |lambda| >= 1 - tol where rank [Abar - lambda I, Mbar] < n."""
+    """Multipliers lambda with |lambda| >= 1 - tol where rank [Abar - lambda I, Mbar] < n.
+
+    Mbar is first replaced by an orthonormal basis of its range (its singular
+    directions above 1e-12 of the largest), so that the decision does not
+    depend on how Mbar is scaled (a weak actuator is still an actuator); the
+    rank of [Abar - lambda I, basis] is then decided at 1e-9 max(1, ||Abar||).
+    """
     n = Abar.shape[0]
     if n == 0:
         return []
-    scale = max(1.0, np.linalg.norm(Abar, 2), np.linalg.norm(Mbar, 2) if Mbar.size else 0.0)
+    if Mbar.size:
+        U, sv, _ = np.linalg.svd(Mbar, full_matrices=False)
+        basis = U[:, sv > 1e-12 * sv[0]] if sv.size and sv[0] > 0 else np.zeros((n, 0))
+    else:
+        basis = np.zeros((n, 0))
+    scale = max(1.0, np.linalg.norm(Abar, 2))
     bad = []
     for lam in np.linalg.eigvals(Abar):
         if abs(lam) < 1.0 - tol:
             continue
-        M = np.hstack([Abar - lam * np.eye(n), Mbar.astype(complex)])
-        s = np.linalg.svd(M, compute_uv=False)
+        s = np.linalg.svd(np.hstack([Abar - lam * np.eye(n), basis.astype(complex)]), compute_uv=False)
         if s.size < n or s[n - 1] <= 1e-9 * scale:
             bad.append(complex(lam))
     return bad
@@ -286,8 +296,9 @@ def unstabilizable_multipliers(sys: PeriodicSS, tol: float = 1e-9) -> list[compl
 
     PBH test on the lift (Lemma III.1): lambda is uncontrollable when
     rank [A_bar - lambda I, B_bar] < n. Numerically this is a rank decision
-    with threshold 1e-9 * max(1, ||A_bar||, ||B_bar||); nearly uncontrollable
-    modes near that threshold can go either way.
+    on [A_bar - lambda I, orthonormal basis of range(B_bar)] with threshold
+    1e-9 * max(1, ||A_bar||), independent of the scale of B_bar; nearly
+    uncontrollable modes near that threshold can go either way.
     """
     Abar, Bbar, _, _ = sys.lift(0)
     return _pbh_failures(Abar, Bbar, tol)

@@ -40,6 +40,7 @@ of columns (control) or rows (filter).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -57,8 +58,9 @@ class ControlRiccati:
     """Stabilizing periodic solution of the control Riccati equation.
 
     X: (h, n, n), X[k] = X_k. F[k]: (m_k, n), the optimal gain u_k = F_k x_k.
-    H[k] = D_k'D_k + B_k' X_{k+1} B_k. residual: relative mismatch between X_0
-    from the lifted DARE and X_0 after one backward pass of the recursion.
+    H[k] = D_k'D_k + B_k' X_{k+1} B_k. residual: relative mismatch between X_0,
+    the doubling fixed point of the one-period map, and X_0 after one backward
+    pass of the recursion.
     closed_loop_radius: largest multiplier modulus of A_k + B_k F_k.
     """
 
@@ -112,8 +114,8 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
     The lifted cost over one period is ||C_bar x + D_bar u_bar||^2, so X_phase
     solves A_bar'XA_bar - X - (A_bar'XB_bar + S)(R + B_bar'XB_bar)^{-1}(.)' + Q = 0
     with Q = C_bar'C_bar, S = C_bar'D_bar, R = D_bar'D_bar. This is the naive
-    route when called at every phase; :func:`solve_control_riccati` calls it
-    once. Raises numpy/scipy LinAlgError or ValueError when scipy finds no
+    route when called at every phase; the tests and the benchmark use it as the
+    independent reference (:func:`solve_control_riccati` does not call it). Raises numpy/scipy LinAlgError or ValueError when scipy finds no
     stabilizing solution.
     """
     h = len(A)
@@ -137,7 +139,16 @@ def _check_inputs(A, B, C, D) -> int:
     h, n = A.shape[0], A.shape[1]
     for name, M in (("B", B), ("C", C), ("D", D)):
         if len(M) != h:
-            raise InputError(f"Riccati: {name} has period {len(M)} but A has period {h}")
+            raise InputError(f"Riccati: {name} has period {len(M)} but A has period {h} "
+                             f"(give {name} as (h, rows, cols) or a list of h matrices)")
+    for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+        if any(np.ndim(m) != 2 for m in M):
+            k = next(k for k, m in enumerate(M) if np.ndim(m) != 2)
+            raise InputError(f"Riccati: {name} at tick {k} must be a matrix, got shape {np.shape(M[k])}")
+        if not math.isfinite(sum(float(np.sum(m)) for m in M)):  # cheap screen; overflow double-checks
+            k = next((k for k, m in enumerate(M) if not np.all(np.isfinite(m))), None)
+            if k is not None:
+                raise InputError(f"Riccati: {name} at tick {k} holds a non-finite value")
     for k in range(h):
         if B[k].shape[0] != n or C[k].shape[1] != n or D[k].shape != (C[k].shape[0], B[k].shape[1]):
             raise InputError(
@@ -186,8 +197,16 @@ def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.nda
     rho up to 1 - 1e-10; past that many doublings round-off alone can drive
     A_k to zero for a unitary A, so more iterations would prove nothing.
     """
+    with np.errstate(all="ignore"):  # a diverging iteration is detected below, not warned about
+        return _sda_loop(A, G, H, maxit)
+
+
+def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray | None:
     for _ in range(maxit):
-        A, G, Hn = _compose((A, G, H), (A, G, H))
+        try:
+            A, G, Hn = _compose((A, G, H), (A, G, H))
+        except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down
+            return None
         if not np.all(np.isfinite(Hn)):
             return None
         # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
@@ -221,19 +240,25 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
     for k in range(h - 2, -1, -1):
         period = _compose(_condense(A[k], B[k], C[k], D[k]), period)
     Ac, Gc, Hc = period
-    # range(Gc) = range(B_bar) and Ac = A_bar plus a feedback: PBH on (Ac, Gc) is PBH on the lift.
-    bad = _pbh_failures(Ac, Gc, 1e-9)
-    if bad:
-        raise SynthesisError(
-            f"{terms['what']}: {terms['pair']} is not {terms['stab']}: multiplier {bad[0]:.6g} "
-            f"(|.| = {abs(bad[0]):.6g}) {terms['verb']}",
-            terms["stab"],
-        )
-    X0 = _sda(Ac, Gc, Hc)
-    if X0 is None:
+
+    def diagnose(fallback: str) -> SynthesisError:
+        # Named only on failure, so the success path pays nothing for it. PBH on the lifted pair
+        # itself (Lemma III.1): the Gram matrix Gc would square B_bar's small singular values.
+        Abar, Bbar, _, _ = _lift_blocks(A, B, [np.zeros((0, n))] * h, [np.zeros((0, b.shape[1])) for b in B])
+        bad = _pbh_failures(Abar, Bbar, 1e-9)
+        if bad:
+            return SynthesisError(
+                f"{terms['what']}: {terms['pair']} is not {terms['stab']}: multiplier {bad[0]:.6g} "
+                f"(|.| = {abs(bad[0]):.6g}) {terms['verb']}",
+                terms["stab"],
+            )
         lam = [z for z in _pbh_failures(Ac.T, Hc, 1e-6) if abs(abs(z) - 1.0) < 1e-6]
         evidence = f" at z = {lam[0]:.6g}" if lam else ""
-        raise SynthesisError(f"{terms['what']}: no stabilizing solution: {terms['zero']}{evidence}", "unit-circle zero")
+        return SynthesisError(f"{terms['what']}: {fallback}: {terms['zero']}{evidence}", "unit-circle zero")
+
+    X0 = _sda(Ac, Gc, Hc)
+    if X0 is None:
+        raise diagnose("no stabilizing solution")
 
     X = np.empty((h, n, n))
     F: list[np.ndarray] = [np.empty(0)] * h
@@ -252,11 +277,7 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
     residual = float(np.linalg.norm(X[0] - X0) / max(np.linalg.norm(X0), 1e-300))
     radius = _radius([A[k] + B[k] @ F[k] for k in range(h)])
     if not radius < 1.0 - 1e-10:
-        raise SynthesisError(
-            f"{terms['what']}: the solution found is not stabilizing (closed-loop multiplier modulus {radius:.6g} >= 1): "
-            f"{terms['zero']}",
-            "unit-circle zero",
-        )
+        raise diagnose(f"no stabilizing solution (closed-loop multiplier modulus {radius:.6g} >= 1)")
     return ControlRiccati(X=X, F=F, H=H, residual=residual, closed_loop_radius=radius)
 
 

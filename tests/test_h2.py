@@ -217,3 +217,26 @@ def test_feedthroughs_and_sizes_are_refused():
         h2syn(P, ny, 0)
     with pytest.raises(InputError, match="must be a PeriodicSS"):
         h2syn(np.eye(3), 1, 1)
+
+
+def test_weakly_actuated_or_heavily_weighted_plants_are_not_called_unstabilizable():
+    # the stabilizability test must not depend on the weights (PBH on the lifted pair itself)
+    A, C = np.array([[[2.0]]]), np.array([[[1.0], [0.0]]])
+    for B, D in ((1e-5, 1.0), (1.0, 1e5)):
+        res = solve_control_riccati(A, np.array([[[B]]]), C, np.array([[[0.0], [D]]]))
+        # scalar DARE X = 4X - 4X^2 b^2/(d^2 + b^2 X) + 1 in closed form: y = rho X solves
+        # y^2 - (3 + rho) y - rho = 0 with rho = b^2/d^2 (scipy's DARE loses 2e-6 here)
+        rho = B * B / (D * D)
+        y = ((3 + rho) + np.sqrt((3 + rho) ** 2 + 4 * rho)) / 2
+        assert res.X[0, 0, 0] == pytest.approx(y / rho, rel=1e-12)
+    # the filter likewise with a weak measurement
+    filt = solve_filter_riccati(A, np.array([[[1.0, 0.0]]]), [np.array([[1e-5]])], [np.array([[0.0, 1.0]])])
+    assert filt.closed_loop_radius < 1
+
+
+def test_riccati_inputs_are_checked():
+    A = np.array([[[0.5]]])
+    with pytest.raises(InputError, match="D at tick 0 holds a non-finite value"):
+        solve_control_riccati(A, np.ones((1, 1, 1)), np.ones((1, 1, 1)), np.full((1, 1, 1), np.nan))
+    with pytest.raises(InputError, match="B has period 2 but A has period 1"):
+        solve_control_riccati(A, np.ones((2, 1)), np.ones((1, 1, 1)), np.ones((1, 1, 1)))

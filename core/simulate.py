@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,7 +59,7 @@ class SimSettings:
     integrator: "rk4" (fixed step, the default) or "solve_ivp" (scipy's adaptive RK45
     per tick, rtol 1e-9: the straightforward reference, for accuracy checks and benchmarks);
     diverge_m: position error that counts as divergence [m]; saturation_s: longest
-    allowed continuous saturation of any actuator [s]."""
+    allowed saturation of any actuator, net of the unsaturated ticks in between [s]."""
 
     noise: bool = False
     seed: int = 0
@@ -74,12 +75,16 @@ class SimSettings:
     def __post_init__(self) -> None:
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise InputError(f"SimSettings: substeps = {self.substeps} must be an integer >= 1")
-        if len(self.noise_std) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+        if len(self.noise_std) != 4 or not all(isinstance(v, numbers.Real) and math.isfinite(v) and v >= 0
                                                   for v in self.noise_std):
             raise InputError(f"SimSettings: noise_std = {self.noise_std} must be 4 finite non-negative numbers "
                              "(v m/s, omega rad/s, p m, lambda rad)")
         if int(self.seed) != self.seed or self.seed < 0:
             raise InputError(f"SimSettings: seed = {self.seed} must be a non-negative integer")
+        for name in ("diverge_m", "saturation_s"):
+            v = getattr(self, name)
+            if not isinstance(v, numbers.Real) or not math.isfinite(v) or v <= 0:
+                raise InputError(f"SimSettings: {name} = {v!r} must be a positive finite number")
         if self.integrator not in ("rk4", "solve_ivp"):
             raise InputError(f"SimSettings: integrator = {self.integrator!r} must be 'rk4' or 'solve_ivp'")
         if len(self.start_offset) != 3 or not all(math.isfinite(v) for v in self.start_offset):
@@ -118,7 +123,7 @@ class SimResult:
     """A simulated run. N = number of ticks + 1, M = number of position fixes.
 
     t (N,) s; x (N, 16 or 27) truth state (core.rotorcraft.model layout);
-    u (N, 4) rad, the command held from t[i] to t[i+1] (last row repeats);
+    u (N, 4) rad, the command held from t[i] to t[i+1] (the last row is computed, never applied);
     p_ref (N, 3) m, reference position; x_e (N, 12) error state (Eq. 29);
     p_E (N, 3) m, p - p_ref (inertial); lambda_E (N, 3) rad, lambda - lambda_C
     (yaw wrapped); alpha (N,) rad, the scheduling variable the controller used;
@@ -246,7 +251,11 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
         if pos_fix[k % sch.h]:
             gps_t.append(t)
             gps_p.append(p_C + rot_zyx(x[9], x[10], x[11]) @ y_m[6:9])
-        u = ctrl.step(y_m, C_er @ y_m)
+        try:
+            u = ctrl.step(y_m, C_er @ y_m)
+        except InputError:  # attitude error beyond Eq. 29's inverse (about 1 rad): the vehicle departed
+            status, n_rec = "diverged", k
+            break
         U[k], ALPHA[k] = u, ctrl.alpha
         if math.dist(x[6:9], p_C) > settings.diverge_m:
             status, n_rec = "diverged", k + 1

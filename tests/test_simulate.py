@@ -42,8 +42,9 @@ def test_actuators_within_limits_with_noise_and_multirate_peak_error_bounded(fli
     noisy = simulate(fam, m, SimSettings(noise=True, seed=3))
     assert noisy.status == "ok"
     u_max = np.asarray(fam.trims[0].params.u_max)
-    assert np.all(np.abs(noisy.u) <= u_max + 1e-12)
-    assert np.all(np.abs(clean.u) < u_max)
+    # the controller clips at the limits, so ask for headroom: no actuator ever reaches its stop
+    assert (np.abs(noisy.u) / u_max).max() < 0.9
+    assert (np.abs(clean.u) / u_max).max() < 0.9
     single = simulate(design_for(m, "single"), m)
     peak = lambda r: np.linalg.norm(r.p_E, axis=1).max()  # noqa: E731
     assert peak(clean) <= 3 * peak(single)
@@ -86,9 +87,19 @@ def test_run_saves_and_loads(tmp_path, flights):
     assert back.status == run.status and back.meta["mission"] == "paper-ramp"
 
 
-def test_divergence_is_a_status_not_a_nan():
+def test_a_departure_ends_as_diverged_not_as_an_exception(flights):
+    # a 20 m/s vertical gust far outside the design: the attitude departs, and the run says so
+    m, fam, _ = flights["paper-ramp"]
+    run = simulate(fam, Mission("gust", (Segment("line", 20.0, 1.0),), 1.0), SimSettings(wind=(0.0, 0.0, 20.0)))
+    assert run.status == "diverged"
+    assert run.t[-1] < 20.0
+    assert np.all(np.isfinite(run.x)) and np.all(np.isfinite(run.u))
+
+
+def test_a_limit_cycle_on_the_stops_is_saturated_too_long():
     # A high-bandwidth design that is stable on the 12-state design model but not with the truth
-    # model's flapping (core.rotorcraft.design, DEFAULT_WEIGHTS): the run must end with a status.
+    # model's flapping (core.rotorcraft.design, DEFAULT_WEIGHTS): it ends in a limit cycle on the
+    # actuator stops, which the leaky saturation count catches.
     import dataclasses
 
     from core.rotorcraft.design import DEFAULT_WEIGHTS, DesignConfig, design_family
@@ -96,9 +107,16 @@ def test_divergence_is_a_status_not_a_nan():
     w = dataclasses.replace(DEFAULT_WEIGHTS, input_rate=(20.0, 20.0, 20.0, 10.0), increment_noise_std=0.01)
     fam = design_family(DesignConfig(alpha_grid_deg=(-10.0, 0.0, 10.0), weights=w))
     run = simulate(fam, Mission("hold", (Segment("line", 30.0, 1.0),), 1.0), SimSettings(start_offset=(0.5, 0.0, 0.0)))
-    assert run.status in ("diverged", "saturated-too-long")
+    assert run.status == "saturated-too-long"
     assert run.t[-1] < 30.0
     assert np.all(np.isfinite(run.x)) and np.all(np.isfinite(run.u))
+
+
+def test_bad_settings_are_named():
+    for kw, word in (({"diverge_m": -1.0}, "diverge_m"), ({"saturation_s": float("nan")}, "saturation_s"),
+                     ({"substeps": 0}, "substeps"), ({"integrator": "euler"}, "integrator")):
+        with pytest.raises(InputError, match=word):
+            SimSettings(**kw)
 
 
 def test_a_start_off_the_path_converges(flights):

@@ -29,6 +29,7 @@ columns for it. No fictitious noise is added (shared/MATH.md §3).
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -73,7 +74,11 @@ class H2Result:
 def partition(P: PeriodicSS, nmeas: int, ncon: int):
     """Split P into (A, B1, B2, C1, C2, D11, D12, D21, D22), each (h, ., .)."""
     for name, val, top in (("nmeas", nmeas, P.noutputs), ("ncon", ncon, P.ninputs)):
-        if int(val) != val or not 1 <= val < top:
+        try:
+            val = operator.index(val)
+        except TypeError:
+            raise InputError(f"h2syn: {name} = {val!r} must be an integer") from None
+        if not 1 <= val < top:
             raise InputError(
                 f"h2syn: {name} = {val} is out of range: it must be an integer from 1 to {top - 1} "
                 f"(P has {top} {'outputs' if name == 'nmeas' else 'inputs'}, and at least one must remain "

@@ -51,6 +51,8 @@ __all__ = [
 
 def _as_periodic(name: str, M: ArrayLike) -> np.ndarray:
     """A sequence of h matrices (or an (h, r, c) array, or one matrix: h = 1)."""
+    if np.iscomplexobj(M) if isinstance(M, np.ndarray) else any(np.iscomplexobj(m) for m in M):
+        raise InputError(f"PeriodicSS: {name} holds complex values; periodic systems here are real")
     if isinstance(M, np.ndarray) and M.ndim == 2:
         arr = M[None, :, :]
     elif isinstance(M, np.ndarray):
@@ -69,7 +71,7 @@ def _as_periodic(name: str, M: ArrayLike) -> np.ndarray:
                         f"but at tick 0 it has shape {first}"
                     )
         arr = np.stack(mats)
-    arr = np.asarray(arr, dtype=float)
+    arr = np.array(arr, dtype=float, copy=True)  # the system owns (and freezes) its own copy
     if arr.ndim != 3:
         raise InputError(f"PeriodicSS: {name} must be (h, rows, cols), got an array of shape {arr.shape}")
     if arr.shape[0] < 1:

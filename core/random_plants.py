@@ -69,8 +69,8 @@ def paper_sized_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
     32 performance outputs, 16 measurements: 12 measured outputs whose 3
     position rows (6..8) are sampled only at k = 0, and 4 regulated errors
     whose 3 position rows are sampled only at k = 0 and the yaw row at every
-    tick (shared/MATH.md §1, Gamma_mk and Gamma_rk). The plant's own
-    measurement noise enters through D21 = [C-shaped block, diag noise].
+    tick (shared/MATH.md §1, Gamma_mk and Gamma_rk). All matrices are random
+    (:func:`random_h2_plant`), with the unsampled rows of C2 and D21 zeroed.
     """
     ny = 16
     sampled = np.ones((h, ny))

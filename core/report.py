@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from core.errors import InputError, SynthesisError
 from core.h2 import partition
 from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
@@ -50,7 +51,7 @@ def design_for(mission: Mission, sensors: str = "multi", progress=None, position
     if sensors == "single":
         cfg = cfg.single_rate()
     elif sensors != "multi":
-        raise ValueError(f"sensors = {sensors!r} must be 'multi' or 'single'")
+        raise InputError(f"sensors = {sensors!r} must be 'multi' or 'single'")
     return design_family(cfg, progress=progress)
 
 
@@ -84,7 +85,7 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
     sweep = table1(config, periods)
     for T, err in zip(sweep.periods, sweep.errors):
         if err:
-            raise RuntimeError(f"Table 1 point t_sp = {T} s failed: {err}")
+            raise SynthesisError(f"Table 1 point t_sp = {T} s failed: {err}", "table1 point")
     h2 = [float(v) for v in sweep.norms]
     return {
         "t_sp": [float(T) for T in sweep.periods],

@@ -23,6 +23,7 @@ caller passes (a linearization at alpha_0, a scheduling function).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -82,6 +83,8 @@ class QuadraticFamily:
 
     def at(self, k: int, alpha: float) -> np.ndarray:
         """M_k(alpha) at one tick (alpha clipped to the designed range, as the running controller does)."""
+        if not math.isfinite(alpha):
+            raise InputError(f"scheduling variable alpha = {alpha} is not finite")
         lo, hi = float(self.alpha_grid[0]), float(self.alpha_grid[-1])
         alpha = min(max(alpha, lo), hi)
         c = self.coeffs[:, k % self.h]
@@ -105,6 +108,8 @@ def fit_quadratic(alphas: np.ndarray, controllers: list[PeriodicSS]) -> Quadrati
         raise InputError(f"fit_quadratic: {alphas.size} alpha values for {len(controllers)} controllers")
     if alphas.size < 3:
         raise InputError(f"fit_quadratic: needs at least 3 grid points, got {alphas.size}")
+    if not np.all(np.isfinite(alphas)):
+        raise InputError(f"fit_quadratic: the alpha grid holds non-finite values: {alphas}")
     if np.unique(alphas).size != alphas.size:
         raise InputError("fit_quadratic: the alpha grid has repeated values")
     K0 = controllers[0]

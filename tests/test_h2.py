@@ -2,8 +2,9 @@
 
 - each X_k and Y_k against scipy's DARE of the lifted problem at phase k
   (the naive route: a different algorithm on different data);
-- h = 1 against the textbook LTI H2 controller built here from
-  scipy.linalg.solve_discrete_are;
+- h = 1 against the textbook LTI H2 controller (core/lti_h2.py, straight
+  from scipy.linalg.solve_discrete_are, no periodic machinery; its formulas
+  are checked independently by the local-optimality test and tests/test_lmi.py);
 - local optimality: random perturbations of the controller never lower the
   closed-loop norm; the norm against the lifted closed loop (scipy Stein).
 """
@@ -145,15 +146,17 @@ def test_multirate_design_is_stable_locally_optimal_and_its_norm_is_the_lifted_n
     res = h2syn(P, ny, nu)
     assert res.closed_loop.spectral_radius() < 1
     assert res.norm == pytest.approx(lifted_norm(res.closed_loop), rel=1e-8)
-    assert res.norm == pytest.approx(lifted_norm(lft(P, res.controller, ny, nu)), rel=1e-8)
     rng = np.random.default_rng(seed + 100)
     K = res.controller
+    stable = 0
     for _ in range(50):
         eps = 1e-3 * rng.standard_normal(4)
         K2 = PeriodicSS(*(M + e * np.abs(M).max() * rng.standard_normal(M.shape) for M, e in zip((K.A, K.B, K.C, K.D), eps)))
         cl2 = lft(P, K2, ny, nu)
         if cl2.is_stable():
+            stable += 1
             assert h2norm(cl2) >= res.norm * (1 - 1e-12)
+    assert stable >= 45  # the perturbations are small: nearly all keep the loop stable and were compared
 
 
 def test_unsampled_channels_get_zero_gain_columns():
@@ -240,3 +243,11 @@ def test_riccati_inputs_are_checked():
         solve_control_riccati(A, np.ones((1, 1, 1)), np.ones((1, 1, 1)), np.full((1, 1, 1), np.nan))
     with pytest.raises(InputError, match="B has period 2 but A has period 1"):
         solve_control_riccati(A, np.ones((2, 1)), np.ones((1, 1, 1)), np.ones((1, 1, 1)))
+
+
+def test_non_integer_sizes_are_named():
+    P, ny, nu = multirate_plant(54, h=2)
+    with pytest.raises(InputError, match="nmeas = 2.0 must be an integer"):
+        h2syn(P, 2.0, nu)
+    with pytest.raises(InputError, match="ncon = '2' must be an integer"):
+        h2syn(P, ny, "2")

@@ -262,3 +262,12 @@ def test_interconnection_size_errors_are_named():
         series(rand_sys(rng, p=3), rand_sys(rng, m=2))
     with pytest.raises(InputError, match="K must map"):
         lft(rand_sys(rng, m=3, p=3), rand_sys(rng, m=2, p=2), 1, 1)
+
+
+def test_the_system_owns_a_copy_and_refuses_complex_data():
+    A = 0.5 * np.eye(2)
+    s = PeriodicSS(A, np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1)))
+    A[0, 0] = 9.0
+    assert s.A[0, 0, 0] == 0.5 and A.flags.writeable
+    with pytest.raises(InputError, match="complex"):
+        PeriodicSS(A.astype(complex), np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1)))

@@ -90,8 +90,8 @@ def ramp_family():
 
 
 def test_dense_grid_is_stable(ramp_family):
-    alphas, radii = dense_check(ramp_family, n=21)
-    assert alphas.size == 21 and radii.max() < 1.0
+    alphas, radii = dense_check(ramp_family)  # the default: 201 frozen alphas
+    assert alphas.size == 201 and radii.max() < 1.0
 
 
 def test_linearization_property_holds_for_eq23_and_fails_for_the_naive_implementation(ramp_family):

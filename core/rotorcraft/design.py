@@ -12,6 +12,7 @@ design loads instead of recomputing.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -117,8 +118,9 @@ class DesignConfig:
                             self.alpha_grid_deg, self.weights)
 
     def key(self) -> str:
-        """A stable hash of the configuration (the disk-cache key)."""
-        blob = json.dumps(asdict(self), sort_keys=True, default=repr).encode()
+        """A stable hash of the configuration and of the library's source (the disk-cache key):
+        a family designed by other code (another model, another synthesis) is never loaded."""
+        blob = json.dumps(asdict(self), sort_keys=True, default=repr).encode() + _code_fingerprint()
         return hashlib.sha256(blob).hexdigest()[:20]
 
 
@@ -166,6 +168,17 @@ def linearize(config: DesignConfig, alpha: float, trim_point: Trim | None = None
     A_e, B_e = error_jacobians(tr)
     Ad, Bd = zoh(A_e, B_e, config.base_period)
     return Ad, Bd, np.eye(A_e.shape[0]), regulated_output_matrix(), tr
+
+
+@functools.lru_cache(maxsize=1)
+def _code_fingerprint() -> bytes:
+    """sha256 of every core/*.py source file, read once per process."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.digest()
 
 
 def _cache_dir() -> Path:

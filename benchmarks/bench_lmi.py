@@ -88,12 +88,25 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     ap.add_argument("--full-norm", action="store_true")
     ap.add_argument("--output-feedback", action="store_true")
+    ap.add_argument("--plant", choices=("random", "ga"), default="random",
+                    help="random: paper_sized_plant(default_rng(0)); ga: the helicopter's H2 plant on G_a at "
+                    "V = 1 m/s, gamma = 0, t_sp = 0.4 s (core.rotorcraft.design)")
     args = ap.parse_args()
 
-    P = paper_sized_plant(np.random.default_rng(0))
+    if args.plant == "ga":
+        from core.multirate import h2_plant
+        from core.rotorcraft.design import DesignConfig, linearize
+
+        cfg = DesignConfig()
+        Ad, Bd, Cm, Cr, _ = linearize(cfg, 0.0)
+        P = h2_plant(Ad, Bd, Cm, Cr, cfg.schedule, cfg.weights)
+        label = "the helicopter's H2 design plant on G_a (Eq. 17), V = 1 m/s, gamma = 0, t_sp = 0.4 s"
+    else:
+        P = paper_sized_plant(np.random.default_rng(0))
+        label = "core.random_plants.paper_sized_plant(default_rng(0)): a random plant with G_a's sizes and sampling"
     nmeas, ncon = 16, 4
     out: dict = {
-        "plant": "core.random_plants.paper_sized_plant(default_rng(0)): a stand-in for G_a (not built yet)",
+        "plant": label,
         "sizes": {"n": P.n, "h": P.h, "nw": P.ninputs - ncon, "ncon": ncon, "nz": P.noutputs - nmeas, "nmeas": nmeas},
         "solver_options": lmi.SOLVER_OPTIONS,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores (shared), Python {platform.python_version()}, "

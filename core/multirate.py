@@ -31,7 +31,7 @@ import scipy.linalg as sla
 
 from core.errors import InputError, SynthesisError
 from core.h2 import H2Result, h2syn
-from core.periodic import PeriodicSS
+from core.periodic import PeriodicSS, _pbh_failures
 
 __all__ = [
     "Schedule",
@@ -573,20 +573,6 @@ class TheoremReport:
         return "\n".join(f"{c.name}: {'pass' if c.passed else 'FAIL'} - {c.evidence}" for c in self.conditions)
 
 
-def _pbh_lti(A: np.ndarray, M: np.ndarray, tol: float) -> list[complex]:
-    """Eigenvalues |lambda| >= 1 - tol of A with rank [A - lambda I, M] < n."""
-    n = A.shape[0]
-    scale = max(1.0, np.linalg.norm(A, 2), np.linalg.norm(M, 2) if M.size else 0.0)
-    bad = []
-    for lam in np.linalg.eigvals(A):
-        if abs(lam) < 1.0 - tol:
-            continue
-        s = np.linalg.svd(np.hstack([A - lam * np.eye(n), M.astype(complex)]), compute_uv=False)
-        if s.size < n or s[n - 1] <= 1e-9 * scale:
-            bad.append(complex(lam))
-    return bad
-
-
 def _fmt(lam: complex) -> str:
     lam = complex(lam)
     return f"{lam.real:.6g}" if abs(lam.imag) < 1e-12 else f"{lam.real:.6g}{lam.imag:+.6g}j"
@@ -622,8 +608,8 @@ def theorem_iii3(
     conds = []
 
     # (i)
-    unstab = _pbh_lti(Ad, Bd, tol)
-    undet = _pbh_lti(Ad.T, np.vstack([Cdm, Cdr]).T, tol)
+    unstab = _pbh_failures(Ad, Bd, tol)
+    undet = _pbh_failures(Ad.T, np.vstack([Cdm, Cdr]).T, tol)
     ev = []
     if unstab:
         ev.append("(A_d, B_d) is not stabilizable: uncontrollable eigenvalue(s) " + ", ".join(_fmt(l) for l in unstab))

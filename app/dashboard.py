@@ -32,6 +32,7 @@ from app.scene import COLORS, SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_range, design_config_for, segment_fields,
                        segment_from_fields)
 from app.worker import Dispatcher
+from core import report
 from core.errors import InputError, MRTrackError
 from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_toml
 
@@ -220,7 +221,7 @@ class Dashboard:
         self.analysis_md = gui.add_markdown("")
         x_scale = {"x": {"time": False, "auto": True}}
         self.plots = {}
-        for title, _, _, labels, _ in export.FIG6_GROUPS:
+        for title, _, _, labels, _ in report.FIG6_GROUPS:
             series = ({"label": "t [s]"},) + tuple(
                 {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels))
             data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels)
@@ -430,7 +431,7 @@ class Dashboard:
             self.time_slider.max = max(t_end, 0.02)
             self.time_slider.value = min(float(self.time_slider.value), t_end)
             self.scene.set_time(float(self.time_slider.value))
-            for title, t, series in export.time_series(run):
+            for title, t, series in report.time_series(run):
                 self.plots[title].data = (t,) + tuple(y for _, y in series)
             self._analysis_plots(pub.analysis)
             self.status.content = self._status_text(pub)

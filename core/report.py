@@ -24,7 +24,7 @@ from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
 
-__all__ = ["terminal_progress", "table1_payload", "lti_h2_norm", "run_summary", "check_payload", "figures",
+__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "lti_h2_norm", "run_summary", "check_payload", "figures",
            "design_for"]
 
 TABLE1_PERIODS = (0.02, 0.04, 0.1, 0.2, 0.4)
@@ -178,23 +178,76 @@ def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STAT
 
 
 # -- figures -----------------------------------------------------------------------------
-def _time_history(fig, runs: list[tuple[str, SimResult]]):
-    axes = fig.subplots(5, 1, sharex=True)
-    labels = [("actuation [deg]", lambda r: np.degrees(r.u), ["theta_0", "theta_1s", "theta_1c", "theta_0t"]),
-              ("v [m/s]", lambda r: r.x[:, 0:3], ["u", "v", "w"]),
-              ("omega [deg/s]", lambda r: np.degrees(r.x[:, 3:6]), ["p", "q", "r"]),
-              ("p_E [m]", lambda r: r.p_E, ["x_E", "y_E", "z_E"]),
-              ("lambda_E [deg]", lambda r: np.degrees(r.lambda_E), ["phi_E", "theta_E", "psi_E"])]
-    styles = ["-", "--"]
-    for ax, (ylabel, get, names) in zip(axes, labels):
-        for (name, run), ls in zip(runs, styles):
-            vals = get(run)
-            for j in range(vals.shape[1]):
-                ax.plot(run.t, vals[:, j], ls, lw=1.0, color=f"C{j}", label=f"{names[j]} ({name})")
-        ax.set_ylabel(ylabel)
+#: The Fig. 6 groups: (title, SimResult array, columns, labels, shown in degrees);
+#: in the truth state x, v is at 0-2 and omega at 3-5.
+FIG6_GROUPS = (
+    ("actuation [deg]", "u", slice(0, 4), ("theta_0", "theta_1s", "theta_1c", "theta_0t"), True),
+    ("v [m/s]", "x", slice(0, 3), ("u", "v", "w"), False),
+    ("omega [deg/s]", "x", slice(3, 6), ("p", "q", "r"), True),
+    ("p_E [m]", "p_E", slice(0, 3), ("x", "y", "z"), False),
+    ("lambda_E [deg]", "lambda_E", slice(0, 3), ("phi", "theta", "psi"), True),
+)
+
+
+def time_series(run: SimResult) -> list[tuple[str, np.ndarray, list[tuple[str, np.ndarray]]]]:
+    """The Fig. 6 groups of ``run``: (title, t, [(label, values)]), degrees where labelled."""
+    t = np.asarray(run.t, dtype=float)
+    out = []
+    for title, attr, sl, labels, deg in FIG6_GROUPS:
+        a = np.asarray(getattr(run, attr), dtype=float)[:, sl]
+        if deg:
+            a = np.degrees(a)
+        out.append((title, t, [(lab, a[:, i]) for i, lab in enumerate(labels)]))
+    return out
+
+
+def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
+    """Fig. 6-7 panels on ``axes`` (one per FIG6_GROUPS entry); the second run dashed."""
+    for (name, run), ls in zip(runs, ["-", "--"]):
+        for ax, (title, t, series) in zip(axes, time_series(run)):
+            for j, (lab, y) in enumerate(series):
+                ax.plot(t, y, ls, lw=1.0, color=f"C{j}", label=f"{lab} ({name})")
+    for ax, (title, *_rest) in zip(axes, FIG6_GROUPS):
+        ax.set_ylabel(title)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6, ncol=4, loc="upper right")
     axes[-1].set_xlabel("t [s]")
+
+
+def _path_3d(ax, runs: list[tuple[str, SimResult]]) -> None:
+    """Fig. 8 panel: reference, flown paths and the first run's position fixes, north-east-up, equal scales."""
+    ref = runs[0][1].p_ref
+    ax.plot(ref[:, 0], ref[:, 1], -ref[:, 2], "k--", lw=1, label="reference")
+    for i, (name, run) in enumerate(runs):
+        ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], f"C{i}", lw=1.2, label=f"flown ({name})")
+    gps = runs[0][1].gps_p
+    if gps.size:
+        ax.scatter(gps[:, 0], gps[:, 1], -gps[:, 2], s=2, c="C3", label="position fixes")
+    pts = np.column_stack([ref[:, 0], ref[:, 1], -ref[:, 2]])
+    mid, half = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * (pts.max(0) - pts.min(0)).max() + 1.0
+    ax.set_xlim(mid[0] - half, mid[0] + half)  # equal scales: a path is shown as flown
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("north [m]")
+    ax.set_ylabel("east [m]")
+    ax.set_zlabel("up [m]")
+    ax.legend(fontsize=7)
+
+
+def run_figure(run: SimResult, single_run: SimResult | None = None, title: str = ""):
+    """One figure of a run: the Fig. 6-7 time histories (the single-rate run dashed, if given)
+    above the Fig. 8 3-D path. Returns a matplotlib Figure (no pyplot state)."""
+    from matplotlib.figure import Figure
+
+    runs = [("multi-rate", run)] + ([("single-rate", single_run)] if single_run is not None else [])
+    fig = Figure(figsize=(8.5, 14.0), constrained_layout=True)
+    grid = fig.add_gridspec(len(FIG6_GROUPS) + 2, 1)
+    _time_history([fig.add_subplot(grid[i, 0]) for i in range(len(FIG6_GROUPS))], runs)
+    _path_3d(fig.add_subplot(grid[len(FIG6_GROUPS):, 0], projection="3d"), runs)
+    if title:
+        fig.suptitle(title)
+    return fig
 
 
 def figures(out_dir: str | Path, progress=None) -> list[Path]:
@@ -220,35 +273,22 @@ def figures(out_dir: str | Path, progress=None) -> list[Path]:
     fam_s = design_for(ramp, "single", progress)
     multi, single = simulate(fam_m, ramp), simulate(fam_s, ramp)
     fig = plt.figure(figsize=(8, 11))
-    _time_history(fig, [("multi-rate", multi), ("single-rate", single)])
+    _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate", multi), ("single-rate", single)])
     fig.suptitle("Fig. 6 analog: paper-ramp, multi-rate (solid) vs single-rate (dashed)")
     save(fig, "fig6_paper_ramp")
 
     fam_h = design_for(helix, "multi", progress)
     hel = simulate(fam_h, helix, SimSettings(noise=True, seed=1))
     fig = plt.figure(figsize=(8, 11))
-    _time_history(fig, [("multi-rate, noise", hel)])
+    _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate, noise", hel)])
     fig.suptitle("Fig. 7 analog: paper-helix with sensor noise")
     save(fig, "fig7_paper_helix_noise")
 
     fig = plt.figure(figsize=(11, 5))
     for i, (name, run) in enumerate((("paper-ramp", multi), ("paper-helix (noise)", hel))):
         ax = fig.add_subplot(1, 2, i + 1, projection="3d")
-        ax.plot(run.p_ref[:, 0], run.p_ref[:, 1], -run.p_ref[:, 2], "k--", lw=1, label="reference")
-        ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], "C0", lw=1.2, label="flown")
-        if run.gps_p.size:
-            ax.scatter(run.gps_p[:, 0], run.gps_p[:, 1], -run.gps_p[:, 2], s=2, c="C3", label="position fixes")
-        pts = np.column_stack([run.p_ref[:, 0], run.p_ref[:, 1], -run.p_ref[:, 2]])
-        mid, half = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * (pts.max(0) - pts.min(0)).max() + 1.0
-        ax.set_xlim(mid[0] - half, mid[0] + half)  # equal scales: a path is shown as flown
-        ax.set_ylim(mid[1] - half, mid[1] + half)
-        ax.set_zlim(mid[2] - half, mid[2] + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel("north [m]")
-        ax.set_ylabel("east [m]")
-        ax.set_zlabel("up [m]")
+        _path_3d(ax, [("multi-rate", run)])
         ax.set_title(name)
-        ax.legend(fontsize=7)
     fig.suptitle("Fig. 8 analog: the two maneuvers")
     save(fig, "fig8_maneuvers_3d")
 

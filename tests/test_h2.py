@@ -18,6 +18,7 @@ from core.h2 import h2syn, partition
 from core.lti_h2 import lti_h2_controller
 from core.periodic import PeriodicSS, h2norm, lft
 from core.random_plants import paper_sized_plant, random_h2_plant
+from tests.references import lifted_h2
 from core.riccati import lifted_control_dare, solve_control_riccati, solve_filter_riccati
 
 
@@ -38,12 +39,6 @@ def lifted_filter_dare(P, nmeas, ncon, phase):
     keep = np.any(np.hstack([Cbar, Dbar]) != 0, axis=1)
     Cbar, Dbar = Cbar[keep], Dbar[keep]
     return sla.solve_discrete_are(Abar.T, Cbar.T, Bbar @ Bbar.T, Dbar @ Dbar.T, s=Bbar @ Dbar.T)
-
-
-def lifted_norm(sys):
-    Abar, Bbar, Cbar, Dbar = sys.lift(0)
-    Pg = sla.solve_discrete_lyapunov(Abar, Bbar @ Bbar.T)
-    return np.sqrt(np.trace(Cbar @ Pg @ Cbar.T + Dbar @ Dbar.T) / sys.h)
 
 
 # -- Riccati -----------------------------------------------------------------------
@@ -141,11 +136,11 @@ def test_h_equal_one_equals_the_lti_solution():
 
 
 @pytest.mark.parametrize("seed,h", [(31, 2), (32, 3), (33, 4)])
-def test_multirate_design_is_stable_locally_optimal_and_its_norm_is_the_lifted_norm(seed, h):
+def test_multirate_design_is_stable_locally_optimal_and_its_norm_is_the_lifted_h2(seed, h):
     P, ny, nu = multirate_plant(seed, h=h)
     res = h2syn(P, ny, nu)
     assert res.closed_loop.spectral_radius() < 1
-    assert res.norm == pytest.approx(lifted_norm(res.closed_loop), rel=1e-8)
+    assert res.norm == pytest.approx(lifted_h2(res.closed_loop), rel=1e-8)
     rng = np.random.default_rng(seed + 100)
     K = res.controller
     stable = 0
@@ -174,16 +169,22 @@ def test_paper_sized_plant_synthesizes():
     assert res.controller.n == 28 and res.controller.h == 20
     assert res.closed_loop.spectral_radius() < 1
     assert res.control.residual < 1e-9 and res.filter.residual < 1e-9
-    assert res.norm == pytest.approx(lifted_norm(res.closed_loop), rel=1e-8)
+    assert res.norm == pytest.approx(lifted_h2(res.closed_loop), rel=1e-8)
 
 
 # -- h2syn errors ------------------------------------------------------------------------
-def test_not_stabilizable_plant_is_named():
-    P, ny, nu = multirate_plant(51, h=2)
+def plant_with_an_isolated_unstable_mode(seed):
+    """A multi-rate plant whose state 0 is decoupled, with multiplier 1.3^2 per period."""
+    P, ny, nu = multirate_plant(seed, h=2)
     A = P.A.copy()
     A[:, 0, :] = 0
     A[:, :, 0] = 0
     A[:, 0, 0] = 1.3
+    return P, A, ny, nu
+
+
+def test_not_stabilizable_plant_is_named():
+    P, A, ny, nu = plant_with_an_isolated_unstable_mode(51)
     B = P.B.copy()
     B[:, 0, :] = 0  # nothing reaches state 0
     with pytest.raises(SynthesisError, match=r"\(A, B2\) is not stabilizable") as exc:
@@ -192,11 +193,7 @@ def test_not_stabilizable_plant_is_named():
 
 
 def test_not_detectable_plant_is_named():
-    P, ny, nu = multirate_plant(52, h=2)
-    A = P.A.copy()
-    A[:, 0, :] = 0
-    A[:, :, 0] = 0
-    A[:, 0, 0] = 1.3
+    P, A, ny, nu = plant_with_an_isolated_unstable_mode(52)
     C = P.C.copy()
     C[:, 3:, 0] = 0  # no measurement sees state 0
     with pytest.raises(SynthesisError, match=r"\(C2, A\) is not detectable") as exc:

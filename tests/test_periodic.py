@@ -23,6 +23,7 @@ from core.periodic import (
     parallel,
     series,
 )
+from tests.references import lifted_h2
 
 
 def rand_sys(rng, h=3, n=4, m=2, p=3, radius=0.9):
@@ -155,13 +156,6 @@ def impulse_h2(sys, N=4000):
                 total += y @ y
             assert np.linalg.norm(x) < 1e-12  # the tail is negligible
     return np.sqrt(total / sys.h)
-
-
-def lifted_h2(sys):
-    """||G_bar||_2 / sqrt(h) with scipy's Stein solver on the lift."""
-    Abar, Bbar, Cbar, Dbar = sys.lift(0)
-    P = sla.solve_discrete_lyapunov(Abar, Bbar @ Bbar.T)
-    return np.sqrt(np.trace(Cbar @ P @ Cbar.T + Dbar @ Dbar.T) / sys.h)
 
 
 @pytest.mark.parametrize("seed,h", [(0, 1), (1, 2), (2, 5)])

@@ -81,14 +81,32 @@ class QuadraticFamily:
         c = self.coeffs
         return c[0] + alpha * (c[1] + alpha * c[2])
 
-    def at(self, k: int, alpha: float) -> np.ndarray:
-        """M_k(alpha) at one tick (alpha clipped to the designed range, as the running controller does)."""
+    def clip_alpha(self, alpha: float) -> float:
+        """alpha clipped to the designed range, as the running controller does (never extrapolates)."""
         if not math.isfinite(alpha):
             raise InputError(f"scheduling variable alpha = {alpha} is not finite")
         lo, hi = float(self.alpha_grid[0]), float(self.alpha_grid[-1])
-        alpha = min(max(alpha, lo), hi)
+        return min(max(alpha, lo), hi)
+
+    def at(self, k: int, alpha: float) -> np.ndarray:
+        """M_k(alpha) at one tick (alpha clipped to the designed range, as the running controller does)."""
+        alpha = self.clip_alpha(alpha)
         c = self.coeffs[:, k % self.h]
-        return np.dot((1.0, alpha, alpha * alpha), c.reshape(3, -1)).reshape(c.shape[1:])
+        return c[0] + alpha * (c[1] + alpha * c[2])
+
+    def stacked(self) -> np.ndarray:
+        """The coefficients per tick, shape (h, 3 (nK + nu), nK + ny): [M_k1; M_k2; M_k3] stacked by rows,
+        so that one matrix-vector product gives M_k1 z, M_k2 z and M_k3 z (see :meth:`apply`)."""
+        c = self.coeffs
+        return np.ascontiguousarray(c.transpose(1, 0, 2, 3).reshape(c.shape[1], 3 * c.shape[2], c.shape[3]))
+
+    @staticmethod
+    def apply(stacked_k: np.ndarray, alpha: float, z: np.ndarray) -> np.ndarray:
+        """M_k(alpha) z = M_k1 z + alpha (M_k2 z + alpha M_k3 z) from ``stacked()[k]``, without forming
+        M_k(alpha); ``alpha`` must already be clipped (:meth:`clip_alpha`)."""
+        o = stacked_k @ z
+        r = o.size // 3
+        return o[:r] + alpha * (o[r : 2 * r] + alpha * o[2 * r :])
 
     def controller(self, alpha: float) -> PeriodicSS:
         """The frozen-alpha interpolated C_K as a PeriodicSS."""
@@ -197,6 +215,8 @@ class GainScheduledController:
         self._g = np.concatenate([self.gamma_m, self.gamma_r], axis=1) != 0  # masks of Gamma_k and Omega_k
         self._gm = self.gamma_m != 0
         self._om = self.omega != 0
+        self._gz = np.concatenate([np.ones((h, self.family.nK)), self.gamma_m, self.gamma_r], axis=1)
+        self._stacked = self.family.stacked()  # one matrix-vector product per tick (QuadraticFamily.apply)
         self.reset(np.zeros(self.family.nu), np.zeros(nym))
 
     def reset(self, u0: np.ndarray, ym0: np.ndarray, k0: int = 0) -> None:
@@ -218,9 +238,8 @@ class GainScheduledController:
     def _ck(self, s: ControllerState, y: np.ndarray, e: np.ndarray, alpha: float):
         """Eq. 23.2 (differentiator on y) and Eq. 23.1 (C_K at alpha): (x^K_{k+1}, x^D_{k+1}, y^K_k)."""
         j = s.k % self.family.h
-        gm = self.gamma_m[j]
-        uK = np.concatenate([gm * (y - s.xD), self.gamma_r[j] * e])  # y^D = -Gamma x^D + Gamma y_m
-        out = self.family.at(j, alpha) @ np.concatenate([s.xK, uK])  # [x^K_{k+1}; y^K_k] in one product
+        z = np.concatenate([s.xK, y - s.xD, e]) * self._gz[j]  # [x^K; y^D; Gamma e], y^D = Gamma (y_m - x^D)
+        out = self.family.apply(self._stacked[j], self.family.clip_alpha(alpha), z)  # [x^K_{k+1}; y^K_k]
         n = self.family.nK
         return out[:n], np.where(self._gm[j], y, s.xD), out[n:]
 
@@ -232,7 +251,7 @@ class GainScheduledController:
         j = s.k % self.family.h
         u = s.xI + self.omega[j] * yK  # Eq. 23.3
         if self.u_min is not None:
-            u = np.clip(u, self.u_min, self.u_max)
+            u = np.minimum(np.maximum(u, self.u_min), self.u_max)  # = np.clip, without its overhead
         xI_next = np.where(self._om[j], u, s.xI)  # = x^I + Omega y^K when not saturated
         return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), u, alpha
 

@@ -42,7 +42,7 @@ from core.mission import Mission
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, DesignFamily
 from core.rotorcraft.kinematics import rot_zyx
-from core.rotorcraft.error_space import error_state, regulated_output_matrix, scheduling_gamma_from_error
+from core.rotorcraft.error_space import error_coordinates, regulated_output_matrix, scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
 from core.scheduling import GainScheduledController
@@ -170,14 +170,18 @@ class SimResult:
 
 
 def _rk4(f, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+    """``n`` classical Runge-Kutta steps of ``dt`` for the list field ``f`` (model.truth_field).
+    The stages are combined on Python floats: the same IEEE operations, in the same order, as
+    numpy's element-wise arithmetic, without its per-call cost on 16-vectors."""
     half, sixth = 0.5 * dt, dt / 6.0
+    xs = x.tolist()
     for _ in range(n):
-        k1 = f(x)
-        k2 = f(x + half * k1)
-        k3 = f(x + half * k2)
-        k4 = f(x + dt * k3)
-        x = x + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-    return x
+        k1 = f(xs)
+        k2 = f([a + half * b for a, b in zip(xs, k1)])
+        k3 = f([a + half * b for a, b in zip(xs, k2)])
+        k4 = f([a + dt * b for a, b in zip(xs, k3)])
+        xs = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(xs, k1, k2, k3, k4)]
+    return np.array(xs)
 
 
 def _noise_std(levels) -> np.ndarray:
@@ -219,57 +223,66 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     # one draw for the whole run: the same stream as drawing 12 values per tick
     noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((N, 12)) if settings.noise else None
 
+    # the reference for the whole run, segment by segment (the same lookup as MissionReference.at)
+    t_all = np.arange(N) * ts
+    SEG = np.clip(np.searchsorted(ref.starts, t_all, side="right") - 1, 0, len(ref.trajectories) - 1)
+    TAU = t_all - ref.starts[SEG]
+    PREF = np.empty((N, 3))
+    LAMC = np.empty((N, 3))
+    for i, tr_i in enumerate(ref.trajectories):
+        sel = SEG == i
+        PREF[sel], LAMC[sel] = tr_i.p_C(TAU[sel]), tr_i.lambda_C(TAU[sel])
+    seg_l, tau_l, pref_l, lamc_l = SEG.tolist(), TAU.tolist(), PREF.tolist(), LAMC.tolist()
+
     X = np.empty((N, x.size))
     U = np.empty((N, 4))
     XE = np.empty((N, 12))
-    PREF = np.empty((N, 3))
-    LAMC = np.empty((N, 3))
     ALPHA = np.empty(N)
-    SEG = np.empty(N, dtype=int)
     gps_t, gps_p = [], []
     status = "ok"
     sat_ticks, sat_max = 0, int(round(settings.saturation_s / ts))
-    u_sat = u_max * (1 - 1e-9)
-    pos_fix = gm[:, 6].astype(bool)  # the ticks at which the position is sampled
-    rhs = mdl.truth_rhs
+    u_sat = (u_max * (1 - 1e-9)).tolist()
+    pos_fix = gm[:, 6].astype(bool).tolist()  # the ticks at which the position is sampled
+    held_field = mdl.truth_field
     dt, nsub = ts / settings.substeps, settings.substeps
 
     n_rec = N
     for k in range(N):
-        t = k * ts
-        traj, tau, seg = ref.at(t)
-        cur[0], cur[1] = traj, tau
+        traj = ref.trajectories[seg_l[k]]
+        cur[0], cur[1] = traj, tau_l[k]
         if not math.isfinite(x.sum()):  # any NaN or inf makes the sum non-finite
             status, n_rec = "diverged", k  # the non-finite state is not recorded
             break
-        xe = error_state(x, tau, traj)[:12]
-        p_C = traj.p_C(tau)
-        X[k], XE[k], PREF[k], LAMC[k], SEG[k] = x, xe, p_C, traj.lambda_C(tau), seg
+        xe = error_coordinates(x, pref_l[k], lamc_l[k], traj.trim)[:12]
+        X[k], XE[k] = x, xe
         y_m = xe if noise is None else xe + noise[k]
         if k == 0:
             ctrl.reset(traj0.trim.u_C, y_m)
         if pos_fix[k % sch.h]:
-            gps_t.append(t)
-            gps_p.append(p_C + rot_zyx(x[9], x[10], x[11]) @ y_m[6:9])
+            gps_t.append(t_all[k])
+            gps_p.append(PREF[k] + rot_zyx(x[9], x[10], x[11]) @ y_m[6:9])
         try:
             u = ctrl.step(y_m, C_er @ y_m)
         except InputError:  # attitude error beyond Eq. 29's inverse (about 1 rad): the vehicle departed
             status, n_rec = "diverged", k
             break
         U[k], ALPHA[k] = u, ctrl.alpha
-        if math.dist(x[6:9], p_C) > settings.diverge_m:
+        if math.hypot(xe[6], xe[7], xe[8]) > settings.diverge_m:  # |p - p_C| (R^T keeps the length)
             status, n_rec = "diverged", k + 1
             break
         # leaky count: bursts of saturation that outweigh the unsaturated ticks between them add up
-        sat_ticks = sat_ticks + 1 if (abs(u) >= u_sat).any() else max(sat_ticks - 1, 0)
+        uu = u.tolist()
+        saturated = any(abs(a) >= b for a, b in zip(uu, u_sat))
+        sat_ticks = sat_ticks + 1 if saturated else max(sat_ticks - 1, 0)
         if sat_ticks > sat_max:
             status, n_rec = "saturated-too-long", k + 1
             break
         if k < n_ticks:
+            f = held_field(uu, params, wind)  # the input is held over the tick (ZOH)
             if settings.integrator == "rk4":
-                x = _rk4(lambda z: rhs(z, u, params, wind), x, dt, nsub)
+                x = _rk4(f, x, dt, nsub)
             else:
-                x = solve_ivp(lambda _t, z: rhs(z, u, params, wind), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
+                x = solve_ivp(lambda _t, z: np.array(f(z.tolist())), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
     N = n_rec
     LAME = X[:N, 9:12] - LAMC[:N]
     LAME[:, 2] = np.remainder(LAME[:, 2] + np.pi, 2 * np.pi) - np.pi  # yaw error wrapped

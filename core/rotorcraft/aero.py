@@ -33,9 +33,12 @@ import math
 #: Newton iterations of the inflow solve: the first ``N_RELAX`` steps use the
 #: chapter's relaxation f_j (Padfield), the rest full Newton steps (quadratic
 #: convergence, so a trim can be exact to ~1e-15 and finite differences smooth).
+#: The iteration stops after a full step below ``TOL``: the error left is then of
+#: order TOL^2 (a few 1e-17 on random operating points), one step less than waiting
+#: for a step of 1e-15; this solve is the truth model's most frequent inner loop.
 N_RELAX = 2
 MAX_ITER = 30
-TOL = 1e-15
+TOL = 1e-9
 #: Momentum-theory denominator separated from zero (vortex ring, Sect. 15.4.1.1).
 LAMBDA_MIN = 1e-10
 

@@ -47,15 +47,32 @@ _FIXED_POINT_MAX = 500
 
 def error_state(x: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
     """x_e = T(x, t), paper Eq. 29; extra states after index 11 are copied."""
-    x = np.asarray(x, dtype=float)
-    phi, th, psi = x[9], x[10], x[11]
-    lam_C = traj.lambda_C(t)
-    d_lam = np.array([phi - lam_C[0], th - lam_C[1], wrap_pi(psi - lam_C[2])])
-    out = x.copy()
-    out[0:3] = x[0:3] - traj.trim.v_C
-    out[3:6] = x[3:6] - traj.trim.omega_C
-    out[6:9] = rot_zyx(phi, th, psi).T @ (x[6:9] - traj.p_C(t))
-    out[9:12] = euler_rate_matrix_inv(phi, th) @ d_lam
+    return error_coordinates(x, traj.p_C(t).tolist(), traj.lambda_C(t).tolist(), traj.trim)
+
+
+def error_coordinates(x, p_C: list, lambda_C: list, trim: Trim) -> np.ndarray:
+    """Eq. 29 with the reference point given: p_C and lambda_C (floats) of the trajectory of
+    ``trim`` at the current time (:func:`error_state` looks them up; a simulation has them for
+    the whole run). Written out in scalars (R^T and Q^-1 of core.rotorcraft.kinematics): it
+    runs at every simulation tick, where numpy's per-call cost on 3-vectors would dominate."""
+    xs = x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
+    phi, th, psi = xs[9], xs[10], xs[11]
+    d1, d2, d3 = phi - lambda_C[0], th - lambda_C[1], wrap_pi(psi - lambda_C[2])
+    dx, dy, dz = xs[6] - p_C[0], xs[7] - p_C[1], xs[8] - p_C[2]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
+    vC, wC = trim.v_C, trim.omega_C
+    out = np.array(xs)
+    out[0:6] = (xs[0] - vC[0], xs[1] - vC[1], xs[2] - vC[2], xs[3] - wC[0], xs[4] - wC[1], xs[5] - wC[2])
+    # R(lambda)^T (p - p_C)
+    out[6] = ct * cp * dx + ct * sp * dy - st * dz
+    out[7] = (sf * st * cp - cf * sp) * dx + (sf * st * sp + cf * cp) * dy + sf * ct * dz
+    out[8] = (cf * st * cp + sf * sp) * dx + (cf * st * sp - sf * cp) * dy + cf * ct * dz
+    # Q^-1(phi, theta) (lambda - lambda_C)
+    out[9] = d1 - st * d3
+    out[10] = cf * d2 + sf * ct * d3
+    out[11] = -sf * d2 + cf * ct * d3
     return out
 
 

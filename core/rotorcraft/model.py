@@ -186,37 +186,51 @@ def truth_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndarr
     ``Q_e = P_max d_t / Omega`` (Eqs. 15.29-15.30), PI governor with anti-windup
     (Eq. 15.31, command Omega_nom). Commands are clipped to the actuator limits.
     """
+    return np.array(truth_field(u, params, wind)(x.tolist() if isinstance(x, np.ndarray) else list(x)))
+
+
+def truth_field(u, params: XCellParams = DEFAULT_PARAMS, wind=None):
+    """The truth model's vector field for an input held over a sampling interval (ZOH, Eq. 5):
+    a function from the state as a list of floats to its rate as a list, equal to
+    ``truth_rhs(x, u, params, wind)``. The clipping and the constants are done once, not at
+    every Runge-Kutta stage, and lists avoid numpy's per-call cost on 16-vectors."""
     c = params.consts
-    xs = x.tolist() if isinstance(x, np.ndarray) else list(x)
     cmd = clip_inputs(u, params)
-    servo = len(xs) == N_TRUTH_SERVO
-    if servo:
-        srates, act = _servo_rates(c, xs[SERVO0:], cmd)
-    else:
-        act = cmd
     uw, vw, ww = _ZERO3 if wind is None else (float(wind[0]), float(wind[1]), float(wind[2]))
-    ua, va, wa = xs[0] - uw, xs[1] - vw, xs[2] - ww
-    p, q, r = xs[3], xs[4], xs[5]
-    a1, b1, Om, wi = xs[12], xs[13], xs[14], xs[15]
-    T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, _ = loads(c, ua, va, wa, p, q, r, Om, act[0], act[3])
-    tau, a1ss, b1ss = _flap_terms(c, ua, va, wa, p, q, Om, act[1], act[2], d1, d2)
-    # governor (Eq. 15.31) with anti-windup by conditional integration
-    err = c.Omega_nom - Om
-    dt_raw = c.K_p * err + c.K_i * wi
-    if dt_raw > 1.0:
-        d_t, wid = 1.0, (err if err < 0.0 else 0.0)
-    elif dt_raw < 0.0:
-        d_t, wid = 0.0, (err if err > 0.0 else 0.0)
-    else:
-        d_t, wid = dt_raw, err
-    Q_e = (c.P_idle + (c.P_max - c.P_idle) * d_t) / Om
-    Kh = c.K_beta + T * c.h_mr
-    out = _rigid_body(c, xs, fx - T * a1, fy + T * b1, fz, L + Kh * b1, M + Kh * a1, N - Q_e)
-    Omd = -out[5] + (Q_e - Q_mr - c.n_tr * Q_tr) / c.I_rot
-    out += [(a1ss - a1) / tau, (b1ss - b1) / tau, Omd, wid]
-    if servo:
-        out += srates
-    return np.array(out)
+    Om_nom, K_p, K_i = c.Omega_nom, c.K_p, c.K_i
+    P_idle, dP = c.P_idle, c.P_max - c.P_idle
+    K_beta, h_mr, n_tr, I_rot = c.K_beta, c.h_mr, c.n_tr, c.I_rot
+
+    def f(xs: list) -> list:
+        servo = len(xs) == N_TRUTH_SERVO
+        if servo:
+            srates, act = _servo_rates(c, xs[SERVO0:], cmd)
+        else:
+            act = cmd
+        ua, va, wa = xs[0] - uw, xs[1] - vw, xs[2] - ww
+        p, q, r = xs[3], xs[4], xs[5]
+        a1, b1, Om, wi = xs[12], xs[13], xs[14], xs[15]
+        T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, _ = loads(c, ua, va, wa, p, q, r, Om, act[0], act[3])
+        tau, a1ss, b1ss = _flap_terms(c, ua, va, wa, p, q, Om, act[1], act[2], d1, d2)
+        # governor (Eq. 15.31) with anti-windup by conditional integration
+        err = Om_nom - Om
+        dt_raw = K_p * err + K_i * wi
+        if dt_raw > 1.0:
+            d_t, wid = 1.0, (err if err < 0.0 else 0.0)
+        elif dt_raw < 0.0:
+            d_t, wid = 0.0, (err if err > 0.0 else 0.0)
+        else:
+            d_t, wid = dt_raw, err
+        Q_e = (P_idle + dP * d_t) / Om
+        Kh = K_beta + T * h_mr
+        out = _rigid_body(c, xs, fx - T * a1, fy + T * b1, fz, L + Kh * b1, M + Kh * a1, N - Q_e)
+        Omd = -out[5] + (Q_e - Q_mr - n_tr * Q_tr) / I_rot
+        out += [(a1ss - a1) / tau, (b1ss - b1) / tau, Omd, wid]
+        if servo:
+            out += srates
+        return out
+
+    return f
 
 
 def rotor_outputs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None,

@@ -47,21 +47,22 @@ class TrimmingTrajectory:
         tr = cls(trim, psi0, np.zeros(3))
         return cls(trim, psi0, np.asarray(p_start, float) - tr.p_C(0.0))
 
-    def heading(self, t: float) -> float:
-        """Path heading chi(t) = psidot_C t + psi_0 [rad]."""
+    def heading(self, t):
+        """Path heading chi(t) = psidot_C t + psi_0 [rad]; t a float or an array."""
         return self.trim.yaw_rate * t + self.psi0
 
-    def p_C(self, t: float) -> np.ndarray:
-        """Position on the trajectory at time t [m] (paper formula after Eq. 27)."""
+    def p_C(self, t) -> np.ndarray:
+        """Position on the trajectory [m] (paper formula after Eq. 27): shape (3,) for a float t,
+        (N, 3) for N times."""
         V, g, r = self.trim.speed, self.trim.gamma, self.trim.yaw_rate
+        t = np.asarray(t, dtype=float)
         chi = self.heading(t)
         if r == 0.0:
-            d = np.array([V * math.cos(g) * math.cos(chi) * t, V * math.cos(g) * math.sin(chi) * t,
-                          -V * math.sin(g) * t])
+            d = (V * math.cos(g) * np.cos(chi) * t, V * math.cos(g) * np.sin(chi) * t, -V * math.sin(g) * t)
         else:
             k = V / r * math.cos(g)
-            d = np.array([k * math.sin(chi), -k * math.cos(chi), -V * math.sin(g) * t])
-        return d + self.p0
+            d = (k * np.sin(chi), -k * np.cos(chi), -V * math.sin(g) * t)
+        return np.stack(d, axis=-1) + self.p0
 
     def pdot_C(self, t: float) -> np.ndarray:
         """Inertial velocity on the trajectory [m/s]."""
@@ -69,9 +70,11 @@ class TrimmingTrajectory:
         chi = self.heading(t)
         return V * np.array([math.cos(g) * math.cos(chi), math.cos(g) * math.sin(chi), -math.sin(g)])
 
-    def lambda_C(self, t: float) -> np.ndarray:
-        """Euler angles [phi_C, theta_C, psidot_C t + psi_0 + psi_CT] [rad]."""
-        return np.array([self.trim.phi, self.trim.theta, self.heading(t) + self.trim.psi_ct])
+    def lambda_C(self, t) -> np.ndarray:
+        """Euler angles [phi_C, theta_C, psidot_C t + psi_0 + psi_CT] [rad]: shape (3,) for a float t,
+        (N, 3) for N times."""
+        psi = np.asarray(self.heading(np.asarray(t, dtype=float)) + self.trim.psi_ct)
+        return np.stack(np.broadcast_arrays(self.trim.phi, self.trim.theta, psi), axis=-1)
 
     def state(self, t: float, model: str = "design", servos: bool = False) -> np.ndarray:
         """The trim state on the trajectory at time t: 12 states (design), 16 or 27 (truth)."""

@@ -102,11 +102,9 @@ class QuadraticFamily:
 
     @staticmethod
     def apply(stacked_k: np.ndarray, alpha: float, z: np.ndarray) -> np.ndarray:
-        """M_k(alpha) z = M_k1 z + alpha (M_k2 z + alpha M_k3 z) from ``stacked()[k]``, without forming
+        """M_k(alpha) z = M_k1 z + alpha M_k2 z + alpha^2 M_k3 z from ``stacked()[k]``, without forming
         M_k(alpha); ``alpha`` must already be clipped (:meth:`clip_alpha`)."""
-        o = stacked_k @ z
-        r = o.size // 3
-        return o[:r] + alpha * (o[r : 2 * r] + alpha * o[2 * r :])
+        return np.dot((1.0, alpha, alpha * alpha), (stacked_k @ z).reshape(3, -1))
 
     def controller(self, alpha: float) -> PeriodicSS:
         """The frozen-alpha interpolated C_K as a PeriodicSS."""

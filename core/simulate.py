@@ -169,19 +169,18 @@ class SimResult:
                    meta=info["meta"])
 
 
-def _rk4(f, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+def _rk4(f, xs: list, dt: float, n: int) -> list:
     """``n`` classical Runge-Kutta steps of ``dt`` for the list field ``f`` (model.truth_field).
     The stages are combined on Python floats: the same IEEE operations, in the same order, as
     numpy's element-wise arithmetic, without its per-call cost on 16-vectors."""
     half, sixth = 0.5 * dt, dt / 6.0
-    xs = x.tolist()
     for _ in range(n):
         k1 = f(xs)
         k2 = f([a + half * b for a, b in zip(xs, k1)])
         k3 = f([a + half * b for a, b in zip(xs, k2)])
         k4 = f([a + dt * b for a, b in zip(xs, k3)])
         xs = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(xs, k1, k2, k3, k4)]
-    return np.array(xs)
+    return xs
 
 
 def _noise_std(levels) -> np.ndarray:
@@ -235,6 +234,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     seg_l, tau_l, pref_l, lamc_l = SEG.tolist(), TAU.tolist(), PREF.tolist(), LAMC.tolist()
 
     X = np.empty((N, x.size))
+    x = x.tolist()  # the state between ticks: a list of floats (what the scalar model code takes)
     U = np.empty((N, 4))
     XE = np.empty((N, 12))
     ALPHA = np.empty(N)
@@ -250,7 +250,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     for k in range(N):
         traj = ref.trajectories[seg_l[k]]
         cur[0], cur[1] = traj, tau_l[k]
-        if not math.isfinite(x.sum()):  # any NaN or inf makes the sum non-finite
+        if not math.isfinite(sum(x)):  # any NaN or inf makes the sum non-finite
             status, n_rec = "diverged", k  # the non-finite state is not recorded
             break
         xe = error_coordinates(x, pref_l[k], lamc_l[k], traj.trim)[:12]
@@ -282,7 +282,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
             if settings.integrator == "rk4":
                 x = _rk4(f, x, dt, nsub)
             else:
-                x = solve_ivp(lambda _t, z: np.array(f(z.tolist())), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
+                x = solve_ivp(lambda _t, z: f(z.tolist()), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1].tolist()
     N = n_rec
     LAME = X[:N, 9:12] - LAMC[:N]
     LAME[:, 2] = np.remainder(LAME[:, 2] + np.pi, 2 * np.pi) - np.pi  # yaw error wrapped

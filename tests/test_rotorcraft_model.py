@@ -171,3 +171,16 @@ def test_params_validation():
         XCellParams(m=float("nan"))
     with pytest.raises(InputError, match="Ixx"):
         XCellParams(Ixx=-1.0)
+
+
+def test_loads_unpacks_its_constants_in_the_declared_order():
+    """aero.loads reads XCellParams.consts through one tuple unpack; a reordering would swap constants."""
+    import inspect
+    import re
+
+    from core.rotorcraft import aero
+
+    targets = re.search(r"\(([^)]*)\) = _constants\(c\)", inspect.getsource(aero.loads), re.S).group(1)
+    assert [t.strip() for t in targets.split(",")] == list(aero._LOAD_CONSTANTS)
+    c = PAR.consts
+    assert aero._constants(c) == tuple(getattr(c, n) for n in aero._LOAD_CONSTANTS)

@@ -90,6 +90,26 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
     return ct, lam, converged
 
 
+#: The constants :func:`loads` reads, in the order it unpacks them (locals are cheaper than
+#: attribute lookups in this inner loop).
+_LOAD_CONSTANTS = (
+    'A_mr', 'A_tr', 'CD0_mr', 'CD0_tr', 'CLa_ht', 'CLa_vf',
+    'CT_max_mr', 'CT_max_tr', 'K_mu', 'R_mr', 'R_tr', 'S_ht',
+    'S_vf', 'S_x', 'S_y', 'S_z', 'a_sig_mr', 'a_sig_tr',
+    'dr_trim', 'eps_vf_tr', 'eta_w', 'eta_w_tr', 'f_relax', 'f_t',
+    'g_f', 'g_i', 'h_tr', 'half_rho', 'l_ht', 'l_tr',
+    'n_tr', 'rho', 'sigma_mr', 'sigma_tr',
+)
+
+
+def _constants(c) -> tuple:
+    """``XCellParams.consts`` values named in _LOAD_CONSTANTS, cached on ``c``."""
+    t = c.__dict__.get("_loads")
+    if t is None:
+        t = c._loads = tuple(getattr(c, n) for n in _LOAD_CONSTANTS)
+    return t
+
+
 def loads(c, ua: float, va: float, wa: float, p: float, q: float, r: float,
           Om: float, col: float, dr_cmd: float) -> tuple:
     """Every force, moment and rotor quantity that does not depend on a1, b1.
@@ -100,69 +120,72 @@ def loads(c, ua: float, va: float, wa: float, p: float, q: float, r: float,
     ``Y_mr = T b1``, ``L_mr``, ``M_mr``) and the engine torque; Z contains
     ``Z_mr = -T``.
     """
-    OmR = Om * c.R_mr
+    (A_mr, A_tr, CD0_mr, CD0_tr, CLa_ht, CLa_vf, CT_max_mr, CT_max_tr, K_mu, R_mr, R_tr, S_ht, S_vf, S_x,
+     S_y, S_z, a_sig_mr, a_sig_tr, dr_trim, eps_vf_tr, eta_w, eta_w_tr, f_relax, f_t, g_f, g_i, h_tr,
+     half_rho, l_ht, l_tr, n_tr, rho, sigma_mr, sigma_tr) = _constants(c)
+    OmR = Om * R_mr
     # --- main rotor thrust and inflow (Eqs. 15.3-15.7)
     mu2 = (ua * ua + va * va) / (OmR * OmR)
     mu_z = wa / OmR
-    ct, lam0, conv_mr = inflow(col, mu2, mu_z, 0.5 * c.a_sig_mr, 2.0 * c.eta_w,
-                               c.CT_max_mr, c.f_relax)
-    qdyn = c.rho * OmR * OmR * c.A_mr
+    ct, lam0, conv_mr = inflow(col, mu2, mu_z, 0.5 * a_sig_mr, 2.0 * eta_w,
+                               CT_max_mr, f_relax)
+    qdyn = rho * OmR * OmR * A_mr
     T = ct * qdyn
     Vi = lam0 * OmR
     # --- main rotor torque (Eqs. 15.11-15.12)
-    cq = ct * (lam0 - mu_z) + c.CD0_mr * c.sigma_mr / 8.0 * (1.0 + 7.0 / 3.0 * mu2)
-    Q_mr = cq * qdyn * c.R_mr
+    cq = ct * (lam0 - mu_z) + CD0_mr * sigma_mr / 8.0 * (1.0 + 7.0 / 3.0 * mu2)
+    Q_mr = cq * qdyn * R_mr
     # --- flapping derivatives (Eqs. 15.25, 15.27); mu^2 sign(mu) -> mu mu_x (smooth)
     mu = math.sqrt(mu2)
     mu_x = ua / OmR
-    da1_dmu = 2.0 * c.K_mu * (4.0 * col / 3.0 - lam0)
-    da1_dmuz = c.K_mu * 16.0 * mu * mu_x / ((1.0 - 0.5 * mu2) * (8.0 * mu + c.a_sig_mr))
+    da1_dmu = 2.0 * K_mu * (4.0 * col / 3.0 - lam0)
+    da1_dmuz = K_mu * 16.0 * mu * mu_x / ((1.0 - 0.5 * mu2) * (8.0 * mu + a_sig_mr))
     # --- fuselage (Sect. 15.4.3): drag on air-relative velocity plus downwash
     wf = wa - Vi
     Vinf = math.sqrt(ua * ua + va * va + wf * wf)
-    hr = c.half_rho
-    X_fus = -hr * c.S_x * ua * Vinf
-    Y_fus = -hr * c.S_y * va * Vinf
-    Z_fus = -hr * c.S_z * wf * Vinf
+    hr = half_rho
+    X_fus = -hr * S_x * ua * Vinf
+    Y_fus = -hr * S_y * va * Vinf
+    Z_fus = -hr * S_z * wf * Vinf
     # --- wake intensity factor at the tail (Eqs. 15.48-15.49)
     den = Vi - wa
     if den <= 0.0:
         K_lam = 0.0
     else:
         ratio = ua / den
-        if ratio <= c.g_i:
+        if ratio <= g_i:
             K_lam = 0.0
-        elif ratio >= c.g_f:
+        elif ratio >= g_f:
             K_lam = 1.5
         else:
-            K_lam = 1.5 * (ratio - c.g_i) / (c.g_f - c.g_i)
+            K_lam = 1.5 * (ratio - g_i) / (g_f - g_i)
     # --- tail rotor (Sect. 15.4.6)
-    Om_tr = c.n_tr * Om
-    OmR_tr = Om_tr * c.R_tr
-    w_tr = wa + c.l_tr * q - K_lam * Vi
-    v_tr = va - c.l_tr * r + c.h_tr * p
+    Om_tr = n_tr * Om
+    OmR_tr = Om_tr * R_tr
+    w_tr = wa + l_tr * q - K_lam * Vi
+    v_tr = va - l_tr * r + h_tr * p
     mu2_tr = (ua * ua + w_tr * w_tr) / (OmR_tr * OmR_tr)
     mu_z_tr = v_tr / OmR_tr
-    ct_tr, lam_tr, conv_tr = inflow(dr_cmd + c.dr_trim, mu2_tr, mu_z_tr, 0.5 * c.a_sig_tr,
-                                    2.0 * c.eta_w_tr, c.CT_max_tr, c.f_relax)
-    qdyn_tr = c.rho * OmR_tr * OmR_tr * c.A_tr
-    Y_tr = -c.f_t * ct_tr * qdyn_tr
-    cq_tr = ct_tr * (lam_tr - mu_z_tr) + c.CD0_tr * c.sigma_tr / 8.0 * (1.0 + 7.0 / 3.0 * mu2_tr)
-    Q_tr = cq_tr * qdyn_tr * c.R_tr
+    ct_tr, lam_tr, conv_tr = inflow(dr_cmd + dr_trim, mu2_tr, mu_z_tr, 0.5 * a_sig_tr,
+                                    2.0 * eta_w_tr, CT_max_tr, f_relax)
+    qdyn_tr = rho * OmR_tr * OmR_tr * A_tr
+    Y_tr = -f_t * ct_tr * qdyn_tr
+    cq_tr = ct_tr * (lam_tr - mu_z_tr) + CD0_tr * sigma_tr / 8.0 * (1.0 + 7.0 / 3.0 * mu2_tr)
+    Q_tr = cq_tr * qdyn_tr * R_tr
     Vi_tr = lam_tr * OmR_tr
     # --- vertical fin (Eqs. 15.35-15.38)
-    v_vf = va - c.eps_vf_tr * Vi_tr - c.l_tr * r
+    v_vf = va - eps_vf_tr * Vi_tr - l_tr * r
     Vinf_tr = math.sqrt(ua * ua + w_tr * w_tr)
-    Y_vf = -hr * c.S_vf * (c.CLa_vf * Vinf_tr + abs(v_vf)) * v_vf
-    ymax = hr * c.S_vf * (Vinf_tr * Vinf_tr + v_vf * v_vf)
+    Y_vf = -hr * S_vf * (CLa_vf * Vinf_tr + abs(v_vf)) * v_vf
+    ymax = hr * S_vf * (Vinf_tr * Vinf_tr + v_vf * v_vf)
     if Y_vf > ymax:
         Y_vf = ymax
     elif Y_vf < -ymax:
         Y_vf = -ymax
     # --- horizontal stabilizer (Eqs. 15.39-15.42)
-    w_ht = wa + c.l_ht * q - K_lam * Vi
-    Z_ht = -hr * c.S_ht * (c.CLa_ht * abs(ua) * w_ht + abs(w_ht) * w_ht)
-    zmax = hr * c.S_ht * (ua * ua + w_ht * w_ht)
+    w_ht = wa + l_ht * q - K_lam * Vi
+    Z_ht = -hr * S_ht * (CLa_ht * abs(ua) * w_ht + abs(w_ht) * w_ht)
+    zmax = hr * S_ht * (ua * ua + w_ht * w_ht)
     if Z_ht > zmax:
         Z_ht = zmax
     elif Z_ht < -zmax:
@@ -170,7 +193,7 @@ def loads(c, ua: float, va: float, wa: float, p: float, q: float, r: float,
     X = X_fus
     Y = Y_fus + Y_tr + Y_vf
     Z = -T + Z_fus + Z_ht
-    L = (Y_vf + Y_tr) * c.h_tr
-    M = Z_ht * c.l_ht
-    N = -(Y_vf + Y_tr) * c.l_tr
+    L = (Y_vf + Y_tr) * h_tr
+    M = Z_ht * l_ht
+    N = -(Y_vf + Y_tr) * l_tr
     return (T, lam0, Q_mr, Q_tr, da1_dmu, da1_dmuz, X, Y, Z, L, M, N, conv_mr and conv_tr)

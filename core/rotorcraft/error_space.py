@@ -55,7 +55,7 @@ def error_coordinates(x, p_C: list, lambda_C: list, trim: Trim) -> np.ndarray:
     ``trim`` at the current time (:func:`error_state` looks them up; a simulation has them for
     the whole run). Written out in scalars (R^T and Q^-1 of core.rotorcraft.kinematics): it
     runs at every simulation tick, where numpy's per-call cost on 3-vectors would dominate."""
-    xs = x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
+    xs = x.tolist() if isinstance(x, np.ndarray) else list(x)
     phi, th, psi = xs[9], xs[10], xs[11]
     d1, d2, d3 = phi - lambda_C[0], th - lambda_C[1], wrap_pi(psi - lambda_C[2])
     dx, dy, dz = xs[6] - p_C[0], xs[7] - p_C[1], xs[8] - p_C[2]

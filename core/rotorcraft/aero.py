@@ -59,12 +59,13 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
         ct0 = -ct_max
     lam = mu_z + ct0 / (two_eta * math.sqrt(mu2 + abs(ct0) / two_eta + 1e-12))
     converged = False
+    sqrt, n_relax, tol, lam_min = math.sqrt, N_RELAX, TOL, LAMBDA_MIN  # locals: this loop is hot
     for j in range(MAX_ITER):
         d = lam - mu_z
         big = mu2 + d * d
-        if big < LAMBDA_MIN:
-            big = LAMBDA_MIN
-        s = math.sqrt(big)
+        if big < lam_min:
+            big = lam_min
+        s = sqrt(big)
         ct = base + half_k * (mu_z - lam)
         dct = -half_k
         if ct > ct_max:
@@ -75,11 +76,11 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
         g = lam - ct / den
         dg = 1.0 - dct / den + ct * d / (den * big)
         step = g / dg
-        if j < N_RELAX:
+        if j < n_relax:
             lam -= f_relax * step
         else:
             lam -= step
-            if abs(step) < TOL:
+            if -tol < step < tol:
                 converged = True
                 break
     ct = base + half_k * (mu_z - lam)

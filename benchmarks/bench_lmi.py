@@ -2,8 +2,16 @@
 
 Plant: core.random_plants.paper_sized_plant, a random stand-in with the sizes
 and sampling pattern of the paper's G_a (28 states, 20 disturbances, 4
-controls, 32 performance outputs, 16 measurements, h = 20); the real G_a is
-not built yet.
+controls, 32 performance outputs, 16 measurements, h = 20), or with
+--plant ga the helicopter's own H2 design plant on G_a.
+
+With --start (the default for --plant ga), the state-feedback SDP is solved in
+the coordinates of a start gain (core.lmi.h2syn_state_feedback_lmi, ``start``):
+the gain of scipy's DARE of the lifted problem at every phase
+(core.riccati.lifted_control_dare, independent of the SDA route), and, to show
+that the SDP optimizes rather than reproduces its start, again from a start
+gain scaled by 0.8 (a stabilizing gain with a clearly worse norm). Without it
+(--no-start) the SDP runs in the plant's own coordinates.
 
 Timed in one run:
 - state-feedback synthesis: Riccati (core.riccati.solve_control_riccati, the
@@ -21,7 +29,8 @@ For each LMI solve: cvxpy's compile time (problem.compilation_time),
 Clarabel's solve time (solver_stats.solve_time), iterations, and the peak
 resident memory of the process after the step.
 
-Usage: python3 benchmarks/bench_lmi.py [--repeats N] [--json PATH] [--full-norm] [--output-feedback]
+Usage: python3 benchmarks/bench_lmi.py [--repeats N] [--json PATH] [--plant random|ga] [--start | --no-start]
+       [--full-norm] [--output-feedback]
 
 Recorded: benchmarks/results/lmi.json / lmi.txt (default run) and
 lmi.full.json / lmi.full.txt (--full-norm; that run shared the 2 cores with
@@ -46,7 +55,7 @@ from core import lmi
 from core.h2 import h2syn, partition
 from core.periodic import PeriodicSS, h2norm
 from core.random_plants import paper_sized_plant
-from core.riccati import solve_control_riccati
+from core.riccati import lifted_control_dare, solve_control_riccati
 
 
 def peak_gb() -> float:
@@ -67,6 +76,15 @@ def riccati_state_feedback(P: PeriodicSS, nmeas: int, ncon: int):
     F = np.stack(solve_control_riccati(A, B2, C1, D12).F)
     cl = PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((P.h, C1.shape[1], B1.shape[2])))
     return cl, h2norm(cl)
+
+
+def lifted_dare_gain(P: PeriodicSS, nmeas: int, ncon: int) -> np.ndarray:
+    """The optimal state-feedback gain from scipy's DARE of the lifted problem at every phase."""
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
+    h = P.h
+    X = [lifted_control_dare(list(A), list(B2), list(C1), list(D12), phase=k) for k in range(h)]
+    return np.stack([-np.linalg.solve(D12[k].T @ D12[k] + B2[k].T @ X[(k + 1) % h] @ B2[k],
+                                      B2[k].T @ X[(k + 1) % h] @ A[k] + D12[k].T @ C1[k]) for k in range(h)])
 
 
 def info_dict(info: lmi.SolveInfo) -> dict:
@@ -91,7 +109,12 @@ def main() -> None:
     ap.add_argument("--plant", choices=("random", "ga"), default="random",
                     help="random: paper_sized_plant(default_rng(0)); ga: the helicopter's H2 plant on G_a at "
                     "V = 1 m/s, gamma = 0, t_sp = 0.4 s (core.rotorcraft.design)")
+    ap.add_argument("--start", dest="start", action="store_true", default=None,
+                    help="solve the state-feedback SDP in a start gain's coordinates (default for --plant ga)")
+    ap.add_argument("--no-start", dest="start", action="store_false")
     args = ap.parse_args()
+    if args.start is None:
+        args.start = args.plant == "ga"
 
     if args.plant == "ga":
         from core.multirate import h2_plant
@@ -138,16 +161,31 @@ def main() -> None:
         "speedup_lyapunov_vs_lmi": nl.info.total_s / t_norm_lyap, "peak_rss_gb_after": peak_gb(),
     }
 
-    sf = lmi.h2syn_state_feedback_lmi(P, ncon, nmeas=nmeas)
-    rel_sf, rel_bound = abs(sf.norm - ref_sf) / ref_sf, abs(sf.bound - ref_sf) / ref_sf
-    print(f"LMI state feedback: {sf.info.total_s:8.2f} s (compile {sf.info.compile_s:.2f}, Clarabel {sf.info.solve_s:.2f}, "
-          f"{sf.info.iterations} it), norm rel. diff {rel_sf:.2e}, bound rel. diff {rel_bound:.2e}, peak {peak_gb():.2f} GB")
-    out["lmi_state_feedback"] = {
-        **info_dict(sf.info), "norm": sf.norm, "bound": sf.bound,
-        "relative_difference_norm": rel_sf, "relative_difference_bound": rel_bound,
-        "speedup_riccati_vs_lmi": sf.info.total_s / t_sf_ric, "peak_rss_gb_after": peak_gb(),
-    }
-    print(f"speed-up of the Riccati route: state feedback {sf.info.total_s / t_sf_ric:.0f}x, "
+    starts = [("plant coordinates", None)]
+    if args.start:
+        F0 = lifted_dare_gain(P, nmeas, ncon)
+        A, B1, B2, C1, _, _, D12, _, _ = partition(P, nmeas, ncon)
+        half = 0.8 * F0
+        cl_half = PeriodicSS(A + B2 @ half, B1, C1 + D12 @ half, np.zeros((P.h, C1.shape[1], B1.shape[2])))
+        print(f"start gain: scipy lifted DARE, |F0 - F_riccati| / |F| = "
+              f"{np.abs(F0 - np.stack(solve_control_riccati(A, B2, C1, D12).F)).max() / np.abs(F0).max():.1e}; "
+              f"0.8 F0 has norm {h2norm(cl_half):.6g} ({h2norm(cl_half) / ref_sf - 1:+.1%})")
+        starts = [("start: lifted-DARE gain", F0), ("start: 0.8 x lifted-DARE gain", half)]
+    out["lmi_state_feedback"] = {}
+    first = None
+    for name, F_start in starts:
+        sf = lmi.h2syn_state_feedback_lmi(P, ncon, nmeas=nmeas, start=F_start)
+        rel_sf, rel_bound = abs(sf.norm - ref_sf) / ref_sf, abs(sf.bound - ref_sf) / ref_sf
+        print(f"LMI state feedback ({name}): {sf.info.total_s:8.2f} s (compile {sf.info.compile_s:.2f}, "
+              f"Clarabel {sf.info.solve_s:.2f}, {sf.info.iterations} it, {sf.info.status}), norm rel. diff {rel_sf:.2e}, "
+              f"bound rel. diff {rel_bound:.2e}, peak {peak_gb():.2f} GB")
+        out["lmi_state_feedback"][name] = {
+            **info_dict(sf.info), "norm": sf.norm, "bound": sf.bound,
+            "relative_difference_norm": rel_sf, "relative_difference_bound": rel_bound,
+            "speedup_riccati_vs_lmi": sf.info.total_s / t_sf_ric, "peak_rss_gb_after": peak_gb(),
+        }
+        first = first or sf
+    print(f"speed-up of the Riccati route: state feedback {first.info.total_s / t_sf_ric:.0f}x, "
           f"norm {nl.info.total_s / t_norm_lyap:.0f}x")
 
     if args.full_norm:

@@ -31,7 +31,11 @@ SOLVER_OPTIONS and disable the retry). The data are normalized (the w, z,
 u, y channels scaled by scalars so that their blocks have entries of size
 1) before the problem is built, and the scaling is undone on the results;
 the output-feedback SDP is also preconditioned by a balancing state
-transformation from a pilot solve (see :func:`h2syn_lmi`).
+transformation from a pilot solve (see :func:`h2syn_lmi`), and the
+state-feedback SDP can be solved in the coordinates of any stabilizing start
+gain (``start``), which the helicopter's G_a needs: in its own coordinates the
+SDP stops "optimal" 8 % above the optimum, in those of a start gain it agrees
+with the Riccati route to 6e-10 (benchmarks/bench_lmi.py --plant ga).
 
 Where the route is weak: near-singular optimal Gramians (w, or in the
 output-feedback case the sampled measurements, reach some state direction
@@ -346,7 +350,8 @@ def _split(P: PeriodicSS, nmeas: int, ncon: int, who: str):
 
 
 def h2syn_state_feedback_lmi(
-    P: PeriodicSS, ncon: int, nmeas: int = 0, solver_options: dict[str, Any] | None = None
+    P: PeriodicSS, ncon: int, nmeas: int = 0, solver_options: dict[str, Any] | None = None,
+    start: np.ndarray | None = None,
 ) -> StateFeedbackLMI:
     """Optimal periodic state feedback u_k = F_k x_k for the H2 norm, by LMIs.
 
@@ -366,9 +371,24 @@ def h2syn_state_feedback_lmi(
     F_k = L_k P_k^{-1}: weak when P_k is nearly singular, i.e. when w barely
     reaches some state direction within a period. Infeasible LMIs (no
     stabilizing periodic feedback) raise SynthesisError("infeasible").
+
+    ``start``: an optional stabilizing gain F0, (h, ncon, n), used only to
+    condition the SDP. The problem is then solved in the periodic coordinates
+    x_k = T_k x~_k with T_k T_k' = G_k, the Gramian of the F0 closed loop
+    (Cholesky factor; A~_k = T_{k+1}^{-1} A_k T_k, B~_k = T_{k+1}^{-1} B_k,
+    C~_k = C_k T_k), each input scaled to a unit D12 column (u = S^-1 u~), and
+    the gain mapped back, F_k = S^-1 F~_k T_k^{-1}. The optimum
+    does not depend on the coordinates, only Clarabel's accuracy does: when the
+    Gramians span many decades (slow integrator modes driven by small noise, as
+    on the helicopter's G_a), the unconditioned SDP stops "optimal" well above
+    the optimum, while in these coordinates every P~_k is near I when F0 is near
+    optimal. F0 may come from any method (the benchmark takes it from scipy's
+    DARE of the lifted problem, independent of core.riccati).
     """
     P = _check_system(P, "h2syn_state_feedback_lmi")
     A, B1, B2, C1, _, D12, _ = _split(P, nmeas, ncon, "h2syn_state_feedback_lmi")
+    if start is not None:
+        return _state_feedback_preconditioned(A, B1, B2, C1, D12, np.asarray(start, dtype=float), solver_options)
     t0 = time.perf_counter()
     h, n, m = P.h, P.n, B2.shape[2]
     sw, sz, su = _scale(B1), _scale(C1, D12), _scale(B2)
@@ -402,6 +422,46 @@ def h2syn_state_feedback_lmi(
             "closed-loop stability",
         )
     return StateFeedbackLMI(F=F, closed_loop=cl, norm=h2norm(cl), bound=bound, P=Ps * sw**2, info=info)
+
+
+def _state_feedback_preconditioned(A, B1, B2, C1, D12, F0: np.ndarray, solver_options) -> StateFeedbackLMI:
+    """h2syn_state_feedback_lmi in the coordinates of the F0 closed loop's Gramian (see ``start`` there)."""
+    from core.periodic import gramian
+
+    h, n, m = A.shape[0], A.shape[1], B2.shape[2]
+    if F0.shape != (h, m, n) or not np.all(np.isfinite(F0)):
+        raise InputError(f"h2syn_state_feedback_lmi: start must be a finite (h, ncon, n) = {(h, m, n)} gain, "
+                         f"got shape {F0.shape}")
+    nz, nw = C1.shape[1], B1.shape[2]
+    cl0 = PeriodicSS(A + B2 @ F0, B1, C1 + D12 @ F0, np.zeros((h, nz, nw)))
+    if not cl0.is_stable():
+        raise InputError(f"h2syn_state_feedback_lmi: the start gain does not stabilize the plant "
+                         f"(multiplier modulus {cl0.spectral_radius():.6g})")
+    G = gramian(cl0)
+    try:
+        T = np.linalg.cholesky(G)
+    except np.linalg.LinAlgError as exc:
+        raise InputError("h2syn_state_feedback_lmi: the start gain's closed-loop Gramian is singular (w does not "
+                         "reach every state); it cannot serve as coordinates") from exc
+    Ti = np.linalg.inv(T)
+    Tin = np.roll(Ti, -1, axis=0)  # T_{k+1}^{-1} at index k
+    # each input scaled to a unit D12 column (u = S^-1 u~; the H2 problem is invariant under it), so
+    # that heavily weighted input increments do not set the scale of the whole cost
+    S = np.sqrt(np.max(np.sum(D12**2, axis=1), axis=0))
+    S = np.where(S > 0, S, 1.0)
+    At, B1t, B2t, C1t, D12t = Tin @ A @ T, Tin @ B1, Tin @ B2 / S, C1 @ T, D12 / S
+    plant = PeriodicSS(At, np.concatenate([B1t, B2t], axis=2), C1t, np.concatenate([np.zeros((h, nz, nw)), D12t], axis=2))
+    res = h2syn_state_feedback_lmi(plant, m, solver_options=solver_options)
+    F = (res.F / S[:, None]) @ Ti
+    cl = PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((h, nz, nw)))
+    if not cl.is_stable():
+        raise SynthesisError(
+            f"h2syn_state_feedback_lmi: the recovered closed loop is not stable (multiplier modulus "
+            f"{cl.spectral_radius():.6g}); the LMI solution is too inaccurate (solver status '{res.info.status}')",
+            "closed-loop stability",
+        )
+    return StateFeedbackLMI(F=F, closed_loop=cl, norm=h2norm(cl), bound=res.bound, P=T @ res.P @ np.swapaxes(T, 1, 2),
+                            info=res.info)
 
 
 # -- output feedback ----------------------------------------------------------------------------

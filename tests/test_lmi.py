@@ -97,6 +97,26 @@ def test_state_feedback_equals_the_riccati_optimum(seed, h, n):
     assert res.norm <= res.bound * (1 + 1e-7)  # the bound is a bound
 
 
+def test_state_feedback_in_the_coordinates_of_a_start_gain_gives_the_same_optimum():
+    """``start`` only changes the coordinates the SDP is solved in: any stabilizing gain gives the optimum."""
+    P = plant(5, 4, 7)
+    ref = riccati_state_feedback_norm(P, 3, 2)
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, 3, 2)
+    plain = h2syn_state_feedback_lmi(P, 2, nmeas=3)
+    # a stabilizing but far from optimal start: the plain LMI design with its gain halved where that still stabilizes
+    F0 = 0.7 * plain.F
+    assert PeriodicSS(A + B2 @ F0, B1, C1 + D12 @ F0, np.zeros((P.h, C1.shape[1], B1.shape[2]))).is_stable()
+    res = h2syn_state_feedback_lmi(P, 2, nmeas=3, start=F0)
+    assert rel(res.norm, ref) < RTOL and rel(res.bound, ref) < RTOL
+    np.testing.assert_allclose(res.F, plain.F, rtol=0, atol=1e-3 * np.abs(plain.F).max())
+    # the Gramian bound is returned in the plant's coordinates
+    assert np.abs(res.P - gramian(res.closed_loop)).max() <= 1e-3 * np.abs(res.P).max()
+    with pytest.raises(InputError, match="does not stabilize"):
+        h2syn_state_feedback_lmi(P, 2, nmeas=3, start=np.zeros_like(F0) + 50.0)
+    with pytest.raises(InputError, match="start must be"):
+        h2syn_state_feedback_lmi(P, 2, nmeas=3, start=F0[:, :1])
+
+
 # -- output feedback -----------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "seed,h,n,ny,nu",

@@ -46,8 +46,10 @@ weakly infeasible; see ``CAP``), and size: Clarabel's cost per iteration
 grows steeply with the size of each PSD cone (its dense cone algebra). On
 the paper-sized stand-in (28 states, h = 20; benchmarks/bench_lmi.py, 2
 shared cores) the norm of a 28-state closed loop takes about 20 s and 1 GB,
-the state-feedback synthesis about 4.5 min and 7 GB; output feedback at that
-size (cones of 4n + nw = 132 rows per tick) is out of reach. The solver's
+the state-feedback synthesis about 4.5 min and 7 GB (on the helicopter's G_a,
+with a start gain, 2 min and 4 GB); output feedback at that size (cones of
+4n + nw rows per tick) is out of reach: on G_a it passed 20 GB within 48 s
+of setting up the problem. The solver's
 objective is reported as ``bound``; ``norm`` is always recomputed from the
 returned closed loop by the periodic Lyapunov equation (core.periodic.h2norm).
 """

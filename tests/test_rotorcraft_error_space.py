@@ -37,6 +37,10 @@ def test_trajectory_frames_climb_and_turn(helix):
     traj = TrimmingTrajectory(helix, psi0=0.0)
     ts = np.linspace(0.0, 4.0, 9)
     P = np.array([traj.p_C(t) for t in ts])
+    # an array of times gives the same points as one call per time (a simulation takes them in one go)
+    np.testing.assert_allclose(traj.p_C(ts), P, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.lambda_C(ts), np.array([traj.lambda_C(t) for t in ts]), rtol=0, atol=1e-15)
+    assert traj.p_C(ts).shape == (ts.size, 3) and traj.lambda_C(1.0).shape == (3,)
     assert np.all(np.diff(P[:, 2]) < 0)  # climb, z down
     # positive yaw rate: the horizontal velocity turns clockwise seen from above
     # (north to east): z component of v1 x v2 > 0 in north-east-down axes

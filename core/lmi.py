@@ -34,8 +34,9 @@ the output-feedback SDP is also preconditioned by a balancing state
 transformation from a pilot solve (see :func:`h2syn_lmi`), and the
 state-feedback SDP can be solved in the coordinates of any stabilizing start
 gain (``start``), which the helicopter's G_a needs: in its own coordinates the
-SDP stops "optimal" 8 % above the optimum, in those of a start gain it agrees
-with the Riccati route to 6e-10 (benchmarks/bench_lmi.py --plant ga).
+SDP stops "optimal" with a bound 7.9 % and a design 2.6 % above the optimum,
+in those of a start gain its design agrees with the Riccati route to 2.5e-13
+and its bound to 6e-10 (benchmarks/bench_lmi.py --plant ga).
 
 Where the route is weak: near-singular optimal Gramians (w, or in the
 output-feedback case the sampled measurements, reach some state direction

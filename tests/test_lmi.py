@@ -103,7 +103,7 @@ def test_state_feedback_in_the_coordinates_of_a_start_gain_gives_the_same_optimu
     ref = riccati_state_feedback_norm(P, 3, 2)
     A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, 3, 2)
     plain = h2syn_state_feedback_lmi(P, 2, nmeas=3)
-    # a stabilizing but far from optimal start: the plain LMI design with its gain halved where that still stabilizes
+    # a stabilizing but clearly suboptimal start: the plain LMI design's gain scaled by 0.7
     F0 = 0.7 * plain.F
     assert PeriodicSS(A + B2 @ F0, B1, C1 + D12 @ F0, np.zeros((P.h, C1.shape[1], B1.shape[2]))).is_stable()
     res = h2syn_state_feedback_lmi(P, 2, nmeas=3, start=F0)

@@ -184,3 +184,17 @@ def test_loads_unpacks_its_constants_in_the_declared_order():
     assert [t.strip() for t in targets.split(",")] == list(aero._LOAD_CONSTANTS)
     c = PAR.consts
     assert aero._constants(c) == tuple(getattr(c, n) for n in aero._LOAD_CONSTANTS)
+
+
+def test_inflow_early_stop_only_when_newton_converges_quadratically(monkeypatch):
+    """Near zero thrust in hover Newton converges linearly: the early stop must not cut it short."""
+    from core.rotorcraft import aero
+
+    c = PAR.consts
+    cases = [(-1e-9, 0.0, -3.3e-3), (0.1, 0.0, 0.0), (0.15, 0.01, -0.01), (0.05, 0.005, 0.02)]
+    fast = [aero.inflow(t, m2, mz, 0.5 * c.a_sig_mr, 2 * c.eta_w, c.CT_max_mr, c.f_relax) for t, m2, mz in cases]
+    monkeypatch.setattr(aero, "TOL_FAST", 0.0)  # only the 1e-15 step criterion
+    full = [aero.inflow(t, m2, mz, 0.5 * c.a_sig_mr, 2 * c.eta_w, c.CT_max_mr, c.f_relax) for t, m2, mz in cases]
+    for (ct_a, lam_a, ok_a), (ct_b, lam_b, ok_b) in zip(fast, full):
+        assert ok_a and ok_b
+        assert abs(lam_a - lam_b) <= 1e-15 and abs(ct_a - ct_b) <= 1e-15 * max(abs(ct_b), 1e-12)

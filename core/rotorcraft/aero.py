@@ -33,12 +33,17 @@ import math
 #: Newton iterations of the inflow solve: the first ``N_RELAX`` steps use the
 #: chapter's relaxation f_j (Padfield), the rest full Newton steps (quadratic
 #: convergence, so a trim can be exact to ~1e-15 and finite differences smooth).
-#: The iteration stops after a full step below ``TOL``: the error left is then of
-#: order TOL^2 (a few 1e-17 on random operating points), one step less than waiting
-#: for a step of 1e-15; this solve is the truth model's most frequent inner loop.
+#: The iteration stops after a full step below ``TOL``, or below ``TOL_FAST`` when
+#: that step is also under ``FAST_RATIO`` times the one before it: convergence is
+#: then quadratic and the error left is of order TOL_FAST^2 (at most 3e-17 on 20,000
+#: random operating points), one step less than waiting for 1e-15. Near zero thrust
+#: in hover Newton converges only linearly; the ratio test then keeps iterating to
+#: TOL. This solve is the truth model's most frequent inner loop.
 N_RELAX = 2
 MAX_ITER = 30
-TOL = 1e-9
+TOL = 1e-15
+TOL_FAST = 1e-9
+FAST_RATIO = 1e-4
 #: Momentum-theory denominator separated from zero (vortex ring, Sect. 15.4.1.1).
 LAMBDA_MIN = 1e-10
 
@@ -59,7 +64,8 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
         ct0 = -ct_max
     lam = mu_z + ct0 / (two_eta * math.sqrt(mu2 + abs(ct0) / two_eta + 1e-12))
     converged = False
-    sqrt, n_relax, tol, lam_min = math.sqrt, N_RELAX, TOL, LAMBDA_MIN  # locals: this loop is hot
+    sqrt, n_relax, tol, tol_fast, ratio, lam_min = math.sqrt, N_RELAX, TOL, TOL_FAST, FAST_RATIO, LAMBDA_MIN
+    prev = math.inf  # the previous full Newton step
     for j in range(MAX_ITER):
         d = lam - mu_z
         big = mu2 + d * d
@@ -80,9 +86,11 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
             lam -= f_relax * step
         else:
             lam -= step
-            if -tol < step < tol:
+            a = step if step >= 0.0 else -step
+            if a < tol or (a < tol_fast and a < ratio * prev):
                 converged = True
                 break
+            prev = a
     ct = base + half_k * (mu_z - lam)
     if ct > ct_max:
         ct = ct_max

@@ -63,7 +63,7 @@ def error_coordinates(x, p_C: list, lambda_C: list, trim: Trim) -> np.ndarray:
     ct, st = math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
     vC, wC = trim.v_C, trim.omega_C
-    out = np.array(xs)
+    out = np.array(xs, dtype=float)
     out[0:6] = (xs[0] - vC[0], xs[1] - vC[1], xs[2] - vC[2], xs[3] - wC[0], xs[4] - wC[1], xs[5] - wC[2])
     # R(lambda)^T (p - p_C)
     out[6] = ct * cp * dx + ct * sp * dy - st * dz

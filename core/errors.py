@@ -7,6 +7,14 @@ CLI can print it as is and the dashboard can show it as a notification.
 from __future__ import annotations
 
 
+def check_finite(label: str, value: object) -> None:
+    """InputError "``label`` = value must be a finite number" unless ``value`` is a finite int or float."""
+    import math
+
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{label} = {value!r} must be a finite number")
+
+
 class MRTrackError(Exception):
     """Base class of every error the library raises on purpose."""
 

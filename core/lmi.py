@@ -417,14 +417,24 @@ def h2syn_state_feedback_lmi(
     bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
     Ps = np.stack([_sym(p.value) for p in Pv])
     F = np.stack([np.linalg.solve(Ps[k], L[k].value.T).T for k in range(h)]) / su
-    cl = PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((h, C1.shape[1], B1.shape[2])))
+    return _state_feedback_result(A, B1, B2, C1, D12, F, bound, Ps * sw**2, info)
+
+
+def _state_feedback_loop(A, B1, B2, C1, D12, F) -> PeriodicSS:
+    """The closed loop w -> z of u_k = F_k x_k: (A + B2 F, B1, C1 + D12 F, 0)."""
+    return PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((A.shape[0], C1.shape[1], B1.shape[2])))
+
+
+def _state_feedback_result(A, B1, B2, C1, D12, F, bound: float, P: np.ndarray, info: SolveInfo) -> StateFeedbackLMI:
+    """The result for the recovered gain F; SynthesisError when its closed loop is not stable."""
+    cl = _state_feedback_loop(A, B1, B2, C1, D12, F)
     if not cl.is_stable():
         raise SynthesisError(
             f"h2syn_state_feedback_lmi: the recovered closed loop is not stable (multiplier modulus "
             f"{cl.spectral_radius():.6g}); the LMI solution is too inaccurate (solver status '{info.status}')",
             "closed-loop stability",
         )
-    return StateFeedbackLMI(F=F, closed_loop=cl, norm=h2norm(cl), bound=bound, P=Ps * sw**2, info=info)
+    return StateFeedbackLMI(F=F, closed_loop=cl, norm=h2norm(cl), bound=bound, P=P, info=info)
 
 
 def _state_feedback_preconditioned(A, B1, B2, C1, D12, F0: np.ndarray, solver_options) -> StateFeedbackLMI:
@@ -436,7 +446,7 @@ def _state_feedback_preconditioned(A, B1, B2, C1, D12, F0: np.ndarray, solver_op
         raise InputError(f"h2syn_state_feedback_lmi: start must be a finite (h, ncon, n) = {(h, m, n)} gain, "
                          f"got shape {F0.shape}")
     nz, nw = C1.shape[1], B1.shape[2]
-    cl0 = PeriodicSS(A + B2 @ F0, B1, C1 + D12 @ F0, np.zeros((h, nz, nw)))
+    cl0 = _state_feedback_loop(A, B1, B2, C1, D12, F0)
     if not cl0.is_stable():
         raise InputError(f"h2syn_state_feedback_lmi: the start gain does not stabilize the plant "
                          f"(multiplier modulus {cl0.spectral_radius():.6g})")
@@ -456,15 +466,7 @@ def _state_feedback_preconditioned(A, B1, B2, C1, D12, F0: np.ndarray, solver_op
     plant = PeriodicSS(At, np.concatenate([B1t, B2t], axis=2), C1t, np.concatenate([np.zeros((h, nz, nw)), D12t], axis=2))
     res = h2syn_state_feedback_lmi(plant, m, solver_options=solver_options)
     F = (res.F / S[:, None]) @ Ti
-    cl = PeriodicSS(A + B2 @ F, B1, C1 + D12 @ F, np.zeros((h, nz, nw)))
-    if not cl.is_stable():
-        raise SynthesisError(
-            f"h2syn_state_feedback_lmi: the recovered closed loop is not stable (multiplier modulus "
-            f"{cl.spectral_radius():.6g}); the LMI solution is too inaccurate (solver status '{res.info.status}')",
-            "closed-loop stability",
-        )
-    return StateFeedbackLMI(F=F, closed_loop=cl, norm=h2norm(cl), bound=res.bound, P=T @ res.P @ np.swapaxes(T, 1, 2),
-                            info=res.info)
+    return _state_feedback_result(A, B1, B2, C1, D12, F, res.bound, T @ res.P @ np.swapaxes(T, 1, 2), res.info)
 
 
 # -- output feedback ----------------------------------------------------------------------------

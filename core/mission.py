@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import InputError
+from core.errors import InputError, check_finite
 
 __all__ = ["Segment", "Mission", "BUILTIN_MISSIONS", "load_mission", "mission_from_toml"]
 
@@ -51,9 +51,7 @@ class Segment:
         if self.kind not in KINDS:
             raise InputError(f"segment kind {self.kind!r} is unknown: use one of {', '.join(KINDS)}")
         for name in ("duration", "speed", "gamma", "yaw_rate", "psi_ct"):
-            val = getattr(self, name)
-            if not isinstance(val, (int, float)) or not math.isfinite(val):
-                raise InputError(f"segment {name} = {val!r} must be a finite number")
+            check_finite(f"segment {name}", getattr(self, name))
         if self.duration <= 0:
             raise InputError(f"segment duration = {self.duration} s must be positive")
         if self.speed < 0:

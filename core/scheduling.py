@@ -88,12 +88,6 @@ class QuadraticFamily:
         lo, hi = float(self.alpha_grid[0]), float(self.alpha_grid[-1])
         return min(max(alpha, lo), hi)
 
-    def at(self, k: int, alpha: float) -> np.ndarray:
-        """M_k(alpha) at one tick (alpha clipped to the designed range, as the running controller does)."""
-        alpha = self.clip_alpha(alpha)
-        c = self.coeffs[:, k % self.h]
-        return c[0] + alpha * (c[1] + alpha * c[2])
-
     def stacked(self) -> np.ndarray:
         """The coefficients per tick, shape (h, 3 (nK + nu), nK + ny): [M_k1; M_k2; M_k3] stacked by rows,
         so that one matrix-vector product gives M_k1 z, M_k2 z and M_k3 z (see :meth:`apply`)."""

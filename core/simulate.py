@@ -107,15 +107,17 @@ class MissionReference:
             self.trajectories.append(traj)
             p, heading = traj.p_C(seg.duration), traj.heading(seg.duration)
 
-    def at(self, t: float) -> tuple[TrimmingTrajectory, float, int]:
-        """(the active trajectory, the time within its segment, the segment index)."""
-        i = int(np.searchsorted(self.starts, t, side="right")) - 1
-        i = min(max(i, 0), len(self.trajectories) - 1)
-        return self.trajectories[i], t - self.starts[i], i
-
-    def position(self, t: float) -> np.ndarray:
-        traj, tau, _ = self.at(t)
-        return traj.p_C(tau)
+    def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """At the times t (N,): the active segment's index (N,), the time within it (N,), and the
+        reference p_C (N, 3) [m] and lambda_C (N, 3) [rad]; times past the end stay on the last segment."""
+        t = np.asarray(t, dtype=float)
+        seg = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.trajectories) - 1)
+        tau = t - self.starts[seg]
+        p_C, lambda_C = np.empty(t.shape + (3,)), np.empty(t.shape + (3,))
+        for i, traj in enumerate(self.trajectories):
+            sel = seg == i
+            p_C[sel], lambda_C[sel] = traj.p_C(tau[sel]), traj.lambda_C(tau[sel])
+        return seg, tau, p_C, lambda_C
 
 
 @dataclass
@@ -222,15 +224,8 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     # one draw for the whole run: the same stream as drawing 12 values per tick
     noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((N, 12)) if settings.noise else None
 
-    # the reference for the whole run, segment by segment (the same lookup as MissionReference.at)
     t_all = np.arange(N) * ts
-    SEG = np.clip(np.searchsorted(ref.starts, t_all, side="right") - 1, 0, len(ref.trajectories) - 1)
-    TAU = t_all - ref.starts[SEG]
-    PREF = np.empty((N, 3))
-    LAMC = np.empty((N, 3))
-    for i, tr_i in enumerate(ref.trajectories):
-        sel = SEG == i
-        PREF[sel], LAMC[sel] = tr_i.p_C(TAU[sel]), tr_i.lambda_C(TAU[sel])
+    SEG, TAU, PREF, LAMC = ref.at(t_all)  # the reference for the whole run at once
     seg_l, tau_l, pref_l, lamc_l = SEG.tolist(), TAU.tolist(), PREF.tolist(), LAMC.tolist()
 
     X = np.empty((N, x.size))

@@ -24,7 +24,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from core.errors import InputError
+from core.errors import InputError, check_finite
 from core.multirate import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
 from core.periodic import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
@@ -87,9 +87,7 @@ class DesignConfig:
 
     def __post_init__(self) -> None:
         for name in ("position_period", "base_period", "speed", "yaw_rate", "psi_ct"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InputError(f"DesignConfig: {name} = {v!r} must be a finite number")
+            check_finite(f"DesignConfig: {name}", getattr(self, name))
         if self.base_period <= 0:
             raise InputError(f"DesignConfig: base_period = {self.base_period} s must be positive")
         grid = tuple(float(a) for a in self.alpha_grid_deg)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 from functools import cached_property
 from types import SimpleNamespace
 
-from core.errors import InputError
+from core.errors import InputError, check_finite
 
 
 @dataclass(frozen=True)
@@ -95,9 +95,7 @@ class XCellParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            val = getattr(self, f.name)
-            if not isinstance(val, (int, float)) or not math.isfinite(val):
-                raise InputError(f"XCellParams.{f.name} = {val!r} must be a finite number")
+            check_finite(f"XCellParams.{f.name}", getattr(self, f.name))
         positive = [
             "m", "Ixx", "Iyy", "Izz", "g", "rho", "gamma_fb", "Omega_nom", "R_mr",
             "c_mr", "a_mr", "CT_max_mr", "I_beta_mr", "eta_w", "f_relax", "R_tr",

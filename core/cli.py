@@ -129,7 +129,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"linearization mismatch, Eq. 23 controller: {payload['linearization_mismatch']:.3e}")
     print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")
     if "certificate" in payload:
-        print(f"common periodic Lyapunov certificate: {payload['certificate']}")
+        cert = payload["certificate"]
+        print(f"common Lyapunov certificate over {cert['systems']} frozen loops ({cert['route']}): {cert['message']}")
     write_json(args.json, payload)
     return 0
 
@@ -180,7 +181,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("check", help="Theorem III.3, dense-grid stability and the linearization property")
     p.add_argument("--mission", default="paper-ramp", help="the mission whose design family is checked")
-    p.add_argument("--certify", action="store_true", help="also search a common periodic Lyapunov certificate (LMI)")
+    p.add_argument("--certify", action="store_true", help="also search a common Lyapunov certificate for the frozen loops (grid and midpoints)")
     p.add_argument("--json", default=None)
     p.set_defaults(func=_cmd_check)
 

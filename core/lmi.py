@@ -65,6 +65,7 @@ from typing import Any, Sequence
 import cvxpy as cp
 import numpy as np
 
+from core.common_lyapunov import Certificate, family_arrays, unstable_member
 from core.errors import InputError, SynthesisError
 from core.periodic import PeriodicSS, h2norm, lft
 
@@ -164,32 +165,6 @@ class OutputFeedbackLMI:
     sampled: np.ndarray
     form: str
     info: SolveInfo
-
-
-@dataclass(frozen=True)
-class Certificate:
-    """Result of :func:`certify_family`.
-
-    found: True when periodic P_k > 0 common to all systems were found with
-    A_k' P_{k+1} A_k <= rho^2 P_k for every system and tick, rho < 1.
-    rho: the per-tick contraction rate verified a posteriori from the P_k
-    returned (max over systems and ticks of sqrt(lambda_max(P_k^{-1} A_k' P_{k+1} A_k)));
-    rate = rho^h, the guaranteed decrease of the P-norm over one period
-    (every frozen system's multipliers satisfy |lambda| <= rate);
-    margin = 1 - rate (> 0 when found). None of these are set when nothing was found.
-    lower_bound: max over the systems of (spectral radius)^(1/h): no common
-    certificate can have a smaller rho. P: (h, n, n) or None. message: in words.
-    solves: one SolveInfo per SDP of the bisection.
-    """
-
-    found: bool
-    rho: float | None
-    rate: float | None
-    margin: float | None
-    lower_bound: float
-    P: np.ndarray | None
-    message: str
-    solves: list[SolveInfo] = field(default_factory=list)
 
 
 # -- helpers ---------------------------------------------------------------------------
@@ -786,31 +761,18 @@ def certify_family(
     cubic in n^2), and near rho = 1 the P_k grow without bound.
     """
     systems = list(systems)
-    if not systems:
-        raise InputError("certify_family: the list of closed-loop systems is empty")
-    for i, s in enumerate(systems):
-        if not isinstance(s, PeriodicSS):
-            raise InputError(f"certify_family: system {i} is a {type(s).__name__}, not a PeriodicSS")
-        if (s.n, s.h) != (systems[0].n, systems[0].h):
-            raise InputError(
-                f"certify_family: system {i} has n = {s.n}, h = {s.h}; system 0 has n = {systems[0].n}, h = {systems[0].h}"
-            )
+    A, radii_ = family_arrays(systems, "certify_family")
     if not 0 < tol < 1 or not 0 < rho_max <= 1:
         raise InputError(f"certify_family: need 0 < tol < 1 and 0 < rho_max <= 1, got tol = {tol}, rho_max = {rho_max}")
     h, n = systems[0].h, systems[0].n
-    radii = [s.spectral_radius() for s in systems]
+    radii = list(radii_)
     lower = max(r ** (1.0 / h) for r in radii)
     solves: list[SolveInfo] = []
     worst = int(np.argmax(radii))
-    if lower >= rho_max:
-        return Certificate(
-            found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None,
-            message=(
-                f"no common certificate: system {worst} is itself not stable "
-                f"(largest multiplier modulus {radii[worst]:.6g} >= 1)"
-            ),
-            solves=solves,
-        )
+    msg = unstable_member(radii_, h, rho_max)
+    if msg:
+        return Certificate(found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None, message=msg,
+                           solves=solves, blocks=h)
 
     rho2 = cp.Parameter(nonneg=True)
     Pv = [cp.Variable((n, n), symmetric=True) for _ in range(h)]
@@ -856,7 +818,7 @@ def certify_family(
                 f"(every one is stable: largest multiplier modulus {radii[worst]:.6g}, system {worst}); "
                 f"the SDP at rho = {rho_max:g} returned '{solves[-1].status}'"
             ),
-            solves=solves,
+            solves=solves, blocks=h,
         )
     lo, hi = lower, min(best_rho, rho_max)
     while hi - lo > tol:
@@ -877,5 +839,5 @@ def certify_family(
             f"rho = {best_rho:.6g}, per period {rate:.6g} (decay margin {1.0 - rate:.6g}); "
             f"no certificate can beat rho = {lower:.6g}, the worst system's multiplier {radii[worst]:.6g} ^ (1/{h})"
         ),
-        solves=solves,
+        solves=solves, blocks=h,
     )

@@ -144,37 +144,43 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
     return out
 
 
-#: The largest closed-loop state size for which the common-certificate SDP is attempted.
-#: Measured here: one 56-state monodromy LMI (the paper-size G_a loop) did not finish its
-#: bisection in 5 minutes, and 21 of them ran out of memory (a 9.9 GB allocation) in
-#: cvxpy + Clarabel; 16-state periodic families take seconds (tests/test_lmi.py).
+#: The largest closed-loop state size for which the per-tick certificate is searched with cvxpy + Clarabel
+#: (core.lmi.certify_family). Measured here: one 56-state monodromy LMI (the paper-size G_a loop) did not
+#: finish its bisection in 5 minutes, and 21 of them ran out of memory (a 9.9 GB allocation); 16-state
+#: periodic families take seconds (tests/test_lmi.py). Larger loops get the lifted certificate of
+#: core.common_lyapunov instead: its Newton system for one Lyapunov matrix per tick would need
+#: (h n(n+1)/2)^2 doubles, 8 GB at n = 56, h = 20.
 CERTIFY_MAX_STATES = 24
 
 
-def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STATES) -> dict:
-    """Common periodic Lyapunov certificate over the grid and its midpoints (core.lmi.certify_family).
+def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STATES, tol: float = 1e-4) -> dict:
+    """Common Lyapunov certificate over the grid and its midpoints.
 
-    Attempted only when the closed loops have at most ``max_states`` states;
-    otherwise the payload says so and why (``attempted`` false), which is
-    information, not a failure.
+    Loops of at most ``max_states`` states: one Lyapunov matrix per tick,
+    cvxpy + Clarabel (core.lmi.certify_family). Larger: the lifted
+    certificate, one Lyapunov matrix per period, by core.common_lyapunov
+    (which also proves, by multipliers, the rates below which none exists).
+    ``tol``: the bisection tolerance on the per-tick rate. The payload
+    carries the certificate itself (``P``, blocks x n x n, in the closed
+    loops' coordinates: G_a's states, then C_K's) so that it can be checked
+    independently, and the alphas of the loops it covers.
     """
+    from core import common_lyapunov, lmi
+
     g = design.alphas
     alphas = np.sort(np.concatenate([g, 0.5 * (g[1:] + g[:-1])]))
-    n_cl = design.fit.nK + design.controllers[0].n  # plant G_a states = C_K states (observer form)
-    if n_cl > max_states:
-        return {
-            "attempted": False,
-            "systems": int(alphas.size),
-            "states": int(n_cl),
-            "message": (f"not attempted: {alphas.size} closed loops of {n_cl} states and period {design.schedule.h} "
-                        f"exceed what the cvxpy + Clarabel SDP handles on this machine (limit {max_states} states: "
-                        "one 56-state monodromy LMI did not finish in 5 min, 21 of them ran out of memory)"),
-        }
-    from core import lmi
-
-    res = lmi.certify_family(frozen_closed_loops(design, alphas))
-    return {"attempted": True, "systems": int(alphas.size), "states": int(n_cl), "found": bool(res.found),
-            "rate": res.rate, "margin": res.margin, "lower_bound": float(res.lower_bound), "message": res.message}
+    loops = frozen_closed_loops(design, alphas)
+    n_cl = loops[0].n
+    if n_cl <= max_states:
+        res = lmi.certify_family(loops, tol=tol)
+    else:
+        res = common_lyapunov.common_certificate(loops, blocks=1, tol=tol)
+    return {"systems": int(alphas.size), "states": int(n_cl), "blocks": res.blocks, "found": bool(res.found),
+            "rho": res.rho, "rate": res.rate, "margin": res.margin, "lower_bound": float(res.lower_bound),
+            "excluded_below": res.excluded_below, "kappa": res.kappa, "message": res.message,
+            "route": "cvxpy + Clarabel" if n_cl <= max_states else "core.common_lyapunov",
+            "alphas_deg": [float(a) for a in np.degrees(alphas)],
+            "P": None if res.P is None else res.P.tolist()}
 
 
 # -- figures -----------------------------------------------------------------------------

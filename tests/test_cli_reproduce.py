@@ -3,8 +3,13 @@
 import json
 
 import numpy as np
+import pytest
+import scipy.linalg as sla
 
 from core.cli import main
+from core.mission import load_mission
+from core.report import design_for
+from core.rotorcraft.design import frozen_closed_loops
 
 
 def test_table1_json(tmp_path, capsys):
@@ -37,12 +42,25 @@ def test_check_json(tmp_path):
     assert d["linearization_mismatch"] <= 1e-6 and d["naive_linearization_mismatch"] >= 1e-3
 
 
-def test_check_certify_reports_plainly_when_not_attempted(tmp_path):
+def test_check_certify_finds_the_lifted_certificate_and_it_checks_out(tmp_path, capsys):
     js = tmp_path / "c.json"
     assert main(["check", "--certify", "--json", str(js)]) == 0
+    assert "common Lyapunov certificate over 21 frozen loops (core.common_lyapunov)" in capsys.readouterr().out
     cert = json.loads(js.read_text())["certificate"]
-    assert cert["attempted"] is False and cert["states"] == 56 and cert["systems"] == 21
-    assert "not attempted" in cert["message"]
+    assert cert["found"] is True and cert["states"] == 56 and cert["systems"] == 21 and cert["blocks"] == 1
+    assert cert["lower_bound"] <= cert["excluded_below"] < cert["rho"] < 1 and cert["margin"] > 0
+    assert cert["rho"] - cert["excluded_below"] <= 1e-4  # the bisection's bracket, proven on both sides
+    # independent check of the claim, with scipy's generalized eigenvalues on freshly built loops:
+    # Phi' P Phi <= rate^2 P for every frozen loop's monodromy, rate = rho^h
+    design = design_for(load_mission("paper-ramp"), "multi")
+    P = np.asarray(cert["P"])[0]
+    loops = frozen_closed_loops(design, np.radians(cert["alphas_deg"]))
+    worst = 0.0
+    for loop in loops:
+        Phi = np.linalg.multi_dot([loop.A[k] for k in reversed(range(loop.h))])
+        worst = max(worst, sla.eigh(Phi.T @ P @ Phi, P, eigvals_only=True)[-1])
+    assert np.sqrt(worst) == pytest.approx(cert["rate"], rel=1e-8)
+    assert max(loop.spectral_radius() for loop in loops) <= cert["rate"]
 
 
 def test_bad_mission_file_exits_2(tmp_path, capsys):

@@ -1,0 +1,177 @@
+"""core.common_lyapunov: the structure-exploiting barrier method for common Lyapunov certificates.
+
+Independent checks:
+- the barrier's gradient and Hessian (the symmetric Kronecker assembly)
+  against central finite differences of the barrier itself;
+- the svec symmetric Kronecker sum against its definition, tr(A K B K');
+- a found certificate, re-checked here by generalized eigenvalues (scipy),
+  per tick and for the monodromy matrices;
+- the decisions against Clarabel through cvxpy: the per-tick certificate's
+  rate against core.lmi.certify_family, and the lifted certificate's
+  feasibility at a rate just above and just below the reported one against
+  a cvxpy monodromy SDP written here;
+- a proof of infeasibility against a cvxpy feasibility problem over the same
+  scale range.
+"""
+
+from __future__ import annotations
+
+import cvxpy as cp
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from core import common_lyapunov as cl
+from core.errors import InputError
+from core.lmi import certify_family
+from core.periodic import PeriodicSS
+
+
+def _family(seed, count=4, spread=0.02, h=3, n=5):
+    """A stable random periodic system and count - 1 copies with entries perturbed by ``spread``."""
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((h, n, n)) / np.sqrt(n)
+    A *= 0.8 / cl.contraction(cl.block_transitions(A[None], 1), np.eye(n)[None], h)  # monodromy norm 0.8^h
+    B, C, D = np.ones((h, n, 1)), np.ones((h, 1, n)), np.zeros((h, 1, 1))
+    return [PeriodicSS(A * (1 + spread * rng.standard_normal(A.shape)) if i else A, B, C, D) for i in range(count)]
+
+
+def _constant(*mats):
+    return [PeriodicSS.constant(M, np.ones((M.shape[0], 1)), np.ones((1, M.shape[0])), np.zeros((1, 1))) for M in mats]
+
+
+def _rate_by_scipy(A, X, blocks):
+    """max over systems and blocks of the generalized eigenvalues of (M' X_{j+1} M, X_j), to the 1/(2s)."""
+    N, h, n, _ = A.shape
+    s = h // blocks
+    worst = 0.0
+    for i in range(N):
+        for j in range(blocks):
+            M = np.linalg.multi_dot([A[i, k] for k in reversed(range(j * s, (j + 1) * s))] + [np.eye(n)])
+            worst = max(worst, sla.eigh(M.T @ X[(j + 1) % blocks] @ M, X[j], eigvals_only=True)[-1])
+    return worst ** (0.5 / s)
+
+
+@pytest.mark.parametrize("J", [1, 2, 3])
+def test_barrier_derivatives_match_finite_differences(J):
+    rng = np.random.default_rng(J)
+    N, n, c, t, tau, kappa = 3, 3, 0.9, -5.0, 2.0, 10.0
+    Mt = 0.4 * rng.standard_normal((N, J, n, n))
+    X = np.stack([3 * np.eye(n) + 0.1 * (lambda a: a + a.T)(rng.standard_normal((n, n))) for _ in range(J)])
+    idx, eye = cl._svec_index(n), np.eye(n)
+
+    def phi(X, t):
+        G = cl._cones(Mt, X, c, t).reshape(-1, n, n)
+        return -tau * t - sum(np.linalg.slogdet(S)[1].sum() for S in (G, X - eye, kappa * eye - X))
+
+    def system(X, t):
+        W = np.linalg.inv(cl._cones(Mt, X, c, t))
+        return cl._newton_system(Mt, W, np.linalg.inv(X - eye), np.linalg.inv(kappa * eye - X), c, tau, idx)
+
+    H, g = system(X, t)
+    dim, e = g.size, 1e-5
+    g_fd, H_fd = np.zeros(dim), np.zeros((dim, dim))
+    for p in range(dim):
+        z = np.zeros(dim)
+        z[p] = e
+        plus = (X + cl._smat_blocks(z[:-1], J, n, idx), t + z[-1])
+        minus = (X - cl._smat_blocks(z[:-1], J, n, idx), t - z[-1])
+        g_fd[p] = (phi(*plus) - phi(*minus)) / (2 * e)
+        H_fd[:, p] = (system(*plus)[1] - system(*minus)[1]) / (2 * e)
+    assert np.abs(g - g_fd).max() <= 1e-7 * np.abs(g).max()
+    assert np.abs(H - H_fd).max() <= 1e-7 * np.abs(H).max()
+    assert np.abs(H - H.T).max() <= 1e-14 * np.abs(H).max()
+
+
+def test_symmetric_kronecker_sum_is_the_trace_form():
+    rng = np.random.default_rng(4)
+    n, N = 4, 3
+    K = rng.standard_normal((N, n, n))
+    w = np.array([1.0, -0.5, 2.0])
+    idx = cl._svec_index(n)
+    S = cl._skron(K, w, idx)
+    for _ in range(5):
+        A = (lambda a: a + a.T)(rng.standard_normal((n, n)))
+        B = (lambda a: a + a.T)(rng.standard_normal((n, n)))
+        want = sum(wi * np.trace(A @ Ki @ B @ Ki.T) for wi, Ki in zip(w, K))
+        assert cl._svec(A, idx) @ S @ cl._svec(B, idx) == pytest.approx(want, rel=1e-12)
+
+
+def test_block_transitions_are_the_products_over_each_block():
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((2, 6, 3, 3))
+    M = cl.block_transitions(A, 2)
+    assert np.allclose(M[1, 0], A[1, 2] @ A[1, 1] @ A[1, 0], rtol=1e-14)
+    assert np.allclose(M[0, 1], A[0, 5] @ A[0, 4] @ A[0, 3], rtol=1e-14)
+    with pytest.raises(InputError, match="J = 4 must divide the period h = 6"):
+        cl.block_transitions(A, 4)
+
+
+def test_per_tick_certificate_agrees_with_clarabel_and_checks_out():
+    fam = _family(15)
+    A = np.stack([s.A for s in fam])
+    h = fam[0].h
+    ours = cl.common_certificate(fam, blocks=h, tol=1e-4)
+    ref = certify_family(fam, tol=1e-4)
+    assert ours.found and ref.found
+    assert ours.rho == pytest.approx(ref.rho, abs=2e-4)
+    assert _rate_by_scipy(A, ours.P, h) == pytest.approx(ours.rho, rel=1e-9)
+    assert ours.lower_bound <= ours.rho < 1
+    # the bracket is proven on both sides: infeasibility (multipliers) just below the rate found
+    assert ours.excluded_below is not None and ours.rho - ours.excluded_below <= 2e-4
+    # a per-tick certificate is also a lifted one (chaining the inequalities over the period)
+    assert _rate_by_scipy(A, ours.P[:1], 1) <= ours.rho * (1 + 1e-9)
+
+
+def _monodromy_feasible(Phis, c, Y, kappa):
+    """Clarabel: is there X with Y <= X <= kappa Y and c X - Phi' X Phi >= 0 for all Phi (strictly, by 1e-7)?"""
+    n = Phis[0].shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    eps = 1e-7 * np.trace(Y) / n
+    cons = [X >> Y, kappa * Y - X >> 0] + [c * X - P.T @ X @ P >> eps * np.eye(n) for P in Phis]
+    prob = cp.Problem(cp.Minimize(0), cons)
+    prob.solve(solver=cp.CLARABEL)
+    return prob.status == "optimal"
+
+
+def test_lifted_certificate_decisions_agree_with_clarabel():
+    fam = _family(15)
+    A = np.stack([s.A for s in fam])
+    h = fam[0].h
+    cert = cl.common_certificate(fam, blocks=1, tol=1e-4)
+    assert cert.found and cert.blocks == 1 and "lifted" in cert.message
+    assert _rate_by_scipy(A, cert.P, 1) == pytest.approx(cert.rho, rel=1e-9)
+    Phis = [m[0] for m in cl.block_transitions(A, 1)]
+    Y = cert.solves[0].Y[0]
+    above = cert.rho * (1 + 2e-3)
+    assert _monodromy_feasible(Phis, above ** (2 * h), Y, cert.kappa)
+    assert cert.excluded_below is not None
+    assert not _monodromy_feasible(Phis, (cert.excluded_below * (1 - 1e-3)) ** (2 * h), Y, cert.kappa)
+
+
+def test_a_family_with_no_common_certificate_gets_a_checked_proof():
+    # each member is stable (multipliers 0.1) but A1 A2 has spectral radius > 1, so no common X exists
+    A1 = np.array([[0.1, 3.0], [0.0, 0.1]])
+    fam = _constant(A1, A1.T)
+    cert = cl.common_certificate(fam, blocks=1)
+    assert not cert.found and cert.P is None and cert.rho is None
+    assert "no common" in cert.message and "multipliers prove" in cert.message and "stable" in cert.message
+    proof = cert.solves[0]
+    assert proof.solvable is False and proof.bound < 0
+    M = cl.block_transitions(np.stack([s.A for s in fam]), 1)
+    assert cl.alternative_bound(M, proof.Y, proof.Z, 1 - 1e-9, 1, proof.kappa) == pytest.approx(proof.bound)
+    assert not _monodromy_feasible([M[0, 0], M[1, 0]], 1.0, proof.Y[0], proof.kappa)
+
+
+def test_an_unstable_member_is_named_and_bad_input_is_refused():
+    cert = cl.common_certificate(_constant(np.diag([0.5, 0.9]), np.diag([0.5, 1.2])))
+    assert not cert.found and "system 1" in cert.message and "1.2" in cert.message
+    fam = _family(15)
+    with pytest.raises(InputError, match="blocks = 2 must divide the period h = 3"):
+        cl.common_certificate(fam, blocks=2)
+    with pytest.raises(InputError, match="empty"):
+        cl.common_certificate([])
+    with pytest.raises(InputError, match="system 1 has n = 3"):
+        cl.common_certificate(_constant(0.5 * np.eye(2), 0.5 * np.eye(3)))
+    with pytest.raises(InputError, match="unknowns"):
+        cl.phase1(np.zeros((1, 10, 50, 50)), 0.9, 1)

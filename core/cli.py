@@ -130,7 +130,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")
     if "certificate" in payload:
         cert = payload["certificate"]
-        print(f"common Lyapunov certificate over {cert['systems']} frozen loops ({cert['route']}): {cert['message']}")
+        print(f"certificate search over {cert['systems']} frozen loops ({cert['route']}): {cert['message']}")
     write_json(args.json, payload)
     return 0
 

@@ -98,8 +98,11 @@ __all__ = [
 
 #: The scale range Y_j <= X_j <= KAPPA Y_j searched by :func:`phase1` (its Newton systems' condition grows as KAPPA^2).
 KAPPA = 1e3
-#: The largest number of unknowns J n(n+1)/2 of the dense Newton system (its memory is the square of it, in doubles).
-MAX_UNKNOWNS = 12_000
+#: The largest number of unknowns J n(n+1)/2 of the Newton system: its blocks take 2 J (n(n+1)/2)^2 doubles
+#: (J = h = 20, n = 56: 0.8 GB), its factorization about J (8/3) (n(n+1)/2)^3 flops (2e11 there).
+MAX_UNKNOWNS = 40_000
+#: Up to this many unknowns the Newton system is factorized whole (dense Cholesky); above, block by block.
+MAX_DENSE = 4_000
 _SQRT2 = np.sqrt(2.0)
 _TRACE = False
 #: The barrier weight tau grows by this factor after each centring that did not prove (2).
@@ -110,7 +113,7 @@ TAU_FACTOR = 10.0
 class Phase1Result:
     """Result of :func:`phase1` at one rho.
 
-    solvable: True when X satisfies (1) (checked by :func:`contraction`);
+    target: the rho asked for. solvable: True when X satisfies (1) (checked by :func:`contraction`);
     False when Z proves that no X_j with Y_j <= X_j <= kappa Y_j satisfies
     (1) (checked by :func:`alternative_bound`); None when neither was reached
     within the iteration limit. X: (J, n, n) or None; Z: (N, J, n, n) or
@@ -121,6 +124,7 @@ class Phase1Result:
     newton_steps, seconds: the cost.
     """
 
+    target: float
     solvable: bool | None
     X: np.ndarray | None
     Z: np.ndarray | None
@@ -196,6 +200,10 @@ def _kind(J: int, h: int) -> str:
     return f"{J} Lyapunov matrices per period"
 
 
+def _within(kappa: float) -> str:
+    return f"within a factor {kappa:g} of the members' mean Lyapunov matrix"
+
+
 def common_certificate(
     systems,
     blocks: int = 1,
@@ -235,7 +243,7 @@ def common_certificate(
     solves.append(first)
     what = f"{N} systems ({_kind(J, h)})"
     if not first.solvable:
-        why = (f"multipliers prove that none exists with Y <= X <= {kappa:g} Y at rho = {rho_max:g}" if first.solvable is False
+        why = (f"multipliers prove that none exists at rho = {rho_max:g} {_within(kappa)}" if first.solvable is False
                else f"undecided after {first.newton_steps} Newton steps at rho = {rho_max:g}")
         return Certificate(
             message=(f"no common Lyapunov certificate found for the {what}: {why} (every one is stable: "
@@ -256,7 +264,7 @@ def common_certificate(
             break
     rate = best.rho**h
     tail = (f"; undecided at rho = {mid:.6g} after {r.newton_steps} Newton steps, where the bisection stopped" if stalled else "")
-    excl = (f"; none exists with rho < {proven:.6g} and Y <= X <= {kappa:g} Y (proven by multipliers)" if proven else "")
+    excl = (f"; none exists with rho < {proven:.6g} {_within(kappa)} (proven by multipliers)" if proven else "")
     return Certificate(
         found=True, rho=best.rho, rate=rate, margin=1.0 - rate, lower_bound=lower, P=best.X, blocks=J, kappa=kappa,
         excluded_below=proven, solves=solves,
@@ -394,13 +402,13 @@ def phase1(
         if Zw is not None:
             Z_o = _sym(T[None] @ Zw @ np.swapaxes(T, 1, 2)[None])
             bound = alternative_bound(M, Y, Z_o, rho, s, kappa)
-        return Phase1Result(solvable, X_o, Z_o, Y, rate, bound, kappa, steps, time.perf_counter() - t0)
+        return Phase1Result(rho, solvable, X_o, Z_o, Y, rate, bound, kappa, steps, time.perf_counter() - t0)
 
     f = phi(X, t)
     for step in range(1, max_newton + 1):
         W = np.linalg.inv(_cones(Mt, X, c, t))  # (N, J, n, n)
-        H, g = _newton_system(Mt, W, np.linalg.inv(X - eye), np.linalg.inv(kappa * eye - X), c, tau, idx)
-        dz = _solve_spd(H, -g)
+        D, E, col, htt, g = _newton_blocks(Mt, W, np.linalg.inv(X - eye), np.linalg.inv(kappa * eye - X), c, tau, idx)
+        dz = _newton_step(D, E, col, htt, -g)
         lam2 = max(float(-g @ dz), 0.0)  # squared Newton decrement
         # Z = G^{-1} is tried as the multipliers of (3) at every step: near a centre of phi it
         # proves t < 0 once tau is large enough, and a point off the centre can only weaken the bound
@@ -428,7 +436,7 @@ def phase1(
             out = done(True, step, Xw=X)
             if out.rho <= rho * (1 + 1e-9):
                 return out
-    return Phase1Result(None, None, None, Y, None, None, kappa, step, time.perf_counter() - t0)
+    return Phase1Result(rho, None, None, None, Y, None, None, kappa, step, time.perf_counter() - t0)
 
 
 # -- the pieces ------------------------------------------------------------------------------------
@@ -515,58 +523,133 @@ def _skron(K, weight, idx):
     return (np.take(G, f1) + np.take(G, f2)) * scale
 
 
-def _newton_system(Mt, W, V, U, c, tau, idx):
-    """Hessian and gradient of phi in (svec X_0, ..., svec X_{J-1}, t); V = (X - I)^{-1}, U = (kappa I - X)^{-1}.
+def _newton_blocks(Mt, W, V, U, c, tau, idx):
+    """The Newton system of phi in blocks; V = (X - I)^{-1}, U = (kappa I - X)^{-1}.
 
-    The Hessian of -log det G_ij in the direction (dX_j, dX_{j+1}) is
-    tr(W dG W dG) with dG = c dX_j - M' dX_{j+1} M, so block (j, j) gets
-    (c W) (x)_s (c W), block (j+1, j+1) gets (M W M') (x)_s (M W M'), and
-    block (j, j+1) gets -c K (x)_s K with K = W M' (its mirror block (j+1, j)
-    is the transpose, -c K' (x)_s K'). Only blocks on and above the diagonal
-    are formed, each block's terms summed by one :func:`_skron`.
+    In the unknowns (svec X_0, ..., svec X_{J-1}, t) the Hessian is
+    block-cyclic tridiagonal with a border: D[j] is block (j, j), E[j] block
+    (j, j+1 mod J) (its mirror the transpose), col the t column (without
+    its last entry htt), g the gradient. The Hessian of -log det G_ij in the
+    direction (dX_j, dX_{j+1}) is tr(W dG W dG) with dG = c dX_j - M' dX_{j+1}
+    M, so D[j] gets (c W) (x)_s (c W), D[j+1] gets (M W M') (x)_s (M W M'),
+    and E[j] gets -c K (x)_s K with K = W M'. Each block's terms are summed by
+    one :func:`_skron`. With J = 1, E[0] + E[0]' is folded into D[0] (E = 0).
     """
     N, J, n, _ = Mt.shape
     m = n * (n + 1) // 2
-    H = np.zeros((J * m + 1, J * m + 1))
-    g = np.zeros(J * m + 1)
-    terms: dict[tuple[int, int], list[tuple[np.ndarray, float]]] = {}
-
-    def add(r, q, K, weight):
-        if r > q:  # block (r, q) of S(K) is the transpose of block (q, r) of S(K')
-            r, q, K = q, r, np.swapaxes(K, 1, 2)
-        terms.setdefault((r, q), []).append((K, weight))
-
+    D, E = np.zeros((J, m, m)), np.zeros((J, m, m))
+    col, g = np.zeros(J * m), np.zeros(J * m + 1)
+    htt = 0.0
+    diag: list[list[tuple[np.ndarray, float]]] = [[] for _ in range(J)]
     Mtt = np.swapaxes(Mt, 2, 3)
     for j in range(J):
         jn = (j + 1) % J
         Wj, Mj, MjT = W[:, j], Mt[:, j], Mtt[:, j]
         bj, bn = slice(j * m, (j + 1) * m), slice(jn * m, (jn + 1) * m)
         MWM = Mj @ Wj @ MjT
-        add(j, j, c * Wj, 1.0)
-        add(jn, jn, MWM, 1.0)
         K = Wj @ MjT
-        add(j, jn, K, -c)
-        if J == 1:  # the mirror block (j+1, j) is the same block
-            add(j, j, np.swapaxes(K, 1, 2), -c)
+        diag[j] += [(c * Wj, 1.0), (np.stack([V[j], U[j]]), 1.0)]  # with X_j - I >= 0, kappa I - X_j >= 0
+        diag[jn].append((MWM, 1.0))
+        if J == 1:
+            diag[j] += [(K, -c), (np.swapaxes(K, 1, 2), -c)]  # S(K)' = S(K')
+        else:
+            E[j] = _skron(K, np.full(N, -c), idx)
         W2 = Wj @ Wj
-        H[bj, -1] += -c * _svec(W2.sum(axis=0), idx)
-        H[bn, -1] += _svec((Mj @ W2 @ MjT).sum(axis=0), idx)
-        g[bj] += -c * _svec(Wj.sum(axis=0), idx)
+        col[bj] += -c * _svec(W2.sum(axis=0), idx)
+        col[bn] += _svec((Mj @ W2 @ MjT).sum(axis=0), idx)
+        g[bj] += -c * _svec(Wj.sum(axis=0), idx) + _svec(U[j] - V[j], idx)
         g[bn] += _svec(MWM.sum(axis=0), idx)
-        H[-1, -1] += float((Wj * Wj).sum())  # sum_i tr(W_ij^2), W symmetric
+        htt += float((Wj * Wj).sum())  # sum_i tr(W_ij^2), W symmetric
         g[-1] += float(np.trace(Wj, axis1=1, axis2=2).sum())
-        add(j, j, np.stack([V[j], U[j]]), 1.0)  # X_j - I >= 0, kappa I - X_j >= 0
-        g[bj] += _svec(U[j] - V[j], idx)
-    for (r, q), parts in terms.items():
+    for j, parts in enumerate(diag):
         K = np.concatenate([k for k, _ in parts])
         weight = np.concatenate([np.full(k.shape[0], w) for k, w in parts])
-        S = _skron(K, weight, idx)
-        H[r * m:(r + 1) * m, q * m:(q + 1) * m] += S
-        if r != q:
-            H[q * m:(q + 1) * m, r * m:(r + 1) * m] += S.T
-    H[-1, :-1] = H[:-1, -1]
+        D[j] = _skron(K, weight, idx)
     g[-1] -= tau
-    return H, g
+    return D, E, col, htt, g
+
+
+def _dense(D, E, col, htt):
+    """The full (J m + 1) square Hessian from its blocks."""
+    J, m, _ = D.shape
+    H = np.zeros((J * m + 1, J * m + 1))
+    for j in range(J):
+        jn = (j + 1) % J
+        bj, bn = slice(j * m, (j + 1) * m), slice(jn * m, (jn + 1) * m)
+        H[bj, bj] += D[j]
+        H[bj, bn] += E[j]
+        H[bn, bj] += E[j].T
+    H[:-1, -1] = H[-1, :-1] = col
+    H[-1, -1] = htt
+    return H
+
+
+def _newton_system(Mt, W, V, U, c, tau, idx):
+    """The dense Hessian and the gradient of phi (see :func:`_newton_blocks`)."""
+    D, E, col, htt, g = _newton_blocks(Mt, W, V, U, c, tau, idx)
+    return _dense(D, E, col, htt), g
+
+
+def _newton_step(D, E, col, htt, r):
+    """Solve the bordered block-cyclic Newton system for r: dense when small, else by blocks.
+
+    Both after the Jacobi scaling of :func:`_solve_spd`. The block route
+    (J >= 3) eliminates X_0 .. X_{J-2} in order, so fill appears only in the
+    last block row; the border t is eliminated by its Schur complement.
+    """
+    J, m, _ = D.shape
+    if J * m <= MAX_DENSE:
+        return _solve_spd(_dense(D, E, col, htt), r)
+    d = 1.0 / np.sqrt(np.maximum(np.einsum("jii->ji", D), np.finfo(float).tiny))  # (J, m)
+    dn = d[np.r_[1:J, 0]]
+    Ds = D * d[:, :, None] * d[:, None, :]
+    Es = E * d[:, :, None] * dn[:, None, :]
+    dt = 1.0 / np.sqrt(htt)
+    cs = col * d.ravel() * dt
+    rhs = np.stack([r[:-1] * d.ravel(), cs], axis=1).reshape(J, m, 2)
+    uv = _block_cyclic_solve(Ds, Es, rhs).reshape(J * m, 2)
+    u, v = uv[:, 0], uv[:, 1]
+    y = (r[-1] * dt - cs @ u) / (1.0 - cs @ v)
+    return np.concatenate([(u - v * y) * d.ravel(), [y * dt]])
+
+
+def _block_cyclic_solve(D, E, R):
+    """Solve H x = R, H SPD with blocks H_jj = D_j, H_{j,j+1} = E_j (j < J-1), H_{J-1,0} = E_{J-1}.
+
+    Block Cholesky: L_jj, L_{j+1,j} and the last row L_{J-1,j}, cost about
+    J (8/3) m^3; R: (J, m, k).
+    """
+    J, m, _ = D.shape
+    Dw = D.copy()
+    Lc, S, Rl = [], [], []
+    F = E[J - 1]  # block (J-1, 0)
+    for j in range(J - 1):
+        L = sla.cholesky(Dw[j], lower=True, check_finite=False)
+        Lc.append(L)
+        Rj = sla.solve_triangular(L, F.T, lower=True, check_finite=False)  # L_{J-1,j}' = L^{-1} H_{j,J-1}
+        Rl.append(Rj)
+        if j < J - 2:
+            Sj = sla.solve_triangular(L, E[j], lower=True, check_finite=False)  # L_{j+1,j}' = L^{-1} H_{j,j+1}
+            S.append(Sj)
+            Dw[j + 1] -= Sj.T @ Sj
+            F = -(Rj.T @ Sj)  # fill in block (J-1, j+1)
+            if j + 1 == J - 2:
+                F = F + E[J - 2].T
+        Dw[J - 1] -= Rj.T @ Rj
+    Llast = sla.cholesky(Dw[J - 1], lower=True, check_finite=False)
+    Y = np.empty_like(R)
+    acc = R[J - 1].copy()
+    for j in range(J - 1):
+        b = R[j] - (S[j - 1].T @ Y[j - 1] if j > 0 else 0.0)
+        Y[j] = sla.solve_triangular(Lc[j], b, lower=True, check_finite=False)
+        acc -= Rl[j].T @ Y[j]
+    Y[J - 1] = sla.solve_triangular(Llast, acc, lower=True, check_finite=False)
+    X = np.empty_like(R)
+    X[J - 1] = sla.solve_triangular(Llast, Y[J - 1], lower=True, trans="T", check_finite=False)
+    for j in range(J - 2, -1, -1):
+        b = Y[j] - Rl[j] @ X[J - 1] - (S[j] @ X[j + 1] if j < J - 2 else 0.0)
+        X[j] = sla.solve_triangular(Lc[j], b, lower=True, trans="T", check_finite=False)
+    return X
 
 
 def _solve_spd(H, r):

@@ -758,7 +758,10 @@ def certify_family(
     solver. No certificate is information, not a failure: the family may be
     stable point by point with no common quadratic Lyapunov function.
     Weak for large families of large systems (N h LMIs of size n, each solve
-    cubic in n^2), and near rho = 1 the P_k grow without bound.
+    cubic in n^2), and near rho = 1 the P_k grow without bound: for those,
+    core.common_lyapunov.common_certificate solves the same inequalities
+    (blocks = h) or the lifted ones (blocks = 1) with a barrier method that
+    exploits their structure.
     """
     systems = list(systems)
     A, radii_ = family_arrays(systems, "certify_family")

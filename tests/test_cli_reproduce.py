@@ -45,7 +45,9 @@ def test_check_json(tmp_path):
 def test_check_certify_finds_the_lifted_certificate_and_it_checks_out(tmp_path, capsys):
     js = tmp_path / "c.json"
     assert main(["check", "--certify", "--json", str(js)]) == 0
-    assert "common Lyapunov certificate over 21 frozen loops (core.common_lyapunov)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "certificate search over 21 frozen loops (core.common_lyapunov): common Lyapunov certificate" in out
+    assert "none exists with rho <" in out
     cert = json.loads(js.read_text())["certificate"]
     assert cert["found"] is True and cert["states"] == 56 and cert["systems"] == 21 and cert["blocks"] == 1
     assert cert["lower_bound"] <= cert["excluded_below"] < cert["rho"] < 1 and cert["margin"] > 0

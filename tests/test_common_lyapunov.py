@@ -83,6 +83,31 @@ def test_barrier_derivatives_match_finite_differences(J):
     assert np.abs(H - H.T).max() <= 1e-14 * np.abs(H).max()
 
 
+@pytest.mark.parametrize("J", [3, 4, 7])
+def test_block_cyclic_newton_solve_equals_the_dense_solve(J, monkeypatch):
+    rng = np.random.default_rng(J)
+    m = 6
+    D = np.stack([(lambda B: B @ B.T + 3 * m * np.eye(m))(rng.standard_normal((m, m))) for _ in range(J)])
+    E = 0.3 * rng.standard_normal((J, m, m))
+    col, htt = 0.2 * rng.standard_normal(J * m), 10.0
+    H = cl._dense(D, E, col, htt)
+    r = rng.standard_normal(J * m + 1)
+    want = np.linalg.solve(H, r)
+    monkeypatch.setattr(cl, "MAX_DENSE", 0)  # force the block route
+    got = cl._newton_step(D, E, col, htt, r)
+    assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
+
+
+def test_block_route_and_dense_route_reach_the_same_certificate(monkeypatch):
+    fam = _family(15, h=4)
+    dense = cl.common_certificate(fam, blocks=4, tol=1e-3)
+    monkeypatch.setattr(cl, "MAX_DENSE", 0)
+    blocks = cl.common_certificate(fam, blocks=4, tol=1e-3)
+    assert dense.found and blocks.found
+    assert blocks.rho == pytest.approx(dense.rho, rel=1e-8)
+    assert [r.solvable for r in blocks.solves] == [r.solvable for r in dense.solves]
+
+
 def test_symmetric_kronecker_sum_is_the_trace_form():
     rng = np.random.default_rng(4)
     n, N = 4, 3
@@ -174,4 +199,4 @@ def test_an_unstable_member_is_named_and_bad_input_is_refused():
     with pytest.raises(InputError, match="system 1 has n = 3"):
         cl.common_certificate(_constant(0.5 * np.eye(2), 0.5 * np.eye(3)))
     with pytest.raises(InputError, match="unknowns"):
-        cl.phase1(np.zeros((1, 10, 50, 50)), 0.9, 1)
+        cl.phase1(np.zeros((1, 40, 50, 50)), 0.9, 1)

@@ -58,14 +58,19 @@ scaled by sqrt 2, so that svec(A)' svec(B) = tr(A B)) the Hessian of
 -log det G_ij couples X_j and X_{j+1} through symmetric Kronecker products
 K (x)_s K with K one of W, M W M', W M' (W = G_ij^{-1}). The sum over the N
 systems of K_i (x)_s K_i is one matrix product, U' U with U the N x n^2
-matrix of the vec(K_i), gathered into the n(n+1)/2 square svec block. A
-general SDP solver (Clarabel through cvxpy) treats each cone's scaling as a
-dense block of the KKT system and each M' X M as a dense linear map, which at
-the helicopter's size (21 systems of 56 states, h = 20) does not fit in memory.
+matrix of the vec(K_i), gathered into the n(n+1)/2 square svec block. The
+Hessian is block-cyclic tridiagonal (X_j meets only X_{j-1} and X_{j+1}) with
+a border (t); above ``MAX_DENSE`` unknowns it is factorized block by block,
+X_0 .. X_{J-2} eliminated in order so that fill appears only in the last
+block row. A general SDP solver (Clarabel through cvxpy) treats each cone's
+scaling as a dense block of the KKT system and each M' X M as a dense linear
+map, which at the helicopter's size (21 systems of 56 states, h = 20) does
+not fit in memory even for J = 1 (benchmarks/bench_certificate.py).
 
-Where it is weak: the Newton system is dense in the J n(n+1)/2 unknowns of
-X, so its memory is (J n(n+1)/2)^2 doubles (J = 1: 20 MB at n = 56; J = h =
-20: 8 GB, beyond this machine; see ``MAX_UNKNOWNS``). Near the optimal rho
+Where it is weak: the Newton system's blocks take 2 J (n(n+1)/2)^2 doubles
+(J = 1: 20 MB at n = 56; J = h = 20: 0.8 GB) and their factorization about
+J (8/3) (n(n+1)/2)^3 flops (J = 20: a few seconds per Newton step); see
+``MAX_UNKNOWNS``. Near the optimal rho
 (the boundary between the two outcomes) the barrier's Hessian reaches
 condition numbers of 1e15 and more, the Newton steps lose accuracy and
 their number grows; a solve that reaches ``max_newton`` decides nothing, and
@@ -360,7 +365,7 @@ def phase1(
     m = n * (n + 1) // 2
     if J * m > MAX_UNKNOWNS:
         raise InputError(
-            f"phase1: {J} blocks of {n} states make {J * m} unknowns; the dense Newton system allows {MAX_UNKNOWNS}"
+            f"phase1: {J} blocks of {n} states make {J * m} unknowns; the Newton system allows {MAX_UNKNOWNS}"
         )
     if not rho > 0:
         raise InputError(f"phase1: rho must be positive, got {rho}")

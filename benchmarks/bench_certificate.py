@@ -10,7 +10,11 @@ factorization). ``--clarabel S`` also runs the same lifted feasibility
 problem at one rate through cvxpy + Clarabel, in a child process stopped
 after S seconds, and reports how far it got and its peak memory.
 
-Usage: python3 benchmarks/bench_certificate.py [--blocks J] [--tol T] [--clarabel S] [--json PATH]
+``--blocks 20 --no-bisect``: one Lyapunov matrix per tick, the first
+certificate found at rho = 1 (what `mrtrack check --per-tick` computes).
+Every certificate found is re-checked with scipy's generalized eigenvalues.
+
+Usage: python3 benchmarks/bench_certificate.py [--blocks J] [--tol T] [--no-bisect] [--clarabel S] [--json PATH]
 """
 
 from __future__ import annotations
@@ -38,9 +42,7 @@ def _loops():
 
 
 def _newton_parts(M, s):
-    """Seconds of one Hessian assembly and of one Cholesky factorization at the start point."""
-    import scipy.linalg as sla
-
+    """Seconds of one Hessian assembly and of one Newton solve (factorization included) at the start point."""
     from core import common_lyapunov as cl
 
     N, J, n, _ = M.shape
@@ -51,10 +53,27 @@ def _newton_parts(M, s):
     W = np.linalg.inv(cl._cones(Mt, X, 1.0, t))
     idx = cl._svec_index(n)
     t0 = time.perf_counter()
-    H, _ = cl._newton_system(Mt, W, np.linalg.inv(X - np.eye(n)), np.linalg.inv(cl.KAPPA * np.eye(n) - X), 1.0, 1.0, idx)
+    D, E, col, htt, g = cl._newton_blocks(Mt, W, np.linalg.inv(X - np.eye(n)),
+                                          np.linalg.inv(cl.KAPPA * np.eye(n) - X), 1.0, 1.0, idx)
     t1 = time.perf_counter()
-    sla.cho_factor(H, check_finite=False)
-    return t1 - t0, time.perf_counter() - t1, H.shape[0]
+    cl._newton_step(D, E, col, htt, -g)
+    return t1 - t0, time.perf_counter() - t1, g.size
+
+
+def _rate_by_scipy(loops, P) -> float:
+    """Independent check of a certificate: scipy's generalized eigenvalues, tick by tick or per block."""
+    import scipy.linalg as sla
+
+    J, h = P.shape[0], loops[0].h
+    s = h // J
+    worst = 0.0
+    for lp in loops:
+        for j in range(J):
+            M = np.eye(lp.n)
+            for k in range(j * s, (j + 1) * s):
+                M = lp.A[k] @ M
+            worst = max(worst, sla.eigh(M.T @ P[(j + 1) % J] @ M, P[j], eigvals_only=True)[-1])
+    return float(worst ** (0.5 / s))
 
 
 #: The child's address-space limit, so that running out of memory is a MemoryError there, not the OOM killer.
@@ -118,6 +137,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--blocks", type=int, default=1, help="Lyapunov matrices per period (1: lifted)")
     ap.add_argument("--tol", type=float, default=1e-4)
+    ap.add_argument("--no-bisect", action="store_true", help="stop at the first certificate (at rho = 1)")
     ap.add_argument("--clarabel", type=float, default=0.0, help="also run Clarabel at one rate for at most S seconds")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -127,11 +147,13 @@ def main() -> None:
     h = loops[0].h
     asm_s, chol_s, unknowns = _newton_parts(cl.block_transitions(A, args.blocks), h // args.blocks)
     t0 = time.perf_counter()
-    cert = cl.common_certificate(loops, blocks=args.blocks, tol=args.tol)
+    cert = cl.common_certificate(loops, blocks=args.blocks, tol=args.tol, bisect=not args.no_bisect)
     total = time.perf_counter() - t0
+    rho_scipy = _rate_by_scipy(loops, cert.P) if cert.found else None
     res = {
         "systems": len(loops), "states": loops[0].n, "h": h, "blocks": args.blocks, "tol": args.tol,
-        "newton_unknowns": unknowns, "assembly_s": asm_s, "cholesky_s": chol_s,
+        "newton_unknowns": unknowns, "assembly_s": asm_s, "newton_solve_s": chol_s, "bisect": not args.no_bisect,
+        "rho_rechecked_by_scipy": rho_scipy,
         "total_s": total, "found": cert.found, "rho": cert.rho, "rate": cert.rate, "margin": cert.margin,
         "excluded_below": cert.excluded_below, "lower_bound": cert.lower_bound, "kappa": cert.kappa,
         "solves": [{"rho": r.target, "solvable": r.solvable, "rho_proved": r.rho, "bound": r.bound, "newton_steps": r.newton_steps,
@@ -141,7 +163,7 @@ def main() -> None:
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
     }
     print(f"{res['systems']} loops of {res['states']} states, h = {h}, {args.blocks} block(s): "
-          f"Newton system {unknowns} unknowns, assembly {asm_s * 1e3:.0f} ms, Cholesky {chol_s * 1e3:.0f} ms")
+          f"Newton system {unknowns} unknowns, assembly {asm_s * 1e3:.0f} ms, factorization and solve {chol_s * 1e3:.0f} ms")
     for r in res["solves"]:
         if r["solvable"]:
             what = f"rho {r['rho_proved']:.6f} proven by the X found"
@@ -152,6 +174,8 @@ def main() -> None:
         print(f"  rho {r['rho']:.6f}: {what}; {r['newton_steps']} Newton steps, {r['seconds']:.1f} s")
     print(f"total {total:.1f} s, peak memory {res['peak_rss_gb']:.2f} GB")
     print(cert.message)
+    if cert.found:
+        print(f"the certificate re-checked with scipy's generalized eigenvalues: per-tick rho {rho_scipy:.9f}")
     if args.clarabel > 0:
         rho = cert.rho if cert.found else 1.0 - 1e-9
         res["clarabel"] = _clarabel(args.clarabel, float(rho))

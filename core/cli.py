@@ -121,7 +121,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from core.report import check_payload, design_for, terminal_progress
 
     design = design_for(load_mission(args.mission), "multi", terminal_progress())
-    payload = check_payload(design, certify=args.certify)
+    payload = check_payload(design, certify=args.certify or args.per_tick, per_tick=args.per_tick)
     for row in payload["theorem_iii3"]:
         ok = all(row["conditions"].values())
         print(f"  gamma {row['alpha_deg']:6.1f} deg: Theorem III.3 {'holds' if ok else 'FAILS'}")
@@ -182,6 +182,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="Theorem III.3, dense-grid stability and the linearization property")
     p.add_argument("--mission", default="paper-ramp", help="the mission whose design family is checked")
     p.add_argument("--certify", action="store_true", help="also search a common Lyapunov certificate for the frozen loops (grid and midpoints)")
+    p.add_argument("--per-tick", action="store_true",
+                   help="with --certify: one Lyapunov matrix per tick instead of per period (not bisected; minutes)")
     p.add_argument("--json", default=None)
     p.set_defaults(func=_cmd_check)
 

@@ -216,6 +216,7 @@ def common_certificate(
     rho_max: float = 1.0 - 1e-9,
     kappa: float = KAPPA,
     max_newton: int = 300,
+    bisect: bool = True,
 ) -> Certificate:
     """Common Lyapunov certificate (1) for a family, the smallest rho by bisection, with proofs both ways.
 
@@ -227,7 +228,9 @@ def common_certificate(
     upper end moves to the rate X proves) or proves with multipliers that no
     X with Y_j <= X_j <= kappa Y_j exists (the lower end moves, reported as
     ``excluded_below``), or runs out of Newton steps (the bisection stops
-    there and says so).
+    there and says so). bisect=False stops after the first solve, at
+    rho_max: the rate reported is then the one the first X found proves
+    (one solve instead of about ten, for large J).
     """
     A, radii = family_arrays(systems, "common_certificate")
     if not 0 < tol < 1 or not 0 < rho_max <= 1:
@@ -256,7 +259,7 @@ def common_certificate(
             solves=solves, excluded_below=rho_max if first.solvable is False else None, **none,
         )
     best, hi, lo, proven, stalled = first, first.rho, lower, None, False
-    while hi - lo > tol:
+    while bisect and hi - lo > tol:
         mid = 0.5 * (lo + hi)
         r = phase1(M, mid, s, kappa=kappa, max_newton=max_newton, X_start=best.X)
         solves.append(r)
@@ -268,7 +271,8 @@ def common_certificate(
             stalled = True
             break
     rate = best.rho**h
-    tail = (f"; undecided at rho = {mid:.6g} after {r.newton_steps} Newton steps, where the bisection stopped" if stalled else "")
+    tail = (f"; undecided at rho = {mid:.6g} after {r.newton_steps} Newton steps, where the bisection stopped" if stalled
+            else "" if bisect else f"; the first certificate found at rho = {rho_max:g}, not bisected")
     excl = (f"; none exists with rho < {proven:.6g} {_within(kappa)} (proven by multipliers)" if proven else "")
     return Certificate(
         found=True, rho=best.rho, rate=rate, margin=1.0 - rate, lower_bound=lower, P=best.X, blocks=J, kappa=kappa,

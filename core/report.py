@@ -122,7 +122,7 @@ def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
     }
 
 
-def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = False) -> dict:
+def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = False, per_tick: bool = False) -> dict:
     """Theorem III.3 per grid point, the dense-grid multiplier, and the linearization mismatches."""
     from core.rotorcraft.checks import linearization_mismatch
 
@@ -140,27 +140,30 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
         "naive_linearization_mismatch": float(naive),
     }
     if certify:
-        out["certificate"] = certificate_payload(design)
+        out["certificate"] = certificate_payload(design, per_tick=per_tick)
     return out
 
 
 #: The largest closed-loop state size for which the per-tick certificate is searched with cvxpy + Clarabel
-#: (core.lmi.certify_family). Measured here: one 56-state monodromy LMI (the paper-size G_a loop) did not
-#: finish its bisection in 5 minutes, and 21 of them ran out of memory (a 9.9 GB allocation); 16-state
-#: periodic families take seconds (tests/test_lmi.py). Larger loops get the lifted certificate of
-#: core.common_lyapunov instead: its Newton system for one Lyapunov matrix per tick would need
-#: (h n(n+1)/2)^2 doubles, 8 GB at n = 56, h = 20.
+#: (core.lmi.certify_family). Measured here: the lifted 56-state LMI of the paper-size G_a loops alone
+#: passed 19 GB in Clarabel (benchmarks/bench_certificate.py --clarabel); 16-state periodic families take
+#: seconds (tests/test_lmi.py). Larger loops get core.common_lyapunov: the lifted certificate, bisected
+#: (about 45 s for the helicopter), or with ``per_tick`` one matrix per tick, not bisected (minutes).
 CERTIFY_MAX_STATES = 24
 
 
-def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STATES, tol: float = 1e-4) -> dict:
+def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STATES, tol: float = 1e-4,
+                        per_tick: bool = False) -> dict:
     """Common Lyapunov certificate over the grid and its midpoints.
 
     Loops of at most ``max_states`` states: one Lyapunov matrix per tick,
     cvxpy + Clarabel (core.lmi.certify_family). Larger: the lifted
     certificate, one Lyapunov matrix per period, by core.common_lyapunov
     (which also proves, by multipliers, the rates below which none exists).
-    ``tol``: the bisection tolerance on the per-tick rate. The payload
+    ``tol``: the bisection tolerance on the per-tick rate. ``per_tick``
+    asks core.common_lyapunov for one Lyapunov matrix per tick instead
+    (switching allowed at every tick; one feasibility solve at rho = 1, not
+    bisected: about 5 min for the helicopter's loops). The payload
     carries the certificate itself (``P``, blocks x n x n, in the closed
     loops' coordinates: G_a's states, then C_K's) so that it can be checked
     independently, and the alphas of the loops it covers.
@@ -171,14 +174,17 @@ def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STAT
     alphas = np.sort(np.concatenate([g, 0.5 * (g[1:] + g[:-1])]))
     loops = frozen_closed_loops(design, alphas)
     n_cl = loops[0].n
-    if n_cl <= max_states:
+    clarabel = n_cl <= max_states and not per_tick
+    if clarabel:
         res = lmi.certify_family(loops, tol=tol)
+    elif per_tick:
+        res = common_lyapunov.common_certificate(loops, blocks=loops[0].h, bisect=False)
     else:
         res = common_lyapunov.common_certificate(loops, blocks=1, tol=tol)
     return {"systems": int(alphas.size), "states": int(n_cl), "blocks": res.blocks, "found": bool(res.found),
             "rho": res.rho, "rate": res.rate, "margin": res.margin, "lower_bound": float(res.lower_bound),
             "excluded_below": res.excluded_below, "kappa": res.kappa, "message": res.message,
-            "route": "cvxpy + Clarabel" if n_cl <= max_states else "core.common_lyapunov",
+            "route": "cvxpy + Clarabel" if clarabel else "core.common_lyapunov",
             "alphas_deg": [float(a) for a in np.degrees(alphas)],
             "P": None if res.P is None else res.P.tolist()}
 

@@ -148,6 +148,18 @@ def test_per_tick_certificate_agrees_with_clarabel_and_checks_out():
     assert _rate_by_scipy(A, ours.P[:1], 1) <= ours.rho * (1 + 1e-9)
 
 
+def test_without_bisection_the_first_certificate_is_reported_and_checks_out():
+    fam = _family(15)
+    A = np.stack([s.A for s in fam])
+    h = fam[0].h
+    first = cl.common_certificate(fam, blocks=h, bisect=False)
+    full = cl.common_certificate(fam, blocks=h, tol=1e-4)
+    assert first.found and len(first.solves) == 1 and "not bisected" in first.message
+    assert first.excluded_below is None
+    assert _rate_by_scipy(A, first.P, h) == pytest.approx(first.rho, rel=1e-9)
+    assert full.rho <= first.rho < 1
+
+
 def _monodromy_feasible(Phis, c, Y, kappa):
     """Clarabel: is there X with Y <= X <= kappa Y and c X - Phi' X Phi >= 0 for all Phi (strictly, by 1e-7)?"""
     n = Phis[0].shape[0]

@@ -15,7 +15,8 @@ J = h is the per-tick periodic Lyapunov inequality (core.lmi.certify_family's
 form); J = 1 is the lifted one, a single X_0 common to the N monodromy
 matrices. (1) for J blocks implies (1) for every divisor of J: chaining the
 inequalities over the blocks of a coarser split gives them there too. So J =
-1 is the weakest form, and a proof that it has no solution is a proof for all.
+1 is the weakest form. (The proofs of infeasibility below hold within a scale
+range around a J-dependent Y, so they do not carry over from one J to another.)
 
 Method. For fixed rho, in working coordinates x = T_j z with T_j' Y_j T_j =
 I (Y_j the mean over the systems of their own periodic Lyapunov matrices:
@@ -250,6 +251,9 @@ def common_certificate(
     first = phase1(M, rho_max, s, kappa=kappa, max_newton=max_newton)
     solves.append(first)
     what = f"{N} systems ({_kind(J, h)})"
+    if first.solvable and first.rho >= 1:  # within phase1's 1e-9 acceptance of rho_max = 1, but not a proof
+        first = Phase1Result(first.target, None, None, None, first.Y, None, None, kappa, first.newton_steps, first.seconds)
+        solves[-1] = first
     if not first.solvable:
         why = (f"multipliers prove that none exists at rho = {rho_max:g} {_within(kappa)}" if first.solvable is False
                else f"undecided after {first.newton_steps} Newton steps at rho = {rho_max:g}")
@@ -264,7 +268,9 @@ def common_certificate(
         r = phase1(M, mid, s, kappa=kappa, max_newton=max_newton, X_start=best.X)
         solves.append(r)
         if r.solvable:
-            best, hi = r, min(r.rho, mid)
+            if r.rho < best.rho:
+                best = r
+            hi = min(r.rho, mid)
         elif r.solvable is False:
             lo = proven = mid
         else:
@@ -329,22 +335,28 @@ def alternative_bound(M: np.ndarray, Y: np.ndarray, Z: np.ndarray, rho: float, s
 
     R_j = sum_i M_{i,j-1} Z_{i,j-1} M_{i,j-1}' - rho^(2s) sum_i Z_ij, R~_j =
     L_j' R_j L_j with Y_j = L_j L_j', split into its positive and negative
-    parts by eigenvalues. Z is rescaled here; +inf if some Z_ij is not PSD.
+    parts by eigenvalues. Z is first projected onto the PSD cone (its
+    negative eigenvalues, round-off after a change of coordinates, set to
+    zero: the bound holds for any Z >= 0) and rescaled. The value returned
+    is raised by a round-off allowance, 1e-12 times the size of the terms
+    summed, so that a negative value is a proof and not an accident of
+    rounding.
     """
     N, J, n, _ = M.shape
-    Zs = _sym(np.asarray(Z, dtype=float))
-    if np.linalg.eigvalsh(Zs.reshape(N * J, n, n))[:, 0].min() < 0:
-        return np.inf
+    ev, V = np.linalg.eigh(_sym(np.asarray(Z, dtype=float)).reshape(N * J, n, n))
+    Zs = ((V * np.maximum(ev, 0.0)[:, None, :]) @ np.swapaxes(V, 1, 2)).reshape(N, J, n, n)
     Zs = Zs / (Zs * Y[None]).sum()  # sum_ij tr(Z_ij Y_j) = 1
     c = rho ** (2 * s)
-    bound = 0.0
+    bound = size = 0.0
     for j in range(J):
         jp = (j - 1) % J
         R = (M[:, jp] @ Zs[:, jp] @ np.swapaxes(M[:, jp], 1, 2)).sum(axis=0) - c * Zs[:, j].sum(axis=0)
         L = np.linalg.cholesky(_sym(Y[j]))
         ev = np.linalg.eigvalsh(_sym(L.T @ R @ L))
-        bound += kappa * -ev[ev < 0].sum() - ev[ev > 0].sum()
-    return float(bound)
+        neg, pos = -ev[ev < 0].sum(), ev[ev > 0].sum()
+        bound += kappa * neg - pos
+        size += kappa * neg + pos
+    return float(bound + 1e-12 * size)
 
 
 def phase1(
@@ -436,8 +448,8 @@ def phase1(
             if f_new <= f - 0.25 * alpha * lam2 or alpha < 1e-10:
                 break
             alpha *= 0.5
-        if not np.isfinite(f_new):
-            break  # no feasible decrease: round-off has taken over
+        if not f_new <= f - 0.25 * alpha * lam2:
+            break  # no decrease along the Newton direction: round-off has taken over, undecided
         X, t, f = X + alpha * dX, t + alpha * dz[-1], f_new
         if _TRACE:
             print(step, f"t {t:.4g} lam {np.sqrt(lam2):.3g} alpha {alpha:.3g} tau {tau:.3g}", flush=True)
@@ -623,7 +635,8 @@ def _newton_step(D, E, col, htt, r):
 
 
 def _block_cyclic_solve(D, E, R):
-    """Solve H x = R, H SPD with blocks H_jj = D_j, H_{j,j+1} = E_j (j < J-1), H_{J-1,0} = E_{J-1}.
+    """Solve H x = R, H SPD with blocks H_jj = D_j, H_{j,j+1} = E_j (j < J-1), H_{J-1,0} = E_{J-1}
+    (J = 2: H_10 = E_1 + E_0'; J = 1: H = D_0, E folded in by :func:`_newton_blocks`).
 
     Block Cholesky: L_jj, L_{j+1,j} and the last row L_{J-1,j}, cost about
     J (8/3) m^3; R: (J, m, k).
@@ -631,7 +644,7 @@ def _block_cyclic_solve(D, E, R):
     J, m, _ = D.shape
     Dw = D.copy()
     Lc, S, Rl = [], [], []
-    F = E[J - 1]  # block (J-1, 0)
+    F = E[1] + E[0].T if J == 2 else E[J - 1]  # block (J-1, 0); with J = 2 both couplings meet there
     for j in range(J - 1):
         L = sla.cholesky(Dw[j], lower=True, check_finite=False)
         Lc.append(L)

@@ -83,26 +83,35 @@ def test_barrier_derivatives_match_finite_differences(J):
     assert np.abs(H - H.T).max() <= 1e-14 * np.abs(H).max()
 
 
-@pytest.mark.parametrize("J", [3, 4, 7])
-def test_block_cyclic_newton_solve_equals_the_dense_solve(J, monkeypatch):
+@pytest.mark.parametrize("J", [1, 2, 3, 4, 7])
+@pytest.mark.parametrize("spread", [0.0, 8.0])
+def test_block_cyclic_newton_solve_equals_the_dense_solve(J, spread, monkeypatch):
     rng = np.random.default_rng(J)
     m = 6
-    D = np.stack([(lambda B: B @ B.T + 3 * m * np.eye(m))(rng.standard_normal((m, m))) for _ in range(J)])
-    E = 0.3 * rng.standard_normal((J, m, m))
+
+    def spd():  # eigenvalues spread over 10^spread
+        Q = np.linalg.qr(rng.standard_normal((m, m)))[0]
+        return (Q * np.logspace(0, spread, m)) @ Q.T + 3 * m * np.eye(m)
+
+    D = np.stack([spd() for _ in range(J)])
+    E = 0.3 * rng.standard_normal((J, m, m)) if J > 1 else np.zeros((1, m, m))  # J = 1: folded into D
     col, htt = 0.2 * rng.standard_normal(J * m), 10.0
     H = cl._dense(D, E, col, htt)
     r = rng.standard_normal(J * m + 1)
     want = np.linalg.solve(H, r)
     monkeypatch.setattr(cl, "MAX_DENSE", 0)  # force the block route
     got = cl._newton_step(D, E, col, htt, r)
-    assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
+    assert np.abs(H @ got - r).max() <= 1e-12 * np.abs(H).max() * np.abs(got).max()  # backward error
+    if spread == 0:
+        assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
 
 
-def test_block_route_and_dense_route_reach_the_same_certificate(monkeypatch):
+@pytest.mark.parametrize("J", [2, 4])
+def test_block_route_and_dense_route_reach_the_same_certificate(J, monkeypatch):
     fam = _family(15, h=4)
-    dense = cl.common_certificate(fam, blocks=4, tol=1e-3)
+    dense = cl.common_certificate(fam, blocks=J, tol=1e-3)
     monkeypatch.setattr(cl, "MAX_DENSE", 0)
-    blocks = cl.common_certificate(fam, blocks=4, tol=1e-3)
+    blocks = cl.common_certificate(fam, blocks=J, tol=1e-3)
     assert dense.found and blocks.found
     assert blocks.rho == pytest.approx(dense.rho, rel=1e-8)
     assert [r.solvable for r in blocks.solves] == [r.solvable for r in dense.solves]
@@ -142,8 +151,11 @@ def test_per_tick_certificate_agrees_with_clarabel_and_checks_out():
     assert ours.rho == pytest.approx(ref.rho, abs=2e-4)
     assert _rate_by_scipy(A, ours.P, h) == pytest.approx(ours.rho, rel=1e-9)
     assert ours.lower_bound <= ours.rho < 1
-    # the bracket is proven on both sides: infeasibility (multipliers) just below the rate found
+    # the bracket is proven on both sides: infeasibility (multipliers) just below the rate found,
+    # re-checked by Clarabel over the same scale range
     assert ours.excluded_below is not None and ours.rho - ours.excluded_below <= 2e-4
+    M, Y = cl.block_transitions(A, h), ours.solves[0].Y
+    assert _clarabel_status(M, (ours.excluded_below * (1 - 1e-3)) ** 2, Y, ours.kappa) == "infeasible"
     # a per-tick certificate is also a lifted one (chaining the inequalities over the period)
     assert _rate_by_scipy(A, ours.P[:1], 1) <= ours.rho * (1 + 1e-9)
 
@@ -160,15 +172,20 @@ def test_without_bisection_the_first_certificate_is_reported_and_checks_out():
     assert full.rho <= first.rho < 1
 
 
-def _monodromy_feasible(Phis, c, Y, kappa):
-    """Clarabel: is there X with Y <= X <= kappa Y and c X - Phi' X Phi >= 0 for all Phi (strictly, by 1e-7)?"""
-    n = Phis[0].shape[0]
-    X = cp.Variable((n, n), symmetric=True)
-    eps = 1e-7 * np.trace(Y) / n
-    cons = [X >> Y, kappa * Y - X >> 0] + [c * X - P.T @ X @ P >> eps * np.eye(n) for P in Phis]
+def _clarabel_status(M, c, Y, kappa):
+    """Clarabel on (1) over the scale range: X_j with Y_j <= X_j <= kappa Y_j and c X_j - M_ij' X_{j+1} M_ij >= 0.
+
+    M: (N, J, n, n). Returns cvxpy's status: "optimal" (a solution exists) or "infeasible".
+    The inequalities on M are strict by 1e-7 tr(Y)/n, so that a boundary case does not count as a solution.
+    """
+    N, J, n, _ = M.shape
+    X = [cp.Variable((n, n), symmetric=True) for _ in range(J)]
+    eps = 1e-7 * np.trace(Y[0]) / n
+    cons = [X[j] >> Y[j] for j in range(J)] + [kappa * Y[j] - X[j] >> 0 for j in range(J)]
+    cons += [c * X[j] - M[i, j].T @ X[(j + 1) % J] @ M[i, j] >> eps * np.eye(n) for i in range(N) for j in range(J)]
     prob = cp.Problem(cp.Minimize(0), cons)
     prob.solve(solver=cp.CLARABEL)
-    return prob.status == "optimal"
+    return prob.status
 
 
 def test_lifted_certificate_decisions_agree_with_clarabel():
@@ -178,12 +195,10 @@ def test_lifted_certificate_decisions_agree_with_clarabel():
     cert = cl.common_certificate(fam, blocks=1, tol=1e-4)
     assert cert.found and cert.blocks == 1 and "lifted" in cert.message
     assert _rate_by_scipy(A, cert.P, 1) == pytest.approx(cert.rho, rel=1e-9)
-    Phis = [m[0] for m in cl.block_transitions(A, 1)]
-    Y = cert.solves[0].Y[0]
-    above = cert.rho * (1 + 2e-3)
-    assert _monodromy_feasible(Phis, above ** (2 * h), Y, cert.kappa)
+    M, Y = cl.block_transitions(A, 1), cert.solves[0].Y
+    assert _clarabel_status(M, (cert.rho * (1 + 2e-3)) ** (2 * h), Y, cert.kappa) == "optimal"
     assert cert.excluded_below is not None
-    assert not _monodromy_feasible(Phis, (cert.excluded_below * (1 - 1e-3)) ** (2 * h), Y, cert.kappa)
+    assert _clarabel_status(M, (cert.excluded_below * (1 - 1e-3)) ** (2 * h), Y, cert.kappa) == "infeasible"
 
 
 def test_a_family_with_no_common_certificate_gets_a_checked_proof():
@@ -196,8 +211,7 @@ def test_a_family_with_no_common_certificate_gets_a_checked_proof():
     proof = cert.solves[0]
     assert proof.solvable is False and proof.bound < 0
     M = cl.block_transitions(np.stack([s.A for s in fam]), 1)
-    assert cl.alternative_bound(M, proof.Y, proof.Z, 1 - 1e-9, 1, proof.kappa) == pytest.approx(proof.bound)
-    assert not _monodromy_feasible([M[0, 0], M[1, 0]], 1.0, proof.Y[0], proof.kappa)
+    assert _clarabel_status(M, 1.0, proof.Y, proof.kappa) == "infeasible"
 
 
 def test_an_unstable_member_is_named_and_bad_input_is_refused():

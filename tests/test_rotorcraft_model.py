@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -182,8 +183,11 @@ def test_loads_unpacks_its_constants_in_the_declared_order():
 
     targets = re.search(r"\(([^)]*)\) = _constants\(c\)", inspect.getsource(aero.loads), re.S).group(1)
     assert [t.strip() for t in targets.split(",")] == list(aero._LOAD_CONSTANTS)
-    c = PAR.consts
-    assert aero._constants(c) == tuple(getattr(c, n) for n in aero._LOAD_CONSTANTS)
+    # the cached tuple belongs to its parameter set: another rotor radius gives its own R_mr and A_mr
+    aero._constants(PAR.consts)
+    other = dict(zip(aero._LOAD_CONSTANTS, aero._constants(dataclasses.replace(PAR, R_mr=0.7).consts)))
+    assert other["R_mr"] == 0.7 and other["A_mr"] == pytest.approx(np.pi * 0.49, rel=1e-15)
+    assert dict(zip(aero._LOAD_CONSTANTS, aero._constants(PAR.consts)))["R_mr"] == PAR.R_mr
 
 
 def test_inflow_early_stop_only_when_newton_converges_quadratically(monkeypatch):

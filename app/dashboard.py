@@ -37,13 +37,16 @@ from core.errors import InputError, MRTrackError
 from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_toml
 
 # (key, label, min, max, step, hint) of the numeric segment fields, degrees at the edge
+#: the Segment tab's fields: key (its bounds are app.state.LIMITS[key]), label, step, hint
 SEGMENT_FIELDS = (
-    ("duration", "duration [s]", 0.0, 600.0, 0.5, "segment duration (> 0)"),
-    ("speed", "speed [m/s]", 0.0, 15.0, 0.1, "path speed V"),
-    ("gamma_deg", "flight-path angle [deg]", -60.0, 60.0, 0.1, "gamma; must lie in the designed alpha range"),
-    ("yaw_rate_deg", "yaw rate [deg/s]", -60.0, 60.0, 0.1, "helix only"),
-    ("psi_ct_deg", "psi_CT [deg]", -180.0, 180.0, 1.0, "yaw relative to the path"),
+    ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
+    ("speed", "speed [m/s]", 0.1, "path speed V"),
+    ("gamma_deg", "flight-path angle [deg]", 0.1, "gamma; must lie in the designed alpha range"),
+    ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
+    ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
 )
+#: GUI minima below LIMITS on purpose: a typed 0 s duration reaches check_range, whose error names the limit
+GUI_MIN = {"duration": 0.0}
 BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 PLOT_HEIGHT = 180
@@ -177,7 +180,8 @@ class Dashboard:
         self.seg_kind = gui.add_dropdown("kind", ("line", "helix"), initial_value="line")
         self.seg_kind.on_update(lambda e: self._edit(e, self._edit_segment))
         self.seg_fields = {}
-        for key, label, lo, hi, step, hint in SEGMENT_FIELDS:
+        for key, label, step, hint in SEGMENT_FIELDS:
+            lo, hi = GUI_MIN.get(key, LIMITS[key][0]), LIMITS[key][1]
             h = gui.add_number(label, float(np.clip(0.0, lo, hi)), min=lo, max=hi, step=step, hint=hint)
             h.on_update(lambda e: self._edit(e, self._edit_segment))
             self.seg_fields[key] = h

@@ -69,8 +69,9 @@ map, which at the helicopter's size (21 systems of 56 states, h = 20) does
 not fit in memory even for J = 1 (benchmarks/bench_certificate.py).
 
 Where it is weak: the Newton system's blocks take 2 J (n(n+1)/2)^2 doubles
-(J = 1: 20 MB at n = 56; J = h = 20: 0.8 GB) and their factorization about
-J (8/3) (n(n+1)/2)^3 flops (J = 20: a few seconds per Newton step); see
+(J = 1: 20 MB at n = 56; J = h = 20: 0.8 GB, 3.4 GB at the peak of a solve)
+and their factorization about J (8/3) (n(n+1)/2)^3 flops (J = 20: 9 s per
+Newton step, 28 steps to the helicopter's first certificate); see
 ``MAX_UNKNOWNS``. Near the optimal rho
 (the boundary between the two outcomes) the barrier's Hessian reaches
 condition numbers of 1e15 and more, the Newton steps lose accuracy and
@@ -105,12 +106,12 @@ __all__ = [
 #: The scale range Y_j <= X_j <= KAPPA Y_j searched by :func:`phase1` (its Newton systems' condition grows as KAPPA^2).
 KAPPA = 1e3
 #: The largest number of unknowns J n(n+1)/2 of the Newton system: its blocks take 2 J (n(n+1)/2)^2 doubles
-#: (J = h = 20, n = 56: 0.8 GB), its factorization about J (8/3) (n(n+1)/2)^3 flops (2e11 there).
+#: (J = h = 20, n = 56: 0.8 GB; with its factors and work arrays that solve peaked at 3.4 GB), its factorization
+#: about J (8/3) (n(n+1)/2)^3 flops (2e11 there, 9 s a Newton step).
 MAX_UNKNOWNS = 40_000
 #: Up to this many unknowns the Newton system is factorized whole (dense Cholesky); above, block by block.
 MAX_DENSE = 4_000
 _SQRT2 = np.sqrt(2.0)
-_TRACE = False
 #: The barrier weight tau grows by this factor after each centring that did not prove (2).
 TAU_FACTOR = 10.0
 
@@ -451,8 +452,6 @@ def phase1(
         if not f_new <= f - 0.25 * alpha * lam2:
             break  # no decrease along the Newton direction: round-off has taken over, undecided
         X, t, f = X + alpha * dX, t + alpha * dz[-1], f_new
-        if _TRACE:
-            print(step, f"t {t:.4g} lam {np.sqrt(lam2):.3g} alpha {alpha:.3g} tau {tau:.3g}", flush=True)
         if t > 0:
             out = done(True, step, Xw=X)
             if out.rho <= rho * (1 + 1e-9):

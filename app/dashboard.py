@@ -28,7 +28,7 @@ import numpy as np
 import viser
 
 from app import export
-from app.scene import COLORS, SceneView
+from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_range, design_config_for, segment_fields,
                        segment_from_fields)
 from app.worker import Dispatcher
@@ -36,8 +36,8 @@ from core import report
 from core.errors import InputError, MRTrackError
 from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_toml
 
-# (key, label, min, max, step, hint) of the numeric segment fields, degrees at the edge
-#: the Segment tab's fields: key (its bounds are app.state.LIMITS[key]), label, step, hint
+#: the Segment tab's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]), label,
+#: step, hint
 SEGMENT_FIELDS = (
     ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
     ("speed", "speed [m/s]", 0.1, "path speed V"),
@@ -426,7 +426,7 @@ class Dashboard:
 
     def publish(self, pub: Published) -> None:
         """Show ``pub`` in the scene and the plots, atomically for every client."""
-        run, fam, s = pub.run, pub.family, pub.settings
+        run = pub.run
         with self._publish_lock, self.server.atomic():
             first = self.state.published is None
             self.scene.show_run(run, pub.single_run)

@@ -81,6 +81,7 @@ the bisection stops there and says so.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -96,6 +97,8 @@ __all__ = [
     "MAX_UNKNOWNS",
     "Certificate",
     "common_certificate",
+    "family_arrays",
+    "unstable_member",
     "Phase1Result",
     "block_transitions",
     "contraction",
@@ -253,8 +256,7 @@ def common_certificate(
     solves.append(first)
     what = f"{N} systems ({_kind(J, h)})"
     if first.solvable and first.rho >= 1:  # within phase1's 1e-9 acceptance of rho_max = 1, but not a proof
-        first = Phase1Result(first.target, None, None, None, first.Y, None, None, kappa, first.newton_steps, first.seconds)
-        solves[-1] = first
+        first = solves[-1] = dataclasses.replace(first, solvable=None, X=None, rho=None)
     if not first.solvable:
         why = (f"multipliers prove that none exists at rho = {rho_max:g} {_within(kappa)}" if first.solvable is False
                else f"undecided after {first.newton_steps} Newton steps at rho = {rho_max:g}")

@@ -6,11 +6,11 @@ CLI can print it as is and the dashboard can show it as a notification.
 
 from __future__ import annotations
 
+import math
+
 
 def check_finite(label: str, value: object) -> None:
     """InputError "``label`` = value must be a finite number" unless ``value`` is a finite int or float."""
-    import math
-
     if not isinstance(value, (int, float)) or not math.isfinite(value):
         raise InputError(f"{label} = {value!r} must be a finite number")
 

@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import cvxpy as cp
@@ -764,15 +764,14 @@ def certify_family(
     exploits their structure.
     """
     systems = list(systems)
-    A, radii_ = family_arrays(systems, "certify_family")
+    _, radii = family_arrays(systems, "certify_family")
     if not 0 < tol < 1 or not 0 < rho_max <= 1:
         raise InputError(f"certify_family: need 0 < tol < 1 and 0 < rho_max <= 1, got tol = {tol}, rho_max = {rho_max}")
     h, n = systems[0].h, systems[0].n
-    radii = list(radii_)
-    lower = max(r ** (1.0 / h) for r in radii)
+    lower = float(radii.max() ** (1.0 / h))
     solves: list[SolveInfo] = []
     worst = int(np.argmax(radii))
-    msg = unstable_member(radii_, h, rho_max)
+    msg = unstable_member(radii, h, rho_max)
     if msg:
         return Certificate(found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None, message=msg,
                            solves=solves, blocks=h)

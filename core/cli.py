@@ -10,17 +10,65 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from core.errors import MRTrackError
+from core.errors import InputError, MRTrackError
 
 
 def write_json(path: str | None, payload: dict[str, Any]) -> None:
     """Write ``payload`` to ``path`` (if given) as indented JSON."""
     if path:
         Path(path).write_text(json.dumps(payload, indent=2) + "\n")
+
+
+def check_output_file(flag: str, path: str | Path) -> Path:
+    """Refuse, before any computation, an output file that cannot be written: its folder missing,
+    the path a folder, or the file not writable (tried by opening it for appending; a file
+    created by the try is removed again)."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{flag} {p} is a folder: give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{flag} {p}: the folder {parent} does not exist")
+    existed = p.exists()
+    try:
+        with open(p, "ab"):
+            pass
+    except OSError as exc:
+        raise InputError(f"{flag} {p} cannot be written ({exc.strerror or exc})") from None
+    if not existed:
+        p.unlink(missing_ok=True)
+    return p
+
+
+def check_output_dir(flag: str, path: str | Path) -> Path:
+    """Refuse an output folder that is a file, or that cannot be created or written."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{flag} {p} is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{flag} {p}: the folder cannot be created ({exc.strerror or exc})") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError(f"{flag} {p}: the folder is not writable")
+    return p
+
+
+def run_stem(out: str | Path) -> Path:
+    """``--out`` without a trailing .npz or .json, every other dot kept (run-t0.4s.npz -> run-t0.4s)."""
+    p = Path(out)
+    return p.with_name(p.name[:-len(p.suffix)]) if p.suffix in (".npz", ".json") else p
+
+
+def _check_range(flag: str, value: float, lo: float, hi: float, unit: str) -> None:
+    if not math.isfinite(value) or not lo <= value <= hi:
+        raise InputError(f"{flag} {value:.6g} {unit} is outside [{lo:g}, {hi:g}] {unit}")
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
@@ -36,6 +84,12 @@ def _cmd_trim(args: argparse.Namespace) -> int:
 
     from core.rotorcraft.trim import trim
 
+    _check_range("--speed", args.speed, 0.0, 100.0, "m/s")
+    _check_range("--gamma-deg", args.gamma_deg, -89.0, 89.0, "deg")
+    _check_range("--yaw-rate-deg", args.yaw_rate_deg, -360.0, 360.0, "deg/s")
+    _check_range("--psi-ct-deg", args.psi_ct_deg, -360.0, 360.0, "deg")
+    if args.json:
+        check_output_file("--json", args.json)
     tr = trim(args.speed, math.radians(args.gamma_deg), math.radians(args.yaw_rate_deg),
               math.radians(args.psi_ct_deg))
     d = [math.degrees(float(v)) for v in tr.u_C]
@@ -80,6 +134,8 @@ def _cmd_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level)."""
     from core.report import table1_payload
 
+    if args.json:
+        check_output_file("--json", args.json)
     payload = table1_payload()
     print("t_sp [s]   H2 norm   (paper)")
     for T, v, ref in zip(payload["t_sp"], payload["h2"], payload["paper_h2"]):
@@ -96,14 +152,23 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from core.report import design_for, run_summary, terminal_progress
     from core.simulate import SimSettings, simulate
 
+    from core.mission import check_ticks
+
     mission = load_mission(args.mission)
+    check_ticks(mission, 0.02)  # the CLI's base tick: refused before the design, not after
+    if args.json:
+        check_output_file("--json", args.json)
+    stem = None
+    if args.out:
+        stem = run_stem(args.out)
+        for ext in (".npz", ".json"):
+            check_output_file("--out", stem.with_name(stem.name + ext))
     design = design_for(mission, args.sensors, terminal_progress())
     run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed))
     payload = run_summary(run, mission, design.trims[0].params.u_max)
-    if args.out:
-        out = Path(args.out)
-        run.save(out.with_suffix(""))
-        print(f"wrote {out.with_suffix('.npz')} and {out.with_suffix('.json')}")
+    if stem is not None:
+        npz, js = run.save(stem)
+        print(f"wrote {npz} and {js}")
     print(f"{mission.name}, {args.sensors}-rate sensors{', noise' if args.noise else ''}: status {payload['status']}")
     for i, seg in enumerate(payload["segments"]):
         if seg["p_e_m"] is not None:
@@ -120,7 +185,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from core.mission import load_mission
     from core.report import check_payload, design_for, terminal_progress
 
-    design = design_for(load_mission(args.mission), "multi", terminal_progress())
+    mission = load_mission(args.mission)
+    if args.json:
+        check_output_file("--json", args.json)
+    design = design_for(mission, "multi", terminal_progress())
     payload = check_payload(design, certify=args.certify or args.per_tick, per_tick=args.per_tick)
     for row in payload["theorem_iii3"]:
         ok = all(row["conditions"].values())
@@ -139,6 +207,7 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
     from core.report import figures, terminal_progress
 
+    check_output_dir("--out", args.out)
     for p in figures(args.out, terminal_progress()):
         print(f"wrote {p}")
     return 0
@@ -201,6 +270,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except MRTrackError as exc:
         print(f"mrtrack {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file that went away or filled the disk after the checks
+        print(f"mrtrack {args.command}: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return 2
 
 

@@ -11,8 +11,8 @@ import math
 
 def check_finite(label: str, value: object) -> None:
     """InputError "``label`` = value must be a finite number" unless ``value`` is a finite int or float."""
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{label} = {value!r} must be a finite number")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{label} = {fmt(value)} must be a finite number")
 
 
 class MRTrackError(Exception):
@@ -38,3 +38,27 @@ class SynthesisError(MRTrackError):
 
 class TrimError(MRTrackError):
     """No admissible trim: a limit of the flight envelope or the solver failed."""
+
+
+class Cancelled(Exception):
+    """A computation stopped on request (cooperative cancellation): not a failure, so not an MRTrackError.
+
+    Long loops (``core.simulate.simulate``) take ``cancel: Callable[[], bool] | None``
+    and call it every few dozen ticks; when it returns True they raise
+    ``Cancelled``. The dashboard's worker uses it so that a newer request stops
+    a running simulation instead of waiting for it to end.
+    """
+
+
+def fmt(value: object) -> str:
+    """A number as it belongs in an error message: ``%.6g`` for reals (no 300-digit floats),
+    ``repr`` (shortened to 60 characters) for anything else."""
+    if isinstance(value, bool):
+        return repr(value)
+    if isinstance(value, (int, float)):
+        if isinstance(value, int) and abs(value) < 10**12:
+            return str(value)
+        short = repr(float(value))
+        return short if len(short) <= 12 else f"{float(value):.6g}"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

@@ -22,6 +22,8 @@ Missions load from TOML (shared/DESIGN.md; the issue gives the schema)::
 
 from __future__ import annotations
 
+import difflib
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -29,11 +31,29 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import InputError, check_finite
+from core.errors import InputError, check_finite, fmt
 
-__all__ = ["Segment", "Mission", "BUILTIN_MISSIONS", "load_mission", "mission_from_toml"]
+__all__ = ["Segment", "Mission", "BUILTIN_MISSIONS", "builtin_mission", "load_mission", "mission_from_toml",
+           "check_ticks", "MAX_SEGMENTS", "MAX_DURATION_S", "MAX_TICKS", "MAX_FILE_BYTES", "MAX_NAME_CHARS"]
 
 KINDS = ("line", "helix")
+
+# Work bounds of one mission (a browser or a file chooses them: they are never trusted).
+# A 1800 s mission at the 0.02 s tick is 90,000 ticks (about 0.5 s of simulation per minute
+# of mission, some 100 MB of arrays at most); the tick bound caps finer base ticks the same way.
+MAX_SEGMENTS = 50
+MAX_DURATION_S = 1800.0  # 30 minutes in total
+MAX_TICKS = 200_000  # base ticks of one flight: 1800 s at 0.01 s, 1000 s at 0.005 s
+MAX_FILE_BYTES = 100_000  # a mission file: 50 segments of TOML take about 5 kB
+MAX_NAME_CHARS = 120
+
+TOP_KEYS = ("name", "design_speed", "segment")
+SEGMENT_KEYS = ("kind", "duration", "speed", "gamma_deg", "yaw_rate_deg", "psi_ct_deg")
+
+
+def _did_you_mean(key: str, valid: tuple[str, ...]) -> str:
+    close = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
+    return f"did you mean {close[0]}?" if close else f"valid keys are {', '.join(valid)}"
 
 
 @dataclass(frozen=True)
@@ -53,9 +73,12 @@ class Segment:
         for name in ("duration", "speed", "gamma", "yaw_rate", "psi_ct"):
             check_finite(f"segment {name}", getattr(self, name))
         if self.duration <= 0:
-            raise InputError(f"segment duration = {self.duration} s must be positive")
+            raise InputError(f"segment duration = {fmt(self.duration)} s must be positive")
+        if self.duration > MAX_DURATION_S:
+            raise InputError(f"segment duration = {fmt(self.duration)} s exceeds the mission limit of "
+                             f"{MAX_DURATION_S:g} s")
         if self.speed < 0:
-            raise InputError(f"segment speed = {self.speed} m/s must be non-negative")
+            raise InputError(f"segment speed = {fmt(self.speed)} m/s must be non-negative")
         if abs(self.gamma) >= math.pi / 2:
             raise InputError(f"segment flight-path angle = {math.degrees(self.gamma):.3g} deg must be within (-90, 90) deg")
         if self.kind == "line" and self.yaw_rate != 0.0:
@@ -84,14 +107,24 @@ class Mission:
     start_position: tuple[float, float, float] = field(default=(0.0, 0.0, 0.0))
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise InputError(f"mission name = {fmt(self.name)} must be a string")
+        if len(self.name) > MAX_NAME_CHARS:
+            raise InputError(f"mission name of {len(self.name)} characters exceeds the limit of {MAX_NAME_CHARS}")
         object.__setattr__(self, "segments", tuple(self.segments))
         if not self.segments:
             raise InputError(f"mission {self.name!r} has no segments: add at least one line or helix")
+        if len(self.segments) > MAX_SEGMENTS:
+            raise InputError(f"mission {self.name!r} has {len(self.segments)} segments: the limit is {MAX_SEGMENTS}")
         for i, s in enumerate(self.segments):
             if not isinstance(s, Segment):
                 raise InputError(f"mission {self.name!r}: segment {i} is a {type(s).__name__}, not a Segment")
-        if not math.isfinite(self.design_speed) or self.design_speed < 0:
-            raise InputError(f"mission design_speed = {self.design_speed} m/s must be finite and non-negative")
+        if self.duration > MAX_DURATION_S:
+            raise InputError(f"mission {self.name!r} lasts {fmt(self.duration)} s: the limit is {MAX_DURATION_S:g} s "
+                             f"({MAX_DURATION_S / 60:g} minutes) in total")
+        check_finite("mission design_speed", self.design_speed)
+        if self.design_speed < 0:
+            raise InputError(f"mission design_speed = {fmt(self.design_speed)} m/s must be non-negative")
 
     @property
     def duration(self) -> float:
@@ -114,12 +147,17 @@ class Mission:
                     f"outside the designed range [{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg"
                 )
 
+    def ticks(self, base_period: float) -> int:
+        """Base ticks of the flight at ``base_period`` [s]."""
+        return int(round(self.duration / base_period))
+
     def to_toml(self) -> str:
-        lines = [f'name = "{self.name}"', f"design_speed = {self.design_speed!r}", ""]
+        # json.dumps quotes and escapes like a TOML basic string: a name with quotes stays one string
+        lines = [f"name = {json.dumps(self.name)}", f"design_speed = {float(self.design_speed)!r}", ""]
         for s in self.segments:
             lines.append("[[segment]]")
             for k, v in s.to_dict().items():
-                lines.append(f'{k} = "{v}"' if isinstance(v, str) else f"{k} = {float(v)!r}")
+                lines.append(f"{k} = {json.dumps(v)}" if isinstance(v, str) else f"{k} = {float(v)!r}")
             lines.append("")
         return "\n".join(lines)
 
@@ -150,45 +188,92 @@ def _paper_helix() -> Mission:
 BUILTIN_MISSIONS = {"paper-ramp": _paper_ramp, "paper-helix": _paper_helix}
 
 
+def check_ticks(mission: Mission, base_period: float) -> int:
+    """The number of base ticks of ``mission``; InputError when it exceeds MAX_TICKS.
+
+    The simulation's arrays grow with the tick count, so this bound (not a MemoryError) is
+    what refuses a flight too long for the machine."""
+    n = mission.ticks(base_period)
+    if n > MAX_TICKS:
+        raise InputError(f"mission {mission.name!r}: {fmt(mission.duration)} s at the {base_period:g} s tick is "
+                         f"{n} ticks: the limit is {MAX_TICKS} ticks")
+    return n
+
+
+def _number(source: str, where: str, key: str, value: object) -> float:
+    """A TOML number (int or float, not a bool or a string); InputError naming the key otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"mission file {source}: {where}{key} = {fmt(value)} must be a number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"mission file {source}: {where}{key} = {fmt(value)} must be a finite number")
+    return v
+
+
 def mission_from_toml(text: str, source: str = "<string>") -> Mission:
-    """Parse a mission from TOML text (schema in the module docstring)."""
+    """Parse a mission from TOML text (schema in the module docstring); every bad entry is an
+    InputError naming it (an unknown key with the closest valid one), never another exception."""
+    if len(text) > MAX_FILE_BYTES:
+        raise InputError(f"mission file {source}: {len(text)} characters exceed the limit of {MAX_FILE_BYTES}")
+    if "\x00" in text:
+        raise InputError(f"mission file {source}: holds NUL bytes: it is not a TOML text file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"mission file {source}: not valid TOML: {exc}") from exc
+        raise InputError(f"mission file {source}: not valid TOML: {exc}") from None
+    for key in data:
+        if key not in TOP_KEYS:
+            raise InputError(f"mission file {source}: unknown key {key!r}: {_did_you_mean(key, TOP_KEYS)}")
     segs = data.get("segment", [])
-    if not isinstance(segs, list) or not segs:
-        raise InputError(f"mission file {source}: no [[segment]] tables: a mission needs at least one segment")
-    known = {"kind", "duration", "speed", "gamma_deg", "yaw_rate_deg", "psi_ct_deg"}
+    if not isinstance(segs, list) or not segs or not all(isinstance(s, dict) for s in segs):
+        raise InputError(f"mission file {source}: no [[segment]] tables (segment = {fmt(segs)}): a mission needs at least one segment")
+    if len(segs) > MAX_SEGMENTS:
+        raise InputError(f"mission file {source}: {len(segs)} segments: the limit is {MAX_SEGMENTS}")
     out = []
     for i, s in enumerate(segs):
-        extra = set(s) - known
-        if extra:
-            raise InputError(f"mission file {source}: segment {i} has unknown keys {sorted(extra)}")
+        where = f"segment {i}: "
+        for key in s:
+            if key not in SEGMENT_KEYS:
+                raise InputError(f"mission file {source}: {where}unknown key {key!r}: {_did_you_mean(key, SEGMENT_KEYS)}")
         for key in ("kind", "duration", "speed"):
             if key not in s:
-                raise InputError(f"mission file {source}: segment {i} lacks {key!r}")
+                raise InputError(f"mission file {source}: {where}lacks {key!r}")
+        if not isinstance(s["kind"], str):
+            raise InputError(f"mission file {source}: {where}kind = {fmt(s['kind'])} must be \"line\" or \"helix\"")
+        num = {k: _number(source, where, k, s[k]) for k in SEGMENT_KEYS[1:] if k in s}
         try:
             out.append(
                 Segment(
-                    kind=str(s["kind"]),
-                    duration=float(s["duration"]),
-                    speed=float(s["speed"]),
-                    gamma=math.radians(float(s.get("gamma_deg", 0.0))),
-                    yaw_rate=math.radians(float(s.get("yaw_rate_deg", 0.0))),
-                    psi_ct=math.radians(float(s.get("psi_ct_deg", 0.0))),
+                    kind=s["kind"],
+                    duration=num["duration"],
+                    speed=num["speed"],
+                    gamma=math.radians(num.get("gamma_deg", 0.0)),
+                    yaw_rate=math.radians(num.get("yaw_rate_deg", 0.0)),
+                    psi_ct=math.radians(num.get("psi_ct_deg", 0.0)),
                 )
             )
         except InputError as exc:
-            raise InputError(f"mission file {source}: segment {i}: {exc}") from exc
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"mission file {source}: segment {i}: {exc}") from exc
-    speed = data.get("design_speed", out[0].speed)
-    return Mission(str(data.get("name", Path(source).stem)), tuple(out), design_speed=float(speed))
+            raise InputError(f"mission file {source}: {where}{exc}") from None
+    speed = _number(source, "", "design_speed", data["design_speed"]) if "design_speed" in data else out[0].speed
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise InputError(f"mission file {source}: name = {fmt(name)} must be a string")
+    try:
+        return Mission(name, tuple(out), design_speed=speed)
+    except InputError as exc:
+        raise InputError(f"mission file {source}: {exc}") from None
+
+
+def builtin_mission(name: str) -> Mission:
+    """A built-in mission by name only (what a browser may ask for: never a path)."""
+    if not isinstance(name, str) or name not in BUILTIN_MISSIONS:
+        raise InputError(f"mission {fmt(name)} is not a built-in mission ({', '.join(BUILTIN_MISSIONS)})")
+    return BUILTIN_MISSIONS[name]()
 
 
 def load_mission(name_or_path: str) -> Mission:
-    """A built-in mission by name, or a mission TOML file by path."""
+    """A built-in mission by name, or a mission TOML file by path (the command line's choice;
+    the dashboard takes built-ins through :func:`builtin_mission` and files by upload only)."""
     if name_or_path in BUILTIN_MISSIONS:
         return BUILTIN_MISSIONS[name_or_path]()
     path = Path(name_or_path)
@@ -196,4 +281,15 @@ def load_mission(name_or_path: str) -> Mission:
         raise InputError(
             f"mission {name_or_path!r} is neither a built-in ({', '.join(BUILTIN_MISSIONS)}) nor a readable file"
         )
-    return mission_from_toml(path.read_text(), source=str(path))
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InputError(f"mission file {path}: {size} bytes exceed the limit of {MAX_FILE_BYTES} bytes")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"mission file {path}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"mission file {path}: not UTF-8 text (a binary file?)") from None
+    return mission_from_toml(text, source=str(path))

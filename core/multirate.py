@@ -62,6 +62,12 @@ PAPER_OUTPUT_NAMES = (
 PAPER_INPUT_NAMES = ("theta_0", "theta_1s", "theta_1c", "theta_0t")
 
 
+#: the largest pattern period h [ticks] a Schedule accepts: co-prime channel periods multiply
+#: (e.g. 9973 and 10007 ticks give h = 1e8, 5.6 GB of patterns alone), and every periodic
+#: matrix of the design has h copies
+MAX_PERIOD_TICKS = 10_000
+
+
 def _lcm(values: Sequence[int]) -> int:
     h = 1
     for v in values:
@@ -142,6 +148,8 @@ class Schedule:
                 if not np.all((P == 0) | (P == 1)):
                     bad = P[(P != 0) & (P != 1)][0]
                     raise InputError(f"Schedule.from_patterns: {nm} holds {bad!r}; entries must be 0 or 1")
+            if gamma.shape[0] > MAX_PERIOD_TICKS:
+                raise InputError(f"Schedule.from_patterns: period h = {gamma.shape[0]} ticks; the limit is {MAX_PERIOD_TICKS}")
             if gamma.shape[0] != omega.shape[0]:
                 raise InputError(f"Schedule.from_patterns: gamma has period {gamma.shape[0]}, omega {omega.shape[0]}; they must agree")
         else:
@@ -162,6 +170,11 @@ class Schedule:
                 offs[attr] = tuple(int(v) for v in o)
                 object.__setattr__(self, attr, offs[attr])
             h = _lcm(out_t + in_t)
+            if h > MAX_PERIOD_TICKS:
+                raise InputError(
+                    f"Schedule: the channel periods {sorted(set(out_t + in_t))} ticks give a pattern period "
+                    f"h = lcm = {h} ticks; the limit is {MAX_PERIOD_TICKS} (every periodic matrix has h copies)"
+                )
             k = np.arange(h)[:, None]
             gamma = ((k - np.array(offs["output_offsets"])) % np.array(out_t) == 0).astype(float)
             omega = ((k - np.array(offs["input_offsets"])) % np.array(in_t) == 0).astype(float)

@@ -33,12 +33,13 @@ import numbers
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from core.errors import InputError
-from core.mission import Mission
+from core.errors import Cancelled, InputError
+from core.mission import Mission, check_ticks
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, DesignFamily
 from core.rotorcraft.kinematics import rot_zyx
@@ -153,9 +154,9 @@ class SimResult:
     ARRAYS = ("t", "x", "u", "p_ref", "x_e", "p_E", "lambda_E", "alpha", "segment", "gps_t", "gps_p")
 
     def save(self, path: str | Path) -> tuple[Path, Path]:
-        """Write ``path``.npz (the arrays) and ``path``.json (status, times, meta)."""
-        path = Path(path)
-        npz, js = path.with_suffix(".npz"), path.with_suffix(".json")
+        """Write ``path``.npz (the arrays) and ``path``.json (status, times, meta); a trailing .npz or
+        .json of ``path`` is dropped, every other dot kept (``run-t0.4s`` -> ``run-t0.4s.npz``)."""
+        npz, js = _run_paths(path)
         np.savez_compressed(npz, **{k: getattr(self, k) for k in self.ARRAYS})
         js.write_text(json.dumps({"status": self.status, "design_s": self.design_s, "simulate_s": self.simulate_s,
                                   "meta": self.meta}, indent=2, default=str))
@@ -163,12 +164,19 @@ class SimResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
-        path = Path(path)
-        with np.load(path.with_suffix(".npz")) as data:
+        npz, js = _run_paths(path)
+        with np.load(npz, allow_pickle=False) as data:
             arrays = {k: data[k] for k in cls.ARRAYS}
-        info = json.loads(path.with_suffix(".json").read_text())
+        info = json.loads(js.read_text())
         return cls(**arrays, status=info["status"], design_s=info["design_s"], simulate_s=info["simulate_s"],
                    meta=info["meta"])
+
+
+def _run_paths(path: str | Path) -> tuple[Path, Path]:
+    p = Path(path)
+    if p.suffix in (".npz", ".json"):
+        p = p.with_name(p.name[: -len(p.suffix)])
+    return p.with_name(p.name + ".npz"), p.with_name(p.name + ".json")
 
 
 def _rk4(f, xs: list, dt: float, n: int) -> list:
@@ -190,13 +198,20 @@ def _noise_std(levels) -> np.ndarray:
     return np.array([v] * 3 + [w] * 3 + [p] * 3 + [lam] * 3, dtype=float)
 
 
-def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings()) -> SimResult:
+#: ticks between two calls of simulate's ``cancel``
+CANCEL_EVERY = 50
+
+
+def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings(),
+             cancel: Callable[[], bool] | None = None) -> SimResult:
     """Fly ``mission`` on the truth model under the Eq. 23 controller of ``design``.
 
     The run starts on the first segment's trim (truth-model equilibrium:
     flapping, rotor speed and governor included), with the controller's
     integrators at the trim input (bumpless start). Raises InputError when a
-    segment's flight-path angle lies outside the designed alpha range.
+    segment's flight-path angle lies outside the designed alpha range, and when the
+    mission has more ticks than core.mission.MAX_TICKS. ``cancel`` (optional) is called
+    every CANCEL_EVERY ticks; when it returns True the flight stops with core.errors.Cancelled.
     """
     t_wall = time.perf_counter()
     mission.check_alpha_range(*design.alpha_range)
@@ -205,7 +220,7 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     params = design.trims[0].params
     ref = MissionReference(mission)
     C_er = regulated_output_matrix()
-    n_ticks = int(round(mission.duration / ts))
+    n_ticks = check_ticks(mission, ts)
     gm, gr, om = sch.gamma_pattern[:, : sch.n_measured], sch.gamma_pattern[:, sch.n_measured :], sch.omega_pattern
     u_max = np.asarray(params.u_max)
 
@@ -243,6 +258,8 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
 
     n_rec = N
     for k in range(N):
+        if cancel is not None and k % CANCEL_EVERY == 0 and cancel():
+            raise Cancelled(f"simulation of {mission.name!r} cancelled at t = {k * ts:g} s")
         traj = ref.trajectories[seg_l[k]]
         cur[0], cur[1] = traj, tau_l[k]
         if not math.isfinite(sum(x)):  # any NaN or inf makes the sum non-finite

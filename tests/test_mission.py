@@ -60,7 +60,7 @@ def test_segment_lookup():
         ('[[segment]]\nkind = "line"\nduration = 0.0\nspeed = 1.0\n', "duration = 0.0 s must be positive"),
         ('[[segment]]\nkind = "line"\nduration = -3\nspeed = 1.0\n', "duration = -3.0 s must be positive"),
         ('[[segment]]\nkind = "line"\nspeed = 1.0\n', "lacks 'duration'"),
-        ('[[segment]]\nkind = "line"\nduration = 5\nspeed = 1\ncolour = 3\n', "unknown keys"),
+        ('[[segment]]\nkind = "line"\nduration = 5\nspeed = 1\ncolour = 3\n', "unknown key 'colour'"),
         ("[[segment]\n", "not valid TOML"),
     ],
 )

@@ -17,6 +17,7 @@ design; each browser keeps its own camera.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import math
 import socket
 import threading
@@ -28,13 +29,14 @@ import numpy as np
 import viser
 
 from app import export
+from app.guard import ClientGuard, md_text
 from app.scene import SceneView
-from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_range, design_config_for, segment_fields,
-                       segment_from_fields)
+from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_mission, check_range, design_config_for,
+                       segment_fields, segment_from_fields)
 from app.worker import Dispatcher
 from core import report
 from core.errors import InputError, MRTrackError
-from core.mission import BUILTIN_MISSIONS, Mission, load_mission, mission_from_toml
+from core.mission import BUILTIN_MISSIONS, MAX_FILE_BYTES, Mission, builtin_mission, check_ticks, mission_from_toml
 
 #: the Segment tab's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]), label,
 #: step, hint
@@ -64,20 +66,40 @@ def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
     return vals
 
 
+def check_host(host: str) -> None:
+    """Refuse a --host that is no address or name (InputError naming it), before any port test."""
+    if not isinstance(host, str) or not host or len(host) > 253:
+        raise InputError(f"--host {host!r} is not an IP address or host name")
+    try:
+        socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError):
+        raise InputError(f"--host {host!r} is not an IP address or host name that resolves "
+                         "(use 127.0.0.1, or 0.0.0.0 for every interface)") from None
+
+
 def port_available(host: str, port: int) -> bool:
-    """True when ``host:port`` can be bound now (viser itself would silently move to another port)."""
+    """True when ``host:port`` can be bound now (viser itself would silently move to another port).
+
+    An address that is not this machine's is an InputError naming the host, not "in use"."""
+    check_host(host)
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
-        except OSError:
-            return False
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                return False
+            if exc.errno == errno.EACCES:
+                raise InputError(f"port {port} on {host} needs privileges: use a port above 1023") from None
+            raise InputError(f"--host {host!r} cannot be bound on this machine ({exc.strerror}): "
+                             "give one of its addresses, 127.0.0.1 or 0.0.0.0") from None
     return True
 
 
 class Dashboard:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, export_dir: str | Path = "exports",
-                 mission: str = "paper-ramp", verbose: bool = False) -> None:
+                 mission: str = "paper-ramp", verbose: bool = False, **dispatcher_options: float) -> None:
+        self._dispatcher_options = dispatcher_options  # job_timeout_s, heartbeat_timeout_s (tests shorten them)
         if not 0 < int(port) < 65536:
             raise InputError(f"--port {port} is not a TCP port (1-65535)")
         if not port_available(host, port):
@@ -96,6 +118,8 @@ class Dashboard:
             raise
 
     def _setup(self, mission: str) -> None:
+        # before any GUI exists: every client message passes the guard (docs/security.md)
+        self.guard = ClientGuard(self.server, MAX_FILE_BYTES, notify=self._notify_client).install()
         self.state = AppState(requested=Settings.initial(mission))
         self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
         self._publish_lock = threading.Lock()
@@ -105,7 +129,7 @@ class Dashboard:
         self._build_gui()
         self._sync_gui_from(self.state.requested)
         self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
-                                     self.show_analysis)
+                                     self.show_analysis, **self._dispatcher_options)
         self._stop = threading.Event()
         self._anim = threading.Thread(target=self._animate, name="mrtrack-playback", daemon=True)
         self.dispatcher.start()
@@ -168,7 +192,8 @@ class Dashboard:
 
     def _build_mission_tab(self, gui) -> None:
         self.builtin = gui.add_dropdown("built-in mission", tuple(BUILTIN_MISSIONS), initial_value="paper-ramp")
-        self.builtin.on_update(lambda e: self._edit(e, lambda: self._set_mission(load_mission(self.builtin.value))))
+        # built-ins by name only: a value that names a file is refused (files come in by upload)
+        self.builtin.on_update(lambda e: self._edit(e, lambda: self._set_mission(builtin_mission(self.builtin.value))))
         self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
         self.upload.on_upload(lambda e: self._edit(e, self._load_uploaded))
         self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=0.0, max=15.0, step=0.1,
@@ -254,19 +279,34 @@ class Dashboard:
         for label, fn in specs:
             b = gui.add_button(label)
             b.on_click(lambda e, fn=fn: self._export(e, fn))
-        self.export_md = gui.add_markdown(f"files are also saved in `{self.export_dir}`")
+        self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
     def _edit(self, event, fn: Callable[[], Any]) -> None:
-        """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification."""
+        """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification to the
+        browser that sent it (its value may quote what that browser typed) and the controls return to
+        the last accepted settings."""
         if getattr(self._local, "syncing", False):
             return
         try:
             fn()
         except MRTrackError as exc:
-            self.notify_error(str(exc))
+            with self.state.cond:
+                self.state.last_error = str(exc)
+            client = getattr(event, "client", None)
+            if client is not None:
+                client.add_notification("Rejected", str(exc), color="red", auto_close_seconds=10.0)
+            self._sync_gui_from(self.state.requested)
+
+    def _notify_client(self, client_id: int, message: str) -> None:
+        """A refusal of the guard, to the one browser whose message it refused."""
+        client = self.server.get_clients().get(client_id)
+        if client is not None:
+            client.add_notification("Refused", message, color="red", auto_close_seconds=10.0)
 
     def _set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
+        check_mission(mission)  # the editor's limits, for uploads and edits alike
+        check_ticks(mission, self.state.requested.design.base_period)
         with self.state.cond:
             s = self.state.requested
             design = design_config_for(mission, s.design)
@@ -277,13 +317,14 @@ class Dashboard:
 
     def _load_uploaded(self) -> None:
         f = self.upload.value
-        if len(f.content) > 1_000_000:
-            raise InputError(f"mission file {f.name!r} is {len(f.content)} bytes; the limit is 1 MB")
+        name = export.sanitize(f.name)
+        if len(f.content) > MAX_FILE_BYTES:  # the guard refused it already on the way in; twice is cheap
+            raise InputError(f"mission file {name} is {len(f.content)} bytes; the limit is {MAX_FILE_BYTES} bytes")
         try:
             text = f.content.decode("utf-8")
         except UnicodeDecodeError:
-            raise InputError(f"mission file {f.name!r} is not UTF-8 text") from None
-        self._set_mission(mission_from_toml(text, source=export.sanitize(f.name)))
+            raise InputError(f"mission file {name} is not UTF-8 text (a binary file?)") from None
+        self._set_mission(mission_from_toml(text, source=name))
 
     def _set_design_speed(self) -> None:
         v = check_range("speed", self.design_speed.value, " m/s")
@@ -336,6 +377,7 @@ class Dashboard:
         if self.base_tick.value not in BASE_TICKS:
             raise InputError(f"base tick {self.base_tick.value!r} s is not one of {', '.join(BASE_TICKS)}")
         base = float(self.base_tick.value)
+        check_ticks(self.state.requested.mission, base)
         ticks = max(1, round(self.state.requested.design.position_period / base))
         self.state.update_design(base_period=base, position_period=round(ticks * base, 12))
         self._sync_gui_from(self.state.requested)
@@ -393,7 +435,7 @@ class Dashboard:
                 mark = "**" if k == i else ""
                 rows.append(f"| {mark}{k + 1}{mark} | {g['kind']} | {g['duration']:g} | {g['speed']:g} | "
                             f"{g['gamma_deg']:.4g} | {g['yaw_rate_deg']:.4g} |")
-            self.segments_md.content = f"**{m.name}** ({m.duration:g} s)\n\n" + "\n".join(rows)
+            self.segments_md.content = f"**{md_text(m.name)}** ({m.duration:g} s)\n\n" + "\n".join(rows)
             d = s.design
             self.base_tick.value = f"{d.base_period:g}" if f"{d.base_period:g}" in BASE_TICKS else self.base_tick.value
             self.pos_period.min = d.base_period
@@ -422,7 +464,7 @@ class Dashboard:
         self.progress.value = pct
         self.progress_md.visible = busy
         if busy:
-            self.progress_md.content = f"*working: {text} ({pct:.0f} %)*"
+            self.progress_md.content = f"*working: {md_text(text)} ({pct:.0f} %)*"
 
     def publish(self, pub: Published) -> None:
         """Show ``pub`` in the scene and the plots, atomically for every client."""
@@ -484,7 +526,7 @@ class Dashboard:
         lo, hi = (math.degrees(v) for v in fam.alpha_range)
         single = f" | single-rate: {pub.single_run.status}" if pub.single_run is not None else ""
         return (
-            f"**{s.mission.name}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
+            f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
             f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
             f"run: **{run.status}**{single}  \n"
             f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
@@ -529,7 +571,7 @@ class Dashboard:
     def _offer(self, client, filename: str, content: bytes) -> Path:
         path = export.save(self.export_dir, filename, content)
         client.send_file_download(path.name, content, save_immediately=False)
-        self.export_md.content = f"saved `{path}`"
+        self.export_md.content = f"saved {md_text(path)}"
         return path
 
     def _require_run(self) -> Published:
@@ -564,7 +606,7 @@ class Dashboard:
             if p.is_file():
                 client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
                 out.append(p)
-        self.export_md.content = "saved " + ", ".join(f"`{p}`" for p in out)
+        self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)
         return out
 
     # -- playback ----------------------------------------------------------------------------

@@ -4,30 +4,52 @@ Everything numeric is a call into core. The worker keeps the last few design
 families in a cache keyed by their DesignConfig, so that a mission-only change
 costs one simulation. Progress goes to the dashboard through the queue given to
 :func:`init_worker`.
+
+Two shared numbers tie the worker to the dispatcher: ``newest`` (the newest
+request id; a job whose id is older stops at its next check, raising
+core.errors.Cancelled: every 50 ticks of a simulation and after every grid
+point of a design) and ``beat`` (time.monotonic() written by a heartbeat
+thread every HEARTBEAT_S; a stopped or hung process stops writing it, and the
+dispatcher replaces it).
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
+from core.errors import Cancelled
+
 _queue = None
+_newest = None  # multiprocessing RawValue("q"): the newest request id
+_beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
+HEARTBEAT_S = 0.2
 _families: "OrderedDict[Any, tuple[Any, Any]]" = OrderedDict()
 _CACHE = 6
 
 
-def init_worker(queue) -> None:
-    """Pool initializer: keep the progress queue and import core ahead of the first job.
+def _heartbeat() -> None:
+    while True:
+        _beat.value = time.monotonic()
+        time.sleep(HEARTBEAT_S)
+
+
+def init_worker(queue, newest=None, beat=None) -> None:
+    """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
+    import core ahead of the first job.
 
     The worker ignores Ctrl-C: the dashboard shuts it down (a terminal sends SIGINT to the
     whole process group)."""
     import signal
 
-    global _queue
+    global _queue, _newest, _beat
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _queue = queue
+    _queue, _newest, _beat = queue, newest, beat
+    if beat is not None:
+        threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
     import core.rotorcraft.design  # noqa: F401
     import core.simulate  # noqa: F401
 
@@ -37,6 +59,16 @@ def ping() -> int:
     import os
 
     return os.getpid()
+
+
+def cancelled(job_id: int) -> bool:
+    """True when a request newer than ``job_id`` has arrived (the job's work is stale)."""
+    return _newest is not None and _newest.value > job_id
+
+
+def _check_cancel(job_id: int) -> None:
+    if cancelled(job_id):
+        raise Cancelled(f"job {job_id} cancelled: a newer request arrived")
 
 
 def _progress(job_id: int, fraction: float, text: str) -> None:
@@ -78,7 +110,11 @@ def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
     if config in _families:
         _families.move_to_end(config)
         return _families[config], False
-    fam = design_family(config, progress=lambda f, s: _progress(job_id, lo + (hi - lo) * f, s))
+    def progress(f: float, s: str) -> None:
+        _check_cancel(job_id)  # after each grid point: a stale design stops here
+        _progress(job_id, lo + (hi - lo) * f, s)
+
+    fam = design_family(config, progress=progress)
     _families[config] = fam
     while len(_families) > _CACHE:
         _families.popitem(last=False)
@@ -100,21 +136,25 @@ def run_job(job: Job) -> JobResult:
     t1 = time.perf_counter()
     _progress(job.job_id, 0.65, "simulating")
     sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
-    run = simulate(fam, job.mission, sim)
-    single = simulate(single_fam, job.mission, sim) if single_fam is not None else None
+    cancel = lambda: cancelled(job.job_id)  # noqa: E731
+    run = simulate(fam, job.mission, sim, cancel=cancel)
+    single = simulate(single_fam, job.mission, sim, cancel=cancel) if single_fam is not None else None
     t2 = time.perf_counter()
     _progress(job.job_id, 1.0, "done")
     return JobResult(job.job_id, job.design, fam if (designed or job.send_family) else None, run, single,
                      designed, t1 - t0, t2 - t1)
 
 
-def run_analysis(config: Any, periods: tuple[float, ...]) -> dict[str, Any]:
-    """The slower analyses of a design: the dense multiplier check over alpha and Table 1."""
+def run_analysis(config: Any, periods: tuple[float, ...], after: int = -1) -> dict[str, Any]:
+    """The slower analyses of a design: the dense multiplier check over alpha and Table 1.
+    Stops (Cancelled) between its steps when a request newer than ``after`` arrives."""
     from core.rotorcraft.design import dense_check, table1
 
-    fam, _ = _family(-1, config, 0.0, 0.5)
+    fam, _ = _family(after, config, 0.0, 0.5)
+    _check_cancel(after)
     _progress(-1, 0.5, "dense multiplier check")
     alphas, radii = dense_check(fam)
+    _check_cancel(after)
     _progress(-1, 0.9, "Table 1 sweep")
     sweep = table1(config, periods)
     return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors}

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from core.errors import InputError
-from core.mission import Mission, Segment, load_mission
+from core.mission import Mission, Segment, builtin_mission
 from core.rotorcraft.design import NOISE_STD
 
 DEFAULT_MISSION = "paper-ramp"
@@ -75,6 +75,19 @@ def segment_from_fields(d: dict[str, Any]) -> Segment:
     )
 
 
+def check_mission(mission: Mission) -> Mission:
+    """Refuse a mission (an upload, or an edit) that the segment editor could not have made: each
+    segment within LIMITS, the design speed within the speed limit. Core's own bounds (segments,
+    total time, ticks) hold already."""
+    check_range("speed", mission.design_speed, " m/s")
+    for i, seg in enumerate(mission.segments):
+        try:
+            segment_from_fields(segment_fields(seg))
+        except InputError as exc:
+            raise InputError(f"mission {mission.name!r}: segment {i + 1}: {exc}") from None
+    return mission
+
+
 def segment_fields(s: Segment) -> dict[str, Any]:
     """The GUI's fields of a Segment (degrees)."""
     return {
@@ -112,7 +125,7 @@ class Settings:
 
     @classmethod
     def initial(cls, mission_name: str = DEFAULT_MISSION) -> "Settings":
-        m = load_mission(mission_name)
+        m = builtin_mission(mission_name)
         return cls(m, design_config_for(m))
 
     def single_rate_design(self) -> Any:

@@ -1,0 +1,194 @@
+"""What the server accepts from a browser: nothing it did not offer (docs/security.md).
+
+viser applies any ``GuiUpdateMessage`` a client sends: any property (``removed``,
+``disabled``, ``min``, ``options``, ``label``), any value (a path in a dropdown,
+1e9 in a slider), for every connected browser. :class:`ClientGuard` sits
+between viser's websocket server and its GUI handlers:
+
+- a GUI update is taken only from a connection that is a viewer (it sent its
+  camera: viser would otherwise apply the value and skip the callbacks), and
+  may carry ``value`` only, and the value must be one the control
+  offers: a dropdown's or button group's options, a number's or slider's range
+  (finite), a checkbox's bool, a text of bounded length without control
+  characters; a disabled control, the upload button and unknown controls take
+  nothing. Refusals go to the sending browser alone, as a notification naming
+  the value and the limit; nothing is applied or broadcast;
+- uploads: only to an upload button, at most ``max_upload_bytes`` declared and
+  received (checked per part, before the file is kept), a few at a time per
+  client;
+- every other client-to-server message type that the dashboard does not use
+  (share-URL tunnels, transform controls, scene clicks, forms, commands, button
+  holds) is unregistered.
+
+:func:`md_text` escapes text for viser's Markdown, which renders raw HTML.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import deque
+from typing import Any, Callable
+
+import viser
+from viser import _gui_handles as gh
+from viser import _messages as msgs
+
+from core.errors import fmt
+
+#: client-to-server message types the dashboard serves (all else is unregistered)
+KEEP = (msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart)
+MAX_TEXT_CHARS = 1000
+MAX_UPLOADS_PER_CLIENT = 2
+
+
+def md_text(text: object) -> str:
+    """``text`` as literal text inside viser Markdown (which renders HTML): every character that
+    is not a letter, a digit or a space becomes a numeric character reference, so no tag, no
+    entity, no Markdown syntax (emphasis, links, tables) can form. Control characters are dropped."""
+    out = []
+    for c in str(text):
+        if c.isalnum() and c.isascii() or c == " ":
+            out.append(c)
+        elif c.isprintable():
+            out.append(f"&#{ord(c)};")
+    return "".join(out)
+
+
+def _num(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:.6g}"
+
+
+def _label(handle: Any) -> str:
+    return str(getattr(handle, "label", "") or type(handle).__name__)
+
+
+def check_value(handle: Any, value: Any) -> tuple[Any, str | None]:
+    """``(value, None)`` when ``handle`` offers ``value``; ``(None, reason)`` otherwise."""
+    name = _label(handle)
+    props = handle._impl.props
+    if getattr(props, "disabled", False):
+        return None, f"{name} is disabled: the value {fmt(value)} was not applied"
+    if isinstance(handle, gh.GuiUploadButtonHandle):
+        return None, f"{name} takes files through an upload only"
+    if isinstance(handle, gh.GuiButtonHandle):
+        return (True, None) if value is True else (None, f"{name}: a button click is true, got {fmt(value)}")
+    if isinstance(handle, gh.GuiCheckboxHandle):
+        return (value, None) if isinstance(value, bool) else (None, f"{name} = {fmt(value)} is not true or false")
+    if isinstance(handle, (gh.GuiDropdownHandle, gh.GuiButtonGroupHandle)):
+        options = tuple(props.options)
+        if isinstance(value, str) and value in options:
+            return value, None
+        return None, f"{name} = {fmt(value)} is not one of the offered options ({', '.join(options)})"
+    if isinstance(handle, (gh.GuiNumberHandle, gh.GuiSliderHandle)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            return None, f"{name} = {fmt(value)} is not a finite number"
+        lo = -math.inf if props.min is None else props.min
+        hi = math.inf if props.max is None else props.max
+        if not lo <= value <= hi:
+            return None, f"{name} = {fmt(value)} is outside the offered range [{_num(lo)}, {_num(hi)}]"
+        return value, None
+    if isinstance(handle, gh.GuiTextHandle):
+        if not isinstance(value, str):
+            return None, f"{name} = {fmt(value)} is not text"
+        if len(value) > MAX_TEXT_CHARS:
+            return None, f"{name}: {len(value)} characters exceed the limit of {MAX_TEXT_CHARS}"
+        if not value.isprintable():
+            return None, f"{name}: control characters are not accepted"
+        return value, None
+    return None, f"{name} ({type(handle).__name__}) takes no value from a browser"
+
+
+class ClientGuard:
+    """Wraps viser's client-message handlers (installed by :meth:`install`, one per server)."""
+
+    def __init__(self, server: viser.ViserServer, max_upload_bytes: int,
+                 notify: Callable[[int, str], None] | None = None) -> None:
+        self.server = server
+        self.max_upload_bytes = int(max_upload_bytes)
+        self.notify = notify
+        self.refusals: deque[tuple[int, str]] = deque(maxlen=200)  # (client id, reason), newest last
+        self._lock = threading.Lock()
+        self._gui = server.gui
+        self._orig = {
+            msgs.GuiUpdateMessage: self._gui._handle_gui_updates,
+            msgs.FileTransferStartUpload: self._gui._handle_file_transfer_start,
+            msgs.FileTransferPart: self._gui._handle_file_transfer_part,
+        }
+
+    def install(self) -> "ClientGuard":
+        handlers = self.server._websock_server._incoming_handlers
+        for cls in list(handlers):
+            if cls not in KEEP:
+                handlers.pop(cls)  # share URLs, transform controls, clicks, forms, commands, holds
+        handlers[msgs.GuiUpdateMessage] = [self._on_update]
+        handlers[msgs.FileTransferStartUpload] = [self._on_upload_start]
+        handlers[msgs.FileTransferPart] = [self._on_upload_part]
+        return self
+
+    def refuse(self, client_id: int, reason: str) -> None:
+        with self._lock:
+            self.refusals.append((client_id, reason))
+        if self.notify is not None:
+            try:
+                self.notify(client_id, reason)
+            except Exception:  # a client that went away
+                pass
+
+    # -- GUI updates -------------------------------------------------------------------
+    async def _on_update(self, client_id: int, message: msgs.GuiUpdateMessage) -> None:
+        handle = self._gui._gui_input_handle_from_uuid.get(message.uuid)
+        if handle is None or handle._impl.removed:
+            return
+        if client_id not in self.server.get_clients():
+            # viser would apply and broadcast the value but skip the callbacks (which validate) for a
+            # connection that never sent its camera: such a client changes nothing
+            self.refusals.append((client_id, "update from a connection that is not a viewer"))
+            return
+        updates = message.updates if isinstance(message.updates, dict) else {}
+        others = sorted(str(k) for k in updates if k != "value")
+        if others:
+            self.refuse(client_id, f"{_label(handle)}: a browser may change a control's value only, "
+                                   f"not {', '.join(others)}")
+        if "value" not in updates:
+            return
+        value, reason = check_value(handle, updates["value"])
+        if reason is not None:
+            self.refuse(client_id, reason)
+            return
+        message.updates = {"value": value}
+        await self._orig[msgs.GuiUpdateMessage](client_id, message)
+
+    # -- uploads ---------------------------------------------------------------------------
+    def _on_upload_start(self, client_id: int, message: msgs.FileTransferStartUpload) -> None:
+        handle = self._gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
+        if not isinstance(handle, gh.GuiUploadButtonHandle) or handle._impl.props.disabled:
+            self.refuse(client_id, "an upload must go to an upload button")
+            return
+        size, parts = message.size_bytes, message.part_count
+        if not isinstance(size, int) or not isinstance(parts, int) or size < 0 or parts < 0 or parts > size + 1:
+            self.refuse(client_id, f"upload {fmt(message.filename)}: a size of {fmt(size)} bytes in {fmt(parts)} parts "
+                                   "is not a file")
+            return
+        if size > self.max_upload_bytes:
+            self.refuse(client_id, f"upload {fmt(message.filename)}: {size} bytes exceed the limit of "
+                                   f"{self.max_upload_bytes} bytes")
+            return
+        states = self._gui._current_file_upload_states
+        if sum(1 for st in list(states.values()) if st["client_id"] == client_id) >= MAX_UPLOADS_PER_CLIENT:
+            self.refuse(client_id, f"at most {MAX_UPLOADS_PER_CLIENT} uploads at a time")
+            return
+        self._orig[msgs.FileTransferStartUpload](client_id, message)
+
+    def _on_upload_part(self, client_id: int, message: msgs.FileTransferPart) -> None:
+        states = self._gui._current_file_upload_states
+        st = states.get(message.transfer_uuid)
+        if st is None or st["client_id"] != client_id:
+            return  # unknown, or another client's transfer
+        content = message.content if isinstance(message.content, (bytes, bytearray)) else b""
+        if st["transferred_bytes"] + len(content) > min(st["total_bytes"], self.max_upload_bytes):
+            states.pop(message.transfer_uuid, None)  # drop what was kept so far
+            self.refuse(client_id, f"upload {fmt(st['filename'])}: more than the declared {st['total_bytes']} bytes "
+                                   f"(limit {self.max_upload_bytes}): dropped")
+            return
+        self._orig[msgs.FileTransferPart](client_id, message)

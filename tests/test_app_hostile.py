@@ -1,0 +1,208 @@
+"""A hostile client against the real dashboard server: a raw websocket (websockets + msgpack,
+viser's own protocol; tests/viser_wire.py), no browser, no politeness.
+
+Each test sends what the GUI never offers and checks that the server applied nothing, that
+nothing reached the other connected viewer, and that the sender got a refusal naming the value.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import time
+import uuid
+
+import pytest
+
+from app.dashboard import Dashboard
+from tests.viser_wire import RawClient
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dash(tmp_path_factory):
+    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path_factory.mktemp("exports"))
+    try:
+        d.wait_published(timeout=90)
+        yield d
+    finally:
+        d.stop()
+
+
+@pytest.fixture(scope="module")
+def clients(dash):
+    """An attacker and an observer, both viewers that received the page's state."""
+    attacker, observer = RawClient(dash.port), RawClient(dash.port)
+    for c in (attacker, observer):
+        c.pump(1.5)
+    yield attacker, observer
+    attacker.close()
+    observer.close()
+
+
+def settle(dash, *clients, seconds: float = 0.8) -> None:
+    for c in clients:
+        c.pump(seconds / len(clients))
+
+
+def refusals_since(dash, n: int) -> list[str]:
+    return [r for _, r in list(dash.guard.refusals)[n:]]
+
+
+def test_a_path_as_the_dropdown_value_reads_no_file(dash, clients, tmp_path):
+    attacker, observer = clients
+    secret = tmp_path / "stolen.toml"
+    secret.write_text('name = "stolen-secret"\ndesign_speed = 3.0\n[[segment]]\nkind = "line"\n'
+                      'duration = 5.0\nspeed = 3.0\n')
+    before = dash.state.request_id, dash.state.requested.mission.name
+    n_obs, n_att = len(observer.messages), len(attacker.messages)
+    dd = attacker.uuid_of("GuiDropdownMessage", "built-in mission")
+    for path in (str(secret), "../../../etc/passwd", "/nonexistent/x.toml"):
+        attacker.send("GuiUpdateMessage", uuid=dd, updates={"value": path})
+    settle(dash, attacker, observer)
+    assert (dash.state.request_id, dash.state.requested.mission.name) == before
+    assert dash.builtin.value == "paper-ramp"
+    notes = attacker.notifications(n_att)
+    assert len(notes) == 3 and all("is not one of the offered options (paper-ramp, paper-helix)" in n for n in notes)
+    assert not any("stolen-secret" in n or "neither" in n for n in notes)  # no content, no "exists" oracle
+    assert observer.notifications(n_obs) == [] and observer.updates_for(dd, n_obs) == []
+
+
+def test_only_value_updates_are_accepted(dash, clients):
+    attacker, observer = clients
+    n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
+    slider = attacker.uuid_of("GuiSliderMessage", "position period [s]")
+    dd = attacker.uuid_of("GuiDropdownMessage", "built-in mission")
+    props = (dash.pos_period.min, dash.pos_period.max, dash.pos_period.label, dash.pos_period.disabled)
+    for updates in ({"removed": True}, {"disabled": True}, {"min": 0.5, "max": 0.6}, {"label": "pwned"},
+                    {"visible": False}, {"value": 0.4, "disabled": True}):
+        attacker.send("GuiUpdateMessage", uuid=slider, updates=updates)
+    attacker.send("GuiUpdateMessage", uuid=dd, updates={"options": ["/etc/passwd"]})
+    settle(dash, attacker, observer)
+    assert not dash.pos_period._impl.removed and dash.pos_period.visible
+    assert (dash.pos_period.min, dash.pos_period.max, dash.pos_period.label, dash.pos_period.disabled) == props
+    assert tuple(dash.builtin.options) == ("paper-ramp", "paper-helix")
+    seen = [u for uid in (slider, dd) for u in observer.updates_for(uid, n_obs)]
+    assert not any(set(u) - {"value"} for u in seen), seen
+    got = refusals_since(dash, n_ref)
+    assert len(got) == 7 and all("may change a control's value only" in r for r in got)
+    assert "not removed" in got[0] and "not disabled" in got[1] and "not max, min" in got[2]
+
+
+def test_values_outside_what_the_control_offers_are_refused(dash, clients):
+    attacker, observer = clients
+    n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
+    rid, requested = dash.state.request_id, dash.state.requested
+    u = {label: attacker.uuid_of(t, label) for t, label in (
+        ("GuiSliderMessage", "position period [s]"), ("GuiNumberMessage", "seed"),
+        ("GuiNumberMessage", "design speed [m/s]"), ("GuiNumberMessage", "duration [s]"),
+        ("GuiNumberMessage", "flight-path angle [deg]"), ("GuiTextMessage", "alpha grid [deg]"),
+        ("GuiCheckboxMessage", "sensor noise"), ("GuiDropdownMessage", "base tick t_s [s]"),
+        ("GuiUploadButtonMessage", "load mission TOML"), ("GuiNumberMessage", "PNG width [px]"))}
+    bad = (("position period [s]", 1e9, "outside the offered range [0.02, 1]"),
+           ("position period [s]", math.nan, "is not a finite number"),
+           ("position period [s]", "abc", "'abc' is not a finite number"),
+           ("position period [s]", True, "True is not a finite number"),
+           ("seed", -5, "seed = -5 is outside the offered range [0, 2147483647]"),
+           ("design speed [m/s]", 1e300, "1e+300 is outside the offered range [0, 15]"),
+           ("duration [s]", 1e6, "duration [s] = 1000000.0 is outside the offered range [0, 600]"),
+           ("flight-path angle [deg]", -1e3, "outside the offered range [-60, 60]"),
+           ("alpha grid [deg]", "1," * 2000, "characters exceed the limit of 1000"),
+           ("sensor noise", "yes", "is not true or false"),
+           ("base tick t_s [s]", "0.5", "'0.5' is not one of the offered options (0.01, 0.02, 0.04)"),
+           ("load mission TOML", {"name": "x", "content": b"x"}, "takes files through an upload only"),
+           ("PNG width [px]", 10**9, "outside the offered range [64, 4096]"))
+    for label, value, _ in bad:
+        attacker.send("GuiUpdateMessage", uuid=u[label], updates={"value": value})
+    settle(dash, attacker, observer)
+    got = refusals_since(dash, n_ref)
+    assert len(got) == len(bad)
+    for (label, _, words), reason in zip(bad, got):
+        assert label in reason and words in reason, (words, reason)
+    assert dash.state.request_id == rid and dash.state.requested == requested
+    assert dash.pos_period.value == pytest.approx(requested.design.position_period) and dash.render_w.value == 1280
+    assert not any(observer.updates_for(uid, n_obs) for uid in u.values())
+    assert observer.notifications(n_obs) == []
+
+
+def test_a_connection_that_is_no_viewer_changes_nothing(dash):
+    raw = RawClient(dash.port, viewer=False)  # never sends its camera: viser would skip the callbacks
+    try:
+        raw.pump(1.0)
+        rid, value = dash.state.request_id, dash.pos_period.value
+        raw.send("GuiUpdateMessage", uuid=raw.uuid_of("GuiSliderMessage", "position period [s]"),
+                 updates={"value": 0.3})
+        raw.pump(0.8)
+        assert dash.pos_period.value == value and dash.state.request_id == rid
+    finally:
+        raw.close()
+
+
+def upload(client: RawClient, name: str, content: bytes, declared: int | None = None, parts: int = 1) -> None:
+    """An upload as the browser sends it (FileTransferStartUpload, then the parts)."""
+    button = client.uuid_of("GuiUploadButtonMessage", "load mission TOML")
+    tid = str(uuid.uuid4())
+    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename=name,
+                mime_type="text/plain", part_count=parts, size_bytes=len(content) if declared is None else declared)
+    client.send("FileTransferPart", source_component_uuid=button, transfer_uuid=tid, part_index=0, content=content)
+
+
+def test_uploads_are_bounded_before_they_are_kept(dash, clients):
+    attacker, observer = clients
+    n_ref = len(dash.guard.refusals)
+    rid = dash.state.request_id
+    upload(attacker, "big.toml", b"#" * 200, declared=10_000_000)  # declares 10 MB
+    upload(attacker, "liar.toml", b"#" * 150_000, declared=100)  # declares 100 bytes, sends 150 kB
+    slider = attacker.uuid_of("GuiSliderMessage", "position period [s]")
+    attacker.send("FileTransferStartUpload", source_component_uuid=slider, transfer_uuid=str(uuid.uuid4()),
+                  filename="x.toml", mime_type="text/plain", part_count=1, size_bytes=10)
+    settle(dash, attacker, observer)
+    got = refusals_since(dash, n_ref)
+    assert "10000000 bytes exceed the limit of 100000 bytes" in got[0]
+    assert "more than the declared 100 bytes" in got[1]
+    assert "an upload must go to an upload button" in got[2]
+    assert dash.server.gui._current_file_upload_states == {}  # nothing kept
+    assert dash.state.request_id == rid
+
+
+@pytest.mark.parametrize("toml, words", [
+    # the issue's 90-byte upload that held the worker for 200 s and took 2.1 GB
+    (b'name = "long"\n[[segment]]\nkind = "line"\nduration = 20000.0\nspeed = 1.0\n',
+     "segment duration = 20000.0 s exceeds the mission limit of 1800 s"),
+    (b'[[segment]]\nkind = "line"\nduration = 1e6\nspeed = 1.0\n', "1000000.0 s exceeds the mission limit"),
+    (b'[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n' * 60, "60 segments: the limit is 50"),
+    (b'[[segment]]\nkind = "line"\nduration = 500.0\nspeed = 1.0\n' * 4, "lasts 2000.0 s: the limit is 1800 s"),
+    (b'[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 100.0\n', "speed = 100.0 m/s is outside the allowed range [0, 15]"),
+    (b'[[segment]]\nkind = "line"\nduration = 700.0\nspeed = 1.0\n', "duration = 700.0 s is outside the allowed range [0.1, 600]"),
+    (b'design_sped = 1.0\n[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n', "did you mean design_speed?"),
+    (b"\x7fELF\x02\x01\x01\x00\xff\xfe" * 8, "is not UTF-8 text"),
+])
+def test_uploaded_missions_pass_the_editors_limits(dash, clients, toml, words):
+    attacker, observer = clients
+    n_att, n_obs = len(attacker.messages), len(observer.messages)
+    rid = dash.state.request_id
+    upload(attacker, "m.toml", toml)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and not attacker.notifications(n_att):
+        attacker.pump(0.2)
+    notes = attacker.notifications(n_att)
+    assert len(notes) == 1 and words in notes[0], notes
+    assert dash.state.request_id == rid  # nothing reached the worker
+    observer.pump(0.3)
+    assert observer.notifications(n_obs) == []
+
+
+def test_unused_client_messages_are_not_served(dash, clients):
+    from viser import _messages as msgs
+
+    attacker, _ = clients
+    handlers = dash.server._websock_server._incoming_handlers
+    assert set(handlers) == {msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart}
+    attacker.send("ShareUrlRequest")  # would open a public tunnel to this server
+    attacker.pump(0.5)
+    assert dash.server._share_tunnel is None

@@ -80,3 +80,56 @@ def test_empty_mission_and_out_of_range_gamma():
 def test_unknown_builtin_or_missing_file():
     with pytest.raises(InputError, match="neither a built-in"):
         load_mission("no-such-mission")
+
+
+SEG = '[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n'
+
+
+@pytest.mark.parametrize("text, msg", [
+    ('name = "x"\nsegment = [1, 2]\n', r"no \[\[segment\]\] tables \(segment = \[1, 2\]\)"),
+    ('design_speed = "fast"\n' + SEG, "design_speed = 'fast' must be a number"),
+    ('design_sped = 1.0\n' + SEG, "unknown key 'design_sped': did you mean design_speed\\?"),
+    ('nmae = "x"\n' + SEG, "unknown key 'nmae': did you mean name\\?"),
+    (SEG.replace("speed = 1.0", "sped = 1.0"), "segment 0: unknown key 'sped': did you mean speed\\?"),
+    (SEG.replace("10.0", "1e12"), "segment duration = 1e\\+12 s exceeds the mission limit of 1800 s"),
+    (SEG.replace("10.0", "true"), "duration = True must be a number"),
+    (SEG.replace("10.0", '"10"'), "duration = '10' must be a number"),
+    (SEG.replace('"line"', "3"), "kind = 3 must be"),
+    (SEG * 51, "51 segments: the limit is 50"),
+    (SEG.replace("10.0", "1000.0") * 2, "lasts 2000.0 s: the limit is 1800 s \\(30 minutes\\) in total"),
+    ('name = "' + "n" * 200 + '"\n' + SEG, "mission name of 200 characters exceeds the limit of 120"),
+    ("name = 3\n" + SEG, "name = 3 must be a string"),
+])
+def test_bad_files_give_one_named_error(text, msg):
+    with pytest.raises(InputError, match=msg):
+        mission_from_toml(text)
+
+
+def test_a_binary_file_is_refused_as_such(tmp_path):
+    p = tmp_path / "bin.toml"
+    p.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(InputError, match="not UTF-8 text"):
+        load_mission(str(p))
+    p.write_bytes(b'name = "a\x00b"\n' + SEG.encode())
+    with pytest.raises(InputError, match="NUL bytes"):
+        load_mission(str(p))
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * 200_000)
+    with pytest.raises(InputError, match="200000 bytes exceed the limit of 100000 bytes"):
+        load_mission(str(big))
+
+
+def test_builtin_mission_never_reads_a_path(tmp_path):
+    from core.mission import builtin_mission
+
+    p = tmp_path / "m.toml"
+    p.write_text(SEG)
+    assert load_mission(str(p)).duration == 10.0  # the command line may name a file ...
+    with pytest.raises(InputError, match="is not a built-in mission"):
+        builtin_mission(str(p))  # ... a browser may not
+    assert builtin_mission("paper-helix") == load_mission("paper-helix")
+
+
+def test_a_name_with_quotes_survives_the_toml_round_trip():
+    m = Mission('a "quoted" name\\n = 1', (Segment("line", 5.0, 1.0),), design_speed=1.0)
+    assert mission_from_toml(m.to_toml()).name == m.name

@@ -466,3 +466,14 @@ def test_single_rate_local_controller_is_the_velocity_implementation():
         xc = A @ xc + B @ inp
         np.testing.assert_allclose(uc, u, atol=1e-12)
         np.testing.assert_allclose(xc, np.r_[xK, xD, xI], atol=1e-12)
+
+
+def test_a_pattern_period_beyond_the_bound_is_refused_by_name():
+    from core.multirate import MAX_PERIOD_TICKS
+
+    # co-prime periods of 9973 and 10007 ticks: h = 99,799,811 (5.6 GB of patterns before the bound)
+    with pytest.raises(InputError, match=r"h = lcm = 99799811 ticks; the limit is 10000"):
+        Schedule(0.001, output_periods=(9.973, 10.007), input_periods=(0.001,))
+    assert Schedule(0.01, output_periods=(0.01 * 100, 0.01 * 99), input_periods=(0.01,)).h == 9900
+    with pytest.raises(InputError, match="the limit is 10000"):
+        Schedule.from_patterns(0.01, np.ones((MAX_PERIOD_TICKS + 1, 1)), np.ones((MAX_PERIOD_TICKS + 1, 1)))

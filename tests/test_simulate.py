@@ -131,3 +131,38 @@ def test_mission_outside_the_designed_range_is_refused(flights):
     steep = Mission("steep", (Segment("line", 15.0, 1.0, gamma=np.radians(60)),), 1.0)
     with pytest.raises(InputError, match="outside the designed range"):
         simulate(fam, steep)
+
+
+def test_cancel_is_polled_every_50_ticks_and_stops_the_flight(flights):
+    from core.errors import Cancelled
+
+    m, fam, _ = flights["paper-ramp"]
+    hop = Mission("hop", (Segment("line", 10.0, 1.0),), 1.0)  # 500 ticks + the initial one
+    calls = []
+    run = simulate(fam, hop, cancel=lambda: calls.append(1) and False)
+    assert run.status == "ok" and len(calls) == 11  # ticks 0, 50, ..., 500
+    calls.clear()
+    with pytest.raises(Cancelled, match=r"simulation of 'hop' cancelled at t = 2 s"):
+        simulate(fam, hop, cancel=lambda: len(calls) >= 2 or bool(calls.append(1)))
+    assert len(calls) == 2  # the third poll (tick 100) said stop
+
+
+def test_a_flight_beyond_the_tick_bound_is_refused_before_it_starts(flights):
+    from core.mission import MAX_TICKS
+
+    _, fam, _ = flights["paper-ramp"]
+    # 1800 s (the mission limit) is 90,000 ticks at 0.02 s: allowed; the tick bound caps a finer base tick
+    long = Mission("long", (Segment("line", 1500.0, 1.0),), 1.0)
+    from core.mission import check_ticks
+
+    assert check_ticks(long, 0.02) == 75_000
+    with pytest.raises(InputError, match=f"1500.0 s at the 0.005 s tick is 300000 ticks: the limit is {MAX_TICKS} ticks"):
+        check_ticks(long, 0.005)
+
+
+def test_run_names_keep_their_dots(tmp_path, flights):
+    _, _, run = flights["paper-ramp"]
+    npz, js = run.save(tmp_path / "run-t0.4s")
+    assert (npz.name, js.name) == ("run-t0.4s.npz", "run-t0.4s.json")
+    assert run.save(tmp_path / "my.run.npz")[0].name == "my.run.npz"
+    np.testing.assert_array_equal(SimResult.load(tmp_path / "run-t0.4s").x, run.x)

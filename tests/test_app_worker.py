@@ -1,0 +1,128 @@
+"""The dashboard's worker under abuse: cancellation inside the loop, the job timeout, a stopped worker.
+
+A real Dispatcher with its real worker process and the real core (no mocks); only the
+dashboard's GUI is left out, its callbacks replaced by lists.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+from app.state import AppState, Published, Settings
+from app.worker import Dispatcher
+from core.mission import Mission, Segment
+
+
+class Harness:
+    def __init__(self, **options) -> None:
+        self.state = AppState(requested=Settings.initial())
+        self.published: list[Published] = []
+        self.errors: list[str] = []
+        self.progress: list[str] = []
+        self.d = Dispatcher(self.state, self._publish, self.errors.append,
+                            lambda busy, f, text: self.progress.append(text), lambda *a: None, **options)
+        self.d._maybe_analysis = lambda: None  # keep the worker for the jobs under test
+        self.d.start()
+
+    def _publish(self, pub: Published) -> None:
+        with self.state.cond:
+            self.state.published = pub
+            self.published.append(pub)
+            self.state.cond.notify_all()
+
+    def request(self, mission: Mission) -> int:
+        return self.state.update(mission=mission)
+
+    def wait(self, cond, timeout: float, what: str):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            v = cond()
+            if v:
+                return v
+            time.sleep(0.05)
+        raise AssertionError(f"not within {timeout} s: {what} (errors: {self.errors})")
+
+    def wait_published(self, rid: int, timeout: float = 60.0) -> Published:
+        return self.wait(lambda: next((p for p in self.published if p.request_id == rid), None), timeout,
+                         f"request {rid} published")
+
+    def stop(self) -> None:
+        pids = self.d.worker_pids()
+        self.d.stop()
+        for pid in pids:  # a stopped worker the test left behind
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+def line(name: str, duration: float) -> Mission:
+    return Mission(name, (Segment("line", duration, 1.0),), design_speed=1.0)
+
+
+@pytest.fixture()
+def harness(request):
+    h = Harness(**getattr(request, "param", {}))
+    try:
+        h.request(line("warm-up", 2.0))  # designs the family, so later jobs only simulate
+        h.wait_published(h.state.request_id, 90)
+        yield h
+    finally:
+        h.stop()
+
+
+def test_a_newer_request_cancels_the_running_simulation(harness):
+    h = harness
+    pid = h.d.worker_pids()
+    n = len(h.progress)
+    long_id = h.request(line("long", 1500.0))  # about 8 s of simulation
+    h.wait(lambda: "simulating" in h.progress[n:], 10, "the long flight started")
+    time.sleep(0.5)  # inside simulate's loop by now
+    short_id = h.request(line("short", 3.0))
+    pub = h.wait_published(short_id, 30)
+    assert pub.settings.mission.name == "short"
+    assert long_id in h.d.cancelled  # stopped by core.errors.Cancelled from inside the loop ...
+    assert not any(p.request_id == long_id for p in h.published)
+    assert h.d.worker_pids() == pid and h.d.replaced == []  # ... not by killing the worker
+    assert h.errors == []
+
+
+def test_a_job_past_the_wall_clock_limit_is_stopped(harness):
+    h = harness
+    pid = h.d.worker_pids()
+    h.d.job_timeout_s = 1.5
+    long_id = h.request(line("long", 1500.0))
+    h.wait(lambda: h.errors, 30, "a timeout error")
+    assert h.errors[0] == ("the request %d ran longer than the limit of 1.5 s: stopped (the worker process was "
+                           "restarted)" % long_id)
+    assert not any(p.request_id == long_id for p in h.published)
+    h.d.job_timeout_s = 120.0
+    pub = h.wait_published(h.request(line("short", 3.0)), 90)  # the new worker serves the next request
+    assert pub.run.status == "ok" and h.d.worker_pids() != pid
+
+
+@pytest.mark.parametrize("harness", [{"heartbeat_timeout_s": 2.0}], indirect=True)
+def test_a_stopped_worker_is_replaced_with_a_notification(harness):
+    h = harness
+    (pid,) = h.d.worker_pids()
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        rid = h.request(line("after-stop", 3.0))
+        pub = h.wait_published(rid, 90)
+    finally:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert pub.run.status == "ok"
+    assert len(h.errors) == 1 and h.errors[0].startswith(
+        "the worker process stopped answering (no heartbeat for 2 s): replaced by a new one")
+    assert pid not in h.d.worker_pids() and len(h.d.worker_pids()) == 1
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)

@@ -1,0 +1,100 @@
+"""Stored XSS through user strings, in a real browser: the mission name of an uploaded TOML file
+and an error message that quotes the file's input must show as text in every browser, and no
+script in them may run (viser renders HTML inside Markdown)."""
+
+from __future__ import annotations
+
+import re
+import socket
+import time
+
+import pytest
+
+from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, playwright  # noqa: F401 (skips without chromium)
+
+from app.dashboard import Dashboard  # noqa: E402
+
+PAYLOAD = '<img src=x onerror="window.__xss=1"><iframe srcdoc="<script>parent.__xss=2</script>"></iframe>**b**'
+MISSION = (f"name = '{PAYLOAD}'\ndesign_speed = 1.0\n[[segment]]\nkind = \"line\"\nduration = 6.0\n"
+           "speed = 1.0\n").encode()
+BAD_KEY = f"'{PAYLOAD}' = 1\n[[segment]]\nkind = \"line\"\nduration = 6.0\nspeed = 1.0\n".encode()
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dash(tmp_path_factory):
+    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path_factory.mktemp("exports"))
+    try:
+        d.wait_published(timeout=90)
+        yield d
+    finally:
+        d.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    pw = playwright.sync_playwright().start()
+    b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    try:
+        yield b
+    finally:
+        b.close()
+        pw.stop()
+
+
+def open_page(browser, dash, dialogs: list):
+    page = browser.new_context(viewport=VIEWPORT).new_page()
+    page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
+    page.goto(f"http://127.0.0.1:{dash.port}/")
+    page.locator("#h2norm").wait_for(timeout=20_000)
+    return page
+
+
+def assert_no_script_ran(page, dialogs) -> None:
+    assert page.evaluate("window.__xss === undefined")
+    assert page.locator("iframe").count() == 0
+    assert page.locator("img[src='x']").count() == 0
+    assert dialogs == []
+
+
+def test_an_uploaded_mission_name_shows_as_text_and_runs_nothing(dash, browser):
+    dialogs: list[str] = []
+    page = open_page(browser, dash, dialogs)
+    page.locator("input[type=file]").first.set_input_files(
+        files=[{"name": "x.toml", "mimeType": "text/plain", "buffer": MISSION}])
+    deadline = time.monotonic() + 20
+    while dash.state.requested.mission.name != PAYLOAD and time.monotonic() < deadline:
+        time.sleep(0.05)
+    pub = dash.wait_published(timeout=60)
+    assert pub.settings.mission.name == PAYLOAD, dash.state.last_error
+    # the status line and the segment table show the name, character for character
+    page.get_by_text(PAYLOAD, exact=False).first.wait_for(timeout=20_000)
+    page.wait_for_timeout(500)  # time for an onerror / iframe script to have run
+    assert_no_script_ran(page, dialogs)
+    assert "**b**" in page.inner_text("body")  # not turned into bold either
+    # a later visitor gets the stored name from the server's state: still text
+    later: list[str] = []
+    other = open_page(browser, dash, later)
+    other.get_by_text(PAYLOAD, exact=False).first.wait_for(timeout=20_000)
+    other.wait_for_timeout(500)
+    assert_no_script_ran(other, later)
+    other.context.close()
+    page.context.close()
+
+
+def test_an_error_that_quotes_the_input_shows_as_text(dash, browser):
+    dialogs: list[str] = []
+    page = open_page(browser, dash, dialogs)
+    page.locator("input[type=file]").first.set_input_files(
+        files=[{"name": "<b>bad</b>.toml", "mimeType": "text/plain", "buffer": BAD_KEY}])
+    note = page.get_by_text(re.compile("unknown key")).first
+    note.wait_for(timeout=20_000)
+    assert PAYLOAD in note.inner_text()
+    page.wait_for_timeout(500)
+    assert_no_script_ran(page, dialogs)
+    page.context.close()

@@ -1,8 +1,12 @@
 """The project installed the way the Dockerfile installs it (non-editable), then ``mrtrack serve``.
 
-A fresh venv with --system-site-packages (the dependencies are not downloaded
-again) gets the project itself by ``pip install`` of a clean copy of the
-source tree, so nothing here imports the checkout.
+A fresh venv gets the project itself by ``pip install`` of a clean copy of the
+source tree, so nothing here imports the checkout. The dependencies are not
+downloaded again: they are the ones of the interpreter that runs the tests,
+wherever they live. With --system-site-packages the venv sees the base
+interpreter's (CI: system Python with the dependencies); when pytest itself runs
+inside a venv (the README's recipe), the base interpreter lacks them (Debian's
+python3 has no numpy), so that venv's own site-packages are added by a .pth file.
 """
 
 from __future__ import annotations
@@ -24,6 +28,15 @@ IGNORE = shutil.ignore_patterns(".git", "*.egg-info", "build", "dist", "__pycach
                                 ".pytest_cache", "docs")
 
 
+def _dependency_dirs() -> list[str]:
+    """The site-packages folders the running interpreter imports from, when it runs in a venv
+    (a venv made with --system-site-packages from the base interpreter would not see them)."""
+    if sys.prefix == sys.base_prefix:
+        return []
+    return [p for p in sys.path if p and os.path.isdir(p) and Path(p).name in ("site-packages", "dist-packages")
+            and Path(p).resolve().is_relative_to(Path(sys.prefix).resolve())]
+
+
 def _have_build_tools(py: Path) -> bool:
     """setuptools >= 68 and wheel importable by the venv's own interpreter (what a build without isolation needs)."""
     code = "import setuptools, wheel, sys; sys.exit(0 if int(setuptools.__version__.split('.')[0]) >= 68 else 1)"
@@ -38,6 +51,11 @@ def venv(tmp_path_factory):
     env_dir = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(env_dir)], check=True, timeout=120)
     py = env_dir / "bin" / "python"
+    deps = _dependency_dirs()
+    if deps:  # appended after the venv's own site-packages: the installed project still comes first
+        purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                 capture_output=True, text=True, check=True, timeout=60).stdout.strip()
+        Path(purelib, "_mrtrack_test_dependencies.pth").write_text("\n".join(deps) + "\n")
     # the Dockerfile's `pip install .`: with build isolation (setuptools and wheel from the index)
     # unless the build tools are already here
     isolation = ["--no-build-isolation"] if _have_build_tools(py) else []

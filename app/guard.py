@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections import deque
 from typing import Any, Callable
 
@@ -40,6 +41,8 @@ from core.errors import fmt
 KEEP = (msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart)
 MAX_TEXT_CHARS = 1000
 MAX_UPLOADS_PER_CLIENT = 2
+#: refusal notifications per client and window: a flood of bad messages is recorded, not echoed
+NOTIFY_BURST, NOTIFY_WINDOW_S = 20, 10.0
 
 
 def md_text(text: object) -> str:
@@ -109,6 +112,8 @@ class ClientGuard:
         self.notify = notify
         self.refusals: deque[tuple[int, str]] = deque(maxlen=200)  # (client id, reason), newest last
         self._lock = threading.Lock()
+        self.refused = 0  # refusals in all
+        self._notified: dict[int, deque[float]] = {}
         self._gui = server.gui
         self._orig = {
             msgs.GuiUpdateMessage: self._gui._handle_gui_updates,
@@ -127,8 +132,16 @@ class ClientGuard:
         return self
 
     def refuse(self, client_id: int, reason: str) -> None:
+        now = time.monotonic()
         with self._lock:
             self.refusals.append((client_id, reason))
+            self.refused += 1
+            sent = self._notified.setdefault(client_id, deque())
+            while sent and now - sent[0] > NOTIFY_WINDOW_S:
+                sent.popleft()
+            if len(sent) >= NOTIFY_BURST:
+                return
+            sent.append(now)
         if self.notify is not None:
             try:
                 self.notify(client_id, reason)

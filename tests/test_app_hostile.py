@@ -94,7 +94,7 @@ def test_only_value_updates_are_accepted(dash, clients):
     assert "not removed" in got[0] and "not disabled" in got[1] and "not max, min" in got[2]
 
 
-def test_values_outside_what_the_control_offers_are_refused(dash, clients):
+def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd):
     attacker, observer = clients
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
     rid, requested = dash.state.request_id, dash.state.requested
@@ -128,6 +128,8 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients):
     assert dash.pos_period.value == pytest.approx(requested.design.position_period) and dash.render_w.value == 1280
     assert not any(observer.updates_for(uid, n_obs) for uid in u.values())
     assert observer.notifications(n_obs) == []
+    out, err = capfd.readouterr()
+    assert "Traceback" not in out + err
 
 
 def test_a_connection_that_is_no_viewer_changes_nothing(dash):
@@ -181,8 +183,13 @@ def test_uploads_are_bounded_before_they_are_kept(dash, clients):
     (b'[[segment]]\nkind = "line"\nduration = 700.0\nspeed = 1.0\n', "duration = 700.0 s is outside the allowed range [0.1, 600]"),
     (b'design_sped = 1.0\n[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n', "did you mean design_speed?"),
     (b"\x7fELF\x02\x01\x01\x00\xff\xfe" * 8, "is not UTF-8 text"),
+    # the command line's cases (issue #14, item 6), uploaded instead
+    (b'name = "x"\nsegment = [1, 2]\n', "no [[segment]] tables (segment = [1, 2])"),
+    (b'design_speed = "fast"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\n',
+     "design_speed = 'fast' must be a number"),
+    (b'[[segment]]\nkind = "line"\nduration = 1e12\nspeed = 1.0\n', "1e+12 s exceeds the mission limit of 1800 s"),
 ])
-def test_uploaded_missions_pass_the_editors_limits(dash, clients, toml, words):
+def test_uploaded_missions_pass_the_editors_limits(dash, clients, capfd, toml, words):
     attacker, observer = clients
     n_att, n_obs = len(attacker.messages), len(observer.messages)
     rid = dash.state.request_id
@@ -195,6 +202,8 @@ def test_uploaded_missions_pass_the_editors_limits(dash, clients, toml, words):
     assert dash.state.request_id == rid  # nothing reached the worker
     observer.pump(0.3)
     assert observer.notifications(n_obs) == []
+    out, err = capfd.readouterr()
+    assert "Traceback" not in out + err and "Error" not in out + err  # the server log holds no traceback
 
 
 def test_unused_client_messages_are_not_served(dash, clients):
@@ -206,3 +215,23 @@ def test_unused_client_messages_are_not_served(dash, clients):
     attacker.send("ShareUrlRequest")  # would open a public tunnel to this server
     attacker.pump(0.5)
     assert dash.server._share_tunnel is None
+
+
+def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
+    from app.guard import NOTIFY_BURST
+
+    raw = RawClient(dash.port)
+    try:
+        raw.pump(1.0)
+        n_ref, n = dash.guard.refused, len(raw.messages)
+        slider = raw.uuid_of("GuiSliderMessage", "position period [s]")
+        for _ in range(300):
+            raw.send("GuiUpdateMessage", uuid=slider, updates={"value": 1e9})
+        deadline = time.monotonic() + 10
+        while dash.guard.refused - n_ref < 300 and time.monotonic() < deadline:
+            raw.pump(0.2)
+        raw.pump(0.5)
+        assert dash.guard.refused - n_ref == 300  # each one refused ...
+        assert len(raw.notifications(n)) == NOTIFY_BURST  # ... but only a burst of them notified
+    finally:
+        raw.close()

@@ -28,6 +28,7 @@ from core.errors import InputError, check_finite
 from core.multirate import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
 from core.periodic import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
+from core.rotorcraft.presets import load_weights
 from core.rotorcraft.trim import Trim, trim
 from core.scheduling import QuadraticFamily, fit_quadratic
 
@@ -40,28 +41,10 @@ Progress = Callable[[float, str], None]
 NOISE_STD = (0.02, math.radians(0.3), 0.1, math.radians(0.5))
 
 
-def _per_channel(v, w, p, lam) -> tuple[float, ...]:
-    return (v,) * 3 + (w,) * 3 + (p,) * 3 + (lam,) * 3
-
-
 #: Weights of the H2 design plant (core.multirate.h2_plant) in the error space
-#: x_e = [v_e, omega_e, p_e, lambda_e]. The input-increment weight sets the
-#: bandwidth: it must stay low enough for the truth model's flapping (tau_e ~
-#: 0.1 s) and rotor dynamics, which the 12-state design model leaves out. With
-#: input_rate = 20 the design-model loop is stable but the truth-model loop
-#: has a multiplier of modulus 12.7 per period; with 1000 it is 0.81 (both
-#: measured at V = 1 m/s, gamma = 0). The increment noise sets how fast the
-#: filter settles the differentiator states.
-DEFAULT_WEIGHTS = H2Weights(
-    state=_per_channel(0.5, 0.5, 1.0, 1.0),
-    integrator=0.0,
-    input_rate=(1000.0, 1000.0, 1000.0, 500.0),
-    process_noise=_per_channel(0.02, 0.02, 0.002, 0.002),
-    integrator_noise=1e-2,
-    measurement_noise_std=_per_channel(*NOISE_STD),
-    regulated_noise_std=(NOISE_STD[2],) * 3 + (NOISE_STD[3],),
-    increment_noise_std=_per_channel(*NOISE_STD),
-)
+#: x_e = [v_e, omega_e, p_e, lambda_e]: the shipped "default" preset
+#: (core/rotorcraft/presets/default.toml says where it comes from).
+DEFAULT_WEIGHTS = load_weights("default")
 
 PAPER_ALPHA_GRID_DEG = tuple(float(a) for a in range(-50, 51, 10))
 
@@ -157,15 +140,19 @@ class DesignFamily:
         return trim(c.speed, alpha, c.yaw_rate, c.psi_ct)
 
 
-def linearize(config: DesignConfig, alpha: float, trim_point: Trim | None = None):
+def linearize(config: DesignConfig, alpha: float, trim_point: Trim | None = None, model: str = "design"):
     """(A_d, B_d, C_dm, C_dr, trim) at alpha: Eq. 31 discretized with the ZOH of Eq. 16.
 
-    y_m = x_e (C_dm = I_12) and y_r = [p_e; psi_e] (C_dr = C_er).
+    y_m = x_e (C_dm = I_12) and y_r = [p_e; psi_e] (C_dr = C_er). ``model="truth"``
+    linearizes the 16-state truth model (flapping, rotor speed, governor) about its
+    own trim instead, with C_dm = [I_12 0]: the plant the designed loop really
+    closes around, for checks (the design itself is always on the 12-state model).
     """
-    tr = trim_point or trim(config.speed, alpha, config.yaw_rate, config.psi_ct)
-    A_e, B_e = error_jacobians(tr)
+    tr = trim_point or trim(config.speed, alpha, config.yaw_rate, config.psi_ct, model=model)
+    A_e, B_e = error_jacobians(tr, model=model)
     Ad, Bd = zoh(A_e, B_e, config.base_period)
-    return Ad, Bd, np.eye(A_e.shape[0]), regulated_output_matrix(), tr
+    Cm = np.eye(12, A_e.shape[0])
+    return Ad, Bd, Cm, regulated_output_matrix() @ Cm, tr
 
 
 @functools.lru_cache(maxsize=1)
@@ -245,16 +232,17 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
     return fam
 
 
-def frozen_closed_loops(design: DesignFamily, alphas) -> list[PeriodicSS]:
+def frozen_closed_loops(design: DesignFamily, alphas, model: str = "design") -> list[PeriodicSS]:
     """The frozen-alpha loops y^A -> C_K(alpha) -> y^C around G_a(alpha), each with its own
-    trim and linearization and the interpolated C_K (the reference input left out)."""
+    trim and linearization and the interpolated C_K (the reference input left out).
+    ``model="truth"``: G_a built on the truth model's linearization (:func:`linearize`)."""
     from core.multirate import augmented_plant
 
     sch = design.schedule
     m = sch.n_inputs
     loops = []
     for a in alphas:
-        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a))
+        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a), model=model)
         Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
         # [w; u] -> [y; y] with w entering like u: lft closes u = C_K y, the loop matrix is what counts
         P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
@@ -263,16 +251,17 @@ def frozen_closed_loops(design: DesignFamily, alphas) -> list[PeriodicSS]:
     return loops
 
 
-def dense_check(design: DesignFamily, n: int = 201) -> tuple[np.ndarray, np.ndarray]:
+def dense_check(design: DesignFamily, n: int = 201, model: str = "design") -> tuple[np.ndarray, np.ndarray]:
     """A posteriori check (Sec. V.D): the largest closed-loop multiplier modulus with the
     interpolated controller, on n frozen alpha values spanning the grid.
 
     Each point uses the true linearization at that alpha (its own trim), not an
-    interpolated plant. Returns (alphas [rad], radii).
+    interpolated plant; ``model="truth"`` closes the loop around the truth model's
+    linearization instead. Returns (alphas [rad], radii).
     """
     lo, hi = design.alpha_range
     alphas = np.linspace(lo, hi, int(n))
-    return alphas, np.array([cl.spectral_radius() for cl in frozen_closed_loops(design, alphas)])
+    return alphas, np.array([cl.spectral_radius() for cl in frozen_closed_loops(design, alphas, model)])
 
 
 def table1(config: DesignConfig, periods: Sequence[float] = (0.02, 0.04, 0.1, 0.2, 0.4), alpha: float = 0.0):

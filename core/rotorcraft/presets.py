@@ -1,0 +1,109 @@
+"""H2 weight presets: the helicopter design plant's weights and noise levels as TOML files.
+
+A preset is a flat TOML table whose keys are the fields of
+:class:`core.multirate.H2Weights`; each value is a number (the same on every
+channel) or an array with one entry per channel of this plant (:data:`CHANNELS`).
+The shipped presets live beside this module in ``presets/NAME.toml``, each
+with a comment saying where it comes from; ``mrtrack calibrate --out`` writes
+files of the same form.
+
+A file is untrusted input: an unknown key (with the closest valid one), a
+value of the wrong type, length or sign is an :class:`InputError` naming the
+file, the key and the limit.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from dataclasses import fields
+from importlib import resources
+from pathlib import Path
+
+from core.errors import InputError
+from core.multirate import H2Weights
+
+__all__ = ["CHANNELS", "preset_names", "load_weights", "weights_from_toml", "weights_to_toml"]
+
+#: Channel count of every H2Weights field on the helicopter's G_a: 12 error states
+#: [v_e, omega_e, p_e, lambda_e], 4 inputs [collective, lon, lat, tail], 4 regulated [p_e, psi_e].
+CHANNELS = {
+    "state": 12,
+    "integrator": 4,
+    "input_rate": 4,
+    "process_noise": 12,
+    "measurement_noise_std": 12,
+    "regulated_noise_std": 4,
+    "integrator_noise": 4,
+    "increment_noise_std": 12,
+}
+
+#: The largest preset file read [bytes]: a preset is a few hundred bytes.
+MAX_PRESET_BYTES = 64 * 1024
+
+
+def _folder():
+    return resources.files("core.rotorcraft") / "presets"
+
+
+def preset_names() -> tuple[str, ...]:
+    """The shipped presets' names, sorted ("default" first)."""
+    names = sorted(p.name[: -len(".toml")] for p in _folder().iterdir() if p.name.endswith(".toml"))
+    return tuple(sorted(names, key=lambda n: (n != "default", n)))
+
+
+def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:
+    """Parse a preset (schema in the module docstring)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"weights file {source}: not valid TOML: {exc}") from exc
+    for key in data:
+        if key not in CHANNELS:
+            close = difflib.get_close_matches(key, CHANNELS, n=1)
+            hint = f"; did you mean {close[0]}?" if close else f"; the keys are {', '.join(CHANNELS)}"
+            raise InputError(f"weights file {source}: unknown key {key!r}{hint}")
+    values = {}
+    for key, value in data.items():
+        items = value if isinstance(value, list) else [value]
+        if not items or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+            raise InputError(f"weights file {source}: {key} = {value!r} must be a number or an array of numbers")
+        if isinstance(value, list) and len(value) not in (1, CHANNELS[key]):
+            raise InputError(
+                f"weights file {source}: {key} has {len(value)} entries; it needs {CHANNELS[key]} (one per channel) or 1"
+            )
+        values[key] = tuple(float(v) for v in items) if isinstance(value, list) else float(value)
+    try:
+        return H2Weights(**values)
+    except InputError as exc:
+        raise InputError(f"weights file {source}: {exc}") from exc
+
+
+def load_weights(name_or_path: str) -> H2Weights:
+    """A shipped preset by name (:func:`preset_names`), or a preset TOML file by path."""
+    if name_or_path in preset_names():
+        return weights_from_toml((_folder() / f"{name_or_path}.toml").read_text(), source=name_or_path)
+    path = Path(name_or_path)
+    if path.suffix != ".toml" or not path.is_file():
+        raise InputError(
+            f"weights {name_or_path!r} is neither a preset ({', '.join(preset_names())}) nor a readable .toml file"
+        )
+    if path.stat().st_size > MAX_PRESET_BYTES:
+        raise InputError(f"weights file {path}: {path.stat().st_size} bytes, the limit is {MAX_PRESET_BYTES}")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"weights file {path}: cannot be read as text ({exc})") from exc
+    return weights_from_toml(text, source=str(path))
+
+
+def weights_to_toml(weights: H2Weights, comment: str = "") -> str:
+    """The preset file of ``weights``, headed by ``comment`` (each line as a TOML comment);
+    :func:`weights_from_toml` reads it back to the same weights."""
+    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
+    if lines:
+        lines.append("")
+    for f in fields(H2Weights):
+        v = getattr(weights, f.name)
+        lines.append(f"{f.name} = {v[0]!r}" if len(v) == 1 else f"{f.name} = [{', '.join(repr(x) for x in v)}]")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,78 @@
+"""H2 weight presets: the shipped files, the loader's named errors, the round trip."""
+
+from __future__ import annotations
+
+import pytest
+
+from core.errors import InputError
+from core.multirate import H2Weights
+from core.rotorcraft.design import DEFAULT_WEIGHTS, DesignConfig
+from core.rotorcraft.presets import CHANNELS, load_weights, preset_names, weights_from_toml, weights_to_toml
+
+
+def test_shipped_presets_load_and_every_one_says_where_it_comes_from():
+    names = preset_names()
+    assert names[0] == "default" and "paper-calibrated" in names
+    from importlib import resources
+    for name in names:
+        text = (resources.files("core.rotorcraft") / "presets" / f"{name}.toml").read_text()
+        assert text.lstrip().startswith("#"), f"preset {name} has no comment saying where it comes from"
+        w = load_weights(name)
+        assert isinstance(w, H2Weights)
+        DesignConfig(weights=w)  # the sizes fit the helicopter plant
+
+
+def test_default_preset_is_the_library_default():
+    assert load_weights("default") == DEFAULT_WEIGHTS == DesignConfig().weights
+
+
+def test_round_trip_through_toml(tmp_path):
+    w = H2Weights(state=tuple(range(1, 13)), input_rate=(7.0, 8.0, 9.0, 10.0), integrator_noise=3e-5)
+    path = tmp_path / "mine.toml"
+    path.write_text(weights_to_toml(w, "made by a test\nsecond line"))
+    assert path.read_text().startswith("# made by a test\n# second line\n")
+    assert load_weights(str(path)) == w
+
+
+@pytest.mark.parametrize("text, words", [
+    ("input_rat = 3.0", ["unknown key 'input_rat'", "did you mean input_rate?"]),
+    ("zzz = 3.0", ["unknown key 'zzz'", "the keys are state"]),
+    ("state = [1.0, 2.0]", ["state has 2 entries", "needs 12"]),
+    ("input_rate = [1.0, 2.0, 3.0, 4.0, 5.0]", ["input_rate has 5 entries", "needs 4"]),
+    ("input_rate = -1.0", ["input_rate[0] = -1.0", "positive"]),
+    ("state = [-1.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]", ["state[0] = -1.0", "non-negative"]),
+    ("integrator_noise = 0.0", ["integrator_noise[0] = 0.0", "positive"]),
+    ('state = "big"', ["state = 'big'", "must be a number or an array of numbers"]),
+    ("state = true", ["must be a number"]),
+    ("state = [", ["not valid TOML"]),
+])
+def test_bad_preset_files_get_named_errors(tmp_path, text, words):
+    path = tmp_path / "bad.toml"
+    path.write_text(text + "\n")
+    with pytest.raises(InputError) as exc:
+        load_weights(str(path))
+    msg = str(exc.value)
+    assert str(path) in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_unknown_names_and_other_files_are_refused(tmp_path):
+    with pytest.raises(InputError, match="neither a preset"):
+        load_weights("no-such-preset")
+    other = tmp_path / "weights.txt"
+    other.write_text("state = 1.0\n")
+    with pytest.raises(InputError, match="neither a preset"):
+        load_weights(str(other))
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00\x01" * 10)
+    with pytest.raises(InputError, match="bin.toml"):
+        load_weights(str(binary))
+
+
+def test_channel_table_matches_the_plant():
+    # every field of H2Weights is covered, with the helicopter's sizes (12 states, 4 inputs, 4 regulated)
+    from dataclasses import fields
+    assert set(CHANNELS) == {f.name for f in fields(H2Weights)}
+    weights = weights_from_toml("\n".join(f"{k} = [{', '.join(['1.0'] * n)}]" for k, n in CHANNELS.items()))
+    DesignConfig(weights=weights)

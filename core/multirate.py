@@ -295,7 +295,7 @@ def _as_weight(name: str, value, positive: bool) -> tuple[float, ...]:
     for i, v in enumerate(arr):
         if not np.isfinite(v) or v < 0 or (positive and v == 0):
             limit = "positive (the synthesis needs it)" if positive else "non-negative"
-            raise InputError(f"H2Weights: {name}[{i}] = {v!r}; it must be finite and {limit}")
+            raise InputError(f"H2Weights: {name}[{i}] = {float(v):g}; it must be finite and {limit}")
     return tuple(float(v) for v in arr)
 
 

@@ -135,6 +135,58 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    """Fit H2 weights so that the normalized Table 1 matches a target (core.rotorcraft.calibration)."""
+    import datetime
+
+    import numpy as np
+
+    from core.rotorcraft.calibration import FACTOR_NAMES, CalibrationTarget, calibrate
+    from core.rotorcraft.presets import load_weights, weights_to_toml
+
+    target = CalibrationTarget.load(args.target)
+    start = load_weights(args.start)
+
+    def show(k: int, ev, score: float) -> None:
+        f = ", ".join(f"{n} x{v:.4g}" for n, v in zip(FACTOR_NAMES, ev.factors))
+        if ev.normalized is None:
+            print(f"  eval {k:3d}: {f} | {ev.status}", flush=True)
+            return
+        err = np.max(np.abs(np.asarray(ev.normalized) / target.normalized - 1.0))
+        print(f"  eval {k:3d}: {f} | trend error {err:.2%} | truth-model multiplier {ev.truth_radius:.3f} | "
+              f"steady |p_e| {max(ev.steady_m) * 1e3:.3g} mm | {ev.status} | score {score:.3g}", flush=True)
+
+    print(f"calibrating from preset {args.start!r} to the target {target.source} "
+          f"(normalized {', '.join(f'{v:.4f}' for v in target.normalized)})", flush=True)
+    res = calibrate(target, start, max_evaluations=args.max_evaluations, progress=show)
+    rep = res.report()
+    a = rep["achieved"]
+    print(f"{res.message}; {res.evaluations} evaluations in {res.seconds:.0f} s")
+    print(f"achieved  {', '.join(f'{v:.4f}' for v in a['normalized_table1'])} "
+          f"(largest relative error {a['shape_max_relative_error']:.2%})")
+    print(f"constraints: truth-model multiplier {a['truth_model_max_multiplier']:.3f} (limit "
+          f"{rep['constraints']['truth_model_max_multiplier_limit']}), steady |p_e| "
+          f"{max(a['steady_p_e_m']) * 1e3:.3g} mm (limit {rep['constraints']['steady_p_e_limit_m'] * 1e3:g} mm): "
+          f"{'both hold' if a['feasible'] else 'NOT MET'}")
+    if args.out:
+        when = datetime.date.today().isoformat()
+        comment = (
+            f"Produced by `mrtrack calibrate --target {args.target} --start {args.start}` on {when}\n"
+            f"({res.evaluations} evaluations, {res.seconds:.0f} s; core.rotorcraft.calibration says how).\n"
+            f"From the {args.start!r} preset: {', '.join(f'{n} x{v:.4g}' for n, v in zip(FACTOR_NAMES, res.best.factors))}.\n"
+            f"Target ({target.source}), normalized Table 1: {', '.join(f'{v:.4f}' for v in target.normalized)}\n"
+            f"Achieved: {', '.join(f'{v:.4f}' for v in a['normalized_table1'])} "
+            f"(largest relative error {a['shape_max_relative_error']:.2%}).\n"
+            f"Constraints on {', '.join(res.missions)}: truth-model multiplier {a['truth_model_max_multiplier']:.3f} "
+            f"(< {rep['constraints']['truth_model_max_multiplier_limit']}), steady |p_e| "
+            f"{max(a['steady_p_e_m']) * 1e3:.3g} mm (< {rep['constraints']['steady_p_e_limit_m'] * 1e3:g} mm)."
+        )
+        Path(args.out).write_text(weights_to_toml(res.weights, comment))
+        print(f"wrote {args.out}")
+    write_json(args.json, rep)
+    return 0 if a["feasible"] else 1
+
+
 def _cmd_figures(args: argparse.Namespace) -> int:
     """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
     from core.report import figures, terminal_progress
@@ -186,6 +238,14 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="with --certify: one Lyapunov matrix per tick instead of per period (not bisected; minutes)")
     p.add_argument("--json", default=None)
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("calibrate", help="fit H2 weights to a normalized Table 1 (default: the paper's)")
+    p.add_argument("--target", default="paper", help="'paper' or a TOML file with periods = [...] and h2 = [...]")
+    p.add_argument("--start", default="default", help="the preset (name or file) whose factors are fitted")
+    p.add_argument("--max-evaluations", type=int, default=150)
+    p.add_argument("--out", default=None, help="write the fitted weights as a preset TOML file")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser("figures", help="Figs. 6-8 analogs and Table 1 as PNG/PDF")
     p.add_argument("--out", default="figures")

@@ -17,7 +17,8 @@ from core.errors import InputError, SynthesisError
 from core.h2 import partition
 from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
-from core.multirate import Schedule, h2_plant, theorem_iii3, zoh
+from core.multirate import H2Weights, Schedule, h2_plant, theorem_iii3, zoh
+from core.rotorcraft.calibration import PAPER_TABLE1, TABLE1_PERIODS
 from core.rotorcraft.design import (DesignConfig, DesignFamily, design_family, dense_check, frozen_closed_loops,
                                    linearize, table1)
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
@@ -27,8 +28,6 @@ from core.simulate import SimResult, SimSettings, simulate
 __all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "lti_h2_norm", "run_summary", "check_payload", "figures",
            "design_for"]
 
-TABLE1_PERIODS = (0.02, 0.04, 0.1, 0.2, 0.4)
-PAPER_TABLE1 = (10.40, 11.08, 12.18, 13.15, 14.27)
 
 
 def terminal_progress(label: str = "design family") -> Callable[[float, str], None]:
@@ -44,10 +43,12 @@ def terminal_progress(label: str = "design family") -> Callable[[float, str], No
     return show
 
 
-def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4) -> DesignFamily:
-    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors."""
+def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
+               weights: H2Weights | None = None) -> DesignFamily:
+    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
+    the GPS period [s] and the H2 weights (default: DesignConfig's)."""
     cfg = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
-                       position_period=position_period)
+                       position_period=position_period, **({} if weights is None else {"weights": weights}))
     if sensors == "single":
         cfg = cfg.single_rate()
     elif sensors != "multi":
@@ -87,14 +88,20 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
         if err:
             raise SynthesisError(f"Table 1 point t_sp = {T} s failed: {err}", "table1 point")
     h2 = [float(v) for v in sweep.norms]
-    return {
+    out = {
         "t_sp": [float(T) for T in sweep.periods],
         "h2": h2,
+        "h2_normalized": [v / h2[0] for v in h2],
         "lti_h2": lti_h2_norm(config),
         "ratio_last_first": h2[-1] / h2[0],
         "paper_h2": list(PAPER_TABLE1),
         "paper_ratio_last_first": PAPER_TABLE1[-1] / PAPER_TABLE1[0],
     }
+    if tuple(out["t_sp"]) == TABLE1_PERIODS:
+        paper = np.asarray(PAPER_TABLE1) / PAPER_TABLE1[0]
+        out["paper_normalized"] = paper.tolist()
+        out["trend_max_relative_error"] = float(np.max(np.abs(np.asarray(out["h2_normalized"]) / paper - 1.0)))
+    return out
 
 
 def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
@@ -262,8 +269,10 @@ def run_figure(run: SimResult, single_run: SimResult | None = None, title: str =
     return fig
 
 
-def figures(out_dir: str | Path, progress=None) -> list[Path]:
-    """Fig. 6-8 analogs and Table 1 (plot and CSV) as PNG and PDF files in out_dir."""
+def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None,
+            position_period: float = 0.4) -> list[Path]:
+    """Fig. 6-8 analogs and Table 1 (plot and CSV) as PNG and PDF files in out_dir, designed with
+    ``weights`` (default: DesignConfig's) and the GPS period ``position_period`` [s]."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -281,15 +290,15 @@ def figures(out_dir: str | Path, progress=None) -> list[Path]:
         plt.close(fig)
 
     ramp, helix = load_mission("paper-ramp"), load_mission("paper-helix")
-    fam_m = design_for(ramp, "multi", progress)
-    fam_s = design_for(ramp, "single", progress)
+    fam_m = design_for(ramp, "multi", progress, position_period, weights)
+    fam_s = design_for(ramp, "single", progress, position_period, weights)
     multi, single = simulate(fam_m, ramp), simulate(fam_s, ramp)
     fig = plt.figure(figsize=(8, 11))
     _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate", multi), ("single-rate", single)])
     fig.suptitle("Fig. 6 analog: paper-ramp, multi-rate (solid) vs single-rate (dashed)")
     save(fig, "fig6_paper_ramp")
 
-    fam_h = design_for(helix, "multi", progress)
+    fam_h = design_for(helix, "multi", progress, position_period, weights)
     hel = simulate(fam_h, helix, SimSettings(noise=True, seed=1))
     fig = plt.figure(figsize=(8, 11))
     _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate, noise", hel)])
@@ -304,16 +313,17 @@ def figures(out_dir: str | Path, progress=None) -> list[Path]:
     fig.suptitle("Fig. 8 analog: the two maneuvers")
     save(fig, "fig8_maneuvers_3d")
 
-    t1 = table1_payload()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(t1["t_sp"], t1["h2"], "o-", label="this toolkit (X-Cell 60)")
+    t1 = table1_payload(None if weights is None else DesignConfig(speed=1.0, weights=weights))
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    # normalized axes: each curve divided by its t_sp = 0.02 s value, so that the trends compare honestly
+    ax.plot(t1["t_sp"], t1["h2_normalized"], "o-", label="this toolkit (X-Cell 60)")
+    ax.plot(t1["t_sp"], np.asarray(t1["paper_h2"]) / t1["paper_h2"][0], "s--", label="paper (Vario X-treme)")
     ax.set_xlabel("position sampling period t_sp [s]")
-    ax.set_ylabel("closed-loop H2 norm")
-    ax2 = ax.twinx()
-    ax2.plot(t1["t_sp"], t1["paper_h2"], "s--", color="C1", label="paper (Vario X-treme)")
-    ax2.set_ylabel("paper's H2 norm", color="C1")
-    ax.set_title(f"Table 1: ratio h2(0.4)/h2(0.02) = {t1['ratio_last_first']:.3f} (paper {t1['paper_ratio_last_first']:.3f})")
+    ax.set_ylabel("H2 norm / H2 norm at t_sp = 0.02 s")
+    ax.set_title(f"Table 1: ratio h2(0.4)/h2(0.02) = {t1['ratio_last_first']:.3f} "
+                 f"(paper {t1['paper_ratio_last_first']:.3f})", fontsize=10)
     ax.grid(alpha=0.3)
+    ax.legend(loc="upper left")
     fig.tight_layout()
     save(fig, "table1")
     csv_path = out / "table1.csv"
@@ -324,3 +334,31 @@ def figures(out_dir: str | Path, progress=None) -> list[Path]:
             w.writerow(row)
     written.append(csv_path)
     return written
+
+
+def sweep_figure(payload: dict):
+    """The GPS-period sweep (core.sweep): RMS and peak |p_E| and the H2 norm against t_sp,
+    multi-rate against single-rate, mean +- one standard deviation over the seeds."""
+    from matplotlib.figure import Figure
+
+    T = np.array([r["position_period_s"] for r in payload["rows"]])
+    fig = Figure(figsize=(7.5, 7.0), constrained_layout=True)
+    axes = fig.subplots(3, 1, sharex=True)
+    for ax, key, label in zip(axes[:2], ("rms_p_E_m", "peak_p_E_m"), ("RMS |p_E| [m]", "peak |p_E| [m]")):
+        for design, style in (("multi", "o-"), ("single", "s--")):
+            mean = np.array([r[design][key]["mean"] for r in payload["rows"]])
+            std = np.array([r[design][key]["std"] for r in payload["rows"]])
+            ax.errorbar(T, mean, yerr=std, fmt=style, capsize=3, label=f"{design}-rate")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    axes[2].plot(T, [r["multi"]["h2_norm"] for r in payload["rows"]], "o-", label="multi-rate")
+    axes[2].plot(T, [r["single"]["h2_norm"] for r in payload["rows"]], "s--", label="single-rate")
+    axes[2].set_ylabel("H2 norm (level flight)")
+    axes[2].set_xscale("log")
+    axes[2].set_xlabel("position sampling period t_sp [s]")
+    axes[2].grid(alpha=0.3)
+    axes[2].legend(loc="upper left", fontsize=8)
+    noise = f"sensor noise, {payload['seeds']} seed(s)" if payload["noise"] else "noise-free"
+    fig.suptitle(f"GPS-period sweep: {payload['mission']}, {noise}", fontsize=11)
+    return fig

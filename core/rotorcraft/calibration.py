@@ -14,11 +14,14 @@ gamma = 0 (:func:`core.rotorcraft.design.table1`), matches the target, by
 scipy's bounded nonlinear least squares (``least_squares``, trust-region
 reflective, forward differences in x) on the residuals
 
-    r_T = log(h2(T) / h2(T_0)) - log(target(T) / target(T_0)),  T = t_sp[1:],
+    d_T = log(h2(T) / h2(T_0)) - log(target(T) / target(T_0)),  T = t_sp[1:],
+    r_T = sign(d_T) max(|d_T| - 0.005, 0)
 
-plus a soft pull toward small steady errors and a weak anchor 1e-3 (x - x_0)
-to the start (the target leaves one direction nearly undetermined), subject to
-two constraints, added as hinge penalties that vanish when they hold:
+(a trend within 0.5 % counts as matched: the target leaves a valley of
+solutions, and along it the input-rate weight is nearly undetermined), plus
+soft terms that pick a point in the valley: a stability margin on the truth
+model, small steady errors, and a weak anchor 1e-3 (x - x_0) to the start;
+subject to two constraints, added as hinge penalties that vanish when they hold:
 
 - the designed loop closed around the *truth* model's linearization (flapping,
   rotor speed, governor: :func:`core.rotorcraft.design.dense_check` with
@@ -61,9 +64,12 @@ PAPER_TABLE1 = (10.40, 11.08, 12.18, 13.15, 14.27)
 RHO_LIMIT = 0.99
 #: the largest mean |p_e| over the last 2 s of a segment the calibration accepts [m]
 SETTLE_LIMIT_M = 0.01
-#: the penalties aim a little inside the limits, so that the fitted point is not on them
-_RHO_AIM, _SETTLE_AIM_M = 0.985, 0.008
+#: the penalties aim inside the limits, so that the fitted point keeps a margin (the truth
+#: model off the grid, and the nonlinear flight, need one)
+_RHO_AIM, _SETTLE_AIM_M = 0.95, 0.008
 _SOFT = 0.01
+#: the shape residual's dead zone: a normalized Table 1 within 0.5 % of the target counts as matched
+SHAPE_TOLERANCE = 0.005
 _ANCHOR = 1e-3
 
 FACTOR_NAMES = ("position weight", "input-rate weight", "integrator noise")
@@ -243,15 +249,17 @@ def _evaluate(start: H2Weights, factors, target: CalibrationTarget, missions: tu
 def _residuals(ev: Evaluation, target: CalibrationTarget) -> np.ndarray:
     n = len(target.periods) - 1
     if ev.normalized is None:
-        return np.full(n + 3, 10.0)
-    shape = np.log(np.asarray(ev.normalized[1:])) - np.log(target.normalized[1:])
+        return np.full(n + 4, 10.0)
+    d = np.log(np.asarray(ev.normalized[1:])) - np.log(target.normalized[1:])
+    # inside the tolerance every shape is as good: the soft terms below then pick the point
+    shape = np.sign(d) * np.maximum(np.abs(d) - SHAPE_TOLERANCE, 0.0)
     stab = max(0.0, ev.truth_radius - _RHO_AIM) / 0.005
     worst = max(ev.steady_m)
     settle = 10.0 if ev.status != "ok" else max(0.0, worst - _SETTLE_AIM_M) / 0.001
-    # the compromise: the shape alone leaves a valley of solutions, some settling slowly;
-    # a soft pull toward small steady errors (0.5 mm costs as much as 0.4 % of shape) picks one
-    soft = _SOFT * math.log1p(worst / 1e-3)
-    return np.concatenate([shape, [stab, settle, soft]])
+    # the compromise: prefer a stability margin on the truth model and small steady errors
+    soft_margin = _SOFT * ev.truth_radius
+    soft_settle = _SOFT * math.log1p(worst / 1e-3)
+    return np.concatenate([shape, [stab, settle, soft_margin, soft_settle]])
 
 
 def _score(ev: Evaluation, target: CalibrationTarget) -> float:
@@ -319,7 +327,7 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
         if x0 is None:
             coarse = [np.log([1.0, fr, fi]) for fr in COARSE_FACTORS[0] for fi in COARSE_FACTORS[1]]
             x0 = min(coarse, key=lambda x: _score(evaluate(x), target))
-        sol = least_squares(fun, x0, bounds=_BOUNDS, diff_step=1e-3, x_scale=1.0, xtol=1e-6, ftol=1e-8)
+        sol = least_squares(fun, x0, bounds=_BOUNDS, diff_step=1e-3, x_scale=1.0, xtol=1e-4, ftol=1e-6)
         message = sol.message
     except _Budget:
         message = f"stopped after {max_evaluations} evaluations (the budget)"

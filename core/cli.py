@@ -14,13 +14,30 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from core.errors import MRTrackError
+from core.errors import InputError, MRTrackError
 
 
 def write_json(path: str | None, payload: dict[str, Any]) -> None:
     """Write ``payload`` to ``path`` (if given) as indented JSON."""
     if path:
         Path(path).write_text(json.dumps(payload, indent=2) + "\n")
+
+
+def _weights(args: argparse.Namespace):
+    """The H2 weights of --weights (a preset name or a preset TOML file)."""
+    from core.rotorcraft.presets import load_weights
+
+    return load_weights(args.weights)
+
+
+def _add_design_options(p: argparse.ArgumentParser, period: bool = True) -> None:
+    from core.rotorcraft.presets import START_PRESET
+
+    p.add_argument("--weights", default=START_PRESET,
+                   help=f"H2 weights: a preset name (default {START_PRESET!r}) or a preset TOML file")
+    if period:
+        p.add_argument("--position-period", type=float, default=0.4, metavar="SECONDS",
+                       help="GPS sampling period t_sp [s], a multiple of the 0.02 s base tick (default 0.4)")
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
@@ -79,11 +96,22 @@ def _cmd_trim(args: argparse.Namespace) -> int:
 def _cmd_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level)."""
     from core.report import table1_payload
+    from core.rotorcraft.design import DesignConfig
 
-    payload = table1_payload()
-    print("t_sp [s]   H2 norm   (paper)")
-    for T, v, ref in zip(payload["t_sp"], payload["h2"], payload["paper_h2"]):
-        print(f"{T:7.2f}  {v:9.5f}   ({ref:.2f})")
+    from core.rotorcraft.calibration import TABLE1_PERIODS
+
+    config = DesignConfig(speed=1.0, position_period=args.position_period, weights=_weights(args))
+    payload = table1_payload(config, tuple(sorted(set(TABLE1_PERIODS) | {config.position_period})))
+    payload["weights"] = args.weights
+    print(f"weights {args.weights}")
+    print("t_sp [s]   H2 norm   normalized   (paper, normalized)")
+    paper = payload.get("paper_normalized", [float("nan")] * len(payload["t_sp"]))
+    for T, v, vn, ref, refn in zip(payload["t_sp"], payload["h2"], payload["h2_normalized"], payload["paper_h2"], paper):
+        mark = "  <- --position-period" if abs(T - args.position_period) < 1e-12 else ""
+        print(f"{T:7.2f}  {v:9.5f}   {vn:9.4f}    ({ref:.2f}, {refn:.4f}){mark}")
+    if "trend_max_relative_error" in payload:
+        print(f"normalized trend against the paper's: largest relative difference "
+              f"{payload['trend_max_relative_error']:.2%}")
     print(f"t_sp = 0.02 s as a standard LTI H2 problem (scipy DARE + python-control): {payload['lti_h2']:.6f}")
     print(f"ratio h2(0.4)/h2(0.02) = {payload['ratio_last_first']:.4f} (paper: {payload['paper_ratio_last_first']:.4f})")
     write_json(args.json, payload)
@@ -97,14 +125,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from core.simulate import SimSettings, simulate
 
     mission = load_mission(args.mission)
-    design = design_for(mission, args.sensors, terminal_progress())
+    sensors = "single" if args.single_rate else args.sensors
+    design = design_for(mission, sensors, terminal_progress(), args.position_period, _weights(args))
     run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed))
     payload = run_summary(run, mission, design.trims[0].params.u_max)
     if args.out:
         out = Path(args.out)
         run.save(out.with_suffix(""))
         print(f"wrote {out.with_suffix('.npz')} and {out.with_suffix('.json')}")
-    print(f"{mission.name}, {args.sensors}-rate sensors{', noise' if args.noise else ''}: status {payload['status']}")
+    print(f"{mission.name}, {sensors}-rate sensors{', noise' if args.noise else ''}, weights {args.weights}: "
+          f"status {payload['status']}")
     for i, seg in enumerate(payload["segments"]):
         if seg["p_e_m"] is not None:
             print(f"  segment {i} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg (last 2 s)")
@@ -120,7 +150,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from core.mission import load_mission
     from core.report import check_payload, design_for, terminal_progress
 
-    design = design_for(load_mission(args.mission), "multi", terminal_progress())
+    design = design_for(load_mission(args.mission), "multi", terminal_progress(), args.position_period, _weights(args))
     payload = check_payload(design, certify=args.certify or args.per_tick, per_tick=args.per_tick)
     for row in payload["theorem_iii3"]:
         ok = all(row["conditions"].values())
@@ -187,11 +217,48 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return 0 if a["feasible"] else 1
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    """Flight metrics against the GPS period, multi-rate and single-rate (core.sweep)."""
+    from core.mission import load_mission
+    from core.report import sweep_figure, terminal_progress
+    from core.sweep import position_period_sweep
+
+    try:
+        periods = tuple(float(v) for v in args.position_periods.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"--position-periods {args.position_periods[:80]!r} must be comma-separated seconds") from None
+    mission = load_mission(args.mission)
+    if args.json:
+        check_output_file("--json", args.json)
+    if args.figure:
+        check_output_file("--figure", args.figure)
+    payload = position_period_sweep(mission, periods, _weights(args), noise=args.noise, seeds=args.seeds,
+                                    progress=terminal_progress("sweep"))
+    payload["weights_preset"] = args.weights
+    noise = f"noise, {args.seeds} seed(s): mean (std)" if args.noise else "noise-free"
+    print(f"{mission.name}, weights {args.weights}, {noise}")
+    print("t_sp [s] | H2 norm | peak |p_E| m multi / single | RMS |p_E| m multi / single | RMS |psi_E| deg multi / single")
+    for r in payload["rows"]:
+        m, sg = r["multi"], r["single"]
+        cell = (lambda d, k: f"{d[k]['mean']:.4f} ({d[k]['std']:.4f})" if args.noise else f"{d[k]['mean']:.4f}")
+        bad = sorted({s for s in m["status"] + sg["status"] if s != "ok"})
+        print(f"{r['position_period_s']:8.2f} | {m['h2_norm']:.4f} | {cell(m, 'peak_p_E_m')} / {cell(sg, 'peak_p_E_m')} | "
+              f"{cell(m, 'rms_p_E_m')} / {cell(sg, 'rms_p_E_m')} | {cell(m, 'rms_psi_E_deg')} / {cell(sg, 'rms_psi_E_deg')}"
+              + (f" | status {', '.join(bad)}" if bad else ""))
+    print(f"{payload['seconds']:.1f} s")
+    if args.figure:
+        fig = sweep_figure(payload)
+        fig.savefig(args.figure, dpi=120)
+        print(f"wrote {args.figure}")
+    write_json(args.json, payload)
+    return 0
+
+
 def _cmd_figures(args: argparse.Namespace) -> int:
     """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
     from core.report import figures, terminal_progress
 
-    for p in figures(args.out, terminal_progress()):
+    for p in figures(args.out, terminal_progress(), _weights(args), args.position_period):
         print(f"wrote {p}")
     return 0
 
@@ -219,12 +286,15 @@ def _build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_trim)
 
     p = sub.add_parser("table1", help="reproduce Table 1: H2 norm against the position sampling period")
+    _add_design_options(p)
     p.add_argument("--json", default=None)
     p.set_defaults(func=_cmd_table1)
 
     p = sub.add_parser("simulate", help="fly a mission on the truth model")
     p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
     p.add_argument("--sensors", choices=("multi", "single"), default="multi")
+    p.add_argument("--single-rate", action="store_true", help="the same as --sensors single")
+    _add_design_options(p)
     p.add_argument("--noise", action="store_true", help="add the paper's sensor noise")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="save the run as OUT.npz + OUT.json")
@@ -233,11 +303,23 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("check", help="Theorem III.3, dense-grid stability and the linearization property")
     p.add_argument("--mission", default="paper-ramp", help="the mission whose design family is checked")
+    _add_design_options(p)
     p.add_argument("--certify", action="store_true", help="also search a common Lyapunov certificate for the frozen loops (grid and midpoints)")
     p.add_argument("--per-tick", action="store_true",
                    help="with --certify: one Lyapunov matrix per tick instead of per period (not bisected; minutes)")
     p.add_argument("--json", default=None)
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("sweep", help="flight metrics against the GPS period, multi-rate and single-rate")
+    p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
+    p.add_argument("--position-periods", default="0.02,0.04,0.1,0.2,0.4,1,2", metavar="T1,T2,...",
+                   help="GPS periods [s], each a multiple of the 0.02 s base tick")
+    p.add_argument("--noise", action="store_true", help="add the paper's sensor noise")
+    p.add_argument("--seeds", type=int, default=1, help="noise seeds 0..N-1 per period (with --noise)")
+    _add_design_options(p, period=False)
+    p.add_argument("--figure", default=None, help="save the sweep figure (PNG or PDF by the suffix)")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("calibrate", help="fit H2 weights to a normalized Table 1 (default: the paper's)")
     p.add_argument("--target", default="paper", help="'paper' or a TOML file with periods = [...] and h2 = [...]")
@@ -248,6 +330,7 @@ def _build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_calibrate)
 
     p = sub.add_parser("figures", help="Figs. 6-8 analogs and Table 1 as PNG/PDF")
+    _add_design_options(p)
     p.add_argument("--out", default="figures")
     p.set_defaults(func=_cmd_figures)
 

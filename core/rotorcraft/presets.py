@@ -23,7 +23,7 @@ from pathlib import Path
 from core.errors import InputError
 from core.multirate import H2Weights
 
-__all__ = ["CHANNELS", "preset_names", "load_weights", "weights_from_toml", "weights_to_toml"]
+__all__ = ["START_PRESET", "CHANNELS", "preset_names", "load_weights", "weights_from_toml", "weights_to_toml"]
 
 #: Channel count of every H2Weights field on the helicopter's G_a: 12 error states
 #: [v_e, omega_e, p_e, lambda_e], 4 inputs [collective, lon, lat, tail], 4 regulated [p_e, psi_e].
@@ -37,6 +37,14 @@ CHANNELS = {
     "integrator_noise": 4,
     "increment_noise_std": 12,
 }
+
+#: The preset the command line and the dashboard start with. "paper-calibrated" and not
+#: "default": with it the closed-loop H2 norm grows with the GPS period as the paper's
+#: Table 1 does, and a noise-free flight degrades as the GPS slows (paper-ramp RMS |p_E|
+#: 0.028 m at t_sp = 0.02 s, 0.036 m at 0.4 s, 0.083 m at 2 s); with "default" it
+#: does not (0.027, 0.025, 0.023 m: a slower GPS looks better). The library's own
+#: default (DesignConfig().weights) stays "default".
+START_PRESET = "paper-calibrated"
 
 #: The largest preset file read [bytes]: a preset is a few hundred bytes.
 MAX_PRESET_BYTES = 64 * 1024

@@ -125,8 +125,10 @@ class Settings:
 
     @classmethod
     def initial(cls, mission_name: str = DEFAULT_MISSION) -> "Settings":
+        from core.rotorcraft.presets import START_PRESET, load_weights
+
         m = builtin_mission(mission_name)
-        return cls(m, design_config_for(m))
+        return cls(m, design_config_for(m, weights=load_weights(START_PRESET)))
 
     def single_rate_design(self) -> Any:
         """The comparison design: every channel, position included, sampled at the base tick."""

@@ -97,10 +97,11 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
         "paper_h2": list(PAPER_TABLE1),
         "paper_ratio_last_first": PAPER_TABLE1[-1] / PAPER_TABLE1[0],
     }
-    if tuple(out["t_sp"]) == TABLE1_PERIODS:
+    if set(TABLE1_PERIODS) <= set(out["t_sp"]):  # the paper's trend, on its own periods
+        ours = np.array([h2[out["t_sp"].index(T)] for T in TABLE1_PERIODS])
         paper = np.asarray(PAPER_TABLE1) / PAPER_TABLE1[0]
         out["paper_normalized"] = paper.tolist()
-        out["trend_max_relative_error"] = float(np.max(np.abs(np.asarray(out["h2_normalized"]) / paper - 1.0)))
+        out["trend_max_relative_error"] = float(np.max(np.abs(ours / ours[0] / paper - 1.0)))
     return out
 
 

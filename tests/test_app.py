@@ -23,7 +23,7 @@ def test_taken_port_fails_instead_of_moving():
         port = s.getsockname()[1]
         with pytest.raises(InputError, match=f"port {port}"):
             Dashboard(host="127.0.0.1", port=port)
-        out = subprocess.run([sys.executable, "-m", "core.cli", "serve", "--port", str(port)],
+        out = subprocess.run([sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
                              capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
     assert f"port {port} on 127.0.0.1 is in use" in out.stderr

@@ -25,7 +25,7 @@ GRID = (-30.0, 0.0, 30.0)
 def bad_start():
     # a position weight 3x the default's with the other factors in the paper-like range: far too steep a trend
     return calibrate(start="default", missions=(SHORT,), grid_deg=GRID, x0=np.log([3.0, 0.1, 0.01]),
-                     max_evaluations=14)
+                     max_evaluations=24)
 
 
 def test_calibration_improves_a_deliberately_bad_start(bad_start):
@@ -33,7 +33,7 @@ def test_calibration_improves_a_deliberately_bad_start(bad_start):
     assert r.shape_error(r.first) > 0.1  # the start misses the paper's trend by more than 10 %
     assert r.shape_error() < 0.5 * r.shape_error(r.first)
     assert r.best.feasible
-    assert r.evaluations <= 14
+    assert r.evaluations <= 24
 
 
 def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start):

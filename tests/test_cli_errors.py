@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from core.cli import main
+from app.cli import main
 
 SEG = '[[segment]]\nkind = "line"\nduration = 4.0\nspeed = 1.0\n'
 
@@ -115,6 +115,6 @@ def test_no_traceback_from_the_console_entry(tmp_path):
     """The same through a real process, as a user runs it."""
     f = tmp_path / "bin.toml"
     f.write_bytes(os.urandom(512))
-    out = subprocess.run([sys.executable, "-m", "core.cli", "simulate", "--mission", str(f)],
+    out = subprocess.run([sys.executable, "-m", "app.cli", "simulate", "--mission", str(f)],
                          capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[1])
     assert out.returncode == 2 and "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1

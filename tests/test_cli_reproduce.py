@@ -1,4 +1,4 @@
-"""The reproduction commands, run as a user would (core.cli.main), with their JSON."""
+"""The reproduction commands, run as a user would (app.cli.main), with their JSON."""
 
 import json
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from core.cli import main
+from app.cli import main
 from core.mission import load_mission
 from core.report import design_for
 from core.rotorcraft.design import frozen_closed_loops

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from core.cli import main
+from app.cli import main
 from core.rotorcraft.trim import trim
 
 KEYS = ["phi_deg", "theta_deg", "collective_deg", "lon_cyclic_deg", "lat_cyclic_deg",

@@ -302,9 +302,14 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
     history: list[Evaluation] = []
     memo: dict[tuple, Evaluation] = {}
 
+    class _Budget(Exception):
+        pass
+
     def evaluate(x: np.ndarray) -> Evaluation:
         key = tuple(np.round(x, 12))
         if key not in memo:
+            if len(history) >= max_evaluations:
+                raise _Budget
             ev = _evaluate(start_w, np.exp(x), target, missions, grid)
             memo[key] = ev
             history.append(ev)
@@ -312,12 +317,7 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
                 progress(len(history), ev, _score(ev, target))
         return memo[key]
 
-    class _Budget(Exception):
-        pass
-
     def fun(x: np.ndarray) -> np.ndarray:
-        if len(history) >= max_evaluations:
-            raise _Budget
         # a weak anchor to the start: along the valley the target leaves a factor undetermined
         # (the input-rate weight barely matters once the integrator noise is small)
         return np.concatenate([_residuals(evaluate(x), target), _ANCHOR * (x - x0)])

@@ -1,0 +1,89 @@
+"""What every ``mrtrack`` command shares: output checks made before any computation, the JSON
+writer, and the design options (--weights, --position-period)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from core.errors import InputError
+
+
+def write_json(path: str | None, payload: dict[str, Any]) -> None:
+    """Write ``payload`` to ``path`` (if given) as indented JSON."""
+    if path:
+        Path(path).write_text(json.dumps(payload, indent=2) + "\n")
+
+
+def check_output_file(flag: str, path: str | Path) -> Path:
+    """Refuse, before any computation, an output file that cannot be written: its folder missing,
+    the path a folder, or the file not writable (tried by opening it for appending; a file
+    created by the try is removed again)."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{flag} {p} is a folder: give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{flag} {p}: the folder {parent} does not exist")
+    existed = p.exists()
+    try:
+        with open(p, "ab"):
+            pass
+    except OSError as exc:
+        raise InputError(f"{flag} {p} cannot be written ({exc.strerror or exc})") from None
+    if not existed:
+        p.unlink(missing_ok=True)
+    return p
+
+
+def check_output_dir(flag: str, path: str | Path) -> Path:
+    """Refuse an output folder that is a file, or that cannot be created or written."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{flag} {p} is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{flag} {p}: the folder cannot be created ({exc.strerror or exc})") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError(f"{flag} {p}: the folder is not writable")
+    return p
+
+
+def check_json(args: argparse.Namespace) -> None:
+    """--json, when given, checked before the computation."""
+    if getattr(args, "json", None):
+        check_output_file("--json", args.json)
+
+
+def run_stem(out: str | Path) -> Path:
+    """``--out`` without a trailing .npz or .json, every other dot kept (run-t0.4s.npz -> run-t0.4s)."""
+    p = Path(out)
+    return p.with_name(p.name[:-len(p.suffix)]) if p.suffix in (".npz", ".json") else p
+
+
+def check_range(flag: str, value: float, lo: float, hi: float, unit: str) -> None:
+    if not math.isfinite(value) or not lo <= value <= hi:
+        raise InputError(f"{flag} {value:.6g} {unit} is outside [{lo:g}, {hi:g}] {unit}")
+
+
+def add_design_options(p: argparse.ArgumentParser, period: bool = True) -> None:
+    """--weights (a preset name or file) and, unless ``period`` is False, --position-period."""
+    from core.rotorcraft.presets import START_PRESET
+
+    p.add_argument("--weights", default=START_PRESET,
+                   help=f"H2 weights: a preset name (default {START_PRESET!r}) or a preset TOML file")
+    if period:
+        p.add_argument("--position-period", type=float, default=0.4, metavar="SECONDS",
+                       help="GPS sampling period t_sp [s], a multiple of the 0.02 s base tick (default 0.4)")
+
+
+def weights_of(args: argparse.Namespace):
+    """The H2 weights of --weights (a preset name or a preset TOML file)."""
+    from core.rotorcraft.presets import load_weights
+
+    return load_weights(args.weights)

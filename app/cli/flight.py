@@ -1,0 +1,123 @@
+"""Flight commands: ``simulate``, ``sweep``, ``figures``."""
+
+from __future__ import annotations
+
+import argparse
+
+from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, run_stem,
+                            weights_of, write_json)
+from core.errors import InputError
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Fly a mission on the truth model under the Eq. 23 controller."""
+    from core.mission import check_ticks, load_mission
+    from core.report import design_for, run_summary, terminal_progress
+    from core.simulate import SimSettings, simulate
+
+    mission = load_mission(args.mission)
+    check_ticks(mission, 0.02)  # the CLI's base tick: refused before the design, not after
+    check_json(args)
+    stem = None
+    if args.out:
+        stem = run_stem(args.out)
+        for ext in (".npz", ".json"):
+            check_output_file("--out", stem.with_name(stem.name + ext))
+    weights = weights_of(args)
+    sensors = "single" if args.single_rate else args.sensors
+    design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
+    run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed))
+    payload = run_summary(run, mission, design.trims[0].params.u_max)
+    payload.update(weights=args.weights, sensors=sensors, position_period_s=design.config.position_period)
+    if stem is not None:
+        npz, js = run.save(stem)
+        print(f"wrote {npz} and {js}")
+    print(f"{mission.name}, {sensors}-rate sensors{', noise' if args.noise else ''}, weights {args.weights}: "
+          f"status {payload['status']}")
+    for i, seg in enumerate(payload["segments"]):
+        if seg["p_e_m"] is not None:
+            print(f"  segment {i + 1} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg "
+                  "(last 2 s)")
+    print(f"  peak |p_E| {payload['peak_p_E_m']:.4g} m; peak actuator use "
+          + ", ".join(f"{v:.0%}" for v in payload["peak_actuator_fraction"]))
+    print(f"  design {payload['design_s']:.2f} s, simulation {payload['simulate_s']:.2f} s")
+    write_json(args.json, payload)
+    return 0 if run.status == "ok" else 1
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    """Flight metrics against the GPS period, multi-rate and single-rate (core.sweep)."""
+    from core.mission import load_mission
+    from core.report import sweep_figure, terminal_progress
+    from core.sweep import position_period_sweep
+
+    try:
+        periods = tuple(float(v) for v in args.position_periods.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"--position-periods {args.position_periods[:80]!r} must be comma-separated seconds") from None
+    mission = load_mission(args.mission)
+    check_json(args)
+    if args.figure:
+        check_output_file("--figure", args.figure)
+    payload = position_period_sweep(mission, periods, weights_of(args), noise=args.noise, seeds=args.seeds,
+                                    progress=terminal_progress("sweep"))
+    payload["weights_preset"] = args.weights
+    noise = f"sensor noise, {args.seeds} seed(s): mean (std)" if args.noise else "noise-free"
+    print(f"{mission.name}, weights {args.weights}, {noise}")
+    print("t_sp [s] | H2 norm | peak |p_E| m multi / single | RMS |p_E| m multi / single | "
+          "RMS |psi_E| deg multi / single")
+
+    def cell(d: dict, key: str) -> str:
+        return f"{d[key]['mean']:.4f} ({d[key]['std']:.4f})" if args.noise else f"{d[key]['mean']:.4f}"
+
+    for r in payload["rows"]:
+        m, sg = r["multi"], r["single"]
+        bad = sorted({s for s in m["status"] + sg["status"] if s != "ok"})
+        print(f"{r['position_period_s']:8.2f} | {m['h2_norm']:.4f} | {cell(m, 'peak_p_E_m')} / {cell(sg, 'peak_p_E_m')} | "
+              f"{cell(m, 'rms_p_E_m')} / {cell(sg, 'rms_p_E_m')} | {cell(m, 'rms_psi_E_deg')} / {cell(sg, 'rms_psi_E_deg')}"
+              + (f" | status {', '.join(bad)}" if bad else ""))
+    print(f"{payload['seconds']:.1f} s")
+    if args.figure:
+        sweep_figure(payload).savefig(args.figure, dpi=120)
+        print(f"wrote {args.figure}")
+    write_json(args.json, payload)
+    return 0
+
+
+def run_figures(args: argparse.Namespace) -> int:
+    """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
+    from core.report import figures, terminal_progress
+
+    check_output_dir("--out", args.out)
+    for p in figures(args.out, terminal_progress(), weights_of(args), args.position_period):
+        print(f"wrote {p}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("simulate", help="fly a mission on the truth model")
+    p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
+    p.add_argument("--sensors", choices=("multi", "single"), default="multi")
+    p.add_argument("--single-rate", action="store_true", help="the same as --sensors single")
+    add_design_options(p)
+    p.add_argument("--noise", action="store_true", help="add the paper's sensor noise")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=None, help="save the run as OUT.npz + OUT.json")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=run_simulate)
+
+    p = sub.add_parser("sweep", help="flight metrics against the GPS period, multi-rate and single-rate")
+    p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
+    p.add_argument("--position-periods", default="0.02,0.04,0.1,0.2,0.4,1,2", metavar="T1,T2,...",
+                   help="GPS periods [s], each a multiple of the 0.02 s base tick")
+    p.add_argument("--noise", action="store_true", help="add the paper's sensor noise")
+    p.add_argument("--seeds", type=int, default=1, help="noise seeds 0..N-1 per period (with --noise)")
+    add_design_options(p, period=False)
+    p.add_argument("--figure", default=None, help="save the sweep figure (PNG or PDF by the suffix)")
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=run_sweep)
+
+    p = sub.add_parser("figures", help="Figs. 6-8 analogs and Table 1 as PNG/PDF")
+    add_design_options(p)
+    p.add_argument("--out", default="figures")
+    p.set_defaults(func=run_figures)

@@ -38,3 +38,8 @@ class SynthesisError(MRTrackError):
 
 class TrimError(MRTrackError):
     """No admissible trim: a limit of the flight envelope or the solver failed."""
+
+
+class AccuracyWarning(UserWarning):
+    """A result computed, but less accurately than its documented threshold (the message names the
+    measured error and the threshold); issued with :func:`warnings.warn` and also kept on the result."""

@@ -29,7 +29,6 @@ columns for it. No fictitious noise is added (shared/MATH.md §3).
 
 from __future__ import annotations
 
-import operator
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -37,9 +36,43 @@ import numpy as np
 
 from core.errors import InputError, SynthesisError
 from core.periodic import PeriodicSS, h2norm, lft
+from core.plant import check_sizes, partition, sampled_channels
 from core.riccati import ControlRiccati, FilterRiccati, solve_control_riccati, solve_filter_riccati
 
-__all__ = ["H2Result", "h2syn", "partition", "sampled_channels"]
+__all__ = ["H2Result", "Residuals", "h2syn", "partition", "sampled_channels"]
+
+
+@dataclass(frozen=True)
+class Residuals:
+    """How well the two Riccati solutions satisfy their equations (core.riccati).
+
+    control[k], filter[k]: relative residual of the control equation at tick
+    k and of the filter step Y_k -> Y_{k+1} (plain form, normalized by the
+    size of the terms; core.riccati.ControlRiccati). control_max, filter_max:
+    their maxima. methods: the start each took ("doubling" or "lifted DARE");
+    newton_steps: the refinement steps after it. warnings: the text of every
+    AccuracyWarning (largest residual above core.riccati.WARN_ABOVE = 1e-8).
+    """
+
+    control: np.ndarray
+    filter: np.ndarray
+    control_max: float
+    filter_max: float
+    methods: tuple[str, str]
+    newton_steps: tuple[int, int]
+    warnings: tuple[str, ...]
+
+    def as_dict(self) -> dict:
+        """Plain floats and lists, for JSON."""
+        return {
+            "control_max": self.control_max,
+            "filter_max": self.filter_max,
+            "control": [float(v) for v in self.control],
+            "filter": [float(v) for v in self.filter],
+            "methods": {"control": self.methods[0], "filter": self.methods[1]},
+            "newton_steps": {"control": self.newton_steps[0], "filter": self.newton_steps[1]},
+            "warnings": list(self.warnings),
+        }
 
 
 @dataclass(frozen=True)
@@ -52,6 +85,8 @@ class H2Result:
     sampled: (h, nmeas) bool, the channels used at each tick.
     F, F0: (h, ncon, n), (h, ncon, nmeas); L: (h, n, nmeas) (zero columns where not sampled).
     control, filter: the Riccati solutions.
+    residuals: their relative residuals per tick and maxima (:class:`Residuals`;
+    None on the LMI route).
     method: "riccati" or "lmi". The LMI route (core.lmi) has no Riccati
     solutions and its controller is not in observer form: F, F0, L, control
     and filter are None there, and ``lmi`` holds its core.lmi.OutputFeedbackLMI
@@ -69,38 +104,7 @@ class H2Result:
     filter: Optional[FilterRiccati] = None
     method: str = "riccati"
     lmi: Any = None
-
-
-def partition(P: PeriodicSS, nmeas: int, ncon: int):
-    """Split P into (A, B1, B2, C1, C2, D11, D12, D21, D22), each (h, ., .)."""
-    for name, val, top in (("nmeas", nmeas, P.noutputs), ("ncon", ncon, P.ninputs)):
-        try:
-            val = operator.index(val)
-        except TypeError:
-            raise InputError(f"h2syn: {name} = {val!r} must be an integer") from None
-        if not 1 <= val < top:
-            raise InputError(
-                f"h2syn: {name} = {val} is out of range: it must be an integer from 1 to {top - 1} "
-                f"(P has {top} {'outputs' if name == 'nmeas' else 'inputs'}, and at least one must remain "
-                f"for the {'performance output z' if name == 'nmeas' else 'disturbance w'})"
-            )
-    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
-    return (
-        P.A,
-        P.B[:, :, :nw],
-        P.B[:, :, nw:],
-        P.C[:, :nz, :],
-        P.C[:, nz:, :],
-        P.D[:, :nz, :nw],
-        P.D[:, :nz, nw:],
-        P.D[:, nz:, :nw],
-        P.D[:, nz:, nw:],
-    )
-
-
-def sampled_channels(C2: np.ndarray, D21: np.ndarray) -> np.ndarray:
-    """(h, nmeas) bool: channel i is sampled at tick k unless its row of [C2_k D21_k] is all zero."""
-    return np.any(C2 != 0, axis=2) | np.any(D21 != 0, axis=2)
+    residuals: Optional[Residuals] = None
 
 
 def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Result:
@@ -118,8 +122,9 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     """
     if not isinstance(P, PeriodicSS):
         raise InputError(f"h2syn: P must be a PeriodicSS, got {type(P).__name__}")
+    nmeas, ncon = check_sizes(P, nmeas, ncon)  # before either route: h2syn(P, True, 2) is refused by name
     if method == "lmi":
-        from core.lmi import h2syn_lmi  # imported here: core.lmi imports this module
+        from core.lmi import h2syn_lmi  # lazily, because cvxpy is slow to import (no cycle: core.lmi uses core.plant)
 
         res = h2syn_lmi(P, nmeas, ncon)
         return H2Result(controller=res.controller, closed_loop=res.closed_loop, norm=res.norm,
@@ -138,13 +143,15 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     try:
         ctrl = solve_control_riccati(A, B2, C1, D12)
     except SynthesisError as exc:
-        raise SynthesisError(f"h2syn: {exc}".replace("(A, B)", "(A, B2)").replace("D'D", "D12'D12"), exc.condition) from exc
+        raise SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B2, C1, D12)").replace("(A, B)", "(A, B2)")
+                             .replace("D'D", "D12'D12"), exc.condition) from exc
     try:
         filt = solve_filter_riccati(
             A, B1, [C2[k][sampled[k]] for k in range(h)], [D21[k][sampled[k]] for k in range(h)]
         )
     except SynthesisError as exc:
-        raise SynthesisError(f"h2syn: {exc}".replace("(C, A)", "(C2, A)").replace("D D'", "D21 D21'"), exc.condition) from exc
+        raise SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B1, C2, D21)").replace("(C, A)", "(C2, A)")
+                             .replace("D D'", "D21 D21'"), exc.condition) from exc
 
     F = np.stack(ctrl.F)
     F0 = np.zeros((h, ncon, nmeas))
@@ -170,6 +177,12 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
             "the Riccati solutions are inaccurate for this plant",
             "closed-loop stability",
         )
+    residuals = Residuals(
+        control=ctrl.residuals, filter=filt.residuals, control_max=ctrl.residual, filter_max=filt.residual,
+        methods=(ctrl.method, filt.method), newton_steps=(ctrl.newton_steps, filt.newton_steps),
+        warnings=tuple(w for w in (ctrl.warning, filt.warning) if w),
+    )
     return H2Result(
-        controller=K, closed_loop=cl, norm=h2norm(cl), sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt
+        controller=K, closed_loop=cl, norm=h2norm(cl), sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt,
+        residuals=residuals,
     )

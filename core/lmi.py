@@ -68,6 +68,7 @@ import numpy as np
 from core.common_lyapunov import Certificate, family_arrays, unstable_member
 from core.errors import InputError, SynthesisError
 from core.periodic import PeriodicSS, h2norm, lft
+from core.plant import partition, sampled_channels
 
 __all__ = [
     "SOLVER_OPTIONS",
@@ -309,8 +310,6 @@ def h2norm_lmi(sys: PeriodicSS, solver_options: dict[str, Any] | None = None) ->
 
 # -- state feedback -------------------------------------------------------------------------
 def _split(P: PeriodicSS, nmeas: int, ncon: int, who: str):
-    from core.h2 import partition  # core.h2 imports this module lazily; no cycle at import time
-
     parts = partition(P, nmeas, ncon) if nmeas else None
     if parts is None:
         if int(ncon) != ncon or not 1 <= ncon < P.ninputs:
@@ -504,8 +503,6 @@ def h2syn_lmi(
     recovery divides by N_k) and for large h n (LMIs of size 4n + nw per tick).
     """
     P = _check_system(P, "h2syn_lmi")
-    from core.h2 import sampled_channels
-
     A, B1, B2, C1, C2, D12, D21 = _split(P, nmeas, ncon, "h2syn_lmi")
     if form not in ("auto", "primal", "dual", "best"):
         raise InputError(f"h2syn_lmi: form = {form!r}; it must be 'auto', 'primal', 'dual' or 'best'")
@@ -601,8 +598,6 @@ def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float, 
     roots; without it Clarabel stalls ("optimal_inaccurate") on plants whose
     Gramians have condition numbers of 1e4 and more.
     """
-    from core.h2 import sampled_channels
-
     if precondition:
         try:
             _, _, Xp, Yp, pilot = _of_primal(P, nmeas, ncon, PILOT_OPTIONS, t0, precondition=False)

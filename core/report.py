@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 
 from core.errors import InputError, SynthesisError
-from core.h2 import partition
+from core.plant import partition
 from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
 from core.multirate import Schedule, h2_plant, theorem_iii3, zoh

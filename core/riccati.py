@@ -40,17 +40,30 @@ of columns (control) or rows (filter).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
-from core.errors import InputError, SynthesisError
-from core.periodic import _lift_blocks, _pbh_failures
+from core.errors import AccuracyWarning, InputError, SynthesisError
+from core.periodic import _lift_blocks, _pbh_failures, _stein_doubling
 
-__all__ = ["ControlRiccati", "FilterRiccati", "solve_control_riccati", "solve_filter_riccati", "lifted_control_dare"]
+__all__ = ["ControlRiccati", "FilterRiccati", "solve_control_riccati", "solve_filter_riccati", "lifted_control_dare",
+           "REFINE_ABOVE", "WARN_ABOVE"]
+
+
+#: Newton refinement runs when the largest relative residual exceeds this.
+REFINE_ABOVE = 1e-10
+#: A solution whose largest relative residual still exceeds this after refinement carries a warning.
+WARN_ABOVE = 1e-8
+#: A closed-loop multiplier this close to the unit circle triggers the unit-circle-mode test.
+NEAR_CIRCLE = 1e-6
+#: At most this many Newton steps; they stop earlier once a step no longer lowers the residual.
+MAX_NEWTON = 30
 
 
 @dataclass(frozen=True)
@@ -58,17 +71,29 @@ class ControlRiccati:
     """Stabilizing periodic solution of the control Riccati equation.
 
     X: (h, n, n), X[k] = X_k. F[k]: (m_k, n), the optimal gain u_k = F_k x_k.
-    H[k] = D_k'D_k + B_k' X_{k+1} B_k. residual: relative mismatch between X_0,
-    the doubling fixed point of the one-period map, and X_0 after one backward
-    pass of the recursion.
-    closed_loop_radius: largest multiplier modulus of A_k + B_k F_k.
+    H[k] = D_k'D_k + B_k' X_{k+1} B_k.
+    residuals: (h,), the relative residual of the equation at each tick k,
+    ||X_k - Ric_k(X_{k+1})||_F / (||X_k||_F + ||A_k'X_{k+1}A_k||_F + ||C_k'C_k||_F
+    + ||G_k H_k^{-1} G_k'||_F), G_k = A_k'X_{k+1}B_k + C_k'D_k, evaluated in the
+    plain (not the Joseph) form, so it is an independent check of the returned X.
+    ``residual`` is their maximum. closed_loop_radius: largest multiplier
+    modulus of A_k + B_k F_k. method: "doubling" or "lifted DARE" (the start),
+    newton_steps: Newton refinement steps taken after it. warning: the text of
+    the AccuracyWarning issued when ``residual`` > WARN_ABOVE, else None.
     """
 
     X: np.ndarray
     F: list[np.ndarray]
     H: list[np.ndarray]
-    residual: float
+    residuals: np.ndarray
     closed_loop_radius: float
+    method: str = "doubling"
+    newton_steps: int = 0
+    warning: str | None = None
+
+    @property
+    def residual(self) -> float:
+        return float(np.max(self.residuals))
 
 
 @dataclass(frozen=True)
@@ -78,14 +103,23 @@ class FilterRiccati:
     Y: (h, n, n), Y[k] = Y_k, the one-step prediction error covariance at
     tick k. L[k]: (n, p_k), the predictor gain (A_k Y_k C_k' + B_k D_k') W_k^{-1}.
     W[k] = D_k D_k' + C_k Y_k C_k'. closed_loop_radius: largest multiplier
-    modulus of A_k - L_k C_k.
+    modulus of A_k - L_k C_k. residuals[k]: the relative residual (as in
+    :class:`ControlRiccati`) of the step Y_k -> Y_{k+1}; residual, method,
+    newton_steps, warning as there.
     """
 
     Y: np.ndarray
     L: list[np.ndarray]
     W: list[np.ndarray]
-    residual: float
+    residuals: np.ndarray
     closed_loop_radius: float
+    method: str = "doubling"
+    newton_steps: int = 0
+    warning: str | None = None
+
+    @property
+    def residual(self) -> float:
+        return float(np.max(self.residuals))
 
 
 _CONTROL_TERMS = {
@@ -95,7 +129,9 @@ _CONTROL_TERMS = {
     "verb": "cannot be moved by the input",
     "rank": "D'D (the weight on the control input) is singular at tick {k}: rank {r} < {m} inputs",
     "rank_cond": "input weight full rank",
-    "zero": "(A, B, C, D) has an invariant zero or unobservable mode on the unit circle",
+    "circle": "the cost does not see the mode z = {z} (|z| = {a:.9f}) of (A, B, C, D)",
+    "circle_hint": "weight it in the cost (an invariant zero of (A, B, C, D) on the unit circle)",
+    "state": "state",
 }
 _FILTER_TERMS = {
     "what": "filter Riccati equation",
@@ -104,7 +140,9 @@ _FILTER_TERMS = {
     "verb": "is not seen by the measurements",
     "rank": "D D' (the noise on the sampled measurements) is singular at tick {k}: rank {r} < {m} measured channels",
     "rank_cond": "measurement noise full rank",
-    "zero": "(A, B, C, D) has an invariant zero or uncontrollable noise mode on the unit circle",
+    "circle": "the noise does not excite the mode z = {z} (|z| = {a:.9f}) of (A, B, C, D)",
+    "circle_hint": "add noise that reaches it (an invariant zero of (A, B, C, D) on the unit circle)",
+    "state": "state",
 }
 
 
@@ -218,16 +256,250 @@ def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.nda
     return None
 
 
-def _solve(A, B, C, D, terms) -> ControlRiccati:
-    """Control Riccati equation with per-tick input sizes; ``terms`` words the errors.
+# -- one period of the equation, evaluated --------------------------------------------
+@dataclass(frozen=True)
+class _Evaluation:
+    """F_k, H_k, A_k + B_k F_k and R_k = Ric_k(X_{k+1}) - X_k for a periodic X, with the relative residuals."""
 
-    The h per-tick maps are composed into the one-period map X_h -> X_0 (the
-    condensed lifted DARE, without forming the lifted matrices), X_0 is its
-    stabilizing fixed point by doubling, and one backward Joseph-form pass
-    gives every tick.
+    F: list[np.ndarray]
+    H: list[np.ndarray]
+    Acl: list[np.ndarray]
+    R: list[np.ndarray]
+    residuals: np.ndarray
+
+    @property
+    def worst(self) -> float:
+        return float(np.max(self.residuals))
+
+
+def _evaluate(A, B, C, D, X: np.ndarray) -> _Evaluation:
+    """The plain-form right-hand side at every tick, from the X_{k+1} given (shared/MATH.md §3).
+
+    The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
+    :func:`_sweep` builds X with), so that the residual is a check by another
+    formula. Its round-off is of the size of eps times the terms, which is
+    why the residual is normalized by their sum (Benner's relative residual).
     """
+    h, n = len(A), A[0].shape[0]
+    F, H, Acl, R = [], [], [], []
+    res = np.empty(h)
+    for k in range(h):
+        Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
+        Xn = X[(k + 1) % h]
+        CC = Ck.T @ Ck
+        AXA = Ak.T @ Xn @ Ak
+        if Bk.shape[1]:
+            XB = Xn @ Bk
+            Hk = Dk.T @ Dk + Bk.T @ XB
+            Hk = 0.5 * (Hk + Hk.T)
+            G = Ak.T @ XB + Ck.T @ Dk
+            Fk = -np.linalg.solve(Hk, G.T)
+            GHG = -G @ Fk
+            GHG = 0.5 * (GHG + GHG.T)
+        else:
+            Hk, Fk, GHG = np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, n))
+        Rk = AXA + CC - GHG - X[k]
+        Rk = 0.5 * (Rk + Rk.T)
+        scale = np.linalg.norm(X[k]) + np.linalg.norm(AXA) + np.linalg.norm(CC) + np.linalg.norm(GHG)
+        res[k] = np.linalg.norm(Rk) / scale if scale > 0 else 0.0
+        F.append(Fk)
+        H.append(Hk)
+        Acl.append(Ak + Bk @ Fk)
+        R.append(Rk)
+    return _Evaluation(F, H, Acl, R, res)
+
+
+def _sweep(A, B, C, D, X0: np.ndarray) -> np.ndarray:
+    """X_{h-1}, ..., X_0 from X_h = X0 by one backward pass in Joseph form, symmetrized.
+
+    (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
+    symmetric positive semidefinite by construction, and the pass contracts
+    errors along the closed loop (shared/MATH.md §3).
+    """
+    h, n = len(A), A[0].shape[0]
+    X = np.empty((h, n, n))
+    Xn = X0
+    for k in range(h - 1, -1, -1):
+        Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
+        if Bk.shape[1]:
+            XB = Xn @ Bk
+            Hk = Dk.T @ Dk + Bk.T @ XB
+            Fk = -np.linalg.solve(0.5 * (Hk + Hk.T), XB.T @ Ak + Dk.T @ Ck)
+            Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
+        else:
+            Acl, Ccl = Ak, Ck
+        Xk = Acl.T @ Xn @ Acl + Ccl.T @ Ccl
+        Xn = X[k] = 0.5 * (Xk + Xk.T)
+    return X
+
+
+def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | None:
+    """Delta_k = Acl_k' Delta_{k+1} Acl_k + R_k, h-periodic; None unless the closed loop is stable.
+
+    Condensed to Delta_0 = Psi' Delta_0 Psi + sum_k Psi_k' R_k Psi_k with
+    Psi_k = Acl_{k-1} ... Acl_0, Psi = Psi_h (Smith doubling, scipy's Stein
+    solver as fallback), then one backward pass.
+    """
+    h, n = len(Acl), Acl[0].shape[0]
+    Psi = np.eye(n)
+    W = np.zeros((n, n))
+    for k in range(h):
+        W += Psi.T @ R[k] @ Psi
+        Psi = Acl[k] @ Psi
+    if not np.all(np.isfinite(Psi)) or np.max(np.abs(np.linalg.eigvals(Psi))) >= 1.0:
+        return None
+    D0 = _stein_doubling(Psi.T, W)
+    if D0 is None:
+        D0 = sla.solve_discrete_lyapunov(Psi.T, W)
+    Dl = np.empty((h, n, n))
+    Dn = 0.5 * (D0 + D0.T)
+    for k in range(h - 1, -1, -1):
+        Dk = Acl[k].T @ Dn @ Acl[k] + R[k]
+        Dn = Dl[k] = 0.5 * (Dk + Dk.T)
+    return Dl
+
+
+def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation) -> tuple[np.ndarray, _Evaluation, int]:
+    """Newton (Hewer) refinement of a stabilizing X in correction form, while it helps.
+
+    Each step solves the periodic Stein equation of the current closed loop
+    for the correction, Delta_k = Acl_k' Delta_{k+1} Acl_k + R_k (the
+    derivative of the Riccati map at the optimal gain is Acl' . Acl), which
+    converges quadratically to the stabilizing solution from a stabilizing
+    start (Hewer 1971; Bittanti & Colaneri 2009, ch. 13), monotonically
+    (each step is the cost of the previous step's gain), so far from the
+    solution a step may only halve the error. Stops below REFINE_ABOVE / 100,
+    after MAX_NEWTON steps, or as soon as a step does not lower the residual
+    (round-off reached); the best iterate is kept.
+    """
+    steps = 0
+    while ev.worst > REFINE_ABOVE * 1e-2 and steps < MAX_NEWTON:
+        Dl = _periodic_stein(ev.Acl, ev.R)
+        if Dl is None:
+            break
+        Xn = X + Dl
+        evn = _evaluate(A, B, C, D, Xn)
+        steps += 1
+        if not evn.worst < ev.worst:  # round-off reached: keep the better iterate
+            break
+        X, ev = Xn, evn
+    return X, ev, steps
+
+
+# -- starts ------------------------------------------------------------------------------
+def _start_lifted(A, B, C, D) -> np.ndarray:
+    """X_0 from scipy's DARE of the lifted problem at phase 0 (deflating subspace of the extended pencil).
+
+    Needs only the existence conditions: (A_bar, B_bar) stabilizable, D_bar
+    full column rank, no unobservable unit-circle mode. Raises LinAlgError /
+    ValueError when scipy finds none.
+    """
+    Abar, Bbar, Cbar, Dbar = _lift_blocks(A, B, C, D)
+    X = sla.solve_discrete_are(Abar, Bbar, Cbar.T @ Cbar, Dbar.T @ Dbar, s=Cbar.T @ Dbar)
+    return 0.5 * (X + X.T)
+
+
+def _start_condensed(Ac: np.ndarray, Gc: np.ndarray, Hc: np.ndarray) -> np.ndarray:
+    """X_0 from scipy's DARE of the condensed one-period map X = Hc + Ac' X (I + Gc X)^{-1} Ac.
+
+    By the matrix inversion lemma that is the DARE with A = Ac, B B' = Gc,
+    Q = Hc, R = I, S = 0, solved with a factor B of Gc (its eigenvectors,
+    eigenvalues below 1e-14 of the largest dropped).
+    """
+    w, V = np.linalg.eigh(0.5 * (Gc + Gc.T))
+    keep = w > 1e-14 * max(w.max(initial=0.0), 1e-300)
+    Bg = V[:, keep] * np.sqrt(w[keep])
+    X = sla.solve_discrete_are(Ac, Bg, 0.5 * (Hc + Hc.T), np.eye(Bg.shape[1]))
+    return 0.5 * (X + X.T)
+
+
+# -- diagnosis ---------------------------------------------------------------------------
+def _unit_circle_modes(At: np.ndarray, Ct: np.ndarray, tol: float = 1e-6) -> list[tuple[complex, np.ndarray, float]]:
+    """Modes of At with ||z| - 1| <= tol that Ct does not see: (z, eigenvector, smallest singular value).
+
+    PBH on [At - z I; basis of the row space of Ct], the basis orthonormal so
+    that the decision does not depend on the size of the weights; rank
+    decided at 1e-8 max(1, ||At||).
+    """
+    n = At.shape[0]
+    basis = np.zeros((0, n))
+    if Ct.size:
+        _, sv, Vt = np.linalg.svd(Ct, full_matrices=False)
+        if sv.size and sv[0] > 0:
+            basis = Vt[sv > 1e-12 * sv[0]]
+    scale = max(1.0, np.linalg.norm(At, 2))
+    out = []
+    for z in np.linalg.eigvals(At):
+        if abs(abs(z) - 1.0) > tol:
+            continue
+        _, s, Vh = np.linalg.svd(np.vstack([At - z * np.eye(n), basis.astype(complex)]))
+        if s[n - 1] <= 1e-8 * scale:
+            out.append((complex(z), Vh[n - 1].conj(), float(s[n - 1])))
+    return out
+
+
+def _circle_error(Abar, Bbar, Cbar, Dbar, terms) -> SynthesisError | None:
+    """The error naming a unit-circle mode of the lifted pair that the cost does not see, or None.
+
+    The pair is the lift with the cross term removed, A~ = A_bar - B_bar
+    D_bar^+ C_bar, C~ = (I - D_bar D_bar^+) C_bar; such a mode is an
+    invariant zero of the lifted system on the unit circle.
+    """
+    n = Abar.shape[0]
+    if Dbar.shape[1]:
+        Q1, R1 = np.linalg.qr(Dbar)
+        At = Abar - Bbar @ sla.solve_triangular(R1, Q1.T @ Cbar)
+        Ct = Cbar - Q1 @ (Q1.T @ Cbar)
+    else:
+        At, Ct = Abar, Cbar
+    circle = _unit_circle_modes(At, Ct)
+    if not circle:
+        return None
+    z, v, s = circle[0]
+    big = [int(i) for i in np.argsort(-np.abs(v))[: min(4, n)] if abs(v[i]) >= 0.1 * np.abs(v).max()]
+    return SynthesisError(
+        f"{terms['what']}: no stabilizing solution: "
+        + terms["circle"].format(z=f"{z:.6g}", a=abs(z))
+        + f" (PBH smallest singular value {s:.1e}; the mode lies mostly in {terms['state']}s "
+        + ", ".join(str(i) for i in big) + f"); {terms['circle_hint']}",
+        "unit-circle zero",
+    )
+
+
+def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
+    """The failed existence condition, with its evidence, or a solver failure that says which conditions hold.
+
+    Computed only on failure, on the lifted data (Lemma III.1): PBH of
+    (A_bar, B_bar) for stabilizability (the Gram matrix of the condensed map
+    would square B_bar's small singular values), then the lifted pair with
+    the cross term removed, A~ = A_bar - B_bar D_bar^+ C_bar,
+    C~ = (I - D_bar D_bar^+) C_bar, for a mode on the unit circle that the
+    cost does not see (an invariant zero of the lifted system there).
+    """
+    h, n = len(A), A[0].shape[0]
+    Abar, Bbar, Cbar, Dbar = _lift_blocks(A, B, C, D)
+    bad = _pbh_failures(Abar, Bbar, 1e-9)
+    if bad:
+        return SynthesisError(
+            f"{terms['what']}: {terms['pair']} is not {terms['stab']}: multiplier {bad[0]:.6g} "
+            f"(|.| = {abs(bad[0]):.6g}) {terms['verb']}",
+            terms["stab"],
+        )
+    circle = _circle_error(Abar, Bbar, Cbar, Dbar, terms)
+    if circle is not None:
+        return circle
+    return SynthesisError(
+        f"{terms['what']}: no stabilizing solution found ({reason}), although {terms['pair']} is {terms['stab']}, "
+        f"the {terms['rank_cond']} condition holds and no unit-circle mode is hidden (to the tolerances of "
+        "core.riccati): the problem is too ill-conditioned for the solver",
+        "riccati solver",
+    )
+
+
+# -- the solver ----------------------------------------------------------------------------
+def _solve(A, B, C, D, terms) -> ControlRiccati:
+    """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring)."""
     h = _check_inputs(A, B, C, D)
-    n = A[0].shape[0]
     for k in range(h):
         m = D[k].shape[1]
         if m == 0:
@@ -241,59 +513,81 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
         period = _compose(_condense(A[k], B[k], C[k], D[k]), period)
     Ac, Gc, Hc = period
 
-    def diagnose(fallback: str) -> SynthesisError:
-        # Named only on failure, so the success path pays nothing for it. PBH on the lifted pair
-        # itself (Lemma III.1): the Gram matrix Gc would square B_bar's small singular values.
-        Abar, Bbar, _, _ = _lift_blocks(A, B, [np.zeros((0, n))] * h, [np.zeros((0, b.shape[1])) for b in B])
-        bad = _pbh_failures(Abar, Bbar, 1e-9)
-        if bad:
-            return SynthesisError(
-                f"{terms['what']}: {terms['pair']} is not {terms['stab']}: multiplier {bad[0]:.6g} "
-                f"(|.| = {abs(bad[0]):.6g}) {terms['verb']}",
-                terms["stab"],
-            )
-        lam = [z for z in _pbh_failures(Ac.T, Hc, 1e-6) if abs(abs(z) - 1.0) < 1e-6]
-        evidence = f" at z = {lam[0]:.6g}" if lam else ""
-        return SynthesisError(f"{terms['what']}: {fallback}: {terms['zero']}{evidence}", "unit-circle zero")
-
+    method, ev = "doubling", None
     X0 = _sda(Ac, Gc, Hc)
-    if X0 is None:
-        raise diagnose("no stabilizing solution")
-
-    X = np.empty((h, n, n))
-    F: list[np.ndarray] = [np.empty(0)] * h
-    H: list[np.ndarray] = [np.empty(0)] * h
-    Xn = X0
-    for k in range(h - 1, -1, -1):
-        Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
-        XB = Xn @ Bk
-        Hk = Dk.T @ Dk + Bk.T @ XB
-        Hk = 0.5 * (Hk + Hk.T)
-        Fk = -np.linalg.solve(Hk, XB.T @ Ak + Dk.T @ Ck) if Bk.shape[1] else np.zeros((0, n))
-        Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
-        Xk = Acl.T @ Xn @ Acl + Ccl.T @ Ccl  # Joseph form: symmetric PSD by construction
-        Xn = X[k] = 0.5 * (Xk + Xk.T)
-        F[k], H[k] = Fk, Hk
-    residual = float(np.linalg.norm(X[0] - X0) / max(np.linalg.norm(X0), 1e-300))
-    radius = _radius([A[k] + B[k] @ F[k] for k in range(h)])
+    if X0 is not None:
+        X = _sweep(A, B, C, D, X0)
+        ev = _evaluate(A, B, C, D, X)
+        if not _radius(ev.Acl) < 1.0 - 1e-10:
+            ev = None
+    if ev is None:  # doubling needs (C~, A~) detectable; the stabilizing solution does not
+        method = "lifted DARE"
+        try:
+            with np.errstate(all="ignore"):
+                X0 = _FALLBACK_START(A, B, C, D, Ac, Gc, Hc)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
+        X = _sweep(A, B, C, D, X0)
+        ev = _evaluate(A, B, C, D, X)
+    steps = 0
+    if ev.worst > REFINE_ABOVE or not _radius(ev.Acl) < 1.0 - 1e-10:
+        X, ev, steps = _newton(A, B, C, D, X, ev)
+    radius = _radius(ev.Acl)
     if not radius < 1.0 - 1e-10:
-        raise diagnose(f"no stabilizing solution (closed-loop multiplier modulus {radius:.6g} >= 1)")
-    return ControlRiccati(X=X, F=F, H=H, residual=residual, closed_loop_radius=radius)
+        raise _diagnose(A, B, C, D, terms, f"closed-loop multiplier modulus {radius:.6g} >= 1")
+    if radius > 1.0 - NEAR_CIRCLE:
+        # A unit-circle pencil eigenvalue of multiplicity two splits by about sqrt(eps) in round-off, so a
+        # solver may return a "stabilizing" X with a multiplier 1 - 1e-8 for a problem that has none.
+        circle = _circle_error(*_lift_blocks(A, B, C, D), terms)
+        if circle is not None:
+            raise circle
+    return ControlRiccati(X=X, F=ev.F, H=ev.H, residuals=ev.residuals, closed_loop_radius=radius,
+                          method=method, newton_steps=steps)
+
+
+def _fallback_lifted(A, B, C, D, Ac, Gc, Hc):
+    return _start_lifted(A, B, C, D)
+
+
+def _fallback_condensed(A, B, C, D, Ac, Gc, Hc):
+    return _start_condensed(Ac, Gc, Hc)
+
+
+_FALLBACK_START = _fallback_lifted
+
+
+def _accuracy_warning(what: str, residuals: np.ndarray, steps: int, method: str) -> str | None:
+    """The AccuracyWarning text when the largest residual exceeds WARN_ABOVE (and issue it), else None."""
+    worst = float(np.max(residuals))
+    if not worst > WARN_ABOVE:
+        return None
+    k = int(np.argmax(residuals))
+    text = (f"{what}: relative residual {worst:.2e} at tick {k} exceeds {WARN_ABOVE:g} after {steps} Newton "
+            f"step(s) from the {method} start; the controller may be measurably worse than the optimum")
+    warnings.warn(text, AccuracyWarning, stacklevel=3)
+    return text
 
 
 def solve_control_riccati(A, B, C, D) -> ControlRiccati:
     """Stabilizing periodic solution X_k of the control Riccati equation (module docstring).
 
     A: (h, n, n); B, C, D: (h, ., .) arrays or lists of per-tick matrices.
-    Conditions checked, each raising :class:`SynthesisError` with its name:
-    D_k'D_k nonsingular at every tick ("input weight full rank"), (A, B)
-    stabilizable ("stabilizable", PBH on the lift, Lemma III.1), and no
-    invariant zero of the lifted (A, B, C, D) on the unit circle
-    ("unit-circle zero").
+    A stabilizing solution exists, and is returned, exactly when D_k'D_k is
+    nonsingular at every tick, (A, B) is stabilizable and no mode of the
+    lifted pair on the unit circle is unobservable from the cost (once the
+    cross term is removed). When one fails, :class:`SynthesisError` names it
+    (``condition`` "input weight full rank", "stabilizable" or "unit-circle
+    zero") with its evidence: the tick and rank, the uncontrollable
+    multiplier, or the unit-circle mode and the states it lives in. Should
+    the solver fail with all three holding, the error says so ("riccati
+    solver"). A residual above WARN_ABOVE after refinement issues an
+    :class:`core.errors.AccuracyWarning` and is kept in ``warning``.
     """
     A = np.asarray(A, dtype=float)
     as_list = lambda M: [np.asarray(m, dtype=float) for m in M]  # noqa: E731
-    return _solve(A, as_list(B), as_list(C), as_list(D), _CONTROL_TERMS)
+    sol = _solve(A, as_list(B), as_list(C), as_list(D), _CONTROL_TERMS)
+    text = _accuracy_warning(_CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
+    return dataclasses.replace(sol, warning=text) if text else sol
 
 
 def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
@@ -305,8 +599,10 @@ def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
 
     Solved as the control equation of the dual, time-reversed system: dual
     tick j holds (A'_{h-1-j}, C'_{h-1-j}, B'_{h-1-j}, D'_{h-1-j}), so that
-    Y_k = X~_{(h-k) mod h} and L_k = -F~'_{h-1-k}. Conditions: D_k D_k'
-    nonsingular, (C, A) detectable, no unit-circle zero.
+    Y_k = X~_{(h-k) mod h}, L_k = -F~'_{h-1-k}, and the residual of the step
+    Y_k -> Y_{k+1} is the dual's at tick h-1-k. Existence conditions, the
+    dual of the control equation's: D_k D_k' nonsingular, (C, A)
+    detectable, no unit-circle mode that the noise does not excite.
     """
     A = np.asarray(A, dtype=float)
     h = A.shape[0] if A.ndim == 3 else 0
@@ -321,4 +617,7 @@ def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
     Y = np.stack([dual.X[(h - k) % h] for k in range(h)])
     L = [-dual.F[h - 1 - k].T for k in range(h)]
     W = [dual.H[h - 1 - k] for k in range(h)]
-    return FilterRiccati(Y=Y, L=L, W=W, residual=dual.residual, closed_loop_radius=dual.closed_loop_radius)
+    res = dual.residuals[rev].copy()
+    text = _accuracy_warning(_FILTER_TERMS["what"], res, dual.newton_steps, dual.method)
+    return FilterRiccati(Y=Y, L=L, W=W, residuals=res, closed_loop_radius=dual.closed_loop_radius,
+                         method=dual.method, newton_steps=dual.newton_steps, warning=text)

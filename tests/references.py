@@ -9,3 +9,86 @@ def lifted_h2(sys) -> float:
     Abar, Bbar, Cbar, Dbar = sys.lift(0)
     P = sla.solve_discrete_lyapunov(Abar, Bbar @ Bbar.T)
     return float(np.sqrt(np.trace(Cbar @ P @ Cbar.T + Dbar @ Dbar.T) / sys.h))
+
+
+def _lift_at(A, B, C, D, phase):
+    """Lift of per-tick lists (sizes may vary per tick) at ``phase``, written out here (Eq. 13)."""
+    h = len(A)
+    idx = [(phase + i) % h for i in range(h)]
+    A, B, C, D = ([M[i] for i in idx] for M in (A, B, C, D))
+    n = A[0].shape[0]
+    Phi = [np.eye(n)]
+    for i in range(h):
+        Phi.append(A[i] @ Phi[-1])  # Phi[i] = A_{i-1} ... A_0
+    def trans(i, j):  # A_{i-1} ... A_j
+        M = np.eye(n)
+        for t in range(j, i):
+            M = A[t] @ M
+        return M
+    Abar = Phi[h]
+    Bbar = np.hstack([trans(h, j + 1) @ B[j] for j in range(h)])
+    Cbar = np.vstack([C[i] @ Phi[i] for i in range(h)])
+    rows = []
+    for i in range(h):
+        rows.append(np.hstack([C[i] @ trans(i, j + 1) @ B[j] if j < i else (D[i] if j == i else np.zeros((C[i].shape[0], B[j].shape[1])))
+                               for j in range(h)]))
+    return Abar, Bbar, Cbar, np.vstack(rows)
+
+
+def lifted_dare_design(P, nmeas, ncon):
+    """The H2 controller built from scipy DAREs of the lifted problem at every phase.
+
+    X_k: DARE of the lifted LQ problem (A_bar, B2_bar, C1_bar, D12_bar) at phase k;
+    Y_k: DARE of the dual lifted filtering problem (A_bar', C2_bar', ...) at phase k,
+    with the unsampled (all-zero) rows of [C2_k D21_k] dropped. Gains by the
+    current-estimator formulas of shared/MATH.md §3, closed loop by hand and its norm
+    with scipy's Stein solver on the lift. Returns (norm, spectral radius, X, Y).
+    """
+    h, n = P.h, P.n
+    nz, nw = P.noutputs - nmeas, P.ninputs - ncon
+    A = [P.A[k] for k in range(h)]
+    B1 = [P.B[k][:, :nw] for k in range(h)]
+    B2 = [P.B[k][:, nw:] for k in range(h)]
+    C1 = [P.C[k][:nz] for k in range(h)]
+    C2 = [P.C[k][nz:] for k in range(h)]
+    D12 = [P.D[k][:nz, nw:] for k in range(h)]
+    D21 = [P.D[k][nz:, :nw] for k in range(h)]
+    keep = [np.any(np.hstack([C2[k], D21[k]]) != 0, axis=1) for k in range(h)]
+    C2s = [C2[k][keep[k]] for k in range(h)]
+    D21s = [D21[k][keep[k]] for k in range(h)]
+    X, Y = [], []
+    for k in range(h):
+        Ab, Bb, Cb, Db = _lift_at(A, B2, C1, D12, k)
+        Xk = sla.solve_discrete_are(Ab, Bb, Cb.T @ Cb, Db.T @ Db, s=Cb.T @ Db)
+        X.append(0.5 * (Xk + Xk.T))
+        # filter at phase k: the dual of the lifted (A, B1, C2, D21) problem
+        Ab, Bb, Cb, Db = _lift_at(A, B1, C2s, D21s, k)
+        Yk = sla.solve_discrete_are(Ab.T, Cb.T, Bb @ Bb.T, Db @ Db.T, s=Bb @ Db.T)
+        Y.append(0.5 * (Yk + Yk.T))
+    AK, BK, CK, DK = [], [], [], []
+    for k in range(h):
+        Xn = X[(k + 1) % h]
+        Hc = D12[k].T @ D12[k] + B2[k].T @ Xn @ B2[k]
+        F = -np.linalg.solve(Hc, B2[k].T @ Xn @ A[k] + D12[k].T @ C1[k])
+        L = np.zeros((n, nmeas))
+        F0 = np.zeros((ncon, nmeas))
+        s = keep[k]
+        if s.any():
+            W = D21s[k] @ D21s[k].T + C2s[k] @ Y[k] @ C2s[k].T
+            L[:, s] = (A[k] @ Y[k] @ C2s[k].T + B1[k] @ D21s[k].T) @ np.linalg.inv(W)
+            F0[:, s] = (F @ Y[k] @ C2s[k].T - np.linalg.solve(Hc, B2[k].T @ Xn @ B1[k] @ D21s[k].T)) @ np.linalg.inv(W)
+        BKk = B2[k] @ F0 + L
+        AK.append(A[k] + B2[k] @ F - BKk @ C2[k])
+        BK.append(BKk)
+        CK.append(F - F0 @ C2[k])
+        DK.append(F0)
+    # closed loop w -> z: x+ = A x + B1 w + B2 u, u = CK xk + DK y, y = C2 x + D21 w, z = C1 x + D12 u
+    Acl = [np.block([[A[k] + B2[k] @ DK[k] @ C2[k], B2[k] @ CK[k]], [BK[k] @ C2[k], AK[k]]]) for k in range(h)]
+    Bcl = [np.vstack([B1[k] + B2[k] @ DK[k] @ D21[k], BK[k] @ D21[k]]) for k in range(h)]
+    Ccl = [np.hstack([C1[k] + D12[k] @ DK[k] @ C2[k], D12[k] @ CK[k]]) for k in range(h)]
+    Dcl = [D12[k] @ DK[k] @ D21[k] for k in range(h)]
+    Ab, Bb, Cb, Db = _lift_at(Acl, Bcl, Ccl, Dcl, 0)
+    radius = float(np.max(np.abs(np.linalg.eigvals(Ab))))
+    Pg = sla.solve_discrete_lyapunov(Ab, Bb @ Bb.T)
+    norm = float(np.sqrt(np.trace(Cb @ Pg @ Cb.T + Db @ Db.T) / h))
+    return norm, radius, np.stack(X), np.stack(Y)

@@ -1,6 +1,7 @@
 """Measurement behind the choice of core.riccati's fallback start (issue 12): scipy DARE of the lifted
-problem vs of the condensed one-period map; both followed by the backward sweep and Newton.
-Run at the commit that holds both starts (see benchmarks/results/h2syn_fallback_choice.txt)."""
+problem vs of the condensed one-period map, both followed by the backward sweep and Newton refinement.
+It needs both starts, which only commit 444d90c holds (check it out to re-run); the result is in
+benchmarks/results/h2syn_fallback_choice.txt. The lifted start was kept."""
 import numpy as np, time, statistics, warnings
 from core.h2 import h2syn
 from core.periodic import PeriodicSS

@@ -125,6 +125,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for row in payload["theorem_iii3"]:
         ok = all(row["conditions"].values())
         print(f"  gamma {row['alpha_deg']:6.1f} deg: Theorem III.3 {'holds' if ok else 'FAILS'}")
+    res = payload["riccati_residuals"]
+    print(f"largest Riccati residual over the grid: control {max((r['control_max'] for r in res), default=float('nan')):.1e}, "
+          f"filter {max((r['filter_max'] for r in res), default=float('nan')):.1e}" + "".join(f"; WARNING {w}" for r in res for w in r["warnings"]))
     print(f"largest closed-loop multiplier on 201 frozen alphas: {payload['dense_grid_max_multiplier']:.6f}")
     print(f"linearization mismatch, Eq. 23 controller: {payload['linearization_mismatch']:.3e}")
     print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")

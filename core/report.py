@@ -135,6 +135,9 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
     good, naive = linearization_mismatch(design)
     out = {
         "theorem_iii3": rows,
+        # per grid point: the relative residuals of the two Riccati solutions (max and per tick), the start
+        # each took, Newton steps, and any accuracy warning (core.h2.Residuals)
+        "riccati_residuals": [{"alpha_deg": float(np.degrees(a)), **r} for a, r in zip(design.alphas, design.residuals)],
         "dense_grid_max_multiplier": float(radii.max()),
         "linearization_mismatch": float(good),
         "naive_linearization_mismatch": float(naive),

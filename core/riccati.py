@@ -399,20 +399,6 @@ def _start_lifted(A, B, C, D) -> np.ndarray:
     return 0.5 * (X + X.T)
 
 
-def _start_condensed(Ac: np.ndarray, Gc: np.ndarray, Hc: np.ndarray) -> np.ndarray:
-    """X_0 from scipy's DARE of the condensed one-period map X = Hc + Ac' X (I + Gc X)^{-1} Ac.
-
-    By the matrix inversion lemma that is the DARE with A = Ac, B B' = Gc,
-    Q = Hc, R = I, S = 0, solved with a factor B of Gc (its eigenvectors,
-    eigenvalues below 1e-14 of the largest dropped).
-    """
-    w, V = np.linalg.eigh(0.5 * (Gc + Gc.T))
-    keep = w > 1e-14 * max(w.max(initial=0.0), 1e-300)
-    Bg = V[:, keep] * np.sqrt(w[keep])
-    X = sla.solve_discrete_are(Ac, Bg, 0.5 * (Hc + Hc.T), np.eye(Bg.shape[1]))
-    return 0.5 * (X + X.T)
-
-
 # -- diagnosis ---------------------------------------------------------------------------
 def _unit_circle_modes(At: np.ndarray, Ct: np.ndarray, tol: float = 1e-6) -> list[tuple[complex, np.ndarray, float]]:
     """Modes of At with ||z| - 1| <= tol that Ct does not see: (z, eigenvector, smallest singular value).
@@ -524,7 +510,7 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
         method = "lifted DARE"
         try:
             with np.errstate(all="ignore"):
-                X0 = _FALLBACK_START(A, B, C, D, Ac, Gc, Hc)
+                X0 = _start_lifted(A, B, C, D)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
         X = _sweep(A, B, C, D, X0)
@@ -543,17 +529,6 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
             raise circle
     return ControlRiccati(X=X, F=ev.F, H=ev.H, residuals=ev.residuals, closed_loop_radius=radius,
                           method=method, newton_steps=steps)
-
-
-def _fallback_lifted(A, B, C, D, Ac, Gc, Hc):
-    return _start_lifted(A, B, C, D)
-
-
-def _fallback_condensed(A, B, C, D, Ac, Gc, Hc):
-    return _start_condensed(Ac, Gc, Hc)
-
-
-_FALLBACK_START = _fallback_lifted
 
 
 def _accuracy_warning(what: str, residuals: np.ndarray, steps: int, method: str) -> str | None:

@@ -127,7 +127,9 @@ class DesignFamily:
     """A designed family: per grid point the trim, C_K and H2 norm; the quadratic fit.
 
     alphas [rad]; trims; controllers (C_K, y^A -> y^C, h2syn's observer form);
-    norms (closed-loop H2 norm per grid point, Eq. 33); fit (QuadraticFamily).
+    norms (closed-loop H2 norm per grid point, Eq. 33); fit (QuadraticFamily);
+    residuals: per grid point, the Riccati residuals of its synthesis
+    (core.h2.Residuals.as_dict, plain data).
     Picklable, so it can come back from a worker process.
     """
 
@@ -139,6 +141,7 @@ class DesignFamily:
     fit: QuadraticFamily
     reports: tuple[str, ...]
     design_s: float = 0.0
+    residuals: tuple[dict, ...] = ()
 
     @property
     def schedule(self) -> Schedule:
@@ -207,7 +210,7 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
         except Exception:  # a stale or partial cache file: design afresh
             pass
     sch = config.schedule
-    trims, Ks, norms, reports = [], [], [], []
+    trims, Ks, norms, reports, residuals = [], [], [], [], []
     N = len(config.alphas)
     for i, a in enumerate(config.alphas):
         where = f"grid point gamma = {math.degrees(a):.4g} deg"
@@ -221,6 +224,7 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
         Ks.append(d.C_K)
         norms.append(d.norm)
         reports.append(str(d.report))
+        residuals.append(d.h2.residuals.as_dict())
         if progress:
             progress((i + 1) / N, f"designed {where} ({i + 1}/{N})")
     fam = DesignFamily(
@@ -232,6 +236,7 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
         fit=fit_quadratic(config.alphas, Ks),
         reports=tuple(reports),
         design_s=time.perf_counter() - t0,
+        residuals=tuple(residuals),
     )
     if cache:
         try:

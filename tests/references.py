@@ -17,21 +17,24 @@ def _lift_at(A, B, C, D, phase):
     idx = [(phase + i) % h for i in range(h)]
     A, B, C, D = ([M[i] for i in idx] for M in (A, B, C, D))
     n = A[0].shape[0]
-    Phi = [np.eye(n)]
+    Phi = np.eye(n)
+    Cbar = []
     for i in range(h):
-        Phi.append(A[i] @ Phi[-1])  # Phi[i] = A_{i-1} ... A_0
-    def trans(i, j):  # A_{i-1} ... A_j
-        M = np.eye(n)
-        for t in range(j, i):
-            M = A[t] @ M
-        return M
-    Abar = Phi[h]
-    Bbar = np.hstack([trans(h, j + 1) @ B[j] for j in range(h)])
-    Cbar = np.vstack([C[i] @ Phi[i] for i in range(h)])
-    rows = []
-    for i in range(h):
-        rows.append(np.hstack([C[i] @ trans(i, j + 1) @ B[j] if j < i else (D[i] if j == i else np.zeros((C[i].shape[0], B[j].shape[1])))
-                               for j in range(h)]))
+        Cbar.append(C[i] @ Phi)  # C_i A_{i-1} ... A_0
+        Phi = A[i] @ Phi
+    rows = [[None] * h for _ in range(h)]
+    cols = []
+    for j in range(h):
+        for i in range(j):
+            rows[i][j] = np.zeros((C[i].shape[0], B[j].shape[1]))
+        rows[j][j] = D[j]
+        G = B[j]  # the state at tick i after an impulse at tick j: A_{i-1} ... A_{j+1} B_j
+        for i in range(j + 1, h):
+            rows[i][j] = C[i] @ G
+            G = A[i] @ G
+        cols.append(G)
+    Abar, Bbar, Cbar = Phi, np.hstack(cols), np.vstack(Cbar)
+    rows = [np.hstack(r) for r in rows]
     return Abar, Bbar, Cbar, np.vstack(rows)
 
 

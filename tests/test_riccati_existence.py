@@ -139,7 +139,7 @@ def test_ga_with_only_the_position_weighted_names_the_crab_mode():
     assert all(np.linalg.matrix_rank(D12[k]) == sch.n_inputs for k in range(P.h))
 
 
-@pytest.mark.parametrize("yaw_weight", [1e-2, 1e-3])
+@pytest.mark.parametrize("yaw_weight", [1e-3])  # one point: 40 lifted DAREs of G_a take ~10 s
 def test_ga_with_a_faint_yaw_weight_is_the_optimum(yaw_weight):
     P, sch = ga_plant(yaw_weight)
     res = assert_optimal(P, sch.n_outputs, sch.n_inputs)

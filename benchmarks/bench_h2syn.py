@@ -8,29 +8,69 @@ sampled only at k = 0; core.random_plants.paper_sized_plant).
 Times, in one run:
 - ``h2syn``: the whole synthesis (both Riccati equations, gains, the closed
   loop and its norm);
+- the same with the code of an earlier commit (``--baseline``, default
+  a458c05, before issue 12): its core/riccati.py and core/h2.py are loaded
+  from git into temporary modules and timed interleaved with the current
+  code, so that the ratio holds even when the shared machine is loaded;
 - the naive route a Python user would take for the Riccati part alone: for
   each of the h phases, scipy's DARE of the lifted problem for X_k and for
-  Y_k (2h DAREs), which we check gives the same X_k and Y_k.
+  Y_k (2h DAREs), which we check gives the same X_k and Y_k;
+- the fallback path (core.riccati: the lifted-DARE start when the doubling
+  cannot apply) on the same plant with a square D12 (4 performance outputs
+  for 4 controls, so C~ = 0), which the baseline refuses.
 
-Usage: python3 benchmarks/bench_h2syn.py [--repeats N] [--json PATH]
+The machine load (``os.getloadavg``) is recorded before and after.
+
+Usage: python3 benchmarks/bench_h2syn.py [--repeats N] [--json PATH] [--baseline REV]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import platform
 import statistics
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's core, not an installed one
+
 from core.h2 import h2syn, partition
 from core.periodic import PeriodicSS
-from core.random_plants import paper_sized_plant
+from core.random_plants import paper_sized_plant, random_h2_plant
 from core.riccati import lifted_control_dare
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_baseline(rev: str):
+    """core.h2 of commit ``rev``, importing that commit's core.riccati (both as temporary modules)."""
+    mods = {}
+    for name, path in (("_baseline_riccati", "core/riccati.py"), ("_baseline_h2", "core/h2.py")):
+        src = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        src = src.replace("from core.riccati import", "from _baseline_riccati import")
+        spec = importlib.util.spec_from_loader(name, loader=None)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        exec(compile(src, f"{rev}:{path}", "exec"), mod.__dict__)
+        mods[name] = mod
+    return mods["_baseline_h2"]
+
+
+def square_d12_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
+    """paper_sized_plant's sizes and sampling with nz = 4 = ncon: D12 square, C~ = 0, the doubling cannot start."""
+    ny = 16
+    sampled = np.ones((h, ny))
+    sampled[1:, 6:9] = 0.0
+    sampled[1:, 12:15] = 0.0
+    return random_h2_plant(rng, h, n=28, nw=20, nu=4, nz=4, ny=ny, sampled=sampled, radius=1.05)
 
 
 def naive_riccati(P: PeriodicSS, nmeas: int, ncon: int):
@@ -56,11 +96,25 @@ def timed(fn, repeats: int) -> list[float]:
     return out
 
 
+def interleaved(fns: list, repeats: int) -> list[list[float]]:
+    """Each function timed ``repeats`` times, in turn, so that a load change hits all of them alike."""
+    out = [[] for _ in fns]
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            out[i].append(time.perf_counter() - t0)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--baseline", default="a458c05", help="git revision whose h2syn is timed alongside")
     args = ap.parse_args()
+    load_before = os.getloadavg()
+    base = load_baseline(args.baseline)
 
     P = paper_sized_plant(np.random.default_rng(0))
     nmeas, ncon = 16, 4
@@ -71,23 +125,67 @@ def main() -> None:
         np.abs(res.filter.Y - Yn).max() / np.abs(Yn).max(),
     )
 
-    t_ours = timed(lambda: h2syn(P, nmeas, ncon), args.repeats)
+    base_res = base.h2syn(P, nmeas, ncon)
+    assert abs(base_res.norm - res.norm) <= 1e-9 * res.norm, (base_res.norm, res.norm)
+
+    t_ours, t_base = interleaved([lambda: h2syn(P, nmeas, ncon), lambda: base.h2syn(P, nmeas, ncon)], args.repeats)
     t_naive = timed(lambda: naive_riccati(P, nmeas, ncon), max(5, args.repeats // 3))
-    med_ours, med_naive = statistics.median(t_ours), statistics.median(t_naive)
+    med_ours, med_base, med_naive = statistics.median(t_ours), statistics.median(t_base), statistics.median(t_naive)
+
+    # the fallback path: square D12
+    Q = square_d12_plant(np.random.default_rng(0))
+    qres = h2syn(Q, nmeas, ncon)
+    try:
+        base.h2syn(Q, nmeas, ncon)
+        base_q = "solved"
+    except Exception as exc:  # the baseline's SynthesisError
+        base_q = f"refused: {exc}"
+    Xq, Yq = naive_riccati(Q, nmeas, ncon)
+    agree_q = max(np.abs(qres.control.X - Xq).max() / np.abs(Xq).max(), np.abs(qres.filter.Y - Yq).max() / np.abs(Yq).max())
+    t_fb = timed(lambda: h2syn(Q, nmeas, ncon), args.repeats)
+    med_fb = statistics.median(t_fb)
+    load_after = os.getloadavg()
     result = {
         "plant": {"n": P.n, "h": P.h, "nw": P.ninputs - ncon, "ncon": ncon, "nz": P.noutputs - nmeas, "nmeas": nmeas},
         "h2syn_median_ms": 1e3 * med_ours,
         "h2syn_min_ms": 1e3 * min(t_ours),
+        "baseline": args.baseline,
+        "baseline_h2syn_median_ms": 1e3 * med_base,
+        "baseline_h2syn_min_ms": 1e3 * min(t_base),
+        "ratio_new_over_baseline_median": med_ours / med_base,
+        "ratio_new_over_baseline_min": min(t_ours) / min(t_base),
         "naive_per_phase_dare_median_ms": 1e3 * med_naive,
         "speedup": med_naive / med_ours,
         "max_relative_difference_X_Y": agree,
+        "residuals": res.residuals.as_dict() | {"control": None, "filter": None},
         "closed_loop_norm": res.norm,
+        "fallback": {
+            "plant": "same sizes and sampling, nz = 4 (square D12)",
+            "methods": list(qres.residuals.methods),
+            "h2syn_median_ms": 1e3 * med_fb,
+            "h2syn_min_ms": 1e3 * min(t_fb),
+            "residual_max": max(qres.residuals.control_max, qres.residuals.filter_max),
+            "max_relative_difference_X_Y_vs_lifted_DAREs": agree_q,
+            "baseline": base_q,
+        },
+        "load_average_before": list(load_before),
+        "load_average_after": list(load_after),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
     }
+    print(f"load average before {load_before[0]:.2f} {load_before[1]:.2f} {load_before[2]:.2f}, "
+          f"after {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f} ({os.cpu_count()} cores)")
     print(f"plant: n={P.n}, h={P.h}, nw={result['plant']['nw']}, u={ncon}, z={result['plant']['nz']}, y={nmeas}")
     print(f"h2syn (whole synthesis)          median {result['h2syn_median_ms']:7.2f} ms  (min {result['h2syn_min_ms']:.2f})")
+    print(f"h2syn of {args.baseline} (interleaved)  median {result['baseline_h2syn_median_ms']:7.2f} ms  (min "
+          f"{result['baseline_h2syn_min_ms']:.2f}); ratio new/old {result['ratio_new_over_baseline_median']:.3f} "
+          f"(medians), {result['ratio_new_over_baseline_min']:.3f} (minima)")
     print(f"naive: lifted DARE at each phase median {result['naive_per_phase_dare_median_ms']:7.2f} ms  (Riccati part only)")
-    print(f"speed-up {result['speedup']:.1f}x; X_k, Y_k agree to {agree:.1e} relative")
+    print(f"speed-up {result['speedup']:.1f}x; X_k, Y_k agree to {agree:.1e} relative; residuals "
+          f"{res.residuals.control_max:.1e} / {res.residuals.filter_max:.1e} ({', '.join(res.residuals.methods)})")
+    fb = result["fallback"]
+    print(f"fallback (square D12, {fb['methods'][0]} / {fb['methods'][1]}): median {fb['h2syn_median_ms']:7.2f} ms "
+          f"(min {fb['h2syn_min_ms']:.2f}); X_k, Y_k agree with the lifted DAREs to {agree_q:.1e}; residual "
+          f"{fb['residual_max']:.1e}; {args.baseline}: {base_q[:90]}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2)

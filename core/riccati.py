@@ -195,19 +195,48 @@ def _check_inputs(A, B, C, D) -> int:
     return h
 
 
-def _condense(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):
-    """One tick of the Riccati map written as X -> H + At' X (I + G X)^{-1} At.
+def _groups(B, C) -> dict[tuple, list[int]]:
+    """Ticks grouped by the sizes of (B_k, C_k), so that per-tick factorizations run batched."""
+    out: dict[tuple, list[int]] = {}
+    for k in range(len(B)):
+        out.setdefault((B[k].shape[1], C[k].shape[0]), []).append(k)
+    return out
+
+
+def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
+    """(k, rank, m) for the first tick whose D_k lacks full column rank (at 1e-12 of its largest singular value)."""
+    bad = []
+    for (m, p), ks in groups.items():
+        if m == 0:
+            continue
+        sv = np.linalg.svd(np.stack([D[k] for k in ks]), compute_uv=False)  # (len(ks), min(p, m))
+        r = np.sum(sv > 1e-12 * np.maximum(sv[:, :1], 1e-300), axis=1) if sv.shape[1] else np.zeros(len(ks), int)
+        bad += [(k, int(rk), m) for k, rk in zip(ks, r) if rk < m]
+    return min(bad) if bad else None
+
+
+def _condense(A, B, C, D, groups) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Every tick's Riccati map written as X -> H + At' X (I + G X)^{-1} At.
 
     With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,
     G = B (D'D)^{-1} B', H = C'(I - D (D'D)^{-1} D') C, the last formed as a
     Gram matrix of the projected C so that it stays positive semidefinite.
+    Batched over the ticks of equal sizes.
     """
-    if B.shape[1] == 0:
-        return A, np.zeros_like(A), C.T @ C
-    Q1, R1 = np.linalg.qr(D)
-    BR = sla.solve_triangular(R1, B.T, trans="T").T  # B R1^{-1}
-    Cp = C - Q1 @ (Q1.T @ C)
-    return A - BR @ (Q1.T @ C), BR @ BR.T, Cp.T @ Cp
+    out: list = [None] * len(A)
+    for (m, p), ks in groups.items():
+        Ak, Bk, Ck = np.stack([A[k] for k in ks]), np.stack([B[k] for k in ks]), np.stack([C[k] for k in ks])
+        if m == 0:
+            maps = zip(Ak, np.zeros_like(Ak), np.swapaxes(Ck, 1, 2) @ Ck)
+        else:
+            Q1, R1 = np.linalg.qr(np.stack([D[k] for k in ks]))
+            BR = np.swapaxes(np.linalg.solve(np.swapaxes(R1, 1, 2), np.swapaxes(Bk, 1, 2)), 1, 2)  # B R1^{-1}
+            QC = np.swapaxes(Q1, 1, 2) @ Ck
+            Cp = Ck - Q1 @ QC
+            maps = zip(Ak - BR @ QC, BR @ np.swapaxes(BR, 1, 2), np.swapaxes(Cp, 1, 2) @ Cp)
+        for k, mp in zip(ks, maps):
+            out[k] = mp
+    return out
 
 
 def _compose(outer, inner):
@@ -272,41 +301,58 @@ class _Evaluation:
         return float(np.max(self.residuals))
 
 
-def _evaluate(A, B, C, D, X: np.ndarray) -> _Evaluation:
+def _padded(A, B, C, D):
+    """(A, B, C, D, mask) stacked over the period, B and D padded with zero columns and C, D with zero rows.
+
+    Zero rows change neither C'C nor C'D; a zero column j of B and D gets 1
+    on the diagonal of H (``mask``), so that its gain row is 0 and G H^{-1} G'
+    is unchanged. One batched evaluation then serves ticks of any size.
+    """
+    h, n = len(A), A[0].shape[0]
+    m = max(b.shape[1] for b in B)
+    p = max(c.shape[0] for c in C)
+    Bs, Cs, Ds = np.zeros((h, n, m)), np.zeros((h, p, n)), np.zeros((h, p, m))
+    mask = np.zeros((h, m))
+    for k in range(h):
+        mk, pk = B[k].shape[1], C[k].shape[0]
+        Bs[k, :, :mk], Cs[k, :pk], Ds[k, :pk, :mk] = B[k], C[k], D[k]
+        mask[k, mk:] = 1.0
+    return np.asarray(A), Bs, Cs, Ds, mask
+
+
+def _evaluate(A, B, C, D, X: np.ndarray, padded=None) -> _Evaluation:
     """The plain-form right-hand side at every tick, from the X_{k+1} given (shared/MATH.md §3).
 
     The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
     :func:`_sweep` builds X with), so that the residual is a check by another
     formula. Its round-off is of the size of eps times the terms, which is
     why the residual is normalized by their sum (Benner's relative residual).
+    Batched over the period (:func:`_padded`).
     """
-    h, n = len(A), A[0].shape[0]
-    F, H, Acl, R = [], [], [], []
-    res = np.empty(h)
-    for k in range(h):
-        Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
-        Xn = X[(k + 1) % h]
-        CC = Ck.T @ Ck
-        AXA = Ak.T @ Xn @ Ak
-        if Bk.shape[1]:
-            XB = Xn @ Bk
-            Hk = Dk.T @ Dk + Bk.T @ XB
-            Hk = 0.5 * (Hk + Hk.T)
-            G = Ak.T @ XB + Ck.T @ Dk
-            Fk = -np.linalg.solve(Hk, G.T)
-            GHG = -G @ Fk
-            GHG = 0.5 * (GHG + GHG.T)
-        else:
-            Hk, Fk, GHG = np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, n))
-        Rk = AXA + CC - GHG - X[k]
-        Rk = 0.5 * (Rk + Rk.T)
-        scale = np.linalg.norm(X[k]) + np.linalg.norm(AXA) + np.linalg.norm(CC) + np.linalg.norm(GHG)
-        res[k] = np.linalg.norm(Rk) / scale if scale > 0 else 0.0
-        F.append(Fk)
-        H.append(Hk)
-        Acl.append(Ak + Bk @ Fk)
-        R.append(Rk)
-    return _Evaluation(F, H, Acl, R, res)
+    As, Bs, Cs, Ds, mask = padded if padded is not None else _padded(A, B, C, D)
+    h, n, m = Bs.shape
+    At = np.swapaxes(As, 1, 2)
+    Xn = np.roll(X, -1, axis=0)  # X_{k+1}
+    XB = Xn @ Bs
+    Hs = Ds.transpose(0, 2, 1) @ Ds + Bs.transpose(0, 2, 1) @ XB
+    Hs = 0.5 * (Hs + Hs.transpose(0, 2, 1))
+    Hs[:, np.arange(m), np.arange(m)] += mask
+    G = At @ XB + Cs.transpose(0, 2, 1) @ Ds
+    Fs = -np.linalg.solve(Hs, G.transpose(0, 2, 1)) if m else np.zeros((h, 0, n))
+    GHG = -G @ Fs
+    GHG = 0.5 * (GHG + GHG.transpose(0, 2, 1))
+    AXA = At @ Xn @ As
+    CC = Cs.transpose(0, 2, 1) @ Cs
+    R = AXA + CC - GHG - X
+    R = 0.5 * (R + R.transpose(0, 2, 1))
+    fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
+    scale = fro(X) + fro(AXA) + fro(CC) + fro(GHG)
+    res = np.divide(fro(R), scale, out=np.zeros(h), where=scale > 0)
+    widths = [b.shape[1] for b in B]
+    F = [Fs[k, :widths[k]] for k in range(h)]
+    H = [Hs[k, :widths[k], :widths[k]] for k in range(h)]
+    Acl = list(As + Bs @ Fs)
+    return _Evaluation(F, H, Acl, list(R), res)
 
 
 def _sweep(A, B, C, D, X0: np.ndarray) -> np.ndarray:
@@ -373,12 +419,13 @@ def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation) -> tuple[np.ndarray, _Ev
     (round-off reached); the best iterate is kept.
     """
     steps = 0
+    padded = _padded(A, B, C, D)
     while ev.worst > REFINE_ABOVE * 1e-2 and steps < MAX_NEWTON:
         Dl = _periodic_stein(ev.Acl, ev.R)
         if Dl is None:
             break
         Xn = X + Dl
-        evn = _evaluate(A, B, C, D, Xn)
+        evn = _evaluate(A, B, C, D, Xn, padded)
         steps += 1
         if not evn.worst < ev.worst:  # round-off reached: keep the better iterate
             break
@@ -486,25 +533,24 @@ def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
 def _solve(A, B, C, D, terms) -> ControlRiccati:
     """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring)."""
     h = _check_inputs(A, B, C, D)
-    for k in range(h):
-        m = D[k].shape[1]
-        if m == 0:
-            continue
-        sv = np.linalg.svd(D[k], compute_uv=False)
-        r = int(np.sum(sv > 1e-12 * max(sv[0], 1e-300))) if sv.size else 0
-        if r < m:
-            raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
-    period = _condense(A[h - 1], B[h - 1], C[h - 1], D[h - 1])
+    groups = _groups(B, C)
+    bad = _input_rank_failure(D, groups)
+    if bad is not None:
+        k, r, m = bad
+        raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
+    maps = _condense(A, B, C, D, groups)
+    period = maps[h - 1]
     for k in range(h - 2, -1, -1):
-        period = _compose(_condense(A[k], B[k], C[k], D[k]), period)
+        period = _compose(maps[k], period)
     Ac, Gc, Hc = period
 
-    method, ev = "doubling", None
+    method, ev, radius = "doubling", None, np.inf
     X0 = _sda(Ac, Gc, Hc)
     if X0 is not None:
         X = _sweep(A, B, C, D, X0)
         ev = _evaluate(A, B, C, D, X)
-        if not _radius(ev.Acl) < 1.0 - 1e-10:
+        radius = _radius(ev.Acl)
+        if not radius < 1.0 - 1e-10:
             ev = None
     if ev is None:  # doubling needs (C~, A~) detectable; the stabilizing solution does not
         method = "lifted DARE"
@@ -515,10 +561,11 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
             raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
         X = _sweep(A, B, C, D, X0)
         ev = _evaluate(A, B, C, D, X)
+        radius = _radius(ev.Acl)
     steps = 0
-    if ev.worst > REFINE_ABOVE or not _radius(ev.Acl) < 1.0 - 1e-10:
+    if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
         X, ev, steps = _newton(A, B, C, D, X, ev)
-    radius = _radius(ev.Acl)
+        radius = _radius(ev.Acl)
     if not radius < 1.0 - 1e-10:
         raise _diagnose(A, B, C, D, terms, f"closed-loop multiplier modulus {radius:.6g} >= 1")
     if radius > 1.0 - NEAR_CIRCLE:

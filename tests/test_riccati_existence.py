@@ -148,7 +148,7 @@ def test_ga_with_a_faint_yaw_weight_is_the_optimum(yaw_weight):
 
 # -- refinement and honest accuracy ------------------------------------------------------------
 def ill_conditioned_plant():
-    """30 states, h = 1, open-loop radius 3: doubling alone leaves a filter residual of 2.8e-3."""
+    """30 states, h = 1, open-loop radius 3: doubling alone leaves a filter residual of 1e-3 to 1e-2 (round-off)."""
     return random_h2_plant(np.random.default_rng(3), 1, n=30, nw=31, nu=5, nz=30, ny=30, radius=3.0), 30, 5
 
 
@@ -163,9 +163,10 @@ def filter_residual(P, ny, nu, Y):
 def test_refinement_lowers_the_residual_and_a_bad_result_is_never_silent(monkeypatch):
     P, ny, nu = ill_conditioned_plant()
     monkeypatch.setattr(riccati, "MAX_NEWTON", 0)
-    with pytest.warns(AccuracyWarning, match=r"filter Riccati equation: relative residual 2\.8\de-03 at tick 0 exceeds 1e-08"):
+    with pytest.warns(AccuracyWarning, match=r"filter Riccati equation: relative residual \d\.\d\de-0[234] at tick 0 exceeds 1e-08"):
         raw = h2syn(P, ny, nu)
     assert raw.residuals.filter_max > 1e-4 and len(raw.residuals.warnings) == 1
+    assert f"residual {raw.residuals.filter_max:.2e} at tick 0" in raw.residuals.warnings[0]
     assert filter_residual(P, ny, nu, raw.filter.Y[0]) > 1e-4  # the reported residual is real
     monkeypatch.undo()
     res = assert_optimal(P, ny, nu)  # no warning, residuals below 1e-10, the lifted-DARE optimum to 1e-9

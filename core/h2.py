@@ -115,10 +115,18 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     independent and much slower cross-check; its norm is that of its own
     closed loop, computed here in the same way.
 
-    Raises InputError for bad sizes or D11, D22 != 0, and SynthesisError
-    naming the failed condition: (A, B2) not stabilizable, (C2, A) not
-    detectable, D12 or D21 rank deficient at a tick, or an invariant zero on
-    the unit circle (no stabilizing Riccati solution).
+    nmeas, ncon: integer counts (a bool, float or string is refused, as is
+    a value out of range: core.plant.check_sizes), for either method.
+
+    The optimal controller exists, and is returned, exactly when both
+    Riccati equations have stabilizing solutions (core.riccati: D12 full
+    column rank and D21 full row rank on the sampled rows at every tick,
+    (A, B2) stabilizable, (C2, A) detectable, and no unit-circle mode hidden
+    from the cost or from the noise). Otherwise InputError (bad sizes,
+    D11 or D22 != 0) or SynthesisError naming the condition that fails,
+    with its evidence. ``residuals`` reports how well each Riccati solution
+    satisfies its equation; a residual above core.riccati.WARN_ABOVE after
+    Newton refinement is also issued as a core.errors.AccuracyWarning.
     """
     if not isinstance(P, PeriodicSS):
         raise InputError(f"h2syn: P must be a PeriodicSS, got {type(P).__name__}")

@@ -11,27 +11,71 @@ Filter (forward in time), for x_{k+1} = A_k x_k + B_k w_k, y_k = C_k x_k + D_k w
     Y_{k+1} = A_k Y_k A_k' + B_k B_k'
               - (A_k Y_k C_k' + B_k D_k')(D_k D_k' + C_k Y_k C_k')^{-1}(.)'
 
-Method (shared/MATH.md §3; Bittanti & Colaneri, "Periodic Systems", 2009,
-ch. 13): each tick's Riccati map is written X -> H_k + At_k' X (I + G_k X)^{-1} At_k
-(the cross term removed by a QR of D_k) and the h maps are composed into the
-one-period map X_h -> X_0. That map is the condensed form of the DARE of
-the lifted problem (Eq. 13 applied to the cost), obtained without forming
-the lifted matrices, whose input dimension is h times larger. Its
-stabilizing fixed point X_0 is found by structure-preserving doubling (Chu,
-Fan, Lin & Wang 2004), and one backward pass of the recursion in Joseph form
-(A + B F)' X (A + B F) + (C + D F)'(C + D F), symmetrized, gives every other
-tick. The backward pass contracts errors along the closed loop, so no
-iteration to convergence is needed, and the plain-recursion divergence of
-MATH.md §3 cannot occur. :func:`lifted_control_dare` keeps the naive route
-(scipy's DARE of the lifted problem at one phase) for cross-checks.
+When a stabilizing solution exists (the solution with every closed-loop
+multiplier of A_k + B_k F_k inside the unit circle). Exactly when, at once:
+  (i)   D_k'D_k is nonsingular at every tick ("input weight full rank");
+  (ii)  (A, B) is stabilizable (PBH on the lift, Lemma III.1);
+  (iii) no mode of the lifted pair on the unit circle is unobservable from
+        the cost once the cross term is removed, i.e. no eigenvalue z, |z| = 1,
+        of A~ = A_bar - B_bar D_bar^+ C_bar with [A~ - zI; C~] rank deficient,
+        C~ = (I - D_bar D_bar^+) C_bar (an invariant zero of the lifted system
+        on the circle). Unobservable modes off the circle are allowed, stable
+        or not: the solution then stabilizes what the cost does not see.
+The filter equation is the dual: D_k D_k' nonsingular, (C, A) detectable, no
+unit-circle mode that the noise does not excite. When one fails, the
+SynthesisError names it with its evidence (tick and rank; the uncontrollable
+multiplier; the unit-circle mode and the states it lies in); a failure with
+all three holding says so instead ("riccati solver"): no condition that
+holds is ever blamed.
 
-Numerically weak where the lift is: for long periods with strongly unstable
-A_k the composed map, like Phi(h, 0), is badly conditioned and loses digits
-(a periodic Schur method would not). Doubling converges quadratically but
-needs about log2(log(eps)/log(rho)) steps for a closed-loop spectral radius
-rho, so it gives up (and a SynthesisError is raised) when rho is within
-1e-10 of 1. The ``residual`` of each result reports how well the backward
-pass closes on X_0 after one period.
+Method (shared/MATH.md §3; Bittanti & Colaneri, "Periodic Systems", 2009,
+ch. 13). Which path runs when:
+
+1. Always first, the fast path: each tick's Riccati map is written
+   X -> H_k + At_k' X (I + G_k X)^{-1} At_k (the cross term removed by a QR of
+   D_k) and the h maps are composed into the one-period map X_h -> X_0, the
+   condensed form of the DARE of the lifted problem (Eq. 13 applied to the
+   cost) without the lifted matrices. Its stabilizing fixed point X_0 is
+   found by structure-preserving doubling (Chu, Fan, Lin & Wang 2004), and
+   one backward pass in Joseph form (A + B F)' X (A + B F) + (C + D F)'(C + D F),
+   symmetrized, gives every other tick (the pass contracts errors along the
+   closed loop; the plain-recursion divergence of MATH.md §3 cannot occur).
+   Doubling starts from H = C~'C~, so it needs (C~, A~) detectable, more than
+   (iii): it fails when D is square (C~ = 0), when an unstable mode is unseen
+   by the cost, or when the closed loop is within 1e-10 of the circle.
+2. When doubling does not converge or returns a non-stabilizing X: the
+   lifted-DARE start. scipy's solve_discrete_are of the lifted problem at
+   phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
+   which needs only (i)-(iii), then the same backward pass. Chosen by
+   measurement over the condensed n x n DARE (A = Ac, B B' = Gc, Q = Hc):
+   the condensed Gram matrix Gc squares B_bar's small singular values, and
+   on the paper-sized plant with a square D12 scipy refused it outright,
+   elsewhere it started 0.95 off and needed 7 Newton steps where the lifted
+   start needed none (benchmarks/results/h2syn_fallback_choice.txt). Its
+   cost is one lifted DARE (about 2x the whole fast path at the paper's
+   size, benchmarks/bench_h2syn.py).
+3. Accuracy, on every path: the relative residual of every tick,
+   ||X_k - Ric_k(X_{k+1})||_F / (||X_k|| + ||A'X_{k+1}A|| + ||C'C|| + ||G H^-1 G'||)
+   (Frobenius norms, G = A'X_{k+1}B + C'D, H = D'D + B'X_{k+1}B), is
+   evaluated in the plain form, a formula other than the Joseph form the
+   solution was built with. Above REFINE_ABOVE = 1e-10, Newton (Hewer)
+   steps in correction form follow (:func:`_newton`) until the residual
+   stops falling. Still above WARN_ABOVE = 1e-8, the result carries
+   ``warning`` and an :class:`core.errors.AccuracyWarning` is issued that
+   names the residual and the tick.
+4. A closed-loop multiplier within NEAR_CIRCLE = 1e-6 of the circle
+   triggers test (iii) on the lifted data: a double pencil eigenvalue on
+   the circle splits by about sqrt(eps) in round-off, and either start may
+   then return a "stabilizing" X for a problem that has none (seen on the
+   helicopter's G_a with only the position weighted). If (iii) fails, the
+   result is refused.
+
+Numerically weak where the lift is: for long periods with strongly
+unstable A_k the composed map and the lifted DARE, like Phi(h, 0), are
+badly conditioned (a periodic Schur method would not be); the residuals
+and Newton refinement catch and repair what is lost, as far as a
+stabilizing start is found. :func:`lifted_control_dare` keeps the naive
+route (scipy's DARE of the lifted problem at one phase) for cross-checks.
 
 The measurement dimension may change from tick to tick (multi-rate sampling):
 B, C and D are given as lists whose k-th entries may have different numbers

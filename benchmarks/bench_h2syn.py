@@ -96,15 +96,19 @@ def timed(fn, repeats: int) -> list[float]:
     return out
 
 
-def interleaved(fns: list, repeats: int) -> list[list[float]]:
-    """Each function timed ``repeats`` times, in turn, so that a load change hits all of them alike."""
-    out = [[] for _ in fns]
-    for _ in range(repeats):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            out[i].append(time.perf_counter() - t0)
-    return out
+def interleaved(fns: list, repeats: int) -> tuple[list[list[float]], list[list[float]]]:
+    """Wall and CPU (process) times of each function, ``repeats`` each, in turn and in alternating order
+    (A B, B A, ...), so that a change of the machine's load hits all of them alike."""
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
+    for r in range(repeats):
+        order = range(len(fns)) if r % 2 == 0 else reversed(range(len(fns)))
+        for i in order:
+            t0, c0 = time.perf_counter(), time.process_time()
+            fns[i]()
+            wall[i].append(time.perf_counter() - t0)
+            cpu[i].append(time.process_time() - c0)
+    return wall, cpu
 
 
 def main() -> None:
@@ -128,9 +132,11 @@ def main() -> None:
     base_res = base.h2syn(P, nmeas, ncon)
     assert abs(base_res.norm - res.norm) <= 1e-9 * res.norm, (base_res.norm, res.norm)
 
-    t_ours, t_base = interleaved([lambda: h2syn(P, nmeas, ncon), lambda: base.h2syn(P, nmeas, ncon)], args.repeats)
-    t_naive = timed(lambda: naive_riccati(P, nmeas, ncon), max(5, args.repeats // 3))
+    (t_ours, t_base), (c_ours, c_base) = interleaved(
+        [lambda: h2syn(P, nmeas, ncon), lambda: base.h2syn(P, nmeas, ncon)], args.repeats)
+    t_naive = timed(lambda: naive_riccati(P, nmeas, ncon), max(3, args.repeats // 10))
     med_ours, med_base, med_naive = statistics.median(t_ours), statistics.median(t_base), statistics.median(t_naive)
+    cpu_ours, cpu_base = statistics.median(c_ours), statistics.median(c_base)
 
     # the fallback path: square D12
     Q = square_d12_plant(np.random.default_rng(0))
@@ -142,7 +148,7 @@ def main() -> None:
         base_q = f"refused: {exc}"
     Xq, Yq = naive_riccati(Q, nmeas, ncon)
     agree_q = max(np.abs(qres.control.X - Xq).max() / np.abs(Xq).max(), np.abs(qres.filter.Y - Yq).max() / np.abs(Yq).max())
-    t_fb = timed(lambda: h2syn(Q, nmeas, ncon), args.repeats)
+    t_fb = timed(lambda: h2syn(Q, nmeas, ncon), max(5, args.repeats // 3))
     med_fb = statistics.median(t_fb)
     load_after = os.getloadavg()
     result = {
@@ -154,6 +160,9 @@ def main() -> None:
         "baseline_h2syn_min_ms": 1e3 * min(t_base),
         "ratio_new_over_baseline_median": med_ours / med_base,
         "ratio_new_over_baseline_min": min(t_ours) / min(t_base),
+        "h2syn_cpu_median_ms": 1e3 * cpu_ours,
+        "baseline_h2syn_cpu_median_ms": 1e3 * cpu_base,
+        "ratio_new_over_baseline_cpu_median": cpu_ours / cpu_base,
         "naive_per_phase_dare_median_ms": 1e3 * med_naive,
         "speedup": med_naive / med_ours,
         "max_relative_difference_X_Y": agree,
@@ -179,6 +188,8 @@ def main() -> None:
     print(f"h2syn of {args.baseline} (interleaved)  median {result['baseline_h2syn_median_ms']:7.2f} ms  (min "
           f"{result['baseline_h2syn_min_ms']:.2f}); ratio new/old {result['ratio_new_over_baseline_median']:.3f} "
           f"(medians), {result['ratio_new_over_baseline_min']:.3f} (minima)")
+    print(f"CPU time (process): new median {1e3 * cpu_ours:.2f} ms, {args.baseline} {1e3 * cpu_base:.2f} ms, "
+          f"ratio {cpu_ours / cpu_base:.3f}")
     print(f"naive: lifted DARE at each phase median {result['naive_per_phase_dare_median_ms']:7.2f} ms  (Riccati part only)")
     print(f"speed-up {result['speedup']:.1f}x; X_k, Y_k agree to {agree:.1e} relative; residuals "
           f"{res.residuals.control_max:.1e} / {res.residuals.filter_max:.1e} ({', '.join(res.residuals.methods)})")

@@ -554,7 +554,6 @@ def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
     C~ = (I - D_bar D_bar^+) C_bar, for a mode on the unit circle that the
     cost does not see (an invariant zero of the lifted system there).
     """
-    h, n = len(A), A[0].shape[0]
     Abar, Bbar, Cbar, Dbar = _lift_blocks(A, B, C, D)
     bad = _pbh_failures(Abar, Bbar, 1e-9)
     if bad:

@@ -62,3 +62,8 @@ def fmt(value: object) -> str:
         return short if len(short) <= 12 else f"{float(value):.6g}"
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+class AccuracyWarning(UserWarning):
+    """A result computed, but less accurately than its documented threshold (the message names the
+    measured error and the threshold); issued with :func:`warnings.warn` and also kept on the result."""

@@ -48,7 +48,7 @@ def test_check_json(tmp_path):
 
 def test_check_certify_finds_the_lifted_certificate_and_it_checks_out(tmp_path, capsys):
     js = tmp_path / "c.json"
-    assert main(["check", "--certify", "--json", str(js)]) == 0
+    assert main(["check", "--certify", "--weights", "default", "--json", str(js)]) == 0
     out = capsys.readouterr().out
     assert "certificate search over 21 frozen loops (core.common_lyapunov): common Lyapunov certificate" in out
     assert "none exists with rho <" in out

@@ -174,31 +174,33 @@ def test_params_validation():
         XCellParams(Ixx=-1.0)
 
 
-def test_loads_unpacks_its_constants_in_the_declared_order():
-    """aero.loads reads XCellParams.consts through one tuple unpack; a reordering would swap constants."""
-    import inspect
-    import re
+def test_packed_constants_follow_their_names():
+    """The compiled model reads XCellParams.packed through the indices K: each index names its constant,
+    for this parameter set and for another one (a stale or shared vector would swap or keep constants)."""
+    from core.rotorcraft.params import PACKED_NAMES, K
 
-    from core.rotorcraft import aero
+    other = dataclasses.replace(PAR, R_mr=0.7, m=9.1)
+    for params in (PAR, other):
+        vec, c = params.packed, params.consts
+        assert vec.shape == (len(PACKED_NAMES),) and len(set(PACKED_NAMES)) == len(PACKED_NAMES)
+        for name in PACKED_NAMES:
+            assert vec[K[name]] == getattr(c, name), name
+    assert other.packed[K.R_mr] == 0.7 and other.packed[K.A_mr] == pytest.approx(np.pi * 0.49, rel=1e-15)
+    assert PAR.packed[K.R_mr] == PAR.R_mr
+    # the model reads them: a heavier helicopter at the same state falls faster
+    xt = _random_state(mdl.N_TRUTH)
+    assert mdl.truth_rhs(xt, U_TYP, other)[mdl.W] != mdl.truth_rhs(xt, U_TYP, PAR)[mdl.W]
 
-    targets = re.search(r"\(([^)]*)\) = _constants\(c\)", inspect.getsource(aero.loads), re.S).group(1)
-    assert [t.strip() for t in targets.split(",")] == list(aero._LOAD_CONSTANTS)
-    # the cached tuple belongs to its parameter set: another rotor radius gives its own R_mr and A_mr
-    aero._constants(PAR.consts)
-    other = dict(zip(aero._LOAD_CONSTANTS, aero._constants(dataclasses.replace(PAR, R_mr=0.7).consts)))
-    assert other["R_mr"] == 0.7 and other["A_mr"] == pytest.approx(np.pi * 0.49, rel=1e-15)
-    assert dict(zip(aero._LOAD_CONSTANTS, aero._constants(PAR.consts)))["R_mr"] == PAR.R_mr
 
-
-def test_inflow_early_stop_only_when_newton_converges_quadratically(monkeypatch):
+def test_inflow_early_stop_only_when_newton_converges_quadratically():
     """Near zero thrust in hover Newton converges linearly: the early stop must not cut it short."""
     from core.rotorcraft import aero
 
     c = PAR.consts
     cases = [(-1e-9, 0.0, -3.3e-3), (0.1, 0.0, 0.0), (0.15, 0.01, -0.01), (0.05, 0.005, 0.02)]
     fast = [aero.inflow(t, m2, mz, 0.5 * c.a_sig_mr, 2 * c.eta_w, c.CT_max_mr, c.f_relax) for t, m2, mz in cases]
-    monkeypatch.setattr(aero, "TOL_FAST", 0.0)  # only the 1e-15 step criterion
-    full = [aero.inflow(t, m2, mz, 0.5 * c.a_sig_mr, 2 * c.eta_w, c.CT_max_mr, c.f_relax) for t, m2, mz in cases]
+    # tol_fast = 0: only the 1e-15 step criterion
+    full = [aero.inflow(t, m2, mz, 0.5 * c.a_sig_mr, 2 * c.eta_w, c.CT_max_mr, c.f_relax, 0.0) for t, m2, mz in cases]
     for (ct_a, lam_a, ok_a), (ct_b, lam_b, ok_b) in zip(fast, full):
         assert ok_a and ok_b
         assert abs(lam_a - lam_b) <= 1e-15 and abs(ct_a - ct_b) <= 1e-15 * max(abs(ct_b), 1e-12)

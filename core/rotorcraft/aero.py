@@ -1,8 +1,10 @@
 """Component forces and moments of the X-Cell 60 (Gavrilets 2015, ch. 15, Sect. 15.4).
 
-Plain scalar ``math`` code on floats: these functions sit in the inner loop of
-the truth-model integrator and of the finite-difference Jacobians, where
-numpy's per-call overhead on 3-vectors would dominate.
+Scalar code compiled by numba (core.jit): these functions sit in the inner loop of
+the truth-model integrator, the trim and the finite-difference Jacobians. They
+are the only implementation of the loads; Python callers reach them through
+core.rotorcraft.model. The constants come as ``XCellParams.packed`` (a float64
+vector indexed by core.rotorcraft.params.K).
 
 Signs (the chapter's text extraction drops every minus sign; each sign below is
 taken from the physics and confirmed by the trim checks of xcell60.md):
@@ -30,6 +32,9 @@ from __future__ import annotations
 
 import math
 
+from core.jit import jit
+from core.rotorcraft.params import K
+
 #: Newton iterations of the inflow solve: the first ``N_RELAX`` steps use the
 #: chapter's relaxation f_j (Padfield), the rest full Newton steps (quadratic
 #: convergence, so a trim can be exact to ~1e-15 and finite differences smooth).
@@ -48,12 +53,14 @@ FAST_RATIO = 1e-4
 LAMBDA_MIN = 1e-10
 
 
+@jit
 def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
-           ct_max: float, f_relax: float) -> tuple[float, float, bool]:
+           ct_max: float, f_relax: float, tol_fast: float = TOL_FAST) -> tuple[float, float, bool]:
     """Thrust coefficient and inflow ratio, Eqs. 15.4-15.6 (Padfield's scheme).
 
     ``k = a sigma / 2``, ``two_eta = 2 eta_w``, ``mu2`` the squared advance
     ratio, ``mu_z`` the normal flow ratio. Returns ``(C_T, lambda_0, converged)``.
+    ``tol_fast`` is the early-stop threshold (module docstring; 0 keeps iterating to TOL).
     """
     base = k * theta0 * (1.0 / 3.0 + 0.5 * mu2)
     half_k = 0.5 * k
@@ -64,14 +71,14 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
         ct0 = -ct_max
     lam = mu_z + ct0 / (two_eta * math.sqrt(mu2 + abs(ct0) / two_eta + 1e-12))
     converged = False
-    sqrt, n_relax, tol, tol_fast, ratio, lam_min = math.sqrt, N_RELAX, TOL, TOL_FAST, FAST_RATIO, LAMBDA_MIN
+    n_relax, tol, ratio, lam_min = N_RELAX, TOL, FAST_RATIO, LAMBDA_MIN
     prev = math.inf  # the previous full Newton step
     for j in range(MAX_ITER):
         d = lam - mu_z
         big = mu2 + d * d
         if big < lam_min:
             big = lam_min
-        s = sqrt(big)
+        s = math.sqrt(big)
         ct = base + half_k * (mu_z - lam)
         dct = -half_k
         if ct > ct_max:
@@ -99,45 +106,31 @@ def inflow(theta0: float, mu2: float, mu_z: float, k: float, two_eta: float,
     return ct, lam, converged
 
 
-#: The constants :func:`loads` reads, in the order it unpacks them (locals are cheaper than
-#: attribute lookups in this inner loop).
-_LOAD_CONSTANTS = (
-    'A_mr', 'A_tr', 'CD0_mr', 'CD0_tr', 'CLa_ht', 'CLa_vf',
-    'CT_max_mr', 'CT_max_tr', 'K_mu', 'R_mr', 'R_tr', 'S_ht',
-    'S_vf', 'S_x', 'S_y', 'S_z', 'a_sig_mr', 'a_sig_tr',
-    'dr_trim', 'eps_vf_tr', 'eta_w', 'eta_w_tr', 'f_relax', 'f_t',
-    'g_f', 'g_i', 'h_tr', 'half_rho', 'l_ht', 'l_tr',
-    'n_tr', 'rho', 'sigma_mr', 'sigma_tr',
-)
-
-
-def _constants(c) -> tuple:
-    """``XCellParams.consts`` values named in _LOAD_CONSTANTS, cached on ``c``."""
-    t = c.__dict__.get("_loads")
-    if t is None:
-        t = c._loads = tuple(getattr(c, n) for n in _LOAD_CONSTANTS)
-    return t
-
-
+@jit
 def loads(c, ua: float, va: float, wa: float, p: float, q: float, r: float,
           Om: float, col: float, dr_cmd: float) -> tuple:
     """Every force, moment and rotor quantity that does not depend on a1, b1.
 
-    ``c`` is ``XCellParams.consts``; velocities are air-relative body axes.
+    ``c`` is ``XCellParams.packed``; velocities are air-relative body axes.
     Returns ``(T, lam0, Q_mr, Q_tr, da1_dmu, da1_dmuz, X, Y, Z, L, M, N, conv)``
     where X..N exclude the flapping terms of the main rotor (``X_mr = -T a1``,
     ``Y_mr = T b1``, ``L_mr``, ``M_mr``) and the engine torque; Z contains
     ``Z_mr = -T``.
     """
-    (A_mr, A_tr, CD0_mr, CD0_tr, CLa_ht, CLa_vf, CT_max_mr, CT_max_tr, K_mu, R_mr, R_tr, S_ht, S_vf, S_x,
-     S_y, S_z, a_sig_mr, a_sig_tr, dr_trim, eps_vf_tr, eta_w, eta_w_tr, f_relax, f_t, g_f, g_i, h_tr,
-     half_rho, l_ht, l_tr, n_tr, rho, sigma_mr, sigma_tr) = _constants(c)
+    A_mr, A_tr, CD0_mr, CD0_tr = c[K.A_mr], c[K.A_tr], c[K.CD0_mr], c[K.CD0_tr]
+    CLa_ht, CLa_vf, CT_max_mr, CT_max_tr = c[K.CLa_ht], c[K.CLa_vf], c[K.CT_max_mr], c[K.CT_max_tr]
+    K_mu, R_mr, R_tr, S_ht, S_vf = c[K.K_mu], c[K.R_mr], c[K.R_tr], c[K.S_ht], c[K.S_vf]
+    S_x, S_y, S_z, a_sig_mr, a_sig_tr = c[K.S_x], c[K.S_y], c[K.S_z], c[K.a_sig_mr], c[K.a_sig_tr]
+    dr_trim, eps_vf_tr, eta_w, eta_w_tr = c[K.dr_trim], c[K.eps_vf_tr], c[K.eta_w], c[K.eta_w_tr]
+    f_relax, f_t, g_f, g_i, h_tr = c[K.f_relax], c[K.f_t], c[K.g_f], c[K.g_i], c[K.h_tr]
+    half_rho, l_ht, l_tr, n_tr, rho = c[K.half_rho], c[K.l_ht], c[K.l_tr], c[K.n_tr], c[K.rho]
+    sigma_mr, sigma_tr = c[K.sigma_mr], c[K.sigma_tr]
     OmR = Om * R_mr
     # --- main rotor thrust and inflow (Eqs. 15.3-15.7)
     mu2 = (ua * ua + va * va) / (OmR * OmR)
     mu_z = wa / OmR
     ct, lam0, conv_mr = inflow(col, mu2, mu_z, 0.5 * a_sig_mr, 2.0 * eta_w,
-                               CT_max_mr, f_relax)
+                               CT_max_mr, f_relax, TOL_FAST)
     qdyn = rho * OmR * OmR * A_mr
     T = ct * qdyn
     Vi = lam0 * OmR
@@ -176,7 +169,7 @@ def loads(c, ua: float, va: float, wa: float, p: float, q: float, r: float,
     mu2_tr = (ua * ua + w_tr * w_tr) / (OmR_tr * OmR_tr)
     mu_z_tr = v_tr / OmR_tr
     ct_tr, lam_tr, conv_tr = inflow(dr_cmd + dr_trim, mu2_tr, mu_z_tr, 0.5 * a_sig_tr,
-                                    2.0 * eta_w_tr, CT_max_tr, f_relax)
+                                    2.0 * eta_w_tr, CT_max_tr, f_relax, TOL_FAST)
     qdyn_tr = rho * OmR_tr * OmR_tr * A_tr
     Y_tr = -f_t * ct_tr * qdyn_tr
     cq_tr = ct_tr * (lam_tr - mu_z_tr) + CD0_tr * sigma_tr / 8.0 * (1.0 + 7.0 / 3.0 * mu2_tr)

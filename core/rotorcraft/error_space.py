@@ -21,6 +21,14 @@ derivative of Eq. 29 along a simulated trajectory). States past the first 12
 
 The linearization about (x_e = 0, u = u_C) is time-invariant along the
 trajectory (Eq. 31); ``error_jacobians`` computes it by central differences.
+
+Compiled (core.jit) on the compiled model of core.rotorcraft.model: Eq. 29, its
+inverse, Eq. 30 and the Jacobian loop are written once, for the simulation (Eq. 29
+and the scheduling variable at every tick), the design (A_e, B_e at every grid
+point) and the tests. The trajectory (p_C, lambda_C at t) is evaluated by the
+Python callers and passed in. The scheduling-variable route through the full
+state (:func:`scheduling_variables`, numpy) stays separate: tests hold the
+compiled one against it.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ import math
 import numpy as np
 
 from core.errors import InputError
+from core.jit import jit
 from core.rotorcraft import model as mdl
 from core.rotorcraft.kinematics import (euler_rate_matrix, euler_rate_matrix_inv,
                                         euler_rate_matrix_inv_dot, rot_zyx, skew, wrap_pi)
@@ -45,26 +54,19 @@ _FIXED_POINT_TOL = 1e-15
 _FIXED_POINT_MAX = 500
 
 
-def error_state(x: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
-    """x_e = T(x, t), paper Eq. 29; extra states after index 11 are copied."""
-    return error_coordinates(x, traj.p_C(t).tolist(), traj.lambda_C(t).tolist(), traj.trim)
-
-
-def error_coordinates(x, p_C: list, lambda_C: list, trim: Trim) -> np.ndarray:
-    """Eq. 29 with the reference point given: p_C and lambda_C (floats) of the trajectory of
-    ``trim`` at the current time (:func:`error_state` looks them up; a simulation has them for
-    the whole run). Written out in scalars (R^T and Q^-1 of core.rotorcraft.kinematics): it
-    runs at every simulation tick, where numpy's per-call cost on 3-vectors would dominate."""
-    xs = x.tolist() if isinstance(x, np.ndarray) else list(x)
-    phi, th, psi = xs[9], xs[10], xs[11]
-    d1, d2, d3 = phi - lambda_C[0], th - lambda_C[1], wrap_pi(psi - lambda_C[2])
-    dx, dy, dz = xs[6] - p_C[0], xs[7] - p_C[1], xs[8] - p_C[2]
+@jit
+def error_coordinates_into(x, p_C, lambda_C, v_C, omega_C, out):
+    """Eq. 29 into out (as long as x; the states after index 11 are copied), with the
+    trajectory point p_C, lambda_C and the trim's v_C, omega_C given."""
+    phi, th, psi = x[9], x[10], x[11]
+    d1, d2, d3 = phi - lambda_C[0], th - lambda_C[1], wrap_pi(x[11] - lambda_C[2])
+    dx, dy, dz = x[6] - p_C[0], x[7] - p_C[1], x[8] - p_C[2]
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
-    vC, wC = trim.v_C, trim.omega_C
-    out = np.array(xs, dtype=float)
-    out[0:6] = (xs[0] - vC[0], xs[1] - vC[1], xs[2] - vC[2], xs[3] - wC[0], xs[4] - wC[1], xs[5] - wC[2])
+    for i in range(3):
+        out[i] = x[i] - v_C[i]
+        out[3 + i] = x[3 + i] - omega_C[i]
     # R(lambda)^T (p - p_C)
     out[6] = ct * cp * dx + ct * sp * dy - st * dz
     out[7] = (sf * st * cp - cf * sp) * dx + (sf * st * sp + cf * cp) * dy + sf * ct * dz
@@ -73,13 +75,28 @@ def error_coordinates(x, p_C: list, lambda_C: list, trim: Trim) -> np.ndarray:
     out[9] = d1 - st * d3
     out[10] = cf * d2 + sf * ct * d3
     out[11] = -sf * d2 + cf * ct * d3
+    for i in range(12, x.size):
+        out[i] = x[i]
+
+
+def error_state(x: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
+    """x_e = T(x, t), paper Eq. 29; extra states after index 11 are copied."""
+    return error_coordinates(x, traj.p_C(t), traj.lambda_C(t), traj.trim)
+
+
+def error_coordinates(x, p_C, lambda_C, trim: Trim) -> np.ndarray:
+    """Eq. 29 with the reference point given: p_C and lambda_C of the trajectory of ``trim``
+    at the current time (:func:`error_state` looks them up)."""
+    x = mdl._vec(x)
+    out = np.empty(x.size)
+    error_coordinates_into(x, mdl._vec(p_C), mdl._vec(lambda_C), mdl._vec(trim.v_C), mdl._vec(trim.omega_C), out)
     return out
 
 
-def _roll_pitch(phi_C: float, theta_C: float, x_e: np.ndarray) -> tuple[float, float]:
+@jit
+def roll_pitch(phi_C, theta_C, le1, le2, le3):
     """Roll and pitch from lambda - lambda_C = Q(phi, theta) lambda_e (Eq. 29) by fixed-point
-    iteration (a contraction for |lambda_e| < ~1 rad)."""
-    le1, le2, le3 = float(x_e[9]), float(x_e[10]), float(x_e[11])
+    iteration (a contraction for |lambda_e| < ~1 rad). Returns (phi, theta, converged)."""
     phi, th = phi_C + le1, theta_C + le2
     for _ in range(_FIXED_POINT_MAX):
         sf, cf, tt = math.sin(phi), math.cos(phi), math.tan(th)
@@ -88,50 +105,133 @@ def _roll_pitch(phi_C: float, theta_C: float, x_e: np.ndarray) -> tuple[float, f
         done = abs(phi_n - phi) < _FIXED_POINT_TOL and abs(th_n - th) < _FIXED_POINT_TOL
         phi, th = phi_n, th_n
         if done:
-            return phi, th
-    raise InputError(f"error state lambda_e = {x_e[9:12]} too large to invert Eq. 29")
+            return phi, th, True
+    return phi, th, False
+
+
+def _too_large(x_e) -> InputError:
+    return InputError(f"error state lambda_e = {np.asarray(x_e)[9:12]} too large to invert Eq. 29")
+
+
+@jit
+def state_from_error_into(x_e, p_C, lambda_C, v_C, omega_C, out):
+    """x = T^-1(x_e) into out (see :func:`state_from_error`); False when Eq. 29 cannot be inverted."""
+    le2, le3 = x_e[10], x_e[11]
+    phi, th, ok = roll_pitch(lambda_C[0], lambda_C[1], x_e[9], le2, le3)
+    psi = lambda_C[2] + (math.sin(phi) * le2 + math.cos(phi) * le3) / math.cos(th)
+    for i in range(x_e.size):
+        out[i] = x_e[i]
+    for i in range(3):
+        out[i] = x_e[i] + v_C[i]
+        out[3 + i] = x_e[3 + i] + omega_C[i]
+    Rm = rot_zyx(phi, th, psi)
+    for i in range(3):
+        out[6 + i] = p_C[i] + (Rm[i, 0] * x_e[6] + Rm[i, 1] * x_e[7] + Rm[i, 2] * x_e[8])
+    out[9], out[10], out[11] = phi, th, psi
+    return ok
 
 
 def state_from_error(x_e: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
     """x = T^-1(x_e, t): solves lambda - lambda_C = Q(phi, theta) lambda_e for the
     angles (fixed point, a contraction for |lambda_e| < ~1 rad), then p."""
-    x_e = np.asarray(x_e, dtype=float)
-    lam_C = traj.lambda_C(t)
-    le2, le3 = float(x_e[10]), float(x_e[11])
-    phi, th = _roll_pitch(lam_C[0], lam_C[1], x_e)
-    psi = lam_C[2] + (math.sin(phi) * le2 + math.cos(phi) * le3) / math.cos(th)
-    x = x_e.copy()
-    x[0:3] = x_e[0:3] + traj.trim.v_C
-    x[3:6] = x_e[3:6] + traj.trim.omega_C
-    x[6:9] = traj.p_C(t) + rot_zyx(phi, th, psi) @ x_e[6:9]
-    x[9], x[10], x[11] = phi, th, psi
-    return x
+    x_e = mdl._vec(x_e)
+    out = np.empty(x_e.size)
+    if not state_from_error_into(x_e, mdl._vec(traj.p_C(t)), mdl._vec(traj.lambda_C(t)), mdl._vec(traj.trim.v_C),
+                                 mdl._vec(traj.trim.omega_C), out):
+        raise _too_large(x_e)
+    return out
+
+
+@jit
+def error_rates_from_state(x, xdot, x_e, lambda_C, v_C, yaw_rate, out):
+    """Eq. 30 into out given the state x, its rate xdot, x_e = T(x, t) and the trajectory's
+    lambda_C (its roll and pitch are the trim's)."""
+    phi, th, psi = x[9], x[10], x[11]
+    R_B = rot_zyx(phi, th, psi)
+    R_C = rot_zyx(lambda_C[0], lambda_C[1], lambda_C[2])
+    S = skew(x[3:6])
+    for i in range(xdot.size):
+        out[i] = xdot[i]
+    vi = R_C @ v_C
+    for i in range(3):
+        out[6 + i] = x[i] - (R_B[0, i] * vi[0] + R_B[1, i] * vi[1] + R_B[2, i] * vi[2]) \
+            - (S[i, 0] * x_e[6] + S[i, 1] * x_e[7] + S[i, 2] * x_e[8])
+    Qi = euler_rate_matrix_inv(phi, th)
+    Qi_dot = euler_rate_matrix_inv_dot(phi, th, xdot[9], xdot[10])
+    Ql = euler_rate_matrix(phi, th) @ x_e[9:12]
+    for i in range(3):
+        # Q_C omega_C = [0, 0, psidot_C]
+        out[9 + i] = x[3 + i] - Qi[i, 2] * yaw_rate + (Qi_dot[i, 0] * Ql[0] + Qi_dot[i, 1] * Ql[1] + Qi_dot[i, 2] * Ql[2])
 
 
 def error_rhs_from_state(x: np.ndarray, xdot: np.ndarray, x_e: np.ndarray, t: float,
                          traj: TrimmingTrajectory) -> np.ndarray:
     """Eq. 30 given the state x, its rate xdot and x_e = T(x, t)."""
-    phi, th, psi = float(x[9]), float(x[10]), float(x[11])
-    tr = traj.trim
-    omega = x[3:6]
-    R_B = rot_zyx(phi, th, psi)
-    R_C = rot_zyx(tr.phi, tr.theta, traj.lambda_C(t)[2])
-    out = xdot.copy()
-    out[6:9] = x[0:3] - R_B.T @ (R_C @ tr.v_C) - skew(omega) @ x_e[6:9]
-    Qi = euler_rate_matrix_inv(phi, th)
-    Qi_dot = euler_rate_matrix_inv_dot(phi, th, xdot[9], xdot[10])
-    QC_wC = np.array([0.0, 0.0, tr.yaw_rate])  # Q_C omega_C = [0, 0, psidot_C]
-    out[9:12] = omega - Qi @ QC_wC + Qi_dot @ (euler_rate_matrix(phi, th) @ x_e[9:12])
+    xdot = mdl._vec(xdot)
+    out = np.empty(xdot.size)
+    error_rates_from_state(mdl._vec(x), xdot, mdl._vec(x_e), mdl._vec(traj.lambda_C(t)), mdl._vec(traj.trim.v_C),
+                           float(traj.trim.yaw_rate), out)
     return out
+
+
+@jit
+def error_rates(c, x_e, u, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, out):
+    """Eq. 30 into out: design model for x_e.size == 12, truth model (inputs clipped) for 16 / 27.
+    False when Eq. 29 cannot be inverted at x_e."""
+    x = np.empty(x_e.size)
+    ok = state_from_error_into(x_e, p_C, lambda_C, v_C, omega_C, x)
+    xdot = np.empty(x_e.size)
+    if x_e.size == mdl.N_DESIGN:
+        mdl.design_rates(c, x, u, wind, xdot)
+    else:
+        cmd = np.empty(4)
+        mdl.clip_into(c, u, cmd)
+        mdl.truth_rates(c, x, cmd, wind, xdot)
+    error_rates_from_state(x, xdot, x_e, lambda_C, v_C, yaw_rate, out)
+    return ok
+
+
+def _trajectory_point(t: float, traj: TrimmingTrajectory):
+    tr = traj.trim
+    return (mdl._vec(traj.p_C(t)), mdl._vec(traj.lambda_C(t)), mdl._vec(tr.v_C), mdl._vec(tr.omega_C),
+            float(tr.yaw_rate))
 
 
 def error_rhs(x_e: np.ndarray, u: np.ndarray, t: float, traj: TrimmingTrajectory,
               wind=None) -> np.ndarray:
     """Error dynamics G of Eq. 30: design model for len(x_e) == 12, truth model for 16 / 27."""
-    x = state_from_error(x_e, t, traj)
-    params = traj.trim.params
-    xdot = mdl.design_rhs(x, u, params, wind) if x.size == mdl.N_DESIGN else mdl.truth_rhs(x, u, params, wind)
-    return error_rhs_from_state(x, xdot, np.asarray(x_e, float), t, traj)
+    x_e = mdl._vec(x_e)
+    if x_e.size not in (mdl.N_DESIGN, mdl.N_TRUTH, mdl.N_TRUTH_SERVO):
+        raise InputError(f"error_rhs: x_e has {x_e.size} entries, not 12, 16 or 27")
+    out = np.empty(x_e.size)
+    if not error_rates(traj.trim.params.packed, x_e, mdl._vec(u), mdl._wind(wind), *_trajectory_point(t, traj), out):
+        raise _too_large(x_e)
+    return out
+
+
+@jit
+def _error_jacobians(c, xe0, u0, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, step_x, step_u, A, B):
+    n, m = xe0.size, u0.size
+    fp, fm = np.empty(n), np.empty(n)
+    ok = True
+    for j in range(n):
+        h = step_x * max(1.0, abs(xe0[j]))
+        e = xe0.copy()
+        e[j] = xe0[j] + h
+        ok &= error_rates(c, e, u0, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, fp)
+        e[j] = xe0[j] - h
+        ok &= error_rates(c, e, u0, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, fm)
+        for i in range(n):
+            A[i, j] = (fp[i] - fm[i]) / (2.0 * h)
+    for j in range(m):
+        v = u0.copy()
+        v[j] = u0[j] + step_u
+        ok &= error_rates(c, xe0, v, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, fp)
+        v[j] = u0[j] - step_u
+        ok &= error_rates(c, xe0, v, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, fm)
+        for i in range(n):
+            B[i, j] = (fp[i] - fm[i]) / (2.0 * step_u)
+    return ok
 
 
 def error_jacobians(trim: Trim, t: float = 0.0, psi0: float = 0.0, model: str = "design",
@@ -149,21 +249,12 @@ def error_jacobians(trim: Trim, t: float = 0.0, psi0: float = 0.0, model: str = 
         xe0[12:16] = trim.flap_rotor
     elif model != "design":
         raise InputError(f"model = {model!r} must be 'design' or 'truth'")
-    u0 = np.asarray(trim.u_C, float)
     A = np.empty((n, n))
     B = np.empty((n, mdl.N_INPUTS))
-    for j in range(n):
-        h = step_x * max(1.0, abs(xe0[j]))
-        e = np.zeros(n)
-        e[j] = h
-        A[:, j] = (error_rhs(xe0 + e, u0, t, traj) - error_rhs(xe0 - e, u0, t, traj)) / (2.0 * h)
-    for j in range(mdl.N_INPUTS):
-        e = np.zeros(mdl.N_INPUTS)
-        e[j] = step_u
-        B[:, j] = (error_rhs(xe0, u0 + e, t, traj) - error_rhs(xe0, u0 - e, t, traj)) / (2.0 * step_u)
+    if not _error_jacobians(trim.params.packed, xe0, mdl._vec(trim.u_C), mdl._NO_WIND, *_trajectory_point(t, traj),
+                            float(step_x), float(step_u), A, B):
+        raise _too_large(xe0)
     return A, B
-
-
 def regulated_output_matrix() -> np.ndarray:
     """C_er of Eq. 31: y_er = [p_e; psi_e] = C_er x_e (4 x 12)."""
     C = np.zeros((4, mdl.N_DESIGN))
@@ -188,6 +279,20 @@ def scheduling_variables(x: np.ndarray, psi0: float = 0.0) -> tuple[float, float
     return V, gamma, psid, float(psi - psi0)
 
 
+@jit
+def gamma_from_error(x_e, phi_C, theta_C, v_C):
+    """gamma of Eq. 28 from an error state (see :func:`scheduling_gamma_from_error`); NaN when
+    Eq. 29 cannot be inverted at x_e."""
+    phi, th, ok = roll_pitch(phi_C, theta_C, x_e[9], x_e[10], x_e[11])
+    if not ok:
+        return math.nan
+    u, v, w = x_e[0] + v_C[0], x_e[1] + v_C[1], x_e[2] + v_C[2]
+    sth, cth, sph, cph = math.sin(th), math.cos(th), math.sin(phi), math.cos(phi)
+    climb = sth * u - sph * cth * v - cph * cth * w
+    horiz = math.sqrt(max(u * u + v * v + w * w - climb * climb, 0.0))
+    return math.atan2(climb, horiz)
+
+
 def scheduling_gamma_from_error(x_e: np.ndarray, t: float, traj: TrimmingTrajectory) -> float:
     """gamma of Eq. 28 straight from an error state: the same value as
     ``scheduling_gamma(state_from_error(x_e, t, traj))``, cheaper.
@@ -197,13 +302,11 @@ def scheduling_gamma_from_error(x_e: np.ndarray, t: float, traj: TrimmingTraject
     neither the yaw nor the position has to be rebuilt; roll and pitch come from the
     fixed point of Eq. 29's attitude map, as in :func:`state_from_error`.
     """
-    phi, th = _roll_pitch(traj.trim.phi, traj.trim.theta, x_e)
-    vC = traj.trim.v_C
-    u, v, w = float(x_e[0]) + vC[0], float(x_e[1]) + vC[1], float(x_e[2]) + vC[2]
-    sth, cth, sph, cph = math.sin(th), math.cos(th), math.sin(phi), math.cos(phi)
-    climb = sth * u - sph * cth * v - cph * cth * w
-    horiz = math.sqrt(max(u * u + v * v + w * w - climb * climb, 0.0))
-    return math.atan2(climb, horiz)
+    tr = traj.trim
+    g = gamma_from_error(mdl._vec(x_e), float(tr.phi), float(tr.theta), mdl._vec(tr.v_C))
+    if math.isnan(g):
+        raise _too_large(x_e)
+    return g
 
 
 def scheduling_gamma(x: np.ndarray) -> float:

@@ -31,6 +31,13 @@ longitudinal cyclic, lateral cyclic, tail-rotor pitch command] =
 ``[d_col, d_lon, d_lat, d_r_cmd]`` in rad; the tail blade pitch is
 ``d_r_cmd + dr_trim`` (Eq. 15.51). The truth model clips commands to the
 actuator limits; the design model does not (its Jacobians must be smooth).
+
+Implementation: the right-hand sides are compiled once by numba (core.jit) and
+serve every caller: the simulation's RK4 loop (:func:`rk4_held`), the trim, the
+finite-difference Jacobians, scipy's ``solve_ivp`` (the independent reference
+integrator) and the tests. The ``*_rates`` kernels take the constants as
+``XCellParams.packed`` and write into a caller's array; the public functions
+(``truth_rhs``, ``design_rhs``, ...) wrap them for numpy callers.
 """
 
 from __future__ import annotations
@@ -39,8 +46,9 @@ import math
 
 import numpy as np
 
+from core.jit import jit
 from core.rotorcraft.aero import loads
-from core.rotorcraft.params import DEFAULT_PARAMS, XCellParams
+from core.rotorcraft.params import DEFAULT_PARAMS, K, XCellParams
 
 U, V, W = 0, 1, 2
 P, Q, R = 3, 4, 5
@@ -57,35 +65,37 @@ N_TRUTH_SERVO = N_TRUTH + N_SERVO
 COL, LON, LAT, TAIL = 0, 1, 2, 3
 N_INPUTS = 4
 
-_ZERO3 = (0.0, 0.0, 0.0)
+_NO_WIND = np.zeros(3)
 
 
-def _rigid_body(c, x, fx, fy, fz, L, M, N):
-    """Newton-Euler (Sect. 15.3) and kinematics (Eq. 27); returns a list of 12 rates."""
+@jit
+def _rigid_body(c, x, fx, fy, fz, L, M, N, out):
+    """Newton-Euler (Sect. 15.3) and kinematics (Eq. 27): the 12 rates into out[0:12]."""
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     phi, th, psi = x[9], x[10], x[11]
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(th), math.sin(th)
     cp, sp = math.cos(psi), math.sin(psi)
-    g, m = c.g, c.m
-    ud = v * r - w * q - g * st + fx / m
-    vd = w * p - u * r + g * sf * ct + fy / m
-    wd = u * q - v * p + g * cf * ct + fz / m
-    pd = (q * r * (c.Iyy - c.Izz) + L) / c.Ixx
-    qd = (p * r * (c.Izz - c.Ixx) + M) / c.Iyy
-    rd = (p * q * (c.Ixx - c.Iyy) + N) / c.Izz
+    g, m = c[K.g], c[K.m]
+    Ixx, Iyy, Izz = c[K.Ixx], c[K.Iyy], c[K.Izz]
+    out[0] = v * r - w * q - g * st + fx / m
+    out[1] = w * p - u * r + g * sf * ct + fy / m
+    out[2] = u * q - v * p + g * cf * ct + fz / m
+    out[3] = (q * r * (Iyy - Izz) + L) / Ixx
+    out[4] = (p * r * (Izz - Ixx) + M) / Iyy
+    out[5] = (p * q * (Ixx - Iyy) + N) / Izz
     # p_dot = R(lambda) v
-    xd = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
-    yd = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
-    zd = -st * u + sf * ct * v + cf * ct * w
+    out[6] = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
+    out[7] = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
+    out[8] = -st * u + sf * ct * v + cf * ct * w
     # lambda_dot = Q(phi, theta) omega
     qr_ = sf * q + cf * r
-    phid = p + st / ct * qr_
-    thd = cf * q - sf * r
-    psid = qr_ / ct
-    return [ud, vd, wd, pd, qd, rd, xd, yd, zd, phid, thd, psid]
+    out[9] = p + st / ct * qr_
+    out[10] = cf * q - sf * r
+    out[11] = qr_ / ct
 
 
+@jit
 def _flap_terms(c, ua, va, wa, p, q, Om, lon, lat, da1_dmu, da1_dmuz):
     """tau_e and the steady-state flapping (a1_ss, b1_ss) of Eqs. 15.17-15.18.
 
@@ -96,25 +106,49 @@ def _flap_terms(c, ua, va, wa, p, q, Om, lon, lat, da1_dmu, da1_dmuz):
     (Eq. 15.26: the rotor flaps away from the incoming air), gains scaled by
     (Omega/Omega_nom)^2.
     """
-    OmR = Om * c.R_mr
-    tau = c.tau_num / Om
-    sc = (Om / c.Omega_nom) ** 2
-    a1ss = -tau * q + (da1_dmu * ua + da1_dmuz * wa) / OmR + c.A_dlon_nom * sc * lon
-    b1ss = -tau * p - da1_dmu * va / OmR + c.B_dlat_nom * sc * lat
+    OmR = Om * c[K.R_mr]
+    tau = c[K.tau_num] / Om
+    sc = (Om / c[K.Omega_nom]) ** 2
+    a1ss = -tau * q + (da1_dmu * ua + da1_dmuz * wa) / OmR + c[K.A_dlon_nom] * sc * lon
+    b1ss = -tau * p - da1_dmu * va / OmR + c[K.B_dlat_nom] * sc * lat
     return tau, a1ss, b1ss
+
+
+@jit
+def _quasi_steady_flapping(c, x, u, wind, Om):
+    ua, va, wa = x[0] - wind[0], x[1] - wind[1], x[2] - wind[2]
+    out = loads(c, ua, va, wa, x[3], x[4], x[5], Om, u[0], u[3])
+    _, a1, b1 = _flap_terms(c, ua, va, wa, x[3], x[4], Om, u[1], u[2], out[4], out[5])
+    return a1, b1
+
+
+def _vec(a) -> np.ndarray:
+    """A fresh C-contiguous float64 copy: one array type for every compiled call (no recompiles)."""
+    return np.array(a, dtype=np.float64)
+
+
+def _wind(wind) -> np.ndarray:
+    return _NO_WIND if wind is None else _vec(wind)
 
 
 def quasi_steady_flapping(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None,
                           Omega: float | None = None) -> tuple[float, float]:
     """(a1, b1) solving a1_dot = b1_dot = 0 of Eqs. 15.17-15.18 at state x, input u."""
-    c = params.consts
-    uw, vw, ww = _ZERO3 if wind is None else (float(wind[0]), float(wind[1]), float(wind[2]))
-    ua, va, wa = float(x[0]) - uw, float(x[1]) - vw, float(x[2]) - ww
-    Om = c.Omega_nom if Omega is None else float(Omega)
-    out = loads(c, ua, va, wa, float(x[3]), float(x[4]), float(x[5]), Om, float(u[0]), float(u[3]))
-    _, a1, b1 = _flap_terms(c, ua, va, wa, float(x[3]), float(x[4]), Om, float(u[1]), float(u[2]),
-                            out[4], out[5])
-    return a1, b1
+    Om = params.Omega_nom if Omega is None else float(Omega)
+    return _quasi_steady_flapping(params.packed, _vec(x), _vec(u), _wind(wind), Om)
+
+
+@jit
+def design_rates(c, x, u, wind, out):
+    """Design model, paper Eq. 27, into out[0:12] (see :func:`design_rhs`)."""
+    ua, va, wa = x[0] - wind[0], x[1] - wind[1], x[2] - wind[2]
+    p, q, r = x[3], x[4], x[5]
+    Om = c[K.Omega_nom]
+    T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, _ = loads(c, ua, va, wa, p, q, r, Om, u[0], u[3])
+    _, a1, b1 = _flap_terms(c, ua, va, wa, p, q, Om, u[1], u[2], d1, d2)
+    Kh = c[K.K_beta] + T * c[K.h_mr]
+    Q_e = Q_mr + c[K.n_tr] * Q_tr  # ideal governor at nominal speed
+    _rigid_body(c, x, fx - T * a1, fy + T * b1, fz, L + Kh * b1, M + Kh * a1, N - Q_e, out)
 
 
 def design_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndarray:
@@ -123,37 +157,29 @@ def design_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndar
     ``x`` has the layout of indices 0..11, ``u = [d_col, d_lon, d_lat, d_r_cmd]``
     (not clipped); ``wind`` an optional body-frame wind vector [m/s].
     """
-    c = params.consts
-    xs = x.tolist() if isinstance(x, np.ndarray) else list(x)
-    uu = u.tolist() if isinstance(u, np.ndarray) else list(u)
-    uw, vw, ww = _ZERO3 if wind is None else (float(wind[0]), float(wind[1]), float(wind[2]))
-    ua, va, wa = xs[0] - uw, xs[1] - vw, xs[2] - ww
-    p, q, r = xs[3], xs[4], xs[5]
-    Om = c.Omega_nom
-    T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, _ = loads(c, ua, va, wa, p, q, r, Om, uu[0], uu[3])
-    _, a1, b1 = _flap_terms(c, ua, va, wa, p, q, Om, uu[1], uu[2], d1, d2)
-    Kh = c.K_beta + T * c.h_mr
-    Q_e = Q_mr + c.n_tr * Q_tr  # ideal governor at nominal speed
-    out = _rigid_body(c, xs, fx - T * a1, fy + T * b1, fz, L + Kh * b1, M + Kh * a1, N - Q_e)
-    return np.array(out)
+    out = np.empty(N_DESIGN)
+    design_rates(params.packed, _vec(x), _vec(u), _wind(wind), out)
+    return out
 
 
-def _servo_rates(c, s, cmd):
-    """Servo dynamics of Sect. 15.5; returns (rates list, actual deflections)."""
-    Tz, Tp, wn, ze = c.servo_Tz, c.servo_Tp, c.servo_wn, c.servo_zeta
-    rates = []
-    act = []
+@jit
+def _servo_rates(c, x, cmd, out, act):
+    """Servo dynamics of Sect. 15.5: rates of x[16:27] into out[16:27], actual deflections into act."""
+    Tz, Tp, wn, ze = c[K.servo_Tz], c[K.servo_Tp], c[K.servo_wn], c[K.servo_zeta]
     for k in range(3):
-        xl, y, yd = s[3 * k], s[3 * k + 1], s[3 * k + 2]
+        i = SERVO0 + 3 * k
+        xl, y, yd = x[i], x[i + 1], x[i + 2]
         # (s/Tz + 1)/(s/Tp + 1) = (Tp/Tz) [1 + (Tz - Tp)/(s + Tp)]
         lead = (Tp / Tz) * (cmd[k] + (Tz - Tp) * xl)
-        rates += [-Tp * xl + cmd[k], yd, wn * wn * (lead - y) - 2.0 * ze * wn * yd]
-        act.append(y)
-    y, yd = s[9], s[10]
-    wt, zt = c.servo_tr_wn, c.servo_tr_zeta
-    rates += [yd, wt * wt * (cmd[3] - y) - 2.0 * zt * wt * yd]
-    act.append(y)
-    return rates, act
+        out[i] = -Tp * xl + cmd[k]
+        out[i + 1] = yd
+        out[i + 2] = wn * wn * (lead - y) - 2.0 * ze * wn * yd
+        act[k] = y
+    y, yd = x[SERVO0 + 9], x[SERVO0 + 10]
+    wt, zt = c[K.servo_tr_wn], c[K.servo_tr_zeta]
+    out[SERVO0 + 9] = yd
+    out[SERVO0 + 10] = wt * wt * (cmd[3] - y) - 2.0 * zt * wt * yd
+    act[3] = y
 
 
 def servo_steady_state(u, params: XCellParams = DEFAULT_PARAMS) -> np.ndarray:
@@ -166,15 +192,53 @@ def servo_steady_state(u, params: XCellParams = DEFAULT_PARAMS) -> np.ndarray:
     return np.array(s)
 
 
+@jit
+def clip_into(c, u, out):
+    """[d_col, d_lon, d_lat, d_r_cmd] clipped to the actuator limits of Sect. 15.5, into out."""
+    lims = (c[K.d_col_max], c[K.d_lon_max], c[K.d_lat_max], c[K.d_r_cmd_max])
+    for i in range(4):
+        val, lim = u[i], lims[i]
+        out[i] = lim if val > lim else (-lim if val < -lim else val)
+
+
 def clip_inputs(u, params: XCellParams = DEFAULT_PARAMS) -> list[float]:
     """Clip [d_col, d_lon, d_lat, d_r_cmd] to the actuator limits of Sect. 15.5."""
-    c = params.consts
-    out = []
-    for val, lim in zip(u.tolist() if isinstance(u, np.ndarray) else u,
-                        (c.d_col_max, c.d_lon_max, c.d_lat_max, c.d_r_cmd_max)):
-        val = float(val)
-        out.append(lim if val > lim else (-lim if val < -lim else val))
-    return out
+    out = np.empty(N_INPUTS)
+    clip_into(params.packed, _vec(u), out)
+    return out.tolist()
+
+
+@jit
+def truth_rates(c, x, cmd, wind, out):
+    """Truth-model rates into out (16 or 27 entries, as x) for a command ``cmd`` already clipped
+    (:func:`clip_into`; the simulation clips once per held input, not at every Runge-Kutta stage).
+    See :func:`truth_rhs`."""
+    act = cmd  # without servos the actuators follow the command
+    if x.size == N_TRUTH_SERVO:
+        act = np.empty(4)
+        _servo_rates(c, x, cmd, out, act)
+    ua, va, wa = x[0] - wind[0], x[1] - wind[1], x[2] - wind[2]
+    p, q, r = x[3], x[4], x[5]
+    a1, b1, Om, wi = x[12], x[13], x[14], x[15]
+    T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, _ = loads(c, ua, va, wa, p, q, r, Om, act[0], act[3])
+    tau, a1ss, b1ss = _flap_terms(c, ua, va, wa, p, q, Om, act[1], act[2], d1, d2)
+    # governor (Eq. 15.31) with anti-windup by conditional integration
+    Om_nom = c[K.Omega_nom]
+    err = Om_nom - Om
+    dt_raw = c[K.K_p] * err + c[K.K_i] * wi
+    if dt_raw > 1.0:
+        d_t, wid = 1.0, (err if err < 0.0 else 0.0)
+    elif dt_raw < 0.0:
+        d_t, wid = 0.0, (err if err > 0.0 else 0.0)
+    else:
+        d_t, wid = dt_raw, err
+    Q_e = (c[K.P_idle] + (c[K.P_max] - c[K.P_idle]) * d_t) / Om
+    Kh = c[K.K_beta] + T * c[K.h_mr]
+    _rigid_body(c, x, fx - T * a1, fy + T * b1, fz, L + Kh * b1, M + Kh * a1, N - Q_e, out)
+    out[14] = -out[5] + (Q_e - Q_mr - c[K.n_tr] * Q_tr) / c[K.I_rot]
+    out[12] = (a1ss - a1) / tau
+    out[13] = (b1ss - b1) / tau
+    out[15] = wid
 
 
 def truth_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndarray:
@@ -186,69 +250,59 @@ def truth_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndarr
     ``Q_e = P_max d_t / Omega`` (Eqs. 15.29-15.30), PI governor with anti-windup
     (Eq. 15.31, command Omega_nom). Commands are clipped to the actuator limits.
     """
-    return np.array(truth_field(u, params, wind)(x.tolist() if isinstance(x, np.ndarray) else list(x)))
+    x = _vec(x)
+    if x.size not in (N_TRUTH, N_TRUTH_SERVO):
+        raise ValueError(f"truth_rhs: the state has {x.size} entries, not {N_TRUTH} or {N_TRUTH_SERVO}")
+    c = params.packed
+    cmd = np.empty(N_INPUTS)
+    clip_into(c, _vec(u), cmd)
+    out = np.empty(x.size)
+    truth_rates(c, x, cmd, _wind(wind), out)
+    return out
 
 
-def truth_field(u, params: XCellParams = DEFAULT_PARAMS, wind=None):
-    """The truth model's vector field for an input held over a sampling interval (ZOH, Eq. 5):
-    a function from the state as a list of floats to its rate as a list, equal to
-    ``truth_rhs(x, u, params, wind)``. The clipping and the constants are done once, not at
-    every Runge-Kutta stage, and lists avoid numpy's per-call cost on 16-vectors."""
-    c = params.consts
-    cmd = clip_inputs(u, params)
-    uw, vw, ww = _ZERO3 if wind is None else (float(wind[0]), float(wind[1]), float(wind[2]))
-    Om_nom, K_p, K_i = c.Omega_nom, c.K_p, c.K_i
-    P_idle, dP = c.P_idle, c.P_max - c.P_idle
-    K_beta, h_mr, n_tr, I_rot = c.K_beta, c.h_mr, c.n_tr, c.I_rot
+@jit
+def rk4_held(c, x, cmd, wind, dt, n, work):
+    """``n`` classical Runge-Kutta steps of ``dt`` of the truth model, in place on x, with the clipped
+    command ``cmd`` held (ZOH, Eq. 5). ``work`` is a scratch array of shape (5, x.size).
+    Stage combination as x + dt/6 (k1 + 2 (k2 + k3) + k4)."""
+    k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
+    half, sixth = 0.5 * dt, dt / 6.0
+    m = x.size
+    for _ in range(n):
+        truth_rates(c, x, cmd, wind, k1)
+        for i in range(m):
+            xs[i] = x[i] + half * k1[i]
+        truth_rates(c, xs, cmd, wind, k2)
+        for i in range(m):
+            xs[i] = x[i] + half * k2[i]
+        truth_rates(c, xs, cmd, wind, k3)
+        for i in range(m):
+            xs[i] = x[i] + dt * k3[i]
+        truth_rates(c, xs, cmd, wind, k4)
+        for i in range(m):
+            x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
 
-    def f(xs: list) -> list:
-        servo = len(xs) == N_TRUTH_SERVO
-        if servo:
-            srates, act = _servo_rates(c, xs[SERVO0:], cmd)
-        else:
-            act = cmd
-        ua, va, wa = xs[0] - uw, xs[1] - vw, xs[2] - ww
-        p, q, r = xs[3], xs[4], xs[5]
-        a1, b1, Om, wi = xs[12], xs[13], xs[14], xs[15]
-        T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, _ = loads(c, ua, va, wa, p, q, r, Om, act[0], act[3])
-        tau, a1ss, b1ss = _flap_terms(c, ua, va, wa, p, q, Om, act[1], act[2], d1, d2)
-        # governor (Eq. 15.31) with anti-windup by conditional integration
-        err = Om_nom - Om
-        dt_raw = K_p * err + K_i * wi
-        if dt_raw > 1.0:
-            d_t, wid = 1.0, (err if err < 0.0 else 0.0)
-        elif dt_raw < 0.0:
-            d_t, wid = 0.0, (err if err > 0.0 else 0.0)
-        else:
-            d_t, wid = dt_raw, err
-        Q_e = (P_idle + dP * d_t) / Om
-        Kh = K_beta + T * h_mr
-        out = _rigid_body(c, xs, fx - T * a1, fy + T * b1, fz, L + Kh * b1, M + Kh * a1, N - Q_e)
-        Omd = -out[5] + (Q_e - Q_mr - n_tr * Q_tr) / I_rot
-        out += [(a1ss - a1) / tau, (b1ss - b1) / tau, Omd, wid]
-        if servo:
-            out += srates
-        return out
 
-    return f
+@jit
+def _rotor_outputs(c, x, u, wind, Om):
+    ua, va, wa = x[0] - wind[0], x[1] - wind[1], x[2] - wind[2]
+    T, lam0, Q_mr, Q_tr, d1, d2, fx, fy, fz, L, M, N, conv = loads(c, ua, va, wa, x[3], x[4], x[5], Om, u[0], u[3])
+    return T, lam0, Q_mr, Q_tr, math.hypot(ua, va) / (Om * c[K.R_mr]), conv
 
 
 def rotor_outputs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None,
                   Omega: float | None = None) -> dict[str, float | bool]:
     """Diagnostics at (x, u): thrust, inflow, torques, induced velocities, convergence."""
-    c = params.consts
-    uw, vw, ww = _ZERO3 if wind is None else (float(wind[0]), float(wind[1]), float(wind[2]))
-    ua, va, wa = float(x[0]) - uw, float(x[1]) - vw, float(x[2]) - ww
-    Om = c.Omega_nom if Omega is None else float(Omega)
-    T, lam0, Q_mr, Q_tr, d1, d2, *_rest, conv = loads(
-        c, ua, va, wa, float(x[3]), float(x[4]), float(x[5]), Om, float(u[0]), float(u[3]))
+    Om = params.Omega_nom if Omega is None else float(Omega)
+    T, lam0, Q_mr, Q_tr, mu, conv = _rotor_outputs(params.packed, _vec(x), _vec(u), _wind(wind), Om)
     return {
         "thrust_N": T,
         "lambda0": lam0,
-        "induced_velocity_mps": lam0 * Om * c.R_mr,
+        "induced_velocity_mps": lam0 * Om * params.R_mr,
         "main_rotor_torque_Nm": Q_mr,
         "tail_rotor_torque_Nm": Q_tr,
-        "engine_torque_Nm": Q_mr + c.n_tr * Q_tr,
-        "advance_ratio": math.hypot(ua, va) / (Om * c.R_mr),
+        "engine_torque_Nm": Q_mr + params.n_tr * Q_tr,
+        "advance_ratio": mu,
         "inflow_converged": bool(conv),
     }

@@ -9,10 +9,13 @@ do no per-call object construction.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, fields
 from functools import cached_property
 from types import SimpleNamespace
+
+import numpy as np
 
 from core.errors import InputError, check_finite
 
@@ -157,5 +160,21 @@ class XCellParams:
         c.half_rho = 0.5 * self.rho
         return c
 
+    @cached_property
+    def packed(self) -> np.ndarray:
+        """``consts`` as one float64 vector in the order of :data:`K`, the form the compiled model
+        (core.rotorcraft.aero, core.rotorcraft.model) takes: ``packed[K.R_mr] == consts.R_mr``.
+        Shared by every caller: do not write to it."""
+        c = self.consts
+        return np.array([getattr(c, name) for name in PACKED_NAMES], dtype=np.float64)
+
+
+#: The order of :attr:`XCellParams.packed`: every parameter, then the derived constants.
+PACKED_NAMES = tuple(f.name for f in fields(XCellParams)) + (
+    "A_mr", "A_tr", "a_sig_mr", "a_sig_tr", "sigma_mr", "sigma_tr", "f_t", "I_rot", "tau_num", "g_i", "g_f",
+    "half_rho")
+#: Index of each constant in :attr:`XCellParams.packed` (compiled code reads ``c[K.name]``; numba freezes
+#: these integers at compile time, which is why core.jit keys its cache on the source files).
+K = enum.IntEnum("K", {name: i for i, name in enumerate(PACKED_NAMES)})
 
 DEFAULT_PARAMS = XCellParams()

@@ -16,8 +16,9 @@ import numpy as np
 from scipy.optimize import root
 
 from core.errors import InputError, TrimError
+from core.jit import jit
 from core.rotorcraft import model as mdl
-from core.rotorcraft.kinematics import euler_rate_matrix, rot_zyx
+from core.rotorcraft.kinematics import rot_zyx
 from core.rotorcraft.params import DEFAULT_PARAMS, XCellParams
 
 #: A trim is accepted when every equation-of-motion residual is below this.
@@ -70,21 +71,34 @@ def _check_finite(name: str, value) -> float:
     return val
 
 
-def _kinematic_trim(speed, gamma, yaw_rate, psi_ct, phi, theta):
-    """v_C and omega_C on the trajectory for given roll and pitch."""
+@jit
+def design_state_into(speed, gamma, yaw_rate, psi_ct, phi, theta, x):
+    """The design-model state on the trajectory (position 0) for roll phi and pitch theta, into x[0:12]:
+    v_C = R^T(phi, theta, psi_CT) [V cos gamma, 0, -V sin gamma], omega_C = Q^-1 [0, 0, psidot_C]."""
     Rm = rot_zyx(phi, theta, psi_ct)
-    v_C = Rm.T @ np.array([speed * math.cos(gamma), 0.0, -speed * math.sin(gamma)])
-    omega_C = yaw_rate * np.array(
-        [-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)])
-    return v_C, omega_C
+    vi0, vi2 = speed * math.cos(gamma), -speed * math.sin(gamma)
+    for i in range(3):
+        x[i] = Rm[0, i] * vi0 + Rm[2, i] * vi2
+    x[3] = yaw_rate * -math.sin(theta)
+    x[4] = yaw_rate * (math.sin(phi) * math.cos(theta))
+    x[5] = yaw_rate * (math.cos(phi) * math.cos(theta))
+    x[6], x[7], x[8] = 0.0, 0.0, 0.0
+    x[9], x[10], x[11] = phi, theta, psi_ct
+
+
+@jit
+def trim_residual(c, speed, gamma, yaw_rate, psi_ct, z):
+    """v_dot and omega_dot (6 values) of the design model at the unknowns z = [phi, theta, u1..u4]."""
+    x = np.empty(mdl.N_DESIGN)
+    design_state_into(speed, gamma, yaw_rate, psi_ct, z[0], z[1], x)
+    xdot = np.empty(mdl.N_DESIGN)
+    mdl.design_rates(c, x, z[2:], mdl._NO_WIND, xdot)
+    return xdot[0:6].copy()
 
 
 def _design_state(speed, gamma, yaw_rate, psi_ct, z):
-    v_C, omega_C = _kinematic_trim(speed, gamma, yaw_rate, psi_ct, z[0], z[1])
-    x = np.zeros(mdl.N_DESIGN)
-    x[0:3] = v_C
-    x[3:6] = omega_C
-    x[mdl.PHI], x[mdl.THETA], x[mdl.PSI] = z[0], z[1], psi_ct
+    x = np.empty(mdl.N_DESIGN)
+    design_state_into(float(speed), float(gamma), float(yaw_rate), float(psi_ct), float(z[0]), float(z[1]), x)
     return x
 
 
@@ -140,9 +154,10 @@ def trim(speed: float, gamma: float, yaw_rate: float, psi_ct: float = 0.0, model
             f"the model's validity limit mu < {params.mu_max} "
             f"(speed < {params.mu_max * params.Omega_nom * params.R_mr:.2f} m/s)")
 
+    c = params.packed
+
     def resid(z):
-        x = _design_state(speed, gamma, yaw_rate, psi_ct, z)
-        return mdl.design_rhs(x, z[2:], params)[0:6]
+        return trim_residual(c, speed, gamma, yaw_rate, psi_ct, np.array(z, dtype=np.float64))
 
     z0 = np.array([0.08, 0.0, 0.1, 0.0, 0.0, 0.14]) if guess is None else np.asarray(guess, float)
     if z0.shape != (6,):

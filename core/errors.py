@@ -38,3 +38,11 @@ class SynthesisError(MRTrackError):
 
 class TrimError(MRTrackError):
     """No admissible trim: a limit of the flight envelope or the solver failed."""
+
+
+class Cancelled(Exception):
+    """A long computation stopped because its caller asked it to: its ``cancel()`` callable returned True.
+
+    Raised between compiled chunks of a flight (core.simulate, at most every 50 ticks); the
+    partial result is discarded.
+    """

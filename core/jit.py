@@ -59,5 +59,6 @@ _numba = _configure()
 
 
 def jit(fn):
-    """``numba.njit(cache=True)``: compiled on first call (or loaded from the cache folder)."""
-    return _numba.njit(cache=True)(fn)
+    """``numba.njit(cache=True, nogil=True)``: compiled on first call (or loaded from the cache folder);
+    the compiled code releases the GIL, so flights on threads run in parallel (core.simulate.simulate_many)."""
+    return _numba.njit(cache=True, nogil=True)(fn)

@@ -19,6 +19,12 @@ caller passes (a linearization at alpha_0, a scheduling function).
   applied to deviations from scheduled trims, u = u_0(alpha_k) + delta u,
   with the integrator on the error side of the loop. Its linearization
   carries the hidden coupling terms d u_0/d alpha * d alpha/d y.
+
+The tick of Eq. 23 is compiled (core.jit): :func:`eq23_hold` (Eq. 23.5) and
+:func:`eq23_update` (Eq. 23.1-23.3 at a given alpha_k) are the one
+implementation, called by :class:`GainScheduledController` (alpha_k from a
+Python callable) and by the compiled flight loop (core.flight, alpha_k from the
+compiled Eq. 28).
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from typing import Callable
 import numpy as np
 
 from core.errors import InputError
+from core.jit import jit
 from core.periodic import PeriodicSS
 
 __all__ = [
@@ -39,6 +46,8 @@ __all__ = [
     "GainScheduledController",
     "TrimFeedforwardController",
     "linearization_jacobian",
+    "eq23_hold",
+    "eq23_update",
 ]
 
 
@@ -89,16 +98,20 @@ class QuadraticFamily:
         return min(max(alpha, lo), hi)
 
     def stacked(self) -> np.ndarray:
-        """The coefficients per tick, shape (h, 3 (nK + nu), nK + ny): [M_k1; M_k2; M_k3] stacked by rows,
-        so that one matrix-vector product gives M_k1 z, M_k2 z and M_k3 z (see :meth:`apply`)."""
+        """The coefficients per tick, transposed for the compiled product, shape (h, nK + ny, 3 (nK + nu)):
+        ``stacked()[k].T`` is [M_k1; M_k2; M_k3] stacked by rows, so that one pass over z gives
+        M_k1 z, M_k2 z and M_k3 z (see :meth:`apply`)."""
         c = self.coeffs
-        return np.ascontiguousarray(c.transpose(1, 0, 2, 3).reshape(c.shape[1], 3 * c.shape[2], c.shape[3]))
+        return np.ascontiguousarray(c.transpose(1, 0, 2, 3).reshape(c.shape[1], 3 * c.shape[2], c.shape[3])
+                                    .transpose(0, 2, 1))
 
     @staticmethod
     def apply(stacked_k: np.ndarray, alpha: float, z: np.ndarray) -> np.ndarray:
         """M_k(alpha) z = M_k1 z + alpha M_k2 z + alpha^2 M_k3 z from ``stacked()[k]``, without forming
         M_k(alpha); ``alpha`` must already be clipped (:meth:`clip_alpha`)."""
-        return np.dot((1.0, alpha, alpha * alpha), (stacked_k @ z).reshape(3, -1))
+        out = np.empty(stacked_k.shape[1] // 3)
+        quadratic_apply(stacked_k, float(alpha), np.array(z, dtype=np.float64), out)
+        return out
 
     def controller(self, alpha: float) -> PeriodicSS:
         """The frozen-alpha interpolated C_K as a PeriodicSS."""
@@ -143,6 +156,67 @@ def fit_quadratic(alphas: np.ndarray, controllers: list[PeriodicSS]) -> Quadrati
         alpha_grid=np.sort(alphas),
         fit_residual=float(resid),
     )
+
+
+@jit
+def quadratic_apply(stacked_k, alpha, z, out):
+    """out = M_k(alpha) z (:meth:`QuadraticFamily.apply`) from ``stacked_k`` = QuadraticFamily.stacked()[k].
+
+    Column by column over the nonzero entries of z (the unsampled channels are zero at most ticks),
+    each column an independent update of the 3 (nK + nu) partial sums, which the compiler vectorizes
+    without reordering any sum: every output is summed in the order of z."""
+    r3 = stacked_k.shape[1]
+    r = r3 // 3
+    acc = np.zeros(r3)
+    for j in range(z.size):
+        zj = z[j]
+        if zj != 0.0:
+            col = stacked_k[j]
+            for i in range(r3):
+                acc[i] += col[i] * zj
+    a2 = alpha * alpha
+    for i in range(r):
+        out[i] = acc[i] + alpha * acc[r + i] + a2 * acc[2 * r + i]
+
+
+@jit
+def eq23_hold(g_k, y_m, e, xY, held):
+    """Eq. 23.5 into ``held``: each of [y_m; e] where sampled at this tick (mask g_k), else its last sample xY."""
+    nym = y_m.size
+    for i in range(nym):
+        held[i] = y_m[i] if g_k[i] else xY[i]
+    for i in range(e.size):
+        held[nym + i] = e[i] if g_k[nym + i] else xY[nym + i]
+
+
+@jit
+def eq23_update(stacked_k, alpha, gz_k, gm_k, om_k, omega_k, xK, xD, xI, y, e, u_lo, u_hi, clip, xK1, xD1, xI1, u):
+    """One tick of Eq. 23.1-23.3 at the (clipped) scheduling value alpha_k, into xK1, xD1, xI1, u.
+
+    z = [x^K; y^D; Gamma_r e] with y^D = Gamma_m (y - x^D) (Eq. 23.2, the masks gz_k),
+    [x^K_{k+1}; y^K_k] = M_k(alpha_k) z (Eq. 23.1), x^D_{k+1} = x^D or y where sampled,
+    u_k = x^I + Omega_k y^K_k (Eq. 23.3), clipped to [u_lo, u_hi] when ``clip``,
+    x^I_{k+1} = u_k on the updated channels (anti-windup, Sec. V.D i)."""
+    nK, nym, ne, nu = xK.size, y.size, e.size, xI.size
+    z = np.empty(nK + nym + ne)
+    for i in range(nK):
+        z[i] = xK[i] * gz_k[i]
+    for i in range(nym):
+        z[nK + i] = (y[i] - xD[i]) * gz_k[nK + i]
+    for i in range(ne):
+        z[nK + nym + i] = e[i] * gz_k[nK + nym + i]
+    out = np.empty(nK + nu)
+    quadratic_apply(stacked_k, alpha, z, out)
+    for i in range(nK):
+        xK1[i] = out[i]
+    for i in range(nym):
+        xD1[i] = y[i] if gm_k[i] else xD[i]
+    for i in range(nu):
+        v = xI[i] + omega_k[i] * out[nK + i]
+        if clip:
+            v = min(max(v, u_lo[i]), u_hi[i])
+        u[i] = v
+        xI1[i] = v if om_k[i] else xI[i]
 
 
 @dataclass
@@ -208,7 +282,11 @@ class GainScheduledController:
         self._gm = self.gamma_m != 0
         self._om = self.omega != 0
         self._gz = np.concatenate([np.ones((h, self.family.nK)), self.gamma_m, self.gamma_r], axis=1)
-        self._stacked = self.family.stacked()  # one matrix-vector product per tick (QuadraticFamily.apply)
+        self._stacked = self.family.stacked()  # one pass over z per tick (QuadraticFamily.apply)
+        nu = self.family.nu
+        self._clip = self.u_min is not None
+        self._lo = np.array(self.u_min if self._clip else np.full(nu, -np.inf), dtype=np.float64)
+        self._hi = np.array(self.u_max if self._clip else np.full(nu, np.inf), dtype=np.float64)
         self.reset(np.zeros(self.family.nu), np.zeros(nym))
 
     def reset(self, u0: np.ndarray, ym0: np.ndarray, k0: int = 0) -> None:
@@ -224,27 +302,26 @@ class GainScheduledController:
 
     def _held_alpha(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, float]:
         """Eq. 23.5 (hold each channel's last sample) and Eq. 23.4 (alpha_k from the held outputs)."""
-        y_held = np.where(self._g[s.k % self.family.h], np.concatenate([y_m, e]), s.xY)
-        return y_held, float(self.alpha_of(y_held, s.k))
+        held = np.empty(self.nym + self.ne)
+        eq23_hold(self._g[s.k % self.family.h], np.array(y_m, dtype=np.float64), np.array(e, dtype=np.float64),
+                  np.array(s.xY, dtype=np.float64), held)
+        return held, float(self.alpha_of(held, s.k))
 
-    def _ck(self, s: ControllerState, y: np.ndarray, e: np.ndarray, alpha: float):
-        """Eq. 23.2 (differentiator on y) and Eq. 23.1 (C_K at alpha): (x^K_{k+1}, x^D_{k+1}, y^K_k)."""
+    def _update(self, s: ControllerState, y: np.ndarray, e: np.ndarray, alpha: float, clip: bool):
+        """Eq. 23.1-23.3 (:func:`eq23_update`): (x^K_{k+1}, x^D_{k+1}, x^I_{k+1}, u_k)."""
         j = s.k % self.family.h
-        z = np.concatenate([s.xK, y - s.xD, e]) * self._gz[j]  # [x^K; y^D; Gamma e], y^D = Gamma (y_m - x^D)
-        out = self.family.apply(self._stacked[j], self.family.clip_alpha(alpha), z)  # [x^K_{k+1}; y^K_k]
-        n = self.family.nK
-        return out[:n], np.where(self._gm[j], y, s.xD), out[n:]
+        xK1, xD1, xI1, u = np.empty(self.family.nK), np.empty(self.nym), np.empty(self.family.nu), np.empty(self.family.nu)
+        f = np.float64
+        eq23_update(self._stacked[j], self.family.clip_alpha(alpha), self._gz[j], self._gm[j], self._om[j], self.omega[j],
+                    np.array(s.xK, dtype=f), np.array(s.xD, dtype=f), np.array(s.xI, dtype=f), np.array(y, dtype=f),
+                    np.array(e, dtype=f), self._lo, self._hi, clip, xK1, xD1, xI1, u)
+        return xK1, xD1, xI1, u
 
     def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray) -> tuple[ControllerState, np.ndarray, float]:
         """One tick of Eq. 23: returns (next state, u_k, alpha_k). y_m, e are the unsampled signals;
         the sampling patterns of tick k are applied here (S = Gamma_d S_ts, Eq. 5)."""
         y_held, alpha = self._held_alpha(s, y_m, e)
-        xK_next, xD_next, yK = self._ck(s, y_m, e, alpha)
-        j = s.k % self.family.h
-        u = s.xI + self.omega[j] * yK  # Eq. 23.3
-        if self.u_min is not None:
-            u = np.minimum(np.maximum(u, self.u_min), self.u_max)  # = np.clip, without its overhead
-        xI_next = np.where(self._om[j], u, s.xI)  # = x^I + Omega y^K when not saturated
+        xK_next, xD_next, xI_next, u = self._update(s, y_m, e, alpha, self._clip)
         return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), u, alpha
 
     def step(self, y_m: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -268,10 +345,8 @@ class TrimFeedforwardController(GainScheduledController):
 
     def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray):
         y_held, alpha = self._held_alpha(s, y_m, e)
-        xK_next, xD_next, yK = self._ck(s, y_m - self.ym0_of(alpha), e, alpha)
-        j = s.k % self.family.h
-        du = s.xI + self.omega[j] * yK
-        xI_next = np.where(self._om[j], du, s.xI)
+        # the same C_K / differentiator / integrator tick on deviations, unclipped: x^I holds delta u
+        xK_next, xD_next, xI_next, du = self._update(s, np.asarray(y_m) - self.ym0_of(alpha), e, alpha, False)
         return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), self.u0_of(alpha) + du, alpha
 
 

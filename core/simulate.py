@@ -18,11 +18,18 @@ error e = C_er y_m. Noise is white Gaussian with the paper's levels
 (0.02 m/s, 0.3 deg/s, 0.1 m, 0.5 deg), drawn from ``seed``. The position
 fixes the controller actually used are recorded (``gps_t``, ``gps_p``).
 
+Implementation: the ticks run compiled (core.flight.fly, on the compiled truth
+model and Eq. 23 step) in chunks of :data:`CHUNK_TICKS` ticks; between chunks the
+driver calls the caller's ``cancel()`` and raises core.errors.Cancelled when it
+returns True. :func:`simulate_many` flies a list of variants (seeds, wind, truth-model
+parameters, start offsets) on threads: the compiled loop releases the GIL.
+
 Outputs are named arrays (:class:`SimResult`); the status is "ok",
 "diverged" (non-finite state, or position error beyond ``diverge_m``), or
 "saturated-too-long" (actuators at their limits for ``saturation_s`` net of
 the unsaturated ticks in between: a leaky count, so a limit cycle that keeps
-hitting the stops is caught too) — never a silent NaN.
+hitting the stops is caught too) — never a silent NaN. In :func:`simulate_many` a
+variant that raised comes back with status "failed" and the message in ``meta["error"]``.
 """
 
 from __future__ import annotations
@@ -30,24 +37,31 @@ from __future__ import annotations
 import json
 import math
 import numbers
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from core.errors import InputError
+from core import flight
+from core.errors import Cancelled, InputError
 from core.mission import Mission
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, DesignFamily
-from core.rotorcraft.kinematics import rot_zyx
-from core.rotorcraft.error_space import error_coordinates, regulated_output_matrix, scheduling_gamma_from_error
+from core.rotorcraft.error_space import regulated_output_matrix
+from core.rotorcraft.params import XCellParams
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
 from core.scheduling import GainScheduledController
 
-__all__ = ["SimSettings", "SimResult", "MissionReference", "simulate"]
+__all__ = ["SimSettings", "SimResult", "MissionReference", "simulate", "simulate_many", "CHUNK_TICKS"]
+
+#: Ticks per compiled call: the driver checks ``cancel()`` this often (50 ticks = 1 s of flight at 50 Hz).
+CHUNK_TICKS = 50
 
 
 @dataclass(frozen=True)
@@ -59,7 +73,9 @@ class SimSettings:
     integrator: "rk4" (fixed step, the default) or "solve_ivp" (scipy's adaptive RK45
     per tick, rtol 1e-9: the straightforward reference, for accuracy checks and benchmarks);
     diverge_m: position error that counts as divergence [m]; saturation_s: longest
-    allowed saturation of any actuator, net of the unsaturated ticks in between [s]."""
+    allowed saturation of any actuator, net of the unsaturated ticks in between [s];
+    truth_params: the truth model's parameters when they differ from the design's (a model
+    error: the controller and the reference still use the design's trims), None for the same."""
 
     noise: bool = False
     seed: int = 0
@@ -71,6 +87,7 @@ class SimSettings:
     saturation_s: float = 3.0
     start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     integrator: str = "rk4"
+    truth_params: XCellParams | None = None
 
     def __post_init__(self) -> None:
         if int(self.substeps) != self.substeps or self.substeps < 1:
@@ -91,6 +108,8 @@ class SimSettings:
             raise InputError(f"SimSettings: start_offset = {self.start_offset} must be 3 finite numbers (m)")
         if self.wind is not None and (len(self.wind) != 3 or not all(math.isfinite(w) for w in self.wind)):
             raise InputError(f"SimSettings: wind = {self.wind} must be 3 finite numbers (body frame, m/s)")
+        if self.truth_params is not None and not isinstance(self.truth_params, XCellParams):
+            raise InputError(f"SimSettings: truth_params must be XCellParams or None, got {type(self.truth_params).__name__}")
 
 
 class MissionReference:
@@ -171,117 +190,175 @@ class SimResult:
                    meta=info["meta"])
 
 
-def _rk4(f, xs: list, dt: float, n: int) -> list:
-    """``n`` classical Runge-Kutta steps of ``dt`` for the list field ``f`` (model.truth_field).
-    The stages are combined on Python floats: the same IEEE operations, in the same order, as
-    numpy's element-wise arithmetic, without its per-call cost on 16-vectors."""
-    half, sixth = 0.5 * dt, dt / 6.0
-    for _ in range(n):
-        k1 = f(xs)
-        k2 = f([a + half * b for a, b in zip(xs, k1)])
-        k3 = f([a + half * b for a, b in zip(xs, k2)])
-        k4 = f([a + dt * b for a, b in zip(xs, k3)])
-        xs = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(xs, k1, k2, k3, k4)]
-    return xs
-
-
 def _noise_std(levels) -> np.ndarray:
     v, w, p, lam = levels
     return np.array([v] * 3 + [w] * 3 + [p] * 3 + [lam] * 3, dtype=float)
 
 
-def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings()) -> SimResult:
+@dataclass(frozen=True)
+class _Loop:
+    """What every variant of a (design, mission) pair shares: the reference for the whole run and
+    the controller's arrays, in the form core.flight.fly takes."""
+
+    ref: MissionReference
+    ctrl: GainScheduledController
+    n_ticks: int
+    ts: float
+    t: np.ndarray
+    seg: np.ndarray
+    p_ref: np.ndarray
+    lambda_ref: np.ndarray
+    trims: np.ndarray
+    C_er: np.ndarray
+    pos_fix: np.ndarray
+    params: XCellParams
+
+    @classmethod
+    def build(cls, design: DesignFamily, mission: Mission) -> "_Loop":
+        mission.check_alpha_range(*design.alpha_range)
+        sch = design.schedule
+        ts = sch.base_period
+        params = design.trims[0].params
+        ref = MissionReference(mission)
+        n_ticks = int(round(mission.duration / ts))
+        gm, gr, om = sch.gamma_pattern[:, : sch.n_measured], sch.gamma_pattern[:, sch.n_measured :], sch.omega_pattern
+        u_max = np.asarray(params.u_max)
+        ctrl = GainScheduledController(design.fit, gm, gr, om, alpha_of=None, u_min=-u_max, u_max=u_max)
+        t_all = np.arange(n_ticks + 1) * ts
+        seg, _tau, p_ref, lambda_ref = ref.at(t_all)  # the reference for the whole run at once
+        trims = np.array([np.concatenate([tr.trim.v_C, tr.trim.omega_C, [tr.trim.phi, tr.trim.theta]])
+                          for tr in ref.trajectories], dtype=np.float64).reshape(-1, flight.TRIM_COLUMNS)
+        return cls(ref=ref, ctrl=ctrl, n_ticks=n_ticks, ts=ts, t=t_all, seg=np.ascontiguousarray(seg, dtype=np.int64),
+                   p_ref=np.ascontiguousarray(p_ref), lambda_ref=np.ascontiguousarray(lambda_ref), trims=trims,
+                   C_er=regulated_output_matrix(), pos_fix=np.ascontiguousarray(gm[:, 6] != 0), params=params)
+
+
+def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings(),
+             cancel: Callable[[], bool] | None = None) -> SimResult:
     """Fly ``mission`` on the truth model under the Eq. 23 controller of ``design``.
 
     The run starts on the first segment's trim (truth-model equilibrium:
     flapping, rotor speed and governor included), with the controller's
     integrators at the trim input (bumpless start). Raises InputError when a
     segment's flight-path angle lies outside the designed alpha range.
+    ``cancel`` is called between compiled chunks (every :data:`CHUNK_TICKS` ticks);
+    when it returns True the flight stops with core.errors.Cancelled.
     """
     t_wall = time.perf_counter()
-    mission.check_alpha_range(*design.alpha_range)
-    sch = design.schedule
-    ts = sch.base_period
-    params = design.trims[0].params
-    ref = MissionReference(mission)
-    C_er = regulated_output_matrix()
-    n_ticks = int(round(mission.duration / ts))
-    gm, gr, om = sch.gamma_pattern[:, : sch.n_measured], sch.gamma_pattern[:, sch.n_measured :], sch.omega_pattern
-    u_max = np.asarray(params.u_max)
+    return _fly(design, mission, _Loop.build(design, mission), settings, cancel, t_wall)
 
-    cur: list = [None, 0.0]  # the active trajectory and segment time, shared with alpha_of
 
-    def alpha_of(held: np.ndarray, k: int) -> float:
-        # Eq. 23.4 with Eq. 28: gamma of the state rebuilt from the held error outputs
-        return scheduling_gamma_from_error(held, cur[1], cur[0])
+def simulate_many(design: DesignFamily, mission: Mission, settings_list: Sequence[SimSettings],
+                  workers: int | None = None, cancel: Callable[[], bool] | None = None) -> list[SimResult]:
+    """Fly one variant of ``mission`` per entry of ``settings_list``; the results in the same order.
 
-    ctrl = GainScheduledController(design.fit, gm, gr, om, alpha_of, u_min=-u_max, u_max=u_max)
-    traj0 = ref.trajectories[0]
-    x = traj0.state(0.0, model="truth", servos=settings.servos)
-    x[6:9] += np.asarray(settings.start_offset, dtype=float)
-    wind = None if settings.wind is None else np.asarray(settings.wind, dtype=float)
-    N = n_ticks + 1
-    # one draw for the whole run: the same stream as drawing 12 values per tick
-    noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((N, 12)) if settings.noise else None
+    The reference and the controller are prepared once; the flights run on ``workers`` threads
+    (default: one per core, at most one per variant) through the same compiled loop as
+    :func:`simulate`, which releases the GIL. A variant that raises (for instance a bad setting)
+    comes back as a result with status "failed", no ticks and the message in ``meta["error"]``;
+    the others are flown. A mission outside the designed range is refused for all (InputError),
+    and ``cancel`` returning True stops the batch with core.errors.Cancelled.
+    """
+    settings_list = list(settings_list)
+    loop = _Loop.build(design, mission)
+    n = len(settings_list)
+    if n == 0:
+        return []
+    workers = max(1, min(n, workers or os.cpu_count() or 1))
 
-    t_all = np.arange(N) * ts
-    SEG, TAU, PREF, LAMC = ref.at(t_all)  # the reference for the whole run at once
-    seg_l, tau_l, pref_l, lamc_l = SEG.tolist(), TAU.tolist(), PREF.tolist(), LAMC.tolist()
-
-    X = np.empty((N, x.size))
-    x = x.tolist()  # the state between ticks: a list of floats (what the scalar model code takes)
-    U = np.empty((N, 4))
-    XE = np.empty((N, 12))
-    ALPHA = np.empty(N)
-    gps_t, gps_p = [], []
-    status = "ok"
-    sat_ticks, sat_max = 0, int(round(settings.saturation_s / ts))
-    u_sat = (u_max * (1 - 1e-9)).tolist()
-    pos_fix = gm[:, 6].astype(bool).tolist()  # the ticks at which the position is sampled
-    held_field = mdl.truth_field
-    dt, nsub = ts / settings.substeps, settings.substeps
-
-    n_rec = N
-    for k in range(N):
-        traj = ref.trajectories[seg_l[k]]
-        cur[0], cur[1] = traj, tau_l[k]
-        if not math.isfinite(sum(x)):  # any NaN or inf makes the sum non-finite
-            status, n_rec = "diverged", k  # the non-finite state is not recorded
-            break
-        xe = error_coordinates(x, pref_l[k], lamc_l[k], traj.trim)[:12]
-        X[k], XE[k] = x, xe
-        y_m = xe if noise is None else xe + noise[k]
-        if k == 0:
-            ctrl.reset(traj0.trim.u_C, y_m)
-        if pos_fix[k % sch.h]:
-            gps_t.append(t_all[k])
-            gps_p.append(PREF[k] + rot_zyx(x[9], x[10], x[11]) @ y_m[6:9])
+    def one(s: SimSettings) -> SimResult:
+        t_wall = time.perf_counter()
         try:
-            u = ctrl.step(y_m, C_er @ y_m)
-        except InputError:  # attitude error beyond Eq. 29's inverse (about 1 rad): the vehicle departed
-            status, n_rec = "diverged", k
-            break
-        U[k], ALPHA[k] = u, ctrl.alpha
-        if math.hypot(xe[6], xe[7], xe[8]) > settings.diverge_m:  # |p - p_C| (R^T keeps the length)
-            status, n_rec = "diverged", k + 1
-            break
-        # leaky count: bursts of saturation that outweigh the unsaturated ticks between them add up
-        uu = u.tolist()
-        saturated = any(abs(a) >= b for a, b in zip(uu, u_sat))
-        sat_ticks = sat_ticks + 1 if saturated else max(sat_ticks - 1, 0)
-        if sat_ticks > sat_max:
-            status, n_rec = "saturated-too-long", k + 1
-            break
-        if k < n_ticks:
-            f = held_field(uu, params, wind)  # the input is held over the tick (ZOH)
-            if settings.integrator == "rk4":
-                x = _rk4(f, x, dt, nsub)
-            else:
-                x = solve_ivp(lambda _t, z: f(z.tolist()), (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1].tolist()
+            if not isinstance(s, SimSettings):
+                raise InputError(f"simulate_many: a variant is {type(s).__name__}, not SimSettings")
+            return _fly(design, mission, loop, s, cancel, t_wall)
+        except Cancelled:
+            raise
+        except Exception as exc:  # this variant fails alone; the batch goes on
+            return _failed(design, mission, loop, s, exc, time.perf_counter() - t_wall)
+
+    if workers == 1:
+        return [one(s) for s in settings_list]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, settings_list))
+
+
+def _failed(design, mission, loop: _Loop, settings, exc: Exception, wall: float) -> SimResult:
+    nx = mdl.N_TRUTH_SERVO if getattr(settings, "servos", False) else mdl.N_TRUTH
+    empty = lambda *shape: np.empty((0,) + shape)  # noqa: E731
+    return SimResult(t=empty(), x=empty(nx), u=empty(4), p_ref=empty(3), x_e=empty(12), p_E=empty(3),
+                     lambda_E=empty(3), alpha=empty(), segment=np.empty(0, dtype=np.int64), gps_t=empty(),
+                     gps_p=empty(3), status="failed", design_s=design.design_s, simulate_s=wall,
+                     meta={"mission": mission.name, "error": f"{type(exc).__name__}: {exc}"})
+
+
+def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSettings,
+         cancel: Callable[[], bool] | None, t_wall: float) -> SimResult:
+    """One flight on the prepared loop (see :func:`simulate`)."""
+    ts, n_ticks, ctrl = loop.ts, loop.n_ticks, loop.ctrl
+    N = n_ticks + 1
+    c = (settings.truth_params or loop.params).packed
+    traj0 = loop.ref.trajectories[0]
+    x = np.array(traj0.state(0.0, model="truth", servos=settings.servos), dtype=np.float64)
+    x[6:9] += np.asarray(settings.start_offset, dtype=float)
+    wind = np.zeros(3) if settings.wind is None else np.array(settings.wind, dtype=np.float64)
+    # one draw for the whole run: the same stream as drawing 12 values per tick
+    if settings.noise:
+        noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((N, 12))
+    else:
+        noise = np.zeros((1, 12))
+    nx, nu, nym = x.size, ctrl.family.nu, ctrl.nym
+    X, XE, U = np.empty((N, nx)), np.empty((N, 12)), np.empty((N, nu))
+    ALPHA, GPS, gps_taken = np.empty(N), np.empty((N, 3)), np.zeros(N, dtype=np.bool_)
+    xK, xD, xI, xY = np.zeros(ctrl.family.nK), np.zeros(nym), np.zeros(nu), np.zeros(nym + ctrl.ne)
+    counters = np.zeros(1, dtype=np.int64)
+    u_sat = np.asarray(loop.params.u_max, dtype=np.float64) * (1 - 1e-9)
+    sat_max = int(round(settings.saturation_s / ts))
+    dt, nsub = ts / settings.substeps, int(settings.substeps)
+    work = np.empty((5, nx))
+    lo, hi = float(ctrl.family.alpha_grid[0]), float(ctrl.family.alpha_grid[-1])  # as clip_alpha
+    u_start = np.array(traj0.trim.u_C, dtype=np.float64)
+    rk4 = settings.integrator == "rk4"
+
+    def ticks(k0: int, k1: int) -> tuple[int, int]:
+        return flight.fly(k0, k1, n_ticks, rk4, c, x, wind, dt, nsub, work,
+                          loop.seg, loop.p_ref, loop.lambda_ref, loop.trims, u_start, noise, settings.noise,
+                          ctrl._stacked, ctrl._gz, ctrl._g, ctrl._gm, ctrl._om, ctrl.omega, lo, hi, ctrl._lo, ctrl._hi,
+                          loop.C_er, xK, xD, xI, xY, counters, loop.pos_fix, float(settings.diverge_m), sat_max, u_sat,
+                          X, XE, U, ALPHA, GPS, gps_taken)
+
+    status, n_rec = flight.RUNNING, N
+    if rk4:
+        for k0 in range(0, N, CHUNK_TICKS):
+            if cancel is not None and cancel():
+                raise Cancelled(f"simulation of {mission.name!r} cancelled at t = {k0 * ts:.2f} s")
+            status, n_rec = ticks(k0, min(k0 + CHUNK_TICKS, N))
+            if status != flight.RUNNING:
+                break
+    else:  # the reference: scipy's adaptive RK45 on the same compiled right-hand side, tick by tick
+        cmd = np.empty(nu)
+
+        def rates(_t, z):
+            out = np.empty(nx)
+            mdl.truth_rates(c, np.ascontiguousarray(z, dtype=np.float64), cmd, wind, out)
+            return out
+
+        for k in range(N):
+            if cancel is not None and k % CHUNK_TICKS == 0 and cancel():
+                raise Cancelled(f"simulation of {mission.name!r} cancelled at t = {k * ts:.2f} s")
+            status, n_rec = ticks(k, k + 1)
+            if status != flight.RUNNING:
+                break
+            if k < n_ticks:
+                mdl.clip_into(c, U[k], cmd)  # the input is held over the tick (ZOH)
+                x[:] = solve_ivp(rates, (0.0, ts), x, rtol=1e-9, atol=1e-11).y[:, -1]
+    names = {flight.RUNNING: "ok", flight.DIVERGED: "diverged", flight.SATURATED: "saturated-too-long"}
     N = n_rec
+    LAMC = loop.lambda_ref
     LAME = X[:N, 9:12] - LAMC[:N]
     LAME[:, 2] = np.remainder(LAME[:, 2] + np.pi, 2 * np.pi) - np.pi  # yaw error wrapped
     Xo = X[:N]
+    PREF = loop.p_ref
     return SimResult(
         t=np.arange(N) * ts,
         x=Xo,
@@ -291,10 +368,10 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
         p_E=Xo[:, 6:9] - PREF[:N],
         lambda_E=LAME[:N],
         alpha=ALPHA[:N],
-        segment=SEG[:N],
-        gps_t=np.asarray(gps_t),
-        gps_p=np.asarray(gps_p).reshape(-1, 3),
-        status=status,
+        segment=loop.seg[:N],
+        gps_t=loop.t[gps_taken],
+        gps_p=GPS[gps_taken].reshape(-1, 3),
+        status=names[status],
         design_s=design.design_s,
         simulate_s=time.perf_counter() - t_wall,
         meta={"mission": mission.name, "position_period": design.config.position_period,
@@ -302,4 +379,3 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
               "units": {"t": "s", "x": "SI (m/s, rad/s, m, rad)", "u": "rad", "p_ref": "m", "p_E": "m",
                         "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
     )
-

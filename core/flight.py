@@ -40,6 +40,14 @@ TRIM_COLUMNS = 8
 
 
 @jit
+def _copy(src, dst):
+    """dst[:] = src by elements (an array slice assignment would compile numba's shape-error
+    formatting, seconds of the cold start)."""
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
+@jit
 def fly(k0, k1, n_ticks, integrate,
         c, x, wind, dt, nsub, work,
         seg, p_ref, lambda_ref, trims, u_start, noise, use_noise,
@@ -82,7 +90,8 @@ def fly(k0, k1, n_ticks, integrate,
                 acc += C_er[i, j] * y_m[j]
             e[i] = acc
         if k == 0:  # bumpless start (Eq. 26)
-            xK[:] = 0.0
+            for i in range(xK.size):
+                xK[i] = 0.0
             for i in range(nym):
                 xD[i] = y_m[i]
                 xY[i] = y_m[i]
@@ -103,10 +112,10 @@ def fly(k0, k1, n_ticks, integrate,
         a = min(max(alpha, alpha_lo), alpha_hi)  # the running controller never extrapolates
         eq23_update(stacked[j], a, gz[j], gm[j], om[j], omega[j], xK, xD, xI, y_m, e, u_lo, u_hi, True,
                     xK1, xD1, xI1, u)
-        xK[:] = xK1
-        xD[:] = xD1
-        xI[:] = xI1
-        xY[:] = held
+        _copy(xK1, xK)
+        _copy(xD1, xD)
+        _copy(xI1, xI)
+        _copy(held, xY)
         for i in range(u.size):
             U[k, i] = u[i]
         ALPHA[k] = alpha

@@ -1,13 +1,16 @@
 """Closed-loop flights on the truth model (paper Sec. V.E), noise-free unless said."""
 
+import math
+import os
+
 import numpy as np
 import pytest
 
-from core.errors import InputError
+from core.errors import Cancelled, InputError
 from core.mission import Mission, Segment, load_mission
 from core.report import design_for, run_summary
 from core.rotorcraft.trim import trim
-from core.simulate import SimResult, SimSettings, simulate
+from core.simulate import CHUNK_TICKS, SimResult, SimSettings, simulate, simulate_many
 
 U_RANGE = 2 * np.array([0.183, 0.096, 0.096, 0.38])  # each actuator's full range [rad]
 
@@ -131,3 +134,81 @@ def test_mission_outside_the_designed_range_is_refused(flights):
     steep = Mission("steep", (Segment("line", 15.0, 1.0, gamma=np.radians(60)),), 1.0)
     with pytest.raises(InputError, match="outside the designed range"):
         simulate(fam, steep)
+
+
+def test_simulate_many_flies_each_variant_as_simulate_does_and_keeps_the_order(flights):
+    m, fam, clean = flights["paper-ramp"]
+    short = Mission("ramp-start", (m.segments[0], m.segments[1]), 1.0)
+    variants = [SimSettings(noise=True, seed=s) for s in (5, 6)] + [
+        SimSettings(wind=(0.3, -0.2, 0.1), start_offset=(0.2, 0.0, -0.1)), SimSettings(servos=True)]
+    batch = simulate_many(fam, short, variants, workers=2)
+    assert [r.status for r in batch] == ["ok"] * len(variants)
+    for s, r in zip(variants, batch):  # threads share nothing: each equals its own single flight
+        one = simulate(fam, short, s)
+        np.testing.assert_array_equal(r.x, one.x)
+        np.testing.assert_array_equal(r.u, one.u)
+        np.testing.assert_array_equal(r.gps_p, one.gps_p)
+    # the variants differ from one another (not one flight copied)
+    assert np.abs(batch[0].x_e - batch[1].x_e).max() > 1e-3
+    assert batch[3].x.shape[1] == 27 and batch[0].x.shape[1] == 16
+
+
+def test_simulate_many_returns_a_failing_variant_as_its_status(flights):
+    m, fam, _ = flights["paper-ramp"]
+    short = Mission("ramp-start", (m.segments[0],), 1.0)
+    gust = SimSettings(wind=(0.0, 0.0, 20.0))  # departs: a status of its own, not a failure
+    batch = simulate_many(fam, short, [SimSettings(), "not settings", gust, SimSettings(seed=2, noise=True)])
+    assert [r.status for r in batch] == ["ok", "failed", "diverged", "ok"]
+    assert "not SimSettings" in batch[1].meta["error"] and batch[1].x.shape == (0, 16)
+    assert simulate_many(fam, short, []) == []
+
+
+def test_cancel_is_asked_between_chunks_of_at_most_50_ticks_and_stops_the_flight(flights):
+    m, fam, _ = flights["paper-ramp"]
+    calls = []
+    run = simulate(fam, m, cancel=lambda: calls.append(1) and False)
+    n_ticks = len(run.t)
+    assert run.status == "ok" and len(calls) >= math.ceil(n_ticks / CHUNK_TICKS) and CHUNK_TICKS <= 50
+    asked = []
+
+    def after_three():
+        asked.append(1)
+        return len(asked) > 3
+
+    with pytest.raises(Cancelled):
+        simulate(fam, m, cancel=after_three)
+    assert len(asked) == 4
+    with pytest.raises(Cancelled):  # the reference integrator too
+        simulate(fam, m, SimSettings(integrator="solve_ivp"), cancel=lambda: True)
+    with pytest.raises(Cancelled):  # and a batch
+        simulate_many(fam, m, [SimSettings(), SimSettings(seed=1)], cancel=lambda: True)
+
+
+def test_a_model_error_flies_the_other_truth_model(flights):
+    import dataclasses
+
+    m, fam, clean = flights["paper-ramp"]
+    params = fam.trims[0].params
+    same = simulate(fam, m, SimSettings(truth_params=params))
+    np.testing.assert_array_equal(same.x, clean.x)
+    heavy = simulate(fam, m, SimSettings(truth_params=dataclasses.replace(params, m=params.m * 1.1)))
+    assert heavy.status == "ok"
+    # 10 % more mass: the integrators find more collective; the steady error still vanishes
+    end = -2
+    assert heavy.u[end, 0] > clean.u[end, 0] + 1e-3
+    assert np.linalg.norm(heavy.x_e[-1, 6:9]) < 0.01
+    with pytest.raises(InputError, match="truth_params"):
+        SimSettings(truth_params="heavy")
+
+
+def test_compiled_code_is_cached_in_the_user_cache_folder_not_in_the_package(flights):
+    from pathlib import Path
+
+    import core
+    from core.jit import cache_folder
+
+    folder = cache_folder()
+    assert Path(os.environ["MRTRACK_CACHE"]) in folder.parents  # the tests' own cache (conftest)
+    assert any(folder.rglob("*.nbi")) and any(folder.rglob("*.nbc"))
+    package = Path(core.__file__).parent
+    assert not list(package.rglob("*.nbi")) and not list(package.rglob("*.nbc"))

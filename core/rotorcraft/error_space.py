@@ -152,13 +152,17 @@ def error_rates_from_state(x, xdot, x_e, lambda_C, v_C, yaw_rate, out):
     S = skew(x[3:6])
     for i in range(xdot.size):
         out[i] = xdot[i]
-    vi = R_C @ v_C
+    vi = np.empty(3)  # R_C v_C (products written out: numba's matmul compiles a BLAS call and its error texts)
+    Ql = np.empty(3)  # Q(phi, theta) lambda_e
+    Qm = euler_rate_matrix(phi, th)
+    for i in range(3):
+        vi[i] = R_C[i, 0] * v_C[0] + R_C[i, 1] * v_C[1] + R_C[i, 2] * v_C[2]
+        Ql[i] = Qm[i, 0] * x_e[9] + Qm[i, 1] * x_e[10] + Qm[i, 2] * x_e[11]
     for i in range(3):
         out[6 + i] = x[i] - (R_B[0, i] * vi[0] + R_B[1, i] * vi[1] + R_B[2, i] * vi[2]) \
             - (S[i, 0] * x_e[6] + S[i, 1] * x_e[7] + S[i, 2] * x_e[8])
     Qi = euler_rate_matrix_inv(phi, th)
     Qi_dot = euler_rate_matrix_inv_dot(phi, th, xdot[9], xdot[10])
-    Ql = euler_rate_matrix(phi, th) @ x_e[9:12]
     for i in range(3):
         # Q_C omega_C = [0, 0, psidot_C]
         out[9 + i] = x[3 + i] - Qi[i, 2] * yaw_rate + (Qi_dot[i, 0] * Ql[0] + Qi_dot[i, 1] * Ql[1] + Qi_dot[i, 2] * Ql[2])

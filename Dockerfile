@@ -18,6 +18,9 @@ USER mrtrack
 WORKDIR /home/mrtrack
 # design the paper-ramp family once at build time, so the container opens with it from the disk cache
 RUN python -c "from app.state import Settings; from core.rotorcraft.design import design_family; design_family(Settings.initial().design)"
+# compile the truth model, the trim, the linearization and the flight loop (numba) once at build time, as
+# this user, into $MRTRACK_CACHE/numba (core/jit.py): the container's first flight loads machine code
+RUN python -c "from core.simulate import warm_up; print(f'compiled in {warm_up():.1f} s')"
 
 EXPOSE 8080
 HEALTHCHECK --interval=30s --timeout=5s --start-period=30s --retries=3 \

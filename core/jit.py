@@ -13,9 +13,14 @@ the files that define the functions it calls (inlined into its machine code), no
 module constants it froze at compile time (the parameter layout of
 core.rotorcraft.params). A change anywhere in ``core`` therefore gets a fresh folder.
 
-Weak points: a cold start compiles every kernel (several seconds, measured in
-benchmarks/bench_design_simulate.py); folders of older fingerprints are left behind
-(delete ``$MRTRACK_CACHE/numba`` freely).
+Inside that folder the files are named by module (``rotorcraft/model``), not by the absolute
+path of the sources as numba's own locator does: a checkout and an installed copy of the same
+sources (the same fingerprint) share one cache. numba still checks each file's content hash.
+
+Weak points: a cold start compiles every kernel (about 13 s on a quiet 2-core machine, measured
+in benchmarks/bench_design_simulate.py); folders of older fingerprints are left behind (delete
+``$MRTRACK_CACHE/numba`` freely); the module-named locator uses numba's locator classes (private
+API, numba 0.68): should they change, numba's own path-keyed locator in the same folder is used.
 """
 
 from __future__ import annotations
@@ -28,10 +33,13 @@ from pathlib import Path
 __all__ = ["jit", "cache_folder"]
 
 
+_ROOT = Path(__file__).resolve().parent
+
+
 def _fingerprint() -> str:
     import numba
 
-    root = Path(__file__).resolve().parent
+    root = _ROOT
     digest = hashlib.sha256(f"numba {numba.__version__} python {sys.version}".encode())
     for path in sorted(root.rglob("*.py")):
         digest.update(path.relative_to(root).as_posix().encode())
@@ -45,6 +53,33 @@ def cache_folder() -> Path:
     return base / "numba" / _fingerprint()
 
 
+def _module_locator(folder: str):
+    """A numba cache locator for the functions of ``core``: ``folder``/<package path of the module>."""
+    from numba.core import caching
+
+    class ModuleLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
+        def __init__(self, py_func, py_file):
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            rel = Path(py_file).resolve().relative_to(_ROOT).parent.as_posix()
+            self._cache_path = os.path.join(folder, "core" if rel == "." else rel)
+
+        def get_cache_path(self):
+            return self._cache_path
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            try:
+                Path(py_file).resolve().relative_to(_ROOT)
+            except (ValueError, OSError):
+                return None  # not ours: numba's own locators
+            return super().from_function(py_func, py_file)
+
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
+    if ModuleLocator not in impl._locator_classes:
+        impl._locator_classes = [ModuleLocator, *impl._locator_classes]
+
+
 def _configure():
     folder = str(cache_folder())
     os.environ["NUMBA_CACHE_DIR"] = folder  # read when numba is first imported ...
@@ -52,6 +87,10 @@ def _configure():
     from numba.core import config
 
     config.CACHE_DIR = folder  # ... and here in case it was imported before us
+    try:
+        _module_locator(folder)
+    except (AttributeError, TypeError):  # numba's private locator API changed: its path-keyed default
+        pass
     return numba
 
 

@@ -43,6 +43,8 @@ def venv(tmp_path_factory):
     isolation = ["--no-build-isolation"] if _have_build_tools(py) else []
     subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", *isolation,
                     str(src)], check=True, timeout=300, cwd=tmp)
+    # the Dockerfile's build-time compile (numba, into $MRTRACK_CACHE as the tests set it)
+    subprocess.run([str(py), "-c", "from core.simulate import warm_up; warm_up()"], check=True, timeout=600, cwd=tmp)
     return env_dir
 
 

@@ -13,4 +13,8 @@ Modules, one job each:
 - ``trim``        ``trim(speed, gamma, yaw_rate, psi_ct, model)`` -> ``Trim``
 - ``trajectory``  ``TrimmingTrajectory``: p_C(t), lambda_C(t) of helices and lines
 - ``error_space`` Eq. 29 transform and inverse, Eq. 30 dynamics, A_e, B_e, C_er, Eq. 28
+
+The model (aero, model, kinematics), the trim residual and the error-space kernels
+are compiled by numba (core.jit) and written once: simulation, trim, linearization
+and tests call the same machine code.
 """

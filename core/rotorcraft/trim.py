@@ -5,6 +5,9 @@ At trim ``v_dot = 0`` and ``omega_dot = 0`` with ``omega_C = Q^-1(phi, theta)
 [0, 0, psidot_C]`` and ``v_C = R^T(phi, theta, psi_CT) [V cos gamma, 0,
 -V sin gamma]`` (the inertial velocity along the path, z down: a climb has
 ``p_z`` decreasing). The six unknowns are roll, pitch and the four inputs.
+
+The residual (:func:`trim_residual`) is compiled on the compiled design model
+(core.rotorcraft.model); scipy's ``hybr`` solves it.
 """
 
 from __future__ import annotations

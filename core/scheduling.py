@@ -289,6 +289,14 @@ class GainScheduledController:
         self._hi = np.array(self.u_max if self._clip else np.full(nu, np.inf), dtype=np.float64)
         self.reset(np.zeros(self.family.nu), np.zeros(nym))
 
+    def tick_arrays(self) -> tuple:
+        """What :func:`eq23_update` and :func:`eq23_hold` take, per tick, for a compiled loop (core.flight):
+        (stacked, gz, g, gm, om, omega, u_lo, u_hi, alpha_lo, alpha_hi) with the masks of Gamma_k, Omega_k
+        and the clipping bounds of the actuators and of alpha (:meth:`QuadraticFamily.clip_alpha`)."""
+        grid = self.family.alpha_grid
+        return (self._stacked, self._gz, self._g, self._gm, self._om, self.omega, self._lo, self._hi,
+                float(grid[0]), float(grid[-1]))
+
     def reset(self, u0: np.ndarray, ym0: np.ndarray, k0: int = 0) -> None:
         """Bumpless start: x^I = u0 (the trim), x^D = x^Y = the first measurement, x^K = 0 (Eq. 26)."""
         ym0 = np.asarray(ym0, dtype=float)

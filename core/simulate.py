@@ -1,6 +1,6 @@
 """Closed-loop nonlinear simulation with multi-rate sensors (paper Sec. V.E).
 
-The truth model (core.rotorcraft.model.truth_rhs: flapping, rotor speed and
+The truth model (core.rotorcraft.model: flapping, rotor speed and
 governor, optionally servos) flies a mission under the gain-scheduled Eq. 23
 controller (core.scheduling.GainScheduledController) built from a design family.
 
@@ -34,6 +34,7 @@ variant that raised comes back with status "failed" and the message in ``meta["e
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import numbers
@@ -292,6 +293,14 @@ def _failed(design, mission, loop: _Loop, settings, exc: Exception, wall: float)
                      meta={"mission": mission.name, "error": f"{type(exc).__name__}: {exc}"})
 
 
+def _model_error(design_params: XCellParams, truth: XCellParams | None) -> dict:
+    """The truth-model parameters that differ from the design's: {name: [design, truth]}."""
+    if truth is None:
+        return {}
+    return {f.name: [getattr(design_params, f.name), getattr(truth, f.name)] for f in dataclasses.fields(XCellParams)
+            if getattr(design_params, f.name) != getattr(truth, f.name)}
+
+
 def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSettings,
          cancel: Callable[[], bool] | None, t_wall: float) -> SimResult:
     """One flight on the prepared loop (see :func:`simulate`)."""
@@ -316,14 +325,14 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     sat_max = int(round(settings.saturation_s / ts))
     dt, nsub = ts / settings.substeps, int(settings.substeps)
     work = np.empty((5, nx))
-    lo, hi = float(ctrl.family.alpha_grid[0]), float(ctrl.family.alpha_grid[-1])  # as clip_alpha
     u_start = np.array(traj0.trim.u_C, dtype=np.float64)
     rk4 = settings.integrator == "rk4"
+    stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi = ctrl.tick_arrays()
 
     def ticks(k0: int, k1: int) -> tuple[int, int]:
         return flight.fly(k0, k1, n_ticks, rk4, c, x, wind, dt, nsub, work,
                           loop.seg, loop.p_ref, loop.lambda_ref, loop.trims, u_start, noise, settings.noise,
-                          ctrl._stacked, ctrl._gz, ctrl._g, ctrl._gm, ctrl._om, ctrl.omega, lo, hi, ctrl._lo, ctrl._hi,
+                          stacked, gz, g, gm, om, omega, a_lo, a_hi, u_lo, u_hi,
                           loop.C_er, xK, xD, xI, xY, counters, loop.pos_fix, float(settings.diverge_m), sat_max, u_sat,
                           X, XE, U, ALPHA, GPS, gps_taken)
 
@@ -376,6 +385,8 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
         simulate_s=time.perf_counter() - t_wall,
         meta={"mission": mission.name, "position_period": design.config.position_period,
               "noise": settings.noise, "noise_std": list(settings.noise_std), "seed": settings.seed, "substeps": settings.substeps,
+              "wind": None if settings.wind is None else list(settings.wind), "start_offset": list(settings.start_offset),
+              "model_error": _model_error(loop.params, settings.truth_params),
               "units": {"t": "s", "x": "SI (m/s, rad/s, m, rad)", "u": "rad", "p_ref": "m", "p_E": "m",
                         "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
     )

@@ -193,6 +193,7 @@ def test_a_model_error_flies_the_other_truth_model(flights):
     np.testing.assert_array_equal(same.x, clean.x)
     heavy = simulate(fam, m, SimSettings(truth_params=dataclasses.replace(params, m=params.m * 1.1)))
     assert heavy.status == "ok"
+    assert heavy.meta["model_error"] == {"m": [params.m, params.m * 1.1]} and same.meta["model_error"] == {}
     # 10 % more mass: the integrators find more collective; the steady error still vanishes
     end = -2
     assert heavy.u[end, 0] > clean.u[end, 0] + 1e-3

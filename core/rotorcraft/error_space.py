@@ -87,9 +87,9 @@ def error_state(x: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray
 def error_coordinates(x, p_C, lambda_C, trim: Trim) -> np.ndarray:
     """Eq. 29 with the reference point given: p_C and lambda_C of the trajectory of ``trim``
     at the current time (:func:`error_state` looks them up)."""
-    x = mdl._vec(x)
+    x = mdl.as_f64(x)
     out = np.empty(x.size)
-    error_coordinates_into(x, mdl._vec(p_C), mdl._vec(lambda_C), mdl._vec(trim.v_C), mdl._vec(trim.omega_C), out)
+    error_coordinates_into(x, mdl.as_f64(p_C), mdl.as_f64(lambda_C), mdl.as_f64(trim.v_C), mdl.as_f64(trim.omega_C), out)
     return out
 
 
@@ -134,10 +134,10 @@ def state_from_error_into(x_e, p_C, lambda_C, v_C, omega_C, out):
 def state_from_error(x_e: np.ndarray, t: float, traj: TrimmingTrajectory) -> np.ndarray:
     """x = T^-1(x_e, t): solves lambda - lambda_C = Q(phi, theta) lambda_e for the
     angles (fixed point, a contraction for |lambda_e| < ~1 rad), then p."""
-    x_e = mdl._vec(x_e)
+    x_e = mdl.as_f64(x_e)
     out = np.empty(x_e.size)
-    if not state_from_error_into(x_e, mdl._vec(traj.p_C(t)), mdl._vec(traj.lambda_C(t)), mdl._vec(traj.trim.v_C),
-                                 mdl._vec(traj.trim.omega_C), out):
+    if not state_from_error_into(x_e, mdl.as_f64(traj.p_C(t)), mdl.as_f64(traj.lambda_C(t)), mdl.as_f64(traj.trim.v_C),
+                                 mdl.as_f64(traj.trim.omega_C), out):
         raise _too_large(x_e)
     return out
 
@@ -171,9 +171,9 @@ def error_rates_from_state(x, xdot, x_e, lambda_C, v_C, yaw_rate, out):
 def error_rhs_from_state(x: np.ndarray, xdot: np.ndarray, x_e: np.ndarray, t: float,
                          traj: TrimmingTrajectory) -> np.ndarray:
     """Eq. 30 given the state x, its rate xdot and x_e = T(x, t)."""
-    xdot = mdl._vec(xdot)
+    xdot = mdl.as_f64(xdot)
     out = np.empty(xdot.size)
-    error_rates_from_state(mdl._vec(x), xdot, mdl._vec(x_e), mdl._vec(traj.lambda_C(t)), mdl._vec(traj.trim.v_C),
+    error_rates_from_state(mdl.as_f64(x), xdot, mdl.as_f64(x_e), mdl.as_f64(traj.lambda_C(t)), mdl.as_f64(traj.trim.v_C),
                            float(traj.trim.yaw_rate), out)
     return out
 
@@ -197,18 +197,18 @@ def error_rates(c, x_e, u, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, out):
 
 def _trajectory_point(t: float, traj: TrimmingTrajectory):
     tr = traj.trim
-    return (mdl._vec(traj.p_C(t)), mdl._vec(traj.lambda_C(t)), mdl._vec(tr.v_C), mdl._vec(tr.omega_C),
+    return (mdl.as_f64(traj.p_C(t)), mdl.as_f64(traj.lambda_C(t)), mdl.as_f64(tr.v_C), mdl.as_f64(tr.omega_C),
             float(tr.yaw_rate))
 
 
 def error_rhs(x_e: np.ndarray, u: np.ndarray, t: float, traj: TrimmingTrajectory,
               wind=None) -> np.ndarray:
     """Error dynamics G of Eq. 30: design model for len(x_e) == 12, truth model for 16 / 27."""
-    x_e = mdl._vec(x_e)
+    x_e = mdl.as_f64(x_e)
     if x_e.size not in (mdl.N_DESIGN, mdl.N_TRUTH, mdl.N_TRUTH_SERVO):
         raise InputError(f"error_rhs: x_e has {x_e.size} entries, not 12, 16 or 27")
     out = np.empty(x_e.size)
-    if not error_rates(traj.trim.params.packed, x_e, mdl._vec(u), mdl._wind(wind), *_trajectory_point(t, traj), out):
+    if not error_rates(traj.trim.params.packed, x_e, mdl.as_f64(u), mdl.wind_vector(wind), *_trajectory_point(t, traj), out):
         raise _too_large(x_e)
     return out
 
@@ -255,7 +255,7 @@ def error_jacobians(trim: Trim, t: float = 0.0, psi0: float = 0.0, model: str = 
         raise InputError(f"model = {model!r} must be 'design' or 'truth'")
     A = np.empty((n, n))
     B = np.empty((n, mdl.N_INPUTS))
-    if not _error_jacobians(trim.params.packed, xe0, mdl._vec(trim.u_C), mdl._NO_WIND, *_trajectory_point(t, traj),
+    if not _error_jacobians(trim.params.packed, xe0, mdl.as_f64(trim.u_C), mdl.NO_WIND, *_trajectory_point(t, traj),
                             float(step_x), float(step_u), A, B):
         raise _too_large(xe0)
     return A, B
@@ -307,7 +307,7 @@ def scheduling_gamma_from_error(x_e: np.ndarray, t: float, traj: TrimmingTraject
     fixed point of Eq. 29's attitude map, as in :func:`state_from_error`.
     """
     tr = traj.trim
-    g = gamma_from_error(mdl._vec(x_e), float(tr.phi), float(tr.theta), mdl._vec(tr.v_C))
+    g = gamma_from_error(mdl.as_f64(x_e), float(tr.phi), float(tr.theta), mdl.as_f64(tr.v_C))
     if math.isnan(g):
         raise _too_large(x_e)
     return g

@@ -65,7 +65,8 @@ N_TRUTH_SERVO = N_TRUTH + N_SERVO
 COL, LON, LAT, TAIL = 0, 1, 2, 3
 N_INPUTS = 4
 
-_NO_WIND = np.zeros(3)
+#: no wind, as the compiled functions take it (shared: do not write to it)
+NO_WIND = np.zeros(3)
 
 
 @jit
@@ -122,20 +123,21 @@ def _quasi_steady_flapping(c, x, u, wind, Om):
     return a1, b1
 
 
-def _vec(a) -> np.ndarray:
+def as_f64(a) -> np.ndarray:
     """A fresh C-contiguous float64 copy: one array type for every compiled call (no recompiles)."""
     return np.array(a, dtype=np.float64)
 
 
-def _wind(wind) -> np.ndarray:
-    return _NO_WIND if wind is None else _vec(wind)
+def wind_vector(wind) -> np.ndarray:
+    """The body-frame wind as the compiled functions take it (zeros for None)."""
+    return NO_WIND if wind is None else as_f64(wind)
 
 
 def quasi_steady_flapping(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None,
                           Omega: float | None = None) -> tuple[float, float]:
     """(a1, b1) solving a1_dot = b1_dot = 0 of Eqs. 15.17-15.18 at state x, input u."""
     Om = params.Omega_nom if Omega is None else float(Omega)
-    return _quasi_steady_flapping(params.packed, _vec(x), _vec(u), _wind(wind), Om)
+    return _quasi_steady_flapping(params.packed, as_f64(x), as_f64(u), wind_vector(wind), Om)
 
 
 @jit
@@ -158,7 +160,7 @@ def design_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndar
     (not clipped); ``wind`` an optional body-frame wind vector [m/s].
     """
     out = np.empty(N_DESIGN)
-    design_rates(params.packed, _vec(x), _vec(u), _wind(wind), out)
+    design_rates(params.packed, as_f64(x), as_f64(u), wind_vector(wind), out)
     return out
 
 
@@ -204,7 +206,7 @@ def clip_into(c, u, out):
 def clip_inputs(u, params: XCellParams = DEFAULT_PARAMS) -> list[float]:
     """Clip [d_col, d_lon, d_lat, d_r_cmd] to the actuator limits of Sect. 15.5."""
     out = np.empty(N_INPUTS)
-    clip_into(params.packed, _vec(u), out)
+    clip_into(params.packed, as_f64(u), out)
     return out.tolist()
 
 
@@ -250,14 +252,14 @@ def truth_rhs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None) -> np.ndarr
     ``Q_e = P_max d_t / Omega`` (Eqs. 15.29-15.30), PI governor with anti-windup
     (Eq. 15.31, command Omega_nom). Commands are clipped to the actuator limits.
     """
-    x = _vec(x)
+    x = as_f64(x)
     if x.size not in (N_TRUTH, N_TRUTH_SERVO):
         raise ValueError(f"truth_rhs: the state has {x.size} entries, not {N_TRUTH} or {N_TRUTH_SERVO}")
     c = params.packed
     cmd = np.empty(N_INPUTS)
-    clip_into(c, _vec(u), cmd)
+    clip_into(c, as_f64(u), cmd)
     out = np.empty(x.size)
-    truth_rates(c, x, cmd, _wind(wind), out)
+    truth_rates(c, x, cmd, wind_vector(wind), out)
     return out
 
 
@@ -295,7 +297,7 @@ def rotor_outputs(x, u, params: XCellParams = DEFAULT_PARAMS, wind=None,
                   Omega: float | None = None) -> dict[str, float | bool]:
     """Diagnostics at (x, u): thrust, inflow, torques, induced velocities, convergence."""
     Om = params.Omega_nom if Omega is None else float(Omega)
-    T, lam0, Q_mr, Q_tr, mu, conv = _rotor_outputs(params.packed, _vec(x), _vec(u), _wind(wind), Om)
+    T, lam0, Q_mr, Q_tr, mu, conv = _rotor_outputs(params.packed, as_f64(x), as_f64(u), wind_vector(wind), Om)
     return {
         "thrust_N": T,
         "lambda0": lam0,

@@ -95,7 +95,7 @@ def trim_residual(c, speed, gamma, yaw_rate, psi_ct, z):
     x = np.empty(mdl.N_DESIGN)
     design_state_into(speed, gamma, yaw_rate, psi_ct, z[0], z[1], x)
     xdot = np.empty(mdl.N_DESIGN)
-    mdl.design_rates(c, x, z[2:], mdl._NO_WIND, xdot)
+    mdl.design_rates(c, x, z[2:], mdl.NO_WIND, xdot)
     return xdot[0:6].copy()
 
 

@@ -47,10 +47,15 @@ def _fingerprint() -> str:
     return digest.hexdigest()[:16]
 
 
-def cache_folder() -> Path:
-    """The folder numba's cache files go to (see the module docstring)."""
+def _folder() -> Path:
     base = Path(os.environ.get("MRTRACK_CACHE", Path.home() / ".cache" / "mrtrack"))
     return base / "numba" / _fingerprint()
+
+
+def cache_folder() -> Path:
+    """The folder numba's cache files go to (see the module docstring), fixed when core.jit was imported:
+    the sources edited afterwards do not move it."""
+    return _FOLDER
 
 
 def _module_locator(folder: str):
@@ -81,7 +86,7 @@ def _module_locator(folder: str):
 
 
 def _configure():
-    folder = str(cache_folder())
+    folder = str(_FOLDER)
     os.environ["NUMBA_CACHE_DIR"] = folder  # read when numba is first imported ...
     import numba
     from numba.core import config
@@ -94,6 +99,7 @@ def _configure():
     return numba
 
 
+_FOLDER = _folder()
 _numba = _configure()
 
 

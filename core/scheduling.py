@@ -146,7 +146,9 @@ def fit_quadratic(alphas: np.ndarray, controllers: list[PeriodicSS]) -> Quadrati
     )  # (N, h, r, c)
     V = np.vander(alphas, 3, increasing=True)  # columns 1, alpha, alpha^2
     flat = stacked.reshape(alphas.size, -1)
-    coef, *_ = np.linalg.lstsq(V, flat, rcond=None)
+    # least squares through the pseudo-inverse of the 3-column Vandermonde matrix (its SVD, as lstsq),
+    # applied to every entry at once: one (3 x N) (N x entries) product instead of lstsq's per-column solve
+    coef = np.linalg.pinv(V) @ flat
     resid = np.abs(V @ coef - flat).max() / max(np.abs(flat).max(), 1e-300)
     return QuadraticFamily(
         coeffs=coef.reshape((3,) + stacked.shape[1:]),

@@ -258,8 +258,7 @@ def main() -> None:
     if not args.no_dashboard:
         dash = dashboard(args.dashboard_repeats)
         if dash is not None:
-            res["dashboard"] = {k: dash[k] for k in ("mission_only_median_ms", "redesign_median_ms",
-                                                     "startup_to_first_result_s")}
+            res["dashboard"] = dash
             print(f"dashboard: mission-only median {dash['mission_only_median_ms']:.0f} ms, redesign median "
                   f"{dash['redesign_median_ms']:.0f} ms ({args.dashboard_repeats} samples each)")
     res["load_end"] = os.getloadavg()

@@ -204,3 +204,27 @@ def test_inflow_early_stop_only_when_newton_converges_quadratically():
     for (ct_a, lam_a, ok_a), (ct_b, lam_b, ok_b) in zip(fast, full):
         assert ok_a and ok_b
         assert abs(lam_a - lam_b) <= 1e-15 and abs(ct_a - ct_b) <= 1e-15 * max(abs(ct_b), 1e-12)
+
+
+@pytest.mark.parametrize("n", [mdl.N_TRUTH, mdl.N_TRUTH_SERVO])
+def test_compiled_rk4_step_is_the_classical_runge_kutta_of_truth_rhs(n):
+    """The simulation's compiled RK4 (model.rk4_held) against RK4 written out here on truth_rhs."""
+    xt = _random_state(mdl.N_TRUTH)
+    if n == mdl.N_TRUTH_SERVO:
+        xt = np.concatenate([xt, mdl.servo_steady_state(U_TYP, PAR) + 0.01 * RNG.standard_normal(mdl.N_SERVO)])
+    u = np.array([0.3, -0.2, 0.05, 0.1])  # beyond the collective and cyclic limits: clipped once, held
+    wind = np.array([0.4, -0.3, 0.2])
+    dt, steps = 0.01, 2
+    x = xt.copy()
+    for _ in range(steps):
+        f = lambda z: mdl.truth_rhs(z, u, PAR, wind)  # noqa: E731
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+    cmd = np.array(mdl.clip_inputs(u, PAR))
+    got = xt.copy()
+    mdl.rk4_held(PAR.packed, got, cmd, wind, dt, steps, np.empty((5, n)))
+    np.testing.assert_allclose(got, x, rtol=1e-14, atol=1e-14)
+    assert not np.allclose(got, xt)

@@ -43,10 +43,10 @@ class TrimError(MRTrackError):
 class Cancelled(Exception):
     """A computation stopped on request (cooperative cancellation): not a failure, so not an MRTrackError.
 
-    Long loops (``core.simulate.simulate``) take ``cancel: Callable[[], bool] | None``
-    and call it every few dozen ticks; when it returns True they raise
-    ``Cancelled``. The dashboard's worker uses it so that a newer request stops
-    a running simulation instead of waiting for it to end.
+    Long loops (``core.simulate.simulate`` and ``simulate_many``, between compiled chunks of at most
+    50 ticks; the design family, between grid points) take ``cancel: Callable[[], bool] | None``;
+    when it returns True they raise ``Cancelled`` and the partial result is discarded. The
+    dashboard's worker uses it so that a newer request stops a running job instead of waiting.
     """
 
 

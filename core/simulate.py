@@ -220,6 +220,7 @@ class _Loop:
     C_er: np.ndarray
     pos_fix: np.ndarray
     params: XCellParams
+    u_design: np.ndarray  # the design model's trim input on the first segment (where the integrators start)
 
     @classmethod
     def build(cls, design: DesignFamily, mission: Mission) -> "_Loop":
@@ -236,18 +237,25 @@ class _Loop:
         seg, _tau, p_ref, lambda_ref = ref.at(t_all)  # the reference for the whole run at once
         trims = np.array([np.concatenate([tr.trim.v_C, tr.trim.omega_C, [tr.trim.phi, tr.trim.theta]])
                           for tr in ref.trajectories], dtype=np.float64).reshape(-1, flight.TRIM_COLUMNS)
+        s0 = mission.segments[0]
+        u_design = np.array(trim(s0.speed, s0.gamma, s0.yaw_rate, s0.psi_ct, model="design", params=params).u_C,
+                            dtype=np.float64)
         return cls(ref=ref, ctrl=ctrl, n_ticks=n_ticks, ts=ts, t=t_all, seg=np.ascontiguousarray(seg, dtype=np.int64),
                    p_ref=np.ascontiguousarray(p_ref), lambda_ref=np.ascontiguousarray(lambda_ref), trims=trims,
-                   C_er=regulated_output_matrix(), pos_fix=np.ascontiguousarray(gm[:, 6] != 0), params=params)
+                   C_er=regulated_output_matrix(), pos_fix=np.ascontiguousarray(gm[:, 6] != 0), params=params,
+                   u_design=u_design)
 
 
 def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings(),
              cancel: Callable[[], bool] | None = None) -> SimResult:
     """Fly ``mission`` on the truth model under the Eq. 23 controller of ``design``.
 
-    The run starts on the first segment's trim (truth-model equilibrium:
-    flapping, rotor speed and governor included), with the controller's
-    integrators at the trim input (bumpless start). Raises InputError when a
+    The vehicle starts in steady flight on the first segment: the truth model's
+    equilibrium there (flapping, rotor speed and governor included; with
+    ``settings.truth_params``, the perturbed model's own trim). The controller's
+    integrators start at the *design* model's trim input, the only trim the
+    controller knows: the integrators acquire the truth model's trim in flight
+    (auto-trim, Sec. III.C). Raises InputError when a
     segment's flight-path angle lies outside the designed alpha range, and when the
     mission has more ticks than core.mission.MAX_TICKS.
     ``cancel`` is called between compiled chunks (every :data:`CHUNK_TICKS` ticks);
@@ -316,6 +324,10 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     N = n_ticks + 1
     c = (settings.truth_params or loop.params).packed
     traj0 = loop.ref.trajectories[0]
+    if settings.truth_params is not None:  # the perturbed helicopter, flying steadily on the first segment
+        s0 = mission.segments[0]
+        tr = trim(s0.speed, s0.gamma, s0.yaw_rate, s0.psi_ct, model="truth", params=settings.truth_params)
+        traj0 = TrimmingTrajectory.through(tr, mission.start_position)
     x = np.array(traj0.state(0.0, model="truth", servos=settings.servos), dtype=np.float64)
     x[6:9] += np.asarray(settings.start_offset, dtype=float)
     wind = np.zeros(3) if settings.wind is None else np.array(settings.wind, dtype=np.float64)
@@ -333,7 +345,7 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     sat_max = int(round(settings.saturation_s / ts))
     dt, nsub = ts / settings.substeps, int(settings.substeps)
     work = np.empty((5, nx))
-    u_start = np.array(traj0.trim.u_C, dtype=np.float64)
+    u_start = loop.u_design
     rk4 = settings.integrator == "rk4"
     stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi = ctrl.tick_arrays()
 

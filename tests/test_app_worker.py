@@ -39,6 +39,12 @@ class Harness:
     def request(self, mission: Mission) -> int:
         return self.state.update(mission=mission)
 
+    def request_long_design(self) -> int:
+        """A redesign of several seconds: 41 grid points with h = 100 (GPS every 2 s). The
+        compiled flights take well under a second even at the longest mission, so the long
+        job to cancel or time out is a design (it is cancellable after each grid point)."""
+        return self.state.update_design(position_period=2.0, alpha_grid_deg=tuple(float(a) for a in range(-40, 41, 2)))
+
     def wait(self, cond, timeout: float, what: str):
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -77,14 +83,15 @@ def harness(request):
         h.stop()
 
 
-def test_a_newer_request_cancels_the_running_simulation(harness):
+def test_a_newer_request_cancels_the_running_job(harness):
     h = harness
     pid = h.d.worker_pids()
     n = len(h.progress)
-    long_id = h.request(line("long", 1500.0))  # about 8 s of simulation
-    h.wait(lambda: "simulating" in h.progress[n:], 10, "the long flight started")
-    time.sleep(0.5)  # inside simulate's loop by now
-    short_id = h.request(line("short", 3.0))
+    design0 = h.state.requested.design  # designed by the warm-up
+    long_id = h.request_long_design()
+    h.wait(lambda: any("grid point" in p for p in h.progress[n:]), 20, "the long design started")
+    time.sleep(0.3)  # inside the design's loop by now
+    short_id = h.state.update(mission=line("short", 3.0), design=design0)
     pub = h.wait_published(short_id, 30)
     assert pub.settings.mission.name == "short"
     assert long_id in h.d.cancelled  # stopped by core.errors.Cancelled from inside the loop ...
@@ -97,7 +104,7 @@ def test_a_job_past_the_wall_clock_limit_is_stopped(harness):
     h = harness
     pid = h.d.worker_pids()
     h.d.job_timeout_s = 1.5
-    long_id = h.request(line("long", 1500.0))
+    long_id = h.request_long_design()
     h.wait(lambda: h.errors, 30, "a timeout error")
     assert h.errors[0] == ("the request %d ran longer than the limit of 1.5 s: stopped (the worker process was "
                            "restarted)" % long_id)

@@ -117,3 +117,14 @@ def test_calibrate_writes_a_preset_that_loads(tmp_path, capsys):
     w = load_weights(str(out))
     assert out.read_text().startswith("# Produced by `mrtrack calibrate")
     assert list(w.input_rate) == pytest.approx(rep["weights"]["input_rate"])
+
+
+def test_simulate_with_a_model_error(tmp_path, capsys):
+    js = tmp_path / "s.json"
+    assert main(["simulate", "--model-error", "mass=+10%,cg_z=+0.02", "--json", str(js)]) == 0
+    d = json.loads(js.read_text())
+    assert d["model_error"] == "mass=+10%,cg_z=+0.02" and d["status"] == "ok"
+    assert all(s["p_e_m"] < 1e-3 for s in d["segments"])
+    assert "model error mass=+10%,cg_z=+0.02" in capsys.readouterr().out
+    assert main(["simulate", "--model-error", "mas=+10%"]) == 2
+    assert "did you mean mass?" in capsys.readouterr().err

@@ -37,3 +37,37 @@ def test_bad_model_errors_are_named(text, words):
         ModelError.parse(text).apply(DEFAULT_PARAMS)
     for w in words:
         assert w in str(exc.value), str(exc.value)
+
+
+def test_auto_trim_acquires_the_perturbed_truth_models_trim():
+    """A helicopter 10 % heavier, with other inertias, drag areas and c.g. than designed for: the
+    integrators start at the design model's trim and acquire the perturbed truth model's trim
+    (recomputed independently by trim()), with zero steady-state |p_e| and |psi_e| per segment."""
+    import numpy as np
+
+    from core.metrics import flight_metrics
+    from core.mission import load_mission
+    from core.report import design_for
+    from core.rotorcraft.presets import load_weights
+    from core.rotorcraft.trim import trim
+    from core.simulate import SimSettings, simulate
+
+    err = ModelError.parse("mass=+10%,Ixx=-15%,Iyy=+15%,Izz=-10%,S_x=+30%,S_z=-20%,cg_z=+0.02")
+    truth = err.apply(DEFAULT_PARAMS)
+    mission = load_mission("paper-ramp")
+    design = design_for(mission, weights=load_weights("paper-calibrated"))
+    run = simulate(design, mission, SimSettings(truth_params=truth))
+    assert run.status == "ok" and run.meta["model_error"]["m"] == [8.2, pytest.approx(9.02)]
+    span = 2 * np.asarray(DEFAULT_PARAMS.u_max)  # each actuator's range, -u_max..u_max
+    m = flight_metrics(run, DEFAULT_PARAMS.u_max, mission.duration)
+    for i, seg in enumerate(mission.segments):
+        assert m.segments[i].steady_p_e_m < 1e-3 and m.segments[i].steady_psi_e_deg < 0.01
+        sel = run.segment == i
+        acquired = run.u[sel & (run.t >= run.t[sel].max() - 2.0)].mean(axis=0)
+        true = np.asarray(trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="truth", params=truth).u_C)
+        designed = np.asarray(trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="design").u_C)
+        assert np.all(np.abs(acquired - true) / span < 0.01)  # within 1 % of each range (the issue's number)
+        assert np.all(np.abs(acquired - true) / span < 1e-4)  # as flown: far closer
+        assert (np.abs(designed - true) / span).max() > 0.01  # the design's own trim was off by more
+    assert np.allclose(run.u[0], trim(*(lambda s: (s.speed, s.gamma, s.yaw_rate, s.psi_ct))(mission.segments[0]),
+                                      model="design").u_C, atol=0.02)  # it started from the design trim

@@ -7,6 +7,7 @@ import argparse
 from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, run_stem,
                             weights_of, write_json)
 from core.errors import InputError
+from core.rotorcraft.model_error import ModelError
 
 
 def run_simulate(args: argparse.Namespace) -> int:
@@ -24,16 +25,20 @@ def run_simulate(args: argparse.Namespace) -> int:
         for ext in (".npz", ".json"):
             check_output_file("--out", stem.with_name(stem.name + ext))
     weights = weights_of(args)
+    error = ModelError.parse(args.model_error)
     sensors = "single" if args.single_rate else args.sensors
     design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
-    run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed))
-    payload = run_summary(run, mission, design.trims[0].params.u_max)
-    payload.update(weights=args.weights, sensors=sensors, position_period_s=design.config.position_period)
+    params = design.trims[0].params
+    truth = error.apply(params) if error else None
+    run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed, truth_params=truth))
+    payload = run_summary(run, mission, params.u_max)
+    payload.update(weights=args.weights, sensors=sensors, position_period_s=design.config.position_period,
+                   model_error=str(error))
     if stem is not None:
         npz, js = run.save(stem)
         print(f"wrote {npz} and {js}")
-    print(f"{mission.name}, {sensors}-rate sensors{', noise' if args.noise else ''}, weights {args.weights}: "
-          f"status {payload['status']}")
+    print(f"{mission.name}, {sensors}-rate sensors{', noise' if args.noise else ''}, weights {args.weights}"
+          f"{f', model error {error}' if error else ''}: status {payload['status']}")
     for i, seg in enumerate(payload["segments"]):
         if seg["p_e_m"] is not None:
             print(f"  segment {i + 1} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg "
@@ -102,6 +107,8 @@ def register(sub) -> None:
     add_design_options(p)
     p.add_argument("--noise", action="store_true", help="add the paper's sensor noise")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--model-error", default="", metavar="SPEC",
+                   help="fly a truth model that differs from the design's, e.g. mass=+10%%,Ixx=-15%%,S_x=+0.02,cg_z=+0.01")
     p.add_argument("--out", default=None, help="save the run as OUT.npz + OUT.json")
     p.add_argument("--json", default=None)
     p.set_defaults(func=run_simulate)

@@ -6,6 +6,7 @@ CLI can print it as is and the dashboard can show it as a notification.
 
 from __future__ import annotations
 
+import difflib
 import math
 
 
@@ -48,6 +49,13 @@ class Cancelled(Exception):
     when it returns True they raise ``Cancelled`` and the partial result is discarded. The
     dashboard's worker uses it so that a newer request stops a running job instead of waiting.
     """
+
+
+def did_you_mean(name: str, valid, what: str = "keys") -> str:
+    """The hint after an unknown name: the closest valid one, or the list of valid ones."""
+    valid = tuple(valid)
+    close = difflib.get_close_matches(name, valid, n=1, cutoff=0.6)
+    return f"did you mean {close[0]}?" if close else f"valid {what} are {', '.join(valid)}"
 
 
 def fmt(value: object) -> str:

@@ -22,7 +22,6 @@ Missions load from TOML (shared/DESIGN.md; the issue gives the schema)::
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import tomllib
@@ -31,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import InputError, check_finite, fmt
+from core.errors import InputError, check_finite, did_you_mean, fmt
 
 __all__ = ["Segment", "Mission", "BUILTIN_MISSIONS", "builtin_mission", "load_mission", "mission_from_toml",
            "check_ticks", "MAX_SEGMENTS", "MAX_DURATION_S", "MAX_TICKS", "MAX_FILE_BYTES", "MAX_NAME_CHARS"]
@@ -49,11 +48,6 @@ MAX_NAME_CHARS = 120
 
 TOP_KEYS = ("name", "design_speed", "segment")
 SEGMENT_KEYS = ("kind", "duration", "speed", "gamma_deg", "yaw_rate_deg", "psi_ct_deg")
-
-
-def _did_you_mean(key: str, valid: tuple[str, ...]) -> str:
-    close = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
-    return f"did you mean {close[0]}?" if close else f"valid keys are {', '.join(valid)}"
 
 
 @dataclass(frozen=True)
@@ -223,7 +217,7 @@ def mission_from_toml(text: str, source: str = "<string>") -> Mission:
         raise InputError(f"mission file {source}: not valid TOML: {exc}") from None
     for key in data:
         if key not in TOP_KEYS:
-            raise InputError(f"mission file {source}: unknown key {key!r}: {_did_you_mean(key, TOP_KEYS)}")
+            raise InputError(f"mission file {source}: unknown key {key!r}: {did_you_mean(key, TOP_KEYS)}")
     segs = data.get("segment", [])
     if not isinstance(segs, list) or not segs or not all(isinstance(s, dict) for s in segs):
         raise InputError(f"mission file {source}: no [[segment]] tables (segment = {fmt(segs)}): a mission needs at least one segment")
@@ -234,7 +228,7 @@ def mission_from_toml(text: str, source: str = "<string>") -> Mission:
         where = f"segment {i}: "
         for key in s:
             if key not in SEGMENT_KEYS:
-                raise InputError(f"mission file {source}: {where}unknown key {key!r}: {_did_you_mean(key, SEGMENT_KEYS)}")
+                raise InputError(f"mission file {source}: {where}unknown key {key!r}: {did_you_mean(key, SEGMENT_KEYS)}")
         for key in ("kind", "duration", "speed"):
             if key not in s:
                 raise InputError(f"mission file {source}: {where}lacks {key!r}")

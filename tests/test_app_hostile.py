@@ -8,30 +8,18 @@ nothing reached the other connected viewer, and that the sender got a refusal na
 from __future__ import annotations
 
 import math
-import socket
 import time
 import uuid
 
 import pytest
 
-from app.dashboard import Dashboard
+from tests.servers import running_dashboard
 from tests.viser_wire import RawClient
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
 def dash(tmp_path_factory):
-    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path_factory.mktemp("exports"))
-    try:
-        d.wait_published(timeout=90)
-        yield d
-    finally:
-        d.stop()
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
 @pytest.fixture(scope="module")

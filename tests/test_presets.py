@@ -36,7 +36,7 @@ def test_round_trip_through_toml(tmp_path):
 
 @pytest.mark.parametrize("text, words", [
     ("input_rat = 3.0", ["unknown key 'input_rat'", "did you mean input_rate?"]),
-    ("zzz = 3.0", ["unknown key 'zzz'", "the keys are state"]),
+    ("zzz = 3.0", ["unknown key 'zzz'", "valid keys are state"]),
     ("state = [1.0, 2.0]", ["state has 2 entries", "needs 12"]),
     ("input_rate = [1.0, 2.0, 3.0, 4.0, 5.0]", ["input_rate has 5 entries", "needs 4"]),
     ("input_rate = -1.0", ["input_rate[0] = -1", "positive"]),

@@ -214,6 +214,8 @@ def _encode(obj, arrays: list[np.ndarray]):
     if isinstance(obj, (tuple, list)):
         return {"__tuple__": [_encode(v, arrays) for v in obj]} if isinstance(obj, tuple) else \
             [_encode(v, arrays) for v in obj]
+    if isinstance(obj, dict) and all(isinstance(k, str) for k in obj):  # data only (the Riccati residuals)
+        return {"__dict__": {k: _encode(v, arrays) for k, v in obj.items()}}
     if is_dataclass(obj) and type(obj).__name__ in _stored_classes():
         return {"__class__": type(obj).__name__,
                 "fields": {f.name: _encode(getattr(obj, f.name), arrays) for f in fields(obj) if f.init}}
@@ -229,6 +231,8 @@ def _decode(data, arrays):
         return arrays[f"a{int(data['__array__'])}"]
     if "__tuple__" in data:
         return tuple(_decode(v, arrays) for v in data["__tuple__"])
+    if "__dict__" in data:
+        return {str(k): _decode(v, arrays) for k, v in data["__dict__"].items()}
     cls = _stored_classes()[data["__class__"]]  # KeyError for any other name: the entry is refused
     return cls(**{k: _decode(v, arrays) for k, v in data["fields"].items()})
 

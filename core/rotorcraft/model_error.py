@@ -16,12 +16,11 @@ on the c.g. axis and has no parameter for its moment arm.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from dataclasses import dataclass, replace
 
-from core.errors import InputError
+from core.errors import InputError, did_you_mean
 from core.rotorcraft.params import XCellParams
 
 __all__ = ["PARAMETERS", "ModelError"]
@@ -52,9 +51,7 @@ class ModelError:
         seen = set()
         for name, value, relative in self.changes:
             if name not in PARAMETERS:
-                close = difflib.get_close_matches(name, PARAMETERS, n=1)
-                hint = f"; did you mean {close[0]}?" if close else f"; the parameters are {', '.join(PARAMETERS)}"
-                raise InputError(f"model error: unknown parameter {name!r}{hint}")
+                raise InputError(f"model error: unknown parameter {name!r}: {did_you_mean(name, PARAMETERS, 'parameters')}")
             if name in seen:
                 raise InputError(f"model error: {name} is given twice")
             seen.add(name)

@@ -14,13 +14,12 @@ file, the key and the limit.
 
 from __future__ import annotations
 
-import difflib
 import tomllib
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
 
-from core.errors import InputError
+from core.errors import InputError, did_you_mean
 from core.multirate import H2Weights
 
 __all__ = ["START_PRESET", "CHANNELS", "preset_names", "load_weights", "weights_from_toml", "weights_to_toml"]
@@ -68,9 +67,7 @@ def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:
         raise InputError(f"weights file {source}: not valid TOML: {exc}") from exc
     for key in data:
         if key not in CHANNELS:
-            close = difflib.get_close_matches(key, CHANNELS, n=1)
-            hint = f"; did you mean {close[0]}?" if close else f"; the keys are {', '.join(CHANNELS)}"
-            raise InputError(f"weights file {source}: unknown key {key!r}{hint}")
+            raise InputError(f"weights file {source}: unknown key {key!r}: {did_you_mean(key, CHANNELS)}")
     values = {}
     for key, value in data.items():
         items = value if isinstance(value, list) else [value]

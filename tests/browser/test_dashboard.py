@@ -10,7 +10,6 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import re
-import socket
 import time
 import urllib.request
 
@@ -22,7 +21,7 @@ CHROMIUM = "/usr/bin/chromium"
 if not os.path.exists(CHROMIUM):
     pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
 
-from app.dashboard import Dashboard  # noqa: E402
+from tests.servers import running_dashboard  # noqa: E402
 
 FLAGS = [
     "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -32,20 +31,9 @@ VIEWPORT = {"width": 1100, "height": 750}
 H2_RE = re.compile(r"H2 norm \(alpha = 0\): ([-+0-9.eE]+)")
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def dash(tmp_path_factory):
-    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path_factory.mktemp("exports"))
-    try:
-        d.wait_published(timeout=90)
-        yield d
-    finally:
-        d.stop()
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
 @pytest.fixture(scope="module")

@@ -5,14 +5,13 @@ script in them may run (viser renders HTML inside Markdown)."""
 from __future__ import annotations
 
 import re
-import socket
 import time
 
 import pytest
 
-from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, playwright  # noqa: F401 (skips without chromium)
+from tests.browser.test_dashboard import VIEWPORT, browser, playwright  # noqa: F401 (the browser fixture; skips without chromium)
 
-from app.dashboard import Dashboard  # noqa: E402
+from tests.servers import running_dashboard  # noqa: E402
 
 PAYLOAD = '<img src=x onerror="window.__xss=1"><iframe srcdoc="<script>parent.__xss=2</script>"></iframe>**b**'
 MISSION = (f"name = '{PAYLOAD}'\ndesign_speed = 1.0\n[[segment]]\nkind = \"line\"\nduration = 6.0\n"
@@ -20,31 +19,9 @@ MISSION = (f"name = '{PAYLOAD}'\ndesign_speed = 1.0\n[[segment]]\nkind = \"line\
 BAD_KEY = f"'{PAYLOAD}' = 1\n[[segment]]\nkind = \"line\"\nduration = 6.0\nspeed = 1.0\n".encode()
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def dash(tmp_path_factory):
-    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path_factory.mktemp("exports"))
-    try:
-        d.wait_published(timeout=90)
-        yield d
-    finally:
-        d.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    pw = playwright.sync_playwright().start()
-    b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-    try:
-        yield b
-    finally:
-        b.close()
-        pw.stop()
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
 def open_page(browser, dash, dialogs: list):

@@ -1,0 +1,24 @@
+"""A real dashboard server for the tests that talk to one (raw websocket or browser)."""
+
+from __future__ import annotations
+
+import socket
+from typing import Iterator
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def running_dashboard(export_dir) -> Iterator:
+    """A started app.dashboard.Dashboard with its first result published; stopped afterwards."""
+    from app.dashboard import Dashboard
+
+    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=export_dir)
+    try:
+        d.wait_published(timeout=90)
+        yield d
+    finally:
+        d.stop()

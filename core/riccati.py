@@ -86,7 +86,6 @@ of columns (control) or rows (filter).
 from __future__ import annotations
 
 import dataclasses
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Sequence
@@ -225,13 +224,15 @@ def _check_inputs(A, B, C, D) -> int:
             raise InputError(f"Riccati: {name} has period {len(M)} but A has period {h} "
                              f"(give {name} as (h, rows, cols) or a list of h matrices)")
     for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
-        if any(np.ndim(m) != 2 for m in M):
+        if not (isinstance(M, np.ndarray) and M.ndim == 3) and any(
+                (m.ndim if isinstance(m, np.ndarray) else np.ndim(m)) != 2 for m in M):
             k = next(k for k, m in enumerate(M) if np.ndim(m) != 2)
             raise InputError(f"Riccati: {name} at tick {k} must be a matrix, got shape {np.shape(M[k])}")
-        if not math.isfinite(sum(float(np.sum(m)) for m in M)):  # cheap screen; overflow double-checks
-            k = next((k for k, m in enumerate(M) if not np.all(np.isfinite(m))), None)
-            if k is not None:
-                raise InputError(f"Riccati: {name} at tick {k} holds a non-finite value")
+        # one vectorized screen over all ticks (this check runs on every solve)
+        flat = M.ravel() if isinstance(M, np.ndarray) else np.concatenate([np.ravel(m) for m in M])
+        if not np.isfinite(flat).all():
+            k = next(k for k, m in enumerate(M) if not np.all(np.isfinite(m)))
+            raise InputError(f"Riccati: {name} at tick {k} holds a non-finite value")
     for k in range(h):
         if B[k].shape[0] != n or C[k].shape[1] != n or D[k].shape != (C[k].shape[0], B[k].shape[1]):
             raise InputError(

@@ -152,7 +152,10 @@ def test_fifty_slider_changes_stay_responsive(dash, page):
             await new Promise(r => setTimeout(r, 40));
         }
         return performance.now() - t0; }""")
-    assert ms < 5000.0
+    # a stall detector, not a timing target (those live in benchmarks/bench_dashboard.py): the 50
+    # timers take 2 s; the page applying the scene updates that arrive meanwhile (software WebGL on
+    # the 2 cores the server and its worker share) has taken 5.8-7.8 s in CI runs
+    assert ms < 20_000.0
     time.sleep(0.3)
     target = float(thumb.get_attribute("aria-valuenow"))
     assert target != start

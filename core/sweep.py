@@ -17,6 +17,7 @@ point (the one nearest gamma = 0).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -72,7 +73,7 @@ def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PER
                          f"{MAX_SWEEP_FLIGHTS}")
     base = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
                         base_period=base_period, **({} if weights is None else {"weights": weights}))
-    configs = [DesignConfig(**{**base.__dict__, "position_period": T}) for T in periods]  # validates every period
+    configs = [replace(base, position_period=T) for T in periods]  # validates every period
     seed_list = list(range(int(seeds)))
     t0 = time.perf_counter()
     say = progress or (lambda f, s: None)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import time
 from typing import Iterator
 
 
@@ -22,3 +23,15 @@ def running_dashboard(export_dir) -> Iterator:
         yield d
     finally:
         d.stop()
+
+
+def wait_until(cond, timeout: float, what: str, detail=lambda: ""):
+    """Poll ``cond`` every 50 ms until it returns something true (returned); AssertionError naming
+    ``what`` (and ``detail()``) after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.05)
+    raise AssertionError(f"not within {timeout} s: {what}{detail()}")

@@ -17,6 +17,7 @@ import pytest
 from app.state import AppState, Published, Settings
 from app.worker import Dispatcher
 from core.mission import Mission, Segment
+from tests.servers import wait_until
 
 
 class Harness:
@@ -46,13 +47,7 @@ class Harness:
         return self.state.update_design(position_period=2.0, alpha_grid_deg=tuple(float(a) for a in range(-40, 41, 2)))
 
     def wait(self, cond, timeout: float, what: str):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            v = cond()
-            if v:
-                return v
-            time.sleep(0.05)
-        raise AssertionError(f"not within {timeout} s: {what} (errors: {self.errors})")
+        return wait_until(cond, timeout, what, lambda: f" (errors: {self.errors})")
 
     def wait_published(self, rid: int, timeout: float = 60.0) -> Published:
         return self.wait(lambda: next((p for p in self.published if p.request_id == rid), None), timeout,

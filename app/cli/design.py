@@ -128,7 +128,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
     check_json(args)
     if args.out:
         check_output_file("--out", args.out)
-    factors = lambda ev: ", ".join(f"{n} x{v:.4g}" for n, v in zip(FACTOR_NAMES, ev.factors))  # noqa: E731
+
+    def factors(ev) -> str:
+        return ", ".join(f"{n} x{v:.4g}" for n, v in zip(FACTOR_NAMES, ev.factors))
 
     def show(k: int, ev, score: float) -> None:
         if ev.normalized is None:

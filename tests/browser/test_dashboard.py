@@ -21,7 +21,7 @@ CHROMIUM = "/usr/bin/chromium"
 if not os.path.exists(CHROMIUM):
     pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
 
-from tests.servers import running_dashboard  # noqa: E402
+from tests.servers import running_dashboard, wait_until  # noqa: E402
 
 FLAGS = [
     "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -93,14 +93,6 @@ def shown_norm(page) -> float:
     return float(page.locator("#h2norm").inner_text())
 
 
-def wait_until(cond, timeout: float, what: str):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        v = cond()
-        if v:
-            return v
-        time.sleep(0.05)
-    raise AssertionError(f"not within {timeout} s: {what}")
 
 
 def flown(dash) -> np.ndarray:

@@ -262,42 +262,79 @@ def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
 
 
 def _condense(A, B, C, D, groups) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Every tick's Riccati map written as X -> H + At' X (I + G X)^{-1} At.
+    """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned as (At, Bt, H).
 
     With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,
-    G = B (D'D)^{-1} B', H = C'(I - D (D'D)^{-1} D') C, the last formed as a
-    Gram matrix of the projected C so that it stays positive semidefinite.
-    Batched over the ticks of equal sizes.
+    Bt = B R1^{-1} (so G = Bt Bt' = B (D'D)^{-1} B', kept factored: its rank
+    is the tick's input count), H = C'(I - D (D'D)^{-1} D') C, the last formed
+    as a Gram matrix of the projected C so that it stays positive
+    semidefinite. Batched over the ticks of equal sizes.
     """
     out: list = [None] * len(A)
     for (m, p), ks in groups.items():
         Ak, Bk, Ck = np.stack([A[k] for k in ks]), np.stack([B[k] for k in ks]), np.stack([C[k] for k in ks])
         if m == 0:
-            maps = zip(Ak, np.zeros_like(Ak), np.swapaxes(Ck, 1, 2) @ Ck)
+            maps = zip(Ak, Bk, np.swapaxes(Ck, 1, 2) @ Ck)
         else:
             Q1, R1 = np.linalg.qr(np.stack([D[k] for k in ks]))
             BR = np.swapaxes(np.linalg.solve(np.swapaxes(R1, 1, 2), np.swapaxes(Bk, 1, 2)), 1, 2)  # B R1^{-1}
             QC = np.swapaxes(Q1, 1, 2) @ Ck
             Cp = Ck - Q1 @ QC
-            maps = zip(Ak - BR @ QC, BR @ np.swapaxes(BR, 1, 2), np.swapaxes(Cp, 1, 2) @ Cp)
+            maps = zip(Ak - BR @ QC, BR, np.swapaxes(Cp, 1, 2) @ Cp)
         for k, mp in zip(ks, maps):
             out[k] = mp
     return out
 
 
-def _compose(outer, inner):
-    """Parameters of outer(inner(X)) for two maps of the form of :func:`_condense`.
+def _sym(M: np.ndarray) -> np.ndarray:
+    return 0.5 * (M + M.T)
 
-    The doubling step of the structure-preserving doubling algorithm is the
+
+def _compose(outer, inner):
+    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
+
+    With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
+    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides). The
+    doubling step of the structure-preserving doubling algorithm is the
     composition of a map with itself (Chu, Fan, Lin, Wang, Int. J. Control
-    77(8), 2004); the same formula composes two different ticks.
+    77(8), 2004).
     """
     A1, G1, H1 = outer
     A2, G2, H2 = inner
-    W = np.eye(A1.shape[0]) + G1 @ H2
-    WA = np.linalg.solve(W, A1)
-    G = G2 + A2 @ np.linalg.solve(W, G1) @ A2.T
-    return A2 @ WA, 0.5 * (G + G.T), H1 + 0.5 * (A1.T @ H2 @ WA + (A1.T @ H2 @ WA).T)
+    n = A1.shape[0]
+    W = np.eye(n) + G1 @ H2
+    WAG = np.linalg.solve(W, np.concatenate([A1, G1], axis=1))  # [W^{-1} A1, W^{-1} G1]
+    WA = WAG[:, :n]
+    return A2 @ WA, _sym(G2 + A2 @ WAG[:, n:] @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
+
+
+def _compose_tick(tick, inner):
+    """:func:`_compose` for an outer map of one tick, given factored as (A1, B1, H1) with G1 = B1 B1'.
+
+    Woodbury: W^{-1} = (I + B1 B1' H2)^{-1} = I - B1 S^{-1} B1' H2 and
+    W^{-1} G1 = B1 S^{-1} B1' with S = I + B1' H2 B1 (symmetric positive
+    definite, at least I, of the tick's input size m <= n): one small solve
+    instead of an LU of the nonsymmetric n x n matrix W.
+    """
+    A1, B1, H1 = tick
+    A2, G2, H2 = inner
+    n, m = B1.shape
+    if m == 0:
+        return A2 @ A1, G2, H1 + _sym(A1.T @ H2 @ A1)
+    HB = H2 @ B1
+    A2B = A2 @ B1
+    Y = np.linalg.solve(np.eye(m) + B1.T @ HB, np.concatenate([HB.T @ A1, A2B.T], axis=1))
+    WA = A1 - B1 @ Y[:, :n]
+    return A2 @ WA, _sym(G2 + A2B @ Y[:, n:]), H1 + _sym(A1.T @ H2 @ WA)
+
+
+def _period_map(maps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H)."""
+    A, B, H = maps[-1]
+    period = (A, B @ B.T, H)
+    for tick in reversed(maps[:-1]):
+        period = _compose_tick(tick, period)
+    return period
 
 
 def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray | None:
@@ -583,11 +620,7 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
     if bad is not None:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
-    maps = _condense(A, B, C, D, groups)
-    period = maps[h - 1]
-    for k in range(h - 2, -1, -1):
-        period = _compose(maps[k], period)
-    Ac, Gc, Hc = period
+    Ac, Gc, Hc = _period_map(_condense(A, B, C, D, groups))
 
     method, ev, radius = "doubling", None, np.inf
     X0 = _sda(Ac, Gc, Hc)

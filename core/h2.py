@@ -179,18 +179,20 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     CK = F - F0 @ C2
     K = PeriodicSS(AK, BK, CK, F0)
     cl = lft(P, K, nmeas, ncon)
-    if not cl.is_stable():
+    try:
+        norm = h2norm(cl)  # InputError when the closed loop is not stable
+    except InputError:
         raise SynthesisError(
             f"h2syn: the closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}): "
             "the Riccati solutions are inaccurate for this plant",
             "closed-loop stability",
-        )
+        ) from None
     residuals = Residuals(
         control=ctrl.residuals, filter=filt.residuals, control_max=ctrl.residual, filter_max=filt.residual,
         methods=(ctrl.method, filt.method), newton_steps=(ctrl.newton_steps, filt.newton_steps),
         warnings=tuple(w for w in (ctrl.warning, filt.warning) if w),
     )
     return H2Result(
-        controller=K, closed_loop=cl, norm=h2norm(cl), sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt,
+        controller=K, closed_loop=cl, norm=norm, sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt,
         residuals=residuals,
     )

@@ -323,50 +323,63 @@ def is_detectable(sys: PeriodicSS, tol: float = 1e-9) -> bool:
 
 
 # -- H2 norm (Eq. 33) ------------------------------------------------------------
-def _stein_doubling(Phi: np.ndarray, W: np.ndarray, maxit: int = 64) -> np.ndarray | None:
-    """P = Phi P Phi' + W by Smith's doubling: P = sum_i Phi^(2^i) ... , or None.
+def _stein_doubling(Phi: np.ndarray, W: np.ndarray, maxit: int = 64) -> tuple[np.ndarray | None, bool]:
+    """P = Phi P Phi' + W by Smith's doubling, P = sum_i Phi^(2^i) ..., and whether Phi is proven stable.
 
     Converges in about log2(log(eps) / log(rho)) steps for spectral radius
-    rho < 1; returns None when it has not (rho near 1, or large transient
+    rho < 1; P is None when it has not (rho near 1, or large transient
     growth of a non-normal Phi), and the caller falls back to Bartels-Stewart.
+    The flag is True when one of the powers Phi^(2^i) formed on the way has
+    Frobenius norm below 1, which proves rho(Phi) < 1 (rho(Phi)^k <= ||Phi^k||);
+    False proves nothing (a slow mode that W does not excite stops the
+    iteration early), and the caller then decides by the eigenvalues.
     """
     P, M = W, Phi
+    contracts = bool(np.linalg.norm(M) < 1.0)
     for _ in range(maxit):
         dP = M @ P @ M.T
         P = P + dP
         if np.linalg.norm(dP) <= 1e-17 * np.linalg.norm(P) or not np.isfinite(dP).all():
             break
         M = M @ M
+        contracts = contracts or bool(np.linalg.norm(M) < 1.0)
     else:
-        return None
-    return P if np.isfinite(P).all() else None
+        return None, contracts
+    return (P if np.isfinite(P).all() else None), contracts
 
 
 def gramian(sys: PeriodicSS) -> np.ndarray:
     """Periodic controllability Gramian: P_{k+1} = A_k P_k A_k' + B_k B_k', shape (h, n, n).
 
-    A forward pass from P_0 = 0 gives W = P_h; then P_0 solves the lifted
-    Stein equation P_0 = Phi(h, 0) P_0 Phi(h, 0)' + W (equal to the lift's
-    A_bar P A_bar' + B_bar B_bar'), by doubling with a fallback to scipy's
-    solver; a second forward pass gives every tick. The passes only add
-    positive terms, so they do not amplify round-off. Requires a stable system.
+    A forward pass from P_0 = 0 gives W_k = P_k and Phi_k = Phi(k, 0); P_0
+    solves the lifted Stein equation P_0 = Phi(h, 0) P_0 Phi(h, 0)' + W_h
+    (equal to the lift's A_bar P A_bar' + B_bar B_bar'), by doubling with a
+    fallback to scipy's solver; then every tick at once,
+    P_k = Phi_k P_0 Phi_k' + W_k, symmetrized. Both terms are positive
+    semidefinite, so forming them does not amplify round-off. Requires a
+    stable system (InputError otherwise): the doubling's powers of Phi(h, 0)
+    prove it in the usual case, the eigenvalues of Phi(h, 0) decide otherwise.
     """
-    if not sys.is_stable():
-        raise InputError(f"gramian: the system is not stable (largest multiplier modulus {sys.spectral_radius():.6g} >= 1)")
+    h, n = sys.h, sys.n
     BB = sys.B @ np.swapaxes(sys.B, 1, 2)
-    W = np.zeros((sys.n, sys.n))
-    Phi = np.eye(sys.n)
-    for k in range(sys.h):
-        W = sys.A[k] @ W @ sys.A[k].T + BB[k]
-        Phi = sys.A[k] @ Phi
-    Pk = _stein_doubling(Phi, W)
-    if Pk is None:
-        Pk = sla.solve_discrete_lyapunov(Phi, W)
-    P = np.empty((sys.h, sys.n, sys.n))
-    for k in range(sys.h):
-        P[k] = 0.5 * (Pk + Pk.T)
-        Pk = sys.A[k] @ P[k] @ sys.A[k].T + BB[k]
-    return P
+    Phis = np.empty((h + 1, n, n))
+    Ws = np.empty((h + 1, n, n))
+    Phis[0], Ws[0] = np.eye(n), 0.0
+    for k in range(h):
+        Ws[k + 1] = sys.A[k] @ Ws[k] @ sys.A[k].T + BB[k]
+        Phis[k + 1] = sys.A[k] @ Phis[k]
+    Phi = Phis[h]
+    finite = bool(np.all(np.isfinite(Phi)))
+    with np.errstate(all="ignore"):  # an unstable Phi overflows the doubling: detected below, not warned about
+        P0, contracts = _stein_doubling(Phi, Ws[h]) if finite else (None, False)
+    if not contracts:
+        rho = (float(np.max(np.abs(np.linalg.eigvals(Phi)))) if n else 0.0) if finite else np.inf
+        if not rho < 1.0:
+            raise InputError(f"gramian: the system is not stable (largest multiplier modulus {rho:.6g} >= 1)")
+    if P0 is None:
+        P0 = sla.solve_discrete_lyapunov(Phi, Ws[h])
+    P = Phis[:h] @ (0.5 * (P0 + P0.T)) @ np.swapaxes(Phis[:h], 1, 2) + Ws[:h]
+    return 0.5 * (P + np.swapaxes(P, 1, 2))
 
 
 def h2norm(sys: PeriodicSS) -> float:

@@ -477,7 +477,7 @@ def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | 
         Psi = Acl[k] @ Psi
     if not np.all(np.isfinite(Psi)) or np.max(np.abs(np.linalg.eigvals(Psi))) >= 1.0:
         return None
-    D0 = _stein_doubling(Psi.T, W)
+    D0, _ = _stein_doubling(Psi.T, W)  # stability decided above
     if D0 is None:
         D0 = sla.solve_discrete_lyapunov(Psi.T, W)
     Dl = np.empty((h, n, n))

@@ -92,6 +92,7 @@ from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
 
 from core.errors import AccuracyWarning, InputError, SynthesisError
 from core.periodic import _lift_blocks, _pbh_failures, _stein_doubling
@@ -290,6 +291,27 @@ def _sym(M: np.ndarray) -> np.ndarray:
     return 0.5 * (M + M.T)
 
 
+def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
+    """L^{-1} for the Cholesky factor of a symmetric positive definite S = L L' (lower triangle read).
+
+    Then S^{-1} R = L^{-T} (L^{-1} R) is two matrix products, and
+    M S^{-1} M' = (M L^{-T})(M L^{-T})' is a Gram matrix. Why not
+    np.linalg.solve: at these sizes (S of order 4 to 28, up to 56
+    right-hand sides) OpenBLAS's triangular solves with many right-hand
+    sides cost several times the factorization; dpotrf + dtrtri and two
+    products took 2-10 us against 7-29 us (measured on the design's sizes).
+    The accuracy is that of a Cholesky solve with an explicit triangular
+    inverse: relative error about cond(S) eps, as for LU. Raises
+    LinAlgError when S is not numerically positive definite.
+    """
+    L, info = lapack.dpotrf(S, lower=1, clean=1)
+    if info == 0:
+        L, info = lapack.dtrtri(L, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
+    return L
+
+
 def _compose(outer, inner):
     """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
 
@@ -313,25 +335,28 @@ def _compose_tick(tick, inner):
 
     Woodbury: W^{-1} = (I + B1 B1' H2)^{-1} = I - B1 S^{-1} B1' H2 and
     W^{-1} G1 = B1 S^{-1} B1' with S = I + B1' H2 B1 (symmetric positive
-    definite, at least I, of the tick's input size m <= n): one small solve
+    definite, at least I, of the tick's input size m <= n). With
+    S = L L' and Bl = B1 L^{-T}: W^{-1} A1 = A1 - Bl (H2 Bl)' A1 and
+    G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices. One small Cholesky
     instead of an LU of the nonsymmetric n x n matrix W.
     """
     A1, B1, H1 = tick
     A2, G2, H2 = inner
-    n, m = B1.shape
+    m = B1.shape[1]
     if m == 0:
         return A2 @ A1, G2, H1 + _sym(A1.T @ H2 @ A1)
     HB = H2 @ B1
-    A2B = A2 @ B1
-    Y = np.linalg.solve(np.eye(m) + B1.T @ HB, np.concatenate([HB.T @ A1, A2B.T], axis=1))
-    WA = A1 - B1 @ Y[:, :n]
-    return A2 @ WA, _sym(G2 + A2B @ Y[:, n:]), H1 + _sym(A1.T @ H2 @ WA)
+    Lit = _inverse_cholesky(np.eye(m) + B1.T @ HB).T
+    Bl = B1 @ Lit
+    WA = A1 - Bl @ ((HB @ Lit).T @ A1)
+    V = A2 @ Bl
+    return A2 @ WA, G2 + V @ V.T, H1 + _sym(A1.T @ H2 @ WA)
 
 
 def _period_map(maps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H)."""
     A, B, H = maps[-1]
-    period = (A, B @ B.T, H)
+    period = (A, _sym(B @ B.T), H)
     for tick in reversed(maps[:-1]):
         period = _compose_tick(tick, period)
     return period
@@ -438,22 +463,31 @@ def _evaluate(A, B, C, D, X: np.ndarray, padded=None) -> _Evaluation:
     return _Evaluation(F, H, Acl, list(R), res)
 
 
-def _sweep(A, B, C, D, X0: np.ndarray) -> np.ndarray:
+def _sweep(A, B, C, D, X0: np.ndarray, groups) -> np.ndarray:
     """X_{h-1}, ..., X_0 from X_h = X0 by one backward pass in Joseph form, symmetrized.
 
     (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
     symmetric positive semidefinite by construction, and the pass contracts
-    errors along the closed loop (shared/MATH.md §3).
+    errors along the closed loop (shared/MATH.md §3). D'D and D'C are formed
+    before the pass, batched over the ticks of equal sizes (``groups``).
+    Raises LinAlgError when some D'D + B'XB is not positive definite (X far
+    from a solution).
     """
     h, n = len(A), A[0].shape[0]
+    DD: list = [None] * h
+    DC: list = [None] * h
+    for ks in groups.values():
+        Dt = np.swapaxes(np.stack([D[k] for k in ks]), 1, 2)
+        for k, dd, dc in zip(ks, Dt @ np.stack([D[k] for k in ks]), Dt @ np.stack([C[k] for k in ks])):
+            DD[k], DC[k] = dd, dc
     X = np.empty((h, n, n))
     Xn = X0
     for k in range(h - 1, -1, -1):
         Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
         if Bk.shape[1]:
             XB = Xn @ Bk
-            Hk = Dk.T @ Dk + Bk.T @ XB
-            Fk = -np.linalg.solve(0.5 * (Hk + Hk.T), XB.T @ Ak + Dk.T @ Ck)
+            Lit = _inverse_cholesky(DD[k] + Bk.T @ XB).T  # H_k = D'D + B'XB = L L'
+            Fk = -Lit @ (Lit.T @ (XB.T @ Ak + DC[k]))
             Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
         else:
             Acl, Ccl = Ak, Ck
@@ -625,19 +659,23 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
     method, ev, radius = "doubling", None, np.inf
     X0 = _sda(Ac, Gc, Hc)
     if X0 is not None:
-        X = _sweep(A, B, C, D, X0)
-        ev = _evaluate(A, B, C, D, X)
-        radius = _radius(ev.Acl)
-        if not radius < 1.0 - 1e-10:
-            ev = None
+        try:
+            X = _sweep(A, B, C, D, X0, groups)
+        except np.linalg.LinAlgError:  # not a usable start
+            X = None
+        if X is not None:
+            ev = _evaluate(A, B, C, D, X)
+            radius = _radius(ev.Acl)
+            if not radius < 1.0 - 1e-10:
+                ev = None
     if ev is None:  # doubling needs (C~, A~) detectable; the stabilizing solution does not
         method = "lifted DARE"
         try:
             with np.errstate(all="ignore"):
                 X0 = _start_lifted(A, B, C, D)
+            X = _sweep(A, B, C, D, X0, groups)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
-        X = _sweep(A, B, C, D, X0)
         ev = _evaluate(A, B, C, D, X)
         radius = _radius(ev.Acl)
     steps = 0

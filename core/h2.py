@@ -164,16 +164,20 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     F = np.stack(ctrl.F)
     F0 = np.zeros((h, ncon, nmeas))
     L = np.zeros((h, n, nmeas))
+    groups: dict[bytes, list[int]] = {}  # ticks with the same sampled channels, batched
     for k in range(h):
-        s = sampled[k]
-        if not s.any():
-            continue
-        Xn = ctrl.X[(k + 1) % h]
-        C2s, D21s = C2[k][s], D21[k][s]
-        W = filt.W[k]
-        L[k][:, s] = filt.L[k]
-        rhs = F[k] @ filt.Y[k] @ C2s.T - np.linalg.solve(ctrl.H[k], B2[k].T @ Xn @ B1[k] @ D21s.T)
-        F0[k][:, s] = np.linalg.solve(W.T, rhs.T).T
+        if sampled[k].any():
+            groups.setdefault(sampled[k].tobytes(), []).append(k)
+    T = lambda M: np.swapaxes(M, 1, 2)  # noqa: E731
+    for ks in groups.values():
+        ks = np.asarray(ks)
+        s = np.flatnonzero(sampled[ks[0]])
+        C2s, D21s = C2[ks][:, s], D21[ks][:, s]
+        W = np.stack([filt.W[k] for k in ks])
+        Hc = np.stack([ctrl.H[k] for k in ks])
+        L[ks[:, None], :, s] = T(np.stack([filt.L[k] for k in ks]))
+        rhs = F[ks] @ filt.Y[ks] @ T(C2s) - np.linalg.solve(Hc, T(B2[ks]) @ ctrl.X[(ks + 1) % h] @ B1[ks] @ T(D21s))
+        F0[ks[:, None], :, s] = np.linalg.solve(T(W), T(rhs))
     BK = B2 @ F0 + L
     AK = A + B2 @ F - BK @ C2
     CK = F - F0 @ C2

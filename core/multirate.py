@@ -22,6 +22,8 @@ Everything here is plant-agnostic: a plant is (A_d, B_d, C_dm, C_dr).
 
 from __future__ import annotations
 
+import cmath
+import math
 from dataclasses import dataclass, field
 from math import gcd
 from typing import Callable, Sequence
@@ -647,13 +649,14 @@ def theorem_iii3(
     eig = np.concatenate([np.linalg.eigvals(Ad), np.ones(m)])
     big = eig[np.abs(eig) >= 1.0 - tol]
     pairs = []
-    for a in range(big.size):
-        for b in range(a + 1, big.size):
+    big = [complex(z) for z in big]  # Python scalars: the double loop is cheap in them
+    for a in range(len(big)):
+        for b in range(a + 1, len(big)):
             la, lb = big[a], big[b]
             if abs(abs(la) - abs(lb)) > 1e-7 * max(abs(la), abs(lb)):
                 continue
-            d = (np.angle(la) - np.angle(lb)) * h / (2 * np.pi)
-            q = int(np.round(d))
+            d = (cmath.phase(la) - cmath.phase(lb)) * h / (2 * math.pi)
+            q = round(d)
             if abs(d - q) < 1e-7 * max(1.0, abs(d)) and q % h != 0:
                 pairs.append((la, lb))
     if pairs:

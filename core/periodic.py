@@ -277,20 +277,22 @@ def _pbh_failures(Abar: np.ndarray, Mbar: np.ndarray, tol: float) -> list[comple
     n = Abar.shape[0]
     if n == 0:
         return []
+    lams = np.linalg.eigvals(Abar)
+    lams = lams[np.abs(lams) >= 1.0 - tol]
+    if not lams.size:
+        return []
     if Mbar.size:
         U, sv, _ = np.linalg.svd(Mbar, full_matrices=False)
         basis = U[:, sv > 1e-12 * sv[0]] if sv.size and sv[0] > 0 else np.zeros((n, 0))
     else:
         basis = np.zeros((n, 0))
     scale = max(1.0, np.linalg.norm(Abar, 2))
-    bad = []
-    for lam in np.linalg.eigvals(Abar):
-        if abs(lam) < 1.0 - tol:
-            continue
-        s = np.linalg.svd(np.hstack([Abar - lam * np.eye(n), basis.astype(complex)]), compute_uv=False)
-        if s.size < n or s[n - 1] <= 1e-9 * scale:
-            bad.append(complex(lam))
-    return bad
+    M = np.empty((lams.size, n, n + basis.shape[1]), dtype=complex)  # [Abar - lambda I, basis], one per lambda
+    M[:, :, :n] = Abar
+    M[:, np.arange(n), np.arange(n)] -= lams[:, None]
+    M[:, :, n:] = basis
+    s = np.linalg.svd(M, compute_uv=False)  # (len(lams), n): n <= n + rank
+    return [complex(lam) for lam, sv in zip(lams, s) if sv[n - 1] <= 1e-9 * scale]
 
 
 def unstabilizable_multipliers(sys: PeriodicSS, tol: float = 1e-9) -> list[complex]:

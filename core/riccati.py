@@ -409,38 +409,40 @@ class _Evaluation:
         return float(np.max(self.residuals))
 
 
-def _padded(A, B, C, D):
+def _padded(A, B, C, D, groups):
     """(A, B, C, D, mask) stacked over the period, B and D padded with zero columns and C, D with zero rows.
 
     Zero rows change neither C'C nor C'D; a zero column j of B and D gets 1
     on the diagonal of H (``mask``), so that its gain row is 0 and G H^{-1} G'
     is unchanged. One batched evaluation then serves ticks of any size.
+    Filled batched over the ticks of equal sizes (``groups``, :func:`_groups`).
     """
     h, n = len(A), A[0].shape[0]
     m = max(b.shape[1] for b in B)
     p = max(c.shape[0] for c in C)
     Bs, Cs, Ds = np.zeros((h, n, m)), np.zeros((h, p, n)), np.zeros((h, p, m))
     mask = np.zeros((h, m))
-    for k in range(h):
-        mk, pk = B[k].shape[1], C[k].shape[0]
-        Bs[k, :, :mk], Cs[k, :pk], Ds[k, :pk, :mk] = B[k], C[k], D[k]
-        mask[k, mk:] = 1.0
+    for (mk, pk), ks in groups.items():
+        Bs[ks, :, :mk] = np.stack([B[k] for k in ks])
+        Cs[ks, :pk] = np.stack([C[k] for k in ks])
+        Ds[ks, :pk, :mk] = np.stack([D[k] for k in ks])
+        mask[ks, mk:] = 1.0
     return np.asarray(A), Bs, Cs, Ds, mask
 
 
-def _evaluate(A, B, C, D, X: np.ndarray, padded=None) -> _Evaluation:
+def _evaluate(A, B, C, D, X: np.ndarray, padded) -> _Evaluation:
     """The plain-form right-hand side at every tick, from the X_{k+1} given (shared/MATH.md §3).
 
     The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
     :func:`_sweep` builds X with), so that the residual is a check by another
     formula. Its round-off is of the size of eps times the terms, which is
     why the residual is normalized by their sum (Benner's relative residual).
-    Batched over the period (:func:`_padded`).
+    Batched over the period (``padded``: :func:`_padded` of A, B, C, D).
     """
-    As, Bs, Cs, Ds, mask = padded if padded is not None else _padded(A, B, C, D)
+    As, Bs, Cs, Ds, mask = padded
     h, n, m = Bs.shape
     At = np.swapaxes(As, 1, 2)
-    Xn = np.roll(X, -1, axis=0)  # X_{k+1}
+    Xn = np.concatenate((X[1:], X[:1]))  # X_{k+1}
     XB = Xn @ Bs
     Hs = Ds.transpose(0, 2, 1) @ Ds + Bs.transpose(0, 2, 1) @ XB
     Hs = 0.5 * (Hs + Hs.transpose(0, 2, 1))
@@ -522,7 +524,7 @@ def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | 
     return Dl
 
 
-def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation) -> tuple[np.ndarray, _Evaluation, int]:
+def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evaluation, int]:
     """Newton (Hewer) refinement of a stabilizing X in correction form, while it helps.
 
     Each step solves the periodic Stein equation of the current closed loop
@@ -536,7 +538,6 @@ def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation) -> tuple[np.ndarray, _Ev
     (round-off reached); the best iterate is kept.
     """
     steps = 0
-    padded = _padded(A, B, C, D)
     while ev.worst > REFINE_ABOVE * 1e-2 and steps < MAX_NEWTON:
         Dl = _periodic_stein(ev.Acl, ev.R)
         if Dl is None:
@@ -646,15 +647,17 @@ def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
 
 
 # -- the solver ----------------------------------------------------------------------------
-def _solve(A, B, C, D, terms) -> ControlRiccati:
-    """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring)."""
-    h = _check_inputs(A, B, C, D)
+def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
+    """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring).
+    ``checked``: the caller has run :func:`_check_inputs` on these data (or on their dual) already."""
+    h = len(A) if checked else _check_inputs(A, B, C, D)
     groups = _groups(B, C)
     bad = _input_rank_failure(D, groups)
     if bad is not None:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
     Ac, Gc, Hc = _period_map(_condense(A, B, C, D, groups))
+    padded = _padded(A, B, C, D, groups)
 
     method, ev, radius = "doubling", None, np.inf
     X0 = _sda(Ac, Gc, Hc)
@@ -664,7 +667,7 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
         except np.linalg.LinAlgError:  # not a usable start
             X = None
         if X is not None:
-            ev = _evaluate(A, B, C, D, X)
+            ev = _evaluate(A, B, C, D, X, padded)
             radius = _radius(ev.Acl)
             if not radius < 1.0 - 1e-10:
                 ev = None
@@ -676,11 +679,11 @@ def _solve(A, B, C, D, terms) -> ControlRiccati:
             X = _sweep(A, B, C, D, X0, groups)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
-        ev = _evaluate(A, B, C, D, X)
+        ev = _evaluate(A, B, C, D, X, padded)
         radius = _radius(ev.Acl)
     steps = 0
     if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
-        X, ev, steps = _newton(A, B, C, D, X, ev)
+        X, ev, steps = _newton(A, B, C, D, X, ev, padded)
         radius = _radius(ev.Acl)
     if not radius < 1.0 - 1e-10:
         raise _diagnose(A, B, C, D, terms, f"closed-loop multiplier modulus {radius:.6g} >= 1")
@@ -750,7 +753,8 @@ def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
     _check_inputs(A, Bl, Cl, Dl)
     rev = [h - 1 - j for j in range(h)]
     dual = _solve(
-        np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev], [Dl[i].T for i in rev], _FILTER_TERMS
+        np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev], [Dl[i].T for i in rev], _FILTER_TERMS,
+        checked=True,
     )
     Y = np.stack([dual.X[(h - k) % h] for k in range(h)])
     L = [-dual.F[h - 1 - k].T for k in range(h)]

@@ -350,17 +350,12 @@ def _stein_doubling(Phi: np.ndarray, W: np.ndarray, maxit: int = 64) -> tuple[np
     return (P if np.isfinite(P).all() else None), contracts
 
 
-def gramian(sys: PeriodicSS) -> np.ndarray:
-    """Periodic controllability Gramian: P_{k+1} = A_k P_k A_k' + B_k B_k', shape (h, n, n).
+def _gramian_parts(sys: PeriodicSS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Phi_k, W_k, P_0) with P_k = Phi_k P_0 Phi_k' + W_k, k = 0..h-1 (:func:`gramian`).
 
-    A forward pass from P_0 = 0 gives W_k = P_k and Phi_k = Phi(k, 0); P_0
-    solves the lifted Stein equation P_0 = Phi(h, 0) P_0 Phi(h, 0)' + W_h
-    (equal to the lift's A_bar P A_bar' + B_bar B_bar'), by doubling with a
-    fallback to scipy's solver; then every tick at once,
-    P_k = Phi_k P_0 Phi_k' + W_k, symmetrized. Both terms are positive
-    semidefinite, so forming them does not amplify round-off. Requires a
-    stable system (InputError otherwise): the doubling's powers of Phi(h, 0)
-    prove it in the usual case, the eigenvalues of Phi(h, 0) decide otherwise.
+    Phi_k = Phi(k, 0) and W_k (the Gramian from P_0 = 0) come from one
+    forward pass; P_0 (symmetric) solves P_0 = Phi(h, 0) P_0 Phi(h, 0)' + W_h.
+    InputError when the system is not stable.
     """
     h, n = sys.h, sys.n
     BB = sys.B @ np.swapaxes(sys.B, 1, 2)
@@ -380,7 +375,23 @@ def gramian(sys: PeriodicSS) -> np.ndarray:
             raise InputError(f"gramian: the system is not stable (largest multiplier modulus {rho:.6g} >= 1)")
     if P0 is None:
         P0 = sla.solve_discrete_lyapunov(Phi, Ws[h])
-    P = Phis[:h] @ (0.5 * (P0 + P0.T)) @ np.swapaxes(Phis[:h], 1, 2) + Ws[:h]
+    return Phis[:h], Ws[:h], 0.5 * (P0 + P0.T)
+
+
+def gramian(sys: PeriodicSS) -> np.ndarray:
+    """Periodic controllability Gramian: P_{k+1} = A_k P_k A_k' + B_k B_k', shape (h, n, n).
+
+    A forward pass from P_0 = 0 gives W_k = P_k and Phi_k = Phi(k, 0); P_0
+    solves the lifted Stein equation P_0 = Phi(h, 0) P_0 Phi(h, 0)' + W_h
+    (equal to the lift's A_bar P A_bar' + B_bar B_bar'), by doubling with a
+    fallback to scipy's solver; then every tick at once,
+    P_k = Phi_k P_0 Phi_k' + W_k, symmetrized. Both terms are positive
+    semidefinite, so forming them does not amplify round-off. Requires a
+    stable system (InputError otherwise): the doubling's powers of Phi(h, 0)
+    prove it in the usual case, the eigenvalues of Phi(h, 0) decide otherwise.
+    """
+    Phis, Ws, P0 = _gramian_parts(sys)
+    P = Phis @ P0 @ np.swapaxes(Phis, 1, 2) + Ws
     return 0.5 * (P + np.swapaxes(P, 1, 2))
 
 
@@ -390,14 +401,17 @@ def h2norm(sys: PeriodicSS) -> float:
     ||G||_2^2 = (1/h) sum_j sum_i ||G delta(k-j) e_i||^2
               = (1/h) sum_k tr(C_k P_k C_k' + D_k D_k') = ||G_bar||_2^2 / h,
 
-    with P_k the periodic Gramian (:func:`gramian`). For h = 1 this is the
-    usual discrete-time H2 norm. Varga's PeriodicSystems.jl omits the 1/h.
+    with P_k = Phi_k P_0 Phi_k' + W_k the periodic Gramian (:func:`gramian`),
+    summed as tr((C_k Phi_k) P_0 (C_k Phi_k)') + tr(C_k W_k C_k') so that the
+    n x n matrices P_k are never formed. For h = 1 this is the usual
+    discrete-time H2 norm. Varga's PeriodicSystems.jl omits the 1/h.
     An unstable system has an infinite norm: this raises InputError instead.
     """
     if sys.n == 0:
         return float(np.sqrt(np.sum(sys.D**2) / sys.h))
-    P = gramian(sys)
-    total = np.sum((sys.C @ P) * sys.C) + np.sum(sys.D**2)
+    Phis, Ws, P0 = _gramian_parts(sys)
+    CPhi = sys.C @ Phis
+    total = np.sum((CPhi @ P0) * CPhi) + np.sum((sys.C @ Ws) * sys.C) + np.sum(sys.D**2)
     return float(np.sqrt(max(total, 0.0) / sys.h))
 
 

@@ -312,35 +312,21 @@ def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
     return L
 
 
-def _inverse(W: np.ndarray) -> np.ndarray:
-    """W^{-1} by LAPACK's dgetrf + dgetri (LU with partial pivoting); LinAlgError when W is singular.
-
-    Not np.linalg.solve with the right-hand sides: for n = 28 and 2n of them
-    OpenBLAS's triangular solves made that 30 us against 13 us for the
-    inverse and one product (measured). Relative error about cond(W) eps.
-    """
-    lu, piv, info = lapack.dgetrf(W)
-    if info == 0:
-        lu, info = lapack.dgetri(lu, piv)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"singular matrix (LAPACK info {info})")
-    return lu
-
-
 def _compose(outer, inner):
     """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
 
     With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
-    H = H1 + A1' H2 W^{-1} A1 (W^{-1} from one LU, :func:`_inverse`). The
+    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides). The
     doubling step of the structure-preserving doubling algorithm is the
     composition of a map with itself (Chu, Fan, Lin, Wang, Int. J. Control
     77(8), 2004).
     """
     A1, G1, H1 = outer
     A2, G2, H2 = inner
-    Wi = _inverse(np.eye(A1.shape[0]) + G1 @ H2)
-    WA = Wi @ A1
-    return A2 @ WA, _sym(G2 + A2 @ (Wi @ G1) @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
+    n = A1.shape[0]
+    WAG = np.linalg.solve(np.eye(n) + G1 @ H2, np.concatenate([A1, G1], axis=1))  # [W^{-1} A1, W^{-1} G1]
+    WA = WAG[:, :n]
+    return A2 @ WA, _sym(G2 + A2 @ WAG[:, n:] @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
 
 
 def _compose_tick(tick, inner):

@@ -49,8 +49,8 @@ __all__ = [
 ]
 
 
-def _as_periodic(name: str, M: ArrayLike) -> np.ndarray:
-    """A sequence of h matrices (or an (h, r, c) array, or one matrix: h = 1)."""
+def _as_periodic(name: str, M: ArrayLike, copy: bool = True) -> np.ndarray:
+    """A sequence of h matrices (or an (h, r, c) array, or one matrix: h = 1); a copy unless ``copy`` is False."""
     if np.iscomplexobj(M) if isinstance(M, np.ndarray) else any(np.iscomplexobj(m) for m in M):
         raise InputError(f"PeriodicSS: {name} holds complex values; periodic systems here are real")
     if isinstance(M, np.ndarray) and M.ndim == 2:
@@ -71,7 +71,7 @@ def _as_periodic(name: str, M: ArrayLike) -> np.ndarray:
                         f"but at tick 0 it has shape {first}"
                     )
         arr = np.stack(mats)
-    arr = np.array(arr, dtype=float, copy=True)  # the system owns (and freezes) its own copy
+    arr = np.array(arr, dtype=float, copy=True) if copy else np.asarray(arr, dtype=float)  # the system owns (and freezes) it
     if arr.ndim != 3:
         raise InputError(f"PeriodicSS: {name} must be (h, rows, cols), got an array of shape {arr.shape}")
     if arr.shape[0] < 1:
@@ -99,7 +99,18 @@ class PeriodicSS:
     D: np.ndarray
 
     def __init__(self, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike):
-        mats = {name: _as_periodic(name, M) for name, M in (("A", A), ("B", B), ("C", C), ("D", D))}
+        self._fill(A, B, C, D, copy=True)
+
+    @classmethod
+    def _adopt(cls, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> "PeriodicSS":
+        """The system of float arrays just computed in this module and held by nothing else (lft):
+        the constructor's checks without its defensive copy; the arrays are frozen in place."""
+        sys = object.__new__(cls)
+        sys._fill(A, B, C, D, copy=False)
+        return sys
+
+    def _fill(self, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, copy: bool) -> None:
+        mats = {name: _as_periodic(name, M, copy) for name, M in (("A", A), ("B", B), ("C", C), ("D", D))}
         h = mats["A"].shape[0]
         for name, M in mats.items():
             if M.shape[0] != h:
@@ -501,15 +512,24 @@ def lft(P: PeriodicSS, K: PeriodicSS, nmeas: int, ncon: int) -> PeriodicSS:
     Mi = _loop_inverse(K.D @ D22, "lft", "I - D_K D22")  # u = Mi (D_K C2 x + C_K x_K + D_K D21 w)
     Ux = Mi @ np.concatenate([K.D @ C2, K.C], axis=2)
     Uw = Mi @ K.D @ D21
-    Yx = np.concatenate([C2, np.zeros((P.h, nmeas, nK))], axis=2) + D22 @ Ux
+    Yx = D22 @ Ux  # y = [C2, 0] [x; x_K] + D22 u
+    Yx[:, :, :nP] += C2
     Yw = D21 + D22 @ Uw
-    top = np.concatenate([P.A, np.zeros((P.h, nP, nK))], axis=2) + B2 @ Ux
-    bottom = np.concatenate([np.zeros((P.h, nK, nP)), K.A], axis=2) + K.B @ Yx
-    A = np.concatenate([top, bottom], axis=1)
-    B = np.concatenate([B1 + B2 @ Uw, K.B @ Yw], axis=1)
-    C = np.concatenate([C1, np.zeros((P.h, nz, nK))], axis=2) + D12 @ Ux
+    # the blocks written into their places (no concatenated temporaries: these arrays are the big ones)
+    n = nP + nK
+    A = np.empty((P.h, n, n))
+    np.matmul(B2, Ux, out=A[:, :nP])
+    A[:, :nP, :nP] += P.A
+    np.matmul(K.B, Yx, out=A[:, nP:])
+    A[:, nP:, nP:] += K.A
+    B = np.empty((P.h, n, nw))
+    np.matmul(B2, Uw, out=B[:, :nP])
+    B[:, :nP] += B1
+    np.matmul(K.B, Yw, out=B[:, nP:])
+    C = D12 @ Ux
+    C[:, :, :nP] += C1
     D = D11 + D12 @ Uw
-    return PeriodicSS(A, B, C, D)
+    return PeriodicSS._adopt(A, B, C, D)
 
 
 def _loop_inverse(DD: np.ndarray, who: str, what: str) -> np.ndarray:

@@ -39,7 +39,7 @@ def _heartbeat() -> None:
 
 def init_worker(queue, newest=None, beat=None) -> None:
     """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
-    import core ahead of the first job.
+    import core and run core.simulate.warm_up() ahead of the first job (the heartbeat beats meanwhile).
 
     The worker ignores Ctrl-C: the dashboard shuts it down (a terminal sends SIGINT to the
     whole process group)."""
@@ -51,7 +51,12 @@ def init_worker(queue, newest=None, beat=None) -> None:
     if beat is not None:
         threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
     import core.rotorcraft.design  # noqa: F401
-    import core.simulate  # noqa: F401
+    import core.simulate
+
+    try:  # compile the hot path, or load it from the numba cache (about 1 s), before the first flight needs it
+        core.simulate.warm_up()
+    except Exception:  # noqa: BLE001 - a failed warm-up must not break the pool: the first job reports the cause
+        pass
 
 
 def ping() -> int:

@@ -33,9 +33,11 @@ ch. 13). Which path runs when:
 
 1. Always first, the fast path: each tick's Riccati map is written
    X -> H_k + At_k' X (I + G_k X)^{-1} At_k (the cross term removed by a QR of
-   D_k) and the h maps are composed into the one-period map X_h -> X_0, the
-   condensed form of the DARE of the lifted problem (Eq. 13 applied to the
-   cost) without the lifted matrices. Its stabilizing fixed point X_0 is
+   D_k; G_k = Bt_k Bt_k' of rank m_k) and the h maps are composed into the
+   one-period map X_h -> X_0, one tick at a time through the Woodbury
+   identity (an m_k x m_k Cholesky per tick), the condensed form of the DARE
+   of the lifted problem (Eq. 13 applied to the cost) without the lifted
+   matrices. Its stabilizing fixed point X_0 is
    found by structure-preserving doubling (Chu, Fan, Lin & Wang 2004), and
    one backward pass in Joseph form (A + B F)' X (A + B F) + (C + D F)'(C + D F),
    symmetrized, gives every other tick (the pass contracts errors along the

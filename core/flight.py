@@ -10,7 +10,8 @@ packs the result. At tick k:
    same draws however the run is chunked) and e = C_er y_m;
 3. at k = 0 the bumpless start of the controller (Eq. 26: x^I = u_C, x^D = x^Y = y_m);
 4. on a position tick (Gamma_mk, channel p) the fix the controller receives,
-   p_C + R(lambda) y_m[6:9], is recorded;
+   p_C + R(lambda) y_m[6:9], is recorded; during a GPS outage no fix arrives and the
+   controller keeps its last position sample (see :func:`fly`);
 5. Eq. 23: hold (23.5), alpha_k = gamma of Eq. 28 from the held outputs (23.4; a
    non-invertible attitude error ends the run as diverged), C_K, differentiator and
    integrator (23.1-23.3, core.scheduling.eq23_update), u_k clipped to the limits;
@@ -49,19 +50,28 @@ def _copy(src, dst):
 
 @jit
 def fly(k0, k1, n_ticks, integrate,
-        c, x, wind, dt, nsub, work,
+        c, x, wind, wind_I, use_wind_I, wind_b, dt, nsub, work,
         seg, p_ref, lambda_ref, trims, u_start, noise, use_noise,
         stacked, gz, g, gm, om, omega, alpha_lo, alpha_hi, u_lo, u_hi, C_er,
         xK, xD, xI, xY, counters,
-        pos_fix, diverge_m, sat_max, u_sat,
+        pos_fix, out_k0, out_k1, diverge_m, sat_max, u_sat,
         X, XE, U, ALPHA, GPS, gps_taken):
     """Ticks k0 .. k1 - 1 (see the module docstring). Returns ``(status, n_recorded)``: with
     status RUNNING every tick asked for was flown (n_recorded = k1); otherwise the run ended and
     its first n_recorded ticks are the result. The position fixes are those of gps_taken[:k + 1]
     for the last tick k reached.
 
+    Wind: ``wind`` (3,) is a constant body-frame wind; with ``use_wind_I`` the inertial wind
+    ``wind_I[k]`` (a row per tick) is added, rotated into the body frame at the tick's attitude;
+    the sum, written to ``wind_b``, is held over the tick like the input.
+    GPS outage: on the ticks out_k0 <= k < out_k1 no fix arrives, and the controller keeps the
+    last position sample it holds, as Eq. 23.5 does between scheduled fixes: y_m[6:9] = x^D[6:9]
+    (the last sampled value), so y^D = 0 on those channels and the hold is unchanged. (A
+    receiver repeating its last inertial fix instead would show a growing error as the
+    reference moves on: on paper-ramp a 6 s outage then diverges.)
+
     Mutated in place: x (the truth state), the controller state xK, xD, xI, xY, counters[0]
-    (the leaky saturation count) and the records X, XE, U, ALPHA, GPS, gps_taken.
+    (the leaky saturation count), wind_b and the records X, XE, U, ALPHA, GPS, gps_taken.
     """
     h = gz.shape[0]
     nym = xD.size
@@ -84,6 +94,10 @@ def fly(k0, k1, n_ticks, integrate,
         for i in range(nym):
             XE[k, i] = xe_full[i]
             y_m[i] = xe_full[i] + noise[k, i] if use_noise else xe_full[i]
+        outage = out_k0 <= k < out_k1
+        if outage:  # no fix: the last position sample stays (x^D holds it, Eq. 23.2)
+            for i in range(6, 9):
+                y_m[i] = xD[i]
         for i in range(ne):
             acc = 0.0
             for j in range(nym):
@@ -100,7 +114,7 @@ def fly(k0, k1, n_ticks, integrate,
             for i in range(xI.size):
                 xI[i] = u_start[i]
         j = k % h
-        if pos_fix[j]:
+        if pos_fix[j] and not outage:
             Rm = rot_zyx(x[9], x[10], x[11])
             for i in range(3):
                 GPS[k, i] = p_ref[k, i] + (Rm[i, 0] * y_m[6] + Rm[i, 1] * y_m[7] + Rm[i, 2] * y_m[8])
@@ -129,7 +143,14 @@ def fly(k0, k1, n_ticks, integrate,
         counters[0] = counters[0] + 1 if saturated else max(counters[0] - 1, 0)
         if counters[0] > sat_max:
             return SATURATED, k + 1
+        if use_wind_I:  # body-frame wind at the tick's attitude: wind + R^T wind_I[k]
+            Rm = rot_zyx(x[9], x[10], x[11])
+            for i in range(3):
+                wind_b[i] = wind[i] + Rm[0, i] * wind_I[k, 0] + Rm[1, i] * wind_I[k, 1] + Rm[2, i] * wind_I[k, 2]
+        else:
+            for i in range(3):
+                wind_b[i] = wind[i]
         if integrate and k < n_ticks:
             mdl.clip_into(c, u, cmd)  # the input is held over the tick (ZOH)
-            mdl.rk4_held(c, x, cmd, wind, dt, nsub, work)
+            mdl.rk4_held(c, x, cmd, wind_b, dt, nsub, work)
     return RUNNING, k1

@@ -58,11 +58,14 @@ from core.rotorcraft.params import XCellParams
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
 from core.scheduling import GainScheduledController
+from core.turbulence import Dryden
 
 __all__ = ["SimSettings", "SimResult", "MissionReference", "simulate", "simulate_many", "CHUNK_TICKS"]
 
 #: Ticks per compiled call: the driver checks ``cancel()`` this often (50 ticks = 1 s of flight at 50 Hz).
 CHUNK_TICKS = 50
+#: the second key of the turbulence's random stream (the first is the seed): apart from the noise's
+TURBULENCE_STREAM = 0x7475
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,12 @@ class SimSettings:
     diverge_m: position error that counts as divergence [m]; saturation_s: longest
     allowed saturation of any actuator, net of the unsaturated ticks in between [s];
     truth_params: the truth model's parameters when they differ from the design's (a model
-    error: the controller and the reference still use the design's trims), None for the same."""
+    error: the controller and the reference still use the design's trims), None for the same;
+    wind_inertial: a constant wind in the inertial frame of p [m/s] (added to ``wind``, rotated into the
+    body frame at every tick's attitude); turbulence: Dryden gusts (core.turbulence) added to it, drawn
+    from a stream of their own for ``seed``, u along the mean wind's horizontal direction;
+    gps_outage: (start, length) [s], no position fix arrives on the ticks in [start, start + length)
+    and the controller keeps its last position sample (core.flight.fly); start > 0, so the first fix arrives."""
 
     noise: bool = False
     seed: int = 0
@@ -89,6 +97,9 @@ class SimSettings:
     start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     integrator: str = "rk4"
     truth_params: XCellParams | None = None
+    wind_inertial: tuple[float, float, float] | None = None
+    turbulence: Dryden | None = None
+    gps_outage: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if int(self.substeps) != self.substeps or self.substeps < 1:
@@ -109,6 +120,19 @@ class SimSettings:
             raise InputError(f"SimSettings: start_offset = {self.start_offset} must be 3 finite numbers (m)")
         if self.wind is not None and (len(self.wind) != 3 or not all(math.isfinite(w) for w in self.wind)):
             raise InputError(f"SimSettings: wind = {self.wind} must be 3 finite numbers (body frame, m/s)")
+        if self.wind_inertial is not None and (len(self.wind_inertial) != 3
+                                               or not all(math.isfinite(w) for w in self.wind_inertial)):
+            raise InputError(f"SimSettings: wind_inertial = {self.wind_inertial} must be 3 finite numbers (m/s)")
+        if self.turbulence is not None and not isinstance(self.turbulence, Dryden):
+            raise InputError(f"SimSettings: turbulence must be core.turbulence.Dryden or None, "
+                             f"got {type(self.turbulence).__name__}")
+        if self.gps_outage is not None:
+            if len(self.gps_outage) != 2 or not all(isinstance(v, numbers.Real) and math.isfinite(v)
+                                                    for v in self.gps_outage):
+                raise InputError(f"SimSettings: gps_outage = {self.gps_outage} must be (start, length) in seconds")
+            if self.gps_outage[0] <= 0 or self.gps_outage[1] < 0:
+                raise InputError(f"SimSettings: gps_outage = {self.gps_outage}: the start must be > 0 s (the first "
+                                 "fix arrives) and the length >= 0 s")
         if self.truth_params is not None and not isinstance(self.truth_params, XCellParams):
             raise InputError(f"SimSettings: truth_params must be XCellParams or None, got {type(self.truth_params).__name__}")
 
@@ -317,6 +341,27 @@ def _model_error(design_params: XCellParams, truth: XCellParams | None) -> dict:
             if getattr(design_params, f.name) != getattr(truth, f.name)}
 
 
+def _inertial_wind(settings: SimSettings, n: int, ts: float) -> tuple[np.ndarray, bool]:
+    """The inertial wind per tick (n, 3) [m/s] and whether there is any: the constant part plus the
+    Dryden gusts (their own random stream for the seed: the sensor noise stays the same draws)."""
+    if settings.wind_inertial is None and settings.turbulence is None:
+        return np.zeros((1, 3)), False
+    mean = np.zeros(3) if settings.wind_inertial is None else np.array(settings.wind_inertial, dtype=np.float64)
+    w = np.tile(mean, (n, 1))
+    if settings.turbulence is not None:
+        heading = math.atan2(mean[1], mean[0]) if math.hypot(mean[0], mean[1]) > 0 else 0.0
+        w += settings.turbulence.sample(n, ts, np.random.default_rng((settings.seed, TURBULENCE_STREAM)), heading)
+    return np.ascontiguousarray(w), True
+
+
+def _outage_ticks(outage: tuple[float, float] | None, ts: float) -> tuple[int, int]:
+    """The ticks [k0, k1) of a GPS outage (start, length) [s]: those whose time lies in [start, start + length)."""
+    if outage is None:
+        return -1, -1
+    start, length = outage
+    return int(math.ceil(start / ts - 1e-9)), int(math.ceil((start + length) / ts - 1e-9))
+
+
 def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSettings,
          cancel: Callable[[], bool] | None, t_wall: float) -> SimResult:
     """One flight on the prepared loop (see :func:`simulate`)."""
@@ -331,6 +376,9 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     x = np.array(traj0.state(0.0, model="truth", servos=settings.servos), dtype=np.float64)
     x[6:9] += np.asarray(settings.start_offset, dtype=float)
     wind = np.zeros(3) if settings.wind is None else np.array(settings.wind, dtype=np.float64)
+    wind_I, use_wind_I = _inertial_wind(settings, N, ts)
+    wind_b = wind.copy()
+    out_k0, out_k1 = _outage_ticks(settings.gps_outage, ts)
     # one draw for the whole run: the same stream as drawing 12 values per tick
     if settings.noise:
         noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((N, 12))
@@ -350,10 +398,11 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi = ctrl.tick_arrays()
 
     def ticks(k0: int, k1: int) -> tuple[int, int]:
-        return flight.fly(k0, k1, n_ticks, rk4, c, x, wind, dt, nsub, work,
+        return flight.fly(k0, k1, n_ticks, rk4, c, x, wind, wind_I, use_wind_I, wind_b, dt, nsub, work,
                           loop.seg, loop.p_ref, loop.lambda_ref, loop.trims, u_start, noise, settings.noise,
                           stacked, gz, g, gm, om, omega, a_lo, a_hi, u_lo, u_hi,
-                          loop.C_er, xK, xD, xI, xY, counters, loop.pos_fix, float(settings.diverge_m), sat_max, u_sat,
+                          loop.C_er, xK, xD, xI, xY, counters, loop.pos_fix, out_k0, out_k1,
+                          float(settings.diverge_m), sat_max, u_sat,
                           X, XE, U, ALPHA, GPS, gps_taken)
 
     status, n_rec = flight.RUNNING, N
@@ -369,7 +418,7 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
 
         def rates(_t, z):
             out = np.empty(nx)
-            mdl.truth_rates(c, np.ascontiguousarray(z, dtype=np.float64), cmd, wind, out)
+            mdl.truth_rates(c, np.ascontiguousarray(z, dtype=np.float64), cmd, wind_b, out)  # the tick's wind
             return out
 
         for k in range(N):
@@ -407,6 +456,9 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
               "noise": settings.noise, "noise_std": list(settings.noise_std), "seed": settings.seed, "substeps": settings.substeps,
               "wind": None if settings.wind is None else list(settings.wind), "start_offset": list(settings.start_offset),
               "model_error": _model_error(loop.params, settings.truth_params),
+              "wind_inertial": None if settings.wind_inertial is None else list(settings.wind_inertial),
+              "turbulence": None if settings.turbulence is None else settings.turbulence.to_dict(),
+              "gps_outage": None if settings.gps_outage is None else list(settings.gps_outage),
               "units": {"t": "s", "x": "SI (m/s, rad/s, m, rad)", "u": "rad", "p_ref": "m", "p_E": "m",
                         "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
     )

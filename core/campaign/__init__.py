@@ -1,0 +1,7 @@
+"""Monte Carlo robustness campaigns: a TOML spec expanded into cases (:mod:`.spec`), flown in
+batches on Dask (:mod:`.execute`), stored as Parquet part files (:mod:`.store`), summarized
+(:mod:`.report`); and the small in-process seed campaign of one design (:mod:`.envelope`)."""
+
+from core.campaign.spec import CampaignSpec, Case, Turbulence, load_spec, spec_from_toml
+
+__all__ = ["CampaignSpec", "Case", "Turbulence", "load_spec", "spec_from_toml"]

@@ -2,7 +2,8 @@
 
 Commands by group, each module registering its own (``register(sub)``):
 ``app.cli.design`` (trim, table1, check, calibrate), ``app.cli.flight``
-(simulate, sweep, figures) and ``app.cli.serve`` (the dashboard). Each command
+(simulate, sweep, figures), ``app.cli.campaign`` (campaign, campaign-report,
+campaign-fly) and ``app.cli.serve`` (the dashboard). Each command
 is a function ``run_<name>(args) -> int``. Library errors
 (:class:`core.errors.MRTrackError`) are printed as one line and give exit
 status 2; computing commands take ``--json PATH`` and write their result there,
@@ -21,14 +22,14 @@ __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from app.cli import design, flight, serve
+    from app.cli import campaign, design, flight, serve
 
     parser = argparse.ArgumentParser(
         prog="mrtrack",
         description="Multi-rate gain-scheduled tracking controllers for rotorcraft (Antunes, Silvestre, Cunha).",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in (serve, design, flight):
+    for group in (serve, design, flight, campaign):
         group.register(sub)
     return parser
 

@@ -49,6 +49,16 @@ def test_the_minimal_spec_expands_to_every_combination_with_distinct_stable_ids(
     assert len({c.wind_dir_deg for c in cases}) == 20
 
 
+def test_the_spec_keeps_the_metrics_it_names_besides_the_required_three():
+    from core.campaign.store import schema_for
+
+    spec = spec_from_toml('metrics = ["settle_s"]\n' + MINIMAL)
+    assert spec.metrics == ("peak_p_E_m", "rms_p_E_m", "rms_psi_E_deg", "settle_s")
+    names = schema_for(spec.metrics).names
+    assert "settle_s" in names and "failure_t_s" not in names and "peak_actuator_pct" not in names
+    assert {"case_id", "status", "error", "wall_s", "peak_p_E_m"} <= set(names)
+
+
 def test_case_settings_fly_the_factors():
     spec = spec_from_toml("""name = "all"
 missions = ["paper-ramp"]
@@ -157,7 +167,7 @@ def test_store_parts_union_and_report_numbers_against_numpy(tmp_path):
     status = np.where(rng.uniform(size=n) < 0.2, "diverged", "ok")
     peak = rng.uniform(0.1, 2.0, size=n)
     peak[status != "ok"] = np.nan
-    store = ResultStore(tmp_path)
+    store = ResultStore(tmp_path)  # every metric kept
     store.prepare(spec, n)
     rows = _rows(spec, status, peak)
     for i in range(0, n, 7):

@@ -12,7 +12,7 @@ import pytest
 
 from core.campaign.execute import case_settings, local_cluster, run_campaign
 from core.campaign.spec import spec_from_toml
-from core.campaign.store import SCHEMA, read_results
+from core.campaign.store import read_results, schema_for
 from core.metrics import flight_metrics
 from core.mission import load_mission
 from core.report import design_for
@@ -65,7 +65,8 @@ def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp
     s = run_campaign(spec, tmp_path, client, batch=4)
     assert (s.cases, s.written, s.skipped, s.lost, s.failed) == (20, 20, 0, 0, 0)
     t = read_results(tmp_path)
-    assert t.num_rows == 20 and set(REQUIRED) <= set(t.column_names) and t.schema.equals(SCHEMA)
+    assert t.num_rows == 20 and set(REQUIRED) <= set(t.column_names) and t.schema.equals(schema_for(spec.metrics))
+    assert "settle_s" not in t.column_names  # a metric the spec did not keep
     assert sorted(t.column("case_id").to_pylist()) == sorted(c.case_id for c in spec.cases())
     assert pq.read_table(tmp_path / "results.parquet").num_rows == 20  # the folder reads as one table
     rows = {r["case_id"]: r for r in t.to_pylist()}

@@ -174,7 +174,7 @@ def run_campaign(spec: CampaignSpec, out_dir, client, batch: int = DEFAULT_BATCH
     t0 = time.perf_counter()
     missions = spec.mission_objects()
     cases = spec.cases(missions)
-    store = ResultStore(out_dir)
+    store = ResultStore(out_dir, spec.metrics)
     store.prepare(spec, len(cases))
     done = store.written_ids()
     todo = [c for c in cases if c.case_id not in done]

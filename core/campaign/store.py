@@ -29,7 +29,7 @@ import pyarrow.parquet as pq
 from core.campaign.spec import METRICS, CampaignSpec
 from core.errors import InputError
 
-__all__ = ["SCHEMA", "ResultStore", "read_results", "TABLE"]
+__all__ = ["SCHEMA", "schema_for", "ResultStore", "read_results", "TABLE"]
 
 TABLE = "results.parquet"
 
@@ -44,6 +44,12 @@ SCHEMA = pa.schema([
 ] + [(m, pa.float64()) for m in METRICS] + [("wall_s", pa.float64())])
 
 
+def schema_for(metrics) -> pa.Schema:
+    """SCHEMA with only the metrics a spec keeps (the required three always)."""
+    drop = [m for m in METRICS if m not in metrics]
+    return pa.schema([f for f in SCHEMA if f.name not in drop])
+
+
 def _canonical(text: str) -> str:
     return json.dumps(tomllib.loads(text), sort_keys=True, default=str)
 
@@ -51,9 +57,10 @@ def _canonical(text: str) -> str:
 class ResultStore:
     """The results folder of one campaign (module docstring)."""
 
-    def __init__(self, out_dir: str | Path):
+    def __init__(self, out_dir: str | Path, metrics=METRICS):
         self.dir = Path(out_dir)
         self.table = self.dir / TABLE
+        self.schema = schema_for(metrics)
 
     def prepare(self, spec: CampaignSpec, n_cases: int) -> None:
         """Create the folders, refuse a folder holding another campaign, record the spec, and remove
@@ -81,7 +88,7 @@ class ResultStore:
 
     def write(self, rows: list[dict]) -> Path:
         """One batch's rows as a part file, atomically."""
-        table = pa.Table.from_pylist(rows, schema=SCHEMA)
+        table = pa.Table.from_pylist(rows, schema=self.schema)  # the metrics not kept are dropped
         name = hashlib.sha256("".join(sorted(r["case_id"] for r in rows)).encode()).hexdigest()[:20]
         final = self.table / f"part-{name}.parquet"
         tmp = self.table / f".part-{name}.{os.getpid()}.tmp"
@@ -91,11 +98,11 @@ class ResultStore:
 
 
 def read_results(out_dir: str | Path) -> pa.Table:
-    """The union of DIR/results.parquet's part files (an empty table with the schema when none)."""
+    """The union of DIR/results.parquet's part files (an empty table with the full schema when none)."""
     store = ResultStore(out_dir)
     if not store.table.is_dir():
         raise InputError(f"{out_dir}: no {TABLE} folder here (run mrtrack campaign SPEC --out {out_dir} first)")
     parts = store.parts()
     if not parts:
         return SCHEMA.empty_table()
-    return pa.concat_tables([pq.read_table(p, schema=SCHEMA) for p in parts])
+    return pa.concat_tables([pq.read_table(p) for p in parts])

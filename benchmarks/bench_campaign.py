@@ -1,0 +1,171 @@
+"""Benchmark: campaign throughput on Dask (issue #18).
+
+- noisy paper-ramp flights (designs cached, compiled code on disk), ``--flights`` of them, as a campaign
+  on a LocalCluster of 1 and of 2 worker processes (one thread each), from the first submission to the
+  last part file written; cluster start-up and the workers' first imports are excluded (timed apart);
+- the scaling efficiency, rate(2 workers) / rate(1 worker);
+- the per-case overhead: the worker-seconds not spent flying, (workers x wall - sum of the cases'
+  flight times) / cases, as a percentage of the mean flight time (a flight's time is simulate plus
+  its metrics, the wall_s column); it holds the scheduling, the transfers, each batch's set-up and
+  the client's writes that the workers wait on; and the client's own write time per case, measured apart;
+- the same flights in process, simulate_many on one thread (no Dask): the flight cost alone;
+- the expansion of the issue's 375,000-case spec (5 factors x 5 levels x 3 missions x 40 seeds) on
+  the client, and from the measured per-flight cost an estimate for it on a 64-core cluster.
+
+The load average is printed at the start and the end: the machine is shared.
+
+Usage: python3 benchmarks/bench_campaign.py [--flights N] [--batch N] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.chdir(ROOT)  # the workers import core from this tree
+os.environ.setdefault("MRTRACK_CACHE", tempfile.mkdtemp(prefix="mrtrack-bench-cache-"))
+
+SPEC = """name = "bench"
+missions = ["paper-ramp"]
+[design]
+position_period = 0.4
+[factors]
+seeds = {seeds}
+"""
+
+# 3 missions x 5 GPS periods x 5 winds x 5 model errors x 5 start offsets x 5 outage lengths x 40 seeds
+BIG = """name = "issue-375k"
+missions = ["paper-ramp", "paper-helix", "{third}"]
+[design]
+position_period = [0.1, 0.2, 0.4, 1.0, 2.0]
+[factors]
+seeds = 40
+wind_mps = [0.0, 1.0, 2.0, 3.0, 4.0]
+model_error = ["", "mass=+10%", "mass=-10%", "Ixx=+15%", "S_x=+0.05"]
+start_offset_m = [0.0, 0.5, 1.0, 2.0, 4.0]
+gps_outage_start_s = [10.0]
+gps_outage_s = [0.0, 1.0, 2.0, 4.0, 8.0]
+"""
+
+
+def load() -> str:
+    return ", ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def campaign(workers: int, seeds: int, batch: int) -> dict:
+    from distributed import Client
+
+    from core.campaign.execute import local_cluster, run_campaign
+    from core.campaign.spec import spec_from_toml
+    from core.campaign.store import read_results
+
+    spec = spec_from_toml(SPEC.format(seeds=seeds))
+    warm = spec_from_toml(SPEC.format(seeds=2 * workers))
+    t0 = time.perf_counter()
+    with local_cluster(workers) as cluster, Client(cluster) as client:
+        t1 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as d:  # every worker imports core, loads the code and the design
+            run_campaign(warm, d, client, batch=1)
+        t2 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as d:
+            s = run_campaign(spec, d, client, batch=batch)
+            t = read_results(d)
+            flight = sum(t.column("wall_s").to_pylist())
+            ok = t.column("status").to_pylist().count("ok")
+    wall = s.seconds
+    overhead = (workers * wall - flight) / s.written
+    return {"workers": workers, "cases": s.written, "ok": ok, "wall_s": wall, "flights_per_s": s.written / wall,
+            "mean_flight_s": flight / s.written, "overhead_per_case_s": overhead,
+            "overhead_pct": 100 * overhead / (flight / s.written), "cluster_start_s": t1 - t0,
+            "worker_warmup_s": t2 - t1}
+
+
+def write_cost(rows_per_batch: int, batches: int = 40) -> float:
+    """The client's time to write one case's row (part files of ``rows_per_batch`` rows)."""
+    from core.campaign.execute import case_row
+    from core.campaign.spec import spec_from_toml
+    from core.campaign.store import ResultStore
+
+    spec = spec_from_toml(SPEC.format(seeds=rows_per_batch * batches))
+    rows = [case_row(c, None, None, None, 0.01, "") for c in spec.cases()]
+    with tempfile.TemporaryDirectory() as d:
+        store = ResultStore(d, spec.metrics)
+        store.prepare(spec, len(rows))
+        t0 = time.perf_counter()
+        for i in range(0, len(rows), rows_per_batch):
+            store.write(rows[i: i + rows_per_batch])
+        return (time.perf_counter() - t0) / len(rows)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--flights", type=int, default=600)
+    ap.add_argument("--batch", type=int, default=50)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    from core.campaign.spec import spec_from_toml
+    from core.mission import load_mission
+    from core.report import design_for
+    from core.simulate import SimSettings, simulate, simulate_many
+
+    out = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+           "load_start": load(), "flights": args.flights, "batch": args.batch}
+    print(f"{out['machine']}; load average {out['load_start']}")
+    m = load_mission("paper-ramp")
+    fam = design_for(m, "multi")  # compiled and designed into the disk cache the workers read
+    simulate(fam, m, SimSettings(noise=True))
+    t0 = time.perf_counter()
+    runs = simulate_many(fam, m, [SimSettings(noise=True, seed=s) for s in range(args.flights)], workers=1)
+    serial = (time.perf_counter() - t0) / args.flights
+    assert all(r.status == "ok" for r in runs)
+    out["in_process_flight_s"] = serial
+    print(f"in process, simulate_many on 1 thread: {1e3 * serial:.1f} ms a flight ({1 / serial:.0f} flights/s)")
+    for w in (1, 2):
+        r = campaign(w, args.flights, args.batch)
+        out[f"workers_{w}"] = r
+        print(f"campaign, {w} worker(s), {r['cases']} noisy paper-ramp flights in batches of {args.batch}: "
+              f"{r['wall_s']:.2f} s, {r['flights_per_s']:.1f} flights/s; mean flight {1e3 * r['mean_flight_s']:.1f} ms; "
+              f"overhead {1e3 * r['overhead_per_case_s']:.2f} ms a case ({r['overhead_pct']:.1f} % of a flight); "
+              f"cluster start {r['cluster_start_s']:.1f} s, worker warm-up {r['worker_warmup_s']:.1f} s; load {load()}")
+    eff = out["workers_2"]["flights_per_s"] / out["workers_1"]["flights_per_s"]
+    out["scaling_1_to_2"] = eff
+    print(f"scaling 1 -> 2 workers: {eff:.2f}x")
+    wc = write_cost(args.batch)
+    out["client_write_per_case_s"] = wc
+    print(f"client writes: {1e3 * wc:.3f} ms a case in parts of {args.batch} rows "
+          f"({100 * wc / out['workers_1']['mean_flight_s']:.2f} % of a flight)")
+
+    with tempfile.TemporaryDirectory() as d:
+        third = Path(d) / "ramp-long.toml"  # a third mission: paper-ramp twice as long
+        third.write_text(m.to_toml().replace('"paper-ramp"', '"ramp-long"').replace("duration = 20.0", "duration = 40.0"))
+        t0 = time.perf_counter()
+        big = spec_from_toml(BIG.format(third=third))
+        cases = big.cases()
+        expand = time.perf_counter() - t0
+    n = len(cases)
+    out["big_cases"], out["big_expand_s"] = n, expand
+    # per-flight cost scaled by mission length: ramp 60 s, helix 90 s (its duration), long ramp 120 s
+    durations = [60.0, load_mission("paper-helix").duration, 120.0]
+    per_s = out["workers_1"]["mean_flight_s"] / 60.0  # flight seconds per simulated second, measured
+    cost = n / 3 * sum(durations) * per_s * (1 + out["workers_1"]["overhead_pct"] / 100)
+    designs = 3 * 5
+    t64 = cost / (64 * min(1.0, eff / 2))  # the parallel efficiency measured from 1 to 2 workers, kept at 64
+    out["big_estimate"] = {"core_seconds": cost, "hours_on_64_cores": t64 / 3600, "designs": designs}
+    print(f"the issue's campaign: {n} cases (expanded on the client in {expand:.1f} s), {designs} designs; "
+          f"{cost / 3600:.1f} core-hours of flights -> {t64 / 60:.0f} min on 64 cores at the measured 1->2 efficiency")
+    out["load_end"] = load()
+    print(f"load average {out['load_end']}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -74,7 +74,8 @@ def run_campaign_report(args: argparse.Namespace) -> int:
     print(f"campaign {payload['name']}: {n} of {payload['cases']} cases in the table; "
           f"{payload['status_counts'].get('ok', 0)} ok ({payload['success_rate']:.1%})")
     for factor, levels in payload["success_by_level"].items():
-        print(f"  {factor}: " + ", ".join(f"{lv['level']!s} {lv['rate']:.0%} of {lv['n']}" for lv in levels))
+        print(f"  {factor}: " + ", ".join(f"{lv['level'] if lv['level'] != '' else '(none)'} {lv['rate']:.0%} of {lv['n']}"
+                                          for lv in levels))
     print("worst cases:")
     for w in payload["worst"]:
         print(f"  {w['case_id']} {w['status']:<8} peak |p_E| {w['peak_p_E_m']:.3g} m   {w['command']}")

@@ -127,7 +127,7 @@ def campaign_report(out_dir: str | Path, report_dir: str | Path) -> dict:
         for key, style, label in (("mean_peak_p_E_m", "-o", "mean peak |p_E|"), ("mean_rms_p_E_m", "--s", "mean RMS |p_E|")):
             y = [np.nan if e[key] is None else e[key] for e in eff]
             ax.plot(x, y, style, color=hex_color("multirate"), label=label)
-        ax.set_xticks(x, [str(e["level"]) if str(e["level"]) else "(none)" for e in eff], rotation=20, fontsize=7)
+        ax.set_xticks(x, [(str(e["level"]) or "(none)")[:26] for e in eff], rotation=20, fontsize=7)
         rates = ", ".join(f"{s['rate']:.0%}" for s in success[f])
         ax.set_title(f"{f}  (ok: {rates})", fontsize=8)
         ax.set_ylabel("m")

@@ -118,6 +118,17 @@ def test_a_failing_case_is_recorded_with_its_error_and_the_others_fly(client, tm
     assert all(r["status"] == "ok" and r["error"] == "" for r in rows if not r["model_error"])
 
 
+def test_a_design_that_cannot_be_made_fails_its_cases_with_the_reason(client, tmp_path):
+    (tmp_path / "fast.toml").write_text('name = "fast"\ndesign_speed = 60.0\n[[segment]]\nkind = "line"\n'
+                                        'duration = 10.0\nspeed = 1.0\n')
+    spec = spec_from_toml('name = "fast"\nmissions = ["fast.toml"]\n[factors]\nseeds = 3\n', base_dir=str(tmp_path))
+    s = run_campaign(spec, tmp_path / "out", client)
+    assert (s.written, s.failed, s.lost) == (3, 3, 0)
+    rows = read_results(tmp_path / "out").to_pylist()
+    assert all(r["status"] == "failed" and r["error"].startswith("TrimError") and "advance ratio" in r["error"]
+               for r in rows)
+
+
 def test_cli_minimal_spec_as_written_report_and_the_worst_case_command(client, tmp_path, capsys):
     from app.cli import main
 

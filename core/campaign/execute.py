@@ -6,7 +6,8 @@ which depends on its design's task: Dask ships a design to each worker once and 
 there while batches need it. A batch flies its cases through core.simulate.simulate_many
 (the reference and the controller prepared once per batch) and returns one row per case
 (:data:`core.campaign.store.SCHEMA`); a case that raises is a row with status "failed" and
-its message. Only the client writes (core.campaign.store): the workers may be on other
+its message, and so is every case of a design that cannot be made (core.errors.MRTrackError
+from the design task). Only the client writes (core.campaign.store): the workers may be on other
 machines with no view of the results folder.
 
 Faults: a worker that dies loses the batches it held; the scheduler re-runs them on another
@@ -30,6 +31,7 @@ from typing import Callable, Sequence
 
 from core.campaign.spec import CampaignSpec, Case
 from core.campaign.store import ResultStore
+from core.errors import MRTrackError
 from core.metrics import flight_metrics
 from core.mission import Mission
 from core.rotorcraft.design import DesignConfig, DesignFamily, design_family
@@ -193,6 +195,8 @@ def run_campaign(spec: CampaignSpec, out_dir, client, batch: int = DEFAULT_BATCH
             group = futures.pop(fut)
             try:
                 rows = fut.result()
+            except MRTrackError as exc:  # its design failed (a synthesis condition, say): every case fails with it
+                rows = [case_row(c, None, None, None, 0.0, f"{type(exc).__name__}: {exc}") for c in group]
             except Exception as exc:  # the batch could not finish (its workers died): unwritten, re-run flies it
                 summary.lost += len(group)
                 summary.errors.append(f"{type(exc).__name__}: {exc}"[:300])

@@ -8,6 +8,11 @@
   flight times) / cases, as a percentage of the mean flight time (a flight's time is simulate plus
   its metrics, the wall_s column); it holds the scheduling, the transfers, each batch's set-up and
   the client's writes that the workers wait on; and the client's own write time per case, measured apart;
+- the CPU seconds a case costs on the workers and on the client (with the scheduler, in the same
+  process), read from the processes' own counters: on a shared machine the wall clock holds the
+  other users' work too, the CPU seconds do not; from them the rate the cores would give unshared;
+- the per-case overhead in CPU seconds: (workers' + client's CPU) / cases against the same cases run
+  in process through the campaign's batch function (core.campaign.execute.fly_batch), no Dask;
 - the same flights in process, simulate_many on one thread (no Dask): the flight cost alone;
 - the expansion of the issue's 375,000-case spec (5 factors x 5 levels x 3 missions x 40 seeds) on
   the client, and from the measured per-flight cost an estimate for it on a 64-core cluster.
@@ -33,6 +38,7 @@ sys.path.insert(0, str(ROOT))
 os.chdir(ROOT)  # the workers import core from this tree
 os.environ.setdefault("MRTRACK_CACHE", tempfile.mkdtemp(prefix="mrtrack-bench-cache-"))
 
+IDLE_S = 3.0
 SPEC = """name = "bench"
 missions = ["paper-ramp"]
 [design]
@@ -75,8 +81,17 @@ def campaign(workers: int, seeds: int, batch: int) -> dict:
         with tempfile.TemporaryDirectory() as d:  # every worker imports core, loads the code and the design
             run_campaign(warm, d, client, batch=1)
         t2 = time.perf_counter()
+        # the background work of an idle cluster (heartbeats, monitors): CPU seconds per second, workers and client
+        i0, j0, ti = sum(client.run(_cpu).values()), _cpu(), time.perf_counter()
+        time.sleep(IDLE_S)
+        idle_w = (sum(client.run(_cpu).values()) - i0) / (time.perf_counter() - ti)
+        idle_c = (_cpu() - j0) / (time.perf_counter() - ti)
+        cpu0 = sum(client.run(_cpu).values())
+        own0 = _cpu()
         with tempfile.TemporaryDirectory() as d:
             s = run_campaign(spec, d, client, batch=batch)
+            worker_cpu = sum(client.run(_cpu).values()) - cpu0
+            client_cpu = _cpu() - own0  # the client, with the LocalCluster's scheduler in the same process
             t = read_results(d)
             flight = sum(t.column("wall_s").to_pylist())
             ok = t.column("status").to_pylist().count("ok")
@@ -85,7 +100,18 @@ def campaign(workers: int, seeds: int, batch: int) -> dict:
     return {"workers": workers, "cases": s.written, "ok": ok, "wall_s": wall, "flights_per_s": s.written / wall,
             "mean_flight_s": flight / s.written, "overhead_per_case_s": overhead,
             "overhead_pct": 100 * overhead / (flight / s.written), "cluster_start_s": t1 - t0,
-            "worker_warmup_s": t2 - t1}
+            "worker_warmup_s": t2 - t1, "worker_cpu_per_case_s": worker_cpu / s.written,
+            "client_cpu_per_case_s": client_cpu / s.written,
+            "idle_cpu_per_s": {"workers": idle_w, "client": idle_c},
+            "idle_cpu_per_case_s": (idle_w + idle_c) * wall / s.written,
+            # what the cores would give if nothing else ran: every core busy with this campaign's work only
+            "cpu_bound_flights_per_s": min(workers, os.cpu_count() or 1) / ((worker_cpu + client_cpu) / s.written)}
+
+
+def _cpu() -> float:
+    """This process's CPU seconds (user + system), all threads."""
+    t = os.times()
+    return t.user + t.system
 
 
 def write_cost(rows_per_batch: int, batches: int = 40) -> float:
@@ -128,16 +154,38 @@ def main() -> None:
     assert all(r.status == "ok" for r in runs)
     out["in_process_flight_s"] = serial
     print(f"in process, simulate_many on 1 thread: {1e3 * serial:.1f} ms a flight ({1 / serial:.0f} flights/s)")
+    # the same cases through the campaign's own batch function, no Dask: a case's CPU cost without overhead
+    from core.campaign.execute import fly_batch
+
+    cases = spec_from_toml(SPEC.format(seeds=args.flights)).cases()
+    c0, t0 = _cpu(), time.perf_counter()
+    for i in range(0, len(cases), args.batch):
+        fly_batch(fam, m, cases[i: i + args.batch])
+    flight_cpu, flight_wall = (_cpu() - c0) / len(cases), (time.perf_counter() - t0) / len(cases)
+    out["batch_cpu_per_case_s"], out["batch_wall_per_case_s"] = flight_cpu, flight_wall
+    print(f"in process, fly_batch (flight + metrics + row), batches of {args.batch}: {1e3 * flight_cpu:.1f} ms CPU, "
+          f"{1e3 * flight_wall:.1f} ms wall a case")
     for w in (1, 2):
         r = campaign(w, args.flights, args.batch)
+        r["cpu_overhead_pct"] = 100 * ((r["worker_cpu_per_case_s"] + r["client_cpu_per_case_s"]) / flight_cpu - 1)
+        r["cpu_overhead_net_of_idle_pct"] = 100 * ((r["worker_cpu_per_case_s"] + r["client_cpu_per_case_s"]
+                                                    - r["idle_cpu_per_case_s"]) / flight_cpu - 1)
         out[f"workers_{w}"] = r
         print(f"campaign, {w} worker(s), {r['cases']} noisy paper-ramp flights in batches of {args.batch}: "
               f"{r['wall_s']:.2f} s, {r['flights_per_s']:.1f} flights/s; mean flight {1e3 * r['mean_flight_s']:.1f} ms; "
               f"overhead {1e3 * r['overhead_per_case_s']:.2f} ms a case ({r['overhead_pct']:.1f} % of a flight); "
               f"cluster start {r['cluster_start_s']:.1f} s, worker warm-up {r['worker_warmup_s']:.1f} s; load {load()}")
+        print(f"  CPU a case: workers {1e3 * r['worker_cpu_per_case_s']:.1f} ms, client and scheduler "
+              f"{1e3 * r['client_cpu_per_case_s']:.2f} ms: overhead {r['cpu_overhead_pct']:.1f} % of the in-process case, "
+              f"{r['cpu_overhead_net_of_idle_pct']:.1f} % net of the idle cluster's background work "
+              f"({1e3 * r['idle_cpu_per_case_s']:.2f} ms a case: {100 * r['idle_cpu_per_s']['workers']:.1f} % of a core on the "
+              f"workers, {100 * r['idle_cpu_per_s']['client']:.1f} % on the client); "
+              f"{r['cpu_bound_flights_per_s']:.0f} flights/s on {w} free core(s)")
     eff = out["workers_2"]["flights_per_s"] / out["workers_1"]["flights_per_s"]
     out["scaling_1_to_2"] = eff
-    print(f"scaling 1 -> 2 workers: {eff:.2f}x")
+    cpu_eff = out["workers_2"]["cpu_bound_flights_per_s"] / out["workers_1"]["cpu_bound_flights_per_s"]
+    out["cpu_bound_scaling_1_to_2"] = cpu_eff
+    print(f"scaling 1 -> 2 workers: {eff:.2f}x measured, {cpu_eff:.2f}x from the CPU seconds")
     wc = write_cost(args.batch)
     out["client_write_per_case_s"] = wc
     print(f"client writes: {1e3 * wc:.3f} ms a case in parts of {args.batch} rows "

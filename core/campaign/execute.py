@@ -216,13 +216,29 @@ def run_campaign(spec: CampaignSpec, out_dir, client, batch: int = DEFAULT_BATCH
     return summary
 
 
+#: Dask settings for the local cluster: its background work while the flights run. By default an idle
+#: worker spends 2.5 % of a core and the client with the scheduler 3 % (measured on this 2-core machine:
+#: the statistical profiler samples every worker thread every 10 ms, the memory monitor polls every
+#: 100 ms, the event-loop watchdog ticks every 20 ms); with these, 0.75 % and 1 %. Workers of a
+#: cluster started by hand take the same settings from their Dask configuration (README).
+LOCAL_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.admin.tick.interval": "200ms",
+}
+
+
 def local_cluster(workers: int | None = None):
-    """A LocalCluster of ``workers`` worker processes (default: one per core), one thread each."""
+    """A LocalCluster of ``workers`` worker processes (default: one per core), one thread each, with
+    :data:`LOCAL_CONFIG` (set in this process's Dask configuration, which the workers inherit)."""
     import logging
     import os
 
+    import dask
     from distributed import LocalCluster
 
+    dask.config.set(LOCAL_CONFIG)
     n = workers or os.cpu_count() or 1
     # ":0": the scheduler's HTTP endpoint on a free port (the default 8787 may be taken by another cluster)
     return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",

@@ -200,15 +200,26 @@ def main() -> None:
         expand = time.perf_counter() - t0
     n = len(cases)
     out["big_cases"], out["big_expand_s"] = n, expand
-    # per-flight cost scaled by mission length: ramp 60 s, helix 90 s (its duration), long ramp 120 s
+    # per-flight cost from the CPU seconds (the wall clock of a shared machine holds others' work), scaled by
+    # the missions' lengths: paper-ramp 60 s, paper-helix 70 s, the long ramp 120 s
     durations = [60.0, load_mission("paper-helix").duration, 120.0]
-    per_s = out["workers_1"]["mean_flight_s"] / 60.0  # flight seconds per simulated second, measured
-    cost = n / 3 * sum(durations) * per_s * (1 + out["workers_1"]["overhead_pct"] / 100)
+    per_s = out["batch_cpu_per_case_s"] / 60.0  # CPU seconds per simulated second, in process
+    w1 = out["workers_1"]
+    over = max(w1["cpu_overhead_net_of_idle_pct"], 0.0) / 100 + (w1["idle_cpu_per_s"]["workers"])
+    cost = n / 3 * sum(durations) * per_s * (1 + over)
     designs = 3 * 5
-    t64 = cost / (64 * min(1.0, eff / 2))  # the parallel efficiency measured from 1 to 2 workers, kept at 64
-    out["big_estimate"] = {"core_seconds": cost, "hours_on_64_cores": t64 / 3600, "designs": designs}
+    cpu_eff = min(1.0, out["cpu_bound_scaling_1_to_2"] / 2)
+    t64 = cost / (64 * cpu_eff)
+    gross = w1["client_cpu_per_case_s"]  # with the client's background work: an upper bound
+    net = max(gross - w1["idle_cpu_per_s"]["client"] * w1["wall_s"] / w1["cases"], 0.0)
+    out["big_estimate"] = {"core_seconds": cost, "minutes_on_64_cores": t64 / 60, "designs": designs,
+                           "client_cpu_per_case_s": {"gross": gross, "net_of_idle": net},
+                           "client_limit_flights_per_s_at_least": 1 / gross, "flights_per_s_on_64_cores": n / t64}
     print(f"the issue's campaign: {n} cases (expanded on the client in {expand:.1f} s), {designs} designs; "
-          f"{cost / 3600:.1f} core-hours of flights -> {t64 / 60:.0f} min on 64 cores at the measured 1->2 efficiency")
+          f"{cost / 3600:.1f} core-hours of flights (CPU, overhead {100 * over:.1f} %) -> {t64 / 60:.1f} min on 64 cores "
+          f"at the 1->2 efficiency from the CPU seconds ({100 * cpu_eff:.0f} %), {n / t64:.0f} flights/s; the client "
+          f"(with the local scheduler, one process) takes {1e3 * gross:.2f} ms CPU a case ({1e3 * net:.2f} ms net of its "
+          f"idle background): it saturates at {1 / gross:.0f} flights/s or more")
     out["load_end"] = load()
     print(f"load average {out['load_end']}")
     if args.json:

@@ -131,7 +131,7 @@ class Turbulence:
         return cls("dryden", d.sigma_mps, d.length_m, None if speed is None else d.speed_mps)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Case:
     """One flight of a campaign: the mission (index into the spec's list), the design and the factors."""
 

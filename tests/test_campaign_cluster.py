@@ -88,6 +88,14 @@ def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp
     assert r["peak_p_E_m"] != rows[calm.case_id]["peak_p_E_m"]  # the wind is flown
 
 
+def test_the_local_cluster_listens_on_the_loopback_only(client):
+    import psutil
+
+    pids = [os.getpid()] + list(client.run(os.getpid).values())
+    listening = [c.laddr for p in pids for c in psutil.Process(p).net_connections(kind="inet") if c.status == "LISTEN"]
+    assert len(listening) >= 3 and {a.ip for a in listening} == {"127.0.0.1"}
+
+
 def test_an_interrupted_campaign_resumes_without_duplicates(client, tmp_path):
     spec = spec_of(5)
 

@@ -240,6 +240,7 @@ def local_cluster(workers: int | None = None):
 
     dask.config.set(LOCAL_CONFIG)
     n = workers or os.cpu_count() or 1
-    # ":0": the scheduler's HTTP endpoint on a free port (the default 8787 may be taken by another cluster)
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+    # everything on the loopback; the scheduler's HTTP endpoint on a free port (8787 may be taken by another cluster)
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address="127.0.0.1:0",
                         silence_logs=logging.ERROR)

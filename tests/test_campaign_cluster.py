@@ -91,9 +91,15 @@ def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp
 def test_the_local_cluster_listens_on_the_loopback_only(client):
     import psutil
 
-    pids = [os.getpid()] + list(client.run(os.getpid).values())
-    listening = [c.laddr for p in pids for c in psutil.Process(p).net_connections(kind="inet") if c.status == "LISTEN"]
-    assert len(listening) >= 3 and {a.ip for a in listening} == {"127.0.0.1"}
+    from urllib.parse import urlparse
+
+    workers = list(client.run(os.getpid).values())
+    listening = [c.laddr for p in workers for c in psutil.Process(p).net_connections(kind="inet") if c.status == "LISTEN"]
+    # in this process, the scheduler's ports (other tests may have left listeners of their own here)
+    ports = {urlparse(client.scheduler.address).port, urlparse(client.dashboard_link).port}
+    listening += [c.laddr for c in psutil.Process().net_connections(kind="inet")
+                  if c.status == "LISTEN" and c.laddr.port in ports]
+    assert len(listening) >= 2 * len(workers) + 2 and {a.ip for a in listening} == {"127.0.0.1"}
 
 
 def test_an_interrupted_campaign_resumes_without_duplicates(client, tmp_path):

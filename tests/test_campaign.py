@@ -8,7 +8,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from core.campaign.envelope import seed_envelope
+from core.campaign import seed_envelope
 from core.campaign.execute import case_settings
 from core.campaign.report import campaign_report
 from core.campaign.spec import MAX_CASES, direction_deg, spec_from_toml

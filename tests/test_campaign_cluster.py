@@ -171,7 +171,7 @@ def test_cli_minimal_spec_as_written_report_and_the_worst_case_command(client, t
     argv = shlex.split(report["worst"][0]["command"])
     assert argv[:2] == ["mrtrack", "campaign-fly"]
     assert main(argv[1:] + ["--json", str(tmp_path / "fly.json")]) == 0
-    fly = json.loads((tmp_path / "fly.json").read_text())
+    fly = json.loads((tmp_path / "fly.json").read_text(), parse_constant=pytest.fail)  # strict JSON
     assert fly["matches_table"] is True and fly["row"]["peak_p_E_m"] == report["worst"][0]["peak_p_E_m"]
 
 

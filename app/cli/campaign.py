@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
 import sys
@@ -69,6 +68,7 @@ def run_campaign_report(args: argparse.Namespace) -> int:
 
     out = args.report_dir or f"{args.dir.rstrip('/')}/report"
     check_output_dir("--report-dir", out)
+    check_json(args)
     payload = campaign_report(args.dir, out)
     n = payload["rows"]
     print(f"campaign {payload['name']}: {n} of {payload['cases']} cases in the table; "
@@ -81,6 +81,7 @@ def run_campaign_report(args: argparse.Namespace) -> int:
         print(f"  {w['case_id']} {w['status']:<8} peak |p_E| {w['peak_p_E_m']:.3g} m   {w['command']}")
     for f in payload["files"]:
         print(f"wrote {f}")
+    write_json(args.json, _finite(payload))
     return 0
 
 
@@ -110,7 +111,7 @@ def run_campaign_fly(args: argparse.Namespace) -> int:
     payload = {"case_id": args.case, "row": row, "table_row": stored,
                "matches_table": None if stored is None else all(_same(row[k], stored[k]) for k in
                                                                 ("peak_p_E_m", "rms_p_E_m", "rms_psi_E_deg"))}
-    write_json(args.json, json.loads(json.dumps(payload, default=_nan_none)))
+    write_json(args.json, _finite(payload))
     return 0 if row["status"] == "ok" else 1
 
 
@@ -122,8 +123,15 @@ def _same(a, b) -> bool:
     return abs(a - b) <= 1e-9 * max(1.0, abs(b))
 
 
-def _nan_none(v):
-    return None
+def _finite(obj):
+    """NaN and infinities as null: the JSON written is strict JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
 
 
 def register(sub) -> None:
@@ -140,6 +148,7 @@ def register(sub) -> None:
     p = sub.add_parser("campaign-report", help="summarize a campaign folder: success rates, CDFs, worst cases, main effects")
     p.add_argument("dir", metavar="DIR")
     p.add_argument("--report-dir", default=None, metavar="DIR", help="where the PNG, PDF and JSON go (default DIR/report)")
+    p.add_argument("--json", default=None, help="also write the report's JSON here")
     p.set_defaults(func=run_campaign_report)
 
     p = sub.add_parser("campaign-fly", help="re-fly one case of a campaign folder alone")

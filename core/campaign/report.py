@@ -157,5 +157,5 @@ def campaign_report(out_dir: str | Path, report_dir: str | Path) -> dict:
     p = report / "campaign_report.json"
     files.append(str(p))
     payload["files"] = files
-    p.write_text(json.dumps(payload, indent=2, default=str) + "\n")
+    p.write_text(json.dumps(payload, indent=2, default=str, allow_nan=False) + "\n")  # strict JSON: NaN is null
     return payload

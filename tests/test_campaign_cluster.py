@@ -184,6 +184,8 @@ def test_a_killed_worker_loses_only_its_batch_which_is_flown_again(client, tmp_p
         if killed:
             return
         busy = [w for w, tasks in client.processing().items() if any(str(t).startswith("batch-") for t in tasks)]
+        if not busy:  # between tasks: try again after the next part
+            return
         pid = client.run(os.getpid, workers=busy[:1])[busy[0]]
         os.kill(pid, signal.SIGKILL)
         killed.append((busy[0], pid))

@@ -31,8 +31,8 @@ import viser
 from app import export
 from app.guard import ClientGuard, md_text
 from app.scene import SceneView
-from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_mission, check_range, design_config_for,
-                       segment_fields, segment_from_fields)
+from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
+                       design_config_for, segment_fields, segment_from_fields)
 from app.worker import Dispatcher
 from core import report
 from core.errors import InputError, MRTrackError
@@ -47,8 +47,6 @@ SEGMENT_FIELDS = (
     ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
     ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
 )
-#: GUI minima below LIMITS on purpose: a typed 0 s duration reaches check_range, whose error names the limit
-GUI_MIN = {"duration": 0.0}
 BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 PLOT_HEIGHT = 180
@@ -129,7 +127,7 @@ class Dashboard:
         self._build_gui()
         self._sync_gui_from(self.state.requested)
         self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
-                                     self.show_analysis, **self._dispatcher_options)
+                                     self.show_analysis, on_refused=self.revert_request, **self._dispatcher_options)
         self._stop = threading.Event()
         self._anim = threading.Thread(target=self._animate, name="mrtrack-playback", daemon=True)
         self.dispatcher.start()
@@ -196,7 +194,7 @@ class Dashboard:
         self.builtin.on_update(lambda e: self._edit(e, lambda: self._set_mission(builtin_mission(self.builtin.value))))
         self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
         self.upload.on_upload(lambda e: self._edit(e, self._load_uploaded))
-        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=0.0, max=15.0, step=0.1,
+        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=LIMITS["speed"][0], max=LIMITS["speed"][1], step=0.1,
                                            hint="the speed phi_0 the family is designed for")
         self.design_speed.on_update(lambda e: self._edit(e, self._set_design_speed))
         self.segments_md = gui.add_markdown("")
@@ -206,7 +204,7 @@ class Dashboard:
         self.seg_kind.on_update(lambda e: self._edit(e, self._edit_segment))
         self.seg_fields = {}
         for key, label, step, hint in SEGMENT_FIELDS:
-            lo, hi = GUI_MIN.get(key, LIMITS[key][0]), LIMITS[key][1]
+            lo, hi = LIMITS[key]
             h = gui.add_number(label, float(np.clip(0.0, lo, hi)), min=lo, max=hi, step=step, hint=hint)
             h.on_update(lambda e: self._edit(e, self._edit_segment))
             self.seg_fields[key] = h
@@ -216,7 +214,7 @@ class Dashboard:
     def _build_sensors_tab(self, gui) -> None:
         self.base_tick = gui.add_dropdown("base tick t_s [s]", BASE_TICKS, initial_value="0.02")
         self.base_tick.on_update(lambda e: self._edit(e, self._set_base_tick))
-        self.pos_period = gui.add_slider("position period [s]", 0.02, 1.0, 0.02, 0.4,
+        self.pos_period = gui.add_slider("position period [s]", 0.02, 0.02 * LIMITS["position_ticks"][1], 0.02, 0.4,
                                          hint="GPS sampling period, a multiple of the base tick")
         self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
         self.noise = gui.add_checkbox("sensor noise", False)
@@ -227,7 +225,7 @@ class Dashboard:
                                step=1e-3, hint="standard deviation of the white measurement noise (paper Sec. V.E)")
             h.on_update(lambda e: self._edit(e, self._set_noise_levels))
             self.noise_fields.append(h)
-        self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
+        self.seed = gui.add_number("seed", 0, min=LIMITS["seed"][0], max=LIMITS["seed"][1], step=1)
         self.seed.on_update(lambda e: self._edit(e, lambda: self.state.update(
             seed=int(check_range("seed", self.seed.value)))))
 
@@ -268,8 +266,9 @@ class Dashboard:
 
     def _build_export_tab(self, gui) -> None:
         self.export_name = gui.add_text("file name", "mrtrack")
-        self.render_w = gui.add_number("PNG width [px]", 1280, min=64, max=4096, step=1)
-        self.render_h = gui.add_number("PNG height [px]", 720, min=64, max=4096, step=1)
+        px_lo, px_hi = LIMITS["png_px"]
+        self.render_w = gui.add_number("PNG width [px]", 1280, min=px_lo, max=px_hi, step=1)
+        self.render_h = gui.add_number("PNG height [px]", 720, min=px_lo, max=px_hi, step=1)
         specs: tuple[tuple[str, Callable[[Any], None]], ...] = (
             ("3-D view (PNG)", self.export_view),
             ("figures (PNG)", lambda c: self.export_figures(c, "png")),
@@ -307,6 +306,7 @@ class Dashboard:
     def _set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
         check_mission(mission)  # the editor's limits, for uploads and edits alike
         check_ticks(mission, self.state.requested.design.base_period)
+        check_alpha(mission, self.state.requested.design.alpha_grid_deg)  # refused now, never recorded
         with self.state.cond:
             s = self.state.requested
             design = design_config_for(mission, s.design)
@@ -378,7 +378,7 @@ class Dashboard:
             raise InputError(f"base tick {self.base_tick.value!r} s is not one of {', '.join(BASE_TICKS)}")
         base = float(self.base_tick.value)
         check_ticks(self.state.requested.mission, base)
-        ticks = max(1, round(self.state.requested.design.position_period / base))
+        ticks = int(np.clip(round(self.state.requested.design.position_period / base), *LIMITS["position_ticks"]))
         self.state.update_design(base_period=base, position_period=round(ticks * base, 12))
         self._sync_gui_from(self.state.requested)
 
@@ -386,8 +386,9 @@ class Dashboard:
         base = self.state.requested.design.base_period
         v = float(self.pos_period.value)
         ticks = round(v / base) if math.isfinite(v) else 0
-        if not 1 <= ticks <= 100 or abs(ticks * base - v) > 1e-6 * max(1.0, v):
-            raise InputError(f"position period = {v!r} s is not 1 to 100 base ticks of {base:g} s")
+        lo, hi = LIMITS["position_ticks"]
+        if not lo <= ticks <= hi or abs(ticks * base - v) > 1e-6 * max(1.0, v):
+            raise InputError(f"position period = {v!r} s is not {lo} to {hi} base ticks of {base:g} s")
         self.state.update_design(position_period=round(ticks * base, 12))
 
     def _set_weight(self, name: str, text: str) -> None:
@@ -399,6 +400,7 @@ class Dashboard:
         grid = _parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
         if any(abs(g) >= 80 for g in grid):
             raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
+        check_alpha(self.state.requested.mission, grid)
         self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
 
     def _set_time(self) -> None:
@@ -440,7 +442,7 @@ class Dashboard:
             self.base_tick.value = f"{d.base_period:g}" if f"{d.base_period:g}" in BASE_TICKS else self.base_tick.value
             self.pos_period.min = d.base_period
             self.pos_period.step = d.base_period
-            self.pos_period.max = round(50 * d.base_period, 12)
+            self.pos_period.max = round(LIMITS["position_ticks"][1] * d.base_period, 12)
             self.pos_period.value = d.position_period
             for name, h in self.weight_fields.items():
                 v = tuple(np.atleast_1d(getattr(d.weights, name)))
@@ -455,6 +457,17 @@ class Dashboard:
             self.state.last_error = message
         for client in self.server.get_clients().values():
             client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
+
+    def revert_request(self, request_id: int) -> None:
+        """The worker refused request ``request_id`` (a synthesis or a flight failed): when it is still the
+        newest, the request returns to the last accepted settings and every browser's controls with it,
+        so that the refused value is not what the next edit (of any field) builds on."""
+        with self.state.cond:
+            pub = self.state.published
+            if pub is None or self.state.request_id != request_id:
+                return
+            self.state.requested = pub.settings  # no new id: the published result is that request's answer
+        self._sync_gui_from(pub.settings)
 
     def show_progress(self, busy: bool, fraction: float, text: str) -> None:
         with self.state.cond:
@@ -581,8 +594,9 @@ class Dashboard:
         return pub
 
     def render_view(self, client, width: int, height: int) -> np.ndarray:
-        if not 64 <= int(width) <= 4096 or not 64 <= int(height) <= 4096:
-            raise InputError(f"PNG size {width} x {height} px is outside 64-4096 px")
+        lo, hi = LIMITS["png_px"]
+        if not lo <= int(width) <= hi or not lo <= int(height) <= hi:
+            raise InputError(f"PNG size {width} x {height} px is outside {lo}-{hi} px")
         return client.get_render(int(height), int(width), transport_format="png", timeout=20.0)
 
     def export_view(self, client) -> Path:

@@ -168,9 +168,20 @@ class ClientGuard:
         value, reason = check_value(handle, updates["value"])
         if reason is not None:
             self.refuse(client_id, reason)
+            self._resend_value(client_id, handle)
             return
         message.updates = {"value": value}
         await self._orig[msgs.GuiUpdateMessage](client_id, message)
+
+    def _resend_value(self, client_id: int, handle: Any) -> None:
+        """Send the control's current (last accepted) value back to the sender alone: its box still
+        shows what it typed, and would otherwise send that value again, clamped, on blur. The other
+        browsers saw nothing of the refused value and get nothing."""
+        client = self.server.get_clients().get(client_id)
+        if client is None or isinstance(handle, (gh.GuiButtonHandle, gh.GuiUploadButtonHandle)):
+            return
+        client._websock_connection.queue_message(
+            msgs.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
 
     # -- uploads ---------------------------------------------------------------------------
     def _on_upload_start(self, client_id: int, message: msgs.FileTransferStartUpload) -> None:

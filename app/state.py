@@ -22,8 +22,8 @@ from core.rotorcraft.design import NOISE_STD
 
 DEFAULT_MISSION = "paper-ramp"
 
-# Bounds the GUI offers; the server refuses anything outside them (values from
-# the browser are never trusted: a client can send any number).
+# The one range table: every GUI control's min/max is read from here and the server refuses anything
+# outside it (values from the browser are never trusted: a client can send any number).
 LIMITS = {
     "duration": (0.1, 600.0),
     "speed": (0.0, 15.0),
@@ -31,12 +31,25 @@ LIMITS = {
     "yaw_rate_deg": (-60.0, 60.0),
     "psi_ct_deg": (-180.0, 180.0),
     "base_period": (0.005, 0.1),
-    "position_ticks": (1, 100),
+    "position_ticks": (1, 50),  # the GPS period in base ticks: 1 s at the 0.02 s tick
+    "png_px": (64, 4096),
     "seed": (0, 2**31 - 1),
     "noise v [m/s]": (0.0, 1.0),
     "noise omega [deg/s]": (0.0, 10.0),
     "noise p [m]": (0.0, 10.0),
     "noise lambda [deg]": (0.0, 10.0),
+}
+
+#: what a user reads for a LIMITS key (its GUI label, without the unit); keys not listed are shown as they are
+SHOWN_NAMES = {
+    "duration": "segment duration",
+    "speed": "speed",
+    "gamma_deg": "flight-path angle",
+    "yaw_rate_deg": "yaw rate",
+    "psi_ct_deg": "psi_CT",
+    "base_period": "base tick",
+    "position_ticks": "position period",
+    "png_px": "PNG size",
 }
 
 #: the Sensors tab's noise fields: label, factor from the shown unit to SI
@@ -47,13 +60,23 @@ NOISE_FIELDS = (("noise v [m/s]", 1.0), ("noise omega [deg/s]", math.pi / 180), 
 def check_range(name: str, value: Any, unit: str = "") -> float:
     """``value`` as a finite float within LIMITS[name]; InputError naming the value and the limit otherwise."""
     lo, hi = LIMITS[name]
+    shown = SHOWN_NAMES.get(name, name)
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} is not a number") from None
+        raise InputError(f"{shown} = {value!r} is not a number") from None
     if not math.isfinite(v) or not lo <= v <= hi:
-        raise InputError(f"{name} = {value!r}{unit} is outside the allowed range [{lo:g}, {hi:g}]{unit}")
+        raise InputError(f"{shown} = {value!r}{unit} is outside the allowed range [{lo:g}, {hi:g}]{unit}")
     return v
+
+
+def check_alpha(mission: Mission, alpha_grid_deg: tuple[float, ...]) -> Mission:
+    """Refuse a mission with a flight-path angle outside the design grid's range (the family is
+    designed, and valid, there only): checked when the edit arrives, so that the refused value never
+    becomes the request that later edits build on."""
+    lo, hi = math.radians(min(alpha_grid_deg)), math.radians(max(alpha_grid_deg))
+    mission.check_alpha_range(lo, hi)
+    return mission
 
 
 def segment_from_fields(d: dict[str, Any]) -> Segment:

@@ -56,6 +56,7 @@ class Dispatcher:
         on_analysis: Callable[[Any, dict], None],
         job_timeout_s: float = JOB_TIMEOUT_S,
         heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S,
+        on_refused: Callable[[int], None] | None = None,
     ) -> None:
         self.job_timeout_s = float(job_timeout_s)
         self.heartbeat_timeout_s = float(heartbeat_timeout_s)
@@ -66,6 +67,7 @@ class Dispatcher:
         self.on_error = on_error
         self.on_progress = on_progress
         self.on_analysis = on_analysis
+        self.on_refused = on_refused  # called with the id of a newest request that failed (after on_error)
         self._ctx = mp.get_context("spawn")
         self._newest = self._ctx.RawValue("q", 0)
         self._pool = self._new_pool()
@@ -227,6 +229,8 @@ class Dispatcher:
         except MRTrackError as exc:
             if req_id == self._latest_id() or isinstance(exc, JobTimeout):
                 self.on_error(str(exc))
+                if self.on_refused is not None:
+                    self.on_refused(req_id)
             return
         finally:
             self.on_progress(False, 1.0, "")

@@ -112,7 +112,7 @@ class Mission:
             raise InputError(f"mission {self.name!r} has {len(self.segments)} segments: the limit is {MAX_SEGMENTS}")
         for i, s in enumerate(self.segments):
             if not isinstance(s, Segment):
-                raise InputError(f"mission {self.name!r}: segment {i} is a {type(s).__name__}, not a Segment")
+                raise InputError(f"mission {self.name!r}: segment {i + 1} is a {type(s).__name__}, not a Segment")
         if self.duration > MAX_DURATION_S:
             raise InputError(f"mission {self.name!r} lasts {fmt(self.duration)} s: the limit is {MAX_DURATION_S:g} s "
                              f"({MAX_DURATION_S / 60:g} minutes) in total")
@@ -137,8 +137,8 @@ class Mission:
         for i, s in enumerate(self.segments):
             if not lo - 1e-12 <= s.gamma <= hi + 1e-12:
                 raise InputError(
-                    f"mission {self.name!r}: segment {i} has flight-path angle {math.degrees(s.gamma):.4g} deg, "
-                    f"outside the designed range [{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg"
+                    f"mission {self.name!r}: segment {i + 1}: flight-path angle {math.degrees(s.gamma):.4g} deg "
+                    f"is outside the designed range {math.degrees(lo):.4g}..{math.degrees(hi):.4g} deg"
                 )
 
     def ticks(self, base_period: float) -> int:
@@ -225,7 +225,7 @@ def mission_from_toml(text: str, source: str = "<string>") -> Mission:
         raise InputError(f"mission file {source}: {len(segs)} segments: the limit is {MAX_SEGMENTS}")
     out = []
     for i, s in enumerate(segs):
-        where = f"segment {i}: "
+        where = f"segment {i + 1}: "  # numbered from 1, as the dashboard's segment list
         for key in s:
             if key not in SEGMENT_KEYS:
                 raise InputError(f"mission file {source}: {where}unknown key {key!r}: {did_you_mean(key, SEGMENT_KEYS)}")

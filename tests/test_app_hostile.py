@@ -98,7 +98,7 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd
            ("position period [s]", True, "True is not a finite number"),
            ("seed", -5, "seed = -5 is outside the offered range [0, 2147483647]"),
            ("design speed [m/s]", 1e300, "1e+300 is outside the offered range [0, 15]"),
-           ("duration [s]", 1e6, "duration [s] = 1000000.0 is outside the offered range [0, 600]"),
+           ("duration [s]", 1e6, "duration [s] = 1000000.0 is outside the offered range [0.1, 600]"),
            ("flight-path angle [deg]", -1e3, "outside the offered range [-60, 60]"),
            ("alpha grid [deg]", "1," * 2000, "characters exceed the limit of 1000"),
            ("sensor noise", "yes", "is not true or false"),

@@ -73,7 +73,7 @@ def test_empty_mission_and_out_of_range_gamma():
     with pytest.raises(InputError, match="has no segments"):
         Mission("empty", (), design_speed=1.0)
     m = Mission("steep", (Segment("line", 20.0, 1.0, gamma=math.radians(60)),), design_speed=1.0)
-    with pytest.raises(InputError, match="flight-path angle 60 deg, outside the designed range \\[-50, 50\\] deg"):
+    with pytest.raises(InputError, match="segment 1: flight-path angle 60 deg is outside the designed range -50..50 deg"):
         m.check_alpha_range(math.radians(-50), math.radians(50))
 
 
@@ -90,7 +90,7 @@ SEG = '[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n'
     ('design_speed = "fast"\n' + SEG, "design_speed = 'fast' must be a number"),
     ('design_sped = 1.0\n' + SEG, "unknown key 'design_sped': did you mean design_speed\\?"),
     ('nmae = "x"\n' + SEG, "unknown key 'nmae': did you mean name\\?"),
-    (SEG.replace("speed = 1.0", "sped = 1.0"), "segment 0: unknown key 'sped': did you mean speed\\?"),
+    (SEG.replace("speed = 1.0", "sped = 1.0"), "segment 1: unknown key 'sped': did you mean speed\\?"),
     (SEG.replace("10.0", "1e12"), "segment duration = 1e\\+12 s exceeds the mission limit of 1800 s"),
     (SEG.replace("10.0", "true"), "duration = True must be a number"),
     (SEG.replace("10.0", '"10"'), "duration = '10' must be a number"),

@@ -179,7 +179,9 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     dash.wait_published(timeout=20)
     pub = dash.state.published
     set_number(page, "duration [s]", 0)
-    page.get_by_text(re.compile(r"duration = 0(\.0)? s must be positive")).first.wait_for(timeout=10_000)
+    # the box offers LIMITS' range (app/state.py, one table for the GUI and the server): 0 s is refused there
+    page.get_by_text(re.compile(r"duration \[s\] = 0(\.0)? is outside the offered range \[0\.1, 600\]")).first.wait_for(
+        timeout=10_000)
     time.sleep(0.3)
     assert dash.state.published is pub and dash.state.requested.mission.segments[0].duration == 20.0
     set_number(page, "duration [s]", 20)

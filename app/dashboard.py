@@ -34,7 +34,7 @@ from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
                        design_config_for, segment_fields, segment_from_fields)
 from app.worker import Dispatcher
-from core import report
+from core import report, style
 from core.errors import InputError, MRTrackError
 from core.mission import BUILTIN_MISSIONS, MAX_FILE_BYTES, Mission, builtin_mission, check_ticks, mission_from_toml
 
@@ -51,6 +51,23 @@ BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 PLOT_HEIGHT = 180
 SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
+
+
+def legend_html() -> str:
+    """The 3-D view's legend (fixed at the bottom left of the window, over the scene), in core.style's
+    colours: line swatches for the paths (the baseline dashed), a dot for the GPS fixes."""
+    rows = []
+    for role in ("reference", "multirate", "single", "baseline", "gps"):
+        c = style.hex_color(role)
+        if role == "gps":
+            swatch = f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};margin:0 9px'></span>"
+        else:
+            line = "dashed" if role == "baseline" else "solid"
+            swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
+        rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
+    return ("<div id='legend3d' style='position:fixed;left:78px;bottom:12px;z-index:5;padding:6px 10px;"
+            "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
+            + "".join(rows) + "</div>")
 
 
 def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
@@ -167,12 +184,21 @@ class Dashboard:
         self.status = gui.add_markdown("**starting:** designing the paper-ramp family ...")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.progress_md = gui.add_markdown("", visible=False)
+        self.legend = gui.add_html(legend_html())
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
             self.play_speed = gui.add_dropdown("playback speed", tuple(PLAYBACK_SPEEDS), initial_value="5x")
             self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
             self.show_gps = gui.add_checkbox("GPS fixes", True)
+            self.follow = gui.add_checkbox("follow helicopter", False, hint="during playback, keep the helicopter "
+                                           "at the centre of your view")
+            self.fit_view = gui.add_button("fit view", hint="frame the whole mission in your view")
+        self.fit_view.on_click(lambda e: e.client is not None and self.state.published is not None
+                               and self.scene.fit_client(e.client))
+        self.follow.on_update(lambda e: self._edit(e, self._follow_now))
+        # a new browser's view framed to the mission with its own window size, once its camera is known
+        self.server.on_client_connect(lambda c: self.state.published is not None and self.scene.fit_client(c))
         self.time_slider.on_update(lambda e: self._edit(e, self._set_time))
         self.show_single.on_update(lambda e: self._edit(e, lambda: self.state.update(single_rate=bool(self.show_single.value))))
         self.show_gps.on_update(lambda e: self._set_gps_visible())
@@ -255,7 +281,7 @@ class Dashboard:
             self.plots[title] = gui.add_uplot(data, series, title=title, scales=x_scale, height=PLOT_HEIGHT)
         self.table1_plot = gui.add_uplot(
             (np.array([0.02, 0.4]), np.zeros(2)),
-            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": "#d64028", "width": 2,
+            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
                                                   "points": {"show": True, "size": 7}}),
             title="H2 norm vs position sampling period (Table 1)", scales=x_scale, height=PLOT_HEIGHT)
         self.mult_plot = gui.add_uplot(
@@ -408,6 +434,12 @@ class Dashboard:
         if not math.isfinite(t):
             raise InputError(f"time = {self.time_slider.value!r} s is not a finite number")
         self.scene.set_time(t)  # set_time clips to the run
+        self._follow_now()
+
+    def _follow_now(self) -> None:
+        if self.follow.value and self.scene.run is not None:
+            for client in self.server.get_clients().values():
+                self.scene.follow(client)
 
     def _set_gps_visible(self) -> None:
         h = self.scene.handles.get("gps")
@@ -495,15 +527,16 @@ class Dashboard:
             self._analysis_plots(pub.analysis)
             self.status.content = self._status_text(pub)
             self.analysis_md.content = self._analysis_text(pub)
-            pts = np.vstack(list(self.scene.view.values()))
-            self.scene.fit_grid(pts)
-            if first:
-                pos, look = self.scene.camera_for(pts)
+            self.scene.fit_grid(self.scene.points())
+            pts = self.scene.points()  # with the axes at their new place
+            if first or pub.settings.mission != self.state.published.settings.mission:
+                # a new mission: every view framed to it (new browsers by the initial camera)
+                pos, look = self.scene.camera_for(pts, fov=self.server.initial_camera.fov)
                 self.server.initial_camera.position = tuple(pos)
                 self.server.initial_camera.look_at = tuple(look)
                 self.server.initial_camera.up = (0.0, 0.0, 1.0)
                 for c in self.server.get_clients().values():
-                    c.camera.position, c.camera.look_at = tuple(pos), tuple(look)
+                    self.scene.fit_client(c, pts)
         with self.state.cond:
             self.state.published = pub
             self.published_count += 1

@@ -5,25 +5,109 @@ the view shows a NED point (x, y, z) at (x, -y, -z), i.e. x north, y west,
 z up. That map is the rotation T by pi about x, so a body attitude R (NED)
 is shown as T R T and the mesh is modelled in the body frame turned the same
 way (x forward, y left, z up; app/make_mesh.py).
+
+Scale: paths are lines of a fixed pixel width; the GPS fixes are drawn as
+segments 1 mm long and :data:`GPS_PX` pixels wide, which three.js' fat lines
+render as round dots of that many pixels at any distance (a point cloud's
+size is in metres: invisible at mission scale, blobs close up). The grid, its
+N / E / Up labels and the camera are sized to each mission (:func:`fit_camera`).
+Colours: core.style, the one scheme of the plots and the exported figures.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import viser
 import viser.transforms as vtf
 
+from core import style
+
 MESH = Path(__file__).resolve().parent / "static" / "helicopter.glb"
 _T = vtf.SO3.from_x_radians(np.pi)
 
-COLORS = {
-    "reference": (90, 90, 90),
-    "flown": (214, 64, 40),
-    "single": (40, 110, 214),
-    "gps": (20, 160, 60),
-}
+#: scene handle key -> core.style role
+ROLES = {"reference": "reference", "flown": "multirate", "single": "single", "baseline": "baseline", "gps": "gps"}
+COLORS = {key: style.RGB[role] for key, role in ROLES.items()}
+GPS_PX = 4.0  # the fixes' dot diameter [px]: seen at mission scale, not hiding the flown line at 0.4 s
+#: the camera looks at the mission from this side (east of the path, above), as a unit vector in the view
+VIEW_DIR = np.array([-0.15, -0.75, 0.45]) / np.linalg.norm([-0.15, -0.75, 0.45])
+HELI_PAD = 3.0  # the helicopter mesh drawn at 3x: rotor tips some 2.5 m from its centre
+PANEL_PX = 420  # the GUI panel covers about this much of the right of the browser window
+
+
+def nice_step(x: float) -> float:
+    """The smallest of 1, 2, 5 x 10^k not below ``x`` (> 0): grid spacings a reader can count."""
+    k = math.floor(math.log10(x))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10**k >= x * (1 - 1e-12):
+            return m * 10**k
+    return 10.0 ** (k + 1)
+
+
+def fit_camera(points: np.ndarray, fov: float, aspect: float, panel_fraction: float = 0.0,
+               margin: float = 1.15) -> tuple[np.ndarray, np.ndarray]:
+    """(position, look_at) of a perspective camera (vertical field of view ``fov`` [rad], width/height
+    ``aspect``) along VIEW_DIR that shows every point of ``points`` (N, 3), within the part of the image
+    left of a panel covering ``panel_fraction`` of its width.
+
+    The points' bounding sphere (centre c, radius r) fits a cone of half-angle a when the camera is
+    r / sin(a) from c; a is the smaller of the vertical half-angle and the horizontal half-angle of the
+    free part (tan = tan(fov/2) aspect (1 - p)). The look-at point is then moved right by p tan(h) d, so
+    that c is seen at the centre of the free part (normalized x = -p)."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    c = (lo + hi) / 2
+    r = max(float(np.max(np.linalg.norm(p - c, axis=1))), 2.0)
+    pf = float(np.clip(panel_fraction, 0.0, 0.6))
+    tan_v = math.tan(fov / 2)
+    tan_h = tan_v * aspect
+    half = min(math.atan(tan_v), math.atan(tan_h * (1 - pf)))
+    right = np.cross(-VIEW_DIR, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+
+    def camera(d: float) -> tuple[np.ndarray, np.ndarray]:
+        look = c + right * (pf * tan_h * d)
+        return look + VIEW_DIR * d, look
+
+    # the sphere always fits; the points themselves (a flat path seen from above fills less of the image)
+    # fit closer: bisect the distance at which they stay inside the free part, less a 1/margin border
+    sample = p[:: max(1, len(p) // 2000)]
+    lim_x, lim_y = (1.0 - pf) / margin, 1.0 / margin
+
+    def fits(d: float) -> bool:
+        pos, look = camera(d)
+        uv = project(sample, pos, look, fov, aspect)
+        x = uv[:, 0] + pf  # centred on the free part
+        return bool(np.all(np.isfinite(uv)) and np.all(np.abs(x) <= lim_x) and np.all(np.abs(uv[:, 1]) <= lim_y))
+
+    hi_d = margin * r / math.sin(half)
+    lo_d = 0.05 * hi_d
+    for _ in range(30):
+        mid = 0.5 * (lo_d + hi_d)
+        lo_d, hi_d = (lo_d, mid) if fits(mid) else (mid, hi_d)
+    return camera(hi_d)
+
+
+def project(points: np.ndarray, position, look_at, fov: float, aspect: float, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Normalized image coordinates (N, 2) in [-1, 1] x [-1, 1] (x right, y up) of ``points`` seen by a
+    perspective camera (the pinhole model of three.js' PerspectiveCamera); NaN behind the camera."""
+    pos, look = np.asarray(position, dtype=float), np.asarray(look_at, dtype=float)
+    fwd = look - pos
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, fwd)
+    rel = np.asarray(points, dtype=float).reshape(-1, 3) - pos
+    z = rel @ fwd
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = (rel @ right) / (z * math.tan(fov / 2) * aspect)
+        y = (rel @ true_up) / (z * math.tan(fov / 2))
+    out = np.column_stack([x, y])
+    out[z <= 0] = np.nan
+    return out
 POSITION = slice(6, 9)  # truth state: p (NED) at indices 6-8, Euler angles at 9-11 (core.rotorcraft.model)
 EULER = slice(9, 12)
 
@@ -51,6 +135,12 @@ def attitude_wxyz(euler: np.ndarray) -> np.ndarray:
     return (_T @ R @ _T).wxyz
 
 
+def _dots(points: np.ndarray) -> np.ndarray:
+    """Points as segments 1 mm long (N, 2, 3): screen-width fat lines draw them as round dots."""
+    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    return np.stack([p, p + np.float32(1e-3) * np.array([1.0, 0.0, 0.0], dtype=np.float32)], axis=1)
+
+
 def _segments(points: np.ndarray, max_points: int = 1500) -> np.ndarray:
     """A polyline as viser line segments (N-1, 2, 3), thinned to at most ``max_points`` vertices."""
     step = max(1, int(np.ceil(len(points) / max_points)))
@@ -71,7 +161,9 @@ class SceneView:
         self.view = {}
         server.scene.set_up_direction("+z")
         self.grid = server.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
-                                          plane="xy", position=(0.0, 0.0, 0.0))
+                                          plane="xy", position=(0.0, 0.0, 0.0), fade_distance=2000.0)
+        self.axes: dict = {}
+        self._axes_pts = np.zeros((1, 3))
         # drawn at 3x its size (rotor radius 0.775 m) to be seen next to a 60 m path
         self.heli = server.scene.add_glb("/helicopter", _mesh_bytes(), scale=3.0)
         self.handles: dict = {}
@@ -88,8 +180,8 @@ class SceneView:
                                              thickness=2.0, thickness_units="screen")
         h["flown"] = s.add_line_segments("/paths/flown", _segments(flown), COLORS["flown"], thickness=3.0,
                                          thickness_units="screen")
-        h["gps"] = s.add_point_cloud("/paths/gps", gps.astype(np.float32), COLORS["gps"], point_size=0.15,
-                                     point_shape="circle", visible=len(run.gps_p) > 0)
+        h["gps"] = s.add_line_segments("/paths/gps", _dots(gps), COLORS["gps"], thickness=GPS_PX,
+                                       thickness_units="screen", visible=len(run.gps_p) > 0)
         if single_run is not None:
             single = to_view(np.asarray(single_run.x)[:, POSITION])
             self.view["single"] = single
@@ -110,16 +202,66 @@ class SceneView:
         self.heli.position = tuple(to_view(x[POSITION]))
         self.heli.wxyz = tuple(attitude_wxyz(x[EULER]))
 
-    def camera_for(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A camera (position, look_at) that frames ``points`` from the side (east of the path: -y), above."""
-        lo, hi = points.min(axis=0), points.max(axis=0)
-        centre = (lo + hi) / 2
-        size = max(float(np.max(hi - lo)), 10.0)
-        look = centre + np.array([0.15, 0.0, 0.0]) * size  # the GUI panel covers the right of the view
-        return look + np.array([-0.15, -0.75, 0.3]) * size, look
+    def points(self) -> np.ndarray:
+        """Every drawn path point and the axes' tips (view frame), padded by the helicopter's drawn size,
+        for framing."""
+        p = np.vstack(list(self.view.values()) + [self._axes_pts])
+        lo, hi = p.min(axis=0) - HELI_PAD, p.max(axis=0) + HELI_PAD
+        return np.vstack([p, lo, hi])
+
+    def camera_for(self, points: np.ndarray, fov: float = math.radians(50), aspect: float = 1.45,
+                   panel_fraction: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
+        """A camera (position, look_at) that frames ``points`` from the side (east of the path), above."""
+        return fit_camera(points, fov, aspect, panel_fraction)
+
+    def fit_client(self, client, points: np.ndarray | None = None) -> None:
+        """Point ``client``'s camera at the whole mission (its own field of view, aspect and width)."""
+        pts = self.points() if points is None else points
+        cam = client.camera
+        width = float(getattr(cam, "image_width", 0) or 0)
+        aspect = float(cam.aspect) if cam.aspect and math.isfinite(cam.aspect) else 1.45
+        panel = PANEL_PX / width if width > 2 * PANEL_PX else 0.35
+        pos, look = fit_camera(pts, float(cam.fov), aspect, panel)
+        with client.atomic():  # position first: viser's position setter carries look_at along
+            cam.up_direction = (0.0, 0.0, 1.0)
+            cam.position = tuple(pos)
+            cam.look_at = tuple(look)
+
+    def follow(self, client) -> None:
+        """Keep ``client``'s view offset and move its look-at point to the helicopter."""
+        cam = client.camera
+        offset = np.asarray(cam.position) - np.asarray(cam.look_at)
+        target = np.asarray(self.heli.position, dtype=float)
+        with client.atomic():  # position first: viser's position setter carries look_at along
+            cam.position = tuple(target + offset)
+            cam.look_at = tuple(target)
 
     def fit_grid(self, points: np.ndarray) -> None:
-        """Centre the grid under the path, on the ground plane z = 0 (NED altitude 0)."""
+        """A grid under the whole path, on the ground plane z = 0 (NED altitude 0), in 1-2-5 spacings,
+        with N / E / Up axes and labels at its south-east corner."""
         lo, hi = points.min(axis=0), points.max(axis=0)
         c = (lo + hi) / 2
-        self.grid.position = (float(c[0]), float(c[1]), min(0.0, float(lo[2])))
+        extent = max(float(np.max(hi[:2] - lo[:2])), 10.0)
+        section = nice_step(extent / 8)
+        size = section * math.ceil(1.25 * extent / section)
+        ground = min(0.0, float(lo[2]))
+        g = self.grid
+        g.width = g.height = size
+        g.section_size, g.cell_size = section, section / 5
+        g.fade_distance = 20.0 * size
+        g.position = (float(c[0]), float(c[1]), ground)
+        # the axes just outside the path's south-east corner, the one nearest the camera (VIEW_DIR)
+        self._axes((float(lo[0]) - section / 2, float(lo[1]) - section / 2, ground), section)
+
+    def _axes(self, corner: tuple[float, float, float], length: float) -> None:
+        """N (x), E (-y in the view) and Up (z) arrows of ``length`` m from ``corner``, labelled."""
+        s = self.server.scene
+        o = np.asarray(corner, dtype=float)
+        tips = {"N": o + [length, 0, 0], "E": o + [0, -length, 0], "Up": o + [0, 0, length]}
+        self._axes_pts = np.vstack([o] + list(tips.values()))
+        segs = np.stack([np.stack([o, t]) for t in tips.values()]).astype(np.float32)
+        self.axes["lines"] = s.add_line_segments("/axes/lines", segs, (60, 60, 60), thickness=2.0,
+                                                 thickness_units="screen")
+        for name, tip in tips.items():
+            self.axes[name] = s.add_label(f"/axes/{name}", f"{name} ({length:g} m)" if name == "N" else name,
+                                          position=tuple(tip), anchor="bottom-center")

@@ -137,3 +137,174 @@ def test_worker_refusal_reverts_the_request(dash):
     assert dash.state.request_id == rid and dash.state.published is pub
     assert "segment 1: flight-path angle 70 deg" in dash.state.last_error
     assert dash.seg_fields["gamma_deg"].value == 0.0 and "(5 s)" not in dash.segments_md.content
+
+
+# -- item 3: the camera framed to every new mission --------------------------------------------------
+def the_client(dash):
+    """The one browser connected in these tests (the module's page)."""
+    clients = list(dash.server.get_clients().values())
+    assert len(clients) == 1, f"{len(clients)} browsers connected"
+    return clients[0]
+
+
+def seen(dash, points) -> np.ndarray:
+    """Normalized image coordinates of ``points`` through the camera the browser reports."""
+    from app.scene import project
+
+    cam = the_client(dash).camera
+    return project(points, cam.position, cam.look_at, cam.fov, cam.aspect)
+
+
+def free_x() -> float:
+    """The right end, in normalized x, of the part of the window the GUI panel does not cover."""
+    from app.scene import PANEL_PX
+
+    return 1.0 - 2.0 * PANEL_PX / VIEWPORT["width"]
+
+
+def in_free_view(uv: np.ndarray) -> bool:
+    return bool(np.all(np.isfinite(uv)) and np.all(uv[:, 0] >= -1) and np.all(uv[:, 0] <= free_x())
+                and np.all(np.abs(uv[:, 1]) <= 1))
+
+
+def path_pixels(page, legend_too: bool = False, roles=("multirate", "gps")) -> np.ndarray:
+    """(row, col) of the screenshot's pixels in the flown path's or the GPS fixes' colour, outside the
+    legend and viser's axes gizmo (bottom left)."""
+    import io
+
+    import matplotlib.image as mpimg
+
+    from core import style
+
+    img = (mpimg.imread(io.BytesIO(page.screenshot()), format="png")[..., :3] * 255).astype(int)
+    mask = np.zeros(img.shape[:2], bool)
+    for role in roles:
+        mask |= np.all(np.abs(img - np.array(style.RGB[role])) < 40, axis=-1)
+    box = page.locator("#legend3d").bounding_box()
+    if not legend_too:
+        mask[int(box["y"]) - 2:, : int(box["x"] + box["width"]) + 2] = False
+    mask[-80:, :70] = False
+    mask[:, VIEWPORT["width"] - 420:] = False  # the GUI panel (its checkboxes and notifications)
+    return np.argwhere(mask)
+
+
+def test_every_new_mission_is_framed(dash, page):
+    tab(page, "Mission")
+    rid = dash.state.request_id
+    choose(page, "built-in mission", "paper-helix")
+    pub = dash.wait_published(rid + 1, timeout=120)
+    assert pub.settings.mission.name == "paper-helix"
+    pts = dash.scene.points()
+    # the browser's own camera (reported back to the server) sees the whole helix, left of the panel
+    wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "the helix in the browser's view",
+               lambda: f" (camera {the_client(dash).camera.position}, {the_client(dash).camera.look_at})")
+    time.sleep(1.0)
+    px = path_pixels(page)
+    assert len(px) > 300, "the helix's flown path and fixes are drawn on screen"
+    rows, cols = px[:, 0], px[:, 1]
+    panel_left = VIEWPORT["width"] - 420  # nothing of the path runs under the panel's edge or the window's
+    assert cols.max() < panel_left - 3 and cols.min() > 3 and rows.min() > 3 and rows.max() < VIEWPORT["height"] - 3
+    # the helicopter stays in view during the maneuver (the issue: it left the view by t = 45 s)
+    set_number(page, "time [s]", 45)
+    wait_until(lambda: abs(float(dash.time_slider.value) - 45) < 1e-9, 5.0, "t = 45 s")
+    assert in_free_view(seen(dash, np.asarray(dash.scene.heli.position)[None]))
+    # the grid lies under the whole mission
+    g = dash.scene.grid
+    half = g.width / 2
+    xy = dash.scene.view["flown"][:, :2]
+    assert np.all(np.abs(xy - np.asarray(g.position)[:2]) <= half)
+    assert g.width == g.height and g.width < 4 * np.ptp(xy, axis=0).max()  # sized to it, not a fixed 120 m
+    assert g.cell_size * 5 == pytest.approx(g.section_size)
+
+
+def test_fit_view_button_and_follow_mode(dash, page):
+    client = the_client(dash)
+    pts = dash.scene.points()
+    client.camera.position = (500.0, 500.0, 300.0)  # looked away: the user orbited off
+    client.camera.look_at = (600.0, 600.0, 0.0)
+    wait_until(lambda: not in_free_view(seen(dash, pts)), 10.0, "the view moved off the mission")
+    page.get_by_role("button", name="fit view").click()
+    wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "fit view frames the mission again")
+    page.locator("label", has_text=re.compile("^follow helicopter$")).first.click()
+    wait_until(lambda: dash.follow.value is True, 5.0, "follow on")
+    for t in (10, 50):
+        set_number(page, "time [s]", t)
+        wait_until(lambda: np.allclose(the_client(dash).camera.look_at, dash.scene.heli.position, atol=0.05),
+                   10.0, f"the view follows the helicopter at t = {t} s")
+    page.locator("label", has_text=re.compile("^follow helicopter$")).first.click()
+    wait_until(lambda: dash.follow.value is False, 5.0, "follow off")
+    page.get_by_role("button", name="fit view").click()
+    wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "framed again")
+
+
+# -- item 4: legend, axes, fixed-size GPS dots, one colour scheme ---------------------------------------
+def css_rgb(rgb) -> str:
+    return "rgb({}, {}, {})".format(*rgb)
+
+
+def test_legend_axes_and_gps_dots(dash, page):
+    from app.scene import GPS_PX
+    from core import style
+
+    legend = page.locator("#legend3d")
+    assert legend.is_visible()
+    rows = legend.locator("[data-role]")
+    assert [t.strip() for t in rows.all_inner_texts()] == [style.LABELS[r] for r in ("reference", "multirate", "single", "baseline", "gps")]
+    for role in style.RGB:
+        sw = legend.locator(f"[data-role={role}] span")
+        prop = "background-color" if role == "gps" else "border-top-color"
+        assert sw.evaluate(f"e => getComputedStyle(e).getPropertyValue('{prop}')") == css_rgb(style.RGB[role])
+    assert legend.locator("[data-role=baseline] span").evaluate("e => getComputedStyle(e).borderTopStyle") == "dashed"
+    box = legend.bounding_box()
+    assert box["x"] + box["width"] < VIEWPORT["width"] - 420 and box["y"] + box["height"] <= VIEWPORT["height"]
+    # N / E / Up in the scene, on screen
+    page.get_by_role("button", name="fit view").click()
+    # (viser draws labels in WebGL, not as page text: their places are checked through the browser's camera)
+    labels = {name: dash.scene.axes[name] for name in ("N", "E", "Up")}
+    assert re.fullmatch(r"N \(\d+ m\)", labels["N"].text) and labels["E"].text == "E" and labels["Up"].text == "Up"
+    tips = np.array([h.position for h in labels.values()])
+    wait_until(lambda: in_free_view(seen(dash, tips)), 10.0, "the N / E / Up labels in the browser's view")
+    o = np.asarray(dash.scene.axes["lines"].points)[:, 0]
+    d = np.asarray(dash.scene.axes["lines"].points)[:, 1] - o  # N = +x, E = -y (the view is x north, y west), Up = +z
+    assert np.allclose(d / np.linalg.norm(d, axis=1)[:, None], [[1, 0, 0], [0, -1, 0], [0, 0, 1]])
+    # the scene's colours are core.style's
+    for key, role in (("reference", "reference"), ("flown", "multirate"), ("gps", "gps")):
+        assert tuple(np.asarray(dash.scene.handles[key].colors).reshape(-1, 3)[0]) == style.RGB[role]
+    # GPS fixes: dots of GPS_PX pixels at any distance. Seen at mission scale ...
+    gps = dash.scene.handles["gps"]
+    assert gps.thickness_units == "screen" and gps.thickness == GPS_PX
+    page.get_by_role("button", name="fit view").click()
+    time.sleep(1.5)
+    far = path_pixels(page, roles=("gps",))
+    assert len(far) > 300, "the fixes are seen at mission scale"
+    # ... and no larger from 4 m away: hide the paths, look at one fix close up
+    from scipy import ndimage
+
+    fix = dash.scene.view["gps"][len(dash.scene.view["gps"]) // 3]
+    for key in ("reference", "flown"):
+        dash.scene.handles[key].visible = False
+    dash.scene.heli.visible = False
+    try:
+        client = the_client(dash)
+        client.camera.position = tuple(fix + np.array([0.0, -4.0, 1.0]))
+        client.camera.look_at = tuple(fix)
+        time.sleep(1.5)
+        near = path_pixels(page, roles=("gps",))
+        assert len(near) > 0, "the fix is drawn close up"
+        mask = np.zeros((VIEWPORT["height"], VIEWPORT["width"]), bool)
+        mask[near[:, 0], near[:, 1]] = True
+        labels, n = ndimage.label(mask)
+        sizes = [np.ptp(np.argwhere(labels == k), axis=0).max() + 1 for k in range(1, n + 1)]
+        assert max(sizes) <= 2 * GPS_PX + 2, f"a fix drawn {max(sizes)} px wide close up"
+    finally:
+        for key in ("reference", "flown"):
+            dash.scene.handles[key].visible = True
+        dash.scene.heli.visible = True
+        page.get_by_role("button", name="fit view").click()
+
+
+def test_plot_colours_are_the_scheme(dash):
+    from core import style
+
+    series = dash.table1_plot.series
+    assert series[1]["stroke"] == style.hex_color("multirate")

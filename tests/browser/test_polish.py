@@ -276,7 +276,8 @@ def test_legend_axes_and_gps_dots(dash, page):
     page.get_by_role("button", name="fit view").click()
     time.sleep(1.5)
     far = path_pixels(page, roles=("gps",))
-    assert len(far) > 300, "the fixes are seen at mission scale"
+    # (a 0.15 m point is a quarter of a pixel from 300 m: the world-sized fixes gave next to none)
+    assert len(far) > 0.4 * len(dash.scene.view["gps"]), "the fixes are seen at mission scale"
     # ... and no larger from 4 m away: hide the paths, look at one fix close up
     from scipy import ndimage
 

@@ -36,7 +36,8 @@ from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, chec
 from app.worker import Dispatcher
 from core import report, style
 from core.errors import InputError, MRTrackError
-from core.mission import BUILTIN_MISSIONS, MAX_FILE_BYTES, Mission, builtin_mission, check_ticks, mission_from_toml
+from core.mission import (BUILTIN_MISSIONS, MAX_FILE_BYTES, MAX_NAME_CHARS, Mission, builtin_mission, check_ticks,
+                          mission_from_toml)
 
 #: the Segment tab's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]), label,
 #: step, hint
@@ -51,6 +52,23 @@ BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 PLOT_HEIGHT = 180
 SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
+
+
+EDITED = " (edited)"
+
+
+def edited_name(name: str) -> str:
+    """The name of a mission after an edit in the segment editor: "<name> (edited)", once."""
+    return name if name.endswith(EDITED) else name[: MAX_NAME_CHARS - len(EDITED)] + EDITED
+
+
+def mission_label(m: Mission) -> str:
+    """What the mission dropdown shows for ``m``: a built-in's name when ``m`` is that built-in, else its
+    own name (an upload's, "<name> (edited)"), marked when it would read as a built-in's."""
+    if m.name in BUILTIN_MISSIONS and m == builtin_mission(m.name):
+        return m.name
+    name = m.name or "(unnamed)"
+    return name + " (file)" if name in BUILTIN_MISSIONS else name
 
 
 def legend_html() -> str:
@@ -217,7 +235,7 @@ class Dashboard:
     def _build_mission_tab(self, gui) -> None:
         self.builtin = gui.add_dropdown("built-in mission", tuple(BUILTIN_MISSIONS), initial_value="paper-ramp")
         # built-ins by name only: a value that names a file is refused (files come in by upload)
-        self.builtin.on_update(lambda e: self._edit(e, lambda: self._set_mission(builtin_mission(self.builtin.value))))
+        self.builtin.on_update(lambda e: self._edit(e, self._choose_mission))
         self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
         self.upload.on_upload(lambda e: self._edit(e, self._load_uploaded))
         self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=LIMITS["speed"][0], max=LIMITS["speed"][1], step=0.1,
@@ -341,6 +359,12 @@ class Dashboard:
             self._segment = 0
         self._sync_gui_from(self.state.requested)
 
+    def _choose_mission(self) -> None:
+        """A built-in by name; the entry naming the current edited or uploaded mission keeps it."""
+        if self.builtin.value == mission_label(self.state.requested.mission):
+            return
+        self._set_mission(builtin_mission(self.builtin.value))
+
     def _load_uploaded(self) -> None:
         f = self.upload.value
         name = export.sanitize(f.name)
@@ -355,7 +379,7 @@ class Dashboard:
     def _set_design_speed(self) -> None:
         v = check_range("speed", self.design_speed.value, " m/s")
         m = self.state.requested.mission
-        self._set_mission(dataclasses.replace(m, design_speed=v), keep_segment=True)
+        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), design_speed=v), keep_segment=True)
 
     def _select_segment(self) -> None:
         n = len(self.state.requested.mission.segments)
@@ -375,7 +399,7 @@ class Dashboard:
         i = min(self._segment, len(m.segments) - 1)
         segs = list(m.segments)
         segs[i] = seg
-        self._set_mission(dataclasses.replace(m, segments=tuple(segs)), keep_segment=True)
+        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
 
     def _segment_action(self, action: str) -> None:
         m = self.state.requested.mission
@@ -397,7 +421,7 @@ class Dashboard:
         else:
             raise InputError(f"segment action {action!r} is unknown")
         self._segment = i
-        self._set_mission(dataclasses.replace(m, segments=tuple(segs)), keep_segment=True)
+        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
 
     def _set_base_tick(self) -> None:
         if self.base_tick.value not in BASE_TICKS:
@@ -461,8 +485,13 @@ class Dashboard:
                 h.value = round(f[k], 6)
             self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
             self.design_speed.value = float(m.design_speed)
-            if m.name in BUILTIN_MISSIONS:
-                self.builtin.value = m.name
+            label = mission_label(m)
+            options = tuple(BUILTIN_MISSIONS) + (() if label in BUILTIN_MISSIONS else (label,))
+            if tuple(self.builtin.options) != options:
+                if self.builtin.value not in options:
+                    self.builtin.value = next(iter(BUILTIN_MISSIONS))
+                self.builtin.options = options
+            self.builtin.value = label
             rows = ["| # | kind | T [s] | V [m/s] | gamma [deg] | yaw rate [deg/s] |", "|---|---|---|---|---|---|"]
             for k, seg in enumerate(m.segments):
                 g = segment_fields(seg)

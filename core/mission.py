@@ -64,8 +64,9 @@ class Segment:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise InputError(f"segment kind {self.kind!r} is unknown: use one of {', '.join(KINDS)}")
-        for name in ("duration", "speed", "gamma", "yaw_rate", "psi_ct"):
-            check_finite(f"segment {name}", getattr(self, name))
+        for name, shown in (("duration", "duration"), ("speed", "speed"), ("gamma", "flight-path angle"),
+                            ("yaw_rate", "yaw rate"), ("psi_ct", "psi_CT")):
+            check_finite(f"segment {shown}", getattr(self, name))
         if self.duration <= 0:
             raise InputError(f"segment duration = {fmt(self.duration)} s must be positive")
         if self.duration > MAX_DURATION_S:

@@ -309,3 +309,52 @@ def test_plot_colours_are_the_scheme(dash):
 
     series = dash.table1_plot.series
     assert series[1]["stroke"] == style.hex_color("multirate")
+
+
+# -- item 6: names and numbers as the user reads them ---------------------------------------------
+def dropdown_text(page, label: str) -> str:
+    return by_label(page, label).input_value()
+
+
+def upload(page, name: str, content: bytes) -> None:
+    page.locator("input[type=file]").first.set_input_files(files=[{"name": name, "mimeType": "text/plain",
+                                                                   "buffer": content}])
+
+
+def test_names_and_segment_numbers(dash, page):
+    tab(page, "Mission")
+    choose(page, "built-in mission", "paper-ramp")
+    wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 10.0, "paper-ramp requested")
+    dash.wait_published(dash.state.request_id, timeout=120)
+    set_number(page, "duration [s]", 15)
+    wait_until(lambda: dash.state.requested.mission.name == "paper-ramp (edited)", 10.0, "the edited name")
+    wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp (edited)", 10.0, "the dropdown names it")
+    dash.wait_published(dash.state.request_id, timeout=60)
+    page.get_by_text("paper-ramp (edited)").first.wait_for(timeout=10_000)  # the status line
+    set_number(page, "duration [s]", 16)  # a second edit: still "(edited)" once
+    wait_until(lambda: dash.state.requested.mission.segments[0].duration == 16, 10.0, "16 s recorded")
+    assert dash.state.requested.mission.name == "paper-ramp (edited)"
+    # a TOML upload's error numbers its segments from 1, as the segment list does
+    bad = (b'name = "hop"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\n'
+           b'[[segment]]\nkind = "line"\nduration = 5.0\nsped = 1.0\n')
+    upload(page, "hop.toml", bad)
+    text = notification(page, "unknown key 'sped'")
+    assert "segment 2: unknown key 'sped'" in text
+    steep = (b'name = "steep"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\ngamma_deg = 55.0\n')
+    upload(page, "steep.toml", steep)
+    text = notification(page, "steep.*outside")
+    assert "segment 1: flight-path angle 55 deg is outside the designed range -50..50 deg" in text
+    # an uploaded mission's own name in the dropdown; a built-in is one click away
+    good = b'name = "short <hop>"\ndesign_speed = 1.0\n[[segment]]\nkind = "line"\nduration = 6.0\nspeed = 1.0\n'
+    upload(page, "hop.toml", good)
+    wait_until(lambda: dropdown_text(page, "built-in mission") == "short <hop>", 20.0, "the file's name shown")
+    assert dash.builtin.options[-1] == "short <hop>"
+    pub = dash.wait_published(dash.state.request_id, timeout=60)
+    assert pub.settings.mission.name == "short <hop>"
+    choose(page, "built-in mission", "paper-ramp")
+    wait_until(lambda: dash.state.requested.mission == __import__("core.mission").mission.builtin_mission("paper-ramp"),
+               10.0, "back to the built-in")
+    wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp", 10.0, "the built-in's name")
+    assert tuple(dash.builtin.options) == ("paper-ramp", "paper-helix")
+    dash.wait_published(dash.state.request_id, timeout=60)
+    close_notifications(page)

@@ -71,6 +71,60 @@ def mission_label(m: Mission) -> str:
     return name + " (file)" if name in BUILTIN_MISSIONS else name
 
 
+#: marks the status block, for STICKY_CSS
+STATUS_MARK = "<span id='status'></span>"
+#: the status block stays at the top of the GUI panel when the panel scrolls (its wrappers must not clip)
+STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) { overflow: clip !important; min-width: 0; }"
+              ".mantine-ScrollArea-viewport div:has(> p #status)"
+              " { position: sticky; top: 0; z-index: 4; background: var(--mantine-color-body, #fff);"
+              " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }</style>")
+
+
+PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
+#: the playback cursor in the time plots: a vertical line, drawn as a series of two points at t_now
+CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "dash": [4, 3], "spanGaps": False}
+
+
+def with_cursor(t: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.ndarray, ...]:
+    """uPlot data (x, *ys, cursor): two samples at ``t_now`` inserted (the series interpolated there, so
+    their lines are unchanged), the cursor series NaN except at those two, where it spans the plot's
+    y range: uPlot joins only adjacent values, so it draws one vertical line at ``t_now``."""
+    t = np.asarray(t, dtype=float)
+    if not len(t):
+        return (t,) + tuple(ys) + (t.copy(),)
+    tc = float(np.clip(t_now, t[0], t[-1]))
+    k = int(np.searchsorted(t, tc))
+    x = np.concatenate([t[:k], [tc, tc], t[k:]])
+    out = [x]
+    lo, hi = np.inf, -np.inf
+    for y in ys:
+        y = np.asarray(y, dtype=float)
+        v = float(np.interp(tc, t, y))
+        out.append(np.concatenate([y[:k], [v, v], y[k:]]))
+        if np.isfinite(y).any():
+            lo, hi = min(lo, float(np.nanmin(y))), max(hi, float(np.nanmax(y)))
+    cursor = np.full(len(x), np.nan)
+    if np.isfinite(lo):
+        cursor[k], cursor[k + 1] = lo, hi
+    out.append(cursor)
+    return tuple(out)
+
+
+def table1_marked(periods: np.ndarray, norms: np.ndarray, current: float, current_norm: float):
+    """Table 1 plot data (periods, norms, marker): the marker series is NaN except at the current GPS
+    period (inserted when it is not one of Table 1's periods, the norms NaN there), where it is the
+    current design's H2 norm at alpha = 0."""
+    p, n = np.asarray(periods, dtype=float), np.asarray(norms, dtype=float)
+    hit = np.flatnonzero(np.isclose(p, current, rtol=0, atol=1e-9))
+    if not len(hit):
+        k = int(np.searchsorted(p, current))
+        p, n = np.insert(p, k, current), np.insert(n, k, np.nan)
+        hit = [k]
+    mark = np.full(len(p), np.nan)
+    mark[hit[0]] = current_norm
+    return p, n, mark
+
+
 def legend_html() -> str:
     """The 3-D view's legend (fixed at the bottom left of the window, over the scene), in core.style's
     colours: line swatches for the paths (the baseline dashed), a dot for the GPS fixes."""
@@ -83,7 +137,7 @@ def legend_html() -> str:
             line = "dashed" if role == "baseline" else "solid"
             swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
         rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
-    return ("<div id='legend3d' style='position:fixed;left:78px;bottom:12px;z-index:5;padding:6px 10px;"
+    return (STICKY_CSS + "<div id='legend3d' style='position:fixed;left:78px;bottom:12px;z-index:5;padding:6px 10px;"
             "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
             + "".join(rows) + "</div>")
 
@@ -159,6 +213,8 @@ class Dashboard:
         self.published_count = 0
         self.scene = SceneView(self.server)
         self._segment = 0
+        self._series: dict = {}  # Fig. 6 plot title -> (t, [series]) of the shown run, thinned
+        self._cursor_drawn = 0.0
         self._build_gui()
         self._sync_gui_from(self.state.requested)
         self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
@@ -199,7 +255,8 @@ class Dashboard:
     def _build_gui(self) -> None:
         gui = self.server.gui
         gui.configure_theme(control_width="large", dark_mode=False)
-        self.status = gui.add_markdown("**starting:** designing the paper-ramp family ...")
+        self._status_main, self._status_busy = "**starting:** designing the paper-ramp family ...", ""
+        self.status = gui.add_markdown(STATUS_MARK + self._status_main)
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.progress_md = gui.add_markdown("", visible=False)
         self.legend = gui.add_html(legend_html())
@@ -294,14 +351,17 @@ class Dashboard:
         self.plots = {}
         for title, _, _, labels, _ in report.FIG6_GROUPS:
             series = ({"label": "t [s]"},) + tuple(
-                {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels))
-            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels)
+                {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels)) + (
+                CURSOR_SERIES,)
+            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels) + (np.full(2, np.nan),)
             self.plots[title] = gui.add_uplot(data, series, title=title, scales=x_scale, height=PLOT_HEIGHT)
         self.table1_plot = gui.add_uplot(
-            (np.array([0.02, 0.4]), np.zeros(2)),
+            (np.array([0.02, 0.4]), np.zeros(2), np.full(2, np.nan)),
             ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
-                                                  "points": {"show": True, "size": 7}}),
-            title="H2 norm vs position sampling period (Table 1)", scales=x_scale, height=PLOT_HEIGHT)
+                                                  "points": {"show": True, "size": 7}, "spanGaps": True},
+             {"label": "this design", "stroke": "#111111", "width": 0,
+              "points": {"show": True, "size": 13, "fill": style.hex_color("multirate"), "stroke": "#111111"}}),
+            title="Table 1: H2 norm vs GPS period", scales=x_scale, height=PLOT_HEIGHT)
         self.mult_plot = gui.add_uplot(
             (np.zeros(2), np.zeros(2), np.ones(2)),
             ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
@@ -459,6 +519,9 @@ class Dashboard:
             raise InputError(f"time = {self.time_slider.value!r} s is not a finite number")
         self.scene.set_time(t)  # set_time clips to the run
         self._follow_now()
+        # the plots' cursor: at most 4 redraws a second while playing (each sends the plots' data)
+        if self._series and (not self.play.value or time.monotonic() - self._cursor_drawn > 0.25):
+            self._draw_time_plots(t)
 
     def _follow_now(self) -> None:
         if self.follow.value and self.scene.run is not None:
@@ -539,6 +602,14 @@ class Dashboard:
         self.progress_md.visible = busy
         if busy:
             self.progress_md.content = f"*working: {md_text(text)} ({pct:.0f} %)*"
+        self._status_busy = self.progress_md.content if busy else ""
+        self._show_status()
+
+    def _show_status(self) -> None:
+        """The status line, and while a job runs its progress, in the one block that stays at the top of
+        the panel when it is scrolled (STICKY_CSS)."""
+        busy = f"  \n{self._status_busy}" if self._status_busy else ""
+        self.status.content = STATUS_MARK + self._status_main + busy
 
     def publish(self, pub: Published) -> None:
         """Show ``pub`` in the scene and the plots, atomically for every client."""
@@ -551,10 +622,16 @@ class Dashboard:
             self.time_slider.max = max(t_end, 0.02)
             self.time_slider.value = min(float(self.time_slider.value), t_end)
             self.scene.set_time(float(self.time_slider.value))
+            self._series = {}
             for title, t, series in report.time_series(run):
-                self.plots[title].data = (t,) + tuple(y for _, y in series)
-            self._analysis_plots(pub.analysis)
-            self.status.content = self._status_text(pub)
+                step = max(1, len(t) // PLOT_POINTS)
+                self._series[title] = (t[::step], [y[::step] for _, y in series])
+                t_end = float(t[-1]) if len(t) else 1.0
+                self.plots[title].scales = {"x": {"time": False, "range": [0.0, 1.04 * t_end]}}
+            self._draw_time_plots(float(self.time_slider.value))
+            self._analysis_plots(pub.analysis, pub)
+            self._status_main = self._status_text(pub)
+            self._show_status()
             self.analysis_md.content = self._analysis_text(pub)
             self.scene.fit_grid(self.scene.points())
             pts = self.scene.points()  # with the axes at their new place
@@ -581,13 +658,29 @@ class Dashboard:
             self._analysis_plots(analysis)
             self.analysis_md.content = self._analysis_text(pub)
 
-    def _analysis_plots(self, analysis: dict | None) -> None:
+    def _analysis_plots(self, analysis: dict | None, pub: Published | None = None) -> None:
         if not analysis:
             return
         a, r = (np.asarray(v, dtype=float) for v in analysis["dense"])
         self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
         periods, norms = (np.asarray(v, dtype=float) for v in analysis["table1"])
-        self.table1_plot.data = (periods, norms)
+        pub = pub or self.state.published
+        if pub is None:
+            self.table1_plot.data = (periods, norms, np.full_like(norms, np.nan))
+            return
+        self.table1_plot.data = table1_marked(periods, norms, pub.settings.design.position_period,
+                                              self.h2_at_zero(pub.family))
+        top = float(np.nanmax(self.table1_plot.data[1:]))
+        right = float(np.max(self.table1_plot.data[0]))
+        # room right of the last period and above the top norm: no marker or tick label cut at the edge
+        self.table1_plot.scales = {"x": {"time": False, "range": [0.0, 1.08 * right]},
+                                   "y": {"range": [0.9 * float(np.nanmin(self.table1_plot.data[1:])), 1.12 * top]}}
+
+    def _draw_time_plots(self, t_now: float) -> None:
+        """The Fig. 6 plots of the shown run with the playback cursor at ``t_now`` (thinned for the page)."""
+        for title, (t, ys) in self._series.items():
+            self.plots[title].data = with_cursor(t, ys, t_now)
+        self._cursor_drawn = time.monotonic()
 
     @staticmethod
     def h2_at_zero(fam: Any) -> float:

@@ -358,3 +358,57 @@ def test_names_and_segment_numbers(dash, page):
     assert tuple(dash.builtin.options) == ("paper-ramp", "paper-helix")
     dash.wait_published(dash.state.request_id, timeout=60)
     close_notifications(page)
+
+
+# -- item 8: plots ------------------------------------------------------------------------------------
+def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
+    from core import report
+
+    pub = dash.wait_published(timeout=60)
+    wait_until(lambda: dash.state.published.analysis is not None, 120.0, "the Table 1 analysis")
+    tab(page, "Analysis")
+    set_number(page, "time [s]", 30)
+    wait_until(lambda: abs(float(dash.time_slider.value) - 30) < 1e-9, 5.0, "t = 30 s")
+    for title, plot in dash.plots.items():
+        x, *ys, cursor = plot.data
+        hit = np.flatnonzero(np.isfinite(cursor))
+        assert len(hit) == 2 and hit[1] == hit[0] + 1 and np.all(x[hit] == 30.0), title
+        lo = min(np.nanmin(y) for y in ys)
+        hi = max(np.nanmax(y) for y in ys)
+        assert cursor[hit].tolist() == [lo, hi], title  # spans the plot
+        full = dict((name, [y for _, y in series]) for name, _, series in report.time_series(pub.run))[title]
+        for y, y_full in zip(ys, full):  # the lines go through t_now unchanged
+            assert y[hit[0]] == y[hit[1]] == pytest.approx(np.interp(30.0, pub.run.t, y_full))
+        assert plot.series[-1]["label"] == "playback t"
+    # the cursor moves with playback
+    set_number(page, "time [s]", 12)
+    wait_until(lambda: np.all(dash.plots["p_E [m]"].data[0][np.isfinite(dash.plots["p_E [m]"].data[-1])] == 12.0),
+               5.0, "the cursor at 12 s")
+    # Table 1: the current period marked with the current design's norm, equal to Table 1's own value there
+    p, n, mark = dash.table1_plot.data
+    k = np.flatnonzero(np.isfinite(mark))
+    assert len(k) == 1 and p[k[0]] == pytest.approx(dash.state.published.settings.design.position_period)
+    assert mark[k[0]] == pytest.approx(dash.h2_at_zero(dash.state.published.family), rel=1e-12)
+    if np.isfinite(n[k[0]]):
+        assert mark[k[0]] == pytest.approx(n[k[0]], rel=1e-6)  # Table 1's sweep and the family agree
+    scales = dash.table1_plot.scales
+    assert scales["x"]["range"][1] > np.max(p) and scales["y"]["range"][1] > np.nanmax(n)
+    # nothing clipped: every plot's title fits its width, and the plots fit the panel
+    widths = page.evaluate("() => Array.from(document.querySelectorAll('.u-title')).map("
+                           "e => [e.textContent, e.scrollWidth, e.clientWidth, e.closest('.uplot').getBoundingClientRect().right])")
+    panel = page.locator(".mantine-ScrollArea-viewport").first.bounding_box()
+    assert len(widths) == len(dash.plots) + 2
+    for text, sw, cw, right in widths:
+        assert sw <= cw and right <= panel["x"] + panel["width"] + 1, text
+    # the status line stays in sight when the panel is scrolled to its end
+    page.evaluate("() => { const v = document.querySelector('.mantine-ScrollArea-viewport'); v.scrollTop = v.scrollHeight; }")
+    time.sleep(0.5)
+    assert page.evaluate("() => document.querySelector('.mantine-ScrollArea-viewport').scrollTop") > 500
+    box = page.locator("#h2norm").bounding_box()
+    assert panel["y"] <= box["y"] and box["y"] + box["height"] <= panel["y"] + 120
+    top_el = page.evaluate("([x, y]) => document.elementFromPoint(x, y).closest('p') !== null && "
+                           "document.elementFromPoint(x, y).closest('p').querySelector('#status') !== null",
+                           [box["x"] + 2, box["y"] + box["height"] / 2])
+    assert top_el, "the status is on top, not under the plots"
+    page.screenshot(path="/tmp/analysis.png")
+    page.evaluate("() => { document.querySelector('.mantine-ScrollArea-viewport').scrollTop = 0; }")

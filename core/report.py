@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from core import style
 from core.errors import InputError, SynthesisError
 from core.plant import partition
 from core.lti_h2 import lti_h2_controller
@@ -225,7 +226,8 @@ def time_series(run: SimResult) -> list[tuple[str, np.ndarray, list[tuple[str, n
 
 
 def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
-    """Fig. 6-7 panels on ``axes`` (one per FIG6_GROUPS entry); the second run dashed."""
+    """Fig. 6-7 panels on ``axes`` (one per FIG6_GROUPS entry); the second run dashed. Each legend sits
+    right of its panel, outside the data (the figure needs a constrained layout to make room)."""
     for (name, run), ls in zip(runs, ["-", "--"]):
         for ax, (title, t, series) in zip(axes, time_series(run)):
             for j, (lab, y) in enumerate(series):
@@ -233,19 +235,23 @@ def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
     for ax, (title, *_rest) in zip(axes, FIG6_GROUPS):
         ax.set_ylabel(title)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, ncol=4, loc="upper right")
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[-1].set_xlabel("t [s]")
 
 
 def _path_3d(ax, runs: list[tuple[str, SimResult]]) -> None:
     """Fig. 8 panel: reference, flown paths and the first run's position fixes, north-east-up, equal scales."""
     ref = runs[0][1].p_ref
-    ax.plot(ref[:, 0], ref[:, 1], -ref[:, 2], "k--", lw=1, label="reference")
-    for i, (name, run) in enumerate(runs):
-        ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], f"C{i}", lw=1.2, label=f"flown ({name})")
     gps = runs[0][1].gps_p
-    if gps.size:
-        ax.scatter(gps[:, 0], gps[:, 1], -gps[:, 2], s=2, c="C3", label="position fixes")
+    ax.computed_zorder = False  # mplot3d's depth sort would put the fixes over the lines again
+    if gps.size:  # first and small, hollow, below the lines: the fixes never hide the paths
+        ax.scatter(gps[:, 0], gps[:, 1], -gps[:, 2], s=6, marker="o", facecolors="none", linewidths=0.5,
+                   edgecolors=style.hex_color("gps"), alpha=0.8, zorder=1, label=style.LABELS["gps"])
+    ax.plot(ref[:, 0], ref[:, 1], -ref[:, 2], "--", color=style.hex_color("reference"), lw=1, zorder=2,
+            label=style.LABELS["reference"])
+    for (name, run), role in zip(runs, ("multirate", "single")):
+        ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], color=style.hex_color(role), lw=1.2, zorder=3,
+                label=f"flown ({name})")
     pts = np.column_stack([ref[:, 0], ref[:, 1], -ref[:, 2]])
     mid, half = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * (pts.max(0) - pts.min(0)).max() + 1.0
     ax.set_xlim(mid[0] - half, mid[0] + half)  # equal scales: a path is shown as flown
@@ -255,7 +261,7 @@ def _path_3d(ax, runs: list[tuple[str, SimResult]]) -> None:
     ax.set_xlabel("north [m]")
     ax.set_ylabel("east [m]")
     ax.set_zlabel("up [m]")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=True, framealpha=0.9)
 
 
 def run_figure(run: SimResult, single_run: SimResult | None = None, title: str = ""):
@@ -297,14 +303,14 @@ def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None
     fam_m = design_for(ramp, "multi", progress, position_period, weights)
     fam_s = design_for(ramp, "single", progress, position_period, weights)
     multi, single = simulate(fam_m, ramp), simulate(fam_s, ramp)
-    fig = plt.figure(figsize=(8, 11))
+    fig = plt.figure(figsize=(9.5, 11), layout="constrained")
     _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate", multi), ("single-rate", single)])
     fig.suptitle("Fig. 6 analog: paper-ramp, multi-rate (solid) vs single-rate (dashed)")
     save(fig, "fig6_paper_ramp")
 
     fam_h = design_for(helix, "multi", progress, position_period, weights)
     hel = simulate(fam_h, helix, SimSettings(noise=True, seed=1))
-    fig = plt.figure(figsize=(8, 11))
+    fig = plt.figure(figsize=(9.5, 11), layout="constrained")
     _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate, noise", hel)])
     fig.suptitle("Fig. 7 analog: paper-helix with sensor noise")
     save(fig, "fig7_paper_helix_noise")
@@ -318,18 +324,7 @@ def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None
     save(fig, "fig8_maneuvers_3d")
 
     t1 = table1_payload(None if weights is None else DesignConfig(speed=1.0, weights=weights))
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    # normalized axes: each curve divided by its t_sp = 0.02 s value, so that the trends compare honestly
-    ax.plot(t1["t_sp"], t1["h2_normalized"], "o-", label="this toolkit (X-Cell 60)")
-    ax.plot(t1["t_sp"], np.asarray(t1["paper_h2"]) / t1["paper_h2"][0], "s--", label="paper (Vario X-treme)")
-    ax.set_xlabel("position sampling period t_sp [s]")
-    ax.set_ylabel("H2 norm / H2 norm at t_sp = 0.02 s")
-    ax.set_title(f"Table 1: ratio h2(0.4)/h2(0.02) = {t1['ratio_last_first']:.3f} "
-                 f"(paper {t1['paper_ratio_last_first']:.3f})", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left")
-    fig.tight_layout()
-    save(fig, "table1")
+    save(table1_figure(t1), "table1")
     csv_path = out / "table1.csv"
     with csv_path.open("w", newline="") as fh:
         w = csv.writer(fh)
@@ -338,6 +333,27 @@ def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None
             w.writerow(row)
     written.append(csv_path)
     return written
+
+
+def table1_figure(t1: dict):
+    """Table 1 (a table1_payload) on normalized axes: each curve divided by its t_sp = 0.02 s value, so
+    that the trends compare honestly (the two helicopters' norms differ in scale). The legend sits below
+    the axes. Returns a matplotlib Figure."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6, 4.6), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(t1["t_sp"], t1["h2_normalized"], "o-", color=style.hex_color("multirate"), label="this toolkit (X-Cell 60)")
+    paper = np.asarray(t1["paper_h2"], dtype=float)
+    ax.plot(t1["t_sp"][: len(paper)], paper / paper[0], "s--", color=style.hex_color("reference"),
+            label="paper (Vario X-treme)")
+    ax.set_xlabel("position sampling period t_sp [s]")
+    ax.set_ylabel("H2 norm / H2 norm at t_sp = 0.02 s")
+    ax.set_title(f"Table 1: ratio h2(0.4)/h2(0.02) = {t1['ratio_last_first']:.3f} "
+                 f"(paper {t1['paper_ratio_last_first']:.3f})", fontsize=10)
+    ax.grid(alpha=0.3)
+    fig.legend(loc="outside lower center", ncol=2, fontsize=9)
+    return fig
 
 
 def sweep_figure(payload: dict):

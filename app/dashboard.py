@@ -80,6 +80,7 @@ STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine
               " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }</style>")
 
 
+GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
 PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
 #: the playback cursor in the time plots: a vertical line, drawn as a series of two points at t_now
 CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "dash": [4, 3], "spanGaps": False}
@@ -369,7 +370,7 @@ class Dashboard:
             title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
 
     def _build_export_tab(self, gui) -> None:
-        self.export_name = gui.add_text("file name", "mrtrack")
+        self.export_name = gui.add_text("file name", "", hint="the files' name; empty: the mission's name")
         px_lo, px_hi = LIMITS["png_px"]
         self.render_w = gui.add_number("PNG width [px]", 1280, min=px_lo, max=px_hi, step=1)
         self.render_h = gui.add_number("PNG height [px]", 720, min=px_lo, max=px_hi, step=1)
@@ -378,11 +379,14 @@ class Dashboard:
             ("figures (PNG)", lambda c: self.export_figures(c, "png")),
             ("figures (PDF)", lambda c: self.export_figures(c, "pdf")),
             ("run (.npz + JSON)", self.export_run),
+            ("maneuver (GIF)", self.export_animation),
         )
         for label, fn in specs:
             b = gui.add_button(label)
             b.on_click(lambda e, fn=fn: self._export(e, fn))
+        self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
         self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
+        self._animating = threading.Lock()
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
     def _edit(self, event, fn: Callable[[], Any]) -> None:
@@ -754,20 +758,67 @@ class Dashboard:
             raise InputError(f"PNG size {width} x {height} px is outside {lo}-{hi} px")
         return client.get_render(int(height), int(width), transport_format="png", timeout=20.0)
 
+    def _stem(self, pub: Published) -> str:
+        return export.file_stem(str(self.export_name.value), pub.settings.mission.name)
+
+    @staticmethod
+    def export_title(pub: Published) -> str:
+        s = pub.settings
+        return (f"{s.mission.name}: GPS every {s.design.position_period:g} s (t_s = {s.design.base_period:g} s), "
+                f"run {pub.run.status}")
+
+    def _view_roles(self) -> tuple[str, ...]:
+        """The legend entries of what the 3-D view shows now."""
+        roles = ["reference", "multirate"]
+        if "single" in self.scene.handles:
+            roles.append("single")
+        if "baseline" in getattr(self.scene, "handles", {}):
+            roles.append("baseline")
+        if self.show_gps.value and "gps" in self.scene.handles:
+            roles.append("gps")
+        return tuple(roles)
+
     def export_view(self, client) -> Path:
+        pub = self._require_run()
         img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        return self._offer(client, export.stamped(self.export_name.value) + "-view.png", export.png_bytes(img))
+        img = export.titled_view(img, self.export_title(pub), self._view_roles())
+        return self._offer(client, self._stem(pub) + "-3d.png", export.png_bytes(img))
 
     def export_figures(self, client, fmt: str) -> Path:
         pub = self._require_run()
-        title = f"{pub.settings.mission.name}: position every {pub.settings.design.position_period:g} s"
-        content = export.figure_bytes(pub.run, fmt, title, pub.single_run)
-        return self._offer(client, export.stamped(self.export_name.value) + f"-figures.{fmt}", content)
+        content = export.figure_bytes(pub.run, fmt, self.export_title(pub), pub.single_run)
+        return self._offer(client, self._stem(pub) + f"-fig6.{fmt}", content)
+
+    def export_animation(self, client) -> Path:
+        """The maneuver as an animated GIF: GIF_FRAMES renders of this browser's view (its camera), the
+        helicopter stepped evenly through the run, at GIF_FPS; a progress bar meanwhile. One at a time;
+        the frames are at most GIF_MAX_PX wide (each render costs the browser a WebGL frame)."""
+        pub = self._require_run()
+        if not self._animating.acquire(blocking=False):
+            raise InputError("an animation is being exported already: wait for it to finish")
+        w, h = int(self.render_w.value), int(self.render_h.value)
+        scale = min(1.0, GIF_MAX_PX / max(w, h))
+        w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
+        t_end = float(pub.run.t[-1]) if len(pub.run.t) else 0.0
+        title, roles = self.export_title(pub), self._view_roles()
+        frames = []
+        try:
+            self.export_progress.value, self.export_progress.visible = 0.0, True
+            for k, t in enumerate(np.linspace(0.0, t_end, GIF_FRAMES)):
+                self.scene.set_time(float(t))
+                frames.append(export.titled_view(self.render_view(client, w, h), f"{title}, t = {t:.1f} s", roles))
+                self.export_progress.value = 100.0 * (k + 1) / GIF_FRAMES
+                self.export_md.content = f"*rendering the maneuver: frame {k + 1} of {GIF_FRAMES}*"
+            return self._offer(client, self._stem(pub) + "-maneuver.gif", export.gif_bytes(frames, GIF_FPS))
+        finally:
+            self.export_progress.visible = False
+            self.scene.set_time(float(self.time_slider.value))
+            self._animating.release()
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()
         self.export_dir.mkdir(parents=True, exist_ok=True)
-        stem = export.stamped(self.export_name.value) + "-run"
+        stem = self._stem(pub) + "-run"
         pub.run.save(str(self.export_dir / stem))
         out = []
         for ext in (".npz", ".json"):

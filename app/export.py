@@ -57,3 +57,63 @@ def figure_bytes(run, fmt: str, title: str = "", single_run=None) -> bytes:
     buf = io.BytesIO()
     run_figure(run, single_run, title).savefig(buf, format=fmt, dpi=110)
     return buf.getvalue()
+
+
+def file_stem(export_name: str, mission_name: str) -> str:
+    """The stem of every export file: the Export tab's file name when one is given, else the mission's
+    name (``paper-ramp`` -> ``paper-ramp-3d.png``, ``paper-ramp-fig6.pdf``, ``paper-ramp-run.npz``)."""
+    return sanitize(export_name.strip() or mission_name, "mission")
+
+
+def view_legend_handles(roles: tuple[str, ...]):
+    """Legend entries of the 3-D view's roles (core.style): lines, the baseline dashed, GPS fixes as dots."""
+    from matplotlib.lines import Line2D
+
+    from core import style
+
+    out = []
+    for role in roles:
+        c = style.hex_color(role)
+        if role == "gps":
+            out.append(Line2D([], [], ls="none", marker="o", ms=5, color=c, label=style.LABELS[role]))
+        else:
+            out.append(Line2D([], [], color=c, lw=2.5, ls="--" if role == "baseline" else "-", label=style.LABELS[role]))
+    return out
+
+
+def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.ndarray:
+    """The rendered 3-D view ``image`` (H, W, 3|4 uint8) with ``title`` along its top and the legend of
+    ``roles`` at its bottom left, as an (H, W, 3) uint8 image of the same size."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    img = np.asarray(image)
+    if img.shape[-1] == 4:  # viser renders the sky transparent: composite over white, as the page shows it
+        alpha = img[..., 3:4].astype(float) / 255.0
+        img = img[..., :3].astype(float) * alpha + 255.0 * (1.0 - alpha)
+    img = np.ascontiguousarray(np.clip(np.rint(img), 0, 255).astype(np.uint8)[..., :3])
+    h, w = img.shape[:2]
+    dpi = 100.0
+    fig = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    ax.imshow(img, interpolation="none")
+    ax.set_axis_off()
+    size = float(np.clip(h / 40.0, 7.0, 18.0))
+    fig.text(0.5, 1.0 - 0.6 * size / h * dpi / 72 * 1.4, title, ha="center", va="center", fontsize=size,
+             bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 3})
+    ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=size * 0.8, framealpha=0.9)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def gif_bytes(frames: list[np.ndarray], fps: float = 10.0) -> bytes:
+    """An animated GIF of ``frames`` ((H, W, 3) uint8 each) at ``fps``, looping (Pillow, matplotlib's own
+    image dependency)."""
+    from PIL import Image
+
+    images = [Image.fromarray(np.ascontiguousarray(f[..., :3])) for f in frames]
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(round(1000 / fps)),
+                   loop=0, optimize=False)
+    return buf.getvalue()

@@ -236,8 +236,8 @@ def test_screenshot_export_png(dash, page):
     wait_until(lambda: dash.render_w.value == 640 and dash.render_h.value == 360, 5.0, "size recorded")
     input_of(page, "file name").fill("view test/../x")
     page.get_by_role("button", name="3-D view (PNG)").click()
-    pngs = wait_until(lambda: sorted(dash.export_dir.glob("*-view.png")), 30.0, "a PNG in the export folder")
-    assert re.fullmatch(r"[A-Za-z0-9._-]+-view\.png", pngs[-1].name) and ".." not in pngs[-1].name
+    pngs = wait_until(lambda: sorted(dash.export_dir.glob("*-3d.png")), 30.0, "a PNG in the export folder")
+    assert re.fullmatch(r"[A-Za-z0-9._-]+-3d\.png", pngs[-1].name) and ".." not in pngs[-1].name
     img = mpimg.imread(pngs[-1])
     assert img.shape[:2] == (360, 640)
     assert float(np.var(img[..., :3])) > 0.0
@@ -247,7 +247,7 @@ def test_screenshot_export_png(dash, page):
     with np.load(npz[-1]) as data:
         assert data["x"].shape[1] >= 16 and data["t"].size == dash.state.published.run.t.size
     page.get_by_role("button", name="figures (PDF)").click()
-    pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-figures.pdf")), 30.0, "the figures saved")
+    pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-fig6.pdf")), 30.0, "the figures saved")
     assert pdf[-1].read_bytes()[:4] == b"%PDF"
 
 

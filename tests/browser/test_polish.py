@@ -412,3 +412,63 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     assert top_el, "the status is on top, not under the plots"
     page.screenshot(path="/tmp/analysis.png")
     page.evaluate("() => { document.querySelector('.mantine-ScrollArea-viewport').scrollTop = 0; }")
+
+
+# -- item 7: exports that say what they are --------------------------------------------------------
+def test_exports_are_named_titled_and_animated(dash, page):
+    import matplotlib.image as mpimg
+    from PIL import Image
+
+    from core import style
+
+    pub = dash.wait_published(timeout=60)
+    assert pub.settings.mission.name == "paper-ramp"
+    tab(page, "Export")
+    input_of(page, "file name").fill("")
+    set_number(page, "PNG width [px]", 640)
+    set_number(page, "PNG height [px]", 360)
+    wait_until(lambda: dash.render_w.value == 640 and dash.render_h.value == 360 and dash.export_name.value == "",
+               5.0, "size and name recorded")
+    page.get_by_role("button", name="3-D view (PNG)").click()
+    png = wait_until(lambda: [p for p in dash.export_dir.glob("*.png") if p.name == "paper-ramp-3d.png"], 30.0,
+                     "paper-ramp-3d.png")[0]
+    img = (mpimg.imread(png)[..., :3] * 255).astype(int)
+    assert img.shape[:2] == (360, 640)
+    # the sky is white (the render's transparent background composited as the page shows it) ...
+    assert np.mean(np.all(img[40:80, 20:100] > 240, axis=-1)) > 0.9
+    # ... and the title is dark text in the top band
+    top = img[:30, 120:520]
+    dark = np.mean(np.all(top < 90, axis=-1))
+    assert 0.02 < dark < 0.4
+    # the legend: the single-rate colour appears (its entry) though no single-rate run is drawn
+    assert "single" not in dash.scene.handles
+    legend = img[200:, :260]
+    assert np.sum(np.all(np.abs(legend - np.array(style.RGB["multirate"])) < 30, axis=-1)) > 20
+    assert np.sum(np.all(np.abs(legend - np.array(style.RGB["gps"])) < 30, axis=-1)) > 5
+    page.get_by_role("button", name="figures (PDF)").click()
+    wait_until(lambda: (dash.export_dir / "paper-ramp-fig6.pdf").is_file(), 30.0, "paper-ramp-fig6.pdf")
+    page.get_by_role("button", name="run (.npz + JSON)").click()
+    wait_until(lambda: (dash.export_dir / "paper-ramp-run.npz").is_file()
+               and (dash.export_dir / "paper-ramp-run.json").is_file(), 30.0, "paper-ramp-run.npz + .json")
+    # the animation: a progress bar while it renders, then a looping 10 fps GIF of the maneuver
+    page.get_by_role("button", name="maneuver (GIF)").click()
+    seen_progress = []
+    gif = dash.export_dir / "paper-ramp-maneuver.gif"
+
+    def done():
+        if dash.export_progress.visible:
+            seen_progress.append(float(dash.export_progress.value))
+        return gif.is_file() and not dash.export_progress.visible
+
+    wait_until(done, 240.0, "paper-ramp-maneuver.gif")
+    assert seen_progress and 0.0 <= min(seen_progress) < 100.0
+    with Image.open(gif) as im:
+        assert im.n_frames == 40 and im.size == (640, 360) and im.info["duration"] == 100 and im.info["loop"] == 0
+        frames = []
+        for k in (0, 20, 39):
+            im.seek(k)
+            frames.append(np.asarray(im.convert("RGB"), dtype=int))
+    assert np.abs(frames[0] - frames[1]).sum() > 0 and np.abs(frames[1] - frames[2]).sum() > 0  # it moves
+    # the scene is back at the slider's time
+    i = int(np.clip(np.searchsorted(pub.run.t, float(dash.time_slider.value)), 0, len(pub.run.t) - 1))
+    assert np.allclose(dash.scene.heli.position, [pub.run.x[i, 6], -pub.run.x[i, 7], -pub.run.x[i, 8]])

@@ -12,6 +12,7 @@ WORKDIR /src
 COPY pyproject.toml README.md ./
 COPY core ./core
 COPY app ./app
+COPY static ./static
 RUN pip install . && rm -rf /src
 
 USER mrtrack

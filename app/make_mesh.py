@@ -1,4 +1,4 @@
-"""Build the dashboard's helicopter mesh: ``python3 -m app.make_mesh`` writes app/static/helicopter.glb.
+"""Build the dashboard's helicopter mesh: ``python3 -m app.make_mesh`` writes static/helicopter.glb.
 
 A stylized X-Cell 60 (main-rotor radius 0.775 m) made of trimesh primitives,
 in the body frame of the 3-D view: x forward, y left, z up, origin at the
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-OUT = Path(__file__).resolve().parent / "static" / "helicopter.glb"
+OUT = Path(__file__).resolve().parents[1] / "static" / "helicopter.glb"  # the source tree's static/
 
 
 def _colored(mesh: trimesh.Trimesh, rgb: tuple[int, int, int]) -> trimesh.Trimesh:

@@ -25,7 +25,14 @@ import viser.transforms as vtf
 
 from core import style
 
-MESH = Path(__file__).resolve().parent / "static" / "helicopter.glb"
+def static_asset(name: str) -> Path:
+    """A web asset: installed as package data in app/static, or in a source checkout the top-level
+    static/ (the design card's layout; pyproject.toml maps one onto the other)."""
+    installed = Path(__file__).resolve().parent / "static" / name
+    return installed if installed.is_file() else Path(__file__).resolve().parents[1] / "static" / name
+
+
+MESH = static_asset("helicopter.glb")
 _T = vtf.SO3.from_x_radians(np.pi)
 
 #: scene handle key -> core.style role

@@ -118,3 +118,24 @@ def test_serve_answers_http_200(venv, tmp_path):
             proc.kill()
             proc.wait()
     assert proc.returncode == 0
+
+
+def test_the_source_tree_serves_the_top_level_static_folder():
+    """In a checkout the assets come from static/ (the design card's top level); no copy in app/."""
+    from app import scene
+
+    assert scene.MESH == ROOT / "static" / "helicopter.glb" and scene.MESH.is_file()
+    assert not (ROOT / "app" / "static").exists()
+
+
+def test_dockerfile_copies_every_folder_the_build_installs():
+    """The image's `pip install .` sees what pyproject.toml packages: core, app and static/ (no daemon
+    is needed to check that the Dockerfile copies them)."""
+    import tomllib
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    sources = {p.split(".")[0] for p in cfg["packages"]} | {d.split("/")[0] for d in cfg["package-dir"].values()}
+    copied = {line.split()[1].rstrip("/") for line in (ROOT / "Dockerfile").read_text().splitlines()
+              if line.startswith("COPY ")}
+    assert sources <= copied, f"the Dockerfile does not copy {sorted(sources - copied)}"
+    assert sources == {"core", "app", "static"}

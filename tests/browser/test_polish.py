@@ -472,3 +472,42 @@ def test_exports_are_named_titled_and_animated(dash, page):
     # the scene is back at the slider's time
     i = int(np.clip(np.searchsorted(pub.run.t, float(dash.time_slider.value)), 0, len(pub.run.t) - 1))
     assert np.allclose(dash.scene.heli.position, [pub.run.x[i, 6], -pub.run.x[i, 7], -pub.run.x[i, 8]])
+
+
+# -- item 9: the web assets from the top-level static/ ------------------------------------------------
+def test_the_helicopter_comes_from_static(dash, page):
+    import io
+    from pathlib import Path
+
+    import matplotlib.image as mpimg
+
+    from app.scene import project
+
+    root = Path(__file__).resolve().parents[2]
+    assert bytes(dash.scene.heli.glb_data) == (root / "static" / "helicopter.glb").read_bytes()
+    for key in ("reference", "flown", "gps"):  # nothing but the mesh at the helicopter's place
+        dash.scene.handles[key].visible = False
+    dash.scene.grid.visible = False
+    try:
+        set_number(page, "time [s]", 10)
+        client = the_client(dash)
+        pos = np.asarray(dash.scene.heli.position)
+        client.camera.position = tuple(pos + np.array([-2.0, -12.0, 4.0]))
+        client.camera.look_at = tuple(pos)
+        time.sleep(1.5)
+        cam = client.camera
+        u, v = project(pos[None], cam.position, cam.look_at, cam.fov, cam.aspect)[0]
+        col, row = int((u + 1) / 2 * VIEWPORT["width"]), int((1 - v) / 2 * VIEWPORT["height"])
+        img = mpimg.imread(io.BytesIO(page.screenshot()), format="png")[..., :3]
+        patch = img[row - 15:row + 15, col - 30:col + 30]
+        assert np.mean(np.all(patch > 0.97, axis=-1)) < 0.9, "the helicopter mesh is drawn where it stands"
+        dash.scene.heli.visible = False  # the same patch without it: white sky
+        time.sleep(1.0)
+        img = mpimg.imread(io.BytesIO(page.screenshot()), format="png")[..., :3]
+        assert np.mean(np.all(img[row - 15:row + 15, col - 30:col + 30] > 0.97, axis=-1)) > 0.99
+        dash.scene.heli.visible = True
+    finally:
+        for key in ("reference", "flown", "gps"):
+            dash.scene.handles[key].visible = True
+        dash.scene.grid.visible = True
+        page.get_by_role("button", name="fit view").click()

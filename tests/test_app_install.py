@@ -139,3 +139,17 @@ def test_dockerfile_copies_every_folder_the_build_installs():
               if line.startswith("COPY ")}
     assert sources <= copied, f"the Dockerfile does not copy {sorted(sources - copied)}"
     assert sources == {"core", "app", "static"}
+
+
+def test_readme_docker_volume_example_matches_the_image():
+    """The README's `-v` example mounts the image's export folder, and names the user id that writes it."""
+    import re
+
+    docker = (ROOT / "Dockerfile").read_text()
+    readme = (ROOT / "README.md").read_text()
+    uid = re.search(r"useradd [^\n]*--uid (\d+)", docker).group(1)
+    export_dir = re.search(r'"--export-dir", "([^"]+)"', docker).group(1)
+    run = re.search(r"docker run [^\n]*-v \"\$PWD/exports:([^\"]+)\" mrtrack", readme)
+    assert run and run.group(1) == export_dir
+    assert f"chown {uid} exports" in readme and f"uid {uid}" in readme
+    assert "reverse proxy with authentication" in readme

@@ -510,4 +510,5 @@ def test_the_helicopter_comes_from_static(dash, page):
         for key in ("reference", "flown", "gps"):
             dash.scene.handles[key].visible = True
         dash.scene.grid.visible = True
+        dash.scene.heli.visible = True
         page.get_by_role("button", name="fit view").click()

@@ -138,7 +138,7 @@ def legend_html() -> str:
             line = "dashed" if role == "baseline" else "solid"
             swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
         rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
-    return (STICKY_CSS + "<div id='legend3d' style='position:fixed;left:78px;bottom:12px;z-index:5;padding:6px 10px;"
+    return (STICKY_CSS + "<div id='legend3d' style='position:fixed;left:12px;top:12px;z-index:5;padding:6px 10px;"
             "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
             + "".join(rows) + "</div>")
 
@@ -637,8 +637,8 @@ class Dashboard:
             self._status_main = self._status_text(pub)
             self._show_status()
             self.analysis_md.content = self._analysis_text(pub)
-            self.scene.fit_grid(self.scene.points())
-            pts = self.scene.points()  # with the axes at their new place
+            self.scene.fit_grid(self.scene.path_points())  # the paths only: never the last grid's axes
+            pts = self.scene.points()  # the paths and the axes at their new place
             if first or pub.settings.mission != self.state.published.settings.mission:
                 # a new mission: every view framed to it (new browsers by the initial camera)
                 pos, look = self.scene.camera_for(pts, fov=self.server.initial_camera.fov)

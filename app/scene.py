@@ -81,7 +81,10 @@ def fit_camera(points: np.ndarray, fov: float, aspect: float, panel_fraction: fl
 
     # the sphere always fits; the points themselves (a flat path seen from above fills less of the image)
     # fit closer: bisect the distance at which they stay inside the free part, less a 1/margin border
-    sample = p[:: max(1, len(p) // 2000)]
+    if len(p) > 6000:  # thinned, with each axis' extreme points kept
+        sample = np.vstack([p[:: len(p) // 3000], p[np.argmin(p, axis=0)], p[np.argmax(p, axis=0)]])
+    else:
+        sample = p
     lim_x, lim_y = (1.0 - pf) / margin, 1.0 / margin
 
     def fits(d: float) -> bool:
@@ -209,10 +212,15 @@ class SceneView:
         self.heli.position = tuple(to_view(x[POSITION]))
         self.heli.wxyz = tuple(attitude_wxyz(x[EULER]))
 
+    def path_points(self) -> np.ndarray:
+        """Every drawn path point (view frame), thinned to some 1500 per path, each path's end kept."""
+        paths = [v[:: max(1, len(v) // 1500)] for v in self.view.values()] + [v[-1:] for v in self.view.values()]
+        return np.vstack(paths)
+
     def points(self) -> np.ndarray:
         """Every drawn path point and the axes' tips (view frame), padded by the helicopter's drawn size,
         for framing."""
-        p = np.vstack(list(self.view.values()) + [self._axes_pts])
+        p = np.vstack([self.path_points(), self._axes_pts])
         lo, hi = p.min(axis=0) - HELI_PAD, p.max(axis=0) + HELI_PAD
         return np.vstack([p, lo, hi])
 

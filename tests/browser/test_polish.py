@@ -53,8 +53,13 @@ def close_notifications(page) -> None:
 
 
 # -- item 1: one range table ---------------------------------------------------------------------
+FIRST_GRID: dict = {}  # the paper-ramp grid of the first result, for the names test's return to it
+
+
 def test_every_control_range_is_the_server_limit(dash):
     from app.state import LIMITS, NOISE_FIELDS
+
+    FIRST_GRID.update(width=dash.scene.grid.width, section=dash.scene.grid.section_size)
 
     base = dash.state.requested.design.base_period
     lo, hi = LIMITS["position_ticks"]
@@ -182,7 +187,8 @@ def path_pixels(page, legend_too: bool = False, roles=("multirate", "gps")) -> n
         mask |= np.all(np.abs(img - np.array(style.RGB[role])) < 40, axis=-1)
     box = page.locator("#legend3d").bounding_box()
     if not legend_too:
-        mask[int(box["y"]) - 2:, : int(box["x"] + box["width"]) + 2] = False
+        mask[max(0, int(box["y"]) - 2): int(box["y"] + box["height"]) + 2,
+             max(0, int(box["x"]) - 2): int(box["x"] + box["width"]) + 2] = False
     mask[-80:, :70] = False
     mask[:, VIEWPORT["width"] - 420:] = False  # the GUI panel (its checkboxes and notifications)
     return np.argwhere(mask)
@@ -357,6 +363,8 @@ def test_names_and_segment_numbers(dash, page):
     wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp", 10.0, "the built-in's name")
     assert tuple(dash.builtin.options) == ("paper-ramp", "paper-helix")
     dash.wait_published(dash.state.request_id, timeout=60)
+    # after a dozen results, paper-ramp's grid is what it was at the start (it does not grow with each one)
+    assert (dash.scene.grid.width, dash.scene.grid.section_size) == (FIRST_GRID["width"], FIRST_GRID["section"])
     close_notifications(page)
 
 
@@ -367,6 +375,8 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     pub = dash.wait_published(timeout=60)
     wait_until(lambda: dash.state.published.analysis is not None, 120.0, "the Table 1 analysis")
     tab(page, "Analysis")
+    # (a click first: right after the slider's maximum grew, Mantine's box ignores a fill without one)
+    input_of(page, "time [s]").click()
     set_number(page, "time [s]", 30)
     wait_until(lambda: abs(float(dash.time_slider.value) - 30) < 1e-9, 5.0, "t = 30 s")
     for title, plot in dash.plots.items():
@@ -485,10 +495,12 @@ def test_the_helicopter_comes_from_static(dash, page):
 
     root = Path(__file__).resolve().parents[2]
     assert bytes(dash.scene.heli.glb_data) == (root / "static" / "helicopter.glb").read_bytes()
-    for key in ("reference", "flown", "gps"):  # nothing but the mesh at the helicopter's place
-        dash.scene.handles[key].visible = False
-    dash.scene.grid.visible = False
+    hidden = [dash.scene.handles[k] for k in ("reference", "flown", "gps")] + [dash.scene.grid] + list(
+        dash.scene.axes.values())
+    for h in hidden:  # nothing but the mesh at the helicopter's place
+        h.visible = False
     try:
+        input_of(page, "time [s]").click()
         set_number(page, "time [s]", 10)
         client = the_client(dash)
         pos = np.asarray(dash.scene.heli.position)
@@ -507,8 +519,7 @@ def test_the_helicopter_comes_from_static(dash, page):
         assert np.mean(np.all(img[row - 15:row + 15, col - 30:col + 30] > 0.97, axis=-1)) > 0.99
         dash.scene.heli.visible = True
     finally:
-        for key in ("reference", "flown", "gps"):
-            dash.scene.handles[key].visible = True
-        dash.scene.grid.visible = True
+        for h in hidden:
+            h.visible = True
         dash.scene.heli.visible = True
         page.get_by_role("button", name="fit view").click()

@@ -1,0 +1,78 @@
+"""Screenshots of the dashboard's 3-D view (issue 16, items 3-4) and the README's picture.
+
+    python3 docs/polish/make_screenshots.py docs/polish after [--readme docs/dashboard.png]
+
+Starts a real dashboard and headless Debian chromium (tests/browser's flags), takes paper-ramp at its
+first result and paper-helix after switching to it (the "before" pictures were taken with the code
+before issue 16; the helix was then off screen), and with --readme a larger picture of paper-helix
+with the single-rate run shown.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+
+def close_notes(page) -> None:
+    for note in page.locator(".mantine-Notification-root button").all():
+        try:
+            note.click(timeout=1000)
+        except Exception:
+            pass
+    time.sleep(1)
+
+
+def main() -> None:
+    from playwright.sync_api import sync_playwright
+
+    from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, choose
+    from tests.servers import running_dashboard
+
+    out, tag = Path(sys.argv[1]), sys.argv[2]
+    readme = Path(sys.argv[sys.argv.index("--readme") + 1]) if "--readme" in sys.argv else None
+    out.mkdir(parents=True, exist_ok=True)
+    gen = running_dashboard(tempfile.mkdtemp())
+    dash = next(gen)
+    try:
+        with sync_playwright() as pw:
+            b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+            page = b.new_context(viewport=VIEWPORT).new_page()
+            page.goto(f"http://127.0.0.1:{dash.port}/")
+            page.locator("#h2norm").wait_for(timeout=30_000)
+            time.sleep(3)
+            close_notes(page)  # software WebGL's warning would cover the legend
+            page.screenshot(path=str(out / f"{tag}-paper-ramp.png"))
+            rid = dash.state.request_id
+            choose(page, "built-in mission", "paper-helix")
+            dash.wait_published(rid + 1, timeout=120)
+            time.sleep(4)
+            close_notes(page)
+            page.screenshot(path=str(out / f"{tag}-paper-helix.png"))
+            page.context.close()
+            if readme is not None:
+                big = b.new_context(viewport={"width": 1400, "height": 900}).new_page()
+                big.goto(f"http://127.0.0.1:{dash.port}/")
+                big.locator("#h2norm").wait_for(timeout=30_000)
+                rid = dash.state.request_id
+                big.locator("label", has_text="single-rate run").first.click()
+                dash.wait_published(rid + 1, timeout=180)
+                time.sleep(2)
+                big.get_by_role("button", name="fit view").click()
+                time.sleep(4)
+                close_notes(big)
+                big.screenshot(path=str(readme))
+            b.close()
+    finally:
+        try:
+            next(gen)
+        except StopIteration:
+            pass
+
+
+if __name__ == "__main__":
+    main()

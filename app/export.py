@@ -1,4 +1,5 @@
-"""Exports: file names, the 3-D view as PNG, Fig. 6-8 analogs, the run as .npz + JSON.
+"""Exports: file names, the 3-D view as PNG (titled, with its legend), the maneuver as a GIF, Fig. 6-8
+analogs, the run as .npz + JSON.
 
 Plots only: every number comes from the SimResult arrays that core computed.
 """
@@ -7,7 +8,6 @@ from __future__ import annotations
 
 import io
 import re
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,10 +19,6 @@ def sanitize(name: str, default: str = "export") -> str:
     """A file-name stem safe anywhere: [A-Za-z0-9._-] only, no "..", no leading dot, at most 80 characters."""
     stem = re.sub(r"\.{2,}", "_", _SAFE.sub("_", str(name))).strip("._-")[:80]
     return stem or default
-
-
-def stamped(stem: str) -> str:
-    return f"{sanitize(stem)}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
 def save(export_dir: Path, filename: str, content: bytes) -> Path:

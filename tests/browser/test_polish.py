@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 
-from tests.browser.test_dashboard import (VIEWPORT, browser, by_label, choose, input_of, label_of,  # noqa: F401
-                                          open_page, set_number, shown_norm, tab)
+from tests.browser.test_dashboard import (VIEWPORT, browser, by_label, choose, input_of,  # noqa: F401 (browser: a fixture)
+                                          open_page, set_number, tab)
 from tests.servers import running_dashboard, wait_until
 
 

@@ -31,12 +31,13 @@ import viser
 from app import export
 from app.guard import ClientGuard, md_text
 from app.scene import SceneView
-from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_mission, check_range, design_config_for,
-                       segment_fields, segment_from_fields)
+from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
+                       design_config_for, segment_fields, segment_from_fields)
 from app.worker import Dispatcher
-from core import report
+from core import report, style
 from core.errors import InputError, MRTrackError
-from core.mission import BUILTIN_MISSIONS, MAX_FILE_BYTES, Mission, builtin_mission, check_ticks, mission_from_toml
+from core.mission import (BUILTIN_MISSIONS, MAX_FILE_BYTES, MAX_NAME_CHARS, Mission, builtin_mission, check_ticks,
+                          mission_from_toml)
 
 #: the Segment tab's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]), label,
 #: step, hint
@@ -47,12 +48,99 @@ SEGMENT_FIELDS = (
     ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
     ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
 )
-#: GUI minima below LIMITS on purpose: a typed 0 s duration reaches check_range, whose error names the limit
-GUI_MIN = {"duration": 0.0}
 BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 PLOT_HEIGHT = 180
 SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
+
+
+EDITED = " (edited)"
+
+
+def edited_name(name: str) -> str:
+    """The name of a mission after an edit in the segment editor: "<name> (edited)", once."""
+    return name if name.endswith(EDITED) else name[: MAX_NAME_CHARS - len(EDITED)] + EDITED
+
+
+def mission_label(m: Mission) -> str:
+    """What the mission dropdown shows for ``m``: a built-in's name when ``m`` is that built-in, else its
+    own name (an upload's, "<name> (edited)"), marked when it would read as a built-in's."""
+    if m.name in BUILTIN_MISSIONS and m == builtin_mission(m.name):
+        return m.name
+    name = m.name or "(unnamed)"
+    return name + " (file)" if name in BUILTIN_MISSIONS else name
+
+
+#: marks the status block, for STICKY_CSS
+STATUS_MARK = "<span id='status'></span>"
+#: the status block stays at the top of the GUI panel when the panel scrolls (its wrappers must not clip)
+STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) { overflow: clip !important; min-width: 0; }"
+              ".mantine-ScrollArea-viewport div:has(> p #status)"
+              " { position: sticky; top: 0; z-index: 4; background: var(--mantine-color-body, #fff);"
+              " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }</style>")
+
+
+GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
+PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
+#: the playback cursor in the time plots: a vertical line, drawn as a series of two points at t_now
+CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "dash": [4, 3], "spanGaps": False}
+
+
+def with_cursor(t: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.ndarray, ...]:
+    """uPlot data (x, *ys, cursor): two samples at ``t_now`` inserted (the series interpolated there, so
+    their lines are unchanged), the cursor series NaN except at those two, where it spans the plot's
+    y range: uPlot joins only adjacent values, so it draws one vertical line at ``t_now``."""
+    t = np.asarray(t, dtype=float)
+    if not len(t):
+        return (t,) + tuple(ys) + (t.copy(),)
+    tc = float(np.clip(t_now, t[0], t[-1]))
+    k = int(np.searchsorted(t, tc))
+    x = np.concatenate([t[:k], [tc, tc], t[k:]])
+    out = [x]
+    lo, hi = np.inf, -np.inf
+    for y in ys:
+        y = np.asarray(y, dtype=float)
+        v = float(np.interp(tc, t, y))
+        out.append(np.concatenate([y[:k], [v, v], y[k:]]))
+        if np.isfinite(y).any():
+            lo, hi = min(lo, float(np.nanmin(y))), max(hi, float(np.nanmax(y)))
+    cursor = np.full(len(x), np.nan)
+    if np.isfinite(lo):
+        cursor[k], cursor[k + 1] = lo, hi
+    out.append(cursor)
+    return tuple(out)
+
+
+def table1_marked(periods: np.ndarray, norms: np.ndarray, current: float, current_norm: float):
+    """Table 1 plot data (periods, norms, marker): the marker series is NaN except at the current GPS
+    period (inserted when it is not one of Table 1's periods, the norms NaN there), where it is the
+    current design's H2 norm at alpha = 0."""
+    p, n = np.asarray(periods, dtype=float), np.asarray(norms, dtype=float)
+    hit = np.flatnonzero(np.isclose(p, current, rtol=0, atol=1e-9))
+    if not len(hit):
+        k = int(np.searchsorted(p, current))
+        p, n = np.insert(p, k, current), np.insert(n, k, np.nan)
+        hit = [k]
+    mark = np.full(len(p), np.nan)
+    mark[hit[0]] = current_norm
+    return p, n, mark
+
+
+def legend_html() -> str:
+    """The 3-D view's legend (fixed at the bottom left of the window, over the scene), in core.style's
+    colours: line swatches for the paths (the baseline dashed), a dot for the GPS fixes."""
+    rows = []
+    for role in ("reference", "multirate", "single", "baseline", "gps"):
+        c = style.hex_color(role)
+        if role == "gps":
+            swatch = f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};margin:0 9px'></span>"
+        else:
+            line = "dashed" if role == "baseline" else "solid"
+            swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
+        rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
+    return (STICKY_CSS + "<div id='legend3d' style='position:fixed;left:12px;top:12px;z-index:5;padding:6px 10px;"
+            "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
+            + "".join(rows) + "</div>")
 
 
 def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
@@ -126,10 +214,12 @@ class Dashboard:
         self.published_count = 0
         self.scene = SceneView(self.server)
         self._segment = 0
+        self._series: dict = {}  # Fig. 6 plot title -> (t, [series]) of the shown run, thinned
+        self._cursor_drawn = 0.0
         self._build_gui()
         self._sync_gui_from(self.state.requested)
         self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
-                                     self.show_analysis, **self._dispatcher_options)
+                                     self.show_analysis, on_refused=self.revert_request, **self._dispatcher_options)
         self._stop = threading.Event()
         self._anim = threading.Thread(target=self._animate, name="mrtrack-playback", daemon=True)
         self.dispatcher.start()
@@ -166,15 +256,25 @@ class Dashboard:
     def _build_gui(self) -> None:
         gui = self.server.gui
         gui.configure_theme(control_width="large", dark_mode=False)
-        self.status = gui.add_markdown("**starting:** designing the paper-ramp family ...")
+        self._status_main, self._status_busy = "**starting:** designing the paper-ramp family ...", ""
+        self.status = gui.add_markdown(STATUS_MARK + self._status_main)
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.progress_md = gui.add_markdown("", visible=False)
+        self.legend = gui.add_html(legend_html())
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
             self.play_speed = gui.add_dropdown("playback speed", tuple(PLAYBACK_SPEEDS), initial_value="5x")
             self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
             self.show_gps = gui.add_checkbox("GPS fixes", True)
+            self.follow = gui.add_checkbox("follow helicopter", False, hint="during playback, keep the helicopter "
+                                           "at the centre of your view")
+            self.fit_view = gui.add_button("fit view", hint="frame the whole mission in your view")
+        self.fit_view.on_click(lambda e: e.client is not None and self.state.published is not None
+                               and self.scene.fit_client(e.client))
+        self.follow.on_update(lambda e: self._edit(e, self._follow_now))
+        # a new browser's view framed to the mission with its own window size, once its camera is known
+        self.server.on_client_connect(lambda c: self.state.published is not None and self.scene.fit_client(c))
         self.time_slider.on_update(lambda e: self._edit(e, self._set_time))
         self.show_single.on_update(lambda e: self._edit(e, lambda: self.state.update(single_rate=bool(self.show_single.value))))
         self.show_gps.on_update(lambda e: self._set_gps_visible())
@@ -193,10 +293,10 @@ class Dashboard:
     def _build_mission_tab(self, gui) -> None:
         self.builtin = gui.add_dropdown("built-in mission", tuple(BUILTIN_MISSIONS), initial_value="paper-ramp")
         # built-ins by name only: a value that names a file is refused (files come in by upload)
-        self.builtin.on_update(lambda e: self._edit(e, lambda: self._set_mission(builtin_mission(self.builtin.value))))
+        self.builtin.on_update(lambda e: self._edit(e, self._choose_mission))
         self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
         self.upload.on_upload(lambda e: self._edit(e, self._load_uploaded))
-        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=0.0, max=15.0, step=0.1,
+        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=LIMITS["speed"][0], max=LIMITS["speed"][1], step=0.1,
                                            hint="the speed phi_0 the family is designed for")
         self.design_speed.on_update(lambda e: self._edit(e, self._set_design_speed))
         self.segments_md = gui.add_markdown("")
@@ -206,7 +306,7 @@ class Dashboard:
         self.seg_kind.on_update(lambda e: self._edit(e, self._edit_segment))
         self.seg_fields = {}
         for key, label, step, hint in SEGMENT_FIELDS:
-            lo, hi = GUI_MIN.get(key, LIMITS[key][0]), LIMITS[key][1]
+            lo, hi = LIMITS[key]
             h = gui.add_number(label, float(np.clip(0.0, lo, hi)), min=lo, max=hi, step=step, hint=hint)
             h.on_update(lambda e: self._edit(e, self._edit_segment))
             self.seg_fields[key] = h
@@ -216,7 +316,7 @@ class Dashboard:
     def _build_sensors_tab(self, gui) -> None:
         self.base_tick = gui.add_dropdown("base tick t_s [s]", BASE_TICKS, initial_value="0.02")
         self.base_tick.on_update(lambda e: self._edit(e, self._set_base_tick))
-        self.pos_period = gui.add_slider("position period [s]", 0.02, 1.0, 0.02, 0.4,
+        self.pos_period = gui.add_slider("position period [s]", 0.02, 0.02 * LIMITS["position_ticks"][1], 0.02, 0.4,
                                          hint="GPS sampling period, a multiple of the base tick")
         self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
         self.noise = gui.add_checkbox("sensor noise", False)
@@ -227,7 +327,7 @@ class Dashboard:
                                step=1e-3, hint="standard deviation of the white measurement noise (paper Sec. V.E)")
             h.on_update(lambda e: self._edit(e, self._set_noise_levels))
             self.noise_fields.append(h)
-        self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
+        self.seed = gui.add_number("seed", 0, min=LIMITS["seed"][0], max=LIMITS["seed"][1], step=1)
         self.seed.on_update(lambda e: self._edit(e, lambda: self.state.update(
             seed=int(check_range("seed", self.seed.value)))))
 
@@ -252,14 +352,17 @@ class Dashboard:
         self.plots = {}
         for title, _, _, labels, _ in report.FIG6_GROUPS:
             series = ({"label": "t [s]"},) + tuple(
-                {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels))
-            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels)
+                {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels)) + (
+                CURSOR_SERIES,)
+            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels) + (np.full(2, np.nan),)
             self.plots[title] = gui.add_uplot(data, series, title=title, scales=x_scale, height=PLOT_HEIGHT)
         self.table1_plot = gui.add_uplot(
-            (np.array([0.02, 0.4]), np.zeros(2)),
-            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": "#d64028", "width": 2,
-                                                  "points": {"show": True, "size": 7}}),
-            title="H2 norm vs position sampling period (Table 1)", scales=x_scale, height=PLOT_HEIGHT)
+            (np.array([0.02, 0.4]), np.zeros(2), np.full(2, np.nan)),
+            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
+                                                  "points": {"show": True, "size": 7}, "spanGaps": True},
+             {"label": "this design", "stroke": "#111111", "width": 0,
+              "points": {"show": True, "size": 13, "fill": style.hex_color("multirate"), "stroke": "#111111"}}),
+            title="Table 1: H2 norm vs GPS period", scales=x_scale, height=PLOT_HEIGHT)
         self.mult_plot = gui.add_uplot(
             (np.zeros(2), np.zeros(2), np.ones(2)),
             ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
@@ -267,19 +370,23 @@ class Dashboard:
             title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
 
     def _build_export_tab(self, gui) -> None:
-        self.export_name = gui.add_text("file name", "mrtrack")
-        self.render_w = gui.add_number("PNG width [px]", 1280, min=64, max=4096, step=1)
-        self.render_h = gui.add_number("PNG height [px]", 720, min=64, max=4096, step=1)
+        self.export_name = gui.add_text("file name", "", hint="the files' name; empty: the mission's name")
+        px_lo, px_hi = LIMITS["png_px"]
+        self.render_w = gui.add_number("PNG width [px]", 1280, min=px_lo, max=px_hi, step=1)
+        self.render_h = gui.add_number("PNG height [px]", 720, min=px_lo, max=px_hi, step=1)
         specs: tuple[tuple[str, Callable[[Any], None]], ...] = (
             ("3-D view (PNG)", self.export_view),
             ("figures (PNG)", lambda c: self.export_figures(c, "png")),
             ("figures (PDF)", lambda c: self.export_figures(c, "pdf")),
             ("run (.npz + JSON)", self.export_run),
+            ("maneuver (GIF)", self.export_animation),
         )
         for label, fn in specs:
             b = gui.add_button(label)
             b.on_click(lambda e, fn=fn: self._export(e, fn))
+        self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
         self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
+        self._animating = threading.Lock()
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
     def _edit(self, event, fn: Callable[[], Any]) -> None:
@@ -307,6 +414,7 @@ class Dashboard:
     def _set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
         check_mission(mission)  # the editor's limits, for uploads and edits alike
         check_ticks(mission, self.state.requested.design.base_period)
+        check_alpha(mission, self.state.requested.design.alpha_grid_deg)  # refused now, never recorded
         with self.state.cond:
             s = self.state.requested
             design = design_config_for(mission, s.design)
@@ -314,6 +422,12 @@ class Dashboard:
         if not keep_segment:
             self._segment = 0
         self._sync_gui_from(self.state.requested)
+
+    def _choose_mission(self) -> None:
+        """A built-in by name; the entry naming the current edited or uploaded mission keeps it."""
+        if self.builtin.value == mission_label(self.state.requested.mission):
+            return
+        self._set_mission(builtin_mission(self.builtin.value))
 
     def _load_uploaded(self) -> None:
         f = self.upload.value
@@ -329,7 +443,7 @@ class Dashboard:
     def _set_design_speed(self) -> None:
         v = check_range("speed", self.design_speed.value, " m/s")
         m = self.state.requested.mission
-        self._set_mission(dataclasses.replace(m, design_speed=v), keep_segment=True)
+        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), design_speed=v), keep_segment=True)
 
     def _select_segment(self) -> None:
         n = len(self.state.requested.mission.segments)
@@ -349,7 +463,7 @@ class Dashboard:
         i = min(self._segment, len(m.segments) - 1)
         segs = list(m.segments)
         segs[i] = seg
-        self._set_mission(dataclasses.replace(m, segments=tuple(segs)), keep_segment=True)
+        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
 
     def _segment_action(self, action: str) -> None:
         m = self.state.requested.mission
@@ -371,14 +485,14 @@ class Dashboard:
         else:
             raise InputError(f"segment action {action!r} is unknown")
         self._segment = i
-        self._set_mission(dataclasses.replace(m, segments=tuple(segs)), keep_segment=True)
+        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
 
     def _set_base_tick(self) -> None:
         if self.base_tick.value not in BASE_TICKS:
             raise InputError(f"base tick {self.base_tick.value!r} s is not one of {', '.join(BASE_TICKS)}")
         base = float(self.base_tick.value)
         check_ticks(self.state.requested.mission, base)
-        ticks = max(1, round(self.state.requested.design.position_period / base))
+        ticks = int(np.clip(round(self.state.requested.design.position_period / base), *LIMITS["position_ticks"]))
         self.state.update_design(base_period=base, position_period=round(ticks * base, 12))
         self._sync_gui_from(self.state.requested)
 
@@ -386,8 +500,9 @@ class Dashboard:
         base = self.state.requested.design.base_period
         v = float(self.pos_period.value)
         ticks = round(v / base) if math.isfinite(v) else 0
-        if not 1 <= ticks <= 100 or abs(ticks * base - v) > 1e-6 * max(1.0, v):
-            raise InputError(f"position period = {v!r} s is not 1 to 100 base ticks of {base:g} s")
+        lo, hi = LIMITS["position_ticks"]
+        if not lo <= ticks <= hi or abs(ticks * base - v) > 1e-6 * max(1.0, v):
+            raise InputError(f"position period = {v!r} s is not {lo} to {hi} base ticks of {base:g} s")
         self.state.update_design(position_period=round(ticks * base, 12))
 
     def _set_weight(self, name: str, text: str) -> None:
@@ -399,6 +514,7 @@ class Dashboard:
         grid = _parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
         if any(abs(g) >= 80 for g in grid):
             raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
+        check_alpha(self.state.requested.mission, grid)
         self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
 
     def _set_time(self) -> None:
@@ -406,6 +522,15 @@ class Dashboard:
         if not math.isfinite(t):
             raise InputError(f"time = {self.time_slider.value!r} s is not a finite number")
         self.scene.set_time(t)  # set_time clips to the run
+        self._follow_now()
+        # the plots' cursor: at most 4 redraws a second while playing (each sends the plots' data)
+        if self._series and (not self.play.value or time.monotonic() - self._cursor_drawn > 0.25):
+            self._draw_time_plots(t)
+
+    def _follow_now(self) -> None:
+        if self.follow.value and self.scene.run is not None:
+            for client in self.server.get_clients().values():
+                self.scene.follow(client)
 
     def _set_gps_visible(self) -> None:
         h = self.scene.handles.get("gps")
@@ -427,8 +552,13 @@ class Dashboard:
                 h.value = round(f[k], 6)
             self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
             self.design_speed.value = float(m.design_speed)
-            if m.name in BUILTIN_MISSIONS:
-                self.builtin.value = m.name
+            label = mission_label(m)
+            options = tuple(BUILTIN_MISSIONS) + (() if label in BUILTIN_MISSIONS else (label,))
+            if tuple(self.builtin.options) != options:
+                if self.builtin.value not in options:
+                    self.builtin.value = next(iter(BUILTIN_MISSIONS))
+                self.builtin.options = options
+            self.builtin.value = label
             rows = ["| # | kind | T [s] | V [m/s] | gamma [deg] | yaw rate [deg/s] |", "|---|---|---|---|---|---|"]
             for k, seg in enumerate(m.segments):
                 g = segment_fields(seg)
@@ -440,7 +570,7 @@ class Dashboard:
             self.base_tick.value = f"{d.base_period:g}" if f"{d.base_period:g}" in BASE_TICKS else self.base_tick.value
             self.pos_period.min = d.base_period
             self.pos_period.step = d.base_period
-            self.pos_period.max = round(50 * d.base_period, 12)
+            self.pos_period.max = round(LIMITS["position_ticks"][1] * d.base_period, 12)
             self.pos_period.value = d.position_period
             for name, h in self.weight_fields.items():
                 v = tuple(np.atleast_1d(getattr(d.weights, name)))
@@ -456,6 +586,17 @@ class Dashboard:
         for client in self.server.get_clients().values():
             client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
 
+    def revert_request(self, request_id: int) -> None:
+        """The worker refused request ``request_id`` (a synthesis or a flight failed): when it is still the
+        newest, the request returns to the last accepted settings and every browser's controls with it,
+        so that the refused value is not what the next edit (of any field) builds on."""
+        with self.state.cond:
+            pub = self.state.published
+            if pub is None or self.state.request_id != request_id:
+                return
+            self.state.requested = pub.settings  # no new id: the published result is that request's answer
+        self._sync_gui_from(pub.settings)
+
     def show_progress(self, busy: bool, fraction: float, text: str) -> None:
         with self.state.cond:
             self.state.busy, self.state.progress, self.state.progress_text = busy, fraction, text
@@ -465,6 +606,14 @@ class Dashboard:
         self.progress_md.visible = busy
         if busy:
             self.progress_md.content = f"*working: {md_text(text)} ({pct:.0f} %)*"
+        self._status_busy = self.progress_md.content if busy else ""
+        self._show_status()
+
+    def _show_status(self) -> None:
+        """The status line, and while a job runs its progress, in the one block that stays at the top of
+        the panel when it is scrolled (STICKY_CSS)."""
+        busy = f"  \n{self._status_busy}" if self._status_busy else ""
+        self.status.content = STATUS_MARK + self._status_main + busy
 
     def publish(self, pub: Published) -> None:
         """Show ``pub`` in the scene and the plots, atomically for every client."""
@@ -477,20 +626,27 @@ class Dashboard:
             self.time_slider.max = max(t_end, 0.02)
             self.time_slider.value = min(float(self.time_slider.value), t_end)
             self.scene.set_time(float(self.time_slider.value))
+            self._series = {}
             for title, t, series in report.time_series(run):
-                self.plots[title].data = (t,) + tuple(y for _, y in series)
-            self._analysis_plots(pub.analysis)
-            self.status.content = self._status_text(pub)
+                step = max(1, len(t) // PLOT_POINTS)
+                self._series[title] = (t[::step], [y[::step] for _, y in series])
+                t_end = float(t[-1]) if len(t) else 1.0
+                self.plots[title].scales = {"x": {"time": False, "range": [0.0, 1.04 * t_end]}}
+            self._draw_time_plots(float(self.time_slider.value))
+            self._analysis_plots(pub.analysis, pub)
+            self._status_main = self._status_text(pub)
+            self._show_status()
             self.analysis_md.content = self._analysis_text(pub)
-            pts = np.vstack(list(self.scene.view.values()))
-            self.scene.fit_grid(pts)
-            if first:
-                pos, look = self.scene.camera_for(pts)
+            self.scene.fit_grid(self.scene.path_points())  # the paths only: never the last grid's axes
+            pts = self.scene.points()  # the paths and the axes at their new place
+            if first or pub.settings.mission != self.state.published.settings.mission:
+                # a new mission: every view framed to it (new browsers by the initial camera)
+                pos, look = self.scene.camera_for(pts, fov=self.server.initial_camera.fov)
                 self.server.initial_camera.position = tuple(pos)
                 self.server.initial_camera.look_at = tuple(look)
                 self.server.initial_camera.up = (0.0, 0.0, 1.0)
                 for c in self.server.get_clients().values():
-                    c.camera.position, c.camera.look_at = tuple(pos), tuple(look)
+                    self.scene.fit_client(c, pts)
         with self.state.cond:
             self.state.published = pub
             self.published_count += 1
@@ -506,13 +662,29 @@ class Dashboard:
             self._analysis_plots(analysis)
             self.analysis_md.content = self._analysis_text(pub)
 
-    def _analysis_plots(self, analysis: dict | None) -> None:
+    def _analysis_plots(self, analysis: dict | None, pub: Published | None = None) -> None:
         if not analysis:
             return
         a, r = (np.asarray(v, dtype=float) for v in analysis["dense"])
         self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
         periods, norms = (np.asarray(v, dtype=float) for v in analysis["table1"])
-        self.table1_plot.data = (periods, norms)
+        pub = pub or self.state.published
+        if pub is None:
+            self.table1_plot.data = (periods, norms, np.full_like(norms, np.nan))
+            return
+        self.table1_plot.data = table1_marked(periods, norms, pub.settings.design.position_period,
+                                              self.h2_at_zero(pub.family))
+        top = float(np.nanmax(self.table1_plot.data[1:]))
+        right = float(np.max(self.table1_plot.data[0]))
+        # room right of the last period and above the top norm: no marker or tick label cut at the edge
+        self.table1_plot.scales = {"x": {"time": False, "range": [0.0, 1.08 * right]},
+                                   "y": {"range": [0.9 * float(np.nanmin(self.table1_plot.data[1:])), 1.12 * top]}}
+
+    def _draw_time_plots(self, t_now: float) -> None:
+        """The Fig. 6 plots of the shown run with the playback cursor at ``t_now`` (thinned for the page)."""
+        for title, (t, ys) in self._series.items():
+            self.plots[title].data = with_cursor(t, ys, t_now)
+        self._cursor_drawn = time.monotonic()
 
     @staticmethod
     def h2_at_zero(fam: Any) -> float:
@@ -581,24 +753,72 @@ class Dashboard:
         return pub
 
     def render_view(self, client, width: int, height: int) -> np.ndarray:
-        if not 64 <= int(width) <= 4096 or not 64 <= int(height) <= 4096:
-            raise InputError(f"PNG size {width} x {height} px is outside 64-4096 px")
+        lo, hi = LIMITS["png_px"]
+        if not lo <= int(width) <= hi or not lo <= int(height) <= hi:
+            raise InputError(f"PNG size {width} x {height} px is outside {lo}-{hi} px")
         return client.get_render(int(height), int(width), transport_format="png", timeout=20.0)
 
+    def _stem(self, pub: Published) -> str:
+        return export.file_stem(str(self.export_name.value), pub.settings.mission.name)
+
+    @staticmethod
+    def export_title(pub: Published) -> str:
+        s = pub.settings
+        return (f"{s.mission.name}: GPS every {s.design.position_period:g} s (t_s = {s.design.base_period:g} s), "
+                f"run {pub.run.status}")
+
+    def _view_roles(self) -> tuple[str, ...]:
+        """The legend entries of what the 3-D view shows now."""
+        roles = ["reference", "multirate"]
+        if "single" in self.scene.handles:
+            roles.append("single")
+        if "baseline" in getattr(self.scene, "handles", {}):
+            roles.append("baseline")
+        if self.show_gps.value and "gps" in self.scene.handles:
+            roles.append("gps")
+        return tuple(roles)
+
     def export_view(self, client) -> Path:
+        pub = self._require_run()
         img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        return self._offer(client, export.stamped(self.export_name.value) + "-view.png", export.png_bytes(img))
+        img = export.titled_view(img, self.export_title(pub), self._view_roles())
+        return self._offer(client, self._stem(pub) + "-3d.png", export.png_bytes(img))
 
     def export_figures(self, client, fmt: str) -> Path:
         pub = self._require_run()
-        title = f"{pub.settings.mission.name}: position every {pub.settings.design.position_period:g} s"
-        content = export.figure_bytes(pub.run, fmt, title, pub.single_run)
-        return self._offer(client, export.stamped(self.export_name.value) + f"-figures.{fmt}", content)
+        content = export.figure_bytes(pub.run, fmt, self.export_title(pub), pub.single_run)
+        return self._offer(client, self._stem(pub) + f"-fig6.{fmt}", content)
+
+    def export_animation(self, client) -> Path:
+        """The maneuver as an animated GIF: GIF_FRAMES renders of this browser's view (its camera), the
+        helicopter stepped evenly through the run, at GIF_FPS; a progress bar meanwhile. One at a time;
+        the frames are at most GIF_MAX_PX wide (each render costs the browser a WebGL frame)."""
+        pub = self._require_run()
+        if not self._animating.acquire(blocking=False):
+            raise InputError("an animation is being exported already: wait for it to finish")
+        w, h = int(self.render_w.value), int(self.render_h.value)
+        scale = min(1.0, GIF_MAX_PX / max(w, h))
+        w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
+        t_end = float(pub.run.t[-1]) if len(pub.run.t) else 0.0
+        title, roles = self.export_title(pub), self._view_roles()
+        frames = []
+        try:
+            self.export_progress.value, self.export_progress.visible = 0.0, True
+            for k, t in enumerate(np.linspace(0.0, t_end, GIF_FRAMES)):
+                self.scene.set_time(float(t))
+                frames.append(export.titled_view(self.render_view(client, w, h), f"{title}, t = {t:.1f} s", roles))
+                self.export_progress.value = 100.0 * (k + 1) / GIF_FRAMES
+                self.export_md.content = f"*rendering the maneuver: frame {k + 1} of {GIF_FRAMES}*"
+            return self._offer(client, self._stem(pub) + "-maneuver.gif", export.gif_bytes(frames, GIF_FPS))
+        finally:
+            self.export_progress.visible = False
+            self.scene.set_time(float(self.time_slider.value))
+            self._animating.release()
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()
         self.export_dir.mkdir(parents=True, exist_ok=True)
-        stem = export.stamped(self.export_name.value) + "-run"
+        stem = self._stem(pub) + "-run"
         pub.run.save(str(self.export_dir / stem))
         out = []
         for ext in (".npz", ".json"):

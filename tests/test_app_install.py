@@ -118,3 +118,38 @@ def test_serve_answers_http_200(venv, tmp_path):
             proc.kill()
             proc.wait()
     assert proc.returncode == 0
+
+
+def test_the_source_tree_serves_the_top_level_static_folder():
+    """In a checkout the assets come from static/ (the design card's top level); no copy in app/."""
+    from app import scene
+
+    assert scene.MESH == ROOT / "static" / "helicopter.glb" and scene.MESH.is_file()
+    assert not (ROOT / "app" / "static").exists()
+
+
+def test_dockerfile_copies_every_folder_the_build_installs():
+    """The image's `pip install .` sees what pyproject.toml packages: core, app and static/ (no daemon
+    is needed to check that the Dockerfile copies them)."""
+    import tomllib
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    sources = {p.split(".")[0] for p in cfg["packages"]} | {d.split("/")[0] for d in cfg["package-dir"].values()}
+    copied = {line.split()[1].rstrip("/") for line in (ROOT / "Dockerfile").read_text().splitlines()
+              if line.startswith("COPY ")}
+    assert sources <= copied, f"the Dockerfile does not copy {sorted(sources - copied)}"
+    assert sources == {"core", "app", "static"}
+
+
+def test_readme_docker_volume_example_matches_the_image():
+    """The README's `-v` example mounts the image's export folder, and names the user id that writes it."""
+    import re
+
+    docker = (ROOT / "Dockerfile").read_text()
+    readme = (ROOT / "README.md").read_text()
+    uid = re.search(r"useradd [^\n]*--uid (\d+)", docker).group(1)
+    export_dir = re.search(r'"--export-dir", "([^"]+)"', docker).group(1)
+    run = re.search(r"docker run [^\n]*-v \"\$PWD/exports:([^\"]+)\" mrtrack", readme)
+    assert run and run.group(1) == export_dir
+    assert f"chown {uid} exports" in readme and f"uid {uid}" in readme
+    assert "reverse proxy with authentication" in readme

@@ -179,7 +179,9 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     dash.wait_published(timeout=20)
     pub = dash.state.published
     set_number(page, "duration [s]", 0)
-    page.get_by_text(re.compile(r"duration = 0(\.0)? s must be positive")).first.wait_for(timeout=10_000)
+    # the box offers LIMITS' range (app/state.py, one table for the GUI and the server): 0 s is refused there
+    page.get_by_text(re.compile(r"duration \[s\] = 0(\.0)? is outside the offered range \[0\.1, 600\]")).first.wait_for(
+        timeout=10_000)
     time.sleep(0.3)
     assert dash.state.published is pub and dash.state.requested.mission.segments[0].duration == 20.0
     set_number(page, "duration [s]", 20)
@@ -234,8 +236,8 @@ def test_screenshot_export_png(dash, page):
     wait_until(lambda: dash.render_w.value == 640 and dash.render_h.value == 360, 5.0, "size recorded")
     input_of(page, "file name").fill("view test/../x")
     page.get_by_role("button", name="3-D view (PNG)").click()
-    pngs = wait_until(lambda: sorted(dash.export_dir.glob("*-view.png")), 30.0, "a PNG in the export folder")
-    assert re.fullmatch(r"[A-Za-z0-9._-]+-view\.png", pngs[-1].name) and ".." not in pngs[-1].name
+    pngs = wait_until(lambda: sorted(dash.export_dir.glob("*-3d.png")), 30.0, "a PNG in the export folder")
+    assert re.fullmatch(r"[A-Za-z0-9._-]+-3d\.png", pngs[-1].name) and ".." not in pngs[-1].name
     img = mpimg.imread(pngs[-1])
     assert img.shape[:2] == (360, 640)
     assert float(np.var(img[..., :3])) > 0.0
@@ -245,7 +247,7 @@ def test_screenshot_export_png(dash, page):
     with np.load(npz[-1]) as data:
         assert data["x"].shape[1] >= 16 and data["t"].size == dash.state.published.run.t.size
     page.get_by_role("button", name="figures (PDF)").click()
-    pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-figures.pdf")), 30.0, "the figures saved")
+    pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-fig6.pdf")), 30.0, "the figures saved")
     assert pdf[-1].read_bytes()[:4] == b"%PDF"
 
 

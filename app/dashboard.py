@@ -29,12 +29,13 @@ import numpy as np
 import viser
 
 from app import export
+from app.compare import ComparePanel, failure_text, flight_verdict, time_plots
 from app.guard import ClientGuard, md_text
 from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_mission, check_range, design_config_for,
                        segment_fields, segment_from_fields)
 from app.worker import Dispatcher
-from core import report
+from core import report, style
 from core.errors import InputError, MRTrackError
 from core.mission import BUILTIN_MISSIONS, MAX_FILE_BYTES, Mission, builtin_mission, check_ticks, mission_from_toml
 
@@ -187,6 +188,8 @@ class Dashboard:
             self._build_design_tab(gui)
         with tabs.add_tab("Analysis"):
             self._build_analysis_tab(gui)
+        with tabs.add_tab("Compare"):
+            self.compare = ComparePanel(gui, self._edit, self._restore_settings, self.redraw_overlays)
         with tabs.add_tab("Export"):
             self._build_export_tab(gui)
 
@@ -477,8 +480,8 @@ class Dashboard:
             self.time_slider.max = max(t_end, 0.02)
             self.time_slider.value = min(float(self.time_slider.value), t_end)
             self.scene.set_time(float(self.time_slider.value))
-            for title, t, series in report.time_series(run):
-                self.plots[title].data = (t,) + tuple(y for _, y in series)
+            snap = self.compare.published(pub, bool(self.show_single.value))
+            self._draw_overlays()
             self._analysis_plots(pub.analysis)
             self.status.content = self._status_text(pub)
             self.analysis_md.content = self._analysis_text(pub)
@@ -495,6 +498,38 @@ class Dashboard:
             self.state.published = pub
             self.published_count += 1
             self.state.cond.notify_all()
+        bad = failure_text(snap.metrics)
+        if bad is not None:  # a diverged run must not pass for an improvement (issue #15, item 5)
+            for client in self.server.get_clients().values():
+                client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "
+                                        "do not cover this", color="red", auto_close_seconds=10.0)
+
+    def redraw_overlays(self) -> None:
+        """The baseline (pinned, cleared, shown or hidden) redrawn from what the Compare panel holds:
+        no design, no flight."""
+        with self._publish_lock, self.server.atomic():
+            self._draw_overlays()
+            self.compare.refresh(bool(self.show_single.value))
+
+    def _draw_overlays(self) -> None:
+        """The time plots (current run, baseline dashed, failure mark) and the baseline in 3-D."""
+        snap = self.compare.current
+        if snap is None:
+            return
+        base = self.compare.shown_baseline
+        self.scene.show_baseline(base.run if base is not None else None)
+        for (title, handle), (shown, data, series) in zip(
+                self.plots.items(), time_plots(snap.run, base, snap.metrics.failure_t_s, SERIES_COLORS)):
+            handle.series = series
+            handle.data = data
+            handle.title = shown
+
+    def _restore_settings(self, settings: Settings) -> None:
+        """A history entry's settings become the request again (its design is cached)."""
+        check_mission(settings.mission)
+        self.state.request(settings)
+        self._segment = 0
+        self._sync_gui_from(self.state.requested)
 
     def show_analysis(self, design: Any, analysis: dict) -> None:
         """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""
@@ -524,11 +559,16 @@ class Dashboard:
         s, run, fam = pub.settings, pub.run, pub.family
         d = s.design
         lo, hi = (math.degrees(v) for v in fam.alpha_range)
-        single = f" | single-rate: {pub.single_run.status}" if pub.single_run is not None else ""
+        single = f" | single-rate: {md_text(pub.single_run.status)}" if pub.single_run is not None else ""
+        snap = self.compare.current
+        bad = failure_text(snap.metrics) if snap is not None and snap.run is run else None
+        flight = (f"run: **{md_text(run.status)}**" if bad is None else
+                  f"<span id='flight-failed' style='color:{style.hex_color('failure')}'>"
+                  f"**flight (truth model): {md_text(bad)}**</span>")
         return (
             f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
             f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
-            f"run: **{run.status}**{single}  \n"
+            f"{flight}{single}  \n"
             f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
             f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
             f"result <span id='result'>{pub.request_id}</span>"
@@ -539,12 +579,21 @@ class Dashboard:
         rows = ["| alpha [deg] | H2 norm |", "|---|---|"]
         rows += [f"| {math.degrees(a):.4g} | {n:.6g} |" for a, n in zip(fam.alphas, fam.norms)]
         theorem = self._theorem_text(fam)
-        stable = "dense multiplier check: running ...\n\n"
+        stable, verdict = "dense multiplier check: running ...\n\n", "stability check running"
         if pub.analysis:
             rmax = float(np.max(pub.analysis["dense"][1]))
             verdict = "stable" if rmax < 1 else "NOT stable"
             stable = f"largest closed-loop multiplier over the alpha range: {rmax:.4f} ({verdict})\n\n"
-        return stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
+        passed = "Theorem III.3 pass" if theorem.startswith("conditions") else "Theorem III.3 " + theorem
+        snap = self.compare.current
+        flight = flight_verdict(snap.metrics) if snap is not None and snap.run is pub.run else "not flown yet"
+        failed = snap is not None and snap.run is pub.run and snap.metrics.failure_t_s is not None
+        color = style.hex_color("failure") if failed else "inherit"
+        # the two kept apart: a linear check passing says nothing about the truth-model flight
+        split = (f"<span id='design-verdict'>**design (linear):** {md_text(verdict)}, {md_text(passed)}</span>  \n"
+                 f"<span id='flight-verdict' style='color:{color}'>**flight (truth model):** {md_text(flight)}</span>"
+                 "\n\n")
+        return split + stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
 
     @staticmethod
     def _theorem_text(fam: Any) -> str:

@@ -123,3 +123,24 @@ class SceneView:
         lo, hi = points.min(axis=0), points.max(axis=0)
         c = (lo + hi) / 2
         self.grid.position = (float(c[0]), float(c[1]), min(0.0, float(lo[2])))
+
+    # -- the pinned baseline (app.compare) -------------------------------------------------
+    def show_baseline(self, run, visible: bool = True) -> None:
+        """Draw ``run``'s flown path dashed in the baseline colour (core.style), or remove it (None);
+        call inside ``server.atomic()``. Dashes of about 1 m along the path, whatever the speed."""
+        from core import style
+
+        h = self.handles
+        if run is None:
+            if "baseline" in h:
+                h.pop("baseline").remove()
+            self.view.pop("baseline", None)
+            return
+        path = to_view(np.asarray(run.x)[:, POSITION])
+        segs = _segments(path)
+        mid = np.concatenate([[0.0], np.cumsum(np.linalg.norm(segs[:, 1] - segs[:, 0], axis=1))])[:-1]
+        dashed = segs[(mid % 1.6) < 1.0] if len(segs) > 4 else segs
+        self.view["baseline"] = path
+        h["baseline"] = self.server.scene.add_line_segments(
+            "/paths/baseline", dashed.astype(np.float32), style.RGB["baseline"], thickness=2.5,
+            thickness_units="screen", visible=visible)

@@ -1,0 +1,292 @@
+"""Comparing results: the metrics table, the pinned baseline and the history of the last results.
+
+Nothing here computes a metric: every number comes from :func:`core.metrics.flight_metrics`
+(peak/RMS |p_E|, RMS |psi_E|, settle time, actuator use, failure time), called once per
+published run. A :class:`Snapshot` freezes one published result (its settings, its runs,
+their metrics), so pinning it as the baseline or restoring it from the history needs no
+recomputation: the overlays are drawn from the arrays it holds.
+
+Differences in the table are current minus baseline, in the row's unit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Iterable
+
+import numpy as np
+
+from app.guard import md_text
+from core import report, style
+from core.metrics import FlightMetrics, flight_metrics
+
+HISTORY_SIZE = 10
+#: the uPlot dash pattern of a baseline series (core.style: the baseline is drawn dashed everywhere)
+BASELINE_DASH = [6, 4]
+
+
+def metrics_of(run: Any, family: Any, mission: Any) -> FlightMetrics:
+    """core.metrics.flight_metrics of ``run``, with the family's actuator limits and the mission's length."""
+    return flight_metrics(run, family.trims[0].params.u_max, mission.duration)
+
+
+def level_norm(family: Any) -> float:
+    """The family's H2 norm at the grid point nearest alpha = 0 (the status line's number)."""
+    a, n = np.asarray(family.alphas, dtype=float), np.asarray(family.norms, dtype=float)
+    return float(n[int(np.argmin(np.abs(a)))])
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One published result, frozen: what the baseline and the history hold."""
+
+    request_id: int
+    settings: Any  # app.state.Settings
+    run: Any  # core.simulate.SimResult
+    single_run: Any | None
+    metrics: FlightMetrics
+    single_metrics: FlightMetrics | None
+    h2_norm: float
+
+    @classmethod
+    def of(cls, pub: Any) -> "Snapshot":
+        m = pub.settings.mission
+        single = metrics_of(pub.single_run, pub.family, m) if pub.single_run is not None else None
+        return cls(pub.request_id, pub.settings, pub.run, pub.single_run, metrics_of(pub.run, pub.family, m),
+                   single, level_norm(pub.family))
+
+    def summary(self) -> str:
+        """The settings in one line (plain text: escape it before Markdown)."""
+        s, d = self.settings, self.settings.design
+        w = d.weights
+        noise = f"noise seed {s.seed}" if s.noise else "no noise"
+        return (f"{s.mission.name}, t_sp {d.position_period:g} s, t_s {d.base_period:g} s, {noise}, "
+                f"input-rate weight {float(np.atleast_1d(w.input_rate)[0]):.3g}")
+
+
+def failure_text(m: FlightMetrics) -> str | None:
+    """"saturated-too-long at 7.96 s" for a run that stopped early; None for a complete flight."""
+    if m.failure_t_s is None:
+        return None
+    return f"{m.status} at {m.failure_t_s:.2f} s"
+
+
+def flight_verdict(m: FlightMetrics) -> str:
+    """The truth-model flight in words: "flew the whole mission" or the failure and its time."""
+    bad = failure_text(m)
+    return "flew the whole mission" if bad is None else bad
+
+
+def _num(v: float | None, digits: int = 4) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.{digits}g}"
+
+
+def _diff(a: float | None, b: float | None) -> str:
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)):
+        return "n/a"
+    return f"{a - b:+.3g}"
+
+
+#: the table's whole-run rows: label, getter of the FlightMetrics
+RUN_ROWS = (
+    ("peak |p_E| [m]", lambda m: m.peak_p_E_m),
+    ("RMS |p_E| [m]", lambda m: m.rms_p_E_m),
+    ("RMS |psi_E| [deg]", lambda m: m.rms_psi_E_deg),
+    ("peak actuator use [%]", lambda m: max(m.peak_actuator_pct)),
+)
+
+
+def _segment_rows(columns: list[FlightMetrics]) -> list[tuple[str, list[float | None]]]:
+    n = max((len(m.segments) for m in columns), default=0)
+    rows = []
+    for i in range(n):
+        def seg(m: FlightMetrics, i=i):
+            return m.segments[i] if i < len(m.segments) else None
+        rows.append((f"seg {i + 1} RMS |p_E| [m]", [getattr(seg(m), "rms_p_E_m", None) for m in columns]))
+        rows.append((f"seg {i + 1} peak |p_E| [m]", [getattr(seg(m), "peak_p_E_m", None) for m in columns]))
+        rows.append((f"seg {i + 1} settle to 5 cm [s]", [getattr(seg(m), "settle_s", None) for m in columns]))
+    return rows
+
+
+def metrics_table(current: Snapshot, baseline: Snapshot | None = None, show_single: bool = True) -> str:
+    """The compact metrics table (Markdown): current, single-rate (when flown), baseline, current - baseline."""
+    cols: list[tuple[str, FlightMetrics]] = [("current", current.metrics)]
+    if show_single and current.single_metrics is not None:
+        cols.append(("single-rate", current.single_metrics))
+    if baseline is not None:
+        cols.append((f"baseline (result {baseline.request_id})", baseline.metrics))
+    head = "| metric | " + " | ".join(md_text(c) for c, _ in cols) + (" | current - baseline |" if baseline else " |")
+    sep = "|---" * (len(cols) + 1 + (baseline is not None)) + "|"
+    ms = [m for _, m in cols]
+    lines = [head, sep]
+
+    def row(label: str, values: list, cur, base) -> None:
+        cells = [md_text(label)] + list(values)
+        if baseline is not None:
+            cells.append(_diff(cur, base))
+        lines.append("| " + " | ".join(cells) + " |")
+
+    row("status", [_status_cell(m) for m in ms], None, None)
+    for label, get in RUN_ROWS:
+        vals = [get(m) for m in ms]
+        row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
+    for label, vals in _segment_rows(ms):
+        row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
+    return "\n".join(lines)
+
+
+def _status_cell(m: FlightMetrics) -> str:
+    bad = failure_text(m)
+    if bad is None:
+        return md_text(m.status)
+    return f"<span style='color:{style.hex_color('failure')}'>**{md_text(bad)}**</span>"
+
+
+class History:
+    """The last :data:`HISTORY_SIZE` results, newest first; one entry per distinct settings."""
+
+    def __init__(self, size: int = HISTORY_SIZE) -> None:
+        self._items: deque[Snapshot] = deque(maxlen=size)
+
+    def add(self, snap: Snapshot) -> None:
+        for old in list(self._items):
+            if old.settings == snap.settings:
+                self._items.remove(old)
+        self._items.appendleft(snap)
+
+    def __iter__(self):
+        return iter(tuple(self._items))
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def keys(self) -> tuple[str, ...]:
+        """The restore buttons' labels: one per entry, "#<result id>"."""
+        return tuple(f"#{s.request_id}" for s in self._items)
+
+    def get(self, key: str) -> Snapshot | None:
+        for s in self._items:
+            if f"#{s.request_id}" == key:
+                return s
+        return None
+
+    def table(self) -> str:
+        """Markdown: each entry's settings summary and headline metrics."""
+        if not self._items:
+            return "*no results yet*"
+        lines = ["| result | settings | H2 norm | RMS &#124;p_E&#124; [m] | flight |", "|---|---|---|---|---|"]
+        for s in self._items:
+            lines.append(f"| {md_text('#' + str(s.request_id))} | {md_text(s.summary())} | {_num(s.h2_norm)} | "
+                         f"{_num(s.metrics.rms_p_E_m)} | {_status_cell(s.metrics)} |")
+        return "\n".join(lines)
+
+
+# -- the time plots with the baseline and the failure mark ---------------------------------------
+def _on(x: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``y(t)`` shown on the plot's time axis ``x``: exact where the ticks agree (same base tick),
+    NaN (a gap) outside the run's time span."""
+    if len(t) == len(x) and np.array_equal(t, x):
+        return y
+    if len(t) < 2:
+        return np.full(len(x), np.nan)
+    return np.interp(x, t, y, left=np.nan, right=np.nan)
+
+
+def time_plots(run: Any, baseline: Snapshot | None, failure_t: float | None,
+               colors: Iterable[str]) -> list[tuple[str, tuple, tuple]]:
+    """Per Fig. 6 group: (title, uPlot data, uPlot series) of the current run, the baseline's
+    series dashed (when given) and the failure mark (a point at the time the flight stopped)."""
+    colors = tuple(colors)
+    cur = report.time_series(run)
+    base = report.time_series(baseline.run) if baseline is not None else [None] * len(cur)
+    out = []
+    for (title, t, series), b in zip(cur, base):
+        x = t if b is None or len(t) >= len(b[1]) else b[1]
+        data = [x] + [_on(x, t, y) for _, y in series]
+        ser = [{"label": "t [s]"}] + [{"label": lab, "stroke": colors[i % len(colors)], "width": 1.5}
+                                       for i, (lab, _) in enumerate(series)]
+        if b is not None:
+            for lab, y in b[2]:
+                data.append(_on(x, b[1], y))
+                ser.append({"label": f"{lab} (baseline)", "stroke": style.hex_color("baseline"), "width": 1.2,
+                            "dash": BASELINE_DASH})
+        mark = np.full(len(x), np.nan)
+        if failure_t is not None and len(x):
+            i = int(np.argmin(np.abs(x - failure_t)))
+            finite = [d[i] for d in data[1:len(series) + 1] if math.isfinite(d[i])]
+            mark[i] = finite[0] if finite else 0.0
+        data.append(mark)
+        ser.append({"label": "flight failure", "stroke": style.hex_color("failure"), "width": 0,
+                    "points": {"show": True, "size": 12, "fill": style.hex_color("failure")}})
+        shown = title if failure_t is None else f"{title}: flight stopped at {failure_t:.2f} s"
+        out.append((shown, tuple(np.asarray(d, dtype=float) for d in data), tuple(ser)))
+    return out
+
+
+class ComparePanel:
+    """The Compare tab: metrics table, pin/clear baseline, baseline overlay toggle, history.
+
+    Built inside the caller's tab; ``on_restore(settings)`` is called (from a guarded GUI
+    callback) when a history entry is clicked; ``redraw()`` asks the dashboard to redraw the
+    overlays (scene and plots) from what this panel holds, with no recomputation."""
+
+    def __init__(self, gui: Any, edit, on_restore, redraw) -> None:
+        self.current: Snapshot | None = None
+        self.baseline: Snapshot | None = None
+        self.history = History()
+        self._on_restore, self._redraw = on_restore, redraw
+        self.metrics_md = gui.add_markdown("*metrics appear with the first run*")
+        self.pin = gui.add_button("pin as baseline", hint="freeze this design and run to compare against")
+        self.clear = gui.add_button("clear baseline", disabled=True)
+        self.show = gui.add_checkbox("show baseline", True, hint="the baseline dashed in 3-D and in every time plot")
+        self.pin.on_click(lambda e: edit(e, self.pin_current))
+        self.clear.on_click(lambda e: edit(e, self.clear_baseline))
+        self.show.on_update(lambda e: edit(e, self._redraw))
+        with gui.add_folder("History (last 10 results)"):
+            self.history_md = gui.add_markdown(self.history.table())
+            self.restore = gui.add_button_group("restore result", ("none",), disabled=True,
+                                                hint="a click restores that result's settings")
+            self.restore.on_click(lambda e: edit(e, lambda: self._restore(e.target.value)))
+
+    @property
+    def shown_baseline(self) -> Snapshot | None:
+        return self.baseline if self.show.value else None
+
+    def published(self, pub: Any, show_single: bool) -> Snapshot:
+        """A new result: metrics, history; the table. Returns its snapshot."""
+        self.current = Snapshot.of(pub)
+        self.history.add(self.current)
+        self.refresh(show_single)
+        keys = self.history.keys()
+        self.restore.options = keys
+        self.restore.disabled = not keys
+        self.history_md.content = self.history.table()
+        return self.current
+
+    def refresh(self, show_single: bool) -> None:
+        if self.current is not None:
+            self.metrics_md.content = metrics_table(self.current, self.shown_baseline, show_single)
+
+    def pin_current(self) -> None:
+        from core.errors import InputError
+
+        if self.current is None:
+            raise InputError("nothing to pin yet: the first run is still being flown")
+        self.baseline = self.current
+        self.clear.disabled = False
+        self._redraw()
+
+    def clear_baseline(self) -> None:
+        self.baseline = None
+        self.clear.disabled = True
+        self._redraw()
+
+    def _restore(self, key: str) -> None:
+        from core.errors import InputError
+
+        snap = self.history.get(str(key))
+        if snap is None:
+            raise InputError(f"result {key!r} is no longer in the history (it keeps the last {HISTORY_SIZE})")
+        self._on_restore(snap.settings)

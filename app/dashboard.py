@@ -31,6 +31,7 @@ import viser
 from app import export
 from app.compare import ComparePanel, failure_text, flight_verdict, time_plots
 from app.guard import ClientGuard, md_text
+from app.weights_panel import WeightsPanel, parse_floats
 from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_mission, check_range, design_config_for,
                        segment_fields, segment_from_fields)
@@ -54,17 +55,6 @@ BASE_TICKS = ("0.01", "0.02", "0.04")
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 PLOT_HEIGHT = 180
 SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
-
-
-def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
-    """Comma-separated finite numbers, ``lo`` to ``hi`` of them; InputError naming the text otherwise."""
-    try:
-        vals = tuple(float(v) for v in str(text).replace(";", ",").split(",") if v.strip())
-    except ValueError:
-        raise InputError(f"{what} = {text!r} is not a comma-separated list of numbers") from None
-    if not lo <= len(vals) <= hi or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{what} = {text!r}: give {lo} to {hi} finite numbers")
-    return vals
 
 
 def check_host(host: str) -> None:
@@ -239,13 +229,8 @@ class Dashboard:
         self.state.update(noise_std=levels)
 
     def _build_design_tab(self, gui) -> None:
-        gui.add_markdown("H2 weights (core.multirate.H2Weights): one value for every channel, "
-                         "or one per channel, comma-separated.")
-        self.weight_fields = {}
-        for f in dataclasses.fields(self.state.requested.design.weights):
-            h = gui.add_text(f.name.replace("_", " "), "", hint=f"H2Weights.{f.name}")
-            h.on_update(lambda e, name=f.name: self._edit(e, lambda: self._set_weight(name, e.target.value)))
-            self.weight_fields[f.name] = h
+        self.weights = WeightsPanel(gui, self._edit, lambda: self.state.requested.design.weights,
+                                    self._set_weights)
         self.alpha_grid = gui.add_text("alpha grid [deg]", "", hint="flight-path angles of the design grid points")
         self.alpha_grid.on_update(lambda e: self._edit(e, self._set_alpha_grid))
 
@@ -393,13 +378,16 @@ class Dashboard:
             raise InputError(f"position period = {v!r} s is not 1 to 100 base ticks of {base:g} s")
         self.state.update_design(position_period=round(ticks * base, 12))
 
-    def _set_weight(self, name: str, text: str) -> None:
-        values = _parse_floats(f"weight {name}", text, 1, 64)
-        w = dataclasses.replace(self.state.requested.design.weights, **{name: values[0] if len(values) == 1 else values})
-        self.state.update_design(weights=w)  # H2Weights names a bad entry, DesignConfig a wrong length later
+    def _set_weights(self, weights) -> None:
+        self.state.update_design(weights=weights)  # H2Weights names a bad entry, DesignConfig a wrong length later
+        self._local.syncing = True
+        try:
+            self.weights.sync(self.state.requested.design.weights)
+        finally:
+            self._local.syncing = False
 
     def _set_alpha_grid(self) -> None:
-        grid = _parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
+        grid = parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
         if any(abs(g) >= 80 for g in grid):
             raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
         self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
@@ -445,9 +433,7 @@ class Dashboard:
             self.pos_period.step = d.base_period
             self.pos_period.max = round(50 * d.base_period, 12)
             self.pos_period.value = d.position_period
-            for name, h in self.weight_fields.items():
-                v = tuple(np.atleast_1d(getattr(d.weights, name)))
-                h.value = ", ".join(f"{x:g}" for x in (v[:1] if len(set(v)) == 1 else v))
+            self.weights.sync(d.weights)
             self.alpha_grid.value = ", ".join(f"{a:g}" for a in d.alpha_grid_deg)
         finally:
             self._local.syncing = False

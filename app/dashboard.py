@@ -30,6 +30,7 @@ import viser
 
 from app import export
 from app.compare import ComparePanel, failure_text, flight_verdict, time_plots
+from app.gps_study import GpsStudyPanel
 from app.guard import ClientGuard, md_text
 from app.weights_panel import WeightsPanel, parse_floats
 from app.scene import SceneView
@@ -149,6 +150,7 @@ class Dashboard:
         if self._stop.is_set():
             return
         self._stop.set()
+        self.study.stop()
         self.dispatcher.stop()
         self.server.stop()
         self._anim.join(2.0)
@@ -253,6 +255,12 @@ class Dashboard:
             ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
              {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
             title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
+        self.study = GpsStudyPanel(gui, self._edit, self._shown_settings, height=PLOT_HEIGHT)
+
+    def _shown_settings(self) -> Settings:
+        """The settings of the result on screen (the request's until the first result)."""
+        pub = self.state.published
+        return pub.settings if pub is not None else self.state.requested
 
     def _build_export_tab(self, gui) -> None:
         self.export_name = gui.add_text("file name", "mrtrack")
@@ -484,6 +492,7 @@ class Dashboard:
             self.state.published = pub
             self.published_count += 1
             self.state.cond.notify_all()
+        self.study.redraw()  # the current t_sp marked on the last study
         bad = failure_text(snap.metrics)
         if bad is not None:  # a diverged run must not pass for an improvement (issue #15, item 5)
             for client in self.server.get_clients().values():

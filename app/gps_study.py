@@ -1,0 +1,160 @@
+"""The GPS-period study on the Analysis tab: core.sweep.position_period_sweep of the current design,
+run in the background (app.studies.StudyRunner), plotted as RMS |p_E| and the H2 norm against t_sp
+for the multi-rate and the single-rate design, the current t_sp marked.
+
+The sweep flies with the paper's sensor noise over the chosen number of seeds (the mean over the
+seeds is plotted); the periods are core.sweep.SWEEP_PERIODS that are whole multiples of the base
+tick (at most MAX_TICKS of them), plus the current t_sp. The app plots what core returns.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+from app.guard import md_text
+from app.studies import StudyEvent, StudyRunner
+from core import style
+from core.errors import InputError
+
+SEED_CHOICES = ("1", "3", "5")
+MAX_TICKS = 100  # the longest period offered, in base ticks (the position-period slider's bound)
+NAME = "GPS-period study"
+
+
+def study_periods(base_period: float, current: float) -> tuple[float, ...]:
+    """The sweep's t_sp [s]: SWEEP_PERIODS on the base-tick grid (1 to MAX_TICKS ticks) and ``current``."""
+    from core.sweep import SWEEP_PERIODS
+
+    out = set()
+    for T in tuple(SWEEP_PERIODS) + (float(current),):
+        k = round(T / base_period)
+        if 1 <= k <= MAX_TICKS and abs(k * base_period - T) < 1e-9 * max(1.0, T):
+            out.add(round(k * base_period, 12))
+    return tuple(sorted(out))
+
+
+def gps_period_study(progress: Callable[[float, str], None], mission: Any, weights: Any, base_period: float,
+                     periods: tuple[float, ...], seeds: int) -> dict:
+    """The study function (runs in the study worker): the noisy sweep, as ``mrtrack sweep`` writes it."""
+    from core.sweep import position_period_sweep
+
+    return position_period_sweep(mission, periods, weights=weights, base_period=base_period, noise=True,
+                                 seeds=seeds, progress=progress)
+
+
+def curves(result: dict) -> dict[str, np.ndarray]:
+    """The plotted arrays of a sweep payload: t_sp, multi/single mean RMS |p_E| and H2 norm."""
+    rows = result["rows"]
+    return {
+        "t_sp": np.array([r["position_period_s"] for r in rows], dtype=float),
+        "rms_multi": np.array([r["multi"]["rms_p_E_m"]["mean"] for r in rows], dtype=float),
+        "rms_single": np.array([r["single"]["rms_p_E_m"]["mean"] for r in rows], dtype=float),
+        "h2_multi": np.array([r["multi"]["h2_norm"] for r in rows], dtype=float),
+        "h2_single": np.array([r["single"]["h2_norm"] for r in rows], dtype=float),
+    }
+
+
+def _mark(t_sp: np.ndarray, y: np.ndarray, current: float) -> np.ndarray:
+    m = np.full(len(t_sp), np.nan)
+    hit = np.nonzero(np.abs(t_sp - current) < 1e-9)[0]
+    if hit.size:
+        m[hit[0]] = y[hit[0]]
+    return m
+
+
+class GpsStudyPanel:
+    """The study's controls and plots; ``settings()`` gives the dashboard's current request."""
+
+    def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180) -> None:
+        self._settings = settings
+        self.result: dict | None = None
+        self.study_id = 0
+        self.state = "idle"  # idle, running, done, cancelled, error
+        self.runner = StudyRunner(self.on_event)
+        with gui.add_folder("GPS-period study"):
+            self.seeds = gui.add_dropdown("study seeds", SEED_CHOICES, initial_value="3",
+                                          hint="noisy flights per period (the paper's sensor noise)")
+            self.run = gui.add_button("run GPS-period study", hint="fly the current design at every t_sp")
+            self.cancel = gui.add_button("cancel study", disabled=True)
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.status_md = gui.add_markdown("*not run yet: the sweep flies the current design at t_sp from "
+                                              "the base tick to 2 s, multi- and single-rate*")
+            x = {"x": {"time": False, "distr": 3, "auto": True}}
+            pts = {"show": True, "size": 6}
+            mark = {"show": True, "size": 14, "fill": style.hex_color("multirate")}
+            self.rms_plot = gui.add_uplot(
+                (np.array([0.02, 2.0]),) + (np.full(2, np.nan),) * 3,
+                ({"label": "t_sp [s]"},
+                 {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
+                 {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
+                 {"label": "current t_sp", "stroke": style.hex_color("multirate"), "width": 0, "points": mark}),
+                title="RMS |p_E| [m] vs GPS period (mean over seeds)", scales=x, height=height)
+            self.h2_plot = gui.add_uplot(
+                (np.array([0.02, 2.0]),) + (np.full(2, np.nan),) * 3,
+                ({"label": "t_sp [s]"},
+                 {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
+                 {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
+                 {"label": "current t_sp", "stroke": style.hex_color("multirate"), "width": 0, "points": mark}),
+                title="H2 norm (alpha = 0) vs GPS period", scales=x, height=height)
+        self.run.on_click(lambda e: edit(e, self.start))
+        self.cancel.on_click(lambda e: edit(e, self.stop_study))
+
+    def start(self) -> int:
+        s = self._settings()
+        if self.seeds.value not in SEED_CHOICES:
+            raise InputError(f"study seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
+        d = s.design
+        periods = study_periods(d.base_period, d.position_period)
+        self.study_id = self.runner.submit(NAME, gps_period_study, mission=s.mission, weights=d.weights,
+                                           base_period=d.base_period, periods=periods, seeds=int(self.seeds.value))
+        self.state = "running"
+        self.cancel.disabled = False
+        self.progress.value, self.progress.visible = 0.0, True
+        self.status_md.content = f"*running: {len(periods)} periods x {self.seeds.value} seeds ...*"
+        return self.study_id
+
+    def stop_study(self) -> None:
+        self.runner.cancel()
+
+    def on_event(self, ev: StudyEvent) -> None:
+        """From the runner's thread."""
+        if ev.study_id != self.study_id and ev.kind != "progress":
+            return  # an older study's end: the newer one is on screen
+        if ev.kind == "progress":
+            if ev.study_id == self.study_id:
+                self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
+                self.status_md.content = f"*running: {md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
+            return
+        self.progress.visible = False
+        self.cancel.disabled = True
+        self.state = ev.kind
+        if ev.kind == "done":
+            self.result = ev.result
+            self.redraw()
+        elif ev.kind == "cancelled":
+            self.status_md.content = f"<span id='study-state'>study cancelled</span> ({md_text(ev.text)}); " + \
+                ("the plots show the previous study" if self.result else "no result")
+        else:
+            self.status_md.content = (f"<span id='study-state' style='color:{style.hex_color('failure')}'>"
+                                      f"study failed: {md_text(ev.text)}</span>")
+
+    def redraw(self) -> None:
+        """Plot the last result, the current t_sp marked (called again when the period changes)."""
+        if self.result is None:
+            return
+        c = curves(self.result)
+        current = float(self._settings().design.position_period)
+        for plot, multi, single in ((self.rms_plot, c["rms_multi"], c["rms_single"]),
+                                    (self.h2_plot, c["h2_multi"], c["h2_single"])):
+            plot.data = (c["t_sp"], multi, single, _mark(c["t_sp"], multi, current))
+        r = self.result
+        marked = "marked" if np.any(np.abs(c["t_sp"] - current) < 1e-9) else "not in this study: run it again"
+        self.status_md.content = (
+            f"<span id='study-state'>study done</span>: {len(c['t_sp'])} periods x {r['seeds']} seeds, "
+            f"{r['seconds']:.1f} s; {md_text(r['mission'])}; current t_sp = {current:g} s {md_text(marked)}")
+
+    def stop(self) -> None:
+        self.runner.stop()
+

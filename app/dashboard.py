@@ -31,6 +31,7 @@ import viser
 from app import export
 from app.compare import ComparePanel, failure_text, flight_verdict, time_plots
 from app.gps_study import GpsStudyPanel
+from app import session_file
 from app.guard import ClientGuard, md_text
 from app.weights_panel import WeightsPanel, parse_floats
 from app.scene import SceneView
@@ -182,6 +183,7 @@ class Dashboard:
             self._build_analysis_tab(gui)
         with tabs.add_tab("Compare"):
             self.compare = ComparePanel(gui, self._edit, self._restore_settings, self.redraw_overlays)
+            self._build_session_controls(gui)
         with tabs.add_tab("Export"):
             self._build_export_tab(gui)
 
@@ -261,6 +263,27 @@ class Dashboard:
         """The settings of the result on screen (the request's until the first result)."""
         pub = self.state.published
         return pub.settings if pub is not None else self.state.requested
+
+    def _build_session_controls(self, gui) -> None:
+        with gui.add_folder("Session"):
+            self.save_session = gui.add_button("save session", hint="the full settings as a TOML file")
+            self.save_session.on_click(lambda e: self._export(e, self.export_session))
+            self.load_session = gui.add_upload_button("load session TOML", mime_type=".toml,text/plain")
+            self.load_session.on_upload(lambda e: self._edit(e, self._load_session))
+            self.session_md = gui.add_markdown("mission, sensors, weights and alpha grid in one file")
+
+    def export_session(self, client) -> Path:
+        text = session_file.session_toml(self.state.requested)
+        path = self._offer(client, export.stamped(self.export_name.value) + "-session.toml", text.encode())
+        self.session_md.content = f"saved {md_text(path.name)}"
+        return path
+
+    def _load_session(self) -> None:
+        f = self.load_session.value
+        name = export.sanitize(f.name)
+        settings = session_file.session_from_toml(f.content, self.state.requested, source=name)
+        self._restore_settings(settings)
+        self.session_md.content = f"loaded {md_text(name)}"
 
     def _build_export_tab(self, gui) -> None:
         self.export_name = gui.add_text("file name", "mrtrack")
@@ -522,6 +545,7 @@ class Dashboard:
     def _restore_settings(self, settings: Settings) -> None:
         """A history entry's settings become the request again (its design is cached)."""
         check_mission(settings.mission)
+        check_ticks(settings.mission, settings.design.base_period)
         self.state.request(settings)
         self._segment = 0
         self._sync_gui_from(self.state.requested)
@@ -641,15 +665,11 @@ class Dashboard:
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()
-        self.export_dir.mkdir(parents=True, exist_ok=True)
         stem = export.stamped(self.export_name.value) + "-run"
-        pub.run.save(str(self.export_dir / stem))
-        out = []
-        for ext in (".npz", ".json"):
-            p = self.export_dir / (stem + ext)
-            if p.is_file():
-                client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
-                out.append(p)
+        # the JSON records the design settings; the single-rate run, when flown, is saved beside it
+        out = session_file.save_run(self.export_dir, stem, pub.settings, pub.run, pub.single_run)
+        for p in out:
+            client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
         self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)
         return out
 

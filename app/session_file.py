@@ -184,7 +184,10 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
             mission = mission_from_toml(_mission_text(source, data["mission"]), source=source)
         except InputError as exc:
             raise InputError(str(exc).replace("mission file", "session file", 1) + " (in [mission])") from None
-        check_mission(mission)
+        try:
+            check_mission(mission)  # the segment editor's limits
+        except InputError as exc:
+            raise InputError(f"session file {source}: [mission] {exc}") from None
     sensors = _table(source, data.get("sensors", {}), "sensors", SENSOR_KEYS)
     design = _table(source, data.get("design", {}), "design", DESIGN_KEYS)
     d = base.design
@@ -222,7 +225,10 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
             or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and abs(a) < 80 for a in grid)):
         raise InputError(f"session file {source}: [design] alpha_grid_deg = {fmt(grid)} must be 3 to 40 angles "
                          "within (-80, 80) deg")
-    check_ticks(mission, tick)
+    try:
+        check_ticks(mission, tick)
+    except InputError as exc:
+        raise InputError(f"session file {source}: {exc}") from None
     config = design_config_for(mission, d, base_period=tick, position_period=round(k * tick, 12), weights=weights,
                                alpha_grid_deg=tuple(sorted({float(a) for a in grid})))
     return dataclasses.replace(base, mission=mission, design=config, noise=noise, seed=int(seed),

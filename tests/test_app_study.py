@@ -1,0 +1,266 @@
+"""The design-study pieces of the dashboard without a browser: sessions as TOML, the weight sliders'
+mapping, the study runner (a real spawned process), the metrics table and the history."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import pytest
+
+from app import session_file
+from app.state import Settings
+from app.weights_panel import GROUPS, SHOWN_FACTOR, slider_exponent, vector_text, with_slider, with_vector
+from core.errors import Cancelled, InputError
+from core.mission import builtin_mission
+from core.rotorcraft.presets import load_weights
+
+
+# -- sessions ------------------------------------------------------------------------------------------
+def _changed() -> Settings:
+    s = Settings.initial()
+    m = builtin_mission("paper-helix")
+    from app.state import design_config_for
+
+    w = dataclasses.replace(s.design.weights, input_rate=(100.0, 200.0, 300.0, 400.0))
+    d = design_config_for(m, s.design, position_period=0.2, base_period=0.04, weights=w,
+                          alpha_grid_deg=(-30.0, 0.0, 30.0))
+    return dataclasses.replace(s, mission=m, design=d, noise=True, seed=7, single_rate=True,
+                               noise_std=(0.05, math.radians(0.6), 0.2, math.radians(1.0)))
+
+
+def test_a_session_file_reads_back_to_the_same_settings():
+    s = _changed()
+    back = session_file.session_from_toml(session_file.session_toml(s), Settings.initial(), source="s.toml")
+    assert back.mission == s.mission and back.design == s.design
+    assert (back.noise, back.seed, back.single_rate) == (True, 7, True)
+    np.testing.assert_allclose(back.noise_std, s.noise_std, rtol=1e-12)
+    # the file says the noise in the Sensors tab's units (deg, deg/s), as the GUI shows it
+    text = session_file.session_toml(s)
+    assert "noise_omega_deg_s = 0.6" in text and "noise_lambda_deg = 1.0" in text
+
+
+BASE = session_file.session_toml(Settings.initial())
+
+
+@pytest.mark.parametrize("text, words", [
+    (BASE.replace('format = "mrtrack-session-1"', 'format = "other"'), "format = 'other' is not 'mrtrack-session-1'"),
+    (BASE + "\ncolour = 1\n", "unknown key 'colour'"),
+    (BASE.replace("[sensors]", "[sensors]\nnoize = true"), "[sensors] unknown key 'noize': did you mean noise?"),
+    (BASE.replace("base_period_s = 0.02", "base_period_s = 0.03"), "base_period_s = 0.03 s is not one of 0.01, 0.02, 0.04"),
+    (BASE.replace("position_period_s = 0.4", "position_period_s = 5.0"), "position_period_s = 5.0 s is not 1 to 50 base ticks"),
+    (BASE.replace("position_period_s = 0.4", "position_period_s = nan"), "position_period_s = nan must be a finite number"),
+    (BASE.replace("seed = 0", "seed = -3"), "seed = -3 is outside [0, 2147483647]"),
+    (BASE.replace("seed = 0", "seed = 1.5"), "seed = 1.5 must be a whole number"),
+    (BASE.replace("noise_p_m = 0.1", "noise_p_m = 99.0"), "noise p [m] = 99.0 is outside the allowed range [0, 10]"),
+    (BASE.replace("noise = false", 'noise = "yes"'), "[sensors] noise = 'yes' must be true or false"),
+    (BASE.replace("duration = 20.0", "duration = 5000.0", 1), "exceeds the mission limit of 1800 s"),
+    (BASE.replace("speed = 1.0", "speed = 100.0", 1), "speed = 100.0 m/s is outside the allowed range [0, 15]"),
+    (BASE.replace("[design.weights]", "[design.weights]\nstat = 1.0"), "unknown key 'stat': did you mean state?"),
+    (BASE.replace("integrator = 0.0", 'integrator = "big"'), "integrator = 'big' must be a number or an array"),
+    (BASE.replace("integrator = 0.0", "integrator = [1.0, 2.0]"), "integrator has 2 entries; it needs 4"),
+    (BASE.replace("alpha_grid_deg = [", "alpha_grid_deg = [85.0, "), "alpha_grid_deg"),
+    (BASE.replace("[sensors]", "[sensors]\n[sensors.x]"), "[sensors] unknown key 'x'"),
+    ("format = \n", "not valid TOML"),
+    (BASE + '[[mission.segment]]\nkind = "line"\nduration = 1.0\nspeed = 1.0\n' * 60, "segments: the limit is 50"),
+], ids=lambda v: v[-40:] if isinstance(v, str) and len(v) > 60 else v)
+def test_a_bad_session_file_is_an_error_naming_the_key_and_the_limit(text, words):
+    with pytest.raises(InputError) as exc:
+        session_file.session_from_toml(text, Settings.initial(), source="bad.toml")
+    assert words in str(exc.value) and "bad.toml" in str(exc.value)
+
+
+def test_a_session_file_is_bounded_and_text_only():
+    with pytest.raises(InputError, match=r"exceed the limit of 100000"):
+        session_file.session_from_toml(b"#" * 100_001, Settings.initial(), source="big.toml")
+    with pytest.raises(InputError, match="is not UTF-8 text"):
+        session_file.session_from_toml(b"\xff\xfe\x00ELF", Settings.initial(), source="x.toml")
+    with pytest.raises(InputError, match="NUL bytes"):
+        session_file.session_from_toml("a = 1\x00", Settings.initial(), source="x.toml")
+
+
+def test_the_run_export_records_the_settings_and_the_single_rate_run(tmp_path):
+    import json
+
+    from core.simulate import SimResult
+
+    def run(n):
+        z = np.zeros((n, 3))
+        return SimResult(np.arange(n) * 0.02, np.zeros((n, 16)), np.zeros((n, 4)), z, np.zeros((n, 12)), z, z,
+                         np.zeros(n), np.zeros(n, int), np.zeros(0), np.zeros((0, 3)), "ok")
+
+    s = _changed()
+    files = session_file.save_run(tmp_path, "r", s, run(5), run(4))
+    assert sorted(p.name for p in files) == ["r-single.json", "r-single.npz", "r.json", "r.npz"]
+    info = json.loads((tmp_path / "r.json").read_text())
+    assert info["single_rate_run"] == ["r-single.npz", "r-single.json"]
+    assert info["settings"]["sensors"]["position_period_s"] == 0.2
+    assert info["settings"]["design"]["weights"]["input_rate"] == [100.0, 200.0, 300.0, 400.0]
+    assert info["settings"]["mission"]["name"] == "paper-helix"
+    assert SimResult.load(tmp_path / "r-single").t.size == 4
+
+
+# -- weight sliders -------------------------------------------------------------------------------------
+SPECS = [spec for _, specs in GROUPS for spec in specs]
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.label)
+def test_a_weight_slider_sets_its_channels_only(spec):
+    w = load_weights("paper-calibrated")
+    new = with_slider(spec, w, spec.lo + 1.0)
+    n = len(SHOWN_FACTOR[spec.field])
+    before, after = w.vector(spec.field, n), new.vector(spec.field, n)
+    for c in range(n):
+        if c in spec.channels:  # 10**e in the shown unit, SI inside
+            assert after[c] == pytest.approx(10.0 ** (spec.lo + 1.0) / SHOWN_FACTOR[spec.field][c], rel=1e-12)
+        else:
+            assert after[c] == before[c]
+    assert slider_exponent(spec, new) == pytest.approx(spec.lo + 1.0)
+    with pytest.raises(InputError, match="outside"):
+        with_slider(spec, w, spec.hi + 1.0)
+
+
+def test_the_integrator_slider_leftmost_is_zero():
+    spec = next(s for s in SPECS if s.field == "integrator")
+    w = with_slider(spec, load_weights("default"), spec.lo)
+    assert np.all(w.vector("integrator", 4) == 0.0)
+
+
+def test_noise_is_shown_in_the_sensor_tabs_units():
+    w = load_weights("paper-calibrated")
+    # the paper's sensor noise: 0.02 m/s, 0.3 deg/s, 0.1 m, 0.5 deg (the Sensors tab's numbers)
+    assert vector_text(w, "measurement_noise_std") == "0.02, 0.02, 0.02, 0.3, 0.3, 0.3, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5"
+    assert vector_text(w, "regulated_noise_std") == "0.1, 0.1, 0.1, 0.5"
+    back = with_vector(w, "measurement_noise_std", vector_text(w, "measurement_noise_std"))
+    np.testing.assert_allclose(back.measurement_noise_std, w.measurement_noise_std, rtol=1e-6)
+    with pytest.raises(InputError, match="give 1 value or 12"):
+        with_vector(w, "state", "1, 2, 3")
+
+
+# -- the study runner (a real spawned process) ------------------------------------------------------------
+def counting_study(progress, steps: int, pause_s: float) -> dict:
+    """A picklable study for the runner tests: ``steps`` progress calls ``pause_s`` apart."""
+    for i in range(steps):
+        progress(i / steps, f"step {i}")
+        time.sleep(pause_s)
+    return {"steps": steps}
+
+
+def failing_study(progress) -> None:
+    raise InputError("study input is bad: x = 3 exceeds the limit of 2")
+
+
+@pytest.fixture
+def runner():
+    from app.studies import StudyRunner
+
+    events = []
+    r = StudyRunner(events.append, timeout_s=20.0)
+    r.events = events
+    yield r
+    r.stop()
+
+
+def _wait(events, kind, sid, timeout=60.0):
+    from tests.servers import wait_until
+
+    return wait_until(lambda: [e for e in events if e.kind == kind and e.study_id == sid], timeout,
+                      f"a {kind} event of study {sid}", lambda: f"; events: {[(e.kind, e.study_id) for e in events]}")
+
+
+def test_the_study_runner_runs_reports_progress_and_returns(runner):
+    sid = runner.submit("count", counting_study, steps=5, pause_s=0.2)
+    done = _wait(runner.events, "done", sid)
+    assert done[0].result == {"steps": 5}
+    assert any(e.kind == "progress" and e.study_id == sid for e in runner.events)
+
+
+def test_a_newer_study_cancels_the_running_one(runner):
+    first = runner.submit("count", counting_study, steps=200, pause_s=0.05)
+    from tests.servers import wait_until
+
+    wait_until(lambda: any(e.kind == "progress" and e.study_id == first and e.fraction > 0 for e in runner.events),
+               60.0, "the first study running")
+    second = runner.submit("count", counting_study, steps=2, pause_s=0.01)
+    _wait(runner.events, "cancelled", first, timeout=10.0)
+    assert _wait(runner.events, "done", second)[0].result == {"steps": 2}
+    assert not any(e.kind == "done" and e.study_id == first for e in runner.events)
+
+
+def test_a_cancelled_study_ends_and_an_error_is_reported(runner):
+    sid = runner.submit("count", counting_study, steps=200, pause_s=0.05)
+    from tests.servers import wait_until
+
+    wait_until(lambda: runner.running is not None, 30.0, "running")
+    assert runner.cancel()
+    _wait(runner.events, "cancelled", sid, timeout=30.0)
+    bad = runner.submit("fail", failing_study)
+    err = _wait(runner.events, "error", bad)
+    assert "x = 3 exceeds the limit of 2" in err[0].text
+
+
+def test_a_study_past_its_time_limit_is_stopped():
+    from app.studies import StudyRunner
+
+    events = []
+    r = StudyRunner(events.append, timeout_s=2.0)
+    try:
+        sid = r.submit("count", counting_study, steps=1, pause_s=60.0)  # never calls progress again
+        err = _wait(events, "error", sid, timeout=60.0)
+        assert "ran longer than the limit of 2 s" in err[0].text
+        assert r.worker_pids() == []  # the process was killed
+        again = r.submit("count", counting_study, steps=1, pause_s=0.0)
+        assert _wait(events, "done", again)[0].result == {"steps": 1}  # on a fresh process
+    finally:
+        r.stop()
+
+
+def test_study_periods_are_on_the_base_tick_grid_and_hold_the_current_one():
+    from app.gps_study import study_periods
+
+    assert study_periods(0.02, 0.4) == (0.02, 0.04, 0.1, 0.2, 0.4, 1.0, 2.0)
+    assert study_periods(0.02, 0.3) == (0.02, 0.04, 0.1, 0.2, 0.3, 0.4, 1.0, 2.0)
+    assert study_periods(0.04, 0.04) == (0.04, 0.2, 0.4, 1.0, 2.0)
+    assert study_periods(0.01, 0.01) == (0.01, 0.02, 0.04, 0.1, 0.2, 0.4, 1.0)  # 2 s is 200 ticks
+
+
+# -- metrics table and history --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def flown():
+    """The paper-ramp flown with the start preset's family (design cached on disk by core)."""
+    from app.jobs import Job, run_job
+
+    s = Settings.initial()
+    res = run_job(Job(1, s.design, s.mission, False, 0, s.noise_std, None, send_family=True))
+    return s, res.family, res.run
+
+
+def test_the_metrics_table_shows_core_metrics_and_the_differences(flown):
+    from app.compare import Snapshot, metrics_table
+    from app.state import Published
+    from core.metrics import flight_metrics
+
+    s, fam, run = flown
+    snap = Snapshot.of(Published(3, s, fam, run, None))
+    m = flight_metrics(run, fam.trims[0].params.u_max, s.mission.duration)
+    assert snap.metrics == m
+    table = metrics_table(snap)
+    assert f"| {m.rms_p_E_m:.4g} |" in table and f"| {m.peak_p_E_m:.4g} |" in table
+    assert f"{m.segments[1].settle_s:.4g}" in table and "baseline" not in table
+    with_base = metrics_table(snap, snap)
+    assert "current - baseline" in with_base and "| +0 |" in with_base
+
+
+def test_the_history_keeps_the_last_ten_distinct_results(flown):
+    from app.compare import History, Snapshot
+    from app.state import Published
+
+    s, fam, run = flown
+    h = History()
+    for i in range(14):
+        h.add(Snapshot.of(Published(i + 1, dataclasses.replace(s, seed=i), fam, run, None)))
+    h.add(Snapshot.of(Published(20, dataclasses.replace(s, seed=13), fam, run, None)))  # same settings as #14
+    assert len(h) == 10 and h.keys()[0] == "#20" and "#14" not in h.keys() and h.keys()[-1] == "#5"
+    assert h.get("#7").settings.seed == 6 and h.get("#1") is None

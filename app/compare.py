@@ -246,7 +246,8 @@ class ComparePanel:
         self.show.on_update(lambda e: edit(e, self._redraw))
         with gui.add_folder("History (last 10 results)"):
             self.history_md = gui.add_markdown(self.history.table())
-            self.restore = gui.add_button_group("restore result", ("none",), disabled=True,
+            # never disabled: viser's button group does not take a later enable
+            self.restore = gui.add_button_group("restore result", ("no results yet",),
                                                 hint="a click restores that result's settings")
             self.restore.on_click(lambda e: edit(e, lambda: self._restore(e.target.value)))
 
@@ -259,9 +260,7 @@ class ComparePanel:
         self.current = Snapshot.of(pub)
         self.history.add(self.current)
         self.refresh(show_single)
-        keys = self.history.keys()
-        self.restore.options = keys
-        self.restore.disabled = not keys
+        self.restore.options = self.history.keys()
         self.history_md.content = self.history.table()
         return self.current
 

@@ -549,6 +549,14 @@ class Dashboard:
         self.state.request(settings)
         self._segment = 0
         self._sync_gui_from(self.state.requested)
+        self._local.syncing = True
+        try:  # what _sync_gui_from leaves alone: the simulation options
+            s = self.state.requested
+            self.noise.value, self.seed.value, self.show_single.value = s.noise, s.seed, s.single_rate
+            for (label, to_si), h, level in zip(NOISE_FIELDS, self.noise_fields, s.noise_std):
+                h.value = round(level / to_si, 6)
+        finally:
+            self._local.syncing = False
 
     def show_analysis(self, design: Any, analysis: dict) -> None:
         """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""

@@ -1,0 +1,207 @@
+"""The dashboard as a design-study tool (issue #15), in a real browser against a real server:
+metrics, the pinned baseline, sessions, the GPS-period study, the weight sliders and presets, and a
+diverging design shown as a flight failure. One server and one page for the module; the tests run
+in file order, each leaving the dashboard valid for the next.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from tests.browser.test_dashboard import (  # noqa: F401  (browser is a fixture)
+    browser, by_label, input_of, label_of, open_page, set_number, shown_norm, tab)
+from tests.servers import running_dashboard, wait_until
+
+RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
+
+
+@pytest.fixture(scope="module")
+def dash(tmp_path_factory):
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
+
+
+@pytest.fixture(scope="module")
+def page(dash, browser):  # noqa: F811
+    p = open_page(browser, dash)
+    yield p
+    p.context.close()
+
+
+def current(dash):
+    return dash.compare.current
+
+
+def wait_result(dash, page, what: str, cond, timeout: float = 60.0):
+    """Until the published result satisfies ``cond`` and the page shows its result number."""
+    pub = wait_until(lambda: (p := dash.state.published) is not None and cond(p) and p, timeout, what)
+    wait_until(lambda: page.locator("#result").first.inner_text() == str(pub.request_id), 15.0,
+               f"the page shows result {pub.request_id}")
+    return pub
+
+
+def body(page) -> str:
+    return page.inner_text("body")
+
+
+def test_metrics_appear_and_change_with_the_gps_period_with_noise(dash, page):
+    tab(page, "Compare")
+    m0 = current(dash).metrics
+    page.get_by_text("RMS |p_E| [m]").first.wait_for(timeout=10_000)
+    assert f"{m0.rms_p_E_m:.4g}" in body(page) and f"{m0.peak_p_E_m:.4g}" in body(page)
+    tab(page, "Sensors")
+    label_of(page, "sensor noise").click()
+    wait_result(dash, page, "a noisy run", lambda p: p.settings.noise)
+    noisy = current(dash).metrics
+    set_number(page, "position period [s]", 1.0)
+    wait_result(dash, page, "the noisy run at t_sp = 1 s",
+                lambda p: p.settings.noise and p.settings.design.position_period == pytest.approx(1.0))
+    slow = current(dash).metrics
+    assert slow.rms_p_E_m > noisy.rms_p_E_m  # a slower GPS costs tracking (noise on)
+    tab(page, "Compare")
+    page.get_by_text(f"{slow.rms_p_E_m:.4g}").first.wait_for(timeout=10_000)
+    assert f"{noisy.rms_p_E_m:.4g}" not in page.locator("table").first.inner_text()
+    tab(page, "Sensors")
+    set_number(page, "position period [s]", 0.4)
+    label_of(page, "sensor noise").click()
+    wait_result(dash, page, "back to the noise-free run at 0.4 s",
+                lambda p: not p.settings.noise and p.settings.design.position_period == pytest.approx(0.4))
+
+
+def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
+    tab(page, "Compare")
+    pinned = current(dash)
+    n_published = dash.published_count
+    page.get_by_role("button", name="pin as baseline").click()
+    page.get_by_text("current - baseline").first.wait_for(timeout=5_000)
+    assert dash.published_count == n_published  # no design, no flight: drawn from the snapshot
+    assert dash.compare.baseline is pinned and "baseline" in dash.scene.handles
+    np.testing.assert_array_equal(dash.scene.view["baseline"], dash.scene.view["flown"])
+    tab(page, "Sensors")
+    set_number(page, "position period [s]", 1.0)
+    pub = wait_result(dash, page, "the run at t_sp = 1 s", lambda p: p.settings.design.position_period == pytest.approx(1.0))
+    assert dash.compare.baseline is pinned and dash.scene.handles["baseline"].visible
+    assert np.abs(dash.scene.view["baseline"] - dash.scene.view["flown"]).max() > 1e-3
+    # every time plot holds the baseline's series, dashed in the baseline colour
+    from core import style
+
+    for plot in dash.plots.values():
+        base = [s for s in plot.series if "(baseline)" in s.get("label", "")]
+        assert base and all(s["dash"] and s["stroke"] == style.hex_color("baseline") for s in base)
+    tab(page, "Analysis")
+    page.get_by_text("x (baseline)").first.wait_for(timeout=10_000)  # in the p_E plot's legend
+    tab(page, "Compare")
+    diff = current(dash).metrics.rms_p_E_m - pinned.metrics.rms_p_E_m
+    page.get_by_text(f"{diff:+.3g}").first.wait_for(timeout=10_000)
+    assert abs(diff) > 0
+    # toggling the overlay: no recomputation either
+    label_of(page, "show baseline").click()
+    wait_until(lambda: "baseline" not in dash.scene.handles, 5.0, "the baseline hidden")
+    label_of(page, "show baseline").click()
+    wait_until(lambda: "baseline" in dash.scene.handles, 5.0, "the baseline shown again")
+    assert dash.published_count == n_published + 1 and dash.state.published is pub
+    # the history lists both; a click restores the pinned one's settings
+    assert f"#{pinned.request_id}" in dash.compare.history.keys()
+    page.get_by_role("button", name=f"#{pinned.request_id}", exact=True).click()
+    wait_result(dash, page, "the pinned settings restored", lambda p: p.settings == pinned.settings)
+    page.get_by_role("button", name="clear baseline").click()
+    wait_until(lambda: "baseline" not in dash.scene.handles, 5.0, "the baseline cleared")
+
+
+def test_session_save_then_load_restores_the_settings(dash, page):
+    tab(page, "Compare")
+    saved = dash.state.requested
+    page.get_by_role("button", name="save session").click()
+    files = wait_until(lambda: sorted(dash.export_dir.glob("*-session.toml")), 15.0, "a session file saved")
+    text = files[-1].read_text()
+    assert 'format = "mrtrack-session-1"' in text and "[design.weights]" in text
+    tab(page, "Sensors")
+    set_number(page, "position period [s]", 0.2)
+    set_number(page, "seed", 5)
+    wait_until(lambda: dash.state.requested.seed == 5 and dash.state.requested.design.position_period == 0.2,
+               10.0, "the settings changed")
+    tab(page, "Compare")
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="load session TOML").click()
+    chooser.value.set_files(str(files[-1]))
+    wait_result(dash, page, "the saved settings restored", lambda p: p.settings == saved)
+    assert dash.seed.value == saved.seed and dash.pos_period.value == pytest.approx(saved.design.position_period)
+    # a bad session file: a named error, nothing changes
+    rid = dash.state.request_id
+    bad = text.replace("position_period_s = 0.4", "position_period_s = 99.0")
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="load session TOML").click()
+    chooser.value.set_files(files=[{"name": "bad.toml", "mimeType": "text/plain", "buffer": bad.encode()}])
+    page.get_by_text(re.compile(r"position_period_s = 99\.0 s is not 1 to 50 base ticks")).first.wait_for(timeout=10_000)
+    assert dash.state.request_id == rid
+
+
+def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
+    tab(page, "Analysis")
+    page.get_by_role("button", name="run GPS-period study").click()
+    page.get_by_text(re.compile(r"running")).first.wait_for(timeout=15_000)
+    page.get_by_role("button", name="cancel study").click()
+    page.get_by_text("study cancelled").first.wait_for(timeout=30_000)
+    assert dash.study.state == "cancelled" and dash.study.result is None
+    page.get_by_role("button", name="run GPS-period study").click()
+    page.get_by_text("study done").first.wait_for(timeout=120_000)
+    r = dash.study.result
+    assert r["noise"] and r["seeds"] == 3 and len(r["rows"]) == 7
+    t_sp, rms, single, mark = dash.study.rms_plot.data
+    np.testing.assert_allclose(t_sp, [0.02, 0.04, 0.1, 0.2, 0.4, 1.0, 2.0])
+    assert rms[-1] > rms[0]  # the trade-off: a slower GPS, a larger RMS |p_E|
+    assert np.ptp(single) == 0.0  # the single-rate design does not depend on t_sp
+    assert np.count_nonzero(np.isfinite(mark)) == 1 and mark[4] == rms[4]  # the current 0.4 s marked
+    h2 = dash.study.h2_plot.data[1]
+    assert np.all(np.diff(h2) > 0)  # the H2 norm grows with t_sp (Table 1)
+    assert "current t_sp = 0.4 s marked" in body(page)
+
+
+def test_a_weight_slider_moves_the_design(dash, page):
+    tab(page, "Design")
+    norm = shown_norm(page)
+    set_number(page, "position weight p_e [1/m]", 1.0)
+    pub = wait_result(dash, page, "the design with position weight 10",
+                      lambda p: p.settings.design.weights.vector("state", 12)[6] == pytest.approx(10.0))
+    w = pub.settings.design.weights.vector("state", 12)
+    assert np.all(w[6:9] == pytest.approx(10.0)) and w[0] == pytest.approx(0.5)  # only p_e's channels
+    wait_until(lambda: shown_norm(page) != norm, 10.0, "the shown H2 norm changes")
+
+
+def test_a_preset_resets_the_weights(dash, page):
+    from core.rotorcraft.presets import START_PRESET, load_weights
+
+    tab(page, "Design")
+    page.get_by_role("button", name="reset weights").click()
+    pub = wait_result(dash, page, "the start preset's weights", lambda p: p.settings.design.weights == load_weights(START_PRESET))
+    from tests.browser.test_dashboard import choose
+
+    choose(page, "weight preset", "default")
+    wait_result(dash, page, "the default preset", lambda p: p.settings.design.weights == load_weights("default"))
+    choose(page, "weight preset", START_PRESET)
+    wait_result(dash, page, "the start preset again", lambda p: p.settings.design == pub.settings.design)
+
+
+def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
+    tab(page, "Design")
+    set_number(page, "lateral cyclic theta_1c", 1.0)  # input-increment weight 10 on the lateral cyclic
+    pub = wait_result(dash, page, "the saturating design", lambda p: p.run.status != "ok")
+    m = current(dash).metrics
+    assert m.failure_t_s is not None and m.failure_t_s < 59.0
+    page.get_by_text("Flight failed").first.wait_for(timeout=10_000)
+    status = page.locator("#flight-failed").first
+    assert f"{m.failure_t_s:.2f} s" in status.inner_text()
+    assert status.evaluate("e => getComputedStyle(e).color") == RED
+    tab(page, "Analysis")
+    design = page.locator("#design-verdict").first.inner_text()
+    flight = page.locator("#flight-verdict").first.inner_text()
+    assert "design (linear)" in design and "Theorem III.3 pass" in design
+    assert "flight (truth model)" in flight and f"{m.failure_t_s:.2f} s" in flight
+    page.get_by_text(f"flight stopped at {m.failure_t_s:.2f} s").first.wait_for(timeout=10_000)
+    for plot in dash.plots.values():  # the failure time marked on every time plot
+        mark = plot.data[-1]
+        i = np.nonzero(np.isfinite(mark))[0]
+        assert i.size == 1 and plot.data[0][i[0]] == pytest.approx(m.failure_t_s, abs=0.02)
+    assert pub.run.status in ("saturated-too-long", "diverged")

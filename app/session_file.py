@@ -171,12 +171,12 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"session file {source}: not valid TOML: {exc}") from None
+    if data.get("format") != FORMAT:  # first: a mission or weights file loaded here by mistake says so
+        raise InputError(f"session file {source}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
+                         "(is it a mission or a weights file?)")
     for key in data:
         if key not in TOP:
             raise InputError(f"session file {source}: unknown key {key!r}: {did_you_mean(key, TOP)}")
-    if data.get("format") != FORMAT:
-        raise InputError(f"session file {source}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
-                         "(is it a mission or a weights file?)")
     single = _bool(source, "single_rate", data.get("single_rate", base.single_rate))
     mission = base.mission
     if "mission" in data:

@@ -30,6 +30,8 @@ from core.errors import Cancelled, MRTrackError
 
 #: wall-clock limit of one study [s]: a seven-period, three-seed sweep takes about 15 s
 STUDY_TIMEOUT_S = 300.0
+#: a new study process may take this long to start (spawn, imports) before its clock runs
+STARTUP_S = 60.0
 
 _queue = None
 _newest = None
@@ -159,7 +161,8 @@ class StudyRunner:
         except (OSError, ValueError, AttributeError):
             pass
 
-    def _drain(self, sid: int, name: str) -> None:
+    def _drain(self, sid: int, name: str) -> bool:
+        """Relay the newest progress of study ``sid``; True when it reported any."""
         last = None
         while True:
             try:
@@ -170,6 +173,7 @@ class StudyRunner:
                 last = item
         if last is not None and self._newest.value == sid:
             self._emit(StudyEvent("progress", sid, name, last[1], last[2]))
+        return last is not None
 
     def _loop(self) -> None:
         while True:
@@ -191,7 +195,7 @@ class StudyRunner:
 
     def _run_one(self, sid: int, name: str, fn: Callable, kwargs: dict) -> None:
         fut = self._ensure_pool().submit(_run, sid, fn, kwargs)
-        t0 = time.monotonic()
+        t0, started = time.monotonic(), None  # the limit counts from the study's first report
         while True:
             try:
                 result = fut.result(timeout=0.1)
@@ -208,10 +212,12 @@ class StudyRunner:
             except MRTrackError as exc:
                 self._emit(StudyEvent("error", sid, name, text=str(exc)))
                 return
-            self._drain(sid, name)
+            now = time.monotonic()
+            if self._drain(sid, name) and started is None:
+                started = now
             if self._stopping:
                 return
-            if time.monotonic() - t0 > self.timeout_s:
+            if (now - started if started is not None else now - t0 - STARTUP_S) > self.timeout_s:
                 self._kill_pool()
                 self._emit(StudyEvent("error", sid, name, text=f"the {name} ran longer than the limit of "
                                                               f"{self.timeout_s:g} s: stopped"))

@@ -1,0 +1,154 @@
+"""A hostile client against the design-study controls of issue #15 (weights sliders and presets,
+baseline and history buttons, sessions, the GPS-period study): a raw websocket (tests/viser_wire.py)
+sends what the GUI never offers; the server applies nothing, the other viewer sees nothing, and
+the sender gets a refusal naming the value and the limit."""
+
+from __future__ import annotations
+
+import math
+import time
+import uuid
+
+import pytest
+
+from tests.servers import running_dashboard
+from tests.viser_wire import RawClient
+
+
+@pytest.fixture(scope="module")
+def dash(tmp_path_factory):
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
+
+
+@pytest.fixture(scope="module")
+def clients(dash):
+    attacker, observer = RawClient(dash.port), RawClient(dash.port)
+    for c in (attacker, observer):
+        c.pump(1.5)
+    yield attacker, observer
+    attacker.close()
+    observer.close()
+
+
+def settle(*clients, seconds: float = 0.8) -> None:
+    for c in clients:
+        c.pump(seconds / len(clients))
+
+
+def refusals_since(dash, n: int) -> list[str]:
+    return [r for _, r in list(dash.guard.refusals)[n:]]
+
+
+def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
+    attacker, observer = clients
+    n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
+    rid, requested = dash.state.request_id, dash.state.requested
+    u = {label: attacker.uuid_of(t, label) for t, label in (
+        ("GuiSliderMessage", "position weight p_e [1/m]"), ("GuiSliderMessage", "lateral cyclic theta_1c"),
+        ("GuiSliderMessage", "integrator weight"), ("GuiSliderMessage", "noise lambda [deg] (design)"),
+        ("GuiDropdownMessage", "weight preset"), ("GuiDropdownMessage", "study seeds"),
+        ("GuiButtonGroupMessage", "restore result"), ("GuiButtonMessage", "pin as baseline"),
+        ("GuiButtonMessage", "clear baseline"), ("GuiButtonMessage", "cancel study"),
+        ("GuiCheckboxMessage", "show baseline"), ("GuiTextMessage", "input rate"),
+        ("GuiUploadButtonMessage", "load session TOML"))}
+    bad = (("position weight p_e [1/m]", 1e9, "outside the offered range [-2, 3]"),
+           ("position weight p_e [1/m]", math.inf, "is not a finite number"),
+           ("lateral cyclic theta_1c", -1.0, "outside the offered range [0, 4]"),
+           ("integrator weight", "0", "is not a finite number"),
+           ("noise lambda [deg] (design)", 5.0, "outside the offered range [-4, 1]"),
+           ("weight preset", "/etc/passwd", "is not one of the offered options (default, paper-calibrated)"),
+           ("weight preset", "../core/rotorcraft/presets/default.toml", "is not one of the offered options"),
+           ("study seeds", "1000", "is not one of the offered options (1, 3, 5)"),
+           ("restore result", "#999", "is not one of the offered options"),
+           ("pin as baseline", "yes", "a button click is true"),
+           ("clear baseline", True, "is disabled"),  # nothing pinned yet
+           ("cancel study", True, "is disabled"),  # nothing running
+           ("show baseline", 1, "is not true or false"),
+           ("input rate", "1," * 600, "characters exceed the limit of 1000"),
+           ("load session TOML", {"name": "s.toml", "content": b"x"}, "takes files through an upload only"))
+    for label, value, _ in bad:
+        attacker.send("GuiUpdateMessage", uuid=u[label], updates={"value": value})
+    settle(attacker, observer)
+    got = refusals_since(dash, n_ref)
+    assert len(got) == len(bad), got
+    for (label, _, words), reason in zip(bad, got):
+        assert label in reason and words in reason, (words, reason)
+    assert dash.state.request_id == rid and dash.state.requested == requested
+    assert dash.compare.baseline is None and dash.study.runner.running is None
+    assert not any(observer.updates_for(uid, n_obs) for uid in u.values())
+    assert observer.notifications(n_obs) == []
+    out, err = capfd.readouterr()
+    assert "Traceback" not in out + err
+
+
+def test_an_offered_value_passes_and_a_bad_vector_is_a_named_error(dash, clients):
+    attacker, observer = clients
+    n_att = len(attacker.messages)
+    box = attacker.uuid_of("GuiTextMessage", "input rate")
+    rid = dash.state.request_id
+    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": "1, 2, 3"})  # 3 of 4 actuators
+    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": "-5"})  # H2Weights: must be positive
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and len(attacker.notifications(n_att)) < 2:
+        attacker.pump(0.2)
+    notes = attacker.notifications(n_att)
+    assert len(notes) == 2 and "give 1 value or 4" in notes[0] and "input_rate" in notes[1], notes
+    assert dash.state.request_id == rid
+
+
+def upload(client: RawClient, label: str, name: str, content: bytes, declared: int | None = None) -> None:
+    button = client.uuid_of("GuiUploadButtonMessage", label)
+    tid = str(uuid.uuid4())
+    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename=name,
+                mime_type="text/plain", part_count=1, size_bytes=len(content) if declared is None else declared)
+    client.send("FileTransferPart", source_component_uuid=button, transfer_uuid=tid, part_index=0, content=content)
+
+
+@pytest.mark.parametrize("content, words", [
+    (b"\x80\x04\x95pickle" * 10, "is not UTF-8 text"),  # a pickle is never unpickled
+    (b'format = "mrtrack-session-1"\n[sensors]\nseed = -1\n', "seed = -1 is outside [0, 2147483647]"),
+    (b'format = "mrtrack-session-1"\n[sensors]\nbase_period_s = 0.001\n', "base_period_s = 0.001 s is not one of"),
+    (b'format = "mrtrack-session-1"\n[design.weights]\ninput_rate = -1.0\n', "input_rate"),
+    (b'format = "mrtrack-session-1"\n[mission]\nname = "<img src=x onerror=alert(1)>"\n',
+     "no [[segment]] tables"),
+    (b'name = "a mission file"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\n', "is not 'mrtrack-session-1'"),
+])
+def test_uploaded_sessions_are_parsed_as_untrusted_text(dash, clients, capfd, content, words):
+    attacker, observer = clients
+    n_att, n_obs = len(attacker.messages), len(observer.messages)
+    rid = dash.state.request_id
+    upload(attacker, "load session TOML", "s.toml", content)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and not attacker.notifications(n_att):
+        attacker.pump(0.2)
+    notes = attacker.notifications(n_att)
+    assert len(notes) == 1 and words in notes[0] and "s.toml" in notes[0], notes
+    assert dash.state.request_id == rid
+    observer.pump(0.3)
+    assert observer.notifications(n_obs) == []
+    out, err = capfd.readouterr()
+    assert "Traceback" not in out + err
+
+
+def test_a_session_upload_is_bounded_before_it_is_kept(dash, clients):
+    attacker, _ = clients
+    n_ref = len(dash.guard.refusals)
+    upload(attacker, "load session TOML", "big.toml", b"#" * 100, declared=50_000_000)
+    settle(attacker)
+    assert "50000000 bytes exceed the limit of 100000 bytes" in refusals_since(dash, n_ref)[0]
+    assert dash.server.gui._current_file_upload_states == {}
+
+
+def test_the_session_name_shown_is_escaped(dash, clients):
+    attacker, observer = clients
+    from app import session_file
+
+    text = session_file.session_toml(dash.state.requested).encode()
+    n_obs = len(observer.messages)
+    upload(attacker, "load session TOML", "<b>x</b>.toml", text)
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and "loaded" not in dash.session_md.content:
+        attacker.pump(0.2)
+    assert "<b>" not in dash.session_md.content and "loaded" in dash.session_md.content
+    observer.pump(0.3)
+    assert not any("<b>" in str(m) for m in observer.messages[n_obs:] if m.get("type") == "GuiUpdateMessage")

@@ -12,6 +12,15 @@ batch, and a MutationObserver sees the status's result number change.
 - mission only: one step of the first segment's duration (design cached), so
   only the simulation runs.
 
+- pin / overlay toggle (issue #15): a click on "pin as baseline", then on "show baseline"
+  (off, on), until the page's metrics table gains or loses its "current - baseline" column:
+  the scene's dashed baseline and the plots' baseline series come in the same atomic batch,
+  drawn from the pinned snapshot (no design, no flight; the benchmark checks that no result
+  was published meanwhile);
+- GPS-period study: a click on "run GPS-period study" (seven periods, 3 seeds, noise on) until
+  the page says "study done": first with the design cache as the benchmark left it (cold but
+  for the periods designed above), then again (every design cached on disk).
+
 Between samples the dashboard is left idle (its follow-up analyses done).
 Also saves a screenshot of the dashboard to docs/dashboard.png (--screenshot).
 
@@ -53,6 +62,25 @@ STEP_JS = """async (el, key) => {
         obs.observe(document.body, {subtree: true, childList: true, characterData: true});
     });
     el.dispatchEvent(new KeyboardEvent('keydown', {key: key, bubbles: true}));
+    return await done;
+}"""
+
+
+# Click `el` and resolve with the ms until the page text has passed through `steps` in order:
+# [text, want] pairs, want = true for "has text", false for "lacks it".
+CLICK_UNTIL_JS = """async (el, steps) => {
+    let k = 0;
+    const t0 = performance.now();
+    const done = new Promise((resolve, reject) => {
+        const check = () => {
+            while (k < steps.length && document.body.textContent.includes(steps[k][0]) === steps[k][1]) k++;
+            if (k === steps.length) { obs.disconnect(); resolve(performance.now() - t0); }
+        };
+        const obs = new MutationObserver(check);
+        obs.observe(document.body, {subtree: true, childList: true, characterData: true});
+        setTimeout(() => { obs.disconnect(); reject(new Error(`page text steps ${JSON.stringify(steps)}: stuck at ${k}`)); }, 120000);
+    });
+    el.click();
     return await done;
 }"""
 
@@ -133,6 +161,44 @@ def main() -> int:
                 assert not dash.state.published.designed, "expected the cached design"
                 server["mission"].append(1000 * dash.state.published.elapsed_s)
                 server["sim"].append(1000 * dash.state.published.run.simulate_s)
+
+            # pin / overlay toggle: no recomputation (issue #15: within 0.3 s)
+            page.get_by_role("tab", name="Compare").click()
+            pin_btn = page.get_by_role("button", name="pin as baseline")
+            clear_btn = page.get_by_role("button", name="clear baseline")
+            show_box = page.locator("label", has_text="show baseline").first
+            show_input = page.locator(f"[id='{show_box.get_attribute('for')}']")
+            pin, toggle = [], []
+            for i in range(args.repeats):
+                wait_idle(dash)
+                published = dash.published_count
+                print(f"  pin sample {i}", file=sys.stderr, flush=True)
+                pin.append(pin_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["current - baseline", True]]))
+                toggle.append(show_input.element_handle().evaluate(CLICK_UNTIL_JS, [["current - baseline", False]]))
+                toggle.append(show_input.element_handle().evaluate(CLICK_UNTIL_JS, [["current - baseline", True]]))
+                assert dash.published_count == published, "a pin or toggle must not recompute"
+                clear_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["current - baseline", False]])
+
+            # the GPS-period study: seven periods x 3 seeds with noise, at the start's t_sp = 0.4 s
+            # (one of the seven; the redesign samples above moved the slider off it)
+            page.get_by_role("tab", name="Sensors").click()
+            box = row_input(page, "position period [s]", "input:not([type=hidden])")
+            box.fill("0.4")
+            box.press("Enter")
+            deadline = time.monotonic() + 60
+            while abs(dash.state.published.settings.design.position_period - 0.4) > 1e-9:
+                assert time.monotonic() < deadline, "t_sp = 0.4 s was not published"
+                time.sleep(0.1)
+            page.get_by_role("tab", name="Analysis").click()
+            run_btn = page.get_by_role("button", name="run GPS-period study")
+            study = []
+            for i in range(2):
+                wait_idle(dash)
+                print(f"  study run {i}", file=sys.stderr, flush=True)
+                ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["study done", False], ["study done", True]])
+                res = dash.study.result
+                assert len(res["rows"]) == 7 and res["seeds"] == 3 and res["noise"]
+                study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
             browser.close()
     finally:
         dash.stop()
@@ -146,6 +212,12 @@ def main() -> int:
         "server_request_to_publish_ms": server,
         "redesign_median_ms": statistics.median(redesign),
         "mission_only_median_ms": statistics.median(mission),
+        "pin_ms": pin,
+        "toggle_ms": toggle,
+        "pin_median_ms": statistics.median(pin),
+        "toggle_median_ms": statistics.median(toggle),
+        "gps_study_7x3": study,
+        "load_average": os.getloadavg(),
     }
     print(f"dashboard ({result['machine']}), {args.repeats} samples each, slider release to updated scene in the browser")
     print(f"  launch to paper-ramp designed and flown   {startup_s:7.2f} s")
@@ -157,6 +229,14 @@ def main() -> int:
     print(f"  of which on the server (request to publish): redesign median "
           f"{statistics.median(server['redesign']):.0f} ms, mission-only {statistics.median(server['mission']):.0f} ms; "
           f"core simulate() alone median {statistics.median(server['sim']):.0f} ms")
+    print(f"  pin as baseline (no recomputation)        median {result['pin_median_ms']:7.0f} ms, "
+          f"max {max(pin):7.0f} ms (target 300 ms)")
+    print(f"  baseline overlay toggle                   median {result['toggle_median_ms']:7.0f} ms, "
+          f"max {max(toggle):7.0f} ms (target 300 ms)")
+    for label, st in zip(("first", "again (designs cached)"), study):
+        print(f"  GPS-period study 7 periods x 3 seeds, {label:<22} {st['browser_ms'] / 1000:6.1f} s in the browser, "
+              f"core sweep {st['core_sweep_s']:.1f} s (target 30 s)")
+    print(f"  load average at the end: {', '.join(f'{v:.2f}' for v in result['load_average'])}")
     if args.screenshot:
         print(f"  screenshot: {args.screenshot}")
     if args.json:

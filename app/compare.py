@@ -194,10 +194,25 @@ def _on(x: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.interp(x, t, y, left=np.nan, right=np.nan)
 
 
+#: the failure mark's own uPlot scale, fixed at [0, 1] (the mark's values must not widen the y range)
+FAILURE_SCALE = "failure"
+PLOT_SCALES = {"x": {"time": False, "auto": True}, FAILURE_SCALE: {"auto": False, "range": [0.0, 1.0]}}
+
+
+def failure_spike(x: np.ndarray, failure_t: float) -> np.ndarray:
+    """A vertical line at ``failure_t`` on the failure scale: 1 (its top) at that tick, -1 (below its
+    range, clipped away) elsewhere. Finite everywhere: uPlot thins a dense series per pixel column
+    and a NaN in a column drops the point."""
+    mark = np.full(len(x), -1.0)
+    mark[int(np.argmin(np.abs(x - failure_t)))] = 1.0
+    return mark
+
+
 def time_plots(run: Any, baseline: Snapshot | None, failure_t: float | None,
                colors: Iterable[str]) -> list[tuple[str, tuple, tuple]]:
     """Per Fig. 6 group: (title, uPlot data, uPlot series) of the current run, the baseline's
-    series dashed (when given) and the failure mark (a point at the time the flight stopped)."""
+    series dashed (when given) and, for a flight that stopped early, the failure mark (a point at
+    the time it stopped)."""
     colors = tuple(colors)
     cur = report.time_series(run)
     base = report.time_series(baseline.run) if baseline is not None else [None] * len(cur)
@@ -212,14 +227,10 @@ def time_plots(run: Any, baseline: Snapshot | None, failure_t: float | None,
                 data.append(_on(x, b[1], y))
                 ser.append({"label": f"{lab} (baseline)", "stroke": style.hex_color("baseline"), "width": 1.2,
                             "dash": BASELINE_DASH})
-        mark = np.full(len(x), np.nan)
         if failure_t is not None and len(x):
-            i = int(np.argmin(np.abs(x - failure_t)))
-            finite = [d[i] for d in data[1:len(series) + 1] if math.isfinite(d[i])]
-            mark[i] = finite[0] if finite else 0.0
-        data.append(mark)
-        ser.append({"label": "flight failure", "stroke": style.hex_color("failure"), "width": 0,
-                    "points": {"show": True, "size": 12, "fill": style.hex_color("failure")}})
+            data.append(failure_spike(x, failure_t))
+            ser.append({"label": "flight failure", "stroke": style.hex_color("failure"), "width": 2,
+                        "scale": FAILURE_SCALE})
         shown = title if failure_t is None else f"{title}: flight stopped at {failure_t:.2f} s"
         out.append((shown, tuple(np.asarray(d, dtype=float) for d in data), tuple(ser)))
     return out

@@ -29,7 +29,7 @@ import numpy as np
 import viser
 
 from app import export
-from app.compare import ComparePanel, failure_text, flight_verdict, time_plots
+from app.compare import PLOT_SCALES, ComparePanel, failure_text, flight_verdict, time_plots
 from app.gps_study import GpsStudyPanel
 from app import session_file
 from app.guard import ClientGuard, md_text
@@ -246,7 +246,8 @@ class Dashboard:
             series = ({"label": "t [s]"},) + tuple(
                 {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels))
             data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels)
-            self.plots[title] = gui.add_uplot(data, series, title=title, scales=x_scale, height=PLOT_HEIGHT)
+            # PLOT_SCALES: x, and the failure mark's own fixed scale (app.compare)
+            self.plots[title] = gui.add_uplot(data, series, title=title, scales=PLOT_SCALES, height=PLOT_HEIGHT)
         self.table1_plot = gui.add_uplot(
             (np.array([0.02, 0.4]), np.zeros(2)),
             ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": "#d64028", "width": 2,

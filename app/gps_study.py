@@ -56,11 +56,17 @@ def curves(result: dict) -> dict[str, np.ndarray]:
     }
 
 
-def _mark(t_sp: np.ndarray, y: np.ndarray, current: float) -> np.ndarray:
+#: the current-t_sp mark's own uPlot scale, fixed: a dot near the bottom of the plot above the
+#: current t_sp (a series on the y scale with NaN first would blank the plot: uPlot starts its
+#: min/max at a series' first value)
+MARK_SCALE, MARK_HEIGHT = "mark", 0.04
+
+
+def _mark(t_sp: np.ndarray, current: float) -> np.ndarray:
     m = np.full(len(t_sp), np.nan)
     hit = np.nonzero(np.abs(t_sp - current) < 1e-9)[0]
     if hit.size:
-        m[hit[0]] = y[hit[0]]
+        m[hit[0]] = MARK_HEIGHT
     return m
 
 
@@ -81,23 +87,21 @@ class GpsStudyPanel:
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.status_md = gui.add_markdown("*not run yet: the sweep flies the current design at t_sp from "
                                               "the base tick to 2 s, multi- and single-rate*")
-            x = {"x": {"time": False, "distr": 3, "auto": True}}
+            x = {"x": {"time": False, "distr": 3, "auto": True}, MARK_SCALE: {"auto": False, "range": [0.0, 1.0]}}
             pts = {"show": True, "size": 6}
             mark = {"show": True, "size": 14, "fill": style.hex_color("multirate")}
+            self._series = (
+                {"label": "t_sp [s]"},
+                {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
+                {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
+                {"label": "current t_sp", "stroke": style.hex_color("multirate"), "width": 0, "points": mark,
+                 "scale": MARK_SCALE})
             self.rms_plot = gui.add_uplot(
-                (np.array([0.02, 2.0]),) + (np.full(2, np.nan),) * 3,
-                ({"label": "t_sp [s]"},
-                 {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
-                 {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
-                 {"label": "current t_sp", "stroke": style.hex_color("multirate"), "width": 0, "points": mark}),
-                title="RMS |p_E| [m] vs GPS period (mean over seeds)", scales=x, height=height)
+                (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
+                title="RMS |p_E| [m] vs GPS period (mean over seeds)", scales=x, height=height, visible=False)
             self.h2_plot = gui.add_uplot(
-                (np.array([0.02, 2.0]),) + (np.full(2, np.nan),) * 3,
-                ({"label": "t_sp [s]"},
-                 {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
-                 {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
-                 {"label": "current t_sp", "stroke": style.hex_color("multirate"), "width": 0, "points": mark}),
-                title="H2 norm (alpha = 0) vs GPS period", scales=x, height=height)
+                (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
+                title="H2 norm (alpha = 0) vs GPS period", scales=x, height=height, visible=False)
         self.run.on_click(lambda e: edit(e, self.start))
         self.cancel.on_click(lambda e: edit(e, self.stop_study))
 
@@ -148,7 +152,8 @@ class GpsStudyPanel:
         current = float(self._settings().design.position_period)
         for plot, multi, single in ((self.rms_plot, c["rms_multi"], c["rms_single"]),
                                     (self.h2_plot, c["h2_multi"], c["h2_single"])):
-            plot.data = (c["t_sp"], multi, single, _mark(c["t_sp"], multi, current))
+            plot.data = (c["t_sp"], multi, single, _mark(c["t_sp"], current))
+            plot.visible = True  # hidden until the first result
         r = self.result
         marked = "marked" if np.any(np.abs(c["t_sp"] - current) < 1e-9) else "not in this study: run it again"
         self.status_md.content = (

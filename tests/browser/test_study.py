@@ -153,7 +153,7 @@ def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
     np.testing.assert_allclose(t_sp, [0.02, 0.04, 0.1, 0.2, 0.4, 1.0, 2.0])
     assert rms[-1] > rms[0]  # the trade-off: a slower GPS, a larger RMS |p_E|
     assert np.ptp(single) == 0.0  # the single-rate design does not depend on t_sp
-    assert np.count_nonzero(np.isfinite(mark)) == 1 and mark[4] == rms[4]  # the current 0.4 s marked
+    assert np.nonzero(np.isfinite(mark))[0].tolist() == [4]  # the current 0.4 s marked
     h2 = dash.study.h2_plot.data[1]
     assert np.all(np.diff(h2) > 0)  # the H2 norm grows with t_sp (Table 1)
     assert "current t_sp = 0.4 s marked" in body(page)
@@ -200,8 +200,9 @@ def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
     assert "design (linear)" in design and "Theorem III.3 pass" in design
     assert "flight (truth model)" in flight and f"{m.failure_t_s:.2f} s" in flight
     page.get_by_text(f"flight stopped at {m.failure_t_s:.2f} s").first.wait_for(timeout=10_000)
-    for plot in dash.plots.values():  # the failure time marked on every time plot
+    for plot in dash.plots.values():  # the failure time marked on every time plot: a vertical line
+        assert plot.series[-1]["label"] == "flight failure"
         mark = plot.data[-1]
-        i = np.nonzero(np.isfinite(mark))[0]
-        assert i.size == 1 and plot.data[0][i[0]] == pytest.approx(m.failure_t_s, abs=0.02)
+        top = np.nonzero(mark == 1.0)[0]
+        assert top.size == 1 and plot.data[0][top[0]] == pytest.approx(m.failure_t_s, abs=0.02)
     assert pub.run.status in ("saturated-too-long", "diverged")

@@ -92,6 +92,14 @@ def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
         assert base and all(s["dash"] and s["stroke"] == style.hex_color("baseline") for s in base)
     tab(page, "Analysis")
     page.get_by_text("x (baseline)").first.wait_for(timeout=10_000)  # in the p_E plot's legend
+    plot = page.locator(".uplot", has_text="p_E [m]").first
+    plot.scroll_into_view_if_needed()
+    page.wait_for_timeout(500)
+    # the canvas only (the legend's swatches would pass for a drawn series): 16 px of the y colour when
+    # the plot is blank (checked by blanking it), 79 and more when drawn
+    img = pixels(plot.locator("canvas").first.screenshot())
+    # the current run's y and the baseline's dashed series
+    assert near(img, (40, 110, 214)) > 40 and near(img, style.RGB["baseline"]) > 40
     tab(page, "Compare")
     diff = current(dash).metrics.rms_p_E_m - pinned.metrics.rms_p_E_m
     page.get_by_text(f"{diff:+.3g}").first.wait_for(timeout=10_000)
@@ -206,3 +214,23 @@ def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
         top = np.nonzero(mark == 1.0)[0]
         assert top.size == 1 and plot.data[0][top[0]] == pytest.approx(m.failure_t_s, abs=0.02)
     assert pub.run.status in ("saturated-too-long", "diverged")
+    # the plot is drawn, with the red failure line: count its pixels in a screenshot of the p_E plot
+    plot = page.locator(".uplot", has_text=f"p_E [m]: flight stopped at {m.failure_t_s:.2f} s").first
+    plot.scroll_into_view_if_needed()
+    page.wait_for_timeout(500)
+    img = pixels(plot.locator("canvas").first.screenshot())
+    assert near(img, (200, 0, 0)) > 40, "no failure line in the p_E plot"
+    assert near(img, (40, 110, 214)) > 40, "no y series drawn in the p_E plot"  # SERIES_COLORS[1]
+
+
+def pixels(png: bytes) -> np.ndarray:
+    import io
+
+    import matplotlib.image as mpimg
+
+    return (mpimg.imread(io.BytesIO(png), format="png")[..., :3] * 255).astype(int)
+
+
+def near(img: np.ndarray, rgb, tol: int = 30) -> int:
+    """How many pixels of ``img`` are within ``tol`` of ``rgb`` on every channel."""
+    return int(np.all(np.abs(img - np.asarray(rgb)) <= tol, axis=-1).sum())

@@ -28,15 +28,14 @@ from typing import Any, Callable
 import numpy as np
 import viser
 
-from app import export
+from app import export, session_file
 from app.compare import PLOT_SCALES, ComparePanel, failure_text, flight_verdict, time_plots
 from app.gps_study import GpsStudyPanel
-from app import session_file
 from app.guard import ClientGuard, md_text
-from app.weights_panel import WeightsPanel, parse_floats
 from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_mission, check_range, design_config_for,
                        segment_fields, segment_from_fields)
+from app.weights_panel import WeightsPanel, parse_floats
 from app.worker import Dispatcher
 from core import report, style
 from core.errors import InputError, MRTrackError

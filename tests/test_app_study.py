@@ -13,7 +13,7 @@ import pytest
 from app import session_file
 from app.state import Settings
 from app.weights_panel import GROUPS, SHOWN_FACTOR, slider_exponent, vector_text, with_slider, with_vector
-from core.errors import Cancelled, InputError
+from core.errors import InputError
 from core.mission import builtin_mission
 from core.rotorcraft.presets import load_weights
 

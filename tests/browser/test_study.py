@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.browser.test_dashboard import (  # noqa: F401  (browser is a fixture)
-    browser, by_label, input_of, label_of, open_page, set_number, shown_norm, tab)
+    browser, label_of, open_page, set_number, shown_norm, tab)
 from tests.servers import running_dashboard, wait_until
 
 RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]

@@ -28,11 +28,14 @@ from typing import Any, Callable
 import numpy as np
 import viser
 
-from app import export
+from app import export, session_file
+from app.compare import FAILURE_SCALE, PLOT_SCALES, ComparePanel, failure_text, flight_verdict, time_plots
+from app.gps_study import GpsStudyPanel
 from app.guard import ClientGuard, md_text
 from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
                        design_config_for, segment_fields, segment_from_fields)
+from app.weights_panel import WeightsPanel, parse_floats
 from app.worker import Dispatcher
 from core import report, style
 from core.errors import InputError, MRTrackError
@@ -82,31 +85,35 @@ STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine
 
 GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
 PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
-#: the playback cursor in the time plots: a vertical line, drawn as a series of two points at t_now
-CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "dash": [4, 3], "spanGaps": False}
+#: the playback cursor in the time plots: a vertical spike on the fixed mark scale (app.compare.FAILURE_SCALE,
+#: range [0, 1]) at t_now, below the range (clipped away) elsewhere. Finite everywhere: a series on the y scale
+#: that starts with NaN blanks a uPlot plot, and one with NaN gaps is dropped where uPlot thins a dense series.
+CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "scale": FAILURE_SCALE}
 
 
-def with_cursor(t: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.ndarray, ...]:
-    """uPlot data (x, *ys, cursor): two samples at ``t_now`` inserted (the series interpolated there, so
-    their lines are unchanged), the cursor series NaN except at those two, where it spans the plot's
-    y range: uPlot joins only adjacent values, so it draws one vertical line at ``t_now``."""
-    t = np.asarray(t, dtype=float)
-    if not len(t):
-        return (t,) + tuple(ys) + (t.copy(),)
+def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: float) -> tuple[np.ndarray, ...]:
+    """uPlot data (x, *ys, cursor) of one time plot: ``data`` = (x, *ys) thinned to some PLOT_POINTS samples
+    (keeping the peak of every fixed-scale mark series, ``fixed[i]`` True for ys[i]), two samples at
+    ``t_now`` inserted (the y-scale series interpolated there, so their lines are unchanged; marks at -1,
+    below their range), and the cursor series: 1 (the top of the mark scale) at those two, -1 elsewhere."""
+    x = np.asarray(data[0], dtype=float)
+    ys = [np.asarray(y, dtype=float) for y in data[1:]]
+    n = len(x)
+    if not n:
+        return (x,) + tuple(ys) + (x.copy(),)
+    keep = [np.arange(0, n, max(1, n // PLOT_POINTS)), [n - 1]]
+    keep += [[int(np.argmax(y))] for y, f in zip(ys, fixed) if f]
+    idx = np.unique(np.concatenate(keep))
+    t = x[idx]
     tc = float(np.clip(t_now, t[0], t[-1]))
     k = int(np.searchsorted(t, tc))
-    x = np.concatenate([t[:k], [tc, tc], t[k:]])
-    out = [x]
-    lo, hi = np.inf, -np.inf
-    for y in ys:
-        y = np.asarray(y, dtype=float)
-        v = float(np.interp(tc, t, y))
+    out = [np.concatenate([t[:k], [tc, tc], t[k:]])]
+    for y, f in zip(ys, fixed):
+        y = y[idx]
+        v = -1.0 if f else float(np.interp(tc, t, y))
         out.append(np.concatenate([y[:k], [v, v], y[k:]]))
-        if np.isfinite(y).any():
-            lo, hi = min(lo, float(np.nanmin(y))), max(hi, float(np.nanmax(y)))
-    cursor = np.full(len(x), np.nan)
-    if np.isfinite(lo):
-        cursor[k], cursor[k + 1] = lo, hi
+    cursor = np.full(len(out[0]), -1.0)
+    cursor[k], cursor[k + 1] = 1.0, 1.0
     out.append(cursor)
     return tuple(out)
 
@@ -141,17 +148,6 @@ def legend_html() -> str:
     return (STICKY_CSS + "<div id='legend3d' style='position:fixed;left:12px;top:12px;z-index:5;padding:6px 10px;"
             "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
             + "".join(rows) + "</div>")
-
-
-def _parse_floats(what: str, text: str, lo: int, hi: int) -> tuple[float, ...]:
-    """Comma-separated finite numbers, ``lo`` to ``hi`` of them; InputError naming the text otherwise."""
-    try:
-        vals = tuple(float(v) for v in str(text).replace(";", ",").split(",") if v.strip())
-    except ValueError:
-        raise InputError(f"{what} = {text!r} is not a comma-separated list of numbers") from None
-    if not lo <= len(vals) <= hi or not all(math.isfinite(v) for v in vals):
-        raise InputError(f"{what} = {text!r}: give {lo} to {hi} finite numbers")
-    return vals
 
 
 def check_host(host: str) -> None:
@@ -248,6 +244,7 @@ class Dashboard:
         if self._stop.is_set():
             return
         self._stop.set()
+        self.study.stop()
         self.dispatcher.stop()
         self.server.stop()
         self._anim.join(2.0)
@@ -287,6 +284,9 @@ class Dashboard:
             self._build_design_tab(gui)
         with tabs.add_tab("Analysis"):
             self._build_analysis_tab(gui)
+        with tabs.add_tab("Compare"):
+            self.compare = ComparePanel(gui, self._edit, self._restore_settings, self.redraw_overlays)
+            self._build_session_controls(gui)
         with tabs.add_tab("Export"):
             self._build_export_tab(gui)
 
@@ -336,13 +336,8 @@ class Dashboard:
         self.state.update(noise_std=levels)
 
     def _build_design_tab(self, gui) -> None:
-        gui.add_markdown("H2 weights (core.multirate.H2Weights): one value for every channel, "
-                         "or one per channel, comma-separated.")
-        self.weight_fields = {}
-        for f in dataclasses.fields(self.state.requested.design.weights):
-            h = gui.add_text(f.name.replace("_", " "), "", hint=f"H2Weights.{f.name}")
-            h.on_update(lambda e, name=f.name: self._edit(e, lambda: self._set_weight(name, e.target.value)))
-            self.weight_fields[f.name] = h
+        self.weights = WeightsPanel(gui, self._edit, lambda: self.state.requested.design.weights,
+                                    self._set_weights)
         self.alpha_grid = gui.add_text("alpha grid [deg]", "", hint="flight-path angles of the design grid points")
         self.alpha_grid.on_update(lambda e: self._edit(e, self._set_alpha_grid))
 
@@ -354,8 +349,9 @@ class Dashboard:
             series = ({"label": "t [s]"},) + tuple(
                 {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels)) + (
                 CURSOR_SERIES,)
-            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels) + (np.full(2, np.nan),)
-            self.plots[title] = gui.add_uplot(data, series, title=title, scales=x_scale, height=PLOT_HEIGHT)
+            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels) + (np.full(2, -1.0),)
+            # PLOT_SCALES: x, and the fixed scale of the failure mark and the cursor (app.compare)
+            self.plots[title] = gui.add_uplot(data, series, title=title, scales=PLOT_SCALES, height=PLOT_HEIGHT)
         self.table1_plot = gui.add_uplot(
             (np.array([0.02, 0.4]), np.zeros(2), np.full(2, np.nan)),
             ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
@@ -368,6 +364,34 @@ class Dashboard:
             ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
              {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
             title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
+        self.study = GpsStudyPanel(gui, self._edit, self._shown_settings, height=PLOT_HEIGHT)
+
+    def _shown_settings(self) -> Settings:
+        """The settings of the result on screen (the request's until the first result)."""
+        pub = self.state.published
+        return pub.settings if pub is not None else self.state.requested
+
+    def _build_session_controls(self, gui) -> None:
+        with gui.add_folder("Session"):
+            self.save_session = gui.add_button("save session", hint="the full settings as a TOML file")
+            self.save_session.on_click(lambda e: self._export(e, self.export_session))
+            self.load_session = gui.add_upload_button("load session TOML", mime_type=".toml,text/plain")
+            self.load_session.on_upload(lambda e: self._edit(e, self._load_session))
+            self.session_md = gui.add_markdown("mission, sensors, weights and alpha grid in one file")
+
+    def export_session(self, client) -> Path:
+        text = session_file.session_toml(self.state.requested)
+        stem = export.file_stem(str(self.export_name.value), self.state.requested.mission.name)
+        path = self._offer(client, stem + "-session.toml", text.encode())
+        self.session_md.content = f"saved {md_text(path.name)}"
+        return path
+
+    def _load_session(self) -> None:
+        f = self.load_session.value
+        name = export.sanitize(f.name)
+        settings = session_file.session_from_toml(f.content, self.state.requested, source=name)
+        self._restore_settings(settings)
+        self.session_md.content = f"loaded {md_text(name)}"
 
     def _build_export_tab(self, gui) -> None:
         self.export_name = gui.add_text("file name", "", hint="the files' name; empty: the mission's name")
@@ -505,13 +529,16 @@ class Dashboard:
             raise InputError(f"position period = {v!r} s is not {lo} to {hi} base ticks of {base:g} s")
         self.state.update_design(position_period=round(ticks * base, 12))
 
-    def _set_weight(self, name: str, text: str) -> None:
-        values = _parse_floats(f"weight {name}", text, 1, 64)
-        w = dataclasses.replace(self.state.requested.design.weights, **{name: values[0] if len(values) == 1 else values})
-        self.state.update_design(weights=w)  # H2Weights names a bad entry, DesignConfig a wrong length later
+    def _set_weights(self, weights) -> None:
+        self.state.update_design(weights=weights)  # H2Weights names a bad entry, DesignConfig a wrong length later
+        self._local.syncing = True
+        try:
+            self.weights.sync(self.state.requested.design.weights)
+        finally:
+            self._local.syncing = False
 
     def _set_alpha_grid(self) -> None:
-        grid = _parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
+        grid = parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
         if any(abs(g) >= 80 for g in grid):
             raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
         check_alpha(self.state.requested.mission, grid)
@@ -572,9 +599,7 @@ class Dashboard:
             self.pos_period.step = d.base_period
             self.pos_period.max = round(LIMITS["position_ticks"][1] * d.base_period, 12)
             self.pos_period.value = d.position_period
-            for name, h in self.weight_fields.items():
-                v = tuple(np.atleast_1d(getattr(d.weights, name)))
-                h.value = ", ".join(f"{x:g}" for x in (v[:1] if len(set(v)) == 1 else v))
+            self.weights.sync(d.weights)
             self.alpha_grid.value = ", ".join(f"{a:g}" for a in d.alpha_grid_deg)
         finally:
             self._local.syncing = False
@@ -626,13 +651,8 @@ class Dashboard:
             self.time_slider.max = max(t_end, 0.02)
             self.time_slider.value = min(float(self.time_slider.value), t_end)
             self.scene.set_time(float(self.time_slider.value))
-            self._series = {}
-            for title, t, series in report.time_series(run):
-                step = max(1, len(t) // PLOT_POINTS)
-                self._series[title] = (t[::step], [y[::step] for _, y in series])
-                t_end = float(t[-1]) if len(t) else 1.0
-                self.plots[title].scales = {"x": {"time": False, "range": [0.0, 1.04 * t_end]}}
-            self._draw_time_plots(float(self.time_slider.value))
+            snap = self.compare.published(pub, bool(self.show_single.value))
+            self._draw_overlays()
             self._analysis_plots(pub.analysis, pub)
             self._status_main = self._status_text(pub)
             self._show_status()
@@ -651,6 +671,52 @@ class Dashboard:
             self.state.published = pub
             self.published_count += 1
             self.state.cond.notify_all()
+        self.study.redraw()  # the current t_sp marked on the last study
+        bad = failure_text(snap.metrics)
+        if bad is not None:  # a diverged run must not pass for an improvement (issue #15, item 5)
+            for client in self.server.get_clients().values():
+                client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "
+                                        "do not cover this", color="red", auto_close_seconds=10.0)
+
+    def redraw_overlays(self) -> None:
+        """The baseline (pinned, cleared, shown or hidden) redrawn from what the Compare panel holds:
+        no design, no flight."""
+        with self._publish_lock, self.server.atomic():
+            self._draw_overlays()
+            self.compare.refresh(bool(self.show_single.value))
+
+    def _draw_overlays(self) -> None:
+        """The time plots (current run, baseline dashed, failure mark, playback cursor) and the baseline in 3-D."""
+        snap = self.compare.current
+        if snap is None:
+            return
+        base = self.compare.shown_baseline
+        self.scene.show_baseline(base.run if base is not None else None)
+        self._series = {}
+        for (title, handle), (shown, data, series) in zip(
+                self.plots.items(), time_plots(snap.run, base, snap.metrics.failure_t_s, SERIES_COLORS)):
+            t_end = float(data[0][-1]) if len(data[0]) else 1.0
+            handle.scales = dict(PLOT_SCALES, x={"time": False, "range": [0.0, 1.04 * t_end]})
+            handle.series = tuple(series) + (CURSOR_SERIES,)
+            handle.title = shown
+            self._series[title] = (data, tuple(ser.get("scale") == FAILURE_SCALE for ser in series[1:]))
+        self._draw_time_plots(float(self.time_slider.value))
+
+    def _restore_settings(self, settings: Settings) -> None:
+        """A history entry's settings become the request again (its design is cached)."""
+        check_mission(settings.mission)
+        check_ticks(settings.mission, settings.design.base_period)
+        self.state.request(settings)
+        self._segment = 0
+        self._sync_gui_from(self.state.requested)
+        self._local.syncing = True
+        try:  # what _sync_gui_from leaves alone: the simulation options
+            s = self.state.requested
+            self.noise.value, self.seed.value, self.show_single.value = s.noise, s.seed, s.single_rate
+            for (label, to_si), h, level in zip(NOISE_FIELDS, self.noise_fields, s.noise_std):
+                h.value = round(level / to_si, 6)
+        finally:
+            self._local.syncing = False
 
     def show_analysis(self, design: Any, analysis: dict) -> None:
         """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""
@@ -682,8 +748,8 @@ class Dashboard:
 
     def _draw_time_plots(self, t_now: float) -> None:
         """The Fig. 6 plots of the shown run with the playback cursor at ``t_now`` (thinned for the page)."""
-        for title, (t, ys) in self._series.items():
-            self.plots[title].data = with_cursor(t, ys, t_now)
+        for title, (data, fixed) in self._series.items():
+            self.plots[title].data = with_cursor(data, fixed, t_now)
         self._cursor_drawn = time.monotonic()
 
     @staticmethod
@@ -696,11 +762,16 @@ class Dashboard:
         s, run, fam = pub.settings, pub.run, pub.family
         d = s.design
         lo, hi = (math.degrees(v) for v in fam.alpha_range)
-        single = f" | single-rate: {pub.single_run.status}" if pub.single_run is not None else ""
+        single = f" | single-rate: {md_text(pub.single_run.status)}" if pub.single_run is not None else ""
+        snap = self.compare.current
+        bad = failure_text(snap.metrics) if snap is not None and snap.run is run else None
+        flight = (f"run: **{md_text(run.status)}**" if bad is None else
+                  f"<span id='flight-failed' style='color:{style.hex_color('failure')}'>"
+                  f"**flight (truth model): {md_text(bad)}**</span>")
         return (
             f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
             f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
-            f"run: **{run.status}**{single}  \n"
+            f"{flight}{single}  \n"
             f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
             f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
             f"result <span id='result'>{pub.request_id}</span>"
@@ -711,12 +782,21 @@ class Dashboard:
         rows = ["| alpha [deg] | H2 norm |", "|---|---|"]
         rows += [f"| {math.degrees(a):.4g} | {n:.6g} |" for a, n in zip(fam.alphas, fam.norms)]
         theorem = self._theorem_text(fam)
-        stable = "dense multiplier check: running ...\n\n"
+        stable, verdict = "dense multiplier check: running ...\n\n", "stability check running"
         if pub.analysis:
             rmax = float(np.max(pub.analysis["dense"][1]))
             verdict = "stable" if rmax < 1 else "NOT stable"
             stable = f"largest closed-loop multiplier over the alpha range: {rmax:.4f} ({verdict})\n\n"
-        return stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
+        passed = "Theorem III.3 pass" if theorem.startswith("conditions") else "Theorem III.3 " + theorem
+        snap = self.compare.current
+        flight = flight_verdict(snap.metrics) if snap is not None and snap.run is pub.run else "not flown yet"
+        failed = snap is not None and snap.run is pub.run and snap.metrics.failure_t_s is not None
+        color = style.hex_color("failure") if failed else "inherit"
+        # the two kept apart: a linear check passing says nothing about the truth-model flight
+        split = (f"<span id='design-verdict'>**design (linear):** {md_text(verdict)}, {md_text(passed)}</span>  \n"
+                 f"<span id='flight-verdict' style='color:{color}'>**flight (truth model):** {md_text(flight)}</span>"
+                 "\n\n")
+        return split + stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
 
     @staticmethod
     def _theorem_text(fam: Any) -> str:
@@ -817,15 +897,11 @@ class Dashboard:
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()
-        self.export_dir.mkdir(parents=True, exist_ok=True)
         stem = self._stem(pub) + "-run"
-        pub.run.save(str(self.export_dir / stem))
-        out = []
-        for ext in (".npz", ".json"):
-            p = self.export_dir / (stem + ext)
-            if p.is_file():
-                client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
-                out.append(p)
+        # the JSON records the design settings; the single-rate run, when flown, is saved beside it
+        out = session_file.save_run(self.export_dir, stem, pub.settings, pub.run, pub.single_run)
+        for p in out:
+            client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
         self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)
         return out
 

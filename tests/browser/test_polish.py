@@ -255,8 +255,9 @@ def test_legend_axes_and_gps_dots(dash, page):
     legend = page.locator("#legend3d")
     assert legend.is_visible()
     rows = legend.locator("[data-role]")
-    assert [t.strip() for t in rows.all_inner_texts()] == [style.LABELS[r] for r in ("reference", "multirate", "single", "baseline", "gps")]
-    for role in style.RGB:
+    shown = ("reference", "multirate", "single", "baseline", "gps")  # "failure" is the status's and the plots'
+    assert [t.strip() for t in rows.all_inner_texts()] == [style.LABELS[r] for r in shown]
+    for role in shown:
         sw = legend.locator(f"[data-role={role}] span")
         prop = "background-color" if role == "gps" else "border-top-color"
         assert sw.evaluate(f"e => getComputedStyle(e).getPropertyValue('{prop}')") == css_rgb(style.RGB[role])
@@ -379,20 +380,21 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     input_of(page, "time [s]").click()
     set_number(page, "time [s]", 30)
     wait_until(lambda: abs(float(dash.time_slider.value) - 30) < 1e-9, 5.0, "t = 30 s")
+    from app.compare import FAILURE_SCALE
+
     for title, plot in dash.plots.items():
         x, *ys, cursor = plot.data
-        hit = np.flatnonzero(np.isfinite(cursor))
+        assert np.all(np.isfinite(cursor)), title  # a NaN-led series would blank the plot
+        hit = np.flatnonzero(cursor > 0)
         assert len(hit) == 2 and hit[1] == hit[0] + 1 and np.all(x[hit] == 30.0), title
-        lo = min(np.nanmin(y) for y in ys)
-        hi = max(np.nanmax(y) for y in ys)
-        assert cursor[hit].tolist() == [lo, hi], title  # spans the plot
+        assert cursor[hit].tolist() == [1.0, 1.0] and np.all(np.delete(cursor, hit) == -1.0), title  # a spike
+        assert plot.series[-1]["label"] == "playback t" and plot.series[-1]["scale"] == FAILURE_SCALE
         full = dict((name, [y for _, y in series]) for name, _, series in report.time_series(pub.run))[title]
         for y, y_full in zip(ys, full):  # the lines go through t_now unchanged
             assert y[hit[0]] == y[hit[1]] == pytest.approx(np.interp(30.0, pub.run.t, y_full))
-        assert plot.series[-1]["label"] == "playback t"
     # the cursor moves with playback
     set_number(page, "time [s]", 12)
-    wait_until(lambda: np.all(dash.plots["p_E [m]"].data[0][np.isfinite(dash.plots["p_E [m]"].data[-1])] == 12.0),
+    wait_until(lambda: np.all(dash.plots["p_E [m]"].data[0][dash.plots["p_E [m]"].data[-1] > 0] == 12.0),
                5.0, "the cursor at 12 s")
     # Table 1: the current period marked with the current design's norm, equal to Table 1's own value there
     p, n, mark = dash.table1_plot.data

@@ -31,6 +31,8 @@ import viser
 from app import export, session_file
 from app.compare import FAILURE_SCALE, PLOT_SCALES, ComparePanel, failure_text, flight_verdict, time_plots
 from app.gps_study import GpsStudyPanel
+from app.robustness import RobustnessPanel
+from app.studies import StudyEvent, StudyRunner
 from app.guard import ClientGuard, md_text
 from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
@@ -212,6 +214,8 @@ class Dashboard:
         self._segment = 0
         self._series: dict = {}  # Fig. 6 plot title -> (t, [series]) of the shown run, thinned
         self._cursor_drawn = 0.0
+        # one background study at a time across the tabs (GPS-period study, Monte Carlo): app/studies.py
+        self.studies = StudyRunner(self._study_event)
         self._build_gui()
         self._sync_gui_from(self.state.requested)
         self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
@@ -244,7 +248,7 @@ class Dashboard:
         if self._stop.is_set():
             return
         self._stop.set()
-        self.study.stop()
+        self.studies.stop()
         self.dispatcher.stop()
         self.server.stop()
         self._anim.join(2.0)
@@ -287,6 +291,9 @@ class Dashboard:
         with tabs.add_tab("Compare"):
             self.compare = ComparePanel(gui, self._edit, self._restore_settings, self.redraw_overlays)
             self._build_session_controls(gui)
+        with tabs.add_tab("Robustness"):
+            self.robustness = RobustnessPanel(gui, self._edit, self._shown_settings, self.studies,
+                                              self._draw_flights, height=PLOT_HEIGHT)
         with tabs.add_tab("Export"):
             self._build_export_tab(gui)
 
@@ -364,7 +371,18 @@ class Dashboard:
             ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
              {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
             title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
-        self.study = GpsStudyPanel(gui, self._edit, self._shown_settings, height=PLOT_HEIGHT)
+        self.study = GpsStudyPanel(gui, self._edit, self._shown_settings, height=PLOT_HEIGHT,
+                                   runner=self.studies)
+
+    def _study_event(self, ev: StudyEvent) -> None:
+        """The shared study runner's events, to every study panel (each keeps only its own study's)."""
+        for panel in (getattr(self, "study", None), getattr(self, "robustness", None)):
+            if panel is not None:
+                panel.on_event(ev)
+
+    def _draw_flights(self, paths) -> None:
+        with self.server.atomic():
+            self.scene.show_flights(paths)
 
     def _shown_settings(self) -> Settings:
         """The settings of the result on screen (the request's until the first result)."""
@@ -672,6 +690,7 @@ class Dashboard:
             self.published_count += 1
             self.state.cond.notify_all()
         self.study.redraw()  # the current t_sp marked on the last study
+        self.robustness.redraw()  # its flights hidden once they are of an earlier design
         bad = failure_text(snap.metrics)
         if bad is not None:  # a diverged run must not pass for an improvement (issue #15, item 5)
             for client in self.server.get_clients().values():

@@ -73,12 +73,16 @@ def _mark(t_sp: np.ndarray, current: float) -> np.ndarray:
 class GpsStudyPanel:
     """The study's controls and plots; ``settings()`` gives the dashboard's current request."""
 
-    def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180) -> None:
+    def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180,
+                 runner: StudyRunner | None = None) -> None:
+        """``runner``: the dashboard's shared study runner (one study at a time across its tabs), or a
+        runner of this panel's own."""
         self._settings = settings
         self.result: dict | None = None
         self.study_id = 0
         self.state = "idle"  # idle, running, done, cancelled, error
-        self.runner = StudyRunner(self.on_event)
+        self._own_runner = runner is None
+        self.runner = StudyRunner(self.on_event) if runner is None else runner
         with gui.add_folder("GPS-period study"):
             self.seeds = gui.add_dropdown("study seeds", SEED_CHOICES, initial_value="3",
                                           hint="noisy flights per period (the paper's sensor noise)")
@@ -161,5 +165,6 @@ class GpsStudyPanel:
             f"{r['seconds']:.1f} s; {md_text(r['mission'])}; current t_sp = {current:g} s {md_text(marked)}")
 
     def stop(self) -> None:
-        self.runner.stop()
+        if self._own_runner:
+            self.runner.stop()
 

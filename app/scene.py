@@ -301,3 +301,23 @@ class SceneView:
         h["baseline"] = self.server.scene.add_line_segments(
             "/paths/baseline", dashed.astype(np.float32), style.RGB["baseline"], thickness=2.5,
             thickness_units="screen", visible=visible)
+
+    # -- the flights of a Monte Carlo (app.robustness) ---------------------------------------
+    def show_flights(self, paths: np.ndarray | None) -> None:
+        """Draw every flight of ``paths`` ((S, M, 3) NED, NaN after a flight ended) thin, in the
+        montecarlo colour (core.style), under the other paths; None removes them."""
+        from core import style
+
+        h = self.handles
+        if paths is None:
+            if "montecarlo" in h:
+                h.pop("montecarlo").remove()
+            return
+        p = to_view(np.asarray(paths, dtype=float))
+        segs = np.concatenate([np.stack([q[:-1], q[1:]], axis=1) for q in p]) if len(p) else np.zeros((0, 2, 3))
+        segs = segs[np.all(np.isfinite(segs), axis=(1, 2))]
+        if not len(segs):
+            return
+        h["montecarlo"] = self.server.scene.add_line_segments(
+            "/paths/montecarlo", segs.astype(np.float32), style.RGB["montecarlo"], thickness=1.0,
+            thickness_units="screen")

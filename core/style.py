@@ -13,7 +13,8 @@ RGB: dict[str, tuple[int, int, int]] = {
     "single": (40, 110, 214),       # flown with the single-rate design (position every t_s)
     "baseline": (148, 103, 189),    # a pinned earlier result, dashed
     "gps": (20, 160, 60),           # the position fixes the multi-rate controller received
-    "failure": (200, 0, 0),         # a flight that diverged or saturated: status, notification, time mark
+    "failure": (200, 0, 0),
+    "montecarlo": (232, 150, 130),  # the flights of a Monte Carlo of the design on screen (Robustness tab)         # a flight that diverged or saturated: status, notification, time mark
 }
 
 #: labels a legend shows for each role
@@ -24,6 +25,7 @@ LABELS: dict[str, str] = {
     "baseline": "baseline (pinned)",
     "gps": "GPS fixes",
     "failure": "flight failure",
+    "montecarlo": "Monte Carlo flights",
 }
 
 

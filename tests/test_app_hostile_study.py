@@ -50,7 +50,8 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
         ("GuiButtonGroupMessage", "restore result"), ("GuiButtonMessage", "pin as baseline"),
         ("GuiButtonMessage", "clear baseline"), ("GuiButtonMessage", "cancel study"),
         ("GuiCheckboxMessage", "show baseline"), ("GuiTextMessage", "input rate"),
-        ("GuiUploadButtonMessage", "load session TOML"))}
+        ("GuiUploadButtonMessage", "load session TOML"), ("GuiDropdownMessage", "Monte Carlo seeds"),
+        ("GuiButtonMessage", "cancel Monte Carlo"), ("GuiCheckboxMessage", "show flights in 3-D"))}
     bad = (("position weight p_e [1/m]", 1e9, "outside the offered range [-2, 3]"),
            ("position weight p_e [1/m]", math.inf, "is not a finite number"),
            ("lateral cyclic theta_1c", -1.0, "outside the offered range [0, 4]"),
@@ -65,7 +66,10 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
            ("cancel study", True, "is disabled"),  # nothing running
            ("show baseline", 1, "is not true or false"),
            ("input rate", "1," * 600, "characters exceed the limit of 1000"),
-           ("load session TOML", {"name": "s.toml", "content": b"x"}, "takes files through an upload only"))
+           ("load session TOML", {"name": "s.toml", "content": b"x"}, "takes files through an upload only"),
+           ("Monte Carlo seeds", "100000", "is not one of the offered options (8, 16, 32, 64)"),
+           ("cancel Monte Carlo", True, "is disabled"),  # nothing running
+           ("show flights in 3-D", "yes", "is not true or false"))
     for label, value, _ in bad:
         attacker.send("GuiUpdateMessage", uuid=u[label], updates={"value": value})
     settle(attacker, observer)
@@ -74,7 +78,7 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
     for (label, _, words), reason in zip(bad, got):
         assert label in reason and words in reason, (words, reason)
     assert dash.state.request_id == rid and dash.state.requested == requested
-    assert dash.compare.baseline is None and dash.study.runner.running is None
+    assert dash.compare.baseline is None and dash.study.runner.running is None and dash.robustness.result is None
     assert not any(observer.updates_for(uid, n_obs) for uid in u.values())
     assert observer.notifications(n_obs) == []
     out, err = capfd.readouterr()
@@ -86,11 +90,13 @@ def test_an_offered_value_passes_and_a_bad_vector_is_a_named_error(dash, clients
     n_att = len(attacker.messages)
     box = attacker.uuid_of("GuiTextMessage", "input rate")
     rid = dash.state.request_id
-    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": "1, 2, 3"})  # 3 of 4 actuators
-    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": "-5"})  # H2Weights: must be positive
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline and len(attacker.notifications(n_att)) < 2:
-        attacker.pump(0.2)
+    # one at a time: a callback reads its control's value when it runs, so two updates sent back to back
+    # may both be read as the second
+    for k, value in enumerate(("1, 2, 3", "-5")):  # 3 of 4 actuators; H2Weights: must be positive
+        attacker.send("GuiUpdateMessage", uuid=box, updates={"value": value})
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and len(attacker.notifications(n_att)) < k + 1:
+            attacker.pump(0.2)
     notes = attacker.notifications(n_att)
     assert len(notes) == 2 and "give 1 value or 4" in notes[0] and "input_rate" in notes[1], notes
     assert dash.state.request_id == rid

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.browser.test_dashboard import (  # noqa: F401  (browser is a fixture)
-    browser, label_of, open_page, set_number, shown_norm, tab)
+    browser, choose, label_of, open_page, set_number, shown_norm, tab)
 from tests.servers import running_dashboard, wait_until
 
 RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
@@ -165,6 +165,46 @@ def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
     h2 = dash.study.h2_plot.data[1]
     assert np.all(np.diff(h2) > 0)  # the H2 norm grows with t_sp (Table 1)
     assert "current t_sp = 0.4 s marked" in body(page)
+
+
+def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, page):
+    """The Robustness tab (issue #18): seeds of the design on screen, their flights in 3-D, the histogram
+    and the success rate; cancelled by its button; hidden once the design changes."""
+    from app.robustness import robustness_study  # noqa: F401  (the study function the tab submits)
+
+    tab(page, "Robustness")
+    choose(page, "Monte Carlo seeds", "64")
+    page.get_by_role("button", name="run Monte Carlo").click()
+    page.get_by_text(re.compile(r"running")).first.wait_for(timeout=15_000)
+    page.get_by_role("button", name="cancel Monte Carlo").click()
+    page.get_by_text("Monte Carlo cancelled").first.wait_for(timeout=60_000)
+    assert dash.robustness.result is None and "montecarlo" not in dash.scene.handles
+    choose(page, "Monte Carlo seeds", "8")
+    page.get_by_role("button", name="run Monte Carlo").click()
+    page.get_by_text("Monte Carlo done").first.wait_for(timeout=120_000)
+    r = dash.robustness.result
+    shown = dash.state.published.settings
+    assert r["seeds"] == 8 and len(r["status"]) == 8 and r["paths"].shape[0] == 8
+    assert dash.robustness.result_settings.design == shown.design
+    ok = sum(st == "ok" for st in r["status"])
+    assert f"{ok} of 8" in body(page)
+    assert "montecarlo" in dash.scene.handles and dash.scene.handles["montecarlo"].visible
+    x, counts = dash.robustness.hist.data
+    assert counts.sum() == 2 * np.isfinite(r["peak_p_E_m"]).sum()  # each bin's count held across the bin
+    # the noisy flights differ from each other: the paths spread around the reference
+    assert np.nanmax(np.nanstd(r["paths"], axis=0)) > 1e-3
+    # a new design: the flights are of an earlier one, and hidden
+    tab(page, "Sensors")
+    rid = dash.state.request_id
+    set_number(page, "position period [s]", 0.2)
+    wait_result(dash, page, "the 0.2 s design", lambda p: p.request_id > rid)
+    wait_until(lambda: "montecarlo" not in dash.scene.handles, 10.0, "the stale flights hidden")
+    tab(page, "Robustness")
+    page.get_by_text("of an earlier design or mission").first.wait_for(timeout=10_000)
+    tab(page, "Sensors")
+    rid = dash.state.request_id
+    set_number(page, "position period [s]", 0.4)
+    wait_result(dash, page, "back at 0.4 s", lambda p: p.request_id > rid)
 
 
 def test_a_weight_slider_moves_the_design(dash, page):

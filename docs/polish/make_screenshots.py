@@ -4,8 +4,9 @@
 
 Starts a real dashboard and headless Debian chromium (tests/browser's flags), takes paper-ramp at its
 first result and paper-helix after switching to it (the "before" pictures were taken with the code
-before issue 16; the helix was then off screen), and with --readme a larger picture of paper-helix
-with the single-rate run shown.
+before issue 16; the helix was then off screen), and with --readme the README's picture: paper-ramp
+with sensor noise, the single-rate run shown beside the multi-rate one, and the Compare tab's metrics
+of both (what the slow GPS costs).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ def close_notes(page) -> None:
 def main() -> None:
     from playwright.sync_api import sync_playwright
 
-    from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, choose
+    from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, choose, tab
     from tests.servers import running_dashboard
 
     out, tag = Path(sys.argv[1]), sys.argv[2]
@@ -59,8 +60,16 @@ def main() -> None:
                 big.goto(f"http://127.0.0.1:{dash.port}/")
                 big.locator("#h2norm").wait_for(timeout=30_000)
                 rid = dash.state.request_id
+                choose(big, "built-in mission", "paper-ramp")
+                dash.wait_published(rid + 1, timeout=180)
+                tab(big, "Sensors")
+                rid = dash.state.request_id
+                big.locator("label", has_text="sensor noise").first.click()
+                dash.wait_published(rid + 1, timeout=180)
+                rid = dash.state.request_id
                 big.locator("label", has_text="single-rate run").first.click()
                 dash.wait_published(rid + 1, timeout=180)
+                tab(big, "Compare")
                 time.sleep(2)
                 big.get_by_role("button", name="fit view").click()
                 time.sleep(4)

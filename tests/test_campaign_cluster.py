@@ -17,20 +17,10 @@ from core.metrics import flight_metrics
 from core.mission import load_mission
 from core.report import design_for
 from core.simulate import simulate
+from tests.test_campaign import MINIMAL  # the issue's minimal spec, written once
 
 REQUIRED = ("case_id", "mission", "position_period", "seed", "wind_mps", "model_error", "status", "peak_p_E_m",
             "rms_p_E_m", "rms_psi_E_deg", "wall_s")
-
-MINIMAL = """name = "ramp-noise"
-missions = ["paper-ramp"]          # built-in names or TOML paths
-[design]
-weights = "default"                # a preset name or a preset file
-position_period = [0.4, 1.0]       # one design per value
-[factors]
-seeds = 20                         # seeds 0..19, noise on
-wind_mps = [0.0, 2.0]              # constant wind magnitude; direction sampled per seed
-model_error = ["", "mass=+10%"]    # the --model-error syntax
-"""
 
 
 def spec_of(seeds: int, model_errors='["", "mass=+10%"]', name="t20"):

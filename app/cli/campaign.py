@@ -8,7 +8,7 @@ import math
 import re
 import sys
 
-from app.cli.common import check_json, check_output_dir, check_output_file, run_stem, write_json
+from app.cli.common import check_json, check_output_dir, check_run_output, write_json
 from core.errors import InputError
 
 _SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx)://[A-Za-z0-9._\-\[\]:]+:\d{1,5}$")
@@ -92,11 +92,7 @@ def run_campaign_fly(args: argparse.Namespace) -> int:
     if not re.fullmatch(r"[0-9a-f]{16}", args.case or ""):
         raise InputError(f"--case {str(args.case)[:40]!r} must be a case id (16 hex digits, the table's case_id)")
     check_json(args)
-    stem = None
-    if args.out:
-        stem = run_stem(args.out)
-        for ext in (".npz", ".json"):
-            check_output_file("--out", stem.with_name(stem.name + ext))
+    stem = check_run_output(args.out)
     result = refly(args.dir, args.case)
     row, stored = result["row"], result["stored"]
     if stem is not None:

@@ -66,6 +66,17 @@ def run_stem(out: str | Path) -> Path:
     return p.with_name(p.name[:-len(p.suffix)]) if p.suffix in (".npz", ".json") else p
 
 
+def check_run_output(out: str | Path | None) -> Path | None:
+    """The stem of a run's ``--out`` (its .npz and .json both checked writable before any computation),
+    or None when no --out was given."""
+    if not out:
+        return None
+    stem = run_stem(out)
+    for ext in (".npz", ".json"):
+        check_output_file("--out", stem.with_name(stem.name + ext))
+    return stem
+
+
 def check_range(flag: str, value: float, lo: float, hi: float, unit: str) -> None:
     if not math.isfinite(value) or not lo <= value <= hi:
         raise InputError(f"{flag} {value:.6g} {unit} is outside [{lo:g}, {hi:g}] {unit}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, run_stem,
+from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, check_run_output,
                             weights_of, write_json)
 from core.errors import InputError
 from core.rotorcraft.model_error import ModelError
@@ -19,11 +19,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
     check_ticks(mission, 0.02)  # the CLI's base tick: refused before the design, not after
     check_json(args)
-    stem = None
-    if args.out:
-        stem = run_stem(args.out)
-        for ext in (".npz", ".json"):
-            check_output_file("--out", stem.with_name(stem.name + ext))
+    stem = check_run_output(args.out)
     weights = weights_of(args)
     error = ModelError.parse(args.model_error)
     sensors = "single" if args.single_rate else args.sensors

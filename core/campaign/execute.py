@@ -41,9 +41,10 @@ from core.simulate import SimResult, SimSettings, simulate_many
 __all__ = ["DEFAULT_BATCH", "CampaignSummary", "case_settings", "case_row", "fly_batch", "run_campaign",
            "local_cluster", "terminal_progress"]
 
-#: cases per batch: ~0.8 s of flying on paper-ramp, so the per-task scheduling (~1 ms) and the
-#: write of one part file (~5 ms) are spread over 50 flights
-DEFAULT_BATCH = 50
+#: cases per batch: ~1.2 s of flying on paper-ramp, so the per-task scheduling and the write of one
+#: part file are spread over 100 flights (measured on 2000 flights, 1 worker: 1.4 % of a flight at 100,
+#: 1.9 % at 50; benchmarks/results/campaign.quiet2000*); a killed worker loses at most one batch
+DEFAULT_BATCH = 100
 NAN = float("nan")
 
 

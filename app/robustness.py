@@ -89,7 +89,8 @@ class RobustnessPanel:
                  draw: Callable[[np.ndarray | None], None], height: int = 180) -> None:
         self._settings, self.runner, self._draw = settings, runner, draw
         self.result: dict | None = None
-        self.result_settings: Any = None
+        self.result_settings: Any = None  # the settings the shown result flew
+        self._pending_settings: Any = None  # those of the running study
         self.study_id = 0
         self._drawn: tuple = (None, False)
         self.state = "idle"  # idle, running, done, cancelled, error

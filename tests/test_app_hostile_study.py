@@ -12,6 +12,7 @@ import uuid
 import pytest
 
 from tests.servers import running_dashboard
+from tests.test_app_hostile import clients, refusals_since  # noqa: F401  (clients is a fixture)
 from tests.viser_wire import RawClient
 
 
@@ -20,23 +21,9 @@ def dash(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
-@pytest.fixture(scope="module")
-def clients(dash):
-    attacker, observer = RawClient(dash.port), RawClient(dash.port)
-    for c in (attacker, observer):
-        c.pump(1.5)
-    yield attacker, observer
-    attacker.close()
-    observer.close()
-
-
 def settle(*clients, seconds: float = 0.8) -> None:
     for c in clients:
         c.pump(seconds / len(clients))
-
-
-def refusals_since(dash, n: int) -> list[str]:
-    return [r for _, r in list(dash.guard.refusals)[n:]]
 
 
 def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):

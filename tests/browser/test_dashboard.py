@@ -223,6 +223,8 @@ def test_segment_editor_mission_file_and_playback(dash, page):
     page.locator("label", has_text=re.compile("^play$")).first.click()
     choose(page, "built-in mission", "paper-helix")
     choose(page, "built-in mission", "paper-ramp")
+    # the request first: wait_published waits for the newest request at the time of the call
+    wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 10.0, "paper-ramp requested")
     pub = dash.wait_published(timeout=30)
     assert pub.settings.mission.name == "paper-ramp" and pub.settings.mission.segments == segs0
 

@@ -6,12 +6,25 @@ sweep (app/gps_study.py) is one; a Monte Carlo of the current design would be an
 
 :class:`StudyRunner` keeps the dashboard's own worker (app/worker.py) free for the designs a
 slider asks for: studies run on a second, single-process pool started at the first study.
+Several sessions (browser tabs) share one runner, each through its own :class:`StudyOwner`
+(``runner.owner(on_event)``): a study's events go to its owner's ``on_event`` only. A runner
+made with ``on_event`` has a default owner, which its own ``submit``/``cancel``/``running`` use.
 
-Bounds (docs/security.md): one study runs at a time and at most one waits (a newer submit
-replaces the waiting one and cancels the running one: its next ``progress`` call raises
-core.errors.Cancelled); a study running longer than ``timeout_s`` is stopped by killing its
-process (and the next study gets a fresh one); results are whatever ``fn`` returns, so a
-study must return a small summary (the sweep returns a few hundred numbers), never runs.
+Bounds (docs/security.md): one study runs at a time across all sessions, and each session has
+at most one waiting; waiting studies of different sessions run in the order they were submitted
+(FIFO), and one that waits behind other sessions' studies is told so (a "progress" event at
+fraction 0, "waiting for another session's study (n ahead)"). A session's newer submit replaces
+its own waiting study and cancels its own running one (its next ``progress`` call raises
+core.errors.Cancelled), never another session's: the worker process runs a study only while the
+shared "allowed" id is that study's, set when it starts and cleared when it is cancelled. A study
+running longer than ``timeout_s`` after its first report is stopped by killing its process (and
+the next study gets a fresh one); results are whatever ``fn`` returns, so a study must return a
+small summary (the sweep returns a few hundred numbers), never runs.
+
+Threads: ``submit``/``cancel``/``close`` come from the GUI's callback threads while the runner's
+thread runs the queue; events are delivered outside the runner's lock, under the owner's own
+lock, so an owner's ``close()`` waits for an event being delivered to it (call it without
+holding a lock that its ``on_event`` takes) and no event reaches it once ``close()`` returned.
 """
 
 from __future__ import annotations
@@ -34,24 +47,24 @@ STUDY_TIMEOUT_S = 300.0
 STARTUP_S = 60.0
 
 _queue = None
-_newest = None
+_allowed = None
 
 
-def _init(queue, newest) -> None:
-    """Worker initializer: keep the progress queue and the newest study id; ignore Ctrl-C."""
+def _init(queue, allowed) -> None:
+    """Worker initializer: keep the progress queue and the id allowed to run; ignore Ctrl-C."""
     import signal
 
-    global _queue, _newest
+    global _queue, _allowed
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _queue, _newest = queue, newest
+    _queue, _allowed = queue, allowed
 
 
 def _run(study_id: int, fn: Callable[..., Any], kwargs: dict) -> Any:
-    """In the worker: ``fn`` with a progress callback that stops it once a newer study was asked for."""
+    """In the worker: ``fn`` with a progress callback that stops it once it is no longer allowed to run."""
 
     def progress(fraction: float, text: str) -> None:
-        if _newest is not None and _newest.value != study_id:
-            raise Cancelled(f"study {study_id} cancelled: a newer request arrived")
+        if _allowed is not None and _allowed.value != study_id:
+            raise Cancelled(f"study {study_id} cancelled")
         try:
             _queue.put_nowait((study_id, float(fraction), str(text)))
         except Exception:  # a full or closed queue never fails a study
@@ -73,54 +86,101 @@ class StudyEvent:
     result: Any = None
 
 
-class StudyRunner:
-    """Runs one study at a time (module docstring); ``on_event(StudyEvent)`` is called from its thread."""
+@dataclass(eq=False)
+class _Study:
+    """A submitted study; ``reported_ahead``: the queue position last told its owner (0: none)."""
 
-    def __init__(self, on_event: Callable[[StudyEvent], None], timeout_s: float = STUDY_TIMEOUT_S) -> None:
+    sid: int
+    name: str
+    fn: Callable[..., Any]
+    kwargs: dict
+    owner: "StudyOwner"
+    reported_ahead: int = 0
+
+
+class StudyOwner:
+    """One session's view of a shared :class:`StudyRunner` (made by ``runner.owner(on_event)``)."""
+
+    def __init__(self, runner: "StudyRunner", on_event: Callable[[StudyEvent], None]) -> None:
+        self._runner = runner
+        self._on_event: Callable[[StudyEvent], None] | None = on_event
+        self._lock = threading.RLock()  # held while an event is delivered; re-entrant for on_event's calls
+        self._closed = False
+
+    def submit(self, name: str, fn: Callable[..., Any], **kwargs: Any) -> int:
+        """Queue study ``fn(**kwargs)``; this owner's running study is cancelled and its waiting one
+        replaced (other owners' are untouched). Returns its id (unique across owners); after
+        ``close()`` nothing is queued."""
+        return self._runner._submit(self, name, fn, kwargs)
+
+    def cancel(self) -> bool:
+        """Cancel this owner's running and waiting study; True when there was one."""
+        return self._runner._cancel(self)
+
+    @property
+    def running(self) -> tuple[int, str] | None:
+        """(id, name) of this owner's running study (until its process let it go), else None."""
+        return self._runner._running_of(self)
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def close(self) -> None:
+        """The session is gone: its running and waiting study are cancelled without events, and no
+        event reaches it any more (one being delivered is waited for). Idempotent, also after
+        the runner's ``stop()``."""
+        self._runner._close(self)
+
+
+class StudyRunner:
+    """Runs one study at a time for its owners (module docstring); events come from its thread.
+
+    ``on_event``: the default owner's callback (``submit``/``cancel``/``running`` of the runner
+    are that owner's); None: no default owner, sessions use ``owner(on_event)``."""
+
+    def __init__(self, on_event: Callable[[StudyEvent], None] | None = None,
+                 timeout_s: float = STUDY_TIMEOUT_S) -> None:
         self.on_event = on_event
         self.timeout_s = float(timeout_s)
         self._ctx = mp.get_context("spawn")
-        self._newest = self._ctx.RawValue("q", 0)
+        self._allowed = self._ctx.RawValue("q", 0)  # the id the worker may run; 0: none, -1: stopping
         self._cond = threading.Condition()
         self._next_id = 0
-        self._pending: tuple[int, str, Callable, dict] | None = None
-        self.running: tuple[int, str] | None = None
+        self._waiting: list[_Study] = []  # FIFO, at most one per owner
+        self._current: _Study | None = None
         self._pool: cf.ProcessPoolExecutor | None = None
         self._queue = None
         self._stopping = False
+        self._default = StudyOwner(self, on_event) if on_event is not None else None
         self._thread = threading.Thread(target=self._loop, name="mrtrack-studies", daemon=True)
         self._thread.start()
 
     # -- the dashboard's side ------------------------------------------------------------
+    def owner(self, on_event: Callable[[StudyEvent], None]) -> StudyOwner:
+        """A new session's owner: its studies' events go to ``on_event`` (from the runner's thread,
+        or from the thread of its own ``submit``/``cancel`` for a replaced waiting study)."""
+        return StudyOwner(self, on_event)
+
     def submit(self, name: str, fn: Callable[..., Any], **kwargs: Any) -> int:
-        """Queue study ``fn(**kwargs)``; a running or waiting study is cancelled. Returns its id."""
-        with self._cond:
-            self._next_id += 1
-            sid = self._next_id
-            if self._pending is not None:
-                old = self._pending
-                self._emit(StudyEvent("cancelled", old[0], old[1], text="replaced by a newer request"))
-            self._pending = (sid, name, fn, kwargs)
-            self._newest.value = sid  # the running study stops at its next progress call
-            self._cond.notify_all()
-            return sid
+        """The default owner's submit (:meth:`StudyOwner.submit`)."""
+        if self._default is None:
+            raise RuntimeError("this StudyRunner has no default owner: submit through runner.owner(on_event)")
+        return self._default.submit(name, fn, **kwargs)
 
     def cancel(self) -> bool:
-        """Cancel the running and the waiting study; True when there was one."""
-        with self._cond:
-            had = self._pending is not None or self.running is not None
-            if self._pending is not None:
-                old = self._pending
-                self._pending = None
-                self._emit(StudyEvent("cancelled", old[0], old[1], text="cancelled"))
-            self._next_id += 1
-            self._newest.value = self._next_id
-            return had
+        """The default owner's cancel (:meth:`StudyOwner.cancel`); False without a default owner."""
+        return self._default.cancel() if self._default is not None else False
+
+    @property
+    def running(self) -> tuple[int, str] | None:
+        """The default owner's running study (None without a default owner)."""
+        return self._default.running if self._default is not None else None
 
     def stop(self) -> None:
         with self._cond:
             self._stopping = True
-            self._newest.value = -1
+            self._allowed.value = -1
             self._cond.notify_all()
         self._thread.join(5.0)
         self._kill_pool()
@@ -128,18 +188,93 @@ class StudyRunner:
     def worker_pids(self) -> list[int]:
         return [p.pid for p in getattr(self._pool, "_processes", {}).values() if p.is_alive()]
 
+    # -- the owners' side (under the runner's lock; events delivered after it is released) ------------
+    def _waiting_of(self, owner: StudyOwner) -> _Study | None:
+        return next((w for w in self._waiting if w.owner is owner), None)
+
+    def _cancel_locked(self, owner: StudyOwner) -> tuple[bool, _Study | None]:
+        """Drop ``owner``'s waiting study (returned) and stop its running one; whether there was one."""
+        old = self._waiting_of(owner)
+        if old is not None:
+            self._waiting.remove(old)
+        cur = self._current
+        mine = cur is not None and cur.owner is owner
+        if mine and self._allowed.value == cur.sid:
+            self._allowed.value = 0  # it stops at its next progress call
+        return old is not None or mine, old
+
+    def _submit(self, owner: StudyOwner, name: str, fn: Callable, kwargs: dict) -> int:
+        with self._cond:
+            self._next_id += 1
+            sid = self._next_id
+            if owner._closed:
+                return sid
+            _, old = self._cancel_locked(owner)
+            self._waiting.append(_Study(sid, name, fn, kwargs, owner))
+            self._cond.notify_all()
+        if old is not None:
+            self._deliver(owner, StudyEvent("cancelled", old.sid, old.name, text="replaced by a newer request"))
+        return sid
+
+    def _cancel(self, owner: StudyOwner) -> bool:
+        with self._cond:
+            had, old = self._cancel_locked(owner)
+        if old is not None:
+            self._deliver(owner, StudyEvent("cancelled", old.sid, old.name, text="cancelled"))
+        return had
+
+    def _running_of(self, owner: StudyOwner) -> tuple[int, str] | None:
+        with self._cond:
+            cur = self._current
+            return (cur.sid, cur.name) if cur is not None and cur.owner is owner else None
+
+    def _close(self, owner: StudyOwner) -> None:
+        with owner._lock:  # after this block no event reaches it (_deliver checks under this lock)
+            with self._cond:
+                owner._closed = True
+                self._cancel_locked(owner)
+            owner._on_event = None  # the session's callback (and what it holds) is let go
+
+    def _deliver(self, owner: StudyOwner, ev: StudyEvent, still: Callable[[], bool] | None = None) -> None:
+        """``owner``'s on_event(ev), unless it is closed or ``still()`` (under the runner's lock) is false."""
+        with owner._lock:
+            if owner._closed or owner._on_event is None:
+                return
+            if still is not None:
+                with self._cond:
+                    if not still():
+                        return
+            try:
+                owner._on_event(ev)
+            except Exception:  # a callback error must not end the runner
+                traceback.print_exc()
+
     # -- the runner's thread -------------------------------------------------------------
-    def _emit(self, ev: StudyEvent) -> None:
-        try:
-            self.on_event(ev)
-        except Exception:  # a callback error must not end the runner
-            traceback.print_exc()
+    def _ahead(self, w: _Study) -> int:
+        """Other owners' studies before ``w``: the running one (unless cancelled) and those waiting ahead."""
+        cur = self._current
+        running = int(cur is not None and cur.owner is not w.owner and self._allowed.value == cur.sid)
+        return running + self._waiting.index(w)
+
+    def _report_waiting(self) -> None:
+        """Tell each waiting study's owner how many other sessions' studies are ahead, when that changed."""
+        with self._cond:
+            todo = [(w, n) for w in self._waiting if (n := self._ahead(w)) > 0 and n != w.reported_ahead]
+        for w, n in todo:
+            def still(w=w, n=n) -> bool:
+                if w not in self._waiting or self._ahead(w) != n:
+                    return False
+                w.reported_ahead = n
+                return True
+
+            self._deliver(w.owner, StudyEvent("progress", w.sid, w.name, 0.0,
+                                              f"waiting for another session's study ({n} ahead)"), still)
 
     def _ensure_pool(self) -> cf.ProcessPoolExecutor:
         if self._pool is None:
             self._queue = self._ctx.Queue(maxsize=1000)
             self._pool = cf.ProcessPoolExecutor(max_workers=1, mp_context=self._ctx, initializer=_init,
-                                                initargs=(self._queue, self._newest))
+                                                initargs=(self._queue, self._allowed))
         return self._pool
 
     def _kill_pool(self) -> None:
@@ -161,40 +296,43 @@ class StudyRunner:
         except (OSError, ValueError, AttributeError):
             pass
 
-    def _drain(self, sid: int, name: str) -> bool:
-        """Relay the newest progress of study ``sid``; True when it reported any."""
+    def _drain(self, st: _Study) -> bool:
+        """Relay the newest progress of study ``st`` (unless it was cancelled); True when it reported any."""
         last = None
         while True:
             try:
                 item = self._queue.get_nowait()
             except (queue_mod.Empty, OSError, ValueError):
                 break
-            if item[0] == sid:
+            if item[0] == st.sid:
                 last = item
-        if last is not None and self._newest.value == sid:
-            self._emit(StudyEvent("progress", sid, name, last[1], last[2]))
+        if last is not None and self._allowed.value == st.sid:
+            self._deliver(st.owner, StudyEvent("progress", st.sid, st.name, last[1], last[2]))
         return last is not None
 
     def _loop(self) -> None:
         while True:
             with self._cond:
-                self._cond.wait_for(lambda: self._stopping or self._pending is not None)
+                self._cond.wait_for(lambda: self._stopping or bool(self._waiting))
                 if self._stopping:
                     return
-                sid, name, fn, kwargs = self._pending
-                self._pending = None
-                self.running = (sid, name)
+                st = self._waiting.pop(0)
+                self._current = st
+                self._allowed.value = st.sid  # the worker runs it while this holds
             try:
-                self._run_one(sid, name, fn, kwargs)
+                self._report_waiting()  # the queue moved
+                self._run_one(st)
             except Exception:
                 traceback.print_exc()
-                self._emit(StudyEvent("error", sid, name, text=traceback.format_exc(limit=1).strip().splitlines()[-1]))
+                self._deliver(st.owner, StudyEvent("error", st.sid, st.name,
+                                                   text=traceback.format_exc(limit=1).strip().splitlines()[-1]))
             finally:
                 with self._cond:
-                    self.running = None
+                    self._current = None
 
-    def _run_one(self, sid: int, name: str, fn: Callable, kwargs: dict) -> None:
-        fut = self._ensure_pool().submit(_run, sid, fn, kwargs)
+    def _run_one(self, st: _Study) -> None:
+        sid, name, owner = st.sid, st.name, st.owner
+        fut = self._ensure_pool().submit(_run, sid, st.fn, st.kwargs)
         t0, started = time.monotonic(), None  # the limit counts from the study's first report
         while True:
             try:
@@ -203,27 +341,29 @@ class StudyRunner:
             except cf.TimeoutError:
                 pass
             except Cancelled:
-                self._emit(StudyEvent("cancelled", sid, name, text="cancelled"))
+                self._deliver(owner, StudyEvent("cancelled", sid, name, text="cancelled"))
                 return
             except BrokenProcessPool:
                 self._kill_pool()
-                self._emit(StudyEvent("error", sid, name, text=f"the {name} worker process died (out of memory?)"))
+                self._deliver(owner, StudyEvent("error", sid, name, text=f"the {name} worker process died "
+                                                                         "(out of memory?)"))
                 return
             except MRTrackError as exc:
-                self._emit(StudyEvent("error", sid, name, text=str(exc)))
+                self._deliver(owner, StudyEvent("error", sid, name, text=str(exc)))
                 return
             now = time.monotonic()
-            if self._drain(sid, name) and started is None:
+            if self._drain(st) and started is None:
                 started = now
+            self._report_waiting()  # studies submitted meanwhile
             if self._stopping:
                 return
             if (now - started if started is not None else now - t0 - STARTUP_S) > self.timeout_s:
                 self._kill_pool()
-                self._emit(StudyEvent("error", sid, name, text=f"the {name} ran longer than the limit of "
-                                                              f"{self.timeout_s:g} s: stopped"))
+                self._deliver(owner, StudyEvent("error", sid, name, text=f"the {name} ran longer than the limit "
+                                                                         f"of {self.timeout_s:g} s: stopped"))
                 return
-        self._drain(sid, name)
-        if self._newest.value != sid:
-            self._emit(StudyEvent("cancelled", sid, name, text="finished after a newer request: dropped"))
+        self._drain(st)
+        if self._allowed.value != sid:
+            self._deliver(owner, StudyEvent("cancelled", sid, name, text="finished after it was cancelled: dropped"))
             return
-        self._emit(StudyEvent("done", sid, name, 1.0, "done", result))
+        self._deliver(owner, StudyEvent("done", sid, name, 1.0, "done", result))

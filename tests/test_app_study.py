@@ -217,6 +217,153 @@ def test_a_study_past_its_time_limit_is_stopped():
         r.stop()
 
 
+# -- one runner shared by sessions (owners) ------------------------------------------------------------------
+def touching_study(progress, path: str, steps: int, pause_s: float) -> dict:
+    """counting_study that writes "started" to ``path`` first and "finished" at its end (a test sees
+    whether and how far it ran even when its owner gets no events)."""
+    from pathlib import Path
+
+    Path(path).write_text("started")
+    out = counting_study(progress, steps, pause_s)
+    Path(path).write_text("finished")
+    return out
+
+
+@pytest.fixture
+def shared():
+    """A runner without a default owner; ``shared.log`` records (owner label, kind, study id) in arrival order."""
+    from app.studies import StudyRunner
+
+    r = StudyRunner(timeout_s=20.0)
+    r.log = []
+    yield r
+    r.stop()
+
+
+def _owner(runner, label: str):
+    events = []
+
+    def on_event(ev):
+        events.append(ev)
+        runner.log.append((label, ev.kind, ev.study_id, ev.text))
+
+    o = runner.owner(on_event)
+    o.events = events
+    return o
+
+
+def _stepping(owner, sid):
+    from tests.servers import wait_until
+
+    wait_until(lambda: any(e.kind == "progress" and e.study_id == sid and e.fraction > 0 for e in owner.events),
+               60.0, f"study {sid} running", lambda: f"; events: {[(e.kind, e.study_id) for e in owner.events]}")
+
+
+def _waiting_texts(owner, sid):
+    return [e.text for e in owner.events if e.kind == "progress" and e.study_id == sid and e.text.startswith("waiting")]
+
+
+def _started_at(log, sid):
+    """Where the log shows study ``sid``'s first step (the runner relays the newest progress of each poll)."""
+    return next(i for i, (_, kind, s, text) in enumerate(log) if s == sid and not text.startswith("waiting"))
+
+
+def test_owners_share_the_runner_one_study_at_a_time_first_come_first_served(shared):
+    from tests.servers import wait_until
+
+    a, b, c = (_owner(shared, x) for x in "abc")
+    first = a.submit("count", counting_study, steps=40, pause_s=0.05)
+    _stepping(a, first)
+    second = b.submit("count", counting_study, steps=2, pause_s=0.01)
+    third = c.submit("count", counting_study, steps=3, pause_s=0.01)
+    assert a.running == (first, "count") and b.running is None and c.running is None
+    # each waiting study is told why nothing happens, and C again once A's ended
+    wait_until(lambda: _waiting_texts(b, second) and _waiting_texts(c, third), 10.0, "the waiting reports")
+    assert _waiting_texts(b, second)[0] == "waiting for another session's study (1 ahead)"
+    assert _waiting_texts(c, third)[0] == "waiting for another session's study (2 ahead)"
+    assert _wait(a.events, "done", first)[0].result == {"steps": 40}  # not cancelled by B's or C's submit
+    assert _wait(b.events, "done", second)[0].result == {"steps": 2}
+    assert _wait(c.events, "done", third)[0].result == {"steps": 3}
+    assert "waiting for another session's study (1 ahead)" in _waiting_texts(c, third)
+    assert all(e.fraction == 0.0 for e in b.events + c.events if e.text.startswith("waiting"))
+    assert not any(e.kind in ("cancelled", "error") for e in a.events + b.events + c.events)
+    # one at a time, in the order submitted: each starts after the previous one's end
+    log = shared.log
+    done = {sid: log.index(next(x for x in log if x[1] == "done" and x[2] == sid)) for sid in (first, second, third)}
+    assert done[first] < _started_at(log, second) < done[second] < _started_at(log, third) < done[third]
+    # a study's events go to its owner only
+    assert {e.study_id for e in a.events} == {first}
+    assert {e.study_id for e in b.events} == {second}
+    assert {e.study_id for e in c.events} == {third}
+
+
+def test_an_owners_cancel_stops_its_own_study_and_the_next_session_runs(shared):
+    from tests.servers import wait_until
+
+    a, b = _owner(shared, "a"), _owner(shared, "b")
+    first = a.submit("count", counting_study, steps=200, pause_s=0.05)  # 10 s unless cancelled
+    _stepping(a, first)
+    second = b.submit("count", counting_study, steps=2, pause_s=0.01)
+    wait_until(lambda: _waiting_texts(b, second), 10.0, "B told it waits")
+    assert b.running is None
+    assert a.cancel()
+    assert _wait(a.events, "cancelled", first, timeout=10.0)[0].text == "cancelled"
+    assert _wait(b.events, "done", second, timeout=10.0)[0].result == {"steps": 2}
+    assert not any(e.kind == "done" for e in a.events)
+    assert not any(e.kind in ("cancelled", "error") for e in b.events)
+
+
+def test_a_second_submit_replaces_the_owners_waiting_study_only(shared):
+    a, b = _owner(shared, "a"), _owner(shared, "b")
+    long = b.submit("count", counting_study, steps=40, pause_s=0.05)
+    _stepping(b, long)
+    a1 = a.submit("count", counting_study, steps=2, pause_s=0.01)
+    a2 = a.submit("count", counting_study, steps=3, pause_s=0.01)
+    assert _wait(a.events, "cancelled", a1, timeout=10.0)[0].text == "replaced by a newer request"
+    assert b.running == (long, "count")  # A's submits leave B's study alone
+    assert _wait(b.events, "done", long)[0].result == {"steps": 40}
+    assert _wait(a.events, "done", a2)[0].result == {"steps": 3}
+    assert _started_at(shared.log, a2) > shared.log.index(next(x for x in shared.log if x[1:3] == ("done", long)))
+    # the replaced study never ran: no progress of its own, no end but its cancellation
+    assert [e.kind for e in a.events if e.study_id == a1 and not e.text.startswith("waiting")] == ["cancelled"]
+    assert not any(e.kind in ("cancelled", "error") for e in b.events)
+
+
+def test_a_closed_owner_gets_no_events_and_its_studies_do_not_run(shared, tmp_path):
+    from tests.servers import wait_until
+
+    a, b, c = (_owner(shared, x) for x in "abc")
+    # A's waiting study: dropped at close, never started
+    long = b.submit("count", counting_study, steps=40, pause_s=0.05)
+    _stepping(b, long)
+    waiting_marker = tmp_path / "a-waiting"
+    sid = a.submit("touch", touching_study, path=str(waiting_marker), steps=2, pause_s=0.01)
+    wait_until(lambda: _waiting_texts(a, sid), 10.0, "A told it waits")
+    seen = len(a.events)
+    a.close()
+    assert a.closed and a.running is None and not a.cancel()
+    later = a.submit("touch", touching_study, path=str(waiting_marker), steps=1, pause_s=0.0)
+    assert later > sid  # ids stay unique, nothing is queued
+    assert _wait(b.events, "done", long)[0].result == {"steps": 40}
+    assert not any(e.kind in ("cancelled", "error") for e in b.events)
+    after = c.submit("count", counting_study, steps=1, pause_s=0.0)
+    assert _wait(c.events, "done", after)[0].result == {"steps": 1}
+    assert not waiting_marker.exists() and len(a.events) == seen
+    # A's running study: stopped at close (its process goes on to the next study), no events
+    d, e = _owner(shared, "d"), _owner(shared, "e")
+    running_marker = tmp_path / "d-running"
+    mine = d.submit("touch", touching_study, path=str(running_marker), steps=200, pause_s=0.05)  # 10 s
+    _stepping(d, mine)
+    nxt = e.submit("count", counting_study, steps=1, pause_s=0.0)
+    seen = len(d.events)
+    d.close()
+    assert _wait(e.events, "done", nxt, timeout=10.0)[0].result == {"steps": 1}
+    assert running_marker.read_text() == "started"  # it did not run to its end
+    assert len(d.events) == seen
+    shared.stop()
+    a.close(), e.close()  # after stop: no error
+
+
 def test_study_periods_are_on_the_base_tick_grid_and_hold_the_current_one():
     from app.gps_study import study_periods
 

@@ -14,7 +14,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from app.studies import StudyEvent, StudyRunner
+from app.studies import StudyEvent, StudyOwner, StudyRunner
 from core import style
 from core.errors import InputError
 
@@ -74,7 +74,7 @@ class GpsStudyPanel:
     """The study's controls and plots; ``settings()`` gives the dashboard's current request."""
 
     def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180,
-                 runner: StudyRunner | None = None) -> None:
+                 runner: StudyRunner | StudyOwner | None = None) -> None:
         """``runner``: the dashboard's shared study runner (one study at a time across its tabs), or a
         runner of this panel's own."""
         self._settings = settings

@@ -19,7 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from app.studies import StudyEvent, StudyRunner
+from app.studies import StudyEvent, StudyOwner, StudyRunner
 from core import style
 from core.errors import InputError
 
@@ -85,7 +85,7 @@ class RobustnessPanel:
     """Controls, summary and histogram; ``settings()`` gives the settings on screen, ``draw(paths)``
     puts the flights in 3-D (None removes them)."""
 
-    def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], runner: StudyRunner,
+    def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], runner: StudyRunner | StudyOwner,
                  draw: Callable[[np.ndarray | None], None], height: int = 180) -> None:
         self._settings, self.runner, self._draw = settings, runner, draw
         self.result: dict | None = None

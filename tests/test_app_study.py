@@ -364,6 +364,55 @@ def test_a_closed_owner_gets_no_events_and_its_studies_do_not_run(shared, tmp_pa
     a.close(), e.close()  # after stop: no error
 
 
+def test_owners_submitting_cancelling_and_closing_from_many_threads_get_one_end_per_study(shared):
+    """Six sessions' callback threads at once (seeded): every study of an open owner ends exactly once
+    (done, cancelled or error) with nothing after its end; a closed owner gets nothing after close()."""
+    import random
+    import threading
+
+    from tests.servers import wait_until
+
+    owners = [_owner(shared, str(i)) for i in range(6)]
+    submitted = {i: [] for i in range(6)}
+    after_close = []
+
+    def session(i: int) -> None:
+        rng, o = random.Random(i), owners[i]
+        for _ in range(25):
+            x = rng.random()
+            if x < 0.6:
+                submitted[i].append(o.submit("count", counting_study, steps=rng.randint(1, 4), pause_s=0.01))
+            elif x < 0.9:
+                o.cancel()
+            time.sleep(rng.random() * 0.1)
+        if i % 3 == 0:
+            o.close()
+            seen = len(o.events)
+            after_close.append((o, seen))
+
+    threads = [threading.Thread(target=session, args=(i,)) for i in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60.0)
+
+    def ended(i):
+        return {e.study_id for e in owners[i].events if e.kind != "progress"}
+
+    wait_until(lambda: all(set(submitted[i]) <= ended(i) for i in range(6) if i % 3), 60.0, "every study ended",
+               lambda: f"; left: {[sorted(set(submitted[i]) - ended(i)) for i in range(6)]}")
+    for i in range(6):
+        if i % 3 == 0:
+            continue
+        for sid in submitted[i]:
+            kinds = [e.kind for e in owners[i].events if e.study_id == sid]
+            assert [k for k in kinds if k != "progress"] == [kinds[-1]] and kinds[-1] != "progress", (sid, kinds)
+    assert any(e.kind == "done" for o in owners for e in o.events)
+    assert len(after_close) == 2 and all(len(o.events) == seen for o, seen in after_close)
+    ids = [sid for i in range(6) for sid in submitted[i]]
+    assert len(set(ids)) == len(ids)  # unique across owners
+
+
 def test_study_periods_are_on_the_base_tick_grid_and_hold_the_current_one():
     from app.gps_study import study_periods
 

@@ -1,155 +1,59 @@
-"""The dashboard: GUI panels, callbacks and publishing (no numerics: core computes, this shows).
+"""The dashboard server: one viser server, the shared workers, and a session per browser tab.
 
 Shape of the app (shared/DESIGN.md, "Dashboard"):
 
-- :class:`app.state.AppState` holds the newest request and the last good result;
-- GUI callbacks (run by viser in its thread pool) validate the browser's value,
-  build a new :class:`app.state.Settings` and record it; nothing else;
-- :class:`app.worker.Dispatcher` runs designs and simulations in one worker
-  process and calls :meth:`Dashboard.publish`, which updates the scene and the
-  plots inside ``server.atomic()``;
-- the GUI is built from the small tables below (``SEGMENT_FIELDS``, ...).
-
-The GUI and the scene are server-level, so every browser sees the same
-design; each browser keeps its own camera.
+- every browser tab that connects gets its own :class:`app.session.Session` (its settings,
+  result, GUI, 3-D scene and camera, through viser's per-client ``client.gui`` and
+  ``client.scene``): nothing one visitor does changes another's view;
+- the sessions share what costs: one :class:`app.worker.Dispatcher` (a bounded pool of worker
+  processes and the design cache), one :class:`app.studies.StudyRunner` (one background study
+  at a time), the :class:`app.guard.ClientGuard` and the export folder;
+- at most ``max_sessions`` sessions at once: a browser beyond that gets a "busy" page and joins
+  as soon as a session frees (first come, first served); a session is freed when its tab
+  closes, or after ``idle_timeout_s`` without an accepted edit or camera move;
+- at start the dispatcher designs and flies the start mission once (no browser needed), so
+  the first visitor's design comes from the cache.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import errno
-import math
 import socket
 import threading
 import time
+import traceback
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
-import numpy as np
 import viser
 
-from app import export, session_file
-from app.compare import FAILURE_SCALE, PLOT_SCALES, ComparePanel, failure_text, flight_verdict, time_plots
-from app.gps_study import GpsStudyPanel
-from app.robustness import RobustnessPanel
-from app.studies import StudyEvent, StudyRunner
-from app.guard import ClientGuard, md_text
-from app.scene import SceneView
-from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
-                       design_config_for, segment_fields, segment_from_fields)
-from app.weights_panel import WeightsPanel, parse_floats
+from app.guard import ClientGuard
+from app.session import Session
+from app.state import Published, Settings
+from app.studies import StudyRunner
 from app.worker import Dispatcher
-from core import report, style
-from core.errors import InputError, MRTrackError
-from core.mission import (BUILTIN_MISSIONS, MAX_FILE_BYTES, MAX_NAME_CHARS, Mission, builtin_mission, check_ticks,
-                          mission_from_toml)
+from core.errors import InputError
+from core.mission import MAX_FILE_BYTES
 
-#: the Segment tab's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]), label,
-#: step, hint
-SEGMENT_FIELDS = (
-    ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
-    ("speed", "speed [m/s]", 0.1, "path speed V"),
-    ("gamma_deg", "flight-path angle [deg]", 0.1, "gamma; must lie in the designed alpha range"),
-    ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
-    ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
-)
-BASE_TICKS = ("0.01", "0.02", "0.04")
-PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
-PLOT_HEIGHT = 180
-SERIES_COLORS = ("#d64028", "#286ed6", "#2ca02c", "#9467bd")
+#: sessions at once, by default (each holds its runs, a history of 10 and the browser's GUI: some MB)
+MAX_SESSIONS = 8
+#: a session without an accepted edit or camera move for this long is freed [s]
+IDLE_TIMEOUT_S = 1800.0
+#: sessions at most, and the longest idle limit, that --max-sessions / --idle-minutes accept
+SESSION_LIMITS = {"max_sessions": (1, 64), "idle_timeout_s": (10.0, 7 * 24 * 3600.0), "workers": (1, 16)}
+TICK_S = 0.05  # playback step
+REAP_S = 1.0  # how often idle sessions are looked for
 
 
-EDITED = " (edited)"
+def busy_text(n: int) -> str:
+    return (f"**mrtrack is busy:** all {n} sessions are in use.  \nThis page joins by itself as soon as one "
+            "frees (a session ends when its tab closes or after a while without use); "
+            "leave it open, or come back later.")
 
 
-def edited_name(name: str) -> str:
-    """The name of a mission after an edit in the segment editor: "<name> (edited)", once."""
-    return name if name.endswith(EDITED) else name[: MAX_NAME_CHARS - len(EDITED)] + EDITED
-
-
-def mission_label(m: Mission) -> str:
-    """What the mission dropdown shows for ``m``: a built-in's name when ``m`` is that built-in, else its
-    own name (an upload's, "<name> (edited)"), marked when it would read as a built-in's."""
-    if m.name in BUILTIN_MISSIONS and m == builtin_mission(m.name):
-        return m.name
-    name = m.name or "(unnamed)"
-    return name + " (file)" if name in BUILTIN_MISSIONS else name
-
-
-#: marks the status block, for STICKY_CSS
-STATUS_MARK = "<span id='status'></span>"
-#: the status block stays at the top of the GUI panel when the panel scrolls (its wrappers must not clip)
-STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) { overflow: clip !important; min-width: 0; }"
-              ".mantine-ScrollArea-viewport div:has(> p #status)"
-              " { position: sticky; top: 0; z-index: 4; background: var(--mantine-color-body, #fff);"
-              " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }</style>")
-
-
-GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
-PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
-#: the playback cursor in the time plots: a vertical spike on the fixed mark scale (app.compare.FAILURE_SCALE,
-#: range [0, 1]) at t_now, below the range (clipped away) elsewhere. Finite everywhere: a series on the y scale
-#: that starts with NaN blanks a uPlot plot, and one with NaN gaps is dropped where uPlot thins a dense series.
-CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "scale": FAILURE_SCALE}
-
-
-def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: float) -> tuple[np.ndarray, ...]:
-    """uPlot data (x, *ys, cursor) of one time plot: ``data`` = (x, *ys) thinned to some PLOT_POINTS samples
-    (keeping the peak of every fixed-scale mark series, ``fixed[i]`` True for ys[i]), two samples at
-    ``t_now`` inserted (the y-scale series interpolated there, so their lines are unchanged; marks at -1,
-    below their range), and the cursor series: 1 (the top of the mark scale) at those two, -1 elsewhere."""
-    x = np.asarray(data[0], dtype=float)
-    ys = [np.asarray(y, dtype=float) for y in data[1:]]
-    n = len(x)
-    if not n:
-        return (x,) + tuple(ys) + (x.copy(),)
-    keep = [np.arange(0, n, max(1, n // PLOT_POINTS)), [n - 1]]
-    keep += [[int(np.argmax(y))] for y, f in zip(ys, fixed) if f]
-    idx = np.unique(np.concatenate(keep))
-    t = x[idx]
-    tc = float(np.clip(t_now, t[0], t[-1]))
-    k = int(np.searchsorted(t, tc))
-    out = [np.concatenate([t[:k], [tc, tc], t[k:]])]
-    for y, f in zip(ys, fixed):
-        y = y[idx]
-        v = -1.0 if f else float(np.interp(tc, t, y))
-        out.append(np.concatenate([y[:k], [v, v], y[k:]]))
-    cursor = np.full(len(out[0]), -1.0)
-    cursor[k], cursor[k + 1] = 1.0, 1.0
-    out.append(cursor)
-    return tuple(out)
-
-
-def table1_marked(periods: np.ndarray, norms: np.ndarray, current: float, current_norm: float):
-    """Table 1 plot data (periods, norms, marker): the marker series is NaN except at the current GPS
-    period (inserted when it is not one of Table 1's periods, the norms NaN there), where it is the
-    current design's H2 norm at alpha = 0."""
-    p, n = np.asarray(periods, dtype=float), np.asarray(norms, dtype=float)
-    hit = np.flatnonzero(np.isclose(p, current, rtol=0, atol=1e-9))
-    if not len(hit):
-        k = int(np.searchsorted(p, current))
-        p, n = np.insert(p, k, current), np.insert(n, k, np.nan)
-        hit = [k]
-    mark = np.full(len(p), np.nan)
-    mark[hit[0]] = current_norm
-    return p, n, mark
-
-
-def legend_html() -> str:
-    """The 3-D view's legend (fixed at the bottom left of the window, over the scene), in core.style's
-    colours: line swatches for the paths (the baseline dashed), a dot for the GPS fixes."""
-    rows = []
-    for role in ("reference", "multirate", "single", "baseline", "gps"):
-        c = style.hex_color(role)
-        if role == "gps":
-            swatch = f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};margin:0 9px'></span>"
-        else:
-            line = "dashed" if role == "baseline" else "solid"
-            swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
-        rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
-    return (STICKY_CSS + "<div id='legend3d' style='position:fixed;left:12px;top:12px;z-index:5;padding:6px 10px;"
-            "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
-            + "".join(rows) + "</div>")
+def idle_text(minutes: float) -> str:
+    return (f"**Session closed** after {minutes:g} min without use, to make room for other visitors.  \n"
+            "Reload the page to start a new one.")
 
 
 def check_host(host: str) -> None:
@@ -182,15 +86,48 @@ def port_available(host: str, port: int) -> bool:
     return True
 
 
+class _Warm:
+    """The dispatcher's first job, before any browser: the start mission designed and flown once, so
+    the design (and its analyses) is cached for every session."""
+
+    def __init__(self, state) -> None:
+        self.state = state
+
+    def publish(self, pub: Published) -> None:
+        with self.state.cond:
+            self.state.published = pub
+            self.state.cond.notify_all()
+
+    def notify_error(self, message: str) -> None:
+        with self.state.cond:
+            self.state.last_error = message
+            self.state.cond.notify_all()
+
+    def show_progress(self, busy: bool, fraction: float, text: str) -> None:
+        pass
+
+    def show_analysis(self, design: Any, analysis: dict) -> None:
+        pass
+
+    def revert_request(self, request_id: int) -> None:
+        pass
+
+
 class Dashboard:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, export_dir: str | Path = "exports",
-                 mission: str = "paper-ramp", verbose: bool = False, **dispatcher_options: float) -> None:
-        self._dispatcher_options = dispatcher_options  # job_timeout_s, heartbeat_timeout_s (tests shorten them)
+                 mission: str = "paper-ramp", verbose: bool = False, max_sessions: int = MAX_SESSIONS,
+                 idle_timeout_s: float = IDLE_TIMEOUT_S, workers: int = 1, **dispatcher_options: float) -> None:
+        for name, value in (("max_sessions", max_sessions), ("idle_timeout_s", idle_timeout_s), ("workers", workers)):
+            lo, hi = SESSION_LIMITS[name]
+            if not isinstance(value, (int, float)) or not lo <= value <= hi:
+                raise InputError(f"{name} = {value!r} is outside {lo:g}..{hi:g}")
+        self.max_sessions, self.idle_timeout_s = int(max_sessions), float(idle_timeout_s)
         if not 0 < int(port) < 65536:
             raise InputError(f"--port {port} is not a TCP port (1-65535)")
         if not port_available(host, port):
             raise InputError(f"port {port} on {host} is in use: stop what holds it or pass --port")
         self.export_dir = Path(export_dir)
+        self.start_settings = Settings.initial(mission)
         self.server = viser.ViserServer(host=host, port=port, label="mrtrack: multi-rate tracking design",
                                         verbose=verbose)
         if self.server.get_port() != port:
@@ -198,739 +135,158 @@ class Dashboard:
             self.server.stop()
             raise InputError(f"port {port} on {host} could not be had (viser offered {got}); pass a free --port")
         try:
-            self._setup(mission)
+            self._setup(int(workers), dispatcher_options)
         except BaseException:
             self.server.stop()
             raise
 
-    def _setup(self, mission: str) -> None:
+    def _setup(self, workers: int, dispatcher_options: dict) -> None:
         # before any GUI exists: every client message passes the guard (docs/security.md)
         self.guard = ClientGuard(self.server, MAX_FILE_BYTES, notify=self._notify_client).install()
-        self.state = AppState(requested=Settings.initial(mission))
-        self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
-        self._publish_lock = threading.Lock()
-        self.published_count = 0
-        self.scene = SceneView(self.server)
-        self._segment = 0
-        self._series: dict = {}  # Fig. 6 plot title -> (t, [series]) of the shown run, thinned
-        self._cursor_drawn = 0.0
-        # one background study at a time across the tabs (GPS-period study, Monte Carlo): app/studies.py
-        self.studies = StudyRunner(self._study_event)
-        self._build_gui()
-        self._sync_gui_from(self.state.requested)
-        self.dispatcher = Dispatcher(self.state, self.publish, self.notify_error, self.show_progress,
-                                     self.show_analysis, on_refused=self.revert_request, **self._dispatcher_options)
+        self.server.gui.configure_theme(control_width="large", dark_mode=False)
+        self._lock = threading.Lock()
+        self.sessions: dict[int, Session | None] = {}  # client id -> session (None while it is built)
+        self.waiting: list[Any] = []  # clients on the busy page, first come first
+        self.freed: list[tuple[int, str]] = []  # (client id, why) of the sessions ended, newest last
         self._stop = threading.Event()
-        self._anim = threading.Thread(target=self._animate, name="mrtrack-playback", daemon=True)
+        self.dispatcher = Dispatcher(workers=workers, **dispatcher_options)
+        self.studies = StudyRunner()
+        self._warm = self.dispatcher.new_state(self.start_settings)
+        self.dispatcher.attach(self._warm, _Warm(self._warm))
         self.dispatcher.start()
-        self._anim.start()
-        self.state.request(self.state.requested)  # request id 1: the initial mission
+        self._warm.request(self.start_settings)
+        self.server.on_client_connect(self._on_connect)
+        self.server.on_client_disconnect(self._on_disconnect)
+        self._clock = threading.Thread(target=self._run_clock, name="mrtrack-playback", daemon=True)
+        self._clock.start()
 
     # -- lifecycle -----------------------------------------------------------------------
     @property
     def port(self) -> int:
         return self.server.get_port()
 
-    def wait_published(self, request_id: int | None = None, timeout: float = 60.0) -> Published:
-        """Block until a result for ``request_id`` (default: the newest request) or later is published."""
+    def wait_ready(self, timeout: float = 90.0) -> Published:
+        """Block until the start mission is designed and flown (the cache every session starts from)."""
+        st = self._warm
+        with st.cond:
+            if not st.cond.wait_for(lambda: st.published is not None or st.last_error is not None, timeout):
+                raise TimeoutError(f"the start mission was not designed within {timeout} s")
+            if st.published is None:
+                raise TimeoutError(f"the start mission failed: {st.last_error}")
+            return st.published
+
+    def live_sessions(self) -> list[Session]:
+        with self._lock:
+            return [s for s in self.sessions.values() if s is not None]
+
+    def wait_session(self, exclude: tuple = (), timeout: float = 30.0) -> Session:
+        """The newest session not in ``exclude`` (sessions or client ids), once it exists."""
+        skip = {x.client.client_id if isinstance(x, Session) else int(x) for x in exclude}
         deadline = time.monotonic() + timeout
-        with self.state.cond:
-            rid = self.state.request_id if request_id is None else request_id
-            ok = self.state.cond.wait_for(
-                lambda: self.state.published is not None and self.state.published.request_id >= rid,
-                max(0.0, deadline - time.monotonic()))
-            if not ok:
-                raise TimeoutError(f"no result for request {rid} within {timeout} s (last error: {self.state.last_error})")
-            return self.state.published
+        while time.monotonic() < deadline:
+            found = [s for s in self.live_sessions() if s.client.client_id not in skip]
+            if found:
+                return found[-1]
+            time.sleep(0.02)
+        raise TimeoutError(f"no new session within {timeout} s ({len(self.live_sessions())} live, "
+                           f"{len(self.waiting)} waiting)")
 
     def stop(self) -> None:
-        """Stop playback, the worker process and the server (idempotent)."""
+        """Stop the sessions, the workers and the server (idempotent)."""
         if self._stop.is_set():
             return
         self._stop.set()
+        for s in self.live_sessions():
+            s.close()
         self.studies.stop()
         self.dispatcher.stop()
         self.server.stop()
-        self._anim.join(2.0)
+        self._clock.join(2.0)
 
-    # -- GUI construction ----------------------------------------------------------------
-    def _build_gui(self) -> None:
-        gui = self.server.gui
-        gui.configure_theme(control_width="large", dark_mode=False)
-        self._status_main, self._status_busy = "**starting:** designing the paper-ramp family ...", ""
-        self.status = gui.add_markdown(STATUS_MARK + self._status_main)
-        self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
-        self.progress_md = gui.add_markdown("", visible=False)
-        self.legend = gui.add_html(legend_html())
-        with gui.add_folder("Playback"):
-            self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
-            self.play = gui.add_checkbox("play", False)
-            self.play_speed = gui.add_dropdown("playback speed", tuple(PLAYBACK_SPEEDS), initial_value="5x")
-            self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
-            self.show_gps = gui.add_checkbox("GPS fixes", True)
-            self.follow = gui.add_checkbox("follow helicopter", False, hint="during playback, keep the helicopter "
-                                           "at the centre of your view")
-            self.fit_view = gui.add_button("fit view", hint="frame the whole mission in your view")
-        self.fit_view.on_click(lambda e: e.client is not None and self.state.published is not None
-                               and self.scene.fit_client(e.client))
-        self.follow.on_update(lambda e: self._edit(e, self._follow_now))
-        # a new browser's view framed to the mission with its own window size, once its camera is known
-        self.server.on_client_connect(lambda c: self.state.published is not None and self.scene.fit_client(c))
-        self.time_slider.on_update(lambda e: self._edit(e, self._set_time))
-        self.show_single.on_update(lambda e: self._edit(e, lambda: self.state.update(single_rate=bool(self.show_single.value))))
-        self.show_gps.on_update(lambda e: self._set_gps_visible())
-        tabs = gui.add_tab_group()
-        with tabs.add_tab("Mission"):
-            self._build_mission_tab(gui)
-        with tabs.add_tab("Sensors"):
-            self._build_sensors_tab(gui)
-        with tabs.add_tab("Design"):
-            self._build_design_tab(gui)
-        with tabs.add_tab("Analysis"):
-            self._build_analysis_tab(gui)
-        with tabs.add_tab("Compare"):
-            self.compare = ComparePanel(gui, self._edit, self._restore_settings, self.redraw_overlays)
-            self._build_session_controls(gui)
-        with tabs.add_tab("Robustness"):
-            self.robustness = RobustnessPanel(gui, self._edit, self._shown_settings, self.studies,
-                                              self._draw_flights, height=PLOT_HEIGHT)
-        with tabs.add_tab("Export"):
-            self._build_export_tab(gui)
-
-    def _build_mission_tab(self, gui) -> None:
-        self.builtin = gui.add_dropdown("built-in mission", tuple(BUILTIN_MISSIONS), initial_value="paper-ramp")
-        # built-ins by name only: a value that names a file is refused (files come in by upload)
-        self.builtin.on_update(lambda e: self._edit(e, self._choose_mission))
-        self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
-        self.upload.on_upload(lambda e: self._edit(e, self._load_uploaded))
-        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=LIMITS["speed"][0], max=LIMITS["speed"][1], step=0.1,
-                                           hint="the speed phi_0 the family is designed for")
-        self.design_speed.on_update(lambda e: self._edit(e, self._set_design_speed))
-        self.segments_md = gui.add_markdown("")
-        self.seg_select = gui.add_dropdown("segment", ("1",), initial_value="1")
-        self.seg_select.on_update(lambda e: self._edit(e, self._select_segment))
-        self.seg_kind = gui.add_dropdown("kind", ("line", "helix"), initial_value="line")
-        self.seg_kind.on_update(lambda e: self._edit(e, self._edit_segment))
-        self.seg_fields = {}
-        for key, label, step, hint in SEGMENT_FIELDS:
-            lo, hi = LIMITS[key]
-            h = gui.add_number(label, float(np.clip(0.0, lo, hi)), min=lo, max=hi, step=step, hint=hint)
-            h.on_update(lambda e: self._edit(e, self._edit_segment))
-            self.seg_fields[key] = h
-        buttons = gui.add_button_group("segments", ("add", "remove", "up", "down"))
-        buttons.on_click(lambda e: self._edit(e, lambda: self._segment_action(e.target.value)))
-
-    def _build_sensors_tab(self, gui) -> None:
-        self.base_tick = gui.add_dropdown("base tick t_s [s]", BASE_TICKS, initial_value="0.02")
-        self.base_tick.on_update(lambda e: self._edit(e, self._set_base_tick))
-        self.pos_period = gui.add_slider("position period [s]", 0.02, 0.02 * LIMITS["position_ticks"][1], 0.02, 0.4,
-                                         hint="GPS sampling period, a multiple of the base tick")
-        self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
-        self.noise = gui.add_checkbox("sensor noise", False)
-        self.noise.on_update(lambda e: self._edit(e, lambda: self.state.update(noise=bool(self.noise.value))))
-        self.noise_fields = []
-        for (label, to_si), level in zip(NOISE_FIELDS, self.state.requested.noise_std):
-            h = gui.add_number(label, round(level / to_si, 6), min=LIMITS[label][0], max=LIMITS[label][1],
-                               step=1e-3, hint="standard deviation of the white measurement noise (paper Sec. V.E)")
-            h.on_update(lambda e: self._edit(e, self._set_noise_levels))
-            self.noise_fields.append(h)
-        self.seed = gui.add_number("seed", 0, min=LIMITS["seed"][0], max=LIMITS["seed"][1], step=1)
-        self.seed.on_update(lambda e: self._edit(e, lambda: self.state.update(
-            seed=int(check_range("seed", self.seed.value)))))
-
-    def _set_noise_levels(self) -> None:
-        levels = tuple(check_range(label, h.value) * to_si for (label, to_si), h in zip(NOISE_FIELDS, self.noise_fields))
-        self.state.update(noise_std=levels)
-
-    def _build_design_tab(self, gui) -> None:
-        self.weights = WeightsPanel(gui, self._edit, lambda: self.state.requested.design.weights,
-                                    self._set_weights)
-        self.alpha_grid = gui.add_text("alpha grid [deg]", "", hint="flight-path angles of the design grid points")
-        self.alpha_grid.on_update(lambda e: self._edit(e, self._set_alpha_grid))
-
-    def _build_analysis_tab(self, gui) -> None:
-        self.analysis_md = gui.add_markdown("")
-        x_scale = {"x": {"time": False, "auto": True}}
-        self.plots = {}
-        for title, _, _, labels, _ in report.FIG6_GROUPS:
-            series = ({"label": "t [s]"},) + tuple(
-                {"label": lab, "stroke": SERIES_COLORS[i % 4], "width": 1.5} for i, lab in enumerate(labels)) + (
-                CURSOR_SERIES,)
-            data = (np.zeros(2),) + tuple(np.zeros(2) for _ in labels) + (np.full(2, -1.0),)
-            # PLOT_SCALES: x, and the fixed scale of the failure mark and the cursor (app.compare)
-            self.plots[title] = gui.add_uplot(data, series, title=title, scales=PLOT_SCALES, height=PLOT_HEIGHT)
-        self.table1_plot = gui.add_uplot(
-            (np.array([0.02, 0.4]), np.zeros(2), np.full(2, np.nan)),
-            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
-                                                  "points": {"show": True, "size": 7}, "spanGaps": True},
-             {"label": "this design", "stroke": "#111111", "width": 0,
-              "points": {"show": True, "size": 13, "fill": style.hex_color("multirate"), "stroke": "#111111"}}),
-            title="Table 1: H2 norm vs GPS period", scales=x_scale, height=PLOT_HEIGHT)
-        self.mult_plot = gui.add_uplot(
-            (np.zeros(2), np.zeros(2), np.ones(2)),
-            ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
-             {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
-            title="largest closed-loop multiplier vs alpha", scales=x_scale, height=PLOT_HEIGHT)
-        self.study = GpsStudyPanel(gui, self._edit, self._shown_settings, height=PLOT_HEIGHT,
-                                   runner=self.studies)
-
-    def _study_event(self, ev: StudyEvent) -> None:
-        """The shared study runner's events, to every study panel (each keeps only its own study's)."""
-        for panel in (getattr(self, "study", None), getattr(self, "robustness", None)):
-            if panel is not None:
-                panel.on_event(ev)
-
-    def _draw_flights(self, paths) -> None:
-        with self.server.atomic():
-            self.scene.show_flights(paths)
-
-    def _shown_settings(self) -> Settings:
-        """The settings of the result on screen (the request's until the first result)."""
-        pub = self.state.published
-        return pub.settings if pub is not None else self.state.requested
-
-    def _build_session_controls(self, gui) -> None:
-        with gui.add_folder("Session"):
-            self.save_session = gui.add_button("save session", hint="the full settings as a TOML file")
-            self.save_session.on_click(lambda e: self._export(e, self.export_session))
-            self.load_session = gui.add_upload_button("load session TOML", mime_type=".toml,text/plain")
-            self.load_session.on_upload(lambda e: self._edit(e, self._load_session))
-            self.session_md = gui.add_markdown("mission, sensors, weights and alpha grid in one file")
-
-    def export_session(self, client) -> Path:
-        text = session_file.session_toml(self.state.requested)
-        stem = export.file_stem(str(self.export_name.value), self.state.requested.mission.name)
-        path = self._offer(client, stem + "-session.toml", text.encode())
-        self.session_md.content = f"saved {md_text(path.name)}"
-        return path
-
-    def _load_session(self) -> None:
-        f = self.load_session.value
-        name = export.sanitize(f.name)
-        settings = session_file.session_from_toml(f.content, self.state.requested, source=name)
-        self._restore_settings(settings)
-        self.session_md.content = f"loaded {md_text(name)}"
-
-    def _build_export_tab(self, gui) -> None:
-        self.export_name = gui.add_text("file name", "", hint="the files' name; empty: the mission's name")
-        px_lo, px_hi = LIMITS["png_px"]
-        self.render_w = gui.add_number("PNG width [px]", 1280, min=px_lo, max=px_hi, step=1)
-        self.render_h = gui.add_number("PNG height [px]", 720, min=px_lo, max=px_hi, step=1)
-        specs: tuple[tuple[str, Callable[[Any], None]], ...] = (
-            ("3-D view (PNG)", self.export_view),
-            ("figures (PNG)", lambda c: self.export_figures(c, "png")),
-            ("figures (PDF)", lambda c: self.export_figures(c, "pdf")),
-            ("run (.npz + JSON)", self.export_run),
-            ("maneuver (GIF)", self.export_animation),
-        )
-        for label, fn in specs:
-            b = gui.add_button(label)
-            b.on_click(lambda e, fn=fn: self._export(e, fn))
-        self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
-        self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
-        self._animating = threading.Lock()
-
-    # -- callbacks: validate, record, nothing else ---------------------------------------------
-    def _edit(self, event, fn: Callable[[], Any]) -> None:
-        """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification to the
-        browser that sent it (its value may quote what that browser typed) and the controls return to
-        the last accepted settings."""
-        if getattr(self._local, "syncing", False):
+    # -- sessions ------------------------------------------------------------------------
+    def _on_connect(self, client) -> None:
+        with self._lock:
+            if self._stop.is_set():
+                return
+            full = len(self.sessions) >= self.max_sessions
+            if full:
+                self.waiting.append(client)
+            else:
+                self.sessions[client.client_id] = None  # the slot is taken while the GUI is built
+        if full:
+            client.gui.configure_theme(control_width="large", dark_mode=False)
+            client.gui.add_markdown(busy_text(self.max_sessions))
             return
+        self._start_session(client)
+
+    def _start_session(self, client) -> None:
+        cid = client.client_id
         try:
-            fn()
-        except MRTrackError as exc:
-            with self.state.cond:
-                self.state.last_error = str(exc)
-            client = getattr(event, "client", None)
-            if client is not None:
-                client.add_notification("Rejected", str(exc), color="red", auto_close_seconds=10.0)
-            self._sync_gui_from(self.state.requested)
+            session = Session(self, client, self.start_settings)
+        except Exception:  # the browser left while its GUI was built, or a bug: the slot is freed
+            traceback.print_exc()
+            with self._lock:
+                self.sessions.pop(cid, None)
+            self._promote()
+            return
+        with self._lock:
+            alive = cid in self.sessions and not self._stop.is_set()
+            if alive:
+                self.sessions[cid] = session
+        if not alive:  # the tab closed while its session was built
+            session.close()
+
+    def _on_disconnect(self, client) -> None:
+        cid = client.client_id
+        with self._lock:
+            session = self.sessions.pop(cid, None)
+            self.waiting = [c for c in self.waiting if c.client_id != cid]
+        if session is not None:
+            session.close()
+            self.freed.append((cid, "closed"))
+        self._promote()
+
+    def _promote(self) -> None:
+        """Waiting browsers take the free slots, first come first."""
+        while True:
+            with self._lock:
+                if self._stop.is_set() or len(self.sessions) >= self.max_sessions or not self.waiting:
+                    return
+                client = self.waiting.pop(0)
+                if client.client_id not in self.server.get_clients():
+                    continue
+                self.sessions[client.client_id] = None
+            client.gui.reset()  # the busy note
+            self._start_session(client)
+
+    def _free_idle(self, now: float) -> None:
+        idle = [s for s in self.live_sessions() if now - s.last_active > self.idle_timeout_s]
+        for s in idle:
+            with self._lock:
+                if self.sessions.get(s.client.client_id) is not s:
+                    continue
+                self.sessions.pop(s.client.client_id)
+            s.close(note=idle_text(self.idle_timeout_s / 60))
+            self.freed.append((s.client.client_id, "idle"))
+        if idle:
+            self._promote()
+
+    def _run_clock(self) -> None:
+        """Playback of every session, and the idle check, on one thread."""
+        last_reap = time.monotonic()
+        while not self._stop.wait(TICK_S):
+            for s in self.live_sessions():
+                try:
+                    s.tick(TICK_S)
+                except Exception:  # one session's playback error never stops the others
+                    traceback.print_exc()
+            now = time.monotonic()
+            if now - last_reap >= REAP_S:
+                last_reap = now
+                self._free_idle(now)
 
     def _notify_client(self, client_id: int, message: str) -> None:
         """A refusal of the guard, to the one browser whose message it refused."""
         client = self.server.get_clients().get(client_id)
         if client is not None:
             client.add_notification("Refused", message, color="red", auto_close_seconds=10.0)
-
-    def _set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
-        check_mission(mission)  # the editor's limits, for uploads and edits alike
-        check_ticks(mission, self.state.requested.design.base_period)
-        check_alpha(mission, self.state.requested.design.alpha_grid_deg)  # refused now, never recorded
-        with self.state.cond:
-            s = self.state.requested
-            design = design_config_for(mission, s.design)
-            self.state.request(dataclasses.replace(s, mission=mission, design=design))
-        if not keep_segment:
-            self._segment = 0
-        self._sync_gui_from(self.state.requested)
-
-    def _choose_mission(self) -> None:
-        """A built-in by name; the entry naming the current edited or uploaded mission keeps it."""
-        if self.builtin.value == mission_label(self.state.requested.mission):
-            return
-        self._set_mission(builtin_mission(self.builtin.value))
-
-    def _load_uploaded(self) -> None:
-        f = self.upload.value
-        name = export.sanitize(f.name)
-        if len(f.content) > MAX_FILE_BYTES:  # the guard refused it already on the way in; twice is cheap
-            raise InputError(f"mission file {name} is {len(f.content)} bytes; the limit is {MAX_FILE_BYTES} bytes")
-        try:
-            text = f.content.decode("utf-8")
-        except UnicodeDecodeError:
-            raise InputError(f"mission file {name} is not UTF-8 text (a binary file?)") from None
-        self._set_mission(mission_from_toml(text, source=name))
-
-    def _set_design_speed(self) -> None:
-        v = check_range("speed", self.design_speed.value, " m/s")
-        m = self.state.requested.mission
-        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), design_speed=v), keep_segment=True)
-
-    def _select_segment(self) -> None:
-        n = len(self.state.requested.mission.segments)
-        value = str(self.seg_select.value)
-        if not value.isdigit() or not 1 <= int(value) <= n:
-            raise InputError(f"segment {value!r} does not exist: the mission has segments 1 to {n}")
-        self._segment = int(value) - 1
-        self._sync_gui_from(self.state.requested)
-
-    def _edit_segment(self) -> None:
-        fields = {k: h.value for k, h in self.seg_fields.items()}
-        fields["kind"] = self.seg_kind.value
-        if fields["kind"] == "helix" and fields["yaw_rate_deg"] == 0:
-            fields["yaw_rate_deg"] = 10.0
-        seg = segment_from_fields(fields)
-        m = self.state.requested.mission
-        i = min(self._segment, len(m.segments) - 1)
-        segs = list(m.segments)
-        segs[i] = seg
-        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
-
-    def _segment_action(self, action: str) -> None:
-        m = self.state.requested.mission
-        segs = list(m.segments)
-        i = min(self._segment, len(segs) - 1)
-        if action == "add":
-            segs.insert(i + 1, segs[i])
-            i += 1
-        elif action == "remove":
-            if len(segs) == 1:
-                raise InputError("a mission needs at least one segment: the last one cannot be removed")
-            segs.pop(i)
-            i = min(i, len(segs) - 1)
-        elif action in ("up", "down"):
-            j = i - 1 if action == "up" else i + 1
-            if 0 <= j < len(segs):
-                segs[i], segs[j] = segs[j], segs[i]
-                i = j
-        else:
-            raise InputError(f"segment action {action!r} is unknown")
-        self._segment = i
-        self._set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
-
-    def _set_base_tick(self) -> None:
-        if self.base_tick.value not in BASE_TICKS:
-            raise InputError(f"base tick {self.base_tick.value!r} s is not one of {', '.join(BASE_TICKS)}")
-        base = float(self.base_tick.value)
-        check_ticks(self.state.requested.mission, base)
-        ticks = int(np.clip(round(self.state.requested.design.position_period / base), *LIMITS["position_ticks"]))
-        self.state.update_design(base_period=base, position_period=round(ticks * base, 12))
-        self._sync_gui_from(self.state.requested)
-
-    def _set_position_period(self) -> None:
-        base = self.state.requested.design.base_period
-        v = float(self.pos_period.value)
-        ticks = round(v / base) if math.isfinite(v) else 0
-        lo, hi = LIMITS["position_ticks"]
-        if not lo <= ticks <= hi or abs(ticks * base - v) > 1e-6 * max(1.0, v):
-            raise InputError(f"position period = {v!r} s is not {lo} to {hi} base ticks of {base:g} s")
-        self.state.update_design(position_period=round(ticks * base, 12))
-
-    def _set_weights(self, weights) -> None:
-        self.state.update_design(weights=weights)  # H2Weights names a bad entry, DesignConfig a wrong length later
-        self._local.syncing = True
-        try:
-            self.weights.sync(self.state.requested.design.weights)
-        finally:
-            self._local.syncing = False
-
-    def _set_alpha_grid(self) -> None:
-        grid = parse_floats("alpha grid", self.alpha_grid.value, 3, 40)
-        if any(abs(g) >= 80 for g in grid):
-            raise InputError(f"alpha grid {self.alpha_grid.value!r}: every angle must lie within (-80, 80) deg")
-        check_alpha(self.state.requested.mission, grid)
-        self.state.update_design(alpha_grid_deg=tuple(sorted(set(grid))))
-
-    def _set_time(self) -> None:
-        t = float(self.time_slider.value)
-        if not math.isfinite(t):
-            raise InputError(f"time = {self.time_slider.value!r} s is not a finite number")
-        self.scene.set_time(t)  # set_time clips to the run
-        self._follow_now()
-        # the plots' cursor: at most 4 redraws a second while playing (each sends the plots' data)
-        if self._series and (not self.play.value or time.monotonic() - self._cursor_drawn > 0.25):
-            self._draw_time_plots(t)
-
-    def _follow_now(self) -> None:
-        if self.follow.value and self.scene.run is not None:
-            for client in self.server.get_clients().values():
-                self.scene.follow(client)
-
-    def _set_gps_visible(self) -> None:
-        h = self.scene.handles.get("gps")
-        if h is not None:
-            h.visible = bool(self.show_gps.value)
-
-    # -- writing the GUI from state (server side; callbacks ignored meanwhile) ----------------------
-    def _sync_gui_from(self, s: Settings) -> None:
-        self._local.syncing = True
-        try:
-            m = s.mission
-            n = len(m.segments)
-            i = min(self._segment, n - 1)
-            self.seg_select.options = tuple(str(k + 1) for k in range(n))
-            self.seg_select.value = str(i + 1)
-            f = segment_fields(m.segments[i])
-            self.seg_kind.value = f["kind"]
-            for k, h in self.seg_fields.items():
-                h.value = round(f[k], 6)
-            self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
-            self.design_speed.value = float(m.design_speed)
-            label = mission_label(m)
-            options = tuple(BUILTIN_MISSIONS) + (() if label in BUILTIN_MISSIONS else (label,))
-            if tuple(self.builtin.options) != options:
-                if self.builtin.value not in options:
-                    self.builtin.value = next(iter(BUILTIN_MISSIONS))
-                self.builtin.options = options
-            self.builtin.value = label
-            rows = ["| # | kind | T [s] | V [m/s] | gamma [deg] | yaw rate [deg/s] |", "|---|---|---|---|---|---|"]
-            for k, seg in enumerate(m.segments):
-                g = segment_fields(seg)
-                mark = "**" if k == i else ""
-                rows.append(f"| {mark}{k + 1}{mark} | {g['kind']} | {g['duration']:g} | {g['speed']:g} | "
-                            f"{g['gamma_deg']:.4g} | {g['yaw_rate_deg']:.4g} |")
-            self.segments_md.content = f"**{md_text(m.name)}** ({m.duration:g} s)\n\n" + "\n".join(rows)
-            d = s.design
-            self.base_tick.value = f"{d.base_period:g}" if f"{d.base_period:g}" in BASE_TICKS else self.base_tick.value
-            self.pos_period.min = d.base_period
-            self.pos_period.step = d.base_period
-            self.pos_period.max = round(LIMITS["position_ticks"][1] * d.base_period, 12)
-            self.pos_period.value = d.position_period
-            self.weights.sync(d.weights)
-            self.alpha_grid.value = ", ".join(f"{a:g}" for a in d.alpha_grid_deg)
-        finally:
-            self._local.syncing = False
-
-    # -- from the dispatcher ---------------------------------------------------------------------
-    def notify_error(self, message: str) -> None:
-        with self.state.cond:
-            self.state.last_error = message
-        for client in self.server.get_clients().values():
-            client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
-
-    def revert_request(self, request_id: int) -> None:
-        """The worker refused request ``request_id`` (a synthesis or a flight failed): when it is still the
-        newest, the request returns to the last accepted settings and every browser's controls with it,
-        so that the refused value is not what the next edit (of any field) builds on."""
-        with self.state.cond:
-            pub = self.state.published
-            if pub is None or self.state.request_id != request_id:
-                return
-            self.state.requested = pub.settings  # no new id: the published result is that request's answer
-        self._sync_gui_from(pub.settings)
-
-    def show_progress(self, busy: bool, fraction: float, text: str) -> None:
-        with self.state.cond:
-            self.state.busy, self.state.progress, self.state.progress_text = busy, fraction, text
-        pct = float(np.clip(100.0 * fraction, 0.0, 100.0))
-        self.progress.visible = busy
-        self.progress.value = pct
-        self.progress_md.visible = busy
-        if busy:
-            self.progress_md.content = f"*working: {md_text(text)} ({pct:.0f} %)*"
-        self._status_busy = self.progress_md.content if busy else ""
-        self._show_status()
-
-    def _show_status(self) -> None:
-        """The status line, and while a job runs its progress, in the one block that stays at the top of
-        the panel when it is scrolled (STICKY_CSS)."""
-        busy = f"  \n{self._status_busy}" if self._status_busy else ""
-        self.status.content = STATUS_MARK + self._status_main + busy
-
-    def publish(self, pub: Published) -> None:
-        """Show ``pub`` in the scene and the plots, atomically for every client."""
-        run = pub.run
-        with self._publish_lock, self.server.atomic():
-            first = self.state.published is None
-            self.scene.show_run(run, pub.single_run)
-            self._set_gps_visible()
-            t_end = float(run.t[-1]) if len(run.t) else 0.0
-            self.time_slider.max = max(t_end, 0.02)
-            self.time_slider.value = min(float(self.time_slider.value), t_end)
-            self.scene.set_time(float(self.time_slider.value))
-            snap = self.compare.published(pub, bool(self.show_single.value))
-            self._draw_overlays()
-            self._analysis_plots(pub.analysis, pub)
-            self._status_main = self._status_text(pub)
-            self._show_status()
-            self.analysis_md.content = self._analysis_text(pub)
-            self.scene.fit_grid(self.scene.path_points())  # the paths only: never the last grid's axes
-            pts = self.scene.points()  # the paths and the axes at their new place
-            if first or pub.settings.mission != self.state.published.settings.mission:
-                # a new mission: every view framed to it (new browsers by the initial camera)
-                pos, look = self.scene.camera_for(pts, fov=self.server.initial_camera.fov)
-                self.server.initial_camera.position = tuple(pos)
-                self.server.initial_camera.look_at = tuple(look)
-                self.server.initial_camera.up = (0.0, 0.0, 1.0)
-                for c in self.server.get_clients().values():
-                    self.scene.fit_client(c, pts)
-        with self.state.cond:
-            self.state.published = pub
-            self.published_count += 1
-            self.state.cond.notify_all()
-        self.study.redraw()  # the current t_sp marked on the last study
-        self.robustness.redraw()  # its flights hidden once they are of an earlier design
-        bad = failure_text(snap.metrics)
-        if bad is not None:  # a diverged run must not pass for an improvement (issue #15, item 5)
-            for client in self.server.get_clients().values():
-                client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "
-                                        "do not cover this", color="red", auto_close_seconds=10.0)
-
-    def redraw_overlays(self) -> None:
-        """The baseline (pinned, cleared, shown or hidden) redrawn from what the Compare panel holds:
-        no design, no flight."""
-        with self._publish_lock, self.server.atomic():
-            self._draw_overlays()
-            self.compare.refresh(bool(self.show_single.value))
-
-    def _draw_overlays(self) -> None:
-        """The time plots (current run, baseline dashed, failure mark, playback cursor) and the baseline in 3-D."""
-        snap = self.compare.current
-        if snap is None:
-            return
-        base = self.compare.shown_baseline
-        self.scene.show_baseline(base.run if base is not None else None)
-        self._series = {}
-        for (title, handle), (shown, data, series) in zip(
-                self.plots.items(), time_plots(snap.run, base, snap.metrics.failure_t_s, SERIES_COLORS)):
-            t_end = float(data[0][-1]) if len(data[0]) else 1.0
-            handle.scales = dict(PLOT_SCALES, x={"time": False, "range": [0.0, 1.04 * t_end]})
-            handle.series = tuple(series) + (CURSOR_SERIES,)
-            handle.title = shown
-            self._series[title] = (data, tuple(ser.get("scale") == FAILURE_SCALE for ser in series[1:]))
-        self._draw_time_plots(float(self.time_slider.value))
-
-    def _restore_settings(self, settings: Settings) -> None:
-        """A history entry's settings become the request again (its design is cached)."""
-        check_mission(settings.mission)
-        check_ticks(settings.mission, settings.design.base_period)
-        self.state.request(settings)
-        self._segment = 0
-        self._sync_gui_from(self.state.requested)
-        self._local.syncing = True
-        try:  # what _sync_gui_from leaves alone: the simulation options
-            s = self.state.requested
-            self.noise.value, self.seed.value, self.show_single.value = s.noise, s.seed, s.single_rate
-            for (label, to_si), h, level in zip(NOISE_FIELDS, self.noise_fields, s.noise_std):
-                h.value = round(level / to_si, 6)
-        finally:
-            self._local.syncing = False
-
-    def show_analysis(self, design: Any, analysis: dict) -> None:
-        """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""
-        pub = self.state.published
-        if pub is None or pub.settings.design != design:
-            return  # a newer design is on screen; the dispatcher will analyse that one
-        pub.analysis = analysis
-        with self._publish_lock, self.server.atomic():
-            self._analysis_plots(analysis)
-            self.analysis_md.content = self._analysis_text(pub)
-
-    def _analysis_plots(self, analysis: dict | None, pub: Published | None = None) -> None:
-        if not analysis:
-            return
-        a, r = (np.asarray(v, dtype=float) for v in analysis["dense"])
-        self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
-        periods, norms = (np.asarray(v, dtype=float) for v in analysis["table1"])
-        pub = pub or self.state.published
-        if pub is None:
-            self.table1_plot.data = (periods, norms, np.full_like(norms, np.nan))
-            return
-        self.table1_plot.data = table1_marked(periods, norms, pub.settings.design.position_period,
-                                              self.h2_at_zero(pub.family))
-        top = float(np.nanmax(self.table1_plot.data[1:]))
-        right = float(np.max(self.table1_plot.data[0]))
-        # room right of the last period and above the top norm: no marker or tick label cut at the edge
-        self.table1_plot.scales = {"x": {"time": False, "range": [0.0, 1.08 * right]},
-                                   "y": {"range": [0.9 * float(np.nanmin(self.table1_plot.data[1:])), 1.12 * top]}}
-
-    def _draw_time_plots(self, t_now: float) -> None:
-        """The Fig. 6 plots of the shown run with the playback cursor at ``t_now`` (thinned for the page)."""
-        for title, (data, fixed) in self._series.items():
-            self.plots[title].data = with_cursor(data, fixed, t_now)
-        self._cursor_drawn = time.monotonic()
-
-    @staticmethod
-    def h2_at_zero(fam: Any) -> float:
-        """The family's H2 norm at the grid point nearest alpha = 0."""
-        a, n = np.asarray(fam.alphas, dtype=float), np.asarray(fam.norms, dtype=float)
-        return float(n[int(np.argmin(np.abs(a)))])
-
-    def _status_text(self, pub: Published) -> str:
-        s, run, fam = pub.settings, pub.run, pub.family
-        d = s.design
-        lo, hi = (math.degrees(v) for v in fam.alpha_range)
-        single = f" | single-rate: {md_text(pub.single_run.status)}" if pub.single_run is not None else ""
-        snap = self.compare.current
-        bad = failure_text(snap.metrics) if snap is not None and snap.run is run else None
-        flight = (f"run: **{md_text(run.status)}**" if bad is None else
-                  f"<span id='flight-failed' style='color:{style.hex_color('failure')}'>"
-                  f"**flight (truth model): {md_text(bad)}**</span>")
-        return (
-            f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
-            f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
-            f"{flight}{single}  \n"
-            f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
-            f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
-            f"result <span id='result'>{pub.request_id}</span>"
-        )
-
-    def _analysis_text(self, pub: Published) -> str:
-        fam = pub.family
-        rows = ["| alpha [deg] | H2 norm |", "|---|---|"]
-        rows += [f"| {math.degrees(a):.4g} | {n:.6g} |" for a, n in zip(fam.alphas, fam.norms)]
-        theorem = self._theorem_text(fam)
-        stable, verdict = "dense multiplier check: running ...\n\n", "stability check running"
-        if pub.analysis:
-            rmax = float(np.max(pub.analysis["dense"][1]))
-            verdict = "stable" if rmax < 1 else "NOT stable"
-            stable = f"largest closed-loop multiplier over the alpha range: {rmax:.4f} ({verdict})\n\n"
-        passed = "Theorem III.3 pass" if theorem.startswith("conditions") else "Theorem III.3 " + theorem
-        snap = self.compare.current
-        flight = flight_verdict(snap.metrics) if snap is not None and snap.run is pub.run else "not flown yet"
-        failed = snap is not None and snap.run is pub.run and snap.metrics.failure_t_s is not None
-        color = style.hex_color("failure") if failed else "inherit"
-        # the two kept apart: a linear check passing says nothing about the truth-model flight
-        split = (f"<span id='design-verdict'>**design (linear):** {md_text(verdict)}, {md_text(passed)}</span>  \n"
-                 f"<span id='flight-verdict' style='color:{color}'>**flight (truth model):** {md_text(flight)}</span>"
-                 "\n\n")
-        return split + stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
-
-    @staticmethod
-    def _theorem_text(fam: Any) -> str:
-        """Summary of the Theorem III.3 reports core wrote per grid point ("(i) ...: pass - evidence" lines)."""
-        reports = tuple(getattr(fam, "reports", ()) or ())
-        if not reports:
-            return "not reported by this design"
-        failed = sorted({line.split(":")[0] for r in reports for line in str(r).splitlines() if ": FAIL" in line})
-        if not failed:
-            return f"conditions (i)-(iv) pass at all {len(reports)} grid points"
-        return "FAILED: " + "; ".join(failed)
-
-    # -- exports ---------------------------------------------------------------------------
-    def _export(self, event, fn: Callable[[Any], None]) -> None:
-        client = event.client
-        if client is None:
-            return
-        try:
-            fn(client)
-        except (MRTrackError, TimeoutError, OSError) as exc:
-            client.add_notification("Export failed", str(exc) or type(exc).__name__, color="red",
-                                    auto_close_seconds=10.0)
-
-    def _offer(self, client, filename: str, content: bytes) -> Path:
-        path = export.save(self.export_dir, filename, content)
-        client.send_file_download(path.name, content, save_immediately=False)
-        self.export_md.content = f"saved {md_text(path)}"
-        return path
-
-    def _require_run(self) -> Published:
-        pub = self.state.published
-        if pub is None:
-            raise InputError("nothing to export yet: the first design is still running")
-        return pub
-
-    def render_view(self, client, width: int, height: int) -> np.ndarray:
-        lo, hi = LIMITS["png_px"]
-        if not lo <= int(width) <= hi or not lo <= int(height) <= hi:
-            raise InputError(f"PNG size {width} x {height} px is outside {lo}-{hi} px")
-        return client.get_render(int(height), int(width), transport_format="png", timeout=20.0)
-
-    def _stem(self, pub: Published) -> str:
-        return export.file_stem(str(self.export_name.value), pub.settings.mission.name)
-
-    @staticmethod
-    def export_title(pub: Published) -> str:
-        s = pub.settings
-        return (f"{s.mission.name}: GPS every {s.design.position_period:g} s (t_s = {s.design.base_period:g} s), "
-                f"run {pub.run.status}")
-
-    def _view_roles(self) -> tuple[str, ...]:
-        """The legend entries of what the 3-D view shows now."""
-        roles = ["reference", "multirate"]
-        if "single" in self.scene.handles:
-            roles.append("single")
-        if "baseline" in getattr(self.scene, "handles", {}):
-            roles.append("baseline")
-        if self.show_gps.value and "gps" in self.scene.handles:
-            roles.append("gps")
-        return tuple(roles)
-
-    def export_view(self, client) -> Path:
-        pub = self._require_run()
-        img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        img = export.titled_view(img, self.export_title(pub), self._view_roles())
-        return self._offer(client, self._stem(pub) + "-3d.png", export.png_bytes(img))
-
-    def export_figures(self, client, fmt: str) -> Path:
-        pub = self._require_run()
-        content = export.figure_bytes(pub.run, fmt, self.export_title(pub), pub.single_run)
-        return self._offer(client, self._stem(pub) + f"-fig6.{fmt}", content)
-
-    def export_animation(self, client) -> Path:
-        """The maneuver as an animated GIF: GIF_FRAMES renders of this browser's view (its camera), the
-        helicopter stepped evenly through the run, at GIF_FPS; a progress bar meanwhile. One at a time;
-        the frames are at most GIF_MAX_PX wide (each render costs the browser a WebGL frame)."""
-        pub = self._require_run()
-        if not self._animating.acquire(blocking=False):
-            raise InputError("an animation is being exported already: wait for it to finish")
-        w, h = int(self.render_w.value), int(self.render_h.value)
-        scale = min(1.0, GIF_MAX_PX / max(w, h))
-        w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
-        t_end = float(pub.run.t[-1]) if len(pub.run.t) else 0.0
-        title, roles = self.export_title(pub), self._view_roles()
-        frames = []
-        try:
-            self.export_progress.value, self.export_progress.visible = 0.0, True
-            for k, t in enumerate(np.linspace(0.0, t_end, GIF_FRAMES)):
-                self.scene.set_time(float(t))
-                frames.append(export.titled_view(self.render_view(client, w, h), f"{title}, t = {t:.1f} s", roles))
-                self.export_progress.value = 100.0 * (k + 1) / GIF_FRAMES
-                self.export_md.content = f"*rendering the maneuver: frame {k + 1} of {GIF_FRAMES}*"
-            return self._offer(client, self._stem(pub) + "-maneuver.gif", export.gif_bytes(frames, GIF_FPS))
-        finally:
-            self.export_progress.visible = False
-            self.scene.set_time(float(self.time_slider.value))
-            self._animating.release()
-
-    def export_run(self, client) -> list[Path]:
-        pub = self._require_run()
-        stem = self._stem(pub) + "-run"
-        # the JSON records the design settings; the single-rate run, when flown, is saved beside it
-        out = session_file.save_run(self.export_dir, stem, pub.settings, pub.run, pub.single_run)
-        for p in out:
-            client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
-        self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)
-        return out
-
-    # -- playback ----------------------------------------------------------------------------
-    def _animate(self) -> None:
-        dt = 0.05
-        while not self._stop.wait(dt):
-            if not self.play.value or self.scene.run is None:
-                continue
-            speed = PLAYBACK_SPEEDS.get(self.play_speed.value, 1.0)  # an unknown value from a client: 1x
-            t_end = float(self.time_slider.max)
-            t = float(self.time_slider.value) + dt * speed
-            self.time_slider.value = round(t if t <= t_end else 0.0, 2)

@@ -20,6 +20,11 @@ between viser's websocket server and its GUI handlers:
   (share-URL tunnels, transform controls, scene clicks, forms, commands, button
   holds) is unregistered.
 
+Both scopes are guarded: the server's GUI, and each browser's own GUI (viser's
+``client.gui``, whose handlers sit on that browser's connection). A browser's
+updates are looked up in its own GUI only, so it cannot reach another browser's
+controls, whatever uuid it sends.
+
 :func:`md_text` escapes text for viser's Markdown, which renders raw HTML.
 """
 
@@ -114,22 +119,46 @@ class ClientGuard:
         self._lock = threading.Lock()
         self.refused = 0  # refusals in all
         self._notified: dict[int, deque[float]] = {}
-        self._gui = server.gui
-        self._orig = {
-            msgs.GuiUpdateMessage: self._gui._handle_gui_updates,
-            msgs.FileTransferStartUpload: self._gui._handle_file_transfer_start,
-            msgs.FileTransferPart: self._gui._handle_file_transfer_part,
-        }
+        self._dropped: set[type] = set()
 
     def install(self) -> "ClientGuard":
+        """Guard the server's handlers now, and each connection's as it opens (before any of its
+        messages is handled: viser awaits the connect callbacks before it reads the socket)."""
         handlers = self.server._websock_server._incoming_handlers
-        for cls in list(handlers):
-            if cls not in KEEP:
-                handlers.pop(cls)  # share URLs, transform controls, clicks, forms, commands, holds
-        handlers[msgs.GuiUpdateMessage] = [self._on_update]
-        handlers[msgs.FileTransferStartUpload] = [self._on_upload_start]
-        handlers[msgs.FileTransferPart] = [self._on_upload_part]
+        # share URLs, transform controls, clicks, forms, commands, holds: in either scope
+        self._dropped = {cls for cls in handlers if cls not in KEEP}
+        self._guard(handlers, self.server.gui, shared=True)
+        self.server._websock_server.on_client_connect(self._on_connection)
         return self
+
+    def _on_connection(self, conn: Any) -> None:
+        handlers = conn._incoming_handlers
+        gui = next((cb.__self__ for cb in handlers.get(msgs.GuiUpdateMessage, ()) if hasattr(cb, "__self__")), None)
+        if gui is None:  # no client GUI was made for it: it may send no GUI message at all
+            for cls in list(handlers):
+                if cls in self._dropped or cls in KEEP:
+                    handlers.pop(cls)
+            return
+        self._guard(handlers, gui, shared=False)
+
+    def _guard(self, handlers: dict, gui: Any, shared: bool) -> None:
+        """Replace ``gui``'s handlers in ``handlers`` (a server's or a connection's) by the checks.
+        Every message reaches both scopes' handlers: the ``shared`` (server) scope leaves what is not
+        its own to the connection's, which refuses it."""
+        for cls in list(handlers):
+            if cls in self._dropped:
+                handlers.pop(cls)
+        orig_update, orig_start, orig_part = (gui._handle_gui_updates, gui._handle_file_transfer_start,
+                                              gui._handle_file_transfer_part)
+
+        async def on_update(client_id: int, message: msgs.GuiUpdateMessage) -> None:
+            await self._on_update(gui, orig_update, client_id, message)
+
+        handlers[msgs.GuiUpdateMessage] = [on_update]
+        handlers[msgs.FileTransferStartUpload] = [
+            lambda cid, m: (not shared or m.source_component_uuid in gui._gui_input_handle_from_uuid)
+            and self._on_upload_start(gui, orig_start, cid, m)]
+        handlers[msgs.FileTransferPart] = [lambda cid, m: self._on_upload_part(gui, orig_part, cid, m)]
 
     def refuse(self, client_id: int, reason: str) -> None:
         now = time.monotonic()
@@ -149,8 +178,8 @@ class ClientGuard:
                 pass
 
     # -- GUI updates -------------------------------------------------------------------
-    async def _on_update(self, client_id: int, message: msgs.GuiUpdateMessage) -> None:
-        handle = self._gui._gui_input_handle_from_uuid.get(message.uuid)
+    async def _on_update(self, gui: Any, orig: Callable, client_id: int, message: msgs.GuiUpdateMessage) -> None:
+        handle = gui._gui_input_handle_from_uuid.get(message.uuid)
         if handle is None or handle._impl.removed:
             return
         if client_id not in self.server.get_clients():
@@ -171,7 +200,7 @@ class ClientGuard:
             self._resend_value(client_id, handle)
             return
         message.updates = {"value": value}
-        await self._orig[msgs.GuiUpdateMessage](client_id, message)
+        await orig(client_id, message)
 
     def _resend_value(self, client_id: int, handle: Any) -> None:
         """Send the control's current (last accepted) value back to the sender alone: its box still
@@ -184,8 +213,8 @@ class ClientGuard:
             msgs.GuiUpdateMessage(handle._impl.uuid, {"value": handle._impl.value}))
 
     # -- uploads ---------------------------------------------------------------------------
-    def _on_upload_start(self, client_id: int, message: msgs.FileTransferStartUpload) -> None:
-        handle = self._gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
+    def _on_upload_start(self, gui: Any, orig: Callable, client_id: int, message: msgs.FileTransferStartUpload) -> None:
+        handle = gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
         if not isinstance(handle, gh.GuiUploadButtonHandle) or handle._impl.props.disabled:
             self.refuse(client_id, "an upload must go to an upload button")
             return
@@ -198,14 +227,14 @@ class ClientGuard:
             self.refuse(client_id, f"upload {fmt(message.filename)}: {size} bytes exceed the limit of "
                                    f"{self.max_upload_bytes} bytes")
             return
-        states = self._gui._current_file_upload_states
+        states = gui._current_file_upload_states
         if sum(1 for st in list(states.values()) if st["client_id"] == client_id) >= MAX_UPLOADS_PER_CLIENT:
             self.refuse(client_id, f"at most {MAX_UPLOADS_PER_CLIENT} uploads at a time")
             return
-        self._orig[msgs.FileTransferStartUpload](client_id, message)
+        orig(client_id, message)
 
-    def _on_upload_part(self, client_id: int, message: msgs.FileTransferPart) -> None:
-        states = self._gui._current_file_upload_states
+    def _on_upload_part(self, gui: Any, orig: Callable, client_id: int, message: msgs.FileTransferPart) -> None:
+        states = gui._current_file_upload_states
         st = states.get(message.transfer_uuid)
         if st is None or st["client_id"] != client_id:
             return  # unknown, or another client's transfer
@@ -215,4 +244,4 @@ class ClientGuard:
             self.refuse(client_id, f"upload {fmt(st['filename'])}: more than the declared {st['total_bytes']} bytes "
                                    f"(limit {self.max_upload_bytes}): dropped")
             return
-        self._orig[msgs.FileTransferPart](client_id, message)
+        orig(client_id, message)

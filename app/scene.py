@@ -165,22 +165,23 @@ def _segments(points: np.ndarray, max_points: int = 1500) -> np.ndarray:
 class SceneView:
     """Owns the scene nodes; :meth:`show_run` replaces the paths, :meth:`set_time` moves the helicopter."""
 
-    def __init__(self, server: viser.ViserServer) -> None:
-        self.server = server
+    def __init__(self, owner: viser.ClientHandle | viser.ViserServer) -> None:
+        """``owner``: whose scene this draws in (a browser's ClientHandle: that browser alone)."""
+        self.owner = owner
         self.run = None
         self.view = {}
-        server.scene.set_up_direction("+z")
-        self.grid = server.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
+        owner.scene.set_up_direction("+z")
+        self.grid = owner.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
                                           plane="xy", position=(0.0, 0.0, 0.0), fade_distance=2000.0)
         self.axes: dict = {}
         self._axes_pts = np.zeros((1, 3))
         # drawn at 3x its size (rotor radius 0.775 m) to be seen next to a 60 m path
-        self.heli = server.scene.add_glb("/helicopter", _mesh_bytes(), scale=3.0)
+        self.heli = owner.scene.add_glb("/helicopter", _mesh_bytes(), scale=3.0)
         self.handles: dict = {}
 
     def show_run(self, run, single_run=None) -> None:
-        """Draw ``run`` (a core.simulate.SimResult); call inside ``server.atomic()``."""
-        s = self.server.scene
+        """Draw ``run`` (a core.simulate.SimResult); call inside ``owner.atomic()``."""
+        s = self.owner.scene
         ref = to_view(run.p_ref)
         flown = to_view(np.asarray(run.x)[:, POSITION])
         gps = to_view(run.gps_p) if len(run.gps_p) else np.zeros((1, 3))
@@ -270,7 +271,7 @@ class SceneView:
 
     def _axes(self, corner: tuple[float, float, float], length: float) -> None:
         """N (x), E (-y in the view) and Up (z) arrows of ``length`` m from ``corner``, labelled."""
-        s = self.server.scene
+        s = self.owner.scene
         o = np.asarray(corner, dtype=float)
         tips = {"N": o + [length, 0, 0], "E": o + [0, -length, 0], "Up": o + [0, 0, length]}
         self._axes_pts = np.vstack([o] + list(tips.values()))
@@ -284,7 +285,7 @@ class SceneView:
     # -- the pinned baseline (app.compare) -------------------------------------------------
     def show_baseline(self, run, visible: bool = True) -> None:
         """Draw ``run``'s flown path dashed in the baseline colour (core.style), or remove it (None);
-        call inside ``server.atomic()``. Dashes of about 1 m along the path, whatever the speed."""
+        call inside ``owner.atomic()``. Dashes of about 1 m along the path, whatever the speed."""
         from core import style
 
         h = self.handles
@@ -298,7 +299,7 @@ class SceneView:
         mid = np.concatenate([[0.0], np.cumsum(np.linalg.norm(segs[:, 1] - segs[:, 0], axis=1))])[:-1]
         dashed = segs[(mid % 1.6) < 1.0] if len(segs) > 4 else segs
         self.view["baseline"] = path
-        h["baseline"] = self.server.scene.add_line_segments(
+        h["baseline"] = self.owner.scene.add_line_segments(
             "/paths/baseline", dashed.astype(np.float32), style.RGB["baseline"], thickness=2.5,
             thickness_units="screen", visible=visible)
 
@@ -318,6 +319,6 @@ class SceneView:
         segs = segs[np.all(np.isfinite(segs), axis=(1, 2))]
         if not len(segs):
             return
-        h["montecarlo"] = self.server.scene.add_line_segments(
+        h["montecarlo"] = self.owner.scene.add_line_segments(
             "/paths/montecarlo", segs.astype(np.float32), style.RGB["montecarlo"], thickness=1.0,
             thickness_units="screen")

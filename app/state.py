@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -174,7 +175,8 @@ class Published:
 
 @dataclass
 class AppState:
-    """The newest request, the published result and the dispatcher's bookkeeping (guarded by ``cond``)."""
+    """One session's newest request, its published result and progress (guarded by ``cond``, which the
+    sessions share with app.worker.Dispatcher: make one with Dispatcher.new_state)."""
 
     requested: Settings
     request_id: int = 0
@@ -183,7 +185,7 @@ class AppState:
     progress: float = 0.0
     progress_text: str = ""
     last_error: str | None = None
-    stopping: bool = False
+    requested_at: float = 0.0  # time.monotonic() of the newest request: the dispatcher serves the oldest first
     cond: threading.Condition = field(default_factory=threading.Condition, repr=False)
 
     def request(self, settings: Settings) -> int:
@@ -193,6 +195,7 @@ class AppState:
                 return self.request_id
             self.requested = settings
             self.request_id += 1
+            self.requested_at = time.monotonic()
             self.cond.notify_all()
             return self.request_id
 

@@ -121,9 +121,9 @@ def main() -> int:
     from app.dashboard import Dashboard
 
     t_launch = time.perf_counter()
-    dash = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tempfile.mkdtemp(prefix="mrtrack-bench-"))
+    host = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tempfile.mkdtemp(prefix="mrtrack-bench-"))
     try:
-        dash.wait_published(timeout=120)
+        host.wait_ready(timeout=120)  # the start mission designed and flown, before any browser
         startup_s = time.perf_counter() - t_launch
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
@@ -132,6 +132,7 @@ def main() -> int:
             page.goto(f"http://127.0.0.1:{dash.port}/")
             page.locator("#result").wait_for(timeout=30_000)
             page_s = time.perf_counter() - t0
+            dash = host.wait_session()  # the page's own session
             wait_idle(dash)
             if args.screenshot:
                 dash.time_slider.value = 27.0  # the helicopter half-way up the ramp
@@ -201,7 +202,7 @@ def main() -> int:
                 study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
             browser.close()
     finally:
-        dash.stop()
+        host.stop()
 
     result = {
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",

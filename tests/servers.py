@@ -13,16 +13,27 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def running_dashboard(export_dir) -> Iterator:
-    """A started app.dashboard.Dashboard with its first result published; stopped afterwards."""
+def running_dashboard(export_dir, **options) -> Iterator:
+    """A started app.dashboard.Dashboard with its start mission designed (the cache every session
+    starts from); stopped afterwards. ``options``: max_sessions, idle_timeout_s, workers, ..."""
     from app.dashboard import Dashboard
 
-    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=export_dir)
+    d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=export_dir, **options)
     try:
-        d.wait_published(timeout=90)
+        d.wait_ready(timeout=90)
         yield d
     finally:
         d.stop()
+
+
+def session_of(host, connect, timeout: float = 60.0):
+    """``connect()`` (opens a browser tab or a raw client, returns it), then the new session it got,
+    with its first result published: (what connect returned, session)."""
+    before = tuple(s.client.client_id for s in host.live_sessions())
+    opened = connect()
+    session = host.wait_session(exclude=before, timeout=timeout)
+    session.wait_published(timeout=timeout)
+    return opened, session
 
 
 def wait_until(cond, timeout: float, what: str, detail=lambda: ""):

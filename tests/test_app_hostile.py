@@ -3,6 +3,7 @@ viser's own protocol; tests/viser_wire.py), no browser, no politeness.
 
 Each test sends what the GUI never offers and checks that the server applied nothing, that
 nothing reached the other connected viewer, and that the sender got a refusal naming the value.
+The attacker and the observer are two sessions; ``dash`` is the attacker's.
 """
 
 from __future__ import annotations
@@ -13,24 +14,37 @@ import uuid
 
 import pytest
 
-from tests.servers import running_dashboard
+from tests.servers import running_dashboard, session_of
 from tests.viser_wire import RawClient
 
 
 @pytest.fixture(scope="module")
-def dash(tmp_path_factory):
+def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
+def raw_session(host) -> RawClient:
+    """A raw client that is a viewer, with its session (``.session``) built and its first result
+    published, and the page's state received."""
+    client, session = session_of(host, lambda: RawClient(host.port))
+    client.session = session
+    client.pump(1.0)
+    return client
+
+
 @pytest.fixture(scope="module")
-def clients(dash):
-    """An attacker and an observer, both viewers that received the page's state."""
-    attacker, observer = RawClient(dash.port), RawClient(dash.port)
-    for c in (attacker, observer):
-        c.pump(1.5)
+def clients(host):
+    """An attacker and an observer: two viewers, two sessions."""
+    attacker, observer = raw_session(host), raw_session(host)
     yield attacker, observer
     attacker.close()
     observer.close()
+
+
+@pytest.fixture(scope="module")
+def dash(clients):
+    """The attacker's session."""
+    return clients[0].session
 
 
 def settle(dash, *clients, seconds: float = 0.8) -> None:
@@ -120,17 +134,39 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd
     assert "Traceback" not in out + err
 
 
-def test_a_connection_that_is_no_viewer_changes_nothing(dash):
+def test_a_connection_that_is_no_viewer_changes_nothing(dash, clients):
+    attacker, _ = clients
+    sessions = len(dash.host.live_sessions())
     raw = RawClient(dash.port, viewer=False)  # never sends its camera: viser would skip the callbacks
     try:
         raw.pump(1.0)
+        assert len(dash.host.live_sessions()) == sessions  # no session, no GUI for it
         rid, value = dash.state.request_id, dash.pos_period.value
-        raw.send("GuiUpdateMessage", uuid=raw.uuid_of("GuiSliderMessage", "position period [s]"),
+        # a uuid it learned elsewhere (the attacker's slider)
+        raw.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiSliderMessage", "position period [s]"),
                  updates={"value": 0.3})
         raw.pump(0.8)
         assert dash.pos_period.value == value and dash.state.request_id == rid
     finally:
         raw.close()
+
+
+def test_a_session_cannot_reach_another_sessions_controls(dash, clients):
+    """The attacker sends valid values to the observer's controls (their uuids leaked): each browser's
+    updates are looked up in its own GUI only, so the observer's session changes nothing."""
+    attacker, observer = clients
+    victim = observer.session
+    rid, value, requested = victim.state.request_id, victim.pos_period.value, victim.state.requested
+    n_obs, own_rid = len(observer.messages), dash.state.request_id
+    for label, t, v in (("position period [s]", "GuiSliderMessage", 0.3),
+                        ("built-in mission", "GuiDropdownMessage", "paper-helix"),
+                        ("sensor noise", "GuiCheckboxMessage", True)):
+        attacker.send("GuiUpdateMessage", uuid=observer.uuid_of(t, label), updates={"value": v})
+    settle(dash, attacker, observer)
+    assert (victim.state.request_id, victim.pos_period.value, victim.state.requested) == (rid, value, requested)
+    assert victim.builtin.value == "paper-ramp" and victim.noise.value is False
+    assert dash.state.request_id == own_rid  # nor did they land in the attacker's own session
+    assert not [m for m in observer.messages[n_obs:] if m.get("type") == "GuiUpdateMessage"]
 
 
 def upload(client: RawClient, name: str, content: bytes, declared: int | None = None, parts: int = 1) -> None:
@@ -156,7 +192,8 @@ def test_uploads_are_bounded_before_they_are_kept(dash, clients):
     assert "10000000 bytes exceed the limit of 100000 bytes" in got[0]
     assert "more than the declared 100 bytes" in got[1]
     assert "an upload must go to an upload button" in got[2]
-    assert dash.server.gui._current_file_upload_states == {}  # nothing kept
+    assert dash.client.gui._current_file_upload_states == {}  # nothing kept
+    assert dash.server.gui._current_file_upload_states == {}
     assert dash.state.request_id == rid
 
 
@@ -200,6 +237,10 @@ def test_unused_client_messages_are_not_served(dash, clients):
     attacker, _ = clients
     handlers = dash.server._websock_server._incoming_handlers
     assert set(handlers) == {msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart}
+    # the attacker's own connection (its session's GUI and scene): the same, and its camera
+    own = dash.client._websock_connection._incoming_handlers
+    assert set(own) == {msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart,
+                        msgs.ViewerCameraMessage}
     attacker.send("ShareUrlRequest")  # would open a public tunnel to this server
     attacker.pump(0.5)
     assert dash.server._share_tunnel is None
@@ -208,9 +249,8 @@ def test_unused_client_messages_are_not_served(dash, clients):
 def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
     from app.guard import NOTIFY_BURST
 
-    raw = RawClient(dash.port)
+    raw = raw_session(dash.host)
     try:
-        raw.pump(1.0)
         n_ref, n = dash.guard.refused, len(raw.messages)
         slider = raw.uuid_of("GuiSliderMessage", "position period [s]")
         for _ in range(300):

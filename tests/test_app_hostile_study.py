@@ -12,12 +12,12 @@ import uuid
 import pytest
 
 from tests.servers import running_dashboard
-from tests.test_app_hostile import clients, refusals_since  # noqa: F401  (clients is a fixture)
+from tests.test_app_hostile import clients, dash, refusals_since  # noqa: F401  (clients, dash: fixtures)
 from tests.viser_wire import RawClient
 
 
 @pytest.fixture(scope="module")
-def dash(tmp_path_factory):
+def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
@@ -129,7 +129,7 @@ def test_a_session_upload_is_bounded_before_it_is_kept(dash, clients):
     upload(attacker, "load session TOML", "big.toml", b"#" * 100, declared=50_000_000)
     settle(attacker)
     assert "50000000 bytes exceed the limit of 100000 bytes" in refusals_since(dash, n_ref)[0]
-    assert dash.server.gui._current_file_upload_states == {}
+    assert dash.client.gui._current_file_upload_states == {}
 
 
 def test_the_session_name_shown_is_escaped(dash, clients):

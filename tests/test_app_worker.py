@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from app.state import AppState, Published, Settings
+from app.state import Published, Settings
 from app.worker import Dispatcher
 from core.mission import Mission, Segment
 from tests.servers import wait_until
@@ -22,16 +22,29 @@ from tests.servers import wait_until
 
 class Harness:
     def __init__(self, **options) -> None:
-        self.state = AppState(requested=Settings.initial())
         self.published: list[Published] = []
         self.errors: list[str] = []
         self.progress: list[str] = []
-        self.d = Dispatcher(self.state, self._publish, self.errors.append,
-                            lambda busy, f, text: self.progress.append(text), lambda *a: None, **options)
-        self.d._maybe_analysis = lambda: None  # keep the worker for the jobs under test
+        # analyses off: keep the worker for the jobs under test
+        self.d = Dispatcher(analyses=False, **options)
+        self.state = self.d.new_state(Settings.initial())
+        self.d.attach(self.state, self)
         self.d.start()
 
-    def _publish(self, pub: Published) -> None:
+    # -- the session's side (app.worker.Sink) --
+    def notify_error(self, message: str) -> None:
+        self.errors.append(message)
+
+    def show_progress(self, busy: bool, fraction: float, text: str) -> None:
+        self.progress.append(text)
+
+    def show_analysis(self, design, analysis) -> None:
+        pass
+
+    def revert_request(self, request_id: int) -> None:
+        pass
+
+    def publish(self, pub: Published) -> None:
         with self.state.cond:
             self.state.published = pub
             self.published.append(pub)
@@ -128,3 +141,66 @@ def test_a_stopped_worker_is_replaced_with_a_notification(harness):
     assert pid not in h.d.worker_pids() and len(h.d.worker_pids()) == 1
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+class Seat:
+    """A second session on the harness's dispatcher (its own AppState and lists)."""
+
+    def __init__(self, d: Dispatcher) -> None:
+        self.published: list[Published] = []
+        self.errors: list[str] = []
+        self.state = d.new_state(Settings.initial())
+        d.attach(self.state, self)
+
+    notify_error = Harness.notify_error
+    show_progress = lambda self, busy, f, text: None  # noqa: E731
+    show_analysis = Harness.show_analysis
+    revert_request = Harness.revert_request
+    publish = Harness.publish
+    wait = Harness.wait
+    wait_published = Harness.wait_published
+
+
+def test_sessions_share_one_worker_and_never_cancel_each_other(harness):
+    """One lane, two sessions: B's request waits for A's long design (it does not cancel it: the
+    lane compares A's job with A's requests only) and is served next."""
+    h = harness
+    b = Seat(h.d)
+    long_id = h.request_long_design()
+    h.wait(lambda: h.d._lanes[0].seat is not None and h.d._lanes[0].seat.state is h.state, 20, "A's design running")
+    b_id = b.state.update(mission=line("b-short", 3.0))
+    assert b_id == 1  # B's ids start at 1, far below A's: compared with A's job they would not cancel it anyway
+    pub_a = h.wait_published(long_id, 90)
+    pub_b = b.wait_published(b_id, 90)
+    assert long_id not in h.d.cancelled and h.errors == [] and b.errors == []
+    assert pub_a.settings.design.position_period == 2.0 and pub_b.settings.mission.name == "b-short"
+    assert [p.request_id for p in b.published] == [b_id]  # B got its own result, never A's
+    assert all(p.settings.mission.name != "b-short" for p in h.published)
+    h.d.detach(b.state)
+
+
+@pytest.mark.parametrize("harness", [{"workers": 2}], indirect=True)
+def test_two_workers_serve_two_sessions_at_once(harness):
+    """Two lanes: B's short flight is published while A's long design still runs on the other worker."""
+    h = harness
+    assert len(h.d.worker_pids()) == 2
+    b = Seat(h.d)
+    long_id = h.request_long_design()
+    h.wait(lambda: any(lane.seat is not None and lane.seat.state is h.state for lane in h.d._lanes), 20,
+           "A's design running")
+    b_id = b.state.update(mission=line("b-short", 3.0))
+    b.wait_published(b_id, 60)
+    assert not any(p.request_id == long_id for p in h.published)  # A's design is still running
+    h.wait_published(long_id, 90)
+    assert long_id not in h.d.cancelled and h.errors == [] and b.errors == []
+
+
+def test_a_detached_session_gets_nothing_more(harness):
+    h = harness
+    b = Seat(h.d)
+    long_id = b.state.update_design(position_period=2.0, alpha_grid_deg=tuple(float(a) for a in range(-40, 41, 2)))
+    h.wait(lambda: h.d._lanes[0].seat is not None and h.d._lanes[0].seat.state is b.state, 20, "B's design running")
+    h.d.detach(b.state)
+    pub = h.wait_published(h.request(line("after-detach", 3.0)), 60)  # the lane is free again soon
+    assert pub.run.status == "ok"
+    assert long_id in h.d.cancelled and b.published == [] and b.errors == []

@@ -7,14 +7,32 @@ import argparse
 
 def run_serve(args: argparse.Namespace) -> int:
     """Run the viser design dashboard (app/); fails when the port is taken instead of moving."""
+    from app.dashboard import SESSION_LIMITS
+    from app.cli.common import check_range
     from app.server import serve
 
-    return serve(args.host, args.port, args.export_dir)
+    lo, hi = SESSION_LIMITS["max_sessions"]
+    check_range("--max-sessions", args.max_sessions, lo, hi, "sessions")
+    lo, hi = SESSION_LIMITS["idle_timeout_s"]
+    check_range("--idle-minutes", args.idle_minutes, lo / 60, hi / 60, "min")
+    lo, hi = SESSION_LIMITS["workers"]
+    check_range("--workers", args.workers, lo, hi, "processes")
+    return serve(args.host, args.port, args.export_dir, max_sessions=args.max_sessions,
+                 idle_timeout_s=60.0 * args.idle_minutes, workers=args.workers)
 
 
 def register(sub) -> None:
+    from app.dashboard import IDLE_TIMEOUT_S, MAX_SESSIONS
+
     p = sub.add_parser("serve", help="run the design dashboard in the browser")
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8080)
     p.add_argument("--export-dir", default="exports")
+    p.add_argument("--max-sessions", type=int, default=MAX_SESSIONS,
+                   help=f"browser tabs served at once, each its own session (default {MAX_SESSIONS}); "
+                        "later ones get a busy page until a session frees")
+    p.add_argument("--idle-minutes", type=float, default=IDLE_TIMEOUT_S / 60,
+                   help=f"free a session after this long without use (default {IDLE_TIMEOUT_S / 60:g})")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes for the designs and flights, shared by the sessions (default 1)")
     p.set_defaults(func=run_serve)

@@ -38,13 +38,14 @@ def main() -> None:
     readme = Path(sys.argv[sys.argv.index("--readme") + 1]) if "--readme" in sys.argv else None
     out.mkdir(parents=True, exist_ok=True)
     gen = running_dashboard(tempfile.mkdtemp())
-    dash = next(gen)
+    host = next(gen)
     try:
         with sync_playwright() as pw:
             b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
             page = b.new_context(viewport=VIEWPORT).new_page()
-            page.goto(f"http://127.0.0.1:{dash.port}/")
+            page.goto(f"http://127.0.0.1:{host.port}/")
             page.locator("#h2norm").wait_for(timeout=30_000)
+            dash = host.wait_session()  # each tab is its own session
             time.sleep(3)
             close_notes(page)  # software WebGL's warning would cover the legend
             page.screenshot(path=str(out / f"{tag}-paper-ramp.png"))
@@ -56,12 +57,12 @@ def main() -> None:
             page.screenshot(path=str(out / f"{tag}-paper-helix.png"))
             page.context.close()
             if readme is not None:
+                before = [s.client.client_id for s in host.live_sessions()]
                 big = b.new_context(viewport={"width": 1400, "height": 900}).new_page()
-                big.goto(f"http://127.0.0.1:{dash.port}/")
+                big.goto(f"http://127.0.0.1:{host.port}/")
                 big.locator("#h2norm").wait_for(timeout=30_000)
-                rid = dash.state.request_id
-                choose(big, "built-in mission", "paper-ramp")
-                dash.wait_published(rid + 1, timeout=180)
+                dash = host.wait_session(exclude=before)  # a new session: on paper-ramp
+                dash.wait_published(timeout=120)
                 tab(big, "Sensors")
                 rid = dash.state.request_id
                 big.locator("label", has_text="sensor noise").first.click()

@@ -1,8 +1,9 @@
 """The dashboard in a real browser: headless Debian chromium via playwright, a real server.
 
 One in-process server (app.dashboard.Dashboard, its worker a real process
-running the real core) and one browser for the whole module; the tests run
-in file order and each leaves the dashboard in a valid state for the next.
+running the real core) and one browser for the whole module; ``dash`` is the
+session of the module's page (each tab is its own session). The tests run in
+file order and each leaves that session in a valid state for the next.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ CHROMIUM = "/usr/bin/chromium"
 if not os.path.exists(CHROMIUM):
     pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
 
-from tests.servers import running_dashboard, wait_until  # noqa: E402
+from tests.servers import running_dashboard, session_of, wait_until  # noqa: E402
 
 FLAGS = [
     "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -32,7 +33,8 @@ H2_RE = re.compile(r"H2 norm \(alpha = 0\): ([-+0-9.eE]+)")
 
 
 @pytest.fixture(scope="module")
-def dash(tmp_path_factory):
+def host(tmp_path_factory):
+    """The dashboard server (app.dashboard.Dashboard)."""
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
@@ -48,17 +50,32 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def page(dash, browser):
+def page(host, browser):
     """One browser tab shared by the tests (a page load costs seconds in software WebGL)."""
-    p = open_page(browser, dash)
+    p = open_page(browser, host)
     yield p
     p.context.close()
 
 
-def open_page(browser, dash):
-    page = browser.new_context(viewport=VIEWPORT).new_page()
-    page.goto(f"http://127.0.0.1:{dash.port}/")
-    page.locator("#h2norm").wait_for(timeout=20_000)
+@pytest.fixture(scope="module")
+def dash(page):
+    """The session of the module's page (app.session.Session)."""
+    return page.mrtrack_session
+
+
+def open_page(browser, host):
+    """A new tab on ``host`` (the server, or any of its sessions), its session's first result shown;
+    the session is ``page.mrtrack_session``."""
+    host = getattr(host, "host", host)
+
+    def connect():
+        page = browser.new_context(viewport=VIEWPORT).new_page()
+        page.goto(f"http://127.0.0.1:{host.port}/")
+        page.locator("#h2norm").wait_for(timeout=20_000)
+        return page
+
+    page, session = session_of(host, connect)
+    page.mrtrack_session = session
     return page
 
 
@@ -253,20 +270,46 @@ def test_screenshot_export_png(dash, page):
     assert pdf[-1].read_bytes()[:4] == b"%PDF"
 
 
-def test_two_browsers_see_one_update(dash, browser, page):
+def test_two_browsers_are_two_sessions(dash, browser, page):
+    """Each tab is its own session: A changes the GPS period, B the mission, and neither sees the
+    other's change (settings, status line, Table 1 marker, 3-D paths)."""
     a, b = page, open_page(browser, dash)
-    tab(a, "Sensors")
-    set_number(a, "position period [s]", 0.3)
-    for p in (a, b):
-        p.get_by_text("position every 0.3 s").first.wait_for(timeout=15_000)
-    assert shown_norm(a) == shown_norm(b)
-    b.context.close()
+    sa, sb = dash, b.mrtrack_session
+    assert sa is not sb and sa.state is not sb.state and sa.scene is not sb.scene
+    try:
+        before_a = sa.state.published.settings
+        tab(a, "Sensors")
+        set_number(a, "position period [s]", 0.3)
+        tab(b, "Mission")
+        choose(b, "built-in mission", "paper-helix")
+        a.get_by_text("position every 0.3 s").first.wait_for(timeout=15_000)
+        b.get_by_text("paper-helix").first.wait_for(timeout=15_000)
+        pa = wait_until(lambda: (p := sa.state.published).settings.design.position_period == 0.3 and p, 60.0, "A's 0.3 s")
+        pb = wait_until(lambda: (p := sb.state.published).settings.mission.name == "paper-helix" and p, 60.0, "B's helix")
+        wait_until(lambda: a.locator("#result").first.inner_text() == str(pa.request_id), 15.0, "A shows its result")
+        wait_until(lambda: b.locator("#result").first.inner_text() == str(pb.request_id), 15.0, "B shows its result")
+        # A kept its mission, B its GPS period; each page shows its own only
+        assert pa.settings.mission == before_a.mission
+        assert pb.settings.design.position_period == dash.host.start_settings.design.position_period == 0.4
+        status_a, status_b = (p.locator("p:has(#status)").first.inner_text() for p in (a, b))
+        assert status_a.startswith("paper-ramp") and status_b.startswith("paper-helix"), (status_a, status_b)
+        assert "position every 0.3 s" not in b.inner_text("body")
+        assert "position every 0.4 s" in b.inner_text("body")
+        assert shown_norm(a) != shown_norm(b)
+        # the 3-D scenes: each session's own paths (the helix spans far more than the ramp)
+        ext_a = np.ptp(sa.scene.view["reference"], axis=0).max()
+        ext_b = np.ptp(sb.scene.view["reference"], axis=0).max()
+        assert ext_b > 2 * ext_a
+    finally:
+        b.context.close()
+    wait_until(lambda: sb.closed, 15.0, "B's session freed when its tab closed")
+    assert not sa.closed and sb.client.client_id not in dash.host.sessions
 
 
-def test_shutdown_leaves_no_worker_processes(dash):
+def test_shutdown_leaves_no_worker_processes(host, dash):
     pids = dash.dispatcher.worker_pids()
     assert pids, "the worker process was running"
-    dash.stop()
+    host.stop()
     for pid in pids:
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)

@@ -18,15 +18,21 @@ from tests.servers import running_dashboard, wait_until
 
 
 @pytest.fixture(scope="module")
-def dash(tmp_path_factory):
+def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
 @pytest.fixture(scope="module")
-def page(dash, browser):  # noqa: F811
-    p = open_page(browser, dash)
+def page(host, browser):  # noqa: F811
+    p = open_page(browser, host)
     yield p
     p.context.close()
+
+
+@pytest.fixture(scope="module")
+def dash(page):
+    """The session of the module's page."""
+    return page.mrtrack_session
 
 
 def box_value(page, label: str) -> float:
@@ -94,9 +100,10 @@ def test_gps_period_above_the_maximum_is_refused_not_clamped(dash, page):
     close_notifications(page)
 
 
-# -- item 2: a refused edit reverts, everywhere, and blocks nothing -------------------------------
-def test_refused_edit_reverts_in_every_browser_and_blocks_nothing(dash, browser, page):  # noqa: F811
+# -- item 2: a refused edit reverts and blocks nothing; another session sees none of it ------------
+def test_refused_edit_reverts_and_blocks_nothing(dash, browser, page):  # noqa: F811
     other = open_page(browser, dash)
+    other_settings = other.mrtrack_session.state.requested
     try:
         tab(page, "Mission")
         tab(other, "Mission")
@@ -117,10 +124,9 @@ def test_refused_edit_reverts_in_every_browser_and_blocks_nothing(dash, browser,
         assert pub2.settings.mission == pub.settings.mission
         page.get_by_text("position every 0.2 s").first.wait_for(timeout=10_000)
         assert dash.state.last_error is None or "0.2" not in dash.state.last_error
-        # a reload shows the accepted values, not the refused one
-        other.reload()
-        other.locator("#h2norm").wait_for(timeout=20_000)
-        tab(other, "Mission")
+        # the other tab is another session: none of this reached it
+        assert other.mrtrack_session.state.requested == other_settings
+        assert "position every 0.4 s" in other.inner_text("body")
         wait_box(other, "flight-path angle [deg]", 0.0)
     finally:
         other.context.close()

@@ -1,5 +1,5 @@
 """Stored XSS through user strings, in a real browser: the mission name of an uploaded TOML file
-and an error message that quotes the file's input must show as text in every browser, and no
+and an error message that quotes the file's input must show as text, and no
 script in them may run (viser renders HTML inside Markdown)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 
 from tests.browser.test_dashboard import VIEWPORT, browser, playwright  # noqa: F401 (the browser fixture; skips without chromium)
 
-from tests.servers import running_dashboard  # noqa: E402
+from tests.servers import running_dashboard, session_of  # noqa: E402
 
 PAYLOAD = '<img src=x onerror="window.__xss=1"><iframe srcdoc="<script>parent.__xss=2</script>"></iframe>**b**'
 MISSION = (f"name = '{PAYLOAD}'\ndesign_speed = 1.0\n[[segment]]\nkind = \"line\"\nduration = 6.0\n"
@@ -20,15 +20,22 @@ BAD_KEY = f"'{PAYLOAD}' = 1\n[[segment]]\nkind = \"line\"\nduration = 6.0\nspeed
 
 
 @pytest.fixture(scope="module")
-def dash(tmp_path_factory):
+def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
-def open_page(browser, dash, dialogs: list):
-    page = browser.new_context(viewport=VIEWPORT).new_page()
-    page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
-    page.goto(f"http://127.0.0.1:{dash.port}/")
-    page.locator("#h2norm").wait_for(timeout=20_000)
+def open_page(browser, host, dialogs: list):
+    """A new tab (its own session, ``page.mrtrack_session``) that records any dialog a script opens."""
+
+    def connect():
+        page = browser.new_context(viewport=VIEWPORT).new_page()
+        page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
+        page.goto(f"http://127.0.0.1:{host.port}/")
+        page.locator("#h2norm").wait_for(timeout=20_000)
+        return page
+
+    page, session = session_of(host, connect)
+    page.mrtrack_session = session
     return page
 
 
@@ -39,9 +46,10 @@ def assert_no_script_ran(page, dialogs) -> None:
     assert dialogs == []
 
 
-def test_an_uploaded_mission_name_shows_as_text_and_runs_nothing(dash, browser):
+def test_an_uploaded_mission_name_shows_as_text_and_runs_nothing(host, browser):
     dialogs: list[str] = []
-    page = open_page(browser, dash, dialogs)
+    page = open_page(browser, host, dialogs)
+    dash = page.mrtrack_session
     page.locator("input[type=file]").first.set_input_files(
         files=[{"name": "x.toml", "mimeType": "text/plain", "buffer": MISSION}])
     deadline = time.monotonic() + 20
@@ -54,19 +62,20 @@ def test_an_uploaded_mission_name_shows_as_text_and_runs_nothing(dash, browser):
     page.wait_for_timeout(500)  # time for an onerror / iframe script to have run
     assert_no_script_ran(page, dialogs)
     assert "**b**" in page.inner_text("body")  # not turned into bold either
-    # a later visitor gets the stored name from the server's state: still text
+    # a later visitor is another session: the name never reaches it (and no script runs there)
     later: list[str] = []
-    other = open_page(browser, dash, later)
-    other.get_by_text(PAYLOAD, exact=False).first.wait_for(timeout=20_000)
+    other = open_page(browser, host, later)
+    assert other.mrtrack_session.state.published.settings.mission.name == "paper-ramp"
     other.wait_for_timeout(500)
+    assert PAYLOAD not in other.inner_text("body")
     assert_no_script_ran(other, later)
     other.context.close()
     page.context.close()
 
 
-def test_an_error_that_quotes_the_input_shows_as_text(dash, browser):
+def test_an_error_that_quotes_the_input_shows_as_text(host, browser):
     dialogs: list[str] = []
-    page = open_page(browser, dash, dialogs)
+    page = open_page(browser, host, dialogs)
     page.locator("input[type=file]").first.set_input_files(
         files=[{"name": "<b>bad</b>.toml", "mimeType": "text/plain", "buffer": BAD_KEY}])
     note = page.get_by_text(re.compile("unknown key")).first

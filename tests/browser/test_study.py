@@ -19,15 +19,21 @@ RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
 
 
 @pytest.fixture(scope="module")
-def dash(tmp_path_factory):
+def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
 @pytest.fixture(scope="module")
-def page(dash, browser):  # noqa: F811
-    p = open_page(browser, dash)
+def page(host, browser):  # noqa: F811
+    p = open_page(browser, host)
     yield p
     p.context.close()
+
+
+@pytest.fixture(scope="module")
+def dash(page):
+    """The session of the module's page."""
+    return page.mrtrack_session
 
 
 def current(dash):

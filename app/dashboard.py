@@ -46,7 +46,8 @@ REAP_S = 1.0  # how often idle sessions are looked for
 
 
 def busy_text(n: int) -> str:
-    return (f"**mrtrack is busy:** all {n} sessions are in use.  \nThis page joins by itself as soon as one "
+    taken = "the only session is" if n == 1 else f"all {n} sessions are"
+    return (f"**mrtrack is busy:** {taken} in use.  \nThis page joins by itself as soon as one "
             "frees (a session ends when its tab closes or after a while without use); "
             "leave it open, or come back later.")
 
@@ -275,15 +276,19 @@ class Dashboard:
         """Playback of every session, and the idle check, on one thread."""
         last_reap = time.monotonic()
         while not self._stop.wait(TICK_S):
-            for s in self.live_sessions():
-                try:
-                    s.tick(TICK_S)
-                except Exception:  # one session's playback error never stops the others
-                    traceback.print_exc()
+            self._tick_all()
             now = time.monotonic()
             if now - last_reap >= REAP_S:
                 last_reap = now
                 self._free_idle(now)
+
+    def _tick_all(self) -> None:
+        # a function of its own: its loop variable must not keep a freed session alive between ticks
+        for s in self.live_sessions():
+            try:
+                s.tick(TICK_S)
+            except Exception:  # one session's playback error never stops the others
+                traceback.print_exc()
 
     def _notify_client(self, client_id: int, message: str) -> None:
         """A refusal of the guard, to the one browser whose message it refused."""

@@ -20,6 +20,8 @@ import dataclasses
 import math
 import threading
 import time
+import warnings
+import weakref
 from pathlib import Path
 from typing import Any, Callable
 
@@ -171,7 +173,8 @@ class Session:
         self.studies = host.studies.owner(self._study_event)
         self._build_gui()
         self._sync_gui_from(self.state.requested)
-        client.camera.on_update(lambda _: self.touch())
+        me = weakref.ref(self)  # the client keeps its camera callbacks: a freed session must not stay alive in one
+        client.camera.on_update(lambda _: (s := me()) is not None and s.touch())
         host.dispatcher.attach(self.state, self)
         self.state.request(self.state.requested)  # request id 1: the initial mission
 
@@ -218,11 +221,15 @@ class Session:
         self.studies.close()
         with self.state.cond:
             self.state.published = None
-        if note is not None:
+        # the client's GUI and scene hold callbacks into this session: cleared, the session can be freed
+        # even while viser keeps the client's handle (after a disconnect it may, for a while)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "queued on a closed connection": the tab is gone
             try:
                 self.client.gui.reset()
                 self.client.scene.reset()
-                self.client.gui.add_markdown(note)
+                if note is not None:
+                    self.client.gui.add_markdown(note)
             except Exception:  # the browser went away meanwhile
                 pass
 

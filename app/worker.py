@@ -227,7 +227,8 @@ class _Lane:
                             f"internal error: {traceback.format_exc(limit=1).strip().splitlines()[-1]}")
             finally:
                 self.seat = None
-                owner._release(seat, payload[0] if kind == "request" else None)
+                owner._release(seat)
+                del task, seat, payload  # a waiting lane must not keep a closed session alive
 
 
 class Dispatcher:
@@ -326,7 +327,7 @@ class Dispatcher:
         ready = [s for s in self._seats.values() if not s.serving and s.state.request_id > s.handled]
         return min(ready, key=lambda s: (s.state.requested_at, s.order)) if ready else None
 
-    def _release(self, seat: _Seat, design_or_none: Any) -> None:
+    def _release(self, seat: _Seat) -> None:
         with self.cond:
             seat.serving = False
             self.cond.notify_all()
@@ -338,7 +339,8 @@ class Dispatcher:
         try:
             getattr(seat.sink, method)(*args)
         except Exception:
-            traceback.print_exc()
+            if not seat.detached:  # a session closed meanwhile (its GUI removed) is no error
+                traceback.print_exc()
 
     def _latest_id(self, seat: _Seat) -> int:
         with self.cond:

@@ -1,0 +1,135 @@
+"""Sessions on the real dashboard server, driven by raw websocket clients (tests/viser_wire.py):
+the session cap and its busy page, first come first served; idle sessions freed; a freed
+session's memory released. The browser's view of the same is in tests/browser/test_sessions.py."""
+
+from __future__ import annotations
+
+import gc
+import time
+import weakref
+
+import pytest
+
+from tests.servers import running_dashboard, session_of, wait_until
+from tests.viser_wire import RawClient
+
+
+def markdown(client: RawClient, since: int = 0) -> list[str]:
+    return [m["props"]["_markdown"] for m in client.messages[since:] if m.get("type") == "GuiMarkdownMessage"]
+
+
+def controls(client: RawClient, since: int = 0) -> list[str]:
+    return [m["props"].get("label") for m in client.messages[since:] if m.get("type") == "GuiSliderMessage"]
+
+
+def camera(client: RawClient, x: float) -> None:
+    """What a browser sends when its user moves the view."""
+    client.send("ViewerCameraMessage", wxyz=(1.0, 0.0, 0.0, 0.0), position=(x, 10.0, 10.0), fov=1.0, near=0.01,
+                far=1000.0, image_height=600, image_width=800, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0))
+
+
+@pytest.fixture()
+def small(tmp_path):
+    """A dashboard for two sessions, freed after 10 s without use (the shortest idle limit)."""
+    yield from running_dashboard(tmp_path, max_sessions=2, idle_timeout_s=10.0)
+
+
+def test_beyond_the_cap_a_browser_gets_the_busy_page_and_joins_when_a_session_frees(small):
+    host = small
+    a, sa = session_of(host, lambda: RawClient(host.port))
+    b, sb = session_of(host, lambda: RawClient(host.port))
+    c = RawClient(host.port)
+    try:
+        wait_until(lambda: len(host.waiting) == 1, 10.0, "the third browser waiting")
+        c.pump(1.0)
+        assert len(host.live_sessions()) == 2
+        busy = markdown(c)
+        assert len(busy) == 1 and "mrtrack is busy" in busy[0] and "all 2 sessions are in use" in busy[0]
+        assert controls(c) == []  # no controls, no scene of its own: nothing to compute for it
+        # what it sends changes nothing (here: a leaked uuid of a's slider)
+        a.pump(0.5)
+        rid = sa.state.request_id
+        c.send("GuiUpdateMessage", uuid=a.uuid_of("GuiSliderMessage", "position period [s]"), updates={"value": 0.3})
+        c.pump(0.5)
+        assert sa.state.request_id == rid and len(host.live_sessions()) == 2
+        # a leaves: c takes its slot, with a session of its own at the start settings
+        n = len(c.messages)
+        a.close()
+        sc = host.wait_session(exclude=(sa, sb), timeout=30.0)
+        assert sc is not sa and sc.client.client_id != sa.client.client_id
+        pub = sc.wait_published(timeout=60.0)
+        assert pub.settings == host.start_settings
+        wait_until(lambda: c.pump(0.2) is not None and "position period [s]" in controls(c, n), 10.0,
+                   "c got its controls")
+        assert sa.closed and not sb.closed and host.waiting == []
+    finally:
+        for x in (a, b, c):
+            x.close()
+
+
+def test_an_idle_session_is_freed_and_its_memory_released(small):
+    host = small
+    idle, s_idle = session_of(host, lambda: RawClient(host.port))
+    busy, s_busy = session_of(host, lambda: RawClient(host.port))
+    waiting = RawClient(host.port)
+    try:
+        wait_until(lambda: len(host.waiting) == 1, 10.0, "the third browser waiting")
+        idle.pump(0.5)
+        ref = weakref.ref(s_idle)
+        n_idle = len(idle.messages)
+        t0 = time.monotonic()
+        while not s_idle.closed and time.monotonic() - t0 < 30.0:  # the busy one moves its view now and then
+            camera(busy, 10.0 + time.monotonic() - t0)
+            busy.pump(1.0)
+        freed_after = time.monotonic() - t0
+        assert s_idle.closed and not s_busy.closed
+        assert 9.0 < freed_after < 14.0  # 10 s without use, checked every second
+        idle.pump(1.0)
+        notes = markdown(idle, n_idle)
+        assert any("Session closed" in t and "without use" in t and "Reload the page" in t for t in notes), notes
+        # the waiting browser took the slot
+        s_new = host.wait_session(exclude=(s_busy,), timeout=30.0)
+        assert s_new.client.client_id != s_idle.client.client_id
+        s_new.wait_published(timeout=60.0)
+        # the freed session is gone from memory, though its browser is still connected
+        del s_idle
+        wait_until(lambda: gc.collect() is not None and ref() is None, 10.0, "the freed session collected")
+        assert host.freed[-1][1] == "idle"
+        # and what the idle browser sends now reaches nothing
+        rid = s_new.state.request_id
+        idle.send("GuiUpdateMessage", uuid=idle.uuid_of("GuiSliderMessage", "position period [s]"),
+                  updates={"value": 0.3})
+        idle.pump(0.5)
+        assert s_new.state.request_id == rid and s_busy.state.requested.design.position_period == 0.4
+    finally:
+        for x in (idle, busy, waiting):
+            x.close()
+
+
+def test_a_closed_tab_frees_its_session(tmp_path):
+    gen = running_dashboard(tmp_path, max_sessions=2)
+    host = next(gen)
+    try:
+        a, sa = session_of(host, lambda: RawClient(host.port))
+        ref = weakref.ref(sa)
+        a.close()
+        wait_until(lambda: sa.closed and not host.live_sessions(), 10.0, "the session freed")
+        assert host.dispatcher.sessions == 1  # the start mission's warm-up state only
+        del sa
+        wait_until(lambda: gc.collect() is not None and ref() is None, 10.0, "the closed session collected")
+    finally:
+        gen.close()
+
+
+@pytest.mark.parametrize("options, words", [
+    ({"max_sessions": 0}, "max_sessions = 0 is outside 1..64"),
+    ({"idle_timeout_s": 1.0}, "idle_timeout_s = 1.0 is outside 10..604800"),
+    ({"workers": 99}, "workers = 99 is outside 1..16"),
+])
+def test_session_options_are_checked(tmp_path, options, words):
+    from app.dashboard import Dashboard
+    from core.errors import InputError
+    from tests.servers import free_port
+
+    with pytest.raises(InputError, match=words.replace(".", r"\.")):
+        Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path, **options)

@@ -75,8 +75,8 @@ class GpsStudyPanel:
 
     def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180,
                  runner: StudyRunner | StudyOwner | None = None) -> None:
-        """``runner``: the dashboard's shared study runner (one study at a time across its tabs), or a
-        runner of this panel's own."""
+        """``runner``: the session's share of the dashboard's study runner (a StudyOwner: one study at a
+        time across the sessions and tabs), or, when None, a runner of this panel's own."""
         self._settings = settings
         self.result: dict | None = None
         self.study_id = 0

@@ -20,7 +20,6 @@ import dataclasses
 import math
 import threading
 import time
-import warnings
 import weakref
 from pathlib import Path
 from typing import Any, Callable
@@ -221,15 +220,11 @@ class Session:
         self.studies.close()
         with self.state.cond:
             self.state.published = None
-        # the client's GUI and scene hold callbacks into this session: cleared, the session can be freed
-        # even while viser keeps the client's handle (after a disconnect it may, for a while)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # "queued on a closed connection": the tab is gone
+        if note is not None:  # the browser is still there: its GUI and scene (and their callbacks) cleared
             try:
                 self.client.gui.reset()
                 self.client.scene.reset()
-                if note is not None:
-                    self.client.gui.add_markdown(note)
+                self.client.gui.add_markdown(note)
             except Exception:  # the browser went away meanwhile
                 pass
 
@@ -352,7 +347,7 @@ class Session:
                                    runner=self.studies)
 
     def _study_event(self, ev: StudyEvent) -> None:
-        """The shared study runner's events, to every study panel (each keeps only its own study's)."""
+        """This session's study events, to both study panels (each keeps only its own study's)."""
         for panel in (getattr(self, "study", None), getattr(self, "robustness", None)):
             if panel is not None:
                 panel.on_event(ev)

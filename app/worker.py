@@ -383,7 +383,9 @@ class Dispatcher:
             return  # stale: a newer request is waiting
         self._call(seat, "publish", Published(
             request_id=req_id, settings=settings, family=fam, run=res.run, single_run=res.single_run,
-            analysis=analysis, designed=res.designed, elapsed_s=time.perf_counter() - t0,
+            # a family the sessions had already (another lane's worker loaded it from core's disk cache) is no redesign
+            analysis=analysis, designed=res.designed and (known is None or single is not None),
+            elapsed_s=time.perf_counter() - t0,
         ))
 
     def _analyse(self, lane: _Lane, seat: _Seat, design: Any) -> None:

@@ -129,7 +129,7 @@ def main() -> int:
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
             page = browser.new_context(viewport={"width": 1400, "height": 900}).new_page()
             t0 = time.perf_counter()
-            page.goto(f"http://127.0.0.1:{dash.port}/")
+            page.goto(f"http://127.0.0.1:{host.port}/")
             page.locator("#result").wait_for(timeout=30_000)
             page_s = time.perf_counter() - t0
             dash = host.wait_session()  # the page's own session

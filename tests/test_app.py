@@ -75,3 +75,15 @@ def test_noise_levels_are_validated_and_converted_to_si():
     assert st.requested.noise_std == pytest.approx((0.05, math.radians(1.0), 0.2, math.radians(2.0)))
     with pytest.raises(InputError, match=r"noise p \[m\] = -1 is outside the allowed range"):
         check_range("noise p [m]", -1)
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--max-sessions", "0"], "--max-sessions 0 sessions is outside [1, 64] sessions"),
+    (["--idle-minutes", "0.05"], "--idle-minutes 0.05 min is outside [0.166667, 10080] min"),
+    (["--workers", "17"], "--workers 17 processes is outside [1, 16] processes"),
+])
+def test_serve_session_options_out_of_range_are_named_errors(flags, words):
+    out = subprocess.run([sys.executable, "-m", "app.cli", "serve", "--port", "1", *flags],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and words in out.stderr, out.stderr
+    assert "Traceback" not in out.stderr

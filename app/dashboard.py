@@ -22,6 +22,7 @@ import socket
 import threading
 import time
 import traceback
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -148,7 +149,7 @@ class Dashboard:
         self._lock = threading.Lock()
         self.sessions: dict[int, Session | None] = {}  # client id -> session (None while it is built)
         self.waiting: list[Any] = []  # clients on the busy page, first come first
-        self.freed: list[tuple[int, str]] = []  # (client id, why) of the sessions ended, newest last
+        self.freed: deque[tuple[int, str]] = deque(maxlen=200)  # (client id, why) of the sessions ended, newest last
         self._stop = threading.Event()
         self.dispatcher = Dispatcher(workers=workers, **dispatcher_options)
         self.studies = StudyRunner()
@@ -242,6 +243,7 @@ class Dashboard:
         with self._lock:
             session = self.sessions.pop(cid, None)
             self.waiting = [c for c in self.waiting if c.client_id != cid]
+        self.guard.forget(cid)
         if session is not None:
             session.close()
             self.freed.append((cid, "closed"))

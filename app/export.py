@@ -7,7 +7,9 @@ Plots only: every number comes from the SimResult arrays that core computed.
 from __future__ import annotations
 
 import io
+import os
 import re
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +29,16 @@ def save(export_dir: Path, filename: str, content: bytes) -> Path:
     stem, dot, ext = filename.rpartition(".")
     name = f"{sanitize(stem)}.{sanitize(ext, 'bin')}" if dot else sanitize(filename)
     path = export_dir / name
-    path.write_bytes(content)
+    # written whole, then renamed into place: two sessions exporting the same name at once leave one
+    # complete file (each browser gets its own bytes as a download anyway)
+    fd, tmp = tempfile.mkstemp(dir=export_dir, prefix=f".{name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(content)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -120,7 +120,8 @@ class GpsStudyPanel:
         self.state = "running"
         self.cancel.disabled = False
         self.progress.value, self.progress.visible = 0.0, True
-        self.status_md.content = f"*running: {len(periods)} periods x {self.seeds.value} seeds ...*"
+        # "queued": a waiting report of the runner (another session's study first) may come before this line
+        self.status_md.content = f"*queued: {len(periods)} periods x {self.seeds.value} seeds ...*"
         return self.study_id
 
     def stop_study(self) -> None:
@@ -133,7 +134,7 @@ class GpsStudyPanel:
         if ev.kind == "progress":
             if ev.study_id == self.study_id:
                 self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
-                self.status_md.content = f"*running: {md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
+                self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
             return
         self.progress.visible = False
         self.cancel.disabled = True

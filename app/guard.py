@@ -160,6 +160,11 @@ class ClientGuard:
             and self._on_upload_start(gui, orig_start, cid, m)]
         handlers[msgs.FileTransferPart] = [lambda cid, m: self._on_upload_part(gui, orig_part, cid, m)]
 
+    def forget(self, client_id: int) -> None:
+        """A client left: its notification window is dropped (the refusals log keeps its entries)."""
+        with self._lock:
+            self._notified.pop(client_id, None)
+
     def refuse(self, client_id: int, reason: str) -> None:
         now = time.monotonic()
         with self._lock:

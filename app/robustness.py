@@ -121,7 +121,8 @@ class RobustnessPanel:
         self.state = "running"
         self.cancel.disabled = False
         self.progress.value, self.progress.visible = 0.0, True
-        self.status_md.content = f"*running: {self.seeds.value} noisy flights ...*"
+        # "queued": a waiting report of the runner (another session's study first) may come before this line
+        self.status_md.content = f"*queued: {self.seeds.value} noisy flights ...*"
         return self.study_id
 
     def on_event(self, ev: StudyEvent) -> None:
@@ -130,7 +131,7 @@ class RobustnessPanel:
             return
         if ev.kind == "progress":
             self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
-            self.status_md.content = f"*running: {md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
+            self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
             return
         self.progress.visible = False
         self.cancel.disabled = True

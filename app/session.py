@@ -596,7 +596,7 @@ class Session:
 
     def revert_request(self, request_id: int) -> None:
         """The worker refused request ``request_id`` (a synthesis or a flight failed): when it is still the
-        newest, the request returns to the last accepted settings and every browser's controls with it,
+        newest, the request returns to the last accepted settings and the session's controls with it,
         so that the refused value is not what the next edit (of any field) builds on."""
         with self.state.cond:
             pub = self.state.published

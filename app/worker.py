@@ -37,7 +37,7 @@ import queue as queue_mod
 import threading
 import time
 import traceback
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
@@ -241,8 +241,9 @@ class Dispatcher:
         self.job_timeout_s = float(job_timeout_s)
         self.heartbeat_timeout_s = float(heartbeat_timeout_s)
         self.analyses = analyses  # False: the lanes run requests only (tests of the jobs themselves)
-        self.cancelled: list[int] = []  # ids of jobs stopped by a newer request (for tests and the log)
-        self.replaced: list[str] = []  # why a worker was replaced
+        # the newest ids of jobs stopped by a newer request, and why workers were replaced (tests, the log)
+        self.cancelled: deque[int] = deque(maxlen=1000)
+        self.replaced: deque[str] = deque(maxlen=100)
         self.cond = threading.Condition()
         self.stopping = False
         self._seats: dict[int, _Seat] = {}  # id(state) -> seat

@@ -18,6 +18,12 @@ def markdown(client: RawClient, since: int = 0) -> list[str]:
     return [m["props"]["_markdown"] for m in client.messages[since:] if m.get("type") == "GuiMarkdownMessage"]
 
 
+def markdown_updates(client: RawClient, since: int = 0) -> list[str]:
+    """The Markdown texts the server set on this client's page since message ``since``."""
+    return [m["updates"]["_markdown"] for m in client.messages[since:]
+            if m.get("type") == "GuiUpdateMessage" and "_markdown" in m.get("updates", {})]
+
+
 def controls(client: RawClient, since: int = 0) -> list[str]:
     return [m["props"].get("label") for m in client.messages[since:] if m.get("type") == "GuiSliderMessage"]
 
@@ -133,3 +139,33 @@ def test_session_options_are_checked(tmp_path, options, words):
 
     with pytest.raises(InputError, match=words.replace(".", r"\.")):
         Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path, **options)
+
+
+def test_two_sessions_studies_share_the_runner_and_neither_cancels_the_other(tmp_path):
+    """Two tabs start a Monte Carlo one after the other: the second waits (and says so), the
+    first is not cancelled, and each session gets its own result."""
+    gen = running_dashboard(tmp_path, max_sessions=2)
+    host = next(gen)
+    try:
+        a, sa = session_of(host, lambda: RawClient(host.port))
+        b, sb = session_of(host, lambda: RawClient(host.port))
+        for c in (a, b):
+            c.pump(0.5)
+            c.send("GuiUpdateMessage", uuid=c.uuid_of("GuiDropdownMessage", "Monte Carlo seeds"), updates={"value": "8"})
+        wait_until(lambda: sa.robustness.seeds.value == sb.robustness.seeds.value == "8", 10.0, "8 seeds chosen")
+        n_a, n_b = len(a.messages), len(b.messages)
+        for c in (a, b):
+            c.send("GuiUpdateMessage", uuid=c.uuid_of("GuiButtonMessage", "run Monte Carlo"), updates={"value": True})
+        wait_until(lambda: sa.robustness.state == "done" and sb.robustness.state == "done", 240.0,
+                   "both Monte Carlos done", lambda: f" ({sa.robustness.state}, {sb.robustness.state})")
+        a.pump(0.3)
+        b.pump(0.3)
+        # whichever click the server took second waited, and its tab was told why
+        waited = [c for c, n in ((a, n_a), (b, n_b))
+                  if any("waiting for another session" in t and "1 ahead" in t for t in markdown_updates(c, n))]
+        assert len(waited) == 1
+        for s in (sa, sb):
+            assert s.robustness.result["seeds"] == 8 and s.robustness.result_settings == s.state.published.settings
+        assert sa.robustness.study_id != sb.robustness.study_id
+    finally:
+        gen.close()

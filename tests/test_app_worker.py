@@ -104,7 +104,7 @@ def test_a_newer_request_cancels_the_running_job(harness):
     assert pub.settings.mission.name == "short"
     assert long_id in h.d.cancelled  # stopped by core.errors.Cancelled from inside the loop ...
     assert not any(p.request_id == long_id for p in h.published)
-    assert h.d.worker_pids() == pid and h.d.replaced == []  # ... not by killing the worker
+    assert h.d.worker_pids() == pid and not h.d.replaced  # ... not by killing the worker
     assert h.errors == []
 
 

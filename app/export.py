@@ -7,6 +7,7 @@ Plots only: every number comes from the SimResult arrays that core computed.
 from __future__ import annotations
 
 import io
+import math
 import os
 import re
 import tempfile
@@ -21,6 +22,51 @@ def sanitize(name: str, default: str = "export") -> str:
     """A file-name stem safe anywhere: [A-Za-z0-9._-] only, no "..", no leading dot, at most 80 characters."""
     stem = re.sub(r"\.{2,}", "_", _SAFE.sub("_", str(name))).strip("._-")[:80]
     return stem or default
+
+
+#: the export folder's size limit (every session writes there): $MRTRACK_EXPORT_MB, default 200 MB
+DEFAULT_EXPORT_MB = 200.0
+
+
+def export_limit_bytes() -> float:
+    """The export folder's limit in bytes, from $MRTRACK_EXPORT_MB (a bad value: the default)."""
+    raw = os.environ.get("MRTRACK_EXPORT_MB", "")
+    try:
+        mb = float(raw) if raw.strip() else DEFAULT_EXPORT_MB
+    except ValueError:
+        mb = DEFAULT_EXPORT_MB
+    return max(mb, 0.0) * 1e6 if math.isfinite(mb) else DEFAULT_EXPORT_MB * 1e6
+
+
+def prune(export_dir: Path, keep: tuple[Path, ...] = (), limit_bytes: float | None = None) -> list[Path]:
+    """Remove the oldest files of ``export_dir`` (by modification time, this folder's regular files only)
+    until the folder is within ``limit_bytes`` (default :func:`export_limit_bytes`); never a file of
+    ``keep`` (the export just written). Returns the removed files. A visitor choosing ever new file
+    names thus cannot fill the disk."""
+    limit = export_limit_bytes() if limit_bytes is None else float(limit_bytes)
+    kept = {Path(k).resolve() for k in keep}
+    files = []
+    for p in Path(export_dir).iterdir():
+        try:
+            st = p.lstat()
+        except OSError:
+            continue
+        if p.is_file() and not p.is_symlink():
+            files.append((st.st_mtime, st.st_size, p))
+    total = sum(size for _, size, _ in files)
+    removed = []
+    for _, size, p in sorted(files, key=lambda f: f[0]):
+        if total <= limit:
+            break
+        if p.resolve() in kept:
+            continue
+        try:
+            p.unlink()
+        except OSError:
+            continue
+        total -= size
+        removed.append(p)
+    return removed
 
 
 def save(export_dir: Path, filename: str, content: bytes) -> Path:
@@ -39,6 +85,7 @@ def save(export_dir: Path, filename: str, content: bytes) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    prune(export_dir, keep=(path,))
     return path
 
 

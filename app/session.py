@@ -879,6 +879,7 @@ class Session:
         stem = self._stem(pub) + "-run"
         # the JSON records the design settings; the single-rate run, when flown, is saved beside it
         out = session_file.save_run(self.export_dir, stem, pub.settings, pub.run, pub.single_run)
+        export.prune(self.export_dir, keep=tuple(out))
         for p in out:
             client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
         self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)

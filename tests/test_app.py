@@ -87,3 +87,27 @@ def test_serve_session_options_out_of_range_are_named_errors(flags, words):
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and words in out.stderr, out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_the_export_folder_is_kept_within_its_limit(tmp_path, monkeypatch):
+    """Every session exports into one folder: the oldest files go once it is over the limit, never the
+    file just written (a visitor choosing ever new names cannot fill the disk)."""
+    import os
+    import time
+
+    from app.export import prune, save
+
+    monkeypatch.setenv("MRTRACK_EXPORT_MB", "0.0025")  # 2500 bytes
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "inner.bin").write_bytes(b"x" * 5000)  # not this folder's own file: left alone
+    written = []
+    for k in range(5):
+        written.append(save(tmp_path, f"run-{k}.png", bytes([k]) * 1000))
+        os.utime(written[-1], (time.time() + k, time.time() + k))  # distinct, increasing ages
+    left = sorted(p.name for p in tmp_path.iterdir() if p.is_file())
+    assert left == ["run-3.png", "run-4.png"]  # 2000 bytes: within 2500, the newest kept
+    assert (tmp_path / "sub" / "inner.bin").stat().st_size == 5000
+    # a single export above the limit stays (it is the one just written), the rest goes
+    big = save(tmp_path, "big.gif", b"y" * 4000)
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["big.gif"] and big.read_bytes() == b"y" * 4000
+    assert prune(tmp_path, limit_bytes=1e9) == []

@@ -171,6 +171,7 @@ class WeightsPanel:
                  apply: Callable[[H2Weights], None]) -> None:
         self._current, self._apply = current, apply
         names = preset_names()
+        self._presets = {name: load_weights(name) for name in names}
         self.preset = gui.add_dropdown("weight preset", names, initial_value=START_PRESET if START_PRESET in names
                                        else names[0], hint="shipped presets (core/rotorcraft/presets)")
         self.preset.on_update(lambda e: edit(e, self.load_preset))
@@ -206,7 +207,11 @@ class WeightsPanel:
         self._apply(with_slider(spec, self._current(), exponent))
 
     def sync(self, weights: H2Weights) -> None:
-        """Show ``weights`` (server side; the dashboard ignores the callbacks meanwhile)."""
+        """Show ``weights`` (server side; the dashboard ignores the callbacks meanwhile); the preset
+        dropdown follows when they are a preset's (restored from a session file or the history)."""
+        match = next((name for name, w in self._presets.items() if w == weights), None)
+        if match is not None and self.preset.value != match:
+            self.preset.value = match
         for spec, h in self.sliders.values():
             h.value = slider_exponent(spec, weights)
         for name, h in self.fields.items():

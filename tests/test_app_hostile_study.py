@@ -145,3 +145,30 @@ def test_the_session_name_shown_is_escaped(dash, clients):
     assert "<b>" not in dash.session_md.content and "loaded" in dash.session_md.content
     observer.pump(0.3)
     assert not any("<b>" in str(m) for m in observer.messages[n_obs:] if m.get("type") == "GuiUpdateMessage")
+
+
+def test_the_preset_dropdown_follows_restored_weights(dash, clients):
+    """A session file with the default preset's weights, uploaded while paper-calibrated is selected:
+    the sliders and the preset dropdown both show what was restored (and "reset weights" then means
+    that preset); weights that are no preset's leave the dropdown as it was."""
+    import dataclasses
+
+    from app import session_file
+    from core.rotorcraft.presets import START_PRESET, load_weights
+
+    attacker, _ = clients
+    assert dash.weights.preset.value == START_PRESET == "paper-calibrated"
+    start = dash.state.requested
+    default = dataclasses.replace(start, design=dataclasses.replace(start.design, weights=load_weights("default")))
+    upload(attacker, "load session TOML", "default.toml", session_file.session_toml(default).encode())
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and dash.state.requested.design.weights != load_weights("default"):
+        attacker.pump(0.2)
+    assert dash.state.requested.design.weights == load_weights("default")
+    assert dash.weights.preset.value == "default"
+    custom = dataclasses.replace(load_weights("default"),
+                                 input_rate=tuple(2.0 * v for v in load_weights("default").input_rate))
+    dash._set_weights(custom)  # what a slider does: no preset's weights
+    assert dash.weights.preset.value == "default"
+    dash._restore_settings(start)  # back as the module found it (a history restore)
+    assert dash.weights.preset.value == START_PRESET

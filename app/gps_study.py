@@ -2,8 +2,8 @@
 run in the background (app.studies.StudyRunner), plotted as RMS |p_E| and the H2 norm against t_sp
 for the multi-rate and the single-rate design, the current t_sp marked.
 
-The sweep flies with the paper's sensor noise over the chosen number of seeds (the mean over the
-seeds is plotted); the periods are core.sweep.SWEEP_PERIODS that are whole multiples of the base
+The sweep flies the session's design (its weights, base tick and alpha grid) with the Sensors tab's
+noise levels, over the chosen number of seeds (the mean over the seeds is plotted); the periods are core.sweep.SWEEP_PERIODS that are whole multiples of the base
 tick (at most MAX_TICKS of them), plus the current t_sp. The app plots what core returns.
 """
 
@@ -36,12 +36,13 @@ def study_periods(base_period: float, current: float) -> tuple[float, ...]:
 
 
 def gps_period_study(progress: Callable[[float, str], None], mission: Any, weights: Any, base_period: float,
-                     periods: tuple[float, ...], seeds: int) -> dict:
+                     periods: tuple[float, ...], seeds: int, noise_std: tuple[float, ...] | None = None,
+                     alpha_grid_deg: tuple[float, ...] | None = None) -> dict:
     """The study function (runs in the study worker): the noisy sweep, as ``mrtrack sweep`` writes it."""
     from core.sweep import position_period_sweep
 
     return position_period_sweep(mission, periods, weights=weights, base_period=base_period, noise=True,
-                                 seeds=seeds, progress=progress)
+                                 seeds=seeds, progress=progress, noise_std=noise_std, alpha_grid_deg=alpha_grid_deg)
 
 
 def curves(result: dict) -> dict[str, np.ndarray]:
@@ -85,7 +86,7 @@ class GpsStudyPanel:
         self.runner = StudyRunner(self.on_event) if runner is None else runner
         with gui.add_folder("GPS-period study"):
             self.seeds = gui.add_dropdown("study seeds", SEED_CHOICES, initial_value="3",
-                                          hint="noisy flights per period (the paper's sensor noise)")
+                                          hint="noisy flights per period (at the Sensors tab's noise levels)")
             self.run = gui.add_button("run GPS-period study", hint="fly the current design at every t_sp")
             self.cancel = gui.add_button("cancel study", disabled=True)
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
@@ -116,7 +117,8 @@ class GpsStudyPanel:
         d = s.design
         periods = study_periods(d.base_period, d.position_period)
         self.study_id = self.runner.submit(NAME, gps_period_study, mission=s.mission, weights=d.weights,
-                                           base_period=d.base_period, periods=periods, seeds=int(self.seeds.value))
+                                           base_period=d.base_period, periods=periods, seeds=int(self.seeds.value),
+                                           noise_std=s.noise_std, alpha_grid_deg=d.alpha_grid_deg)
         self.state = "running"
         self.cancel.disabled = False
         self.progress.value, self.progress.visible = 0.0, True
@@ -163,7 +165,8 @@ class GpsStudyPanel:
         marked = "marked" if np.any(np.abs(c["t_sp"] - current) < 1e-9) else "not in this study: run it again"
         self.status_md.content = (
             f"<span id='study-state'>study done</span>: {len(c['t_sp'])} periods x {r['seeds']} seeds, "
-            f"{r['seconds']:.1f} s; {md_text(r['mission'])}; current t_sp = {current:g} s {md_text(marked)}")
+            f"{r['seconds']:.1f} s; {md_text(r['mission'])}; GPS noise {r['noise_std'][2]:g} m; "
+            f"current t_sp = {current:g} s {md_text(marked)}")
 
     def stop(self) -> None:
         if self._own_runner:

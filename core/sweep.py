@@ -2,8 +2,9 @@
 
 The flight-side companion of Table 1. For each t_sp the mission's family is
 designed with the position sampled every t_sp (every other output and the
-inputs at the base tick t_s) and flown on the truth model, with the paper's
-sensor noise over ``seeds`` seeds when ``noise`` is on. The single-rate
+inputs at the base tick t_s) and flown on the truth model, with sensor noise
+(the paper's levels unless ``noise_std`` gives others) over ``seeds`` seeds
+when ``noise`` is on. The single-rate
 comparison is the paper's (Sec. VI): every output at t_s, one design that
 does not depend on t_sp, flown with the same seeds; it is repeated on every
 row as the reference the multi-rate runs are compared with.
@@ -41,10 +42,11 @@ def _level_norm(design: DesignFamily) -> float:
     return float(design.norms[int(np.argmin(np.abs(design.alphas)))])
 
 
-def _fly(design: DesignFamily, mission: Mission, noise: bool, seeds: Sequence[int]) -> dict:
+def _fly(design: DesignFamily, mission: Mission, noise: bool, seeds: Sequence[int],
+         noise_std: tuple[float, float, float, float]) -> dict:
     u_max = design.trims[0].params.u_max
-    runs = [flight_metrics(simulate(design, mission, SimSettings(noise=noise, seed=s)), u_max, mission.duration)
-            for s in seeds]
+    runs = [flight_metrics(simulate(design, mission, SimSettings(noise=noise, seed=s, noise_std=noise_std)), u_max,
+                           mission.duration) for s in seeds]
     out = {"h2_norm": _level_norm(design), "status": [r.status for r in runs]}
     for name in METRICS:
         v = np.array([getattr(r, name) for r in runs])
@@ -54,8 +56,13 @@ def _fly(design: DesignFamily, mission: Mission, noise: bool, seeds: Sequence[in
 
 def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PERIODS,
                           weights: H2Weights | None = None, base_period: float = 0.02, noise: bool = False,
-                          seeds: int = 1, progress: Callable[[float, str], None] | None = None) -> dict:
+                          seeds: int = 1, progress: Callable[[float, str], None] | None = None,
+                          noise_std: tuple[float, float, float, float] | None = None,
+                          alpha_grid_deg: tuple[float, ...] | None = None) -> dict:
     """Fly ``mission`` once per t_sp in ``periods`` [s] and per seed (module docstring).
+
+    ``noise_std``: the sensor noise levels (v [m/s], omega [rad/s], p [m], lambda [rad]; default the
+    paper's, core.simulate.SimSettings); ``alpha_grid_deg``: the design grid (default DesignConfig's).
 
     Returns the JSON payload of ``mrtrack sweep``: ``rows`` (one per t_sp, with
     ``multi`` and ``single`` metric blocks), the settings, and the wall time.
@@ -71,18 +78,23 @@ def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PER
     if flights > MAX_SWEEP_FLIGHTS:
         raise InputError(f"sweep: {len(periods)} periods x {seeds} seeds = {flights} flights; the limit is "
                          f"{MAX_SWEEP_FLIGHTS}")
+    options = {} if weights is None else {"weights": weights}
+    if alpha_grid_deg is not None:
+        options["alpha_grid_deg"] = tuple(float(a) for a in alpha_grid_deg)
     base = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
-                        base_period=base_period, **({} if weights is None else {"weights": weights}))
+                        base_period=base_period, **options)
+    # SimSettings checks the levels (and holds the paper's default)
+    levels = SimSettings().noise_std if noise_std is None else SimSettings(noise_std=tuple(noise_std)).noise_std
     configs = [replace(base, position_period=T) for T in periods]  # validates every period
     seed_list = list(range(int(seeds)))
     t0 = time.perf_counter()
     say = progress or (lambda f, s: None)
     say(0.0, "single-rate design")
-    single = _fly(design_family(base.single_rate()), mission, noise, seed_list)
+    single = _fly(design_family(base.single_rate()), mission, noise, seed_list, levels)
     rows = []
     for i, (T, cfg) in enumerate(zip(periods, configs)):
         say((i + 1) / (len(periods) + 1), f"t_sp = {T:g} s")
-        rows.append({"position_period_s": T, "multi": _fly(design_family(cfg), mission, noise, seed_list),
+        rows.append({"position_period_s": T, "multi": _fly(design_family(cfg), mission, noise, seed_list, levels),
                      "single": single})
     say(1.0, "done")
     return {
@@ -90,6 +102,8 @@ def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PER
         "noise": bool(noise),
         "seeds": int(seeds),
         "base_period_s": base_period,
+        "noise_std": [float(v) for v in levels],
+        "alpha_grid_deg": list(base.alpha_grid_deg),
         "weights": {k: list(v) for k, v in base.weights.__dict__.items()},
         "rows": rows,
         "seconds": time.perf_counter() - t0,

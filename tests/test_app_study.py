@@ -460,3 +460,31 @@ def test_the_history_keeps_the_last_ten_distinct_results(flown):
     h.add(Snapshot.of(Published(20, dataclasses.replace(s, seed=13), fam, run, None)))  # same settings as #14
     assert len(h) == 10 and h.keys()[0] == "#20" and "#14" not in h.keys() and h.keys()[-1] == "#5"
     assert h.get("#7").settings.seed == 6 and h.get("#1") is None
+
+
+def test_the_gps_study_flies_the_sessions_noise_levels_and_alpha_grid():
+    """The study's rows against flights flown one by one with simulate(): the design of the session's
+    alpha grid, the Sensors tab's noise levels (here GPS noise 1 m, the others zero) and each seed."""
+    from app.gps_study import gps_period_study
+    from core.metrics import flight_metrics
+    from core.mission import Mission, Segment
+    from core.rotorcraft.design import DesignConfig, design_family
+    from core.simulate import SimSettings, simulate
+
+    m = Mission("short", (Segment("line", 6.0, 1.0),), design_speed=1.0)
+    levels, grid = (0.0, 0.0, 1.0, 0.0), (-20.0, 0.0, 20.0)
+    w = load_weights("paper-calibrated")
+    r = gps_period_study(lambda f, t: None, mission=m, weights=w, base_period=0.02, periods=(0.4,), seeds=2,
+                         noise_std=levels, alpha_grid_deg=grid)
+    assert r["noise_std"] == list(levels) and r["alpha_grid_deg"] == list(grid)
+    cfg = DesignConfig(speed=1.0, position_period=0.4, alpha_grid_deg=grid, weights=w)
+    fam = design_family(cfg)
+    got = r["rows"][0]["multi"]
+    assert got["h2_norm"] == pytest.approx(float(fam.norms[1]), rel=1e-12)  # the grid point gamma = 0
+    want = [flight_metrics(simulate(fam, m, SimSettings(noise=True, seed=s, noise_std=levels)),
+                           fam.trims[0].params.u_max, m.duration).rms_p_E_m for s in (0, 1)]
+    assert got["rms_p_E_m"]["values"] == pytest.approx(want, rel=1e-12)
+    # the paper's levels (GPS 0.1 m) give other flights: the levels did reach the sweep
+    paper = flight_metrics(simulate(fam, m, SimSettings(noise=True, seed=0)), fam.trims[0].params.u_max,
+                           m.duration).rms_p_E_m
+    assert abs(paper - want[0]) > 1e-3 * want[0]

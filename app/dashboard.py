@@ -9,8 +9,9 @@ Shape of the app (shared/DESIGN.md, "Dashboard"):
   processes and the design cache), one :class:`app.studies.StudyRunner` (one background study
   at a time), the :class:`app.guard.ClientGuard` and the export folder;
 - at most ``max_sessions`` sessions at once: a browser beyond that gets a "busy" page and joins
-  as soon as a session frees (first come, first served); a session is freed when its tab
-  closes, or after ``idle_timeout_s`` without an accepted edit or camera move;
+  as soon as a session frees (first come, first served; at most WAITING_PER_SESSION x
+  ``max_sessions`` wait, later ones get a "full" page); a session is freed when its tab
+  closes, or after ``idle_timeout_s`` without an edit or a camera move from its browser;
 - at start the dispatcher designs and flies the start mission once (no browser needed), so
   the first visitor's design comes from the cache.
 """
@@ -42,6 +43,8 @@ MAX_SESSIONS = 8
 IDLE_TIMEOUT_S = 1800.0
 #: sessions at most, and the longest idle limit, that --max-sessions / --idle-minutes accept
 SESSION_LIMITS = {"max_sessions": (1, 64), "idle_timeout_s": (10.0, 7 * 24 * 3600.0), "workers": (1, 16)}
+#: browsers waiting on the busy page at most, per session (beyond: a "full" page, not queued)
+WAITING_PER_SESSION = 4
 TICK_S = 0.05  # playback step
 REAP_S = 1.0  # how often idle sessions are looked for
 
@@ -51,6 +54,11 @@ def busy_text(n: int) -> str:
     return (f"**mrtrack is busy:** {taken} in use.  \nThis page joins by itself as soon as one "
             "frees (a session ends when its tab closes or after a while without use); "
             "leave it open, or come back later.")
+
+
+def full_text(n: int, waiting: int) -> str:
+    return (f"**mrtrack is full:** {n} sessions are in use and {waiting} tabs are waiting already.  \n"
+            "Try again later (reload the page).")
 
 
 def idle_text(minutes: float) -> str:
@@ -210,15 +218,17 @@ class Dashboard:
         with self._lock:
             if self._stop.is_set():
                 return
-            full = len(self.sessions) >= self.max_sessions
-            if full:
-                self.waiting.append(client)
-            else:
+            if len(self.sessions) < self.max_sessions:
                 self.sessions[client.client_id] = None  # the slot is taken while the GUI is built
-        if full:
-            client.gui.configure_theme(control_width="large", dark_mode=False)
-            client.gui.add_markdown(busy_text(self.max_sessions))
-            return
+            else:
+                # written under the lock: a promotion (which resets this GUI) cannot come before it
+                client.gui.configure_theme(control_width="large", dark_mode=False)
+                if len(self.waiting) < WAITING_PER_SESSION * self.max_sessions:
+                    self.waiting.append(client)
+                    client.gui.add_markdown(busy_text(self.max_sessions))
+                else:
+                    client.gui.add_markdown(full_text(self.max_sessions, len(self.waiting)))
+                return
         self._start_session(client)
 
     def _start_session(self, client) -> None:
@@ -243,7 +253,6 @@ class Dashboard:
         with self._lock:
             session = self.sessions.pop(cid, None)
             self.waiting = [c for c in self.waiting if c.client_id != cid]
-        self.guard.forget(cid)
         if session is not None:
             session.close()
             self.freed.append((cid, "closed"))

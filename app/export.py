@@ -69,8 +69,9 @@ def prune(export_dir: Path, keep: tuple[Path, ...] = (), limit_bytes: float | No
     return removed
 
 
-def save(export_dir: Path, filename: str, content: bytes) -> Path:
-    """Write ``content`` to export_dir/filename (filename sanitized again; never outside export_dir)."""
+def save(export_dir: Path, filename: str, content: bytes, within_limit: bool = True) -> Path:
+    """Write ``content`` to export_dir/filename (filename sanitized again; never outside export_dir);
+    then, with ``within_limit``, keep the folder within its limit (:func:`prune`)."""
     export_dir.mkdir(parents=True, exist_ok=True)
     stem, dot, ext = filename.rpartition(".")
     name = f"{sanitize(stem)}.{sanitize(ext, 'bin')}" if dot else sanitize(filename)
@@ -85,7 +86,8 @@ def save(export_dir: Path, filename: str, content: bytes) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    prune(export_dir, keep=(path,))
+    if within_limit:
+        prune(export_dir, keep=(path,))
     return path
 
 

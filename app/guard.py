@@ -16,6 +16,11 @@ between viser's websocket server and its GUI handlers:
 - uploads: only to an upload button, at most ``max_upload_bytes`` declared and
   received (checked per part, before the file is kept), a few at a time per
   client;
+- a render (the reply to ``client.get_render``, which viser registers on the
+  connection only while it waits) is taken only when the server expects one from
+  that browser (:meth:`ClientGuard.expect_render`) and it is a PNG of exactly the
+  size asked, at most MAX_RENDER_BYTES: a 60 kB reply may otherwise decode to a
+  4000 x 4000 image in the server's memory;
 - every other client-to-server message type that the dashboard does not use
   (share-URL tunnels, transform controls, scene clicks, forms, commands, button
   holds) is unregistered.
@@ -34,18 +39,30 @@ import math
 import threading
 import time
 from collections import deque
-from typing import Any, Callable
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
 
 import viser
 from viser import _gui_handles as gh
 from viser import _messages as msgs
 
-from core.errors import fmt
+from core.errors import InputError, fmt
 
 #: client-to-server message types the dashboard serves (all else is unregistered)
 KEEP = (msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart)
 MAX_TEXT_CHARS = 1000
 MAX_UPLOADS_PER_CLIENT = 2
+#: the largest render reply taken (a PNG of the largest PNG export, app.state.LIMITS["png_px"], is far smaller)
+MAX_RENDER_BYTES = 32_000_000
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_size(payload: Any) -> tuple[int, int] | None:
+    """(width, height) from a PNG's IHDR chunk; None for anything that is not a PNG."""
+    if not isinstance(payload, (bytes, bytearray)) or len(payload) < 24 or payload[:8] != PNG_SIGNATURE \
+            or payload[12:16] != b"IHDR":
+        return None
+    return int.from_bytes(payload[16:20], "big"), int.from_bytes(payload[20:24], "big")
 #: refusal notifications per client and window: a flood of bad messages is recorded, not echoed
 NOTIFY_BURST, NOTIFY_WINDOW_S = 20, 10.0
 
@@ -120,6 +137,7 @@ class ClientGuard:
         self.refused = 0  # refusals in all
         self._notified: dict[int, deque[float]] = {}
         self._dropped: set[type] = set()
+        self._renders: dict[int, tuple[int, int]] = {}  # client id -> (width, height) of the render it owes
 
     def install(self) -> "ClientGuard":
         """Guard the server's handlers now, and each connection's as it opens (before any of its
@@ -129,9 +147,60 @@ class ClientGuard:
         self._dropped = {cls for cls in handlers if cls not in KEEP}
         self._guard(handlers, self.server.gui, shared=True)
         self.server._websock_server.on_client_connect(self._on_connection)
+        # every connection, a viewer or not (viser's own disconnect callback skips those that never sent a camera)
+        self.server._websock_server.on_client_disconnect(lambda conn: self.forget(conn.client_id))
         return self
 
+    @contextmanager
+    def expect_render(self, client_id: int, width: int, height: int) -> Iterator[None]:
+        """While the block runs, a render reply from ``client_id`` of exactly ``width`` x ``height`` px
+        is taken (one render at a time per browser)."""
+        with self._lock:
+            if client_id in self._renders:
+                raise InputError("a render of this view is being made already: wait for it to finish")
+            self._renders[client_id] = (int(width), int(height))
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._renders.pop(client_id, None)
+
+    def _guard_renders(self, conn: Any) -> None:
+        """viser registers get_render's reply handler on the connection while it waits: each such handler
+        is wrapped by the render check (and unregistered by the original callback, as viser does)."""
+        register, unregister = conn.register_handler, conn.unregister_handler
+        wrapped: dict[Any, Any] = {}
+
+        def checked(cb):
+            def on_render(client_id: int, message: Any) -> None:
+                with self._lock:
+                    want = self._renders.get(client_id)
+                payload = getattr(message, "payload", None)
+                got = png_size(payload)
+                if want is None or got != want or len(payload) > MAX_RENDER_BYTES:
+                    self.refuse(client_id, f"render refused: the server asked for "
+                                           f"{'no render' if want is None else f'a PNG of {want[0]} x {want[1]} px'}, "
+                                           f"got {'no PNG' if got is None else f'{got[0]} x {got[1]} px'}"
+                                           f"{'' if payload is None else f' in {len(payload)} bytes'}")
+                    return
+                return cb(client_id, message)
+            return on_render
+
+        def register_handler(cls, cb):
+            if cls is msgs.GetRenderResponseMessage:
+                wrapped[cb] = checked(cb)
+                return register(cls, wrapped[cb])
+            return register(cls, cb)
+
+        def unregister_handler(cls, cb=None):
+            if cls is msgs.GetRenderResponseMessage and cb in wrapped:
+                return unregister(cls, wrapped.pop(cb))
+            return unregister(cls, cb) if cb is not None else unregister(cls)
+
+        conn.register_handler, conn.unregister_handler = register_handler, unregister_handler
+
     def _on_connection(self, conn: Any) -> None:
+        self._guard_renders(conn)
         handlers = conn._incoming_handlers
         gui = next((cb.__self__ for cb in handlers.get(msgs.GuiUpdateMessage, ()) if hasattr(cb, "__self__")), None)
         if gui is None:  # no client GUI was made for it: it may send no GUI message at all
@@ -164,6 +233,7 @@ class ClientGuard:
         """A client left: its notification window is dropped (the refusals log keeps its entries)."""
         with self._lock:
             self._notified.pop(client_id, None)
+            self._renders.pop(client_id, None)
 
     def refuse(self, client_id: int, reason: str) -> None:
         now = time.monotonic()

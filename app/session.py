@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tempfile
 import threading
 import time
+import traceback
 import weakref
 from pathlib import Path
 from typing import Any, Callable
@@ -83,6 +85,7 @@ STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine
 
 
 GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
+RENDER_TIMEOUT_S = 20.0  # a browser that does not answer a render request within this is an export failure
 PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
 #: the playback cursor in the time plots: a vertical spike on the fixed mark scale (app.compare.FAILURE_SCALE,
 #: range [0, 1]) at t_now, below the range (clipped away) elsewhere. Finite everywhere: a series on the y scale
@@ -213,20 +216,22 @@ class Session:
         """End the session (idempotent): no more requests served or studies run for it, its results
         dropped. With ``note`` (the browser is still there: an idle session) its GUI and scene are
         cleared and ``note`` is shown instead."""
-        if self.closed:
-            return
-        self.closed = True
+        with self._publish_lock:  # a publish under way finishes first; none draws after
+            if self.closed:
+                return
+            self.closed = True
         self.host.dispatcher.detach(self.state)
         self.studies.close()
         with self.state.cond:
             self.state.published = None
         if note is not None:  # the browser is still there: its GUI and scene (and their callbacks) cleared
-            try:
-                self.client.gui.reset()
-                self.client.scene.reset()
-                self.client.gui.add_markdown(note)
-            except Exception:  # the browser went away meanwhile
-                pass
+            with self._publish_lock:
+                try:
+                    self.client.gui.reset()
+                    self.client.scene.reset()
+                    self.client.gui.add_markdown(note)
+                except Exception:  # the browser went away meanwhile
+                    pass
 
     # -- GUI construction ----------------------------------------------------------------
     def _build_gui(self) -> None:
@@ -400,7 +405,7 @@ class Session:
             b.on_click(lambda e, fn=fn: self._export(e, fn))
         self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
         self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
-        self._animating = threading.Lock()
+        self._exporting = threading.Lock()  # one export at a time: a render holds a callback thread up to 20 s
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
     def _edit(self, event, fn: Callable[[], Any]) -> None:
@@ -409,7 +414,8 @@ class Session:
         the last accepted settings."""
         if getattr(self._local, "syncing", False) or self.closed:
             return
-        self.touch()
+        if getattr(event, "client", None) is not None:  # the browser's edit (the playback's own writes are not use)
+            self.touch()
         try:
             fn()
         except MRTrackError as exc:
@@ -590,6 +596,8 @@ class Session:
 
     # -- from the dispatcher ---------------------------------------------------------------------
     def notify_error(self, message: str) -> None:
+        if self.closed:
+            return
         with self.state.cond:
             self.state.last_error = message
         self.client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
@@ -606,6 +614,8 @@ class Session:
         self._sync_gui_from(pub.settings)
 
     def show_progress(self, busy: bool, fraction: float, text: str) -> None:
+        if self.closed:
+            return
         with self.state.cond:
             self.state.busy, self.state.progress, self.state.progress_text = busy, fraction, text
         pct = float(np.clip(100.0 * fraction, 0.0, 100.0))
@@ -790,14 +800,26 @@ class Session:
 
     # -- exports ---------------------------------------------------------------------------
     def _export(self, event, fn: Callable[[Any], None]) -> None:
-        client = event.client
-        if client is None:
+        """Run one export for this session's browser; a second one while it runs is refused (each render
+        holds one of viser's callback threads, which every session shares), and any failure is told."""
+        if self.closed or event.client is None:
+            return
+        client = self.client
+        if not self._exporting.acquire(blocking=False):
+            client.add_notification("Export refused", "an export is being made already: wait for it to finish",
+                                    color="red", auto_close_seconds=10.0)
             return
         try:
+            self.touch()
             fn(client)
-        except (MRTrackError, TimeoutError, OSError) as exc:
-            client.add_notification("Export failed", str(exc) or type(exc).__name__, color="red",
-                                    auto_close_seconds=10.0)
+        except Exception as exc:  # noqa: BLE001 - the browser is told; a bug is also logged
+            if not isinstance(exc, (MRTrackError, TimeoutError, OSError)):
+                traceback.print_exc()
+            if not self.closed:
+                client.add_notification("Export failed", f"{type(exc).__name__}: {exc}" if str(exc) else
+                                        type(exc).__name__, color="red", auto_close_seconds=10.0)
+        finally:
+            self._exporting.release()
 
     def _offer(self, client, filename: str, content: bytes) -> Path:
         path = export.save(self.export_dir, filename, content)
@@ -812,10 +834,17 @@ class Session:
         return pub
 
     def render_view(self, client, width: int, height: int) -> np.ndarray:
+        """This browser's view rendered by the browser, (height, width, 4): the guard takes its reply only
+        as a PNG of exactly this size (app.guard.ClientGuard.expect_render)."""
         lo, hi = LIMITS["png_px"]
-        if not lo <= int(width) <= hi or not lo <= int(height) <= hi:
+        w, h = int(width), int(height)
+        if not lo <= w <= hi or not lo <= h <= hi:
             raise InputError(f"PNG size {width} x {height} px is outside {lo}-{hi} px")
-        return client.get_render(int(height), int(width), transport_format="png", timeout=20.0)
+        with self.guard.expect_render(client.client_id, w, h):
+            img = client.get_render(h, w, transport_format="png", timeout=RENDER_TIMEOUT_S)
+        if img.shape[:2] != (h, w):
+            raise InputError(f"the browser's render is {img.shape[1]} x {img.shape[0]} px, not the {w} x {h} px asked")
+        return img
 
     def _stem(self, pub: Published) -> str:
         return export.file_stem(str(self.export_name.value), pub.settings.mission.name)
@@ -853,8 +882,6 @@ class Session:
         helicopter stepped evenly through the run, at GIF_FPS; a progress bar meanwhile. One at a time;
         the frames are at most GIF_MAX_PX wide (each render costs the browser a WebGL frame)."""
         pub = self._require_run()
-        if not self._animating.acquire(blocking=False):
-            raise InputError("an animation is being exported already: wait for it to finish")
         w, h = int(self.render_w.value), int(self.render_h.value)
         scale = min(1.0, GIF_MAX_PX / max(w, h))
         w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
@@ -872,16 +899,21 @@ class Session:
         finally:
             self.export_progress.visible = False
             self.scene.set_time(float(self.time_slider.value))
-            self._animating.release()
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()
         stem = self._stem(pub) + "-run"
         # the JSON records the design settings; the single-rate run, when flown, is saved beside it
-        out = session_file.save_run(self.export_dir, stem, pub.settings, pub.run, pub.single_run)
+        # written in a folder of this export's own, then each file renamed into place (export.save): two
+        # sessions exporting one name at once never mix their files, and each browser gets its own bytes
+        self.export_dir.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=self.export_dir, prefix=".run-") as tmp:
+            files = [(p.name, p.read_bytes()) for p in
+                     session_file.save_run(Path(tmp), stem, pub.settings, pub.run, pub.single_run)]
+        out = [export.save(self.export_dir, name, data, within_limit=False) for name, data in files]
         export.prune(self.export_dir, keep=tuple(out))
-        for p in out:
-            client.send_file_download(p.name, p.read_bytes(), save_immediately=False)
+        for p, (_, data) in zip(out, files):
+            client.send_file_download(p.name, data, save_immediately=False)
         self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)
         return out
 

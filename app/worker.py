@@ -162,6 +162,7 @@ class _Lane:
         A broken pool (the worker died) or a silent worker (no heartbeat) is replaced and the job
         run once more; a job past ``job_timeout_s`` is stopped with JobTimeout."""
         owner = self.owner
+        self._drain_progress(relay=False)  # the last job's late reports are not this session's
         for attempt in (0, 1):
             try:
                 fut = self.pool.submit(fn, *args)
@@ -196,14 +197,16 @@ class _Lane:
                 self._drain_progress()
         raise JobTimeout(f"the {what} could not be run: the worker process failed twice")
 
-    def _drain_progress(self) -> None:
+    def _drain_progress(self, relay: bool = True) -> None:
+        """Relay the newest progress report of the running job to the served session; ``relay`` False:
+        drop what is queued (reports of the job before, which may arrive after its result)."""
         last = None
         while True:
             try:
                 last = self.queue.get_nowait()
             except (queue_mod.Empty, OSError, ValueError):
                 break
-        if last is not None:
+        if last is not None and relay:
             _, frac, text = last
             self.owner._call(self.seat, "show_progress", True, frac, text)
 

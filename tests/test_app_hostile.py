@@ -263,3 +263,83 @@ def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
         assert len(raw.notifications(n)) == NOTIFY_BURST  # ... but only a burst of them notified
     finally:
         raw.close()
+
+
+def render_request(client: RawClient, since: int, timeout: float = 20.0) -> dict:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        got = [m for m in client.messages[since:] if m.get("type") == "GetRenderRequestMessage"]
+        if got:
+            return got[-1]
+        client.pump(0.1)
+    raise AssertionError("no render request reached the client")
+
+
+def png(width: int, height: int) -> bytes:
+    import numpy as np
+
+    from app.export import png_bytes
+
+    return png_bytes(np.full((height, width, 4), 200, dtype=np.uint8))
+
+
+def test_a_render_reply_is_taken_only_as_the_png_asked_for(dash, clients):
+    """The 3-D export asks this browser for a render: a reply of another size (a small PNG that
+    decodes to a big image) or a non-PNG is refused before it is decoded, one nobody asked for is not
+    taken at all;
+    a second export meanwhile is refused; then the right reply is taken and exported."""
+    attacker, observer = clients
+    sess = dash
+    n_ref, n_att = len(dash.guard.refusals), len(attacker.messages)
+    # unsolicited: no handler takes it (viser listens for a render only while it waits for one)
+    attacker.send("GetRenderResponseMessage", payload=png(64, 64), render_uuid="nobody-asked")
+    settle(dash, attacker)
+    assert refusals_since(dash, n_ref) == [] and not (sess.export_dir.exists() and any(sess.export_dir.iterdir()))
+    for label, value in (("PNG width [px]", 320), ("PNG height [px]", 200)):
+        attacker.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiNumberMessage", label), updates={"value": value})
+    settle(dash, attacker)
+    assert (sess.render_w.value, sess.render_h.value) == (320, 200)
+    before = set(sess.export_dir.glob("*-3d.png")) if sess.export_dir.exists() else set()
+    button = attacker.uuid_of("GuiButtonMessage", "3-D view (PNG)")
+    n = len(attacker.messages)
+    attacker.send("GuiUpdateMessage", uuid=button, updates={"value": True})
+    req = render_request(attacker, n)
+    assert (req["width"], req["height"], req["format"]) == (320, 200, "image/png")
+    n_ref = len(dash.guard.refusals)
+    attacker.send("GetRenderResponseMessage", payload=png(2000, 2000), render_uuid=req["render_uuid"])
+    attacker.send("GetRenderResponseMessage", payload=b"GIF89a" + b"\0" * 100, render_uuid=req["render_uuid"])
+    attacker.send("GuiUpdateMessage", uuid=button, updates={"value": True})  # a second export meanwhile
+    settle(dash, attacker)
+    got = refusals_since(dash, n_ref)
+    assert "asked for a PNG of 320 x 200 px, got 2000 x 2000 px" in got[0]
+    assert "got no PNG" in got[1]
+    assert any("an export is being made already" in t for t in attacker.notifications(n))
+    attacker.send("GetRenderResponseMessage", payload=png(320, 200), render_uuid=req["render_uuid"])
+    new = wait_until_files(lambda: set(sess.export_dir.glob("*-3d.png")) - before, 20.0)
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(sorted(new)[-1])
+    assert img.shape[1] == 320  # the titled export is as wide as the render asked
+    observer.pump(0.2)
+    assert not any("render" in t or "export" in t.lower() for t in observer.notifications(0))
+
+
+def wait_until_files(cond, timeout: float):
+    from tests.servers import wait_until
+
+    return wait_until(cond, timeout, "the exported file")
+
+
+def test_a_connection_that_leaves_is_forgotten_by_the_guard(dash):
+    """Refusals to a connection that never became a viewer still open a notification window in the
+    guard; it is dropped when the connection closes (viser's own disconnect callback skips such ones)."""
+    before = set(dash.guard._notified)
+    raw = RawClient(dash.port, viewer=False)
+    raw.send("FileTransferStartUpload", source_component_uuid="nothing", transfer_uuid=str(uuid.uuid4()),
+             filename="x.toml", mime_type="text/plain", part_count=1, size_bytes=10)
+    raw.pump(0.5)
+    assert set(dash.guard._notified) - before  # its window exists while it is connected
+    raw.close()
+    from tests.servers import wait_until
+
+    wait_until(lambda: set(dash.guard._notified) <= before, 10.0, "the window dropped")

@@ -169,3 +169,88 @@ def test_two_sessions_studies_share_the_runner_and_neither_cancels_the_other(tmp
         assert sa.robustness.study_id != sb.robustness.study_id
     finally:
         gen.close()
+
+
+def test_two_sessions_exporting_one_run_name_at_once_get_their_own_files(tmp_path):
+    """Both sessions fly paper-ramp (the default export name), at different GPS periods, and export
+    their run 6 times each at once: every download holds the exporting session's own settings and
+    run, and the files left on disk are whole."""
+    import json
+    import threading
+
+    import numpy as np
+
+    gen = running_dashboard(tmp_path, max_sessions=2)
+    host = next(gen)
+    try:
+        a, sa = session_of(host, lambda: RawClient(host.port))
+        b, sb = session_of(host, lambda: RawClient(host.port))
+        sb.wait_published(sb.state.update_design(position_period=0.2), timeout=60)
+        sent = {}
+        for s in (sa, sb):  # what each browser is sent, recorded on the way (the real download still goes)
+            sent[s] = []
+            real = s.client.send_file_download
+
+            def record(name, content, save_immediately=False, real=real, log=sent[s]):
+                log.append((name, bytes(content)))
+                return real(name, content, save_immediately=save_immediately)
+
+            s.client.send_file_download = record
+        errors = []
+
+        def export(s):
+            for _ in range(6):
+                try:
+                    s.export_run(s.client)
+                except Exception as exc:  # noqa: BLE001 - the test reports it
+                    errors.append(repr(exc))
+
+        threads = [threading.Thread(target=export, args=(s,)) for s in (sa, sb)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(120)
+        assert errors == []
+        for s in (sa, sb):
+            want = s.state.published
+            docs = [json.loads(data) for name, data in sent[s] if name.endswith(".json")]
+            assert len(docs) == 6
+            assert all(d["settings"]["sensors"]["position_period_s"] == want.settings.design.position_period for d in docs)
+            import io
+
+            for name, data in sent[s]:
+                if name.endswith(".npz"):
+                    with np.load(io.BytesIO(data)) as z:
+                        assert np.array_equal(z["t"], want.run.t) and np.array_equal(z["x"], want.run.x)
+        on_disk = json.loads((tmp_path / "paper-ramp-run.json").read_text())  # whole, one session's
+        assert on_disk["settings"]["sensors"]["position_period_s"] in (0.2, 0.4)
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
+    finally:
+        gen.close()
+
+
+def test_the_waiting_list_is_bounded(tmp_path):
+    """One session, four tabs waiting (WAITING_PER_SESSION): the sixth gets the "full" page and is
+    not queued."""
+    from app.dashboard import WAITING_PER_SESSION
+
+    gen = running_dashboard(tmp_path, max_sessions=1)
+    host = next(gen)
+    raws = []
+    try:
+        a, sa = session_of(host, lambda: RawClient(host.port))
+        raws.append(a)
+        for _ in range(WAITING_PER_SESSION):
+            raws.append(RawClient(host.port))
+        wait_until(lambda: len(host.waiting) == WAITING_PER_SESSION, 10.0, "four waiting")
+        late = RawClient(host.port)
+        raws.append(late)
+        late.pump(1.0)
+        assert len(host.waiting) == WAITING_PER_SESSION
+        text = markdown(late)
+        assert len(text) == 1 and "mrtrack is full" in text[0] and "4 tabs are waiting" in text[0]
+        assert all("busy" in markdown(c)[0] for c in raws[1:-1] if c.pump(0.1) is not None)
+    finally:
+        for c in raws:
+            c.close()
+        gen.close()

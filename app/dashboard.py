@@ -152,7 +152,8 @@ class Dashboard:
 
     def _setup(self, workers: int, dispatcher_options: dict) -> None:
         # before any GUI exists: every client message passes the guard (docs/security.md)
-        self.guard = ClientGuard(self.server, MAX_FILE_BYTES, notify=self._notify_client).install()
+        self.guard = ClientGuard(self.server, MAX_FILE_BYTES, notify=self._notify_client,
+                                 on_accept=self._used).install()
         self.server.gui.configure_theme(control_width="large", dark_mode=False)
         self._lock = threading.Lock()
         self.sessions: dict[int, Session | None] = {}  # client id -> session (None while it is built)
@@ -300,6 +301,12 @@ class Dashboard:
                 s.tick(TICK_S)
             except Exception:  # one session's playback error never stops the others
                 traceback.print_exc()
+
+    def _used(self, client_id: int) -> None:
+        """A value from this browser was accepted: its session is in use."""
+        session = self.sessions.get(client_id)
+        if session is not None:
+            session.touch()
 
     def _notify_client(self, client_id: int, message: str) -> None:
         """A refusal of the guard, to the one browser whose message it refused."""

@@ -128,10 +128,14 @@ class ClientGuard:
     """Wraps viser's client-message handlers (installed by :meth:`install`, one per server)."""
 
     def __init__(self, server: viser.ViserServer, max_upload_bytes: int,
-                 notify: Callable[[int, str], None] | None = None) -> None:
+                 notify: Callable[[int, str], None] | None = None,
+                 on_accept: Callable[[int], None] | None = None) -> None:
+        """``notify(client_id, reason)`` tells a browser of a refusal; ``on_accept(client_id)`` is called
+        for every value taken from a browser (the dashboard counts it as use of that session)."""
         self.server = server
         self.max_upload_bytes = int(max_upload_bytes)
         self.notify = notify
+        self.on_accept = on_accept
         self.refusals: deque[tuple[int, str]] = deque(maxlen=200)  # (client id, reason), newest last
         self._lock = threading.Lock()
         self.refused = 0  # refusals in all
@@ -275,6 +279,8 @@ class ClientGuard:
             self._resend_value(client_id, handle)
             return
         message.updates = {"value": value}
+        if self.on_accept is not None:
+            self.on_accept(client_id)
         await orig(client_id, message)
 
     def _resend_value(self, client_id: int, handle: Any) -> None:

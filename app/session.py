@@ -165,7 +165,8 @@ class Session:
         self._publish_lock = threading.Lock()
         self.published_count = 0
         self.closed = False
-        self.last_active = time.monotonic()  # the last accepted edit or camera move (idle sessions are freed)
+        # the last value taken from its browser (app.guard's on_accept) or camera move: idle sessions are freed
+        self.last_active = time.monotonic()
         self.scene = SceneView(client)
         self._segment = 0
         self._series: dict = {}  # Fig. 6 plot title -> (t, [series]) of the shown run, thinned
@@ -414,8 +415,6 @@ class Session:
         the last accepted settings."""
         if getattr(self._local, "syncing", False) or self.closed:
             return
-        if getattr(event, "client", None) is not None:  # the browser's edit (the playback's own writes are not use)
-            self.touch()
         try:
             fn()
         except MRTrackError as exc:
@@ -810,7 +809,6 @@ class Session:
                                     color="red", auto_close_seconds=10.0)
             return
         try:
-            self.touch()
             fn(client)
         except Exception as exc:  # noqa: BLE001 - the browser is told; a bug is also logged
             if not isinstance(exc, (MRTrackError, TimeoutError, OSError)):

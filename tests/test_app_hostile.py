@@ -290,11 +290,11 @@ def test_a_render_reply_is_taken_only_as_the_png_asked_for(dash, clients):
     a second export meanwhile is refused; then the right reply is taken and exported."""
     attacker, observer = clients
     sess = dash
-    n_ref, n_att = len(dash.guard.refusals), len(attacker.messages)
+    n_ref = dash.guard.refused
     # unsolicited: no handler takes it (viser listens for a render only while it waits for one)
     attacker.send("GetRenderResponseMessage", payload=png(64, 64), render_uuid="nobody-asked")
     settle(dash, attacker)
-    assert refusals_since(dash, n_ref) == [] and not (sess.export_dir.exists() and any(sess.export_dir.iterdir()))
+    assert dash.guard.refused == n_ref and not (sess.export_dir.exists() and any(sess.export_dir.iterdir()))
     for label, value in (("PNG width [px]", 320), ("PNG height [px]", 200)):
         attacker.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiNumberMessage", label), updates={"value": value})
     settle(dash, attacker)
@@ -305,12 +305,12 @@ def test_a_render_reply_is_taken_only_as_the_png_asked_for(dash, clients):
     attacker.send("GuiUpdateMessage", uuid=button, updates={"value": True})
     req = render_request(attacker, n)
     assert (req["width"], req["height"], req["format"]) == (320, 200, "image/png")
-    n_ref = len(dash.guard.refusals)
+    n_ref = dash.guard.refused  # a count: the refusals log is full after the flood test
     attacker.send("GetRenderResponseMessage", payload=png(2000, 2000), render_uuid=req["render_uuid"])
     attacker.send("GetRenderResponseMessage", payload=b"GIF89a" + b"\0" * 100, render_uuid=req["render_uuid"])
     attacker.send("GuiUpdateMessage", uuid=button, updates={"value": True})  # a second export meanwhile
     settle(dash, attacker)
-    got = refusals_since(dash, n_ref)
+    got = [r for _, r in list(dash.guard.refusals)[len(dash.guard.refusals) - (dash.guard.refused - n_ref):]]
     assert "asked for a PNG of 320 x 200 px, got 2000 x 2000 px" in got[0]
     assert "got no PNG" in got[1]
     assert any("an export is being made already" in t for t in attacker.notifications(n))

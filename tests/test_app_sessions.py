@@ -81,9 +81,14 @@ def test_an_idle_session_is_freed_and_its_memory_released(small):
     try:
         wait_until(lambda: len(host.waiting) == 1, 10.0, "the third browser waiting")
         idle.pump(0.5)
+        # its last use: it starts the playback (which then moves the time slider by itself: not use)
+        created = s_idle.last_active
+        idle.send("GuiUpdateMessage", uuid=idle.uuid_of("GuiCheckboxMessage", "play"), updates={"value": True})
+        wait_until(lambda: s_idle.time_slider.value > 0.5, 10.0, "the playback running")
+        assert s_idle.last_active > created  # the click was use
         ref = weakref.ref(s_idle)
         n_idle = len(idle.messages)
-        t0 = time.monotonic()
+        t0 = s_idle.last_active
         while not s_idle.closed and time.monotonic() - t0 < 30.0:  # the busy one moves its view now and then
             camera(busy, 10.0 + time.monotonic() - t0)
             busy.pump(1.0)

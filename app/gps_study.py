@@ -14,7 +14,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from app.studies import StudyEvent, StudyOwner, StudyRunner
+from app.studies import PanelStudy, StudyEvent, StudyOwner, StudyRunner
 from core import style
 from core.errors import InputError
 
@@ -81,6 +81,7 @@ class GpsStudyPanel:
         self._settings = settings
         self.result: dict | None = None
         self.study_id = 0
+        self._shown = PanelStudy()
         self.state = "idle"  # idle, running, done, cancelled, error
         self._own_runner = runner is None
         self.runner = StudyRunner(self.on_event) if runner is None else runner
@@ -116,27 +117,29 @@ class GpsStudyPanel:
             raise InputError(f"study seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
         d = s.design
         periods = study_periods(d.base_period, d.position_period)
-        self.study_id = self.runner.submit(NAME, gps_period_study, mission=s.mission, weights=d.weights,
-                                           base_period=d.base_period, periods=periods, seeds=int(self.seeds.value),
-                                           noise_std=s.noise_std, alpha_grid_deg=d.alpha_grid_deg)
         self.state = "running"
         self.cancel.disabled = False
         self.progress.value, self.progress.visible = 0.0, True
-        # "queued": a waiting report of the runner (another session's study first) may come before this line
         self.status_md.content = f"*queued: {len(periods)} periods x {self.seeds.value} seeds ...*"
-        return self.study_id
+        sid = self.runner.submit(NAME, gps_period_study, mission=s.mission, weights=d.weights,
+                                 base_period=d.base_period, periods=periods, seeds=int(self.seeds.value),
+                                 noise_std=s.noise_std, alpha_grid_deg=d.alpha_grid_deg)
+        self.study_id = sid
+        early = self._shown.submitted(sid)
+        if early is not None:  # the runner reported before submit returned (e.g. "waiting ...")
+            self.on_event(early)
+        return sid
 
     def stop_study(self) -> None:
         self.runner.cancel()
 
     def on_event(self, ev: StudyEvent) -> None:
         """From the runner's thread."""
-        if ev.study_id != self.study_id and ev.kind != "progress":
-            return  # an older study's end: the newer one is on screen
+        if not self._shown.mine(ev):
+            return  # an older study's report or end (the newer one is on screen), or one not yet ours
         if ev.kind == "progress":
-            if ev.study_id == self.study_id:
-                self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
-                self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
+            self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
+            self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
             return
         self.progress.visible = False
         self.cancel.disabled = True

@@ -19,7 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from app.studies import StudyEvent, StudyOwner, StudyRunner
+from app.studies import PanelStudy, StudyEvent, StudyOwner, StudyRunner
 from core import style
 from core.errors import InputError
 
@@ -92,6 +92,7 @@ class RobustnessPanel:
         self.result_settings: Any = None  # the settings the shown result flew
         self._pending_settings: Any = None  # those of the running study
         self.study_id = 0
+        self._shown = PanelStudy()
         self._drawn: tuple = (None, False)
         self.state = "idle"  # idle, running, done, cancelled, error
         gui.add_markdown("A Monte Carlo of the design on screen: one flight per sensor-noise seed "
@@ -116,18 +117,21 @@ class RobustnessPanel:
         if self.seeds.value not in SEED_CHOICES:
             raise InputError(f"Monte Carlo seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
         s = self._settings()
-        self.study_id = self.runner.submit(NAME, robustness_study, settings=s, seeds=int(self.seeds.value))
         self._pending_settings = s
         self.state = "running"
         self.cancel.disabled = False
         self.progress.value, self.progress.visible = 0.0, True
-        # "queued": a waiting report of the runner (another session's study first) may come before this line
         self.status_md.content = f"*queued: {self.seeds.value} noisy flights ...*"
-        return self.study_id
+        sid = self.runner.submit(NAME, robustness_study, settings=s, seeds=int(self.seeds.value))
+        self.study_id = sid
+        early = self._shown.submitted(sid)
+        if early is not None:  # the runner reported before submit returned (e.g. "waiting ...")
+            self.on_event(early)
+        return sid
 
     def on_event(self, ev: StudyEvent) -> None:
         """From the runner's thread."""
-        if ev.study_id != self.study_id:
+        if not self._shown.mine(ev):
             return
         if ev.kind == "progress":
             self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))

@@ -98,6 +98,33 @@ class _Study:
     reported_ahead: int = 0
 
 
+class PanelStudy:
+    """Which study a panel shows. Its id is known once ``submit`` returns, but the runner's thread may
+    report on it first (a "waiting" report): such a report is kept and handed back by
+    :meth:`submitted`, so the panel shows it after its own "queued" text, not before."""
+
+    def __init__(self) -> None:
+        self.study_id = 0
+        self._early: StudyEvent | None = None
+        self._lock = threading.Lock()  # a leaf lock: nothing is called while it is held
+
+    def submitted(self, study_id: int) -> StudyEvent | None:
+        """``study_id`` is the panel's study now; returns its report that came before, if any."""
+        with self._lock:
+            self.study_id = study_id
+            early, self._early = self._early, None
+        return early if early is not None and early.study_id == study_id else None
+
+    def mine(self, ev: StudyEvent) -> bool:
+        """True when ``ev`` is of the panel's study; a newer study's report is kept for :meth:`submitted`."""
+        with self._lock:
+            if ev.study_id == self.study_id:
+                return True
+            if ev.study_id > self.study_id:
+                self._early = ev
+            return False
+
+
 class StudyOwner:
     """One session's view of a shared :class:`StudyRunner` (made by ``runner.owner(on_event)``)."""
 

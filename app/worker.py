@@ -13,7 +13,8 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
   when the request is still its newest) and leaves its published result alone;
 - when no request waits, a lane runs the slower analyses (the dense multiplier
   check and Table 1) of a published design that has none yet, and hands them to
-  every session showing that design.
+  every session showing that design; they give way (cancelled between their
+  steps, run again later) as soon as any session's request waits.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -148,15 +149,18 @@ class _Lane:
         self.queue.join_thread()
 
     # -- running one job -----------------------------------------------------------------
-    def _latest(self) -> int:
-        """The served session's newest request id (its later requests cancel the job)."""
+    def _latest(self, background: bool = False) -> int:
+        """The served session's newest request id (its later requests cancel the job); a ``background``
+        job (the analyses) also gives way to any session's waiting request."""
         seat = self.seat
         if seat is None:
             return 0
         with self.owner.cond:
-            return _CANCEL_ALL if seat.detached else seat.state.request_id
+            if seat.detached or (background and self.owner._waiting() is not None):
+                return _CANCEL_ALL
+            return seat.state.request_id
 
-    def submit(self, fn, *args, what: str = "job") -> Any:
+    def submit(self, fn, *args, what: str = "job", background: bool = False) -> Any:
         """Run ``fn(*args)`` in the worker process, relaying progress and the session's newest request id.
 
         A broken pool (the worker died) or a silent worker (no heartbeat) is replaced and the job
@@ -172,7 +176,8 @@ class _Lane:
                         return fut.result(timeout=0.05)
                     except cf.TimeoutError:
                         pass
-                    self.newest.value = self._latest()  # a newer request cancels the job in its loop
+                    # a newer request cancels the job in its loop
+                    self.newest.value = self._latest(background)
                     self._drain_progress()
                     if owner.stopping:
                         raise Cancelled("the dashboard is stopping")
@@ -399,7 +404,7 @@ class Dispatcher:
         lane.newest.value = after
         out, done = None, False
         try:
-            out = lane.submit(jobs.run_analysis, design, periods, after, what="analysis")
+            out = lane.submit(jobs.run_analysis, design, periods, after, what="analysis", background=True)
             done = True
         except Cancelled:
             pass  # a new request came first; the analysis runs again when idle

@@ -204,10 +204,21 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     set_number(page, "duration [s]", 20)
 
 
-def choose(page, label: str, option: str) -> None:
-    """Pick ``option`` in the viser dropdown (a Mantine Select) labelled ``label``."""
-    by_label(page, label).click()
-    page.get_by_role("option", name=option, exact=True).click()
+def choose(page, label: str, option: str, tries: int = 3) -> None:
+    """Pick ``option`` in the viser dropdown (a Mantine Select) labelled ``label``. An update of the
+    dropdown's options from the server (the edit just before removed "<name> (edited)", say) re-renders
+    it and may close the list as it opens: then it is opened again, as a user would."""
+    for k in range(tries):
+        by_label(page, label).click()
+        item = page.get_by_role("option", name=option, exact=True)
+        try:
+            item.wait_for(timeout=5_000)
+            item.click(timeout=5_000)
+            return
+        except playwright.Error:
+            if k == tries - 1:
+                raise
+            page.keyboard.press("Escape")
 
 
 def test_segment_editor_mission_file_and_playback(dash, page):
@@ -292,7 +303,8 @@ def test_two_browsers_are_two_sessions(dash, browser, page):
         assert pa.settings.mission == before_a.mission
         assert pb.settings.design.position_period == dash.host.start_settings.design.position_period == 0.4
         status_a, status_b = (p.locator("p:has(#status)").first.inner_text() for p in (a, b))
-        assert status_a.startswith("paper-ramp") and status_b.startswith("paper-helix"), (status_a, status_b)
+        assert status_a.startswith(before_a.mission.name) and status_b.startswith("paper-helix"), (status_a, status_b)
+        assert before_a.mission.name != "paper-helix"
         assert "position every 0.3 s" not in b.inner_text("body")
         assert "position every 0.4 s" in b.inner_text("body")
         assert shown_norm(a) != shown_norm(b)

@@ -14,7 +14,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from app.studies import PanelStudy, StudyEvent, StudyOwner, StudyRunner
+from app.studies import PanelStudy, StudyEvent, StudyOwner, StudyPanel, StudyRunner
 from core import style
 from core.errors import InputError
 
@@ -71,7 +71,7 @@ def _mark(t_sp: np.ndarray, current: float) -> np.ndarray:
     return m
 
 
-class GpsStudyPanel:
+class GpsStudyPanel(StudyPanel):
     """The study's controls and plots; ``settings()`` gives the dashboard's current request."""
 
     def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180,
@@ -117,33 +117,18 @@ class GpsStudyPanel:
             raise InputError(f"study seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
         d = s.design
         periods = study_periods(d.base_period, d.position_period)
-        self.state = "running"
-        self.cancel.disabled = False
-        self.progress.value, self.progress.visible = 0.0, True
-        self.status_md.content = f"*queued: {len(periods)} periods x {self.seeds.value} seeds ...*"
-        sid = self.runner.submit(NAME, gps_period_study, mission=s.mission, weights=d.weights,
-                                 base_period=d.base_period, periods=periods, seeds=int(self.seeds.value),
-                                 noise_std=s.noise_std, alpha_grid_deg=d.alpha_grid_deg)
-        self.study_id = sid
-        early = self._shown.submitted(sid)
-        if early is not None:  # the runner reported before submit returned (e.g. "waiting ...")
-            self.on_event(early)
-        return sid
+        return self._submit(f"*queued: {len(periods)} periods x {self.seeds.value} seeds ...*", NAME,
+                            gps_period_study, mission=s.mission, weights=d.weights, base_period=d.base_period,
+                            periods=periods, seeds=int(self.seeds.value), noise_std=s.noise_std,
+                            alpha_grid_deg=d.alpha_grid_deg)
 
     def stop_study(self) -> None:
         self.runner.cancel()
 
     def on_event(self, ev: StudyEvent) -> None:
         """From the runner's thread."""
-        if not self._shown.mine(ev):
-            return  # an older study's report or end (the newer one is on screen), or one not yet ours
-        if ev.kind == "progress":
-            self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
-            self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
+        if not self._ended(ev):
             return
-        self.progress.visible = False
-        self.cancel.disabled = True
-        self.state = ev.kind
         if ev.kind == "done":
             self.result = ev.result
             self.redraw()

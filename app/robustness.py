@@ -19,7 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from app.studies import PanelStudy, StudyEvent, StudyOwner, StudyRunner
+from app.studies import PanelStudy, StudyEvent, StudyOwner, StudyPanel, StudyRunner
 from core import style
 from core.errors import InputError
 
@@ -81,7 +81,7 @@ def histogram_data(r: dict) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate([[edges[0]], x, [edges[-1]]]), np.concatenate([[0.0], y, [0.0]])
 
 
-class RobustnessPanel:
+class RobustnessPanel(StudyPanel):
     """Controls, summary and histogram; ``settings()`` gives the settings on screen, ``draw(paths)``
     puts the flights in 3-D (None removes them)."""
 
@@ -118,28 +118,13 @@ class RobustnessPanel:
             raise InputError(f"Monte Carlo seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
         s = self._settings()
         self._pending_settings = s
-        self.state = "running"
-        self.cancel.disabled = False
-        self.progress.value, self.progress.visible = 0.0, True
-        self.status_md.content = f"*queued: {self.seeds.value} noisy flights ...*"
-        sid = self.runner.submit(NAME, robustness_study, settings=s, seeds=int(self.seeds.value))
-        self.study_id = sid
-        early = self._shown.submitted(sid)
-        if early is not None:  # the runner reported before submit returned (e.g. "waiting ...")
-            self.on_event(early)
-        return sid
+        return self._submit(f"*queued: {self.seeds.value} noisy flights ...*", NAME, robustness_study,
+                            settings=s, seeds=int(self.seeds.value))
 
     def on_event(self, ev: StudyEvent) -> None:
         """From the runner's thread."""
-        if not self._shown.mine(ev):
+        if not self._ended(ev):
             return
-        if ev.kind == "progress":
-            self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
-            self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
-            return
-        self.progress.visible = False
-        self.cancel.disabled = True
-        self.state = ev.kind
         if ev.kind == "done":
             self.result, self.result_settings = ev.result, self._pending_settings
             self.redraw()

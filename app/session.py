@@ -29,7 +29,8 @@ from typing import Any, Callable
 import numpy as np
 
 from app import export, session_file
-from app.compare import FAILURE_SCALE, PLOT_SCALES, ComparePanel, failure_text, flight_verdict, time_plots
+from app.compare import (FAILURE_SCALE, PLOT_SCALES, ComparePanel, failure_text, flight_verdict, level_norm,
+                         time_plots)
 from app.gps_study import GpsStudyPanel
 from app.robustness import RobustnessPanel
 from app.studies import StudyEvent
@@ -727,7 +728,7 @@ class Session:
             self.table1_plot.data = (periods, norms, np.full_like(norms, np.nan))
             return
         self.table1_plot.data = table1_marked(periods, norms, pub.settings.design.position_period,
-                                              self.h2_at_zero(pub.family))
+                                              level_norm(pub.family))
         top = float(np.nanmax(self.table1_plot.data[1:]))
         right = float(np.max(self.table1_plot.data[0]))
         # room right of the last period and above the top norm: no marker or tick label cut at the edge
@@ -739,12 +740,6 @@ class Session:
         for title, (data, fixed) in self._series.items():
             self.plots[title].data = with_cursor(data, fixed, t_now)
         self._cursor_drawn = time.monotonic()
-
-    @staticmethod
-    def h2_at_zero(fam: Any) -> float:
-        """The family's H2 norm at the grid point nearest alpha = 0."""
-        a, n = np.asarray(fam.alphas, dtype=float), np.asarray(fam.norms, dtype=float)
-        return float(n[int(np.argmin(np.abs(a)))])
 
     def _status_text(self, pub: Published) -> str:
         s, run, fam = pub.settings, pub.run, pub.family
@@ -758,7 +753,7 @@ class Session:
                   f"**flight (truth model): {md_text(bad)}**</span>")
         return (
             f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
-            f"H2 norm (alpha = 0): <span id='h2norm'>{self.h2_at_zero(fam):.6g}</span> | "
+            f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | "
             f"{flight}{single}  \n"
             f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
             f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "

@@ -254,7 +254,9 @@ def test_the_waiting_list_is_bounded(tmp_path):
         assert len(host.waiting) == WAITING_PER_SESSION
         text = markdown(late)
         assert len(text) == 1 and "mrtrack is full" in text[0] and "4 tabs are waiting" in text[0]
-        assert all("busy" in markdown(c)[0] for c in raws[1:-1] if c.pump(0.1) is not None)
+        for c in raws[1:-1]:
+            c.pump(0.1)
+        assert all("busy" in markdown(c)[0] for c in raws[1:-1])
     finally:
         for c in raws:
             c.close()

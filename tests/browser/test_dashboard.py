@@ -22,6 +22,7 @@ CHROMIUM = "/usr/bin/chromium"
 if not os.path.exists(CHROMIUM):
     pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
 
+from app.compare import level_norm  # noqa: E402
 from tests.servers import running_dashboard, session_of, wait_until  # noqa: E402
 
 FLAGS = [
@@ -139,7 +140,7 @@ def test_position_slider_redesigns(dash, page):
     assert time.monotonic() - t0 < 10.0
     pub = dash.state.published
     assert pub.settings.design.position_period == pytest.approx(0.2)
-    assert dash.h2_at_zero(pub.family) == pytest.approx(shown_norm(page), rel=1e-5)
+    assert level_norm(pub.family) == pytest.approx(shown_norm(page), rel=1e-5)
     after = flown(dash)
     assert after.shape != before_path.shape or np.abs(after - before_path).max() > 1e-6
 

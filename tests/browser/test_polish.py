@@ -12,27 +12,11 @@ import time
 import numpy as np
 import pytest
 
-from tests.browser.test_dashboard import (VIEWPORT, browser, by_label, choose, input_of,  # noqa: F401 (browser: a fixture)
-                                          open_page, set_number, tab)
-from tests.servers import running_dashboard, wait_until
-
-
-@pytest.fixture(scope="module")
-def host(tmp_path_factory):
-    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
-
-
-@pytest.fixture(scope="module")
-def page(host, browser):  # noqa: F811
-    p = open_page(browser, host)
-    yield p
-    p.context.close()
-
-
-@pytest.fixture(scope="module")
-def dash(page):
-    """The session of the module's page."""
-    return page.mrtrack_session
+from app.compare import level_norm
+# browser, host, page, dash: the fixtures (module-scoped: this module gets its own server and page)
+from tests.browser.test_dashboard import (VIEWPORT, browser, by_label, choose, dash, host, input_of,  # noqa: F401
+                                          open_page, page, set_number, tab)
+from tests.servers import wait_until
 
 
 def box_value(page, label: str) -> float:
@@ -406,7 +390,7 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     p, n, mark = dash.table1_plot.data
     k = np.flatnonzero(np.isfinite(mark))
     assert len(k) == 1 and p[k[0]] == pytest.approx(dash.state.published.settings.design.position_period)
-    assert mark[k[0]] == pytest.approx(dash.h2_at_zero(dash.state.published.family), rel=1e-12)
+    assert mark[k[0]] == pytest.approx(level_norm(dash.state.published.family), rel=1e-12)
     if np.isfinite(n[k[0]]):
         assert mark[k[0]] == pytest.approx(n[k[0]], rel=1e-6)  # Table 1's sweep and the family agree
     scales = dash.table1_plot.scales

@@ -11,29 +11,12 @@ import re
 import numpy as np
 import pytest
 
-from tests.browser.test_dashboard import (  # noqa: F401  (browser is a fixture)
-    browser, choose, label_of, open_page, set_number, shown_norm, tab)
-from tests.servers import running_dashboard, wait_until
+# browser, host, page, dash: the fixtures (module-scoped: this module gets its own server and page)
+from tests.browser.test_dashboard import (  # noqa: F401
+    browser, choose, dash, host, label_of, open_page, page, set_number, shown_norm, tab)
+from tests.servers import wait_until
 
 RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
-
-
-@pytest.fixture(scope="module")
-def host(tmp_path_factory):
-    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
-
-
-@pytest.fixture(scope="module")
-def page(host, browser):  # noqa: F811
-    p = open_page(browser, host)
-    yield p
-    p.context.close()
-
-
-@pytest.fixture(scope="module")
-def dash(page):
-    """The session of the module's page."""
-    return page.mrtrack_session
 
 
 def current(dash):

@@ -5,7 +5,8 @@ scalar code compiled to machine code by numba (``nopython`` mode, no fast-math: 
 arithmetic as in CPython, so results do not depend on whether a function runs compiled).
 
 Cache. Compiled code is cached on disk (numba's ``cache=True``) under
-``$MRTRACK_CACHE/numba/<fingerprint>`` (default ``~/.cache/mrtrack``), never next to the
+``$MRTRACK_CACHE/numba/<fingerprint>`` (default ``~/.cache/mrtrack``; seeded from
+``$MRTRACK_CACHE_SEED`` where an image ships one, core.cache_dir), never next to the
 sources: an installed package may be read-only, and a cache inside it would outlive an
 upgrade. The fingerprint hashes every ``core`` source file, numba's and Python's version.
 Why: numba checks only the timestamp of the file that *defines* a cached function, not of
@@ -48,8 +49,9 @@ def _fingerprint() -> str:
 
 
 def _folder() -> Path:
-    base = Path(os.environ.get("MRTRACK_CACHE", Path.home() / ".cache" / "mrtrack"))
-    return base / "numba" / _fingerprint()
+    from core.cache_dir import cache_root
+
+    return cache_root() / "numba" / _fingerprint()
 
 
 def cache_folder() -> Path:

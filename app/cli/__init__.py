@@ -23,11 +23,13 @@ __all__ = ["main", "build_parser"]
 
 def build_parser() -> argparse.ArgumentParser:
     from app.cli import campaign, design, flight, serve
+    from core import __version__
 
     parser = argparse.ArgumentParser(
         prog="mrtrack",
         description="Multi-rate gain-scheduled tracking controllers for rotorcraft (Antunes, Silvestre, Cunha).",
     )
+    parser.add_argument("--version", action="version", version=f"mrtrack {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for group in (serve, design, flight, campaign):
         group.register(sub)

@@ -177,7 +177,9 @@ def _code_fingerprint() -> bytes:
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("MRTRACK_CACHE", Path.home() / ".cache" / "mrtrack"))
+    from core.cache_dir import cache_root
+
+    return cache_root()
 
 
 # -- the disk cache: npz + JSON, never pickle --------------------------------------------------------

@@ -1,19 +1,21 @@
-"""The project installed the way the Dockerfile installs it (non-editable), then ``mrtrack serve``.
+"""The project as a user installs it: its wheel in a fresh venv (never editable), then every module
+imported and the smallest real job of every ``mrtrack`` command run, from a folder outside the checkout.
 
-A fresh venv gets the project itself by ``pip install`` of a clean copy of the
-source tree, so nothing here imports the checkout. The dependencies are not
-downloaded again: they are the ones of the interpreter that runs the tests,
-wherever they live. With --system-site-packages the venv sees the base
-interpreter's (CI: system Python with the dependencies); when pytest itself runs
-inside a venv (the README's recipe), the base interpreter lacks them (Debian's
-python3 has no numpy), so that venv's own site-packages are added by a .pth file.
+The wheel is built from a clean copy of the source tree, which is deleted once
+the wheel is installed, so nothing here imports the checkout. The dependencies are not
+downloaded again: they are the ones of the interpreter that runs the tests (its
+venv's site-packages in the README's recipe, the system's in CI), named in a .pth
+file of the new venv, which does not run their own .pth files: the checkout's
+editable install cannot stand in for a module missing from the wheel.
 """
 
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 import signal
+import site
 import socket
 import subprocess
 import sys
@@ -29,12 +31,12 @@ IGNORE = shutil.ignore_patterns(".git", "*.egg-info", "build", "dist", "__pycach
 
 
 def _dependency_dirs() -> list[str]:
-    """The site-packages folders the running interpreter imports from, when it runs in a venv
-    (a venv made with --system-site-packages from the base interpreter would not see them)."""
-    if sys.prefix == sys.base_prefix:
-        return []
-    return [p for p in sys.path if p and os.path.isdir(p) and Path(p).name in ("site-packages", "dist-packages")
-            and Path(p).resolve().is_relative_to(Path(sys.prefix).resolve())]
+    """The site-packages folders the running interpreter imports its dependencies from: its venv's
+    when it runs in one (the README's recipe), else the system's (CI)."""
+    if sys.prefix != sys.base_prefix:
+        return [p for p in sys.path if p and os.path.isdir(p) and Path(p).name in ("site-packages", "dist-packages")
+                and Path(p).resolve().is_relative_to(Path(sys.prefix).resolve())]
+    return [p for p in [*site.getsitepackages(), site.getusersitepackages()] if os.path.isdir(p)]
 
 
 def _have_build_tools(py: Path) -> bool:
@@ -49,18 +51,25 @@ def venv(tmp_path_factory):
     src = tmp / "src"
     shutil.copytree(ROOT, src, ignore=IGNORE)
     env_dir = tmp / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(env_dir)], check=True, timeout=120)
+    subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True, timeout=120)
     py = env_dir / "bin" / "python"
+    # The dependencies' folders, appended by a .pth after the venv's own site-packages: a folder named
+    # in a .pth has its own .pth files ignored, so the checkout's editable install (a .pth and an
+    # import hook in those folders, `pip install -e`) cannot serve a module the wheel left out.
     deps = _dependency_dirs()
-    if deps:  # appended after the venv's own site-packages: the installed project still comes first
+    if deps:
         purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                                  capture_output=True, text=True, check=True, timeout=60).stdout.strip()
         Path(purelib, "_mrtrack_test_dependencies.pth").write_text("\n".join(deps) + "\n")
-    # the Dockerfile's `pip install .`: with build isolation (setuptools and wheel from the index)
-    # unless the build tools are already here
+    # the wheel, built from the clean copy (with build isolation, setuptools and wheel from the index,
+    # unless the build tools are already here), then installed as a user installs it
     isolation = ["--no-build-isolation"] if _have_build_tools(py) else []
-    subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", *isolation,
+    subprocess.run([str(py), "-m", "pip", "wheel", "--quiet", "--no-deps", *isolation, "-w", str(tmp / "dist"),
                     str(src)], check=True, timeout=300, cwd=tmp)
+    wheel, = (tmp / "dist").glob("multirate_tracking-*.whl")
+    subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", str(wheel)],
+                   check=True, timeout=300, cwd=tmp)
+    shutil.rmtree(src)  # nothing below can import the copy
     # the Dockerfile's build-time compile (numba, into $MRTRACK_CACHE as the tests set it)
     subprocess.run([str(py), "-c", "from core.simulate import warm_up; warm_up()"], check=True, timeout=600, cwd=tmp)
     return env_dir
@@ -128,28 +137,73 @@ def test_the_source_tree_serves_the_top_level_static_folder():
     assert not (ROOT / "app" / "static").exists()
 
 
-def test_dockerfile_copies_every_folder_the_build_installs():
-    """The image's `pip install .` sees what pyproject.toml packages: core, app and static/ (no daemon
-    is needed to check that the Dockerfile copies them)."""
-    import tomllib
+def _source_modules() -> list[str]:
+    """Every module of the source tree's core/ and app/, found by walking the folders (not the
+    installed package, so a module the wheel left out is still asked for)."""
+    names = []
+    for top in ("core", "app"):
+        for path in sorted((ROOT / top).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            if "__pycache__" in parts or parts[-1] == "__main__":  # __main__ runs the command line
+                continue
+            names.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return names
 
-    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    sources = {p.split(".")[0] for p in cfg["packages"]} | {d.split("/")[0] for d in cfg["package-dir"].values()}
-    copied = {line.split()[1].rstrip("/") for line in (ROOT / "Dockerfile").read_text().splitlines()
-              if line.startswith("COPY ")}
-    assert sources <= copied, f"the Dockerfile does not copy {sorted(sources - copied)}"
-    assert sources == {"core", "app", "static"}
+
+def test_every_module_of_the_source_tree_imports_from_the_install(venv, tmp_path):
+    names = _source_modules()
+    assert {"core.campaign", "core.campaign.store", "app.cli.campaign", "app.robustness"} <= set(names)
+    code = ("import importlib, sys, json\nbad = {}\nfor n in sys.argv[1:]:\n    try:\n"
+            "        m = importlib.import_module(n)\n        if not m.__file__.startswith(sys.prefix):\n"
+            "            bad[n] = 'imported from ' + m.__file__\n"
+            "    except Exception as e:\n        bad[n] = f'{type(e).__name__}: {e}'\nprint(json.dumps(bad))\n")
+    r = subprocess.run([str(venv / "bin" / "python"), "-c", code, *names], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300, env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    assert r.returncode == 0, r.stderr
+    import json
+
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == {}, f"of {len(names)} modules"
 
 
-def test_readme_docker_volume_example_matches_the_image():
-    """The README's `-v` example mounts the image's export folder, and names the user id that writes it."""
-    import re
+CAMPAIGN = 'name = "three"\nmissions = ["paper-ramp"]\n[factors]\nseeds = 3\n'
 
-    docker = (ROOT / "Dockerfile").read_text()
-    readme = (ROOT / "README.md").read_text()
-    uid = re.search(r"useradd [^\n]*--uid (\d+)", docker).group(1)
-    export_dir = re.search(r'"--export-dir", "([^"]+)"', docker).group(1)
-    run = re.search(r"docker run [^\n]*-v \"\$PWD/exports:([^\"]+)\" mrtrack", readme)
-    assert run and run.group(1) == export_dir
-    assert f"chown {uid} exports" in readme and f"uid {uid}" in readme
-    assert "reverse proxy with authentication" in readme
+
+def _mrtrack(venv: Path, cwd: Path, *argv: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    r = subprocess.run([str(venv / "bin" / "mrtrack"), *argv], cwd=cwd, capture_output=True, text=True,
+                       timeout=timeout, env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    assert r.returncode == 0, f"mrtrack {' '.join(argv)} exited {r.returncode}:\n{r.stderr[-3000:]}"
+    return r
+
+
+def test_the_smallest_job_of_every_command_runs_from_the_install(venv, tmp_path):
+    """From a folder outside the checkout; `serve` has its own test above. Each command's output is read
+    back, so a command that exits 0 having done nothing fails."""
+    import json
+
+    ok = lambda name: json.loads((tmp_path / name).read_text())  # noqa: E731
+    _mrtrack(venv, tmp_path, "--version")
+    _mrtrack(venv, tmp_path, "trim", "--speed", "5", "--gamma-deg", "10", "--yaw-rate-deg", "5", "--json", "trim.json")
+    assert ok("trim.json")
+    _mrtrack(venv, tmp_path, "table1", "--json", "table1.json")
+    assert ok("table1.json")
+    _mrtrack(venv, tmp_path, "check", "--json", "check.json")
+    assert ok("check.json")
+    _mrtrack(venv, tmp_path, "simulate", "--mission", "paper-ramp", "--out", "ramp.npz", "--json", "sim.json")
+    assert (tmp_path / "ramp.npz").stat().st_size > 1000 and ok("sim.json")
+    _mrtrack(venv, tmp_path, "sweep", "--position-periods", "0.4,1.0", "--json", "sweep.json")
+    assert ok("sweep.json")
+    _mrtrack(venv, tmp_path, "figures", "--out", "figs")
+    assert any(p.suffix == ".pdf" for p in (tmp_path / "figs").iterdir())
+    _mrtrack(venv, tmp_path, "calibrate", "--max-evaluations", "2", "--out", "cal.toml", "--json", "cal.json")
+    assert ok("cal.json")
+
+    (tmp_path / "three.toml").write_text(CAMPAIGN)
+    _mrtrack(venv, tmp_path, "campaign", "three.toml", "--out", "camp", "--workers", "1", "--json", "camp.json")
+    assert ok("camp.json")["written"] == 3
+    _mrtrack(venv, tmp_path, "campaign-report", "camp", "--json", "report.json")
+    report = json.loads((tmp_path / "camp" / "report" / "campaign_report.json").read_text())
+    assert report["rows"] == 3
+    fly = shlex.split(report["worst"][0]["command"])
+    assert fly[:2] == ["mrtrack", "campaign-fly"]
+    _mrtrack(venv, tmp_path, *fly[1:], "--json", "fly.json")
+    assert ok("fly.json")["matches_table"] is True

@@ -3,7 +3,7 @@
 # locally with Debian's mmdebstrap when none can be pulled, and the Python dependencies from a
 # wheelhouse built on the host and served to the build on loopback only. docs/docker.md says more.
 #
-#   docker/build-offline.sh [TAG]        (default tag: mrtrack)
+#   docker/build-offline.sh [TAG [DOCKER-BUILD-OPTION...]]    (default tag: mrtrack; --no-cache, say)
 #
 # MRTRACK_BASE=IMAGE    a base image to use as it is (python:3.11-slim, or any with python3 >= 3.11
 #                       and its venv module); default: python:3.11-slim if it is here or can be
@@ -16,6 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 TAG=${1:-mrtrack}
+shift || true
 WHEELHOUSE=${MRTRACK_WHEELHOUSE:-$HOME/.cache/mrtrack-wheelhouse}
 LOCAL_BASE=local/bookworm-python:3.11
 STEP=start
@@ -73,5 +74,5 @@ docker build --network host --tag "$TAG" \
     --build-arg BASE="$BASE" \
     --build-arg PIP_FIND_LINKS="http://127.0.0.1:$PORT/" \
     --build-arg PIP_NO_INDEX=1 \
-    .
+    "$@" .
 STEP=done

@@ -66,8 +66,8 @@ def _dockerignore_whitelist() -> set[str]:
 def _dockerfile_copies() -> set[str]:
     sources = set()
     for line in (ROOT / "Dockerfile").read_text().splitlines():
-        words = shlex.split(line)
-        if words[:1] == ["COPY"] and not any(w.startswith("--from") for w in words):
+        words = shlex.split(line) if line.startswith("COPY ") else []
+        if words and not any(w.startswith("--from") for w in words):
             sources |= {w.rstrip("/") for w in words[1:-1] if not w.startswith("--")}
     return sources
 
@@ -102,6 +102,20 @@ def test_the_image_leaves_out_the_test_extras_and_the_build_tools():
     assert "pip install --quiet ." in text and "[test]" not in text
     assert "pip uninstall --quiet --yes pip setuptools" in text
     assert "wheelhouse" not in _dockerignore_whitelist()
+
+
+def test_the_readme_runs_the_image_hardened_with_its_export_volume():
+    """The README's and docs/docker.md's `docker run` give every hardening flag this file runs with, and
+    mount the folder the image exports to; the image's user is the uid the docs name."""
+    docker_file = (ROOT / "Dockerfile").read_text()
+    assert f'"--export-dir", "{EXPORTS}"' in docker_file and f'VOLUME ["{EXPORTS}"]' in docker_file
+    assert re.search(r"useradd [^\n]*--uid 10001", docker_file) and "USER 10001:10001" in docker_file
+    for doc in ("README.md", "docs/docker.md"):
+        text = (ROOT / doc).read_text().replace("\\\n", " ")
+        run = next((ln for ln in text.splitlines() if ln.startswith("docker run ")), "")
+        assert " ".join(HARDENED) in " ".join(run.split()), f"{doc}: {run}"
+        assert f"-v mrtrack-exports:{EXPORTS}" in run and "-p 127.0.0.1:8080:8080" in run, f"{doc}: {run}"
+        assert "uid 10001" in text, doc
 
 
 # -- the image, built for real ---------------------------------------------------------------------------
@@ -260,17 +274,23 @@ def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
 
 
 def test_the_readme_states_what_was_measured(image, box):
-    """The README's image size (within 10 %), and its bounds on the build and the first flight, against
-    this run's own measurements."""
+    """The README quotes benchmarks/bench_docker.py's recorded results (image size, build from nothing,
+    rebuild, first flight), and this run's own image and start agree with them: the size within 10 %,
+    the first flight within the stated 5 s."""
     _, build_s, size = image
-    readme = (ROOT / "README.md").read_text()
-    stated = re.search(r"The image is ([0-9.]+) GB", readme)
-    assert stated, "the README states the image size as 'The image is N GB'"
-    assert abs(float(stated.group(1)) * 1e9 - size) < 0.1 * size, f"the image is {size / 1e9:.2f} GB"
-    minutes = re.search(r"builds in under (\d+) minutes", readme)
-    assert minutes and build_s < 60 * int(minutes.group(1)) <= BUILD_LIMIT_S, f"this build took {build_s:.0f} s"
-    first = re.search(r"first flight (?:is )?on screen within (\d+) s", readme)
-    assert first and box.first_flight_host_s < int(first.group(1)) <= FIRST_FLIGHT_S
+    bench = json.loads((ROOT / "benchmarks" / "results" / "docker.json").read_text())
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    m = re.search(r"The image is ([0-9.]+) GB\. From nothing .* builds in under (\d+) minutes .* \(measured "
+                  r"([0-9.]+) s; ([0-9.]+) s again after a source change\), and its first flight is on screen "
+                  r"within (\d+) s of `docker run` \(measured ([0-9.]+) s\)", readme)
+    assert m, "the README's Docker numbers are not where tests/test_docker.py reads them"
+    gb, minutes, cold, rebuild, promise, first = m.groups()
+    assert float(gb) == bench["image_size_gb"] and abs(float(gb) * 1e9 - size) < 0.1 * size, \
+        f"this build's image is {size / 1e9:.2f} GB"
+    assert float(cold) == bench["build_from_nothing_s"] < 60 * int(minutes) <= BUILD_LIMIT_S
+    assert float(rebuild) == bench["rebuild_after_source_change_s"]
+    assert float(first) == max(bench["first_flight_host_s"]) < int(promise) == FIRST_FLIGHT_S
+    assert box.first_flight_host_s < FIRST_FLIGHT_S and build_s < BUILD_LIMIT_S
 
 
 # last: the first health check runs 30 s after the start

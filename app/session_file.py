@@ -45,6 +45,7 @@ from app.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range
 from core.errors import InputError, did_you_mean, fmt
 from core.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
 from core.rotorcraft.presets import weights_from_toml, weights_to_toml
+from core.toml_input import parse_toml
 
 FORMAT = "mrtrack-session-1"
 MAX_SESSION_BYTES = MAX_FILE_BYTES  # the upload limit of the guard: a 50-segment session takes about 8 kB
@@ -156,21 +157,7 @@ def _bool(source: str, where: str, v: Any) -> bool:
 
 def session_from_toml(text: str | bytes, base: Settings, source: str = "<session>") -> Settings:
     """Parse a session file (module docstring) into Settings; ``base`` gives what the file leaves out."""
-    if isinstance(text, (bytes, bytearray)):
-        if len(text) > MAX_SESSION_BYTES:
-            raise InputError(f"session file {source}: {len(text)} bytes exceed the limit of {MAX_SESSION_BYTES}")
-        try:
-            text = bytes(text).decode("utf-8")
-        except UnicodeDecodeError:
-            raise InputError(f"session file {source} is not UTF-8 text (a binary file?)") from None
-    if len(text) > MAX_SESSION_BYTES:
-        raise InputError(f"session file {source}: {len(text)} characters exceed the limit of {MAX_SESSION_BYTES}")
-    if "\x00" in text:
-        raise InputError(f"session file {source}: holds NUL bytes: it is not a TOML text file")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"session file {source}: not valid TOML: {exc}") from None
+    data = parse_toml(text, f"session file {source}", MAX_SESSION_BYTES)
     if data.get("format") != FORMAT:  # first: a mission or weights file loaded here by mistake says so
         raise InputError(f"session file {source}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
                          "(is it a mission or a weights file?)")

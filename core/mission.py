@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import InputError, check_finite, did_you_mean, fmt
+from core.toml_input import parse_toml
 
 __all__ = ["Segment", "Mission", "BUILTIN_MISSIONS", "builtin_mission", "load_mission", "mission_from_toml",
            "check_ticks", "MAX_SEGMENTS", "MAX_DURATION_S", "MAX_TICKS", "MAX_FILE_BYTES", "MAX_NAME_CHARS"]
@@ -208,14 +208,7 @@ def _number(source: str, where: str, key: str, value: object) -> float:
 def mission_from_toml(text: str, source: str = "<string>") -> Mission:
     """Parse a mission from TOML text (schema in the module docstring); every bad entry is an
     InputError naming it (an unknown key with the closest valid one), never another exception."""
-    if len(text) > MAX_FILE_BYTES:
-        raise InputError(f"mission file {source}: {len(text)} characters exceed the limit of {MAX_FILE_BYTES}")
-    if "\x00" in text:
-        raise InputError(f"mission file {source}: holds NUL bytes: it is not a TOML text file")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"mission file {source}: not valid TOML: {exc}") from None
+    data = parse_toml(text, f"mission file {source}", MAX_FILE_BYTES)
     for key in data:
         if key not in TOP_KEYS:
             raise InputError(f"mission file {source}: unknown key {key!r}: {did_you_mean(key, TOP_KEYS)}")

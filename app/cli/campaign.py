@@ -7,6 +7,7 @@ import argparse
 import math
 import re
 import sys
+from pathlib import Path
 
 from app.cli.common import check_json, check_output_dir, check_run_output, write_json
 from core.errors import InputError
@@ -19,6 +20,7 @@ def run_campaign(args: argparse.Namespace) -> int:
     """Fly every case of SPEC not yet in --out, on a LocalCluster or on --scheduler."""
     from core.campaign.execute import DEFAULT_BATCH, local_cluster, run_campaign, terminal_progress
     from core.campaign.spec import load_spec
+    from core.campaign.store import ResultStore
 
     spec = load_spec(args.spec)
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
@@ -32,6 +34,7 @@ def run_campaign(args: argparse.Namespace) -> int:
         raise InputError(f"--batch {batch} is outside [1, 10000]")
     check_output_dir("--out", args.out)
     check_json(args)
+    ResultStore(args.out, spec.metrics).check(spec)  # a link or another campaign's folder: refused before any start
     from distributed import Client
 
     print(f"campaign {spec.name}: {spec.count()} cases -> {args.out}/results.parquet", file=sys.stderr)
@@ -67,18 +70,21 @@ def run_campaign_report(args: argparse.Namespace) -> int:
     from core.campaign.report import campaign_report
 
     out = args.report_dir or f"{args.dir.rstrip('/')}/report"
+    if args.report_dir is None and Path(out).is_symlink():  # the default report folder lies in the results folder
+        raise InputError(f"{out} is a symbolic link; give --report-dir to write the report elsewhere")
     check_output_dir("--report-dir", out)
     check_json(args)
     payload = campaign_report(args.dir, out)
     n = payload["rows"]
-    print(f"campaign {payload['name']}: {n} of {payload['cases']} cases in the table; "
+    print(f"campaign {payload['name']}: {n} of {payload['cases']} cases in the table; "  # text made printable in core
           f"{payload['status_counts'].get('ok', 0)} ok ({payload['success_rate']:.1%})")
     for factor, levels in payload["success_by_level"].items():
         print(f"  {factor}: " + ", ".join(f"{lv['level'] if lv['level'] != '' else '(none)'} {lv['rate']:.0%} of {lv['n']}"
                                           for lv in levels))
     print("worst cases:")
     for w in payload["worst"]:
-        print(f"  {w['case_id']} {w['status']:<8} peak |p_E| {w['peak_p_E_m']:.3g} m   {w['command']}")
+        peak = "nan" if w["peak_p_E_m"] is None else f"{w['peak_p_E_m']:.3g}"
+        print(f"  {w['case_id']} {w['status']:<8} peak |p_E| {peak} m   {w['command']}")
     for f in payload["files"]:
         print(f"wrote {f}")
     write_json(args.json, _finite(payload))

@@ -15,9 +15,9 @@ from pathlib import Path
 import pyarrow.compute as pc
 
 from core.campaign.execute import case_row, case_settings
-from core.campaign.spec import spec_from_toml
-from core.campaign.store import read_results
-from core.errors import InputError
+from core.campaign.spec import MAX_CASES, spec_from_toml
+from core.campaign.store import TABLE, read_record, read_results, refuse_symlinks
+from core.errors import InputError, fmt
 from core.rotorcraft.design import design_family
 from core.simulate import simulate
 
@@ -25,22 +25,34 @@ __all__ = ["refly", "folder_spec"]
 
 
 def folder_spec(out_dir: str | Path):
+    """The folder's spec and its record {"name", "spec_dir", "cases"}, each checked (a results
+    folder is untrusted: core.campaign.store)."""
     d = Path(out_dir)
     spec_path, info_path = d / "spec.toml", d / "campaign.json"
+    refuse_symlinks(d)
     if not spec_path.is_file() or not info_path.is_file():
         raise InputError(f"{d}: not a campaign folder (no spec.toml and campaign.json; run mrtrack campaign first)")
     try:
-        info = json.loads(info_path.read_text())
-        base = str(info["spec_dir"])
-    except (ValueError, KeyError, TypeError):
-        raise InputError(f"{info_path}: not a campaign record (no spec_dir)") from None
-    return spec_from_toml(spec_path.read_text(), source=str(spec_path), base_dir=base), info
+        info = json.loads(read_record(info_path))
+    except ValueError:
+        raise InputError(f"{info_path}: not JSON") from None
+    if not isinstance(info, dict) or not isinstance(info.get("spec_dir"), str):
+        raise InputError(f"{info_path}: not a campaign record (no spec_dir)")
+    cases = info.get("cases")
+    if isinstance(cases, bool) or not isinstance(cases, int) or not 0 <= cases <= MAX_CASES:
+        raise InputError(f"{info_path}: cases = {fmt(cases)} is not an integer in [0, {MAX_CASES}]")
+    return spec_from_toml(read_record(spec_path), source=str(spec_path), base_dir=info["spec_dir"]), info
 
 
 def refly(out_dir: str | Path, case_id: str) -> dict:
     """Fly case ``case_id`` of the folder: {"row": the new row, "stored": the table's row or None,
     "run": the SimResult, "describe": the case's parameters in one line}."""
     spec, _info = folder_spec(out_dir)
+    stored = None  # the table checked (a hostile folder refused) before any design
+    if (Path(out_dir) / TABLE).is_dir():
+        table = read_results(out_dir)
+        hit = table.filter(pc.equal(table["case_id"], case_id))
+        stored = hit.to_pylist()[0] if hit.num_rows else None
     missions = spec.mission_objects()
     case = next((c for c in spec.cases(missions) if c.case_id == case_id), None)
     if case is None:
@@ -54,14 +66,6 @@ def refly(out_dir: str | Path, case_id: str) -> dict:
     except Exception as exc:  # as fly_batch records it
         error = f"{type(exc).__name__}: {exc}"
     row = case_row(case, run, mission, design.trims[0].params.u_max, time.perf_counter() - t0, error)
-    stored = None
-    try:
-        table = read_results(out_dir)
-        hit = table.filter(pc.equal(table["case_id"], case_id))
-        if hit.num_rows:
-            stored = hit.to_pylist()[0]
-    except InputError:
-        pass
     p = case.params()
     describe = ", ".join(f"{k} {v}" for k, v in p.items() if v not in ("", 0.0) or k in ("mission", "seed"))
     return {"row": row, "stored": stored, "run": run, "describe": describe}

@@ -44,18 +44,19 @@ import itertools
 import json
 import math
 import numbers
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import InputError, did_you_mean, fmt
+from core.limits import SAMPLING, check_sampling
 from core.mission import Mission, check_ticks, load_mission
 from core.multirate import H2Weights
 from core.rotorcraft.design import DesignConfig
 from core.rotorcraft.model_error import ModelError
 from core.rotorcraft.presets import load_weights
+from core.toml_input import parse_toml
 from core.turbulence import MODELS, Dryden
 
 __all__ = ["CampaignSpec", "Case", "Turbulence", "load_spec", "spec_from_toml", "direction_deg", "MAX_CASES",
@@ -311,10 +312,7 @@ def _numeric_factor(raw, name: str, lo: float, hi: float, unit: str, lhs: bool):
 
 def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> CampaignSpec:
     """Parse and check a spec (module docstring); every error names the key and the limit."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"campaign spec {source}: not valid TOML: {exc}") from None
+    data = parse_toml(text, f"campaign spec {source}", MAX_SPEC_BYTES)
     _keys(data, TOP_KEYS, "")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip() or len(name) > 120:
@@ -338,9 +336,11 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
     weights = tuple(_list(design.get("weights", "default"), "design.weights"))
     if not all(isinstance(w, str) and w for w in weights):
         raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")
-    base = _number(design.get("base_period", 0.02), "design.base_period", 0.001, 1.0, "s")
-    periods = tuple(_number(v, "design.position_period", base, 60.0, "s")
+    base = _number(design.get("base_period", 0.02), "design.base_period", *SAMPLING["base_period"], "s")
+    periods = tuple(_number(v, "design.position_period", base, base * SAMPLING["position_ticks"][1], "s")
                     for v in _list(design.get("position_period", 0.4), "design.position_period"))
+    for T in periods:  # a whole number of ticks, within the ticks-per-period limit, before any design
+        check_sampling(T, base, "campaign spec: design.")
     sensors = tuple(_list(design.get("sensors", "multi"), "design.sensors"))
     for s in sensors:
         if s not in ("multi", "single"):

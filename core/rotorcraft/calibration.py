@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 import time
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Sequence
@@ -52,9 +51,12 @@ from core.mission import Mission, load_mission
 from core.multirate import H2Weights
 from core.rotorcraft.design import DesignConfig, PAPER_ALPHA_GRID_DEG, dense_check, design_family, table1
 from core.rotorcraft.presets import load_weights
+from core.toml_input import read_toml
 
 __all__ = ["PAPER_TABLE1", "TABLE1_PERIODS", "CalibrationTarget", "CalibrationResult", "calibrate",
            "apply_factors", "steady_errors", "RHO_LIMIT", "SETTLE_LIMIT_M"]
+
+MAX_TARGET_BYTES = 64 * 1024  # a target file: a few dozen periods and norms
 
 #: Table 1 of the paper: t_sp [s] and the closed-loop H2 norm (V = 1 m/s, level flight).
 TABLE1_PERIODS = (0.02, 0.04, 0.1, 0.2, 0.4)
@@ -111,10 +113,7 @@ class CalibrationTarget:
         path = Path(name_or_path)
         if not path.is_file():
             raise InputError(f"calibration target {name_or_path!r} is neither 'paper' nor a readable TOML file")
-        try:
-            data = tomllib.loads(path.read_text())
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(f"calibration target {path}: not valid TOML: {exc}") from exc
+        data = read_toml(path, f"calibration target {path}", MAX_TARGET_BYTES)
         extra = set(data) - {"periods", "h2"}
         if extra or not {"periods", "h2"} <= set(data):
             raise InputError(f"calibration target {path}: needs exactly the keys 'periods' and 'h2', got {sorted(data)}")

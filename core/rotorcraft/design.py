@@ -31,6 +31,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from core.errors import InputError, check_finite
+from core.limits import check_grid_points, check_sampling
 from core.multirate import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
 from core.periodic import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
@@ -78,11 +79,11 @@ class DesignConfig:
     def __post_init__(self) -> None:
         for name in ("position_period", "base_period", "speed", "yaw_rate", "psi_ct"):
             check_finite(f"DesignConfig: {name}", getattr(self, name))
-        if self.base_period <= 0:
-            raise InputError(f"DesignConfig: base_period = {self.base_period} s must be positive")
+        ticks = check_sampling(self.position_period, self.base_period, "DesignConfig: ")
         grid = tuple(float(a) for a in self.alpha_grid_deg)
         if len(grid) < 3:
             raise InputError(f"DesignConfig: the alpha grid needs at least 3 points for a quadratic fit, got {len(grid)}")
+        check_grid_points(len(grid), ticks, "DesignConfig: ")
         if any(not math.isfinite(a) or abs(a) >= 90 for a in grid):
             raise InputError(f"DesignConfig: alpha grid values must be finite and inside (-90, 90) deg, got {grid}")
         if len(set(grid)) != len(grid) or list(grid) != sorted(grid):

@@ -60,7 +60,7 @@ class ModelError:
             if relative and not PARAMETERS[name][2]:
                 raise InputError(f"model error: {name} takes an absolute change in {PARAMETERS[name][1]}, not a percentage")
             if relative and abs(value) > MAX_RELATIVE:
-                raise InputError(f"model error: {name} {value:+.0%} is beyond the +-{MAX_RELATIVE:.0%} accepted")
+                raise InputError(f"model error: {name} {value * 100:+.6g}% is beyond the +-{MAX_RELATIVE:.0%} accepted")
 
     @classmethod
     def parse(cls, text: str) -> "ModelError":

@@ -14,13 +14,13 @@ file, the key and the limit.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
 
 from core.errors import InputError, did_you_mean
 from core.multirate import H2Weights
+from core.toml_input import parse_toml
 
 __all__ = ["START_PRESET", "CHANNELS", "preset_names", "load_weights", "weights_from_toml", "weights_to_toml"]
 
@@ -61,10 +61,7 @@ def preset_names() -> tuple[str, ...]:
 
 def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:
     """Parse a preset (schema in the module docstring)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"weights file {source}: not valid TOML: {exc}") from exc
+    data = parse_toml(text, f"weights file {source}", MAX_PRESET_BYTES)
     for key in data:
         if key not in CHANNELS:
             raise InputError(f"weights file {source}: unknown key {key!r}: {did_you_mean(key, CHANNELS)}")

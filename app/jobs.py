@@ -37,6 +37,14 @@ def _heartbeat() -> None:
         time.sleep(HEARTBEAT_S)
 
 
+def start_heartbeat(beat) -> None:
+    """Write time.monotonic() to ``beat`` every HEARTBEAT_S from a daemon thread of this process (the
+    design workers' and the study worker's watchdogs read it; CLOCK_MONOTONIC is system-wide)."""
+    global _beat
+    _beat = beat
+    threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
+
+
 def init_worker(queue, newest=None, beat=None) -> None:
     """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
     import core and run core.simulate.warm_up() ahead of the first job (the heartbeat beats meanwhile).
@@ -45,11 +53,11 @@ def init_worker(queue, newest=None, beat=None) -> None:
     whole process group)."""
     import signal
 
-    global _queue, _newest, _beat
+    global _queue, _newest
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _queue, _newest, _beat = queue, newest, beat
+    _queue, _newest = queue, newest
     if beat is not None:
-        threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
+        start_heartbeat(beat)
     import core.rotorcraft.design  # noqa: F401
     import core.simulate
 

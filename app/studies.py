@@ -18,7 +18,9 @@ its own waiting study and cancels its own running one (its next ``progress`` cal
 core.errors.Cancelled), never another session's: the worker process runs a study only while the
 shared "allowed" id is that study's, set when it starts and cleared when it is cancelled. A study
 running longer than ``timeout_s`` after its first report is stopped by killing its process (and
-the next study gets a fresh one); results are whatever ``fn`` returns, so a study must return a
+the next study gets a fresh one); a study process whose heartbeat stops for ``heartbeat_timeout_s``
+(stopped, hung outside Python) is killed and its study run once more on a new one, so the
+studies waiting behind it go on. Results are whatever ``fn`` returns, so a study must return a
 small summary (the sweep returns a few hundred numbers), never runs.
 
 Threads: ``submit``/``cancel``/``close`` come from the GUI's callback threads while the runner's
@@ -48,18 +50,25 @@ from core.errors import Cancelled, MRTrackError
 STUDY_TIMEOUT_S = 300.0
 #: a new study process may take this long to start (spawn, imports) before its clock runs
 STARTUP_S = 60.0
+#: a study process silent this long (stopped, hung outside Python) is replaced and its study run again:
+#: it beats every 0.2 s (app.jobs.HEARTBEAT_S), so a stopped one is replaced within 10 s of stopping
+HEARTBEAT_TIMEOUT_S = 8.0
 
 _queue = None
 _allowed = None
 
 
-def _init(queue, allowed) -> None:
-    """Worker initializer: keep the progress queue and the id allowed to run; ignore Ctrl-C."""
+def _init(queue, allowed, beat) -> None:
+    """Worker initializer: keep the progress queue and the id allowed to run, start the heartbeat;
+    ignore Ctrl-C."""
     import signal
+
+    from app.jobs import start_heartbeat
 
     global _queue, _allowed
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _queue, _allowed = queue, allowed
+    start_heartbeat(beat)
 
 
 def _run(study_id: int, fn: Callable[..., Any], kwargs: dict) -> Any:
@@ -202,9 +211,11 @@ class StudyRunner:
     are that owner's); None: no default owner, sessions use ``owner(on_event)``."""
 
     def __init__(self, on_event: Callable[[StudyEvent], None] | None = None,
-                 timeout_s: float = STUDY_TIMEOUT_S) -> None:
+                 timeout_s: float = STUDY_TIMEOUT_S, heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S) -> None:
         self.on_event = on_event
         self.timeout_s = float(timeout_s)
+        self.heartbeat_timeout_s = float(heartbeat_timeout_s)
+        self.replaced: list[str] = []  # why study processes were replaced (tests, the log)
         self._ctx = mp.get_context("spawn")
         self._allowed = self._ctx.RawValue("q", 0)  # the id the worker may run; 0: none, -1: stopping
         self._cond = threading.Condition()
@@ -335,8 +346,10 @@ class StudyRunner:
     def _ensure_pool(self) -> cf.ProcessPoolExecutor:
         if self._pool is None:
             self._queue = self._ctx.Queue(maxsize=1000)
+            self._beat = self._ctx.RawValue("d", 0.0)  # a fresh heartbeat per process
+            self._pool_started = time.monotonic()
             self._pool = cf.ProcessPoolExecutor(max_workers=1, mp_context=self._ctx, initializer=_init,
-                                                initargs=(self._queue, self._allowed))
+                                                initargs=(self._queue, self._allowed, self._beat))
         return self._pool
 
     def _kill_pool(self) -> None:
@@ -392,7 +405,22 @@ class StudyRunner:
                 with self._cond:
                     self._current = None
 
+    def _silent(self, now: float) -> bool:
+        """The study process has not beaten for ``heartbeat_timeout_s`` (or not started in STARTUP_S)."""
+        last = self._beat.value
+        if last == 0.0:
+            return now - self._pool_started > STARTUP_S
+        return now - last > self.heartbeat_timeout_s
+
     def _run_one(self, st: _Study) -> None:
+        """Run ``st`` to its end; a study process that stops answering is replaced and the study run once
+        more on the new one (a second silence is an error), so the studies waiting behind it go on."""
+        for attempt in (0, 1):
+            if self._run_attempt(st, last_try=bool(attempt)):
+                return
+
+    def _run_attempt(self, st: _Study, last_try: bool) -> bool:
+        """One try of ``st``; False when its process went silent and was replaced (try again)."""
         sid, name, owner = st.sid, st.name, st.owner
         fut = self._ensure_pool().submit(_run, sid, st.fn, st.kwargs)
         t0, started = time.monotonic(), None  # the limit counts from the study's first report
@@ -404,28 +432,39 @@ class StudyRunner:
                 pass
             except Cancelled:
                 self._deliver(owner, StudyEvent("cancelled", sid, name, text="cancelled"))
-                return
+                return True
             except BrokenProcessPool:
                 self._kill_pool()
                 self._deliver(owner, StudyEvent("error", sid, name, text=f"the {name} worker process died "
                                                                          "(out of memory?)"))
-                return
+                return True
             except MRTrackError as exc:
                 self._deliver(owner, StudyEvent("error", sid, name, text=str(exc)))
-                return
+                return True
             now = time.monotonic()
             if self._drain(st) and started is None:
                 started = now
             self._report_waiting()  # studies submitted meanwhile
             if self._stopping:
-                return
+                return True
+            if self._silent(now):
+                why = (f"the study process stopped answering (no heartbeat for {self.heartbeat_timeout_s:g} s): "
+                       "replaced by a new one")
+                self.replaced.append(why)
+                self._kill_pool()
+                if last_try or self._allowed.value != sid:
+                    self._deliver(owner, StudyEvent("error", sid, name, text=why))
+                    return True
+                self._deliver(owner, StudyEvent("progress", sid, name, 0.0, why + f"; the {name} runs again"))
+                return False
             if (now - started if started is not None else now - t0 - STARTUP_S) > self.timeout_s:
                 self._kill_pool()
                 self._deliver(owner, StudyEvent("error", sid, name, text=f"the {name} ran longer than the limit "
                                                                          f"of {self.timeout_s:g} s: stopped"))
-                return
+                return True
         self._drain(st)
         if self._allowed.value != sid:
             self._deliver(owner, StudyEvent("cancelled", sid, name, text="finished after it was cancelled: dropped"))
-            return
+            return True
         self._deliver(owner, StudyEvent("done", sid, name, 1.0, "done", result))
+        return True

@@ -488,3 +488,36 @@ def test_the_gps_study_flies_the_sessions_noise_levels_and_alpha_grid():
     paper = flight_metrics(simulate(fam, m, SimSettings(noise=True, seed=0)), fam.trims[0].params.u_max,
                            m.duration).rms_p_E_m
     assert abs(paper - want[0]) > 1e-3 * want[0]
+
+
+def test_a_stopped_study_process_is_replaced_and_the_waiting_studies_go_on(shared):
+    """A SIGSTOPped study process (it cannot even be told to stop) is replaced within 10 s; its study
+    runs again on the new process and another session's waiting study runs after it."""
+    import os
+    import signal
+
+    from tests.servers import wait_until
+
+    a, b = _owner(shared, "a"), _owner(shared, "b")
+    first = a.submit("count", counting_study, steps=20, pause_s=0.05)
+    _stepping(a, first)
+    waiting = b.submit("count", counting_study, steps=2, pause_s=0.01)
+    (pid,) = shared.worker_pids()
+    os.kill(pid, signal.SIGSTOP)
+    t0 = time.monotonic()
+    try:
+        wait_until(lambda: shared.replaced, 30.0, "the stopped study process replaced")
+        replaced_s = time.monotonic() - t0
+    finally:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert replaced_s < 10.0, replaced_s
+    assert "no heartbeat for 8 s" in shared.replaced[0]
+    wait_until(lambda: any("runs again" in e.text for e in a.events if e.study_id == first), 5.0,
+               "the owner told that its study runs again")
+    assert _wait(a.events, "done", first)[0].result == {"steps": 20}
+    assert _wait(b.events, "done", waiting)[0].result == {"steps": 2}
+    assert shared.worker_pids() and pid not in shared.worker_pids()
+    print(f"stopped study process replaced after {replaced_s:.1f} s")

@@ -6,9 +6,9 @@ has h copies, the Riccati recursions run h steps) times its grid points (one syn
 command line, campaign specs, session files and the dashboard all refuse the same designs, before
 any computation, with the same message. The dashboard's controls offer a subset of these ranges.
 
-Measured on 2 cores (``benchmarks/bench_limits.py``): one design family at the largest period
-takes seconds and some hundred MB; 10,000 ticks per period, which this table refuses, took 117 s
-and 6.9 GB.
+What a design at the edge of the table costs is measured by ``benchmarks/bench_limits.py``
+(recorded in ``benchmarks/results/limits.json``); 20 times the largest period, which this table
+refuses, took minutes and several GB for one design.
 """
 
 from __future__ import annotations

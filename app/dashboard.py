@@ -7,7 +7,8 @@ Shape of the app (shared/DESIGN.md, "Dashboard"):
   ``client.scene``): nothing one visitor does changes another's view;
 - the sessions share what costs: one :class:`app.worker.Dispatcher` (a bounded pool of worker
   processes and the design cache), one :class:`app.studies.StudyRunner` (one background study
-  at a time), the :class:`app.guard.ClientGuard` and the export folder;
+  at a time), one :class:`app.export_runner.ExportRunner` (one export process at a time), the
+  :class:`app.guard.ClientGuard` and the export folder;
 - at most ``max_sessions`` sessions at once: a browser beyond that gets a "busy" page and joins
   as soon as a session frees (first come, first served; at most WAITING_PER_SESSION x
   ``max_sessions`` wait, later ones get a "full" page); a session is freed when its tab
@@ -29,6 +30,7 @@ from typing import Any
 
 import viser
 
+from app.export_runner import ExportRunner
 from app.guard import ClientGuard
 from app.session import Session
 from app.state import Published, Settings
@@ -162,6 +164,7 @@ class Dashboard:
         self._stop = threading.Event()
         self.dispatcher = Dispatcher(workers=workers, **dispatcher_options)
         self.studies = StudyRunner()
+        self.exports = ExportRunner()  # one export process at a time across the sessions
         self._warm = self.dispatcher.new_state(self.start_settings)
         self.dispatcher.attach(self._warm, _Warm(self._warm))
         self.dispatcher.start()

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from core.text import plain_title
+
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -143,11 +145,12 @@ def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.nda
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    img = np.asarray(image)
+    img = np.asarray(image, dtype=np.uint8)
     if img.shape[-1] == 4:  # viser renders the sky transparent: composite over white, as the page shows it
-        alpha = img[..., 3:4].astype(float) / 255.0
-        img = img[..., :3].astype(float) * alpha + 255.0 * (1.0 - alpha)
-    img = np.ascontiguousarray(np.clip(np.rint(img), 0, 255).astype(np.uint8)[..., :3])
+        # in integers (2 bytes a channel, not 8): round(x / 255) == (x + 127) // 255 for integer x
+        a = img[..., 3:4].astype(np.uint16)
+        img = (img[..., :3] * a + 255 * (255 - a) + 127) // 255
+    img = np.ascontiguousarray(img[..., :3].astype(np.uint8))
     h, w = img.shape[:2]
     dpi = 100.0
     fig = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
@@ -156,11 +159,31 @@ def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.nda
     ax.imshow(img, interpolation="none")
     ax.set_axis_off()
     size = float(np.clip(h / 40.0, 7.0, 18.0))
-    fig.text(0.5, 1.0 - 0.6 * size / h * dpi / 72 * 1.4, title, ha="center", va="center", fontsize=size,
+    fig.text(0.5, 1.0 - 0.6 * size / h * dpi / 72 * 1.4, plain_title(title), ha="center", va="center", fontsize=size,
              bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 3})
     ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=size * 0.8, framealpha=0.9)
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def view_png(image: np.ndarray, title: str, roles: tuple[str, ...]) -> bytes:
+    """The 3-D view export: :func:`titled_view` as PNG bytes (run in an export process)."""
+    return png_bytes(titled_view(image, title, roles))
+
+
+def maneuver_gif(frames: list[np.ndarray], titles: list[str], roles: tuple[str, ...], fps: float) -> bytes:
+    """The maneuver export: each rendered frame titled (:func:`titled_view`), then :func:`gif_bytes`
+    (run in an export process)."""
+    return gif_bytes([titled_view(f, t, roles) for f, t in zip(frames, titles)], fps)
+
+
+def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
+    """The run export's files (app.session_file.save_run) as (name, bytes), written in a temporary
+    folder of the export process and read back."""
+    from app import session_file
+
+    with tempfile.TemporaryDirectory(prefix="mrtrack-run-") as tmp:
+        return [(p.name, p.read_bytes()) for p in session_file.save_run(Path(tmp), stem, settings, run, single_run)]
 
 
 def gif_bytes(frames: list[np.ndarray], fps: float = 10.0) -> bytes:

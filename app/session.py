@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tempfile
 import threading
 import time
 import traceback
@@ -86,6 +85,8 @@ STICKY_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine
 
 
 GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
+#: the largest render decoded in the server (64 MB as RGBA; the guard takes a reply only at the size asked)
+MAX_RENDER_PIXELS = 4096 * 4096
 RENDER_TIMEOUT_S = 20.0  # a browser that does not answer a render request within this is an export failure
 PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
 #: the playback cursor in the time plots: a vertical spike on the fixed mark scale (app.compare.FAILURE_SCALE,
@@ -407,7 +408,7 @@ class Session:
             b.on_click(lambda e, fn=fn: self._export(e, fn))
         self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
         self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
-        self._exporting = threading.Lock()  # one export at a time: a render holds a callback thread up to 20 s
+        self._exporting = threading.Lock()  # one export of this session at a time (app.export_runner: of all, too)
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
     def _edit(self, event, fn: Callable[[], Any]) -> None:
@@ -794,8 +795,9 @@ class Session:
 
     # -- exports ---------------------------------------------------------------------------
     def _export(self, event, fn: Callable[[Any], None]) -> None:
-        """Run one export for this session's browser; a second one while it runs is refused (each render
-        holds one of viser's callback threads, which every session shares), and any failure is told."""
+        """Start one export for this session's browser on a thread of its own (a render or a wait for the
+        export turn never holds one of viser's callback threads, which every session shares); a second
+        one while it runs is refused, and any failure is told."""
         if self.closed or event.client is None:
             return
         client = self.client
@@ -803,8 +805,15 @@ class Session:
             client.add_notification("Export refused", "an export is being made already: wait for it to finish",
                                     color="red", auto_close_seconds=10.0)
             return
+        threading.Thread(target=self._export_in_turn, args=(client, fn), name="mrtrack-export", daemon=True).start()
+
+    def _export_in_turn(self, client, fn: Callable[[Any], None]) -> None:
+        """The export thread: wait for the export turn (app.export_runner: one export at a time across the
+        sessions), make the export, release this session's export lock."""
         try:
-            fn(client)
+            with self.host.exports.turn(self._export_waiting):
+                if not self.closed:
+                    fn(client)
         except Exception as exc:  # noqa: BLE001 - the browser is told; a bug is also logged
             if not isinstance(exc, (MRTrackError, TimeoutError, OSError)):
                 traceback.print_exc()
@@ -814,10 +823,15 @@ class Session:
         finally:
             self._exporting.release()
 
+    def _export_waiting(self, ahead: int) -> None:
+        if not self.closed:
+            self.export_md.content = f"*waiting for other sessions' exports ({ahead} ahead)*"
+
     def _offer(self, client, filename: str, content: bytes) -> Path:
         path = export.save(self.export_dir, filename, content)
-        client.send_file_download(path.name, content, save_immediately=False)
-        self.export_md.content = f"saved {md_text(path)}"
+        if not self.closed:  # a tab closed during its export gets the file in the folder only
+            client.send_file_download(path.name, content, save_immediately=False)
+            self.export_md.content = f"saved {md_text(path)}"
         return path
 
     def _require_run(self) -> Published:
@@ -833,6 +847,8 @@ class Session:
         w, h = int(width), int(height)
         if not lo <= w <= hi or not lo <= h <= hi:
             raise InputError(f"PNG size {width} x {height} px is outside {lo}-{hi} px")
+        if w * h > MAX_RENDER_PIXELS:  # the decoded render's memory: 4 bytes a pixel
+            raise InputError(f"PNG size {w} x {h} px = {w * h} pixels exceeds the budget of {MAX_RENDER_PIXELS} pixels")
         with self.guard.expect_render(client.client_id, w, h):
             img = client.get_render(h, w, transport_format="png", timeout=RENDER_TIMEOUT_S)
         if img.shape[:2] != (h, w):
@@ -862,12 +878,13 @@ class Session:
     def export_view(self, client) -> Path:
         pub = self._require_run()
         img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        img = export.titled_view(img, self.export_title(pub), self._view_roles())
-        return self._offer(client, self._stem(pub) + "-3d.png", export.png_bytes(img))
+        content = self.host.exports.run(export.view_png, img, self.export_title(pub), self._view_roles())
+        del img  # the decoded render: gone before the file is offered
+        return self._offer(client, self._stem(pub) + "-3d.png", content)
 
     def export_figures(self, client, fmt: str) -> Path:
         pub = self._require_run()
-        content = export.figure_bytes(pub.run, fmt, self.export_title(pub), pub.single_run)
+        content = self.host.exports.run(export.figure_bytes, pub.run, fmt, self.export_title(pub), pub.single_run)
         return self._offer(client, self._stem(pub) + f"-fig6.{fmt}", content)
 
     def export_animation(self, client) -> Path:
@@ -880,15 +897,19 @@ class Session:
         w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
         t_end = float(pub.run.t[-1]) if len(pub.run.t) else 0.0
         title, roles = self.export_title(pub), self._view_roles()
-        frames = []
+        frames, titles = [], []
         try:
             self.export_progress.value, self.export_progress.visible = 0.0, True
             for k, t in enumerate(np.linspace(0.0, t_end, GIF_FRAMES)):
                 self.scene.set_time(float(t))
-                frames.append(export.titled_view(self.render_view(client, w, h), f"{title}, t = {t:.1f} s", roles))
+                frames.append(self.render_view(client, w, h))
+                titles.append(f"{title}, t = {t:.1f} s")
                 self.export_progress.value = 100.0 * (k + 1) / GIF_FRAMES
                 self.export_md.content = f"*rendering the maneuver: frame {k + 1} of {GIF_FRAMES}*"
-            return self._offer(client, self._stem(pub) + "-maneuver.gif", export.gif_bytes(frames, GIF_FPS))
+            self.export_md.content = "*encoding the GIF*"
+            content = self.host.exports.run(export.maneuver_gif, frames, titles, roles, GIF_FPS)
+            frames.clear()
+            return self._offer(client, self._stem(pub) + "-maneuver.gif", content)
         finally:
             self.export_progress.visible = False
             self.scene.set_time(float(self.time_slider.value))
@@ -899,10 +920,7 @@ class Session:
         # the JSON records the design settings; the single-rate run, when flown, is saved beside it
         # written in a folder of this export's own, then each file renamed into place (export.save): two
         # sessions exporting one name at once never mix their files, and each browser gets its own bytes
-        self.export_dir.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=self.export_dir, prefix=".run-") as tmp:
-            files = [(p.name, p.read_bytes()) for p in
-                     session_file.save_run(Path(tmp), stem, pub.settings, pub.run, pub.single_run)]
+        files = self.host.exports.run(export.run_files, stem, pub.settings, pub.run, pub.single_run)
         out = [export.save(self.export_dir, name, data, within_limit=False) for name, data in files]
         export.prune(self.export_dir, keep=tuple(out))
         for p, (_, data) in zip(out, files):

@@ -25,6 +25,7 @@ from core.rotorcraft.design import (DesignConfig, DesignFamily, design_family, d
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
+from core.text import plain_title
 
 __all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "lti_h2_norm", "run_summary", "check_payload", "figures",
            "design_for"]
@@ -275,7 +276,7 @@ def run_figure(run: SimResult, single_run: SimResult | None = None, title: str =
     _time_history([fig.add_subplot(grid[i, 0]) for i in range(len(FIG6_GROUPS))], runs)
     _path_3d(fig.add_subplot(grid[len(FIG6_GROUPS):, 0], projection="3d"), runs)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(plain_title(title))  # a user's mission name: drawn as written, never as mathtext
     return fig
 
 
@@ -380,5 +381,5 @@ def sweep_figure(payload: dict):
     axes[2].grid(alpha=0.3)
     axes[2].legend(loc="upper left", fontsize=8)
     noise = f"sensor noise, {payload['seeds']} seed(s)" if payload["noise"] else "noise-free"
-    fig.suptitle(f"GPS-period sweep: {payload['mission']}, {noise}", fontsize=11)
+    fig.suptitle(plain_title(f"GPS-period sweep: {payload['mission']}, {noise}"), fontsize=11)
     return fig

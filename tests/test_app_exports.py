@@ -1,0 +1,211 @@
+"""Exports are bounded: each runs in a process of its own that exits, one at a time across the
+sessions, with a time limit. Measured against a real dashboard server with raw websocket clients
+that answer the server's render requests as a hostile client would (a flat PNG of the largest size
+allowed, a few kB on the wire)."""
+
+from __future__ import annotations
+
+import os
+import statistics
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.servers import running_dashboard, session_of, wait_until
+from tests.viser_wire import RawClient
+
+
+def sleeping(seconds: float) -> str:
+    time.sleep(seconds)
+    return "slept"
+
+
+def dying() -> None:
+    os._exit(3)
+
+
+def failing() -> None:
+    raise ValueError("x = 3 exceeds the limit of 2")
+
+
+def test_an_export_process_past_its_time_limit_is_killed_and_errors_are_named():
+    from app.export_runner import ExportError, ExportRunner
+
+    r = ExportRunner(timeout_s=1.0)
+    assert r.run(sleeping, 0.0) == "slept"
+    t0 = time.monotonic()
+    with pytest.raises(ExportError, match="ran longer than the limit of 1 s"):
+        r.run(sleeping, 30.0)
+    assert time.monotonic() - t0 < 5.0
+    with pytest.raises(OSError):
+        os.kill(r.last_pid, 0)  # the process is gone
+    with pytest.raises(ExportError, match="ended without a result"):
+        r.run(dying)
+    with pytest.raises(ExportError, match="ValueError: x = 3 exceeds the limit of 2"):
+        r.run(failing)
+
+
+def test_exports_take_turns_in_the_order_asked():
+    from app.export_runner import ExportRunner
+
+    r = ExportRunner()
+    order, told = [], []
+    with r.turn():
+        threads = []
+        for i in range(3):
+            def job(i=i):
+                with r.turn(lambda n, i=i: told.append((i, n))):
+                    order.append(i)
+            threads.append(threading.Thread(target=job))
+            threads[-1].start()
+            wait_until(lambda i=i: (i, i + 1) in told, 5.0, f"export {i} waiting")
+    for t in threads:
+        t.join(10.0)
+    assert order == [0, 1, 2] and (2, 3) in told
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+class PeakRSS:
+    """The largest RSS of this process (the server's) while the block runs, sampled every 10 ms."""
+
+    def __enter__(self):
+        self.base, self.peak, self._stop = rss_mb(), 0.0, threading.Event()
+        self._t = threading.Thread(target=self._sample, daemon=True)
+        self._t.start()
+        return self
+
+    def _sample(self):
+        while not self._stop.is_set():
+            self.peak = max(self.peak, rss_mb())
+            time.sleep(0.01)
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._t.join()
+
+    @property
+    def growth(self) -> float:
+        return self.peak - self.base
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"), max_sessions=4)
+
+
+def flat_png(width: int, height: int) -> bytes:
+    from PIL import Image
+    import io
+
+    buf = io.BytesIO()
+    Image.new("RGBA", (width, height), (200, 200, 200, 255)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def raw_session(host) -> tuple[RawClient, object]:
+    """A raw viewer with its session's first result published and the page's state received."""
+    client, session = session_of(host, lambda: RawClient(host.port))
+    client.pump(1.0)
+    return client, session
+
+
+def answer_renders(clients, answered: set, png: bytes) -> None:
+    """Each client's new render requests answered with ``png`` (a hostile client's flat image)."""
+    for c in clients:
+        c.pump(0.02)
+        for m in c.messages:
+            if m.get("type") == "GetRenderRequestMessage" and m["render_uuid"] not in answered:
+                answered.add(m["render_uuid"])
+                c.send("GetRenderResponseMessage", payload=png, render_uuid=m["render_uuid"])
+
+
+def _click(client, label: str) -> None:
+    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiButtonMessage", label), updates={"value": True})
+
+
+def test_three_4096_px_png_exports_at_once_stay_within_600_MB(host):
+    pairs = [raw_session(host) for _ in range(3)]
+    clients = [c for c, _ in pairs]
+    png = flat_png(4096, 4096)
+    try:
+        for c in clients:
+            for label in ("PNG width [px]", "PNG height [px]"):
+                c.send("GuiUpdateMessage", uuid=c.uuid_of("GuiNumberMessage", label), updates={"value": 4096})
+            c.pump(0.3)
+        before = set(host.export_dir.glob("*-3d.png")) if host.export_dir.exists() else set()
+        answered: set = set()
+        t0 = time.monotonic()
+        with PeakRSS() as mem:
+            for c in clients:
+                _click(c, "3-D view (PNG)")
+            deadline = time.monotonic() + 180
+            while len(answered) < 3 or not host.exports.idle:
+                assert time.monotonic() < deadline, f"{len(answered)} renders asked"
+                answer_renders(clients, answered, png)
+        wall = time.monotonic() - t0
+        wait_until(lambda: len(set(host.export_dir.glob("*-3d.png")) - before) >= 1, 10.0, "the exported PNGs")
+        from PIL import Image
+
+        for p in set(host.export_dir.glob("*-3d.png")) - before:
+            with Image.open(p) as im:
+                assert im.size == (4096, 4096)
+        failed = [t for c in clients for t in c.notifications(0) if "Export failed" in t]
+        assert not failed, failed
+        print(f"three 4096 x 4096 PNG exports at once: {wall:.1f} s, server RSS growth {mem.growth:.0f} MB "
+              f"(from {mem.base:.0f} MB)")
+        assert mem.growth <= 600, mem.growth
+    finally:
+        for c in clients:
+            c.close()
+
+
+def test_another_tabs_edits_stay_fast_while_one_tab_exports_in_a_loop(host):
+    (a, sa), (b, sb) = (raw_session(host) for _ in range(2))
+    png = flat_png(1280, 720)
+    stop = threading.Event()
+    exported = [0]
+
+    def export_loop():
+        answered: set = set()
+        labels = ("figures (PDF)", "3-D view (PNG)", "figures (PNG)")
+        k = 0
+        while not stop.is_set():
+            if not sa._exporting.locked():
+                if k:
+                    exported[0] += 1
+                _click(a, labels[k % len(labels)])
+                k += 1
+                time.sleep(0.1)
+            answer_renders([a], answered, png)
+
+    t = threading.Thread(target=export_loop, daemon=True)
+    try:
+        t.start()
+        uuid = b.uuid_of("GuiNumberMessage", "duration [s]")
+        times = []
+        for i in range(12):
+            before = sb.state.request_id
+            t0 = time.perf_counter()
+            b.send("GuiUpdateMessage", uuid=uuid, updates={"value": 21.0 + i % 2})
+            wait_until(lambda: sb.state.request_id > before and sb.state.published is not None
+                       and sb.state.published.request_id == sb.state.request_id, 60.0, "the edit's result")
+            times.append(time.perf_counter() - t0)
+            b.pump(0.2)
+        stop.set()
+        t.join(30.0)
+        med = statistics.median(times)
+        print(f"edits while another tab exports ({exported[0]} exports): median {med:.3f} s, max {max(times):.3f} s")
+        assert exported[0] >= 3, exported[0]
+        assert med <= 0.3, times
+    finally:
+        stop.set()
+        a.close()
+        b.close()

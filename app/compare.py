@@ -11,6 +11,7 @@ Differences in the table are current minus baseline, in the row's unit.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -23,6 +24,9 @@ from core import report, style
 from core.metrics import FlightMetrics, flight_metrics
 
 HISTORY_SIZE = 10
+#: the most ticks a pinned baseline keeps: it is drawn only (over plots of some 2,000 points and the 3-D
+#: path), its metrics computed from the full run before thinning
+OVERLAY_TICKS = 6000
 #: the uPlot dash pattern of a baseline series (core.style: the baseline is drawn dashed everywhere)
 BASELINE_DASH = [6, 4]
 
@@ -56,6 +60,21 @@ class Snapshot:
         single = metrics_of(pub.single_run, pub.family, m) if pub.single_run is not None else None
         return cls(pub.request_id, pub.settings, pub.run, pub.single_run, metrics_of(pub.run, pub.family, m),
                    single, level_norm(pub.family))
+
+    def light(self) -> "Snapshot":
+        """The same result without its runs: settings and metrics only (a history entry; its restore
+        flies the settings again)."""
+        return dataclasses.replace(self, run=None, single_run=None)
+
+    def overlay(self) -> "Snapshot":
+        """The same result with its runs thinned to :data:`OVERLAY_TICKS` (a pinned baseline)."""
+        return dataclasses.replace(self, run=self.run.thinned(OVERLAY_TICKS),
+                                   single_run=None if self.single_run is None else self.single_run.thinned(OVERLAY_TICKS))
+
+    @property
+    def nbytes(self) -> int:
+        """The bytes its runs' arrays hold."""
+        return sum(r.nbytes for r in (self.run, self.single_run) if r is not None)
 
     def summary(self) -> str:
         """The settings in one line (plain text: escape it before Markdown)."""
@@ -145,7 +164,9 @@ def _status_cell(m: FlightMetrics) -> str:
 
 
 class History:
-    """The last :data:`HISTORY_SIZE` results, newest first; one entry per distinct settings."""
+    """The last :data:`HISTORY_SIZE` results, newest first; one entry per distinct settings. Entries
+    hold settings and metrics, never runs (:meth:`Snapshot.light`): a restore flies again, from the
+    design cache, so the history costs a session kilobytes whatever the missions' length."""
 
     def __init__(self, size: int = HISTORY_SIZE) -> None:
         self._items: deque[Snapshot] = deque(maxlen=size)
@@ -154,7 +175,7 @@ class History:
         for old in list(self._items):
             if old.settings == snap.settings:
                 self._items.remove(old)
-        self._items.appendleft(snap)
+        self._items.appendleft(snap.light())
 
     def __iter__(self):
         return iter(tuple(self._items))
@@ -284,7 +305,7 @@ class ComparePanel:
 
         if self.current is None:
             raise InputError("nothing to pin yet: the first run is still being flown")
-        self.baseline = self.current
+        self.baseline = self.current.overlay()
         self.clear.disabled = False
         self._redraw()
 

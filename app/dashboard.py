@@ -32,6 +32,7 @@ import viser
 
 from app.export_runner import ExportRunner
 from app.guard import ClientGuard
+from app.memory import fix_mmap_threshold
 from app.session import Session
 from app.state import Published, Settings
 from app.studies import StudyRunner
@@ -165,6 +166,7 @@ class Dashboard:
         self.dispatcher = Dispatcher(workers=workers, **dispatcher_options)
         self.studies = StudyRunner()
         self.exports = ExportRunner()  # one export process at a time across the sessions
+        fix_mmap_threshold()  # a freed result's arrays go back to the system (app.memory)
         self._warm = self.dispatcher.new_state(self.start_settings)
         self.dispatcher.attach(self._warm, _Warm(self._warm))
         self.dispatcher.start()

@@ -34,6 +34,7 @@ from app.gps_study import GpsStudyPanel
 from app.robustness import RobustnessPanel
 from app.studies import StudyEvent
 from app.guard import md_text
+from app.memory import SESSION_BUDGET_BYTES, arrays_nbytes, give_back
 from app.scene import SceneView
 from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
                        design_config_for, segment_fields, segment_from_fields)
@@ -95,25 +96,32 @@ PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 36
 CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "scale": FAILURE_SCALE}
 
 
-def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: float) -> tuple[np.ndarray, ...]:
-    """uPlot data (x, *ys, cursor) of one time plot: ``data`` = (x, *ys) thinned to some PLOT_POINTS samples
-    (keeping the peak of every fixed-scale mark series, ``fixed[i]`` True for ys[i]), two samples at
-    ``t_now`` inserted (the y-scale series interpolated there, so their lines are unchanged; marks at -1,
-    below their range), and the cursor series: 1 (the top of the mark scale) at those two, -1 elsewhere."""
+def thinned_series(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...]) -> tuple[np.ndarray, ...]:
+    """``data`` = (x, *ys) thinned to some PLOT_POINTS samples, keeping the last one and the peak of every
+    fixed-scale mark series (``fixed[i]`` True for ys[i]). Thinning thinned data changes nothing."""
     x = np.asarray(data[0], dtype=float)
     ys = [np.asarray(y, dtype=float) for y in data[1:]]
     n = len(x)
     if not n:
-        return (x,) + tuple(ys) + (x.copy(),)
+        return (x,) + tuple(ys)
     keep = [np.arange(0, n, max(1, n // PLOT_POINTS)), [n - 1]]
     keep += [[int(np.argmax(y))] for y, f in zip(ys, fixed) if f]
     idx = np.unique(np.concatenate(keep))
-    t = x[idx]
+    return (x[idx],) + tuple(y[idx] for y in ys)
+
+
+def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: float) -> tuple[np.ndarray, ...]:
+    """uPlot data (x, *ys, cursor) of one time plot: ``data`` thinned (:func:`thinned_series`), two samples at
+    ``t_now`` inserted (the y-scale series interpolated there, so their lines are unchanged; marks at -1,
+    below their range), and the cursor series: 1 (the top of the mark scale) at those two, -1 elsewhere."""
+    x, *ys = thinned_series(data, fixed)
+    if not len(x):
+        return (x,) + tuple(ys) + (x.copy(),)
+    t = x
     tc = float(np.clip(t_now, t[0], t[-1]))
     k = int(np.searchsorted(t, tc))
     out = [np.concatenate([t[:k], [tc, tc], t[k:]])]
     for y, f in zip(ys, fixed):
-        y = y[idx]
         v = -1.0 if f else float(np.interp(tc, t, y))
         out.append(np.concatenate([y[:k], [v, v], y[k:]]))
     cursor = np.full(len(out[0]), -1.0)
@@ -227,6 +235,9 @@ class Session:
         self.studies.close()
         with self.state.cond:
             self.state.published = None
+        self.compare.baseline = self.compare.current = None
+        self.robustness.result = self.study.result = None
+        give_back()  # its arrays' memory back to the system, not kept in the heap
         if note is not None:  # the browser is still there: its GUI and scene (and their callbacks) cleared
             with self._publish_lock:
                 try:
@@ -359,6 +370,38 @@ class Session:
         for panel in (getattr(self, "study", None), getattr(self, "robustness", None)):
             if panel is not None:
                 panel.on_event(ev)
+        if ev.kind == "done":
+            self._keep_within_budget()
+
+    # -- memory (app.memory) ---------------------------------------------------------------
+    def memory_bytes(self) -> int:
+        """The bytes of result arrays this session holds: the current run and its single-rate twin, the
+        pinned baseline (thinned), the studies' results (the history holds no runs)."""
+        pub = self.state.published
+        n = 0 if pub is None else sum(r.nbytes for r in (pub.run, pub.single_run) if r is not None)
+        base = self.compare.baseline
+        n += base.nbytes if base is not None else 0
+        return n + arrays_nbytes(self.robustness.result) + arrays_nbytes(self.study.result)
+
+    def _keep_within_budget(self) -> None:
+        """Past SESSION_BUDGET_BYTES, drop the baseline's runs (its metrics stay in the table), then the
+        Monte Carlo's paths (its numbers stay), each with a note."""
+        budget = SESSION_BUDGET_BYTES
+        base = self.compare.baseline
+        if self.memory_bytes() > budget and base is not None and base.run is not None:
+            self.compare.baseline = base.light()
+            self.redraw_overlays()
+            self.client.add_notification("Baseline overlay dropped", f"this session's results exceed its memory "
+                                         f"budget of {budget / 2**20:.0f} MB: the baseline keeps its metrics only",
+                                         color="yellow", auto_close_seconds=10.0)
+        r = self.robustness.result
+        if self.memory_bytes() > budget and r is not None and r.get("paths") is not None:
+            self.robustness.result = dict(r, paths=None)
+            self.robustness.redraw()
+            self.client.add_notification("Monte Carlo flights dropped", f"this session's results exceed its memory "
+                                         f"budget of {budget / 2**20:.0f} MB: the tab keeps the numbers only",
+                                         color="yellow", auto_close_seconds=10.0)
+        give_back()
 
     def _draw_flights(self, paths) -> None:
         with self.client.atomic():
@@ -663,6 +706,7 @@ class Session:
             self.state.cond.notify_all()
         self.study.redraw()  # the current t_sp marked on the last study
         self.robustness.redraw()  # its flights hidden once they are of an earlier design
+        self._keep_within_budget()
         bad = failure_text(snap.metrics)
         if bad is not None:  # a diverged run must not pass for an improvement (issue #15, item 5)
             self.client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "
@@ -681,6 +725,8 @@ class Session:
         if snap is None:
             return
         base = self.compare.shown_baseline
+        if base is not None and base.run is None:  # dropped past the memory budget: its metrics only
+            base = None
         self.scene.show_baseline(base.run if base is not None else None)
         self._series = {}
         for (title, handle), (shown, data, series) in zip(
@@ -689,7 +735,8 @@ class Session:
             handle.scales = dict(PLOT_SCALES, x={"time": False, "range": [0.0, 1.04 * t_end]})
             handle.series = tuple(series) + (CURSOR_SERIES,)
             handle.title = shown
-            self._series[title] = (data, tuple(ser.get("scale") == FAILURE_SCALE for ser in series[1:]))
+            fixed = tuple(ser.get("scale") == FAILURE_SCALE for ser in series[1:])
+            self._series[title] = (thinned_series(data, fixed), fixed)  # kept thinned: the cursor redraws from it
         self._draw_time_plots(float(self.time_slider.value))
 
     def _restore_settings(self, settings: Settings) -> None:

@@ -195,6 +195,25 @@ class SimResult:
     meta: dict = field(default_factory=dict)
 
     ARRAYS = ("t", "x", "u", "p_ref", "x_e", "p_E", "lambda_E", "alpha", "segment", "gps_t", "gps_p")
+    TICK_ARRAYS = ARRAYS[:9]  # one row per tick (gps_t, gps_p: one per fix)
+
+    @property
+    def nbytes(self) -> int:
+        """The bytes its arrays hold."""
+        return sum(getattr(self, k).nbytes for k in self.ARRAYS)
+
+    def thinned(self, max_ticks: int) -> "SimResult":
+        """A copy with at most ``max_ticks`` rows of the per-tick arrays: every k-th tick
+        (k = ceil(N / max_ticks)) and the last one; the position fixes, status, times and meta
+        as they are. For drawing only (a comparison overlay): metrics come from the full run."""
+        n = len(self.t)
+        if n <= max_ticks:
+            return self
+        k = -(-n // max(int(max_ticks) - 1, 1))
+        idx = np.unique(np.append(np.arange(0, n, k), n - 1))
+        rows = {name: np.ascontiguousarray(getattr(self, name)[idx]) for name in self.TICK_ARRAYS}
+        return SimResult(**rows, gps_t=self.gps_t, gps_p=self.gps_p, status=self.status, design_s=self.design_s,
+                         simulate_s=self.simulate_s, meta=dict(self.meta, thinned_every=int(k)))
 
     def save(self, path: str | Path) -> tuple[Path, Path]:
         """Write ``path``.npz (the arrays) and ``path``.json (status, times, meta); a trailing .npz or

@@ -1,0 +1,91 @@
+"""A session's memory is bounded: the longest missions the limits allow, flown again and again with
+their single-rate twin and noise, fill the history without filling the server. Measured on a real
+dashboard server (this process: its RSS is the server's) driven by a raw websocket client, as the
+audit did: a session file uploaded, then seed changes."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import uuid
+
+import pytest
+
+from tests.servers import running_dashboard, session_of, wait_until
+from tests.viser_wire import RawClient
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"), max_sessions=2)
+
+
+def longest_session_file() -> bytes:
+    """An 1800 s mission (three 600 s segments, the editor's limit each) at the 0.01 s tick, single-rate on:
+    the largest result the limits allow. Noise off: with the paper's noise at this tick the flight
+    diverges before its end (a shorter run), and noise does not change what a run holds."""
+    from app.session_file import session_toml
+    from app.state import Settings
+    from core.mission import Mission, Segment
+
+    s = Settings.initial()
+    m = Mission("longest", tuple(Segment("line", 600.0, 1.0) for _ in range(3)), design_speed=1.0)
+    s = dataclasses.replace(s, mission=m, design=dataclasses.replace(s.design, base_period=0.01, position_period=0.4),
+                            noise=False, single_rate=True)
+    return session_toml(s).encode()
+
+
+def upload_session(client: RawClient, content: bytes) -> None:
+    button = client.uuid_of("GuiUploadButtonMessage", "load session TOML")
+    tid = str(uuid.uuid4())
+    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename="long.toml",
+                mime_type="text/plain", part_count=1, size_bytes=len(content))
+    client.send("FileTransferPart", source_component_uuid=button, transfer_uuid=tid, part_index=0, content=content)
+
+
+def published_after(client, sess, request_id: int, timeout: float = 180.0):
+    def done():
+        client.pump(0.05)
+        pub = sess.state.published
+        return pub is not None and pub.request_id > request_id and pub.request_id == sess.state.request_id
+    wait_until(done, timeout, "the result published", lambda: f" (last error: {sess.state.last_error})")
+    return sess.state.published
+
+
+def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_by_at_most_250_MB(host):
+    from app.memory import SESSION_BUDGET_BYTES, give_back, rss_bytes
+
+    give_back()
+    base_mb = rss_bytes() / 2**20
+    client, sess = session_of(host, lambda: RawClient(host.port))
+    client.pump(1.0)
+    peak = rss_bytes()
+    rid = sess.state.request_id
+    upload_session(client, longest_session_file())
+    pub = published_after(client, sess, rid, timeout=300.0)
+    assert len(pub.run.t) == 180_001 and len(pub.single_run.t) == 180_001
+    del pub  # the test's own reference: the server's memory is what is measured
+    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiButtonMessage", "pin as baseline"), updates={"value": True})
+    seed = client.uuid_of("GuiNumberMessage", "seed")
+    for k in range(1, 12):
+        rid = sess.state.request_id
+        client.send("GuiUpdateMessage", uuid=seed, updates={"value": k})
+        published_after(client, sess, rid)
+        client.messages.clear()  # the client lives in this process too: what it received is not the server's
+        peak = max(peak, rss_bytes())
+    assert len(sess.compare.history) == 10 and sess.compare.baseline is not None
+    held = sess.memory_bytes()
+    time.sleep(0.5)
+    give_back()
+    grown_mb = rss_bytes() / 2**20 - base_mb
+    print(f"one tab, 12 flights of 1800 s at 0.01 s with single-rate twins: holds {held / 2**20:.0f} MB of arrays "
+          f"(budget {SESSION_BUDGET_BYTES / 2**20:.0f} MB); server RSS {base_mb:.0f} MB -> +{grown_mb:.0f} MB "
+          f"(peak +{peak / 2**20 - base_mb:.0f} MB)")
+    assert held <= SESSION_BUDGET_BYTES
+    assert grown_mb <= 250, grown_mb
+    client.close()
+    wait_until(lambda: sess.closed, 30.0, "the closed tab's session freed")
+    give_back()
+    after_mb = rss_bytes() / 2**20 - base_mb
+    print(f"after the tab closed: +{after_mb:.0f} MB")
+    assert after_mb <= 120, after_mb

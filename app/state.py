@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from core.errors import InputError
+from core.limits import SAMPLING
 from core.mission import Mission, Segment, builtin_mission
 from core.rotorcraft.design import NOISE_STD
 
@@ -31,8 +32,8 @@ LIMITS = {
     "gamma_deg": (-60.0, 60.0),
     "yaw_rate_deg": (-60.0, 60.0),
     "psi_ct_deg": (-180.0, 180.0),
-    "base_period": (0.005, 0.1),
-    "position_ticks": (1, 50),  # the GPS period in base ticks: 1 s at the 0.02 s tick
+    "base_period": SAMPLING["base_period"],  # core.limits: the same for every front end
+    "position_ticks": (1, 50),  # the GPS period in base ticks: 1 s at the 0.02 s tick (core.limits allows 500)
     "png_px": (64, 4096),
     "seed": (0, 2**31 - 1),
     "noise v [m/s]": (0.0, 1.0),

@@ -105,6 +105,9 @@ def upload(client: RawClient, label: str, name: str, content: bytes, declared: i
     (b'format = "mrtrack-session-1"\n[mission]\nname = "<img src=x onerror=alert(1)>"\n',
      "no [[segment]] tables"),
     (b'name = "a mission file"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\n', "is not 'mrtrack-session-1'"),
+    # deeply nested TOML (tomllib recurses: a RecursionError before issue #24, and no message at all)
+    (b"x = " + b"[" * 5000 + b"]" * 5000 + b"\n", "nested deeper than the limit of 8"),
+    (b'format = "mrtrack-session-1"\nx = ' + b"{a = " * 12 + b"1" + b"}" * 12 + b"\n", "nested deeper than the limit of 8"),
 ])
 def test_uploaded_sessions_are_parsed_as_untrusted_text(dash, clients, capfd, content, words):
     attacker, observer = clients

@@ -86,3 +86,21 @@ def test_table1_figure_is_normalized_with_the_legend_off_the_data():
     leg, box = fig.legends[0].get_window_extent(renderer), ax.get_window_extent(renderer)
     assert leg.y1 <= box.y0 + 1e-6  # below the axes
     assert "1.371" in ax.get_title() and "(paper 1.526)" in ax.get_title()
+
+
+def test_a_mission_name_with_matplotlib_math_is_drawn_as_written():
+    """Exports title figures with the mission's name: ``$\\frac{1}{$`` (unbalanced mathtext) once made
+    every image export of the tab fail; it is drawn as plain text now, in each export's own function."""
+    import numpy as np
+
+    from app import export
+    from core.mission import builtin_mission
+    from core.rotorcraft.design import DesignConfig, design_family
+    from core.simulate import SimSettings, simulate
+
+    name = "$\\frac{1}{$ \x1b[2J"
+    run = simulate(design_family(DesignConfig()), builtin_mission("paper-ramp"), SimSettings())
+    for fmt in ("png", "pdf"):
+        assert len(export.figure_bytes(run, fmt, f"{name}: GPS every 0.4 s")) > 10_000
+    png = export.view_png(np.full((200, 320, 4), 255, dtype=np.uint8), name, ("reference", "multirate"))
+    assert png.startswith(b"\x89PNG")

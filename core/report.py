@@ -27,7 +27,7 @@ from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
 from core.text import plain_title
 
-__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "lti_h2_norm", "run_summary", "check_payload", "figures",
+__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "ratio_text", "lti_h2_norm", "run_summary", "check_payload", "figures",
            "design_for"]
 
 
@@ -96,6 +96,7 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
         "h2_normalized": [v / h2[0] for v in h2],
         "lti_h2": lti_h2_norm(config),
         "ratio_last_first": h2[-1] / h2[0],
+        "ratio_periods": [float(sweep.periods[-1]), float(sweep.periods[0])],  # t_sp of the ratio: h2(last) / h2(first)
         "paper_h2": list(PAPER_TABLE1),
         "paper_ratio_last_first": PAPER_TABLE1[-1] / PAPER_TABLE1[0],
     }
@@ -105,6 +106,16 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
         out["paper_normalized"] = paper.tolist()
         out["trend_max_relative_error"] = float(np.max(np.abs(ours / ours[0] / paper - 1.0)))
     return out
+
+
+def ratio_text(t1: dict, digits: int = 3) -> str:
+    """"ratio h2(T1)/h2(T0) = r (paper ...)" of a table1_payload, with the periods it was computed at; the
+    paper's ratio is its 0.4 s over 0.02 s, said so when the periods differ."""
+    last, first = t1["ratio_periods"]
+    paper = (PAPER_TABLE1[-1] / PAPER_TABLE1[0], TABLE1_PERIODS[-1], TABLE1_PERIODS[0])
+    same = abs(last - paper[1]) < 1e-12 and abs(first - paper[2]) < 1e-12
+    ref = f"paper {paper[0]:.{digits}f}" if same else f"paper h2({paper[1]:g})/h2({paper[2]:g}) = {paper[0]:.{digits}f}"
+    return f"ratio h2({last:g})/h2({first:g}) = {t1['ratio_last_first']:.{digits}f} ({ref})"
 
 
 def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
@@ -350,8 +361,7 @@ def table1_figure(t1: dict):
             label="paper (Vario X-treme)")
     ax.set_xlabel("position sampling period t_sp [s]")
     ax.set_ylabel("H2 norm / H2 norm at t_sp = 0.02 s")
-    ax.set_title(f"Table 1: ratio h2(0.4)/h2(0.02) = {t1['ratio_last_first']:.3f} "
-                 f"(paper {t1['paper_ratio_last_first']:.3f})", fontsize=10)
+    ax.set_title(f"Table 1: {ratio_text(t1)}", fontsize=10)
     ax.grid(alpha=0.3)
     fig.legend(loc="outside lower center", ncol=2, fontsize=9)
     return fig

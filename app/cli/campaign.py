@@ -84,7 +84,8 @@ def run_campaign_report(args: argparse.Namespace) -> int:
     print("worst cases:")
     for w in payload["worst"]:
         peak = "nan" if w["peak_p_E_m"] is None else f"{w['peak_p_E_m']:.3g}"
-        print(f"  {w['case_id']} {w['status']:<8} peak |p_E| {peak} m   {w['command']}")
+        factors = ", ".join(f"{k} {'(none)' if v == '' else v}" for k, v in w["factors"].items())
+        print(f"  {w['case_id']} {w['status']:<8} peak |p_E| {peak} m  ({factors})   {w['command']}")
     for f in payload["files"]:
         print(f"wrote {f}")
     write_json(args.json, _finite(payload))
@@ -143,7 +144,9 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786", help="run on an existing Dask cluster")
-    p.add_argument("--batch", type=int, default=None, metavar="N", help="cases per task (default 50)")
+    # the default is core.campaign.execute.DEFAULT_BATCH (not imported here: it loads the simulator);
+    # tests/test_cli_reproduce.py checks that this text says the same
+    p.add_argument("--batch", type=int, default=None, metavar="N", help="cases per task (default 100)")
     p.add_argument("--json", default=None, help="write the run's summary here")
     p.set_defaults(func=run_campaign)
 

@@ -7,10 +7,39 @@ import argparse
 import json
 import math
 import os
+import sys
+import threading
+import time
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 from core.errors import InputError
+
+#: a step longer than this says what it is doing on stderr
+SLOW_S = 2.0
+
+
+@contextmanager
+def slow_notice(text: str, after_s: float = SLOW_S) -> Iterator[None]:
+    """Print ``text`` on stderr if the block is still running after ``after_s`` seconds (a compile on
+    the first flight, say), and how long it took once it ends: a long step is never silent."""
+    t0 = time.perf_counter()
+    shown = threading.Event()
+
+    def show() -> None:
+        shown.set()
+        print(f"{text} ...", file=sys.stderr, flush=True)
+
+    timer = threading.Timer(after_s, show)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if shown.is_set():
+            print(f"{text}: done in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
 
 
 def write_json(path: str | None, payload: dict[str, Any]) -> None:

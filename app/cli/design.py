@@ -64,7 +64,7 @@ def run_trim(args: argparse.Namespace) -> int:
 def run_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level);
     --position-period is marked (and added when it is not one of the paper's periods)."""
-    from core.report import table1_payload
+    from core.report import ratio_text, table1_payload
     from core.rotorcraft.calibration import PAPER_TABLE1, TABLE1_PERIODS
     from core.rotorcraft.design import DesignConfig
 
@@ -80,7 +80,7 @@ def run_table1(args: argparse.Namespace) -> int:
         mark = "  <- --position-period" if abs(T - config.position_period) < 1e-12 else ""
         print(f"{T:7.2f}  {v:9.5f}   {vn:9.4f}    {ref}{mark}")
     print(f"t_sp = 0.02 s as a standard LTI H2 problem (scipy DARE + python-control): {payload['lti_h2']:.6f}")
-    print(f"ratio h2(0.4)/h2(0.02) = {payload['ratio_last_first']:.4f} (paper: {payload['paper_ratio_last_first']:.4f})")
+    print(ratio_text(payload, digits=4))
     if "trend_max_relative_error" in payload:
         print(f"normalized trend against the paper's: largest relative difference "
               f"{payload['trend_max_relative_error']:.2%}")

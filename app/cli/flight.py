@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, check_run_output,
-                            weights_of, write_json)
+                            slow_notice, weights_of, write_json)
 from core.errors import InputError
 from core.rotorcraft.model_error import ModelError
 
@@ -13,6 +13,7 @@ from core.rotorcraft.model_error import ModelError
 def run_simulate(args: argparse.Namespace) -> int:
     """Fly a mission on the truth model under the Eq. 23 controller."""
     from core.mission import check_ticks, load_mission
+    from core.multirate import PAPER_INPUT_NAMES
     from core.report import design_for, run_summary, terminal_progress
     from core.simulate import SimSettings, simulate
 
@@ -26,7 +27,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
     params = design.trims[0].params
     truth = error.apply(params) if error else None
-    run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed, truth_params=truth))
+    with slow_notice(f"flying {mission.name} (the first flight on this machine compiles the flight loop; "
+                     "later runs load it from the cache)"):
+        run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed, truth_params=truth))
     payload = run_summary(run, mission, params.u_max)
     payload.update(weights=args.weights, sensors=sensors, position_period_s=design.config.position_period,
                    model_error=str(error))
@@ -39,8 +42,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         if seg["p_e_m"] is not None:
             print(f"  segment {i + 1} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg "
                   "(last 2 s)")
-    print(f"  peak |p_E| {payload['peak_p_E_m']:.4g} m; peak actuator use "
-          + ", ".join(f"{v:.0%}" for v in payload["peak_actuator_fraction"]))
+    print(f"  peak |p_E| {payload['peak_p_E_m']:.4g} m; peak actuator use (of the range) "
+          + ", ".join(f"{name} {v:.0%}" for name, v in zip(PAPER_INPUT_NAMES, payload["peak_actuator_fraction"])))
     print(f"  design {payload['design_s']:.2f} s, simulation {payload['simulate_s']:.2f} s")
     write_json(args.json, payload)
     return 0 if run.status == "ok" else 1

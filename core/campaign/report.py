@@ -109,6 +109,7 @@ def campaign_report(out_dir: str | Path, report_dir: str | Path) -> dict:
     worst = []
     for row in table.take(pa.array(order, type=pa.int64())).to_pylist():
         row = {k: _safe(v) for k, v in row.items()}
+        row["factors"] = {f: row[f] for f in (*success, "seed") if f in row}  # what the campaign varied, and the seed
         row["command"] = shlex.join(["mrtrack", "campaign-fly", str(out_dir), "--case", str(row["case_id"])])
         worst.append(row)
 

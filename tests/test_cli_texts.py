@@ -1,0 +1,61 @@
+"""What the command line prints says what was computed: labels follow the arguments, help texts agree
+with the code, actuators and worst cases are named, a long step is never silent."""
+
+from __future__ import annotations
+
+import time
+
+from app.cli import main
+
+SEG = '[[segment]]\nkind = "line"\nduration = 4.0\nspeed = 1.0\n'
+
+
+def test_the_table1_ratio_is_labelled_with_the_periods_it_divides():
+    from core.report import ratio_text
+
+    paper = {"ratio_periods": [0.4, 0.02], "ratio_last_first": 1.2}
+    assert ratio_text(paper) == "ratio h2(0.4)/h2(0.02) = 1.200 (paper 1.372)"
+    slow = {"ratio_periods": [1.0, 0.02], "ratio_last_first": 1.6432}
+    assert ratio_text(slow, 4) == "ratio h2(1)/h2(0.02) = 1.6432 (paper h2(0.4)/h2(0.02) = 1.3721)"
+
+
+def test_the_batch_help_says_the_codes_default(capsys):
+    from core.campaign.execute import DEFAULT_BATCH
+
+    try:
+        main(["campaign", "--help"])
+    except SystemExit:
+        pass
+    assert f"(default {DEFAULT_BATCH})" in " ".join(capsys.readouterr().out.split())
+
+
+def test_simulate_names_the_actuators(tmp_path, monkeypatch, capsys):
+    from core.multirate import PAPER_INPUT_NAMES
+
+    f = tmp_path / "m.toml"
+    f.write_text(SEG)
+    assert main(["simulate", "--mission", str(f)]) == 0
+    line = next(s for s in capsys.readouterr().out.splitlines() if "actuator" in s)
+    assert all(f"{name} " in line for name in PAPER_INPUT_NAMES), line
+
+
+def test_a_long_step_says_what_it_does_and_how_long_it_took(capsys):
+    from app.cli.common import slow_notice
+
+    with slow_notice("compiling", after_s=0.1):
+        time.sleep(0.4)
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "compiling ..." and err[1].startswith("compiling: done in 0.")
+    with slow_notice("quick", after_s=0.5):
+        pass
+    time.sleep(0.6)
+    assert capsys.readouterr().err == ""
+
+
+def test_campaign_report_worst_cases_list_their_factors(tmp_path, capsys):
+    from tests.test_hostile_results import folder
+
+    out = folder(tmp_path)
+    assert main(["campaign-report", str(out)]) == 0
+    worst = [s for s in capsys.readouterr().out.splitlines() if "campaign-fly" in s]
+    assert worst and all("wind_mps " in s and "seed " in s for s in worst), worst

@@ -57,18 +57,36 @@ def curves(result: dict) -> dict[str, np.ndarray]:
     }
 
 
-#: the current-t_sp mark's own uPlot scale, fixed: a dot near the bottom of the plot above the
-#: current t_sp (a series on the y scale with NaN first would blank the plot: uPlot starts its
-#: min/max at a series' first value)
-MARK_SCALE, MARK_HEIGHT = "mark", 0.04
+#: the current-t_sp mark's own uPlot scale, fixed at [0, 1]: a vertical line from its bottom to its top
+#: (a series on the y scale with NaN first would blank the plot: uPlot starts its min/max at a series'
+#: first value; on its own scale NaN only leaves a gap)
+MARK_SCALE = "mark"
 
 
-def _mark(t_sp: np.ndarray, current: float) -> np.ndarray:
-    m = np.full(len(t_sp), np.nan)
-    hit = np.nonzero(np.abs(t_sp - current) < 1e-9)[0]
-    if hit.size:
-        m[hit[0]] = MARK_HEIGHT
-    return m
+def marked(t_sp: np.ndarray, ys: tuple[np.ndarray, ...], current: float) -> tuple[np.ndarray, ...]:
+    """uPlot data (x, *ys, mark) with the current t_sp as a vertical line: two samples at ``current``
+    inserted (each y interpolated there on the log axis, so the curves are unchanged; at a study
+    period they are its values) where the mark is 0 and 1; NaN (no line) elsewhere. Without the
+    current t_sp in the study's range, no mark."""
+    x = np.asarray(t_sp, dtype=float)
+    ys = tuple(np.asarray(y, dtype=float) for y in ys)
+    if not len(x) or not x[0] <= current <= x[-1]:
+        return (x,) + ys + (np.full(len(x), np.nan),)
+    k = int(np.searchsorted(x, current))
+    lx = np.log(x)
+    out = [np.concatenate([x[:k], [current, current], x[k:]])]
+    for y in ys:
+        v = float(np.interp(np.log(current), lx, y))
+        out.append(np.concatenate([y[:k], [v, v], y[k:]]))
+    mark = np.full(len(out[0]), np.nan)
+    mark[k], mark[k + 1] = 0.0, 1.0
+    return tuple(out) + (mark,)
+
+
+def x_range(t_sp: np.ndarray) -> list[float]:
+    """The study plots' x range: the data's, with a margin of 10 % on the log axis (uPlot's own log range
+    rounds out to whole decades: 10 s for data ending at 2 s)."""
+    return [float(np.min(t_sp)) / 1.1, float(np.max(t_sp)) * 1.1]
 
 
 class GpsStudyPanel(StudyPanel):
@@ -95,13 +113,12 @@ class GpsStudyPanel(StudyPanel):
                                               "the base tick to 2 s, multi- and single-rate*")
             x = {"x": {"time": False, "distr": 3, "auto": True}, MARK_SCALE: {"auto": False, "range": [0.0, 1.0]}}
             pts = {"show": True, "size": 6}
-            mark = {"show": True, "size": 14, "fill": style.hex_color("multirate")}
             self._series = (
                 {"label": "t_sp [s]"},
                 {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
                 {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
-                {"label": "current t_sp", "stroke": style.hex_color("multirate"), "width": 0, "points": mark,
-                 "scale": MARK_SCALE})
+                {"label": "current t_sp", "stroke": style.hex_color("marker"), "width": 1.5,
+                 "points": {"show": False}, "scale": MARK_SCALE})
             self.rms_plot = gui.add_uplot(
                 (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
                 title="RMS |p_E| [m] vs GPS period (mean over seeds)", scales=x, height=height, visible=False)
@@ -147,7 +164,9 @@ class GpsStudyPanel(StudyPanel):
         current = float(self._settings().design.position_period)
         for plot, multi, single in ((self.rms_plot, c["rms_multi"], c["rms_single"]),
                                     (self.h2_plot, c["h2_multi"], c["h2_single"])):
-            plot.data = (c["t_sp"], multi, single, _mark(c["t_sp"], current))
+            plot.data = marked(c["t_sp"], (multi, single), current)
+            plot.scales = {"x": {"time": False, "distr": 3, "range": x_range(c["t_sp"])},
+                           MARK_SCALE: {"auto": False, "range": [0.0, 1.0]}}
             plot.visible = True  # hidden until the first result
         r = self.result
         marked = "marked" if np.any(np.abs(c["t_sp"] - current) < 1e-9) else "not in this study: run it again"

@@ -93,7 +93,7 @@ PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 36
 #: the playback cursor in the time plots: a vertical spike on the fixed mark scale (app.compare.FAILURE_SCALE,
 #: range [0, 1]) at t_now, below the range (clipped away) elsewhere. Finite everywhere: a series on the y scale
 #: that starts with NaN blanks a uPlot plot, and one with NaN gaps is dropped where uPlot thins a dense series.
-CURSOR_SERIES = {"label": "playback t", "stroke": "#444444", "width": 1.5, "scale": FAILURE_SCALE}
+CURSOR_SERIES = {"label": "playback t", "stroke": style.hex_color("marker"), "width": 1.5, "scale": FAILURE_SCALE}
 
 
 def thinned_series(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...]) -> tuple[np.ndarray, ...]:

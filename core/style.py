@@ -14,6 +14,7 @@ RGB: dict[str, tuple[int, int, int]] = {
     "baseline": (148, 103, 189),    # a pinned earlier result, dashed
     "gps": (20, 160, 60),           # the position fixes the multi-rate controller received
     "failure": (200, 0, 0),
+    "marker": (68, 68, 68),         # a marked value on a plot axis: the current t_sp, the playback time
     "montecarlo": (232, 150, 130),  # the flights of a Monte Carlo of the design on screen (Robustness tab)         # a flight that diverged or saturated: status, notification, time mark
 }
 
@@ -25,6 +26,7 @@ LABELS: dict[str, str] = {
     "baseline": "baseline (pinned)",
     "gps": "GPS fixes",
     "failure": "flight failure",
+    "marker": "current value",
     "montecarlo": "Monte Carlo flights",
 }
 

@@ -147,10 +147,13 @@ def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
     r = dash.study.result
     assert r["noise"] and r["seeds"] == 3 and len(r["rows"]) == 7
     t_sp, rms, single, mark = dash.study.rms_plot.data
-    np.testing.assert_allclose(t_sp, [0.02, 0.04, 0.1, 0.2, 0.4, 1.0, 2.0])
+    np.testing.assert_allclose(np.unique(t_sp), [0.02, 0.04, 0.1, 0.2, 0.4, 1.0, 2.0])
     assert rms[-1] > rms[0]  # the trade-off: a slower GPS, a larger RMS |p_E|
     assert np.ptp(single) == 0.0  # the single-rate design does not depend on t_sp
-    assert np.nonzero(np.isfinite(mark))[0].tolist() == [4]  # the current 0.4 s marked
+    # the current 0.4 s marked by a vertical line: two samples at 0.4 s, from the mark scale's bottom to its top
+    assert np.nonzero(np.isfinite(mark))[0].tolist() == [4, 5] and t_sp[4] == t_sp[5] == 0.4
+    assert mark[4] == 0.0 and mark[5] == 1.0
+    assert dash.study.rms_plot.scales["x"]["range"][1] < 2.5  # the axis ends at the data (2 s), not at 10 s
     h2 = dash.study.h2_plot.data[1]
     assert np.all(np.diff(h2) > 0)  # the H2 norm grows with t_sp (Table 1)
     assert "current t_sp = 0.4 s marked" in body(page)

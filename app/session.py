@@ -130,6 +130,20 @@ def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: fl
     return tuple(out)
 
 
+def tracking_text(snap: Any, position_period: float) -> str:
+    """The status line's tracking metric: RMS and peak |p_E| of the multi-rate run and, when flown, of the
+    single-rate run, with their ratio (what the slower GPS costs); core.metrics computed them."""
+    m = snap.metrics
+    text = (f"tracking, RMS / peak |p_E|: multi-rate <span id='rms-multi'>{m.rms_p_E_m:.3g}</span> / "
+            f"{m.peak_p_E_m:.3g} m")
+    s = snap.single_metrics
+    if s is None:
+        return text + " (turn on the single-rate run to compare)"
+    ratio = m.rms_p_E_m / s.rms_p_E_m if s.rms_p_E_m > 0 else math.inf
+    return (text + f", single-rate <span id='rms-single'>{s.rms_p_E_m:.3g}</span> / {s.peak_p_E_m:.3g} m: "
+            f"**<span id='rms-ratio'>{ratio:.2g}</span>x** the RMS error with GPS every {position_period:g} s")
+
+
 def table1_marked(periods: np.ndarray, norms: np.ndarray, current: float, current_norm: float):
     """Table 1 plot data (periods, norms, marker): the marker series is NaN except at the current GPS
     period (inserted when it is not one of Table 1's periods, the norms NaN there), where it is the
@@ -801,7 +815,8 @@ class Session:
                   f"**flight (truth model): {md_text(bad)}**</span>")
         return (
             f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, position every {d.position_period:g} s  \n"
-            f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | "
+            + (tracking_text(snap, d.position_period) + "  \n" if snap is not None and snap.run is run else "")
+            + f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | "
             f"{flight}{single}  \n"
             f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
             f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "

@@ -153,7 +153,8 @@ class Settings:
         from core.rotorcraft.presets import START_PRESET, load_weights
 
         m = builtin_mission(mission_name)
-        return cls(m, design_config_for(m, weights=load_weights(START_PRESET)))
+        # the single-rate twin flown from the start: the first view shows what the slower GPS costs
+        return cls(m, design_config_for(m, weights=load_weights(START_PRESET)), single_rate=True)
 
     def single_rate_design(self) -> Any:
         """The comparison design: every channel, position included, sampled at the base tick."""

@@ -131,6 +131,24 @@ def test_page_loads_with_tabs_and_paths(dash, page):
     assert page.locator("canvas").count() >= 1  # the pixels are checked by the PNG export test
 
 
+def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
+    """With no click, the status line gives the multi-rate and the single-rate run's RMS and peak |p_E|
+    and their ratio, read from the page and checked against core.metrics of the published runs."""
+    from app.compare import metrics_of
+
+    pub = dash.wait_published(timeout=60)
+    assert pub.single_run is not None and "single" in dash.scene.handles  # both runs flown and drawn
+    page.locator("#rms-ratio").wait_for(timeout=20_000)
+    multi, single = (metrics_of(r, pub.family, pub.settings.mission) for r in (pub.run, pub.single_run))
+    shown = {k: float(page.locator(f"#{k}").inner_text()) for k in ("rms-multi", "rms-single", "rms-ratio")}
+    assert shown["rms-multi"] == pytest.approx(multi.rms_p_E_m, rel=5e-3)
+    assert shown["rms-single"] == pytest.approx(single.rms_p_E_m, rel=5e-3)
+    assert shown["rms-ratio"] == pytest.approx(multi.rms_p_E_m / single.rms_p_E_m, rel=5e-2)
+    assert shown["rms-ratio"] > 1.0  # the slower GPS tracks worse
+    status = page.locator("p:has(#status)").first.inner_text()
+    assert "with GPS every 0.4 s" in status and "single-rate" in status
+
+
 def test_position_slider_redesigns(dash, page):
     before_norm, before_path = shown_norm(page), flown(dash)
     tab(page, "Sensors")

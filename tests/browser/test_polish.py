@@ -442,9 +442,10 @@ def test_exports_are_named_titled_and_animated(dash, page):
     top = img[:30, 120:520]
     dark = np.mean(np.all(top < 90, axis=-1))
     assert 0.02 < dark < 0.4
-    # the legend: the single-rate colour appears (its entry) though no single-rate run is drawn
-    assert "single" not in dash.scene.handles
+    # the legend: the single-rate run is flown from the start, and its colour has its entry
+    assert "single" in dash.scene.handles
     legend = img[200:, :260]
+    assert np.sum(np.all(np.abs(legend - np.array(style.RGB["single"])) < 30, axis=-1)) > 20
     assert np.sum(np.all(np.abs(legend - np.array(style.RGB["multirate"])) < 30, axis=-1)) > 20
     assert np.sum(np.all(np.abs(legend - np.array(style.RGB["gps"])) < 30, axis=-1)) > 5
     page.get_by_role("button", name="figures (PDF)").click()

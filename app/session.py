@@ -141,7 +141,7 @@ def tracking_text(snap: Any, position_period: float) -> str:
         return text + " (turn on the single-rate run to compare)"
     ratio = m.rms_p_E_m / s.rms_p_E_m if s.rms_p_E_m > 0 else math.inf
     return (text + f", single-rate <span id='rms-single'>{s.rms_p_E_m:.3g}</span> / {s.peak_p_E_m:.3g} m: "
-            f"**<span id='rms-ratio'>{ratio:.2g}</span>x** the RMS error with GPS every {position_period:g} s")
+            f"**<span id='rms-ratio'>{ratio:.3g}</span>x** the RMS error with GPS every {position_period:g} s")
 
 
 def table1_marked(periods: np.ndarray, norms: np.ndarray, current: float, current_norm: float):

@@ -141,9 +141,9 @@ def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
     page.locator("#rms-ratio").wait_for(timeout=20_000)
     multi, single = (metrics_of(r, pub.family, pub.settings.mission) for r in (pub.run, pub.single_run))
     shown = {k: float(page.locator(f"#{k}").inner_text()) for k in ("rms-multi", "rms-single", "rms-ratio")}
-    assert shown["rms-multi"] == pytest.approx(multi.rms_p_E_m, rel=5e-3)
-    assert shown["rms-single"] == pytest.approx(single.rms_p_E_m, rel=5e-3)
-    assert shown["rms-ratio"] == pytest.approx(multi.rms_p_E_m / single.rms_p_E_m, rel=5e-2)
+    assert shown["rms-multi"] == pytest.approx(multi.rms_p_E_m, rel=6e-3)
+    assert shown["rms-single"] == pytest.approx(single.rms_p_E_m, rel=6e-3)
+    assert shown["rms-ratio"] == pytest.approx(multi.rms_p_E_m / single.rms_p_E_m, rel=6e-3)
     assert shown["rms-ratio"] > 1.0  # the slower GPS tracks worse
     status = page.locator("p:has(#status)").first.inner_text()
     assert "with GPS every 0.4 s" in status and "single-rate" in status

@@ -67,9 +67,13 @@ class Snapshot:
         return dataclasses.replace(self, run=None, single_run=None)
 
     def overlay(self) -> "Snapshot":
-        """The same result with its runs thinned to :data:`OVERLAY_TICKS` (a pinned baseline)."""
-        return dataclasses.replace(self, run=self.run.thinned(OVERLAY_TICKS),
-                                   single_run=None if self.single_run is None else self.single_run.thinned(OVERLAY_TICKS))
+        """The same result with its runs thinned to :data:`OVERLAY_TICKS` (a pinned baseline); itself when
+        they are that short already."""
+        run = self.run.thinned(OVERLAY_TICKS)
+        single = None if self.single_run is None else self.single_run.thinned(OVERLAY_TICKS)
+        if run is self.run and single is self.single_run:
+            return self
+        return dataclasses.replace(self, run=run, single_run=single)
 
     @property
     def nbytes(self) -> int:

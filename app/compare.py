@@ -133,13 +133,54 @@ def _segment_rows(columns: list[FlightMetrics]) -> list[tuple[str, list[float | 
     return rows
 
 
+def preset_of(weights: Any) -> str:
+    """The shipped preset ``weights`` are, or "edited weights"."""
+    from core.rotorcraft.presets import load_weights, preset_names
+
+    return next((name for name in preset_names() if load_weights(name) == weights), "edited weights")
+
+
+def describe(snap: Snapshot) -> str:
+    """A result's identity in one line: mission, GPS period, sensors, weights (plain text)."""
+    s, d = snap.settings, snap.settings.design
+    sensors = "multi-rate" + (" + single-rate" if snap.single_metrics is not None else "")
+    return f"{s.mission.name}, t_sp {d.position_period:g} s, {sensors}, {preset_of(d.weights)}"
+
+
+def settings_changes(new: Any, old: Any) -> str:
+    """What differs from ``old`` to ``new`` (two Settings), in a few words; "" when nothing does."""
+    out = []
+    if new.mission != old.mission:
+        out.append(f"mission {old.mission.name} -> {new.mission.name}" if new.mission.name != old.mission.name
+                   else "mission segments")
+    a, b = new.design, old.design
+    for name, unit in (("position_period", "s"), ("base_period", "s")):
+        if getattr(a, name) != getattr(b, name):
+            label = "t_sp" if name == "position_period" else "t_s"
+            out.append(f"{label} {getattr(b, name):g} -> {getattr(a, name):g} {unit}")
+    if a.weights != b.weights:
+        changed = [f.name for f in dataclasses.fields(a.weights) if getattr(a.weights, f.name) != getattr(b.weights, f.name)]
+        out.append("weights " + ", ".join(changed))
+    if a.alpha_grid_deg != b.alpha_grid_deg:
+        out.append("alpha grid")
+    if (new.noise, new.seed, new.noise_std) != (old.noise, old.seed, old.noise_std):
+        out.append(("noise on" if new.noise else "noise off") if new.noise != old.noise else
+                   f"seed {old.seed} -> {new.seed}" if new.seed != old.seed else "noise levels")
+    if new.single_rate != old.single_rate:
+        out.append("single-rate " + ("on" if new.single_rate else "off"))
+    return "; ".join(out)
+
+
 def metrics_table(current: Snapshot, baseline: Snapshot | None = None, show_single: bool = True) -> str:
-    """The compact metrics table (Markdown): current, single-rate (when flown), baseline, current - baseline."""
+    """The compact metrics table (Markdown): current, single-rate (when flown), baseline, current - baseline.
+    The baseline's header names its mission, GPS period, sensors and weights; a baseline of another
+    mission is compared on whole-run metrics only (its segments are not this mission's), and says so."""
     cols: list[tuple[str, FlightMetrics]] = [("current", current.metrics)]
     if show_single and current.single_metrics is not None:
         cols.append(("single-rate", current.single_metrics))
     if baseline is not None:
-        cols.append((f"baseline (result {baseline.request_id})", baseline.metrics))
+        cols.append((f"baseline #{baseline.request_id} ({describe(baseline)})", baseline.metrics))
+    other_mission = baseline is not None and baseline.settings.mission != current.settings.mission
     head = "| metric | " + " | ".join(md_text(c) for c, _ in cols) + (" | current - baseline |" if baseline else " |")
     sep = "|---" * (len(cols) + 1 + (baseline is not None)) + "|"
     ms = [m for _, m in cols]
@@ -155,6 +196,11 @@ def metrics_table(current: Snapshot, baseline: Snapshot | None = None, show_sing
     for label, get in RUN_ROWS:
         vals = [get(m) for m in ms]
         row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
+    if other_mission:
+        lines.append("")
+        lines.append(f"*the baseline flew another mission ({md_text(baseline.settings.mission.name)}): "
+                     "whole-run metrics only, no segment is compared*")
+        return "\n".join(lines)
     for label, vals in _segment_rows(ms):
         row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
     return "\n".join(lines)
@@ -201,10 +247,13 @@ class History:
         """Markdown: each entry's settings summary and headline metrics."""
         if not self._items:
             return "*no results yet*"
-        lines = ["| result | settings | H2 norm | RMS &#124;p_E&#124; [m] | flight |", "|---|---|---|---|---|"]
-        for s in self._items:
-            lines.append(f"| {md_text('#' + str(s.request_id))} | {md_text(s.summary())} | {_num(s.h2_norm)} | "
-                         f"{_num(s.metrics.rms_p_E_m)} | {_status_cell(s.metrics)} |")
+        lines = ["| result | settings | changed from the row below | H2 norm | RMS &#124;p_E&#124; [m] | flight |",
+                 "|---|---|---|---|---|---|"]
+        items = list(self._items)
+        for s, older in zip(items, items[1:] + [None]):
+            changed = "" if older is None else (settings_changes(s.settings, older.settings) or "nothing")
+            lines.append(f"| {md_text('#' + str(s.request_id))} | {md_text(s.summary())} | {md_text(changed)} | "
+                         f"{_num(s.h2_norm)} | {_num(s.metrics.rms_p_E_m)} | {_status_cell(s.metrics)} |")
         return "\n".join(lines)
 
 

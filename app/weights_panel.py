@@ -175,6 +175,7 @@ class WeightsPanel:
         self.preset = gui.add_dropdown("weight preset", names, initial_value=START_PRESET if START_PRESET in names
                                        else names[0], hint="shipped presets (core/rotorcraft/presets)")
         self.preset.on_update(lambda e: edit(e, self.load_preset))
+        self.preset_md = gui.add_markdown("")  # which weights are in use: a preset's, or a preset's edited
         self.reset = gui.add_button("reset weights", hint="back to the selected preset")
         self.reset.on_click(lambda e: edit(e, self.load_preset))
         self.sliders: dict[str, tuple[WeightSlider, Any]] = {}
@@ -212,6 +213,8 @@ class WeightsPanel:
         match = next((name for name, w in self._presets.items() if w == weights), None)
         if match is not None and self.preset.value != match:
             self.preset.value = match
+        shown = match if match is not None else f"{self.preset.value} (edited)"
+        self.preset_md.content = f"weights in use: <span id='weights-in-use'>{md_text(shown)}</span>"
         for spec, h in self.sliders.values():
             h.value = slider_exponent(spec, weights)
         for name, h in self.fields.items():

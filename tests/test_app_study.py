@@ -539,3 +539,33 @@ def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data
     assert np.isnan(marked(t, (multi, single), 3.0)[-1]).all()  # outside the study: no mark
     lo, hi = x_range(t)
     assert lo == pytest.approx(0.02 / 1.1) and hi == pytest.approx(2.2)
+
+
+def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(flown):
+    from app.compare import History, Snapshot, metrics_table
+    from app.guard import md_text
+    from app.state import Published
+    from core.mission import builtin_mission
+
+    s, fam, run = flown
+    snap = Snapshot.of(Published(3, s, fam, run, None))
+    table = metrics_table(snap, snap)
+    assert md_text("baseline #3 (paper-ramp, t_sp 0.4 s, multi-rate, paper-calibrated)") in table
+    assert md_text("seg 1 RMS") in table
+    helix = dataclasses.replace(s, mission=builtin_mission("paper-helix"))
+    other = Snapshot.of(Published(4, helix, fam, run, None))
+    across = metrics_table(snap, other)
+    assert md_text("seg 1") not in across and "whole-run metrics only" in across and md_text("paper-helix") in across
+    assert md_text("RMS |p_E| [m]") in across
+    # history rows say what changed from the row below (an edited weight is not hidden)
+    w = dataclasses.replace(s.design.weights, input_rate=tuple(2.0 * np.atleast_1d(s.design.weights.input_rate)))
+    h = History()
+    h.add(snap)
+    h.add(Snapshot.of(Published(5, dataclasses.replace(s, design=dataclasses.replace(s.design, weights=w)), fam, run,
+                                None)))
+    h.add(Snapshot.of(Published(6, dataclasses.replace(s, design=dataclasses.replace(s.design, weights=w,
+                                                                                      position_period=1.0)),
+                                fam, run, None)))
+    rows = h.table().splitlines()
+    assert md_text("t_sp 0.4 -> 1 s") in rows[2], rows[2]
+    assert md_text("weights input_rate") in rows[3], rows[3]

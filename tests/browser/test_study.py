@@ -208,6 +208,9 @@ def test_a_weight_slider_moves_the_design(dash, page):
     w = pub.settings.design.weights.vector("state", 12)
     assert np.all(w[6:9] == pytest.approx(10.0)) and w[0] == pytest.approx(0.5)  # only p_e's channels
     wait_until(lambda: shown_norm(page) != norm, 10.0, "the shown H2 norm changes")
+    # the page says the preset was edited (the dropdown alone still reads its name)
+    wait_until(lambda: page.locator("#weights-in-use").inner_text().endswith("(edited)"), 10.0,
+               "weights in use: ... (edited)")
 
 
 def test_a_preset_resets_the_weights(dash, page):
@@ -222,6 +225,7 @@ def test_a_preset_resets_the_weights(dash, page):
     wait_result(dash, page, "the default preset", lambda p: p.settings.design.weights == load_weights("default"))
     choose(page, "weight preset", START_PRESET)
     wait_result(dash, page, "the start preset again", lambda p: p.settings.design == pub.settings.design)
+    wait_until(lambda: page.locator("#weights-in-use").inner_text() == START_PRESET, 10.0, "the preset's own name")
 
 
 def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):

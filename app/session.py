@@ -464,7 +464,7 @@ class Session:
             b = gui.add_button(label)
             b.on_click(lambda e, fn=fn: self._export(e, fn))
         self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
-        self.export_md = gui.add_markdown(f"files are also saved in {md_text(self.export_dir)}")
+        self.export_md = gui.add_markdown("each export downloads at once; a copy stays in the server's export folder")
         self._exporting = threading.Lock()  # one export of this session at a time (app.export_runner: of all, too)
 
     # -- callbacks: validate, record, nothing else ---------------------------------------------
@@ -892,8 +892,8 @@ class Session:
     def _offer(self, client, filename: str, content: bytes) -> Path:
         path = export.save(self.export_dir, filename, content)
         if not self.closed:  # a tab closed during its export gets the file in the folder only
-            client.send_file_download(path.name, content, save_immediately=False)
-            self.export_md.content = f"saved {md_text(path)}"
+            client.send_file_download(path.name, content, save_immediately=True)  # one click: the file downloads
+            self.export_md.content = f"downloaded {md_text(path.name)} (a copy stays in the server's export folder)"
         return path
 
     def _require_run(self) -> Published:
@@ -986,8 +986,8 @@ class Session:
         out = [export.save(self.export_dir, name, data, within_limit=False) for name, data in files]
         export.prune(self.export_dir, keep=tuple(out))
         for p, (_, data) in zip(out, files):
-            client.send_file_download(p.name, data, save_immediately=False)
-        self.export_md.content = "saved " + ", ".join(md_text(p) for p in out)
+            client.send_file_download(p.name, data, save_immediately=True)
+        self.export_md.content = "downloaded " + ", ".join(md_text(p.name) for p in out)
         return out
 
     # -- playback ----------------------------------------------------------------------------

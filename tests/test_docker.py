@@ -258,11 +258,8 @@ def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
             assert ok and 0 <= int(ok.group(1)) <= 8, body[-2000:]
         with box.step("a PNG export downloaded"):
             tab(page, "Export")
-            page.get_by_role("button", name="3-D view (PNG)").click()
-            link = page.locator("a[download$='-3d.png']").first
-            link.wait_for(timeout=60_000)
-            with page.expect_download(timeout=30_000) as dl:
-                link.click()
+            with page.expect_download(timeout=90_000) as dl:  # one click downloads (issue #25)
+                page.get_by_role("button", name="3-D view (PNG)").click()
             name = dl.value.suggested_filename
             got = Path(dl.value.path()).read_bytes()
             assert got[:8] == b"\x89PNG\r\n\x1a\n" and len(got) > 1000

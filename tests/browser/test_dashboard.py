@@ -13,6 +13,7 @@ import os
 import re
 import time
 import urllib.request
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,7 +71,7 @@ def open_page(browser, host):
     host = getattr(host, "host", host)
 
     def connect():
-        page = browser.new_context(viewport=VIEWPORT).new_page()
+        page = browser.new_context(viewport=VIEWPORT, accept_downloads=True).new_page()
         page.goto(f"http://127.0.0.1:{host.port}/")
         page.locator("#h2norm").wait_for(timeout=20_000)
         return page
@@ -298,6 +299,13 @@ def test_screenshot_export_png(dash, page):
     page.get_by_role("button", name="figures (PDF)").click()
     pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-fig6.pdf")), 30.0, "the figures saved")
     assert pdf[-1].read_bytes()[:4] == b"%PDF"
+    # one click downloads (no notification to click), and the page names the file, never a server path
+    with page.expect_download(timeout=60_000) as dl:
+        page.get_by_role("button", name="figures (PNG)").click()
+    assert dl.value.suggested_filename.endswith("-fig6.png")
+    assert Path(dl.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    wait_until(lambda: "downloaded" in page.inner_text("body"), 10.0, "the export's note")
+    assert str(dash.export_dir) not in page.inner_text("body")
 
 
 def test_two_browsers_are_two_sessions(dash, browser, page):

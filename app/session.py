@@ -328,7 +328,7 @@ class Session:
     def _build_sensors_tab(self, gui) -> None:
         self.base_tick = gui.add_dropdown("base tick t_s [s]", BASE_TICKS, initial_value="0.02")
         self.base_tick.on_update(lambda e: self._edit(e, self._set_base_tick))
-        self.pos_period = gui.add_slider("position period [s]", 0.02, 0.02 * LIMITS["position_ticks"][1], 0.02, 0.4,
+        self.pos_period = gui.add_slider("GPS period [s]", 0.02, 0.02 * LIMITS["position_ticks"][1], 0.02, 0.4,
                                          hint="GPS sampling period, a multiple of the base tick")
         self.pos_period.on_update(lambda e: self._edit(e, self._set_position_period))
         self.noise = gui.add_checkbox("sensor noise", False)
@@ -366,7 +366,7 @@ class Session:
             self.plots[title] = gui.add_uplot(data, series, title=title, scales=PLOT_SCALES, height=PLOT_HEIGHT)
         self.table1_plot = gui.add_uplot(
             (np.array([0.02, 0.4]), np.zeros(2), np.full(2, np.nan)),
-            ({"label": "position period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
+            ({"label": "GPS period [s]"}, {"label": "H2 norm", "stroke": style.hex_color("multirate"), "width": 2,
                                                   "points": {"show": True, "size": 7}, "spanGaps": True},
              {"label": "this design", "stroke": "#111111", "width": 0,
               "points": {"show": True, "size": 13, "fill": style.hex_color("multirate"), "stroke": "#111111"}}),
@@ -575,7 +575,7 @@ class Session:
         ticks = round(v / base) if math.isfinite(v) else 0
         lo, hi = LIMITS["position_ticks"]
         if not lo <= ticks <= hi or abs(ticks * base - v) > 1e-6 * max(1.0, v):
-            raise InputError(f"position period = {v!r} s is not {lo} to {hi} base ticks of {base:g} s")
+            raise InputError(f"GPS period = {v!r} s is not {lo} to {hi} base ticks of {base:g} s")
         self.state.update_design(position_period=round(ticks * base, 12))
 
     def _set_weights(self, weights) -> None:

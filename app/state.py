@@ -33,7 +33,7 @@ LIMITS = {
     "yaw_rate_deg": (-60.0, 60.0),
     "psi_ct_deg": (-180.0, 180.0),
     "base_period": SAMPLING["base_period"],  # core.limits: the same for every front end
-    "position_ticks": (1, 50),  # the GPS period in base ticks: 1 s at the 0.02 s tick (core.limits allows 500)
+    "position_ticks": (1, 100),  # the GPS period in base ticks: 2 s at the 0.02 s tick, as far as the GPS-period study (core.limits allows 500)
     "png_px": (64, 4096),
     "seed": (0, 2**31 - 1),
     "noise v [m/s]": (0.0, 1.0),
@@ -50,7 +50,7 @@ SHOWN_NAMES = {
     "yaw_rate_deg": "yaw rate",
     "psi_ct_deg": "psi_CT",
     "base_period": "base tick",
-    "position_ticks": "position period",
+    "position_ticks": "GPS period",
     "png_px": "PNG size",
 }
 

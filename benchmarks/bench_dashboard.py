@@ -144,7 +144,7 @@ def main() -> int:
                 page.screenshot(path=args.screenshot)
 
             page.get_by_role("tab", name="Sensors").click()
-            thumb = row_input(page, "position period [s]", "[role=slider]")
+            thumb = row_input(page, "GPS period [s]", "[role=slider]")
             redesign, server = [], {"redesign": [], "mission": [], "sim": []}
             for i in range(args.repeats):
                 wait_idle(dash)
@@ -183,7 +183,7 @@ def main() -> int:
             # the GPS-period study: seven periods x 3 seeds with noise, at the start's t_sp = 0.4 s
             # (one of the seven; the redesign samples above moved the slider off it)
             page.get_by_role("tab", name="Sensors").click()
-            box = row_input(page, "position period [s]", "input:not([type=hidden])")
+            box = row_input(page, "GPS period [s]", "input:not([type=hidden])")
             box.fill("0.4")
             box.press("Enter")
             deadline = time.monotonic() + 60

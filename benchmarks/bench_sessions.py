@@ -93,7 +93,7 @@ def run(n: int, workers: int, ticks: tuple[int, ...]) -> dict:
         rss1 = rss_mb()
         base = host.start_settings.design.base_period
         periods = [round(t * base, 6) for t in ticks]  # N periods never designed before, one per session
-        redesign = burst(clients, sessions, "position period [s]", "GuiSliderMessage", periods)
+        redesign = burst(clients, sessions, "GPS period [s]", "GuiSliderMessage", periods)
         assert all(s.state.published.designed for s in sessions), "each burst request was a redesign"
         redesign["server_s"] = [s.state.published.elapsed_s for s in sessions]  # request taken to published
         durations = [21.0 + i for i in range(n)]

@@ -78,7 +78,7 @@ def test_a_path_as_the_dropdown_value_reads_no_file(dash, clients, tmp_path):
 def test_only_value_updates_are_accepted(dash, clients):
     attacker, observer = clients
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
-    slider = attacker.uuid_of("GuiSliderMessage", "position period [s]")
+    slider = attacker.uuid_of("GuiSliderMessage", "GPS period [s]")
     dd = attacker.uuid_of("GuiDropdownMessage", "built-in mission")
     props = (dash.pos_period.min, dash.pos_period.max, dash.pos_period.label, dash.pos_period.disabled)
     for updates in ({"removed": True}, {"disabled": True}, {"min": 0.5, "max": 0.6}, {"label": "pwned"},
@@ -101,15 +101,15 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
     rid, requested = dash.state.request_id, dash.state.requested
     u = {label: attacker.uuid_of(t, label) for t, label in (
-        ("GuiSliderMessage", "position period [s]"), ("GuiNumberMessage", "seed"),
+        ("GuiSliderMessage", "GPS period [s]"), ("GuiNumberMessage", "seed"),
         ("GuiNumberMessage", "design speed [m/s]"), ("GuiNumberMessage", "duration [s]"),
         ("GuiNumberMessage", "flight-path angle [deg]"), ("GuiTextMessage", "alpha grid [deg]"),
         ("GuiCheckboxMessage", "sensor noise"), ("GuiDropdownMessage", "base tick t_s [s]"),
         ("GuiUploadButtonMessage", "load mission TOML"), ("GuiNumberMessage", "PNG width [px]"))}
-    bad = (("position period [s]", 1e9, "outside the offered range [0.02, 1]"),
-           ("position period [s]", math.nan, "is not a finite number"),
-           ("position period [s]", "abc", "'abc' is not a finite number"),
-           ("position period [s]", True, "True is not a finite number"),
+    bad = (("GPS period [s]", 1e9, "outside the offered range [0.02, 1]"),
+           ("GPS period [s]", math.nan, "is not a finite number"),
+           ("GPS period [s]", "abc", "'abc' is not a finite number"),
+           ("GPS period [s]", True, "True is not a finite number"),
            ("seed", -5, "seed = -5 is outside the offered range [0, 2147483647]"),
            ("design speed [m/s]", 1e300, "1e+300 is outside the offered range [0, 15]"),
            ("duration [s]", 1e6, "duration [s] = 1000000.0 is outside the offered range [0.1, 600]"),
@@ -143,7 +143,7 @@ def test_a_connection_that_is_no_viewer_changes_nothing(dash, clients):
         assert len(dash.host.live_sessions()) == sessions  # no session, no GUI for it
         rid, value = dash.state.request_id, dash.pos_period.value
         # a uuid it learned elsewhere (the attacker's slider)
-        raw.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiSliderMessage", "position period [s]"),
+        raw.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiSliderMessage", "GPS period [s]"),
                  updates={"value": 0.3})
         raw.pump(0.8)
         assert dash.pos_period.value == value and dash.state.request_id == rid
@@ -158,7 +158,7 @@ def test_a_session_cannot_reach_another_sessions_controls(dash, clients):
     victim = observer.session
     rid, value, requested = victim.state.request_id, victim.pos_period.value, victim.state.requested
     n_obs, own_rid = len(observer.messages), dash.state.request_id
-    for label, t, v in (("position period [s]", "GuiSliderMessage", 0.3),
+    for label, t, v in (("GPS period [s]", "GuiSliderMessage", 0.3),
                         ("built-in mission", "GuiDropdownMessage", "paper-helix"),
                         ("sensor noise", "GuiCheckboxMessage", True)):
         attacker.send("GuiUpdateMessage", uuid=observer.uuid_of(t, label), updates={"value": v})
@@ -184,7 +184,7 @@ def test_uploads_are_bounded_before_they_are_kept(dash, clients):
     rid = dash.state.request_id
     upload(attacker, "big.toml", b"#" * 200, declared=10_000_000)  # declares 10 MB
     upload(attacker, "liar.toml", b"#" * 150_000, declared=100)  # declares 100 bytes, sends 150 kB
-    slider = attacker.uuid_of("GuiSliderMessage", "position period [s]")
+    slider = attacker.uuid_of("GuiSliderMessage", "GPS period [s]")
     attacker.send("FileTransferStartUpload", source_component_uuid=slider, transfer_uuid=str(uuid.uuid4()),
                   filename="x.toml", mime_type="text/plain", part_count=1, size_bytes=10)
     settle(dash, attacker, observer)
@@ -252,7 +252,7 @@ def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
     raw = raw_session(dash.host)
     try:
         n_ref, n = dash.guard.refused, len(raw.messages)
-        slider = raw.uuid_of("GuiSliderMessage", "position period [s]")
+        slider = raw.uuid_of("GuiSliderMessage", "GPS period [s]")
         for _ in range(300):
             raw.send("GuiUpdateMessage", uuid=slider, updates={"value": 1e9})
         deadline = time.monotonic() + 10

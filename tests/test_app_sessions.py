@@ -55,7 +55,7 @@ def test_beyond_the_cap_a_browser_gets_the_busy_page_and_joins_when_a_session_fr
         # what it sends changes nothing (here: a leaked uuid of a's slider)
         a.pump(0.5)
         rid = sa.state.request_id
-        c.send("GuiUpdateMessage", uuid=a.uuid_of("GuiSliderMessage", "position period [s]"), updates={"value": 0.3})
+        c.send("GuiUpdateMessage", uuid=a.uuid_of("GuiSliderMessage", "GPS period [s]"), updates={"value": 0.3})
         c.pump(0.5)
         assert sa.state.request_id == rid and len(host.live_sessions()) == 2
         # a leaves: c takes its slot, with a session of its own at the start settings
@@ -65,7 +65,7 @@ def test_beyond_the_cap_a_browser_gets_the_busy_page_and_joins_when_a_session_fr
         assert sc is not sa and sc.client.client_id != sa.client.client_id
         pub = sc.wait_published(timeout=60.0)
         assert pub.settings == host.start_settings
-        wait_until(lambda: c.pump(0.2) is not None and "position period [s]" in controls(c, n), 10.0,
+        wait_until(lambda: c.pump(0.2) is not None and "GPS period [s]" in controls(c, n), 10.0,
                    "c got its controls")
         assert sa.closed and not sb.closed and host.waiting == []
     finally:
@@ -108,7 +108,7 @@ def test_an_idle_session_is_freed_and_its_memory_released(small):
         assert host.freed[-1][1] == "idle"
         # and what the idle browser sends now reaches nothing
         rid = s_new.state.request_id
-        idle.send("GuiUpdateMessage", uuid=idle.uuid_of("GuiSliderMessage", "position period [s]"),
+        idle.send("GuiUpdateMessage", uuid=idle.uuid_of("GuiSliderMessage", "GPS period [s]"),
                   updates={"value": 0.3})
         idle.pump(0.5)
         assert s_new.state.request_id == rid and s_busy.state.requested.design.position_period == 0.4

@@ -50,7 +50,7 @@ BASE = session_file.session_toml(Settings.initial())
     (BASE + "\ncolour = 1\n", "unknown key 'colour'"),
     (BASE.replace("[sensors]", "[sensors]\nnoize = true"), "[sensors] unknown key 'noize': did you mean noise?"),
     (BASE.replace("base_period_s = 0.02", "base_period_s = 0.03"), "base_period_s = 0.03 s is not one of 0.01, 0.02, 0.04"),
-    (BASE.replace("position_period_s = 0.4", "position_period_s = 5.0"), "position_period_s = 5.0 s is not 1 to 50 base ticks"),
+    (BASE.replace("position_period_s = 0.4", "position_period_s = 5.0"), "position_period_s = 5.0 s is not 1 to 100 base ticks"),
     (BASE.replace("position_period_s = 0.4", "position_period_s = nan"), "position_period_s = nan must be a finite number"),
     (BASE.replace("seed = 0", "seed = -3"), "seed = -3 is outside [0, 2147483647]"),
     (BASE.replace("seed = 0", "seed = 1.5"), "seed = 1.5 must be a whole number"),

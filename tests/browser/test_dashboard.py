@@ -154,7 +154,7 @@ def test_position_slider_redesigns(dash, page):
     before_norm, before_path = shown_norm(page), flown(dash)
     tab(page, "Sensors")
     t0 = time.monotonic()
-    set_number(page, "position period [s]", 0.2)
+    set_number(page, "GPS period [s]", 0.2)
     wait_until(lambda: shown_norm(page) != before_norm, 10.0, "the shown H2 norm changes")
     assert time.monotonic() - t0 < 10.0
     pub = dash.state.published
@@ -166,7 +166,7 @@ def test_position_slider_redesigns(dash, page):
 
 def test_fifty_slider_changes_stay_responsive(dash, page):
     tab(page, "Sensors")
-    thumb = by_label(page, "position period [s]").locator("[role=slider]")
+    thumb = by_label(page, "GPS period [s]").locator("[role=slider]")
     start = float(thumb.get_attribute("aria-valuenow"))
     published_before = dash.published_count
     rid_before = dash.state.request_id
@@ -317,7 +317,7 @@ def test_two_browsers_are_two_sessions(dash, browser, page):
     try:
         before_a = sa.state.published.settings
         tab(a, "Sensors")
-        set_number(a, "position period [s]", 0.3)
+        set_number(a, "GPS period [s]", 0.3)
         tab(b, "Mission")
         choose(b, "built-in mission", "paper-helix")
         a.get_by_text("position every 0.3 s").first.wait_for(timeout=15_000)

@@ -67,19 +67,19 @@ def test_gps_period_above_the_maximum_is_refused_not_clamped(dash, page):
     tab(page, "Sensors")
     accepted = dash.state.requested.design.position_period
     rid = dash.state.request_id
-    set_number(page, "position period [s]", 2.0)  # the reproduction: 2 s, Enter, then click elsewhere
-    text = notification(page, r"position period \[s\] = 2(\.0)? is outside the offered range")
-    assert "[0.02, 1]" in text
-    wait_box(page, "position period [s]", accepted)  # back to the last accepted value
-    page.locator("body").click(position={"x": 200, "y": 400})  # blur: the box must not send a clamped 1.0
+    set_number(page, "GPS period [s]", 3.0)  # past the maximum (2 s), Enter, then click elsewhere
+    text = notification(page, r"GPS period \[s\] = 3(\.0)? is outside the offered range")
+    assert "[0.02, 2]" in text
+    wait_box(page, "GPS period [s]", accepted)  # back to the last accepted value
+    page.locator("body").click(position={"x": 200, "y": 400})  # blur: the box must not send a clamped 2.0
     time.sleep(1.0)
     assert dash.state.request_id == rid and dash.state.requested.design.position_period == accepted
     assert f"every {accepted:g} s" in page.inner_text("body")
-    set_number(page, "position period [s]", 1.0)  # the slider's maximum is accepted
-    wait_until(lambda: dash.state.requested.design.position_period == 1.0, 5.0, "1 s recorded")
+    set_number(page, "GPS period [s]", 2.0)  # the slider's maximum is accepted
+    wait_until(lambda: dash.state.requested.design.position_period == 2.0, 5.0, "2 s recorded")
     pub = dash.wait_published(timeout=90)
-    assert pub.settings.design.position_period == 1.0
-    set_number(page, "position period [s]", 0.4)
+    assert pub.settings.design.position_period == 2.0
+    set_number(page, "GPS period [s]", 0.4)
     dash.wait_published(dash.state.request_id, timeout=60)
     close_notifications(page)
 
@@ -102,7 +102,7 @@ def test_refused_edit_reverts_and_blocks_nothing(dash, browser, page):  # noqa: 
         assert "| 55 |" not in page.inner_text("body")
         # a valid edit of another field goes through at once
         tab(page, "Sensors")
-        set_number(page, "position period [s]", 0.2)
+        set_number(page, "GPS period [s]", 0.2)
         pub2 = wait_until(lambda: (p := dash.state.published) is not pub and p.settings.design.position_period == 0.2
                           and p, 60.0, "the 0.2 s design published")
         assert pub2.settings.mission == pub.settings.mission

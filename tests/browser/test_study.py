@@ -44,7 +44,7 @@ def test_metrics_appear_and_change_with_the_gps_period_with_noise(dash, page):
     label_of(page, "sensor noise").click()
     wait_result(dash, page, "a noisy run", lambda p: p.settings.noise)
     noisy = current(dash).metrics
-    set_number(page, "position period [s]", 1.0)
+    set_number(page, "GPS period [s]", 1.0)
     wait_result(dash, page, "the noisy run at t_sp = 1 s",
                 lambda p: p.settings.noise and p.settings.design.position_period == pytest.approx(1.0))
     slow = current(dash).metrics
@@ -53,7 +53,7 @@ def test_metrics_appear_and_change_with_the_gps_period_with_noise(dash, page):
     page.get_by_text(f"{slow.rms_p_E_m:.4g}").first.wait_for(timeout=10_000)
     assert f"{noisy.rms_p_E_m:.4g}" not in page.locator("table").first.inner_text()
     tab(page, "Sensors")
-    set_number(page, "position period [s]", 0.4)
+    set_number(page, "GPS period [s]", 0.4)
     label_of(page, "sensor noise").click()
     wait_result(dash, page, "back to the noise-free run at 0.4 s",
                 lambda p: not p.settings.noise and p.settings.design.position_period == pytest.approx(0.4))
@@ -69,7 +69,7 @@ def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
     assert dash.compare.baseline is pinned and "baseline" in dash.scene.handles
     np.testing.assert_array_equal(dash.scene.view["baseline"], dash.scene.view["flown"])
     tab(page, "Sensors")
-    set_number(page, "position period [s]", 1.0)
+    set_number(page, "GPS period [s]", 1.0)
     pub = wait_result(dash, page, "the run at t_sp = 1 s", lambda p: p.settings.design.position_period == pytest.approx(1.0))
     assert dash.compare.baseline is pinned and dash.scene.handles["baseline"].visible
     assert np.abs(dash.scene.view["baseline"] - dash.scene.view["flown"]).max() > 1e-3
@@ -115,7 +115,7 @@ def test_session_save_then_load_restores_the_settings(dash, page):
     text = files[-1].read_text()
     assert 'format = "mrtrack-session-1"' in text and "[design.weights]" in text
     tab(page, "Sensors")
-    set_number(page, "position period [s]", 0.2)
+    set_number(page, "GPS period [s]", 0.2)
     set_number(page, "seed", 5)
     wait_until(lambda: dash.state.requested.seed == 5 and dash.state.requested.design.position_period == 0.2,
                10.0, "the settings changed")
@@ -131,7 +131,7 @@ def test_session_save_then_load_restores_the_settings(dash, page):
     with page.expect_file_chooser() as chooser:
         page.get_by_role("button", name="load session TOML").click()
     chooser.value.set_files(files=[{"name": "bad.toml", "mimeType": "text/plain", "buffer": bad.encode()}])
-    page.get_by_text(re.compile(r"position_period_s = 99\.0 s is not 1 to 50 base ticks")).first.wait_for(timeout=10_000)
+    page.get_by_text(re.compile(r"position_period_s = 99\.0 s is not 1 to 100 base ticks")).first.wait_for(timeout=10_000)
     assert dash.state.request_id == rid
 
 
@@ -188,14 +188,14 @@ def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, pag
     # a new design: the flights are of an earlier one, and hidden
     tab(page, "Sensors")
     rid = dash.state.request_id
-    set_number(page, "position period [s]", 0.2)
+    set_number(page, "GPS period [s]", 0.2)
     wait_result(dash, page, "the 0.2 s design", lambda p: p.request_id > rid)
     wait_until(lambda: "montecarlo" not in dash.scene.handles, 10.0, "the stale flights hidden")
     tab(page, "Robustness")
     page.get_by_text("of an earlier design or mission").first.wait_for(timeout=10_000)
     tab(page, "Sensors")
     rid = dash.state.request_id
-    set_number(page, "position period [s]", 0.4)
+    set_number(page, "GPS period [s]", 0.4)
     wait_result(dash, page, "back at 0.4 s", lambda p: p.request_id > rid)
 
 

@@ -90,6 +90,7 @@ GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames
 MAX_RENDER_PIXELS = 4096 * 4096
 RENDER_TIMEOUT_S = 20.0  # a browser that does not answer a render request within this is an export failure
 PLOT_POINTS = 1000  # samples per plotted series at most (the page draws some 360 px)
+STRIP_HEIGHT = 130  # the |p_E|(t) strip under the status line [px]
 #: the playback cursor in the time plots: a vertical spike on the fixed mark scale (app.compare.FAILURE_SCALE,
 #: range [0, 1]) at t_now, below the range (clipped away) elsewhere. Finite everywhere: a series on the y scale
 #: that starts with NaN blanks a uPlot plot, and one with NaN gaps is dropped where uPlot thins a dense series.
@@ -128,6 +129,24 @@ def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: fl
     cursor[k], cursor[k + 1] = 1.0, 1.0
     out.append(cursor)
     return tuple(out)
+
+
+def strip_data(run: Any, single_run: Any | None) -> tuple[np.ndarray, ...]:
+    """The |p_E|(t) strip's data: t and |p_E| of ``run`` and, when flown, on the same ticks, of
+    ``single_run`` (a run that stopped early ends in a gap), thinned to PLOT_POINTS samples."""
+    t = np.asarray(run.t, dtype=float)
+    multi = np.linalg.norm(np.asarray(run.p_E, dtype=float), axis=1)
+    if single_run is None:
+        return thinned_series((t, multi), (False,))
+    ts = np.asarray(single_run.t, dtype=float)
+    ys = np.linalg.norm(np.asarray(single_run.p_E, dtype=float), axis=1)
+    single = ys if len(ts) == len(t) and np.array_equal(ts, t) else np.interp(t, ts, ys, right=np.nan)
+    return thinned_series((t, multi, single), (False, False))
+
+
+#: the strip's series: time, the multi-rate and the single-rate |p_E|
+STRIP_SERIES = ({"label": "t [s]"}, {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 1.5},
+                {"label": "single-rate", "stroke": style.hex_color("single"), "width": 1.5})
 
 
 def tracking_text(snap: Any, position_period: float) -> str:
@@ -269,6 +288,10 @@ class Session:
         self.status = gui.add_markdown(STATUS_MARK + self._status_main)
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
         self.progress_md = gui.add_markdown("", visible=False)
+        # the first view's strip: |p_E|(t) of both runs, right under the status line (no scrolling)
+        self.strip = gui.add_uplot((np.array([0.0, 1.0]), np.zeros(2), np.zeros(2)), STRIP_SERIES,
+                                   title="|p_E|(t) [m]", scales={"x": {"time": False, "auto": True}},
+                                   height=STRIP_HEIGHT)
         self.legend = gui.add_html(legend_html())
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
@@ -705,6 +728,8 @@ class Session:
             self.time_slider.value = min(float(self.time_slider.value), t_end)
             self.scene.set_time(float(self.time_slider.value))
             snap = self.compare.published(pub, bool(self.show_single.value))
+            data = strip_data(run, pub.single_run)
+            self.strip.series, self.strip.data = STRIP_SERIES[:len(data)], data
             self._draw_overlays()
             self._analysis_plots(pub.analysis, pub)
             self._status_main = self._status_text(pub)

@@ -111,3 +111,27 @@ def test_the_export_folder_is_kept_within_its_limit(tmp_path, monkeypatch):
     big = save(tmp_path, "big.gif", b"y" * 4000)
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["big.gif"] and big.read_bytes() == b"y" * 4000
     assert prune(tmp_path, limit_bytes=1e9) == []
+
+
+def test_the_strip_shows_both_runs_on_the_same_ticks():
+    import numpy as np
+
+    from app.session import PLOT_POINTS, strip_data
+    from core.simulate import SimResult
+
+    def run(n, scale):
+        t = np.arange(n) * 0.02
+        p = np.column_stack([np.sin(t), np.cos(t), t]) * scale
+        z = np.zeros((n, 3))
+        return SimResult(t=t, x=np.zeros((n, 16)), u=np.zeros((n, 4)), p_ref=z, x_e=np.zeros((n, 12)), p_E=p,
+                         lambda_E=z, alpha=np.zeros(n), segment=np.zeros(n, int), gps_t=t[:1], gps_p=z[:1],
+                         status="ok")
+
+    a, b = run(3001, 2.0), run(3001, 1.0)
+    t, multi, single = strip_data(a, b)
+    assert len(t) <= PLOT_POINTS + 2 and t[-1] == a.t[-1]
+    np.testing.assert_allclose(multi, 2.0 * single)
+    short = run(1000, 1.0)  # a single-rate run that stopped early: a gap after its end
+    _, _, s = strip_data(a, short)
+    assert np.isnan(s[t > short.t[-1]]).all() and np.isfinite(s[t <= short.t[-1]]).all()
+    assert len(strip_data(a, None)) == 2

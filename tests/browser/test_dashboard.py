@@ -148,6 +148,15 @@ def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
     assert shown["rms-ratio"] > 1.0  # the slower GPS tracks worse
     status = page.locator("p:has(#status)").first.inner_text()
     assert "with GPS every 0.4 s" in status and "single-rate" in status
+    # the |p_E|(t) strip of both runs is in sight without scrolling
+    title = page.locator(".u-title", has_text="|p_E|(t) [m]").first
+    title.wait_for(timeout=10_000)
+    box = page.locator(".uplot", has=title).first.bounding_box()
+    assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= VIEWPORT["height"], box
+    t, multi, single = dash.strip.data
+    k = np.searchsorted(pub.run.t, t)
+    np.testing.assert_allclose(multi, np.linalg.norm(pub.run.p_E[k], axis=1), rtol=1e-12)
+    np.testing.assert_allclose(single, np.linalg.norm(pub.single_run.p_E[k], axis=1), rtol=1e-12)
 
 
 def test_position_slider_redesigns(dash, page):

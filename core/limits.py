@@ -23,7 +23,7 @@ __all__ = ["SAMPLING", "check_sampling", "check_grid_points"]
 SAMPLING = {
     "base_period": (0.005, 0.1),      # the base tick t_s [s]
     "position_ticks": (1, 500),       # the GPS period in base ticks (h of the design)
-    "grid_points": (3, 40),           # flight-path angles of the design grid
+    "grid_points": (3, 64),           # flight-path angles of the design grid (the dashboard offers 40)
     "design_ticks": (3, 6000),        # grid points x ticks per period: the syntheses' total length
 }
 

@@ -401,7 +401,8 @@ class Session:
             self.client.add_notification("Monte Carlo flights dropped", f"this session's results exceed its memory "
                                          f"budget of {budget / 2**20:.0f} MB: the tab keeps the numbers only",
                                          color="yellow", auto_close_seconds=10.0)
-        give_back()
+        # no heap trim here (it costs ~0.1 s after large frees, on every publish): with the mmap threshold
+        # pinned (app.memory), a replaced run's arrays go back to the system as they are freed
 
     def _draw_flights(self, paths) -> None:
         with self.client.atomic():

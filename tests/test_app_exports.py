@@ -191,7 +191,9 @@ def test_another_tabs_edits_stay_fast_while_one_tab_exports_in_a_loop(host):
         t.start()
         uuid = b.uuid_of("GuiNumberMessage", "duration [s]")
         times = []
-        for i in range(12):
+        for i in range(80):  # at least 12 edits, and at least 3 exports made meanwhile
+            if i >= 12 and exported[0] >= 3:
+                break
             before = sb.state.request_id
             t0 = time.perf_counter()
             b.send("GuiUpdateMessage", uuid=uuid, updates={"value": 21.0 + i % 2})

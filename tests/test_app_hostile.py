@@ -106,7 +106,7 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd
         ("GuiNumberMessage", "flight-path angle [deg]"), ("GuiTextMessage", "alpha grid [deg]"),
         ("GuiCheckboxMessage", "sensor noise"), ("GuiDropdownMessage", "base tick t_s [s]"),
         ("GuiUploadButtonMessage", "load mission TOML"), ("GuiNumberMessage", "PNG width [px]"))}
-    bad = (("GPS period [s]", 1e9, "outside the offered range [0.02, 1]"),
+    bad = (("GPS period [s]", 1e9, "outside the offered range [0.02, 2]"),
            ("GPS period [s]", math.nan, "is not a finite number"),
            ("GPS period [s]", "abc", "'abc' is not a finite number"),
            ("GPS period [s]", True, "True is not a finite number"),

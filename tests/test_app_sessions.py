@@ -218,13 +218,14 @@ def test_two_sessions_exporting_one_run_name_at_once_get_their_own_files(tmp_pat
         assert errors == []
         for s in (sa, sb):
             want = s.state.published
-            docs = [json.loads(data) for name, data in sent[s] if name.endswith(".json")]
-            assert len(docs) == 6
+            docs = [json.loads(data) for name, data in sent[s] if name.endswith("-run.json")]
+            assert len(docs) == 6  # (each export also sends the single-rate run's -run-single files)
+            assert len([name for name, _ in sent[s] if name.endswith("-run-single.json")]) == 6
             assert all(d["settings"]["sensors"]["position_period_s"] == want.settings.design.position_period for d in docs)
             import io
 
             for name, data in sent[s]:
-                if name.endswith(".npz"):
+                if name.endswith("-run.npz"):
                     with np.load(io.BytesIO(data)) as z:
                         assert np.array_equal(z["t"], want.run.t) and np.array_equal(z["x"], want.run.x)
         on_disk = json.loads((tmp_path / "paper-ramp-run.json").read_text())  # whole, one session's

@@ -63,7 +63,7 @@ def curves(result: dict) -> dict[str, np.ndarray]:
 MARK_SCALE = "mark"
 
 
-def marked(t_sp: np.ndarray, ys: tuple[np.ndarray, ...], current: float) -> tuple[np.ndarray, ...]:
+def with_mark(t_sp: np.ndarray, ys: tuple[np.ndarray, ...], current: float) -> tuple[np.ndarray, ...]:
     """uPlot data (x, *ys, mark) with the current t_sp as a vertical line: two samples at ``current``
     inserted (each y interpolated there on the log axis, so the curves are unchanged; at a study
     period they are its values) where the mark is 0 and 1; NaN (no line) elsewhere. Without the
@@ -164,7 +164,7 @@ class GpsStudyPanel(StudyPanel):
         current = float(self._settings().design.position_period)
         for plot, multi, single in ((self.rms_plot, c["rms_multi"], c["rms_single"]),
                                     (self.h2_plot, c["h2_multi"], c["h2_single"])):
-            plot.data = marked(c["t_sp"], (multi, single), current)
+            plot.data = with_mark(c["t_sp"], (multi, single), current)
             plot.scales = {"x": {"time": False, "distr": 3, "range": x_range(c["t_sp"])},
                            MARK_SCALE: {"auto": False, "range": [0.0, 1.0]}}
             plot.visible = True  # hidden until the first result

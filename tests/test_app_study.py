@@ -524,19 +524,19 @@ def test_a_stopped_study_process_is_replaced_and_the_waiting_studies_go_on(share
 
 
 def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data():
-    from app.gps_study import marked, x_range
+    from app.gps_study import with_mark, x_range
 
     t = np.array([0.02, 0.1, 0.4, 1.0, 2.0])
     multi, single = np.array([0.1, 0.12, 0.17, 0.3, 0.5]), np.array([0.1, 0.1, 0.1, 0.1, 0.1])
-    x, m, s, mark = marked(t, (multi, single), 0.4)
+    x, m, s, mark = with_mark(t, (multi, single), 0.4)
     # two samples at t_sp = 0.4 s, the mark from the bottom (0) to the top (1) of its fixed scale
     assert list(x) == [0.02, 0.1, 0.4, 0.4, 0.4, 1.0, 2.0]
     assert np.isnan(mark[[0, 1, 4, 5, 6]]).all() and list(mark[2:4]) == [0.0, 1.0]
     assert np.allclose(m[2:5], 0.17) and np.allclose(s, 0.1)  # the curves pass through unchanged
     # between study periods: interpolated on the log axis
-    x, m, _, mark = marked(t, (multi, single), 0.2)
+    x, m, _, mark = with_mark(t, (multi, single), 0.2)
     assert x[2] == x[3] == 0.2 and np.isclose(m[2], 0.12 + (0.17 - 0.12) * np.log(2) / np.log(4))
-    assert np.isnan(marked(t, (multi, single), 3.0)[-1]).all()  # outside the study: no mark
+    assert np.isnan(with_mark(t, (multi, single), 3.0)[-1]).all()  # outside the study: no mark
     lo, hi = x_range(t)
     assert lo == pytest.approx(0.02 / 1.1) and hi == pytest.approx(2.2)
 

@@ -399,7 +399,7 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     widths = page.evaluate("() => Array.from(document.querySelectorAll('.u-title')).map("
                            "e => [e.textContent, e.scrollWidth, e.clientWidth, e.closest('.uplot').getBoundingClientRect().right])")
     panel = page.locator(".mantine-ScrollArea-viewport").first.bounding_box()
-    assert len(widths) == len(dash.plots) + 2
+    assert len(widths) == len(dash.plots) + 3  # the time plots, the |p_E|(t) strip, Table 1, the multipliers
     for text, sw, cw, right in widths:
         assert sw <= cw and right <= panel["x"] + panel["width"] + 1, text
     # the status line stays in sight when the panel is scrolled to its end
@@ -488,7 +488,8 @@ def test_the_helicopter_comes_from_static(dash, page):
 
     root = Path(__file__).resolve().parents[2]
     assert bytes(dash.scene.heli.glb_data) == (root / "static" / "helicopter.glb").read_bytes()
-    hidden = [dash.scene.handles[k] for k in ("reference", "flown", "gps")] + [dash.scene.grid] + list(
+    hidden = [dash.scene.handles[k] for k in ("reference", "flown", "gps", "single") if k in dash.scene.handles] + [
+        dash.scene.grid] + list(
         dash.scene.axes.values())
     for h in hidden:  # nothing but the mesh at the helicopter's place
         h.visible = False

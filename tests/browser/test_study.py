@@ -154,8 +154,9 @@ def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
     assert np.nonzero(np.isfinite(mark))[0].tolist() == [4, 5] and t_sp[4] == t_sp[5] == 0.4
     assert mark[4] == 0.0 and mark[5] == 1.0
     assert dash.study.rms_plot.scales["x"]["range"][1] < 2.5  # the axis ends at the data (2 s), not at 10 s
-    h2 = dash.study.h2_plot.data[1]
-    assert np.all(np.diff(h2) > 0)  # the H2 norm grows with t_sp (Table 1)
+    t_h2, h2 = dash.study.h2_plot.data[:2]
+    keep = np.r_[True, np.diff(t_h2) > 0]  # without the mark's two samples at 0.4 s
+    assert np.all(np.diff(h2[keep]) > 0)  # the H2 norm grows with t_sp (Table 1)
     assert "current t_sp = 0.4 s marked" in body(page)
 
 

@@ -306,12 +306,18 @@ def test_screenshot_export_png(dash, page):
     with np.load(npz[-1]) as data:
         assert data["x"].shape[1] >= 16 and data["t"].size == dash.state.published.run.t.size
     # one click downloads (no notification to click), and the page names the file, never a server path
-    with page.expect_download(timeout=60_000) as dl:
-        page.get_by_role("button", name="figures (PDF)").click()
+    downloads = []
+    page.on("download", downloads.append)  # every export's files arrive as downloads (the run's four too)
+    page.get_by_role("button", name="figures (PDF)").click()
     pdf = wait_until(lambda: sorted(dash.export_dir.glob("*-fig6.pdf")), 30.0, "the figures saved")
     assert pdf[-1].read_bytes()[:4] == b"%PDF"
-    assert dl.value.suggested_filename.endswith("-fig6.pdf")
-    assert Path(dl.value.path()).read_bytes() == pdf[-1].read_bytes()
+    for _ in range(600):  # events reach a sync playwright page only while it waits
+        got = [d for d in downloads if d.suggested_filename.endswith("-fig6.pdf")]
+        if got:
+            break
+        page.wait_for_timeout(100)
+    assert got, [d.suggested_filename for d in downloads]
+    assert Path(got[-1].path()).read_bytes() == pdf[-1].read_bytes()
     wait_until(lambda: "downloaded" in page.inner_text("body"), 10.0, "the export's note")
     assert str(dash.export_dir) not in page.inner_text("body")
 

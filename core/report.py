@@ -111,8 +111,8 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
 def ratio_text(t1: dict, digits: int = 3) -> str:
     """"ratio h2(T1)/h2(T0) = r (paper ...)" of a table1_payload, with the periods it was computed at; the
     paper's ratio is its 0.4 s over 0.02 s, said so when the periods differ."""
-    last, first = t1["ratio_periods"]
-    paper = (PAPER_TABLE1[-1] / PAPER_TABLE1[0], TABLE1_PERIODS[-1], TABLE1_PERIODS[0])
+    first, last = t1["t_sp"][0], t1["t_sp"][-1]  # ratio_last_first is h2 at the last over h2 at the first
+    paper = (t1.get("paper_ratio_last_first", PAPER_TABLE1[-1] / PAPER_TABLE1[0]), TABLE1_PERIODS[-1], TABLE1_PERIODS[0])
     same = abs(last - paper[1]) < 1e-12 and abs(first - paper[2]) < 1e-12
     ref = f"paper {paper[0]:.{digits}f}" if same else f"paper h2({paper[1]:g})/h2({paper[2]:g}) = {paper[0]:.{digits}f}"
     return f"ratio h2({last:g})/h2({first:g}) = {t1['ratio_last_first']:.{digits}f} ({ref})"

@@ -13,9 +13,9 @@ SEG = '[[segment]]\nkind = "line"\nduration = 4.0\nspeed = 1.0\n'
 def test_the_table1_ratio_is_labelled_with_the_periods_it_divides():
     from core.report import ratio_text
 
-    paper = {"ratio_periods": [0.4, 0.02], "ratio_last_first": 1.2}
+    paper = {"t_sp": [0.02, 0.1, 0.4], "ratio_last_first": 1.2}
     assert ratio_text(paper) == "ratio h2(0.4)/h2(0.02) = 1.200 (paper 1.372)"
-    slow = {"ratio_periods": [1.0, 0.02], "ratio_last_first": 1.6432}
+    slow = {"t_sp": [0.02, 0.4, 1.0], "ratio_last_first": 1.6432}
     assert ratio_text(slow, 4) == "ratio h2(1)/h2(0.02) = 1.6432 (paper h2(0.4)/h2(0.02) = 1.3721)"
 
 

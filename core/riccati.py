@@ -657,11 +657,14 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
     if bad is not None:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
-    Ac, Gc, Hc = _period_map(_condense(A, B, C, D, groups))
+    try:
+        period_map = _period_map(_condense(A, B, C, D, groups))
+    except np.linalg.LinAlgError:  # a condensed tick's factor is not positive definite: the fallback below
+        period_map = None
     padded = _padded(A, B, C, D, groups)
 
     method, ev, radius = "doubling", None, np.inf
-    X0 = _sda(Ac, Gc, Hc)
+    X0 = _sda(*period_map) if period_map is not None else None
     if X0 is not None:
         try:
             X = _sweep(A, B, C, D, X0, groups)

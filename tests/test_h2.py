@@ -248,3 +248,23 @@ def test_non_integer_sizes_are_named():
         h2syn(P, 2.0, nu)
     with pytest.raises(InputError, match="ncon = '2' must be an integer"):
         h2syn(P, ny, "2")
+
+
+def test_a_condensed_tick_that_is_not_positive_definite_takes_the_fallback_not_a_raw_error():
+    """The benchmark's square-D12 plant (paper sizes, D12 square, C~ = 0): the period map's Cholesky
+    factor fails there, which once let a raw LinAlgError out of h2syn; it takes the lifted-DARE fallback
+    and agrees with the lifted DAREs of tests/references.py (the bench's figure: 3.8e-12)."""
+    from core.h2 import h2syn
+    from core.random_plants import random_h2_plant
+    from tests.references import lifted_dare_design
+
+    h, ny = 20, 16
+    sampled = np.ones((h, ny))
+    sampled[1:, 6:9] = 0.0
+    sampled[1:, 12:15] = 0.0
+    P = random_h2_plant(np.random.default_rng(0), h, n=28, nw=20, nu=4, nz=4, ny=ny, sampled=sampled, radius=1.05)
+    res = h2syn(P, ny, 4)
+    assert res.control.method == "lifted DARE"
+    _norm, _radius, X, Y = lifted_dare_design(P, ny, 4)
+    assert np.abs(res.control.X - np.stack(X)).max() <= 1e-10 * np.abs(np.stack(X)).max()
+    assert np.abs(res.filter.Y - np.stack(Y)).max() <= 1e-10 * np.abs(np.stack(Y)).max()

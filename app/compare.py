@@ -135,9 +135,9 @@ def _segment_rows(columns: list[FlightMetrics]) -> list[tuple[str, list[float | 
 
 def preset_of(weights: Any) -> str:
     """The shipped preset ``weights`` are, or "edited weights"."""
-    from core.rotorcraft.presets import load_weights, preset_names
+    from core.rotorcraft.presets import preset_matching
 
-    return next((name for name in preset_names() if load_weights(name) == weights), "edited weights")
+    return preset_matching(weights) or "edited weights"
 
 
 def describe(snap: Snapshot) -> str:

@@ -27,7 +27,7 @@ import numpy as np
 from app.guard import md_text
 from core.errors import InputError
 from core.multirate import H2Weights
-from core.rotorcraft.presets import CHANNELS, START_PRESET, load_weights, preset_names
+from core.rotorcraft.presets import CHANNELS, START_PRESET, load_weights, preset_matching, preset_names
 
 DEG = 180.0 / math.pi
 #: per-channel factor SI -> shown unit of each field (1 where the shown unit is SI)
@@ -171,7 +171,6 @@ class WeightsPanel:
                  apply: Callable[[H2Weights], None]) -> None:
         self._current, self._apply = current, apply
         names = preset_names()
-        self._presets = {name: load_weights(name) for name in names}
         self.preset = gui.add_dropdown("weight preset", names, initial_value=START_PRESET if START_PRESET in names
                                        else names[0], hint="shipped presets (core/rotorcraft/presets)")
         self.preset.on_update(lambda e: edit(e, self.load_preset))
@@ -210,7 +209,7 @@ class WeightsPanel:
     def sync(self, weights: H2Weights) -> None:
         """Show ``weights`` (server side; the dashboard ignores the callbacks meanwhile); the preset
         dropdown follows when they are a preset's (restored from a session file or the history)."""
-        match = next((name for name, w in self._presets.items() if w == weights), None)
+        match = preset_matching(weights)
         if match is not None and self.preset.value != match:
             self.preset.value = match
         shown = match if match is not None else f"{self.preset.value} (edited)"

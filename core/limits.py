@@ -31,22 +31,18 @@ SAMPLING = {
 TICK_TOL = 1e-9
 
 
-def _limit(name: str) -> tuple[float, float]:
-    return SAMPLING[name]
-
-
 def check_sampling(position_period: float, base_period: float, where: str = "") -> int:
     """The GPS period in base ticks, h; InputError naming the value and the limit when the base tick
     is outside ``SAMPLING["base_period"]``, the GPS period is not a whole number of ticks, or h is
     outside ``SAMPLING["position_ticks"]``. Checked before the tick count is rounded, so that 1e308 s
     is refused by name instead of overflowing."""
-    lo, hi = _limit("base_period")
+    lo, hi = SAMPLING["base_period"]
     for name, v in (("base_period", base_period), ("position_period", position_period)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise InputError(f"{where}{name} = {fmt(v)} s must be a finite number")
     if not lo <= base_period <= hi:
         raise InputError(f"{where}base_period = {fmt(base_period)} s is outside [{lo:g}, {hi:g}] s")
-    klo, khi = _limit("position_ticks")
+    klo, khi = SAMPLING["position_ticks"]
     q = position_period / base_period
     if not klo - 0.5 <= q <= khi + 0.5:
         raise InputError(f"{where}position_period = {fmt(position_period)} s is outside {klo * base_period:g} to "
@@ -61,10 +57,10 @@ def check_sampling(position_period: float, base_period: float, where: str = "") 
 def check_grid_points(n_points: int, ticks: int, where: str = "") -> None:
     """Refuse a grid of more points than ``SAMPLING["grid_points"]`` allows, or a design whose grid
     points x ticks per period exceed ``SAMPLING["design_ticks"]``."""
-    lo, hi = _limit("grid_points")
+    lo, hi = SAMPLING["grid_points"]
     if not lo <= n_points <= hi:
         raise InputError(f"{where}the alpha grid has {n_points} points; the limit is {lo} to {hi}")
-    dlo, dhi = _limit("design_ticks")
+    dlo, dhi = SAMPLING["design_ticks"]
     if n_points * ticks > dhi:
         raise InputError(f"{where}{n_points} grid points x {ticks} ticks per GPS period = {n_points * ticks} ticks "
                          f"of synthesis; the limit is {dhi}")

@@ -14,6 +14,8 @@ file, the key and the limit.
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
@@ -22,7 +24,8 @@ from core.errors import InputError, did_you_mean
 from core.multirate import H2Weights
 from core.toml_input import parse_toml
 
-__all__ = ["START_PRESET", "CHANNELS", "preset_names", "load_weights", "weights_from_toml", "weights_to_toml"]
+__all__ = ["START_PRESET", "CHANNELS", "preset_names", "preset_matching", "load_weights", "weights_from_toml",
+           "weights_to_toml"]
 
 #: Channel count of every H2Weights field on the helicopter's G_a: 12 error states
 #: [v_e, omega_e, p_e, lambda_e], 4 inputs [collective, lon, lat, tail], 4 regulated [p_e, psi_e].
@@ -57,6 +60,17 @@ def preset_names() -> tuple[str, ...]:
     """The shipped presets' names, sorted ("default" first)."""
     names = sorted(p.name[: -len(".toml")] for p in _folder().iterdir() if p.name.endswith(".toml"))
     return tuple(sorted(names, key=lambda n: (n != "default", n)))
+
+
+@functools.cache
+def _shipped() -> tuple[tuple[str, H2Weights], ...]:
+    return tuple((name, load_weights(name)) for name in preset_names())
+
+
+def preset_matching(weights: H2Weights) -> str | None:
+    """The name of the shipped preset whose weights are ``weights``, or None (read once, then cached:
+    the shipped presets are package data)."""
+    return next((name for name, w in _shipped() if w == weights), None)
 
 
 def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:

@@ -15,20 +15,18 @@ import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
 from app.guard import md_text
-from core import report, style
+from core import style
 from core.metrics import FlightMetrics, flight_metrics
 
 HISTORY_SIZE = 10
 #: the most ticks a pinned baseline keeps: it is drawn only (over plots of some 2,000 points and the 3-D
 #: path), its metrics computed from the full run before thinning
 OVERLAY_TICKS = 6000
-#: the uPlot dash pattern of a baseline series (core.style: the baseline is drawn dashed everywhere)
-BASELINE_DASH = [6, 4]
 
 
 def metrics_of(run: Any, family: Any, mission: Any) -> FlightMetrics:
@@ -255,59 +253,6 @@ class History:
             lines.append(f"| {md_text('#' + str(s.request_id))} | {md_text(s.summary())} | {md_text(changed)} | "
                          f"{_num(s.h2_norm)} | {_num(s.metrics.rms_p_E_m)} | {_status_cell(s.metrics)} |")
         return "\n".join(lines)
-
-
-# -- the time plots with the baseline and the failure mark ---------------------------------------
-def _on(x: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """``y(t)`` shown on the plot's time axis ``x``: exact where the ticks agree (same base tick),
-    NaN (a gap) outside the run's time span."""
-    if len(t) == len(x) and np.array_equal(t, x):
-        return y
-    if len(t) < 2:
-        return np.full(len(x), np.nan)
-    return np.interp(x, t, y, left=np.nan, right=np.nan)
-
-
-#: the failure mark's own uPlot scale, fixed at [0, 1] (the mark's values must not widen the y range)
-FAILURE_SCALE = "failure"
-PLOT_SCALES = {"x": {"time": False, "auto": True}, FAILURE_SCALE: {"auto": False, "range": [0.0, 1.0]}}
-
-
-def failure_spike(x: np.ndarray, failure_t: float) -> np.ndarray:
-    """A vertical line at ``failure_t`` on the failure scale: 1 (its top) at that tick, -1 (below its
-    range, clipped away) elsewhere. Finite everywhere: uPlot thins a dense series per pixel column
-    and a NaN in a column drops the point."""
-    mark = np.full(len(x), -1.0)
-    mark[int(np.argmin(np.abs(x - failure_t)))] = 1.0
-    return mark
-
-
-def time_plots(run: Any, baseline: Snapshot | None, failure_t: float | None,
-               colors: Iterable[str]) -> list[tuple[str, tuple, tuple]]:
-    """Per Fig. 6 group: (title, uPlot data, uPlot series) of the current run, the baseline's
-    series dashed (when given) and, for a flight that stopped early, the failure mark (a point at
-    the time it stopped)."""
-    colors = tuple(colors)
-    cur = report.time_series(run)
-    base = report.time_series(baseline.run) if baseline is not None else [None] * len(cur)
-    out = []
-    for (title, t, series), b in zip(cur, base):
-        x = t if b is None or len(t) >= len(b[1]) else b[1]
-        data = [x] + [_on(x, t, y) for _, y in series]
-        ser = [{"label": "t [s]"}] + [{"label": lab, "stroke": colors[i % len(colors)], "width": 1.5}
-                                       for i, (lab, _) in enumerate(series)]
-        if b is not None:
-            for lab, y in b[2]:
-                data.append(_on(x, b[1], y))
-                ser.append({"label": f"{lab} (baseline)", "stroke": style.hex_color("baseline"), "width": 1.2,
-                            "dash": BASELINE_DASH})
-        if failure_t is not None and len(x):
-            data.append(failure_spike(x, failure_t))
-            ser.append({"label": "flight failure", "stroke": style.hex_color("failure"), "width": 2,
-                        "scale": FAILURE_SCALE})
-        shown = title if failure_t is None else f"{title}: flight stopped at {failure_t:.2f} s"
-        out.append((shown, tuple(np.asarray(d, dtype=float) for d in data), tuple(ser)))
-    return out
 
 
 class ComparePanel:

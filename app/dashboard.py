@@ -35,7 +35,9 @@ from app.guard import ClientGuard
 from app.memory import fix_mmap_threshold
 from app.session import Session
 from app.state import Published, Settings
-from app.studies import StudyRunner
+from app.gps_study import NAME as STUDY_NAME
+from app.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
+from app.studies import StudyEvent, StudyRunner
 from app.worker import Dispatcher
 from core.errors import InputError
 from core.mission import MAX_FILE_BYTES
@@ -129,7 +131,10 @@ class _Warm:
 class Dashboard:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, export_dir: str | Path = "exports",
                  mission: str = "paper-ramp", verbose: bool = False, max_sessions: int = MAX_SESSIONS,
-                 idle_timeout_s: float = IDLE_TIMEOUT_S, workers: int = 1, **dispatcher_options: float) -> None:
+                 idle_timeout_s: float = IDLE_TIMEOUT_S, workers: int = 1, precompute_study: bool = True,
+                 **dispatcher_options: float) -> None:
+        """``precompute_study``: the GPS-period study of the start design is flown once the start design
+        is ready, in the study worker, and kept for every session (its tab then shows it at once)."""
         for name, value in (("max_sessions", max_sessions), ("idle_timeout_s", idle_timeout_s), ("workers", workers)):
             lo, hi = SESSION_LIMITS[name]
             if not isinstance(value, (int, float)) or not lo <= value <= hi:
@@ -147,6 +152,7 @@ class Dashboard:
             got = self.server.get_port()
             self.server.stop()
             raise InputError(f"port {port} on {host} could not be had (viser offered {got}); pass a free --port")
+        self.precompute_study = bool(precompute_study)
         try:
             self._setup(int(workers), dispatcher_options)
         except BaseException:
@@ -165,12 +171,15 @@ class Dashboard:
         self._stop = threading.Event()
         self.dispatcher = Dispatcher(workers=workers, **dispatcher_options)
         self.studies = StudyRunner()
+        self.study_cache = StudyCache()  # finished GPS-period studies, for every session
         self.exports = ExportRunner()  # one export process at a time across the sessions
         fix_mmap_threshold()  # a freed result's arrays go back to the system (app.memory)
         self._warm = self.dispatcher.new_state(self.start_settings)
         self.dispatcher.attach(self._warm, _Warm(self._warm))
         self.dispatcher.start()
         self._warm.request(self.start_settings)
+        if self.precompute_study:
+            threading.Thread(target=self._precompute_study, name="mrtrack-start-study", daemon=True).start()
         self.server.on_client_connect(self._on_connect)
         self.server.on_client_disconnect(self._on_disconnect)
         self._clock = threading.Thread(target=self._run_clock, name="mrtrack-playback", daemon=True)
@@ -190,6 +199,27 @@ class Dashboard:
             if st.published is None:
                 raise TimeoutError(f"the start mission failed: {st.last_error}")
             return st.published
+
+    def _precompute_study(self) -> None:
+        """The start design's GPS-period study (the study tab's default seeds), once the start design is
+        cached: shown by every session whose design on screen it is."""
+        try:
+            self.wait_ready(timeout=600.0)
+        except TimeoutError:
+            return  # the start design failed: the dashboard tells each session so already
+        request = study_request(self.start_settings, START_STUDY_SEEDS)
+
+        def done(ev: StudyEvent) -> None:
+            if ev.kind == "done":
+                self.study_cache.put(request, ev.result)
+                for s in self.live_sessions():
+                    s.study.redraw()  # a session with no study of its own shows this one
+            if ev.kind in ("done", "error", "cancelled"):
+                owner.close()
+
+        owner = self.studies.owner(done)
+        if not self._stop.is_set():
+            owner.submit(STUDY_NAME, gps_period_study, **request)
 
     def live_sessions(self) -> list[Session]:
         with self._lock:

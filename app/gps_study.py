@@ -1,4 +1,4 @@
-"""The GPS-period study on the Analysis tab: core.sweep.position_period_sweep of the current design,
+"""The GPS-period study, on its own tab next to the Mission tab: core.sweep.position_period_sweep of the current design,
 run in the background (app.studies.StudyRunner), plotted as RMS |p_E| and the H2 norm against t_sp
 for the multi-rate and the single-rate design, the current t_sp marked.
 
@@ -9,6 +9,8 @@ tick (at most MAX_TICKS of them), plus the current t_sp. The app plots what core
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from typing import Any, Callable
 
 import numpy as np
@@ -19,6 +21,7 @@ from core import style
 from core.errors import InputError
 
 SEED_CHOICES = ("1", "3", "5")
+START_STUDY_SEEDS = 3  # the seeds of the study computed at server start (the dropdown's first value)
 MAX_TICKS = 100  # the longest period the study flies, in base ticks (2 s at 0.02 s: past the slider, to show the trend)
 NAME = "GPS-period study"
 
@@ -43,6 +46,45 @@ def gps_period_study(progress: Callable[[float, str], None], mission: Any, weigh
 
     return position_period_sweep(mission, periods, weights=weights, base_period=base_period, noise=True,
                                  seeds=seeds, progress=progress, noise_std=noise_std, alpha_grid_deg=alpha_grid_deg)
+
+
+def study_request(settings: Any, seeds: int) -> dict:
+    """The study function's arguments for the settings on screen (app.state.Settings) and ``seeds``."""
+    d = settings.design
+    return dict(mission=settings.mission, weights=d.weights, base_period=d.base_period,
+                periods=study_periods(d.base_period, d.position_period), seeds=int(seeds),
+                noise_std=tuple(settings.noise_std), alpha_grid_deg=tuple(d.alpha_grid_deg))
+
+
+def study_key(request: dict) -> tuple:
+    """What a study result depends on, as a dictionary key (every argument is a frozen value)."""
+    return tuple(sorted(request.items()))
+
+
+class StudyCache:
+    """The dashboard's finished GPS-period studies, shared by its sessions: the newest MAX_ENTRIES by
+    their arguments (the start design's is computed at server start). A result is the sweep payload
+    core returned (plain numbers and text, some kilobytes)."""
+
+    MAX_ENTRIES = 16
+
+    def __init__(self) -> None:
+        self._results: OrderedDict[tuple, dict] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, request: dict) -> dict | None:
+        with self._lock:
+            key = study_key(request)
+            if key in self._results:
+                self._results.move_to_end(key)
+            return self._results.get(key)
+
+    def put(self, request: dict, result: dict) -> None:
+        with self._lock:
+            self._results[study_key(request)] = result
+            self._results.move_to_end(study_key(request))
+            while len(self._results) > self.MAX_ENTRIES:
+                self._results.popitem(last=False)
 
 
 def curves(result: dict) -> dict[str, np.ndarray]:
@@ -93,10 +135,13 @@ class GpsStudyPanel(StudyPanel):
     """The study's controls and plots; ``settings()`` gives the dashboard's current request."""
 
     def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180,
-                 runner: StudyRunner | StudyOwner | None = None) -> None:
+                 runner: StudyRunner | StudyOwner | None = None, cache: StudyCache | None = None) -> None:
         """``runner``: the session's share of the dashboard's study runner (a StudyOwner: one study at a
-        time across the sessions and tabs), or, when None, a runner of this panel's own."""
+        time across the sessions and tabs), or, when None, a runner of this panel's own. ``cache``: the
+        dashboard's finished studies (a study asked again is shown from it, at once)."""
         self._settings = settings
+        self.cache = cache if cache is not None else StudyCache()
+        self._request: dict | None = None  # the arguments of the study under way
         self.result: dict | None = None
         self.study_id = 0
         self._shown = PanelStudy()
@@ -104,7 +149,7 @@ class GpsStudyPanel(StudyPanel):
         self._own_runner = runner is None
         self.runner = StudyRunner(self.on_event) if runner is None else runner
         with gui.add_folder("GPS-period study"):
-            self.seeds = gui.add_dropdown("study seeds", SEED_CHOICES, initial_value="3",
+            self.seeds = gui.add_dropdown("study seeds", SEED_CHOICES, initial_value=str(START_STUDY_SEEDS),
                                           hint="noisy flights per period (at the Sensors tab's noise levels)")
             self.run = gui.add_button("run GPS-period study", hint="fly the current design at every t_sp")
             self.cancel = gui.add_button("cancel study", disabled=True)
@@ -128,16 +173,34 @@ class GpsStudyPanel(StudyPanel):
         self.run.on_click(lambda e: edit(e, self.start))
         self.cancel.on_click(lambda e: edit(e, self.stop_study))
 
-    def start(self) -> int:
-        s = self._settings()
+    def _asked(self) -> dict:
         if self.seeds.value not in SEED_CHOICES:
             raise InputError(f"study seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
-        d = s.design
-        periods = study_periods(d.base_period, d.position_period)
-        return self._submit(f"*queued: {len(periods)} periods x {self.seeds.value} seeds ...*", NAME,
-                            gps_period_study, mission=s.mission, weights=d.weights, base_period=d.base_period,
-                            periods=periods, seeds=int(self.seeds.value), noise_std=s.noise_std,
-                            alpha_grid_deg=d.alpha_grid_deg)
+        return study_request(self._settings(), int(self.seeds.value))
+
+    def start(self) -> int:
+        """Run the study of the design on screen; one already done (by any session) is shown at once."""
+        request = self._asked()
+        done = self.cache.get(request)
+        if done is not None:
+            self.result, self.state = done, "done"
+            self.redraw()
+            return self.study_id
+        self._request = request
+        return self._submit(f"*queued: {len(request['periods'])} periods x {request['seeds']} seeds ...*", NAME,
+                            gps_period_study, **request)
+
+    def show_cached(self) -> bool:
+        """With no result of its own yet, show the cached study of the design on screen (the start
+        design's, computed at server start); True when one is shown."""
+        if self.result is not None or self.state == "running":
+            return False
+        done = self.cache.get(self._asked())
+        if done is None:
+            return False
+        self.result, self.state = done, "done"
+        self.redraw()
+        return True
 
     def stop_study(self) -> None:
         self.runner.cancel()
@@ -148,6 +211,8 @@ class GpsStudyPanel(StudyPanel):
             return
         if ev.kind == "done":
             self.result = ev.result
+            if self._request is not None:
+                self.cache.put(self._request, ev.result)
             self.redraw()
         elif ev.kind == "cancelled":
             self.status_md.content = f"<span id='study-state'>study cancelled</span> ({md_text(ev.text)}); " + \
@@ -158,7 +223,7 @@ class GpsStudyPanel(StudyPanel):
 
     def redraw(self) -> None:
         """Plot the last result, the current t_sp marked (called again when the period changes)."""
-        if self.result is None:
+        if self.result is None and not self.show_cached():
             return
         c = curves(self.result)
         current = float(self._settings().design.position_period)

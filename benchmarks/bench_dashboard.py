@@ -17,9 +17,13 @@ batch, and a MutationObserver sees the status's result number change.
   the scene's dashed baseline and the plots' baseline series come in the same atomic batch,
   drawn from the pinned snapshot (no design, no flight; the benchmark checks that no result
   was published meanwhile);
-- GPS-period study: a click on "run GPS-period study" (seven periods, 3 seeds, noise on) until
-  the page says "study done": first with the design cache as the benchmark left it (cold but
-  for the periods designed above), then again (every design cached on disk).
+- first view: a new tab opened (page load) until its status line shows both runs' tracking metrics
+  (the multi-rate to single-rate RMS ratio), each sample a new session at the start settings;
+- GPS-period study: the start design's study is computed at server start (the time until it is
+  cached is recorded) and shown by the GPS study tab at once (a click on the tab until "study
+  done"); then a study not computed before (one Sensors noise level changed): a click on "run
+  GPS-period study" (seven periods, 3 seeds, noise on) until the page says "study done", first with
+  the design cache as the benchmark left it, then again (every design cached on disk).
 
 Between samples the dashboard is left idle (its follow-up analyses done).
 Also saves a screenshot of the dashboard to docs/dashboard.png (--screenshot).
@@ -125,17 +129,31 @@ def main() -> int:
     try:
         host.wait_ready(timeout=120)  # the start mission designed and flown, before any browser
         startup_s = time.perf_counter() - t_launch
+        from app.gps_study import START_STUDY_SEEDS, study_request
+
+        start_study = study_request(host.start_settings, START_STUDY_SEEDS)
+        while host.study_cache.get(start_study) is None:  # the start study, in the study worker
+            assert time.perf_counter() - t_launch < 300, "the start study was not cached within 300 s"
+            time.sleep(0.1)
+        start_study_s = time.perf_counter() - t_launch
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
-            page = browser.new_context(viewport={"width": 1400, "height": 900}).new_page()
-            t0 = time.perf_counter()
-            page.goto(f"http://127.0.0.1:{host.port}/")
-            page.locator("#result").wait_for(timeout=30_000)
-            page_s = time.perf_counter() - t0
+            context = browser.new_context(viewport={"width": 1400, "height": 900})
+            first_view = []
+            for i in range(args.repeats):  # each a new tab and session; the last one stays for the rest
+                page = context.new_page()
+                t0 = time.perf_counter()
+                page.goto(f"http://127.0.0.1:{host.port}/")
+                page.locator("#rms-ratio").first.wait_for(timeout=30_000)
+                first_view.append(1000 * (time.perf_counter() - t0))
+                if i < args.repeats - 1:
+                    page.close()
+                    time.sleep(1.0)  # the closed tab's session freed
+            page_s = first_view[-1] / 1000
             dash = host.wait_session()  # the page's own session
             wait_idle(dash)
             if args.screenshot:
-                dash.time_slider.value = 27.0  # the helicopter half-way up the ramp
+                dash.playback.time_slider.value = 27.0  # the helicopter half-way up the ramp
                 close = page.locator(".mantine-Notification-root button")  # viser's software-WebGL notice
                 if close.count():
                     close.first.click()
@@ -190,13 +208,24 @@ def main() -> int:
             while abs(dash.state.published.settings.design.position_period - 0.4) > 1e-9:
                 assert time.monotonic() < deadline, "t_sp = 0.4 s was not published"
                 time.sleep(0.1)
-            page.get_by_role("tab", name="Analysis").click()
+            shown = page.get_by_role("tab", name="GPS study").element_handle().evaluate(
+                CLICK_UNTIL_JS, [["study done", True]])  # the start study, computed at server start
+            assert dash.study.result is host.study_cache.get(start_study)
+            page.get_by_role("tab", name="Sensors").click()
+            box = row_input(page, "noise p [m]", "input:not([type=hidden])")
+            box.fill("0.12")
+            box.press("Enter")
+            while abs(dash.state.requested.noise_std[6] - 0.12) > 1e-12:
+                assert time.monotonic() < deadline + 60, "the noise level was not taken"
+                time.sleep(0.1)
+            page.get_by_role("tab", name="GPS study").click()
             run_btn = page.get_by_role("button", name="run GPS-period study")
             study = []
             for i in range(2):
                 wait_idle(dash)
                 print(f"  study run {i}", file=sys.stderr, flush=True)
-                ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["study done", False], ["study done", True]])
+                steps = [["study done", False], ["study done", True]] if i == 0 else [["study done", True]]
+                ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, steps)
                 res = dash.study.result
                 assert len(res["rows"]) == 7 and res["seeds"] == 3 and res["noise"]
                 study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
@@ -208,6 +237,10 @@ def main() -> int:
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
         "startup_to_first_result_s": startup_s,
         "page_load_s": page_s,
+        "first_view_ms": first_view,
+        "first_view_median_ms": statistics.median(first_view),
+        "start_study_cached_after_launch_s": start_study_s,
+        "start_study_shown_ms": shown,
         "redesign_ms": redesign,
         "mission_only_ms": mission,
         "server_request_to_publish_ms": server,
@@ -222,9 +255,12 @@ def main() -> int:
     }
     print(f"dashboard ({result['machine']}), {args.repeats} samples each, slider release to updated scene in the browser")
     print(f"  launch to paper-ramp designed and flown   {startup_s:7.2f} s")
-    print(f"  page load to first scene                  {page_s:7.2f} s")
+    print(f"  launch to the start GPS-period study cached {start_study_s:5.2f} s")
+    print(f"  page load to both runs' metrics (new tab) median {result['first_view_median_ms']:7.0f} ms, "
+          f"max {max(first_view):7.0f} ms (target 1000 ms)")
+    print(f"  GPS study tab click to the start study    {shown:7.0f} ms")
     print(f"  redesign + re-simulation (paper-ramp)     median {result['redesign_median_ms']:7.0f} ms, "
-          f"max {max(redesign):7.0f} ms (target 1500 ms)")
+          f"max {max(redesign):7.0f} ms (target 500 ms, both runs re-flown)")
     print(f"  mission-only change (simulation)          median {result['mission_only_median_ms']:7.0f} ms, "
           f"max {max(mission):7.0f} ms (target 500 ms)")
     print(f"  of which on the server (request to publish): redesign median "
@@ -234,7 +270,7 @@ def main() -> int:
           f"max {max(pin):7.0f} ms (target 300 ms)")
     print(f"  baseline overlay toggle                   median {result['toggle_median_ms']:7.0f} ms, "
           f"max {max(toggle):7.0f} ms (target 300 ms)")
-    for label, st in zip(("first", "again (designs cached)"), study):
+    for label, st in zip(("first", "again (result cached)"), study):
         print(f"  GPS-period study 7 periods x 3 seeds, {label:<22} {st['browser_ms'] / 1000:6.1f} s in the browser, "
               f"core sweep {st['core_sweep_s']:.1f} s (target 30 s)")
     print(f"  load average at the end: {', '.join(f'{v:.2f}' for v in result['load_average'])}")

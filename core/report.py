@@ -238,12 +238,18 @@ def time_series(run: SimResult) -> list[tuple[str, np.ndarray, list[tuple[str, n
 
 
 def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
-    """Fig. 6-7 panels on ``axes`` (one per FIG6_GROUPS entry); the second run dashed. Each legend sits
-    right of its panel, outside the data (the figure needs a constrained layout to make room)."""
-    for (name, run), ls in zip(runs, ["-", "--"]):
+    """Fig. 6-7 panels on ``axes`` (one per FIG6_GROUPS entry): the first run in the channel colours, solid;
+    a second (the single-rate run) in its role's colour and dash (core.style), listed once per legend.
+    Each legend sits right of its panel, outside the data (the figure needs a constrained layout)."""
+    for r, (name, run) in enumerate(runs):
         for ax, (title, t, series) in zip(axes, time_series(run)):
             for j, (lab, y) in enumerate(series):
-                ax.plot(t, y, ls, lw=1.0, color=f"C{j}", label=f"{lab} ({name})")
+                if r == 0:
+                    ax.plot(t, y, "-", lw=1.0, color=style.CHANNEL_HEX[j % len(style.CHANNEL_HEX)],
+                            label=f"{lab} ({name})")
+                else:  # one legend entry for the whole run: its channels lie over the first run's
+                    ax.plot(t, y, lw=1.0, color=style.hex_color("single"), linestyle=style.mpl_linestyle("single"),
+                            label=name if j == 0 else "_nolegend_")
     for ax, (title, *_rest) in zip(axes, FIG6_GROUPS):
         ax.set_ylabel(title)
         ax.grid(alpha=0.3)
@@ -263,7 +269,7 @@ def _path_3d(ax, runs: list[tuple[str, SimResult]]) -> None:
             label=style.LABELS["reference"])
     for (name, run), role in zip(runs, ("multirate", "single")):
         ax.plot(run.x[:, 6], run.x[:, 7], -run.x[:, 8], color=style.hex_color(role), lw=1.2, zorder=3,
-                label=f"flown ({name})")
+                linestyle=style.mpl_linestyle(role), label=f"flown ({name})")
     pts = np.column_stack([ref[:, 0], ref[:, 1], -ref[:, 2]])
     mid, half = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * (pts.max(0) - pts.min(0)).max() + 1.0
     ax.set_xlim(mid[0] - half, mid[0] + half)  # equal scales: a path is shown as flown

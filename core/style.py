@@ -15,8 +15,16 @@ RGB: dict[str, tuple[int, int, int]] = {
     "gps": (20, 160, 60),           # the position fixes the multi-rate controller received
     "failure": (200, 0, 0),
     "marker": (68, 68, 68),         # a marked value on a plot axis: the current t_sp, the playback time
-    "montecarlo": (232, 150, 130),  # the flights of a Monte Carlo of the design on screen (Robustness tab)         # a flight that diverged or saturated: status, notification, time mark
+    "montecarlo": (232, 150, 130),  # the flights of a Monte Carlo of the design on screen (Robustness tab)
 }
+
+#: the dash of each run where runs overlay, as (on, off) lengths (uPlot takes them in px, matplotlib in
+#: points); None is a solid line. The run on screen is solid, the single-rate run dashed, the baseline dotted.
+DASH: dict[str, tuple[float, float] | None] = {"multirate": None, "single": (7.0, 3.0), "baseline": (2.0, 2.5)}
+
+#: the colours of a plot's channels (x, y, z; the four actuators) for the run on screen. None is a role's
+#: colour, so an overlaid run (drawn in its role's colour) is never taken for a channel.
+CHANNEL_HEX: tuple[str, ...] = ("#ff7f0e", "#17becf", "#8c564b", "#bcbd22")
 
 #: labels a legend shows for each role
 LABELS: dict[str, str] = {
@@ -35,3 +43,15 @@ def hex_color(role: str) -> str:
     """``#rrggbb`` of ``role`` (KeyError naming the role when it is not one of RGB's keys)."""
     r, g, b = RGB[role]
     return f"#{r:02x}{g:02x}{b:02x}"
+
+
+def mpl_linestyle(role: str) -> str | tuple[int, tuple[float, float]]:
+    """matplotlib's linestyle of ``role``'s line (DASH): "-" when solid, else (0, (on, off))."""
+    dash = DASH.get(role)
+    return "-" if dash is None else (0, dash)
+
+
+def uplot_dash(role: str) -> list[float] | None:
+    """uPlot's ``dash`` of ``role``'s line (DASH): None when solid."""
+    dash = DASH.get(role)
+    return None if dash is None else list(dash)

@@ -15,9 +15,13 @@ def free_port() -> int:
 
 def running_dashboard(export_dir, **options) -> Iterator:
     """A started app.dashboard.Dashboard with its start mission designed (the cache every session
-    starts from); stopped afterwards. ``options``: max_sessions, idle_timeout_s, workers, ..."""
+    starts from); stopped afterwards. ``options``: max_sessions, idle_timeout_s, workers,
+    precompute_study (default False here), ..."""
     from app.dashboard import Dashboard
 
+    # the start study (15 s of the study worker) only where a test asks for it: elsewhere it would queue
+    # the tests' own studies behind it and load the machine under their timings
+    options.setdefault("precompute_study", False)
     d = Dashboard(host="127.0.0.1", port=free_port(), export_dir=export_dir, **options)
     try:
         d.wait_ready(timeout=90)

@@ -116,7 +116,7 @@ def test_the_export_folder_is_kept_within_its_limit(tmp_path, monkeypatch):
 def test_the_strip_shows_both_runs_on_the_same_ticks():
     import numpy as np
 
-    from app.session import PLOT_POINTS, strip_data
+    from app.plot_data import PLOT_POINTS, strip_data
     from core.simulate import SimResult
 
     def run(n, scale):

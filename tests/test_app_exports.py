@@ -178,7 +178,7 @@ def test_another_tabs_edits_stay_fast_while_one_tab_exports_in_a_loop(host):
         labels = ("figures (PDF)", "3-D view (PNG)", "figures (PNG)")
         k = 0
         while not stop.is_set():
-            if not sa._exporting.locked():
+            if not sa.export.exporting.locked():
                 if k:
                     exported[0] += 1
                 _click(a, labels[k % len(labels)])

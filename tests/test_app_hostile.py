@@ -68,7 +68,7 @@ def test_a_path_as_the_dropdown_value_reads_no_file(dash, clients, tmp_path):
         attacker.send("GuiUpdateMessage", uuid=dd, updates={"value": path})
     settle(dash, attacker, observer)
     assert (dash.state.request_id, dash.state.requested.mission.name) == before
-    assert dash.builtin.value == "paper-ramp"
+    assert dash.mission.builtin.value == "paper-ramp"
     notes = attacker.notifications(n_att)
     assert len(notes) == 3 and all("is not one of the offered options (paper-ramp, paper-helix)" in n for n in notes)
     assert not any("stolen-secret" in n or "neither" in n for n in notes)  # no content, no "exists" oracle
@@ -80,15 +80,15 @@ def test_only_value_updates_are_accepted(dash, clients):
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
     slider = attacker.uuid_of("GuiSliderMessage", "GPS period [s]")
     dd = attacker.uuid_of("GuiDropdownMessage", "built-in mission")
-    props = (dash.pos_period.min, dash.pos_period.max, dash.pos_period.label, dash.pos_period.disabled)
+    props = (dash.sensors.pos_period.min, dash.sensors.pos_period.max, dash.sensors.pos_period.label, dash.sensors.pos_period.disabled)
     for updates in ({"removed": True}, {"disabled": True}, {"min": 0.5, "max": 0.6}, {"label": "pwned"},
                     {"visible": False}, {"value": 0.4, "disabled": True}):
         attacker.send("GuiUpdateMessage", uuid=slider, updates=updates)
     attacker.send("GuiUpdateMessage", uuid=dd, updates={"options": ["/etc/passwd"]})
     settle(dash, attacker, observer)
-    assert not dash.pos_period._impl.removed and dash.pos_period.visible
-    assert (dash.pos_period.min, dash.pos_period.max, dash.pos_period.label, dash.pos_period.disabled) == props
-    assert tuple(dash.builtin.options) == ("paper-ramp", "paper-helix")
+    assert not dash.sensors.pos_period._impl.removed and dash.sensors.pos_period.visible
+    assert (dash.sensors.pos_period.min, dash.sensors.pos_period.max, dash.sensors.pos_period.label, dash.sensors.pos_period.disabled) == props
+    assert tuple(dash.mission.builtin.options) == ("paper-ramp", "paper-helix")
     seen = [u for uid in (slider, dd) for u in observer.updates_for(uid, n_obs)]
     assert not any(set(u) - {"value"} for u in seen), seen
     got = refusals_since(dash, n_ref)
@@ -127,7 +127,7 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd
     for (label, _, words), reason in zip(bad, got):
         assert label in reason and words in reason, (words, reason)
     assert dash.state.request_id == rid and dash.state.requested == requested
-    assert dash.pos_period.value == pytest.approx(requested.design.position_period) and dash.render_w.value == 1280
+    assert dash.sensors.pos_period.value == pytest.approx(requested.design.position_period) and dash.export.render_w.value == 1280
     assert not any(observer.updates_for(uid, n_obs) for uid in u.values())
     assert observer.notifications(n_obs) == []
     out, err = capfd.readouterr()
@@ -141,12 +141,12 @@ def test_a_connection_that_is_no_viewer_changes_nothing(dash, clients):
     try:
         raw.pump(1.0)
         assert len(dash.host.live_sessions()) == sessions  # no session, no GUI for it
-        rid, value = dash.state.request_id, dash.pos_period.value
+        rid, value = dash.state.request_id, dash.sensors.pos_period.value
         # a uuid it learned elsewhere (the attacker's slider)
         raw.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiSliderMessage", "GPS period [s]"),
                  updates={"value": 0.3})
         raw.pump(0.8)
-        assert dash.pos_period.value == value and dash.state.request_id == rid
+        assert dash.sensors.pos_period.value == value and dash.state.request_id == rid
     finally:
         raw.close()
 
@@ -156,15 +156,15 @@ def test_a_session_cannot_reach_another_sessions_controls(dash, clients):
     updates are looked up in its own GUI only, so the observer's session changes nothing."""
     attacker, observer = clients
     victim = observer.session
-    rid, value, requested = victim.state.request_id, victim.pos_period.value, victim.state.requested
+    rid, value, requested = victim.state.request_id, victim.sensors.pos_period.value, victim.state.requested
     n_obs, own_rid = len(observer.messages), dash.state.request_id
     for label, t, v in (("GPS period [s]", "GuiSliderMessage", 0.3),
                         ("built-in mission", "GuiDropdownMessage", "paper-helix"),
                         ("sensor noise", "GuiCheckboxMessage", True)):
         attacker.send("GuiUpdateMessage", uuid=observer.uuid_of(t, label), updates={"value": v})
     settle(dash, attacker, observer)
-    assert (victim.state.request_id, victim.pos_period.value, victim.state.requested) == (rid, value, requested)
-    assert victim.builtin.value == "paper-ramp" and victim.noise.value is False
+    assert (victim.state.request_id, victim.sensors.pos_period.value, victim.state.requested) == (rid, value, requested)
+    assert victim.mission.builtin.value == "paper-ramp" and victim.sensors.noise.value is False
     assert dash.state.request_id == own_rid  # nor did they land in the attacker's own session
     assert not [m for m in observer.messages[n_obs:] if m.get("type") == "GuiUpdateMessage"]
 
@@ -298,7 +298,7 @@ def test_a_render_reply_is_taken_only_as_the_png_asked_for(dash, clients):
     for label, value in (("PNG width [px]", 320), ("PNG height [px]", 200)):
         attacker.send("GuiUpdateMessage", uuid=attacker.uuid_of("GuiNumberMessage", label), updates={"value": value})
     settle(dash, attacker)
-    assert (sess.render_w.value, sess.render_h.value) == (320, 200)
+    assert (sess.export.render_w.value, sess.export.render_h.value) == (320, 200)
     before = set(sess.export_dir.glob("*-3d.png")) if sess.export_dir.exists() else set()
     button = attacker.uuid_of("GuiButtonMessage", "3-D view (PNG)")
     n = len(attacker.messages)

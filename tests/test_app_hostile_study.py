@@ -143,9 +143,9 @@ def test_the_session_name_shown_is_escaped(dash, clients):
     n_obs = len(observer.messages)
     upload(attacker, "load session TOML", "<b>x</b>.toml", text)
     deadline = time.monotonic() + 5
-    while time.monotonic() < deadline and "loaded" not in dash.session_md.content:
+    while time.monotonic() < deadline and "loaded" not in dash.session_file.session_md.content:
         attacker.pump(0.2)
-    assert "<b>" not in dash.session_md.content and "loaded" in dash.session_md.content
+    assert "<b>" not in dash.session_file.session_md.content and "loaded" in dash.session_file.session_md.content
     observer.pump(0.3)
     assert not any("<b>" in str(m) for m in observer.messages[n_obs:] if m.get("type") == "GuiUpdateMessage")
 
@@ -160,18 +160,20 @@ def test_the_preset_dropdown_follows_restored_weights(dash, clients):
     from core.rotorcraft.presets import START_PRESET, load_weights
 
     attacker, _ = clients
-    assert dash.weights.preset.value == START_PRESET == "paper-calibrated"
+    assert dash.design.weights.preset.value == START_PRESET == "paper-calibrated"
     start = dash.state.requested
     default = dataclasses.replace(start, design=dataclasses.replace(start.design, weights=load_weights("default")))
     upload(attacker, "load session TOML", "default.toml", session_file.session_toml(default).encode())
     deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and dash.state.requested.design.weights != load_weights("default"):
+    # the request is recorded first, the controls written after it: wait for both
+    while time.monotonic() < deadline and (dash.state.requested.design.weights != load_weights("default")
+                                           or dash.design.weights.preset.value != "default"):
         attacker.pump(0.2)
     assert dash.state.requested.design.weights == load_weights("default")
-    assert dash.weights.preset.value == "default"
+    assert dash.design.weights.preset.value == "default"
     custom = dataclasses.replace(load_weights("default"),
                                  input_rate=tuple(2.0 * v for v in load_weights("default").input_rate))
-    dash._set_weights(custom)  # what a slider does: no preset's weights
-    assert dash.weights.preset.value == "default"
-    dash._restore_settings(start)  # back as the module found it (a history restore)
-    assert dash.weights.preset.value == START_PRESET
+    dash.design.set_weights(custom)  # what a slider does: no preset's weights
+    assert dash.design.weights.preset.value == "default"
+    dash.restore_settings(start)  # back as the module found it (a history restore)
+    assert dash.design.weights.preset.value == START_PRESET

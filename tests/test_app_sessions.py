@@ -84,7 +84,7 @@ def test_an_idle_session_is_freed_and_its_memory_released(small):
         # its last use: it starts the playback (which then moves the time slider by itself: not use)
         created = s_idle.last_active
         idle.send("GuiUpdateMessage", uuid=idle.uuid_of("GuiCheckboxMessage", "play"), updates={"value": True})
-        wait_until(lambda: s_idle.time_slider.value > 0.5, 10.0, "the playback running")
+        wait_until(lambda: s_idle.playback.time_slider.value > 0.5, 10.0, "the playback running")
         assert s_idle.last_active > created  # the click was use
         ref = weakref.ref(s_idle)
         n_idle = len(idle.messages)
@@ -206,7 +206,7 @@ def test_two_sessions_exporting_one_run_name_at_once_get_their_own_files(tmp_pat
         def export(s):
             for _ in range(6):
                 try:
-                    s.export_run(s.client)
+                    s.export.export_run(s.client)
                 except Exception as exc:  # noqa: BLE001 - the test reports it
                     errors.append(repr(exc))
 

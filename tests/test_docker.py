@@ -245,7 +245,7 @@ def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
         with box.step("a redesign after a GPS-period change"):
             tab(page, "Sensors")
             set_number(page, "GPS period [s]", 0.2)
-            page.get_by_text("position every 0.2 s").first.wait_for(timeout=30_000)
+            page.get_by_text("GPS every 0.2 s").first.wait_for(timeout=30_000)
             assert shown_norm(page) != first
         with box.step("the Robustness tab's Monte Carlo"):
             tab(page, "Robustness")

@@ -68,6 +68,12 @@ def test_run_figure_draws_the_runs_arrays_in_the_scheme():
         for line, (_, y) in zip(ax.get_lines(), series):
             np.testing.assert_array_equal(line.get_xdata(), t)
             np.testing.assert_array_equal(line.get_ydata(), y)
+        # the single-rate run: its role's colour and dash, one legend entry; the channels in none of a role's
+        twin = ax.get_lines()[len(series):]
+        assert len(twin) == len(series)
+        assert all(to_hex(ln.get_color()) == style.hex_color("single") and ln.get_linestyle() == "--" for ln in twin)
+        assert [t.get_text() for t in ax.get_legend().get_texts()][len(series):] == ["single-rate"]
+        assert not {to_hex(ln.get_color()) for ln in ax.get_lines()[:len(series)]} & {style.hex_color(r) for r in style.RGB}
 
 
 def test_table1_figure_is_normalized_with_the_legend_off_the_data():

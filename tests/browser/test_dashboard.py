@@ -120,7 +120,7 @@ def flown(dash) -> np.ndarray:
 
 def test_page_loads_with_tabs_and_paths(dash, page):
     tabs = page.get_by_role("tab").all_inner_texts()
-    assert tabs == ["Mission", "Sensors", "Design", "Analysis", "Compare", "Robustness", "Export"]
+    assert tabs == ["Mission", "GPS study", "Sensors", "Design", "Analysis", "Compare", "Robustness", "Export"]
     assert "paper-ramp" in page.inner_text("body")
     # the scene holds the reference and the flown path of the paper-ramp run, and the GPS fixes
     pub = dash.state.published
@@ -153,7 +153,7 @@ def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
     title.wait_for(timeout=10_000)
     box = page.locator(".uplot", has=title).first.bounding_box()
     assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= VIEWPORT["height"], box
-    t, multi, single = dash.strip.data
+    t, multi, single = dash.status.strip.data
     k = np.searchsorted(pub.run.t, t)
     np.testing.assert_allclose(multi, np.linalg.norm(pub.run.p_E[k], axis=1), rtol=1e-12)
     np.testing.assert_allclose(single, np.linalg.norm(pub.single_run.p_E[k], axis=1), rtol=1e-12)
@@ -206,7 +206,7 @@ def test_fifty_slider_changes_stay_responsive(dash, page):
                "the server recorded the last value")
     pub = dash.wait_published(timeout=20)
     assert pub.settings.design.position_period == pytest.approx(target)
-    page.get_by_text(f"position every {target:g} s").first.wait_for(timeout=10_000)
+    page.get_by_text(f"GPS every {target:g} s").first.wait_for(timeout=10_000)
     assert dash.state.request_id - rid_before >= 10  # many requests arrived ...
     assert dash.published_count - published_before < dash.state.request_id - rid_before  # ... stale ones dropped
 
@@ -292,7 +292,7 @@ def test_screenshot_export_png(dash, page):
     tab(page, "Export")
     set_number(page, "PNG width [px]", 640)
     set_number(page, "PNG height [px]", 360)
-    wait_until(lambda: dash.render_w.value == 640 and dash.render_h.value == 360, 5.0, "size recorded")
+    wait_until(lambda: dash.export.render_w.value == 640 and dash.export.render_h.value == 360, 5.0, "size recorded")
     input_of(page, "file name").fill("view test/../x")
     page.get_by_role("button", name="3-D view (PNG)").click()
     pngs = wait_until(lambda: sorted(dash.export_dir.glob("*-3d.png")), 30.0, "a PNG in the export folder")
@@ -334,7 +334,7 @@ def test_two_browsers_are_two_sessions(dash, browser, page):
         set_number(a, "GPS period [s]", 0.3)
         tab(b, "Mission")
         choose(b, "built-in mission", "paper-helix")
-        a.get_by_text("position every 0.3 s").first.wait_for(timeout=15_000)
+        a.get_by_text("GPS every 0.3 s").first.wait_for(timeout=15_000)
         b.get_by_text("paper-helix").first.wait_for(timeout=15_000)
         pa = wait_until(lambda: (p := sa.state.published).settings.design.position_period == 0.3 and p, 60.0, "A's 0.3 s")
         pb = wait_until(lambda: (p := sb.state.published).settings.mission.name == "paper-helix" and p, 60.0, "B's helix")
@@ -346,8 +346,8 @@ def test_two_browsers_are_two_sessions(dash, browser, page):
         status_a, status_b = (p.locator("p:has(#status)").first.inner_text() for p in (a, b))
         assert status_a.startswith(before_a.mission.name) and status_b.startswith("paper-helix"), (status_a, status_b)
         assert before_a.mission.name != "paper-helix"
-        assert "position every 0.3 s" not in b.inner_text("body")
-        assert "position every 0.4 s" in b.inner_text("body")
+        assert "GPS every 0.3 s" not in b.inner_text("body")
+        assert "GPS every 0.4 s" in b.inner_text("body")
         assert shown_norm(a) != shown_norm(b)
         # the 3-D scenes: each session's own paths (the helix spans far more than the ramp)
         ext_a = np.ptp(sa.scene.view["reference"], axis=0).max()

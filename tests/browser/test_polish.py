@@ -53,14 +53,14 @@ def test_every_control_range_is_the_server_limit(dash):
 
     base = dash.state.requested.design.base_period
     lo, hi = LIMITS["position_ticks"]
-    assert (dash.pos_period.min, dash.pos_period.max) == pytest.approx((lo * base, hi * base))
-    for key, h in dash.seg_fields.items():
+    assert (dash.sensors.pos_period.min, dash.sensors.pos_period.max) == pytest.approx((lo * base, hi * base))
+    for key, h in dash.mission.seg_fields.items():
         assert (h.min, h.max) == LIMITS[key], key
-    assert (dash.design_speed.min, dash.design_speed.max) == LIMITS["speed"]
-    for (label, _), h in zip(NOISE_FIELDS, dash.noise_fields):
+    assert (dash.mission.design_speed.min, dash.mission.design_speed.max) == LIMITS["speed"]
+    for (label, _), h in zip(NOISE_FIELDS, dash.sensors.noise_fields):
         assert (h.min, h.max) == LIMITS[label]
-    assert (dash.seed.min, dash.seed.max) == LIMITS["seed"]
-    assert (dash.render_w.min, dash.render_w.max) == LIMITS["png_px"] == (dash.render_h.min, dash.render_h.max)
+    assert (dash.sensors.seed.min, dash.sensors.seed.max) == LIMITS["seed"]
+    assert (dash.export.render_w.min, dash.export.render_w.max) == LIMITS["png_px"] == (dash.export.render_h.min, dash.export.render_h.max)
 
 
 def test_gps_period_above_the_maximum_is_refused_not_clamped(dash, page):
@@ -106,11 +106,11 @@ def test_refused_edit_reverts_and_blocks_nothing(dash, browser, page):  # noqa: 
         pub2 = wait_until(lambda: (p := dash.state.published) is not pub and p.settings.design.position_period == 0.2
                           and p, 60.0, "the 0.2 s design published")
         assert pub2.settings.mission == pub.settings.mission
-        page.get_by_text("position every 0.2 s").first.wait_for(timeout=10_000)
+        page.get_by_text("GPS every 0.2 s").first.wait_for(timeout=10_000)
         assert dash.state.last_error is None or "0.2" not in dash.state.last_error
         # the other tab is another session: none of this reached it
         assert other.mrtrack_session.state.requested == other_settings
-        assert "position every 0.4 s" in other.inner_text("body")
+        assert "GPS every 0.4 s" in other.inner_text("body")
         wait_box(other, "flight-path angle [deg]", 0.0)
     finally:
         other.context.close()
@@ -131,7 +131,7 @@ def test_worker_refusal_reverts_the_request(dash):
                lambda: f" (last error {dash.state.last_error!r})")
     assert dash.state.request_id == rid and dash.state.published is pub
     assert "segment 1: flight-path angle 70 deg" in dash.state.last_error
-    assert dash.seg_fields["gamma_deg"].value == 0.0 and "(5 s)" not in dash.segments_md.content
+    assert dash.mission.seg_fields["gamma_deg"].value == 0.0 and "(5 s)" not in dash.mission.segments_md.content
 
 
 # -- item 3: the camera framed to every new mission --------------------------------------------------
@@ -202,7 +202,7 @@ def test_every_new_mission_is_framed(dash, page):
     assert cols.max() < panel_left - 3 and cols.min() > 3 and rows.min() > 3 and rows.max() < VIEWPORT["height"] - 3
     # the helicopter stays in view during the maneuver (the issue: it left the view by t = 45 s)
     set_number(page, "time [s]", 45)
-    wait_until(lambda: abs(float(dash.time_slider.value) - 45) < 1e-9, 5.0, "t = 45 s")
+    wait_until(lambda: abs(float(dash.playback.time_slider.value) - 45) < 1e-9, 5.0, "t = 45 s")
     assert in_free_view(seen(dash, np.asarray(dash.scene.heli.position)[None]))
     # the grid lies under the whole mission
     g = dash.scene.grid
@@ -222,13 +222,13 @@ def test_fit_view_button_and_follow_mode(dash, page):
     page.get_by_role("button", name="fit view").click()
     wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "fit view frames the mission again")
     page.locator("label", has_text=re.compile("^follow helicopter$")).first.click()
-    wait_until(lambda: dash.follow.value is True, 5.0, "follow on")
+    wait_until(lambda: dash.playback.follow.value is True, 5.0, "follow on")
     for t in (10, 50):
         set_number(page, "time [s]", t)
         wait_until(lambda: np.allclose(the_client(dash).camera.look_at, dash.scene.heli.position, atol=0.05),
                    10.0, f"the view follows the helicopter at t = {t} s")
     page.locator("label", has_text=re.compile("^follow helicopter$")).first.click()
-    wait_until(lambda: dash.follow.value is False, 5.0, "follow off")
+    wait_until(lambda: dash.playback.follow.value is False, 5.0, "follow off")
     page.get_by_role("button", name="fit view").click()
     wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "framed again")
 
@@ -251,7 +251,9 @@ def test_legend_axes_and_gps_dots(dash, page):
         sw = legend.locator(f"[data-role={role}] span")
         prop = "background-color" if role == "gps" else "border-top-color"
         assert sw.evaluate(f"e => getComputedStyle(e).getPropertyValue('{prop}')") == css_rgb(style.RGB[role])
-    assert legend.locator("[data-role=baseline] span").evaluate("e => getComputedStyle(e).borderTopStyle") == "dashed"
+    # each run's own dash (core.style.DASH): the single-rate run dashed, the baseline dotted
+    for role, line in (("multirate", "solid"), ("single", "dashed"), ("baseline", "dotted")):
+        assert legend.locator(f"[data-role={role}] span").evaluate("e => getComputedStyle(e).borderTopStyle") == line
     box = legend.bounding_box()
     assert box["x"] + box["width"] < VIEWPORT["width"] - 420 and box["y"] + box["height"] <= VIEWPORT["height"]
     # N / E / Up in the scene, on screen
@@ -304,7 +306,7 @@ def test_legend_axes_and_gps_dots(dash, page):
 def test_plot_colours_are_the_scheme(dash):
     from core import style
 
-    series = dash.table1_plot.series
+    series = dash.analysis.table1_plot.series
     assert series[1]["stroke"] == style.hex_color("multirate")
 
 
@@ -345,14 +347,14 @@ def test_names_and_segment_numbers(dash, page):
     good = b'name = "short <hop>"\ndesign_speed = 1.0\n[[segment]]\nkind = "line"\nduration = 6.0\nspeed = 1.0\n'
     upload(page, "hop.toml", good)
     wait_until(lambda: dropdown_text(page, "built-in mission") == "short <hop>", 20.0, "the file's name shown")
-    assert dash.builtin.options[-1] == "short <hop>"
+    assert dash.mission.builtin.options[-1] == "short <hop>"
     pub = dash.wait_published(dash.state.request_id, timeout=60)
     assert pub.settings.mission.name == "short <hop>"
     choose(page, "built-in mission", "paper-ramp")
     wait_until(lambda: dash.state.requested.mission == __import__("core.mission").mission.builtin_mission("paper-ramp"),
                10.0, "back to the built-in")
     wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp", 10.0, "the built-in's name")
-    assert tuple(dash.builtin.options) == ("paper-ramp", "paper-helix")
+    assert tuple(dash.mission.builtin.options) == ("paper-ramp", "paper-helix")
     dash.wait_published(dash.state.request_id, timeout=60)
     # after a dozen results, paper-ramp's grid is what it was at the start (it does not grow with each one)
     assert (dash.scene.grid.width, dash.scene.grid.section_size) == (FIRST_GRID["width"], FIRST_GRID["section"])
@@ -369,10 +371,10 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     # (a click first: right after the slider's maximum grew, Mantine's box ignores a fill without one)
     input_of(page, "time [s]").click()
     set_number(page, "time [s]", 30)
-    wait_until(lambda: abs(float(dash.time_slider.value) - 30) < 1e-9, 5.0, "t = 30 s")
-    from app.compare import FAILURE_SCALE
+    wait_until(lambda: abs(float(dash.playback.time_slider.value) - 30) < 1e-9, 5.0, "t = 30 s")
+    from app.plot_data import FAILURE_SCALE
 
-    for title, plot in dash.plots.items():
+    for title, plot in dash.analysis.plots.items():
         x, *ys, cursor = plot.data
         assert np.all(np.isfinite(cursor)), title  # a NaN-led series would blank the plot
         hit = np.flatnonzero(cursor > 0)
@@ -384,22 +386,22 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
             assert y[hit[0]] == y[hit[1]] == pytest.approx(np.interp(30.0, pub.run.t, y_full))
     # the cursor moves with playback
     set_number(page, "time [s]", 12)
-    wait_until(lambda: np.all(dash.plots["p_E [m]"].data[0][dash.plots["p_E [m]"].data[-1] > 0] == 12.0),
+    wait_until(lambda: np.all(dash.analysis.plots["p_E [m]"].data[0][dash.analysis.plots["p_E [m]"].data[-1] > 0] == 12.0),
                5.0, "the cursor at 12 s")
     # Table 1: the current period marked with the current design's norm, equal to Table 1's own value there
-    p, n, mark = dash.table1_plot.data
+    p, n, mark = dash.analysis.table1_plot.data
     k = np.flatnonzero(np.isfinite(mark))
     assert len(k) == 1 and p[k[0]] == pytest.approx(dash.state.published.settings.design.position_period)
     assert mark[k[0]] == pytest.approx(level_norm(dash.state.published.family), rel=1e-12)
     if np.isfinite(n[k[0]]):
         assert mark[k[0]] == pytest.approx(n[k[0]], rel=1e-6)  # Table 1's sweep and the family agree
-    scales = dash.table1_plot.scales
+    scales = dash.analysis.table1_plot.scales
     assert scales["x"]["range"][1] > np.max(p) and scales["y"]["range"][1] > np.nanmax(n)
     # nothing clipped: every plot's title fits its width, and the plots fit the panel
     widths = page.evaluate("() => Array.from(document.querySelectorAll('.u-title')).map("
                            "e => [e.textContent, e.scrollWidth, e.clientWidth, e.closest('.uplot').getBoundingClientRect().right])")
     panel = page.locator(".mantine-ScrollArea-viewport").first.bounding_box()
-    assert len(widths) == len(dash.plots) + 3  # the time plots, the |p_E|(t) strip, Table 1, the multipliers
+    assert len(widths) == len(dash.analysis.plots) + 3  # the time plots, the |p_E|(t) strip, Table 1, the multipliers
     for text, sw, cw, right in widths:
         assert sw <= cw and right <= panel["x"] + panel["width"] + 1, text
     # the status line stays in sight when the panel is scrolled to its end
@@ -429,7 +431,7 @@ def test_exports_are_named_titled_and_animated(dash, page):
     input_of(page, "file name").fill("")
     set_number(page, "PNG width [px]", 640)
     set_number(page, "PNG height [px]", 360)
-    wait_until(lambda: dash.render_w.value == 640 and dash.render_h.value == 360 and dash.export_name.value == "",
+    wait_until(lambda: dash.export.render_w.value == 640 and dash.export.render_h.value == 360 and dash.export.export_name.value == "",
                5.0, "size and name recorded")
     page.get_by_role("button", name="3-D view (PNG)").click()
     png = wait_until(lambda: [p for p in dash.export_dir.glob("*.png") if p.name == "paper-ramp-3d.png"], 30.0,
@@ -459,9 +461,9 @@ def test_exports_are_named_titled_and_animated(dash, page):
     gif = dash.export_dir / "paper-ramp-maneuver.gif"
 
     def done():
-        if dash.export_progress.visible:
-            seen_progress.append(float(dash.export_progress.value))
-        return gif.is_file() and not dash.export_progress.visible
+        if dash.export.export_progress.visible:
+            seen_progress.append(float(dash.export.export_progress.value))
+        return gif.is_file() and not dash.export.export_progress.visible
 
     wait_until(done, 240.0, "paper-ramp-maneuver.gif")
     assert seen_progress and 0.0 <= min(seen_progress) < 100.0
@@ -473,7 +475,7 @@ def test_exports_are_named_titled_and_animated(dash, page):
             frames.append(np.asarray(im.convert("RGB"), dtype=int))
     assert np.abs(frames[0] - frames[1]).sum() > 0 and np.abs(frames[1] - frames[2]).sum() > 0  # it moves
     # the scene is back at the slider's time
-    i = int(np.clip(np.searchsorted(pub.run.t, float(dash.time_slider.value)), 0, len(pub.run.t) - 1))
+    i = int(np.clip(np.searchsorted(pub.run.t, float(dash.playback.time_slider.value)), 0, len(pub.run.t) - 1))
     assert np.allclose(dash.scene.heli.position, [pub.run.x[i, 6], -pub.run.x[i, 7], -pub.run.x[i, 8]])
 
 

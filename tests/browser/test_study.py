@@ -73,22 +73,36 @@ def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
     pub = wait_result(dash, page, "the run at t_sp = 1 s", lambda p: p.settings.design.position_period == pytest.approx(1.0))
     assert dash.compare.baseline is pinned and dash.scene.handles["baseline"].visible
     assert np.abs(dash.scene.view["baseline"] - dash.scene.view["flown"]).max() > 1e-3
-    # every time plot holds the baseline's series, dashed in the baseline colour
+    # every time plot holds the baseline's series, in the baseline's colour and dash, listed once in the
+    # legend; the single-rate run's in its own (core.style)
+    from app.plot_data import NO_LEGEND
     from core import style
 
-    for plot in dash.plots.values():
-        base = [s for s in plot.series if "(baseline)" in s.get("label", "")]
-        assert base and all(s["dash"] and s["stroke"] == style.hex_color("baseline") for s in base)
+    for plot in dash.analysis.plots.values():
+        for role, label in (("baseline", "baseline"), ("single", "single-rate")):
+            ser = [s for s in plot.series if s.get("stroke") == style.hex_color(role)]
+            assert len(ser) >= 3 and all(s["dash"] == list(style.DASH[role]) for s in ser), (role, plot.series)
+            assert ser[0]["label"] == label and "class" not in ser[0]  # listed once in the legend
+            assert all(s.get("class") == NO_LEGEND for s in ser[1:])
+    assert style.DASH["baseline"] != style.DASH["single"]
     tab(page, "Analysis")
-    page.get_by_text("x (baseline)").first.wait_for(timeout=10_000)  # in the p_E plot's legend
+    plot = page.locator(".uplot", has_text="p_E [m]").first
+    legend = plot.locator(".u-legend").first
+    legend.get_by_text("baseline", exact=True).wait_for(timeout=10_000)  # in the p_E plot's legend, once
+    assert legend.get_by_text("baseline", exact=True).count() == 1
+    for title in dash.analysis.plots:  # every time plot's legend on one line: channels, single-rate, baseline
+        legend = page.locator(".uplot", has_text=title).first.locator(".u-legend").first
+        rows = legend.locator(".u-series").evaluate_all(
+            "rs => rs.filter(r => getComputedStyle(r).display !== 'none').map(r => r.getBoundingClientRect().top)")
+        assert len(rows) >= 5 and max(rows) - min(rows) < 2, f"{title}: the legend wraps: entry tops {rows}"
     plot = page.locator(".uplot", has_text="p_E [m]").first
     plot.scroll_into_view_if_needed()
     page.wait_for_timeout(500)
     # the canvas only (the legend's swatches would pass for a drawn series): 16 px of the y colour when
     # the plot is blank (checked by blanking it), 79 and more when drawn
     img = pixels(plot.locator("canvas").first.screenshot())
-    # the current run's y and the baseline's dashed series
-    assert near(img, (40, 110, 214)) > 40 and near(img, style.RGB["baseline"]) > 40
+    # the current run's y (a channel colour, none of a run's) and the baseline's dotted series
+    assert near(img, rgb(style.CHANNEL_HEX[1])) > 40 and near(img, style.RGB["baseline"]) > 40
     tab(page, "Compare")
     diff = current(dash).metrics.rms_p_E_m - pinned.metrics.rms_p_E_m
     page.get_by_text(f"{diff:+.3g}").first.wait_for(timeout=10_000)
@@ -124,7 +138,7 @@ def test_session_save_then_load_restores_the_settings(dash, page):
         page.get_by_role("button", name="load session TOML").click()
     chooser.value.set_files(str(files[-1]))
     wait_result(dash, page, "the saved settings restored", lambda p: p.settings == saved)
-    assert dash.seed.value == saved.seed and dash.pos_period.value == pytest.approx(saved.design.position_period)
+    assert dash.sensors.seed.value == saved.seed and dash.sensors.pos_period.value == pytest.approx(saved.design.position_period)
     # a bad session file: a named error, nothing changes
     rid = dash.state.request_id
     bad = text.replace("position_period_s = 0.4", "position_period_s = 99.0")
@@ -136,7 +150,7 @@ def test_session_save_then_load_restores_the_settings(dash, page):
 
 
 def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
-    tab(page, "Analysis")
+    tab(page, "GPS study")
     page.get_by_role("button", name="run GPS-period study").click()
     page.get_by_text(re.compile(r"running")).first.wait_for(timeout=15_000)
     page.get_by_role("button", name="cancel study").click()
@@ -245,7 +259,7 @@ def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
     assert "design (linear)" in design and "Theorem III.3 pass" in design
     assert "flight (truth model)" in flight and f"{m.failure_t_s:.2f} s" in flight
     page.get_by_text(f"flight stopped at {m.failure_t_s:.2f} s").first.wait_for(timeout=10_000)
-    for plot in dash.plots.values():  # the failure time marked on every time plot: a vertical line
+    for plot in dash.analysis.plots.values():  # the failure time marked on every time plot: a vertical line
         assert plot.series[-2]["label"] == "flight failure"  # the last series is the playback cursor
         mark = plot.data[-2]
         top = np.nonzero(mark == 1.0)[0]
@@ -257,7 +271,9 @@ def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
     page.wait_for_timeout(500)
     img = pixels(plot.locator("canvas").first.screenshot())
     assert near(img, (200, 0, 0)) > 40, "no failure line in the p_E plot"
-    assert near(img, (40, 110, 214)) > 40, "no y series drawn in the p_E plot"  # SERIES_COLORS[1]
+    from core import style
+
+    assert near(img, rgb(style.CHANNEL_HEX[1])) > 40, "no y series drawn in the p_E plot"
 
 
 def pixels(png: bytes) -> np.ndarray:
@@ -266,6 +282,10 @@ def pixels(png: bytes) -> np.ndarray:
     import matplotlib.image as mpimg
 
     return (mpimg.imread(io.BytesIO(png), format="png")[..., :3] * 255).astype(int)
+
+
+def rgb(hex_color: str) -> tuple[int, int, int]:
+    return tuple(int(hex_color[i:i + 2], 16) for i in (1, 3, 5))
 
 
 def near(img: np.ndarray, rgb, tol: int = 30) -> int:

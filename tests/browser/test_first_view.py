@@ -1,0 +1,114 @@
+"""The first view in a real browser against a dashboard started as a user starts it (the start design's
+GPS-period study computed at server start): the study one click away, the status block that neither
+repeats what runs nor moves the panel, the legend never under a notification. Read from the page.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from tests.browser.test_dashboard import VIEWPORT, browser, open_page, set_number, tab  # noqa: F401
+from tests.servers import running_dashboard, wait_until
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    """A dashboard with the user's default: the start study precomputed."""
+    yield from running_dashboard(tmp_path_factory.mktemp("exports"), precompute_study=True)
+
+
+@pytest.fixture(scope="module")
+def page(host, browser):  # noqa: F811
+    p = open_page(browser, host)
+    yield p
+    p.context.close()
+
+
+@pytest.fixture(scope="module")
+def dash(page):
+    return page.mrtrack_session
+
+
+def test_the_gps_period_study_is_precomputed_and_one_click_away(host, dash, page):
+    from app.gps_study import START_STUDY_SEEDS, curves, study_periods, study_request
+
+    request = study_request(host.start_settings, START_STUDY_SEEDS)
+    wait_until(lambda: host.study_cache.get(request) is not None, 240.0, "the start study cached")
+    tabs = page.get_by_role("tab").all_inner_texts()
+    assert tabs.index("GPS study") == 1  # next to the Mission tab the page opens on: one click
+    tab(page, "GPS study")
+    page.get_by_text("study done").first.wait_for(timeout=10_000)
+    assert dash.study.study_id == 0  # shown from the server's study: this session ran none
+    result = host.study_cache.get(request)
+    assert dash.study.result is result
+    d = host.start_settings.design
+    periods = study_periods(d.base_period, d.position_period)
+    assert [r["position_period_s"] for r in result["rows"]] == list(periods) and result["seeds"] == 3
+    assert result["mission"] == host.start_settings.mission.name and result["noise"]
+    # the plot on the page is that study's: the RMS curves, the current t_sp a vertical line at 0.4 s
+    c = curves(result)
+    x, multi, single, mark = (np.asarray(v, dtype=float) for v in dash.study.rms_plot.data)
+    k = np.flatnonzero(~np.isnan(mark))
+    np.testing.assert_allclose(x[k], d.position_period)
+    keep = np.ones(len(x), bool)
+    keep[k] = False
+    np.testing.assert_array_equal(x[keep], c["t_sp"])
+    np.testing.assert_array_equal(multi[keep], c["rms_multi"])
+    np.testing.assert_array_equal(single[keep], c["rms_single"])
+    plot = page.locator(".uplot", has_text="RMS |p_E| [m] vs GPS period").first
+    plot.wait_for(timeout=10_000)
+    assert plot.is_visible()
+    # a second session (a new tab) shows it as well, without a run
+    other = open_page(browser_of(page), host)
+    try:
+        tab(other, "GPS study")
+        other.get_by_text("study done").first.wait_for(timeout=10_000)
+        assert other.mrtrack_session.study.result is result
+    finally:
+        other.context.close()
+
+
+def browser_of(page):
+    return page.context.browser
+
+
+def test_working_shows_once_and_the_panel_never_jumps(dash, page):
+    """While a redesign runs, "working: ..." is on the page once (in the status block), and the tabs
+    below the status block stay where they were."""
+    tab(page, "Sensors")
+    tabs = page.get_by_role("tablist").first
+    y_idle = tabs.bounding_box()["y"]
+    assert "ready" in page.locator("#busy").first.inner_text()
+    seen, ys = [], []
+    set_number(page, "GPS period [s]", 0.26)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        text = page.inner_text("body")
+        if "working:" in text:
+            seen.append(text.count("working:"))
+            ys.append(tabs.bounding_box()["y"])
+        pub = dash.state.published
+        if pub is not None and abs(pub.settings.design.position_period - 0.26) < 1e-9 and not dash.state.busy:
+            break
+        time.sleep(0.02)
+    assert seen, "no progress seen while the design ran"
+    assert max(seen) == 1, f"'working:' shown {max(seen)} times"
+    page.wait_for_timeout(300)
+    ys.append(tabs.bounding_box()["y"])
+    assert max(abs(y - y_idle) for y in ys) < 1.0, (y_idle, ys)
+
+
+def test_a_notification_never_hides_the_legend(dash, page):
+    legend = page.locator("#legend3d")
+    tab(page, "Design")
+    set_number(page, "alpha grid [deg]", "1, 2")  # two angles, three needed: refused, with a notification
+    note = page.locator(".mantine-Notification-root").first
+    note.wait_for(timeout=10_000)
+    a, b = legend.bounding_box(), note.bounding_box()
+    overlap_x = min(a["x"] + a["width"], b["x"] + b["width"]) - max(a["x"], b["x"])
+    overlap_y = min(a["y"] + a["height"], b["y"] + b["height"]) - max(a["y"], b["y"])
+    assert overlap_x <= 0 or overlap_y <= 0, (a, b)
+    assert a["y"] + a["height"] <= VIEWPORT["height"] and a["x"] >= 0

@@ -9,7 +9,8 @@ between viser's websocket server and its GUI handlers:
   camera: viser would otherwise apply the value and skip the callbacks), and
   may carry ``value`` only, and the value must be one the control
   offers: a dropdown's or button group's options, a number's or slider's range
-  (finite), a checkbox's bool, a text of bounded length without control
+  (finite), a multi-slider's thumbs (as many as it has, each finite and within
+  its range, in order), a checkbox's bool, a text of bounded length without control
   characters; a disabled control, the upload button and unknown controls take
   nothing. Refusals go to the sending browser alone, as a notification naming
   the value and the limit; nothing is applied or broadcast;
@@ -88,6 +89,26 @@ def _label(handle: Any) -> str:
     return str(getattr(handle, "label", "") or type(handle).__name__)
 
 
+def _check_thumbs(name: str, props: Any, current: tuple, value: Any) -> tuple[Any, str | None]:
+    """A multi-slider's value: as many thumbs as it has, each a finite number within [min, max], in
+    order (the browser's slider keeps its thumbs sorted, ``min_range`` apart when it has one)."""
+    n = len(current)
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        return None, f"{name} = {fmt(value)} is not a list of {n} slider position{'s' if n != 1 else ''}"
+    lo, hi = props.min, props.max
+    for x in value:
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            return None, f"{name} = {fmt(list(value))}: {fmt(x)} is not a finite number"
+        if not lo <= x <= hi:
+            return None, f"{name} = {fmt(list(value))}: {fmt(x)} is outside the offered range [{_num(lo)}, {_num(hi)}]"
+    gap = props.min_range or 0.0
+    for a, b in zip(value, value[1:]):
+        if b - a < gap - 1e-9 * max(1.0, abs(hi - lo)):
+            return None, (f"{name} = {fmt(list(value))}: the thumbs must be in increasing order"
+                          + (f", at least {_num(gap)} apart" if gap else ""))
+    return tuple(value), None
+
+
 def check_value(handle: Any, value: Any) -> tuple[Any, str | None]:
     """``(value, None)`` when ``handle`` offers ``value``; ``(None, reason)`` otherwise."""
     name = _label(handle)
@@ -113,6 +134,8 @@ def check_value(handle: Any, value: Any) -> tuple[Any, str | None]:
         if not lo <= value <= hi:
             return None, f"{name} = {fmt(value)} is outside the offered range [{_num(lo)}, {_num(hi)}]"
         return value, None
+    if isinstance(handle, gh.GuiMultiSliderHandle):
+        return _check_thumbs(name, props, tuple(handle._impl.value), value)
     if isinstance(handle, gh.GuiTextHandle):
         if not isinstance(value, str):
             return None, f"{name} = {fmt(value)} is not text"

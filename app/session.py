@@ -36,8 +36,8 @@ from app.studies import StudyEvent
 from app.guard import md_text
 from app.memory import SESSION_BUDGET_BYTES, arrays_nbytes, give_back
 from app.scene import SceneView
-from app.state import (LIMITS, NOISE_FIELDS, AppState, Published, Settings, check_alpha, check_mission, check_range,
-                       design_config_for, segment_fields, segment_from_fields)
+from app.state import (BOX_DECIMALS, LIMITS, NOISE_FIELDS, AppState, Published, Settings, box_number, check_alpha,
+                       check_mission, check_range, design_config_for, segment_fields, segment_from_fields)
 from app.weights_panel import WeightsPanel, parse_floats
 from core import report, style
 from core.errors import InputError, MRTrackError
@@ -358,8 +358,9 @@ class Session:
         self.noise.on_update(lambda e: self._edit(e, lambda: self.state.update(noise=bool(self.noise.value))))
         self.noise_fields = []
         for (label, to_si), level in zip(NOISE_FIELDS, self.state.requested.noise_std):
-            h = gui.add_number(label, round(level / to_si, 6), min=LIMITS[label][0], max=LIMITS[label][1],
+            h = gui.add_number(label, box_number(level / to_si), min=LIMITS[label][0], max=LIMITS[label][1],
                                step=1e-3, hint="standard deviation of the white measurement noise (paper Sec. V.E)")
+            h.precision = BOX_DECIMALS
             h.on_update(lambda e: self._edit(e, self._set_noise_levels))
             self.noise_fields.append(h)
         self.seed = gui.add_number("seed", 0, min=LIMITS["seed"][0], max=LIMITS["seed"][1], step=1)
@@ -791,7 +792,7 @@ class Session:
             s = self.state.requested
             self.noise.value, self.seed.value, self.show_single.value = s.noise, s.seed, s.single_rate
             for (label, to_si), h, level in zip(NOISE_FIELDS, self.noise_fields, s.noise_std):
-                h.value = round(level / to_si, 6)
+                h.value = box_number(level / to_si)
         finally:
             self._local.syncing = False
 

@@ -1,18 +1,28 @@
-"""The Design tab's H2 weights: grouped log-scale sliders with units, presets, reset, per-channel vectors.
+"""The Design tab's H2 weights: grouped sliders and number boxes in units, presets, reset, per-channel vectors.
 
 The weights are :class:`core.multirate.H2Weights` on the helicopter's design plant G_a
 (channel order in :data:`core.rotorcraft.presets.CHANNELS`): 12 error states
 [v_e (m/s), omega_e (rad/s), p_e (m), lambda_e (rad)], 4 inputs [collective,
 longitudinal cyclic, lateral cyclic, tail collective] (rad), 4 regulated [p_e (m), psi_e (rad)].
 
-A slider moves one group of channels together, on a log10 scale (its value is the exponent;
-the marks are labelled with the value itself). Weights are shown in SI units; every noise
-level, here as on the Sensors tab, in m/s, deg/s, m and deg (one unit system: degrees at the
-edge, radians inside). The advanced section keeps one text box per H2Weights field for a
-per-channel vector, in the same units.
+Each group of channels that moves together has two controls: a slider, whose track is
+logarithmic (its position is log10 of the value on a grid of LOG_STEP; the marks under it are
+labelled with values, 0.01 ... 1000, never exponents), and, right after it, a number box that
+shows the value itself in the label's unit and takes a typed value in that unit. The slider is a
+one-thumb viser multi-slider, which has no number box of its own (viser's plain slider would show
+its exponent in one). Either control sets the group's channels; the server then writes both.
+The integrator weight may be 0 (off): the slider's leftmost position, 0 in the box. A typed
+value outside the slider's range is refused, naming the value and the range.
+
+Weights are shown in SI units; every noise level, here as on the Sensors tab, in m/s, deg/s, m
+and deg (one unit system: degrees at the edge, radians inside), in the same kind of box
+(:func:`app.state.box_number`, :data:`app.state.BOX_DECIMALS`), so one level reads as one number
+on both tabs. The advanced section keeps one text box per H2Weights field for a per-channel
+vector, in the same units.
 
 Values from the browser are checked twice: the guard (app/guard.py) lets only offered values
-through, and the callbacks here build the weights through H2Weights' own validation.
+through (a box's and a slider's range), and the callbacks here build the weights through their
+own range checks and H2Weights' validation.
 """
 
 from __future__ import annotations
@@ -25,7 +35,8 @@ from typing import Any, Callable
 import numpy as np
 
 from app.guard import md_text
-from core.errors import InputError
+from app.state import BOX_DECIMALS, box_number
+from core.errors import InputError, fmt
 from core.multirate import H2Weights
 from core.rotorcraft.presets import CHANNELS, START_PRESET, load_weights, preset_matching, preset_names
 
@@ -57,15 +68,27 @@ LOG_STEP = 0.05
 
 @dataclass(frozen=True)
 class WeightSlider:
-    """One slider: ``field``'s entries ``channels`` set together to 10**value (shown unit)."""
+    """One slider and its number box: ``field``'s entries ``channels`` set together, to 10**(the
+    slider's position) or to the box's value, in the shown unit."""
 
-    label: str
+    label: str  # the slider's
+    box: str  # the number box's: the quantity with its unit
     field: str
     channels: tuple[int, ...]
     lo: float  # log10 of the smallest value offered
     hi: float  # log10 of the largest
     zero_at_min: bool = False  # the leftmost position means 0 (off), for weights that may vanish
     hint: str = ""
+
+    @property
+    def box_range(self) -> tuple[float, float]:
+        """The number box's [min, max] in the shown unit (0 is the least for a weight that may be off)."""
+        return (0.0 if self.zero_at_min else 10.0**self.lo), 10.0**self.hi
+
+    @property
+    def box_step(self) -> float:
+        """The box's up/down step: the smallest value offered, 1e-3 for a noise level (as the Sensors tab)."""
+        return 1e-3 if self.field == "measurement_noise_std" else 10.0**self.lo
 
 
 def _ch(a: int, b: int) -> tuple[int, ...]:
@@ -74,29 +97,31 @@ def _ch(a: int, b: int) -> tuple[int, ...]:
 
 GROUPS: tuple[tuple[str, tuple[WeightSlider, ...]], ...] = (
     ("Tracking weights (z on the error state)", (
-        WeightSlider("position weight p_e [1/m]", "state", _ch(6, 9), -2.0, 3.0),
-        WeightSlider("velocity weight v_e [s/m]", "state", _ch(0, 3), -2.0, 3.0),
-        WeightSlider("attitude weight lambda_e [1/rad]", "state", _ch(9, 12), -2.0, 3.0),
-        WeightSlider("angular-rate weight omega_e [s/rad]", "state", _ch(3, 6), -2.0, 3.0),
+        WeightSlider("position weight p_e [1/m]", "p_e weight [1/m]", "state", _ch(6, 9), -2.0, 3.0),
+        WeightSlider("velocity weight v_e [s/m]", "v_e weight [s/m]", "state", _ch(0, 3), -2.0, 3.0),
+        WeightSlider("attitude weight lambda_e [1/rad]", "lambda_e weight [1/rad]", "state", _ch(9, 12), -2.0, 3.0),
+        WeightSlider("angular-rate weight omega_e [s/rad]", "omega_e weight [s/rad]", "state", _ch(3, 6), -2.0, 3.0),
     )),
     ("Input-increment weight per actuator [1/rad]", (
-        WeightSlider("collective theta_0", "input_rate", (0,), 0.0, 4.0,
+        WeightSlider("collective theta_0", "theta_0 weight [1/rad]", "input_rate", (0,), 0.0, 4.0,
                      hint="small: fast, aggressive inputs (the truth model may saturate); large: gentle"),
-        WeightSlider("longitudinal cyclic theta_1s", "input_rate", (1,), 0.0, 4.0),
-        WeightSlider("lateral cyclic theta_1c", "input_rate", (2,), 0.0, 4.0),
-        WeightSlider("tail collective theta_0t", "input_rate", (3,), 0.0, 4.0),
+        WeightSlider("longitudinal cyclic theta_1s", "theta_1s weight [1/rad]", "input_rate", (1,), 0.0, 4.0),
+        WeightSlider("lateral cyclic theta_1c", "theta_1c weight [1/rad]", "input_rate", (2,), 0.0, 4.0),
+        WeightSlider("tail collective theta_0t", "theta_0t weight [1/rad]", "input_rate", (3,), 0.0, 4.0),
     )),
     ("Integrator weight [1/rad]", (
-        WeightSlider("integrator weight", "integrator", _ch(0, 4), -4.0, 2.0, zero_at_min=True,
-                     hint="z weight on the held input x^I; leftmost = 0 (off)"),
+        WeightSlider("integrator weight", "integrator weight [1/rad]", "integrator", _ch(0, 4), -4.0, 2.0,
+                     zero_at_min=True, hint="z weight on the held input x^I; leftmost = 0 (off)"),
     )),
     ("Design noise levels (Sensors tab units)", (
-        WeightSlider("noise v [m/s] (design)", "measurement_noise_std", _ch(0, 3), -4.0, 1.0),
-        WeightSlider("noise omega [deg/s] (design)", "measurement_noise_std", _ch(3, 6), -4.0, 1.0),
-        WeightSlider("noise p [m] (design)", "measurement_noise_std", _ch(6, 9), -4.0, 1.0),
-        WeightSlider("noise lambda [deg] (design)", "measurement_noise_std", _ch(9, 12), -4.0, 1.0),
-        WeightSlider("integrator noise [deg/tick]", "integrator_noise", _ch(0, 4), -5.0, 1.0,
-                     hint="the random-walk input disturbance the filter assumes"),
+        WeightSlider("noise v [m/s] (design)", "design noise v [m/s]", "measurement_noise_std", _ch(0, 3), -4.0, 1.0),
+        WeightSlider("noise omega [deg/s] (design)", "design noise omega [deg/s]", "measurement_noise_std",
+                     _ch(3, 6), -4.0, 1.0),
+        WeightSlider("noise p [m] (design)", "design noise p [m]", "measurement_noise_std", _ch(6, 9), -4.0, 1.0),
+        WeightSlider("noise lambda [deg] (design)", "design noise lambda [deg]", "measurement_noise_std",
+                     _ch(9, 12), -4.0, 1.0),
+        WeightSlider("integrator noise [deg/tick]", "design integrator noise [deg/tick]", "integrator_noise",
+                     _ch(0, 4), -5.0, 1.0, hint="the random-walk input disturbance the filter assumes"),
     )),
 )
 
@@ -116,26 +141,63 @@ def _vector(weights: H2Weights, name: str) -> np.ndarray:
     return weights.vector(name, CHANNELS[name])
 
 
+def shown_value(spec: WeightSlider, weights: H2Weights) -> float:
+    """The group's value in the shown unit (its first channel's, exactly)."""
+    c = spec.channels[0]
+    return float(_vector(weights, spec.field)[c]) * SHOWN_FACTOR[spec.field][c]
+
+
 def slider_exponent(spec: WeightSlider, weights: H2Weights) -> float:
-    """The slider position that shows ``weights`` (the group's first channel, clipped to the range)."""
-    v = float(_vector(weights, spec.field)[spec.channels[0]]) * SHOWN_FACTOR[spec.field][spec.channels[0]]
+    """The slider position that shows ``weights`` (log10 of the group's value, on the LOG_STEP grid,
+    clipped to the range; the leftmost for 0)."""
+    v = shown_value(spec, weights)
     if v <= 0:
         return spec.lo
     e = round(math.log10(v) / LOG_STEP) * LOG_STEP
     return float(np.clip(round(e, 6), spec.lo, spec.hi))
 
 
-def with_slider(spec: WeightSlider, weights: H2Weights, exponent: float) -> H2Weights:
-    """``weights`` with the group's channels set to the slider's value (InputError outside its range)."""
-    e = float(exponent)
-    if not math.isfinite(e) or not spec.lo - 1e-9 <= e <= spec.hi + 1e-9:
-        raise InputError(f"{spec.label}: log10 value {exponent!r} is outside [{spec.lo:g}, {spec.hi:g}]")
-    shown = 0.0 if spec.zero_at_min and e <= spec.lo + 1e-9 else 10.0**e
+def box_value(spec: WeightSlider, weights: H2Weights) -> float:
+    """The number box's value: the group's value in the shown unit, as a box shows it (0 when off)."""
+    return box_number(shown_value(spec, weights))
+
+
+def _number(what: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{what} = {fmt(value)} is not a finite number")
+    return float(value)
+
+
+def _with_shown(spec: WeightSlider, weights: H2Weights, shown: float) -> H2Weights:
     v = _vector(weights, spec.field).copy()
     for c in spec.channels:
         v[c] = shown / SHOWN_FACTOR[spec.field][c]
     new = tuple(float(x) for x in v)
     return dataclasses.replace(weights, **{spec.field: new[0] if len(set(new)) == 1 else new})
+
+
+def with_slider(spec: WeightSlider, weights: H2Weights, exponent: Any) -> H2Weights:
+    """``weights`` with the group's channels set to the slider's value (InputError outside its range).
+    The position is taken on the slider's grid (what the browser's slider offers)."""
+    e = _number(spec.label, exponent)
+    if not spec.lo - 1e-9 <= e <= spec.hi + 1e-9:
+        raise InputError(f"{spec.label}: slider position {fmt(exponent)} is outside [{spec.lo:g}, {spec.hi:g}]")
+    e = float(np.clip(round(round(e / LOG_STEP) * LOG_STEP, 6), spec.lo, spec.hi))
+    return _with_shown(spec, weights, 0.0 if spec.zero_at_min and e <= spec.lo else 10.0**e)
+
+
+def with_value(spec: WeightSlider, weights: H2Weights, value: Any) -> H2Weights:
+    """``weights`` with the group's channels set to ``value``, typed in the box's unit: within the
+    slider's range, or 0 for a weight that may be off; InputError naming the value and the range."""
+    v = _number(spec.box, value)
+    lo, hi = 10.0**spec.lo, 10.0**spec.hi
+    if spec.zero_at_min and v == 0:
+        return _with_shown(spec, weights, 0.0)
+    if not lo * (1 - 1e-12) <= v <= hi * (1 + 1e-12):
+        off = "0 (off) or a value in " if spec.zero_at_min else "a value in "
+        why = "is negative" if v < 0 else ("is below" if v < lo else "is above") + " the slider's range"
+        raise InputError(f"{spec.box} = {fmt(value)} {why}: give {off}[{lo:g}, {hi:g}]")
+    return _with_shown(spec, weights, v)
 
 
 def vector_text(weights: H2Weights, name: str) -> str:
@@ -177,16 +239,24 @@ class WeightsPanel:
         self.preset_md = gui.add_markdown("")  # which weights are in use: a preset's, or a preset's edited
         self.reset = gui.add_button("reset weights", hint="back to the selected preset")
         self.reset.on_click(lambda e: edit(e, self.load_preset))
-        self.sliders: dict[str, tuple[WeightSlider, Any]] = {}
+        self.sliders: dict[str, tuple[WeightSlider, Any]] = {}  # slider label -> (spec, slider)
+        self.boxes: dict[str, Any] = {}  # slider label -> its number box
         for title, specs in GROUPS:
             with gui.add_folder(title):
                 for spec in specs:
-                    h = gui.add_slider(spec.label, spec.lo, spec.hi, LOG_STEP, spec.lo, marks=_marks(spec),
-                                       hint=spec.hint or f"log scale: H2Weights.{spec.field}")
+                    # one thumb: a log-scale slider without a number box of its own; the box follows
+                    h = gui.add_multi_slider(spec.label, spec.lo, spec.hi, LOG_STEP, (spec.lo,), marks=_marks(spec),
+                                             hint=spec.hint or f"log scale: H2Weights.{spec.field}")
                     h.on_update(lambda e, spec=spec: edit(e, lambda: self._slide(spec, e.target.value)))
+                    lo, hi = spec.box_range
+                    b = gui.add_number(spec.box, lo, min=lo, max=hi, step=spec.box_step,
+                                       hint=f"the value, typed in the label's unit: {lo:g} to {hi:g}"
+                                            + (" (0 = off)" if spec.zero_at_min else ""))
+                    b.precision = BOX_DECIMALS
+                    b.on_update(lambda e, spec=spec: edit(e, lambda: self._apply(
+                        with_value(spec, self._current(), e.target.value))))
                     self.sliders[spec.label] = (spec, h)
-        with gui.add_folder("Values of the sliders", expand_by_default=False):
-            self.values_md = gui.add_markdown("")
+                    self.boxes[spec.label] = b
         self.fields: dict[str, Any] = {}
         with gui.add_folder("Advanced: per-channel vectors", expand_by_default=False):
             gui.add_markdown("One value for every channel, or one per channel, comma-separated, in the units "
@@ -203,23 +273,22 @@ class WeightsPanel:
             raise InputError(f"weight preset {name!r} is not one of {', '.join(preset_names())}")
         self._apply(load_weights(name))
 
-    def _slide(self, spec: WeightSlider, exponent: Any) -> None:
-        self._apply(with_slider(spec, self._current(), exponent))
+    def _slide(self, spec: WeightSlider, value: Any) -> None:
+        if not isinstance(value, (tuple, list)) or len(value) != 1:
+            raise InputError(f"{spec.label} = {fmt(value)} is not one slider position")
+        self._apply(with_slider(spec, self._current(), value[0]))
 
     def sync(self, weights: H2Weights) -> None:
-        """Show ``weights`` (server side; the dashboard ignores the callbacks meanwhile); the preset
-        dropdown follows when they are a preset's (restored from a session file or the history)."""
+        """Show ``weights`` (server side; the dashboard ignores the callbacks meanwhile): every slider
+        and its box; the preset dropdown follows when they are a preset's (restored from a session
+        file or the history)."""
         match = preset_matching(weights)
         if match is not None and self.preset.value != match:
             self.preset.value = match
         shown = match if match is not None else f"{self.preset.value} (edited)"
         self.preset_md.content = f"weights in use: <span id='weights-in-use'>{md_text(shown)}</span>"
-        for spec, h in self.sliders.values():
-            h.value = slider_exponent(spec, weights)
+        for label, (spec, h) in self.sliders.items():
+            h.value = (slider_exponent(spec, weights),)
+            self.boxes[label].value = box_value(spec, weights)
         for name, h in self.fields.items():
             h.value = vector_text(weights, name)
-        rows = ["| slider | value |", "|---|---|"]
-        for label, (spec, _) in self.sliders.items():
-            v = float(_vector(weights, spec.field)[spec.channels[0]]) * SHOWN_FACTOR[spec.field][spec.channels[0]]
-            rows.append(f"| {md_text(label)} | {v:.4g} |")
-        self.values_md.content = "\n".join(rows)

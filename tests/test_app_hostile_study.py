@@ -31,19 +31,37 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
     rid, requested = dash.state.request_id, dash.state.requested
     u = {label: attacker.uuid_of(t, label) for t, label in (
-        ("GuiSliderMessage", "position weight p_e [1/m]"), ("GuiSliderMessage", "lateral cyclic theta_1c"),
-        ("GuiSliderMessage", "integrator weight"), ("GuiSliderMessage", "noise lambda [deg] (design)"),
+        ("GuiMultiSliderMessage", "position weight p_e [1/m]"), ("GuiMultiSliderMessage", "lateral cyclic theta_1c"),
+        ("GuiMultiSliderMessage", "integrator weight"), ("GuiMultiSliderMessage", "noise lambda [deg] (design)"),
+        ("GuiNumberMessage", "p_e weight [1/m]"), ("GuiNumberMessage", "integrator weight [1/rad]"),
+        ("GuiNumberMessage", "design noise p [m]"), ("GuiNumberMessage", "theta_1c weight [1/rad]"),
         ("GuiDropdownMessage", "weight preset"), ("GuiDropdownMessage", "study seeds"),
         ("GuiButtonGroupMessage", "restore result"), ("GuiButtonMessage", "pin as baseline"),
         ("GuiButtonMessage", "clear baseline"), ("GuiButtonMessage", "cancel study"),
         ("GuiCheckboxMessage", "show baseline"), ("GuiTextMessage", "input rate"),
         ("GuiUploadButtonMessage", "load session TOML"), ("GuiDropdownMessage", "Monte Carlo seeds"),
         ("GuiButtonMessage", "cancel Monte Carlo"), ("GuiCheckboxMessage", "show flights in 3-D"))}
-    bad = (("position weight p_e [1/m]", 1e9, "outside the offered range [-2, 3]"),
-           ("position weight p_e [1/m]", math.inf, "is not a finite number"),
-           ("lateral cyclic theta_1c", -1.0, "outside the offered range [0, 4]"),
-           ("integrator weight", "0", "is not a finite number"),
-           ("noise lambda [deg] (design)", 5.0, "outside the offered range [-4, 1]"),
+    bad = (  # the log sliders (one-thumb multi-sliders): a list of one position within the range
+           ("position weight p_e [1/m]", [1e9], "1000000000.0 is outside the offered range [-2, 3]"),
+           ("position weight p_e [1/m]", [math.inf], "inf is not a finite number"),
+           ("position weight p_e [1/m]", [math.nan], "nan is not a finite number"),
+           ("position weight p_e [1/m]", 0.5, "0.5 is not a list of 1 slider position"),  # a plain slider's value
+           ("position weight p_e [1/m]", [0.5, 1.0], "[0.5, 1.0] is not a list of 1 slider position"),
+           ("position weight p_e [1/m]", [], "[] is not a list of 1 slider position"),
+           ("position weight p_e [1/m]", "0.5", "'0.5' is not a list of 1 slider position"),
+           ("position weight p_e [1/m]", ["0.5"], "'0.5' is not a finite number"),
+           ("position weight p_e [1/m]", [True], "True is not a finite number"),
+           ("lateral cyclic theta_1c", [-1.0], "-1.0 is outside the offered range [0, 4]"),
+           ("integrator weight", ["0"], "is not a finite number"),
+           ("noise lambda [deg] (design)", [5.0], "5.0 is outside the offered range [-4, 1]"),
+           # their number boxes, in the unit: the slider's range (0 for the integrator, off)
+           ("p_e weight [1/m]", 5000.0, "5000.0 is outside the offered range [0.01, 1000]"),
+           ("p_e weight [1/m]", -1.0, "-1.0 is outside the offered range [0.01, 1000]"),
+           ("p_e weight [1/m]", math.nan, "nan is not a finite number"),
+           ("p_e weight [1/m]", [5.0], "is not a finite number"),
+           ("integrator weight [1/rad]", -0.5, "-0.5 is outside the offered range [0, 100]"),
+           ("design noise p [m]", 0.0, "0.0 is outside the offered range [0.0001, 10]"),
+           ("theta_1c weight [1/rad]", math.inf, "inf is not a finite number"),
            ("weight preset", "/etc/passwd", "is not one of the offered options (default, paper-calibrated)"),
            ("weight preset", "../core/rotorcraft/presets/default.toml", "is not one of the offered options"),
            ("study seeds", "1000", "is not one of the offered options (1, 3, 5)"),
@@ -87,6 +105,81 @@ def test_an_offered_value_passes_and_a_bad_vector_is_a_named_error(dash, clients
     notes = attacker.notifications(n_att)
     assert len(notes) == 2 and "give 1 value or 4" in notes[0] and "input_rate" in notes[1], notes
     assert dash.state.request_id == rid
+
+
+def test_a_weight_typed_in_its_unit_is_taken_and_one_off_the_slider_is_a_named_error(dash, clients):
+    """The integrator weight's box: 0.5 [1/rad] is taken as it is (the slider follows, at log10 0.5 on its
+    grid); 5e-5, which the box's range [0, 100] lets through but the slider's [1e-4, 100] does not hold,
+    is refused by the panel with the value and the range (the box shows the weight again); 0 turns it off."""
+    attacker, observer = clients
+    start = dash.state.requested
+    box = attacker.uuid_of("GuiNumberMessage", "integrator weight [1/rad]")
+    slider = attacker.uuid_of("GuiMultiSliderMessage", "integrator weight")
+    n_obs = len(observer.messages)
+
+    def send(value, until, what):
+        n = len(attacker.messages)
+        attacker.send("GuiUpdateMessage", uuid=box, updates={"value": value})
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and not until(n):
+            attacker.pump(0.2)
+        assert until(n), what
+        attacker.pump(0.3)
+        return n
+
+    def integrator() -> tuple[float, ...]:
+        return tuple(dash.state.requested.design.weights.vector("integrator", 4))
+
+    n = send(0.5, lambda n: integrator() == (0.5,) * 4, "the integrator weight 0.5")
+    assert {"value": [-0.3]} in attacker.updates_for(slider, n)  # round(log10 0.5 / 0.05) * 0.05
+    n = send(5e-5, lambda n: attacker.notifications(n), "a refusal")
+    note = attacker.notifications(n)
+    assert len(note) == 1 and "integrator weight [1/rad] = 5e-05 is below the slider's range: " \
+        "give 0 (off) or a value in [0.0001, 100]" in note[0], note
+    assert integrator() == (0.5,) * 4 and {"value": 0.5} in attacker.updates_for(box, n)
+    n = send(0, lambda n: integrator() == (0.0,) * 4, "the integrator off")
+    assert {"value": [-4.0]} in attacker.updates_for(slider, n) and dash.weights.boxes["integrator weight"].value == 0
+    assert observer.notifications(n_obs) == [] and observer.updates_for(box, n_obs) == []
+    dash._set_weights(start.design.weights)  # back as the module found it
+
+
+def test_the_guard_checks_every_thumb_of_a_multi_slider():
+    """check_value on a real viser multi-slider of two thumbs (the dashboard's have one): the count,
+    each thumb's type and range, and their order."""
+    import viser
+
+    from app.guard import check_value
+
+    server = viser.ViserServer(host="127.0.0.1", port=0)
+    try:
+        h = server.gui.add_multi_slider("band [Hz]", 0.0, 10.0, 0.5, (2.0, 6.0), min_range=1.0)
+        assert check_value(h, [2.5, 7.0]) == ((2.5, 7.0), None)
+        assert check_value(h, (0, 10)) == ((0, 10), None)
+        for value, words in (([2.0], "band [Hz] = [2.0] is not a list of 2 slider positions"),
+                             ([1.0, 2.0, 3.0], "is not a list of 2 slider positions"),
+                             ({"a": 1}, "is not a list of 2 slider positions"),
+                             ([1.0, math.nan], "band [Hz] = [1.0, nan]: nan is not a finite number"),
+                             ([False, 3.0], "False is not a finite number"),
+                             ([1.0, 11.0], "11.0 is outside the offered range [0, 10]"),
+                             ([-1e300, 1.0], "-1e+300 is outside the offered range [0, 10]"),
+                             ([6.0, 2.0], "the thumbs must be in increasing order, at least 1 apart"),
+                             ([2.0, 2.5], "at least 1 apart")):
+            got, reason = check_value(h, value)
+            assert got is None and words in reason, (value, reason)
+    finally:
+        server.stop()
+
+
+def test_every_control_a_browser_can_set_has_its_own_label(clients):
+    """Controls are found by label (by a user, and by these tests): no two inputs of a session share one."""
+    attacker, _ = clients
+    removed = {m["uuid"] for m in attacker.messages if m.get("type") == "GuiRemoveMessage"}
+    live = {m["uuid"]: m["props"]["label"] for m in attacker.messages
+            if m.get("type", "").startswith("Gui") and "value" in m and "label" in m.get("props", {})
+            and m["uuid"] not in removed}
+    inputs = list(live.values())
+    assert "p_e weight [1/m]" in inputs and "design noise p [m]" in inputs
+    assert len(inputs) == len(set(inputs)), sorted(x for x in inputs if inputs.count(x) > 1)
 
 
 def upload(client: RawClient, label: str, name: str, content: bytes, declared: int | None = None) -> None:

@@ -12,7 +12,8 @@ import pytest
 
 from app import session_file
 from app.state import Settings
-from app.weights_panel import GROUPS, SHOWN_FACTOR, slider_exponent, vector_text, with_slider, with_vector
+from app.weights_panel import (GROUPS, LOG_STEP, SHOWN_FACTOR, box_value, slider_exponent, vector_text, with_slider,
+                                with_value, with_vector)
 from core.errors import InputError
 from core.mission import builtin_mission
 from core.rotorcraft.presets import load_weights
@@ -104,6 +105,7 @@ def test_the_run_export_records_the_settings_and_the_single_rate_run(tmp_path):
 
 # -- weight sliders -------------------------------------------------------------------------------------
 SPECS = [spec for _, specs in GROUPS for spec in specs]
+DEG_ = 180.0 / math.pi  # deg per rad, the shown unit of angles and angular rates
 
 
 @pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.label)
@@ -126,6 +128,88 @@ def test_the_integrator_slider_leftmost_is_zero():
     spec = next(s for s in SPECS if s.field == "integrator")
     w = with_slider(spec, load_weights("default"), spec.lo)
     assert np.all(w.vector("integrator", 4) == 0.0)
+    assert box_value(spec, w) == 0.0 and slider_exponent(spec, w) == spec.lo  # the box reads 0, not -4
+
+
+def positions(spec) -> list[float]:
+    """Every position the slider offers (its grid from lo to hi), computed here from the range alone."""
+    n = round((spec.hi - spec.lo) / 0.05)
+    return [spec.lo + k * (spec.hi - spec.lo) / n for k in range(n + 1)]
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.label)
+def test_the_box_shows_the_value_in_its_unit_at_every_slider_position(spec):
+    assert LOG_STEP == 0.05
+    w = load_weights("paper-calibrated")
+    for e in positions(spec):
+        moved = with_slider(spec, w, e)
+        shown = box_value(spec, moved)
+        if spec.zero_at_min and e == spec.lo:
+            assert shown == 0.0
+        else:
+            assert shown == pytest.approx(10.0**e, rel=1e-5), (e, shown)  # the value, never the exponent
+            assert slider_exponent(spec, moved) == pytest.approx(e, abs=1e-9)
+    # a position off the grid (a raw client) is taken on the grid
+    assert box_value(spec, with_slider(spec, w, spec.lo + 1.01)) == pytest.approx(10.0 ** (spec.lo + 1.0), rel=1e-5)
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.label)
+def test_a_value_typed_in_the_unit_sets_its_channels_to_it(spec):
+    w = load_weights("paper-calibrated")
+    n = len(SHOWN_FACTOR[spec.field])
+    per_si = {"measurement_noise_std": [1, 1, 1, DEG_, DEG_, DEG_, 1, 1, 1, DEG_, DEG_, DEG_],
+              "integrator_noise": [DEG_] * 4}.get(spec.field, [1.0] * n)  # the shown unit per SI unit
+    before = w.vector(spec.field, n)
+    for typed in (10.0 ** spec.lo, 10.0 ** (spec.lo + 0.37), 3.0 * 10.0 ** (spec.hi - 1), 10.0 ** spec.hi):
+        new = with_value(spec, w, typed)
+        after = new.vector(spec.field, n)
+        for c in range(n):
+            if c in spec.channels:
+                assert after[c] == pytest.approx(typed / per_si[c], rel=1e-12)
+            else:
+                assert after[c] == before[c]
+        assert box_value(spec, new) == pytest.approx(typed, rel=1e-6)  # the box shows what was typed
+        e = slider_exponent(spec, new)  # the slider: log10 of it on the 0.05 grid
+        assert e == pytest.approx(round(math.log10(typed) / 0.05) * 0.05, abs=1e-9) and spec.lo <= e <= spec.hi
+    lo, hi = 10.0**spec.lo, 10.0**spec.hi
+    off = "0 (off) or a value in" if spec.zero_at_min else "a value in"
+    for bad, words in ((hi * 1.5, "is above the slider's range"), (lo / 2, "is below the slider's range"),
+                       (-1.0, "is negative"), (math.nan, "is not a finite number"), (math.inf, "is not a finite number"),
+                       ("5", "is not a finite number"), (True, "is not a finite number")):
+        with pytest.raises(InputError) as exc:
+            with_value(spec, w, bad)
+        text = str(exc.value)
+        assert text.startswith(f"{spec.box} = ") and words in text, text
+        if isinstance(bad, float) and math.isfinite(bad):
+            assert f"give {off} [{lo:g}, {hi:g}]" in text, text
+
+
+def test_zero_turns_the_integrator_off_and_nothing_else():
+    spec = next(s for s in SPECS if s.field == "integrator")
+    on = with_value(spec, load_weights("default"), 0.5)
+    assert np.all(on.vector("integrator", 4) == 0.5) and box_value(spec, on) == 0.5
+    off = with_value(spec, on, 0)
+    assert np.all(off.vector("integrator", 4) == 0.0) and box_value(spec, off) == 0.0
+    assert slider_exponent(spec, off) == spec.lo
+    for other in (s for s in SPECS if not s.zero_at_min):  # 0 is below every other range
+        with pytest.raises(InputError, match=r"= 0 is below the slider's range: give a value in \["):
+            with_value(other, on, 0)
+
+
+def test_a_design_noise_box_shows_the_sensors_tab_number_for_the_same_level():
+    from app.state import NOISE_FIELDS, box_number
+
+    level = (0.0123456789, math.radians(0.37), 0.1, math.radians(0.5))  # v m/s, omega rad/s, p m, lambda rad
+    w = load_weights("paper-calibrated")
+    w = dataclasses.replace(w, measurement_noise_std=tuple(np.repeat(level, 3)))
+    noise = {s.label: s for s in SPECS if s.field == "measurement_noise_std"}
+    for (label, to_si), x in zip(NOISE_FIELDS, level):
+        sensors = box_number(x / to_si)  # what the Sensors tab's box is given (app.session)
+        design = box_value(noise[f"{label} (design)"], w)
+        assert design == sensors, (label, design, sensors)
+    assert box_value(noise["noise p [m] (design)"], w) == 0.1  # not -1, the slider's exponent
+    assert box_value(noise["noise omega [deg/s] (design)"], w) == 0.37
+    assert box_value(noise["noise v [m/s] (design)"], w) == 0.0123457
 
 
 def test_noise_is_shown_in_the_sensor_tabs_units():

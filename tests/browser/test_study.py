@@ -1,7 +1,7 @@
 """The dashboard as a design-study tool (issue #15), in a real browser against a real server:
-metrics, the pinned baseline, sessions, the GPS-period study, the weight sliders and presets, and a
-diverging design shown as a flight failure. One server and one page for the module; the tests run
-in file order, each leaving the dashboard valid for the next.
+metrics, the pinned baseline, sessions, the GPS-period study, the weight sliders with their boxes in
+units (issue #25) and the presets, and a diverging design shown as a flight failure. One server and
+one page for the module; the tests run in file order, each leaving the dashboard valid for the next.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 
 # browser, host, page, dash: the fixtures (module-scoped: this module gets its own server and page)
 from tests.browser.test_dashboard import (  # noqa: F401
-    browser, choose, dash, host, label_of, open_page, page, set_number, shown_norm, tab)
+    browser, by_label, choose, dash, host, input_of, label_of, open_page, page, set_number, shown_norm, tab)
 from tests.servers import wait_until
 
 RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
@@ -200,18 +200,72 @@ def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, pag
     wait_result(dash, page, "back at 0.4 s", lambda p: p.request_id > rid)
 
 
-def test_a_weight_slider_moves_the_design(dash, page):
+def box_text(page, label: str) -> str:
+    """What the number box labelled ``label`` shows."""
+    return input_of(page, label).input_value()
+
+
+def thumb_percent(page, label: str) -> float:
+    """Where the thumb of the log slider labelled ``label`` sits, in % of its track (read from the page)."""
+    style = by_label(page, label).locator(".multi-slider-thumb").first.get_attribute("style")
+    return float(re.search(r"left:\s*([-0-9.e]+)%", style).group(1))
+
+
+def track_percent(exponent: float, lo: float, hi: float) -> float:
+    return 100.0 * (exponent - lo) / (hi - lo)
+
+
+def test_the_weight_boxes_show_and_take_values_in_their_units(dash, page):
+    """The box after "position weight p_e [1/m]" shows the preset's weight in 1/m (not log10 of it); 5 typed
+    in it is the weight; the slider's thumb moves to log10 5 on its track; a drag of the thumb to the mark
+    "10" puts 10 in the box; the design noise box shows the Sensors tab's number for the same level."""
+    from core.rotorcraft.presets import START_PRESET, load_weights
+
+    assert START_PRESET == "paper-calibrated" and dash.state.requested.design.weights == load_weights(START_PRESET)
+    preset = load_weights("paper-calibrated")
+    p_e = float(preset.vector("state", 12)[6])  # 1/m, the SI unit: 2.29 (log10: 0.36)
     tab(page, "Design")
+    wait_until(lambda: box_text(page, "p_e weight [1/m]") != "", 10.0, "the p_e box filled")
+    assert float(box_text(page, "p_e weight [1/m]")) == pytest.approx(p_e, rel=1e-5)
+    assert float(box_text(page, "v_e weight [s/m]")) == pytest.approx(float(preset.vector("state", 12)[0]))  # 0.5
+    assert float(box_text(page, "integrator weight [1/rad]")) == 0.0  # off, read as 0 (the slider's leftmost)
+    assert thumb_percent(page, "integrator weight") == pytest.approx(0.0, abs=0.01)
+    lo, hi = -2.0, 3.0  # the position weight's range: 0.01 to 1000 1/m
+    before = thumb_percent(page, "position weight p_e [1/m]")
+    assert before == pytest.approx(track_percent(round(np.log10(p_e) / 0.05) * 0.05, lo, hi), abs=0.01)
     norm = shown_norm(page)
-    set_number(page, "position weight p_e [1/m]", 1.0)
-    pub = wait_result(dash, page, "the design with position weight 10",
-                      lambda p: p.settings.design.weights.vector("state", 12)[6] == pytest.approx(10.0))
+    set_number(page, "p_e weight [1/m]", 5)
+    pub = wait_result(dash, page, "the design with position weight 5",
+                      lambda p: p.settings.design.weights.vector("state", 12)[6] == 5.0)
     w = pub.settings.design.weights.vector("state", 12)
-    assert np.all(w[6:9] == pytest.approx(10.0)) and w[0] == pytest.approx(0.5)  # only p_e's channels
+    assert np.all(w[6:9] == 5.0) and w[0] == pytest.approx(0.5) and w[9] == pytest.approx(1.0)  # only p_e's
+    assert dash.state.requested.design.weights.vector("state", 12)[6] == 5.0
+    wait_until(lambda: thumb_percent(page, "position weight p_e [1/m]") == pytest.approx(
+        track_percent(0.7, lo, hi), abs=0.01), 10.0, "the thumb at log10 5 = 0.7 on the grid")
+    assert box_text(page, "p_e weight [1/m]") == "5"
     wait_until(lambda: shown_norm(page) != norm, 10.0, "the shown H2 norm changes")
-    # the page says the preset was edited (the dropdown alone still reads its name)
     wait_until(lambda: page.locator("#weights-in-use").inner_text().endswith("(edited)"), 10.0,
                "weights in use: ... (edited)")
+    # the slider: its thumb dragged to the mark labelled 10 (1/m, the value, not its exponent 1)
+    slider = by_label(page, "position weight p_e [1/m]")
+    slider.scroll_into_view_if_needed()
+    thumb = slider.locator(".multi-slider-thumb").first.bounding_box()
+    mark = slider.locator(".multi-slider-mark-label", has_text=re.compile(r"^10$")).first.bounding_box()
+    y = thumb["y"] + thumb["height"] / 2
+    page.mouse.move(thumb["x"] + thumb["width"] / 2, y)
+    page.mouse.down()
+    page.mouse.move(mark["x"] + mark["width"] / 2, y, steps=8)
+    page.mouse.up()
+    wait_result(dash, page, "the design with position weight 10",
+                lambda p: p.settings.design.weights.vector("state", 12)[6] == pytest.approx(10.0))
+    wait_until(lambda: box_text(page, "p_e weight [1/m]") == "10", 10.0, "the box shows 10",
+               lambda: f" (shows {box_text(page, 'p_e weight [1/m]')!r})")
+    # the design noise level and the Sensors tab's: one quantity, one number (0.1 m, 0.3 deg/s)
+    design = {q: box_text(page, f"design noise {q}") for q in ("p [m]", "omega [deg/s]")}
+    assert float(design["p [m]"]) == pytest.approx(float(preset.vector("measurement_noise_std", 12)[6]))
+    tab(page, "Sensors")
+    sensors = {q: box_text(page, f"noise {q}") for q in ("p [m]", "omega [deg/s]")}
+    assert design == sensors == {"p [m]": "0.1", "omega [deg/s]": "0.3"}, (design, sensors)
 
 
 def test_a_preset_resets_the_weights(dash, page):
@@ -231,7 +285,7 @@ def test_a_preset_resets_the_weights(dash, page):
 
 def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
     tab(page, "Design")
-    set_number(page, "lateral cyclic theta_1c", 1.0)  # input-increment weight 10 on the lateral cyclic
+    set_number(page, "theta_1c weight [1/rad]", 10)  # input-increment weight 10 on the lateral cyclic
     pub = wait_result(dash, page, "the saturating design", lambda p: p.run.status != "ok")
     m = current(dash).metrics
     assert m.failure_t_s is not None and m.failure_t_s < 59.0

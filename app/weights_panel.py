@@ -12,7 +12,9 @@ shows the value itself in the label's unit and takes a typed value in that unit.
 one-thumb viser multi-slider, which has no number box of its own (viser's plain slider would show
 its exponent in one). Either control sets the group's channels; the server then writes both.
 The integrator weight may be 0 (off): the slider's leftmost position, 0 in the box. A typed
-value outside the slider's range is refused, naming the value and the range.
+value outside the slider's range is refused, naming the value and the range; a 0 where 0 is not
+offered waits ZERO_HOLD_S for the rest of the number first (the browser sends each keystroke, and
+"0.25" begins with 0).
 
 Weights are shown in SI units; every noise level, here as on the Sensors tab, in m/s, deg/s, m
 and deg (one unit system: degrees at the edge, radians inside), in the same kind of box
@@ -21,14 +23,15 @@ on both tabs. The advanced section keeps one text box per H2Weights field for a 
 vector, in the same units.
 
 Values from the browser are checked twice: the guard (app/guard.py) lets only offered values
-through (a box's and a slider's range), and the callbacks here build the weights through their
-own range checks and H2Weights' validation.
+through (a slider's range; a box's 0 to its largest value), and the callbacks here build the
+weights through their own range checks and H2Weights' validation.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -64,6 +67,9 @@ UNITS = {
     "increment_noise_std": "v m/s, omega deg/s, p m, lambda deg",
 }
 LOG_STEP = 0.05
+#: seconds a 0 typed in a box whose range excludes it waits for the rest of the number (the "0" of
+#: "0.25": the browser sends every keystroke) before it is refused
+ZERO_HOLD_S = 1.5
 
 
 @dataclass(frozen=True)
@@ -81,9 +87,9 @@ class WeightSlider:
     hint: str = ""
 
     @property
-    def box_range(self) -> tuple[float, float]:
-        """The number box's [min, max] in the shown unit (0 is the least for a weight that may be off)."""
-        return (0.0 if self.zero_at_min else 10.0**self.lo), 10.0**self.hi
+    def value_range(self) -> tuple[float, float]:
+        """The values offered, in the shown unit: the slider's range (and 0 for a weight that may be off)."""
+        return 10.0**self.lo, 10.0**self.hi
 
     @property
     def box_step(self) -> float:
@@ -190,7 +196,7 @@ def with_value(spec: WeightSlider, weights: H2Weights, value: Any) -> H2Weights:
     """``weights`` with the group's channels set to ``value``, typed in the box's unit: within the
     slider's range, or 0 for a weight that may be off; InputError naming the value and the range."""
     v = _number(spec.box, value)
-    lo, hi = 10.0**spec.lo, 10.0**spec.hi
+    lo, hi = spec.value_range
     if spec.zero_at_min and v == 0:
         return _with_shown(spec, weights, 0.0)
     if not lo * (1 - 1e-12) <= v <= hi * (1 + 1e-12):
@@ -241,6 +247,8 @@ class WeightsPanel:
         self.reset.on_click(lambda e: edit(e, self.load_preset))
         self.sliders: dict[str, tuple[WeightSlider, Any]] = {}  # slider label -> (spec, slider)
         self.boxes: dict[str, Any] = {}  # slider label -> its number box
+        self._typed: dict[str, int] = {}  # slider label -> how many values its box took from the browser
+        self._lock = threading.Lock()
         for title, specs in GROUPS:
             with gui.add_folder(title):
                 for spec in specs:
@@ -248,13 +256,14 @@ class WeightsPanel:
                     h = gui.add_multi_slider(spec.label, spec.lo, spec.hi, LOG_STEP, (spec.lo,), marks=_marks(spec),
                                              hint=spec.hint or f"log scale: H2Weights.{spec.field}")
                     h.on_update(lambda e, spec=spec: edit(e, lambda: self._slide(spec, e.target.value)))
-                    lo, hi = spec.box_range
-                    b = gui.add_number(spec.box, lo, min=lo, max=hi, step=spec.box_step,
+                    lo, hi = spec.value_range
+                    # the box offers 0 to the largest value: a 0 is the start of "0.25" as the browser
+                    # sends it, held (_type), or the integrator off
+                    b = gui.add_number(spec.box, 0.0, min=0.0, max=hi, step=spec.box_step,
                                        hint=f"the value, typed in the label's unit: {lo:g} to {hi:g}"
                                             + (" (0 = off)" if spec.zero_at_min else ""))
                     b.precision = BOX_DECIMALS
-                    b.on_update(lambda e, spec=spec: edit(e, lambda: self._apply(
-                        with_value(spec, self._current(), e.target.value))))
+                    b.on_update(lambda e, spec=spec: edit(e, lambda: self._type(spec, e, edit)))
                     self.sliders[spec.label] = (spec, h)
                     self.boxes[spec.label] = b
         self.fields: dict[str, Any] = {}
@@ -272,6 +281,27 @@ class WeightsPanel:
         if name not in preset_names():  # by name only, never a path (the guard refused it already)
             raise InputError(f"weight preset {name!r} is not one of {', '.join(preset_names())}")
         self._apply(load_weights(name))
+
+    def _type(self, spec: WeightSlider, event: Any, edit: Callable) -> None:
+        """A value typed in ``spec``'s box. A 0 outside the range is held for ZERO_HOLD_S: refused then
+        (with_value names it and the range; ``edit`` resyncs the box) unless more was typed meanwhile.
+        Refused at once, the box would be reset under the user's cursor and "0.25" become 0.255."""
+        with self._lock:
+            n = self._typed[spec.label] = self._typed.get(spec.label, 0) + 1
+        value = event.target.value
+        if value == 0 and not spec.zero_at_min and not isinstance(value, bool):
+            timer = threading.Timer(ZERO_HOLD_S, edit, (event, lambda: self._settle(spec, n)))
+            timer.daemon = True
+            timer.start()
+            return
+        self._apply(with_value(spec, self._current(), value))
+
+    def _settle(self, spec: WeightSlider, n: int) -> None:
+        """A held 0 still in the box, nothing typed since: refused as any value off the range."""
+        with self._lock:
+            if self._typed.get(spec.label) != n or self.boxes[spec.label].value != 0:
+                return
+        with_value(spec, self._current(), 0.0)  # raises: 0 is below the range
 
     def _slide(self, spec: WeightSlider, value: Any) -> None:
         if not isinstance(value, (tuple, list)) or len(value) != 1:

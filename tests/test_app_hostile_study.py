@@ -54,13 +54,14 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
            ("lateral cyclic theta_1c", [-1.0], "-1.0 is outside the offered range [0, 4]"),
            ("integrator weight", ["0"], "is not a finite number"),
            ("noise lambda [deg] (design)", [5.0], "5.0 is outside the offered range [-4, 1]"),
-           # their number boxes, in the unit: the slider's range (0 for the integrator, off)
-           ("p_e weight [1/m]", 5000.0, "5000.0 is outside the offered range [0.01, 1000]"),
-           ("p_e weight [1/m]", -1.0, "-1.0 is outside the offered range [0.01, 1000]"),
+           # their number boxes, in the unit: 0 to the slider's largest value (the panel refuses what
+           # lies between 0 and the smallest, below)
+           ("p_e weight [1/m]", 5000.0, "5000.0 is outside the offered range [0, 1000]"),
+           ("p_e weight [1/m]", -1.0, "-1.0 is outside the offered range [0, 1000]"),
            ("p_e weight [1/m]", math.nan, "nan is not a finite number"),
            ("p_e weight [1/m]", [5.0], "is not a finite number"),
            ("integrator weight [1/rad]", -0.5, "-0.5 is outside the offered range [0, 100]"),
-           ("design noise p [m]", 0.0, "0.0 is outside the offered range [0.0001, 10]"),
+           ("design noise p [m]", 11.0, "11.0 is outside the offered range [0, 10]"),
            ("theta_1c weight [1/rad]", math.inf, "inf is not a finite number"),
            ("weight preset", "/etc/passwd", "is not one of the offered options (default, paper-calibrated)"),
            ("weight preset", "../core/rotorcraft/presets/default.toml", "is not one of the offered options"),
@@ -141,6 +142,45 @@ def test_a_weight_typed_in_its_unit_is_taken_and_one_off_the_slider_is_a_named_e
     assert {"value": [-4.0]} in attacker.updates_for(slider, n) and dash.weights.boxes["integrator weight"].value == 0
     assert observer.notifications(n_obs) == [] and observer.updates_for(box, n_obs) == []
     dash._set_weights(start.design.weights)  # back as the module found it
+
+
+def test_a_zero_typed_where_zero_is_not_offered_waits_for_the_rest_of_the_number(dash, clients):
+    """The browser sends each keystroke: "0.25" typed into the velocity weight's box arrives as 0, then
+    0.25 (viser's box sends nothing for "0."). The 0 is held, not refused at once (which would reset the
+    box under the cursor); 0.25 is the weight, with no notification. A 0 left alone is refused after
+    ZERO_HOLD_S, naming it and the range, and the box shows the weight again."""
+    from app.weights_panel import ZERO_HOLD_S
+
+    attacker, _ = clients
+    start = dash.state.requested
+    box = attacker.uuid_of("GuiNumberMessage", "v_e weight [s/m]")
+
+    def v_e() -> float:
+        return float(dash.state.requested.design.weights.vector("state", 12)[0])
+
+    assert v_e() == 0.5
+    n = len(attacker.messages)
+    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": 0})
+    attacker.pump(0.3)
+    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": 0.25})
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and v_e() != 0.25:
+        attacker.pump(0.2)
+    assert v_e() == 0.25
+    attacker.pump(ZERO_HOLD_S + 0.5)
+    assert attacker.notifications(n) == [] and attacker.updates_for(box, n) == []  # nothing reset, nothing refused
+    n = len(attacker.messages)
+    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": 0.0})
+    attacker.pump(ZERO_HOLD_S / 3)
+    assert attacker.notifications(n) == [] and v_e() == 0.25  # held
+    deadline = time.monotonic() + ZERO_HOLD_S + 5
+    while time.monotonic() < deadline and not attacker.notifications(n):
+        attacker.pump(0.2)
+    note = attacker.notifications(n)
+    assert len(note) == 1 and "v_e weight [s/m] = 0.0 is below the slider's range: give a value in [0.01, 1000]" \
+        in note[0], note
+    assert v_e() == 0.25 and {"value": 0.25} in attacker.updates_for(box, n)  # the box shows the weight again
+    dash._set_weights(start.design.weights)
 
 
 def test_the_guard_checks_every_thumb_of_a_multi_slider():

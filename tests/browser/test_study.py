@@ -218,7 +218,8 @@ def track_percent(exponent: float, lo: float, hi: float) -> float:
 def test_the_weight_boxes_show_and_take_values_in_their_units(dash, page):
     """The box after "position weight p_e [1/m]" shows the preset's weight in 1/m (not log10 of it); 5 typed
     in it is the weight; the slider's thumb moves to log10 5 on its track; a drag of the thumb to the mark
-    "10" puts 10 in the box; the design noise box shows the Sensors tab's number for the same level."""
+    "10" puts 10 in the box; 0.25 typed key by key is 0.25; the design noise box shows the Sensors tab's
+    number for the same level."""
     from core.rotorcraft.presets import START_PRESET, load_weights
 
     assert START_PRESET == "paper-calibrated" and dash.state.requested.design.weights == load_weights(START_PRESET)
@@ -260,6 +261,17 @@ def test_the_weight_boxes_show_and_take_values_in_their_units(dash, page):
                 lambda p: p.settings.design.weights.vector("state", 12)[6] == pytest.approx(10.0))
     wait_until(lambda: box_text(page, "p_e weight [1/m]") == "10", 10.0, "the box shows 10",
                lambda: f" (shows {box_text(page, 'p_e weight [1/m]')!r})")
+    # typed key by key, as a user does: "0.25" reaches the server as 0, then 0.25 (a 0 is held, not refused,
+    # which would reset the box under the cursor and make it 0.255)
+    box = input_of(page, "v_e weight [s/m]")
+    box.click()
+    box.press("Control+a")
+    box.press_sequentially("0.25", delay=150)
+    wait_result(dash, page, "the design with velocity weight 0.25",
+                lambda p: p.settings.design.weights.vector("state", 12)[0] == 0.25)
+    page.wait_for_timeout(2000)  # past the hold of a 0 (ZERO_HOLD_S)
+    assert box.input_value() == "0.25" and dash.state.requested.design.weights.vector("state", 12)[0] == 0.25
+    assert page.get_by_text("is below the slider's range").count() == 0
     # the design noise level and the Sensors tab's: one quantity, one number (0.1 m, 0.3 deg/s)
     design = {q: box_text(page, f"design noise {q}") for q in ("p [m]", "omega [deg/s]")}
     assert float(design["p [m]"]) == pytest.approx(float(preset.vector("measurement_noise_std", 12)[6]))

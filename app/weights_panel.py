@@ -88,7 +88,7 @@ class WeightSlider:
 
     @property
     def value_range(self) -> tuple[float, float]:
-        """The values offered, in the shown unit: the slider's range (and 0 for a weight that may be off)."""
+        """The slider's range in the shown unit (a weight that may be off takes 0 as well)."""
         return 10.0**self.lo, 10.0**self.hi
 
     @property
@@ -289,7 +289,7 @@ class WeightsPanel:
         with self._lock:
             n = self._typed[spec.label] = self._typed.get(spec.label, 0) + 1
         value = event.target.value
-        if value == 0 and not spec.zero_at_min and not isinstance(value, bool):
+        if value == 0 and not spec.zero_at_min:
             timer = threading.Timer(ZERO_HOLD_S, edit, (event, lambda: self._settle(spec, n)))
             timer.daemon = True
             timer.start()

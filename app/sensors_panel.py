@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from app.panel import PanelHost
-from app.state import LIMITS, NOISE_FIELDS, Settings, check_range
+from app.state import BOX_DECIMALS, LIMITS, NOISE_FIELDS, Settings, box_number, check_range
 from core.errors import InputError
 from core.mission import check_ticks
 
@@ -41,8 +41,9 @@ class SensorsPanel:
         self.noise.on_update(lambda e: edit(e, lambda: state.update(noise=bool(self.noise.value))))
         self.noise_fields = []
         for (label, to_si), level in zip(NOISE_FIELDS, state.requested.noise_std):
-            h = gui.add_number(label, round(level / to_si, 6), min=LIMITS[label][0], max=LIMITS[label][1],
+            h = gui.add_number(label, box_number(level / to_si), min=LIMITS[label][0], max=LIMITS[label][1],
                                step=1e-3, hint="standard deviation of the white measurement noise (paper Sec. V.E)")
+            h.precision = BOX_DECIMALS  # as the Design tab's noise boxes: one quantity, one number
             h.on_update(lambda e: edit(e, self._set_noise_levels))
             self.noise_fields.append(h)
         self.seed = gui.add_number("seed", 0, min=LIMITS["seed"][0], max=LIMITS["seed"][1], step=1)
@@ -72,4 +73,4 @@ class SensorsPanel:
         self.pos_period.value = d.position_period
         self.noise.value, self.seed.value = s.noise, s.seed
         for (_, to_si), h, level in zip(NOISE_FIELDS, self.noise_fields, s.noise_std):
-            h.value = round(level / to_si, 6)
+            h.value = box_number(level / to_si)

@@ -80,7 +80,12 @@ def test_working_shows_once_and_the_panel_never_jumps(dash, page):
     below the status block stay where they were."""
     tab(page, "Sensors")
     tabs = page.get_by_role("tablist").first
-    y_idle = tabs.bounding_box()["y"]
+
+    def y() -> float:  # the tabs' place in the panel's content (a scroll of the panel moves nothing)
+        return tabs.evaluate("e => { const v = e.closest('.mantine-ScrollArea-viewport');"
+                             " return e.getBoundingClientRect().top - v.getBoundingClientRect().top + v.scrollTop; }")
+
+    y_idle = y()
     assert "ready" in page.locator("#busy").first.inner_text()
     seen, ys = [], []
     set_number(page, "GPS period [s]", 0.26)
@@ -89,7 +94,7 @@ def test_working_shows_once_and_the_panel_never_jumps(dash, page):
         text = page.inner_text("body")
         if "working:" in text:
             seen.append(text.count("working:"))
-            ys.append(tabs.bounding_box()["y"])
+            ys.append(y())
         pub = dash.state.published
         if pub is not None and abs(pub.settings.design.position_period - 0.26) < 1e-9 and not dash.state.busy:
             break
@@ -97,7 +102,7 @@ def test_working_shows_once_and_the_panel_never_jumps(dash, page):
     assert seen, "no progress seen while the design ran"
     assert max(seen) == 1, f"'working:' shown {max(seen)} times"
     page.wait_for_timeout(300)
-    ys.append(tabs.bounding_box()["y"])
+    ys.append(y())
     assert max(abs(y - y_idle) for y in ys) < 1.0, (y_idle, ys)
 
 

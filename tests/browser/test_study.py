@@ -152,7 +152,8 @@ def test_session_save_then_load_restores_the_settings(dash, page):
 def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
     tab(page, "GPS study")
     page.get_by_role("button", name="run GPS-period study").click()
-    page.get_by_text(re.compile(r"running")).first.wait_for(timeout=15_000)
+    # the study's own cancel button enabled (not any "running" on the page: viser's WebGL notice has one)
+    wait_until(lambda: page.get_by_role("button", name="cancel study").is_enabled(), 15.0, "the study running")
     page.get_by_role("button", name="cancel study").click()
     page.get_by_text("study cancelled").first.wait_for(timeout=30_000)
     assert dash.study.state == "cancelled" and dash.study.result is None
@@ -182,7 +183,8 @@ def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, pag
     tab(page, "Robustness")
     choose(page, "Monte Carlo seeds", "64")
     page.get_by_role("button", name="run Monte Carlo").click()
-    page.get_by_text(re.compile(r"running")).first.wait_for(timeout=15_000)
+    wait_until(lambda: page.get_by_role("button", name="cancel Monte Carlo").is_enabled(), 15.0,
+               "the Monte Carlo running")
     page.get_by_role("button", name="cancel Monte Carlo").click()
     page.get_by_text("Monte Carlo cancelled").first.wait_for(timeout=60_000)
     assert dash.robustness.result is None and "montecarlo" not in dash.scene.handles

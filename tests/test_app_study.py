@@ -653,3 +653,26 @@ def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(
     rows = h.table().splitlines()
     assert md_text("t_sp 0.4 -> 1 s") in rows[2], rows[2]
     assert md_text("weights input_rate") in rows[3], rows[3]
+
+
+def test_the_study_cache_keeps_the_newest_studies_by_their_arguments():
+    """A study is found by what it depends on (the design, the periods, the seeds, the noise), not by the
+    GPS period on screen; the cache holds the newest MAX_ENTRIES."""
+    from app.gps_study import StudyCache, study_periods, study_request
+
+    s = Settings.initial("paper-ramp")
+    at = lambda **kw: dataclasses.replace(s, design=dataclasses.replace(s.design, **kw))  # noqa: E731
+    cache = StudyCache()
+    r = study_request(s, 3)
+    assert r["periods"] == study_periods(0.02, 0.4) and r["seeds"] == 3 and r["noise_std"] == tuple(s.noise_std)
+    cache.put(r, {"rows": "start"})
+    # t_sp = 0.2 s is one of the sweep's periods: the same study; 0.3 s adds a period: another one
+    assert cache.get(study_request(at(position_period=0.2), 3)) == {"rows": "start"}
+    assert cache.get(study_request(at(position_period=0.3), 3)) is None
+    assert cache.get(study_request(s, 1)) is None
+    assert cache.get(study_request(dataclasses.replace(s, noise_std=tuple(2 * v for v in s.noise_std)), 3)) is None
+    for k in range(StudyCache.MAX_ENTRIES):  # newer studies push the oldest out
+        cache.put(study_request(dataclasses.replace(s, seed=0, noise_std=tuple((k + 2) * v for v in s.noise_std)), 3),
+                  {"rows": k})
+    assert cache.get(r) is None
+    assert cache.get(study_request(dataclasses.replace(s, noise_std=tuple(2 * v for v in s.noise_std)), 3)) == {"rows": 0}

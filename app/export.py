@@ -139,9 +139,10 @@ def view_legend_handles(roles: tuple[str, ...]):
     return out
 
 
-def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.ndarray:
+def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = "") -> np.ndarray:
     """The rendered 3-D view ``image`` (H, W, 3|4 uint8) with ``title`` along its top and the legend of
-    ``roles`` at its bottom left, as an (H, W, 3) uint8 image of the same size."""
+    ``roles`` at its bottom left, headed by ``note`` when there is one (the view's scale: "deviation from
+    the reference x20", app.scene.SceneView.deviation_text), as an (H, W, 3) uint8 image of the same size."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -161,14 +162,15 @@ def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.nda
     size = float(np.clip(h / 40.0, 7.0, 18.0))
     fig.text(0.5, 1.0 - 0.6 * size / h * dpi / 72 * 1.4, plain_title(title), ha="center", va="center", fontsize=size,
              bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 3})
-    ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=size * 0.8, framealpha=0.9)
+    ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=size * 0.8, framealpha=0.9,
+              title=plain_title(note) if note else None, title_fontsize=size * 0.8)
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
-def view_png(image: np.ndarray, title: str, roles: tuple[str, ...]) -> bytes:
+def view_png(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = "") -> bytes:
     """The 3-D view export: :func:`titled_view` as PNG bytes (run in an export process)."""
-    return png_bytes(titled_view(image, title, roles))
+    return png_bytes(titled_view(image, title, roles, note))
 
 
 def maneuver_gif(frames: list[np.ndarray], titles: list[str], roles: tuple[str, ...], fps: float) -> bytes:

@@ -12,17 +12,28 @@ render as round dots of that many pixels at any distance (a point cloud's
 size is in metres: invisible at mission scale, blobs close up). The grid, its
 N / E / Up labels and the camera are sized to each mission (:func:`fit_camera`).
 Colours: core.style, the one scheme of the plots and the exported figures.
+
+Deviation: the tracking errors (some 0.2 m) cannot be seen next to a 60 m mission, so by default every
+flown path (multi-rate, single-rate, the pinned baseline, the Monte Carlo flights), the GPS fixes and the
+helicopter are drawn at the reference position at the same time plus DEVIATION_GAIN (x20) times their
+deviation from it (app.view_geometry.exaggerated, in the inertial frame); the reference is drawn as it
+is. The view says so under its legend (:func:`note_html`); the Playback folder's checkbox
+(:data:`EXAGGERATE_LABEL`) returns to true scale (:meth:`SceneView.set_exaggeration`). The camera and
+grid fits, and the exports, use what is drawn.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
 import viser
 import viser.transforms as vtf
 
+from app.view_geometry import (DEVIATION_GAIN, VIEW_DIR, deviation_text, exaggerated,  # noqa: F401 (app.scene's names)
+                               exaggerated_at, project, reference_at, to_view)
 from core import style
 
 def static_asset(name: str) -> Path:
@@ -39,8 +50,6 @@ _T = vtf.SO3.from_x_radians(np.pi)
 ROLES = {"reference": "reference", "flown": "multirate", "single": "single", "baseline": "baseline", "gps": "gps"}
 COLORS = {key: style.RGB[role] for key, role in ROLES.items()}
 GPS_PX = 4.0  # the fixes' dot diameter [px]: seen at mission scale, not hiding the flown line at 0.4 s
-#: the camera looks at the mission from this side (east of the path, above), as a unit vector in the view
-VIEW_DIR = np.array([-0.15, -0.75, 0.45]) / np.linalg.norm([-0.15, -0.75, 0.45])
 HELI_PAD = 3.0  # the helicopter mesh drawn at 3x: rotor tips some 2.5 m from its centre
 PANEL_PX = 420  # the GUI panel covers about this much of the right of the browser window
 
@@ -101,23 +110,6 @@ def fit_camera(points: np.ndarray, fov: float, aspect: float, panel_fraction: fl
     return camera(hi_d)
 
 
-def project(points: np.ndarray, position, look_at, fov: float, aspect: float, up=(0.0, 0.0, 1.0)) -> np.ndarray:
-    """Normalized image coordinates (N, 2) in [-1, 1] x [-1, 1] (x right, y up) of ``points`` seen by a
-    perspective camera (the pinhole model of three.js' PerspectiveCamera); NaN behind the camera."""
-    pos, look = np.asarray(position, dtype=float), np.asarray(look_at, dtype=float)
-    fwd = look - pos
-    fwd /= np.linalg.norm(fwd)
-    right = np.cross(fwd, up)
-    right /= np.linalg.norm(right)
-    true_up = np.cross(right, fwd)
-    rel = np.asarray(points, dtype=float).reshape(-1, 3) - pos
-    z = rel @ fwd
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = (rel @ right) / (z * math.tan(fov / 2) * aspect)
-        y = (rel @ true_up) / (z * math.tan(fov / 2))
-    out = np.column_stack([x, y])
-    out[z <= 0] = np.nan
-    return out
 POSITION = slice(6, 9)  # truth state: p (NED) at indices 6-8, Euler angles at 9-11 (core.rotorcraft.model)
 EULER = slice(9, 12)
 
@@ -131,12 +123,6 @@ def _mesh_bytes() -> bytes:
     from app.make_mesh import helicopter
 
     return trimesh.exchange.gltf.export_glb(trimesh.Scene(helicopter()))
-
-
-def to_view(p_ned: np.ndarray) -> np.ndarray:
-    """NED points (..., 3) -> viser world (x, -y, -z)."""
-    p = np.asarray(p_ned, dtype=float)
-    return np.stack([p[..., 0], -p[..., 1], -p[..., 2]], axis=-1)
 
 
 def attitude_wxyz(euler: np.ndarray) -> np.ndarray:
@@ -162,14 +148,46 @@ def _segments(points: np.ndarray, max_points: int = 1500) -> np.ndarray:
     return np.stack([p[:-1], p[1:]], axis=1).astype(np.float32)
 
 
-class SceneView:
-    """Owns the scene nodes; :meth:`show_run` replaces the paths, :meth:`set_time` moves the helicopter."""
+#: the Playback folder's checkbox that turns the exaggeration on and off
+EXAGGERATE_LABEL = f"exaggerate deviation x{DEVIATION_GAIN:g}"
+EXAGGERATE_HINT = ("draw every flown path, the GPS fixes and the helicopter at the reference position plus "
+                   f"{DEVIATION_GAIN:g} times their deviation from it; off: true scale")
 
-    def __init__(self, owner: viser.ClientHandle | viser.ViserServer) -> None:
+
+def note_html(k: float) -> str:
+    """The view's scale note, fixed under the legend (session.legend_html: 5 rows of 18 px from 12 px down,
+    6 px padding), in the legend's style; empty at true scale."""
+    text = deviation_text(k)
+    if not text:
+        return ""
+    return ("<div id='scale3d' style='position:fixed;left:12px;top:122px;z-index:5;padding:4px 10px;"
+            "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222;"
+            f"white-space:nowrap'><b>{text}</b> <span style='color:#666'>(Playback: true scale)</span></div>")
+
+
+class SceneView:
+    """Owns the scene nodes; :meth:`show_run` replaces the paths, :meth:`set_time` moves the helicopter.
+
+    Every path, GPS fix and the helicopter are drawn with their deviation from the reference scaled by
+    ``k`` (app.view_geometry.exaggerated, DEVIATION_GAIN by default; 1: true scale), against the reference
+    of their own run at the same ticks; :meth:`set_exaggeration` redraws all at another ``k``. ``view``
+    holds what is drawn (view frame), ``times`` the times of its points: the camera and grid fits and
+    the GIF export use those."""
+
+    EXAGGERATE_LABEL, EXAGGERATE_HINT = EXAGGERATE_LABEL, EXAGGERATE_HINT  # the session's checkbox
+
+    def __init__(self, owner: viser.ClientHandle | viser.ViserServer, k: float = DEVIATION_GAIN) -> None:
         """``owner``: whose scene this draws in (a browser's ClientHandle: that browser alone)."""
         self.owner = owner
+        self.k = float(k)
         self.run = None
-        self.view = {}
+        self.single_run = None
+        self.t_now = 0.0
+        self.view: dict = {}
+        self.times: dict = {}
+        self._baseline = None  # (run, visible) of show_baseline
+        self._flights = None  # (paths, times) of show_flights
+        self._lock = threading.RLock()  # a redraw at a new k and a publish never interleave
         owner.scene.set_up_direction("+z")
         self.grid = owner.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
                                           plane="xy", position=(0.0, 0.0, 0.0), fade_distance=2000.0)
@@ -179,43 +197,105 @@ class SceneView:
         self.heli = owner.scene.add_glb("/helicopter", _mesh_bytes(), scale=3.0)
         self.handles: dict = {}
 
+    # -- what is drawn: each run against its own reference, at the same ticks -------------------
+    def drawn_path(self, run) -> np.ndarray:
+        """``run``'s flown positions as drawn (view frame): exaggerated by k against its p_ref."""
+        return to_view(exaggerated(run.p_ref, np.asarray(run.x)[:, POSITION], self.k))
+
+    def drawn_gps(self, run) -> np.ndarray:
+        """``run``'s GPS fixes as drawn (view frame): against its reference at the fixes' times."""
+        return to_view(exaggerated_at(run.t, run.p_ref, run.gps_t, run.gps_p, self.k))
+
+    def drawn_position(self, t: float) -> np.ndarray:
+        """The helicopter's drawn position (view frame) at the tick :meth:`set_time` shows for ``t``."""
+        run = self.run
+        i = int(np.clip(np.searchsorted(run.t, t), 0, len(run.t) - 1))
+        return to_view(exaggerated(run.p_ref[i], np.asarray(run.x)[i, POSITION], self.k))
+
     def show_run(self, run, single_run=None) -> None:
         """Draw ``run`` (a core.simulate.SimResult); call inside ``owner.atomic()``."""
+        with self._lock:
+            self.run, self.single_run = run, single_run
+            self._draw_runs()
+            self.set_time(0.0)
+
+    def _draw_runs(self, keep_visibility: bool = False) -> None:
+        run, single_run = self.run, self.single_run
         s = self.owner.scene
-        ref = to_view(run.p_ref)
-        flown = to_view(np.asarray(run.x)[:, POSITION])
-        gps = to_view(run.gps_p) if len(run.gps_p) else np.zeros((1, 3))
-        self.view = {"reference": ref, "flown": flown, "gps": gps}
         h = self.handles
+        gps_shown = h["gps"].visible if keep_visibility and "gps" in h else True
+        ref = to_view(run.p_ref)
+        flown = self.drawn_path(run)
+        gps = self.drawn_gps(run) if len(run.gps_p) else np.zeros((1, 3))
+        self.view = {"reference": ref, "flown": flown, "gps": gps}
+        self.times = {"reference": np.asarray(run.t), "flown": np.asarray(run.t),
+                      "gps": np.asarray(run.gps_t) if len(run.gps_p) else np.zeros(1)}
+        if self._baseline is not None and self._baseline[0] is not None:  # kept across runs (show_baseline)
+            self.view["baseline"] = self.drawn_path(self._baseline[0])
+            self.times["baseline"] = np.asarray(self._baseline[0].t)
         h["reference"] = s.add_line_segments("/paths/reference", _segments(ref), COLORS["reference"],
                                              thickness=2.0, thickness_units="screen")
         h["flown"] = s.add_line_segments("/paths/flown", _segments(flown), COLORS["flown"], thickness=3.0,
                                          thickness_units="screen")
         h["gps"] = s.add_line_segments("/paths/gps", _dots(gps), COLORS["gps"], thickness=GPS_PX,
-                                       thickness_units="screen", visible=len(run.gps_p) > 0)
+                                       thickness_units="screen", visible=len(run.gps_p) > 0 and gps_shown)
         if single_run is not None:
-            single = to_view(np.asarray(single_run.x)[:, POSITION])
-            self.view["single"] = single
+            single = self.drawn_path(single_run)
+            self.view["single"], self.times["single"] = single, np.asarray(single_run.t)
             h["single"] = s.add_line_segments("/paths/single_rate", _segments(single), COLORS["single"],
                                               thickness=2.0, thickness_units="screen")
         elif "single" in h:
             h.pop("single").remove()
             self.view.pop("single", None)
-        self.run = run
-        self.set_time(0.0)
 
     def set_time(self, t: float) -> None:
-        run = self.run
-        if run is None or not len(run.t):
-            return
-        i = int(np.clip(np.searchsorted(run.t, t), 0, len(run.t) - 1))
-        x = np.asarray(run.x)[i]
-        self.heli.position = tuple(to_view(x[POSITION]))
-        self.heli.wxyz = tuple(attitude_wxyz(x[EULER]))
+        with self._lock:
+            run = self.run
+            if run is None or not len(run.t):
+                return
+            self.t_now = float(t)
+            i = int(np.clip(np.searchsorted(run.t, t), 0, len(run.t) - 1))
+            self.heli.position = tuple(self.drawn_position(t))
+            self.heli.wxyz = tuple(attitude_wxyz(np.asarray(run.x)[i, EULER]))
+
+    def set_exaggeration(self, k: float, note=None) -> None:
+        """Draw every path, fix and the helicopter again with the deviation scaled by ``k`` (1: true
+        scale), the grid fitted to what is drawn (the camera stays where the user put it); ``note``: the
+        GUI html handle that shows :func:`note_html` (hidden at true scale)."""
+        with self.owner.atomic(), self._lock:
+            self.k = float(k)
+            if note is not None:
+                note.content = note_html(self.k)
+                note.visible = self.k != 1.0
+            if self.run is None:
+                return
+            self._draw_runs(keep_visibility=True)
+            if self._baseline is not None:
+                self.show_baseline(*self._baseline)
+            if self._flights is not None:
+                self.show_flights(*self._flights)
+            self.set_time(self.t_now)
+            self.fit_grid(self.path_points())
+
+    def exaggerate(self, on: bool, note=None, follow=None) -> None:
+        """The Playback checkbox: :meth:`set_exaggeration` at DEVIATION_GAIN (``on``) or 1; ``follow``: a
+        client whose camera follows the helicopter (:meth:`follow`) afterwards."""
+        self.set_exaggeration(DEVIATION_GAIN if on else 1.0, note)
+        if follow is not None:
+            self.follow(follow)
+
+    def note_html(self) -> str:
+        """:func:`note_html` of the scale drawn now."""
+        return note_html(self.k)
+
+    def deviation_text(self) -> str:
+        """:func:`deviation_text` of the scale drawn now (the exports' legend)."""
+        return deviation_text(self.k)
 
     def path_points(self) -> np.ndarray:
         """Every drawn path point (view frame), thinned to some 1500 per path, each path's end kept."""
-        paths = [v[:: max(1, len(v) // 1500)] for v in self.view.values()] + [v[-1:] for v in self.view.values()]
+        views = [v[np.all(np.isfinite(v), axis=1)] for v in self.view.values()]
+        paths = [v[:: max(1, len(v) // 1500)] for v in views] + [v[-1:] for v in views]
         return np.vstack(paths)
 
     def points(self) -> np.ndarray:
@@ -285,40 +365,67 @@ class SceneView:
     # -- the pinned baseline (app.compare) -------------------------------------------------
     def show_baseline(self, run, visible: bool = True) -> None:
         """Draw ``run``'s flown path dashed in the baseline colour (core.style), or remove it (None);
-        call inside ``owner.atomic()``. Dashes of about 1 m along the path, whatever the speed."""
-        from core import style
-
-        h = self.handles
-        if run is None:
-            if "baseline" in h:
-                h.pop("baseline").remove()
-            self.view.pop("baseline", None)
-            return
-        path = to_view(np.asarray(run.x)[:, POSITION])
-        segs = _segments(path)
-        mid = np.concatenate([[0.0], np.cumsum(np.linalg.norm(segs[:, 1] - segs[:, 0], axis=1))])[:-1]
-        dashed = segs[(mid % 1.6) < 1.0] if len(segs) > 4 else segs
-        self.view["baseline"] = path
-        h["baseline"] = self.owner.scene.add_line_segments(
-            "/paths/baseline", dashed.astype(np.float32), style.RGB["baseline"], thickness=2.5,
-            thickness_units="screen", visible=visible)
+        call inside ``owner.atomic()``. Dashes of about 1 m along the path, whatever the speed. Drawn
+        exaggerated as the current run (against the baseline's own reference)."""
+        with self._lock:
+            h = self.handles
+            if run is None:
+                self._baseline = None
+                if "baseline" in h:
+                    h.pop("baseline").remove()
+                self.view.pop("baseline", None)
+                self.times.pop("baseline", None)
+                return
+            self._baseline = (run, visible)
+            path = self.drawn_path(run)
+            segs = _segments(path)
+            mid = np.concatenate([[0.0], np.cumsum(np.linalg.norm(segs[:, 1] - segs[:, 0], axis=1))])[:-1]
+            dashed = segs[(mid % 1.6) < 1.0] if len(segs) > 4 else segs
+            self.view["baseline"], self.times["baseline"] = path, np.asarray(run.t)
+            h["baseline"] = self.owner.scene.add_line_segments(
+                "/paths/baseline", dashed.astype(np.float32), style.RGB["baseline"], thickness=2.5,
+                thickness_units="screen", visible=visible)
 
     # -- the flights of a Monte Carlo (app.robustness) ---------------------------------------
-    def show_flights(self, paths: np.ndarray | None) -> None:
-        """Draw every flight of ``paths`` ((S, M, 3) NED, NaN after a flight ended) thin, in the
-        montecarlo colour (core.style), under the other paths; None removes them."""
-        from core import style
+    def flight_times(self, n_samples: int) -> np.ndarray | None:
+        """The times of the Monte Carlo flights' samples when ``show_flights`` is given none: app.robustness
+        keeps every STRIDE-th tick from t = 0 (core.campaign.seed_envelope), and draws its flights only for
+        the design and mission on screen, whose ticks the run on screen has; None without a run."""
+        from app.robustness import STRIDE
 
-        h = self.handles
-        if paths is None:
-            if "montecarlo" in h:
-                h.pop("montecarlo").remove()
-            return
-        p = to_view(np.asarray(paths, dtype=float))
-        segs = np.concatenate([np.stack([q[:-1], q[1:]], axis=1) for q in p]) if len(p) else np.zeros((0, 2, 3))
-        segs = segs[np.all(np.isfinite(segs), axis=(1, 2))]
-        if not len(segs):
-            return
-        h["montecarlo"] = self.owner.scene.add_line_segments(
-            "/paths/montecarlo", segs.astype(np.float32), style.RGB["montecarlo"], thickness=1.0,
-            thickness_units="screen")
+        run = self.run
+        if run is None or len(run.t) < 2:
+            return None
+        tick = float(run.t[1] - run.t[0]) / int(run.meta.get("thinned_every", 1))
+        return float(run.t[0]) + np.arange(int(n_samples)) * STRIDE * tick
+
+    def show_flights(self, paths: np.ndarray | None, t: np.ndarray | None = None) -> None:
+        """Draw every flight of ``paths`` ((S, M, 3) NED, NaN after a flight ended) thin, in the
+        montecarlo colour (core.style), under the other paths; None removes them. ``t`` (M,): the
+        samples' times (default :meth:`flight_times`), to draw them exaggerated against the reference of
+        the run on screen at those times; a sample past that reference is not drawn then."""
+        with self._lock:
+            h = self.handles
+            if paths is None:
+                self._flights = None
+                if "montecarlo" in h:
+                    h.pop("montecarlo").remove()
+                return
+            self._flights = (paths, t)
+            p = np.asarray(paths, dtype=float)
+            if self.k != 1.0 and len(p):
+                times = self.flight_times(p.shape[1]) if t is None else np.asarray(t, dtype=float)
+                run = self.run
+                ref = (reference_at(run.t, run.p_ref, times) if run is not None and times is not None
+                       else np.full(p.shape[1:], np.nan))
+                p = exaggerated(np.broadcast_to(ref, p.shape), p, self.k)
+            p = to_view(p)
+            segs = np.concatenate([np.stack([q[:-1], q[1:]], axis=1) for q in p]) if len(p) else np.zeros((0, 2, 3))
+            segs = segs[np.all(np.isfinite(segs), axis=(1, 2))]
+            if not len(segs):
+                if "montecarlo" in h:
+                    h.pop("montecarlo").remove()
+                return
+            h["montecarlo"] = self.owner.scene.add_line_segments(
+                "/paths/montecarlo", segs.astype(np.float32), style.RGB["montecarlo"], thickness=1.0,
+                thickness_units="screen")

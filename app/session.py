@@ -293,12 +293,14 @@ class Session:
                                    title="|p_E|(t) [m]", scales={"x": {"time": False, "auto": True}},
                                    height=STRIP_HEIGHT)
         self.legend = gui.add_html(legend_html())
+        self.scale_note = gui.add_html(self.scene.note_html())  # "deviation from the reference x20", under the legend
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
             self.play_speed = gui.add_dropdown("playback speed", tuple(PLAYBACK_SPEEDS), initial_value="5x")
             self.show_single = gui.add_checkbox("single-rate run", False, hint="also design and fly with position at the base tick")
             self.show_gps = gui.add_checkbox("GPS fixes", True)
+            self.exaggerate = gui.add_checkbox(SceneView.EXAGGERATE_LABEL, self.scene.k != 1.0, hint=SceneView.EXAGGERATE_HINT)
             self.follow = gui.add_checkbox("follow helicopter", False, hint="during playback, keep the helicopter "
                                            "at the centre of your view")
             self.fit_view = gui.add_button("fit view", hint="frame the whole mission in your view")
@@ -307,6 +309,8 @@ class Session:
         self.time_slider.on_update(lambda e: self._edit(e, self._set_time))
         self.show_single.on_update(lambda e: self._edit(e, lambda: self.state.update(single_rate=bool(self.show_single.value))))
         self.show_gps.on_update(lambda e: self._set_gps_visible())
+        self.exaggerate.on_update(lambda e: self._edit(e, lambda: self.scene.exaggerate(
+            bool(self.exaggerate.value), self.scale_note, self.client if self.follow.value else None)))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Mission"):
             self._build_mission_tab(gui)
@@ -966,7 +970,8 @@ class Session:
     def export_view(self, client) -> Path:
         pub = self._require_run()
         img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        content = self.host.exports.run(export.view_png, img, self.export_title(pub), self._view_roles())
+        content = self.host.exports.run(export.view_png, img, self.export_title(pub), self._view_roles(),
+                                        self.scene.deviation_text())
         del img  # the decoded render: gone before the file is offered
         return self._offer(client, self._stem(pub) + "-3d.png", content)
 

@@ -472,9 +472,11 @@ def test_exports_are_named_titled_and_animated(dash, page):
             im.seek(k)
             frames.append(np.asarray(im.convert("RGB"), dtype=int))
     assert np.abs(frames[0] - frames[1]).sum() > 0 and np.abs(frames[1] - frames[2]).sum() > 0  # it moves
-    # the scene is back at the slider's time
+    # the scene stays at the slider's time (the GIF is drawn off the browser): the helicopter where the view
+    # draws it, at the reference plus k times its deviation (issue #25: x20 by default)
     i = int(np.clip(np.searchsorted(pub.run.t, float(dash.time_slider.value)), 0, len(pub.run.t) - 1))
-    assert np.allclose(dash.scene.heli.position, [pub.run.x[i, 6], -pub.run.x[i, 7], -pub.run.x[i, 8]])
+    p = pub.run.p_ref[i] + dash.scene.k * (pub.run.x[i, 6:9] - pub.run.p_ref[i])
+    assert np.allclose(dash.scene.heli.position, [p[0], -p[1], -p[2]])
 
 
 # -- item 9: the web assets from the top-level static/ ------------------------------------------------

@@ -1,5 +1,5 @@
-"""Exports: file names, the 3-D view as PNG (titled, with its legend), the maneuver as a GIF, Fig. 6-8
-analogs, the run as .npz + JSON.
+"""Exports: file names, the 3-D view as PNG (titled, with its legend and its scale), the maneuver as a GIF
+(drawn here from the view's data: app.maneuver), Fig. 6-8 analogs, the run as .npz + JSON.
 
 Plots only: every number comes from the SimResult arrays that core computed.
 """
@@ -173,10 +173,12 @@ def view_png(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = 
     return png_bytes(titled_view(image, title, roles, note))
 
 
-def maneuver_gif(frames: list[np.ndarray], titles: list[str], roles: tuple[str, ...], fps: float) -> bytes:
-    """The maneuver export: each rendered frame titled (:func:`titled_view`), then :func:`gif_bytes`
-    (run in an export process)."""
-    return gif_bytes([titled_view(f, t, roles) for f, t in zip(frames, titles)], fps)
+def maneuver_gif(spec: dict, title: str, fps: float) -> bytes:
+    """The maneuver export: the frames of ``spec`` (app.scene.SceneView.maneuver_spec) drawn with a camera
+    that follows the helicopter, titled, as a looping GIF (app.maneuver; run in an export process)."""
+    from app import maneuver
+
+    return maneuver.maneuver_gif(spec, title, fps)
 
 
 def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
@@ -190,11 +192,17 @@ def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
 
 def gif_bytes(frames: list[np.ndarray], fps: float = 10.0) -> bytes:
     """An animated GIF of ``frames`` ((H, W, 3) uint8 each) at ``fps``, looping (Pillow, matplotlib's own
-    image dependency)."""
+    image dependency). One palette of 255 colours for every frame (the fast octree of the first, middle
+    and last frames side by side: the colours of the whole animation), no dithering: a tenth of the time
+    of a palette per frame, and a smaller file."""
     from PIL import Image
 
     images = [Image.fromarray(np.ascontiguousarray(f[..., :3])) for f in frames]
+    picks = sorted({0, len(images) // 2, len(images) - 1})
+    sample = Image.fromarray(np.hstack([np.ascontiguousarray(frames[i][..., :3]) for i in picks]))
+    palette = sample.quantize(colors=255, method=Image.Quantize.FASTOCTREE)
+    indexed = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     buf = io.BytesIO()
-    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(round(1000 / fps)),
-                   loop=0, optimize=False)
+    indexed[0].save(buf, format="GIF", save_all=True, append_images=indexed[1:], duration=int(round(1000 / fps)),
+                    loop=0, optimize=False)
     return buf.getvalue()

@@ -24,6 +24,7 @@ grid fits, and the exports, use what is drawn.
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 from pathlib import Path
@@ -165,6 +166,59 @@ def note_html(k: float) -> str:
             f"white-space:nowrap'><b>{text}</b> <span style='color:#666'>(Playback: true scale)</span></div>")
 
 
+def glb_triangles(data: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles (T, 3, 3) float32 and their colours (T, 3) uint8 of a binary glTF holding one mesh
+    of indexed triangles with positions and optional RGBA vertex colours (app/make_mesh.py's file):
+    what the GIF export draws. A face's colour is its first vertex's."""
+    import json
+    import struct
+
+    if data[:4] != b"glTF":
+        raise ValueError("not a binary glTF file")
+    n_json = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + n_json])
+    bin_at = 20 + n_json
+    n_bin = struct.unpack_from("<I", data, bin_at)[0]
+    blob = memoryview(data)[bin_at + 8: bin_at + 8 + n_bin]
+    kinds = {5121: np.uint8, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+    widths = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
+
+    def accessor(i: int) -> np.ndarray:
+        a = doc["accessors"][i]
+        view = doc["bufferViews"][a["bufferView"]]
+        dtype, width = np.dtype(kinds[a["componentType"]]), widths[a["type"]]
+        start = view.get("byteOffset", 0) + a.get("byteOffset", 0)
+        return np.frombuffer(blob, dtype, a["count"] * width, start).reshape(a["count"], width)
+
+    prim = doc["meshes"][0]["primitives"][0]
+    pos = accessor(prim["attributes"]["POSITION"]).astype(np.float32)
+    idx = accessor(prim["indices"]).reshape(-1, 3)
+    if "COLOR_0" in prim["attributes"]:
+        col = accessor(prim["attributes"]["COLOR_0"])[:, :3]
+        col = col if col.dtype == np.uint8 else np.clip(np.asarray(col, float) * 255, 0, 255)
+    else:
+        col = np.full((len(pos), 3), style.RGB["multirate"])
+    return pos[idx], np.asarray(col, dtype=np.uint8)[idx[:, 0]]
+
+
+@functools.lru_cache(maxsize=1)
+def mesh_triangles() -> tuple[np.ndarray, np.ndarray]:
+    """The helicopter mesh's triangles and colours (:func:`glb_triangles`), read once."""
+    return glb_triangles(_mesh_bytes())
+
+
+def rotation(euler: np.ndarray) -> np.ndarray:
+    """Z-Y-X Euler angles [phi, theta, psi] (NED) -> the view's rotation matrix T R T (3, 3)."""
+    R = vtf.SO3.from_rpy_radians(float(euler[0]), float(euler[1]), float(euler[2]))
+    return (_T @ R @ _T).as_matrix()
+
+
+def _thin_index(n: int, max_points: int = 1500) -> np.ndarray:
+    """Every k-th of ``n`` indices, at most ``max_points`` of them and the last one kept."""
+    idx = np.arange(0, n, max(1, int(np.ceil(n / max_points))))
+    return idx if not n or idx[-1] == n - 1 else np.append(idx, n - 1)
+
+
 class SceneView:
     """Owns the scene nodes; :meth:`show_run` replaces the paths, :meth:`set_time` moves the helicopter.
 
@@ -187,6 +241,7 @@ class SceneView:
         self.times: dict = {}
         self._baseline = None  # (run, visible) of show_baseline
         self._flights = None  # (paths, times) of show_flights
+        self.flights_view = None  # the flights as drawn (S, M, 3), NaN where not drawn
         self._lock = threading.RLock()  # a redraw at a new k and a publish never interleave
         owner.scene.set_up_direction("+z")
         self.grid = owner.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
@@ -291,6 +346,34 @@ class SceneView:
     def deviation_text(self) -> str:
         """:func:`deviation_text` of the scale drawn now (the exports' legend)."""
         return deviation_text(self.k)
+
+    def maneuver_spec(self, n_frames: int, width: int, height: int) -> dict:
+        """What the GIF export draws (app.maneuver.render_frames), as drawn now: ``n_frames`` times evenly
+        from 0 to the run's end, the helicopter's drawn position and view-frame attitude at each, the
+        visible paths (view frame, thinned to some 1500 points, with their times; the reference and the
+        Monte Carlo flights whole), the ground grid, the mesh and the exaggeration k."""
+        with self._lock:
+            run = self.run
+            if run is None or not len(run.t):
+                raise ValueError("no run to animate")
+            t_end = float(run.t[-1])
+            times = np.linspace(0.0, t_end, int(n_frames))
+            ticks = np.clip(np.searchsorted(run.t, times), 0, len(run.t) - 1)
+            heli = np.array([self.drawn_position(t) for t in times])
+            R = np.array([rotation(np.asarray(run.x)[i, EULER]) for i in ticks])
+            h, paths = self.handles, []
+            if self.flights_view is not None and "montecarlo" in h and h["montecarlo"].visible:
+                paths.append({"role": "montecarlo", "points": self.flights_view.astype(np.float32), "t": None})
+            for key in ("reference", "baseline", "single", "flown", "gps"):
+                if key in self.view and key in h and h[key].visible:
+                    v, tv = self.view[key], self.times.get(key)
+                    idx = _thin_index(len(v))
+                    paths.append({"role": ROLES[key], "points": np.asarray(v[idx], dtype=np.float32),
+                                  "t": None if key == "reference" or tv is None else np.asarray(tv)[idx]})
+            g = self.grid
+            grid = (tuple(float(c) for c in g.position), float(g.width), float(g.section_size))
+            return {"size": (int(width), int(height)), "t": times, "heli": heli, "R": R, "paths": paths,
+                    "grid": grid, "mesh": mesh_triangles(), "k": self.k}
 
     def path_points(self) -> np.ndarray:
         """Every drawn path point (view frame), thinned to some 1500 per path, each path's end kept."""
@@ -407,7 +490,7 @@ class SceneView:
         with self._lock:
             h = self.handles
             if paths is None:
-                self._flights = None
+                self._flights = self.flights_view = None
                 if "montecarlo" in h:
                     h.pop("montecarlo").remove()
                 return
@@ -420,6 +503,7 @@ class SceneView:
                        else np.full(p.shape[1:], np.nan))
                 p = exaggerated(np.broadcast_to(ref, p.shape), p, self.k)
             p = to_view(p)
+            self.flights_view = p
             segs = np.concatenate([np.stack([q[:-1], q[1:]], axis=1) for q in p]) if len(p) else np.zeros((0, 2, 3))
             segs = segs[np.all(np.isfinite(segs), axis=(1, 2))]
             if not len(segs):

@@ -981,31 +981,21 @@ class Session:
         return self._offer(client, self._stem(pub) + f"-fig6.{fmt}", content)
 
     def export_animation(self, client) -> Path:
-        """The maneuver as an animated GIF: GIF_FRAMES renders of this browser's view (its camera), the
-        helicopter stepped evenly through the run, at GIF_FPS; a progress bar meanwhile. One at a time;
-        the frames are at most GIF_MAX_PX wide (each render costs the browser a WebGL frame)."""
+        """The maneuver as an animated GIF: GIF_FRAMES frames drawn in an export process (app.maneuver) from
+        what the 3-D view draws, the camera following the helicopter (drawn larger) evenly through the run,
+        at GIF_FPS; at most GIF_MAX_PX wide. No browser render: the view and its camera stay as they are."""
         pub = self._require_run()
         w, h = int(self.render_w.value), int(self.render_h.value)
         scale = min(1.0, GIF_MAX_PX / max(w, h))
         w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
-        t_end = float(pub.run.t[-1]) if len(pub.run.t) else 0.0
-        title, roles = self.export_title(pub), self._view_roles()
-        frames, titles = [], []
+        spec = self.scene.maneuver_spec(GIF_FRAMES, w, h)
         try:
             self.export_progress.value, self.export_progress.visible = 0.0, True
-            for k, t in enumerate(np.linspace(0.0, t_end, GIF_FRAMES)):
-                self.scene.set_time(float(t))
-                frames.append(self.render_view(client, w, h))
-                titles.append(f"{title}, t = {t:.1f} s")
-                self.export_progress.value = 100.0 * (k + 1) / GIF_FRAMES
-                self.export_md.content = f"*rendering the maneuver: frame {k + 1} of {GIF_FRAMES}*"
-            self.export_md.content = "*encoding the GIF*"
-            content = self.host.exports.run(export.maneuver_gif, frames, titles, roles, GIF_FPS)
-            frames.clear()
+            self.export_md.content = f"*drawing the maneuver: {GIF_FRAMES} frames*"
+            content = self.host.exports.run(export.maneuver_gif, spec, self.export_title(pub), GIF_FPS)
             return self._offer(client, self._stem(pub) + "-maneuver.gif", content)
         finally:
             self.export_progress.visible = False
-            self.scene.set_time(float(self.time_slider.value))
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()

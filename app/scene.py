@@ -195,7 +195,10 @@ def glb_triangles(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     idx = accessor(prim["indices"]).reshape(-1, 3)
     if "COLOR_0" in prim["attributes"]:
         col = accessor(prim["attributes"]["COLOR_0"])[:, :3]
-        col = col if col.dtype == np.uint8 else np.clip(np.asarray(col, float) * 255, 0, 255)
+        if col.dtype == np.uint16:  # normalized integers: 65535 is 1
+            col = col / 257.0
+        elif col.dtype == np.float32:
+            col = np.clip(col * 255.0, 0, 255)
     else:
         col = np.full((len(pos), 3), style.RGB["multirate"])
     return pos[idx], np.asarray(col, dtype=np.uint8)[idx[:, 0]]

@@ -1,5 +1,5 @@
-"""Exports: file names, the 3-D view as PNG (titled, with its legend), the maneuver as a GIF, Fig. 6-8
-analogs, the run as .npz + JSON.
+"""Exports: file names, the 3-D view as PNG (titled, with its legend and its scale), the maneuver as a GIF
+(drawn here from the view's data: app.maneuver), Fig. 6-8 analogs, the run as .npz + JSON.
 
 Plots only: every number comes from the SimResult arrays that core computed.
 """
@@ -139,9 +139,10 @@ def view_legend_handles(roles: tuple[str, ...]):
     return out
 
 
-def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.ndarray:
+def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = "") -> np.ndarray:
     """The rendered 3-D view ``image`` (H, W, 3|4 uint8) with ``title`` along its top and the legend of
-    ``roles`` at its bottom left, as an (H, W, 3) uint8 image of the same size."""
+    ``roles`` at its bottom left, headed by ``note`` when there is one (the view's scale: "deviation from
+    the reference x20", app.scene.SceneView.deviation_text), as an (H, W, 3) uint8 image of the same size."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -161,20 +162,23 @@ def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...]) -> np.nda
     size = float(np.clip(h / 40.0, 7.0, 18.0))
     fig.text(0.5, 1.0 - 0.6 * size / h * dpi / 72 * 1.4, plain_title(title), ha="center", va="center", fontsize=size,
              bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 3})
-    ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=size * 0.8, framealpha=0.9)
+    ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=size * 0.8, framealpha=0.9,
+              title=plain_title(note) if note else None, title_fontsize=size * 0.8)
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
-def view_png(image: np.ndarray, title: str, roles: tuple[str, ...]) -> bytes:
+def view_png(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = "") -> bytes:
     """The 3-D view export: :func:`titled_view` as PNG bytes (run in an export process)."""
-    return png_bytes(titled_view(image, title, roles))
+    return png_bytes(titled_view(image, title, roles, note))
 
 
-def maneuver_gif(frames: list[np.ndarray], titles: list[str], roles: tuple[str, ...], fps: float) -> bytes:
-    """The maneuver export: each rendered frame titled (:func:`titled_view`), then :func:`gif_bytes`
-    (run in an export process)."""
-    return gif_bytes([titled_view(f, t, roles) for f, t in zip(frames, titles)], fps)
+def maneuver_gif(spec: dict, title: str, fps: float) -> bytes:
+    """The maneuver export: the frames of ``spec`` (app.scene.SceneView.maneuver_spec) drawn with a camera
+    that follows the helicopter, titled, as a looping GIF (app.maneuver; run in an export process)."""
+    from app import maneuver
+
+    return maneuver.maneuver_gif(spec, title, fps)
 
 
 def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
@@ -188,11 +192,17 @@ def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
 
 def gif_bytes(frames: list[np.ndarray], fps: float = 10.0) -> bytes:
     """An animated GIF of ``frames`` ((H, W, 3) uint8 each) at ``fps``, looping (Pillow, matplotlib's own
-    image dependency)."""
+    image dependency). One palette of 255 colours for every frame (the fast octree of the first, middle
+    and last frames side by side: the colours of the whole animation), no dithering: a tenth of the time
+    of a palette per frame, and a smaller file."""
     from PIL import Image
 
     images = [Image.fromarray(np.ascontiguousarray(f[..., :3])) for f in frames]
+    picks = sorted({0, len(images) // 2, len(images) - 1})
+    sample = Image.fromarray(np.hstack([np.ascontiguousarray(frames[i][..., :3]) for i in picks]))
+    palette = sample.quantize(colors=255, method=Image.Quantize.FASTOCTREE)
+    indexed = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     buf = io.BytesIO()
-    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=int(round(1000 / fps)),
-                   loop=0, optimize=False)
+    indexed[0].save(buf, format="GIF", save_all=True, append_images=indexed[1:], duration=int(round(1000 / fps)),
+                    loop=0, optimize=False)
     return buf.getvalue()

@@ -53,7 +53,6 @@ class ExportPanel:
         for label, fn in specs:
             b = gui.add_button(label)
             b.on_click(lambda e, fn=fn: self.start(e, fn))
-        self.export_progress = gui.add_progress_bar(0.0, visible=False, animated=False)
         self.export_md = gui.add_markdown("each export downloads at once; a copy stays in the server's export folder")
         self.exporting = threading.Lock()  # one export of this session at a time (app.export_runner: of all, too)
 
@@ -130,7 +129,8 @@ class ExportPanel:
     def export_view(self, client) -> Path:
         pub = self._require_run()
         img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        content = self._dash.exports.run(export.view_png, img, export_title(pub), self.session.view_roles())
+        content = self._dash.exports.run(export.view_png, img, export_title(pub), self.session.view_roles(),
+                                         self.session.scene.deviation_text())
         del img  # the decoded render: gone before the file is offered
         return self.offer(client, self.stem(pub.settings.mission.name) + "-3d.png", content)
 
@@ -140,32 +140,17 @@ class ExportPanel:
         return self.offer(client, self.stem(pub.settings.mission.name) + f"-fig6.{fmt}", content)
 
     def export_animation(self, client) -> Path:
-        """The maneuver as an animated GIF: GIF_FRAMES renders of this browser's view (its camera), the
-        helicopter stepped evenly through the run, at GIF_FPS; a progress bar meanwhile. One at a time;
-        the frames are at most GIF_MAX_PX wide (each render costs the browser a WebGL frame)."""
+        """The maneuver as an animated GIF: GIF_FRAMES frames drawn in an export process (app.maneuver) from
+        what the 3-D view draws, the camera following the helicopter (drawn larger) evenly through the run,
+        at GIF_FPS; at most GIF_MAX_PX wide. No browser render: the view and its camera stay as they are."""
         pub = self._require_run()
-        scene = self.session.scene
         w, h = int(self.render_w.value), int(self.render_h.value)
         scale = min(1.0, GIF_MAX_PX / max(w, h))
         w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
-        t_end = float(pub.run.t[-1]) if len(pub.run.t) else 0.0
-        title, roles = export_title(pub), self.session.view_roles()
-        frames, titles = [], []
-        try:
-            self.export_progress.value, self.export_progress.visible = 0.0, True
-            for k, t in enumerate(np.linspace(0.0, t_end, GIF_FRAMES)):
-                scene.set_time(float(t))
-                frames.append(self.render_view(client, w, h))
-                titles.append(f"{title}, t = {t:.1f} s")
-                self.export_progress.value = 100.0 * (k + 1) / GIF_FRAMES
-                self.export_md.content = f"*rendering the maneuver: frame {k + 1} of {GIF_FRAMES}*"
-            self.export_md.content = "*encoding the GIF*"
-            content = self._dash.exports.run(export.maneuver_gif, frames, titles, roles, GIF_FPS)
-            frames.clear()
-            return self.offer(client, self.stem(pub.settings.mission.name) + "-maneuver.gif", content)
-        finally:
-            self.export_progress.visible = False
-            scene.set_time(self.session.playback.t)
+        spec = self.session.scene.maneuver_spec(GIF_FRAMES, w, h)
+        self.export_md.content = f"*drawing the maneuver: {GIF_FRAMES} frames*"
+        content = self._dash.exports.run(export.maneuver_gif, spec, export_title(pub), GIF_FPS)
+        return self.offer(client, self.stem(pub.settings.mission.name) + "-maneuver.gif", content)
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()

@@ -22,6 +22,7 @@ class PlaybackPanel:
     def __init__(self, gui: Any, host: PanelHost, scene: Any, on_time: Callable[[float], None]) -> None:
         self.host, self.scene, self._on_time = host, scene, on_time
         self._cursor_drawn = 0.0
+        self.scale_note = gui.add_html(scene.note_html())  # "deviation from the reference x20", under the legend
         with gui.add_folder("Playback"):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
@@ -29,6 +30,7 @@ class PlaybackPanel:
             self.show_single = gui.add_checkbox("single-rate run", True, hint="also design and fly with position "
                                                 "at the base tick: what the slower GPS costs")
             self.show_gps = gui.add_checkbox("GPS fixes", True)
+            self.exaggerate = gui.add_checkbox(scene.EXAGGERATE_LABEL, scene.k != 1.0, hint=scene.EXAGGERATE_HINT)
             self.follow = gui.add_checkbox("follow helicopter", False, hint="during playback, keep the helicopter "
                                            "at the centre of your view")
             self.fit_view = gui.add_button("fit view", hint="frame the whole mission in your view")
@@ -38,6 +40,8 @@ class PlaybackPanel:
         self.show_single.on_update(lambda e: host.edit(e, lambda: host.state.update(
             single_rate=bool(self.show_single.value))))
         self.show_gps.on_update(lambda e: self.show_gps_fixes())
+        self.exaggerate.on_update(lambda e: host.edit(e, lambda: scene.exaggerate(
+            bool(self.exaggerate.value), self.scale_note, host.client if self.follow.value else None)))
 
     @property
     def t(self) -> float:

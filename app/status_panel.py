@@ -83,7 +83,7 @@ def legend_html() -> str:
             line = {"single": "dashed", "baseline": "dotted"}.get(role, "solid")
             swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
         rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
-    return (PAGE_CSS + "<div id='legend3d' style='position:fixed;left:12px;bottom:96px;z-index:5;padding:6px 10px;"
+    return (PAGE_CSS + "<div id='legend3d' style='position:fixed;left:12px;bottom:122px;z-index:5;padding:6px 10px;"
             "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
             + "".join(rows) + "</div>")
 

@@ -455,18 +455,11 @@ def test_exports_are_named_titled_and_animated(dash, page):
     page.get_by_role("button", name="run (.npz + JSON)").click()
     wait_until(lambda: (dash.export_dir / "paper-ramp-run.npz").is_file()
                and (dash.export_dir / "paper-ramp-run.json").is_file(), 30.0, "paper-ramp-run.npz + .json")
-    # the animation: a progress bar while it renders, then a looping 10 fps GIF of the maneuver
+    # the animation: "drawing" while the export process draws it, then a looping 10 fps GIF of the maneuver
     page.get_by_role("button", name="maneuver (GIF)").click()
-    seen_progress = []
     gif = dash.export_dir / "paper-ramp-maneuver.gif"
-
-    def done():
-        if dash.export.export_progress.visible:
-            seen_progress.append(float(dash.export.export_progress.value))
-        return gif.is_file() and not dash.export.export_progress.visible
-
-    wait_until(done, 240.0, "paper-ramp-maneuver.gif")
-    assert seen_progress and 0.0 <= min(seen_progress) < 100.0
+    wait_until(lambda: gif.is_file(), 240.0, "paper-ramp-maneuver.gif")
+    page.get_by_text("downloaded paper-ramp-maneuver.gif").first.wait_for(timeout=10_000)
     with Image.open(gif) as im:
         assert im.n_frames == 40 and im.size == (640, 360) and im.info["duration"] == 100 and im.info["loop"] == 0
         frames = []
@@ -474,9 +467,11 @@ def test_exports_are_named_titled_and_animated(dash, page):
             im.seek(k)
             frames.append(np.asarray(im.convert("RGB"), dtype=int))
     assert np.abs(frames[0] - frames[1]).sum() > 0 and np.abs(frames[1] - frames[2]).sum() > 0  # it moves
-    # the scene is back at the slider's time
+    # the scene stays at the slider's time (the GIF is drawn off the browser): the helicopter where the view
+    # draws it, at the reference plus k times its deviation (issue #25: x20 by default)
     i = int(np.clip(np.searchsorted(pub.run.t, float(dash.playback.time_slider.value)), 0, len(pub.run.t) - 1))
-    assert np.allclose(dash.scene.heli.position, [pub.run.x[i, 6], -pub.run.x[i, 7], -pub.run.x[i, 8]])
+    p = pub.run.p_ref[i] + dash.scene.k * (pub.run.x[i, 6:9] - pub.run.p_ref[i])
+    assert np.allclose(dash.scene.heli.position, [p[0], -p[1], -p[2]])
 
 
 # -- item 9: the web assets from the top-level static/ ------------------------------------------------

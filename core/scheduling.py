@@ -19,6 +19,11 @@ caller passes (a linearization at alpha_0, a scheduling function).
   applied to deviations from scheduled trims, u = u_0(alpha_k) + delta u,
   with the integrator on the error side of the loop. Its linearization
   carries the hidden coupling terms d u_0/d alpha * d alpha/d y.
+- :class:`VelocityImplementationController` is the velocity implementation
+  of Sec. IV.B, Fig. 4(b), single-rate only: C_K on the differenced
+  measurements, the integrator at its output. With Gamma_k = Omega_k = I
+  Eq. 23 takes this structure (Sec. IV.B); core.rotorcraft.checks flies
+  both and compares.
 
 The tick of Eq. 23 is compiled (core.jit): :func:`eq23_hold` (Eq. 23.5) and
 :func:`eq23_update` (Eq. 23.1-23.3 at a given alpha_k) are the one
@@ -45,9 +50,11 @@ __all__ = [
     "ControllerState",
     "GainScheduledController",
     "TrimFeedforwardController",
+    "VelocityImplementationController",
     "linearization_jacobian",
     "eq23_hold",
     "eq23_update",
+    "velocity_update",
 ]
 
 
@@ -221,6 +228,43 @@ def eq23_update(stacked_k, alpha, gz_k, gm_k, om_k, omega_k, xK, xD, xI, y, e, u
         xI1[i] = v if om_k[i] else xI[i]
 
 
+@jit
+def velocity_update(stacked_k, alpha, xK, xD, xI, y, e, u_lo, u_hi, clip, xK1, xD1, xI1, u):
+    """One tick of the velocity implementation (Sec. IV.B, Fig. 4(b)) at the (clipped) alpha_k, into
+    xK1, xD1, xI1, u:
+
+        dy_k           = y_k - x^D_k                       (the differenced measurements; x^D_k = y_{k-1})
+        [x^K_{k+1}; du_k] = M(alpha_k) [x^K_k; dy_k; e_k]  (C_K, the same family as Eq. 23.1)
+        u_k            = x^I_k + du_k                      (the integrator at C_K's output)
+        x^I_{k+1} = u_k,  x^D_{k+1} = y_k
+
+    u_k clipped to [u_lo, u_hi] when ``clip``, and the integrator holds the clipped value (the
+    anti-windup of Sec. V.D i, as in :func:`eq23_update`). The error e enters undifferenced: the
+    integrator of the design (C_d(alpha_0) of Sec. IV.B, on e) moved past the differencer cancels
+    it. No sampling patterns: a single-rate law (there is no last sample to difference against
+    when a channel is not sampled; that is what Eq. 23.2's Gamma_mk handles)."""
+    nK, nym, ne, nu = xK.size, y.size, e.size, xI.size
+    z = np.empty(nK + nym + ne)
+    for i in range(nK):
+        z[i] = xK[i]
+    for i in range(nym):
+        z[nK + i] = y[i] - xD[i]
+    for i in range(ne):
+        z[nK + nym + i] = e[i]
+    out = np.empty(nK + nu)
+    quadratic_apply(stacked_k, alpha, z, out)
+    for i in range(nK):
+        xK1[i] = out[i]
+    for i in range(nym):
+        xD1[i] = y[i]
+    for i in range(nu):
+        v = xI[i] + out[nK + i]
+        if clip:
+            v = min(max(v, u_lo[i]), u_hi[i])
+        u[i] = v
+        xI1[i] = v
+
+
 @dataclass
 class ControllerState:
     """State of the Eq. 23 controller: x^K, x^D (differentiator), x^I (integrator), x^Y (output hold), tick."""
@@ -358,6 +402,49 @@ class TrimFeedforwardController(GainScheduledController):
         # the same C_K / differentiator / integrator tick on deviations, unclipped: x^I holds delta u
         xK_next, xD_next, xI_next, du = self._update(s, np.asarray(y_m) - self.ym0_of(alpha), e, alpha, False)
         return ControllerState(xK_next, xD_next, xI_next, y_held, s.k + 1), self.u0_of(alpha) + du, alpha
+
+
+@dataclass
+class VelocityImplementationController(GainScheduledController):
+    """The velocity implementation of a gain-scheduled controller (Sec. IV.B, Fig. 4(b); Refs. 14, 15).
+
+    Single-rate: C_K(alpha_k) acts on the differenced measurements y_k - y_{k-1} and on the
+    error e_k, and an integrator at its output accumulates the increments into u_k
+    (:func:`velocity_update`); alpha_k = v(y_k, k) from the current outputs (Eq. 23.4 with no
+    hold: every output is sampled at every tick). The constructor is that of
+    :class:`GainScheduledController`, and the patterns must be the single-rate ones, Gamma_k =
+    Omega_k = I for every k (InputError otherwise): Sec. IV.B states that Eq. 23 then takes
+    this structure, which core.rotorcraft.checks.velocity_implementation_check measures in flight.
+
+    State: x^K, x^D = y_{k-1} (the differencer's delay), x^I = u_{k-1}; x^Y keeps [y_m; e] of
+    the last tick only so that the state has Eq. 23's shape (:func:`linearization_jacobian`).
+
+    Numerically weak where differencing is: measurement noise reaches C_K as the difference of two
+    draws (twice its variance, white), and the position channels' differences are small
+    differences of large numbers when the error coordinates are large; the integrator sums
+    increments, so round-off accumulates in u_k over a flight (no restoring term, as in any
+    integrator). Not defined for multi-rate sampling (see :func:`velocity_update`).
+    """
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (np.all(self.gamma_m == 1) and np.all(self.gamma_r == 1) and np.all(self.omega == 1)):
+            raise InputError("VelocityImplementationController: the velocity implementation is single-rate "
+                             "(Sec. IV.B): every output must be sampled and every input updated at every tick "
+                             "(Gamma_k = Omega_k = I)")
+
+    def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray) -> tuple[ControllerState, np.ndarray, float]:
+        """One tick of Fig. 4(b): returns (next state, u_k, alpha_k)."""
+        f = np.float64
+        y_m, e = np.array(y_m, dtype=f), np.array(e, dtype=f)
+        y = np.concatenate([y_m, e])
+        alpha = float(self.alpha_of(y, s.k))
+        j = s.k % self.family.h
+        xK1, xD1, xI1, u = np.empty(self.family.nK), np.empty(self.nym), np.empty(self.family.nu), np.empty(self.family.nu)
+        velocity_update(self._stacked[j], self.family.clip_alpha(alpha), np.array(s.xK, dtype=f),
+                        np.array(s.xD, dtype=f), np.array(s.xI, dtype=f), y_m, e, self._lo, self._hi, self._clip,
+                        xK1, xD1, xI1, u)
+        return ControllerState(xK1, xD1, xI1, y, s.k + 1), u, alpha
 
 
 def linearization_jacobian(

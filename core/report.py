@@ -144,8 +144,10 @@ def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
 
 
 def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = False, per_tick: bool = False) -> dict:
-    """Theorem III.3 per grid point, the dense-grid multiplier, and the linearization mismatches."""
-    from core.rotorcraft.checks import linearization_mismatch
+    """Theorem III.3 per grid point, the dense-grid multiplier, the linearization mismatches, and the
+    velocity implementation against Eq. 23 in single-rate flight (Sec. IV.B; core.rotorcraft.checks,
+    on the paper's missions with the single-rate designs of ``design``'s weights)."""
+    from core.rotorcraft.checks import linearization_mismatch, velocity_implementation_check
 
     rows = []
     for a, tr in zip(design.alphas, design.trims):
@@ -162,6 +164,7 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
         "dense_grid_max_multiplier": float(radii.max()),
         "linearization_mismatch": float(good),
         "naive_linearization_mismatch": float(naive),
+        "velocity_implementation": velocity_implementation_check(design.config.weights),
     }
     if certify:
         out["certificate"] = certificate_payload(design, per_tick=per_tick)

@@ -110,6 +110,10 @@ def run_check(args: argparse.Namespace) -> int:
     print(f"largest closed-loop multiplier on 201 frozen alphas: {payload['dense_grid_max_multiplier']:.6f}")
     print(f"linearization mismatch, Eq. 23 controller: {payload['linearization_mismatch']:.3e}")
     print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")
+    vel = payload["velocity_implementation"]
+    print(f"single-rate flights ({', '.join(vel['missions'])}): Eq. 23 against the velocity implementation "
+          f"(Fig. 4(b)) at most {vel['max_difference_m']:.1e} m apart; against the naive scheduler at least "
+          f"{vel['naive_min_difference_m']:.3f} m")
     if "certificate" in payload:
         cert = payload["certificate"]
         print(f"certificate search over {cert['systems']} frozen loops ({cert['route']}): {cert['message']}")
@@ -181,7 +185,8 @@ def register(sub) -> None:
     p.add_argument("--json", default=None)
     p.set_defaults(func=run_table1)
 
-    p = sub.add_parser("check", help="Theorem III.3, dense-grid stability and the linearization property")
+    p = sub.add_parser("check", help="Theorem III.3, dense-grid stability, the linearization property and the "
+                       "velocity implementation (Sec. IV.B)")
     p.add_argument("--mission", default="paper-ramp", help="the mission whose design family is checked")
     add_design_options(p)
     p.add_argument("--certify", action="store_true",

@@ -111,9 +111,11 @@ def run_check(args: argparse.Namespace) -> int:
     print(f"linearization mismatch, Eq. 23 controller: {payload['linearization_mismatch']:.3e}")
     print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")
     vel = payload["velocity_implementation"]
-    print(f"single-rate flights ({', '.join(vel['missions'])}): Eq. 23 against the velocity implementation "
-          f"(Fig. 4(b)) at most {vel['max_difference_m']:.1e} m apart; against the naive scheduler at least "
-          f"{vel['naive_min_difference_m']:.3f} m")
+    worst, naive = vel["max_difference_m"], vel["naive_min_difference_m"]
+    print(f"single-rate flights ({', '.join(vel['missions'])}): Eq. 23 and the velocity implementation (Fig. 4(b)) "
+          + ("did not fly equally long" if worst is None else f"at most {worst:.1e} m apart")
+          + ("" if naive is None else f"; the naive scheduler at least {naive:.3f} m away")
+          + "".join(f"; the naive scheduler departed on {m}" for m in vel["naive_departed"]))
     if "certificate" in payload:
         cert = payload["certificate"]
         print(f"certificate search over {cert['systems']} frozen loops ({cert['route']}): {cert['message']}")

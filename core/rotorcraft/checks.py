@@ -95,6 +95,10 @@ def linearization_mismatch(design: DesignFamily, alphas: np.ndarray | None = Non
 
 
 
+class _Departed(Exception):
+    """alpha_k is not defined: the attitude error is beyond Eq. 29's inverse."""
+
+
 def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, np.ndarray, str]:
     """Fly ``mission`` noise-free on the truth model with a controller stepped in Python, one tick at a time:
     ``kind`` is "eq23" (GainScheduledController), "velocity" (VelocityImplementationController, single-rate
@@ -119,7 +123,10 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
 
     def alpha_of(held: np.ndarray, k: int) -> float:
         s = seg[k]
-        return gamma_from_error(held, trims[s, 6], trims[s, 7], trims[s, 0:3])
+        a = gamma_from_error(held, trims[s, 6], trims[s, 7], trims[s, 0:3])
+        if not math.isfinite(a):  # attitude error beyond Eq. 29's inverse: departed (as core.flight.fly)
+            raise _Departed
+        return a
 
     if kind == "eq23":
         ctrl = GainScheduledController(design.fit, gm, gr, om, alpha_of=alpha_of, u_min=-u_max, u_max=u_max)
@@ -145,11 +152,12 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
         e = loop.C_er @ y_m
         if k == 0:  # bumpless start (Eq. 26)
             u0 = loop.u_design
-            if kind == "naive":
-                u0 = u0 - ctrl.u0_of(ctrl.family.clip_alpha(alpha_of(np.concatenate([y_m, np.zeros(e.size)]), 0)))
+            if kind == "naive":  # its integrator holds the deviation from the trim table
+                u0 = u0 - ctrl.u0_of(alpha_of(np.concatenate([y_m, np.zeros(e.size)]), 0))
             ctrl.reset(u0, y_m)
-        u = ctrl.step(y_m, e)
-        if not math.isfinite(ctrl.alpha):
+        try:
+            u = ctrl.step(y_m, e)
+        except _Departed:
             return P[: k + 1], U[:k], "diverged"
         U[k] = u
         if math.sqrt(xe[6] ** 2 + xe[7] ** 2 + xe[8] ** 2) > 50.0:
@@ -169,7 +177,8 @@ def velocity_implementation_check(weights: H2Weights | None = None, missions=VEL
     :func:`fly_stepped` and the largest distance between flown positions over the whole flight is
     reported [m]: Eq. 23 against the velocity implementation, and Eq. 23 against the naive
     trim-feedforward scheduler (TrimFeedforwardController) for contrast. ``max_difference_m`` is the
-    largest of the first over the missions.
+    largest of the first over the missions; ``naive_min_difference_m`` the smallest of the second over
+    the missions where the naive flight lasted (``naive_departed`` lists those where it did not).
     """
     from core.mission import load_mission
     from core.report import design_for
@@ -181,18 +190,20 @@ def velocity_implementation_check(weights: H2Weights | None = None, missions=VEL
         p23, u23, st23 = fly_stepped(design, m, "eq23")
         pv, uv, stv = fly_stepped(design, m, "velocity")
         pn, _un, stn = fly_stepped(design, m, "naive")
-        n = min(len(p23), len(pv))
-        nn = min(len(p23), len(pn))
+        same = stv == st23 and len(pv) == len(p23)
         per[name] = {
             "ticks": int(len(p23)),
             "status": {"eq23": st23, "velocity": stv, "naive": stn},
-            "difference_m": float(np.linalg.norm(p23[:n] - pv[:n], axis=1).max()) if stv == st23 and len(pv) == len(p23)
-            else math.inf,
-            "input_difference_rad": float(np.abs(u23[:n] - uv[:n]).max()),
-            # a naive flight that diverged counts as infinitely far from Eq. 23's
-            "naive_difference_m": float(np.linalg.norm(p23[:nn] - pn[:nn], axis=1).max()) if stn == "ok" else math.inf,
+            # None when the two flights did not even last equally long
+            "difference_m": float(np.linalg.norm(p23 - pv, axis=1).max()) if same else None,
+            "input_difference_rad": float(np.abs(u23 - uv).max()) if same else None,
+            # None when the naive flight departed (it is then further from Eq. 23's than any number)
+            "naive_difference_m": float(np.linalg.norm(p23 - pn, axis=1).max()) if stn == "ok" == st23 else None,
         }
+    diffs = [r["difference_m"] for r in per.values()]
+    naive = [r["naive_difference_m"] for r in per.values() if r["naive_difference_m"] is not None]
     return {"missions": list(missions), "sensors": "single", "units": "m",
-            "max_difference_m": max(r["difference_m"] for r in per.values()),
-            "naive_min_difference_m": min(r["naive_difference_m"] for r in per.values()),
+            "max_difference_m": None if None in diffs else max(diffs),
+            "naive_min_difference_m": min(naive, default=None),
+            "naive_departed": [k for k, r in per.items() if r["status"]["naive"] != "ok"],
             "per_mission": per}

@@ -45,7 +45,10 @@ ch. 13). Which path runs when:
    Doubling starts from H = C~'C~, so it needs (C~, A~) detectable, more than
    (iii): it fails when D is square (C~ = 0), when an unstable mode is unseen
    by the cost, or when the closed loop is within 1e-10 of the circle.
-2. When doubling does not converge or returns a non-stabilizing X: the
+2. When any step of the fast path fails (a Cholesky factor of the period
+   map or of the backward pass that is not positive definite, a singular LU
+   in the doubling or in the gains, a non-finite value, doubling that does
+   not converge) or it returns a non-stabilizing X (:func:`_fast_path`): the
    lifted-DARE start. scipy's solve_discrete_are of the lifted problem at
    phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
    which needs only (i)-(iii), then the same backward pass. Chosen by
@@ -536,20 +539,61 @@ def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndar
     (each step is the cost of the previous step's gain), so far from the
     solution a step may only halve the error. Stops below REFINE_ABOVE / 100,
     after MAX_NEWTON steps, or as soon as a step does not lower the residual
-    (round-off reached); the best iterate is kept.
+    (round-off reached) or cannot be taken (a LinAlgError or a non-finite
+    correction); the best iterate is kept.
     """
     steps = 0
     while ev.worst > REFINE_ABOVE * 1e-2 and steps < MAX_NEWTON:
-        Dl = _periodic_stein(ev.Acl, ev.R)
-        if Dl is None:
+        try:
+            with np.errstate(all="ignore"):
+                Dl = _periodic_stein(ev.Acl, ev.R)
+                if Dl is None or not np.all(np.isfinite(Dl)):
+                    break
+                Xn = X + Dl
+                evn = _evaluate(A, B, C, D, Xn, padded)
+        except (np.linalg.LinAlgError, ValueError):  # a step that cannot be taken does not help either
             break
-        Xn = X + Dl
-        evn = _evaluate(A, B, C, D, Xn, padded)
         steps += 1
-        if not evn.worst < ev.worst:  # round-off reached: keep the better iterate
+        if not evn.worst < ev.worst:  # round-off reached (or a non-finite step): keep the better iterate
             break
         X, ev = Xn, evn
     return X, ev, steps
+
+
+# -- the fast path -----------------------------------------------------------------------
+def _fast_path(A, B, C, D, groups, padded) -> tuple[np.ndarray, _Evaluation, float] | None:
+    """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None.
+
+    Every linear-algebra step of the path runs inside one guard: the
+    condensation (a triangular solve per tick), the period map and its
+    per-tick Woodbury Cholesky factors, the doubling (an LU per step), the
+    backward pass (a Cholesky per tick) and the gains of the evaluation
+    (batched LU). A LinAlgError from any of them, a non-finite value
+    anywhere (overflow of the composed map for strongly unstable A_k) or a
+    closed loop that is not stable returns None, and the caller takes the
+    lifted-DARE start (item 2): the fast path only ever decides that it
+    cannot be used, never that a solution does not exist.
+    """
+    try:
+        with np.errstate(all="ignore"):  # overflow is detected below, not warned about
+            period_map = _period_map(_condense(A, B, C, D, groups))
+            if not all(np.all(np.isfinite(M)) for M in period_map):
+                return None
+            X0 = _sda(*period_map)
+            if X0 is None:
+                return None
+            X = _sweep(A, B, C, D, X0, groups)
+            if not np.all(np.isfinite(X)):
+                return None
+            ev = _evaluate(A, B, C, D, X, padded)
+            if not (np.all(np.isfinite(ev.residuals)) and all(np.all(np.isfinite(M)) for M in ev.Acl)):
+                return None
+            radius = _radius(ev.Acl)
+    except np.linalg.LinAlgError:
+        return None
+    if not radius < 1.0 - 1e-10:
+        return None
+    return X, ev, radius
 
 
 # -- starts ------------------------------------------------------------------------------
@@ -657,34 +701,22 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
     if bad is not None:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
-    try:
-        period_map = _period_map(_condense(A, B, C, D, groups))
-    except np.linalg.LinAlgError:  # a condensed tick's factor is not positive definite: the fallback below
-        period_map = None
     padded = _padded(A, B, C, D, groups)
-
-    method, ev, radius = "doubling", None, np.inf
-    X0 = _sda(*period_map) if period_map is not None else None
-    if X0 is not None:
-        try:
-            X = _sweep(A, B, C, D, X0, groups)
-        except np.linalg.LinAlgError:  # not a usable start
-            X = None
-        if X is not None:
-            ev = _evaluate(A, B, C, D, X, padded)
-            radius = _radius(ev.Acl)
-            if not radius < 1.0 - 1e-10:
-                ev = None
-    if ev is None:  # doubling needs (C~, A~) detectable; the stabilizing solution does not
+    method, fast = "doubling", _fast_path(A, B, C, D, groups, padded)
+    if fast is not None:
+        X, ev, radius = fast
+    else:  # doubling needs (C~, A~) detectable; the stabilizing solution does not
         method = "lifted DARE"
         try:
             with np.errstate(all="ignore"):
                 X0 = _start_lifted(A, B, C, D)
-            X = _sweep(A, B, C, D, X0, groups)
+                X = _sweep(A, B, C, D, X0, groups)
+                if not np.all(np.isfinite(X)):
+                    raise np.linalg.LinAlgError("the backward pass from the lifted-DARE start overflowed")
+                ev = _evaluate(A, B, C, D, X, padded)
+                radius = _radius(ev.Acl)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
-        ev = _evaluate(A, B, C, D, X, padded)
-        radius = _radius(ev.Acl)
     steps = 0
     if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
         X, ev, steps = _newton(A, B, C, D, X, ev, padded)

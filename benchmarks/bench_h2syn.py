@@ -17,7 +17,8 @@ Times, in one run:
   Y_k (2h DAREs), which we check gives the same X_k and Y_k;
 - the fallback path (core.riccati: the lifted-DARE start when the doubling
   cannot apply) on the same plant with a square D12 (4 performance outputs
-  for 4 controls, so C~ = 0), which the baseline refuses.
+  for 4 controls, so C~ = 0; core.random_plants.square_d12_plant, the
+  generator the tests use too), which the baseline refuses.
 
 The machine load (``os.getloadavg``) is recorded before and after.
 
@@ -44,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's 
 
 from core.h2 import h2syn, partition
 from core.periodic import PeriodicSS
-from core.random_plants import paper_sized_plant, random_h2_plant
+from core.random_plants import paper_sized_plant, square_d12_plant
 from core.riccati import lifted_control_dare
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,15 +63,6 @@ def load_baseline(rev: str):
         exec(compile(src, f"{rev}:{path}", "exec"), mod.__dict__)
         mods[name] = mod
     return mods["_baseline_h2"]
-
-
-def square_d12_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
-    """paper_sized_plant's sizes and sampling with nz = 4 = ncon: D12 square, C~ = 0, the doubling cannot start."""
-    ny = 16
-    sampled = np.ones((h, ny))
-    sampled[1:, 6:9] = 0.0
-    sampled[1:, 12:15] = 0.0
-    return random_h2_plant(rng, h, n=28, nw=20, nu=4, nz=4, ny=ny, sampled=sampled, radius=1.05)
 
 
 def naive_riccati(P: PeriodicSS, nmeas: int, ncon: int):

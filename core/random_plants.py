@@ -13,7 +13,7 @@ import numpy as np
 from core.errors import InputError
 from core.periodic import PeriodicSS
 
-__all__ = ["random_h2_plant", "paper_sized_plant"]
+__all__ = ["random_h2_plant", "paper_sized_plant", "square_d12_plant"]
 
 
 def random_h2_plant(
@@ -62,6 +62,14 @@ def random_h2_plant(
     return PeriodicSS(A, B, C, D)
 
 
+def _paper_sampling(h: int) -> np.ndarray:
+    """The paper's Gamma_k for 16 measurements: rows 6..8 and 12..14 sampled only at k = 0."""
+    sampled = np.ones((h, 16))
+    sampled[1:, 6:9] = 0.0
+    sampled[1:, 12:15] = 0.0
+    return sampled
+
+
 def paper_sized_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
     """A random plant with the sizes and sampling pattern of the paper's G_a (Eq. 17).
 
@@ -72,9 +80,15 @@ def paper_sized_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
     tick (shared/MATH.md §1, Gamma_mk and Gamma_rk). All matrices are random
     (:func:`random_h2_plant`), with the unsampled rows of C2 and D21 zeroed.
     """
-    ny = 16
-    sampled = np.ones((h, ny))
-    sampled[1:, 6:9] = 0.0
-    sampled[1:, 12:15] = 0.0
-    P = random_h2_plant(rng, h, n=28, nw=20, nu=4, nz=32, ny=ny, sampled=sampled, radius=1.05)
-    return P
+    return random_h2_plant(rng, h, n=28, nw=20, nu=4, nz=32, ny=16, sampled=_paper_sampling(h), radius=1.05)
+
+
+def square_d12_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
+    """:func:`paper_sized_plant`'s sizes and sampling with 4 performance outputs for the 4 controls.
+
+    D12 is square (and nonsingular), so the cost with the cross term removed
+    is zero (C~ = 0): core.riccati's doubling cannot start on the control
+    equation and its lifted-DARE fallback runs. Used by
+    benchmarks/bench_h2syn.py (the fallback's timing) and the tests.
+    """
+    return random_h2_plant(rng, h, n=28, nw=20, nu=4, nz=4, ny=16, sampled=_paper_sampling(h), radius=1.05)

@@ -254,17 +254,37 @@ def test_a_condensed_tick_that_is_not_positive_definite_takes_the_fallback_not_a
     """The benchmark's square-D12 plant (paper sizes, D12 square, C~ = 0): the period map's Cholesky
     factor fails there, which once let a raw LinAlgError out of h2syn; it takes the lifted-DARE fallback
     and agrees with the lifted DAREs of tests/references.py (the bench's figure: 3.8e-12)."""
-    from core.h2 import h2syn
-    from core.random_plants import random_h2_plant
+    from core.random_plants import square_d12_plant
     from tests.references import lifted_dare_design
 
-    h, ny = 20, 16
-    sampled = np.ones((h, ny))
-    sampled[1:, 6:9] = 0.0
-    sampled[1:, 12:15] = 0.0
-    P = random_h2_plant(np.random.default_rng(0), h, n=28, nw=20, nu=4, nz=4, ny=ny, sampled=sampled, radius=1.05)
-    res = h2syn(P, ny, 4)
+    P = square_d12_plant(np.random.default_rng(0))
+    res = h2syn(P, 16, 4)
     assert res.control.method == "lifted DARE"
-    _norm, _radius, X, Y = lifted_dare_design(P, ny, 4)
+    _norm, _radius, X, Y = lifted_dare_design(P, 16, 4)
     assert np.abs(res.control.X - np.stack(X)).max() <= 1e-10 * np.abs(np.stack(X)).max()
     assert np.abs(res.filter.Y - np.stack(Y)).max() <= 1e-10 * np.abs(np.stack(Y)).max()
+
+
+@pytest.mark.parametrize("step", ["_condense", "_compose_tick", "_compose", "_sweep", "_evaluate"])
+def test_a_linalg_failure_at_any_step_of_the_fast_path_takes_the_fallback(monkeypatch, step):
+    """The condensation, the period map's Cholesky factors, the doubling's LU, the backward pass and the
+    gains: a LinAlgError from the first call of each (the control equation's fast path) takes the
+    lifted-DARE start, and the design is still the lifted DAREs' one."""
+    from core import riccati
+    from tests.references import lifted_dare_design
+
+    real, calls = getattr(riccati, step), []
+
+    def failing_once(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise np.linalg.LinAlgError(f"injected failure of {step}")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(riccati, step, failing_once)
+    P, ny, nu = multirate_plant(61, h=3)
+    res = h2syn(P, ny, nu)
+    assert calls and res.control.method == "lifted DARE" and res.filter.method == "doubling"
+    norm, _radius, X, Y = lifted_dare_design(P, ny, nu)
+    assert res.norm == pytest.approx(norm, rel=1e-9)
+    np.testing.assert_allclose(res.control.X, X, rtol=1e-8, atol=1e-8 * np.abs(X).max())

@@ -48,8 +48,12 @@ ch. 13). Which path runs when:
 2. When any step of the fast path fails (a Cholesky factor of the period
    map or of the backward pass that is not positive definite, a singular LU
    in the doubling or in the gains, a non-finite value, doubling that does
-   not converge) or it returns a non-stabilizing X (:func:`_fast_path`): the
-   lifted-DARE start. scipy's solve_discrete_are of the lifted problem at
+   not converge) or it returns a non-stabilizing X (:func:`_fast_path`), or
+   when its X, after the Newton refinement of item 3, still has a residual
+   above WARN_ABOVE (the doubling lost accuracy: seen on a random plant whose
+   D21 has relative singular value 1.6e-11 at one sampled tick, residual
+   0.13, tests/test_h2syn_random.py; the better of the two results,
+   stabilizing first, then by residual, is kept): the lifted-DARE start. scipy's solve_discrete_are of the lifted problem at
    phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
    which needs only (i)-(iii), then the same backward pass. Chosen by
    measurement over the condensed n x n DARE (A = Ac, B B' = Gc, Q = Hc):
@@ -691,6 +695,15 @@ def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
     )
 
 
+def _refined(A, B, C, D, X, ev, radius, method, padded):
+    """(X, evaluation, radius, method, Newton steps) after the refinement of item 3 of the module docstring."""
+    steps = 0
+    if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
+        X, ev, steps = _newton(A, B, C, D, X, ev, padded)
+        radius = _radius(ev.Acl)
+    return X, ev, radius, method, steps
+
+
 # -- the solver ----------------------------------------------------------------------------
 def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
     """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring).
@@ -702,11 +715,13 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
     padded = _padded(A, B, C, D, groups)
-    method, fast = "doubling", _fast_path(A, B, C, D, groups, padded)
+    best = None  # (X, evaluation, radius, method, Newton steps)
+    fast = _fast_path(A, B, C, D, groups, padded)
     if fast is not None:
-        X, ev, radius = fast
-    else:  # doubling needs (C~, A~) detectable; the stabilizing solution does not
-        method = "lifted DARE"
+        best = _refined(A, B, C, D, *fast, "doubling", padded)
+    if best is None or best[1].worst > WARN_ABOVE:
+        # doubling needs (C~, A~) detectable, the stabilizing solution does not; and where doubling lost
+        # accuracy that Newton could not restore, the lifted start may not have lost it
         try:
             with np.errstate(all="ignore"):
                 X0 = _start_lifted(A, B, C, D)
@@ -716,11 +731,14 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
                 ev = _evaluate(A, B, C, D, X, padded)
                 radius = _radius(ev.Acl)
         except (np.linalg.LinAlgError, ValueError) as exc:
-            raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
-    steps = 0
-    if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
-        X, ev, steps = _newton(A, B, C, D, X, ev, padded)
-        radius = _radius(ev.Acl)
+            if best is None:
+                raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
+        else:
+            lifted = _refined(A, B, C, D, X, ev, radius, "lifted DARE", padded)
+            rank = lambda c: (not c[2] < 1.0 - 1e-10, c[1].worst)  # noqa: E731  stabilizing first, then accurate
+            if best is None or rank(lifted) < rank(best):
+                best = lifted
+    X, ev, radius, method, steps = best
     if not radius < 1.0 - 1e-10:
         raise _diagnose(A, B, C, D, terms, f"closed-loop multiplier modulus {radius:.6g} >= 1")
     if radius > 1.0 - NEAR_CIRCLE:

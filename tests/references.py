@@ -38,12 +38,16 @@ def _lift_at(A, B, C, D, phase):
     return Abar, Bbar, Cbar, np.vstack(rows)
 
 
-def lifted_dare_design(P, nmeas, ncon):
+def lifted_dare_design(P, nmeas, ncon, every_phase=True):
     """The H2 controller built from scipy DAREs of the lifted problem at every phase.
 
     X_k: DARE of the lifted LQ problem (A_bar, B2_bar, C1_bar, D12_bar) at phase k;
     Y_k: DARE of the dual lifted filtering problem (A_bar', C2_bar', ...) at phase k,
-    with the unsampled (all-zero) rows of [C2_k D21_k] dropped. Gains by the
+    with the unsampled (all-zero) rows of [C2_k D21_k] dropped. every_phase=False
+    (two DAREs instead of 2h, for long periods): X_0 and Y_0 only from the lifted
+    DAREs, the other X_k by the plain control recursion backward from X_h = X_0 and
+    the other Y_k by the plain filter recursion forward from Y_0 (Eq. 32-33 written
+    out, no Joseph form, no condensation, no doubling). Gains by the
     current-estimator formulas of shared/MATH.md §3, closed loop by hand and its norm
     with scipy's Stein solver on the lift. Returns (norm, spectral radius, X, Y).
     """
@@ -60,7 +64,7 @@ def lifted_dare_design(P, nmeas, ncon):
     C2s = [C2[k][keep[k]] for k in range(h)]
     D21s = [D21[k][keep[k]] for k in range(h)]
     X, Y = [], []
-    for k in range(h):
+    for k in range(h if every_phase else 1):
         Ab, Bb, Cb, Db = _lift_at(A, B2, C1, D12, k)
         Xk = sla.solve_discrete_are(Ab, Bb, Cb.T @ Cb, Db.T @ Db, s=Cb.T @ Db)
         X.append(0.5 * (Xk + Xk.T))
@@ -68,6 +72,8 @@ def lifted_dare_design(P, nmeas, ncon):
         Ab, Bb, Cb, Db = _lift_at(A, B1, C2s, D21s, k)
         Yk = sla.solve_discrete_are(Ab.T, Cb.T, Bb @ Bb.T, Db @ Db.T, s=Bb @ Db.T)
         Y.append(0.5 * (Yk + Yk.T))
+    if not every_phase:
+        X, Y = _recursions(A, B1, B2, C1, C2s, D12, D21s, X[0], Y[0])
     AK, BK, CK, DK = [], [], [], []
     for k in range(h):
         Xn = X[(k + 1) % h]
@@ -95,3 +101,22 @@ def lifted_dare_design(P, nmeas, ncon):
     Pg = sla.solve_discrete_lyapunov(Ab, Bb @ Bb.T)
     norm = float(np.sqrt(np.trace(Cb @ Pg @ Cb.T + Db @ Db.T) / h))
     return norm, radius, np.stack(X), np.stack(Y)
+
+
+def _recursions(A, B1, B2, C1, C2s, D12, D21s, X0, Y0):
+    """X_k backward from X_h = X0 and Y_k forward from Y0, by the plain Riccati recursions."""
+    h = len(A)
+    X = [None] * h
+    Xn = X0
+    for k in range(h - 1, 0, -1):
+        G = A[k].T @ Xn @ B2[k] + C1[k].T @ D12[k]
+        Xk = A[k].T @ Xn @ A[k] + C1[k].T @ C1[k] - G @ np.linalg.solve(D12[k].T @ D12[k] + B2[k].T @ Xn @ B2[k], G.T)
+        Xn = X[k] = 0.5 * (Xk + Xk.T)
+    X[0] = X0
+    Y = [Y0]
+    for k in range(h - 1):
+        Yk, C, D = Y[-1], C2s[k], D21s[k]
+        G = A[k] @ Yk @ C.T + B1[k] @ D.T
+        Yn = A[k] @ Yk @ A[k].T + B1[k] @ B1[k].T - G @ np.linalg.solve(D @ D.T + C @ Yk @ C.T, G.T)
+        Y.append(0.5 * (Yn + Yn.T))
+    return np.stack(X), np.stack(Y)

@@ -163,6 +163,11 @@ def filter_residual(P, ny, nu, Y):
 def test_refinement_lowers_the_residual_and_a_bad_result_is_never_silent(monkeypatch):
     P, ny, nu = ill_conditioned_plant()
     monkeypatch.setattr(riccati, "MAX_NEWTON", 0)
+
+    def no_lifted_start(*args):  # else the lifted-DARE start, tried when the doubling's residual stays large, repairs it
+        raise np.linalg.LinAlgError("lifted start disabled by the test")
+
+    monkeypatch.setattr(riccati, "_start_lifted", no_lifted_start)
     with pytest.warns(AccuracyWarning, match=r"filter Riccati equation: relative residual \d\.\d\de-0[234] at tick 0 exceeds 1e-08"):
         raw = h2syn(P, ny, nu)
     assert raw.residuals.filter_max > 1e-4 and len(raw.residuals.warnings) == 1

@@ -169,15 +169,19 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
         if sampled[k].any():
             groups.setdefault(sampled[k].tobytes(), []).append(k)
     T = lambda M: np.swapaxes(M, 1, 2)  # noqa: E731
-    for ks in groups.values():
-        ks = np.asarray(ks)
-        s = np.flatnonzero(sampled[ks[0]])
-        C2s, D21s = C2[ks][:, s], D21[ks][:, s]
-        W = np.stack([filt.W[k] for k in ks])
-        Hc = np.stack([ctrl.H[k] for k in ks])
-        L[ks[:, None], :, s] = T(np.stack([filt.L[k] for k in ks]))
-        rhs = F[ks] @ filt.Y[ks] @ T(C2s) - np.linalg.solve(Hc, T(B2[ks]) @ ctrl.X[(ks + 1) % h] @ B1[ks] @ T(D21s))
-        F0[ks[:, None], :, s] = np.linalg.solve(T(W), T(rhs))
+    try:
+        for ks in groups.values():
+            ks = np.asarray(ks)
+            s = np.flatnonzero(sampled[ks[0]])
+            C2s, D21s = C2[ks][:, s], D21[ks][:, s]
+            W = np.stack([filt.W[k] for k in ks])
+            Hc = np.stack([ctrl.H[k] for k in ks])
+            L[ks[:, None], :, s] = T(np.stack([filt.L[k] for k in ks]))
+            rhs = F[ks] @ filt.Y[ks] @ T(C2s) - np.linalg.solve(Hc, T(B2[ks]) @ ctrl.X[(ks + 1) % h] @ B1[ks] @ T(D21s))
+            F0[ks[:, None], :, s] = np.linalg.solve(T(W), T(rhs))
+    except np.linalg.LinAlgError as exc:  # H_k or W_k singular although both Riccati solutions were accepted
+        raise SynthesisError(f"h2syn: the gains F0_k cannot be formed ({exc}): the Riccati solutions are "
+                             "inaccurate for this plant", "riccati solver") from None
     BK = B2 @ F0 + L
     AK = A + B2 @ F - BK @ C2
     CK = F - F0 @ C2

@@ -53,8 +53,8 @@ ch. 13). Which path runs when:
    above WARN_ABOVE (the doubling lost accuracy: seen on a random plant whose
    D21 has relative singular value 1.6e-11 at one sampled tick, residual
    0.13, tests/test_h2syn_random.py; the better of the two results,
-   stabilizing first, then by residual, is kept): the lifted-DARE start. scipy's solve_discrete_are of the lifted problem at
-   phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
+   stabilizing first, then by residual, is kept): the lifted-DARE start.
+   scipy's solve_discrete_are of the lifted problem at phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
    which needs only (i)-(iii), then the same backward pass. Chosen by
    measurement over the condensed n x n DARE (A = Ac, B B' = Gc, Q = Hc):
    the condensed Gram matrix Gc squares B_bar's small singular values, and

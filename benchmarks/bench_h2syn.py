@@ -18,7 +18,8 @@ Times, in one run:
 - the fallback path (core.riccati: the lifted-DARE start when the doubling
   cannot apply) on the same plant with a square D12 (4 performance outputs
   for 4 controls, so C~ = 0; core.random_plants.square_d12_plant, the
-  generator the tests use too), which the baseline refuses.
+  generator the tests use too), which the baseline refuses; timed
+  interleaved with h2syn on the first plant, for the ratio of the two.
 
 The machine load (``os.getloadavg``) is recorded before and after.
 
@@ -140,7 +141,9 @@ def main() -> None:
         base_q = f"refused: {exc}"
     Xq, Yq = naive_riccati(Q, nmeas, ncon)
     agree_q = max(np.abs(qres.control.X - Xq).max() / np.abs(Xq).max(), np.abs(qres.filter.Y - Yq).max() / np.abs(Yq).max())
-    t_fb = timed(lambda: h2syn(Q, nmeas, ncon), max(5, args.repeats // 3))
+    # interleaved with the fast path on the paper-sized plant, so that their ratio survives a changing load
+    (t_fb, t_fast), _ = interleaved([lambda: h2syn(Q, nmeas, ncon), lambda: h2syn(P, nmeas, ncon)],
+                                    max(5, args.repeats // 3))
     med_fb = statistics.median(t_fb)
     load_after = os.getloadavg()
     result = {
@@ -165,6 +168,9 @@ def main() -> None:
             "methods": list(qres.residuals.methods),
             "h2syn_median_ms": 1e3 * med_fb,
             "h2syn_min_ms": 1e3 * min(t_fb),
+            "fast_path_interleaved_median_ms": 1e3 * statistics.median(t_fast),
+            "ratio_fallback_over_fast_median": med_fb / statistics.median(t_fast),
+            "ratio_fallback_over_fast_min": min(t_fb) / min(t_fast),
             "residual_max": max(qres.residuals.control_max, qres.residuals.filter_max),
             "max_relative_difference_X_Y_vs_lifted_DAREs": agree_q,
             "baseline": base_q,
@@ -189,6 +195,8 @@ def main() -> None:
     print(f"fallback (square D12, {fb['methods'][0]} / {fb['methods'][1]}): median {fb['h2syn_median_ms']:7.2f} ms "
           f"(min {fb['h2syn_min_ms']:.2f}); X_k, Y_k agree with the lifted DAREs to {agree_q:.1e}; residual "
           f"{fb['residual_max']:.1e}; {args.baseline}: {base_q[:90]}")
+    print(f"fallback / fast path, interleaved: {fb['ratio_fallback_over_fast_median']:.2f} (medians; fast path "
+          f"{fb['fast_path_interleaved_median_ms']:.2f} ms), {fb['ratio_fallback_over_fast_min']:.2f} (minima)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=2)

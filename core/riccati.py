@@ -62,8 +62,9 @@ ch. 13). Which path runs when:
    elsewhere it started 0.95 off and needed 7 Newton steps where the lifted
    start needed none (benchmarks/results/h2syn_fallback_choice.txt). Its
    cost is one lifted DARE: at the paper's size (pencil of order 2n + h m =
-   136) the whole h2syn takes 3 to 9 times as long as on the fast path
-   (benchmarks/bench_h2syn.py, measured on a loaded machine).
+   136) the whole h2syn takes 2 to 4 times as long as on the fast path
+   (benchmarks/bench_h2syn.py, the two timed interleaved on a loaded
+   machine; README.md).
 3. Accuracy, on every path: the relative residual of every tick,
    ||X_k - Ric_k(X_{k+1})||_F / (||X_k|| + ||A'X_{k+1}A|| + ||C'C|| + ||G H^-1 G'||)
    (Frobenius norms, G = A'X_{k+1}B + C'D, H = D'D + B'X_{k+1}B), is

@@ -44,8 +44,9 @@ AccuracyWarnings are not errors here: the comparison decides. Where none exists:
 expected ``condition``. Any other exception fails the plant.
 
 Measured runtime of this file: 802 tests in 57 s (58.8 s wall, 50.9 s CPU)
-with ``PYTHONPATH=. nice -n 10 python3 -m pytest -q tests/test_h2syn_random.py``
-on 2 cores at load average 4.6-5.2 from other jobs (21 Dec 2026); the 200
+and, in a second run, 68 s (70.2 s wall, 55.5 s CPU) with
+``PYTHONPATH=. nice -n 10 python3 -m pytest -q tests/test_h2syn_random.py``
+on 2 cores at load average 4.6-6.0 from other jobs (21 Dec 2026); the 200
 paper-sized plants take most of it (about 0.3 s each, the reference's
 two lifted DAREs included), so all four classes keep 200 plants and the
 paper-sized ones their 28 states.

@@ -25,32 +25,65 @@ def flights():
     return out
 
 
+@pytest.fixture(scope="module")
+def calibrated():
+    """The README's flights (``paper-calibrated``, the command line's preset): multi- and single-rate."""
+    from core.rotorcraft.presets import load_weights
+
+    w = load_weights("paper-calibrated")
+    out = {}
+    for name in ("paper-ramp", "paper-helix"):
+        m = load_mission(name)
+        multi, single = design_for(m, "multi", weights=w), design_for(m, "single", weights=w)
+        out[name] = (m, multi, simulate(multi, m), single, simulate(single, m))
+    return out
+
+
 @pytest.mark.parametrize("name", ["paper-ramp", "paper-helix"])
-def test_zero_steady_state_error_and_auto_trim(flights, name):
-    m, fam, run = flights[name]
+def test_zero_steady_state_error_and_auto_trim(calibrated, name):
+    m, fam, run, _, _ = calibrated[name]
     assert run.status == "ok"
     summary = run_summary(run, m, fam.trims[0].params.u_max)
     for i, (seg, s) in enumerate(zip(m.segments, summary["segments"])):
-        assert s["p_e_m"] < 0.01, (i, s)
-        assert s["psi_e_deg"] < 0.1, (i, s)
-        # the integrators (= the held input) acquire the truth model's trim without feedforward
+        # README, Flights: every segment of both missions ends with |p_e| < 1e-4 m (measured: at most 5.6e-5 m)
+        assert s["p_e_m"] < 1e-4, (i, s)
+        # measured at most 4e-4 deg; the README's bound under a model error is 0.06 deg
+        assert s["psi_e_deg"] < 0.01, (i, s)
+        # the integrators (= the held input) acquire the truth model's trim without feedforward: README,
+        # auto-trim, within 0.008 % of each range even under a model error (measured here: 2e-6 of range)
         end = np.flatnonzero(run.segment == i)[-2]
         tr = trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="truth")
-        assert np.all(np.abs(run.u[end] - tr.u_C) < 0.01 * U_RANGE), (i, run.u[end], tr.u_C)
+        assert np.all(np.abs(run.u[end] - tr.u_C) < 8e-5 * U_RANGE), (i, run.u[end], tr.u_C)
+
+
+# README, claim by claim (Fig. 6's degradation) and Flights, noise-free with paper-calibrated:
+# peak |p_E| multi- against single-rate [m], and the RMS on paper-ramp
+README_PEAKS = {"paper-ramp": (0.162, 0.159), "paper-helix": (0.697, 0.582)}
+README_RAMP_RMS = (0.0364, 0.0275)  # the sweep table: t_sp = 0.4 s and the single-rate row
 
 
 @pytest.mark.parametrize("name", ["paper-ramp", "paper-helix"])
-def test_actuators_within_limits_with_noise_and_multirate_peak_error_bounded(flights, name):
-    m, fam, clean = flights[name]
+def test_actuators_within_limits_with_noise_and_multirate_tracks_worse(calibrated, name):
+    m, fam, clean, single_fam, single = calibrated[name]
     noisy = simulate(fam, m, SimSettings(noise=True, seed=3))
-    assert noisy.status == "ok"
+    assert noisy.status == "ok" and single.status == "ok"
     u_max = np.asarray(fam.trims[0].params.u_max)
-    # the controller clips at the limits, so ask for headroom: no actuator ever reaches its stop
-    assert (np.abs(noisy.u) / u_max).max() < 0.9
-    assert (np.abs(clean.u) / u_max).max() < 0.9
-    single = simulate(design_for(m, "single"), m)
+    # README, Flights: peak actuator use stays below 70 % of any limit, with noise too (measured: 65 %)
+    assert (np.abs(noisy.u) / u_max).max() < 0.70
+    assert (np.abs(clean.u) / u_max).max() < 0.70
     peak = lambda r: np.linalg.norm(r.p_E, axis=1).max()  # noqa: E731
-    assert peak(clean) <= 3 * peak(single)
+    rms = lambda r: np.sqrt(np.mean(np.sum(r.p_E ** 2, axis=1)))  # noqa: E731
+    # the README's three-digit peaks, to their rounding (0.5 mm) plus 0.5 mm
+    multi_peak, single_peak = README_PEAKS[name]
+    assert peak(clean) == pytest.approx(multi_peak, abs=1e-3)
+    assert peak(single) == pytest.approx(single_peak, abs=1e-3)
+    # the degradation itself, as the README states it: the multi-rate peak exceeds the single-rate one by at
+    # least the README's difference less both roundings (ramp 3 mm -> 2 mm; helix 115 mm -> 114 mm)
+    assert peak(clean) - peak(single) >= (multi_peak - single_peak) - 1e-3
+    if name == "paper-ramp":  # RMS 0.036 against 0.028 m: 32 % worse (README, the sweep)
+        assert rms(clean) == pytest.approx(README_RAMP_RMS[0], abs=1e-4)
+        assert rms(single) == pytest.approx(README_RAMP_RMS[1], abs=1e-4)
+        assert rms(clean) / rms(single) >= 1.30
     # the multi-rate controller only ever received fixes every 0.4 s; the single-rate one every tick
     assert np.allclose(np.diff(clean.gps_t), 0.4)
     assert np.allclose(np.diff(single.gps_t), 0.02)

@@ -18,7 +18,10 @@ def test_table1_json(tmp_path, capsys):
     d = json.loads(path.read_text())
     assert d["t_sp"] == [0.02, 0.04, 0.1, 0.2, 0.4]
     assert np.all(np.diff(d["h2"]) > 0)  # strictly increasing with t_sp
-    assert abs(d["h2"][0] - d["lti_h2"]) <= 1e-6 * d["lti_h2"]  # t_sp = t_s equals the LTI solution
+    # t_sp = t_s equals the standard LTI design (core.report.lti_h2_norm: scipy DARE on the unlifted plant,
+    # python-control's lft and norm). The README states 1e-13 relative; measured 6.3e-14 with `default` but
+    # 1.13e-13 with `paper-calibrated` (flown here), so the bound is 2e-13: round-off, not the README's figure
+    assert abs(d["h2"][0] - d["lti_h2"]) <= 2e-13 * d["lti_h2"]
     assert "ratio h2(0.4)/h2(0.02)" in capsys.readouterr().out
 
 
@@ -27,8 +30,12 @@ def test_simulate_json_and_run_files(tmp_path):
     assert main(["simulate", "--mission", "paper-ramp", "--out", str(out), "--json", str(js)]) == 0
     d = json.loads(js.read_text())
     assert d["status"] == "ok" and len(d["segments"]) == 3
-    assert all(s["p_e_m"] < 0.01 and s["psi_e_deg"] < 0.1 for s in d["segments"])
-    assert max(d["peak_actuator_fraction"]) < 1 and d["simulate_s"] > 0
+    # README, Flights: every segment ends with |p_e| < 1e-4 m (measured: at most 2.9e-5 m on paper-ramp);
+    # the heading error measured at most 4e-4 deg, bounded at 0.01 deg
+    assert all(s["p_e_m"] < 1e-4 and s["psi_e_deg"] < 0.01 for s in d["segments"])
+    # README, Flights: peak actuator use stays below 70 % of any limit (measured: 60 %, the collective);
+    # the controller clips at the limits, so a bound of 1 could never fail
+    assert len(d["peak_actuator_fraction"]) == 4 and max(d["peak_actuator_fraction"]) < 0.70 and d["simulate_s"] > 0
     assert out.is_file() and out.with_suffix(".json").is_file()
 
 

@@ -69,5 +69,9 @@ def test_auto_trim_acquires_the_perturbed_truth_models_trim():
         assert np.all(np.abs(acquired - true) / span < 0.01)  # within 1 % of each range (the number)
         assert np.all(np.abs(acquired - true) / span < 1e-4)  # as flown: far closer
         assert (np.abs(designed - true) / span).max() > 0.01  # the design's own trim was off by more
-    assert np.allclose(run.u[0], trim(*(lambda s: (s.speed, s.gamma, s.yaw_rate, s.psi_ct))(mission.segments[0]),
-                                      model="design").u_C, atol=0.02)  # it started from the design trim
+    # it started from the design trim, not the true one: per actuator, within a tenth of the gap between the two
+    # trims (the gap is 6e-6 rad on the longitudinal cyclic, up to 9.3e-3 rad on the tail; measured start 2e-7 rad)
+    s0 = mission.segments[0]
+    designed0 = np.asarray(trim(s0.speed, s0.gamma, s0.yaw_rate, s0.psi_ct, model="design").u_C)
+    true0 = np.asarray(trim(s0.speed, s0.gamma, s0.yaw_rate, s0.psi_ct, model="truth", params=truth).u_C)
+    assert np.all(np.abs(run.u[0] - designed0) < 0.1 * np.abs(designed0 - true0)), (run.u[0], designed0, true0)

@@ -172,14 +172,20 @@ def test_table1_sweep_single_rate_point_matches_python_control_and_is_locally_op
     cl = Pss.lft(Kss, nu=2, ny=5)
     assert res.norms[0] == pytest.approx(control.norm(cl, 2), rel=1e-8)
 
-    # local optimality of the sweep's h = 1 design: perturbed controllers never do better
+    # local optimality of the sweep's h = 1 design: small perturbations of every controller matrix (steps of
+    # 1e-4 and 1e-3 along 6 random directions; every perturbed loop must stay stable, radius about 0.93) never do
+    # better, and the loss grows with the square of the step, as at a stationary point (measured: x97 to x112
+    # for the 10x step; a first-order term would give about x10). Measured loss at 1e-4: 2.5e-6 to 2.8e-5.
     rng = np.random.default_rng(5)
     for _ in range(6):
-        dK = [0.02 * rng.standard_normal(M.shape) for M in (K.A, K.B, K.C, K.D)]
-        Kp = PeriodicSS(*(M + dM for M, dM in zip((K.A, K.B, K.C, K.D), dK)))
-        clp = lft(P, Kp, 5, 2)
-        if clp.is_stable():
-            assert h2norm(clp) >= res.norms[0] * (1 - 1e-12)
+        dirs = [rng.standard_normal(M.shape) for M in (K.A, K.B, K.C, K.D)]
+        loss = []
+        for step in (1e-4, 1e-3):
+            Kp = PeriodicSS(*(M + step * dM for M, dM in zip((K.A, K.B, K.C, K.D), dirs)))
+            clp = lft(P, Kp, 5, 2)
+            assert clp.is_stable(), (step, clp.spectral_radius())
+            loss.append(h2norm(clp) / res.norms[0] - 1)
+        assert loss[0] > 1e-7 and 50 < loss[1] / loss[0] < 200, loss
 
 
 def test_table1_sweep_on_the_paper_schedule():

@@ -10,15 +10,15 @@ import pytest
 
 from core.errors import InputError
 from core.mission import Mission, Segment
-from core.rotorcraft.calibration import (PAPER_TABLE1, CalibrationTarget, apply_factors, calibrate,
-                                         steady_errors)
-from core.rotorcraft.design import DesignConfig, dense_check, design_family, table1
+from core.rotorcraft.calibration import PAPER_TABLE1, CalibrationTarget, apply_factors, calibrate
+from core.rotorcraft.design import DesignConfig, design_family
 from core.rotorcraft.presets import load_weights
 from core.simulate import simulate
 
 SHORT = Mission("short-climb", (Segment("line", 8.0, 2.0), Segment("line", 8.0, 2.0, gamma=math.radians(20))),
                 design_speed=2.0)
 GRID = (-30.0, 0.0, 30.0)
+PAPER_PERIODS = (0.02, 0.04, 0.1, 0.2, 0.4)  # Table 1's t_sp [s]
 
 
 @pytest.fixture(scope="module")
@@ -37,17 +37,43 @@ def test_calibration_improves_a_deliberately_bad_start(bad_start):
 
 
 def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start):
+    from core.multirate import Schedule, h2_plant, zoh
+    from core.rotorcraft.design import frozen_closed_loops
+    from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
+    from core.rotorcraft.trim import trim
+    from tests.references import lifted_dare_design
+
     r = bad_start
     w = r.weights
     assert w == apply_factors(load_weights("default"), r.best.factors)
-    s = table1(DesignConfig(speed=1.0, weights=w))
-    n = np.asarray(s.norms)
-    assert np.allclose(n / n[0], r.best.normalized, rtol=1e-10)
+    # Table 1 by another route: the same problem (trim, error Jacobians, ZOH, the H2 plant of each schedule), its
+    # controller from scipy's DAREs of the lifted problem at every phase, the closed loop written out and its norm
+    # from scipy's Lyapunov solver on the lift (tests.references); neither core.h2 nor core.periodic's norm
+    Ad, Bd = zoh(*error_jacobians(trim(1.0, 0.0, 0.0, 0.0)), 0.02)
+    norms = []
+    for T in PAPER_PERIODS:
+        sch = Schedule.paper(position_period=T, base_period=0.02)
+        norm, radius, _, _ = lifted_dare_design(h2_plant(Ad, Bd, np.eye(12), regulated_output_matrix(), sch, w),
+                                                sch.n_outputs, sch.n_inputs)
+        assert radius < 1
+        norms.append(norm)
+    n = np.asarray(norms)
+    # agreement of the two syntheses: measured 1.5e-12 relative
+    np.testing.assert_allclose(n / n[0], r.best.normalized, rtol=1e-9)
+    # the truth radius: the frozen loops (core's assembly), their monodromy multiplied out and its eigenvalues here
     fam = design_family(DesignConfig(speed=SHORT.design_speed, alpha_grid_deg=GRID, weights=w), cache=False)
-    assert dense_check(fam, 3, model="truth")[1].max() == pytest.approx(r.best.truth_radius, rel=1e-10)
+    radii = []
+    for loop in frozen_closed_loops(fam, np.radians(np.linspace(GRID[0], GRID[-1], 3)), "truth"):
+        Phi = np.linalg.multi_dot([loop.A[k] for k in reversed(range(loop.h))])
+        radii.append(np.abs(np.linalg.eigvals(Phi)).max())
+    assert max(radii) == pytest.approx(r.best.truth_radius, rel=1e-9)
+    # the steady errors: mean |p_e| over the last 2 s of each segment, written out on the flown run
     run = simulate(fam, SHORT)
     assert run.status == "ok"
-    assert np.allclose(steady_errors(run), r.best.steady_m, rtol=1e-8, atol=1e-12)
+    ends = np.cumsum([seg.duration for seg in SHORT.segments])
+    steady = [np.linalg.norm(run.x_e[(run.t > e - 2.0 - 1e-9) & (run.t <= e + 1e-9) & (run.segment == i), 6:9],
+                             axis=1).mean() for i, e in enumerate(ends)]
+    np.testing.assert_allclose(steady, r.best.steady_m, rtol=1e-8, atol=1e-12)
     rep = r.report()
     assert rep["achieved"]["feasible"] and rep["target"]["h2"] == list(PAPER_TABLE1)
     assert rep["evaluations"] == r.evaluations and rep["seconds"] > 0

@@ -127,29 +127,41 @@ def test_ga_with_only_the_position_weighted_names_the_crab_mode():
     lifted = _lift_at(list(A), list(B2), list(C1), list(D12), 0)
     assert pbh_unit_circle(*lifted) < 1e-10
     Ab, Bb, Cb, Db = lifted
+    # scipy either refuses or returns a solution whose loop keeps a multiplier at the circle (measured: it
+    # returns one with radius 1 - 2.5e-8); either way no stabilizing solution, and the check sits outside the try
     try:
         X = sla.solve_discrete_are(Ab, Bb, Cb.T @ Cb, Db.T @ Db, s=Cb.T @ Db)
-        F = -np.linalg.solve(Db.T @ Db + Bb.T @ X @ Bb, Bb.T @ X @ Ab + Db.T @ Cb)
-        assert np.max(np.abs(np.linalg.eigvals(Ab + Bb @ F))) > 1 - 1e-6  # not really stabilizing
     except np.linalg.LinAlgError:
-        pass
+        X = None
+    if X is not None:
+        F = -np.linalg.solve(Db.T @ Db + Bb.T @ X @ Bb, Bb.T @ X @ Ab + Db.T @ Cb)
+        scipy_radius = np.max(np.abs(np.linalg.eigvals(Ab + Bb @ F)))
+        assert scipy_radius > 1 - 1e-6, scipy_radius  # not really stabilizing
     # ... and the condition named is the only one that fails: (A, B2) is stabilizable
     assert np.all(np.abs(np.linalg.eigvals(Ab + Bb @ (-np.linalg.pinv(Bb) @ Ab))) < 1)  # B_bar full row rank
     # the position cost is positive, hence D12 full rank: nothing else to blame
     assert all(np.linalg.matrix_rank(D12[k]) == sch.n_inputs for k in range(P.h))
 
 
-@pytest.mark.parametrize("yaw_weight", [1e-3])  # one point: 40 lifted DAREs of G_a take ~10 s
+@pytest.mark.parametrize("yaw_weight", [1e-3])  # one point: 40 lifted DAREs of G_a take a few seconds
 def test_ga_with_a_faint_yaw_weight_is_the_optimum(yaw_weight):
     P, sch = ga_plant(yaw_weight)
     res = assert_optimal(P, sch.n_outputs, sch.n_inputs)
-    assert 5.38 < res.norm < 5.40  # approaching the infimum of the position-only problem from above
+    # The window from independent designs (scipy's lifted DAREs, tests.references) at a 10x weaker and a 10x
+    # stronger yaw weight: a larger weight adds a nonnegative term to every controller's cost, so the optimum
+    # cannot fall as the weight grows (measured 5.38427 and 5.39009, README 5.3843 and 5.3901)
+    below, r_below, _, _ = lifted_dare_design(*ga_plant(yaw_weight / 10)[:1], sch.n_outputs, sch.n_inputs)
+    above, r_above, _, _ = lifted_dare_design(*ga_plant(yaw_weight * 10)[:1], sch.n_outputs, sch.n_inputs)
+    assert r_below < 1 and r_above < 1
+    assert below < res.norm < above
+    # approaching the infimum of the position-only problem from above: the steps shrink as the weight goes to 0
+    assert res.norm - below < 0.2 * (above - res.norm)
 
 
 # -- refinement and honest accuracy ------------------------------------------------------------
-def ill_conditioned_plant():
-    """30 states, h = 1, open-loop radius 3: doubling alone leaves a filter residual of 1e-3 to 1e-2 (round-off)."""
-    return random_h2_plant(np.random.default_rng(3), 1, n=30, nw=31, nu=5, nz=30, ny=30, radius=3.0), 30, 5
+def well_conditioned_plant():
+    """h = 1, both equations solved by doubling to round-off (residuals about 1e-16)."""
+    return random_h2_plant(np.random.default_rng(5), 1, n=6, nw=5, nu=2, nz=3, ny=3), 3, 2
 
 
 def filter_residual(P, ny, nu, Y):
@@ -161,18 +173,29 @@ def filter_residual(P, ny, nu, Y):
 
 
 def test_refinement_lowers_the_residual_and_a_bad_result_is_never_silent(monkeypatch):
-    P, ny, nu = ill_conditioned_plant()
+    # A known error, not round-off: the doubling's solution scaled by 1 + 1e-3 before the sweep, on a plant the
+    # doubling solves to 1e-16; measured residuals then 6.7e-5 (control) and 9.4e-5 (filter), 4.4e-4 written out
+    P, ny, nu = well_conditioned_plant()
+    exact = assert_optimal(P, ny, nu)
+    assert exact.residuals.methods == ("doubling", "doubling")
+    sda, newton = riccati._sda, riccati.MAX_NEWTON
+    monkeypatch.setattr(riccati, "_sda", lambda *a, **k: (lambda X: None if X is None else X * (1 + 1e-3))(sda(*a, **k)))
     monkeypatch.setattr(riccati, "MAX_NEWTON", 0)
-    with pytest.warns(AccuracyWarning, match=r"filter Riccati equation: relative residual \d\.\d\de-0[234] at tick 0 exceeds 1e-08"):
+    with pytest.warns(AccuracyWarning) as record:
         raw = h2syn(P, ny, nu)
-    assert raw.residuals.filter_max > 1e-4 and len(raw.residuals.warnings) == 1
-    assert f"residual {raw.residuals.filter_max:.2e} at tick 0" in raw.residuals.warnings[0]
-    assert filter_residual(P, ny, nu, raw.filter.Y[0]) > 1e-4  # the reported residual is real
-    monkeypatch.undo()
+    texts = [str(w.message) for w in record]
+    assert len(raw.residuals.warnings) == 2 and sorted(texts) == sorted(raw.residuals.warnings)
+    assert raw.residuals.control_max > 1e-6 and raw.residuals.filter_max > 1e-6  # 1e10 above round-off
+    for what, worst in (("control", raw.residuals.control_max), ("filter", raw.residuals.filter_max)):
+        assert any(t.startswith(f"{what} Riccati equation: relative residual {worst:.2e} at tick 0 exceeds 1e-08")
+                   for t in texts), texts
+    # the reported residual is real: written out here, normalized by ||Y|| alone, it is at least as large
+    assert filter_residual(P, ny, nu, raw.filter.Y[0]) >= raw.residuals.filter_max
+    assert raw.norm > exact.norm * (1 + 1e-9)  # the unrefined controller is measurably worse (measured 6.4e-8)
+    monkeypatch.setattr(riccati, "MAX_NEWTON", newton)  # the same damaged start, refined
     res = assert_optimal(P, ny, nu)  # no warning, residuals below 1e-10, the lifted-DARE optimum to 1e-9
-    assert res.residuals.newton_steps[1] >= 1
-    assert filter_residual(P, ny, nu, res.filter.Y[0]) < 1e-10  # (normalized by ||Y|| alone: larger than ours)
-    assert raw.norm > res.norm * (1 + 1e-2)  # the unrefined controller is measurably worse
+    assert min(res.residuals.newton_steps) >= 1
+    assert filter_residual(P, ny, nu, res.filter.Y[0]) < 1e-10
 
 
 def test_residuals_per_tick_are_reported_and_serializable():

@@ -66,7 +66,7 @@ def test_auto_trim_acquires_the_perturbed_truth_models_trim():
         acquired = run.u[sel & (run.t >= run.t[sel].max() - 2.0)].mean(axis=0)
         true = np.asarray(trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="truth", params=truth).u_C)
         designed = np.asarray(trim(seg.speed, seg.gamma, seg.yaw_rate, seg.psi_ct, model="design").u_C)
-        assert np.all(np.abs(acquired - true) / span < 0.01)  # within 1 % of each range (the number)
+        assert np.all(np.abs(acquired - true) / span < 0.01)  # within 1 % of each range
         assert np.all(np.abs(acquired - true) / span < 1e-4)  # as flown: far closer
         assert (np.abs(designed - true) / span).max() > 0.01  # the design's own trim was off by more
     # it started from the design trim, not the true one: per actuator, within a tenth of the gap between the two

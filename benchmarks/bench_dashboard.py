@@ -20,10 +20,10 @@ batch, and a MutationObserver sees the status's result number change.
 - first view: a new tab opened (page load) until its status line shows both runs' tracking metrics
   (the multi-rate to single-rate RMS ratio), each sample a new session at the start settings;
 - GPS-period study: the start design's study is computed at server start (the time until it is
-  cached is recorded) and shown by the GPS study tab at once (a click on the tab until "study
-  done"); then a study not computed before (one Sensors noise level changed): a click on "run
-  GPS-period study" (seven periods, 3 seeds, noise on) until the page says "study done", first with
-  the design cache as the benchmark left it, then again (every design cached on disk).
+  cached is recorded) and shown by the GPS study tab at once (a click on the tab until its "study
+  done" is visible); then a study not computed before (one Sensors noise level changed): a click on
+  "run GPS-period study" (seven periods, 3 seeds, noise on) until the page says "study done", with
+  the design cache as the benchmark left it.
 
 Between samples the dashboard is left idle (its follow-up analyses done).
 Also saves a screenshot of the dashboard to docs/dashboard.png (--screenshot).
@@ -87,6 +87,11 @@ CLICK_UNTIL_JS = """async (el, steps) => {
     el.click();
     return await done;
 }"""
+
+# An element with id `id` visible and holding `text` (a tab's panel is shown by a style change, which a text
+# observer does not see; polled every animation frame)
+SHOWN_JS = """([id, text]) => { const e = document.getElementById(id);
+    return e !== null && e.offsetParent !== null && e.textContent.includes(text); }"""
 
 
 def free_port() -> int:
@@ -208,27 +213,30 @@ def main() -> int:
             while abs(dash.state.published.settings.design.position_period - 0.4) > 1e-9:
                 assert time.monotonic() < deadline, "t_sp = 0.4 s was not published"
                 time.sleep(0.1)
-            shown = page.get_by_role("tab", name="GPS study").element_handle().evaluate(
-                CLICK_UNTIL_JS, [["study done", True]])  # the start study, computed at server start
+            page.get_by_role("tab", name="Mission").click()
+            # the start study, computed at server start: playwright's click (a script's click does not switch
+            # a Mantine tab) without its waits, until the tab shows the study (includes one playwright round trip)
+            t0 = time.perf_counter()
+            page.get_by_role("tab", name="GPS study").click(force=True, no_wait_after=True)
+            page.wait_for_function(SHOWN_JS, arg=["study-state", "study done"], polling="raf", timeout=120_000)
+            shown = 1000 * (time.perf_counter() - t0)
             assert dash.study.result is host.study_cache.get(start_study)
             page.get_by_role("tab", name="Sensors").click()
             box = row_input(page, "noise p [m]", "input:not([type=hidden])")
             box.fill("0.12")
             box.press("Enter")
-            while abs(dash.state.requested.noise_std[6] - 0.12) > 1e-12:
+            while abs(dash.state.requested.noise_std[2] - 0.12) > 1e-12:
                 assert time.monotonic() < deadline + 60, "the noise level was not taken"
                 time.sleep(0.1)
             page.get_by_role("tab", name="GPS study").click()
             run_btn = page.get_by_role("button", name="run GPS-period study")
             study = []
-            for i in range(2):
-                wait_idle(dash)
-                print(f"  study run {i}", file=sys.stderr, flush=True)
-                steps = [["study done", False], ["study done", True]] if i == 0 else [["study done", True]]
-                ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, steps)
-                res = dash.study.result
-                assert len(res["rows"]) == 7 and res["seeds"] == 3 and res["noise"]
-                study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
+            wait_idle(dash)
+            print("  a new study", file=sys.stderr, flush=True)
+            ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["study done", False], ["study done", True]])
+            res = dash.study.result
+            assert len(res["rows"]) == 7 and res["seeds"] == 3 and res["noise"] and res["noise_std"][2] == 0.12
+            study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
             browser.close()
     finally:
         host.stop()
@@ -270,7 +278,7 @@ def main() -> int:
           f"max {max(pin):7.0f} ms (target 300 ms)")
     print(f"  baseline overlay toggle                   median {result['toggle_median_ms']:7.0f} ms, "
           f"max {max(toggle):7.0f} ms (target 300 ms)")
-    for label, st in zip(("first", "again (result cached)"), study):
+    for label, st in zip(("not computed before",), study):
         print(f"  GPS-period study 7 periods x 3 seeds, {label:<22} {st['browser_ms'] / 1000:6.1f} s in the browser, "
               f"core sweep {st['core_sweep_s']:.1f} s (target 30 s)")
     print(f"  load average at the end: {', '.join(f'{v:.2f}' for v in result['load_average'])}")

@@ -19,8 +19,8 @@ def test_table1_json(tmp_path, capsys):
     assert d["t_sp"] == [0.02, 0.04, 0.1, 0.2, 0.4]
     assert np.all(np.diff(d["h2"]) > 0)  # strictly increasing with t_sp
     # t_sp = t_s equals the standard LTI design (core.report.lti_h2_norm: scipy DARE on the unlifted plant,
-    # python-control's lft and norm). The README states 1e-13 relative; measured 6.3e-14 with `default` but
-    # 1.13e-13 with `paper-calibrated` (flown here), so the bound is 2e-13: round-off, not the README's figure
+    # python-control's lft and norm): the README's 2e-13 relative (measured 6.3e-14 with `default`,
+    # 1.13e-13 with `paper-calibrated`, flown here)
     assert abs(d["h2"][0] - d["lti_h2"]) <= 2e-13 * d["lti_h2"]
     assert "ratio h2(0.4)/h2(0.02)" in capsys.readouterr().out
 

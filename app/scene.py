@@ -324,6 +324,13 @@ class SceneView:
             h.pop("single").remove()
             self.view.pop("single", None)
 
+    def forget(self) -> None:
+        """Drop every run, path and flight this view holds (its session ended): whoever still holds the
+        view then holds no arrays of size."""
+        with self._lock:
+            self.run = self.single_run = self._baseline = self._flights = self.flights_view = None
+            self.view, self.times = {}, {}
+
     def set_time(self, t: float) -> None:
         with self._lock:
             run = self.run

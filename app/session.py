@@ -17,6 +17,7 @@ Shape:
 
 from __future__ import annotations
 
+import gc
 import threading
 import time
 import weakref
@@ -140,6 +141,8 @@ class Session:
             self.state.published = None
         self.compare.baseline = self.compare.current = None
         self.robustness.result = self.study.result = None
+        self.scene.forget()
+        gc.collect()  # the panels and the session refer to each other: their cycle freed now, not at some later gc
         give_back()  # its arrays' memory back to the system, not kept in the heap
         if note is not None:  # the browser is still there: its GUI and scene (and their callbacks) cleared
             with self._publish_lock:

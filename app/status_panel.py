@@ -31,6 +31,9 @@ PAGE_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-S
             ".uplot .u-legend .u-series > * { padding: 0 1px; } .uplot .u-legend .u-series { margin-right: 0.3em; }"
             "</style>")
 STRIP_HEIGHT = 130  # the |p_E|(t) strip under the status line [px]
+#: what runs now: one line whatever its length (cut with an ellipsis), so the block never changes height
+BUSY_STYLE = ("display:inline-block;max-width:100%;white-space:nowrap;overflow:hidden;text-overflow:ellipsis;"
+              "vertical-align:bottom")
 STARTING = "**starting:** designing the paper-ramp family ..."
 
 
@@ -102,7 +105,7 @@ class StatusPanel:
 
     def _text(self) -> str:
         busy = f"*working: {self._busy}*" if self._busy else "ready"
-        return STATUS_MARK + self._main + f"  \n<span id='busy'>{busy}</span>"
+        return STATUS_MARK + self._main + f"  \n<span id='busy' style='{BUSY_STYLE}'>{busy}</span>"
 
     def show_progress(self, busy: bool, fraction: float, text: str) -> None:
         """What runs now, in the status block's last line (one line, always there)."""

@@ -139,9 +139,9 @@ def test_a_weight_typed_in_its_unit_is_taken_and_one_off_the_slider_is_a_named_e
         "give 0 (off) or a value in [0.0001, 100]" in note[0], note
     assert integrator() == (0.5,) * 4 and {"value": 0.5} in attacker.updates_for(box, n)
     n = send(0, lambda n: integrator() == (0.0,) * 4, "the integrator off")
-    assert {"value": [-4.0]} in attacker.updates_for(slider, n) and dash.weights.boxes["integrator weight"].value == 0
+    assert {"value": [-4.0]} in attacker.updates_for(slider, n) and dash.design.weights.boxes["integrator weight"].value == 0
     assert observer.notifications(n_obs) == [] and observer.updates_for(box, n_obs) == []
-    dash._set_weights(start.design.weights)  # back as the module found it
+    dash.design.set_weights(start.design.weights)  # back as the module found it
 
 
 def test_a_zero_typed_where_zero_is_not_offered_waits_for_the_rest_of_the_number(dash, clients):
@@ -180,7 +180,7 @@ def test_a_zero_typed_where_zero_is_not_offered_waits_for_the_rest_of_the_number
     assert len(note) == 1 and "v_e weight [s/m] = 0.0 is below the slider's range: give a value in [0.01, 1000]" \
         in note[0], note
     assert v_e() == 0.25 and {"value": 0.25} in attacker.updates_for(box, n)  # the box shows the weight again
-    dash._set_weights(start.design.weights)
+    dash.design.set_weights(start.design.weights)
 
 
 def test_the_guard_checks_every_thumb_of_a_multi_slider():

@@ -128,6 +128,22 @@ def main() -> int:
     from playwright.sync_api import sync_playwright
 
     from app.dashboard import Dashboard
+    from app.session import Session
+
+    # where a new tab's first view goes: when its session is built (its websocket open) and its first result
+    # published, in this process's clock
+    marks: dict[str, list[float]] = {"built": [], "published": []}
+    build, publish = Session.__init__, Session.publish
+
+    def timed_build(self, *args, **kwargs):
+        marks["built"].append(time.perf_counter())
+        build(self, *args, **kwargs)
+
+    def timed_publish(self, pub):
+        marks["published"].append(time.perf_counter())
+        publish(self, pub)
+
+    Session.__init__, Session.publish = timed_build, timed_publish
 
     t_launch = time.perf_counter()
     host = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tempfile.mkdtemp(prefix="mrtrack-bench-"))
@@ -144,13 +160,18 @@ def main() -> int:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
             context = browser.new_context(viewport={"width": 1400, "height": 900})
-            first_view = []
+            first_view, first_view_parts = [], []
             for i in range(args.repeats):  # each a new tab and session; the last one stays for the rest
                 page = context.new_page()
                 t0 = time.perf_counter()
                 page.goto(f"http://127.0.0.1:{host.port}/")
                 page.locator("#rms-ratio").first.wait_for(timeout=30_000)
                 first_view.append(1000 * (time.perf_counter() - t0))
+                built = next(t for t in marks["built"] if t > t0)
+                published = next(t for t in marks["published"] if t > built)
+                first_view_parts.append({"to_session_built_ms": 1000 * (built - t0),
+                                         "built_to_published_ms": 1000 * (published - built),
+                                         "published_to_shown_ms": first_view[-1] - 1000 * (published - t0)})
                 if i < args.repeats - 1:
                     page.close()
                     time.sleep(1.0)  # the closed tab's session freed
@@ -247,6 +268,7 @@ def main() -> int:
         "page_load_s": page_s,
         "first_view_ms": first_view,
         "first_view_median_ms": statistics.median(first_view),
+        "first_view_parts": first_view_parts,
         "start_study_cached_after_launch_s": start_study_s,
         "start_study_shown_ms": shown,
         "redesign_ms": redesign,
@@ -266,6 +288,10 @@ def main() -> int:
     print(f"  launch to the start GPS-period study cached {start_study_s:5.2f} s")
     print(f"  page load to both runs' metrics (new tab) median {result['first_view_median_ms']:7.0f} ms, "
           f"max {max(first_view):7.0f} ms (target 1000 ms)")
+    for key, label in (("to_session_built_ms", "page asked to its session built (websocket open)"),
+                       ("built_to_published_ms", "session built to both runs published"),
+                       ("published_to_shown_ms", "published to the metrics shown in the page")):
+        print(f"    {label:<50} median {statistics.median(p[key] for p in first_view_parts):6.0f} ms")
     print(f"  GPS study tab click to the start study    {shown:7.0f} ms")
     print(f"  redesign + re-simulation (paper-ramp)     median {result['redesign_median_ms']:7.0f} ms, "
           f"max {max(redesign):7.0f} ms (target 500 ms, both runs re-flown)")

@@ -1,6 +1,6 @@
 """The dashboard server: one viser server, the shared workers, and a session per browser tab.
 
-Shape of the app (shared/DESIGN.md, "Dashboard"):
+Shape of the app:
 
 - every browser tab that connects gets its own :class:`app.session.Session` (its settings,
   result, GUI, 3-D scene and camera, through viser's per-client ``client.gui`` and

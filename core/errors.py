@@ -1,4 +1,4 @@
-"""One exception type per kind of failure (shared/DESIGN.md, "Conventions").
+"""One exception type per kind of failure.
 
 Every message names the offending value and the limit it broke, so that the
 CLI can print it as is and the dashboard can show it as a notification.

@@ -19,12 +19,12 @@ With X_k the control and Y_k the filter Riccati solutions (core.riccati):
 
 The controller state is the one-step prediction of the plant state, so
 controllers designed at different operating points share coordinates and
-may be interpolated entry by entry (shared/MATH.md §5).
+may be interpolated entry by entry (the paper's Sec. V.D).
 
 Multi-rate sampling: a measurement channel whose row of [C2_k D21_k] is all
 zero at tick k is not sampled then. It is dropped from the filter at that
 tick (time-varying measurement dimension) and the gains L_k, F0_k get zero
-columns for it. No fictitious noise is added (shared/MATH.md §3).
+columns for it. No fictitious noise is added: it would change the design.
 """
 
 from __future__ import annotations

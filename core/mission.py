@@ -7,7 +7,7 @@ and the path heading are continuous; each segment is a trimming trajectory
 of its own (core.rotorcraft.trajectory), so the reference attitude jumps to
 the new trim's roll and pitch at a junction, as in the paper's Figs. 6-8.
 
-Missions load from TOML (shared/DESIGN.md; the issue gives the schema)::
+Missions load from TOML, in this schema::
 
     name = "..."
     design_speed = 5.0          # m/s, the phi_0 the family is designed for

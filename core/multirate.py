@@ -1,6 +1,6 @@
 """Multi-rate regulator structure (paper Sec. II.B and III, Eq. 5-22).
 
-Pieces, in the paper's notation (shared/MATH.md §1 and §4):
+Pieces, in the paper's notation (Sec. II.B and III):
 
 - :class:`Schedule`: the base tick t_s and the 0/1 patterns Gamma_k (outputs
   sampled at tick k) and Omega_k (inputs updated at tick k), Eq. 5. The

@@ -77,7 +77,7 @@ def paper_sized_plant(rng: np.random.Generator, h: int = 20) -> PeriodicSS:
     32 performance outputs, 16 measurements: 12 measured outputs whose 3
     position rows (6..8) are sampled only at k = 0, and 4 regulated errors
     whose 3 position rows are sampled only at k = 0 and the yaw row at every
-    tick (shared/MATH.md §1, Gamma_mk and Gamma_rk). All matrices are random
+    tick (the sampling patterns Gamma_mk and Gamma_rk of the paper's Sec. II.B). All matrices are random
     (:func:`random_h2_plant`), with the unsampled rows of C2 and D21 zeroed.
     """
     return random_h2_plant(rng, h, n=28, nw=20, nu=4, nz=32, ny=16, sampled=_paper_sampling(h), radius=1.05)

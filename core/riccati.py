@@ -28,7 +28,7 @@ multiplier; the unit-circle mode and the states it lies in); a failure with
 all three holding says so instead ("riccati solver"): no condition that
 holds is ever blamed.
 
-Method (shared/MATH.md §3; Bittanti & Colaneri, "Periodic Systems", 2009,
+Method (Bittanti & Colaneri, "Periodic Systems", 2009,
 ch. 13). Which path runs when:
 
 1. Always first, the fast path: each tick's Riccati map is written
@@ -440,7 +440,7 @@ def _padded(A, B, C, D, groups):
 
 
 def _evaluate(A, B, C, D, X: np.ndarray, padded) -> _Evaluation:
-    """The plain-form right-hand side at every tick, from the X_{k+1} given (shared/MATH.md §3).
+    """The plain-form right-hand side at every tick, from the X_{k+1} given.
 
     The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
     :func:`_sweep` builds X with), so that the residual is a check by another
@@ -479,7 +479,7 @@ def _sweep(A, B, C, D, X0: np.ndarray, groups) -> np.ndarray:
 
     (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
     symmetric positive semidefinite by construction, and the pass contracts
-    errors along the closed loop (shared/MATH.md §3). D'D and D'C are formed
+    errors along the closed loop. D'D and D'C are formed
     before the pass, batched over the ticks of equal sizes (``groups``).
     Raises LinAlgError when some D'D + B'XB is not positive definite (X far
     from a solution).
@@ -791,7 +791,7 @@ def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
 
     A: (h, n, n); B: noise input matrices; C[k], D[k]: the measurement rows
     used at tick k (their number may vary with k; unsampled channels must be
-    removed by the caller: they would make W_k singular, shared/MATH.md §3).
+    removed by the caller: they would make W_k singular).
 
     Solved as the control equation of the dual, time-reversed system: dual
     tick j holds (A'_{h-1-j}, C'_{h-1-j}, B'_{h-1-j}, D'_{h-1-j}), so that

@@ -7,7 +7,7 @@ caller passes (a linearization at alpha_0, a scheduling function).
   M_k = [[A^K_k, B^K_k], [C^K_k, D^K_k]], tick by tick, by least squares in
   alpha: M_k(alpha) = M_k1 + alpha M_k2 + alpha^2 M_k3 (Sec. V.D). The
   controllers must share coordinates (h2syn's observer form does: its state
-  estimates G_a's state, shared/MATH.md §5); nothing is balanced or reduced.
+  estimates G_a's state); nothing is balanced or reduced.
 - :class:`GainScheduledController` is the implementation of Eq. 23: C_K
   scheduled on alpha_k, the differentiator C_D on y_m (23.2), the
   integrator C_I at the plant input (23.3), and alpha_k from the held

@@ -48,7 +48,7 @@ def lifted_dare_design(P, nmeas, ncon, every_phase=True):
     DAREs, the other X_k by the plain control recursion backward from X_h = X_0 and
     the other Y_k by the plain filter recursion forward from Y_0 (Eq. 32-33 written
     out, no Joseph form, no condensation, no doubling). Gains by the
-    current-estimator formulas of shared/MATH.md §3, closed loop by hand and its norm
+    current-estimator formulas, closed loop by hand and its norm
     with scipy's Stein solver on the lift. Returns (norm, spectral radius, X, Y).
     """
     h, n = P.h, P.n

@@ -2,7 +2,7 @@
 
 Every success is checked against the independent construction of
 tests.references.lifted_dare_design (scipy's DARE of the lifted problem at
-each phase, gains from shared/MATH.md §3, closed loop and norm by hand);
+each phase, current-estimator gains, closed loop and norm by hand);
 every refusal against an independent test of the condition it names.
 """
 

@@ -13,7 +13,8 @@ from core.rotorcraft import model as mdl
 from core.rotorcraft.params import DEFAULT_PARAMS as PAR
 from core.rotorcraft.trim import trim
 
-# shared/reference/xcell60.md "Checks": collective, tail blade pitch, roll, pitch [deg]
+# trims from an independent trim of the chapter's equations (not from the chapter itself), approximate:
+# collective, tail blade pitch, roll, pitch [deg]
 REFERENCE = {
     0.0: (5.5, 14.0, 5.0, 0.0),
     1.0: (5.5, 14.0, 5.0, -0.2),

@@ -2,7 +2,7 @@
 
 Paper: Antunes, Silvestre, Cunha, Sec. V.A-B (Eqs. 27-31); helicopter model:
 Gavrilets, "Dynamic Model for a Miniature Aerobatic Helicopter" (Handbook of
-UAVs, Springer 2015, ch. 15), parameters in shared/reference/xcell60.md.
+UAVs, Springer 2015, ch. 15), parameters in core.rotorcraft.params.
 
 Modules, one job each:
 

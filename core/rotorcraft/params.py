@@ -1,6 +1,5 @@
 """X-Cell 60 SE parameters (Gavrilets, "Dynamic Model for a Miniature Aerobatic
-Helicopter", Handbook of UAVs, Springer 2015, ch. 15, Table 15.1; see
-shared/reference/xcell60.md).
+Helicopter", Handbook of UAVs, Springer 2015, ch. 15, Table 15.1).
 
 All values in SI units and radians. Derived constants that the right-hand
 sides need on every call are computed once (``consts``) so that the dynamics

@@ -76,34 +76,35 @@ def browser_of(page):
 
 
 def test_working_shows_once_and_the_panel_never_jumps(dash, page):
-    """While a redesign runs, "working: ..." is on the page once (in the status block), and the tabs
-    below the status block stay where they were."""
+    """While a request runs (every one says what it does, designed or cached), "working: ..." is on the page
+    once (in the status block), and the tabs below the status block stay where they were: recorded in the
+    page at every change of the page (a cached design's flights take some 50 ms, too short to poll)."""
     tab(page, "Sensors")
-    tabs = page.get_by_role("tablist").first
-
-    def y() -> float:  # the tabs' place in the panel's content (a scroll of the panel moves nothing)
-        return tabs.evaluate("e => { const v = e.closest('.mantine-ScrollArea-viewport');"
-                             " return e.getBoundingClientRect().top - v.getBoundingClientRect().top + v.scrollTop; }")
-
-    y_idle = y()
+    page.evaluate("""() => {
+        const tabs = document.querySelector('[role=tablist]');
+        const y = () => { const v = tabs.closest('.mantine-ScrollArea-viewport');
+            return tabs.getBoundingClientRect().top - v.getBoundingClientRect().top + v.scrollTop; };
+        window.__busy = {idle: y(), seen: []};
+        window.__busyObs = new MutationObserver(() => {
+            const text = document.body.innerText;
+            if (text.includes('working:')) window.__busy.seen.push([text.split('working:').length - 1, y()]);
+        });
+        window.__busyObs.observe(document.body, {subtree: true, childList: true, characterData: true});
+    }""")
     assert "ready" in page.locator("#busy").first.inner_text()
-    seen, ys = [], []
+    rid = dash.state.request_id
     set_number(page, "GPS period [s]", 0.26)
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        text = page.inner_text("body")
-        if "working:" in text:
-            seen.append(text.count("working:"))
-            ys.append(y())
-        pub = dash.state.published
-        if pub is not None and abs(pub.settings.design.position_period - 0.26) < 1e-9 and not dash.state.busy:
-            break
-        time.sleep(0.02)
-    assert seen, "no progress seen while the design ran"
-    assert max(seen) == 1, f"'working:' shown {max(seen)} times"
-    page.wait_for_timeout(300)
-    ys.append(y())
-    assert max(abs(y - y_idle) for y in ys) < 1.0, (y_idle, ys)
+    wait_until(lambda: (p := dash.state.published) is not None and p.request_id > rid and not dash.state.busy, 60.0,
+               "the 0.26 s result")
+    page.wait_for_timeout(500)
+    rec = page.evaluate("() => { window.__busyObs.disconnect(); return window.__busy; }")
+    y_end = page.get_by_role("tablist").first.evaluate(
+        "e => { const v = e.closest('.mantine-ScrollArea-viewport');"
+        " return e.getBoundingClientRect().top - v.getBoundingClientRect().top + v.scrollTop; }")
+    assert rec["seen"], "no progress seen while the request ran"
+    assert max(n for n, _ in rec["seen"]) == 1, f"'working:' shown {max(n for n, _ in rec['seen'])} times"
+    ys = [y for _, y in rec["seen"]] + [y_end]
+    assert max(abs(y - rec["idle"]) for y in ys) < 1.0, (rec["idle"], ys)
 
 
 def test_a_notification_never_hides_the_legend(dash, page):

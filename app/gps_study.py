@@ -81,8 +81,9 @@ class StudyCache:
 
     def put(self, request: dict, result: dict) -> None:
         with self._lock:
-            self._results[study_key(request)] = result
-            self._results.move_to_end(study_key(request))
+            key = study_key(request)
+            self._results[key] = result
+            self._results.move_to_end(key)
             while len(self._results) > self.MAX_ENTRIES:
                 self._results.popitem(last=False)
 

@@ -10,7 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from tests.browser.test_dashboard import VIEWPORT, browser, open_page, set_number, tab  # noqa: F401
+# browser, page, dash: test_dashboard's fixtures, on this module's own host (the start study precomputed)
+from tests.browser.test_dashboard import VIEWPORT, browser, dash, open_page, page, set_number, tab  # noqa: F401
 from tests.servers import running_dashboard, wait_until
 
 
@@ -18,18 +19,6 @@ from tests.servers import running_dashboard, wait_until
 def host(tmp_path_factory):
     """A dashboard with the user's default: the start study precomputed."""
     yield from running_dashboard(tmp_path_factory.mktemp("exports"), precompute_study=True)
-
-
-@pytest.fixture(scope="module")
-def page(host, browser):  # noqa: F811
-    p = open_page(browser, host)
-    yield p
-    p.context.close()
-
-
-@pytest.fixture(scope="module")
-def dash(page):
-    return page.mrtrack_session
 
 
 def test_the_gps_period_study_is_precomputed_and_one_click_away(host, dash, page):

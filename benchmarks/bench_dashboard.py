@@ -118,6 +118,28 @@ def row_input(page, label: str, selector: str):
     return lab.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]").locator(selector).first
 
 
+def viser_floor(context, repeats: int) -> list[float]:
+    """Page load to one Markdown element shown, for a bare viser server (no session, no scene) in the
+    same browser: what viser's client costs before this app adds anything (the floor of the first view)."""
+    import viser
+
+    bare = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    bare.on_client_connect(lambda client: client.gui.add_markdown("<span id='bare-status'>ready</span>"))
+    out = []
+    try:
+        for _ in range(repeats):
+            page = context.new_page()
+            t0 = time.perf_counter()
+            page.goto(f"http://127.0.0.1:{bare.get_port()}/")
+            page.locator("#bare-status").first.wait_for(timeout=30_000)
+            out.append(1000 * (time.perf_counter() - t0))
+            page.close()
+            time.sleep(0.5)
+    finally:
+        bare.stop()
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -176,6 +198,7 @@ def main() -> int:
                     page.close()
                     time.sleep(1.0)  # the closed tab's session freed
             page_s = first_view[-1] / 1000
+            floor = viser_floor(context, args.repeats)
             dash = host.wait_session()  # the page's own session
             wait_idle(dash)
             if args.screenshot:
@@ -269,6 +292,8 @@ def main() -> int:
         "first_view_ms": first_view,
         "first_view_median_ms": statistics.median(first_view),
         "first_view_parts": first_view_parts,
+        "bare_viser_first_view_ms": floor,
+        "bare_viser_first_view_median_ms": statistics.median(floor),
         "start_study_cached_after_launch_s": start_study_s,
         "start_study_shown_ms": shown,
         "redesign_ms": redesign,
@@ -292,6 +317,8 @@ def main() -> int:
                        ("built_to_published_ms", "session built to both runs published"),
                        ("published_to_shown_ms", "published to the metrics shown in the page")):
         print(f"    {label:<50} median {statistics.median(p[key] for p in first_view_parts):6.0f} ms")
+    print(f"    a bare viser server's page to its one Markdown shown (the floor) median "
+          f"{statistics.median(floor):6.0f} ms")
     print(f"  GPS study tab click to the start study    {shown:7.0f} ms")
     print(f"  redesign + re-simulation (paper-ramp)     median {result['redesign_median_ms']:7.0f} ms, "
           f"max {max(redesign):7.0f} ms (target 500 ms, both runs re-flown)")

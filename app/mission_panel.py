@@ -16,6 +16,7 @@ from app.state import LIMITS, Settings, check_alpha, check_mission, check_range,
 from core.errors import InputError
 from core.mission import (BUILTIN_MISSIONS, MAX_FILE_BYTES, MAX_NAME_CHARS, Mission, builtin_mission, check_ticks,
                           mission_from_toml)
+from core.rotorcraft.presets import preset_matching
 
 #: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]),
 #: label, step, hint
@@ -75,6 +76,10 @@ def moved_segments(segs: list, i: int, action: str) -> tuple[list, int]:
     raise InputError(f"segment action {action!r} is unknown: one of {', '.join(SEGMENT_ACTIONS)}")
 
 
+#: a built-in mission whose choice suggests a weight preset (the paper retunes its weights for its second flight)
+SUGGESTED_PRESET = {"paper-helix": "paper-helix"}
+
+
 class MissionPanel:
     def __init__(self, gui: Any, host: PanelHost) -> None:
         self.host = host
@@ -125,6 +130,12 @@ class MissionPanel:
         if self.builtin.value == mission_label(self._mission):
             return
         self.set_mission(builtin_mission(self.builtin.value))
+        weights = self.host.state.requested.design.weights
+        if self.builtin.value in SUGGESTED_PRESET and preset_matching(weights) != SUGGESTED_PRESET[self.builtin.value]:
+            name = SUGGESTED_PRESET[self.builtin.value]
+            self.host.client.add_notification(
+                f"Preset {name!r} suggested", f"The paper retunes its weights for this flight, for sensor-noise "
+                f"rejection: the Design tab's weight preset {name!r}.", auto_close_seconds=8.0)
 
     def _load_uploaded(self) -> None:
         f = self.upload.value

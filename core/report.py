@@ -301,9 +301,12 @@ def run_figure(run: SimResult, single_run: SimResult | None = None, title: str =
 
 
 def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None,
-            position_period: float = 0.4) -> list[Path]:
+            position_period: float = 0.4, helix_weights: H2Weights | None = None,
+            formats: tuple[str, ...] = ("png", "pdf")) -> list[Path]:
     """Fig. 6-8 analogs and Table 1 (plot and CSV) as PNG and PDF files in out_dir, designed with
-    ``weights`` (default: DesignConfig's) and the GPS period ``position_period`` [s]."""
+    ``weights`` (default: DesignConfig's) and the GPS period ``position_period`` [s]; the second
+    flight (paper-helix, Fig. 7) with ``helix_weights`` when given (the paper retunes its weights for
+    it), else ``weights``; each figure in every one of ``formats``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -314,7 +317,7 @@ def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None
     written: list[Path] = []
 
     def save(fig, stem):
-        for ext in ("png", "pdf"):
+        for ext in formats:
             p = out / f"{stem}.{ext}"
             fig.savefig(p, dpi=120)
             written.append(p)
@@ -329,7 +332,7 @@ def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None
     fig.suptitle("Fig. 6 analog: paper-ramp, multi-rate (solid) vs single-rate (dashed)")
     save(fig, "fig6_paper_ramp")
 
-    fam_h = design_for(helix, "multi", progress, position_period, weights)
+    fam_h = design_for(helix, "multi", progress, position_period, weights if helix_weights is None else helix_weights)
     hel = simulate(fam_h, helix, SimSettings(noise=True, seed=1))
     fig = plt.figure(figsize=(9.5, 11), layout="constrained")
     _time_history(fig.subplots(len(FIG6_GROUPS), 1, sharex=True), [("multi-rate, noise", hel)])

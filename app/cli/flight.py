@@ -98,6 +98,17 @@ def run_figures(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_reproduce(args: argparse.Namespace) -> int:
+    """The reproduction document: every table and figure of the paper's results, into --out."""
+    from core.report import terminal_progress
+    from core.reproduction import write_reproduction
+
+    check_output_dir("--out", args.out)
+    for p in write_reproduction(args.out, terminal_progress("reproduce")):
+        print(f"wrote {p}")
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="fly a mission on the truth model")
     p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
@@ -127,3 +138,8 @@ def register(sub) -> None:
     add_design_options(p)
     p.add_argument("--out", default="figures")
     p.set_defaults(func=run_figures)
+
+    p = sub.add_parser("reproduce", help="the reproduction document: Table 1, the sweep, noise rejection, "
+                                         "model error, flights and checks as Markdown, with the figures")
+    p.add_argument("--out", default="docs/reproduction", help="the folder written (default docs/reproduction)")
+    p.set_defaults(func=run_reproduce)

@@ -91,11 +91,11 @@ def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_
     assert after_mb <= 120, after_mb
 
 
-def test_the_readme_states_the_session_budget_the_code_enforces():
+def test_the_docs_state_the_session_budget_the_code_enforces():
     from pathlib import Path
 
     from app.memory import SESSION_BUDGET_BYTES
 
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    text = " ".join((Path(__file__).resolve().parents[1] / "docs" / "dashboard.md").read_text().split())
     mb = SESSION_BUDGET_BYTES / 2**20
     assert f"per-session budget of {mb:.0f} MB" in text and f"8 x {mb:.0f} MB" in text

@@ -270,17 +270,17 @@ def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
         pw.stop()
 
 
-def test_the_readme_states_what_was_measured(image, box):
-    """The README quotes benchmarks/bench_docker.py's recorded results (image size, build from nothing,
+def test_the_docs_state_what_was_measured(image, box):
+    """docs/docker.md quotes benchmarks/bench_docker.py's recorded results (image size, build from nothing,
     rebuild, first flight), and this run's own image and start agree with them: the size within 10 %,
     the first flight within the stated 5 s."""
     _, build_s, size = image
     bench = json.loads((ROOT / "benchmarks" / "results" / "docker.json").read_text())
-    readme = " ".join((ROOT / "README.md").read_text().split())
+    readme = " ".join((ROOT / "docs" / "docker.md").read_text().split())
     m = re.search(r"The image is ([0-9.]+) GB\. From nothing .* builds in under (\d+) minutes .* \(measured "
                   r"([0-9.]+) s; ([0-9.]+) s again after a source change\), and its first flight is on screen "
                   r"within (\d+) s of `docker run` \(measured ([0-9.]+) s\)", readme)
-    assert m, "the README's Docker numbers are not where tests/test_docker.py reads them"
+    assert m, "docs/docker.md's numbers are not where tests/test_docker.py reads them"
     gb, minutes, cold, rebuild, promise, first = m.groups()
     assert float(gb) == bench["image_size_gb"] and abs(float(gb) * 1e9 - size) < 0.1 * size, \
         f"this build's image is {size / 1e9:.2f} GB"

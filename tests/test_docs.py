@@ -1,0 +1,63 @@
+"""The README as an entry point, and the documentation site built as a user would build it."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def test_the_readme_is_an_entry_point_with_both_commands_on_its_first_screen():
+    lines = README.splitlines()
+    assert len(lines) <= 200, f"README.md has {len(lines)} lines (at most 200: the rest lives in docs/)"
+    first_screen = "\n".join(lines[:60])
+    assert "mrtrack serve" in first_screen and "python3 -m pytest -q" in first_screen
+    assert "python3 -m pip install ." in first_screen and "python3 -m pip install -e '.[test]'" in first_screen
+
+
+def test_the_readme_library_example_runs(tmp_path):
+    code = re.search(r"## As a library\n\n```python\n(.*?)```", README, re.S).group(1)
+    assert len(code.strip().splitlines()) <= 12
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", **_cache_env()})
+    assert out.returncode == 0, out.stderr[-2000:]
+    rms = dict(re.findall(r"(multi|single)-rate: RMS \|p_E\| ([0-9.]+) m", out.stdout))
+    assert set(rms) == {"multi", "single"}, out.stdout
+    assert float(rms["multi"]) > float(rms["single"])  # what the slower GPS costs, as the README says
+
+
+def _cache_env() -> dict:
+    import os
+
+    return {k: v for k, v in os.environ.items() if k.startswith("MRTRACK_") or k in ("HOME", "NUMBA_CACHE_DIR")}
+
+
+def test_the_command_reference_is_generated_from_the_parser():
+    from app.cli.reference import reference_markdown
+
+    assert (ROOT / "docs" / "cli-reference.md").read_text() == reference_markdown(), \
+        "docs/cli-reference.md is stale: python3 -m app.cli.reference > docs/cli-reference.md"
+
+
+def test_the_site_builds_strict_and_its_api_pages_show_the_public_functions(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(tmp_path / "site")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    api = re.sub(r"<[^>]+>", "", (tmp_path / "site" / "api" / "index.html").read_text()).replace("&#39;", "'")
+    for signature in ("h2syn(P: PeriodicSS, nmeas: int, ncon: int", "Schedule(", "design_family(config: DesignConfig",
+                      "simulate(design: DesignFamily, mission: Mission"):
+        assert signature in api, signature
+    assert (tmp_path / "site" / "reproduction" / "index.html").is_file()
+
+
+def test_every_docstring_reference_points_inside_the_repository():
+    bad = []
+    for path in list((ROOT / "core").rglob("*.py")) + list((ROOT / "app").rglob("*.py")):
+        for i, line in enumerate(path.read_text().splitlines(), 1):
+            if re.search(r"\bshared/(MATH|DESIGN|reference|paper)", line) or "../shared" in line:
+                bad.append(f"{path.relative_to(ROOT)}:{i}")
+    assert not bad, bad

@@ -15,6 +15,7 @@ theme:
 nav:
   - Getting started: index.md
   - The dashboard: dashboard.md
+  - Theory: theory.md
   - The command line:
       - Commands: cli.md
       - Reference: cli-reference.md

@@ -25,6 +25,8 @@ Multi-rate sampling: a measurement channel whose row of [C2_k D21_k] is all
 zero at tick k is not sampled then. It is dropped from the filter at that
 tick (time-varying measurement dimension) and the gains L_k, F0_k get zero
 columns for it. No fictitious noise is added: it would change the design.
+
+The method in prose: docs/theory.md, section 3.
 """
 
 from __future__ import annotations

@@ -18,6 +18,8 @@ Pieces, in the paper's notation (Sec. II.B and III):
 - :func:`table1_sweep`: closed-loop H2 norm against the slow channel's period.
 
 Everything here is plant-agnostic: a plant is (A_d, B_d, C_dm, C_dr).
+
+The method in prose: docs/theory.md, sections 1-2.
 """
 
 from __future__ import annotations

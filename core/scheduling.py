@@ -30,6 +30,8 @@ The tick of Eq. 23 is compiled (core.jit): :func:`eq23_hold` (Eq. 23.5) and
 implementation, called by :class:`GainScheduledController` (alpha_k from a
 Python callable) and by the compiled flight loop (core.flight, alpha_k from the
 compiled Eq. 28).
+
+The method in prose: docs/theory.md, sections 4-5.
 """
 
 from __future__ import annotations

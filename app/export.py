@@ -1,5 +1,5 @@
 """Exports: file names, the 3-D view as PNG (titled, with its legend and its scale), the maneuver as a GIF
-(drawn here from the view's data: app.maneuver), Fig. 6-8 analogs, the run as .npz + JSON.
+(app.maneuver draws it from the view's data), Fig. 6-8 analogs, the run as .npz + JSON.
 
 Plots only: every number comes from the SimResult arrays that core computed.
 """
@@ -171,14 +171,6 @@ def titled_view(image: np.ndarray, title: str, roles: tuple[str, ...], note: str
 def view_png(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = "") -> bytes:
     """The 3-D view export: :func:`titled_view` as PNG bytes (run in an export process)."""
     return png_bytes(titled_view(image, title, roles, note))
-
-
-def maneuver_gif(spec: dict, title: str, fps: float) -> bytes:
-    """The maneuver export: the frames of ``spec`` (app.scene.SceneView.maneuver_spec) drawn with a camera
-    that follows the helicopter, titled, as a looping GIF (app.maneuver; run in an export process)."""
-    from app import maneuver
-
-    return maneuver.maneuver_gif(spec, title, fps)
 
 
 def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:

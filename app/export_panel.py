@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from app import export, session_file
+from app import export, maneuver, session_file
 from app.guard import md_text
 from app.panel import PanelHost
 from app.state import LIMITS, Published
@@ -149,7 +149,7 @@ class ExportPanel:
         w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
         spec = self.session.scene.maneuver_spec(GIF_FRAMES, w, h)
         self.export_md.content = f"*drawing the maneuver: {GIF_FRAMES} frames*"
-        content = self._dash.exports.run(export.maneuver_gif, spec, export_title(pub), GIF_FPS)
+        content = self._dash.exports.run(maneuver.maneuver_gif, spec, export_title(pub), GIF_FPS)
         return self.offer(client, self.stem(pub.settings.mission.name) + "-maneuver.gif", content)
 
     def export_run(self, client) -> list[Path]:

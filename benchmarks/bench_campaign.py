@@ -139,7 +139,7 @@ def main() -> None:
     args = ap.parse_args()
     from core.campaign.spec import spec_from_toml
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.simulate import SimSettings, simulate, simulate_many
 
     out = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",

@@ -45,7 +45,7 @@ def batch(fam, n: int, per: int = 50) -> tuple[float, float]:
 
 def design():
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
 
     return design_for(load_mission("paper-ramp"), "multi")
 

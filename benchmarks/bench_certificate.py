@@ -32,7 +32,7 @@ import numpy as np
 
 def _loops():
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.design import frozen_closed_loops
 
     design = design_for(load_mission("paper-ramp"), "multi")

@@ -69,7 +69,7 @@ BASELINE_RUN = textwrap.dedent("""
     import numpy as np
     sys.path.insert(0, ".")
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.design import DesignConfig, design_family
     from core.simulate import SimSettings, simulate
     repeats, out = int(sys.argv[1]), sys.argv[2]
@@ -165,7 +165,7 @@ def main() -> None:
           f"{cached['cpu_s']:.2f} s CPU")
 
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.design import DesignConfig, design_family
     from core.simulate import SimSettings, simulate, simulate_many
 

@@ -20,15 +20,14 @@ from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
 from core.multirate import H2Weights, Schedule, h2_plant, theorem_iii3, zoh
 from core.rotorcraft.calibration import PAPER_TABLE1, TABLE1_PERIODS
-from core.rotorcraft.design import (DesignConfig, DesignFamily, design_family, dense_check, frozen_closed_loops,
+from core.rotorcraft.design import (DesignConfig, DesignFamily, dense_check, design_for, frozen_closed_loops,
                                    linearize, table1)
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
 from core.text import plain_title
 
-__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "ratio_text", "lti_h2_norm", "run_summary", "check_payload", "figures",
-           "design_for"]
+__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "ratio_text", "lti_h2_norm", "run_summary", "check_payload", "figures"]
 
 
 
@@ -43,19 +42,6 @@ def terminal_progress(label: str = "design family") -> Callable[[float, str], No
         sys.stderr.flush()
 
     return show
-
-
-def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
-               weights: H2Weights | None = None) -> DesignFamily:
-    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
-    the GPS period [s] and the H2 weights (default: DesignConfig's)."""
-    cfg = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
-                       position_period=position_period, **({} if weights is None else {"weights": weights}))
-    if sensors == "single":
-        cfg = cfg.single_rate()
-    elif sensors != "multi":
-        raise InputError(f"sensors = {sensors!r} must be 'multi' or 'single'")
-    return design_family(cfg, progress=progress)
 
 
 def lti_h2_norm(config: DesignConfig, alpha: float = 0.0) -> float:

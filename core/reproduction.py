@@ -101,7 +101,7 @@ def _sweeps(say) -> dict:
 
 def _noise_rejection(say) -> dict:
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.noise_rejection import noise_rejection
     from core.rotorcraft.presets import load_weights
 
@@ -121,7 +121,7 @@ def _noise_rejection(say) -> dict:
 def _model_error() -> dict:
     from core.mission import load_mission
     from core.metrics import flight_metrics
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.model_error import ModelError
     from core.rotorcraft.params import DEFAULT_PARAMS
     from core.rotorcraft.presets import load_weights
@@ -157,7 +157,7 @@ def _model_error() -> dict:
 def _flights() -> dict:
     from core.mission import load_mission
     from core.metrics import flight_metrics
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.params import DEFAULT_PARAMS
     from core.rotorcraft.presets import load_weights
     from core.simulate import SimSettings, simulate
@@ -180,7 +180,8 @@ def _flights() -> dict:
 
 def _checks(say) -> dict:
     from core.mission import load_mission
-    from core.report import check_payload, design_for
+    from core.report import check_payload
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.presets import load_weights
 
     ramp = load_mission("paper-ramp")

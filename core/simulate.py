@@ -490,7 +490,7 @@ def warm_up() -> float:
     right-hand side), the Eq. 23 step as the linearization check calls it, and the model's numpy
     entry points. The Docker image runs it at build time, as its user, so the container starts compiled."""
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft import error_space as es
     from core.rotorcraft.design import DesignConfig, design_family
 

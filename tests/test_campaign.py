@@ -15,7 +15,7 @@ from core.campaign.spec import MAX_CASES, direction_deg, spec_from_toml
 from core.campaign.store import ResultStore, read_results
 from core.errors import InputError
 from core.mission import load_mission
-from core.report import design_for
+from core.rotorcraft.design import design_for
 from core.simulate import SimSettings, simulate
 
 MINIMAL = """name = "ramp-noise"

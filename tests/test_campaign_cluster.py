@@ -15,7 +15,7 @@ from core.campaign.spec import spec_from_toml
 from core.campaign.store import read_results, schema_for
 from core.metrics import flight_metrics
 from core.mission import load_mission
-from core.report import design_for
+from core.rotorcraft.design import design_for
 from core.simulate import simulate
 from tests.test_campaign import MINIMAL  # the minimal spec, written once
 

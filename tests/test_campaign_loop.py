@@ -8,7 +8,7 @@ import pytest
 
 from core.errors import InputError
 from core.mission import load_mission
-from core.report import design_for
+from core.rotorcraft.design import design_for
 from core.rotorcraft import model as mdl
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
 from core.rotorcraft.kinematics import rot_zyx

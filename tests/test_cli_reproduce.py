@@ -8,7 +8,7 @@ import scipy.linalg as sla
 
 from app.cli import main
 from core.mission import load_mission
-from core.report import design_for
+from core.rotorcraft.design import design_for
 from core.rotorcraft.design import frozen_closed_loops
 
 

@@ -113,7 +113,7 @@ def test_maneuver_gif_is_a_looping_gif_of_every_frame():
 
     from app import export
 
-    data = export.maneuver_gif(fake_spec(5), "hop", 10.0)
+    data = maneuver.maneuver_gif(fake_spec(5), "hop", 10.0)
     with Image.open(io.BytesIO(data)) as im:
         assert im.format == "GIF" and im.n_frames == 5 and im.size == (320, 180)
         assert im.info["duration"] == 100 and im.info["loop"] == 0

@@ -79,7 +79,7 @@ def test_real_flight_metrics_agree_with_the_arrays(ramp_run_default):
 @pytest.fixture(scope="module")
 def ramp_run_default():
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.simulate import simulate
 
     mission = load_mission("paper-ramp")

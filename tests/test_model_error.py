@@ -47,7 +47,7 @@ def test_auto_trim_acquires_the_perturbed_truth_models_trim():
 
     from core.metrics import flight_metrics
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
     from core.rotorcraft.presets import load_weights
     from core.rotorcraft.trim import trim
     from core.simulate import SimSettings, simulate

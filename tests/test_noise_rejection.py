@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from core.mission import load_mission
-from core.report import design_for
+from core.rotorcraft.design import design_for
 from core.rotorcraft.model import P, R
 from core.rotorcraft.noise_rejection import noise_rejection
 from core.rotorcraft.presets import load_weights

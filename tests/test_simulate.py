@@ -8,7 +8,8 @@ import pytest
 
 from core.errors import Cancelled, InputError
 from core.mission import Mission, Segment, load_mission
-from core.report import design_for, run_summary
+from core.report import run_summary
+from core.rotorcraft.design import design_for
 from core.rotorcraft.trim import trim
 from core.simulate import CHUNK_TICKS, SimResult, SimSettings, simulate, simulate_many
 

@@ -18,12 +18,12 @@ import pytest
 
 from core.errors import InputError
 from core.mission import load_mission
-from core.report import design_for
+from core.rotorcraft.design import design_for
 from core.rotorcraft.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 from core.scheduling import VelocityImplementationController
 from core.simulate import simulate
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
 #: Sec. IV.B's claim, flown: Eq. 23 and Fig. 4(b) at most this far apart [m]
 BOUND_M = 1e-9
 
@@ -100,7 +100,7 @@ def test_the_velocity_implementation_has_the_linearization_property(flights):
 
 @pytest.fixture(scope="module")
 def check_json(tmp_path_factory):
-    """``mrtrack check --json`` (the CLI's defaults), as the README states it."""
+    """``mrtrack check --json`` (the CLI's defaults)."""
     from app.cli import main
 
     js = tmp_path_factory.mktemp("check") / "check.json"
@@ -115,15 +115,13 @@ def test_check_reports_the_velocity_implementation(check_json):
     assert all(r["status"]["eq23"] == r["status"]["velocity"] == "ok" for r in v["per_mission"].values())
 
 
-def test_readme_states_what_the_check_measures(check_json):
+def test_the_reproduction_states_what_the_check_measures(check_json):
+    """docs/reproduction (generated; tests/test_reproduction.py recomputes it) states this check's figures:
+    the CLI's `mrtrack check` gives the same ones."""
     v = check_json["velocity_implementation"]
-    text = " ".join(README.read_text().split())
-    m = re.search(r"Fig\. 4\(b\) fly paper-ramp and paper-helix below (\S+) m apart \(measured (\S+) m", text)
-    assert m, "README: the velocity implementation's sentence is missing"
-    assert v["max_difference_m"] < float(m.group(1)) == BOUND_M
-    assert f"{v['max_difference_m']:.1f}" == m.group(2)
-    m = re.search(r"naive trim-feedforward scheduler flies (\S+) m away on paper-ramp and departs on paper-helix", text)
-    assert m, "README: the naive scheduler's part of the sentence is missing"
-    ramp = v["per_mission"]["paper-ramp"]["naive_difference_m"]
-    assert f"{ramp:.3f}" == m.group(1)
-    assert v["naive_departed"] == ["paper-helix"]
+    doc = json.loads((ROOT / "docs" / "reproduction" / "numbers.json").read_text())["checks"]["paper-calibrated"]
+    assert v["max_difference_m"] == doc["velocity_max_difference_m"] <= BOUND_M
+    assert v["naive_min_difference_m"] == pytest.approx(doc["velocity_naive_min_difference_m"], rel=1e-9)
+    assert v["naive_departed"] == doc["velocity_naive_departed"] == ["paper-helix"]
+    text = " ".join((ROOT / "docs" / "reproduction" / "README.md").read_text().split())
+    assert "Fig. 4(b) fly paper-ramp and paper-helix" in text

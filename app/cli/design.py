@@ -91,7 +91,8 @@ def run_table1(args: argparse.Namespace) -> int:
 def run_check(args: argparse.Namespace) -> int:
     """Theorem III.3 per grid point, dense-grid stability, the linearization property."""
     from core.mission import load_mission
-    from core.report import check_payload, design_for, terminal_progress
+    from core.report import check_payload, terminal_progress
+    from core.rotorcraft.design import design_for
 
     mission = load_mission(args.mission)
     check_json(args)

@@ -173,7 +173,7 @@ def velocity_implementation_check(weights: H2Weights | None = None, missions=VEL
     the Eq. 23 controller and the velocity implementation of Fig. 4(b) fly the same path.
 
     Per mission (default paper-ramp and paper-helix, each with its single-rate design family,
-    core.report.design_for(mission, "single", weights=weights)), the three controllers are flown by
+    core.rotorcraft.design.design_for(mission, "single", weights=weights)), the three controllers are flown by
     :func:`fly_stepped` and the largest distance between flown positions over the whole flight is
     reported [m]: Eq. 23 against the velocity implementation, and Eq. 23 against the naive
     trim-feedforward scheduler (TrimFeedforwardController) for contrast. ``max_difference_m`` is the
@@ -181,7 +181,7 @@ def velocity_implementation_check(weights: H2Weights | None = None, missions=VEL
     the missions where the naive flight lasted (``naive_departed`` lists those where it did not).
     """
     from core.mission import load_mission
-    from core.report import design_for
+    from core.rotorcraft.design import design_for
 
     per = {}
     for name in missions:

@@ -26,7 +26,7 @@ import os
 import tempfile
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
@@ -40,7 +40,10 @@ from core.rotorcraft.presets import load_weights
 from core.rotorcraft.trim import Trim, trim
 from core.scheduling import QuadraticFamily, fit_quadratic
 
-__all__ = ["DesignConfig", "DesignFamily", "design_family", "dense_check", "frozen_closed_loops", "linearize", "table1",
+if TYPE_CHECKING:
+    from core.mission import Mission
+
+__all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "dense_check", "frozen_closed_loops", "linearize", "table1",
            "DEFAULT_WEIGHTS"]
 
 Progress = Callable[[float, str], None]
@@ -432,6 +435,19 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
     if cache:
         _cache_store(fam)
     return fam
+
+
+def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
+               weights: H2Weights | None = None) -> DesignFamily:
+    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
+    the GPS period [s] and the H2 weights (default: DesignConfig's)."""
+    cfg = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
+                       position_period=position_period, **({} if weights is None else {"weights": weights}))
+    if sensors == "single":
+        cfg = cfg.single_rate()
+    elif sensors != "multi":
+        raise InputError(f"sensors = {sensors!r} must be 'multi' or 'single'")
+    return design_family(cfg, progress=progress)
 
 
 def frozen_closed_loops(design: DesignFamily, alphas, model: str = "design") -> list[PeriodicSS]:

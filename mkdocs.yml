@@ -23,6 +23,7 @@ nav:
   - The library:
       - Guide: library.md
       - API reference: api.md
+      - Examples: examples.md
   - Reproduction of the paper: reproduction/README.md
   - Benchmarks: benchmarks.md
   - Security: security.md

@@ -54,6 +54,27 @@ def test_the_site_builds_strict_and_its_api_pages_show_the_public_functions(tmp_
     assert (tmp_path / "site" / "reproduction" / "index.html").is_file()
 
 
+def examples_markdown() -> str:
+    """docs/examples.md: every script of examples/, its docstring as the text and its code below."""
+    import ast
+
+    parts = ["# Examples", "", "The scripts of the repository's `examples/` folder, each run by "
+             "`tests/test_examples.py` (regenerate this page with `python3 tests/test_docs.py`).", ""]
+    for path in sorted((ROOT / "examples").glob("[0-9][0-9]_*.py")):
+        src = path.read_text()
+        doc = ast.get_docstring(ast.parse(src)) or ""
+        title, _, body = doc.partition("\n")
+        code = src.split('"""', 2)[2].lstrip("\n")
+        parts += [f"## {title.strip()}", "", f"`examples/{path.name}`", "", body.strip(), "", "```python",
+                  code.rstrip(), "```", ""]
+    return "\n".join(parts)
+
+
+def test_the_examples_page_shows_the_examples_as_they_are():
+    assert (ROOT / "docs" / "examples.md").read_text() == examples_markdown(), \
+        "docs/examples.md is stale: python3 tests/test_docs.py"
+
+
 def test_every_docstring_reference_points_inside_the_repository():
     bad = []
     for path in list((ROOT / "core").rglob("*.py")) + list((ROOT / "app").rglob("*.py")):
@@ -61,3 +82,7 @@ def test_every_docstring_reference_points_inside_the_repository():
             if re.search(r"\bshared/(MATH|DESIGN|reference|paper)", line) or "../shared" in line:
                 bad.append(f"{path.relative_to(ROOT)}:{i}")
     assert not bad, bad
+
+
+if __name__ == "__main__":
+    (ROOT / "docs" / "examples.md").write_text(examples_markdown())

@@ -41,7 +41,7 @@ ch. 13). Which path runs when:
    found by structure-preserving doubling (Chu, Fan, Lin & Wang 2004), and
    one backward pass in Joseph form (A + B F)' X (A + B F) + (C + D F)'(C + D F),
    symmetrized, gives every other tick (the pass contracts errors along the
-   closed loop; the plain-recursion divergence of MATH.md §3 cannot occur).
+   closed loop: the divergence of the plain recursion iterated from a guess cannot occur).
    Doubling starts from H = C~'C~, so it needs (C~, A~) detectable, more than
    (iii): it fails when D is square (C~ = 0), when an unstable mode is unseen
    by the cost, or when the closed loop is within 1e-10 of the circle.

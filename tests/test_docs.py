@@ -77,9 +77,11 @@ def test_the_examples_page_shows_the_examples_as_they_are():
 
 def test_every_docstring_reference_points_inside_the_repository():
     bad = []
-    for path in list((ROOT / "core").rglob("*.py")) + list((ROOT / "app").rglob("*.py")):
+    paths = [p for d in ("core", "app", "tests", "benchmarks", "examples", "docs") for p in (ROOT / d).rglob("*")
+             if p.suffix in (".py", ".md", ".toml")] + [ROOT / "README.md"]
+    for path in paths:
         for i, line in enumerate(path.read_text().splitlines(), 1):
-            if re.search(r"\bshared/(MATH|DESIGN|reference|paper)", line) or "../shared" in line:
+            if re.search(r"\bshared/|MATH\.md|DESIGN\.md|xcell60\.md", line) and path.name != "test_docs.py":
                 bad.append(f"{path.relative_to(ROOT)}:{i}")
     assert not bad, bad
 

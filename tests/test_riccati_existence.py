@@ -165,7 +165,7 @@ def well_conditioned_plant():
 
 
 def filter_residual(P, ny, nu, Y):
-    """||Y - Ric(Y)||_F / ||Y||_F of the h = 1 filter equation, written out (MATH.md §3)."""
+    """||Y - Ric(Y)||_F / ||Y||_F of the h = 1 filter equation, written out."""
     A, B1, B2, C1, C2, D11, D12, D21, D22 = (M[0] for M in partition(P, ny, nu))
     G = A @ Y @ C2.T + B1 @ D21.T
     rhs = A @ Y @ A.T + B1 @ B1.T - G @ np.linalg.solve(D21 @ D21.T + C2 @ Y @ C2.T, G.T)
@@ -209,7 +209,7 @@ def test_residuals_per_tick_are_reported_and_serializable():
     r = res.residuals
     assert r.control.shape == (4,) and r.filter.shape == (4,)
     assert r.control_max == r.control.max() and r.filter_max == r.filter.max() < 1e-12
-    # the control residual of tick k, written out independently (MATH.md §3), is at round-off too
+    # the control residual of tick k, written out independently, is at round-off too
     A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, 3, 2)
     for k in range(4):
         X1 = res.control.X[(k + 1) % 4]

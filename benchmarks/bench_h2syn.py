@@ -124,6 +124,11 @@ def main() -> None:
 
     base_res = base.h2syn(P, nmeas, ncon)
     assert abs(base_res.norm - res.norm) <= 1e-9 * res.norm, (base_res.norm, res.norm)
+    rel = lambda a, b: float(np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(np.asarray(b)).max(), 1e-300))  # noqa: E731
+    same = {"X": rel(res.control.X, base_res.control.X), "Y": rel(res.filter.Y, base_res.filter.Y),
+            "A_K": rel(res.controller.A, base_res.controller.A), "B_K": rel(res.controller.B, base_res.controller.B),
+            "C_K": rel(res.controller.C, base_res.controller.C), "D_K": rel(res.controller.D, base_res.controller.D),
+            "norm": abs(res.norm - base_res.norm) / base_res.norm}
 
     (t_ours, t_base), (c_ours, c_base) = interleaved(
         [lambda: h2syn(P, nmeas, ncon), lambda: base.h2syn(P, nmeas, ncon)], args.repeats)
@@ -161,6 +166,7 @@ def main() -> None:
         "naive_per_phase_dare_median_ms": 1e3 * med_naive,
         "speedup": med_naive / med_ours,
         "max_relative_difference_X_Y": agree,
+        "max_relative_difference_vs_baseline": same,
         "residuals": res.residuals.as_dict() | {"control": None, "filter": None},
         "closed_loop_norm": res.norm,
         "fallback": {
@@ -186,6 +192,7 @@ def main() -> None:
     print(f"h2syn of {args.baseline} (interleaved)  median {result['baseline_h2syn_median_ms']:7.2f} ms  (min "
           f"{result['baseline_h2syn_min_ms']:.2f}); ratio new/old {result['ratio_new_over_baseline_median']:.3f} "
           f"(medians), {result['ratio_new_over_baseline_min']:.3f} (minima)")
+    print(f"against {args.baseline}: largest relative difference " + ", ".join(f"{k} {v:.1e}" for k, v in same.items()))
     print(f"CPU time (process): new median {1e3 * cpu_ours:.2f} ms, {args.baseline} {1e3 * cpu_base:.2f} ms, "
           f"ratio {cpu_ours / cpu_base:.3f}")
     print(f"naive: lifted DARE at each phase median {result['naive_per_phase_dare_median_ms']:7.2f} ms  (Riccati part only)")

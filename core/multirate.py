@@ -53,17 +53,10 @@ __all__ = [
     "local_controller",
     "design_local",
     "table1_sweep",
-    "PAPER_OUTPUT_NAMES",
-    "PAPER_INPUT_NAMES",
 ]
 
 _REL_TICK_TOL = 1e-9
 
-PAPER_OUTPUT_NAMES = (
-    "u_B", "v_B", "w_B", "p_B", "q_B", "r_B", "x", "y", "z", "phi", "theta", "psi",
-    "x_e", "y_e", "z_e", "psi_e",
-)  # y_m = x_e = [v; omega; p; lambda], y_r = [p_e; psi_e] (Sec. V.C)
-PAPER_INPUT_NAMES = ("theta_0", "theta_1s", "theta_1c", "theta_0t")
 
 
 #: the largest pattern period h [ticks] a Schedule accepts: co-prime channel periods multiply
@@ -223,24 +216,6 @@ class Schedule:
             output_names=None if output_names is None else tuple(output_names),
             input_names=None if input_names is None else tuple(input_names),
             patterns=(gamma, omega),
-        )
-
-    @classmethod
-    def paper(cls, position_period: float = 0.4, base_period: float = 0.02) -> "Schedule":
-        """The paper's sensor suite (Sec. V.C): t_s = 0.02 s, position at t_sp, all else and inputs at t_s.
-
-        Outputs y = [y_m; y_r] with y_m = x_e = [v(3); omega(3); p(3); lambda(3)] and
-        y_r = [p_e(3); psi_e]; so Gamma_mk = I_12 at k = 0, else diag(1_3, 1_3, 0_3, 1_3),
-        and Gamma_rk = I_4 at k = 0, else diag(0_3, 1) (for t_sp = 0.4 s, h = 20).
-        """
-        f, s = base_period, position_period
-        return cls(
-            base_period,
-            output_periods=(f,) * 6 + (s,) * 3 + (f,) * 3 + (s,) * 3 + (f,),
-            input_periods=(f,) * 4,
-            n_regulated=4,
-            output_names=PAPER_OUTPUT_NAMES,
-            input_names=PAPER_INPUT_NAMES,
         )
 
     # -- sizes and patterns ------------------------------------------------------
@@ -811,14 +786,14 @@ def table1_sweep(
     Cm: np.ndarray,
     Cr: np.ndarray,
     weights: H2Weights,
-    periods: Sequence[float] = (0.02, 0.04, 0.1, 0.2, 0.4),
-    schedule_for: Callable[[float], Schedule] = Schedule.paper,
+    periods: Sequence[float],
+    schedule_for: Callable[[float], Schedule],
 ) -> SweepResult:
     """Closed-loop H2 norm of :func:`design_local` for each slow-channel period (Table 1).
 
     (A, B, Cm, Cr) is the continuous-time plant (Eq. 11); ``schedule_for(T)``
-    gives the schedule with the slow channel at period T (default: the
-    paper's suite, position at T). Each point discretizes at the schedule's
+    gives the schedule with the slow channel at period T (the paper's suite:
+    core.rotorcraft.paper.paper_schedule). Each point discretizes at the schedule's
     base tick (Eq. 16). A failed design gives nan and its message, so a
     sweep always returns every point.
     """

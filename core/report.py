@@ -18,11 +18,12 @@ from core.errors import InputError, SynthesisError
 from core.plant import partition
 from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
-from core.multirate import H2Weights, Schedule, h2_plant, theorem_iii3, zoh
-from core.rotorcraft.calibration import PAPER_TABLE1, TABLE1_PERIODS
+from core.multirate import H2Weights, h2_plant, theorem_iii3, zoh
+from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 from core.rotorcraft.design import (DesignConfig, DesignFamily, dense_check, design_for, frozen_closed_loops,
                                    linearize, table1)
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
+from core.rotorcraft.paper import paper_schedule
 from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
 from core.text import plain_title
@@ -57,7 +58,7 @@ def lti_h2_norm(config: DesignConfig, alpha: float = 0.0) -> float:
     tr = trim(config.speed, alpha, config.yaw_rate, config.psi_ct)
     A_e, B_e = error_jacobians(tr)
     Ad, Bd = zoh(A_e, B_e, config.base_period)
-    sch = Schedule.paper(position_period=config.base_period, base_period=config.base_period)
+    sch = paper_schedule(position_period=config.base_period, base_period=config.base_period)
     P = h2_plant(Ad, Bd, np.eye(12), regulated_output_matrix(), sch, config.weights)
     A, B1, B2, C1, C2, D11, D12, D21, D22 = (M[0] for M in partition(P, sch.n_outputs, sch.n_inputs))
     AK, BK, CK, DK = lti_h2_controller(A, B1, B2, C1, C2, D12, D21)

@@ -13,7 +13,7 @@ from core.multirate import augmented_plant, h2_plant, theorem_iii3
 from core.rotorcraft.design import DesignConfig, linearize
 
 cfg = DesignConfig(speed=1.0, position_period=0.4, base_period=0.02)
-sch = cfg.schedule  # Schedule.paper: y = [y_m (12); y_r (4)], inputs at every tick
+sch = cfg.schedule  # core.rotorcraft.paper.paper_schedule: y = [y_m (12); y_r (4)], inputs at every tick
 print(sch.describe())
 for k in (0, 1):
     names = [n for n, g in zip(sch.output_names, sch.gamma(k)) if g]

@@ -10,7 +10,8 @@ import pytest
 
 from core.errors import InputError
 from core.mission import Mission, Segment
-from core.rotorcraft.calibration import PAPER_TABLE1, CalibrationTarget, apply_factors, calibrate
+from core.rotorcraft.calibration import CalibrationTarget, apply_factors, calibrate
+from core.rotorcraft.paper import PAPER_TABLE1
 from core.rotorcraft.design import DesignConfig, design_family
 from core.rotorcraft.presets import load_weights
 from core.simulate import simulate
@@ -37,7 +38,8 @@ def test_calibration_improves_a_deliberately_bad_start(bad_start):
 
 
 def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start):
-    from core.multirate import Schedule, h2_plant, zoh
+    from core.multirate import h2_plant, zoh
+    from core.rotorcraft.paper import paper_schedule
     from core.rotorcraft.design import frozen_closed_loops
     from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
     from core.rotorcraft.trim import trim
@@ -52,7 +54,7 @@ def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start
     Ad, Bd = zoh(*error_jacobians(trim(1.0, 0.0, 0.0, 0.0)), 0.02)
     norms = []
     for T in PAPER_PERIODS:
-        sch = Schedule.paper(position_period=T, base_period=0.02)
+        sch = paper_schedule(position_period=T, base_period=0.02)
         norm, radius, _, _ = lifted_dare_design(h2_plant(Ad, Bd, np.eye(12), regulated_output_matrix(), sch, w),
                                                 sch.n_outputs, sch.n_inputs)
         assert radius < 1

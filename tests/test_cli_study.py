@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from core.rotorcraft.calibration import PAPER_TABLE1
+from core.rotorcraft.paper import PAPER_TABLE1
 from core.rotorcraft.presets import load_weights
 
 SHORT = """name = "short"

@@ -30,7 +30,7 @@ def test_the_batch_help_says_the_codes_default(capsys):
 
 
 def test_simulate_names_the_actuators(tmp_path, monkeypatch, capsys):
-    from core.multirate import PAPER_INPUT_NAMES
+    from core.rotorcraft.paper import PAPER_INPUT_NAMES
 
     f = tmp_path / "m.toml"
     f.write_text(SEG)

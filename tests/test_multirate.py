@@ -23,12 +23,13 @@ from core.multirate import (
     theorem_iii3,
     zoh,
 )
+from core.rotorcraft.paper import paper_schedule
 from core.periodic import PeriodicSS, is_detectable, is_stabilizable, series
 
 
 # -- Schedule ------------------------------------------------------------------------
 def test_paper_schedule_gives_the_papers_gammas():
-    s = Schedule.paper()
+    s = paper_schedule()
     assert s.h == 20 and s.n_measured == 12 and s.n_regulated == 4 and s.n_inputs == 4
     slow_m = np.r_[np.ones(3), np.ones(3), np.zeros(3), np.ones(3)]
     slow_r = np.r_[np.zeros(3), 1.0]
@@ -37,7 +38,7 @@ def test_paper_schedule_gives_the_papers_gammas():
         np.testing.assert_array_equal(s.gamma_r(k), np.ones(4) if k == 0 else slow_r)
         np.testing.assert_array_equal(s.omega(k), np.ones(4))
     np.testing.assert_array_equal(s.gamma(21), s.gamma(1))  # periodic in k
-    assert Schedule.paper(0.02).h == 1 and Schedule.paper(0.1).h == 5 and Schedule.paper(0.04).h == 2
+    assert paper_schedule(0.02).h == 1 and paper_schedule(0.1).h == 5 and paper_schedule(0.04).h == 2
     text = s.describe()
     assert "output x (measured): sampled ticks 0\n" in text and "output psi_e (regulated): sampled every tick" in text
 
@@ -169,7 +170,7 @@ def _random_plant(rng, n, m, pm, pr):
 
 
 def test_paper_sizes_give_28_states_and_16_measurements():
-    s = Schedule.paper()
+    s = paper_schedule()
     Ad, Bd, Cdm, Cdr = _random_plant(np.random.default_rng(0), 12, 4, 12, 4)
     Ga = augmented_plant(Ad, Bd, Cdm, Cdr, s)
     assert (Ga.h, Ga.n, Ga.noutputs, Ga.ninputs) == (20, 28, 16, 8)
@@ -423,8 +424,8 @@ def test_plant_sizes_are_checked_against_the_schedule():
 
 
 def test_schedules_compare_by_their_patterns():
-    assert Schedule.paper(0.4) == Schedule.paper() and Schedule.paper(0.4) != Schedule.paper(0.2)
-    assert len({Schedule.paper(0.4), Schedule.paper(), Schedule.paper(0.2)}) == 2
+    assert paper_schedule(0.4) == paper_schedule() and paper_schedule(0.4) != paper_schedule(0.2)
+    assert len({paper_schedule(0.4), paper_schedule(), paper_schedule(0.2)}) == 2
     g = np.ones((2, 2))
     g2 = g.copy()
     g2[1, 1] = 0

@@ -14,6 +14,7 @@ import pytest
 
 from core.errors import SynthesisError
 from core.multirate import H2Weights, Schedule, design_local, table1_sweep, zoh
+from core.rotorcraft.paper import paper_schedule
 from core.periodic import PeriodicSS, h2norm, lft
 
 # 4 states, 2 inputs, 3 measured outputs, 2 regulated outputs (p2 is regulated but not measured)
@@ -146,7 +147,7 @@ def _paper_sized_continuous_plant(seed=0):
 
 def test_paper_sized_design():
     A, B, Cm, Cr = _paper_sized_continuous_plant()
-    s = Schedule.paper(0.4)
+    s = paper_schedule(0.4)
     Ad, Bd = zoh(A, B, s.base_period)
     d = design_local(Ad, Bd, Cm, Cr, s, H2Weights(increment_noise_std=1.0))
     assert d.plant.n == 28 and d.C_K.n == 28 and d.C_K.ninputs == 16
@@ -190,6 +191,7 @@ def test_table1_sweep_single_rate_point_matches_python_control_and_is_locally_op
 
 def test_table1_sweep_on_the_paper_schedule():
     A, B, Cm, Cr = _paper_sized_continuous_plant()
-    res = table1_sweep(A, B, Cm, Cr, H2Weights(increment_noise_std=1.0), periods=(0.02, 0.1, 0.4))
+    res = table1_sweep(A, B, Cm, Cr, H2Weights(increment_noise_std=1.0), periods=(0.02, 0.1, 0.4),
+                       schedule_for=paper_schedule)
     np.testing.assert_array_equal(res.h, [1, 5, 20])
     assert all(e is None for e in res.errors) and np.all(np.isfinite(res.norms))

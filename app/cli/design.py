@@ -65,7 +65,7 @@ def run_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level);
     --position-period is marked (and added when it is not one of the paper's periods)."""
     from core.report import ratio_text, table1_payload
-    from core.rotorcraft.calibration import PAPER_TABLE1, TABLE1_PERIODS
+    from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
     from core.rotorcraft.design import DesignConfig
 
     check_json(args)

@@ -13,7 +13,7 @@ from core.rotorcraft.model_error import ModelError
 def run_simulate(args: argparse.Namespace) -> int:
     """Fly a mission on the truth model under the Eq. 23 controller."""
     from core.mission import check_ticks, load_mission
-    from core.multirate import PAPER_INPUT_NAMES
+    from core.rotorcraft.paper import PAPER_INPUT_NAMES
     from core.report import run_summary, terminal_progress
     from core.rotorcraft.design import design_for
     from core.simulate import SimSettings, simulate

@@ -49,18 +49,15 @@ from scipy.optimize import least_squares
 from core.errors import InputError, MRTrackError
 from core.mission import Mission, load_mission
 from core.multirate import H2Weights
+from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 from core.rotorcraft.design import DesignConfig, PAPER_ALPHA_GRID_DEG, dense_check, design_family, table1
 from core.rotorcraft.presets import load_weights
 from core.toml_input import read_toml
 
-__all__ = ["PAPER_TABLE1", "TABLE1_PERIODS", "CalibrationTarget", "CalibrationResult", "calibrate",
+__all__ = ["CalibrationTarget", "CalibrationResult", "calibrate",
            "apply_factors", "steady_errors", "RHO_LIMIT", "SETTLE_LIMIT_M"]
 
 MAX_TARGET_BYTES = 64 * 1024  # a target file: a few dozen periods and norms
-
-#: Table 1 of the paper: t_sp [s] and the closed-loop H2 norm (V = 1 m/s, level flight).
-TABLE1_PERIODS = (0.02, 0.04, 0.1, 0.2, 0.4)
-PAPER_TABLE1 = (10.40, 11.08, 12.18, 13.15, 14.27)
 
 #: the largest truth-model multiplier the calibration accepts (stable with a margin)
 RHO_LIMIT = 0.99

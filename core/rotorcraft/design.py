@@ -36,6 +36,7 @@ from core.multirate import H2Weights, Schedule, design_local, local_controller, 
 from core.periodic import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.params import XCellParams
+from core.rotorcraft.paper import paper_schedule
 from core.rotorcraft.presets import load_weights
 from core.rotorcraft.trim import Trim, trim
 from core.scheduling import QuadraticFamily, fit_quadratic
@@ -98,7 +99,7 @@ class DesignConfig:
 
     @property
     def schedule(self) -> Schedule:
-        return Schedule.paper(position_period=self.position_period, base_period=self.base_period)
+        return paper_schedule(position_period=self.position_period, base_period=self.base_period)
 
     @property
     def alphas(self) -> np.ndarray:
@@ -488,5 +489,5 @@ def table1(config: DesignConfig, periods: Sequence[float] = (0.02, 0.04, 0.1, 0.
     A_e, B_e = error_jacobians(tr)
     return table1_sweep(
         A_e, B_e, np.eye(A_e.shape[0]), regulated_output_matrix(), config.weights, periods,
-        schedule_for=lambda T: Schedule.paper(position_period=T, base_period=config.base_period),
+        schedule_for=lambda T: paper_schedule(position_period=T, base_period=config.base_period),
     )

@@ -83,3 +83,25 @@ def test_the_cycle_finder_finds_a_cycle():
 def test_core_imports_nothing_from_app():
     bad = sorted((m, t) for m, ts in _graph().items() if m.startswith("core") for t in ts if t.startswith("app"))
     assert bad == []
+
+
+def test_importing_core_changes_nothing_and_the_command_line_limits_blas_threads():
+    """`import core` (and the whole library) leaves the process's thread settings alone; the command line,
+    an entry point, sets one BLAS thread before numpy loads (core.threads)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env["PYTHONPATH"] = str(ROOT)
+    probe = "import os, sys; {imp}; print(os.environ.get('OPENBLAS_NUM_THREADS'), 'numpy' in sys.modules)"
+    lib = subprocess.run([sys.executable, "-c", probe.format(imp="import core, core.h2, core.simulate")],
+                         env=env, capture_output=True, text=True, timeout=120)
+    assert lib.stdout.split() == ["None", "True"], lib.stdout + lib.stderr
+    cli = subprocess.run([sys.executable, "-c", probe.format(imp="import app.cli")], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert cli.stdout.split()[0] == "1", cli.stdout + cli.stderr
+    first = subprocess.run([sys.executable, "-c", "import sys; from core.threads import limit_blas_threads; "
+                            "print(limit_blas_threads(), 'numpy' in sys.modules)"], env=env, capture_output=True,
+                           text=True, timeout=60)
+    assert first.stdout.split() == ["True", "False"], first.stdout + first.stderr

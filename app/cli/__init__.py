@@ -12,11 +12,15 @@ and every output path is checked before anything is computed.
 
 from __future__ import annotations
 
-import argparse
-import sys
-from typing import Sequence
+from core.threads import limit_blas_threads
 
-from core.errors import MRTrackError
+limit_blas_threads()  # first, before numpy loads (core.threads says why)
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+from typing import Sequence  # noqa: E402
+
+from core.errors import MRTrackError  # noqa: E402
 
 __all__ = ["main", "build_parser"]
 

@@ -43,6 +43,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from app import process_pool
 from app.guard import md_text
 from core.errors import Cancelled, MRTrackError
 
@@ -259,7 +260,7 @@ class StudyRunner:
         self._kill_pool()
 
     def worker_pids(self) -> list[int]:
-        return [p.pid for p in getattr(self._pool, "_processes", {}).values() if p.is_alive()]
+        return process_pool.live_pids(self._pool)
 
     # -- the owners' side (under the runner's lock; events delivered after it is released) ------------
     def _waiting_of(self, owner: StudyOwner) -> _Study | None:
@@ -356,15 +357,7 @@ class StudyRunner:
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        procs = list(getattr(pool, "_processes", {}).values())
-        for p in procs:
-            try:
-                p.kill()
-            except (OSError, ValueError):
-                pass
-        pool.shutdown(wait=False, cancel_futures=True)
-        for p in procs:
-            p.join(5.0)
+        process_pool.kill(pool)
         try:
             self._queue.close()
             self._queue.cancel_join_thread()

@@ -43,7 +43,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
-from app import jobs
+from app import jobs, process_pool
 from app.state import AppState, Published, Settings
 from core.errors import Cancelled, MRTrackError
 
@@ -109,7 +109,7 @@ class _Lane:
         return pool
 
     def pids(self) -> list[int]:
-        return [p.pid for p in getattr(self.pool, "_processes", {}).values() if p.is_alive()]
+        return process_pool.live_pids(self.pool)
 
     def silent(self, now: float) -> bool:
         last = self.beat.value
@@ -120,15 +120,7 @@ class _Lane:
     def replace(self, why: str) -> None:
         """Kill the worker process (also when stopped: SIGKILL ends a stopped process) and start another."""
         self.owner.replaced.append(why)
-        procs = list(getattr(self.pool, "_processes", {}).values())
-        for p in procs:
-            try:
-                p.kill()
-            except (OSError, ValueError):
-                pass
-        self.pool.shutdown(wait=False, cancel_futures=True)
-        for p in procs:
-            p.join(5.0)
+        process_pool.kill(self.pool)
         old = self.queue
         self.pool = self._new_pool()
         try:
@@ -138,13 +130,7 @@ class _Lane:
             pass
 
     def shutdown(self) -> None:
-        procs = list(getattr(self.pool, "_processes", {}).values())
-        self.pool.shutdown(wait=False, cancel_futures=True)
-        for p in procs:  # a design still running is not waited for
-            p.join(2.0)
-            if p.is_alive():
-                p.terminate()
-                p.join(2.0)
+        process_pool.stop(self.pool)  # a design still running is not waited for
         self.queue.close()
         self.queue.join_thread()
 

@@ -11,8 +11,16 @@ import numpy as np
 
 from app.compare import flight_verdict, level_norm
 from app.guard import md_text
-from app.plot_data import (CURSOR_SERIES, FAILURE_SCALE, PLOT_SCALES, TIME_LEGEND, table1_marked, thinned_series,
-                           time_plots, with_cursor)
+from app.plot_data import (
+    CURSOR_SERIES,
+    FAILURE_SCALE,
+    PLOT_SCALES,
+    TIME_LEGEND,
+    table1_marked,
+    thinned_series,
+    time_plots,
+    with_cursor,
+)
 from core import report, style
 
 PLOT_HEIGHT = 180

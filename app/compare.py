@@ -53,18 +53,18 @@ class Snapshot:
     h2_norm: float
 
     @classmethod
-    def of(cls, pub: Any) -> "Snapshot":
+    def of(cls, pub: Any) -> Snapshot:
         m = pub.settings.mission
         single = metrics_of(pub.single_run, pub.family, m) if pub.single_run is not None else None
         return cls(pub.request_id, pub.settings, pub.run, pub.single_run, metrics_of(pub.run, pub.family, m),
                    single, level_norm(pub.family))
 
-    def light(self) -> "Snapshot":
+    def light(self) -> Snapshot:
         """The same result without its runs: settings and metrics only (a history entry; its restore
         flies the settings again)."""
         return dataclasses.replace(self, run=None, single_run=None)
 
-    def overlay(self) -> "Snapshot":
+    def overlay(self) -> Snapshot:
         """The same result with its runs thinned to :data:`OVERLAY_TICKS` (a pinned baseline); itself when
         they are that short already."""
         run = self.run.thinned(OVERLAY_TICKS)

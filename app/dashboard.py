@@ -31,12 +31,12 @@ from typing import Any
 import viser
 
 from app.export_runner import ExportRunner
+from app.gps_study import NAME as STUDY_NAME
+from app.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.guard import ClientGuard
 from app.memory import fix_mmap_threshold
 from app.session import Session
 from app.state import Published, Settings
-from app.gps_study import NAME as STUDY_NAME
-from app.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.studies import StudyEvent, StudyRunner
 from app.worker import Dispatcher
 from core.errors import InputError

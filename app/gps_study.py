@@ -3,7 +3,8 @@ run in the background (app.studies.StudyRunner), plotted as RMS |p_E| and the H2
 for the multi-rate and the single-rate design, the current t_sp marked.
 
 The sweep flies the session's design (its weights, base tick and alpha grid) with the Sensors tab's
-noise levels, over the chosen number of seeds (the mean over the seeds is plotted); the periods are core.sweep.SWEEP_PERIODS that are whole multiples of the base
+noise levels, over the chosen number of seeds (the mean over the seeds is plotted); the periods are
+core.sweep.SWEEP_PERIODS that are whole multiples of the base
 tick (at most MAX_TICKS of them), plus the current t_sp. The app plots what core returns.
 """
 

@@ -166,7 +166,7 @@ class ClientGuard:
         self._dropped: set[type] = set()
         self._renders: dict[int, tuple[int, int]] = {}  # client id -> (width, height) of the render it owes
 
-    def install(self) -> "ClientGuard":
+    def install(self) -> ClientGuard:
         """Guard the server's handlers now, and each connection's as it opens (before any of its
         messages is handled: viser awaits the connect callbacks before it reads the socket)."""
         handlers = self.server._websock_server._incoming_handlers

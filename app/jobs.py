@@ -27,7 +27,7 @@ _queue = None
 _newest = None  # multiprocessing RawValue("q"): the newest request id
 _beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
 HEARTBEAT_S = 0.2
-_families: "OrderedDict[Any, tuple[Any, Any]]" = OrderedDict()
+_families: OrderedDict[Any, tuple[Any, Any]] = OrderedDict()
 _CACHE = 6
 
 

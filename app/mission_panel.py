@@ -11,11 +11,26 @@ import numpy as np
 from app import export
 from app.guard import md_text
 from app.panel import PanelHost
-from app.state import LIMITS, Settings, check_alpha, check_mission, check_range, design_config_for, segment_fields, \
-    segment_from_fields
+from app.state import (
+    LIMITS,
+    Settings,
+    check_alpha,
+    check_mission,
+    check_range,
+    design_config_for,
+    segment_fields,
+    segment_from_fields,
+)
 from core.errors import InputError
-from core.mission import (BUILTIN_MISSIONS, MAX_FILE_BYTES, MAX_NAME_CHARS, Mission, builtin_mission, check_ticks,
-                          mission_from_toml)
+from core.mission import (
+    BUILTIN_MISSIONS,
+    MAX_FILE_BYTES,
+    MAX_NAME_CHARS,
+    Mission,
+    builtin_mission,
+    check_ticks,
+    mission_from_toml,
+)
 from core.rotorcraft.presets import preset_matching
 
 #: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.state.LIMITS[key]),

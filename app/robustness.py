@@ -155,4 +155,4 @@ class RobustnessPanel(StudyPanel):
         self.hist.data = histogram_data(r)
         self.hist.visible = True
         note = "" if fresh else "  \n*of an earlier design or mission: run it again (its flights are hidden)*"
-        self.status_md.content = f"<span id='mc-state'>Monte Carlo done</span>  \n" + summary_text(r) + note
+        self.status_md.content = "<span id='mc-state'>Monte Carlo done</span>  \n" + summary_text(r) + note

@@ -33,9 +33,18 @@ import numpy as np
 import viser
 import viser.transforms as vtf
 
-from app.view_geometry import (DEVIATION_GAIN, VIEW_DIR, deviation_text, exaggerated,  # noqa: F401 (app.scene's names)
-                               exaggerated_at, project, reference_at, to_view)
+from app.view_geometry import (  # noqa: F401 (app.scene's names)
+    DEVIATION_GAIN,
+    VIEW_DIR,
+    deviation_text,
+    exaggerated,
+    exaggerated_at,
+    project,
+    reference_at,
+    to_view,
+)
 from core import style
+
 
 def static_asset(name: str) -> Path:
     """A web asset: installed as package data in app/static, or in a source checkout the top-level

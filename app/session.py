@@ -35,11 +35,10 @@ from app.playback_panel import PlaybackPanel
 from app.robustness import RobustnessPanel
 from app.scene import SceneView
 from app.sensors_panel import SensorsPanel
-from app.state import Published, Settings
+from app.state import Published, Settings, check_mission
 from app.status_panel import StatusPanel
 from app.studies import StudyEvent
 from core.errors import MRTrackError
-from app.state import check_mission
 from core.mission import check_ticks
 
 

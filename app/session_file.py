@@ -86,7 +86,7 @@ def session_toml(s: Settings) -> str:
     """The session file of ``s`` (module docstring); :func:`session_from_toml` reads it back to ``s``."""
     d = s.design
     noise = [level / to_si for (_, to_si), level in zip(NOISE_FIELDS, s.noise_std)]
-    out = [f"# mrtrack dashboard session: load it on the Compare tab", f"format = {_toml_value(FORMAT)}",
+    out = ["# mrtrack dashboard session: load it on the Compare tab", f"format = {_toml_value(FORMAT)}",
            f"single_rate = {_toml_value(s.single_rate)}", "", mission_toml(s.mission, "mission."), "[sensors]",
            f"base_period_s = {_toml_value(d.base_period)}", f"position_period_s = {_toml_value(d.position_period)}",
            f"noise = {_toml_value(s.noise)}", f"seed = {int(s.seed)}"]

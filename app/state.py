@@ -33,7 +33,8 @@ LIMITS = {
     "yaw_rate_deg": (-60.0, 60.0),
     "psi_ct_deg": (-180.0, 180.0),
     "base_period": SAMPLING["base_period"],  # core.limits: the same for every front end
-    "position_ticks": (1, 100),  # the GPS period in base ticks: 2 s at the 0.02 s tick, as far as the GPS-period study (core.limits allows 500)
+    # the GPS period in base ticks: 2 s at the 0.02 s tick, as far as the GPS-period study (core.limits allows 500)
+    "position_ticks": (1, 100),
     "png_px": (64, 4096),
     "seed": (0, 2**31 - 1),
     "noise v [m/s]": (0.0, 1.0),
@@ -159,7 +160,7 @@ class Settings:
     single_rate: bool = False
 
     @classmethod
-    def initial(cls, mission_name: str = DEFAULT_MISSION) -> "Settings":
+    def initial(cls, mission_name: str = DEFAULT_MISSION) -> Settings:
         from core.rotorcraft.presets import START_PRESET, load_weights
 
         m = builtin_mission(mission_name)

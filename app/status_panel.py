@@ -23,7 +23,8 @@ STATUS_MARK = "<span id='status'></span>"
 #: the status block stays at the top of the GUI panel when the panel scrolls (its wrappers must not clip);
 #: a uPlot legend row of class NO_LEGEND is hidden (an overlaid run is listed once, app.plot_data), and the
 #: legends' type is small enough for a plot's channels and both overlaid runs on one line
-PAGE_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) { overflow: clip !important; min-width: 0; }"
+PAGE_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) "
+            "{ overflow: clip !important; min-width: 0; }"
             ".mantine-ScrollArea-viewport div:has(> p #status)"
             " { position: sticky; top: 0; z-index: 4; background: var(--mantine-color-body, #fff);"
             " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }"
@@ -81,7 +82,8 @@ def legend_html() -> str:
     for role in ("reference", "multirate", "single", "baseline", "gps"):
         c = style.hex_color(role)
         if role == "gps":
-            swatch = f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};margin:0 9px'></span>"
+            swatch = (f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};"
+                      "margin:0 9px'></span>")
         else:
             line = {"single": "dashed", "baseline": "dotted"}.get(role, "solid")
             swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"

@@ -107,7 +107,7 @@ class _Study:
     name: str
     fn: Callable[..., Any]
     kwargs: dict
-    owner: "StudyOwner"
+    owner: StudyOwner
     reported_ahead: int = 0
 
 
@@ -173,7 +173,7 @@ class StudyPanel:
 class StudyOwner:
     """One session's view of a shared :class:`StudyRunner` (made by ``runner.owner(on_event)``)."""
 
-    def __init__(self, runner: "StudyRunner", on_event: Callable[[StudyEvent], None]) -> None:
+    def __init__(self, runner: StudyRunner, on_event: Callable[[StudyEvent], None]) -> None:
         self._runner = runner
         self._on_event: Callable[[StudyEvent], None] | None = on_event
         self._lock = threading.RLock()  # held while an event is delivered; re-entrant for on_event's calls

@@ -40,8 +40,8 @@ import time
 import traceback
 from collections import OrderedDict, deque
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 from app import jobs, process_pool
 from app.state import AppState, Published, Settings
@@ -89,7 +89,7 @@ class _Seat:
 class _Lane:
     """One worker process, its progress queue, heartbeat and ``newest`` id, and the thread that feeds it."""
 
-    def __init__(self, owner: "Dispatcher", index: int) -> None:
+    def __init__(self, owner: Dispatcher, index: int) -> None:
         self.owner, self.index = owner, index
         self._ctx = owner._ctx
         self.newest = self._ctx.RawValue("q", 0)
@@ -242,8 +242,8 @@ class Dispatcher:
         self.stopping = False
         self._seats: dict[int, _Seat] = {}  # id(state) -> seat
         self._order = itertools.count()
-        self._families: "OrderedDict[Any, Any]" = OrderedDict()
-        self._analysis: "OrderedDict[Any, dict | None]" = OrderedDict()
+        self._families: OrderedDict[Any, Any] = OrderedDict()
+        self._analysis: OrderedDict[Any, dict | None] = OrderedDict()
         self._analysing: set = set()  # designs a lane analyses now
         self._ctx = mp.get_context("spawn")
         self._lanes = [_Lane(self, i) for i in range(int(workers))]

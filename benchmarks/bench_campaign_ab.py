@@ -60,12 +60,14 @@ def main() -> None:
 
     print(f"load average {os.getloadavg()}")
     fam = design()
-    print("in process: %.1f ms wall, %.1f ms CPU a case" % batch(fam, n))
+    print("in process: {:.1f} ms wall, {:.1f} ms CPU a case".format(*batch(fam, n)))
     with local_cluster(1) as cl, Client(cl) as c:
         made = c.submit(design, pure=False)
-        print("on a worker, design made there: %.1f ms wall, %.1f ms CPU a case" % c.submit(batch, made, n, pure=False).result())
-        print("on a worker, design sent: %.1f ms wall, %.1f ms CPU a case" % c.submit(batch, fam, n, pure=False).result())
-    print("in process again: %.1f ms wall, %.1f ms CPU a case" % batch(fam, n))
+        print("on a worker, design made there: {:.1f} ms wall, {:.1f} ms CPU a case".format(
+            *c.submit(batch, made, n, pure=False).result()))
+        print("on a worker, design sent: {:.1f} ms wall, {:.1f} ms CPU a case".format(
+            *c.submit(batch, fam, n, pure=False).result()))
+    print("in process again: {:.1f} ms wall, {:.1f} ms CPU a case".format(*batch(fam, n)))
     print(f"load average {os.getloadavg()}")
 
 

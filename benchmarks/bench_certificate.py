@@ -32,8 +32,7 @@ import numpy as np
 
 def _loops():
     from core.mission import load_mission
-    from core.rotorcraft.design import design_for
-    from core.rotorcraft.design import frozen_closed_loops
+    from core.rotorcraft.design import design_for, frozen_closed_loops
 
     design = design_for(load_mission("paper-ramp"), "multi")
     g = design.alphas
@@ -156,7 +155,8 @@ def main() -> None:
         "rho_rechecked_by_scipy": rho_scipy,
         "total_s": total, "found": cert.found, "rho": cert.rho, "rate": cert.rate, "margin": cert.margin,
         "excluded_below": cert.excluded_below, "lower_bound": cert.lower_bound, "kappa": cert.kappa,
-        "solves": [{"rho": r.target, "solvable": r.solvable, "rho_proved": r.rho, "bound": r.bound, "newton_steps": r.newton_steps,
+        "solves": [{"rho": r.target, "solvable": r.solvable, "rho_proved": r.rho, "bound": r.bound,
+                    "newton_steps": r.newton_steps,
                     "seconds": r.seconds} for r in cert.solves],
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
         "message": cert.message,

@@ -82,7 +82,8 @@ CLICK_UNTIL_JS = """async (el, steps) => {
         };
         const obs = new MutationObserver(check);
         obs.observe(document.body, {subtree: true, childList: true, characterData: true});
-        setTimeout(() => { obs.disconnect(); reject(new Error(`page text steps ${JSON.stringify(steps)}: stuck at ${k}`)); }, 120000);
+        setTimeout(() => { obs.disconnect();
+                           reject(new Error(`page text steps ${JSON.stringify(steps)}: stuck at ${k}`)); }, 120000);
     });
     el.click();
     return await done;
@@ -213,7 +214,7 @@ def main() -> int:
             page.get_by_role("tab", name="Sensors").click()
             thumb = row_input(page, "GPS period [s]", "[role=slider]")
             redesign, server = [], {"redesign": [], "mission": [], "sim": []}
-            for i in range(args.repeats):
+            for _ in range(args.repeats):
                 wait_idle(dash)
                 redesign.append(thumb.evaluate(STEP_JS, "ArrowLeft"))
                 assert dash.state.published.designed, "expected a redesign"
@@ -223,7 +224,7 @@ def main() -> int:
             page.get_by_role("tab", name="Mission").click()
             box = row_input(page, "duration [s]", "input:not([type=hidden])")
             mission = []
-            for i in range(args.repeats):
+            for _ in range(args.repeats):
                 wait_idle(dash)
                 mission.append(box.evaluate(STEP_JS, "ArrowUp"))
                 assert not dash.state.published.designed, "expected the cached design"

@@ -165,8 +165,7 @@ def main() -> None:
           f"{cached['cpu_s']:.2f} s CPU")
 
     from core.mission import load_mission
-    from core.rotorcraft.design import design_for
-    from core.rotorcraft.design import DesignConfig, design_family
+    from core.rotorcraft.design import DesignConfig, design_family, design_for
     from core.simulate import SimSettings, simulate, simulate_many
 
     # --- this process: warm

@@ -86,7 +86,8 @@ def main() -> int:
     size = int(docker("image", "inspect", "--format", "{{.Size}}", args.tag).strip())
     starts = [start(args.tag) for _ in range(args.runs)]
     result = {
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, docker {docker('version', '--format', '{{.Server.Version}}').strip()}",
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+                   f"docker {docker('version', '--format', '{{.Server.Version}}').strip()}",
         "build_from_nothing_s": round(cold, 1),
         "rebuild_after_source_change_s": round(rebuild, 1),
         "image_size_bytes": size,

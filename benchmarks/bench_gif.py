@@ -136,7 +136,7 @@ def main() -> int:
             for i in range(args.repeats):
                 events.clear()
                 got = []
-                page.once("download", lambda d: got.append(time.perf_counter()))
+                page.once("download", lambda d, got=got: got.append(time.perf_counter()))
                 handle = button.element_handle()  # found and scrolled to before the clock starts: the click
                 handle.scroll_into_view_if_needed()  # itself is the page's (no actionability waits of playwright)
                 with page.expect_download(timeout=300_000) as info:

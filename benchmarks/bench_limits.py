@@ -28,7 +28,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from core.campaign.spec import spec_from_toml
-from core.campaign.store import MAX_ROWS, ResultStore, SCHEMA
+from core.campaign.store import MAX_ROWS, SCHEMA, ResultStore
 from core.limits import SAMPLING
 
 SPEC = 'name = "bench"\nmissions = ["paper-ramp"]\n[factors]\nseeds = 2\n'

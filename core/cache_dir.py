@@ -42,7 +42,7 @@ def _copy_missing(seed: Path, root: Path) -> None:
     not followed. A seed that is absent or unreadable only means a cold cache, never an error."""
     if not seed.is_dir() or seed.resolve() == root.resolve():
         return
-    for folder, dirs, files in os.walk(seed):
+    for folder, _dirs, files in os.walk(seed):
         rel = Path(folder).relative_to(seed)
         for name in files:
             src, dst = Path(folder, name), root / rel / name

@@ -32,7 +32,7 @@ The method in prose: docs/theory.md, section 3.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -99,14 +99,14 @@ class H2Result:
     closed_loop: PeriodicSS
     norm: float
     sampled: np.ndarray
-    F: Optional[np.ndarray] = None
-    F0: Optional[np.ndarray] = None
-    L: Optional[np.ndarray] = None
-    control: Optional[ControlRiccati] = None
-    filter: Optional[FilterRiccati] = None
+    F: np.ndarray | None = None
+    F0: np.ndarray | None = None
+    L: np.ndarray | None = None
+    control: ControlRiccati | None = None
+    filter: FilterRiccati | None = None
     method: str = "riccati"
     lmi: Any = None
-    residuals: Optional[Residuals] = None
+    residuals: Residuals | None = None
 
 
 def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Result:

@@ -578,7 +578,8 @@ def _explain_failure(P: PeriodicSS, nmeas: int, ncon: int, solver_options, exc: 
     are feasible.
     """
     for plant, m, c, what in ((P, nmeas, ncon, "(A, B2): no periodic state feedback stabilizes the plant"),
-                              (P.transpose(), ncon, nmeas, "(C2, A): no periodic filter is stable (the dual has no stabilizing feedback)")):
+                              (P.transpose(), ncon, nmeas,
+                               "(C2, A): no periodic filter is stable (the dual has no stabilizing feedback)")):
         try:
             h2syn_state_feedback_lmi(plant, c, nmeas=m, solver_options=solver_options)
         except SynthesisError as sub:

@@ -214,7 +214,8 @@ def mission_from_toml(text: str, source: str = "<string>") -> Mission:
             raise InputError(f"mission file {source}: unknown key {key!r}: {did_you_mean(key, TOP_KEYS)}")
     segs = data.get("segment", [])
     if not isinstance(segs, list) or not segs or not all(isinstance(s, dict) for s in segs):
-        raise InputError(f"mission file {source}: no [[segment]] tables (segment = {fmt(segs)}): a mission needs at least one segment")
+        raise InputError(f"mission file {source}: no [[segment]] tables (segment = {fmt(segs)}): "
+                         "a mission needs at least one segment")
     if len(segs) > MAX_SEGMENTS:
         raise InputError(f"mission file {source}: {len(segs)} segments: the limit is {MAX_SEGMENTS}")
     out = []

@@ -125,7 +125,8 @@ class Schedule:
             object.__setattr__(self, attr, vals)
         p, m = len(self.output_periods), len(self.input_periods)
         if int(self.n_regulated) != self.n_regulated or not 0 <= self.n_regulated <= p:
-            raise InputError(f"Schedule: n_regulated = {self.n_regulated!r}; it must be an integer from 0 to {p} (the number of outputs)")
+            raise InputError(f"Schedule: n_regulated = {self.n_regulated!r}; it must be an integer from 0 to {p} "
+                             "(the number of outputs)")
         object.__setattr__(self, "n_regulated", int(self.n_regulated))
         for attr, count, default in (
             ("output_names", p, lambda i: f"y{i}"),
@@ -148,7 +149,8 @@ class Schedule:
             if gamma.shape[0] > MAX_PERIOD_TICKS:
                 raise InputError(f"Schedule.from_patterns: period h = {gamma.shape[0]} ticks; the limit is {MAX_PERIOD_TICKS}")
             if gamma.shape[0] != omega.shape[0]:
-                raise InputError(f"Schedule.from_patterns: gamma has period {gamma.shape[0]}, omega {omega.shape[0]}; they must agree")
+                raise InputError(f"Schedule.from_patterns: gamma has period {gamma.shape[0]}, omega {omega.shape[0]}; "
+                                 "they must agree")
         else:
             out_t = [_ticks("output", n, T, t_s) for n, T in zip(self.output_names, self.output_periods)]
             in_t = [_ticks("input", n, T, t_s) for n, T in zip(self.input_names, self.input_periods)]
@@ -181,7 +183,8 @@ class Schedule:
 
     def _key(self) -> tuple:
         g, o = self.patterns
-        return (self.base_period, self.n_regulated, self.output_names, self.input_names, g.tobytes(), g.shape, o.tobytes(), o.shape)
+        return (self.base_period, self.n_regulated, self.output_names, self.input_names, g.tobytes(), g.shape,
+                o.tobytes(), o.shape)
 
     def __eq__(self, other: object) -> bool:  # two schedules are equal when their patterns are
         return isinstance(other, Schedule) and self._key() == other._key()
@@ -198,7 +201,7 @@ class Schedule:
         n_regulated: int = 0,
         output_names: Sequence[str] | None = None,
         input_names: Sequence[str] | None = None,
-    ) -> "Schedule":
+    ) -> Schedule:
         """A schedule from explicit 0/1 patterns: gamma (h, p) and omega (h, m), row k = tick k.
 
         Allows irregular patterns and channels that are never sampled (which
@@ -265,7 +268,8 @@ class Schedule:
     def describe(self) -> str:
         """Plain-text table: for each channel, the ticks (of 0..h-1) at which it is sampled / updated."""
         lines = [f"base tick t_s = {self.base_period:g} s, period h = {self.h} ticks = {self.h * self.base_period:g} s"]
-        for kind, names, pat in (("output", self.output_names, self.gamma_pattern), ("input", self.input_names, self.omega_pattern)):
+        for kind, names, pat in (("output", self.output_names, self.gamma_pattern),
+                                 ("input", self.input_names, self.omega_pattern)):
             for i, n in enumerate(names):
                 ticks = np.flatnonzero(pat[:, i])
                 role = ""

@@ -102,7 +102,7 @@ class PeriodicSS:
         self._fill(A, B, C, D, copy=True)
 
     @classmethod
-    def _adopt(cls, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> "PeriodicSS":
+    def _adopt(cls, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> PeriodicSS:
         """The system of float arrays just computed in this module and held by nothing else (lft):
         the constructor's checks without its defensive copy; the arrays are frozen in place."""
         sys = object.__new__(cls)
@@ -152,7 +152,7 @@ class PeriodicSS:
         return f"PeriodicSS(h={self.h}, n={self.n}, inputs={self.ninputs}, outputs={self.noutputs})"
 
     @classmethod
-    def constant(cls, A, B, C, D, h: int = 1) -> "PeriodicSS":
+    def constant(cls, A, B, C, D, h: int = 1) -> PeriodicSS:
         """The LTI system (A, B, C, D) seen as an h-periodic one."""
         if int(h) != h or h < 1:
             raise InputError(f"PeriodicSS.constant: the period h must be an integer >= 1, got {h}")
@@ -164,19 +164,19 @@ class PeriodicSS:
         k %= self.h
         return self.A[k], self.B[k], self.C[k], self.D[k]
 
-    def shift(self, j: int) -> "PeriodicSS":
+    def shift(self, j: int) -> PeriodicSS:
         """The same system with tick j renamed tick 0 (a cyclic reindexing)."""
         idx = (np.arange(self.h) + j) % self.h
         return PeriodicSS(self.A[idx], self.B[idx], self.C[idx], self.D[idx])
 
-    def repeat(self, h: int) -> "PeriodicSS":
+    def repeat(self, h: int) -> PeriodicSS:
         """The same system described with period h (a multiple of self.h)."""
         if h % self.h:
             raise InputError(f"PeriodicSS.repeat: period {h} is not a multiple of h = {self.h}")
         r = h // self.h
         return PeriodicSS(*(np.tile(M, (r, 1, 1)) for M in (self.A, self.B, self.C, self.D)))
 
-    def transpose(self) -> "PeriodicSS":
+    def transpose(self) -> PeriodicSS:
         """The dual system (time-reversed, transposed): tick j uses tick h-1-j of self.
 
         x~_{j+1} = A'_{h-1-j} x~_j + C'_{h-1-j} u~_j, y~_j = B'_{h-1-j} x~_j + D'_{h-1-j} u~_j.

@@ -14,21 +14,20 @@ from typing import Callable
 import numpy as np
 
 from core import style
-from core.errors import InputError, SynthesisError
-from core.plant import partition
+from core.errors import SynthesisError
 from core.lti_h2 import lti_h2_controller
 from core.mission import Mission, load_mission
 from core.multirate import H2Weights, h2_plant, theorem_iii3, zoh
-from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
-from core.rotorcraft.design import (DesignConfig, DesignFamily, dense_check, design_for, frozen_closed_loops,
-                                   linearize, table1)
+from core.plant import partition
+from core.rotorcraft.design import DesignConfig, DesignFamily, dense_check, design_for, frozen_closed_loops, linearize, table1
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
-from core.rotorcraft.paper import paper_schedule
+from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS, paper_schedule
 from core.rotorcraft.trim import trim
 from core.simulate import SimResult, SimSettings, simulate
 from core.text import plain_title
 
-__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "ratio_text", "lti_h2_norm", "run_summary", "check_payload", "figures"]
+__all__ = ["FIG6_GROUPS", "time_series", "run_figure", "terminal_progress", "table1_payload", "ratio_text", "lti_h2_norm",
+           "run_summary", "check_payload", "figures"]
 
 
 
@@ -232,7 +231,7 @@ def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
     a second (the single-rate run) in its role's colour and dash (core.style), listed once per legend.
     Each legend sits right of its panel, outside the data (the figure needs a constrained layout)."""
     for r, (name, run) in enumerate(runs):
-        for ax, (title, t, series) in zip(axes, time_series(run)):
+        for ax, (_title, t, series) in zip(axes, time_series(run)):
             for j, (lab, y) in enumerate(series):
                 if r == 0:
                     ax.plot(t, y, "-", lw=1.0, color=style.CHANNEL_HEX[j % len(style.CHANNEL_HEX)],
@@ -375,10 +374,10 @@ def sweep_figure(payload: dict):
     fig = Figure(figsize=(7.5, 7.0), constrained_layout=True)
     axes = fig.subplots(3, 1, sharex=True)
     for ax, key, label in zip(axes[:2], ("rms_p_E_m", "peak_p_E_m"), ("RMS |p_E| [m]", "peak |p_E| [m]")):
-        for design, style in (("multi", "o-"), ("single", "s--")):
+        for design, marks in (("multi", "o-"), ("single", "s--")):
             mean = np.array([r[design][key]["mean"] for r in payload["rows"]])
             std = np.array([r[design][key]["std"] for r in payload["rows"]])
-            ax.errorbar(T, mean, yerr=std, fmt=style, capsize=3, label=f"{design}-rate")
+            ax.errorbar(T, mean, yerr=std, fmt=marks, capsize=3, label=f"{design}-rate")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)

@@ -119,8 +119,8 @@ def _noise_rejection(say) -> dict:
 
 
 def _model_error() -> dict:
-    from core.mission import load_mission
     from core.metrics import flight_metrics
+    from core.mission import load_mission
     from core.rotorcraft.design import design_for
     from core.rotorcraft.model_error import ModelError
     from core.rotorcraft.params import DEFAULT_PARAMS
@@ -155,8 +155,8 @@ def _model_error() -> dict:
 
 
 def _flights() -> dict:
-    from core.mission import load_mission
     from core.metrics import flight_metrics
+    from core.mission import load_mission
     from core.rotorcraft.design import design_for
     from core.rotorcraft.params import DEFAULT_PARAMS
     from core.rotorcraft.presets import load_weights
@@ -415,7 +415,8 @@ the noisy flight minus the noise-free one, per axis, the worst over the seeds.
 - `default` is slower and moves them less.
 - `paper-helix` (from `default`: input-increment weight x{hf['input_rate']:g}, position weight
   x{hf['position_weight']:g}, the design's rate and attitude measurement noise x{hf['rate_noise']:g} and
-  x{hf['attitude_noise']:g}, position noise x{hf['position_noise']:g}) trusts the GPS less: on paper-helix it {"meets" if met else "does NOT meet"} the targets (at most 4 deg/s
+  x{hf['attitude_noise']:g}, position noise x{hf['position_noise']:g}) trusts the GPS less: on paper-helix it
+  {"meets" if met else "does NOT meet"} the targets (at most 4 deg/s
   and 1.5 deg per axis, RMS |p_E| at most 0.30 m, noise-free steady error under
   1 cm). The dashboard's Design tab and `--weights paper-helix` offer it.
 """
@@ -466,7 +467,8 @@ def _render_flights(n: dict) -> str:
             ok = ok and all(r["ok"] for r in (m, s, mz, sz))
             lines.append(
                 f"| `{name}` | {mname} | {_f(m['peak_p_E_m'], 3)} / {_f(s['peak_p_E_m'], 3)} | "
-                f"{_f(m['rms_p_E_m'], 4)} / {_f(s['rms_p_E_m'], 4)} | {_e(max(m['steady_p_e_m']))} / {_e(max(s['steady_p_e_m']))} | "
+                f"{_f(m['rms_p_E_m'], 4)} / {_f(s['rms_p_E_m'], 4)} | "
+                f"{_e(max(m['steady_p_e_m']))} / {_e(max(s['steady_p_e_m']))} | "
                 f"{_f(max(m['peak_actuator_pct'], mz['peak_actuator_pct']), 0)} | "
                 f"{_f(min(mz['steady_p_e_m']), 2)}-{_f(max(mz['steady_p_e_m']), 2)} / "
                 f"{_f(min(sz['steady_p_e_m']), 2)}-{_f(max(sz['steady_p_e_m']), 2)} |")

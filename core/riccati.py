@@ -208,7 +208,8 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
     solves A_bar'XA_bar - X - (A_bar'XB_bar + S)(R + B_bar'XB_bar)^{-1}(.)' + Q = 0
     with Q = C_bar'C_bar, S = C_bar'D_bar, R = D_bar'D_bar. This is the naive
     route when called at every phase; the tests and the benchmark use it as the
-    independent reference (:func:`solve_control_riccati` does not call it). Raises numpy/scipy LinAlgError or ValueError when scipy finds no
+    independent reference (:func:`solve_control_riccati` does not call it). Raises numpy/scipy LinAlgError
+    or ValueError when scipy finds no
     stabilizing solution.
     """
     h = len(A)
@@ -263,7 +264,7 @@ def _groups(B, C) -> dict[tuple, list[int]]:
 def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
     """(k, rank, m) for the first tick whose D_k lacks full column rank (at 1e-12 of its largest singular value)."""
     bad = []
-    for (m, p), ks in groups.items():
+    for (m, _p), ks in groups.items():
         if m == 0:
             continue
         sv = np.linalg.svd(np.stack([D[k] for k in ks]), compute_uv=False)  # (len(ks), min(p, m))
@@ -282,7 +283,7 @@ def _condense(A, B, C, D, groups) -> list[tuple[np.ndarray, np.ndarray, np.ndarr
     semidefinite. Batched over the ticks of equal sizes.
     """
     out: list = [None] * len(A)
-    for (m, p), ks in groups.items():
+    for (m, _p), ks in groups.items():
         Ak, Bk, Ck = np.stack([A[k] for k in ks]), np.stack([B[k] for k in ks]), np.stack([C[k] for k in ks])
         if m == 0:
             maps = zip(Ak, Bk, np.swapaxes(Ck, 1, 2) @ Ck)
@@ -709,7 +710,8 @@ def _refined(A, B, C, D, X, ev, radius, method, padded):
 def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
     """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring).
     ``checked``: the caller has run :func:`_check_inputs` on these data (or on their dual) already."""
-    h = len(A) if checked else _check_inputs(A, B, C, D)
+    if not checked:
+        _check_inputs(A, B, C, D)
     groups = _groups(B, C)
     bad = _input_rank_failure(D, groups)
     if bad is not None:

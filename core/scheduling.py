@@ -277,7 +277,7 @@ class ControllerState:
     xY: np.ndarray
     k: int = 0
 
-    def copy(self) -> "ControllerState":
+    def copy(self) -> ControllerState:
         return ControllerState(self.xK.copy(), self.xD.copy(), self.xI.copy(), self.xY.copy(), self.k)
 
     def vector(self) -> np.ndarray:

@@ -202,7 +202,7 @@ class SimResult:
         """The bytes its arrays hold."""
         return sum(getattr(self, k).nbytes for k in self.ARRAYS)
 
-    def thinned(self, max_ticks: int) -> "SimResult":
+    def thinned(self, max_ticks: int) -> SimResult:
         """A copy with at most ``max_ticks`` rows of the per-tick arrays: every k-th tick
         (k = ceil(N / max_ticks)) and the last one; the position fixes, status, times and meta
         as they are. For drawing only (a comparison overlay): metrics come from the full run."""
@@ -225,7 +225,7 @@ class SimResult:
         return npz, js
 
     @classmethod
-    def load(cls, path: str | Path) -> "SimResult":
+    def load(cls, path: str | Path) -> SimResult:
         npz, js = _run_paths(path)
         with np.load(npz, allow_pickle=False) as data:
             arrays = {k: data[k] for k in cls.ARRAYS}
@@ -266,7 +266,7 @@ class _Loop:
     u_design: np.ndarray  # the design model's trim input on the first segment (where the integrators start)
 
     @classmethod
-    def build(cls, design: DesignFamily, mission: Mission) -> "_Loop":
+    def build(cls, design: DesignFamily, mission: Mission) -> _Loop:
         mission.check_alpha_range(*design.alpha_range)
         sch = design.schedule
         ts = sch.base_period
@@ -472,7 +472,8 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
         design_s=design.design_s,
         simulate_s=time.perf_counter() - t_wall,
         meta={"mission": mission.name, "position_period": design.config.position_period,
-              "noise": settings.noise, "noise_std": list(settings.noise_std), "seed": settings.seed, "substeps": settings.substeps,
+              "noise": settings.noise, "noise_std": list(settings.noise_std), "seed": settings.seed,
+              "substeps": settings.substeps,
               "wind": None if settings.wind is None else list(settings.wind), "start_offset": list(settings.start_offset),
               "model_error": _model_error(loop.params, settings.truth_params),
               "wind_inertial": None if settings.wind_inertial is None else list(settings.wind_inertial),
@@ -490,9 +491,8 @@ def warm_up() -> float:
     right-hand side), the Eq. 23 step as the linearization check calls it, and the model's numpy
     entry points. The Docker image runs it at build time, as its user, so the container starts compiled."""
     from core.mission import load_mission
-    from core.rotorcraft.design import design_for
     from core.rotorcraft import error_space as es
-    from core.rotorcraft.design import DesignConfig, design_family
+    from core.rotorcraft.design import DesignConfig, design_family, design_for
 
     t0 = time.perf_counter()
     ramp = load_mission("paper-ramp")

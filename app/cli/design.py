@@ -65,8 +65,8 @@ def run_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level);
     --position-period is marked (and added when it is not one of the paper's periods)."""
     from core.report import ratio_text, table1_payload
-    from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
     from core.rotorcraft.design import DesignConfig
+    from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 
     check_json(args)
     config = DesignConfig(speed=1.0, position_period=args.position_period, weights=weights_of(args))

@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, check_run_output,
-                            slow_notice, weights_of, write_json)
+from app.cli.common import (
+    add_design_options,
+    check_json,
+    check_output_dir,
+    check_output_file,
+    check_run_output,
+    slow_notice,
+    weights_of,
+    write_json,
+)
 from core.errors import InputError
 from core.rotorcraft.model_error import ModelError
 
@@ -13,9 +21,9 @@ from core.rotorcraft.model_error import ModelError
 def run_simulate(args: argparse.Namespace) -> int:
     """Fly a mission on the truth model under the Eq. 23 controller."""
     from core.mission import check_ticks, load_mission
-    from core.rotorcraft.paper import PAPER_INPUT_NAMES
     from core.report import run_summary, terminal_progress
     from core.rotorcraft.design import design_for
+    from core.rotorcraft.paper import PAPER_INPUT_NAMES
     from core.simulate import SimSettings, simulate
 
     mission = load_mission(args.mission)

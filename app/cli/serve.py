@@ -7,8 +7,8 @@ import argparse
 
 def run_serve(args: argparse.Namespace) -> int:
     """Run the viser design dashboard (app/); fails when the port is taken instead of moving."""
-    from app.dashboard import SESSION_LIMITS
     from app.cli.common import check_range
+    from app.dashboard import SESSION_LIMITS
     from app.server import serve
 
     lo, hi = SESSION_LIMITS["max_sessions"]

@@ -64,8 +64,12 @@ class SeedEnvelope:
         return np.histogram(v[np.isfinite(v)], bins=int(bins))
 
 
+#: the default flight settings of an envelope: the paper's sensor noise (a frozen dataclass, shared safely)
+NOISY = SimSettings(noise=True)
+
+
 def seed_envelope(design: DesignFamily, mission: Mission, seeds: int | Sequence[int] = 32,
-                  settings: SimSettings = SimSettings(noise=True), stride: int = 5, workers: int | None = None,
+                  settings: SimSettings = NOISY, stride: int = 5, workers: int | None = None,
                   cancel: Callable[[], bool] | None = None) -> SeedEnvelope:
     """Fly ``mission`` once per seed (``seeds``: a count N for 0..N-1, or the seeds) with ``settings``
     (its seed replaced; noise as it says) and return the envelope (module docstring)."""

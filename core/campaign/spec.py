@@ -111,7 +111,7 @@ class Turbulence:
         return Dryden(self.sigma_mps, self.length_m, self.speed_mps if self.speed_mps is not None else mission_speed)
 
     @classmethod
-    def parse(cls, value, where: str) -> "Turbulence":
+    def parse(cls, value, where: str) -> Turbulence:
         if isinstance(value, str) and value in ("", "none"):
             return cls()
         if not isinstance(value, dict):
@@ -119,7 +119,8 @@ class Turbulence:
                              f"length_m = 50.0}} or \"none\", got {fmt(value)}")
         model = value.get("model", "dryden")
         if model not in ("none",) + MODELS:
-            raise InputError(f"{where}: turbulence model {fmt(model)} is unknown: {did_you_mean(str(model), ('none',) + MODELS, 'models')}")
+            raise InputError(f"{where}: turbulence model {fmt(model)} is unknown: "
+                             f"{did_you_mean(str(model), ('none',) + MODELS, 'models')}")
         keys = ("model", "sigma_mps", "length_m", "speed_mps")
         for k in value:
             if k not in keys:
@@ -319,7 +320,8 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
         raise InputError(f"campaign spec: name = {fmt(name)} must be a non-empty string of at most 120 characters")
     missions = data.get("missions")
     if missions is None:
-        raise InputError("campaign spec: missions is missing: give built-in names or TOML paths, e.g. missions = [\"paper-ramp\"]")
+        raise InputError("campaign spec: missions is missing: give built-in names or TOML paths, "
+                         "e.g. missions = [\"paper-ramp\"]")
     missions = _list(missions, "missions")
     if not all(isinstance(m, str) and m for m in missions):
         raise InputError(f"campaign spec: missions = {fmt(missions)} must be names or paths (strings)")
@@ -397,7 +399,8 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
     levels["model_error"] = tuple(str(ModelError.parse(v)) for v in me)  # canonical text: one id per error
     turb = factors.get("turbulence", ["none"])
     turb = turb if isinstance(turb, list) else [turb]
-    levels["turbulence"] = tuple(Turbulence.parse(t, "campaign spec: factors.turbulence") for t in _list(turb, "factors.turbulence"))
+    levels["turbulence"] = tuple(Turbulence.parse(t, "campaign spec: factors.turbulence")
+                                 for t in _list(turb, "factors.turbulence"))
     starts = levels["gps_outage_start_s"]
     lengths = levels["gps_outage_s"]
     max_len = lengths[1] if "gps_outage_s" in ranges else max(lengths)

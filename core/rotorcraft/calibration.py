@@ -49,8 +49,8 @@ from scipy.optimize import least_squares
 from core.errors import InputError, MRTrackError
 from core.mission import Mission, load_mission
 from core.multirate import H2Weights
+from core.rotorcraft.design import PAPER_ALPHA_GRID_DEG, DesignConfig, dense_check, design_family, table1
 from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
-from core.rotorcraft.design import DesignConfig, PAPER_ALPHA_GRID_DEG, dense_check, design_family, table1
 from core.rotorcraft.presets import load_weights
 from core.toml_input import read_toml
 
@@ -103,7 +103,7 @@ class CalibrationTarget:
         return np.asarray(self.h2) / self.h2[0]
 
     @classmethod
-    def load(cls, name_or_path: str) -> "CalibrationTarget":
+    def load(cls, name_or_path: str) -> CalibrationTarget:
         """"paper", or a TOML file with ``periods = [...]`` [s] and ``h2 = [...]``."""
         if name_or_path == "paper":
             return cls()

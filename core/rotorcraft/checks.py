@@ -18,17 +18,22 @@ scheduler is flown too, for contrast.
 
 from __future__ import annotations
 
-import numpy as np
-
 import math
 
-from core.rotorcraft import model as mdl
+import numpy as np
+
 from core.multirate import H2Weights
+from core.rotorcraft import model as mdl
 from core.rotorcraft.design import DesignFamily
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error, scheduling_gamma_from_error
 from core.rotorcraft.trajectory import TrimmingTrajectory
-from core.scheduling import (ControllerState, GainScheduledController, TrimFeedforwardController,
-                             VelocityImplementationController, linearization_jacobian)
+from core.scheduling import (
+    ControllerState,
+    GainScheduledController,
+    TrimFeedforwardController,
+    VelocityImplementationController,
+    linearization_jacobian,
+)
 
 __all__ = ["linearization_mismatch", "fly_stepped", "velocity_implementation_check", "VELOCITY_MISSIONS"]
 

@@ -35,8 +35,8 @@ from core.limits import check_grid_points, check_sampling
 from core.multirate import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
 from core.periodic import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
-from core.rotorcraft.params import XCellParams
 from core.rotorcraft.paper import paper_schedule
+from core.rotorcraft.params import XCellParams
 from core.rotorcraft.presets import load_weights
 from core.rotorcraft.trim import Trim, trim
 from core.scheduling import QuadraticFamily, fit_quadratic
@@ -44,7 +44,8 @@ from core.scheduling import QuadraticFamily, fit_quadratic
 if TYPE_CHECKING:
     from core.mission import Mission
 
-__all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "dense_check", "frozen_closed_loops", "linearize", "table1",
+__all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "dense_check", "frozen_closed_loops", "linearize",
+           "table1",
            "DEFAULT_WEIGHTS"]
 
 Progress = Callable[[float, str], None]
@@ -95,7 +96,7 @@ class DesignConfig:
         object.__setattr__(self, "alpha_grid_deg", grid)
         if not isinstance(self.weights, H2Weights):
             raise InputError(f"DesignConfig: weights must be H2Weights, got {type(self.weights).__name__}")
-        self.schedule  # validates the periods (multiple of the tick, positive) with the schedule's own message
+        _ = self.schedule  # validates the periods (multiple of the tick, positive) with the schedule's own message
 
     @property
     def schedule(self) -> Schedule:
@@ -105,7 +106,7 @@ class DesignConfig:
     def alphas(self) -> np.ndarray:
         return np.radians(self.alpha_grid_deg)
 
-    def single_rate(self) -> "DesignConfig":
+    def single_rate(self) -> DesignConfig:
         """The same design with every output at the base tick (the paper's single-rate comparison)."""
         return DesignConfig(self.base_period, self.base_period, self.speed, self.yaw_rate, self.psi_ct,
                             self.alpha_grid_deg, self.weights)
@@ -265,7 +266,7 @@ def _entry_paths(key: str) -> tuple[Path, Path]:
     return root / f"family-{key}.npz", root / f"family-{key}.json"
 
 
-def _check_family(fam: "DesignFamily", config: DesignConfig) -> None:
+def _check_family(fam: DesignFamily, config: DesignConfig) -> None:
     """A loaded family must be the one asked for, with the shapes its schedule implies (ValueError otherwise)."""
     if not isinstance(fam, DesignFamily) or fam.config != config:
         raise ValueError("another configuration")
@@ -279,7 +280,7 @@ def _check_family(fam: "DesignFamily", config: DesignConfig) -> None:
         raise ValueError("bad entries")
 
 
-def _cache_load(config: DesignConfig) -> "DesignFamily | None":
+def _cache_load(config: DesignConfig) -> DesignFamily | None:
     """The cached family for ``config``, or None (missing, other version, wrong shape, unreadable)."""
     npz, js = _entry_paths(config.key())
     if not (npz.is_file() and js.is_file()):
@@ -307,7 +308,7 @@ def _cache_load(config: DesignConfig) -> "DesignFamily | None":
     return fam
 
 
-def _cache_store(fam: "DesignFamily") -> None:
+def _cache_store(fam: DesignFamily) -> None:
     """Store ``fam`` (npz first, then the JSON that names the npz's hash), then evict to the size limit."""
     npz, js = _entry_paths(fam.config.key())
     arrays: list[np.ndarray] = []

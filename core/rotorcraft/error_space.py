@@ -40,8 +40,7 @@ import numpy as np
 from core.errors import InputError
 from core.jit import jit
 from core.rotorcraft import model as mdl
-from core.rotorcraft.kinematics import (euler_rate_matrix, euler_rate_matrix_inv,
-                                        euler_rate_matrix_inv_dot, rot_zyx, skew, wrap_pi)
+from core.rotorcraft.kinematics import euler_rate_matrix, euler_rate_matrix_inv, euler_rate_matrix_inv_dot, rot_zyx, skew, wrap_pi
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import Trim
 

@@ -63,7 +63,7 @@ class ModelError:
                 raise InputError(f"model error: {name} {value * 100:+.6g}% is beyond the +-{MAX_RELATIVE:.0%} accepted")
 
     @classmethod
-    def parse(cls, text: str) -> "ModelError":
+    def parse(cls, text: str) -> ModelError:
         """The text form (module docstring); an empty string is no error."""
         if not isinstance(text, str):
             raise InputError(f"model error must be text like 'mass=+10%,Ixx=-15%', got {type(text).__name__}")

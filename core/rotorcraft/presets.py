@@ -15,7 +15,6 @@ file, the key and the limit.
 from __future__ import annotations
 
 import functools
-
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path

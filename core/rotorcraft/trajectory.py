@@ -42,7 +42,7 @@ class TrimmingTrajectory:
         object.__setattr__(self, "p0", p0)
 
     @classmethod
-    def through(cls, trim: Trim, p_start, psi0: float = 0.0) -> "TrimmingTrajectory":
+    def through(cls, trim: Trim, p_start, psi0: float = 0.0) -> TrimmingTrajectory:
         """The trajectory with p_C(0) = p_start."""
         tr = cls(trim, psi0, np.zeros(3))
         return cls(trim, psi0, np.asarray(p_start, float) - tr.p_C(0.0))

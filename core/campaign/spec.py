@@ -311,9 +311,17 @@ def _numeric_factor(raw, name: str, lo: float, hi: float, unit: str, lhs: bool):
     return tuple(_number(v, f"factors.{name}", lo, hi, unit) for v in _list(raw, f"factors.{name}")), False
 
 
-def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> CampaignSpec:
-    """Parse and check a spec (module docstring); every error names the key and the limit."""
-    data = parse_toml(text, f"campaign spec {source}", MAX_SPEC_BYTES)
+def _section(data: dict, name: str, allowed) -> dict:
+    """The table ``[name]`` of the spec (empty when absent), its keys checked."""
+    table = data.get(name, {})
+    if not isinstance(table, dict):
+        raise InputError(f"campaign spec: [{name}] must be a table")
+    _keys(table, allowed, f"{name}.")
+    return table
+
+
+def _top(data: dict) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
+    """name, missions and the recorded metrics (the required ones first)."""
     _keys(data, TOP_KEYS, "")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip() or len(name) > 120:
@@ -330,11 +338,12 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
         if m not in METRICS:
             raise InputError(f"campaign spec: metric {fmt(m)} is unknown: {did_you_mean(str(m), METRICS, 'metrics')}")
     metrics = REQUIRED_METRICS + tuple(m for m in METRICS[len(REQUIRED_METRICS):] if m in (metrics or []))
+    return name, tuple(missions), metrics
 
-    design = data.get("design", {})
-    if not isinstance(design, dict):
-        raise InputError("campaign spec: [design] must be a table")
-    _keys(design, DESIGN_KEYS, "design.")
+
+def _design(data: dict) -> tuple[tuple[str, ...], float, tuple[float, ...], tuple[str, ...]]:
+    """[design]: weights, base period, GPS periods (each a whole number of ticks within the limits), sensors."""
+    design = _section(data, "design", DESIGN_KEYS)
     weights = tuple(_list(design.get("weights", "default"), "design.weights"))
     if not all(isinstance(w, str) and w for w in weights):
         raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")
@@ -347,17 +356,17 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
     for s in sensors:
         if s not in ("multi", "single"):
             raise InputError(f"campaign spec: design.sensors = {fmt(s)} must be \"multi\" or \"single\"")
+    return weights, base, periods, sensors
 
-    sampling = data.get("sampling", {})
-    if not isinstance(sampling, dict):
-        raise InputError("campaign spec: [sampling] must be a table")
-    _keys(sampling, SAMPLING_KEYS, "sampling.")
+
+def _sampling(data: dict) -> tuple[str, int, int]:
+    """[sampling]: method, the Latin-hypercube sample count (0 for full factorial) and its seed."""
+    sampling = _section(data, "sampling", SAMPLING_KEYS)
     method = sampling.get("method", "full")
     if method not in ("full", "lhs"):
         raise InputError(f"campaign spec: sampling.method = {fmt(method)} must be \"full\" or \"lhs\"")
-    lhs = method == "lhs"
     samples = sampling.get("samples", 0)
-    if lhs:
+    if method == "lhs":
         if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_CASES:
             raise InputError(f"campaign spec: sampling.samples = {fmt(samples)} must be an integer in [1, {MAX_CASES}]")
     elif "samples" in sampling:
@@ -365,28 +374,31 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
     sseed = sampling.get("seed", 0)
     if isinstance(sseed, bool) or not isinstance(sseed, int) or sseed < 0:
         raise InputError(f"campaign spec: sampling.seed = {fmt(sseed)} must be a non-negative integer")
+    return method, int(samples) if method == "lhs" else 0, sseed
 
-    factors = data.get("factors", {})
-    if not isinstance(factors, dict):
-        raise InputError("campaign spec: [factors] must be a table")
-    _keys(factors, FACTORS, "factors.")
-    raw_seeds = factors.get("seeds", 1)
-    if isinstance(raw_seeds, int) and not isinstance(raw_seeds, bool):
-        if not 1 <= raw_seeds <= MAX_SEEDS:
-            raise InputError(f"campaign spec: factors.seeds = {raw_seeds} must be in [1, {MAX_SEEDS}] (seeds 0..N-1)")
-        seeds = tuple(range(raw_seeds))
-    elif isinstance(raw_seeds, list) and raw_seeds and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**32
-                                                           for s in raw_seeds):
-        if len(set(raw_seeds)) != len(raw_seeds) or len(raw_seeds) > MAX_SEEDS:
-            raise InputError(f"campaign spec: factors.seeds: {len(raw_seeds)} seeds, repeated or over {MAX_SEEDS}")
-        seeds = tuple(raw_seeds)
-    else:
-        raise InputError(f"campaign spec: factors.seeds = {fmt(raw_seeds)} must be a count N (seeds 0..N-1) or a "
-                         "list of non-negative integers")
+
+def _seeds(raw) -> tuple[int, ...]:
+    """factors.seeds: a count N (seeds 0..N-1) or a list of distinct non-negative integers."""
+    if isinstance(raw, int) and not isinstance(raw, bool):
+        if not 1 <= raw <= MAX_SEEDS:
+            raise InputError(f"campaign spec: factors.seeds = {raw} must be in [1, {MAX_SEEDS}] (seeds 0..N-1)")
+        return tuple(range(raw))
+    if isinstance(raw, list) and raw and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**32
+                                             for s in raw):
+        if len(set(raw)) != len(raw) or len(raw) > MAX_SEEDS:
+            raise InputError(f"campaign spec: factors.seeds: {len(raw)} seeds, repeated or over {MAX_SEEDS}")
+        return tuple(raw)
+    raise InputError(f"campaign spec: factors.seeds = {fmt(raw)} must be a count N (seeds 0..N-1) or a "
+                     "list of non-negative integers")
+
+
+def _factors(data: dict, lhs: bool) -> tuple[tuple[int, ...], bool, dict, set]:
+    """[factors]: seeds, noise, every factor's levels (or range, in lhs mode) and which are ranges."""
+    factors = _section(data, "factors", FACTORS)
+    seeds = _seeds(factors.get("seeds", 1))
     noise = factors.get("noise", True)
     if not isinstance(noise, bool):
         raise InputError(f"campaign spec: factors.noise = {fmt(noise)} must be true or false")
-
     levels, ranges = {}, set()
     for key, lo, hi, unit, default in (("wind_mps", 0.0, MAX_WIND_MPS, "m/s", 0.0),
                                         ("start_offset_m", 0.0, MAX_OFFSET_M, "m", 0.0),
@@ -401,16 +413,25 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
     turb = turb if isinstance(turb, list) else [turb]
     levels["turbulence"] = tuple(Turbulence.parse(t, "campaign spec: factors.turbulence")
                                  for t in _list(turb, "factors.turbulence"))
-    starts = levels["gps_outage_start_s"]
-    lengths = levels["gps_outage_s"]
+    starts, lengths = levels["gps_outage_start_s"], levels["gps_outage_s"]
     max_len = lengths[1] if "gps_outage_s" in ranges else max(lengths)
     min_start = starts[0] if "gps_outage_start_s" in ranges else min(starts)
     if max_len > 0 and min_start <= 0:
         raise InputError("campaign spec: factors.gps_outage_start_s must be > 0 s where an outage has a length "
                          f"(the first fix arrives at t = 0), got {fmt(min_start)}")
-    spec = CampaignSpec(name=name, missions=tuple(missions), weights=weights, position_periods=periods, base_period=base,
+    return seeds, noise, levels, ranges
+
+
+def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> CampaignSpec:
+    """Parse and check a spec (module docstring); every error names the key and the limit."""
+    data = parse_toml(text, f"campaign spec {source}", MAX_SPEC_BYTES)
+    name, missions, metrics = _top(data)
+    weights, base, periods, sensors = _design(data)
+    method, samples, sseed = _sampling(data)
+    seeds, noise, levels, ranges = _factors(data, method == "lhs")
+    spec = CampaignSpec(name=name, missions=missions, weights=weights, position_periods=periods, base_period=base,
                         sensors=sensors, metrics=metrics, levels=levels, ranges=frozenset(ranges), seeds=seeds,
-                        noise=noise, method=method, samples=int(samples) if lhs else 0, sampling_seed=sseed,
+                        noise=noise, method=method, samples=samples, sampling_seed=sseed,
                         base_dir=base_dir, text=text)
     if not noise and len(seeds) > 1 and not any(lv.model != "none" for lv in levels["turbulence"]):
         raise InputError(f"campaign spec: {len(seeds)} seeds with noise = false and no turbulence would fly identical "

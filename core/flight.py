@@ -14,7 +14,8 @@ packs the result. At tick k:
    controller keeps its last position sample (see :func:`fly`);
 5. Eq. 23: hold (23.5), alpha_k = gamma of Eq. 28 from the held outputs (23.4; a
    non-invertible attitude error ends the run as diverged), C_K, differentiator and
-   integrator (23.1-23.3, core.scheduling.eq23_update), u_k clipped to the limits;
+   integrator (23.1-23.3, core.scheduling.eq23_update), u_k clipped to the limits; or, with an
+   exported C controller (core.codegen), its step in place of all of 5 (see :func:`fly`);
 6. divergence (|p - p_C| > diverge_m) and the leaky saturation count;
 7. the truth model integrated over the tick with u_k held (ZOH, Eq. 5) by RK4
    (core.rotorcraft.model.rk4_held), unless the caller integrates (``integrate=False``,
@@ -29,7 +30,7 @@ import math
 
 import numpy as np
 
-from core.jit import jit
+from core.jit import call_c_step, jit
 from core.rotorcraft import model as mdl
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
 from core.rotorcraft.kinematics import rot_zyx
@@ -55,7 +56,7 @@ def fly(k0, k1, n_ticks, integrate,
         stacked, gz, g, gm, om, omega, alpha_lo, alpha_hi, u_lo, u_hi, C_er,
         xK, xD, xI, xY, counters,
         pos_fix, out_k0, out_k1, diverge_m, sat_max, u_sat,
-        X, XE, U, ALPHA, GPS, gps_taken):
+        X, XE, U, ALPHA, GPS, gps_taken, ext_fn, ext_raw, ext_state):
     """Ticks k0 .. k1 - 1 (see the module docstring). Returns ``(status, n_recorded)``: with
     status RUNNING every tick asked for was flown (n_recorded = k1); otherwise the run ended and
     its first n_recorded ticks are the result. The position fixes are those of gps_taken[:k + 1]
@@ -70,7 +71,16 @@ def fly(k0, k1, n_ticks, integrate,
     receiver repeating its last inertial fix instead would show a growing error as the
     reference moves on: on paper-ramp a 6 s outage then diverges.)
 
-    Mutated in place: x (the truth state), the controller state xK, xD, xI, xY, counters[0]
+    External controller: with ``ext_fn`` != 0, step 5 is the exported C controller's step at that
+    address (core.codegen.build.CController, called through core.jit.call_c_step) on its state
+    ``ext_state`` (an mrtrack_state, initialized by the caller), instead of Eq. 23 on xK, xD, xI, xY:
+    it gets the measured truth state x (``ext_raw``, the C code applies Eq. 29 itself) or y_m in error
+    coordinates (with noise), the per-channel fresh flags (0 on the position channels during an
+    outage: the C step substitutes its last sample, as above) and the reference
+    [p_C, lambda_C, v_C, omega_C] of the tick, and returns u_k and alpha_k. Everything else (truth
+    model, sensors, noise, records, divergence) is this loop's.
+
+    Mutated in place: x (the truth state), the controller state xK, xD, xI, xY (or ext_state), counters[0]
     (the leaky saturation count), wind_b and the records X, XE, U, ALPHA, GPS, gps_taken.
     """
     h = gz.shape[0]
@@ -83,6 +93,9 @@ def fly(k0, k1, n_ticks, integrate,
     held = np.empty(nym + ne)
     xK1, xD1, xI1 = np.empty(xK.size), np.empty(nym), np.empty(xI.size)
     u, cmd = np.empty(xI.size), np.empty(xI.size)
+    fresh = np.ones(nym, dtype=np.uint8)
+    ref12 = np.empty(12)
+    u_alpha = np.empty(xI.size + 1)
     for k in range(k0, k1):
         s = seg[k]
         for i in range(nx):
@@ -95,7 +108,7 @@ def fly(k0, k1, n_ticks, integrate,
             XE[k, i] = xe_full[i]
             y_m[i] = xe_full[i] + noise[k, i] if use_noise else xe_full[i]
         outage = out_k0 <= k < out_k1
-        if outage:  # no fix: the last position sample stays (x^D holds it, Eq. 23.2)
+        if outage and ext_fn == 0:  # no fix: the last position sample stays (x^D holds it, Eq. 23.2)
             for i in range(6, 9):
                 y_m[i] = xD[i]
         for i in range(ne):
@@ -119,17 +132,31 @@ def fly(k0, k1, n_ticks, integrate,
             for i in range(3):
                 GPS[k, i] = p_ref[k, i] + (Rm[i, 0] * y_m[6] + Rm[i, 1] * y_m[7] + Rm[i, 2] * y_m[8])
             gps_taken[k] = True
-        eq23_hold(g[j], y_m, e, xY, held)
-        alpha = gamma_from_error(held, trims[s, 6], trims[s, 7], trims[s, 0:3])
-        if not math.isfinite(alpha):  # attitude error beyond Eq. 29's inverse (about 1 rad): departed
-            return DIVERGED, k
-        a = min(max(alpha, alpha_lo), alpha_hi)  # the running controller never extrapolates
-        eq23_update(stacked[j], a, gz[j], gm[j], om[j], omega[j], xK, xD, xI, y_m, e, u_lo, u_hi, True,
-                    xK1, xD1, xI1, u)
-        _copy(xK1, xK)
-        _copy(xD1, xD)
-        _copy(xI1, xI)
-        _copy(held, xY)
+        if ext_fn != 0:  # the exported C controller (see above)
+            for i in range(3):
+                ref12[i] = p_ref[k, i]
+                ref12[3 + i] = lambda_ref[k, i]
+                ref12[6 + i] = trims[s, i]
+                ref12[9 + i] = trims[s, 3 + i]
+            for i in range(6, 9):
+                fresh[i] = 0 if outage else 1
+            if call_c_step(ext_fn, ext_state, x if ext_raw else y_m, fresh, ref12, u_alpha) != 0:
+                return DIVERGED, k  # departed (the C step's MRTRACK_DEPARTED: alpha not finite)
+            for i in range(u.size):
+                u[i] = u_alpha[i]
+            alpha = u_alpha[u.size]
+        else:
+            eq23_hold(g[j], y_m, e, xY, held)
+            alpha = gamma_from_error(held, trims[s, 6], trims[s, 7], trims[s, 0:3])
+            if not math.isfinite(alpha):  # attitude error beyond Eq. 29's inverse (about 1 rad): departed
+                return DIVERGED, k
+            a = min(max(alpha, alpha_lo), alpha_hi)  # the running controller never extrapolates
+            eq23_update(stacked[j], a, gz[j], gm[j], om[j], omega[j], xK, xD, xI, y_m, e, u_lo, u_hi, True,
+                        xK1, xD1, xI1, u)
+            _copy(xK1, xK)
+            _copy(xD1, xD)
+            _copy(xI1, xI)
+            _copy(held, xY)
         for i in range(u.size):
             U[k, i] = u[i]
         ALPHA[k] = alpha

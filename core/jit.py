@@ -31,7 +31,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["jit", "cache_folder"]
+__all__ = ["jit", "cache_folder", "call_c_step"]
 
 
 _ROOT = Path(__file__).resolve().parent
@@ -109,3 +109,35 @@ def jit(fn):
     """``numba.njit(cache=True, nogil=True)``: compiled on first call (or loaded from the cache folder);
     the compiled code releases the GIL, so flights on threads run in parallel (core.simulate.simulate_many)."""
     return _numba.njit(cache=True, nogil=True)(fn)
+
+
+def _call_c_step():
+    """The intrinsic :data:`call_c_step` (built after numba is configured above)."""
+    from llvmlite import ir
+    from numba.core import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def call_c_step(typingctx, fn, state, y, fresh, ref, out):
+        """``int fn(void *state, const double *y, const unsigned char *fresh, const double *ref, double *out)``
+        called from compiled code: ``fn`` the function's address (an integer, from ctypes), the other
+        arguments contiguous arrays passed by their data pointers. Used by core.flight.fly to step an
+        exported C controller (core.codegen.build) inside the compiled loop; the address is data, so
+        the compiled loop is cached like any other."""
+        if not isinstance(fn, types.Integer) or not all(isinstance(a, types.Array) for a in (state, y, fresh, ref, out)):
+            return None
+        sig = types.int32(fn, state, y, fresh, ref, out)
+
+        def codegen(context, builder, signature, args):
+            i8p = ir.IntType(8).as_pointer()
+            ptrs = [builder.bitcast(context.make_array(ty)(context, builder, val).data, i8p)
+                    for ty, val in zip(signature.args[1:], args[1:])]
+            fnty = ir.FunctionType(ir.IntType(32), [i8p] * 5)
+            return builder.call(builder.inttoptr(args[0], fnty.as_pointer()), ptrs)
+
+        return sig, codegen
+
+    return call_c_step
+
+
+call_c_step = _call_c_step()

@@ -290,7 +290,7 @@ class _Loop:
 
 
 def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = SimSettings(),
-             cancel: Callable[[], bool] | None = None) -> SimResult:
+             cancel: Callable[[], bool] | None = None, controller=None) -> SimResult:
     """Fly ``mission`` on the truth model under the Eq. 23 controller of ``design``.
 
     The vehicle starts in steady flight on the first segment: the truth model's
@@ -303,13 +303,20 @@ def simulate(design: DesignFamily, mission: Mission, settings: SimSettings = Sim
     mission has more ticks than core.mission.MAX_TICKS.
     ``cancel`` is called between compiled chunks (every :data:`CHUNK_TICKS` ticks);
     when it returns True the flight stops with core.errors.Cancelled.
+
+    ``controller``: an exported C controller (core.codegen.build.CController) flown in place of the
+    numba Eq. 23 step, in the same compiled loop (core.flight.fly), with the same truth model,
+    sensors, noise and seeds; its integrators start at the same design trim. Its sizes and base tick
+    must be the design's (InputError otherwise); ``design`` still gives the truth model's parameters
+    and the reference.
     """
     t_wall = time.perf_counter()
-    return _fly(design, mission, _Loop.build(design, mission), settings, cancel, t_wall)
+    return _fly(design, mission, _Loop.build(design, mission), settings, cancel, t_wall, controller)
 
 
 def simulate_many(design: DesignFamily, mission: Mission, settings_list: Sequence[SimSettings],
-                  workers: int | None = None, cancel: Callable[[], bool] | None = None) -> list[SimResult]:
+                  workers: int | None = None, cancel: Callable[[], bool] | None = None,
+                  controller=None) -> list[SimResult]:
     """Fly one variant of ``mission`` per entry of ``settings_list``; the results in the same order.
 
     The reference and the controller are prepared once; the flights run on ``workers`` threads
@@ -317,7 +324,8 @@ def simulate_many(design: DesignFamily, mission: Mission, settings_list: Sequenc
     :func:`simulate`, which releases the GIL. A variant that raises (for instance a bad setting)
     comes back as a result with status "failed", no ticks and the message in ``meta["error"]``;
     the others are flown. A mission outside the designed range is refused for all (InputError),
-    and ``cancel`` returning True stops the batch with core.errors.Cancelled.
+    and ``cancel`` returning True stops the batch with core.errors.Cancelled. ``controller``: as in
+    :func:`simulate` (each flight its own C state: the C code has no global state).
     """
     settings_list = list(settings_list)
     loop = _Loop.build(design, mission)
@@ -331,7 +339,7 @@ def simulate_many(design: DesignFamily, mission: Mission, settings_list: Sequenc
         try:
             if not isinstance(s, SimSettings):
                 raise InputError(f"simulate_many: a variant is {type(s).__name__}, not SimSettings")
-            return _fly(design, mission, loop, s, cancel, t_wall)
+            return _fly(design, mission, loop, s, cancel, t_wall, controller)
         except Cancelled:
             raise
         except Exception as exc:  # this variant fails alone; the batch goes on
@@ -381,8 +389,26 @@ def _outage_ticks(outage: tuple[float, float] | None, ts: float) -> tuple[int, i
     return int(math.ceil(start / ts - 1e-9)), int(math.ceil((start + length) / ts - 1e-9))
 
 
+def _external(controller, loop: _Loop, settings: SimSettings) -> tuple[int, bool, np.ndarray]:
+    """core.flight.fly's (ext_fn, ext_raw, ext_state) for ``controller`` (None: the numba Eq. 23 step).
+    Noise-free flights hand the C step the measured truth state (it applies Eq. 29 itself); with noise,
+    which is drawn in error coordinates, the noisy error coordinates."""
+    if controller is None:
+        return 0, False, np.zeros(1, dtype=np.uint8)
+    ctrl = loop.ctrl
+    want = (ctrl.family.nK, ctrl.nym, ctrl.ne, ctrl.family.nu, ctrl.family.h)
+    if tuple(controller.sizes) != want:
+        raise InputError(f"the C controller has sizes (nK, n_ym, n_e, n_u, h) = {tuple(controller.sizes)}, the design "
+                         f"{want}: it was exported from another design")
+    if abs(controller.base_period - loop.ts) > 1e-12 * loop.ts:
+        raise InputError(f"the C controller ticks every {controller.base_period:g} s, the design every {loop.ts:g} s")
+    raw = not settings.noise
+    return (int(controller.step_state_address if raw else controller.step_error_address), raw,
+            controller.new_state(loop.u_design))
+
+
 def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSettings,
-         cancel: Callable[[], bool] | None, t_wall: float) -> SimResult:
+         cancel: Callable[[], bool] | None, t_wall: float, controller=None) -> SimResult:
     """One flight on the prepared loop (see :func:`simulate`)."""
     ts, n_ticks, ctrl = loop.ts, loop.n_ticks, loop.ctrl
     N = n_ticks + 1
@@ -415,6 +441,7 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     u_start = loop.u_design
     rk4 = settings.integrator == "rk4"
     stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi = ctrl.tick_arrays()
+    ext_fn, ext_raw, ext_state = _external(controller, loop, settings)
 
     def ticks(k0: int, k1: int) -> tuple[int, int]:
         return flight.fly(k0, k1, n_ticks, rk4, c, x, wind, wind_I, use_wind_I, wind_b, dt, nsub, work,
@@ -422,7 +449,7 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
                           stacked, gz, g, gm, om, omega, a_lo, a_hi, u_lo, u_hi,
                           loop.C_er, xK, xD, xI, xY, counters, loop.pos_fix, out_k0, out_k1,
                           float(settings.diverge_m), sat_max, u_sat,
-                          X, XE, U, ALPHA, GPS, gps_taken)
+                          X, XE, U, ALPHA, GPS, gps_taken, ext_fn, ext_raw, ext_state)
 
     status, n_rec = flight.RUNNING, N
     if rk4:
@@ -456,7 +483,7 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
     LAME[:, 2] = np.remainder(LAME[:, 2] + np.pi, 2 * np.pi) - np.pi  # yaw error wrapped
     Xo = X[:N]
     PREF = loop.p_ref
-    return SimResult(
+    result = SimResult(
         t=np.arange(N) * ts,
         x=Xo,
         u=U[:N],
@@ -481,6 +508,10 @@ def _fly(design: DesignFamily, mission: Mission, loop: _Loop, settings: SimSetti
               "units": {"t": "s", "x": "SI (m/s, rad/s, m, rad)", "u": "rad", "p_ref": "m", "p_E": "m",
                         "lambda_E": "rad", "alpha": "rad", "gps_p": "m"}},
     )
+    if controller is not None:
+        result.meta["controller"] = {"kind": "C", "folder": str(controller.folder),
+                                     "library": str(controller.library), "design_hash": controller.design_hash}
+    return result
 
 
 def warm_up() -> float:

@@ -1,0 +1,19 @@
+"""The deployable controller: the Eq. 23 gain-scheduled controller of a design family as portable C99.
+
+- core.codegen.export: the controller's tables from a DesignFamily and a Mission (the arrays the
+  compiled flight loop uses), the refusal of what cannot be exported, and the files written:
+  ``mrtrack_controller.h`` / ``.c``, ``coefficients.json``, ``README.md``;
+- core.codegen.c_source: the C text, which mirrors the compiled Python step operation by operation;
+- core.codegen.build: the system C compiler (strict check, a shared library cached by content hash)
+  and :class:`core.codegen.build.CController`, the library loaded for core.simulate.simulate's
+  ``controller=`` (the C step in place of the numba one, in the same compiled flight loop).
+
+The user guide is docs/controller.md.
+"""
+
+from core.codegen.export import (FILES, FORMAT, MAX_EXPORT_TICKS, ControllerTables, check_exportable,
+                                 controller_hash, controller_tables, export_controller, read_export,
+                                 write_controller)
+
+__all__ = ["FILES", "FORMAT", "MAX_EXPORT_TICKS", "ControllerTables", "check_exportable", "controller_hash",
+           "controller_tables", "export_controller", "read_export", "write_controller"]

@@ -1,0 +1,476 @@
+"""The exported controller: the tables of a design family and mission, and the files written from them.
+
+:func:`controller_tables` collects what the C step needs from exactly the arrays the compiled flight
+loop uses (core.simulate._Loop.build: the controller's tick arrays, C_er, the mission's trimming
+trajectories and the design trim the integrators start from) and refuses what the export cannot
+represent (:func:`check_exportable`). :func:`write_controller` writes, into one folder:
+
+- ``mrtrack_controller.h`` / ``mrtrack_controller.c`` (core.codegen.c_source, the tables as
+  ``static const`` arrays, every double printed as Python's shortest round-trip ``repr``, so
+  the C compiler reads back the very same bits);
+- ``coefficients.json``: the same numbers with their meaning, for other languages;
+- ``README.md``: the API, units and axes, the tick convention.
+
+The design hash (:func:`controller_hash`) is the sha256 of the controller's tables (sizes,
+coefficients, patterns, actuator and alpha limits, C_er): two exports with the same hash step
+alike whatever mission they carry for their reference.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from core import __version__
+from core.codegen import c_source
+from core.errors import InputError
+
+if TYPE_CHECKING:
+    from core.mission import Mission
+    from core.rotorcraft.design import DesignConfig, DesignFamily
+
+__all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "ControllerTables", "check_exportable", "controller_tables",
+           "controller_hash", "write_controller", "export_controller", "read_export"]
+
+#: the layout of the generated files (in the header as MRTRACK_FORMAT and in coefficients.json)
+FORMAT = 1
+#: the longest sampling period the export writes, in base ticks: its coefficient table is
+#: h (n_K + n_y) 3 (n_K + n_u) doubles, 3.4 MB at 100 ticks for the paper's sizes, about
+#: 5 MB of C text. A 2 s GPS period at the 0.02 s tick is 100 ticks.
+MAX_EXPORT_TICKS = 100
+#: the files an export consists of
+FILES = ("mrtrack_controller.h", "mrtrack_controller.c", "coefficients.json", "README.md")
+
+#: y_m = x_e (Eq. 29), e = [p_e; psi_e], u: names, units, meaning
+MEASURED = (("u", "m/s", "body velocity, x (forward)"), ("v", "m/s", "body velocity, y (right)"),
+            ("w", "m/s", "body velocity, z (down)"), ("p", "rad/s", "body roll rate"),
+            ("q", "rad/s", "body pitch rate"), ("r", "rad/s", "body yaw rate"),
+            ("x", "m", "inertial position, north"), ("y", "m", "inertial position, east"),
+            ("z", "m", "inertial position, down"), ("phi", "rad", "roll (Z-Y-X Euler)"),
+            ("theta", "rad", "pitch"), ("psi", "rad", "yaw (heading)"))
+REGULATED = (("x_e", "m", "position error, body-aligned x"), ("y_e", "m", "position error, body-aligned y"),
+             ("z_e", "m", "position error, body-aligned z"), ("psi_e", "rad", "heading error"))
+INPUTS = (("theta_0", "rad", "main-rotor collective"), ("theta_1s", "rad", "longitudinal cyclic"),
+          ("theta_1c", "rad", "lateral cyclic"), ("theta_0t", "rad", "tail-rotor collective (command)"))
+
+
+@dataclass(frozen=True)
+class ControllerTables:
+    """What the C step needs, in the layout of core.flight.fly's arrays (QuadraticFamily.stacked and
+    GainScheduledController.tick_arrays), plus the mission it is exported with."""
+
+    stacked: np.ndarray       # (h, nZ, 3 nOUT)
+    coeffs: np.ndarray        # (3, h, nOUT, nZ): M_k1, M_k2, M_k3 (QuadraticFamily.coeffs)
+    gz: np.ndarray            # (h, nZ) 0/1 doubles
+    g: np.ndarray             # (h, nY) bool
+    gm: np.ndarray            # (h, nYM) bool
+    om: np.ndarray            # (h, nU) bool
+    omega: np.ndarray         # (h, nU) 0/1 doubles
+    u_lo: np.ndarray
+    u_hi: np.ndarray
+    alpha_lo: float
+    alpha_hi: float
+    C_er: np.ndarray          # (nE, nYM)
+    base_period: float
+    position_period: float
+    u_trim: np.ndarray        # the design model's trim input on the mission's first segment
+    segments: tuple[dict, ...]
+    mission_name: str
+    design: dict              # the DesignConfig as data (rebuilt by read_export's caller)
+
+    @property
+    def sizes(self) -> tuple[int, int, int, int, int]:
+        """(nK, nYM, nE, nU, h)."""
+        h, nz, r3 = self.stacked.shape
+        nu = self.om.shape[1]
+        nout = r3 // 3
+        nym, ne = self.gm.shape[1], self.C_er.shape[0]
+        return nout - nu, nym, ne, nu, h
+
+    @property
+    def table_bytes(self) -> int:
+        """Bytes of the generated coefficient and pattern tables (as the C compiler lays them out)."""
+        return int(self.stacked.size * 8 + self.gz.size * 8 + self.g.size + self.gm.size + self.om.size
+                   + self.omega.size * 8 + self.C_er.size * 8 + (self.u_lo.size + self.u_hi.size + 2) * 8)
+
+    @property
+    def design_hash(self) -> str:
+        return controller_hash(self)
+
+
+def check_exportable(config: "DesignConfig") -> None:
+    """Refuse, before any design, a schedule the export cannot represent (InputError naming it): a
+    period of more than :data:`MAX_EXPORT_TICKS` base ticks, or another channel layout than the
+    rotorcraft's (12 measured error coordinates, 4 regulated errors, 4 inputs)."""
+    sch = config.schedule
+    if sch.h > MAX_EXPORT_TICKS:
+        raise InputError(f"the schedule's period is {sch.h} ticks of {sch.base_period:g} s (position period "
+                         f"{config.position_period:g} s): the export holds at most {MAX_EXPORT_TICKS} ticks "
+                         f"(a position period up to {MAX_EXPORT_TICKS * sch.base_period:g} s)")
+    if (sch.n_measured, sch.n_regulated, sch.n_inputs) != (len(MEASURED), len(REGULATED), len(INPUTS)):
+        raise InputError(f"the schedule has {sch.n_measured} measured, {sch.n_regulated} regulated outputs and "
+                         f"{sch.n_inputs} inputs: the export's error space (Eq. 29) needs 12, 4 and 4")
+
+
+def controller_tables(design: "DesignFamily", mission: "Mission", weights_name: str = "") -> ControllerTables:
+    """The tables of ``design``'s Eq. 23 controller and ``mission``'s reference, from the arrays the
+    compiled flight loop takes (InputError for what the export cannot represent)."""
+    from core.simulate import _Loop
+
+    check_exportable(design.config)
+    loop = _Loop.build(design, mission)  # refuses a mission outside the designed range
+    stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi = loop.ctrl.tick_arrays()
+    segments = []
+    for seg, start, traj in zip(mission.segments, mission.start_times, loop.ref.trajectories):
+        tr = traj.trim
+        segments.append({"kind": seg.kind, "start": float(start), "duration": float(seg.duration),
+                         "speed": float(tr.speed), "gamma": float(tr.gamma), "yaw_rate": float(tr.yaw_rate),
+                         "psi_ct": float(tr.psi_ct), "psi0": float(traj.psi0), "p0": [float(v) for v in traj.p0],
+                         "phi": float(tr.phi), "theta": float(tr.theta), "v_C": [float(v) for v in tr.v_C],
+                         "omega_C": [float(v) for v in tr.omega_C]})
+    cfg = design.config
+    record = json.loads(json.dumps(dataclasses.asdict(cfg), default=_plain))
+    record["weights_name"] = weights_name
+    tables = ControllerTables(
+        stacked=np.ascontiguousarray(stacked, dtype=np.float64), coeffs=np.asarray(design.fit.coeffs, dtype=np.float64),
+        gz=np.asarray(gz, dtype=np.float64), g=np.asarray(g, dtype=bool), gm=np.asarray(gm, dtype=bool),
+        om=np.asarray(om, dtype=bool), omega=np.asarray(omega, dtype=np.float64),
+        u_lo=np.asarray(u_lo, dtype=np.float64), u_hi=np.asarray(u_hi, dtype=np.float64),
+        alpha_lo=float(a_lo), alpha_hi=float(a_hi), C_er=np.asarray(loop.C_er, dtype=np.float64),
+        base_period=float(cfg.base_period), position_period=float(cfg.position_period),
+        u_trim=np.asarray(loop.u_design, dtype=np.float64), segments=tuple(segments), mission_name=mission.name,
+        design=record)
+    _check_tables(tables)
+    return tables
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    return repr(v)
+
+
+def _check_tables(t: ControllerTables) -> None:
+    nK, nym, ne, nu, h = t.sizes
+    if (nym, ne, nu) != (len(MEASURED), len(REGULATED), len(INPUTS)) or t.C_er.shape != (ne, nym):
+        raise InputError(f"the controller has {nym} measured, {ne} regulated channels and {nu} inputs: the export's "
+                         "error space (Eq. 29) needs 12, 4 and 4")
+    if t.coeffs.shape != (3, h, nK + nu, nK + nym + ne):
+        raise InputError(f"the coefficient array has shape {t.coeffs.shape}, not (3, {h}, {nK + nu}, {nK + nym + ne})")
+    for name in ("stacked", "gz", "omega", "u_lo", "u_hi", "C_er", "u_trim"):
+        if not np.all(np.isfinite(getattr(t, name))):
+            raise InputError(f"the controller's {name} table holds a non-finite value: it cannot be exported")
+    if not (math.isfinite(t.alpha_lo) and math.isfinite(t.alpha_hi)):
+        raise InputError("the designed alpha range is not finite: it cannot be exported")
+    for name, arr in (("gz", t.gz), ("omega", t.omega)):
+        if not np.all((arr == 0) | (arr == 1)):
+            raise InputError(f"the sampling pattern {name} holds values other than 0 and 1: it cannot be exported")
+
+
+def controller_hash(t: ControllerTables) -> str:
+    """sha256 (hex) of the controller's tables: sizes, coefficients, patterns, limits, C_er."""
+    d = hashlib.sha256(f"mrtrack-controller format {FORMAT}".encode())
+    d.update(np.asarray(t.sizes, dtype="<i8").tobytes())
+    for arr in (t.stacked, t.gz, t.omega, t.u_lo, t.u_hi, np.array([t.alpha_lo, t.alpha_hi]), t.C_er):
+        d.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
+    for arr in (t.g, t.gm, t.om):
+        d.update(np.ascontiguousarray(arr, dtype=np.uint8).tobytes())
+    return d.hexdigest()
+
+
+# -- the C text ---------------------------------------------------------------------------------------
+def _num(v: float) -> str:
+    """A double as C reads it back bit for bit: Python's shortest round-trip repr."""
+    v = float(v)
+    if not math.isfinite(v):
+        raise InputError(f"a non-finite value {v!r} cannot be written as a C constant")
+    return repr(v)
+
+
+def _array(a, fmt=_num, indent: int = 4, per_line: int = 4) -> str:
+    """A C initializer for the nested array ``a`` (any number of dimensions)."""
+    a = np.asarray(a)
+    if a.ndim == 1:
+        items = [fmt(v) for v in a.tolist()]
+        if len(items) <= per_line:
+            return "{" + ", ".join(items) + "}"
+        pad = " " * indent
+        rows = [", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
+        return "{\n" + ",\n".join(pad + r for r in rows) + "\n" + " " * (indent - 4) + "}"
+    pad = " " * indent
+    inner = [pad + _array(sub, fmt, indent + 4, per_line) for sub in a]
+    return "{\n" + ",\n".join(inner) + "\n" + " " * (indent - 4) + "}"
+
+
+def _flag(v) -> str:
+    return "1" if v else "0"
+
+
+def _segment(s: dict) -> str:
+    fields = [f".helix = {1 if s['kind'] == 'helix' else 0}", f".start = {_num(s['start'])}",
+              f".speed = {_num(s['speed'])}", f".gamma = {_num(s['gamma'])}", f".yaw_rate = {_num(s['yaw_rate'])}",
+              f".psi_ct = {_num(s['psi_ct'])}", f".psi0 = {_num(s['psi0'])}",
+              f".p0 = {_array(s['p0'])}", f".phi = {_num(s['phi'])}", f".theta = {_num(s['theta'])}",
+              f".v_C = {_array(s['v_C'])}", f".omega_C = {_array(s['omega_C'])}"]
+    return "    {\n        " + ",\n        ".join(fields) + "\n    }"
+
+
+def _design_text(t: ControllerTables) -> str:
+    d = t.design
+    grid = d.get("alpha_grid_deg", [])
+    return (f"mission {t.mission_name!r}; weights {d.get('weights_name') or 'as recorded'}; V = {d['speed']:g} m/s, "
+            f"yaw rate {d['yaw_rate']:g} rad/s; t_s = {t.base_period:g} s, GPS every {t.position_period:g} s; "
+            f"alpha grid {grid[0]:g}..{grid[-1]:g} deg ({len(grid)} points)" if grid else "")
+
+
+def render(t: ControllerTables) -> dict[str, str]:
+    """The four files' texts, by name."""
+    nK, nym, ne, nu, h = t.sizes
+    common = {"VERSION": __version__, "FORMAT": str(FORMAT), "DESIGN_HASH": t.design_hash}
+    header = _fill(c_source.HEADER, {**common, "DESIGN_TEXT": _design_text(t).replace("*/", "* /"),
+                                     "NK": str(nK), "NYM": str(nym), "NE": str(ne), "NU": str(nu), "H": str(h),
+                                     "NSEG": str(len(t.segments)), "BASE_PERIOD": _num(t.base_period),
+                                     "POSITION_PERIOD": _num(t.position_period)})
+    source = _fill(c_source.SOURCE, {
+        **common, "ALPHA_LO": _num(t.alpha_lo), "ALPHA_HI": _num(t.alpha_hi),
+        "U_LO": _array(t.u_lo), "U_HI": _array(t.u_hi), "C_ER": _array(t.C_er, per_line=6),
+        "GZ": _array(t.gz, per_line=12), "G": _array(t.g, _flag, per_line=16), "GM": _array(t.gm, _flag, per_line=16),
+        "OM": _array(t.om, _flag, per_line=16), "OMEGA": _array(t.omega, per_line=8),
+        "COEFF": _array(t.stacked, per_line=4), "SEGMENTS": "{\n" + ",\n".join(_segment(s) for s in t.segments) + "\n}",
+        "U_TRIM": _array(t.u_trim)})
+    return {"mrtrack_controller.h": header, "mrtrack_controller.c": source,
+            "coefficients.json": json.dumps(coefficients_record(t), indent=1) + "\n",
+            "README.md": readme(t)}
+
+
+def _fill(template: str, values: dict[str, str]) -> str:
+    out = template
+    for k, v in values.items():
+        out = out.replace(f"@{k}@", v)
+    left = re.search(r"@[A-Z_]+@", out)
+    if left:
+        raise AssertionError(f"an unfilled template field: {left.group(0)}")
+    return out
+
+
+def coefficients_record(t: ControllerTables) -> dict:
+    """coefficients.json: the controller's numbers with their meaning."""
+    nK, nym, ne, nu, h = t.sizes
+    named = lambda rows: [{"name": n, "unit": u, "meaning": m} for n, u, m in rows]  # noqa: E731
+    return {
+        "format": FORMAT,
+        "generator": f"multirate-tracking {__version__} (mrtrack export-controller)",
+        "design_hash": t.design_hash,
+        "design_hash_of": "sha256 of the sizes (int64 LE), then as float64 LE: the coefficient table in the C layout, "
+                          "gz, omega, u_min, u_max, [alpha_min, alpha_max], C_er, then as uint8: g, gm, om "
+                          "(core.codegen.export.controller_hash)",
+        "design": t.design,
+        "mission": {"name": t.mission_name, "segments": list(t.segments),
+                    "meaning": "trimming trajectories (paper Sec. V.B): a line p_C(tau) = p0 + V tau [cos(gamma) "
+                               "cos(chi), cos(gamma) sin(chi), -sin(gamma)], a helix p_C(tau) = p0 + [V/psidot "
+                               "cos(gamma) sin(chi), -V/psidot cos(gamma) cos(chi), -V sin(gamma) tau], chi = "
+                               "psidot tau + psi0, lambda_C = [phi, theta, chi + psi_ct]; tau = t - start"},
+        "sizes": {"nK": nK, "n_measured": nym, "n_regulated": ne, "n_inputs": nu, "h": h,
+                  "nZ": nK + nym + ne, "nOUT": nK + nu},
+        "timing": {"base_period_s": t.base_period, "position_period_s": t.position_period},
+        "measured": named(MEASURED),
+        "regulated": named(REGULATED),
+        "inputs": named(INPUTS),
+        "u_min_rad": t.u_lo.tolist(), "u_max_rad": t.u_hi.tolist(), "u_trim_rad": t.u_trim.tolist(),
+        "alpha_range_rad": [t.alpha_lo, t.alpha_hi],
+        "C_er": {"meaning": "e = C_er y_m (Eq. 31), the regulated errors [p_e; psi_e]", "matrix": t.C_er.tolist()},
+        "patterns": {
+            "meaning": "row k: the channels sampled (gamma_m: y_m, gamma_r: e) and the inputs updated (omega) at "
+                       "tick k of the period (k = tick count mod h, the first tick is k = 0)",
+            "gamma_m": t.gm.astype(int).tolist(), "gamma_r": t.g[:, nym:].astype(int).tolist(),
+            "omega": t.omega.astype(int).tolist()},
+        "coefficients": {
+            "meaning": "M_k(alpha) = M[0][k] + alpha M[1][k] + alpha^2 M[2][k], alpha clipped to alpha_range_rad; "
+                       "M_k = [[A^K_k, B^K_k], [C^K_k, D^K_k]] (nOUT x nZ) maps z = [x^K; Gamma_mk (y_m - x^D); "
+                       "Gamma_rk e] to [x^K_{k+1}; y^K_k] (Eq. 23.1)",
+            "shape": list(t.coeffs.shape),
+            "c_layout": "mrtrack_coeff[k][j][q * nOUT + i] = M[q][k][i][j]",
+            "M": t.coeffs.tolist()},
+        "step": ["y = y_m where fresh, else x^D (the last sample)", "e = C_er y",
+                 "first tick: x^K = 0, x^D = y, x^Y = [y; 0] (x^I = u_trim from init)",
+                 "held = [y; e] where sampled (g_k), else x^Y (Eq. 23.5)",
+                 "alpha = gamma of Eq. 28 from held, clipped to alpha_range_rad",
+                 "z = [x^K; (y - x^D) gz_k; e gz_k]; [x^K_{k+1}; y^K] = M_k(alpha) z",
+                 "x^D = y where gamma_m; u = clip(x^I + omega_k y^K, u_min, u_max); x^I = u where omega_k",
+                 "x^Y = held"],
+    }
+
+
+def readme(t: ControllerTables) -> str:
+    """README.md of the export."""
+    nK, nym, ne, nu, h = t.sizes
+    names = [n for n, _, _ in MEASURED] + [n for n, _, _ in REGULATED]
+    always = [names[c] for c in range(nym + ne) if t.g[:, c].all()]
+    rows = []
+    for k in range(h):
+        extra = [names[c] for c in range(nym + ne) if t.g[k, c] and names[c] not in always]
+        rows.append((k, extra))
+    groups: dict[tuple, list[int]] = {}
+    for k, extra in rows:
+        groups.setdefault(tuple(extra), []).append(k)
+    tick_lines = []
+    for extra, ks in groups.items():
+        which = ", ".join(extra) if extra else "none"
+        ks_text = ", ".join(str(k) for k in ks) if len(ks) <= 6 else f"{ks[0]}, {ks[1]}, ..., {ks[-1]} ({len(ks)} ticks)"
+        tick_lines.append(f"| {ks_text} | {', '.join(always) or 'none'} | {which} |")
+    d = t.design
+    seg_lines = [f"| {i} | {s['kind']} | {s['start']:g} | {s['duration']:g} | {s['speed']:g} | "
+                 f"{math.degrees(s['gamma']):.4g} | {math.degrees(s['yaw_rate']):.4g} |" for i, s in enumerate(t.segments)]
+    u_trim = ", ".join(f"{v:.6g}" for v in t.u_trim)
+    return f"""# mrtrack_controller: the exported Eq. 23 controller
+
+Generated by multirate-tracking {__version__} (`mrtrack export-controller`); design hash
+`{t.design_hash}`. Do not edit the files: export again.
+
+Design: mission `{t.mission_name}`, weights `{d.get('weights_name') or 'as recorded in coefficients.json'}`,
+V = {d['speed']:g} m/s, yaw rate {d['yaw_rate']:g} rad/s, base tick t_s = {t.base_period:g} s, GPS period
+{t.position_period:g} s (h = {h} ticks), alpha grid {d['alpha_grid_deg'][0]:g} to {d['alpha_grid_deg'][-1]:g} deg.
+Sizes: n_K = {nK} controller states, {nym} measured outputs, {ne} regulated errors, {nu} inputs. The tables take
+{t.table_bytes} bytes; the state struct `mrtrack_state` {8 * (nK + nym + nu + nym + ne + 1) + 8} bytes (with a 4-byte int).
+
+## Files
+
+- `mrtrack_controller.h`, `mrtrack_controller.c`: copy both into the autopilot build. C99, no heap,
+  no recursion, no global mutable state, only `<math.h>` (link with `-lm`). Build without
+  `-ffast-math` and without contraction into fused multiply-adds (`-ffp-contract=off`, the
+  default of `gcc -std=c99`) to get the designed numbers to the last bit.
+- `coefficients.json`: the same coefficients, patterns and limits with their meaning (other languages).
+- `README.md`: this page.
+
+## Calling it
+
+```c
+#include "mrtrack_controller.h"
+
+mrtrack_state s;                      /* caller-owned: static, on the stack, anywhere */
+mrtrack_init(&s, mrtrack_u_trim);     /* integrators at the trim input [rad] */
+/* every {t.base_period:g} s, tick k = 0, 1, 2, ...: */
+double meas[MRTRACK_NYM];             /* the measured state, below */
+unsigned char fresh[MRTRACK_NYM];     /* 1 where the channel holds a new sample */
+mrtrack_reference ref;                /* the reference at this tick */
+double u[MRTRACK_NU];                 /* the saturated actuator commands [rad] */
+mrtrack_mission_reference(k * MRTRACK_BASE_PERIOD, &ref);   /* or your own guidance */
+if (mrtrack_step(&s, meas, fresh, &ref, u) != MRTRACK_OK) {{ /* departed: hand over */ }}
+```
+
+- `mrtrack_init(&s, u_trim)`: the integrators x^I start at `u_trim` (the design model's trim on the
+  mission's first segment is `mrtrack_u_trim` = [{u_trim}] rad); x^K, x^D, the hold are zero, and the
+  first step takes x^D and the hold from its measurement (the bumpless start, Eq. 26). Call it again
+  to restart.
+- `mrtrack_step(&s, meas, fresh, &ref, u)`: one tick. Returns `MRTRACK_OK`, or `MRTRACK_DEPARTED`
+  when the attitude error is beyond the inverse of Eq. 29 (about 1 rad): the state is then left as
+  it was and `u` holds the last commands.
+- `mrtrack_step_error(&s, y_m, fresh, &ref, u)`: the same from error coordinates y_m = x_e (Eq. 29),
+  for a caller that estimates in error coordinates (the simulator adds its sensor noise there).
+- `mrtrack_error_coordinates(meas, &ref, x_e)` (Eq. 29), `mrtrack_scheduling_variable(x_e, &ref)`
+  (Eq. 28, NaN where Eq. 29 cannot be inverted), `mrtrack_sampled(k, c)` (the tick convention),
+  `mrtrack_trajectory_point(&seg, tau, &ref)` (a line or helix at time tau into it) and
+  `mrtrack_mission_reference(t, &ref)` (the exported mission at time t) are there for the caller.
+- The state `s.alpha` is the last tick's scheduling variable [rad] before clipping to the designed
+  range [{t.alpha_lo:.6g}, {t.alpha_hi:.6g}] rad; the controller itself never extrapolates the family.
+
+## Inputs and outputs
+
+Axes: inertial x north, y east, z down; body x forward, y right, z down; Z-Y-X Euler angles
+(R = R_z(psi) R_y(theta) R_x(phi) maps body to inertial).
+
+`meas[12]` (for `mrtrack_step`):
+
+| index | name | unit | meaning |
+| --- | --- | --- | --- |
+""" + "\n".join(f"| {i} | {n} | {u} | {m} |" for i, (n, u, m) in enumerate(MEASURED)) + f"""
+
+`y_m[12]` (for `mrtrack_step_error`) is x_e of Eq. 29 in the same order: velocity and rate errors
+(body axes), the position error R(lambda)^T (p - p_C) (body axes, m), and the attitude error
+Q^-1(phi, theta)(lambda - lambda_C) (rad, the yaw difference wrapped to (-pi, pi]). The regulated
+errors are e = C_er y_m = [x_e, y_e, z_e, psi_e] (y_m[6..8] and y_m[11]).
+
+`ref` (`mrtrack_reference`): `p_C` the commanded position [m], `lambda_C` = [phi_C, theta_C, psi_C]
+[rad] (phi_C, theta_C: the trim's roll and pitch), `v_C` the trim's body velocity [m/s], `omega_C`
+the trim's body rates [rad/s]. The scheduling inputs w_k of Eq. 28 are v_C, phi_C and theta_C.
+
+`u[4]` (saturated to +-[{', '.join(f'{v:.4g}' for v in t.u_hi)}] rad):
+
+| index | name | unit | meaning |
+| --- | --- | --- | --- |
+""" + "\n".join(f"| {i} | {n} | {u} | {m} |" for i, (n, u, m) in enumerate(INPUTS)) + f"""
+
+## The tick convention
+
+Call `mrtrack_step` once per base tick, every {t.base_period:g} s; the tick count k starts at 0 with
+the first call after `mrtrack_init` and the controller keeps k mod {h} itself (`s.phase`). At tick k
+it reads the channels the schedule samples then:
+
+| k mod {h} | sampled at every tick | sampled at these ticks only |
+| --- | --- | --- |
+""" + "\n".join(tick_lines) + f"""
+
+What the caller provides at each tick:
+
+- the measurement of every channel sampled at this tick (the others are not read), with
+  `fresh[i] = 1`; a channel that has no new sample (a GPS outage, a late fix) gets `fresh[i] = 0`
+  and the controller uses its last sample of that channel (its increment is zero, its hold keeps
+  its value), as the simulator does during a GPS outage. The first step needs every channel fresh;
+- the reference at this tick's time (`mrtrack_mission_reference`, or the caller's own guidance for
+  a trimming trajectory, `mrtrack_trajectory_point`);
+- the commands `u` are held until the next tick (zero-order hold).
+
+## The exported mission
+
+| segment | kind | start [s] | duration [s] | V [m/s] | gamma [deg] | yaw rate [deg/s] |
+| --- | --- | --- | --- | --- | --- | --- |
+""" + "\n".join(seg_lines) + """
+
+Past its end the last segment continues.
+"""
+
+
+def write_controller(t: ControllerTables, out_dir: str | Path) -> list[Path]:
+    """Write the four files into ``out_dir`` (which must exist); returns their paths."""
+    out = Path(out_dir)
+    paths = []
+    for name, text in render(t).items():
+        p = out / name
+        p.write_text(text)
+        paths.append(p)
+    return paths
+
+
+def export_controller(design: "DesignFamily", mission: "Mission", out_dir: str | Path,
+                      weights_name: str = "") -> tuple[ControllerTables, list[Path]]:
+    """The tables of ``design`` and ``mission`` written into ``out_dir``."""
+    t = controller_tables(design, mission, weights_name)
+    return t, write_controller(t, out_dir)
+
+
+def read_export(folder: str | Path) -> dict:
+    """coefficients.json of an export folder (InputError when it is not one)."""
+    p = Path(folder)
+    if not p.is_dir():
+        raise InputError(f"--controller {p}: not a folder (an export of mrtrack export-controller)")
+    missing = [n for n in FILES[:3] if not (p / n).is_file()]
+    if missing:
+        raise InputError(f"--controller {p}: lacks {', '.join(missing)}: export it with mrtrack export-controller")
+    try:
+        rec = json.loads((p / "coefficients.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--controller {p}: coefficients.json cannot be read ({exc})") from None
+    if not isinstance(rec, dict) or rec.get("format") != FORMAT:
+        raise InputError(f"--controller {p}: coefficients.json is of format {rec.get('format') if isinstance(rec, dict) else '?'}, "
+                         f"this version reads {FORMAT}: export again")
+    return rec

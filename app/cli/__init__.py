@@ -2,7 +2,7 @@
 
 Commands by group, each module registering its own (``register(sub)``):
 ``app.cli.design`` (trim, table1, check, calibrate), ``app.cli.flight``
-(simulate, sweep, figures), ``app.cli.campaign`` (campaign, campaign-report,
+(simulate, sweep, figures), ``app.cli.controller`` (export-controller), ``app.cli.campaign`` (campaign, campaign-report,
 campaign-fly) and ``app.cli.serve`` (the dashboard). Each command
 is a function ``run_<name>(args) -> int``. Library errors
 (:class:`core.errors.MRTrackError`) are printed as one line and give exit
@@ -26,7 +26,7 @@ __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from app.cli import campaign, design, flight, serve
+    from app.cli import campaign, controller, design, flight, serve
     from core import __version__
 
     parser = argparse.ArgumentParser(
@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"mrtrack {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for group in (serve, design, flight, campaign):
+    for group in (serve, design, flight, controller, campaign):
         group.register(sub)
     return parser
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from app.cli.common import (add_design_options, check_json, check_output_dir, check_output_file, check_run_output,
                             slow_notice, weights_of, write_json)
@@ -18,27 +19,52 @@ def run_simulate(args: argparse.Namespace) -> int:
     from core.rotorcraft.design import design_for
     from core.simulate import SimSettings, simulate
 
-    mission = load_mission(args.mission)
-    check_ticks(mission, 0.02)  # the CLI's base tick: refused before the design, not after
+    if args.controller:  # the export's design options, its mission by default (app.cli.controller)
+        from app.cli.controller import load_export
+        from core.rotorcraft.design import design_family
+
+        export, config, mission = load_export(args)
+        check_ticks(mission, config.base_period)
+    else:
+        if args.compare:
+            raise InputError("--compare compares an exported C controller with the Python one: give --controller DIR")
+        mission = load_mission(args.mission or "paper-ramp")
+        check_ticks(mission, 0.02)  # the CLI's base tick: refused before the design, not after
     check_json(args)
     stem = check_run_output(args.out)
-    weights = weights_of(args)
+    weights = None if args.controller else weights_of(args)
     error = ModelError.parse(args.model_error)
     sensors = "single" if args.single_rate else args.sensors
-    design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
+    if args.controller:
+        design = design_family(config, progress=terminal_progress())
+        weights_name = export["design"].get("weights_name") or "as exported"
+    else:
+        design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
+        weights_name = args.weights
     params = design.trims[0].params
     truth = error.apply(params) if error else None
+    settings = SimSettings(noise=args.noise, seed=args.seed, truth_params=truth)
+    controller = None
+    if args.controller:
+        from core.codegen.build import CController
+
+        with slow_notice(f"compiling {args.controller} (once per content: later runs load the library)"):
+            controller = CController(args.controller)
     with slow_notice(f"flying {mission.name} (the first flight on this machine compiles the flight loop; "
                      "later runs load it from the cache)"):
-        run = simulate(design, mission, SimSettings(noise=args.noise, seed=args.seed, truth_params=truth))
+        run = simulate(design, mission, settings, controller=controller)
     payload = run_summary(run, mission, params.u_max)
-    payload.update(weights=args.weights, sensors=sensors, position_period_s=design.config.position_period,
+    payload.update(weights=weights_name, sensors=sensors, position_period_s=design.config.position_period,
                    model_error=str(error))
     if stem is not None:
         npz, js = run.save(stem)
         print(f"wrote {npz} and {js}")
-    print(f"{mission.name}, {sensors}-rate sensors{', noise' if args.noise else ''}, weights {args.weights}"
-          f"{f', model error {error}' if error else ''}: status {payload['status']}")
+    print(f"{mission.name}, {sensors}-rate sensors{', noise' if args.noise else ''}, weights {weights_name}"
+          f"{f', model error {error}' if error else ''}"
+          f"{f', C controller {args.controller} (design hash {controller.design_hash[:16]})' if controller else ''}"
+          f": status {payload['status']}")
+    if controller is not None:
+        payload["controller"] = _controller_report(args, design, mission, settings, controller, run)
     for i, seg in enumerate(payload["segments"]):
         if seg["p_e_m"] is not None:
             print(f"  segment {i + 1} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg "
@@ -48,6 +74,32 @@ def run_simulate(args: argparse.Namespace) -> int:
     print(f"  design {payload['design_s']:.2f} s, simulation {payload['simulate_s']:.2f} s")
     write_json(args.json, payload)
     return 0 if run.status == "ok" else 1
+
+
+def _controller_report(args, design, mission, settings, controller, run) -> dict:
+    """With --controller: whether the export is this library's design of its options (the hash of the
+    tables), and with --compare the Python flight's difference from the C one."""
+    import numpy as np
+
+    from core.codegen import controller_tables
+    from core.simulate import simulate
+
+    ours = controller_tables(design, mission).design_hash
+    out = {"folder": args.controller, "design_hash": controller.design_hash, "library": str(controller.library),
+           "same_as_python_design": ours == controller.design_hash}
+    if ours != controller.design_hash:
+        print(f"  note: the export's tables differ from this library's design of the same options (design hash "
+              f"{ours[:16]}): the export is flown as it is")
+    if args.compare:
+        ref = simulate(design, mission, settings)
+        n = min(len(ref.t), len(run.t))
+        dx = float(np.max(np.abs(ref.x[:n, 6:9] - run.x[:n, 6:9]))) if n else math.nan
+        du = float(np.max(np.abs(ref.u[:n] - run.u[:n]))) if n else math.nan
+        out.update(python_status=ref.status, python_ticks=len(ref.t), c_ticks=len(run.t), max_position_difference_m=dx,
+                   max_command_difference_rad=du)
+        print(f"  against the Python controller ({ref.status}, {len(ref.t)} ticks): largest position difference "
+              f"{dx:.3g} m, largest command difference {du:.3g} rad over {n} ticks")
+    return out
 
 
 def run_sweep(args: argparse.Namespace) -> int:
@@ -112,7 +164,9 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="fly a mission on the truth model")
-    p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
+    p.add_argument("--mission", default=None,
+                   help="a built-in mission name or a mission TOML file (default paper-ramp; with --controller, "
+                        "the export's mission)")
     p.add_argument("--sensors", choices=("multi", "single"), default="multi")
     p.add_argument("--single-rate", action="store_true", help="the same as --sensors single")
     add_design_options(p)
@@ -120,6 +174,12 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--model-error", default="", metavar="SPEC",
                    help="fly a truth model that differs from the design's, e.g. mass=+10%%,Ixx=-15%%,S_x=+0.02,cg_z=+0.01")
+    p.add_argument("--controller", default=None, metavar="DIR",
+                   help="fly the C controller exported into DIR (mrtrack export-controller) in place of the Python "
+                        "one: compiled with the system C compiler (cc, or $CC), cached under $MRTRACK_CACHE; the "
+                        "design options are the export's")
+    p.add_argument("--compare", action="store_true",
+                   help="with --controller: fly the Python controller too and print the largest differences")
     p.add_argument("--out", default=None, help="save the run as OUT.npz + OUT.json")
     p.add_argument("--json", default=None)
     p.set_defaults(func=run_simulate)

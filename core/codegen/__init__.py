@@ -12,8 +12,8 @@ The user guide is docs/controller.md.
 """
 
 from core.codegen.export import (FILES, FORMAT, MAX_EXPORT_TICKS, ControllerTables, check_exportable,
-                                 controller_hash, controller_tables, export_controller, read_export,
-                                 write_controller)
+                                 controller_hash, controller_tables, design_config_from_record, export_controller,
+                                 read_export, write_controller)
 
 __all__ = ["FILES", "FORMAT", "MAX_EXPORT_TICKS", "ControllerTables", "check_exportable", "controller_hash",
-           "controller_tables", "export_controller", "read_export", "write_controller"]
+           "controller_tables", "design_config_from_record", "export_controller", "read_export", "write_controller"]

@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from core.rotorcraft.design import DesignConfig, DesignFamily
 
 __all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "ControllerTables", "check_exportable", "controller_tables",
-           "controller_hash", "write_controller", "export_controller", "read_export"]
+           "controller_hash", "write_controller", "export_controller", "read_export", "design_config_from_record"]
 
 #: the layout of the generated files (in the header as MRTRACK_FORMAT and in coefficients.json)
 FORMAT = 1
@@ -120,9 +120,11 @@ def check_exportable(config: "DesignConfig") -> None:
                          f"{sch.n_inputs} inputs: the export's error space (Eq. 29) needs 12, 4 and 4")
 
 
-def controller_tables(design: "DesignFamily", mission: "Mission", weights_name: str = "") -> ControllerTables:
+def controller_tables(design: "DesignFamily", mission: "Mission", weights_name: str = "",
+                      mission_source: str = "") -> ControllerTables:
     """The tables of ``design``'s Eq. 23 controller and ``mission``'s reference, from the arrays the
-    compiled flight loop takes (InputError for what the export cannot represent)."""
+    compiled flight loop takes (InputError for what the export cannot represent). ``weights_name``
+    and ``mission_source`` (the preset and the mission as the user named them) are recorded."""
     from core.simulate import _Loop
 
     check_exportable(design.config)
@@ -139,6 +141,7 @@ def controller_tables(design: "DesignFamily", mission: "Mission", weights_name: 
     cfg = design.config
     record = json.loads(json.dumps(dataclasses.asdict(cfg), default=_plain))
     record["weights_name"] = weights_name
+    record["mission_source"] = mission_source or mission.name
     tables = ControllerTables(
         stacked=np.ascontiguousarray(stacked, dtype=np.float64), coeffs=np.asarray(design.fit.coeffs, dtype=np.float64),
         gz=np.asarray(gz, dtype=np.float64), g=np.asarray(g, dtype=bool), gm=np.asarray(gm, dtype=bool),
@@ -452,10 +455,29 @@ def write_controller(t: ControllerTables, out_dir: str | Path) -> list[Path]:
 
 
 def export_controller(design: "DesignFamily", mission: "Mission", out_dir: str | Path,
-                      weights_name: str = "") -> tuple[ControllerTables, list[Path]]:
+                      weights_name: str = "", mission_source: str = "") -> tuple[ControllerTables, list[Path]]:
     """The tables of ``design`` and ``mission`` written into ``out_dir``."""
-    t = controller_tables(design, mission, weights_name)
+    t = controller_tables(design, mission, weights_name, mission_source)
     return t, write_controller(t, out_dir)
+
+
+def design_config_from_record(design: dict) -> "DesignConfig":
+    """The DesignConfig an export was made from (its coefficients.json "design"); InputError when the
+    record is not one."""
+    from core.multirate import H2Weights
+    from core.rotorcraft.design import DesignConfig
+
+    def tup(v):
+        return tuple(v) if isinstance(v, list) else v
+
+    try:
+        weights = H2Weights(**{k: tup(v) for k, v in design["weights"].items()})
+        return DesignConfig(position_period=float(design["position_period"]), base_period=float(design["base_period"]),
+                            speed=float(design["speed"]), yaw_rate=float(design["yaw_rate"]),
+                            psi_ct=float(design["psi_ct"]), alpha_grid_deg=tuple(design["alpha_grid_deg"]),
+                            weights=weights)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise InputError(f"coefficients.json: the design record is incomplete or malformed ({exc})") from None
 
 
 def read_export(folder: str | Path) -> dict:

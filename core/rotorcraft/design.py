@@ -44,7 +44,7 @@ from core.scheduling import QuadraticFamily, fit_quadratic
 if TYPE_CHECKING:
     from core.mission import Mission
 
-__all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "dense_check", "frozen_closed_loops", "linearize", "table1",
+__all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "design_config_for", "dense_check", "frozen_closed_loops", "linearize", "table1",
            "DEFAULT_WEIGHTS"]
 
 Progress = Callable[[float, str], None]
@@ -438,17 +438,24 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
     return fam
 
 
-def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
-               weights: H2Weights | None = None) -> DesignFamily:
-    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
-    the GPS period [s] and the H2 weights (default: DesignConfig's)."""
+def design_config_for(mission: Mission, sensors: str = "multi", position_period: float = 0.4,
+                      weights: H2Weights | None = None, base_period: float = 0.02) -> DesignConfig:
+    """The configuration :func:`design_for` designs (checked on construction, nothing designed)."""
     cfg = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
-                       position_period=position_period, **({} if weights is None else {"weights": weights}))
+                       position_period=position_period, base_period=base_period,
+                       **({} if weights is None else {"weights": weights}))
     if sensors == "single":
         cfg = cfg.single_rate()
     elif sensors != "multi":
         raise InputError(f"sensors = {sensors!r} must be 'multi' or 'single'")
-    return design_family(cfg, progress=progress)
+    return cfg
+
+
+def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
+               weights: H2Weights | None = None, base_period: float = 0.02) -> DesignFamily:
+    """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
+    the GPS period [s], the H2 weights (default: DesignConfig's) and the base tick [s]."""
+    return design_family(design_config_for(mission, sensors, position_period, weights, base_period), progress=progress)
 
 
 def frozen_closed_loops(design: DesignFamily, alphas, model: str = "design") -> list[PeriodicSS]:

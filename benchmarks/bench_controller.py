@@ -4,13 +4,14 @@ For paper-ramp and paper-helix (weights paper-calibrated, t_sp = 0.4 s, h = 20):
 
 - the C step's cost: tests/c_harness/mrtrack_harness.c replays a flight's recorded controller inputs
   (core.codegen.replay) through ``mrtrack_step`` (the measured state: Eq. 29 in C) and
-  ``mrtrack_step_error`` (noisy error coordinates); the median over --repeats replays of the mean
-  step time, and the median of the single steps' times (each read with clock_gettime, which adds its
+  ``mrtrack_step_error`` (noisy error coordinates); the median and the minimum over --repeats
+  replays of the mean step time, and the median of the single steps' times (each read with clock_gettime, which adds its
   own ~20-40 ns);
 - the numba step in the same run: a compiled replay of the same records through the same functions
-  core.flight.fly calls (Eq. 29, eq23_hold, gamma_from_error, eq23_update), the median over the same
-  number of replays of the mean step time; both replays are checked to return the flight's commands;
-- whole flights: simulate() with the numba step and with the C step (median over --repeats), and,
+  core.flight.fly calls (Eq. 29, eq23_hold, gamma_from_error, eq23_update), the median and minimum
+  over the same number of replays of the mean step time; both replays are checked to return the flight's commands;
+- whole flights: simulate() with the numba step and with the C step (median and minimum over
+  --repeats: on a shared machine the minimum is the steadier figure), and,
   with --baseline COMMIT, the numba flight of that commit (before the external-controller hook) in a
   subprocess from a ``git archive`` of it: the hook must not slow the compiled loop;
 - the sizes: the coefficient and pattern tables [bytes], sizeof(mrtrack_state), the object file of
@@ -63,7 +64,7 @@ BASELINE_FLIGHT = textwrap.dedent("""
             t0 = time.perf_counter()
             simulate(fam, m)
             times.append(time.perf_counter() - t0)
-        out[name] = statistics.median(times)
+        out[name] = [statistics.median(times), min(times)]
     print(json.dumps(out))
 """)
 
@@ -201,12 +202,14 @@ def main() -> int:
             _st, u_c, _a = read_step_output(folder / "out.bin")
             assert np.array_equal(u_c, run.u), "the C replay is not the flight's step"
             row[entry] = {"ticks": n, "c_mean_step_ns": float(c_stats["mean_step_ns_median"]),
+                          "c_mean_step_ns_min": float(c_stats["mean_step_ns_min"]),
                           "c_single_step_ns_median": float(c_stats["single_step_ns_median"]),
-                          "numba_mean_step_ns": statistics.median(times),
+                          "numba_mean_step_ns": statistics.median(times), "numba_mean_step_ns_min": min(times),
                           "state_bytes": int(c_stats["state_bytes"])}
-            print(f"{name}, {entry}: C {row[entry]['c_mean_step_ns']:.0f} ns/step (single steps: median "
-                  f"{row[entry]['c_single_step_ns_median']:.0f} ns), numba {row[entry]['numba_mean_step_ns']:.0f} "
-                  f"ns/step, over {n} ticks x {args.repeats}")
+            r = row[entry]
+            print(f"{name}, {entry}, median (min) over {args.repeats} replays of {n} ticks: C {r['c_mean_step_ns']:.0f} "
+                  f"({r['c_mean_step_ns_min']:.0f}) ns/step (single steps: median {r['c_single_step_ns_median']:.0f} ns), "
+                  f"numba {r['numba_mean_step_ns']:.0f} ({r['numba_mean_step_ns_min']:.0f}) ns/step")
         c = CController(folder)
         flights = {}
         for label, ctl in (("numba", None), ("C", c)):
@@ -217,10 +220,12 @@ def main() -> int:
                 simulate(fam, m, SimSettings(), controller=ctl)
                 ts.append(time.perf_counter() - t0)
             flights[label] = statistics.median(ts)
+            flights[label + "_min"] = min(ts)
         row["flight_s"] = flights
         row["state_struct_bytes"] = c.state_bytes
-        print(f"{name}: the whole flight ({m.duration:g} s, {m.ticks(0.02)} ticks): numba step {flights['numba'] * 1e3:.2f} ms, "
-              f"C step {flights['C'] * 1e3:.2f} ms; tables {tables.table_bytes} B, state {c.state_bytes} B, object "
+        print(f"{name}: the whole flight ({m.duration:g} s, {m.ticks(0.02)} ticks), median (min): numba step "
+              f"{flights['numba'] * 1e3:.2f} ({flights['numba_min'] * 1e3:.2f}) ms, C step {flights['C'] * 1e3:.2f} "
+              f"({flights['C_min'] * 1e3:.2f}) ms; tables {tables.table_bytes} B, state {c.state_bytes} B, object "
               f"{obj_bytes} B ({row.get('text_bytes', '?')} text, {row.get('data_bytes', '?')} data)")
         results["missions"][name] = row
         _ = controller_tables
@@ -237,8 +242,9 @@ def main() -> int:
             base = json.loads(out.stdout.strip().splitlines()[-1])
         results["baseline"] = {"commit": args.baseline, "flight_s": base}
         for name in MISSIONS:
-            print(f"{name}: the numba flight at {args.baseline} (before the hook) {base[name] * 1e3:.2f} ms, now "
-                  f"{results['missions'][name]['flight_s']['numba'] * 1e3:.2f} ms")
+            now = results["missions"][name]["flight_s"]
+            print(f"{name}: the numba flight at {args.baseline} (before the hook), median (min) {base[name][0] * 1e3:.2f} "
+                  f"({base[name][1] * 1e3:.2f}) ms, now {now['numba'] * 1e3:.2f} ({now['numba_min'] * 1e3:.2f}) ms")
     results["load_end"] = os.getloadavg()
     print(f"load {os.getloadavg()}")
     if args.json:

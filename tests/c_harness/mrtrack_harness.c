@@ -11,9 +11,10 @@
  *                                     (mrtrack_step_error).
  *   mrtrack_harness ref IN OUT        IN: float64 [n, t(n)]; OUT: per time [segment, p_C, lambda_C,
  *                                     v_C, omega_C] from mrtrack_mission_reference.
- *   mrtrack_harness bench IN REPEATS  the step input replayed REPEATS times; prints the median over
- *                                     the repeats of the mean step time, and the median of the
- *                                     single steps' times (each read with clock_gettime), in ns.
+ *   mrtrack_harness bench IN REPEATS  the step input replayed REPEATS times; prints the median and
+ *                                     the minimum over the repeats of the mean step time, and the
+ *                                     median of the single steps' times (each read with
+ *                                     clock_gettime), in ns.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -160,8 +161,8 @@ int main(int argc, char **argv)
             }
             qsort(means, (size_t)repeats, sizeof(double), cmp);
             qsort(single, (size_t)n, sizeof(double), cmp);
-            printf("mean_step_ns_median %.3f\nsingle_step_ns_median %.3f\nstate_bytes %lu\nsink %g\n",
-                   means[repeats / 2], single[n / 2], (unsigned long)sizeof(mrtrack_state), sink);
+            printf("mean_step_ns_median %.3f\nmean_step_ns_min %.3f\nsingle_step_ns_median %.3f\nstate_bytes %lu\n"
+                   "sink %g\n", means[repeats / 2], means[0], single[n / 2], (unsigned long)sizeof(mrtrack_state), sink);
             return 0;
         }
     }

@@ -143,7 +143,7 @@ def main() -> int:
     args = ap.parse_args()
     os.environ.setdefault("MRTRACK_CACHE", tempfile.mkdtemp(prefix="mrtrack-bench-cache-"))
 
-    from core.codegen import controller_tables, export_controller
+    from core.codegen import export_controller
     from core.codegen.build import STRICT_FLAGS, CController, check_compiles, find_compiler
     from core.codegen.replay import recorded_inputs, write_step_input
     from core.mission import load_mission
@@ -228,7 +228,6 @@ def main() -> int:
               f"({flights['C_min'] * 1e3:.2f}) ms; tables {tables.table_bytes} B, state {c.state_bytes} B, object "
               f"{obj_bytes} B ({row.get('text_bytes', '?')} text, {row.get('data_bytes', '?')} data)")
         results["missions"][name] = row
-        _ = controller_tables
     if args.baseline:
         with tempfile.TemporaryDirectory(prefix="mrtrack-bench-base-") as tmp:
             tar = Path(tmp) / "base.tar"

@@ -255,6 +255,17 @@ def test_the_c_controller_flies_the_python_controllers_paths_in_the_loop(name, e
         assert cc.meta["controller"]["design_hash"] == c.design_hash
 
 
+def test_a_batch_on_threads_flies_one_c_state_per_flight(exports, families):
+    from core.simulate import simulate_many
+
+    m, fam = families("paper-ramp")
+    c = CController(exports("paper-ramp"))
+    variants = [SimSettings(noise=True, seed=s) for s in range(4)]
+    batch = simulate_many(fam, m, variants, workers=2, controller=c)
+    for s, run in zip(variants, batch):
+        assert run.status == "ok" and np.array_equal(run.x, simulate(fam, m, s).x)
+
+
 def test_a_controller_of_other_sizes_is_refused(exports, families):
     from core.errors import InputError
 

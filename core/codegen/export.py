@@ -421,7 +421,7 @@ it reads the channels the schedule samples then:
 
 | k mod {h} | sampled at every tick | sampled at these ticks only |
 | --- | --- | --- |
-""" + "\n".join(tick_lines) + f"""
+""" + "\n".join(tick_lines) + """
 
 What the caller provides at each tick:
 

@@ -298,6 +298,17 @@ def test_export_and_fly_from_the_command_line(tmp_path, capsys):
     assert ctl["max_position_difference_m"] == 0.0 and ctl["same_as_python_design"]
 
 
+@pytest.mark.parametrize("options", [["--position-period", "0.02"], ["--base-period", "0.01", "--position-period", "0.2"]])
+def test_other_schedules_export_and_fly_alike(options, tmp_path, capsys):
+    out = tmp_path / "ctl"
+    assert main(["export-controller", *options, "--out", str(out), "--no-compile"]) == 0
+    assert main(["simulate", "--controller", str(out), "--compare", "--json", str(tmp_path / "s.json")]) == 0
+    ctl = json.loads((tmp_path / "s.json").read_text())["controller"]
+    ticks = round(60 / float(options[1])) + 1 if options[0] == "--base-period" else 3001  # paper-ramp: 60 s
+    assert ctl["python_status"] == "ok" and ctl["python_ticks"] == ctl["c_ticks"] == ticks
+    assert ctl["max_position_difference_m"] <= 1e-9 and ctl["max_command_difference_rad"] == 0.0
+
+
 @pytest.mark.parametrize("argv, words", [
     (["export-controller", "--mission", "no-such-mission", "--out", "{tmp}/x"], "mission 'no-such-mission' is neither"),
     (["export-controller", "--out", "{tmp}/a-file"], "is a file, not a folder"),

@@ -20,6 +20,7 @@ nav:
       - Commands: cli.md
       - Reference: cli-reference.md
   - Campaigns and clusters: campaigns.md
+  - The deployable controller: controller.md
   - The library:
       - Guide: library.md
       - API reference: api.md

@@ -1,6 +1,15 @@
 import os
+import shutil
 import tempfile
 
 # Design families are cached on disk by config hash: tests use a fresh cache of their own,
-# so a stale family from another checkout can never stand in for a design.
-os.environ["MRTRACK_CACHE"] = tempfile.mkdtemp(prefix="mrtrack-test-cache-")
+# so a stale family from another checkout can never stand in for a design. Set here, at import
+# (before any test module imports core, and inherited by every child process a test starts),
+# and removed with everything in it when the session ends.
+MRTRACK_CACHE = tempfile.mkdtemp(prefix="mrtrack-test-cache-")
+os.environ["MRTRACK_CACHE"] = MRTRACK_CACHE
+
+
+def pytest_sessionfinish(session, exitstatus):
+    # after every fixture's teardown (the servers and their workers stopped), also after --collect-only
+    shutil.rmtree(MRTRACK_CACHE, ignore_errors=True)

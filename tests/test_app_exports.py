@@ -16,9 +16,11 @@ import pytest
 from tests.servers import running_dashboard, session_of, wait_until
 from tests.viser_wire import RawClient
 
+pytestmark = pytest.mark.e2e  # a real dashboard server and raw websocket clients
+
 
 def sleeping(seconds: float) -> str:
-    time.sleep(seconds)
+    time.sleep(seconds)  # deliberate: an export job that takes this long
     return "slept"
 
 
@@ -85,7 +87,7 @@ class PeakRSS:
     def _sample(self):
         while not self._stop.is_set():
             self.peak = max(self.peak, rss_mb())
-            time.sleep(0.01)
+            time.sleep(0.01)  # deliberate: the sampling period
 
     def __exit__(self, *exc):
         self._stop.set()
@@ -102,8 +104,9 @@ def host(tmp_path_factory):
 
 
 def flat_png(width: int, height: int) -> bytes:
-    from PIL import Image
     import io
+
+    from PIL import Image
 
     buf = io.BytesIO()
     Image.new("RGBA", (width, height), (200, 200, 200, 255)).save(buf, format="PNG")
@@ -183,7 +186,7 @@ def test_another_tabs_edits_stay_fast_while_one_tab_exports_in_a_loop(host):
                     exported[0] += 1
                 _click(a, labels[k % len(labels)])
                 k += 1
-                time.sleep(0.1)
+                time.sleep(0.1)  # deliberate: the pace of the exporting tab's clicks
             answer_renders([a], answered, png)
 
     t = threading.Thread(target=export_loop, daemon=True)
@@ -197,7 +200,7 @@ def test_another_tabs_edits_stay_fast_while_one_tab_exports_in_a_loop(host):
             before = sb.state.request_id
             t0 = time.perf_counter()
             b.send("GuiUpdateMessage", uuid=uuid, updates={"value": 21.0 + i % 2})
-            wait_until(lambda: sb.state.request_id > before and sb.state.published is not None
+            wait_until(lambda before=before: sb.state.request_id > before and sb.state.published is not None
                        and sb.state.published.request_id == sb.state.request_id, 60.0, "the edit's result")
             times.append(time.perf_counter() - t0)
             b.pump(0.2)

@@ -17,6 +17,8 @@ import pytest
 from tests.servers import running_dashboard, session_of
 from tests.viser_wire import RawClient
 
+pytestmark = pytest.mark.e2e  # a real dashboard server and raw websocket clients
+
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
@@ -80,14 +82,15 @@ def test_only_value_updates_are_accepted(dash, clients):
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
     slider = attacker.uuid_of("GuiSliderMessage", "GPS period [s]")
     dd = attacker.uuid_of("GuiDropdownMessage", "built-in mission")
-    props = (dash.sensors.pos_period.min, dash.sensors.pos_period.max, dash.sensors.pos_period.label, dash.sensors.pos_period.disabled)
+    pp = dash.sensors.pos_period
+    props = (pp.min, pp.max, pp.label, pp.disabled)
     for updates in ({"removed": True}, {"disabled": True}, {"min": 0.5, "max": 0.6}, {"label": "pwned"},
                     {"visible": False}, {"value": 0.4, "disabled": True}):
         attacker.send("GuiUpdateMessage", uuid=slider, updates=updates)
     attacker.send("GuiUpdateMessage", uuid=dd, updates={"options": ["/etc/passwd"]})
     settle(dash, attacker, observer)
     assert not dash.sensors.pos_period._impl.removed and dash.sensors.pos_period.visible
-    assert (dash.sensors.pos_period.min, dash.sensors.pos_period.max, dash.sensors.pos_period.label, dash.sensors.pos_period.disabled) == props
+    assert (pp.min, pp.max, pp.label, pp.disabled) == props
     assert tuple(dash.mission.builtin.options) == ("paper-ramp", "paper-helix")
     seen = [u for uid in (slider, dd) for u in observer.updates_for(uid, n_obs)]
     assert not any(set(u) - {"value"} for u in seen), seen
@@ -205,7 +208,8 @@ def test_uploads_are_bounded_before_they_are_kept(dash, clients):
     (b'[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n' * 60, "60 segments: the limit is 50"),
     (b'[[segment]]\nkind = "line"\nduration = 500.0\nspeed = 1.0\n' * 4, "lasts 2000.0 s: the limit is 1800 s"),
     (b'[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 100.0\n', "speed = 100.0 m/s is outside the allowed range [0, 15]"),
-    (b'[[segment]]\nkind = "line"\nduration = 700.0\nspeed = 1.0\n', "duration = 700.0 s is outside the allowed range [0.1, 600]"),
+    (b'[[segment]]\nkind = "line"\nduration = 700.0\nspeed = 1.0\n',
+     "duration = 700.0 s is outside the allowed range [0.1, 600]"),
     (b'design_sped = 1.0\n[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n', "did you mean design_speed?"),
     (b"\x7fELF\x02\x01\x01\x00\xff\xfe" * 8, "is not UTF-8 text"),
     # the command line's cases (issue #14, item 6), uploaded instead

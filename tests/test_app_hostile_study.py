@@ -15,6 +15,8 @@ from tests.servers import running_dashboard
 from tests.test_app_hostile import clients, dash, refusals_since  # noqa: F401  (clients, dash: fixtures)
 from tests.viser_wire import RawClient
 
+pytestmark = pytest.mark.e2e  # a real dashboard server and raw websocket clients
+
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):

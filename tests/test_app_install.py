@@ -25,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.e2e  # a venv installed from the checkout, its mrtrack commands run
+
 ROOT = Path(__file__).resolve().parents[1]
 IGNORE = shutil.ignore_patterns(".git", "*.egg-info", "build", "dist", "__pycache__", "exports", ".venv*",
                                 ".pytest_cache", "docs")

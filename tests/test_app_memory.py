@@ -14,6 +14,8 @@ import pytest
 from tests.servers import running_dashboard, session_of, wait_until
 from tests.viser_wire import RawClient
 
+pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
+
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
@@ -75,7 +77,7 @@ def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_
         peak = max(peak, rss_bytes())
     assert len(sess.compare.history) == 10 and sess.compare.baseline is not None
     held = sess.memory_bytes()
-    time.sleep(0.5)
+    time.sleep(0.5)  # deliberate: the server's threads let go of the last result's temporaries (nothing to observe)
     give_back()
     grown_mb = rss_bytes() / 2**20 - base_mb
     print(f"one tab, 12 flights of 1800 s at 0.01 s with single-rate twins: holds {held / 2**20:.0f} MB of arrays "

@@ -8,11 +8,13 @@ from core.rotorcraft.presets import load_weights, preset_names
 from tests.servers import running_dashboard, session_of, wait_until
 from tests.viser_wire import RawClient
 
+pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
+
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     for host in running_dashboard(tmp_path_factory.mktemp("exports")):
-        c, session = session_of(host, lambda: RawClient(host.port))
+        c, session = session_of(host, lambda host=host: RawClient(host.port))
         c.session = session
         c.pump(1.0)
         yield c

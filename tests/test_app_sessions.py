@@ -13,6 +13,8 @@ import pytest
 from tests.servers import running_dashboard, session_of, wait_until
 from tests.viser_wire import RawClient
 
+pytestmark = pytest.mark.e2e  # real dashboard servers and raw websocket clients
+
 
 def markdown(client: RawClient, since: int = 0) -> list[str]:
     return [m["props"]["_markdown"] for m in client.messages[since:] if m.get("type") == "GuiMarkdownMessage"]
@@ -84,7 +86,8 @@ def test_an_idle_session_is_freed_and_its_memory_released(small):
         # its last use: it starts the playback (which then moves the time slider by itself: not use)
         created = s_idle.last_active
         idle.send("GuiUpdateMessage", uuid=idle.uuid_of("GuiCheckboxMessage", "play"), updates={"value": True})
-        wait_until(lambda: s_idle.playback.time_slider.value > 0.5, 10.0, "the playback running")
+        # the lambda runs here, before the `del s_idle` below (which makes the linter think the name unbound)
+        wait_until(lambda: s_idle.playback.time_slider.value > 0.5, 10.0, "the playback running")  # noqa: F821
         assert s_idle.last_active > created  # the click was use
         ref = weakref.ref(s_idle)
         n_idle = len(idle.messages)
@@ -124,7 +127,7 @@ def test_a_closed_tab_frees_its_session(tmp_path):
         a, sa = session_of(host, lambda: RawClient(host.port))
         ref = weakref.ref(sa)
         a.close()
-        wait_until(lambda: sa.closed and not host.live_sessions(), 10.0, "the session freed")
+        wait_until(lambda: sa.closed and not host.live_sessions(), 10.0, "the session freed")  # noqa: F821 (called before del)
         assert host.dispatcher.sessions == 1  # the start mission's warm-up state only
         del sa
         wait_until(lambda: gc.collect() is not None and ref() is None, 10.0, "the closed session collected")

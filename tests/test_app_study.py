@@ -12,8 +12,17 @@ import pytest
 
 from app import session_file
 from app.state import Settings
-from app.weights_panel import (GROUPS, LOG_STEP, SHOWN_FACTOR, box_value, slider_exponent, vector_text, with_slider,
-                                with_value, with_vector)
+from app.weights_panel import (
+    GROUPS,
+    LOG_STEP,
+    SHOWN_FACTOR,
+    box_value,
+    slider_exponent,
+    vector_text,
+    with_slider,
+    with_value,
+    with_vector,
+)
 from core.errors import InputError
 from core.mission import builtin_mission
 from core.rotorcraft.presets import load_weights
@@ -228,7 +237,7 @@ def counting_study(progress, steps: int, pause_s: float) -> dict:
     """A picklable study for the runner tests: ``steps`` progress calls ``pause_s`` apart."""
     for i in range(steps):
         progress(i / steps, f"step {i}")
-        time.sleep(pause_s)
+        time.sleep(pause_s)  # deliberate: a study step that takes this long
     return {"steps": steps}
 
 
@@ -468,7 +477,7 @@ def test_owners_submitting_cancelling_and_closing_from_many_threads_get_one_end_
                 submitted[i].append(o.submit("count", counting_study, steps=rng.randint(1, 4), pause_s=0.01))
             elif x < 0.9:
                 o.cancel()
-            time.sleep(rng.random() * 0.1)
+            time.sleep(rng.random() * 0.1)  # deliberate: random interleaving of the threads
         if i % 3 == 0:
             o.close()
             seen = len(o.events)

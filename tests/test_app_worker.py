@@ -6,11 +6,8 @@ dashboard's GUI is left out, its callbacks replaced by lists.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import signal
-import threading
-import time
 
 import pytest
 
@@ -98,7 +95,7 @@ def test_a_newer_request_cancels_the_running_job(harness):
     design0 = h.state.requested.design  # designed by the warm-up
     long_id = h.request_long_design()
     h.wait(lambda: any("grid point" in p for p in h.progress[n:]), 20, "the long design started")
-    time.sleep(0.3)  # inside the design's loop by now
+    h.wait(lambda: sum("grid point" in p for p in h.progress[n:]) >= 2, 20, "the long design inside its loop")
     short_id = h.state.update(mission=line("short", 3.0), design=design0)
     pub = h.wait_published(short_id, 30)
     assert pub.settings.mission.name == "short"
@@ -114,8 +111,8 @@ def test_a_job_past_the_wall_clock_limit_is_stopped(harness):
     h.d.job_timeout_s = 1.5
     long_id = h.request_long_design()
     h.wait(lambda: h.errors, 30, "a timeout error")
-    assert h.errors[0] == ("the request %d ran longer than the limit of 1.5 s: stopped (the worker process was "
-                           "restarted)" % long_id)
+    assert h.errors[0] == (f"the request {long_id} ran longer than the limit of 1.5 s: stopped (the worker process "
+                           "was restarted)")
     assert not any(p.request_id == long_id for p in h.published)
     h.d.job_timeout_s = 120.0
     pub = h.wait_published(h.request(line("short", 3.0)), 90)  # the new worker serves the next request

@@ -11,8 +11,8 @@ import pytest
 from core.errors import InputError
 from core.mission import Mission, Segment
 from core.rotorcraft.calibration import CalibrationTarget, apply_factors, calibrate
-from core.rotorcraft.paper import PAPER_TABLE1
 from core.rotorcraft.design import DesignConfig, design_family
+from core.rotorcraft.paper import PAPER_TABLE1
 from core.rotorcraft.presets import load_weights
 from core.simulate import simulate
 
@@ -39,9 +39,9 @@ def test_calibration_improves_a_deliberately_bad_start(bad_start):
 
 def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start):
     from core.multirate import h2_plant, zoh
-    from core.rotorcraft.paper import paper_schedule
     from core.rotorcraft.design import frozen_closed_loops
     from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
+    from core.rotorcraft.paper import paper_schedule
     from core.rotorcraft.trim import trim
     from tests.references import lifted_dare_design
 

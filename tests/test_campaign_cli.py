@@ -46,6 +46,8 @@ def test_campaign_errors_are_one_line_with_status_2(tmp_path, capsys, argv, matc
     assert match in err and len(err.splitlines()) == 1 and err.startswith("mrtrack campaign")
 
 
+@pytest.mark.cluster  # mrtrack campaign on a LocalCluster, twice
+@pytest.mark.slow  # two campaign processes, each starting its cluster: 27 to 40 s measured
 def test_ctrl_c_leaves_valid_parts_and_the_same_command_resumes(tmp_path):
     spec = tmp_path / "s.toml"
     spec.write_text(SPEC.format(seeds=300))  # 300 flights in batches of 10

@@ -19,6 +19,8 @@ from core.rotorcraft.design import design_for
 from core.simulate import simulate
 from tests.test_campaign import MINIMAL  # the minimal spec, written once
 
+pytestmark = pytest.mark.cluster  # a Dask LocalCluster of 2 worker processes
+
 REQUIRED = ("case_id", "mission", "position_period", "seed", "wind_mps", "model_error", "status", "peak_p_E_m",
             "rms_p_E_m", "rms_psi_E_deg", "wall_s")
 
@@ -50,6 +52,7 @@ def _ids(out):
     return read_results(out).column("case_id").to_pylist()
 
 
+@pytest.mark.slow  # 60 s measured as the session's first campaign (from a cold cache), 5 s after another
 def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp_path):
     spec = spec_of(5)
     s = run_campaign(spec, tmp_path, client, batch=4)
@@ -79,9 +82,9 @@ def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp
 
 
 def test_the_local_cluster_listens_on_the_loopback_only(client):
-    import psutil
-
     from urllib.parse import urlparse
+
+    import psutil
 
     workers = list(client.run(os.getpid).values())
     listening = [c.laddr for p in workers for c in psutil.Process(p).net_connections(kind="inet") if c.status == "LISTEN"]

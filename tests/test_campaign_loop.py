@@ -8,12 +8,11 @@ import pytest
 
 from core.errors import InputError
 from core.mission import load_mission
-from core.rotorcraft.design import design_for
 from core.rotorcraft import model as mdl
+from core.rotorcraft.design import NOISE_STD, design_for
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
 from core.rotorcraft.kinematics import rot_zyx
 from core.scheduling import GainScheduledController
-from core.rotorcraft.design import NOISE_STD
 from core.simulate import SimSettings, _Loop, _noise_std, simulate
 from core.turbulence import Dryden, dryden_correlation, dryden_covariance
 
@@ -78,7 +77,7 @@ def test_each_tick_integrates_the_truth_model_in_the_inertial_wind_rotated_to_th
     par, dt = fam.trims[0].params, 0.02
     for k in (0, 1, 700, 1500, 2999):
         wind = rot_zyx(*run.x[k, 9:12]).T @ w_I[k]
-        f = lambda z: mdl.truth_rhs(z, run.u[k], par, wind)  # noqa: E731
+        f = lambda z, k=k, wind=wind: mdl.truth_rhs(z, run.u[k], par, wind)  # noqa: E731
         x = run.x[k]
         k1 = f(x)
         k2 = f(x + 0.5 * dt * k1)

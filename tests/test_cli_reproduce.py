@@ -8,8 +8,7 @@ import scipy.linalg as sla
 
 from app.cli import main
 from core.mission import load_mission
-from core.rotorcraft.design import design_for
-from core.rotorcraft.design import frozen_closed_loops
+from core.rotorcraft.design import design_for, frozen_closed_loops
 
 
 def test_table1_json(tmp_path, capsys):
@@ -53,6 +52,7 @@ def test_check_json(tmp_path):
                and r["warnings"] == [] for r in res)
 
 
+@pytest.mark.slow  # the certificate search over 21 frozen loops: minutes
 def test_check_certify_finds_the_lifted_certificate_and_it_checks_out(tmp_path, capsys):
     js = tmp_path / "c.json"
     assert main(["check", "--certify", "--weights", "default", "--json", str(js)]) == 0

@@ -43,12 +43,12 @@ def test_a_long_step_says_what_it_does_and_how_long_it_took(capsys):
     from app.cli.common import slow_notice
 
     with slow_notice("compiling", after_s=0.1):
-        time.sleep(0.4)
+        time.sleep(0.4)  # deliberate: a step longer than after_s
     err = capsys.readouterr().err.splitlines()
     assert err[0] == "compiling ..." and err[1].startswith("compiling: done in 0.")
     with slow_notice("quick", after_s=0.5):
         pass
-    time.sleep(0.6)
+    time.sleep(0.6)  # deliberate: past after_s, a quick step's notice must still not appear
     assert capsys.readouterr().err == ""
 
 

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.e2e  # the image built and run in Docker
+
 ROOT = Path(__file__).resolve().parents[1]
 TAG = "mrtrack:test"
 # the README's hardened run, but the port on loopback only and chosen by Docker

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
@@ -19,6 +21,7 @@ def test_the_readme_is_an_entry_point_with_both_commands_on_its_first_screen():
     assert "python3 -m pip install ." in first_screen and "python3 -m pip install -e '.[test]'" in first_screen
 
 
+@pytest.mark.slow  # a fresh interpreter designs and flies the README's example: about 45 s
 def test_the_readme_library_example_runs(tmp_path):
     code = re.search(r"## As a library\n\n```python\n(.*?)```", README, re.S).group(1)
     assert len(code.strip().splitlines()) <= 12
@@ -48,6 +51,8 @@ def test_the_site_builds_strict_and_its_api_pages_show_the_public_functions(tmp_
                          cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     api = re.sub(r"<[^>]+>", "", (tmp_path / "site" / "api" / "index.html").read_text()).replace("&#39;", "'")
+    # one line per signature, however it is wrapped (mkdocstrings formats long ones with ruff or black when installed)
+    api = re.sub(r"\(\s+", "(", re.sub(r"\s+", " ", api))
     for signature in ("h2syn(P: PeriodicSS, nmeas: int, ncon: int", "Schedule(", "design_family(config: DesignConfig",
                       "simulate(design: DesignFamily, mission: Mission"):
         assert signature in api, signature

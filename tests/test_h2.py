@@ -18,8 +18,8 @@ from core.h2 import h2syn, partition
 from core.lti_h2 import lti_h2_controller
 from core.periodic import PeriodicSS, h2norm, lft
 from core.random_plants import paper_sized_plant, random_h2_plant
-from tests.references import lifted_h2
 from core.riccati import lifted_control_dare, solve_control_riccati, solve_filter_riccati
+from tests.references import lifted_h2
 
 
 def multirate_plant(seed, h=3, n=4, nw=4, nu=2, nz=3, ny=3):

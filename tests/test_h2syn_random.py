@@ -63,6 +63,8 @@ from core.periodic import PeriodicSS
 from core.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
 from tests.references import lifted_dare_design
 
+pytestmark = pytest.mark.slow  # 800 random plants: 35 to 70 s in all (each well under a second)
+
 N = 200
 #: relative tolerance on X_k, Y_k (max entry difference / max entry) and on the H2 norm
 RTOL = 1e-7

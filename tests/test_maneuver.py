@@ -111,7 +111,6 @@ def test_the_frames_say_the_scales():
 def test_maneuver_gif_is_a_looping_gif_of_every_frame():
     from PIL import Image
 
-    from app import export
 
     data = maneuver.maneuver_gif(fake_spec(5), "hop", 10.0)
     with Image.open(io.BytesIO(data)) as im:

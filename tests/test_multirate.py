@@ -23,8 +23,8 @@ from core.multirate import (
     theorem_iii3,
     zoh,
 )
-from core.rotorcraft.paper import paper_schedule
 from core.periodic import PeriodicSS, is_detectable, is_stabilizable, series
+from core.rotorcraft.paper import paper_schedule
 
 
 # -- Schedule ------------------------------------------------------------------------

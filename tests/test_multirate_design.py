@@ -14,8 +14,8 @@ import pytest
 
 from core.errors import SynthesisError
 from core.multirate import H2Weights, Schedule, design_local, table1_sweep, zoh
-from core.rotorcraft.paper import paper_schedule
 from core.periodic import PeriodicSS, h2norm, lft
+from core.rotorcraft.paper import paper_schedule
 
 # 4 states, 2 inputs, 3 measured outputs, 2 regulated outputs (p2 is regulated but not measured)
 A_C = np.array([[0, 1, 0, 0], [-2, -0.5, 1, 0], [0, 0, 0, 1], [1, 0, -3, -0.4]], dtype=float)

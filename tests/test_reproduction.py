@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.reproduction import reproduction_numbers, render
+from core.reproduction import render, reproduction_numbers
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "reproduction"
 
@@ -71,6 +71,7 @@ def test_the_comparison_fails_on_a_changed_number():
     assert len(errors) == 2 and "h2[2]" in errors[0] + errors[1]
 
 
+@pytest.mark.slow  # recomputes every number of the document: about 100 s
 def test_the_numbers_are_what_the_code_computes_now():
     committed = json.loads((DOC / "numbers.json").read_text())
     fresh = json.loads(json.dumps(reproduction_numbers()))  # the JSON round trip the file went through

@@ -9,10 +9,18 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from core.rotorcraft import model as mdl
+from core.rotorcraft.error_space import (
+    STEP_U,
+    STEP_X,
+    error_jacobians,
+    error_rhs,
+    error_state,
+    regulated_output_matrix,
+    scheduling_gamma,
+    scheduling_variables,
+    state_from_error,
+)
 from core.rotorcraft.kinematics import euler_rate_matrix
-from core.rotorcraft.error_space import (STEP_U, STEP_X, error_jacobians, error_rhs, error_state,
-                                         regulated_output_matrix, scheduling_gamma,
-                                         scheduling_variables, state_from_error)
 from core.rotorcraft.trajectory import TrimmingTrajectory
 from core.rotorcraft.trim import trim
 

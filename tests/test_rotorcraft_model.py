@@ -14,9 +14,9 @@ from scipy.spatial.transform import Rotation
 from core.errors import InputError
 from core.rotorcraft import model as mdl
 from core.rotorcraft.aero import inflow
-from core.rotorcraft.kinematics import (euler_rate_matrix, euler_rate_matrix_inv,
-                                        euler_rate_matrix_inv_dot, rot_zyx, wrap_pi)
-from core.rotorcraft.params import DEFAULT_PARAMS as PAR, XCellParams
+from core.rotorcraft.kinematics import euler_rate_matrix, euler_rate_matrix_inv, euler_rate_matrix_inv_dot, rot_zyx, wrap_pi
+from core.rotorcraft.params import DEFAULT_PARAMS as PAR
+from core.rotorcraft.params import XCellParams
 
 RNG = np.random.default_rng(7)
 
@@ -106,7 +106,7 @@ def test_quasi_steady_flapping_is_truth_steady_state():
         xt2 = xt.copy()
         xt2[12:14] += [0.02, -0.03]
 
-        def flap_only(t, ab):
+        def flap_only(t, ab, xt2=xt2):
             y = xt2.copy()
             y[12:14] = ab
             return mdl.truth_rhs(y, U_TYP, PAR)[12:14]

@@ -9,7 +9,7 @@ from core.errors import InputError
 from core.multirate import Schedule, local_controller
 from core.periodic import PeriodicSS
 from core.rotorcraft.checks import linearization_mismatch
-from core.rotorcraft.design import DesignConfig, design_family, dense_check
+from core.rotorcraft.design import DesignConfig, dense_check, design_family
 from core.scheduling import GainScheduledController, fit_quadratic
 
 

@@ -10,7 +10,6 @@ what it flies is what ``mrtrack simulate`` flies. The designs are single-rate
 """
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +17,8 @@ import pytest
 
 from core.errors import InputError
 from core.mission import load_mission
-from core.rotorcraft.design import design_for
 from core.rotorcraft.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
+from core.rotorcraft.design import design_for
 from core.scheduling import VelocityImplementationController
 from core.simulate import simulate
 

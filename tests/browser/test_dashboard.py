@@ -1,9 +1,10 @@
 """The dashboard in a real browser: headless Debian chromium via playwright, a real server.
 
 One in-process server (app.dashboard.Dashboard, its worker a real process
-running the real core) and one browser for the whole module; ``dash`` is the
-session of the module's page (each tab is its own session). The tests run in
-file order and each leaves that session in a valid state for the next.
+running the real core) and one tab for the whole module, in the run's one browser
+(tests/browser/conftest.py); ``dash`` is the session of the module's page (each tab
+is its own session). The tests run in file order and each leaves that session in a
+valid state for the next.
 """
 
 from __future__ import annotations
@@ -18,100 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-playwright = pytest.importorskip("playwright.sync_api")
-CHROMIUM = "/usr/bin/chromium"
-if not os.path.exists(CHROMIUM):
-    pytest.skip("Debian chromium is not installed (apt-get install chromium)", allow_module_level=True)
+# the fixtures (browser, host, page, dash) are tests/browser/conftest.py's; the page helpers tests/browser/pages.py's
+from app.compare import level_norm
+from tests.browser.pages import VIEWPORT, by_label, choose, input_of, next_frames, open_page, set_number, shown_norm, tab
+from tests.servers import wait_until
 
-from app.compare import level_norm  # noqa: E402
-from tests.servers import running_dashboard, session_of, wait_until  # noqa: E402
-
-FLAGS = [
-    "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-    "--disable-sync", "--no-first-run", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-]
-VIEWPORT = {"width": 1100, "height": 750}
 H2_RE = re.compile(r"H2 norm \(alpha = 0\): ([-+0-9.eE]+)")
-
-
-@pytest.fixture(scope="module")
-def host(tmp_path_factory):
-    """The dashboard server (app.dashboard.Dashboard)."""
-    yield from running_dashboard(tmp_path_factory.mktemp("exports"))
-
-
-@pytest.fixture(scope="module")
-def browser():
-    pw = playwright.sync_playwright().start()
-    b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-    try:
-        yield b
-    finally:
-        b.close()
-        pw.stop()
-
-
-@pytest.fixture(scope="module")
-def page(host, browser):
-    """One browser tab shared by the tests (a page load costs seconds in software WebGL)."""
-    p = open_page(browser, host)
-    yield p
-    p.context.close()
-
-
-@pytest.fixture(scope="module")
-def dash(page):
-    """The session of the module's page (app.session.Session)."""
-    return page.mrtrack_session
-
-
-def open_page(browser, host):
-    """A new tab on ``host`` (the server, or any of its sessions), its session's first result shown;
-    the session is ``page.mrtrack_session``."""
-    host = getattr(host, "host", host)
-
-    def connect():
-        page = browser.new_context(viewport=VIEWPORT, accept_downloads=True).new_page()
-        page.goto(f"http://127.0.0.1:{host.port}/")
-        page.locator("#h2norm").wait_for(timeout=20_000)
-        return page
-
-    page, session = session_of(host, connect)
-    page.mrtrack_session = session
-    return page
-
-
-def label_of(page, label: str):
-    lab = page.locator("label", has_text=re.compile(rf"^{re.escape(label)}$")).first
-    lab.wait_for(timeout=10_000)
-    return lab
-
-
-def by_label(page, label: str):
-    """The element a viser GUI label points at (its `for` id)."""
-    return page.locator(f"[id='{label_of(page, label).get_attribute('for')}']")
-
-
-def input_of(page, label: str):
-    """The visible text/number box in the GUI row of ``label`` (for a slider: its number box)."""
-    row = label_of(page, label).locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
-    return row.locator("input:not([type=hidden])").first
-
-
-def set_number(page, label: str, value) -> None:
-    box = input_of(page, label)
-    box.fill(str(value))
-    box.press("Enter")
-
-
-def tab(page, name: str) -> None:
-    page.get_by_role("tab", name=name).click()
-
-
-def shown_norm(page) -> float:
-    return float(page.locator("#h2norm").inner_text())
-
-
 
 
 def flown(dash) -> np.ndarray:
@@ -194,7 +107,7 @@ def test_fifty_slider_changes_stay_responsive(dash, page):
     # timers take 2 s; the page applying the scene updates that arrive meanwhile (software WebGL on
     # the 2 cores the server and its worker share) has taken 5.8-7.8 s in CI runs
     assert ms < 20_000.0
-    time.sleep(0.3)
+    next_frames(page)  # the slider drawn at the last key's value
     target = float(thumb.get_attribute("aria-valuenow"))
     assert target != start
     # responsive: the HTTP server answers at once while the worker catches up
@@ -228,26 +141,9 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     # the box offers LIMITS' range (app/state.py, one table for the GUI and the server): 0 s is refused there
     page.get_by_text(re.compile(r"duration \[s\] = 0(\.0)? is outside the offered range \[0\.1, 600\]")).first.wait_for(
         timeout=10_000)
-    time.sleep(0.3)
+    time.sleep(0.3)  # deliberate: nothing may be recorded or published after the refusal (no condition to wait on)
     assert dash.state.published is pub and dash.state.requested.mission.segments[0].duration == 20.0
     set_number(page, "duration [s]", 20)
-
-
-def choose(page, label: str, option: str, tries: int = 3) -> None:
-    """Pick ``option`` in the viser dropdown (a Mantine Select) labelled ``label``. An update of the
-    dropdown's options from the server (the edit just before removed "<name> (edited)", say) re-renders
-    it and may close the list as it opens: then it is opened again, as a user would."""
-    for k in range(tries):
-        by_label(page, label).click()
-        item = page.get_by_role("option", name=option, exact=True)
-        try:
-            item.wait_for(timeout=5_000)
-            item.click(timeout=5_000)
-            return
-        except playwright.Error:
-            if k == tries - 1:
-                raise
-            page.keyboard.press("Escape")
 
 
 def test_segment_editor_mission_file_and_playback(dash, page):

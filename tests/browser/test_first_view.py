@@ -5,13 +5,11 @@ repeats what runs nor moves the panel, the legend never under a notification. Re
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
-# browser, page, dash: test_dashboard's fixtures, on this module's own host (the start study precomputed)
-from tests.browser.test_dashboard import VIEWPORT, browser, dash, open_page, page, set_number, tab  # noqa: F401
+# browser, page, dash: tests/browser/conftest.py's fixtures, on this module's own host (the start study precomputed)
+from tests.browser.pages import VIEWPORT, open_page, set_number, tab
 from tests.servers import running_dashboard, wait_until
 
 
@@ -85,7 +83,9 @@ def test_working_shows_once_and_the_panel_never_jumps(dash, page):
     set_number(page, "GPS period [s]", 0.26)
     wait_until(lambda: (p := dash.state.published) is not None and p.request_id > rid and not dash.state.busy, 60.0,
                "the 0.26 s result")
-    page.wait_for_timeout(500)
+    # the page past the request: its progress seen and "ready" shown again
+    wait_until(lambda: page.evaluate("() => window.__busy.seen.length > 0")
+               and "ready" in page.locator("#busy").first.inner_text(), 10.0, "the page back at ready after the request")
     rec = page.evaluate("() => { window.__busyObs.disconnect(); return window.__busy; }")
     y_end = page.get_by_role("tablist").first.evaluate(
         "e => { const v = e.closest('.mantine-ScrollArea-viewport');"

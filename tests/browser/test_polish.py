@@ -1,7 +1,7 @@
 """Dashboard correctness and polish (issue 16) in a real browser: headless Debian chromium, a real server.
 
-One server and one browser for the module, as tests/browser/test_dashboard.py (whose helpers these tests
-reuse); the tests run in file order and each leaves the dashboard in a valid state for the next.
+One server and one tab for the module (tests/browser/conftest.py's fixtures), as tests/browser/test_dashboard.py;
+the tests run in file order and each leaves the dashboard in a valid state for the next.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import time
 import numpy as np
 import pytest
 
+# browser, host, page, dash: tests/browser/conftest.py's fixtures (module-scoped: this module gets its own
+# server and page)
 from app.compare import level_norm
-# browser, host, page, dash: the fixtures (module-scoped: this module gets its own server and page)
-from tests.browser.test_dashboard import (VIEWPORT, browser, by_label, choose, dash, host, input_of,  # noqa: F401
-                                          open_page, page, set_number, tab)
+from tests.browser.pages import VIEWPORT, by_label, choose, input_of, next_frames, open_page, set_number, tab
 from tests.servers import wait_until
 
 
@@ -60,7 +60,8 @@ def test_every_control_range_is_the_server_limit(dash):
     for (label, _), h in zip(NOISE_FIELDS, dash.sensors.noise_fields):
         assert (h.min, h.max) == LIMITS[label]
     assert (dash.sensors.seed.min, dash.sensors.seed.max) == LIMITS["seed"]
-    assert (dash.export.render_w.min, dash.export.render_w.max) == LIMITS["png_px"] == (dash.export.render_h.min, dash.export.render_h.max)
+    assert (dash.export.render_w.min, dash.export.render_w.max) == LIMITS["png_px"] \
+        == (dash.export.render_h.min, dash.export.render_h.max)
 
 
 def test_gps_period_above_the_maximum_is_refused_not_clamped(dash, page):
@@ -72,7 +73,7 @@ def test_gps_period_above_the_maximum_is_refused_not_clamped(dash, page):
     assert "[0.02, 2]" in text
     wait_box(page, "GPS period [s]", accepted)  # back to the last accepted value
     page.locator("body").click(position={"x": 200, "y": 400})  # blur: the box must not send a clamped 2.0
-    time.sleep(1.0)
+    time.sleep(1.0)  # deliberate: time for a clamped value to arrive, were one sent (none may be)
     assert dash.state.request_id == rid and dash.state.requested.design.position_period == accepted
     assert f"every {accepted:g} s" in page.inner_text("body")
     set_number(page, "GPS period [s]", 2.0)  # the slider's maximum is accepted
@@ -142,6 +143,36 @@ def the_client(dash):
     return clients[0]
 
 
+_REPORTS: dict = {}  # id(client) -> (client, the camera poses its browser reported)
+
+
+def camera_reports(client) -> list:
+    """The (position, look_at) of every camera message ``client``'s browser sent since the first call."""
+    if id(client) not in _REPORTS:
+        reports: list = []
+
+        async def record(camera):  # on the server's event loop, right after it took the browser's message
+            reports.append((np.array(camera.position), np.array(camera.look_at)))
+
+        client.camera.on_update(record)
+        _REPORTS[id(client)] = (client, reports)
+    return _REPORTS[id(client)][1]
+
+
+def move_camera(page, dash, position, look_at) -> None:
+    """Set the browser's camera from the server, then until the browser reports it there and has drawn
+    a frame through it (the server's own camera handle takes the new pose at once, before the browser)."""
+    client = the_client(dash)
+    reports = camera_reports(client)
+    n = len(reports)
+    client.camera.position = tuple(position)
+    client.camera.look_at = tuple(look_at)
+    wait_until(lambda: any(np.allclose(p, position, atol=1e-2) and np.allclose(q, look_at, atol=1e-2)
+                           for p, q in reports[n:]), 10.0, "the browser's camera at the new pose",
+               lambda: f" (reported {reports[n:][-3:]})")
+    next_frames(page)
+
+
 def seen(dash, points) -> np.ndarray:
     """Normalized image coordinates of ``points`` through the camera the browser reports."""
     from app.scene import project
@@ -194,11 +225,18 @@ def test_every_new_mission_is_framed(dash, page):
     # the browser's own camera (reported back to the server) sees the whole helix, left of the panel
     wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "the helix in the browser's view",
                lambda: f" (camera {the_client(dash).camera.position}, {the_client(dash).camera.look_at})")
-    time.sleep(1.0)
-    px = path_pixels(page)
+    panel_left = VIEWPORT["width"] - 420  # nothing of the path runs under the panel's edge or the window's
+
+    def framed(px) -> bool:
+        rows, cols = px[:, 0], px[:, 1]
+        return len(px) > 300 and bool(cols.max() < panel_left - 3 and cols.min() > 3 and rows.min() > 3
+                                      and rows.max() < VIEWPORT["height"] - 3)
+
+    # the browser draws the new mission through the new camera a moment after the server set them
+    px = wait_until(lambda: framed(px := path_pixels(page)) and [px], 10.0, "the whole helix drawn in the free view",
+                    lambda: f" ({len(path_pixels(page))} path pixels)")[0]
     assert len(px) > 300, "the helix's flown path and fixes are drawn on screen"
     rows, cols = px[:, 0], px[:, 1]
-    panel_left = VIEWPORT["width"] - 420  # nothing of the path runs under the panel's edge or the window's
     assert cols.max() < panel_left - 3 and cols.min() > 3 and rows.min() > 3 and rows.max() < VIEWPORT["height"] - 3
     # the helicopter stays in view during the maneuver (the issue: it left the view by t = 45 s)
     set_number(page, "time [s]", 45)
@@ -273,10 +311,11 @@ def test_legend_axes_and_gps_dots(dash, page):
     gps = dash.scene.handles["gps"]
     assert gps.thickness_units == "screen" and gps.thickness == GPS_PX
     page.get_by_role("button", name="fit view").click()
-    time.sleep(1.5)
-    far = path_pixels(page, roles=("gps",))
     # (a 0.15 m point is a quarter of a pixel from 300 m: the world-sized fixes gave next to none)
-    assert len(far) > 0.4 * len(dash.scene.view["gps"]), "the fixes are seen at mission scale"
+    n_fixes = len(dash.scene.view["gps"])
+    far = wait_until(lambda: len(px := path_pixels(page, roles=("gps",))) > 0.4 * n_fixes and [px], 10.0,
+                     "the fixes seen at mission scale", lambda: f" ({len(path_pixels(page, roles=('gps',)))} pixels)")[0]
+    assert len(far) > 0.4 * n_fixes, "the fixes are seen at mission scale"
     # ... and no larger from 4 m away: hide the paths, look at one fix close up
     from scipy import ndimage
 
@@ -285,10 +324,7 @@ def test_legend_axes_and_gps_dots(dash, page):
         dash.scene.handles[key].visible = False
     dash.scene.heli.visible = False
     try:
-        client = the_client(dash)
-        client.camera.position = tuple(fix + np.array([0.0, -4.0, 1.0]))
-        client.camera.look_at = tuple(fix)
-        time.sleep(1.5)
+        move_camera(page, dash, fix + np.array([0.0, -4.0, 1.0]), fix)
         near = path_pixels(page, roles=("gps",))
         assert len(near) > 0, "the fix is drawn close up"
         mask = np.zeros((VIEWPORT["height"], VIEWPORT["width"]), bool)
@@ -399,15 +435,17 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     assert scales["x"]["range"][1] > np.max(p) and scales["y"]["range"][1] > np.nanmax(n)
     # nothing clipped: every plot's title fits its width, and the plots fit the panel
     widths = page.evaluate("() => Array.from(document.querySelectorAll('.u-title')).map("
-                           "e => [e.textContent, e.scrollWidth, e.clientWidth, e.closest('.uplot').getBoundingClientRect().right])")
+                           "e => [e.textContent, e.scrollWidth, e.clientWidth, "
+                           "e.closest('.uplot').getBoundingClientRect().right])")
     panel = page.locator(".mantine-ScrollArea-viewport").first.bounding_box()
     assert len(widths) == len(dash.analysis.plots) + 3  # the time plots, the |p_E|(t) strip, Table 1, the multipliers
     for text, sw, cw, right in widths:
         assert sw <= cw and right <= panel["x"] + panel["width"] + 1, text
     # the status line stays in sight when the panel is scrolled to its end
     page.evaluate("() => { const v = document.querySelector('.mantine-ScrollArea-viewport'); v.scrollTop = v.scrollHeight; }")
-    time.sleep(0.5)
-    assert page.evaluate("() => document.querySelector('.mantine-ScrollArea-viewport').scrollTop") > 500
+    wait_until(lambda: page.evaluate("() => document.querySelector('.mantine-ScrollArea-viewport').scrollTop") > 500,
+               5.0, "the panel scrolled to its end")
+    next_frames(page)
     box = page.locator("#h2norm").bounding_box()
     assert panel["y"] <= box["y"] and box["y"] + box["height"] <= panel["y"] + 120
     top_el = page.evaluate("([x, y]) => document.elementFromPoint(x, y).closest('p') !== null && "
@@ -431,7 +469,8 @@ def test_exports_are_named_titled_and_animated(dash, page):
     input_of(page, "file name").fill("")
     set_number(page, "PNG width [px]", 640)
     set_number(page, "PNG height [px]", 360)
-    wait_until(lambda: dash.export.render_w.value == 640 and dash.export.render_h.value == 360 and dash.export.export_name.value == "",
+    wait_until(lambda: dash.export.render_w.value == 640 and dash.export.render_h.value == 360
+               and dash.export.export_name.value == "",
                5.0, "size and name recorded")
     page.get_by_role("button", name="3-D view (PNG)").click()
     png = wait_until(lambda: [p for p in dash.export_dir.glob("*.png") if p.name == "paper-ramp-3d.png"], 30.0,
@@ -493,21 +532,19 @@ def test_the_helicopter_comes_from_static(dash, page):
     try:
         input_of(page, "time [s]").click()
         set_number(page, "time [s]", 10)
+        wait_until(lambda: abs(float(dash.playback.time_slider.value) - 10) < 1e-9, 5.0, "t = 10 s")
         client = the_client(dash)
         pos = np.asarray(dash.scene.heli.position)
-        client.camera.position = tuple(pos + np.array([-2.0, -12.0, 4.0]))
-        client.camera.look_at = tuple(pos)
-        time.sleep(1.5)
+        move_camera(page, dash, pos + np.array([-2.0, -12.0, 4.0]), pos)
         cam = client.camera
         u, v = project(pos[None], cam.position, cam.look_at, cam.fov, cam.aspect)[0]
         col, row = int((u + 1) / 2 * VIEWPORT["width"]), int((1 - v) / 2 * VIEWPORT["height"])
         img = mpimg.imread(io.BytesIO(page.screenshot()), format="png")[..., :3]
         patch = img[row - 15:row + 15, col - 30:col + 30]
         assert np.mean(np.all(patch > 0.97, axis=-1)) < 0.9, "the helicopter mesh is drawn where it stands"
-        dash.scene.heli.visible = False  # the same patch without it: white sky
-        time.sleep(1.0)
-        img = mpimg.imread(io.BytesIO(page.screenshot()), format="png")[..., :3]
-        assert np.mean(np.all(img[row - 15:row + 15, col - 30:col + 30] > 0.97, axis=-1)) > 0.99
+        dash.scene.heli.visible = False  # the same patch without it: white sky, once the browser hid it
+        wait_until(lambda: np.mean(np.all(mpimg.imread(io.BytesIO(page.screenshot()), format="png")[
+            row - 15:row + 15, col - 30:col + 30, :3] > 0.97, axis=-1)) > 0.99, 10.0, "white sky where the helicopter was")
         dash.scene.heli.visible = True
     finally:
         for h in hidden:

@@ -1,5 +1,5 @@
 """The 3-D view's exaggerated deviation and the maneuver GIF (issue #25, items 1 and 5) in a real browser:
-headless Debian chromium, a real server (the fixtures of tests/browser/test_dashboard.py, a server and a
+headless Debian chromium, a real server (the fixtures of tests/browser/conftest.py, a server and a
 page of this module's own). The tests run in file order; each leaves the dashboard as it found it."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-# browser, host, page, dash: the fixtures (module-scoped: this module gets its own server and page)
-from tests.browser.test_dashboard import VIEWPORT, browser, dash, host, input_of, page, set_number, tab  # noqa: F401
+# host, page, dash: tests/browser/conftest.py's fixtures (module-scoped: this module gets its own server and page)
+from tests.browser.pages import VIEWPORT, set_number, tab
 from tests.servers import wait_until
 
 

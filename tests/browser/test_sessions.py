@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from tests.browser.test_dashboard import VIEWPORT, browser, open_page, playwright  # noqa: F401 (fixtures)
+# browser: tests/browser/conftest.py's fixture; host: this module's own (one session at a time)
+from tests.browser.pages import VIEWPORT, open_page
 from tests.servers import running_dashboard, wait_until
 
 

@@ -11,9 +11,8 @@ import re
 import numpy as np
 import pytest
 
-# browser, host, page, dash: the fixtures (module-scoped: this module gets its own server and page)
-from tests.browser.test_dashboard import (  # noqa: F401
-    browser, by_label, choose, dash, host, input_of, label_of, open_page, page, set_number, shown_norm, tab)
+# host, page, dash: tests/browser/conftest.py's fixtures (module-scoped: this module gets its own server and page)
+from tests.browser.pages import by_label, choose, input_of, label_of, set_number, shown_norm, tab
 from tests.servers import wait_until
 
 RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
@@ -97,12 +96,12 @@ def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
         assert len(rows) >= 5 and max(rows) - min(rows) < 2, f"{title}: the legend wraps: entry tops {rows}"
     plot = page.locator(".uplot", has_text="p_E [m]").first
     plot.scroll_into_view_if_needed()
-    page.wait_for_timeout(500)
     # the canvas only (the legend's swatches would pass for a drawn series): 16 px of the y colour when
-    # the plot is blank (checked by blanking it), 79 and more when drawn
-    img = pixels(plot.locator("canvas").first.screenshot())
-    # the current run's y (a channel colour, none of a run's) and the baseline's dotted series
-    assert near(img, rgb(style.CHANNEL_HEX[1])) > 40 and near(img, style.RGB["baseline"]) > 40
+    # the plot is blank (checked by blanking it), 79 and more when drawn; the current run's y (a channel
+    # colour, none of a run's) and the baseline's dotted series, once the scrolled-to plot is drawn
+    canvas = plot.locator("canvas").first
+    wait_until(lambda: near(img := pixels(canvas.screenshot()), rgb(style.CHANNEL_HEX[1])) > 40
+               and near(img, style.RGB["baseline"]) > 40, 10.0, "the y and baseline series drawn in the p_E plot")
     tab(page, "Compare")
     diff = current(dash).metrics.rms_p_E_m - pinned.metrics.rms_p_E_m
     page.get_by_text(f"{diff:+.3g}").first.wait_for(timeout=10_000)
@@ -285,7 +284,7 @@ def test_the_weight_boxes_show_and_take_values_in_their_units(dash, page):
     box.press_sequentially("0.25", delay=150)
     wait_result(dash, page, "the design with velocity weight 0.25",
                 lambda p: p.settings.design.weights.vector("state", 12)[0] == 0.25)
-    page.wait_for_timeout(2000)  # past the hold of a 0 (ZERO_HOLD_S)
+    page.wait_for_timeout(2000)  # deliberate: past the hold of a 0 (ZERO_HOLD_S), nothing may change the box
     assert box.input_value() == "0.25" and dash.state.requested.design.weights.vector("state", 12)[0] == 0.25
     assert page.get_by_text("is below the slider's range").count() == 0
     # the design noise level and the Sensors tab's: one quantity, one number (0.1 m, 0.3 deg/s)
@@ -302,8 +301,6 @@ def test_a_preset_resets_the_weights(dash, page):
     tab(page, "Design")
     page.get_by_role("button", name="reset weights").click()
     pub = wait_result(dash, page, "the start preset's weights", lambda p: p.settings.design.weights == load_weights(START_PRESET))
-    from tests.browser.test_dashboard import choose
-
     choose(page, "weight preset", "default")
     wait_result(dash, page, "the default preset", lambda p: p.settings.design.weights == load_weights("default"))
     choose(page, "weight preset", START_PRESET)
@@ -336,11 +333,13 @@ def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
     # the plot is drawn, with the red failure line: count its pixels in a screenshot of the p_E plot
     plot = page.locator(".uplot", has_text=f"p_E [m]: flight stopped at {m.failure_t_s:.2f} s").first
     plot.scroll_into_view_if_needed()
-    page.wait_for_timeout(500)
-    img = pixels(plot.locator("canvas").first.screenshot())
-    assert near(img, (200, 0, 0)) > 40, "no failure line in the p_E plot"
     from core import style
 
+    canvas = plot.locator("canvas").first
+    img = wait_until(lambda: near(img := pixels(canvas.screenshot()), (200, 0, 0)) > 40
+                     and near(img, rgb(style.CHANNEL_HEX[1])) > 40 and [img], 10.0,
+                     "the scrolled-to p_E plot drawn")[0]
+    assert near(img, (200, 0, 0)) > 40, "no failure line in the p_E plot"
     assert near(img, rgb(style.CHANNEL_HEX[1])) > 40, "no y series drawn in the p_E plot"
 
 

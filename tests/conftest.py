@@ -1,3 +1,7 @@
+from core.threads import limit_blas_threads
+
+limit_blas_threads()  # as the entry points do, before any test module loads numpy (core.threads)
+
 import os
 import shutil
 import tempfile

@@ -1,10 +1,10 @@
-from core.threads import limit_blas_threads
-
-limit_blas_threads()  # as the entry points do, before any test module loads numpy (core.threads)
-
 import os
 import shutil
 import tempfile
+
+from core.threads import limit_blas_threads
+
+limit_blas_threads()  # as the entry points do, before any test module loads numpy (core.threads)
 
 # Design families are cached on disk by config hash: tests use a fresh cache of their own,
 # so a stale family from another checkout can never stand in for a design. Set here, at import

@@ -11,6 +11,7 @@ import uuid
 
 import pytest
 
+from core.rotorcraft.presets import preset_names
 from tests.servers import running_dashboard
 from tests.test_app_hostile import clients, dash, refusals_since  # noqa: F401  (clients, dash: fixtures)
 from tests.viser_wire import RawClient
@@ -65,7 +66,7 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
            ("integrator weight [1/rad]", -0.5, "-0.5 is outside the offered range [0, 100]"),
            ("design noise p [m]", 11.0, "11.0 is outside the offered range [0, 10]"),
            ("theta_1c weight [1/rad]", math.inf, "inf is not a finite number"),
-           ("weight preset", "/etc/passwd", "is not one of the offered options (default, paper-calibrated)"),
+           ("weight preset", "/etc/passwd", f"is not one of the offered options ({', '.join(preset_names())})"),
            ("weight preset", "../core/rotorcraft/presets/default.toml", "is not one of the offered options"),
            ("study seeds", "1000", "is not one of the offered options (1, 3, 5)"),
            ("restore result", "#999", "is not one of the offered options"),

@@ -231,7 +231,7 @@ def test_the_first_flight_loads_the_compiled_code_within_five_seconds(box):
 
 def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
     playwright = pytest.importorskip("playwright.sync_api")
-    from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, choose, set_number, shown_norm, tab
+    from tests.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, set_number, shown_norm, tab
 
     if not os.path.exists(CHROMIUM):
         pytest.fail("Debian chromium is not installed (apt-get install chromium)")

@@ -31,7 +31,7 @@ def close_notes(page) -> None:
 def main() -> None:
     from playwright.sync_api import sync_playwright
 
-    from tests.browser.test_dashboard import CHROMIUM, FLAGS, VIEWPORT, choose, tab
+    from tests.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, tab
     from tests.servers import running_dashboard
 
     out, tag = Path(sys.argv[1]), sys.argv[2]

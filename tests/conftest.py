@@ -2,6 +2,8 @@ import os
 import shutil
 import tempfile
 
+import pytest
+
 from core.threads import limit_blas_threads
 
 limit_blas_threads()  # as the entry points do, before any test module loads numpy (core.threads)
@@ -17,3 +19,22 @@ os.environ["MRTRACK_CACHE"] = MRTRACK_CACHE
 def pytest_sessionfinish(session, exitstatus):
     # after every fixture's teardown (the servers and their workers stopped), also after --collect-only
     shutil.rmtree(MRTRACK_CACHE, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """The one Chromium of the run (a launch costs seconds; every module opens its own tabs in it). Here, not in
+    tests/browser/, so that the image tests share it: playwright's sync API runs one instance per thread."""
+    from playwright.sync_api import sync_playwright
+
+    from tests.browser.pages import CHROMIUM, FLAGS
+
+    pw = sync_playwright().start()
+    try:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        try:
+            yield b
+        finally:
+            b.close()
+    finally:
+        pw.stop()

@@ -229,16 +229,15 @@ def test_the_first_flight_loads_the_compiled_code_within_five_seconds(box):
         assert box.first_flight_host_s < FIRST_FLIGHT_S, f"{box.first_flight_host_s:.1f} s after `docker run`"
 
 
-def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
-    playwright = pytest.importorskip("playwright.sync_api")
-    from tests.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, set_number, shown_norm, tab
+def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box, request):
+    pytest.importorskip("playwright.sync_api")
+    from tests.browser.pages import CHROMIUM, VIEWPORT, choose, set_number, shown_norm, tab
 
     if not os.path.exists(CHROMIUM):
         pytest.fail("Debian chromium is not installed (apt-get install chromium)")
-    pw = playwright.sync_playwright().start()
-    browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    context = request.getfixturevalue("browser").new_context(viewport=VIEWPORT, accept_downloads=True)
     try:
-        page = browser.new_context(viewport=VIEWPORT, accept_downloads=True).new_page()
+        page = context.new_page()
         with box.step("the first flight shown"):
             page.goto(f"http://127.0.0.1:{box.port}/")
             page.locator("#h2norm").wait_for(timeout=30_000)
@@ -268,8 +267,7 @@ def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box):
             stored = box.exec("cat", f"{EXPORTS}/{name}", text=False).stdout  # written whole, then renamed
             assert stored == got
     finally:
-        browser.close()
-        pw.stop()
+        context.close()
 
 
 def test_the_docs_state_what_was_measured(image, box):

@@ -4,6 +4,7 @@ run, and per module a real dashboard server, one tab on it and that tab's sessio
 Every test here is marked ``browser`` and ``e2e`` (the quick loop, ``-m "not e2e and not slow"``,
 leaves them out), and skipped, saying why, where playwright or /usr/bin/chromium is missing.
 
+The one Chromium of the run is tests/conftest.py's ``browser`` (the image tests drive it too).
 ``host`` is the default server (app.dashboard.Dashboard with running_dashboard's options); a module
 that needs other options (a session cap, the start study precomputed) defines its own ``host``, and
 ``page`` and ``dash`` are then on that one. The helpers the modules share are in tests/browser/pages.py.
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.browser.pages import CHROMIUM, FLAGS, open_page
+from tests.browser.pages import CHROMIUM, open_page
 from tests.servers import running_dashboard
 
 HERE = Path(__file__).resolve().parent
@@ -42,22 +43,6 @@ def pytest_collection_modifyitems(config, items):
         item.add_marker(pytest.mark.e2e)
         if missing:
             item.add_marker(pytest.mark.skip(reason=missing))
-
-
-@pytest.fixture(scope="session")
-def browser():
-    """The one Chromium of the run (a launch costs seconds; every module opens its own tabs in it)."""
-    from playwright.sync_api import sync_playwright
-
-    pw = sync_playwright().start()
-    try:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        try:
-            yield b
-        finally:
-            b.close()
-    finally:
-        pw.stop()
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -19,13 +19,16 @@ FLAGS = [
 VIEWPORT = {"width": 1100, "height": 750}
 
 
-def open_page(browser, host):
+def open_page(browser, host, dialogs: list | None = None):
     """A new tab on ``host`` (the server, or any of its sessions), its session's first result shown;
-    the session is ``page.mrtrack_session``."""
+    the session is ``page.mrtrack_session``. With ``dialogs``, the message of any dialog a script opens
+    is appended to it (and the dialog dismissed)."""
     host = getattr(host, "host", host)
 
     def connect():
         page = browser.new_context(viewport=VIEWPORT, accept_downloads=True).new_page()
+        if dialogs is not None:
+            page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
         page.goto(f"http://127.0.0.1:{host.port}/")
         page.locator("#h2norm").wait_for(timeout=20_000)
         return page

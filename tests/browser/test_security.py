@@ -7,28 +7,13 @@ from __future__ import annotations
 import re
 
 # browser, host: tests/browser/conftest.py's fixtures (this module opens its own tabs, which record dialogs)
-from tests.browser.pages import VIEWPORT
-from tests.servers import session_of, wait_until
+from tests.browser.pages import open_page
+from tests.servers import wait_until
 
 PAYLOAD = '<img src=x onerror="window.__xss=1"><iframe srcdoc="<script>parent.__xss=2</script>"></iframe>**b**'
 MISSION = (f"name = '{PAYLOAD}'\ndesign_speed = 1.0\n[[segment]]\nkind = \"line\"\nduration = 6.0\n"
            "speed = 1.0\n").encode()
 BAD_KEY = f"'{PAYLOAD}' = 1\n[[segment]]\nkind = \"line\"\nduration = 6.0\nspeed = 1.0\n".encode()
-
-
-def open_page(browser, host, dialogs: list):
-    """A new tab (its own session, ``page.mrtrack_session``) that records any dialog a script opens."""
-
-    def connect():
-        page = browser.new_context(viewport=VIEWPORT).new_page()
-        page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
-        page.goto(f"http://127.0.0.1:{host.port}/")
-        page.locator("#h2norm").wait_for(timeout=20_000)
-        return page
-
-    page, session = session_of(host, connect)
-    page.mrtrack_session = session
-    return page
 
 
 def assert_no_script_ran(page, dialogs) -> None:

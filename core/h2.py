@@ -31,6 +31,7 @@ The method in prose: docs/theory.md, section 3.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,9 +40,9 @@ import numpy as np
 from core.errors import InputError, SynthesisError
 from core.periodic import PeriodicSS, h2norm, lft
 from core.plant import check_sizes, partition, sampled_channels
-from core.riccati import ControlRiccati, FilterRiccati, solve_control_riccati, solve_filter_riccati
+from core.riccati import REFINE_ABOVE, ControlRiccati, FilterRiccati, solve_control_riccati, solve_filter_riccati
 
-__all__ = ["H2Result", "Residuals", "h2syn", "partition", "sampled_channels"]
+__all__ = ["H2Result", "Residuals", "h2syn", "optimal_norm", "partition", "sampled_channels"]
 
 
 @dataclass(frozen=True)
@@ -82,8 +83,12 @@ class H2Result:
     """Result of :func:`h2syn`.
 
     controller: PeriodicSS y -> u (state = predicted plant state).
-    closed_loop: PeriodicSS w -> z, state [x_P; x_K].
-    norm: the closed-loop H2 norm (Eq. 33 convention, core.periodic.h2norm).
+    plant, nmeas, ncon: the plant P and its partition, as given.
+    closed_loop: PeriodicSS w -> z, state [x_P; x_K] (core.periodic.lft of
+    P and the controller, formed when first read: the norm does not need it).
+    norm: the closed-loop H2 norm (Eq. 33 convention): from the Riccati
+    solutions (:func:`optimal_norm`) when both residuals are below
+    core.riccati.REFINE_ABOVE, else core.periodic.h2norm of the closed loop.
     sampled: (h, nmeas) bool, the channels used at each tick.
     F, F0: (h, ncon, n), (h, ncon, nmeas); L: (h, n, nmeas) (zero columns where not sampled).
     control, filter: the Riccati solutions.
@@ -96,7 +101,9 @@ class H2Result:
     """
 
     controller: PeriodicSS
-    closed_loop: PeriodicSS
+    plant: PeriodicSS
+    nmeas: int
+    ncon: int
     norm: float
     sampled: np.ndarray
     F: np.ndarray | None = None
@@ -107,6 +114,10 @@ class H2Result:
     method: str = "riccati"
     lmi: Any = None
     residuals: Residuals | None = None
+
+    @functools.cached_property
+    def closed_loop(self) -> PeriodicSS:
+        return self.lmi.closed_loop if self.lmi is not None else lft(self.plant, self.controller, self.nmeas, self.ncon)
 
 
 def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Result:
@@ -137,7 +148,7 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
         from core.lmi import h2syn_lmi  # lazily, because cvxpy is slow to import (no cycle: core.lmi uses core.plant)
 
         res = h2syn_lmi(P, nmeas, ncon)
-        return H2Result(controller=res.controller, closed_loop=res.closed_loop, norm=res.norm,
+        return H2Result(controller=res.controller, plant=P, nmeas=nmeas, ncon=ncon, norm=res.norm,
                         sampled=res.sampled, method="lmi", lmi=res)
     if method != "riccati":
         raise InputError(f"h2syn: method = {method!r}; it must be 'riccati' or 'lmi'")
@@ -188,21 +199,63 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     AK = A + B2 @ F - BK @ C2
     CK = F - F0 @ C2
     K = PeriodicSS(AK, BK, CK, F0)
-    cl = lft(P, K, nmeas, ncon)
-    try:
-        norm = h2norm(cl)  # InputError when the closed loop is not stable
-    except InputError:
-        raise SynthesisError(
-            f"h2syn: the closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}): "
-            "the Riccati solutions are inaccurate for this plant",
-            "closed-loop stability",
-        ) from None
+    if max(ctrl.residual, filt.residual) <= REFINE_ABOVE:
+        norm = optimal_norm(B1, B2, C2, D21, ctrl, filt, F, F0)
+    else:  # the cost formula holds to the residuals' size: the closed loop's Gramian instead
+        cl = lft(P, K, nmeas, ncon)
+        try:
+            norm = h2norm(cl)  # InputError when the closed loop is not stable
+        except InputError:
+            raise SynthesisError(
+                f"h2syn: the closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}): "
+                "the Riccati solutions are inaccurate for this plant",
+                "closed-loop stability",
+            ) from None
     residuals = Residuals(
         control=ctrl.residuals, filter=filt.residuals, control_max=ctrl.residual, filter_max=filt.residual,
         methods=(ctrl.method, filt.method), newton_steps=(ctrl.newton_steps, filt.newton_steps),
         warnings=tuple(w for w in (ctrl.warning, filt.warning) if w),
     )
     return H2Result(
-        controller=K, closed_loop=cl, norm=norm, sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt,
+        controller=K, plant=P, nmeas=nmeas, ncon=ncon, norm=norm, sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt,
         residuals=residuals,
     )
+
+
+def optimal_norm(B1, B2, C2, D21, ctrl: ControlRiccati, filt: FilterRiccati, F, F0) -> float:
+    """The closed-loop H2 norm (Eq. 33 convention) of the controller of :func:`h2syn`, from X_k and Y_k.
+
+    Completing the square with the control solution gives, per tick and in
+    the periodic steady state under unit white noise w,
+
+        E||z_k||^2 + E x_{k+1}'X_{k+1}x_{k+1} - E x_k'X_k x_k
+            = tr(B1'X_{k+1}B1) + 2 tr(B1'X_{k+1}B2 F0 D21) + E (u_k - F_k x_k)'H_k(u_k - F_k x_k),
+
+    and u_k - F_k x_k = (F0_k C2_k - F_k) e_k + F0_k D21_k w_k, with the
+    prediction error e_k = x_k - x^K_k of covariance Y_k (its dynamics are
+    A - L C2 driven by B1 - L D21, whatever F and F0 are). Summed over one
+    period the X terms telescope, so
+
+        ||T||_2^2 = (1/h) sum_k tr(B1'X_{k+1}B1) + 2 tr(B1'X_{k+1}B2 F0 D21)
+                    + tr(H M Y M') + tr(H F0 D21 D21'F0'),   M = F0 C2 - F,
+
+    all at tick k (Chen & Francis 1995, ch. 6, for the LTI case). It costs
+    O(h n^2 nw) against the O(h (2n)^3) of the closed loop's Gramian, and
+    holds to the size of the Riccati residuals: :func:`h2syn` uses it only
+    when both are below core.riccati.REFINE_ABOVE. The closed loop's
+    multipliers are those of A + B2 F and of A - L C2 (the error dynamics
+    above), which core.riccati has already required inside the unit circle.
+    tests/test_h2.py checks it against the Gramian of the lifted closed loop,
+    tests/test_h2syn_random.py against core.periodic.h2norm of the closed
+    loop to 1e-10 relative (the largest gap seen there, 3.9e-11, on a plant
+    with Y ~ 4e4, where the lifted DAREs differ from both by 4e-10).
+    """
+    h = B1.shape[0]
+    Xn = np.concatenate((ctrl.X[1:], ctrl.X[:1]))  # X_{k+1}
+    XB1 = Xn @ B1
+    FD = F0 @ D21
+    H = np.stack(ctrl.H)
+    M = F0 @ C2 - F
+    total = (np.sum(XB1 * B1) + 2.0 * np.sum((np.swapaxes(B2, 1, 2) @ XB1) * FD)
+             + np.sum((H @ M @ filt.Y) * M) + np.sum((H @ FD) * FD))
+    return float(np.sqrt(max(total, 0.0) / h))

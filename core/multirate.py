@@ -734,11 +734,14 @@ class LocalDesign:
 
     C_K: PeriodicSS
     controller: PeriodicSS
-    closed_loop: PeriodicSS
     norm: float
     plant: PeriodicSS
     report: TheoremReport
     h2: H2Result
+
+    @property
+    def closed_loop(self) -> PeriodicSS:
+        return self.h2.closed_loop  # formed on first use (core.h2.H2Result)
 
 
 def design_local(
@@ -762,7 +765,6 @@ def design_local(
     return LocalDesign(
         C_K=res.controller,
         controller=local_controller(res.controller, schedule),
-        closed_loop=res.closed_loop,
         norm=res.norm,
         plant=P,
         report=report,

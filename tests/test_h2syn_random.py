@@ -39,7 +39,9 @@ so a failure names a reproducible plant, e.g. ``square_d12-17``):
 Where a solution exists: X_k and Y_k within RTOL = 1e-7 of the reference
 (max entry difference over max entry, or over the largest squared entry of
 C1, resp. B1, where the solution is about 0: more controls than states with
-D12 square), the H2 norm within RTOL relative, the closed loop stable.
+D12 square), the H2 norm within RTOL relative, the closed loop stable, and
+the norm h2syn reports (from the Riccati solutions, core.h2.optimal_norm)
+within GRAMIAN_RTOL = 1e-10 of the Gramian norm of the closed loop it built.
 AccuracyWarnings are not errors here: the comparison decides. Where none exists: exactly SynthesisError with the
 expected ``condition``. Any other exception fails the plant.
 
@@ -59,7 +61,7 @@ import pytest
 
 from core.errors import AccuracyWarning, SynthesisError
 from core.h2 import h2syn
-from core.periodic import PeriodicSS
+from core.periodic import PeriodicSS, h2norm
 from core.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
 from tests.references import lifted_dare_design
 
@@ -68,6 +70,8 @@ pytestmark = pytest.mark.slow  # 800 random plants: 35 to 70 s in all (each well
 N = 200
 #: relative tolerance on X_k, Y_k (max entry difference / max entry) and on the H2 norm
 RTOL = 1e-7
+#: relative tolerance of h2syn's norm against the Gramian of its own closed loop
+GRAMIAN_RTOL = 1e-10
 
 
 def _sampling(rng, h, ny):
@@ -176,6 +180,10 @@ def check(cls: str, seed: int):
     ey = np.abs(Ys - Y).max() / max(np.abs(Y).max(), np.abs(P.B[:, :, :nw]).max() ** 2)
     en = abs(res.norm - norm) / norm
     assert max(ex, ey, en) <= RTOL, f"{cls}-{seed}: X {ex:.1e}, Y {ey:.1e}, norm {en:.1e} (methods {res.residuals.methods})"
+    # the norm from the Riccati solutions (core.h2.optimal_norm) against the Gramian of the closed loop it built;
+    # the largest gap seen is 3.9e-11 (unseen-132, Y ~ 4e4, where the lifted DAREs differ from both by 4e-10)
+    gram = h2norm(res.closed_loop)
+    assert abs(res.norm - gram) <= GRAMIAN_RTOL * gram, f"{cls}-{seed}: norm {res.norm!r}, closed-loop Gramian {gram!r}"
     return res
 
 

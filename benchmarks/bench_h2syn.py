@@ -104,6 +104,69 @@ def interleaved(fns: list, repeats: int) -> tuple[list[list[float]], list[list[f
     return wall, cpu
 
 
+def _equation_flops(n: int, m: list[int], p: list[int], steps: int) -> int:
+    """Floating-point operations of one Riccati equation on the fast path (no Newton step), counted from the
+    products and factorizations core.riccati performs: per-tick inputs m[k] and cost rows p[k], ``steps``
+    doubling steps. A product (a x b)(b x c) counts 2abc; a Cholesky of order m, m^3 / 3; its triangular
+    inverse m^3 / 3; an LU solve of order n with r right-hand sides, 2n^3 / 3 + 2 n^2 r."""
+    h = len(m)
+    total = 0
+    for k in range(h):
+        mk, pk = m[k], p[k]
+        # condensation: QR of D, B R^-1, Q'C, the projected C, At, H = Cp'Cp
+        total += 2 * pk * mk * mk + mk * mk * n + 4 * mk * pk * n + 2 * n * n * mk + 2 * n * n * pk
+        if k < h - 1:  # the period map: one Woodbury composition per tick
+            total += 6 * n**3 + 10 * n * n * mk + 6 * n * mk * mk + 2 * mk**3 // 3
+        # the backward pass (Joseph form) and the plain-form evaluation with its residual
+        total += 4 * n**3 + 6 * n * n * mk + 2 * n * n * pk + 6 * n * mk * mk + 2 * pk * mk * n + 2 * mk**3 // 3
+        total += 4 * n**3 + 8 * n * n * mk + 2 * pk * n * n + 2 * pk * mk * mk + 2 * pk * n * mk + 2 * mk * mk * n
+        total += 2 * n**3  # the closed loop's one-period product (its spectral radius)
+    sda = 2 * n**3 + (2 * n**3 // 3 + 4 * n**3) + 2 * n**3 + 4 * n**3 + 4 * n**3
+    return total + steps * sda + 10 * n**3  # + the eigenvalues of the period product (about 10 n^3)
+
+
+def synthesis_flops(P, nmeas: int, ncon: int, res) -> dict:
+    """The FLOP count of one h2syn on P (both equations, :func:`_equation_flops`; the doubling steps counted
+    while running it) and of the gains and the norm."""
+    import core.riccati as ric
+
+    calls = [0]
+    compose = ric._compose
+
+    def counting(*a):
+        calls[0] += 1
+        return compose(*a)
+
+    ric._compose = counting
+    try:
+        h2syn(P, nmeas, ncon)
+    finally:
+        ric._compose = compose
+    n, h = P.n, P.h
+    nw, nz = P.ninputs - ncon, P.noutputs - nmeas
+    ys = [int(v) for v in res.sampled.sum(axis=1)]
+    steps = calls[0]  # both equations' doubling steps together
+    control = _equation_flops(n, [ncon] * h, [nz] * h, 0)
+    filt = _equation_flops(n, ys, [nw] * h, 0)
+    doubling = steps * (2 * n**3 + (2 * n**3 // 3 + 4 * n**3) + 2 * n**3 + 4 * n**3 + 4 * n**3)
+    gains = h * (2 * ncon * n * n + 2 * n * nmeas * n + 2 * n * ncon * nmeas + 2 * ncon * nmeas * n + 2 * n * n * nw
+                 + 2 * ncon * n * nw + 2 * ncon * n * n)
+    return {"control_equation": control, "filter_equation": filt, "doubling_steps": steps, "doubling": doubling,
+            "gains_and_norm": gains, "total": control + filt + doubling + gains}
+
+
+def dgemm_rate(n: int, repeats: int = 2000) -> float:
+    """This machine's speed [FLOP/s] for one numpy product of two n x n matrices (the best of five batches)."""
+    a, b = np.random.default_rng(1).standard_normal((2, n, n))
+    best = np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            a @ b
+        best = min(best, (time.perf_counter() - t0) / repeats)
+    return 2 * n**3 / best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
@@ -150,6 +213,8 @@ def main() -> None:
     (t_fb, t_fast), _ = interleaved([lambda: h2syn(Q, nmeas, ncon), lambda: h2syn(P, nmeas, ncon)],
                                     max(5, args.repeats // 3))
     med_fb = statistics.median(t_fb)
+    flops = synthesis_flops(P, nmeas, ncon, res)
+    rate = {str(n): dgemm_rate(n) for n in (P.n, 2 * P.n)}
     load_after = os.getloadavg()
     result = {
         "plant": {"n": P.n, "h": P.h, "nw": P.ninputs - ncon, "ncon": ncon, "nz": P.noutputs - nmeas, "nmeas": nmeas},
@@ -181,6 +246,10 @@ def main() -> None:
             "max_relative_difference_X_Y_vs_lifted_DAREs": agree_q,
             "baseline": base_q,
         },
+        "flops": flops,
+        "gflops_reached_median": flops["total"] / med_ours / 1e9,
+        "dgemm_gflops": {k: v / 1e9 for k, v in rate.items()},
+        "share_of_dgemm_rate": flops["total"] / med_ours / rate[str(P.n)],
         "load_average_before": list(load_before),
         "load_average_after": list(load_after),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}",
@@ -195,6 +264,12 @@ def main() -> None:
     print(f"against {args.baseline}: largest relative difference " + ", ".join(f"{k} {v:.1e}" for k, v in same.items()))
     print(f"CPU time (process): new median {1e3 * cpu_ours:.2f} ms, {args.baseline} {1e3 * cpu_base:.2f} ms, "
           f"ratio {cpu_ours / cpu_base:.3f}")
+    print(f"FLOPs of one synthesis: {flops['total'] / 1e6:.1f} M (control {flops['control_equation'] / 1e6:.1f} M, filter "
+          f"{flops['filter_equation'] / 1e6:.1f} M, {flops['doubling_steps']} doubling steps {flops['doubling'] / 1e6:.1f} M, "
+          f"gains and norm {flops['gains_and_norm'] / 1e6:.1f} M): {result['gflops_reached_median']:.2f} GFLOP/s at the "
+          f"median, {100 * result['share_of_dgemm_rate']:.0f} % of one {P.n} x {P.n} numpy product's "
+          f"{result['dgemm_gflops'][str(P.n)]:.1f} GFLOP/s ({2 * P.n} x {2 * P.n}: "
+          f"{result['dgemm_gflops'][str(2 * P.n)]:.1f})")
     print(f"naive: lifted DARE at each phase median {result['naive_per_phase_dare_median_ms']:7.2f} ms  (Riccati part only)")
     print(f"speed-up {result['speedup']:.1f}x; X_k, Y_k agree to {agree:.1e} relative; residuals "
           f"{res.residuals.control_max:.1e} / {res.residuals.filter_max:.1e} ({', '.join(res.residuals.methods)})")

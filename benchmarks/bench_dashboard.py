@@ -23,7 +23,8 @@ batch, and a MutationObserver sees the status's result number change.
   cached is recorded) and shown by the GPS study tab at once (a click on the tab until its "study
   done" is visible); then a study not computed before (one Sensors noise level changed): a click on
   "run GPS-period study" (seven periods, 3 seeds, noise on) until the page says "study done", with
-  the design cache as the benchmark left it.
+  the design cache as the benchmark left it; then one whose eight designs are all new (the position
+  weight changed first).
 
 Between samples the dashboard is left idle (its follow-up analyses done).
 Also saves a screenshot of the dashboard to docs/dashboard.png (--screenshot).
@@ -282,6 +283,22 @@ def main() -> int:
             res = dash.study.result
             assert len(res["rows"]) == 7 and res["seeds"] == 3 and res["noise"] and res["noise_std"][2] == 0.12
             study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
+            # a study whose eight designs are all new (issue #29): the position weight changed first, so the
+            # single-rate design and the seven multi-rate ones are designed in the study process
+            page.get_by_role("tab", name="Design").click()
+            box = row_input(page, "p_e weight [1/m]", "input:not([type=hidden])")
+            box.fill("3")
+            box.press("Enter")
+            while dash.state.published.settings.design.weights.vector("state", 12)[6] != 3.0:
+                assert time.monotonic() < deadline + 120, "the position weight was not published"
+                time.sleep(0.1)
+            page.get_by_role("tab", name="GPS study").click()
+            wait_idle(dash)
+            print("  a study with new designs", file=sys.stderr, flush=True)
+            ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["study done", False], ["study done", True]])
+            res = dash.study.result
+            assert len(res["rows"]) == 7 and res["weights"]["state"][6] == 3.0
+            study_new = {"browser_ms": ms, "core_sweep_s": res["seconds"]}
             browser.close()
     finally:
         host.stop()
@@ -307,6 +324,7 @@ def main() -> int:
         "pin_median_ms": statistics.median(pin),
         "toggle_median_ms": statistics.median(toggle),
         "gps_study_7x3": study,
+        "gps_study_7x3_new_designs": study_new,
         "load_average": os.getloadavg(),
     }
     print(f"dashboard ({result['machine']}), {args.repeats} samples each, slider release to updated scene in the browser")
@@ -335,6 +353,8 @@ def main() -> int:
     for label, st in zip(("not computed before",), study):
         print(f"  GPS-period study 7 periods x 3 seeds, {label:<22} {st['browser_ms'] / 1000:6.1f} s in the browser, "
               f"core sweep {st['core_sweep_s']:.1f} s (target 30 s)")
+    print(f"  GPS-period study 7 periods x 3 seeds, every design new {study_new['browser_ms'] / 1000:6.1f} s in the browser, "
+          f"core sweep {study_new['core_sweep_s']:.1f} s (target 5 s)")
     print(f"  load average at the end: {', '.join(f'{v:.2f}' for v in result['load_average'])}")
     if args.screenshot:
         print(f"  screenshot: {args.screenshot}")

@@ -26,6 +26,10 @@ import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from core.threads import BLAS_THREAD_VARIABLES  # noqa: E402
+
 #: the last commit before the h2syn speed-up (Woodbury period map, Cholesky solves, batched checks)
 BASELINE = "ed146db"
 
@@ -66,13 +70,16 @@ def main() -> None:
     trees = {"before": export(args.baseline), "now": ROOT}
     caches = {k: tempfile.mkdtemp(prefix=f"mrtrack-ab-{k}-") for k in trees}  # numba cache per tree, kept across rounds
     samples = {k: {"wall": [], "cpu": []} for k in trees}
+    # one BLAS thread, as the entry points set (core.threads): a threaded BLAS on these small matrices measures
+    # the hand-off between its threads, not the synthesis
+    env = os.environ | {var: "1" for var in BLAS_THREAD_VARIABLES}
     load_start = os.getloadavg()
     print(f"design family, paper-ramp (11 grid points, h = 20), cold design cache; before = {args.baseline}, "
           f"now = this tree; {args.rounds} rounds x {args.per}; load average at start "
           + ", ".join(f"{v:.2f}" for v in load_start))
     for r in range(args.rounds):
         for k in (("before", "now") if r % 2 == 0 else ("now", "before")):
-            out = subprocess.run([sys.executable, "-c", CHILD, str(args.per), caches[k]], cwd=trees[k],
+            out = subprocess.run([sys.executable, "-c", CHILD, str(args.per), caches[k]], cwd=trees[k], env=env,
                                  capture_output=True, text=True, check=True, timeout=900)
             got = json.loads(out.stdout.strip().splitlines()[-1])
             for q in ("wall", "cpu"):

@@ -12,7 +12,7 @@
   process), read from the processes' own counters: on a shared machine the wall clock holds the
   other users' work too, the CPU seconds do not; from them the rate the cores would give unshared;
 - the per-case overhead in CPU seconds: (workers' + client's CPU) / cases against the same cases run
-  in process through the campaign's batch function (core.campaign.execute.fly_batch), no Dask;
+  in process through the campaign's batch function (core.studies.campaign.execute.fly_batch), no Dask;
 - the same flights in process, simulate_many on one thread (no Dask): the flight cost alone;
 - the expansion of the issue's 375,000-case spec (5 factors x 5 levels x 3 missions x 40 seeds) on
   the client, and from the measured per-flight cost an estimate for it on a 64-core cluster.
@@ -69,9 +69,9 @@ def load() -> str:
 def campaign(workers: int, seeds: int, batch: int) -> dict:
     from distributed import Client
 
-    from core.campaign.execute import local_cluster, run_campaign
-    from core.campaign.spec import spec_from_toml
-    from core.campaign.store import read_results
+    from core.studies.campaign.execute import local_cluster, run_campaign
+    from core.studies.campaign.spec import spec_from_toml
+    from core.studies.campaign.store import read_results
 
     spec = spec_from_toml(SPEC.format(seeds=seeds))
     warm = spec_from_toml(SPEC.format(seeds=2 * workers))
@@ -116,9 +116,9 @@ def _cpu() -> float:
 
 def write_cost(rows_per_batch: int, batches: int = 40) -> float:
     """The client's time to write one case's row (part files of ``rows_per_batch`` rows)."""
-    from core.campaign.execute import case_row
-    from core.campaign.spec import spec_from_toml
-    from core.campaign.store import ResultStore
+    from core.studies.campaign.execute import case_row
+    from core.studies.campaign.spec import spec_from_toml
+    from core.studies.campaign.store import ResultStore
 
     spec = spec_from_toml(SPEC.format(seeds=rows_per_batch * batches))
     rows = [case_row(c, None, None, None, 0.01, "") for c in spec.cases()]
@@ -137,10 +137,10 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=50)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
-    from core.campaign.spec import spec_from_toml
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
+    from core.flight.simulate import SimSettings, simulate, simulate_many
     from core.rotorcraft.design import design_for
-    from core.simulate import SimSettings, simulate, simulate_many
+    from core.studies.campaign.spec import spec_from_toml
 
     out = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
            "load_start": load(), "flights": args.flights, "batch": args.batch}
@@ -155,7 +155,7 @@ def main() -> None:
     out["in_process_flight_s"] = serial
     print(f"in process, simulate_many on 1 thread: {1e3 * serial:.1f} ms a flight ({1 / serial:.0f} flights/s)")
     # the same cases through the campaign's own batch function, no Dask: a case's CPU cost without overhead
-    from core.campaign.execute import fly_batch
+    from core.studies.campaign.execute import fly_batch
 
     cases = spec_from_toml(SPEC.format(seeds=args.flights)).cases()
     c0, t0 = _cpu(), time.perf_counter()

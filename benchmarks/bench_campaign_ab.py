@@ -1,5 +1,5 @@
 """Is a case slower on a Dask worker than in process? The same batches of noisy paper-ramp cases through
-core.campaign.execute.fly_batch, in this process and then on a one-process LocalCluster (the design made
+core.studies.campaign.execute.fly_batch, in this process and then on a one-process LocalCluster (the design made
 on the worker, and sent from here), one after the other in one run: wall and CPU ms a case.
 
     python3 benchmarks/bench_campaign_ab.py [--cases 200]
@@ -30,9 +30,9 @@ seeds = {seeds}
 
 def batch(fam, n: int, per: int = 50) -> tuple[float, float]:
     """(wall, CPU) ms a case of ``n`` cases flown in batches of ``per`` (after a 5-case warm-up)."""
-    from core.campaign.execute import fly_batch
-    from core.campaign.spec import spec_from_toml
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
+    from core.studies.campaign.execute import fly_batch
+    from core.studies.campaign.spec import spec_from_toml
 
     m = load_mission("paper-ramp")
     cases = spec_from_toml(SPEC.format(seeds=n)).cases()
@@ -44,7 +44,7 @@ def batch(fam, n: int, per: int = 50) -> tuple[float, float]:
 
 
 def design():
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
     from core.rotorcraft.design import design_for
 
     return design_for(load_mission("paper-ramp"), "multi")
@@ -56,7 +56,7 @@ def main() -> None:
     n = ap.parse_args().cases
     from distributed import Client
 
-    from core.campaign.execute import local_cluster
+    from core.studies.campaign.execute import local_cluster
 
     print(f"load average {os.getloadavg()}")
     fam = design()

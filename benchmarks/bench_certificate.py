@@ -2,7 +2,7 @@
 
 The family is `mrtrack check --certify`'s: the frozen closed loops of the
 paper-ramp design on its 11 grid points and their 10 midpoints (21 loops of
-56 states, h = 20). core.common_lyapunov.common_certificate bisects the
+56 states, h = 20). core.periodic.common_lyapunov.common_certificate bisects the
 per-tick rate to 1e-4; each feasibility problem is listed with its outcome,
 Newton steps and time. One Newton step is timed by its two parts (the
 assembly of the Hessian, one matrix product per block, and its Cholesky
@@ -31,7 +31,7 @@ import numpy as np
 
 
 def _loops():
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
     from core.rotorcraft.design import design_for, frozen_closed_loops
 
     design = design_for(load_mission("paper-ramp"), "multi")
@@ -42,7 +42,7 @@ def _loops():
 
 def _newton_parts(M, s):
     """Seconds of one Hessian assembly and of one Newton solve (factorization included) at the start point."""
-    from core import common_lyapunov as cl
+    from core.periodic import common_lyapunov as cl
 
     N, J, n, _ = M.shape
     T, Ti = cl._coordinates(M)
@@ -82,7 +82,7 @@ CHILD_MEMORY_BYTES = 20 * 2**30
 def _clarabel_child(q, rho):
     import cvxpy as cp
 
-    from core import common_lyapunov as cl
+    from core.periodic import common_lyapunov as cl
 
     resource.setrlimit(resource.RLIMIT_AS, (CHILD_MEMORY_BYTES, CHILD_MEMORY_BYTES))
     t0 = time.perf_counter()
@@ -131,7 +131,7 @@ def _clarabel(seconds: float, rho: float) -> dict:
 
 
 def main() -> None:
-    from core import common_lyapunov as cl
+    from core.periodic import common_lyapunov as cl
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--blocks", type=int, default=1, help="Lyapunov matrices per period (1: lifted)")

@@ -8,7 +8,7 @@ For paper-ramp and paper-helix (weights paper-calibrated, t_sp = 0.4 s, h = 20):
   replays of the mean step time, and the median of the single steps' times (each read with clock_gettime, which adds its
   own ~20-40 ns);
 - the numba step in the same run: a compiled replay of the same records through the same functions
-  core.flight.fly calls (Eq. 29, eq23_hold, gamma_from_error, eq23_update), the median and minimum
+  core.flight.loop.fly calls (Eq. 29, eq23_hold, gamma_from_error, eq23_update), the median and minimum
   over the same number of replays of the mean step time; both replays are checked to return the flight's commands;
 - whole flights: simulate() with the numba step and with the C step (median and minimum over
   --repeats: on a shared machine the minimum is the steadier figure), and,
@@ -43,17 +43,17 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 HARNESS = ROOT / "tests" / "c_harness" / "mrtrack_harness.c"
-#: the last commit before the external-controller hook in core.flight.fly
+#: the last commit before the external-controller hook in core.flight.loop.fly
 BASELINE = "6f8ebfa"
 MISSIONS = ("paper-ramp", "paper-helix")
 
 BASELINE_FLIGHT = textwrap.dedent("""
     import json, statistics, sys, time
     sys.path.insert(0, ".")
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
     from core.rotorcraft.design import design_for
     from core.rotorcraft.presets import load_weights
-    from core.simulate import simulate
+    from core.flight.simulate import simulate
     out = {}
     for name in sys.argv[2].split(","):
         m = load_mission(name)
@@ -72,12 +72,12 @@ BASELINE_FLIGHT = textwrap.dedent("""
 def _numba_replay():
     import numba
 
+    from core.multirate.scheduling import eq23_hold, eq23_update
     from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
-    from core.scheduling import eq23_hold, eq23_update
 
     @numba.njit(nogil=True)
     def replay(records, raw, u_trim, stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi, C_er, U):
-        """The controller part of core.flight.fly's tick, over recorded inputs (core.codegen.replay)."""
+        """The controller part of core.flight.loop.fly's tick, over recorded inputs (core.codegen.replay)."""
         n = records.shape[0]
         h = gz.shape[0]
         nym, ne, nu = 12, C_er.shape[0], u_trim.size
@@ -146,11 +146,11 @@ def main() -> int:
     from core.codegen import export_controller
     from core.codegen.build import STRICT_FLAGS, CController, check_compiles, find_compiler
     from core.codegen.replay import recorded_inputs, write_step_input
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
+    from core.flight.simulate import SimSettings, simulate
+    from core.multirate.scheduling import GainScheduledController
     from core.rotorcraft.design import design_for
     from core.rotorcraft.presets import load_weights
-    from core.scheduling import GainScheduledController
-    from core.simulate import SimSettings, simulate
 
     cc = find_compiler()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; load {os.getloadavg()}")

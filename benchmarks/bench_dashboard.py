@@ -1,6 +1,6 @@
 """Benchmark: slider release to updated scene, measured in the browser.
 
-A real dashboard (app.dashboard.Dashboard, the real core in its worker process)
+A real dashboard (app.server.dashboard.Dashboard, the real core in its worker process)
 and headless Debian chromium (playwright). In the page, one keyboard step on a
 control is dispatched (a slider step is a slider release: Mantine fires its
 change-end at once) and the time runs until the browser has applied the
@@ -150,8 +150,8 @@ def main() -> int:
 
     from playwright.sync_api import sync_playwright
 
-    from app.dashboard import Dashboard
-    from app.session import Session
+    from app.server.dashboard import Dashboard
+    from app.session.session import Session
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock
@@ -173,7 +173,7 @@ def main() -> int:
     try:
         host.wait_ready(timeout=120)  # the start mission designed and flown, before any browser
         startup_s = time.perf_counter() - t_launch
-        from app.gps_study import START_STUDY_SEEDS, study_request
+        from app.session.gps_study import START_STUDY_SEEDS, study_request
 
         start_study = study_request(host.start_settings, START_STUDY_SEEDS)
         while host.study_cache.get(start_study) is None:  # the start study, in the study worker

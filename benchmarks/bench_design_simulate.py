@@ -51,9 +51,9 @@ FIRST_FLIGHT = textwrap.dedent("""
     import json, sys, time
     t0 = time.perf_counter()
     sys.path.insert(0, ".")
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
     from core.rotorcraft.design import DesignConfig, design_family
-    from core.simulate import simulate
+    from core.flight.simulate import simulate
     t1 = time.perf_counter()
     fam = design_family(DesignConfig(speed=1.0), cache=False)
     t2 = time.perf_counter()
@@ -68,10 +68,10 @@ BASELINE_RUN = textwrap.dedent("""
     import json, statistics, sys, time
     import numpy as np
     sys.path.insert(0, ".")
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
     from core.rotorcraft.design import design_for
     from core.rotorcraft.design import DesignConfig, design_family
-    from core.simulate import SimSettings, simulate
+    from core.flight.simulate import SimSettings, simulate
     repeats, out = int(sys.argv[1]), sys.argv[2]
     cases = json.loads(sys.argv[3])
     cfg = DesignConfig(speed=1.0)
@@ -164,9 +164,9 @@ def main() -> None:
           f"{cached['design_s']:.2f} s, first flight {cached['first_flight_s']:.3f} s; total {cached['total_s']:.2f} s wall, "
           f"{cached['cpu_s']:.2f} s CPU")
 
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
+    from core.flight.simulate import SimSettings, simulate, simulate_many
     from core.rotorcraft.design import DesignConfig, design_family, design_for
-    from core.simulate import SimSettings, simulate, simulate_many
 
     # --- this process: warm
     ramp = load_mission("paper-ramp")
@@ -199,7 +199,7 @@ def main() -> None:
               f"{args.batch / dt:.0f} flights/s")
 
     # --- design family (cold: no disk cache), with h2syn's share
-    import core.h2 as h2
+    import core.periodic.h2 as h2
 
     cfg = DesignConfig(speed=1.0)
     inner = h2.h2syn
@@ -213,7 +213,7 @@ def main() -> None:
             spent[0] += time.perf_counter() - t
 
     t_design, share = [], []
-    import core.multirate as mr
+    import core.multirate.structure as mr
 
     for _ in range(args.repeats):
         spent[0] = 0.0

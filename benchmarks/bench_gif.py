@@ -1,6 +1,6 @@
 """Benchmark: the maneuver GIF export, click to download, measured with a real server and browser.
 
-A real dashboard (app.dashboard.Dashboard, the real core in its worker process) and headless
+A real dashboard (app.server.dashboard.Dashboard, the real core in its worker process) and headless
 Debian chromium (playwright, software WebGL). The page's Export tab is opened at the default
 PNG size (1280 x 720: the GIF's frames are 640 x 360), "maneuver (GIF)" is clicked (a click in the
 page, as a person's: not playwright's actionability waits, which take some animation frames), and
@@ -48,7 +48,8 @@ def instrument(timings: dict, events: list) -> None:
     """Wrap the session's browser render and the export runner's process with timers (seconds into
     ``timings[name]``), and note when the export thread starts and when the file is offered to the browser
     (``events``: (name, perf_counter))."""
-    from app import export_runner, session
+    from app.runtime import export_runner
+    from app.session import session
 
     def noted(cls, name):
         orig = getattr(cls, name)
@@ -111,7 +112,7 @@ def main() -> int:
 
     from playwright.sync_api import sync_playwright
 
-    from app.dashboard import Dashboard
+    from app.server.dashboard import Dashboard
 
     timings: dict = defaultdict(list)
     events: list = []

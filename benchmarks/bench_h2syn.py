@@ -3,21 +3,21 @@
 28 states, 20 disturbances, 4 controls, 32 performance outputs, 16
 measurements, h = 20, with the paper's sampling pattern (3 position rows of
 the 12 measured outputs and 3 position errors of the 4 regulated errors
-sampled only at k = 0; core.random_plants.paper_sized_plant).
+sampled only at k = 0; core.periodic.random_plants.paper_sized_plant).
 
 Times, in one run:
 - ``h2syn``: the whole synthesis (both Riccati equations, gains, the closed
   loop and its norm);
 - the same with the code of an earlier commit (``--baseline``, default
-  a458c05, before issue 12): its core/riccati.py and core/h2.py are loaded
+  a458c05, before issue 12): its core/periodic/riccati.py and core/periodic/h2.py are loaded
   from git into temporary modules and timed interleaved with the current
   code, so that the ratio holds even when the shared machine is loaded;
 - the naive route a Python user would take for the Riccati part alone: for
   each of the h phases, scipy's DARE of the lifted problem for X_k and for
   Y_k (2h DAREs), which we check gives the same X_k and Y_k;
-- the fallback path (core.riccati: the lifted-DARE start when the doubling
+- the fallback path (core.periodic.riccati: the lifted-DARE start when the doubling
   cannot apply) on the same plant with a square D12 (4 performance outputs
-  for 4 controls, so C~ = 0; core.random_plants.square_d12_plant, the
+  for 4 controls, so C~ = 0; core.periodic.random_plants.square_d12_plant, the
   generator the tests use too), which the baseline refuses; timed
   interleaved with h2syn on the first plant, for the ratio of the two.
 
@@ -44,20 +44,20 @@ import scipy.linalg as sla
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's core, not an installed one
 
-from core.h2 import h2syn, partition
-from core.periodic import PeriodicSS
-from core.random_plants import paper_sized_plant, square_d12_plant
-from core.riccati import lifted_control_dare
+from core.periodic.h2 import h2syn, partition
+from core.periodic.random_plants import paper_sized_plant, square_d12_plant
+from core.periodic.riccati import lifted_control_dare
+from core.periodic.systems import PeriodicSS
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def load_baseline(rev: str):
-    """core.h2 of commit ``rev``, importing that commit's core.riccati (both as temporary modules)."""
+    """core.periodic.h2 of commit ``rev``, importing that commit's core.periodic.riccati (both as temporary modules)."""
     mods = {}
-    for name, path in (("_baseline_riccati", "core/riccati.py"), ("_baseline_h2", "core/h2.py")):
+    for name, path in (("_baseline_riccati", "core/periodic/riccati.py"), ("_baseline_h2", "core/periodic/h2.py")):
         src = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
-        src = src.replace("from core.riccati import", "from _baseline_riccati import")
+        src = src.replace("from core.periodic.riccati import", "from _baseline_riccati import")
         spec = importlib.util.spec_from_loader(name, loader=None)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod

@@ -1,6 +1,6 @@
-"""Benchmark: the resource limits of core.limits and core.campaign.store at their edges (issue #24).
+"""Benchmark: the resource limits of core.limits and core.studies.campaign.store at their edges (issue #24).
 
-- campaign-report on the largest table accepted (core.campaign.store.MAX_ROWS rows: distinct case
+- campaign-report on the largest table accepted (core.studies.campaign.store.MAX_ROWS rows: distinct case
   ids, random peaks, 4 wind levels x 2 model errors, 5 % not ok), and on a 3,000,000-row table of
   a few hundred kB (refused from the footers): wall seconds and the command's peak RSS, each as
   its own process (os.wait4);
@@ -27,9 +27,9 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from core.campaign.spec import spec_from_toml
-from core.campaign.store import MAX_ROWS, SCHEMA, ResultStore
 from core.limits import SAMPLING
+from core.studies.campaign.spec import spec_from_toml
+from core.studies.campaign.store import MAX_ROWS, SCHEMA, ResultStore
 
 SPEC = 'name = "bench"\nmissions = ["paper-ramp"]\n[factors]\nseeds = 2\n'
 TEXT = {"mission": "paper-ramp", "weights": "default", "sensors": "multi", "turbulence": "none"}

@@ -1,27 +1,27 @@
 """Benchmark: the Riccati route against the LMI route (cvxpy + Clarabel) at the paper's size.
 
-Plant: core.random_plants.paper_sized_plant, a random stand-in with the sizes
+Plant: core.periodic.random_plants.paper_sized_plant, a random stand-in with the sizes
 and sampling pattern of the paper's G_a (28 states, 20 disturbances, 4
 controls, 32 performance outputs, 16 measurements, h = 20), or with
 --plant ga the helicopter's own H2 design plant on G_a.
 
 With --start (the default for --plant ga), the state-feedback SDP is solved in
-the coordinates of a start gain (core.lmi.h2syn_state_feedback_lmi, ``start``):
+the coordinates of a start gain (core.periodic.lmi.h2syn_state_feedback_lmi, ``start``):
 the gain of scipy's DARE of the lifted problem at every phase
-(core.riccati.lifted_control_dare, independent of the SDA route), and, to show
+(core.periodic.riccati.lifted_control_dare, independent of the SDA route), and, to show
 that the SDP optimizes rather than reproduces its start, again from a start
 gain scaled by 0.8 (a stabilizing gain with a clearly worse norm). Without it
 (--no-start) the SDP runs in the plant's own coordinates.
 
 Timed in one run:
-- state-feedback synthesis: Riccati (core.riccati.solve_control_riccati, the
+- state-feedback synthesis: Riccati (core.periodic.riccati.solve_control_riccati, the
   gains, the closed loop A + B2 F, C1 + D12 F, B1 and its Lyapunov norm)
-  against core.lmi.h2syn_state_feedback_lmi;
-- norm: core.periodic.h2norm (Lyapunov) against core.lmi.h2norm_lmi, on the
+  against core.periodic.lmi.h2syn_state_feedback_lmi;
+- norm: core.periodic.systems.h2norm (Lyapunov) against core.periodic.lmi.h2norm_lmi, on the
   Riccati state-feedback closed loop (28 states);
 - with --full-norm, also the LMI norm of the Riccati output-feedback closed
   loop (h2syn, 56 states; minutes and GBs: see the printed sizes);
-- with --output-feedback, core.lmi.h2syn_lmi at this size (not advised:
+- with --output-feedback, core.periodic.lmi.h2syn_lmi at this size (not advised:
   the cones are 4n + nw = 132 wide, far beyond what Clarabel's dense cone
   algebra does in minutes).
 
@@ -51,11 +51,11 @@ import time
 
 import numpy as np
 
-from core import lmi
-from core.h2 import h2syn, partition
-from core.periodic import PeriodicSS, h2norm
-from core.random_plants import paper_sized_plant
-from core.riccati import lifted_control_dare, solve_control_riccati
+from core.periodic import lmi
+from core.periodic.h2 import h2syn, partition
+from core.periodic.random_plants import paper_sized_plant
+from core.periodic.riccati import lifted_control_dare, solve_control_riccati
+from core.periodic.systems import PeriodicSS, h2norm
 
 
 def peak_gb() -> float:
@@ -117,7 +117,7 @@ def main() -> None:
         args.start = args.plant == "ga"
 
     if args.plant == "ga":
-        from core.multirate import h2_plant
+        from core.multirate.structure import h2_plant
         from core.rotorcraft.design import DesignConfig, linearize
 
         cfg = DesignConfig()
@@ -126,7 +126,7 @@ def main() -> None:
         label = "the helicopter's H2 design plant on G_a (Eq. 17), V = 1 m/s, gamma = 0, t_sp = 0.4 s"
     else:
         P = paper_sized_plant(np.random.default_rng(0))
-        label = "core.random_plants.paper_sized_plant(default_rng(0)): a random plant with G_a's sizes and sampling"
+        label = "core.periodic.random_plants.paper_sized_plant(default_rng(0)): a random plant with G_a's sizes and sampling"
     nmeas, ncon = 16, 4
     out: dict = {
         "plant": label,

@@ -1,6 +1,6 @@
 """Benchmark: many sessions on one dashboard server (issue #16 item 5).
 
-A real dashboard (app.dashboard.Dashboard, its worker processes running the real core) and N raw
+A real dashboard (app.server.dashboard.Dashboard, its worker processes running the real core) and N raw
 websocket clients (tests/viser_wire.py: viser's own protocol, what a browser sends), each its own
 session. Measured on the server:
 
@@ -70,7 +70,7 @@ FRESH_TICKS = tuple(t for t in range(3, 51) if t not in (5, 10, 20))
 
 
 def run(n: int, workers: int, ticks: tuple[int, ...]) -> dict:
-    from app.dashboard import Dashboard
+    from app.server.dashboard import Dashboard
     from tests.servers import free_port, session_of
     from tests.viser_wire import RawClient
 

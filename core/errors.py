@@ -44,7 +44,7 @@ class TrimError(MRTrackError):
 class Cancelled(Exception):
     """A computation stopped on request (cooperative cancellation): not a failure, so not an MRTrackError.
 
-    Long loops (``core.simulate.simulate`` and ``simulate_many``, between compiled chunks of at most
+    Long loops (``core.flight.simulate.simulate`` and ``simulate_many``, between compiled chunks of at most
     50 ticks; the design family, between grid points) take ``cancel: Callable[[], bool] | None``;
     when it returns True they raise ``Cancelled`` and the partial result is discarded. The
     dashboard's worker uses it so that a newer request stops a running job instead of waiting.

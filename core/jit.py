@@ -107,7 +107,7 @@ _numba = _configure()
 
 def jit(fn):
     """``numba.njit(cache=True, nogil=True)``: compiled on first call (or loaded from the cache folder);
-    the compiled code releases the GIL, so flights on threads run in parallel (core.simulate.simulate_many)."""
+    the compiled code releases the GIL, so flights on threads run in parallel (core.flight.simulate.simulate_many)."""
     return _numba.njit(cache=True, nogil=True)(fn)
 
 
@@ -121,7 +121,7 @@ def _call_c_step():
     def call_c_step(typingctx, fn, state, y, fresh, ref, out):
         """``int fn(void *state, const double *y, const unsigned char *fresh, const double *ref, double *out)``
         called from compiled code: ``fn`` the function's address (an integer, from ctypes), the other
-        arguments contiguous arrays passed by their data pointers. Used by core.flight.fly to step an
+        arguments contiguous arrays passed by their data pointers. Used by core.flight.loop.fly to step an
         exported C controller (core.codegen.build) inside the compiled loop; the address is data, so
         the compiled loop is cached like any other."""
         if not isinstance(fn, types.Integer) or not all(isinstance(a, types.Array) for a in (state, y, fresh, ref, out)):

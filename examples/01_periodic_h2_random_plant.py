@@ -2,14 +2,14 @@
 
 Draws a small random 4-periodic plant whose last measurement is sampled only at
 tick 0 (multi-rate, as the paper's GPS), designs the optimal periodic H2
-controller with core.h2.h2syn, and checks the closed-loop H2 norm against the
+controller with core.periodic.h2.h2syn, and checks the closed-loop H2 norm against the
 impulse energy of the closed loop (Eq. 33), summed tick by tick.
 """
 
 import numpy as np
 
-from core.h2 import h2syn
-from core.random_plants import paper_sized_plant, random_h2_plant
+from core.periodic.h2 import h2syn
+from core.periodic.random_plants import paper_sized_plant, random_h2_plant
 
 rng = np.random.default_rng(0)
 h, nw, nu, nz, ny = 4, 3, 2, 4, 3

@@ -8,8 +8,8 @@ Theorem III.3 and the H2 norm of the local design at that point.
 
 import numpy as np
 
-from core.h2 import h2syn
-from core.multirate import augmented_plant, h2_plant, theorem_iii3
+from core.multirate.structure import augmented_plant, h2_plant, theorem_iii3
+from core.periodic.h2 import h2syn
 from core.rotorcraft.design import DesignConfig, linearize
 
 cfg = DesignConfig(speed=1.0, position_period=0.4, base_period=0.02)

@@ -3,13 +3,13 @@
 Flies the paper's ramp mission (level, 30 deg climb, level; 60 s at 1 m/s) on
 the truth model with noisy sensors, once with the multi-rate design (GPS every
 0.4 s) and once with the single-rate design (GPS every 0.02 s tick), and
-compares the tracking metrics of core.metrics.flight_metrics.
+compares the tracking metrics of core.flight.metrics.flight_metrics.
 """
 
-from core.metrics import flight_metrics
-from core.mission import load_mission
+from core.flight.metrics import flight_metrics
+from core.flight.mission import load_mission
+from core.flight.simulate import SimSettings, simulate
 from core.rotorcraft.design import design_for
-from core.simulate import SimSettings, simulate
 
 mission = load_mission("paper-ramp")
 print(f"mission {mission.name}: {len(mission.segments)} segments, {mission.duration:.0f} s")

@@ -11,10 +11,10 @@ from pathlib import Path
 
 from distributed import Client
 
-from core.campaign import load_spec
-from core.campaign.execute import local_cluster, run_campaign
-from core.campaign.report import campaign_report
-from core.campaign.store import read_results
+from core.studies.campaign import load_spec
+from core.studies.campaign.execute import local_cluster, run_campaign
+from core.studies.campaign.report import campaign_report
+from core.studies.campaign.store import read_results
 
 SPEC = """
 name = "example-ramp"

@@ -14,10 +14,10 @@ def free_port() -> int:
 
 
 def running_dashboard(export_dir, **options) -> Iterator:
-    """A started app.dashboard.Dashboard with its start mission designed (the cache every session
+    """A started app.server.dashboard.Dashboard with its start mission designed (the cache every session
     starts from); stopped afterwards. ``options``: max_sessions, idle_timeout_s, workers,
     precompute_study (default False here), ..."""
-    from app.dashboard import Dashboard
+    from app.server.dashboard import Dashboard
 
     # the start study (15 s of the study worker) only where a test asks for it: elsewhere it would queue
     # the tests' own studies behind it and load the machine under their timings

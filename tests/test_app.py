@@ -8,14 +8,14 @@ import sys
 
 import pytest
 
-from app.export import sanitize
-from app.state import AppState, Settings, segment_fields, segment_from_fields
+from app.session.state import AppState, Settings, segment_fields, segment_from_fields
+from app.view.export import sanitize
 from core.errors import InputError
-from core.mission import load_mission
+from core.flight.mission import load_mission
 
 
 def test_taken_port_fails_instead_of_moving():
-    from app.dashboard import Dashboard
+    from app.server.dashboard import Dashboard
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -66,7 +66,7 @@ def test_requests_coalesce_to_the_newest():
 def test_noise_levels_are_validated_and_converted_to_si():
     import math
 
-    from app.state import NOISE_FIELDS, check_range
+    from app.session.state import NOISE_FIELDS, check_range
 
     st = AppState(requested=Settings.initial())
     shown = (0.05, 1.0, 0.2, 2.0)  # m/s, deg/s, m, deg as the Sensors tab shows them
@@ -95,7 +95,7 @@ def test_the_export_folder_is_kept_within_its_limit(tmp_path, monkeypatch):
     import os
     import time
 
-    from app.export import prune, save
+    from app.view.export import prune, save
 
     monkeypatch.setenv("MRTRACK_EXPORT_MB", "0.0025")  # 2500 bytes
     (tmp_path / "sub").mkdir()
@@ -116,8 +116,8 @@ def test_the_export_folder_is_kept_within_its_limit(tmp_path, monkeypatch):
 def test_the_strip_shows_both_runs_on_the_same_ticks():
     import numpy as np
 
-    from app.plot_data import PLOT_POINTS, strip_data
-    from core.simulate import SimResult
+    from app.view.plot_data import PLOT_POINTS, strip_data
+    from core.flight.simulate import SimResult
 
     def run(n, scale):
         t = np.arange(n) * 0.02

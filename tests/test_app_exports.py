@@ -33,7 +33,7 @@ def failing() -> None:
 
 
 def test_an_export_process_past_its_time_limit_is_killed_and_errors_are_named():
-    from app.export_runner import ExportError, ExportRunner
+    from app.runtime.export_runner import ExportError, ExportRunner
 
     r = ExportRunner(timeout_s=1.0)
     assert r.run(sleeping, 0.0) == "slept"
@@ -50,7 +50,7 @@ def test_an_export_process_past_its_time_limit_is_killed_and_errors_are_named():
 
 
 def test_exports_take_turns_in_the_order_asked():
-    from app.export_runner import ExportRunner
+    from app.runtime.export_runner import ExportRunner
 
     r = ExportRunner()
     order, told = [], []

@@ -251,7 +251,7 @@ def test_unused_client_messages_are_not_served(dash, clients):
 
 
 def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
-    from app.guard import NOTIFY_BURST
+    from app.server.guard import NOTIFY_BURST
 
     raw = raw_session(dash.host)
     try:
@@ -282,7 +282,7 @@ def render_request(client: RawClient, since: int, timeout: float = 20.0) -> dict
 def png(width: int, height: int) -> bytes:
     import numpy as np
 
-    from app.export import png_bytes
+    from app.view.export import png_bytes
 
     return png_bytes(np.full((height, width, 4), 200, dtype=np.uint8))
 

@@ -73,7 +73,7 @@ def venv(tmp_path_factory):
                    check=True, timeout=300, cwd=tmp)
     shutil.rmtree(src)  # nothing below can import the copy
     # the Dockerfile's build-time compile (numba, into $MRTRACK_CACHE as the tests set it)
-    subprocess.run([str(py), "-c", "from core.simulate import warm_up; warm_up()"], check=True, timeout=600, cwd=tmp)
+    subprocess.run([str(py), "-c", "from core.flight.simulate import warm_up; warm_up()"], check=True, timeout=600, cwd=tmp)
     return env_dir
 
 
@@ -133,7 +133,7 @@ def test_serve_answers_http_200(venv, tmp_path):
 
 def test_the_source_tree_serves_the_top_level_static_folder():
     """In a checkout the assets come from static/ (the design card's top level); no copy in app/."""
-    from app import scene
+    from app.view import scene
 
     assert scene.MESH == ROOT / "static" / "helicopter.glb" and scene.MESH.is_file()
     assert not (ROOT / "app" / "static").exists()
@@ -154,7 +154,7 @@ def _source_modules() -> list[str]:
 
 def test_every_module_of_the_source_tree_imports_from_the_install(venv, tmp_path):
     names = _source_modules()
-    assert {"core.campaign", "core.campaign.store", "app.cli.campaign", "app.robustness"} <= set(names)
+    assert {"core.studies.campaign", "core.studies.campaign.store", "app.cli.campaign", "app.session.robustness"} <= set(names)
     code = ("import importlib, sys, json\nbad = {}\nfor n in sys.argv[1:]:\n    try:\n"
             "        m = importlib.import_module(n)\n        if not m.__file__.startswith(sys.prefix):\n"
             "            bad[n] = 'imported from ' + m.__file__\n"

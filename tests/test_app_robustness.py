@@ -1,4 +1,4 @@
-"""The Robustness tab's study (app/robustness.py): its summary equals flights flown one by one."""
+"""The Robustness tab's study (app/session/robustness.py): its summary equals flights flown one by one."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from app.robustness import histogram_data, robustness_study, summary_text
-from app.state import Settings
+from app.session.robustness import histogram_data, robustness_study, summary_text
+from app.session.state import Settings
 from core.errors import Cancelled
-from core.metrics import flight_metrics
-from core.mission import Mission, Segment
+from core.flight.metrics import flight_metrics
+from core.flight.mission import Mission, Segment
+from core.flight.simulate import SimSettings, simulate
 from core.rotorcraft.design import design_family
-from core.simulate import SimSettings, simulate
 
 
 @pytest.fixture(scope="module")

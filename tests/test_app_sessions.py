@@ -141,7 +141,7 @@ def test_a_closed_tab_frees_its_session(tmp_path):
     ({"workers": 99}, "workers = 99 is outside 1..16"),
 ])
 def test_session_options_are_checked(tmp_path, options, words):
-    from app.dashboard import Dashboard
+    from app.server.dashboard import Dashboard
     from core.errors import InputError
     from tests.servers import free_port
 
@@ -241,7 +241,7 @@ def test_two_sessions_exporting_one_run_name_at_once_get_their_own_files(tmp_pat
 def test_the_waiting_list_is_bounded(tmp_path):
     """One session, four tabs waiting (WAITING_PER_SESSION): the sixth gets the "full" page and is
     not queued."""
-    from app.dashboard import WAITING_PER_SESSION
+    from app.server.dashboard import WAITING_PER_SESSION
 
     gen = running_dashboard(tmp_path, max_sessions=1)
     host = next(gen)

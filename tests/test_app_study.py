@@ -10,9 +10,9 @@ import time
 import numpy as np
 import pytest
 
-from app import session_file
-from app.state import Settings
-from app.weights_panel import (
+from app.session import session_file
+from app.session.state import Settings
+from app.session.weights_panel import (
     GROUPS,
     LOG_STEP,
     SHOWN_FACTOR,
@@ -24,7 +24,7 @@ from app.weights_panel import (
     with_vector,
 )
 from core.errors import InputError
-from core.mission import builtin_mission
+from core.flight.mission import builtin_mission
 from core.rotorcraft.presets import load_weights
 
 
@@ -32,7 +32,7 @@ from core.rotorcraft.presets import load_weights
 def _changed() -> Settings:
     s = Settings.initial()
     m = builtin_mission("paper-helix")
-    from app.state import design_config_for
+    from app.session.state import design_config_for
 
     w = dataclasses.replace(s.design.weights, input_rate=(100.0, 200.0, 300.0, 400.0))
     d = design_config_for(m, s.design, position_period=0.2, base_period=0.04, weights=w,
@@ -94,7 +94,7 @@ def test_a_session_file_is_bounded_and_text_only():
 def test_the_run_export_records_the_settings_and_the_single_rate_run(tmp_path):
     import json
 
-    from core.simulate import SimResult
+    from core.flight.simulate import SimResult
 
     def run(n):
         z = np.zeros((n, 3))
@@ -206,14 +206,14 @@ def test_zero_turns_the_integrator_off_and_nothing_else():
 
 
 def test_a_design_noise_box_shows_the_sensors_tab_number_for_the_same_level():
-    from app.state import NOISE_FIELDS, box_number
+    from app.session.state import NOISE_FIELDS, box_number
 
     level = (0.0123456789, math.radians(0.37), 0.1, math.radians(0.5))  # v m/s, omega rad/s, p m, lambda rad
     w = load_weights("paper-calibrated")
     w = dataclasses.replace(w, measurement_noise_std=tuple(np.repeat(level, 3)))
     noise = {s.label: s for s in SPECS if s.field == "measurement_noise_std"}
     for (label, to_si), x in zip(NOISE_FIELDS, level):
-        sensors = box_number(x / to_si)  # what the Sensors tab's box is given (app.session)
+        sensors = box_number(x / to_si)  # what the Sensors tab's box is given (app.session.session)
         design = box_value(noise[f"{label} (design)"], w)
         assert design == sensors, (label, design, sensors)
     assert box_value(noise["noise p [m] (design)"], w) == 0.1  # not -1, the slider's exponent
@@ -247,7 +247,7 @@ def failing_study(progress) -> None:
 
 @pytest.fixture
 def runner():
-    from app.studies import StudyRunner
+    from app.runtime.studies import StudyRunner
 
     events = []
     r = StudyRunner(events.append, timeout_s=20.0)
@@ -295,7 +295,7 @@ def test_a_cancelled_study_ends_and_an_error_is_reported(runner):
 
 
 def test_a_study_past_its_time_limit_is_stopped():
-    from app.studies import StudyRunner
+    from app.runtime.studies import StudyRunner
 
     events = []
     r = StudyRunner(events.append, timeout_s=2.0)
@@ -325,7 +325,7 @@ def touching_study(progress, path: str, steps: int, pause_s: float) -> dict:
 @pytest.fixture
 def shared():
     """A runner without a default owner; ``shared.log`` records (owner label, kind, study id) in arrival order."""
-    from app.studies import StudyRunner
+    from app.runtime.studies import StudyRunner
 
     r = StudyRunner(timeout_s=20.0)
     r.log = []
@@ -507,7 +507,7 @@ def test_owners_submitting_cancelling_and_closing_from_many_threads_get_one_end_
 
 
 def test_study_periods_are_on_the_base_tick_grid_and_hold_the_current_one():
-    from app.gps_study import study_periods
+    from app.session.gps_study import study_periods
 
     assert study_periods(0.02, 0.4) == (0.02, 0.04, 0.1, 0.2, 0.4, 1.0, 2.0)
     assert study_periods(0.02, 0.3) == (0.02, 0.04, 0.1, 0.2, 0.3, 0.4, 1.0, 2.0)
@@ -519,7 +519,7 @@ def test_study_periods_are_on_the_base_tick_grid_and_hold_the_current_one():
 @pytest.fixture(scope="module")
 def flown():
     """The paper-ramp flown with the start preset's family (design cached on disk by core)."""
-    from app.jobs import Job, run_job
+    from app.runtime.jobs import Job, run_job
 
     s = Settings.initial()
     res = run_job(Job(1, s.design, s.mission, False, 0, s.noise_std, None, send_family=True))
@@ -527,9 +527,9 @@ def flown():
 
 
 def test_the_metrics_table_shows_core_metrics_and_the_differences(flown):
-    from app.compare import Snapshot, metrics_table
-    from app.state import Published
-    from core.metrics import flight_metrics
+    from app.session.compare import Snapshot, metrics_table
+    from app.session.state import Published
+    from core.flight.metrics import flight_metrics
 
     s, fam, run = flown
     snap = Snapshot.of(Published(3, s, fam, run, None))
@@ -543,8 +543,8 @@ def test_the_metrics_table_shows_core_metrics_and_the_differences(flown):
 
 
 def test_the_history_keeps_the_last_ten_distinct_results(flown):
-    from app.compare import History, Snapshot
-    from app.state import Published
+    from app.session.compare import History, Snapshot
+    from app.session.state import Published
 
     s, fam, run = flown
     h = History()
@@ -558,11 +558,11 @@ def test_the_history_keeps_the_last_ten_distinct_results(flown):
 def test_the_gps_study_flies_the_sessions_noise_levels_and_alpha_grid():
     """The study's rows against flights flown one by one with simulate(): the design of the session's
     alpha grid, the Sensors tab's noise levels (here GPS noise 1 m, the others zero) and each seed."""
-    from app.gps_study import gps_period_study
-    from core.metrics import flight_metrics
-    from core.mission import Mission, Segment
+    from app.session.gps_study import gps_period_study
+    from core.flight.metrics import flight_metrics
+    from core.flight.mission import Mission, Segment
+    from core.flight.simulate import SimSettings, simulate
     from core.rotorcraft.design import DesignConfig, design_family
-    from core.simulate import SimSettings, simulate
 
     m = Mission("short", (Segment("line", 6.0, 1.0),), design_speed=1.0)
     levels, grid = (0.0, 0.0, 1.0, 0.0), (-20.0, 0.0, 20.0)
@@ -617,7 +617,7 @@ def test_a_stopped_study_process_is_replaced_and_the_waiting_studies_go_on(share
 
 
 def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data():
-    from app.gps_study import with_mark, x_range
+    from app.session.gps_study import with_mark, x_range
 
     t = np.array([0.02, 0.1, 0.4, 1.0, 2.0])
     multi, single = np.array([0.1, 0.12, 0.17, 0.3, 0.5]), np.array([0.1, 0.1, 0.1, 0.1, 0.1])
@@ -635,10 +635,10 @@ def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data
 
 
 def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(flown):
-    from app.compare import History, Snapshot, metrics_table
-    from app.guard import md_text
-    from app.state import Published
-    from core.mission import builtin_mission
+    from app.server.guard import md_text
+    from app.session.compare import History, Snapshot, metrics_table
+    from app.session.state import Published
+    from core.flight.mission import builtin_mission
 
     s, fam, run = flown
     snap = Snapshot.of(Published(3, s, fam, run, None))
@@ -667,7 +667,7 @@ def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(
 def test_the_study_cache_keeps_the_newest_studies_by_their_arguments():
     """A study is found by what it depends on (the design, the periods, the seeds, the noise), not by the
     GPS period on screen; the cache holds the newest MAX_ENTRIES."""
-    from app.gps_study import StudyCache, study_periods, study_request
+    from app.session.gps_study import StudyCache, study_periods, study_request
 
     s = Settings.initial("paper-ramp")
     at = lambda **kw: dataclasses.replace(s, design=dataclasses.replace(s.design, **kw))  # noqa: E731

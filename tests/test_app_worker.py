@@ -11,9 +11,9 @@ import signal
 
 import pytest
 
-from app.state import Published, Settings
-from app.worker import Dispatcher
-from core.mission import Mission, Segment
+from app.runtime.worker import Dispatcher
+from app.session.state import Published, Settings
+from core.flight.mission import Mission, Segment
 from tests.servers import wait_until
 
 
@@ -28,7 +28,7 @@ class Harness:
         self.d.attach(self.state, self)
         self.d.start()
 
-    # -- the session's side (app.worker.Sink) --
+    # -- the session's side (app.runtime.worker.Sink) --
     def notify_error(self, message: str) -> None:
         self.errors.append(message)
 

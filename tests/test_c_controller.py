@@ -26,11 +26,11 @@ from app.cli import main
 from core.codegen import FILES, controller_hash, export_controller
 from core.codegen.build import STRICT_FLAGS, CController, check_compiles, find_compiler
 from core.codegen.replay import read_step_output, recorded_inputs, write_step_input
-from core.mission import load_mission
+from core.flight.mission import load_mission
+from core.flight.simulate import SimSettings, simulate
 from core.rotorcraft.design import design_for
 from core.rotorcraft.model_error import ModelError
 from core.rotorcraft.presets import load_weights, preset_names
-from core.simulate import SimSettings, simulate
 
 HARNESS = Path(__file__).resolve().parent / "c_harness" / "mrtrack_harness.c"
 PRESETS = preset_names()
@@ -185,7 +185,7 @@ def test_the_c_step_replays_the_python_step_for_a_family_at_each_preset(preset, 
 
 
 def test_the_c_reference_is_the_simulators(exports, families, tmp_path):
-    from core.simulate import _Loop
+    from core.flight.simulate import _Loop
 
     for name in ("paper-ramp", "paper-helix"):
         m, fam = families(name)
@@ -256,7 +256,7 @@ def test_the_c_controller_flies_the_python_controllers_paths_in_the_loop(name, e
 
 
 def test_a_batch_on_threads_flies_one_c_state_per_flight(exports, families):
-    from core.simulate import simulate_many
+    from core.flight.simulate import simulate_many
 
     m, fam = families("paper-ramp")
     c = CController(exports("paper-ramp"))

@@ -40,16 +40,16 @@ def test_a_seeded_cache_loads_the_compiled_kernels_without_compiling(tmp_path):
     second process loads every kernel (numba's per-function stats: cache hits, no misses; with an empty
     seed the same probe counts some 30 kernels compiled)."""
     seed, cache = tmp_path / "seed", tmp_path / "cache"
-    warm = "from core.simulate import warm_up; warm_up()"
+    warm = "from core.flight.simulate import warm_up; warm_up()"
     assert _run(warm, MRTRACK_CACHE=str(seed), MRTRACK_CACHE_SEED="").returncode == 0
     for folder, _, _ in os.walk(seed):
         os.chmod(folder, 0o555)
     probe = """
-from core.simulate import warm_up
-import core.flight, core.rotorcraft.model as m, core.rotorcraft.error_space as es
+from core.flight.simulate import warm_up
+import core.flight.loop, core.rotorcraft.model as m, core.rotorcraft.error_space as es
 warm_up()
 misses = {}
-for mod in (core.flight, m, es):
+for mod in (core.flight.loop, m, es):
     for name, f in vars(mod).items():
         st = getattr(f, "stats", None)
         if st is not None and getattr(st, "cache_misses", None):  # compiled here: not loaded from the cache

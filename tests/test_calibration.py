@@ -1,4 +1,4 @@
-"""Weight calibration (core.rotorcraft.calibration): it improves a deliberately bad start, and what it
+"""Weight calibration (core.studies.calibration): it improves a deliberately bad start, and what it
 reports is what an independent recomputation gives."""
 
 from __future__ import annotations
@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
-from core.mission import Mission, Segment
-from core.rotorcraft.calibration import CalibrationTarget, apply_factors, calibrate
+from core.flight.mission import Mission, Segment
+from core.flight.simulate import simulate
 from core.rotorcraft.design import DesignConfig, design_family
 from core.rotorcraft.paper import PAPER_TABLE1
 from core.rotorcraft.presets import load_weights
-from core.simulate import simulate
+from core.studies.calibration import CalibrationTarget, apply_factors, calibrate
 
 SHORT = Mission("short-climb", (Segment("line", 8.0, 2.0), Segment("line", 8.0, 2.0, gamma=math.radians(20))),
                 design_speed=2.0)
@@ -38,7 +38,7 @@ def test_calibration_improves_a_deliberately_bad_start(bad_start):
 
 
 def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start):
-    from core.multirate import h2_plant, zoh
+    from core.multirate.structure import h2_plant, zoh
     from core.rotorcraft.design import frozen_closed_loops
     from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
     from core.rotorcraft.paper import paper_schedule
@@ -50,7 +50,7 @@ def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start
     assert w == apply_factors(load_weights("default"), r.best.factors)
     # Table 1 by another route: the same problem (trim, error Jacobians, ZOH, the H2 plant of each schedule), its
     # controller from scipy's DAREs of the lifted problem at every phase, the closed loop written out and its norm
-    # from scipy's Lyapunov solver on the lift (tests.references); neither core.h2 nor core.periodic's norm
+    # from scipy's Lyapunov solver on the lift (tests.references); neither core.periodic.h2 nor core.periodic.systems's norm
     Ad, Bd = zoh(*error_jacobians(trim(1.0, 0.0, 0.0, 0.0)), 0.02)
     norms = []
     for T in PAPER_PERIODS:

@@ -8,15 +8,15 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from core.campaign import seed_envelope
-from core.campaign.execute import case_settings
-from core.campaign.report import campaign_report
-from core.campaign.spec import MAX_CASES, direction_deg, spec_from_toml
-from core.campaign.store import ResultStore, read_results
 from core.errors import InputError
-from core.mission import load_mission
+from core.flight.mission import load_mission
+from core.flight.simulate import SimSettings, simulate
 from core.rotorcraft.design import design_for
-from core.simulate import SimSettings, simulate
+from core.studies.campaign import seed_envelope
+from core.studies.campaign.execute import case_settings
+from core.studies.campaign.report import campaign_report
+from core.studies.campaign.spec import MAX_CASES, direction_deg, spec_from_toml
+from core.studies.campaign.store import ResultStore, read_results
 
 MINIMAL = """name = "ramp-noise"
 missions = ["paper-ramp"]          # built-in names or TOML paths
@@ -50,7 +50,7 @@ def test_the_minimal_spec_expands_to_every_combination_with_distinct_stable_ids(
 
 
 def test_the_spec_keeps_the_metrics_it_names_besides_the_required_three():
-    from core.campaign.store import schema_for
+    from core.studies.campaign.store import schema_for
 
     spec = spec_from_toml('metrics = ["settle_s"]\n' + MINIMAL)
     assert spec.metrics == ("peak_p_E_m", "rms_p_E_m", "rms_psi_E_deg", "settle_s")
@@ -138,8 +138,8 @@ def test_a_bad_spec_gets_a_named_error(edit, match):
 
 
 def test_relative_mission_and_preset_paths_resolve_against_the_spec_folder(tmp_path):
-    from core.campaign.spec import load_spec
     from core.rotorcraft.presets import load_weights, weights_to_toml
+    from core.studies.campaign.spec import load_spec
 
     (tmp_path / "m.toml").write_text(load_mission("paper-ramp").to_toml().replace('"paper-ramp"', '"my-ramp"'))
     (tmp_path / "w.toml").write_text(weights_to_toml(load_weights("default")))

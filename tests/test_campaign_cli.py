@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
-from core.campaign.store import read_results
+from core.studies.campaign.store import read_results
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEC = """name = "cli"

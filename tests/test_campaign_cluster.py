@@ -10,13 +10,13 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from core.campaign.execute import case_settings, local_cluster, run_campaign
-from core.campaign.spec import spec_from_toml
-from core.campaign.store import read_results, schema_for
-from core.metrics import flight_metrics
-from core.mission import load_mission
+from core.flight.metrics import flight_metrics
+from core.flight.mission import load_mission
+from core.flight.simulate import simulate
 from core.rotorcraft.design import design_for
-from core.simulate import simulate
+from core.studies.campaign.execute import case_settings, local_cluster, run_campaign
+from core.studies.campaign.spec import spec_from_toml
+from core.studies.campaign.store import read_results, schema_for
 from tests.test_campaign import MINIMAL  # the minimal spec, written once
 
 pytestmark = pytest.mark.cluster  # a Dask LocalCluster of 2 worker processes
@@ -66,7 +66,7 @@ def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp
     assert {(r["seed"], r["wind_mps"], r["model_error"]) for r in rows.values()} == \
         {(s_, w, e) for s_ in range(5) for w in (0.0, 2.0) for e in ("", "mass=+10%")}
     assert all(r["status"] == "ok" and r["wall_s"] > 0 for r in rows.values())
-    # one row against a flight flown here, its metrics computed independently of core.metrics
+    # one row against a flight flown here, its metrics computed independently of core.flight.metrics
     case = next(c for c in spec.cases() if c.seed == 3 and c.wind_mps == 2.0 and c.model_error)
     m = load_mission("paper-ramp")
     fam = design_for(m, "multi")

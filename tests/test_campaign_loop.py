@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
-from core.mission import load_mission
+from core.flight.mission import load_mission
+from core.flight.simulate import SimSettings, _Loop, _noise_std, simulate
+from core.flight.turbulence import Dryden, dryden_correlation, dryden_covariance
+from core.multirate.scheduling import GainScheduledController
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, design_for
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
 from core.rotorcraft.kinematics import rot_zyx
-from core.scheduling import GainScheduledController
-from core.simulate import SimSettings, _Loop, _noise_std, simulate
-from core.turbulence import Dryden, dryden_correlation, dryden_covariance
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_each_tick_integrates_the_truth_model_in_the_inertial_wind_rotated_to_th
     run = simulate(fam, m, s)
     assert run.status == "ok"
     # the same gusts, drawn here from the documented stream
-    from core.simulate import TURBULENCE_STREAM
+    from core.flight.simulate import TURBULENCE_STREAM
     w_I = np.array([1.5, -1.0, 0.0]) + turb.sample(len(run.t), 0.02, np.random.default_rng((4, TURBULENCE_STREAM)),
                                                    math.atan2(-1.0, 1.5))
     par, dt = fam.trims[0].params, 0.02

@@ -7,7 +7,7 @@ import pytest
 import scipy.linalg as sla
 
 from app.cli import main
-from core.mission import load_mission
+from core.flight.mission import load_mission
 from core.rotorcraft.design import design_for, frozen_closed_loops
 
 
@@ -17,7 +17,7 @@ def test_table1_json(tmp_path, capsys):
     d = json.loads(path.read_text())
     assert d["t_sp"] == [0.02, 0.04, 0.1, 0.2, 0.4]
     assert np.all(np.diff(d["h2"]) > 0)  # strictly increasing with t_sp
-    # t_sp = t_s equals the standard LTI design (core.report.lti_h2_norm: scipy DARE on the unlifted plant,
+    # t_sp = t_s equals the standard LTI design (core.report.lti_check.lti_h2_norm: scipy DARE on the unlifted plant,
     # python-control's lft and norm): the README's 2e-13 relative (measured 6.3e-14 with `default`,
     # 1.13e-13 with `paper-calibrated`, flown here)
     assert abs(d["h2"][0] - d["lti_h2"]) <= 2e-13 * d["lti_h2"]
@@ -57,7 +57,7 @@ def test_check_certify_finds_the_lifted_certificate_and_it_checks_out(tmp_path, 
     js = tmp_path / "c.json"
     assert main(["check", "--certify", "--weights", "default", "--json", str(js)]) == 0
     out = capsys.readouterr().out
-    assert "certificate search over 21 frozen loops (core.common_lyapunov): common Lyapunov certificate" in out
+    assert "certificate search over 21 frozen loops (core.periodic.common_lyapunov): common Lyapunov certificate" in out
     assert "none exists with rho <" in out
     cert = json.loads(js.read_text())["certificate"]
     assert cert["found"] is True and cert["states"] == 56 and cert["systems"] == 21 and cert["blocks"] == 1

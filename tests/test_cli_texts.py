@@ -11,7 +11,7 @@ SEG = '[[segment]]\nkind = "line"\nduration = 4.0\nspeed = 1.0\n'
 
 
 def test_the_table1_ratio_is_labelled_with_the_periods_it_divides():
-    from core.report import ratio_text
+    from core.report.payloads import ratio_text
 
     paper = {"t_sp": [0.02, 0.1, 0.4], "ratio_last_first": 1.2}
     assert ratio_text(paper) == "ratio h2(0.4)/h2(0.02) = 1.200 (paper 1.372)"
@@ -20,7 +20,7 @@ def test_the_table1_ratio_is_labelled_with_the_periods_it_divides():
 
 
 def test_the_batch_help_says_the_codes_default(capsys):
-    from core.campaign.execute import DEFAULT_BATCH
+    from core.studies.campaign.execute import DEFAULT_BATCH
 
     try:
         main(["campaign", "--help"])

@@ -1,4 +1,4 @@
-"""core.common_lyapunov: the structure-exploiting barrier method for common Lyapunov certificates.
+"""core.periodic.common_lyapunov: the structure-exploiting barrier method for common Lyapunov certificates.
 
 Independent checks:
 - the barrier's gradient and Hessian (the symmetric Kronecker assembly)
@@ -7,7 +7,7 @@ Independent checks:
 - a found certificate, re-checked here by generalized eigenvalues (scipy),
   per tick and for the monodromy matrices;
 - the decisions against Clarabel through cvxpy: the per-tick certificate's
-  rate against core.lmi.certify_family, and the lifted certificate's
+  rate against core.periodic.lmi.certify_family, and the lifted certificate's
   feasibility at a rate just above and just below the reported one against
   a cvxpy monodromy SDP written here;
 - a proof of infeasibility against a cvxpy feasibility problem over the same
@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from core import common_lyapunov as cl
 from core.errors import InputError
-from core.lmi import certify_family
-from core.periodic import PeriodicSS
+from core.periodic import common_lyapunov as cl
+from core.periodic.lmi import certify_family
+from core.periodic.systems import PeriodicSS
 
 
 def _family(seed, count=4, spread=0.02, h=3, n=5):

@@ -9,10 +9,10 @@ import pickle
 import numpy as np
 import pytest
 
-from core.mission import Mission, Segment
+from core.flight.mission import Mission, Segment
+from core.flight.simulate import simulate
 from core.rotorcraft import design as dsg
 from core.rotorcraft.design import DesignConfig, design_family
-from core.simulate import simulate
 
 CFG = DesignConfig()
 

@@ -2,7 +2,7 @@
 
 - each X_k and Y_k against scipy's DARE of the lifted problem at phase k
   (the naive route: a different algorithm on different data);
-- h = 1 against the textbook LTI H2 controller (core/lti_h2.py, straight
+- h = 1 against the textbook LTI H2 controller (core/periodic/lti_h2.py, straight
   from scipy.linalg.solve_discrete_are, no periodic machinery; its formulas
   are checked independently by the local-optimality test and tests/test_lmi.py);
 - local optimality: random perturbations of the controller never lower the
@@ -14,11 +14,11 @@ import pytest
 import scipy.linalg as sla
 
 from core.errors import InputError, SynthesisError
-from core.h2 import h2syn, partition
-from core.lti_h2 import lti_h2_controller
-from core.periodic import PeriodicSS, h2norm, lft
-from core.random_plants import paper_sized_plant, random_h2_plant
-from core.riccati import lifted_control_dare, solve_control_riccati, solve_filter_riccati
+from core.periodic.h2 import h2syn, partition
+from core.periodic.lti_h2 import lti_h2_controller
+from core.periodic.random_plants import paper_sized_plant, random_h2_plant
+from core.periodic.riccati import lifted_control_dare, solve_control_riccati, solve_filter_riccati
+from core.periodic.systems import PeriodicSS, h2norm, lft
 from tests.references import lifted_h2
 
 
@@ -254,7 +254,7 @@ def test_a_condensed_tick_that_is_not_positive_definite_takes_the_fallback_not_a
     """The benchmark's square-D12 plant (paper sizes, D12 square, C~ = 0): the period map's Cholesky
     factor fails there, which once let a raw LinAlgError out of h2syn; it takes the lifted-DARE fallback
     and agrees with the lifted DAREs of tests/references.py (the bench's figure: 3.8e-12)."""
-    from core.random_plants import square_d12_plant
+    from core.periodic.random_plants import square_d12_plant
     from tests.references import lifted_dare_design
 
     P = square_d12_plant(np.random.default_rng(0))
@@ -270,7 +270,7 @@ def test_a_linalg_failure_at_any_step_of_the_fast_path_takes_the_fallback(monkey
     """The condensation, the period map's Cholesky factors, the doubling's LU, the backward pass and the
     gains: a LinAlgError from the first call of each (the control equation's fast path) takes the
     lifted-DARE start, and the design is still the lifted DAREs' one."""
-    from core import riccati
+    from core.periodic import riccati
     from tests.references import lifted_dare_design
 
     real, calls = getattr(riccati, step), []

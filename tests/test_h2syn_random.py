@@ -4,7 +4,7 @@ The reference is tests.references.lifted_dare_design: scipy's
 solve_discrete_are of the lifted (time-invariant) problem (Eq. 13 applied to
 the cost and, dually, to the noise), the gains by the current-estimator
 formulas and the closed loop with its norm (Eq. 33) by hand; none of
-core.riccati's code (condensation, period map, doubling, Joseph-form pass)
+core.periodic.riccati's code (condensation, period map, doubling, Joseph-form pass)
 runs in it. For periods h <= 5 every phase has its own lifted DARE; for
 the paper-sized plants (h = 20) phase 0 only, the other X_k and Y_k by the
 plain recursions of Eq. 32 written out in the reference (40 DAREs with a
@@ -21,7 +21,7 @@ so a failure names a reproducible plant, e.g. ``square_d12-17``):
   unless A~ is stable; small sizes (h <= 5, n <= 6, up to 3 controls, so
   also more controls than states), which represent the class as well as
   large ones, and one seed in ten at the paper's sizes
-  (core.random_plants.square_d12_plant, the plant the benchmark times).
+  (core.periodic.random_plants.square_d12_plant, the plant the benchmark times).
 - ``unseen``: a decoupled state with an unstable multiplier that the cost
   does not see (control), that the noise does not excite (filter), or both:
   a stabilizing solution exists, the doubling cannot find it. One plant in
@@ -33,7 +33,7 @@ so a failure names a reproducible plant, e.g. ``square_d12-17``):
   test's own SVD calls D21 rank deficient and h2syn must refuse it
   ("measurement noise full rank"); above 1e-11 it must solve it; in
   between either, but a refusal only as SynthesisError.
-- ``paper_sized``: core.random_plants.paper_sized_plant (28 states, h = 20,
+- ``paper_sized``: core.periodic.random_plants.paper_sized_plant (28 states, h = 20,
   the paper's sampling; the generator benchmarks/bench_h2syn.py times).
 
 Where a solution exists: X_k and Y_k within RTOL = 1e-7 of the reference
@@ -58,9 +58,9 @@ import numpy as np
 import pytest
 
 from core.errors import AccuracyWarning, SynthesisError
-from core.h2 import h2syn
-from core.periodic import PeriodicSS
-from core.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
+from core.periodic.h2 import h2syn
+from core.periodic.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
+from core.periodic.systems import PeriodicSS
 from tests.references import lifted_dare_design
 
 pytestmark = pytest.mark.slow  # 800 random plants: 35 to 70 s in all (each well under a second)

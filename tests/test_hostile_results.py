@@ -19,8 +19,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from app.cli import main
-from core.campaign.spec import spec_from_toml
-from core.campaign.store import MAX_ROWS, SCHEMA, ResultStore
+from core.studies.campaign.spec import spec_from_toml
+from core.studies.campaign.store import MAX_ROWS, SCHEMA, ResultStore
 
 SPEC = """name = "hostile"
 missions = ["paper-ramp"]

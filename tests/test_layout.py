@@ -95,7 +95,7 @@ def test_importing_core_changes_nothing_and_the_command_line_limits_blas_threads
     env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     env["PYTHONPATH"] = str(ROOT)
     probe = "import os, sys; {imp}; print(os.environ.get('OPENBLAS_NUM_THREADS'), 'numpy' in sys.modules)"
-    lib = subprocess.run([sys.executable, "-c", probe.format(imp="import core, core.h2, core.simulate")],
+    lib = subprocess.run([sys.executable, "-c", probe.format(imp="import core, core.periodic.h2, core.flight.simulate")],
                          env=env, capture_output=True, text=True, timeout=120)
     assert lib.stdout.split() == ["None", "True"], lib.stdout + lib.stderr
     cli = subprocess.run([sys.executable, "-c", probe.format(imp="import app.cli")], env=env, capture_output=True,

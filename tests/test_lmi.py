@@ -1,10 +1,10 @@
-"""The LMI route (core.lmi) against independent computations.
+"""The LMI route (core.periodic.lmi) against independent computations.
 
-- the SDP norm against the periodic Lyapunov norm core.periodic.h2norm, and
-  its Gramian bound against core.periodic.gramian;
+- the SDP norm against the periodic Lyapunov norm core.periodic.systems.h2norm, and
+  its Gramian bound against core.periodic.systems.gramian;
 - state-feedback synthesis against the optimal periodic state feedback from
-  core.riccati.solve_control_riccati (closed loop A + B2 F, C1 + D12 F, B1);
-- output-feedback synthesis against core.h2.h2syn (Riccati), both the SDP
+  core.periodic.riccati.solve_control_riccati (closed loop A + B2 F, C1 + D12 F, B1);
+- output-feedback synthesis against core.periodic.h2.h2syn (Riccati), both the SDP
   bound and the Lyapunov norm of the closed loop the LMI controller makes,
   on multi-rate plants, including ticks with no measurement at all;
 - plants with no stabilizing controller give SynthesisError("infeasible");
@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 from core.errors import InputError, SynthesisError
-from core.h2 import H2Result, h2syn, partition
-from core.lmi import certify_family, h2norm_lmi, h2syn_lmi, h2syn_state_feedback_lmi
-from core.periodic import PeriodicSS, gramian, h2norm
-from core.random_plants import random_h2_plant
-from core.riccati import solve_control_riccati
+from core.periodic.h2 import H2Result, h2syn, partition
+from core.periodic.lmi import certify_family, h2norm_lmi, h2syn_lmi, h2syn_state_feedback_lmi
+from core.periodic.random_plants import random_h2_plant
+from core.periodic.riccati import solve_control_riccati
+from core.periodic.systems import PeriodicSS, gramian, h2norm
 
 RTOL = 1e-5
 

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from app import maneuver
-from app.view_geometry import VIEW_DIR, project
+from app.view import maneuver
+from app.view.view_geometry import VIEW_DIR, project
 
 
 def test_the_camera_is_the_views_pinhole_model():
@@ -63,7 +63,7 @@ def test_trail_ends_at_the_position_at_t():
 
 
 def fake_spec(n_frames=6, size=(320, 180), k=20.0):
-    from app.scene import mesh_triangles, rotation
+    from app.view.scene import mesh_triangles, rotation
 
     t = np.linspace(0, 20, 401)
     ref = np.column_stack([2 * t, np.zeros_like(t), 0.5 * t])
@@ -122,7 +122,7 @@ def test_gif_bytes_keeps_the_colours():
     """One palette for the animation: the frames come back within a few levels of what was drawn."""
     from PIL import Image
 
-    from app import export
+    from app.view import export
 
     frames = maneuver.render_frames(fake_spec(3), "hop")
     with Image.open(io.BytesIO(export.gif_bytes(frames, 10.0))) as im:
@@ -136,7 +136,7 @@ def test_gif_bytes_keeps_the_colours():
 def test_glb_triangles_reads_the_shipped_mesh():
     import trimesh
 
-    from app.scene import MESH, glb_triangles
+    from app.view.scene import MESH, glb_triangles
 
     tris, colors = glb_triangles(MESH.read_bytes())
     mesh = trimesh.load(MESH, force="mesh")

@@ -1,4 +1,4 @@
-"""Flight metrics (core.metrics) on runs whose answers are known in closed form, and on a real flight."""
+"""Flight metrics (core.flight.metrics) on runs whose answers are known in closed form, and on a real flight."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from core.metrics import SETTLE_BAND_M, flight_metrics
-from core.simulate import SimResult
+from core.flight.metrics import SETTLE_BAND_M, flight_metrics
+from core.flight.simulate import SimResult
 
 U_MAX = (0.2, 0.1, 0.1, 0.4)
 
@@ -78,9 +78,9 @@ def test_real_flight_metrics_agree_with_the_arrays(ramp_run_default):
 
 @pytest.fixture(scope="module")
 def ramp_run_default():
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
+    from core.flight.simulate import simulate
     from core.rotorcraft.design import design_for
-    from core.simulate import simulate
 
     mission = load_mission("paper-ramp")
     design = design_for(mission)

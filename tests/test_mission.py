@@ -5,7 +5,7 @@ import math
 import pytest
 
 from core.errors import InputError
-from core.mission import BUILTIN_MISSIONS, Mission, Segment, load_mission, mission_from_toml
+from core.flight.mission import BUILTIN_MISSIONS, Mission, Segment, load_mission, mission_from_toml
 
 
 def test_builtin_missions_match_the_paper():
@@ -120,7 +120,7 @@ def test_a_binary_file_is_refused_as_such(tmp_path):
 
 
 def test_builtin_mission_never_reads_a_path(tmp_path):
-    from core.mission import builtin_mission
+    from core.flight.mission import builtin_mission
 
     p = tmp_path / "m.toml"
     p.write_text(SEG)

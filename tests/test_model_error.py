@@ -45,12 +45,12 @@ def test_auto_trim_acquires_the_perturbed_truth_models_trim():
     (recomputed independently by trim()), with zero steady-state |p_e| and |psi_e| per segment."""
     import numpy as np
 
-    from core.metrics import flight_metrics
-    from core.mission import load_mission
+    from core.flight.metrics import flight_metrics
+    from core.flight.mission import load_mission
+    from core.flight.simulate import SimSettings, simulate
     from core.rotorcraft.design import design_for
     from core.rotorcraft.presets import load_weights
     from core.rotorcraft.trim import trim
-    from core.simulate import SimSettings, simulate
 
     err = ModelError.parse("mass=+10%,Ixx=-15%,Iyy=+15%,Izz=-10%,S_x=+30%,S_z=-20%,cg_z=+0.02")
     truth = err.apply(DEFAULT_PARAMS)

@@ -2,9 +2,9 @@
 
 Independent references: python-control's sample_system for the ZOH; plain
 loops (cumulative sums, differences since the last sample) for C_I and C_D;
-core.periodic's series / append for G_a and C(alpha_0) (interconnection of
+core.periodic.systems's series / append for G_a and C(alpha_0) (interconnection of
 the blocks instead of the closed-form matrices); the lifted PBH tests of
-core.periodic for what Theorem III.3 promises about G_a.
+core.periodic.systems for what Theorem III.3 promises about G_a.
 """
 
 import control
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
-from core.multirate import (
+from core.multirate.structure import (
     H2Weights,
     Schedule,
     augmented_plant,
@@ -23,7 +23,7 @@ from core.multirate import (
     theorem_iii3,
     zoh,
 )
-from core.periodic import PeriodicSS, is_detectable, is_stabilizable, series
+from core.periodic.systems import PeriodicSS, is_detectable, is_stabilizable, series
 from core.rotorcraft.paper import paper_schedule
 
 
@@ -470,7 +470,7 @@ def test_single_rate_local_controller_is_the_velocity_implementation():
 
 
 def test_a_pattern_period_beyond_the_bound_is_refused_by_name():
-    from core.multirate import MAX_PERIOD_TICKS
+    from core.multirate.structure import MAX_PERIOD_TICKS
 
     # co-prime periods of 9973 and 10007 ticks: h = 99,799,811 (5.6 GB of patterns before the bound)
     with pytest.raises(InputError, match=r"h = lcm = 99799811 ticks; the limit is 10000"):

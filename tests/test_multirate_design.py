@@ -2,7 +2,7 @@
 
 The sampled-data loop is simulated here tick by tick from the continuous
 plant's exact ZOH discretization, with the hold of Eq. 5 and the samplers
-Gamma_k, independently of core.periodic's interconnections. The steady state
+Gamma_k, independently of core.periodic.systems's interconnections. The steady state
 is checked against the equilibrium solved directly from the continuous plant,
 and closed-loop stability of a perturbed loop from its one-period map built
 by simulating basis initial states.
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from core.errors import SynthesisError
-from core.multirate import H2Weights, Schedule, design_local, table1_sweep, zoh
-from core.periodic import PeriodicSS, h2norm, lft
+from core.multirate.structure import H2Weights, Schedule, design_local, table1_sweep, zoh
+from core.periodic.systems import PeriodicSS, h2norm, lft
 from core.rotorcraft.paper import paper_schedule
 
 # 4 states, 2 inputs, 3 measured outputs, 2 regulated outputs (p2 is regulated but not measured)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.mission import load_mission
+from core.flight.mission import load_mission
+from core.flight.simulate import SimSettings, simulate
 from core.rotorcraft.design import design_for
 from core.rotorcraft.model import P, R
-from core.rotorcraft.noise_rejection import noise_rejection
 from core.rotorcraft.presets import load_weights
-from core.simulate import SimSettings, simulate
+from core.studies.noise_rejection import noise_rejection
 
 SEEDS = tuple(range(8))
 
@@ -43,7 +43,7 @@ def test_the_preset_rejects_noise_better_than_the_one_it_replaces_on_this_flight
 
 
 def test_the_deviation_is_the_difference_of_two_flights_recomputed_here(helix):
-    """noise_rejection's figures against the two flights flown one by one with core.simulate.simulate."""
+    """noise_rejection's figures against the two flights flown one by one with core.flight.simulate.simulate."""
     mission, design = helix
     r = noise_rejection(design, mission, (3,))
     clean = simulate(design, mission, SimSettings())

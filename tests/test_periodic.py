@@ -11,7 +11,7 @@ import pytest
 import scipy.linalg as sla
 
 from core.errors import InputError
-from core.periodic import (
+from core.periodic.systems import (
     PeriodicSS,
     append,
     feedback,

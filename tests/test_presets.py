@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from core.errors import InputError
-from core.multirate import H2Weights
+from core.multirate.structure import H2Weights
 from core.rotorcraft.design import DEFAULT_WEIGHTS, DesignConfig
 from core.rotorcraft.presets import CHANNELS, load_weights, preset_names, weights_from_toml, weights_to_toml
 

@@ -13,7 +13,8 @@ import pytest  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.colors import to_hex  # noqa: E402
 
-from core import report, style  # noqa: E402
+from core import style
+from core.report import figures as report  # noqa: E402
 
 
 def drawn(fig):
@@ -98,10 +99,10 @@ def test_a_mission_name_with_matplotlib_math_is_drawn_as_written():
     every image export of the tab fail; it is drawn as plain text now, in each export's own function."""
     import numpy as np
 
-    from app import export
-    from core.mission import builtin_mission
+    from app.view import export
+    from core.flight.mission import builtin_mission
+    from core.flight.simulate import SimSettings, simulate
     from core.rotorcraft.design import DesignConfig, design_family
-    from core.simulate import SimSettings, simulate
 
     name = "$\\frac{1}{$ \x1b[2J"
     run = simulate(design_family(DesignConfig()), builtin_mission("paper-ramp"), SimSettings())

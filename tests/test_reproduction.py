@@ -1,8 +1,8 @@
 """The reproduction document (docs/reproduction) is generated, and stays what the code computes.
 
-- The committed README.md is exactly what core.reproduction.render makes of the committed numbers.json:
+- The committed README.md is exactly what core.report.reproduction.render makes of the committed numbers.json:
   a number typed into the document fails.
-- numbers.json is recomputed here (core.reproduction.reproduction_numbers, about two minutes) and
+- numbers.json is recomputed here (core.report.reproduction.reproduction_numbers, about two minutes) and
   compared with the committed one: a number that drifts with the code fails.
 - The figures are redrawn and compared pixel by pixel with the committed ones.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.reproduction import render, reproduction_numbers
+from core.report.reproduction import render, reproduction_numbers
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "reproduction"
 
@@ -84,7 +84,7 @@ def test_the_numbers_are_what_the_code_computes_now():
 def test_the_figures_are_what_the_code_draws_now(tmp_path):
     import matplotlib.image as mpimg
 
-    from core.reproduction import write_reproduction
+    from core.report.reproduction import write_reproduction
 
     committed = json.loads((DOC / "numbers.json").read_text())
     written = write_reproduction(tmp_path, numbers=committed)

@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from core import riccati
 from core.errors import AccuracyWarning, InputError, SynthesisError
-from core.h2 import h2syn
-from core.lti_h2 import lti_h2_controller
-from core.multirate import H2Weights, h2_plant
-from core.periodic import PeriodicSS
-from core.plant import partition
-from core.random_plants import random_h2_plant
-from core.riccati import solve_control_riccati, solve_filter_riccati
+from core.multirate.structure import H2Weights, h2_plant
+from core.periodic import riccati
+from core.periodic.h2 import h2syn
+from core.periodic.lti_h2 import lti_h2_controller
+from core.periodic.plant import partition
+from core.periodic.random_plants import random_h2_plant
+from core.periodic.riccati import solve_control_riccati, solve_filter_riccati
+from core.periodic.systems import PeriodicSS
 from core.rotorcraft.design import DEFAULT_WEIGHTS, DesignConfig, linearize
 from tests.references import _lift_at, lifted_dare_design
 
@@ -288,9 +288,10 @@ def test_bad_sizes_are_refused_by_name(nmeas, ncon, match):
 
 
 def test_h2_and_lmi_do_not_import_each_other():
-    code = ("import sys, core.lmi; assert 'core.h2' not in sys.modules, 'core.lmi imported core.h2'; "
-            "import core.plant; print('ok')")
+    code = ("import sys, core.periodic.lmi; "
+            "assert 'core.periodic.h2' not in sys.modules, 'core.periodic.lmi imported core.periodic.h2'; "
+            "import core.periodic.plant; print('ok')")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=".")
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
-    src = open("core/lmi.py").read()
+    src = open("core/periodic/lmi.py").read()
     assert not re.search(r"^\s*(from core\.h2 import|import core\.h2\b)", src, re.M)

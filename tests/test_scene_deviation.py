@@ -1,6 +1,6 @@
 """The 3-D view's exaggerated deviation (issue #25, item 1): the pure map, and what SceneView draws.
 
-The expected values are computed here independently of app.view_geometry: the reference and the
+The expected values are computed here independently of app.view.view_geometry: the reference and the
 deviation are known functions of time, so the drawn point at time t must be ref(t) + k dev(t).
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.view_geometry import exaggerated, exaggerated_at, reference_at, to_view
+from app.view.view_geometry import exaggerated, exaggerated_at, reference_at, to_view
 
 
 def ref_of(t):
@@ -80,7 +80,7 @@ def test_nan_rows_stay_nan_and_shapes_must_agree():
 
 # -- SceneView: every drawn thing through the map --------------------------------------------------------
 def fake_run(t, dev_scale=1.0, gps_every=20):
-    from core.simulate import SimResult
+    from core.flight.simulate import SimResult
 
     ref = ref_of(t)
     x = np.zeros((len(t), 16))
@@ -106,7 +106,7 @@ def server():
 
 
 def test_scene_draws_every_path_fix_and_the_helicopter_exaggerated(server):
-    from app.scene import DEVIATION_GAIN, SceneView, deviation_text, note_html
+    from app.view.scene import DEVIATION_GAIN, SceneView, deviation_text, note_html
 
     run, single, base = fake_run(T), fake_run(T, 1.7, gps_every=1), fake_run(T[:400], 0.5)
     view = SceneView(server)
@@ -150,8 +150,8 @@ def test_scene_draws_every_path_fix_and_the_helicopter_exaggerated(server):
 
 
 def test_monte_carlo_flights_are_matched_to_the_reference_at_their_times(server):
-    from app.robustness import STRIDE
-    from app.scene import SceneView
+    from app.session.robustness import STRIDE
+    from app.view.scene import SceneView
 
     run = fake_run(T)
     view = SceneView(server)
@@ -160,7 +160,7 @@ def test_monte_carlo_flights_are_matched_to_the_reference_at_their_times(server)
     flights[2, 40:] = np.nan  # a flight that ended early
     with server.atomic():
         view.show_run(run)
-        view.show_flights(flights)  # app.robustness's sampling: every STRIDE-th tick from 0
+        view.show_flights(flights)  # app.session.robustness's sampling: every STRIDE-th tick from 0
     np.testing.assert_allclose(view.flight_times(flights.shape[1]), ts, atol=1e-9)
     segs = np.asarray(view.handles["montecarlo"].points)
     want = [to_view(ref_of(ts) + 20 * s * dev_of(ts)) for s in (0.5, 1.0, 2.0)]
@@ -177,11 +177,11 @@ def test_monte_carlo_flights_are_matched_to_the_reference_at_their_times(server)
 
 
 def test_the_3d_png_export_says_when_the_view_is_exaggerated():
-    """export.view_png's legend is headed by the view's scale (app.scene.SceneView.deviation_text): the
+    """export.view_png's legend is headed by the view's scale (app.view.scene.SceneView.deviation_text): the
     legend grows by a line of dark text, the rest of the picture is the same."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401 (matplotlib is there)
 
-    from app import export
+    from app.view import export
 
     img = np.full((300, 480, 4), 255, dtype=np.uint8)
     plain = export.titled_view(img, "hop", ("reference", "multirate"))
@@ -196,9 +196,9 @@ def test_the_3d_png_export_says_when_the_view_is_exaggerated():
 
 
 def test_each_run_is_drawn_in_its_roles_dash():
-    """app.scene.dashed keeps the segments in the "on" stretches of core.style.DASH: the multi-rate run
+    """app.view.scene.dashed keeps the segments in the "on" stretches of core.style.DASH: the multi-rate run
     whole, the single-rate run and the baseline each with its own share of the arc length."""
-    from app.scene import DASH_UNIT_M, dashed
+    from app.view.scene import DASH_UNIT_M, dashed
     from core import style
 
     x = np.linspace(0.0, 60.0, 1501)  # a 60 m line of 4 cm segments

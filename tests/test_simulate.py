@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from core.errors import Cancelled, InputError
-from core.mission import Mission, Segment, load_mission
-from core.report import run_summary
+from core.flight.mission import Mission, Segment, load_mission
+from core.flight.simulate import CHUNK_TICKS, SimResult, SimSettings, simulate, simulate_many
+from core.report.payloads import run_summary
 from core.rotorcraft.design import design_for
 from core.rotorcraft.trim import trim
-from core.simulate import CHUNK_TICKS, SimResult, SimSettings, simulate, simulate_many
 
 U_RANGE = 2 * np.array([0.183, 0.096, 0.096, 0.38])  # each actuator's full range [rad]
 
@@ -185,12 +185,12 @@ def test_cancel_is_polled_every_50_ticks_and_stops_the_flight(flights):
 
 
 def test_a_flight_beyond_the_tick_bound_is_refused_before_it_starts(flights):
-    from core.mission import MAX_TICKS
+    from core.flight.mission import MAX_TICKS
 
     _, fam, _ = flights["paper-ramp"]
     # 1800 s (the mission limit) is 90,000 ticks at 0.02 s: allowed; the tick bound caps a finer base tick
     long = Mission("long", (Segment("line", 1500.0, 1.0),), 1.0)
-    from core.mission import check_ticks
+    from core.flight.mission import check_ticks
 
     assert check_ticks(long, 0.02) == 75_000
     with pytest.raises(InputError, match=f"1500.0 s at the 0.005 s tick is 300000 ticks: the limit is {MAX_TICKS} ticks"):

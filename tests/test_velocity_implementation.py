@@ -4,7 +4,7 @@ The comparison: every controller is flown closed-loop on the truth model by
 core.rotorcraft.checks.fly_stepped, one loop for all of them (the same reference,
 sensors, alpha_k of Eq. 28, bumpless start, actuator clip and RK4 step), so the
 flights differ only in the controllers' one-step maps. That loop flown with Eq. 23
-is first measured against the project's compiled flight (core.simulate.simulate):
+is first measured against the project's compiled flight (core.flight.simulate.simulate):
 what it flies is what ``mrtrack simulate`` flies. The designs are single-rate
 (GPS at the base tick: Gamma_k = Omega_k = I, h = 1), the case Sec. IV.B speaks of.
 """
@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
-from core.mission import load_mission
+from core.flight.mission import load_mission
+from core.flight.simulate import simulate
+from core.multirate.scheduling import VelocityImplementationController
 from core.rotorcraft.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 from core.rotorcraft.design import design_for
-from core.scheduling import VelocityImplementationController
-from core.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Sec. IV.B's claim, flown: Eq. 23 and Fig. 4(b) at most this far apart [m]

@@ -18,9 +18,9 @@ MAX_WORKERS = 256
 
 def run_campaign(args: argparse.Namespace) -> int:
     """Fly every case of SPEC not yet in --out, on a LocalCluster or on --scheduler."""
-    from core.campaign.execute import DEFAULT_BATCH, local_cluster, run_campaign, terminal_progress
-    from core.campaign.spec import load_spec
-    from core.campaign.store import ResultStore
+    from core.studies.campaign.execute import DEFAULT_BATCH, local_cluster, run_campaign, terminal_progress
+    from core.studies.campaign.spec import load_spec
+    from core.studies.campaign.store import ResultStore
 
     spec = load_spec(args.spec)
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
@@ -67,7 +67,7 @@ def run_campaign(args: argparse.Namespace) -> int:
 
 def run_campaign_report(args: argparse.Namespace) -> int:
     """Success rates, CDFs, worst cases and main effects of a campaign folder (PNG, PDF, JSON)."""
-    from core.campaign.report import campaign_report
+    from core.studies.campaign.report import campaign_report
 
     out = args.report_dir or f"{args.dir.rstrip('/')}/report"
     if args.report_dir is None and Path(out).is_symlink():  # the default report folder lies in the results folder
@@ -94,7 +94,7 @@ def run_campaign_report(args: argparse.Namespace) -> int:
 
 def run_campaign_fly(args: argparse.Namespace) -> int:
     """Re-fly one case of a campaign folder alone, and set its metrics against the table's row."""
-    from core.campaign.refly import refly
+    from core.studies.campaign.refly import refly
 
     if not re.fullmatch(r"[0-9a-f]{16}", args.case or ""):
         raise InputError(f"--case {str(args.case)[:40]!r} must be a case id (16 hex digits, the table's case_id)")
@@ -144,7 +144,7 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786", help="run on an existing Dask cluster")
-    # the default is core.campaign.execute.DEFAULT_BATCH (not imported here: it loads the simulator);
+    # the default is core.studies.campaign.execute.DEFAULT_BATCH (not imported here: it loads the simulator);
     # tests/test_cli_reproduce.py checks that this text says the same
     p.add_argument("--batch", type=int, default=None, metavar="N", help="cases per task (default 100)")
     p.add_argument("--json", default=None, help="write the run's summary here")

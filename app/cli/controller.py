@@ -14,8 +14,8 @@ def run_export_controller(args: argparse.Namespace) -> int:
     """Design the family (or take it from the cache) and write the C controller into --out."""
     from core.codegen import check_exportable, export_controller
     from core.codegen.build import STRICT_FLAGS, check_compiles, find_compiler
-    from core.mission import check_ticks, load_mission
-    from core.report import terminal_progress
+    from core.flight.mission import check_ticks, load_mission
+    from core.report.progress import terminal_progress
     from core.rotorcraft.design import design_config_for, design_family
 
     mission = load_mission(args.mission)
@@ -56,7 +56,7 @@ def load_export(args: argparse.Namespace):
     differ from it are refused (InputError); --mission defaults to the export's mission."""
     from core.codegen import design_config_from_record, read_export
     from core.codegen.build import find_compiler
-    from core.mission import BUILTIN_MISSIONS, load_mission
+    from core.flight.mission import BUILTIN_MISSIONS, load_mission
     from core.rotorcraft.presets import START_PRESET
 
     rec = read_export(args.controller)

@@ -64,7 +64,7 @@ def run_trim(args: argparse.Namespace) -> int:
 def run_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level);
     --position-period is marked (and added when it is not one of the paper's periods)."""
-    from core.report import ratio_text, table1_payload
+    from core.report.payloads import ratio_text, table1_payload
     from core.rotorcraft.design import DesignConfig
     from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 
@@ -90,8 +90,9 @@ def run_table1(args: argparse.Namespace) -> int:
 
 def run_check(args: argparse.Namespace) -> int:
     """Theorem III.3 per grid point, dense-grid stability, the linearization property."""
-    from core.mission import load_mission
-    from core.report import check_payload, terminal_progress
+    from core.flight.mission import load_mission
+    from core.report.payloads import check_payload
+    from core.report.progress import terminal_progress
     from core.rotorcraft.design import design_for
 
     mission = load_mission(args.mission)
@@ -125,10 +126,10 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
-    """Fit H2 weights so that the normalized Table 1 matches a target (core.rotorcraft.calibration).
+    """Fit H2 weights so that the normalized Table 1 matches a target (core.studies.calibration).
     Exit status 1 when the constraints do not hold at the best point found."""
-    from core.rotorcraft.calibration import FACTOR_NAMES, CalibrationTarget, calibrate
     from core.rotorcraft.presets import load_weights, weights_to_toml
+    from core.studies.calibration import FACTOR_NAMES, CalibrationTarget, calibrate
 
     target = CalibrationTarget.load(args.target)
     start = load_weights(args.start)
@@ -162,7 +163,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
         comment = (
             f"Produced by `mrtrack calibrate --target {args.target} --start {args.start}` on "
             f"{datetime.date.today().isoformat()}\n"
-            f"({res.evaluations} evaluations, {res.seconds:.0f} s; core.rotorcraft.calibration says how).\n"
+            f"({res.evaluations} evaluations, {res.seconds:.0f} s; core.studies.calibration says how).\n"
             f"From the {args.start!r} preset: {factors(res.best)}.\n"
             f"Target ({target.source}), normalized Table 1: {', '.join(f'{v:.4f}' for v in target.normalized)}\n"
             f"Achieved: {trend} (largest relative error {a['shape_max_relative_error']:.2%}).\n"

@@ -21,11 +21,12 @@ from core.rotorcraft.model_error import ModelError
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Fly a mission on the truth model under the Eq. 23 controller."""
-    from core.mission import check_ticks, load_mission
-    from core.report import run_summary, terminal_progress
+    from core.flight.mission import check_ticks, load_mission
+    from core.flight.simulate import SimSettings, simulate
+    from core.report.payloads import run_summary
+    from core.report.progress import terminal_progress
     from core.rotorcraft.design import design_for
     from core.rotorcraft.paper import PAPER_INPUT_NAMES
-    from core.simulate import SimSettings, simulate
 
     if args.controller:  # the export's design options, its mission by default (app.cli.controller)
         from app.cli.controller import load_export
@@ -90,7 +91,7 @@ def _controller_report(args, design, mission, settings, controller, run) -> dict
     import numpy as np
 
     from core.codegen import controller_tables
-    from core.simulate import simulate
+    from core.flight.simulate import simulate
 
     ours = controller_tables(design, mission).design_hash
     out = {"folder": args.controller, "design_hash": controller.design_hash, "library": str(controller.library),
@@ -111,10 +112,11 @@ def _controller_report(args, design, mission, settings, controller, run) -> dict
 
 
 def run_sweep(args: argparse.Namespace) -> int:
-    """Flight metrics against the GPS period, multi-rate and single-rate (core.sweep)."""
-    from core.mission import load_mission
-    from core.report import sweep_figure, terminal_progress
-    from core.sweep import position_period_sweep
+    """Flight metrics against the GPS period, multi-rate and single-rate (core.studies.sweep)."""
+    from core.flight.mission import load_mission
+    from core.report.figures import sweep_figure
+    from core.report.progress import terminal_progress
+    from core.studies.sweep import position_period_sweep
 
     try:
         periods = tuple(float(v) for v in args.position_periods.split(",") if v.strip())
@@ -151,7 +153,8 @@ def run_sweep(args: argparse.Namespace) -> int:
 
 def run_figures(args: argparse.Namespace) -> int:
     """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
-    from core.report import figures, terminal_progress
+    from core.report.paper_figures import figures
+    from core.report.progress import terminal_progress
 
     check_output_dir("--out", args.out)
     for p in figures(args.out, terminal_progress(), weights_of(args), args.position_period):
@@ -161,8 +164,8 @@ def run_figures(args: argparse.Namespace) -> int:
 
 def run_reproduce(args: argparse.Namespace) -> int:
     """The reproduction document: every table and figure of the paper's results, into --out."""
-    from core.report import terminal_progress
-    from core.reproduction import write_reproduction
+    from core.report.progress import terminal_progress
+    from core.report.reproduction import write_reproduction
 
     check_output_dir("--out", args.out)
     for p in write_reproduction(args.out, terminal_progress("reproduce")):

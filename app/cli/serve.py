@@ -8,8 +8,8 @@ import argparse
 def run_serve(args: argparse.Namespace) -> int:
     """Run the viser design dashboard (app/); fails when the port is taken instead of moving."""
     from app.cli.common import check_range
-    from app.dashboard import SESSION_LIMITS
-    from app.server import serve
+    from app.server.dashboard import SESSION_LIMITS
+    from app.server.server import serve
 
     lo, hi = SESSION_LIMITS["max_sessions"]
     check_range("--max-sessions", args.max_sessions, lo, hi, "sessions")
@@ -22,7 +22,7 @@ def run_serve(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    from app.dashboard import IDLE_TIMEOUT_S, MAX_SESSIONS
+    from app.server.dashboard import IDLE_TIMEOUT_S, MAX_SESSIONS
 
     p = sub.add_parser("serve", help="run the design dashboard in the browser")
     p.add_argument("--host", default="127.0.0.1")

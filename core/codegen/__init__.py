@@ -5,7 +5,7 @@
   ``mrtrack_controller.h`` / ``.c``, ``coefficients.json``, ``README.md``;
 - core.codegen.c_source: the C text, which mirrors the compiled Python step operation by operation;
 - core.codegen.build: the system C compiler (strict check, a shared library cached by content hash)
-  and :class:`core.codegen.build.CController`, the library loaded for core.simulate.simulate's
+  and :class:`core.codegen.build.CController`, the library loaded for core.flight.simulate.simulate's
   ``controller=`` (the C step in place of the numba one, in the same compiled flight loop).
 
 The user guide is docs/controller.md.

@@ -8,8 +8,8 @@ files, the shim, the flags and the compiler's identity, so an edited export or a
 builds afresh, and a repeated flight loads the library it built before. The write is atomic (a
 temporary file renamed), so processes building together never load half a library.
 
-:class:`CController` loads the library with ctypes. core.simulate.simulate(controller=...) flies
-it: core.flight.fly calls its step through the function pointer :attr:`CController.step_address`
+:class:`CController` loads the library with ctypes. core.flight.simulate.simulate(controller=...) flies
+it: core.flight.loop.fly calls its step through the function pointer :attr:`CController.step_address`
 (core.jit.call_c_step), inside the compiled loop.
 
 The compiler is ``$CC`` when set, else ``cc``; none found is an InputError naming it.
@@ -131,7 +131,7 @@ class CController:
     ``sizes`` = (nK, nYM, nE, nU, h); ``base_period``, ``position_period`` [s]; ``design_hash`` the header's MRTRACK_DESIGN_HASH;
     ``state_bytes`` sizeof(mrtrack_state); ``step_state_address`` / ``step_error_address`` the
     addresses of the shim's steps from the measured state and from error coordinates, which
-    core.flight.fly calls; :meth:`step` calls the same from Python (tests, benchmarks)."""
+    core.flight.loop.fly calls; :meth:`step` calls the same from Python (tests, benchmarks)."""
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)

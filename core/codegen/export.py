@@ -1,7 +1,7 @@
 """The exported controller: the tables of a design family and mission, and the files written from them.
 
 :func:`controller_tables` collects what the C step needs from exactly the arrays the compiled flight
-loop uses (core.simulate._Loop.build: the controller's tick arrays, C_er, the mission's trimming
+loop uses (core.flight.simulate._Loop.build: the controller's tick arrays, C_er, the mission's trimming
 trajectories and the design trim the integrators start from) and refuses what the export cannot
 represent (:func:`check_exportable`). :func:`write_controller` writes, into one folder:
 
@@ -34,7 +34,7 @@ from core.codegen import c_source
 from core.errors import InputError
 
 if TYPE_CHECKING:
-    from core.mission import Mission
+    from core.flight.mission import Mission
     from core.rotorcraft.design import DesignConfig, DesignFamily
 
 __all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "ControllerTables", "check_exportable", "controller_tables",
@@ -64,7 +64,7 @@ INPUTS = (("theta_0", "rad", "main-rotor collective"), ("theta_1s", "rad", "long
 
 @dataclass(frozen=True)
 class ControllerTables:
-    """What the C step needs, in the layout of core.flight.fly's arrays (QuadraticFamily.stacked and
+    """What the C step needs, in the layout of core.flight.loop.fly's arrays (QuadraticFamily.stacked and
     GainScheduledController.tick_arrays), plus the mission it is exported with."""
 
     stacked: np.ndarray       # (h, nZ, 3 nOUT)
@@ -125,7 +125,7 @@ def controller_tables(design: DesignFamily, mission: Mission, weights_name: str 
     """The tables of ``design``'s Eq. 23 controller and ``mission``'s reference, from the arrays the
     compiled flight loop takes (InputError for what the export cannot represent). ``weights_name``
     and ``mission_source`` (the preset and the mission as the user named them) are recorded."""
-    from core.simulate import _Loop
+    from core.flight.simulate import _Loop
 
     check_exportable(design.config)
     loop = _Loop.build(design, mission)  # refuses a mission outside the designed range
@@ -464,7 +464,7 @@ def export_controller(design: DesignFamily, mission: Mission, out_dir: str | Pat
 def design_config_from_record(design: dict) -> DesignConfig:
     """The DesignConfig an export was made from (its coefficients.json "design"); InputError when the
     record is not one."""
-    from core.multirate import H2Weights
+    from core.multirate.structure import H2Weights
     from core.rotorcraft.design import DesignConfig
 
     def tup(v):

@@ -1,8 +1,8 @@
 """A flight's per-tick controller inputs as the exported C controller takes them, for replaying it.
 
 :func:`recorded_inputs` flies ``mission`` with the Python (numba) controller and returns, per tick,
-what core.flight.fly handed its Eq. 23 step, in the C step's terms: the measurement (the measured
-truth state for a noise-free flight, the noisy error coordinates otherwise, as core.simulate draws
+what core.flight.loop.fly handed its Eq. 23 step, in the C step's terms: the measurement (the measured
+truth state for a noise-free flight, the noisy error coordinates otherwise, as core.flight.simulate draws
 them), the fresh flags (0 on the position channels during a GPS outage) and the reference
 [p_C, lambda_C, v_C, omega_C]; and the flight, whose commands ``u`` are the Python step's. A harness
 that steps the C controller through these records (tests/c_harness/mrtrack_harness.c) must return
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.mission import Mission
+from core.flight.mission import Mission
 
 __all__ = ["RECORD_WIDTH", "recorded_inputs", "write_step_input", "read_step_output"]
 
@@ -26,7 +26,7 @@ RECORD_WIDTH = 36
 def recorded_inputs(design, mission: Mission, settings=None):
     """(records (N, 36), raw, u_trim, run): the flight's ticks as above; ``raw`` says whether y is the
     measured state (mrtrack_step) or error coordinates (mrtrack_step_error)."""
-    from core.simulate import SimSettings, _Loop, _noise_std, _outage_ticks, simulate
+    from core.flight.simulate import SimSettings, _Loop, _noise_std, _outage_ticks, simulate
 
     settings = settings or SimSettings()
     loop = _Loop.build(design, mission)
@@ -35,7 +35,7 @@ def recorded_inputs(design, mission: Mission, settings=None):
     raw = not settings.noise
     if raw:
         y = run.x[:, :12]
-    else:  # the same draw as core.simulate._fly: one for the whole run
+    else:  # the same draw as core.flight.simulate._fly: one for the whole run
         noise = _noise_std(settings.noise_std) * np.random.default_rng(settings.seed).standard_normal((loop.n_ticks + 1, 12))
         y = run.x_e + noise[:n]
     fresh = np.ones((n, 12))

@@ -6,12 +6,12 @@ one-step map is finite-differenced at every tick of the period, with the
 scheduling variable computed from the held outputs as in flight (Eq. 23.4,
 Eq. 28), and compared with the designed C(alpha_0) of Eq. 22. The same is
 done for the naive trim-feedforward implementation
-(core.scheduling.TrimFeedforwardController), whose linearization carries the
+(core.multirate.scheduling.TrimFeedforwardController), whose linearization carries the
 hidden coupling terms.
 
 :func:`velocity_implementation_check` flies the single-rate design of the paper's
 missions under Eq. 23 (Gamma_k = Omega_k = I) and under the velocity implementation
-of Sec. IV.B, Fig. 4(b) (core.scheduling.VelocityImplementationController), and
+of Sec. IV.B, Fig. 4(b) (core.multirate.scheduling.VelocityImplementationController), and
 measures how far apart the two flown paths are; the naive trim-feedforward
 scheduler is flown too, for contrast.
 """
@@ -22,18 +22,18 @@ import math
 
 import numpy as np
 
-from core.multirate import H2Weights
-from core.rotorcraft import model as mdl
-from core.rotorcraft.design import DesignFamily
-from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error, scheduling_gamma_from_error
-from core.rotorcraft.trajectory import TrimmingTrajectory
-from core.scheduling import (
+from core.multirate.scheduling import (
     ControllerState,
     GainScheduledController,
     TrimFeedforwardController,
     VelocityImplementationController,
     linearization_jacobian,
 )
+from core.multirate.structure import H2Weights
+from core.rotorcraft import model as mdl
+from core.rotorcraft.design import DesignFamily
+from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error, scheduling_gamma_from_error
+from core.rotorcraft.trajectory import TrimmingTrajectory
 
 __all__ = ["linearization_mismatch", "fly_stepped", "velocity_implementation_check", "VELOCITY_MISSIONS"]
 
@@ -110,15 +110,15 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
     designs only) or "naive" (TrimFeedforwardController on the trim table). Returns (positions (n, 3) [m],
     inputs (n, 4) [rad], status "ok" or "diverged").
 
-    The loop is core.flight.fly's, ticks 1-7, restricted to the nominal case (no noise, wind, outage or
-    servos): the same reference arrays (core.simulate's preparation), the same sensors (Eq. 29), the same
+    The loop is core.flight.loop.fly's, ticks 1-7, restricted to the nominal case (no noise, wind, outage or
+    servos): the same reference arrays (core.flight.simulate's preparation), the same sensors (Eq. 29), the same
     alpha_k (Eq. 28 from the held outputs, clipped to the grid), the same bumpless start (Eq. 26, the
     design trim in the integrator; for "naive" the trim table's value at alpha_0 is taken out of it), the
-    same actuator clip and RK4 step. With kind "eq23" it flies what core.simulate.simulate flies
+    same actuator clip and RK4 step. With kind "eq23" it flies what core.flight.simulate.simulate flies
     (tests/test_velocity_implementation.py measures the two), so the three controllers meet the same
     truth model through the same loop and differ only in their one-step maps.
     """
-    from core.simulate import _Loop
+    from core.flight.simulate import _Loop
 
     loop = _Loop.build(design, mission)
     sch = design.schedule
@@ -129,7 +129,7 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
     def alpha_of(held: np.ndarray, k: int) -> float:
         s = seg[k]
         a = gamma_from_error(held, trims[s, 6], trims[s, 7], trims[s, 0:3])
-        if not math.isfinite(a):  # attitude error beyond Eq. 29's inverse: departed (as core.flight.fly)
+        if not math.isfinite(a):  # attitude error beyond Eq. 29's inverse: departed (as core.flight.loop.fly)
             raise _Departed
         return a
 
@@ -185,7 +185,7 @@ def velocity_implementation_check(weights: H2Weights | None = None, missions=VEL
     largest of the first over the missions; ``naive_min_difference_m`` the smallest of the second over
     the missions where the naive flight lasted (``naive_departed`` lists those where it did not).
     """
-    from core.mission import load_mission
+    from core.flight.mission import load_mission
     from core.rotorcraft.design import design_for
 
     per = {}

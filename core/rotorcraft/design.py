@@ -4,7 +4,7 @@ At each grid point alpha_0 = gamma_0 of the flight-path angle (the other
 trim parameters phi_0 = (V_C, psidot_C, psi_CT) fixed): trim, error
 Jacobians A_e, B_e (Eq. 31), ZOH at t_s (Eq. 16), the H2 plant on G_a
 (Eq. 17), Theorem III.3, h2syn, and C_K. Then every C_K matrix entry is
-fitted per tick by a quadratic in alpha (Sec. V.D; core.scheduling).
+fitted per tick by a quadratic in alpha (Sec. V.D; core.multirate.scheduling).
 
 The family is cached on disk by a hash of its configuration, so a repeated
 design loads instead of recomputing. The cache holds data only: the arrays in
@@ -32,17 +32,17 @@ import numpy as np
 
 from core.errors import InputError, check_finite
 from core.limits import check_grid_points, check_sampling
-from core.multirate import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
-from core.periodic import PeriodicSS, lft
+from core.multirate.scheduling import QuadraticFamily, fit_quadratic
+from core.multirate.structure import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
+from core.periodic.systems import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.paper import paper_schedule
 from core.rotorcraft.params import XCellParams
 from core.rotorcraft.presets import load_weights
 from core.rotorcraft.trim import Trim, trim
-from core.scheduling import QuadraticFamily, fit_quadratic
 
 if TYPE_CHECKING:
-    from core.mission import Mission
+    from core.flight.mission import Mission
 
 __all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "design_config_for", "dense_check",
            "frozen_closed_loops", "linearize", "table1",
@@ -54,7 +54,7 @@ Progress = Callable[[float, str], None]
 NOISE_STD = (0.02, math.radians(0.3), 0.1, math.radians(0.5))
 
 
-#: Weights of the H2 design plant (core.multirate.h2_plant) in the error space
+#: Weights of the H2 design plant (core.multirate.structure.h2_plant) in the error space
 #: x_e = [v_e, omega_e, p_e, lambda_e]: the shipped "default" preset
 #: (core/rotorcraft/presets/default.toml says where it comes from).
 DEFAULT_WEIGHTS = load_weights("default")
@@ -70,7 +70,7 @@ class DesignConfig:
     base_period: the base tick t_s [s] of every other channel and the inputs;
     speed [m/s], yaw_rate [rad/s], psi_ct [rad]: the fixed trim parameters phi_0;
     alpha_grid_deg: the flight-path angles of the grid points [deg];
-    weights: the H2 weights and noise levels (core.multirate.H2Weights).
+    weights: the H2 weights and noise levels (core.multirate.structure.H2Weights).
     """
 
     position_period: float = 0.4
@@ -125,7 +125,7 @@ class DesignFamily:
     alphas [rad]; trims; controllers (C_K, y^A -> y^C, h2syn's observer form);
     norms (closed-loop H2 norm per grid point, Eq. 33); fit (QuadraticFamily);
     residuals: per grid point, the Riccati residuals of its synthesis
-    (core.h2.Residuals.as_dict, plain data).
+    (core.periodic.h2.Residuals.as_dict, plain data).
     Picklable, so it can come back from a worker process.
     """
 
@@ -463,7 +463,7 @@ def frozen_closed_loops(design: DesignFamily, alphas, model: str = "design") -> 
     """The frozen-alpha loops y^A -> C_K(alpha) -> y^C around G_a(alpha), each with its own
     trim and linearization and the interpolated C_K (the reference input left out).
     ``model="truth"``: G_a built on the truth model's linearization (:func:`linearize`)."""
-    from core.multirate import augmented_plant
+    from core.multirate.structure import augmented_plant
 
     sch = design.schedule
     m = sch.n_inputs

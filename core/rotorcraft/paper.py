@@ -1,9 +1,9 @@
 """The paper's constants for its rotorcraft application (Sec. V): the sensor suite and its channel
-names, and Table 1 as printed. The plant-agnostic modules (core.multirate, core.h2) know none of this."""
+names, and Table 1 as printed. The plant-agnostic modules (core.multirate.structure, core.periodic.h2) know none of this."""
 
 from __future__ import annotations
 
-from core.multirate import Schedule
+from core.multirate.structure import Schedule
 
 __all__ = ["PAPER_OUTPUT_NAMES", "PAPER_INPUT_NAMES", "TABLE1_PERIODS", "PAPER_TABLE1", "paper_schedule"]
 

@@ -1,7 +1,7 @@
 """H2 weight presets: the helicopter design plant's weights and noise levels as TOML files.
 
 A preset is a flat TOML table whose keys are the fields of
-:class:`core.multirate.H2Weights`; each value is a number (the same on every
+:class:`core.multirate.structure.H2Weights`; each value is a number (the same on every
 channel) or an array with one entry per channel of this plant (:data:`CHANNELS`).
 The shipped presets live beside this module in ``presets/NAME.toml``, each
 with a comment saying where it comes from; ``mrtrack calibrate --out`` writes
@@ -20,7 +20,7 @@ from importlib import resources
 from pathlib import Path
 
 from core.errors import InputError, did_you_mean
-from core.multirate import H2Weights
+from core.multirate.structure import H2Weights
 from core.toml_input import parse_toml
 
 __all__ = ["START_PRESET", "CHANNELS", "preset_names", "preset_matching", "load_weights", "weights_from_toml",

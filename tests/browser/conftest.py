@@ -5,7 +5,7 @@ Every test here is marked ``browser`` and ``e2e`` (the quick loop, ``-m "not e2e
 leaves them out), and skipped, saying why, where playwright or /usr/bin/chromium is missing.
 
 The one Chromium of the run is tests/conftest.py's ``browser`` (the image tests drive it too).
-``host`` is the default server (app.dashboard.Dashboard with running_dashboard's options); a module
+``host`` is the default server (app.server.dashboard.Dashboard with running_dashboard's options); a module
 that needs other options (a session cap, the start study precomputed) defines its own ``host``, and
 ``page`` and ``dash`` are then on that one. The helpers the modules share are in tests/browser/pages.py.
 """
@@ -56,7 +56,7 @@ def _tabs_closed_after_each_module(browser):
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
-    """The dashboard server (app.dashboard.Dashboard)."""
+    """The dashboard server (app.server.dashboard.Dashboard)."""
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
@@ -70,5 +70,5 @@ def page(host, browser):
 
 @pytest.fixture(scope="module")
 def dash(page):
-    """The session of the module's page (app.session.Session)."""
+    """The session of the module's page (app.session.session.Session)."""
     return page.mrtrack_session

@@ -1,6 +1,6 @@
 """The dashboard in a real browser: headless Debian chromium via playwright, a real server.
 
-One in-process server (app.dashboard.Dashboard, its worker a real process
+One in-process server (app.server.dashboard.Dashboard, its worker a real process
 running the real core) and one tab for the whole module, in the run's one browser
 (tests/browser/conftest.py); ``dash`` is the session of the module's page (each tab
 is its own session). The tests run in file order and each leaves that session in a
@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 # the fixtures (browser, host, page, dash) are tests/browser/conftest.py's; the page helpers tests/browser/pages.py's
-from app.compare import level_norm
+from app.session.compare import level_norm
 from tests.browser.pages import VIEWPORT, by_label, choose, input_of, next_frames, open_page, set_number, shown_norm, tab
 from tests.servers import wait_until
 
@@ -47,8 +47,8 @@ def test_page_loads_with_tabs_and_paths(dash, page):
 
 def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
     """With no click, the status line gives the multi-rate and the single-rate run's RMS and peak |p_E|
-    and their ratio, read from the page and checked against core.metrics of the published runs."""
-    from app.compare import metrics_of
+    and their ratio, read from the page and checked against core.flight.metrics of the published runs."""
+    from app.session.compare import metrics_of
 
     pub = dash.wait_published(timeout=60)
     assert pub.single_run is not None and "single" in dash.scene.handles  # both runs flown and drawn
@@ -138,7 +138,7 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     dash.wait_published(timeout=20)
     pub = dash.state.published
     set_number(page, "duration [s]", 0)
-    # the box offers LIMITS' range (app/state.py, one table for the GUI and the server): 0 s is refused there
+    # the box offers LIMITS' range (app/session/state.py, one table for the GUI and the server): 0 s is refused there
     page.get_by_text(re.compile(r"duration \[s\] = 0(\.0)? is outside the offered range \[0\.1, 600\]")).first.wait_for(
         timeout=10_000)
     time.sleep(0.3)  # deliberate: nothing may be recorded or published after the refusal (no condition to wait on)

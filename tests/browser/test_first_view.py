@@ -20,7 +20,7 @@ def host(tmp_path_factory):
 
 
 def test_the_gps_period_study_is_precomputed_and_one_click_away(host, dash, page):
-    from app.gps_study import START_STUDY_SEEDS, curves, study_periods, study_request
+    from app.session.gps_study import START_STUDY_SEEDS, curves, study_periods, study_request
 
     request = study_request(host.start_settings, START_STUDY_SEEDS)
     wait_until(lambda: host.study_cache.get(request) is not None, 240.0, "the start study cached")

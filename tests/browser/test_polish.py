@@ -14,7 +14,7 @@ import pytest
 
 # browser, host, page, dash: tests/browser/conftest.py's fixtures (module-scoped: this module gets its own
 # server and page)
-from app.compare import level_norm
+from app.session.compare import level_norm
 from tests.browser.pages import VIEWPORT, by_label, choose, input_of, next_frames, open_page, set_number, tab
 from tests.servers import wait_until
 
@@ -47,7 +47,7 @@ FIRST_GRID: dict = {}  # the paper-ramp grid of the first result, for the names 
 
 
 def test_every_control_range_is_the_server_limit(dash):
-    from app.state import LIMITS, NOISE_FIELDS
+    from app.session.state import LIMITS, NOISE_FIELDS
 
     FIRST_GRID.update(width=dash.scene.grid.width, section=dash.scene.grid.section_size)
 
@@ -123,7 +123,7 @@ def test_worker_refusal_reverts_the_request(dash):
     import dataclasses
     import math
 
-    from core.mission import Segment
+    from core.flight.mission import Segment
 
     pub = dash.wait_published(timeout=60)
     bad = dataclasses.replace(pub.settings.mission, segments=(Segment("line", 5.0, 1.0, gamma=math.radians(70)),))
@@ -175,7 +175,7 @@ def move_camera(page, dash, position, look_at) -> None:
 
 def seen(dash, points) -> np.ndarray:
     """Normalized image coordinates of ``points`` through the camera the browser reports."""
-    from app.scene import project
+    from app.view.scene import project
 
     cam = the_client(dash).camera
     return project(points, cam.position, cam.look_at, cam.fov, cam.aspect)
@@ -183,7 +183,7 @@ def seen(dash, points) -> np.ndarray:
 
 def free_x() -> float:
     """The right end, in normalized x, of the part of the window the GUI panel does not cover."""
-    from app.scene import PANEL_PX
+    from app.view.scene import PANEL_PX
 
     return 1.0 - 2.0 * PANEL_PX / VIEWPORT["width"]
 
@@ -277,7 +277,7 @@ def css_rgb(rgb) -> str:
 
 
 def test_legend_axes_and_gps_dots(dash, page):
-    from app.scene import GPS_PX
+    from app.view.scene import GPS_PX
     from core import style
 
     legend = page.locator("#legend3d")
@@ -387,7 +387,7 @@ def test_names_and_segment_numbers(dash, page):
     pub = dash.wait_published(dash.state.request_id, timeout=60)
     assert pub.settings.mission.name == "short <hop>"
     choose(page, "built-in mission", "paper-ramp")
-    wait_until(lambda: dash.state.requested.mission == __import__("core.mission").mission.builtin_mission("paper-ramp"),
+    wait_until(lambda: dash.state.requested.mission == __import__("core.flight.mission").mission.builtin_mission("paper-ramp"),
                10.0, "back to the built-in")
     wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp", 10.0, "the built-in's name")
     assert tuple(dash.mission.builtin.options) == ("paper-ramp", "paper-helix")
@@ -399,7 +399,7 @@ def test_names_and_segment_numbers(dash, page):
 
 # -- item 8: plots ------------------------------------------------------------------------------------
 def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
-    from core import report
+    from core.report import figures as report
 
     pub = dash.wait_published(timeout=60)
     wait_until(lambda: dash.state.published.analysis is not None, 120.0, "the Table 1 analysis")
@@ -408,7 +408,7 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     input_of(page, "time [s]").click()
     set_number(page, "time [s]", 30)
     wait_until(lambda: abs(float(dash.playback.time_slider.value) - 30) < 1e-9, 5.0, "t = 30 s")
-    from app.plot_data import FAILURE_SCALE
+    from app.view.plot_data import FAILURE_SCALE
 
     for title, plot in dash.analysis.plots.items():
         x, *ys, cursor = plot.data
@@ -520,7 +520,7 @@ def test_the_helicopter_comes_from_static(dash, page):
 
     import matplotlib.image as mpimg
 
-    from app.scene import project
+    from app.view.scene import project
 
     root = Path(__file__).resolve().parents[2]
     assert bytes(dash.scene.heli.glb_data) == (root / "static" / "helicopter.glb").read_bytes()

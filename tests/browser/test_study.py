@@ -74,7 +74,7 @@ def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
     assert np.abs(dash.scene.view["baseline"] - dash.scene.view["flown"]).max() > 1e-3
     # every time plot holds the baseline's series, in the baseline's colour and dash, listed once in the
     # legend; the single-rate run's in its own (core.style)
-    from app.plot_data import NO_LEGEND
+    from app.view.plot_data import NO_LEGEND
     from core import style
 
     for plot in dash.analysis.plots.values():
@@ -177,7 +177,7 @@ def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
 def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, page):
     """The Robustness tab (issue #18): seeds of the design on screen, their flights in 3-D, the histogram
     and the success rate; cancelled by its button; hidden once the design changes."""
-    from app.robustness import robustness_study  # noqa: F401  (the study function the tab submits)
+    from app.session.robustness import robustness_study  # noqa: F401  (the study function the tab submits)
 
     tab(page, "Robustness")
     choose(page, "Monte Carlo seeds", "64")

@@ -1,0 +1,173 @@
+"""What the background worker process runs (imported there by the process pool).
+
+Everything numeric is a call into core. The worker keeps the last few design
+families in a cache keyed by their DesignConfig, so that a mission-only change
+costs one simulation. Progress goes to the dashboard through the queue given to
+:func:`init_worker`.
+
+Two shared numbers tie the worker to the dispatcher: ``newest`` (the newest
+request id; a job whose id is older stops at its next check, raising
+core.errors.Cancelled: every 50 ticks of a simulation and after every grid
+point of a design) and ``beat`` (time.monotonic() written by a heartbeat
+thread every HEARTBEAT_S; a stopped or hung process stops writing it, and the
+dispatcher replaces it).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any
+
+from core.errors import Cancelled
+
+_queue = None
+_newest = None  # multiprocessing RawValue("q"): the newest request id
+_beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
+HEARTBEAT_S = 0.2
+_families: OrderedDict[Any, tuple[Any, Any]] = OrderedDict()
+_CACHE = 6
+
+
+def _heartbeat() -> None:
+    while True:
+        _beat.value = time.monotonic()
+        time.sleep(HEARTBEAT_S)
+
+
+def start_heartbeat(beat) -> None:
+    """Write time.monotonic() to ``beat`` every HEARTBEAT_S from a daemon thread of this process (the
+    design workers' and the study worker's watchdogs read it; CLOCK_MONOTONIC is system-wide)."""
+    global _beat
+    _beat = beat
+    threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
+
+
+def init_worker(queue, newest=None, beat=None) -> None:
+    """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
+    import core and run core.simulate.warm_up() ahead of the first job (the heartbeat beats meanwhile).
+
+    The worker ignores Ctrl-C: the dashboard shuts it down (a terminal sends SIGINT to the
+    whole process group)."""
+    import signal
+
+    global _queue, _newest
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _queue, _newest = queue, newest
+    if beat is not None:
+        start_heartbeat(beat)
+    import core.flight.simulate
+    import core.rotorcraft.design  # noqa: F401
+
+    try:  # compile the hot path, or load it from the numba cache (about 1 s), before the first flight needs it
+        core.flight.simulate.warm_up()
+    except Exception:  # noqa: BLE001 - a failed warm-up must not break the pool: the first job reports the cause
+        pass
+
+
+def ping() -> int:
+    """A no-op job, to start the process before the first request."""
+    import os
+
+    return os.getpid()
+
+
+def cancelled(job_id: int) -> bool:
+    """True when a request newer than ``job_id`` has arrived (the job's work is stale)."""
+    return _newest is not None and _newest.value > job_id
+
+
+def _check_cancel(job_id: int) -> None:
+    if cancelled(job_id):
+        raise Cancelled(f"job {job_id} cancelled: a newer request arrived")
+
+
+def _progress(job_id: int, fraction: float, text: str) -> None:
+    if _queue is not None:
+        try:
+            _queue.put_nowait((job_id, float(fraction), str(text)))
+        except Exception:  # a full or closed queue must never fail a design
+            pass
+
+
+@dataclass(frozen=True)
+class Job:
+    job_id: int
+    design: Any  # DesignConfig
+    mission: Any  # Mission
+    noise: bool
+    seed: int
+    noise_std: tuple[float, float, float, float]  # v m/s, omega rad/s, p m, lambda rad
+    single_rate_design: Any | None  # DesignConfig of the comparison run, or None
+    send_family: bool  # the dashboard does not hold this family yet
+
+
+@dataclass
+class JobResult:
+    job_id: int
+    design: Any
+    family: Any | None
+    run: Any
+    single_run: Any | None
+    designed: bool
+    design_s: float
+    simulate_s: float
+
+
+def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
+    """The design family for ``config`` (cached here, and on disk by core); True when designed now."""
+    from core.rotorcraft.design import design_family
+
+    if config in _families:
+        _families.move_to_end(config)
+        return _families[config], False
+    def progress(f: float, s: str) -> None:
+        _check_cancel(job_id)  # after each grid point: a stale design stops here
+        _progress(job_id, lo + (hi - lo) * f, s)
+
+    fam = design_family(config, progress=progress)
+    _families[config] = fam
+    while len(_families) > _CACHE:
+        _families.popitem(last=False)
+    return fam, True
+
+
+def run_job(job: Job) -> JobResult:
+    """Design (only when ``job.design`` is not cached), check the mission against it, fly it."""
+    from core.flight.simulate import SimSettings, simulate
+
+    t0 = time.perf_counter()
+    share = 0.6 if job.single_rate_design is None else 0.3
+    fam, designed = _family(job.job_id, job.design, 0.0, share)
+    job.mission.check_alpha_range(*fam.alpha_range)
+    single_fam = None
+    if job.single_rate_design is not None:
+        single_fam, d2 = _family(job.job_id, job.single_rate_design, share, 0.6)
+        designed = designed or d2
+    t1 = time.perf_counter()
+    _progress(job.job_id, 0.65, "simulating")
+    sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
+    cancel = lambda: cancelled(job.job_id)  # noqa: E731
+    run = simulate(fam, job.mission, sim, cancel=cancel)
+    single = simulate(single_fam, job.mission, sim, cancel=cancel) if single_fam is not None else None
+    t2 = time.perf_counter()
+    _progress(job.job_id, 1.0, "done")
+    return JobResult(job.job_id, job.design, fam if (designed or job.send_family) else None, run, single,
+                     designed, t1 - t0, t2 - t1)
+
+
+def run_analysis(config: Any, periods: tuple[float, ...], after: int = -1) -> dict[str, Any]:
+    """The slower analyses of a design: the dense multiplier check over alpha and Table 1.
+    Stops (Cancelled) between its steps when a request newer than ``after`` arrives."""
+    from core.rotorcraft.design import dense_check, table1
+
+    fam, _ = _family(after, config, 0.0, 0.5)
+    _check_cancel(after)
+    _progress(-1, 0.5, "dense multiplier check")
+    alphas, radii = dense_check(fam)
+    _check_cancel(after)
+    _progress(-1, 0.9, "Table 1 sweep")
+    sweep = table1(config, periods)
+    return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors}

@@ -1,0 +1,46 @@
+"""The Design tab: the H2 weights (app.weights_panel) and the alpha grid of the design points."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.session.panel import PanelHost
+from app.session.state import Settings, check_alpha
+from app.session.weights_panel import WeightsPanel, parse_floats
+from core.errors import InputError
+from core.multirate.structure import H2Weights
+
+MAX_ALPHA_DEG = 80.0  # a grid angle must lie within (-80, 80) deg
+ALPHA_POINTS = (3, 40)  # how many grid angles the box takes
+
+
+def alpha_grid_of(text: str) -> tuple[float, ...]:
+    """The alpha grid [deg] typed in the box: sorted, without repeats; InputError naming the text otherwise."""
+    grid = parse_floats("alpha grid", text, *ALPHA_POINTS)
+    if any(abs(g) >= MAX_ALPHA_DEG for g in grid):
+        raise InputError(f"alpha grid {text!r}: every angle must lie within (-{MAX_ALPHA_DEG:g}, {MAX_ALPHA_DEG:g}) deg")
+    return tuple(sorted(set(grid)))
+
+
+class DesignPanel:
+    def __init__(self, gui: Any, host: PanelHost) -> None:
+        self.host = host
+        self.weights = WeightsPanel(gui, host.edit, lambda: host.state.requested.design.weights, self.set_weights)
+        self.alpha_grid = gui.add_text("alpha grid [deg]", "", hint="flight-path angles of the design grid points")
+        self.alpha_grid.on_update(lambda e: host.edit(e, self._set_alpha_grid))
+
+    def set_weights(self, weights: H2Weights) -> None:
+        """Request a design with ``weights`` (H2Weights named a bad entry already; DesignConfig checks the
+        lengths) and show them."""
+        self.host.state.update_design(weights=weights)
+        with self.host.writing():
+            self.weights.sync(self.host.state.requested.design.weights)
+
+    def _set_alpha_grid(self) -> None:
+        grid = alpha_grid_of(self.alpha_grid.value)
+        check_alpha(self.host.state.requested.mission, grid)
+        self.host.state.update_design(alpha_grid_deg=grid)
+
+    def sync(self, s: Settings) -> None:
+        self.weights.sync(s.design.weights)
+        self.alpha_grid.value = ", ".join(f"{a:g}" for a in s.design.alpha_grid_deg)

@@ -1,0 +1,248 @@
+"""The GPS-period study, on its own tab next to the Mission tab: core.sweep.position_period_sweep of the current design,
+run in the background (app.studies.StudyRunner), plotted as RMS |p_E| and the H2 norm against t_sp
+for the multi-rate and the single-rate design, the current t_sp marked.
+
+The sweep flies the session's design (its weights, base tick and alpha grid) with the Sensors tab's
+noise levels, over the chosen number of seeds (the mean over the seeds is plotted); the periods are
+core.sweep.SWEEP_PERIODS that are whole multiples of the base
+tick (at most MAX_TICKS of them), plus the current t_sp. The app plots what core returns.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from typing import Any, Callable
+
+import numpy as np
+
+from app.runtime.studies import PanelStudy, StudyEvent, StudyOwner, StudyPanel, StudyRunner
+from app.server.guard import md_text
+from core import style
+from core.errors import InputError
+
+SEED_CHOICES = ("1", "3", "5")
+START_STUDY_SEEDS = 3  # the seeds of the study computed at server start (the dropdown's first value)
+MAX_TICKS = 100  # the longest period the study flies, in base ticks (2 s at 0.02 s: past the slider, to show the trend)
+NAME = "GPS-period study"
+
+
+def study_periods(base_period: float, current: float) -> tuple[float, ...]:
+    """The sweep's t_sp [s]: SWEEP_PERIODS on the base-tick grid (1 to MAX_TICKS ticks) and ``current``."""
+    from core.studies.sweep import SWEEP_PERIODS
+
+    out = set()
+    for T in tuple(SWEEP_PERIODS) + (float(current),):
+        k = round(T / base_period)
+        if 1 <= k <= MAX_TICKS and abs(k * base_period - T) < 1e-9 * max(1.0, T):
+            out.add(round(k * base_period, 12))
+    return tuple(sorted(out))
+
+
+def gps_period_study(progress: Callable[[float, str], None], mission: Any, weights: Any, base_period: float,
+                     periods: tuple[float, ...], seeds: int, noise_std: tuple[float, ...] | None = None,
+                     alpha_grid_deg: tuple[float, ...] | None = None) -> dict:
+    """The study function (runs in the study worker): the noisy sweep, as ``mrtrack sweep`` writes it."""
+    from core.studies.sweep import position_period_sweep
+
+    return position_period_sweep(mission, periods, weights=weights, base_period=base_period, noise=True,
+                                 seeds=seeds, progress=progress, noise_std=noise_std, alpha_grid_deg=alpha_grid_deg)
+
+
+def study_request(settings: Any, seeds: int) -> dict:
+    """The study function's arguments for the settings on screen (app.state.Settings) and ``seeds``."""
+    d = settings.design
+    return dict(mission=settings.mission, weights=d.weights, base_period=d.base_period,
+                periods=study_periods(d.base_period, d.position_period), seeds=int(seeds),
+                noise_std=tuple(settings.noise_std), alpha_grid_deg=tuple(d.alpha_grid_deg))
+
+
+def study_key(request: dict) -> tuple:
+    """What a study result depends on, as a dictionary key (every argument is a frozen value)."""
+    return tuple(sorted(request.items()))
+
+
+class StudyCache:
+    """The dashboard's finished GPS-period studies, shared by its sessions: the newest MAX_ENTRIES by
+    their arguments (the start design's is computed at server start). A result is the sweep payload
+    core returned (plain numbers and text, some kilobytes)."""
+
+    MAX_ENTRIES = 16
+
+    def __init__(self) -> None:
+        self._results: OrderedDict[tuple, dict] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, request: dict) -> dict | None:
+        with self._lock:
+            key = study_key(request)
+            if key in self._results:
+                self._results.move_to_end(key)
+            return self._results.get(key)
+
+    def put(self, request: dict, result: dict) -> None:
+        with self._lock:
+            key = study_key(request)
+            self._results[key] = result
+            self._results.move_to_end(key)
+            while len(self._results) > self.MAX_ENTRIES:
+                self._results.popitem(last=False)
+
+
+def curves(result: dict) -> dict[str, np.ndarray]:
+    """The plotted arrays of a sweep payload: t_sp, multi/single mean RMS |p_E| and H2 norm."""
+    rows = result["rows"]
+    return {
+        "t_sp": np.array([r["position_period_s"] for r in rows], dtype=float),
+        "rms_multi": np.array([r["multi"]["rms_p_E_m"]["mean"] for r in rows], dtype=float),
+        "rms_single": np.array([r["single"]["rms_p_E_m"]["mean"] for r in rows], dtype=float),
+        "h2_multi": np.array([r["multi"]["h2_norm"] for r in rows], dtype=float),
+        "h2_single": np.array([r["single"]["h2_norm"] for r in rows], dtype=float),
+    }
+
+
+#: the current-t_sp mark's own uPlot scale, fixed at [0, 1]: a vertical line from its bottom to its top
+#: (a series on the y scale with NaN first would blank the plot: uPlot starts its min/max at a series'
+#: first value; on its own scale NaN only leaves a gap)
+MARK_SCALE = "mark"
+
+
+def with_mark(t_sp: np.ndarray, ys: tuple[np.ndarray, ...], current: float) -> tuple[np.ndarray, ...]:
+    """uPlot data (x, *ys, mark) with the current t_sp as a vertical line: two samples at ``current``
+    inserted (each y interpolated there on the log axis, so the curves are unchanged; at a study
+    period they are its values) where the mark is 0 and 1; NaN (no line) elsewhere. Without the
+    current t_sp in the study's range, no mark."""
+    x = np.asarray(t_sp, dtype=float)
+    ys = tuple(np.asarray(y, dtype=float) for y in ys)
+    if not len(x) or not x[0] <= current <= x[-1]:
+        return (x,) + ys + (np.full(len(x), np.nan),)
+    k = int(np.searchsorted(x, current))
+    lx = np.log(x)
+    out = [np.concatenate([x[:k], [current, current], x[k:]])]
+    for y in ys:
+        v = float(np.interp(np.log(current), lx, y))
+        out.append(np.concatenate([y[:k], [v, v], y[k:]]))
+    mark = np.full(len(out[0]), np.nan)
+    mark[k], mark[k + 1] = 0.0, 1.0
+    return tuple(out) + (mark,)
+
+
+def x_range(t_sp: np.ndarray) -> list[float]:
+    """The study plots' x range: the data's, with a margin of 10 % on the log axis (uPlot's own log range
+    rounds out to whole decades: 10 s for data ending at 2 s)."""
+    return [float(np.min(t_sp)) / 1.1, float(np.max(t_sp)) * 1.1]
+
+
+class GpsStudyPanel(StudyPanel):
+    """The study's controls and plots; ``settings()`` gives the dashboard's current request."""
+
+    def __init__(self, gui: Any, edit: Callable, settings: Callable[[], Any], height: int = 180,
+                 runner: StudyRunner | StudyOwner | None = None, cache: StudyCache | None = None) -> None:
+        """``runner``: the session's share of the dashboard's study runner (a StudyOwner: one study at a
+        time across the sessions and tabs), or, when None, a runner of this panel's own. ``cache``: the
+        dashboard's finished studies (a study asked again is shown from it, at once)."""
+        self._settings = settings
+        self.cache = cache if cache is not None else StudyCache()
+        self._request: dict | None = None  # the arguments of the study under way
+        self.result: dict | None = None
+        self.study_id = 0
+        self._shown = PanelStudy()
+        self.state = "idle"  # idle, running, done, cancelled, error
+        self._own_runner = runner is None
+        self.runner = StudyRunner(self.on_event) if runner is None else runner
+        with gui.add_folder("GPS-period study"):
+            self.seeds = gui.add_dropdown("study seeds", SEED_CHOICES, initial_value=str(START_STUDY_SEEDS),
+                                          hint="noisy flights per period (at the Sensors tab's noise levels)")
+            self.run = gui.add_button("run GPS-period study", hint="fly the current design at every t_sp")
+            self.cancel = gui.add_button("cancel study", disabled=True)
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.status_md = gui.add_markdown("*not run yet: the sweep flies the current design at t_sp from "
+                                              "the base tick to 2 s, multi- and single-rate*")
+            x = {"x": {"time": False, "distr": 3, "auto": True}, MARK_SCALE: {"auto": False, "range": [0.0, 1.0]}}
+            pts = {"show": True, "size": 6}
+            self._series = (
+                {"label": "t_sp [s]"},
+                {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 2, "points": pts},
+                {"label": "single-rate", "stroke": style.hex_color("single"), "width": 2, "dash": [4, 4]},
+                {"label": "current t_sp", "stroke": style.hex_color("marker"), "width": 1.5,
+                 "points": {"show": False}, "scale": MARK_SCALE})
+            self.rms_plot = gui.add_uplot(
+                (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
+                title="RMS |p_E| [m] vs GPS period (mean over seeds)", scales=x, height=height, visible=False)
+            self.h2_plot = gui.add_uplot(
+                (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
+                title="H2 norm (alpha = 0) vs GPS period", scales=x, height=height, visible=False)
+        self.run.on_click(lambda e: edit(e, self.start))
+        self.cancel.on_click(lambda e: edit(e, self.stop_study))
+
+    def _asked(self) -> dict:
+        if self.seeds.value not in SEED_CHOICES:
+            raise InputError(f"study seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
+        return study_request(self._settings(), int(self.seeds.value))
+
+    def start(self) -> int:
+        """Run the study of the design on screen; one already done (by any session) is shown at once."""
+        request = self._asked()
+        done = self.cache.get(request)
+        if done is not None:
+            self.result, self.state = done, "done"
+            self.redraw()
+            return self.study_id
+        self._request = request
+        return self._submit(f"*queued: {len(request['periods'])} periods x {request['seeds']} seeds ...*", NAME,
+                            gps_period_study, **request)
+
+    def show_cached(self) -> bool:
+        """With no result of its own yet, show the cached study of the design on screen (the start
+        design's, computed at server start); True when one is shown."""
+        if self.result is not None or self.state == "running":
+            return False
+        done = self.cache.get(self._asked())
+        if done is None:
+            return False
+        self.result, self.state = done, "done"
+        self.redraw()
+        return True
+
+    def stop_study(self) -> None:
+        self.runner.cancel()
+
+    def on_event(self, ev: StudyEvent) -> None:
+        """From the runner's thread."""
+        if not self._ended(ev):
+            return
+        if ev.kind == "done":
+            self.result = ev.result
+            if self._request is not None:
+                self.cache.put(self._request, ev.result)
+            self.redraw()
+        elif ev.kind == "cancelled":
+            self.status_md.content = f"<span id='study-state'>study cancelled</span> ({md_text(ev.text)}); " + \
+                ("the plots show the previous study" if self.result else "no result")
+        else:
+            self.status_md.content = (f"<span id='study-state' style='color:{style.hex_color('failure')}'>"
+                                      f"study failed: {md_text(ev.text)}</span>")
+
+    def redraw(self) -> None:
+        """Plot the last result, the current t_sp marked (called again when the period changes)."""
+        if self.result is None and not self.show_cached():
+            return
+        c = curves(self.result)
+        current = float(self._settings().design.position_period)
+        for plot, multi, single in ((self.rms_plot, c["rms_multi"], c["rms_single"]),
+                                    (self.h2_plot, c["h2_multi"], c["h2_single"])):
+            plot.data = with_mark(c["t_sp"], (multi, single), current)
+            plot.scales = {"x": {"time": False, "distr": 3, "range": x_range(c["t_sp"])},
+                           MARK_SCALE: {"auto": False, "range": [0.0, 1.0]}}
+            plot.visible = True  # hidden until the first result
+        r = self.result
+        marked = "marked" if np.any(np.abs(c["t_sp"] - current) < 1e-9) else "not in this study: run it again"
+        self.status_md.content = (
+            f"<span id='study-state'>study done</span>: {len(c['t_sp'])} periods x {r['seeds']} seeds, "
+            f"{r['seconds']:.1f} s; {md_text(r['mission'])}; GPS noise {r['noise_std'][2]:g} m; "
+            f"current t_sp = {current:g} s {md_text(marked)}")
+
+    def stop(self) -> None:
+        if self._own_runner:
+            self.runner.stop()
+

@@ -1,0 +1,42 @@
+"""The interface between a browser tab's :class:`app.session.Session` and its panels (one per tab of the
+GUI, and the playback and status blocks above the tabs).
+
+A panel builds its controls in the GUI container it is created in, and:
+
+- its callbacks go through ``host.edit(event, fn)``: ``fn`` validates the browser's value, builds new
+  settings and records them (``host.state.request`` / ``update``); an InputError becomes a notification
+  to the browser and every panel is written back from the settings in force;
+- ``sync(settings)`` writes its controls from ``settings`` (the server writing: the host ignores the
+  callbacks meanwhile);
+- it holds no numerics: core computes, the panel shows.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, ContextManager, Protocol
+
+from app.session.state import AppState, Settings
+
+
+class PanelHost(Protocol):
+    """What a panel may use of its session."""
+
+    state: AppState  # the tab's newest request and its last good result
+    client: Any  # the browser's viser ClientHandle
+    closed: bool
+
+    def edit(self, event: Any, fn: Callable[[], Any]) -> None:
+        """Run a GUI callback's ``fn`` (ignored while the server writes the controls)."""
+
+    def sync_gui(self) -> None:
+        """Write every panel from the settings requested now."""
+
+    def writing(self) -> ContextManager[None]:
+        """The server writes controls inside: their callbacks are ignored."""
+
+
+class Panel(Protocol):
+    """One tab's controls."""
+
+    def sync(self, settings: Settings) -> None:
+        """Show ``settings`` (server side)."""

@@ -1,0 +1,334 @@
+"""One browser tab's session: its panels, and what ties them together (no numerics: core computes, the
+panels show).
+
+Shape:
+
+- each browser tab gets a :class:`Session` (app.dashboard.Dashboard makes them, caps their number and
+  frees idle ones); its GUI is the client's own (``client.gui``), its 3-D view ``client.scene``, so
+  nothing one visitor does changes another's view;
+- :class:`app.state.AppState` holds the session's newest request and its last good result;
+- one panel per tab (app.mission_panel, app.sensors_panel, app.design_panel, app.gps_study,
+  app.analysis_panel, app.compare, app.robustness, app.export_panel) and the status block and playback
+  above the tabs (app.status_panel, app.playback_panel), each on the interface of app.panel: GUI
+  callbacks validate the browser's value, build new settings and record them; nothing else;
+- the shared :class:`app.worker.Dispatcher` runs designs and simulations in its worker processes and
+  calls :meth:`Session.publish`, which updates the scene and every panel inside ``client.atomic()``.
+"""
+
+from __future__ import annotations
+
+import gc
+import threading
+import time
+import weakref
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
+from app.runtime.studies import StudyEvent
+from app.server.memory import SESSION_BUDGET_BYTES, arrays_nbytes, give_back
+from app.session.analysis_panel import PLOT_HEIGHT, AnalysisPanel
+from app.session.compare import ComparePanel, failure_text
+from app.session.design_panel import DesignPanel
+from app.session.export_panel import ExportPanel, SessionFileControls
+from app.session.gps_study import GpsStudyPanel
+from app.session.mission_panel import MissionPanel
+from app.session.playback_panel import PlaybackPanel
+from app.session.robustness import RobustnessPanel
+from app.session.sensors_panel import SensorsPanel
+from app.session.state import Published, Settings, check_mission
+from app.session.status_panel import StatusPanel
+from app.view.scene import SceneView
+from core.errors import MRTrackError
+from core.flight.mission import check_ticks
+
+
+class Session:
+    """One browser tab: its settings, result, panels, scene and camera (module docstring)."""
+
+    def __init__(self, host: Any, client: Any, settings: Settings) -> None:
+        """Build ``client``'s GUI and scene and send the first request. ``host`` is the
+        app.dashboard.Dashboard: its dispatcher, study runner, guard and export folder are shared."""
+        self.host, self.client = host, client
+        self.export_dir = host.export_dir
+        self.state = host.dispatcher.new_state(settings)
+        self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
+        self._publish_lock = threading.Lock()
+        self.published_count = 0
+        self.closed = False
+        # the last value taken from its browser (app.guard's on_accept) or camera move: idle sessions are freed
+        self.last_active = time.monotonic()
+        self.scene = SceneView(client)
+        # one background study at a time across the tabs (GPS-period study, Monte Carlo), and across the
+        # sessions: this session's share of the dashboard's runner (app/studies.py)
+        self.studies = host.studies.owner(self._study_event)
+        self._build_gui()
+        self.sync_gui()
+        me = weakref.ref(self)  # the client keeps its camera callbacks: a freed session must not stay alive in one
+        client.camera.on_update(lambda _: (s := me()) is not None and s.touch())
+        host.dispatcher.attach(self.state, self)
+        self.state.request(self.state.requested)  # request id 1: the initial mission
+
+    def _build_gui(self) -> None:
+        gui = self.client.gui
+        gui.configure_theme(control_width="large", dark_mode=False)
+        self.status = StatusPanel(gui)
+        self.playback = PlaybackPanel(gui, self, self.scene, lambda t: self.analysis.draw_cursor(t))
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Mission"):
+            self.mission = MissionPanel(gui, self)
+        with tabs.add_tab("GPS study"):
+            self.study = GpsStudyPanel(gui, self.edit, self._shown_settings, height=PLOT_HEIGHT, runner=self.studies,
+                                       cache=self.host.study_cache)
+        with tabs.add_tab("Sensors"):
+            self.sensors = SensorsPanel(gui, self)
+        with tabs.add_tab("Design"):
+            self.design = DesignPanel(gui, self)
+        with tabs.add_tab("Analysis"):
+            self.analysis = AnalysisPanel(gui)
+        with tabs.add_tab("Compare"):
+            self.compare = ComparePanel(gui, self.edit, self.restore_settings, self.redraw_overlays)
+            self.session_file = SessionFileControls(gui, self, lambda: self.export, self.restore_settings)
+        with tabs.add_tab("Robustness"):
+            self.robustness = RobustnessPanel(gui, self.edit, self._shown_settings, self.studies,
+                                              self._draw_flights, height=PLOT_HEIGHT)
+        with tabs.add_tab("Export"):
+            self.export = ExportPanel(gui, self)
+
+    # -- lifecycle -----------------------------------------------------------------------
+    @property
+    def server(self) -> Any:
+        return self.host.server
+
+    @property
+    def guard(self) -> Any:
+        return self.host.guard
+
+    @property
+    def dispatcher(self) -> Any:
+        return self.host.dispatcher
+
+    @property
+    def port(self) -> int:
+        return self.host.port
+
+    def touch(self) -> None:
+        self.last_active = time.monotonic()
+
+    def wait_published(self, request_id: int | None = None, timeout: float = 60.0) -> Published:
+        """Block until a result for ``request_id`` (default: the newest request) or later is published."""
+        deadline = time.monotonic() + timeout
+        with self.state.cond:
+            rid = self.state.request_id if request_id is None else request_id
+            ok = self.state.cond.wait_for(
+                lambda: self.state.published is not None and self.state.published.request_id >= rid,
+                max(0.0, deadline - time.monotonic()))
+            if not ok:
+                raise TimeoutError(f"no result for request {rid} within {timeout} s (last error: {self.state.last_error})")
+            return self.state.published
+
+    def close(self, note: str | None = None) -> None:
+        """End the session (idempotent): no more requests served or studies run for it, its results
+        dropped. With ``note`` (the browser is still there: an idle session) its GUI and scene are
+        cleared and ``note`` is shown instead."""
+        with self._publish_lock:  # a publish under way finishes first; none draws after
+            if self.closed:
+                return
+            self.closed = True
+        self.host.dispatcher.detach(self.state)
+        self.studies.close()
+        with self.state.cond:
+            self.state.published = None
+        self.compare.baseline = self.compare.current = None
+        self.robustness.result = self.study.result = None
+        self.scene.forget()
+        gc.collect()  # the panels and the session refer to each other: their cycle freed now, not at some later gc
+        give_back()  # its arrays' memory back to the system, not kept in the heap
+        if note is not None:  # the browser is still there: its GUI and scene (and their callbacks) cleared
+            with self._publish_lock:
+                try:
+                    self.client.gui.reset()
+                    self.client.scene.reset()
+                    self.client.gui.add_markdown(note)
+                except Exception:  # the browser went away meanwhile
+                    pass
+
+    # -- the panels' interface (app.panel.PanelHost) ----------------------------------------------
+    def edit(self, event, fn: Callable[[], Any]) -> None:
+        """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification to the
+        browser that sent it (its value may quote what that browser typed) and the controls return to
+        the last accepted settings."""
+        if getattr(self._local, "syncing", False) or self.closed:
+            return
+        try:
+            fn()
+        except MRTrackError as exc:
+            with self.state.cond:
+                self.state.last_error = str(exc)
+            client = getattr(event, "client", None)
+            if client is not None:
+                client.add_notification("Rejected", str(exc), color="red", auto_close_seconds=10.0)
+            self.sync_gui()
+
+    @contextmanager
+    def writing(self) -> Iterator[None]:
+        self._local.syncing = True
+        try:
+            yield
+        finally:
+            self._local.syncing = False
+
+    def sync_gui(self) -> None:
+        """Every panel written from the settings requested now (their callbacks ignored meanwhile)."""
+        s = self.state.requested
+        with self.writing():
+            for panel in (self.mission, self.sensors, self.design, self.playback):
+                panel.sync(s)
+
+    def restore_settings(self, settings: Settings) -> None:
+        """Earlier settings (a history entry's, a session file's) become the request again."""
+        check_mission(settings.mission)
+        check_ticks(settings.mission, settings.design.base_period)
+        self.state.request(settings)
+        self.mission.segment = 0
+        self.sync_gui()
+
+    def view_roles(self) -> tuple[str, ...]:
+        """The legend entries of what the 3-D view shows now."""
+        handles = self.scene.handles
+        roles = ["reference", "multirate"] + [r for r in ("single", "baseline") if r in handles]
+        return tuple(roles + (["gps"] if self.playback.show_gps.value and "gps" in handles else []))
+
+    def _shown_settings(self) -> Settings:
+        """The settings of the result on screen (the request's until the first result)."""
+        pub = self.state.published
+        return pub.settings if pub is not None else self.state.requested
+
+    def _study_event(self, ev: StudyEvent) -> None:
+        """This session's study events, to both study panels (each keeps only its own study's)."""
+        for panel in (getattr(self, "study", None), getattr(self, "robustness", None)):
+            if panel is not None:
+                panel.on_event(ev)
+        if ev.kind == "done":
+            self._keep_within_budget()
+
+    # -- memory (app.memory) ---------------------------------------------------------------
+    def memory_bytes(self) -> int:
+        """The bytes of result arrays this session holds: the current run and its single-rate twin, the
+        pinned baseline (thinned), the studies' results (the history holds no runs)."""
+        pub = self.state.published
+        n = 0 if pub is None else sum(r.nbytes for r in (pub.run, pub.single_run) if r is not None)
+        base = self.compare.baseline
+        n += base.nbytes if base is not None else 0
+        return n + arrays_nbytes(self.robustness.result) + arrays_nbytes(self.study.result)
+
+    def _keep_within_budget(self) -> None:
+        """Past SESSION_BUDGET_BYTES, drop the baseline's runs (its metrics stay in the table), then the
+        Monte Carlo's paths (its numbers stay), each with a note."""
+        budget = SESSION_BUDGET_BYTES
+        base = self.compare.baseline
+        if self.memory_bytes() > budget and base is not None and base.run is not None:
+            self.compare.baseline = base.light()
+            self.redraw_overlays()
+            self._note_dropped("Baseline overlay dropped", "the baseline keeps its metrics only")
+        r = self.robustness.result
+        if self.memory_bytes() > budget and r is not None and r.get("paths") is not None:
+            self.robustness.result = dict(r, paths=None)
+            self.robustness.redraw()
+            self._note_dropped("Monte Carlo flights dropped", "the tab keeps the numbers only")
+        # no heap trim here (it costs ~0.1 s after large frees, on every publish): with the mmap threshold
+        # pinned (app.memory), a replaced run's arrays go back to the system as they are freed
+
+    def _note_dropped(self, title: str, what: str) -> None:
+        self.client.add_notification(title, f"this session's results exceed its memory budget of "
+                                     f"{SESSION_BUDGET_BYTES / 2**20:.0f} MB: {what}", color="yellow",
+                                     auto_close_seconds=10.0)
+
+    def _draw_flights(self, paths) -> None:
+        with self.client.atomic():
+            self.scene.show_flights(paths)
+
+    # -- from the dispatcher ---------------------------------------------------------------------
+    def notify_error(self, message: str) -> None:
+        if self.closed:
+            return
+        with self.state.cond:
+            self.state.last_error = message
+        self.client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
+
+    def revert_request(self, request_id: int) -> None:
+        """The worker refused request ``request_id`` (a synthesis or a flight failed): when it is still the
+        newest, the request returns to the last accepted settings and the session's controls with it,
+        so that the refused value is not what the next edit (of any field) builds on."""
+        with self.state.cond:
+            pub = self.state.published
+            if pub is None or self.state.request_id != request_id:
+                return
+            self.state.requested = pub.settings  # no new id: the published result is that request's answer
+        self.sync_gui()
+
+    def show_progress(self, busy: bool, fraction: float, text: str) -> None:
+        if self.closed:
+            return
+        with self.state.cond:
+            self.state.busy, self.state.progress, self.state.progress_text = busy, fraction, text
+        self.status.show_progress(busy, fraction, text)
+
+    def publish(self, pub: Published) -> None:
+        """Show ``pub`` in the scene and every panel, atomically (one batch to the browser)."""
+        with self._publish_lock, self.client.atomic():
+            if self.closed:
+                return
+            first = self.state.published is None
+            self.scene.show_run(pub.run, pub.single_run)
+            self.playback.show_run(pub.run)
+            snap = self.compare.published(pub, bool(self.playback.show_single.value))
+            self._draw_overlays()
+            self.status.show(pub, snap)
+            self.analysis.show(pub, snap)
+            self.scene.fit_grid(self.scene.path_points())  # the paths only: never the last grid's axes
+            pts = self.scene.points()  # the paths and the axes at their new place
+            if first or pub.settings.mission != self.state.published.settings.mission:
+                self.scene.fit_client(self.client, pts)  # a new mission: the view framed to it
+        with self.state.cond:
+            self.state.published = pub
+            self.published_count += 1
+            self.state.cond.notify_all()
+        self.study.redraw()  # the current t_sp marked on the last study
+        self.robustness.redraw()  # its flights hidden once they are of an earlier design
+        self._keep_within_budget()
+        bad = failure_text(snap.metrics)
+        if bad is not None:  # a diverged run must not pass for an improvement
+            self.client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "
+                                         "do not cover this", color="red", auto_close_seconds=10.0)
+
+    def show_analysis(self, design: Any, analysis: dict) -> None:
+        """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""
+        pub = self.state.published
+        if pub is None or pub.settings.design != design:
+            return  # a newer design is on screen; the dispatcher will analyse that one
+        pub.analysis = analysis
+        with self._publish_lock, self.client.atomic():
+            self.analysis.show(pub, self.compare.current)
+
+    def redraw_overlays(self) -> None:
+        """The baseline (pinned, cleared, shown or hidden) redrawn from what the Compare panel holds:
+        no design, no flight."""
+        with self._publish_lock, self.client.atomic():
+            self._draw_overlays()
+            self.compare.refresh(bool(self.playback.show_single.value))
+
+    def _draw_overlays(self) -> None:
+        """The time plots (the run, the single-rate run and the baseline overlaid, failure mark, playback
+        cursor) and the baseline in 3-D."""
+        snap = self.compare.current
+        if snap is None:
+            return
+        base = self.compare.shown_baseline
+        base_run = base.run if base is not None else None  # None when dropped past the memory budget
+        self.scene.show_baseline(base_run)
+        overlays = {"single": snap.single_run, "baseline": base_run}
+        self.analysis.draw_runs(snap.run, overlays, snap.metrics.failure_t_s, self.playback.t)
+
+    def tick(self, dt: float) -> None:
+        """Advance the playback by ``dt`` s of wall time (the dashboard's playback thread calls it)."""
+        self.playback.tick(dt)

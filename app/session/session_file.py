@@ -1,0 +1,245 @@
+"""Dashboard sessions as TOML: the full settings (mission, sensors, weights, alpha grid) to a file and back.
+
+Schema (``format = "mrtrack-session-1"``)::
+
+    format = "mrtrack-session-1"
+    single_rate = false
+    [mission]                      # the mission file schema (core.mission), as a sub-table
+    name = "paper-ramp"
+    design_speed = 1.0
+    [[mission.segment]]
+    kind = "line"
+    duration = 20.0
+    speed = 1.0                    # gamma_deg, yaw_rate_deg, psi_ct_deg as in a mission file
+    [sensors]
+    base_period_s = 0.02           # one of the Sensors tab's base ticks
+    position_period_s = 0.4        # 1 to 50 base ticks (the slider's range)
+    noise = false
+    seed = 0
+    noise_v_m_s = 0.02             # the simulated sensor noise, in the Sensors tab's units
+    noise_omega_deg_s = 0.3
+    noise_p_m = 0.1
+    noise_lambda_deg = 0.5
+    [design]
+    alpha_grid_deg = [-50.0, ..., 50.0]
+    [design.weights]               # a weight preset (core.rotorcraft.presets), SI units
+    state = [...]
+
+A loaded file is untrusted: at most :data:`MAX_SESSION_BYTES`, UTF-8 TOML read by ``tomllib``
+(never pickle); an unknown key is named with the closest valid one; the mission and the
+weights go through core's own parsers (mission_from_toml, weights_from_toml) and every value
+through the limits the GUI offers, so a session can hold nothing the controls could not have
+set. Every failure is an InputError naming the file, the key and the limit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from app.session.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, design_config_for, segment_fields
+from core.errors import InputError, did_you_mean, fmt
+from core.flight.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
+from core.rotorcraft.presets import weights_from_toml, weights_to_toml
+from core.toml_input import parse_toml
+
+FORMAT = "mrtrack-session-1"
+MAX_SESSION_BYTES = MAX_FILE_BYTES  # the upload limit of the guard: a 50-segment session takes about 8 kB
+BASE_TICKS = (0.01, 0.02, 0.04)  # the Sensors tab's base ticks
+MAX_POSITION_TICKS = LIMITS["position_ticks"][1]  # the position-period slider's range (one table)
+TOP = ("format", "single_rate", "mission", "sensors", "design")
+SENSOR_KEYS = ("base_period_s", "position_period_s", "noise", "seed", "noise_v_m_s", "noise_omega_deg_s",
+               "noise_p_m", "noise_lambda_deg")
+NOISE_KEYS = SENSOR_KEYS[4:]  # in NOISE_FIELDS' order
+DESIGN_KEYS = ("alpha_grid_deg", "weights")
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        f = float(v)
+        return repr(f) if math.isfinite(f) else ("nan" if f != f else ("inf" if f > 0 else "-inf"))
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)  # JSON's escapes are TOML basic-string escapes
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise InputError(f"{fmt(v)} cannot be written to TOML")
+
+
+def mission_toml(mission: Any, prefix: str = "") -> str:
+    """The mission file (core.mission schema) of ``mission``; ``prefix`` "mission." nests it."""
+    lines = [f"[{prefix[:-1]}]"] if prefix else []
+    lines += [f"name = {_toml_value(mission.name)}", f"design_speed = {_toml_value(mission.design_speed)}"]
+    for seg in mission.segments:
+        f = segment_fields(seg)
+        lines += ["", f"[[{prefix}segment]]"] + [f"{k} = {_toml_value(v)}" for k, v in f.items()
+                                                 if k == "kind" or v != 0 or k in ("duration", "speed")]
+    return "\n".join(lines) + "\n"
+
+
+def session_toml(s: Settings) -> str:
+    """The session file of ``s`` (module docstring); :func:`session_from_toml` reads it back to ``s``."""
+    d = s.design
+    noise = [level / to_si for (_, to_si), level in zip(NOISE_FIELDS, s.noise_std)]
+    out = ["# mrtrack dashboard session: load it on the Compare tab", f"format = {_toml_value(FORMAT)}",
+           f"single_rate = {_toml_value(s.single_rate)}", "", mission_toml(s.mission, "mission."), "[sensors]",
+           f"base_period_s = {_toml_value(d.base_period)}", f"position_period_s = {_toml_value(d.position_period)}",
+           f"noise = {_toml_value(s.noise)}", f"seed = {int(s.seed)}"]
+    out += [f"{k} = {_toml_value(v)}" for k, v in zip(NOISE_KEYS, noise)]
+    out += ["", "[design]", f"alpha_grid_deg = {_toml_value(list(d.alpha_grid_deg))}", "", "[design.weights]",
+            weights_to_toml(d.weights)]
+    return "\n".join(out)
+
+
+def _table(source: str, data: Any, name: str, keys: tuple[str, ...]) -> dict:
+    if not isinstance(data, dict):
+        raise InputError(f"session file {source}: {name} = {fmt(data)} must be a table [{name}]")
+    for key in data:
+        if key not in keys:
+            raise InputError(f"session file {source}: [{name}] unknown key {key!r}: {did_you_mean(key, keys)}")
+    return data
+
+
+def _flat_toml(source: str, name: str, data: dict) -> str:
+    """A flat table (numbers, arrays of numbers) as TOML text again, for core's own parser."""
+    lines = []
+    for k, v in data.items():
+        items = v if isinstance(v, list) else [v]
+        if isinstance(v, dict) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+            raise InputError(f"session file {source}: [{name}] {k} = {fmt(v)} must be a number or an array of numbers")
+        lines.append(f"{k} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def _mission_text(source: str, m: Any) -> str:
+    """The [mission] table as a mission file again (types checked; core.mission validates the rest)."""
+    if not isinstance(m, dict):
+        raise InputError(f"session file {source}: mission = {fmt(m)} must be a table [mission]")
+    lines = []
+    for k, v in m.items():
+        if k == "segment":
+            continue
+        if isinstance(v, (dict, list)):
+            raise InputError(f"session file {source}: [mission] {k} = {fmt(v)} must be a number or a string")
+        lines.append(f"{json.dumps(str(k))} = {_toml_value(v)}")
+    segs = m.get("segment", [])
+    if not isinstance(segs, list):
+        raise InputError(f"session file {source}: [mission] segment = {fmt(segs)} must be [[mission.segment]] tables")
+    if len(segs) > MAX_SEGMENTS:
+        raise InputError(f"session file {source}: [mission] {len(segs)} segments: the limit is {MAX_SEGMENTS}")
+    for seg in segs:
+        if not isinstance(seg, dict):
+            raise InputError(f"session file {source}: [mission] segment = {fmt(seg)} must be a table")
+        lines.append("[[segment]]")
+        for k, v in seg.items():
+            if isinstance(v, (dict, list)):
+                raise InputError(f"session file {source}: [[mission.segment]] {k} = {fmt(v)} must be a number or a string")
+            lines.append(f"{json.dumps(str(k))} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def _number(source: str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise InputError(f"session file {source}: [sensors] {key} = {fmt(v)} must be a finite number")
+    return float(v)
+
+
+def _bool(source: str, where: str, v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise InputError(f"session file {source}: {where} = {fmt(v)} must be true or false")
+    return v
+
+
+def session_from_toml(text: str | bytes, base: Settings, source: str = "<session>") -> Settings:
+    """Parse a session file (module docstring) into Settings; ``base`` gives what the file leaves out."""
+    data = parse_toml(text, f"session file {source}", MAX_SESSION_BYTES)
+    if data.get("format") != FORMAT:  # first: a mission or weights file loaded here by mistake says so
+        raise InputError(f"session file {source}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
+                         "(is it a mission or a weights file?)")
+    for key in data:
+        if key not in TOP:
+            raise InputError(f"session file {source}: unknown key {key!r}: {did_you_mean(key, TOP)}")
+    single = _bool(source, "single_rate", data.get("single_rate", base.single_rate))
+    mission = base.mission
+    if "mission" in data:
+        try:
+            mission = mission_from_toml(_mission_text(source, data["mission"]), source=source)
+        except InputError as exc:
+            raise InputError(str(exc).replace("mission file", "session file", 1) + " (in [mission])") from None
+        try:
+            check_mission(mission)  # the segment editor's limits
+        except InputError as exc:
+            raise InputError(f"session file {source}: [mission] {exc}") from None
+    sensors = _table(source, data.get("sensors", {}), "sensors", SENSOR_KEYS)
+    design = _table(source, data.get("design", {}), "design", DESIGN_KEYS)
+    d = base.design
+    tick = _number(source, "base_period_s", sensors.get("base_period_s", d.base_period))
+    if not any(abs(tick - b) < 1e-12 for b in BASE_TICKS):
+        raise InputError(f"session file {source}: [sensors] base_period_s = {fmt(tick)} s is not one of "
+                         f"{', '.join(f'{b:g}' for b in BASE_TICKS)} s")
+    period = _number(source, "position_period_s", sensors.get("position_period_s", d.position_period))
+    k = round(period / tick)
+    if not 1 <= k <= MAX_POSITION_TICKS or abs(k * tick - period) > 1e-9 * max(1.0, period):
+        raise InputError(f"session file {source}: [sensors] position_period_s = {fmt(period)} s is not 1 to "
+                         f"{MAX_POSITION_TICKS} base ticks of {tick:g} s")
+    noise = _bool(source, "[sensors] noise", sensors.get("noise", base.noise))
+    seed = sensors.get("seed", base.seed)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise InputError(f"session file {source}: [sensors] seed = {fmt(seed)} must be a whole number")
+    lo, hi = LIMITS["seed"]
+    if not lo <= seed <= hi:
+        raise InputError(f"session file {source}: [sensors] seed = {seed} is outside [{lo}, {hi}]")
+    levels = []
+    for key, (label, to_si), now in zip(NOISE_KEYS, NOISE_FIELDS, base.noise_std):
+        v = _number(source, key, sensors[key]) if key in sensors else now / to_si
+        try:
+            levels.append(check_range(label, v) * to_si)
+        except InputError as exc:
+            raise InputError(f"session file {source}: [sensors] {key}: {exc}") from None
+    weights = d.weights
+    if "weights" in design:
+        w = design["weights"]
+        if not isinstance(w, dict):
+            raise InputError(f"session file {source}: [design] weights = {fmt(w)} must be a table [design.weights]")
+        weights = weights_from_toml(_flat_toml(source, "design.weights", w), source=f"{source} [design.weights]")
+    grid = design.get("alpha_grid_deg", list(d.alpha_grid_deg))
+    if (not isinstance(grid, list) or not 3 <= len(grid) <= 40
+            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and abs(a) < 80 for a in grid)):
+        raise InputError(f"session file {source}: [design] alpha_grid_deg = {fmt(grid)} must be 3 to 40 angles "
+                         "within (-80, 80) deg")
+    try:
+        check_ticks(mission, tick)
+    except InputError as exc:
+        raise InputError(f"session file {source}: {exc}") from None
+    config = design_config_for(mission, d, base_period=tick, position_period=round(k * tick, 12), weights=weights,
+                               alpha_grid_deg=tuple(sorted({float(a) for a in grid})))
+    return dataclasses.replace(base, mission=mission, design=config, noise=noise, seed=int(seed),
+                               noise_std=tuple(levels), single_rate=single)
+
+
+def settings_dict(s: Settings) -> dict:
+    """The session of ``s`` as plain data (the TOML schema above, parsed): what a run export records."""
+    return tomllib.loads(session_toml(s))
+
+
+def save_run(export_dir: Path, stem: str, settings: Settings, run: Any, single_run: Any | None = None) -> list[Path]:
+    """``stem``.npz + .json of ``run`` (core.simulate.SimResult.save), the JSON holding the design
+    settings (``settings``: the session schema) and, when there is one, the single-rate run's files
+    (``stem``-single.npz + .json, named under ``single_rate_run``). Returns the files written."""
+    export_dir.mkdir(parents=True, exist_ok=True)
+    out = list(run.save(str(export_dir / stem)))
+    extra: dict[str, Any] = {"settings": settings_dict(settings)}
+    if single_run is not None:
+        single = list(single_run.save(str(export_dir / f"{stem}-single")))
+        extra["single_rate_run"] = [p.name for p in single]
+        out += single
+    js = out[1]
+    info = json.loads(js.read_text())
+    info.update(extra)
+    js.write_text(json.dumps(info, indent=2, default=str))
+    return out

@@ -1,0 +1,224 @@
+"""The dashboard's state, in one place.
+
+:class:`Settings` is one complete, validated request (a mission, a design
+configuration and the simulation options); it is frozen and hashable, so two
+requests compare by value and a design is cached by its configuration.
+:class:`AppState` holds the newest request, the last published result and the
+bookkeeping the background dispatcher needs; GUI callbacks only call
+:meth:`AppState.request`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from core.errors import InputError
+from core.flight.mission import Mission, Segment, builtin_mission
+from core.limits import SAMPLING
+from core.rotorcraft.design import NOISE_STD
+
+DEFAULT_MISSION = "paper-ramp"
+
+# The one range table: every GUI control's min/max is read from here and the server refuses anything
+# outside it (values from the browser are never trusted: a client can send any number).
+LIMITS = {
+    "duration": (0.1, 600.0),
+    "speed": (0.0, 15.0),
+    "gamma_deg": (-60.0, 60.0),
+    "yaw_rate_deg": (-60.0, 60.0),
+    "psi_ct_deg": (-180.0, 180.0),
+    "base_period": SAMPLING["base_period"],  # core.limits: the same for every front end
+    # the GPS period in base ticks: 2 s at the 0.02 s tick, as far as the GPS-period study (core.limits allows 500)
+    "position_ticks": (1, 100),
+    "png_px": (64, 4096),
+    "seed": (0, 2**31 - 1),
+    "noise v [m/s]": (0.0, 1.0),
+    "noise omega [deg/s]": (0.0, 10.0),
+    "noise p [m]": (0.0, 10.0),
+    "noise lambda [deg]": (0.0, 10.0),
+}
+
+#: what a user reads for a LIMITS key (its GUI label, without the unit); keys not listed are shown as they are
+SHOWN_NAMES = {
+    "duration": "segment duration",
+    "speed": "speed",
+    "gamma_deg": "flight-path angle",
+    "yaw_rate_deg": "yaw rate",
+    "psi_ct_deg": "psi_CT",
+    "base_period": "base tick",
+    "position_ticks": "GPS period",
+    "png_px": "PNG size",
+}
+
+#: the Sensors tab's noise fields: label, factor from the shown unit to SI
+NOISE_FIELDS = (("noise v [m/s]", 1.0), ("noise omega [deg/s]", math.pi / 180), ("noise p [m]", 1.0),
+                ("noise lambda [deg]", math.pi / 180))
+
+#: decimals a number box in a unit shows and takes (the Sensors tab's noise levels, the Design tab's
+#: weights); viser would derive them from the step (3 for 1e-3) and show 0.0001 as 0
+BOX_DECIMALS = 10
+
+
+def box_number(x: float) -> float:
+    """``x`` as a number box in a unit shows it: 6 significant digits (both tabs, so that one
+    quantity reads as one number)."""
+    return float(f"{float(x):.6g}")
+
+
+def check_range(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float within LIMITS[name]; InputError naming the value and the limit otherwise."""
+    lo, hi = LIMITS[name]
+    shown = SHOWN_NAMES.get(name, name)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{shown} = {value!r} is not a number") from None
+    if not math.isfinite(v) or not lo <= v <= hi:
+        raise InputError(f"{shown} = {value!r}{unit} is outside the allowed range [{lo:g}, {hi:g}]{unit}")
+    return v
+
+
+def check_alpha(mission: Mission, alpha_grid_deg: tuple[float, ...]) -> Mission:
+    """Refuse a mission with a flight-path angle outside the design grid's range (the family is
+    designed, and valid, there only): checked when the edit arrives, so that the refused value never
+    becomes the request that later edits build on."""
+    lo, hi = math.radians(min(alpha_grid_deg)), math.radians(max(alpha_grid_deg))
+    mission.check_alpha_range(lo, hi)
+    return mission
+
+
+def segment_from_fields(d: dict[str, Any]) -> Segment:
+    """A Segment from the GUI's fields (degrees at the edge, radians inside); every value checked here."""
+    kind = str(d.get("kind", ""))
+    if kind not in ("line", "helix"):
+        raise InputError(f"segment kind = {kind!r} is unknown: use line or helix")
+    duration = d.get("duration")
+    if isinstance(duration, (int, float)) and duration <= 0:
+        raise InputError(f"segment duration = {duration} s must be positive")
+    yaw = math.radians(check_range("yaw_rate_deg", d.get("yaw_rate_deg", 0.0), " deg/s")) if kind == "helix" else 0.0
+    return Segment(
+        kind=kind,
+        duration=check_range("duration", duration, " s"),
+        speed=check_range("speed", d.get("speed"), " m/s"),
+        gamma=math.radians(check_range("gamma_deg", d.get("gamma_deg", 0.0), " deg")),
+        yaw_rate=yaw,
+        psi_ct=math.radians(check_range("psi_ct_deg", d.get("psi_ct_deg", 0.0), " deg")),
+    )
+
+
+def check_mission(mission: Mission) -> Mission:
+    """Refuse a mission (an upload, or an edit) that the segment editor could not have made: each
+    segment within LIMITS, the design speed within the speed limit. Core's own bounds (segments,
+    total time, ticks) hold already."""
+    check_range("speed", mission.design_speed, " m/s")
+    for i, seg in enumerate(mission.segments):
+        try:
+            segment_from_fields(segment_fields(seg))
+        except InputError as exc:
+            raise InputError(f"mission {mission.name!r}: segment {i + 1}: {exc}") from None
+    return mission
+
+
+def segment_fields(s: Segment) -> dict[str, Any]:
+    """The GUI's fields of a Segment (degrees)."""
+    return {
+        "kind": s.kind,
+        "duration": float(s.duration),
+        "speed": float(s.speed),
+        "gamma_deg": math.degrees(s.gamma),
+        "yaw_rate_deg": math.degrees(s.yaw_rate),
+        "psi_ct_deg": math.degrees(s.psi_ct),
+    }
+
+
+def design_config_for(mission: Mission, base: Any | None = None, **changes: Any) -> Any:
+    """The DesignConfig for ``mission``: ``base`` (or the defaults) with the mission's design point and ``changes``."""
+    from core.rotorcraft.design import DesignConfig
+
+    point = {"speed": float(mission.design_speed), "yaw_rate": float(mission.design_yaw_rate),
+             "psi_ct": float(mission.design_psi_ct)}
+    point.update(changes)
+    if base is None:
+        return DesignConfig(**point)
+    return dataclasses.replace(base, **point)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """One complete request: what to design (``design``) and how to fly it."""
+
+    mission: Mission
+    design: Any  # core.rotorcraft.design.DesignConfig
+    noise: bool = False
+    seed: int = 0
+    noise_std: tuple[float, float, float, float] = NOISE_STD  # v m/s, omega rad/s, p m, lambda rad
+    single_rate: bool = False
+
+    @classmethod
+    def initial(cls, mission_name: str = DEFAULT_MISSION) -> Settings:
+        from core.rotorcraft.presets import START_PRESET, load_weights
+
+        m = builtin_mission(mission_name)
+        # the single-rate twin flown from the start: the first view shows what the slower GPS costs
+        return cls(m, design_config_for(m, weights=load_weights(START_PRESET)), single_rate=True)
+
+    def single_rate_design(self) -> Any:
+        """The comparison design: every channel, position included, sampled at the base tick."""
+        return self.design.single_rate()
+
+
+@dataclass
+class Published:
+    """The last good result, everything the scene and the plots show."""
+
+    request_id: int
+    settings: Settings
+    family: Any
+    run: Any
+    single_run: Any | None
+    analysis: dict | None = None  # {"dense": (alphas, radii), "table1": (periods, norms)} when computed
+    designed: bool = False
+    elapsed_s: float = 0.0
+
+
+@dataclass
+class AppState:
+    """One session's newest request, its published result and progress (guarded by ``cond``, which the
+    sessions share with app.worker.Dispatcher: make one with Dispatcher.new_state)."""
+
+    requested: Settings
+    request_id: int = 0
+    published: Published | None = None
+    busy: bool = False
+    progress: float = 0.0
+    progress_text: str = ""
+    last_error: str | None = None
+    requested_at: float = 0.0  # time.monotonic() of the newest request: the dispatcher serves the oldest first
+    cond: threading.Condition = field(default_factory=threading.Condition, repr=False)
+
+    def request(self, settings: Settings) -> int:
+        """Record ``settings`` as the newest request (older pending ones are dropped); returns its id."""
+        with self.cond:
+            if settings == self.requested and self.request_id > 0:
+                return self.request_id
+            self.requested = settings
+            self.request_id += 1
+            self.requested_at = time.monotonic()
+            self.cond.notify_all()
+            return self.request_id
+
+    def update(self, **changes: Any) -> int:
+        """Request the current settings with ``changes`` applied (read-modify-write under the lock)."""
+        with self.cond:
+            return self.request(dataclasses.replace(self.requested, **changes))
+
+    def update_design(self, **changes: Any) -> int:
+        """Request the current settings with the DesignConfig fields ``changes`` replaced."""
+        with self.cond:
+            design = dataclasses.replace(self.requested.design, **changes)
+            return self.request(dataclasses.replace(self.requested, design=design))

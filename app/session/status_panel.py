@@ -1,0 +1,123 @@
+"""The block above the tabs: the status line (what is on screen, how well both runs track, what runs
+now), the |p_E|(t) strip of both runs, and the 3-D view's legend.
+
+The status block stays at the top of the panel when it scrolls (PAGE_CSS) and keeps its height: the
+line that says what runs now is always there ("ready" when nothing runs), so the controls below never
+jump while analyses come and go.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from app.server.guard import md_text
+from app.session.compare import failure_text, level_norm
+from app.view.plot_data import NO_LEGEND, STRIP_SERIES, strip_data
+from core import style
+
+#: marks the status block, for PAGE_CSS
+STATUS_MARK = "<span id='status'></span>"
+#: the status block stays at the top of the GUI panel when the panel scrolls (its wrappers must not clip);
+#: a uPlot legend row of class NO_LEGEND is hidden (an overlaid run is listed once, app.plot_data), and the
+#: legends' type is small enough for a plot's channels and both overlaid runs on one line
+PAGE_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) "
+            "{ overflow: clip !important; min-width: 0; }"
+            ".mantine-ScrollArea-viewport div:has(> p #status)"
+            " { position: sticky; top: 0; z-index: 4; background: var(--mantine-color-body, #fff);"
+            " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }"
+            f".u-legend .{NO_LEGEND} {{ display: none; }}"
+            ".uplot .u-legend .u-series > * { padding: 0 1px; } .uplot .u-legend .u-series { margin-right: 0.3em; }"
+            "</style>")
+STRIP_HEIGHT = 130  # the |p_E|(t) strip under the status line [px]
+#: what runs now: one line whatever its length (cut with an ellipsis), so the block never changes height
+BUSY_STYLE = ("display:inline-block;max-width:100%;white-space:nowrap;overflow:hidden;text-overflow:ellipsis;"
+              "vertical-align:bottom")
+STARTING = "**starting:** designing the paper-ramp family ..."
+
+
+def tracking_text(snap: Any, position_period: float) -> str:
+    """The status line's tracking metric: RMS and peak |p_E| of the multi-rate run and, when flown, of the
+    single-rate run, with their ratio (what the slower GPS costs); core.metrics computed them."""
+    m = snap.metrics
+    text = (f"tracking, RMS / peak |p_E|: multi-rate <span id='rms-multi'>{m.rms_p_E_m:.3g}</span> / "
+            f"{m.peak_p_E_m:.3g} m")
+    s = snap.single_metrics
+    if s is None:
+        return text + " (turn on the single-rate run to compare)"
+    ratio = m.rms_p_E_m / s.rms_p_E_m if s.rms_p_E_m > 0 else math.inf
+    return (text + f", single-rate <span id='rms-single'>{s.rms_p_E_m:.3g}</span> / {s.peak_p_E_m:.3g} m: "
+            f"**<span id='rms-ratio'>{ratio:.3g}</span>x** the RMS error with GPS every {position_period:g} s")
+
+
+def status_text(pub: Any, snap: Any | None) -> str:
+    """The status line of result ``pub`` (app.state.Published); ``snap`` is its app.compare.Snapshot (its
+    metrics), or None while it is not the one the Compare panel holds."""
+    s, run, fam = pub.settings, pub.run, pub.family
+    d = s.design
+    lo, hi = (math.degrees(v) for v in fam.alpha_range)
+    single = f" | single-rate: {md_text(pub.single_run.status)}" if pub.single_run is not None else ""
+    ours = snap is not None and snap.run is run
+    bad = failure_text(snap.metrics) if ours else None
+    flight = (f"run: **{md_text(run.status)}**" if bad is None else
+              f"<span id='flight-failed' style='color:{style.hex_color('failure')}'>"
+              f"**flight (truth model): {md_text(bad)}**</span>")
+    return (
+        f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, GPS every {d.position_period:g} s  \n"
+        + (tracking_text(snap, d.position_period) + "  \n" if ours else "")
+        + f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | {flight}{single}  \n"
+        f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
+        f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
+        f"result <span id='result'>{pub.request_id}</span>"
+    )
+
+
+def legend_html() -> str:
+    """The 3-D view's legend, fixed at the bottom left of the window over the scene (above viser's axes
+    gizmo; notifications come at the top left and must not hide it), in core.style's colours: line
+    swatches for the paths (each run's dash), a dot for the GPS fixes."""
+    rows = []
+    for role in ("reference", "multirate", "single", "baseline", "gps"):
+        c = style.hex_color(role)
+        if role == "gps":
+            swatch = (f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};"
+                      "margin:0 9px'></span>")
+        else:
+            line = {"single": "dashed", "baseline": "dotted"}.get(role, "solid")
+            swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
+        rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
+    return (PAGE_CSS + "<div id='legend3d' style='position:fixed;left:12px;bottom:122px;z-index:5;padding:6px 10px;"
+            "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
+            + "".join(rows) + "</div>")
+
+
+class StatusPanel:
+    """The status block, the strip and the legend, built at the top of the GUI panel."""
+
+    def __init__(self, gui: Any) -> None:
+        self._main, self._busy = STARTING, ""
+        self.status = gui.add_markdown(self._text())
+        # the first view's strip: |p_E|(t) of both runs, right under the status line (no scrolling)
+        self.strip = gui.add_uplot((np.array([0.0, 1.0]), np.zeros(2), np.zeros(2)), STRIP_SERIES,
+                                   title="|p_E|(t) [m]", scales={"x": {"time": False, "auto": True}},
+                                   legend={"live": False}, height=STRIP_HEIGHT)
+        self.legend = gui.add_html(legend_html())
+
+    def _text(self) -> str:
+        busy = f"*working: {self._busy}*" if self._busy else "ready"
+        return STATUS_MARK + self._main + f"  \n<span id='busy' style='{BUSY_STYLE}'>{busy}</span>"
+
+    def show_progress(self, busy: bool, fraction: float, text: str) -> None:
+        """What runs now, in the status block's last line (one line, always there)."""
+        pct = float(np.clip(100.0 * fraction, 0.0, 100.0))
+        self._busy = f"{md_text(text)} ({pct:.0f} %)" if busy else ""
+        self.status.content = self._text()
+
+    def show(self, pub: Any, snap: Any | None) -> None:
+        """Result ``pub``: the status line and the strip (inside the caller's client.atomic())."""
+        self._main = status_text(pub, snap)
+        self.status.content = self._text()
+        data = strip_data(pub.run, pub.single_run)
+        self.strip.series, self.strip.data = STRIP_SERIES[:len(data)], data

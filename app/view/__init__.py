@@ -1,0 +1,9 @@
+"""What the dashboard draws and exports: the 3-D view, the plots' data, the maneuver GIF, the files.
+
+- ``scene``          the 3-D view (NED shown as (x, -y, -z)) and the helicopter
+- ``view_geometry``  the view frame, the camera and the exaggerated deviation, without viser
+- ``plot_data``      what the uPlot plots draw
+- ``maneuver``       the maneuver GIF (matplotlib)
+- ``export``         sanitized file names, PNG of the view, Fig. 6-8 analogs, run files
+- ``make_mesh``      writes static/helicopter.glb (trimesh)
+"""

@@ -1,0 +1,822 @@
+"""Stabilizing solutions of the periodic Riccati equations (paper Sec. V.D, Eq. 32-33).
+
+Control (backward in time), for the cost sum_k ||C_k x_k + D_k u_k||^2 with
+x_{k+1} = A_k x_k + B_k u_k:
+
+    X_k = A_k' X_{k+1} A_k + C_k'C_k
+          - (A_k' X_{k+1} B_k + C_k'D_k)(D_k'D_k + B_k' X_{k+1} B_k)^{-1}(.)'
+
+Filter (forward in time), for x_{k+1} = A_k x_k + B_k w_k, y_k = C_k x_k + D_k w_k:
+
+    Y_{k+1} = A_k Y_k A_k' + B_k B_k'
+              - (A_k Y_k C_k' + B_k D_k')(D_k D_k' + C_k Y_k C_k')^{-1}(.)'
+
+When a stabilizing solution exists (the solution with every closed-loop
+multiplier of A_k + B_k F_k inside the unit circle). Exactly when, at once:
+  (i)   D_k'D_k is nonsingular at every tick ("input weight full rank");
+  (ii)  (A, B) is stabilizable (PBH on the lift, Lemma III.1);
+  (iii) no mode of the lifted pair on the unit circle is unobservable from
+        the cost once the cross term is removed, i.e. no eigenvalue z, |z| = 1,
+        of A~ = A_bar - B_bar D_bar^+ C_bar with [A~ - zI; C~] rank deficient,
+        C~ = (I - D_bar D_bar^+) C_bar (an invariant zero of the lifted system
+        on the circle). Unobservable modes off the circle are allowed, stable
+        or not: the solution then stabilizes what the cost does not see.
+The filter equation is the dual: D_k D_k' nonsingular, (C, A) detectable, no
+unit-circle mode that the noise does not excite. When one fails, the
+SynthesisError names it with its evidence (tick and rank; the uncontrollable
+multiplier; the unit-circle mode and the states it lies in); a failure with
+all three holding says so instead ("riccati solver"): no condition that
+holds is ever blamed.
+
+Method (Bittanti & Colaneri, "Periodic Systems", 2009,
+ch. 13). Which path runs when:
+
+1. Always first, the fast path: each tick's Riccati map is written
+   X -> H_k + At_k' X (I + G_k X)^{-1} At_k (the cross term removed by a QR of
+   D_k; G_k = Bt_k Bt_k' of rank m_k) and the h maps are composed into the
+   one-period map X_h -> X_0, one tick at a time through the Woodbury
+   identity (an m_k x m_k Cholesky per tick), the condensed form of the DARE
+   of the lifted problem (Eq. 13 applied to the cost) without the lifted
+   matrices. Its stabilizing fixed point X_0 is
+   found by structure-preserving doubling (Chu, Fan, Lin & Wang 2004), and
+   one backward pass in Joseph form (A + B F)' X (A + B F) + (C + D F)'(C + D F),
+   symmetrized, gives every other tick (the pass contracts errors along the
+   closed loop: the divergence of the plain recursion iterated from a guess cannot occur).
+   Doubling starts from H = C~'C~, so it needs (C~, A~) detectable, more than
+   (iii): it fails when D is square (C~ = 0), when an unstable mode is unseen
+   by the cost, or when the closed loop is within 1e-10 of the circle.
+2. When any step of the fast path fails (a Cholesky factor of the period
+   map or of the backward pass that is not positive definite, a singular LU
+   in the doubling or in the gains, a non-finite value, doubling that does
+   not converge) or it returns a non-stabilizing X (:func:`_fast_path`), or
+   when its X, after the Newton refinement of item 3, still has a residual
+   above WARN_ABOVE (the doubling lost accuracy: seen on a random plant whose
+   D21 has relative singular value 1.6e-11 at one sampled tick, residual
+   0.13, tests/test_h2syn_random.py; the better of the two results,
+   stabilizing first, then by residual, is kept): the lifted-DARE start.
+   scipy's solve_discrete_are of the lifted problem at phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
+   which needs only (i)-(iii), then the same backward pass. Chosen by
+   measurement over the condensed n x n DARE (A = Ac, B B' = Gc, Q = Hc):
+   the condensed Gram matrix Gc squares B_bar's small singular values, and
+   on the paper-sized plant with a square D12 scipy refused it outright,
+   elsewhere it started 0.95 off and needed 7 Newton steps where the lifted
+   start needed none (benchmarks/results/h2syn_fallback_choice.txt). Its
+   cost is one lifted DARE: at the paper's size (pencil of order 2n + h m =
+   136) the whole h2syn takes 2 to 4 times as long as on the fast path
+   (benchmarks/bench_h2syn.py, the two timed interleaved on a loaded
+   machine; README.md).
+3. Accuracy, on every path: the relative residual of every tick,
+   ||X_k - Ric_k(X_{k+1})||_F / (||X_k|| + ||A'X_{k+1}A|| + ||C'C|| + ||G H^-1 G'||)
+   (Frobenius norms, G = A'X_{k+1}B + C'D, H = D'D + B'X_{k+1}B), is
+   evaluated in the plain form, a formula other than the Joseph form the
+   solution was built with. Above REFINE_ABOVE = 1e-10, Newton (Hewer)
+   steps in correction form follow (:func:`_newton`) until the residual
+   stops falling. Still above WARN_ABOVE = 1e-8, the result carries
+   ``warning`` and an :class:`core.errors.AccuracyWarning` is issued that
+   names the residual and the tick.
+4. A closed-loop multiplier within NEAR_CIRCLE = 1e-6 of the circle
+   triggers test (iii) on the lifted data: a double pencil eigenvalue on
+   the circle splits by about sqrt(eps) in round-off, and either start may
+   then return a "stabilizing" X for a problem that has none (seen on the
+   helicopter's G_a with only the position weighted). If (iii) fails, the
+   result is refused.
+
+Numerically weak where the lift is: for long periods with strongly
+unstable A_k the composed map and the lifted DARE, like Phi(h, 0), are
+badly conditioned (a periodic Schur method would not be); the residuals
+and Newton refinement catch and repair what is lost, as far as a
+stabilizing start is found. :func:`lifted_control_dare` keeps the naive
+route (scipy's DARE of the lifted problem at one phase) for cross-checks.
+
+The measurement dimension may change from tick to tick (multi-rate sampling):
+B, C and D are given as lists whose k-th entries may have different numbers
+of columns (control) or rows (filter).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.linalg import lapack
+
+from core.errors import AccuracyWarning, InputError, SynthesisError
+from core.periodic.systems import _lift_blocks, _pbh_failures, _stein_doubling
+
+__all__ = ["ControlRiccati", "FilterRiccati", "solve_control_riccati", "solve_filter_riccati", "lifted_control_dare",
+           "REFINE_ABOVE", "WARN_ABOVE"]
+
+
+#: Newton refinement runs when the largest relative residual exceeds this.
+REFINE_ABOVE = 1e-10
+#: A solution whose largest relative residual still exceeds this after refinement carries a warning.
+WARN_ABOVE = 1e-8
+#: A closed-loop multiplier this close to the unit circle triggers the unit-circle-mode test.
+NEAR_CIRCLE = 1e-6
+#: At most this many Newton steps; they stop earlier once a step no longer lowers the residual.
+MAX_NEWTON = 30
+
+
+@dataclass(frozen=True)
+class ControlRiccati:
+    """Stabilizing periodic solution of the control Riccati equation.
+
+    X: (h, n, n), X[k] = X_k. F[k]: (m_k, n), the optimal gain u_k = F_k x_k.
+    H[k] = D_k'D_k + B_k' X_{k+1} B_k.
+    residuals: (h,), the relative residual of the equation at each tick k,
+    ||X_k - Ric_k(X_{k+1})||_F / (||X_k||_F + ||A_k'X_{k+1}A_k||_F + ||C_k'C_k||_F
+    + ||G_k H_k^{-1} G_k'||_F), G_k = A_k'X_{k+1}B_k + C_k'D_k, evaluated in the
+    plain (not the Joseph) form, so it is an independent check of the returned X.
+    ``residual`` is their maximum. closed_loop_radius: largest multiplier
+    modulus of A_k + B_k F_k. method: "doubling" or "lifted DARE" (the start),
+    newton_steps: Newton refinement steps taken after it. warning: the text of
+    the AccuracyWarning issued when ``residual`` > WARN_ABOVE, else None.
+    """
+
+    X: np.ndarray
+    F: list[np.ndarray]
+    H: list[np.ndarray]
+    residuals: np.ndarray
+    closed_loop_radius: float
+    method: str = "doubling"
+    newton_steps: int = 0
+    warning: str | None = None
+
+    @property
+    def residual(self) -> float:
+        return float(np.max(self.residuals))
+
+
+@dataclass(frozen=True)
+class FilterRiccati:
+    """Stabilizing periodic solution of the filter Riccati equation.
+
+    Y: (h, n, n), Y[k] = Y_k, the one-step prediction error covariance at
+    tick k. L[k]: (n, p_k), the predictor gain (A_k Y_k C_k' + B_k D_k') W_k^{-1}.
+    W[k] = D_k D_k' + C_k Y_k C_k'. closed_loop_radius: largest multiplier
+    modulus of A_k - L_k C_k. residuals[k]: the relative residual (as in
+    :class:`ControlRiccati`) of the step Y_k -> Y_{k+1}; residual, method,
+    newton_steps, warning as there.
+    """
+
+    Y: np.ndarray
+    L: list[np.ndarray]
+    W: list[np.ndarray]
+    residuals: np.ndarray
+    closed_loop_radius: float
+    method: str = "doubling"
+    newton_steps: int = 0
+    warning: str | None = None
+
+    @property
+    def residual(self) -> float:
+        return float(np.max(self.residuals))
+
+
+_CONTROL_TERMS = {
+    "what": "control Riccati equation",
+    "pair": "(A, B)",
+    "stab": "stabilizable",
+    "verb": "cannot be moved by the input",
+    "rank": "D'D (the weight on the control input) is singular at tick {k}: rank {r} < {m} inputs",
+    "rank_cond": "input weight full rank",
+    "circle": "the cost does not see the mode z = {z} (|z| = {a:.9f}) of (A, B, C, D)",
+    "circle_hint": "weight it in the cost (an invariant zero of (A, B, C, D) on the unit circle)",
+    "state": "state",
+}
+_FILTER_TERMS = {
+    "what": "filter Riccati equation",
+    "pair": "(C, A)",
+    "stab": "detectable",
+    "verb": "is not seen by the measurements",
+    "rank": "D D' (the noise on the sampled measurements) is singular at tick {k}: rank {r} < {m} measured channels",
+    "rank_cond": "measurement noise full rank",
+    "circle": "the noise does not excite the mode z = {z} (|z| = {a:.9f}) of (A, B, C, D)",
+    "circle_hint": "add noise that reaches it (an invariant zero of (A, B, C, D) on the unit circle)",
+    "state": "state",
+}
+
+
+def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.ndarray:
+    """X_phase from the DARE of the lifted LQ problem at ``phase`` (one DARE, Eq. 13).
+
+    The lifted cost over one period is ||C_bar x + D_bar u_bar||^2, so X_phase
+    solves A_bar'XA_bar - X - (A_bar'XB_bar + S)(R + B_bar'XB_bar)^{-1}(.)' + Q = 0
+    with Q = C_bar'C_bar, S = C_bar'D_bar, R = D_bar'D_bar. This is the naive
+    route when called at every phase; the tests and the benchmark use it as the
+    independent reference (:func:`solve_control_riccati` does not call it). Raises numpy/scipy LinAlgError
+    or ValueError when scipy finds no
+    stabilizing solution.
+    """
+    h = len(A)
+    idx = [(phase + i) % h for i in range(h)]
+    Abar, Bbar, Cbar, Dbar = _lift_blocks([A[i] for i in idx], [B[i] for i in idx], [C[i] for i in idx], [D[i] for i in idx])
+    X = sla.solve_discrete_are(Abar, Bbar, Cbar.T @ Cbar, Dbar.T @ Dbar, s=Cbar.T @ Dbar)
+    return 0.5 * (X + X.T)
+
+
+def _radius(Acl: Sequence[np.ndarray]) -> float:
+    Phi = np.eye(Acl[0].shape[0])
+    for M in Acl:
+        Phi = M @ Phi
+    return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+
+
+def _check_inputs(A, B, C, D) -> int:
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 3 or A.shape[1] != A.shape[2] or A.shape[0] < 1:
+        raise InputError(f"Riccati: A must be (h, n, n) with h >= 1, got shape {A.shape}")
+    h, n = A.shape[0], A.shape[1]
+    for name, M in (("B", B), ("C", C), ("D", D)):
+        if len(M) != h:
+            raise InputError(f"Riccati: {name} has period {len(M)} but A has period {h} "
+                             f"(give {name} as (h, rows, cols) or a list of h matrices)")
+    for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+        if not (isinstance(M, np.ndarray) and M.ndim == 3) and any(
+                (m.ndim if isinstance(m, np.ndarray) else np.ndim(m)) != 2 for m in M):
+            k = next(k for k, m in enumerate(M) if np.ndim(m) != 2)
+            raise InputError(f"Riccati: {name} at tick {k} must be a matrix, got shape {np.shape(M[k])}")
+        # one vectorized screen over all ticks (this check runs on every solve)
+        flat = M.ravel() if isinstance(M, np.ndarray) else np.concatenate([np.ravel(m) for m in M])
+        if not np.isfinite(flat).all():
+            k = next(k for k, m in enumerate(M) if not np.all(np.isfinite(m)))
+            raise InputError(f"Riccati: {name} at tick {k} holds a non-finite value")
+    for k in range(h):
+        if B[k].shape[0] != n or C[k].shape[1] != n or D[k].shape != (C[k].shape[0], B[k].shape[1]):
+            raise InputError(
+                f"Riccati: inconsistent shapes at tick {k}: A {A[k].shape}, B {B[k].shape}, C {C[k].shape}, D {D[k].shape}"
+            )
+    return h
+
+
+def _groups(B, C) -> dict[tuple, list[int]]:
+    """Ticks grouped by the sizes of (B_k, C_k), so that per-tick factorizations run batched."""
+    out: dict[tuple, list[int]] = {}
+    for k in range(len(B)):
+        out.setdefault((B[k].shape[1], C[k].shape[0]), []).append(k)
+    return out
+
+
+def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
+    """(k, rank, m) for the first tick whose D_k lacks full column rank (at 1e-12 of its largest singular value)."""
+    bad = []
+    for (m, _p), ks in groups.items():
+        if m == 0:
+            continue
+        sv = np.linalg.svd(np.stack([D[k] for k in ks]), compute_uv=False)  # (len(ks), min(p, m))
+        r = np.sum(sv > 1e-12 * np.maximum(sv[:, :1], 1e-300), axis=1) if sv.shape[1] else np.zeros(len(ks), int)
+        bad += [(k, int(rk), m) for k, rk in zip(ks, r) if rk < m]
+    return min(bad) if bad else None
+
+
+def _condense(A, B, C, D, groups) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned as (At, Bt, H).
+
+    With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,
+    Bt = B R1^{-1} (so G = Bt Bt' = B (D'D)^{-1} B', kept factored: its rank
+    is the tick's input count), H = C'(I - D (D'D)^{-1} D') C, the last formed
+    as a Gram matrix of the projected C so that it stays positive
+    semidefinite. Batched over the ticks of equal sizes.
+    """
+    out: list = [None] * len(A)
+    for (m, _p), ks in groups.items():
+        Ak, Bk, Ck = np.stack([A[k] for k in ks]), np.stack([B[k] for k in ks]), np.stack([C[k] for k in ks])
+        if m == 0:
+            maps = zip(Ak, Bk, np.swapaxes(Ck, 1, 2) @ Ck)
+        else:
+            Q1, R1 = np.linalg.qr(np.stack([D[k] for k in ks]))
+            BR = np.swapaxes(np.linalg.solve(np.swapaxes(R1, 1, 2), np.swapaxes(Bk, 1, 2)), 1, 2)  # B R1^{-1}
+            QC = np.swapaxes(Q1, 1, 2) @ Ck
+            Cp = Ck - Q1 @ QC
+            maps = zip(Ak - BR @ QC, BR, np.swapaxes(Cp, 1, 2) @ Cp)
+        for k, mp in zip(ks, maps):
+            out[k] = mp
+    return out
+
+
+def _sym(M: np.ndarray) -> np.ndarray:
+    return 0.5 * (M + M.T)
+
+
+def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
+    """L^{-1} for the Cholesky factor of a symmetric positive definite S = L L' (lower triangle read).
+
+    Then S^{-1} R = L^{-T} (L^{-1} R) is two matrix products, and
+    M S^{-1} M' = (M L^{-T})(M L^{-T})' is a Gram matrix. Why not
+    np.linalg.solve: at these sizes (S of order 4 to 28, up to 56
+    right-hand sides) OpenBLAS's triangular solves with many right-hand
+    sides cost several times the factorization; dpotrf + dtrtri and two
+    products took 2-10 us against 7-29 us (measured on the design's sizes).
+    The accuracy is that of a Cholesky solve with an explicit triangular
+    inverse: relative error about cond(S) eps, as for LU. Raises
+    LinAlgError when S is not numerically positive definite.
+    """
+    L, info = lapack.dpotrf(S, lower=1, clean=1)
+    if info == 0:
+        L, info = lapack.dtrtri(L, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
+    return L
+
+
+def _compose(outer, inner):
+    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
+
+    With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
+    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides). The
+    doubling step of the structure-preserving doubling algorithm is the
+    composition of a map with itself (Chu, Fan, Lin, Wang, Int. J. Control
+    77(8), 2004).
+    """
+    A1, G1, H1 = outer
+    A2, G2, H2 = inner
+    n = A1.shape[0]
+    WAG = np.linalg.solve(np.eye(n) + G1 @ H2, np.concatenate([A1, G1], axis=1))  # [W^{-1} A1, W^{-1} G1]
+    WA = WAG[:, :n]
+    return A2 @ WA, _sym(G2 + A2 @ WAG[:, n:] @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
+
+
+def _compose_tick(tick, inner):
+    """:func:`_compose` for an outer map of one tick, given factored as (A1, B1, H1) with G1 = B1 B1'.
+
+    Woodbury: W^{-1} = (I + B1 B1' H2)^{-1} = I - B1 S^{-1} B1' H2 and
+    W^{-1} G1 = B1 S^{-1} B1' with S = I + B1' H2 B1 (symmetric positive
+    definite, at least I, of the tick's input size m <= n). With
+    S = L L' and Bl = B1 L^{-T}: W^{-1} A1 = A1 - Bl (H2 Bl)' A1 and
+    G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices. One small Cholesky
+    instead of an LU of the nonsymmetric n x n matrix W.
+    """
+    A1, B1, H1 = tick
+    A2, G2, H2 = inner
+    m = B1.shape[1]
+    if m == 0:
+        return A2 @ A1, G2, H1 + _sym(A1.T @ H2 @ A1)
+    HB = H2 @ B1
+    Lit = _inverse_cholesky(np.eye(m) + B1.T @ HB).T
+    Bl = B1 @ Lit
+    WA = A1 - Bl @ ((HB @ Lit).T @ A1)
+    V = A2 @ Bl
+    return A2 @ WA, G2 + V @ V.T, H1 + _sym(A1.T @ H2 @ WA)
+
+
+def _period_map(maps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H)."""
+    A, B, H = maps[-1]
+    period = (A, _sym(B @ B.T), H)
+    for tick in reversed(maps[:-1]):
+        period = _compose_tick(tick, period)
+    return period
+
+
+def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray | None:
+    """Stabilizing solution of X = H + A' X (I + G X)^{-1} A by doubling, or None.
+
+    Converges quadratically when the closed loop is stable: about
+    log2(log(eps) / log(rho)) steps for closed-loop spectral radius rho, so 17
+    steps even at rho = 0.9999. Returns None when it does not converge
+    (unit-circle eigenvalues, or a loss of stabilizability). maxit = 40 covers
+    rho up to 1 - 1e-10; past that many doublings round-off alone can drive
+    A_k to zero for a unitary A, so more iterations would prove nothing.
+    """
+    with np.errstate(all="ignore"):  # a diverging iteration is detected below, not warned about
+        return _sda_loop(A, G, H, maxit)
+
+
+def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray | None:
+    for _ in range(maxit):
+        try:
+            A, G, Hn = _compose((A, G, H), (A, G, H))
+        except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down
+            return None
+        if not np.all(np.isfinite(Hn)):
+            return None
+        # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
+        # settled H alone is not enough (H = 0 is a fixed point for a zero cost).
+        settled = np.linalg.norm(Hn - H) <= 1e-15 * max(np.linalg.norm(Hn), 1e-300)
+        H = Hn
+        if settled and np.linalg.norm(A) <= 1e-8:
+            return H
+    return None
+
+
+# -- one period of the equation, evaluated --------------------------------------------
+@dataclass(frozen=True)
+class _Evaluation:
+    """F_k, H_k, A_k + B_k F_k and R_k = Ric_k(X_{k+1}) - X_k for a periodic X, with the relative residuals."""
+
+    F: list[np.ndarray]
+    H: list[np.ndarray]
+    Acl: list[np.ndarray]
+    R: list[np.ndarray]
+    residuals: np.ndarray
+
+    @property
+    def worst(self) -> float:
+        return float(np.max(self.residuals))
+
+
+def _padded(A, B, C, D, groups):
+    """(A, B, C, D, mask) stacked over the period, B and D padded with zero columns and C, D with zero rows.
+
+    Zero rows change neither C'C nor C'D; a zero column j of B and D gets 1
+    on the diagonal of H (``mask``), so that its gain row is 0 and G H^{-1} G'
+    is unchanged. One batched evaluation then serves ticks of any size.
+    Filled batched over the ticks of equal sizes (``groups``, :func:`_groups`).
+    """
+    h, n = len(A), A[0].shape[0]
+    m = max(b.shape[1] for b in B)
+    p = max(c.shape[0] for c in C)
+    Bs, Cs, Ds = np.zeros((h, n, m)), np.zeros((h, p, n)), np.zeros((h, p, m))
+    mask = np.zeros((h, m))
+    for (mk, pk), ks in groups.items():
+        Bs[ks, :, :mk] = np.stack([B[k] for k in ks])
+        Cs[ks, :pk] = np.stack([C[k] for k in ks])
+        Ds[ks, :pk, :mk] = np.stack([D[k] for k in ks])
+        mask[ks, mk:] = 1.0
+    return np.asarray(A), Bs, Cs, Ds, mask
+
+
+def _evaluate(A, B, C, D, X: np.ndarray, padded) -> _Evaluation:
+    """The plain-form right-hand side at every tick, from the X_{k+1} given.
+
+    The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
+    :func:`_sweep` builds X with), so that the residual is a check by another
+    formula. Its round-off is of the size of eps times the terms, which is
+    why the residual is normalized by their sum (Benner's relative residual).
+    Batched over the period (``padded``: :func:`_padded` of A, B, C, D).
+    """
+    As, Bs, Cs, Ds, mask = padded
+    h, n, m = Bs.shape
+    At = np.swapaxes(As, 1, 2)
+    Xn = np.concatenate((X[1:], X[:1]))  # X_{k+1}
+    XB = Xn @ Bs
+    Hs = Ds.transpose(0, 2, 1) @ Ds + Bs.transpose(0, 2, 1) @ XB
+    Hs = 0.5 * (Hs + Hs.transpose(0, 2, 1))
+    Hs[:, np.arange(m), np.arange(m)] += mask
+    G = At @ XB + Cs.transpose(0, 2, 1) @ Ds
+    Fs = -np.linalg.solve(Hs, G.transpose(0, 2, 1)) if m else np.zeros((h, 0, n))
+    GHG = -G @ Fs
+    GHG = 0.5 * (GHG + GHG.transpose(0, 2, 1))
+    AXA = At @ Xn @ As
+    CC = Cs.transpose(0, 2, 1) @ Cs
+    R = AXA + CC - GHG - X
+    R = 0.5 * (R + R.transpose(0, 2, 1))
+    fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
+    scale = fro(X) + fro(AXA) + fro(CC) + fro(GHG)
+    res = np.divide(fro(R), scale, out=np.zeros(h), where=scale > 0)
+    widths = [b.shape[1] for b in B]
+    F = [Fs[k, :widths[k]] for k in range(h)]
+    H = [Hs[k, :widths[k], :widths[k]] for k in range(h)]
+    Acl = list(As + Bs @ Fs)
+    return _Evaluation(F, H, Acl, list(R), res)
+
+
+def _sweep(A, B, C, D, X0: np.ndarray, groups) -> np.ndarray:
+    """X_{h-1}, ..., X_0 from X_h = X0 by one backward pass in Joseph form, symmetrized.
+
+    (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
+    symmetric positive semidefinite by construction, and the pass contracts
+    errors along the closed loop. D'D and D'C are formed
+    before the pass, batched over the ticks of equal sizes (``groups``).
+    Raises LinAlgError when some D'D + B'XB is not positive definite (X far
+    from a solution).
+    """
+    h, n = len(A), A[0].shape[0]
+    DD: list = [None] * h
+    DC: list = [None] * h
+    for ks in groups.values():
+        Dt = np.swapaxes(np.stack([D[k] for k in ks]), 1, 2)
+        for k, dd, dc in zip(ks, Dt @ np.stack([D[k] for k in ks]), Dt @ np.stack([C[k] for k in ks])):
+            DD[k], DC[k] = dd, dc
+    X = np.empty((h, n, n))
+    Xn = X0
+    for k in range(h - 1, -1, -1):
+        Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
+        if Bk.shape[1]:
+            XB = Xn @ Bk
+            Lit = _inverse_cholesky(DD[k] + Bk.T @ XB).T  # H_k = D'D + B'XB = L L'
+            Fk = -Lit @ (Lit.T @ (XB.T @ Ak + DC[k]))
+            Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
+        else:
+            Acl, Ccl = Ak, Ck
+        Xk = Acl.T @ Xn @ Acl + Ccl.T @ Ccl
+        Xn = X[k] = 0.5 * (Xk + Xk.T)
+    return X
+
+
+def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | None:
+    """Delta_k = Acl_k' Delta_{k+1} Acl_k + R_k, h-periodic; None unless the closed loop is stable.
+
+    Condensed to Delta_0 = Psi' Delta_0 Psi + sum_k Psi_k' R_k Psi_k with
+    Psi_k = Acl_{k-1} ... Acl_0, Psi = Psi_h (Smith doubling, scipy's Stein
+    solver as fallback), then one backward pass.
+    """
+    h, n = len(Acl), Acl[0].shape[0]
+    Psi = np.eye(n)
+    W = np.zeros((n, n))
+    for k in range(h):
+        W += Psi.T @ R[k] @ Psi
+        Psi = Acl[k] @ Psi
+    if not np.all(np.isfinite(Psi)) or np.max(np.abs(np.linalg.eigvals(Psi))) >= 1.0:
+        return None
+    D0, _ = _stein_doubling(Psi.T, W)  # stability decided above
+    if D0 is None:
+        D0 = sla.solve_discrete_lyapunov(Psi.T, W)
+    Dl = np.empty((h, n, n))
+    Dn = 0.5 * (D0 + D0.T)
+    for k in range(h - 1, -1, -1):
+        Dk = Acl[k].T @ Dn @ Acl[k] + R[k]
+        Dn = Dl[k] = 0.5 * (Dk + Dk.T)
+    return Dl
+
+
+def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evaluation, int]:
+    """Newton (Hewer) refinement of a stabilizing X in correction form, while it helps.
+
+    Each step solves the periodic Stein equation of the current closed loop
+    for the correction, Delta_k = Acl_k' Delta_{k+1} Acl_k + R_k (the
+    derivative of the Riccati map at the optimal gain is Acl' . Acl), which
+    converges quadratically to the stabilizing solution from a stabilizing
+    start (Hewer 1971; Bittanti & Colaneri 2009, ch. 13), monotonically
+    (each step is the cost of the previous step's gain), so far from the
+    solution a step may only halve the error. Stops below REFINE_ABOVE / 100,
+    after MAX_NEWTON steps, or as soon as a step does not lower the residual
+    (round-off reached) or cannot be taken (a LinAlgError or a non-finite
+    correction); the best iterate is kept.
+    """
+    steps = 0
+    while ev.worst > REFINE_ABOVE * 1e-2 and steps < MAX_NEWTON:
+        try:
+            with np.errstate(all="ignore"):
+                Dl = _periodic_stein(ev.Acl, ev.R)
+                if Dl is None or not np.all(np.isfinite(Dl)):
+                    break
+                Xn = X + Dl
+                evn = _evaluate(A, B, C, D, Xn, padded)
+        except (np.linalg.LinAlgError, ValueError):  # a step that cannot be taken does not help either
+            break
+        steps += 1
+        if not evn.worst < ev.worst:  # round-off reached (or a non-finite step): keep the better iterate
+            break
+        X, ev = Xn, evn
+    return X, ev, steps
+
+
+# -- the fast path -----------------------------------------------------------------------
+def _fast_path(A, B, C, D, groups, padded) -> tuple[np.ndarray, _Evaluation, float] | None:
+    """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None.
+
+    Every linear-algebra step of the path runs inside one guard: the
+    condensation (a triangular solve per tick), the period map and its
+    per-tick Woodbury Cholesky factors, the doubling (an LU per step), the
+    backward pass (a Cholesky per tick) and the gains of the evaluation
+    (batched LU). A LinAlgError from any of them, a non-finite value
+    anywhere (overflow of the composed map for strongly unstable A_k) or a
+    closed loop that is not stable returns None, and the caller takes the
+    lifted-DARE start (item 2): the fast path only ever decides that it
+    cannot be used, never that a solution does not exist.
+    """
+    try:
+        with np.errstate(all="ignore"):  # overflow is detected below, not warned about
+            period_map = _period_map(_condense(A, B, C, D, groups))
+            if not all(np.all(np.isfinite(M)) for M in period_map):
+                return None
+            X0 = _sda(*period_map)
+            if X0 is None:
+                return None
+            X = _sweep(A, B, C, D, X0, groups)
+            if not np.all(np.isfinite(X)):
+                return None
+            ev = _evaluate(A, B, C, D, X, padded)
+            if not (np.all(np.isfinite(ev.residuals)) and all(np.all(np.isfinite(M)) for M in ev.Acl)):
+                return None
+            radius = _radius(ev.Acl)
+    except np.linalg.LinAlgError:
+        return None
+    if not radius < 1.0 - 1e-10:
+        return None
+    return X, ev, radius
+
+
+# -- starts ------------------------------------------------------------------------------
+def _start_lifted(A, B, C, D) -> np.ndarray:
+    """X_0 from scipy's DARE of the lifted problem at phase 0 (deflating subspace of the extended pencil).
+
+    Needs only the existence conditions: (A_bar, B_bar) stabilizable, D_bar
+    full column rank, no unobservable unit-circle mode. Raises LinAlgError /
+    ValueError when scipy finds none.
+    """
+    Abar, Bbar, Cbar, Dbar = _lift_blocks(A, B, C, D)
+    X = sla.solve_discrete_are(Abar, Bbar, Cbar.T @ Cbar, Dbar.T @ Dbar, s=Cbar.T @ Dbar)
+    return 0.5 * (X + X.T)
+
+
+# -- diagnosis ---------------------------------------------------------------------------
+def _unit_circle_modes(At: np.ndarray, Ct: np.ndarray, tol: float = 1e-6) -> list[tuple[complex, np.ndarray, float]]:
+    """Modes of At with ||z| - 1| <= tol that Ct does not see: (z, eigenvector, smallest singular value).
+
+    PBH on [At - z I; basis of the row space of Ct], the basis orthonormal so
+    that the decision does not depend on the size of the weights; rank
+    decided at 1e-8 max(1, ||At||).
+    """
+    n = At.shape[0]
+    basis = np.zeros((0, n))
+    if Ct.size:
+        _, sv, Vt = np.linalg.svd(Ct, full_matrices=False)
+        if sv.size and sv[0] > 0:
+            basis = Vt[sv > 1e-12 * sv[0]]
+    scale = max(1.0, np.linalg.norm(At, 2))
+    out = []
+    for z in np.linalg.eigvals(At):
+        if abs(abs(z) - 1.0) > tol:
+            continue
+        _, s, Vh = np.linalg.svd(np.vstack([At - z * np.eye(n), basis.astype(complex)]))
+        if s[n - 1] <= 1e-8 * scale:
+            out.append((complex(z), Vh[n - 1].conj(), float(s[n - 1])))
+    return out
+
+
+def _circle_error(Abar, Bbar, Cbar, Dbar, terms) -> SynthesisError | None:
+    """The error naming a unit-circle mode of the lifted pair that the cost does not see, or None.
+
+    The pair is the lift with the cross term removed, A~ = A_bar - B_bar
+    D_bar^+ C_bar, C~ = (I - D_bar D_bar^+) C_bar; such a mode is an
+    invariant zero of the lifted system on the unit circle.
+    """
+    n = Abar.shape[0]
+    if Dbar.shape[1]:
+        Q1, R1 = np.linalg.qr(Dbar)
+        At = Abar - Bbar @ sla.solve_triangular(R1, Q1.T @ Cbar)
+        Ct = Cbar - Q1 @ (Q1.T @ Cbar)
+    else:
+        At, Ct = Abar, Cbar
+    circle = _unit_circle_modes(At, Ct)
+    if not circle:
+        return None
+    z, v, s = circle[0]
+    big = [int(i) for i in np.argsort(-np.abs(v))[: min(4, n)] if abs(v[i]) >= 0.1 * np.abs(v).max()]
+    return SynthesisError(
+        f"{terms['what']}: no stabilizing solution: "
+        + terms["circle"].format(z=f"{z:.6g}", a=abs(z))
+        + f" (PBH smallest singular value {s:.1e}; the mode lies mostly in {terms['state']}s "
+        + ", ".join(str(i) for i in big) + f"); {terms['circle_hint']}",
+        "unit-circle zero",
+    )
+
+
+def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
+    """The failed existence condition, with its evidence, or a solver failure that says which conditions hold.
+
+    Computed only on failure, on the lifted data (Lemma III.1): PBH of
+    (A_bar, B_bar) for stabilizability (the Gram matrix of the condensed map
+    would square B_bar's small singular values), then the lifted pair with
+    the cross term removed, A~ = A_bar - B_bar D_bar^+ C_bar,
+    C~ = (I - D_bar D_bar^+) C_bar, for a mode on the unit circle that the
+    cost does not see (an invariant zero of the lifted system there).
+    """
+    Abar, Bbar, Cbar, Dbar = _lift_blocks(A, B, C, D)
+    bad = _pbh_failures(Abar, Bbar, 1e-9)
+    if bad:
+        return SynthesisError(
+            f"{terms['what']}: {terms['pair']} is not {terms['stab']}: multiplier {bad[0]:.6g} "
+            f"(|.| = {abs(bad[0]):.6g}) {terms['verb']}",
+            terms["stab"],
+        )
+    circle = _circle_error(Abar, Bbar, Cbar, Dbar, terms)
+    if circle is not None:
+        return circle
+    return SynthesisError(
+        f"{terms['what']}: no stabilizing solution found ({reason}), although {terms['pair']} is {terms['stab']}, "
+        f"the {terms['rank_cond']} condition holds and no unit-circle mode is hidden (to the tolerances of "
+        "core.periodic.riccati): the problem is too ill-conditioned for the solver",
+        "riccati solver",
+    )
+
+
+def _refined(A, B, C, D, X, ev, radius, method, padded):
+    """(X, evaluation, radius, method, Newton steps) after the refinement of item 3 of the module docstring."""
+    steps = 0
+    if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
+        X, ev, steps = _newton(A, B, C, D, X, ev, padded)
+        radius = _radius(ev.Acl)
+    return X, ev, radius, method, steps
+
+
+# -- the solver ----------------------------------------------------------------------------
+def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
+    """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring).
+    ``checked``: the caller has run :func:`_check_inputs` on these data (or on their dual) already."""
+    if not checked:
+        _check_inputs(A, B, C, D)
+    groups = _groups(B, C)
+    bad = _input_rank_failure(D, groups)
+    if bad is not None:
+        k, r, m = bad
+        raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
+    padded = _padded(A, B, C, D, groups)
+    best = None  # (X, evaluation, radius, method, Newton steps)
+    fast = _fast_path(A, B, C, D, groups, padded)
+    if fast is not None:
+        best = _refined(A, B, C, D, *fast, "doubling", padded)
+    if best is None or best[1].worst > WARN_ABOVE:
+        # doubling needs (C~, A~) detectable, the stabilizing solution does not; and where doubling lost
+        # accuracy that Newton could not restore, the lifted start may not have lost it
+        try:
+            with np.errstate(all="ignore"):
+                X0 = _start_lifted(A, B, C, D)
+                X = _sweep(A, B, C, D, X0, groups)
+                if not np.all(np.isfinite(X)):
+                    raise np.linalg.LinAlgError("the backward pass from the lifted-DARE start overflowed")
+                ev = _evaluate(A, B, C, D, X, padded)
+                radius = _radius(ev.Acl)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            if best is None:
+                raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
+        else:
+            lifted = _refined(A, B, C, D, X, ev, radius, "lifted DARE", padded)
+            rank = lambda c: (not c[2] < 1.0 - 1e-10, c[1].worst)  # noqa: E731  stabilizing first, then accurate
+            if best is None or rank(lifted) < rank(best):
+                best = lifted
+    X, ev, radius, method, steps = best
+    if not radius < 1.0 - 1e-10:
+        raise _diagnose(A, B, C, D, terms, f"closed-loop multiplier modulus {radius:.6g} >= 1")
+    if radius > 1.0 - NEAR_CIRCLE:
+        # A unit-circle pencil eigenvalue of multiplicity two splits by about sqrt(eps) in round-off, so a
+        # solver may return a "stabilizing" X with a multiplier 1 - 1e-8 for a problem that has none.
+        circle = _circle_error(*_lift_blocks(A, B, C, D), terms)
+        if circle is not None:
+            raise circle
+    return ControlRiccati(X=X, F=ev.F, H=ev.H, residuals=ev.residuals, closed_loop_radius=radius,
+                          method=method, newton_steps=steps)
+
+
+def _accuracy_warning(what: str, residuals: np.ndarray, steps: int, method: str) -> str | None:
+    """The AccuracyWarning text when the largest residual exceeds WARN_ABOVE (and issue it), else None."""
+    worst = float(np.max(residuals))
+    if not worst > WARN_ABOVE:
+        return None
+    k = int(np.argmax(residuals))
+    text = (f"{what}: relative residual {worst:.2e} at tick {k} exceeds {WARN_ABOVE:g} after {steps} Newton "
+            f"step(s) from the {method} start; the controller may be measurably worse than the optimum")
+    warnings.warn(text, AccuracyWarning, stacklevel=3)
+    return text
+
+
+def solve_control_riccati(A, B, C, D) -> ControlRiccati:
+    """Stabilizing periodic solution X_k of the control Riccati equation (module docstring).
+
+    A: (h, n, n); B, C, D: (h, ., .) arrays or lists of per-tick matrices.
+    A stabilizing solution exists, and is returned, exactly when D_k'D_k is
+    nonsingular at every tick, (A, B) is stabilizable and no mode of the
+    lifted pair on the unit circle is unobservable from the cost (once the
+    cross term is removed). When one fails, :class:`SynthesisError` names it
+    (``condition`` "input weight full rank", "stabilizable" or "unit-circle
+    zero") with its evidence: the tick and rank, the uncontrollable
+    multiplier, or the unit-circle mode and the states it lives in. Should
+    the solver fail with all three holding, the error says so ("riccati
+    solver"). A residual above WARN_ABOVE after refinement issues an
+    :class:`core.errors.AccuracyWarning` and is kept in ``warning``.
+    """
+    A = np.asarray(A, dtype=float)
+    as_list = lambda M: [np.asarray(m, dtype=float) for m in M]  # noqa: E731
+    sol = _solve(A, as_list(B), as_list(C), as_list(D), _CONTROL_TERMS)
+    text = _accuracy_warning(_CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
+    return dataclasses.replace(sol, warning=text) if text else sol
+
+
+def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
+    """Stabilizing periodic solution Y_k of the filter Riccati equation (module docstring).
+
+    A: (h, n, n); B: noise input matrices; C[k], D[k]: the measurement rows
+    used at tick k (their number may vary with k; unsampled channels must be
+    removed by the caller: they would make W_k singular).
+
+    Solved as the control equation of the dual, time-reversed system: dual
+    tick j holds (A'_{h-1-j}, C'_{h-1-j}, B'_{h-1-j}, D'_{h-1-j}), so that
+    Y_k = X~_{(h-k) mod h}, L_k = -F~'_{h-1-k}, and the residual of the step
+    Y_k -> Y_{k+1} is the dual's at tick h-1-k. Existence conditions, the
+    dual of the control equation's: D_k D_k' nonsingular, (C, A)
+    detectable, no unit-circle mode that the noise does not excite.
+    """
+    A = np.asarray(A, dtype=float)
+    h = A.shape[0] if A.ndim == 3 else 0
+    Bl = [np.asarray(m, dtype=float) for m in B]
+    Cl = [np.asarray(m, dtype=float) for m in C]
+    Dl = [np.asarray(m, dtype=float) for m in D]
+    _check_inputs(A, Bl, Cl, Dl)
+    rev = [h - 1 - j for j in range(h)]
+    dual = _solve(
+        np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev], [Dl[i].T for i in rev], _FILTER_TERMS,
+        checked=True,
+    )
+    Y = np.stack([dual.X[(h - k) % h] for k in range(h)])
+    L = [-dual.F[h - 1 - k].T for k in range(h)]
+    W = [dual.H[h - 1 - k] for k in range(h)]
+    res = dual.residuals[rev].copy()
+    text = _accuracy_warning(_FILTER_TERMS["what"], res, dual.newton_steps, dual.method)
+    return FilterRiccati(Y=Y, L=L, W=W, residuals=res, closed_loop_radius=dual.closed_loop_radius,
+                         method=dual.method, newton_steps=dual.newton_steps, warning=text)

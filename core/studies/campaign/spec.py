@@ -1,0 +1,462 @@
+"""A campaign spec (TOML) and its expansion into cases, each with a stable id.
+
+Schema (every key but ``name`` and ``missions`` optional)::
+
+    name = "ramp-noise"
+    missions = ["paper-ramp"]          # built-in names or TOML paths (relative to the spec's folder)
+    metrics = ["peak_actuator_pct"]    # kept besides peak_p_E_m, rms_p_E_m, rms_psi_E_deg (always)
+    [design]
+    weights = "default"                # a preset name or file, or a list of them
+    position_period = [0.4, 1.0]       # one design per value [s]
+    base_period = 0.02                 # the base tick [s]
+    sensors = "multi"                  # or "single", or both in a list
+    [factors]
+    seeds = 20                         # seeds 0..19 (or a list of seeds); noise on unless noise = false
+    wind_mps = [0.0, 2.0]              # constant horizontal wind [m/s]; direction sampled per seed
+    model_error = ["", "mass=+10%"]    # the --model-error syntax
+    start_offset_m = [0.0, 1.0]        # horizontal start offset [m]; direction sampled per seed
+    gps_outage_start_s = [10.0]        # GPS outage start [s] ...
+    gps_outage_s = [0.0, 5.0]          # ... and length [s] (0: none)
+    turbulence = [{model = "none"}, {model = "dryden", sigma_mps = 1.0, length_m = 50.0}]
+    [sampling]
+    method = "full"                    # full factorial, or "lhs": Latin hypercube
+    samples = 50                       # lhs: points; a factor may then be a range {min = 0, max = 5}
+    seed = 0                           # lhs: the permutation seed
+
+Cases: missions x designs x factor points x seeds, where the factor points are the
+full-factorial product of the levels, or ``samples`` Latin-hypercube points (each range
+split into ``samples`` equal strata, one point per stratum, a random permutation per
+factor; a list of levels is sampled by the same strata over its indices). Directions
+(wind, start offset) come from the seed alone (``direction_deg``), so the same seed
+meets the same wind direction in every case.
+
+Case id: the first 16 hex digits of the SHA-256 of the case's parameters in canonical
+JSON, line by line: the mission (name, design trim, segments), the weights' values, the
+design (sensors, position and base period), then the flight's factors (seed, noise, wind and
+its direction, model error, start offset and its direction, outage start and length) and the
+turbulence. The same case has the same id in any spec; an edited mission file is a new case.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import numbers
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import InputError, did_you_mean, fmt
+from core.flight.mission import Mission, check_ticks, load_mission
+from core.flight.turbulence import MODELS, Dryden
+from core.limits import SAMPLING, check_sampling
+from core.multirate.structure import H2Weights
+from core.rotorcraft.design import DesignConfig
+from core.rotorcraft.model_error import ModelError
+from core.rotorcraft.presets import load_weights
+from core.toml_input import parse_toml
+
+__all__ = ["CampaignSpec", "Case", "Turbulence", "load_spec", "spec_from_toml", "direction_deg", "MAX_CASES",
+           "METRICS", "REQUIRED_METRICS", "FACTORS", "MAX_SPEC_BYTES"]
+
+#: the largest campaign one spec may expand to (the issue's 5 factors x 5 levels x 3 missions x 40 seeds fits)
+MAX_CASES = 400_000
+MAX_SPEC_BYTES = 100_000
+MAX_LEVELS = 1000
+MAX_SEEDS = 100_000
+MAX_WIND_MPS = 20.0
+MAX_OFFSET_M = 50.0
+REQUIRED_METRICS = ("peak_p_E_m", "rms_p_E_m", "rms_psi_E_deg")
+#: metrics a spec may keep besides the required ones
+METRICS = REQUIRED_METRICS + ("peak_actuator_pct", "failure_t_s", "settle_s")
+TOP_KEYS = ("name", "missions", "metrics", "design", "factors", "sampling")
+DESIGN_KEYS = ("weights", "position_period", "base_period", "sensors")
+#: the factors a spec may vary (the spec key, the case field) in the order of the table
+FACTORS = ("seeds", "noise", "wind_mps", "turbulence", "model_error", "start_offset_m", "gps_outage_start_s",
+           "gps_outage_s")
+SAMPLING_KEYS = ("method", "samples", "seed")
+#: streams of the directions drawn per seed (apart from the noise's and the gusts')
+_WIND_STREAM, _OFFSET_STREAM = 0x77, 0x6F
+
+
+def direction_deg(seed: int, stream: int) -> float:
+    """The direction [deg, 0..360) drawn for ``seed`` in ``stream`` (wind, start offset)."""
+    return float(np.random.default_rng((int(seed), stream)).uniform(0.0, 360.0))
+
+
+@dataclass(frozen=True)
+class Turbulence:
+    """A turbulence level: ``model`` "none" or "dryden" with its parameters (core.turbulence.Dryden;
+    the speed the field is carried at defaults to the mission's design speed)."""
+
+    model: str = "none"
+    sigma_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    length_m: tuple[float, float, float] = (50.0, 50.0, 25.0)
+    speed_mps: float | None = None
+
+    @property
+    def label(self) -> str:
+        if self.model == "none":
+            return ""
+        s = "/".join(f"{v:g}" for v in self.sigma_mps)
+        L = "/".join(f"{v:g}" for v in self.length_m)
+        return f"dryden(sigma={s},L={L}" + (f",V={self.speed_mps:g})" if self.speed_mps is not None else ")")
+
+    def realize(self, mission_speed: float) -> Dryden | None:
+        if self.model == "none":
+            return None
+        return Dryden(self.sigma_mps, self.length_m, self.speed_mps if self.speed_mps is not None else mission_speed)
+
+    @classmethod
+    def parse(cls, value, where: str) -> Turbulence:
+        if isinstance(value, str) and value in ("", "none"):
+            return cls()
+        if not isinstance(value, dict):
+            raise InputError(f"{where}: a turbulence level is a table like {{model = \"dryden\", sigma_mps = 1.0, "
+                             f"length_m = 50.0}} or \"none\", got {fmt(value)}")
+        model = value.get("model", "dryden")
+        if model not in ("none",) + MODELS:
+            raise InputError(f"{where}: turbulence model {fmt(model)} is unknown: "
+                             f"{did_you_mean(str(model), ('none',) + MODELS, 'models')}")
+        keys = ("model", "sigma_mps", "length_m", "speed_mps")
+        for k in value:
+            if k not in keys:
+                raise InputError(f"{where}: turbulence key {k!r} is unknown: {did_you_mean(k, keys)}")
+        if model == "none":
+            return cls()
+        d = Dryden(value.get("sigma_mps", 1.0), value.get("length_m", (50.0, 50.0, 25.0)),
+                   value.get("speed_mps", 1.0))  # validates with the model's own messages
+        speed = value.get("speed_mps")
+        return cls("dryden", d.sigma_mps, d.length_m, None if speed is None else d.speed_mps)
+
+
+@dataclass(frozen=True, slots=True)
+class Case:
+    """One flight of a campaign: the mission (index into the spec's list), the design and the factors."""
+
+    mission_index: int
+    mission: str
+    weights: str
+    sensors: str
+    position_period: float
+    base_period: float
+    seed: int
+    noise: bool
+    wind_mps: float
+    wind_dir_deg: float
+    turbulence: Turbulence
+    model_error: str
+    start_offset_m: float
+    offset_dir_deg: float
+    gps_outage_start_s: float
+    gps_outage_s: float
+    case_id: str = ""
+
+    def params(self) -> dict:
+        """The case's parameters as table columns (turbulence as its label)."""
+        d = {k: getattr(self, k) for k in ("mission", "weights", "sensors", "position_period", "base_period", "seed",
+                                           "noise", "wind_mps", "wind_dir_deg", "model_error", "start_offset_m",
+                                           "offset_dir_deg", "gps_outage_start_s", "gps_outage_s")}
+        d["turbulence"] = self.turbulence.label
+        return d
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A parsed campaign (module docstring); ``base_dir`` resolves relative mission and preset paths."""
+
+    name: str
+    missions: tuple[str, ...]
+    weights: tuple[str, ...] = ("default",)
+    position_periods: tuple[float, ...] = (0.4,)
+    base_period: float = 0.02
+    sensors: tuple[str, ...] = ("multi",)
+    metrics: tuple[str, ...] = REQUIRED_METRICS
+    levels: dict = field(default_factory=dict)  # factor -> tuple of levels, or (lo, hi) for an lhs range
+    ranges: frozenset = frozenset()  # the factors given as ranges (lhs only)
+    seeds: tuple[int, ...] = (0,)
+    noise: bool = True
+    method: str = "full"
+    samples: int = 0
+    sampling_seed: int = 0
+    base_dir: str = "."
+    text: str = ""
+
+    # -- loading -------------------------------------------------------------------------------
+    def mission_objects(self) -> tuple[Mission, ...]:
+        return tuple(load_mission(_resolve(m, self.base_dir)) for m in self.missions)
+
+    def weights_of(self, name: str) -> H2Weights:
+        return load_weights(_resolve(name, self.base_dir))
+
+    def design_config(self, mission: Mission, case: Case) -> DesignConfig:
+        cfg = DesignConfig(position_period=case.position_period, base_period=case.base_period,
+                           speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
+                           weights=self.weights_of(case.weights))
+        return cfg.single_rate() if case.sensors == "single" else cfg
+
+    # -- expansion ---------------------------------------------------------------------------
+    def factor_points(self) -> list[dict]:
+        """The factor values of every point (without seeds): the full product, or the LHS points."""
+        names = [f for f in FACTORS if f not in ("seeds", "noise")]
+        if self.method == "full":
+            return [dict(zip(names, combo)) for combo in itertools.product(*(self.levels[n] for n in names))]
+        rng = np.random.default_rng(self.sampling_seed)
+        n = self.samples
+        cols = {}
+        for name in names:
+            u = (rng.permutation(n) + rng.uniform(size=n)) / n  # one point per stratum
+            if name in self.ranges:
+                lo, hi = self.levels[name]
+                cols[name] = [float(lo + (hi - lo) * v) for v in u]
+            else:
+                lv = self.levels[name]
+                cols[name] = [lv[min(int(v * len(lv)), len(lv) - 1)] for v in u]
+        return [{k: cols[k][i] for k in names} for i in range(n)]
+
+    def designs(self) -> list[tuple[str, float, str]]:
+        """(weights, position period, sensors) of every design per mission; single-rate sensors sample the
+        position at the base tick, so they make one design per weights whatever the periods."""
+        out = []
+        for w in self.weights:
+            for s in self.sensors:
+                for T in (self.position_periods if s == "multi" else (self.base_period,)):
+                    out.append((w, T, s))
+        return out
+
+    def count(self) -> int:
+        points = math.prod(len(self.levels[n]) for n in FACTORS if n not in ("seeds", "noise")) \
+            if self.method == "full" else self.samples
+        return len(self.missions) * len(self.designs()) * points * len(self.seeds)
+
+    def cases(self, missions: tuple[Mission, ...] | None = None) -> list[Case]:
+        """Every case, with its id (module docstring). ``missions``: the loaded missions (loaded here if None).
+        About 10 us a case: the 375,000 cases of the issue's campaign expand in seconds."""
+        missions = missions or self.mission_objects()
+        weights = {w: self.weights_of(w) for w in self.weights}
+        points = self.factor_points()
+        wind_dir = {s: direction_deg(s, _WIND_STREAM) for s in self.seeds}
+        offset_dir = {s: direction_deg(s, _OFFSET_STREAM) for s in self.seeds}
+        turb_json = {id(t): json.dumps(asdict(t), sort_keys=True) for t in self.levels["turbulence"]}
+        out = []
+        for (mi, m), (w, T, sensors) in itertools.product(enumerate(missions), self.designs()):
+            check_ticks(m, self.base_period)
+            mkey = {"name": m.name, "design_speed": m.design_speed, "design_yaw_rate": m.design_yaw_rate,
+                    "design_psi_ct": m.design_psi_ct, "start_position": list(m.start_position),
+                    "segments": [s.to_dict() for s in m.segments]}
+            wkey = {k: list(np.atleast_1d(v).tolist()) for k, v in asdict(weights[w]).items()}
+            design = {"sensors": sensors, "position_period": float(T), "base_period": float(self.base_period)}
+            head = hashlib.sha256((json.dumps(mkey, sort_keys=True) + "\n" + json.dumps(wkey, sort_keys=True) + "\n"
+                                   + json.dumps(design, sort_keys=True) + "\n").encode())
+            for p in points:
+                tj = turb_json[id(p["turbulence"])]
+                for seed in self.seeds:
+                    values = (int(seed), bool(self.noise), float(p["wind_mps"]), wind_dir[seed], p["model_error"],
+                              float(p["start_offset_m"]), offset_dir[seed], float(p["gps_outage_start_s"]),
+                              float(p["gps_outage_s"]))
+                    h = head.copy()
+                    h.update((json.dumps(values) + tj).encode())
+                    out.append(Case(mi, m.name, w, sensors, float(T), float(self.base_period), int(seed),
+                                    bool(self.noise), values[2], values[3], p["turbulence"], values[4], values[5],
+                                    values[6], values[7], values[8], h.hexdigest()[:16]))
+        return out
+
+
+# -- parsing ----------------------------------------------------------------------------------------
+
+def _resolve(name: str, base_dir: str) -> str:
+    """A built-in or preset name as given; a path (it has a .toml suffix) relative to the spec's folder."""
+    if name.endswith(".toml") and not Path(name).is_absolute():
+        return str(Path(base_dir) / name)
+    return name
+
+
+def _keys(table: dict, allowed, where: str) -> None:
+    for k in table:
+        if k not in allowed:
+            raise InputError(f"campaign spec: unknown key {where}{k!r}: {did_you_mean(k, allowed)}")
+
+
+def _list(value, where: str) -> list:
+    v = value if isinstance(value, list) else [value]
+    if not v:
+        raise InputError(f"campaign spec: {where} is an empty list: give at least one level")
+    if len(v) > MAX_LEVELS:
+        raise InputError(f"campaign spec: {where} has {len(v)} levels; the limit is {MAX_LEVELS}")
+    return v
+
+
+def _number(v, where: str, lo: float, hi: float, unit: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or not lo <= v <= hi:
+        raise InputError(f"campaign spec: {where} = {fmt(v)} must be a number in [{lo:g}, {hi:g}] {unit}")
+    return float(v)
+
+
+def _numeric_factor(raw, name: str, lo: float, hi: float, unit: str, lhs: bool):
+    """Levels (a tuple) or, in lhs mode, a range {min, max} (returned as (lo, hi), is_range True)."""
+    if isinstance(raw, dict):
+        if not lhs:
+            raise InputError(f"campaign spec: factors.{name} is a range; ranges need [sampling] method = \"lhs\" "
+                             "(full factorial takes a list of levels)")
+        _keys(raw, ("min", "max"), f"factors.{name}.")
+        if "min" not in raw or "max" not in raw:
+            raise InputError(f"campaign spec: factors.{name} range needs both min and max")
+        a, b = _number(raw["min"], f"factors.{name}.min", lo, hi, unit), _number(raw["max"], f"factors.{name}.max", lo, hi, unit)
+        if a > b:
+            raise InputError(f"campaign spec: factors.{name} range min = {fmt(a)} exceeds max = {fmt(b)}")
+        return (a, b), True
+    return tuple(_number(v, f"factors.{name}", lo, hi, unit) for v in _list(raw, f"factors.{name}")), False
+
+
+def _section(data: dict, name: str, allowed) -> dict:
+    """The table ``[name]`` of the spec (empty when absent), its keys checked."""
+    table = data.get(name, {})
+    if not isinstance(table, dict):
+        raise InputError(f"campaign spec: [{name}] must be a table")
+    _keys(table, allowed, f"{name}.")
+    return table
+
+
+def _top(data: dict) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
+    """name, missions and the recorded metrics (the required ones first)."""
+    _keys(data, TOP_KEYS, "")
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip() or len(name) > 120:
+        raise InputError(f"campaign spec: name = {fmt(name)} must be a non-empty string of at most 120 characters")
+    missions = data.get("missions")
+    if missions is None:
+        raise InputError("campaign spec: missions is missing: give built-in names or TOML paths, "
+                         "e.g. missions = [\"paper-ramp\"]")
+    missions = _list(missions, "missions")
+    if not all(isinstance(m, str) and m for m in missions):
+        raise InputError(f"campaign spec: missions = {fmt(missions)} must be names or paths (strings)")
+    metrics = data.get("metrics", [])
+    for m in _list(metrics, "metrics") if metrics != [] else []:
+        if m not in METRICS:
+            raise InputError(f"campaign spec: metric {fmt(m)} is unknown: {did_you_mean(str(m), METRICS, 'metrics')}")
+    metrics = REQUIRED_METRICS + tuple(m for m in METRICS[len(REQUIRED_METRICS):] if m in (metrics or []))
+    return name, tuple(missions), metrics
+
+
+def _design(data: dict) -> tuple[tuple[str, ...], float, tuple[float, ...], tuple[str, ...]]:
+    """[design]: weights, base period, GPS periods (each a whole number of ticks within the limits), sensors."""
+    design = _section(data, "design", DESIGN_KEYS)
+    weights = tuple(_list(design.get("weights", "default"), "design.weights"))
+    if not all(isinstance(w, str) and w for w in weights):
+        raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")
+    base = _number(design.get("base_period", 0.02), "design.base_period", *SAMPLING["base_period"], "s")
+    periods = tuple(_number(v, "design.position_period", base, base * SAMPLING["position_ticks"][1], "s")
+                    for v in _list(design.get("position_period", 0.4), "design.position_period"))
+    for T in periods:  # a whole number of ticks, within the ticks-per-period limit, before any design
+        check_sampling(T, base, "campaign spec: design.")
+    sensors = tuple(_list(design.get("sensors", "multi"), "design.sensors"))
+    for s in sensors:
+        if s not in ("multi", "single"):
+            raise InputError(f"campaign spec: design.sensors = {fmt(s)} must be \"multi\" or \"single\"")
+    return weights, base, periods, sensors
+
+
+def _sampling(data: dict) -> tuple[str, int, int]:
+    """[sampling]: method, the Latin-hypercube sample count (0 for full factorial) and its seed."""
+    sampling = _section(data, "sampling", SAMPLING_KEYS)
+    method = sampling.get("method", "full")
+    if method not in ("full", "lhs"):
+        raise InputError(f"campaign spec: sampling.method = {fmt(method)} must be \"full\" or \"lhs\"")
+    samples = sampling.get("samples", 0)
+    if method == "lhs":
+        if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_CASES:
+            raise InputError(f"campaign spec: sampling.samples = {fmt(samples)} must be an integer in [1, {MAX_CASES}]")
+    elif "samples" in sampling:
+        raise InputError("campaign spec: sampling.samples needs method = \"lhs\"")
+    sseed = sampling.get("seed", 0)
+    if isinstance(sseed, bool) or not isinstance(sseed, int) or sseed < 0:
+        raise InputError(f"campaign spec: sampling.seed = {fmt(sseed)} must be a non-negative integer")
+    return method, int(samples) if method == "lhs" else 0, sseed
+
+
+def _seeds(raw) -> tuple[int, ...]:
+    """factors.seeds: a count N (seeds 0..N-1) or a list of distinct non-negative integers."""
+    if isinstance(raw, int) and not isinstance(raw, bool):
+        if not 1 <= raw <= MAX_SEEDS:
+            raise InputError(f"campaign spec: factors.seeds = {raw} must be in [1, {MAX_SEEDS}] (seeds 0..N-1)")
+        return tuple(range(raw))
+    if isinstance(raw, list) and raw and all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**32
+                                             for s in raw):
+        if len(set(raw)) != len(raw) or len(raw) > MAX_SEEDS:
+            raise InputError(f"campaign spec: factors.seeds: {len(raw)} seeds, repeated or over {MAX_SEEDS}")
+        return tuple(raw)
+    raise InputError(f"campaign spec: factors.seeds = {fmt(raw)} must be a count N (seeds 0..N-1) or a "
+                     "list of non-negative integers")
+
+
+def _factors(data: dict, lhs: bool) -> tuple[tuple[int, ...], bool, dict, set]:
+    """[factors]: seeds, noise, every factor's levels (or range, in lhs mode) and which are ranges."""
+    factors = _section(data, "factors", FACTORS)
+    seeds = _seeds(factors.get("seeds", 1))
+    noise = factors.get("noise", True)
+    if not isinstance(noise, bool):
+        raise InputError(f"campaign spec: factors.noise = {fmt(noise)} must be true or false")
+    levels, ranges = {}, set()
+    for key, lo, hi, unit, default in (("wind_mps", 0.0, MAX_WIND_MPS, "m/s", 0.0),
+                                        ("start_offset_m", 0.0, MAX_OFFSET_M, "m", 0.0),
+                                        ("gps_outage_start_s", 0.0, 1800.0, "s", 0.0),
+                                        ("gps_outage_s", 0.0, 1800.0, "s", 0.0)):
+        levels[key], is_range = _numeric_factor(factors.get(key, [default]), key, lo, hi, unit, lhs)
+        if is_range:
+            ranges.add(key)
+    me = _list(factors.get("model_error", [""]), "factors.model_error")
+    levels["model_error"] = tuple(str(ModelError.parse(v)) for v in me)  # canonical text: one id per error
+    turb = factors.get("turbulence", ["none"])
+    turb = turb if isinstance(turb, list) else [turb]
+    levels["turbulence"] = tuple(Turbulence.parse(t, "campaign spec: factors.turbulence")
+                                 for t in _list(turb, "factors.turbulence"))
+    starts, lengths = levels["gps_outage_start_s"], levels["gps_outage_s"]
+    max_len = lengths[1] if "gps_outage_s" in ranges else max(lengths)
+    min_start = starts[0] if "gps_outage_start_s" in ranges else min(starts)
+    if max_len > 0 and min_start <= 0:
+        raise InputError("campaign spec: factors.gps_outage_start_s must be > 0 s where an outage has a length "
+                         f"(the first fix arrives at t = 0), got {fmt(min_start)}")
+    return seeds, noise, levels, ranges
+
+
+def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> CampaignSpec:
+    """Parse and check a spec (module docstring); every error names the key and the limit."""
+    data = parse_toml(text, f"campaign spec {source}", MAX_SPEC_BYTES)
+    name, missions, metrics = _top(data)
+    weights, base, periods, sensors = _design(data)
+    method, samples, sseed = _sampling(data)
+    seeds, noise, levels, ranges = _factors(data, method == "lhs")
+    spec = CampaignSpec(name=name, missions=missions, weights=weights, position_periods=periods, base_period=base,
+                        sensors=sensors, metrics=metrics, levels=levels, ranges=frozenset(ranges), seeds=seeds,
+                        noise=noise, method=method, samples=samples, sampling_seed=sseed,
+                        base_dir=base_dir, text=text)
+    if not noise and len(seeds) > 1 and not any(lv.model != "none" for lv in levels["turbulence"]):
+        raise InputError(f"campaign spec: {len(seeds)} seeds with noise = false and no turbulence would fly identical "
+                         "flights: give seeds = 1 or noise = true")
+    n = spec.count()
+    if n > MAX_CASES:
+        raise InputError(f"campaign spec: {n} cases; the limit is {MAX_CASES}")
+    for w in weights:  # presets, missions and periods checked now, not on a worker
+        spec.weights_of(w)
+    for T in periods:
+        DesignConfig(position_period=T, base_period=base)
+    for m in spec.mission_objects():
+        check_ticks(m, base)
+    return spec
+
+
+def load_spec(path: str | Path) -> CampaignSpec:
+    """Read a spec file (relative mission and preset paths resolve against its folder)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"campaign spec {p}: not a readable file")
+    if p.stat().st_size > MAX_SPEC_BYTES:
+        raise InputError(f"campaign spec {p}: {p.stat().st_size} bytes; the limit is {MAX_SPEC_BYTES}")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"campaign spec {p}: cannot be read ({exc})") from None
+    return spec_from_toml(text, source=str(p), base_dir=str(p.resolve().parent))

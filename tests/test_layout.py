@@ -105,3 +105,43 @@ def test_importing_core_changes_nothing_and_the_command_line_limits_blas_threads
                             "print(limit_blas_threads(), 'numpy' in sys.modules)"], env=env, capture_output=True,
                            text=True, timeout=60)
     assert first.stdout.split() == ["True", "False"], first.stdout + first.stderr
+
+
+CORE_LAYERS = ("periodic", "multirate", "rotorcraft", "flight", "studies", "report")  # lowest first
+APP_ROLES = ("server", "runtime", "session", "view", "cli")
+#: core's modules outside the layer folders: infrastructure every layer uses (codegen/ is a folder of its own)
+CORE_INFRASTRUCTURE = ("errors", "limits", "jit", "cache_dir", "text", "threads", "toml_input", "style")
+
+
+def _folder(mod: str) -> str:
+    """``core.flight.simulate`` -> ``flight``; a top-level module of core -> its own name."""
+    return mod.split(".")[1] if mod.count(".") else ""
+
+
+def _imports_from(lower: set[str], higher: set[str]) -> list[tuple[str, str]]:
+    return sorted((m, t) for m, ts in _graph().items() if m.startswith("core.") and _folder(m) in lower
+                  for t in ts if t.startswith("core.") and _folder(t) in higher)
+
+
+def test_every_layer_folder_exists():
+    missing = [f"core/{d}" for d in CORE_LAYERS if not (ROOT / "core" / d / "__init__.py").is_file()]
+    missing += [f"app/{d}" for d in APP_ROLES if not (ROOT / "app" / d / "__init__.py").is_file()]
+    assert missing == []
+
+
+def test_the_periodic_layer_imports_no_higher_layer():
+    assert _imports_from({"periodic"}, set(CORE_LAYERS[1:]) | {"codegen"}) == []
+
+
+def test_the_multirate_layer_imports_only_the_periodic_one():
+    assert _imports_from({"multirate"}, set(CORE_LAYERS[2:]) | {"codegen"}) == []
+
+
+def test_studies_and_reports_are_imported_by_nothing_below_them():
+    below = {"periodic", "multirate", "rotorcraft", "flight", "codegen", *CORE_INFRASTRUCTURE}
+    assert _imports_from(below, {"studies", "report"}) == []
+    assert _imports_from({"studies"}, {"report"}) == []
+
+
+def test_core_infrastructure_imports_no_layer():
+    assert _imports_from(set(CORE_INFRASTRUCTURE), {*CORE_LAYERS, "codegen"}) == []

@@ -3,21 +3,21 @@
 28 states, 20 disturbances, 4 controls, 32 performance outputs, 16
 measurements, h = 20, with the paper's sampling pattern (3 position rows of
 the 12 measured outputs and 3 position errors of the 4 regulated errors
-sampled only at k = 0; core.random_plants.paper_sized_plant).
+sampled only at k = 0; core.periodic.random_plants.paper_sized_plant).
 
 Times, in one run:
 - ``h2syn``: the whole synthesis (both Riccati equations, gains, the closed
   loop and its norm);
 - the same with the code of an earlier commit (``--baseline``, default
-  a458c05, before issue 12): its core/riccati.py and core/h2.py are loaded
+  a458c05, before issue 12): its core/periodic/riccati.py and core/periodic/h2.py are loaded
   from git into temporary modules and timed interleaved with the current
   code, so that the ratio holds even when the shared machine is loaded;
 - the naive route a Python user would take for the Riccati part alone: for
   each of the h phases, scipy's DARE of the lifted problem for X_k and for
   Y_k (2h DAREs), which we check gives the same X_k and Y_k;
-- the fallback path (core.riccati: the lifted-DARE start when the doubling
+- the fallback path (core.periodic.riccati: the lifted-DARE start when the doubling
   cannot apply) on the same plant with a square D12 (4 performance outputs
-  for 4 controls, so C~ = 0; core.random_plants.square_d12_plant, the
+  for 4 controls, so C~ = 0; core.periodic.random_plants.square_d12_plant, the
   generator the tests use too), which the baseline refuses; timed
   interleaved with h2syn on the first plant, for the ratio of the two.
 
@@ -44,20 +44,39 @@ import scipy.linalg as sla
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's core, not an installed one
 
-from core.h2 import h2syn, partition
-from core.periodic import PeriodicSS
-from core.random_plants import paper_sized_plant, square_d12_plant
-from core.riccati import lifted_control_dare
+from core.periodic.h2 import h2syn, partition
+from core.periodic.random_plants import paper_sized_plant, square_d12_plant
+from core.periodic.riccati import lifted_control_dare
+from core.periodic.systems import PeriodicSS
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+#: the imports of an older commit's core/riccati.py and core/h2.py (before issue 27's layout), as they read in this tree
+_MOVED = {"from core.periodic import": "from core.periodic.systems import",
+          "from core.periodic.plant import": "from core.periodic.plant import"}
+
+
+def _baseline_source(rev: str, *paths: str) -> tuple[str, str]:
+    """(path, text) of the first of ``paths`` that exists at ``rev`` (the files moved in issue 27)."""
+    for path in paths:
+        out = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True, text=True)
+        if out.returncode == 0:
+            return path, out.stdout
+    raise SystemExit(f"bench_h2syn: none of {paths} exists at {rev}")
+
+
 def load_baseline(rev: str):
-    """core.h2 of commit ``rev``, importing that commit's core.riccati (both as temporary modules)."""
+    """h2syn's module of commit ``rev``, importing that commit's Riccati module (both as temporary modules)."""
     mods = {}
-    for name, path in (("_baseline_riccati", "core/riccati.py"), ("_baseline_h2", "core/h2.py")):
-        src = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
-        src = src.replace("from core.riccati import", "from _baseline_riccati import")
+    for name, paths in (("_baseline_riccati", ("core/periodic/riccati.py", "core/periodic/riccati.py")),
+                        ("_baseline_h2", ("core/periodic/h2.py", "core/periodic/h2.py"))):
+        path, src = _baseline_source(rev, *paths)
+        for mod in ("core.periodic.riccati", "core.periodic.riccati"):
+            src = src.replace(f"from {mod} import", "from _baseline_riccati import")
+        if not path.startswith("core/periodic/"):  # written before the move
+            for a, b in _MOVED.items():
+                src = src.replace(a, b)
         spec = importlib.util.spec_from_loader(name, loader=None)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod
@@ -106,7 +125,7 @@ def interleaved(fns: list, repeats: int) -> tuple[list[list[float]], list[list[f
 
 def _equation_flops(n: int, m: list[int], p: list[int], steps: int) -> int:
     """Floating-point operations of one Riccati equation on the fast path (no Newton step), counted from the
-    products and factorizations core.riccati performs: per-tick inputs m[k] and cost rows p[k], ``steps``
+    products and factorizations core.periodic.riccati performs: per-tick inputs m[k] and cost rows p[k], ``steps``
     doubling steps. A product (a x b)(b x c) counts 2abc; a Cholesky of order m, m^3 / 3; its triangular
     inverse m^3 / 3; an LU solve of order n with r right-hand sides, 2n^3 / 3 + 2 n^2 r."""
     h = len(m)
@@ -128,7 +147,7 @@ def _equation_flops(n: int, m: list[int], p: list[int], steps: int) -> int:
 def synthesis_flops(P, nmeas: int, ncon: int, res) -> dict:
     """The FLOP count of one h2syn on P (both equations, :func:`_equation_flops`; the doubling steps counted
     while running it) and of the gains and the norm."""
-    import core.riccati as ric
+    import core.periodic.riccati as ric
 
     calls = [0]
     compose = ric._compose

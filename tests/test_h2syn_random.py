@@ -4,7 +4,7 @@ The reference is tests.references.lifted_dare_design: scipy's
 solve_discrete_are of the lifted (time-invariant) problem (Eq. 13 applied to
 the cost and, dually, to the noise), the gains by the current-estimator
 formulas and the closed loop with its norm (Eq. 33) by hand; none of
-core.riccati's code (condensation, period map, doubling, Joseph-form pass)
+core.periodic.riccati's code (condensation, period map, doubling, Joseph-form pass)
 runs in it. For periods h <= 5 every phase has its own lifted DARE; for
 the paper-sized plants (h = 20) phase 0 only, the other X_k and Y_k by the
 plain recursions of Eq. 32 written out in the reference (40 DAREs with a
@@ -21,7 +21,7 @@ so a failure names a reproducible plant, e.g. ``square_d12-17``):
   unless A~ is stable; small sizes (h <= 5, n <= 6, up to 3 controls, so
   also more controls than states), which represent the class as well as
   large ones, and one seed in ten at the paper's sizes
-  (core.random_plants.square_d12_plant, the plant the benchmark times).
+  (core.periodic.random_plants.square_d12_plant, the plant the benchmark times).
 - ``unseen``: a decoupled state with an unstable multiplier that the cost
   does not see (control), that the noise does not excite (filter), or both:
   a stabilizing solution exists, the doubling cannot find it. One plant in
@@ -33,14 +33,14 @@ so a failure names a reproducible plant, e.g. ``square_d12-17``):
   test's own SVD calls D21 rank deficient and h2syn must refuse it
   ("measurement noise full rank"); above 1e-11 it must solve it; in
   between either, but a refusal only as SynthesisError.
-- ``paper_sized``: core.random_plants.paper_sized_plant (28 states, h = 20,
+- ``paper_sized``: core.periodic.random_plants.paper_sized_plant (28 states, h = 20,
   the paper's sampling; the generator benchmarks/bench_h2syn.py times).
 
 Where a solution exists: X_k and Y_k within RTOL = 1e-7 of the reference
 (max entry difference over max entry, or over the largest squared entry of
 C1, resp. B1, where the solution is about 0: more controls than states with
 D12 square), the H2 norm within RTOL relative, the closed loop stable, and
-the norm h2syn reports (from the Riccati solutions, core.h2.optimal_norm)
+the norm h2syn reports (from the Riccati solutions, core.periodic.h2.optimal_norm)
 within GRAMIAN_RTOL = 1e-10 of the Gramian norm of the closed loop it built.
 AccuracyWarnings are not errors here: the comparison decides. Where none exists: exactly SynthesisError with the
 expected ``condition``. Any other exception fails the plant.
@@ -60,9 +60,9 @@ import numpy as np
 import pytest
 
 from core.errors import AccuracyWarning, SynthesisError
-from core.h2 import h2syn
-from core.periodic import PeriodicSS, h2norm
-from core.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
+from core.periodic.h2 import h2syn
+from core.periodic.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
+from core.periodic.systems import PeriodicSS, h2norm
 from tests.references import lifted_dare_design
 
 pytestmark = pytest.mark.slow  # 800 random plants: 35 to 70 s in all (each well under a second)
@@ -180,7 +180,7 @@ def check(cls: str, seed: int):
     ey = np.abs(Ys - Y).max() / max(np.abs(Y).max(), np.abs(P.B[:, :, :nw]).max() ** 2)
     en = abs(res.norm - norm) / norm
     assert max(ex, ey, en) <= RTOL, f"{cls}-{seed}: X {ex:.1e}, Y {ey:.1e}, norm {en:.1e} (methods {res.residuals.methods})"
-    # the norm from the Riccati solutions (core.h2.optimal_norm) against the Gramian of the closed loop it built;
+    # the norm from the Riccati solutions (core.periodic.h2.optimal_norm) against the Gramian of the closed loop it built;
     # the largest gap seen is 3.9e-11 (unseen-132, Y ~ 4e4, where the lifted DAREs differ from both by 4e-10)
     gram = h2norm(res.closed_loop)
     assert abs(res.norm - gram) <= GRAMIAN_RTOL * gram, f"{cls}-{seed}: norm {res.norm!r}, closed-loop Gramian {gram!r}"

@@ -93,3 +93,25 @@ def test_every_docstring_reference_points_inside_the_repository():
 
 if __name__ == "__main__":
     (ROOT / "docs" / "examples.md").write_text(examples_markdown())
+
+
+
+def test_the_live_redesign_table_is_rendered_from_the_recorded_results(tmp_path):
+    """docs/benchmarks.md's issue-29 table holds exactly what benchmarks/live_redesign_table.py renders from
+    benchmarks/results/*.issue29.json, and a changed result changes the rendering."""
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("live_redesign_table", ROOT / "benchmarks" / "live_redesign_table.py")
+    table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(table)
+    page = (ROOT / "docs" / "benchmarks.md").read_text()
+    shown = page.split(table.BEGIN, 1)[1].split(table.END, 1)[0]
+    assert shown == "\n" + table.render(), "stale: python3 benchmarks/live_redesign_table.py --write"
+    for name in ("h2syn.issue29.json", "design_family_ab.issue29.json", "dashboard.issue29.json"):
+        data = json.loads((table.RESULTS / name).read_text())
+        if name.startswith("h2syn"):
+            data["h2syn_median_ms"] += 1.0
+        (tmp_path / name).write_text(json.dumps(data))
+    table.RESULTS = tmp_path
+    assert table.render() != shown[1:]

@@ -95,4 +95,10 @@ def test_the_figures_are_what_the_code_draws_now(tmp_path):
         assert new.shape == old.shape, p.name
         # a changed curve moves thousands of pixels fully; anti-aliasing round-off moves a few slightly
         assert np.abs(new - old).mean() < 1e-3, f"{p.name} differs from the committed figure"
-    assert (tmp_path / "figures" / "table1.csv").read_text() == (DOC / "figures" / "table1.csv").read_text()
+    # the CSV is recomputed (Table 1 designed again): the same rows and columns, the numbers to round-off (the last
+    # digit moves with the machine's BLAS kernels)
+    new_rows = [r.split(",") for r in (tmp_path / "figures" / "table1.csv").read_text().splitlines()]
+    old_rows = [r.split(",") for r in (DOC / "figures" / "table1.csv").read_text().splitlines()]
+    assert new_rows[0] == old_rows[0] and len(new_rows) == len(old_rows)
+    for a, b in zip(new_rows[1:], old_rows[1:]):
+        assert np.allclose(np.array(a, dtype=float), np.array(b, dtype=float), rtol=1e-9, atol=0), (a, b)

@@ -1,0 +1,108 @@
+"""The live-redesign table of docs/benchmarks.md (issue 29), rendered from the recorded results.
+
+Reads benchmarks/results/h2syn.issue29.json (``bench_h2syn.py --baseline dc4841e``),
+design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``) and
+dashboard.issue29.json (``bench_dashboard.py``), and prints the Markdown table with its notes;
+``--write`` puts it into docs/benchmarks.md between its markers. tests/test_docs.py checks that the
+page holds exactly what this renders, so no number there is typed by hand.
+
+Usage: python3 benchmarks/live_redesign_table.py [--write]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+PAGE = ROOT / "docs" / "benchmarks.md"
+BEGIN, END = "<!-- live-redesign: begin (benchmarks/live_redesign_table.py) -->", "<!-- live-redesign: end -->"
+
+
+def _load(name: str) -> dict:
+    return json.loads((RESULTS / name).read_text())
+
+
+def _loads(before, after) -> str:
+    """The one-minute load averages at the start and the end of a run, as a range."""
+    lo, hi = sorted((before[0], after[0]))
+    return f"{lo:.1f}-{hi:.1f}"
+
+
+def _versus(needed: float, rate: float) -> str:
+    return "more than" if needed > rate else f"{100 * needed / rate:.0f} % of what"
+
+
+def render() -> str:
+    """The section's Markdown (without the markers)."""
+    h2 = _load("h2syn.issue29.json")
+    fam = _load("design_family_ab.issue29.json")
+    dash = _load("dashboard.issue29.json")
+    fl = h2["flops"]
+    server = dash["server_request_to_publish_ms"]
+    new = dash["gps_study_7x3_new_designs"]
+    rows = [
+        ("`h2syn`, paper-sized plant (28 states, h = 20), interleaved with the code before in one run",
+         f"{h2['baseline_h2syn_median_ms']:.1f} ms", f"{h2['h2syn_median_ms']:.1f} ms", "3 ms"),
+        ("cold design family, `paper-ramp`, 11 grid points (design cache off), interleaved",
+         f"{1e3 * fam['before']['wall_median_s']:.0f} ms", f"{1e3 * fam['now']['wall_median_s']:.0f} ms", "50 ms"),
+        ("dashboard: GPS-period slider step to the updated view (a family designed, both runs flown)",
+         "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms)", "150 ms"),
+        ("dashboard: mission-only change to the updated view",
+         "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
+        ("the first GPS-period study, 7 periods x 3 seeds, every one of its 8 designs new",
+         "", f"{new['browser_ms'] / 1000:.1f} s (core sweep {new['core_sweep_s']:.1f} s)", "5 s"),
+    ]
+    lines = ["| measure (median) | before (dc4841e) | now | target |", "|---|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    load_h2 = _loads(h2["load_average_before"], h2["load_average_after"])
+    load_fam = _loads(fam["load_start"], fam["load_end"])
+    notes = f"""
+What changed: `h2syn` computes the closed-loop H2 norm from the two Riccati solutions
+(`core.periodic.h2.optimal_norm`, docs/theory.md section 3) instead of the Gramian of the
+{2 * h2['plant']['n']}-state closed loop, and forms the closed loop only when it is read. Every matrix
+of the synthesis is unchanged (largest relative difference from dc4841e: """ + ", ".join(
+        f"{k} {v:.1e}" for k, v in h2["max_relative_difference_vs_baseline"].items()) + f""");
+the norm agrees with the Gramian's to 1e-10 on the random plant classes (tests/test_h2syn_random.py).
+`h2syn` ran at load average {load_h2}, the family at {load_fam} (2 cores); the dashboard rows are
+one run of `bench_dashboard.py` (5 samples, headless Chromium with software WebGL on the same
+2 cores, load average {dash['load_average'][0]:.1f} at the end), not interleaved with older code.
+
+One synthesis is {fl['total'] / 1e6:.1f} MFLOP (`bench_h2syn.py` counts the products and
+factorizations of each stage; the doubling took {fl['doubling_steps']} steps): control equation
+{fl['control_equation'] / 1e6:.1f} M, filter equation {fl['filter_equation'] / 1e6:.1f} M, doubling
+{fl['doubling'] / 1e6:.1f} M, gains and norm {fl['gains_and_norm'] / 1e6:.1f} M. At the median it runs at
+{h2['gflops_reached_median']:.1f} GFLOP/s, {100 * h2['share_of_dgemm_rate']:.0f} % of what one numpy
+product of two {h2['plant']['n']} x {h2['plant']['n']} matrices reaches on this machine in the same run
+({h2['dgemm_gflops'][str(h2['plant']['n'])]:.1f} GFLOP/s; {h2['dgemm_gflops'][str(2 * h2['plant']['n'])]:.1f}
+for {2 * h2['plant']['n']} x {2 * h2['plant']['n']}). The 3 ms target needs about
+{fl['total'] / 3e-3 / 1e9:.1f} GFLOP/s,
+{_versus(fl['total'] / 3e-3, h2['dgemm_gflops'][str(h2['plant']['n'])] * 1e9)} one isolated product of that size
+reached, while the synthesis is a long chain of small dependent products and factorizations, each paying
+numpy's call overhead: it is not met without compiled code. No compiled code was added (its compile
+time would count against the 5 s the cold start may grow), so the cold start to the first flight is
+unchanged."""
+    return "\n".join(lines) + "\n" + notes + "\n"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="put the table into docs/benchmarks.md")
+    args = ap.parse_args()
+    text = render()
+    if not args.write:
+        print(text, end="")
+        return 0
+    page = PAGE.read_text()
+    head, rest = page.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    PAGE.write_text(head + BEGIN + "\n" + text + END + tail)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,4 +1,4 @@
-"""Reading an untrusted TOML text: the prologue every input file shares.
+"""Reading an untrusted TOML text: the one reader every input file goes through.
 
 Mission, weights, session, campaign-spec and calibration-target files all come through
 :func:`parse_toml`, which refuses, each by an :class:`~core.errors.InputError` that names the file:
@@ -9,16 +9,24 @@ Mission, weights, session, campaign-spec and calibration-target files all come t
   recursion, so a few thousand ``[`` raise ``RecursionError``; that is caught here and reported as
   nesting, and a shallower but still deep document is refused after parsing. No schema of ours
   nests deeper than 4.
+
+Then each table of a file is checked against its kind's field table (a mapping of key to
+:class:`Field`, declared next to the parser of that kind) by :func:`check_table`: an unknown key
+is named with the closest valid one, a required key that is missing is named, and every value
+must be of its field's kind. What a value means (ranges, units, counts) stays with the parser.
 """
 
 from __future__ import annotations
 
+import math
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Mapping
 
-from core.errors import InputError
+from core.errors import InputError, did_you_mean, fmt
 
-__all__ = ["parse_toml", "read_toml", "MAX_DEPTH"]
+__all__ = ["parse_toml", "read_toml", "check_table", "Field", "KINDS", "MAX_DEPTH"]
 
 #: the deepest nesting of tables and arrays any input file may have
 MAX_DEPTH = 8
@@ -73,3 +81,60 @@ def read_toml(path: str | Path, what: str, max_bytes: int) -> dict:
     except OSError as exc:
         raise InputError(f"{what}: cannot be read ({exc.strerror or exc})") from None
     return parse_toml(raw, what, max_bytes)
+
+
+def _real(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+#: the kinds a field may have: (test, what the error says a value must be)
+KINDS: dict[str, tuple[Any, str]] = {
+    "number": (lambda v: _real(v) and math.isfinite(v), "a number"),
+    "numbers": (lambda v: ((_real(v) and math.isfinite(v)) or (isinstance(v, list) and bool(v) and all(_real(x) for x in v))),
+                "a number or an array of numbers"),
+    "number list": (lambda v: isinstance(v, list) and all(_real(x) for x in v), "an array of numbers"),
+    "integer": (lambda v: isinstance(v, int) and not isinstance(v, bool), "a whole number"),
+    "string": (lambda v: isinstance(v, str), "a string"),
+    "bool": (lambda v: isinstance(v, bool), "true or false"),
+    "table": (lambda v: isinstance(v, dict), "a table"),
+    "tables": (lambda v: isinstance(v, list) and all(isinstance(x, dict) for x in v), "an array of tables"),
+    "any": (lambda v: True, "anything"),
+}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key of a TOML table: the kind of its value (:data:`KINDS`) and whether the table must have it."""
+
+    kind: str = "any"
+    required: bool = False
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"Field kind {self.kind!r} is not one of {', '.join(KINDS)}")
+
+
+def check_table(table: Any, fields: Mapping[str, Field], what: str, where: str = "") -> dict:
+    """``table`` checked against its field table, then returned as it is.
+
+    InputError, in this order: ``table`` is not a table; a key not in ``fields`` (with the closest
+    valid one); a required key missing; a value not of its field's kind (a number that is not
+    finite says so). Every message starts with ``what`` (the file) and then ``where`` (the table
+    inside it, e.g. "segment 2: " or "[sensors] "), so that it names the entry to fix.
+    """
+    if not isinstance(table, dict):
+        raise InputError(f"{what}: {where}{fmt(table)} must be a table")
+    for key in table:
+        if key not in fields:
+            raise InputError(f"{what}: {where}unknown key {key!r}: {did_you_mean(str(key), fields)}")
+    for key, field in fields.items():
+        if key not in table:
+            if field.required:
+                raise InputError(f"{what}: {where}lacks {key!r}")
+            continue
+        value = table[key]
+        ok, must = KINDS[field.kind]
+        if not ok(value):
+            finite = field.kind in ("number", "numbers") and _real(value) and not math.isfinite(value)
+            raise InputError(f"{what}: {where}{key} = {fmt(value)} must be {'a finite number' if finite else must}")
+    return table

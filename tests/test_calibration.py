@@ -89,8 +89,9 @@ def test_targets_from_files_and_their_errors(tmp_path):
     for text, words in [("periods = [0.02]\nh2 = [1.0]\n", "at least 2 periods"),
                         ("periods = [0.2, 0.02]\nh2 = [1.0, 2.0]\n", "strictly increasing"),
                         ("periods = [0.02, 0.2]\nh2 = [1.0, -2.0]\n", "positive"),
-                        ("periods = [0.02, 0.2]\n", "exactly the keys"),
-                        ("periods = [0.02, 0.2]\nh2 = ['a', 'b']\n", "arrays of numbers")]:
+                        ("periods = [0.02, 0.2]\n", "lacks 'h2'"),
+                        ("periods = [0.02, 0.2]\nh2 = [1.0, 2.0]\nnorms = 1\n", "unknown key 'norms'"),
+                        ("periods = [0.02, 0.2]\nh2 = ['a', 'b']\n", r"h2 = \['a', 'b'\] must be an array of numbers")]:
         f.write_text(text)
         with pytest.raises(InputError, match=words):
             CalibrationTarget.load(str(f))

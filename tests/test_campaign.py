@@ -113,7 +113,7 @@ seed = 5
 
 @pytest.mark.parametrize("edit, match", [
     (lambda s: s.replace("[factors]", "[factor]"), "unknown key 'factor'.*did you mean factors"),
-    (lambda s: s.replace("seeds = 20", "seed = 20"), "unknown key factors.'seed'.*did you mean seeds"),
+    (lambda s: s.replace("seeds = 20", "seed = 20"), r"\[factors\] unknown key 'seed'.*did you mean seeds"),
     (lambda s: s.replace("mass=+10%", "mas=+10%"), "unknown parameter 'mas'"),
     (lambda s: s.replace("[0.4, 1.0]", "[0.4, 0.03]"), "multiple"),
     (lambda s: s.replace("[0.0, 2.0]", "[0.0, 25.0]"), r"factors.wind_mps = 25.0 must be a number in \[0, 20\] m/s"),

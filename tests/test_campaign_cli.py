@@ -29,7 +29,7 @@ seeds = {seeds}
     (["campaign", "{spec}", "--out", "{out}", "--workers", "2", "--scheduler", "tcp://a:1"], "exclude each other"),
     (["campaign", "{spec}", "--out", "{out}", "--scheduler", "http://x"], "must be an address like tcp://HOST:8786"),
     (["campaign", "{spec}", "--out", "{out}", "--batch", "0"], "--batch 0 is outside"),
-    (["campaign", "{bad}", "--out", "{out}"], "unknown key factors.'wind'"),
+    (["campaign", "{bad}", "--out", "{out}"], "[factors] unknown key 'wind'"),
     (["campaign-report", "{out}"], "not a campaign folder"),
     (["campaign-fly", "{out}", "--case", "xyz"], "must be a case id"),
     (["campaign-fly", "{out}", "--case", "0123456789abcdef"], "not a campaign folder"),

@@ -42,20 +42,22 @@ from pathlib import Path
 from typing import Any
 
 from app.session.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, design_config_for, segment_fields
-from core.errors import InputError, did_you_mean, fmt
+from core.errors import InputError, fmt
 from core.flight.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
 from core.rotorcraft.presets import weights_from_toml, weights_to_toml
-from core.toml_input import parse_toml
+from core.toml_input import Field, check_table, parse_toml
 
 FORMAT = "mrtrack-session-1"
 MAX_SESSION_BYTES = MAX_FILE_BYTES  # the upload limit of the guard: a 50-segment session takes about 8 kB
 BASE_TICKS = (0.01, 0.02, 0.04)  # the Sensors tab's base ticks
 MAX_POSITION_TICKS = LIMITS["position_ticks"][1]  # the position-period slider's range (one table)
-TOP = ("format", "single_rate", "mission", "sensors", "design")
-SENSOR_KEYS = ("base_period_s", "position_period_s", "noise", "seed", "noise_v_m_s", "noise_omega_deg_s",
-               "noise_p_m", "noise_lambda_deg")
-NOISE_KEYS = SENSOR_KEYS[4:]  # in NOISE_FIELDS' order
-DESIGN_KEYS = ("alpha_grid_deg", "weights")
+NOISE_KEYS = ("noise_v_m_s", "noise_omega_deg_s", "noise_p_m", "noise_lambda_deg")  # in NOISE_FIELDS' order
+#: the field tables of a session file (core.toml_input.check_table): the top level, [sensors], [design]
+TOP_FIELDS = {"format": Field(), "single_rate": Field("bool"), "mission": Field(), "sensors": Field("table"),
+              "design": Field("table")}
+SENSOR_FIELDS = {"base_period_s": Field("number"), "position_period_s": Field("number"), "noise": Field("bool"),
+                 "seed": Field("integer")} | {key: Field("number") for key in NOISE_KEYS}
+DESIGN_FIELDS = {"alpha_grid_deg": Field("number list"), "weights": Field("table")}
 
 
 def _toml_value(v: Any) -> str:
@@ -96,15 +98,6 @@ def session_toml(s: Settings) -> str:
     return "\n".join(out)
 
 
-def _table(source: str, data: Any, name: str, keys: tuple[str, ...]) -> dict:
-    if not isinstance(data, dict):
-        raise InputError(f"session file {source}: {name} = {fmt(data)} must be a table [{name}]")
-    for key in data:
-        if key not in keys:
-            raise InputError(f"session file {source}: [{name}] unknown key {key!r}: {did_you_mean(key, keys)}")
-    return data
-
-
 def _flat_toml(source: str, name: str, data: dict) -> str:
     """A flat table (numbers, arrays of numbers) as TOML text again, for core's own parser."""
     lines = []
@@ -143,28 +136,15 @@ def _mission_text(source: str, m: Any) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _number(source: str, key: str, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise InputError(f"session file {source}: [sensors] {key} = {fmt(v)} must be a finite number")
-    return float(v)
-
-
-def _bool(source: str, where: str, v: Any) -> bool:
-    if not isinstance(v, bool):
-        raise InputError(f"session file {source}: {where} = {fmt(v)} must be true or false")
-    return v
-
-
 def session_from_toml(text: str | bytes, base: Settings, source: str = "<session>") -> Settings:
     """Parse a session file (module docstring) into Settings; ``base`` gives what the file leaves out."""
-    data = parse_toml(text, f"session file {source}", MAX_SESSION_BYTES)
+    what = f"session file {source}"
+    data = parse_toml(text, what, MAX_SESSION_BYTES)
     if data.get("format") != FORMAT:  # first: a mission or weights file loaded here by mistake says so
-        raise InputError(f"session file {source}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
+        raise InputError(f"{what}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
                          "(is it a mission or a weights file?)")
-    for key in data:
-        if key not in TOP:
-            raise InputError(f"session file {source}: unknown key {key!r}: {did_you_mean(key, TOP)}")
-    single = _bool(source, "single_rate", data.get("single_rate", base.single_rate))
+    check_table(data, TOP_FIELDS, what)
+    single = data.get("single_rate", base.single_rate)
     mission = base.mission
     if "mission" in data:
         try:
@@ -175,38 +155,34 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
             check_mission(mission)  # the segment editor's limits
         except InputError as exc:
             raise InputError(f"session file {source}: [mission] {exc}") from None
-    sensors = _table(source, data.get("sensors", {}), "sensors", SENSOR_KEYS)
-    design = _table(source, data.get("design", {}), "design", DESIGN_KEYS)
+    sensors = check_table(data.get("sensors", {}), SENSOR_FIELDS, what, "[sensors] ")
+    design = check_table(data.get("design", {}), DESIGN_FIELDS, what, "[design] ")
     d = base.design
-    tick = _number(source, "base_period_s", sensors.get("base_period_s", d.base_period))
+    tick = float(sensors.get("base_period_s", d.base_period))
     if not any(abs(tick - b) < 1e-12 for b in BASE_TICKS):
         raise InputError(f"session file {source}: [sensors] base_period_s = {fmt(tick)} s is not one of "
                          f"{', '.join(f'{b:g}' for b in BASE_TICKS)} s")
-    period = _number(source, "position_period_s", sensors.get("position_period_s", d.position_period))
+    period = float(sensors.get("position_period_s", d.position_period))
     k = round(period / tick)
     if not 1 <= k <= MAX_POSITION_TICKS or abs(k * tick - period) > 1e-9 * max(1.0, period):
         raise InputError(f"session file {source}: [sensors] position_period_s = {fmt(period)} s is not 1 to "
                          f"{MAX_POSITION_TICKS} base ticks of {tick:g} s")
-    noise = _bool(source, "[sensors] noise", sensors.get("noise", base.noise))
+    noise = sensors.get("noise", base.noise)
     seed = sensors.get("seed", base.seed)
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise InputError(f"session file {source}: [sensors] seed = {fmt(seed)} must be a whole number")
     lo, hi = LIMITS["seed"]
     if not lo <= seed <= hi:
         raise InputError(f"session file {source}: [sensors] seed = {seed} is outside [{lo}, {hi}]")
     levels = []
     for key, (label, to_si), now in zip(NOISE_KEYS, NOISE_FIELDS, base.noise_std):
-        v = _number(source, key, sensors[key]) if key in sensors else now / to_si
+        v = float(sensors[key]) if key in sensors else now / to_si
         try:
             levels.append(check_range(label, v) * to_si)
         except InputError as exc:
             raise InputError(f"session file {source}: [sensors] {key}: {exc}") from None
     weights = d.weights
     if "weights" in design:
-        w = design["weights"]
-        if not isinstance(w, dict):
-            raise InputError(f"session file {source}: [design] weights = {fmt(w)} must be a table [design.weights]")
-        weights = weights_from_toml(_flat_toml(source, "design.weights", w), source=f"{source} [design.weights]")
+        weights = weights_from_toml(_flat_toml(source, "design.weights", design["weights"]),
+                                    source=f"{source} [design.weights]")
     grid = design.get("alpha_grid_deg", list(d.alpha_grid_deg))
     if (not isinstance(grid, list) or not 3 <= len(grid) <= 40
             or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and abs(a) < 80 for a in grid)):

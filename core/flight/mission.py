@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from core.errors import InputError, check_finite, did_you_mean, fmt
-from core.toml_input import parse_toml
+from core.errors import InputError, check_finite, fmt
+from core.toml_input import Field, check_table, parse_toml
 
 __all__ = ["Segment", "Mission", "BUILTIN_MISSIONS", "builtin_mission", "load_mission", "mission_from_toml",
            "check_ticks", "MAX_SEGMENTS", "MAX_DURATION_S", "MAX_TICKS", "MAX_FILE_BYTES", "MAX_NAME_CHARS"]
@@ -46,8 +46,10 @@ MAX_TICKS = 200_000  # base ticks of one flight: 1800 s at 0.01 s, 1000 s at 0.0
 MAX_FILE_BYTES = 100_000  # a mission file: 50 segments of TOML take about 5 kB
 MAX_NAME_CHARS = 120
 
-TOP_KEYS = ("name", "design_speed", "segment")
-SEGMENT_KEYS = ("kind", "duration", "speed", "gamma_deg", "yaw_rate_deg", "psi_ct_deg")
+#: the field tables of a mission file (core.toml_input.check_table): the top level and each [[segment]]
+TOP_FIELDS = {"name": Field("string"), "design_speed": Field("number"), "segment": Field()}
+SEGMENT_FIELDS = {"kind": Field(required=True), "duration": Field("number", True), "speed": Field("number", True),
+                  "gamma_deg": Field("number"), "yaw_rate_deg": Field("number"), "psi_ct_deg": Field("number")}
 
 
 @dataclass(frozen=True)
@@ -195,62 +197,40 @@ def check_ticks(mission: Mission, base_period: float) -> int:
     return n
 
 
-def _number(source: str, where: str, key: str, value: object) -> float:
-    """A TOML number (int or float, not a bool or a string); InputError naming the key otherwise."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"mission file {source}: {where}{key} = {fmt(value)} must be a number")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InputError(f"mission file {source}: {where}{key} = {fmt(value)} must be a finite number")
-    return v
-
-
 def mission_from_toml(text: str, source: str = "<string>") -> Mission:
     """Parse a mission from TOML text (schema in the module docstring); every bad entry is an
     InputError naming it (an unknown key with the closest valid one), never another exception."""
-    data = parse_toml(text, f"mission file {source}", MAX_FILE_BYTES)
-    for key in data:
-        if key not in TOP_KEYS:
-            raise InputError(f"mission file {source}: unknown key {key!r}: {did_you_mean(key, TOP_KEYS)}")
+    what = f"mission file {source}"
+    data = check_table(parse_toml(text, what, MAX_FILE_BYTES), TOP_FIELDS, what)
     segs = data.get("segment", [])
     if not isinstance(segs, list) or not segs or not all(isinstance(s, dict) for s in segs):
-        raise InputError(f"mission file {source}: no [[segment]] tables (segment = {fmt(segs)}): "
-                         "a mission needs at least one segment")
+        raise InputError(f"{what}: no [[segment]] tables (segment = {fmt(segs)}): a mission needs at least one segment")
     if len(segs) > MAX_SEGMENTS:
-        raise InputError(f"mission file {source}: {len(segs)} segments: the limit is {MAX_SEGMENTS}")
+        raise InputError(f"{what}: {len(segs)} segments: the limit is {MAX_SEGMENTS}")
     out = []
     for i, s in enumerate(segs):
         where = f"segment {i + 1}: "  # numbered from 1, as the dashboard's segment list
-        for key in s:
-            if key not in SEGMENT_KEYS:
-                raise InputError(f"mission file {source}: {where}unknown key {key!r}: {did_you_mean(key, SEGMENT_KEYS)}")
-        for key in ("kind", "duration", "speed"):
-            if key not in s:
-                raise InputError(f"mission file {source}: {where}lacks {key!r}")
+        check_table(s, SEGMENT_FIELDS, what, where)
         if not isinstance(s["kind"], str):
-            raise InputError(f"mission file {source}: {where}kind = {fmt(s['kind'])} must be \"line\" or \"helix\"")
-        num = {k: _number(source, where, k, s[k]) for k in SEGMENT_KEYS[1:] if k in s}
+            raise InputError(f"{what}: {where}kind = {fmt(s['kind'])} must be \"line\" or \"helix\"")
         try:
             out.append(
                 Segment(
                     kind=s["kind"],
-                    duration=num["duration"],
-                    speed=num["speed"],
-                    gamma=math.radians(num.get("gamma_deg", 0.0)),
-                    yaw_rate=math.radians(num.get("yaw_rate_deg", 0.0)),
-                    psi_ct=math.radians(num.get("psi_ct_deg", 0.0)),
+                    duration=float(s["duration"]),
+                    speed=float(s["speed"]),
+                    gamma=math.radians(s.get("gamma_deg", 0.0)),
+                    yaw_rate=math.radians(s.get("yaw_rate_deg", 0.0)),
+                    psi_ct=math.radians(s.get("psi_ct_deg", 0.0)),
                 )
             )
         except InputError as exc:
-            raise InputError(f"mission file {source}: {where}{exc}") from None
-    speed = _number(source, "", "design_speed", data["design_speed"]) if "design_speed" in data else out[0].speed
-    name = data.get("name", Path(source).stem)
-    if not isinstance(name, str):
-        raise InputError(f"mission file {source}: name = {fmt(name)} must be a string")
+            raise InputError(f"{what}: {where}{exc}") from None
+    speed = float(data["design_speed"]) if "design_speed" in data else out[0].speed
     try:
-        return Mission(name, tuple(out), design_speed=speed)
+        return Mission(data.get("name", Path(source).stem), tuple(out), design_speed=speed)
     except InputError as exc:
-        raise InputError(f"mission file {source}: {exc}") from None
+        raise InputError(f"{what}: {exc}") from None
 
 
 def builtin_mission(name: str) -> Mission:

@@ -19,9 +19,9 @@ from dataclasses import fields
 from importlib import resources
 from pathlib import Path
 
-from core.errors import InputError, did_you_mean
+from core.errors import InputError
 from core.multirate.structure import H2Weights
-from core.toml_input import parse_toml
+from core.toml_input import Field, check_table, parse_toml
 
 __all__ = ["START_PRESET", "CHANNELS", "preset_names", "preset_matching", "load_weights", "weights_from_toml",
            "weights_to_toml"]
@@ -38,6 +38,8 @@ CHANNELS = {
     "integrator_noise": 4,
     "increment_noise_std": 12,
 }
+#: the field table of a weights file (core.toml_input.check_table): each field a number or an array
+FIELDS = {key: Field("numbers") for key in CHANNELS}
 
 #: The preset the command line and the dashboard start with. "paper-calibrated" and not
 #: "default": with it the closed-loop H2 norm grows with the GPS period as the paper's
@@ -74,15 +76,11 @@ def preset_matching(weights: H2Weights) -> str | None:
 
 def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:
     """Parse a preset (schema in the module docstring)."""
-    data = parse_toml(text, f"weights file {source}", MAX_PRESET_BYTES)
-    for key in data:
-        if key not in CHANNELS:
-            raise InputError(f"weights file {source}: unknown key {key!r}: {did_you_mean(key, CHANNELS)}")
+    what = f"weights file {source}"
+    data = check_table(parse_toml(text, what, MAX_PRESET_BYTES), FIELDS, what)
     values = {}
     for key, value in data.items():
         items = value if isinstance(value, list) else [value]
-        if not items or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
-            raise InputError(f"weights file {source}: {key} = {value!r} must be a number or an array of numbers")
         if isinstance(value, list) and len(value) not in (1, CHANNELS[key]):
             raise InputError(
                 f"weights file {source}: {key} has {len(value)} entries; it needs {CHANNELS[key]} (one per channel) or 1"

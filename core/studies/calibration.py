@@ -52,12 +52,14 @@ from core.multirate.structure import H2Weights
 from core.rotorcraft.design import PAPER_ALPHA_GRID_DEG, DesignConfig, dense_check, design_family, table1
 from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 from core.rotorcraft.presets import load_weights
-from core.toml_input import read_toml
+from core.toml_input import Field, check_table, read_toml
 
 __all__ = ["CalibrationTarget", "CalibrationResult", "calibrate",
            "apply_factors", "steady_errors", "RHO_LIMIT", "SETTLE_LIMIT_M"]
 
 MAX_TARGET_BYTES = 64 * 1024  # a target file: a few dozen periods and norms
+#: the field table of a target file (core.toml_input.check_table)
+TARGET_FIELDS = {"periods": Field("number list", True), "h2": Field("number list", True)}
 
 #: the largest truth-model multiplier the calibration accepts (stable with a margin)
 RHO_LIMIT = 0.99
@@ -110,13 +112,8 @@ class CalibrationTarget:
         path = Path(name_or_path)
         if not path.is_file():
             raise InputError(f"calibration target {name_or_path!r} is neither 'paper' nor a readable TOML file")
-        data = read_toml(path, f"calibration target {path}", MAX_TARGET_BYTES)
-        extra = set(data) - {"periods", "h2"}
-        if extra or not {"periods", "h2"} <= set(data):
-            raise InputError(f"calibration target {path}: needs exactly the keys 'periods' and 'h2', got {sorted(data)}")
-        if not all(isinstance(data[k], list) and all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                     for x in data[k]) for k in ("periods", "h2")):
-            raise InputError(f"calibration target {path}: 'periods' and 'h2' must be arrays of numbers")
+        what = f"calibration target {path}"
+        data = check_table(read_toml(path, what, MAX_TARGET_BYTES), TARGET_FIELDS, what)
         return cls(tuple(data["periods"]), tuple(data["h2"]), source=str(path))
 
 

@@ -57,7 +57,7 @@ from core.multirate.structure import H2Weights
 from core.rotorcraft.design import DesignConfig
 from core.rotorcraft.model_error import ModelError
 from core.rotorcraft.presets import load_weights
-from core.toml_input import parse_toml
+from core.toml_input import Field, check_table, parse_toml
 
 __all__ = ["CampaignSpec", "Case", "Turbulence", "load_spec", "spec_from_toml", "direction_deg", "MAX_CASES",
            "METRICS", "REQUIRED_METRICS", "FACTORS", "MAX_SPEC_BYTES"]
@@ -78,6 +78,13 @@ DESIGN_KEYS = ("weights", "position_period", "base_period", "sensors")
 FACTORS = ("seeds", "noise", "wind_mps", "turbulence", "model_error", "start_offset_m", "gps_outage_start_s",
            "gps_outage_s")
 SAMPLING_KEYS = ("method", "samples", "seed")
+#: the field tables of a spec (core.toml_input.check_table); the values' meaning is checked by the parser below
+TOP_FIELDS = {"name": Field(), "missions": Field(), "metrics": Field(), "design": Field("table"),
+              "factors": Field("table"), "sampling": Field("table")}
+SECTION_FIELDS = {name: {k: Field() for k in keys}
+                  for name, keys in (("design", DESIGN_KEYS), ("factors", FACTORS), ("sampling", SAMPLING_KEYS))}
+RANGE_FIELDS = {"min": Field(), "max": Field()}
+TURBULENCE_FIELDS = {"model": Field(), "sigma_mps": Field(), "length_m": Field(), "speed_mps": Field()}
 #: streams of the directions drawn per seed (apart from the noise's and the gusts')
 _WIND_STREAM, _OFFSET_STREAM = 0x77, 0x6F
 
@@ -121,10 +128,7 @@ class Turbulence:
         if model not in ("none",) + MODELS:
             raise InputError(f"{where}: turbulence model {fmt(model)} is unknown: "
                              f"{did_you_mean(str(model), ('none',) + MODELS, 'models')}")
-        keys = ("model", "sigma_mps", "length_m", "speed_mps")
-        for k in value:
-            if k not in keys:
-                raise InputError(f"{where}: turbulence key {k!r} is unknown: {did_you_mean(k, keys)}")
+        check_table(value, TURBULENCE_FIELDS, where, "turbulence ")
         if model == "none":
             return cls()
         d = Dryden(value.get("sigma_mps", 1.0), value.get("length_m", (50.0, 50.0, 25.0)),
@@ -274,12 +278,6 @@ def _resolve(name: str, base_dir: str) -> str:
     return name
 
 
-def _keys(table: dict, allowed, where: str) -> None:
-    for k in table:
-        if k not in allowed:
-            raise InputError(f"campaign spec: unknown key {where}{k!r}: {did_you_mean(k, allowed)}")
-
-
 def _list(value, where: str) -> list:
     v = value if isinstance(value, list) else [value]
     if not v:
@@ -301,7 +299,7 @@ def _numeric_factor(raw, name: str, lo: float, hi: float, unit: str, lhs: bool):
         if not lhs:
             raise InputError(f"campaign spec: factors.{name} is a range; ranges need [sampling] method = \"lhs\" "
                              "(full factorial takes a list of levels)")
-        _keys(raw, ("min", "max"), f"factors.{name}.")
+        check_table(raw, RANGE_FIELDS, "campaign spec", f"[factors] {name}: ")
         if "min" not in raw or "max" not in raw:
             raise InputError(f"campaign spec: factors.{name} range needs both min and max")
         a, b = _number(raw["min"], f"factors.{name}.min", lo, hi, unit), _number(raw["max"], f"factors.{name}.max", lo, hi, unit)
@@ -311,18 +309,14 @@ def _numeric_factor(raw, name: str, lo: float, hi: float, unit: str, lhs: bool):
     return tuple(_number(v, f"factors.{name}", lo, hi, unit) for v in _list(raw, f"factors.{name}")), False
 
 
-def _section(data: dict, name: str, allowed) -> dict:
-    """The table ``[name]`` of the spec (empty when absent), its keys checked."""
-    table = data.get(name, {})
-    if not isinstance(table, dict):
-        raise InputError(f"campaign spec: [{name}] must be a table")
-    _keys(table, allowed, f"{name}.")
-    return table
+def _section(data: dict, name: str) -> dict:
+    """The table ``[name]`` of the spec (empty when absent; the top level checked it is a table), its keys checked."""
+    return check_table(data.get(name, {}), SECTION_FIELDS[name], "campaign spec", f"[{name}] ")
 
 
 def _top(data: dict) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
     """name, missions and the recorded metrics (the required ones first)."""
-    _keys(data, TOP_KEYS, "")
+    check_table(data, TOP_FIELDS, "campaign spec")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip() or len(name) > 120:
         raise InputError(f"campaign spec: name = {fmt(name)} must be a non-empty string of at most 120 characters")
@@ -343,7 +337,7 @@ def _top(data: dict) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
 
 def _design(data: dict) -> tuple[tuple[str, ...], float, tuple[float, ...], tuple[str, ...]]:
     """[design]: weights, base period, GPS periods (each a whole number of ticks within the limits), sensors."""
-    design = _section(data, "design", DESIGN_KEYS)
+    design = _section(data, "design")
     weights = tuple(_list(design.get("weights", "default"), "design.weights"))
     if not all(isinstance(w, str) and w for w in weights):
         raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")
@@ -361,7 +355,7 @@ def _design(data: dict) -> tuple[tuple[str, ...], float, tuple[float, ...], tupl
 
 def _sampling(data: dict) -> tuple[str, int, int]:
     """[sampling]: method, the Latin-hypercube sample count (0 for full factorial) and its seed."""
-    sampling = _section(data, "sampling", SAMPLING_KEYS)
+    sampling = _section(data, "sampling")
     method = sampling.get("method", "full")
     if method not in ("full", "lhs"):
         raise InputError(f"campaign spec: sampling.method = {fmt(method)} must be \"full\" or \"lhs\"")
@@ -394,7 +388,7 @@ def _seeds(raw) -> tuple[int, ...]:
 
 def _factors(data: dict, lhs: bool) -> tuple[tuple[int, ...], bool, dict, set]:
     """[factors]: seeds, noise, every factor's levels (or range, in lhs mode) and which are ranges."""
-    factors = _section(data, "factors", FACTORS)
+    factors = _section(data, "factors")
     seeds = _seeds(factors.get("seeds", 1))
     noise = factors.get("noise", True)
     if not isinstance(noise, bool):

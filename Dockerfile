@@ -38,12 +38,12 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     MPLCONFIGDIR=/tmp/matplotlib
 COPY --from=build /opt/mrtrack /opt/mrtrack
 # Built as root into the read-only seed (core.cache_dir): the paper-ramp family the server opens with,
-# and every kernel of the hot path compiled by numba (core.flight.simulate.warm_up). At run time the caches
+# and every kernel of the hot path compiled by numba (app.runtime.warm.warm_up). At run time the caches
 # live in /tmp (a tmpfs on a read-only root), filled from the seed in milliseconds, so the first
 # flight loads machine code instead of compiling.
 RUN MRTRACK_CACHE=/opt/mrtrack/cache MRTRACK_CACHE_SEED= python -c "from app.session.state import Settings; \
 from core.rotorcraft.design import design_family; design_family(Settings.initial().design); \
-from core.flight.simulate import warm_up; print(f'compiled in {warm_up():.1f} s')" \
+from app.runtime.warm import warm_up; print(f'compiled in {warm_up():.1f} s')" \
  && chmod -R a+rX,go-w /opt/mrtrack/cache \
  && useradd --create-home --uid 10001 --shell /usr/sbin/nologin mrtrack \
  && mkdir -p /home/mrtrack/exports && chown mrtrack:mrtrack /home/mrtrack/exports

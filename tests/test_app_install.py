@@ -73,7 +73,7 @@ def venv(tmp_path_factory):
                    check=True, timeout=300, cwd=tmp)
     shutil.rmtree(src)  # nothing below can import the copy
     # the Dockerfile's build-time compile (numba, into $MRTRACK_CACHE as the tests set it)
-    subprocess.run([str(py), "-c", "from core.flight.simulate import warm_up; warm_up()"], check=True, timeout=600, cwd=tmp)
+    subprocess.run([str(py), "-c", "from app.runtime.warm import warm_up; warm_up()"], check=True, timeout=600, cwd=tmp)
     return env_dir
 
 

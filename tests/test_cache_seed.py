@@ -40,12 +40,12 @@ def test_a_seeded_cache_loads_the_compiled_kernels_without_compiling(tmp_path):
     second process loads every kernel (numba's per-function stats: cache hits, no misses; with an empty
     seed the same probe counts some 30 kernels compiled)."""
     seed, cache = tmp_path / "seed", tmp_path / "cache"
-    warm = "from core.flight.simulate import warm_up; warm_up()"
+    warm = "from app.runtime.warm import warm_up; warm_up()"
     assert _run(warm, MRTRACK_CACHE=str(seed), MRTRACK_CACHE_SEED="").returncode == 0
     for folder, _, _ in os.walk(seed):
         os.chmod(folder, 0o555)
     probe = """
-from core.flight.simulate import warm_up
+from app.runtime.warm import warm_up
 import core.flight.loop, core.rotorcraft.model as m, core.rotorcraft.error_space as es
 warm_up()
 misses = {}

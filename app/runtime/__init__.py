@@ -5,4 +5,5 @@
 - ``jobs``           what runs in a worker process: design (cached) + simulate; analyses
 - ``studies``        the background studies, one at a time, cancellable, with progress
 - ``export_runner``  exports, each in a process of its own
+- ``warm``           warm_up: every numba kernel of the hot path compiled (or loaded) before the first job
 """

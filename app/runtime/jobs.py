@@ -47,7 +47,7 @@ def start_heartbeat(beat) -> None:
 
 def init_worker(queue, newest=None, beat=None) -> None:
     """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
-    import core and run core.flight.simulate.warm_up() ahead of the first job (the heartbeat beats meanwhile).
+    import core and run app.runtime.warm.warm_up() ahead of the first job (the heartbeat beats meanwhile).
 
     The worker ignores Ctrl-C: the dashboard shuts it down (a terminal sends SIGINT to the
     whole process group)."""
@@ -58,11 +58,10 @@ def init_worker(queue, newest=None, beat=None) -> None:
     _queue, _newest = queue, newest
     if beat is not None:
         start_heartbeat(beat)
-    import core.flight.simulate
-    import core.rotorcraft.design  # noqa: F401
+    from app.runtime.warm import warm_up
 
     try:  # compile the hot path, or load it from the numba cache (about 1 s), before the first flight needs it
-        core.flight.simulate.warm_up()
+        warm_up()
     except Exception:  # noqa: BLE001 - a failed warm-up must not break the pool: the first job reports the cause
         pass
 

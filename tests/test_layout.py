@@ -145,3 +145,10 @@ def test_studies_and_reports_are_imported_by_nothing_below_them():
 
 def test_core_infrastructure_imports_no_layer():
     assert _imports_from(set(CORE_INFRASTRUCTURE), {*CORE_LAYERS, "codegen"}) == []
+
+
+def test_the_rotorcraft_layer_takes_from_flight_only_the_mission():
+    """The helicopter and its design family sit below the flight: design_for and design_config_for read a
+    Mission (a description of the path, in core.flight.mission), and nothing else of the flight layer."""
+    up = _imports_from({"rotorcraft"}, {"flight"})
+    assert {t for _, t in up} <= {"core.flight.mission"}, up

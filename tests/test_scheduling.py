@@ -9,7 +9,7 @@ from core.errors import InputError
 from core.multirate.scheduling import GainScheduledController, fit_quadratic
 from core.multirate.structure import Schedule, local_controller
 from core.periodic.systems import PeriodicSS
-from core.rotorcraft.checks import linearization_mismatch
+from core.studies.checks import linearization_mismatch
 from core.rotorcraft.design import DesignConfig, dense_check, design_family
 
 

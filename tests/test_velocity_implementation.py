@@ -1,7 +1,7 @@
 """The velocity implementation (Sec. IV.B, Fig. 4(b)) against Eq. 23 in single-rate flight.
 
 The comparison: every controller is flown closed-loop on the truth model by
-core.rotorcraft.checks.fly_stepped, one loop for all of them (the same reference,
+core.studies.checks.fly_stepped, one loop for all of them (the same reference,
 sensors, alpha_k of Eq. 28, bumpless start, actuator clip and RK4 step), so the
 flights differ only in the controllers' one-step maps. That loop flown with Eq. 23
 is first measured against the project's compiled flight (core.flight.simulate.simulate):
@@ -19,7 +19,7 @@ from core.errors import InputError
 from core.flight.mission import load_mission
 from core.flight.simulate import simulate
 from core.multirate.scheduling import VelocityImplementationController
-from core.rotorcraft.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
+from core.studies.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 from core.rotorcraft.design import design_for
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -22,7 +22,7 @@ caller passes (a linearization at alpha_0, a scheduling function).
 - :class:`VelocityImplementationController` is the velocity implementation
   of Sec. IV.B, Fig. 4(b), single-rate only: C_K on the differenced
   measurements, the integrator at its output. With Gamma_k = Omega_k = I
-  Eq. 23 takes this structure (Sec. IV.B); core.rotorcraft.checks flies
+  Eq. 23 takes this structure (Sec. IV.B); core.studies.checks flies
   both and compares.
 
 The tick of Eq. 23 is compiled (core.jit): :func:`eq23_hold` (Eq. 23.5) and
@@ -416,7 +416,7 @@ class VelocityImplementationController(GainScheduledController):
     hold: every output is sampled at every tick). The constructor is that of
     :class:`GainScheduledController`, and the patterns must be the single-rate ones, Gamma_k =
     Omega_k = I for every k (InputError otherwise): Sec. IV.B states that Eq. 23 then takes
-    this structure, which core.rotorcraft.checks.velocity_implementation_check measures in flight.
+    this structure, which core.studies.checks.velocity_implementation_check measures in flight.
 
     State: x^K, x^D = y_{k-1} (the differencer's delay), x^I = u_{k-1}; x^Y keeps [y_m; e] of
     the last tick only so that the state has Eq. 23's shape (:func:`linearization_jacobian`).

@@ -79,9 +79,9 @@ def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
 
 def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = False, per_tick: bool = False) -> dict:
     """Theorem III.3 per grid point, the dense-grid multiplier, the linearization mismatches, and the
-    velocity implementation against Eq. 23 in single-rate flight (Sec. IV.B; core.rotorcraft.checks,
+    velocity implementation against Eq. 23 in single-rate flight (Sec. IV.B; core.studies.checks,
     on the paper's missions with the single-rate designs of ``design``'s weights)."""
-    from core.rotorcraft.checks import linearization_mismatch, velocity_implementation_check
+    from core.studies.checks import linearization_mismatch, velocity_implementation_check
 
     rows = []
     for a, tr in zip(design.alphas, design.trims):

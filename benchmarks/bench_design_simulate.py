@@ -213,7 +213,7 @@ def main() -> None:
             spent[0] += time.perf_counter() - t
 
     t_design, share = [], []
-    import core.multirate.structure as mr
+    import core.multirate.local_design as mr
 
     for _ in range(args.repeats):
         spent[0] = 0.0

@@ -8,7 +8,8 @@ Theorem III.3 and the H2 norm of the local design at that point.
 
 import numpy as np
 
-from core.multirate.structure import augmented_plant, h2_plant, theorem_iii3
+from core.multirate.structure import augmented_plant, h2_plant
+from core.multirate.theorem import theorem_iii3
 from core.periodic.h2 import h2syn
 from core.rotorcraft.design import DesignConfig, linearize
 

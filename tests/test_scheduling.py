@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
+from core.multirate.schedule import Schedule
 from core.multirate.scheduling import GainScheduledController, fit_quadratic
-from core.multirate.structure import Schedule, local_controller
+from core.multirate.structure import local_controller
 from core.periodic.systems import PeriodicSS
-from core.studies.checks import linearization_mismatch
 from core.rotorcraft.design import DesignConfig, dense_check, design_family
+from core.studies.checks import linearization_mismatch
 
 
 def quadratic_controllers(rng, alphas, h=3, nK=3, ny=4, nu=2):

@@ -19,8 +19,8 @@ from core.errors import InputError
 from core.flight.mission import load_mission
 from core.flight.simulate import simulate
 from core.multirate.scheduling import VelocityImplementationController
-from core.studies.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 from core.rotorcraft.design import design_for
+from core.studies.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Sec. IV.B's claim, flown: Eq. 23 and Fig. 4(b) at most this far apart [m]

@@ -8,7 +8,7 @@ import numpy as np
 from core.errors import SynthesisError
 from core.flight.mission import Mission
 from core.flight.simulate import SimResult
-from core.multirate.structure import theorem_iii3
+from core.multirate.theorem import theorem_iii3
 from core.report.lti_check import lti_h2_norm
 from core.rotorcraft.design import DesignConfig, DesignFamily, dense_check, frozen_closed_loops, linearize, table1
 from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS

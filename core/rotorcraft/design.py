@@ -32,8 +32,10 @@ import numpy as np
 
 from core.errors import InputError, check_finite
 from core.limits import check_grid_points, check_sampling
+from core.multirate.local_design import design_local, table1_sweep
+from core.multirate.schedule import Schedule
 from core.multirate.scheduling import QuadraticFamily, fit_quadratic
-from core.multirate.structure import H2Weights, Schedule, design_local, local_controller, table1_sweep, zoh
+from core.multirate.structure import H2Weights, local_controller, zoh
 from core.periodic.systems import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.paper import paper_schedule

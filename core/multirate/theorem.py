@@ -1,0 +1,161 @@
+"""Theorem III.3: four sufficient conditions for G_a to be stabilizable and detectable (paper Sec. III.C).
+
+:func:`theorem_iii3` checks each on the plant and the schedule and reports it with its
+evidence (:class:`TheoremReport`), so that a design that cannot exist is refused with the
+condition that fails.
+
+The method in prose: docs/theory.md, section 2.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.multirate.schedule import Schedule
+from core.multirate.structure import _plant_sizes
+from core.periodic.systems import _pbh_failures
+
+__all__ = ["Condition", "TheoremReport", "theorem_iii3"]
+
+
+# -- Theorem III.3 ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Condition:
+    """One condition of Theorem III.3: its name, short key, pass/fail and the evidence in words."""
+
+    name: str
+    key: str
+    passed: bool
+    evidence: str
+
+
+@dataclass(frozen=True)
+class TheoremReport:
+    """The four conditions of Theorem III.3, in order (i)-(iv)."""
+
+    conditions: tuple[Condition, ...]
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.conditions)
+
+    @property
+    def failed(self) -> tuple[Condition, ...]:
+        return tuple(c for c in self.conditions if not c.passed)
+
+    def __getitem__(self, key: str) -> Condition:
+        for c in self.conditions:
+            if c.key == key or c.name.startswith(f"({key})"):
+                return c
+        raise KeyError(key)
+
+    def __str__(self) -> str:
+        return "\n".join(f"{c.name}: {'pass' if c.passed else 'FAIL'} - {c.evidence}" for c in self.conditions)
+
+
+def _fmt(lam: complex) -> str:
+    lam = complex(lam)
+    return f"{lam.real:.6g}" if abs(lam.imag) < 1e-12 else f"{lam.real:.6g}{lam.imag:+.6g}j"
+
+
+def theorem_iii3(
+    Ad: np.ndarray, Bd: np.ndarray, Cdm: np.ndarray, Cdr: np.ndarray, schedule: Schedule, tol: float = 1e-9
+) -> TheoremReport:
+    """Check the sufficient conditions of Theorem III.3 for G_a to be stabilizable and detectable.
+
+    (i)   (A_d, B_d) stabilizable and (A_d, C_d) detectable, C_d = [C_dm; C_dr] (PBH);
+    (ii)  every output sampled and every input updated at least once per period;
+    (iii) non-pathological sampling: no two distinct eigenvalues on or outside
+          the unit circle of F = [[A_d, B_d], [0, I_m]] (the plant's and the
+          integrators' eigenvalue 1) share their h-th power. This is the
+          paper's (iii): a unit-modulus lambda != 1 with lambda^h = 1 collides
+          with the integrators' 1, and distinct unstable lambda_i, lambda_j with
+          lambda_i^h = lambda_j^h collide with each other. lambda = 1 itself is
+          the integrators' own eigenvalue, not a distinct one, and is allowed
+          (the plant's integrators, e.g. positions); condition (iv) covers it.
+          Two eigenvalues share the h-th power when their moduli agree and their
+          arguments differ by 2 pi q / h for an integer q != 0 mod h (tested to
+          1e-7 relative, so that round-off splitting of a repeated eigenvalue
+          is not mistaken for a distinct pair);
+    (iv)  [[A_d - I, B_d], [C_dr, 0]] has rank n + m = n + n_yr: no transmission
+          zero at z = 1 from the input to the regulated output (needs n_yr = m).
+
+    ``tol`` is the margin of "on or outside the unit circle" (|lambda| >= 1 - tol).
+    """
+    Ad, Bd, Cdm, Cdr = _plant_sizes(Ad, Bd, Cdm, Cdr, schedule)
+    n, m = Bd.shape
+    h = schedule.h
+    conds = []
+
+    # (i)
+    unstab = _pbh_failures(Ad, Bd, tol)
+    undet = _pbh_failures(Ad.T, np.vstack([Cdm, Cdr]).T, tol)
+    ev = []
+    if unstab:
+        ev.append("(A_d, B_d) is not stabilizable: uncontrollable eigenvalue(s) " + ", ".join(_fmt(l) for l in unstab))
+    if undet:
+        ev.append("(A_d, C_d) is not detectable: unobservable eigenvalue(s) " + ", ".join(_fmt(l) for l in undet))
+    conds.append(Condition(
+        "(i) stabilizable and detectable", "stabilizable/detectable", not ev,
+        "; ".join(ev) if ev else "every eigenvalue of A_d with |lambda| >= 1 passes the PBH tests",
+    ))
+
+    # (ii)
+    never = [f"output {schedule.output_names[i]} is never sampled"
+             for i in np.flatnonzero(~schedule.gamma_pattern.any(axis=0))]
+    never += [f"input {schedule.input_names[j]} is never updated"
+              for j in np.flatnonzero(~schedule.omega_pattern.any(axis=0))]
+    conds.append(Condition(
+        "(ii) every channel sampled or updated once per period", "sampled once per period", not never,
+        "; ".join(never) + f" in the period of {h} ticks" if never else f"every channel is used within h = {h} ticks",
+    ))
+
+    # (iii)
+    eig = np.concatenate([np.linalg.eigvals(Ad), np.ones(m)])
+    big = eig[np.abs(eig) >= 1.0 - tol]
+    pairs = []
+    big = [complex(z) for z in big]  # Python scalars: the double loop is cheap in them
+    for a in range(len(big)):
+        for b in range(a + 1, len(big)):
+            la, lb = big[a], big[b]
+            if abs(abs(la) - abs(lb)) > 1e-7 * max(abs(la), abs(lb)):
+                continue
+            d = (cmath.phase(la) - cmath.phase(lb)) * h / (2 * math.pi)
+            q = round(d)
+            if abs(d - q) < 1e-7 * max(1.0, abs(d)) and q % h != 0:
+                pairs.append((la, lb))
+    if pairs:
+        text = "; ".join(
+            f"eigenvalues {_fmt(a)} and {_fmt(b)} are distinct but both have {h}-th power {_fmt(a ** h)}"
+            + (" (the integrators' eigenvalue is 1)" if abs(b - 1) < 1e-12 or abs(a - 1) < 1e-12 else "")
+            for a, b in pairs[:4]
+        )
+    else:
+        text = f"no two distinct eigenvalues with |lambda| >= 1 of [[A_d, B_d], [0, I]] share their {h}-th power"
+    conds.append(Condition("(iii) non-pathological sampling", "non-pathological sampling", not pairs, text))
+
+    # (iv)
+    pr = Cdr.shape[0]
+    M = np.block([[Ad - np.eye(n), Bd], [Cdr, np.zeros((pr, m))]])
+    s = np.linalg.svd(M, compute_uv=False)
+    thr = 1e-9 * max(1.0, s[0] if s.size else 0.0)
+    rank = int(np.sum(s > thr))
+    ok = rank == n + m == n + pr
+    smin = s[-1] if s.size else 0.0
+    if ok:
+        text = f"[[A_d - I, B_d], [C_dr, 0]] has full rank {rank} (smallest singular value {smin:.3g})"
+    else:
+        text = (
+            f"[[A_d - I, B_d], [C_dr, 0]] is {n + pr}x{n + m} with rank {rank} (needs {n + m} = {n + pr}; "
+            f"smallest singular value {smin:.3g}): "
+            + ("a transmission zero at z = 1 from the input to the regulated output" if n + m == n + pr
+               else f"the number of regulated outputs ({pr}) must equal the number of inputs ({m})")
+        )
+    conds.append(Condition("(iv) no transmission zero at z = 1", "zero at z = 1", ok, text))
+    return TheoremReport(tuple(conds))
+
+

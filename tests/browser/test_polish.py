@@ -361,6 +361,7 @@ def test_names_and_segment_numbers(dash, page):
     choose(page, "built-in mission", "paper-ramp")
     wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 10.0, "paper-ramp requested")
     dash.wait_published(dash.state.request_id, timeout=120)
+    start_grid = (dash.scene.grid.width, dash.scene.grid.section_size)  # this test's own start: it may run alone
     set_number(page, "duration [s]", 15)
     wait_until(lambda: dash.state.requested.mission.name == "paper-ramp (edited)", 10.0, "the edited name")
     wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp (edited)", 10.0, "the dropdown names it")
@@ -386,14 +387,17 @@ def test_names_and_segment_numbers(dash, page):
     assert dash.mission.builtin.options[-1] == "short <hop>"
     pub = dash.wait_published(dash.state.request_id, timeout=60)
     assert pub.settings.mission.name == "short <hop>"
+    from core.flight.mission import builtin_mission
+
     choose(page, "built-in mission", "paper-ramp")
-    wait_until(lambda: dash.state.requested.mission == __import__("core.flight.mission").mission.builtin_mission("paper-ramp"),
-               10.0, "back to the built-in")
+    wait_until(lambda: dash.state.requested.mission == builtin_mission("paper-ramp"), 10.0, "back to the built-in")
     wait_until(lambda: dropdown_text(page, "built-in mission") == "paper-ramp", 10.0, "the built-in's name")
     assert tuple(dash.mission.builtin.options) == ("paper-ramp", "paper-helix")
     dash.wait_published(dash.state.request_id, timeout=60)
     # after a dozen results, paper-ramp's grid is what it was at the start (it does not grow with each one)
-    assert (dash.scene.grid.width, dash.scene.grid.section_size) == (FIRST_GRID["width"], FIRST_GRID["section"])
+    assert (dash.scene.grid.width, dash.scene.grid.section_size) == start_grid
+    if FIRST_GRID:  # and the module's first result, when the range test ran before
+        assert start_grid == (FIRST_GRID["width"], FIRST_GRID["section"])
     close_notifications(page)
 
 

@@ -1,8 +1,9 @@
 """The live-redesign table of docs/benchmarks.md (issue 29), rendered from the recorded results.
 
 Reads benchmarks/results/h2syn.issue29.json (``bench_h2syn.py --baseline dc4841e``),
-design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``) and
-dashboard.issue29.json (``bench_dashboard.py``), and prints the Markdown table with its notes;
+design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``),
+dashboard.issue29.json (``bench_dashboard.py``) and cold_start_ab.issue29.json
+(``bench_cold_start_ab.py --rounds 6``), and prints the Markdown table with its notes;
 ``--write`` puts it into docs/benchmarks.md between its markers. tests/test_docs.py checks that the
 page holds exactly what this renders, so no number there is typed by hand.
 
@@ -42,6 +43,7 @@ def render() -> str:
     h2 = _load("h2syn.issue29.json")
     fam = _load("design_family_ab.issue29.json")
     dash = _load("dashboard.issue29.json")
+    cold = _load("cold_start_ab.issue29.json")
     fl = h2["flops"]
     server = dash["server_request_to_publish_ms"]
     new = dash["gps_study_7x3_new_designs"]
@@ -56,6 +58,9 @@ def render() -> str:
          "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
         ("the first GPS-period study, 7 periods x 3 seeds, every one of its 8 designs new",
          "", f"{new['browser_ms'] / 1000:.1f} s (core sweep {new['core_sweep_s']:.1f} s)", "5 s"),
+        (f"cold start to the first paper-ramp flight (empty compile cache), interleaved, {cold['rounds']} rounds",
+         f"{cold['stats']['before']['median_s']:.1f} s", f"{cold['stats']['now']['median_s']:.1f} s",
+         "at most 5 s more than before"),
     ]
     lines = ["| measure (median) | before (dc4841e) | now | target |", "|---|---|---|---|"]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
@@ -84,8 +89,8 @@ for {2 * h2['plant']['n']} x {2 * h2['plant']['n']}). The 3 ms target needs abou
 {_versus(fl['total'] / 3e-3, h2['dgemm_gflops'][str(h2['plant']['n'])] * 1e9)} one isolated product of that size
 reached, while the synthesis is a long chain of small dependent products and factorizations, each paying
 numpy's call overhead: it is not met without compiled code. No compiled code was added (its compile
-time would count against the 5 s the cold start may grow), so the cold start to the first flight is
-unchanged."""
+time would count against the 5 s the cold start may grow); the cold starts of the two trees differ by
+less than their spread (min {cold['stats']['before']['min_s']:.1f} s and {cold['stats']['now']['min_s']:.1f} s)."""
     return "\n".join(lines) + "\n" + notes + "\n"
 
 

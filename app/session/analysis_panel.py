@@ -22,7 +22,7 @@ from app.view.plot_data import (
     with_cursor,
 )
 from core import style
-from core.report import figures as report
+from core.report import figures
 
 PLOT_HEIGHT = 180
 
@@ -66,7 +66,7 @@ class AnalysisPanel:
         x_scale = {"x": {"time": False, "auto": True}}
         self.plots = {}
         self._series: dict = {}  # plot title -> (thinned data, fixed-scale flags) of the runs shown
-        for title, _, _, labels, _ in report.FIG6_GROUPS:
+        for title, _, _, labels, _ in figures.FIG6_GROUPS:
             series = ({"label": "t [s]"},) + tuple(
                 {"label": lab, "stroke": style.CHANNEL_HEX[i % len(style.CHANNEL_HEX)], "width": 1.5}
                 for i, lab in enumerate(labels)) + (CURSOR_SERIES,)

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from core import style
-from core.report import figures as report
+from core.report import figures
 
 PLOT_POINTS = 1000  # samples per plotted series at most
 
@@ -117,8 +117,8 @@ def time_plots(run: Any, overlays: dict[str, Any], failure_t: float | None) -> l
     """Per Fig. 6 group: (title, uPlot data, uPlot series) of ``run`` (channel colours, solid), the
     overlaid runs ``overlays`` (role -> SimResult; "single" and/or "baseline") in their role's colour and
     dash, and, for a flight that stopped early, the failure mark (a spike at the time it stopped)."""
-    cur = report.time_series(run)
-    others = {role: report.time_series(r) for role, r in overlays.items() if r is not None}
+    cur = figures.time_series(run)
+    others = {role: figures.time_series(r) for role, r in overlays.items() if r is not None}
     out = []
     for g, (title, t, series) in enumerate(cur):
         x = max([t] + [o[g][1] for o in others.values()], key=len)  # the longest run's ticks

@@ -403,7 +403,7 @@ def test_names_and_segment_numbers(dash, page):
 
 # -- item 8: plots ------------------------------------------------------------------------------------
 def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
-    from core.report import figures as report
+    from core.report import figures
 
     pub = dash.wait_published(timeout=60)
     wait_until(lambda: dash.state.published.analysis is not None, 120.0, "the Table 1 analysis")
@@ -421,7 +421,7 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
         assert len(hit) == 2 and hit[1] == hit[0] + 1 and np.all(x[hit] == 30.0), title
         assert cursor[hit].tolist() == [1.0, 1.0] and np.all(np.delete(cursor, hit) == -1.0), title  # a spike
         assert plot.series[-1]["label"] == "playback t" and plot.series[-1]["scale"] == FAILURE_SCALE
-        full = dict((name, [y for _, y in series]) for name, _, series in report.time_series(pub.run))[title]
+        full = dict((name, [y for _, y in series]) for name, _, series in figures.time_series(pub.run))[title]
         for y, y_full in zip(ys, full):  # the lines go through t_now unchanged
             assert y[hit[0]] == y[hit[1]] == pytest.approx(np.interp(30.0, pub.run.t, y_full))
     # the cursor moves with playback

@@ -19,7 +19,6 @@ import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import textwrap
 import time
@@ -27,6 +26,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_design_family_ab import export  # noqa: E402  (the same git-archive export of a commit)
 
 from core.threads import BLAS_THREAD_VARIABLES  # noqa: E402
 
@@ -48,15 +51,6 @@ CHILD = textwrap.dedent("""
     simulate(design_for(ramp, "multi"), ramp, SimSettings())
     print(time.perf_counter() - t0)
 """)
-
-
-def export(commit: str) -> Path:
-    tmp = Path(tempfile.mkdtemp(prefix="mrtrack-cold-"))
-    tar = subprocess.run(["git", "-C", str(ROOT), "archive", commit], capture_output=True, check=True, timeout=120)
-    (tmp / "src.tar").write_bytes(tar.stdout)
-    with tarfile.open(tmp / "src.tar") as tf:
-        tf.extractall(tmp / "src", filter="data")
-    return tmp / "src"
 
 
 def cold_start(tree: Path) -> float:

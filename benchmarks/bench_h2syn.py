@@ -123,10 +123,17 @@ def interleaved(fns: list, repeats: int) -> tuple[list[list[float]], list[list[f
     return wall, cpu
 
 
-def _equation_flops(n: int, m: list[int], p: list[int], steps: int) -> int:
-    """Floating-point operations of one Riccati equation on the fast path (no Newton step), counted from the
-    products and factorizations core.periodic.riccati performs: per-tick inputs m[k] and cost rows p[k], ``steps``
-    doubling steps. A product (a x b)(b x c) counts 2abc; a Cholesky of order m, m^3 / 3; its triangular
+def _doubling_step_flops(n: int) -> int:
+    """One doubling step (core.periodic.riccati._compose of a map with itself): I + G H, its LU solve with 2n
+    right-hand sides, and the four products of the new A, G and H."""
+    return 2 * n**3 + (2 * n**3 // 3 + 4 * n**3) + 2 * n**3 + 4 * n**3 + 4 * n**3
+
+
+def _equation_flops(n: int, m: list[int], p: list[int]) -> int:
+    """Floating-point operations of one Riccati equation on the fast path without its doubling steps (counted
+    apart, :func:`_doubling_step_flops`) and without a Newton step, counted from the products and
+    factorizations core.periodic.riccati performs: per-tick inputs m[k] and cost rows p[k]. A product
+    (a x b)(b x c) counts 2abc; a Cholesky of order m, m^3 / 3; its triangular
     inverse m^3 / 3; an LU solve of order n with r right-hand sides, 2n^3 / 3 + 2 n^2 r."""
     h = len(m)
     total = 0
@@ -140,8 +147,7 @@ def _equation_flops(n: int, m: list[int], p: list[int], steps: int) -> int:
         total += 4 * n**3 + 6 * n * n * mk + 2 * n * n * pk + 6 * n * mk * mk + 2 * pk * mk * n + 2 * mk**3 // 3
         total += 4 * n**3 + 8 * n * n * mk + 2 * pk * n * n + 2 * pk * mk * mk + 2 * pk * n * mk + 2 * mk * mk * n
         total += 2 * n**3  # the closed loop's one-period product (its spectral radius)
-    sda = 2 * n**3 + (2 * n**3 // 3 + 4 * n**3) + 2 * n**3 + 4 * n**3 + 4 * n**3
-    return total + steps * sda + 10 * n**3  # + the eigenvalues of the period product (about 10 n^3)
+    return total + 10 * n**3  # + the eigenvalues of the period product (about 10 n^3)
 
 
 def synthesis_flops(P, nmeas: int, ncon: int, res) -> dict:
@@ -165,9 +171,9 @@ def synthesis_flops(P, nmeas: int, ncon: int, res) -> dict:
     nw, nz = P.ninputs - ncon, P.noutputs - nmeas
     ys = [int(v) for v in res.sampled.sum(axis=1)]
     steps = calls[0]  # both equations' doubling steps together
-    control = _equation_flops(n, [ncon] * h, [nz] * h, 0)
-    filt = _equation_flops(n, ys, [nw] * h, 0)
-    doubling = steps * (2 * n**3 + (2 * n**3 // 3 + 4 * n**3) + 2 * n**3 + 4 * n**3 + 4 * n**3)
+    control = _equation_flops(n, [ncon] * h, [nz] * h)
+    filt = _equation_flops(n, ys, [nw] * h)
+    doubling = steps * _doubling_step_flops(n)
     gains = h * (2 * ncon * n * n + 2 * n * nmeas * n + 2 * n * ncon * nmeas + 2 * ncon * nmeas * n + 2 * n * n * nw
                  + 2 * ncon * n * nw + 2 * ncon * n * n)
     return {"control_equation": control, "filter_equation": filt, "doubling_steps": steps, "doubling": doubling,

@@ -72,7 +72,6 @@ MAX_OFFSET_M = 50.0
 REQUIRED_METRICS = ("peak_p_E_m", "rms_p_E_m", "rms_psi_E_deg")
 #: metrics a spec may keep besides the required ones
 METRICS = REQUIRED_METRICS + ("peak_actuator_pct", "failure_t_s", "settle_s")
-TOP_KEYS = ("name", "missions", "metrics", "design", "factors", "sampling")
 DESIGN_KEYS = ("weights", "position_period", "base_period", "sensors")
 #: the factors a spec may vary (the spec key, the case field) in the order of the table
 FACTORS = ("seeds", "noise", "wind_mps", "turbulence", "model_error", "start_offset_m", "gps_outage_start_s",

@@ -120,3 +120,40 @@ def _recursions(A, B1, B2, C1, C2s, D12, D21s, X0, Y0):
         Yn = A[k] @ Yk @ A[k].T + B1[k] @ B1[k].T - G @ np.linalg.solve(D @ D.T + C @ Yk @ C.T, G.T)
         Y.append(0.5 * (Yn + Yn.T))
     return np.stack(X), np.stack(Y)
+
+
+def exact_h2norm(sys, digits: int = 40) -> float:
+    """The H2 norm (Eq. 33 convention, as core.periodic.systems.h2norm) in ``digits``-digit arithmetic (mpmath).
+
+    For a stable periodic system: the Gramian at tick 0 solves P_0 = Phi P_0 Phi' + Q_0 (Phi the
+    monodromy, Q_0 the noise accumulated over one period), summed by Smith doubling to below
+    10^-(digits - 5) relative; then P_{k+1} = A_k P_k A_k' + B_k B_k' and
+    ||G||^2 = (1/h) sum_k tr(C_k P_k C_k' + D_k D_k'). The reference where float64 Gramians lose
+    digits (a closed loop with a Riccati solution of 4e4 loses 1e-10 relative).
+    """
+    import mpmath as mp
+
+    with mp.workdps(digits):
+        M = lambda X: mp.matrix(np.asarray(X, dtype=float).tolist()) if np.size(X) else mp.matrix(0, 0)  # noqa: E731
+        A = [M(a) for a in sys.A]
+        B = [M(b) for b in sys.B]
+        n, h = sys.n, sys.h
+        Phi, Q = mp.eye(n), mp.zeros(n, n)
+        for k in range(h):
+            Q = A[k] * Q * A[k].T + B[k] * B[k].T
+            Phi = A[k] * Phi
+        P, Ak, tol = Q, Phi, mp.mpf(10) ** (5 - digits)
+        for _ in range(200):  # P <- P + Ak P Ak', Ak <- Ak^2: P = sum_j Phi^j Q Phi'^j after 2^steps terms
+            step = Ak * P * Ak.T
+            P = P + step
+            Ak = Ak * Ak
+            if mp.mnorm(step, 1) <= tol * mp.mnorm(P, 1):
+                break
+        else:
+            raise ValueError("exact_h2norm: the Smith doubling did not converge (unstable system?)")
+        total = mp.mpf(0)
+        for k in range(h):
+            C, D = M(sys.C[k]), sys.D[k]
+            total += sum((C * P * C.T)[i, i] for i in range(C.rows)) + mp.mpf(float(np.sum(np.asarray(D) ** 2)))
+            P = A[k] * P * A[k].T + B[k] * B[k].T
+        return float(mp.sqrt(total / h))

@@ -41,7 +41,9 @@ Where a solution exists: X_k and Y_k within RTOL = 1e-7 of the reference
 C1, resp. B1, where the solution is about 0: more controls than states with
 D12 square), the H2 norm within RTOL relative, the closed loop stable, and
 the norm h2syn reports (from the Riccati solutions, core.periodic.h2.optimal_norm)
-within GRAMIAN_RTOL = 1e-10 of the Gramian norm of the closed loop it built.
+within GRAMIAN_RTOL = 1e-10 of the Gramian norm of the closed loop it built, or,
+where that float64 Gramian is itself further off, within EXACT_RTOL = 1e-12 of
+the Gramian computed in 40 digits (tests/references.exact_h2norm).
 AccuracyWarnings are not errors here: the comparison decides. Where none exists: exactly SynthesisError with the
 expected ``condition``. Any other exception fails the plant.
 
@@ -63,7 +65,7 @@ from core.errors import AccuracyWarning, SynthesisError
 from core.periodic.h2 import h2syn
 from core.periodic.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
 from core.periodic.systems import PeriodicSS, h2norm
-from tests.references import lifted_dare_design
+from tests.references import exact_h2norm, lifted_dare_design
 
 pytestmark = pytest.mark.slow  # 800 random plants: 35 to 70 s in all (each well under a second)
 
@@ -72,6 +74,8 @@ N = 200
 RTOL = 1e-7
 #: relative tolerance of h2syn's norm against the Gramian of its own closed loop
 GRAMIAN_RTOL = 1e-10
+#: the norm against the closed loop's Gramian computed in 40 digits, where the float64 one is off by more than GRAMIAN_RTOL
+EXACT_RTOL = 1e-12
 
 
 def _sampling(rng, h, ny):
@@ -180,10 +184,15 @@ def check(cls: str, seed: int):
     ey = np.abs(Ys - Y).max() / max(np.abs(Y).max(), np.abs(P.B[:, :, :nw]).max() ** 2)
     en = abs(res.norm - norm) / norm
     assert max(ex, ey, en) <= RTOL, f"{cls}-{seed}: X {ex:.1e}, Y {ey:.1e}, norm {en:.1e} (methods {res.residuals.methods})"
-    # the norm from the Riccati solutions (core.periodic.h2.optimal_norm) against the Gramian of the closed loop it built;
-    # the largest gap seen is 3.9e-11 (unseen-132, Y ~ 4e4, where the lifted DAREs differ from both by 4e-10)
+    # the norm from the Riccati solutions (core.periodic.h2.optimal_norm) against the Gramian of the closed loop it built:
+    # the float64 Gramian (core.periodic.systems.h2norm) to GRAMIAN_RTOL, or, where that Gramian itself loses digits,
+    # the 40-digit one (tests/references.exact_h2norm) to EXACT_RTOL. On unseen-132 (Y ~ 4e4) h2norm is 1.3e-10 off the
+    # 40-digit value and the Riccati formula 4e-14.
     gram = h2norm(res.closed_loop)
-    assert abs(res.norm - gram) <= GRAMIAN_RTOL * gram, f"{cls}-{seed}: norm {res.norm!r}, closed-loop Gramian {gram!r}"
+    if abs(res.norm - gram) > GRAMIAN_RTOL * gram:
+        exact = exact_h2norm(res.closed_loop)
+        assert abs(res.norm - exact) <= EXACT_RTOL * exact, (
+            f"{cls}-{seed}: norm {res.norm!r}, closed-loop Gramian {gram!r}, in 40 digits {exact!r}")
     return res
 
 

@@ -98,13 +98,14 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
 
 from core.errors import AccuracyWarning, InputError, SynthesisError
+from core.periodic import kernels
 from core.periodic.systems import _lift_blocks, _pbh_failures, _stein_doubling
 
 __all__ = ["ControlRiccati", "FilterRiccati", "solve_control_riccati", "solve_filter_riccati", "lifted_control_dare",
@@ -219,11 +220,14 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
     return 0.5 * (X + X.T)
 
 
-def _radius(Acl: Sequence[np.ndarray]) -> float:
-    Phi = np.eye(Acl[0].shape[0])
-    for M in Acl:
-        Phi = M @ Phi
-    return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+def _radius(Acl: np.ndarray) -> float:
+    """The largest multiplier modulus of the periodic closed loop Acl (h, n, n): the eigenvalues of its monodromy."""
+    h, n = Acl.shape[0], Acl.shape[1]
+    if n == 0:
+        return 0.0
+    Phi = np.empty((n, n))
+    kernels.monodromy(np.ascontiguousarray(Acl, dtype=float), Phi)
+    return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 
 def _check_inputs(A, B, C, D) -> int:
@@ -253,12 +257,32 @@ def _check_inputs(A, B, C, D) -> int:
     return h
 
 
-def _groups(B, C) -> dict[tuple, list[int]]:
-    """Ticks grouped by the sizes of (B_k, C_k), so that per-tick factorizations run batched."""
+def _groups(B, C, ticks=None) -> dict[tuple, list[int]]:
+    """Ticks (all, or those of ``ticks``) grouped by the sizes of (B_k, C_k), so that per-tick factorizations run batched."""
     out: dict[tuple, list[int]] = {}
-    for k in range(len(B)):
+    for k in (range(len(B)) if ticks is None else ticks):
         out.setdefault((B[k].shape[1], C[k].shape[0]), []).append(k)
     return out
+
+
+def _distinct(padded: "_Padded") -> np.ndarray:
+    """rep[k]: the first tick of the run of consecutive ticks, bit for bit equal, that tick k is in.
+
+    A multi-rate plant repeats its ticks: the paper's G_a has two distinct ones (the
+    slow channels are sampled at tick 0 only, ticks 1 to h-1 are alike), so what
+    depends on a tick's data alone (the input-rank check, the condensed map) is
+    computed once per run. Found on the padded data (:func:`_padded`), whose sizes
+    m, p tell ticks of different sizes apart.
+    """
+    P = padded
+    h = P.A.shape[0]
+    same = (P.m[1:] == P.m[:-1]) & (P.p[1:] == P.p[:-1])
+    for M in (P.A, P.B, P.C, P.D):
+        same &= (M[1:] == M[:-1]).all(axis=(1, 2))
+    rep = np.arange(h)
+    for k in np.flatnonzero(same) + 1:  # in increasing order: a run's first tick is set before the rest
+        rep[k] = rep[k - 1]
+    return rep
 
 
 def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
@@ -273,134 +297,72 @@ def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
     return min(bad) if bad else None
 
 
-def _condense(A, B, C, D, groups) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned as (At, Bt, H).
+def _condense(padded: "_Padded", rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned stacked as (At, Bt, H, m).
 
     With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,
     Bt = B R1^{-1} (so G = Bt Bt' = B (D'D)^{-1} B', kept factored: its rank
-    is the tick's input count), H = C'(I - D (D'D)^{-1} D') C, the last formed
+    is the tick's input count m[k]), H = C'(I - D (D'D)^{-1} D') C, the last formed
     as a Gram matrix of the projected C so that it stays positive
-    semidefinite. Batched over the ticks of equal sizes.
+    semidefinite. Compiled (core.periodic.kernels.condense: Householder QR) on the
+    padded data, at the first tick of each run of equal ticks (``rep``,
+    :func:`_distinct`); Bt is padded like B. Raises LinAlgError when some R1 is singular.
     """
-    out: list = [None] * len(A)
-    for (m, _p), ks in groups.items():
-        Ak, Bk, Ck = np.stack([A[k] for k in ks]), np.stack([B[k] for k in ks]), np.stack([C[k] for k in ks])
-        if m == 0:
-            maps = zip(Ak, Bk, np.swapaxes(Ck, 1, 2) @ Ck)
-        else:
-            Q1, R1 = np.linalg.qr(np.stack([D[k] for k in ks]))
-            BR = np.swapaxes(np.linalg.solve(np.swapaxes(R1, 1, 2), np.swapaxes(Bk, 1, 2)), 1, 2)  # B R1^{-1}
-            QC = np.swapaxes(Q1, 1, 2) @ Ck
-            Cp = Ck - Q1 @ QC
-            maps = zip(Ak - BR @ QC, BR, np.swapaxes(Cp, 1, 2) @ Cp)
-        for k, mp in zip(ks, maps):
-            out[k] = mp
-    return out
+    P = padded
+    h, n, mmax = P.B.shape
+    At, Bt, Ht = np.empty((h, n, n)), np.empty((h, n, mmax)), np.empty((h, n, n))
+    bad = kernels.condense(P.A, P.B, P.C, P.D, P.m, P.p, rep, At, Bt, Ht)
+    if bad:
+        raise np.linalg.LinAlgError(f"condensation: D has a zero column after elimination at tick {bad - 1}")
+    return At, Bt, Ht, P.m
 
 
-def _sym(M: np.ndarray) -> np.ndarray:
-    return 0.5 * (M + M.T)
+#: Composition of two maps X -> H + A' X (I + G X)^{-1} A, outer(inner(X)), the algebra of the period map and
+#: of the doubling: with W = I + G1 H2, A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2', H = H1 + A1' H2 W^{-1} A1
+#: (one elimination of W for both right-hand sides). The doubling step of the structure-preserving doubling
+#: algorithm is the composition of a map with itself (Chu, Fan, Lin, Wang, Int. J. Control 77(8), 2004).
 
 
-def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
-    """L^{-1} for the Cholesky factor of a symmetric positive definite S = L L' (lower triangle read).
+def _period_map(condensed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H).
 
-    Then S^{-1} R = L^{-T} (L^{-1} R) is two matrix products, and
-    M S^{-1} M' = (M L^{-T})(M L^{-T})' is a Gram matrix. Why not
-    np.linalg.solve: at these sizes (S of order 4 to 28, up to 56
-    right-hand sides) OpenBLAS's triangular solves with many right-hand
-    sides cost several times the factorization; dpotrf + dtrtri and two
-    products took 2-10 us against 7-29 us (measured on the design's sizes).
-    The accuracy is that of a Cholesky solve with an explicit triangular
-    inverse: relative error about cond(S) eps, as for LU. Raises
-    LinAlgError when S is not numerically positive definite.
-    """
-    L, info = lapack.dpotrf(S, lower=1, clean=1)
-    if info == 0:
-        L, info = lapack.dtrtri(L, lower=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
-    return L
-
-
-def _compose(outer, inner):
-    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
-
-    With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
-    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides). The
-    doubling step of the structure-preserving doubling algorithm is the
-    composition of a map with itself (Chu, Fan, Lin, Wang, Int. J. Control
-    77(8), 2004).
-    """
-    A1, G1, H1 = outer
-    A2, G2, H2 = inner
-    n = A1.shape[0]
-    WAG = np.linalg.solve(np.eye(n) + G1 @ H2, np.concatenate([A1, G1], axis=1))  # [W^{-1} A1, W^{-1} G1]
-    WA = WAG[:, :n]
-    return A2 @ WA, _sym(G2 + A2 @ WAG[:, n:] @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
-
-
-def _compose_tick(tick, inner):
-    """:func:`_compose` for an outer map of one tick, given factored as (A1, B1, H1) with G1 = B1 B1'.
-
+    Composed one tick at a time (the composition above), the outer map of each
+    composition one tick's, given factored as (A1, B1, H1) with G1 = B1 B1'. Then it simplifies by
     Woodbury: W^{-1} = (I + B1 B1' H2)^{-1} = I - B1 S^{-1} B1' H2 and
     W^{-1} G1 = B1 S^{-1} B1' with S = I + B1' H2 B1 (symmetric positive
     definite, at least I, of the tick's input size m <= n). With
     S = L L' and Bl = B1 L^{-T}: W^{-1} A1 = A1 - Bl (H2 Bl)' A1 and
-    G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices. One small Cholesky
-    instead of an LU of the nonsymmetric n x n matrix W.
+    G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices: one small Cholesky factor
+    per tick instead of an LU of the nonsymmetric n x n matrix W. Compiled
+    (core.periodic.kernels.period_map); raises LinAlgError when a tick's factor
+    is not positive definite.
     """
-    A1, B1, H1 = tick
-    A2, G2, H2 = inner
-    m = B1.shape[1]
-    if m == 0:
-        return A2 @ A1, G2, H1 + _sym(A1.T @ H2 @ A1)
-    HB = H2 @ B1
-    Lit = _inverse_cholesky(np.eye(m) + B1.T @ HB).T
-    Bl = B1 @ Lit
-    WA = A1 - Bl @ ((HB @ Lit).T @ A1)
-    V = A2 @ Bl
-    return A2 @ WA, G2 + V @ V.T, H1 + _sym(A1.T @ H2 @ WA)
-
-
-def _period_map(maps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H)."""
-    A, B, H = maps[-1]
-    period = (A, _sym(B @ B.T), H)
-    for tick in reversed(maps[:-1]):
-        period = _compose_tick(tick, period)
-    return period
+    At, Bt, Ht, m = condensed
+    n = At.shape[1]
+    A, G, H = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    bad = kernels.period_map(At, Bt, Ht, m, A, G, H)
+    if bad:
+        raise np.linalg.LinAlgError(f"period map: I + B'HB not positive definite at tick {bad - 1}")
+    return A, G, H
 
 
 def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray | None:
     """Stabilizing solution of X = H + A' X (I + G X)^{-1} A by doubling, or None.
 
-    Converges quadratically when the closed loop is stable: about
-    log2(log(eps) / log(rho)) steps for closed-loop spectral radius rho, so 17
-    steps even at rho = 0.9999. Returns None when it does not converge
-    (unit-circle eigenvalues, or a loss of stabilizability). maxit = 40 covers
+    Each step is the composition of the map with itself (above), compiled
+    (core.periodic.kernels.doubling). Converges quadratically when the closed
+    loop is stable: about log2(log(eps) / log(rho)) steps for closed-loop
+    spectral radius rho, so 17 steps even at rho = 0.9999. Returns None when it
+    does not converge (unit-circle eigenvalues, or a loss of stabilizability),
+    when I + G H is singular or a value is not finite. maxit = 40 covers
     rho up to 1 - 1e-10; past that many doublings round-off alone can drive
     A_k to zero for a unitary A, so more iterations would prove nothing.
+    A settled H alone is not taken as converged (H = 0 is a fixed point for a
+    zero cost): A_k must go to zero too, as it does exactly when the fixed point
+    is stabilizing.
     """
-    with np.errstate(all="ignore"):  # a diverging iteration is detected below, not warned about
-        return _sda_loop(A, G, H, maxit)
-
-
-def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray | None:
-    for _ in range(maxit):
-        try:
-            A, G, Hn = _compose((A, G, H), (A, G, H))
-        except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down
-            return None
-        if not np.all(np.isfinite(Hn)):
-            return None
-        # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
-        # settled H alone is not enough (H = 0 is a fixed point for a zero cost).
-        settled = np.linalg.norm(Hn - H) <= 1e-15 * max(np.linalg.norm(Hn), 1e-300)
-        H = Hn
-        if settled and np.linalg.norm(A) <= 1e-8:
-            return H
-    return None
+    A, G, H = (np.array(M, dtype=float, order="C") for M in (A, G, H))  # overwritten by the kernel
+    return H if kernels.doubling(A, G, H, maxit) else None
 
 
 # -- one period of the equation, evaluated --------------------------------------------
@@ -410,8 +372,8 @@ class _Evaluation:
 
     F: list[np.ndarray]
     H: list[np.ndarray]
-    Acl: list[np.ndarray]
-    R: list[np.ndarray]
+    Acl: np.ndarray
+    R: np.ndarray
     residuals: np.ndarray
 
     @property
@@ -419,12 +381,29 @@ class _Evaluation:
         return float(np.max(self.residuals))
 
 
-def _padded(A, B, C, D, groups):
-    """(A, B, C, D, mask) stacked over the period, B and D padded with zero columns and C, D with zero rows.
+class _Padded(NamedTuple):
+    """The data of :func:`_padded`: A, B, C, D stacked over the period and padded, with the sizes per tick."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    mask: np.ndarray
+    m: np.ndarray
+    p: np.ndarray
+    DD: np.ndarray
+    DC: np.ndarray
+    CC: np.ndarray
+
+
+def _padded(A, B, C, D, groups) -> _Padded:
+    """A, B, C, D stacked over the period, B and D padded with zero columns and C, D with zero rows.
 
     Zero rows change neither C'C nor C'D; a zero column j of B and D gets 1
     on the diagonal of H (``mask``), so that its gain row is 0 and G H^{-1} G'
     is unchanged. One batched evaluation then serves ticks of any size.
+    m[k], p[k]: the input and output counts of tick k (the compiled kernels of
+    core.periodic.kernels read only those). DD = D'D, DC = D'C, CC = C'C, per tick.
     Filled batched over the ticks of equal sizes (``groups``, :func:`_groups`).
     """
     h, n = len(A), A[0].shape[0]
@@ -437,74 +416,50 @@ def _padded(A, B, C, D, groups):
         Cs[ks, :pk] = np.stack([C[k] for k in ks])
         Ds[ks, :pk, :mk] = np.stack([D[k] for k in ks])
         mask[ks, mk:] = 1.0
-    return np.asarray(A), Bs, Cs, Ds, mask
+    Dt = np.swapaxes(Ds, 1, 2)
+    return _Padded(np.ascontiguousarray(A, dtype=float), Bs, Cs, Ds, mask,
+                   np.array([b.shape[1] for b in B], dtype=np.int64), np.array([c.shape[0] for c in C], dtype=np.int64),
+                   Dt @ Ds, Dt @ Cs, np.swapaxes(Cs, 1, 2) @ Cs)
 
 
-def _evaluate(A, B, C, D, X: np.ndarray, padded) -> _Evaluation:
+def _evaluate(A, B, C, D, X: np.ndarray, padded: _Padded) -> _Evaluation:
     """The plain-form right-hand side at every tick, from the X_{k+1} given.
 
     The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
     :func:`_sweep` builds X with), so that the residual is a check by another
     formula. Its round-off is of the size of eps times the terms, which is
     why the residual is normalized by their sum (Benner's relative residual).
-    Batched over the period (``padded``: :func:`_padded` of A, B, C, D).
+    Compiled (core.periodic.kernels.plain_residuals) on ``padded`` (:func:`_padded`
+    of A, B, C, D); raises LinAlgError when some H_k is singular.
     """
-    As, Bs, Cs, Ds, mask = padded
-    h, n, m = Bs.shape
-    At = np.swapaxes(As, 1, 2)
-    Xn = np.concatenate((X[1:], X[:1]))  # X_{k+1}
-    XB = Xn @ Bs
-    Hs = Ds.transpose(0, 2, 1) @ Ds + Bs.transpose(0, 2, 1) @ XB
-    Hs = 0.5 * (Hs + Hs.transpose(0, 2, 1))
-    Hs[:, np.arange(m), np.arange(m)] += mask
-    G = At @ XB + Cs.transpose(0, 2, 1) @ Ds
-    Fs = -np.linalg.solve(Hs, G.transpose(0, 2, 1)) if m else np.zeros((h, 0, n))
-    GHG = -G @ Fs
-    GHG = 0.5 * (GHG + GHG.transpose(0, 2, 1))
-    AXA = At @ Xn @ As
-    CC = Cs.transpose(0, 2, 1) @ Cs
-    R = AXA + CC - GHG - X
-    R = 0.5 * (R + R.transpose(0, 2, 1))
-    fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
-    scale = fro(X) + fro(AXA) + fro(CC) + fro(GHG)
-    res = np.divide(fro(R), scale, out=np.zeros(h), where=scale > 0)
-    widths = [b.shape[1] for b in B]
+    h, n, mmax = padded.B.shape
+    Fs, Hs = np.zeros((h, mmax, n)), np.zeros((h, mmax, mmax))
+    Acl, R, res = np.empty((h, n, n)), np.empty((h, n, n)), np.empty(h)
+    bad = kernels.plain_residuals(padded.A, padded.B, padded.C, padded.D, padded.DD, padded.DC, padded.CC, padded.m,
+                                  padded.p, np.ascontiguousarray(X, dtype=float), Fs, Hs, Acl, R, res)
+    if bad:
+        raise np.linalg.LinAlgError(f"gains: D'D + B'XB singular at tick {bad - 1}")
+    widths = padded.m
     F = [Fs[k, :widths[k]] for k in range(h)]
     H = [Hs[k, :widths[k], :widths[k]] for k in range(h)]
-    Acl = list(As + Bs @ Fs)
-    return _Evaluation(F, H, Acl, list(R), res)
+    return _Evaluation(F, H, Acl, R, res)
 
 
-def _sweep(A, B, C, D, X0: np.ndarray, groups) -> np.ndarray:
+def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
     """X_{h-1}, ..., X_0 from X_h = X0 by one backward pass in Joseph form, symmetrized.
 
     (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
     symmetric positive semidefinite by construction, and the pass contracts
-    errors along the closed loop. D'D and D'C are formed
-    before the pass, batched over the ticks of equal sizes (``groups``).
-    Raises LinAlgError when some D'D + B'XB is not positive definite (X far
-    from a solution).
+    errors along the closed loop. Compiled (core.periodic.kernels.joseph_sweep),
+    on the padded data of :func:`_padded`. Raises LinAlgError when some
+    D'D + B'XB is not positive definite (X far from a solution).
     """
-    h, n = len(A), A[0].shape[0]
-    DD: list = [None] * h
-    DC: list = [None] * h
-    for ks in groups.values():
-        Dt = np.swapaxes(np.stack([D[k] for k in ks]), 1, 2)
-        for k, dd, dc in zip(ks, Dt @ np.stack([D[k] for k in ks]), Dt @ np.stack([C[k] for k in ks])):
-            DD[k], DC[k] = dd, dc
+    h, n = padded.A.shape[0], padded.A.shape[1]
     X = np.empty((h, n, n))
-    Xn = X0
-    for k in range(h - 1, -1, -1):
-        Ak, Bk, Ck, Dk = A[k], B[k], C[k], D[k]
-        if Bk.shape[1]:
-            XB = Xn @ Bk
-            Lit = _inverse_cholesky(DD[k] + Bk.T @ XB).T  # H_k = D'D + B'XB = L L'
-            Fk = -Lit @ (Lit.T @ (XB.T @ Ak + DC[k]))
-            Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
-        else:
-            Acl, Ccl = Ak, Ck
-        Xk = Acl.T @ Xn @ Acl + Ccl.T @ Ccl
-        Xn = X[k] = 0.5 * (Xk + Xk.T)
+    bad = kernels.joseph_sweep(padded.A, padded.B, padded.C, padded.D, padded.DD, padded.DC, padded.m, padded.p,
+                               np.ascontiguousarray(X0, dtype=float), X)
+    if bad:
+        raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {bad - 1}")
     return X
 
 
@@ -567,7 +522,7 @@ def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndar
 
 
 # -- the fast path -----------------------------------------------------------------------
-def _fast_path(A, B, C, D, groups, padded) -> tuple[np.ndarray, _Evaluation, float] | None:
+def _fast_path(A, B, C, D, rep, padded) -> tuple[np.ndarray, _Evaluation, float] | None:
     """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None.
 
     Every linear-algebra step of the path runs inside one guard: the
@@ -582,17 +537,17 @@ def _fast_path(A, B, C, D, groups, padded) -> tuple[np.ndarray, _Evaluation, flo
     """
     try:
         with np.errstate(all="ignore"):  # overflow is detected below, not warned about
-            period_map = _period_map(_condense(A, B, C, D, groups))
+            period_map = _period_map(_condense(padded, rep))
             if not all(np.all(np.isfinite(M)) for M in period_map):
                 return None
             X0 = _sda(*period_map)
             if X0 is None:
                 return None
-            X = _sweep(A, B, C, D, X0, groups)
+            X = _sweep(padded, X0)
             if not np.all(np.isfinite(X)):
                 return None
             ev = _evaluate(A, B, C, D, X, padded)
-            if not (np.all(np.isfinite(ev.residuals)) and all(np.all(np.isfinite(M)) for M in ev.Acl)):
+            if not (np.all(np.isfinite(ev.residuals)) and np.all(np.isfinite(ev.Acl))):
                 return None
             radius = _radius(ev.Acl)
     except np.linalg.LinAlgError:
@@ -713,13 +668,14 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
     if not checked:
         _check_inputs(A, B, C, D)
     groups = _groups(B, C)
-    bad = _input_rank_failure(D, groups)
+    padded = _padded(A, B, C, D, groups)
+    rep = _distinct(padded)
+    bad = _input_rank_failure(D, _groups(B, C, np.flatnonzero(rep == np.arange(len(rep)))))
     if bad is not None:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
-    padded = _padded(A, B, C, D, groups)
     best = None  # (X, evaluation, radius, method, Newton steps)
-    fast = _fast_path(A, B, C, D, groups, padded)
+    fast = _fast_path(A, B, C, D, rep, padded)
     if fast is not None:
         best = _refined(A, B, C, D, *fast, "doubling", padded)
     if best is None or best[1].worst > WARN_ABOVE:
@@ -728,7 +684,7 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
         try:
             with np.errstate(all="ignore"):
                 X0 = _start_lifted(A, B, C, D)
-                X = _sweep(A, B, C, D, X0, groups)
+                X = _sweep(padded, X0)
                 if not np.all(np.isfinite(X)):
                     raise np.linalg.LinAlgError("the backward pass from the lifted-DARE start overflowed")
                 ev = _evaluate(A, B, C, D, X, padded)

@@ -102,7 +102,6 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.linalg import lapack
 
 from core.errors import AccuracyWarning, InputError, SynthesisError
 from core.periodic import kernels
@@ -222,7 +221,7 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
 
 def _radius(Acl: np.ndarray) -> float:
     """The largest multiplier modulus of the periodic closed loop Acl (h, n, n): the eigenvalues of its monodromy."""
-    h, n = Acl.shape[0], Acl.shape[1]
+    n = Acl.shape[1]
     if n == 0:
         return 0.0
     Phi = np.empty((n, n))
@@ -265,7 +264,7 @@ def _groups(B, C, ticks=None) -> dict[tuple, list[int]]:
     return out
 
 
-def _distinct(padded: "_Padded") -> np.ndarray:
+def _distinct(padded: _Padded) -> np.ndarray:
     """rep[k]: the first tick of the run of consecutive ticks, bit for bit equal, that tick k is in.
 
     A multi-rate plant repeats its ticks: the paper's G_a has two distinct ones (the
@@ -297,7 +296,7 @@ def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
     return min(bad) if bad else None
 
 
-def _condense(padded: "_Padded", rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _condense(padded: _Padded, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned stacked as (At, Bt, H, m).
 
     With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,

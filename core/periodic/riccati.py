@@ -102,9 +102,9 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
 
 from core.errors import AccuracyWarning, InputError, SynthesisError
-from core.periodic import kernels
 from core.periodic.systems import _lift_blocks, _pbh_failures, _stein_doubling
 
 __all__ = ["ControlRiccati", "FilterRiccati", "solve_control_riccati", "solve_filter_riccati", "lifted_control_dare",
@@ -221,12 +221,10 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
 
 def _radius(Acl: np.ndarray) -> float:
     """The largest multiplier modulus of the periodic closed loop Acl (h, n, n): the eigenvalues of its monodromy."""
-    n = Acl.shape[1]
-    if n == 0:
-        return 0.0
-    Phi = np.empty((n, n))
-    kernels.monodromy(np.ascontiguousarray(Acl, dtype=float), Phi)
-    return float(np.max(np.abs(np.linalg.eigvals(Phi))))
+    Phi = Acl[0]
+    for M in Acl[1:]:
+        Phi = M @ Phi
+    return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
 
 
 def _check_inputs(A, B, C, D) -> int:
@@ -303,65 +301,181 @@ def _condense(padded: _Padded, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     Bt = B R1^{-1} (so G = Bt Bt' = B (D'D)^{-1} B', kept factored: its rank
     is the tick's input count m[k]), H = C'(I - D (D'D)^{-1} D') C, the last formed
     as a Gram matrix of the projected C so that it stays positive
-    semidefinite. Compiled (core.periodic.kernels.condense: Householder QR) on the
-    padded data, at the first tick of each run of equal ticks (``rep``,
-    :func:`_distinct`); Bt is padded like B. Raises LinAlgError when some R1 is singular.
+    semidefinite. Computed at the first tick of each run of equal ticks
+    (``rep``, :func:`_distinct`), batched over those of equal sizes, on the padded
+    data (:func:`_padded`); Bt is padded like B.
     """
     P = padded
     h, n, mmax = P.B.shape
-    At, Bt, Ht = np.empty((h, n, n)), np.empty((h, n, mmax)), np.empty((h, n, n))
-    bad = kernels.condense(P.A, P.B, P.C, P.D, P.m, P.p, rep, At, Bt, Ht)
-    if bad:
-        raise np.linalg.LinAlgError(f"condensation: D has a zero column after elimination at tick {bad - 1}")
-    return At, Bt, Ht, P.m
+    At, Bt, Ht = np.empty((h, n, n)), np.zeros((h, n, mmax)), np.empty((h, n, n))
+    groups: dict[tuple[int, int], list[int]] = {}
+    for k in np.flatnonzero(rep == np.arange(h)):
+        groups.setdefault((int(P.m[k]), int(P.p[k])), []).append(int(k))
+    for (mk, pk), ks in groups.items():
+        Ak, Bk, Ck = P.A[ks], P.B[ks, :, :mk], P.C[ks, :pk]
+        if mk == 0:
+            At[ks], Ht[ks] = Ak, np.swapaxes(Ck, 1, 2) @ Ck
+        else:
+            Q1, R1 = np.linalg.qr(P.D[ks, :pk, :mk])
+            BR = np.swapaxes(np.linalg.solve(np.swapaxes(R1, 1, 2), np.swapaxes(Bk, 1, 2)), 1, 2)  # B R1^{-1}
+            QC = np.swapaxes(Q1, 1, 2) @ Ck
+            Cp = Ck - Q1 @ QC
+            At[ks], Bt[ks, :, :mk], Ht[ks] = Ak - BR @ QC, BR, np.swapaxes(Cp, 1, 2) @ Cp
+    return At[rep], Bt[rep], Ht[rep], P.m
 
 
-#: Composition of two maps X -> H + A' X (I + G X)^{-1} A, outer(inner(X)), the algebra of the period map and
-#: of the doubling: with W = I + G1 H2, A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2', H = H1 + A1' H2 W^{-1} A1
-#: (one elimination of W for both right-hand sides). The doubling step of the structure-preserving doubling
-#: algorithm is the composition of a map with itself (Chu, Fan, Lin, Wang, Int. J. Control 77(8), 2004).
+def _sym(M: np.ndarray) -> np.ndarray:
+    return 0.5 * (M + M.T)
 
 
-def _period_map(condensed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H).
+def _compose(outer, inner):
+    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
 
-    Composed one tick at a time (the composition above), the outer map of each
-    composition one tick's, given factored as (A1, B1, H1) with G1 = B1 B1'. Then it simplifies by
+    With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
+    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides, by
+    LAPACK's dgesv called directly: numpy.linalg.solve's checks and copies
+    cost as much again at n = 28). The doubling step of the
+    structure-preserving doubling algorithm is the composition of a map with
+    itself (Chu, Fan, Lin, Wang, Int. J. Control 77(8), 2004). Raises
+    LinAlgError when W is singular.
+    """
+    A1, G1, H1 = outer
+    A2, G2, H2 = inner
+    n = A1.shape[0]
+    W = G1 @ H2
+    W.flat[:: n + 1] += 1.0
+    _lu, _piv, WAG, info = lapack.dgesv(W, np.concatenate([A1, G1], axis=1))  # [W^{-1} A1, W^{-1} G1]
+    if info != 0:
+        raise np.linalg.LinAlgError(f"I + G H is singular (LAPACK dgesv info {info})")
+    WA = WAG[:, :n]
+    return A2 @ WA, _sym(G2 + A2 @ WAG[:, n:] @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
+
+
+def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
+    """L^{-1} for the Cholesky factor of a symmetric positive definite S = L L' (lower triangle read).
+
+    Then S^{-1} R = L^{-T} (L^{-1} R) is two matrix products, and
+    M S^{-1} M' = (M L^{-T})(M L^{-T})' is a Gram matrix. Why not
+    np.linalg.solve: at these sizes (S of order 4 to 28, up to 56
+    right-hand sides) OpenBLAS's triangular solves with many right-hand
+    sides cost several times the factorization; dpotrf + dtrtri and two
+    products took 2-10 us against 7-29 us (measured on the design's sizes).
+    The accuracy is that of a Cholesky solve with an explicit triangular
+    inverse: relative error about cond(S) eps, as for LU. Raises
+    LinAlgError when S is not numerically positive definite.
+    """
+    L, info = lapack.dpotrf(S, lower=1, clean=1)
+    if info == 0:
+        L, info = lapack.dtrtri(L, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
+    return L
+
+
+def _compose_tick(tick, inner):
+    """:func:`_compose` for an outer map of one tick, given factored as (A1, B1, H1) with G1 = B1 B1'.
+
     Woodbury: W^{-1} = (I + B1 B1' H2)^{-1} = I - B1 S^{-1} B1' H2 and
     W^{-1} G1 = B1 S^{-1} B1' with S = I + B1' H2 B1 (symmetric positive
     definite, at least I, of the tick's input size m <= n). With
     S = L L' and Bl = B1 L^{-T}: W^{-1} A1 = A1 - Bl (H2 Bl)' A1 and
-    G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices: one small Cholesky factor
-    per tick instead of an LU of the nonsymmetric n x n matrix W. Compiled
-    (core.periodic.kernels.period_map); raises LinAlgError when a tick's factor
-    is not positive definite.
+    G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices. One small Cholesky
+    instead of an LU of the nonsymmetric n x n matrix W.
+    """
+    A1, B1, H1 = tick
+    A2, G2, H2 = inner
+    m = B1.shape[1]
+    if m == 0:
+        return A2 @ A1, G2, H1 + _sym(A1.T @ H2 @ A1)
+    HB = H2 @ B1
+    Lit = _inverse_cholesky(np.eye(m) + B1.T @ HB).T
+    Bl = B1 @ Lit
+    WA = A1 - Bl @ ((HB @ Lit).T @ A1)
+    V = A2 @ Bl
+    return A2 @ WA, G2 + V @ V.T, H1 + _sym(A1.T @ H2 @ WA)
+
+
+#: a run of at least this many equal ticks is composed by repeated squaring (below)
+_POWER_RUN = 4
+
+
+def _power(tick, length: int):
+    """The map of ``length`` equal ticks, tick o tick o ... o tick, by repeated squaring (:func:`_compose`).
+
+    About 2 log2(length) compositions instead of ``length`` - 1: a run of 19
+    takes 6. The powers of one map commute, so the order of the products is free.
+    """
+    A, B, H = tick
+    base = (A, _sym(B @ B.T), H)
+    out = None
+    while True:
+        if length & 1:
+            out = base if out is None else _compose(base, out)
+        length >>= 1
+        if not length:
+            return out
+        base = _compose(base, base)
+
+
+def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H).
+
+    Composed from the last tick to the first, one tick at a time
+    (:func:`_compose_tick`), except that a run of at least _POWER_RUN equal
+    ticks (``rep``, :func:`_distinct`: ticks 1 to h-1 of the paper's G_a) is
+    composed as one power of its map (:func:`_power`). Raises LinAlgError when
+    a factorization fails.
     """
     At, Bt, Ht, m = condensed
-    n = At.shape[1]
-    A, G, H = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    bad = kernels.period_map(At, Bt, Ht, m, A, G, H)
-    if bad:
-        raise np.linalg.LinAlgError(f"period map: I + B'HB not positive definite at tick {bad - 1}")
-    return A, G, H
+    h = len(At)
+    tick = lambda k: (At[k], Bt[k, :, :m[k]], Ht[k])  # noqa: E731
+    period = None
+    k = h - 1
+    while k >= 0:
+        start = int(rep[k])  # the run of equal ticks start..k
+        if k - start + 1 >= _POWER_RUN:
+            run = _power(tick(k), k - start + 1)
+            period = run if period is None else _compose(run, period)
+            k = start - 1
+            continue
+        if period is None:
+            A, B, H = tick(k)
+            period = (A, _sym(B @ B.T), H)
+        else:
+            period = _compose_tick(tick(k), period)
+        k -= 1
+    return period
 
 
 def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray | None:
     """Stabilizing solution of X = H + A' X (I + G X)^{-1} A by doubling, or None.
 
-    Each step is the composition of the map with itself (above), compiled
-    (core.periodic.kernels.doubling). Converges quadratically when the closed
-    loop is stable: about log2(log(eps) / log(rho)) steps for closed-loop
-    spectral radius rho, so 17 steps even at rho = 0.9999. Returns None when it
-    does not converge (unit-circle eigenvalues, or a loss of stabilizability),
-    when I + G H is singular or a value is not finite. maxit = 40 covers
+    Converges quadratically when the closed loop is stable: about
+    log2(log(eps) / log(rho)) steps for closed-loop spectral radius rho, so 17
+    steps even at rho = 0.9999. Returns None when it does not converge
+    (unit-circle eigenvalues, or a loss of stabilizability). maxit = 40 covers
     rho up to 1 - 1e-10; past that many doublings round-off alone can drive
     A_k to zero for a unitary A, so more iterations would prove nothing.
-    A settled H alone is not taken as converged (H = 0 is a fixed point for a
-    zero cost): A_k must go to zero too, as it does exactly when the fixed point
-    is stabilizing.
     """
-    A, G, H = (np.array(M, dtype=float, order="C") for M in (A, G, H))  # overwritten by the kernel
-    return H if kernels.doubling(A, G, H, maxit) else None
+    with np.errstate(all="ignore"):  # a diverging iteration is detected below, not warned about
+        return _sda_loop(A, G, H, maxit)
+
+
+def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray | None:
+    for _ in range(maxit):
+        try:
+            A, G, Hn = _compose((A, G, H), (A, G, H))
+        except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down
+            return None
+        if not np.all(np.isfinite(Hn)):
+            return None
+        # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
+        # settled H alone is not enough (H = 0 is a fixed point for a zero cost).
+        settled = np.linalg.norm(Hn - H) <= 1e-15 * max(np.linalg.norm(Hn), 1e-300)
+        H = Hn
+        if settled and np.linalg.norm(A) <= 1e-8:
+            return H
+    return None
 
 
 # -- one period of the equation, evaluated --------------------------------------------
@@ -401,8 +515,8 @@ def _padded(A, B, C, D, groups) -> _Padded:
     Zero rows change neither C'C nor C'D; a zero column j of B and D gets 1
     on the diagonal of H (``mask``), so that its gain row is 0 and G H^{-1} G'
     is unchanged. One batched evaluation then serves ticks of any size.
-    m[k], p[k]: the input and output counts of tick k (the compiled kernels of
-    core.periodic.kernels read only those). DD = D'D, DC = D'C, CC = C'C, per tick.
+    m[k], p[k]: the input and output counts of tick k. DD = D'D, DC = D'C,
+    CC = C'C per tick, formed once for the backward pass and the evaluations.
     Filled batched over the ticks of equal sizes (``groups``, :func:`_groups`).
     """
     h, n = len(A), A[0].shape[0]
@@ -428,20 +542,31 @@ def _evaluate(A, B, C, D, X: np.ndarray, padded: _Padded) -> _Evaluation:
     :func:`_sweep` builds X with), so that the residual is a check by another
     formula. Its round-off is of the size of eps times the terms, which is
     why the residual is normalized by their sum (Benner's relative residual).
-    Compiled (core.periodic.kernels.plain_residuals) on ``padded`` (:func:`_padded`
-    of A, B, C, D); raises LinAlgError when some H_k is singular.
+    Batched over the period (``padded``: :func:`_padded` of A, B, C, D).
     """
-    h, n, mmax = padded.B.shape
-    Fs, Hs = np.zeros((h, mmax, n)), np.zeros((h, mmax, mmax))
-    Acl, R, res = np.empty((h, n, n)), np.empty((h, n, n)), np.empty(h)
-    bad = kernels.plain_residuals(padded.A, padded.B, padded.C, padded.D, padded.DD, padded.DC, padded.CC, padded.m,
-                                  padded.p, np.ascontiguousarray(X, dtype=float), Fs, Hs, Acl, R, res)
-    if bad:
-        raise np.linalg.LinAlgError(f"gains: D'D + B'XB singular at tick {bad - 1}")
+    As, Bs, Cs, Ds, mask = padded[:5]
+    h, n, m = Bs.shape
+    At = np.swapaxes(As, 1, 2)
+    Xn = np.concatenate((X[1:], X[:1]))  # X_{k+1}
+    XB = Xn @ Bs
+    Hs = padded.DD + Bs.transpose(0, 2, 1) @ XB
+    Hs = 0.5 * (Hs + Hs.transpose(0, 2, 1))
+    Hs[:, np.arange(m), np.arange(m)] += mask
+    G = At @ XB + padded.DC.transpose(0, 2, 1)
+    Fs = -np.linalg.solve(Hs, G.transpose(0, 2, 1)) if m else np.zeros((h, 0, n))
+    GHG = -G @ Fs
+    GHG = 0.5 * (GHG + GHG.transpose(0, 2, 1))
+    AXA = At @ Xn @ As
+    CC = padded.CC
+    R = AXA + CC - GHG - X
+    R = 0.5 * (R + R.transpose(0, 2, 1))
+    fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
+    scale = fro(X) + fro(AXA) + fro(CC) + fro(GHG)
+    res = np.divide(fro(R), scale, out=np.zeros(h), where=scale > 0)
     widths = padded.m
     F = [Fs[k, :widths[k]] for k in range(h)]
     H = [Hs[k, :widths[k], :widths[k]] for k in range(h)]
-    return _Evaluation(F, H, Acl, R, res)
+    return _Evaluation(F, H, As + Bs @ Fs, R, res)
 
 
 def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
@@ -449,16 +574,27 @@ def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
 
     (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
     symmetric positive semidefinite by construction, and the pass contracts
-    errors along the closed loop. Compiled (core.periodic.kernels.joseph_sweep),
-    on the padded data of :func:`_padded`. Raises LinAlgError when some
-    D'D + B'XB is not positive definite (X far from a solution).
+    errors along the closed loop. D'D and D'C come with the padded data
+    (:func:`_padded`). Raises LinAlgError when some D'D + B'XB is not positive
+    definite (X far from a solution).
     """
-    h, n = padded.A.shape[0], padded.A.shape[1]
+    P = padded
+    h, n = P.A.shape[0], P.A.shape[1]
     X = np.empty((h, n, n))
-    bad = kernels.joseph_sweep(padded.A, padded.B, padded.C, padded.D, padded.DD, padded.DC, padded.m, padded.p,
-                               np.ascontiguousarray(X0, dtype=float), X)
-    if bad:
-        raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {bad - 1}")
+    Xn = X0
+    for k in range(h - 1, -1, -1):
+        mk, pk = P.m[k], P.p[k]
+        Ak, Ck = P.A[k], P.C[k, :pk]
+        if mk:
+            Bk, Dk = P.B[k, :, :mk], P.D[k, :pk, :mk]
+            XB = Xn @ Bk
+            Lit = _inverse_cholesky(P.DD[k, :mk, :mk] + Bk.T @ XB).T  # H_k = D'D + B'XB = L L'
+            Fk = -Lit @ (Lit.T @ (XB.T @ Ak + P.DC[k, :mk]))
+            Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
+        else:
+            Acl, Ccl = Ak, Ck
+        Xk = Acl.T @ Xn @ Acl + Ccl.T @ Ccl
+        Xn = X[k] = 0.5 * (Xk + Xk.T)
     return X
 
 
@@ -536,7 +672,7 @@ def _fast_path(A, B, C, D, rep, padded) -> tuple[np.ndarray, _Evaluation, float]
     """
     try:
         with np.errstate(all="ignore"):  # overflow is detected below, not warned about
-            period_map = _period_map(_condense(padded, rep))
+            period_map = _period_map(_condense(padded, rep), rep)
             if not all(np.all(np.isfinite(M)) for M in period_map):
                 return None
             X0 = _sda(*period_map)

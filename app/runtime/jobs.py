@@ -29,6 +29,10 @@ _beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time
 HEARTBEAT_S = 0.2
 _families: OrderedDict[Any, tuple[Any, Any]] = OrderedDict()
 _CACHE = 6
+#: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
+#: the single-rate flight, the same to the bit (seeded noise), is not flown again
+_runs: OrderedDict[Any, Any] = OrderedDict()
+_RUN_CACHE = 4
 
 
 def _heartbeat() -> None:
@@ -133,9 +137,24 @@ def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
     return fam, True
 
 
+def _flight(config: Any, fam: Any, mission: Any, sim: Any, cancel) -> Any:
+    """core.flight.simulate.simulate of ``fam`` on ``mission``, or the same flight flown before in this worker."""
+    from core.flight.simulate import simulate
+
+    key = (config, mission, sim)
+    if key in _runs:
+        _runs.move_to_end(key)
+        return _runs[key]
+    run = simulate(fam, mission, sim, cancel=cancel)
+    _runs[key] = run
+    while len(_runs) > _RUN_CACHE:
+        _runs.popitem(last=False)
+    return run
+
+
 def run_job(job: Job) -> JobResult:
     """Design (only when ``job.design`` is not cached), check the mission against it, fly it."""
-    from core.flight.simulate import SimSettings, simulate
+    from core.flight.simulate import SimSettings
 
     t0 = time.perf_counter()
     share = 0.6 if job.single_rate_design is None else 0.3
@@ -149,8 +168,8 @@ def run_job(job: Job) -> JobResult:
     _progress(job.job_id, 0.65, "simulating")
     sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
     cancel = lambda: cancelled(job.job_id)  # noqa: E731
-    run = simulate(fam, job.mission, sim, cancel=cancel)
-    single = simulate(single_fam, job.mission, sim, cancel=cancel) if single_fam is not None else None
+    run = _flight(job.design, fam, job.mission, sim, cancel)
+    single = _flight(job.single_rate_design, single_fam, job.mission, sim, cancel) if single_fam is not None else None
     t2 = time.perf_counter()
     _progress(job.job_id, 1.0, "done")
     return JobResult(job.job_id, job.design, fam if (designed or job.send_family) else None, run, single,

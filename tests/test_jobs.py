@@ -1,0 +1,33 @@
+"""The worker's jobs (app.runtime.jobs) reuse a flight flown before, and only that one."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from app.runtime import jobs
+from app.session.state import Settings
+from core.flight.simulate import SimSettings, simulate
+from core.rotorcraft.design import design_family
+
+
+def test_a_redesign_of_the_multi_rate_run_does_not_fly_the_unchanged_single_rate_run_again():
+    s = Settings.initial()
+    short = dataclasses.replace(s.mission, name="short", segments=(s.mission.segments[0],))
+    single = s.design.single_rate()
+    job = lambda i, design, mission: jobs.Job(i, design, mission, False, 0, s.noise_std, single,  # noqa: E731
+                                              send_family=True)
+    first = jobs.run_job(job(1, s.design, short))
+    other = dataclasses.replace(s.design, position_period=s.design.position_period / 2)
+    second = jobs.run_job(job(2, other, short))
+    assert second.single_run is first.single_run  # the same flight: same design, mission and settings
+    assert second.run is not first.run and not np.array_equal(second.run.x, first.run.x)
+    # and it is the flight core flies for it
+    fresh = simulate(design_family(single), short, SimSettings(noise=False, seed=0, noise_std=s.noise_std))
+    assert np.array_equal(fresh.x, second.single_run.x) and np.array_equal(fresh.u, second.single_run.u)
+    # another mission is flown anew
+    moved = dataclasses.replace(short, start_position=(5.0, 0.0, 0.0))
+    third = jobs.run_job(job(3, other, moved))
+    assert third.single_run is not first.single_run
+    assert not np.array_equal(third.single_run.p_ref, first.single_run.p_ref)

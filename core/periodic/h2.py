@@ -162,13 +162,13 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     h, n = P.h, P.n
     sampled = sampled_channels(C2, D21)
     try:
-        ctrl = solve_control_riccati(A, B2, C1, D12)
+        ctrl = solve_control_riccati(A, B2, C1, D12, checked=True)  # P, a PeriodicSS, checked its data
     except SynthesisError as exc:
         raise SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B2, C1, D12)").replace("(A, B)", "(A, B2)")
                              .replace("D'D", "D12'D12"), exc.condition) from exc
     try:
         filt = solve_filter_riccati(
-            A, B1, [C2[k][sampled[k]] for k in range(h)], [D21[k][sampled[k]] for k in range(h)]
+            A, B1, [C2[k][sampled[k]] for k in range(h)], [D21[k][sampled[k]] for k in range(h)], checked=True
         )
     except SynthesisError as exc:
         raise SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B1, C2, D21)").replace("(C, A)", "(C2, A)")

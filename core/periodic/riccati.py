@@ -588,8 +588,11 @@ def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
         if mk:
             Bk, Dk = P.B[k, :, :mk], P.D[k, :pk, :mk]
             XB = Xn @ Bk
-            Lit = _inverse_cholesky(P.DD[k, :mk, :mk] + Bk.T @ XB).T  # H_k = D'D + B'XB = L L'
-            Fk = -Lit @ (Lit.T @ (XB.T @ Ak + P.DC[k, :mk]))
+            # F_k = -H_k^{-1}(B'XA + D'C), H_k = D'D + B'XB, by one Cholesky solve (LAPACK dposv)
+            _c, Fk, info = lapack.dposv(P.DD[k, :mk, :mk] + Bk.T @ XB, XB.T @ Ak + P.DC[k, :mk], lower=1)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {k}")
+            Fk = -Fk
             Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
         else:
             Acl, Ccl = Ak, Ck
@@ -857,7 +860,7 @@ def _accuracy_warning(what: str, residuals: np.ndarray, steps: int, method: str)
     return text
 
 
-def solve_control_riccati(A, B, C, D) -> ControlRiccati:
+def solve_control_riccati(A, B, C, D, checked: bool = False) -> ControlRiccati:
     """Stabilizing periodic solution X_k of the control Riccati equation (module docstring).
 
     A: (h, n, n); B, C, D: (h, ., .) arrays or lists of per-tick matrices.
@@ -871,15 +874,17 @@ def solve_control_riccati(A, B, C, D) -> ControlRiccati:
     the solver fail with all three holding, the error says so ("riccati
     solver"). A residual above WARN_ABOVE after refinement issues an
     :class:`core.errors.AccuracyWarning` and is kept in ``warning``.
+    ``checked``: the data come from a core.periodic.systems.PeriodicSS, which
+    checked their shapes and values already (core.periodic.h2.h2syn).
     """
     A = np.asarray(A, dtype=float)
     as_list = lambda M: [np.asarray(m, dtype=float) for m in M]  # noqa: E731
-    sol = _solve(A, as_list(B), as_list(C), as_list(D), _CONTROL_TERMS)
+    sol = _solve(A, as_list(B), as_list(C), as_list(D), _CONTROL_TERMS, checked=checked)
     text = _accuracy_warning(_CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
     return dataclasses.replace(sol, warning=text) if text else sol
 
 
-def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
+def solve_filter_riccati(A, B, C, D, checked: bool = False) -> FilterRiccati:
     """Stabilizing periodic solution Y_k of the filter Riccati equation (module docstring).
 
     A: (h, n, n); B: noise input matrices; C[k], D[k]: the measurement rows
@@ -892,13 +897,15 @@ def solve_filter_riccati(A, B, C, D) -> FilterRiccati:
     Y_k -> Y_{k+1} is the dual's at tick h-1-k. Existence conditions, the
     dual of the control equation's: D_k D_k' nonsingular, (C, A)
     detectable, no unit-circle mode that the noise does not excite.
+    ``checked`` as for :func:`solve_control_riccati`.
     """
     A = np.asarray(A, dtype=float)
     h = A.shape[0] if A.ndim == 3 else 0
     Bl = [np.asarray(m, dtype=float) for m in B]
     Cl = [np.asarray(m, dtype=float) for m in C]
     Dl = [np.asarray(m, dtype=float) for m in D]
-    _check_inputs(A, Bl, Cl, Dl)
+    if not checked:
+        _check_inputs(A, Bl, Cl, Dl)
     rev = [h - 1 - j for j in range(h)]
     dual = _solve(
         np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev], [Dl[i].T for i in rev], _FILTER_TERMS,

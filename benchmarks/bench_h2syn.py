@@ -39,22 +39,25 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-import scipy.linalg as sla
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's core, not an installed one
+from core.threads import limit_blas_threads  # noqa: E402
 
-from core.periodic.h2 import h2syn, partition
-from core.periodic.random_plants import paper_sized_plant, square_d12_plant
-from core.periodic.riccati import lifted_control_dare
-from core.periodic.systems import PeriodicSS
+limit_blas_threads()  # one BLAS thread, as the entry points (core.threads): set before numpy loads
+
+import numpy as np  # noqa: E402
+import scipy.linalg as sla  # noqa: E402
+
+from core.periodic.h2 import h2syn, partition  # noqa: E402
+from core.periodic.random_plants import paper_sized_plant, square_d12_plant  # noqa: E402
+from core.periodic.riccati import lifted_control_dare  # noqa: E402
+from core.periodic.systems import PeriodicSS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 #: the imports of an older commit's core/riccati.py and core/h2.py (before issue 27's layout), as they read in this tree
 _MOVED = {"from core.periodic import": "from core.periodic.systems import",
-          "from core.periodic.plant import": "from core.periodic.plant import"}
+          "from core.plant import": "from core.periodic.plant import"}
 
 
 def _baseline_source(rev: str, *paths: str) -> tuple[str, str]:
@@ -69,10 +72,10 @@ def _baseline_source(rev: str, *paths: str) -> tuple[str, str]:
 def load_baseline(rev: str):
     """h2syn's module of commit ``rev``, importing that commit's Riccati module (both as temporary modules)."""
     mods = {}
-    for name, paths in (("_baseline_riccati", ("core/periodic/riccati.py", "core/periodic/riccati.py")),
-                        ("_baseline_h2", ("core/periodic/h2.py", "core/periodic/h2.py"))):
+    for name, paths in (("_baseline_riccati", ("core/periodic/riccati.py", "core/riccati.py")),
+                        ("_baseline_h2", ("core/periodic/h2.py", "core/h2.py"))):
         path, src = _baseline_source(rev, *paths)
-        for mod in ("core.periodic.riccati", "core.periodic.riccati"):
+        for mod in ("core.periodic.riccati", "core.riccati"):
             src = src.replace(f"from {mod} import", "from _baseline_riccati import")
         if not path.startswith("core/periodic/"):  # written before the move
             for a, b in _MOVED.items():

@@ -340,7 +340,7 @@ def main() -> int:
           f"{statistics.median(floor):6.0f} ms")
     print(f"  GPS study tab click to the start study    {shown:7.0f} ms")
     print(f"  redesign + re-simulation (paper-ramp)     median {result['redesign_median_ms']:7.0f} ms, "
-          f"max {max(redesign):7.0f} ms (target 500 ms, both runs re-flown)")
+          f"max {max(redesign):7.0f} ms (target 500 ms, the multi-rate run re-flown)")
     print(f"  mission-only change (simulation)          median {result['mission_only_median_ms']:7.0f} ms, "
           f"max {max(mission):7.0f} ms (target 500 ms)")
     print(f"  of which on the server (request to publish): redesign median "

@@ -52,7 +52,8 @@ def render() -> str:
          f"{h2['baseline_h2syn_median_ms']:.1f} ms", f"{h2['h2syn_median_ms']:.1f} ms", "3 ms"),
         ("cold design family, `paper-ramp`, 11 grid points (design cache off), interleaved",
          f"{1e3 * fam['before']['wall_median_s']:.0f} ms", f"{1e3 * fam['now']['wall_median_s']:.0f} ms", "50 ms"),
-        ("dashboard: GPS-period slider step to the updated view (a family designed, both runs flown)",
+        ("dashboard: GPS-period slider step to the updated view (the multi-rate family designed and flown, "
+         "the unchanged single-rate flight reused)",
          "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms)", "150 ms"),
         ("dashboard: mission-only change to the updated view",
          "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
@@ -69,10 +70,17 @@ def render() -> str:
     notes = f"""
 What changed: `h2syn` computes the closed-loop H2 norm from the two Riccati solutions
 (`core.periodic.h2.optimal_norm`, docs/theory.md section 3) instead of the Gramian of the
-{2 * h2['plant']['n']}-state closed loop, and forms the closed loop only when it is read. Every matrix
-of the synthesis is unchanged (largest relative difference from dc4841e: """ + ", ".join(
+{2 * h2['plant']['n']}-state closed loop, and forms the closed loop only when it is read. The Riccati
+solver finds the runs of bit-equal consecutive ticks (the paper's G_a repeats ticks 1 to h-1: its slow
+channels are sampled at tick 0 only), condenses each run once and composes it into the period map as
+one power of its map by repeated squaring (6 compositions for a run of 19); it forms D'D, D'C and C'C
+once per solve, calls LAPACK's dgesv and dposv directly, and skips the input checks that the
+`PeriodicSS` made. The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
+row is the helicopter's G_a, which has. Every matrix of the synthesis agrees with dc4841e's to round-off
+(largest relative difference: """ + ", ".join(
         f"{k} {v:.1e}" for k, v in h2["max_relative_difference_vs_baseline"].items()) + f""");
-the norm agrees with the Gramian's to 1e-10 on the random plant classes (tests/test_h2syn_random.py).
+the norm agrees with the Gramian's to 1e-10 on the random plant classes, and where that float64
+Gramian itself loses digits, with a 40-digit one to 1e-12 (tests/test_h2syn_random.py).
 `h2syn` ran at load average {load_h2}, the family at {load_fam} (2 cores); the dashboard rows are
 one run of `bench_dashboard.py` (5 samples, headless Chromium with software WebGL on the same
 2 cores, load average {dash['load_average'][0]:.1f} at the end), not interleaved with older code.
@@ -88,8 +96,9 @@ for {2 * h2['plant']['n']} x {2 * h2['plant']['n']}). The 3 ms target needs abou
 {fl['total'] / 3e-3 / 1e9:.1f} GFLOP/s,
 {_versus(fl['total'] / 3e-3, h2['dgemm_gflops'][str(h2['plant']['n'])] * 1e9)} one isolated product of that size
 reached, while the synthesis is a long chain of small dependent products and factorizations, each paying
-numpy's call overhead: it is not met without compiled code. No compiled code was added (its compile
-time would count against the 5 s the cold start may grow); the cold starts of the two trees differ by
+numpy's call overhead: it is not met without compiled code. No compiled code is used: numba kernels of
+the fast path were tried and dropped, because their compile time on a cold start exceeded the 5 s the
+cold start may grow (the numbers are in the issue's note). The cold starts of the two trees differ by
 less than their spread (min {cold['stats']['before']['min_s']:.1f} s and {cold['stats']['now']['min_s']:.1f} s)."""
     return "\n".join(lines) + "\n" + notes + "\n"
 

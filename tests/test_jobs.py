@@ -1,4 +1,4 @@
-"""The worker's jobs (app.runtime.jobs) reuse a flight flown before, and only that one."""
+"""The worker's jobs (app.runtime.jobs) reuse a flight flown before, and only that one; two new flights fly at once."""
 
 from __future__ import annotations
 
@@ -13,6 +13,8 @@ from core.rotorcraft.design import design_family
 
 
 def test_a_redesign_of_the_multi_rate_run_does_not_fly_the_unchanged_single_rate_run_again():
+    """A position-period change keeps the single-rate flight (the same object); a mission change flies both,
+    concurrently, and each is the flight core.flight.simulate.simulate flies alone."""
     s = Settings.initial()
     short = dataclasses.replace(s.mission, name="short", segments=(s.mission.segments[0],))
     single = s.design.single_rate()
@@ -28,6 +30,11 @@ def test_a_redesign_of_the_multi_rate_run_does_not_fly_the_unchanged_single_rate
     assert np.array_equal(fresh.x, second.single_run.x) and np.array_equal(fresh.u, second.single_run.u)
     # another mission is flown anew
     moved = dataclasses.replace(short, start_position=(5.0, 0.0, 0.0))
-    third = jobs.run_job(job(3, other, moved))
+    third = jobs.run_job(job(3, other, moved))  # both flights new: flown at once, the second on a thread
     assert third.single_run is not first.single_run
     assert not np.array_equal(third.single_run.p_ref, first.single_run.p_ref)
+    sim = SimSettings(noise=False, seed=0, noise_std=s.noise_std)
+    for got, fam in ((third.run, design_family(other)), (third.single_run, design_family(single))):
+        ref = simulate(fam, moved, sim)  # the same flight flown alone
+        assert got.status == ref.status == "ok"
+        assert np.array_equal(got.x, ref.x) and np.array_equal(got.u, ref.u)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +34,7 @@ _CACHE = 6
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
 _runs: OrderedDict[Any, Any] = OrderedDict()
 _RUN_CACHE = 4
+_second: ThreadPoolExecutor | None = None  # the thread of a job's second flight (:func:`_flights`)
 
 
 def _heartbeat() -> None:
@@ -137,19 +139,36 @@ def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
     return fam, True
 
 
-def _flight(config: Any, fam: Any, mission: Any, sim: Any, cancel) -> Any:
-    """core.flight.simulate.simulate of ``fam`` on ``mission``, or the same flight flown before in this worker."""
+def _flights(wanted: list[tuple[Any, Any]], mission: Any, sim: Any, cancel) -> list[Any]:
+    """core.flight.simulate.simulate of each (config, family) of ``wanted`` on ``mission``, in order.
+
+    A flight flown before in this worker (same design, mission and settings) is reused. Two new
+    flights (the multi-rate and the single-rate run after a mission change) are flown at once, the
+    second on a thread: the compiled flight loop releases the GIL (core.flight.simulate).
+    """
     from core.flight.simulate import simulate
 
-    key = (config, mission, sim)
-    if key in _runs:
+    global _second
+    out = [_runs.get((config, mission, sim)) for config, _fam in wanted]
+    todo = [i for i, run in enumerate(out) if run is None]
+    fly = lambda i: simulate(wanted[i][1], mission, sim, cancel=cancel)  # noqa: E731
+    if len(todo) == 2:
+        if _second is None:
+            _second = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mrtrack-flight")
+        other = _second.submit(fly, todo[1])
+        try:
+            out[todo[0]] = fly(todo[0])
+        finally:
+            out[todo[1]] = other.result()  # waited for also when the first failed: no flight outlives its job
+    elif todo:
+        out[todo[0]] = fly(todo[0])
+    for (config, _fam), run in zip(wanted, out):
+        key = (config, mission, sim)
+        _runs[key] = run
         _runs.move_to_end(key)
-        return _runs[key]
-    run = simulate(fam, mission, sim, cancel=cancel)
-    _runs[key] = run
     while len(_runs) > _RUN_CACHE:
         _runs.popitem(last=False)
-    return run
+    return out
 
 
 def run_job(job: Job) -> JobResult:
@@ -168,8 +187,8 @@ def run_job(job: Job) -> JobResult:
     _progress(job.job_id, 0.65, "simulating")
     sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
     cancel = lambda: cancelled(job.job_id)  # noqa: E731
-    run = _flight(job.design, fam, job.mission, sim, cancel)
-    single = _flight(job.single_rate_design, single_fam, job.mission, sim, cancel) if single_fam is not None else None
+    wanted = [(job.design, fam)] + ([(job.single_rate_design, single_fam)] if single_fam is not None else [])
+    run, single = (_flights(wanted, job.mission, sim, cancel) + [None])[:2]
     t2 = time.perf_counter()
     _progress(job.job_id, 1.0, "done")
     return JobResult(job.job_id, job.design, fam if (designed or job.send_family) else None, run, single,

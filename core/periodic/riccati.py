@@ -37,7 +37,9 @@ ch. 13). Which path runs when:
    one-period map X_h -> X_0, one tick at a time through the Woodbury
    identity (an m_k x m_k Cholesky per tick), the condensed form of the DARE
    of the lifted problem (Eq. 13 applied to the cost) without the lifted
-   matrices. Its stabilizing fixed point X_0 is
+   matrices. A run of bit-equal consecutive ticks (the paper's G_a repeats
+   ticks 1 to h-1) is condensed once and composed as one power of its map
+   by repeated squaring (:func:`_distinct`, :func:`_power`). Its stabilizing fixed point X_0 is
    found by structure-preserving doubling (Chu, Fan, Lin & Wang 2004), and
    one backward pass in Joseph form (A + B F)' X (A + B F) + (C + D F)'(C + D F),
    symmetrized, gives every other tick (the pass contracts errors along the

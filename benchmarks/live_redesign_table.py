@@ -2,7 +2,8 @@
 
 Reads benchmarks/results/h2syn.issue29.json (``bench_h2syn.py --baseline dc4841e``),
 design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``),
-dashboard.issue29.json (``bench_dashboard.py``) and cold_start_ab.issue29.json
+dashboard.issue29.json (``bench_dashboard.py``), redesign.issue29.json (``bench_redesign.py``) and
+cold_start_ab.issue29.json
 (``bench_cold_start_ab.py --rounds 6``), and prints the Markdown table with its notes;
 ``--write`` puts it into docs/benchmarks.md between its markers. tests/test_docs.py checks that the
 page holds exactly what this renders, so no number there is typed by hand.
@@ -44,6 +45,7 @@ def render() -> str:
     fam = _load("design_family_ab.issue29.json")
     dash = _load("dashboard.issue29.json")
     cold = _load("cold_start_ab.issue29.json")
+    bare = _load("redesign.issue29.json")
     fl = h2["flops"]
     server = dash["server_request_to_publish_ms"]
     new = dash["gps_study_7x3_new_designs"]
@@ -57,6 +59,9 @@ def render() -> str:
          "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms)", "150 ms"),
         ("dashboard: mission-only change to the updated view",
          "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
+        ("the same two requests through the dashboard's worker with no browser on the machine (`bench_redesign.py`)",
+         "", f"redesign {bare['redesign_median_ms']:.0f} ms, mission-only {bare['mission_only_median_ms']:.0f} ms",
+         "150 ms, 80 ms"),
         ("the first GPS-period study, 7 periods x 3 seeds, every one of its 8 designs new",
          "", f"{new['browser_ms'] / 1000:.1f} s (core sweep {new['core_sweep_s']:.1f} s)", "5 s"),
         (f"cold start to the first paper-ramp flight (empty compile cache), interleaved, {cold['rounds']} rounds",
@@ -83,7 +88,9 @@ the norm agrees with the Gramian's to 1e-10 on the random plant classes, and whe
 Gramian itself loses digits, with a 40-digit one to 1e-12 (tests/test_h2syn_random.py).
 `h2syn` ran at load average {load_h2}, the family at {load_fam} (2 cores); the dashboard rows are
 one run of `bench_dashboard.py` (5 samples, headless Chromium with software WebGL on the same
-2 cores, load average {dash['load_average'][0]:.1f} at the end), not interleaved with older code.
+2 cores, load average {dash['load_average'][0]:.1f} at the end), not interleaved with older code; the
+browser rendering the page on the same two cores slows the worker: the same requests without it
+(`bench_redesign.py`, {len(bare['redesign_ms'])} samples each) take the times of the row below them.
 
 One synthesis is {fl['total'] / 1e6:.1f} MFLOP (`bench_h2syn.py` counts the products and
 factorizations of each stage; the doubling took {fl['doubling_steps']} steps): control equation

@@ -109,7 +109,7 @@ def test_the_live_redesign_table_is_rendered_from_the_recorded_results(tmp_path)
     shown = page.split(table.BEGIN, 1)[1].split(table.END, 1)[0]
     assert shown == "\n" + table.render(), "stale: python3 benchmarks/live_redesign_table.py --write"
     for name in ("h2syn.issue29.json", "design_family_ab.issue29.json", "dashboard.issue29.json",
-                 "cold_start_ab.issue29.json"):
+                 "cold_start_ab.issue29.json", "redesign.issue29.json"):
         data = json.loads((table.RESULTS / name).read_text())
         if name.startswith("h2syn"):
             data["h2syn_median_ms"] += 1.0

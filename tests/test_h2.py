@@ -265,7 +265,7 @@ def test_a_condensed_tick_that_is_not_positive_definite_takes_the_fallback_not_a
     assert np.abs(res.filter.Y - np.stack(Y)).max() <= 1e-10 * np.abs(np.stack(Y)).max()
 
 
-@pytest.mark.parametrize("step", ["_condense", "_period_map", "_sda", "_sweep", "_evaluate"])
+@pytest.mark.parametrize("step", ["_condense", "_compose_tick", "_compose", "_sweep", "_evaluate"])
 def test_a_linalg_failure_at_any_step_of_the_fast_path_takes_the_fallback(monkeypatch, step):
     """The condensation, the period map's Cholesky factors, the doubling's LU, the backward pass and the
     gains: a LinAlgError from the first call of each (the control equation's fast path) takes the

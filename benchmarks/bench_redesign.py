@@ -58,7 +58,7 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     os.environ["MRTRACK_CACHE_SEED"] = ""
-    os.environ.setdefault("MRTRACK_CACHE", tempfile.mkdtemp(prefix="mrtrack-bench-redesign-"))
+    os.environ["MRTRACK_CACHE"] = tempfile.mkdtemp(prefix="mrtrack-bench-redesign-")  # no family designed before
     from core.threads import limit_blas_threads
 
     limit_blas_threads()

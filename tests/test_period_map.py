@@ -61,7 +61,9 @@ def test_the_period_map_of_a_run_is_the_ticks_applied_one_by_one(h):
     P, ny, nu = _repeating_plant(h, h=h)
     padded = _solver_data(P, ny, nu)
     rep = riccati._distinct(padded)
-    At, Bt, Ht, m = riccati._condense(padded, rep)
+    B = P.B[:, :, -nu:]
+    distinct = riccati._groups(list(B), list(P.C[:, :-ny]), np.flatnonzero(rep == np.arange(h)))
+    At, Bt, Ht, m = riccati._condense(padded, rep, distinct)
     A, G, H = riccati._period_map((At, Bt, Ht, m), rep)
     for _ in range(3):
         R = rng.standard_normal((P.n, P.n))

@@ -296,7 +296,7 @@ def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
     return min(bad) if bad else None
 
 
-def _condense(padded: _Padded, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _condense(padded: _Padded, rep: np.ndarray, distinct: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned stacked as (At, Bt, H, m).
 
     With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,
@@ -304,16 +304,13 @@ def _condense(padded: _Padded, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     is the tick's input count m[k]), H = C'(I - D (D'D)^{-1} D') C, the last formed
     as a Gram matrix of the projected C so that it stays positive
     semidefinite. Computed at the first tick of each run of equal ticks
-    (``rep``, :func:`_distinct`), batched over those of equal sizes, on the padded
-    data (:func:`_padded`); Bt is padded like B.
+    (``rep``, :func:`_distinct`), batched over those of equal sizes (``distinct``,
+    :func:`_groups` of those ticks), on the padded data (:func:`_padded`); Bt is padded like B.
     """
     P = padded
     h, n, mmax = P.B.shape
     At, Bt, Ht = np.empty((h, n, n)), np.zeros((h, n, mmax)), np.empty((h, n, n))
-    groups: dict[tuple[int, int], list[int]] = {}
-    for k in np.flatnonzero(rep == np.arange(h)):
-        groups.setdefault((int(P.m[k]), int(P.p[k])), []).append(int(k))
-    for (mk, pk), ks in groups.items():
+    for (mk, pk), ks in distinct.items():
         Ak, Bk, Ck = P.A[ks], P.B[ks, :, :mk], P.C[ks, :pk]
         if mk == 0:
             At[ks], Ht[ks] = Ak, np.swapaxes(Ck, 1, 2) @ Ck
@@ -397,6 +394,12 @@ def _compose_tick(tick, inner):
     return A2 @ WA, G2 + V @ V.T, H1 + _sym(A1.T @ H2 @ WA)
 
 
+def _full(tick):
+    """A tick's map (A, B, H), G = B B' factored, as a map (A, G, H) with G formed."""
+    A, B, H = tick
+    return A, _sym(B @ B.T), H
+
+
 #: a run of at least this many equal ticks is composed by repeated squaring (below)
 _POWER_RUN = 4
 
@@ -407,8 +410,7 @@ def _power(tick, length: int):
     About 2 log2(length) compositions instead of ``length`` - 1: a run of 19
     takes 6. The powers of one map commute, so the order of the products is free.
     """
-    A, B, H = tick
-    base = (A, _sym(B @ B.T), H)
+    base = _full(tick)
     out = None
     while True:
         if length & 1:
@@ -441,8 +443,7 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
             k = start - 1
             continue
         if period is None:
-            A, B, H = tick(k)
-            period = (A, _sym(B @ B.T), H)
+            period = _full(tick(k))
         else:
             period = _compose_tick(tick(k), period)
         k -= 1
@@ -537,7 +538,7 @@ def _padded(A, B, C, D, groups) -> _Padded:
                    Dt @ Ds, Dt @ Cs, np.swapaxes(Cs, 1, 2) @ Cs)
 
 
-def _evaluate(A, B, C, D, X: np.ndarray, padded: _Padded) -> _Evaluation:
+def _evaluate(X: np.ndarray, padded: _Padded) -> _Evaluation:
     """The plain-form right-hand side at every tick, from the X_{k+1} given.
 
     The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
@@ -546,7 +547,7 @@ def _evaluate(A, B, C, D, X: np.ndarray, padded: _Padded) -> _Evaluation:
     why the residual is normalized by their sum (Benner's relative residual).
     Batched over the period (``padded``: :func:`_padded` of A, B, C, D).
     """
-    As, Bs, Cs, Ds, mask = padded[:5]
+    As, Bs, mask = padded.A, padded.B, padded.mask
     h, n, m = Bs.shape
     At = np.swapaxes(As, 1, 2)
     Xn = np.concatenate((X[1:], X[:1]))  # X_{k+1}
@@ -629,7 +630,7 @@ def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | 
     return Dl
 
 
-def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evaluation, int]:
+def _newton(X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evaluation, int]:
     """Newton (Hewer) refinement of a stabilizing X in correction form, while it helps.
 
     Each step solves the periodic Stein equation of the current closed loop
@@ -651,7 +652,7 @@ def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndar
                 if Dl is None or not np.all(np.isfinite(Dl)):
                     break
                 Xn = X + Dl
-                evn = _evaluate(A, B, C, D, Xn, padded)
+                evn = _evaluate(Xn, padded)
         except (np.linalg.LinAlgError, ValueError):  # a step that cannot be taken does not help either
             break
         steps += 1
@@ -662,7 +663,7 @@ def _newton(A, B, C, D, X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndar
 
 
 # -- the fast path -----------------------------------------------------------------------
-def _fast_path(A, B, C, D, rep, padded) -> tuple[np.ndarray, _Evaluation, float] | None:
+def _fast_path(padded: _Padded, rep: np.ndarray, distinct: dict) -> tuple[np.ndarray, _Evaluation, float] | None:
     """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None.
 
     Every linear-algebra step of the path runs inside one guard: the
@@ -677,7 +678,7 @@ def _fast_path(A, B, C, D, rep, padded) -> tuple[np.ndarray, _Evaluation, float]
     """
     try:
         with np.errstate(all="ignore"):  # overflow is detected below, not warned about
-            period_map = _period_map(_condense(padded, rep), rep)
+            period_map = _period_map(_condense(padded, rep, distinct), rep)
             if not all(np.all(np.isfinite(M)) for M in period_map):
                 return None
             X0 = _sda(*period_map)
@@ -686,7 +687,7 @@ def _fast_path(A, B, C, D, rep, padded) -> tuple[np.ndarray, _Evaluation, float]
             X = _sweep(padded, X0)
             if not np.all(np.isfinite(X)):
                 return None
-            ev = _evaluate(A, B, C, D, X, padded)
+            ev = _evaluate(X, padded)
             if not (np.all(np.isfinite(ev.residuals)) and np.all(np.isfinite(ev.Acl))):
                 return None
             radius = _radius(ev.Acl)
@@ -792,11 +793,11 @@ def _diagnose(A, B, C, D, terms, reason: str) -> SynthesisError:
     )
 
 
-def _refined(A, B, C, D, X, ev, radius, method, padded):
+def _refined(X, ev, radius, method, padded):
     """(X, evaluation, radius, method, Newton steps) after the refinement of item 3 of the module docstring."""
     steps = 0
     if ev.worst > REFINE_ABOVE or not radius < 1.0 - 1e-10:
-        X, ev, steps = _newton(A, B, C, D, X, ev, padded)
+        X, ev, steps = _newton(X, ev, padded)
         radius = _radius(ev.Acl)
     return X, ev, radius, method, steps
 
@@ -810,14 +811,15 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
     groups = _groups(B, C)
     padded = _padded(A, B, C, D, groups)
     rep = _distinct(padded)
-    bad = _input_rank_failure(D, _groups(B, C, np.flatnonzero(rep == np.arange(len(rep)))))
+    distinct = _groups(B, C, np.flatnonzero(rep == np.arange(len(rep))))  # the first tick of each run, by sizes
+    bad = _input_rank_failure(D, distinct)
     if bad is not None:
         k, r, m = bad
         raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
     best = None  # (X, evaluation, radius, method, Newton steps)
-    fast = _fast_path(A, B, C, D, rep, padded)
+    fast = _fast_path(padded, rep, distinct)
     if fast is not None:
-        best = _refined(A, B, C, D, *fast, "doubling", padded)
+        best = _refined(*fast, "doubling", padded)
     if best is None or best[1].worst > WARN_ABOVE:
         # doubling needs (C~, A~) detectable, the stabilizing solution does not; and where doubling lost
         # accuracy that Newton could not restore, the lifted start may not have lost it
@@ -827,13 +829,13 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
                 X = _sweep(padded, X0)
                 if not np.all(np.isfinite(X)):
                     raise np.linalg.LinAlgError("the backward pass from the lifted-DARE start overflowed")
-                ev = _evaluate(A, B, C, D, X, padded)
+                ev = _evaluate(X, padded)
                 radius = _radius(ev.Acl)
         except (np.linalg.LinAlgError, ValueError) as exc:
             if best is None:
                 raise _diagnose(A, B, C, D, terms, f"scipy: {exc}") from None
         else:
-            lifted = _refined(A, B, C, D, X, ev, radius, "lifted DARE", padded)
+            lifted = _refined(X, ev, radius, "lifted DARE", padded)
             rank = lambda c: (not c[2] < 1.0 - 1e-10, c[1].worst)  # noqa: E731  stabilizing first, then accurate
             if best is None or rank(lifted) < rank(best):
                 best = lifted

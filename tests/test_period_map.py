@@ -39,7 +39,7 @@ def _repeating_plant(seed: int, h: int = 9):
 def _solver_data(P, ny, nu):
     A, B, C, D = P.A, P.B[:, :, -nu:], P.C[:, :-ny], P.D[:, :-ny, -nu:]
     Bl, Cl, Dl = list(B), list(C), list(D)
-    padded = riccati._padded(A, Bl, Cl, Dl, riccati._groups(Bl, Cl))
+    padded = riccati._padded([(A, Bl, Cl, Dl)])
     return padded
 
 
@@ -51,7 +51,7 @@ def test_runs_of_equal_ticks_are_found_and_only_those():
     A[5, 0, 0] += 1e-15 * max(1.0, abs(A[5, 0, 0]))  # one tick off by round-off is a different tick
     B, C, D = P.B[:, :, -nu:], P.C[:, :-ny], P.D[:, :-ny, -nu:]
     Bl, Cl, Dl = list(B), list(C), list(D)
-    rep = riccati._distinct(riccati._padded(A, Bl, Cl, Dl, riccati._groups(Bl, Cl)))
+    rep = riccati._distinct(riccati._padded([(A, Bl, Cl, Dl)]))
     assert rep.tolist() == [0, 1, 1, 1, 1, 5, 6, 6, 6]
 
 
@@ -61,10 +61,8 @@ def test_the_period_map_of_a_run_is_the_ticks_applied_one_by_one(h):
     P, ny, nu = _repeating_plant(h, h=h)
     padded = _solver_data(P, ny, nu)
     rep = riccati._distinct(padded)
-    B = P.B[:, :, -nu:]
-    distinct = riccati._groups(list(B), list(P.C[:, :-ny]), np.flatnonzero(rep == np.arange(h)))
-    At, Bt, Ht, m = riccati._condense(padded, rep, distinct)
-    A, G, H = riccati._period_map((At, Bt, Ht, m), rep)
+    At, Bt, Ht, m = (M[0] if M.ndim == 4 else M for M in riccati._condense(padded, rep))
+    A, G, H = (M[0] for M in riccati._period_map(riccati._condense(padded, rep), rep))
     for _ in range(3):
         R = rng.standard_normal((P.n, P.n))
         X = R @ R.T

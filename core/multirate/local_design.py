@@ -1,7 +1,8 @@
 """One local design and Table 1 (paper Sec. III.D, V.D).
 
 - :func:`design_local`: Theorem III.3 checked, the H2 plant built, C_K synthesized
-  (core.periodic.h2.h2syn) and C(alpha_0) composed;
+  (core.periodic.h2.h2syn) and C(alpha_0) composed; :func:`design_locals` for several
+  operating points at once (a design family's grid);
 - :func:`table1_sweep`: the closed-loop H2 norm against the slow channel's period (Table 1).
 
 The method in prose: docs/theory.md, sections 2-3.
@@ -18,10 +19,10 @@ from core.errors import InputError, SynthesisError
 from core.multirate.schedule import Schedule
 from core.multirate.structure import H2Weights, h2_plant, local_controller, zoh
 from core.multirate.theorem import TheoremReport, theorem_iii3
-from core.periodic.h2 import H2Result, h2syn
+from core.periodic.h2 import H2Result, h2syns
 from core.periodic.systems import PeriodicSS
 
-__all__ = ["LocalDesign", "design_local", "SweepResult", "table1_sweep"]
+__all__ = ["LocalDesign", "design_local", "design_locals", "SweepResult", "table1_sweep"]
 
 
 # -- the design pipeline -----------------------------------------------------------------
@@ -56,24 +57,45 @@ def design_local(
     Checks Theorem III.3 first and raises SynthesisError (``condition`` = the
     first failed condition's key; the message is the full report) when a
     condition fails; then builds the H2 plant, synthesizes C_K with
-    core.periodic.h2.h2syn and composes C(alpha_0).
+    core.periodic.h2.h2syn and composes C(alpha_0). The one-point case of :func:`design_locals`.
     """
-    report = theorem_iii3(Ad, Bd, Cdm, Cdr, schedule)
-    if not report.passed:
-        raise SynthesisError(
-            "design_local: Theorem III.3 fails, G_a may not be stabilizable and detectable:\n" + str(report),
-            report.failed[0].key,
+    out = design_locals([(Ad, Bd, Cdm, Cdr)], schedule, weights)[0]
+    if isinstance(out, SynthesisError):
+        raise out
+    return out
+
+
+def design_locals(points: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]], schedule: Schedule,
+                  weights: H2Weights) -> list[LocalDesign | SynthesisError]:
+    """:func:`design_local` at each operating point (Ad, Bd, Cdm, Cdr) of ``points``, one schedule and weights.
+
+    The H2 syntheses of all points run together (core.periodic.h2.h2syns: one batch through the
+    Riccati fast path), each result equal to the point designed alone to round-off. A point whose
+    design fails (Theorem III.3 or the synthesis) gets its SynthesisError in its place (returned,
+    not raised); bad input raises InputError.
+    """
+    out: list = [None] * len(points)
+    plants: dict[int, tuple[PeriodicSS, TheoremReport]] = {}
+    for i, (Ad, Bd, Cdm, Cdr) in enumerate(points):
+        report = theorem_iii3(Ad, Bd, Cdm, Cdr, schedule)
+        if not report.passed:
+            out[i] = SynthesisError(
+                "design_local: Theorem III.3 fails, G_a may not be stabilizable and detectable:\n" + str(report),
+                report.failed[0].key,
+            )
+            continue
+        plants[i] = (h2_plant(Ad, Bd, Cdm, Cdr, schedule, weights), report)
+    results = h2syns([P for P, _ in plants.values()], schedule.n_outputs, schedule.n_inputs)
+    for (i, (P, report)), res in zip(plants.items(), results):
+        out[i] = res if isinstance(res, SynthesisError) else LocalDesign(
+            C_K=res.controller,
+            controller=local_controller(res.controller, schedule),
+            norm=res.norm,
+            plant=P,
+            report=report,
+            h2=res,
         )
-    P = h2_plant(Ad, Bd, Cdm, Cdr, schedule, weights)
-    res = h2syn(P, schedule.n_outputs, schedule.n_inputs)
-    return LocalDesign(
-        C_K=res.controller,
-        controller=local_controller(res.controller, schedule),
-        norm=res.norm,
-        plant=P,
-        report=report,
-        h2=res,
-    )
+    return out
 
 
 @dataclass(frozen=True)

@@ -39,10 +39,10 @@ import numpy as np
 
 from core.errors import InputError, SynthesisError
 from core.periodic.plant import check_sizes, partition, sampled_channels
-from core.periodic.riccati import REFINE_ABOVE, ControlRiccati, FilterRiccati, solve_control_riccati, solve_filter_riccati
+from core.periodic.riccati import REFINE_ABOVE, ControlRiccati, FilterRiccati, solve_control_riccatis, solve_filter_riccatis
 from core.periodic.systems import PeriodicSS, h2norm, lft
 
-__all__ = ["H2Result", "Residuals", "h2syn", "optimal_norm", "partition", "sampled_channels"]
+__all__ = ["H2Result", "Residuals", "h2syn", "h2syns", "optimal_norm", "partition", "sampled_channels"]
 
 
 @dataclass(frozen=True)
@@ -152,74 +152,143 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
                         sampled=res.sampled, method="lmi", lmi=res)
     if method != "riccati":
         raise InputError(f"h2syn: method = {method!r}; it must be 'riccati' or 'lmi'")
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
-    for name, M in (("D11", D11), ("D22", D22)):
-        if np.any(M != 0):
-            k = int(np.argwhere(M != 0)[0][0])
-            raise InputError(
-                f"h2syn: requires {name} = 0, but {name} at tick {k} has max |entry| {np.abs(M[k]).max():.3g}"
-            )
-    h, n = P.h, P.n
-    sampled = sampled_channels(C2, D21)
-    try:
-        ctrl = solve_control_riccati(A, B2, C1, D12, checked=True)  # P, a PeriodicSS, checked its data
-    except SynthesisError as exc:
-        raise SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B2, C1, D12)").replace("(A, B)", "(A, B2)")
-                             .replace("D'D", "D12'D12"), exc.condition) from exc
-    try:
-        filt = solve_filter_riccati(
-            A, B1, [C2[k][sampled[k]] for k in range(h)], [D21[k][sampled[k]] for k in range(h)], checked=True
-        )
-    except SynthesisError as exc:
-        raise SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B1, C2, D21)").replace("(C, A)", "(C2, A)")
-                             .replace("D D'", "D21 D21'"), exc.condition) from exc
+    res = h2syns([P], nmeas, ncon)[0]
+    if isinstance(res, SynthesisError):
+        raise res
+    return res
 
-    F = np.stack(ctrl.F)
-    F0 = np.zeros((h, ncon, nmeas))
-    L = np.zeros((h, n, nmeas))
+
+def _control_error(exc: SynthesisError) -> SynthesisError:
+    err = SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B2, C1, D12)").replace("(A, B)", "(A, B2)")
+                         .replace("D'D", "D12'D12"), exc.condition)
+    err.__cause__ = exc
+    return err
+
+
+def _filter_error(exc: SynthesisError) -> SynthesisError:
+    err = SynthesisError(f"h2syn: {exc}".replace("(A, B, C, D)", "(A, B1, C2, D21)").replace("(C, A)", "(C2, A)")
+                         .replace("D D'", "D21 D21'"), exc.condition)
+    err.__cause__ = exc
+    return err
+
+
+def h2syns(plants, nmeas: int, ncon: int) -> list[H2Result | SynthesisError]:
+    """:func:`h2syn` (the Riccati route) of each plant of ``plants``, the Riccati equations solved together.
+
+    Plants of equal sizes per tick (the grid points of a design family) take the Riccati
+    fast path as one batch (core.periodic.riccati.solve_control_riccatis), so that each
+    numpy call serves all of them; every result equals that of the plant designed alone
+    to round-off. A plant whose controller does not exist gets its SynthesisError in its
+    place (returned, not raised); bad input raises InputError, as for :func:`h2syn`.
+    """
+    data = []
+    for P in plants:
+        if not isinstance(P, PeriodicSS):
+            raise InputError(f"h2syn: P must be a PeriodicSS, got {type(P).__name__}")
+        nm, nc = check_sizes(P, nmeas, ncon)
+        A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nm, nc)
+        for name, M in (("D11", D11), ("D22", D22)):
+            if np.any(M != 0):
+                k = int(np.argwhere(M != 0)[0][0])
+                raise InputError(
+                    f"h2syn: requires {name} = 0, but {name} at tick {k} has max |entry| {np.abs(M[k]).max():.3g}"
+                )
+        data.append((P, nm, nc, A, B1, B2, C1, C2, D12, D21, sampled_channels(C2, D21)))
+    # P, a PeriodicSS, checked its data
+    ctrls = solve_control_riccatis([(d[3], d[5], d[6], d[8]) for d in data], checked=True)
+    out: list = [_control_error(c) if isinstance(c, SynthesisError) else None for c in ctrls]
+    todo = [i for i, c in enumerate(out) if c is None]
+    filts = solve_filter_riccatis(
+        [(A, B1, [C2[k][s[k]] for k in range(P.h)], [D21[k][s[k]] for k in range(P.h)])
+         for P, _nm, _nc, A, B1, _B2, _C1, C2, _D12, D21, s in (data[i] for i in todo)], checked=True)
+    same: dict[tuple, list[int]] = {}  # plants of one structure: their gains formed together
+    for i, filt in zip(todo, filts):
+        if isinstance(filt, SynthesisError):
+            out[i] = _filter_error(filt)
+            continue
+        P, nm, nc, sampled = data[i][0], data[i][1], data[i][2], data[i][10]
+        same.setdefault((P.h, P.n, P.B.shape, nm, nc, sampled.tobytes()), []).append(i)
+        out[i] = filt
+    for ids in same.values():
+        for i, res in zip(ids, _assemble([(data[i], ctrls[i], out[i]) for i in ids])):
+            out[i] = res
+    return out
+
+
+def _assemble(items: list) -> list[H2Result | SynthesisError]:
+    """The controllers of the module docstring from the two Riccati solutions, and their norms.
+
+    ``items``: (data, control solution, filter solution) of plants of one structure (sizes and
+    sampled channels, :func:`h2syns`), the gains formed for all of them at once. A plant whose
+    gains cannot be formed gets its SynthesisError in its place (found by forming each alone).
+    """
+    data = [d for d, _c, _f in items]
+    ctrls = [c for _d, c, _f in items]
+    filts = [f for _d, _c, f in items]
+    P0, nmeas, ncon, *_rest, sampled = data[0]
+    N, h, n = len(items), P0.h, P0.n
+    A, B1, B2, C2, D21 = (np.array([d[j] for d in data]) for j in (3, 4, 5, 7, 9))
+    F = np.array([c.F for c in ctrls])
+    X = np.array([c.X for c in ctrls])
+    Y = np.array([f.Y for f in filts])
+    H = np.array([c.H for c in ctrls])
+    F0 = np.zeros((N, h, ncon, nmeas))
+    L = np.zeros((N, h, n, nmeas))
     groups: dict[bytes, list[int]] = {}  # ticks with the same sampled channels, batched
     for k in range(h):
         if sampled[k].any():
             groups.setdefault(sampled[k].tobytes(), []).append(k)
-    T = lambda M: np.swapaxes(M, 1, 2)  # noqa: E731
+    T = lambda M: np.swapaxes(M, -1, -2)  # noqa: E731
     try:
         for ks in groups.values():
             ks = np.asarray(ks)
             s = np.flatnonzero(sampled[ks[0]])
-            C2s, D21s = C2[ks][:, s], D21[ks][:, s]
-            W = np.stack([filt.W[k] for k in ks])
-            Hc = np.stack([ctrl.H[k] for k in ks])
-            L[ks[:, None], :, s] = T(np.stack([filt.L[k] for k in ks]))
-            rhs = F[ks] @ filt.Y[ks] @ T(C2s) - np.linalg.solve(Hc, T(B2[ks]) @ ctrl.X[(ks + 1) % h] @ B1[ks] @ T(D21s))
-            F0[ks[:, None], :, s] = np.linalg.solve(T(W), T(rhs))
+            C2s, D21s = C2[:, ks][:, :, s], D21[:, ks][:, :, s]
+            W = np.array([[f.W[k] for k in ks] for f in filts])
+            Lg = np.zeros((N, len(ks), n, nmeas))
+            Lg[..., s] = np.array([[f.L[k] for k in ks] for f in filts])
+            L[:, ks] = Lg
+            rhs = (F[:, ks] @ Y[:, ks] @ T(C2s)
+                   - np.linalg.solve(H[:, ks], T(B2[:, ks]) @ X[:, (ks + 1) % h] @ B1[:, ks] @ T(D21s)))
+            F0g = np.zeros((N, len(ks), ncon, nmeas))
+            F0g[..., s] = T(np.linalg.solve(T(W), T(rhs)))
+            F0[:, ks] = F0g
     except np.linalg.LinAlgError as exc:  # H_k or W_k singular although both Riccati solutions were accepted
-        raise SynthesisError(f"h2syn: the gains F0_k cannot be formed ({exc}): the Riccati solutions are "
-                             "inaccurate for this plant", "riccati solver") from None
+        if N > 1:
+            return [_assemble([item])[0] for item in items]
+        return [SynthesisError(f"h2syn: the gains F0_k cannot be formed ({exc}): the Riccati solutions are "
+                               "inaccurate for this plant", "riccati solver")]
     BK = B2 @ F0 + L
     AK = A + B2 @ F - BK @ C2
     CK = F - F0 @ C2
-    K = PeriodicSS(AK, BK, CK, F0)
-    if max(ctrl.residual, filt.residual) <= REFINE_ABOVE:
-        norm = optimal_norm(B1, B2, C2, D21, ctrl, filt, F, F0)
-    else:  # the cost formula holds to the residuals' size: the closed loop's Gramian instead
-        cl = lft(P, K, nmeas, ncon)
-        try:
-            norm = h2norm(cl)  # InputError when the closed loop is not stable
-        except InputError:
-            raise SynthesisError(
-                f"h2syn: the closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}): "
-                "the Riccati solutions are inaccurate for this plant",
-                "closed-loop stability",
-            ) from None
-    residuals = Residuals(
-        control=ctrl.residuals, filter=filt.residuals, control_max=ctrl.residual, filter_max=filt.residual,
-        methods=(ctrl.method, filt.method), newton_steps=(ctrl.newton_steps, filt.newton_steps),
-        warnings=tuple(w for w in (ctrl.warning, filt.warning) if w),
-    )
-    return H2Result(
-        controller=K, plant=P, nmeas=nmeas, ncon=ncon, norm=norm, sampled=sampled, F=F, F0=F0, L=L, control=ctrl, filter=filt,
-        residuals=residuals,
-    )
+    exact = [max(c.residual, f.residual) <= REFINE_ABOVE for c, f in zip(ctrls, filts)]
+    norms = _optimal_norms(B1, B2, C2, D21, X, Y, H, F, F0) if any(exact) else np.zeros(N)
+    out: list = []
+    for i, (P, *_d) in enumerate(data):
+        K = PeriodicSS(AK[i], BK[i], CK[i], F0[i])
+        norm = float(norms[i])
+        if not exact[i]:  # the cost formula holds to the residuals' size: the closed loop's Gramian instead
+            cl = lft(P, K, nmeas, ncon)
+            try:
+                norm = h2norm(cl)  # InputError when the closed loop is not stable
+            except InputError:
+                out.append(SynthesisError(
+                    f"h2syn: the closed loop is not stable (multiplier modulus {cl.spectral_radius():.6g}): "
+                    "the Riccati solutions are inaccurate for this plant",
+                    "closed-loop stability",
+                ))
+                continue
+        ctrl, filt = ctrls[i], filts[i]
+        residuals = Residuals(
+            control=ctrl.residuals, filter=filt.residuals, control_max=ctrl.residual, filter_max=filt.residual,
+            methods=(ctrl.method, filt.method), newton_steps=(ctrl.newton_steps, filt.newton_steps),
+            warnings=tuple(w for w in (ctrl.warning, filt.warning) if w),
+        )
+        out.append(H2Result(
+            controller=K, plant=P, nmeas=nmeas, ncon=ncon, norm=norm, sampled=sampled, F=F[i], F0=F0[i], L=L[i],
+            control=ctrl, filter=filt, residuals=residuals,
+        ))
+    return out
 
 
 def optimal_norm(B1, B2, C2, D21, ctrl: ControlRiccati, filt: FilterRiccati, F, F0) -> float:
@@ -250,12 +319,18 @@ def optimal_norm(B1, B2, C2, D21, ctrl: ControlRiccati, filt: FilterRiccati, F, 
     loop to 1e-10 relative (the largest gap seen there, 3.9e-11, on a plant
     with Y ~ 4e4, where the lifted DAREs differ from both by 4e-10).
     """
-    h = B1.shape[0]
-    Xn = np.concatenate((ctrl.X[1:], ctrl.X[:1]))  # X_{k+1}
+    return float(_optimal_norms(*(np.asarray(M)[None] for M in (B1, B2, C2, D21, ctrl.X, filt.Y, np.stack(ctrl.H),
+                                                                 F, F0)))[0])
+
+
+def _optimal_norms(B1, B2, C2, D21, X, Y, H, F, F0) -> np.ndarray:
+    """:func:`optimal_norm` of each plant of a batch (every argument (N, h, ., .); H[:, k] = H_k of the control solution)."""
+    h = B1.shape[1]
+    Xn = np.concatenate((X[:, 1:], X[:, :1]), axis=1)  # X_{k+1}
     XB1 = Xn @ B1
     FD = F0 @ D21
-    H = np.stack(ctrl.H)
     M = F0 @ C2 - F
-    total = (np.sum(XB1 * B1) + 2.0 * np.sum((np.swapaxes(B2, 1, 2) @ XB1) * FD)
-             + np.sum((H @ M @ filt.Y) * M) + np.sum((H @ FD) * FD))
-    return float(np.sqrt(max(total, 0.0) / h))
+    axes = (1, 2, 3)
+    total = (np.sum(XB1 * B1, axis=axes) + 2.0 * np.sum((np.swapaxes(B2, -1, -2) @ XB1) * FD, axis=axes)
+             + np.sum((H @ M @ Y) * M, axis=axes) + np.sum((H @ FD) * FD, axis=axes))
+    return np.sqrt(np.maximum(total, 0.0) / h)

@@ -221,12 +221,25 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
     return 0.5 * (X + X.T)
 
 
+def _T(M: np.ndarray) -> np.ndarray:
+    """The transpose of every matrix of a stack (the last two axes)."""
+    return np.swapaxes(M, -1, -2)
+
+
+def _radii(Acl: np.ndarray) -> np.ndarray:
+    """The largest multiplier modulus of each periodic closed loop of a batch Acl (N, h, n, n): the
+    eigenvalues of its monodromy Acl_{h-1} ... Acl_0 (the products and eigenvalues batched over N)."""
+    Phi = Acl[:, 0]
+    for k in range(1, Acl.shape[1]):
+        Phi = Acl[:, k] @ Phi
+    if not Phi[0].size:
+        return np.zeros(len(Acl))
+    return np.max(np.abs(np.linalg.eigvals(Phi)), axis=-1)
+
+
 def _radius(Acl: np.ndarray) -> float:
-    """The largest multiplier modulus of the periodic closed loop Acl (h, n, n): the eigenvalues of its monodromy."""
-    Phi = Acl[0]
-    for M in Acl[1:]:
-        Phi = M @ Phi
-    return float(np.max(np.abs(np.linalg.eigvals(Phi)))) if Phi.size else 0.0
+    """The largest multiplier modulus of one periodic closed loop Acl (h, n, n) (:func:`_radii`)."""
+    return float(_radii(Acl[None])[0])
 
 
 def _check_inputs(A, B, C, D) -> int:
@@ -256,10 +269,10 @@ def _check_inputs(A, B, C, D) -> int:
     return h
 
 
-def _groups(B, C, ticks=None) -> dict[tuple, list[int]]:
-    """Ticks (all, or those of ``ticks``) grouped by the sizes of (B_k, C_k), so that per-tick factorizations run batched."""
+def _groups(B, C) -> dict[tuple, list[int]]:
+    """The ticks grouped by the sizes of (B_k, C_k), so that per-tick work runs batched."""
     out: dict[tuple, list[int]] = {}
-    for k in (range(len(B)) if ticks is None else ticks):
+    for k in range(len(B)):
         out.setdefault((B[k].shape[1], C[k].shape[0]), []).append(k)
     return out
 
@@ -271,32 +284,45 @@ def _distinct(padded: _Padded) -> np.ndarray:
     slow channels are sampled at tick 0 only, ticks 1 to h-1 are alike), so what
     depends on a tick's data alone (the input-rank check, the condensed map) is
     computed once per run. Found on the padded data (:func:`_padded`), whose sizes
-    m, p tell ticks of different sizes apart.
+    m, p tell ticks of different sizes apart; for a batch, the runs
+    that hold in every problem of it.
     """
     P = padded
-    h = P.A.shape[0]
+    h = P.A.shape[1]
     same = (P.m[1:] == P.m[:-1]) & (P.p[1:] == P.p[:-1])
     for M in (P.A, P.B, P.C, P.D):
-        same &= (M[1:] == M[:-1]).all(axis=(1, 2))
+        same &= (M[:, 1:] == M[:, :-1]).all(axis=(0, 2, 3))
     rep = np.arange(h)
     for k in np.flatnonzero(same) + 1:  # in increasing order: a run's first tick is set before the rest
         rep[k] = rep[k - 1]
     return rep
 
 
-def _input_rank_failure(D, groups) -> tuple[int, int, int] | None:
-    """(k, rank, m) for the first tick whose D_k lacks full column rank (at 1e-12 of its largest singular value)."""
-    bad = []
-    for (m, _p), ks in groups.items():
-        if m == 0:
+def _run_groups(padded: _Padded, rep: np.ndarray) -> dict[tuple, list[int]]:
+    """The first tick of each run of equal ticks (``rep``, :func:`_distinct`), grouped by the tick's sizes (m, p)."""
+    out: dict[tuple, list[int]] = {}
+    for k in np.flatnonzero(rep == np.arange(len(rep))):
+        out.setdefault((int(padded.m[k]), int(padded.p[k])), []).append(int(k))
+    return out
+
+
+def _input_rank_failures(padded: _Padded, rep: np.ndarray) -> list[tuple[int, int, int] | None]:
+    """Per problem of the batch, (k, rank, m) for the first tick whose D_k lacks full column rank (at 1e-12 of
+    its largest singular value), or None. Checked at the first tick of each run of equal ticks (``rep``)."""
+    N = padded.A.shape[0]
+    bad: list[list] = [[] for _ in range(N)]
+    for (mk, pk), ks in _run_groups(padded, rep).items():
+        if mk == 0:
             continue
-        sv = np.linalg.svd(np.stack([D[k] for k in ks]), compute_uv=False)  # (len(ks), min(p, m))
-        r = np.sum(sv > 1e-12 * np.maximum(sv[:, :1], 1e-300), axis=1) if sv.shape[1] else np.zeros(len(ks), int)
-        bad += [(k, int(rk), m) for k, rk in zip(ks, r) if rk < m]
-    return min(bad) if bad else None
+        sv = np.linalg.svd(padded.D[:, ks, :pk, :mk], compute_uv=False)  # (N, len(ks), min(p, m))
+        r = (np.sum(sv > 1e-12 * np.maximum(sv[..., :1], 1e-300), axis=-1) if sv.shape[-1]
+             else np.zeros((N, len(ks)), int))
+        for i, j in zip(*np.nonzero(r < mk)):
+            bad[i].append((ks[j], int(r[i, j]), mk))
+    return [min(b) if b else None for b in bad]
 
 
-def _condense(padded: _Padded, rep: np.ndarray, distinct: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _condense(padded: _Padded, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every tick's Riccati map written as X -> H + At' X (I + Bt Bt' X)^{-1} At, returned stacked as (At, Bt, H, m).
 
     With D = Q1 R1 (thin QR, R1 nonsingular): At = A - B R1^{-1} Q1' C,
@@ -304,54 +330,67 @@ def _condense(padded: _Padded, rep: np.ndarray, distinct: dict) -> tuple[np.ndar
     is the tick's input count m[k]), H = C'(I - D (D'D)^{-1} D') C, the last formed
     as a Gram matrix of the projected C so that it stays positive
     semidefinite. Computed at the first tick of each run of equal ticks
-    (``rep``, :func:`_distinct`), batched over those of equal sizes (``distinct``,
-    :func:`_groups` of those ticks), on the padded data (:func:`_padded`); Bt is padded like B.
+    (``rep``, :func:`_distinct`), batched over the problems of the batch and over those ticks
+    of equal sizes (:func:`_run_groups`), on the padded data (:func:`_padded`); At, Bt, H are
+    (N, h, ., .), Bt padded like B.
     """
     P = padded
-    h, n, mmax = P.B.shape
-    At, Bt, Ht = np.empty((h, n, n)), np.zeros((h, n, mmax)), np.empty((h, n, n))
-    for (mk, pk), ks in distinct.items():
-        Ak, Bk, Ck = P.A[ks], P.B[ks, :, :mk], P.C[ks, :pk]
+    N, h, n, mmax = P.B.shape
+    At, Bt, Ht = np.empty((N, h, n, n)), np.zeros((N, h, n, mmax)), np.empty((N, h, n, n))
+    for (mk, pk), ks in _run_groups(P, rep).items():
+        Ak, Bk, Ck = P.A[:, ks], P.B[:, ks, :, :mk], P.C[:, ks, :pk]
         if mk == 0:
-            At[ks], Ht[ks] = Ak, np.swapaxes(Ck, 1, 2) @ Ck
+            At[:, ks], Ht[:, ks] = Ak, _T(Ck) @ Ck
         else:
-            Q1, R1 = np.linalg.qr(P.D[ks, :pk, :mk])
-            BR = np.swapaxes(np.linalg.solve(np.swapaxes(R1, 1, 2), np.swapaxes(Bk, 1, 2)), 1, 2)  # B R1^{-1}
-            QC = np.swapaxes(Q1, 1, 2) @ Ck
+            Q1, R1 = np.linalg.qr(P.D[:, ks, :pk, :mk])
+            BR = _T(np.linalg.solve(_T(R1), _T(Bk)))  # B R1^{-1}
+            QC = _T(Q1) @ Ck
             Cp = Ck - Q1 @ QC
-            At[ks], Bt[ks, :, :mk], Ht[ks] = Ak - BR @ QC, BR, np.swapaxes(Cp, 1, 2) @ Cp
-    return At[rep], Bt[rep], Ht[rep], P.m
+            At[:, ks], Bt[:, ks, :, :mk], Ht[:, ks] = Ak - BR @ QC, BR, _T(Cp) @ Cp
+    return At[:, rep], Bt[:, rep], Ht[:, rep], P.m
 
 
 def _sym(M: np.ndarray) -> np.ndarray:
-    return 0.5 * (M + M.T)
+    return 0.5 * (M + _T(M))
+
+
+def _lu_solve(W: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """W^{-1} R for each matrix of the stacks W (N, n, n), R (N, n, r), by LAPACK's dgesv called directly.
+
+    A loop over the batch: numpy.linalg.solve on the stack costs more here (its checks and
+    copies: 322 us against 225 us for 11 problems at n = 28 with 56 right-hand sides).
+    Raises LinAlgError when some W is singular.
+    """
+    out = np.empty(R.shape)
+    for i in range(len(W)):
+        _lu, _piv, out[i], info = lapack.dgesv(W[i], R[i])
+        if info != 0:
+            raise np.linalg.LinAlgError(f"I + G H is singular (LAPACK dgesv info {info})")
+    return out
 
 
 def _compose(outer, inner):
-    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A.
+    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A, batched (N, n, n).
 
     With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
-    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides, by
-    LAPACK's dgesv called directly: numpy.linalg.solve's checks and copies
-    cost as much again at n = 28). The doubling step of the
+    H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides,
+    :func:`_lu_solve`). The doubling step of the
     structure-preserving doubling algorithm is the composition of a map with
     itself (Chu, Fan, Lin, Wang, Int. J. Control 77(8), 2004). Raises
-    LinAlgError when W is singular.
+    LinAlgError when some W is singular.
     """
     A1, G1, H1 = outer
     A2, G2, H2 = inner
-    n = A1.shape[0]
+    n = A1.shape[-1]
     W = G1 @ H2
-    W.flat[:: n + 1] += 1.0
-    _lu, _piv, WAG, info = lapack.dgesv(W, np.concatenate([A1, G1], axis=1))  # [W^{-1} A1, W^{-1} G1]
-    if info != 0:
-        raise np.linalg.LinAlgError(f"I + G H is singular (LAPACK dgesv info {info})")
-    WA = WAG[:, :n]
-    return A2 @ WA, _sym(G2 + A2 @ WAG[:, n:] @ A2.T), H1 + _sym(A1.T @ H2 @ WA)
+    W[:, np.arange(n), np.arange(n)] += 1.0
+    WAG = _lu_solve(W, np.concatenate([A1, G1], axis=-1))  # [W^{-1} A1, W^{-1} G1]
+    WA = WAG[..., :n]
+    return A2 @ WA, _sym(G2 + A2 @ WAG[..., n:] @ _T(A2)), H1 + _sym(_T(A1) @ H2 @ WA)
 
 
 def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
-    """L^{-1} for the Cholesky factor of a symmetric positive definite S = L L' (lower triangle read).
+    """L^{-1} for the Cholesky factor of each symmetric positive definite S = L L' of a stack (N, m, m).
 
     Then S^{-1} R = L^{-T} (L^{-1} R) is two matrix products, and
     M S^{-1} M' = (M L^{-T})(M L^{-T})' is a Gram matrix. Why not
@@ -361,14 +400,17 @@ def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
     products took 2-10 us against 7-29 us (measured on the design's sizes).
     The accuracy is that of a Cholesky solve with an explicit triangular
     inverse: relative error about cond(S) eps, as for LU. Raises
-    LinAlgError when S is not numerically positive definite.
+    LinAlgError when some S is not numerically positive definite.
     """
-    L, info = lapack.dpotrf(S, lower=1, clean=1)
-    if info == 0:
-        L, info = lapack.dtrtri(L, lower=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
-    return L
+    out = np.empty(S.shape)
+    for i in range(len(S)):
+        L, info = lapack.dpotrf(S[i], lower=1, clean=1)
+        if info == 0:
+            L, info = lapack.dtrtri(L, lower=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
+        out[i] = L
+    return out
 
 
 def _compose_tick(tick, inner):
@@ -379,25 +421,25 @@ def _compose_tick(tick, inner):
     definite, at least I, of the tick's input size m <= n). With
     S = L L' and Bl = B1 L^{-T}: W^{-1} A1 = A1 - Bl (H2 Bl)' A1 and
     G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices. One small Cholesky
-    instead of an LU of the nonsymmetric n x n matrix W.
+    instead of an LU of the nonsymmetric n x n matrix W. Batched (N, ., .).
     """
     A1, B1, H1 = tick
     A2, G2, H2 = inner
-    m = B1.shape[1]
+    m = B1.shape[-1]
     if m == 0:
-        return A2 @ A1, G2, H1 + _sym(A1.T @ H2 @ A1)
+        return A2 @ A1, G2, H1 + _sym(_T(A1) @ H2 @ A1)
     HB = H2 @ B1
-    Lit = _inverse_cholesky(np.eye(m) + B1.T @ HB).T
+    Lit = _T(_inverse_cholesky(np.eye(m) + _T(B1) @ HB))
     Bl = B1 @ Lit
-    WA = A1 - Bl @ ((HB @ Lit).T @ A1)
+    WA = A1 - Bl @ (_T(HB @ Lit) @ A1)
     V = A2 @ Bl
-    return A2 @ WA, G2 + V @ V.T, H1 + _sym(A1.T @ H2 @ WA)
+    return A2 @ WA, G2 + V @ _T(V), H1 + _sym(_T(A1) @ H2 @ WA)
 
 
 def _full(tick):
     """A tick's map (A, B, H), G = B B' factored, as a map (A, G, H) with G formed."""
     A, B, H = tick
-    return A, _sym(B @ B.T), H
+    return A, _sym(B @ _T(B)), H
 
 
 #: a run of at least this many equal ticks is composed by repeated squaring (below)
@@ -422,7 +464,7 @@ def _power(tick, length: int):
 
 
 def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H).
+    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H), each (N, n, n).
 
     Composed from the last tick to the first, one tick at a time
     (:func:`_compose_tick`), except that a run of at least _POWER_RUN equal
@@ -431,8 +473,8 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     a factorization fails.
     """
     At, Bt, Ht, m = condensed
-    h = len(At)
-    tick = lambda k: (At[k], Bt[k, :, :m[k]], Ht[k])  # noqa: E731
+    h = At.shape[1]
+    tick = lambda k: (At[:, k], Bt[:, k, :, :m[k]], Ht[:, k])  # noqa: E731
     period = None
     k = h - 1
     while k >= 0:
@@ -450,35 +492,46 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     return period
 
 
-def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray | None:
-    """Stabilizing solution of X = H + A' X (I + G X)^{-1} A by doubling, or None.
+def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.ndarray:
+    """Stabilizing solution of X = H + A' X (I + G X)^{-1} A by doubling, for each map of a batch (N, n, n).
 
-    Converges quadratically when the closed loop is stable: about
-    log2(log(eps) / log(rho)) steps for closed-loop spectral radius rho, so 17
-    steps even at rho = 0.9999. Returns None when it does not converge
-    (unit-circle eigenvalues, or a loss of stabilizability). maxit = 40 covers
+    NaN for a problem whose doubling does not converge. Converges quadratically when the
+    closed loop is stable: about log2(log(eps) / log(rho)) steps for closed-loop spectral
+    radius rho, so 17 steps even at rho = 0.9999. It does not converge for unit-circle
+    eigenvalues or a loss of stabilizability. maxit = 40 covers
     rho up to 1 - 1e-10; past that many doublings round-off alone can drive
-    A_k to zero for a unitary A, so more iterations would prove nothing.
+    A_k to zero for a unitary A, so more iterations would prove nothing. Each problem stops
+    at its own convergence: one in a batch gets the steps it would get alone.
     """
     with np.errstate(all="ignore"):  # a diverging iteration is detected below, not warned about
         return _sda_loop(A, G, H, maxit)
 
 
-def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray | None:
-    for _ in range(maxit):
+def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray:
+    out = np.full(H.shape, np.nan)
+    live = np.arange(len(H))  # the problems still iterating
+    for step in range(maxit):
         try:
-            A, G, Hn = _compose((A, G, H), (A, G, H))
-        except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down
-            return None
-        if not np.all(np.isfinite(Hn)):
-            return None
+            An, G, Hn = _compose((A, G, H), (A, G, H))
+        except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down (for which: each alone)
+            if len(live) > 1:
+                for j, i in enumerate(live):
+                    out[i] = _sda_loop(A[j:j + 1], G[j:j + 1], H[j:j + 1], maxit - step)[0]
+            return out
+        A = An
+        fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
+        finite = np.isfinite(Hn).all(axis=(1, 2))
         # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
         # settled H alone is not enough (H = 0 is a fixed point for a zero cost).
-        settled = np.linalg.norm(Hn - H) <= 1e-15 * max(np.linalg.norm(Hn), 1e-300)
-        H = Hn
-        if settled and np.linalg.norm(A) <= 1e-8:
-            return H
-    return None
+        with np.errstate(invalid="ignore"):
+            settled = fro(Hn - H) <= 1e-15 * np.maximum(fro(Hn), 1e-300)
+            done = finite & settled & (fro(A) <= 1e-8)
+        out[live[done]] = Hn[done]
+        keep = finite & ~done  # a non-finite H has diverged: NaN
+        live, A, G, H = live[keep], A[keep], G[keep], Hn[keep]
+        if not len(live):
+            break
+    return out
 
 
 # -- one period of the equation, evaluated --------------------------------------------
@@ -498,7 +551,11 @@ class _Evaluation:
 
 
 class _Padded(NamedTuple):
-    """The data of :func:`_padded`: A, B, C, D stacked over the period and padded, with the sizes per tick."""
+    """A batch of N problems of equal sizes per tick (:func:`_padded`).
+
+    A (N, h, n, n), B (N, h, n, m), C (N, h, p, n), D (N, h, p, m), padded; DD = D'D, DC = D'C,
+    CC = C'C per problem and tick; mask (h, m), m (h,), p (h,): shared by the batch.
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -512,95 +569,114 @@ class _Padded(NamedTuple):
     CC: np.ndarray
 
 
-def _padded(A, B, C, D, groups) -> _Padded:
-    """A, B, C, D stacked over the period, B and D padded with zero columns and C, D with zero rows.
+#: the fields of a _Padded that hold one entry per problem of the batch
+_PER_PROBLEM = ("A", "B", "C", "D", "DD", "DC", "CC")
 
+
+def _padded(problems: Sequence[tuple]) -> _Padded:
+    """Problems (A, B, C, D) of equal sizes per tick (:func:`_signature`) as one batch (:class:`_Padded`).
+
+    Each stacked over the period, B and D padded with zero columns and C, D with zero rows.
     Zero rows change neither C'C nor C'D; a zero column j of B and D gets 1
     on the diagonal of H (``mask``), so that its gain row is 0 and G H^{-1} G'
     is unchanged. One batched evaluation then serves ticks of any size.
     m[k], p[k]: the input and output counts of tick k. DD = D'D, DC = D'C,
     CC = C'C per tick, formed once for the backward pass and the evaluations.
-    Filled batched over the ticks of equal sizes (``groups``, :func:`_groups`).
+    Filled batched over the problems and the ticks of equal sizes (:func:`_groups`).
     """
-    h, n = len(A), A[0].shape[0]
-    m = max(b.shape[1] for b in B)
-    p = max(c.shape[0] for c in C)
-    Bs, Cs, Ds = np.zeros((h, n, m)), np.zeros((h, p, n)), np.zeros((h, p, m))
+    A0, B0, C0, _D0 = problems[0]
+    N, h, n = len(problems), len(A0), A0[0].shape[0]
+    m = max(b.shape[1] for b in B0)
+    p = max(c.shape[0] for c in C0)
+    Bs, Cs, Ds = np.zeros((N, h, n, m)), np.zeros((N, h, p, n)), np.zeros((N, h, p, m))
     mask = np.zeros((h, m))
-    for (mk, pk), ks in groups.items():
-        Bs[ks, :, :mk] = np.stack([B[k] for k in ks])
-        Cs[ks, :pk] = np.stack([C[k] for k in ks])
-        Ds[ks, :pk, :mk] = np.stack([D[k] for k in ks])
+    for (mk, pk), ks in _groups(B0, C0).items():
+        Bs[:, ks, :, :mk] = np.array([[B[k] for k in ks] for _A, B, _C, _D in problems])
+        Cs[:, ks, :pk] = np.array([[C[k] for k in ks] for _A, _B, C, _D in problems])
+        Ds[:, ks, :pk, :mk] = np.array([[D[k] for k in ks] for _A, _B, _C, D in problems])
         mask[ks, mk:] = 1.0
-    Dt = np.swapaxes(Ds, 1, 2)
-    return _Padded(np.ascontiguousarray(A, dtype=float), Bs, Cs, Ds, mask,
-                   np.array([b.shape[1] for b in B], dtype=np.int64), np.array([c.shape[0] for c in C], dtype=np.int64),
-                   Dt @ Ds, Dt @ Cs, np.swapaxes(Cs, 1, 2) @ Cs)
+    Dt = _T(Ds)
+    As = np.array([A for A, _B, _C, _D in problems], dtype=float)
+    return _Padded(As, Bs, Cs, Ds, mask, np.array([b.shape[1] for b in B0], dtype=np.int64),
+                   np.array([c.shape[0] for c in C0], dtype=np.int64), Dt @ Ds, Dt @ Cs, _T(Cs) @ Cs)
 
 
-def _evaluate(X: np.ndarray, padded: _Padded) -> _Evaluation:
-    """The plain-form right-hand side at every tick, from the X_{k+1} given.
+def _signature(A, B, C) -> tuple:
+    """What problems must share to be solved in one batch: the sizes, per tick."""
+    return np.shape(A), tuple(b.shape[1] for b in B), tuple(c.shape[0] for c in C)
+
+
+def _take(padded: _Padded, idx) -> _Padded:
+    """The problems ``idx`` (an index array, or a slice) of a batch."""
+    return padded._replace(**{f: getattr(padded, f)[idx] for f in _PER_PROBLEM})
+
+
+def _evaluate(X: np.ndarray, padded: _Padded) -> list[_Evaluation]:
+    """The plain-form right-hand side at every tick of every problem, from the X_{k+1} given (X: (N, h, n, n)).
 
     The plain form A'XA + C'C - G H^{-1} G' is used (not the Joseph form that
     :func:`_sweep` builds X with), so that the residual is a check by another
     formula. Its round-off is of the size of eps times the terms, which is
     why the residual is normalized by their sum (Benner's relative residual).
-    Batched over the period (``padded``: :func:`_padded` of A, B, C, D).
+    Batched over the problems and the period (``padded``: :func:`_padded` of A, B, C, D).
     """
     As, Bs, mask = padded.A, padded.B, padded.mask
-    h, n, m = Bs.shape
-    At = np.swapaxes(As, 1, 2)
-    Xn = np.concatenate((X[1:], X[:1]))  # X_{k+1}
+    N, h, n, m = Bs.shape
+    Xn = np.concatenate((X[:, 1:], X[:, :1]), axis=1)  # X_{k+1}
     XB = Xn @ Bs
-    Hs = padded.DD + Bs.transpose(0, 2, 1) @ XB
-    Hs = 0.5 * (Hs + Hs.transpose(0, 2, 1))
-    Hs[:, np.arange(m), np.arange(m)] += mask
-    G = At @ XB + padded.DC.transpose(0, 2, 1)
-    Fs = -np.linalg.solve(Hs, G.transpose(0, 2, 1)) if m else np.zeros((h, 0, n))
-    GHG = -G @ Fs
-    GHG = 0.5 * (GHG + GHG.transpose(0, 2, 1))
-    AXA = At @ Xn @ As
+    Hs = _sym(padded.DD + _T(Bs) @ XB)
+    Hs[..., np.arange(m), np.arange(m)] += mask
+    G = _T(As) @ XB + _T(padded.DC)
+    Fs = -np.linalg.solve(Hs, _T(G)) if m else np.zeros((N, h, 0, n))
+    GHG = _sym(-G @ Fs)
+    AXA = _T(As) @ Xn @ As
     CC = padded.CC
-    R = AXA + CC - GHG - X
-    R = 0.5 * (R + R.transpose(0, 2, 1))
-    fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
+    R = _sym(AXA + CC - GHG - X)
+    fro = lambda M: np.sqrt(np.einsum("...ij,...ij->...", M, M))  # noqa: E731
     scale = fro(X) + fro(AXA) + fro(CC) + fro(GHG)
-    res = np.divide(fro(R), scale, out=np.zeros(h), where=scale > 0)
+    res = np.divide(fro(R), scale, out=np.zeros((N, h)), where=scale > 0)
+    Acl = As + Bs @ Fs
     widths = padded.m
-    F = [Fs[k, :widths[k]] for k in range(h)]
-    H = [Hs[k, :widths[k], :widths[k]] for k in range(h)]
-    return _Evaluation(F, H, As + Bs @ Fs, R, res)
+    return [_Evaluation([Fs[i, k, :widths[k]] for k in range(h)], [Hs[i, k, :widths[k], :widths[k]] for k in range(h)],
+                        Acl[i], R[i], res[i]) for i in range(N)]
+
+
+def _cholesky_solve(S: np.ndarray, R: np.ndarray, k: int) -> np.ndarray:
+    """S^{-1} R for each matrix of the stacks S (N, m, m), symmetric positive definite, and R (N, m, r),
+    by one LAPACK dposv each. Raises LinAlgError when some S is not positive definite (at tick ``k``)."""
+    out = np.empty(R.shape)
+    for i in range(len(S)):
+        _c, out[i], info = lapack.dposv(S[i], R[i], lower=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {k}")
+    return out
 
 
 def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
-    """X_{h-1}, ..., X_0 from X_h = X0 by one backward pass in Joseph form, symmetrized.
+    """X_{h-1}, ..., X_0 from X_h = X0 (N, n, n) by one backward pass in Joseph form, symmetrized: (N, h, n, n).
 
     (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
     symmetric positive semidefinite by construction, and the pass contracts
     errors along the closed loop. D'D and D'C come with the padded data
-    (:func:`_padded`). Raises LinAlgError when some D'D + B'XB is not positive
-    definite (X far from a solution).
+    (:func:`_padded`). Batched over the problems. Raises LinAlgError when some
+    D'D + B'XB is not positive definite (X far from a solution).
     """
     P = padded
-    h, n = P.A.shape[0], P.A.shape[1]
-    X = np.empty((h, n, n))
+    N, h, n = P.A.shape[:3]
+    X = np.empty((N, h, n, n))
     Xn = X0
     for k in range(h - 1, -1, -1):
         mk, pk = P.m[k], P.p[k]
-        Ak, Ck = P.A[k], P.C[k, :pk]
+        Ak, Ck = P.A[:, k], P.C[:, k, :pk]
         if mk:
-            Bk, Dk = P.B[k, :, :mk], P.D[k, :pk, :mk]
+            Bk, Dk = P.B[:, k, :, :mk], P.D[:, k, :pk, :mk]
             XB = Xn @ Bk
             # F_k = -H_k^{-1}(B'XA + D'C), H_k = D'D + B'XB, by one Cholesky solve (LAPACK dposv)
-            _c, Fk, info = lapack.dposv(P.DD[k, :mk, :mk] + Bk.T @ XB, XB.T @ Ak + P.DC[k, :mk], lower=1)
-            if info != 0:
-                raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {k}")
-            Fk = -Fk
+            Fk = -_cholesky_solve(P.DD[:, k, :mk, :mk] + _T(Bk) @ XB, _T(XB) @ Ak + P.DC[:, k, :mk], k)
             Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
         else:
             Acl, Ccl = Ak, Ck
-        Xk = Acl.T @ Xn @ Acl + Ccl.T @ Ccl
-        Xn = X[k] = 0.5 * (Xk + Xk.T)
+        Xn = X[:, k] = _sym(_T(Acl) @ Xn @ Acl + _T(Ccl) @ Ccl)
     return X
 
 
@@ -631,7 +707,7 @@ def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | 
 
 
 def _newton(X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evaluation, int]:
-    """Newton (Hewer) refinement of a stabilizing X in correction form, while it helps.
+    """Newton (Hewer) refinement of a stabilizing X (h, n, n) in correction form, while it helps.
 
     Each step solves the periodic Stein equation of the current closed loop
     for the correction, Delta_k = Acl_k' Delta_{k+1} Acl_k + R_k (the
@@ -642,7 +718,7 @@ def _newton(X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evalua
     solution a step may only halve the error. Stops below REFINE_ABOVE / 100,
     after MAX_NEWTON steps, or as soon as a step does not lower the residual
     (round-off reached) or cannot be taken (a LinAlgError or a non-finite
-    correction); the best iterate is kept.
+    correction); the best iterate is kept. ``padded``: the problem, a batch of one.
     """
     steps = 0
     while ev.worst > REFINE_ABOVE * 1e-2 and steps < MAX_NEWTON:
@@ -652,7 +728,7 @@ def _newton(X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evalua
                 if Dl is None or not np.all(np.isfinite(Dl)):
                     break
                 Xn = X + Dl
-                evn = _evaluate(Xn, padded)
+                evn = _evaluate(Xn[None], padded)[0]
         except (np.linalg.LinAlgError, ValueError):  # a step that cannot be taken does not help either
             break
         steps += 1
@@ -663,39 +739,59 @@ def _newton(X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evalua
 
 
 # -- the fast path -----------------------------------------------------------------------
-def _fast_path(padded: _Padded, rep: np.ndarray, distinct: dict) -> tuple[np.ndarray, _Evaluation, float] | None:
-    """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None.
+_Fast = tuple[np.ndarray, _Evaluation, float]
 
+
+def _fast_path(padded: _Padded) -> list[_Fast | None]:
+    """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None, per problem.
+
+    The problems of the batch go through every step together (one numpy call serves all
+    of them: at the paper's sizes the calls, not the arithmetic, are most of the cost).
     Every linear-algebra step of the path runs inside one guard: the
     condensation (a triangular solve per tick), the period map and its
     per-tick Woodbury Cholesky factors, the doubling (an LU per step), the
     backward pass (a Cholesky per tick) and the gains of the evaluation
-    (batched LU). A LinAlgError from any of them, a non-finite value
+    (batched LU). A LinAlgError from any of them in a batch of several sends each problem
+    through the path alone; for a problem alone, as do a non-finite value
     anywhere (overflow of the composed map for strongly unstable A_k) or a
-    closed loop that is not stable returns None, and the caller takes the
+    closed loop that is not stable, it gives None, and the caller takes the
     lifted-DARE start (item 2): the fast path only ever decides that it
     cannot be used, never that a solution does not exist.
     """
+    N = padded.A.shape[0]
     try:
         with np.errstate(all="ignore"):  # overflow is detected below, not warned about
-            period_map = _period_map(_condense(padded, rep, distinct), rep)
-            if not all(np.all(np.isfinite(M)) for M in period_map):
-                return None
-            X0 = _sda(*period_map)
-            if X0 is None:
-                return None
-            X = _sweep(padded, X0)
-            if not np.all(np.isfinite(X)):
-                return None
-            ev = _evaluate(X, padded)
-            if not (np.all(np.isfinite(ev.residuals)) and np.all(np.isfinite(ev.Acl))):
-                return None
-            radius = _radius(ev.Acl)
+            return _fast_batch(padded)
     except np.linalg.LinAlgError:
-        return None
-    if not radius < 1.0 - 1e-10:
-        return None
-    return X, ev, radius
+        if N == 1:
+            return [None]
+        return [_fast_path(_take(padded, slice(i, i + 1)))[0] for i in range(N)]
+
+
+def _fast_batch(padded: _Padded) -> list[_Fast | None]:
+    N = padded.A.shape[0]
+    out: list[_Fast | None] = [None] * N
+    rep = _distinct(padded)
+    A, G, H = _period_map(_condense(padded, rep), rep)
+    finite = lambda M: np.isfinite(M).all(axis=tuple(range(1, M.ndim)))  # noqa: E731  per problem
+    ok = finite(A) & finite(G) & finite(H)
+    X0 = np.full(H.shape, np.nan)
+    if ok.any():
+        X0[ok] = _sda(A[ok], G[ok], H[ok])
+    idx = np.flatnonzero(finite(X0))
+    if not len(idx):
+        return out
+    sub = padded if len(idx) == N else _take(padded, idx)
+    X = _sweep(sub, X0[idx])
+    evs = _evaluate(X, sub)
+    good = [j for j, ev in enumerate(evs)
+            if np.all(np.isfinite(X[j])) and np.all(np.isfinite(ev.residuals)) and np.all(np.isfinite(ev.Acl))]
+    if good:
+        radii = _radii(np.stack([evs[j].Acl for j in good]))
+        for j, radius in zip(good, radii):
+            if radius < 1.0 - 1e-10:
+                out[idx[j]] = (X[j], evs[j], float(radius))
+    return out
 
 
 # -- starts ------------------------------------------------------------------------------
@@ -803,21 +899,10 @@ def _refined(X, ev, radius, method, padded):
 
 
 # -- the solver ----------------------------------------------------------------------------
-def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
-    """Control Riccati equation with per-tick input sizes; ``terms`` words the errors (module docstring).
-    ``checked``: the caller has run :func:`_check_inputs` on these data (or on their dual) already."""
-    if not checked:
-        _check_inputs(A, B, C, D)
-    groups = _groups(B, C)
-    padded = _padded(A, B, C, D, groups)
-    rep = _distinct(padded)
-    distinct = _groups(B, C, np.flatnonzero(rep == np.arange(len(rep))))  # the first tick of each run, by sizes
-    bad = _input_rank_failure(D, distinct)
-    if bad is not None:
-        k, r, m = bad
-        raise SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=k, r=r, m=m), terms["rank_cond"])
+def _finish(A, B, C, D, padded: _Padded, fast: _Fast | None, terms) -> ControlRiccati:
+    """One problem's solution from its fast-path result (or None): items 2-4 of the module docstring.
+    ``padded``: the problem, a batch of one. Raises SynthesisError naming the failed condition."""
     best = None  # (X, evaluation, radius, method, Newton steps)
-    fast = _fast_path(padded, rep, distinct)
     if fast is not None:
         best = _refined(*fast, "doubling", padded)
     if best is None or best[1].worst > WARN_ABOVE:
@@ -826,10 +911,10 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
         try:
             with np.errstate(all="ignore"):
                 X0 = _start_lifted(A, B, C, D)
-                X = _sweep(padded, X0)
+                X = _sweep(padded, X0[None])[0]
                 if not np.all(np.isfinite(X)):
                     raise np.linalg.LinAlgError("the backward pass from the lifted-DARE start overflowed")
-                ev = _evaluate(X, padded)
+                ev = _evaluate(X[None], padded)[0]
                 radius = _radius(ev.Acl)
         except (np.linalg.LinAlgError, ValueError) as exc:
             if best is None:
@@ -852,6 +937,37 @@ def _solve(A, B, C, D, terms, checked: bool = False) -> ControlRiccati:
                           method=method, newton_steps=steps)
 
 
+def _solve_many(problems, terms, checked: bool = False) -> list[ControlRiccati | SynthesisError]:
+    """Control Riccati equations with per-tick input sizes, each (A, B, C, D) of ``problems``;
+    ``terms`` words the errors (module docstring). A problem whose solution does not exist gets
+    the SynthesisError naming why in its place (an InputError is raised). Problems with the
+    same sizes per tick (:func:`_signature`) take the fast path as one batch; the rest is per problem.
+    ``checked``: the caller has run :func:`_check_inputs` on these data (or on their dual) already."""
+    out: list = [None] * len(problems)
+    batches: dict[tuple, list[int]] = {}
+    for i, (A, B, C, D) in enumerate(problems):
+        if not checked:
+            _check_inputs(A, B, C, D)
+        batches.setdefault(_signature(A, B, C), []).append(i)
+    for ids in batches.values():
+        padded = _padded([problems[i] for i in ids])
+        keep = []
+        for j, bad in enumerate(_input_rank_failures(padded, _distinct(padded))):
+            if bad is None:
+                keep.append(j)
+            else:
+                out[ids[j]] = SynthesisError(f"{terms['what']}: " + terms["rank"].format(k=bad[0], r=bad[1], m=bad[2]),
+                                             terms["rank_cond"])
+        if not keep:
+            continue
+        for j, fast in zip(keep, _fast_path(padded if len(keep) == len(ids) else _take(padded, keep))):
+            try:
+                out[ids[j]] = _finish(*problems[ids[j]], _take(padded, slice(j, j + 1)), fast, terms)
+            except SynthesisError as exc:
+                out[ids[j]] = exc
+    return out
+
+
 def _accuracy_warning(what: str, residuals: np.ndarray, steps: int, method: str) -> str | None:
     """The AccuracyWarning text when the largest residual exceeds WARN_ABOVE (and issue it), else None."""
     worst = float(np.max(residuals))
@@ -860,8 +976,15 @@ def _accuracy_warning(what: str, residuals: np.ndarray, steps: int, method: str)
     k = int(np.argmax(residuals))
     text = (f"{what}: relative residual {worst:.2e} at tick {k} exceeds {WARN_ABOVE:g} after {steps} Newton "
             f"step(s) from the {method} start; the controller may be measurably worse than the optimum")
-    warnings.warn(text, AccuracyWarning, stacklevel=3)
+    warnings.warn(text, AccuracyWarning, stacklevel=4)
     return text
+
+
+def _one(results: list):
+    """The only result of a batch of one, raised when it is an error."""
+    if isinstance(results[0], Exception):
+        raise results[0]
+    return results[0]
 
 
 def solve_control_riccati(A, B, C, D, checked: bool = False) -> ControlRiccati:
@@ -881,11 +1004,25 @@ def solve_control_riccati(A, B, C, D, checked: bool = False) -> ControlRiccati:
     ``checked``: the data come from a core.periodic.systems.PeriodicSS, which
     checked their shapes and values already (core.periodic.h2.h2syn).
     """
-    A = np.asarray(A, dtype=float)
+    return _one(solve_control_riccatis([(A, B, C, D)], checked=checked))
+
+
+def solve_control_riccatis(problems, checked: bool = False) -> list[ControlRiccati | SynthesisError]:
+    """:func:`solve_control_riccati` of each (A, B, C, D) of ``problems``, solved together.
+
+    Problems of equal sizes per tick (a design family's grid points) go through the fast
+    path as one batch, so that each numpy call serves all of them; the results equal those
+    of each problem solved alone to round-off. A problem without a solution gets its
+    SynthesisError in its place (returned, not raised); an InputError is raised.
+    """
     as_list = lambda M: [np.asarray(m, dtype=float) for m in M]  # noqa: E731
-    sol = _solve(A, as_list(B), as_list(C), as_list(D), _CONTROL_TERMS, checked=checked)
-    text = _accuracy_warning(_CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
-    return dataclasses.replace(sol, warning=text) if text else sol
+    data = [(np.asarray(A, dtype=float), as_list(B), as_list(C), as_list(D)) for A, B, C, D in problems]
+    out = []
+    for sol in _solve_many(data, _CONTROL_TERMS, checked=checked):
+        text = None if isinstance(sol, SynthesisError) else _accuracy_warning(
+            _CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
+        out.append(dataclasses.replace(sol, warning=text) if text else sol)
+    return out
 
 
 def solve_filter_riccati(A, B, C, D, checked: bool = False) -> FilterRiccati:
@@ -903,22 +1040,36 @@ def solve_filter_riccati(A, B, C, D, checked: bool = False) -> FilterRiccati:
     detectable, no unit-circle mode that the noise does not excite.
     ``checked`` as for :func:`solve_control_riccati`.
     """
-    A = np.asarray(A, dtype=float)
-    h = A.shape[0] if A.ndim == 3 else 0
-    Bl = [np.asarray(m, dtype=float) for m in B]
-    Cl = [np.asarray(m, dtype=float) for m in C]
-    Dl = [np.asarray(m, dtype=float) for m in D]
-    if not checked:
-        _check_inputs(A, Bl, Cl, Dl)
-    rev = [h - 1 - j for j in range(h)]
-    dual = _solve(
-        np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev], [Dl[i].T for i in rev], _FILTER_TERMS,
-        checked=True,
-    )
-    Y = np.stack([dual.X[(h - k) % h] for k in range(h)])
-    L = [-dual.F[h - 1 - k].T for k in range(h)]
-    W = [dual.H[h - 1 - k] for k in range(h)]
-    res = dual.residuals[rev].copy()
-    text = _accuracy_warning(_FILTER_TERMS["what"], res, dual.newton_steps, dual.method)
-    return FilterRiccati(Y=Y, L=L, W=W, residuals=res, closed_loop_radius=dual.closed_loop_radius,
-                         method=dual.method, newton_steps=dual.newton_steps, warning=text)
+    return _one(solve_filter_riccatis([(A, B, C, D)], checked=checked))
+
+
+def solve_filter_riccatis(problems, checked: bool = False) -> list[FilterRiccati | SynthesisError]:
+    """:func:`solve_filter_riccati` of each (A, B, C, D) of ``problems``, solved together
+    (as :func:`solve_control_riccatis`: errors of the equations returned in their place)."""
+    duals = []
+    for A, B, C, D in problems:
+        A = np.asarray(A, dtype=float)
+        h = A.shape[0] if A.ndim == 3 else 0
+        Bl = [np.asarray(m, dtype=float) for m in B]
+        Cl = [np.asarray(m, dtype=float) for m in C]
+        Dl = [np.asarray(m, dtype=float) for m in D]
+        if not checked:
+            _check_inputs(A, Bl, Cl, Dl)
+        rev = [h - 1 - j for j in range(h)]
+        duals.append((np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev],
+                      [Dl[i].T for i in rev]))
+    out = []
+    for dual in _solve_many(duals, _FILTER_TERMS, checked=True):
+        if isinstance(dual, SynthesisError):
+            out.append(dual)
+            continue
+        h = dual.X.shape[0]
+        rev = [h - 1 - j for j in range(h)]
+        Y = np.stack([dual.X[(h - k) % h] for k in range(h)])
+        L = [-dual.F[h - 1 - k].T for k in range(h)]
+        W = [dual.H[h - 1 - k] for k in range(h)]
+        res = dual.residuals[rev].copy()
+        text = _accuracy_warning(_FILTER_TERMS["what"], res, dual.newton_steps, dual.method)
+        out.append(FilterRiccati(Y=Y, L=L, W=W, residuals=res, closed_loop_radius=dual.closed_loop_radius,
+                                 method=dual.method, newton_steps=dual.newton_steps, warning=text))
+    return out

@@ -32,7 +32,7 @@ import numpy as np
 
 from core.errors import InputError, check_finite
 from core.limits import check_grid_points, check_sampling
-from core.multirate.local_design import design_local, table1_sweep
+from core.multirate.local_design import design_locals, table1_sweep
 from core.multirate.schedule import Schedule
 from core.multirate.scheduling import QuadraticFamily, fit_quadratic
 from core.multirate.structure import H2Weights, local_controller, zoh
@@ -394,8 +394,10 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
 
     Raises TrimError for a grid point outside the flight envelope and
     SynthesisError (with the Theorem III.3 report) for a failed design,
-    each naming the grid point. ``progress(fraction, text)`` is called after
-    each grid point. With ``cache``, a family designed before with the same
+    each naming the grid point (the first in the grid's order). The syntheses of
+    all grid points run as one batch (core.multirate.local_design.design_locals).
+    ``progress(fraction, text)`` is called after each grid point's linearization
+    and once the syntheses are done. With ``cache``, a family designed before with the same
     config is loaded from $MRTRACK_CACHE (default ~/.cache/mrtrack).
     """
     import time
@@ -408,23 +410,37 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
                 progress(1.0, "loaded from cache")
             return fam
     sch = config.schedule
-    trims, Ks, norms, reports, residuals = [], [], [], [], []
     N = len(config.alphas)
+    where = lambda a: f"grid point gamma = {math.degrees(a):.4g} deg"  # noqa: E731
+    points, trims, failed = [], [], None
     for i, a in enumerate(config.alphas):
-        where = f"grid point gamma = {math.degrees(a):.4g} deg"
         try:
-            Ad, Bd, Cm, Cr, tr = linearize(config, float(a))
-            d = design_local(Ad, Bd, Cm, Cr, sch, config.weights)
-        except Exception as exc:
-            exc.args = (f"{where}: {exc}",) + exc.args[1:]
-            raise
+            *point, tr = linearize(config, float(a))
+        except Exception as exc:  # the grid points before it are designed first: an earlier failure is named first
+            failed = exc
+            break
+        points.append(tuple(point))
         trims.append(tr)
-        Ks.append(d.C_K)
-        norms.append(d.norm)
-        reports.append(str(d.report))
-        residuals.append(d.h2.residuals.as_dict())
         if progress:
-            progress((i + 1) / N, f"designed {where} ({i + 1}/{N})")
+            progress(0.5 * (i + 1) / N, f"linearized {where(a)} ({i + 1}/{N})")
+    try:
+        designs = design_locals(points, sch, config.weights)  # the syntheses batched (core.periodic.h2.h2syns)
+    except Exception as exc:
+        exc.args = (f"{where(config.alphas[0])}: {exc}",) + exc.args[1:]
+        raise
+    for a, d in zip(config.alphas, designs):
+        if isinstance(d, Exception):
+            d.args = (f"{where(a)}: {d}",) + d.args[1:]
+            raise d
+    if failed is not None:
+        failed.args = (f"{where(config.alphas[len(points)])}: {failed}",) + failed.args[1:]
+        raise failed
+    Ks = [d.C_K for d in designs]
+    norms = [d.norm for d in designs]
+    reports = [str(d.report) for d in designs]
+    residuals = [d.h2.residuals.as_dict() for d in designs]
+    if progress:
+        progress(1.0, f"designed {N} grid points")
     fam = DesignFamily(
         config=config,
         alphas=config.alphas,

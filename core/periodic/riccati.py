@@ -110,7 +110,7 @@ from core.errors import AccuracyWarning, InputError, SynthesisError
 from core.periodic.systems import _lift_blocks, _pbh_failures, _stein_doubling
 
 __all__ = ["ControlRiccati", "FilterRiccati", "solve_control_riccati", "solve_filter_riccati", "lifted_control_dare",
-           "REFINE_ABOVE", "WARN_ABOVE"]
+           "REFINE_ABOVE", "WARN_ABOVE", "BATCH_TICKS", "batch_size"]
 
 
 #: Newton refinement runs when the largest relative residual exceeds this.
@@ -121,6 +121,15 @@ WARN_ABOVE = 1e-8
 NEAR_CIRCLE = 1e-6
 #: At most this many Newton steps; they stop earlier once a step no longer lowers the residual.
 MAX_NEWTON = 30
+#: A batch of the fast path holds at most this many problem-ticks (N problems x h ticks): each stacked
+#: (N, h, n, n) array is then at most 2.8 MB at n = 28, and a batch's memory stays that of a few
+#: problems alone (the paper's family, 11 grid points x 20 ticks, is one batch).
+BATCH_TICKS = 440
+
+
+def batch_size(h: int) -> int:
+    """How many problems of period ``h`` one batch of the fast path holds (BATCH_TICKS)."""
+    return max(1, BATCH_TICKS // max(1, int(h)))
 
 
 @dataclass(frozen=True)
@@ -949,7 +958,9 @@ def _solve_many(problems, terms, checked: bool = False) -> list[ControlRiccati |
         if not checked:
             _check_inputs(A, B, C, D)
         batches.setdefault(_signature(A, B, C), []).append(i)
-    for ids in batches.values():
+    chunks = [ids[j:j + batch_size(len(problems[ids[0]][0]))] for ids in batches.values()
+              for j in range(0, len(ids), batch_size(len(problems[ids[0]][0])))]
+    for ids in chunks:
         padded = _padded([problems[i] for i in ids])
         keep = []
         for j, bad in enumerate(_input_rank_failures(padded, _distinct(padded))):

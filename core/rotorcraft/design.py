@@ -36,6 +36,7 @@ from core.multirate.local_design import design_locals, table1_sweep
 from core.multirate.schedule import Schedule
 from core.multirate.scheduling import QuadraticFamily, fit_quadratic
 from core.multirate.structure import H2Weights, local_controller, zoh
+from core.periodic.riccati import batch_size
 from core.periodic.systems import PeriodicSS, lft
 from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
 from core.rotorcraft.paper import paper_schedule
@@ -423,24 +424,27 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
         trims.append(tr)
         if progress:
             progress(0.5 * (i + 1) / N, f"linearized {where(a)} ({i + 1}/{N})")
-    try:
-        designs = design_locals(points, sch, config.weights)  # the syntheses batched (core.periodic.h2.h2syns)
-    except Exception as exc:
-        exc.args = (f"{where(config.alphas[0])}: {exc}",) + exc.args[1:]
-        raise
-    for a, d in zip(config.alphas, designs):
-        if isinstance(d, Exception):
-            d.args = (f"{where(a)}: {d}",) + d.args[1:]
-            raise d
+    Ks, norms, reports, residuals = [], [], [], []
+    step = batch_size(sch.h)  # the syntheses batched (core.periodic.h2.h2syns), a bounded batch at a time
+    for j in range(0, len(points), step):
+        try:
+            designs = design_locals(points[j:j + step], sch, config.weights)
+        except Exception as exc:
+            exc.args = (f"{where(config.alphas[j])}: {exc}",) + exc.args[1:]
+            raise
+        for a, d in zip(config.alphas[j:j + step], designs):
+            if isinstance(d, Exception):
+                d.args = (f"{where(a)}: {d}",) + d.args[1:]
+                raise d
+            Ks.append(d.C_K)  # only what the family keeps: a LocalDesign holds its plant and Riccati solutions
+            norms.append(d.norm)
+            reports.append(str(d.report))
+            residuals.append(d.h2.residuals.as_dict())
+        if progress:
+            progress(0.5 + 0.5 * len(Ks) / N, f"designed {len(Ks)} of {N} grid points")
     if failed is not None:
         failed.args = (f"{where(config.alphas[len(points)])}: {failed}",) + failed.args[1:]
         raise failed
-    Ks = [d.C_K for d in designs]
-    norms = [d.norm for d in designs]
-    reports = [str(d.report) for d in designs]
-    residuals = [d.h2.residuals.as_dict() for d in designs]
-    if progress:
-        progress(1.0, f"designed {N} grid points")
     fam = DesignFamily(
         config=config,
         alphas=config.alphas,

@@ -637,10 +637,13 @@ def _evaluate(X: np.ndarray, padded: _Padded) -> list[_Evaluation]:
     Hs[..., np.arange(m), np.arange(m)] += mask
     G = _T(As) @ XB + _T(padded.DC)
     Fs = -np.linalg.solve(Hs, _T(G)) if m else np.zeros((N, h, 0, n))
-    GHG = _sym(-G @ Fs)
+    GHG = -G @ Fs  # symmetric to round-off; R is symmetrized below
     AXA = _T(As) @ Xn @ As
     CC = padded.CC
-    R = _sym(AXA + CC - GHG - X)
+    R = AXA + CC
+    R -= GHG
+    R -= X
+    R = _sym(R)
     fro = lambda M: np.sqrt(np.einsum("...ij,...ij->...", M, M))  # noqa: E731
     scale = fro(X) + fro(AXA) + fro(CC) + fro(GHG)
     res = np.divide(fro(R), scale, out=np.zeros((N, h)), where=scale > 0)

@@ -83,6 +83,15 @@ ch. 13). Which path runs when:
    helicopter's G_a with only the position weighted). If (iii) fails, the
    result is refused.
 
+Batches. :func:`solve_control_riccatis` and :func:`solve_filter_riccatis` solve several
+problems of equal sizes per tick together (a design family's grid points): every step of
+the fast path runs on arrays stacked over the problems (N, h, ., .), so that one numpy call
+serves all of them; at the paper's sizes the calls, not the arithmetic, were most of the
+cost. Each problem's doubling stops at its own convergence; a factorization that fails in
+a batch sends each problem through the fast path alone, so each problem's fast path succeeds
+or fails on its own, and its results equal the problem's alone to round-off. Items 2-4 run per
+problem. A batch holds at most BATCH_TICKS problem-ticks. One problem alone is a batch of one.
+
 Numerically weak where the lift is: for long periods with strongly
 unstable A_k the composed map and the lifted DARE, like Phi(h, 0), are
 badly conditioned (a periodic Schur method would not be); the residuals

@@ -19,7 +19,10 @@ Times, in one run:
   cannot apply) on the same plant with a square D12 (4 performance outputs
   for 4 controls, so C~ = 0; core.periodic.random_plants.square_d12_plant, the
   generator the tests use too), which the baseline refuses; timed
-  interleaved with h2syn on the first plant, for the ratio of the two.
+  interleaved with h2syn on the first plant, for the ratio of the two;
+- a batch: 11 paper-sized plants (seeds 0-10, the size of a design family's grid) solved
+  together by ``h2syns``, against the baseline's ``h2syn`` of each one by one, interleaved,
+  per plant; each batched result is checked against ``h2syn`` of the plant alone.
 
 The machine load (``os.getloadavg``) is recorded before and after.
 
@@ -47,12 +50,14 @@ limit_blas_threads()  # one BLAS thread, as the entry points (core.threads): set
 import numpy as np  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
 
-from core.periodic.h2 import h2syn, partition  # noqa: E402
+from core.periodic.h2 import h2syn, h2syns, partition  # noqa: E402
 from core.periodic.random_plants import paper_sized_plant, square_d12_plant  # noqa: E402
 from core.periodic.riccati import lifted_control_dare  # noqa: E402
 from core.periodic.systems import PeriodicSS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+#: plants of the batch timing (the grid points of the paper-ramp design family)
+BATCH = 11
 
 
 #: the imports of an older commit's core/riccati.py and core/h2.py (before issue 27's layout), as they read in this tree
@@ -241,6 +246,14 @@ def main() -> None:
     (t_fb, t_fast), _ = interleaved([lambda: h2syn(Q, nmeas, ncon), lambda: h2syn(P, nmeas, ncon)],
                                     max(5, args.repeats // 3))
     med_fb = statistics.median(t_fb)
+    # a batch: 11 paper-sized plants (a design family's grid) solved together, against the baseline one by one
+    family = [paper_sized_plant(np.random.default_rng(seed)) for seed in range(BATCH)]
+    together = h2syns(family, nmeas, ncon)
+    batch_agree = max(rel(getattr(r.controller, m), getattr(h2syn(Pi, nmeas, ncon).controller, m))
+                      for Pi, r in zip(family, together) for m in "ABCD")
+    (t_batch, t_batch_base), _ = interleaved(
+        [lambda: h2syns(family, nmeas, ncon), lambda: [base.h2syn(Pi, nmeas, ncon) for Pi in family]],
+        max(5, args.repeats // 4))
     flops = synthesis_flops(P, nmeas, ncon, res)
     rate = {str(n): dgemm_rate(n) for n in (P.n, 2 * P.n)}
     load_after = os.getloadavg()
@@ -274,6 +287,13 @@ def main() -> None:
             "max_relative_difference_X_Y_vs_lifted_DAREs": agree_q,
             "baseline": base_q,
         },
+        "batch": {
+            "plants": BATCH,
+            "h2syns_per_plant_median_ms": 1e3 * statistics.median(t_batch) / BATCH,
+            "baseline_one_by_one_per_plant_median_ms": 1e3 * statistics.median(t_batch_base) / BATCH,
+            "ratio_median": statistics.median(t_batch) / statistics.median(t_batch_base),
+            "max_relative_difference_vs_alone": batch_agree,
+        },
         "flops": flops,
         "gflops_reached_median": flops["total"] / med_ours / 1e9,
         "dgemm_gflops": {k: v / 1e9 for k, v in rate.items()},
@@ -292,6 +312,10 @@ def main() -> None:
     print(f"against {args.baseline}: largest relative difference " + ", ".join(f"{k} {v:.1e}" for k, v in same.items()))
     print(f"CPU time (process): new median {1e3 * cpu_ours:.2f} ms, {args.baseline} {1e3 * cpu_base:.2f} ms, "
           f"ratio {cpu_ours / cpu_base:.3f}")
+    b = result["batch"]
+    print(f"h2syns of {BATCH} paper-sized plants together: {b['h2syns_per_plant_median_ms']:.2f} ms a plant (median), "
+          f"{args.baseline}'s h2syn one by one (interleaved) {b['baseline_one_by_one_per_plant_median_ms']:.2f} ms; ratio "
+          f"{b['ratio_median']:.3f}; each agrees with h2syn alone to {b['max_relative_difference_vs_alone']:.1e}")
     print(f"FLOPs of one synthesis: {flops['total'] / 1e6:.1f} M (control {flops['control_equation'] / 1e6:.1f} M, filter "
           f"{flops['filter_equation'] / 1e6:.1f} M, {flops['doubling_steps']} doubling steps {flops['doubling'] / 1e6:.1f} M, "
           f"gains and norm {flops['gains_and_norm'] / 1e6:.1f} M): {result['gflops_reached_median']:.2f} GFLOP/s at the "

@@ -38,3 +38,26 @@ def test_a_redesign_of_the_multi_rate_run_does_not_fly_the_unchanged_single_rate
         ref = simulate(fam, moved, sim)  # the same flight flown alone
         assert got.status == ref.status == "ok"
         assert np.array_equal(got.x, ref.x) and np.array_equal(got.u, ref.u)
+
+
+def test_a_job_sends_the_family_without_its_controllers_and_the_dashboard_reads_what_it_needs():
+    """The result sent to the dashboard's process holds the family's grid, norms, trims and Theorem III.3
+    reports (what the status line, the analysis tab and the metrics read), not the controllers and fit
+    that only the worker flies: the pickled result is smaller by those."""
+    import pickle
+
+    from app.session.compare import Snapshot, level_norm
+    from app.session.state import Published
+
+    s = Settings.initial()
+    res = jobs.run_job(jobs.Job(1, s.design, s.mission, False, 0, s.noise_std, None, send_family=True))
+    fam = design_family(s.design)  # the same family (the disk cache)
+    summary = res.family
+    assert isinstance(summary, jobs.FamilySummary) and not hasattr(summary, "controllers")
+    assert np.array_equal(summary.alphas, fam.alphas) and np.array_equal(summary.norms, fam.norms)
+    assert summary.reports == fam.reports and summary.alpha_range == fam.alpha_range
+    assert summary.trims[0].params.u_max == fam.trims[0].params.u_max
+    snap = Snapshot.of(Published(1, s, summary, res.run, None))
+    assert snap.h2_norm == level_norm(fam)
+    sent = len(pickle.dumps(summary, protocol=pickle.HIGHEST_PROTOCOL))
+    assert sent < 0.05 * len(pickle.dumps(fam, protocol=pickle.HIGHEST_PROTOCOL))

@@ -20,6 +20,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from core.periodic.riccati import BATCH_TICKS  # noqa: E402
+
 RESULTS = ROOT / "benchmarks" / "results"
 PAGE = ROOT / "docs" / "benchmarks.md"
 BEGIN, END = "<!-- live-redesign: begin (benchmarks/live_redesign_table.py) -->", "<!-- live-redesign: end -->"
@@ -52,6 +55,10 @@ def render() -> str:
     rows = [
         ("`h2syn`, paper-sized plant (28 states, h = 20), interleaved with the code before in one run",
          f"{h2['baseline_h2syn_median_ms']:.1f} ms", f"{h2['h2syn_median_ms']:.1f} ms", "3 ms"),
+        (f"`h2syns`, {h2['batch']['plants']} such plants solved together (a design family's grid), per plant, "
+         "interleaved with the code before designing them one by one",
+         f"{h2['batch']['baseline_one_by_one_per_plant_median_ms']:.1f} ms",
+         f"{h2['batch']['h2syns_per_plant_median_ms']:.1f} ms", "3 ms"),
         ("cold design family, `paper-ramp`, 11 grid points (design cache off), interleaved",
          f"{1e3 * fam['before']['wall_median_s']:.0f} ms", f"{1e3 * fam['now']['wall_median_s']:.0f} ms", "50 ms"),
         ("dashboard: GPS-period slider step to the updated view (the multi-rate family designed and flown, "
@@ -72,6 +79,8 @@ def render() -> str:
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     load_h2 = _loads(h2["load_average_before"], h2["load_average_after"])
     load_fam = _loads(fam["load_start"], fam["load_end"])
+    delta = cold['stats']['now']['median_s'] - cold['stats']['before']['median_s']
+    cold_delta = f"{abs(delta):.1f} s {'slower' if delta > 0 else 'faster'} at the median"
     notes = f"""
 What changed: `h2syn` computes the closed-loop H2 norm from the two Riccati solutions
 (`core.periodic.h2.optimal_norm`, docs/theory.md section 3) instead of the Gramian of the
@@ -80,7 +89,15 @@ solver finds the runs of bit-equal consecutive ticks (the paper's G_a repeats ti
 channels are sampled at tick 0 only), condenses each run once and composes it into the period map as
 one power of its map by repeated squaring (6 compositions for a run of 19); it forms D'D, D'C and C'C
 once per solve, calls LAPACK's dgesv and dposv directly, and skips the input checks that the
-`PeriodicSS` made. The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
+`PeriodicSS` made. Plants of equal sizes per tick are solved as one batch (`core.periodic.h2.h2syns`,
+docs/library.md): every step of the fast path runs on arrays stacked over the plants, so one numpy call
+serves all of them, and a design family designs its grid points this way (at most
+{BATCH_TICKS} plant-ticks a batch, `core.periodic.riccati.BATCH_TICKS`); each plant's result equals the
+plant solved alone (largest relative difference in the batch row's run:
+{h2['batch']['max_relative_difference_vs_alone']:.1e}). The dashboard's worker sends the
+dashboard a summary of the family (grid, norms, trims, Theorem III.3 reports) instead of its
+controllers and fit, which only the worker flies and which were half of a redesign's result through
+the process pool's pipe. The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
 row is the helicopter's G_a, which has. Every matrix of the synthesis agrees with dc4841e's to round-off
 (largest relative difference: """ + ", ".join(
         f"{k} {v:.1e}" for k, v in h2["max_relative_difference_vs_baseline"].items()) + f""");
@@ -105,8 +122,9 @@ for {2 * h2['plant']['n']} x {2 * h2['plant']['n']}). The 3 ms target needs abou
 reached, while the synthesis is a long chain of small dependent products and factorizations, each paying
 numpy's call overhead: it is not met without compiled code. No compiled code is used: numba kernels of
 the fast path were tried and dropped, because their compile time on a cold start exceeded the 5 s the
-cold start may grow (the numbers are in the issue's note). The cold starts of the two trees differ by
-less than their spread (min {cold['stats']['before']['min_s']:.1f} s and {cold['stats']['now']['min_s']:.1f} s)."""
+cold start may grow (the numbers are in the issue's note). The cold starts: medians
+{cold['stats']['before']['median_s']:.1f} s and {cold['stats']['now']['median_s']:.1f} s, minima
+{cold['stats']['before']['min_s']:.1f} s and {cold['stats']['now']['min_s']:.1f} s (this tree {cold_delta})."""
     return "\n".join(lines) + "\n" + notes + "\n"
 
 

@@ -240,8 +240,27 @@ def lifted_control_dare(A: Sequence[np.ndarray], B, C, D, phase: int = 0) -> np.
 
 
 def _T(M: np.ndarray) -> np.ndarray:
-    """The transpose of every matrix of a stack (the last two axes)."""
-    return np.swapaxes(M, -1, -2)
+    """The transpose of every matrix of a stack (the last two axes; the method, not np.swapaxes, whose
+    wrapper costs three times as much, and this runs about 500 times per synthesis)."""
+    return M.swapaxes(-1, -2)
+
+
+def _mm(*factors: np.ndarray) -> np.ndarray:
+    """The product of a chain of stacks (N, ., .), left to right; for a batch of one problem, as matrices.
+
+    Why: numpy's product of (1, 28, 28) stacks costs about 3 us more than that of the 28 x 28
+    matrices (its batched dispatch), and the sequential loops (the period map, the doubling, the
+    backward pass) take a few hundred such products per problem. Used there, on the n x n products.
+    """
+    if factors[0].shape[0] == 1:
+        out = factors[0][0]
+        for f in factors[1:]:
+            out = out @ f[0]
+        return out[None]
+    out = factors[0]
+    for f in factors[1:]:
+        out = out @ f
+    return out
 
 
 def _radii(Acl: np.ndarray) -> np.ndarray:
@@ -249,7 +268,7 @@ def _radii(Acl: np.ndarray) -> np.ndarray:
     eigenvalues of its monodromy Acl_{h-1} ... Acl_0 (the products and eigenvalues batched over N)."""
     Phi = Acl[:, 0]
     for k in range(1, Acl.shape[1]):
-        Phi = Acl[:, k] @ Phi
+        Phi = _mm(Acl[:, k], Phi)
     if not Phi[0].size:
         return np.zeros(len(Acl))
     return np.max(np.abs(np.linalg.eigvals(Phi)), axis=-1)
@@ -400,11 +419,11 @@ def _compose(outer, inner):
     A1, G1, H1 = outer
     A2, G2, H2 = inner
     n = A1.shape[-1]
-    W = G1 @ H2
+    W = _mm(G1, H2)
     W[:, np.arange(n), np.arange(n)] += 1.0
     WAG = _lu_solve(W, np.concatenate([A1, G1], axis=-1))  # [W^{-1} A1, W^{-1} G1]
     WA = WAG[..., :n]
-    return A2 @ WA, _sym(G2 + A2 @ WAG[..., n:] @ _T(A2)), H1 + _sym(_T(A1) @ H2 @ WA)
+    return _mm(A2, WA), _sym(G2 + _mm(A2, WAG[..., n:], _T(A2))), H1 + _sym(_mm(_T(A1), H2, WA))
 
 
 def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
@@ -445,13 +464,13 @@ def _compose_tick(tick, inner):
     A2, G2, H2 = inner
     m = B1.shape[-1]
     if m == 0:
-        return A2 @ A1, G2, H1 + _sym(_T(A1) @ H2 @ A1)
+        return _mm(A2, A1), G2, H1 + _sym(_mm(_T(A1), H2, A1))
     HB = H2 @ B1
     Lit = _T(_inverse_cholesky(np.eye(m) + _T(B1) @ HB))
     Bl = B1 @ Lit
     WA = A1 - Bl @ (_T(HB @ Lit) @ A1)
     V = A2 @ Bl
-    return A2 @ WA, G2 + V @ _T(V), H1 + _sym(_T(A1) @ H2 @ WA)
+    return _mm(A2, WA), G2 + V @ _T(V), H1 + _sym(_mm(_T(A1), H2, WA))
 
 
 def _full(tick):
@@ -544,8 +563,11 @@ def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.nda
         with np.errstate(invalid="ignore"):
             settled = fro(Hn - H) <= 1e-15 * np.maximum(fro(Hn), 1e-300)
             done = finite & settled & (fro(A) <= 1e-8)
-        out[live[done]] = Hn[done]
         keep = finite & ~done  # a non-finite H has diverged: NaN
+        if keep.all():  # all still iterating (the usual case): no copies
+            H = Hn
+            continue
+        out[live[done]] = Hn[done]
         live, A, G, H = live[keep], A[keep], G[keep], Hn[keep]
         if not len(live):
             break
@@ -697,7 +719,7 @@ def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
             Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
         else:
             Acl, Ccl = Ak, Ck
-        Xn = X[:, k] = _sym(_T(Acl) @ Xn @ Acl + _T(Ccl) @ Ccl)
+        Xn = X[:, k] = _sym(_mm(_T(Acl), Xn, Acl) + _mm(_T(Ccl), Ccl))
     return X
 
 

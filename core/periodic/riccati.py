@@ -245,38 +245,20 @@ def _T(M: np.ndarray) -> np.ndarray:
     return M.swapaxes(-1, -2)
 
 
-def _mm(*factors: np.ndarray) -> np.ndarray:
-    """The product of a chain of stacks (N, ., .), left to right; for a batch of one problem, as matrices.
-
-    Why: numpy's product of (1, 28, 28) stacks costs about 3 us more than that of the 28 x 28
-    matrices (its batched dispatch), and the sequential loops (the period map, the doubling, the
-    backward pass) take a few hundred such products per problem. Used there, on the n x n products.
-    """
-    if factors[0].shape[0] == 1:
-        out = factors[0][0]
-        for f in factors[1:]:
-            out = out @ f[0]
-        return out[None]
-    out = factors[0]
-    for f in factors[1:]:
-        out = out @ f
-    return out
-
-
 def _radii(Acl: np.ndarray) -> np.ndarray:
-    """The largest multiplier modulus of each periodic closed loop of a batch Acl (N, h, n, n): the
-    eigenvalues of its monodromy Acl_{h-1} ... Acl_0 (the products and eigenvalues batched over N)."""
-    Phi = Acl[:, 0]
-    for k in range(1, Acl.shape[1]):
-        Phi = _mm(Acl[:, k], Phi)
-    if not Phi[0].size:
-        return np.zeros(len(Acl))
+    """The largest multiplier modulus of each periodic closed loop of a batch Acl (N, h, n, n), or of one
+    (h, n, n): the eigenvalues of its monodromy Acl_{h-1} ... Acl_0 (batched over N)."""
+    Phi = Acl[..., 0, :, :]
+    for k in range(1, Acl.shape[-3]):
+        Phi = Acl[..., k, :, :] @ Phi
+    if not Phi.shape[-1]:
+        return np.zeros(Acl.shape[:-3])
     return np.max(np.abs(np.linalg.eigvals(Phi)), axis=-1)
 
 
 def _radius(Acl: np.ndarray) -> float:
     """The largest multiplier modulus of one periodic closed loop Acl (h, n, n) (:func:`_radii`)."""
-    return float(_radii(Acl[None])[0])
+    return float(_radii(Acl))
 
 
 def _check_inputs(A, B, C, D) -> int:
@@ -392,17 +374,21 @@ def _sym(M: np.ndarray) -> np.ndarray:
 
 
 def _lu_solve(W: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """W^{-1} R for each matrix of the stacks W (N, n, n), R (N, n, r), by LAPACK's dgesv called directly.
+    """W^{-1} R for each matrix of the stacks W (N, n, n), R (N, n, r), or for one W, R, by LAPACK's
+    dgesv called directly.
 
     A loop over the batch: numpy.linalg.solve on the stack costs more here (its checks and
     copies: 322 us against 225 us for 11 problems at n = 28 with 56 right-hand sides).
     Raises LinAlgError when some W is singular.
     """
-    out = np.empty(R.shape)
-    for i in range(len(W)):
-        _lu, _piv, out[i], info = lapack.dgesv(W[i], R[i])
-        if info != 0:
-            raise np.linalg.LinAlgError(f"I + G H is singular (LAPACK dgesv info {info})")
+    if W.ndim == 3:
+        out = np.empty(R.shape)
+        for i in range(len(W)):
+            out[i] = _lu_solve(W[i], R[i])
+        return out
+    _lu, _piv, out, info = lapack.dgesv(W, R)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"I + G H is singular (LAPACK dgesv info {info})")
     return out
 
 
@@ -419,11 +405,11 @@ def _compose(outer, inner):
     A1, G1, H1 = outer
     A2, G2, H2 = inner
     n = A1.shape[-1]
-    W = _mm(G1, H2)
-    W[:, np.arange(n), np.arange(n)] += 1.0
+    W = G1 @ H2
+    W[..., np.arange(n), np.arange(n)] += 1.0
     WAG = _lu_solve(W, np.concatenate([A1, G1], axis=-1))  # [W^{-1} A1, W^{-1} G1]
     WA = WAG[..., :n]
-    return _mm(A2, WA), _sym(G2 + _mm(A2, WAG[..., n:], _T(A2))), H1 + _sym(_mm(_T(A1), H2, WA))
+    return A2 @ WA, _sym(G2 + A2 @ WAG[..., n:] @ _T(A2)), H1 + _sym(_T(A1) @ H2 @ WA)
 
 
 def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
@@ -437,17 +423,19 @@ def _inverse_cholesky(S: np.ndarray) -> np.ndarray:
     products took 2-10 us against 7-29 us (measured on the design's sizes).
     The accuracy is that of a Cholesky solve with an explicit triangular
     inverse: relative error about cond(S) eps, as for LU. Raises
-    LinAlgError when some S is not numerically positive definite.
+    LinAlgError when some S is not numerically positive definite. S may also be one matrix.
     """
-    out = np.empty(S.shape)
-    for i in range(len(S)):
-        L, info = lapack.dpotrf(S[i], lower=1, clean=1)
-        if info == 0:
-            L, info = lapack.dtrtri(L, lower=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
-        out[i] = L
-    return out
+    if S.ndim == 3:
+        out = np.empty(S.shape)
+        for i in range(len(S)):
+            out[i] = _inverse_cholesky(S[i])
+        return out
+    L, info = lapack.dpotrf(S, lower=1, clean=1)
+    if info == 0:
+        L, info = lapack.dtrtri(L, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"matrix not positive definite (LAPACK info {info})")
+    return L
 
 
 def _compose_tick(tick, inner):
@@ -458,19 +446,19 @@ def _compose_tick(tick, inner):
     definite, at least I, of the tick's input size m <= n). With
     S = L L' and Bl = B1 L^{-T}: W^{-1} A1 = A1 - Bl (H2 Bl)' A1 and
     G = G2 + (A2 Bl)(A2 Bl)', a sum of Gram matrices. One small Cholesky
-    instead of an LU of the nonsymmetric n x n matrix W. Batched (N, ., .).
+    instead of an LU of the nonsymmetric n x n matrix W. Batched (N, ., .), or one problem's matrices.
     """
     A1, B1, H1 = tick
     A2, G2, H2 = inner
     m = B1.shape[-1]
     if m == 0:
-        return _mm(A2, A1), G2, H1 + _sym(_mm(_T(A1), H2, A1))
+        return A2 @ A1, G2, H1 + _sym(_T(A1) @ H2 @ A1)
     HB = H2 @ B1
     Lit = _T(_inverse_cholesky(np.eye(m) + _T(B1) @ HB))
     Bl = B1 @ Lit
     WA = A1 - Bl @ (_T(HB @ Lit) @ A1)
     V = A2 @ Bl
-    return _mm(A2, WA), G2 + V @ _T(V), H1 + _sym(_mm(_T(A1), H2, WA))
+    return A2 @ WA, G2 + V @ _T(V), H1 + _sym(_T(A1) @ H2 @ WA)
 
 
 def _full(tick):
@@ -510,8 +498,8 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     a factorization fails.
     """
     At, Bt, Ht, m = condensed
-    h = At.shape[1]
-    tick = lambda k: (At[:, k], Bt[:, k, :, :m[k]], Ht[:, k])  # noqa: E731
+    h = At.shape[-3]
+    tick = lambda k: (At[..., k, :, :], Bt[..., k, :, :m[k]], Ht[..., k, :, :])  # noqa: E731
     period = None
     k = h - 1
     while k >= 0:
@@ -545,28 +533,32 @@ def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.nda
 
 
 def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.ndarray:
+    """:func:`_sda` on a batch (N, n, n), or on one problem's matrices (n, n) (see :func:`_alone`)."""
+    batch = A.ndim == 3
     out = np.full(H.shape, np.nan)
-    live = np.arange(len(H))  # the problems still iterating
+    live = np.arange(len(H)) if batch else None  # the problems still iterating
+    fro = lambda M: np.sqrt(np.einsum("...ij,...ij->...", M, M))  # noqa: E731
     for step in range(maxit):
         try:
             An, G, Hn = _compose((A, G, H), (A, G, H))
         except np.linalg.LinAlgError:  # I + G H singular: the iteration broke down (for which: each alone)
-            if len(live) > 1:
+            if batch and len(live) > 1:
                 for j, i in enumerate(live):
-                    out[i] = _sda_loop(A[j:j + 1], G[j:j + 1], H[j:j + 1], maxit - step)[0]
+                    out[i] = _sda_loop(A[j], G[j], H[j], maxit - step)
             return out
         A = An
-        fro = lambda M: np.sqrt(np.einsum("kij,kij->k", M, M))  # noqa: E731
-        finite = np.isfinite(Hn).all(axis=(1, 2))
+        finite = np.isfinite(Hn).all(axis=(-2, -1))
         # A_k -> 0 like rho^(2^k) exactly when the fixed point is stabilizing; a
         # settled H alone is not enough (H = 0 is a fixed point for a zero cost).
         with np.errstate(invalid="ignore"):
             settled = fro(Hn - H) <= 1e-15 * np.maximum(fro(Hn), 1e-300)
             done = finite & settled & (fro(A) <= 1e-8)
         keep = finite & ~done  # a non-finite H has diverged: NaN
-        if keep.all():  # all still iterating (the usual case): no copies
+        if np.all(keep):  # all still iterating (the usual case): no copies
             H = Hn
             continue
+        if not batch:
+            return Hn if done else out
         out[live[done]] = Hn[done]
         live, A, G, H = live[keep], A[keep], G[keep], Hn[keep]
         if not len(live):
@@ -686,13 +678,24 @@ def _evaluate(X: np.ndarray, padded: _Padded) -> list[_Evaluation]:
 
 def _cholesky_solve(S: np.ndarray, R: np.ndarray, k: int) -> np.ndarray:
     """S^{-1} R for each matrix of the stacks S (N, m, m), symmetric positive definite, and R (N, m, r),
-    by one LAPACK dposv each. Raises LinAlgError when some S is not positive definite (at tick ``k``)."""
-    out = np.empty(R.shape)
-    for i in range(len(S)):
-        _c, out[i], info = lapack.dposv(S[i], R[i], lower=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {k}")
+    or for one S, R, by one LAPACK dposv each. Raises LinAlgError when some S is not positive definite
+    (at tick ``k``)."""
+    if S.ndim == 3:
+        out = np.empty(R.shape)
+        for i in range(len(S)):
+            out[i] = _cholesky_solve(S[i], R[i], k)
+        return out
+    _c, out, info = lapack.dposv(S, R, lower=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"backward pass: D'D + B'XB not positive definite at tick {k}")
     return out
+
+
+def _alone(padded: _Padded) -> _Padded:
+    """A batch of one as that problem's own arrays (h, ., .), for the sequential loops: numpy's product of
+    28 x 28 matrices costs about 3 us less than that of (1, 28, 28) stacks, and a synthesis takes a few
+    hundred of them one after the other. The loops index ticks as [..., k, :, :], so they take either."""
+    return padded._replace(**{f: getattr(padded, f)[0] for f in _PER_PROBLEM})
 
 
 def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
@@ -701,25 +704,31 @@ def _sweep(padded: _Padded, X0: np.ndarray) -> np.ndarray:
     (A + B F)' X (A + B F) + (C + D F)'(C + D F) with the optimal F is
     symmetric positive semidefinite by construction, and the pass contracts
     errors along the closed loop. D'D and D'C come with the padded data
-    (:func:`_padded`). Batched over the problems. Raises LinAlgError when some
-    D'D + B'XB is not positive definite (X far from a solution).
+    (:func:`_padded`). Batched over the problems; a batch of one runs as that problem alone
+    (:func:`_alone`). Raises LinAlgError when some D'D + B'XB is not positive definite (X far
+    from a solution).
     """
-    P = padded
-    N, h, n = P.A.shape[:3]
-    X = np.empty((N, h, n, n))
+    if padded.A.shape[0] == 1:
+        return _sweep_loop(_alone(padded), X0[0])[None]
+    return _sweep_loop(padded, X0)
+
+
+def _sweep_loop(P: _Padded, X0: np.ndarray) -> np.ndarray:
+    h, n = P.A.shape[-3], P.A.shape[-1]
+    X = np.empty(P.A.shape[:-3] + (h, n, n))
     Xn = X0
     for k in range(h - 1, -1, -1):
         mk, pk = P.m[k], P.p[k]
-        Ak, Ck = P.A[:, k], P.C[:, k, :pk]
+        Ak, Ck = P.A[..., k, :, :], P.C[..., k, :pk, :]
         if mk:
-            Bk, Dk = P.B[:, k, :, :mk], P.D[:, k, :pk, :mk]
+            Bk, Dk = P.B[..., k, :, :mk], P.D[..., k, :pk, :mk]
             XB = Xn @ Bk
             # F_k = -H_k^{-1}(B'XA + D'C), H_k = D'D + B'XB, by one Cholesky solve (LAPACK dposv)
-            Fk = -_cholesky_solve(P.DD[:, k, :mk, :mk] + _T(Bk) @ XB, _T(XB) @ Ak + P.DC[:, k, :mk], k)
+            Fk = -_cholesky_solve(P.DD[..., k, :mk, :mk] + _T(Bk) @ XB, _T(XB) @ Ak + P.DC[..., k, :mk, :], k)
             Acl, Ccl = Ak + Bk @ Fk, Ck + Dk @ Fk
         else:
             Acl, Ccl = Ak, Ck
-        Xn = X[:, k] = _sym(_mm(_T(Acl), Xn, Acl) + _mm(_T(Ccl), Ccl))
+        Xn = X[..., k, :, :] = _sym(_T(Acl) @ Xn @ Acl + _T(Ccl) @ Ccl)
     return X
 
 
@@ -815,11 +824,17 @@ def _fast_batch(padded: _Padded) -> list[_Fast | None]:
     N = padded.A.shape[0]
     out: list[_Fast | None] = [None] * N
     rep = _distinct(padded)
-    A, G, H = _period_map(_condense(padded, rep), rep)
+    At, Bt, Ht, m = _condense(padded, rep)
+    if N == 1:  # as that problem alone (see _alone)
+        A, G, H = (M[None] for M in _period_map((At[0], Bt[0], Ht[0], m), rep))
+    else:
+        A, G, H = _period_map((At, Bt, Ht, m), rep)
     finite = lambda M: np.isfinite(M).all(axis=tuple(range(1, M.ndim)))  # noqa: E731  per problem
     ok = finite(A) & finite(G) & finite(H)
     X0 = np.full(H.shape, np.nan)
-    if ok.any():
+    if N == 1 and ok[0]:
+        X0[0] = _sda(A[0], G[0], H[0])  # as that problem alone (see _alone)
+    elif ok.any():
         X0[ok] = _sda(A[ok], G[ok], H[ok])
     idx = np.flatnonzero(finite(X0))
     if not len(idx):

@@ -54,11 +54,12 @@ def render() -> str:
     new = dash["gps_study_7x3_new_designs"]
     rows = [
         ("`h2syn`, paper-sized plant (28 states, h = 20), interleaved with the code before in one run",
-         f"{h2['baseline_h2syn_median_ms']:.1f} ms", f"{h2['h2syn_median_ms']:.1f} ms", "3 ms"),
+         f"{h2['baseline_h2syn_median_ms']:.1f} ms",
+         f"{h2['h2syn_median_ms']:.1f} ms (ratio {h2['ratio_new_over_baseline_median']:.2f})", "3 ms"),
         (f"`h2syns`, {h2['batch']['plants']} such plants solved together (a design family's grid), per plant, "
          "interleaved with the code before designing them one by one",
          f"{h2['batch']['baseline_one_by_one_per_plant_median_ms']:.1f} ms",
-         f"{h2['batch']['h2syns_per_plant_median_ms']:.1f} ms", "3 ms"),
+         f"{h2['batch']['h2syns_per_plant_median_ms']:.1f} ms (ratio {h2['batch']['ratio_median']:.2f})", "3 ms"),
         ("cold design family, `paper-ramp`, 11 grid points (design cache off), interleaved",
          f"{1e3 * fam['before']['wall_median_s']:.0f} ms", f"{1e3 * fam['now']['wall_median_s']:.0f} ms", "50 ms"),
         ("dashboard: GPS-period slider step to the updated view (the multi-rate family designed and flown, "

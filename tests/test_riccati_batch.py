@@ -42,9 +42,9 @@ def batch_sizes(monkeypatch):
     seen: list[int] = []
     real = riccati._fast_batch
 
-    def recording(padded):
+    def recording(padded, *args):
         seen.append(padded.A.shape[0])
-        return real(padded)
+        return real(padded, *args)
 
     monkeypatch.setattr(riccati, "_fast_batch", recording)
     return seen

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -172,6 +172,22 @@ def _filter_error(exc: SynthesisError) -> SynthesisError:
     return err
 
 
+class _Plant(NamedTuple):
+    """One plant of :func:`h2syns`, partitioned (core.periodic.plant.partition) and checked."""
+
+    P: PeriodicSS
+    nmeas: int
+    ncon: int
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    sampled: np.ndarray  # (h, nmeas) bool: the channels used at each tick
+
+
 def h2syns(plants, nmeas: int, ncon: int) -> list[H2Result | SynthesisError]:
     """:func:`h2syn` (the Riccati route) of each plant of ``plants``, the Riccati equations solved together.
 
@@ -193,24 +209,23 @@ def h2syns(plants, nmeas: int, ncon: int) -> list[H2Result | SynthesisError]:
                 raise InputError(
                     f"h2syn: requires {name} = 0, but {name} at tick {k} has max |entry| {np.abs(M[k]).max():.3g}"
                 )
-        data.append((P, nm, nc, A, B1, B2, C1, C2, D12, D21, sampled_channels(C2, D21)))
+        data.append(_Plant(P, nm, nc, A, B1, B2, C1, C2, D12, D21, sampled_channels(C2, D21)))
     # P, a PeriodicSS, checked its data
-    ctrls = solve_control_riccatis([(d[3], d[5], d[6], d[8]) for d in data], checked=True)
+    ctrls = solve_control_riccatis([(d.A, d.B2, d.C1, d.D12) for d in data], checked=True)
     out: list = [_control_error(c) if isinstance(c, SynthesisError) else None for c in ctrls]
     todo = [i for i, c in enumerate(out) if c is None]
-    filts = solve_filter_riccatis(
-        [(A, B1, [C2[k][s[k]] for k in range(P.h)], [D21[k][s[k]] for k in range(P.h)])
-         for P, _nm, _nc, A, B1, _B2, _C1, C2, _D12, D21, s in (data[i] for i in todo)], checked=True)
+    filts = dict(zip(todo, solve_filter_riccatis(
+        [(d.A, d.B1, [d.C2[k][d.sampled[k]] for k in range(d.P.h)], [d.D21[k][d.sampled[k]] for k in range(d.P.h)])
+         for d in (data[i] for i in todo)], checked=True)))
     same: dict[tuple, list[int]] = {}  # plants of one structure: their gains formed together
-    for i, filt in zip(todo, filts):
+    for i, filt in filts.items():
         if isinstance(filt, SynthesisError):
             out[i] = _filter_error(filt)
-            continue
-        P, nm, nc, sampled = data[i][0], data[i][1], data[i][2], data[i][10]
-        same.setdefault((P.h, P.n, P.B.shape, nm, nc, sampled.tobytes()), []).append(i)
-        out[i] = filt
+        else:
+            d = data[i]
+            same.setdefault((d.P.h, d.P.n, d.P.B.shape, d.nmeas, d.ncon, d.sampled.tobytes()), []).append(i)
     for ids in same.values():
-        for i, res in zip(ids, _assemble([(data[i], ctrls[i], out[i]) for i in ids])):
+        for i, res in zip(ids, _assemble([(data[i], ctrls[i], filts[i]) for i in ids])):
             out[i] = res
     return out
 
@@ -218,16 +233,16 @@ def h2syns(plants, nmeas: int, ncon: int) -> list[H2Result | SynthesisError]:
 def _assemble(items: list) -> list[H2Result | SynthesisError]:
     """The controllers of the module docstring from the two Riccati solutions, and their norms.
 
-    ``items``: (data, control solution, filter solution) of plants of one structure (sizes and
+    ``items``: (:class:`_Plant`, control solution, filter solution) of plants of one structure (sizes and
     sampled channels, :func:`h2syns`), the gains formed for all of them at once. A plant whose
     gains cannot be formed gets its SynthesisError in its place (found by forming each alone).
     """
     data = [d for d, _c, _f in items]
     ctrls = [c for _d, c, _f in items]
     filts = [f for _d, _c, f in items]
-    P0, nmeas, ncon, *_rest, sampled = data[0]
-    N, h, n = len(items), P0.h, P0.n
-    A, B1, B2, C2, D21 = (np.array([d[j] for d in data]) for j in (3, 4, 5, 7, 9))
+    nmeas, ncon, sampled = data[0].nmeas, data[0].ncon, data[0].sampled
+    N, h, n = len(items), data[0].P.h, data[0].P.n
+    A, B1, B2, C2, D21 = (np.array([getattr(d, f) for d in data]) for f in ("A", "B1", "B2", "C2", "D21"))
     F = np.array([c.F for c in ctrls])
     X = np.array([c.X for c in ctrls])
     Y = np.array([f.Y for f in filts])
@@ -264,7 +279,7 @@ def _assemble(items: list) -> list[H2Result | SynthesisError]:
     exact = [max(c.residual, f.residual) <= REFINE_ABOVE for c, f in zip(ctrls, filts)]
     norms = _optimal_norms(B1, B2, C2, D21, X, Y, H, F, F0) if any(exact) else np.zeros(N)
     out: list = []
-    for i, (P, *_d) in enumerate(data):
+    for i, P in enumerate(d.P for d in data):
         K = PeriodicSS(AK[i], BK[i], CK[i], F0[i])
         norm = float(norms[i])
         if not exact[i]:  # the cost formula holds to the residuals' size: the closed loop's Gramian instead

@@ -393,7 +393,8 @@ def _lu_solve(W: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 def _compose(outer, inner):
-    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A, batched (N, n, n).
+    """Parameters (A, G, H) of outer(inner(X)) for two maps X -> H + A' X (I + G X)^{-1} A, batched (N, n, n)
+    or of one problem (n, n).
 
     With W = I + G1 H2: A = A2 W^{-1} A1, G = G2 + A2 W^{-1} G1 A2',
     H = H1 + A1' H2 W^{-1} A1 (one LU of W for both right-hand sides,
@@ -489,7 +490,8 @@ def _power(tick, length: int):
 
 
 def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H), each (N, n, n).
+    """The one-period map X_h -> X_0 = map_0(map_1(... map_{h-1}(X_h))), as (A, G, H), each (N, n, n)
+    (or (n, n) for one problem's condensed maps (h, ., .)).
 
     Composed from the last tick to the first, one tick at a time
     (:func:`_compose_tick`), except that a run of at least _POWER_RUN equal
@@ -498,6 +500,8 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     a factorization fails.
     """
     At, Bt, Ht, m = condensed
+    if At.ndim == 4 and len(At) == 1:  # a batch of one: as that problem alone (see _alone)
+        return tuple(M[None] for M in _period_map((At[0], Bt[0], Ht[0], m), rep))
     h = At.shape[-3]
     tick = lambda k: (At[..., k, :, :], Bt[..., k, :, :m[k]], Ht[..., k, :, :])  # noqa: E731
     period = None
@@ -529,6 +533,8 @@ def _sda(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int = 40) -> np.nda
     at its own convergence: one in a batch gets the steps it would get alone.
     """
     with np.errstate(all="ignore"):  # a diverging iteration is detected below, not warned about
+        if A.ndim == 3 and len(A) == 1:  # a batch of one: as that problem alone (see _alone)
+            return _sda_loop(A[0], G[0], H[0], maxit)[None]
         return _sda_loop(A, G, H, maxit)
 
 
@@ -794,7 +800,7 @@ def _newton(X: np.ndarray, ev: _Evaluation, padded) -> tuple[np.ndarray, _Evalua
 _Fast = tuple[np.ndarray, _Evaluation, float]
 
 
-def _fast_path(padded: _Padded) -> list[_Fast | None]:
+def _fast_path(padded: _Padded, rep: np.ndarray) -> list[_Fast | None]:
     """(X, its evaluation, closed-loop radius) from the fast path of the module docstring, or None, per problem.
 
     The problems of the batch go through every step together (one numpy call serves all
@@ -808,33 +814,28 @@ def _fast_path(padded: _Padded) -> list[_Fast | None]:
     anywhere (overflow of the composed map for strongly unstable A_k) or a
     closed loop that is not stable, it gives None, and the caller takes the
     lifted-DARE start (item 2): the fast path only ever decides that it
-    cannot be used, never that a solution does not exist.
+    cannot be used, never that a solution does not exist. ``rep``: runs of equal ticks that
+    hold in every problem of the batch (:func:`_distinct`).
     """
     N = padded.A.shape[0]
     try:
         with np.errstate(all="ignore"):  # overflow is detected below, not warned about
-            return _fast_batch(padded)
+            return _fast_batch(padded, rep)
     except np.linalg.LinAlgError:
         if N == 1:
             return [None]
-        return [_fast_path(_take(padded, slice(i, i + 1)))[0] for i in range(N)]
+        alone = [_take(padded, slice(i, i + 1)) for i in range(N)]
+        return [_fast_path(one, _distinct(one))[0] for one in alone]
 
 
-def _fast_batch(padded: _Padded) -> list[_Fast | None]:
+def _fast_batch(padded: _Padded, rep: np.ndarray) -> list[_Fast | None]:
     N = padded.A.shape[0]
     out: list[_Fast | None] = [None] * N
-    rep = _distinct(padded)
-    At, Bt, Ht, m = _condense(padded, rep)
-    if N == 1:  # as that problem alone (see _alone)
-        A, G, H = (M[None] for M in _period_map((At[0], Bt[0], Ht[0], m), rep))
-    else:
-        A, G, H = _period_map((At, Bt, Ht, m), rep)
+    A, G, H = _period_map(_condense(padded, rep), rep)
     finite = lambda M: np.isfinite(M).all(axis=tuple(range(1, M.ndim)))  # noqa: E731  per problem
     ok = finite(A) & finite(G) & finite(H)
     X0 = np.full(H.shape, np.nan)
-    if N == 1 and ok[0]:
-        X0[0] = _sda(A[0], G[0], H[0])  # as that problem alone (see _alone)
-    elif ok.any():
+    if ok.any():
         X0[ok] = _sda(A[ok], G[ok], H[ok])
     idx = np.flatnonzero(finite(X0))
     if not len(idx):
@@ -1007,12 +1008,15 @@ def _solve_many(problems, terms, checked: bool = False) -> list[ControlRiccati |
         if not checked:
             _check_inputs(A, B, C, D)
         batches.setdefault(_signature(A, B, C), []).append(i)
-    chunks = [ids[j:j + batch_size(len(problems[ids[0]][0]))] for ids in batches.values()
-              for j in range(0, len(ids), batch_size(len(problems[ids[0]][0])))]
+    chunks = []
+    for ids in batches.values():
+        step = batch_size(len(problems[ids[0]][0]))
+        chunks += [ids[j:j + step] for j in range(0, len(ids), step)]
     for ids in chunks:
         padded = _padded([problems[i] for i in ids])
+        rep = _distinct(padded)  # the runs of equal ticks hold in any subset of the chunk too
         keep = []
-        for j, bad in enumerate(_input_rank_failures(padded, _distinct(padded))):
+        for j, bad in enumerate(_input_rank_failures(padded, rep)):
             if bad is None:
                 keep.append(j)
             else:
@@ -1020,7 +1024,7 @@ def _solve_many(problems, terms, checked: bool = False) -> list[ControlRiccati |
                                              terms["rank_cond"])
         if not keep:
             continue
-        for j, fast in zip(keep, _fast_path(padded if len(keep) == len(ids) else _take(padded, keep))):
+        for j, fast in zip(keep, _fast_path(padded if len(keep) == len(ids) else _take(padded, keep), rep)):
             try:
                 out[ids[j]] = _finish(*problems[ids[j]], _take(padded, slice(j, j + 1)), fast, terms)
             except SynthesisError as exc:

@@ -48,3 +48,41 @@ def test_choosing_paper_helix_suggests_its_preset_once_and_not_when_it_is_in_use
     wait_until(lambda: dash.state.requested.mission.name == "paper-helix", 20, "paper-helix taken again")
     client.pump(0.5)
     assert not any("suggested" in t for t in client.notifications(n))
+
+
+
+def test_a_second_choice_sent_while_the_first_is_written_back_is_taken(client, monkeypatch):
+    """Two choices in one dropdown in quick succession. viser sets the control to the browser's value when
+    the message arrives and runs its callback later, on a thread of its own: the server's write-back of
+    the first choice (its sync of every control) must not overwrite the second before that callback reads
+    it. Slowed here so that the write-back falls between the second's arrival and its callback."""
+    import time
+
+    from app.session import mission_panel
+
+    dash = client.session
+    if dash.state.requested.mission.name != "paper-ramp":
+        _choose(client, "built-in mission", "paper-ramp")
+        wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "paper-ramp taken")
+    client.pump(0.3)
+    choose, fields, marks = dash.mission._choose_mission, mission_panel.segment_fields, {}
+
+    def late_choice():  # the callback reads the dropdown 0.5 s after its value arrived
+        time.sleep(0.5)
+        choose()
+
+    def slow_fields(*args):  # the write-back: 0.3 s from its start to the dropdown's write
+        marks.setdefault("sync", time.monotonic())
+        time.sleep(0.3)
+        return fields(*args)
+
+    monkeypatch.setattr(dash.mission, "_choose_mission", late_choice)
+    monkeypatch.setattr(mission_panel, "segment_fields", slow_fields)
+    _choose(client, "built-in mission", "paper-helix")
+    wait_until(lambda: "sync" in marks, 20, "the write-back of paper-helix under way")
+    _choose(client, "built-in mission", "paper-ramp")  # arrives before the write-back's dropdown write
+    wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "the second choice taken",
+               lambda: f" (requested: {dash.state.requested.mission.name}, dropdown: {dash.mission.builtin.value})")
+    with dash._edit_lock:  # its edit, and its write-back, done
+        assert dash.mission.builtin.value == "paper-ramp"
+    client.pump(0.3)

@@ -337,11 +337,14 @@ class Dashboard:
             except Exception:  # one session's playback error never stops the others
                 traceback.print_exc()
 
-    def _used(self, client_id: int) -> None:
-        """A value from this browser was accepted: its session is in use."""
+    def _used(self, client_id: int, handle: Any = None, value: Any = None) -> None:
+        """``value`` from this browser was accepted for ``handle``: its session is in use, and keeps the
+        value until the control's callback has run (app.session.Session.arrived)."""
         session = self.sessions.get(client_id)
         if session is not None:
             session.touch()
+            if handle is not None:
+                session.arrived(handle, value)
 
     def _notify_client(self, client_id: int, message: str) -> None:
         """A refusal of the guard, to the one browser whose message it refused."""

@@ -152,9 +152,10 @@ class ClientGuard:
 
     def __init__(self, server: viser.ViserServer, max_upload_bytes: int,
                  notify: Callable[[int, str], None] | None = None,
-                 on_accept: Callable[[int], None] | None = None) -> None:
-        """``notify(client_id, reason)`` tells a browser of a refusal; ``on_accept(client_id)`` is called
-        for every value taken from a browser (the dashboard counts it as use of that session)."""
+                 on_accept: Callable[[int, Any, Any], None] | None = None) -> None:
+        """``notify(client_id, reason)`` tells a browser of a refusal; ``on_accept(client_id, handle, value)``
+        is called for every value taken from a browser, on the event loop just before viser applies it (the
+        dashboard counts it as use of that session, and the session keeps the value for its callback)."""
         self.server = server
         self.max_upload_bytes = int(max_upload_bytes)
         self.notify = notify
@@ -303,7 +304,7 @@ class ClientGuard:
             return
         message.updates = {"value": value}
         if self.on_accept is not None:
-            self.on_accept(client_id)
+            self.on_accept(client_id, handle, value)
         await orig(client_id, message)
 
     def _resend_value(self, client_id: int, handle: Any) -> None:

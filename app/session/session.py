@@ -41,6 +41,10 @@ from app.view.scene import SceneView
 from core.errors import MRTrackError
 from core.flight.mission import check_ticks
 
+#: a browser value kept for its callback this long at most [s] (the callback runs within milliseconds; a value
+#: viser applied without one, because a server write had set the same value in between, is not kept for ever)
+ARRIVED_S = 5.0
+
 
 class Session:
     """One browser tab: its settings, result, panels, scene and camera (module docstring)."""
@@ -52,6 +56,11 @@ class Session:
         self.export_dir = host.export_dir
         self.state = host.dispatcher.new_state(settings)
         self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
+        # the browser's callbacks and the write-backs of the controls, one at a time (edit, sync_gui)
+        self._edit_lock = threading.RLock()
+        # control uuid -> (handle, value, arrival time) of browser values whose callback has not run yet
+        self._arrived: dict[str, tuple[Any, Any, float]] = {}
+        self._arrived_lock = threading.Lock()
         self._publish_lock = threading.Lock()
         self.published_count = 0
         self.closed = False
@@ -156,9 +165,23 @@ class Session:
     def edit(self, event, fn: Callable[[], Any]) -> None:
         """Run a GUI edit: ignore the server's own writes; an InputError becomes a notification to the
         browser that sent it (its value may quote what that browser typed) and the controls return to
-        the last accepted settings."""
+        the last accepted settings.
+
+        viser runs a browser's callbacks on a pool of threads, after it has set the control to the new
+        value: a browser's edits therefore run one at a time, with the write-backs (:meth:`sync_gui`), and
+        each first restores its control to the value its browser sent (:meth:`arrived`), which a
+        write-back of an earlier edit may have overwritten meanwhile. A server write outside
+        :meth:`writing` (the playback clock, a new run's time range) runs its callback as before."""
         if getattr(self._local, "syncing", False) or self.closed:
             return
+        if getattr(event, "client", None) is None:  # the server's own write, on its own thread
+            self._run_edit(event, fn)
+            return
+        with self._edit_lock:
+            self._take_arrived(getattr(event, "target", None))
+            self._run_edit(event, fn)
+
+    def _run_edit(self, event, fn: Callable[[], Any]) -> None:
         try:
             fn()
         except MRTrackError as exc:
@@ -169,6 +192,36 @@ class Session:
                 client.add_notification("Rejected", str(exc), color="red", auto_close_seconds=10.0)
             self.sync_gui()
 
+    def arrived(self, handle: Any, value: Any) -> None:
+        """The browser's ``value`` for ``handle`` (checked by app.server.guard), on viser's event loop just
+        before viser applies it: kept until that control's callback runs (:meth:`edit`). A value equal to
+        the control's is none (viser runs no callback for it); a button has no value."""
+        impl = getattr(handle, "_impl", None)
+        if impl is None or getattr(impl, "is_button", False):
+            return
+        try:
+            same = bool(impl.value == value)
+        except (TypeError, ValueError):
+            same = False
+        if same:
+            return
+        with self._arrived_lock:
+            self._arrived[impl.uuid] = (handle, value, time.monotonic())
+
+    def _take_arrived(self, handle: Any) -> None:
+        """``handle`` back at the value its browser sent, when a write-back overwrote it (its callback reads it)."""
+        impl = getattr(handle, "_impl", None)
+        with self._arrived_lock:
+            entry = self._arrived.pop(impl.uuid, None) if impl is not None else None
+        if entry is not None:
+            self._put_back([entry])
+
+    def _put_back(self, entries: list[tuple[Any, Any, float]]) -> None:
+        with self.writing():
+            for handle, value, _ in entries:
+                if not handle._impl.removed and handle.value != value:
+                    handle.value = value
+
     @contextmanager
     def writing(self) -> Iterator[None]:
         self._local.syncing = True
@@ -178,11 +231,19 @@ class Session:
             self._local.syncing = False
 
     def sync_gui(self) -> None:
-        """Every panel written from the settings requested now (their callbacks ignored meanwhile)."""
-        s = self.state.requested
-        with self.writing():
-            for panel in (self.mission, self.sensors, self.design, self.playback):
-                panel.sync(s)
+        """Every panel written from the settings requested now (their callbacks ignored meanwhile). A value
+        that a browser sent and whose callback has not run yet stays: that callback will read it."""
+        with self._edit_lock:
+            s = self.state.requested
+            with self.writing():
+                for panel in (self.mission, self.sensors, self.design, self.playback):
+                    panel.sync(s)
+            now = time.monotonic()
+            with self._arrived_lock:
+                for uuid in [u for u, (_, _, t) in self._arrived.items() if now - t > ARRIVED_S]:
+                    del self._arrived[uuid]
+                pending = list(self._arrived.values())
+            self._put_back(pending)
 
     def restore_settings(self, settings: Settings) -> None:
         """Earlier settings (a history entry's, a session file's) become the request again."""

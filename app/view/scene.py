@@ -62,6 +62,9 @@ COLORS = {key: style.RGB[role] for key, role in ROLES.items()}
 GPS_PX = 4.0  # the fixes' dot diameter [px]: seen at mission scale, not hiding the flown line at 0.4 s
 HELI_PAD = 3.0  # the helicopter mesh drawn at 3x: rotor tips some 2.5 m from its centre
 PANEL_PX = 420  # the GUI panel covers about this much of the right of the browser window
+#: scene handle key -> its node in the scene tree
+PATH_NODES = {"reference": "/paths/reference", "flown": "/paths/flown", "gps": "/paths/gps",
+              "single": "/paths/single_rate", "baseline": "/paths/baseline", "montecarlo": "/paths/montecarlo"}
 
 
 def nice_step(x: float) -> float:
@@ -76,13 +79,18 @@ def nice_step(x: float) -> float:
 def fit_camera(points: np.ndarray, fov: float, aspect: float, panel_fraction: float = 0.0,
                margin: float = 1.15) -> tuple[np.ndarray, np.ndarray]:
     """(position, look_at) of a perspective camera (vertical field of view ``fov`` [rad], width/height
-    ``aspect``) along VIEW_DIR that shows every point of ``points`` (N, 3), within the part of the image
-    left of a panel covering ``panel_fraction`` of its width.
+    ``aspect``) along VIEW_DIR, as close as it can be while every point of ``points`` (N, 3) is seen within
+    the part of the image left of a panel covering ``panel_fraction`` p of its width, less a 1/``margin``
+    border (x within (1 - p)/margin of the free part's centre, y within 1/margin).
 
-    The points' bounding sphere (centre c, radius r) fits a cone of half-angle a when the camera is
-    r / sin(a) from c; a is the smaller of the vertical half-angle and the horizontal half-angle of the
-    free part (tan = tan(fov/2) aspect (1 - p)). The look-at point is then moved right by p tan(h) d, so
-    that c is seen at the centre of the free part (normalized x = -p)."""
+    The camera is at look + d VIEW_DIR, looking along f = -VIEW_DIR; the look-at point is c + p tan(h) d r
+    (c the points' bounding-box centre, r the camera's right, tan(h) = tan(fov/2) aspect), so that c is seen
+    at the centre of the free part (normalized x = -p). The orientation does not depend on d, so each point
+    q, at depth z = (q - c).f + d, is seen at x + p = [(q - c).r + p tan(h) (q - c).f] / (z tan(h)) and
+    y = (q - c).u / (z tan(fov/2)) (u the camera's up): both bounds are linear in d, and the closest d is
+    the largest of the points' own, in closed form. It is at least 0.05 times the distance at which the
+    points' bounding sphere (radius r, at least 2 m) fills the narrower half-angle a, margin r / sin(a): a
+    single point or a tiny cloud is not seen from a few centimetres."""
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     lo, hi = p.min(axis=0), p.max(axis=0)
     c = (lo + hi) / 2
@@ -91,33 +99,17 @@ def fit_camera(points: np.ndarray, fov: float, aspect: float, panel_fraction: fl
     tan_v = math.tan(fov / 2)
     tan_h = tan_v * aspect
     half = min(math.atan(tan_v), math.atan(tan_h * (1 - pf)))
-    right = np.cross(-VIEW_DIR, [0.0, 0.0, 1.0])
+    fwd = -VIEW_DIR
+    right = np.cross(fwd, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
-
-    def camera(d: float) -> tuple[np.ndarray, np.ndarray]:
-        look = c + right * (pf * tan_h * d)
-        return look + VIEW_DIR * d, look
-
-    # the sphere always fits; the points themselves (a flat path seen from above fills less of the image)
-    # fit closer: bisect the distance at which they stay inside the free part, less a 1/margin border
-    if len(p) > 6000:  # thinned, with each axis' extreme points kept
-        sample = np.vstack([p[:: len(p) // 3000], p[np.argmin(p, axis=0)], p[np.argmax(p, axis=0)]])
-    else:
-        sample = p
-    lim_x, lim_y = (1.0 - pf) / margin, 1.0 / margin
-
-    def fits(d: float) -> bool:
-        pos, look = camera(d)
-        uv = project(sample, pos, look, fov, aspect)
-        x = uv[:, 0] + pf  # centred on the free part
-        return bool(np.all(np.isfinite(uv)) and np.all(np.abs(x) <= lim_x) and np.all(np.abs(uv[:, 1]) <= lim_y))
-
-    hi_d = margin * r / math.sin(half)
-    lo_d = 0.05 * hi_d
-    for _ in range(30):
-        mid = 0.5 * (lo_d + hi_d)
-        lo_d, hi_d = (lo_d, mid) if fits(mid) else (mid, hi_d)
-    return camera(hi_d)
+    up = np.cross(right, fwd)
+    rel = p - c
+    depth = rel @ fwd
+    need_x = np.abs(rel @ right + pf * tan_h * depth) * margin / (tan_h * (1.0 - pf))
+    need_y = np.abs(rel @ up) * margin / tan_v
+    d = max(float(np.max(np.maximum(need_x, need_y) - depth)), 0.05 * margin * r / math.sin(half))
+    look = c + right * (pf * tan_h * d)
+    return look + VIEW_DIR * d, look
 
 
 POSITION = slice(6, 9)  # truth state: p (NED) at indices 6-8, Euler angles at 9-11 (core.rotorcraft.model)
@@ -306,7 +298,6 @@ class SceneView:
 
     def _draw_runs(self, keep_visibility: bool = False) -> None:
         run, single_run = self.run, self.single_run
-        s = self.owner.scene
         h = self.handles
         gps_shown = h["gps"].visible if keep_visibility and "gps" in h else True
         ref = to_view(run.p_ref)
@@ -318,20 +309,29 @@ class SceneView:
         if self._baseline is not None and self._baseline[0] is not None:  # kept across runs (show_baseline)
             self.view["baseline"] = self.drawn_path(self._baseline[0])
             self.times["baseline"] = np.asarray(self._baseline[0].t)
-        h["reference"] = s.add_line_segments("/paths/reference", _segments(ref), COLORS["reference"],
-                                             thickness=2.0, thickness_units="screen")
-        h["flown"] = s.add_line_segments("/paths/flown", _segments(flown), COLORS["flown"], thickness=3.0,
-                                         thickness_units="screen")
-        h["gps"] = s.add_line_segments("/paths/gps", _dots(gps), COLORS["gps"], thickness=GPS_PX,
-                                       thickness_units="screen", visible=len(run.gps_p) > 0 and gps_shown)
+        self._lines("reference", _segments(ref), COLORS["reference"], 2.0)
+        self._lines("flown", _segments(flown), COLORS["flown"], 3.0)
+        self._lines("gps", _dots(gps), COLORS["gps"], GPS_PX, visible=len(run.gps_p) > 0 and gps_shown)
         if single_run is not None:
             single = self.drawn_path(single_run)
             self.view["single"], self.times["single"] = single, np.asarray(single_run.t)
-            h["single"] = s.add_line_segments("/paths/single_rate", dashed(_segments(single), "single"),
-                                              COLORS["single"], thickness=2.0, thickness_units="screen")
+            self._lines("single", dashed(_segments(single), "single"), COLORS["single"], 2.0)
         elif "single" in h:
             h.pop("single").remove()
             self.view.pop("single", None)
+
+    def _lines(self, key: str, segs: np.ndarray, color, thickness: float, visible: bool = True) -> None:
+        """The path ``key`` (PATH_NODES) drawn as ``segs`` (N, 2, 3): its line moved to them when it is drawn
+        already (one colour, so only the points change; cheaper for the server and the page than a new node),
+        a new one otherwise."""
+        h = self.handles.get(key)
+        segs = np.asarray(segs, dtype=np.float32)
+        if h is not None:
+            h.points = segs
+            h.visible = visible
+            return
+        self.handles[key] = self.owner.scene.add_line_segments(PATH_NODES[key], segs, color, thickness=thickness,
+                                                               thickness_units="screen", visible=visible)
 
     def forget(self) -> None:
         """Drop every run, path and flight this view holds (its session ended): whoever still holds the
@@ -470,17 +470,25 @@ class SceneView:
         self._axes((float(lo[0]) - section / 2, float(lo[1]) - section / 2, ground), section)
 
     def _axes(self, corner: tuple[float, float, float], length: float) -> None:
-        """N (x), E (-y in the view) and Up (z) arrows of ``length`` m from ``corner``, labelled."""
+        """N (x), E (-y in the view) and Up (z) arrows of ``length`` m from ``corner``, labelled; the nodes
+        drawn once and moved after (nothing sent when they stay where they are)."""
         s = self.owner.scene
         o = np.asarray(corner, dtype=float)
         tips = {"N": o + [length, 0, 0], "E": o + [0, -length, 0], "Up": o + [0, 0, length]}
         self._axes_pts = np.vstack([o] + list(tips.values()))
         segs = np.stack([np.stack([o, t]) for t in tips.values()]).astype(np.float32)
-        self.axes["lines"] = s.add_line_segments("/axes/lines", segs, (60, 60, 60), thickness=2.0,
-                                                 thickness_units="screen")
+        texts = {name: f"{name} ({length:g} m)" if name == "N" else name for name in tips}
+        if not self.axes:
+            self.axes["lines"] = s.add_line_segments("/axes/lines", segs, (60, 60, 60), thickness=2.0,
+                                                     thickness_units="screen")
+            for name, tip in tips.items():
+                self.axes[name] = s.add_label(f"/axes/{name}", texts[name], position=tuple(tip), anchor="bottom-center")
+            return
+        self.axes["lines"].points = segs
         for name, tip in tips.items():
-            self.axes[name] = s.add_label(f"/axes/{name}", f"{name} ({length:g} m)" if name == "N" else name,
-                                          position=tuple(tip), anchor="bottom-center")
+            label = self.axes[name]
+            label.text = texts[name]
+            label.position = tuple(tip)
 
     # -- the pinned baseline (app.session.compare) -------------------------------------------------
     def show_baseline(self, run, visible: bool = True) -> None:
@@ -499,9 +507,7 @@ class SceneView:
             self._baseline = (run, visible)
             path = self.drawn_path(run)
             self.view["baseline"], self.times["baseline"] = path, np.asarray(run.t)
-            h["baseline"] = self.owner.scene.add_line_segments(
-                "/paths/baseline", dashed(_segments(path), "baseline"), style.RGB["baseline"], thickness=2.5,
-                thickness_units="screen", visible=visible)
+            self._lines("baseline", dashed(_segments(path), "baseline"), style.RGB["baseline"], 2.5, visible)
 
     # -- the flights of a Monte Carlo (app.session.robustness) ---------------------------------------
     def flight_times(self, n_samples: int) -> np.ndarray | None:
@@ -544,6 +550,4 @@ class SceneView:
                 if "montecarlo" in h:
                     h.pop("montecarlo").remove()
                 return
-            h["montecarlo"] = self.owner.scene.add_line_segments(
-                "/paths/montecarlo", segs.astype(np.float32), style.RGB["montecarlo"], thickness=1.0,
-                thickness_units="screen")
+            self._lines("montecarlo", segs, style.RGB["montecarlo"], 1.0)

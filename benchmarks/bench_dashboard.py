@@ -8,7 +8,11 @@ published result: the scene and the status are sent in one ``server.atomic()``
 batch, and a MutationObserver sees the status's result number change.
 
 - redesign: one step of the position-period slider to a period not designed
-  before (fresh design cache), so a family is designed and the mission re-flown;
+  before (fresh design cache, the dispatcher's design ahead turned off), so a family
+  is designed and the mission re-flown;
+- slider step: one step of the position-period slider with the design ahead on, once the
+  dispatcher has designed the periods either side while idle (app.runtime.worker): the
+  step flies a design already made;
 - mission only: one step of the first segment's duration (design cached), so
   only the simulation runs.
 
@@ -153,6 +157,7 @@ def main() -> int:
 
     from app.server.dashboard import Dashboard
     from app.session.session import Session
+    from app.session.state import gps_neighbours
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock
@@ -170,7 +175,9 @@ def main() -> int:
     Session.__init__, Session.publish = timed_build, timed_publish
 
     t_launch = time.perf_counter()
-    host = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tempfile.mkdtemp(prefix="mrtrack-bench-"))
+    # the design ahead off until the slider-step samples: the redesign samples step to periods not designed before
+    host = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tempfile.mkdtemp(prefix="mrtrack-bench-"),
+                     design_ahead=False)
     try:
         host.wait_ready(timeout=120)  # the start mission designed and flown, before any browser
         startup_s = time.perf_counter() - t_launch
@@ -214,13 +221,24 @@ def main() -> int:
 
             page.get_by_role("tab", name="Sensors").click()
             thumb = row_input(page, "GPS period [s]", "[role=slider]")
-            redesign, server = [], {"redesign": [], "mission": [], "sim": []}
+            redesign, server = [], {"redesign": [], "mission": [], "sim": [], "step": []}
             for _ in range(args.repeats):
                 wait_idle(dash)
                 redesign.append(thumb.evaluate(STEP_JS, "ArrowLeft"))
                 assert dash.state.published.designed, "expected a redesign"
                 server["redesign"].append(1000 * dash.state.published.elapsed_s)
                 server["sim"].append(1000 * dash.state.published.run.simulate_s)
+            host.dispatcher.design_ahead = True
+            step = []
+            for _ in range(args.repeats):
+                wait_idle(dash)
+                deadline = time.monotonic() + 120
+                while not all(host.dispatcher.has_family(d) for d in gps_neighbours(dash.state.published.settings.design)):
+                    assert time.monotonic() < deadline, "the neighbours were not designed ahead within 120 s"
+                    time.sleep(0.05)
+                step.append(thumb.evaluate(STEP_JS, "ArrowLeft"))
+                assert not dash.state.published.designed, "expected the design made ahead"
+                server["step"].append(1000 * dash.state.published.elapsed_s)
 
             page.get_by_role("tab", name="Mission").click()
             box = row_input(page, "duration [s]", "input:not([type=hidden])")
@@ -318,6 +336,8 @@ def main() -> int:
         "mission_only_ms": mission,
         "server_request_to_publish_ms": server,
         "redesign_median_ms": statistics.median(redesign),
+        "step_ms": step,
+        "step_median_ms": statistics.median(step),
         "mission_only_median_ms": statistics.median(mission),
         "pin_ms": pin,
         "toggle_ms": toggle,
@@ -341,6 +361,8 @@ def main() -> int:
     print(f"  GPS study tab click to the start study    {shown:7.0f} ms")
     print(f"  redesign + re-simulation (paper-ramp)     median {result['redesign_median_ms']:7.0f} ms, "
           f"max {max(redesign):7.0f} ms (target 500 ms, the multi-rate run re-flown)")
+    print(f"  GPS-period step, its design made ahead    median {result['step_median_ms']:7.0f} ms, "
+          f"max {max(step):7.0f} ms (server median {statistics.median(server['step']):.0f} ms)")
     print(f"  mission-only change (simulation)          median {result['mission_only_median_ms']:7.0f} ms, "
           f"max {max(mission):7.0f} ms (target 500 ms)")
     print(f"  of which on the server (request to publish): redesign median "

@@ -62,9 +62,12 @@ def render() -> str:
          f"{h2['batch']['h2syns_per_plant_median_ms']:.1f} ms (ratio {h2['batch']['ratio_median']:.2f})", "3 ms"),
         ("cold design family, `paper-ramp`, 11 grid points (design cache off), interleaved",
          f"{1e3 * fam['before']['wall_median_s']:.0f} ms", f"{1e3 * fam['now']['wall_median_s']:.0f} ms", "50 ms"),
-        ("dashboard: GPS-period slider step to the updated view (the multi-rate family designed and flown, "
-         "the unchanged single-rate flight reused)",
+        ("dashboard: GPS-period slider step to a period not designed before, to the updated view (the multi-rate "
+         "family designed and flown, the unchanged single-rate flight reused; the design ahead off)",
          "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms)", "150 ms"),
+        ("dashboard: GPS-period slider step once the worker has designed the periods either side while idle "
+         "(the default), to the updated view",
+         "", f"{dash['step_median_ms']:.0f} ms (server {statistics.median(server['step']):.0f} ms)", "150 ms"),
         ("dashboard: mission-only change to the updated view",
          "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
         ("the same two requests through the dashboard's worker with no browser on the machine (`bench_redesign.py`)",

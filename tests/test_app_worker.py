@@ -6,9 +6,11 @@ dashboard's GUI is left out, its callbacks replaced by lists.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 
+import numpy as np
 import pytest
 
 from app.runtime.worker import Dispatcher
@@ -22,8 +24,9 @@ class Harness:
         self.published: list[Published] = []
         self.errors: list[str] = []
         self.progress: list[str] = []
-        # analyses off: keep the worker for the jobs under test
-        self.d = Dispatcher(analyses=False, **options)
+        # analyses off (and so no design ahead): keep the worker for the jobs under test
+        options.setdefault("analyses", False)
+        self.d = Dispatcher(**options)
         self.state = self.d.new_state(Settings.initial())
         self.d.attach(self.state, self)
         self.d.start()
@@ -201,3 +204,55 @@ def test_a_detached_session_gets_nothing_more(harness):
     pub = h.wait_published(h.request(line("after-detach", 3.0)), 60)  # the lane is free again soon
     assert pub.run.status == "ok"
     assert long_id in h.d.cancelled and b.published == [] and b.errors == []
+
+
+@pytest.mark.parametrize("harness", [{"analyses": True}], indirect=True)
+def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harness):
+    """Idle after its analyses, the lane designs the GPS periods one slider step either side of the design
+    on screen, without a word to the session; a step then flies that design at once. The families are
+    those core designs for the same configurations here (no cache)."""
+    from app.session.sensors_panel import position_period_of
+    from app.session.state import gps_neighbours
+    from core.rotorcraft.design import design_family
+
+    h = harness
+    design = h.state.requested.design  # the warm-up's, published
+    ahead = gps_neighbours(design)
+    base = design.base_period
+    # the periods the slider asks for one step either side (a browser's float, rounded as the panel rounds it)
+    assert [a.position_period for a in ahead] == [position_period_of(design.position_period + k * base + 1e-12, base)
+                                                  for k in (-1, 1)]
+    assert [dataclasses.replace(a, position_period=design.position_period) for a in ahead] == [design, design]
+    n = len(h.progress)
+    h.wait(lambda: all(a in h.d._families for a in ahead), 180, "both neighbours designed ahead")
+    assert not any("grid point" in p for p in h.progress[n:])  # made silently
+    for a in ahead:
+        pub = h.wait_published(h.state.update_design(position_period=a.position_period), 60)
+        assert pub.settings.design == a and not pub.designed  # made ahead: flown at once
+        want = design_family(a, cache=False)
+        np.testing.assert_allclose(pub.family.norms, want.norms, rtol=1e-12)
+        np.testing.assert_array_equal(pub.family.alphas, want.alphas)
+    assert h.errors == []
+
+
+def test_a_design_ahead_gives_way_to_a_request():
+    """A request arriving while a neighbour is designed ahead stops that design inside its loop (Cancelled,
+    the worker kept), and is served; the stopped design is not stored as made."""
+    h = Harness(analyses=True)
+    try:
+        h.request(line("warm-up", 2.0))
+        h.wait_published(h.state.request_id, 90)
+        base_design = h.state.requested.design
+        # a long design on screen: its neighbours (41 grid points, GPS every 2 s) take seconds each
+        long_id = h.request_long_design()
+        h.wait_published(long_id, 120)
+        pid = h.d.worker_pids()
+        running = h.wait(lambda: set(h.d._ahead), 120, "a design ahead under way")
+        rid = h.state.update(mission=line("during", 2.5), design=base_design)
+        pub = h.wait_published(rid, 60)
+        assert pub.settings.mission.name == "during"
+        assert running <= set(h.d.ahead_cancelled)
+        assert not any(d in h.d._families for d in running)
+        assert h.d.worker_pids() == pid and not h.d.replaced and h.errors == []
+    finally:
+        h.stop()

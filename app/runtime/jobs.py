@@ -222,6 +222,14 @@ def run_job(job: Job) -> JobResult:
                      single, designed, t1 - t0, t2 - t1)
 
 
+def design_ahead(config: Any, after: int = -1) -> FamilySummary:
+    """Design ``config``'s family (or take it from the caches) before any request asks for it: the
+    dispatcher's idle-time design of the GPS period one slider step away. Stops (Cancelled) after any grid
+    point when a request newer than ``after`` arrives."""
+    fam, _ = _family(after, config, 0.0, 1.0)
+    return FamilySummary.of(fam)
+
+
 def run_analysis(config: Any, periods: tuple[float, ...], after: int = -1) -> dict[str, Any]:
     """The slower analyses of a design: the dense multiplier check over alpha and Table 1.
     Stops (Cancelled) between its steps when a request newer than ``after`` arrives."""

@@ -14,7 +14,11 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
 - when no request waits, a lane runs the slower analyses (the dense multiplier
   check and Table 1) of a published design that has none yet, and hands them to
   every session showing that design; they give way (cancelled between their
-  steps, run again later) as soon as any session's request waits.
+  steps, run again later) as soon as any session's request waits;
+- after those analyses, still idle, a lane designs ahead the families one GPS-period
+  slider step either side of a published design (app.session.state.gps_neighbours),
+  silently: a step of the slider then flies a design already made. They give way to
+  any request as the analyses do; a design that fails is not tried again.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -44,7 +48,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from app.runtime import jobs, process_pool
-from app.session.state import AppState, Published, Settings
+from app.session.state import AppState, Published, Settings, gps_neighbours
 from core.errors import Cancelled, MRTrackError
 
 TABLE1_TICKS = (1, 2, 5, 10, 20)  # position period in base ticks (paper Table 1: 0.02 ... 0.4 s)
@@ -57,6 +61,8 @@ HEARTBEAT_TIMEOUT_S = 10.0
 STARTUP_S = 60.0
 #: designs (families) and analyses kept for all sessions together
 FAMILY_CACHE, ANALYSIS_CACHE = 12, 32
+#: designs ahead that failed (not tried again), kept at most
+AHEAD_FAILED = 64
 _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
 
 
@@ -146,8 +152,9 @@ class _Lane:
                 return _CANCEL_ALL
             return seat.state.request_id
 
-    def submit(self, fn, *args, what: str = "job", background: bool = False) -> Any:
-        """Run ``fn(*args)`` in the worker process, relaying progress and the session's newest request id.
+    def submit(self, fn, *args, what: str = "job", background: bool = False, quiet: bool = False) -> Any:
+        """Run ``fn(*args)`` in the worker process, relaying progress (not when ``quiet``) and the session's
+        newest request id.
 
         A broken pool (the worker died) or a silent worker (no heartbeat) is replaced and the job
         run once more; a job past ``job_timeout_s`` is stopped with JobTimeout."""
@@ -164,7 +171,7 @@ class _Lane:
                         pass
                     # a newer request cancels the job in its loop
                     self.newest.value = self._latest(background)
-                    self._drain_progress()
+                    self._drain_progress(relay=not quiet)
                     if owner.stopping:
                         raise Cancelled("the dashboard is stopping")
                     now = time.monotonic()
@@ -185,7 +192,7 @@ class _Lane:
                     raise
                 self.replace("the worker process died")
             finally:
-                self._drain_progress()
+                self._drain_progress(relay=not quiet)
         raise JobTimeout(f"the {what} could not be run: the worker process failed twice")
 
     def _drain_progress(self, relay: bool = True) -> None:
@@ -213,8 +220,10 @@ class _Lane:
             try:
                 if kind == "request":
                     owner._run(self, seat, *payload)
-                else:
+                elif kind == "analysis":
                     owner._analyse(self, seat, payload)
+                else:
+                    owner._design_ahead(self, seat, payload)
             except Exception:  # the lane must survive anything
                 traceback.print_exc()
                 owner._call(seat, "notify_error",
@@ -229,14 +238,19 @@ class Dispatcher:
     """The lanes and the sessions they serve (module docstring)."""
 
     def __init__(self, workers: int = 1, job_timeout_s: float = JOB_TIMEOUT_S,
-                 heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S, analyses: bool = True) -> None:
+                 heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S, analyses: bool = True,
+                 design_ahead: bool = True) -> None:
+        """``analyses``: False, the lanes run requests only (tests of the jobs themselves); ``design_ahead``:
+        False, no idle-time design of the GPS period's neighbours (after the analyses, so only with them)."""
         if not 1 <= int(workers) <= 64:
             raise MRTrackError(f"workers = {workers} is outside 1..64")
         self.job_timeout_s = float(job_timeout_s)
         self.heartbeat_timeout_s = float(heartbeat_timeout_s)
-        self.analyses = analyses  # False: the lanes run requests only (tests of the jobs themselves)
+        self.analyses = analyses
+        self.design_ahead = design_ahead
         # the newest ids of jobs stopped by a newer request, and why workers were replaced (tests, the log)
         self.cancelled: deque[int] = deque(maxlen=1000)
+        self.ahead_cancelled: deque[Any] = deque(maxlen=100)  # the designs ahead a request stopped
         self.replaced: deque[str] = deque(maxlen=100)
         self.cond = threading.Condition()
         self.stopping = False
@@ -245,6 +259,8 @@ class Dispatcher:
         self._families: OrderedDict[Any, Any] = OrderedDict()
         self._analysis: OrderedDict[Any, dict | None] = OrderedDict()
         self._analysing: set = set()  # designs a lane analyses now
+        self._ahead: set = set()  # designs a lane designs ahead now
+        self._ahead_failed: OrderedDict[Any, str] = OrderedDict()  # designs ahead that failed, and why
         self._ctx = mp.get_context("spawn")
         self._lanes = [_Lane(self, i) for i in range(int(workers))]
 
@@ -269,6 +285,11 @@ class Dispatcher:
             if seat is not None:
                 seat.detached = True
             self.cond.notify_all()
+
+    def has_family(self, design: Any) -> bool:
+        """True when ``design``'s family was made (requested, or designed ahead) and is still cached."""
+        with self.cond:
+            return design in self._families
 
     @property
     def sessions(self) -> int:
@@ -316,7 +337,23 @@ class Dispatcher:
                     seat.serving = True
                     self._analysing.add(design)
                     return "analysis", seat, design
+            return self._next_ahead()
+
+    def _next_ahead(self) -> tuple[str, _Seat, Any] | None:
+        """A family to design ahead (under cond): a GPS-period neighbour of a published design whose analyses
+        are done, not designed, not under way and not failed before."""
+        if not self.design_ahead:
             return None
+        for seat in sorted(self._seats.values(), key=lambda s: s.order):
+            pub = seat.state.published
+            if seat.serving or pub is None or pub.settings.design not in self._analysis:
+                continue
+            for design in gps_neighbours(pub.settings.design):
+                if design not in self._families and design not in self._ahead and design not in self._ahead_failed:
+                    seat.serving = True
+                    self._ahead.add(design)
+                    return "ahead", seat, design
+        return None
 
     def _waiting(self) -> _Seat | None:
         ready = [s for s in self._seats.values() if not s.serving and s.state.request_id > s.handled]
@@ -382,6 +419,29 @@ class Dispatcher:
             analysis=analysis, designed=res.designed and (known is None or single is not None),
             elapsed_s=time.perf_counter() - t0,
         ))
+
+    def _design_ahead(self, lane: _Lane, seat: _Seat, design: Any) -> None:
+        """``design``'s family made in the worker (and its caches) before a request asks for it; no progress
+        shown, no error told (nobody asked for it). Cancelled by any request, and tried again when idle."""
+        after = self._latest_id(seat)
+        lane.newest.value = after
+        summary, failed = None, None
+        try:
+            summary = lane.submit(jobs.design_ahead, design, after, what="design ahead", background=True, quiet=True)
+        except Cancelled:
+            self.ahead_cancelled.append(design)
+        except (MRTrackError, BrokenProcessPool) as exc:
+            failed = str(exc) or type(exc).__name__
+        with self.cond:
+            self._ahead.discard(design)
+            if summary is not None and design not in self._families:
+                self._families[design] = summary
+                while len(self._families) > FAMILY_CACHE:
+                    self._families.popitem(last=False)
+            if failed is not None:
+                self._ahead_failed[design] = failed
+                while len(self._ahead_failed) > AHEAD_FAILED:
+                    self._ahead_failed.popitem(last=False)
 
     def _analyse(self, lane: _Lane, seat: _Seat, design: Any) -> None:
         periods = tuple(round(k * design.base_period, 12) for k in TABLE1_TICKS)

@@ -66,6 +66,7 @@ class AnalysisPanel:
         x_scale = {"x": {"time": False, "auto": True}}
         self.plots = {}
         self._series: dict = {}  # plot title -> (thinned data, fixed-scale flags) of the runs shown
+        self._sent: dict = {}  # (plot title, property) -> the scales, series or title last given to the plot
         for title, _, _, labels, _ in figures.FIG6_GROUPS:
             series = ({"label": "t [s]"},) + tuple(
                 {"label": lab, "stroke": style.CHANNEL_HEX[i % len(style.CHANNEL_HEX)], "width": 1.5}
@@ -95,14 +96,21 @@ class AnalysisPanel:
     def draw_runs(self, run: Any, overlays: dict[str, Any], failure_t: float | None, t_now: float) -> None:
         """The time plots of ``run`` with ``overlays`` (role -> run) and the failure mark, cursor at t_now."""
         self._series = {}
-        for (title, handle), (shown, data, series) in zip(self.plots.items(), time_plots(run, overlays, failure_t)):
+        for title, (shown, data, series) in zip(self.plots, time_plots(run, overlays, failure_t)):
             t_end = float(data[0][-1]) if len(data[0]) else 1.0
-            handle.scales = dict(PLOT_SCALES, x={"time": False, "range": [0.0, 1.04 * t_end]})
-            handle.series = tuple(series) + (CURSOR_SERIES,)
-            handle.title = shown
+            self._set(title, "scales", dict(PLOT_SCALES, x={"time": False, "range": [0.0, 1.04 * t_end]}))
+            self._set(title, "series", tuple(series) + (CURSOR_SERIES,))
+            self._set(title, "title", shown)
             fixed = tuple(ser.get("scale") == FAILURE_SCALE for ser in series[1:])
             self._series[title] = (thinned_series(data, fixed), fixed)  # kept thinned: the cursor redraws from it
         self.draw_cursor(t_now)
+
+    def _set(self, title: str, name: str, value: Any) -> None:
+        """The plot's ``name`` set to ``value`` unless it is that already: viser casts a tuple of series
+        element by element and sends it again even when it is equal (some 1 ms a publish over the plots)."""
+        if self._sent.get((title, name)) != value:
+            setattr(self.plots[title], name, value)
+            self._sent[(title, name)] = value
 
     def draw_cursor(self, t_now: float) -> None:
         for title, (data, fixed) in self._series.items():

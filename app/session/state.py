@@ -172,6 +172,24 @@ class Settings:
         return self.design.single_rate()
 
 
+def gps_neighbours(design: Any) -> tuple[Any, ...]:
+    """The designs one GPS-period slider step either side of ``design`` (the slider steps by the base tick;
+    each period rounded as app.session.sensors_panel.position_period_of rounds the slider's), within
+    LIMITS["position_ticks"] and the design limits: what the dispatcher designs ahead while it is idle, so
+    that a step of the slider finds its design made."""
+    base = design.base_period
+    ticks = round(design.position_period / base)
+    lo, hi = LIMITS["position_ticks"]
+    out = []
+    for k in (ticks - 1, ticks + 1):
+        if lo <= k <= hi:
+            try:
+                out.append(dataclasses.replace(design, position_period=round(k * base, 12)))
+            except InputError:  # past the design limits (core.limits): no design to make ahead
+                pass
+    return tuple(out)
+
+
 @dataclass
 class Published:
     """The last good result, everything the scene and the plots show."""

@@ -49,10 +49,10 @@ def thinned_series(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...]) -> tup
 
 
 def with_cursor(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...], t_now: float) -> tuple[np.ndarray, ...]:
-    """uPlot data (x, *ys, cursor) of one time plot: ``data`` thinned (:func:`thinned_series`), two samples at
+    """uPlot data (x, *ys, cursor) of one time plot: ``data`` (thinned by :func:`thinned_series`), two samples at
     ``t_now`` inserted (the y-scale series interpolated there, so their lines are unchanged; marks at -1,
     below their range), and the cursor series: 1 (the top of the mark scale) at those two, -1 elsewhere."""
-    x, *ys = thinned_series(data, fixed)
+    x, *ys = (np.asarray(d, dtype=float) for d in data)
     if not len(x):
         return (x,) + tuple(ys) + (x.copy(),)
     t = x

@@ -310,6 +310,35 @@ def test_theorem_passes_on_a_good_plant_and_g_a_is_then_stabilizable_and_detecta
     assert _ga_is_stabilizable_and_detectable(Ad, Bd, Cm, Cr, s) == (True, True)
 
 
+def test_theorem_at_many_points_is_each_point_alone():
+    """theorem_iii3s (a design family's grid, its LAPACK calls stacked) on points of two sizes, some with
+    an unstable mode the input cannot reach or the output does not see (built so, known here), in one
+    call: each report is the point's alone, and the built failures are the ones found."""
+    from core.multirate.theorem import theorem_iii3s
+
+    s = _two_rate_schedule()
+    rng = np.random.default_rng(11)
+    points, broken = [], []
+    for k in range(9):
+        n = 3 if k % 2 else 4
+        A = rng.normal(size=(n, n)) * 0.3
+        B = rng.normal(size=(n, 2))
+        Cm, Cr = rng.normal(size=(3, n)), rng.normal(size=(2, n))
+        if k % 3 == 0:  # mode 0 at 1.3, decoupled: the input does not reach it (k = 0, 6) or no output sees it (k = 3)
+            A[0, :], A[:, 0], A[0, 0] = 0.0, 0.0, 1.3
+            if k == 3:
+                Cm[:, 0] = Cr[:, 0] = 0.0
+            else:
+                B[0] = 0.0
+        points.append((A, B, Cm, Cr))
+        broken.append(k % 3 == 0)
+    reports = theorem_iii3s(points, s)
+    assert [str(r) for r in reports] == [str(theorem_iii3(*p, s)) for p in points]
+    assert [not r["i"].passed for r in reports] == broken
+    assert "not stabilizable" in reports[0]["i"].evidence and "not detectable" in reports[3]["i"].evidence
+    assert "1.3" in reports[6]["i"].evidence
+
+
 def test_condition_i_fails_on_an_uncontrollable_unstable_mode():
     ts = 0.1
     A = np.diag([0.5, -1.0])

@@ -18,7 +18,7 @@ import numpy as np
 from core.errors import InputError, SynthesisError
 from core.multirate.schedule import Schedule
 from core.multirate.structure import H2Weights, h2_plant, local_controller, zoh
-from core.multirate.theorem import TheoremReport, theorem_iii3
+from core.multirate.theorem import TheoremReport, theorem_iii3s
 from core.periodic.h2 import H2Result, h2syns
 from core.periodic.systems import PeriodicSS
 
@@ -69,15 +69,16 @@ def design_locals(points: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, np.
                   weights: H2Weights) -> list[LocalDesign | SynthesisError]:
     """:func:`design_local` at each operating point (Ad, Bd, Cdm, Cdr) of ``points``, one schedule and weights.
 
-    The H2 syntheses of all points run together (core.periodic.h2.h2syns: one batch through the
-    Riccati fast path), each result equal to the point designed alone to round-off. A point whose
+    Theorem III.3 is checked at all points together (core.multirate.theorem.theorem_iii3s) and the H2
+    syntheses of all points run together (core.periodic.h2.h2syns: one batch through the Riccati fast
+    path), each result equal to the point designed alone to round-off. A point whose
     design fails (Theorem III.3 or the synthesis) gets its SynthesisError in its place (returned,
     not raised); bad input raises InputError.
     """
     out: list = [None] * len(points)
     plants: dict[int, tuple[PeriodicSS, TheoremReport]] = {}
-    for i, (Ad, Bd, Cdm, Cdr) in enumerate(points):
-        report = theorem_iii3(Ad, Bd, Cdm, Cdr, schedule)
+    reports = theorem_iii3s(points, schedule)  # the points' eigenvalues and singular values in stacked calls
+    for i, ((Ad, Bd, Cdm, Cdr), report) in enumerate(zip(points, reports)):
         if not report.passed:
             out[i] = SynthesisError(
                 "design_local: Theorem III.3 fails, G_a may not be stabilizable and detectable:\n" + str(report),

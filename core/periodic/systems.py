@@ -284,26 +284,54 @@ def _pbh_failures(Abar: np.ndarray, Mbar: np.ndarray, tol: float) -> list[comple
     directions above 1e-12 of the largest), so that the decision does not
     depend on how Mbar is scaled (a weak actuator is still an actuator); the
     rank of [Abar - lambda I, basis] is then decided at 1e-9 max(1, ||Abar||).
+    The one-pair case of :func:`_pbh_failures_many`.
     """
-    n = Abar.shape[0]
-    if n == 0:
-        return []
-    lams = np.linalg.eigvals(Abar)
-    lams = lams[np.abs(lams) >= 1.0 - tol]
-    if not lams.size:
-        return []
-    if Mbar.size:
+    Abar, Mbar = np.asarray(Abar), np.asarray(Mbar)
+    return _pbh_failures_many(Abar[None], Mbar[None], tol)[0]
+
+
+def _pbh_failures_many(Abar: np.ndarray, Mbar: np.ndarray, tol: float,
+                       lams: np.ndarray | None = None) -> list[list[complex]]:
+    """:func:`_pbh_failures` of each pair (Abar[k], Mbar[k]) of the stacks Abar (K, n, n) and Mbar (K, n, q).
+
+    Every LAPACK call (the eigenvalues, the basis, the norm, the rank decisions) runs on the stacked
+    matrices at once; numpy's stacked calls factor each matrix as alone, so each result is that of the pair
+    alone, bit for bit. ``lams`` (K, n): the eigenvalues of each Abar[k] when the caller has them.
+    """
+    K, n = Abar.shape[0], Abar.shape[1]
+    if n == 0 or K == 0:
+        return [[] for _ in range(K)]
+    lams = np.linalg.eigvals(Abar) if lams is None else lams
+    big = [lam[np.abs(lam) >= 1.0 - tol] for lam in lams]
+    out: list[list[complex]] = [[] for _ in range(K)]
+    if not any(b.size for b in big):
+        return out
+    if Mbar.shape[2]:
         U, sv, _ = np.linalg.svd(Mbar, full_matrices=False)
-        basis = U[:, sv > 1e-12 * sv[0]] if sv.size and sv[0] > 0 else np.zeros((n, 0))
+        bases = [U[k][:, sv[k] > 1e-12 * sv[k, 0]] if sv[k, 0] > 0 else np.zeros((n, 0)) for k in range(K)]
     else:
-        basis = np.zeros((n, 0))
-    scale = max(1.0, np.linalg.norm(Abar, 2))
-    M = np.empty((lams.size, n, n + basis.shape[1]), dtype=complex)  # [Abar - lambda I, basis], one per lambda
-    M[:, :, :n] = Abar
-    M[:, np.arange(n), np.arange(n)] -= lams[:, None]
-    M[:, :, n:] = basis
-    s = np.linalg.svd(M, compute_uv=False)  # (len(lams), n): n <= n + rank
-    return [complex(lam) for lam, sv in zip(lams, s) if sv[n - 1] <= 1e-9 * scale]
+        bases = [np.zeros((n, 0))] * K
+    scale = np.maximum(1.0, np.linalg.norm(Abar, 2, axis=(1, 2)))
+    by_width: dict[int, list[int]] = {}  # one stack of [Abar - lambda I, basis] per basis width
+    for k in range(K):
+        if big[k].size:
+            by_width.setdefault(bases[k].shape[1], []).append(k)
+    diag = np.arange(n)
+    for width, ks in by_width.items():
+        M = np.empty((sum(big[k].size for k in ks), n, n + width), dtype=complex)
+        at = 0
+        for k in ks:
+            rows = slice(at, at + big[k].size)
+            M[rows, :, :n] = Abar[k]
+            M[rows, diag, diag] -= big[k][:, None]
+            M[rows, :, n:] = bases[k]
+            at += big[k].size
+        s = np.linalg.svd(M, compute_uv=False)  # (pairs, n): n <= n + width
+        at = 0
+        for k in ks:
+            out[k] = [complex(lam) for lam, sv in zip(big[k], s[at:at + big[k].size]) if sv[n - 1] <= 1e-9 * scale[k]]
+            at += big[k].size
+    return out
 
 
 def unstabilizable_multipliers(sys: PeriodicSS, tol: float = 1e-9) -> list[complex]:

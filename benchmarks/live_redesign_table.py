@@ -98,10 +98,15 @@ docs/library.md): every step of the fast path runs on arrays stacked over the pl
 serves all of them, and a design family designs its grid points this way (at most
 {BATCH_TICKS} plant-ticks a batch, `core.periodic.riccati.BATCH_TICKS`); each plant's result equals the
 plant solved alone (largest relative difference in the batch row's run:
-{h2['batch']['max_relative_difference_vs_alone']:.1e}). The dashboard's worker sends the
+{h2['batch']['max_relative_difference_vs_alone']:.1e}). Theorem III.3 is checked at the
+grid points together too (`core.multirate.theorem.theorem_iii3s`: their eigenvalues and singular
+values in stacked LAPACK calls, each report the point's alone). The dashboard's worker sends the
 dashboard a summary of the family (grid, norms, trims, Theorem III.3 reports) instead of its
 controllers and fit, which only the worker flies and which were half of a redesign's result through
-the process pool's pipe. The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
+the process pool's pipe. While idle, the worker designs the GPS periods one slider step either side
+of the design on screen (docs/dashboard.md), so that a step of the slider, the common case, flies a
+design already made: the row "once the worker has designed ... while idle"; a period further away is
+designed when asked, the row above it. The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
 row is the helicopter's G_a, which has. Every matrix of the synthesis agrees with dc4841e's to round-off
 (largest relative difference: """ + ", ".join(
         f"{k} {v:.1e}" for k, v in h2["max_relative_difference_vs_baseline"].items()) + f""");

@@ -120,4 +120,8 @@ class StatusPanel:
         self._main = status_text(pub, snap)
         self.status.content = self._text()
         data = strip_data(pub.run, pub.single_run)
+        t_end = float(data[0][-1]) if len(data[0]) else 0.0
+        # the run's span as a fixed x range: an automatic one is kept from the data the page's plot was built
+        # with when its series and data arrive together (seen on new tabs: the strip stuck at 0..1 s for a while)
+        self.strip.scales = {"x": {"time": False, "range": [0.0, max(t_end, 0.02)]}}
         self.strip.series, self.strip.data = STRIP_SERIES[:len(data)], data

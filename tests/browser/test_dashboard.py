@@ -70,6 +70,13 @@ def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
     k = np.searchsorted(pub.run.t, t)
     np.testing.assert_allclose(multi, np.linalg.norm(pub.run.p_E[k], axis=1), rtol=1e-12)
     np.testing.assert_allclose(single, np.linalg.norm(pub.single_run.p_E[k], axis=1), rtol=1e-12)
+    # the page's plot spans the whole flight (its x scale, read from the uPlot chart itself)
+    uuid = dash.status.strip._impl.uuid
+    span = page.wait_for_function("""(uuid) => { const tp = window.__viserTestpoints;
+        const c = tp && tp.uplots && tp.uplots[uuid] && tp.uplots[uuid].chart;
+        return c && c.scales.x.max > 1 ? [c.scales.x.min, c.scales.x.max] : null; }""", arg=uuid,
+                                  timeout=10_000).json_value()
+    assert span == pytest.approx([0.0, float(pub.run.t[-1])], abs=1e-6)
 
 
 def test_position_slider_redesigns(dash, page):

@@ -224,7 +224,7 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
                                                   for k in (-1, 1)]
     assert [dataclasses.replace(a, position_period=design.position_period) for a in ahead] == [design, design]
     n = len(h.progress)
-    h.wait(lambda: all(a in h.d._families for a in ahead), 180, "both neighbours designed ahead")
+    h.wait(lambda: all(h.d.has_family(a) for a in ahead), 180, "both neighbours designed ahead")
     assert not any("grid point" in p for p in h.progress[n:])  # made silently
     for a in ahead:
         pub = h.wait_published(h.state.update_design(position_period=a.position_period), 60)
@@ -252,7 +252,7 @@ def test_a_design_ahead_gives_way_to_a_request():
         pub = h.wait_published(rid, 60)
         assert pub.settings.mission.name == "during"
         assert running <= set(h.d.ahead_cancelled)
-        assert not any(d in h.d._families for d in running)
+        assert not any(h.d.has_family(d) for d in running)
         assert h.d.worker_pids() == pid and not h.d.replaced and h.errors == []
     finally:
         h.stop()

@@ -18,7 +18,7 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
 - after those analyses, still idle, a lane designs ahead the families one GPS-period
   slider step either side of a published design (app.session.state.gps_neighbours),
   silently: a step of the slider then flies a design already made. They give way to
-  any request as the analyses do; a design that fails is not tried again.
+  any request as the analyses do, and one made (or failed) is not designed ahead again.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -61,8 +61,8 @@ HEARTBEAT_TIMEOUT_S = 10.0
 STARTUP_S = 60.0
 #: designs (families) and analyses kept for all sessions together
 FAMILY_CACHE, ANALYSIS_CACHE = 12, 32
-#: designs ahead that failed (not tried again), kept at most
-AHEAD_FAILED = 64
+#: designs made ahead (or failed ahead), not designed ahead again, kept at most
+AHEAD_DONE = 64
 _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
 
 
@@ -185,7 +185,8 @@ class _Lane:
                         self.replace(why)
                         if attempt or owner.stopping:
                             raise JobTimeout(why)
-                        owner._call(self.seat, "notify_error", why + f"; the {what} is run again")
+                        if not quiet:
+                            owner._call(self.seat, "notify_error", why + f"; the {what} is run again")
                         break
             except BrokenProcessPool:
                 if attempt or owner.stopping:
@@ -260,7 +261,9 @@ class Dispatcher:
         self._analysis: OrderedDict[Any, dict | None] = OrderedDict()
         self._analysing: set = set()  # designs a lane analyses now
         self._ahead: set = set()  # designs a lane designs ahead now
-        self._ahead_failed: OrderedDict[Any, str] = OrderedDict()  # designs ahead that failed, and why
+        # designs made ahead -> None, or failed ahead -> why: not designed ahead again (so that designs ahead of
+        # many sessions cannot evict one another from the family cache round after round)
+        self._ahead_done: OrderedDict[Any, str | None] = OrderedDict()
         self._ctx = mp.get_context("spawn")
         self._lanes = [_Lane(self, i) for i in range(int(workers))]
 
@@ -287,9 +290,10 @@ class Dispatcher:
             self.cond.notify_all()
 
     def has_family(self, design: Any) -> bool:
-        """True when ``design``'s family was made (requested, or designed ahead) and is still cached."""
+        """True when ``design``'s family was made, asked for or designed ahead (the worker, or core's disk
+        cache, holds it)."""
         with self.cond:
-            return design in self._families
+            return design in self._families or (design in self._ahead_done and self._ahead_done[design] is None)
 
     @property
     def sessions(self) -> int:
@@ -348,8 +352,12 @@ class Dispatcher:
             pub = seat.state.published
             if seat.serving or pub is None or pub.settings.design not in self._analysis:
                 continue
-            for design in gps_neighbours(pub.settings.design):
-                if design not in self._families and design not in self._ahead and design not in self._ahead_failed:
+            try:
+                near = gps_neighbours(pub.settings.design)
+            except Exception:  # noqa: BLE001 - a lane must not die of a design it was not asked for
+                continue
+            for design in near:
+                if design not in self._families and design not in self._ahead and design not in self._ahead_done:
                     seat.serving = True
                     self._ahead.add(design)
                     return "ahead", seat, design
@@ -430,18 +438,21 @@ class Dispatcher:
             summary = lane.submit(jobs.design_ahead, design, after, what="design ahead", background=True, quiet=True)
         except Cancelled:
             self.ahead_cancelled.append(design)
-        except (MRTrackError, BrokenProcessPool) as exc:
+        except Exception as exc:  # noqa: BLE001 - whatever it was, nobody asked for this design: not tried again
             failed = str(exc) or type(exc).__name__
-        with self.cond:
-            self._ahead.discard(design)
-            if summary is not None and design not in self._families:
-                self._families[design] = summary
-                while len(self._families) > FAMILY_CACHE:
-                    self._families.popitem(last=False)
-            if failed is not None:
-                self._ahead_failed[design] = failed
-                while len(self._ahead_failed) > AHEAD_FAILED:
-                    self._ahead_failed.popitem(last=False)
+        finally:
+            with self.cond:
+                self._ahead.discard(design)
+                if summary is not None or failed is not None:  # made or failed: not designed ahead again
+                    self._ahead_done[design] = failed
+                    while len(self._ahead_done) > AHEAD_DONE:
+                        self._ahead_done.popitem(last=False)
+                if summary is not None and design not in self._families:
+                    # at the cold end of the cache: a design ahead never evicts one that was asked for
+                    self._families[design] = summary
+                    self._families.move_to_end(design, last=False)
+                    while len(self._families) > FAMILY_CACHE:
+                        self._families.popitem(last=False)
 
     def _analyse(self, lane: _Lane, seat: _Seat, design: Any) -> None:
         periods = tuple(round(k * design.base_period, 12) for k in TABLE1_TICKS)

@@ -3,7 +3,8 @@ GUI, and the playback and status blocks above the tabs).
 
 A panel builds its controls in the GUI container it is created in, and:
 
-- its callbacks go through ``host.edit(event, fn)``: ``fn`` validates the browser's value, builds new
+- every callback of its controls goes through ``host.edit(event, fn)`` (the session runs a browser's
+  edits one at a time, in the order their values arrived): ``fn`` validates the browser's value, builds new
   settings and records them (``host.state.request`` / ``update``); an InputError becomes a notification
   to the browser and every panel is written back from the settings in force;
 - ``sync(settings)`` writes its controls from ``settings`` (the server writing: the host ignores the

@@ -39,7 +39,7 @@ class PlaybackPanel:
         self.time_slider.on_update(lambda e: host.edit(e, self._set_time))
         self.show_single.on_update(lambda e: host.edit(e, lambda: host.state.update(
             single_rate=bool(self.show_single.value))))
-        self.show_gps.on_update(lambda e: self.show_gps_fixes())
+        self.show_gps.on_update(lambda e: host.edit(e, self.show_gps_fixes))
         self.exaggerate.on_update(lambda e: host.edit(e, lambda: scene.exaggerate(
             bool(self.exaggerate.value), self.scale_note, host.client if self.follow.value else None)))
 

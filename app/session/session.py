@@ -25,6 +25,7 @@ from contextlib import contextmanager
 from typing import Any, Callable, Iterator
 
 from app.runtime.studies import StudyEvent
+from app.server.guard import check_value
 from app.server.memory import SESSION_BUDGET_BYTES, arrays_nbytes, give_back
 from app.session.analysis_panel import PLOT_HEIGHT, AnalysisPanel
 from app.session.compare import ComparePanel, failure_text
@@ -41,9 +42,11 @@ from app.view.scene import SceneView
 from core.errors import MRTrackError
 from core.flight.mission import check_ticks
 
-#: a browser value kept for its callback this long at most [s] (the callback runs within milliseconds; a value
-#: viser applied without one, because a server write had set the same value in between, is not kept for ever)
-ARRIVED_S = 5.0
+#: a browser value kept for its callback this long at most [s]: the callback runs within milliseconds, but a
+#: value viser applied without one (a server write set the same value in between) must not stay for ever
+ARRIVED_S = 30.0
+#: an edit waits this long at most for the edits of values that arrived before its own [s]
+ARRIVED_WAIT_S = 2.0
 
 
 class Session:
@@ -56,10 +59,13 @@ class Session:
         self.export_dir = host.export_dir
         self.state = host.dispatcher.new_state(settings)
         self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
-        # the browser's callbacks and the write-backs of the controls, one at a time (edit, sync_gui)
+        # the browser's callbacks and the write-backs of the controls, one at a time (edit, sync_gui), the
+        # callbacks in the order their values arrived (_edit_turn: a condition on the same lock)
         self._edit_lock = threading.RLock()
-        # control uuid -> (handle, value, arrival time) of browser values whose callback has not run yet
-        self._arrived: dict[str, tuple[Any, Any, float]] = {}
+        self._edit_turn = threading.Condition(self._edit_lock)
+        # control uuid -> (handle, value, arrival time, arrival number) of browser values whose callback has not run
+        self._arrived: dict[str, tuple[Any, Any, float, int]] = {}
+        self._arrived_seq = 0
         self._arrived_lock = threading.Lock()
         self._publish_lock = threading.Lock()
         self.published_count = 0
@@ -168,18 +174,22 @@ class Session:
         the last accepted settings.
 
         viser runs a browser's callbacks on a pool of threads, after it has set the control to the new
-        value: a browser's edits therefore run one at a time, with the write-backs (:meth:`sync_gui`), and
-        each first restores its control to the value its browser sent (:meth:`arrived`), which a
-        write-back of an earlier edit may have overwritten meanwhile. A server write outside
-        :meth:`writing` (the playback clock, a new run's time range) runs its callback as before."""
+        value. A browser's edits therefore run one at a time, with the write-backs (:meth:`sync_gui`), in
+        the order their values arrived (:meth:`arrived` numbers them on viser's event loop), and each
+        first puts its control back at the value its browser sent, which a write-back of an earlier edit
+        may have overwritten meanwhile. A server write outside :meth:`writing` (the playback clock, a new
+        run's time range) runs its callback as before."""
         if getattr(self._local, "syncing", False) or self.closed:
             return
         if getattr(event, "client", None) is None:  # the server's own write, on its own thread
             self._run_edit(event, fn)
             return
-        with self._edit_lock:
+        with self._edit_turn:
             self._take_arrived(getattr(event, "target", None))
-            self._run_edit(event, fn)
+            try:
+                self._run_edit(event, fn)
+            finally:
+                self._edit_turn.notify_all()
 
     def _run_edit(self, event, fn: Callable[[], Any]) -> None:
         try:
@@ -194,33 +204,59 @@ class Session:
 
     def arrived(self, handle: Any, value: Any) -> None:
         """The browser's ``value`` for ``handle`` (checked by app.server.guard), on viser's event loop just
-        before viser applies it: kept until that control's callback runs (:meth:`edit`). A value equal to
-        the control's is none (viser runs no callback for it); a button has no value."""
+        before viser applies it: kept, numbered in arrival order, until that control's callback runs
+        (:meth:`edit`). Only a change viser will call back for is kept: a control with a callback (every
+        callback goes through :meth:`edit`), not a button, and a value that differs from the control's
+        once cast to its type as viser casts it."""
         impl = getattr(handle, "_impl", None)
-        if impl is None or getattr(impl, "is_button", False):
+        if impl is None or getattr(impl, "is_button", False) or not getattr(impl, "update_cb", None):
             return
         try:
-            same = bool(impl.value == value)
+            current = impl.value
+            if isinstance(current, tuple):
+                value = tuple(type(current[0])(x) for x in value) if current else tuple(value)
+            else:
+                value = type(current)(value)
+            if current == value:
+                return
         except (TypeError, ValueError):
-            same = False
-        if same:
-            return
+            return  # viser's own cast fails on it: no callback comes
         with self._arrived_lock:
-            self._arrived[impl.uuid] = (handle, value, time.monotonic())
+            self._arrived_seq += 1
+            self._arrived[impl.uuid] = (handle, value, time.monotonic(), self._arrived_seq)
 
     def _take_arrived(self, handle: Any) -> None:
-        """``handle`` back at the value its browser sent, when a write-back overwrote it (its callback reads it)."""
+        """Wait (under the edit lock, at most ARRIVED_WAIT_S) until the values that arrived before this
+        control's have been taken by their edits, then put ``handle`` back at the value its browser sent
+        when a write-back overwrote it (its callback reads it)."""
         impl = getattr(handle, "_impl", None)
+        if impl is None:
+            return
         with self._arrived_lock:
-            entry = self._arrived.pop(impl.uuid, None) if impl is not None else None
+            mine = self._arrived.get(impl.uuid)
+        if mine is None:
+            return
+
+        def first() -> bool:
+            with self._arrived_lock:
+                entry = self._arrived.get(impl.uuid)
+                seq = mine[3] if entry is None else entry[3]
+                return not any(e[3] < seq for e in self._arrived.values())
+
+        self._edit_turn.wait_for(first, ARRIVED_WAIT_S)
+        with self._arrived_lock:
+            entry = self._arrived.pop(impl.uuid, None)
         if entry is not None:
             self._put_back([entry])
 
-    def _put_back(self, entries: list[tuple[Any, Any, float]]) -> None:
+    def _put_back(self, entries: list[tuple]) -> None:
+        """Each (handle, value, ...) of ``entries``: the control back at the browser's value, unless the
+        control no longer offers it (its options or range changed since: app.server.guard.check_value)."""
         with self.writing():
-            for handle, value, _ in entries:
-                if not handle._impl.removed and handle.value != value:
-                    handle.value = value
+            for handle, value, *_ in entries:
+                if handle._impl.removed or handle.value == value or check_value(handle, value)[1] is not None:
+                    continue
+                handle.value = value
 
     @contextmanager
     def writing(self) -> Iterator[None]:
@@ -240,7 +276,7 @@ class Session:
                     panel.sync(s)
             now = time.monotonic()
             with self._arrived_lock:
-                for uuid in [u for u, (_, _, t) in self._arrived.items() if now - t > ARRIVED_S]:
+                for uuid in [u for u, e in self._arrived.items() if now - e[2] > ARRIVED_S]:
                     del self._arrived[uuid]
                 pending = list(self._arrived.values())
             self._put_back(pending)

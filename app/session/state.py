@@ -11,6 +11,7 @@ bookkeeping the background dispatcher needs; GUI callbacks only call
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import threading
 import time
@@ -172,6 +173,7 @@ class Settings:
         return self.design.single_rate()
 
 
+@functools.lru_cache(maxsize=64)  # the dispatcher asks on every idle round, for each session's design
 def gps_neighbours(design: Any) -> tuple[Any, ...]:
     """The designs one GPS-period slider step either side of ``design`` (the slider steps by the base tick;
     each period rounded as app.session.sensors_panel.position_period_of rounds the slider's), within

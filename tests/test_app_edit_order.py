@@ -1,0 +1,117 @@
+"""A browser's edits against viser's threads: each runs on the value its browser sent, in the order the
+values arrived, whatever write-back of an earlier edit is under way (app.session.Session.edit)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from tests.servers import running_dashboard, session_of, wait_until
+from tests.viser_wire import RawClient
+
+pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    for host in running_dashboard(tmp_path_factory.mktemp("exports")):
+        c, session = session_of(host, lambda host=host: RawClient(host.port))
+        c.session = session
+        c.pump(1.0)
+        yield c
+        c.close()
+
+
+def _choose(client, label: str, value: str) -> int:
+    n = len(client.messages)
+    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiDropdownMessage", label), updates={"value": value})
+    return n
+
+
+def _ramp(client) -> None:
+    dash = client.session
+    if dash.state.requested.mission.name != "paper-ramp":
+        _choose(client, "built-in mission", "paper-ramp")
+        wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "paper-ramp taken")
+    client.pump(0.3)
+
+
+def test_a_second_choice_sent_while_the_first_is_written_back_is_taken(client, monkeypatch):
+    """Two choices in one dropdown in quick succession. viser sets the control to the browser's value when
+    the message arrives and runs its callback later, on a thread of its own: the server's write-back of
+    the first choice (its sync of every control) must not overwrite the second before that callback reads
+    it. Slowed here so that the write-back falls between the second's arrival and its callback."""
+    import time
+
+    from app.session import mission_panel
+
+    dash = client.session
+    if dash.state.requested.mission.name != "paper-ramp":
+        _choose(client, "built-in mission", "paper-ramp")
+        wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "paper-ramp taken")
+    client.pump(0.3)
+    choose, fields, marks = dash.mission._choose_mission, mission_panel.segment_fields, {}
+
+    def late_choice():  # the callback reads the dropdown 0.5 s after its value arrived
+        time.sleep(0.5)
+        choose()
+
+    def slow_fields(*args):  # the write-back: 0.3 s from its start to the dropdown's write
+        marks.setdefault("sync", time.monotonic())
+        time.sleep(0.3)
+        return fields(*args)
+
+    monkeypatch.setattr(dash.mission, "_choose_mission", late_choice)
+    monkeypatch.setattr(mission_panel, "segment_fields", slow_fields)
+    _choose(client, "built-in mission", "paper-helix")
+    wait_until(lambda: "sync" in marks, 20, "the write-back of paper-helix under way")
+    _choose(client, "built-in mission", "paper-ramp")  # arrives before the write-back's dropdown write
+    wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "the second choice taken",
+               lambda: f" (requested: {dash.state.requested.mission.name}, dropdown: {dash.mission.builtin.value})")
+    with dash._edit_lock:  # its edit, and its write-back, done
+        assert dash.mission.builtin.value == "paper-ramp"
+    client.pump(0.3)
+
+
+def test_edits_run_in_the_order_their_values_arrived(client, monkeypatch):
+    """A mission chosen, then its design speed typed. The mission's callback thread is held back 0.3 s
+    (viser's thread pool, wrapped here), so the speed's callback reaches the session first: it must wait
+    for the mission's, which came first, and then edit that mission (run the other way round, the
+    speed would edit the old mission and be lost when the new one is taken)."""
+    dash = client.session
+    _ramp(client)
+    executor = dash.client.gui._thread_executor
+    submit, dropdown = executor.submit, dash.mission.builtin
+
+    def late_submit(fn, *args, **kwargs):  # the dropdown's callbacks start 0.3 s late
+        if args and getattr(args[0], "target", None) is dropdown:
+            inner = fn
+            fn = lambda *a, **k: (time.sleep(0.3), inner(*a, **k))[1]  # noqa: E731
+        return submit(fn, *args, **kwargs)
+
+    monkeypatch.setattr(executor, "submit", late_submit)
+    _choose(client, "built-in mission", "paper-helix")
+    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiNumberMessage", "design speed [m/s]"),
+                updates={"value": 2.5})
+    wait_until(lambda: dash.state.requested.mission.name.startswith("paper-helix"), 20, "the mission taken")
+    wait_until(lambda: dash.state.requested.mission.design_speed == 2.5, 20, "the speed taken after it",
+               lambda: f" (requested: {dash.state.requested.mission.name}, {dash.state.requested.mission.design_speed})")
+    with dash._edit_lock:
+        assert dash.state.requested.mission.name.startswith("paper-helix")
+        assert dash.mission.design_speed.value == 2.5 and not dash._arrived
+
+
+def test_a_value_viser_casts_to_the_current_one_is_not_kept(client):
+    """The seed box holds an int: 0.4 sent for seed 0 is cast to 0 by viser, which then runs no callback;
+    the session must not keep 0.4 to put back on a later write-back."""
+    dash = client.session
+    client.pump(0.3)
+    seed = int(dash.sensors.seed.value)
+    uuid = client.uuid_of("GuiNumberMessage", "seed")
+    assert uuid == dash.sensors.seed._impl.uuid
+    n = len(client.messages)
+    client.send("GuiUpdateMessage", uuid=uuid, updates={"value": seed + 0.4})
+    client.pump(0.5)
+    assert not any("Refused" in t for t in client.notifications(n))  # the guard took it: viser cast it
+    assert uuid not in dash._arrived and dash.state.requested.seed == seed

@@ -38,3 +38,12 @@ def browser():
             b.close()
     finally:
         pw.stop()
+
+
+@pytest.fixture(scope="module")
+def raw_client(tmp_path_factory):
+    """A dashboard of the test module's own and a raw websocket client with its session
+    (tests.servers.raw_client_session): the client's ``session`` is the server side."""
+    from tests.servers import raw_client_session
+
+    yield from raw_client_session(tmp_path_factory.mktemp("exports"))

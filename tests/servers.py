@@ -50,3 +50,18 @@ def wait_until(cond, timeout: float, what: str, detail=lambda: ""):
             return v
         time.sleep(0.05)
     raise AssertionError(f"not within {timeout} s: {what}{detail()}")
+
+
+def raw_client_session(export_dir) -> Iterator:
+    """A started dashboard (:func:`running_dashboard`) and one raw websocket client (tests.viser_wire.RawClient)
+    whose session has its first result, as ``client.session``; closed and stopped afterwards."""
+    from tests.viser_wire import RawClient
+
+    for host in running_dashboard(export_dir):
+        client, session = session_of(host, lambda host=host: RawClient(host.port))
+        client.session = session
+        client.pump(1.0)
+        try:
+            yield client
+        finally:
+            client.close()

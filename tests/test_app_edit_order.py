@@ -7,32 +7,20 @@ import time
 
 import pytest
 
-from tests.servers import running_dashboard, session_of, wait_until
-from tests.viser_wire import RawClient
+from tests.servers import wait_until
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
 
 
 @pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    for host in running_dashboard(tmp_path_factory.mktemp("exports")):
-        c, session = session_of(host, lambda host=host: RawClient(host.port))
-        c.session = session
-        c.pump(1.0)
-        yield c
-        c.close()
-
-
-def _choose(client, label: str, value: str) -> int:
-    n = len(client.messages)
-    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiDropdownMessage", label), updates={"value": value})
-    return n
+def client(raw_client):
+    return raw_client
 
 
 def _ramp(client) -> None:
     dash = client.session
     if dash.state.requested.mission.name != "paper-ramp":
-        _choose(client, "built-in mission", "paper-ramp")
+        client.choose("built-in mission", "paper-ramp")
         wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "paper-ramp taken")
     client.pump(0.3)
 
@@ -48,7 +36,7 @@ def test_a_second_choice_sent_while_the_first_is_written_back_is_taken(client, m
 
     dash = client.session
     if dash.state.requested.mission.name != "paper-ramp":
-        _choose(client, "built-in mission", "paper-ramp")
+        client.choose("built-in mission", "paper-ramp")
         wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "paper-ramp taken")
     client.pump(0.3)
     choose, fields, marks = dash.mission._choose_mission, mission_panel.segment_fields, {}
@@ -64,9 +52,9 @@ def test_a_second_choice_sent_while_the_first_is_written_back_is_taken(client, m
 
     monkeypatch.setattr(dash.mission, "_choose_mission", late_choice)
     monkeypatch.setattr(mission_panel, "segment_fields", slow_fields)
-    _choose(client, "built-in mission", "paper-helix")
+    client.choose("built-in mission", "paper-helix")
     wait_until(lambda: "sync" in marks, 20, "the write-back of paper-helix under way")
-    _choose(client, "built-in mission", "paper-ramp")  # arrives before the write-back's dropdown write
+    client.choose("built-in mission", "paper-ramp")  # arrives before the write-back's dropdown write
     wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "the second choice taken",
                lambda: f" (requested: {dash.state.requested.mission.name}, dropdown: {dash.mission.builtin.value})")
     with dash._edit_lock:  # its edit, and its write-back, done
@@ -91,7 +79,7 @@ def test_edits_run_in_the_order_their_values_arrived(client, monkeypatch):
         return submit(fn, *args, **kwargs)
 
     monkeypatch.setattr(executor, "submit", late_submit)
-    _choose(client, "built-in mission", "paper-helix")
+    client.choose("built-in mission", "paper-helix")
     client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiNumberMessage", "design speed [m/s]"),
                 updates={"value": 2.5})
     wait_until(lambda: dash.state.requested.mission.name.startswith("paper-helix"), 20, "the mission taken")

@@ -5,26 +5,14 @@ from __future__ import annotations
 import pytest
 
 from core.rotorcraft.presets import load_weights, preset_names
-from tests.servers import running_dashboard, session_of, wait_until
-from tests.viser_wire import RawClient
+from tests.servers import wait_until
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
 
 
 @pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    for host in running_dashboard(tmp_path_factory.mktemp("exports")):
-        c, session = session_of(host, lambda host=host: RawClient(host.port))
-        c.session = session
-        c.pump(1.0)
-        yield c
-        c.close()
-
-
-def _choose(client, label: str, value: str) -> int:
-    n = len(client.messages)
-    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiDropdownMessage", label), updates={"value": value})
-    return n
+def client(raw_client):
+    return raw_client
 
 
 def test_every_shipped_preset_is_offered(client):
@@ -34,17 +22,17 @@ def test_every_shipped_preset_is_offered(client):
 
 def test_choosing_paper_helix_suggests_its_preset_once_and_not_when_it_is_in_use(client):
     dash = client.session
-    n = _choose(client, "built-in mission", "paper-helix")
+    n = client.choose("built-in mission", "paper-helix")
     wait_until(lambda: dash.state.requested.mission.name == "paper-helix", 20, "the mission taken")
     client.pump(0.5)
     notes = client.notifications(n)
     assert any("Preset 'paper-helix' suggested" in t and "weight preset 'paper-helix'" in t for t in notes), notes
     # taken: the weights are the preset's, and going back and forth suggests nothing more
-    _choose(client, "weight preset", "paper-helix")
+    client.choose("weight preset", "paper-helix")
     wait_until(lambda: dash.state.requested.design.weights == load_weights("paper-helix"), 20, "the preset taken")
-    _choose(client, "built-in mission", "paper-ramp")
+    client.choose("built-in mission", "paper-ramp")
     wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "paper-ramp taken")
-    n = _choose(client, "built-in mission", "paper-helix")
+    n = client.choose("built-in mission", "paper-helix")
     wait_until(lambda: dash.state.requested.mission.name == "paper-helix", 20, "paper-helix taken again")
     client.pump(0.5)
     assert not any("suggested" in t for t in client.notifications(n))

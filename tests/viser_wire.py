@@ -33,6 +33,13 @@ class RawClient:
     def send(self, type: str, **fields) -> None:
         self.ws.send(msgspec.msgpack.encode({"type": type, **fields}))
 
+    def choose(self, label: str, value: str) -> int:
+        """Send ``value`` for the dropdown labelled ``label``; returns the message count before (for
+        :meth:`notifications` since then)."""
+        n = len(self.messages)
+        self.send("GuiUpdateMessage", uuid=self.uuid_of("GuiDropdownMessage", label), updates={"value": value})
+        return n
+
     def pump(self, seconds: float) -> list[dict]:
         """Read and decode what the server sends for ``seconds``; returns the new messages."""
         new: list[dict] = []

@@ -293,7 +293,7 @@ class Dispatcher:
         """True when ``design``'s family was made, asked for or designed ahead (the worker, or core's disk
         cache, holds it)."""
         with self.cond:
-            return design in self._families or (design in self._ahead_done and self._ahead_done[design] is None)
+            return design in self._families or self._ahead_done.get(design, "failed") is None
 
     @property
     def sessions(self) -> int:

@@ -22,7 +22,7 @@ import threading
 import time
 import weakref
 from contextlib import contextmanager
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, NamedTuple
 
 from app.runtime.studies import StudyEvent
 from app.server.guard import check_value
@@ -49,6 +49,15 @@ ARRIVED_S = 30.0
 ARRIVED_WAIT_S = 2.0
 
 
+class _Arrived(NamedTuple):
+    """A browser's value for a control whose callback has not run yet (Session.arrived)."""
+
+    handle: Any
+    value: Any
+    at: float  # time.monotonic() of its arrival
+    seq: int  # its number in arrival order
+
+
 class Session:
     """One browser tab: its settings, result, panels, scene and camera (module docstring)."""
 
@@ -63,8 +72,8 @@ class Session:
         # callbacks in the order their values arrived (_edit_turn: a condition on the same lock)
         self._edit_lock = threading.RLock()
         self._edit_turn = threading.Condition(self._edit_lock)
-        # control uuid -> (handle, value, arrival time, arrival number) of browser values whose callback has not run
-        self._arrived: dict[str, tuple[Any, Any, float, int]] = {}
+        # control uuid -> the browser's value whose callback has not run yet
+        self._arrived: dict[str, _Arrived] = {}
         self._arrived_seq = 0
         self._arrived_lock = threading.Lock()
         self._publish_lock = threading.Lock()
@@ -223,7 +232,7 @@ class Session:
             return  # viser's own cast fails on it: no callback comes
         with self._arrived_lock:
             self._arrived_seq += 1
-            self._arrived[impl.uuid] = (handle, value, time.monotonic(), self._arrived_seq)
+            self._arrived[impl.uuid] = _Arrived(handle, value, time.monotonic(), self._arrived_seq)
 
     def _take_arrived(self, handle: Any) -> None:
         """Wait (under the edit lock, at most ARRIVED_WAIT_S) until the values that arrived before this
@@ -240,8 +249,8 @@ class Session:
         def first() -> bool:
             with self._arrived_lock:
                 entry = self._arrived.get(impl.uuid)
-                seq = mine[3] if entry is None else entry[3]
-                return not any(e[3] < seq for e in self._arrived.values())
+                seq = (mine if entry is None else entry).seq
+                return not any(e.seq < seq for e in self._arrived.values())
 
         self._edit_turn.wait_for(first, ARRIVED_WAIT_S)
         with self._arrived_lock:
@@ -249,14 +258,14 @@ class Session:
         if entry is not None:
             self._put_back([entry])
 
-    def _put_back(self, entries: list[tuple]) -> None:
-        """Each (handle, value, ...) of ``entries``: the control back at the browser's value, unless the
-        control no longer offers it (its options or range changed since: app.server.guard.check_value)."""
+    def _put_back(self, entries: list[_Arrived]) -> None:
+        """Each control of ``entries`` back at its browser's value, unless the control no longer offers it
+        (its options or range changed since: app.server.guard.check_value)."""
         with self.writing():
-            for handle, value, *_ in entries:
-                if handle._impl.removed or handle.value == value or check_value(handle, value)[1] is not None:
+            for e in entries:
+                if e.handle._impl.removed or e.handle.value == e.value or check_value(e.handle, e.value)[1] is not None:
                     continue
-                handle.value = value
+                e.handle.value = e.value
 
     @contextmanager
     def writing(self) -> Iterator[None]:
@@ -276,7 +285,7 @@ class Session:
                     panel.sync(s)
             now = time.monotonic()
             with self._arrived_lock:
-                for uuid in [u for u, e in self._arrived.items() if now - e[2] > ARRIVED_S]:
+                for uuid in [u for u, e in self._arrived.items() if now - e.at > ARRIVED_S]:
                     del self._arrived[uuid]
                 pending = list(self._arrived.values())
             self._put_back(pending)

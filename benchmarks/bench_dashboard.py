@@ -156,8 +156,8 @@ def main() -> int:
     from playwright.sync_api import sync_playwright
 
     from app.server.dashboard import Dashboard
+    from app.session.neighbours import gps_neighbours
     from app.session.session import Session
-    from app.session.state import gps_neighbours
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock

@@ -211,8 +211,8 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
     """Idle after its analyses, the lane designs the GPS periods one slider step either side of the design
     on screen, without a word to the session; a step then flies that design at once. The families are
     those core designs for the same configurations here (no cache)."""
+    from app.session.neighbours import gps_neighbours
     from app.session.sensors_panel import position_period_of
-    from app.session.state import gps_neighbours
     from core.rotorcraft.design import design_family
 
     h = harness
@@ -232,6 +232,39 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
         want = design_family(a, cache=False)
         np.testing.assert_allclose(pub.family.norms, want.norms, rtol=1e-12)
         np.testing.assert_array_equal(pub.family.alphas, want.alphas)
+    assert h.errors == []
+
+
+@pytest.mark.parametrize("harness", [{"analyses": True}], indirect=True)
+def test_the_next_step_of_the_weight_slider_just_moved_is_designed_ahead_with_its_twin(harness):
+    """After a step of a weight slider, the lane designs ahead the next step of that slider (the one back is
+    the design before), with the single-rate twin the session flies beside it; that step then flies both
+    at once. Each family equals core's design of the same configuration (no cache)."""
+    from app.session.neighbours import SLIDERS
+    from app.session.weights_panel import LOG_STEP, slider_exponent, with_slider
+    from core.rotorcraft.design import design_family
+
+    h = harness
+    assert h.state.requested.single_rate
+    spec = next(s for s in SLIDERS if s.field == "input_rate" and s.channels == (0,))
+    w0 = h.state.requested.design.weights
+    e0 = slider_exponent(spec, w0)
+    # the browser's slider sends a float one step on: the panel's callback rounds it to the grid
+    moved = h.state.update_design(weights=with_slider(spec, w0, e0 + LOG_STEP + 1e-13))
+    pub = h.wait_published(moved, 90)
+    assert pub.designed
+    nxt = dataclasses.replace(pub.settings.design, weights=with_slider(spec, pub.settings.design.weights,
+                                                                       e0 + 2 * LOG_STEP - 1e-13))
+    n = len(h.progress)
+    h.wait(lambda: h.d.has_family(nxt) and h.d.has_family(nxt.single_rate()), 240,
+           "the next step and its twin designed ahead")
+    assert not any("grid point" in p for p in h.progress[n:])  # made silently
+    pub = h.wait_published(h.state.update_design(weights=nxt.weights), 60)
+    assert pub.settings.design == nxt and not pub.designed  # both families made ahead: flown at once
+    assert pub.single_run is not None and pub.run.status == "ok"
+    want = design_family(nxt, cache=False)
+    np.testing.assert_allclose(pub.family.norms, want.norms, rtol=1e-12)
+    np.testing.assert_array_equal(pub.family.alphas, want.alphas)
     assert h.errors == []
 
 

@@ -29,7 +29,10 @@ _newest = None  # multiprocessing RawValue("q"): the newest request id
 _beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
 HEARTBEAT_S = 0.2
 _families: OrderedDict[Any, tuple[Any, Any]] = OrderedDict()
-_CACHE = 6
+#: families kept in this process (about 3 MB each at the paper's size): the pair on screen, the two GPS steps
+#: and the two weight steps with their twins designed ahead (app.runtime.worker); older ones reload from
+#: core's disk cache (about 20 ms)
+_CACHE = 8
 #: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
 _runs: OrderedDict[Any, Any] = OrderedDict()
@@ -224,7 +227,7 @@ def run_job(job: Job) -> JobResult:
 
 def design_ahead(config: Any, after: int = -1) -> FamilySummary:
     """Design ``config``'s family (or take it from the caches) before any request asks for it: the
-    dispatcher's idle-time design of the GPS period one slider step away. Stops (Cancelled) after any grid
+    dispatcher's idle-time design of a slider step away (app.session.neighbours). Stops (Cancelled) after any grid
     point when a request newer than ``after`` arrives."""
     fam, _ = _family(after, config, 0.0, 1.0)
     return FamilySummary.of(fam)

@@ -16,9 +16,11 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
   every session showing that design; they give way (cancelled between their
   steps, run again later) as soon as any session's request waits;
 - after those analyses, still idle, a lane designs ahead the families one GPS-period
-  slider step either side of a published design (app.session.state.gps_neighbours),
-  silently: a step of the slider then flies a design already made. They give way to
-  any request as the analyses do, and one made (or failed) is not designed ahead again.
+  slider step either side of a published design, then one step either side of the
+  weight slider that moved last (app.session.neighbours.design_neighbours), each with
+  its single-rate twin when the session flies one, silently: such a step then flies
+  designs already made. They give way to any request as the analyses do, and one made
+  (or failed) is not designed ahead again.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -36,6 +38,7 @@ notification and the request is run again on the new one.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import itertools
 import multiprocessing as mp
 import queue as queue_mod
@@ -48,7 +51,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from app.runtime import jobs, process_pool
-from app.session.state import AppState, Published, Settings, gps_neighbours
+from app.session.neighbours import design_neighbours
+from app.session.state import AppState, Published, Settings
 from core.errors import Cancelled, MRTrackError
 
 TABLE1_TICKS = (1, 2, 5, 10, 20)  # position period in base ticks (paper Table 1: 0.02 ... 0.4 s)
@@ -64,6 +68,22 @@ FAMILY_CACHE, ANALYSIS_CACHE = 12, 32
 #: designs made ahead (or failed ahead), not designed ahead again, kept at most
 AHEAD_DONE = 64
 _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
+
+
+@functools.lru_cache(maxsize=64)  # asked on every idle round, for each session
+def _ahead_designs(settings: Settings, moved: tuple[Any, Any] | None) -> tuple[Any, ...]:
+    """The families to design ahead for a session showing ``settings``: the neighbours of its design
+    (app.session.neighbours.design_neighbours; ``moved`` the seat's last design change, if it led to this
+    design), each followed by its single-rate twin when the session flies one (a weight step needs both;
+    a GPS step's twin is the one on screen)."""
+    design = settings.design
+    previous = moved[0] if moved is not None and moved[1] == design else None
+    out: list[Any] = []
+    for near in design_neighbours(design, previous):
+        out.append(near)
+        if settings.single_rate:
+            out.append(near.single_rate())
+    return tuple(d for d in dict.fromkeys(out) if d != design and d != settings.single_rate_design())
 
 
 class JobTimeout(MRTrackError):
@@ -90,6 +110,9 @@ class _Seat:
     handled: int = 0  # the newest request id a lane took
     serving: bool = False  # a lane runs a job or an analysis for it
     detached: bool = False
+    # (the design published before, the design published now) when the last publish changed the design:
+    # which weight slider moved, for the designs ahead (app.session.neighbours)
+    moved: tuple[Any, Any] | None = None
 
 
 class _Lane:
@@ -344,8 +367,8 @@ class Dispatcher:
             return self._next_ahead()
 
     def _next_ahead(self) -> tuple[str, _Seat, Any] | None:
-        """A family to design ahead (under cond): a GPS-period neighbour of a published design whose analyses
-        are done, not designed, not under way and not failed before."""
+        """A family to design ahead (under cond): a neighbour of a published design whose analyses are done
+        (:func:`_ahead_designs`), not designed, not under way and not failed before."""
         if not self.design_ahead:
             return None
         for seat in sorted(self._seats.values(), key=lambda s: s.order):
@@ -353,7 +376,7 @@ class Dispatcher:
             if seat.serving or pub is None or pub.settings.design not in self._analysis:
                 continue
             try:
-                near = gps_neighbours(pub.settings.design)
+                near = _ahead_designs(pub.settings, seat.moved)
             except Exception:  # noqa: BLE001 - a lane must not die of a design it was not asked for
                 continue
             for design in near:
@@ -419,8 +442,12 @@ class Dispatcher:
             while len(self._families) > FAMILY_CACHE:
                 self._families.popitem(last=False)
             analysis = self._analysis.get(settings.design)
-        if req_id != self._latest_id(seat):
-            return  # stale: a newer request is waiting
+        with self.cond:
+            if req_id != seat.state.request_id:
+                return  # stale: a newer request is waiting
+            shown = seat.state.published
+            if shown is not None and shown.settings.design != settings.design:
+                seat.moved = (shown.settings.design, settings.design)
         self._call(seat, "publish", Published(
             request_id=req_id, settings=settings, family=fam, run=res.run, single_run=res.single_run,
             # a family the sessions had already (another lane's worker loaded it from core's disk cache) is no redesign

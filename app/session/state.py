@@ -11,7 +11,6 @@ bookkeeping the background dispatcher needs; GUI callbacks only call
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import threading
 import time
@@ -171,25 +170,6 @@ class Settings:
     def single_rate_design(self) -> Any:
         """The comparison design: every channel, position included, sampled at the base tick."""
         return self.design.single_rate()
-
-
-@functools.lru_cache(maxsize=64)  # the dispatcher asks on every idle round, for each session's design
-def gps_neighbours(design: Any) -> tuple[Any, ...]:
-    """The designs one GPS-period slider step either side of ``design`` (the slider steps by the base tick;
-    each period rounded as app.session.sensors_panel.position_period_of rounds the slider's), within
-    LIMITS["position_ticks"] and the design limits: what the dispatcher designs ahead while it is idle, so
-    that a step of the slider finds its design made."""
-    base = design.base_period
-    ticks = round(design.position_period / base)
-    lo, hi = LIMITS["position_ticks"]
-    out = []
-    for k in (ticks - 1, ticks + 1):
-        if lo <= k <= hi:
-            try:
-                out.append(dataclasses.replace(design, position_period=round(k * base, 12)))
-            except InputError:  # past the design limits (core.limits): no design to make ahead
-                pass
-    return tuple(out)
 
 
 @dataclass

@@ -14,7 +14,10 @@ batch, and a MutationObserver sees the status's result number change.
   dispatcher has designed the periods either side while idle (app.runtime.worker): the
   step flies a design already made;
 - mission only: one step of the first segment's duration (design cached), so
-  only the simulation runs.
+  only the simulation runs;
+- weight step (after the studies): on each of ``--repeats`` weight sliders, one step (the
+  multi-rate and the single-rate family designed), then, once the dispatcher has designed the
+  next step of that slider and its twin ahead, that step.
 
 - pin / overlay toggle (issue #15): a click on "pin as baseline", then on "show baseline"
   (off, on), until the page's metrics table gains or loses its "current - baseline" column:
@@ -75,6 +78,34 @@ STEP_JS = """async (el, key) => {
 }"""
 
 
+# One step of a viser multi-slider (`el`, its box; it has no keyboard steps and sends its value on each
+# mouse move of a held thumb): the thumb pressed, then, once the page listens for the drag, one mouse move
+# to the position of `target` on the track [lo, hi], released. Resolves with the ms from that move (when
+# the value is sent) until #result changes.
+DRAG_STEP_JS = """async (el, [target, lo, hi]) => {
+    const res = document.getElementById('result');
+    const before = res.textContent;
+    const track = el.querySelector('.multi-slider-track-container');
+    const thumb = el.querySelector('.multi-slider-thumb');
+    const rect = track.getBoundingClientRect(), tr = thumb.getBoundingClientRect();
+    const y = tr.top + tr.height / 2;
+    thumb.dispatchEvent(new MouseEvent('mousedown', {bubbles: true, clientX: tr.left + tr.width / 2, clientY: y}));
+    await new Promise(r => setTimeout(r, 100));  // React's effect adds the document's drag listeners
+    let t0 = 0;
+    const done = new Promise(resolve => {
+        const obs = new MutationObserver(() => {
+            const r = document.getElementById('result');
+            if (r && r.textContent !== before) { obs.disconnect(); resolve(performance.now() - t0); }
+        });
+        obs.observe(document.body, {subtree: true, childList: true, characterData: true});
+    });
+    t0 = performance.now();
+    const x = rect.left + (target - lo) / (hi - lo) * rect.width;
+    document.dispatchEvent(new MouseEvent('mousemove', {bubbles: true, clientX: x, clientY: y}));
+    document.dispatchEvent(new MouseEvent('mouseup', {bubbles: true, clientX: x, clientY: y}));
+    return await done;
+}"""
+
 # Click `el` and resolve with the ms until the page text has passed through `steps` in order:
 # [text, want] pairs, want = true for "has text", false for "lacks it".
 CLICK_UNTIL_JS = """async (el, steps) => {
@@ -98,6 +129,11 @@ CLICK_UNTIL_JS = """async (el, steps) => {
 # observer does not see; polled every animation frame)
 SHOWN_JS = """([id, text]) => { const e = document.getElementById(id);
     return e !== null && e.offsetParent !== null && e.textContent.includes(text); }"""
+
+
+#: the weight sliders stepped (labels as on the Design tab; each one moved once, then once more)
+WEIGHT_SLIDERS = ("collective theta_0", "longitudinal cyclic theta_1s", "lateral cyclic theta_1c",
+                  "tail collective theta_0t", "attitude weight lambda_e")
 
 
 def free_port() -> int:
@@ -156,8 +192,9 @@ def main() -> int:
     from playwright.sync_api import sync_playwright
 
     from app.server.dashboard import Dashboard
-    from app.session.neighbours import gps_neighbours
+    from app.session.neighbours import SLIDERS, gps_neighbours, weight_neighbours
     from app.session.session import Session
+    from app.session.weights_panel import LOG_STEP, slider_exponent
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock
@@ -317,6 +354,37 @@ def main() -> int:
             res = dash.study.result
             assert len(res["rows"]) == 7 and res["weights"]["state"][6] == 3.0
             study_new = {"browser_ms": ms, "core_sweep_s": res["seconds"]}
+
+            # weight-slider steps (after the studies, which they would otherwise give new designs): on each of
+            # `repeats` sliders, a first step (both families designed: the slider was not the one moved last),
+            # then, once the next step and its single-rate twin are designed ahead, that next step
+            page.get_by_role("tab", name="Design").click()
+            weight_new, weight_step = [], []
+            server["weight_new"], server["weight_step"] = [], []
+            sliders = {spec.label: spec for spec in SLIDERS}
+            for label in WEIGHT_SLIDERS[:args.repeats]:
+                spec = next(sp for lab, sp in sliders.items() if lab.startswith(label))
+                slider = page.locator(f"[id='{page.locator('label', has_text=spec.label).first.get_attribute('for')}']")
+                slider.scroll_into_view_if_needed()
+                wait_idle(dash)
+                before = dash.state.published.settings.design
+                here = slider_exponent(spec, before.weights)
+                weight_new.append(slider.evaluate(DRAG_STEP_JS, [here + LOG_STEP, spec.lo, spec.hi]))
+                assert dash.state.published.designed, "expected a redesign"
+                server["weight_new"].append(1000 * dash.state.published.elapsed_s)
+                now = dash.state.published.settings.design
+                near = weight_neighbours(now, before)
+                assert len(near) == 2, f"{spec}: expected two steps to design ahead"
+                deadline = time.monotonic() + 120
+                while not all(host.dispatcher.has_family(d) and host.dispatcher.has_family(d.single_rate())
+                              for d in near):
+                    assert time.monotonic() < deadline, "the next weight step was not designed ahead within 120 s"
+                    time.sleep(0.05)
+                wait_idle(dash)
+                weight_step.append(slider.evaluate(DRAG_STEP_JS, [here + 2 * LOG_STEP, spec.lo, spec.hi]))
+                assert dash.state.published.settings.design == near[1]
+                assert not dash.state.published.designed, "expected the designs made ahead"
+                server["weight_step"].append(1000 * dash.state.published.elapsed_s)
             browser.close()
     finally:
         host.stop()
@@ -339,6 +407,10 @@ def main() -> int:
         "step_ms": step,
         "step_median_ms": statistics.median(step),
         "mission_only_median_ms": statistics.median(mission),
+        "weight_new_ms": weight_new,
+        "weight_new_median_ms": statistics.median(weight_new),
+        "weight_step_ms": weight_step,
+        "weight_step_median_ms": statistics.median(weight_step),
         "pin_ms": pin,
         "toggle_ms": toggle,
         "pin_median_ms": statistics.median(pin),
@@ -363,6 +435,11 @@ def main() -> int:
           f"max {max(redesign):7.0f} ms (target 500 ms, the multi-rate run re-flown)")
     print(f"  GPS-period step, its design made ahead    median {result['step_median_ms']:7.0f} ms, "
           f"max {max(step):7.0f} ms (server median {statistics.median(server['step']):.0f} ms)")
+    print(f"  weight-slider step, not made ahead        median {result['weight_new_median_ms']:7.0f} ms, "
+          f"max {max(weight_new):7.0f} ms (server median {statistics.median(server['weight_new']):.0f} ms, "
+          "both families designed)")
+    print(f"  weight-slider step, made ahead            median {result['weight_step_median_ms']:7.0f} ms, "
+          f"max {max(weight_step):7.0f} ms (server median {statistics.median(server['weight_step']):.0f} ms)")
     print(f"  mission-only change (simulation)          median {result['mission_only_median_ms']:7.0f} ms, "
           f"max {max(mission):7.0f} ms (target 500 ms)")
     print(f"  of which on the server (request to publish): redesign median "

@@ -61,3 +61,25 @@ def test_a_job_sends_the_family_without_its_controllers_and_the_dashboard_reads_
     assert snap.h2_norm == level_norm(fam)
     sent = len(pickle.dumps(summary, protocol=pickle.HIGHEST_PROTOCOL))
     assert sent < 0.05 * len(pickle.dumps(fam, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def test_a_design_made_ahead_is_flown_ahead_on_the_sessions_mission_and_the_step_reuses_both():
+    """jobs.design_ahead with the session's flight designs the family and flies it into the flight cache:
+    the request for that design then takes the same family and the same flight (the same objects), and the
+    flight is the one core flies for it. A mission outside the family's flight-path range is not flown
+    (the request names it), and the design is still made."""
+    s = Settings.initial()
+    short = dataclasses.replace(s.mission, name="ahead", segments=(s.mission.segments[0],))
+    step = dataclasses.replace(s.design, position_period=round(s.design.position_period + s.design.base_period, 12))
+    summary = jobs.design_ahead(step, -1, (short, False, 0, s.noise_std))
+    assert np.array_equal(summary.norms, design_family(step).norms)
+    sim = SimSettings(noise=False, seed=0, noise_std=s.noise_std)
+    ahead = jobs._runs[(step, short, sim)]
+    res = jobs.run_job(jobs.Job(7, step, short, False, 0, s.noise_std, None, send_family=False))
+    assert not res.designed and res.run is ahead  # designed and flown before it was asked for
+    ref = simulate(design_family(step), short, sim)
+    assert np.array_equal(ref.x, res.run.x) and np.array_equal(ref.u, res.run.u)
+    steep = dataclasses.replace(short, name="steep", segments=(dataclasses.replace(
+        short.segments[0], gamma=np.deg2rad(80.0)),))
+    jobs.design_ahead(step, -1, (steep, False, 0, s.noise_std))  # no error: nobody asked for it
+    assert (step, steep, sim) not in jobs._runs

@@ -22,7 +22,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
-from core.errors import Cancelled
+from core.errors import Cancelled, MRTrackError
 
 _queue = None
 _newest = None  # multiprocessing RawValue("q"): the newest request id
@@ -36,7 +36,8 @@ _CACHE = 8
 #: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
 _runs: OrderedDict[Any, Any] = OrderedDict()
-_RUN_CACHE = 4
+#: about 1 MB each for the 60 s paper-ramp: the pair on screen and the six flown ahead (app.runtime.worker)
+_RUN_CACHE = 8
 _second: ThreadPoolExecutor | None = None  # the thread of a job's second flight (:func:`_flights`)
 
 
@@ -225,11 +226,23 @@ def run_job(job: Job) -> JobResult:
                      single, designed, t1 - t0, t2 - t1)
 
 
-def design_ahead(config: Any, after: int = -1) -> FamilySummary:
+def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> FamilySummary:
     """Design ``config``'s family (or take it from the caches) before any request asks for it: the
-    dispatcher's idle-time design of a slider step away (app.session.neighbours). Stops (Cancelled) after any grid
-    point when a request newer than ``after`` arrives."""
+    dispatcher's idle-time design of a slider step away (app.session.neighbours). ``flight``: (mission,
+    noise, seed, noise_std) of the session, flown with it into the flight cache too, unless the mission
+    leaves the family's flight-path range (then the request will say so). Stops (Cancelled) after any
+    grid point, or inside the flight, when a request newer than ``after`` arrives."""
+    from core.flight.simulate import SimSettings
+
     fam, _ = _family(after, config, 0.0, 1.0)
+    if flight is not None:
+        mission, noise, seed, noise_std = flight
+        try:
+            mission.check_alpha_range(*fam.alpha_range)
+        except MRTrackError:
+            return FamilySummary.of(fam)
+        sim = SimSettings(noise=noise, seed=seed, noise_std=noise_std)
+        _flights([(config, fam)], mission, sim, lambda: cancelled(after))
     return FamilySummary.of(fam)
 
 

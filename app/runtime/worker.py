@@ -18,9 +18,10 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
 - after those analyses, still idle, a lane designs ahead the families one GPS-period
   slider step either side of a published design, then one step either side of the
   weight slider that moved last (app.session.neighbours.design_neighbours), each with
-  its single-rate twin when the session flies one, silently: such a step then flies
-  designs already made. They give way to any request as the analyses do, and one made
-  (or failed) is not designed ahead again.
+  its single-rate twin when the session flies one, and flies each on the session's
+  mission, silently: such a step then publishes designs and flights already made.
+  They give way to any request as the analyses do, and one made (or failed) is not
+  designed ahead again.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -456,13 +457,19 @@ class Dispatcher:
         ))
 
     def _design_ahead(self, lane: _Lane, seat: _Seat, design: Any) -> None:
-        """``design``'s family made in the worker (and its caches) before a request asks for it; no progress
-        shown, no error told (nobody asked for it). Cancelled by any request, and tried again when idle."""
-        after = self._latest_id(seat)
+        """``design``'s family made in the worker (and its caches) before a request asks for it, and flown on
+        the mission the session shows; no progress shown, no error told (nobody asked for it). Cancelled by
+        any request, and tried again when idle."""
+        with self.cond:
+            after = seat.state.request_id
+            shown = seat.state.published.settings  # published before _next_ahead chose this design
         lane.newest.value = after
         summary, failed = None, None
+        # flown on the session's mission too: the step then only publishes
+        flight = (shown.mission, shown.noise, shown.seed, shown.noise_std)
         try:
-            summary = lane.submit(jobs.design_ahead, design, after, what="design ahead", background=True, quiet=True)
+            summary = lane.submit(jobs.design_ahead, design, after, flight, what="design ahead", background=True,
+                                  quiet=True)
         except Cancelled:
             self.ahead_cancelled.append(design)
         except Exception as exc:  # noqa: BLE001 - whatever it was, nobody asked for this design: not tried again

@@ -65,9 +65,17 @@ def render() -> str:
         ("dashboard: GPS-period slider step to a period not designed before, to the updated view (the multi-rate "
          "family designed and flown, the unchanged single-rate flight reused; the design ahead off)",
          "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms)", "150 ms"),
-        ("dashboard: GPS-period slider step once the worker has designed the periods either side while idle "
-         "(the default), to the updated view",
+        ("dashboard: GPS-period slider step once the worker has designed and flown the periods either side "
+         "while idle (the default), to the updated view",
          "", f"{dash['step_median_ms']:.0f} ms (server {statistics.median(server['step']):.0f} ms)", "150 ms"),
+        ("dashboard: weight-slider step on a slider other than the one moved last, to the updated view (the "
+         "multi-rate and the single-rate family designed and flown)",
+         "", f"{dash['weight_new_median_ms']:.0f} ms (server {statistics.median(server['weight_new']):.0f} ms)",
+         "150 ms"),
+        ("dashboard: the next step of the weight slider moved last, once the worker has designed and flown it "
+         "and its single-rate twin ahead (the default), to the updated view",
+         "", f"{dash['weight_step_median_ms']:.0f} ms (server {statistics.median(server['weight_step']):.0f} ms)",
+         "150 ms"),
         ("dashboard: mission-only change to the updated view",
          "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
         ("the same two requests through the dashboard's worker with no browser on the machine (`bench_redesign.py`)",
@@ -104,9 +112,11 @@ values in stacked LAPACK calls, each report the point's alone). The dashboard's 
 dashboard a summary of the family (grid, norms, trims, Theorem III.3 reports) instead of its
 controllers and fit, which only the worker flies and which were half of a redesign's result through
 the process pool's pipe. While idle, the worker designs the GPS periods one slider step either side
-of the design on screen (docs/dashboard.md), so that a step of the slider, the common case, flies a
-design already made: the row "once the worker has designed ... while idle"; a period further away is
-designed when asked, the row above it. The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
+of the design on screen, and one step either side of the weight slider moved last with the
+single-rate twins, and flies each on the session's mission (docs/dashboard.md): a step of a slider,
+the common case, then publishes a design and flights already made (the rows "once the worker has
+designed ... ahead"); a position further away, or a first step of another slider, is designed when
+asked (the rows above them). The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
 row is the helicopter's G_a, which has. Every matrix of the synthesis agrees with dc4841e's to round-off
 (largest relative difference: """ + ", ".join(
         f"{k} {v:.1e}" for k, v in h2["max_relative_difference_vs_baseline"].items()) + f""");

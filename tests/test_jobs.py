@@ -83,3 +83,27 @@ def test_a_design_made_ahead_is_flown_ahead_on_the_sessions_mission_and_the_step
         short.segments[0], gamma=np.deg2rad(80.0)),))
     jobs.design_ahead(step, -1, (steep, False, 0, s.noise_std))  # no error: nobody asked for it
     assert (step, steep, sim) not in jobs._runs
+
+
+def test_the_flight_cache_is_bounded_in_bytes_and_keeps_the_flights_just_flown(monkeypatch):
+    """Past _RUN_CACHE_BYTES the oldest flights go, never those of the job that just flew; a design made
+    ahead on a mission longer than FLY_AHEAD_MAX_TICKS is designed but not flown."""
+    s = Settings.initial()
+    short = dataclasses.replace(s.mission, name="bytes", segments=(s.mission.segments[0],))
+    single = s.design.single_rate()
+    first = jobs.run_job(jobs.Job(1, s.design, short, False, 0, s.noise_std, single, send_family=True))
+    one = sum(getattr(first.run, a).nbytes for a in first.run.ARRAYS)
+    monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", 3 * one)  # room for three such flights
+    moved = dataclasses.replace(short, start_position=(3.0, 0.0, 0.0))
+    second = jobs.run_job(jobs.Job(2, s.design, moved, False, 0, s.noise_std, single, send_family=True))
+    assert jobs._runs_bytes() <= 3 * one
+    sim = SimSettings(noise=False, seed=0, noise_std=s.noise_std)
+    assert jobs._runs[(s.design, moved, sim)] is second.run and jobs._runs[(single, moved, sim)] is second.single_run
+    assert (s.design, short, sim) not in jobs._runs  # the oldest went first
+    monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", one // 2)  # not even one: the job's own pair stays
+    third = jobs.run_job(jobs.Job(3, s.design, short, False, 0, s.noise_std, single, send_family=True))
+    assert list(jobs._runs.values()) == [third.run, third.single_run]
+    step = dataclasses.replace(s.design, position_period=round(s.design.position_period + s.design.base_period, 12))
+    monkeypatch.setattr(jobs, "FLY_AHEAD_MAX_TICKS", int(short.duration / step.base_period) - 1)
+    jobs.design_ahead(step, -1, (short, False, 0, s.noise_std))
+    assert (step, short, sim) not in jobs._runs and step in jobs._families

@@ -36,8 +36,13 @@ _CACHE = 8
 #: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
 _runs: OrderedDict[Any, Any] = OrderedDict()
-#: about 1 MB each for the 60 s paper-ramp: the pair on screen and the six flown ahead (app.runtime.worker)
+#: flights kept: at most _RUN_CACHE (the pair on screen and the six flown ahead, app.runtime.worker; about
+#: 1 MB each for the 60 s paper-ramp) and at most _RUN_CACHE_BYTES of arrays, the oldest dropped first but
+#: never those of the job that just flew (the longest mission's pair is some 140 MB)
 _RUN_CACHE = 8
+_RUN_CACHE_BYTES = 128 * 2**20
+#: a design made ahead is flown ahead only on a mission of at most this many ticks (about 7 MB a flight)
+FLY_AHEAD_MAX_TICKS = 20_000
 _second: ThreadPoolExecutor | None = None  # the thread of a job's second flight (:func:`_flights`)
 
 
@@ -197,9 +202,14 @@ def _flights(wanted: list[tuple[Any, Any]], mission: Any, sim: Any, cancel) -> l
         key = (config, mission, sim)
         _runs[key] = run
         _runs.move_to_end(key)
-    while len(_runs) > _RUN_CACHE:
+    while len(_runs) > _RUN_CACHE or (len(_runs) > len(wanted) and _runs_bytes() > _RUN_CACHE_BYTES):
         _runs.popitem(last=False)
     return out
+
+
+def _runs_bytes() -> int:
+    """The bytes of the flights' arrays kept in :data:`_runs`."""
+    return sum(getattr(run, name).nbytes for run in _runs.values() for name in run.ARRAYS)
 
 
 def run_job(job: Job) -> JobResult:
@@ -230,12 +240,13 @@ def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> F
     """Design ``config``'s family (or take it from the caches) before any request asks for it: the
     dispatcher's idle-time design of a slider step away (app.session.neighbours). ``flight``: (mission,
     noise, seed, noise_std) of the session, flown with it into the flight cache too, unless the mission
-    leaves the family's flight-path range (then the request will say so). Stops (Cancelled) after any
+    leaves the family's flight-path range (then the request will say so) or is longer than
+    FLY_AHEAD_MAX_TICKS. Stops (Cancelled) after any
     grid point, or inside the flight, when a request newer than ``after`` arrives."""
     from core.flight.simulate import SimSettings
 
     fam, _ = _family(after, config, 0.0, 1.0)
-    if flight is not None:
+    if flight is not None and flight[0].duration / config.base_period <= FLY_AHEAD_MAX_TICKS:
         mission, noise, seed, noise_std = flight
         try:
             mission.check_alpha_range(*fam.alpha_range)

@@ -226,6 +226,11 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
     n = len(h.progress)
     h.wait(lambda: all(h.d.has_family(a) for a in ahead), 180, "both neighbours designed ahead")
     assert not any("grid point" in p for p in h.progress[n:])  # made silently
+    h.wait(lambda: ("analysis", design) in h.d.background, 60, "the analyses started")
+    started = list(h.d.background)
+    # before the design's analyses: a user steps the slider again sooner than they take
+    assert started.index(("ahead", ahead[0])) < started.index(("analysis", design))
+    assert started.index(("ahead", ahead[1])) < started.index(("analysis", design))
     for a in ahead:
         pub = h.wait_published(h.state.update_design(position_period=a.position_period), 60)
         assert pub.settings.design == a and not pub.designed  # made ahead: flown at once

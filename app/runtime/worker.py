@@ -15,13 +15,13 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
   check and Table 1) of a published design that has none yet, and hands them to
   every session showing that design; they give way (cancelled between their
   steps, run again later) as soon as any session's request waits;
-- after those analyses, still idle, a lane designs ahead the families one GPS-period
-  slider step either side of a published design, then one step either side of the
-  weight slider that moved last (app.session.neighbours.design_neighbours), each with
-  its single-rate twin when the session flies one, and flies each on the session's
-  mission, silently: such a step then publishes designs and flights already made.
-  They give way to any request as the analyses do, and one made (or failed) is not
-  designed ahead again.
+- a lane designs ahead the families one GPS-period slider step either side of a
+  published design (before its analyses: a user steps that slider again sooner than
+  they take) and, after the analyses, one step either side of the weight slider that
+  moved last (app.session.neighbours.design_neighbours), each with its single-rate
+  twin when the session flies one, and flies each on the session's mission, silently:
+  such a step then publishes designs and flights already made. They give way to any
+  request as the analyses do, and one made (or failed) is not designed ahead again.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -52,7 +52,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from app.runtime import jobs, process_pool
-from app.session.neighbours import design_neighbours
+from app.session.neighbours import design_neighbours, gps_neighbours
 from app.session.state import AppState, Published, Settings
 from core.errors import Cancelled, MRTrackError
 
@@ -241,6 +241,8 @@ class _Lane:
             if task is None:
                 continue
             kind, seat, payload = task
+            if kind != "request":
+                owner.background.append((kind, payload))
             self.seat = seat
             try:
                 if kind == "request":
@@ -266,7 +268,7 @@ class Dispatcher:
                  heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S, analyses: bool = True,
                  design_ahead: bool = True) -> None:
         """``analyses``: False, the lanes run requests only (tests of the jobs themselves); ``design_ahead``:
-        False, no idle-time design of the GPS period's neighbours (after the analyses, so only with them)."""
+        False, no idle-time design of the neighbours (app.session.neighbours; only with the analyses on)."""
         if not 1 <= int(workers) <= 64:
             raise MRTrackError(f"workers = {workers} is outside 1..64")
         self.job_timeout_s = float(job_timeout_s)
@@ -276,6 +278,7 @@ class Dispatcher:
         # the newest ids of jobs stopped by a newer request, and why workers were replaced (tests, the log)
         self.cancelled: deque[int] = deque(maxlen=1000)
         self.ahead_cancelled: deque[Any] = deque(maxlen=100)  # the designs ahead a request stopped
+        self.background: deque[tuple[str, Any]] = deque(maxlen=100)  # ("analysis" or "ahead", design) as started
         self.replaced: deque[str] = deque(maxlen=100)
         self.cond = threading.Condition()
         self.stopping = False
@@ -345,7 +348,7 @@ class Dispatcher:
     # -- scheduling (under cond) ----------------------------------------------------------
     def _next_task(self, timeout: float) -> tuple[str, _Seat, Any] | None:
         """The next thing a free lane does: the oldest waiting request of a session no lane serves, or
-        after ``timeout`` s without one an analysis; None when there is nothing (or on stop)."""
+        after ``timeout`` s without one a design ahead or an analysis; None when there is nothing (or on stop)."""
         with self.cond:
             self.cond.wait_for(lambda: self.stopping or self._waiting() is not None, timeout)
             if self.stopping:
@@ -356,6 +359,10 @@ class Dispatcher:
                 return "request", seat, (seat.state.request_id, seat.state.requested)
             if not self.analyses:
                 return None
+            # the GPS-period steps first: a user steps that slider again sooner than the analyses take
+            gps = self._next_ahead(gps_only=True)
+            if gps is not None:
+                return gps
             for seat in sorted(self._seats.values(), key=lambda s: s.order):
                 pub = seat.state.published
                 if seat.serving or pub is None:
@@ -367,17 +374,18 @@ class Dispatcher:
                     return "analysis", seat, design
             return self._next_ahead()
 
-    def _next_ahead(self) -> tuple[str, _Seat, Any] | None:
-        """A family to design ahead (under cond): a neighbour of a published design whose analyses are done
-        (:func:`_ahead_designs`), not designed, not under way and not failed before."""
+    def _next_ahead(self, gps_only: bool = False) -> tuple[str, _Seat, Any] | None:
+        """A family to design ahead (under cond), not designed, not under way and not failed before: a
+        GPS-period step of a published design (``gps_only``: app.session.neighbours.gps_neighbours), or any
+        of its neighbours (:func:`_ahead_designs`) once its analyses are done."""
         if not self.design_ahead:
             return None
         for seat in sorted(self._seats.values(), key=lambda s: s.order):
             pub = seat.state.published
-            if seat.serving or pub is None or pub.settings.design not in self._analysis:
+            if seat.serving or pub is None or not (gps_only or pub.settings.design in self._analysis):
                 continue
             try:
-                near = _ahead_designs(pub.settings, seat.moved)
+                near = gps_neighbours(pub.settings.design) if gps_only else _ahead_designs(pub.settings, seat.moved)
             except Exception:  # noqa: BLE001 - a lane must not die of a design it was not asked for
                 continue
             for design in near:

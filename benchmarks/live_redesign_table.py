@@ -112,7 +112,7 @@ values in stacked LAPACK calls, each report the point's alone). The dashboard's 
 dashboard a summary of the family (grid, norms, trims, Theorem III.3 reports) instead of its
 controllers and fit, which only the worker flies and which were half of a redesign's result through
 the process pool's pipe. While idle, the worker designs the GPS periods one slider step either side
-of the design on screen, and one step either side of the weight slider moved last with the
+of the design on screen, and one step either side of the weight slider just stepped with the
 single-rate twins, and flies each on the session's mission (docs/dashboard.md): a step of a slider,
 the common case, then publishes a design and flights already made (the rows "once the worker has
 designed ... ahead"); a position further away, or a first step of another slider, is designed when

@@ -208,9 +208,10 @@ def test_a_detached_session_gets_nothing_more(harness):
 
 @pytest.mark.parametrize("harness", [{"analyses": True}], indirect=True)
 def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harness):
-    """Idle after its analyses, the lane designs the GPS periods one slider step either side of the design
-    on screen, without a word to the session; a step then flies that design at once. The families are
-    those core designs for the same configurations here (no cache)."""
+    """Idle, before the design's analyses, the lane designs the GPS periods one slider step either side of
+    the design on screen, without a word to the session, and flies them on its mission (again after a
+    mission change); a step then shows that design at once. The families are those core designs for the
+    same configurations here (no cache)."""
     from app.session.neighbours import gps_neighbours
     from app.session.sensors_panel import position_period_of
     from core.rotorcraft.design import design_family
@@ -231,6 +232,13 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
     # before the design's analyses: a user steps the slider again sooner than they take
     assert started.index(("ahead", ahead[0])) < started.index(("analysis", design))
     assert started.index(("ahead", ahead[1])) < started.index(("analysis", design))
+    # the mission changed, the design kept: the steps either side are flown again on the new mission
+    from app.runtime.worker import _flight_of
+
+    pub = h.wait_published(h.request(line("next mission", 2.5)), 60)
+    assert pub.settings.design == design
+    h.wait(lambda: all(h.d._ahead_done.get((a, _flight_of(pub.settings)), "no") is None for a in ahead), 120,
+           "both steps flown ahead on the new mission")
     for a in ahead:
         pub = h.wait_published(h.state.update_design(position_period=a.position_period), 60)
         assert pub.settings.design == a and not pub.designed  # made ahead: flown at once

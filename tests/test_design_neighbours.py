@@ -91,3 +91,16 @@ def test_the_gps_steps_are_what_the_slider_asks_for(design):
     assert [n.position_period for n in near] == [position_period_of(design.position_period + k * base + 1e-12, base)
                                                  for k in (-1, 1)]
     assert [dataclasses.replace(n, position_period=design.position_period) for n in near] == [design, design]
+
+
+def test_the_integrator_slider_steps_to_and_from_off(design):
+    """The integrator weight's leftmost position is 0 (off): a step from off to the first value gives off and
+    the next value; a step down to off gives the first value only (nothing left of off)."""
+    spec = next(s for s in SLIDERS if s.zero_at_min)
+    off = _step(design, spec, spec.lo)
+    assert shown_value(spec, off.weights) == 0.0
+    first = _step(off, spec, spec.lo + LOG_STEP)
+    near = weight_neighbours(first, off)
+    assert near[0] == off
+    assert [shown_value(spec, n.weights) for n in near][1] == pytest.approx(10.0 ** (spec.lo + 2 * LOG_STEP), rel=1e-12)
+    assert weight_neighbours(off, first) == (first,)

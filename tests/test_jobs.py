@@ -91,19 +91,50 @@ def test_the_flight_cache_is_bounded_in_bytes_and_keeps_the_flights_just_flown(m
     s = Settings.initial()
     short = dataclasses.replace(s.mission, name="bytes", segments=(s.mission.segments[0],))
     single = s.design.single_rate()
+    jobs._runs.clear()
     first = jobs.run_job(jobs.Job(1, s.design, short, False, 0, s.noise_std, single, send_family=True))
-    one = sum(getattr(first.run, a).nbytes for a in first.run.ARRAYS)
-    monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", 3 * one)  # room for three such flights
-    moved = dataclasses.replace(short, start_position=(3.0, 0.0, 0.0))
+    size = lambda run: sum(getattr(run, a).nbytes for a in run.ARRAYS)  # noqa: E731  (no views: a whole flight)
+    a, b = size(first.run), size(first.single_run)
+    assert jobs._runs_bytes() == a + b
+    # room for the next pair and the older single-rate flight, not for the older multi-rate one too
+    monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", a + 2 * b + 1)
+    moved = dataclasses.replace(short, start_position=(3.0, 0.0, 0.0))  # the same sizes
     second = jobs.run_job(jobs.Job(2, s.design, moved, False, 0, s.noise_std, single, send_family=True))
-    assert jobs._runs_bytes() <= 3 * one
     sim = SimSettings(noise=False, seed=0, noise_std=s.noise_std)
-    assert jobs._runs[(s.design, moved, sim)] is second.run and jobs._runs[(single, moved, sim)] is second.single_run
-    assert (s.design, short, sim) not in jobs._runs  # the oldest went first
-    monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", one // 2)  # not even one: the job's own pair stays
+    assert list(jobs._runs) == [(single, short, sim), (s.design, moved, sim), (single, moved, sim)]  # the oldest went
+    assert jobs._runs[(s.design, moved, sim)] is second.run and jobs._runs_bytes() == a + 2 * b
+    monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", a // 2)  # not even one: the job's own pair stays
     third = jobs.run_job(jobs.Job(3, s.design, short, False, 0, s.noise_std, single, send_family=True))
     assert list(jobs._runs.values()) == [third.run, third.single_run]
     step = dataclasses.replace(s.design, position_period=round(s.design.position_period + s.design.base_period, 12))
     monkeypatch.setattr(jobs, "FLY_AHEAD_MAX_TICKS", int(short.duration / step.base_period) - 1)
     jobs.design_ahead(step, -1, (short, False, 0, s.noise_std))
     assert (step, short, sim) not in jobs._runs and step in jobs._families
+
+
+def test_a_flight_that_ended_early_counts_the_buffers_it_keeps():
+    """A run that stopped before the mission's end holds views of its whole-mission arrays: the flight
+    cache counts their bases."""
+    from types import SimpleNamespace
+
+    from core.flight.simulate import SimResult
+
+    whole = {name: np.zeros((1000, 4)) for name in SimResult.ARRAYS}
+    early = SimpleNamespace(ARRAYS=SimResult.ARRAYS, **{name: arr[:10] for name, arr in whole.items()})
+    saved = dict(jobs._runs)
+    try:
+        jobs._runs.clear()
+        jobs._runs["early"] = early
+        assert jobs._runs_bytes() == sum(arr.nbytes for arr in whole.values())
+        jobs._runs["again"] = early  # the same buffers once
+        assert jobs._runs_bytes() == sum(arr.nbytes for arr in whole.values())
+    finally:
+        jobs._runs.clear()
+        jobs._runs.update(saved)
+
+
+def test_the_docs_state_the_flight_ahead_limit_the_code_enforces():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "dashboard.md").read_text()
+    assert f"longer than {jobs.FLY_AHEAD_MAX_TICKS:,} ticks" in " ".join(page.split())

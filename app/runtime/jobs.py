@@ -202,14 +202,25 @@ def _flights(wanted: list[tuple[Any, Any]], mission: Any, sim: Any, cancel) -> l
         key = (config, mission, sim)
         _runs[key] = run
         _runs.move_to_end(key)
-    while len(_runs) > _RUN_CACHE or (len(_runs) > len(wanted) and _runs_bytes() > _RUN_CACHE_BYTES):
+    just = len({(config, mission, sim) for config, _fam in wanted})  # the flights of this job, at the warm end
+    while len(_runs) > _RUN_CACHE or (len(_runs) > just and _runs_bytes() > _RUN_CACHE_BYTES):
         _runs.popitem(last=False)
     return out
 
 
 def _runs_bytes() -> int:
-    """The bytes of the flights' arrays kept in :data:`_runs`."""
-    return sum(getattr(run, name).nbytes for run in _runs.values() for name in run.ARRAYS)
+    """The bytes the flights kept in :data:`_runs` hold: a flight that ended early keeps views of its
+    whole-mission buffers, so each array's base is counted (once)."""
+    import numpy as np
+
+    bases: dict[int, int] = {}
+    for run in _runs.values():
+        for name in run.ARRAYS:
+            a = getattr(run, name)
+            while isinstance(a.base, np.ndarray):
+                a = a.base
+            bases[id(a)] = a.nbytes
+    return sum(bases.values())
 
 
 def run_job(job: Job) -> JobResult:

@@ -66,8 +66,9 @@ HEARTBEAT_TIMEOUT_S = 10.0
 STARTUP_S = 60.0
 #: designs (families) and analyses kept for all sessions together
 FAMILY_CACHE, ANALYSIS_CACHE = 12, 32
-#: designs made ahead (or failed ahead), not designed ahead again, kept at most
-AHEAD_DONE = 64
+#: designs made and flown ahead (or failed ahead), not done again, kept at most this many per session attached
+#: (64 at least): two GPS steps, and two weight steps with their twins
+AHEAD_DONE_PER_SESSION, AHEAD_DONE = 8, 64
 _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
 
 
@@ -84,7 +85,13 @@ def _ahead_designs(settings: Settings, moved: tuple[Any, Any] | None) -> tuple[A
         out.append(near)
         if settings.single_rate:
             out.append(near.single_rate())
-    return tuple(d for d in dict.fromkeys(out) if d != design and d != settings.single_rate_design())
+    twin = settings.single_rate_design() if settings.single_rate else None
+    return tuple(d for d in dict.fromkeys(out) if d != design and d != twin)
+
+
+def _flight_of(settings: Settings) -> tuple:
+    """What a flight ahead flies a design on besides the design: the session's (mission, noise, seed, noise_std)."""
+    return settings.mission, settings.noise, settings.seed, settings.noise_std
 
 
 class JobTimeout(MRTrackError):
@@ -241,8 +248,6 @@ class _Lane:
             if task is None:
                 continue
             kind, seat, payload = task
-            if kind != "request":
-                owner.background.append((kind, payload))
             self.seat = seat
             try:
                 if kind == "request":
@@ -288,9 +293,9 @@ class Dispatcher:
         self._analysis: OrderedDict[Any, dict | None] = OrderedDict()
         self._analysing: set = set()  # designs a lane analyses now
         self._ahead: set = set()  # designs a lane designs ahead now
-        # designs made ahead -> None, or failed ahead -> why: not designed ahead again (so that designs ahead of
-        # many sessions cannot evict one another from the family cache round after round)
-        self._ahead_done: OrderedDict[Any, str | None] = OrderedDict()
+        # (design, flight) made and flown ahead -> None, or failed ahead -> why: not done again (so that designs
+        # ahead of many sessions cannot evict one another from the caches round after round)
+        self._ahead_done: OrderedDict[tuple[Any, tuple], str | None] = OrderedDict()
         self._ctx = mp.get_context("spawn")
         self._lanes = [_Lane(self, i) for i in range(int(workers))]
 
@@ -320,7 +325,7 @@ class Dispatcher:
         """True when ``design``'s family was made, asked for or designed ahead (the worker, or core's disk
         cache, holds it)."""
         with self.cond:
-            return design in self._families or self._ahead_done.get(design, "failed") is None
+            return design in self._families or any(d == design and why is None for (d, _f), why in self._ahead_done.items())
 
     @property
     def sessions(self) -> int:
@@ -388,11 +393,14 @@ class Dispatcher:
                 near = gps_neighbours(pub.settings.design) if gps_only else _ahead_designs(pub.settings, seat.moved)
             except Exception:  # noqa: BLE001 - a lane must not die of a design it was not asked for
                 continue
+            flight = _flight_of(pub.settings)
             for design in near:
-                if design not in self._families and design not in self._ahead and design not in self._ahead_done:
+                # a design made before (a step back) is asked again for this mission's flight: the worker then
+                # only flies it (or finds the flight) and keeps both at the warm end of its caches
+                if design not in self._ahead and (design, flight) not in self._ahead_done:
                     seat.serving = True
                     self._ahead.add(design)
-                    return "ahead", seat, design
+                    return "ahead", seat, (design, flight)
         return None
 
     def _waiting(self) -> _Seat | None:
@@ -464,17 +472,15 @@ class Dispatcher:
             elapsed_s=time.perf_counter() - t0,
         ))
 
-    def _design_ahead(self, lane: _Lane, seat: _Seat, design: Any) -> None:
-        """``design``'s family made in the worker (and its caches) before a request asks for it, and flown on
-        the mission the session shows; no progress shown, no error told (nobody asked for it). Cancelled by
-        any request, and tried again when idle."""
-        with self.cond:
-            after = seat.state.request_id
-            shown = seat.state.published.settings  # published before _next_ahead chose this design
+    def _design_ahead(self, lane: _Lane, seat: _Seat, key: tuple[Any, tuple]) -> None:
+        """``key`` = (design, flight): the design's family made in the worker (and its caches) before a request
+        asks for it, and flown on the session's mission (``flight``, :func:`_flight_of`); no progress shown,
+        no error told (nobody asked for it). Cancelled by any request, and tried again when idle."""
+        design, flight = key
+        self.background.append(("ahead", design))
+        after = self._latest_id(seat)
         lane.newest.value = after
         summary, failed = None, None
-        # flown on the session's mission too: the step then only publishes
-        flight = (shown.mission, shown.noise, shown.seed, shown.noise_std)
         try:
             summary = lane.submit(jobs.design_ahead, design, after, flight, what="design ahead", background=True,
                                   quiet=True)
@@ -485,9 +491,10 @@ class Dispatcher:
         finally:
             with self.cond:
                 self._ahead.discard(design)
-                if summary is not None or failed is not None:  # made or failed: not designed ahead again
-                    self._ahead_done[design] = failed
-                    while len(self._ahead_done) > AHEAD_DONE:
+                if summary is not None or failed is not None:  # made or failed: not done again
+                    self._ahead_done[key] = failed
+                    self._ahead_done.move_to_end(key)
+                    while len(self._ahead_done) > max(AHEAD_DONE, AHEAD_DONE_PER_SESSION * len(self._seats)):
                         self._ahead_done.popitem(last=False)
                 if summary is not None and design not in self._families:
                     # at the cold end of the cache: a design ahead never evicts one that was asked for
@@ -497,6 +504,7 @@ class Dispatcher:
                         self._families.popitem(last=False)
 
     def _analyse(self, lane: _Lane, seat: _Seat, design: Any) -> None:
+        self.background.append(("analysis", design))
         periods = tuple(round(k * design.base_period, 12) for k in TABLE1_TICKS)
         self._call(seat, "show_progress", True, 0.0, "analysis")
         after = self._latest_id(seat)

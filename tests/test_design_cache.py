@@ -142,3 +142,25 @@ def test_the_cache_is_bounded_least_recently_used_first(cache, monkeypatch):
     assert dsg._cache_limit_bytes() == pytest.approx(2.5 * one)
     monkeypatch.setenv("MRTRACK_CACHE_MB", "")
     assert dsg._cache_limit_bytes() == 500e6
+
+
+def test_a_lookup_of_the_cache_never_designs_and_the_worker_says_when_it_only_loaded(cache):
+    """cached_family is None until design_family has stored the family, then the same family; the
+    dashboard's worker reports a family loaded from the disk cache as not designed now."""
+    from app.runtime import jobs
+
+    cfg = DesignConfig(speed=1.0, position_period=0.3)
+    assert dsg.cached_family(cfg) is None
+    saved = dict(jobs._families)
+    try:
+        jobs._families.clear()
+        fam, designed = jobs._family(-1, cfg, 0.0, 1.0)
+        assert designed and dsg.cached_family(cfg) is not None
+        same_family(dsg.cached_family(cfg), fam)
+        jobs._families.clear()  # another worker process: only the disk cache holds it
+        again, designed = jobs._family(-1, cfg, 0.0, 1.0)
+        assert not designed
+        same_family(again, fam)
+    finally:
+        jobs._families.clear()
+        jobs._families.update(saved)

@@ -158,8 +158,9 @@ class JobResult:
 
 
 def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
-    """The design family for ``config`` (cached here, and on disk by core); True when designed now."""
-    from core.rotorcraft.design import design_family
+    """The design family for ``config`` (cached here, and on disk by core); True when designed now (not
+    taken from either cache)."""
+    from core.rotorcraft.design import cached_family, design_family
 
     if config in _families:
         _families.move_to_end(config)
@@ -168,11 +169,14 @@ def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
         _check_cancel(job_id)  # after each grid point: a stale design stops here
         _progress(job_id, lo + (hi - lo) * f, s)
 
-    fam = design_family(config, progress=progress)
+    fam = cached_family(config)
+    designed = fam is None
+    if designed:
+        fam = design_family(config, progress=progress)
     _families[config] = fam
     while len(_families) > _CACHE:
         _families.popitem(last=False)
-    return fam, True
+    return fam, designed
 
 
 def _flights(wanted: list[tuple[Any, Any]], mission: Any, sim: Any, cancel) -> list[Any]:

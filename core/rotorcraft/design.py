@@ -47,7 +47,7 @@ from core.rotorcraft.trim import Trim, trim
 if TYPE_CHECKING:
     from core.flight.mission import Mission
 
-__all__ = ["DesignConfig", "DesignFamily", "design_family", "design_for", "design_config_for", "dense_check",
+__all__ = ["DesignConfig", "DesignFamily", "cached_family", "design_family", "design_for", "design_config_for", "dense_check",
            "frozen_closed_loops", "linearize", "table1",
            "DEFAULT_WEIGHTS"]
 
@@ -281,6 +281,12 @@ def _check_family(fam: DesignFamily, config: DesignConfig) -> None:
         raise ValueError("wrong period")
     if not all(isinstance(t, Trim) for t in fam.trims) or not all(np.all(np.isfinite(K.A)) for K in fam.controllers):
         raise ValueError("bad entries")
+
+
+def cached_family(config: DesignConfig) -> DesignFamily | None:
+    """The family :func:`design_family` designed before for ``config``, from $MRTRACK_CACHE, or None (not
+    there, of another format version, the wrong shape, unreadable): a lookup that never designs."""
+    return _cache_load(config)
 
 
 def _cache_load(config: DesignConfig) -> DesignFamily | None:

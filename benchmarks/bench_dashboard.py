@@ -12,7 +12,8 @@ batch, and a MutationObserver sees the status's result number change.
   is designed and the mission re-flown;
 - slider step: one step of the position-period slider with the design ahead on, once the
   dispatcher has designed the periods either side while idle (app.runtime.worker): the
-  step flies a design already made;
+  step flies a design already made; then, per sample, TAPS steps in a row, each TAP_GAP_S
+  after the one before was shown (the worker designs ahead in between, or not in time);
 - mission only: one step of the first segment's duration (design cached), so
   only the simulation runs;
 - weight step (after the studies): on each of ``--repeats`` weight sliders, one step (the
@@ -130,6 +131,9 @@ CLICK_UNTIL_JS = """async (el, steps) => {
 SHOWN_JS = """([id, text]) => { const e = document.getElementById(id);
     return e !== null && e.offsetParent !== null && e.textContent.includes(text); }"""
 
+
+#: GPS-period steps in a row per sample, and the pause after each one is shown
+TAPS, TAP_GAP_S = 3, 0.4
 
 #: the weight sliders stepped (labels as on the Design tab; each one moved once, then once more)
 WEIGHT_SLIDERS = ("collective theta_0", "longitudinal cyclic theta_1s", "lateral cyclic theta_1c",
@@ -276,6 +280,15 @@ def main() -> int:
                 step.append(thumb.evaluate(STEP_JS, "ArrowLeft"))
                 assert not dash.state.published.designed, "expected the design made ahead"
                 server["step"].append(1000 * dash.state.published.elapsed_s)
+            # steps in a row, TAP_GAP_S apart after each is shown (a user tapping the arrow key): the worker designs
+            # ahead between them
+            taps, tap_designed = [], 0
+            for _ in range(args.repeats):
+                wait_idle(dash)
+                for _ in range(TAPS):
+                    taps.append(thumb.evaluate(STEP_JS, "ArrowRight"))
+                    tap_designed += bool(dash.state.published.designed)
+                    time.sleep(TAP_GAP_S)
 
             page.get_by_role("tab", name="Mission").click()
             box = row_input(page, "duration [s]", "input:not([type=hidden])")
@@ -407,6 +420,10 @@ def main() -> int:
         "step_ms": step,
         "step_median_ms": statistics.median(step),
         "mission_only_median_ms": statistics.median(mission),
+        "taps_ms": taps,
+        "taps_median_ms": statistics.median(taps),
+        "taps_designed_on_request": tap_designed,
+        "tap_gap_s": TAP_GAP_S,
         "weight_new_ms": weight_new,
         "weight_new_median_ms": statistics.median(weight_new),
         "weight_step_ms": weight_step,
@@ -435,6 +452,8 @@ def main() -> int:
           f"max {max(redesign):7.0f} ms (target 500 ms, the multi-rate run re-flown)")
     print(f"  GPS-period step, its design made ahead    median {result['step_median_ms']:7.0f} ms, "
           f"max {max(step):7.0f} ms (server median {statistics.median(server['step']):.0f} ms)")
+    print(f"  GPS-period steps in a row, {TAP_GAP_S:g} s apart      median {result['taps_median_ms']:7.0f} ms, "
+          f"max {max(taps):7.0f} ms ({tap_designed} of {len(taps)} designed on request)")
     print(f"  weight-slider step, not made ahead        median {result['weight_new_median_ms']:7.0f} ms, "
           f"max {max(weight_new):7.0f} ms (server median {statistics.median(server['weight_new']):.0f} ms, "
           "both families designed)")

@@ -68,6 +68,10 @@ def render() -> str:
         ("dashboard: GPS-period slider step once the worker has designed and flown the periods either side "
          "while idle (the default), to the updated view",
          "", f"{dash['step_median_ms']:.0f} ms (server {statistics.median(server['step']):.0f} ms)", "150 ms"),
+        (f"dashboard: GPS-period slider steps in a row, each {dash['tap_gap_s']:g} s after the one before "
+         "was shown, to the updated view",
+         "", f"{dash['taps_median_ms']:.0f} ms ({dash['taps_designed_on_request']} of {len(dash['taps_ms'])} "
+         "designed on request)", "150 ms"),
         ("dashboard: weight-slider step on a slider other than the one moved last, to the updated view (the "
          "multi-rate and the single-rate family designed and flown)",
          "", f"{dash['weight_new_median_ms']:.0f} ms (server {statistics.median(server['weight_new']):.0f} ms)",
@@ -111,8 +115,8 @@ grid points together too (`core.multirate.theorem.theorem_iii3s`: their eigenval
 values in stacked LAPACK calls, each report the point's alone). The dashboard's worker sends the
 dashboard a summary of the family (grid, norms, trims, Theorem III.3 reports) instead of its
 controllers and fit, which only the worker flies and which were half of a redesign's result through
-the process pool's pipe. While idle, the worker designs the GPS periods one slider step either side
-of the design on screen, and one step either side of the weight slider just stepped with the
+the process pool's pipe. While idle, the worker designs the GPS periods one and two slider steps either
+side of the design on screen, and one step either side of the weight slider just stepped with the
 single-rate twins, and flies each on the session's mission (docs/dashboard.md): a step of a slider,
 the common case, then publishes a design and flights already made (the rows "once the worker has
 designed ... ahead"); a position further away, or a first step of another slider, is designed when

@@ -208,8 +208,8 @@ def test_a_detached_session_gets_nothing_more(harness):
 
 @pytest.mark.parametrize("harness", [{"analyses": True}], indirect=True)
 def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harness):
-    """Idle, before the design's analyses, the lane designs the GPS periods one slider step either side of
-    the design on screen, without a word to the session, and flies them on its mission (again after a
+    """Idle, before the design's analyses, the lane designs the GPS periods one and two slider steps either
+    side of the design on screen, without a word to the session, and flies them on its mission (again after a
     mission change); a step then shows that design at once. The families are those core designs for the
     same configurations here (no cache)."""
     from app.session.neighbours import gps_neighbours
@@ -222,23 +222,22 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
     base = design.base_period
     # the periods the slider asks for one step either side (a browser's float, rounded as the panel rounds it)
     assert [a.position_period for a in ahead] == [position_period_of(design.position_period + k * base + 1e-12, base)
-                                                  for k in (-1, 1)]
-    assert [dataclasses.replace(a, position_period=design.position_period) for a in ahead] == [design, design]
+                                                  for k in (-1, 1, -2, 2)]
+    assert [dataclasses.replace(a, position_period=design.position_period) for a in ahead] == [design] * 4
     n = len(h.progress)
-    h.wait(lambda: all(h.d.has_family(a) for a in ahead), 180, "both neighbours designed ahead")
+    h.wait(lambda: all(h.d.has_family(a) for a in ahead), 180, "the four neighbours designed ahead")
     assert not any("grid point" in p for p in h.progress[n:])  # made silently
     h.wait(lambda: ("analysis", design) in h.d.background, 60, "the analyses started")
     started = list(h.d.background)
     # before the design's analyses: a user steps the slider again sooner than they take
-    assert started.index(("ahead", ahead[0])) < started.index(("analysis", design))
-    assert started.index(("ahead", ahead[1])) < started.index(("analysis", design))
+    assert all(started.index(("ahead", a)) < started.index(("analysis", design)) for a in ahead)
     # the mission changed, the design kept: the steps either side are flown again on the new mission
     from app.runtime.worker import _flight_of
 
     pub = h.wait_published(h.request(line("next mission", 2.5)), 60)
     assert pub.settings.design == design
     h.wait(lambda: all(h.d._ahead_done.get((a, _flight_of(pub.settings)), "no") is None for a in ahead), 120,
-           "both steps flown ahead on the new mission")
+           "the steps flown ahead on the new mission")
     for a in ahead:
         pub = h.wait_published(h.state.update_design(position_period=a.position_period), 60)
         assert pub.settings.design == a and not pub.designed  # made ahead: flown at once

@@ -89,8 +89,11 @@ def test_the_gps_steps_are_what_the_slider_asks_for(design):
     base = design.base_period
     near = gps_neighbours(design)
     assert [n.position_period for n in near] == [position_period_of(design.position_period + k * base + 1e-12, base)
-                                                 for k in (-1, 1)]
-    assert [dataclasses.replace(n, position_period=design.position_period) for n in near] == [design, design]
+                                                 for k in (-1, 1, -2, 2)]
+    assert [dataclasses.replace(n, position_period=design.position_period) for n in near] == [design] * 4
+    # at the slider's ends: what is left
+    one = dataclasses.replace(design, position_period=base)
+    assert [n.position_period for n in gps_neighbours(one)] == [round(2 * base, 12), round(3 * base, 12)]
 
 
 def test_the_integrator_slider_steps_to_and_from_off(design):

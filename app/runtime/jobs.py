@@ -29,17 +29,17 @@ _newest = None  # multiprocessing RawValue("q"): the newest request id
 _beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
 HEARTBEAT_S = 0.2
 _families: OrderedDict[Any, tuple[Any, Any]] = OrderedDict()
-#: families kept in this process (about 3 MB each at the paper's size): the pair on screen, the two GPS steps
-#: and the two weight steps with their twins designed ahead (app.runtime.worker); older ones reload from
-#: core's disk cache (about 20 ms)
-_CACHE = 8
+#: families kept in this process (about 3 MB each at the paper's size): the pair on screen, the four GPS
+#: steps and the two weight steps with their twins designed ahead (app.runtime.worker); older ones reload
+#: from core's disk cache (about 20 ms)
+_CACHE = 12
 #: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
 _runs: OrderedDict[Any, Any] = OrderedDict()
-#: flights kept: at most _RUN_CACHE (the pair on screen and the six flown ahead, app.runtime.worker; about
+#: flights kept: at most _RUN_CACHE (the pair on screen and the eight flown ahead, app.runtime.worker; about
 #: 1 MB each for the 60 s paper-ramp) and at most _RUN_CACHE_BYTES of arrays, the oldest dropped first but
 #: never those of the job that just flew (the longest mission's pair is some 140 MB)
-_RUN_CACHE = 8
+_RUN_CACHE = 12
 _RUN_CACHE_BYTES = 128 * 2**20
 #: a design made ahead is flown ahead only on a mission of at most this many ticks (about 7 MB a flight)
 FLY_AHEAD_MAX_TICKS = 20_000

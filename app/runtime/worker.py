@@ -15,9 +15,9 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
   check and Table 1) of a published design that has none yet, and hands them to
   every session showing that design; they give way (cancelled between their
   steps, run again later) as soon as any session's request waits;
-- a lane designs ahead the families one GPS-period slider step either side of a
-  published design (before its analyses: a user steps that slider again sooner than
-  they take) and, after the analyses, one step either side of the weight slider that
+- a lane designs ahead the families one and two GPS-period slider steps either side of
+  a published design (soon, AHEAD_IDLE_S, and before its analyses: a user steps that
+  slider again sooner than they take) and, after the analyses, one step either side of the weight slider that
   moved last (app.session.neighbours.design_neighbours), each with its single-rate
   twin when the session flies one, and flies each on the session's mission, silently:
   such a step then publishes designs and flights already made. They give way to any
@@ -58,6 +58,9 @@ from core.errors import Cancelled, MRTrackError
 
 TABLE1_TICKS = (1, 2, 5, 10, 20)  # position period in base ticks (paper Table 1: 0.02 ... 0.4 s)
 IDLE_S = 0.5  # wait this long without a new request before the analyses
+#: ... and this long before designing ahead the GPS-period steps: soon, so that steps a few tenths of a
+#: second apart find theirs made; a request arriving meanwhile stops it inside its loop
+AHEAD_IDLE_S = 0.1
 #: wall-clock limit of one job: a 30 min mission with its single-rate twin takes about 20 s
 JOB_TIMEOUT_S = 120.0
 #: a worker silent this long is replaced (it beats every 0.2 s while alive, even mid-computation)
@@ -67,8 +70,8 @@ STARTUP_S = 60.0
 #: designs (families) and analyses kept for all sessions together
 FAMILY_CACHE, ANALYSIS_CACHE = 12, 32
 #: designs made and flown ahead (or failed ahead), not done again, kept at most this many per session attached
-#: (64 at least): two GPS steps, and two weight steps with their twins
-AHEAD_DONE_PER_SESSION, AHEAD_DONE = 8, 64
+#: (64 at least): four GPS steps, and two weight steps with their twins
+AHEAD_DONE_PER_SESSION, AHEAD_DONE = 12, 64
 _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
 
 
@@ -352,22 +355,22 @@ class Dispatcher:
 
     # -- scheduling (under cond) ----------------------------------------------------------
     def _next_task(self, timeout: float) -> tuple[str, _Seat, Any] | None:
-        """The next thing a free lane does: the oldest waiting request of a session no lane serves, or
-        after ``timeout`` s without one a design ahead or an analysis; None when there is nothing (or on stop)."""
+        """The next thing a free lane does: the oldest waiting request of a session no lane serves; after
+        AHEAD_IDLE_S without one, a GPS-period step to design ahead; after ``timeout`` s, an analysis or
+        another design ahead; None when there is nothing (or on stop)."""
         with self.cond:
-            self.cond.wait_for(lambda: self.stopping or self._waiting() is not None, timeout)
-            if self.stopping:
-                return None
-            seat = self._waiting()
-            if seat is not None:
-                seat.serving, seat.handled = True, seat.state.request_id
-                return "request", seat, (seat.state.request_id, seat.state.requested)
-            if not self.analyses:
-                return None
-            # the GPS-period steps first: a user steps that slider again sooner than the analyses take
+            early = self.analyses and self.design_ahead
+            task = self._request_within(min(timeout, AHEAD_IDLE_S) if early else timeout)
+            if task is not None or self.stopping or not self.analyses:
+                return task
+            # the GPS-period steps first and soon: a user steps that slider again sooner than the analyses take
             gps = self._next_ahead(gps_only=True)
             if gps is not None:
                 return gps
+            if early:
+                task = self._request_within(max(0.0, timeout - AHEAD_IDLE_S))
+                if task is not None or self.stopping:
+                    return task
             for seat in sorted(self._seats.values(), key=lambda s: s.order):
                 pub = seat.state.published
                 if seat.serving or pub is None:
@@ -378,6 +381,17 @@ class Dispatcher:
                     self._analysing.add(design)
                     return "analysis", seat, design
             return self._next_ahead()
+
+    def _request_within(self, timeout: float) -> tuple[str, _Seat, Any] | None:
+        """(under cond) The oldest waiting request, waiting up to ``timeout`` s for one; None on stop or none."""
+        self.cond.wait_for(lambda: self.stopping or self._waiting() is not None, timeout)
+        if self.stopping:
+            return None
+        seat = self._waiting()
+        if seat is None:
+            return None
+        seat.serving, seat.handled = True, seat.state.request_id
+        return "request", seat, (seat.state.request_id, seat.state.requested)
 
     def _next_ahead(self, gps_only: bool = False) -> tuple[str, _Seat, Any] | None:
         """A family to design ahead (under cond), not designed, not under way and not failed before: a

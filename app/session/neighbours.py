@@ -3,8 +3,8 @@
 While idle, the background worker (app.runtime.worker) designs the families that the next step of
 a slider would ask for, so that such a step flies a design already made. Which steps:
 
-- the GPS-period slider, one base tick either side (:func:`gps_neighbours`), always: it is the
-  slider the dashboard is about;
+- the GPS-period slider, one and two base ticks either side (:func:`gps_neighbours`), always: it
+  is the slider the dashboard is about;
 - the weight slider the user moved last, one slider step either side (:func:`weight_neighbours`):
   the next step is most likely on the slider just used. "Last moved" is read from the two
   designs, the one shown and the one before it: exactly one weight group differs.
@@ -32,14 +32,15 @@ SLIDERS: tuple[WeightSlider, ...] = tuple(spec for _title, specs in GROUPS for s
 
 @functools.lru_cache(maxsize=64)  # the dispatcher asks on every idle round, for each session's design
 def gps_neighbours(design: Any) -> tuple[Any, ...]:
-    """The designs one GPS-period slider step either side of ``design`` (the slider steps by the base tick;
-    each period rounded as app.session.sensors_panel.position_period_of rounds the slider's), within
-    LIMITS["position_ticks"] and the design limits."""
+    """The designs one and two GPS-period slider steps either side of ``design``, the nearer first (the
+    slider steps by the base tick; each period rounded as app.session.sensors_panel.position_period_of
+    rounds the slider's), within LIMITS["position_ticks"] and the design limits. Two: after a step, the
+    next one's design is already made while the worker designs the one after it."""
     base = design.base_period
     ticks = round(design.position_period / base)
     lo, hi = LIMITS["position_ticks"]
     out = []
-    for k in (ticks - 1, ticks + 1):
+    for k in (ticks - 1, ticks + 1, ticks - 2, ticks + 2):
         if lo <= k <= hi:
             try:
                 out.append(dataclasses.replace(design, position_period=round(k * base, 12)))

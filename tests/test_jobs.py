@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
 from app.runtime import jobs
 from app.session.state import Settings
@@ -138,3 +139,29 @@ def test_the_docs_state_the_flight_ahead_limit_the_code_enforces():
 
     page = (Path(__file__).resolve().parents[1] / "docs" / "dashboard.md").read_text()
     assert f"longer than {jobs.FLY_AHEAD_MAX_TICKS:,} ticks" in " ".join(page.split())
+
+
+def test_the_analysis_gives_way_inside_the_dense_check(monkeypatch):
+    """A request arriving while the dense multiplier check runs stops it at the next frozen alpha
+    (Cancelled), not after all 201 (about half a second)."""
+    from types import SimpleNamespace
+
+    import core.rotorcraft.design as dsg
+    from core.errors import Cancelled
+
+    s = Settings.initial()
+    newest = SimpleNamespace(value=0)
+    loops = []
+    real = dsg._frozen_loop
+
+    def counted(*args):
+        loops.append(1)
+        if len(loops) == 5:
+            newest.value = 10**9  # a newer request arrives after the fifth frozen alpha
+        return real(*args)
+
+    monkeypatch.setattr(jobs, "_newest", newest)
+    monkeypatch.setattr(dsg, "_frozen_loop", counted)
+    with pytest.raises(Cancelled):
+        jobs.run_analysis(s.design, (0.02, 0.4), after=1)
+    assert len(loops) == 5

@@ -95,6 +95,28 @@ def test_dense_grid_is_stable(ramp_family):
     assert alphas.size == 201 and radii.max() < 1.0
 
 
+def test_the_dense_check_reports_each_point_and_stops_where_its_progress_raises(ramp_family):
+    """progress is called after each frozen alpha with its fraction; the radii are those of the frozen loops;
+    an exception from progress stops the check at that point (how the dashboard's worker cancels it)."""
+    from core.errors import Cancelled
+    from core.rotorcraft.design import frozen_closed_loops
+
+    seen = []
+    alphas, radii = dense_check(ramp_family, n=7, progress=lambda f, s: seen.append(f))
+    assert seen == [(i + 1) / 7 for i in range(7)]
+    np.testing.assert_array_equal(radii, [cl.spectral_radius() for cl in frozen_closed_loops(ramp_family, alphas)])
+
+    def stop(f, s):
+        seen.append(f)
+        if len(seen) == 3:
+            raise Cancelled("a newer request")
+
+    seen.clear()
+    with pytest.raises(Cancelled):
+        dense_check(ramp_family, n=201, progress=stop)
+    assert len(seen) == 3
+
+
 def test_linearization_property_holds_for_eq23_and_fails_for_the_naive_implementation(ramp_family):
     good, naive = linearization_mismatch(ramp_family)
     assert good <= 1e-6

@@ -280,7 +280,8 @@ def run_analysis(config: Any, periods: tuple[float, ...], after: int = -1) -> di
     fam, _ = _family(after, config, 0.0, 0.5)
     _check_cancel(after)
     _progress(-1, 0.5, "dense multiplier check")
-    alphas, radii = dense_check(fam)
+    # cancelled between its frozen alphas: the check takes about half a second, a request must not wait for it
+    alphas, radii = dense_check(fam, progress=lambda _f, _s: _check_cancel(after))
     _check_cancel(after)
     _progress(-1, 0.9, "Table 1 sweep")
     sweep = table1(config, periods)

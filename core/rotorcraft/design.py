@@ -491,32 +491,42 @@ def frozen_closed_loops(design: DesignFamily, alphas, model: str = "design") -> 
     """The frozen-alpha loops y^A -> C_K(alpha) -> y^C around G_a(alpha), each with its own
     trim and linearization and the interpolated C_K (the reference input left out).
     ``model="truth"``: G_a built on the truth model's linearization (:func:`linearize`)."""
+    return [_frozen_loop(design, float(a), model) for a in alphas]
+
+
+def _frozen_loop(design: DesignFamily, alpha: float, model: str) -> PeriodicSS:
+    """One loop of :func:`frozen_closed_loops`, at ``alpha``."""
     from core.multirate.structure import augmented_plant
 
     sch = design.schedule
     m = sch.n_inputs
-    loops = []
-    for a in alphas:
-        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a), model=model)
-        Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
-        # [w; u] -> [y; y] with w entering like u: lft closes u = C_K y, the loop matrix is what counts
-        P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
-                       np.zeros((sch.h, 2 * Ga.noutputs, 2 * m)))
-        loops.append(lft(P, design.fit.controller(float(a)), Ga.noutputs, m))
-    return loops
+    Ad, Bd, Cm, Cr, _ = linearize(design.config, alpha, model=model)
+    Ga = augmented_plant(Ad, Bd, Cm, Cr, sch)
+    # [w; u] -> [y; y] with w entering like u: lft closes u = C_K y, the loop matrix is what counts
+    P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
+                   np.zeros((sch.h, 2 * Ga.noutputs, 2 * m)))
+    return lft(P, design.fit.controller(alpha), Ga.noutputs, m)
 
 
-def dense_check(design: DesignFamily, n: int = 201, model: str = "design") -> tuple[np.ndarray, np.ndarray]:
+def dense_check(design: DesignFamily, n: int = 201, model: str = "design",
+                progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A posteriori check (Sec. V.D): the largest closed-loop multiplier modulus with the
     interpolated controller, on n frozen alpha values spanning the grid.
 
     Each point uses the true linearization at that alpha (its own trim), not an
     interpolated plant; ``model="truth"`` closes the loop around the truth model's
-    linearization instead. Returns (alphas [rad], radii).
+    linearization instead. ``progress(fraction, text)`` is called after each point (an
+    exception it raises stops the check there: the dashboard's worker cancels it so). Returns
+    (alphas [rad], radii).
     """
     lo, hi = design.alpha_range
     alphas = np.linspace(lo, hi, int(n))
-    return alphas, np.array([cl.spectral_radius() for cl in frozen_closed_loops(design, alphas, model)])
+    radii = np.empty(alphas.size)
+    for i, a in enumerate(alphas):
+        radii[i] = _frozen_loop(design, float(a), model).spectral_radius()
+        if progress:
+            progress((i + 1) / alphas.size, f"dense check {i + 1}/{alphas.size}")
+    return alphas, radii
 
 
 def table1(config: DesignConfig, periods: Sequence[float] = (0.02, 0.04, 0.1, 0.2, 0.4), alpha: float = 0.0):

@@ -198,7 +198,7 @@ def main() -> int:
     from app.server.dashboard import Dashboard
     from app.session.neighbours import SLIDERS, gps_neighbours, weight_neighbours
     from app.session.session import Session
-    from app.session.weights_panel import LOG_STEP, slider_exponent
+    from app.session.weight_sliders import LOG_STEP, slider_exponent
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock

@@ -12,7 +12,7 @@ import pytest
 
 from app.session import session_file
 from app.session.state import Settings
-from app.session.weights_panel import (
+from app.session.weight_sliders import (
     GROUPS,
     LOG_STEP,
     SHOWN_FACTOR,

@@ -253,7 +253,7 @@ def test_the_next_step_of_the_weight_slider_just_moved_is_designed_ahead_with_it
     the design before), with the single-rate twin the session flies beside it; that step then flies both
     at once. Each family equals core's design of the same configuration (no cache)."""
     from app.session.neighbours import SLIDERS
-    from app.session.weights_panel import LOG_STEP, slider_exponent, with_slider
+    from app.session.weight_sliders import LOG_STEP, slider_exponent, with_slider
     from core.rotorcraft.design import design_family
 
     h = harness

@@ -15,7 +15,7 @@ import pytest
 from app.session.neighbours import SLIDERS, design_neighbours, gps_neighbours, moved_slider, weight_neighbours
 from app.session.sensors_panel import position_period_of
 from app.session.state import Settings
-from app.session.weights_panel import LOG_STEP, shown_value, slider_exponent, with_slider
+from app.session.weight_sliders import LOG_STEP, shown_value, slider_exponent, with_slider
 from core.rotorcraft.presets import load_weights, preset_names
 
 

@@ -6,7 +6,8 @@ from typing import Any
 
 from app.session.panel import PanelHost
 from app.session.state import Settings, check_alpha
-from app.session.weights_panel import WeightsPanel, parse_floats
+from app.session.weight_sliders import parse_floats
+from app.session.weights_panel import WeightsPanel
 from core.errors import InputError
 from core.multirate.structure import H2Weights
 

@@ -11,7 +11,7 @@ a slider would ask for, so that such a step flies a design already made. Which s
 
 Each design here equals, field for field, the one the control's callback builds for that step
 (the same functions and rounding: app.session.sensors_panel.position_period_of,
-app.session.weights_panel.with_slider), so the worker's cache, keyed by the design, finds it.
+app.session.weight_sliders.with_slider), so the worker's cache, keyed by the design, finds it.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import functools
 from typing import Any
 
 from app.session.state import LIMITS
-from app.session.weights_panel import GROUPS, LOG_STEP, WeightSlider, slider_exponent, with_slider
+from app.session.weight_sliders import GROUPS, LOG_STEP, WeightSlider, slider_exponent, with_slider
 from core.errors import InputError
 
 __all__ = ["gps_neighbours", "weight_neighbours", "design_neighbours"]

@@ -256,19 +256,21 @@ def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> F
     dispatcher's idle-time design of a slider step away (app.session.neighbours). ``flight``: (mission,
     noise, seed, noise_std) of the session, flown with it into the flight cache too, unless the mission
     leaves the family's flight-path range (then the request will say so) or is longer than
-    FLY_AHEAD_MAX_TICKS. Stops (Cancelled) after any
-    grid point, or inside the flight, when a request newer than ``after`` arrives."""
+    FLY_AHEAD_MAX_TICKS. Stops (Cancelled) after any grid point, or inside the flight, when a request
+    newer than ``after`` arrives."""
     from core.flight.simulate import SimSettings
 
     fam, _ = _family(after, config, 0.0, 1.0)
-    if flight is not None and flight[0].duration / config.base_period <= FLY_AHEAD_MAX_TICKS:
-        mission, noise, seed, noise_std = flight
-        try:
-            mission.check_alpha_range(*fam.alpha_range)
-        except MRTrackError:
-            return FamilySummary.of(fam)
-        sim = SimSettings(noise=noise, seed=seed, noise_std=noise_std)
-        _flights([(config, fam)], mission, sim, lambda: cancelled(after))
+    if flight is None:
+        return FamilySummary.of(fam)
+    mission, noise, seed, noise_std = flight
+    try:
+        mission.check_alpha_range(*fam.alpha_range)
+    except MRTrackError:
+        return FamilySummary.of(fam)
+    if mission.duration / config.base_period <= FLY_AHEAD_MAX_TICKS:
+        _flights([(config, fam)], mission, SimSettings(noise=noise, seed=seed, noise_std=noise_std),
+                 lambda: cancelled(after))
     return FamilySummary.of(fam)
 
 

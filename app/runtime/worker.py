@@ -17,11 +17,12 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
   steps, run again later) as soon as any session's request waits;
 - a lane designs ahead the families one and two GPS-period slider steps either side of
   a published design (soon, AHEAD_IDLE_S, and before its analyses: a user steps that
-  slider again sooner than they take) and, after the analyses, one step either side of the weight slider that
-  moved last (app.session.neighbours.design_neighbours), each with its single-rate
-  twin when the session flies one, and flies each on the session's mission, silently:
-  such a step then publishes designs and flights already made. They give way to any
-  request as the analyses do, and one made (or failed) is not designed ahead again.
+  slider again sooner than they take) and, after the analyses, one step either side of
+  the weight slider that moved last (app.session.neighbours.design_neighbours), each
+  with its single-rate twin when the session flies one, and flies each on the
+  session's mission, silently: such a step then publishes designs and flights already
+  made. They give way to any request as the analyses do, and one made and flown (or
+  failed) is not done again for that mission.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at

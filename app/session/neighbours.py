@@ -78,12 +78,9 @@ def weight_neighbours(design: Any, previous: Any) -> tuple[Any, ...]:
     here = slider_exponent(spec, design.weights)
     out = []
     for step in (-LOG_STEP, LOG_STEP):
-        pos = here + step
-        if not spec.lo - 1e-9 <= pos <= spec.hi + 1e-9:
-            continue
         try:
-            out.append(dataclasses.replace(design, weights=with_slider(spec, design.weights, pos)))
-        except InputError:  # weights the design refuses: no design to make ahead
+            out.append(dataclasses.replace(design, weights=with_slider(spec, design.weights, here + step)))
+        except InputError:  # past the slider's end, or weights the design refuses: no design to make ahead
             pass
     return tuple(d for d in out if d != design)
 

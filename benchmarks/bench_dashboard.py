@@ -34,6 +34,10 @@ batch, and a MutationObserver sees the status's result number change.
   the design cache as the benchmark left it; then one whose eight designs are all new (the position
   weight changed first).
 
+Each redesign, slider-step and mission-only sample is also split (``sample_parts`` in the JSON): when the
+message carrying the result (viser's websocket worker posts each batch to the page) reached the page, and
+how long the server's Session.publish took to build it.
+
 Between samples the dashboard is left idle (its follow-up analyses done).
 Also saves a screenshot of the dashboard to docs/dashboard.png (--screenshot).
 
@@ -67,6 +71,7 @@ STEP_JS = """async (el, key) => {
     const res = document.getElementById('result');
     const before = res.textContent;
     const t0 = performance.now();
+    window.__t0 = t0;
     const done = new Promise(resolve => {
         const obs = new MutationObserver(() => {
             const r = document.getElementById('result');
@@ -101,10 +106,34 @@ DRAG_STEP_JS = """async (el, [target, lo, hi]) => {
         obs.observe(document.body, {subtree: true, childList: true, characterData: true});
     });
     t0 = performance.now();
+    window.__t0 = t0;
     const x = rect.left + (target - lo) / (hi - lo) * rect.width;
     document.dispatchEvent(new MouseEvent('mousemove', {bubbles: true, clientX: x, clientY: y}));
     document.dispatchEvent(new MouseEvent('mouseup', {bubbles: true, clientX: x, clientY: y}));
     return await done;
+}"""
+
+# Before the page's scripts: the arrival time of every message viser's websocket worker posts to the page
+# (viser's client reads its websocket in a Web Worker; a published result comes as one message, the batch of
+# ``server.atomic()``), so that a sample splits into "until the result's batch reached the page" and "the
+# page applying it"
+BATCH_TIMES_JS = """(() => {
+    window.__batches = [];
+    const Base = window.Worker;
+    window.Worker = function (...args) {
+        const w = new Base(...args);
+        w.addEventListener('message', () => window.__batches.push(performance.now()));
+        return w;
+    };
+    window.Worker.prototype = Base.prototype;
+})();"""
+
+# The ms from the last step script's start (window.__t0) to the last worker message before the page changed
+# (`dt` ms after the start): when the result's batch reached the page
+BATCH_ARRIVAL_JS = """(dt) => {
+    const t0 = window.__t0, got = window.__batches.filter(t => t >= t0 && t <= t0 + dt);
+    window.__batches = [];
+    return got.length ? got[got.length - 1] - t0 : null;
 }"""
 
 # Click `el` and resolve with the ms until the page text has passed through `steps` in order:
@@ -202,7 +231,7 @@ def main() -> int:
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock
-    marks: dict[str, list[float]] = {"built": [], "published": []}
+    marks: dict[str, list[float]] = {"built": [], "published": [], "publish_ms": []}
     build, publish = Session.__init__, Session.publish
 
     def timed_build(self, *args, **kwargs):
@@ -212,6 +241,15 @@ def main() -> int:
     def timed_publish(self, pub):
         marks["published"].append(time.perf_counter())
         publish(self, pub)
+        marks["publish_ms"].append(1000 * (time.perf_counter() - marks["published"][-1]))  # the scene and panels
+
+    parts: dict[str, list[dict]] = {"redesign": [], "step": [], "mission": []}
+
+    def split(page, row: str, dt: float) -> float:
+        """Record where sample ``dt`` (ms, just taken on ``page``) went: until the result's batch reached the
+        page, and the server's Session.publish of it (building the scene and panels' messages)."""
+        parts[row].append({"batch_in_page_ms": page.evaluate(BATCH_ARRIVAL_JS, dt), "publish_ms": marks["publish_ms"][-1]})
+        return dt
 
     Session.__init__, Session.publish = timed_build, timed_publish
 
@@ -232,6 +270,7 @@ def main() -> int:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=FLAGS)
             context = browser.new_context(viewport={"width": 1400, "height": 900})
+            context.add_init_script(BATCH_TIMES_JS)
             first_view, first_view_parts = [], []
             for i in range(args.repeats):  # each a new tab and session; the last one stays for the rest
                 page = context.new_page()
@@ -265,7 +304,7 @@ def main() -> int:
             redesign, server = [], {"redesign": [], "mission": [], "sim": [], "step": []}
             for _ in range(args.repeats):
                 wait_idle(dash)
-                redesign.append(thumb.evaluate(STEP_JS, "ArrowLeft"))
+                redesign.append(split(page, "redesign", thumb.evaluate(STEP_JS, "ArrowLeft")))
                 assert dash.state.published.designed, "expected a redesign"
                 server["redesign"].append(1000 * dash.state.published.elapsed_s)
                 server["sim"].append(1000 * dash.state.published.run.simulate_s)
@@ -277,7 +316,7 @@ def main() -> int:
                 while not all(host.dispatcher.has_family(d) for d in gps_neighbours(dash.state.published.settings.design)):
                     assert time.monotonic() < deadline, "the neighbours were not designed ahead within 120 s"
                     time.sleep(0.05)
-                step.append(thumb.evaluate(STEP_JS, "ArrowLeft"))
+                step.append(split(page, "step", thumb.evaluate(STEP_JS, "ArrowLeft")))
                 assert not dash.state.published.designed, "expected the design made ahead"
                 server["step"].append(1000 * dash.state.published.elapsed_s)
             # steps in a row, TAP_GAP_S apart after each is shown (a user tapping the arrow key): the worker designs
@@ -295,7 +334,7 @@ def main() -> int:
             mission = []
             for _ in range(args.repeats):
                 wait_idle(dash)
-                mission.append(box.evaluate(STEP_JS, "ArrowUp"))
+                mission.append(split(page, "mission", box.evaluate(STEP_JS, "ArrowUp")))
                 assert not dash.state.published.designed, "expected the cached design"
                 server["mission"].append(1000 * dash.state.published.elapsed_s)
                 server["sim"].append(1000 * dash.state.published.run.simulate_s)
@@ -416,6 +455,7 @@ def main() -> int:
         "redesign_ms": redesign,
         "mission_only_ms": mission,
         "server_request_to_publish_ms": server,
+        "sample_parts": parts,
         "redesign_median_ms": statistics.median(redesign),
         "step_ms": step,
         "step_median_ms": statistics.median(step),
@@ -464,6 +504,11 @@ def main() -> int:
     print(f"  of which on the server (request to publish): redesign median "
           f"{statistics.median(server['redesign']):.0f} ms, mission-only {statistics.median(server['mission']):.0f} ms; "
           f"core simulate() alone median {statistics.median(server['sim']):.0f} ms")
+    for row, label in (("redesign", "redesign"), ("step", "GPS step made ahead"), ("mission", "mission-only")):
+        got = [p["batch_in_page_ms"] for p in parts[row] if p["batch_in_page_ms"] is not None]
+        print(f"    {label:<20}: the result's batch in the page at median "
+              f"{statistics.median(got) if got else float('nan'):.0f} ms ({len(got)} of {len(parts[row])} seen); "
+              f"Session.publish median {statistics.median(p['publish_ms'] for p in parts[row]):.0f} ms")
     print(f"  pin as baseline (no recomputation)        median {result['pin_median_ms']:7.0f} ms, "
           f"max {max(pin):7.0f} ms (target 300 ms)")
     print(f"  baseline overlay toggle                   median {result['toggle_median_ms']:7.0f} ms, "

@@ -32,6 +32,17 @@ def _load(name: str) -> dict:
     return json.loads((RESULTS / name).read_text())
 
 
+def _split(dash: dict, row: str) -> str:
+    """Where a dashboard row's samples went (``bench_dashboard.py``'s sample_parts): the median ms until the
+    result's batch reached the page, and the median of the server's Session.publish that built it."""
+    parts = dash["sample_parts"][row]
+    seen = [p["batch_in_page_ms"] for p in parts if p["batch_in_page_ms"] is not None]
+    if len(seen) != len(parts):
+        raise SystemExit(f"bench_dashboard: the result's batch was not seen in the page in every {row} sample")
+    return (f"; the result in the page at {statistics.median(seen):.0f} ms, Session.publish "
+            f"{statistics.median(p['publish_ms'] for p in parts):.0f} ms")
+
+
 def _loads(before, after) -> str:
     """The one-minute load averages at the start and the end of a run, as a range."""
     lo, hi = sorted((before[0], after[0]))
@@ -64,10 +75,12 @@ def render() -> str:
          f"{1e3 * fam['before']['wall_median_s']:.0f} ms", f"{1e3 * fam['now']['wall_median_s']:.0f} ms", "50 ms"),
         ("dashboard: GPS-period slider step to a period not designed before, to the updated view (the multi-rate "
          "family designed and flown, the unchanged single-rate flight reused; the design ahead off)",
-         "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms)", "150 ms"),
+         "", f"{dash['redesign_median_ms']:.0f} ms (server {statistics.median(server['redesign']):.0f} ms"
+         f"{_split(dash, 'redesign')})", "150 ms"),
         ("dashboard: GPS-period slider step once the worker has designed and flown the periods either side "
          "while idle (the default), to the updated view",
-         "", f"{dash['step_median_ms']:.0f} ms (server {statistics.median(server['step']):.0f} ms)", "150 ms"),
+         "", f"{dash['step_median_ms']:.0f} ms (server {statistics.median(server['step']):.0f} ms"
+         f"{_split(dash, 'step')})", "150 ms"),
         (f"dashboard: GPS-period slider steps in a row, each {dash['tap_gap_s']:g} s after the one before "
          "was shown, to the updated view",
          "", f"{dash['taps_median_ms']:.0f} ms ({dash['taps_designed_on_request']} of {len(dash['taps_ms'])} "
@@ -81,7 +94,8 @@ def render() -> str:
          "", f"{dash['weight_step_median_ms']:.0f} ms (server {statistics.median(server['weight_step']):.0f} ms)",
          "150 ms"),
         ("dashboard: mission-only change to the updated view",
-         "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms)", "80 ms"),
+         "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms"
+         f"{_split(dash, 'mission')})", "80 ms"),
         ("the same two requests through the dashboard's worker with no browser on the machine (`bench_redesign.py`)",
          "", f"redesign {bare['redesign_median_ms']:.0f} ms, mission-only {bare['mission_only_median_ms']:.0f} ms",
          "150 ms, 80 ms"),
@@ -131,6 +145,12 @@ one run of `bench_dashboard.py` (5 samples, headless Chromium with software WebG
 2 cores, load average {dash['load_average'][0]:.1f} at the end), not interleaved with older code; the
 browser rendering the page on the same two cores slows the worker: the same requests without it
 (`bench_redesign.py`, {len(bare['redesign_ms'])} samples each) take the times of the row below them.
+Each dashboard sample runs from the key or mouse event in the page; "server" is the worker's part (the
+request taken to its result handed to the session), "the result in the page" is when the message
+carrying the result (one batch, from viser's websocket worker) reached the page, and Session.publish is
+the server building that batch (the scene's paths, the plots and the panels). The rest of a sample, after
+the batch arrived, is the page applying it; before it, the request's way to the worker and the batch's
+way back.
 
 One synthesis is {fl['total'] / 1e6:.1f} MFLOP (`bench_h2syn.py` counts the products and
 factorizations of each stage; the doubling took {fl['doubling_steps']} steps): control equation

@@ -14,8 +14,9 @@ batch, and a MutationObserver sees the status's result number change.
   dispatcher has designed the periods either side while idle (app.runtime.worker): the
   step flies a design already made; then, per sample, TAPS steps in a row, each TAP_GAP_S
   after the one before was shown (the worker designs ahead in between, or not in time);
-- mission only: one step of the first segment's duration (design cached), so
-  only the simulation runs;
+- mission only: one step of the first segment's duration (design cached, the design ahead off), so
+  only the simulation runs; then, with the design ahead on, the next step of that box once the
+  dispatcher has flown it and its single-rate twin ahead (app.session.neighbours.mission_neighbours);
 - weight step (after the studies): on each of ``--repeats`` weight sliders, one step (the
   multi-rate and the single-rate family designed), then, once the dispatcher has designed the
   next step of that slider and its twin ahead, that step.
@@ -47,6 +48,7 @@ Usage: python3 benchmarks/bench_dashboard.py [--repeats N] [--json PATH] [--scre
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -225,7 +227,7 @@ def main() -> int:
     from playwright.sync_api import sync_playwright
 
     from app.server.dashboard import Dashboard
-    from app.session.neighbours import SLIDERS, gps_neighbours, weight_neighbours
+    from app.session.neighbours import SLIDERS, gps_neighbours, mission_neighbours, weight_neighbours
     from app.session.session import Session
     from app.session.weight_sliders import LOG_STEP, slider_exponent
 
@@ -243,7 +245,7 @@ def main() -> int:
         publish(self, pub)
         marks["publish_ms"].append(1000 * (time.perf_counter() - marks["published"][-1]))  # the scene and panels
 
-    parts: dict[str, list[dict]] = {"redesign": [], "step": [], "mission": []}
+    parts: dict[str, list[dict]] = {"redesign": [], "step": [], "mission": [], "mission_ahead": []}
 
     def split(page, row: str, dt: float) -> float:
         """Record where sample ``dt`` (ms, just taken on ``page``) went: until the result's batch reached the
@@ -301,7 +303,7 @@ def main() -> int:
 
             page.get_by_role("tab", name="Sensors").click()
             thumb = row_input(page, "GPS period [s]", "[role=slider]")
-            redesign, server = [], {"redesign": [], "mission": [], "sim": [], "step": []}
+            redesign, server = [], {"redesign": [], "mission": [], "mission_ahead": [], "sim": [], "step": []}
             for _ in range(args.repeats):
                 wait_idle(dash)
                 redesign.append(split(page, "redesign", thumb.evaluate(STEP_JS, "ArrowLeft")))
@@ -332,12 +334,33 @@ def main() -> int:
             page.get_by_role("tab", name="Mission").click()
             box = row_input(page, "duration [s]", "input:not([type=hidden])")
             mission = []
+            host.dispatcher.design_ahead = False  # each step flown when asked
             for _ in range(args.repeats):
                 wait_idle(dash)
+                previous_mission = dash.state.published.settings.mission  # the box's last step started from it
                 mission.append(split(page, "mission", box.evaluate(STEP_JS, "ArrowUp")))
                 assert not dash.state.published.designed, "expected the cached design"
+                assert dash.state.published.flown == 2, "expected both runs flown"
                 server["mission"].append(1000 * dash.state.published.elapsed_s)
                 server["sim"].append(1000 * dash.state.published.run.simulate_s)
+            # the next step of the box just stepped, once the worker has flown it (and the twin) ahead
+            host.dispatcher.design_ahead = True
+            mission_ahead = []
+            for _ in range(args.repeats):
+                wait_idle(dash)
+                on_screen = dash.state.published.settings
+                nxt = dataclasses.replace(on_screen, mission=next(
+                    m for m in mission_neighbours(on_screen.mission, previous_mission, on_screen.design)
+                    if m.segments[0].duration > on_screen.mission.segments[0].duration))
+                deadline = time.monotonic() + 120
+                while not (host.dispatcher.has_flown(on_screen.design, nxt)
+                           and host.dispatcher.has_flown(on_screen.single_rate_design(), nxt)):
+                    assert time.monotonic() < deadline, "the next mission step was not flown ahead within 120 s"
+                    time.sleep(0.05)
+                mission_ahead.append(split(page, "mission_ahead", box.evaluate(STEP_JS, "ArrowUp")))
+                assert dash.state.published.settings.mission == nxt.mission and dash.state.published.flown == 0
+                server["mission_ahead"].append(1000 * dash.state.published.elapsed_s)
+                previous_mission = on_screen.mission
 
             # pin / overlay toggle: no recomputation (issue #15: within 0.3 s)
             page.get_by_role("tab", name="Compare").click()
@@ -460,6 +483,8 @@ def main() -> int:
         "step_ms": step,
         "step_median_ms": statistics.median(step),
         "mission_only_median_ms": statistics.median(mission),
+        "mission_ahead_ms": mission_ahead,
+        "mission_ahead_median_ms": statistics.median(mission_ahead),
         "taps_ms": taps,
         "taps_median_ms": statistics.median(taps),
         "taps_designed_on_request": tap_designed,
@@ -501,10 +526,13 @@ def main() -> int:
           f"max {max(weight_step):7.0f} ms (server median {statistics.median(server['weight_step']):.0f} ms)")
     print(f"  mission-only change (simulation)          median {result['mission_only_median_ms']:7.0f} ms, "
           f"max {max(mission):7.0f} ms (target 500 ms)")
+    print(f"  mission box's next step, flown ahead      median {result['mission_ahead_median_ms']:7.0f} ms, "
+          f"max {max(mission_ahead):7.0f} ms (server median {statistics.median(server['mission_ahead']):.0f} ms)")
     print(f"  of which on the server (request to publish): redesign median "
           f"{statistics.median(server['redesign']):.0f} ms, mission-only {statistics.median(server['mission']):.0f} ms; "
           f"core simulate() alone median {statistics.median(server['sim']):.0f} ms")
-    for row, label in (("redesign", "redesign"), ("step", "GPS step made ahead"), ("mission", "mission-only")):
+    for row, label in (("redesign", "redesign"), ("step", "GPS step made ahead"), ("mission", "mission-only"),
+                       ("mission_ahead", "mission step ahead")):
         got = [p["batch_in_page_ms"] for p in parts[row] if p["batch_in_page_ms"] is not None]
         print(f"    {label:<20}: the result's batch in the page at median "
               f"{statistics.median(got) if got else float('nan'):.0f} ms ({len(got)} of {len(parts[row])} seen); "

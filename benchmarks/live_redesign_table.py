@@ -93,9 +93,14 @@ def render() -> str:
          "and its single-rate twin ahead (the default), to the updated view",
          "", f"{dash['weight_step_median_ms']:.0f} ms (server {statistics.median(server['weight_step']):.0f} ms)",
          "150 ms"),
-        ("dashboard: mission-only change to the updated view",
+        ("dashboard: mission-only change (one step of a segment's duration box) to the updated view, both runs "
+         "flown (the design ahead off)",
          "", f"{dash['mission_only_median_ms']:.0f} ms (server {statistics.median(server['mission']):.0f} ms"
          f"{_split(dash, 'mission')})", "80 ms"),
+        ("dashboard: the next step of that box once the worker has flown the design on screen and its single-rate "
+         "twin on that mission while idle (the default), to the updated view",
+         "", f"{dash['mission_ahead_median_ms']:.0f} ms (server {statistics.median(server['mission_ahead']):.0f} ms"
+         f"{_split(dash, 'mission_ahead')})", "80 ms"),
         ("the same two requests through the dashboard's worker with no browser on the machine (`bench_redesign.py`)",
          "", f"redesign {bare['redesign_median_ms']:.0f} ms, mission-only {bare['mission_only_median_ms']:.0f} ms",
          "150 ms, 80 ms"),
@@ -131,8 +136,10 @@ dashboard a summary of the family (grid, norms, trims, Theorem III.3 reports) in
 controllers and fit, which only the worker flies and which were half of a redesign's result through
 the process pool's pipe. While idle, the worker designs the GPS periods one and two slider steps either
 side of the design on screen, and one step either side of the weight slider just stepped with the
-single-rate twins, and flies each on the session's mission (docs/dashboard.md): a step of a slider,
-the common case, then publishes a design and flights already made (the rows "once the worker has
+single-rate twins, and flies each on the session's mission, and after a step of a mission segment's box
+flies the design on screen and its twin on the missions one step of that box either side
+(docs/dashboard.md): a step of a slider or of that box, the common case, then publishes a design and
+flights already made (the rows "once the worker has
 designed ... ahead"); a position further away, or a first step of another slider, is designed when
 asked (the rows above them). The random paper-sized plant of the `h2syn` row has no repeated ticks; the family
 row is the helicopter's G_a, which has. Every matrix of the synthesis agrees with dc4841e's to round-off

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from app.runtime.worker import Dispatcher
-from app.session.state import Published, Settings
+from app.session.state import Published, Settings, edited_name, segment_from_fields
 from core.flight.mission import Mission, Segment
 from tests.servers import wait_until
 
@@ -277,6 +277,40 @@ def test_the_next_step_of_the_weight_slider_just_moved_is_designed_ahead_with_it
     want = design_family(nxt, cache=False)
     np.testing.assert_allclose(pub.family.norms, want.norms, rtol=1e-12)
     np.testing.assert_array_equal(pub.family.alphas, want.alphas)
+    assert h.errors == []
+
+
+@pytest.mark.parametrize("harness", [{"analyses": True}], indirect=True)
+def test_the_next_step_of_the_mission_box_just_stepped_is_flown_ahead_with_its_twin(harness):
+    """After a step of a mission segment's box, the lane flies the design on screen and its single-rate twin
+    on the next step's mission (and the one back) while idle; that step then publishes flights already made
+    (no flight flown for it), equal to core's flights of the same design and mission."""
+    from app.session.neighbours import mission_neighbours
+    from core.flight.simulate import SimSettings, simulate
+    from core.rotorcraft.design import design_family
+
+    h = harness
+    m0 = h.state.requested.mission  # the warm-up's line of 2 s, published
+    fields = {"kind": "line", "duration": 2.0, "speed": 1.0, "gamma_deg": 0.0, "yaw_rate_deg": 0.0, "psi_ct_deg": 0.0}
+    step = lambda m, d: dataclasses.replace(m, name=edited_name(m.name),  # noqa: E731
+                                            segments=(segment_from_fields({**fields, "duration": d}),))
+    m1 = step(m0, 2.5)  # what the segment editor requests for one step of the duration box
+    pub = h.wait_published(h.request(m1), 60)
+    assert pub.flown == 2  # a new mission: both runs flown
+    design, twin = pub.settings.design, pub.settings.single_rate_design()
+    near = mission_neighbours(m1, m0, design)
+    m2 = step(m1, 3.0)
+    assert m2 in near and step(m1, 2.0) in near
+    after = dataclasses.replace(pub.settings, mission=m2)
+    h.wait(lambda: h.d.has_flown(design, after) and h.d.has_flown(twin, after), 180,
+           "the next step flown ahead with its twin")
+    pub = h.wait_published(h.request(m2), 60)
+    assert pub.settings.mission == m2 and pub.flown == 0  # both flights made ahead
+    assert not pub.designed and pub.run.status == "ok" and pub.single_run is not None
+    sim = SimSettings(noise=after.noise, seed=after.seed, noise_std=after.noise_std)
+    for run, config in ((pub.run, design), (pub.single_run, twin)):
+        want = simulate(design_family(config), m2, sim)
+        np.testing.assert_array_equal(run.x, want.x)
     assert h.errors == []
 
 

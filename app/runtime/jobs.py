@@ -36,10 +36,10 @@ _CACHE = 12
 #: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
 _runs: OrderedDict[Any, Any] = OrderedDict()
-#: flights kept: at most _RUN_CACHE (the pair on screen and the eight flown ahead, app.runtime.worker; about
+#: flights kept: at most _RUN_CACHE (the pair on screen and the twelve flown ahead, app.runtime.worker; about
 #: 1 MB each for the 60 s paper-ramp) and at most _RUN_CACHE_BYTES of arrays, the oldest dropped first but
 #: never those of the job that just flew (the longest mission's pair is some 140 MB)
-_RUN_CACHE = 12
+_RUN_CACHE = 16
 _RUN_CACHE_BYTES = 128 * 2**20
 #: a design made ahead is flown ahead only on a mission of at most this many ticks (about 7 MB a flight)
 FLY_AHEAD_MAX_TICKS = 20_000
@@ -155,6 +155,7 @@ class JobResult:
     designed: bool
     design_s: float
     simulate_s: float
+    flown: int = 0  # flights flown for this request (0: each was made before, by an earlier job or ahead)
 
 
 def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
@@ -244,11 +245,12 @@ def run_job(job: Job) -> JobResult:
     sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
     cancel = lambda: cancelled(job.job_id)  # noqa: E731
     wanted = [(job.design, fam)] + ([(job.single_rate_design, single_fam)] if single_fam is not None else [])
+    flown = len({config for config, _fam in wanted if (config, job.mission, sim) not in _runs})
     run, single = (_flights(wanted, job.mission, sim, cancel) + [None])[:2]
     t2 = time.perf_counter()
     _progress(job.job_id, 1.0, "done")
     return JobResult(job.job_id, job.design, FamilySummary.of(fam) if (designed or job.send_family) else None, run,
-                     single, designed, t1 - t0, t2 - t1)
+                     single, designed, t1 - t0, t2 - t1, flown)
 
 
 def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> FamilySummary:

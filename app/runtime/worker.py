@@ -21,8 +21,10 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
   the weight slider that moved last (app.session.neighbours.design_neighbours), each
   with its single-rate twin when the session flies one, and flies each on the
   session's mission, silently: such a step then publishes designs and flights already
-  made. They give way to any request as the analyses do, and one made and flown (or
-  failed) is not done again for that mission.
+  made. Last, after a step of a mission segment's box (a duration, a speed, ...), it
+  flies the design and its twin on the missions one step of that box either side
+  (app.session.neighbours.mission_neighbours). They give way to any request as the
+  analyses do, and one made and flown (or failed) is not done again for that mission.
 
 Shared between the sessions: the family cache (designs by configuration, also on
 disk by core) and the analyses' cache. So at most ``workers`` jobs run at once, at
@@ -40,6 +42,7 @@ notification and the request is run again on the new one.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import functools
 import itertools
 import multiprocessing as mp
@@ -53,7 +56,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from app.runtime import jobs, process_pool
-from app.session.neighbours import design_neighbours, gps_neighbours
+from app.session.neighbours import design_neighbours, gps_neighbours, mission_neighbours
 from app.session.state import AppState, Published, Settings
 from core.errors import Cancelled, MRTrackError
 
@@ -71,8 +74,8 @@ STARTUP_S = 60.0
 #: designs (families) and analyses kept for all sessions together
 FAMILY_CACHE, ANALYSIS_CACHE = 12, 32
 #: designs made and flown ahead (or failed ahead), not done again, kept at most this many per session attached
-#: (64 at least): four GPS steps, and two weight steps with their twins
-AHEAD_DONE_PER_SESSION, AHEAD_DONE = 12, 64
+#: (64 at least): four GPS steps, two weight steps with their twins and two mission steps with the twin
+AHEAD_DONE_PER_SESSION, AHEAD_DONE = 16, 64
 _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
 
 
@@ -91,6 +94,19 @@ def _ahead_designs(settings: Settings, moved: tuple[Any, Any] | None) -> tuple[A
             out.append(near.single_rate())
     twin = settings.single_rate_design() if settings.single_rate else None
     return tuple(d for d in dict.fromkeys(out) if d != design and d != twin)
+
+
+@functools.lru_cache(maxsize=64)
+def _ahead_flights(settings: Settings, mission_moved: tuple[Any, Any] | None) -> tuple[tuple[Any, tuple], ...]:
+    """(design, flight) pairs to fly ahead for a session showing ``settings``: its design, and the single-rate
+    twin when the session flies one, on each mission one step either side of the segment box stepped last
+    (app.session.neighbours.mission_neighbours; ``mission_moved`` the seat's last mission change, if it led
+    to this mission)."""
+    if mission_moved is None or mission_moved[1] != settings.mission:
+        return ()
+    designs = (settings.design,) + ((settings.single_rate_design(),) if settings.single_rate else ())
+    return tuple((d, _flight_of(dataclasses.replace(settings, mission=near)))
+                 for near in mission_neighbours(settings.mission, mission_moved[0], settings.design) for d in designs)
 
 
 def _flight_of(settings: Settings) -> tuple:
@@ -125,6 +141,9 @@ class _Seat:
     # (the design published before, the design published now) when the last publish changed the design:
     # which weight slider moved, for the designs ahead (app.session.neighbours)
     moved: tuple[Any, Any] | None = None
+    # (the mission published before, the mission published now) when the last publish changed the mission: which
+    # segment box was stepped, for the flights ahead (app.session.neighbours.mission_neighbours)
+    mission_moved: tuple[Any, Any] | None = None
 
 
 class _Lane:
@@ -325,6 +344,12 @@ class Dispatcher:
                 seat.detached = True
             self.cond.notify_all()
 
+    def has_flown(self, design: Any, settings: Settings) -> bool:
+        """True when ``design`` was flown ahead on the mission, noise and seed of ``settings``."""
+        key = (design, _flight_of(settings))
+        with self.cond:
+            return key in self._ahead_done and self._ahead_done[key] is None
+
     def has_family(self, design: Any) -> bool:
         """True when ``design``'s family was made, asked for or designed ahead (the worker, or core's disk
         cache, holds it)."""
@@ -404,18 +429,21 @@ class Dispatcher:
             pub = seat.state.published
             if seat.serving or pub is None or not (gps_only or pub.settings.design in self._analysis):
                 continue
+            flight = _flight_of(pub.settings)
             try:
                 near = gps_neighbours(pub.settings.design) if gps_only else _ahead_designs(pub.settings, seat.moved)
+                items = [(design, flight) for design in near]
+                if not gps_only:
+                    items += _ahead_flights(pub.settings, seat.mission_moved)
             except Exception:  # noqa: BLE001 - a lane must not die of a design it was not asked for
                 continue
-            flight = _flight_of(pub.settings)
-            for design in near:
+            for design, fl in items:
                 # a design made before (a step back) is asked again for this mission's flight: the worker then
                 # only flies it (or finds the flight) and keeps both at the warm end of its caches
-                if design not in self._ahead and (design, flight) not in self._ahead_done:
+                if design not in self._ahead and (design, fl) not in self._ahead_done:
                     seat.serving = True
                     self._ahead.add(design)
-                    return "ahead", seat, (design, flight)
+                    return "ahead", seat, (design, fl)
         return None
 
     def _waiting(self) -> _Seat | None:
@@ -480,11 +508,13 @@ class Dispatcher:
             shown = seat.state.published
             if shown is not None and shown.settings.design != settings.design:
                 seat.moved = (shown.settings.design, settings.design)
+            if shown is not None and shown.settings.mission != settings.mission:
+                seat.mission_moved = (shown.settings.mission, settings.mission)
         self._call(seat, "publish", Published(
             request_id=req_id, settings=settings, family=fam, run=res.run, single_run=res.single_run,
             # a family the sessions had already (another lane's worker loaded it from core's disk cache) is no redesign
             analysis=analysis, designed=res.designed and (known is None or single is not None),
-            elapsed_s=time.perf_counter() - t0,
+            elapsed_s=time.perf_counter() - t0, flown=res.flown,
         ))
 
     def _design_ahead(self, lane: _Lane, seat: _Seat, key: tuple[Any, tuple]) -> None:

@@ -12,11 +12,13 @@ from app.server.guard import md_text
 from app.session.panel import PanelHost
 from app.session.state import (
     LIMITS,
+    SEGMENT_FIELDS,
     Settings,
     check_alpha,
     check_mission,
     check_range,
     design_config_for,
+    edited_name,
     segment_fields,
     segment_from_fields,
 )
@@ -25,7 +27,6 @@ from core.errors import InputError
 from core.flight.mission import (
     BUILTIN_MISSIONS,
     MAX_FILE_BYTES,
-    MAX_NAME_CHARS,
     Mission,
     builtin_mission,
     check_ticks,
@@ -33,22 +34,7 @@ from core.flight.mission import (
 )
 from core.rotorcraft.presets import preset_matching
 
-#: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.session.state.LIMITS[key]),
-#: label, step, hint
-SEGMENT_FIELDS = (
-    ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
-    ("speed", "speed [m/s]", 0.1, "path speed V"),
-    ("gamma_deg", "flight-path angle [deg]", 0.1, "gamma; must lie in the designed alpha range"),
-    ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
-    ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
-)
 SEGMENT_ACTIONS = ("add", "remove", "up", "down")
-EDITED = " (edited)"
-
-
-def edited_name(name: str) -> str:
-    """The name of a mission after an edit in the segment editor: "<name> (edited)", once."""
-    return name if name.endswith(EDITED) else name[: MAX_NAME_CHARS - len(EDITED)] + EDITED
 
 
 def mission_label(m: Mission) -> str:

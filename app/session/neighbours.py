@@ -7,7 +7,9 @@ a slider would ask for, so that such a step flies a design already made. Which s
   is the slider the dashboard is about;
 - the weight slider the user moved last, one slider step either side (:func:`weight_neighbours`):
   the next step is most likely on the slider just used. "Last moved" is read from the two
-  designs, the one shown and the one before it: exactly one weight group differs.
+  designs, the one shown and the one before it: exactly one weight group differs;
+- the mission field the user stepped last (a segment's duration, speed, ...), one step of its box
+  either side (:func:`mission_neighbours`): the same design flown on those missions.
 
 Each design here equals, field for field, the one the control's callback builds for that step
 (the same functions and rounding: app.session.sensors_panel.position_period_of,
@@ -18,13 +20,24 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from typing import Any
 
-from app.session.state import LIMITS
+from app.session.state import (
+    LIMITS,
+    SEGMENT_FIELDS,
+    check_alpha,
+    check_mission,
+    design_config_for,
+    edited_name,
+    segment_fields,
+    segment_from_fields,
+)
 from app.session.weight_sliders import GROUPS, LOG_STEP, WeightSlider, slider_exponent, with_slider
 from core.errors import InputError
+from core.flight.mission import check_ticks
 
-__all__ = ["gps_neighbours", "weight_neighbours", "design_neighbours"]
+__all__ = ["gps_neighbours", "weight_neighbours", "design_neighbours", "mission_neighbours"]
 
 #: every weight slider, in the Design tab's order
 SLIDERS: tuple[WeightSlider, ...] = tuple(spec for _title, specs in GROUPS for spec in specs)
@@ -89,3 +102,64 @@ def design_neighbours(design: Any, previous: Any = None) -> tuple[Any, ...]:
     """What to design ahead for ``design`` on screen, ``previous`` the design shown before it (or None):
     the GPS-period steps first, then the steps of the weight slider moved last."""
     return gps_neighbours(design) + weight_neighbours(design, previous)
+
+
+#: the mission segment boxes: key -> the box's step (app.session.state.SEGMENT_FIELDS)
+SEGMENT_STEPS: dict[str, float] = {key: step for key, _label, step, _hint in SEGMENT_FIELDS}
+
+
+def _shown_fields(segment: Any) -> dict[str, Any]:
+    """A segment's fields as the panel's boxes hold them (app.session.mission_panel.MissionPanel.sync rounds
+    each to 6 decimals), which its callback reads back when another box of the segment is stepped."""
+    return {k: (v if k == "kind" else round(v, 6)) for k, v in segment_fields(segment).items()}
+
+
+def moved_field(mission: Any, previous: Any) -> tuple[int, str] | None:
+    """(segment index, field key) of the one segment box stepped from ``previous`` to ``mission``: the same
+    segments but one, which differs from its previous self in that box alone, by that box's step; else None
+    (a segment added, removed or moved, another mission chosen, a typed value off the step, ...)."""
+    if previous is None or mission == previous or len(mission.segments) != len(previous.segments):
+        return None
+    if dataclasses.replace(previous, name=mission.name, segments=mission.segments) != mission:
+        return None  # besides the segments, something else changed (design speed, ...)
+    changed = [i for i, (a, b) in enumerate(zip(mission.segments, previous.segments)) if a != b]
+    if len(changed) != 1:
+        return None
+    i = changed[0]
+    now, before = _shown_fields(mission.segments[i]), _shown_fields(previous.segments[i])
+    keys = [k for k in now if now[k] != before[k]]
+    if len(keys) != 1 or keys[0] not in SEGMENT_STEPS:
+        return None
+    k = keys[0]
+    if not math.isclose(abs(now[k] - before[k]), SEGMENT_STEPS[k], rel_tol=1e-9):
+        return None
+    return i, k
+
+
+@functools.lru_cache(maxsize=64)
+def mission_neighbours(mission: Any, previous: Any, design: Any) -> tuple[Any, ...]:
+    """The missions one box step either side of the segment box stepped from ``previous`` to ``mission``
+    (:func:`moved_field`), built as app.session.mission_panel's callback builds them, that ``design`` flies
+    unchanged (the design does not follow them elsewhere: app.session.state.design_config_for) and that the
+    panel would accept (its checks: app.session.mission_panel.check_mission and the base tick); () when no
+    single box moved."""
+    moved = moved_field(mission, previous)
+    if moved is None:
+        return ()
+    i, k = moved
+    out = []
+    for sign in (-1.0, 1.0):
+        fields = _shown_fields(mission.segments[i])
+        fields[k] = fields[k] + sign * SEGMENT_STEPS[k]  # the browser's box adds its step to the value shown
+        try:
+            segs = list(mission.segments)
+            segs[i] = segment_from_fields(fields)
+            near = dataclasses.replace(mission, name=edited_name(mission.name), segments=tuple(segs))
+            check_mission(near)
+            check_ticks(near, design.base_period)
+            check_alpha(near, design.alpha_grid_deg)
+        except InputError:  # past the box's limits, or a mission the panel refuses
+            continue
+        if near != mission and design_config_for(near, design) == design:
+            out.append(near)
+    return tuple(out)

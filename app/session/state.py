@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from core.errors import InputError
-from core.flight.mission import Mission, Segment, builtin_mission
+from core.flight.mission import MAX_NAME_CHARS, Mission, Segment, builtin_mission
 from core.limits import SAMPLING
 from core.rotorcraft.design import NOISE_STD
 
@@ -90,6 +90,24 @@ def check_alpha(mission: Mission, alpha_grid_deg: tuple[float, ...]) -> Mission:
     lo, hi = math.radians(min(alpha_grid_deg)), math.radians(max(alpha_grid_deg))
     mission.check_alpha_range(lo, hi)
     return mission
+
+
+#: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.session.state.LIMITS[key]),
+#: label, step, hint
+SEGMENT_FIELDS = (
+    ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
+    ("speed", "speed [m/s]", 0.1, "path speed V"),
+    ("gamma_deg", "flight-path angle [deg]", 0.1, "gamma; must lie in the designed alpha range"),
+    ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
+    ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
+)
+#: what an edit in the segment editor appends to a mission's name
+EDITED = " (edited)"
+
+
+def edited_name(name: str) -> str:
+    """The name of a mission after an edit in the segment editor: "<name> (edited)", once."""
+    return name if name.endswith(EDITED) else name[: MAX_NAME_CHARS - len(EDITED)] + EDITED
 
 
 def segment_from_fields(d: dict[str, Any]) -> Segment:
@@ -184,6 +202,7 @@ class Published:
     analysis: dict | None = None  # {"dense": (alphas, radii), "table1": (periods, norms)} when computed
     designed: bool = False
     elapsed_s: float = 0.0
+    flown: int = 0  # flights the worker flew for this request (0: each was made before, e.g. flown ahead)
 
 
 @dataclass

@@ -12,14 +12,14 @@ import dataclasses
 
 import pytest
 
-from app.session.neighbours import SEGMENT_STEPS, _shown_fields, mission_neighbours, moved_field
-from app.session.state import Settings, edited_name, segment_from_fields
+from app.session.neighbours import SEGMENT_STEPS, mission_neighbours, moved_field
+from app.session.state import Settings, edited_name, segment_from_fields, shown_segment_fields
 
 
 def _stepped(mission, i: int, key: str, delta: float):
     """``mission`` with box ``key`` of segment ``i`` moved by ``delta`` from its shown value, every other box read
     back as shown (what the segment editor requests)."""
-    fields = _shown_fields(mission.segments[i])
+    fields = shown_segment_fields(mission.segments[i])
     fields[key] += delta
     segs = list(mission.segments)
     segs[i] = segment_from_fields(fields)
@@ -39,13 +39,13 @@ def test_the_box_stepped_last_gives_its_two_steps(start, i, key):
     m1 = _stepped(m0, i, key, SEGMENT_STEPS[key])
     assert moved_field(m1, m0) == (i, key)
     near = mission_neighbours(m1, m0, design)
-    want = _shown_fields(m1.segments[i])[key]
-    got = sorted(_shown_fields(n.segments[i])[key] for n in near)
+    want = shown_segment_fields(m1.segments[i])[key]
+    got = sorted(shown_segment_fields(n.segments[i])[key] for n in near)
     assert got == pytest.approx([want - SEGMENT_STEPS[key], want + SEGMENT_STEPS[key]], abs=1e-9)
     for n in near:
         assert n.name == m1.name and len(n.segments) == len(m1.segments)
         assert all(a == b for j, (a, b) in enumerate(zip(n.segments, m1.segments)) if j != i)
-        shown, base = _shown_fields(n.segments[i]), _shown_fields(m1.segments[i])
+        shown, base = shown_segment_fields(n.segments[i]), shown_segment_fields(m1.segments[i])
         assert {k: v for k, v in shown.items() if k != key} == {k: v for k, v in base.items() if k != key}
     # the step back is the mission before, as the box's step builds it again
     assert _stepped(m1, i, key, -SEGMENT_STEPS[key]) in near
@@ -96,7 +96,7 @@ def test_the_steps_equal_what_the_panels_callback_requests(tmp_path_factory):
             client.pump(1.0)
             box = client.uuid_of("GuiNumberMessage", "duration [s]")
             m0 = session.state.requested.mission
-            shown = _shown_fields(m0.segments[0])["duration"]
+            shown = shown_segment_fields(m0.segments[0])["duration"]
             for target in (shown + 0.5, shown + 1.0):
                 before = session.state.request_id
                 client.send("GuiUpdateMessage", uuid=box, updates={"value": target})

@@ -21,6 +21,7 @@ from app.session.state import (
     edited_name,
     segment_fields,
     segment_from_fields,
+    shown_segment_fields,
 )
 from app.view import export
 from core.errors import InputError
@@ -182,10 +183,10 @@ class MissionPanel:
         i = min(self.segment, len(m.segments) - 1)
         self.seg_select.options = tuple(str(k + 1) for k in range(len(m.segments)))
         self.seg_select.value = str(i + 1)
-        f = segment_fields(m.segments[i])
+        f = shown_segment_fields(m.segments[i])
         self.seg_kind.value = f["kind"]
         for k, h in self.seg_fields.items():
-            h.value = round(f[k], 6)
+            h.value = f[k]
         self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
         self.design_speed.value = float(m.design_speed)
         label = mission_label(m)

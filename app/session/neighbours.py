@@ -30,8 +30,8 @@ from app.session.state import (
     check_mission,
     design_config_for,
     edited_name,
-    segment_fields,
     segment_from_fields,
+    shown_segment_fields,
 )
 from app.session.weight_sliders import GROUPS, LOG_STEP, WeightSlider, slider_exponent, with_slider
 from core.errors import InputError
@@ -108,12 +108,6 @@ def design_neighbours(design: Any, previous: Any = None) -> tuple[Any, ...]:
 SEGMENT_STEPS: dict[str, float] = {key: step for key, _label, step, _hint in SEGMENT_FIELDS}
 
 
-def _shown_fields(segment: Any) -> dict[str, Any]:
-    """A segment's fields as the panel's boxes hold them (app.session.mission_panel.MissionPanel.sync rounds
-    each to 6 decimals), which its callback reads back when another box of the segment is stepped."""
-    return {k: (v if k == "kind" else round(v, 6)) for k, v in segment_fields(segment).items()}
-
-
 def moved_field(mission: Any, previous: Any) -> tuple[int, str] | None:
     """(segment index, field key) of the one segment box stepped from ``previous`` to ``mission``: the same
     segments but one, which differs from its previous self in that box alone, by that box's step; else None
@@ -126,7 +120,7 @@ def moved_field(mission: Any, previous: Any) -> tuple[int, str] | None:
     if len(changed) != 1:
         return None
     i = changed[0]
-    now, before = _shown_fields(mission.segments[i]), _shown_fields(previous.segments[i])
+    now, before = shown_segment_fields(mission.segments[i]), shown_segment_fields(previous.segments[i])
     keys = [k for k in now if now[k] != before[k]]
     if len(keys) != 1 or keys[0] not in SEGMENT_STEPS:
         return None
@@ -141,15 +135,15 @@ def mission_neighbours(mission: Any, previous: Any, design: Any) -> tuple[Any, .
     """The missions one box step either side of the segment box stepped from ``previous`` to ``mission``
     (:func:`moved_field`), built as app.session.mission_panel's callback builds them, that ``design`` flies
     unchanged (the design does not follow them elsewhere: app.session.state.design_config_for) and that the
-    panel would accept (its checks: app.session.mission_panel.check_mission and the base tick); () when no
-    single box moved."""
+    panel would accept (its checks: app.session.state.check_mission, check_alpha and the base tick); () when
+    no single box moved."""
     moved = moved_field(mission, previous)
     if moved is None:
         return ()
     i, k = moved
     out = []
     for sign in (-1.0, 1.0):
-        fields = _shown_fields(mission.segments[i])
+        fields = shown_segment_fields(mission.segments[i])
         fields[k] = fields[k] + sign * SEGMENT_STEPS[k]  # the browser's box adds its step to the value shown
         try:
             segs = list(mission.segments)

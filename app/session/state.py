@@ -154,6 +154,12 @@ def segment_fields(s: Segment) -> dict[str, Any]:
     }
 
 
+def shown_segment_fields(s: Segment) -> dict[str, Any]:
+    """The segment editor's boxes for ``s`` as they show it: :func:`segment_fields`, each number rounded to 6
+    decimals. A step of one box sends that box's new value; the editor reads the others back as shown."""
+    return {k: (v if k == "kind" else round(v, 6)) for k, v in segment_fields(s).items()}
+
+
 def design_config_for(mission: Mission, base: Any | None = None, **changes: Any) -> Any:
     """The DesignConfig for ``mission``: ``base`` (or the defaults) with the mission's design point and ``changes``."""
     from core.rotorcraft.design import DesignConfig

@@ -185,6 +185,11 @@ def test_two_workers_serve_two_sessions_at_once(harness):
     h = harness
     assert len(h.d.worker_pids()) == 2
     b = Seat(h.d)
+    # both sessions ask at once first, so that each lane flies once: B's flight below is then no cold worker's
+    # first (loading the compiled flight loop), which on a loaded machine can outlast A's long design
+    warm = h.request(line("a-warm", 2.5)), b.state.update(mission=line("b-warm", 2.5))
+    h.wait_published(warm[0], 60)
+    b.wait_published(warm[1], 60)
     long_id = h.request_long_design()
     h.wait(lambda: any(lane.seat is not None and lane.seat.state is h.state for lane in h.d._lanes), 20,
            "A's design running")

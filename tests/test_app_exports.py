@@ -49,6 +49,33 @@ def test_an_export_process_past_its_time_limit_is_killed_and_errors_are_named():
         r.run(failing)
 
 
+def test_an_export_process_killed_mid_export_and_a_dead_fork_server_are_replaced():
+    """kill -9 of an export process while it works ends that export with a named error; kill -9 of the
+    fork server that starts export processes (the OOM killer picks the largest, and may take it) does not
+    fail the next export: a new fork server is started for it."""
+    import signal
+    from multiprocessing import forkserver
+
+    from app.runtime.export_runner import ExportError, ExportRunner
+
+    r = ExportRunner(timeout_s=30.0)
+    assert r.run(sleeping, 0.0) == "slept"
+    killer = threading.Timer(1.0, lambda: os.kill(r.last_pid, signal.SIGKILL))
+    killer.start()
+    with pytest.raises(ExportError, match="ended without a result"):
+        r.run(sleeping, 20.0)
+    killer.join()
+    server = forkserver._forkserver._forkserver_pid
+    assert server is not None
+    os.kill(server, signal.SIGKILL)
+    wait_until(lambda: not Path(f"/proc/{server}").exists() or "Z" in Path(f"/proc/{server}/stat").read_text()
+               .split()[2], 5.0, "the fork server gone")
+    t0 = time.monotonic()
+    assert r.run(sleeping, 0.0) == "slept"
+    assert forkserver._forkserver._forkserver_pid != server
+    print(f"export after the fork server's death: {time.monotonic() - t0:.2f} s")
+
+
 def test_exports_take_turns_in_the_order_asked():
     from app.runtime.export_runner import ExportRunner
 

@@ -685,3 +685,47 @@ def test_the_study_cache_keeps_the_newest_studies_by_their_arguments():
                   {"rows": k})
     assert cache.get(r) is None
     assert cache.get(study_request(dataclasses.replace(s, noise_std=tuple(2 * v for v in s.noise_std)), 3)) == {"rows": 0}
+
+
+def test_a_study_process_killed_while_idle_is_replaced_and_the_next_study_succeeds(runner):
+    """kill -9 of the idle study process (the OOM killer does the same): a new process is up within 2 s,
+    and the next study of the session runs on it (the pool was left broken before, and every later
+    study failed with BrokenProcessPool)."""
+    import os
+    import signal
+
+    from tests.servers import wait_until
+
+    first = runner.submit("count", counting_study, steps=2, pause_s=0.01)
+    assert _wait(runner.events, "done", first)[0].result == {"steps": 2}
+    (pid,) = runner.worker_pids()
+    os.kill(pid, signal.SIGKILL)
+    t0 = time.monotonic()
+    wait_until(lambda: runner.worker_pids() and pid not in runner.worker_pids(), 10.0,
+               "a new study process", lambda: f"; pids: {runner.worker_pids()}")
+    replaced_s = time.monotonic() - t0
+    assert replaced_s < 2.0, replaced_s
+    second = runner.submit("count", counting_study, steps=3, pause_s=0.01)
+    assert _wait(runner.events, "done", second)[0].result == {"steps": 3}
+    assert not [e for e in runner.events if e.kind == "error"]
+
+
+def test_a_study_process_killed_mid_study_fails_that_study_only(runner):
+    """kill -9 of the study process while it runs: that study ends with a named error, and the next study
+    runs on a new process."""
+    import os
+    import signal
+
+    from tests.servers import wait_until
+
+    first = runner.submit("count", counting_study, steps=400, pause_s=0.05)
+    wait_until(lambda: any(e.kind == "progress" and e.study_id == first and e.fraction > 0 for e in runner.events),
+               60.0, "the first study running")
+    (pid,) = runner.worker_pids()
+    os.kill(pid, signal.SIGKILL)
+    err = _wait(runner.events, "error", first, timeout=10.0)
+    assert "worker process died" in err[0].text
+    wait_until(lambda: runner.worker_pids() and pid not in runner.worker_pids(), 2.0,
+               "a new study process within 2 s of the error", lambda: f"; pids: {runner.worker_pids()}")
+    second = runner.submit("count", counting_study, steps=3, pause_s=0.01)
+    assert _wait(runner.events, "done", second)[0].result == {"steps": 3}

@@ -340,3 +340,33 @@ def test_a_design_ahead_gives_way_to_a_request():
         assert h.d.worker_pids() == pid and not h.d.replaced and h.errors == []
     finally:
         h.stop()
+
+
+def test_a_worker_killed_while_idle_is_replaced_within_2_s_and_the_next_request_succeeds(harness):
+    """kill -9 of the idle design worker (the OOM killer does the same): a new process is up within 2 s,
+    with no error shown, and the next request is published from it."""
+    import time
+
+    h = harness
+    (pid,) = h.d.worker_pids()
+    os.kill(pid, signal.SIGKILL)
+    t0 = time.monotonic()
+    h.wait(lambda: h.d.worker_pids() and pid not in h.d.worker_pids(), 10, "a new worker process")
+    assert time.monotonic() - t0 < 2.0
+    pub = h.wait_published(h.request(line("after-kill", 3.0)), 90)
+    assert pub.run.status == "ok" and h.errors == []
+
+
+def test_a_worker_killed_mid_job_is_replaced_and_the_job_runs_again(harness):
+    """kill -9 of the design worker inside a long design: the job runs again on a new process and is
+    published; the dead process is gone."""
+    h = harness
+    (pid,) = h.d.worker_pids()
+    n = len(h.progress)
+    rid = h.request_long_design()
+    h.wait(lambda: sum("grid point" in p for p in h.progress[n:]) >= 2, 30, "the long design inside its loop")
+    os.kill(pid, signal.SIGKILL)
+    pub = h.wait_published(rid, 120)
+    assert pub.run.status == "ok" and h.errors == []
+    assert pid not in h.d.worker_pids() and len(h.d.worker_pids()) == 1
+    assert "the worker process died" in h.d.replaced

@@ -20,8 +20,11 @@ shared "allowed" id is that study's, set when it starts and cleared when it is c
 running longer than ``timeout_s`` after its first report is stopped by killing its process (and
 the next study gets a fresh one); a study process whose heartbeat stops for ``heartbeat_timeout_s``
 (stopped, hung outside Python) is killed and its study run once more on a new one, so the
-studies waiting behind it go on. Results are whatever ``fn`` returns, so a study must return a
-small summary (the sweep returns a few hundred numbers), never runs.
+studies waiting behind it go on. A study process that dies (kill -9, the OOM killer), idle or
+mid-study, is replaced by a new one within ``IDLE_CHECK_S`` of the death being seen; a study it was
+running ends with an error that says so, and the next study runs on the new process. Results are
+whatever ``fn`` returns, so a study must return a small summary (the sweep returns a few hundred
+numbers), never runs.
 
 Threads: ``submit``/``cancel``/``close`` come from the GUI's callback threads while the runner's
 thread runs the queue; events are delivered outside the runner's lock, under the owner's own
@@ -55,6 +58,9 @@ STARTUP_S = 60.0
 #: it beats every 0.2 s (app.runtime.jobs.HEARTBEAT_S), so a stopped one is replaced within 10 s of stopping
 HEARTBEAT_TIMEOUT_S = 8.0
 
+#: how often the idle runner looks for a dead study process [s]: a death is mended within this
+IDLE_CHECK_S = 0.5
+
 _queue = None
 _allowed = None
 
@@ -70,6 +76,10 @@ def _init(queue, allowed, beat) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _queue, _allowed = queue, allowed
     start_heartbeat(beat)
+
+
+def _ready() -> None:
+    """A no-op: submitted to a new pool, it starts the study process ahead of the next study."""
 
 
 def _run(study_id: int, fn: Callable[..., Any], kwargs: dict) -> Any:
@@ -353,6 +363,32 @@ class StudyRunner:
                                                 initargs=(self._queue, self._allowed, self._beat))
         return self._pool
 
+    def _submit_job(self, st: _Study) -> cf.Future:
+        """Submit ``st`` to the study process; a pool left broken by a death (kill -9, the OOM killer,
+        whenever it came) is replaced first, so a dead process never fails the next study."""
+        try:
+            return self._ensure_pool().submit(_run, st.sid, st.fn, st.kwargs)
+        except (BrokenProcessPool, RuntimeError):  # broken, or shut down by its manager thread
+            self._kill_pool()
+            return self._ensure_pool().submit(_run, st.sid, st.fn, st.kwargs)
+
+    def _replace_dead_pool(self) -> None:
+        """Idle check (the runner's thread, every IDLE_CHECK_S): a study process that died while idle is
+        replaced at once by a new one, started with a no-op so that it is up before the next study."""
+        pool = self._pool
+        if pool is None or not process_pool.processes(pool) or process_pool.live_pids(pool):
+            return
+        self.replaced.append("the idle study process died: replaced by a new one")
+        self._fresh_pool()
+
+    def _fresh_pool(self) -> None:
+        """Replace the study process by a new one, started now (a no-op job) rather than at the next study."""
+        self._kill_pool()
+        try:
+            self._ensure_pool().submit(_ready)
+        except (BrokenProcessPool, RuntimeError, OSError):
+            self._kill_pool()  # the next study starts one
+
     def _kill_pool(self) -> None:
         pool, self._pool = self._pool, None
         if pool is None:
@@ -381,7 +417,9 @@ class StudyRunner:
     def _loop(self) -> None:
         while True:
             with self._cond:
-                self._cond.wait_for(lambda: self._stopping or bool(self._waiting))
+                if not self._cond.wait_for(lambda: self._stopping or bool(self._waiting), IDLE_CHECK_S):
+                    self._replace_dead_pool()
+                    continue
                 if self._stopping:
                     return
                 st = self._waiting.pop(0)
@@ -415,7 +453,7 @@ class StudyRunner:
     def _run_attempt(self, st: _Study, last_try: bool) -> bool:
         """One try of ``st``; False when its process went silent and was replaced (try again)."""
         sid, name, owner = st.sid, st.name, st.owner
-        fut = self._ensure_pool().submit(_run, sid, st.fn, st.kwargs)
+        fut = self._submit_job(st)
         t0, started = time.monotonic(), None  # the limit counts from the study's first report
         while True:
             try:
@@ -427,7 +465,7 @@ class StudyRunner:
                 self._deliver(owner, StudyEvent("cancelled", sid, name, text="cancelled"))
                 return True
             except BrokenProcessPool:
-                self._kill_pool()
+                self._fresh_pool()
                 self._deliver(owner, StudyEvent("error", sid, name, text=f"the {name} worker process died "
                                                                          "(out of memory?)"))
                 return True

@@ -189,6 +189,12 @@ class _Lane:
         except (OSError, ValueError):
             pass
 
+    def _mend_if_dead(self) -> None:
+        """Idle: a worker process that died (kill -9, the OOM killer) is replaced now, so that the next
+        request finds a process started and imported rather than a broken pool."""
+        if process_pool.processes(self.pool) and not self.pids() and not self.owner.stopping:
+            self.replace("the idle worker process died")
+
     def shutdown(self) -> None:
         process_pool.stop(self.pool)  # a design still running is not waited for
         self.queue.close()
@@ -269,6 +275,7 @@ class _Lane:
         while not owner.stopping:
             task = owner._next_task(IDLE_S)
             if task is None:
+                self._mend_if_dead()
                 continue
             kind, seat, payload = task
             self.seat = seat

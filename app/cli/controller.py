@@ -12,7 +12,7 @@ from core.errors import InputError
 
 def run_export_controller(args: argparse.Namespace) -> int:
     """Design the family (or take it from the cache) and write the C controller into --out."""
-    from core.codegen import check_exportable, export_controller
+    from core.codegen import check_export_folder, check_exportable, export_controller
     from core.codegen.build import STRICT_FLAGS, check_compiles, find_compiler
     from core.flight.mission import check_ticks, load_mission
     from core.report.progress import terminal_progress
@@ -27,8 +27,9 @@ def run_export_controller(args: argparse.Namespace) -> int:
     if not args.no_compile:
         find_compiler()  # before the design: the export is compiled as a check
     out = check_output_dir("--out", args.out)
+    check_export_folder(out, args.force)  # before the design: files of ours only, unless --force
     design = design_family(config, progress=terminal_progress())
-    tables, paths = export_controller(design, mission, out, args.weights, args.mission)
+    tables, paths = export_controller(design, mission, out, args.weights, args.mission, args.force)
     for p in paths:
         print(f"wrote {p}")
     nK, nym, ne, nu, h = tables.sizes
@@ -75,14 +76,42 @@ def load_export(args: argparse.Namespace):
                          f"{config.position_period:g} s); drop it")
     source = args.mission
     if source is None:
-        source = design.get("mission_source") or rec.get("mission", {}).get("name")
-        if source not in BUILTIN_MISSIONS:
-            from pathlib import Path
-
-            if not source or not Path(source).is_file():
-                raise InputError(f"the controller in {args.controller} was exported with mission {source!r}, which is "
-                                 "not at hand: give --mission")
+        recorded = rec.get("mission")
+        source = design.get("mission_source") or (recorded.get("name") if isinstance(recorded, dict) else None)
+        if not isinstance(source, str) or source not in BUILTIN_MISSIONS:
+            return rec, config, _folder_mission(args.controller, source)
     return rec, config, load_mission(source)
+
+
+def _folder_mission(folder: str, source: object):
+    """The mission file an export names (coefficients.json's mission_source), read only from inside
+    the export folder: a relative path without '..', a regular file within the size limit."""
+    from pathlib import Path, PurePosixPath
+
+    from core.codegen.folder import MAX_MISSION_BYTES, read_file
+    from core.flight.mission import mission_from_toml
+
+    rule = ("a mission file of an export must lie inside its folder (a relative path without '..'); give --mission")
+    if not isinstance(source, str) or not source:
+        raise InputError(f"the controller in {folder} was exported with mission {source!r}, which is not at hand: "
+                         "give --mission")
+    rel = PurePosixPath(source)
+    if rel.is_absolute() or ".." in rel.parts or "\\" in source or ":" in source:
+        raise InputError(f"the controller in {folder} names the mission file {source!r} (coefficients.json's "
+                         f"mission_source): {rule}")
+    path = Path(folder) / rel
+    if not path.resolve().is_relative_to(Path(folder).resolve()):
+        raise InputError(f"the controller in {folder} names the mission file {source!r} (coefficients.json's "
+                         f"mission_source), which resolves outside the folder through a link: {rule}")
+    if not path.is_file() or path.is_symlink():
+        raise InputError(f"the controller in {folder} was exported with mission {source!r}, which is not a file "
+                         f"inside the folder: give --mission")
+    data = read_file(path.parent, path.name, MAX_MISSION_BYTES)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"mission file {path}: not UTF-8 text (a binary file?)") from None
+    return mission_from_toml(text, source=str(path))
 
 
 def register(sub) -> None:
@@ -95,6 +124,9 @@ def register(sub) -> None:
     p.add_argument("--base-period", type=float, default=0.02, metavar="SECONDS",
                    help="the base tick t_s [s] of the controller (default 0.02)")
     p.add_argument("--out", required=True, metavar="DIR", help="the folder written (created when missing)")
+    p.add_argument("--force", action="store_true",
+                   help="replace files of the export's names in --out that an earlier export did not write "
+                        "(a README.md of a project, a link, a FIFO): by default they are refused")
     p.add_argument("--no-compile", action="store_true",
                    help="skip compiling the export with the system C compiler (cc, or $CC) as a check")
     p.add_argument("--json", default=None)

@@ -2,7 +2,10 @@
 
 - core.codegen.export: the controller's tables from a DesignFamily and a Mission (the arrays the
   compiled flight loop uses), the refusal of what cannot be exported, and the files written:
-  ``mrtrack_controller.h`` / ``.c``, ``coefficients.json``, ``README.md``;
+  ``mrtrack_controller.h`` / ``.c``, ``coefficients.json``, ``README.md`` and the manifest
+  ``mrtrack-export.json``, never through a link or into a FIFO, never over a file it did not write;
+- core.codegen.folder: reading a folder to be flown, with size and depth limits, regular files only,
+  the C files' directives checked and the design hash recomputed from the C tables;
 - core.codegen.c_source: the C text, which mirrors the compiled Python step operation by operation;
 - core.codegen.build: the system C compiler (strict check, a shared library cached by content hash)
   and :class:`core.codegen.build.CController`, the library loaded for core.flight.simulate.simulate's
@@ -14,16 +17,20 @@ The user guide is docs/controller.md.
 from core.codegen.export import (
                                  FILES,
                                  FORMAT,
+                                 MANIFEST,
                                  MAX_EXPORT_TICKS,
                                  ControllerTables,
+                                 check_export_folder,
                                  check_exportable,
                                  controller_hash,
                                  controller_tables,
                                  design_config_from_record,
                                  export_controller,
                                  read_export,
+                                 tables_hash,
                                  write_controller,
 )
 
-__all__ = ["FILES", "FORMAT", "MAX_EXPORT_TICKS", "ControllerTables", "check_exportable", "controller_hash",
-           "controller_tables", "design_config_from_record", "export_controller", "read_export", "write_controller"]
+__all__ = ["FILES", "FORMAT", "MANIFEST", "MAX_EXPORT_TICKS", "ControllerTables", "check_export_folder",
+           "check_exportable", "controller_hash", "controller_tables", "design_config_from_record", "export_controller",
+           "read_export", "tables_hash", "write_controller"]

@@ -1,12 +1,22 @@
 """Compiling an exported controller with the system C compiler, and loading it for the simulator.
 
+Only the two generated C files reach the compiler. :func:`private_copy` writes the bytes that
+core.codegen.folder.read_sources read and checked (size limits, regular files only, the directives
+checked, the design hash recomputed from the tables), with the simulator's shim, into a new private
+folder (``mkdtemp``, mode 0700); the compiler runs there, with no ``-I`` at all (the quoted
+``#include "mrtrack_controller.h"`` finds the copy beside the including file), that folder as its
+working folder, and an environment without the variables that add include or library folders
+(:data:`KEPT_ENV`). No other file of the export folder can be included: a planted ``stddef.h`` is
+never seen.
+
 :func:`check_compiles` compiles an export folder with the strict flags the export promises
 (:data:`STRICT_FLAGS`) into an object file and returns its size. :func:`build_shared` compiles it,
-with the simulator's shim (core.codegen.c_source.SHIM), into a shared library cached by content
-hash under ``$MRTRACK_CACHE/controllers/`` (core.cache_dir): the hash covers the two exported C
-files, the shim, the flags and the compiler's identity, so an edited export or another compiler
-builds afresh, and a repeated flight loads the library it built before. The write is atomic (a
-temporary file renamed), so processes building together never load half a library.
+with the shim, into a shared library cached under ``$MRTRACK_CACHE/controllers/`` (core.cache_dir)
+by :func:`build_key`: the sha256 of every input of the compile, i.e. the name and exact bytes of each
+file copied, the flags, the environment given to the compiler and the compiler's identity (its path,
+resolved path, size, modification time and ``--version``), so an edited export, another shim or
+another compiler builds afresh, and a repeated flight loads the library it built before. The write
+is atomic (a temporary file renamed), so processes building together never load half a library.
 
 :class:`CController` loads the library with ctypes. core.flight.simulate.simulate(controller=...) flies
 it: core.flight.loop.fly calls its step through the function pointer :attr:`CController.step_address`
@@ -30,9 +40,11 @@ import numpy as np
 
 from core.codegen import c_source
 from core.codegen.export import FORMAT
+from core.codegen.folder import HEADER, SOURCE, Sources, read_sources
 from core.errors import InputError
 
-__all__ = ["STRICT_FLAGS", "BUILD_FLAGS", "find_compiler", "check_compiles", "build_shared", "CController"]
+__all__ = ["STRICT_FLAGS", "BUILD_FLAGS", "KEPT_ENV", "find_compiler", "private_copy", "build_key", "check_compiles",
+           "build_shared", "CController"]
 
 #: the flags the generated C must compile cleanly with (the export's promise; tests hold it)
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Wconversion", "-O2")
@@ -40,6 +52,8 @@ STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshado
 BUILD_FLAGS = STRICT_FLAGS + ("-ffp-contract=off", "-fPIC", "-shared")
 #: a compile taking longer than this is stopped (the paper's export compiles in a few seconds)
 COMPILE_TIMEOUT_S = 600
+#: the shim's name in the private folder
+SHIM_NAME = "mrtrack_sim_shim.c"
 
 
 def find_compiler() -> str:
@@ -52,28 +66,45 @@ def find_compiler() -> str:
 
 
 @functools.lru_cache(maxsize=8)
-def _identity(cc: str) -> str:
+def _version(cc: str) -> str:
     try:
-        out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=60)
-        return cc + "\n" + (out.stdout or out.stderr)
+        out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=60, env=_compile_env())
+        return out.stdout or out.stderr
     except (OSError, subprocess.SubprocessError) as exc:
         raise InputError(f"the C compiler {cc} does not run ({exc})") from None
 
 
-def _sources(folder: str | Path) -> tuple[Path, Path]:
-    p = Path(folder)
-    h, c = p / "mrtrack_controller.h", p / "mrtrack_controller.c"
-    if not p.is_dir():
-        raise InputError(f"{p} is not a folder holding an exported controller")
-    for f in (h, c):
-        if not f.is_file():
-            raise InputError(f"{p} lacks {f.name}: export the controller with mrtrack export-controller")
-    return h, c
-
-
-def _compile(cc: str, args: list[str], what: str) -> None:
+def _identity(cc: str) -> str:
+    """The compiler as the cache key sees it: its path, the file it resolves to (size, mtime), --version."""
+    real = os.path.realpath(cc)
     try:
-        out = subprocess.run([cc, *args], capture_output=True, text=True, timeout=COMPILE_TIMEOUT_S)
+        info = os.stat(real)
+        where = f"{real} {info.st_size} {info.st_mtime_ns}"
+    except OSError:
+        where = real
+    return f"{cc}\n{where}\n{_version(cc)}"
+
+
+#: the variables of the compiler's environment that are kept (no CPATH, C_INCLUDE_PATH, GCC_EXEC_PREFIX,
+#: COMPILER_PATH, LIBRARY_PATH, ...: nothing adds an include or library folder); LC_ALL=C and TMPDIR
+#: (the private folder) are set
+KEPT_ENV = ("PATH",)
+
+
+def _compile_env(tmp: str | None = None) -> dict[str, str]:
+    """The compiler's environment: :data:`KEPT_ENV`, LC_ALL=C, and TMPDIR=``tmp`` when given."""
+    env = {k: os.environ[k] for k in KEPT_ENV if k in os.environ}
+    env["LC_ALL"] = "C"
+    if tmp:
+        env["TMPDIR"] = tmp
+    return env
+
+
+def _compile(cc: str, args: list[str], what: str, cwd: str) -> None:
+    """Run ``cc args`` in the private folder ``cwd``; InputError with the compiler's first error line."""
+    try:
+        out = subprocess.run([cc, *args], capture_output=True, text=True, timeout=COMPILE_TIMEOUT_S, cwd=cwd,
+                             env=_compile_env(cwd))
     except subprocess.TimeoutExpired:
         raise InputError(f"compiling {what} took longer than {COMPILE_TIMEOUT_S} s") from None
     except OSError as exc:
@@ -84,40 +115,69 @@ def _compile(cc: str, args: list[str], what: str) -> None:
         raise InputError(f"compiling {what} failed: {first[:300]}")
 
 
+def private_copy(sources: Sources, tmp: str, shim: bool) -> dict[str, bytes]:
+    """Write the export's two files (and the shim when ``shim``) into the private folder ``tmp``;
+    returns {name: bytes} of every file written: the inputs of the compile."""
+    files = {HEADER: sources.header, SOURCE: sources.source}
+    if shim:
+        files[SHIM_NAME] = c_source.SHIM.encode()
+    for name, data in files.items():
+        fd = os.open(os.path.join(tmp, name), os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+    return files
+
+
+def build_key(files: dict[str, bytes], flags: tuple[str, ...], cc: str) -> str:
+    """sha256 (hex) of every input of a compile: each file's name and bytes, the flags, the environment
+    given to the compiler (without the private folder's name) and the compiler's identity."""
+    digest = hashlib.sha256(b"mrtrack controller build 2\0")
+    parts = [name.encode() + b"\0" + hashlib.sha256(data).digest() for name, data in sorted(files.items())]
+    env = "\0".join(f"{k}={v}" for k, v in sorted(_compile_env().items()))
+    for part in (*parts, "\0".join(flags).encode(), env.encode(), _identity(cc).encode()):
+        digest.update(hashlib.sha256(part).digest())
+    return digest.hexdigest()
+
+
+def _private_folder() -> tempfile.TemporaryDirectory:
+    """A new folder only this user can read (mkdtemp: mode 0700), removed at the end of the block."""
+    return tempfile.TemporaryDirectory(prefix="mrtrack-cc-")
+
+
 def check_compiles(folder: str | Path, flags: tuple[str, ...] = STRICT_FLAGS) -> int:
     """Compile the export in ``folder`` to an object file with ``flags`` (default the strict set);
     returns the object's size in bytes. InputError with the compiler's first error line otherwise."""
-    _h, c = _sources(folder)
+    sources = read_sources(folder)
     cc = find_compiler()
-    with tempfile.TemporaryDirectory(prefix="mrtrack-cc-") as tmp:
-        obj = Path(tmp) / "mrtrack_controller.o"
-        _compile(cc, [*flags, "-c", str(c), "-o", str(obj)], str(c))
-        return obj.stat().st_size
+    with _private_folder() as tmp:
+        private_copy(sources, tmp, shim=False)
+        obj = os.path.join(tmp, "mrtrack_controller.o")
+        _compile(cc, [*flags, "-c", SOURCE, "-o", obj], str(Path(folder) / SOURCE), tmp)
+        return os.stat(obj).st_size
 
 
 def build_shared(folder: str | Path) -> Path:
     """The shared library of the export in ``folder`` with the simulator's shim, compiled once per
-    content hash into ``$MRTRACK_CACHE/controllers/`` (module docstring)."""
+    :func:`build_key` into ``$MRTRACK_CACHE/controllers/`` (module docstring)."""
+    return _build(read_sources(folder), str(Path(folder) / SOURCE))
+
+
+def _build(sources: Sources, what: str) -> Path:
+    """The cached library of the checked ``sources`` (``what`` names them in errors)."""
     from core.cache_dir import cache_root
 
-    h, c = _sources(folder)
     cc = find_compiler()
-    digest = hashlib.sha256()
-    for part in (h.read_bytes(), c.read_bytes(), c_source.SHIM.encode(), " ".join(BUILD_FLAGS).encode(),
-                 _identity(cc).encode()):
-        digest.update(hashlib.sha256(part).digest())
     root = cache_root() / "controllers"
-    lib = root / f"mrtrack-{digest.hexdigest()[:24]}.so"
-    if lib.is_file():
-        return lib
     root.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="mrtrack-cc-") as tmp:
-        shim = Path(tmp) / "mrtrack_sim_shim.c"
-        shim.write_text(c_source.SHIM)
+    with _private_folder() as tmp:
+        files = private_copy(sources, tmp, shim=True)
+        lib = root / f"mrtrack-{build_key(files, BUILD_FLAGS, cc)[:32]}.so"
+        if lib.is_file():
+            return lib
         fd, out = tempfile.mkstemp(dir=root, prefix=f".{lib.name}.", suffix=".tmp")
         os.close(fd)
         try:
-            _compile(cc, [*BUILD_FLAGS, "-I", str(h.parent), str(c), str(shim), "-o", out, "-lm"], str(c))
+            _compile(cc, [*BUILD_FLAGS, SOURCE, SHIM_NAME, "-o", out, "-lm"], what, tmp)
             os.replace(out, lib)
         finally:
             if os.path.exists(out):
@@ -135,7 +195,8 @@ class CController:
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)
-        self.library = build_shared(folder)
+        sources = read_sources(folder)
+        self.library = _build(sources, str(self.folder / SOURCE))
         lib = ctypes.CDLL(str(self.library))
         self._lib = lib
         lib.mrtrack_sim_state_size.restype = ctypes.c_size_t
@@ -155,6 +216,9 @@ class CController:
         lib.mrtrack_sim_periods(periods)
         self.base_period, self.position_period = float(periods[0]), float(periods[1])
         self.design_hash = lib.mrtrack_sim_design_hash().decode()
+        if self.design_hash != sources.design_hash or self.sizes != sources.sizes:
+            raise InputError(f"{self.folder}: the library states the design hash {self.design_hash} and sizes "
+                             f"{self.sizes}, its C tables give {sources.design_hash} and {sources.sizes}: export again")
         self.state_bytes = int(lib.mrtrack_sim_state_size())
         vp = ctypes.c_void_p
         lib.mrtrack_sim_init.argtypes = [vp, vp]

@@ -9,7 +9,10 @@ represent (:func:`check_exportable`). :func:`write_controller` writes, into one 
   ``static const`` arrays, every double printed as Python's shortest round-trip ``repr``, so
   the C compiler reads back the very same bits);
 - ``coefficients.json``: the same numbers with their meaning, for other languages;
-- ``README.md``: the API, units and axes, the tick convention.
+- ``README.md``: the API, units and axes, the tick convention;
+- ``mrtrack-export.json`` (:data:`MANIFEST`): the files written and their sha256, by which a later
+  export into the same folder recognises them as its own (:func:`check_export_folder`: any other file
+  of these names is replaced only with ``force``; nothing is ever written through a link or a FIFO).
 
 The design hash (:func:`controller_hash`) is the sha256 of the controller's tables (sizes,
 coefficients, patterns, actuator and alpha limits, C_er): two exports with the same hash step
@@ -22,7 +25,10 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import re
+import secrets
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,8 +43,9 @@ if TYPE_CHECKING:
     from core.flight.mission import Mission
     from core.rotorcraft.design import DesignConfig, DesignFamily
 
-__all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "ControllerTables", "check_exportable", "controller_tables",
-           "controller_hash", "write_controller", "export_controller", "read_export", "design_config_from_record"]
+__all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "MANIFEST", "ControllerTables", "check_exportable",
+           "controller_tables", "controller_hash", "tables_hash", "write_controller", "check_export_folder",
+           "export_controller", "read_export", "design_config_from_record"]
 
 #: the layout of the generated files (in the header as MRTRACK_FORMAT and in coefficients.json)
 FORMAT = 1
@@ -48,6 +55,10 @@ FORMAT = 1
 MAX_EXPORT_TICKS = 100
 #: the files an export consists of
 FILES = ("mrtrack_controller.h", "mrtrack_controller.c", "coefficients.json", "README.md")
+#: the export's list of the files it wrote and their sha256: how a later export recognises its own files
+MANIFEST = "mrtrack-export.json"
+MANIFEST_GENERATOR = "multirate-tracking export-controller"
+MAX_MANIFEST_BYTES = 1 << 16
 
 #: y_m = x_e (Eq. 29), e = [p_e; psi_e], u: names, units, meaning
 MEASURED = (("u", "m/s", "body velocity, x (forward)"), ("v", "m/s", "body velocity, y (right)"),
@@ -182,11 +193,18 @@ def _check_tables(t: ControllerTables) -> None:
 
 def controller_hash(t: ControllerTables) -> str:
     """sha256 (hex) of the controller's tables: sizes, coefficients, patterns, limits, C_er."""
+    return tables_hash(t.sizes, stacked=t.stacked, gz=t.gz, omega=t.omega, u_lo=t.u_lo, u_hi=t.u_hi,
+                       alpha=(t.alpha_lo, t.alpha_hi), C_er=t.C_er, g=t.g, gm=t.gm, om=t.om)
+
+
+def tables_hash(sizes, *, stacked, gz, omega, u_lo, u_hi, alpha, C_er, g, gm, om) -> str:
+    """The design hash of the tables as arrays: what :func:`controller_hash` hashes at export, and what
+    core.codegen.folder recomputes from the C source of a folder to be flown."""
     d = hashlib.sha256(f"mrtrack-controller format {FORMAT}".encode())
-    d.update(np.asarray(t.sizes, dtype="<i8").tobytes())
-    for arr in (t.stacked, t.gz, t.omega, t.u_lo, t.u_hi, np.array([t.alpha_lo, t.alpha_hi]), t.C_er):
+    d.update(np.asarray(sizes, dtype="<i8").tobytes())
+    for arr in (stacked, gz, omega, u_lo, u_hi, np.array(alpha, dtype=np.float64), C_er):
         d.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
-    for arr in (t.g, t.gm, t.om):
+    for arr in (g, gm, om):
         d.update(np.ascontiguousarray(arr, dtype=np.uint8).tobytes())
     return d.hexdigest()
 
@@ -354,6 +372,7 @@ Sizes: n_K = {nK} controller states, {nym} measured outputs, {ne} regulated erro
   default of `gcc -std=c99`) to get the designed numbers to the last bit.
 - `coefficients.json`: the same coefficients, patterns and limits with their meaning (other languages).
 - `README.md`: this page.
+- `mrtrack-export.json`: the files written and their sha256 (a later export recognises its own files by it).
 
 ## Calling it
 
@@ -443,22 +462,94 @@ Past its end the last segment continues.
 """
 
 
-def write_controller(t: ControllerTables, out_dir: str | Path) -> list[Path]:
-    """Write the four files into ``out_dir`` (which must exist); returns their paths."""
+def write_controller(t: ControllerTables, out_dir: str | Path, force: bool = False) -> list[Path]:
+    """Write the four files and the manifest into ``out_dir`` (which must exist); returns the four
+    paths. Each file is written to a new temporary file in the folder and renamed over its name, so no
+    write goes through a symbolic link or into a FIFO; a folder holding files of these names that are
+    not an earlier export's (:func:`check_export_folder`) is refused unless ``force``."""
     out = Path(out_dir)
+    check_export_folder(out, force)
+    texts = {name: text.encode() for name, text in render(t).items()}
+    manifest = {"generator": MANIFEST_GENERATOR, "design_hash": t.design_hash,
+                "files": {name: hashlib.sha256(data).hexdigest() for name, data in texts.items()}}
     paths = []
-    for name, text in render(t).items():
-        p = out / name
-        p.write_text(text)
-        paths.append(p)
+    for name, data in texts.items():
+        paths.append(_replace_file(out, name, data))
+    _replace_file(out, MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
     return paths
 
 
+def _replace_file(folder: Path, name: str, data: bytes) -> Path:
+    """``data`` written whole as ``folder/name``: into a new file (O_EXCL, O_NOFOLLOW) renamed over the name."""
+    target = folder / name
+    tmp = folder / f".{name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0), 0o666)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return target
+
+
+def check_export_folder(out_dir: str | Path, force: bool = False) -> None:
+    """Refuse (InputError naming the file) a folder where an export would replace a file it did not
+    write: a file of an export's name (:data:`FILES`, :data:`MANIFEST`) that is not a regular file, or
+    whose bytes are not those the manifest of an earlier export lists. ``force`` replaces them (a
+    symbolic link itself is replaced, never the file it points to); a folder in the way is refused always."""
+    out = Path(out_dir)
+    listed = _manifest_files(out)
+    for name in (*FILES, MANIFEST):
+        try:
+            info = os.lstat(out / name)
+        except FileNotFoundError:
+            continue
+        if stat.S_ISDIR(info.st_mode):
+            raise InputError(f"--out {out}: {name} is a folder: an export cannot replace it")
+        if force:
+            continue
+        if not stat.S_ISREG(info.st_mode):
+            raise InputError(f"--out {out}: {name} is not a regular file (a link, FIFO or device): an export "
+                             "never writes through it; remove it, or give --force to replace it")
+        if name == MANIFEST and listed is not None:
+            continue
+        if listed is None or listed.get(name) != _file_hash(out / name):
+            raise InputError(f"--out {out}: {name} exists and is not a file of an earlier export (no "
+                             f"{MANIFEST} lists it as it is): give another folder, or --force to replace it")
+
+
+def _manifest_files(out: Path) -> dict[str, str] | None:
+    """{name: sha256} of the manifest of an earlier export in ``out``; None when there is none of ours."""
+    from core.codegen.folder import parse_json, read_file
+
+    try:
+        rec = parse_json(read_file(out, MANIFEST, MAX_MANIFEST_BYTES), MANIFEST)
+    except InputError:
+        return None
+    files = rec.get("files") if isinstance(rec, dict) and rec.get("generator") == MANIFEST_GENERATOR else None
+    if not isinstance(files, dict) or not all(isinstance(v, str) for v in files.values()):
+        return None
+    return files
+
+
+def _file_hash(path: Path) -> str | None:
+    """sha256 of a regular file (None for anything else, or one too big to be an export's)."""
+    from core.codegen.folder import MAX_JSON_BYTES, read_file
+
+    try:
+        return hashlib.sha256(read_file(path.parent, path.name, MAX_JSON_BYTES)).hexdigest()
+    except InputError:
+        return None
+
+
 def export_controller(design: DesignFamily, mission: Mission, out_dir: str | Path,
-                      weights_name: str = "", mission_source: str = "") -> tuple[ControllerTables, list[Path]]:
-    """The tables of ``design`` and ``mission`` written into ``out_dir``."""
+                      weights_name: str = "", mission_source: str = "",
+                      force: bool = False) -> tuple[ControllerTables, list[Path]]:
+    """The tables of ``design`` and ``mission`` written into ``out_dir`` (:func:`write_controller`)."""
     t = controller_tables(design, mission, weights_name, mission_source)
-    return t, write_controller(t, out_dir)
+    return t, write_controller(t, out_dir, force)
 
 
 def design_config_from_record(design: dict) -> DesignConfig:
@@ -481,19 +572,25 @@ def design_config_from_record(design: dict) -> DesignConfig:
 
 
 def read_export(folder: str | Path) -> dict:
-    """coefficients.json of an export folder (InputError when it is not one)."""
+    """coefficients.json of an export folder, read within the limits of core.codegen.folder, after
+    checking that its design hash is the one the C tables give (InputError naming both otherwise)."""
+    from core.codegen.folder import MAX_JSON_BYTES, parse_json, read_file, read_sources
+
     p = Path(folder)
     if not p.is_dir():
         raise InputError(f"--controller {p}: not a folder (an export of mrtrack export-controller)")
-    missing = [n for n in FILES[:3] if not (p / n).is_file()]
+    missing = [n for n in FILES[:3] if not os.path.lexists(p / n)]
     if missing:
         raise InputError(f"--controller {p}: lacks {', '.join(missing)}: export it with mrtrack export-controller")
-    try:
-        rec = json.loads((p / "coefficients.json").read_text())
-    except (OSError, ValueError) as exc:
-        raise InputError(f"--controller {p}: coefficients.json cannot be read ({exc})") from None
+    rec = parse_json(read_file(p, "coefficients.json", MAX_JSON_BYTES), f"--controller {p}: coefficients.json")
     if not isinstance(rec, dict) or rec.get("format") != FORMAT:
         got = rec.get("format") if isinstance(rec, dict) else "?"
-        raise InputError(f"--controller {p}: coefficients.json is of format {got}, "
+        raise InputError(f"--controller {p}: coefficients.json is of format {got!r}, "
                          f"this version reads {FORMAT}: export again")
+    if not isinstance(rec.get("design"), dict):
+        raise InputError(f"--controller {p}: coefficients.json has no design record: export again")
+    sources = read_sources(p)
+    if rec.get("design_hash") != sources.design_hash:
+        raise InputError(f"--controller {p}: coefficients.json states the design hash {rec.get('design_hash')!r}, "
+                         f"the C tables give {sources.design_hash}: the files were edited; export again")
     return rec

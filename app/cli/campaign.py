@@ -11,16 +11,18 @@ from pathlib import Path
 
 from app.cli.common import check_json, check_output_dir, check_run_output, write_json
 from core.errors import InputError
+from core.text import printable
 
 _SCHEDULER = re.compile(r"^(tcp|tls|inproc|ucx)://[A-Za-z0-9._\-\[\]:]+:\d{1,5}$")
 MAX_WORKERS = 256
 
 
 def run_campaign(args: argparse.Namespace) -> int:
-    """Fly every case of SPEC not yet in --out, on a LocalCluster or on --scheduler."""
-    from core.studies.campaign.execute import DEFAULT_BATCH, local_cluster, run_campaign, terminal_progress
+    """Fly every case of SPEC not yet in --out, on a LocalCluster or on --scheduler; the folder's writer
+    lock held from its checks to the end (a second campaign on it is refused before any cluster starts)."""
+    from core.studies.campaign.execute import DEFAULT_BATCH
     from core.studies.campaign.spec import load_spec
-    from core.studies.campaign.store import ResultStore
+    from core.studies.campaign.store import ResultStore, writer_lock
 
     spec = load_spec(args.spec)
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
@@ -28,21 +30,30 @@ def run_campaign(args: argparse.Namespace) -> int:
     if args.workers is not None and args.scheduler:
         raise InputError("--workers and --scheduler exclude each other: the cluster behind --scheduler has its own workers")
     if args.scheduler and not _SCHEDULER.match(args.scheduler):
-        raise InputError(f"--scheduler {args.scheduler[:80]!r} must be an address like tcp://HOST:8786")
+        raise InputError(f"--scheduler {printable(args.scheduler, 80)!r} must be an address like tcp://HOST:8786")
     batch = DEFAULT_BATCH if args.batch is None else args.batch
     if not 1 <= batch <= 10_000:
         raise InputError(f"--batch {batch} is outside [1, 10000]")
     check_output_dir("--out", args.out)
     check_json(args)
-    ResultStore(args.out, spec.metrics).check(spec)  # a link or another campaign's folder: refused before any start
+    with writer_lock(args.out):
+        ResultStore(args.out, spec.metrics).check(spec)  # a link, another campaign, a hostile table: before any start
+        return _fly(args, spec, batch)
+
+
+def _fly(args: argparse.Namespace, spec, batch: int) -> int:
+    """The cluster started (or reached), the campaign run, its summary printed (spec text made printable)."""
     from distributed import Client
 
-    print(f"campaign {spec.name}: {spec.count()} cases -> {args.out}/results.parquet", file=sys.stderr)
+    from core.studies.campaign.execute import local_cluster, run_campaign, terminal_progress
+
+    name, out = printable(spec.name), printable(args.out, 300)
+    print(f"campaign {name}: {spec.count()} cases -> {out}/results.parquet", file=sys.stderr)
     if args.scheduler:
         try:
             client = Client(args.scheduler, timeout="10s")
         except OSError as exc:
-            raise InputError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
+            raise InputError(f"--scheduler {args.scheduler}: cannot connect ({printable(exc, 200)})") from None
         cluster = None
     else:
         cluster = local_cluster(args.workers)
@@ -54,13 +65,13 @@ def run_campaign(args: argparse.Namespace) -> int:
         if cluster is not None:
             cluster.close()
     s = summary.to_dict()
-    print(f"campaign {spec.name}: {s['written']} cases flown ({s['failed']} not ok), {s['skipped']} already written, "
+    print(f"campaign {name}: {s['written']} cases flown ({s['failed']} not ok), {s['skipped']} already written, "
           f"{s['lost']} lost; {s['seconds']:.1f} s, {s['flights_per_s']:.1f} flights/s")
     for e in s["errors"][:3]:
-        print(f"  lost batch: {e}")
+        print(f"  lost batch: {printable(e, 300)}")
     write_json(args.json, s)
     if summary.interrupted:
-        print(f"interrupted: the written cases stay in {args.out}; run the same command again to resume", file=sys.stderr)
+        print(f"interrupted: the written cases stay in {out}; run the same command again to resume", file=sys.stderr)
         return 130
     return 1 if summary.lost else 0
 
@@ -105,8 +116,8 @@ def run_campaign_fly(args: argparse.Namespace) -> int:
     if stem is not None:
         npz, js = result["run"].save(stem)
         print(f"wrote {npz} and {js}")
-    print(f"case {args.case} ({result['describe']}): status {row['status']}"
-          + (f", error {row['error']}" if row["error"] else ""))
+    print(f"case {args.case} ({printable(result['describe'], 400)}): status {printable(row['status'])}"
+          + (f", error {printable(row['error'], 400)}" if row["error"] else ""))
     for k in ("peak_p_E_m", "rms_p_E_m", "rms_psi_E_deg"):
         v, s = row[k], (stored or {}).get(k)
         same = "" if s is None else (" (as in the table)" if _same(v, s) else f" (the table has {s:.6g})")

@@ -36,7 +36,8 @@ from core.flight.simulate import SimResult, SimSettings, simulate_many
 from core.rotorcraft.design import DesignConfig, DesignFamily, design_family
 from core.rotorcraft.model_error import ModelError
 from core.studies.campaign.spec import CampaignSpec, Case
-from core.studies.campaign.store import ResultStore
+from core.studies.campaign.store import ResultStore, clip_text, writer_lock
+from core.text import printable
 
 __all__ = ["DEFAULT_BATCH", "CampaignSummary", "case_settings", "case_row", "fly_batch", "run_campaign",
            "local_cluster", "terminal_progress"]
@@ -64,13 +65,14 @@ def case_settings(case: Case, mission: Mission, design: DesignFamily) -> SimSett
 
 
 def case_row(case: Case, run: SimResult | None, mission: Mission, u_max, wall: float, error: str = "") -> dict:
-    """The table row of a flown (or failed, ``run`` None) case."""
-    row = {"case_id": case.case_id, **case.params(), "status": "failed", "error": error,
+    """The table row of a flown (or failed, ``run`` None) case; an error message cut to the error
+    column's byte limit (core.studies.campaign.store.STRING_LIMITS)."""
+    row = {"case_id": case.case_id, **case.params(), "status": "failed", "error": clip_text(error),
            "peak_p_E_m": NAN, "rms_p_E_m": NAN, "rms_psi_E_deg": NAN, "peak_actuator_pct": NAN,
            "failure_t_s": NAN, "settle_s": NAN, "wall_s": wall}
     if run is not None:
         row["status"] = run.status
-        row["error"] = run.meta.get("error", "")
+        row["error"] = clip_text(str(run.meta.get("error", "")))
         if run.status != "failed" and len(run.t):
             m = flight_metrics(run, u_max, mission.duration)
             last = m.segments[-1].settle_s if m.segments else None
@@ -130,9 +132,12 @@ class CampaignSummary:
                 "interrupted": self.interrupted, "errors": self.errors[:20]}
 
 
-def terminal_progress(name: str, stream=sys.stderr) -> Callable[[CampaignSummary, int], None]:
-    """A progress line: cases done of the total, failed, flights per second and the ETA."""
+def terminal_progress(name: str, stream=None) -> Callable[[CampaignSummary, int], None]:
+    """A progress line: cases done of the total, failed, flights per second and the ETA (the spec's
+    ``name`` without control characters: core.text.printable)."""
     t0 = time.perf_counter()
+    name = printable(name, 30)
+    stream = stream or sys.stderr  # the stderr of the moment (not of the import)
 
     def show(s: CampaignSummary, todo: int) -> None:
         el = time.perf_counter() - t0
@@ -142,7 +147,7 @@ def terminal_progress(name: str, stream=sys.stderr) -> Callable[[CampaignSummary
         eta_txt = "--:--" if not math.isfinite(eta) else f"{int(eta // 60)}:{int(eta % 60):02d}"
         done = s.skipped + s.written
         n = int(30 * done / max(s.cases, 1))
-        stream.write(f"\rcampaign {name[:30]} [{'#' * n}{'.' * (30 - n)}] {done}/{s.cases} done, {s.failed} failed, "
+        stream.write(f"\rcampaign {name} [{'#' * n}{'.' * (30 - n)}] {done}/{s.cases} done, {s.failed} failed, "
                      f"{rate:.1f} flights/s, ETA {eta_txt} ")
         if left <= 0:
             stream.write("\n")
@@ -171,7 +176,16 @@ def run_campaign(spec: CampaignSpec, out_dir, client, batch: int = DEFAULT_BATCH
     """Fly the cases of ``spec`` not yet in ``out_dir`` on the Dask ``client``; write each batch as it finishes.
 
     Returns the summary; on Ctrl-C (KeyboardInterrupt) the outstanding batches are cancelled and the
-    summary says ``interrupted``. ``on_written(n)`` is called after each part file (tests use it)."""
+    summary says ``interrupted``. ``on_written(n)`` is called after each part file (tests use it).
+    The folder's writer lock (core.studies.campaign.store.writer_lock) is held for the whole run:
+    :class:`~core.studies.campaign.store.FolderBusy` when another campaign writes ``out_dir``."""
+    with writer_lock(out_dir):
+        return _run(spec, out_dir, client, batch, progress or (lambda s, n: None), on_written)
+
+
+def _run(spec: CampaignSpec, out_dir, client, batch: int, say: Callable[[CampaignSummary, int], None],
+         on_written: Callable[[int], None] | None) -> CampaignSummary:
+    """:func:`run_campaign` under the folder's lock."""
     from distributed import as_completed
 
     t0 = time.perf_counter()
@@ -182,7 +196,6 @@ def run_campaign(spec: CampaignSpec, out_dir, client, batch: int = DEFAULT_BATCH
     done = store.written_ids()
     todo = [c for c in cases if c.case_id not in done]
     summary = CampaignSummary(cases=len(cases), skipped=len(cases) - len(todo))
-    say = progress or (lambda s, n: None)
     designs: dict[DesignConfig, object] = {}
     futures = {}
     for cfg, mission, group in _batches(todo, spec, missions, batch):

@@ -60,11 +60,13 @@ from core.rotorcraft.presets import load_weights
 from core.toml_input import Field, check_table, parse_toml
 
 __all__ = ["CampaignSpec", "Case", "Turbulence", "load_spec", "spec_from_toml", "direction_deg", "MAX_CASES",
-           "METRICS", "REQUIRED_METRICS", "FACTORS", "MAX_SPEC_BYTES"]
+           "METRICS", "REQUIRED_METRICS", "FACTORS", "MAX_SPEC_BYTES", "MAX_NAME_BYTES"]
 
 #: the largest campaign one spec may expand to (the issue's 5 factors x 5 levels x 3 missions x 40 seeds fits)
 MAX_CASES = 400_000
 MAX_SPEC_BYTES = 100_000
+#: the longest weights name (a preset name or a file path, UTF-8 bytes): the table's weights column holds it
+MAX_NAME_BYTES = 4096
 MAX_LEVELS = 1000
 MAX_SEEDS = 100_000
 MAX_WIND_MPS = 20.0
@@ -340,6 +342,10 @@ def _design(data: dict) -> tuple[tuple[str, ...], float, tuple[float, ...], tupl
     weights = tuple(_list(design.get("weights", "default"), "design.weights"))
     if not all(isinstance(w, str) and w for w in weights):
         raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")
+    for w in weights:
+        if len(w.encode("utf-8", "replace")) > MAX_NAME_BYTES:
+            raise InputError(f"campaign spec: design.weights {fmt(w)} is {len(w.encode('utf-8', 'replace'))} bytes "
+                             f"long; the limit is {MAX_NAME_BYTES}")
     base = _number(design.get("base_period", 0.02), "design.base_period", *SAMPLING["base_period"], "s")
     periods = tuple(_number(v, "design.position_period", base, base * SAMPLING["position_ticks"][1], "s")
                     for v in _list(design.get("position_period", 0.4), "design.position_period"))

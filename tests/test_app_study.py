@@ -74,6 +74,17 @@ BASE = session_file.session_toml(Settings.initial())
     (BASE.replace("alpha_grid_deg = [", "alpha_grid_deg = [85.0, "), "alpha_grid_deg"),
     (BASE.replace("[sensors]", "[sensors]\n[sensors.x]"), "[sensors] unknown key 'x'"),
     ("format = \n", "not valid TOML"),
+    # nothing a control could not set: the weights within core's ranges, periods that overflow the tick count
+    (BASE.replace("state = [0.5, 0.5,", "state = [1e308, 0.5,"), "state[0] = 1e+308 is outside the allowed range [0, 1000]"),
+    (BASE.replace("input_rate = [361.4516240192814,", "input_rate = [1e-300,"),
+     "input_rate[0] = 1e-300 is outside the allowed range [1, 10000]"),
+    (BASE.replace("integrator = 0.0", "integrator = -1.0"), "integrator"),
+    (BASE.replace("position_period_s = 0.4", "position_period_s = 1e308"),
+     "position_period_s = 1e+308 s is not 1 to 100 base ticks"),
+    (BASE.replace("position_period_s = 0.4", "position_period_s = -inf"), "position_period_s = -inf must be a finite"),
+    (BASE.replace('name = "paper-ramp"', 'name = "a\\u202eb"'), "control or format character U+202E"),
+    (BASE.replace('name = "paper-ramp"', 'name = "a\\u200bb"'), "control or format character U+200B"),
+    (BASE.replace('name = "paper-ramp"', 'name = "a\\u0000b"'), "control or format character U+0000"),
     (BASE + '[[mission.segment]]\nkind = "line"\nduration = 1.0\nspeed = 1.0\n' * 60, "segments: the limit is 50"),
 ], ids=lambda v: v[-40:] if isinstance(v, str) and len(v) > 60 else v)
 def test_a_bad_session_file_is_an_error_naming_the_key_and_the_limit(text, words):

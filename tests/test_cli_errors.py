@@ -118,3 +118,19 @@ def test_no_traceback_from_the_console_entry(tmp_path):
     out = subprocess.run([sys.executable, "-m", "app.cli", "simulate", "--mission", str(f)],
                          capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[1])
     assert out.returncode == 2 and "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("line, words", [
+    ("state = 1e308", "state = 1e+308 is outside the allowed range [0, 1000]"),
+    ("input_rate = 1e-300", "input_rate = 1e-300 is outside the allowed range [1, 10000]"),
+    ("measurement_noise_std = [0.02, 0.02, 0.02, 0.005, 0.005, 0.005, 0.1, 0.1, 0.1, 0.009, 0.009, 50.0]",
+     "measurement_noise_std[11] = 50 is outside the allowed range [1e-06, 10]"),
+])
+def test_a_weights_file_beyond_the_weight_ranges_is_one_named_line(tmp_path, cache, capsys, line, words):
+    """A weights file that no control could set (1e308 overflowed the filter's matrices into a ValueError
+    and an 83-line traceback; 1e-300 was designed and its flight diverged) is refused before any design."""
+    f = tmp_path / "w.toml"
+    f.write_text(line + "\n")
+    rc, err = run(["simulate", "--mission", "paper-ramp", "--weights", str(f)], capsys)
+    assert rc == 2 and words in one_line(err) and str(f) in err
+    assert not cache.exists() or not any(cache.rglob("*.npz"))  # nothing was designed

@@ -76,3 +76,46 @@ def test_channel_table_matches_the_plant():
     assert set(CHANNELS) == {f.name for f in fields(H2Weights)}
     weights = weights_from_toml("\n".join(f"{k} = [{', '.join(['1.0'] * n)}]" for k, n in CHANNELS.items()))
     DesignConfig(weights=weights)
+
+
+def test_every_shipped_preset_lies_in_the_weight_ranges_and_the_sliders_inside_them():
+    """The ranges refuse nothing a preset or a slider gives (the sliders' values, in their shown unit,
+    converted to SI, lie in the field's range)."""
+    from app.session.weight_sliders import GROUPS, SHOWN_FACTOR
+    from core.rotorcraft.presets import WEIGHT_RANGES, check_weights, load_weights, preset_names
+
+    for name in preset_names():
+        check_weights(load_weights(name))
+    for _, sliders in GROUPS:
+        for spec in sliders:
+            lo, hi = WEIGHT_RANGES[spec.field]
+            for c in spec.channels:
+                for v in spec.value_range:
+                    assert lo <= v / SHOWN_FACTOR[spec.field][c] <= hi * (1 + 1e-12), (spec.label, v)
+
+
+def test_the_per_channel_box_refuses_what_the_ranges_refuse_in_its_unit():
+    from app.session.weight_sliders import with_vector
+
+    w = load_weights("paper-calibrated")
+    with pytest.raises(InputError, match=r"weight state = 1e\+308 is outside the allowed range \[0, 1000\]"):
+        with_vector(w, "state", "1e308")
+    with pytest.raises(InputError, match=r"weight measurement_noise_std\[3\] = 600 is outside the allowed range "
+                                         r"\[5\.72958e-05, 572\.958\]"):  # degrees for lambda: the box's unit
+        with_vector(w, "measurement_noise_std", "0.02,0.02,0.02,600,0.3,0.3,0.1,0.1,0.1,0.5,0.5,0.5")
+    assert with_vector(w, "state", "1000").state == (1000.0,)
+
+
+def test_a_synthesis_that_fails_in_its_arithmetic_is_a_synthesis_error_naming_the_weight():
+    """Weights past the ranges (the library takes any H2Weights) overflow the synthesis: a SynthesisError
+    naming the largest weight, not numpy's bare ValueError."""
+    import dataclasses
+
+    from core.errors import SynthesisError
+    from core.rotorcraft.design import DesignConfig, design_family
+
+    w = dataclasses.replace(load_weights("paper-calibrated"), state=1e308)
+    cfg = DesignConfig(weights=w, alpha_grid_deg=(-10.0, 0.0, 10.0))
+    with pytest.raises(SynthesisError, match=r"failed numerically .*the largest weight is state = 1e\+308") as exc:
+        design_family(cfg, cache=False)
+    assert exc.value.condition == "numerics"

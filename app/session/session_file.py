@@ -163,7 +163,8 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
         raise InputError(f"session file {source}: [sensors] base_period_s = {fmt(tick)} s is not one of "
                          f"{', '.join(f'{b:g}' for b in BASE_TICKS)} s")
     period = float(sensors.get("position_period_s", d.position_period))
-    k = round(period / tick)
+    q = period / tick  # compared before rounding: 1e308 s (inf ticks, NaN) is refused, not an OverflowError
+    k = round(q) if 0.5 <= q <= MAX_POSITION_TICKS + 0.5 else 0
     if not 1 <= k <= MAX_POSITION_TICKS or abs(k * tick - period) > 1e-9 * max(1.0, period):
         raise InputError(f"session file {source}: [sensors] position_period_s = {fmt(period)} s is not 1 to "
                          f"{MAX_POSITION_TICKS} base ticks of {tick:g} s")

@@ -20,7 +20,7 @@ import numpy as np
 from app.session.state import box_number
 from core.errors import InputError, fmt
 from core.multirate.structure import H2Weights
-from core.rotorcraft.presets import CHANNELS
+from core.rotorcraft.presets import CHANNELS, WEIGHT_RANGES
 
 DEG = 180.0 / math.pi
 #: per-channel factor SI -> shown unit of each field (1 where the shown unit is SI)
@@ -196,5 +196,10 @@ def with_vector(weights: H2Weights, name: str, text: str) -> H2Weights:
     if len(vals) not in (1, n):
         raise InputError(f"weight {name} = {text!r}: give 1 value or {n} (one per channel), not {len(vals)}")
     shown = np.full(n, vals[0]) if len(vals) == 1 else np.asarray(vals)
-    si = tuple(float(x) for x in shown / np.asarray(SHOWN_FACTOR[name]))
+    lo, hi = WEIGHT_RANGES[name]
+    for c, (v, f) in enumerate(zip(shown, SHOWN_FACTOR[name])):
+        if not lo * f * (1 - 1e-12) <= v <= hi * f * (1 + 1e-12):  # core's range, in this box's unit
+            where = f"weight {name}" if len(vals) == 1 else f"weight {name}[{c}]"
+            raise InputError(f"{where} = {float(v):g} is outside the allowed range [{lo * f:.6g}, {hi * f:.6g}]")
+    si = tuple(float(np.clip(x, lo, hi)) for x in shown / np.asarray(SHOWN_FACTOR[name]))
     return dataclasses.replace(weights, **{name: si[0] if len(set(si)) == 1 else si})

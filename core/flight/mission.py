@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -108,6 +109,10 @@ class Mission:
             raise InputError(f"mission name = {fmt(self.name)} must be a string")
         if len(self.name) > MAX_NAME_CHARS:
             raise InputError(f"mission name of {len(self.name)} characters exceeds the limit of {MAX_NAME_CHARS}")
+        hidden = next((c for c in self.name if unicodedata.category(c)[0] == "C"), None)
+        if hidden is not None:  # NUL, terminal escapes, bidirectional overrides, zero-width marks: names are shown
+            raise InputError(f"mission name {ascii(self.name)} holds the control or format character "
+                             f"U+{ord(hidden):04X}: names are printable text only")
         object.__setattr__(self, "segments", tuple(self.segments))
         if not self.segments:
             raise InputError(f"mission {self.name!r} has no segments: add at least one line or helix")

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
-from core.errors import InputError, check_finite
+from core.errors import InputError, MRTrackError, SynthesisError, check_finite
 from core.limits import check_grid_points, check_sampling
 from core.multirate.local_design import design_locals, table1_sweep
 from core.multirate.schedule import Schedule
@@ -396,6 +396,23 @@ def evict_cache(limit_bytes: float | None = None) -> list[Path]:
     return removed
 
 
+#: what numpy and LAPACK raise when a synthesis runs out of digits (inf or NaN entries, an SVD that does
+#: not converge): turned into a SynthesisError naming the weights by :func:`numeric_failure`
+NUMERIC_FAILURES = (ValueError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def numeric_failure(exc: BaseException, weights: H2Weights, where: str) -> SynthesisError:
+    """A SynthesisError for a synthesis that failed in its arithmetic, naming the largest weight and the
+    smallest positive one (the usual cause: weights many decades apart, whose products overflow or lose
+    every digit), with numpy's or LAPACK's own words."""
+    entries = [(float(v), f.name) for f in fields(weights) for v in getattr(weights, f.name)]
+    big = max(entries)
+    small = min((e for e in entries if e[0] > 0), default=big)
+    return SynthesisError(f"{where}: the synthesis failed numerically ({type(exc).__name__}: {exc}); the largest "
+                          f"weight is {big[1]} = {big[0]:.6g} and the smallest positive one {small[1]} = "
+                          f"{small[0]:.6g}: bring the weights closer together", "numerics")
+
+
 def design_family(config: DesignConfig, progress: Progress | None = None, cache: bool = True) -> DesignFamily:
     """Design C_K at every grid point and fit the quadratic family (Sec. V.D).
 
@@ -435,10 +452,14 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
     for j in range(0, len(points), step):
         try:
             designs = design_locals(points[j:j + step], sch, config.weights)
-        except Exception as exc:
+        except MRTrackError as exc:
             exc.args = (f"{where(config.alphas[j])}: {exc}",) + exc.args[1:]
             raise
+        except NUMERIC_FAILURES as exc:
+            raise numeric_failure(exc, config.weights, where(config.alphas[j])) from exc
         for a, d in zip(config.alphas[j:j + step], designs):
+            if isinstance(d, NUMERIC_FAILURES) and not isinstance(d, MRTrackError):
+                raise numeric_failure(d, config.weights, where(a)) from d
             if isinstance(d, Exception):
                 d.args = (f"{where(a)}: {d}",) + d.args[1:]
                 raise d

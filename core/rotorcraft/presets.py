@@ -23,7 +23,8 @@ from core.errors import InputError
 from core.multirate.structure import H2Weights
 from core.toml_input import Field, check_table, parse_toml
 
-__all__ = ["START_PRESET", "CHANNELS", "preset_names", "preset_matching", "load_weights", "weights_from_toml",
+__all__ = ["START_PRESET", "CHANNELS", "WEIGHT_RANGES", "check_weights",
+           "preset_names", "preset_matching", "load_weights", "weights_from_toml",
            "weights_to_toml"]
 
 #: Channel count of every H2Weights field on the helicopter's G_a: 12 error states
@@ -40,6 +41,22 @@ CHANNELS = {
 }
 #: the field table of a weights file (core.toml_input.check_table): each field a number or an array
 FIELDS = {key: Field("numbers") for key in CHANNELS}
+
+#: The range of every channel of each field [SI: 1/unit for the weights, the channel's unit for the
+#: noise levels], for every front end: a weights file, a session file, a campaign spec and the dashboard's
+#: per-channel boxes refuse a value outside it (the dashboard's sliders offer a part of it). Beyond it
+#: the synthesis loses its digits or overflows (a state weight of 1e308 made the filter's matrices inf)
+#: or the design is one no actuator flies (an input-increment weight of 1e-300).
+WEIGHT_RANGES = {
+    "state": (0.0, 1e3),
+    "integrator": (0.0, 1e2),
+    "input_rate": (1.0, 1e4),
+    "process_noise": (0.0, 10.0),
+    "measurement_noise_std": (1e-6, 10.0),
+    "regulated_noise_std": (1e-6, 10.0),
+    "integrator_noise": (1e-7, 1.0),
+    "increment_noise_std": (1e-6, 10.0),
+}
 
 #: The preset the command line and the dashboard start with. "paper-calibrated" and not
 #: "default": with it the closed-loop H2 norm grows with the GPS period as the paper's
@@ -87,9 +104,22 @@ def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:
             )
         values[key] = tuple(float(v) for v in items) if isinstance(value, list) else float(value)
     try:
-        return H2Weights(**values)
+        weights = H2Weights(**values)
+        check_weights(weights)
     except InputError as exc:
         raise InputError(f"weights file {source}: {exc}") from exc
+    return weights
+
+
+def check_weights(weights: H2Weights) -> H2Weights:
+    """``weights`` when every channel of every field lies in :data:`WEIGHT_RANGES`; an InputError naming
+    the field, the channel, the value and the range otherwise."""
+    for name, (lo, hi) in WEIGHT_RANGES.items():
+        for c, v in enumerate(weights.vector(name, CHANNELS[name])):
+            if not lo <= v <= hi:
+                where = name if len(getattr(weights, name)) == 1 else f"{name}[{c}]"
+                raise InputError(f"{where} = {float(v):.6g} is outside the allowed range [{lo:g}, {hi:g}]")
+    return weights
 
 
 def load_weights(name_or_path: str) -> H2Weights:

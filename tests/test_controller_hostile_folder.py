@@ -303,3 +303,58 @@ def test_mission_source_outside_the_folder_is_refused(source, genuine, tmp_path)
     done = _cli(["simulate", "--controller", str(folder)], timeout=300)
     line = _one_line(done.stderr)
     assert done.returncode == 2 and repr(source) in line and "inside" in line, line
+
+
+MISSION_TOML = 'name = "inside"\n[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 5.0\n'
+
+
+def _args(folder: Path):
+    from app.cli import build_parser
+
+    return build_parser().parse_args(["simulate", "--controller", str(folder)])
+
+
+def _with_mission_source(folder: Path, source: str) -> None:
+    p = folder / "coefficients.json"
+    rec = json.loads(p.read_text())
+    rec["design"]["mission_source"] = source
+    p.write_text(json.dumps(rec))
+
+
+def test_a_mission_file_inside_the_folder_is_flown_and_a_link_out_is_refused(genuine, tmp_path):
+    from app.cli.controller import load_export
+
+    folder = _copy(genuine, tmp_path / "ctl")
+    (folder / "missions").mkdir()
+    (folder / "missions" / "m.toml").write_text(MISSION_TOML)
+    _with_mission_source(folder, "missions/m.toml")
+    assert load_export(_args(folder))[2].name == "inside"
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "m.toml").write_text(MISSION_TOML)
+    (folder / "link").symlink_to(outside)
+    _with_mission_source(folder, "link/m.toml")
+    with pytest.raises(InputError, match=r"'link/m.toml'.*outside the folder"):
+        load_export(_args(folder))
+
+
+def test_a_source_edited_outside_its_tables_is_flown_with_a_note(genuine, tmp_path, capsys):
+    from app.cli.controller import load_export
+    from core.codegen.export import read_export_sources
+
+    assert read_export_sources(genuine)[1].verbatim
+    folder = _copy(genuine, tmp_path / "ctl")
+    src = folder / "mrtrack_controller.c"
+    src.write_text(src.read_text().replace("#define FIXED_POINT_MAX 500", "#define FIXED_POINT_MAX 5"))
+    rec, sources = read_export_sources(folder)
+    assert not sources.verbatim and sources.design_hash == rec["design_hash"]
+    load_export(_args(folder))
+    assert "differs from what export-controller writes outside its tables" in capsys.readouterr().out
+
+
+def test_an_edited_header_is_refused(genuine, tmp_path):
+    folder = _copy(genuine, tmp_path / "ctl")
+    h = folder / "mrtrack_controller.h"
+    h.write_text(h.read_text().replace("#define MRTRACK_NZ (MRTRACK_NK + MRTRACK_NY)", "#define MRTRACK_NZ 45"))
+    with pytest.raises(InputError, match=r"mrtrack_controller\.h is not the header export-controller writes"):
+        read_export(folder)

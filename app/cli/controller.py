@@ -53,15 +53,22 @@ def run_export_controller(args: argparse.Namespace) -> int:
 def load_export(args: argparse.Namespace):
     """For ``simulate --controller DIR``: (the export's record, its DesignConfig, the mission to fly).
 
-    The design options are the export's: --weights, --position-period and single-rate sensors that
-    differ from it are refused (InputError); --mission defaults to the export's mission."""
-    from core.codegen import design_config_from_record, read_export
+    The folder is read as core.codegen.folder checks it (limits, regular files, directives, the design
+    hash recomputed from the C tables); a source edited outside its tables is flown with a note. The
+    design options are the export's: --weights, --position-period and single-rate sensors that
+    differ from it are refused (InputError); --mission defaults to the export's mission, a mission
+    file only from inside the folder (:func:`_folder_mission`)."""
+    from core.codegen import design_config_from_record
     from core.codegen.build import find_compiler
+    from core.codegen.export import read_export_sources
     from core.flight.mission import BUILTIN_MISSIONS, load_mission
     from core.rotorcraft.presets import START_PRESET
 
-    rec = read_export(args.controller)
+    rec, sources = read_export_sources(args.controller)  # the limits, the directives, the hash recomputed
     find_compiler()  # before any design: the export is compiled to fly
+    if not sources.verbatim:
+        print(f"note: {args.controller}/mrtrack_controller.c differs from what export-controller writes outside its "
+              "tables (edited code): it is flown as it is, and its design hash covers the tables only")
     config = design_config_from_record(rec.get("design", {}))
     design = rec["design"]
     named = design.get("weights_name") or ""

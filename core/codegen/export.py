@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 
 __all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "MANIFEST", "ControllerTables", "check_exportable",
            "controller_tables", "controller_hash", "tables_hash", "write_controller", "check_export_folder",
-           "export_controller", "read_export", "design_config_from_record"]
+           "export_controller", "read_export", "read_export_sources", "design_config_from_record"]
 
 #: the layout of the generated files (in the header as MRTRACK_FORMAT and in coefficients.json)
 FORMAT = 1
@@ -574,6 +574,12 @@ def design_config_from_record(design: dict) -> DesignConfig:
 def read_export(folder: str | Path) -> dict:
     """coefficients.json of an export folder, read within the limits of core.codegen.folder, after
     checking that its design hash is the one the C tables give (InputError naming both otherwise)."""
+    return read_export_sources(folder)[0]
+
+
+def read_export_sources(folder: str | Path):
+    """(coefficients.json, the checked C files: core.codegen.folder.Sources) of an export folder, as
+    :func:`read_export` checks them."""
     from core.codegen.folder import MAX_JSON_BYTES, parse_json, read_file, read_sources
 
     p = Path(folder)
@@ -593,4 +599,4 @@ def read_export(folder: str | Path) -> dict:
     if rec.get("design_hash") != sources.design_hash:
         raise InputError(f"--controller {p}: coefficients.json states the design hash {rec.get('design_hash')!r}, "
                          f"the C tables give {sources.design_hash}: the files were edited; export again")
-    return rec
+    return rec, sources

@@ -34,7 +34,7 @@ from core.codegen import c_source
 from core.errors import InputError
 
 __all__ = ["MAX_HEADER_BYTES", "MAX_SOURCE_BYTES", "MAX_JSON_BYTES", "MAX_MISSION_BYTES", "MAX_JSON_DEPTH",
-           "STANDARD_HEADERS", "Sources", "read_file", "parse_json", "check_directives", "read_sources"]
+           "STANDARD_HEADERS", "Sources", "read_file", "parse_json", "check_directives", "is_verbatim", "read_sources"]
 
 #: mrtrack_controller.h is about 8 KB
 MAX_HEADER_BYTES = 1 << 20
@@ -82,13 +82,19 @@ def read_file(folder: str | Path, name: str, limit: int) -> bytes:
 _JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.S)
 
 
-def json_depth(data: bytes) -> int:
-    """The deepest nesting of [ and { in the JSON text ``data`` (brackets inside strings not counted)."""
-    text = np.frombuffer(_JSON_STRING.sub(b"", data), dtype=np.uint8)
-    if text.size == 0:
-        return 0
-    step = np.isin(text, (ord("["), ord("{"))).astype(np.int64) - np.isin(text, (ord("]"), ord("}")))
-    return int(np.cumsum(step).max(initial=0))
+def json_depth(data: bytes, chunk: int = 1 << 22) -> int:
+    """The deepest nesting of [ and { in the JSON text ``data`` (brackets inside strings not counted),
+    counted chunk by chunk so that memory stays a few times ``chunk``."""
+    text = _JSON_STRING.sub(b"", data)
+    deepest, depth = 0, 0
+    for start in range(0, len(text), chunk):
+        part = np.frombuffer(text, dtype=np.uint8, count=min(chunk, len(text) - start), offset=start)
+        step = (np.isin(part, _OPEN).astype(np.int32) - np.isin(part, _CLOSE)).cumsum(dtype=np.int64) + depth
+        deepest, depth = max(deepest, int(step.max())), int(step[-1])
+    return deepest
+
+
+_OPEN, _CLOSE = np.array([ord("["), ord("{")], dtype=np.uint8), np.array([ord("]"), ord("}")], dtype=np.uint8)
 
 
 def parse_json(data: bytes, where: str, limit: int = MAX_JSON_DEPTH):
@@ -185,16 +191,33 @@ _HEADER_PATTERN = _template_pattern(c_source.HEADER, {
     "NSEG": _INT, "BASE_PERIOD": _REAL, "POSITION_PERIOD": _REAL})
 
 
+_TABLE = r"[\s{},0-9.e+\-]*"
+_SOURCE_PATTERN = _template_pattern(c_source.SOURCE, {
+    "VERSION": r"[0-9A-Za-z.+\-]{1,40}", "DESIGN_HASH": r"[0-9a-f]{64}", "ALPHA_LO": _REAL, "ALPHA_HI": _REAL,
+    **{k: _TABLE for k in ("U_LO", "U_HI", "C_ER", "GZ", "G", "GM", "OM", "OMEGA", "COEFF", "U_TRIM")},
+    "SEGMENTS": r"[\s{},.=A-Za-z_0-9+\-]*"})
+
+
+def is_verbatim(source: bytes) -> bool:
+    """Whether the C source is the template export-controller fills, unchanged outside its tables."""
+    try:
+        return _SOURCE_PATTERN.match(source.decode("ascii")) is not None
+    except UnicodeDecodeError:
+        return False
+
+
 @dataclass(frozen=True)
 class Sources:
     """The two C files of an export as read (their exact bytes, compiled as they are), with the sizes
-    (nK, nYM, nE, nU, h) and the design hash the header declares, which the tables were checked to give."""
+    (nK, nYM, nE, nU, h) and the design hash the header declares, which the tables were checked to give;
+    ``verbatim``: the source's code outside the tables is the template's (:func:`is_verbatim`)."""
 
     header: bytes
     source: bytes
     sizes: tuple[int, int, int, int, int]
     format: int
     design_hash: str
+    verbatim: bool
 
 
 def read_sources(folder: str | Path) -> Sources:
@@ -216,7 +239,8 @@ def read_sources(folder: str | Path) -> Sources:
     if derived != stated:
         raise InputError(f"{p / SOURCE}: its tables hash to {derived}, but {HEADER} states MRTRACK_DESIGN_HASH "
                          f"{stated}: the C files were edited; export again")
-    return Sources(header=header, source=source, sizes=sizes, format=int(m.group("FORMAT")), design_hash=stated)
+    return Sources(header=header, source=source, sizes=sizes, format=int(m.group("FORMAT")), design_hash=stated,
+                   verbatim=is_verbatim(source))
 
 
 #: the tables of the hash: (the template field, its C element type, its shape from the sizes)

@@ -358,3 +358,15 @@ def test_an_edited_header_is_refused(genuine, tmp_path):
     h.write_text(h.read_text().replace("#define MRTRACK_NZ (MRTRACK_NK + MRTRACK_NY)", "#define MRTRACK_NZ 45"))
     with pytest.raises(InputError, match=r"mrtrack_controller\.h is not the header export-controller writes"):
         read_export(folder)
+
+
+def test_an_export_of_a_mission_named_in_any_script_reads_back(tables, tmp_path):
+    import dataclasses
+
+    from core.codegen.folder import read_sources
+
+    named = dataclasses.replace(tables, mission_name="Hélix ✈ */ 1", design={**tables.design, "weights_name": "é\n"})
+    out = tmp_path / "out"
+    out.mkdir()
+    write_controller(named, out)
+    assert read_sources(out).design_hash == tables.design_hash

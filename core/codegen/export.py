@@ -247,6 +247,18 @@ def _segment(s: dict) -> str:
 
 
 def _design_text(t: ControllerTables) -> str:
+    """The header comment's design summary: printable ASCII only (other characters escaped), at most
+    :data:`MAX_DESIGN_TEXT` characters, so that core.codegen.folder reads the header back."""
+    text = _summary(t)
+    text = re.sub(r"[^\x20-\x7e]", lambda m: m.group(0).encode("unicode_escape").decode("ascii"), text)
+    return text.replace("*/", "* /").replace("/*", "/ *")[:MAX_DESIGN_TEXT]
+
+
+#: the longest design summary in the header's comment
+MAX_DESIGN_TEXT = 1000
+
+
+def _summary(t: ControllerTables) -> str:
     d = t.design
     grid = d.get("alpha_grid_deg", [])
     return (f"mission {t.mission_name!r}; weights {d.get('weights_name') or 'as recorded'}; V = {d['speed']:g} m/s, "

@@ -196,6 +196,21 @@ def test_the_rows_a_campaign_writes_fit_the_limits(tmp_path):
     assert read_results(out).num_rows == 8
 
 
+def test_strings_at_their_limits_are_read(tmp_path):
+    """The byte limits refuse no table a campaign could write: 2000 rows, each string at its limit."""
+    out = folder(tmp_path)
+    one = pq.read_table(_part(out)).slice(0, 1).to_pylist()[0]
+    rows = []
+    for i in range(2000):
+        row = dict(one)
+        for column, limit in store.STRING_LIMITS.items():
+            row[column] = (f"{i:06d}" + os.urandom(limit).hex())[:limit]  # distinct values: no dictionary help
+        rows.append(row)
+    pq.write_table(pa.Table.from_pylist(rows, schema=pq.read_schema(_part(out))), _part(out))
+    table = read_results(out)
+    assert table.num_rows == 2000 and table.schema.field("error").type == pa.string()
+
+
 # -- 3. a part that is not a regular file ------------------------------------------------------------
 
 @pytest.mark.parametrize("command", ["campaign-report", "campaign-fly", "campaign"])

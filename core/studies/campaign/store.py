@@ -86,9 +86,10 @@ FOLDER_ENTRIES = ("spec.toml", "campaign.json", TABLE, LOCK)
 #: label and a canonical model error a few dozen characters; an error message is cut to fit (clip_text)
 STRING_LIMITS = {"case_id": 64, "mission": 512, "weights": MAX_NAME_BYTES, "sensors": 16, "turbulence": 256,
                  "model_error": 1024, "status": 16, "error": 2000}
-#: besides the values' bytes, what a column chunk's footer size may count: a 4-byte length and the
-#: definition levels per value, and page headers and the dictionary's framing per chunk
-VALUE_OVERHEAD_BYTES, CHUNK_OVERHEAD_BYTES = 8, 65_536
+#: besides the values' bytes, what a column chunk's footer size may count: a 4-byte length, the definition
+#: levels and the dictionary indices per value, page headers per chunk (pyarrow's writer measured at 4 to
+#: 12.4 bytes a value, values at their limits included)
+VALUE_OVERHEAD_BYTES, CHUNK_OVERHEAD_BYTES = 16, 65_536
 
 
 class FolderBusy(InputError):
@@ -111,8 +112,8 @@ def _canonical(text: str, what: str) -> str:
 
 
 def refuse_symlinks(out_dir: str | Path) -> None:
-    """InputError when a results folder's own entries (spec.toml, campaign.json, results.parquet and
-    its part files) include a symbolic link: a link there could redirect a write or a deletion
+    """InputError when a results folder's own entries (spec.toml, campaign.json, campaign.lock,
+    results.parquet and its part files) include a symbolic link: a link there could redirect a write or a deletion
     outside the folder. Nothing is written or deleted before this check."""
     d = Path(out_dir)
     entries = [d / name for name in FOLDER_ENTRIES]
@@ -235,9 +236,9 @@ class ResultStore:
         self.table = self.dir / TABLE
         self.schema = schema_for(metrics)
 
-    def check(self, spec: CampaignSpec) -> None:
+    def check(self, spec: CampaignSpec, table: bool = True) -> None:
         """Refuse, before anything is written, a folder holding a symbolic link or another campaign, or
-        whose table is hostile (:func:`read_results`' checks, on the case ids)."""
+        (``table``) whose table is hostile (:func:`read_results`' checks, on the case ids)."""
         refuse_symlinks(self.dir)
         old = self.dir / "spec.toml"
         if os.path.lexists(old):
@@ -245,13 +246,14 @@ class ResultStore:
             if previous != _canonical(spec.text, "the spec"):
                 raise InputError(f"--out {shown(self.dir)} holds the results of another spec ({shown(old)}): "
                                  "resuming needs the same spec; give another --out folder")
-        if self.table.is_dir():
+        if table and self.table.is_dir():
             read_results(self.dir, columns=["case_id"])
 
     def prepare(self, spec: CampaignSpec, n_cases: int) -> None:
         """:meth:`check`, then create the folders, record the spec, and remove unfinished writes of an
-        interrupted run (safe under :func:`writer_lock`: no other writer has a write in flight)."""
-        self.check(spec)
+        interrupted run (safe under :func:`writer_lock`: no other writer has a write in flight). The
+        table is checked by :meth:`written_ids`, which reads it next."""
+        self.check(spec, table=False)
         self.table.mkdir(parents=True, exist_ok=True)
         write_text_nofollow(self.dir / "spec.toml", spec.text)
         write_text_nofollow(self.dir / "campaign.json", json.dumps(

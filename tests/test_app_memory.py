@@ -55,7 +55,7 @@ def published_after(client, sess, request_id: int, timeout: float = 180.0):
 
 
 def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_by_at_most_250_MB(host):
-    from app.server.memory import SESSION_BUDGET_BYTES, give_back, rss_bytes
+    from app.server.memory import give_back, rss_bytes
 
     give_back()
     base_mb = rss_bytes() / 2**20
@@ -81,9 +81,9 @@ def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_
     give_back()
     grown_mb = rss_bytes() / 2**20 - base_mb
     print(f"one tab, 12 flights of 1800 s at 0.01 s with single-rate twins: holds {held / 2**20:.0f} MB of arrays "
-          f"(budget {SESSION_BUDGET_BYTES / 2**20:.0f} MB); server RSS {base_mb:.0f} MB -> +{grown_mb:.0f} MB "
+          f"(budget {sess.budget_bytes / 2**20:.0f} MB); server RSS {base_mb:.0f} MB -> +{grown_mb:.0f} MB "
           f"(peak +{peak / 2**20 - base_mb:.0f} MB)")
-    assert held <= SESSION_BUDGET_BYTES
+    assert held <= sess.budget_bytes
     assert grown_mb <= 250, grown_mb
     client.close()
     wait_until(lambda: sess.closed, 30.0, "the closed tab's session freed")
@@ -96,7 +96,7 @@ def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_
 def test_the_docs_state_the_session_budget_the_code_enforces():
     from pathlib import Path
 
-    from app.server.memory import SESSION_BUDGET_BYTES
+    from app.server.budget import SESSION_CAP_BYTES as SESSION_BUDGET_BYTES
 
     text = " ".join((Path(__file__).resolve().parents[1] / "docs" / "dashboard.md").read_text().split())
     mb = SESSION_BUDGET_BYTES / 2**20

@@ -18,7 +18,8 @@ def run_serve(args: argparse.Namespace) -> int:
     lo, hi = SESSION_LIMITS["workers"]
     check_range("--workers", args.workers, lo, hi, "processes")
     return serve(args.host, args.port, args.export_dir, max_sessions=args.max_sessions,
-                 idle_timeout_s=60.0 * args.idle_minutes, workers=args.workers)
+                 idle_timeout_s=60.0 * args.idle_minutes, workers=args.workers,
+                 memory_budget_mb=args.memory_budget)
 
 
 def register(sub) -> None:
@@ -35,4 +36,8 @@ def register(sub) -> None:
                    help=f"free a session after this long without use (default {IDLE_TIMEOUT_S / 60:g})")
     p.add_argument("--workers", type=int, default=1,
                    help="worker processes for the designs and flights, shared by the sessions (default 1)")
+    p.add_argument("--memory-budget", type=float, default=None, metavar="MB",
+                   help="the memory the server may use, in MB, from which the sessions' share, the longest "
+                        "flight, the connections and the design cache in memory are derived (default: the "
+                        "container's cgroup limit, else the machine's memory)")
     p.set_defaults(func=run_serve)

@@ -60,17 +60,20 @@ def start_heartbeat(beat) -> None:
     threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
 
 
-def init_worker(queue, newest=None, beat=None) -> None:
+def init_worker(queue, newest=None, beat=None, run_cache_bytes: int | None = None) -> None:
     """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
     import core and run app.runtime.warm.warm_up() ahead of the first job (the heartbeat beats meanwhile).
+    ``run_cache_bytes``: the bound of the flights kept (the server's memory budget), else _RUN_CACHE_BYTES.
 
     The worker ignores Ctrl-C: the dashboard shuts it down (a terminal sends SIGINT to the
     whole process group)."""
     import signal
 
-    global _queue, _newest
+    global _queue, _newest, _RUN_CACHE_BYTES
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _queue, _newest = queue, newest
+    if run_cache_bytes is not None:
+        _RUN_CACHE_BYTES = int(run_cache_bytes)
     if beat is not None:
         start_heartbeat(beat)
     from app.runtime.warm import warm_up

@@ -59,6 +59,7 @@ from app.runtime import jobs, process_pool
 from app.session.neighbours import design_neighbours, gps_neighbours, mission_neighbours
 from app.session.state import AppState, Published, Settings
 from core.errors import Cancelled, MRTrackError
+from core.flight.mission import MAX_TICKS
 
 TABLE1_TICKS = (1, 2, 5, 10, 20)  # position period in base ticks (paper Table 1: 0.02 ... 0.4 s)
 IDLE_S = 0.5  # wait this long without a new request before the analyses
@@ -164,7 +165,7 @@ class _Lane:
         self.beat = self._ctx.RawValue("d", 0.0)
         self.started = time.monotonic()
         pool = cf.ProcessPoolExecutor(max_workers=1, mp_context=self._ctx, initializer=jobs.init_worker,
-                                      initargs=(self.queue, self.newest, self.beat))
+                                      initargs=(self.queue, self.newest, self.beat, self.owner.run_cache_bytes))
         pool.submit(jobs.ping)  # start the process (and import core) now, not at the first request
         return pool
 
@@ -301,15 +302,18 @@ class Dispatcher:
 
     def __init__(self, workers: int = 1, job_timeout_s: float = JOB_TIMEOUT_S,
                  heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S, analyses: bool = True,
-                 design_ahead: bool = True) -> None:
+                 design_ahead: bool = True, max_ticks: int = MAX_TICKS, run_cache_bytes: int | None = None) -> None:
         """``analyses``: False, the lanes run requests only (tests of the jobs themselves); ``design_ahead``:
-        False, no idle-time design of the neighbours (app.session.neighbours; only with the analyses on)."""
+        False, no idle-time design of the neighbours (app.session.neighbours; only with the analyses on);
+        ``max_ticks``: the most base ticks of a session's flight, ``run_cache_bytes``: the bytes of flights
+        each worker keeps (both from the server's memory budget, app.server.budget)."""
         if not 1 <= int(workers) <= 64:
             raise MRTrackError(f"workers = {workers} is outside 1..64")
         self.job_timeout_s = float(job_timeout_s)
         self.heartbeat_timeout_s = float(heartbeat_timeout_s)
         self.analyses = analyses
         self.design_ahead = design_ahead
+        self.max_ticks, self.run_cache_bytes = int(max_ticks), run_cache_bytes
         # the newest ids of jobs stopped by a newer request, and why workers were replaced (tests, the log)
         self.cancelled: deque[int] = deque(maxlen=1000)
         self.ahead_cancelled: deque[Any] = deque(maxlen=100)  # the designs ahead a request stopped
@@ -332,7 +336,7 @@ class Dispatcher:
     # -- sessions ----------------------------------------------------------------------
     def new_state(self, settings: Settings) -> AppState:
         """An AppState for a session, on the dispatcher's condition variable."""
-        return AppState(requested=settings, cond=self.cond)
+        return AppState(requested=settings, cond=self.cond, max_ticks=self.max_ticks)
 
     def attach(self, state: AppState, sink: Sink) -> None:
         """Serve ``state``'s requests (it must come from :meth:`new_state`), reporting to ``sink``."""

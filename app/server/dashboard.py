@@ -20,6 +20,7 @@ Shape of the app:
 from __future__ import annotations
 
 import errno
+import os
 import socket
 import threading
 import time
@@ -33,12 +34,16 @@ import viser
 from app.runtime.export_runner import ExportRunner
 from app.runtime.studies import StudyEvent, StudyRunner
 from app.runtime.worker import Dispatcher
+from app.server.budget import MESSAGE_BYTES, MemoryBudget, budget_for
 from app.server.guard import ClientGuard
 from app.server.memory import fix_mmap_threshold
+from app.server.websocket_limits import WebsocketLimits
+from app.server.websocket_limits import install as install_websocket_limits
 from app.session.gps_study import NAME as STUDY_NAME
 from app.session.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.session.session import Session
 from app.session.state import Published, Settings
+from core.cache_dir import cache_root
 from core.errors import InputError
 from core.flight.mission import MAX_FILE_BYTES
 
@@ -52,6 +57,18 @@ SESSION_LIMITS = {"max_sessions": (1, 64), "idle_timeout_s": (10.0, 7 * 24 * 360
 WAITING_PER_SESSION = 4
 TICK_S = 0.05  # playback step
 REAP_S = 1.0  # how often idle sessions are looked for
+
+
+def _bound_cache(budget: MemoryBudget) -> None:
+    """A design cache in memory (a tmpfs) is held to its share of the budget: the bound the server and its
+    workers read (``MRTRACK_CACHE_MB``, spawned processes inherit it) is cut, and the cache evicted to it."""
+    if not budget.cache_in_memory:
+        return
+    from core.rotorcraft.design import _cache_limit_bytes, evict_cache
+
+    limit = min(_cache_limit_bytes(), float(budget.cache_bytes))
+    os.environ["MRTRACK_CACHE_MB"] = f"{limit / 1e6:.3f}"
+    evict_cache(limit)
 
 
 def busy_text(n: int) -> str:
@@ -132,9 +149,11 @@ class Dashboard:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, export_dir: str | Path = "exports",
                  mission: str = "paper-ramp", verbose: bool = False, max_sessions: int = MAX_SESSIONS,
                  idle_timeout_s: float = IDLE_TIMEOUT_S, workers: int = 1, precompute_study: bool = True,
-                 **dispatcher_options: float) -> None:
+                 memory_budget_mb: float | None = None, **dispatcher_options: float) -> None:
         """``precompute_study``: the GPS-period study of the start design is flown once the start design
-        is ready, in the study worker, and kept for every session (its tab then shows it at once)."""
+        is ready, in the study worker, and kept for every session (its tab then shows it at once).
+        ``memory_budget_mb``: the memory every bound is derived from (app.server.budget); None: the
+        cgroup limit, else the machine's memory."""
         for name, value in (("max_sessions", max_sessions), ("idle_timeout_s", idle_timeout_s), ("workers", workers)):
             lo, hi = SESSION_LIMITS[name]
             if not isinstance(value, (int, float)) or not lo <= value <= hi:
@@ -146,6 +165,9 @@ class Dashboard:
             raise InputError(f"port {port} on {host} is in use: stop what holds it or pass --port")
         self.export_dir = Path(export_dir)
         self.start_settings = Settings.initial(mission)
+        self.budget = budget_for(memory_budget_mb, self.max_sessions, int(workers), cache_root())
+        _bound_cache(self.budget)
+        install_websocket_limits(WebsocketLimits(MESSAGE_BYTES, self.budget.max_connections))
         self.server = viser.ViserServer(host=host, port=port, label="mrtrack: multi-rate tracking design",
                                         verbose=verbose)
         if self.server.get_port() != port:
@@ -169,7 +191,8 @@ class Dashboard:
         self.waiting: list[Any] = []  # clients on the busy page, first come first
         self.freed: deque[tuple[int, str]] = deque(maxlen=200)  # (client id, why) of the sessions ended, newest last
         self._stop = threading.Event()
-        self.dispatcher = Dispatcher(workers=workers, **dispatcher_options)
+        self.dispatcher = Dispatcher(workers=workers, max_ticks=self.budget.flight_ticks,
+                                     run_cache_bytes=self.budget.flight_cache_bytes, **dispatcher_options)
         self.studies = StudyRunner()
         self.study_cache = StudyCache()  # finished GPS-period studies, for every session
         self.exports = ExportRunner()  # one export process at a time across the sessions

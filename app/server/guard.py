@@ -47,6 +47,7 @@ import viser
 from viser import _gui_handles as gh
 from viser import _messages as msgs
 
+from app.server.websocket_limits import allow_render
 from core.errors import InputError, fmt
 
 #: client-to-server message types the dashboard serves (all else is unregistered)
@@ -56,6 +57,8 @@ MAX_UPLOADS_PER_CLIENT = 2
 #: the largest render reply taken (a PNG of the largest PNG export, app.session.state.LIMITS["png_px"], is far smaller)
 MAX_RENDER_BYTES = 32_000_000
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: the render reply's message around its PNG (msgpack framing, the request id)
+RENDER_OVERHEAD_BYTES = 64 * 1024
 
 
 def png_size(payload: Any) -> tuple[int, int] | None:
@@ -188,7 +191,8 @@ class ClientGuard:
                 raise InputError("a render of this view is being made already: wait for it to finish")
             self._renders[client_id] = (int(width), int(height))
         try:
-            yield
+            with allow_render(self.server, client_id, MAX_RENDER_BYTES + RENDER_OVERHEAD_BYTES):
+                yield
         finally:
             with self._lock:
                 self._renders.pop(client_id, None)

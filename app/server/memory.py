@@ -4,11 +4,11 @@ A session holds its current result (the run and, when flown, its single-rate twi
 resolution: the run export writes them), a pinned baseline thinned for drawing
 (app.session.compare.OVERLAY_TICKS), the history's settings and metrics (no runs: a restore flies again)
 and its studies' summaries (the Monte Carlo's thinned paths, the sweep's numbers).
-:data:`SESSION_BUDGET_BYTES` bounds their sum; the longest mission the limits allow (1800 s at
-the 0.01 s tick, with its single-rate twin) fits in it with room for the baseline and the
-studies. Past the budget a session drops its baseline's and then its Monte Carlo's arrays, keeping
-their numbers (app.session). The server's total is at most ``max_sessions`` budgets plus the
-shared caches (docs/security.md).
+Its share of the server's memory budget (app.server.budget.MemoryBudget.session_bytes, at most
+160 MB: the longest mission core allows, 1800 s at the 0.01 s tick, with its single-rate twin, and room
+for the baseline and the studies) bounds their sum. Past it a session drops its baseline's and then
+its Monte Carlo's arrays, keeping their numbers (app.session). The server's total is at most
+``max_sessions`` shares plus the shared caches (docs/security.md).
 
 glibc keeps freed blocks below its mmap threshold in its heap, and raises that threshold (up to
 32 MB) each time a mapped block is freed, so the arrays of a replaced result, a closed session or a
@@ -24,10 +24,8 @@ import ctypes
 import ctypes.util
 from pathlib import Path
 
-__all__ = ["SESSION_BUDGET_BYTES", "fix_mmap_threshold", "give_back", "rss_bytes", "arrays_nbytes"]
+__all__ = ["fix_mmap_threshold", "give_back", "rss_bytes", "arrays_nbytes"]
 
-#: the most bytes of result arrays one session holds
-SESSION_BUDGET_BYTES = 160 * 2**20
 #: blocks above this are mapped on their own (a run's array of 1,000 ticks is 128 kB)
 MMAP_THRESHOLD_BYTES = 1 * 2**20
 _M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter

@@ -30,7 +30,6 @@ from core.flight.mission import (
     MAX_FILE_BYTES,
     Mission,
     builtin_mission,
-    check_ticks,
     mission_from_toml,
 )
 from core.rotorcraft.presets import preset_matching
@@ -118,7 +117,7 @@ class MissionPanel:
         refused mission is never recorded); the design follows it (app.session.state.design_config_for)."""
         state = self.host.state
         check_mission(mission)  # the editor's limits, for uploads and edits alike
-        check_ticks(mission, state.requested.design.base_period)
+        state.check_ticks(mission, state.requested.design.base_period)
         check_alpha(mission, state.requested.design.alpha_grid_deg)
         with state.cond:
             s = state.requested

@@ -11,7 +11,6 @@ import numpy as np
 from app.session.panel import PanelHost
 from app.session.state import BOX_DECIMALS, LIMITS, NOISE_FIELDS, Settings, box_number, check_range
 from core.errors import InputError
-from core.flight.mission import check_ticks
 
 BASE_TICKS = ("0.01", "0.02", "0.04")
 
@@ -58,7 +57,7 @@ class SensorsPanel:
             raise InputError(f"base tick {self.base_tick.value!r} s is not one of {', '.join(BASE_TICKS)}")
         state = self.host.state
         base = float(self.base_tick.value)
-        check_ticks(state.requested.mission, base)
+        state.check_ticks(state.requested.mission, base)
         ticks = int(np.clip(round(state.requested.design.position_period / base), *LIMITS["position_ticks"]))
         state.update_design(base_period=base, position_period=round(ticks * base, 12))
         self.host.sync_gui()

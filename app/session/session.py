@@ -26,7 +26,7 @@ from typing import Any, Callable, Iterator, NamedTuple
 
 from app.runtime.studies import StudyEvent
 from app.server.guard import check_value
-from app.server.memory import SESSION_BUDGET_BYTES, arrays_nbytes, give_back
+from app.server.memory import arrays_nbytes, give_back
 from app.session.analysis_panel import PLOT_HEIGHT, AnalysisPanel
 from app.session.compare import ComparePanel, failure_text
 from app.session.design_panel import DesignPanel
@@ -40,7 +40,6 @@ from app.session.state import Published, Settings, check_mission
 from app.session.status_panel import StatusPanel
 from app.view.scene import SceneView
 from core.errors import MRTrackError
-from core.flight.mission import check_ticks
 
 #: a browser value kept for its callback this long at most [s]: the callback runs within milliseconds, but a
 #: value viser applied without one (a server write set the same value in between) must not stay for ever
@@ -66,6 +65,7 @@ class Session:
         app.server.dashboard.Dashboard: its dispatcher, study runner, guard and export folder are shared."""
         self.host, self.client = host, client
         self.export_dir = host.export_dir
+        self.budget_bytes = host.budget.session_bytes  # app.server.budget: this session's share of the memory
         self.state = host.dispatcher.new_state(settings)
         self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
         # the browser's callbacks and the write-backs of the controls, one at a time (edit, sync_gui), the
@@ -293,7 +293,7 @@ class Session:
     def restore_settings(self, settings: Settings) -> None:
         """Earlier settings (a history entry's, a session file's) become the request again."""
         check_mission(settings.mission)
-        check_ticks(settings.mission, settings.design.base_period)
+        self.state.check_ticks(settings.mission, settings.design.base_period)
         self.state.request(settings)
         self.mission.segment = 0
         self.sync_gui()
@@ -328,9 +328,9 @@ class Session:
         return n + arrays_nbytes(self.robustness.result) + arrays_nbytes(self.study.result)
 
     def _keep_within_budget(self) -> None:
-        """Past SESSION_BUDGET_BYTES, drop the baseline's runs (its metrics stay in the table), then the
-        Monte Carlo's paths (its numbers stay), each with a note."""
-        budget = SESSION_BUDGET_BYTES
+        """Past the session's share of the memory budget, drop the baseline's runs (its metrics stay in the
+        table), then the Monte Carlo's paths (its numbers stay), each with a note."""
+        budget = self.budget_bytes
         base = self.compare.baseline
         if self.memory_bytes() > budget and base is not None and base.run is not None:
             self.compare.baseline = base.light()
@@ -346,7 +346,7 @@ class Session:
 
     def _note_dropped(self, title: str, what: str) -> None:
         self.client.add_notification(title, f"this session's results exceed its memory budget of "
-                                     f"{SESSION_BUDGET_BYTES / 2**20:.0f} MB: {what}", color="yellow",
+                                     f"{self.budget_bytes / 2**20:.0f} MB: {what}", color="yellow",
                                      auto_close_seconds=10.0)
 
     def _draw_flights(self, paths) -> None:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from core.errors import InputError
-from core.flight.mission import MAX_NAME_CHARS, Mission, Segment, builtin_mission
+from core.flight.mission import MAX_NAME_CHARS, MAX_TICKS, Mission, Segment, builtin_mission, check_ticks
 from core.limits import SAMPLING
 from core.rotorcraft.design import NOISE_STD
 
@@ -224,7 +224,13 @@ class AppState:
     progress_text: str = ""
     last_error: str | None = None
     requested_at: float = 0.0  # time.monotonic() of the newest request: the dispatcher serves the oldest first
+    max_ticks: int = MAX_TICKS  # the most base ticks of one flight on this server (app.server.budget)
     cond: threading.Condition = field(default_factory=threading.Condition, repr=False)
+
+    def check_ticks(self, mission: Mission, base_period: float) -> int:
+        """``mission``'s base ticks at ``base_period``; InputError past this server's :attr:`max_ticks`."""
+        why = "" if self.max_ticks >= MAX_TICKS else " (what this server's memory budget holds for one session)"
+        return check_ticks(mission, base_period, self.max_ticks, why)
 
     def request(self, settings: Settings) -> int:
         """Record ``settings`` as the newest request (older pending ones are dropped); returns its id."""

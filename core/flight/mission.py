@@ -190,15 +190,17 @@ def _paper_helix() -> Mission:
 BUILTIN_MISSIONS = {"paper-ramp": _paper_ramp, "paper-helix": _paper_helix}
 
 
-def check_ticks(mission: Mission, base_period: float) -> int:
-    """The number of base ticks of ``mission``; InputError when it exceeds MAX_TICKS.
+def check_ticks(mission: Mission, base_period: float, max_ticks: int = MAX_TICKS, why: str = "") -> int:
+    """The number of base ticks of ``mission``; InputError when it exceeds ``max_ticks`` (MAX_TICKS, or a
+    server's lower limit, whose reason ``why`` the message gives).
 
     The simulation's arrays grow with the tick count, so this bound (not a MemoryError) is
     what refuses a flight too long for the machine."""
     n = mission.ticks(base_period)
-    if n > MAX_TICKS:
+    limit = min(int(max_ticks), MAX_TICKS)
+    if n > limit:
         raise InputError(f"mission {mission.name!r}: {fmt(mission.duration)} s at the {base_period:g} s tick is "
-                         f"{n} ticks: the limit is {MAX_TICKS} ticks")
+                         f"{n} ticks: the limit is {limit} ticks{why}")
     return n
 
 

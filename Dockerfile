@@ -1,6 +1,6 @@
 # The hosted demo of the design dashboard. With the internet:
 #   docker build -t mrtrack .
-#   docker run --rm -p 127.0.0.1:8080:8080 --read-only --tmpfs /tmp --cap-drop ALL \
+#   docker run -d --restart unless-stopped -p 127.0.0.1:8080:8080 --read-only --tmpfs /tmp --cap-drop ALL \
 #       --security-opt no-new-privileges --memory 2g -v mrtrack-exports:/home/mrtrack/exports mrtrack
 # Without it (a local base image, the dependencies from a wheelhouse on loopback): docs/docker.md.
 ARG BASE=python:3.11-slim

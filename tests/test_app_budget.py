@@ -121,3 +121,24 @@ def test_a_flight_past_the_sessions_share_is_refused_naming_the_limit_and_the_bu
     assert "memory budget" in text
     assert sess.state.request_id == rid  # nothing was asked of the workers
     client.close()
+
+
+def test_the_docs_quote_the_division_the_code_makes():
+    """docs/docker.md's start-up line and numbers, and docs/security.md's tick limit, are what budget_for gives
+    for the README's container (2 GB, the cache on its /tmp tmpfs) and for 3 GB."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    docker = " ".join((root / "docs" / "docker.md").read_text().split())
+    security = (root / "docs" / "security.md").read_text()
+    two = dataclasses.replace(budget_for(2048, 8, 1), cache_in_memory=True, source="the cgroup limit")
+    three = dataclasses.replace(budget_for(3072, 8, 1), cache_in_memory=True)
+    assert f"mrtrack serve: {two.describe()}" in docker
+    assert f"missions of up to {two.flight_ticks:,} base ticks ({two.flight_ticks // 100} s at the 0.01 s tick" in docker
+    assert (f"`--memory 3g` gives 8 sessions of {three.session_bytes / MiB:.0f} MB (flights up to "
+            f"{three.flight_ticks:,} ticks)") in docker
+    assert f"{two.flight_ticks:,} at the README's 2 GB" in security
+    assert f"({two.cache_bytes / MiB:.0f} MB at 2 GB)" in security
+    with pytest.raises(InputError, match="give at least 1700 MB"):
+        budget_for(1024, 8, 1)
+    assert "(at least 1,700 MB for the defaults)" in docker

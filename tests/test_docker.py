@@ -33,6 +33,7 @@ TAG = "mrtrack:test"
 HARDENED = ["--read-only", "--tmpfs", "/tmp", "--cap-drop", "ALL", "--security-opt", "no-new-privileges",
             "--memory", "2g"]
 EXPORTS = "/home/mrtrack/exports"
+RESTART = ["-d", "--restart", "unless-stopped"]  # the README's: the demo comes back after any exit
 FIRST_FLIGHT_S = 5.0  # the hosted demo's promise: a flight on screen within 5 s of `docker run`
 BUILD_LIMIT_S = 600.0  # the whole Docker step stays under 10 minutes
 
@@ -116,6 +117,7 @@ def test_the_readme_runs_the_image_hardened_with_its_export_volume():
         text = (ROOT / doc).read_text().replace("\\\n", " ")
         run = next((ln for ln in text.splitlines() if ln.startswith("docker run ")), "")
         assert " ".join(HARDENED) in " ".join(run.split()), f"{doc}: {run}"
+        assert " ".join(RESTART) in run, f"{doc}: a demo that stays down after a crash: {run}"
         assert f"-v mrtrack-exports:{EXPORTS}" in run and "-p 127.0.0.1:8080:8080" in run, f"{doc}: {run}"
         assert "uid 10001" in text, doc
 
@@ -172,7 +174,7 @@ def box(image):
     volume = f"mrtrack-test-{uuid.uuid4().hex[:12]}"
     _docker("volume", "create", volume)
     t0 = time.monotonic()
-    run = _docker("run", "--detach", *HARDENED, "-v", f"{volume}:{EXPORTS}", "-p", "127.0.0.1::8080", tag,
+    run = _docker("run", *RESTART, *HARDENED, "-v", f"{volume}:{EXPORTS}", "-p", "127.0.0.1::8080", tag,
                   check=False)
     cid = run.stdout.strip()
     try:
@@ -288,6 +290,47 @@ def test_the_docs_state_what_was_measured(image, box):
     assert float(rebuild) == bench["rebuild_after_source_change_s"]
     assert float(first) == max(bench["first_flight_host_s"]) < int(promise) == FIRST_FLIGHT_S
     assert box.first_flight_host_s < FIRST_FLIGHT_S and build_s < BUILD_LIMIT_S
+
+
+def _cgroup_bytes(box: Box, v2: str, v1: str) -> int:
+    r = box.exec("sh", "-c", f"cat /sys/fs/cgroup/{v2} 2>/dev/null || cat /sys/fs/cgroup/memory/{v1}")
+    return int(r.stdout.split()[0])
+
+
+def test_the_container_survives_its_visitors_within_its_memory(box):
+    """The routes that took the 2 GB demo down, at once: 8 tabs, each with a mission as long as the budget
+    allows a session, stepping a weight slider (a design into the cache on /tmp and two flights each time),
+    the GIF and PDF exports asked for together, 30 connections that each send a 49 MB message, and a ninth
+    tab. The container stays up (no OOM kill, no restart), each tab gets every result, the exports download,
+    every large message closes its own connection (1009), the ninth tab gets the busy page; the peak memory
+    stays under the limit with a margin. Before: OOM-killed within a minute (exit 137)."""
+    from tests.visitors import storm
+
+    with box.step("the budget the server derived from the cgroup limit"):
+        line = next(ln for ln in box.logs(200).splitlines() if "memory budget" in ln)
+        assert "memory budget 2048 MB (the cgroup limit)" in line and "design cache" in line, line
+        ticks = int(re.search(r"flights up to (\d+) ticks", line).group(1))
+    with box.step("the storm"):
+        t0 = time.monotonic()
+        got = storm(box.port, ticks)
+        storm_s = time.monotonic() - t0
+        peak = _cgroup_bytes(box, "memory.peak", "memory.max_usage_in_bytes")
+        state = json.loads(_docker("inspect", box.cid).stdout)[0]["State"]
+        limit = _cgroup_bytes(box, "memory.max", "memory.limit_in_bytes")
+        print(f"storm: {storm_s:.0f} s, 8 tabs at {ticks} ticks, peak {peak / 2**20:.0f} MB of {limit / 2**20:.0f} MB")
+        assert state["Running"] and not state["OOMKilled"] and state["Restarting"] is False
+        assert json.loads(_docker("inspect", box.cid).stdout)[0]["RestartCount"] == 0
+        for i, tab in got["tabs"].items():
+            assert tab["errors"] == [] and len(tab["results"]) == 4, (i, tab)
+        assert got["tabs"][0]["export"] == got["tabs"][1]["export"] == "FileTransferStartDownload", got["tabs"]
+        assert got["big"] == ["closed 1009"] * 30, got["big"]
+        assert got["extra"] == [True]
+        assert limit == 2 * 1024**3 and peak < 0.9 * limit, f"peak {peak / 2**20:.0f} MB"
+        doc = " ".join((ROOT / "docs" / "docker.md").read_text().split())
+        quoted = float(re.search(r"the test prints it \(([0-9,]+) MB", doc).group(1).replace(",", ""))
+        assert 0.5 * quoted <= peak / 2**20 <= 1.5 * quoted, f"docs/docker.md quotes {quoted:.0f} MB"
+        du = box.exec("du", "-sm", "/tmp/mrtrack-cache").stdout.split()[0]
+        assert int(du) <= 0.08 * 2048 + 16, f"the design cache on /tmp holds {du} MB"  # its share, and numba's few MB
 
 
 # last: the first health check runs 30 s after the start

@@ -37,6 +37,10 @@ import numpy as np
 
 from core import __version__
 from core.codegen import c_source
+from core.codegen.c_tables import FORMAT, tables_hash
+from core.codegen.c_tables import array as _array
+from core.codegen.c_tables import flag as _flag
+from core.codegen.c_tables import num as _num
 from core.errors import InputError
 
 if TYPE_CHECKING:
@@ -47,8 +51,6 @@ __all__ = ["FORMAT", "MAX_EXPORT_TICKS", "FILES", "MANIFEST", "ControllerTables"
            "controller_tables", "controller_hash", "tables_hash", "write_controller", "check_export_folder",
            "export_controller", "read_export", "read_export_sources", "design_config_from_record"]
 
-#: the layout of the generated files (in the header as MRTRACK_FORMAT and in coefficients.json)
-FORMAT = 1
 #: the longest sampling period the export writes, in base ticks: its coefficient table is
 #: h (n_K + n_y) 3 (n_K + n_u) doubles, 3.4 MB at 100 ticks for the paper's sizes, about
 #: 5 MB of C text. A 2 s GPS period at the 0.02 s tick is 100 ticks.
@@ -197,46 +199,7 @@ def controller_hash(t: ControllerTables) -> str:
                        alpha=(t.alpha_lo, t.alpha_hi), C_er=t.C_er, g=t.g, gm=t.gm, om=t.om)
 
 
-def tables_hash(sizes, *, stacked, gz, omega, u_lo, u_hi, alpha, C_er, g, gm, om) -> str:
-    """The design hash of the tables as arrays: what :func:`controller_hash` hashes at export, and what
-    core.codegen.folder recomputes from the C source of a folder to be flown."""
-    d = hashlib.sha256(f"mrtrack-controller format {FORMAT}".encode())
-    d.update(np.asarray(sizes, dtype="<i8").tobytes())
-    for arr in (stacked, gz, omega, u_lo, u_hi, np.array(alpha, dtype=np.float64), C_er):
-        d.update(np.ascontiguousarray(arr, dtype="<f8").tobytes())
-    for arr in (g, gm, om):
-        d.update(np.ascontiguousarray(arr, dtype=np.uint8).tobytes())
-    return d.hexdigest()
-
-
 # -- the C text ---------------------------------------------------------------------------------------
-def _num(v: float) -> str:
-    """A double as C reads it back bit for bit: Python's shortest round-trip repr."""
-    v = float(v)
-    if not math.isfinite(v):
-        raise InputError(f"a non-finite value {v!r} cannot be written as a C constant")
-    return repr(v)
-
-
-def _array(a, fmt=_num, indent: int = 4, per_line: int = 4) -> str:
-    """A C initializer for the nested array ``a`` (any number of dimensions)."""
-    a = np.asarray(a)
-    if a.ndim == 1:
-        items = [fmt(v) for v in a.tolist()]
-        if len(items) <= per_line:
-            return "{" + ", ".join(items) + "}"
-        pad = " " * indent
-        rows = [", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
-        return "{\n" + ",\n".join(pad + r for r in rows) + "\n" + " " * (indent - 4) + "}"
-    pad = " " * indent
-    inner = [pad + _array(sub, fmt, indent + 4, per_line) for sub in a]
-    return "{\n" + ",\n".join(inner) + "\n" + " " * (indent - 4) + "}"
-
-
-def _flag(v) -> str:
-    return "1" if v else "0"
-
-
 def _segment(s: dict) -> str:
     fields = [f".helix = {1 if s['kind'] == 'helix' else 0}", f".start = {_num(s['start'])}",
               f".speed = {_num(s['speed'])}", f".gamma = {_num(s['gamma'])}", f".yaw_rate = {_num(s['yaw_rate'])}",

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from core.codegen import c_source
+from core.codegen.c_tables import array, flag, num, tables_hash
 from core.errors import InputError
 
 __all__ = ["MAX_HEADER_BYTES", "MAX_SOURCE_BYTES", "MAX_JSON_BYTES", "MAX_MISSION_BYTES", "MAX_JSON_DEPTH",
@@ -265,8 +266,6 @@ _NUMBER_BODY = re.compile(r"[\s{},0-9.e+\-]*")
 def _table(text: str, field: str, kind: str, shape: tuple[int, ...]) -> np.ndarray:
     """The table ``field`` of the comment-stripped source, refused unless it is written as the export
     writes it (one declaration, every number Python's shortest repr, the array's own braces)."""
-    from core.codegen.export import _array, _flag, _num
-
     decl = _declaration(field)
     found = [m.start() for m in re.finditer(re.escape(decl), text)]
     name = decl.split("[")[0].split()[-1].split("=")[0].strip()
@@ -286,7 +285,7 @@ def _table(text: str, field: str, kind: str, shape: tuple[int, ...]) -> np.ndarr
                          f"alike ({'0 or 1' if kind == 'b' else 'digits, a point, an exponent; no octal'}): export again")
     values = np.array([float(t) for t in tokens], dtype=np.float64)
     arr = values.reshape(shape) if shape else values[0]
-    canonical = _num(arr) if not shape else _array(arr, _num if kind == "d" else _flag)
+    canonical = num(arr) if not shape else array(arr, num if kind == "d" else flag)
     if _braces(canonical) != _braces(body):
         raise InputError(f"{SOURCE}: the table {name} is not laid out as export-controller writes it (one brace "
                          "per row): export again")
@@ -306,8 +305,6 @@ def _braces(body: str) -> str:
 
 def _tables_hash(text: str, sizes: tuple[int, int, int, int, int]) -> str:
     """The design hash of the tables in the comment-stripped source ``text`` (export.tables_hash)."""
-    from core.codegen.export import tables_hash
-
     t = {field: _table(text, field, kind, shape) for field, (kind, shape) in _table_shapes(sizes).items()}
     return tables_hash(sizes, stacked=t["COEFF"], gz=t["GZ"], omega=t["OMEGA"], u_lo=t["U_LO"], u_hi=t["U_HI"],
                        alpha=(float(t["ALPHA_LO"]), float(t["ALPHA_HI"])), C_er=t["C_ER"], g=t["G"], gm=t["GM"],

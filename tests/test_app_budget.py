@@ -142,3 +142,33 @@ def test_the_docs_quote_the_division_the_code_makes():
     with pytest.raises(InputError, match="give at least 1700 MB"):
         budget_for(1024, 8, 1)
     assert "(at least 1,700 MB for the defaults)" in docker
+
+
+@pytest.mark.e2e
+def test_a_render_reply_past_the_message_limit_is_taken_while_the_server_waits_for_it(host):
+    """The one message larger than 1 MB a browser sends is the render of the 3-D export: while the server
+    waits for it, that connection may send up to the render limit; the PNG (noise, 2.8 MB) is exported
+    and the connection stays open, and after it the 1 MB limit holds again."""
+    import numpy as np
+
+    from app.view.export import png_bytes
+    from tests.test_app_hostile import render_request
+
+    wait_until(lambda: len(host.server._websock_server._live_connections) == 0, 20, "earlier connections closed")
+    client, sess = session_of(host, lambda: RawClient(host.port))
+    client.pump(0.5)
+    payload = png_bytes(np.random.default_rng(0).integers(0, 256, (720, 1280, 4), dtype=np.uint8))
+    assert len(payload) > 2 * MESSAGE_BYTES
+    before = set(sess.export_dir.glob("*-3d.png")) if sess.export_dir.exists() else set()
+    n = len(client.messages)
+    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiButtonMessage", "3-D view (PNG)"), updates={"value": True})
+    req = render_request(client, n)
+    assert (req["width"], req["height"]) == (1280, 720)
+    client.send("GetRenderResponseMessage", payload=payload, render_uuid=req["render_uuid"])
+    wait_until(lambda: client.pump(0.1) is not None and set(sess.export_dir.glob("*-3d.png")) - before, 60,
+               "the exported PNG")
+    client.send("GetRenderResponseMessage", payload=payload, render_uuid="nobody-asked")  # no render awaited now
+    with pytest.raises(ConnectionClosed) as exc:
+        for _ in range(10_000):
+            client.ws.recv(timeout=10)
+    assert exc.value.rcvd is not None and exc.value.rcvd.code == 1009

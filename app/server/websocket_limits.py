@@ -71,8 +71,9 @@ def install(limits: WebsocketLimits) -> None:
 
 
 def _protocol(viser_server: Any, client_id: int) -> Any | None:
-    conn = viser_server._websock_server._live_connections.get(client_id)
-    return getattr(conn, "protocol", None)
+    """The sans-I/O protocol of ``client_id``'s websocket (viser keeps the connections by client id), or None."""
+    live = getattr(getattr(viser_server, "_websock_server", None), "_live_connections", None) or {}
+    return getattr(live.get(client_id), "protocol", None)
 
 
 @contextmanager

@@ -13,17 +13,23 @@ and its workers) never see half a file. Files already in the cache folder are le
 seed of the Docker image is about 3 MB: copying it takes milliseconds, and the first flight loads
 machine code instead of compiling for 15 s. numba still checks every cached kernel against its
 source file (timestamp and size), so a seed made from other sources is recompiled, never run.
+
+Size limits. Each folder bounded by eviction reads its limit from an environment variable in megabytes
+(``$MRTRACK_CACHE_MB`` for the design cache, ``$MRTRACK_EXPORT_MB`` for the dashboard's export folder),
+parsed once here (:func:`megabytes_from_env`): empty, unparsable or non-finite means the default, a
+negative value means zero.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["cache_root"]
+__all__ = ["cache_root", "megabytes_from_env"]
 
 
 def cache_root() -> Path:
@@ -34,6 +40,17 @@ def cache_root() -> Path:
     if seed:
         _copy_missing(Path(seed), root)
     return root
+
+
+def megabytes_from_env(name: str, default_mb: float) -> float:
+    """The size limit ``$name`` gives in megabytes (1 MB = 10^6 bytes), as bytes: ``max(mb, 0) * 1e6``;
+    unset, empty, unparsable or not finite: ``default_mb * 1e6``. Read at each call."""
+    raw = os.environ.get(name, "")
+    try:
+        mb = float(raw) if raw.strip() else default_mb
+    except ValueError:
+        mb = default_mb
+    return max(mb, 0.0) * 1e6 if math.isfinite(mb) else default_mb * 1e6
 
 
 @functools.cache

@@ -64,9 +64,9 @@ def _bound_cache(budget: MemoryBudget) -> None:
     workers read (``MRTRACK_CACHE_MB``, spawned processes inherit it) is cut, and the cache evicted to it."""
     if not budget.cache_in_memory:
         return
-    from core.rotorcraft.design import _cache_limit_bytes, evict_cache
+    from core.rotorcraft.design_cache import cache_limit_bytes, evict_cache
 
-    limit = min(_cache_limit_bytes(), float(budget.cache_bytes))
+    limit = min(cache_limit_bytes(), float(budget.cache_bytes))
     os.environ["MRTRACK_CACHE_MB"] = f"{limit / 1e6:.3f}"
     evict_cache(limit)
 

@@ -7,7 +7,6 @@ Plots only: every number comes from the SimResult arrays that core computed.
 from __future__ import annotations
 
 import io
-import math
 import os
 import re
 import tempfile
@@ -15,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from core.cache_dir import megabytes_from_env
 from core.text import plain_title
 
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
@@ -32,12 +32,7 @@ DEFAULT_EXPORT_MB = 200.0
 
 def export_limit_bytes() -> float:
     """The export folder's limit in bytes, from $MRTRACK_EXPORT_MB (a bad value: the default)."""
-    raw = os.environ.get("MRTRACK_EXPORT_MB", "")
-    try:
-        mb = float(raw) if raw.strip() else DEFAULT_EXPORT_MB
-    except ValueError:
-        mb = DEFAULT_EXPORT_MB
-    return max(mb, 0.0) * 1e6 if math.isfinite(mb) else DEFAULT_EXPORT_MB * 1e6
+    return megabytes_from_env("MRTRACK_EXPORT_MB", DEFAULT_EXPORT_MB)
 
 
 def prune(export_dir: Path, keep: tuple[Path, ...] = (), limit_bytes: float | None = None) -> list[Path]:

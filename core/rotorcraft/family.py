@@ -1,0 +1,146 @@
+"""The design family's two records: what a family depends on (DesignConfig) and what it holds (DesignFamily).
+
+DesignConfig is the cache key of a family (core.rotorcraft.design_cache): its fields, hashed as JSON
+together with every source file of core (:func:`_code_fingerprint`), so that a family designed by other
+code (another model, another synthesis) is never loaded. DesignFamily is the result of
+core.rotorcraft.design.design_family: per grid point alpha_0 = gamma_0 of the flight-path angle the trim,
+the local controller C_K (h2syn's observer form, y^A -> y^C) and the closed-loop H2 norm (Eq. 33), and the
+per-tick quadratic fit of every C_K entry in alpha (Sec. V.D; core.multirate.scheduling). Both are plain
+frozen dataclasses of numbers and arrays: picklable, and rebuilt field by field from the disk cache.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import InputError, check_finite
+from core.limits import check_grid_points, check_sampling
+from core.multirate.schedule import Schedule
+from core.multirate.scheduling import QuadraticFamily
+from core.multirate.structure import H2Weights, local_controller
+from core.periodic.systems import PeriodicSS
+from core.rotorcraft.paper import paper_schedule
+from core.rotorcraft.presets import load_weights
+from core.rotorcraft.trim import Trim, trim
+
+__all__ = ["DesignConfig", "DesignFamily", "DEFAULT_WEIGHTS", "PAPER_ALPHA_GRID_DEG"]
+
+
+#: Weights of the H2 design plant (core.multirate.structure.h2_plant) in the error space
+#: x_e = [v_e, omega_e, p_e, lambda_e]: the shipped "default" preset
+#: (core/rotorcraft/presets/default.toml says where it comes from).
+DEFAULT_WEIGHTS = load_weights("default")
+
+PAPER_ALPHA_GRID_DEG = tuple(float(a) for a in range(-50, 51, 10))
+
+
+@dataclass(frozen=True)
+class DesignConfig:
+    """Everything a design family depends on (and nothing else: it is the cache key).
+
+    position_period: the GPS sampling period t_sp [s], a multiple of base_period;
+    base_period: the base tick t_s [s] of every other channel and the inputs;
+    speed [m/s], yaw_rate [rad/s], psi_ct [rad]: the fixed trim parameters phi_0;
+    alpha_grid_deg: the flight-path angles of the grid points [deg];
+    weights: the H2 weights and noise levels (core.multirate.structure.H2Weights).
+    """
+
+    position_period: float = 0.4
+    base_period: float = 0.02
+    speed: float = 1.0
+    yaw_rate: float = 0.0
+    psi_ct: float = 0.0
+    alpha_grid_deg: tuple[float, ...] = PAPER_ALPHA_GRID_DEG
+    weights: H2Weights = field(default=DEFAULT_WEIGHTS)
+
+    def __post_init__(self) -> None:
+        for name in ("position_period", "base_period", "speed", "yaw_rate", "psi_ct"):
+            check_finite(f"DesignConfig: {name}", getattr(self, name))
+        ticks = check_sampling(self.position_period, self.base_period, "DesignConfig: ")
+        grid = tuple(float(a) for a in self.alpha_grid_deg)
+        if len(grid) < 3:
+            raise InputError(f"DesignConfig: the alpha grid needs at least 3 points for a quadratic fit, got {len(grid)}")
+        check_grid_points(len(grid), ticks, "DesignConfig: ")
+        if any(not math.isfinite(a) or abs(a) >= 90 for a in grid):
+            raise InputError(f"DesignConfig: alpha grid values must be finite and inside (-90, 90) deg, got {grid}")
+        if len(set(grid)) != len(grid) or list(grid) != sorted(grid):
+            raise InputError(f"DesignConfig: the alpha grid must be strictly increasing, got {grid}")
+        object.__setattr__(self, "alpha_grid_deg", grid)
+        if not isinstance(self.weights, H2Weights):
+            raise InputError(f"DesignConfig: weights must be H2Weights, got {type(self.weights).__name__}")
+        _ = self.schedule  # validates the periods (multiple of the tick, positive) with the schedule's own message
+
+    @property
+    def schedule(self) -> Schedule:
+        return paper_schedule(position_period=self.position_period, base_period=self.base_period)
+
+    @property
+    def alphas(self) -> np.ndarray:
+        return np.radians(self.alpha_grid_deg)
+
+    def single_rate(self) -> DesignConfig:
+        """The same design with every output at the base tick (the paper's single-rate comparison)."""
+        return DesignConfig(self.base_period, self.base_period, self.speed, self.yaw_rate, self.psi_ct,
+                            self.alpha_grid_deg, self.weights)
+
+    def key(self) -> str:
+        """A stable hash of the configuration and of the library's source (the disk-cache key):
+        a family designed by other code (another model, another synthesis) is never loaded."""
+        blob = json.dumps(asdict(self), sort_keys=True, default=repr).encode() + _code_fingerprint()
+        return hashlib.sha256(blob).hexdigest()[:20]
+
+
+@dataclass(frozen=True)
+class DesignFamily:
+    """A designed family: per grid point the trim, C_K and H2 norm; the quadratic fit.
+
+    alphas [rad]; trims; controllers (C_K, y^A -> y^C, h2syn's observer form);
+    norms (closed-loop H2 norm per grid point, Eq. 33); fit (QuadraticFamily);
+    residuals: per grid point, the Riccati residuals of its synthesis
+    (core.periodic.h2.Residuals.as_dict, plain data).
+    Picklable, so it can come back from a worker process.
+    """
+
+    config: DesignConfig
+    alphas: np.ndarray
+    trims: tuple[Trim, ...]
+    controllers: tuple[PeriodicSS, ...]
+    norms: np.ndarray
+    fit: QuadraticFamily
+    reports: tuple[str, ...]
+    design_s: float = 0.0
+    residuals: tuple[dict, ...] = ()
+
+    @property
+    def schedule(self) -> Schedule:
+        return self.config.schedule
+
+    @property
+    def alpha_range(self) -> tuple[float, float]:
+        return float(self.alphas.min()), float(self.alphas.max())
+
+    def local_controller(self, alpha: float) -> PeriodicSS:
+        """C(alpha) (Eq. 21-22) with the interpolated C_K."""
+        return local_controller(self.fit.controller(alpha), self.schedule)
+
+    def trim_at(self, alpha: float) -> Trim:
+        c = self.config
+        return trim(c.speed, alpha, c.yaw_rate, c.psi_ct)
+
+
+@functools.lru_cache(maxsize=1)
+def _code_fingerprint() -> bytes:
+    """sha256 of every core/*.py source file, read once per process."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.digest()

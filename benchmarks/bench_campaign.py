@@ -1,4 +1,4 @@
-"""Benchmark: campaign throughput on Dask (issue #18).
+"""Benchmark: campaign throughput on Dask.
 
 - noisy paper-ramp flights (designs cached, compiled code on disk), ``--flights`` of them, as a campaign
   on a LocalCluster of 1 and of 2 worker processes (one thread each), from the first submission to the
@@ -14,7 +14,7 @@
 - the per-case overhead in CPU seconds: (workers' + client's CPU) / cases against the same cases run
   in process through the campaign's batch function (core.studies.campaign.execute.fly_batch), no Dask;
 - the same flights in process, simulate_many on one thread (no Dask): the flight cost alone;
-- the expansion of the issue's 375,000-case spec (5 factors x 5 levels x 3 missions x 40 seeds) on
+- the expansion of a 375,000-case spec (5 factors x 5 levels x 3 missions x 40 seeds) on
   the client, and from the measured per-flight cost an estimate for it on a 64-core cluster.
 
 The load average is printed at the start and the end: the machine is shared.
@@ -48,7 +48,7 @@ seeds = {seeds}
 """
 
 # 3 missions x 5 GPS periods x 5 winds x 5 model errors x 5 start offsets x 5 outage lengths x 40 seeds
-BIG = """name = "issue-375k"
+BIG = """name = "campaign-375k"
 missions = ["paper-ramp", "paper-helix", "{third}"]
 [design]
 position_period = [0.1, 0.2, 0.4, 1.0, 2.0]
@@ -215,7 +215,7 @@ def main() -> None:
     out["big_estimate"] = {"core_seconds": cost, "minutes_on_64_cores": t64 / 60, "designs": designs,
                            "client_cpu_per_case_s": {"gross": gross, "net_of_idle": net},
                            "client_limit_flights_per_s_at_least": 1 / gross, "flights_per_s_on_64_cores": n / t64}
-    print(f"the issue's campaign: {n} cases (expanded on the client in {expand:.1f} s), {designs} designs; "
+    print(f"the 375,000-case campaign: {n} cases (expanded on the client in {expand:.1f} s), {designs} designs; "
           f"{cost / 3600:.1f} core-hours of flights (CPU, overhead {100 * over:.1f} %) -> {t64 / 60:.1f} min on 64 cores "
           f"at the 1->2 efficiency from the CPU seconds ({100 * cpu_eff:.0f} %), {n / t64:.0f} flights/s; the client "
           f"(with the local scheduler, one process) takes {1e3 * gross:.2f} ms CPU a case ({1e3 * net:.2f} ms net of its "

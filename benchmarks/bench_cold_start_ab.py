@@ -5,7 +5,7 @@ folder) that imports core, designs the paper-ramp family and flies paper-ramp on
 every kernel of the trim, the linearization and the flight loop on the way. The script exports
 ``--baseline`` with ``git archive`` and runs ``--rounds`` rounds, each one cold start per tree, the
 order alternating, so that a changing machine load falls on both alike. It prints, per tree, the
-median and the minimum wall time and their difference (issue 29: the cold start may not grow by
+median and the minimum wall time and their difference (the live-redesign work's bound: the cold start may not grow by
 more than 5 s), and the load average at the start and the end; ``--json`` writes the samples.
 
 Usage: python3 benchmarks/bench_cold_start_ab.py [--baseline COMMIT] [--rounds N] [--json PATH]
@@ -33,10 +33,10 @@ from bench_design_family_ab import export  # noqa: E402  (the same git-archive e
 
 from core.threads import BLAS_THREAD_VARIABLES  # noqa: E402
 
-#: the commit before issue 29's work
+#: the commit before the batched synthesis and the design ahead (docs/benchmarks.md, Live redesign)
 BASELINE = "dc4841e"
 
-# imports that hold in both layouts (before and after issue 27 moved the flight modules)
+# imports that hold in both layouts (before and after commit f648373 moved the flight modules into core/flight/)
 CHILD = textwrap.dedent("""
     import time
     t0 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""Benchmark: the exported C controller's step against the numba Eq. 23 step, and its sizes (issue #28).
+"""Benchmark: the exported C controller's step against the numba Eq. 23 step, and its sizes.
 
 For paper-ramp and paper-helix (weights paper-calibrated, t_sp = 0.4 s, h = 20):
 

@@ -21,7 +21,7 @@ batch, and a MutationObserver sees the status's result number change.
   multi-rate and the single-rate family designed), then, once the dispatcher has designed the
   next step of that slider and its twin ahead, that step.
 
-- pin / overlay toggle (issue #15): a click on "pin as baseline", then on "show baseline"
+- pin / overlay toggle: a click on "pin as baseline", then on "show baseline"
   (off, on), until the page's metrics table gains or loses its "current - baseline" column:
   the scene's dashed baseline and the plots' baseline series come in the same atomic batch,
   drawn from the pinned snapshot (no design, no flight; the benchmark checks that no result
@@ -362,7 +362,7 @@ def main() -> int:
                 server["mission_ahead"].append(1000 * dash.state.published.elapsed_s)
                 previous_mission = on_screen.mission
 
-            # pin / overlay toggle: no recomputation (issue #15: within 0.3 s)
+            # pin / overlay toggle: no recomputation (target: within 0.3 s)
             page.get_by_role("tab", name="Compare").click()
             pin_btn = page.get_by_role("button", name="pin as baseline")
             clear_btn = page.get_by_role("button", name="clear baseline")
@@ -413,7 +413,7 @@ def main() -> int:
             res = dash.study.result
             assert len(res["rows"]) == 7 and res["seeds"] == 3 and res["noise"] and res["noise_std"][2] == 0.12
             study.append({"browser_ms": ms, "core_sweep_s": res["seconds"]})
-            # a study whose eight designs are all new (issue #29): the position weight changed first, so the
+            # a study whose eight designs are all new (a live-redesign row): the position weight changed first, so the
             # single-rate design and the seven multi-rate ones are designed in the study process
             page.get_by_role("tab", name="Design").click()
             box = row_input(page, "p_e weight [1/m]", "input:not([type=hidden])")

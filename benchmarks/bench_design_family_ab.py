@@ -1,7 +1,7 @@
 """Benchmark: the cold paper-ramp design family, this tree against an older commit, interleaved.
 
 The machine is shared, so one number per tree measured minutes apart says little. This script
-exports ``--baseline`` (a git commit, default the last one before the h2syn speed-up of issue #17)
+exports ``--baseline`` (a git commit, default ed146db, the last one before the h2syn speed-up)
 with ``git archive``, then runs ``--rounds`` rounds; each round starts one fresh interpreter per
 tree (the order alternates between rounds), designs the family twice untimed (imports, numba
 cache load) and then ``--per`` times with the design cache off (``design_family(cache=False)``:

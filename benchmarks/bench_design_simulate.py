@@ -1,6 +1,6 @@
 """Benchmark: flights on the compiled truth model and loop, batches, the design family, the dashboard.
 
-One command prints every number of the README table (issue #17):
+One command prints every number of the table in docs/benchmarks.md:
 
 - cold start: a fresh process with an empty compile cache (numba compiles the model, the trim,
   the linearization and the loop), then a fresh process with that cache (loads it);
@@ -42,7 +42,7 @@ os.environ["MRTRACK_CACHE"] = tempfile.mkdtemp(prefix="mrtrack-bench-cache-")  #
 
 import numpy as np  # noqa: E402
 
-#: the last commit of the pure-Python model and loop (before issue #17)
+#: the last commit of the pure-Python model and loop (before the compiled flights)
 BASELINE = "a458c05"
 CASES = (("paper-ramp", False, 0), ("paper-ramp", True, 3), ("paper-helix", False, 0), ("paper-helix", True, 1))
 

@@ -1,4 +1,4 @@
-"""Benchmark: the Docker image from nothing, its size, and its start to the first flight (issue #23).
+"""Benchmark: the Docker image from nothing, its size, and its start to the first flight.
 
 - build: ``docker/build-offline.sh`` with nothing cached: the local base image removed (made again by
   mmdebstrap unless python:3.11-slim can be pulled), an empty wheelhouse (every wheel downloaded

@@ -9,9 +9,10 @@ Times, in one run:
 - ``h2syn``: the whole synthesis (both Riccati equations, gains, the closed
   loop and its norm);
 - the same with the code of an earlier commit (``--baseline``, default
-  a458c05, before issue 12): its core/periodic/riccati.py and core/periodic/h2.py are loaded
-  from git into temporary modules and timed interleaved with the current
-  code, so that the ratio holds even when the shared machine is loaded;
+  a458c05, before the Riccati solver's residuals, refinement and fallback): its
+  core/periodic/riccati.py and core/periodic/h2.py are loaded from git into
+  temporary modules and timed interleaved with the current code, so that the
+  ratio holds even when the shared machine is loaded;
 - the naive route a Python user would take for the Riccati part alone: for
   each of the h phases, scipy's DARE of the lifted problem for X_k and for
   Y_k (2h DAREs), which we check gives the same X_k and Y_k;
@@ -60,13 +61,13 @@ ROOT = Path(__file__).resolve().parents[1]
 BATCH = 11
 
 
-#: the imports of an older commit's core/riccati.py and core/h2.py (before issue 27's layout), as they read in this tree
+#: the imports of an older commit's core/riccati.py and core/h2.py (before commit f648373's layout), as they read in this tree
 _MOVED = {"from core.periodic import": "from core.periodic.systems import",
           "from core.plant import": "from core.periodic.plant import"}
 
 
 def _baseline_source(rev: str, *paths: str) -> tuple[str, str]:
-    """(path, text) of the first of ``paths`` that exists at ``rev`` (the files moved in issue 27)."""
+    """(path, text) of the first of ``paths`` that exists at ``rev`` (the files moved in commit f648373)."""
     for path in paths:
         out = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, capture_output=True, text=True)
         if out.returncode == 0:

@@ -1,4 +1,4 @@
-"""Benchmark: the resource limits of core.limits and core.studies.campaign.store at their edges (issue #24).
+"""Benchmark: the resource limits of core.limits and core.studies.campaign.store at their edges.
 
 - campaign-report on the largest table accepted (core.studies.campaign.store.MAX_ROWS rows: distinct case
   ids, random peaks, 4 wind levels x 2 model errors, 5 % not ok), and on a 3,000,000-row table of

@@ -1,4 +1,4 @@
-"""Benchmark: many sessions on one dashboard server (issue #16 item 5).
+"""Benchmark: many sessions on one dashboard server (a session per browser tab).
 
 A real dashboard (app.server.dashboard.Dashboard, its worker processes running the real core) and N raw
 websocket clients (tests/viser_wire.py: viser's own protocol, what a browser sends), each its own

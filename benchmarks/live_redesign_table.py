@@ -1,4 +1,5 @@
-"""The live-redesign table of docs/benchmarks.md (issue 29), rendered from the recorded results.
+"""The live-redesign table of docs/benchmarks.md, rendered from the recorded results: the batched synthesis
+and the design ahead against commit dc4841e.
 
 Reads benchmarks/results/h2syn.issue29.json (``bench_h2syn.py --baseline dc4841e``),
 design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``),
@@ -172,7 +173,8 @@ for {2 * h2['plant']['n']} x {2 * h2['plant']['n']}). The 3 ms target needs abou
 reached, while the synthesis is a long chain of small dependent products and factorizations, each paying
 numpy's call overhead: it is not met without compiled code. No compiled code is used: numba kernels of
 the fast path were tried and dropped, because their compile time on a cold start exceeded the 5 s the
-cold start may grow (the numbers are in the issue's note). The cold starts: medians
+cold start may grow (the kernels cost 15 to 27 s of cold compile; with two of them the cold start
+grew by 6.9 s: commit 0cf102c). The cold starts: medians
 {cold['stats']['before']['median_s']:.1f} s and {cold['stats']['now']['median_s']:.1f} s, minima
 {cold['stats']['before']['min_s']:.1f} s and {cold['stats']['now']['min_s']:.1f} s (this tree {cold_delta})."""
     return "\n".join(lines) + "\n" + notes + "\n"

@@ -201,7 +201,7 @@ def test_uploads_are_bounded_before_they_are_kept(dash, clients):
 
 
 @pytest.mark.parametrize("toml, words", [
-    # the issue's 90-byte upload that held the worker for 200 s and took 2.1 GB
+    # the 90-byte upload that held the worker for 200 s and took 2.1 GB before the mission limits
     (b'name = "long"\n[[segment]]\nkind = "line"\nduration = 20000.0\nspeed = 1.0\n',
      "segment duration = 20000.0 s exceeds the mission limit of 1800 s"),
     (b'[[segment]]\nkind = "line"\nduration = 1e6\nspeed = 1.0\n', "1000000.0 s exceeds the mission limit"),
@@ -212,7 +212,7 @@ def test_uploads_are_bounded_before_they_are_kept(dash, clients):
      "duration = 700.0 s is outside the allowed range [0.1, 600]"),
     (b'design_sped = 1.0\n[[segment]]\nkind = "line"\nduration = 10.0\nspeed = 1.0\n', "did you mean design_speed?"),
     (b"\x7fELF\x02\x01\x01\x00\xff\xfe" * 8, "is not UTF-8 text"),
-    # the command line's cases (issue #14, item 6), uploaded instead
+    # the command line's cases (docs/security.md, case 6), uploaded instead
     (b'name = "x"\nsegment = [1, 2]\n', "no [[segment]] tables (segment = [1, 2])"),
     (b'design_speed = "fast"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\n',
      "design_speed = 'fast' must be a number"),

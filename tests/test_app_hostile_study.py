@@ -1,4 +1,4 @@
-"""A hostile client against the design-study controls of issue #15 (weights sliders and presets,
+"""A hostile client against the design-study controls (weights sliders and presets,
 baseline and history buttons, sessions, the GPS-period study): a raw websocket (tests/viser_wire.py)
 sends what the GUI never offers; the server applies nothing, the other viewer sees nothing, and
 the sender gets a refusal naming the value and the limit."""
@@ -241,7 +241,7 @@ def upload(client: RawClient, label: str, name: str, content: bytes, declared: i
     (b'format = "mrtrack-session-1"\n[mission]\nname = "<img src=x onerror=alert(1)>"\n',
      "no [[segment]] tables"),
     (b'name = "a mission file"\n[[segment]]\nkind = "line"\nduration = 5.0\nspeed = 1.0\n', "is not 'mrtrack-session-1'"),
-    # deeply nested TOML (tomllib recurses: a RecursionError before issue #24, and no message at all)
+    # deeply nested TOML (tomllib recurses: a RecursionError before the depth limit of core.toml_input, and no message at all)
     (b"x = " + b"[" * 5000 + b"]" * 5000 + b"\n", "nested deeper than the limit of 8"),
     (b'format = "mrtrack-session-1"\nx = ' + b"{a = " * 12 + b"1" + b"}" * 12 + b"\n", "nested deeper than the limit of 8"),
 ])

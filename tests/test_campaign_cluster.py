@@ -1,5 +1,5 @@
 """Campaigns on a real Dask LocalCluster (2 worker processes): the table, resume, failures, a killed worker,
-and the CLI (the issue's minimal spec as written, the report, the re-fly command of a worst case)."""
+and the CLI (the minimal spec of docs/campaigns.md as written, the report, the re-fly command of a worst case)."""
 
 import json
 import os
@@ -17,7 +17,7 @@ from core.rotorcraft.design import design_for
 from core.studies.campaign.execute import case_settings, local_cluster, run_campaign
 from core.studies.campaign.spec import spec_from_toml
 from core.studies.campaign.store import read_results, schema_for
-from tests.test_campaign import MINIMAL  # the issue's minimal spec, written once
+from tests.test_campaign import MINIMAL  # the minimal spec, written once
 
 pytestmark = pytest.mark.cluster  # a Dask LocalCluster of 2 worker processes
 

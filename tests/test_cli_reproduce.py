@@ -46,7 +46,7 @@ def test_check_json(tmp_path):
     assert all(all(r["conditions"].values()) for r in d["theorem_iii3"])
     assert d["dense_grid_max_multiplier"] < 1
     assert d["linearization_mismatch"] <= 1e-6 and d["naive_linearization_mismatch"] >= 1e-3
-    res = d["riccati_residuals"]  # issue 12: the Riccati residuals of every grid point's synthesis
+    res = d["riccati_residuals"]  # the Riccati residuals of every grid point's synthesis
     assert [r["alpha_deg"] for r in res] == [r["alpha_deg"] for r in d["theorem_iii3"]]
     assert all(len(r["control"]) == 20 and max(r["control"] + r["filter"]) == max(r["control_max"], r["filter_max"]) < 1e-10
                and r["warnings"] == [] for r in res)

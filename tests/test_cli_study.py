@@ -32,7 +32,7 @@ def test_table1_with_the_calibrated_preset_follows_the_papers_trend(tmp_path, ca
     d = json.loads(js.read_text())
     paper = np.asarray(PAPER_TABLE1) / PAPER_TABLE1[0]
     ours = np.asarray(d["h2"]) / d["h2"][0]
-    assert np.all(np.abs(ours / paper - 1) < 0.02)  # within 2 % at every t_sp (the number)
+    assert np.all(np.abs(ours / paper - 1) < 0.02)  # within 2 % of the paper at every t_sp
     assert d["trend_max_relative_error"] == pytest.approx(np.max(np.abs(ours / paper - 1)))
     assert abs(d["h2"][0] - d["lti_h2"]) <= 1e-6 * d["lti_h2"]  # t_sp = t_s is the LTI problem
     assert d["weights"] == "paper-calibrated"

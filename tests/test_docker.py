@@ -261,7 +261,7 @@ def test_a_browser_flies_redesigns_runs_monte_carlo_and_downloads_a_png(box, req
             assert ok and 0 <= int(ok.group(1)) <= 8, body[-2000:]
         with box.step("a PNG export downloaded"):
             tab(page, "Export")
-            with page.expect_download(timeout=90_000) as dl:  # one click downloads (issue #25)
+            with page.expect_download(timeout=90_000) as dl:  # one click downloads
                 page.get_by_role("button", name="3-D view (PNG)").click()
             name = dl.value.suggested_filename
             got = Path(dl.value.path()).read_bytes()

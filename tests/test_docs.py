@@ -97,7 +97,7 @@ if __name__ == "__main__":
 
 
 def test_the_live_redesign_table_is_rendered_from_the_recorded_results(tmp_path):
-    """docs/benchmarks.md's issue-29 table holds exactly what benchmarks/live_redesign_table.py renders from
+    """docs/benchmarks.md's live-redesign table holds exactly what benchmarks/live_redesign_table.py renders from
     benchmarks/results/*.issue29.json, and a changed result changes the rendering."""
     import importlib.util
     import json

@@ -1,4 +1,4 @@
-"""The maneuver GIF drawn in the export process (issue #25, item 5): the follow camera, the clipping, the
+"""The maneuver GIF drawn in the export process: the follow camera, the clipping, the
 trails, and frames that follow the helicopter and say what they show."""
 
 from __future__ import annotations

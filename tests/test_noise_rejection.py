@@ -35,7 +35,7 @@ def test_the_paper_helix_preset_meets_the_noise_targets_for_every_seed(helix):
 
 def test_the_preset_rejects_noise_better_than_the_one_it_replaces_on_this_flight(helix):
     """paper-calibrated, the start preset, moves the body rates three times as much on this flight
-    (the issue's 17-18.5 deg/s): the retuned weights are why the second flight has its own preset."""
+    (17-18.5 deg/s): the retuned weights are why the second flight has its own preset."""
     mission, design = helix
     mine = noise_rejection(design, mission, (0,)).worst()
     start = noise_rejection(design_for(mission, weights=load_weights("paper-calibrated")), mission, (0,)).worst()

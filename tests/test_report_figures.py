@@ -1,4 +1,4 @@
-"""The figures' data and layout (issue 16, item 8): what is drawn is the run's numbers, in core.style's
+"""The figures' data and layout: what is drawn is the run's numbers, in core.style's
 colours; the GPS fixes are drawn below the lines; legends sit outside the data; Table 1 is normalized."""
 
 from __future__ import annotations

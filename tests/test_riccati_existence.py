@@ -1,4 +1,4 @@
-"""Issue 12: the stabilizing Riccati solution whenever one exists, its accuracy reported, the right diagnosis.
+"""The stabilizing Riccati solution whenever one exists, its accuracy reported, the right diagnosis.
 
 Every success is checked against the independent construction of
 tests.references.lifted_dare_design (scipy's DARE of the lifted problem at

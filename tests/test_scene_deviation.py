@@ -1,4 +1,4 @@
-"""The 3-D view's exaggerated deviation (issue #25, item 1): the pure map, and what SceneView draws.
+"""The 3-D view's exaggerated deviation: the pure map, and what SceneView draws.
 
 The expected values are computed here independently of app.view.view_geometry: the reference and the
 deviation are known functions of time, so the drawn point at time t must be ref(t) + k dev(t).

@@ -68,8 +68,9 @@ class H2Weights:
       (the increments y^D tell little about absolute levels): check
       ``LocalDesign.h2.filter.closed_loop_radius`` when tuning.
 
-    The first six fields are in the order of the issue that specified them;
-    the two noises the synthesis needs besides come last.
+    The first six fields keep their original order, so that positional
+    arguments still mean what they did; the two noises the synthesis needs
+    besides come last.
     """
 
     state: float | Sequence[float] = 1.0

@@ -1,10 +1,10 @@
-"""Screenshots of the dashboard's 3-D view (issue 16, items 3-4) and the README's picture.
+"""Screenshots of the dashboard's 3-D view (camera framing, grid, legend) and the README's picture.
 
     python3 docs/polish/make_screenshots.py docs/polish after [--readme docs/dashboard.png]
 
 Starts a real dashboard and headless Debian chromium (tests/browser's flags), takes paper-ramp at its
-first result and paper-helix after switching to it (the "before" pictures were taken with the code
-before issue 16; the helix was then off screen), and with --readme the README's picture: paper-ramp
+first result and paper-helix after switching to it (the "before" pictures were taken at commit a797a3b,
+before the dashboard polish; the helix was then off screen), and with --readme the README's picture: paper-ramp
 with sensor noise, the single-rate run shown beside the multi-rate one, and the Compare tab's metrics
 of both (what the slow GPS costs).
 """

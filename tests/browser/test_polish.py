@@ -1,4 +1,4 @@
-"""Dashboard correctness and polish (issue 16) in a real browser: headless Debian chromium, a real server.
+"""Dashboard correctness and polish in a real browser: headless Debian chromium, a real server.
 
 One server and one tab for the module (tests/browser/conftest.py's fixtures), as tests/browser/test_dashboard.py;
 the tests run in file order and each leaves the dashboard in a valid state for the next.
@@ -42,7 +42,7 @@ def close_notifications(page) -> None:
             pass
 
 
-# -- item 1: one range table ---------------------------------------------------------------------
+# -- one range table ---------------------------------------------------------------------
 FIRST_GRID: dict = {}  # the paper-ramp grid of the first result, for the names test's return to it
 
 
@@ -85,7 +85,7 @@ def test_gps_period_above_the_maximum_is_refused_not_clamped(dash, page):
     close_notifications(page)
 
 
-# -- item 2: a refused edit reverts and blocks nothing; another session sees none of it ------------
+# -- a refused edit reverts and blocks nothing; another session sees none of it ------------
 def test_refused_edit_reverts_and_blocks_nothing(dash, browser, page):  # noqa: F811
     other = open_page(browser, dash)
     other_settings = other.mrtrack_session.state.requested
@@ -135,7 +135,7 @@ def test_worker_refusal_reverts_the_request(dash):
     assert dash.mission.seg_fields["gamma_deg"].value == 0.0 and "(5 s)" not in dash.mission.segments_md.content
 
 
-# -- item 3: the camera framed to every new mission --------------------------------------------------
+# -- the camera framed to every new mission --------------------------------------------------
 def the_client(dash):
     """The one browser connected in these tests (the module's page)."""
     clients = list(dash.server.get_clients().values())
@@ -238,7 +238,7 @@ def test_every_new_mission_is_framed(dash, page):
     assert len(px) > 300, "the helix's flown path and fixes are drawn on screen"
     rows, cols = px[:, 0], px[:, 1]
     assert cols.max() < panel_left - 3 and cols.min() > 3 and rows.min() > 3 and rows.max() < VIEWPORT["height"] - 3
-    # the helicopter stays in view during the maneuver (the issue: it left the view by t = 45 s)
+    # the helicopter stays in view during the maneuver (before the framing it left the view by t = 45 s)
     set_number(page, "time [s]", 45)
     wait_until(lambda: abs(float(dash.playback.time_slider.value) - 45) < 1e-9, 5.0, "t = 45 s")
     assert in_free_view(seen(dash, np.asarray(dash.scene.heli.position)[None]))
@@ -271,7 +271,7 @@ def test_fit_view_button_and_follow_mode(dash, page):
     wait_until(lambda: in_free_view(seen(dash, pts)), 10.0, "framed again")
 
 
-# -- item 4: legend, axes, fixed-size GPS dots, one colour scheme ---------------------------------------
+# -- legend, axes, fixed-size GPS dots, one colour scheme ---------------------------------------
 def css_rgb(rgb) -> str:
     return "rgb({}, {}, {})".format(*rgb)
 
@@ -346,7 +346,7 @@ def test_plot_colours_are_the_scheme(dash):
     assert series[1]["stroke"] == style.hex_color("multirate")
 
 
-# -- item 6: names and numbers as the user reads them ---------------------------------------------
+# -- names and numbers as the user reads them ---------------------------------------------
 def dropdown_text(page, label: str) -> str:
     return by_label(page, label).input_value()
 
@@ -401,7 +401,7 @@ def test_names_and_segment_numbers(dash, page):
     close_notifications(page)
 
 
-# -- item 8: plots ------------------------------------------------------------------------------------
+# -- plots ------------------------------------------------------------------------------------
 def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     from core.report import figures
 
@@ -460,7 +460,7 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
     page.evaluate("() => { document.querySelector('.mantine-ScrollArea-viewport').scrollTop = 0; }")
 
 
-# -- item 7: exports that say what they are --------------------------------------------------------
+# -- exports that say what they are --------------------------------------------------------
 def test_exports_are_named_titled_and_animated(dash, page):
     import matplotlib.image as mpimg
     from PIL import Image
@@ -511,13 +511,13 @@ def test_exports_are_named_titled_and_animated(dash, page):
             frames.append(np.asarray(im.convert("RGB"), dtype=int))
     assert np.abs(frames[0] - frames[1]).sum() > 0 and np.abs(frames[1] - frames[2]).sum() > 0  # it moves
     # the scene stays at the slider's time (the GIF is drawn off the browser): the helicopter where the view
-    # draws it, at the reference plus k times its deviation (issue #25: x20 by default)
+    # draws it, at the reference plus k times its deviation (x20 by default)
     i = int(np.clip(np.searchsorted(pub.run.t, float(dash.playback.time_slider.value)), 0, len(pub.run.t) - 1))
     p = pub.run.p_ref[i] + dash.scene.k * (pub.run.x[i, 6:9] - pub.run.p_ref[i])
     assert np.allclose(dash.scene.heli.position, [p[0], -p[1], -p[2]])
 
 
-# -- item 9: the web assets from the top-level static/ ------------------------------------------------
+# -- the web assets from the top-level static/ ------------------------------------------------
 def test_the_helicopter_comes_from_static(dash, page):
     import io
     from pathlib import Path

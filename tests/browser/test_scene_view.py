@@ -1,4 +1,4 @@
-"""The 3-D view's exaggerated deviation and the maneuver GIF (issue #25, items 1 and 5) in a real browser:
+"""The 3-D view's exaggerated deviation and the maneuver GIF in a real browser:
 headless Debian chromium, a real server (the fixtures of tests/browser/conftest.py, a server and a
 page of this module's own). The tests run in file order; each leaves the dashboard as it found it."""
 

@@ -1,6 +1,6 @@
-"""The dashboard as a design-study tool (issue #15), in a real browser against a real server:
+"""The dashboard as a design-study tool, in a real browser against a real server:
 metrics, the pinned baseline, sessions, the GPS-period study, the weight sliders with their boxes in
-units (issue #25) and the presets, and a diverging design shown as a flight failure. One server and
+units and the presets, and a diverging design shown as a flight failure. One server and
 one page for the module; the tests run in file order, each leaving the dashboard valid for the next.
 """
 
@@ -175,7 +175,7 @@ def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
 
 
 def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, page):
-    """The Robustness tab (issue #18): seeds of the design on screen, their flights in 3-D, the histogram
+    """The Robustness tab: seeds of the design on screen, their flights in 3-D, the histogram
     and the success rate; cancelled by its button; hidden once the design changes."""
     from app.session.robustness import robustness_study  # noqa: F401  (the study function the tab submits)
 

@@ -62,7 +62,7 @@ from core.toml_input import Field, check_table, parse_toml
 __all__ = ["CampaignSpec", "Case", "Turbulence", "load_spec", "spec_from_toml", "direction_deg", "MAX_CASES",
            "METRICS", "REQUIRED_METRICS", "FACTORS", "MAX_SPEC_BYTES", "MAX_NAME_BYTES"]
 
-#: the largest campaign one spec may expand to (the issue's 5 factors x 5 levels x 3 missions x 40 seeds fits)
+#: the largest campaign one spec may expand to (5 factors x 5 levels x 3 missions x 40 seeds, 375,000 cases, fits)
 MAX_CASES = 400_000
 MAX_SPEC_BYTES = 100_000
 #: the longest weights name (a preset name or a file path, UTF-8 bytes): the table's weights column holds it
@@ -239,7 +239,7 @@ class CampaignSpec:
 
     def cases(self, missions: tuple[Mission, ...] | None = None) -> list[Case]:
         """Every case, with its id (module docstring). ``missions``: the loaded missions (loaded here if None).
-        About 10 us a case: the 375,000 cases of the issue's campaign expand in seconds."""
+        About 10 us a case: the 375,000 cases of benchmarks/bench_campaign.py's campaign expand in seconds."""
         missions = missions or self.mission_objects()
         weights = {w: self.weights_of(w) for w in self.weights}
         points = self.factor_points()

@@ -30,11 +30,15 @@ nav:
   - Security: security.md
   - Docker: docker.md
   - Development: development.md
+  - Changelog: changelog.md
 markdown_extensions:
   - tables
   - admonition
   - toc:
       permalink: true
+  - pymdownx.snippets:  # docs/changelog.md includes the root CHANGELOG.md
+      base_path: [.]
+      check_paths: true
 plugins:
   - search
   - mkdocstrings:

@@ -91,6 +91,22 @@ def test_every_docstring_reference_points_inside_the_repository():
     assert not bad, bad
 
 
+def test_the_changelog_keeps_a_changelog_and_names_the_current_version():
+    """CHANGELOG.md (Keep a Changelog 1.1.0): an [Unreleased] section, then the versions newest first with their
+    dates, the current one (core.__version__) among them, each section one of the format's; the site includes it."""
+    import core
+
+    text = (ROOT / "CHANGELOG.md").read_text()
+    versions = re.findall(r"^## \[([^\]]+)\](?: - (\d{4}-\d{2}-\d{2}))?$", text, re.M)
+    assert versions and versions[0] == ("Unreleased", ""), versions
+    assert core.__version__ in [v for v, _ in versions[1:]], f"no section for the current version {core.__version__}"
+    assert all(date for _, date in versions[1:]), "every released version has its date"
+    sections = set(re.findall(r"^### (.+)$", text, re.M))
+    assert sections <= {"Added", "Changed", "Deprecated", "Removed", "Fixed", "Security"}, sections
+    assert '--8<-- "CHANGELOG.md"' in (ROOT / "docs" / "changelog.md").read_text()
+    assert "(CHANGELOG.md)" in README
+
+
 if __name__ == "__main__":
     (ROOT / "docs" / "examples.md").write_text(examples_markdown())
 

@@ -133,7 +133,7 @@ def interleaved(fns: list, repeats: int) -> tuple[list[list[float]], list[list[f
 
 
 def _doubling_step_flops(n: int) -> int:
-    """One doubling step (core.periodic.riccati._compose of a map with itself): I + G H, its LU solve with 2n
+    """One doubling step (core.periodic.riccati_doubling._compose of a map with itself): I + G H, its LU solve with 2n
     right-hand sides, and the four products of the new A, G and H."""
     return 2 * n**3 + (2 * n**3 // 3 + 4 * n**3) + 2 * n**3 + 4 * n**3 + 4 * n**3
 
@@ -162,7 +162,7 @@ def _equation_flops(n: int, m: list[int], p: list[int]) -> int:
 def synthesis_flops(P, nmeas: int, ncon: int, res) -> dict:
     """The FLOP count of one h2syn on P (both equations, :func:`_equation_flops`; the doubling steps counted
     while running it) and of the gains and the norm."""
-    import core.periodic.riccati as ric
+    import core.periodic.riccati_doubling as ric  # where the doubling calls _compose
 
     calls = [0]
     compose = ric._compose

@@ -270,10 +270,10 @@ def test_a_linalg_failure_at_any_step_of_the_fast_path_takes_the_fallback(monkey
     """The condensation, the period map's Cholesky factors, the doubling's LU, the backward pass and the
     gains: a LinAlgError from the first call of each (the control equation's fast path) takes the
     lifted-DARE start, and the design is still the lifted DAREs' one."""
-    from core.periodic import riccati
+    from core.periodic import riccati_doubling  # the fast path's steps, where it calls them
     from tests.references import lifted_dare_design
 
-    real, calls = getattr(riccati, step), []
+    real, calls = getattr(riccati_doubling, step), []
 
     def failing_once(*args, **kwargs):
         calls.append(1)
@@ -281,7 +281,7 @@ def test_a_linalg_failure_at_any_step_of_the_fast_path_takes_the_fallback(monkey
             raise np.linalg.LinAlgError(f"injected failure of {step}")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(riccati, step, failing_once)
+    monkeypatch.setattr(riccati_doubling, step, failing_once)
     P, ny, nu = multirate_plant(61, h=3)
     res = h2syn(P, ny, nu)
     assert calls and res.control.method == "lifted DARE" and res.filter.method == "doubling"

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from core.errors import SynthesisError
-from core.periodic import riccati
+from core.periodic import riccati, riccati_doubling
 from core.periodic.h2 import h2syn, h2syns
 from core.periodic.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
 from core.periodic.systems import PeriodicSS
@@ -40,13 +40,13 @@ def assert_same(batched, alone) -> None:
 def batch_sizes(monkeypatch):
     """The number of problems of each batch the fast path ran."""
     seen: list[int] = []
-    real = riccati._fast_batch
+    real = riccati_doubling._fast_batch
 
     def recording(padded, *args):
         seen.append(padded.A.shape[0])
         return real(padded, *args)
 
-    monkeypatch.setattr(riccati, "_fast_batch", recording)
+    monkeypatch.setattr(riccati_doubling, "_fast_batch", recording)
     return seen
 
 
@@ -95,7 +95,7 @@ def test_a_batch_keeps_the_order_and_gives_each_failure_its_own_error(batch_size
 def test_a_factorization_failing_inside_a_batch_sends_each_problem_through_alone(monkeypatch, batch_sizes, step, sizes):
     plants = [paper_sized_plant(np.random.default_rng(seed)) for seed in (11, 12, 13)]
     alone = [h2syn(P, 16, 4) for P in plants]
-    real, calls = getattr(riccati, step), []
+    real, calls = getattr(riccati_doubling, step), []
 
     def failing_first(*args):
         calls.append(len(args[0][0]) if step == "_compose_tick" else len(args[0]))
@@ -103,7 +103,7 @@ def test_a_factorization_failing_inside_a_batch_sends_each_problem_through_alone
             raise np.linalg.LinAlgError("injected failure in the batch")
         return real(*args)
 
-    monkeypatch.setattr(riccati, step, failing_first)
+    monkeypatch.setattr(riccati_doubling, step, failing_first)
     batch_sizes.clear()
     together = h2syns(plants, 16, 4)
     assert calls[0] == 3 and batch_sizes == sizes

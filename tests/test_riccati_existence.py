@@ -18,7 +18,7 @@ import scipy.linalg as sla
 
 from core.errors import AccuracyWarning, InputError, SynthesisError
 from core.multirate.structure import H2Weights, h2_plant
-from core.periodic import riccati
+from core.periodic import riccati, riccati_doubling
 from core.periodic.h2 import h2syn
 from core.periodic.lti_h2 import lti_h2_controller
 from core.periodic.plant import partition
@@ -178,8 +178,8 @@ def test_refinement_lowers_the_residual_and_a_bad_result_is_never_silent(monkeyp
     P, ny, nu = well_conditioned_plant()
     exact = assert_optimal(P, ny, nu)
     assert exact.residuals.methods == ("doubling", "doubling")
-    sda, newton = riccati._sda, riccati.MAX_NEWTON
-    monkeypatch.setattr(riccati, "_sda", lambda *a, **k: (lambda X: None if X is None else X * (1 + 1e-3))(sda(*a, **k)))
+    sda, newton = riccati_doubling._sda, riccati.MAX_NEWTON
+    monkeypatch.setattr(riccati_doubling, "_sda", lambda *a, **k: (lambda X: None if X is None else X * (1 + 1e-3))(sda(*a, **k)))
     monkeypatch.setattr(riccati, "MAX_NEWTON", 0)
 
     def no_lifted_start(*args):  # else the lifted-DARE start, tried when the doubling's residual stays large, repairs it

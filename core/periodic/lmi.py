@@ -27,9 +27,10 @@ feasible P_k bounds the Gramian from above, so the minimum is the norm.
 Numerics. Clarabel is run with tight tolerances (1e-9 by default, see
 ``SOLVER_OPTIONS``; 1e-10 often stalls, and a stalled solve is repeated
 once at 1e-8, ``RETRY_OPTIONS``; options passed by the caller are laid over
-SOLVER_OPTIONS and disable the retry). The data are normalized (the w, z,
-u, y channels scaled by scalars so that their blocks have entries of size
-1) before the problem is built, and the scaling is undone on the results;
+SOLVER_OPTIONS and disable the retry; each solve is run by
+core.periodic.lmi_solve). The data are normalized (the w, z, u, y channels
+scaled by scalars so that their blocks have entries of size 1) before the
+problem is built, and the scaling is undone on the results;
 the output-feedback SDP is also preconditioned by a balancing state
 transformation from a pilot solve (see :func:`h2syn_lmi`), and the
 state-feedback SDP can be solved in the coordinates of any stabilizing start
@@ -58,7 +59,6 @@ returned closed loop by the periodic Lyapunov equation (core.periodic.systems.h2
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -67,6 +67,18 @@ import numpy as np
 
 from core.errors import InputError, SynthesisError
 from core.periodic.common_lyapunov import Certificate, family_arrays, unstable_member
+from core.periodic.lmi_solve import (
+    CAP,  # noqa: F401  (re-exported, with the solver's options)
+    RETRY_OPTIONS,
+    SOLVER_OPTIONS,
+    SolveInfo,
+    _check_cap,
+    _check_system,
+    _require_optimal,
+    _scale,
+    _solve,
+    _sym,
+)
 from core.periodic.plant import partition, sampled_channels
 from core.periodic.systems import PeriodicSS, h2norm, lft
 
@@ -83,41 +95,6 @@ __all__ = [
     "h2syn_lmi",
     "certify_family",
 ]
-
-#: Clarabel settings used unless the caller passes ``solver_options``.
-SOLVER_OPTIONS: dict[str, Any] = {
-    "tol_gap_abs": 1e-9,
-    "tol_gap_rel": 1e-9,
-    "tol_feas": 1e-9,
-    "tol_ktratio": 1e-7,
-    "max_iter": 400,
-}
-#: When Clarabel stalls short of SOLVER_OPTIONS ("optimal_inaccurate"), the solve
-#: is repeated once with these looser (still tight) tolerances; 1e-10 stalls often.
-RETRY_OPTIONS: dict[str, Any] = {k: (v * 10 if k.startswith("tol") else v) for k, v in SOLVER_OPTIONS.items()}
-
-_OK = ("optimal",)
-_INFEASIBLE = ("infeasible", "infeasible_inaccurate")
-
-
-@dataclass(frozen=True)
-class SolveInfo:
-    """What one cvxpy/Clarabel solve cost and returned.
-
-    status: cvxpy's status string. compile_s: cvxpy's canonicalization time
-    (``problem.compilation_time``); solve_s: Clarabel's own time
-    (``solver_stats.solve_time``); total_s: wall time of the whole call,
-    problem construction included. iterations: interior-point iterations.
-    variables / constraints: scalar variables and PSD constraints.
-    """
-
-    status: str
-    compile_s: float
-    solve_s: float
-    total_s: float
-    iterations: int
-    variables: int
-    constraints: int
 
 
 @dataclass(frozen=True)
@@ -166,101 +143,6 @@ class OutputFeedbackLMI:
     sampled: np.ndarray
     form: str
     info: SolveInfo
-
-
-# -- helpers ---------------------------------------------------------------------------
-def _sym(M):
-    return 0.5 * (M + M.T)
-
-
-def _solve(prob: cp.Problem, options: dict[str, Any] | None, t0: float) -> SolveInfo:
-    """Solve with Clarabel; one retry with RETRY_OPTIONS if it stalls ("optimal_inaccurate")."""
-    iters = 0
-    compile_s = solve_s = 0.0
-    for attempt in (SOLVER_OPTIONS, RETRY_OPTIONS):
-        opts = dict(attempt)
-        if options:
-            opts.update(options)
-        try:
-            with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-                prob.solve(solver="CLARABEL", **opts)
-        except cp.error.SolverError as exc:
-            raise SynthesisError(
-                f"LMI: Clarabel stopped with a numerical error ({exc}); the problem is too badly conditioned", "solver"
-            ) from exc
-        stats = prob.solver_stats
-        compile_s += float(prob.compilation_time or 0.0)
-        solve_s += float(stats.solve_time or 0.0) if stats is not None else 0.0
-        iters += int(stats.num_iters or 0) if stats is not None else 0
-        if prob.status != "optimal_inaccurate" or options:
-            break
-    return SolveInfo(
-        status=str(prob.status),
-        compile_s=compile_s,
-        solve_s=solve_s,
-        total_s=time.perf_counter() - t0,
-        iterations=iters,
-        variables=int(sum(v.size for v in prob.variables())),
-        constraints=len(prob.constraints),
-    )
-
-
-def _require_optimal(info: SolveInfo, what: str, inaccurate_ok: bool = False) -> None:
-    """Raise SynthesisError unless the solve is optimal (or merely inaccurate, when allowed).
-
-    The synthesis routes allow Clarabel's "optimal_inaccurate" (AlmostSolved:
-    gap and residuals within the reduced tolerances, about 1e-5): their norm is
-    recomputed from the closed loop they return, so the controller is checked
-    independently; the status is kept in ``info``.
-    """
-    if info.status in _INFEASIBLE:
-        raise SynthesisError(
-            f"{what}: the LMIs are infeasible (Clarabel status '{info.status}' after {info.iterations} iterations): "
-            "no periodic controller makes the closed loop stable with a finite H2 norm",
-            "infeasible",
-        )
-    if info.status not in _OK and not (inaccurate_ok and info.status == "optimal_inaccurate"):
-        raise SynthesisError(
-            f"{what}: Clarabel did not reach an optimum (status '{info.status}' after {info.iterations} iterations)",
-            "solver",
-        )
-
-
-#: Bound on the mean eigenvalue of the (normalized) Lyapunov variables and of
-#: the cost variables W_k of the state-feedback SDP. Without it a plant with
-#: no stabilizing controller gives a weakly infeasible SDP (the cost grows
-#: without bound while the residuals shrink) and Clarabel may end in a
-#: numerical error instead of a certificate; with it the SDP is strictly
-#: infeasible and Clarabel says so. The output-feedback SDP is not capped (a
-#: cap there cost accuracy); its failures are explained by the two
-#: state-feedback SDPs instead (:func:`_explain_failure`).
-CAP = 1e6
-
-
-def _check_cap(values, count: int, who: str, info: SolveInfo) -> None:
-    total = sum(float(np.trace(v)) for v in values)
-    if total >= 0.5 * CAP * count:
-        raise SynthesisError(
-            f"{who}: the Lyapunov variables reach the bound CAP = {CAP:g} (mean eigenvalue "
-            f"{total / count:.3g}, Clarabel status '{info.status}'): the LMIs are infeasible for any "
-            "reasonable H2 norm, there is no stabilizing controller or only one with an enormous norm",
-            "infeasible",
-        )
-
-
-def _scale(*blocks: np.ndarray) -> float:
-    """A positive scalar that brings the largest entry of the given blocks to about 1."""
-    s = max((float(np.abs(b).max()) for b in blocks if b.size), default=1.0)
-    return s if s > 0 else 1.0
-
-
-def _check_system(sys: Any, who: str) -> PeriodicSS:
-    if not isinstance(sys, PeriodicSS):
-        raise InputError(f"{who}: expected a PeriodicSS, got {type(sys).__name__}")
-    if sys.n == 0:
-        raise InputError(f"{who}: the system has no state (n = 0); nothing to solve")
-    return sys
 
 
 # -- H2 norm -----------------------------------------------------------------------------

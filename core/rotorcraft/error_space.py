@@ -167,16 +167,6 @@ def error_rates_from_state(x, xdot, x_e, lambda_C, v_C, yaw_rate, out):
         out[9 + i] = x[3 + i] - Qi[i, 2] * yaw_rate + (Qi_dot[i, 0] * Ql[0] + Qi_dot[i, 1] * Ql[1] + Qi_dot[i, 2] * Ql[2])
 
 
-def error_rhs_from_state(x: np.ndarray, xdot: np.ndarray, x_e: np.ndarray, t: float,
-                         traj: TrimmingTrajectory) -> np.ndarray:
-    """Eq. 30 given the state x, its rate xdot and x_e = T(x, t)."""
-    xdot = mdl.as_f64(xdot)
-    out = np.empty(xdot.size)
-    error_rates_from_state(mdl.as_f64(x), xdot, mdl.as_f64(x_e), mdl.as_f64(traj.lambda_C(t)), mdl.as_f64(traj.trim.v_C),
-                           float(traj.trim.yaw_rate), out)
-    return out
-
-
 @jit
 def error_rates(c, x_e, u, wind, p_C, lambda_C, v_C, omega_C, yaw_rate, out):
     """Eq. 30 into out: design model for x_e.size == 12, truth model (inputs clipped) for 16 / 27.

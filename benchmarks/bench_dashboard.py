@@ -16,7 +16,7 @@ batch, and a MutationObserver sees the status's result number change.
   after the one before was shown (the worker designs ahead in between, or not in time);
 - mission only: one step of the first segment's duration (design cached, the design ahead off), so
   only the simulation runs; then, with the design ahead on, the next step of that box once the
-  dispatcher has flown it and its single-rate twin ahead (app.session.neighbours.mission_neighbours);
+  dispatcher has flown it and its single-rate twin ahead (app.model.neighbours.mission_neighbours);
 - weight step (after the studies): on each of ``--repeats`` weight sliders, one step (the
   multi-rate and the single-rate family designed), then, once the dispatcher has designed the
   next step of that slider and its twin ahead, that step.
@@ -226,10 +226,10 @@ def main() -> int:
 
     from playwright.sync_api import sync_playwright
 
+    from app.model.neighbours import SLIDERS, gps_neighbours, mission_neighbours, weight_neighbours
+    from app.model.weight_sliders import LOG_STEP, slider_exponent
     from app.server.dashboard import Dashboard
-    from app.session.neighbours import SLIDERS, gps_neighbours, mission_neighbours, weight_neighbours
     from app.session.session import Session
-    from app.session.weight_sliders import LOG_STEP, slider_exponent
 
     # where a new tab's first view goes: when its session is built (its websocket open) and its first result
     # published, in this process's clock

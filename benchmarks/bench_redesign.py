@@ -62,8 +62,8 @@ def main() -> None:
     from core.threads import limit_blas_threads
 
     limit_blas_threads()
+    from app.model.state import Settings
     from app.runtime.worker import Dispatcher
-    from app.session.state import Settings
 
     load_start = os.getloadavg()
     d = Dispatcher(workers=1, analyses=False)

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from app.session.state import AppState, Settings, segment_fields, segment_from_fields
+from app.model.state import AppState, Settings, segment_fields, segment_from_fields
 from app.view.export import sanitize
 from core.errors import InputError
 from core.flight.mission import load_mission
@@ -66,7 +66,7 @@ def test_requests_coalesce_to_the_newest():
 def test_noise_levels_are_validated_and_converted_to_si():
     import math
 
-    from app.session.state import NOISE_FIELDS, check_range
+    from app.model.state import NOISE_FIELDS, check_range
 
     st = AppState(requested=Settings.initial())
     shown = (0.05, 1.0, 0.2, 2.0)  # m/s, deg/s, m, deg as the Sensors tab shows them

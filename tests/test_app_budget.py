@@ -1,4 +1,4 @@
-"""The server's memory budget (app.server.budget): one number, every bound derived from it, and each
+"""The server's memory budget (app.guard.budget): one number, every bound derived from it, and each
 visitor past a bound refused by name. The division is checked against its own arithmetic and the
 cgroup files; the refusals against a real dashboard server driven by raw websocket clients."""
 
@@ -10,7 +10,7 @@ import http.client
 import pytest
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 
-from app.server.budget import MARGIN, MESSAGE_BYTES, MiB, budget_for, cgroup_limit_bytes
+from app.guard.budget import MARGIN, MESSAGE_BYTES, MiB, budget_for, cgroup_limit_bytes
 from core.errors import InputError
 from tests.servers import running_dashboard, session_of, wait_until
 from tests.viser_wire import RawClient

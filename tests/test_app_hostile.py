@@ -251,7 +251,7 @@ def test_unused_client_messages_are_not_served(dash, clients):
 
 
 def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
-    from app.server.guard import NOTIFY_BURST
+    from app.guard.client_guard import NOTIFY_BURST
 
     raw = raw_session(dash.host)
     try:

@@ -191,7 +191,7 @@ def test_the_guard_checks_every_thumb_of_a_multi_slider():
     each thumb's type and range, and their order."""
     import viser
 
-    from app.server.guard import check_value
+    from app.guard.client_guard import check_value
 
     server = viser.ViserServer(host="127.0.0.1", port=0)
     try:
@@ -273,7 +273,7 @@ def test_a_session_upload_is_bounded_before_it_is_kept(dash, clients):
 
 def test_the_session_name_shown_is_escaped(dash, clients):
     attacker, observer = clients
-    from app.session import session_file
+    from app.model import session_file
 
     text = session_file.session_toml(dash.state.requested).encode()
     n_obs = len(observer.messages)
@@ -292,7 +292,7 @@ def test_the_preset_dropdown_follows_restored_weights(dash, clients):
     that preset); weights that are no preset's leave the dropdown as it was."""
     import dataclasses
 
-    from app.session import session_file
+    from app.model import session_file
     from core.rotorcraft.presets import START_PRESET, load_weights
 
     attacker, _ = clients

@@ -26,8 +26,8 @@ def longest_session_file() -> bytes:
     """An 1800 s mission (three 600 s segments, the editor's limit each) at the 0.01 s tick, single-rate on:
     the largest result the limits allow. Noise off: with the paper's noise at this tick the flight
     diverges before its end (a shorter run), and noise does not change what a run holds."""
-    from app.session.session_file import session_toml
-    from app.session.state import Settings
+    from app.model.session_file import session_toml
+    from app.model.state import Settings
     from core.flight.mission import Mission, Segment
 
     s = Settings.initial()
@@ -55,7 +55,7 @@ def published_after(client, sess, request_id: int, timeout: float = 180.0):
 
 
 def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_by_at_most_250_MB(host):
-    from app.server.memory import give_back, rss_bytes
+    from app.guard.memory import give_back, rss_bytes
 
     give_back()
     base_mb = rss_bytes() / 2**20
@@ -96,7 +96,7 @@ def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_
 def test_the_docs_state_the_session_budget_the_code_enforces():
     from pathlib import Path
 
-    from app.server.budget import SESSION_CAP_BYTES as SESSION_BUDGET_BYTES
+    from app.guard.budget import SESSION_CAP_BYTES as SESSION_BUDGET_BYTES
 
     text = " ".join((Path(__file__).resolve().parents[1] / "docs" / "dashboard.md").read_text().split())
     mb = SESSION_BUDGET_BYTES / 2**20

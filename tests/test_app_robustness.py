@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from app.model.state import Settings
 from app.session.robustness import histogram_data, robustness_study, summary_text
-from app.session.state import Settings
 from core.errors import Cancelled
 from core.flight.metrics import flight_metrics
 from core.flight.mission import Mission, Segment

@@ -10,9 +10,9 @@ import time
 import numpy as np
 import pytest
 
-from app.session import session_file
-from app.session.state import Settings
-from app.session.weight_sliders import (
+from app.model import session_file
+from app.model.state import Settings
+from app.model.weight_sliders import (
     GROUPS,
     LOG_STEP,
     SHOWN_FACTOR,
@@ -32,7 +32,7 @@ from core.rotorcraft.presets import load_weights
 def _changed() -> Settings:
     s = Settings.initial()
     m = builtin_mission("paper-helix")
-    from app.session.state import design_config_for
+    from app.model.state import design_config_for
 
     w = dataclasses.replace(s.design.weights, input_rate=(100.0, 200.0, 300.0, 400.0))
     d = design_config_for(m, s.design, position_period=0.2, base_period=0.04, weights=w,
@@ -217,7 +217,7 @@ def test_zero_turns_the_integrator_off_and_nothing_else():
 
 
 def test_a_design_noise_box_shows_the_sensors_tab_number_for_the_same_level():
-    from app.session.state import NOISE_FIELDS, box_number
+    from app.model.state import NOISE_FIELDS, box_number
 
     level = (0.0123456789, math.radians(0.37), 0.1, math.radians(0.5))  # v m/s, omega rad/s, p m, lambda rad
     w = load_weights("paper-calibrated")
@@ -258,7 +258,7 @@ def failing_study(progress) -> None:
 
 @pytest.fixture
 def runner():
-    from app.runtime.studies import StudyRunner
+    from app.runtime.study_runner import StudyRunner
 
     events = []
     r = StudyRunner(events.append, timeout_s=20.0)
@@ -306,7 +306,7 @@ def test_a_cancelled_study_ends_and_an_error_is_reported(runner):
 
 
 def test_a_study_past_its_time_limit_is_stopped():
-    from app.runtime.studies import StudyRunner
+    from app.runtime.study_runner import StudyRunner
 
     events = []
     r = StudyRunner(events.append, timeout_s=2.0)
@@ -336,7 +336,7 @@ def touching_study(progress, path: str, steps: int, pause_s: float) -> dict:
 @pytest.fixture
 def shared():
     """A runner without a default owner; ``shared.log`` records (owner label, kind, study id) in arrival order."""
-    from app.runtime.studies import StudyRunner
+    from app.runtime.study_runner import StudyRunner
 
     r = StudyRunner(timeout_s=20.0)
     r.log = []
@@ -533,13 +533,13 @@ def flown():
     from app.runtime.jobs import Job, run_job
 
     s = Settings.initial()
-    res = run_job(Job(1, s.design, s.mission, False, 0, s.noise_std, None, send_family=True))
+    res = run_job(Job(1, s.design, s.mission, s.sim, None, send_family=True))
     return s, res.family, res.run
 
 
 def test_the_metrics_table_shows_core_metrics_and_the_differences(flown):
+    from app.model.state import Published
     from app.session.compare import Snapshot, metrics_table
-    from app.session.state import Published
     from core.flight.metrics import flight_metrics
 
     s, fam, run = flown
@@ -554,8 +554,8 @@ def test_the_metrics_table_shows_core_metrics_and_the_differences(flown):
 
 
 def test_the_history_keeps_the_last_ten_distinct_results(flown):
+    from app.model.state import Published
     from app.session.compare import History, Snapshot
-    from app.session.state import Published
 
     s, fam, run = flown
     h = History()
@@ -646,9 +646,9 @@ def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data
 
 
 def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(flown):
-    from app.server.guard import md_text
+    from app.model.state import Published
     from app.session.compare import History, Snapshot, metrics_table
-    from app.session.state import Published
+    from app.view.text import md_text
     from core.flight.mission import builtin_mission
 
     s, fam, run = flown

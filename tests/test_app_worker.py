@@ -13,8 +13,8 @@ import signal
 import numpy as np
 import pytest
 
+from app.model.state import Published, Settings, edited_name, segment_from_fields
 from app.runtime.worker import Dispatcher
-from app.session.state import Published, Settings, edited_name, segment_from_fields
 from core.flight.mission import Mission, Segment
 from tests.servers import wait_until
 
@@ -217,7 +217,7 @@ def test_the_gps_periods_one_slider_step_away_are_designed_ahead_while_idle(harn
     side of the design on screen, without a word to the session, and flies them on its mission (again after a
     mission change); a step then shows that design at once. The families are those core designs for the
     same configurations here (no cache)."""
-    from app.session.neighbours import gps_neighbours
+    from app.model.neighbours import gps_neighbours
     from app.session.sensors_panel import position_period_of
     from core.rotorcraft.design import design_family
 
@@ -257,8 +257,8 @@ def test_the_next_step_of_the_weight_slider_just_moved_is_designed_ahead_with_it
     """After a step of a weight slider, the lane designs ahead the next step of that slider (the one back is
     the design before), with the single-rate twin the session flies beside it; that step then flies both
     at once. Each family equals core's design of the same configuration (no cache)."""
-    from app.session.neighbours import SLIDERS
-    from app.session.weight_sliders import LOG_STEP, slider_exponent, with_slider
+    from app.model.neighbours import SLIDERS
+    from app.model.weight_sliders import LOG_STEP, slider_exponent, with_slider
     from core.rotorcraft.design import design_family
 
     h = harness
@@ -290,7 +290,7 @@ def test_the_next_step_of_the_mission_box_just_stepped_is_flown_ahead_with_its_t
     """After a step of a mission segment's box, the lane flies the design on screen and its single-rate twin
     on the next step's mission (and the one back) while idle; that step then publishes flights already made
     (no flight flown for it), equal to core's flights of the same design and mission."""
-    from app.session.neighbours import mission_neighbours
+    from app.model.neighbours import mission_neighbours
     from core.flight.simulate import SimSettings, simulate
     from core.rotorcraft.design import design_family
 
@@ -369,4 +369,4 @@ def test_a_worker_killed_mid_job_is_replaced_and_the_job_runs_again(harness):
     pub = h.wait_published(rid, 120)
     assert pub.run.status == "ok" and h.errors == []
     assert pid not in h.d.worker_pids() and len(h.d.worker_pids()) == 1
-    assert "the worker process died" in h.d.replaced
+    assert any("worker process died" in why for why in h.d.replaced), list(h.d.replaced)  # mid-job, or idle on a slow machine

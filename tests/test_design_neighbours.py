@@ -1,4 +1,4 @@
-"""The designs one control step away (app.session.neighbours), against what the controls' callbacks build.
+"""The designs one control step away (app.model.neighbours), against what the controls' callbacks build.
 
 A weight step is checked by its shown values (10 ** position in the slider's unit, every other
 slider and field unchanged), not by the function the module itself calls; the GPS step by the
@@ -12,10 +12,10 @@ import math
 
 import pytest
 
-from app.session.neighbours import SLIDERS, design_neighbours, gps_neighbours, moved_slider, weight_neighbours
+from app.model.neighbours import SLIDERS, design_neighbours, gps_neighbours, moved_slider, weight_neighbours
+from app.model.state import Settings
+from app.model.weight_sliders import LOG_STEP, shown_value, slider_exponent, with_slider
 from app.session.sensors_panel import position_period_of
-from app.session.state import Settings
-from app.session.weight_sliders import LOG_STEP, shown_value, slider_exponent, with_slider
 from core.rotorcraft.presets import load_weights, preset_names
 
 

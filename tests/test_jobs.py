@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from app.model.state import Settings
 from app.runtime import jobs
-from app.session.state import Settings
 from core.flight.simulate import SimSettings, simulate
 from core.rotorcraft.design import design_family
 
@@ -19,7 +19,7 @@ def test_a_redesign_of_the_multi_rate_run_does_not_fly_the_unchanged_single_rate
     s = Settings.initial()
     short = dataclasses.replace(s.mission, name="short", segments=(s.mission.segments[0],))
     single = s.design.single_rate()
-    job = lambda i, design, mission: jobs.Job(i, design, mission, False, 0, s.noise_std, single,  # noqa: E731
+    job = lambda i, design, mission: jobs.Job(i, design, mission, s.sim, single,  # noqa: E731
                                               send_family=True)
     first = jobs.run_job(job(1, s.design, short))
     other = dataclasses.replace(s.design, position_period=s.design.position_period / 2)
@@ -47,11 +47,11 @@ def test_a_job_sends_the_family_without_its_controllers_and_the_dashboard_reads_
     that only the worker flies: the pickled result is smaller by those."""
     import pickle
 
+    from app.model.state import Published
     from app.session.compare import Snapshot, level_norm
-    from app.session.state import Published
 
     s = Settings.initial()
-    res = jobs.run_job(jobs.Job(1, s.design, s.mission, False, 0, s.noise_std, None, send_family=True))
+    res = jobs.run_job(jobs.Job(1, s.design, s.mission, s.sim, None, send_family=True))
     fam = design_family(s.design)  # the same family (the disk cache)
     summary = res.family
     assert isinstance(summary, jobs.FamilySummary) and not hasattr(summary, "controllers")
@@ -72,17 +72,17 @@ def test_a_design_made_ahead_is_flown_ahead_on_the_sessions_mission_and_the_step
     s = Settings.initial()
     short = dataclasses.replace(s.mission, name="ahead", segments=(s.mission.segments[0],))
     step = dataclasses.replace(s.design, position_period=round(s.design.position_period + s.design.base_period, 12))
-    summary = jobs.design_ahead(step, -1, (short, False, 0, s.noise_std))
+    summary = jobs.design_ahead(step, -1, (short, s.sim))
     assert np.array_equal(summary.norms, design_family(step).norms)
     sim = SimSettings(noise=False, seed=0, noise_std=s.noise_std)
     ahead = jobs._runs[(step, short, sim)]
-    res = jobs.run_job(jobs.Job(7, step, short, False, 0, s.noise_std, None, send_family=False))
+    res = jobs.run_job(jobs.Job(7, step, short, s.sim, None, send_family=False))
     assert not res.designed and res.run is ahead  # designed and flown before it was asked for
     ref = simulate(design_family(step), short, sim)
     assert np.array_equal(ref.x, res.run.x) and np.array_equal(ref.u, res.run.u)
     steep = dataclasses.replace(short, name="steep", segments=(dataclasses.replace(
         short.segments[0], gamma=np.deg2rad(80.0)),))
-    jobs.design_ahead(step, -1, (steep, False, 0, s.noise_std))  # no error: nobody asked for it
+    jobs.design_ahead(step, -1, (steep, s.sim))  # no error: nobody asked for it
     assert (step, steep, sim) not in jobs._runs
 
 
@@ -93,23 +93,23 @@ def test_the_flight_cache_is_bounded_in_bytes_and_keeps_the_flights_just_flown(m
     short = dataclasses.replace(s.mission, name="bytes", segments=(s.mission.segments[0],))
     single = s.design.single_rate()
     jobs._runs.clear()
-    first = jobs.run_job(jobs.Job(1, s.design, short, False, 0, s.noise_std, single, send_family=True))
+    first = jobs.run_job(jobs.Job(1, s.design, short, s.sim, single, send_family=True))
     size = lambda run: sum(getattr(run, a).nbytes for a in run.ARRAYS)  # noqa: E731  (no views: a whole flight)
     a, b = size(first.run), size(first.single_run)
     assert jobs._runs_bytes() == a + b
     # room for the next pair and the older single-rate flight, not for the older multi-rate one too
     monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", a + 2 * b + 1)
     moved = dataclasses.replace(short, start_position=(3.0, 0.0, 0.0))  # the same sizes
-    second = jobs.run_job(jobs.Job(2, s.design, moved, False, 0, s.noise_std, single, send_family=True))
+    second = jobs.run_job(jobs.Job(2, s.design, moved, s.sim, single, send_family=True))
     sim = SimSettings(noise=False, seed=0, noise_std=s.noise_std)
     assert list(jobs._runs) == [(single, short, sim), (s.design, moved, sim), (single, moved, sim)]  # the oldest went
     assert jobs._runs[(s.design, moved, sim)] is second.run and jobs._runs_bytes() == a + 2 * b
     monkeypatch.setattr(jobs, "_RUN_CACHE_BYTES", a // 2)  # not even one: the job's own pair stays
-    third = jobs.run_job(jobs.Job(3, s.design, short, False, 0, s.noise_std, single, send_family=True))
+    third = jobs.run_job(jobs.Job(3, s.design, short, s.sim, single, send_family=True))
     assert list(jobs._runs.values()) == [third.run, third.single_run]
     step = dataclasses.replace(s.design, position_period=round(s.design.position_period + s.design.base_period, 12))
     monkeypatch.setattr(jobs, "FLY_AHEAD_MAX_TICKS", int(short.duration / step.base_period) - 1)
-    jobs.design_ahead(step, -1, (short, False, 0, s.noise_std))
+    jobs.design_ahead(step, -1, (short, s.sim))
     assert (step, short, sim) not in jobs._runs and step in jobs._families
 
 

@@ -108,7 +108,8 @@ def test_importing_core_changes_nothing_and_the_command_line_limits_blas_threads
 
 
 CORE_LAYERS = ("periodic", "multirate", "rotorcraft", "flight", "studies", "report")  # lowest first
-APP_ROLES = ("server", "runtime", "session", "view", "cli")
+#: app's floors, lowest first: each imports only the floors below it
+APP_FLOORS = ("model", "guard", "view", "runtime", "session", "server", "cli")
 #: core's modules outside the layer folders: infrastructure every layer uses (codegen/ is a folder of its own)
 CORE_INFRASTRUCTURE = ("errors", "limits", "jit", "cache_dir", "text", "threads", "toml_input", "style")
 
@@ -125,7 +126,7 @@ def _imports_from(lower: set[str], higher: set[str]) -> list[tuple[str, str]]:
 
 def test_every_layer_folder_exists():
     missing = [f"core/{d}" for d in CORE_LAYERS if not (ROOT / "core" / d / "__init__.py").is_file()]
-    missing += [f"app/{d}" for d in APP_ROLES if not (ROOT / "app" / d / "__init__.py").is_file()]
+    missing += [f"app/{d}" for d in APP_FLOORS if not (ROOT / "app" / d / "__init__.py").is_file()]
     assert missing == []
 
 
@@ -152,3 +153,29 @@ def test_the_rotorcraft_layer_takes_from_flight_only_the_mission():
     Mission (a description of the path, in core.flight.mission), and nothing else of the flight layer."""
     up = _imports_from({"rotorcraft"}, {"flight"})
     assert {t for _, t in up} <= {"core.flight.mission"}, up
+
+
+def _app_floor(mod: str) -> str:
+    return mod.split(".")[1] if mod.count(".") else ""
+
+
+def test_app_floors_import_only_the_floors_below():
+    """app/ one-way like core/: a module of a floor imports no module of its own floor's peers above it,
+    counting imports inside functions (the folder cycles of app/ are 0)."""
+    rank = {f: i for i, f in enumerate(APP_FLOORS)}
+    modules = [m for m in _graph() if m.startswith("app.")]
+    assert {_app_floor(m) for m in modules if m.count(".")} <= set(APP_FLOORS), "a folder of app/ outside the floors"
+    up = sorted((m, t) for m in modules for t in _graph()[m] if t.startswith("app.") and m.count(".") and t.count(".")
+                and rank[_app_floor(t)] > rank[_app_floor(m)])
+    assert up == []
+
+
+def test_the_model_floor_imports_no_viser():
+    """The model floor is the GUI-free part: no viser, directly or through another module of app."""
+    import subprocess
+    import sys
+
+    probe = ("import sys; import app.model.state, app.model.neighbours, app.model.weight_sliders, "
+             "app.model.session_file; print('viser' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.stdout.strip() == "False", r.stdout + r.stderr

@@ -1,4 +1,4 @@
-"""The missions one step of a segment box away (app.session.neighbours.mission_neighbours): what the worker
+"""The missions one step of a segment box away (app.model.neighbours.mission_neighbours): what the worker
 flies ahead after a step of a mission box.
 
 The steps are checked by their shown values (the box's value plus or minus its step, every other box and
@@ -12,8 +12,8 @@ import dataclasses
 
 import pytest
 
-from app.session.neighbours import SEGMENT_STEPS, mission_neighbours, moved_field
-from app.session.state import Settings, edited_name, segment_from_fields, shown_segment_fields
+from app.model.neighbours import SEGMENT_STEPS, mission_neighbours, moved_field
+from app.model.state import Settings, edited_name, segment_from_fields, shown_segment_fields
 
 
 def _stepped(mission, i: int, key: str, delta: float):
@@ -75,7 +75,7 @@ def test_a_step_past_the_box_limit_is_left_out(start):
 def test_a_step_the_design_would_follow_is_left_out(start):
     """A step of a segment's speed changes no design (the design speed is the mission's own field); the flights
     ahead are of the design on screen, so every neighbour must keep it."""
-    from app.session.state import design_config_for
+    from app.model.state import design_config_for
 
     m0, design = start
     m1 = _stepped(m0, 1, "speed", 0.1)

@@ -81,7 +81,7 @@ def test_channel_table_matches_the_plant():
 def test_every_shipped_preset_lies_in_the_weight_ranges_and_the_sliders_inside_them():
     """The ranges refuse nothing a preset or a slider gives (the sliders' values, in their shown unit,
     converted to SI, lie in the field's range)."""
-    from app.session.weight_sliders import GROUPS, SHOWN_FACTOR
+    from app.model.weight_sliders import GROUPS, SHOWN_FACTOR
     from core.rotorcraft.presets import WEIGHT_RANGES, check_weights, load_weights, preset_names
 
     for name in preset_names():
@@ -95,7 +95,7 @@ def test_every_shipped_preset_lies_in_the_weight_ranges_and_the_sliders_inside_t
 
 
 def test_the_per_channel_box_refuses_what_the_ranges_refuse_in_its_unit():
-    from app.session.weight_sliders import with_vector
+    from app.model.weight_sliders import with_vector
 
     w = load_weights("paper-calibrated")
     with pytest.raises(InputError, match=r"weight state = 1e\+308 is outside the allowed range \[0, 1000\]"):

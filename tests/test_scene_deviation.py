@@ -150,7 +150,7 @@ def test_scene_draws_every_path_fix_and_the_helicopter_exaggerated(server):
 
 
 def test_monte_carlo_flights_are_matched_to_the_reference_at_their_times(server):
-    from app.session.robustness import STRIDE
+    from app.model.state import STRIDE
     from app.view.scene import SceneView
 
     run = fake_run(T)

@@ -72,7 +72,7 @@ def test_the_prologue_refuses_size_nul_encoding_and_depth():
 
 @pytest.mark.parametrize("module", ["core/flight/mission.py", "core/rotorcraft/presets.py",
                                     "core/studies/campaign/spec.py", "core/studies/calibration.py",
-                                    "app/session/session_file.py"])
+                                    "app/model/session_file.py"])
 def test_every_input_file_parser_reads_through_it(module):
     """Each file kind parses with parse_toml or read_toml and checks its tables with check_table; none
     calls tomllib itself to read a file or writes its own unknown-key loop."""

@@ -30,8 +30,8 @@ BUSY = "mrtrack is busy"
 def limit_session_file(ticks: int, name: str) -> bytes:
     """A session file whose mission lasts ``ticks`` ticks of 0.01 s (600 s segments at most), single-rate on,
     noise off (a noisy flight of this length may diverge early and hold less)."""
-    from app.session.session_file import session_toml
-    from app.session.state import Settings
+    from app.model.session_file import session_toml
+    from app.model.state import Settings
     from core.flight.mission import Mission, Segment
 
     total = ticks * 0.01

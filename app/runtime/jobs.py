@@ -114,9 +114,7 @@ class Job:
     job_id: int
     design: Any  # DesignConfig
     mission: Any  # Mission
-    noise: bool
-    seed: int
-    noise_std: tuple[float, float, float, float]  # v m/s, omega rad/s, p m, lambda rad
+    sim: Any  # core.flight.simulate.SimSettings: the noise switch, seed and levels of the session
     single_rate_design: Any | None  # DesignConfig of the comparison run, or None
     send_family: bool  # the dashboard does not hold this family yet
 
@@ -233,8 +231,6 @@ def _runs_bytes() -> int:
 
 def run_job(job: Job) -> JobResult:
     """Design (only when ``job.design`` is not cached), check the mission against it, fly it."""
-    from core.flight.simulate import SimSettings
-
     t0 = time.perf_counter()
     share = 0.6 if job.single_rate_design is None else 0.3
     fam, designed = _family(job.job_id, job.design, 0.0, share)
@@ -245,7 +241,7 @@ def run_job(job: Job) -> JobResult:
         designed = designed or d2
     t1 = time.perf_counter()
     _progress(job.job_id, 0.65, "simulating")
-    sim = SimSettings(noise=job.noise, seed=job.seed, noise_std=job.noise_std)
+    sim = job.sim
     cancel = lambda: cancelled(job.job_id)  # noqa: E731
     wanted = [(job.design, fam)] + ([(job.single_rate_design, single_fam)] if single_fam is not None else [])
     flown = len({config for config, _fam in wanted if (config, job.mission, sim) not in _runs})
@@ -258,24 +254,21 @@ def run_job(job: Job) -> JobResult:
 
 def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> FamilySummary:
     """Design ``config``'s family (or take it from the caches) before any request asks for it: the
-    dispatcher's idle-time design of a slider step away (app.session.neighbours). ``flight``: (mission,
-    noise, seed, noise_std) of the session, flown with it into the flight cache too, unless the mission
+    dispatcher's idle-time design of a slider step away (app.model.neighbours). ``flight``: (mission,
+    SimSettings) of the session, flown with it into the flight cache too, unless the mission
     leaves the family's flight-path range (then the request will say so) or is longer than
     FLY_AHEAD_MAX_TICKS. Stops (Cancelled) after any grid point, or inside the flight, when a request
     newer than ``after`` arrives."""
-    from core.flight.simulate import SimSettings
-
     fam, _ = _family(after, config, 0.0, 1.0)
     if flight is None:
         return FamilySummary.of(fam)
-    mission, noise, seed, noise_std = flight
+    mission, sim = flight
     try:
         mission.check_alpha_range(*fam.alpha_range)
     except MRTrackError:
         return FamilySummary.of(fam)
     if mission.duration / config.base_period <= FLY_AHEAD_MAX_TICKS:
-        _flights([(config, fam)], mission, SimSettings(noise=noise, seed=seed, noise_std=noise_std),
-                 lambda: cancelled(after))
+        _flights([(config, fam)], mission, sim, lambda: cancelled(after))
     return FamilySummary.of(fam)
 
 

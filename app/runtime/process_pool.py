@@ -1,4 +1,4 @@
-"""One place for what the worker lanes (app.runtime.worker) and the study runner (app.runtime.studies) do to their
+"""One place for what the worker lanes (app.runtime.worker) and the study runner (app.runtime.study_runner) do to their
 single-process pools beyond concurrent.futures' public API: list the pool's processes, kill them
 (a stuck or stopped design), or stop them with a grace period.
 

@@ -1,7 +1,7 @@
 """The background workers: a bounded pool of worker processes shared by every session.
 
 Each browser session (app.session.Session) records its newest request in its own
-:class:`app.session.state.AppState`; all of them share the dispatcher's condition variable.
+:class:`app.model.state.AppState`; all of them share the dispatcher's condition variable.
 The pool has ``workers`` lanes, each a thread feeding its own single-process pool:
 
 - a free lane takes the session whose newest unserved request has waited longest
@@ -18,12 +18,12 @@ The pool has ``workers`` lanes, each a thread feeding its own single-process poo
 - a lane designs ahead the families one and two GPS-period slider steps either side of
   a published design (soon, AHEAD_IDLE_S, and before its analyses: a user steps that
   slider again sooner than they take) and, after the analyses, one step either side of
-  the weight slider that moved last (app.session.neighbours.design_neighbours), each
+  the weight slider that moved last (app.model.neighbours.design_neighbours), each
   with its single-rate twin when the session flies one, and flies each on the
   session's mission, silently: such a step then publishes designs and flights already
   made. Last, after a step of a mission segment's box (a duration, a speed, ...), it
   flies the design and its twin on the missions one step of that box either side
-  (app.session.neighbours.mission_neighbours). They give way to any request as the
+  (app.model.neighbours.mission_neighbours). They give way to any request as the
   analyses do, and one made and flown (or failed) is not done again for that mission.
 
 Shared between the sessions: the family cache (designs by configuration, also on
@@ -55,9 +55,9 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from app.model.neighbours import design_neighbours, gps_neighbours, mission_neighbours
+from app.model.state import AppState, Published, Settings
 from app.runtime import jobs, process_pool
-from app.session.neighbours import design_neighbours, gps_neighbours, mission_neighbours
-from app.session.state import AppState, Published, Settings
 from core.errors import Cancelled, MRTrackError
 from core.flight.mission import MAX_TICKS
 
@@ -83,7 +83,7 @@ _CANCEL_ALL = 2**62  # a lane's ``newest`` id that stops whatever job it runs
 @functools.lru_cache(maxsize=64)  # asked on every idle round, for each session
 def _ahead_designs(settings: Settings, moved: tuple[Any, Any] | None) -> tuple[Any, ...]:
     """The families to design ahead for a session showing ``settings``: the neighbours of its design
-    (app.session.neighbours.design_neighbours; ``moved`` the seat's last design change, if it led to this
+    (app.model.neighbours.design_neighbours; ``moved`` the seat's last design change, if it led to this
     design), each followed by its single-rate twin when the session flies one (a weight step needs both;
     a GPS step's twin is the one on screen)."""
     design = settings.design
@@ -101,7 +101,7 @@ def _ahead_designs(settings: Settings, moved: tuple[Any, Any] | None) -> tuple[A
 def _ahead_flights(settings: Settings, mission_moved: tuple[Any, Any] | None) -> tuple[tuple[Any, tuple], ...]:
     """(design, flight) pairs to fly ahead for a session showing ``settings``: its design, and the single-rate
     twin when the session flies one, on each mission one step either side of the segment box stepped last
-    (app.session.neighbours.mission_neighbours; ``mission_moved`` the seat's last mission change, if it led
+    (app.model.neighbours.mission_neighbours; ``mission_moved`` the seat's last mission change, if it led
     to this mission)."""
     if mission_moved is None or mission_moved[1] != settings.mission:
         return ()
@@ -111,8 +111,8 @@ def _ahead_flights(settings: Settings, mission_moved: tuple[Any, Any] | None) ->
 
 
 def _flight_of(settings: Settings) -> tuple:
-    """What a flight ahead flies a design on besides the design: the session's (mission, noise, seed, noise_std)."""
-    return settings.mission, settings.noise, settings.seed, settings.noise_std
+    """What a flight ahead flies a design on besides the design: the session's (mission, SimSettings)."""
+    return settings.mission, settings.sim
 
 
 class JobTimeout(MRTrackError):
@@ -140,10 +140,10 @@ class _Seat:
     serving: bool = False  # a lane runs a job or an analysis for it
     detached: bool = False
     # (the design published before, the design published now) when the last publish changed the design:
-    # which weight slider moved, for the designs ahead (app.session.neighbours)
+    # which weight slider moved, for the designs ahead (app.model.neighbours)
     moved: tuple[Any, Any] | None = None
     # (the mission published before, the mission published now) when the last publish changed the mission: which
-    # segment box was stepped, for the flights ahead (app.session.neighbours.mission_neighbours)
+    # segment box was stepped, for the flights ahead (app.model.neighbours.mission_neighbours)
     mission_moved: tuple[Any, Any] | None = None
 
 
@@ -304,9 +304,9 @@ class Dispatcher:
                  heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S, analyses: bool = True,
                  design_ahead: bool = True, max_ticks: int = MAX_TICKS, run_cache_bytes: int | None = None) -> None:
         """``analyses``: False, the lanes run requests only (tests of the jobs themselves); ``design_ahead``:
-        False, no idle-time design of the neighbours (app.session.neighbours; only with the analyses on);
+        False, no idle-time design of the neighbours (app.model.neighbours; only with the analyses on);
         ``max_ticks``: the most base ticks of a session's flight, ``run_cache_bytes``: the bytes of flights
-        each worker keeps (both from the server's memory budget, app.server.budget)."""
+        each worker keeps (both from the server's memory budget, app.guard.budget)."""
         if not 1 <= int(workers) <= 64:
             raise MRTrackError(f"workers = {workers} is outside 1..64")
         self.job_timeout_s = float(job_timeout_s)
@@ -432,7 +432,7 @@ class Dispatcher:
 
     def _next_ahead(self, gps_only: bool = False) -> tuple[str, _Seat, Any] | None:
         """A family to design ahead (under cond), not designed, not under way and not failed before: a
-        GPS-period step of a published design (``gps_only``: app.session.neighbours.gps_neighbours), or any
+        GPS-period step of a published design (``gps_only``: app.model.neighbours.gps_neighbours), or any
         of its neighbours (:func:`_ahead_designs`) once its analyses are done."""
         if not self.design_ahead:
             return None
@@ -486,8 +486,7 @@ class Dispatcher:
         single = settings.single_rate_design() if settings.single_rate else None
         with self.cond:
             known = self._families.get(settings.design)
-        job = jobs.Job(req_id, settings.design, settings.mission, settings.noise, settings.seed,
-                       settings.noise_std, single, send_family=known is None)
+        job = jobs.Job(req_id, settings.design, settings.mission, settings.sim, single, send_family=known is None)
         self._call(seat, "show_progress", True, 0.0, "simulating" if known is not None else "designing")
         lane.newest.value = req_id  # this session's id: another lane's (or session's) ids are not compared
         try:

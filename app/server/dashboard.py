@@ -6,9 +6,9 @@ Shape of the app:
   result, GUI, 3-D scene and camera, through viser's per-client ``client.gui`` and
   ``client.scene``): nothing one visitor does changes another's view;
 - the sessions share what costs: one :class:`app.runtime.worker.Dispatcher` (a bounded pool of worker
-  processes and the design cache), one :class:`app.runtime.studies.StudyRunner` (one background study
+  processes and the design cache), one :class:`app.runtime.study_runner.StudyRunner` (one background study
   at a time), one :class:`app.runtime.export_runner.ExportRunner` (one export process at a time), the
-  :class:`app.server.guard.ClientGuard` and the export folder;
+  :class:`app.guard.client_guard.ClientGuard` and the export folder;
 - at most ``max_sessions`` sessions at once: a browser beyond that gets a "busy" page and joins
   as soon as a session frees (first come, first served; at most WAITING_PER_SESSION x
   ``max_sessions`` wait, later ones get a "full" page); a session is freed when its tab
@@ -31,18 +31,18 @@ from typing import Any
 
 import viser
 
+from app.guard.budget import MESSAGE_BYTES, MemoryBudget, budget_for
+from app.guard.client_guard import ClientGuard
+from app.guard.memory import fix_mmap_threshold
+from app.guard.websocket_limits import WebsocketLimits
+from app.guard.websocket_limits import install as install_websocket_limits
+from app.model.state import Published, Settings
 from app.runtime.export_runner import ExportRunner
-from app.runtime.studies import StudyEvent, StudyRunner
+from app.runtime.study_runner import StudyEvent, StudyRunner
 from app.runtime.worker import Dispatcher
-from app.server.budget import MESSAGE_BYTES, MemoryBudget, budget_for
-from app.server.guard import ClientGuard
-from app.server.memory import fix_mmap_threshold
-from app.server.websocket_limits import WebsocketLimits
-from app.server.websocket_limits import install as install_websocket_limits
 from app.session.gps_study import NAME as STUDY_NAME
 from app.session.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.session.session import Session
-from app.session.state import Published, Settings
 from core.cache_dir import cache_root
 from core.errors import InputError
 from core.flight.mission import MAX_FILE_BYTES
@@ -152,7 +152,7 @@ class Dashboard:
                  memory_budget_mb: float | None = None, **dispatcher_options: float) -> None:
         """``precompute_study``: the GPS-period study of the start design is flown once the start design
         is ready, in the study worker, and kept for every session (its tab then shows it at once).
-        ``memory_budget_mb``: the memory every bound is derived from (app.server.budget); None: the
+        ``memory_budget_mb``: the memory every bound is derived from (app.guard.budget); None: the
         cgroup limit, else the machine's memory."""
         for name, value in (("max_sessions", max_sessions), ("idle_timeout_s", idle_timeout_s), ("workers", workers)):
             lo, hi = SESSION_LIMITS[name]
@@ -196,7 +196,7 @@ class Dashboard:
         self.studies = StudyRunner()
         self.study_cache = StudyCache()  # finished GPS-period studies, for every session
         self.exports = ExportRunner()  # one export process at a time across the sessions
-        fix_mmap_threshold()  # a freed result's arrays go back to the system (app.server.memory)
+        fix_mmap_threshold()  # a freed result's arrays go back to the system (app.guard.memory)
         self._warm = self.dispatcher.new_state(self.start_settings)
         self.dispatcher.attach(self._warm, _Warm(self._warm))
         self.dispatcher.start()

@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from app.server.guard import md_text
 from app.session.compare import flight_verdict, level_norm
 from app.view.plot_data import (
     CURSOR_SERIES,
@@ -21,6 +20,7 @@ from app.view.plot_data import (
     time_plots,
     with_cursor,
 )
+from app.view.text import md_text
 from core import style
 from core.report import figures
 
@@ -117,7 +117,7 @@ class AnalysisPanel:
             self.plots[title].data = with_cursor(data, fixed, t_now)
 
     def show_analysis(self, pub: Any) -> None:
-        """The dense multiplier check and Table 1 of ``pub`` (app.session.state.Published), when they arrived."""
+        """The dense multiplier check and Table 1 of ``pub`` (app.model.state.Published), when they arrived."""
         analysis = pub.analysis
         if not analysis:
             return

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from app.server.guard import md_text
+from app.view.text import md_text
 from core import style
 from core.flight.metrics import FlightMetrics, flight_metrics
 
@@ -45,7 +45,7 @@ class Snapshot:
     """One published result, frozen: what the baseline and the history hold."""
 
     request_id: int
-    settings: Any  # app.session.state.Settings
+    settings: Any  # app.model.state.Settings
     run: Any  # core.flight.simulate.SimResult
     single_run: Any | None
     metrics: FlightMetrics

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.model.state import Settings, check_alpha
+from app.model.weight_sliders import parse_floats
 from app.session.panel import PanelHost
-from app.session.state import Settings, check_alpha
-from app.session.weight_sliders import parse_floats
 from app.session.weights_panel import WeightsPanel
 from core.errors import InputError
 from core.multirate.structure import H2Weights

@@ -15,11 +15,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from app.server.guard import md_text
-from app.session import session_file
+from app.model import session_file
+from app.model.state import LIMITS, Published
 from app.session.panel import PanelHost
-from app.session.state import LIMITS, Published
 from app.view import export, maneuver
+from app.view.text import md_text
 from core.errors import InputError, MRTrackError
 
 GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
@@ -113,7 +113,7 @@ class ExportPanel:
 
     def render_view(self, client, width: int, height: int) -> np.ndarray:
         """This browser's view rendered by the browser, (height, width, 4): the guard takes its reply only
-        as a PNG of exactly this size (app.server.guard.ClientGuard.expect_render)."""
+        as a PNG of exactly this size (app.guard.client_guard.ClientGuard.expect_render)."""
         lo, hi = LIMITS["png_px"]
         w, h = int(width), int(height)
         if not lo <= w <= hi or not lo <= h <= hi:

@@ -1,5 +1,5 @@
 """The GPS-period study, on its own tab next to the Mission tab: core.studies.sweep.position_period_sweep of the current design,
-run in the background (app.runtime.studies.StudyRunner), plotted as RMS |p_E| and the H2 norm against t_sp
+run in the background (app.runtime.study_runner.StudyRunner), plotted as RMS |p_E| and the H2 norm against t_sp
 for the multi-rate and the single-rate design, the current t_sp marked.
 
 The sweep flies the session's design (its weights, base tick and alpha grid) with the Sensors tab's
@@ -16,8 +16,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from app.runtime.studies import PanelStudy, StudyEvent, StudyOwner, StudyPanel, StudyRunner
-from app.server.guard import md_text
+from app.runtime.study_runner import StudyEvent, StudyOwner, StudyRunner
+from app.session.study_panel import PanelStudy, StudyPanel
+from app.view.text import md_text
 from core import style
 from core.errors import InputError
 
@@ -50,7 +51,7 @@ def gps_period_study(progress: Callable[[float, str], None], mission: Any, weigh
 
 
 def study_request(settings: Any, seeds: int) -> dict:
-    """The study function's arguments for the settings on screen (app.session.state.Settings) and ``seeds``."""
+    """The study function's arguments for the settings on screen (app.model.state.Settings) and ``seeds``."""
     d = settings.design
     return dict(mission=settings.mission, weights=d.weights, base_period=d.base_period,
                 periods=study_periods(d.base_period, d.position_period), seeds=int(seeds),

@@ -8,9 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from app.server.guard import md_text
-from app.session.panel import PanelHost
-from app.session.state import (
+from app.model.state import (
     LIMITS,
     SEGMENT_FIELDS,
     Settings,
@@ -23,7 +21,9 @@ from app.session.state import (
     segment_from_fields,
     shown_segment_fields,
 )
+from app.session.panel import PanelHost
 from app.view import export
+from app.view.text import md_text
 from core.errors import InputError
 from core.flight.mission import (
     BUILTIN_MISSIONS,
@@ -114,7 +114,7 @@ class MissionPanel:
 
     def set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
         """Request ``mission`` (checked against the editor's limits, the base tick and the alpha grid: a
-        refused mission is never recorded); the design follows it (app.session.state.design_config_for)."""
+        refused mission is never recorded); the design follows it (app.model.state.design_config_for)."""
         state = self.host.state
         check_mission(mission)  # the editor's limits, for uploads and edits alike
         state.check_ticks(mission, state.requested.design.base_period)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Any, Callable, ContextManager, Protocol
 
-from app.session.state import AppState, Settings
+from app.model.state import AppState, Settings
 
 
 class PanelHost(Protocol):

@@ -8,8 +8,8 @@ import math
 import time
 from typing import Any, Callable
 
+from app.model.state import Settings
 from app.session.panel import PanelHost
-from app.session.state import Settings
 from core.errors import InputError
 
 PLAYBACK_SPEEDS = {"1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}

@@ -1,6 +1,6 @@
 """The Robustness tab: a small Monte Carlo of the design on screen, run in the background.
 
-The study (``robustness_study``, run by app.runtime.studies.StudyRunner in its worker process) flies the
+The study (``robustness_study``, run by app.runtime.study_runner.StudyRunner in its worker process) flies the
 current design and mission once per sensor-noise seed through core.studies.campaign.seed_envelope (the
 paper's sensor noise, or the Sensors tab's levels), and returns a small summary: the flown paths
 thinned to every STRIDE-th tick (float32), the per-flight peak and RMS |p_E| and RMS |psi_E|, the
@@ -18,20 +18,21 @@ from typing import Any, Callable
 
 import numpy as np
 
-from app.runtime.studies import PanelStudy, StudyEvent, StudyOwner, StudyPanel, StudyRunner
-from app.server.guard import md_text
+from app.model.state import STRIDE
+from app.runtime.study_runner import StudyEvent, StudyOwner, StudyRunner
+from app.session.study_panel import PanelStudy, StudyPanel
+from app.view.text import md_text
 from core import style
 from core.errors import InputError
 
 NAME = "Monte Carlo"
 SEED_CHOICES = ("8", "16", "32", "64")
-STRIDE = 10  # ticks between drawn path points (0.2 s at the 0.02 s tick)
 BINS = 16
 
 
 def robustness_study(progress: Callable[[float, str], None], settings: Any, seeds: int) -> dict:
     """The study function (in the study worker): ``seeds`` noisy flights of ``settings`` (an
-    app.session.state.Settings: its design, mission and noise levels), summarized for the tab."""
+    app.model.state.Settings: its design, mission and noise levels), summarized for the tab."""
     from core.errors import Cancelled
     from core.flight.simulate import SimSettings
     from core.rotorcraft.design import design_family

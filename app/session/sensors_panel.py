@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from app.model.state import BOX_DECIMALS, LIMITS, NOISE_FIELDS, Settings, box_number, check_range
 from app.session.panel import PanelHost
-from app.session.state import BOX_DECIMALS, LIMITS, NOISE_FIELDS, Settings, box_number, check_range
 from core.errors import InputError
 
 BASE_TICKS = ("0.01", "0.02", "0.04")

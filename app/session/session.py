@@ -6,7 +6,7 @@ Shape:
 - each browser tab gets a :class:`Session` (app.server.dashboard.Dashboard makes them, caps their number and
   frees idle ones); its GUI is the client's own (``client.gui``), its 3-D view ``client.scene``, so
   nothing one visitor does changes another's view;
-- :class:`app.session.state.AppState` holds the session's newest request and its last good result;
+- :class:`app.model.state.AppState` holds the session's newest request and its last good result;
 - one panel per tab (the modules mission_panel, sensors_panel, design_panel, gps_study, analysis_panel,
   compare, robustness and export_panel of app.session) and the status block and playback above the tabs
   (status_panel, playback_panel), each on the interface of app.session.panel: GUI
@@ -24,9 +24,10 @@ import weakref
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator, NamedTuple
 
-from app.runtime.studies import StudyEvent
-from app.server.guard import check_value
-from app.server.memory import arrays_nbytes, give_back
+from app.guard.client_guard import check_value
+from app.guard.memory import arrays_nbytes, give_back
+from app.model.state import Published, Settings, check_mission
+from app.runtime.study_runner import StudyEvent
 from app.session.analysis_panel import PLOT_HEIGHT, AnalysisPanel
 from app.session.compare import ComparePanel, failure_text
 from app.session.design_panel import DesignPanel
@@ -36,7 +37,6 @@ from app.session.mission_panel import MissionPanel
 from app.session.playback_panel import PlaybackPanel
 from app.session.robustness import RobustnessPanel
 from app.session.sensors_panel import SensorsPanel
-from app.session.state import Published, Settings, check_mission
 from app.session.status_panel import StatusPanel
 from app.view.scene import SceneView
 from core.errors import MRTrackError
@@ -65,7 +65,7 @@ class Session:
         app.server.dashboard.Dashboard: its dispatcher, study runner, guard and export folder are shared."""
         self.host, self.client = host, client
         self.export_dir = host.export_dir
-        self.budget_bytes = host.budget.session_bytes  # app.server.budget: this session's share of the memory
+        self.budget_bytes = host.budget.session_bytes  # app.guard.budget: this session's share of the memory
         self.state = host.dispatcher.new_state(settings)
         self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
         # the browser's callbacks and the write-backs of the controls, one at a time (edit, sync_gui), the
@@ -79,11 +79,11 @@ class Session:
         self._publish_lock = threading.Lock()
         self.published_count = 0
         self.closed = False
-        # the last value taken from its browser (app.server.guard's on_accept) or camera move: idle sessions are freed
+        # the last value taken from its browser (app.guard.client_guard's on_accept) or camera move: idle sessions are freed
         self.last_active = time.monotonic()
         self.scene = SceneView(client)
         # one background study at a time across the tabs (GPS-period study, Monte Carlo), and across the
-        # sessions: this session's share of the dashboard's runner (app/runtime/studies.py)
+        # sessions: this session's share of the dashboard's runner (app/runtime/study_runner.py)
         self.studies = host.studies.owner(self._study_event)
         self._build_gui()
         self.sync_gui()
@@ -212,7 +212,7 @@ class Session:
             self.sync_gui()
 
     def arrived(self, handle: Any, value: Any) -> None:
-        """The browser's ``value`` for ``handle`` (checked by app.server.guard), on viser's event loop just
+        """The browser's ``value`` for ``handle`` (checked by app.guard.client_guard), on viser's event loop just
         before viser applies it: kept, numbered in arrival order, until that control's callback runs
         (:meth:`edit`). Only a change viser will call back for is kept: a control with a callback (every
         callback goes through :meth:`edit`), not a button, and a value that differs from the control's
@@ -260,7 +260,7 @@ class Session:
 
     def _put_back(self, entries: list[_Arrived]) -> None:
         """Each control of ``entries`` back at its browser's value, unless the control no longer offers it
-        (its options or range changed since: app.server.guard.check_value)."""
+        (its options or range changed since: app.guard.client_guard.check_value)."""
         with self.writing():
             for e in entries:
                 if e.handle._impl.removed or e.handle.value == e.value or check_value(e.handle, e.value)[1] is not None:
@@ -317,7 +317,7 @@ class Session:
         if ev.kind == "done":
             self._keep_within_budget()
 
-    # -- memory (app.server.memory) ---------------------------------------------------------------
+    # -- memory (app.guard.memory) ---------------------------------------------------------------
     def memory_bytes(self) -> int:
         """The bytes of result arrays this session holds: the current run and its single-rate twin, the
         pinned baseline (thinned), the studies' results (the history holds no runs)."""
@@ -342,7 +342,7 @@ class Session:
             self.robustness.redraw()
             self._note_dropped("Monte Carlo flights dropped", "the tab keeps the numbers only")
         # no heap trim here (it costs ~0.1 s after large frees, on every publish): with the mmap threshold
-        # pinned (app.server.memory), a replaced run's arrays go back to the system as they are freed
+        # pinned (app.guard.memory), a replaced run's arrays go back to the system as they are freed
 
     def _note_dropped(self, title: str, what: str) -> None:
         self.client.add_notification(title, f"this session's results exceed its memory budget of "

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from app.server.guard import md_text
 from app.session.compare import failure_text, level_norm
 from app.view.plot_data import NO_LEGEND, STRIP_SERIES, strip_data
+from app.view.text import md_text
 from core import style
 
 #: marks the status block, for PAGE_CSS
@@ -53,7 +53,7 @@ def tracking_text(snap: Any, position_period: float) -> str:
 
 
 def status_text(pub: Any, snap: Any | None) -> str:
-    """The status line of result ``pub`` (app.session.state.Published); ``snap`` is its app.session.compare.Snapshot (its
+    """The status line of result ``pub`` (app.model.state.Published); ``snap`` is its app.session.compare.Snapshot (its
     metrics), or None while it is not the one the Compare panel holds."""
     s, run, fam = pub.settings, pub.run, pub.family
     d = s.design

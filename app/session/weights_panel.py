@@ -18,14 +18,14 @@ offered waits ZERO_HOLD_S for the rest of the number first (the browser sends ea
 
 Weights are shown in SI units; every noise level, here as on the Sensors tab, in m/s, deg/s, m
 and deg (one unit system: degrees at the edge, radians inside), in the same kind of box
-(:func:`app.session.state.box_number`, :data:`app.session.state.BOX_DECIMALS`), so one level reads as one number
+(:func:`app.model.state.box_number`, :data:`app.model.state.BOX_DECIMALS`), so one level reads as one number
 on both tabs. The advanced section keeps one text box per H2Weights field for a per-channel
 vector, in the same units.
 
-Values from the browser are checked twice: the guard (app/server/guard.py) lets only offered values
+Values from the browser are checked twice: the guard (app/guard/client_guard.py) lets only offered values
 through (a slider's range; a box's 0 to its largest value), and the callbacks here build the
 weights through their own range checks and H2Weights' validation. The arithmetic (the groups, the
-log track, the units, the weights a position or a value gives) is app.session.weight_sliders.
+log track, the units, the weights a position or a value gives) is app.model.weight_sliders.
 """
 
 from __future__ import annotations
@@ -35,9 +35,8 @@ import math
 import threading
 from typing import Any, Callable
 
-from app.server.guard import md_text
-from app.session.state import BOX_DECIMALS
-from app.session.weight_sliders import (
+from app.model.state import BOX_DECIMALS
+from app.model.weight_sliders import (
     GROUPS,
     LOG_STEP,
     UNITS,
@@ -49,6 +48,7 @@ from app.session.weight_sliders import (
     with_value,
     with_vector,
 )
+from app.view.text import md_text
 from core.errors import InputError, fmt
 from core.multirate.structure import H2Weights
 from core.rotorcraft.presets import START_PRESET, load_weights, preset_matching, preset_names

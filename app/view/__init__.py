@@ -6,4 +6,5 @@
 - ``maneuver``       the maneuver GIF (matplotlib)
 - ``export``         sanitized file names, PNG of the view, Fig. 6-8 analogs, run files
 - ``make_mesh``      writes static/helicopter.glb (trimesh)
+- ``text``           md_text: user text as literal text in viser's Markdown
 """

@@ -169,9 +169,9 @@ def view_png(image: np.ndarray, title: str, roles: tuple[str, ...], note: str = 
 
 
 def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
-    """The run export's files (app.session.session_file.save_run) as (name, bytes), written in a temporary
+    """The run export's files (app.model.session_file.save_run) as (name, bytes), written in a temporary
     folder of the export process and read back."""
-    from app.session import session_file
+    from app.model import session_file
 
     with tempfile.TemporaryDirectory(prefix="mrtrack-run-") as tmp:
         return [(p.name, p.read_bytes()) for p in session_file.save_run(Path(tmp), stem, settings, run, single_run)]

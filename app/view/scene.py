@@ -514,7 +514,7 @@ class SceneView:
         """The times of the Monte Carlo flights' samples when ``show_flights`` is given none: app.session.robustness
         keeps every STRIDE-th tick from t = 0 (core.studies.campaign.seed_envelope), and draws its flights only for
         the design and mission on screen, whose ticks the run on screen has; None without a run."""
-        from app.session.robustness import STRIDE
+        from app.model.state import STRIDE
 
         run = self.run
         if run is None or len(run.t) < 2:

@@ -145,7 +145,7 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     dash.wait_published(timeout=20)
     pub = dash.state.published
     set_number(page, "duration [s]", 0)
-    # the box offers LIMITS' range (app/session/state.py, one table for the GUI and the server): 0 s is refused there
+    # the box offers LIMITS' range (app/model/state.py, one table for the GUI and the server): 0 s is refused there
     page.get_by_text(re.compile(r"duration \[s\] = 0(\.0)? is outside the offered range \[0\.1, 600\]")).first.wait_for(
         timeout=10_000)
     time.sleep(0.3)  # deliberate: nothing may be recorded or published after the refusal (no condition to wait on)

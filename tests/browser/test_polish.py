@@ -47,7 +47,7 @@ FIRST_GRID: dict = {}  # the paper-ramp grid of the first result, for the names 
 
 
 def test_every_control_range_is_the_server_limit(dash):
-    from app.session.state import LIMITS, NOISE_FIELDS
+    from app.model.state import LIMITS, NOISE_FIELDS
 
     FIRST_GRID.update(width=dash.scene.grid.width, section=dash.scene.grid.section_size)
 

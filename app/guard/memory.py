@@ -4,7 +4,7 @@ A session holds its current result (the run and, when flown, its single-rate twi
 resolution: the run export writes them), a pinned baseline thinned for drawing
 (app.session.compare.OVERLAY_TICKS), the history's settings and metrics (no runs: a restore flies again)
 and its studies' summaries (the Monte Carlo's thinned paths, the sweep's numbers).
-Its share of the server's memory budget (app.server.budget.MemoryBudget.session_bytes, at most
+Its share of the server's memory budget (app.guard.budget.MemoryBudget.session_bytes, at most
 160 MB: the longest mission core allows, 1800 s at the 0.01 s tick, with its single-rate twin, and room
 for the baseline and the studies) bounds their sum. Past it a session drops its baseline's and then
 its Monte Carlo's arrays, keeping their numbers (app.session). The server's total is at most

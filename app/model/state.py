@@ -19,6 +19,7 @@ from typing import Any
 
 from core.errors import InputError
 from core.flight.mission import MAX_NAME_CHARS, MAX_TICKS, Mission, Segment, builtin_mission, check_ticks
+from core.flight.simulate import SimSettings
 from core.limits import SAMPLING
 from core.rotorcraft.design import NOISE_STD
 
@@ -42,6 +43,9 @@ LIMITS = {
     "noise p [m]": (0.0, 10.0),
     "noise lambda [deg]": (0.0, 10.0),
 }
+
+#: ticks between the drawn points of the Monte Carlo's flights (0.2 s at the 0.02 s tick)
+STRIDE = 10
 
 #: what a user reads for a LIMITS key (its GUI label, without the unit); keys not listed are shown as they are
 SHOWN_NAMES = {
@@ -92,7 +96,7 @@ def check_alpha(mission: Mission, alpha_grid_deg: tuple[float, ...]) -> Mission:
     return mission
 
 
-#: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.session.state.LIMITS[key]),
+#: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.model.state.LIMITS[key]),
 #: label, step, hint
 SEGMENT_FIELDS = (
     ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
@@ -191,6 +195,11 @@ class Settings:
         # the single-rate twin flown from the start: the first view shows what the slower GPS costs
         return cls(m, design_config_for(m, weights=load_weights(START_PRESET)), single_rate=True)
 
+    @property
+    def sim(self) -> SimSettings:
+        """The flight options of this request as core takes them (the noise switch, seed and levels)."""
+        return SimSettings(noise=self.noise, seed=self.seed, noise_std=self.noise_std)
+
     def single_rate_design(self) -> Any:
         """The comparison design: every channel, position included, sampled at the base tick."""
         return self.design.single_rate()
@@ -224,7 +233,7 @@ class AppState:
     progress_text: str = ""
     last_error: str | None = None
     requested_at: float = 0.0  # time.monotonic() of the newest request: the dispatcher serves the oldest first
-    max_ticks: int = MAX_TICKS  # the most base ticks of one flight on this server (app.server.budget)
+    max_ticks: int = MAX_TICKS  # the most base ticks of one flight on this server (app.guard.budget)
     cond: threading.Condition = field(default_factory=threading.Condition, repr=False)
 
     def check_ticks(self, mission: Mission, base_period: float) -> int:

@@ -41,7 +41,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from app.session.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, design_config_for, segment_fields
+from app.model.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, design_config_for, segment_fields
 from core.errors import InputError, fmt
 from core.flight.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
 from core.rotorcraft.presets import weights_from_toml, weights_to_toml

@@ -7,7 +7,7 @@ kernel kills the container. So the server starts from one budget [bytes] and div
   process, at what they were measured to hold (:data:`PROCESS_BYTES`);
 - the websocket messages: every connection may send one message of at most :data:`MESSAGE_BYTES`
   at a time (viser's own limit is 50 MB), the one render reply being awaited at most
-  ``app.server.guard.MAX_RENDER_BYTES``; at most :attr:`MemoryBudget.max_connections` connections;
+  ``app.guard.client_guard.MAX_RENDER_BYTES``; at most :attr:`MemoryBudget.max_connections` connections;
 - the design cache, when it lives on a tmpfs (a container's ``--tmpfs /tmp``, which the kernel charges
   to the container's memory): its bound, ``MRTRACK_CACHE_MB``, is cut to :data:`CACHE_SHARE` of the budget;
 - the sessions: what is left, less :data:`MARGIN`, shared by ``max_sessions`` sessions and, per
@@ -138,7 +138,7 @@ class MemoryBudget:
 
     @property
     def render_bytes(self) -> int:
-        from app.server.guard import MAX_RENDER_BYTES
+        from app.guard.client_guard import MAX_RENDER_BYTES
 
         return MAX_RENDER_BYTES
 

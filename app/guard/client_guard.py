@@ -31,7 +31,7 @@ Both scopes are guarded: the server's GUI, and each browser's own GUI (viser's
 updates are looked up in its own GUI only, so it cannot reach another browser's
 controls, whatever uuid it sends.
 
-:func:`md_text` escapes text for viser's Markdown, which renders raw HTML.
+(:func:`app.view.text.md_text` escapes text for viser's Markdown, which renders raw HTML.)
 """
 
 from __future__ import annotations
@@ -47,14 +47,14 @@ import viser
 from viser import _gui_handles as gh
 from viser import _messages as msgs
 
-from app.server.websocket_limits import allow_render
+from app.guard.websocket_limits import allow_render
 from core.errors import InputError, fmt
 
 #: client-to-server message types the dashboard serves (all else is unregistered)
 KEEP = (msgs.GuiUpdateMessage, msgs.FileTransferStartUpload, msgs.FileTransferPart)
 MAX_TEXT_CHARS = 1000
 MAX_UPLOADS_PER_CLIENT = 2
-#: the largest render reply taken (a PNG of the largest PNG export, app.session.state.LIMITS["png_px"], is far smaller)
+#: the largest render reply taken (a PNG of the largest PNG export, app.model.state.LIMITS["png_px"], is far smaller)
 MAX_RENDER_BYTES = 32_000_000
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: the render reply's message around its PNG (msgpack framing, the request id)
@@ -69,19 +69,6 @@ def png_size(payload: Any) -> tuple[int, int] | None:
     return int.from_bytes(payload[16:20], "big"), int.from_bytes(payload[20:24], "big")
 #: refusal notifications per client and window: a flood of bad messages is recorded, not echoed
 NOTIFY_BURST, NOTIFY_WINDOW_S = 20, 10.0
-
-
-def md_text(text: object) -> str:
-    """``text`` as literal text inside viser Markdown (which renders HTML): every character that
-    is not a letter, a digit or a space becomes a numeric character reference, so no tag, no
-    entity, no Markdown syntax (emphasis, links, tables) can form. Control characters are dropped."""
-    out = []
-    for c in str(text):
-        if c.isalnum() and c.isascii() or c == " ":
-            out.append(c)
-        elif c.isprintable():
-            out.append(f"&#{ord(c)};")
-    return "".join(out)
 
 
 def _num(x: float) -> str:

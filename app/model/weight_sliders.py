@@ -5,7 +5,7 @@ track, the units shown, and the weights a slider position, a typed value or a pe
 position is log10 of the value on a grid of LOG_STEP, in the shown unit (:data:`SHOWN_FACTOR`: SI,
 degrees for angles); :func:`with_slider` and :func:`with_value` give the weights and refuse what the
 control does not offer, naming the value and the range. The dashboard's worker uses the same functions
-to design ahead the next step of a slider (app.session.neighbours), so both build equal designs.
+to design ahead the next step of a slider (app.model.neighbours), so both build equal designs.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from app.session.state import box_number
+from app.model.state import box_number
 from core.errors import InputError, fmt
 from core.multirate.structure import H2Weights
 from core.rotorcraft.presets import CHANNELS, WEIGHT_RANGES

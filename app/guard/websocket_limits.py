@@ -7,13 +7,13 @@ ours ran (websockets assembles a message whole before handing it on). viser has 
 so :func:`install` wraps that ``serve`` (looked up by viser at the call, once per server) before the
 dashboard makes its ViserServer:
 
-- ``max_size``: a browser's message is at most ``max_message_bytes`` (app.server.budget.MESSAGE_BYTES);
+- ``max_size``: a browser's message is at most ``max_message_bytes`` (app.guard.budget.MESSAGE_BYTES);
   a larger one closes that connection with code 1009 ("message too big") as it arrives, before it
   is kept. ``max_queue``: at most :data:`MAX_QUEUE` messages wait per connection;
 - a websocket upgrade past ``max_connections`` open connections is answered with HTTP 503 and a
   line that says why (plain page loads are not counted);
 - :func:`allow_render` raises one connection's limit to the render reply's size while the server
-  waits for that reply (app.server.guard.ClientGuard.expect_render), and puts it back after.
+  waits for that reply (app.guard.client_guard.ClientGuard.expect_render), and puts it back after.
   websockets reads a frame's limit when the frame's first bytes arrive, so the raise holds for the
   reply, which the browser sends only after the server asked for it.
 """

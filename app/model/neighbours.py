@@ -13,7 +13,7 @@ a slider would ask for, so that such a step flies a design already made. Which s
 
 Each design here equals, field for field, the one the control's callback builds for that step
 (the same functions and rounding: app.session.sensors_panel.position_period_of,
-app.session.weight_sliders.with_slider), so the worker's cache, keyed by the design, finds it.
+app.model.weight_sliders.with_slider), so the worker's cache, keyed by the design, finds it.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import functools
 import math
 from typing import Any
 
-from app.session.state import (
+from app.model.state import (
     LIMITS,
     SEGMENT_FIELDS,
     check_alpha,
@@ -33,7 +33,7 @@ from app.session.state import (
     segment_from_fields,
     shown_segment_fields,
 )
-from app.session.weight_sliders import GROUPS, LOG_STEP, WeightSlider, slider_exponent, with_slider
+from app.model.weight_sliders import GROUPS, LOG_STEP, WeightSlider, slider_exponent, with_slider
 from core.errors import InputError
 from core.flight.mission import check_ticks
 
@@ -104,7 +104,7 @@ def design_neighbours(design: Any, previous: Any = None) -> tuple[Any, ...]:
     return gps_neighbours(design) + weight_neighbours(design, previous)
 
 
-#: the mission segment boxes: key -> the box's step (app.session.state.SEGMENT_FIELDS)
+#: the mission segment boxes: key -> the box's step (app.model.state.SEGMENT_FIELDS)
 SEGMENT_STEPS: dict[str, float] = {key: step for key, _label, step, _hint in SEGMENT_FIELDS}
 
 
@@ -134,8 +134,8 @@ def moved_field(mission: Any, previous: Any) -> tuple[int, str] | None:
 def mission_neighbours(mission: Any, previous: Any, design: Any) -> tuple[Any, ...]:
     """The missions one box step either side of the segment box stepped from ``previous`` to ``mission``
     (:func:`moved_field`), built as app.session.mission_panel's callback builds them, that ``design`` flies
-    unchanged (the design does not follow them elsewhere: app.session.state.design_config_for) and that the
-    panel would accept (its checks: app.session.state.check_mission, check_alpha and the base tick); () when
+    unchanged (the design does not follow them elsewhere: app.model.state.design_config_for) and that the
+    panel would accept (its checks: app.model.state.check_mission, check_alpha and the base tick); () when
     no single box moved."""
     moved = moved_field(mission, previous)
     if moved is None:

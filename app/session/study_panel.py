@@ -1,0 +1,73 @@
+"""What the study panels (app.session.gps_study, app.session.robustness) share: which study a panel shows,
+submitting with a "queued" status, and showing the progress and the end of the panel's own study."""
+
+from __future__ import annotations
+
+import threading
+from typing import Any, Callable
+
+import numpy as np
+
+from app.runtime.study_runner import StudyEvent
+from app.view.text import md_text
+
+__all__ = ["PanelStudy", "StudyPanel"]
+
+
+class PanelStudy:
+    """Which study a panel shows. Its id is known once ``submit`` returns, but the runner's thread may
+    report on it first (a "waiting" report): such a report is kept and handed back by
+    :meth:`submitted`, so the panel shows it after its own "queued" text, not before."""
+
+    def __init__(self) -> None:
+        self.study_id = 0
+        self._early: StudyEvent | None = None
+        self._lock = threading.Lock()  # a leaf lock: nothing is called while it is held
+
+    def submitted(self, study_id: int) -> StudyEvent | None:
+        """``study_id`` is the panel's study now; returns its report that came before, if any."""
+        with self._lock:
+            self.study_id = study_id
+            early, self._early = self._early, None
+        return early if early is not None and early.study_id == study_id else None
+
+    def mine(self, ev: StudyEvent) -> bool:
+        """True when ``ev`` is of the panel's study; a newer study's report is kept for :meth:`submitted`."""
+        with self._lock:
+            if ev.study_id == self.study_id:
+                return True
+            if ev.study_id > self.study_id:
+                self._early = ev
+            return False
+
+
+class StudyPanel:
+    """What the study panels (app.session.gps_study, app.session.robustness) share: submitting with a "queued" status
+    and showing progress and the end of their own study. A panel has ``runner``, ``progress``,
+    ``status_md``, ``cancel``, ``study_id``, ``state`` and ``_shown`` (a PanelStudy)."""
+
+    def _submit(self, queued: str, name: str, fn: Callable[..., Any], **kwargs: Any) -> int:
+        self.state = "running"
+        self.cancel.disabled = False
+        self.progress.value, self.progress.visible = 0.0, True
+        self.status_md.content = queued  # before the submit: the runner's reports come after it
+        sid = self.runner.submit(name, fn, **kwargs)
+        self.study_id = sid
+        early = self._shown.submitted(sid)
+        if early is not None:  # the runner reported before submit returned (e.g. "waiting ...")
+            self.on_event(early)
+        return sid
+
+    def _ended(self, ev: StudyEvent) -> bool:
+        """Show ``ev`` when it is a progress report of the panel's study; True when it ends that study
+        (the controls are reset and ``state`` set: the panel then shows the end)."""
+        if not self._shown.mine(ev):
+            return False  # an older study's report or end (the newer one is on screen), or one not yet ours
+        if ev.kind == "progress":
+            self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
+            self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
+            return False
+        self.progress.visible = False
+        self.cancel.disabled = True
+        self.state = ev.kind
+        return True

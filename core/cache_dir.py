@@ -1,7 +1,7 @@
 """The folder of core's disk caches, ``$MRTRACK_CACHE`` (default ``~/.cache/mrtrack``), and its seed.
 
 Two caches live there: the compiled kernels (``numba/<fingerprint>/``, core.jit) and the design
-families (``family-<key>.npz`` and ``.json``, core.rotorcraft.design). Both are written by the process
+families (``family-<key>.npz`` and ``.json``, core.rotorcraft.design_cache). Both are written by the process
 that needs them, so the folder must be writable: numba refuses a cache folder it cannot write to
 ("cannot cache function ...: no locator available").
 

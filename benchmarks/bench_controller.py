@@ -72,7 +72,7 @@ BASELINE_FLIGHT = textwrap.dedent("""
 def _numba_replay():
     import numba
 
-    from core.multirate.scheduling import eq23_hold, eq23_update
+    from core.multirate.gain_scheduling import eq23_hold, eq23_update
     from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
 
     @numba.njit(nogil=True)
@@ -148,7 +148,7 @@ def main() -> int:
     from core.codegen.replay import recorded_inputs, write_step_input
     from core.flight.mission import load_mission
     from core.flight.simulate import SimSettings, simulate
-    from core.multirate.scheduling import GainScheduledController
+    from core.multirate.gain_scheduling import GainScheduledController
     from core.rotorcraft.design import design_for
     from core.rotorcraft.presets import load_weights
 

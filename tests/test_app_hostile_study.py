@@ -67,7 +67,7 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
            ("design noise p [m]", 11.0, "11.0 is outside the offered range [0, 10]"),
            ("theta_1c weight [1/rad]", math.inf, "inf is not a finite number"),
            ("weight preset", "/etc/passwd", f"is not one of the offered options ({', '.join(preset_names())})"),
-           ("weight preset", "../core/rotorcraft/presets/default.toml", "is not one of the offered options"),
+           ("weight preset", "../core/rotorcraft/weight_presets/default.toml", "is not one of the offered options"),
            ("study seeds", "1000", "is not one of the offered options (1, 3, 5)"),
            ("restore result", "#999", "is not one of the offered options"),
            ("pin as baseline", "yes", "a button click is true"),

@@ -32,10 +32,10 @@ from core.rotorcraft.presets import load_weights
 def _changed() -> Settings:
     s = Settings.initial()
     m = builtin_mission("paper-helix")
-    from app.model.state import design_config_for
+    from app.model.state import config_following
 
     w = dataclasses.replace(s.design.weights, input_rate=(100.0, 200.0, 300.0, 400.0))
-    d = design_config_for(m, s.design, position_period=0.2, base_period=0.04, weights=w,
+    d = config_following(m, s.design, position_period=0.2, base_period=0.04, weights=w,
                           alpha_grid_deg=(-30.0, 0.0, 30.0))
     return dataclasses.replace(s, mission=m, design=d, noise=True, seed=7, single_rate=True,
                                noise_std=(0.05, math.radians(0.6), 0.2, math.radians(1.0)))

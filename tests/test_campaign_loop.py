@@ -10,7 +10,7 @@ from core.errors import InputError
 from core.flight.mission import load_mission
 from core.flight.simulate import SimSettings, _Loop, _noise_std, simulate
 from core.flight.turbulence import Dryden, dryden_correlation, dryden_covariance
-from core.multirate.scheduling import GainScheduledController
+from core.multirate.gain_scheduling import GainScheduledController
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, design_for
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error

@@ -149,7 +149,7 @@ def test_core_infrastructure_imports_no_layer():
 
 
 def test_the_rotorcraft_layer_takes_from_flight_only_the_mission():
-    """The helicopter and its design family sit below the flight: design_for and design_config_for read a
+    """The helicopter and its design family sit below the flight: design_for and DesignConfig.for_mission read a
     Mission (a description of the path, in core.flight.mission), and nothing else of the flight layer."""
     up = _imports_from({"rotorcraft"}, {"flight"})
     assert {t for _, t in up} <= {"core.flight.mission"}, up

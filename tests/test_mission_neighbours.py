@@ -75,12 +75,12 @@ def test_a_step_past_the_box_limit_is_left_out(start):
 def test_a_step_the_design_would_follow_is_left_out(start):
     """A step of a segment's speed changes no design (the design speed is the mission's own field); the flights
     ahead are of the design on screen, so every neighbour must keep it."""
-    from app.model.state import design_config_for
+    from app.model.state import config_following
 
     m0, design = start
     m1 = _stepped(m0, 1, "speed", 0.1)
     for n in mission_neighbours(m1, m0, design):
-        assert design_config_for(n, design) == design
+        assert config_following(n, design) == design
 
 
 @pytest.mark.e2e

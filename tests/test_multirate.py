@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
-from core.multirate.schedule import Schedule
+from core.multirate.sampling import Schedule
 from core.multirate.structure import H2Weights, augmented_plant, differentiator, h2_plant, integrator, local_controller, zoh
 from core.multirate.theorem import theorem_iii3
 from core.periodic.systems import PeriodicSS, is_detectable, is_stabilizable, series
@@ -491,7 +491,7 @@ def test_single_rate_local_controller_is_the_velocity_implementation():
 
 
 def test_a_pattern_period_beyond_the_bound_is_refused_by_name():
-    from core.multirate.schedule import MAX_PERIOD_TICKS
+    from core.multirate.sampling import MAX_PERIOD_TICKS
 
     # co-prime periods of 9973 and 10007 ticks: h = 99,799,811 (5.6 GB of patterns before the bound)
     with pytest.raises(InputError, match=r"h = lcm = 99799811 ticks; the limit is 10000"):

@@ -14,7 +14,7 @@ import pytest
 
 from core.errors import SynthesisError
 from core.multirate.local_design import design_local, table1_sweep
-from core.multirate.schedule import Schedule
+from core.multirate.sampling import Schedule
 from core.multirate.structure import H2Weights, zoh
 from core.periodic.systems import PeriodicSS, h2norm, lft
 from core.rotorcraft.paper import paper_schedule

@@ -15,7 +15,7 @@ def test_shipped_presets_load_and_every_one_says_where_it_comes_from():
     assert names[0] == "default" and "paper-calibrated" in names
     from importlib import resources
     for name in names:
-        text = (resources.files("core.rotorcraft") / "presets" / f"{name}.toml").read_text()
+        text = (resources.files("core.rotorcraft") / "weight_presets" / f"{name}.toml").read_text()
         assert text.lstrip().startswith("#"), f"preset {name} has no comment saying where it comes from"
         w = load_weights(name)
         assert isinstance(w, H2Weights)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from core.errors import InputError
-from core.multirate.schedule import Schedule
-from core.multirate.scheduling import GainScheduledController, fit_quadratic
+from core.multirate.gain_scheduling import GainScheduledController, fit_quadratic
+from core.multirate.sampling import Schedule
 from core.multirate.structure import local_controller
 from core.periodic.systems import PeriodicSS
 from core.rotorcraft.design import DesignConfig, dense_check, design_family

@@ -18,7 +18,7 @@ import pytest
 from core.errors import InputError
 from core.flight.mission import load_mission
 from core.flight.simulate import simulate
-from core.multirate.scheduling import VelocityImplementationController
+from core.multirate.gain_scheduling import VelocityImplementationController
 from core.rotorcraft.design import design_for
 from core.studies.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 

@@ -16,12 +16,12 @@ def run_export_controller(args: argparse.Namespace) -> int:
     from core.codegen.build import STRICT_FLAGS, check_compiles, find_compiler
     from core.flight.mission import check_ticks, load_mission
     from core.report.progress import terminal_progress
-    from core.rotorcraft.design import design_config_for, design_family
+    from core.rotorcraft.design import DesignConfig, design_family
 
     mission = load_mission(args.mission)
     check_ticks(mission, args.base_period)
     weights = weights_of(args)
-    config = design_config_for(mission, "multi", args.position_period, weights, args.base_period)
+    config = DesignConfig.for_mission(mission, "multi", args.position_period, weights, args.base_period)
     check_exportable(config)  # before the design: a schedule the export cannot represent
     check_json(args)
     if not args.no_compile:

@@ -28,7 +28,7 @@ from app.model.state import (
     SEGMENT_FIELDS,
     check_alpha,
     check_mission,
-    design_config_for,
+    config_following,
     edited_name,
     segment_from_fields,
     shown_segment_fields,
@@ -134,7 +134,7 @@ def moved_field(mission: Any, previous: Any) -> tuple[int, str] | None:
 def mission_neighbours(mission: Any, previous: Any, design: Any) -> tuple[Any, ...]:
     """The missions one box step either side of the segment box stepped from ``previous`` to ``mission``
     (:func:`moved_field`), built as app.session.mission_panel's callback builds them, that ``design`` flies
-    unchanged (the design does not follow them elsewhere: app.model.state.design_config_for) and that the
+    unchanged (the design does not follow them elsewhere: app.model.state.config_following) and that the
     panel would accept (its checks: app.model.state.check_mission, check_alpha and the base tick); () when
     no single box moved."""
     moved = moved_field(mission, previous)
@@ -154,6 +154,6 @@ def mission_neighbours(mission: Any, previous: Any, design: Any) -> tuple[Any, .
             check_alpha(near, design.alpha_grid_deg)
         except InputError:  # past the box's limits, or a mission the panel refuses
             continue
-        if near != mission and design_config_for(near, design) == design:
+        if near != mission and config_following(near, design) == design:
             out.append(near)
     return tuple(out)

@@ -41,7 +41,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from app.model.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, design_config_for, segment_fields
+from app.model.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, config_following, segment_fields
 from core.errors import InputError, fmt
 from core.flight.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
 from core.rotorcraft.presets import weights_from_toml, weights_to_toml
@@ -193,7 +193,7 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
         check_ticks(mission, tick)
     except InputError as exc:
         raise InputError(f"session file {source}: {exc}") from None
-    config = design_config_for(mission, d, base_period=tick, position_period=round(k * tick, 12), weights=weights,
+    config = config_following(mission, d, base_period=tick, position_period=round(k * tick, 12), weights=weights,
                                alpha_grid_deg=tuple(sorted({float(a) for a in grid})))
     return dataclasses.replace(base, mission=mission, design=config, noise=noise, seed=int(seed),
                                noise_std=tuple(levels), single_rate=single)

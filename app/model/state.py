@@ -164,8 +164,11 @@ def shown_segment_fields(s: Segment) -> dict[str, Any]:
     return {k: (v if k == "kind" else round(v, 6)) for k, v in segment_fields(s).items()}
 
 
-def design_config_for(mission: Mission, base: Any | None = None, **changes: Any) -> Any:
-    """The DesignConfig for ``mission``: ``base`` (or the defaults) with the mission's design point and ``changes``."""
+def config_following(mission: Mission, base: Any | None = None, **changes: Any) -> Any:
+    """The design following a mission edit: ``base`` (a DesignConfig, or the defaults), every field kept, with
+    its design point (speed, yaw rate, psi_ct) moved to ``mission``'s and ``changes`` applied. Unlike
+    core.rotorcraft.family.DesignConfig.for_mission, which builds a fresh configuration from sensors, periods
+    and weights, this keeps what the session chose (weights, periods, grid) and moves only the trim point."""
     from core.rotorcraft.design import DesignConfig
 
     point = {"speed": float(mission.design_speed), "yaw_rate": float(mission.design_yaw_rate),
@@ -193,7 +196,7 @@ class Settings:
 
         m = builtin_mission(mission_name)
         # the single-rate twin flown from the start: the first view shows what the slower GPS costs
-        return cls(m, design_config_for(m, weights=load_weights(START_PRESET)), single_rate=True)
+        return cls(m, config_following(m, weights=load_weights(START_PRESET)), single_rate=True)
 
     @property
     def sim(self) -> SimSettings:

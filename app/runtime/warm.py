@@ -14,7 +14,7 @@ import numpy as np
 
 from core.flight.mission import Mission, load_mission
 from core.flight.simulate import SimSettings, simulate
-from core.multirate.scheduling import GainScheduledController
+from core.multirate.gain_scheduling import GainScheduledController
 from core.rotorcraft import error_space as es
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import DesignConfig, design_family, design_for

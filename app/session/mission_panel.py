@@ -15,7 +15,7 @@ from app.model.state import (
     check_alpha,
     check_mission,
     check_range,
-    design_config_for,
+    config_following,
     edited_name,
     segment_fields,
     segment_from_fields,
@@ -114,14 +114,14 @@ class MissionPanel:
 
     def set_mission(self, mission: Mission, keep_segment: bool = False) -> None:
         """Request ``mission`` (checked against the editor's limits, the base tick and the alpha grid: a
-        refused mission is never recorded); the design follows it (app.model.state.design_config_for)."""
+        refused mission is never recorded); the design follows it (app.model.state.config_following)."""
         state = self.host.state
         check_mission(mission)  # the editor's limits, for uploads and edits alike
         state.check_ticks(mission, state.requested.design.base_period)
         check_alpha(mission, state.requested.design.alpha_grid_deg)
         with state.cond:
             s = state.requested
-            state.request(dataclasses.replace(s, mission=mission, design=design_config_for(mission, s.design)))
+            state.request(dataclasses.replace(s, mission=mission, design=config_following(mission, s.design)))
         if not keep_segment:
             self.segment = 0
         self.host.sync_gui()

@@ -74,7 +74,7 @@ class WeightsPanel:
         self._current, self._apply = current, apply
         names = preset_names()
         self.preset = gui.add_dropdown("weight preset", names, initial_value=START_PRESET if START_PRESET in names
-                                       else names[0], hint="shipped presets (core/rotorcraft/presets)")
+                                       else names[0], hint="shipped presets (core/rotorcraft/weight_presets)")
         self.preset.on_update(lambda e: edit(e, self.load_preset))
         self.preset_md = gui.add_markdown("")  # which weights are in use: a preset's, or a preset's edited
         self.reset = gui.add_button("reset weights", hint="back to the selected preset")

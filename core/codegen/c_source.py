@@ -8,8 +8,8 @@ C controller and core.flight.loop.fly's Eq. 23 step give the same numbers:
 - :func:`core.rotorcraft.kinematics.wrap_pi` -> ``wrap_pi``
 - :func:`core.rotorcraft.error_space.roll_pitch` and ``gamma_from_error`` (Eq. 28) ->
   ``roll_pitch``, ``mrtrack_scheduling_variable``
-- :func:`core.multirate.scheduling.eq23_hold` (Eq. 23.5) -> ``eq23_hold``
-- :func:`core.multirate.scheduling.eq23_update` and ``quadratic_apply`` (Eq. 23.1-23.3) -> ``eq23_update``
+- :func:`core.multirate.gain_scheduling.eq23_hold` (Eq. 23.5) -> ``eq23_hold``
+- :func:`core.multirate.gain_scheduling.eq23_update` and ``quadratic_apply`` (Eq. 23.1-23.3) -> ``eq23_update``
 - the tick of core.flight.loop.fly (the outage substitution, e = C_er y_m, the bumpless start, the clip
   of alpha) -> ``mrtrack_step_error``
 - :meth:`core.rotorcraft.trajectory.TrimmingTrajectory.p_C` / ``lambda_C`` and

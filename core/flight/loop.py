@@ -14,7 +14,7 @@ packs the result. At tick k:
    controller keeps its last position sample (see :func:`fly`);
 5. Eq. 23: hold (23.5), alpha_k = gamma of Eq. 28 from the held outputs (23.4; a
    non-invertible attitude error ends the run as diverged), C_K, differentiator and
-   integrator (23.1-23.3, core.multirate.scheduling.eq23_update), u_k clipped to the limits; or, with an
+   integrator (23.1-23.3, core.multirate.gain_scheduling.eq23_update), u_k clipped to the limits; or, with an
    exported C controller (core.codegen), its step in place of all of 5 (see :func:`fly`);
 6. divergence (|p - p_C| > diverge_m) and the leaky saturation count;
 7. the truth model integrated over the tick with u_k held (ZOH, Eq. 5) by RK4
@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from core.jit import call_c_step, jit
-from core.multirate.scheduling import eq23_hold, eq23_update
+from core.multirate.gain_scheduling import eq23_hold, eq23_update
 from core.rotorcraft import model as mdl
 from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
 from core.rotorcraft.kinematics import rot_zyx

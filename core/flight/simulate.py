@@ -2,7 +2,7 @@
 
 The truth model (core.rotorcraft.model: flapping, rotor speed and
 governor, optionally servos) flies a mission under the gain-scheduled Eq. 23
-controller (core.multirate.scheduling.GainScheduledController) built from a design family.
+controller (core.multirate.gain_scheduling.GainScheduledController) built from a design family.
 
 Timing: the controller runs at the base tick t_s. Between ticks the inputs
 are held (ZOH, Eq. 5) and the truth model is integrated by the classical
@@ -52,7 +52,7 @@ from core.errors import Cancelled, InputError
 from core.flight import loop as flight
 from core.flight.mission import Mission, check_ticks
 from core.flight.turbulence import Dryden
-from core.multirate.scheduling import GainScheduledController
+from core.multirate.gain_scheduling import GainScheduledController
 from core.rotorcraft import model as mdl
 from core.rotorcraft.design import NOISE_STD, DesignFamily
 from core.rotorcraft.error_space import regulated_output_matrix

@@ -16,7 +16,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from core.errors import InputError, SynthesisError
-from core.multirate.schedule import Schedule
+from core.multirate.sampling import Schedule
 from core.multirate.structure import H2Weights, h2_plant, local_controller, zoh
 from core.multirate.theorem import TheoremReport, theorem_iii3s
 from core.periodic.h2 import H2Result, h2syns

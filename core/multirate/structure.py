@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from core.errors import InputError
-from core.multirate.schedule import Schedule
+from core.multirate.sampling import Schedule
 from core.periodic.systems import PeriodicSS
 
 __all__ = ["H2Weights", "zoh", "integrator", "differentiator", "augmented_plant", "h2_plant", "local_controller"]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.multirate.schedule import Schedule
+from core.multirate.sampling import Schedule
 from core.multirate.structure import _plant_sizes
 from core.periodic.systems import _pbh_failures_many
 

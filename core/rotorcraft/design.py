@@ -4,7 +4,7 @@ At each grid point alpha_0 = gamma_0 of the flight-path angle (the other
 trim parameters phi_0 = (V_C, psidot_C, psi_CT) fixed): trim, error
 Jacobians A_e, B_e (Eq. 31), ZOH at t_s (Eq. 16), the H2 plant on G_a
 (Eq. 17), Theorem III.3, h2syn, and C_K. Then every C_K matrix entry is
-fitted per tick by a quadratic in alpha (Sec. V.D; core.multirate.scheduling).
+fitted per tick by a quadratic in alpha (Sec. V.D; core.multirate.gain_scheduling).
 
 The records DesignConfig and DesignFamily are in core.rotorcraft.family; the family
 is cached on disk by a hash of its configuration (core.rotorcraft.design_cache), so a
@@ -20,9 +20,9 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
-from core.errors import InputError, MRTrackError, SynthesisError
+from core.errors import MRTrackError, SynthesisError
+from core.multirate.gain_scheduling import fit_quadratic
 from core.multirate.local_design import design_locals, table1_sweep
-from core.multirate.scheduling import fit_quadratic
 from core.multirate.structure import H2Weights, zoh
 from core.periodic.riccati import batch_size
 from core.periodic.systems import PeriodicSS, lft
@@ -42,7 +42,7 @@ from core.rotorcraft.trim import Trim, trim
 if TYPE_CHECKING:
     from core.flight.mission import Mission
 
-__all__ = ["DesignConfig", "DesignFamily", "cached_family", "design_family", "design_for", "design_config_for", "dense_check",
+__all__ = ["DesignConfig", "DesignFamily", "cached_family", "design_family", "design_for", "dense_check",
            "frozen_closed_loops", "linearize", "table1",
            "DEFAULT_WEIGHTS", "PAPER_ALPHA_GRID_DEG", "evict_cache"]
 
@@ -159,24 +159,12 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
     return fam
 
 
-def design_config_for(mission: Mission, sensors: str = "multi", position_period: float = 0.4,
-                      weights: H2Weights | None = None, base_period: float = 0.02) -> DesignConfig:
-    """The configuration :func:`design_for` designs (checked on construction, nothing designed)."""
-    cfg = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
-                       position_period=position_period, base_period=base_period,
-                       **({} if weights is None else {"weights": weights}))
-    if sensors == "single":
-        cfg = cfg.single_rate()
-    elif sensors != "multi":
-        raise InputError(f"sensors = {sensors!r} must be 'multi' or 'single'")
-    return cfg
-
-
 def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
                weights: H2Weights | None = None, base_period: float = 0.02) -> DesignFamily:
     """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
     the GPS period [s], the H2 weights (default: DesignConfig's) and the base tick [s]."""
-    return design_family(design_config_for(mission, sensors, position_period, weights, base_period), progress=progress)
+    config = DesignConfig.for_mission(mission, sensors, position_period, weights, base_period)
+    return design_family(config, progress=progress)
 
 
 def frozen_closed_loops(design: DesignFamily, alphas, model: str = "design") -> list[PeriodicSS]:

@@ -24,7 +24,7 @@ from typing import Callable
 import numpy as np
 
 from core.cache_dir import cache_root, megabytes_from_env
-from core.multirate.scheduling import QuadraticFamily
+from core.multirate.gain_scheduling import QuadraticFamily
 from core.multirate.structure import H2Weights
 from core.periodic.systems import PeriodicSS
 from core.rotorcraft.family import DesignConfig, DesignFamily

@@ -5,7 +5,7 @@ together with every source file of core (:func:`_code_fingerprint`), so that a f
 code (another model, another synthesis) is never loaded. DesignFamily is the result of
 core.rotorcraft.design.design_family: per grid point alpha_0 = gamma_0 of the flight-path angle the trim,
 the local controller C_K (h2syn's observer form, y^A -> y^C) and the closed-loop H2 norm (Eq. 33), and the
-per-tick quadratic fit of every C_K entry in alpha (Sec. V.D; core.multirate.scheduling). Both are plain
+per-tick quadratic fit of every C_K entry in alpha (Sec. V.D; core.multirate.gain_scheduling). Both are plain
 frozen dataclasses of numbers and arrays: picklable, and rebuilt field by field from the disk cache.
 """
 
@@ -17,25 +17,29 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from core.errors import InputError, check_finite
 from core.limits import check_grid_points, check_sampling
-from core.multirate.schedule import Schedule
-from core.multirate.scheduling import QuadraticFamily
+from core.multirate.gain_scheduling import QuadraticFamily
+from core.multirate.sampling import Schedule
 from core.multirate.structure import H2Weights, local_controller
 from core.periodic.systems import PeriodicSS
 from core.rotorcraft.paper import paper_schedule
 from core.rotorcraft.presets import load_weights
 from core.rotorcraft.trim import Trim, trim
 
+if TYPE_CHECKING:
+    from core.flight.mission import Mission
+
 __all__ = ["DesignConfig", "DesignFamily", "DEFAULT_WEIGHTS", "PAPER_ALPHA_GRID_DEG"]
 
 
 #: Weights of the H2 design plant (core.multirate.structure.h2_plant) in the error space
 #: x_e = [v_e, omega_e, p_e, lambda_e]: the shipped "default" preset
-#: (core/rotorcraft/presets/default.toml says where it comes from).
+#: (core/rotorcraft/weight_presets/default.toml says where it comes from).
 DEFAULT_WEIGHTS = load_weights("default")
 
 PAPER_ALPHA_GRID_DEG = tuple(float(a) for a in range(-50, 51, 10))
@@ -77,8 +81,25 @@ class DesignConfig:
             raise InputError(f"DesignConfig: weights must be H2Weights, got {type(self.weights).__name__}")
         _ = self.schedule  # validates the periods (multiple of the tick, positive) with the schedule's own message
 
+    @classmethod
+    def for_mission(cls, mission: Mission, sensors: str = "multi", position_period: float = 0.4,
+                    weights: H2Weights | None = None, base_period: float = 0.02) -> DesignConfig:
+        """The configuration a mission is designed with (core.rotorcraft.design.design_for designs it):
+        phi_0 from the mission's design point, ``sensors`` ``"multi"`` (the GPS every ``position_period``
+        seconds) or ``"single"`` (every output at the base tick), the H2 weights (default:
+        DEFAULT_WEIGHTS) and the base tick ``base_period`` [s]. Checked on construction, nothing designed."""
+        cfg = cls(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
+                  position_period=position_period, base_period=base_period,
+                  **({} if weights is None else {"weights": weights}))
+        if sensors == "single":
+            return cfg.single_rate()
+        if sensors != "multi":
+            raise InputError(f"sensors = {sensors!r} must be 'multi' or 'single'")
+        return cfg
+
     @property
     def schedule(self) -> Schedule:
+        """The sampling schedule (core.multirate.sampling.Schedule) of the paper's sensor suite at these periods."""
         return paper_schedule(position_period=self.position_period, base_period=self.base_period)
 
     @property

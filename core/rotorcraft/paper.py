@@ -3,7 +3,7 @@ names, and Table 1 as printed. The plant-agnostic modules (core.multirate.struct
 
 from __future__ import annotations
 
-from core.multirate.schedule import Schedule
+from core.multirate.sampling import Schedule
 
 __all__ = ["PAPER_OUTPUT_NAMES", "PAPER_INPUT_NAMES", "TABLE1_PERIODS", "PAPER_TABLE1", "paper_schedule"]
 

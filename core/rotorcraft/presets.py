@@ -3,7 +3,7 @@
 A preset is a flat TOML table whose keys are the fields of
 :class:`core.multirate.structure.H2Weights`; each value is a number (the same on every
 channel) or an array with one entry per channel of this plant (:data:`CHANNELS`).
-The shipped presets live beside this module in ``presets/NAME.toml``, each
+The shipped presets live beside this module in ``weight_presets/NAME.toml``, each
 with a comment saying where it comes from; ``mrtrack calibrate --out`` writes
 files of the same form.
 
@@ -71,7 +71,8 @@ MAX_PRESET_BYTES = 64 * 1024
 
 
 def _folder():
-    return resources.files("core.rotorcraft") / "presets"
+    """The shipped presets' folder, core/rotorcraft/weight_presets (package data, read through importlib.resources)."""
+    return resources.files("core.rotorcraft") / "weight_presets"
 
 
 def preset_names() -> tuple[str, ...]:

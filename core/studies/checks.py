@@ -6,12 +6,12 @@ one-step map is finite-differenced at every tick of the period, with the
 scheduling variable computed from the held outputs as in flight (Eq. 23.4,
 Eq. 28), and compared with the designed C(alpha_0) of Eq. 22. The same is
 done for the naive trim-feedforward implementation
-(core.multirate.scheduling.TrimFeedforwardController), whose linearization carries the
+(core.multirate.gain_scheduling.TrimFeedforwardController), whose linearization carries the
 hidden coupling terms.
 
 :func:`velocity_implementation_check` flies the single-rate design of the paper's
 missions under Eq. 23 (Gamma_k = Omega_k = I) and under the velocity implementation
-of Sec. IV.B, Fig. 4(b) (core.multirate.scheduling.VelocityImplementationController), and
+of Sec. IV.B, Fig. 4(b) (core.multirate.gain_scheduling.VelocityImplementationController), and
 measures how far apart the two flown paths are; the naive trim-feedforward
 scheduler is flown too, for contrast.
 """
@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from core.multirate.scheduling import (
+from core.multirate.gain_scheduling import (
     ControllerState,
     GainScheduledController,
     TrimFeedforwardController,

@@ -60,7 +60,7 @@ def _rms(a: np.ndarray) -> tuple[float, float, float]:
 
 
 def noise_rejection(design, mission, seeds: Sequence[int] = (0, 1, 2)) -> NoiseRejection:
-    """Fly ``design`` (a core.multirate.scheduling DesignFamily) on ``mission`` without noise and with the
+    """Fly ``design`` (a core.multirate.gain_scheduling DesignFamily) on ``mission`` without noise and with the
     paper's noise for each seed (core.flight.simulate.simulate_many, one compiled batch); see the module
     docstring for the figures. A noisy flight that stopped early is compared over the ticks it flew."""
     from core.flight.simulate import SimSettings, simulate_many

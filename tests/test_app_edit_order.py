@@ -57,7 +57,7 @@ def test_a_second_choice_sent_while_the_first_is_written_back_is_taken(client, m
     client.choose("built-in mission", "paper-ramp")  # arrives before the write-back's dropdown write
     wait_until(lambda: dash.state.requested.mission.name == "paper-ramp", 20, "the second choice taken",
                lambda: f" (requested: {dash.state.requested.mission.name}, dropdown: {dash.mission.builtin.value})")
-    with dash._edit_lock:  # its edit, and its write-back, done
+    with dash.order.lock:  # its edit, and its write-back, done
         assert dash.mission.builtin.value == "paper-ramp"
     client.pump(0.3)
 
@@ -85,9 +85,9 @@ def test_edits_run_in_the_order_their_values_arrived(client, monkeypatch):
     wait_until(lambda: dash.state.requested.mission.name.startswith("paper-helix"), 20, "the mission taken")
     wait_until(lambda: dash.state.requested.mission.design_speed == 2.5, 20, "the speed taken after it",
                lambda: f" (requested: {dash.state.requested.mission.name}, {dash.state.requested.mission.design_speed})")
-    with dash._edit_lock:
+    with dash.order.lock:
         assert dash.state.requested.mission.name.startswith("paper-helix")
-        assert dash.mission.design_speed.value == 2.5 and not dash._arrived
+        assert dash.mission.design_speed.value == 2.5 and not dash.order
 
 
 def test_a_value_viser_casts_to_the_current_one_is_not_kept(client):
@@ -102,4 +102,4 @@ def test_a_value_viser_casts_to_the_current_one_is_not_kept(client):
     client.send("GuiUpdateMessage", uuid=uuid, updates={"value": seed + 0.4})
     client.pump(0.5)
     assert not any("Refused" in t for t in client.notifications(n))  # the guard took it: viser cast it
-    assert uuid not in dash._arrived and dash.state.requested.seed == seed
+    assert uuid not in dash.order and dash.state.requested.seed == seed

@@ -19,6 +19,7 @@ from app.model import session_file
 from app.model.state import LIMITS, Published
 from app.session.panel import PanelHost
 from app.view import export, maneuver
+from app.view.scene import maneuver_spec
 from app.view.text import md_text
 from core.errors import InputError, MRTrackError
 
@@ -148,7 +149,7 @@ class ExportPanel:
         w, h = int(self.render_w.value), int(self.render_h.value)
         scale = min(1.0, GIF_MAX_PX / max(w, h))
         w, h = max(64, int(w * scale) // 2 * 2), max(64, int(h * scale) // 2 * 2)
-        spec = self.session.scene.maneuver_spec(GIF_FRAMES, w, h)
+        spec = maneuver_spec(self.session.scene, GIF_FRAMES, w, h)
         self.export_md.content = f"*drawing the maneuver: {GIF_FRAMES} frames*"
         content = self._dash.exports.run(maneuver.maneuver_gif, spec, export_title(pub), GIF_FPS)
         return self.offer(client, self.stem(pub.settings.mission.name) + "-maneuver.gif", content)

@@ -21,40 +21,26 @@ import gc
 import threading
 import time
 import weakref
-from contextlib import contextmanager
-from typing import Any, Callable, Iterator, NamedTuple
+from contextlib import AbstractContextManager
+from typing import Any, Callable
 
-from app.guard.client_guard import check_value
-from app.guard.memory import arrays_nbytes, give_back
+from app.guard.memory import give_back
 from app.model.state import Published, Settings, check_mission
 from app.runtime.study_runner import StudyEvent
 from app.session.analysis_panel import PLOT_HEIGHT, AnalysisPanel
 from app.session.compare import ComparePanel, failure_text
 from app.session.design_panel import DesignPanel
+from app.session.edit_order import EditOrder
 from app.session.export_panel import ExportPanel, SessionFileControls
 from app.session.gps_study import GpsStudyPanel
 from app.session.mission_panel import MissionPanel
 from app.session.playback_panel import PlaybackPanel
+from app.session.result_budget import held_bytes, keep_within_budget
 from app.session.robustness import RobustnessPanel
 from app.session.sensors_panel import SensorsPanel
 from app.session.status_panel import StatusPanel
 from app.view.scene import SceneView
 from core.errors import MRTrackError
-
-#: a browser value kept for its callback this long at most [s]: the callback runs within milliseconds, but a
-#: value viser applied without one (a server write set the same value in between) must not stay for ever
-ARRIVED_S = 30.0
-#: an edit waits this long at most for the edits of values that arrived before its own [s]
-ARRIVED_WAIT_S = 2.0
-
-
-class _Arrived(NamedTuple):
-    """A browser's value for a control whose callback has not run yet (Session.arrived)."""
-
-    handle: Any
-    value: Any
-    at: float  # time.monotonic() of its arrival
-    seq: int  # its number in arrival order
 
 
 class Session:
@@ -67,15 +53,9 @@ class Session:
         self.export_dir = host.export_dir
         self.budget_bytes = host.budget.session_bytes  # app.guard.budget: this session's share of the memory
         self.state = host.dispatcher.new_state(settings)
-        self._local = threading.local()  # .syncing: the server is writing GUI values, ignore the callbacks
-        # the browser's callbacks and the write-backs of the controls, one at a time (edit, sync_gui), the
-        # callbacks in the order their values arrived (_edit_turn: a condition on the same lock)
-        self._edit_lock = threading.RLock()
-        self._edit_turn = threading.Condition(self._edit_lock)
-        # control uuid -> the browser's value whose callback has not run yet
-        self._arrived: dict[str, _Arrived] = {}
-        self._arrived_seq = 0
-        self._arrived_lock = threading.Lock()
+        # the browser's callbacks and the write-backs of the controls, one at a time, in the order the
+        # browser's values arrived (app.session.edit_order)
+        self.order = EditOrder()
         self._publish_lock = threading.Lock()
         self.published_count = 0
         self.closed = False
@@ -188,17 +168,13 @@ class Session:
         first puts its control back at the value its browser sent, which a write-back of an earlier edit
         may have overwritten meanwhile. A server write outside :meth:`writing` (the playback clock, a new
         run's time range) runs its callback as before."""
-        if getattr(self._local, "syncing", False) or self.closed:
+        if self.order.syncing or self.closed:
             return
         if getattr(event, "client", None) is None:  # the server's own write, on its own thread
             self._run_edit(event, fn)
             return
-        with self._edit_turn:
-            self._take_arrived(getattr(event, "target", None))
-            try:
-                self._run_edit(event, fn)
-            finally:
-                self._edit_turn.notify_all()
+        with self.order.turn(getattr(event, "target", None)):
+            self._run_edit(event, fn)
 
     def _run_edit(self, event, fn: Callable[[], Any]) -> None:
         try:
@@ -212,83 +188,23 @@ class Session:
             self.sync_gui()
 
     def arrived(self, handle: Any, value: Any) -> None:
-        """The browser's ``value`` for ``handle`` (checked by app.guard.client_guard), on viser's event loop just
-        before viser applies it: kept, numbered in arrival order, until that control's callback runs
-        (:meth:`edit`). Only a change viser will call back for is kept: a control with a callback (every
-        callback goes through :meth:`edit`), not a button, and a value that differs from the control's
-        once cast to its type as viser casts it."""
-        impl = getattr(handle, "_impl", None)
-        if impl is None or getattr(impl, "is_button", False) or not getattr(impl, "update_cb", None):
-            return
-        try:
-            current = impl.value
-            if isinstance(current, tuple):
-                value = tuple(type(current[0])(x) for x in value) if current else tuple(value)
-            else:
-                value = type(current)(value)
-            if current == value:
-                return
-        except (TypeError, ValueError):
-            return  # viser's own cast fails on it: no callback comes
-        with self._arrived_lock:
-            self._arrived_seq += 1
-            self._arrived[impl.uuid] = _Arrived(handle, value, time.monotonic(), self._arrived_seq)
+        """The browser's ``value`` for ``handle``, on viser's event loop just before viser applies it
+        (app.session.edit_order.EditOrder.arrived)."""
+        self.order.arrived(handle, value)
 
-    def _take_arrived(self, handle: Any) -> None:
-        """Wait (under the edit lock, at most ARRIVED_WAIT_S) until the values that arrived before this
-        control's have been taken by their edits, then put ``handle`` back at the value its browser sent
-        when a write-back overwrote it (its callback reads it)."""
-        impl = getattr(handle, "_impl", None)
-        if impl is None:
-            return
-        with self._arrived_lock:
-            mine = self._arrived.get(impl.uuid)
-        if mine is None:
-            return
-
-        def first() -> bool:
-            with self._arrived_lock:
-                entry = self._arrived.get(impl.uuid)
-                seq = (mine if entry is None else entry).seq
-                return not any(e.seq < seq for e in self._arrived.values())
-
-        self._edit_turn.wait_for(first, ARRIVED_WAIT_S)
-        with self._arrived_lock:
-            entry = self._arrived.pop(impl.uuid, None)
-        if entry is not None:
-            self._put_back([entry])
-
-    def _put_back(self, entries: list[_Arrived]) -> None:
-        """Each control of ``entries`` back at its browser's value, unless the control no longer offers it
-        (its options or range changed since: app.guard.client_guard.check_value)."""
-        with self.writing():
-            for e in entries:
-                if e.handle._impl.removed or e.handle.value == e.value or check_value(e.handle, e.value)[1] is not None:
-                    continue
-                e.handle.value = e.value
-
-    @contextmanager
-    def writing(self) -> Iterator[None]:
-        self._local.syncing = True
-        try:
-            yield
-        finally:
-            self._local.syncing = False
+    def writing(self) -> AbstractContextManager[None]:
+        """While the block runs, the server writes GUI values: their callbacks are ignored."""
+        return self.order.writing()
 
     def sync_gui(self) -> None:
         """Every panel written from the settings requested now (their callbacks ignored meanwhile). A value
         that a browser sent and whose callback has not run yet stays: that callback will read it."""
-        with self._edit_lock:
+        with self.order.lock:
             s = self.state.requested
             with self.writing():
                 for panel in (self.mission, self.sensors, self.design, self.playback):
                     panel.sync(s)
-            now = time.monotonic()
-            with self._arrived_lock:
-                for uuid in [u for u, e in self._arrived.items() if now - e.at > ARRIVED_S]:
-                    del self._arrived[uuid]
-                pending = list(self._arrived.values())
-            self._put_back(pending)
+            self.order.put_back(self.order.pending())
 
     def restore_settings(self, settings: Settings) -> None:
         """Earlier settings (a history entry's, a session file's) become the request again."""
@@ -315,39 +231,12 @@ class Session:
             if panel is not None:
                 panel.on_event(ev)
         if ev.kind == "done":
-            self._keep_within_budget()
+            keep_within_budget(self)
 
     # -- memory (app.guard.memory) ---------------------------------------------------------------
     def memory_bytes(self) -> int:
-        """The bytes of result arrays this session holds: the current run and its single-rate twin, the
-        pinned baseline (thinned), the studies' results (the history holds no runs)."""
-        pub = self.state.published
-        n = 0 if pub is None else sum(r.nbytes for r in (pub.run, pub.single_run) if r is not None)
-        base = self.compare.baseline
-        n += base.nbytes if base is not None else 0
-        return n + arrays_nbytes(self.robustness.result) + arrays_nbytes(self.study.result)
-
-    def _keep_within_budget(self) -> None:
-        """Past the session's share of the memory budget, drop the baseline's runs (its metrics stay in the
-        table), then the Monte Carlo's paths (its numbers stay), each with a note."""
-        budget = self.budget_bytes
-        base = self.compare.baseline
-        if self.memory_bytes() > budget and base is not None and base.run is not None:
-            self.compare.baseline = base.light()
-            self.redraw_overlays()
-            self._note_dropped("Baseline overlay dropped", "the baseline keeps its metrics only")
-        r = self.robustness.result
-        if self.memory_bytes() > budget and r is not None and r.get("paths") is not None:
-            self.robustness.result = dict(r, paths=None)
-            self.robustness.redraw()
-            self._note_dropped("Monte Carlo flights dropped", "the tab keeps the numbers only")
-        # no heap trim here (it costs ~0.1 s after large frees, on every publish): with the mmap threshold
-        # pinned (app.guard.memory), a replaced run's arrays go back to the system as they are freed
-
-    def _note_dropped(self, title: str, what: str) -> None:
-        self.client.add_notification(title, f"this session's results exceed its memory budget of "
-                                     f"{self.budget_bytes / 2**20:.0f} MB: {what}", color="yellow",
-                                     auto_close_seconds=10.0)
+        """The bytes of result arrays this session holds (app.session.result_budget.held_bytes)."""
+        return held_bytes(self)
 
     def _draw_flights(self, paths) -> None:
         with self.client.atomic():
@@ -401,7 +290,7 @@ class Session:
             self.state.cond.notify_all()
         self.study.redraw()  # the current t_sp marked on the last study
         self.robustness.redraw()  # its flights hidden once they are of an earlier design
-        self._keep_within_budget()
+        keep_within_budget(self)
         bad = failure_text(snap.metrics)
         if bad is not None:  # a diverged run must not pass for an improvement
             self.client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "

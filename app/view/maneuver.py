@@ -1,6 +1,6 @@
 """The maneuver GIF, drawn in the export process with matplotlib (no browser render).
 
-What it shows: the 3-D view's own data (app.view.scene.SceneView.maneuver_spec: the paths as drawn, with the
+What it shows: the 3-D view's own data (app.view.scene.maneuver_spec: the paths as drawn, with the
 deviation from the reference exaggerated as the view does, the helicopter's drawn positions and attitudes
 at the frames' times, the mesh, the ground grid), seen by a camera that follows the helicopter: it looks
 at the helicopter from the view's side (app.view.view_geometry.VIEW_DIR) at a distance that frames a ball of
@@ -191,7 +191,7 @@ def _overlay(size_px: tuple[int, int], title: str, roles: tuple[str, ...], note:
 
 
 def render_frames(spec: dict, title: str) -> list[np.ndarray]:
-    """The frames (H, W, 3) uint8 of ``spec`` (module docstring; app.view.scene.SceneView.maneuver_spec), each
+    """The frames (H, W, 3) uint8 of ``spec`` (module docstring; app.view.scene.maneuver_spec), each
     titled with ``title`` and the drawn scales (:func:`frame_title`) and its time."""
     import matplotlib
 

@@ -384,34 +384,6 @@ class SceneView:
         """:func:`deviation_text` of the scale drawn now (the exports' legend)."""
         return deviation_text(self.k)
 
-    def maneuver_spec(self, n_frames: int, width: int, height: int) -> dict:
-        """What the GIF export draws (app.view.maneuver.render_frames), as drawn now: ``n_frames`` times evenly
-        from 0 to the run's end, the helicopter's drawn position and view-frame attitude at each, the
-        visible paths (view frame, thinned to some 1500 points, with their times; the reference and the
-        Monte Carlo flights whole), the ground grid, the mesh and the exaggeration k."""
-        with self._lock:
-            run = self.run
-            if run is None or not len(run.t):
-                raise ValueError("no run to animate")
-            t_end = float(run.t[-1])
-            times = np.linspace(0.0, t_end, int(n_frames))
-            ticks = np.clip(np.searchsorted(run.t, times), 0, len(run.t) - 1)
-            heli = np.array([self.drawn_position(t) for t in times])
-            R = np.array([rotation(np.asarray(run.x)[i, EULER]) for i in ticks])
-            h, paths = self.handles, []
-            if self.flights_view is not None and "montecarlo" in h and h["montecarlo"].visible:
-                paths.append({"role": "montecarlo", "points": self.flights_view.astype(np.float32), "t": None})
-            for key in ("reference", "baseline", "single", "flown", "gps"):
-                if key in self.view and key in h and h[key].visible:
-                    v, tv = self.view[key], self.times.get(key)
-                    idx = _thin_index(len(v))
-                    paths.append({"role": ROLES[key], "points": np.asarray(v[idx], dtype=np.float32),
-                                  "t": None if key == "reference" or tv is None else np.asarray(tv)[idx]})
-            g = self.grid
-            grid = (tuple(float(c) for c in g.position), float(g.width), float(g.section_size))
-            return {"size": (int(width), int(height)), "t": times, "heli": heli, "R": R, "paths": paths,
-                    "grid": grid, "mesh": mesh_triangles(), "k": self.k}
-
     def path_points(self) -> np.ndarray:
         """Every drawn path point (view frame), thinned to some 1500 per path, each path's end kept."""
         views = [v[np.all(np.isfinite(v), axis=1)] for v in self.view.values()]
@@ -551,3 +523,32 @@ class SceneView:
                     h.pop("montecarlo").remove()
                 return
             self._lines("montecarlo", segs, style.RGB["montecarlo"], 1.0)
+
+
+def maneuver_spec(view: SceneView, n_frames: int, width: int, height: int) -> dict:
+    """What the GIF export (app.view.maneuver.render_frames) draws of ``view``, as drawn now: ``n_frames``
+    times evenly from 0 to the run's end, the helicopter's drawn position and view-frame attitude at each, the
+    visible paths (view frame, thinned to some 1500 points, with their times; the reference and the
+    Monte Carlo flights whole), the ground grid, the mesh and the exaggeration k."""
+    with view._lock:
+        run = view.run
+        if run is None or not len(run.t):
+            raise ValueError("no run to animate")
+        t_end = float(run.t[-1])
+        times = np.linspace(0.0, t_end, int(n_frames))
+        ticks = np.clip(np.searchsorted(run.t, times), 0, len(run.t) - 1)
+        heli = np.array([view.drawn_position(t) for t in times])
+        R = np.array([rotation(np.asarray(run.x)[i, EULER]) for i in ticks])
+        h, paths = view.handles, []
+        if view.flights_view is not None and "montecarlo" in h and h["montecarlo"].visible:
+            paths.append({"role": "montecarlo", "points": view.flights_view.astype(np.float32), "t": None})
+        for key in ("reference", "baseline", "single", "flown", "gps"):
+            if key in view.view and key in h and h[key].visible:
+                v, tv = view.view[key], view.times.get(key)
+                idx = _thin_index(len(v))
+                paths.append({"role": ROLES[key], "points": np.asarray(v[idx], dtype=np.float32),
+                              "t": None if key == "reference" or tv is None else np.asarray(tv)[idx]})
+        g = view.grid
+        grid = (tuple(float(c) for c in g.position), float(g.width), float(g.section_size))
+        return {"size": (int(width), int(height)), "t": times, "heli": heli, "R": R, "paths": paths,
+                "grid": grid, "mesh": mesh_triangles(), "k": view.k}

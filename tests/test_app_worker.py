@@ -109,14 +109,25 @@ def test_a_newer_request_cancels_the_running_job(harness):
 
 
 def test_a_job_past_the_wall_clock_limit_is_stopped(harness):
+    """A job that cannot finish on any machine (a sleep of a minute in the worker process, submitted on a lane
+    as a request's job is) is stopped at the limit: its worker is replaced, the error names the request and
+    the limit, and the next request is served by the new worker. (A long design as the job would finish
+    inside the limit on a fast enough machine.)"""
+    import time
+
+    from app.runtime.worker import JobTimeout
+
     h = harness
     pid = h.d.worker_pids()
     h.d.job_timeout_s = 1.5
-    long_id = h.request_long_design()
-    h.wait(lambda: h.errors, 30, "a timeout error")
-    assert h.errors[0] == (f"the request {long_id} ran longer than the limit of 1.5 s: stopped (the worker process "
-                           "was restarted)")
-    assert not any(p.request_id == long_id for p in h.published)
+    lane = h.d._lanes[0]
+    t0 = time.monotonic()
+    with pytest.raises(JobTimeout) as exc:
+        lane.submit(time.sleep, 60.0, what="request 99")
+    assert time.monotonic() - t0 < 10.0
+    assert str(exc.value) == ("the request 99 ran longer than the limit of 1.5 s: stopped (the worker process was "
+                              "restarted)")
+    assert "request 99 exceeded 1.5 s" in h.d.replaced
     h.d.job_timeout_s = 120.0
     pub = h.wait_published(h.request(line("short", 3.0)), 90)  # the new worker serves the next request
     assert pub.run.status == "ok" and h.d.worker_pids() != pid

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from app.model.state import AppState, Settings, segment_fields, segment_from_fields
-from app.view.export import sanitize
+from app.view.files import sanitize
 from core.errors import InputError
 from core.flight.mission import load_mission
 
@@ -95,7 +95,7 @@ def test_the_export_folder_is_kept_within_its_limit(tmp_path, monkeypatch):
     import os
     import time
 
-    from app.view.export import prune, save
+    from app.view.files import prune, save
 
     monkeypatch.setenv("MRTRACK_EXPORT_MB", "0.0025")  # 2500 bytes
     (tmp_path / "sub").mkdir()

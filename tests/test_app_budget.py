@@ -151,7 +151,7 @@ def test_a_render_reply_past_the_message_limit_is_taken_while_the_server_waits_f
     and the connection stays open, and after it the 1 MB limit holds again."""
     import numpy as np
 
-    from app.view.export import png_bytes
+    from app.view.files import png_bytes
     from tests.test_app_hostile import render_request
 
     wait_until(lambda: len(host.server._websock_server._live_connections) == 0, 20, "earlier connections closed")

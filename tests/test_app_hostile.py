@@ -282,7 +282,7 @@ def render_request(client: RawClient, since: int, timeout: float = 20.0) -> dict
 def png(width: int, height: int) -> bytes:
     import numpy as np
 
-    from app.view.export import png_bytes
+    from app.view.files import png_bytes
 
     return png_bytes(np.full((height, width, 4), 200, dtype=np.uint8))
 

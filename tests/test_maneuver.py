@@ -122,10 +122,10 @@ def test_gif_bytes_keeps_the_colours():
     """One palette for the animation: the frames come back within a few levels of what was drawn."""
     from PIL import Image
 
-    from app.view import export
+    from app.view import files
 
     frames = maneuver.render_frames(fake_spec(3), "hop")
-    with Image.open(io.BytesIO(export.gif_bytes(frames, 10.0))) as im:
+    with Image.open(io.BytesIO(files.gif_bytes(frames, 10.0))) as im:
         for k, f in enumerate(frames):
             im.seek(k)
             back = np.asarray(im.convert("RGB"), dtype=int)

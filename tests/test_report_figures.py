@@ -99,7 +99,7 @@ def test_a_mission_name_with_matplotlib_math_is_drawn_as_written():
     every image export of the tab fail; it is drawn as plain text now, in each export's own function."""
     import numpy as np
 
-    from app.view import export
+    from app.view import files
     from core.flight.mission import builtin_mission
     from core.flight.simulate import SimSettings, simulate
     from core.rotorcraft.design import DesignConfig, design_family
@@ -107,6 +107,6 @@ def test_a_mission_name_with_matplotlib_math_is_drawn_as_written():
     name = "$\\frac{1}{$ \x1b[2J"
     run = simulate(design_family(DesignConfig()), builtin_mission("paper-ramp"), SimSettings())
     for fmt in ("png", "pdf"):
-        assert len(export.figure_bytes(run, fmt, f"{name}: GPS every 0.4 s")) > 10_000
-    png = export.view_png(np.full((200, 320, 4), 255, dtype=np.uint8), name, ("reference", "multirate"))
+        assert len(files.figure_bytes(run, fmt, f"{name}: GPS every 0.4 s")) > 10_000
+    png = files.view_png(np.full((200, 320, 4), 255, dtype=np.uint8), name, ("reference", "multirate"))
     assert png.startswith(b"\x89PNG")

@@ -177,22 +177,22 @@ def test_monte_carlo_flights_are_matched_to_the_reference_at_their_times(server)
 
 
 def test_the_3d_png_export_says_when_the_view_is_exaggerated():
-    """export.view_png's legend is headed by the view's scale (app.view.scene.SceneView.deviation_text): the
+    """files.view_png's legend is headed by the view's scale (app.view.scene.SceneView.deviation_text): the
     legend grows by a line of dark text, the rest of the picture is the same."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401 (matplotlib is there)
 
-    from app.view import export
+    from app.view import files
 
     img = np.full((300, 480, 4), 255, dtype=np.uint8)
-    plain = export.titled_view(img, "hop", ("reference", "multirate"))
-    noted = export.titled_view(img, "hop", ("reference", "multirate"), "deviation from the reference x20")
+    plain = files.titled_view(img, "hop", ("reference", "multirate"))
+    noted = files.titled_view(img, "hop", ("reference", "multirate"), "deviation from the reference x20")
     assert plain.shape == noted.shape == (300, 480, 3)
     changed = np.argwhere(np.any(plain != noted, axis=-1))
     assert len(changed) > 50
     assert changed[:, 0].min() > 150 and changed[:, 1].max() < 240  # in the legend, at the bottom left
     dark = lambda im: int(np.sum(np.all(im[150:, :240] < 90, axis=-1)))  # noqa: E731
     assert dark(noted) > dark(plain) + 40
-    assert export.view_png(img, "hop", ("reference",), "deviation from the reference x20").startswith(b"\x89PNG")
+    assert files.view_png(img, "hop", ("reference",), "deviation from the reference x20").startswith(b"\x89PNG")
 
 
 def test_each_run_is_drawn_in_its_roles_dash():

@@ -1,7 +1,7 @@
 """Exports made off the server: each in a process of its own that exits, one at a time, in turn.
 
 An export's heavy part (titling a rendered view, encoding PNG and GIF, drawing Fig. 6-8, writing
-the run's files) is a picklable function of :mod:`app.view.export`, run by :meth:`ExportRunner.run`
+the run's files) is a picklable function of :mod:`app.view.files`, run by :meth:`ExportRunner.run`
 in a new process forked from a fork server that has matplotlib imported already (so a start costs
 milliseconds, not an import). When the export ends the process exits, and its memory goes back to
 the system with it: the server's own memory never holds a 4096 x 4096 figure.
@@ -55,7 +55,7 @@ class ExportRunner:
     def __init__(self, timeout_s: float = EXPORT_TIMEOUT_S) -> None:
         self.timeout_s = float(timeout_s)
         self._ctx = mp.get_context("forkserver")
-        self._ctx.set_forkserver_preload(["app.view.export", "matplotlib.figure", "matplotlib.backends.backend_agg"])
+        self._ctx.set_forkserver_preload(["app.view.files", "matplotlib.figure", "matplotlib.backends.backend_agg"])
         self._cond = threading.Condition()
         self._tickets = 0  # tickets handed out
         self._serving = 1  # the ticket whose turn it is

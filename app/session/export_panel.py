@@ -18,7 +18,7 @@ import numpy as np
 from app.model import session_file
 from app.model.state import LIMITS, Published
 from app.session.panel import PanelHost
-from app.view import export, maneuver
+from app.view import files, maneuver
 from app.view.scene import maneuver_spec
 from app.view.text import md_text
 from core.errors import InputError, MRTrackError
@@ -63,7 +63,7 @@ class ExportPanel:
         return self.session.host
 
     def stem(self, mission_name: str) -> str:
-        return export.file_stem(str(self.export_name.value), mission_name)
+        return files.file_stem(str(self.export_name.value), mission_name)
 
     # -- running an export -----------------------------------------------------------------------
     def start(self, event, fn: Callable[[Any], Any]) -> None:
@@ -100,7 +100,7 @@ class ExportPanel:
 
     def offer(self, client, filename: str, content: bytes) -> Path:
         """Save ``content`` in the export folder and download it in ``client`` at once."""
-        path = export.save(self._dash.export_dir, filename, content)
+        path = files.save(self._dash.export_dir, filename, content)
         if not self.session.closed:  # a tab closed during its export gets the file in the folder only
             client.send_file_download(path.name, content, save_immediately=True)  # one click: the file downloads
             self.export_md.content = f"downloaded {md_text(path.name)} (a copy stays in the server's export folder)"
@@ -131,14 +131,14 @@ class ExportPanel:
     def export_view(self, client) -> Path:
         pub = self._require_run()
         img = self.render_view(client, int(self.render_w.value), int(self.render_h.value))
-        content = self._dash.exports.run(export.view_png, img, export_title(pub), self.session.view_roles(),
+        content = self._dash.exports.run(files.view_png, img, export_title(pub), self.session.view_roles(),
                                          self.session.scene.deviation_text())
         del img  # the decoded render: gone before the file is offered
         return self.offer(client, self.stem(pub.settings.mission.name) + "-3d.png", content)
 
     def export_figures(self, client, fmt: str) -> Path:
         pub = self._require_run()
-        content = self._dash.exports.run(export.figure_bytes, pub.run, fmt, export_title(pub), pub.single_run)
+        content = self._dash.exports.run(files.figure_bytes, pub.run, fmt, export_title(pub), pub.single_run)
         return self.offer(client, self.stem(pub.settings.mission.name) + f"-fig6.{fmt}", content)
 
     def export_animation(self, client) -> Path:
@@ -158,12 +158,12 @@ class ExportPanel:
         pub = self._require_run()
         stem = self.stem(pub.settings.mission.name) + "-run"
         # the JSON records the design settings; the single-rate run, when flown, is saved beside it;
-        # written in a folder of this export's own, then each file renamed into place (export.save): two
+        # written in a folder of this export's own, then each file renamed into place (files.save): two
         # sessions exporting one name at once never mix their files, and each browser gets its own bytes
-        files = self._dash.exports.run(export.run_files, stem, pub.settings, pub.run, pub.single_run)
-        out = [export.save(self._dash.export_dir, name, data, within_limit=False) for name, data in files]
-        export.prune(self._dash.export_dir, keep=tuple(out))
-        for p, (_, data) in zip(out, files):
+        parts = self._dash.exports.run(files.run_files, stem, pub.settings, pub.run, pub.single_run)
+        out = [files.save(self._dash.export_dir, name, data, within_limit=False) for name, data in parts]
+        files.prune(self._dash.export_dir, keep=tuple(out))
+        for p, (_, data) in zip(out, parts):
             client.send_file_download(p.name, data, save_immediately=True)
         self.export_md.content = "downloaded " + ", ".join(md_text(p.name) for p in out)
         return out
@@ -194,6 +194,6 @@ class SessionFileControls:
 
     def _load_session(self) -> None:
         f = self.load_session.value
-        name = export.sanitize(f.name)
+        name = files.sanitize(f.name)
         self._restore(session_file.session_from_toml(f.content, self.host.state.requested, source=name))
         self.session_md.content = f"loaded {md_text(name)}"

@@ -22,7 +22,7 @@ from app.model.state import (
     shown_segment_fields,
 )
 from app.session.panel import PanelHost
-from app.view import export
+from app.view import files
 from app.view.text import md_text
 from core.errors import InputError
 from core.flight.mission import (
@@ -140,7 +140,7 @@ class MissionPanel:
 
     def _load_uploaded(self) -> None:
         f = self.upload.value
-        name = export.sanitize(f.name)
+        name = files.sanitize(f.name)
         if len(f.content) > MAX_FILE_BYTES:  # the guard refused it already on the way in; twice is cheap
             raise InputError(f"mission file {name} is {len(f.content)} bytes; the limit is {MAX_FILE_BYTES} bytes")
         try:

@@ -157,12 +157,12 @@ def time_text(t: float) -> str:
 def _overlay(size_px: tuple[int, int], title: str, roles: tuple[str, ...], note: str,
              fontsize: float) -> list[tuple[slice, slice, np.ndarray]]:
     """What every frame shows alike, drawn once on a transparent figure of the frames' size: the title
-    along the top (as app.view.export.titled_view) and the legend of ``roles`` headed by ``note`` at the bottom
+    along the top (as app.view.files.titled_view) and the legend of ``roles`` headed by ``note`` at the bottom
     left. Returned as the (rows, cols, RGBA float patch) of each part, to lay over each frame."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from app.view.export import view_legend_handles
+    from app.view.files import view_legend_handles
 
     w, h = size_px
     dpi = 100.0
@@ -283,7 +283,7 @@ def render_frames(spec: dict, title: str) -> list[np.ndarray]:
 
 
 def maneuver_gif(spec: dict, title: str, fps: float) -> bytes:
-    """The maneuver export's bytes: :func:`render_frames` as a looping GIF at ``fps`` (app.view.export.gif_bytes)."""
-    from app.view.export import gif_bytes
+    """The maneuver export's bytes: :func:`render_frames` as a looping GIF at ``fps`` (app.view.files.gif_bytes)."""
+    from app.view.files import gif_bytes
 
     return gif_bytes(render_frames(spec, title), fps)

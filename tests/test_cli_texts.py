@@ -59,3 +59,28 @@ def test_campaign_report_worst_cases_list_their_factors(tmp_path, capsys):
     assert main(["campaign-report", str(out)]) == 0
     worst = [s for s in capsys.readouterr().out.splitlines() if "campaign-fly" in s]
     assert worst and all("wind_mps " in s and "seed " in s for s in worst), worst
+
+
+def test_every_option_of_serve_says_what_it_does(capsys):
+    """`mrtrack serve --help` gives a text for every option (--host, --port and --export-dir had none)."""
+    import re
+
+    try:
+        main(["serve", "--help"])
+    except SystemExit:
+        pass
+    out = capsys.readouterr().out
+    options = re.findall(r"^  (--[a-z-]+)( [A-Z_]+)?(.*)$", out, flags=re.M)
+    assert {o for o, _, _ in options} >= {"--host", "--port", "--export-dir", "--memory-budget", "--max-sessions"}
+    helped = set(re.findall(r"^  (--[a-z-]+)(?: [A-Z_]+)?\s{2,}\S", out, flags=re.M))
+    wrapped = set(re.findall(r"^  (--[a-z-]+)(?: [A-Z_]+)?\n {10,}\S", out, flags=re.M))
+    assert {o for o, _, _ in options} <= helped | wrapped, out
+
+
+def test_a_mistyped_command_gets_the_closest_one_in_one_line(capsys):
+    assert main(["simualte", "--mission", "paper-ramp"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["mrtrack: error: 'simualte' is not a command: did you mean simulate?"]
+    assert main(["zzz"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'zzz' is not a command (the commands: serve, trim," in err and "\n" not in err

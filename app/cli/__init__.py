@@ -40,8 +40,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _unknown_command(argv: Sequence[str], commands: Sequence[str]) -> str | None:
+    """One line for a first argument that is no command, with the closest one (argparse lists them all)."""
+    import difflib
+
+    first = next((a for a in argv if not a.startswith("-")), None)
+    if first is None or first in commands:
+        return None
+    close = difflib.get_close_matches(first, commands, n=1)
+    hint = f": did you mean {close[0]}?" if close else f" (the commands: {', '.join(commands)})"
+    return f"mrtrack: error: {first!r} is not a command{hint}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    if argv and not argv[0].startswith("-"):
+        unknown = _unknown_command(argv[:1], list(commands))
+        if unknown is not None:
+            print(unknown, file=sys.stderr)
+            return 2
+    args = parser.parse_args(argv)
     try:
         return int(args.func(args))
     except MRTrackError as exc:

@@ -8,7 +8,7 @@ import argparse
 def run_serve(args: argparse.Namespace) -> int:
     """Run the viser design dashboard (app/); fails when the port is taken instead of moving."""
     from app.cli.common import check_range
-    from app.server.dashboard import SESSION_LIMITS
+    from app.server.limits import SESSION_LIMITS
     from app.server.server import serve
 
     lo, hi = SESSION_LIMITS["max_sessions"]
@@ -23,12 +23,15 @@ def run_serve(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    from app.server.dashboard import IDLE_TIMEOUT_S, MAX_SESSIONS
+    from app.server.limits import IDLE_TIMEOUT_S, MAX_SESSIONS
 
     p = sub.add_parser("serve", help="run the design dashboard in the browser")
-    p.add_argument("--host", default="127.0.0.1")
-    p.add_argument("--port", type=int, default=8080)
-    p.add_argument("--export-dir", default="exports")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (default 127.0.0.1: this machine only; 0.0.0.0 for every interface, "
+                        "inside a container or behind a proxy)")
+    p.add_argument("--port", type=int, default=8080, help="the TCP port (default 8080); a port in use is an error")
+    p.add_argument("--export-dir", default="exports",
+                   help="the folder the dashboard's exports are written to (default ./exports)")
     p.add_argument("--max-sessions", type=int, default=MAX_SESSIONS,
                    help=f"browser tabs served at once, each its own session (default {MAX_SESSIONS}); "
                         "later ones get a busy page until a session frees")

@@ -15,13 +15,15 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from core.errors import InputError
 from core.flight.mission import MAX_NAME_CHARS, MAX_TICKS, Mission, Segment, builtin_mission, check_ticks
-from core.flight.simulate import SimSettings
 from core.limits import SAMPLING
 from core.rotorcraft.design import NOISE_STD
+
+if TYPE_CHECKING:
+    from core.flight.simulate import SimSettings
 
 DEFAULT_MISSION = "paper-ramp"
 
@@ -201,6 +203,8 @@ class Settings:
     @property
     def sim(self) -> SimSettings:
         """The flight options of this request as core takes them (the noise switch, seed and levels)."""
+        from core.flight.simulate import SimSettings  # the flight loop (numba) only where a flight is asked for
+
         return SimSettings(noise=self.noise, seed=self.seed, noise_std=self.noise_std)
 
     def single_rate_design(self) -> Any:

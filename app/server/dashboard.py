@@ -40,6 +40,7 @@ from app.model.state import Published, Settings
 from app.runtime.export_runner import ExportRunner
 from app.runtime.study_runner import StudyEvent, StudyRunner
 from app.runtime.worker import Dispatcher
+from app.server.limits import IDLE_TIMEOUT_S, MAX_SESSIONS, SESSION_LIMITS, WAITING_PER_SESSION
 from app.session.gps_study import NAME as STUDY_NAME
 from app.session.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.session.session import Session
@@ -47,14 +48,6 @@ from core.cache_dir import cache_root
 from core.errors import InputError
 from core.flight.mission import MAX_FILE_BYTES
 
-#: sessions at once, by default (each holds its runs, a history of 10 and the browser's GUI: some MB)
-MAX_SESSIONS = 8
-#: a session without an accepted edit or camera move for this long is freed [s]
-IDLE_TIMEOUT_S = 1800.0
-#: sessions at most, and the longest idle limit, that --max-sessions / --idle-minutes accept
-SESSION_LIMITS = {"max_sessions": (1, 64), "idle_timeout_s": (10.0, 7 * 24 * 3600.0), "workers": (1, 16)}
-#: browsers waiting on the busy page at most, per session (beyond: a "full" page, not queued)
-WAITING_PER_SESSION = 4
 TICK_S = 0.05  # playback step
 REAP_S = 1.0  # how often idle sessions are looked for
 

@@ -23,8 +23,9 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from core.codegen import FILES, controller_hash, export_controller
+from core.codegen import controller_hash, export_controller
 from core.codegen.build import STRICT_FLAGS, CController, check_compiles, find_compiler
+from core.codegen.export import FILES
 from core.codegen.replay import read_step_output, recorded_inputs, write_step_input
 from core.flight.mission import load_mission
 from core.flight.simulate import SimSettings, simulate

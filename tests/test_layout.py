@@ -111,7 +111,8 @@ CORE_LAYERS = ("periodic", "multirate", "rotorcraft", "flight", "studies", "repo
 #: app's floors, lowest first: each imports only the floors below it
 APP_FLOORS = ("model", "guard", "view", "runtime", "session", "server", "cli")
 #: core's modules outside the layer folders: infrastructure every layer uses (codegen/ is a folder of its own)
-CORE_INFRASTRUCTURE = ("errors", "limits", "jit", "cache_dir", "text", "threads", "toml_input", "style")
+CORE_INFRASTRUCTURE = ("errors", "limits", "jit", "cache_dir", "text", "threads", "toml_input", "style", "faces",
+                       "api_page")
 
 
 def _folder(mod: str) -> str:

@@ -12,25 +12,20 @@
   ``controller=`` (the C step in place of the numba one, in the same compiled flight loop).
 
 The user guide is docs/controller.md.
+
+The public names below (``__all__``) are imported from their modules on first use (core.faces):
+``import core.codegen`` stays cheap. docs/api.md shows each of them.
 """
 
-from core.codegen.export import (
-                                 FILES,
-                                 FORMAT,
-                                 MANIFEST,
-                                 MAX_EXPORT_TICKS,
-                                 ControllerTables,
-                                 check_export_folder,
-                                 check_exportable,
-                                 controller_hash,
-                                 controller_tables,
-                                 design_config_from_record,
-                                 export_controller,
-                                 read_export,
-                                 tables_hash,
-                                 write_controller,
-)
+from core.faces import lazy_face
 
-__all__ = ["FILES", "FORMAT", "MANIFEST", "MAX_EXPORT_TICKS", "ControllerTables", "check_export_folder",
-           "check_exportable", "controller_hash", "controller_tables", "design_config_from_record", "export_controller",
-           "read_export", "tables_hash", "write_controller"]
+#: module (relative to this package) -> the public names it defines
+_FROM = {
+    "export": ("ControllerTables", "check_exportable", "check_export_folder", "controller_tables", "controller_hash",
+               "write_controller", "export_controller", "read_export", "design_config_from_record"),
+    "c_tables": ("tables_hash",),
+    "build": ("CController",),
+}
+
+__all__ = [name for names in _FROM.values() for name in names]
+__getattr__, __dir__ = lazy_face(__name__, _FROM)

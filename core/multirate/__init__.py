@@ -5,4 +5,22 @@
 - ``theorem``          Theorem III.3: when G_a is stabilizable and detectable, with the evidence
 - ``local_design``     one local design (check, build, synthesize, compose) and the Table 1 sweep
 - ``gain_scheduling``  gain scheduling of periodic controllers and the Eq. 23 controller (Eq. 23-26)
+
+The public names below (``__all__``) are imported from their modules on first use (core.faces):
+``import core.multirate`` stays cheap. docs/api.md shows each of them.
 """
+
+from core.faces import lazy_face
+
+#: module (relative to this package) -> the public names it defines
+_FROM = {
+    "sampling": ("Schedule",),
+    "structure": ("H2Weights", "zoh", "augmented_plant", "h2_plant", "local_controller"),
+    "theorem": ("TheoremReport", "theorem_iii3", "theorem_iii3s"),
+    "local_design": ("LocalDesign", "design_local", "design_locals", "table1_sweep"),
+    "gain_scheduling": ("QuadraticFamily", "fit_quadratic", "GainScheduledController", "TrimFeedforwardController",
+                        "VelocityImplementationController", "linearization_jacobian"),
+}
+
+__all__ = [name for names in _FROM.values() for name in names]
+__getattr__, __dir__ = lazy_face(__name__, _FROM)

@@ -10,4 +10,23 @@
 - ``random_plants``   random periodic plants for tests, benchmarks and experiments
 
 Nothing here knows of the multi-rate structure, the rotorcraft or a flight (tests/test_layout.py).
+
+The public names below (``__all__``) are imported from their modules on first use (core.faces):
+``import core.periodic`` stays cheap. docs/api.md shows each of them.
 """
+
+from core.faces import lazy_face
+
+#: module (relative to this package) -> the public names it defines
+_FROM = {
+    "systems": ("PeriodicSS", "h2norm", "gramian", "is_stabilizable", "is_detectable", "series", "parallel", "feedback", "lft"),
+    "h2": ("h2syn", "h2syns", "H2Result", "optimal_norm"),
+    "riccati": ("solve_control_riccati", "solve_filter_riccati"),
+    "lti_h2": ("lti_h2_controller",),
+    "lmi": ("h2norm_lmi", "h2syn_lmi", "certify_family"),
+    "common_lyapunov": ("common_certificate",),
+    "random_plants": ("random_h2_plant", "paper_sized_plant"),
+}
+
+__all__ = [name for names in _FROM.values() for name in names]
+__getattr__, __dir__ = lazy_face(__name__, _FROM)

@@ -17,4 +17,25 @@ Modules, one job each:
 The model (aero, model, kinematics), the trim residual and the error-space kernels
 are compiled by numba (core.jit) and written once: simulation, trim, linearization
 and tests call the same machine code.
+
+The public names below (``__all__``) are imported from their modules on first use (core.faces):
+``import core.rotorcraft`` stays cheap. docs/api.md shows each of them.
 """
+
+from core.faces import lazy_face
+
+#: module (relative to this package) -> the public names it defines
+_FROM = {
+    "family": ("DesignConfig", "DesignFamily"),
+    "design": ("design_family", "design_for", "linearize", "frozen_closed_loops", "dense_check", "table1"),
+    "design_cache": ("cached_family",),
+    "trim": ("Trim", "trim"),
+    "trajectory": ("TrimmingTrajectory",),
+    "params": ("XCellParams",),
+    "paper": ("paper_schedule",),
+    "presets": ("load_weights", "preset_names", "weights_to_toml"),
+    "model_error": ("ModelError",),
+}
+
+__all__ = [name for names in _FROM.values() for name in names]
+__getattr__, __dir__ = lazy_face(__name__, _FROM)

@@ -118,7 +118,7 @@ class XCellParams:
 
     @property
     def u_max(self) -> tuple[float, float, float, float]:
-        """Actuator limits in input order [theta_0, theta_1s, theta_1c, theta_0t] [rad]."""
+        """Actuator limits in input order [theta_0, theta_1s, theta_1c, theta_0t], in rad."""
         return (self.d_col_max, self.d_lon_max, self.d_lat_max, self.d_r_cmd_max)
 
     @property

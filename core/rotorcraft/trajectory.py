@@ -71,7 +71,7 @@ class TrimmingTrajectory:
         return V * np.array([math.cos(g) * math.cos(chi), math.cos(g) * math.sin(chi), -math.sin(g)])
 
     def lambda_C(self, t) -> np.ndarray:
-        """Euler angles [phi_C, theta_C, psidot_C t + psi_0 + psi_CT] [rad]: shape (3,) for a float t,
+        """Euler angles [phi_C, theta_C, psidot_C t + psi_0 + psi_CT] in rad: shape (3,) for a float t,
         (N, 3) for N times."""
         psi = np.asarray(self.heading(np.asarray(t, dtype=float)) + self.trim.psi_ct)
         return np.stack(np.broadcast_arrays(self.trim.phi, self.trim.theta, psi), axis=-1)

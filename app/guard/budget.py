@@ -35,10 +35,11 @@ from core.flight.mission import MAX_TICKS
 __all__ = ["MemoryBudget", "cgroup_limit_bytes", "machine_bytes", "budget_for", "on_tmpfs"]
 
 MiB = 2**20
-#: what each process was measured to hold (RSS, a started dashboard with its start design flown, plus
-#: the growth of a job; benchmarks/bench_memory.py re-measures them): the server with viser and its
-#: sessions' scene and plot data aside, one design worker lane with a job's transient arrays (its kept
-#: flights are counted with the sessions), the study process, the export process with its fork server
+#: what each process may hold: the RSS measured idle (a started dashboard with its start design flown: server
+#: 160 MB, design worker 347 MB, study process 279 MB), plus room for a job's growth: the server with viser
+#: and its sessions' scene and plot data aside, one design worker lane with a job's transient arrays (its kept
+#: flights are counted with the sessions), the study process, the export process with its fork server.
+#: tests/test_docker.py checks the division against the container's measured peak
 PROCESS_BYTES = {"server": 260 * MiB, "lane": 420 * MiB, "study": 330 * MiB, "export": 260 * MiB}
 #: the largest message a browser may send (a GUI value, an upload part of at most 100 kB, a camera)
 MESSAGE_BYTES = 1 * MiB

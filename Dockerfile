@@ -41,7 +41,7 @@ COPY --from=build /opt/mrtrack /opt/mrtrack
 # and every kernel of the hot path compiled by numba (app.runtime.warm.warm_up). At run time the caches
 # live in /tmp (a tmpfs on a read-only root), filled from the seed in milliseconds, so the first
 # flight loads machine code instead of compiling.
-RUN MRTRACK_CACHE=/opt/mrtrack/cache MRTRACK_CACHE_SEED= python -c "from app.session.state import Settings; \
+RUN MRTRACK_CACHE=/opt/mrtrack/cache MRTRACK_CACHE_SEED= python -c "from app.model.state import Settings; \
 from core.rotorcraft.design import design_family; design_family(Settings.initial().design); \
 from app.runtime.warm import warm_up; print(f'compiled in {warm_up():.1f} s')" \
  && chmod -R a+rX,go-w /opt/mrtrack/cache \

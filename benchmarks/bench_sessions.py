@@ -1,7 +1,7 @@
 """Benchmark: many sessions on one dashboard server (a session per browser tab).
 
 A real dashboard (app.server.dashboard.Dashboard, its worker processes running the real core) and N raw
-websocket clients (tests/viser_wire.py: viser's own protocol, what a browser sends), each its own
+websocket clients (tests/support/viser_wire.py: viser's own protocol, what a browser sends), each its own
 session. Measured on the server:
 
 - join: a client connects until its session's first result is published (its GUI and scene built,
@@ -71,8 +71,8 @@ FRESH_TICKS = tuple(t for t in range(3, 51) if t not in (5, 10, 20))
 
 def run(n: int, workers: int, ticks: tuple[int, ...]) -> dict:
     from app.server.dashboard import Dashboard
-    from tests.servers import free_port, session_of
-    from tests.viser_wire import RawClient
+    from tests.support.servers import free_port, session_of
+    from tests.support.viser_wire import RawClient
 
     t0 = time.perf_counter()
     host = Dashboard(host="127.0.0.1", port=free_port(), export_dir=tempfile.mkdtemp(prefix="mrtrack-bench-"),

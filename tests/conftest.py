@@ -43,7 +43,25 @@ def browser():
 @pytest.fixture(scope="module")
 def raw_client(tmp_path_factory):
     """A dashboard of the test module's own and a raw websocket client with its session
-    (tests.servers.raw_client_session): the client's ``session`` is the server side."""
-    from tests.servers import raw_client_session
+    (tests.support.servers.raw_client_session): the client's ``session`` is the server side."""
+    from tests.support.servers import raw_client_session
 
     yield from raw_client_session(tmp_path_factory.mktemp("exports"))
+
+
+@pytest.fixture(scope="module")
+def clients(host):
+    """An attacker and an observer: two viewers, two sessions, on the module's ``host`` dashboard (the hostile
+    tests: tests/test_app_hostile.py, tests/test_app_hostile_study.py)."""
+    from tests.support.sessions import raw_session
+
+    attacker, observer = raw_session(host), raw_session(host)
+    yield attacker, observer
+    attacker.close()
+    observer.close()
+
+
+@pytest.fixture(scope="module")
+def dash(clients):
+    """The attacker's session."""
+    return clients[0].session

@@ -12,8 +12,8 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 
 from app.guard.budget import MARGIN, MESSAGE_BYTES, MiB, budget_for, cgroup_limit_bytes
 from core.errors import InputError
-from tests.servers import running_dashboard, session_of, wait_until
-from tests.viser_wire import RawClient
+from tests.support.servers import running_dashboard, session_of, wait_until
+from tests.support.viser_wire import RawClient
 
 
 def test_the_budget_divides_the_container_and_nothing_is_left_out():
@@ -105,7 +105,7 @@ def test_a_connection_past_the_budget_gets_a_503_that_says_why(host):
 
 @pytest.mark.e2e
 def test_a_flight_past_the_sessions_share_is_refused_naming_the_limit_and_the_budget(host):
-    from tests.test_app_memory import longest_session_file, upload_session
+    from tests.support.sessions import longest_session_file, upload_session
 
     wait_until(lambda: len(host.server._websock_server._live_connections) == 0, 20, "earlier connections closed")
     client, sess = session_of(host, lambda: RawClient(host.port))
@@ -152,7 +152,7 @@ def test_a_render_reply_past_the_message_limit_is_taken_while_the_server_waits_f
     import numpy as np
 
     from app.view.files import png_bytes
-    from tests.test_app_hostile import render_request
+    from tests.support.sessions import render_request
 
     wait_until(lambda: len(host.server._websock_server._live_connections) == 0, 20, "earlier connections closed")
     client, sess = session_of(host, lambda: RawClient(host.port))

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
 

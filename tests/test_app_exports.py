@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.servers import running_dashboard, session_of, wait_until
-from tests.viser_wire import RawClient
+from tests.support.servers import running_dashboard, session_of, wait_until
+from tests.support.viser_wire import RawClient
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and raw websocket clients
 

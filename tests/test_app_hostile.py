@@ -1,5 +1,5 @@
 """A hostile client against the real dashboard server: a raw websocket (websockets + msgpack,
-viser's own protocol; tests/viser_wire.py), no browser, no politeness.
+viser's own protocol; tests/support/viser_wire.py), no browser, no politeness.
 
 Each test sends what the GUI never offers and checks that the server applied nothing, that
 nothing reached the other connected viewer, and that the sender got a refusal naming the value.
@@ -14,8 +14,9 @@ import uuid
 
 import pytest
 
-from tests.servers import running_dashboard, session_of
-from tests.viser_wire import RawClient
+from tests.support.servers import running_dashboard
+from tests.support.sessions import png, raw_session, refusals_since, render_request
+from tests.support.viser_wire import RawClient
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and raw websocket clients
 
@@ -25,37 +26,12 @@ def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"))
 
 
-def raw_session(host) -> RawClient:
-    """A raw client that is a viewer, with its session (``.session``) built and its first result
-    published, and the page's state received."""
-    client, session = session_of(host, lambda: RawClient(host.port))
-    client.session = session
-    client.pump(1.0)
-    return client
-
-
-@pytest.fixture(scope="module")
-def clients(host):
-    """An attacker and an observer: two viewers, two sessions."""
-    attacker, observer = raw_session(host), raw_session(host)
-    yield attacker, observer
-    attacker.close()
-    observer.close()
-
-
-@pytest.fixture(scope="module")
-def dash(clients):
-    """The attacker's session."""
-    return clients[0].session
-
-
 def settle(dash, *clients, seconds: float = 0.8) -> None:
     for c in clients:
         c.pump(seconds / len(clients))
 
 
-def refusals_since(dash, n: int) -> list[str]:
-    return [r for _, r in list(dash.guard.refusals)[n:]]
+
 
 
 def test_a_path_as_the_dropdown_value_reads_no_file(dash, clients, tmp_path):
@@ -269,24 +245,6 @@ def test_a_flood_of_bad_messages_is_not_echoed_back_without_bound(dash):
         raw.close()
 
 
-def render_request(client: RawClient, since: int, timeout: float = 20.0) -> dict:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        got = [m for m in client.messages[since:] if m.get("type") == "GetRenderRequestMessage"]
-        if got:
-            return got[-1]
-        client.pump(0.1)
-    raise AssertionError("no render request reached the client")
-
-
-def png(width: int, height: int) -> bytes:
-    import numpy as np
-
-    from app.view.files import png_bytes
-
-    return png_bytes(np.full((height, width, 4), 200, dtype=np.uint8))
-
-
 def test_a_render_reply_is_taken_only_as_the_png_asked_for(dash, clients):
     """The 3-D export asks this browser for a render: a reply of another size (a small PNG that
     decodes to a big image) or a non-PNG is refused before it is decoded, one nobody asked for is not
@@ -329,7 +287,7 @@ def test_a_render_reply_is_taken_only_as_the_png_asked_for(dash, clients):
 
 
 def wait_until_files(cond, timeout: float):
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     return wait_until(cond, timeout, "the exported file")
 
@@ -344,6 +302,6 @@ def test_a_connection_that_leaves_is_forgotten_by_the_guard(dash):
     raw.pump(0.5)
     assert set(dash.guard._notified) - before  # its window exists while it is connected
     raw.close()
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     wait_until(lambda: set(dash.guard._notified) <= before, 10.0, "the window dropped")

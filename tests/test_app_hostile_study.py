@@ -1,5 +1,5 @@
 """A hostile client against the design-study controls (weights sliders and presets,
-baseline and history buttons, sessions, the GPS-period study): a raw websocket (tests/viser_wire.py)
+baseline and history buttons, sessions, the GPS-period study): a raw websocket (tests/support/viser_wire.py)
 sends what the GUI never offers; the server applies nothing, the other viewer sees nothing, and
 the sender gets a refusal naming the value and the limit."""
 
@@ -12,9 +12,9 @@ import uuid
 import pytest
 
 from core.rotorcraft.presets import preset_names
-from tests.servers import running_dashboard
-from tests.test_app_hostile import clients, dash, refusals_since  # noqa: F401  (clients, dash: fixtures)
-from tests.viser_wire import RawClient
+from tests.support.servers import running_dashboard
+from tests.support.sessions import refusals_since
+from tests.support.viser_wire import RawClient
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and raw websocket clients
 

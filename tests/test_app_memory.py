@@ -5,14 +5,13 @@ audit did: a session file uploaded, then seed changes."""
 
 from __future__ import annotations
 
-import dataclasses
 import time
-import uuid
 
 import pytest
 
-from tests.servers import running_dashboard, session_of, wait_until
-from tests.viser_wire import RawClient
+from tests.support.servers import running_dashboard, session_of, wait_until
+from tests.support.sessions import longest_session_file, upload_session
+from tests.support.viser_wire import RawClient
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
 
@@ -20,29 +19,6 @@ pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket clie
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
     yield from running_dashboard(tmp_path_factory.mktemp("exports"), max_sessions=2)
-
-
-def longest_session_file() -> bytes:
-    """An 1800 s mission (three 600 s segments, the editor's limit each) at the 0.01 s tick, single-rate on:
-    the largest result the limits allow. Noise off: with the paper's noise at this tick the flight
-    diverges before its end (a shorter run), and noise does not change what a run holds."""
-    from app.model.session_file import session_toml
-    from app.model.state import Settings
-    from core.flight.mission import Mission, Segment
-
-    s = Settings.initial()
-    m = Mission("longest", tuple(Segment("line", 600.0, 1.0) for _ in range(3)), design_speed=1.0)
-    s = dataclasses.replace(s, mission=m, design=dataclasses.replace(s.design, base_period=0.01, position_period=0.4),
-                            noise=False, single_rate=True)
-    return session_toml(s).encode()
-
-
-def upload_session(client: RawClient, content: bytes) -> None:
-    button = client.uuid_of("GuiUploadButtonMessage", "load session TOML")
-    tid = str(uuid.uuid4())
-    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename="long.toml",
-                mime_type="text/plain", part_count=1, size_bytes=len(content))
-    client.send("FileTransferPart", source_component_uuid=button, transfer_uuid=tid, part_index=0, content=content)
 
 
 def published_after(client, sess, request_id: int, timeout: float = 180.0):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from core.rotorcraft.presets import load_weights, preset_names
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket client
 

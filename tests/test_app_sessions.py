@@ -1,4 +1,4 @@
-"""Sessions on the real dashboard server, driven by raw websocket clients (tests/viser_wire.py):
+"""Sessions on the real dashboard server, driven by raw websocket clients (tests/support/viser_wire.py):
 the session cap and its busy page, first come first served; idle sessions freed; a freed
 session's memory released. The browser's view of the same is in tests/browser/test_sessions.py."""
 
@@ -10,8 +10,8 @@ import weakref
 
 import pytest
 
-from tests.servers import running_dashboard, session_of, wait_until
-from tests.viser_wire import RawClient
+from tests.support.servers import running_dashboard, session_of, wait_until
+from tests.support.viser_wire import RawClient
 
 pytestmark = pytest.mark.e2e  # real dashboard servers and raw websocket clients
 
@@ -143,7 +143,7 @@ def test_a_closed_tab_frees_its_session(tmp_path):
 def test_session_options_are_checked(tmp_path, options, words):
     from app.server.dashboard import Dashboard
     from core.errors import InputError
-    from tests.servers import free_port
+    from tests.support.servers import free_port
 
     with pytest.raises(InputError, match=words.replace(".", r"\.")):
         Dashboard(host="127.0.0.1", port=free_port(), export_dir=tmp_path, **options)

@@ -268,7 +268,7 @@ def runner():
 
 
 def _wait(events, kind, sid, timeout=60.0):
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     return wait_until(lambda: [e for e in events if e.kind == kind and e.study_id == sid], timeout,
                       f"a {kind} event of study {sid}", lambda: f"; events: {[(e.kind, e.study_id) for e in events]}")
@@ -283,7 +283,7 @@ def test_the_study_runner_runs_reports_progress_and_returns(runner):
 
 def test_a_newer_study_cancels_the_running_one(runner):
     first = runner.submit("count", counting_study, steps=200, pause_s=0.05)
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     wait_until(lambda: any(e.kind == "progress" and e.study_id == first and e.fraction > 0 for e in runner.events),
                60.0, "the first study running")
@@ -295,7 +295,7 @@ def test_a_newer_study_cancels_the_running_one(runner):
 
 def test_a_cancelled_study_ends_and_an_error_is_reported(runner):
     sid = runner.submit("count", counting_study, steps=200, pause_s=0.05)
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     wait_until(lambda: runner.running is not None, 30.0, "running")
     assert runner.cancel()
@@ -357,7 +357,7 @@ def _owner(runner, label: str):
 
 
 def _stepping(owner, sid):
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     wait_until(lambda: any(e.kind == "progress" and e.study_id == sid and e.fraction > 0 for e in owner.events),
                60.0, f"study {sid} running", lambda: f"; events: {[(e.kind, e.study_id) for e in owner.events]}")
@@ -373,7 +373,7 @@ def _started_at(log, sid):
 
 
 def test_owners_share_the_runner_one_study_at_a_time_first_come_first_served(shared):
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     a, b, c = (_owner(shared, x) for x in "abc")
     first = a.submit("count", counting_study, steps=40, pause_s=0.05)
@@ -402,7 +402,7 @@ def test_owners_share_the_runner_one_study_at_a_time_first_come_first_served(sha
 
 
 def test_an_owners_cancel_stops_its_own_study_and_the_next_session_runs(shared):
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     a, b = _owner(shared, "a"), _owner(shared, "b")
     first = a.submit("count", counting_study, steps=200, pause_s=0.05)  # 10 s unless cancelled
@@ -434,7 +434,7 @@ def test_a_second_submit_replaces_the_owners_waiting_study_only(shared):
 
 
 def test_a_closed_owner_gets_no_events_and_its_studies_do_not_run(shared, tmp_path):
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     a, b, c = (_owner(shared, x) for x in "abc")
     # A's waiting study: dropped at close, never started
@@ -474,7 +474,7 @@ def test_owners_submitting_cancelling_and_closing_from_many_threads_get_one_end_
     import random
     import threading
 
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     owners = [_owner(shared, str(i)) for i in range(6)]
     submitted = {i: [] for i in range(6)}
@@ -600,7 +600,7 @@ def test_a_stopped_study_process_is_replaced_and_the_waiting_studies_go_on(share
     import os
     import signal
 
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     a, b = _owner(shared, "a"), _owner(shared, "b")
     first = a.submit("count", counting_study, steps=20, pause_s=0.05)
@@ -705,7 +705,7 @@ def test_a_study_process_killed_while_idle_is_replaced_and_the_next_study_succee
     import os
     import signal
 
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     first = runner.submit("count", counting_study, steps=2, pause_s=0.01)
     assert _wait(runner.events, "done", first)[0].result == {"steps": 2}
@@ -727,7 +727,7 @@ def test_a_study_process_killed_mid_study_fails_that_study_only(runner):
     import os
     import signal
 
-    from tests.servers import wait_until
+    from tests.support.servers import wait_until
 
     first = runner.submit("count", counting_study, steps=400, pause_s=0.05)
     wait_until(lambda: any(e.kind == "progress" and e.study_id == first and e.fraction > 0 for e in runner.events),

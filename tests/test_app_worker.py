@@ -16,7 +16,7 @@ import pytest
 from app.model.state import Published, Settings, edited_name, segment_from_fields
 from app.runtime.worker import Dispatcher
 from core.flight.mission import Mission, Segment
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 
 class Harness:
@@ -374,7 +374,8 @@ def test_a_worker_killed_mid_job_is_replaced_and_the_job_runs_again(harness):
     h = harness
     (pid,) = h.d.worker_pids()
     n = len(h.progress)
-    rid = h.request_long_design()
+    # a long design no other test makes (a family designed before would load from the disk cache, no grid points)
+    rid = h.state.update_design(position_period=1.98, alpha_grid_deg=tuple(float(a) for a in range(-40, 41, 2)))
     h.wait(lambda: sum("grid point" in p for p in h.progress[n:]) >= 2, 30, "the long design inside its loop")
     os.kill(pid, signal.SIGKILL)
     pub = h.wait_published(rid, 120)

@@ -43,14 +43,15 @@ def test_the_reported_point_is_what_an_independent_recomputation_gives(bad_start
     from core.rotorcraft.error_space import error_jacobians, regulated_output_matrix
     from core.rotorcraft.paper import paper_schedule
     from core.rotorcraft.trim import trim
-    from tests.references import lifted_dare_design
+    from tests.support.references import lifted_dare_design
 
     r = bad_start
     w = r.weights
     assert w == apply_factors(load_weights("default"), r.best.factors)
     # Table 1 by another route: the same problem (trim, error Jacobians, ZOH, the H2 plant of each schedule), its
     # controller from scipy's DAREs of the lifted problem at every phase, the closed loop written out and its norm
-    # from scipy's Lyapunov solver on the lift (tests.references); neither core.periodic.h2 nor core.periodic.systems's norm
+    # from scipy's Lyapunov solver on the lift (tests.support.references); neither core.periodic.h2 nor
+    # core.periodic.systems's norm
     Ad, Bd = zoh(*error_jacobians(trim(1.0, 0.0, 0.0, 0.0)), 0.02)
     norms = []
     for T in PAPER_PERIODS:

@@ -17,17 +17,7 @@ from core.studies.campaign.execute import case_settings
 from core.studies.campaign.report import campaign_report
 from core.studies.campaign.spec import MAX_CASES, direction_deg, spec_from_toml
 from core.studies.campaign.store import ResultStore, read_results
-
-MINIMAL = """name = "ramp-noise"
-missions = ["paper-ramp"]          # built-in names or TOML paths
-[design]
-weights = "default"                # a preset name or a preset file
-position_period = [0.4, 1.0]       # one design per value
-[factors]
-seeds = 20                         # seeds 0..19, noise on
-wind_mps = [0.0, 2.0]              # constant wind magnitude; direction sampled per seed
-model_error = ["", "mass=+10%"]    # the --model-error syntax
-"""
+from tests.support.campaigns import MINIMAL
 
 
 def test_the_minimal_spec_expands_to_every_combination_with_distinct_stable_ids():

@@ -17,7 +17,7 @@ from core.rotorcraft.design import design_for
 from core.studies.campaign.execute import case_settings, local_cluster, run_campaign
 from core.studies.campaign.spec import spec_from_toml
 from core.studies.campaign.store import read_results, schema_for
-from tests.test_campaign import MINIMAL  # the minimal spec, written once
+from tests.support.campaigns import MINIMAL  # the minimal spec, written once
 
 pytestmark = pytest.mark.cluster  # a Dask LocalCluster of 2 worker processes
 

@@ -22,7 +22,7 @@ import pytest
 from app.cli import main
 from core.studies.campaign import store
 from core.studies.campaign.store import read_results
-from tests.test_hostile_results import SPEC, _part, folder, measured, one_line
+from tests.support.campaigns import SPEC, first_part, folder, measured, one_line
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -139,11 +139,11 @@ def _big_strings(out: Path, column: str, value_bytes: int, rows: int) -> int:
     """The part rewritten as ``rows`` rows whose ``column`` is one string of ``value_bytes`` bytes
     (dictionary encoded, zstd: a small file; built as a dictionary here, so that this process stays
     small: a child's peak memory counts its parent's pages until the exec); returns the file's size."""
-    one = pq.read_table(_part(out)).slice(0, 1)
+    one = pq.read_table(first_part(out)).slice(0, 1)
     table = pa.concat_tables([one] * rows)
     values = pa.DictionaryArray.from_arrays(pa.array(np.zeros(rows, dtype=np.int32)), pa.array(["x" * value_bytes]))
     table = table.set_column(table.schema.get_field_index(column), column, values)
-    path = _part(out)
+    path = first_part(out)
     pq.write_table(table, path, compression="zstd", store_schema=False)  # read back as plain strings
     assert pq.read_schema(path).field(column).type == pa.string()
     return path.stat().st_size
@@ -165,7 +165,7 @@ def test_ten_megabyte_strings_are_refused_from_the_footer(tmp_path):
     rc, err, wall, rss_mb = measured(["campaign-report", str(out)], tmp_path)
     assert rc == 2, err[-2000:]
     err = err.strip()
-    assert len(err.splitlines()) == 1 and "column error" in err and _part(out).name in err, err
+    assert len(err.splitlines()) == 1 and "column error" in err and first_part(out).name in err, err
     assert f"the limit is {store.STRING_LIMITS['error']} bytes" in err, err
     assert "refused before decoding" in err, err
     assert wall < 30 and rss_mb < base + 100, (wall, rss_mb, base)
@@ -199,14 +199,14 @@ def test_the_rows_a_campaign_writes_fit_the_limits(tmp_path):
 def test_strings_at_their_limits_are_read(tmp_path):
     """The byte limits refuse no table a campaign could write: 2000 rows, each string at its limit."""
     out = folder(tmp_path)
-    one = pq.read_table(_part(out)).slice(0, 1).to_pylist()[0]
+    one = pq.read_table(first_part(out)).slice(0, 1).to_pylist()[0]
     rows = []
     for i in range(2000):
         row = dict(one)
         for column, limit in store.STRING_LIMITS.items():
             row[column] = (f"{i:06d}" + os.urandom(limit).hex())[:limit]  # distinct values: no dictionary help
         rows.append(row)
-    pq.write_table(pa.Table.from_pylist(rows, schema=pq.read_schema(_part(out))), _part(out))
+    pq.write_table(pa.Table.from_pylist(rows, schema=pq.read_schema(first_part(out))), first_part(out))
     table = read_results(out)
     assert table.num_rows == 2000 and table.schema.field("error").type == pa.string()
 
@@ -253,7 +253,7 @@ def test_a_fifo_record_is_refused(tmp_path, record):
 @pytest.mark.parametrize("command", ["campaign-report", "campaign"])
 def test_a_part_copied_under_another_name_is_refused(tmp_path, command):
     out = folder(tmp_path)
-    part = _part(out)
+    part = first_part(out)
     copy = part.with_name("part-copy.parquet")
     shutil.copyfile(part, copy)
     case = pq.read_table(part).column("case_id")[0].as_py()
@@ -268,7 +268,7 @@ def test_a_case_twice_in_one_part_is_refused(tmp_path, capsys):
     out = folder(tmp_path, edit=lambda rows: rows[1].update(case_id=rows[0]["case_id"]))
     assert main(["campaign-report", str(out)]) == 2
     err = one_line(capsys)
-    assert "twice" in err and _part(out).name in err
+    assert "twice" in err and first_part(out).name in err
 
 
 # -- 5. spec text printed to a terminal ------------------------------------------------------------------

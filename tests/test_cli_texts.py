@@ -53,7 +53,7 @@ def test_a_long_step_says_what_it_does_and_how_long_it_took(capsys):
 
 
 def test_campaign_report_worst_cases_list_their_factors(tmp_path, capsys):
-    from tests.test_hostile_results import folder
+    from tests.support.campaigns import folder
 
     out = folder(tmp_path)
     assert main(["campaign-report", str(out)]) == 0

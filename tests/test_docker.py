@@ -304,7 +304,7 @@ def test_the_container_survives_its_visitors_within_its_memory(box):
     tab. The container stays up (no OOM kill, no restart), each tab gets every result, the exports download,
     every large message closes its own connection (1009), the ninth tab gets the busy page; the peak memory
     stays under the limit with a margin. Before: OOM-killed within a minute (exit 137)."""
-    from tests.visitors import storm
+    from tests.support.visitors import storm
 
     with box.step("the budget the server derived from the cgroup limit"):
         line = next(ln for ln in box.logs(200).splitlines() if "memory budget" in ln)

@@ -19,7 +19,7 @@ from core.periodic.lti_h2 import lti_h2_controller
 from core.periodic.random_plants import paper_sized_plant, random_h2_plant
 from core.periodic.riccati import lifted_control_dare, solve_control_riccati, solve_filter_riccati
 from core.periodic.systems import PeriodicSS, h2norm, lft
-from tests.references import lifted_h2
+from tests.support.references import lifted_h2
 
 
 def multirate_plant(seed, h=3, n=4, nw=4, nu=2, nz=3, ny=3):
@@ -253,9 +253,9 @@ def test_non_integer_sizes_are_named():
 def test_a_condensed_tick_that_is_not_positive_definite_takes_the_fallback_not_a_raw_error():
     """The benchmark's square-D12 plant (paper sizes, D12 square, C~ = 0): the period map's Cholesky
     factor fails there, which once let a raw LinAlgError out of h2syn; it takes the lifted-DARE fallback
-    and agrees with the lifted DAREs of tests/references.py (the bench's figure: 3.8e-12)."""
+    and agrees with the lifted DAREs of tests/support/references.py (the bench's figure: 3.8e-12)."""
     from core.periodic.random_plants import square_d12_plant
-    from tests.references import lifted_dare_design
+    from tests.support.references import lifted_dare_design
 
     P = square_d12_plant(np.random.default_rng(0))
     res = h2syn(P, 16, 4)
@@ -271,7 +271,7 @@ def test_a_linalg_failure_at_any_step_of_the_fast_path_takes_the_fallback(monkey
     gains: a LinAlgError from the first call of each (the control equation's fast path) takes the
     lifted-DARE start, and the design is still the lifted DAREs' one."""
     from core.periodic import riccati_doubling  # the fast path's steps, where it calls them
-    from tests.references import lifted_dare_design
+    from tests.support.references import lifted_dare_design
 
     real, calls = getattr(riccati_doubling, step), []
 

@@ -1,6 +1,6 @@
 """h2syn on random plants, 200 per class, against the lifted DAREs solved independently.
 
-The reference is tests.references.lifted_dare_design: scipy's
+The reference is tests.support.references.lifted_dare_design: scipy's
 solve_discrete_are of the lifted (time-invariant) problem (Eq. 13 applied to
 the cost and, dually, to the noise), the gains by the current-estimator
 formulas and the closed loop with its norm (Eq. 33) by hand; none of
@@ -43,7 +43,7 @@ D12 square), the H2 norm within RTOL relative, the closed loop stable, and
 the norm h2syn reports (from the Riccati solutions, core.periodic.h2.optimal_norm)
 within GRAMIAN_RTOL = 1e-10 of the Gramian norm of the closed loop it built, or,
 where that float64 Gramian is itself further off, within EXACT_RTOL = 1e-12 of
-the Gramian computed in 40 digits (tests/references.exact_h2norm).
+the Gramian computed in 40 digits (tests/support/references.exact_h2norm).
 AccuracyWarnings are not errors here: the comparison decides. Where none exists: exactly SynthesisError with the
 expected ``condition``. Any other exception fails the plant.
 
@@ -65,7 +65,7 @@ from core.errors import AccuracyWarning, SynthesisError
 from core.periodic.h2 import h2syn
 from core.periodic.random_plants import paper_sized_plant, random_h2_plant, square_d12_plant
 from core.periodic.systems import PeriodicSS, h2norm
-from tests.references import exact_h2norm, lifted_dare_design
+from tests.support.references import exact_h2norm, lifted_dare_design
 
 pytestmark = pytest.mark.slow  # 800 random plants: 35 to 70 s in all (each well under a second)
 
@@ -186,7 +186,7 @@ def check(cls: str, seed: int):
     assert max(ex, ey, en) <= RTOL, f"{cls}-{seed}: X {ex:.1e}, Y {ey:.1e}, norm {en:.1e} (methods {res.residuals.methods})"
     # the norm from the Riccati solutions (core.periodic.h2.optimal_norm) against the Gramian of the closed loop it built:
     # the float64 Gramian (core.periodic.systems.h2norm) to GRAMIAN_RTOL, or, where that Gramian itself loses digits,
-    # the 40-digit one (tests/references.exact_h2norm) to EXACT_RTOL. On unseen-132 (Y ~ 4e4) h2norm is 1.3e-10 off the
+    # the 40-digit one (tests/support/references.exact_h2norm) to EXACT_RTOL. On unseen-132 (Y ~ 4e4) h2norm is 1.3e-10 off the
     # 40-digit value and the Riccati formula 4e-14.
     gram = h2norm(res.closed_loop)
     if abs(res.norm - gram) > GRAMIAN_RTOL * gram:

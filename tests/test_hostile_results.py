@@ -7,10 +7,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import shlex
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -19,37 +16,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from app.cli import main
-from core.studies.campaign.spec import spec_from_toml
-from core.studies.campaign.store import MAX_ROWS, SCHEMA, ResultStore
-
-SPEC = """name = "hostile"
-missions = ["paper-ramp"]
-[factors]
-seeds = 4
-wind_mps = [0.0, 2.0]
-"""
-
-
-def one_line(capsys) -> str:
-    err = capsys.readouterr().err.strip()
-    assert "Traceback" not in err and len(err.splitlines()) == 1, err
-    return err
-
-
-def folder(tmp_path: Path, spec_text: str = SPEC, edit=None) -> Path:
-    """A campaign folder with one row per case (as ``mrtrack campaign`` writes it), without flying:
-    ``edit(rows)`` may change the rows first."""
-    out = tmp_path / "out"
-    spec = spec_from_toml(spec_text)
-    store = ResultStore(out)
-    store.prepare(spec, spec.count())
-    rows = [{"case_id": c.case_id, **c.params(), "status": "ok", "error": "", "peak_p_E_m": 0.1 + 0.01 * i,
-             "rms_p_E_m": 0.05, "rms_psi_E_deg": 1.0, "peak_actuator_pct": 50.0, "failure_t_s": math.nan,
-             "settle_s": math.nan, "wall_s": 0.01} for i, c in enumerate(spec.cases())]
-    if edit:
-        edit(rows)
-    store.write(rows)
-    return out
+from core.studies.campaign.store import MAX_ROWS, SCHEMA
+from tests.support.campaigns import SPEC, first_part, folder, measured, one_line
 
 
 def test_a_clean_folder_reports(tmp_path, capsys):
@@ -58,17 +26,13 @@ def test_a_clean_folder_reports(tmp_path, capsys):
     assert "8 of 8 cases" in capsys.readouterr().out
 
 
-def _part(out: Path) -> Path:
-    return next((out / "results.parquet").glob("part-*.parquet"))
-
-
 @pytest.mark.parametrize("damage, words", [
-    (lambda out: _part(out).write_bytes(b"PAR1 not really a parquet file"), "not a Parquet file"),
-    (lambda out: pq.write_table(pa.table({"x": [1, 2]}), _part(out)), "column 'x' is not a campaign column"),
-    (lambda out: pq.write_table(pq.read_table(_part(out)).drop_columns(["status"]), _part(out)),
+    (lambda out: first_part(out).write_bytes(b"PAR1 not really a parquet file"), "not a Parquet file"),
+    (lambda out: pq.write_table(pa.table({"x": [1, 2]}), first_part(out)), "column 'x' is not a campaign column"),
+    (lambda out: pq.write_table(pq.read_table(first_part(out)).drop_columns(["status"]), first_part(out)),
      "lacks the column status"),
-    (lambda out: pq.write_table(pq.read_table(_part(out)).set_column(
-        SCHEMA.get_field_index("peak_p_E_m") - 2, "peak_p_E_m", pa.array(["big"] * 8)), _part(out)),
+    (lambda out: pq.write_table(pq.read_table(first_part(out)).set_column(
+        SCHEMA.get_field_index("peak_p_E_m") - 2, "peak_p_E_m", pa.array(["big"] * 8)), first_part(out)),
      "column peak_p_E_m is string, not double"),
     (lambda out: (out / "campaign.json").write_text(json.dumps({"name": "x", "spec_dir": ".", "cases": "8"})),
      "cases = '8' is not an integer"),
@@ -87,9 +51,9 @@ def test_hostile_result_folders_are_one_line_errors(tmp_path, capsys, damage, wo
 
 def test_the_refly_of_a_folder_with_a_text_metric_is_refused(tmp_path, capsys):
     out = folder(tmp_path)
-    t = pq.read_table(_part(out))
+    t = pq.read_table(first_part(out))
     i = t.schema.get_field_index("rms_p_E_m")
-    pq.write_table(t.set_column(i, "rms_p_E_m", pa.array(["0.1"] * t.num_rows)), _part(out))
+    pq.write_table(t.set_column(i, "rms_p_E_m", pa.array(["0.1"] * t.num_rows)), first_part(out))
     case = t.column("case_id")[0].as_py()
     assert main(["campaign-fly", str(out), "--case", case]) == 2
     assert "column rms_p_E_m is string, not double" in one_line(capsys)
@@ -165,25 +129,13 @@ def test_a_linked_table_folder_is_refused(tmp_path, capsys):
 def _expanding_table(out: Path, rows: int) -> int:
     """A part of ``rows`` identical rows written in row groups of 100,000 (constant columns compress
     to almost nothing); returns its size in bytes."""
-    one = pq.read_table(_part(out)).slice(0, 1)
+    one = pq.read_table(first_part(out)).slice(0, 1)
     block = pa.concat_tables([pa.concat_tables([one] * 1000).combine_chunks()] * 100).combine_chunks()
-    path = _part(out)
+    path = first_part(out)
     with pq.ParquetWriter(path, one.schema, compression="zstd") as w:
         for _ in range(rows // block.num_rows):
             w.write_table(block, row_group_size=block.num_rows)
     return path.stat().st_size
-
-
-def measured(argv: list[str], tmp_path: Path) -> tuple[int, str, float, float]:
-    """``mrtrack argv`` as its own process: exit status, stderr, wall seconds and peak resident memory
-    [MB] of that process alone (os.wait4's rusage)."""
-    err_path = tmp_path / "stderr.txt"
-    t0 = time.perf_counter()
-    with open(err_path, "wb") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "app.cli", *argv], stdout=subprocess.DEVNULL, stderr=err)
-        _pid, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, err_path.read_text(), time.perf_counter() - t0, usage.ru_maxrss / 1024
 
 
 def test_a_table_that_expands_to_3M_rows_is_refused_at_once(tmp_path):

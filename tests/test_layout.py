@@ -180,3 +180,19 @@ def test_the_model_floor_imports_no_viser():
              "app.model.session_file; print('viser' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.stdout.strip() == "False", r.stdout + r.stderr
+
+
+def test_no_test_file_imports_another_test_file():
+    """What tests share lives in tests/support/ (helpers) and the conftest files (fixtures), never in a test
+    module another one imports."""
+    bad = []
+    for path in (ROOT / "tests").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            else:
+                continue
+            bad += [(path.relative_to(ROOT).as_posix(), n) for n in names if any(p.startswith("test_") for p in n.split("."))]
+    assert bad == []

@@ -87,8 +87,8 @@ def test_a_step_the_design_would_follow_is_left_out(start):
 def test_the_steps_equal_what_the_panels_callback_requests(tmp_path_factory):
     """Through a real dashboard: the duration box of segment 1 stepped twice by a raw client sending the
     browser's value (shown + step); the second request is exactly the neighbour predicted from the first."""
-    from tests.servers import running_dashboard, session_of
-    from tests.viser_wire import RawClient
+    from tests.support.servers import running_dashboard, session_of
+    from tests.support.viser_wire import RawClient
 
     for host in running_dashboard(tmp_path_factory.mktemp("exports")):
         client, session = session_of(host, lambda port=host.port: RawClient(port))

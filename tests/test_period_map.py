@@ -3,7 +3,7 @@
 The paper's G_a repeats ticks 1 to h-1 (the slow channels are sampled at tick 0 only), and
 core.periodic.riccati condenses each run once and composes it as one power of its map. Checked
 against the tick maps applied one at a time (numpy.linalg.solve, no composition) and, for the
-whole synthesis, against the lifted DAREs of tests/references.py.
+whole synthesis, against the lifted DAREs of tests/support/references.py.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import pytest
 from core.periodic import riccati
 from core.periodic.h2 import h2syn
 from core.periodic.systems import PeriodicSS
-from tests.references import lifted_dare_design
+from tests.support.references import lifted_dare_design
 
 
 def _repeating_plant(seed: int, h: int = 9):

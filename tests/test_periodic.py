@@ -23,7 +23,7 @@ from core.periodic.systems import (
     parallel,
     series,
 )
-from tests.references import lifted_h2
+from tests.support.references import lifted_h2
 
 
 def rand_sys(rng, h=3, n=4, m=2, p=3, radius=0.9):

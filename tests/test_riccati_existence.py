@@ -1,7 +1,7 @@
 """The stabilizing Riccati solution whenever one exists, its accuracy reported, the right diagnosis.
 
 Every success is checked against the independent construction of
-tests.references.lifted_dare_design (scipy's DARE of the lifted problem at
+tests.support.references.lifted_dare_design (scipy's DARE of the lifted problem at
 each phase, current-estimator gains, closed loop and norm by hand);
 every refusal against an independent test of the condition it names.
 """
@@ -26,7 +26,7 @@ from core.periodic.random_plants import random_h2_plant
 from core.periodic.riccati import solve_control_riccati, solve_filter_riccati
 from core.periodic.systems import PeriodicSS
 from core.rotorcraft.design import DEFAULT_WEIGHTS, DesignConfig, linearize
-from tests.references import _lift_at, lifted_dare_design
+from tests.support.references import _lift_at, lifted_dare_design
 
 
 def assert_optimal(P, ny, nu, rel=1e-9):
@@ -147,7 +147,7 @@ def test_ga_with_only_the_position_weighted_names_the_crab_mode():
 def test_ga_with_a_faint_yaw_weight_is_the_optimum(yaw_weight):
     P, sch = ga_plant(yaw_weight)
     res = assert_optimal(P, sch.n_outputs, sch.n_inputs)
-    # The window from independent designs (scipy's lifted DAREs, tests.references) at a 10x weaker and a 10x
+    # The window from independent designs (scipy's lifted DAREs, tests.support.references) at a 10x weaker and a 10x
     # stronger yaw weight: a larger weight adds a nonnegative term to every controller's cost, so the optimum
     # cannot fall as the weight grows (measured 5.38427 and 5.39009, README 5.3843 and 5.3901)
     below, r_below, _, _ = lifted_dare_design(*ga_plant(yaw_weight / 10)[:1], sch.n_outputs, sch.n_inputs)

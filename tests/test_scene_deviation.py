@@ -98,7 +98,7 @@ def fake_run(t, dev_scale=1.0, gps_every=20):
 def server():
     import viser
 
-    from tests.servers import free_port
+    from tests.support.servers import free_port
 
     s = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     yield s

@@ -32,7 +32,7 @@ def main() -> None:
     from playwright.sync_api import sync_playwright
 
     from tests.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, tab
-    from tests.servers import running_dashboard
+    from tests.support.servers import running_dashboard
 
     out, tag = Path(sys.argv[1]), sys.argv[2]
     readme = Path(sys.argv[sys.argv.index("--readme") + 1]) if "--readme" in sys.argv else None

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from tests.browser.pages import CHROMIUM, open_page
-from tests.servers import running_dashboard
+from tests.support.servers import running_dashboard
 
 HERE = Path(__file__).resolve().parent
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 
-from tests.servers import session_of
+from tests.support.servers import session_of
 
 CHROMIUM = "/usr/bin/chromium"  # Debian's chromium (no browser is downloaded)
 FLAGS = [

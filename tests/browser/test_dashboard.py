@@ -22,7 +22,7 @@ import pytest
 # the fixtures (browser, host, page, dash) are tests/browser/conftest.py's; the page helpers tests/browser/pages.py's
 from app.session.compare import level_norm
 from tests.browser.pages import VIEWPORT, by_label, choose, input_of, next_frames, open_page, set_number, shown_norm, tab
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 H2_RE = re.compile(r"H2 norm \(alpha = 0\): ([-+0-9.eE]+)")
 

@@ -10,7 +10,7 @@ import pytest
 
 # browser, page, dash: tests/browser/conftest.py's fixtures, on this module's own host (the start study precomputed)
 from tests.browser.pages import VIEWPORT, open_page, set_number, tab
-from tests.servers import running_dashboard, wait_until
+from tests.support.servers import running_dashboard, wait_until
 
 
 @pytest.fixture(scope="module")

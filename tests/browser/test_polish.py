@@ -16,7 +16,7 @@ import pytest
 # server and page)
 from app.session.compare import level_norm
 from tests.browser.pages import VIEWPORT, by_label, choose, input_of, next_frames, open_page, set_number, tab
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 
 def box_value(page, label: str) -> float:

@@ -12,7 +12,7 @@ import numpy as np
 
 # host, page, dash: tests/browser/conftest.py's fixtures (module-scoped: this module gets its own server and page)
 from tests.browser.pages import VIEWPORT, set_number, tab
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 
 def drawn(run, k: float) -> np.ndarray:

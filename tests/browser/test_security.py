@@ -8,7 +8,7 @@ import re
 
 # browser, host: tests/browser/conftest.py's fixtures (this module opens its own tabs, which record dialogs)
 from tests.browser.pages import open_page
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 PAYLOAD = '<img src=x onerror="window.__xss=1"><iframe srcdoc="<script>parent.__xss=2</script>"></iframe>**b**'
 MISSION = (f"name = '{PAYLOAD}'\ndesign_speed = 1.0\n[[segment]]\nkind = \"line\"\nduration = 6.0\n"

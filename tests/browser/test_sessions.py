@@ -8,7 +8,7 @@ import pytest
 
 # browser: tests/browser/conftest.py's fixture; host: this module's own (one session at a time)
 from tests.browser.pages import VIEWPORT, open_page
-from tests.servers import running_dashboard, wait_until
+from tests.support.servers import running_dashboard, wait_until
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ import pytest
 
 # host, page, dash: tests/browser/conftest.py's fixtures (module-scoped: this module gets its own server and page)
 from tests.browser.pages import by_label, choose, input_of, label_of, set_number, shown_norm, tab
-from tests.servers import wait_until
+from tests.support.servers import wait_until
 
 RED = "rgb(200, 0, 0)"  # core.style.RGB["failure"]
 

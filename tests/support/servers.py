@@ -53,9 +53,9 @@ def wait_until(cond, timeout: float, what: str, detail=lambda: ""):
 
 
 def raw_client_session(export_dir) -> Iterator:
-    """A started dashboard (:func:`running_dashboard`) and one raw websocket client (tests.viser_wire.RawClient)
+    """A started dashboard (:func:`running_dashboard`) and one raw websocket client (tests.support.viser_wire.RawClient)
     whose session has its first result, as ``client.session``; closed and stopped afterwards."""
-    from tests.viser_wire import RawClient
+    from tests.support.viser_wire import RawClient
 
     for host in running_dashboard(export_dir):
         client, session = session_of(host, lambda host=host: RawClient(host.port))

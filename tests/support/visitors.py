@@ -1,4 +1,4 @@
-"""Hostile visitors for a running dashboard, by raw websocket (tests.viser_wire.RawClient): the load that
+"""Hostile visitors for a running dashboard, by raw websocket (tests.support.viser_wire.RawClient): the load that
 took the hosted demo down, replayed against a server or a container.
 
 - ``sessions`` tabs, each with a session file whose mission is as long as the server allows (its
@@ -21,7 +21,7 @@ import time
 import uuid
 from typing import Any
 
-from tests.viser_wire import RawClient
+from tests.support.viser_wire import RawClient
 
 RESULT = re.compile(r"id='result'>(\d+)<")
 BUSY = "mrtrack is busy"
@@ -78,7 +78,9 @@ def _click(client: RawClient, label: str) -> None:
     client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiButtonMessage", label), updates={"value": True})
 
 
-def _tab(port: int, i: int, ticks: int, weight_steps: int, export: str | None, out: dict) -> None:
+def _tab(port: int, i: int, ticks: int, weight_steps: int, export: str | None, out: dict,
+         seated: threading.Semaphore, release: threading.Event) -> None:
+    """One tab's visit; it tells ``seated`` once it has its session, and keeps it until ``release``."""
     got = out.setdefault(i, {"results": [], "errors": [], "export": None})
     client = RawClient(port)
     try:
@@ -87,6 +89,7 @@ def _tab(port: int, i: int, ticks: int, weight_steps: int, export: str | None, o
         if BUSY in _text(client.messages):
             got["errors"].append("busy page")
             return
+        seated.release()
         _wait(client, lambda: _newest_result(client) > 0, 120, f"tab {i}: its first result")
         _upload(client, limit_session_file(ticks, f"limit {ticks} tab {i}"))
         want = f"limit {ticks} tab {i}"
@@ -108,6 +111,7 @@ def _tab(port: int, i: int, ticks: int, weight_steps: int, export: str | None, o
             got["export"] = done[0].get("type") if done[0].get("type") == "FileTransferStartDownload" else \
                 f"{done[0]['props']['title']}: {done[0]['props']['body']}"
         got["notifications"] = client.notifications()
+        release.wait(600)  # the session is held until the extra tabs have knocked
     except Exception as exc:  # noqa: BLE001 - what a visitor saw is the result, not a crash of the test thread
         got["errors"].append(f"{type(exc).__name__}: {exc}")
     finally:
@@ -140,8 +144,9 @@ def storm(port: int, flight_ticks: int, sessions: int = 8, weight_steps: int = 3
     """Run every visitor of the module docstring at once; returns {"tabs": {i: ...}, "big": [...], "extra": ...}."""
     tabs: dict[int, dict] = {}
     exports = {0: "maneuver (GIF)", 1: "figures (PDF)"}
-    threads = [threading.Thread(target=_tab, args=(port, i, flight_ticks, weight_steps, exports.get(i), tabs))
-               for i in range(sessions)]
+    seated, release = threading.Semaphore(0), threading.Event()
+    threads = [threading.Thread(target=_tab, args=(port, i, flight_ticks, weight_steps, exports.get(i), tabs, seated,
+                                                   release)) for i in range(sessions)]
     for t in threads:
         t.start()
         time.sleep(0.5)
@@ -149,6 +154,9 @@ def storm(port: int, flight_ticks: int, sessions: int = 8, weight_steps: int = 3
     bigs = [threading.Thread(target=_big, args=(port, big_bytes, big)) for _ in range(big_messages)]
     for t in bigs:
         t.start()
+    for _ in range(sessions):  # every tab holds its session before the extra ones knock
+        if not seated.acquire(timeout=180):
+            break
     extra = []
     for _ in range(extra_tabs):
         c = RawClient(port)
@@ -157,6 +165,14 @@ def storm(port: int, flight_ticks: int, sessions: int = 8, weight_steps: int = 3
             extra.append(BUSY in _text(c.messages))
         finally:
             c.close()
-    for t in bigs + threads:
+    for t in bigs:
         t.join(900)
+    deadline = time.monotonic() + 900
+    while any(t.is_alive() and tabs.get(i, {}).get("notifications") is None for i, t in enumerate(threads)):
+        if time.monotonic() > deadline:
+            break
+        time.sleep(0.2)  # each tab at the end of its visit (or failed), holding its session
+    release.set()
+    for t in threads:
+        t.join(60)
     return {"tabs": tabs, "big": big, "extra": extra}

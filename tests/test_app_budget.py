@@ -137,7 +137,16 @@ def test_the_docs_quote_the_division_the_code_makes():
     assert f"missions of up to {two.flight_ticks:,} base ticks ({two.flight_ticks // 100} s at the 0.01 s tick" in docker
     assert (f"`--memory 3g` gives 8 sessions of {three.session_bytes / MiB:.0f} MB (flights up to "
             f"{three.flight_ticks:,} ticks)") in docker
+    assert f"{two.flight_ticks // 50} s at 0.02 s" in docker
+    from core.flight.mission import builtin_mission
+
+    ramp, helix = (builtin_mission(n).duration for n in ("paper-ramp", "paper-helix"))
+    assert f"the built-in missions are {ramp:g} s and {helix:g} s" in docker
     assert f"{two.flight_ticks:,} at the README's 2 GB" in security
+    assert f"({two.max_connections} by default)" in security
+    from app.guard.budget import CACHE_SHARE
+
+    assert f"{100 * CACHE_SHARE:g} % of the memory budget" in security
     assert f"({two.cache_bytes / MiB:.0f} MB at 2 GB)" in security
     with pytest.raises(InputError, match="give at least 1700 MB"):
         budget_for(1024, 8, 1)

@@ -95,14 +95,14 @@ def on_tmpfs(path: str | os.PathLike) -> bool:
         p = p.parent
     try:
         import ctypes
-        import ctypes.util
+
+        from app.guard.memory import _glibc
 
         class _StatFs(ctypes.Structure):
             _fields_ = [("f_type", ctypes.c_long), ("rest", ctypes.c_byte * 256)]
 
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
         buf = _StatFs()
-        if libc.statfs(str(p).encode(), ctypes.byref(buf)) != 0:
+        if _glibc().statfs(str(p).encode(), ctypes.byref(buf)) != 0:
             return False
         return buf.f_type == _TMPFS_MAGIC
     except (OSError, AttributeError):

@@ -42,24 +42,36 @@ def png(width: int, height: int) -> bytes:
     return png_bytes(np.full((height, width, 4), 200, dtype=np.uint8))
 
 
-def longest_session_file() -> bytes:
-    """An 1800 s mission (three 600 s segments, the editor's limit each) at the 0.01 s tick, single-rate on:
-    the largest result the limits allow. Noise off: with the paper's noise at this tick the flight
-    diverges before its end (a shorter run), and noise does not change what a run holds."""
+def limit_session_file(ticks: int, name: str) -> bytes:
+    """A session file whose mission lasts ``ticks`` ticks of 0.01 s (600 s segments at most), single-rate on,
+    noise off (with the paper's noise at this tick a long flight diverges before its end, a shorter run, and
+    noise does not change what a run holds)."""
     from app.model.session_file import session_toml
     from app.model.state import Settings
     from core.flight.mission import Mission, Segment
 
+    segs, left = [], ticks * 0.01
+    while left > 1e-9:
+        d = min(600.0, left)
+        segs.append(Segment("line", round(d, 6), 1.0))
+        left -= d
     s = Settings.initial()
-    m = Mission("longest", tuple(Segment("line", 600.0, 1.0) for _ in range(3)), design_speed=1.0)
+    m = Mission(name, tuple(segs), design_speed=1.0)
     s = dataclasses.replace(s, mission=m, design=dataclasses.replace(s.design, base_period=0.01, position_period=0.4),
                             noise=False, single_rate=True)
     return session_toml(s).encode()
 
 
-def upload_session(client: RawClient, content: bytes) -> None:
+def longest_session_file() -> bytes:
+    """An 1800 s mission (three 600 s segments, the editor's limit each) at the 0.01 s tick, single-rate on:
+    the largest result core's limits allow."""
+    return limit_session_file(180_000, "longest")
+
+
+def upload_session(client: RawClient, content: bytes, filename: str = "long.toml") -> None:
+    """Upload ``content`` as a session file through the Compare tab's upload button, as the page sends it."""
     button = client.uuid_of("GuiUploadButtonMessage", "load session TOML")
     tid = str(uuid.uuid4())
-    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename="long.toml",
+    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename=filename,
                 mime_type="text/plain", part_count=1, size_bytes=len(content))
     client.send("FileTransferPart", source_component_uuid=button, transfer_uuid=tid, part_index=0, content=content)

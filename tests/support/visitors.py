@@ -14,37 +14,16 @@ took the hosted demo down, replayed against a server or a container.
 
 from __future__ import annotations
 
-import dataclasses
 import re
 import threading
 import time
-import uuid
 from typing import Any
 
+from tests.support.sessions import limit_session_file, upload_session
 from tests.support.viser_wire import RawClient
 
 RESULT = re.compile(r"id='result'>(\d+)<")
 BUSY = "mrtrack is busy"
-
-
-def limit_session_file(ticks: int, name: str) -> bytes:
-    """A session file whose mission lasts ``ticks`` ticks of 0.01 s (600 s segments at most), single-rate on,
-    noise off (a noisy flight of this length may diverge early and hold less)."""
-    from app.model.session_file import session_toml
-    from app.model.state import Settings
-    from core.flight.mission import Mission, Segment
-
-    total = ticks * 0.01
-    segs, left = [], total
-    while left > 1e-9:
-        d = min(600.0, left)
-        segs.append(Segment("line", round(d, 6), 1.0))
-        left -= d
-    s = Settings.initial()
-    m = Mission(name, tuple(segs), design_speed=1.0)
-    s = dataclasses.replace(s, mission=m, design=dataclasses.replace(s.design, base_period=0.01, position_period=0.4),
-                            noise=False, single_rate=True)
-    return session_toml(s).encode()
 
 
 def _text(messages: list[dict]) -> str:
@@ -66,14 +45,6 @@ def _newest_result(client: RawClient) -> int:
     return int(found[-1]) if found else 0
 
 
-def _upload(client: RawClient, content: bytes) -> None:
-    button = client.uuid_of("GuiUploadButtonMessage", "load session TOML")
-    tid = str(uuid.uuid4())
-    client.send("FileTransferStartUpload", source_component_uuid=button, transfer_uuid=tid, filename="limit.toml",
-                mime_type="text/plain", part_count=1, size_bytes=len(content))
-    client.send("FileTransferPart", source_component_uuid=button, transfer_uuid=tid, part_index=0, content=content)
-
-
 def _click(client: RawClient, label: str) -> None:
     client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiButtonMessage", label), updates={"value": True})
 
@@ -91,7 +62,7 @@ def _tab(port: int, i: int, ticks: int, weight_steps: int, export: str | None, o
             return
         seated.release()
         _wait(client, lambda: _newest_result(client) > 0, 120, f"tab {i}: its first result")
-        _upload(client, limit_session_file(ticks, f"limit {ticks} tab {i}"))
+        upload_session(client, limit_session_file(ticks, f"limit {ticks} tab {i}"), "limit.toml")
         want = f"limit {ticks} tab {i}"
         _wait(client, lambda: want in _text(client.messages[-400:]) and _newest_result(client) > 1, 300,
               f"tab {i}: the longest flight")

@@ -59,13 +59,31 @@ def first_part(out: Path) -> Path:
     return next((out / "results.parquet").glob("part-*.parquet"))
 
 
+# The child reports its own peak: os.wait4's ru_maxrss would not do, since Linux carries the parent's
+# resident size across fork and exec into the child's maximum (a test process grown to 2 GB made
+# ``mrtrack --version`` read 2 GB). VmHWM belongs to the address space exec made, so it starts at zero.
+_PEAK_PROBE = """
+import atexit, os, resource, runpy, sys
+def _peak():
+    with open("/proc/self/status") as f:
+        own = next(int(line.split()[1]) for line in f if line.startswith("VmHWM:"))
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    with open(os.environ["MRTRACK_TEST_PEAK_FILE"], "w") as out:
+        out.write(str(max(own, kids)))
+atexit.register(_peak)
+sys.argv = ["mrtrack", *sys.argv[1:]]
+runpy.run_module("app.cli", run_name="__main__", alter_sys=True)
+"""
+
+
 def measured(argv: list[str], tmp_path: Path) -> tuple[int, str, float, float]:
     """``mrtrack argv`` as its own process: exit status, stderr, wall seconds and peak resident memory
-    [MB] of that process alone (os.wait4's rusage)."""
-    err_path = tmp_path / "stderr.txt"
+    [MB] of that process alone (its own VmHWM at exit, and any children it waited for)."""
+    err_path, peak_path = tmp_path / "stderr.txt", tmp_path / "peak_kb.txt"
+    env = {**os.environ, "MRTRACK_TEST_PEAK_FILE": str(peak_path)}
     t0 = time.perf_counter()
     with open(err_path, "wb") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "app.cli", *argv], stdout=subprocess.DEVNULL, stderr=err)
-        _pid, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, err_path.read_text(), time.perf_counter() - t0, usage.ru_maxrss / 1024
+        proc = subprocess.run([sys.executable, "-c", _PEAK_PROBE, *argv], stdout=subprocess.DEVNULL, stderr=err,
+                              env=env, check=False)
+    wall = time.perf_counter() - t0
+    return proc.returncode, err_path.read_text(), wall, int(peak_path.read_text()) / 1024

@@ -7,8 +7,8 @@ For paper-ramp and paper-helix (weights paper-calibrated, t_sp = 0.4 s, h = 20):
   ``mrtrack_step_error`` (noisy error coordinates); the median and the minimum over --repeats
   replays of the mean step time, and the median of the single steps' times (each read with clock_gettime, which adds its
   own ~20-40 ns);
-- the numba step in the same run: a compiled replay of the same records through the same functions
-  core.flight.loop.fly calls (Eq. 29, eq23_hold, gamma_from_error, eq23_update), the median and minimum
+- the numba step in the same run: a compiled replay of the same records through the step
+  core.flight.loop.fly calls (Eq. 29, then core.flight.controller_tick.eq23_tick), the median and minimum
   over the same number of replays of the mean step time; both replays are checked to return the flight's commands;
 - whole flights: simulate() with the numba step and with the C step (median and minimum over
   --repeats: on a shared machine the minimum is the steadier figure), and,
@@ -72,20 +72,20 @@ BASELINE_FLIGHT = textwrap.dedent("""
 def _numba_replay():
     import numba
 
-    from core.multirate.gain_scheduling import eq23_hold, eq23_update
-    from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
+    from core.flight.controller_tick import eq23_tick
+    from core.rotorcraft.error_space import error_coordinates_into
 
     @numba.njit(nogil=True)
     def replay(records, raw, u_trim, stacked, gz, g, gm, om, omega, u_lo, u_hi, a_lo, a_hi, C_er, U):
-        """The controller part of core.flight.loop.fly's tick, over recorded inputs (core.codegen.replay)."""
+        """core.flight.loop.fly's controller part (Eq. 29 when ``raw``, then eq23_tick) over recorded inputs
+        (core.codegen.replay)."""
         n = records.shape[0]
-        h = gz.shape[0]
         nym, ne, nu = 12, C_er.shape[0], u_trim.size
         nK = stacked.shape[2] // 3 - nu
-        xK, xD, xI, xY = np.zeros(nK), np.zeros(nym), u_trim.copy(), np.zeros(nym + ne)
+        xK, xD, xI, xY = np.zeros(nK), np.zeros(nym), np.empty(nu), np.zeros(nym + ne)
         xK1, xD1, xI1, u = np.empty(nK), np.empty(nym), np.empty(nu), np.empty(nu)
         y, e, held = np.empty(nym), np.empty(ne), np.empty(nym + ne)
-        meas = np.empty(nym)
+        meas, fresh = np.empty(nym), np.empty(nym, dtype=np.uint8)
         for k in range(n):
             rec = records[k]
             if raw:
@@ -96,32 +96,11 @@ def _numba_replay():
                 for i in range(nym):
                     y[i] = rec[i]
             for i in range(nym):
-                if rec[nym + i] == 0.0:
-                    y[i] = xD[i]
-            for i in range(ne):
-                acc = 0.0
-                for j in range(nym):
-                    acc += C_er[i, j] * y[j]
-                e[i] = acc
-            if k == 0:
-                for i in range(nym):
-                    xD[i] = y[i]
-                    xY[i] = y[i]
-            j = k % h
-            eq23_hold(g[j], y, e, xY, held)
-            alpha = gamma_from_error(held, rec[27], rec[28], rec[30:33])
-            a = min(max(alpha, a_lo), a_hi)
-            eq23_update(stacked[j], a, gz[j], gm[j], om[j], omega[j], xK, xD, xI, y, e, u_lo, u_hi, True,
-                        xK1, xD1, xI1, u)
-            for i in range(nK):
-                xK[i] = xK1[i]
-            for i in range(nym):
-                xD[i] = xD1[i]
+                fresh[i] = rec[nym + i] != 0.0
+            eq23_tick(k == 0, k % gz.shape[0], y, fresh, C_er, rec[27], rec[28], rec[30:33], u_trim,
+                      stacked, gz, g, gm, om, omega, a_lo, a_hi, u_lo, u_hi, xK, xD, xI, xY, e, held, xK1, xD1, xI1, u)
             for i in range(nu):
-                xI[i] = xI1[i]
                 U[k, i] = u[i]
-            for i in range(nym + ne):
-                xY[i] = held[i]
 
     return replay
 

@@ -2,6 +2,7 @@
 
 - ``mission``     missions: trimming-trajectory segments as one reference
 - ``turbulence``  Dryden gusts
+- ``controller_tick``  one compiled tick of the Eq. 23 controller (the loop's and the benchmark's)
 - ``loop``        the closed loop's ticks, compiled (sensors, the Eq. 23 controller, the truth model)
 - ``simulate``    closed-loop nonlinear simulation with multi-rate sensors (SimSettings, SimResult)
 - ``metrics``     tracking metrics of a flown run

@@ -5,19 +5,19 @@ prepares the arrays, calls it in chunks (cooperative cancellation between chunks
 packs the result. At tick k:
 
 1. a non-finite truth state ends the run as diverged (that state is not recorded);
-2. the error state x_e (Eq. 29) against the active segment's trajectory point, the
+2. the error state x_e (Eq. 29) against the active segment's trajectory point and the
    measurement y_m = x_e + noise_k (the noise drawn beforehand, so a seed gives the
-   same draws however the run is chunked) and e = C_er y_m;
-3. at k = 0 the bumpless start of the controller (Eq. 26: x^I = u_C, x^D = x^Y = y_m);
-4. on a position tick (Gamma_mk, channel p) the fix the controller receives,
+   same draws however the run is chunked);
+3. on a position tick (Gamma_mk, channel p) the fix the controller receives,
    p_C + R(lambda) y_m[6:9], is recorded; during a GPS outage no fix arrives and the
    controller keeps its last position sample (see :func:`fly`);
-5. Eq. 23: hold (23.5), alpha_k = gamma of Eq. 28 from the held outputs (23.4; a
-   non-invertible attitude error ends the run as diverged), C_K, differentiator and
-   integrator (23.1-23.3, core.multirate.gain_scheduling.eq23_update), u_k clipped to the limits; or, with an
-   exported C controller (core.codegen), its step in place of all of 5 (see :func:`fly`);
-6. divergence (|p - p_C| > diverge_m) and the leaky saturation count;
-7. the truth model integrated over the tick with u_k held (ZOH, Eq. 5) by RK4
+4. the controller's tick, core.flight.controller_tick.eq23_tick: e = C_er y_m, at k = 0 the
+   bumpless start (Eq. 26: x^I = u_C, x^D = x^Y = y_m), the hold (23.5), alpha_k = gamma of
+   Eq. 28 from the held outputs (23.4; a non-invertible attitude error ends the run as
+   diverged), C_K, differentiator and integrator (23.1-23.3), u_k clipped to the limits; or,
+   with an exported C controller (core.codegen), its step in place of all of 4 (see :func:`fly`);
+5. divergence (|p - p_C| > diverge_m) and the leaky saturation count;
+6. the truth model integrated over the tick with u_k held (ZOH, Eq. 5) by RK4
    (core.rotorcraft.model.rk4_held), unless the caller integrates (``integrate=False``,
    the solve_ivp reference).
 
@@ -30,23 +30,15 @@ import math
 
 import numpy as np
 
+from core.flight.controller_tick import eq23_tick
 from core.jit import call_c_step, jit
-from core.multirate.gain_scheduling import eq23_hold, eq23_update
 from core.rotorcraft import model as mdl
-from core.rotorcraft.error_space import error_coordinates_into, gamma_from_error
+from core.rotorcraft.error_space import error_coordinates_into
 from core.rotorcraft.kinematics import rot_zyx
 
 RUNNING, DIVERGED, SATURATED = 0, 1, 2
 #: columns of the per-segment trim table: v_C (3), omega_C (3), phi, theta
 TRIM_COLUMNS = 8
-
-
-@jit
-def _copy(src, dst):
-    """dst[:] = src by elements (an array slice assignment would compile numba's shape-error
-    formatting, seconds of the cold start)."""
-    for i in range(src.size):
-        dst[i] = src[i]
 
 
 @jit
@@ -71,7 +63,7 @@ def fly(k0, k1, n_ticks, integrate,
     receiver repeating its last inertial fix instead would show a growing error as the
     reference moves on: on paper-ramp a 6 s outage then diverges.)
 
-    External controller: with ``ext_fn`` != 0, step 5 is the exported C controller's step at that
+    External controller: with ``ext_fn`` != 0, step 4 is the exported C controller's step at that
     address (core.codegen.build.CController, called through core.jit.call_c_step) on its state
     ``ext_state`` (an mrtrack_state, initialized by the caller), instead of Eq. 23 on xK, xD, xI, xY:
     it gets the measured truth state x (``ext_raw``, the C code applies Eq. 29 itself) or y_m in error
@@ -108,24 +100,8 @@ def fly(k0, k1, n_ticks, integrate,
             XE[k, i] = xe_full[i]
             y_m[i] = xe_full[i] + noise[k, i] if use_noise else xe_full[i]
         outage = out_k0 <= k < out_k1
-        if outage and ext_fn == 0:  # no fix: the last position sample stays (x^D holds it, Eq. 23.2)
-            for i in range(6, 9):
-                y_m[i] = xD[i]
-        for i in range(ne):
-            acc = 0.0
-            for j in range(nym):
-                acc += C_er[i, j] * y_m[j]
-            e[i] = acc
-        if k == 0:  # bumpless start (Eq. 26)
-            for i in range(xK.size):
-                xK[i] = 0.0
-            for i in range(nym):
-                xD[i] = y_m[i]
-                xY[i] = y_m[i]
-            for i in range(ne):
-                xY[nym + i] = 0.0
-            for i in range(xI.size):
-                xI[i] = u_start[i]
+        for i in range(6, 9):  # no fix during an outage: the controller keeps its last position sample
+            fresh[i] = 0 if outage else 1
         j = k % h
         if pos_fix[j] and not outage:
             Rm = rot_zyx(x[9], x[10], x[11])
@@ -138,25 +114,17 @@ def fly(k0, k1, n_ticks, integrate,
                 ref12[3 + i] = lambda_ref[k, i]
                 ref12[6 + i] = trims[s, i]
                 ref12[9 + i] = trims[s, 3 + i]
-            for i in range(6, 9):
-                fresh[i] = 0 if outage else 1
             if call_c_step(ext_fn, ext_state, x if ext_raw else y_m, fresh, ref12, u_alpha) != 0:
                 return DIVERGED, k  # departed (the C step's MRTRACK_DEPARTED: alpha not finite)
             for i in range(u.size):
                 u[i] = u_alpha[i]
             alpha = u_alpha[u.size]
-        else:
-            eq23_hold(g[j], y_m, e, xY, held)
-            alpha = gamma_from_error(held, trims[s, 6], trims[s, 7], trims[s, 0:3])
+        else:  # steps 3 and 5 (core.flight.controller_tick)
+            alpha = eq23_tick(k == 0, j, y_m, fresh, C_er, trims[s, 6], trims[s, 7], trims[s, 0:3], u_start,
+                              stacked, gz, g, gm, om, omega, alpha_lo, alpha_hi, u_lo, u_hi,
+                              xK, xD, xI, xY, e, held, xK1, xD1, xI1, u)
             if not math.isfinite(alpha):  # attitude error beyond Eq. 29's inverse (about 1 rad): departed
                 return DIVERGED, k
-            a = min(max(alpha, alpha_lo), alpha_hi)  # the running controller never extrapolates
-            eq23_update(stacked[j], a, gz[j], gm[j], om[j], omega[j], xK, xD, xI, y_m, e, u_lo, u_hi, True,
-                        xK1, xD1, xI1, u)
-            _copy(xK1, xK)
-            _copy(xD1, xD)
-            _copy(xI1, xI)
-            _copy(held, xY)
         for i in range(u.size):
             U[k, i] = u[i]
         ALPHA[k] = alpha

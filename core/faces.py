@@ -43,7 +43,7 @@ def lazy_face(package: str, exports: Mapping[str, Sequence[str]]) -> tuple[Calla
     in the package."""
     where = {name: f"{package}.{module}" for module, names in exports.items() for name in names}
     pkg = sys.modules[package]
-    pkg._FACE_NAMES = frozenset(where)
+    vars(pkg)["_FACE_NAMES"] = frozenset(where)
     pkg.__class__ = _Face
 
     def __getattr__(name: str) -> Any:

@@ -82,7 +82,7 @@ def _module_locator(folder: str):
                 return None  # not ours: numba's own locators
             return super().from_function(py_func, py_file)
 
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # type: ignore[attr-defined]  # older numba
     if ModuleLocator not in impl._locator_classes:
         impl._locator_classes = [ModuleLocator, *impl._locator_classes]
 

@@ -325,8 +325,8 @@ def readme(t: ControllerTables) -> str:
     for k, extra in rows:
         groups.setdefault(tuple(extra), []).append(k)
     tick_lines = []
-    for extra, ks in groups.items():
-        which = ", ".join(extra) if extra else "none"
+    for extra_names, ks in groups.items():
+        which = ", ".join(extra_names) if extra_names else "none"
         ks_text = ", ".join(str(k) for k in ks) if len(ks) <= 6 else f"{ks[0]}, {ks[1]}, ..., {ks[-1]} ({len(ks)} ticks)"
         tick_lines.append(f"| {ks_text} | {', '.join(always) or 'none'} | {which} |")
     d = t.design

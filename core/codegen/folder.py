@@ -233,7 +233,8 @@ def read_sources(folder: str | Path) -> Sources:
     if m is None:
         raise InputError(f"{p / HEADER} is not the header export-controller writes (edited, or of another "
                          "version): export again")
-    sizes = tuple(int(m.group(k)) for k in ("NK", "NYM", "NE", "NU", "H"))
+    nK, nym, ne, nu, h = (int(m.group(k)) for k in ("NK", "NYM", "NE", "NU", "H"))
+    sizes = (nK, nym, ne, nu, h)
     stated = m.group("DESIGN_HASH")
     text = check_directives(SOURCE, source)
     derived = _tables_hash(text, sizes)
@@ -285,7 +286,7 @@ def _table(text: str, field: str, kind: str, shape: tuple[int, ...]) -> np.ndarr
                          f"alike ({'0 or 1' if kind == 'b' else 'digits, a point, an exponent; no octal'}): export again")
     values = np.array([float(t) for t in tokens], dtype=np.float64)
     arr = values.reshape(shape) if shape else values[0]
-    canonical = num(arr) if not shape else array(arr, num if kind == "d" else flag)
+    canonical = array(arr, num if kind == "d" else flag) if shape else num(float(arr))
     if _braces(canonical) != _braces(body):
         raise InputError(f"{SOURCE}: the table {name} is not laid out as export-controller writes it (one brace "
                          "per row): export again")

@@ -138,7 +138,7 @@ class Mission:
 
     def segment_index(self, t: float) -> int:
         """Index of the segment active at time t (the last one after the end)."""
-        return int(min(np.searchsorted(self.start_times, t, side="right") - 1, len(self.segments) - 1))
+        return min(int(np.searchsorted(self.start_times, t, side="right")) - 1, len(self.segments) - 1)
 
     def check_alpha_range(self, lo: float, hi: float) -> None:
         """Refuse a segment whose flight-path angle lies outside the designed alpha range [lo, hi] rad."""

@@ -65,7 +65,7 @@ class Dryden:
             if isinstance(v, numbers.Real):
                 v = (float(v),) * 3
             v = tuple(v)
-            if len(v) != 3 or not all(isinstance(a, numbers.Real) and math.isfinite(a) and lo <= a <= hi for a in v):
+            if len(v) != 3 or not all(isinstance(a, numbers.Real) and math.isfinite(a) and lo <= float(a) <= hi for a in v):
                 raise InputError(f"Dryden turbulence: {name} = {fmt(v)} must be one number or three, each in "
                                  f"[{lo:g}, {hi:g}]")
             object.__setattr__(self, name, tuple(float(a) for a in v))

@@ -295,7 +295,9 @@ class GainScheduledController:
     gamma_r: (h, ne) 0/1, the regulated errors sampled at each tick.
     omega: (h, nu) 0/1, the inputs updated at each tick.
     alpha_of: alpha_k = v(y~_k, k) (Eq. 23.4) from the held outputs y~
-        (Eq. 23.5); y~ holds [y_m; e].
+        (Eq. 23.5); y~ holds [y_m; e]. None for a controller read only through
+        ``tick_arrays`` (the compiled flight loop computes alpha_k itself);
+        stepping it then raises InputError.
     u_min, u_max: actuator limits. Anti-windup: the integrator state is
         kept inside them, u_k = clip(x^I + Omega y^K) and x^I_{k+1} = u_k on the
         updated channels, so the integrator never winds up (Sec. V.D, i).
@@ -307,7 +309,7 @@ class GainScheduledController:
     gamma_m: np.ndarray
     gamma_r: np.ndarray
     omega: np.ndarray
-    alpha_of: Callable[[np.ndarray, int], float]
+    alpha_of: Callable[[np.ndarray, int], float] | None
     u_min: np.ndarray | None = None
     u_max: np.ndarray | None = None
     state: ControllerState = field(init=False)
@@ -361,7 +363,13 @@ class GainScheduledController:
         held = np.empty(self.nym + self.ne)
         eq23_hold(self._g[s.k % self.family.h], np.array(y_m, dtype=np.float64), np.array(e, dtype=np.float64),
                   np.array(s.xY, dtype=np.float64), held)
-        return held, float(self.alpha_of(held, s.k))
+        return held, self._alpha(held, s.k)
+
+    def _alpha(self, held: np.ndarray, k: int) -> float:
+        """alpha_k = alpha_of(held, k) (Eq. 23.4)."""
+        if self.alpha_of is None:
+            raise InputError(f"{type(self).__name__}: alpha_of is None; a controller that steps needs it (Eq. 23.4)")
+        return float(self.alpha_of(held, k))
 
     def _update(self, s: ControllerState, y: np.ndarray, e: np.ndarray, alpha: float, clip: bool):
         """Eq. 23.1-23.3 (:func:`eq23_update`): (x^K_{k+1}, x^D_{k+1}, x^I_{k+1}, u_k)."""
@@ -400,6 +408,8 @@ class TrimFeedforwardController(GainScheduledController):
     ym0_of: Callable[[float], np.ndarray] | None = None
 
     def step_map(self, s: ControllerState, y_m: np.ndarray, e: np.ndarray):
+        if self.u0_of is None or self.ym0_of is None:
+            raise InputError("TrimFeedforwardController: u0_of and ym0_of (the scheduled trim values) are required")
         y_held, alpha = self._held_alpha(s, y_m, e)
         # the same C_K / differentiator / integrator tick on deviations, unclipped: x^I holds delta u
         xK_next, xD_next, xI_next, du = self._update(s, np.asarray(y_m) - self.ym0_of(alpha), e, alpha, False)
@@ -440,7 +450,7 @@ class VelocityImplementationController(GainScheduledController):
         f = np.float64
         y_m, e = np.array(y_m, dtype=f), np.array(e, dtype=f)
         y = np.concatenate([y_m, e])
-        alpha = float(self.alpha_of(y, s.k))
+        alpha = self._alpha(y, s.k)
         j = s.k % self.family.h
         xK1, xD1, xI1, u = np.empty(self.family.nK), np.empty(self.nym), np.empty(self.family.nu), np.empty(self.family.nu)
         velocity_update(self._stacked[j], self.family.clip_alpha(alpha), np.array(s.xK, dtype=f),

@@ -130,7 +130,9 @@ def table1_sweep(
     base tick (Eq. 16). A failed design gives nan and its message, so a
     sweep always returns every point.
     """
-    norms, hs, errors = [], [], []
+    norms: list[float] = []
+    hs: list[int] = []
+    errors: list[str | None] = []
     cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
     for T in periods:
         try:

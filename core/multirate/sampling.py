@@ -74,9 +74,11 @@ class Schedule:
     output_offsets: tuple[int, ...] | None = None
     input_offsets: tuple[int, ...] | None = None
     n_regulated: int = 0
-    output_names: tuple[str, ...] | None = None
-    input_names: tuple[str, ...] | None = None
-    patterns: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False, compare=False)
+    # None (the default) makes them: y0, y1, ... and u0, ... and the patterns from the periods. __post_init__
+    # always fills them, so they are typed as they are read.
+    output_names: tuple[str, ...] = None  # type: ignore[assignment]
+    input_names: tuple[str, ...] = None  # type: ignore[assignment]
+    patterns: tuple[np.ndarray, np.ndarray] = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         t_s = self.base_period
@@ -181,8 +183,8 @@ class Schedule:
             (T,) * gamma.shape[1],
             (T,) * omega.shape[1],
             n_regulated=n_regulated,
-            output_names=None if output_names is None else tuple(output_names),
-            input_names=None if input_names is None else tuple(input_names),
+            output_names=None if output_names is None else tuple(output_names),  # type: ignore[arg-type]
+            input_names=None if input_names is None else tuple(input_names),  # type: ignore[arg-type]
             patterns=(gamma, omega),
         )
 

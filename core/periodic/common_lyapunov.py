@@ -85,6 +85,7 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -246,7 +247,7 @@ def common_certificate(
     J, s = blocks, h // blocks
     lower = float(radii.max() ** (1.0 / h))
     worst = int(np.argmax(radii))
-    none = dict(found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None, blocks=J, kappa=kappa)
+    none: dict[str, Any] = dict(found=False, rho=None, rate=None, margin=None, lower_bound=lower, P=None, blocks=J, kappa=kappa)
     msg = unstable_member(radii, h, rho_max)
     if msg:
         return Certificate(message=msg, **none)
@@ -255,7 +256,8 @@ def common_certificate(
     first = phase1(M, rho_max, s, kappa=kappa, max_newton=max_newton)
     solves.append(first)
     what = f"{N} systems ({_kind(J, h)})"
-    if first.solvable and first.rho >= 1:  # within phase1's 1e-9 acceptance of rho_max = 1, but not a proof
+    # within phase1's 1e-9 acceptance of rho_max = 1, but not a proof
+    if first.solvable and first.rho is not None and first.rho >= 1:
         first = solves[-1] = dataclasses.replace(first, solvable=None, X=None, rho=None)
     if not first.solvable:
         why = (f"multipliers prove that none exists at rho = {rho_max:g} {_within(kappa)}" if first.solvable is False
@@ -265,12 +267,14 @@ def common_certificate(
                      f"largest multiplier modulus {radii[worst]:.6g}, system {worst})"),
             solves=solves, excluded_below=rho_max if first.solvable is False else None, **none,
         )
+    assert first.rho is not None  # solvable: phase1 set the rate it proves
     best, hi, lo, proven, stalled = first, first.rho, lower, None, False
     while bisect and hi - lo > tol:
         mid = 0.5 * (lo + hi)
         r = phase1(M, mid, s, kappa=kappa, max_newton=max_newton, X_start=best.X)
         solves.append(r)
         if r.solvable:
+            assert r.rho is not None and best.rho is not None  # both solvable: each has its rate
             if r.rho < best.rho:
                 best = r
             hi = min(r.rho, mid)

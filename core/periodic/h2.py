@@ -147,9 +147,9 @@ def h2syn(P: PeriodicSS, nmeas: int, ncon: int, method: str = "riccati") -> H2Re
     if method == "lmi":
         from core.periodic.lmi import h2syn_lmi  # lazily: cvxpy is slow to import (no cycle: lmi uses plant)
 
-        res = h2syn_lmi(P, nmeas, ncon)
-        return H2Result(controller=res.controller, plant=P, nmeas=nmeas, ncon=ncon, norm=res.norm,
-                        sampled=res.sampled, method="lmi", lmi=res)
+        lmi = h2syn_lmi(P, nmeas, ncon)
+        return H2Result(controller=lmi.controller, plant=P, nmeas=nmeas, ncon=ncon, norm=lmi.norm,
+                        sampled=lmi.sampled, method="lmi", lmi=lmi)
     if method != "riccati":
         raise InputError(f"h2syn: method = {method!r}; it must be 'riccati' or 'lmi'")
     res = h2syns([P], nmeas, ncon)[0]
@@ -255,8 +255,8 @@ def _assemble(items: list) -> list[H2Result | SynthesisError]:
             groups.setdefault(sampled[k].tobytes(), []).append(k)
     T = lambda M: np.swapaxes(M, -1, -2)  # noqa: E731
     try:
-        for ks in groups.values():
-            ks = np.asarray(ks)
+        for tick_list in groups.values():
+            ks = np.asarray(tick_list)
             s = np.flatnonzero(sampled[ks[0]])
             C2s, D21s = C2[:, ks][:, :, s], D21[:, ks][:, :, s]
             W = np.array([[f.W[k] for k in ks] for f in filts])

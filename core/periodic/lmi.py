@@ -272,7 +272,7 @@ def h2syn_state_feedback_lmi(
     _check_cap([w.value for w in W], h * W[0].shape[0], "h2syn_state_feedback_lmi", info)
     bound = float(np.sqrt(max(float(prob.value), 0.0))) * sw * sz
     Ps = np.stack([_sym(p.value) for p in Pv])
-    F = np.stack([np.linalg.solve(Ps[k], L[k].value.T).T for k in range(h)]) / su
+    F = np.stack([np.linalg.solve(Ps[k], np.asarray(L[k].value).T).T for k in range(h)]) / su
     return _state_feedback_result(A, B1, B2, C1, D12, F, bound, Ps * sw**2, info)
 
 
@@ -527,6 +527,12 @@ def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float, 
         Dh.append(cp.Variable((a, s)) if s and a else None)
     cons = []
     Zw = np.zeros((n, nw))
+    r13: Any  # the blocks: constant arrays, or cvxpy expressions where a tick's variables enter
+    r14: Any
+    r15: Any
+    q2: Any
+    q3: Any
+    q4: Any
     for k in range(h):
         kn = (k + 1) % h
         s, a = sampled[k], active[k]
@@ -583,13 +589,14 @@ def _of_primal(P: PeriodicSS, nmeas: int, ncon: int, solver_options, t0: float, 
     for k in range(h):
         kn = (k + 1) % h
         s, a = sampled[k], active[k]
-        if Dh[k] is not None:
-            DK[k][np.ix_(a, s)] = Dh[k].value
-        if Bh[k] is not None:
-            BK[k][:, s] = np.linalg.solve(Nv[kn], Bh[k].value - Yv[kn] @ B2s[k] @ DK[k][:, s])
+        Dhk, Bhk, Chv = Dh[k], Bh[k], Ch[k]
+        if Dhk is not None:
+            DK[k][np.ix_(a, s)] = Dhk.value
+        if Bhk is not None:
+            BK[k][:, s] = np.linalg.solve(Nv[kn], Bhk.value - Yv[kn] @ B2s[k] @ DK[k][:, s])
         Chk = np.zeros((ncon, n))
-        if Ch[k] is not None:
-            Chk[a] = Ch[k].value
+        if Chv is not None:
+            Chk[a] = Chv.value
         CK[k] = np.linalg.solve(Xv[k], (Chk - DK[k] @ C2s[k] @ Xv[k]).T).T  # M_k = X_k
         rest = (
             Ah[k].value

@@ -376,7 +376,8 @@ def _solve_many(problems, terms, checked: bool = False) -> list[ControlRiccati |
             continue
         for j, fast in zip(keep, _fast_path(padded if len(keep) == len(ids) else _take(padded, keep), rep)):
             try:
-                out[ids[j]] = _finish(*problems[ids[j]], _take(padded, slice(j, j + 1)), fast, terms)
+                A, B, C, D = problems[ids[j]]
+                out[ids[j]] = _finish(A, B, C, D, _take(padded, slice(j, j + 1)), fast, terms)
             except SynthesisError as exc:
                 out[ids[j]] = exc
     return out
@@ -431,10 +432,12 @@ def solve_control_riccatis(problems, checked: bool = False) -> list[ControlRicca
     """
     as_list = lambda M: [np.asarray(m, dtype=float) for m in M]  # noqa: E731
     data = [(np.asarray(A, dtype=float), as_list(B), as_list(C), as_list(D)) for A, B, C, D in problems]
-    out = []
+    out: list[ControlRiccati | SynthesisError] = []
     for sol in _solve_many(data, _CONTROL_TERMS, checked=checked):
-        text = None if isinstance(sol, SynthesisError) else _accuracy_warning(
-            _CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
+        if isinstance(sol, SynthesisError):
+            out.append(sol)
+            continue
+        text = _accuracy_warning(_CONTROL_TERMS["what"], sol.residuals, sol.newton_steps, sol.method)
         out.append(dataclasses.replace(sol, warning=text) if text else sol)
     return out
 
@@ -472,7 +475,7 @@ def solve_filter_riccatis(problems, checked: bool = False) -> list[FilterRiccati
         rev = [h - 1 - j for j in range(h)]
         duals.append((np.stack([A[i].T for i in rev]), [Cl[i].T for i in rev], [Bl[i].T for i in rev],
                       [Dl[i].T for i in rev]))
-    out = []
+    out: list[FilterRiccati | SynthesisError] = []
     for dual in _solve_many(duals, _FILTER_TERMS, checked=True):
         if isinstance(dual, SynthesisError):
             out.append(dual)

@@ -32,6 +32,8 @@ and the condensed Stein equation needs the closed loop stable (else no step is t
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -68,7 +70,7 @@ def _start_lifted(A, B, C, D) -> np.ndarray:
     return 0.5 * (X + X.T)
 
 
-def _periodic_stein(Acl: list[np.ndarray], R: list[np.ndarray]) -> np.ndarray | None:
+def _periodic_stein(Acl: np.ndarray | Sequence[np.ndarray], R: np.ndarray | Sequence[np.ndarray]) -> np.ndarray | None:
     """Delta_k = Acl_k' Delta_{k+1} Acl_k + R_k, h-periodic; None unless the closed loop is stable.
 
     Condensed to Delta_0 = Psi' Delta_0 Psi + sum_k Psi_k' R_k Psi_k with
@@ -141,7 +143,7 @@ def _unit_circle_modes(At: np.ndarray, Ct: np.ndarray, tol: float = 1e-6) -> lis
         _, sv, Vt = np.linalg.svd(Ct, full_matrices=False)
         if sv.size and sv[0] > 0:
             basis = Vt[sv > 1e-12 * sv[0]]
-    scale = max(1.0, np.linalg.norm(At, 2))
+    scale = max(1.0, float(np.linalg.norm(At, 2)))
     out = []
     for z in np.linalg.eigvals(At):
         if abs(abs(z) - 1.0) > tol:

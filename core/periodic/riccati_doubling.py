@@ -196,7 +196,8 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     """
     At, Bt, Ht, m = condensed
     if At.ndim == 4 and len(At) == 1:  # a batch of one: as that problem alone (see _alone)
-        return tuple(M[None] for M in _period_map((At[0], Bt[0], Ht[0], m), rep))
+        A1, B1, H1 = _period_map((At[0], Bt[0], Ht[0], m), rep)
+        return A1[None], B1[None], H1[None]
     h = At.shape[-3]
     tick = lambda k: (At[..., k, :, :], Bt[..., k, :, :m[k]], Ht[..., k, :, :])  # noqa: E731
     period = None
@@ -213,6 +214,7 @@ def _period_map(condensed, rep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
         else:
             period = _compose_tick(tick(k), period)
         k -= 1
+    assert period is not None  # h >= 1 ticks
     return period
 
 
@@ -237,7 +239,7 @@ def _sda_loop(A: np.ndarray, G: np.ndarray, H: np.ndarray, maxit: int) -> np.nda
     """:func:`_sda` on a batch (N, n, n), or on one problem's matrices (n, n) (see :func:`_alone`)."""
     batch = A.ndim == 3
     out = np.full(H.shape, np.nan)
-    live = np.arange(len(H)) if batch else None  # the problems still iterating
+    live = np.arange(len(H))  # the problems still iterating (read only for a batch)
     fro = lambda M: np.sqrt(np.einsum("...ij,...ij->...", M, M))  # noqa: E731
     for step in range(maxit):
         try:

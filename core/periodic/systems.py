@@ -246,7 +246,7 @@ def _cyc(M: np.ndarray, phase: int) -> np.ndarray:
     return M[(np.arange(h) + phase) % h]
 
 
-def _lift_blocks(A, B, C, D):
+def _lift_blocks(A, B, C, D) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Lift of sequences whose input and output sizes may vary per tick.
 
     A: h matrices (n, n); B[k]: (n, m_k); C[k]: (p_k, n); D[k]: (p_k, m_k).
@@ -495,11 +495,11 @@ def parallel(G1: PeriodicSS, G2: PeriodicSS) -> PeriodicSS:
 
 def append(*systems: PeriodicSS) -> PeriodicSS:
     """Block-diagonal union: inputs, outputs and states stacked in order."""
-    systems = _common_period(*systems)
-    h = systems[0].h
+    common = _common_period(*systems)
+    h = common[0].h
     blk = lambda mats: np.stack([sla.block_diag(*(M[k] for M in mats)) for k in range(h)])  # noqa: E731
     return PeriodicSS(
-        blk([s.A for s in systems]), blk([s.B for s in systems]), blk([s.C for s in systems]), blk([s.D for s in systems])
+        blk([s.A for s in common]), blk([s.B for s in common]), blk([s.C for s in common]), blk([s.D for s in common])
     )
 
 

@@ -3,6 +3,8 @@ the Theorem III.3 and linearization checks, and the common Lyapunov certificate.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from core.errors import SynthesisError
@@ -24,8 +26,9 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
         if err:
             raise SynthesisError(f"Table 1 point t_sp = {T} s failed: {err}", "table1 point")
     h2 = [float(v) for v in sweep.norms]
-    out = {
-        "t_sp": [float(T) for T in sweep.periods],
+    t_sp = [float(T) for T in sweep.periods]
+    out: dict[str, Any] = {
+        "t_sp": t_sp,
         "h2": h2,
         "h2_normalized": [v / h2[0] for v in h2],
         "lti_h2": lti_h2_norm(config),
@@ -34,8 +37,8 @@ def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -
         "paper_h2": list(PAPER_TABLE1),
         "paper_ratio_last_first": PAPER_TABLE1[-1] / PAPER_TABLE1[0],
     }
-    if set(TABLE1_PERIODS) <= set(out["t_sp"]):  # the paper's trend, on its own periods
-        ours = np.array([h2[out["t_sp"].index(T)] for T in TABLE1_PERIODS])
+    if set(TABLE1_PERIODS) <= set(t_sp):  # the paper's trend, on its own periods
+        ours = np.array([h2[t_sp.index(T)] for T in TABLE1_PERIODS])
         paper = np.asarray(PAPER_TABLE1) / PAPER_TABLE1[0]
         out["paper_normalized"] = paper.tolist()
         out["trend_max_relative_error"] = float(np.max(np.abs(ours / ours[0] / paper - 1.0)))
@@ -54,7 +57,7 @@ def ratio_text(t1: dict, digits: int = 3) -> str:
 
 def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
     """The JSON of ``mrtrack simulate``: per-segment steady errors over the last 2 s, peaks, times."""
-    segs = []
+    segs: list[dict[str, Any]] = []
     for i, seg in enumerate(mission.segments):
         sel = run.segment == i
         if not sel.any():

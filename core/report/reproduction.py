@@ -58,8 +58,8 @@ def _calibration_factors() -> list[float]:
     from core.rotorcraft.presets import load_weights
 
     d, c = load_weights("default"), load_weights("paper-calibrated")
-    return [c.vector("state", 12)[6] / d.vector("state", 12)[6], c.input_rate[0] / d.input_rate[0],
-            c.integrator_noise[0] / d.integrator_noise[0]]
+    return [c.vector("state", 12)[6] / d.vector("state", 12)[6], c.vector("input_rate", 4)[0] / d.vector("input_rate", 4)[0],
+            c.vector("integrator_noise", 4)[0] / d.vector("integrator_noise", 4)[0]]
 
 
 def _helix_factors() -> dict:
@@ -69,7 +69,7 @@ def _helix_factors() -> dict:
 
     d, h = load_weights("default"), load_weights("paper-helix")
     dm, hm = d.vector("measurement_noise_std", 12), h.vector("measurement_noise_std", 12)
-    return {"input_rate": h.input_rate[0] / d.input_rate[0],
+    return {"input_rate": h.vector("input_rate", 4)[0] / d.vector("input_rate", 4)[0],
             "position_weight": h.vector("state", 12)[6] / d.vector("state", 12)[6],
             "rate_noise": hm[3] / dm[3], "attitude_noise": hm[9] / dm[9], "position_noise": hm[6] / dm[6]}
 

@@ -137,6 +137,7 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
             Ks.append(d.C_K)  # only what the family keeps: a LocalDesign holds its plant and Riccati solutions
             norms.append(d.norm)
             reports.append(str(d.report))
+            assert d.h2.residuals is not None  # the Riccati route always reports them
             residuals.append(d.h2.residuals.as_dict())
         if progress:
             progress(0.5 + 0.5 * len(Ks) / N, f"designed {len(Ks)} of {N} grid points")

@@ -19,7 +19,7 @@ import os
 import tempfile
 from dataclasses import fields, is_dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any, BinaryIO, Callable
 
 import numpy as np
 
@@ -89,7 +89,7 @@ def _decode(data, arrays):
     return cls(**{k: _decode(v, arrays) for k, v in data["fields"].items()})
 
 
-def _atomic_write(path: Path, write: Callable[[object], None]) -> None:
+def _atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> None:
     """``write(file)`` to a temporary file beside ``path``, then rename it onto ``path``;
     the temporary file is removed whatever fails."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -169,7 +169,8 @@ def store_family(fam: DesignFamily) -> None:
     import io
 
     buf = io.BytesIO()
-    np.savez(buf, **{f"a{i}": a for i, a in enumerate(arrays)})
+    named: dict[str, Any] = {f"a{i}": a for i, a in enumerate(arrays)}  # Any: savez also takes allow_pickle=
+    np.savez(buf, **named)
     raw = buf.getvalue()
     meta = {"format": CACHE_FORMAT, "key": fam.config.key(), "npz_sha256": hashlib.sha256(raw).hexdigest(),
             "family": data}

@@ -90,7 +90,7 @@ class DesignConfig:
         DEFAULT_WEIGHTS) and the base tick ``base_period`` [s]. Checked on construction, nothing designed."""
         cfg = cls(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
                   position_period=position_period, base_period=base_period,
-                  **({} if weights is None else {"weights": weights}))
+                  weights=DEFAULT_WEIGHTS if weights is None else weights)
         if sensors == "single":
             return cfg.single_rate()
         if sensors != "multi":

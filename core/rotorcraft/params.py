@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, fields
 from functools import cached_property
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
@@ -168,12 +169,18 @@ class XCellParams:
         return np.array([getattr(c, name) for name in PACKED_NAMES], dtype=np.float64)
 
 
+def _index_enum(names: tuple[str, ...]) -> Any:
+    """The IntEnum ``K`` of ``names`` -> position. Typed Any: its members are made here at run time, where a
+    type checker cannot see them."""
+    return enum.IntEnum("K", {name: i for i, name in enumerate(names)}, module=__name__)
+
+
 #: The order of :attr:`XCellParams.packed`: every parameter, then the derived constants.
 PACKED_NAMES = tuple(f.name for f in fields(XCellParams)) + (
     "A_mr", "A_tr", "a_sig_mr", "a_sig_tr", "sigma_mr", "sigma_tr", "f_t", "I_rot", "tau_num", "g_i", "g_f",
     "half_rho")
 #: Index of each constant in :attr:`XCellParams.packed` (compiled code reads ``c[K.name]``; numba freezes
 #: these integers at compile time, which is why core.jit keys its cache on the source files).
-K = enum.IntEnum("K", {name: i for i, name in enumerate(PACKED_NAMES)})
+K = _index_enum(PACKED_NAMES)
 
 DEFAULT_PARAMS = XCellParams()

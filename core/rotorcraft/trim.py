@@ -196,13 +196,13 @@ def trim(speed: float, gamma: float, yaw_rate: float, psi_ct: float = 0.0, model
                 f"gamma = {gamma} rad, yaw rate = {yaw_rate} rad/s")
     a1, b1 = mdl.quasi_steady_flapping(x, u_C, params)
     Q_e = diag["engine_torque_Nm"]
-    c = params.consts
+    consts = params.consts
     # governor integral holding Omega_nom: P_max d_t / Omega = Q_e, d_t = K_i omega_i
-    d_t = (Q_e * c.Omega_nom - c.P_idle) / (c.P_max - c.P_idle)
+    d_t = (Q_e * consts.Omega_nom - consts.P_idle) / (consts.P_max - consts.P_idle)
     if not 0.0 <= d_t <= 1.0:
         raise TrimError(f"trim needs throttle {d_t:.3f} outside [0, 1] (engine power limit "
-                        f"{c.P_max} W, required {Q_e * c.Omega_nom:.0f} W)")
-    flap_rotor = np.array([a1, b1, c.Omega_nom, d_t / c.K_i])
+                        f"{consts.P_max} W, required {Q_e * consts.Omega_nom:.0f} W)")
+    flap_rotor = np.array([a1, b1, consts.Omega_nom, d_t / consts.K_i])
     if model == "truth":
         xt = np.concatenate([x, flap_rotor])
         xtd = mdl.truth_rhs(xt, u_C, params)

@@ -243,6 +243,7 @@ def _residuals(ev: Evaluation, target: CalibrationTarget) -> np.ndarray:
     n = len(target.periods) - 1
     if ev.normalized is None:
         return np.full(n + 4, 10.0)
+    assert ev.truth_radius is not None and ev.steady_m is not None  # set together with normalized
     d = np.log(np.asarray(ev.normalized[1:])) - np.log(target.normalized[1:])
     # inside the tolerance every shape is as good: the soft terms below then pick the point
     shape = np.sign(d) * np.maximum(np.abs(d) - SHAPE_TOLERANCE, 0.0)
@@ -280,17 +281,18 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
     start_w = load_weights(start) if isinstance(start, str) else start
     if not isinstance(start_w, H2Weights):
         raise InputError(f"calibrate: start must be a preset name or H2Weights, got {type(start).__name__}")
-    missions = tuple(load_mission(m) if isinstance(m, str) else m for m in missions)
-    if not missions:
+    flown = tuple(load_mission(m) if isinstance(m, str) else m for m in missions)
+    if not flown:
         raise InputError("calibrate: missions is empty; the constraints need at least one mission")
     grid = tuple(float(a) for a in grid_deg)
     if int(max_evaluations) != max_evaluations or max_evaluations < 1:
         raise InputError(f"calibrate: max_evaluations = {max_evaluations} must be a positive integer")
+    x_start: np.ndarray | None = None
     if x0 is not None:
-        x0 = np.asarray(x0, dtype=float)
-        if x0.shape != (3,) or not np.isfinite(x0).all():
-            raise InputError(f"calibrate: x0 must hold 3 finite log-factors, got {x0!r}")
-        x0 = np.clip(x0, *_BOUNDS)
+        x_start = np.asarray(x0, dtype=float)
+        if x_start.shape != (3,) or not np.isfinite(x_start).all():
+            raise InputError(f"calibrate: x0 must hold 3 finite log-factors, got {x_start!r}")
+        x_start = np.clip(x_start, *_BOUNDS)
     t_start = time.perf_counter()
     history: list[Evaluation] = []
     memo: dict[tuple, Evaluation] = {}
@@ -303,7 +305,7 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
         if key not in memo:
             if len(history) >= max_evaluations:
                 raise _Budget
-            ev = _evaluate(start_w, np.exp(x), target, missions, grid)
+            ev = _evaluate(start_w, np.exp(x), target, flown, grid)
             memo[key] = ev
             history.append(ev)
             if progress is not None:
@@ -313,14 +315,15 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
     def fun(x: np.ndarray) -> np.ndarray:
         # a weak anchor to the start: along the valley the target leaves a factor undetermined
         # (the input-rate weight barely matters once the integrator noise is small)
-        return np.concatenate([_residuals(evaluate(x), target), _ANCHOR * (x - x0)])
+        return np.concatenate([_residuals(evaluate(x), target), _ANCHOR * (x - anchor)])
 
     message = ""
     try:
-        if x0 is None:
+        if x_start is None:
             coarse = [np.log([1.0, fr, fi]) for fr in COARSE_FACTORS[0] for fi in COARSE_FACTORS[1]]
-            x0 = min(coarse, key=lambda x: _score(evaluate(x), target))
-        sol = least_squares(fun, x0, bounds=_BOUNDS, diff_step=1e-3, x_scale=1.0, xtol=1e-4, ftol=1e-6)
+            x_start = min(coarse, key=lambda x: _score(evaluate(x), target))
+        anchor = x_start
+        sol = least_squares(fun, x_start, bounds=_BOUNDS, diff_step=1e-3, x_scale=1.0, xtol=1e-4, ftol=1e-6)
         message = sol.message
     except _Budget:
         message = f"stopped after {max_evaluations} evaluations (the budget)"
@@ -328,6 +331,6 @@ def calibrate(target: CalibrationTarget = CalibrationTarget(), start: H2Weights 
     best = min(history, key=lambda ev: (not ev.feasible, _score(ev, target)))
     return CalibrationResult(
         weights=apply_factors(start_w, best.factors), target=target, start=start_w, best=best, first=first,
-        evaluations=len(history), seconds=time.perf_counter() - t_start, missions=tuple(m.name for m in missions), grid_deg=grid,
+        evaluations=len(history), seconds=time.perf_counter() - t_start, missions=tuple(m.name for m in flown), grid_deg=grid,
         message=message, history=tuple(history),
     )

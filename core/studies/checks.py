@@ -19,6 +19,7 @@ scheduler is flown too, for contrast.
 from __future__ import annotations
 
 import math
+from typing import Any, Callable
 
 import numpy as np
 
@@ -65,7 +66,7 @@ def _relative_mismatch(ctrl: GainScheduledController, design: DesignFamily, alph
     return worst
 
 
-def _trim_table(design: DesignFamily):
+def _trim_table(design: DesignFamily) -> Callable[[float], np.ndarray]:
     """u_0(alpha): the naive scheduler's trim table, a quadratic fit of u_C over the grid."""
     coef = np.polyfit(design.alphas, np.array([t.u_C for t in design.trims]), 2)
     return lambda a: np.array([np.polyval(coef[:, j], a) for j in range(coef.shape[1])])
@@ -133,13 +134,15 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
             raise _Departed
         return a
 
+    u0_of = _trim_table(design)
+    ctrl: GainScheduledController
     if kind == "eq23":
         ctrl = GainScheduledController(design.fit, gm, gr, om, alpha_of=alpha_of, u_min=-u_max, u_max=u_max)
     elif kind == "velocity":
         ctrl = VelocityImplementationController(design.fit, gm, gr, om, alpha_of=alpha_of, u_min=-u_max, u_max=u_max)
     elif kind == "naive":
         ctrl = TrimFeedforwardController(design.fit, gm, gr, om, alpha_of=alpha_of, u_min=-u_max, u_max=u_max,
-                                         u0_of=_trim_table(design), ym0_of=lambda a: np.zeros(sch.n_measured))
+                                         u0_of=u0_of, ym0_of=lambda a: np.zeros(sch.n_measured))
     else:
         raise ValueError(f"fly_stepped: kind = {kind!r} must be 'eq23', 'velocity' or 'naive'")
     c = loop.params.packed
@@ -158,7 +161,7 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
         if k == 0:  # bumpless start (Eq. 26)
             u0 = loop.u_design
             if kind == "naive":  # its integrator holds the deviation from the trim table
-                u0 = u0 - ctrl.u0_of(alpha_of(np.concatenate([y_m, np.zeros(e.size)]), 0))
+                u0 = u0 - u0_of(alpha_of(np.concatenate([y_m, np.zeros(e.size)]), 0))
             ctrl.reset(u0, y_m)
         try:
             u = ctrl.step(y_m, e)
@@ -188,7 +191,7 @@ def velocity_implementation_check(weights: H2Weights | None = None, missions=VEL
     from core.flight.mission import load_mission
     from core.rotorcraft.design import design_for
 
-    per = {}
+    per: dict[str, dict[str, Any]] = {}
     for name in missions:
         m = load_mission(name)
         design = design_for(m, "single", weights=weights)

@@ -56,7 +56,8 @@ class NoiseRejection:
 
 
 def _rms(a: np.ndarray) -> tuple[float, float, float]:
-    return tuple(float(v) for v in np.degrees(np.sqrt(np.mean(a**2, axis=0))))
+    x, y, z = (float(v) for v in np.degrees(np.sqrt(np.mean(a**2, axis=0))))
+    return x, y, z
 
 
 def noise_rejection(design, mission, seeds: Sequence[int] = (0, 1, 2)) -> NoiseRejection:

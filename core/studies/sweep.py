@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -78,13 +78,13 @@ def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PER
     if flights > MAX_SWEEP_FLIGHTS:
         raise InputError(f"sweep: {len(periods)} periods x {seeds} seeds = {flights} flights; the limit is "
                          f"{MAX_SWEEP_FLIGHTS}")
-    options = {} if weights is None else {"weights": weights}
+    options: dict[str, Any] = {} if weights is None else {"weights": weights}
     if alpha_grid_deg is not None:
         options["alpha_grid_deg"] = tuple(float(a) for a in alpha_grid_deg)
     base = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
                         base_period=base_period, **options)
     # SimSettings checks the levels (and holds the paper's default)
-    levels = SimSettings().noise_std if noise_std is None else SimSettings(noise_std=tuple(noise_std)).noise_std
+    levels = SimSettings().noise_std if noise_std is None else SimSettings(noise_std=tuple(noise_std)).noise_std  # type: ignore[arg-type]  # checked there
     configs = [replace(base, position_period=T) for T in periods]  # validates every period
     seed_list = list(range(int(seeds)))
     t0 = time.perf_counter()

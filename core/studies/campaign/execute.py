@@ -64,13 +64,13 @@ def case_settings(case: Case, mission: Mission, design: DesignFamily) -> SimSett
                        gps_outage=(case.gps_outage_start_s, case.gps_outage_s) if case.gps_outage_s > 0 else None)
 
 
-def case_row(case: Case, run: SimResult | None, mission: Mission, u_max, wall: float, error: str = "") -> dict:
-    """The table row of a flown (or failed, ``run`` None) case; an error message cut to the error
+def case_row(case: Case, run: SimResult | None, mission: Mission | None, u_max, wall: float, error: str = "") -> dict:
+    """The table row of a flown (or failed, ``run`` and ``mission`` None) case; an error message cut to the error
     column's byte limit (core.studies.campaign.store.STRING_LIMITS)."""
     row = {"case_id": case.case_id, **case.params(), "status": "failed", "error": clip_text(error),
            "peak_p_E_m": NAN, "rms_p_E_m": NAN, "rms_psi_E_deg": NAN, "peak_actuator_pct": NAN,
            "failure_t_s": NAN, "settle_s": NAN, "wall_s": wall}
-    if run is not None:
+    if run is not None and mission is not None:
         row["status"] = run.status
         row["error"] = clip_text(str(run.meta.get("error", "")))
         if run.status != "failed" and len(run.t):

@@ -21,6 +21,7 @@ import json
 import math
 import shlex
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -90,7 +91,8 @@ def campaign_report(out_dir: str | Path, report_dir: str | Path) -> dict:
     peak, rms = cols["peak_p_E_m"], cols["rms_p_E_m"]
     counts = {str(s): int(c) for s, c in zip(*np.unique(status, return_counts=True))} if n else {}
 
-    success, effects = {}, {}
+    success: dict[str, Any] = {}
+    effects: dict[str, Any] = {}
     for f in FACTOR_COLUMNS:
         if not n or len(np.unique(cols[f])) < 2:
             continue

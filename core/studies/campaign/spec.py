@@ -289,7 +289,7 @@ def _list(value, where: str) -> list:
 
 
 def _number(v, where: str, lo: float, hi: float, unit: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or not lo <= v <= hi:
+    if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or not lo <= float(v) <= hi:
         raise InputError(f"campaign spec: {where} = {fmt(v)} must be a number in [{lo:g}, {hi:g}] {unit}")
     return float(v)
 

@@ -41,7 +41,7 @@ import threading
 import time
 from collections import deque
 from contextlib import contextmanager
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, cast
 
 import viser
 from viser import _gui_handles as gh
@@ -196,7 +196,7 @@ class ClientGuard:
                     want = self._renders.get(client_id)
                 payload = getattr(message, "payload", None)
                 got = png_size(payload)
-                if want is None or got != want or len(payload) > MAX_RENDER_BYTES:
+                if want is None or got != want or payload is None or len(payload) > MAX_RENDER_BYTES:
                     self.refuse(client_id, f"render refused: the server asked for "
                                            f"{'no render' if want is None else f'a PNG of {want[0]} x {want[1]} px'}, "
                                            f"got {'no PNG' if got is None else f'{got[0]} x {got[1]} px'}"
@@ -243,9 +243,12 @@ class ClientGuard:
             await self._on_update(gui, orig_update, client_id, message)
 
         handlers[msgs.GuiUpdateMessage] = [on_update]
-        handlers[msgs.FileTransferStartUpload] = [
-            lambda cid, m: (not shared or m.source_component_uuid in gui._gui_input_handle_from_uuid)
-            and self._on_upload_start(gui, orig_start, cid, m)]
+
+        def on_upload_start(cid: int, m: msgs.FileTransferStartUpload) -> None:
+            if not shared or m.source_component_uuid in gui._gui_input_handle_from_uuid:
+                self._on_upload_start(gui, orig_start, cid, m)
+
+        handlers[msgs.FileTransferStartUpload] = [on_upload_start]
         handlers[msgs.FileTransferPart] = [lambda cid, m: self._on_upload_part(gui, orig_part, cid, m)]
 
     def forget(self, client_id: int) -> None:
@@ -311,7 +314,8 @@ class ClientGuard:
     # -- uploads ---------------------------------------------------------------------------
     def _on_upload_start(self, gui: Any, orig: Callable, client_id: int, message: msgs.FileTransferStartUpload) -> None:
         handle = gui._gui_input_handle_from_uuid.get(message.source_component_uuid)
-        if not isinstance(handle, gh.GuiUploadButtonHandle) or handle._impl.props.disabled:
+        # viser types a handle's props as GuiPropsProtocol (its order only): an upload button's are these
+        if not isinstance(handle, gh.GuiUploadButtonHandle) or cast(msgs.GuiUploadButtonProps, handle._impl.props).disabled:
             self.refuse(client_id, "an upload must go to an upload button")
             return
         size, parts = message.size_bytes, message.part_count

@@ -67,7 +67,7 @@ def install(limits: WebsocketLimits) -> None:
     """Hold every websocket server started from now on in this process to ``limits`` (module docstring)."""
     global _limits
     _limits = limits
-    ws_server.serve = _limited_serve
+    ws_server.serve = _limited_serve  # type: ignore[misc, assignment]  # a deliberate patch of websockets' class by a function
 
 
 def _protocol(viser_server: Any, client_id: int) -> Any | None:

@@ -39,7 +39,7 @@ import json
 import math
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from app.model.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, config_following, segment_fields
 from core.errors import InputError, fmt
@@ -196,7 +196,8 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
     config = config_following(mission, d, base_period=tick, position_period=round(k * tick, 12), weights=weights,
                                alpha_grid_deg=tuple(sorted({float(a) for a in grid})))
     return dataclasses.replace(base, mission=mission, design=config, noise=noise, seed=int(seed),
-                               noise_std=tuple(levels), single_rate=single)
+                               noise_std=cast("tuple[float, float, float, float]", tuple(levels)),  # one per NOISE_KEYS
+                               single_rate=single)
 
 
 def settings_dict(s: Settings) -> dict:

@@ -24,6 +24,7 @@ from core.rotorcraft.design import NOISE_STD
 
 if TYPE_CHECKING:
     from core.flight.simulate import SimSettings
+    from core.rotorcraft.family import DesignConfig
 
 DEFAULT_MISSION = "paper-ramp"
 
@@ -166,15 +167,15 @@ def shown_segment_fields(s: Segment) -> dict[str, Any]:
     return {k: (v if k == "kind" else round(v, 6)) for k, v in segment_fields(s).items()}
 
 
-def config_following(mission: Mission, base: Any | None = None, **changes: Any) -> Any:
+def config_following(mission: Mission, base: DesignConfig | None = None, **changes: Any) -> DesignConfig:
     """The design following a mission edit: ``base`` (a DesignConfig, or the defaults), every field kept, with
     its design point (speed, yaw rate, psi_ct) moved to ``mission``'s and ``changes`` applied. Unlike
     core.rotorcraft.family.DesignConfig.for_mission, which builds a fresh configuration from sensors, periods
     and weights, this keeps what the session chose (weights, periods, grid) and moves only the trim point."""
     from core.rotorcraft.design import DesignConfig
 
-    point = {"speed": float(mission.design_speed), "yaw_rate": float(mission.design_yaw_rate),
-             "psi_ct": float(mission.design_psi_ct)}
+    point: dict[str, Any] = {"speed": float(mission.design_speed), "yaw_rate": float(mission.design_yaw_rate),
+                             "psi_ct": float(mission.design_psi_ct)}
     point.update(changes)
     if base is None:
         return DesignConfig(**point)
@@ -186,7 +187,7 @@ class Settings:
     """One complete request: what to design (``design``) and how to fly it."""
 
     mission: Mission
-    design: Any  # core.rotorcraft.design.DesignConfig
+    design: DesignConfig
     noise: bool = False
     seed: int = 0
     noise_std: tuple[float, float, float, float] = NOISE_STD  # v m/s, omega rad/s, p m, lambda rad
@@ -207,7 +208,7 @@ class Settings:
 
         return SimSettings(noise=self.noise, seed=self.seed, noise_std=self.noise_std)
 
-    def single_rate_design(self) -> Any:
+    def single_rate_design(self) -> DesignConfig:
         """The comparison design: every channel, position included, sampled at the base tick."""
         return self.design.single_rate()
 

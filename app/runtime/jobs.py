@@ -20,22 +20,33 @@ import time
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Callable
 
 from core.errors import Cancelled, MRTrackError
 
-_queue = None
-_newest = None  # multiprocessing RawValue("q"): the newest request id
-_beat = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
+if TYPE_CHECKING:  # core's numerics load in the worker only (init_worker), not where a Job is made
+    import ctypes
+    from multiprocessing.queues import Queue
+
+    import numpy as np
+
+    from core.flight.mission import Mission
+    from core.flight.simulate import SimResult, SimSettings
+    from core.multirate.sampling import Schedule
+    from core.rotorcraft.family import DesignConfig, DesignFamily
+
+_queue: Queue[tuple[int, float, str]] | None = None
+_newest: ctypes.c_longlong | None = None  # multiprocessing RawValue("q"): the newest request id
+_beat: ctypes.c_double | None = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
 HEARTBEAT_S = 0.2
-_families: OrderedDict[Any, tuple[Any, Any]] = OrderedDict()
+_families: OrderedDict[DesignConfig, DesignFamily] = OrderedDict()
 #: families kept in this process (about 3 MB each at the paper's size): the pair on screen, the four GPS
 #: steps and the two weight steps with their twins designed ahead (app.runtime.worker); older ones reload
 #: from core's disk cache (about 20 ms)
 _CACHE = 12
 #: flights by (design, mission, settings): a position-period change redesigns the multi-rate family only, and
 #: the single-rate flight, the same to the bit (seeded noise), is not flown again
-_runs: OrderedDict[Any, Any] = OrderedDict()
+_runs: OrderedDict[tuple[DesignConfig, Mission, SimSettings], SimResult] = OrderedDict()
 #: flights kept: at most _RUN_CACHE (the pair on screen and the twelve flown ahead, app.runtime.worker; about
 #: 1 MB each for the 60 s paper-ramp) and at most _RUN_CACHE_BYTES of arrays, the oldest dropped first but
 #: never those of the job that just flew (the longest mission's pair is some 140 MB)
@@ -48,11 +59,12 @@ _second: ThreadPoolExecutor | None = None  # the thread of a job's second flight
 
 def _heartbeat() -> None:
     while True:
+        assert _beat is not None  # set by start_heartbeat before it starts this thread
         _beat.value = time.monotonic()
         time.sleep(HEARTBEAT_S)
 
 
-def start_heartbeat(beat) -> None:
+def start_heartbeat(beat: ctypes.c_double) -> None:
     """Write time.monotonic() to ``beat`` every HEARTBEAT_S from a daemon thread of this process (the
     design workers' and the study worker's watchdogs read it; CLOCK_MONOTONIC is system-wide)."""
     global _beat
@@ -60,7 +72,8 @@ def start_heartbeat(beat) -> None:
     threading.Thread(target=_heartbeat, name="mrtrack-heartbeat", daemon=True).start()
 
 
-def init_worker(queue, newest=None, beat=None, run_cache_bytes: int | None = None) -> None:
+def init_worker(queue: Queue[tuple[int, float, str]], newest: ctypes.c_longlong | None = None,
+                beat: ctypes.c_double | None = None, run_cache_bytes: int | None = None) -> None:
     """Pool initializer: keep the progress queue and the shared numbers, start the heartbeat,
     import core and run app.runtime.warm.warm_up() ahead of the first job (the heartbeat beats meanwhile).
     ``run_cache_bytes``: the bound of the flights kept (the server's memory budget), else _RUN_CACHE_BYTES.
@@ -112,10 +125,10 @@ def _progress(job_id: int, fraction: float, text: str) -> None:
 @dataclass(frozen=True)
 class Job:
     job_id: int
-    design: Any  # DesignConfig
-    mission: Any  # Mission
-    sim: Any  # core.flight.simulate.SimSettings: the noise switch, seed and levels of the session
-    single_rate_design: Any | None  # DesignConfig of the comparison run, or None
+    design: DesignConfig
+    mission: Mission
+    sim: SimSettings  # the noise switch, seed and levels of the session
+    single_rate_design: DesignConfig | None  # the comparison run's, or None
     send_family: bool  # the dashboard does not hold this family yet
 
 
@@ -125,20 +138,20 @@ class FamilySummary:
     its controllers and fit, which only the worker flies. Those were 2.4 of the 2.4 MB of the paper-ramp
     family, and a 5 MB job result took 28 ms through the process pool's pipe on the 2-core machine."""
 
-    config: Any  # DesignConfig
-    alphas: Any  # np.ndarray [rad]
+    config: DesignConfig
+    alphas: np.ndarray  # [rad]
     trims: tuple
-    norms: Any  # np.ndarray
+    norms: np.ndarray
     reports: tuple[str, ...]
     design_s: float = 0.0
     residuals: tuple[dict, ...] = ()
 
     @classmethod
-    def of(cls, fam: Any) -> FamilySummary:
+    def of(cls, fam: DesignFamily) -> FamilySummary:
         return cls(fam.config, fam.alphas, fam.trims, fam.norms, fam.reports, fam.design_s, fam.residuals)
 
     @property
-    def schedule(self) -> Any:
+    def schedule(self) -> Schedule:
         return self.config.schedule
 
     @property
@@ -149,17 +162,17 @@ class FamilySummary:
 @dataclass
 class JobResult:
     job_id: int
-    design: Any
-    family: Any | None
-    run: Any
-    single_run: Any | None
+    design: DesignConfig
+    family: FamilySummary | None
+    run: SimResult
+    single_run: SimResult | None
     designed: bool
     design_s: float
     simulate_s: float
     flown: int = 0  # flights flown for this request (0: each was made before, by an earlier job or ahead)
 
 
-def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
+def _family(job_id: int, config: DesignConfig, lo: float, hi: float) -> tuple[DesignFamily, bool]:
     """The design family for ``config`` (cached here, and on disk by core); True when designed now (not
     taken from either cache)."""
     from core.rotorcraft.design import cached_family, design_family
@@ -173,7 +186,7 @@ def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
 
     fam = cached_family(config)
     designed = fam is None
-    if designed:
+    if fam is None:
         fam = design_family(config, progress=progress)
     _families[config] = fam
     while len(_families) > _CACHE:
@@ -181,7 +194,8 @@ def _family(job_id: int, config: Any, lo: float, hi: float) -> tuple[Any, bool]:
     return fam, designed
 
 
-def _flights(wanted: list[tuple[Any, Any]], mission: Any, sim: Any, cancel) -> list[Any]:
+def _flights(wanted: list[tuple[DesignConfig, DesignFamily]], mission: Mission, sim: SimSettings,
+             cancel: Callable[[], bool]) -> list[SimResult]:
     """core.flight.simulate.simulate of each (config, family) of ``wanted`` on ``mission``, in order.
 
     A flight flown before in this worker (same design, mission and settings) is reused. Two new
@@ -204,14 +218,17 @@ def _flights(wanted: list[tuple[Any, Any]], mission: Any, sim: Any, cancel) -> l
             out[todo[1]] = other.result()  # waited for also when the first failed: no flight outlives its job
     elif todo:
         out[todo[0]] = fly(todo[0])
+    done: list[SimResult] = []
     for (config, _fam), run in zip(wanted, out):
+        assert run is not None  # flown above, or taken from _runs
         key = (config, mission, sim)
         _runs[key] = run
         _runs.move_to_end(key)
+        done.append(run)
     just = len({(config, mission, sim) for config, _fam in wanted})  # the flights of this job, at the warm end
     while len(_runs) > _RUN_CACHE or (len(_runs) > just and _runs_bytes() > _RUN_CACHE_BYTES):
         _runs.popitem(last=False)
-    return out
+    return done
 
 
 def _runs_bytes() -> int:
@@ -243,16 +260,20 @@ def run_job(job: Job) -> JobResult:
     _progress(job.job_id, 0.65, "simulating")
     sim = job.sim
     cancel = lambda: cancelled(job.job_id)  # noqa: E731
-    wanted = [(job.design, fam)] + ([(job.single_rate_design, single_fam)] if single_fam is not None else [])
+    wanted = [(job.design, fam)]
+    if single_fam is not None:
+        assert job.single_rate_design is not None  # single_fam is its family
+        wanted.append((job.single_rate_design, single_fam))
     flown = len({config for config, _fam in wanted if (config, job.mission, sim) not in _runs})
-    run, single = (_flights(wanted, job.mission, sim, cancel) + [None])[:2]
+    flights = _flights(wanted, job.mission, sim, cancel)
+    run, single = flights[0], (flights[1] if len(flights) > 1 else None)
     t2 = time.perf_counter()
     _progress(job.job_id, 1.0, "done")
     return JobResult(job.job_id, job.design, FamilySummary.of(fam) if (designed or job.send_family) else None, run,
                      single, designed, t1 - t0, t2 - t1, flown)
 
 
-def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> FamilySummary:
+def design_ahead(config: DesignConfig, after: int = -1, flight: tuple[Mission, SimSettings] | None = None) -> FamilySummary:
     """Design ``config``'s family (or take it from the caches) before any request asks for it: the
     dispatcher's idle-time design of a slider step away (app.model.neighbours). ``flight``: (mission,
     SimSettings) of the session, flown with it into the flight cache too, unless the mission
@@ -272,7 +293,7 @@ def design_ahead(config: Any, after: int = -1, flight: tuple | None = None) -> F
     return FamilySummary.of(fam)
 
 
-def run_analysis(config: Any, periods: tuple[float, ...], after: int = -1) -> dict[str, Any]:
+def run_analysis(config: DesignConfig, periods: tuple[float, ...], after: int = -1) -> dict[str, Any]:
     """The slower analyses of a design: the dense multiplier check over alpha and Table 1.
     Stops (Cancelled) between its steps when a request newer than ``after`` arrives."""
     from core.rotorcraft.design import dense_check, table1

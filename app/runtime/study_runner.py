@@ -42,10 +42,14 @@ import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 from app.runtime import process_pool
 from core.errors import Cancelled, MRTrackError
+
+if TYPE_CHECKING:
+    import ctypes
+    from multiprocessing.queues import Queue
 
 #: wall-clock limit of one study [s]: a seven-period, three-seed sweep takes about 15 s
 STUDY_TIMEOUT_S = 300.0
@@ -58,11 +62,11 @@ HEARTBEAT_TIMEOUT_S = 8.0
 #: how often the idle runner looks for a dead study process [s]: a death is mended within this
 IDLE_CHECK_S = 0.5
 
-_queue = None
-_allowed = None
+_queue: Queue[tuple[int, float, str]] | None = None
+_allowed: ctypes.c_longlong | None = None
 
 
-def _init(queue, allowed, beat) -> None:
+def _init(queue: Queue[tuple[int, float, str]], allowed: ctypes.c_longlong, beat: ctypes.c_double) -> None:
     """Worker initializer: keep the progress queue and the id allowed to run, start the heartbeat;
     ignore Ctrl-C."""
     import signal
@@ -86,7 +90,8 @@ def _run(study_id: int, fn: Callable[..., Any], kwargs: dict) -> Any:
         if _allowed is not None and _allowed.value != study_id:
             raise Cancelled(f"study {study_id} cancelled")
         try:
-            _queue.put_nowait((study_id, float(fraction), str(text)))
+            if _queue is not None:  # set by _init, the pool's initializer
+                _queue.put_nowait((study_id, float(fraction), str(text)))
         except Exception:  # a full or closed queue never fails a study
             pass
 
@@ -172,7 +177,7 @@ class StudyRunner:
         self._waiting: list[_Study] = []  # FIFO, at most one per owner
         self._current: _Study | None = None
         self._pool: cf.ProcessPoolExecutor | None = None
-        self._queue = None
+        self._queue: Queue[tuple[int, float, str]] | None = None
         self._stopping = False
         self._default = StudyOwner(self, on_event) if on_event is not None else None
         self._thread = threading.Thread(target=self._loop, name="mrtrack-studies", daemon=True)
@@ -221,7 +226,7 @@ class StudyRunner:
             self._waiting.remove(old)
         cur = self._current
         mine = cur is not None and cur.owner is owner
-        if mine and self._allowed.value == cur.sid:
+        if mine and cur is not None and self._allowed.value == cur.sid:
             self._allowed.value = 0  # it stops at its next progress call
         return old is not None or mine, old
 
@@ -333,17 +338,20 @@ class StudyRunner:
             return
         process_pool.kill(pool)
         try:
-            self._queue.close()
-            self._queue.cancel_join_thread()
+            if self._queue is not None:  # made with the pool
+                self._queue.close()
+                self._queue.cancel_join_thread()
         except (OSError, ValueError, AttributeError):
             pass
 
     def _drain(self, st: _Study) -> bool:
         """Relay the newest progress of study ``st`` (unless it was cancelled); True when it reported any."""
         last = None
+        q = self._queue
+        assert q is not None  # made with the pool the study was submitted to
         while True:
             try:
-                item = self._queue.get_nowait()
+                item = q.get_nowait()
             except (queue_mod.Empty, OSError, ValueError):
                 break
             if item[0] == st.sid:

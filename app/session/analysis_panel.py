@@ -5,11 +5,11 @@ current GPS period marked, and the closed-loop multipliers over the alpha range.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from app.session.compare import flight_verdict, level_norm
+from app.session.compare import Snapshot, flight_verdict, level_norm
 from app.view.plot_data import (
     CURSOR_SERIES,
     FAILURE_SCALE,
@@ -23,6 +23,9 @@ from app.view.plot_data import (
 from app.view.text import md_text
 from core import style
 from core.report import figures
+
+if TYPE_CHECKING:
+    from app.model.state import Published
 
 PLOT_HEIGHT = 180
 
@@ -38,7 +41,7 @@ def theorem_text(fam: Any) -> str:
     return "FAILED: " + "; ".join(failed)
 
 
-def analysis_text(pub: Any, snap: Any | None) -> str:
+def analysis_text(pub: Published, snap: Snapshot | None) -> str:
     """The tab's text for result ``pub``; ``snap`` its app.session.compare.Snapshot (None: not flown yet)."""
     fam = pub.family
     rows = ["| alpha [deg] | H2 norm |", "|---|---|"]
@@ -50,9 +53,9 @@ def analysis_text(pub: Any, snap: Any | None) -> str:
         verdict = "stable" if rmax < 1 else "NOT stable"
         stable = f"largest closed-loop multiplier over the alpha range: {rmax:.4f} ({verdict})\n\n"
     passed = "Theorem III.3 pass" if theorem.startswith("conditions") else "Theorem III.3 " + theorem
-    ours = snap is not None and snap.run is pub.run
-    flight = flight_verdict(snap.metrics) if ours else "not flown yet"
-    color = style.hex_color("failure") if ours and snap.metrics.failure_t_s is not None else "inherit"
+    ours = snap if snap is not None and snap.run is pub.run else None  # the metrics of this very run, or None
+    flight = flight_verdict(ours.metrics) if ours is not None else "not flown yet"
+    color = style.hex_color("failure") if ours is not None and ours.metrics.failure_t_s is not None else "inherit"
     # the two kept apart: a linear check passing says nothing about the truth-model flight
     split = (f"<span id='design-verdict'>**design (linear):** {md_text(verdict)}, {md_text(passed)}</span>  \n"
              f"<span id='flight-verdict' style='color:{color}'>**flight (truth model):** {md_text(flight)}</span>"
@@ -88,7 +91,7 @@ class AnalysisPanel:
              {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
             title="largest closed-loop multiplier vs alpha", scales=x_scale, legend=TIME_LEGEND, height=PLOT_HEIGHT)
 
-    def show(self, pub: Any, snap: Any | None) -> None:
+    def show(self, pub: Published, snap: Snapshot | None) -> None:
         """Result ``pub``: its text and, when they arrived, its analyses (inside the caller's atomic())."""
         self.show_analysis(pub)
         self.analysis_md.content = analysis_text(pub, snap)

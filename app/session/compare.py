@@ -15,13 +15,17 @@ import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from app.view.text import md_text
 from core import style
 from core.flight.metrics import FlightMetrics, flight_metrics
+
+if TYPE_CHECKING:
+    from app.model.state import Settings
+    from core.flight.simulate import SimResult
 
 HISTORY_SIZE = 10
 #: the most ticks a pinned baseline keeps: it is drawn only (over plots of some 2,000 points and the 3-D
@@ -45,9 +49,9 @@ class Snapshot:
     """One published result, frozen: what the baseline and the history hold."""
 
     request_id: int
-    settings: Any  # app.model.state.Settings
-    run: Any  # core.flight.simulate.SimResult
-    single_run: Any | None
+    settings: Settings
+    run: SimResult | None  # None in a light() history entry
+    single_run: SimResult | None
     metrics: FlightMetrics
     single_metrics: FlightMetrics | None
     h2_norm: float
@@ -67,6 +71,7 @@ class Snapshot:
     def overlay(self) -> Snapshot:
         """The same result with its runs thinned to :data:`OVERLAY_TICKS` (a pinned baseline); itself when
         they are that short already."""
+        assert self.run is not None  # pinned from the current result, which holds its runs (never a light() one)
         run = self.run.thinned(OVERLAY_TICKS)
         single = None if self.single_run is None else self.single_run.thinned(OVERLAY_TICKS)
         if run is self.run and single is self.single_run:
@@ -195,6 +200,7 @@ def metrics_table(current: Snapshot, baseline: Snapshot | None = None, show_sing
         vals = [get(m) for m in ms]
         row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
     if other_mission:
+        assert baseline is not None  # other_mission: there is one
         lines.append("")
         lines.append(f"*the baseline flew another mission ({md_text(baseline.settings.mission.name)}): "
                      "whole-run metrics only, no segment is compared*")

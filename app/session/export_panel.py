@@ -17,7 +17,7 @@ import numpy as np
 
 from app.model import session_file
 from app.model.state import LIMITS, Published
-from app.session.panel import PanelHost
+from app.session.panel import DashboardHost, PanelHost
 from app.view import files, maneuver
 from app.view.scene import maneuver_spec
 from app.view.text import md_text
@@ -59,7 +59,7 @@ class ExportPanel:
         self.exporting = threading.Lock()  # one export of this session at a time (app.runtime.export_runner: of all, too)
 
     @property
-    def _dash(self) -> Any:
+    def _dash(self) -> DashboardHost:
         return self.session.host
 
     def stem(self, mission_name: str) -> str:

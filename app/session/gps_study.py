@@ -41,7 +41,7 @@ def study_periods(base_period: float, current: float) -> tuple[float, ...]:
 
 
 def gps_period_study(progress: Callable[[float, str], None], mission: Any, weights: Any, base_period: float,
-                     periods: tuple[float, ...], seeds: int, noise_std: tuple[float, ...] | None = None,
+                     periods: tuple[float, ...], seeds: int, noise_std: tuple[float, float, float, float] | None = None,
                      alpha_grid_deg: tuple[float, ...] | None = None) -> dict:
     """The study function (runs in the study worker): the noisy sweep, as ``mrtrack sweep`` writes it."""
     from core.studies.sweep import position_period_sweep
@@ -228,6 +228,7 @@ class GpsStudyPanel(StudyPanel):
         """Plot the last result, the current t_sp marked (called again when the period changes)."""
         if self.result is None and not self.show_cached():
             return
+        assert self.result is not None  # ours, or the cached one show_cached put there
         c = curves(self.result)
         current = float(self._settings().design.position_period)
         for plot, multi, single in ((self.rms_plot, c["rms_multi"], c["rms_single"]),
@@ -244,6 +245,6 @@ class GpsStudyPanel(StudyPanel):
             f"current t_sp = {current:g} s {md_text(marked)}")
 
     def stop(self) -> None:
-        if self._own_runner:
+        if self._own_runner and isinstance(self.runner, StudyRunner):  # its own is a StudyRunner
             self.runner.stop()
 

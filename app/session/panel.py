@@ -14,17 +14,38 @@ A panel builds its controls in the GUI container it is created in, and:
 
 from __future__ import annotations
 
-from typing import Any, Callable, ContextManager, Protocol
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, ContextManager, Protocol
 
 from app.model.state import AppState, Settings
+
+if TYPE_CHECKING:
+    import viser
+
+    from app.guard.client_guard import ClientGuard
+    from app.runtime.export_runner import ExportRunner
+    from app.view.scene import SceneView
+
+
+class DashboardHost(Protocol):
+    """What a panel may use of the dashboard (app.server.dashboard.Dashboard) its session belongs to."""
+
+    exports: ExportRunner  # one export process at a time across the sessions
+    guard: ClientGuard  # the checks of every browser message (a render reply is taken at the size asked)
+    export_dir: Path
 
 
 class PanelHost(Protocol):
     """What a panel may use of its session."""
 
     state: AppState  # the tab's newest request and its last good result
-    client: Any  # the browser's viser ClientHandle
+    client: viser.ClientHandle  # the browser's
     closed: bool
+    host: DashboardHost
+    scene: SceneView  # the browser's 3-D view
+
+    def view_roles(self) -> tuple[str, ...]:
+        """The legend entries of what the 3-D view shows now."""
 
     def edit(self, event: Any, fn: Callable[[], Any]) -> None:
         """Run a GUI callback's ``fn`` (ignored while the server writes the controls)."""

@@ -68,7 +68,13 @@ class Session:
         self._build_gui()
         self.sync_gui()
         me = weakref.ref(self)  # the client keeps its camera callbacks: a freed session must not stay alive in one
-        client.camera.on_update(lambda _: (s := me()) is not None and s.touch())
+
+        def touched(_camera: Any) -> None:
+            s = me()
+            if s is not None:
+                s.touch()
+
+        client.camera.on_update(touched)
         host.dispatcher.attach(self.state, self)
         self.state.request(self.state.requested)  # request id 1: the initial mission
 

@@ -9,14 +9,17 @@ jump while analyses come and go.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from app.session.compare import failure_text, level_norm
+from app.session.compare import Snapshot, failure_text, level_norm
 from app.view.plot_data import NO_LEGEND, STRIP_SERIES, strip_data
 from app.view.text import md_text
 from core import style
+
+if TYPE_CHECKING:
+    from app.model.state import Published
 
 #: marks the status block, for PAGE_CSS
 STATUS_MARK = "<span id='status'></span>"
@@ -38,7 +41,7 @@ BUSY_STYLE = ("display:inline-block;max-width:100%;white-space:nowrap;overflow:h
 STARTING = "**starting:** designing the paper-ramp family ..."
 
 
-def tracking_text(snap: Any, position_period: float) -> str:
+def tracking_text(snap: Snapshot, position_period: float) -> str:
     """The status line's tracking metric: RMS and peak |p_E| of the multi-rate run and, when flown, of the
     single-rate run, with their ratio (what the slower GPS costs); core.flight.metrics computed them."""
     m = snap.metrics
@@ -52,21 +55,21 @@ def tracking_text(snap: Any, position_period: float) -> str:
             f"**<span id='rms-ratio'>{ratio:.3g}</span>x** the RMS error with GPS every {position_period:g} s")
 
 
-def status_text(pub: Any, snap: Any | None) -> str:
+def status_text(pub: Published, snap: Snapshot | None) -> str:
     """The status line of result ``pub`` (app.model.state.Published); ``snap`` is its app.session.compare.Snapshot (its
     metrics), or None while it is not the one the Compare panel holds."""
     s, run, fam = pub.settings, pub.run, pub.family
     d = s.design
     lo, hi = (math.degrees(v) for v in fam.alpha_range)
     single = f" | single-rate: {md_text(pub.single_run.status)}" if pub.single_run is not None else ""
-    ours = snap is not None and snap.run is run
-    bad = failure_text(snap.metrics) if ours else None
+    ours = snap if snap is not None and snap.run is run else None  # the metrics of this very run, or None
+    bad = failure_text(ours.metrics) if ours is not None else None
     flight = (f"run: **{md_text(run.status)}**" if bad is None else
               f"<span id='flight-failed' style='color:{style.hex_color('failure')}'>"
               f"**flight (truth model): {md_text(bad)}**</span>")
     return (
         f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, GPS every {d.position_period:g} s  \n"
-        + (tracking_text(snap, d.position_period) + "  \n" if ours else "")
+        + (tracking_text(ours, d.position_period) + "  \n" if ours is not None else "")
         + f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | {flight}{single}  \n"
         f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
         f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
@@ -115,7 +118,7 @@ class StatusPanel:
         self._busy = f"{md_text(text)} ({pct:.0f} %)" if busy else ""
         self.status.content = self._text()
 
-    def show(self, pub: Any, snap: Any | None) -> None:
+    def show(self, pub: Published, snap: Snapshot | None) -> None:
         """Result ``pub``: the status line and the strip (inside the caller's client.atomic())."""
         self._main = status_text(pub, snap)
         self.status.content = self._text()

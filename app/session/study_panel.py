@@ -4,12 +4,18 @@ submitting with a "queued" status, and showing the progress and the end of the p
 from __future__ import annotations
 
 import threading
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from app.runtime.study_runner import StudyEvent
 from app.view.text import md_text
+
+if TYPE_CHECKING:
+    import viser
+    from viser._gui_handles import GuiProgressBarHandle
+
+    from app.runtime.study_runner import StudyOwner, StudyRunner
 
 __all__ = ["PanelStudy", "StudyPanel"]
 
@@ -46,10 +52,23 @@ class StudyPanel:
     and showing progress and the end of their own study. A panel has ``runner``, ``progress``,
     ``status_md``, ``cancel``, ``study_id``, ``state`` and ``_shown`` (a PanelStudy)."""
 
+    runner: StudyRunner | StudyOwner
+    progress: GuiProgressBarHandle
+    status_md: viser.GuiMarkdownHandle
+    cancel: viser.GuiButtonHandle
+    study_id: int
+    state: str  # idle, running, done, cancelled, error
+    _shown: PanelStudy
+
+    def on_event(self, ev: StudyEvent) -> None:
+        """The panel's handling of its runner's events (each panel has its own)."""
+        raise NotImplementedError
+
     def _submit(self, queued: str, name: str, fn: Callable[..., Any], **kwargs: Any) -> int:
         self.state = "running"
         self.cancel.disabled = False
-        self.progress.value, self.progress.visible = 0.0, True
+        # mypy takes viser's handle .value as read-only: its setter is defined apart from the getter
+        self.progress.value, self.progress.visible = 0.0, True  # type: ignore[misc]  # viser's split property
         self.status_md.content = queued  # before the submit: the runner's reports come after it
         sid = self.runner.submit(name, fn, **kwargs)
         self.study_id = sid
@@ -64,7 +83,7 @@ class StudyPanel:
         if not self._shown.mine(ev):
             return False  # an older study's report or end (the newer one is on screen), or one not yet ours
         if ev.kind == "progress":
-            self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))
+            self.progress.value = float(np.clip(100 * ev.fraction, 0, 100))  # type: ignore[misc]  # viser's split property
             self.status_md.content = f"*{md_text(ev.text)} ({100 * ev.fraction:.0f} %)*"
             return False
         self.progress.visible = False

@@ -61,7 +61,9 @@ def helicopter() -> trimesh.Trimesh:
         parts.append(_colored(_rod((0.3, y, -0.3), (-0.3, y, -0.3), 0.012), (50, 50, 50)))
         parts.append(_colored(_rod((0.12, 0.6 * y, -0.15), (0.15, y, -0.3), 0.01), (50, 50, 50)))
         parts.append(_colored(_rod((-0.12, 0.6 * y, -0.15), (-0.15, y, -0.3), 0.01), (50, 50, 50)))
-    return trimesh.util.concatenate(parts)
+    mesh = trimesh.util.concatenate(parts)
+    assert isinstance(mesh, trimesh.Trimesh)  # typed Geometry: of Trimesh parts it is one Trimesh
+    return mesh
 
 
 def main(argv: list[str] | None = None) -> int:

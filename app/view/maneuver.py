@@ -86,6 +86,7 @@ def _faces_artist():
         def draw(self, renderer) -> None:
             if not self.get_visible() or not len(self.tris):
                 return
+            assert self.axes is not None  # drawn as an artist of its axes (ax.add_artist)
             gc = renderer.new_gc()
             renderer.draw_gouraud_triangles(gc, self.tris, np.repeat(self.colors[:, None], 3, axis=1),
                                             self.axes.transData.frozen())
@@ -172,8 +173,9 @@ def _overlay(size_px: tuple[int, int], title: str, roles: tuple[str, ...], note:
     ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     ax.set_axis_off()
     ax.patch.set_alpha(0.0)
-    parts = [fig.text(0.5, 1.0 - 3.0 / h, title, ha="center", va="top", fontsize=fontsize, linespacing=1.25,
-                      bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 3}),
+    heading = fig.text(0.5, 1.0 - 3.0 / h, title, ha="center", va="top", fontsize=fontsize, linespacing=1.25,
+                       bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 3})
+    parts = [heading,
              ax.legend(handles=view_legend_handles(roles), loc="lower left", fontsize=fontsize * 0.8, framealpha=0.9,
                        title=note or None, title_fontsize=fontsize * 0.8)]
     canvas.draw()
@@ -182,8 +184,10 @@ def _overlay(size_px: tuple[int, int], title: str, roles: tuple[str, ...], note:
     renderer = canvas.get_renderer()
     for part in parts:
         bb = part.get_window_extent(renderer)
-        if part is parts[0]:
-            bb = part.get_bbox_patch().get_window_extent(renderer)
+        if part is heading:
+            box = heading.get_bbox_patch()
+            assert box is not None  # drawn with a bbox
+            bb = box.get_window_extent(renderer)
         r0, r1 = max(0, int(h - bb.y1) - 2), min(h, int(math.ceil(h - bb.y0)) + 2)
         c0, c1 = max(0, int(bb.x0) - 2), min(w, int(math.ceil(bb.x1)) + 2)
         out.append((slice(r0, r1), slice(c0, c1), rgba[r0:r1, c0:c1].copy()))
@@ -249,8 +253,9 @@ def render_frames(spec: dict, title: str) -> list[np.ndarray]:
     frames = []
     for t, pos, R in zip(spec["t"], spec["heli"], spec["R"]):
         cam = follow_camera(pos, aspect)
-        grid_lines[0].set_segments(cam.segments(cells))
-        grid_lines[1].set_segments(cam.segments(sections))
+        # matplotlib's stub asks for a Sequence; an (S, 2, 2) array is what it documents and takes
+        grid_lines[0].set_segments(cam.segments(cells))  # type: ignore[arg-type]
+        grid_lines[1].set_segments(cam.segments(sections))  # type: ignore[arg-type]
         for line, p in zip(lines, spec["paths"]):
             if p["role"] == "montecarlo":
                 uv = _nan_joined([cam.project(q) for q in p["points"]])

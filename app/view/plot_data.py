@@ -42,7 +42,7 @@ def thinned_series(data: tuple[np.ndarray, ...], fixed: tuple[bool, ...]) -> tup
     n = len(x)
     if not n:
         return (x,) + tuple(ys)
-    keep = [np.arange(0, n, max(1, n // PLOT_POINTS)), [n - 1]]
+    keep: list[np.ndarray | list[int]] = [np.arange(0, n, max(1, n // PLOT_POINTS)), [n - 1]]
     keep += [[int(np.argmax(y))] for y, f in zip(ys, fixed) if f]
     idx = np.unique(np.concatenate(keep))
     return (x[idx],) + tuple(y[idx] for y in ys)
@@ -143,7 +143,7 @@ def table1_marked(periods: np.ndarray, norms: np.ndarray, current: float, curren
     period (inserted when it is not one of Table 1's periods, the norms NaN there), where it is the
     current design's H2 norm at alpha = 0."""
     p, n = np.asarray(periods, dtype=float), np.asarray(norms, dtype=float)
-    hit = np.flatnonzero(np.isclose(p, current, rtol=0, atol=1e-9))
+    hit: np.ndarray | list[int] = np.flatnonzero(np.isclose(p, current, rtol=0, atol=1e-9))
     if not len(hit):
         k = int(np.searchsorted(p, current))
         p, n = np.insert(p, k, current), np.insert(n, k, np.nan)

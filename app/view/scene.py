@@ -28,6 +28,7 @@ import functools
 import math
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
@@ -44,6 +45,9 @@ from app.view.view_geometry import (  # noqa: F401 (app.scene's names)
     to_view,
 )
 from core import style
+
+if TYPE_CHECKING:
+    from core.flight.simulate import SimResult
 
 
 def static_asset(name: str) -> Path:
@@ -256,14 +260,14 @@ class SceneView:
         """``owner``: whose scene this draws in (a browser's ClientHandle: that browser alone)."""
         self.owner = owner
         self.k = float(k)
-        self.run = None
-        self.single_run = None
+        self.run: SimResult | None = None
+        self.single_run: SimResult | None = None
         self.t_now = 0.0
         self.view: dict = {}
         self.times: dict = {}
-        self._baseline = None  # (run, visible) of show_baseline
-        self._flights = None  # (paths, times) of show_flights
-        self.flights_view = None  # the flights as drawn (S, M, 3), NaN where not drawn
+        self._baseline: tuple[SimResult, bool] | None = None  # (run, visible) of show_baseline
+        self._flights: tuple[np.ndarray, np.ndarray | None] | None = None  # (paths, times) of show_flights
+        self.flights_view: np.ndarray | None = None  # the flights as drawn (S, M, 3), NaN where not drawn
         self._lock = threading.RLock()  # a redraw at a new k and a publish never interleave
         owner.scene.set_up_direction("+z")
         self.grid = owner.scene.add_grid("/grid", width=120.0, height=120.0, cell_size=2.0, section_size=10.0,
@@ -275,21 +279,22 @@ class SceneView:
         self.handles: dict = {}
 
     # -- what is drawn: each run against its own reference, at the same ticks -------------------
-    def drawn_path(self, run) -> np.ndarray:
+    def drawn_path(self, run: SimResult) -> np.ndarray:
         """``run``'s flown positions as drawn (view frame): exaggerated by k against its p_ref."""
         return to_view(exaggerated(run.p_ref, np.asarray(run.x)[:, POSITION], self.k))
 
-    def drawn_gps(self, run) -> np.ndarray:
+    def drawn_gps(self, run: SimResult) -> np.ndarray:
         """``run``'s GPS fixes as drawn (view frame): against its reference at the fixes' times."""
         return to_view(exaggerated_at(run.t, run.p_ref, run.gps_t, run.gps_p, self.k))
 
     def drawn_position(self, t: float) -> np.ndarray:
         """The helicopter's drawn position (view frame) at the tick :meth:`set_time` shows for ``t``."""
         run = self.run
+        assert run is not None  # called with a run on screen (set_time, maneuver_spec check)
         i = int(np.clip(np.searchsorted(run.t, t), 0, len(run.t) - 1))
         return to_view(exaggerated(run.p_ref[i], np.asarray(run.x)[i, POSITION], self.k))
 
-    def show_run(self, run, single_run=None) -> None:
+    def show_run(self, run: SimResult, single_run: SimResult | None = None) -> None:
         """Draw ``run`` (a core.flight.simulate.SimResult); call inside ``owner.atomic()``."""
         with self._lock:
             self.run, self.single_run = run, single_run
@@ -298,6 +303,7 @@ class SceneView:
 
     def _draw_runs(self, keep_visibility: bool = False) -> None:
         run, single_run = self.run, self.single_run
+        assert run is not None  # drawn after show_run, or by set_exaggeration with a run
         h = self.handles
         gps_shown = h["gps"].visible if keep_visibility and "gps" in h else True
         ref = to_view(run.p_ref)
@@ -463,7 +469,7 @@ class SceneView:
             label.position = tuple(tip)
 
     # -- the pinned baseline (app.session.compare) -------------------------------------------------
-    def show_baseline(self, run, visible: bool = True) -> None:
+    def show_baseline(self, run: SimResult | None, visible: bool = True) -> None:
         """Draw ``run``'s flown path in the baseline's colour and dash (core.style, :func:`dashed`), or
         remove it (None); call inside ``owner.atomic()``. Drawn
         exaggerated as the current run (against the baseline's own reference)."""

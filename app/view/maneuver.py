@@ -253,9 +253,8 @@ def render_frames(spec: dict, title: str) -> list[np.ndarray]:
     frames = []
     for t, pos, R in zip(spec["t"], spec["heli"], spec["R"]):
         cam = follow_camera(pos, aspect)
-        # matplotlib's stub asks for a Sequence; an (S, 2, 2) array is what it documents and takes
-        grid_lines[0].set_segments(cam.segments(cells))  # type: ignore[arg-type]
-        grid_lines[1].set_segments(cam.segments(sections))  # type: ignore[arg-type]
+        grid_lines[0].set_segments(cam.segments(cells))  # type: ignore[arg-type]  # stub wants a Sequence; takes an array
+        grid_lines[1].set_segments(cam.segments(sections))  # type: ignore[arg-type]  # stub wants a Sequence; takes an array
         for line, p in zip(lines, spec["paths"]):
             if p["role"] == "montecarlo":
                 uv = _nan_joined([cam.project(q) for q in p["points"]])

@@ -2,7 +2,7 @@
 
     python3 docs/polish/make_screenshots.py docs/polish after [--readme docs/dashboard.png]
 
-Starts a real dashboard and headless Debian chromium (tests/browser's flags), takes paper-ramp at its
+Starts a real dashboard and headless Debian chromium (tests/e2e/browser's flags), takes paper-ramp at its
 first result and paper-helix after switching to it (the "before" pictures were taken at commit a797a3b,
 before the dashboard polish; the helix was then off screen), and with --readme the README's picture: paper-ramp
 with sensor noise, the single-rate run shown beside the multi-rate one, and the Compare tab's metrics
@@ -31,7 +31,7 @@ def close_notes(page) -> None:
 def main() -> None:
     from playwright.sync_api import sync_playwright
 
-    from tests.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, tab
+    from tests.e2e.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, tab
     from tests.support.servers import running_dashboard
 
     out, tag = Path(sys.argv[1]), sys.argv[2]

@@ -1,5 +1,5 @@
 /*
- * The test and benchmark harness of an exported controller (tests/test_c_controller.py,
+ * The test and benchmark harness of an exported controller (tests/core/codegen/test_c_controller.py,
  * benchmarks/bench_controller.py): it steps the controller from recorded inputs, as an autopilot
  * would, and writes what it returned. Compiled with the export: cc -std=c99 -O2 -ffp-contract=off
  * mrtrack_harness.c DIR/mrtrack_controller.c -I DIR -lm.

@@ -1,6 +1,6 @@
 """The viser design dashboard and the command line (no numerics here: everything is computed in core).
 
-Floors, lowest first; each imports only the floors below it (tests/test_layout.py checks it):
+Floors, lowest first; each imports only the floors below it (tests/project/test_layout.py checks it):
 
 - ``model``    the session's settings and results without the GUI (no viser): state, weight sliders,
                neighbours, session files

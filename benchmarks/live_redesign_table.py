@@ -6,7 +6,7 @@ design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``)
 dashboard.issue29.json (``bench_dashboard.py``), redesign.issue29.json (``bench_redesign.py``) and
 cold_start_ab.issue29.json
 (``bench_cold_start_ab.py --rounds 6``), and prints the Markdown table with its notes;
-``--write`` puts it into docs/benchmarks.md between its markers. tests/test_docs.py checks that the
+``--write`` puts it into docs/benchmarks.md between its markers. tests/project/test_docs.py checks that the
 page holds exactly what this renders, so no number there is typed by hand.
 
 Usage: python3 benchmarks/live_redesign_table.py [--write]
@@ -147,7 +147,7 @@ row is the helicopter's G_a, which has. Every matrix of the synthesis agrees wit
 (largest relative difference: """ + ", ".join(
         f"{k} {v:.1e}" for k, v in h2["max_relative_difference_vs_baseline"].items()) + f""");
 the norm agrees with the Gramian's to 1e-10 on the random plant classes, and where that float64
-Gramian itself loses digits, with a 40-digit one to 1e-12 (tests/test_h2syn_random.py).
+Gramian itself loses digits, with a 40-digit one to 1e-12 (tests/core/periodic/test_h2syn_random.py).
 `h2syn` ran at load average {load_h2}, the family at {load_fam} (2 cores); the dashboard rows are
 one run of `bench_dashboard.py` (5 samples, headless Chromium with software WebGL on the same
 2 cores, load average {dash['load_average'][0]:.1f} at the end), not interleaved with older code; the

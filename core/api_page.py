@@ -2,7 +2,7 @@
 
 One section per sub-package (core.faces), in the order of the layers, each listing the names of its
 ``__all__`` as the import a user writes, then one mkdocstrings block per name, at the module that defines it
-(so that the page renders without importing anything). tests/test_public_faces.py checks that docs/api.md is
+(so that the page renders without importing anything). tests/project/test_public_faces.py checks that docs/api.md is
 this text.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 import textwrap
 
-#: the sub-packages with a public face, lowest layer first (tests/test_layout.py's order), then codegen
+#: the sub-packages with a public face, lowest layer first (tests/project/test_layout.py's order), then codegen
 FACES = ("periodic", "multirate", "rotorcraft", "flight", "studies", "report", "codegen")
 
 HEADER = """# API reference

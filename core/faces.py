@@ -16,7 +16,7 @@ function or class, always, also after the module is imported (which would otherw
 attribute to the module). The module itself stays where Python keeps it, ``sys.modules``, and
 ``from core.flight.simulate import CHUNK_TICKS`` reads it as before.
 
-This module imports nothing of core's layers (tests/test_layout.py).
+This module imports nothing of core's layers (tests/project/test_layout.py).
 """
 
 from __future__ import annotations

@@ -156,7 +156,7 @@ def register(sub) -> None:
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786", help="run on an existing Dask cluster")
     # the default is core.studies.campaign.execute.DEFAULT_BATCH (not imported here: it loads the simulator);
-    # tests/test_cli_reproduce.py checks that this text says the same
+    # tests/app/cli/test_cli_reproduce.py checks that this text says the same
     p.add_argument("--batch", type=int, default=None, metavar="N", help="cases per task (default 100)")
     p.add_argument("--json", default=None, help="write the run's summary here")
     p.set_defaults(func=run_campaign)

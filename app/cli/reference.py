@@ -1,6 +1,6 @@
 """The command reference (docs/cli-reference.md), generated from the argparse parser so that it
 cannot drift from the code: ``python3 -m app.cli.reference > docs/cli-reference.md``;
-tests/test_docs.py checks that the committed page is this module's output."""
+tests/project/test_docs.py checks that the committed page is this module's output."""
 
 from __future__ import annotations
 

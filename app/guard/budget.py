@@ -39,7 +39,7 @@ MiB = 2**20
 #: 160 MB, design worker 347 MB, study process 279 MB), plus room for a job's growth: the server with viser
 #: and its sessions' scene and plot data aside, one design worker lane with a job's transient arrays (its kept
 #: flights are counted with the sessions), the study process, the export process with its fork server.
-#: tests/test_docker.py checks the division against the container's measured peak
+#: tests/e2e/test_docker.py checks the division against the container's measured peak
 PROCESS_BYTES = {"server": 260 * MiB, "lane": 420 * MiB, "study": 330 * MiB, "export": 260 * MiB}
 #: the largest message a browser may send (a GUI value, an upload part of at most 100 kB, a camera)
 MESSAGE_BYTES = 1 * MiB

@@ -9,7 +9,7 @@
 - ``common_lyapunov`` common periodic Lyapunov certificates for large families
 - ``random_plants``   random periodic plants for tests, benchmarks and experiments
 
-Nothing here knows of the multi-rate structure, the rotorcraft or a flight (tests/test_layout.py).
+Nothing here knows of the multi-rate structure, the rotorcraft or a flight (tests/project/test_layout.py).
 
 The public names below (``__all__``) are imported from their modules on first use (core.faces):
 ``import core.periodic`` stays cheap. docs/api.md shows each of them.

@@ -329,8 +329,8 @@ def optimal_norm(B1, B2, C2, D21, ctrl: ControlRiccati, filt: FilterRiccati, F, 
     when both are below core.periodic.riccati.REFINE_ABOVE. The closed loop's
     multipliers are those of A + B2 F and of A - L C2 (the error dynamics
     above), which core.periodic.riccati has already required inside the unit circle.
-    tests/test_h2.py checks it against the Gramian of the lifted closed loop,
-    tests/test_h2syn_random.py against core.periodic.systems.h2norm of the closed
+    tests/core/periodic/test_h2.py checks it against the Gramian of the lifted closed loop,
+    tests/core/periodic/test_h2syn_random.py against core.periodic.systems.h2norm of the closed
     loop to 1e-10 relative (the largest gap seen there, 3.9e-11, on a plant
     with Y ~ 4e4, where the lifted DAREs differ from both by 4e-10).
     """

@@ -54,7 +54,7 @@ ch. 13). Which path runs when:
    when its X, after the Newton refinement of item 3, still has a residual
    above WARN_ABOVE (the doubling lost accuracy: seen on a random plant whose
    D21 has relative singular value 1.6e-11 at one sampled tick, residual
-   0.13, tests/test_h2syn_random.py; the better of the two results,
+   0.13, tests/core/periodic/test_h2syn_random.py; the better of the two results,
    stabilizing first, then by residual, is kept): the lifted-DARE start.
    scipy's solve_discrete_are of the lifted problem at phase 0 (a deflating subspace of the extended pencil, size 2n + sum m_k),
    which needs only (i)-(iii), then the same backward pass. Chosen by

@@ -111,7 +111,7 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
 #: The largest closed-loop state size for which the per-tick certificate is searched with cvxpy + Clarabel
 #: (core.periodic.lmi.certify_family). Measured here: the lifted 56-state LMI of the paper-size G_a loops alone
 #: passed 19 GB in Clarabel (benchmarks/bench_certificate.py --clarabel); 16-state periodic families take
-#: seconds (tests/test_lmi.py). Larger loops get core.periodic.common_lyapunov: the lifted certificate, bisected
+#: seconds (tests/core/periodic/test_lmi.py). Larger loops get core.periodic.common_lyapunov: the lifted certificate, bisected
 #: (about 45 s for the helicopter), or with ``per_tick`` one matrix per tick, not bisected (minutes).
 CERTIFY_MAX_STATES = 24
 

@@ -7,7 +7,7 @@ core.rotorcraft.model. The constants come as ``XCellParams.packed`` (a float64
 vector indexed by core.rotorcraft.params.K).
 
 Signs (the chapter's text extraction drops every minus sign; each sign below is
-taken from the physics and confirmed by the trim checks of tests/test_rotorcraft_trim.py):
+taken from the physics and confirmed by the trim checks of tests/core/rotorcraft/test_rotorcraft_trim.py):
 
 * main-rotor inflow ``mu_z = w_a / (Omega R)`` is positive for a descending
   rotor (flow from below raises the blade angle of attack, hence thrust);

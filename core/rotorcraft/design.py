@@ -14,7 +14,7 @@ repeated design loads instead of recomputing. Both are re-exported here.
 from __future__ import annotations
 
 import math
-import os  # noqa: F401  (tests/test_design_cache.py patches os.replace through this module)
+import os  # noqa: F401  (tests/core/rotorcraft/test_design_cache.py patches os.replace through this module)
 from dataclasses import fields
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -27,7 +27,7 @@ from core.multirate.structure import H2Weights, zoh
 from core.periodic.riccati import batch_size
 from core.periodic.systems import PeriodicSS, lft
 from core.rotorcraft.design_cache import (
-    CACHE_FORMAT,  # noqa: F401  (re-exported: tests/test_design_cache.py reads it here)
+    CACHE_FORMAT,  # noqa: F401  (re-exported: tests/core/rotorcraft/test_design_cache.py reads it here)
     _cache_load,  # noqa: F401  (the same)
     cached_family,
     evict_cache,

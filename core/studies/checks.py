@@ -116,7 +116,7 @@ def fly_stepped(design: DesignFamily, mission, kind: str) -> tuple[np.ndarray, n
     alpha_k (Eq. 28 from the held outputs, clipped to the grid), the same bumpless start (Eq. 26, the
     design trim in the integrator; for "naive" the trim table's value at alpha_0 is taken out of it), the
     same actuator clip and RK4 step. With kind "eq23" it flies what core.flight.simulate.simulate flies
-    (tests/test_velocity_implementation.py measures the two), so the three controllers meet the same
+    (tests/core/studies/test_velocity_implementation.py measures the two), so the three controllers meet the same
     truth model through the same loop and differ only in their one-step maps.
     """
     from core.flight.simulate import _Loop

@@ -158,17 +158,14 @@ def stale_test_references(text: str, markdown: bool) -> list[str]:
 
 def test_every_test_the_pages_and_the_tests_quote_is_there():
     """Each test file, test id (docs/security.md quotes some fifty), folder and helper module of tests/ named in the
-    pages, pyproject.toml and the tests themselves exists where it is named. Left out: CHANGELOG.md (it tells of
-    the past) and the text other code generates (docs/reproduction/README.md: core.report.reproduction; the
-    live-redesign table of docs/benchmarks.md: benchmarks/live_redesign_table.py), each checked against its
-    generator by its own test."""
+    pages, pyproject.toml, the CI script, the code (core/, app/, benchmarks/) and the tests themselves exists where
+    it is named. Left out: CHANGELOG.md (it tells of the past)."""
+    code = [*(ROOT / "core").rglob("*.py"), *(ROOT / "app").rglob("*.py"), *(ROOT / "benchmarks").rglob("*.py")]
     texts = {p: p.read_text() for p in [ROOT / "README.md", ROOT / "pyproject.toml", ROOT / "mkdocs.yml",
+                                        ROOT / ".ci" / "run", ROOT / ".dockerignore", *code,
                                         *(ROOT / "docs").rglob("*.md"), *(ROOT / "docs").rglob("*.py"),
                                         *(ROOT / "tests").rglob("*.py"), *(ROOT / "tests").rglob("*.c")]
-             if p != ROOT / "docs" / "reproduction" / "README.md" and "__pycache__" not in p.parts}
-    begin, end = "<!-- live-redesign: begin", "<!-- live-redesign: end -->"
-    page = texts[ROOT / "docs" / "benchmarks.md"]
-    texts[ROOT / "docs" / "benchmarks.md"] = page.split(begin, 1)[0] + page.split(end, 1)[1]
+             if "__pycache__" not in p.parts}
     bad = {p.relative_to(ROOT).as_posix(): b for p, t in texts.items() if (b := stale_test_references(t, p.suffix == ".md"))}
     assert bad == {}
     quoted = re.findall(r"`(tests/[\w/]+\.py)::(\w+)`", texts[ROOT / "docs" / "security.md"])

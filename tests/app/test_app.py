@@ -135,18 +135,3 @@ def test_the_strip_shows_both_runs_on_the_same_ticks():
     _, _, s = strip_data(a, short)
     assert np.isnan(s[t > short.t[-1]]).all() and np.isfinite(s[t <= short.t[-1]]).all()
     assert len(strip_data(a, None)) == 2
-
-
-def test_no_class_in_the_app_is_over_400_lines():
-    """The session is split into a panel per tab: no class of app/ grows past 400 lines again."""
-    import ast
-
-    from tests.support.paths import ROOT
-
-    sizes = {}
-    for f in sorted((ROOT / "app").rglob("*.py")):
-        for node in ast.walk(ast.parse(f.read_text())):
-            if isinstance(node, ast.ClassDef):
-                sizes[f"{f.name}:{node.name}"] = node.end_lineno - node.lineno + 1
-    assert sizes["session.py:Session"] > 100  # the walk sees the classes
-    assert {k: v for k, v in sizes.items() if v > 400} == {}

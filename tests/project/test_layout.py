@@ -278,3 +278,20 @@ def test_the_end_to_end_tests_are_the_tests_in_e2e():
                                                   "tests.e2e.browser.pages.tab", "playwright.sync_api", "the e2e marker"]
     hook = (ROOT / "tests" / "e2e" / "conftest.py").read_text()
     assert "def pytest_collection_modifyitems" in hook and "item.add_marker(pytest.mark.e2e)" in hook
+
+
+def test_no_module_is_over_800_lines_and_no_class_of_the_app_over_300():
+    """One job per module: no Python file of the repository grows past 800 lines, and no class of app/ past 300
+    (the session is a panel per tab, the worker a dispatcher beside its jobs)."""
+    files = [p for top in ("core", "app", "benchmarks", "tests", "docs", "examples") for p in (ROOT / top).rglob("*.py")
+             if "__pycache__" not in p.parts]
+    lines = {p.relative_to(ROOT).as_posix(): len(p.read_text().splitlines()) for p in files}
+    assert lines["core/periodic/lmi.py"] > 500  # the count sees the modules
+    assert {k: v for k, v in lines.items() if v > 800} == {}
+    classes = {}
+    for f in sorted((ROOT / "app").rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ClassDef):
+                classes[f"{f.relative_to(ROOT).as_posix()}:{node.name}"] = node.end_lineno - node.lineno + 1
+    assert classes["app/session/session.py:Session"] > 100  # the walk sees the classes
+    assert {k: v for k, v in classes.items() if v > 300} == {}

@@ -17,7 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, ContextManager, Protocol
 
-from app.model.state import AppState, Settings
+from app.model.state import AppState
 
 if TYPE_CHECKING:
     import viser
@@ -55,10 +55,3 @@ class PanelHost(Protocol):
 
     def writing(self) -> ContextManager[None]:
         """The server writes controls inside: their callbacks are ignored."""
-
-
-class Panel(Protocol):
-    """One tab's controls."""
-
-    def sync(self, settings: Settings) -> None:
-        """Show ``settings`` (server side)."""

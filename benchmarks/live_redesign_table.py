@@ -1,10 +1,10 @@
 """The live-redesign table of docs/benchmarks.md, rendered from the recorded results: the batched synthesis
 and the design ahead against commit dc4841e.
 
-Reads benchmarks/results/h2syn.issue29.json (``bench_h2syn.py --baseline dc4841e``),
-design_family_ab.issue29.json (``bench_design_family_ab.py --baseline dc4841e``),
-dashboard.issue29.json (``bench_dashboard.py``), redesign.issue29.json (``bench_redesign.py``) and
-cold_start_ab.issue29.json
+Reads benchmarks/results/h2syn.live.json (``bench_h2syn.py --baseline dc4841e``),
+design_family_ab.live.json (``bench_design_family_ab.py --baseline dc4841e``),
+dashboard.live.json (``bench_dashboard.py``), redesign.live.json (``bench_redesign.py``) and
+cold_start_ab.live.json
 (``bench_cold_start_ab.py --rounds 6``), and prints the Markdown table with its notes;
 ``--write`` puts it into docs/benchmarks.md between its markers. tests/project/test_docs.py checks that the
 page holds exactly what this renders, so no number there is typed by hand.
@@ -56,11 +56,11 @@ def _versus(needed: float, rate: float) -> str:
 
 def render() -> str:
     """The section's Markdown (without the markers)."""
-    h2 = _load("h2syn.issue29.json")
-    fam = _load("design_family_ab.issue29.json")
-    dash = _load("dashboard.issue29.json")
-    cold = _load("cold_start_ab.issue29.json")
-    bare = _load("redesign.issue29.json")
+    h2 = _load("h2syn.live.json")
+    fam = _load("design_family_ab.live.json")
+    dash = _load("dashboard.live.json")
+    cold = _load("cold_start_ab.live.json")
+    bare = _load("redesign.live.json")
     fl = h2["flops"]
     server = dash["server_request_to_publish_ms"]
     new = dash["gps_study_7x3_new_designs"]

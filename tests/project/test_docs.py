@@ -189,7 +189,7 @@ if __name__ == "__main__":
 
 def test_the_live_redesign_table_is_rendered_from_the_recorded_results(tmp_path):
     """docs/benchmarks.md's live-redesign table holds exactly what benchmarks/live_redesign_table.py renders from
-    benchmarks/results/*.issue29.json, and a changed result changes the rendering."""
+    benchmarks/results/*.live.json, and a changed result changes the rendering."""
     import importlib.util
     import json
 
@@ -199,8 +199,8 @@ def test_the_live_redesign_table_is_rendered_from_the_recorded_results(tmp_path)
     page = (ROOT / "docs" / "benchmarks.md").read_text()
     shown = page.split(table.BEGIN, 1)[1].split(table.END, 1)[0]
     assert shown == "\n" + table.render(), "stale: python3 benchmarks/live_redesign_table.py --write"
-    for name in ("h2syn.issue29.json", "design_family_ab.issue29.json", "dashboard.issue29.json",
-                 "cold_start_ab.issue29.json", "redesign.issue29.json"):
+    for name in ("h2syn.live.json", "design_family_ab.live.json", "dashboard.live.json",
+                 "cold_start_ab.live.json", "redesign.live.json"):
         data = json.loads((table.RESULTS / name).read_text())
         if name.startswith("h2syn"):
             data["h2syn_median_ms"] += 1.0

@@ -30,9 +30,6 @@ TRACKER = re.compile("|".join((
 #: in Markdown pages also a bare "#NN" (in code, "#222" is a colour and "#14" a history entry)
 BARE_NUMBER = re.compile(rf"(?<![\w&{_HASH}/]){_HASH}\d{{1,5}}\b")
 
-#: the names of recorded benchmark results (benchmarks/results/*.issue29.json): file names, not prose
-RESULT_FILE = re.compile(rf"[\w.-]*\.{_ISSUE}\d+\.(?:json|txt)\b")
-
 PAGES = ("README.md", "CHANGELOG.md", "docs/**/*.md")
 CODE = ("core/**/*.py", "app/**/*.py", "benchmarks/**/*.py", "examples/**/*.py", "tests/**/*.py", "docs/**/*.py")
 
@@ -50,24 +47,23 @@ def tracker_references() -> list[str]:
     for path in _files():
         markdown = path.suffix == ".md"
         for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            text = RESULT_FILE.sub("RESULTS", line)
-            if TRACKER.search(text) or (markdown and BARE_NUMBER.search(text)):
+            if TRACKER.search(line) or (markdown and BARE_NUMBER.search(line)):
                 hits.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()[:160]}")
     return hits
 
 
 def test_the_pattern_catches_tracker_references_and_spares_plain_words():
     def flagged(line: str, markdown: bool = False) -> bool:
-        line = RESULT_FILE.sub("RESULTS", line)
         return bool(TRACKER.search(line) or (markdown and BARE_NUMBER.search(line)))
 
     i = _ISSUE
     for line in (f"before {i} #14", f"({i} 29)", f"{i.title()} 12: the solution", f"the {i}'s campaign",
-                 f"all of {i}s 12, 13 and 14", f"{i}-29 table", f"{i}s #3", "see task " + "4", "PR " + _HASH + "12"):
+                 f"all of {i}s 12, 13 and 14", f"{i}-29 table", f"{i}s #3", "see task " + "4", "PR " + _HASH + "12",
+                 f"benchmarks/results/dashboard.{i}29.json"):
         assert flagged(line), line
     assert flagged("fixed in " + _HASH + "12", markdown=True)
     for line in ("issued as a warning", "the AccuracyWarning text (and issue it)", "one task per batch",
-                 "cases per task (default 100)", "color:#222", f"benchmarks/results/dashboard.{i}29.json",
+                 "cases per task (default 100)", "color:#222",
                  "same settings as " + _HASH + "14"):
         assert not flagged(line), line
     assert not flagged("[the dashboard](#the-dashboard), colour #ff7f0e", markdown=True)

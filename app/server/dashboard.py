@@ -44,6 +44,7 @@ from app.server.limits import IDLE_TIMEOUT_S, MAX_SESSIONS, SESSION_LIMITS, WAIT
 from app.session.gps_study import NAME as STUDY_NAME
 from app.session.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.session.session import Session
+from app.view.theme import configure_theme
 from core.cache_dir import cache_root
 from core.errors import InputError
 from core.flight.mission import MAX_FILE_BYTES
@@ -178,7 +179,7 @@ class Dashboard:
         # before any GUI exists: every client message passes the guard (docs/security.md)
         self.guard = ClientGuard(self.server, MAX_FILE_BYTES, notify=self._notify_client,
                                  on_accept=self._used).install()
-        self.server.gui.configure_theme(control_width="large", dark_mode=False)
+        configure_theme(self.server.gui)
         self._lock = threading.Lock()
         self.sessions: dict[int, Session | None] = {}  # client id -> session (None while it is built)
         self.waiting: list[Any] = []  # clients on the busy page, first come first
@@ -274,7 +275,7 @@ class Dashboard:
                 self.sessions[client.client_id] = None  # the slot is taken while the GUI is built
             else:
                 # written under the lock: a promotion (which resets this GUI) cannot come before it
-                client.gui.configure_theme(control_width="large", dark_mode=False)
+                configure_theme(client.gui)
                 if len(self.waiting) < WAITING_PER_SESSION * self.max_sessions:
                     self.waiting.append(client)
                     client.gui.add_markdown(busy_text(self.max_sessions))

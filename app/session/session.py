@@ -40,6 +40,7 @@ from app.session.robustness import RobustnessPanel
 from app.session.sensors_panel import SensorsPanel
 from app.session.status_panel import StatusPanel
 from app.view.scene import SceneView
+from app.view.theme import configure_theme
 from core.errors import MRTrackError
 
 
@@ -80,7 +81,7 @@ class Session:
 
     def _build_gui(self) -> None:
         gui = self.client.gui
-        gui.configure_theme(control_width="large", dark_mode=False)
+        configure_theme(gui)
         self.status = StatusPanel(gui)
         self.playback = PlaybackPanel(gui, self, self.scene, lambda t: self.analysis.draw_cursor(t))
         tabs = gui.add_tab_group()

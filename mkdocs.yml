@@ -9,6 +9,7 @@ site_dir: site
 strict: true
 theme:
   name: material
+  font: false  # the system's fonts: no web fonts from the internet, so the site reads offline
   features:
     - navigation.sections
     - content.code.copy

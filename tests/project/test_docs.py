@@ -58,6 +58,13 @@ def test_the_site_builds_strict_and_its_api_pages_show_the_public_functions(tmp_
                       "simulate(design: DesignFamily, mission: Mission"):
         assert signature in api, signature
     assert (tmp_path / "site" / "reproduction" / "index.html").is_file()
+    # offline: no page loads a font, style or script from another host (mkdocs-material's web fonts are off)
+    remote = {f"{p.relative_to(tmp_path / 'site')}: {m.group(0)[:80]}" for p in (tmp_path / "site").rglob("*.html")
+              for m in re.finditer(r"<(?:link|script)\b[^>]*\b(?:href|src)=\"(?:https?:)?//[^\"]*\"", p.read_text())}
+    assert remote == set()
+    # the reproduction page shows its figures (images), not only links to them
+    page = (tmp_path / "site" / "reproduction" / "index.html").read_text()
+    assert len(re.findall(r"<img [^>]*src=\"figures/[\w.]+\.png\"", page)) >= 5
 
 
 def examples_markdown() -> str:

@@ -17,7 +17,7 @@ import math
 
 from core.errors import InputError, fmt
 
-__all__ = ["SAMPLING", "check_sampling", "check_grid_points"]
+__all__ = ["SAMPLING", "check_sampling", "check_grid_points", "period_ticks"]
 
 #: name -> (lowest, highest); periods in seconds, the rest in ticks or points
 SAMPLING = {
@@ -42,14 +42,22 @@ def check_sampling(position_period: float, base_period: float, where: str = "") 
             raise InputError(f"{where}{name} = {fmt(v)} s must be a finite number")
     if not lo <= base_period <= hi:
         raise InputError(f"{where}base_period = {fmt(base_period)} s is outside [{lo:g}, {hi:g}] s")
-    klo, khi = SAMPLING["position_ticks"]
-    q = position_period / base_period
+    return period_ticks(position_period, base_period, SAMPLING["position_ticks"], f"{where}position_period")
+
+
+def period_ticks(period: float, base_period: float, ticks: tuple[int, int], what: str) -> int:
+    """``period`` [s] in base ticks of ``base_period`` [s]: a whole number within ``ticks`` (lowest,
+    highest); InputError otherwise, naming ``what``, the value and the tick: "... is not an integer
+    multiple of the base tick of 0.02 s (1.5 ticks)". The one text of the command line and the
+    dashboard (its GPS-period slider, with the dashboard's own tick range)."""
+    klo, khi = ticks
+    q = period / base_period if math.isfinite(period) else math.inf
     if not klo - 0.5 <= q <= khi + 0.5:
-        raise InputError(f"{where}position_period = {fmt(position_period)} s is outside {klo * base_period:g} to "
+        raise InputError(f"{what} = {fmt(period)} s is outside {klo * base_period:g} to "
                          f"{khi * base_period:g} s: the limit is {klo} to {khi} base ticks of {base_period:g} s")
     k = round(q)
     if abs(q - k) > TICK_TOL * q:
-        raise InputError(f"{where}position_period = {fmt(position_period)} s is not an integer multiple of the base "
+        raise InputError(f"{what} = {fmt(period)} s is not an integer multiple of the base "
                          f"tick of {base_period:g} s ({q:.12g} ticks)")
     return int(k)
 

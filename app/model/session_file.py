@@ -44,6 +44,7 @@ from typing import Any, cast
 from app.model.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, config_following, segment_fields
 from core.errors import InputError, fmt
 from core.flight.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
+from core.limits import period_ticks
 from core.rotorcraft.presets import weights_from_toml, weights_to_toml
 from core.toml_input import Field, check_table, parse_toml
 
@@ -163,11 +164,8 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
         raise InputError(f"session file {source}: [sensors] base_period_s = {fmt(tick)} s is not one of "
                          f"{', '.join(f'{b:g}' for b in BASE_TICKS)} s")
     period = float(sensors.get("position_period_s", d.position_period))
-    q = period / tick  # compared before rounding: 1e308 s (inf ticks, NaN) is refused, not an OverflowError
-    k = round(q) if 0.5 <= q <= MAX_POSITION_TICKS + 0.5 else 0
-    if not 1 <= k <= MAX_POSITION_TICKS or abs(k * tick - period) > 1e-9 * max(1.0, period):
-        raise InputError(f"session file {source}: [sensors] position_period_s = {fmt(period)} s is not 1 to "
-                         f"{MAX_POSITION_TICKS} base ticks of {tick:g} s")
+    # the command line's words (core.limits.period_ticks); 1e308 s (inf ticks, NaN) refused, not an OverflowError
+    k = period_ticks(period, tick, (1, MAX_POSITION_TICKS), f"session file {source}: [sensors] position_period_s")
     noise = sensors.get("noise", base.noise)
     seed = sensors.get("seed", base.seed)
     lo, hi = LIMITS["seed"]

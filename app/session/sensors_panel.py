@@ -10,19 +10,19 @@ import numpy as np
 
 from app.model.state import BOX_DECIMALS, LIMITS, NOISE_FIELDS, Settings, box_number, check_range
 from app.session.panel import PanelHost
-from core.errors import InputError
+from core.errors import InputError, fmt
+from core.limits import period_ticks
 
 BASE_TICKS = ("0.01", "0.02", "0.04")
 
 
 def position_period_of(value: Any, base: float) -> float:
     """The GPS period the slider's ``value`` [s] asks for: a whole number of base ticks within
-    LIMITS["position_ticks"]; InputError naming the value and the limit otherwise."""
-    v = float(value)
-    ticks = round(v / base) if math.isfinite(v) else 0
-    lo, hi = LIMITS["position_ticks"]
-    if not lo <= ticks <= hi or abs(ticks * base - v) > 1e-6 * max(1.0, v):
-        raise InputError(f"GPS period = {value!r} s is not {lo} to {hi} base ticks of {base:g} s")
+    LIMITS["position_ticks"]; InputError naming the value and the limit otherwise, in the command
+    line's words (core.limits.period_ticks)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"GPS period = {fmt(value)} s is not a finite number")
+    ticks = period_ticks(float(value), base, LIMITS["position_ticks"], "GPS period")
     return round(ticks * base, 12)
 
 

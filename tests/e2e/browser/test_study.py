@@ -144,7 +144,8 @@ def test_session_save_then_load_restores_the_settings(dash, page):
     with page.expect_file_chooser() as chooser:
         page.get_by_role("button", name="load session TOML").click()
     chooser.value.set_files(files=[{"name": "bad.toml", "mimeType": "text/plain", "buffer": bad.encode()}])
-    page.get_by_text(re.compile(r"position_period_s = 99\.0 s is not 1 to 100 base ticks")).first.wait_for(timeout=10_000)
+    page.get_by_text(re.compile(r"position_period_s = 99\.0 s is outside 0\.02 to 2 s: the limit is 1 to 100 base ticks")
+                     ).first.wait_for(timeout=10_000)
     assert dash.state.request_id == rid
 
 

@@ -7,6 +7,8 @@ ARG BASE=python:3.11-slim
 
 # -- build: the project and its dependencies into a venv (PEP 668: Debian's python3 wants one) ----------
 FROM ${BASE} AS build
+# the stage's image is left untagged by a daemon without BuildKit: docker/build-offline.sh removes it by this
+LABEL org.multirate-tracking.stage=build
 # pip reads these from the environment; an offline build points them at a wheelhouse
 ARG PIP_INDEX_URL
 ARG PIP_FIND_LINKS

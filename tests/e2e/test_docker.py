@@ -123,6 +123,20 @@ def test_the_readme_runs_the_image_hardened_with_its_export_volume():
         assert "uid 10001" in text, doc
 
 
+@pytest.mark.parametrize("args, words", [
+    (["--port", "70000"], "--port 70000 is not a port number from 0 to 65535"),
+    (["--port", "8x"], "--port 8x is not a port number"),
+    (["--port"], "--port needs a number"),
+    (["--python", "no-such-python3"], "--python no-such-python3: no such interpreter on PATH"),
+])
+def test_the_offline_build_refuses_a_bad_port_or_interpreter_before_any_step(args, words):
+    tag = ["mrtrack:never"] if len(args) > 1 else []  # a bare --port is the last word
+    r = subprocess.run([str(ROOT / "docker" / "build-offline.sh"), *args, *tag], cwd=ROOT,
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and words in r.stderr, r.stderr
+    assert "build-offline: base image" not in r.stderr  # refused before the first step
+
+
 # -- the image, built for real ---------------------------------------------------------------------------
 class Box:
     """One running container: its id, volume, host port, and what was measured at its start."""
@@ -166,6 +180,28 @@ def image():
                     pytrace=False)
     size = int(_docker("image", "inspect", "--format", "{{.Size}}", TAG).stdout.strip())
     return TAG, build_s, size
+
+
+def test_the_offline_build_leaves_no_build_stage_image(image):
+    """A daemon without BuildKit keeps the build stage as an untagged image: the script removes it (by its label)."""
+    left = _docker("image", "ls", "--quiet", "--filter", "dangling=true", "--filter",
+                   "label=org.multirate-tracking.stage=build").stdout.split()
+    assert left == []
+    assert "org.multirate-tracking.stage" not in _docker("image", "inspect", "--format", "{{json .Config.Labels}}",
+                                                         image[0]).stdout  # the final image does not carry it
+
+
+def test_the_offline_build_stops_when_the_wheels_would_not_fit_the_image_python(image, tmp_path):
+    """Wheels built by a Python of another minor version than the image's would not install: refused, naming both."""
+    fake = tmp_path / "python-other"
+    fake.write_text("#!/bin/sh\necho 3.99\n")  # answers the version question as a Python 3.99 would
+    fake.chmod(0o755)
+    r = subprocess.run([str(ROOT / "docker" / "build-offline.sh"), "--python", str(fake), "mrtrack:never"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert "(Python 3.99)" in r.stderr and "runs Python 3.11" in r.stderr and "pass --python python3.11" in r.stderr, \
+        r.stderr
+    assert "build-offline: wheelhouse" not in r.stderr  # stopped before the wheels
 
 
 @pytest.fixture(scope="module")

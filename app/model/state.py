@@ -17,6 +17,7 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from core.angles import degrees_exact
 from core.errors import InputError
 from core.flight.mission import MAX_NAME_CHARS, MAX_TICKS, Mission, Segment, builtin_mission, check_ticks
 from core.limits import SAMPLING
@@ -150,14 +151,14 @@ def check_mission(mission: Mission) -> Mission:
 
 
 def segment_fields(s: Segment) -> dict[str, Any]:
-    """The GUI's fields of a Segment (degrees)."""
+    """The GUI's fields of a Segment (degrees, as typed: core.angles.degrees_exact)."""
     return {
         "kind": s.kind,
         "duration": float(s.duration),
         "speed": float(s.speed),
-        "gamma_deg": math.degrees(s.gamma),
-        "yaw_rate_deg": math.degrees(s.yaw_rate),
-        "psi_ct_deg": math.degrees(s.psi_ct),
+        "gamma_deg": degrees_exact(s.gamma),
+        "yaw_rate_deg": degrees_exact(s.yaw_rate),
+        "psi_ct_deg": degrees_exact(s.psi_ct),
     }
 
 
@@ -195,11 +196,12 @@ class Settings:
 
     @classmethod
     def initial(cls, mission_name: str = DEFAULT_MISSION) -> Settings:
-        from core.rotorcraft.presets import START_PRESET, load_weights
+        from core.rotorcraft.presets import weights_for
 
         m = builtin_mission(mission_name)
+        # the mission's preset, as the library and the command line design it (core.rotorcraft.presets.preset_for);
         # the single-rate twin flown from the start: the first view shows what the slower GPS costs
-        return cls(m, config_following(m, weights=load_weights(START_PRESET)), single_rate=True)
+        return cls(m, config_following(m, weights=weights_for(m)), single_rate=True)
 
     @property
     def sim(self) -> SimSettings:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from core.angles import degrees_exact
 from core.errors import InputError, check_finite, fmt
 from core.toml_input import Field, check_table, parse_toml
 
@@ -85,11 +86,11 @@ class Segment:
             raise InputError("a helix segment needs a nonzero yaw_rate")
 
     def to_dict(self) -> dict:
-        d = {"kind": self.kind, "duration": self.duration, "speed": self.speed, "gamma_deg": math.degrees(self.gamma)}
+        d = {"kind": self.kind, "duration": self.duration, "speed": self.speed, "gamma_deg": degrees_exact(self.gamma)}
         if self.kind == "helix":
-            d["yaw_rate_deg"] = math.degrees(self.yaw_rate)
+            d["yaw_rate_deg"] = degrees_exact(self.yaw_rate)
         if self.psi_ct:
-            d["psi_ct_deg"] = math.degrees(self.psi_ct)
+            d["psi_ct_deg"] = degrees_exact(self.psi_ct)
         return d
 
 

@@ -50,6 +50,15 @@ def test_a_session_file_reads_back_to_the_same_settings():
     # the file says the noise in the Sensors tab's units (deg, deg/s), as the GUI shows it
     text = session_file.session_toml(s)
     assert "noise_omega_deg_s = 0.6" in text and "noise_lambda_deg = 1.0" in text
+    # and an angle typed in the segment editor as it was typed (14.9 deg/s, not 14.900000000000002), to the same radians
+    from app.model.state import segment_fields, segment_from_fields
+
+    seg = segment_from_fields({**segment_fields(s.mission.segments[0]), "kind": "helix", "yaw_rate_deg": 14.9})
+    typed = dataclasses.replace(s, mission=dataclasses.replace(s.mission, segments=(seg, *s.mission.segments[1:])))
+    text = session_file.session_toml(typed)
+    assert "yaw_rate_deg = 14.9\n" in text and "14.90000" not in text
+    back = session_file.session_from_toml(text, Settings.initial(), source="s.toml")
+    assert back.mission.segments[0].yaw_rate == seg.yaw_rate
 
 
 BASE = session_file.session_toml(Settings.initial())

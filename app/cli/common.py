@@ -113,17 +113,23 @@ def check_range(flag: str, value: float, lo: float, hi: float, unit: str) -> Non
 
 def add_design_options(p: argparse.ArgumentParser, period: bool = True) -> None:
     """--weights (a preset name or file) and, unless ``period`` is False, --position-period."""
-    from core.rotorcraft.presets import START_PRESET
+    from core.rotorcraft.presets import MISSION_PRESETS, START_PRESET
 
-    p.add_argument("--weights", default=START_PRESET,
-                   help=f"H2 weights: a preset name (default {START_PRESET!r}) or a preset TOML file")
+    own = ", ".join(f"{p!r} for {m}" for m, p in MISSION_PRESETS.items())
+    p.add_argument("--weights", default=None,
+                   help=f"H2 weights: a preset name or a preset TOML file (default: the mission's preset, {own}, "
+                        f"{START_PRESET!r} otherwise; core.rotorcraft.presets.preset_for)")
     if period:
         p.add_argument("--position-period", type=float, default=0.4, metavar="SECONDS",
                        help="GPS sampling period t_sp [s], a multiple of the 0.02 s base tick (default 0.4)")
 
 
-def weights_of(args: argparse.Namespace):
-    """The H2 weights of --weights (a preset name or a preset TOML file)."""
-    from core.rotorcraft.presets import load_weights
+def weights_of(args: argparse.Namespace, mission=None):
+    """The H2 weights of --weights (a preset name or a preset TOML file); left out, the preset ``mission`` (a
+    core.flight.mission.Mission, or None: Table 1's level design) is designed with by default
+    (core.rotorcraft.presets.preset_for), whose name ``args.weights`` then holds (for the output)."""
+    from core.rotorcraft.presets import load_weights, preset_for
 
+    if args.weights is None:
+        args.weights = preset_for(mission)
     return load_weights(args.weights)

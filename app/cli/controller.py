@@ -20,7 +20,7 @@ def run_export_controller(args: argparse.Namespace) -> int:
 
     mission = load_mission(args.mission)
     check_ticks(mission, args.base_period)
-    weights = weights_of(args)
+    weights = weights_of(args, mission)  # left out: the mission's preset (paper-helix for paper-helix)
     config = DesignConfig.for_mission(mission, "multi", args.position_period, weights, args.base_period)
     check_exportable(config)  # before the design: a schedule the export cannot represent
     check_json(args)
@@ -62,8 +62,6 @@ def load_export(args: argparse.Namespace):
     from core.codegen.build import find_compiler
     from core.codegen.export import read_export_sources
     from core.flight.mission import BUILTIN_MISSIONS, load_mission
-    from core.rotorcraft.presets import START_PRESET
-
     rec, sources = read_export_sources(args.controller)  # the limits, the directives, the hash recomputed
     find_compiler()  # before any design: the export is compiled to fly
     if not sources.verbatim:
@@ -72,7 +70,7 @@ def load_export(args: argparse.Namespace):
     config = design_config_from_record(rec.get("design", {}))
     design = rec["design"]
     named = design.get("weights_name") or ""
-    if args.weights != START_PRESET and args.weights != named:
+    if args.weights is not None and args.weights != named:
         raise InputError(f"--weights {args.weights}: the controller in {args.controller} was designed with weights "
                          f"{named or '(recorded in its coefficients.json)'}; drop --weights")
     if args.position_period != 0.4 and not math.isclose(args.position_period, config.position_period, rel_tol=1e-12):

@@ -97,7 +97,7 @@ def run_check(args: argparse.Namespace) -> int:
 
     mission = load_mission(args.mission)
     check_json(args)
-    weights = weights_of(args)
+    weights = weights_of(args, mission)
     design = design_for(mission, "multi", terminal_progress(), args.position_period, weights)
     payload = check_payload(design, certify=args.certify or args.per_tick, per_tick=args.per_tick)
     payload["weights"] = args.weights

@@ -41,7 +41,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         check_ticks(mission, 0.02)  # the CLI's base tick: refused before the design, not after
     check_json(args)
     stem = check_run_output(args.out)
-    weights = None if args.controller else weights_of(args)
+    weights = None if args.controller else weights_of(args, mission)
     error = ModelError.parse(args.model_error)
     sensors = "single" if args.single_rate else args.sensors
     if args.controller:
@@ -126,7 +126,7 @@ def run_sweep(args: argparse.Namespace) -> int:
     check_json(args)
     if args.figure:
         check_output_file("--figure", args.figure)
-    payload = position_period_sweep(mission, periods, weights_of(args), noise=args.noise, seeds=args.seeds,
+    payload = position_period_sweep(mission, periods, weights_of(args, mission), noise=args.noise, seeds=args.seeds,
                                     progress=terminal_progress("sweep"))
     payload["weights_preset"] = args.weights
     noise = f"sensor noise, {args.seeds} seed(s): mean (std)" if args.noise else "noise-free"
@@ -155,9 +155,12 @@ def run_figures(args: argparse.Namespace) -> int:
     """Figs. 6-8 analogs and Table 1 as PNG/PDF (and CSV) in --out."""
     from core.report.paper_figures import figures
     from core.report.progress import terminal_progress
+    from core.rotorcraft.presets import weights_for
 
     check_output_dir("--out", args.out)
-    for p in figures(args.out, terminal_progress(), weights_of(args), args.position_period):
+    # --weights left out: each mission its own preset (core.rotorcraft.presets.preset_for), as the library designs it
+    helix = None if args.weights is not None else weights_for("paper-helix")
+    for p in figures(args.out, terminal_progress(), weights_of(args, "paper-ramp"), args.position_period, helix):
         print(f"wrote {p}")
     return 0
 

@@ -19,8 +19,11 @@ __all__ = ["table1_payload", "ratio_text", "run_summary", "check_payload", "CERT
 
 
 def table1_payload(config: DesignConfig | None = None, periods=TABLE1_PERIODS) -> dict:
-    """Table 1: closed-loop H2 norm against t_sp at V = 1 m/s, gamma = 0, yaw rate 0, psi_CT = 0."""
-    config = config or DesignConfig(speed=1.0)
+    """Table 1: closed-loop H2 norm against t_sp at V = 1 m/s, gamma = 0, yaw rate 0, psi_CT = 0; ``config``
+    default: with the preset of no mission (core.rotorcraft.presets.preset_for), as ``mrtrack table1``."""
+    from core.rotorcraft.presets import weights_for
+
+    config = config or DesignConfig(speed=1.0, weights=weights_for(None))
     sweep = table1(config, periods)
     for T, err in zip(sweep.periods, sweep.errors):
         if err:

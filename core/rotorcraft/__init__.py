@@ -33,7 +33,7 @@ _FROM = {
     "trajectory": ("TrimmingTrajectory",),
     "params": ("XCellParams",),
     "paper": ("paper_schedule",),
-    "presets": ("load_weights", "preset_names", "weights_to_toml"),
+    "presets": ("load_weights", "preset_for", "preset_names", "weights_to_toml"),
     "model_error": ("ModelError",),
 }
 

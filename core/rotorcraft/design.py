@@ -163,7 +163,8 @@ def design_family(config: DesignConfig, progress: Progress | None = None, cache:
 def design_for(mission: Mission, sensors: str = "multi", progress=None, position_period: float = 0.4,
                weights: H2Weights | None = None, base_period: float = 0.02) -> DesignFamily:
     """The design family a mission is flown with: phi_0 from the mission, multi- or single-rate sensors,
-    the GPS period [s], the H2 weights (default: DesignConfig's) and the base tick [s]."""
+    the GPS period [s], the H2 weights (default: the mission's preset, core.rotorcraft.presets.preset_for)
+    and the base tick [s]."""
     config = DesignConfig.for_mission(mission, sensors, position_period, weights, base_period)
     return design_family(config, progress=progress)
 

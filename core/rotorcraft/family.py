@@ -28,7 +28,7 @@ from core.multirate.sampling import Schedule
 from core.multirate.structure import H2Weights, local_controller
 from core.periodic.systems import PeriodicSS
 from core.rotorcraft.paper import paper_schedule
-from core.rotorcraft.presets import load_weights
+from core.rotorcraft.presets import load_weights, weights_for
 from core.rotorcraft.trim import Trim, trim
 
 if TYPE_CHECKING:
@@ -86,11 +86,12 @@ class DesignConfig:
                     weights: H2Weights | None = None, base_period: float = 0.02) -> DesignConfig:
         """The configuration a mission is designed with (core.rotorcraft.design.design_for designs it):
         phi_0 from the mission's design point, ``sensors`` ``"multi"`` (the GPS every ``position_period``
-        seconds) or ``"single"`` (every output at the base tick), the H2 weights (default:
-        DEFAULT_WEIGHTS) and the base tick ``base_period`` [s]. Checked on construction, nothing designed."""
+        seconds) or ``"single"`` (every output at the base tick), the H2 weights (default: the mission's
+        preset, core.rotorcraft.presets.preset_for, as on the command line and in the dashboard) and the
+        base tick ``base_period`` [s]. Checked on construction, nothing designed."""
         cfg = cls(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,
                   position_period=position_period, base_period=base_period,
-                  weights=DEFAULT_WEIGHTS if weights is None else weights)
+                  weights=weights_for(mission) if weights is None else weights)
         if sensors == "single":
             return cfg.single_rate()
         if sensors != "multi":

@@ -23,7 +23,7 @@ from core.errors import InputError
 from core.multirate.structure import H2Weights
 from core.toml_input import Field, check_table, parse_toml
 
-__all__ = ["START_PRESET", "CHANNELS", "WEIGHT_RANGES", "check_weights",
+__all__ = ["START_PRESET", "MISSION_PRESETS", "preset_for", "weights_for", "CHANNELS", "WEIGHT_RANGES", "check_weights",
            "preset_names", "preset_matching", "load_weights", "weights_from_toml",
            "weights_to_toml"]
 
@@ -58,13 +58,36 @@ WEIGHT_RANGES = {
     "increment_noise_std": (1e-6, 10.0),
 }
 
-#: The preset the command line and the dashboard start with. "paper-calibrated" and not
-#: "default": with it the closed-loop H2 norm grows with the GPS period as the paper's
-#: Table 1 does, and a noise-free flight degrades as the GPS slows (paper-ramp RMS |p_E|
-#: 0.028 m at t_sp = 0.02 s, 0.036 m at 0.4 s, 0.083 m at 2 s); with "default" it
-#: does not (0.027, 0.025, 0.023 m: a slower GPS looks better). The library's own
-#: default (DesignConfig().weights) stays "default".
+#: The preset a mission without one of its own (:data:`MISSION_PRESETS`) is designed with, and Table 1's
+#: level design (no mission). "paper-calibrated" and not "default": with it the closed-loop H2 norm
+#: grows with the GPS period as the paper's Table 1 does, and a noise-free flight degrades as the GPS
+#: slows; with "default" it does not (a slower GPS looks better). docs/reproduction/README.md gives
+#: both presets' numbers. The dataclass default ``DesignConfig().weights``, a configuration built field
+#: by field without a mission, stays "default".
 START_PRESET = "paper-calibrated"
+
+#: The built-in missions (by name) designed with a preset of their own: the paper retunes its weights
+#: for its second flight, for sensor-noise rejection (Sec. V.E, Fig. 7).
+MISSION_PRESETS = {"paper-helix": "paper-helix"}
+
+
+def preset_for(mission: object = None) -> str:
+    """The name of the weights preset ``mission`` is designed with when no weights are given: the one
+    place that says it, read by the library (core.rotorcraft.family.DesignConfig.for_mission,
+    core.rotorcraft.design.design_for, core.studies.sweep), the command line (``--weights`` left out)
+    and the dashboard (its start design, the preset it suggests when a mission is chosen).
+
+    ``mission``: a core.flight.mission.Mission or its name, or None (no mission: Table 1's level
+    design). A built-in mission of :data:`MISSION_PRESETS` by its name gets its own preset, every other
+    mission (an edited or uploaded one too) :data:`START_PRESET`."""
+    name = getattr(mission, "name", mission)
+    return MISSION_PRESETS.get(name, START_PRESET) if isinstance(name, str) else START_PRESET
+
+
+def weights_for(mission: object = None) -> H2Weights:
+    """The H2 weights of :func:`preset_for` ``(mission)``."""
+    return load_weights(preset_for(mission))
+
 
 #: The largest preset file read [bytes]: a preset is a few hundred bytes.
 MAX_PRESET_BYTES = 64 * 1024

@@ -29,6 +29,7 @@ from core.flight.mission import Mission
 from core.flight.simulate import SimSettings, simulate
 from core.multirate.structure import H2Weights
 from core.rotorcraft.design import DesignConfig, DesignFamily, design_family
+from core.rotorcraft.presets import weights_for
 
 __all__ = ["SWEEP_PERIODS", "MAX_SWEEP_FLIGHTS", "position_period_sweep"]
 
@@ -61,6 +62,7 @@ def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PER
                           alpha_grid_deg: tuple[float, ...] | None = None) -> dict:
     """Fly ``mission`` once per t_sp in ``periods`` [s] and per seed (module docstring).
 
+    ``weights``: the H2 weights (default: the mission's preset, core.rotorcraft.presets.preset_for);
     ``noise_std``: the sensor noise levels (v [m/s], omega [rad/s], p [m], lambda [rad]; default the
     paper's, core.flight.simulate.SimSettings); ``alpha_grid_deg``: the design grid (default DesignConfig's).
 
@@ -78,7 +80,7 @@ def position_period_sweep(mission: Mission, periods: Sequence[float] = SWEEP_PER
     if flights > MAX_SWEEP_FLIGHTS:
         raise InputError(f"sweep: {len(periods)} periods x {seeds} seeds = {flights} flights; the limit is "
                          f"{MAX_SWEEP_FLIGHTS}")
-    options: dict[str, Any] = {} if weights is None else {"weights": weights}
+    options: dict[str, Any] = {"weights": weights_for(mission) if weights is None else weights}
     if alpha_grid_deg is not None:
         options["alpha_grid_deg"] = tuple(float(a) for a in alpha_grid_deg)
     base = DesignConfig(speed=mission.design_speed, yaw_rate=mission.design_yaw_rate, psi_ct=mission.design_psi_ct,

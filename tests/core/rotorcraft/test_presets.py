@@ -22,8 +22,25 @@ def test_shipped_presets_load_and_every_one_says_where_it_comes_from():
         DesignConfig(weights=w)  # the sizes fit the helicopter plant
 
 
-def test_default_preset_is_the_library_default():
+def test_default_preset_is_the_field_default_of_a_configuration_without_a_mission():
     assert load_weights("default") == DEFAULT_WEIGHTS == DesignConfig().weights
+
+
+def test_one_function_says_which_preset_a_mission_is_designed_with():
+    from core.flight.mission import builtin_mission
+    from core.rotorcraft.presets import MISSION_PRESETS, START_PRESET, preset_for, weights_for
+
+    assert preset_for("paper-helix") == preset_for(builtin_mission("paper-helix")) == "paper-helix"
+    assert preset_for("paper-ramp") == preset_for(None) == preset_for("my upload") == START_PRESET
+    assert preset_for("paper-helix (edited)") == START_PRESET  # an edited mission is no longer the paper's flight
+    assert set(MISSION_PRESETS.values()) <= set(preset_names())
+    for name in ("paper-ramp", "paper-helix"):
+        m = builtin_mission(name)
+        # the library's mission-level entry points read it (design_for builds DesignConfig.for_mission's config)
+        assert DesignConfig.for_mission(m).weights == weights_for(m) == load_weights(preset_for(name))
+        assert DesignConfig.for_mission(m, "single").weights == weights_for(m)
+    assert DesignConfig.for_mission(builtin_mission("paper-helix")).weights != DesignConfig.for_mission(
+        builtin_mission("paper-ramp")).weights
 
 
 def test_round_trip_through_toml(tmp_path):

@@ -19,6 +19,7 @@ from core.flight.mission import load_mission
 from core.flight.simulate import simulate
 from core.multirate.gain_scheduling import VelocityImplementationController
 from core.rotorcraft.design import design_for
+from core.rotorcraft.presets import load_weights
 from core.studies.checks import VELOCITY_MISSIONS, _relative_mismatch, fly_stepped
 from tests.support.paths import ROOT
 
@@ -32,7 +33,7 @@ def flights():
     out = {}
     for name in VELOCITY_MISSIONS:
         m = load_mission(name)
-        d = design_for(m, "single")
+        d = design_for(m, "single", weights=load_weights("default"))  # the preset the deviations below were measured with
         assert d.schedule.h == 1 and np.all(d.schedule.gamma_pattern == 1) and np.all(d.schedule.omega_pattern == 1)
         out[name] = (m, d, {kind: fly_stepped(d, m, kind) for kind in ("eq23", "velocity", "naive")})
     return out

@@ -11,7 +11,7 @@ between viser's websocket server and its GUI handlers:
   offers: a dropdown's or button group's options, a number's or slider's range
   (finite), a multi-slider's thumbs (as many as it has, each finite and within
   its range, in order), a checkbox's bool, a text of bounded length without control
-  characters; a disabled control, the upload button and unknown controls take
+  characters (a number's text box: shorter, :func:`bound_text`); a disabled control, the upload button and unknown controls take
   nothing. Refusals go to the sending browser alone, as a notification naming
   the value and the limit; nothing is applied or broadcast;
 - uploads: only to an upload button, at most ``max_upload_bytes`` declared and
@@ -99,6 +99,18 @@ def _check_thumbs(name: str, props: Any, current: tuple, value: Any) -> tuple[An
     return tuple(value), None
 
 
+#: the attribute of a text box that holds its own length bound (:func:`bound_text`)
+_TEXT_BOUND = "_mrtrack_max_chars"
+
+
+def bound_text(handle: Any, max_chars: int) -> None:
+    """``handle``, a text box, takes at most ``max_chars`` characters from a browser (fewer than
+    MAX_TEXT_CHARS: a number's box, app.model.typed_number.MAX_CHARS)."""
+    if not isinstance(handle, gh.GuiTextHandle) or not 0 < max_chars <= MAX_TEXT_CHARS:
+        raise ValueError(f"bound_text: a text box and 1 to {MAX_TEXT_CHARS} characters, not {handle!r}, {max_chars!r}")
+    setattr(handle, _TEXT_BOUND, int(max_chars))
+
+
 def check_value(handle: Any, value: Any) -> tuple[Any, str | None]:
     """``(value, None)`` when ``handle`` offers ``value``; ``(None, reason)`` otherwise."""
     name = _label(handle)
@@ -129,8 +141,9 @@ def check_value(handle: Any, value: Any) -> tuple[Any, str | None]:
     if isinstance(handle, gh.GuiTextHandle):
         if not isinstance(value, str):
             return None, f"{name} = {fmt(value)} is not text"
-        if len(value) > MAX_TEXT_CHARS:
-            return None, f"{name}: {len(value)} characters exceed the limit of {MAX_TEXT_CHARS}"
+        limit = getattr(handle, _TEXT_BOUND, MAX_TEXT_CHARS)
+        if len(value) > limit:
+            return None, f"{name}: {len(value)} characters exceed the limit of {limit}"
         if not value.isprintable():
             return None, f"{name}: control characters are not accepted"
         return value, None

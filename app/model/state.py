@@ -55,7 +55,7 @@ STRIDE = 10
 SHOWN_NAMES = {
     "duration": "segment duration",
     "speed": "speed",
-    "gamma_deg": "flight-path angle",
+    "gamma_deg": "flight-path angle gamma",
     "yaw_rate_deg": "yaw rate",
     "psi_ct_deg": "psi_CT",
     "base_period": "base tick",
@@ -100,12 +100,16 @@ def check_alpha(mission: Mission, alpha_grid_deg: tuple[float, ...]) -> Mission:
     return mission
 
 
-#: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.model.state.LIMITS[key]),
-#: label, step, hint
+#: the flight-path angle's one label, in the segment table, the segment box and the status line: gamma is
+#: the design's scheduling variable alpha (docs/glossary.md)
+GAMMA_LABEL = "flight-path angle gamma [deg]"
+
+#: the segment editor's numeric fields (degrees at the edge): key (its bounds are app.model.state.LIMITS[key];
+#: the flight-path angle's box takes the design grid's range, within them), label, step, hint
 SEGMENT_FIELDS = (
     ("duration", "duration [s]", 0.5, "segment duration (> 0)"),
     ("speed", "speed [m/s]", 0.1, "path speed V"),
-    ("gamma_deg", "flight-path angle [deg]", 0.1, "gamma; must lie in the designed alpha range"),
+    ("gamma_deg", GAMMA_LABEL, 0.1, "the design's scheduling variable alpha: within the design grid's range"),
     ("yaw_rate_deg", "yaw rate [deg/s]", 0.1, "helix only"),
     ("psi_ct_deg", "psi_CT [deg]", 1.0, "yaw relative to the path"),
 )

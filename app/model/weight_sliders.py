@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from app.model.state import box_number
+from app.model.typed_number import number_text, typed_float, unit_of
 from core.errors import InputError, fmt
 from core.multirate.structure import H2Weights
 from core.rotorcraft.presets import CHANNELS, WEIGHT_RANGES
@@ -168,9 +169,10 @@ def with_slider(spec: WeightSlider, weights: H2Weights, exponent: Any) -> H2Weig
     return _with_shown(spec, weights, 0.0 if spec.zero_at_min and e <= spec.lo else 10.0**e)
 
 
-def with_value(spec: WeightSlider, weights: H2Weights, value: Any) -> H2Weights:
+def with_value(spec: WeightSlider, weights: H2Weights, value: Any, typed: str | None = None) -> H2Weights:
     """``weights`` with the group's channels set to ``value``, typed in the box's unit: within the
-    slider's range, or 0 for a weight that may be off; InputError naming the value and the range."""
+    slider's range, or 0 for a weight that may be off; InputError naming the value (``typed``, the text
+    as typed, when given) and the range in the box's unit."""
     v = _number(spec.box, value)
     lo, hi = spec.value_range
     if spec.zero_at_min and v == 0:
@@ -178,8 +180,40 @@ def with_value(spec: WeightSlider, weights: H2Weights, value: Any) -> H2Weights:
     if not lo * (1 - 1e-12) <= v <= hi * (1 + 1e-12):
         off = "0 (off) or a value in " if spec.zero_at_min else "a value in "
         why = "is negative" if v < 0 else ("is below" if v < lo else "is above") + " the slider's range"
-        raise InputError(f"{spec.box} = {fmt(value)} {why}: give {off}[{lo:g}, {hi:g}]")
+        shown = fmt(value) if typed is None else typed.strip()
+        raise InputError(f"{spec.box} = {shown} {why}: give {off}[{lo:g}, {hi:g}] {unit_of(spec.box)}")
     return _with_shown(spec, weights, v)
+
+
+def with_typed(spec: WeightSlider, weights: H2Weights, text: Any) -> H2Weights:
+    """``weights`` with the group's channels set to the number typed in the box (its text, as shown:
+    "1e9" is 1e9, refused by name); :func:`with_value`'s checks."""
+    return with_value(spec, weights, typed_float(spec.box, text), typed=str(text))
+
+
+def box_text(spec: WeightSlider, weights: H2Weights) -> str:
+    """The number box's text: the group's value in the shown unit (0 when off)."""
+    return number_text(shown_value(spec, weights))
+
+
+def changed_groups(new: H2Weights, old: H2Weights) -> list[str]:
+    """What differs from ``old`` to ``new`` in the Design tab's words: each slider whose group changed,
+    "<slider label> <old> -> <new>" (in its unit), then each H2Weights field changed outside the sliders'
+    channels ("weight <field>")."""
+    out: list[str] = []
+    covered: set[tuple[str, int]] = set()
+    for _title, specs in GROUPS:
+        for spec in specs:
+            covered.update((spec.field, c) for c in spec.channels)
+            a, b = _vector(old, spec.field)[list(spec.channels)], _vector(new, spec.field)[list(spec.channels)]
+            if not np.array_equal(a, b):
+                out.append(f"{spec.label} {box_text(spec, old)} -> {box_text(spec, new)}")
+    for f in dataclasses.fields(H2Weights):
+        a, b = _vector(old, f.name), _vector(new, f.name)
+        rest = [c for c in range(len(a)) if (f.name, c) not in covered]
+        if rest and not np.array_equal(a[rest], b[rest]):
+            out.append(f"weight {f.name}")
+    return out
 
 
 def vector_text(weights: H2Weights, name: str) -> str:

@@ -44,6 +44,7 @@ from app.server.limits import IDLE_TIMEOUT_S, MAX_SESSIONS, SESSION_LIMITS, WAIT
 from app.session.gps_study import NAME as STUDY_NAME
 from app.session.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.session.session import Session
+from app.view.notices import notify
 from app.view.theme import configure_theme
 from core.cache_dir import cache_root
 from core.errors import InputError
@@ -367,4 +368,4 @@ class Dashboard:
         """A refusal of the guard, to the one browser whose message it refused."""
         client = self.server.get_clients().get(client_id)
         if client is not None:
-            client.add_notification("Refused", message, color="red", auto_close_seconds=10.0)
+            notify(client, "not applied", message)

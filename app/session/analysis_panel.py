@@ -51,7 +51,7 @@ def analysis_text(pub: Published, snap: Snapshot | None) -> str:
     if pub.analysis:
         rmax = float(np.max(pub.analysis["dense"][1]))
         verdict = "stable" if rmax < 1 else "NOT stable"
-        stable = f"largest closed-loop multiplier over the alpha range: {rmax:.4f} ({verdict})\n\n"
+        stable = f"largest closed-loop multiplier over the designed alpha (= gamma) range: {rmax:.4f} ({verdict})\n\n"
     passed = "Theorem III.3 pass" if theorem.startswith("conditions") else "Theorem III.3 " + theorem
     ours = snap if snap is not None and snap.run is pub.run else None  # the metrics of this very run, or None
     flight = flight_verdict(ours.metrics) if ours is not None else "not flown yet"

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app.model.weight_sliders import changed_groups
 from app.view.text import md_text
 from core import style
 from core.flight.metrics import FlightMetrics, flight_metrics
@@ -161,9 +162,8 @@ def settings_changes(new: Any, old: Any) -> str:
         if getattr(a, name) != getattr(b, name):
             label = "t_sp" if name == "position_period" else "t_s"
             out.append(f"{label} {getattr(b, name):g} -> {getattr(a, name):g} {unit}")
-    if a.weights != b.weights:
-        changed = [f.name for f in dataclasses.fields(a.weights) if getattr(a.weights, f.name) != getattr(b.weights, f.name)]
-        out.append("weights " + ", ".join(changed))
+    if a.weights != b.weights:  # in the Design tab's words: which slider, from what to what
+        out.extend(changed_groups(a.weights, b.weights) or ["weights"])
     if a.alpha_grid_deg != b.alpha_grid_deg:
         out.append("alpha grid")
     if (new.noise, new.seed, new.noise_std) != (old.noise, old.seed, old.noise_std):

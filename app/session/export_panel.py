@@ -19,6 +19,7 @@ from app.model import session_file
 from app.model.state import LIMITS, Published
 from app.session.panel import DashboardHost, PanelHost
 from app.view import files, maneuver
+from app.view.notices import notify
 from app.view.scene import maneuver_spec
 from app.view.text import md_text
 from core.errors import InputError, MRTrackError
@@ -74,8 +75,7 @@ class ExportPanel:
             return
         client = self.session.client
         if not self.exporting.acquire(blocking=False):
-            client.add_notification("Export refused", "an export is being made already: wait for it to finish",
-                                    color="red", auto_close_seconds=10.0)
+            notify(client, "not applied", "export: an export is being made already: wait for it to finish")
             return
         threading.Thread(target=self._in_turn, args=(client, fn), name="mrtrack-export", daemon=True).start()
 
@@ -89,8 +89,8 @@ class ExportPanel:
             if not isinstance(exc, (MRTrackError, TimeoutError, OSError)):
                 traceback.print_exc()
             if not self.session.closed:
-                client.add_notification("Export failed", f"{type(exc).__name__}: {exc}" if str(exc) else
-                                        type(exc).__name__, color="red", auto_close_seconds=10.0)
+                notify(client, "failed", f"export: {type(exc).__name__}: {exc}" if str(exc) else
+                       f"export: {type(exc).__name__}")
         finally:
             self.exporting.release()
 

@@ -1,5 +1,10 @@
 """The Mission tab: a built-in mission or an uploaded TOML file, the design speed, and the segment editor
-(select, edit, add, remove, reorder mission segments)."""
+(select, edit, add, remove, reorder mission segments).
+
+The design speed and the segment fields are text boxes read on the server, each taken once its typing
+pauses (app.model.typed_number: one edit, and one flight, per value typed, not per keystroke). The
+flight-path angle's box takes the range of the design grid in force (the family is designed there
+only), and a value outside it is refused by name."""
 
 from __future__ import annotations
 
@@ -8,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from app.guard.client_guard import bound_text
 from app.model.state import (
+    GAMMA_LABEL,
     LIMITS,
     SEGMENT_FIELDS,
     Settings,
@@ -21,8 +28,10 @@ from app.model.state import (
     segment_from_fields,
     shown_segment_fields,
 )
+from app.model.typed_number import MAX_CHARS, PAUSE_S, TypingPause, number_text, parse_number
 from app.session.panel import PanelHost
 from app.view import files
+from app.view.notices import notify
 from app.view.text import md_text
 from core.errors import InputError
 from core.flight.mission import (
@@ -48,7 +57,7 @@ def mission_label(m: Mission) -> str:
 
 def segments_table(m: Mission, selected: int) -> str:
     """The mission's segments as a Markdown table, the selected one in bold."""
-    rows = ["| # | kind | T [s] | V [m/s] | gamma [deg] | yaw rate [deg/s] |", "|---|---|---|---|---|---|"]
+    rows = [f"| # | kind | duration [s] | speed [m/s] | {GAMMA_LABEL} | yaw rate [deg/s] |", "|---|---|---|---|---|---|"]
     for k, seg in enumerate(m.segments):
         g = segment_fields(seg)
         mark = "**" if k == selected else ""
@@ -91,20 +100,24 @@ class MissionPanel:
         self.builtin.on_update(lambda e: edit(e, self._choose_mission))
         self.upload = gui.add_upload_button("load mission TOML", mime_type=".toml,text/plain")
         self.upload.on_upload(lambda e: edit(e, self._load_uploaded))
-        self.design_speed = gui.add_number("design speed [m/s]", 1.0, min=LIMITS["speed"][0], max=LIMITS["speed"][1],
-                                           step=0.1, hint="the speed phi_0 the family is designed for")
-        self.design_speed.on_update(lambda e: edit(e, self._set_design_speed))
+        self.typing = TypingPause()  # the boxes' texts, each taken after a pause in its typing
+        lo, hi = LIMITS["speed"]
+        self.design_speed = gui.add_text("design speed [m/s]", "1", hint=f"the speed phi_0 the family is designed "
+                                         f"for: {lo:g} to {hi:g} m/s; taken {PAUSE_S:g} s after the last keystroke")
+        bound_text(self.design_speed, MAX_CHARS)
+        self.design_speed.on_update(lambda e: edit(e, lambda: self._typed("design_speed", e, self._set_design_speed)))
         self.segments_md = gui.add_markdown("")
         self.seg_select = gui.add_dropdown("segment", ("1",), initial_value="1")
         self.seg_select.on_update(lambda e: edit(e, self._select_segment))
         self.seg_kind = gui.add_dropdown("kind", ("line", "helix"), initial_value="line")
-        self.seg_kind.on_update(lambda e: edit(e, self._edit_segment))
+        self.seg_kind.on_update(lambda e: edit(e, self._edit_segment))  # the other fields as shown
         self.seg_fields = {}
-        for key, label, step, hint in SEGMENT_FIELDS:
-            lo, hi = LIMITS[key]
-            h = gui.add_number(label, float(np.clip(0.0, lo, hi)), min=lo, max=hi, step=step, hint=hint)
-            h.on_update(lambda e: edit(e, self._edit_segment))
-            self.seg_fields[key] = h
+        self.labels = {}
+        for key, label, _step, hint in SEGMENT_FIELDS:
+            h = gui.add_text(label, number_text(float(np.clip(0.0, *LIMITS[key]))), hint=hint)
+            bound_text(h, MAX_CHARS)
+            h.on_update(lambda e, key=key: edit(e, lambda: self._type_field(key, e)))
+            self.seg_fields[key], self.labels[key] = h, label
         buttons = gui.add_button_group("segments", SEGMENT_ACTIONS)
         buttons.on_click(lambda e: edit(e, lambda: self._segment_action(e.target.value)))
 
@@ -134,9 +147,8 @@ class MissionPanel:
         weights = self.host.state.requested.design.weights
         if self.builtin.value in SUGGESTED_PRESET and preset_matching(weights) != SUGGESTED_PRESET[self.builtin.value]:
             name = SUGGESTED_PRESET[self.builtin.value]
-            self.host.client.add_notification(
-                f"Preset {name!r} suggested", f"The paper retunes its weights for this flight, for sensor-noise "
-                f"rejection: the Design tab's weight preset {name!r}.", auto_close_seconds=8.0)
+            notify(self.host.client, "suggestion", f"weight preset {name!r} (Design tab): the paper retunes its "
+                   "weights for this flight, for sensor-noise rejection")
 
     def _load_uploaded(self) -> None:
         f = self.upload.value
@@ -149,8 +161,34 @@ class MissionPanel:
             raise InputError(f"mission file {name} is not UTF-8 text (a binary file?)") from None
         self.set_mission(mission_from_toml(text, source=name))
 
-    def _set_design_speed(self) -> None:
-        v = check_range("speed", self.design_speed.value, " m/s")
+    def _typed(self, key: str, event: Any, take: Any) -> None:
+        """A keystroke in box ``key`` (its edit, from ``host.edit``): its text is taken by ``take(text)``, as
+        the browser's edit again, once the typing pauses."""
+        self.typing.typed(key, str(event.target.value), lambda text: self.host.edit(event, lambda: take(text)))
+
+    def field_range(self, key: str) -> tuple[float, float]:
+        """The range segment box ``key`` takes [its unit]: LIMITS[key]; for the flight-path angle, the design
+        grid's range (the design in force: core.rotorcraft.family.DesignConfig.alpha_grid_deg) within it."""
+        lo, hi = LIMITS[key]
+        if key == "gamma_deg":
+            grid = self.host.state.requested.design.alpha_grid_deg
+            lo, hi = max(lo, min(grid)), min(hi, max(grid))
+        return lo, hi
+
+    def _type_field(self, key: str, event: Any) -> None:
+        """A keystroke in segment box ``key``: once the typing pauses, its text sets that field of the segment
+        selected now (another chosen meanwhile is not the one typed for)."""
+        index = self.segment
+
+        def take(text: str) -> None:
+            lo, hi = self.field_range(key)
+            where = "the designed range" if key == "gamma_deg" else "the allowed range"
+            self._edit_segment({key: parse_number(self.labels[key], text, lo, hi, range_name=where)}, index)
+
+        self._typed(key, event, take)
+
+    def _set_design_speed(self, text: str) -> None:
+        v = check_range("speed", parse_number("design speed [m/s]", text, *LIMITS["speed"]), " m/s")
         m = self._mission
         self.set_mission(dataclasses.replace(m, name=edited_name(m.name), design_speed=v), keep_segment=True)
 
@@ -162,14 +200,19 @@ class MissionPanel:
         self.segment = int(value) - 1
         self.host.sync_gui()
 
-    def _edit_segment(self) -> None:
-        fields = {k: h.value for k, h in self.seg_fields.items()}
-        fields["kind"] = self.seg_kind.value
+    def _edit_segment(self, typed: dict[str, float] | None = None, index: int | None = None) -> None:
+        """Segment ``index`` (default: the one selected) with the fields ``typed``, or the kind chosen, and the
+        others as their boxes show them (app.model.state.shown_segment_fields)."""
+        m = self._mission
+        i = min(self.segment if index is None else index, len(m.segments) - 1)
+        fields = shown_segment_fields(m.segments[i])
+        if typed is None:  # the kind dropdown's edit (a typed field keeps its segment's kind)
+            fields["kind"] = self.seg_kind.value
+        fields.update(typed or {})
         if fields["kind"] == "helix" and fields["yaw_rate_deg"] == 0:
             fields["yaw_rate_deg"] = 10.0
-        m = self._mission
         segs = list(m.segments)
-        segs[min(self.segment, len(segs) - 1)] = segment_from_fields(fields)
+        segs[i] = segment_from_fields(fields)
         self.set_mission(dataclasses.replace(m, name=edited_name(m.name), segments=tuple(segs)), keep_segment=True)
 
     def _segment_action(self, action: str) -> None:
@@ -185,9 +228,15 @@ class MissionPanel:
         f = shown_segment_fields(m.segments[i])
         self.seg_kind.value = f["kind"]
         for k, h in self.seg_fields.items():
-            h.value = f[k]
+            if not self.typing.pending(k):  # a text still being typed stays under the cursor
+                h.value = number_text(f[k], digits=None)
+        lo, hi = self.field_range("gamma_deg")
+        hint = f"the design's scheduling variable alpha: {lo:g} to {hi:g} deg, the design grid's range"
+        if self.seg_fields["gamma_deg"].hint != hint:
+            self.seg_fields["gamma_deg"].hint = hint
         self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
-        self.design_speed.value = float(m.design_speed)
+        if not self.typing.pending("design_speed"):
+            self.design_speed.value = number_text(m.design_speed, digits=None)
         label = mission_label(m)
         options = tuple(BUILTIN_MISSIONS) + (() if label in BUILTIN_MISSIONS else (label,))
         if tuple(self.builtin.options) != options:

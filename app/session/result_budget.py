@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.guard.memory import arrays_nbytes
+from app.view.notices import notify
 
 __all__ = ["held_bytes", "keep_within_budget"]
 
@@ -33,15 +34,14 @@ def keep_within_budget(session: Any) -> None:
     if held_bytes(session) > session.budget_bytes and base is not None and base.run is not None:
         session.compare.baseline = base.light()
         session.redraw_overlays()
-        _note_dropped(session, "Baseline overlay dropped", "the baseline keeps its metrics only")
+        _note_dropped(session, "the baseline's runs", "the baseline keeps its metrics only")
     r = session.robustness.result
     if held_bytes(session) > session.budget_bytes and r is not None and r.get("paths") is not None:
         session.robustness.result = dict(r, paths=None)
         session.robustness.redraw()
-        _note_dropped(session, "Monte Carlo flights dropped", "the tab keeps the numbers only")
+        _note_dropped(session, "the Monte Carlo's flights", "the tab keeps the numbers only")
 
 
-def _note_dropped(session: Any, title: str, what: str) -> None:
-    session.client.add_notification(title, f"this session's results exceed its memory budget of "
-                                    f"{session.budget_bytes / 2**20:.0f} MB: {what}", color="yellow",
-                                    auto_close_seconds=10.0)
+def _note_dropped(session: Any, dropped: str, what: str) -> None:
+    notify(session.client, "dropped", f"{dropped}: this session's results exceed its memory budget of "
+           f"{session.budget_bytes / 2**20:.0f} MB: {what}")

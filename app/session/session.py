@@ -39,6 +39,7 @@ from app.session.result_budget import held_bytes, keep_within_budget
 from app.session.robustness import RobustnessPanel
 from app.session.sensors_panel import SensorsPanel
 from app.session.status_panel import StatusPanel
+from app.view.notices import notify
 from app.view.scene import SceneView
 from app.view.theme import configure_theme
 from core.errors import MRTrackError
@@ -191,7 +192,7 @@ class Session:
                 self.state.last_error = str(exc)
             client = getattr(event, "client", None)
             if client is not None:
-                client.add_notification("Rejected", str(exc), color="red", auto_close_seconds=10.0)
+                notify(client, "not applied", str(exc))
             self.sync_gui()
 
     def arrived(self, handle: Any, value: Any) -> None:
@@ -255,7 +256,7 @@ class Session:
             return
         with self.state.cond:
             self.state.last_error = message
-        self.client.add_notification("Rejected", message, color="red", auto_close_seconds=10.0)
+        notify(self.client, "failed", message)
 
     def revert_request(self, request_id: int) -> None:
         """The worker refused request ``request_id`` (a synthesis or a flight failed): when it is still the
@@ -300,8 +301,7 @@ class Session:
         keep_within_budget(self)
         bad = failure_text(snap.metrics)
         if bad is not None:  # a diverged run must not pass for an improvement
-            self.client.add_notification("Flight failed", f"flight (truth model): {bad}; the linear design checks "
-                                         "do not cover this", color="red", auto_close_seconds=10.0)
+            notify(self.client, "failed", f"flight (truth model): {bad}; the linear design checks do not cover this")
 
     def show_analysis(self, design: Any, analysis: dict) -> None:
         """The dense multiplier check and Table 1 of ``design`` arrived (after its run was shown)."""

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app.model.state import GAMMA_LABEL
 from app.session.compare import Snapshot, failure_text, level_norm
 from app.view.plot_data import NO_LEGEND, STRIP_SERIES, strip_data
 from app.view.text import md_text
@@ -71,7 +72,7 @@ def status_text(pub: Published, snap: Snapshot | None) -> str:
         f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, GPS every {d.position_period:g} s  \n"
         + (tracking_text(ours, d.position_period) + "  \n" if ours is not None else "")
         + f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | {flight}{single}  \n"
-        f"alpha range [{lo:.3g}, {hi:.3g}] deg | "
+        f"{GAMMA_LABEL} designed: [{lo:.3g}, {hi:.3g}] | "
         f"{'redesigned' if pub.designed else 'design cached'}, {pub.elapsed_s:.2f} s | "
         f"result <span id='result'>{pub.request_id}</span>"
     )

@@ -37,7 +37,7 @@ def test_segment_fields_are_validated_on_the_server():
         ("duration", 0.0, "duration = 0.0 s must be positive"),
         ("duration", float("nan"), "duration"),
         ("speed", 1e9, "speed = 1000000000.0 m/s is outside"),
-        ("gamma_deg", "abc", "flight-path angle = 'abc' is not a number"),  # the shown name, not the key
+        ("gamma_deg", "abc", "flight-path angle gamma = 'abc' is not a number"),  # the shown name, not the key
         ("kind", "loop", "kind = 'loop' is unknown"),
     ):
         with pytest.raises(InputError, match=word.replace("(", r"\(").replace(".", r"\.")):

@@ -45,7 +45,7 @@ def check_sampling(position_period: float, base_period: float, where: str = "") 
     return period_ticks(position_period, base_period, SAMPLING["position_ticks"], f"{where}position_period")
 
 
-def period_ticks(period: float, base_period: float, ticks: tuple[int, int], what: str) -> int:
+def period_ticks(period: float, base_period: float, ticks: tuple[float, float], what: str) -> int:
     """``period`` [s] in base ticks of ``base_period`` [s]: a whole number within ``ticks`` (lowest,
     highest); InputError otherwise, naming ``what``, the value and the tick: "... is not an integer
     multiple of the base tick of 0.02 s (1.5 ticks)". The one text of the command line and the

@@ -20,7 +20,8 @@ def figures(out_dir: str | Path, progress=None, weights: H2Weights | None = None
             position_period: float = 0.4, helix_weights: H2Weights | None = None,
             formats: tuple[str, ...] = ("png", "pdf")) -> list[Path]:
     """Fig. 6-8 analogs and Table 1 (plot and CSV) as PNG and PDF files in out_dir, designed with
-    ``weights`` (default: each mission's preset, core.rotorcraft.presets.preset_for) and the GPS period ``position_period`` [s]; the second
+    ``weights`` (default: each mission's preset, core.rotorcraft.presets.preset_for) and the GPS period
+    ``position_period`` [s]; the second
     flight (paper-helix, Fig. 7) with ``helix_weights`` when given (the paper retunes its weights for
     it), else ``weights``; each figure in every one of ``formats``."""
     import matplotlib

@@ -22,6 +22,27 @@ def run_serve(args: argparse.Namespace) -> int:
                  memory_budget_mb=args.memory_budget)
 
 
+def run_warm(args: argparse.Namespace) -> int:
+    """Compile the hot path into $MRTRACK_CACHE now (app.runtime.warm), what the first dashboard start or
+    flight of these sources would otherwise do; printing each step as it starts."""
+    from app.runtime.warm import first_run, warm_up
+    from core.jit import cache_folder
+
+    first = first_run()
+
+    def say(report) -> None:
+        text = report.text()
+        if text:
+            print(f"mrtrack warm: {text}", flush=True)
+
+    seconds = warm_up(say)
+    if first:
+        print(f"mrtrack warm: compiled in {seconds:.1f} s into {cache_folder()}; later starts load it in about a second")
+    else:
+        print(f"mrtrack warm: compiled before: loaded from {cache_folder()} in {seconds:.1f} s")
+    return 0
+
+
 def register(sub) -> None:
     from app.server.limits import IDLE_TIMEOUT_S, MAX_SESSIONS
 
@@ -44,3 +65,7 @@ def register(sub) -> None:
                         "flight, the connections and the design cache in memory are derived (default: the "
                         "container's cgroup limit, else the machine's memory)")
     p.set_defaults(func=run_serve)
+
+    p = sub.add_parser("warm", help="compile the flight loop and the model into $MRTRACK_CACHE now (the first start "
+                                    "of these sources does it otherwise: some 20 s, once)")
+    p.set_defaults(func=run_warm)

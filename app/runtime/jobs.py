@@ -39,6 +39,8 @@ _queue: Queue[tuple[int, float, str]] | None = None
 _newest: ctypes.c_longlong | None = None  # multiprocessing RawValue("q"): the newest request id
 _beat: ctypes.c_double | None = None  # multiprocessing RawValue("d"): the worker's last heartbeat (time.monotonic())
 HEARTBEAT_S = 0.2
+#: the job id of the warm-up's reports on the progress queue (app.runtime.warm.WarmReport as JSON): no job's
+WARM_JOB = -2
 _families: OrderedDict[DesignConfig, DesignFamily] = OrderedDict()
 #: families kept in this process (about 3 MB each at the paper's size): the pair on screen, the four GPS
 #: steps and the two weight steps with their twins designed ahead (app.runtime.worker); older ones reload
@@ -89,12 +91,20 @@ def init_worker(queue: Queue[tuple[int, float, str]], newest: ctypes.c_longlong 
         _RUN_CACHE_BYTES = int(run_cache_bytes)
     if beat is not None:
         start_heartbeat(beat)
-    from app.runtime.warm import warm_up
+    from app.runtime.warm import STEPS, WarmReport, warm_up
+
+    def report(r: WarmReport) -> None:  # the warm-up's steps, to the dispatcher: a first run's progress line (app.runtime.warm)
+        if _queue is not None:
+            try:
+                _queue.put_nowait((WARM_JOB, time.monotonic(), r.to_json()))
+            except Exception:  # noqa: BLE001 - a full or closed queue must never fail the warm-up
+                pass
 
     try:  # compile the hot path, or load it from the numba cache (about 1 s), before the first flight needs it
-        warm_up()
+        warm_up(report)
     except Exception:  # noqa: BLE001 - a failed warm-up must not break the pool: the first job reports the cause
-        pass
+        now = time.monotonic()
+        report(WarmReport(len(STEPS), (), now, now, False, finished=True))  # no progress line stays behind
 
 
 def ping() -> int:

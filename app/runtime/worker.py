@@ -58,6 +58,7 @@ from typing import Any, Protocol
 from app.model.neighbours import design_neighbours, gps_neighbours, mission_neighbours
 from app.model.state import AppState, Published, Settings
 from app.runtime import jobs, process_pool
+from app.runtime.warm import WarmUps
 from core.errors import Cancelled, MRTrackError
 from core.flight.mission import MAX_TICKS
 
@@ -181,6 +182,7 @@ class _Lane:
     def replace(self, why: str) -> None:
         """Kill the worker process (also when stopped: SIGKILL ends a stopped process) and start another."""
         self.owner.replaced.append(why)
+        self.owner.warm_ups.report(self.index, None)  # a warm-up of the killed process is no longer under way
         process_pool.kill(self.pool)
         old = self.queue
         self.pool = self._new_pool()
@@ -263,9 +265,13 @@ class _Lane:
         last = None
         while True:
             try:
-                last = self.queue.get_nowait()
+                item = self.queue.get_nowait()
             except (queue_mod.Empty, OSError, ValueError):
                 break
+            if item[0] == jobs.WARM_JOB:  # the worker's warm-up, whatever job waits for it: the dispatcher's
+                self.owner.warm_ups.report(self.index, item[2])
+            else:
+                last = item
         if last is not None and relay:
             _, frac, text = last
             self.owner._call(self.seat, "show_progress", True, frac, text)
@@ -276,6 +282,7 @@ class _Lane:
         while not owner.stopping:
             task = owner._next_task(IDLE_S)
             if task is None:
+                self._drain_progress(relay=False)  # an idle lane's worker may be warming up (its reports)
                 self._mend_if_dead()
                 continue
             kind, seat, payload = task
@@ -330,6 +337,7 @@ class Dispatcher:
         # (design, flight) made and flown ahead -> None, or failed ahead -> why: not done again (so that designs
         # ahead of many sessions cannot evict one another from the caches round after round)
         self._ahead_done: OrderedDict[tuple[Any, tuple], str | None] = OrderedDict()
+        self.warm_ups = WarmUps()  # the workers' warm-ups under way: a first run's progress line (app.runtime.warm)
         self._ctx = mp.get_context("spawn")
         self._lanes = [_Lane(self, i) for i in range(int(workers))]
 

@@ -33,6 +33,11 @@ def serve(host: str = "127.0.0.1", port: int = 8080, export_dir: str = "exports"
     print(f"mrtrack serve: http://{host}:{dash.port} (exports in {dash.export_dir}; up to {dash.max_sessions} "
           f"sessions, idle ones freed after {dash.idle_timeout_s / 60:g} min); Ctrl-C stops", flush=True)
     print(f"mrtrack serve: {dash.budget.describe()}", flush=True)
+    from app.runtime.warm import first_run
+
+    if first_run():
+        print("mrtrack serve: first run of these sources: the workers compile the flight loop first, once "
+              "(the page shows how far; `mrtrack warm` does it ahead)", flush=True)
     try:
         pub = dash.wait_ready(timeout=120.0)
         print(f"mrtrack serve: {pub.settings.mission.name} designed and flown "

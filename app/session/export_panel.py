@@ -21,7 +21,7 @@ from app.session.panel import DashboardHost, PanelHost
 from app.view import files, maneuver
 from app.view.notices import notify
 from app.view.scene import maneuver_spec
-from app.view.text import md_text
+from app.view.text import md_text, noise_state
 from core.errors import InputError, MRTrackError
 
 GIF_FRAMES, GIF_FPS, GIF_MAX_PX = 40, 10.0, 640  # 4 s of animation at 10 frames a second
@@ -31,9 +31,11 @@ RENDER_TIMEOUT_S = 20.0  # a browser that does not answer a render request withi
 
 
 def export_title(pub: Published) -> str:
+    """The exported view's, figures' and animation's title: the mission, the sensors, whether the run was flown
+    with sensor noise (app.view.text.noise_state), its status."""
     s = pub.settings
     return (f"{s.mission.name}: GPS every {s.design.position_period:g} s (t_s = {s.design.base_period:g} s), "
-            f"run {pub.run.status}")
+            f"{noise_state(s.noise, seed=s.seed)}, run {pub.run.status}")
 
 
 class ExportPanel:

@@ -18,7 +18,7 @@ import numpy as np
 
 from app.runtime.study_runner import StudyEvent, StudyOwner, StudyRunner
 from app.session.study_panel import PanelStudy, StudyPanel
-from app.view.text import md_text
+from app.view.text import md_text, noise_state
 from core import style
 from core.errors import InputError
 
@@ -169,7 +169,8 @@ class GpsStudyPanel(StudyPanel):
                  "points": {"show": False}, "scale": MARK_SCALE})
             self.rms_plot = gui.add_uplot(
                 (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
-                title="RMS |p_E| [m] vs GPS period (mean over seeds)", scales=x, height=height, visible=False)
+                title="RMS |p_E| [m] vs GPS period (with sensor noise, mean over the seeds)", scales=x, height=height,
+                visible=False)
             self.h2_plot = gui.add_uplot(
                 (np.array([0.02, 2.0]),) + (np.ones(2),) * 3, self._series,
                 title="H2 norm (alpha = 0) vs GPS period", scales=x, height=height, visible=False)
@@ -240,7 +241,8 @@ class GpsStudyPanel(StudyPanel):
         r = self.result
         marked = "marked" if np.any(np.abs(c["t_sp"] - current) < 1e-9) else "not in this study: run it again"
         self.status_md.content = (
-            f"<span id='study-state'>study done</span>: {len(c['t_sp'])} periods x {r['seeds']} seeds, "
+            f"<span id='study-state'>study done</span>, <span id='study-noise'>{noise_state(r['noise'], r['seeds'])}"
+            f"</span>: {len(c['t_sp'])} periods x {r['seeds']} seeds, "
             f"{r['seconds']:.1f} s; {md_text(r['mission'])}; GPS noise {r['noise_std'][2]:g} m; "
             f"current t_sp = {current:g} s {md_text(marked)}")
 

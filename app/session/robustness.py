@@ -21,7 +21,7 @@ import numpy as np
 from app.model.state import STRIDE
 from app.runtime.study_runner import StudyEvent, StudyOwner, StudyRunner
 from app.session.study_panel import PanelStudy, StudyPanel
-from app.view.text import md_text
+from app.view.text import md_text, noise_state
 from core import style
 from core.errors import InputError
 
@@ -156,4 +156,5 @@ class RobustnessPanel(StudyPanel):
         self.hist.data = histogram_data(r)
         self.hist.visible = True
         note = "" if fresh else "  \n*of an earlier design or mission: run it again (its flights are hidden)*"
-        self.status_md.content = "<span id='mc-state'>Monte Carlo done</span>  \n" + summary_text(r) + note
+        self.status_md.content = ("<span id='mc-state'>Monte Carlo done</span>, <span id='mc-noise'>"
+                                  f"{noise_state(True, r['seeds'])}</span>  \n" + summary_text(r) + note)

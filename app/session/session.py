@@ -69,6 +69,9 @@ class Session:
         self.studies = host.studies.owner(self._study_event)
         self._build_gui()
         self.sync_gui()
+        # before its first flight (a first run compiles for some 20 s): the mission framed, its reference drawn
+        self.scene.show_mission(settings.mission, client)
+        self.status.show_mission(settings.mission)
         me = weakref.ref(self)  # the client keeps its camera callbacks: a freed session must not stay alive in one
 
         def touched(_camera: Any) -> None:
@@ -332,5 +335,7 @@ class Session:
         self.analysis.draw_runs(snap.run, overlays, snap.metrics.failure_t_s, self.playback.t)
 
     def tick(self, dt: float) -> None:
-        """Advance the playback by ``dt`` s of wall time (the dashboard's playback thread calls it)."""
+        """Advance the playback by ``dt`` s of wall time (the dashboard's playback thread calls it), and show a
+        worker's first-run warm-up while it runs (app.runtime.warm)."""
+        self.status.show_warm(self.host.dispatcher.warm_ups.text())
         self.playback.tick(dt)

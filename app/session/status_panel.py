@@ -16,7 +16,7 @@ import numpy as np
 from app.model.state import GAMMA_LABEL
 from app.session.compare import Snapshot, failure_text, level_norm
 from app.view.plot_data import NO_LEGEND, STRIP_SERIES, strip_data
-from app.view.text import md_text
+from app.view.text import md_text, noise_state
 from core import style
 
 if TYPE_CHECKING:
@@ -39,7 +39,14 @@ STRIP_HEIGHT = 130  # the |p_E|(t) strip under the status line [px]
 #: what runs now: one line whatever its length (cut with an ellipsis), so the block never changes height
 BUSY_STYLE = ("display:inline-block;max-width:100%;white-space:nowrap;overflow:hidden;text-overflow:ellipsis;"
               "vertical-align:bottom")
-STARTING = "**starting:** designing the paper-ramp family ..."
+STARTING = "**starting:** the start mission's design and first flights"
+#: the busy line before the first result while no worker reports what it does: the request waits for one
+WAITING = "waiting for a worker: the first result comes next"
+
+
+def starting_text(mission_name: str) -> str:
+    """The status line before the first result: the mission whose design and first flights are coming."""
+    return f"**starting:** {md_text(mission_name)}, its design and first flights (multi- and single-rate)"
 
 
 def tracking_text(snap: Snapshot, position_period: float) -> str:
@@ -69,7 +76,8 @@ def status_text(pub: Published, snap: Snapshot | None) -> str:
               f"<span id='flight-failed' style='color:{style.hex_color('failure')}'>"
               f"**flight (truth model): {md_text(bad)}**</span>")
     return (
-        f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, GPS every {d.position_period:g} s  \n"
+        f"**{md_text(s.mission.name)}** | t_s = {d.base_period:g} s, GPS every {d.position_period:g} s | "
+        f"<span id='noise-state'>{noise_state(s.noise, seed=s.seed)}</span>  \n"
         + (tracking_text(ours, d.position_period) + "  \n" if ours is not None else "")
         + f"H2 norm (alpha = 0): <span id='h2norm'>{level_norm(fam):.6g}</span> | {flight}{single}  \n"
         f"{GAMMA_LABEL} designed: [{lo:.3g}, {hi:.3g}] | "
@@ -101,7 +109,7 @@ class StatusPanel:
     """The status block, the strip and the legend, built at the top of the GUI panel."""
 
     def __init__(self, gui: Any) -> None:
-        self._main, self._busy = STARTING, ""
+        self._main, self._busy, self._warm, self._shown = STARTING, "", "", False
         self.status = gui.add_markdown(self._text())
         # the first view's strip: |p_E|(t) of both runs, right under the status line (no scrolling)
         self.strip = gui.add_uplot((np.array([0.0, 1.0]), np.zeros(2), np.zeros(2)), STRIP_SERIES,
@@ -110,7 +118,12 @@ class StatusPanel:
         self.legend = gui.add_html(legend_html())
 
     def _text(self) -> str:
-        busy = f"*working: {self._busy}*" if self._busy else "ready"
+        if self._warm:  # a worker compiles (a first run): every request waits for it
+            busy = f"*working: {self._warm}*"
+        elif self._busy:
+            busy = f"*working: {self._busy}*"
+        else:
+            busy = "ready" if self._shown else f"*{WAITING}*"
         return STATUS_MARK + self._main + f"  \n<span id='busy' style='{BUSY_STYLE}'>{busy}</span>"
 
     def show_progress(self, busy: bool, fraction: float, text: str) -> None:
@@ -119,9 +132,26 @@ class StatusPanel:
         self._busy = f"{md_text(text)} ({pct:.0f} %)" if busy else ""
         self.status.content = self._text()
 
+    def show_warm(self, text: str) -> None:
+        """What a worker's first-run warm-up does and how far it is (app.runtime.warm.WarmReport.text), or ""
+        when none runs: in the busy line, sent only when the line changes (about once a second)."""
+        text = md_text(text) if text else ""
+        if text != self._warm:
+            self._warm = text
+            self.status.content = self._text()
+
+    def show_mission(self, mission: Any) -> None:
+        """Before the first result: ``mission`` (a core.flight.mission.Mission) named in the status line,
+        and the strip's time axis its length."""
+        if self._shown:
+            return
+        self._main = starting_text(mission.name)
+        self.status.content = self._text()
+        self.strip.scales = {"x": {"time": False, "range": [0.0, max(float(mission.duration), 0.02)]}}
+
     def show(self, pub: Published, snap: Snapshot | None) -> None:
         """Result ``pub``: the status line and the strip (inside the caller's client.atomic())."""
-        self._main = status_text(pub, snap)
+        self._main, self._shown = status_text(pub, snap), True
         self.status.content = self._text()
         data = strip_data(pub.run, pub.single_run)
         t_end = float(data[0][-1]) if len(data[0]) else 0.0

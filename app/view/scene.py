@@ -40,6 +40,7 @@ from app.view.view_geometry import (  # noqa: F401 (app.scene's names)
     deviation_text,
     exaggerated,
     exaggerated_at,
+    mission_path,
     project,
     reference_at,
     to_view,
@@ -300,6 +301,23 @@ class SceneView:
             self.run, self.single_run = run, single_run
             self._draw_runs()
             self.set_time(0.0)
+
+    def show_mission(self, mission, client=None) -> None:
+        """Before its first flight: ``mission``'s reference path drawn (app.view.view_geometry.mission_path),
+        the grid and axes under it, the helicopter at its start and, given ``client`` (a viser ClientHandle),
+        that browser's camera fitted to it (:meth:`fit_client`): a framed, empty mission, not a close-up of
+        the helicopter. The first run replaces it (:meth:`show_run`); nothing is done once a run is shown."""
+        with self._lock:
+            if self.run is not None:
+                return
+            t, p = mission_path(mission)
+            ref = to_view(p)
+            self.view, self.times = {"reference": ref}, {"reference": t}
+            self._lines("reference", _segments(ref), COLORS["reference"], 2.0)
+            self.heli.position = tuple(ref[0])
+            self.fit_grid(self.path_points())
+        if client is not None:
+            self.fit_client(client)
 
     def _draw_runs(self, keep_visibility: bool = False) -> None:
         run, single_run = self.run, self.single_run

@@ -90,3 +90,30 @@ def project(points: np.ndarray, position, look_at, fov: float, aspect: float, up
     out = np.column_stack([x, y])
     out[z <= 0] = np.nan
     return out
+
+
+def mission_path(mission, step_s: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """The reference path of ``mission`` (a core.flight.mission.Mission): times (N,) [s] and NED positions
+    (N, 3) [m], every ``step_s`` seconds and at each segment's end: what the view frames before the first
+    flight, from the mission's geometry alone (no trim, nothing compiled). Each segment is the trimming
+    trajectory of its speed V, flight-path angle gamma and yaw rate (the formula of
+    core.rotorcraft.trajectory.TrimmingTrajectory.p_C), joined to the one before with continuous position
+    and path heading from ``mission.start_position`` and heading 0, as core.flight.simulate.MissionReference
+    joins them."""
+    p, chi0, t0 = np.asarray(mission.start_position, dtype=float), 0.0, 0.0
+    times, out = [np.zeros(1)], [p[None]]
+    for seg in mission.segments:
+        n = max(1, int(math.ceil(seg.duration / step_s)))
+        t = np.linspace(0.0, seg.duration, n + 1)[1:]
+        V, g, r = float(seg.speed), float(seg.gamma), float(seg.yaw_rate)
+        if r == 0.0:
+            d = np.stack([V * math.cos(g) * math.cos(chi0) * t, V * math.cos(g) * math.sin(chi0) * t,
+                          -V * math.sin(g) * t], axis=-1)
+        else:
+            k, chi = V / r * math.cos(g), chi0 + r * t
+            d = np.stack([k * (np.sin(chi) - math.sin(chi0)), -k * (np.cos(chi) - math.cos(chi0)),
+                          -V * math.sin(g) * t], axis=-1)
+        times.append(t0 + t)
+        out.append(p + d)
+        p, chi0, t0 = p + d[-1], chi0 + r * float(seg.duration), t0 + float(seg.duration)
+    return np.concatenate(times), np.vstack(out)

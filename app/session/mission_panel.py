@@ -41,7 +41,7 @@ from core.flight.mission import (
     builtin_mission,
     mission_from_toml,
 )
-from core.rotorcraft.presets import preset_matching
+from core.rotorcraft.presets import MISSION_PRESETS, preset_matching
 
 SEGMENT_ACTIONS = ("add", "remove", "up", "down")
 
@@ -87,7 +87,7 @@ def moved_segments(segs: list, i: int, action: str) -> tuple[list, int]:
 
 
 #: a built-in mission whose choice suggests a weight preset (the paper retunes its weights for its second flight)
-SUGGESTED_PRESET = {"paper-helix": "paper-helix"}
+SUGGESTED_PRESET = MISSION_PRESETS  # the library's and the command line's (core.rotorcraft.presets.preset_for)
 
 
 class MissionPanel:

@@ -74,6 +74,15 @@ def summary_text(r: dict) -> str:
             "of the reference")
 
 
+def done_text(r: dict, fresh: bool = True) -> str:
+    """The tab's status of a finished Monte Carlo ``r``: done, flown with sensor noise over its seeds
+    (app.view.text.noise_state), its numbers (:func:`summary_text`) and, unless ``fresh``, that it flew
+    an earlier design or mission."""
+    note = "" if fresh else "  \n*of an earlier design or mission: run it again (its flights are hidden)*"
+    return (f"<span id='mc-state'>Monte Carlo done</span>, <span id='mc-noise'>{noise_state(True, r['seeds'])}</span>"
+            "  \n" + summary_text(r) + note)
+
+
 def histogram_data(r: dict) -> tuple[np.ndarray, np.ndarray]:
     """The histogram as a step line for uPlot: (x, counts), each bin's count held across the bin."""
     edges, counts = np.asarray(r["hist_edges"], float), np.asarray(r["hist_counts"], float)
@@ -155,6 +164,4 @@ class RobustnessPanel(StudyPanel):
             self._drawn = key
         self.hist.data = histogram_data(r)
         self.hist.visible = True
-        note = "" if fresh else "  \n*of an earlier design or mission: run it again (its flights are hidden)*"
-        self.status_md.content = ("<span id='mc-state'>Monte Carlo done</span>, <span id='mc-noise'>"
-                                  f"{noise_state(True, r['seeds'])}</span>  \n" + summary_text(r) + note)
+        self.status_md.content = done_text(r, fresh)

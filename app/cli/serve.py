@@ -37,7 +37,7 @@ def run_warm(args: argparse.Namespace) -> int:
 
     seconds = warm_up(say)
     if first:
-        print(f"mrtrack warm: compiled in {seconds:.1f} s into {cache_folder()}; later starts load it in about a second")
+        print(f"mrtrack warm: compiled in {seconds:.1f} s into {cache_folder()}; later starts load it from there")
     else:
         print(f"mrtrack warm: compiled before: loaded from {cache_folder()} in {seconds:.1f} s")
     return 0
@@ -66,6 +66,6 @@ def register(sub) -> None:
                         "container's cgroup limit, else the machine's memory)")
     p.set_defaults(func=run_serve)
 
-    p = sub.add_parser("warm", help="compile the flight loop and the model into $MRTRACK_CACHE now (the first start "
-                                    "of these sources does it otherwise: some 20 s, once)")
+    p = sub.add_parser("warm", help="compile the flight loop and the model into $MRTRACK_CACHE now (the first "
+                                    "dashboard start or flight of these sources does it otherwise, once)")
     p.set_defaults(func=run_warm)

@@ -6,10 +6,10 @@ container starts compiled. It lives in the runtime, not in core: it is a choice 
 (which kernels to have ready, and when), and it flies a built-in mission with a designed family, which
 core's flight layer does not depend on.
 
-The first run compiles (some 15 to 25 s on two cores; a wheel install runs no code, so it cannot
-happen at ``pip install`` time), every later one loads the machine code from ``$MRTRACK_CACHE`` (core.jit)
-in about a second. So that the first run can say how far it is, the warm-up runs in :data:`STEPS`,
-reporting each to its caller (:class:`WarmReport`), and records:
+The first run of these sources on a machine compiles (a wheel install runs no code, so it cannot happen
+at ``pip install`` time), every later one loads the machine code from ``$MRTRACK_CACHE`` (core.jit). So
+that the first run can say how far it is, the warm-up runs in :data:`STEPS`, reporting each to its caller
+(:class:`WarmReport`), and records:
 
 - in the numba folder of the sources (core.jit.cache_folder), :data:`DONE_FILE`: this folder's
   kernels were compiled once by a warm-up (a later warm-up is no first run: :func:`first_run` is False);

@@ -69,7 +69,7 @@ class Session:
         self.studies = host.studies.owner(self._study_event)
         self._build_gui()
         self.sync_gui()
-        # before its first flight (a first run compiles for some 20 s): the mission framed, its reference drawn
+        # before its first flight (a first run compiles first): the mission framed, its reference drawn
         self.scene.show_mission(settings.mission, client)
         self.status.show_mission(settings.mission)
         me = weakref.ref(self)  # the client keeps its camera callbacks: a freed session must not stay alive in one

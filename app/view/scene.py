@@ -303,10 +303,9 @@ class SceneView:
             self.set_time(0.0)
 
     def show_mission(self, mission, client=None) -> None:
-        """Before its first flight: ``mission``'s reference path drawn (app.view.view_geometry.mission_path),
-        the grid and axes under it, the helicopter at its start and, given ``client`` (a viser ClientHandle),
-        that browser's camera fitted to it (:meth:`fit_client`): a framed, empty mission, not a close-up of
-        the helicopter. The first run replaces it (:meth:`show_run`); nothing is done once a run is shown."""
+        """Before its first flight (:meth:`show_run` replaces it): ``mission``'s reference path drawn
+        (app.view.view_geometry.mission_path), the grid under it, the helicopter at its start and, given a
+        ``client``, its camera fitted to it (:meth:`fit_client`): the mission framed, not the helicopter."""
         with self._lock:
             if self.run is not None:
                 return

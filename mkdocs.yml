@@ -16,6 +16,7 @@ theme:
 nav:
   - Getting started: index.md
   - The dashboard: dashboard.md
+  - Glossary: glossary.md
   - Theory: theory.md
   - The command line:
       - Commands: cli.md

@@ -54,12 +54,22 @@ def test_every_control_range_is_the_server_limit(dash):
     base = dash.state.requested.design.base_period
     lo, hi = LIMITS["position_ticks"]
     assert (dash.sensors.pos_period.min, dash.sensors.pos_period.max) == pytest.approx((lo * base, hi * base))
+    from core.rotorcraft.family import DesignConfig
+
+    # the typed boxes take LIMITS' ranges (each hint names its range); the flight-path angle's, the design
+    # grid's (core's DesignConfig default, -50 to 50 deg), which lies within LIMITS'
     for key, h in dash.mission.seg_fields.items():
-        assert (h.min, h.max) == LIMITS[key], key
-    assert (dash.mission.design_speed.min, dash.mission.design_speed.max) == LIMITS["speed"]
+        lo, hi = dash.mission.field_range(key)
+        if key == "gamma_deg":
+            grid = DesignConfig().alpha_grid_deg
+            assert (lo, hi) == (min(grid), max(grid)) and LIMITS[key][0] <= lo < hi <= LIMITS[key][1]
+            assert f"{lo:g} to {hi:g} deg" in h.hint
+        else:
+            assert (lo, hi) == LIMITS[key], key
+    assert "{:g} to {:g} m/s".format(*LIMITS["speed"]) in dash.mission.design_speed.hint
     for (label, _), h in zip(NOISE_FIELDS, dash.sensors.noise_fields):
-        assert (h.min, h.max) == LIMITS[label]
-    assert (dash.sensors.seed.min, dash.sensors.seed.max) == LIMITS["seed"]
+        assert "{:g} to {:g}".format(*LIMITS[label]) in h.hint
+    assert "{} to {}".format(*LIMITS["seed"]) in dash.sensors.seed.hint
     assert (dash.export.render_w.min, dash.export.render_w.max) == LIMITS["png_px"] \
         == (dash.export.render_h.min, dash.export.render_h.max)
 
@@ -93,12 +103,12 @@ def test_refused_edit_reverts_and_blocks_nothing(dash, browser, page):  # noqa: 
         tab(page, "Mission")
         tab(other, "Mission")
         pub = dash.state.published
-        set_number(page, "flight-path angle [deg]", 55)  # the design range is -50..50 deg
+        set_number(page, "flight-path angle gamma [deg]", 55)  # the design range is -50..50 deg
         text = notification(page, "outside the designed range")
-        assert "segment 1: flight-path angle 55 deg is outside the designed range -50..50 deg" in text
+        assert "flight-path angle gamma [deg] = 55 is outside the designed range [-50, 50] deg" in text
         assert "gamma_deg" not in text
         for p in (page, other):
-            wait_box(p, "flight-path angle [deg]", 0.0)
+            wait_box(p, "flight-path angle gamma [deg]", 0.0)
         assert dash.state.requested.mission == pub.settings.mission  # never recorded
         assert "| 55 |" not in page.inner_text("body")
         # a valid edit of another field goes through at once
@@ -112,7 +122,7 @@ def test_refused_edit_reverts_and_blocks_nothing(dash, browser, page):  # noqa: 
         # the other tab is another session: none of this reached it
         assert other.mrtrack_session.state.requested == other_settings
         assert "GPS every 0.4 s" in other.inner_text("body")
-        wait_box(other, "flight-path angle [deg]", 0.0)
+        wait_box(other, "flight-path angle gamma [deg]", 0.0)
     finally:
         other.context.close()
 
@@ -132,7 +142,7 @@ def test_worker_refusal_reverts_the_request(dash):
                lambda: f" (last error {dash.state.last_error!r})")
     assert dash.state.request_id == rid and dash.state.published is pub
     assert "segment 1: flight-path angle 70 deg" in dash.state.last_error
-    assert dash.mission.seg_fields["gamma_deg"].value == 0.0 and "(5 s)" not in dash.mission.segments_md.content
+    assert dash.mission.seg_fields["gamma_deg"].value == "0" and "(5 s)" not in dash.mission.segments_md.content
 
 
 # -- the camera framed to every new mission --------------------------------------------------

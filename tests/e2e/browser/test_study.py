@@ -137,7 +137,8 @@ def test_session_save_then_load_restores_the_settings(dash, page):
         page.get_by_role("button", name="load session TOML").click()
     chooser.value.set_files(str(files[-1]))
     wait_result(dash, page, "the saved settings restored", lambda p: p.settings == saved)
-    assert dash.sensors.seed.value == saved.seed and dash.sensors.pos_period.value == pytest.approx(saved.design.position_period)
+    assert dash.sensors.seed.value == str(saved.seed)
+    assert dash.sensors.pos_period.value == pytest.approx(saved.design.position_period)
     # a bad session file: a named error, nothing changes
     rid = dash.state.request_id
     bad = text.replace("position_period_s = 0.4", "position_period_s = 99.0")
@@ -234,8 +235,8 @@ def track_percent(exponent: float, lo: float, hi: float) -> float:
 def test_the_weight_boxes_show_and_take_values_in_their_units(dash, page):
     """The box after "position weight p_e [1/m]" shows the preset's weight in 1/m (not log10 of it); 5 typed
     in it is the weight; the slider's thumb moves to log10 5 on its track; a drag of the thumb to the mark
-    "10" puts 10 in the box; 0.25 typed key by key is 0.25; the design noise box shows the Sensors tab's
-    number for the same level."""
+    "10" puts 10 in the box; 0.25 typed key by key is 0.25, one design once the typing pauses; the design
+    noise box shows the Sensors tab's number for the same level."""
     from core.rotorcraft.presets import START_PRESET, load_weights
 
     assert START_PRESET == "paper-calibrated" and dash.state.requested.design.weights == load_weights(START_PRESET)
@@ -277,16 +278,20 @@ def test_the_weight_boxes_show_and_take_values_in_their_units(dash, page):
                 lambda p: p.settings.design.weights.vector("state", 12)[6] == pytest.approx(10.0))
     wait_until(lambda: box_text(page, "p_e weight [1/m]") == "10", 10.0, "the box shows 10",
                lambda: f" (shows {box_text(page, 'p_e weight [1/m]')!r})")
-    # typed key by key, as a user does: "0.25" reaches the server as 0, then 0.25 (a 0 is held, not refused,
-    # which would reset the box under the cursor and make it 0.255)
+    # typed key by key, as a user does: "0.25" reaches the server as "0", "0.", "0.2", "0.25", taken once the
+    # typing pauses (a "0" refused at once would reset the box under the cursor and make it 0.255)
+    from app.model.typed_number import PAUSE_S
+
     box = input_of(page, "v_e weight [s/m]")
     box.click()
     box.press("Control+a")
+    rid = dash.state.request_id
     box.press_sequentially("0.25", delay=150)
     wait_result(dash, page, "the design with velocity weight 0.25",
                 lambda p: p.settings.design.weights.vector("state", 12)[0] == 0.25)
-    page.wait_for_timeout(2000)  # deliberate: past the hold of a 0 (ZERO_HOLD_S), nothing may change the box
+    page.wait_for_timeout(2000 * PAUSE_S)  # deliberate: past another pause, nothing may change the box
     assert box.input_value() == "0.25" and dash.state.requested.design.weights.vector("state", 12)[0] == 0.25
+    assert dash.state.request_id == rid + 1  # one request: 0.25, not one per keystroke
     assert page.get_by_text("is below the slider's range").count() == 0
     # the design noise level and the Sensors tab's: one quantity, one number (0.1 m, 0.3 deg/s)
     design = {q: box_text(page, f"design noise {q}") for q in ("p [m]", "omega [deg/s]")}
@@ -315,7 +320,9 @@ def test_a_diverging_weight_shows_a_red_status_and_a_flight_failure(dash, page):
     pub = wait_result(dash, page, "the saturating design", lambda p: p.run.status != "ok")
     m = current(dash).metrics
     assert m.failure_t_s is not None and m.failure_t_s < 59.0
-    page.get_by_text("Flight failed").first.wait_for(timeout=10_000)
+    note = page.locator(".mantine-Notification-root", has_text="the linear design checks do not cover this").first
+    note.wait_for(timeout=10_000)
+    assert note.inner_text().startswith("Failed") and "flight (truth model): " in note.inner_text()
     status = page.locator("#flight-failed").first
     assert f"{m.failure_t_s:.2f} s" in status.inner_text()
     assert status.evaluate("e => getComputedStyle(e).color") == RED

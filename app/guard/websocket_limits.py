@@ -15,7 +15,11 @@ dashboard makes its ViserServer:
 - :func:`allow_render` raises one connection's limit to the render reply's size while the server
   waits for that reply (app.guard.client_guard.ClientGuard.expect_render), and puts it back after.
   websockets reads a frame's limit when the frame's first bytes arrive, so the raise holds for the
-  reply, which the browser sends only after the server asked for it.
+  reply, which the browser sends only after the server asked for it;
+- ``pages``: a plain HTTP request (a page or an asset, never a websocket upgrade) goes to this
+  filter, when given, with a function that answers it as viser would; what the filter returns is
+  the answer. The server floor installs the page's own script this way (app.view.page); this floor
+  knows nothing of what it serves.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from __future__ import annotations
 import http
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import websockets.asyncio.server as ws_server
 
@@ -34,10 +38,15 @@ MAX_QUEUE = 4
 _serve = ws_server.serve  # websockets' own, wrapped by :func:`install`
 
 
+#: a filter of the plain HTTP requests: (the request, a function giving viser's answer) -> the answer
+PageFilter = Callable[[Any, Callable[[], Any]], Any]
+
+
 @dataclass(frozen=True)
 class WebsocketLimits:
     max_message_bytes: int
     max_connections: int
+    pages: PageFilter | None = None  # the plain HTTP requests' filter (module docstring)
 
 
 _limits: WebsocketLimits | None = None
@@ -57,7 +66,12 @@ def _limited_serve(handler: Any, *args: Any, **kwargs: Any) -> Any:
                 return connection.respond(http.HTTPStatus.SERVICE_UNAVAILABLE,
                                           f"mrtrack: the server is full ({open_now} connections, the limit is "
                                           f"{limits.max_connections} for its memory budget); try again later\n")
-        return inner(connection, request) if inner is not None else None
+            return inner(connection, request) if inner is not None else None
+
+        def viser_answer() -> Any:
+            return inner(connection, request) if inner is not None else None
+
+        return limits.pages(request, viser_answer) if limits.pages is not None else viser_answer()
 
     kwargs.update(max_size=limits.max_message_bytes, max_queue=MAX_QUEUE, process_request=process_request)
     return _serve(handler, *args, **kwargs)

@@ -45,6 +45,7 @@ from app.session.gps_study import NAME as STUDY_NAME
 from app.session.gps_study import START_STUDY_SEEDS, StudyCache, gps_period_study, study_request
 from app.session.session import Session
 from app.view.notices import notify
+from app.view.page import serve_page
 from app.view.theme import configure_theme
 from core.cache_dir import cache_root
 from core.errors import InputError
@@ -162,7 +163,8 @@ class Dashboard:
         self.start_settings = Settings.initial(mission)
         self.budget = budget_for(memory_budget_mb, self.max_sessions, int(workers), cache_root())
         _bound_cache(self.budget)
-        install_websocket_limits(WebsocketLimits(MESSAGE_BYTES, self.budget.max_connections))
+        # the page's own script (app.view.page) in front of viser's page server
+        install_websocket_limits(WebsocketLimits(MESSAGE_BYTES, self.budget.max_connections, pages=serve_page))
         self.server = viser.ViserServer(host=host, port=port, label="mrtrack: multi-rate tracking design",
                                         verbose=verbose)
         if self.server.get_port() != port:

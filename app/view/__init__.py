@@ -7,4 +7,5 @@
 - ``export``         sanitized file names, PNG of the view, Fig. 6-8 analogs, run files
 - ``make_mesh``      writes static/helicopter.glb (trimesh)
 - ``text``           md_text: user text as literal text in viser's Markdown
+- ``page``           the page's own script (static/mrtrack-page.js) and its tag in viser's index.html
 """

@@ -393,7 +393,7 @@ def main() -> int:
             # the start study, computed at server start: playwright's click (a script's click does not switch
             # a Mantine tab) without its waits, until the tab shows the study (includes one playwright round trip)
             t0 = time.perf_counter()
-            page.get_by_role("tab", name="GPS study").click(force=True, no_wait_after=True)
+            page.get_by_role("tab", name="GPS").click(force=True, no_wait_after=True)
             page.wait_for_function(SHOWN_JS, arg=["study-state", "study done"], polling="raf", timeout=120_000)
             shown = 1000 * (time.perf_counter() - t0)
             assert dash.study.result is host.study_cache.get(start_study)
@@ -404,7 +404,7 @@ def main() -> int:
             while abs(dash.state.requested.noise_std[2] - 0.12) > 1e-12:
                 assert time.monotonic() < deadline + 60, "the noise level was not taken"
                 time.sleep(0.1)
-            page.get_by_role("tab", name="GPS study").click()
+            page.get_by_role("tab", name="GPS").click()
             run_btn = page.get_by_role("button", name="run GPS-period study")
             study = []
             wait_idle(dash)
@@ -422,7 +422,7 @@ def main() -> int:
             while dash.state.published.settings.design.weights.vector("state", 12)[6] != 3.0:
                 assert time.monotonic() < deadline + 120, "the position weight was not published"
                 time.sleep(0.1)
-            page.get_by_role("tab", name="GPS study").click()
+            page.get_by_role("tab", name="GPS").click()
             wait_idle(dash)
             print("  a study with new designs", file=sys.stderr, flush=True)
             ms = run_btn.element_handle().evaluate(CLICK_UNTIL_JS, [["study done", False], ["study done", True]])

@@ -1,5 +1,8 @@
 """The Playback folder: the time slider, play and its speed, which runs and marks the 3-D view shows, and
 the camera (follow the helicopter, fit the view).
+
+The folder starts closed (one click opens it): on a laptop's screen the status, the |p_E|(t) strip and the
+open tab's first controls then show without scrolling.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ class PlaybackPanel:
         self.host, self.scene, self._on_time = host, scene, on_time
         self._cursor_drawn = 0.0
         self.scale_note = gui.add_html(scene.note_html())  # "deviation from the reference x20", under the legend
-        with gui.add_folder("Playback"):
+        with gui.add_folder("Playback", expand_by_default=False):
             self.time_slider = gui.add_slider("time [s]", 0.0, 60.0, 0.02, 0.0)
             self.play = gui.add_checkbox("play", False)
             self.play_speed = gui.add_dropdown("playback speed", tuple(PLAYBACK_SPEEDS), initial_value="5x")

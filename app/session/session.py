@@ -91,7 +91,7 @@ class Session:
         tabs = gui.add_tab_group()
         with tabs.add_tab("Mission"):
             self.mission = MissionPanel(gui, self)
-        with tabs.add_tab("GPS study"):
+        with tabs.add_tab("GPS"):  # the GPS-period study (a short name: the tab bar is one row)
             self.study = GpsStudyPanel(gui, self.edit, self._shown_settings, height=PLOT_HEIGHT, runner=self.studies,
                                        cache=self.host.study_cache)
         with tabs.add_tab("Sensors"):

@@ -31,7 +31,7 @@ def close_notes(page) -> None:
 def main() -> None:
     from playwright.sync_api import sync_playwright
 
-    from tests.e2e.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, tab
+    from tests.e2e.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, open_folder, tab
     from tests.support.servers import running_dashboard
 
     out, tag = Path(sys.argv[1]), sys.argv[2]
@@ -68,6 +68,7 @@ def main() -> None:
                 big.locator("label", has_text="sensor noise").first.click()
                 dash.wait_published(rid + 1, timeout=180)
                 rid = dash.state.request_id
+                open_folder(big, "Playback")  # (it starts closed)
                 big.locator("label", has_text="single-rate run").first.click()
                 dash.wait_published(rid + 1, timeout=180)
                 tab(big, "Compare")

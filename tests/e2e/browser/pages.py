@@ -19,14 +19,15 @@ FLAGS = [
 VIEWPORT = {"width": 1100, "height": 750}
 
 
-def open_page(browser, host, dialogs: list | None = None):
+def open_page(browser, host, dialogs: list | None = None, viewport: dict = VIEWPORT, folders=("Playback",)):
     """A new tab on ``host`` (the server, or any of its sessions), its session's first result shown;
     the session is ``page.mrtrack_session``. With ``dialogs``, the message of any dialog a script opens
-    is appended to it (and the dialog dismissed)."""
+    is appended to it (and the dialog dismissed). The GUI folders named in ``folders`` are opened, as a
+    user opens them (Playback starts closed: the tests of its controls find it open)."""
     host = getattr(host, "host", host)
 
     def connect():
-        page = browser.new_context(viewport=VIEWPORT, accept_downloads=True).new_page()
+        page = browser.new_context(viewport=viewport, accept_downloads=True).new_page()
         if dialogs is not None:
             page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
         page.goto(f"http://127.0.0.1:{host.port}/")
@@ -35,7 +36,31 @@ def open_page(browser, host, dialogs: list | None = None):
 
     page, session = session_of(host, connect)
     page.mrtrack_session = session
+    for title in folders:
+        open_folder(page, title)
     return page
+
+
+def folder_header(page, title: str):
+    """The header of the GUI folder ``title`` (a click on it opens or closes the folder)."""
+    header = page.locator(".mantine-Paper-root", has_text=re.compile(rf"^{re.escape(title)}$")).first
+    header.wait_for(timeout=10_000)
+    return header
+
+
+def folder_open(page, title: str) -> bool:
+    """Whether the GUI folder ``title`` shows its controls (viser keeps a closed folder's controls in the page,
+    hidden)."""
+    return folder_header(page, title).evaluate(
+        "e => !!e.nextElementSibling && e.nextElementSibling.getAttribute('aria-hidden') !== 'true'")
+
+
+def open_folder(page, title: str) -> None:
+    """Open the GUI folder ``title`` with a click on its header, unless it is open."""
+    if not folder_open(page, title):
+        folder_header(page, title).click()
+    label = folder_header(page, title)
+    label.locator("xpath=following-sibling::*[1]").wait_for(state="visible", timeout=10_000)
 
 
 def label_of(page, label: str):

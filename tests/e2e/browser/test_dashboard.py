@@ -33,7 +33,7 @@ def flown(dash) -> np.ndarray:
 
 def test_page_loads_with_tabs_and_paths(dash, page):
     tabs = page.get_by_role("tab").all_inner_texts()
-    assert tabs == ["Mission", "GPS study", "Sensors", "Design", "Analysis", "Compare", "Robustness", "Export"]
+    assert tabs == ["Mission", "GPS", "Sensors", "Design", "Analysis", "Compare", "Robustness", "Export"]
     assert "paper-ramp" in page.inner_text("body")
     # the scene holds the reference and the flown path of the paper-ramp run, and the GPS fixes
     pub = dash.state.published

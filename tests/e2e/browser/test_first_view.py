@@ -25,8 +25,8 @@ def test_the_gps_period_study_is_precomputed_and_one_click_away(host, dash, page
     request = study_request(host.start_settings, START_STUDY_SEEDS)
     wait_until(lambda: host.study_cache.get(request) is not None, 240.0, "the start study cached")
     tabs = page.get_by_role("tab").all_inner_texts()
-    assert tabs.index("GPS study") == 1  # next to the Mission tab the page opens on: one click
-    tab(page, "GPS study")
+    assert tabs.index("GPS") == 1  # next to the Mission tab the page opens on: one click
+    tab(page, "GPS")
     page.get_by_text("study done").first.wait_for(timeout=10_000)
     assert dash.study.study_id == 0  # shown from the server's study: this session ran none
     result = host.study_cache.get(request)
@@ -51,7 +51,7 @@ def test_the_gps_period_study_is_precomputed_and_one_click_away(host, dash, page
     # a second session (a new tab) shows it as well, without a run
     other = open_page(browser_of(page), host)
     try:
-        tab(other, "GPS study")
+        tab(other, "GPS")
         other.get_by_text("study done").first.wait_for(timeout=10_000)
         assert other.mrtrack_session.study.result is result
     finally:

@@ -151,7 +151,7 @@ def test_session_save_then_load_restores_the_settings(dash, page):
 
 
 def test_the_gps_period_study_runs_and_can_be_cancelled(dash, page):
-    tab(page, "GPS study")
+    tab(page, "GPS")
     page.get_by_role("button", name="run GPS-period study").click()
     # the study's own cancel button enabled (not any "running" on the page: viser's WebGL notice has one)
     wait_until(lambda: page.get_by_role("button", name="cancel study").is_enabled(), 15.0, "the study running")

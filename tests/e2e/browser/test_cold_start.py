@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import time
 
 import numpy as np
 import pytest
@@ -96,14 +97,16 @@ def cold_page(host, browser):
     client = session.client
     ref = to_view(mission_path(host.start_settings.mission)[1])
     lines, framed, pixels = [], [], []
-    while page.locator("#h2norm").count() == 0:
+    up, checks = time.monotonic(), [2.0, 4.0, 6.0]  # s after the page came up: the view framed, and drawn so
+    while not page.locator("#h2norm").count():
+        assert time.monotonic() - up < 600, "no first result within 10 minutes"
         busy = page.locator("#busy").first.inner_text()
         if session.state.published is None:  # before the first result only
             lines.append(busy)
-            if len(framed) < 3 and LINE.search(busy):
+            if checks and time.monotonic() - up >= checks[0]:
+                checks.pop(0)
                 framed.append(in_free_view(seen(client, ref)))
                 pixels.append(reference_pixels(page))
-        assert len(lines) < 3000, "no first result within some 10 minutes"
         page.wait_for_timeout(200)
     page.mrtrack_session = session
     yield page, lines, framed, pixels
@@ -131,7 +134,8 @@ def test_a_first_run_says_what_it_compiles_and_how_far_it_is_before_the_first_re
 
 def test_before_its_first_flight_the_mission_is_framed_not_the_helicopter(cold_page):
     _page, _lines, framed, pixels = cold_page
-    assert framed and all(framed), framed  # the reference path's points inside the view, left of the panel
+    assert len(framed) == 3, "the first result came within 6 s: no first run (was the cache folder fresh?)"
+    assert all(framed), framed  # the reference path's points inside the view, left of the panel
     assert max(pixels) > 300, pixels  # and drawn there: the reference line on screen
 
 

@@ -38,8 +38,13 @@ def unit_of(label: str) -> str:
     return m.group(1) if m else ""
 
 
+def _bound(x: float) -> str:
+    """A range's end as a message shows it: a whole number in full (a seed's 2147483647), else %g."""
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else f"{x:g}"
+
+
 def _range_text(lo: float, hi: float, unit: str) -> str:
-    return f"[{lo:g}, {hi:g}]" + (f" {unit}" if unit else "")
+    return f"[{_bound(lo)}, {_bound(hi)}]" + (f" {unit}" if unit else "")
 
 
 def typed_float(label: str, text: Any) -> float:

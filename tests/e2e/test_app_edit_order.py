@@ -63,10 +63,10 @@ def test_a_second_choice_sent_while_the_first_is_written_back_is_taken(client, m
 
 
 def test_edits_run_in_the_order_their_values_arrived(client, monkeypatch):
-    """A mission chosen, then its design speed typed. The mission's callback thread is held back 0.3 s
-    (viser's thread pool, wrapped here), so the speed's callback reaches the session first: it must wait
+    """A mission chosen, then its first segment's kind set. The mission's callback thread is held back 0.3 s
+    (viser's thread pool, wrapped here), so the kind's callback reaches the session first: it must wait
     for the mission's, which came first, and then edit that mission (run the other way round, the
-    speed would edit the old mission and be lost when the new one is taken)."""
+    kind would edit the old mission and be lost when the new one is taken)."""
     dash = client.session
     _ramp(client)
     executor = dash.client.gui._thread_executor
@@ -79,27 +79,13 @@ def test_edits_run_in_the_order_their_values_arrived(client, monkeypatch):
         return submit(fn, *args, **kwargs)
 
     monkeypatch.setattr(executor, "submit", late_submit)
-    client.choose("built-in mission", "paper-helix")
-    client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiNumberMessage", "design speed [m/s]"),
-                updates={"value": 2.5})
+    assert dash.state.requested.mission.segments[0].kind == "line"
+    client.choose("built-in mission", "paper-helix")  # its first segment is a line, too
+    client.choose("kind", "helix")
     wait_until(lambda: dash.state.requested.mission.name.startswith("paper-helix"), 20, "the mission taken")
-    wait_until(lambda: dash.state.requested.mission.design_speed == 2.5, 20, "the speed taken after it",
-               lambda: f" (requested: {dash.state.requested.mission.name}, {dash.state.requested.mission.design_speed})")
+    wait_until(lambda: dash.state.requested.mission.segments[0].kind == "helix", 20, "the kind taken after it",
+               lambda: f" (requested: {dash.state.requested.mission.name}, "
+                       f"{[s.kind for s in dash.state.requested.mission.segments]})")
     with dash.order.lock:
-        assert dash.state.requested.mission.name.startswith("paper-helix")
-        assert dash.mission.design_speed.value == 2.5 and not dash.order
-
-
-def test_a_value_viser_casts_to_the_current_one_is_not_kept(client):
-    """The seed box holds an int: 0.4 sent for seed 0 is cast to 0 by viser, which then runs no callback;
-    the session must not keep 0.4 to put back on a later write-back."""
-    dash = client.session
-    client.pump(0.3)
-    seed = int(dash.sensors.seed.value)
-    uuid = client.uuid_of("GuiNumberMessage", "seed")
-    assert uuid == dash.sensors.seed._impl.uuid
-    n = len(client.messages)
-    client.send("GuiUpdateMessage", uuid=uuid, updates={"value": seed + 0.4})
-    client.pump(0.5)
-    assert not any("Refused" in t for t in client.notifications(n))  # the guard took it: viser cast it
-    assert uuid not in dash.order and dash.state.requested.seed == seed
+        assert dash.state.requested.mission.name == "paper-helix (edited)"
+        assert dash.mission.seg_kind.value == "helix" and not dash.order

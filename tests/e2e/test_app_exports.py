@@ -187,7 +187,7 @@ def test_three_4096_px_png_exports_at_once_stay_within_600_MB(host):
         for p in set(host.export_dir.glob("*-3d.png")) - before:
             with Image.open(p) as im:
                 assert im.size == (4096, 4096)
-        failed = [t for c in clients for t in c.notifications(0) if "Export failed" in t]
+        failed = [t for c in clients for t in c.notifications(0) if t.startswith("Failed: export")]
         assert not failed, failed
         print(f"three 4096 x 4096 PNG exports at once: {wall:.1f} s, server RSS growth {mem.growth:.0f} MB "
               f"(from {mem.base:.0f} MB)")
@@ -219,14 +219,15 @@ def test_another_tabs_edits_stay_fast_while_one_tab_exports_in_a_loop(host):
     t = threading.Thread(target=export_loop, daemon=True)
     try:
         t.start()
-        uuid = b.uuid_of("GuiNumberMessage", "duration [s]")
+        # a control applied at once (a typed box waits for a pause in the typing: app.model.typed_number)
+        uuid = b.uuid_of("GuiCheckboxMessage", "sensor noise")
         times = []
         for i in range(80):  # at least 12 edits, and at least 3 exports made meanwhile
             if i >= 12 and exported[0] >= 3:
                 break
             before = sb.state.request_id
             t0 = time.perf_counter()
-            b.send("GuiUpdateMessage", uuid=uuid, updates={"value": 21.0 + i % 2})
+            b.send("GuiUpdateMessage", uuid=uuid, updates={"value": i % 2 == 0})
             wait_until(lambda before=before: sb.state.request_id > before and sb.state.published is not None
                        and sb.state.published.request_id == sb.state.request_id, 60.0, "the edit's result")
             times.append(time.perf_counter() - t0)

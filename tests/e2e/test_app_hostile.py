@@ -76,23 +76,28 @@ def test_only_value_updates_are_accepted(dash, clients):
 
 
 def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd):
+    """The guard refuses what a control does not offer (a number box's or slider's range, a text box's
+    text of bounded length: a number's box takes MAX_CHARS characters); a number's text box then refuses,
+    once the typing pauses, a number outside its range, naming the text as sent and the range."""
+    from app.model.typed_number import MAX_CHARS, PAUSE_S
+
     attacker, observer = clients
-    n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
+    n_obs, n_ref, n_att = len(observer.messages), len(dash.guard.refusals), len(attacker.messages)
     rid, requested = dash.state.request_id, dash.state.requested
     u = {label: attacker.uuid_of(t, label) for t, label in (
-        ("GuiSliderMessage", "GPS period [s]"), ("GuiNumberMessage", "seed"),
-        ("GuiNumberMessage", "design speed [m/s]"), ("GuiNumberMessage", "duration [s]"),
-        ("GuiNumberMessage", "flight-path angle [deg]"), ("GuiTextMessage", "alpha grid [deg]"),
+        ("GuiSliderMessage", "GPS period [s]"), ("GuiTextMessage", "seed"),
+        ("GuiTextMessage", "design speed [m/s]"), ("GuiTextMessage", "duration [s]"),
+        ("GuiTextMessage", "flight-path angle gamma [deg]"), ("GuiTextMessage", "alpha grid [deg]"),
         ("GuiCheckboxMessage", "sensor noise"), ("GuiDropdownMessage", "base tick t_s [s]"),
         ("GuiUploadButtonMessage", "load mission TOML"), ("GuiNumberMessage", "PNG width [px]"))}
     bad = (("GPS period [s]", 1e9, "outside the offered range [0.02, 2]"),
            ("GPS period [s]", math.nan, "is not a finite number"),
            ("GPS period [s]", "abc", "'abc' is not a finite number"),
            ("GPS period [s]", True, "True is not a finite number"),
-           ("seed", -5, "seed = -5 is outside the offered range [0, 2147483647]"),
-           ("design speed [m/s]", 1e300, "1e+300 is outside the offered range [0, 15]"),
-           ("duration [s]", 1e6, "duration [s] = 1000000.0 is outside the offered range [0.1, 600]"),
-           ("flight-path angle [deg]", -1e3, "outside the offered range [-60, 60]"),
+           ("seed", -5, "seed = -5 is not text"),
+           ("design speed [m/s]", 1e300, "design speed [m/s] = 1e+300 is not text"),
+           ("duration [s]", "1" * (MAX_CHARS + 1), f"{MAX_CHARS + 1} characters exceed the limit of {MAX_CHARS}"),
+           ("flight-path angle gamma [deg]", -1e3, "is not text"),
            ("alpha grid [deg]", "1," * 2000, "characters exceed the limit of 1000"),
            ("sensor noise", "yes", "is not true or false"),
            ("base tick t_s [s]", "0.5", "'0.5' is not one of the offered options (0.01, 0.02, 0.04)"),
@@ -105,8 +110,23 @@ def test_values_outside_what_the_control_offers_are_refused(dash, clients, capfd
     assert len(got) == len(bad)
     for (label, _, words), reason in zip(bad, got):
         assert label in reason and words in reason, (words, reason)
+    # texts the guard takes, numbers the panels refuse (the ranges in the labels' units)
+    typed = (("seed", "-5", "seed = -5 is outside the allowed range [0, 2147483647]"),
+             ("design speed [m/s]", "1e300", "design speed [m/s] = 1e300 is outside the allowed range [0, 15] m/s"),
+             ("duration [s]", "1e6", "duration [s] = 1e6 is outside the allowed range [0.1, 600] s"),
+             ("flight-path angle gamma [deg]", "-1e3",
+              "flight-path angle gamma [deg] = -1e3 is outside the designed range [-50, 50] deg"))
+    n_att = len(attacker.messages)
+    for label, text, _ in typed:
+        attacker.send("GuiUpdateMessage", uuid=u[label], updates={"value": text})
+    settle(dash, attacker, observer, seconds=2 * PAUSE_S + 1.0)
+    notes = attacker.notifications(n_att)
+    for _label, _, words in typed:
+        assert any(words in t for t in notes), (words, notes)
+    assert refusals_since(dash, n_ref) == got  # the guard took them
     assert dash.state.request_id == rid and dash.state.requested == requested
     assert dash.sensors.pos_period.value == pytest.approx(requested.design.position_period) and dash.export.render_w.value == 1280
+    assert dash.sensors.seed.value == str(requested.seed) and dash.mission.seg_fields["duration"].value == "20"
     assert not any(observer.updates_for(uid, n_obs) for uid in u.values())
     assert observer.notifications(n_obs) == []
     out, err = capfd.readouterr()

@@ -30,14 +30,16 @@ def settle(*clients, seconds: float = 0.8) -> None:
 
 
 def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
+    from app.model.typed_number import MAX_CHARS
+
     attacker, observer = clients
     n_obs, n_ref = len(observer.messages), len(dash.guard.refusals)
     rid, requested = dash.state.request_id, dash.state.requested
     u = {label: attacker.uuid_of(t, label) for t, label in (
         ("GuiMultiSliderMessage", "position weight p_e [1/m]"), ("GuiMultiSliderMessage", "lateral cyclic theta_1c"),
         ("GuiMultiSliderMessage", "integrator weight"), ("GuiMultiSliderMessage", "noise lambda [deg] (design)"),
-        ("GuiNumberMessage", "p_e weight [1/m]"), ("GuiNumberMessage", "integrator weight [1/rad]"),
-        ("GuiNumberMessage", "design noise p [m]"), ("GuiNumberMessage", "theta_1c weight [1/rad]"),
+        ("GuiTextMessage", "p_e weight [1/m]"), ("GuiTextMessage", "integrator weight [1/rad]"),
+        ("GuiTextMessage", "design noise p [m]"), ("GuiTextMessage", "theta_1c weight [1/rad]"),
         ("GuiDropdownMessage", "weight preset"), ("GuiDropdownMessage", "study seeds"),
         ("GuiButtonGroupMessage", "restore result"), ("GuiButtonMessage", "pin as baseline"),
         ("GuiButtonMessage", "clear baseline"), ("GuiButtonMessage", "cancel study"),
@@ -57,15 +59,14 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
            ("lateral cyclic theta_1c", [-1.0], "-1.0 is outside the offered range [0, 4]"),
            ("integrator weight", ["0"], "is not a finite number"),
            ("noise lambda [deg] (design)", [5.0], "5.0 is outside the offered range [-4, 1]"),
-           # their number boxes, in the unit: 0 to the slider's largest value (the panel refuses what
-           # lies between 0 and the smallest, below)
-           ("p_e weight [1/m]", 5000.0, "5000.0 is outside the offered range [0, 1000]"),
-           ("p_e weight [1/m]", -1.0, "-1.0 is outside the offered range [0, 1000]"),
-           ("p_e weight [1/m]", math.nan, "nan is not a finite number"),
-           ("p_e weight [1/m]", [5.0], "is not a finite number"),
-           ("integrator weight [1/rad]", -0.5, "-0.5 is outside the offered range [0, 100]"),
-           ("design noise p [m]", 11.0, "11.0 is outside the offered range [0, 10]"),
-           ("theta_1c weight [1/rad]", math.inf, "inf is not a finite number"),
+           # their boxes, text boxes: a short text (the panel reads the number in it, and refuses one
+           # off the slider's range: test_a_weight_typed_in_its_unit_...)
+           ("p_e weight [1/m]", 5000.0, "5000.0 is not text"),
+           ("p_e weight [1/m]", math.nan, "nan is not text"),
+           ("p_e weight [1/m]", [5.0], "is not text"),
+           ("integrator weight [1/rad]", "1" * (MAX_CHARS + 1), f"characters exceed the limit of {MAX_CHARS}"),
+           ("design noise p [m]", "0.1\n", "control characters are not accepted"),
+           ("theta_1c weight [1/rad]", math.inf, "inf is not text"),
            ("weight preset", "/etc/passwd", f"is not one of the offered options ({', '.join(preset_names())})"),
            ("weight preset", "../core/rotorcraft/weight_presets/default.toml", "is not one of the offered options"),
            ("study seeds", "1000", "is not one of the offered options (1, 3, 5)"),
@@ -112,12 +113,12 @@ def test_an_offered_value_passes_and_a_bad_vector_is_a_named_error(dash, clients
 
 
 def test_a_weight_typed_in_its_unit_is_taken_and_one_off_the_slider_is_a_named_error(dash, clients):
-    """The integrator weight's box: 0.5 [1/rad] is taken as it is (the slider follows, at log10 0.5 on its
-    grid); 5e-5, which the box's range [0, 100] lets through but the slider's [1e-4, 100] does not hold,
-    is refused by the panel with the value and the range (the box shows the weight again); 0 turns it off."""
+    """The integrator weight's box: "0.5" [1/rad] is taken as it is (the slider follows, at log10 0.5 on its
+    grid); "5e-5", below the slider's [1e-4, 100], and "1e9", above it, are refused by the panel with the
+    text as typed and the range in the label's unit (the box shows the weight again); "0" turns it off."""
     attacker, observer = clients
     start = dash.state.requested
-    box = attacker.uuid_of("GuiNumberMessage", "integrator weight [1/rad]")
+    box = attacker.uuid_of("GuiTextMessage", "integrator weight [1/rad]")
     slider = attacker.uuid_of("GuiMultiSliderMessage", "integrator weight")
     n_obs = len(observer.messages)
 
@@ -134,55 +135,58 @@ def test_a_weight_typed_in_its_unit_is_taken_and_one_off_the_slider_is_a_named_e
     def integrator() -> tuple[float, ...]:
         return tuple(dash.state.requested.design.weights.vector("integrator", 4))
 
-    n = send(0.5, lambda n: integrator() == (0.5,) * 4, "the integrator weight 0.5")
+    n = send("0.5", lambda n: integrator() == (0.5,) * 4, "the integrator weight 0.5")
     assert {"value": [-0.3]} in attacker.updates_for(slider, n)  # round(log10 0.5 / 0.05) * 0.05
-    n = send(5e-5, lambda n: attacker.notifications(n), "a refusal")
-    note = attacker.notifications(n)
-    assert len(note) == 1 and "integrator weight [1/rad] = 5e-05 is below the slider's range: " \
-        "give 0 (off) or a value in [0.0001, 100]" in note[0], note
-    assert integrator() == (0.5,) * 4 and {"value": 0.5} in attacker.updates_for(box, n)
-    n = send(0, lambda n: integrator() == (0.0,) * 4, "the integrator off")
-    assert {"value": [-4.0]} in attacker.updates_for(slider, n) and dash.design.weights.boxes["integrator weight"].value == 0
+    for text, why in (("5e-5", "is below"), ("1e9", "is above")):
+        n = send(text, lambda n: attacker.notifications(n), "a refusal")
+        note = attacker.notifications(n)
+        assert len(note) == 1 and f"integrator weight [1/rad] = {text} {why} the slider's range: " \
+            "give 0 (off) or a value in [0.0001, 100] 1/rad" in note[0], note
+        assert integrator() == (0.5,) * 4 and {"value": "0.5"} in attacker.updates_for(box, n)
+    n = send("0", lambda n: integrator() == (0.0,) * 4, "the integrator off")
+    assert {"value": [-4.0]} in attacker.updates_for(slider, n) and dash.design.weights.boxes["integrator weight"].value == "0"
     assert observer.notifications(n_obs) == [] and observer.updates_for(box, n_obs) == []
     dash.design.set_weights(start.design.weights)  # back as the module found it
 
 
 def test_a_zero_typed_where_zero_is_not_offered_waits_for_the_rest_of_the_number(dash, clients):
-    """The browser sends each keystroke: "0.25" typed into the velocity weight's box arrives as 0, then
-    0.25 (viser's box sends nothing for "0."). The 0 is held, not refused at once (which would reset the
-    box under the cursor); 0.25 is the weight, with no notification. A 0 left alone is refused after
-    ZERO_HOLD_S, naming it and the range, and the box shows the weight again."""
-    from app.session.weights_panel import ZERO_HOLD_S
+    """The browser sends each keystroke: "0.25" typed into the velocity weight's box arrives as "0", "0.",
+    "0.2", "0.25". Each text waits PAUSE_S for the next (app.model.typed_number): the 0 is not refused at
+    once (which would reset the box under the cursor), and 0.25 is the weight, one request, with no
+    notification. A 0 left alone is refused after the pause, naming it and the range, and the box shows
+    the weight again."""
+    from app.model.typed_number import PAUSE_S
 
     attacker, _ = clients
     start = dash.state.requested
-    box = attacker.uuid_of("GuiNumberMessage", "v_e weight [s/m]")
+    box = attacker.uuid_of("GuiTextMessage", "v_e weight [s/m]")
 
     def v_e() -> float:
         return float(dash.state.requested.design.weights.vector("state", 12)[0])
 
     assert v_e() == 0.5
-    n = len(attacker.messages)
-    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": 0})
-    attacker.pump(0.3)
-    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": 0.25})
+    n, rid = len(attacker.messages), dash.state.request_id
+    for text in ("0", "0.", "0.2", "0.25"):
+        attacker.send("GuiUpdateMessage", uuid=box, updates={"value": text})
+        attacker.pump(PAUSE_S / 4)
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline and v_e() != 0.25:
         attacker.pump(0.2)
-    assert v_e() == 0.25
-    attacker.pump(ZERO_HOLD_S + 0.5)
-    assert attacker.notifications(n) == [] and attacker.updates_for(box, n) == []  # nothing reset, nothing refused
+    assert v_e() == 0.25 and dash.state.request_id == rid + 1  # one request, for the whole number
+    attacker.pump(PAUSE_S + 0.5)
+    assert attacker.notifications(n) == []  # nothing refused, nothing reset: the box holds the weight's text
+    assert all(u == {"value": "0.25"} for u in attacker.updates_for(box, n))
     n = len(attacker.messages)
-    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": 0.0})
-    attacker.pump(ZERO_HOLD_S / 3)
-    assert attacker.notifications(n) == [] and v_e() == 0.25  # held
-    deadline = time.monotonic() + ZERO_HOLD_S + 5
+    attacker.send("GuiUpdateMessage", uuid=box, updates={"value": "0"})
+    attacker.pump(PAUSE_S / 3)
+    assert attacker.notifications(n) == [] and v_e() == 0.25  # waiting
+    deadline = time.monotonic() + PAUSE_S + 5
     while time.monotonic() < deadline and not attacker.notifications(n):
         attacker.pump(0.2)
     note = attacker.notifications(n)
-    assert len(note) == 1 and "v_e weight [s/m] = 0.0 is below the slider's range: give a value in [0.01, 1000]" \
+    assert len(note) == 1 and "v_e weight [s/m] = 0 is below the slider's range: give a value in [0.01, 1000] s/m" \
         in note[0], note
-    assert v_e() == 0.25 and {"value": 0.25} in attacker.updates_for(box, n)  # the box shows the weight again
+    assert v_e() == 0.25 and {"value": "0.25"} in attacker.updates_for(box, n)  # the box shows the weight again
     dash.design.set_weights(start.design.weights)
 
 

@@ -26,7 +26,7 @@ def test_choosing_paper_helix_suggests_its_preset_once_and_not_when_it_is_in_use
     wait_until(lambda: dash.state.requested.mission.name == "paper-helix", 20, "the mission taken")
     client.pump(0.5)
     notes = client.notifications(n)
-    assert any("Preset 'paper-helix' suggested" in t and "weight preset 'paper-helix'" in t for t in notes), notes
+    assert any(t.startswith("Suggestion: weight preset 'paper-helix' (Design tab)") for t in notes), notes
     # taken: the weights are the preset's, and going back and forth suggests nothing more
     client.choose("weight preset", "paper-helix")
     wait_until(lambda: dash.state.requested.design.weights == load_weights("paper-helix"), 20, "the preset taken")
@@ -35,4 +35,4 @@ def test_choosing_paper_helix_suggests_its_preset_once_and_not_when_it_is_in_use
     n = client.choose("built-in mission", "paper-helix")
     wait_until(lambda: dash.state.requested.mission.name == "paper-helix", 20, "paper-helix taken again")
     client.pump(0.5)
-    assert not any("suggested" in t for t in client.notifications(n))
+    assert not any(t.startswith("Suggestion") for t in client.notifications(n))

@@ -13,8 +13,10 @@ pytestmark = pytest.mark.e2e  # a real dashboard server and a raw websocket clie
 
 
 def test_the_steps_equal_what_the_panels_callback_requests(tmp_path_factory):
-    """Through a real dashboard: the duration box of segment 1 stepped twice by a raw client sending the
-    browser's value (shown + step); the second request is exactly the neighbour predicted from the first."""
+    """Through a real dashboard: the duration box of segment 1 moved twice by one step by a raw client sending
+    the browser's text (shown + step, taken once the typing pauses); the second request is exactly the
+    neighbour predicted from the first."""
+    from app.model.typed_number import number_text
     from tests.support.servers import running_dashboard, session_of
     from tests.support.viser_wire import RawClient
 
@@ -22,12 +24,12 @@ def test_the_steps_equal_what_the_panels_callback_requests(tmp_path_factory):
         client, session = session_of(host, lambda port=host.port: RawClient(port))
         try:
             client.pump(1.0)
-            box = client.uuid_of("GuiNumberMessage", "duration [s]")
+            box = client.uuid_of("GuiTextMessage", "duration [s]")
             m0 = session.state.requested.mission
             shown = shown_segment_fields(m0.segments[0])["duration"]
             for target in (shown + 0.5, shown + 1.0):
                 before = session.state.request_id
-                client.send("GuiUpdateMessage", uuid=box, updates={"value": target})
+                client.send("GuiUpdateMessage", uuid=box, updates={"value": number_text(target, digits=None)})
                 for _ in range(50):
                     client.pump(0.2)
                     if session.state.request_id > before:

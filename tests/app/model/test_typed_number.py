@@ -50,6 +50,8 @@ def test_a_box_text_is_read_in_the_labels_unit_and_written_back_as_shown():
     assert _refusal(parse_number, "flight-path angle gamma [deg]", "55", -50, 50, range_name="the designed range") \
         == "flight-path angle gamma [deg] = 55 is outside the designed range [-50, 50] deg"
     assert parse_number("seed", "12", 0, 100, whole=True) == 12
+    assert _refusal(parse_number, "seed", "-5", 0, 2**31 - 1, whole=True) == \
+        f"seed = -5 is outside the allowed range [0, {2**31 - 1}]"  # a whole bound in full, not 2.14748e+09
     assert "is not a whole number" in _refusal(parse_number, "seed", "1.5", 0, 100, whole=True)
     assert [number_text(x) for x in (2.291453, 1e-5, 1000.0, -0.0, 0.1 + 0.2)] == \
         ["2.29145", "0.00001", "1000", "0", "0.3"]

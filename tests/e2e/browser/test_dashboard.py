@@ -135,18 +135,18 @@ def test_bad_segment_is_refused_and_result_stays(dash, page):
     pub = dash.state.published
     norm, path = shown_norm(page), flown(dash)
     tab(page, "Mission")
-    set_number(page, "flight-path angle [deg]", 55)  # the family spans [-50, 50] deg
+    set_number(page, "flight-path angle gamma [deg]", 55)  # the family spans [-50, 50] deg
     note = page.get_by_text(re.compile("outside the designed range")).first
     note.wait_for(timeout=15_000)
-    assert "55" in note.inner_text()
+    assert "flight-path angle gamma [deg] = 55 is outside the designed range [-50, 50] deg" in note.inner_text()
     assert dash.state.published is pub and shown_norm(page) == norm
     np.testing.assert_array_equal(flown(dash), path)
-    set_number(page, "flight-path angle [deg]", 0)
+    set_number(page, "flight-path angle gamma [deg]", 0)
     dash.wait_published(timeout=20)
     pub = dash.state.published
     set_number(page, "duration [s]", 0)
-    # the box offers LIMITS' range (app/model/state.py, one table for the GUI and the server): 0 s is refused there
-    page.get_by_text(re.compile(r"duration \[s\] = 0(\.0)? is outside the offered range \[0\.1, 600\]")).first.wait_for(
+    # the box takes LIMITS' range (app/model/state.py, one table for the GUI and the server): 0 s is refused
+    page.get_by_text(re.compile(r"duration \[s\] = 0 is outside the allowed range \[0\.1, 600\] s")).first.wait_for(
         timeout=10_000)
     time.sleep(0.3)  # deliberate: nothing may be recorded or published after the refusal (no condition to wait on)
     assert dash.state.published is pub and dash.state.requested.mission.segments[0].duration == 20.0

@@ -67,14 +67,10 @@ SHOWN_NAMES = {
 NOISE_FIELDS = (("noise v [m/s]", 1.0), ("noise omega [deg/s]", math.pi / 180), ("noise p [m]", 1.0),
                 ("noise lambda [deg]", math.pi / 180))
 
-#: decimals a number box in a unit shows and takes (the Sensors tab's noise levels, the Design tab's
-#: weights); viser would derive them from the step (3 for 1e-3) and show 0.0001 as 0
-BOX_DECIMALS = 10
-
 
 def box_number(x: float) -> float:
-    """``x`` as a number box in a unit shows it: 6 significant digits (both tabs, so that one
-    quantity reads as one number)."""
+    """``x`` as a box in a unit shows it: 6 significant digits (both tabs, so that one quantity reads as
+    one number; the box's text: app.model.typed_number.number_text)."""
     return float(f"{float(x):.6g}")
 
 

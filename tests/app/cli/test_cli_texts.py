@@ -83,4 +83,4 @@ def test_a_mistyped_command_gets_the_closest_one_in_one_line(capsys):
     assert err == ["mrtrack: error: 'simualte' is not a command: did you mean simulate?"]
     assert main(["zzz"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "'zzz' is not a command (the commands: serve, trim," in err and "\n" not in err
+    assert "'zzz' is not a command (the commands: serve, warm, trim," in err and "\n" not in err

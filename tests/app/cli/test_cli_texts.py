@@ -84,3 +84,15 @@ def test_a_mistyped_command_gets_the_closest_one_in_one_line(capsys):
     assert main(["zzz"]) == 2
     err = capsys.readouterr().err.strip()
     assert "'zzz' is not a command (the commands: serve, warm, trim," in err and "\n" not in err
+
+
+def test_warm_compiles_ahead_and_a_second_run_only_loads(capsys):
+    """``mrtrack warm``: the hot path compiled into the cache folder (or found there), then loaded."""
+    from core.jit import cache_folder
+
+    assert main(["warm"]) == 0
+    first = capsys.readouterr().out.strip().splitlines()
+    assert first[-1].startswith("mrtrack warm: compiled ") and str(cache_folder()) in first[-1]
+    assert main(["warm"]) == 0
+    again = capsys.readouterr().out.strip().splitlines()
+    assert again == [f"mrtrack warm: compiled before: loaded from {cache_folder()} in {again[0].rsplit(' in ', 1)[1]}"]

@@ -5,5 +5,6 @@
 - ``jobs``           what runs in a worker process: design (cached) + simulate; analyses
 - ``study_runner``   the background studies, one at a time, cancellable, with progress
 - ``export_runner``  exports, each in a process of its own
-- ``warm``           warm_up: every numba kernel of the hot path compiled (or loaded) before the first job
+- ``warm``           warm_up: every numba kernel of the hot path compiled (or loaded) before the first job, in
+                     steps whose progress a first run shows (WarmReport, WarmUps)
 """

@@ -44,10 +44,10 @@ def test_one_tab_with_its_history_full_of_the_longest_missions_grows_the_server_
     assert len(pub.run.t) == 180_001 and len(pub.single_run.t) == 180_001
     del pub  # the test's own reference: the server's memory is what is measured
     client.send("GuiUpdateMessage", uuid=client.uuid_of("GuiButtonMessage", "pin as baseline"), updates={"value": True})
-    seed = client.uuid_of("GuiNumberMessage", "seed")
+    seed = client.uuid_of("GuiTextMessage", "seed")
     for k in range(1, 12):
         rid = sess.state.request_id
-        client.send("GuiUpdateMessage", uuid=seed, updates={"value": k})
+        client.send("GuiUpdateMessage", uuid=seed, updates={"value": str(k)})
         published_after(client, sess, rid)
         client.messages.clear()  # the client lives in this process too: what it received is not the server's
         peak = max(peak, rss_bytes())

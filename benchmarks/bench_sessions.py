@@ -10,8 +10,8 @@ session. Measured on the server:
 - burst of redesigns: every session moves its GPS-period slider at once, each to a period not
   designed before, so N families are designed on the shared pool: per session the time from the
   update sent to its own result published, and the time until all are;
-- burst of flights: every session changes its first segment's duration at once (design cached):
-  N flights on the shared pool.
+- burst of flights: every session turns its sensor noise on at once (design cached): N flights on the
+  shared pool (a control applied at once; a typed box waits for a pause in the typing first).
 - freed: the clients close; the sessions are gone.
 
 Run with 1 and with 2 worker processes (--workers). The cap of sessions is N.
@@ -96,8 +96,7 @@ def run(n: int, workers: int, ticks: tuple[int, ...]) -> dict:
         redesign = burst(clients, sessions, "GPS period [s]", "GuiSliderMessage", periods)
         assert all(s.state.published.designed for s in sessions), "each burst request was a redesign"
         redesign["server_s"] = [s.state.published.elapsed_s for s in sessions]  # request taken to published
-        durations = [21.0 + i for i in range(n)]
-        flights = burst(clients, sessions, "duration [s]", "GuiNumberMessage", durations)
+        flights = burst(clients, sessions, "sensor noise", "GuiCheckboxMessage", [True] * n)
         assert not any(s.state.published.designed for s in sessions), \
             [(s.state.published.designed, s.state.published.settings.design.position_period,
               s.state.published.settings.mission.segments[0].duration) for s in sessions]

@@ -197,17 +197,20 @@ def box_text(spec: WeightSlider, weights: H2Weights) -> str:
 
 
 def changed_groups(new: H2Weights, old: H2Weights) -> list[str]:
-    """What differs from ``old`` to ``new`` in the Design tab's words: each slider whose group changed,
-    "<slider label> <old> -> <new>" (in its unit), then each H2Weights field changed outside the sliders'
-    channels ("weight <field>")."""
+    """What differs from ``old`` to ``new`` in the Design tab's words: a group whose every slider changed by
+    its title (a preset, a scaled vector: "Input-increment weight per actuator [1/rad]"); else each slider
+    whose channels changed, "<slider label> <old> -> <new>" (in its unit); then each H2Weights field changed
+    outside the sliders' channels ("weight <field>")."""
     out: list[str] = []
     covered: set[tuple[str, int]] = set()
-    for _title, specs in GROUPS:
+    for title, specs in GROUPS:
+        moved = []
         for spec in specs:
             covered.update((spec.field, c) for c in spec.channels)
             a, b = _vector(old, spec.field)[list(spec.channels)], _vector(new, spec.field)[list(spec.channels)]
             if not np.array_equal(a, b):
-                out.append(f"{spec.label} {box_text(spec, old)} -> {box_text(spec, new)}")
+                moved.append(f"{spec.label} {box_text(spec, old)} -> {box_text(spec, new)}")
+        out.extend([title] if len(specs) > 1 and len(moved) == len(specs) else moved)
     for f in dataclasses.fields(H2Weights):
         a, b = _vector(old, f.name), _vector(new, f.name)
         rest = [c for c in range(len(a)) if (f.name, c) not in covered]

@@ -684,7 +684,7 @@ def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(
                                 fam, run, None)))
     rows = h.table().splitlines()
     assert md_text("t_sp 0.4 -> 1 s") in rows[2], rows[2]
-    assert md_text("weights input_rate") in rows[3], rows[3]
+    assert md_text("Input-increment weight per actuator [1/rad]") in rows[3], rows[3]  # the group, all of it
 
 
 def test_the_study_cache_keeps_the_newest_studies_by_their_arguments():

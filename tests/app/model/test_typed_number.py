@@ -4,6 +4,7 @@ newest text winning)."""
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 
@@ -142,3 +143,5 @@ def test_the_history_names_the_weight_that_changed():
     assert changed_groups(a, w) == [f"position weight p_e [1/m] {box_text(P_E, w)} -> 5"]
     assert changed_groups(b, w) == [f"velocity weight v_e [s/m] {box_text(v_e, w)} -> 5"]
     assert changed_groups(w, w) == []
+    every = dataclasses.replace(w, input_rate=tuple(2.0 * w.vector("input_rate", 4)))  # a whole group: its title
+    assert changed_groups(every, w) == ["Input-increment weight per actuator [1/rad]"]

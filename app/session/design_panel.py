@@ -41,6 +41,7 @@ class DesignPanel:
         grid = alpha_grid_of(self.alpha_grid.value)
         check_alpha(self.host.state.requested.mission, grid)
         self.host.state.update_design(alpha_grid_deg=grid)
+        self.host.sync_gui()  # the flight-path angle's box takes the new grid's range (its hint says it)
 
     def sync(self, s: Settings) -> None:
         self.weights.sync(s.design.weights)

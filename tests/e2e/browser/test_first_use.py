@@ -13,7 +13,7 @@ import time
 import pytest
 
 # host, page, dash: tests/e2e/browser/conftest.py's fixtures
-from tests.e2e.browser.pages import input_of, label_of, tab
+from tests.e2e.browser.pages import input_of, label_of, set_number, tab
 from tests.support.servers import wait_until
 
 P_E = "p_e weight [1/m]"
@@ -92,6 +92,19 @@ def test_the_flight_path_angle_has_one_label_in_the_table_the_box_and_the_status
     text = page.inner_text("body")
     assert "alpha range" not in text and "gamma [deg]" not in text.replace(GAMMA_LABEL, "")
     assert dash.mission.field_range("gamma_deg") == (min(grid), max(grid))  # the box takes what the design covers
+    # another design grid: the box takes its range, and refuses what lies outside it by name
+    tab(page, "Design")
+    set_number(page, "alpha grid [deg]", "-30, 0, 30")
+    wait_until(lambda: dash.mission.field_range("gamma_deg") == (-30.0, 30.0), 10.0, "the box's range follows")
+    assert "-30 to 30 deg" in dash.mission.seg_fields["gamma_deg"].hint
+    tab(page, "Mission")
+    type_keys(page, GAMMA_LABEL, "40")
+    note = notice(page, f"{GAMMA_LABEL} = 40")
+    assert f"{GAMMA_LABEL} = 40 is outside the designed range [-30, 30] deg" in note.inner_text()
+    page.get_by_text(f"{GAMMA_LABEL} designed: [-30, 30]").first.wait_for(timeout=60_000)  # the status follows
+    tab(page, "Design")
+    set_number(page, "alpha grid [deg]", ", ".join(f"{a:g}" for a in grid))
+    wait_until(lambda: dash.state.requested.design.alpha_grid_deg == grid, 10.0, "the grid back")
 
 
 def test_a_notification_closes_by_itself_titled_by_its_kind(dash, page):

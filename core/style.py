@@ -22,8 +22,9 @@ RGB: dict[str, tuple[int, int, int]] = {
 #: points); None is a solid line. The run on screen is solid, the single-rate run dashed, the baseline dotted.
 DASH: dict[str, tuple[float, float] | None] = {"multirate": None, "single": (7.0, 3.0), "baseline": (2.0, 2.5)}
 
-#: the colours of a plot's channels (x, y, z; the four actuators) for the run on screen. None is a role's
-#: colour, so an overlaid run (drawn in its role's colour) is never taken for a channel.
+#: the colours of a plot's channels (x, y, z; the four actuators) for the run on screen, solid, and for its
+#: single-rate twin, dashed (each channel's twin in its channel's colour). None is a role's colour, so the
+#: baseline (drawn in its role's colour, dotted) is never taken for a channel.
 CHANNEL_HEX: tuple[str, ...] = ("#ff7f0e", "#17becf", "#8c564b", "#bcbd22")
 
 #: labels a legend shows for each role

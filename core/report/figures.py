@@ -38,17 +38,20 @@ def time_series(run: SimResult) -> list[tuple[str, np.ndarray, list[tuple[str, n
 
 def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
     """Fig. 6-7 panels on ``axes`` (one per FIG6_GROUPS entry): the first run in the channel colours, solid;
-    a second (the single-rate run) in its role's colour and dash (core.style), listed once per legend.
+    a second (the single-rate run) in the same channel colours in its role's dash (core.style), each
+    channel's twin beside it, listed once per legend (a line in the marker colour and that dash).
     Each legend sits right of its panel, outside the data (the figure needs a constrained layout)."""
     for r, (name, run) in enumerate(runs):
         for ax, (_title, t, series) in zip(axes, time_series(run)):
             for j, (lab, y) in enumerate(series):
+                color = style.CHANNEL_HEX[j % len(style.CHANNEL_HEX)]
                 if r == 0:
-                    ax.plot(t, y, "-", lw=1.0, color=style.CHANNEL_HEX[j % len(style.CHANNEL_HEX)],
-                            label=f"{lab} ({name})")
-                else:  # one legend entry for the whole run: its channels lie over the first run's
-                    ax.plot(t, y, lw=1.0, color=style.hex_color("single"), linestyle=style.mpl_linestyle("single"),
-                            label=name if j == 0 else "_nolegend_")
+                    ax.plot(t, y, "-", lw=1.0, color=color, label=f"{lab} ({name})")
+                else:  # one legend entry for the whole run, below: its channels lie over the first run's
+                    ax.plot(t, y, lw=1.0, color=color, linestyle=style.mpl_linestyle("single"), label="_nolegend_")
+            if r > 0:
+                ax.plot([], [], lw=1.0, color=style.hex_color("marker"), linestyle=style.mpl_linestyle("single"),
+                        label=name)
     for ax, (title, *_rest) in zip(axes, FIG6_GROUPS):
         ax.set_ylabel(title)
         ax.grid(alpha=0.3)
@@ -56,8 +59,15 @@ def _time_history(axes, runs: list[tuple[str, SimResult]]) -> None:
     axes[-1].set_xlabel("t [s]")
 
 
-def _path_3d(ax, runs: list[tuple[str, SimResult]]) -> None:
-    """Fig. 8 panel: reference, flown paths and the first run's position fixes, north-east-up, equal scales."""
+#: the 3-D box of a run's figure drawn at this fraction of its axes (mplot3d fills them at 1): the axis and
+#: tick labels, drawn outside the box, then lie within the axes and the figure, not cut at its edge
+BOX_ZOOM = 0.8
+
+
+def _path_3d(ax, runs: list[tuple[str, SimResult]], zoom: float = 1.0, legend_right: bool = False) -> None:
+    """Fig. 8 panel: reference, flown paths and the first run's position fixes, north-east-up, equal scales;
+    the box drawn at ``zoom`` of the axes, the legend over its top left corner or, ``legend_right``, right of
+    the axes."""
     ref = runs[0][1].p_ref
     gps = runs[0][1].gps_p
     ax.computed_zorder = False  # mplot3d's depth sort would put the fixes over the lines again
@@ -74,11 +84,14 @@ def _path_3d(ax, runs: list[tuple[str, SimResult]]) -> None:
     ax.set_xlim(mid[0] - half, mid[0] + half)  # equal scales: a path is shown as flown
     ax.set_ylim(mid[1] - half, mid[1] + half)
     ax.set_zlim(mid[2] - half, mid[2] + half)
-    ax.set_box_aspect((1, 1, 1))
+    ax.set_box_aspect((1, 1, 1), zoom=zoom)
     ax.set_xlabel("north [m]")
     ax.set_ylabel("east [m]")
     ax.set_zlabel("up [m]")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=True, framealpha=0.9)
+    if legend_right:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=True, framealpha=0.9)
+    else:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=True, framealpha=0.9)
 
 
 def run_figure(run: SimResult, single_run: SimResult | None = None, title: str = ""):
@@ -87,10 +100,11 @@ def run_figure(run: SimResult, single_run: SimResult | None = None, title: str =
     from matplotlib.figure import Figure
 
     runs = [("multi-rate", run)] + ([("single-rate", single_run)] if single_run is not None else [])
-    fig = Figure(figsize=(8.5, 14.0), constrained_layout=True)
-    grid = fig.add_gridspec(len(FIG6_GROUPS) + 2, 1)
+    fig = Figure(figsize=(8.5, 15.0), constrained_layout=True)
+    grid = fig.add_gridspec(len(FIG6_GROUPS) + 3, 1)
     _time_history([fig.add_subplot(grid[i, 0]) for i in range(len(FIG6_GROUPS))], runs)
-    _path_3d(fig.add_subplot(grid[len(FIG6_GROUPS):, 0], projection="3d"), runs)
+    # the whole box and its labels within the figure (BOX_ZOOM), the legend beside it, off the box
+    _path_3d(fig.add_subplot(grid[len(FIG6_GROUPS):, 0], projection="3d"), runs, zoom=BOX_ZOOM, legend_right=True)
     if title:
         fig.suptitle(plain_title(title))  # a user's mission name: drawn as written, never as mathtext
     return fig

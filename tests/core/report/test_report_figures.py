@@ -68,12 +68,45 @@ def test_run_figure_draws_the_runs_arrays_in_the_scheme():
         for line, (_, y) in zip(ax.get_lines(), series):
             np.testing.assert_array_equal(line.get_xdata(), t)
             np.testing.assert_array_equal(line.get_ydata(), y)
-        # the single-rate run: its role's colour and dash, one legend entry; the channels in none of a role's
-        twin = ax.get_lines()[len(series):]
+        # the single-rate run: each channel's twin in that channel's colour, dashed, and one legend entry for
+        # the run (a dashed line of no channel's colour); the channels in none of a role's colours
+        ours, twin, entry = ax.get_lines()[:len(series)], ax.get_lines()[len(series):-1], ax.get_lines()[-1]
         assert len(twin) == len(series)
-        assert all(to_hex(ln.get_color()) == style.hex_color("single") and ln.get_linestyle() == "--" for ln in twin)
+        for mine, other, (_, y) in zip(ours, twin, dict((title, s) for title, _, s in report.time_series(single))[
+                ax.get_ylabel()]):
+            assert other.get_color() == mine.get_color() and other.get_linestyle() == "--"
+            np.testing.assert_array_equal(other.get_ydata(), y)
+        assert len(entry.get_xdata()) == 0 and entry.get_linestyle() == "--"
+        assert to_hex(entry.get_color()) not in {to_hex(ln.get_color()) for ln in ours}
         assert [t.get_text() for t in ax.get_legend().get_texts()][len(series):] == ["single-rate"]
-        assert not {to_hex(ln.get_color()) for ln in ax.get_lines()[:len(series)]} & {style.hex_color(r) for r in style.RGB}
+        assert not {to_hex(ln.get_color()) for ln in ours} & {style.hex_color(r) for r in style.RGB}
+
+
+def test_run_figure_shows_the_whole_3d_box_and_its_labels():
+    """The 3-D panel of a run's figure (the dashboard's Fig. 6 export) is not cut at the figure's edge: the
+    panel's drawn extent, its axis labels and its legend lie within the figure, the legend off the box, and
+    the PNG's outer rows and columns are background."""
+    import io
+
+    import matplotlib.image as mpimg
+
+    from app.view.files import figure_bytes
+
+    run, single = a_run(0), a_run(1)
+    fig = report.run_figure(run, single, "title")
+    renderer = drawn(fig)
+    ax3 = [ax for ax in fig.axes if ax.name == "3d"][0]
+    inside = fig.bbox.padded(1e-6)
+    boxes = [("the 3-D panel", ax3.get_tightbbox(renderer)), ("its legend", ax3.get_legend().get_window_extent(renderer))]
+    boxes += [(label.get_text(), label.get_window_extent(renderer))
+              for label in (ax3.xaxis.label, ax3.yaxis.label, ax3.zaxis.label)]
+    for what, box in boxes:
+        assert inside.x0 <= box.x0 and box.x1 <= inside.x1 and inside.y0 <= box.y0 and box.y1 <= inside.y1, (what, box)
+    assert ax3.get_legend().get_window_extent(renderer).x0 >= ax3.get_window_extent(renderer).x1 - 1e-6
+    img = mpimg.imread(io.BytesIO(figure_bytes(run, "png", "title", single)))[..., :3]
+    border = np.concatenate([img[:3].reshape(-1, 3), img[-3:].reshape(-1, 3), img[:, :3].reshape(-1, 3),
+                             img[:, -3:].reshape(-1, 3)])
+    assert np.all(border > 0.99), f"{np.sum(np.any(border <= 0.99, axis=1))} drawn pixels on the PNG's edge"
 
 
 def test_table1_figure_is_normalized_with_the_legend_off_the_data():

@@ -78,6 +78,9 @@ def run_simulate(args: argparse.Namespace) -> int:
         if seg["p_e_m"] is not None:
             print(f"  segment {i + 1} ({seg['kind']}): |p_e| {seg['p_e_m']:.4g} m, |psi_e| {seg['psi_e_deg']:.4g} deg "
                   "(last 2 s)")
+    if any(seg["p_e_m"] == 0.0 or seg["psi_e_deg"] == 0.0 for seg in payload["segments"]):
+        print(f"  (0: at most {payload['round_off']:g}, the computation's round-off: a noise-free flight starts "
+              "on its reference)")
     print(f"  peak |p_E| {payload['peak_p_E_m']:.4g} m; peak actuator use (of the range) "
           + ", ".join(f"{name} {v:.0%}" for name, v in zip(PAPER_INPUT_NAMES, payload["peak_actuator_fraction"])))
     print(f"  design {payload['design_s']:.2f} s, simulation {payload['simulate_s']:.2f} s")

@@ -19,10 +19,16 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["SETTLE_BAND_M", "SegmentMetrics", "FlightMetrics", "flight_metrics"]
+__all__ = ["SETTLE_BAND_M", "ROUND_OFF", "SegmentMetrics", "FlightMetrics", "flight_metrics", "above_round_off"]
 
 #: the band |p_E| must stay in for a segment to count as settled [m]
 SETTLE_BAND_M = 0.05
+#: a metric (or a difference of two) at most this, in its unit (m, deg, s, % of an actuator's range), is the
+#: computation's round-off, not an error: a noise-free flight starts on its reference, and its first segment's
+#: |p_E| is some 1e-14 m, the last bits of positions of tens of metres; the dashboard and the command line show
+#: such a value as 0 (:func:`above_round_off`). Far below any error a flight can show (the settle band, a
+#: noisy flight's centimetres) and far above the round-off of a mission's positions (km at 1e-16 relative).
+ROUND_OFF = 1e-9
 #: the window of the steady-state means at the end of a segment [s]
 STEADY_WINDOW_S = 2.0
 
@@ -92,3 +98,9 @@ def flight_metrics(run, u_max, mission_duration: float | None = None) -> FlightM
                                        float(np.degrees(np.abs(psi[last]).mean())), settle, act))
     peak, rms, rms_psi, act = _stats(pe, psi, u, u_max)
     return FlightMetrics(run.status, float(t[-1]) if ended_early else None, peak, rms, rms_psi, act, tuple(segments))
+
+
+def above_round_off(v: float) -> float:
+    """``v``, or 0.0 when it is the computation's round-off (``abs(v)`` at most :data:`ROUND_OFF`): what the
+    dashboard and the command line show of a metric. NaN and infinities pass as they are."""
+    return 0.0 if abs(v) <= ROUND_OFF else v

@@ -59,7 +59,10 @@ def ratio_text(t1: dict, digits: int = 3) -> str:
 
 
 def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
-    """The JSON of ``mrtrack simulate``: per-segment steady errors over the last 2 s, peaks, times."""
+    """The JSON of ``mrtrack simulate``: per-segment steady errors over the last 2 s, peaks, times; an error at
+    most ``round_off`` (core.flight.metrics.ROUND_OFF: a noise-free flight's first segment) written as 0."""
+    from core.flight.metrics import ROUND_OFF, above_round_off
+
     segs: list[dict[str, Any]] = []
     for i, seg in enumerate(mission.segments):
         sel = run.segment == i
@@ -70,13 +73,14 @@ def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
         last = sel & (run.t >= t_end - 2.0)
         segs.append({
             "kind": seg.kind,
-            "p_e_m": float(np.linalg.norm(run.x_e[last, 6:9], axis=1).mean()),
-            "psi_e_deg": float(np.degrees(np.abs(run.x_e[last, 11]).mean())),
+            "p_e_m": above_round_off(float(np.linalg.norm(run.x_e[last, 6:9], axis=1).mean())),
+            "psi_e_deg": above_round_off(float(np.degrees(np.abs(run.x_e[last, 11]).mean()))),
         })
     return {
         "status": run.status,
         "segments": segs,
-        "peak_p_E_m": float(np.linalg.norm(run.p_E, axis=1).max()),
+        "round_off": ROUND_OFF,
+        "peak_p_E_m": above_round_off(float(np.linalg.norm(run.p_E, axis=1).max())),
         "peak_actuator_fraction": [float(v) for v in (np.abs(run.u) / np.asarray(u_max)).max(axis=0)],
         "design_s": float(run.design_s),
         "simulate_s": float(run.simulate_s),

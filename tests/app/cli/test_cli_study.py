@@ -61,15 +61,24 @@ def test_bad_weights_file_exits_2_naming_the_key(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("mission", ["paper-ramp", "paper-helix"])
-def test_calibrated_preset_shows_figure_6s_degradation(tmp_path, mission):
+def test_calibrated_preset_shows_figure_6s_degradation(tmp_path, mission, capsys):
     """Noise-free, the multi-rate run tracks worse than the single-rate one (the paper's Fig. 6),
-    both fly with status ok and reach steady state."""
+    both fly with status ok and reach steady state. The first segment starts on its reference: its steady
+    error is round-off, written and printed as 0 (core.flight.metrics.ROUND_OFF), never as 4.741e-14."""
+    from core.flight.metrics import ROUND_OFF
+
     out = {}
     for flag in ([], ["--single-rate"]):
         js = tmp_path / "s.json"
+        capsys.readouterr()
         assert main(["simulate", "--mission", mission, "--weights", "paper-calibrated", "--json", str(js)] + flag) == 0
         out[bool(flag)] = d = json.loads(js.read_text())
         assert d["status"] == "ok" and all(s["p_e_m"] < 0.01 for s in d["segments"])
+        printed = capsys.readouterr().out
+        assert d["round_off"] == ROUND_OFF and d["segments"][0]["p_e_m"] == d["segments"][0]["psi_e_deg"] == 0.0
+        assert "segment 1 (line): |p_e| 0 m, |psi_e| 0 deg" in printed and "e-1" not in printed
+        assert f"0: at most {ROUND_OFF:g}, the computation's round-off" in printed
+        assert all(s["p_e_m"] > 0 for s in d["segments"][1:])  # the later segments' errors as they are
     assert out[False]["sensors"] == "multi" and out[True]["sensors"] == "single"
     assert out[False]["peak_p_E_m"] > out[True]["peak_p_E_m"]
 

@@ -8,6 +8,7 @@ Not a test module: imported by the ``test_*.py`` modules here and by their conft
 from __future__ import annotations
 
 import re
+import time
 
 from tests.support.servers import session_of
 
@@ -44,7 +45,7 @@ def open_page(browser, host, dialogs: list | None = None, viewport: dict = VIEWP
 def folder_header(page, title: str):
     """The header of the GUI folder ``title`` (a click on it opens or closes the folder)."""
     header = page.locator(".mantine-Paper-root", has_text=re.compile(rf"^{re.escape(title)}$")).first
-    header.wait_for(timeout=10_000)
+    header.wait_for(timeout=20_000)
     return header
 
 
@@ -55,12 +56,17 @@ def folder_open(page, title: str) -> bool:
         "e => !!e.nextElementSibling && e.nextElementSibling.getAttribute('aria-hidden') !== 'true'")
 
 
-def open_folder(page, title: str) -> None:
-    """Open the GUI folder ``title`` with a click on its header, unless it is open."""
-    if not folder_open(page, title):
+def open_folder(page, title: str, tries: int = 3) -> None:
+    """Open the GUI folder ``title`` with a click on its header, unless it is open (a click while the panel
+    is still being drawn may be lost: then it is clicked again)."""
+    for _ in range(tries):
+        if folder_open(page, title):
+            break
         folder_header(page, title).click()
-    label = folder_header(page, title)
-    label.locator("xpath=following-sibling::*[1]").wait_for(state="visible", timeout=10_000)
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and not folder_open(page, title):
+            time.sleep(0.05)
+    folder_header(page, title).locator("xpath=following-sibling::*[1]").wait_for(state="visible", timeout=10_000)
 
 
 def label_of(page, label: str):

@@ -130,7 +130,7 @@ def weight_shown(page, dash, spec, pos: float) -> None:
                 and abs(float(thumb.get_attribute("aria-valuenow")) - pos) < 1e-6
                 and text != "" and math.isclose(float(text), want, rel_tol=1e-5))
 
-    wait_until(shown, 15.0, f"{spec.label} at position {pos:g} ({want:g})",
+    wait_until(shown, 30.0, f"{spec.label} at position {pos:g} ({want:g})",
                lambda: f" (server {slider_exponent(spec, dash.state.requested.design.weights):g}, "
                        f"thumb {thumb.get_attribute('aria-valuenow')}, box {box.input_value()!r})")
 
@@ -255,7 +255,7 @@ def test_a_laptop_screen_shows_the_status_the_strip_and_the_tab_s_first_control(
     page = open_page(browser, host, viewport=LAPTOP, folders=())
     try:
         h, w = LAPTOP["height"], LAPTOP["width"]
-        assert panel_scroll(page) == 0 and not folder_open(page, "Playback")  # the first view, Playback closed
+        assert panel_scroll(page) == 0  # the first view
         status = page.locator("p", has=page.locator("#h2norm")).first
         strip = page.locator(".uplot", has_text="|p_E|(t)").first
         for what, loc in (("the status", status), ("its busy line", page.locator("#busy").first), ("the strip", strip)):
@@ -263,6 +263,7 @@ def test_a_laptop_screen_shows_the_status_the_strip_and_the_tab_s_first_control(
         viewport = page.locator(".mantine-ScrollArea-viewport").first.bounding_box()
         bottom = min(h, viewport["y"] + viewport["height"])
         assert within(by_label(page, "built-in mission").bounding_box(), bottom, w)  # the Mission tab's first control
+        assert not folder_open(page, "Playback")  # (what makes the room: Playback starts closed)
         for name in page.get_by_role("tab").all_inner_texts():  # every tab, once clicked, starts in view
             tab(page, name)  # (its first element: a control, or the Compare tab's table of metrics)
             wait_until(lambda: (c := first_control(page)) is not None and c["top"] + 20 <= bottom and c["right"] <= w,

@@ -7,10 +7,11 @@
 //    log track, else a tenth of the track), Home/End; a click on its track or a mark moves the thumb
 //    there. Mantine's sliders (the GPS period, the playback time) have all of that but PageUp/PageDown
 //    and a name: they get those.
-//    The value is never set here: a slider is moved by the mouse events its component listens to
-//    (for the multi-slider: mousedown on the thumb, then, once the component has registered its
-//    document listeners, mousemove at the target and mouseup), so it reaches the server through
-//    viser's own path and the server checks it as any other.
+//    No value is sent from here: a slider is moved through its component, by the mouse events it
+//    listens to (for the multi-slider: mousedown on the thumb, then, once the component has registered
+//    its document listeners, mousemove at the target and mouseup) or, for a Mantine slider's Page keys,
+//    by the change handler its own arrow keys call; the value reaches the server through viser's own
+//    path, and the server checks it as any other.
 // 2. The tab bar in one row, and viser's "Configuration & diagnostics" icon hidden (CSS below).
 //
 // Defensive: viser draws its GUI as it arrives, so a MutationObserver enhances what appears; a part
@@ -159,7 +160,7 @@
                                   button: 0, buttons: type === "mouseup" ? 0 : 1 });
   }
 
-  const moving = new WeakMap(); // thumb -> {next}: a move under way, and the value asked for meanwhile
+  const moving = new WeakMap(); // thumb -> {target, next}: a move under way, and the value asked for meanwhile
 
   // Where on the track a mouse event moves the thumb to `value`. Events carry whole pixels (a clientX of
   // 10.7 arrives as 10): of the pixels about the exact place, the first the component takes for `value`

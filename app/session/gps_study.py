@@ -129,9 +129,11 @@ def with_mark(t_sp: np.ndarray, ys: tuple[np.ndarray, ...], current: float) -> t
 
 
 def x_range(t_sp: np.ndarray) -> list[float]:
-    """The study plots' x range: the data's, with a margin of 10 % on the log axis (uPlot's own log range
-    rounds out to whole decades: 10 s for data ending at 2 s)."""
-    return [float(np.min(t_sp)) / 1.1, float(np.max(t_sp)) * 1.1]
+    """The study plots' x range: the periods studied, from the first to the last (uPlot's own log range
+    rounds out to whole decades, 10 s for data ending at 2 s; a margin would start the axis, and its first
+    label, at a period nobody studied: 0.018 s for 0.02 s). A single period: 10 % either side of it."""
+    lo, hi = float(np.min(t_sp)), float(np.max(t_sp))
+    return [lo, hi] if hi > lo else [lo / 1.1, hi * 1.1]
 
 
 class GpsStudyPanel(StudyPanel):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 # browser, page, dash: tests/e2e/browser/conftest.py's fixtures, on this module's own host (the start study precomputed)
+from tests.e2e.browser.capture import chart
 from tests.e2e.browser.pages import VIEWPORT, open_page, set_number, tab
 from tests.support.servers import running_dashboard, wait_until
 
@@ -48,6 +49,14 @@ def test_the_gps_period_study_is_precomputed_and_one_click_away(host, dash, page
     plot = page.locator(".uplot", has_text="RMS |p_E| [m] vs GPS period").first
     plot.wait_for(timeout=10_000)
     assert plot.is_visible()
+    # both plots' x axes on the page span the periods studied, from the first to the last, and label no period
+    # outside them (not 0.018 s, a tenth below the first), read from the page's charts
+    for handle in (dash.study.rms_plot, dash.study.h2_plot):
+        c = wait_until(lambda h=handle: (c := chart(page, h)) is not None and c["samples"] == len(h.data[0]) and c,
+                       10.0, "the study's chart on the page")
+        assert c["x_range"] == pytest.approx([periods[0], periods[-1]], rel=1e-9), c["x_range"]
+        assert c["x_labels"] and all(periods[0] <= float(v) * (1 + 1e-12) and float(v) <= periods[-1] * (1 + 1e-12)
+                                     for v in c["x_labels"]), c["x_labels"]
     # a second session (a new tab) shows it as well, without a run
     other = open_page(browser_of(page), host)
     try:

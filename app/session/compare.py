@@ -6,7 +6,8 @@ published run. A :class:`Snapshot` freezes one published result (its settings, i
 their metrics), so pinning it as the baseline or restoring it from the history needs no
 recomputation: the overlays are drawn from the arrays it holds.
 
-Differences in the table are current minus baseline, in the row's unit.
+Differences in the table are current minus baseline, in the row's unit. A value or a difference within the
+computation's round-off (core.flight.metrics.ROUND_OFF) is shown as 0, and a note under the table says so.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 from app.model.weight_sliders import changed_groups
 from app.view.text import md_text
 from core import style
-from core.flight.metrics import FlightMetrics, flight_metrics
+from core.flight.metrics import ROUND_OFF, FlightMetrics, above_round_off, flight_metrics
 
 if TYPE_CHECKING:
     from app.model.state import Settings
@@ -107,13 +108,24 @@ def flight_verdict(m: FlightMetrics) -> str:
 
 
 def _num(v: float | None, digits: int = 4) -> str:
-    return "n/a" if v is None or not math.isfinite(v) else f"{v:.{digits}g}"
+    """A metric's cell: 0 for the computation's round-off (core.flight.metrics.ROUND_OFF)."""
+    return "n/a" if v is None or not math.isfinite(v) else f"{above_round_off(v):.{digits}g}"
 
 
 def _diff(a: float | None, b: float | None) -> str:
     if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)):
         return "n/a"
-    return f"{a - b:+.3g}"
+    return f"{above_round_off(a - b):+.3g}"
+
+
+def _round_off(v: float | None) -> bool:
+    """Whether a cell shows ``v`` as 0 though it is not exactly 0 (:func:`_num`, :func:`_diff`)."""
+    return v is not None and math.isfinite(v) and v != 0.0 and above_round_off(v) == 0.0
+
+
+#: the table's note when a cell shows round-off as 0
+ROUND_OFF_NOTE = (f"*0: at most {ROUND_OFF:g} in the row's unit, the computation's round-off (a noise-free flight "
+                  "starts on its reference)*")
 
 
 #: the table's whole-run rows: label, getter of the FlightMetrics
@@ -188,25 +200,33 @@ def metrics_table(current: Snapshot, baseline: Snapshot | None = None, show_sing
     sep = "|---" * (len(cols) + 1 + (baseline is not None)) + "|"
     ms = [m for _, m in cols]
     lines = [head, sep]
+    rounded = []  # the cells shown as 0 that are round-off
 
     def row(label: str, values: list, cur, base) -> None:
         cells = [md_text(label)] + list(values)
         if baseline is not None:
             cells.append(_diff(cur, base))
+            if cur is not None and base is not None:
+                rounded.append(_round_off(cur - base))
         lines.append("| " + " | ".join(cells) + " |")
+
+    def metric_row(label: str, vals: list) -> None:
+        rounded.extend(_round_off(v) for v in vals)
+        row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
 
     row("status", [_status_cell(m) for m in ms], None, None)
     for label, get in RUN_ROWS:
-        vals = [get(m) for m in ms]
-        row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
+        metric_row(label, [get(m) for m in ms])
     if other_mission:
         assert baseline is not None  # other_mission: there is one
         lines.append("")
         lines.append(f"*the baseline flew another mission ({md_text(baseline.settings.mission.name)}): "
                      "whole-run metrics only, no segment is compared*")
-        return "\n".join(lines)
-    for label, vals in _segment_rows(ms):
-        row(label, [_num(v) for v in vals], vals[0], vals[-1] if baseline is not None else None)
+    else:
+        for label, vals in _segment_rows(ms):
+            metric_row(label, vals)
+    if any(rounded):
+        lines += ["", ROUND_OFF_NOTE]
     return "\n".join(lines)
 
 
@@ -276,10 +296,13 @@ class ComparePanel:
         self.metrics_md = gui.add_markdown("*metrics appear with the first run*")
         self.pin = gui.add_button("pin as baseline", hint="freeze this design and run to compare against")
         self.clear = gui.add_button("clear baseline", disabled=True)
-        self.show = gui.add_checkbox("show baseline", True, hint="the baseline dashed in 3-D and in every time plot")
+        # off and disabled until a result is pinned (nothing to show before), ticked by the pin
+        self.show = gui.add_checkbox("show baseline", False, disabled=True,
+                                     hint="the pinned baseline dotted in 3-D and in every time plot")
+        self._setting_show = False  # the panel itself ticks or clears the box: its callback redraws nothing
         self.pin.on_click(lambda e: edit(e, self.pin_current))
         self.clear.on_click(lambda e: edit(e, self.clear_baseline))
-        self.show.on_update(lambda e: edit(e, self._redraw))
+        self.show.on_update(lambda e: edit(e, self._show_toggled))
         with gui.add_folder("History (last 10 results)"):
             self.history_md = gui.add_markdown(self.history.table())
             # never disabled: viser's button group does not take a later enable
@@ -311,12 +334,27 @@ class ComparePanel:
             raise InputError("nothing to pin yet: the first run is still being flown")
         self.baseline = self.current.overlay()
         self.clear.disabled = False
+        self._set_show(True)
         self._redraw()
 
     def clear_baseline(self) -> None:
         self.baseline = None
         self.clear.disabled = True
+        self._set_show(False)
         self._redraw()
+
+    def _set_show(self, pinned: bool) -> None:
+        """"show baseline" ticked and enabled once a baseline is pinned, cleared and disabled without one."""
+        self._setting_show = True
+        try:
+            self.show.value = pinned
+            self.show.disabled = not pinned
+        finally:
+            self._setting_show = False
+
+    def _show_toggled(self) -> None:
+        if not self._setting_show:
+            self._redraw()
 
     def _restore(self, key: str) -> None:
         from core.errors import InputError

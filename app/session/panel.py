@@ -47,6 +47,9 @@ class PanelHost(Protocol):
     def view_roles(self) -> tuple[str, ...]:
         """The legend entries of what the 3-D view shows now."""
 
+    def show_legend(self) -> None:
+        """The 3-D view's legend redrawn from what the view shows now."""
+
     def edit(self, event: Any, fn: Callable[[], Any]) -> None:
         """Run a GUI callback's ``fn`` (ignored while the server writes the controls)."""
 

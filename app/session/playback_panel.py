@@ -20,9 +20,10 @@ CURSOR_REDRAW_S = 0.25  # while playing, the time plots' cursor is redrawn at mo
 
 
 class PlaybackPanel:
-    """``scene`` is the tab's app.view.scene.SceneView; ``on_time(t)`` redraws the time plots' cursor."""
+    """``scene`` is the tab's app.view.scene.SceneView; each of ``on_time(t)`` redraws a plot's cursor (the
+    |p_E|(t) strip's, the time plots')."""
 
-    def __init__(self, gui: Any, host: PanelHost, scene: Any, on_time: Callable[[float], None]) -> None:
+    def __init__(self, gui: Any, host: PanelHost, scene: Any, *on_time: Callable[[float], None]) -> None:
         self.host, self.scene, self._on_time = host, scene, on_time
         self._cursor_drawn = 0.0
         self.scale_note = gui.add_html(scene.note_html())  # "deviation from the reference x20", under the legend
@@ -43,8 +44,7 @@ class PlaybackPanel:
         self.show_single.on_update(lambda e: host.edit(e, lambda: host.state.update(
             single_rate=bool(self.show_single.value))))
         self.show_gps.on_update(lambda e: host.edit(e, self.show_gps_fixes))
-        self.exaggerate.on_update(lambda e: host.edit(e, lambda: scene.exaggerate(
-            bool(self.exaggerate.value), self.scale_note, host.client if self.follow.value else None)))
+        self.exaggerate.on_update(lambda e: host.edit(e, self.exaggerate_now))
 
     @property
     def t(self) -> float:
@@ -61,16 +61,24 @@ class PlaybackPanel:
         self.follow_now()
         if not self.play.value or time.monotonic() - self._cursor_drawn > CURSOR_REDRAW_S:
             self._cursor_drawn = time.monotonic()
-            self._on_time(t)
+            for draw in self._on_time:
+                draw(t)
 
     def follow_now(self) -> None:
         if self.follow.value and self.scene.run is not None:
             self.scene.follow(self.host.client)
 
+    def exaggerate_now(self) -> None:
+        """The view at the exaggeration the checkbox asks for, its note and legend saying which."""
+        self.scene.exaggerate(bool(self.exaggerate.value), self.scale_note,
+                              self.host.client if self.follow.value else None)
+        self.host.show_legend()
+
     def show_gps_fixes(self) -> None:
         h = self.scene.handles.get("gps")
         if h is not None:
             h.visible = bool(self.show_gps.value)
+        self.host.show_legend()
 
     def show_run(self, run: Any) -> None:
         """A new run on screen: the slider spans it, the scene at the slider's time."""

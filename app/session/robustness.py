@@ -22,6 +22,7 @@ from app.model.state import STRIDE
 from app.runtime.study_runner import StudyEvent, StudyOwner, StudyRunner
 from app.session.study_panel import PanelStudy, StudyPanel
 from app.view.text import md_text, noise_state
+from app.view.view_geometry import DEVIATION_GAIN
 from core import style
 from core.errors import InputError
 
@@ -106,7 +107,10 @@ class RobustnessPanel(StudyPanel):
         self._drawn: tuple = (None, False)
         self.state = "idle"  # idle, running, done, cancelled, error
         gui.add_markdown("A Monte Carlo of the design on screen: one flight per sensor-noise seed "
-                         "(the Sensors tab's noise levels), drawn in 3-D around the reference.")
+                         "(the Sensors tab's noise levels), drawn in 3-D around the reference "
+                         f"<span id='mc-scale'>with the view's scale: deviation x{DEVIATION_GAIN:g} as every flown "
+                         "path unless Playback asks for true scale (the legend says which)</span>; the numbers "
+                         "below are true metres.")
         self.seeds = gui.add_dropdown("Monte Carlo seeds", SEED_CHOICES, initial_value="32")
         self.run = gui.add_button("run Monte Carlo", hint="fly the current design once per seed, with noise")
         self.cancel = gui.add_button("cancel Monte Carlo", disabled=True)

@@ -87,7 +87,7 @@ class Session:
         gui = self.client.gui
         configure_theme(gui)
         self.status = StatusPanel(gui)
-        self.playback = PlaybackPanel(gui, self, self.scene, lambda t: self.analysis.draw_cursor(t))
+        self.playback = PlaybackPanel(gui, self, self.scene, self.status.draw_cursor, lambda t: self.analysis.draw_cursor(t))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Mission"):
             self.mission = MissionPanel(gui, self)
@@ -228,8 +228,12 @@ class Session:
     def view_roles(self) -> tuple[str, ...]:
         """The legend entries of what the 3-D view shows now."""
         handles = self.scene.handles
-        roles = ["reference", "multirate"] + [r for r in ("single", "baseline") if r in handles]
+        roles = ["reference", "multirate"] + [r for r in ("single", "baseline", "montecarlo") if r in handles]
         return tuple(roles + (["gps"] if self.playback.show_gps.value and "gps" in handles else []))
+
+    def show_legend(self) -> None:
+        """The 3-D view's legend redrawn from what the view draws now (:meth:`view_roles`, its exaggeration)."""
+        self.status.show_legend(self.view_roles(), self.scene.k)
 
     def _shown_settings(self) -> Settings:
         """The settings of the result on screen (the request's until the first result)."""
@@ -252,6 +256,7 @@ class Session:
     def _draw_flights(self, paths) -> None:
         with self.client.atomic():
             self.scene.show_flights(paths)
+            self.show_legend()
 
     # -- from the dispatcher ---------------------------------------------------------------------
     def notify_error(self, message: str) -> None:
@@ -289,7 +294,7 @@ class Session:
             self.playback.show_run(pub.run)
             snap = self.compare.published(pub, bool(self.playback.show_single.value))
             self._draw_overlays()
-            self.status.show(pub, snap)
+            self.status.show(pub, snap, self.playback.t)
             self.analysis.show(pub, snap)
             self.scene.fit_grid(self.scene.path_points())  # the paths only: never the last grid's axes
             pts = self.scene.points()  # the paths and the axes at their new place
@@ -333,6 +338,7 @@ class Session:
         self.scene.show_baseline(base_run)
         overlays = {"single": snap.single_run, "baseline": base_run}
         self.analysis.draw_runs(snap.run, overlays, snap.metrics.failure_t_s, self.playback.t)
+        self.show_legend()
 
     def tick(self, dt: float) -> None:
         """Advance the playback by ``dt`` s of wall time (the dashboard's playback thread calls it), and show a

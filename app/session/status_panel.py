@@ -1,5 +1,6 @@
 """The block above the tabs: the status line (what is on screen, how well both runs track, what runs
-now), the |p_E|(t) strip of both runs, and the 3-D view's legend.
+now), the |p_E|(t) strip of both runs with the playback cursor, and the 3-D view's legend (the roles it
+draws now).
 
 The status block stays at the top of the panel when it scrolls (PAGE_CSS) and keeps its height: the
 line that says what runs now is always there ("ready" when nothing runs), so the controls below never
@@ -15,7 +16,7 @@ import numpy as np
 
 from app.model.state import GAMMA_LABEL
 from app.session.compare import Snapshot, failure_text, level_norm
-from app.view.plot_data import NO_LEGEND, STRIP_SERIES, strip_data
+from app.view.plot_data import CURSOR_SERIES, DASHED_LEGEND, NO_LEGEND, STRIP_SERIES, strip_data, strip_scales, with_cursor
 from app.view.text import md_text, noise_state
 from core import style
 
@@ -25,14 +26,16 @@ if TYPE_CHECKING:
 #: marks the status block, for PAGE_CSS
 STATUS_MARK = "<span id='status'></span>"
 #: the status block stays at the top of the GUI panel when the panel scrolls (its wrappers must not clip);
-#: a uPlot legend row of class NO_LEGEND is hidden (an overlaid run is listed once, app.view.plot_data), and the
-#: legends' type is small enough for a plot's channels and both overlaid runs on one line
+#: a uPlot legend row of class NO_LEGEND is hidden (an overlaid run is listed once, app.view.plot_data), one of
+#: class DASHED_LEGEND has a dashed marker (the single-rate run's row), and the legends' type is small enough
+#: for a plot's channels and both overlaid runs on one line
 PAGE_CSS = ("<style>.mantine-ScrollArea-viewport div:has(#status):not(.mantine-ScrollArea-content) "
             "{ overflow: clip !important; min-width: 0; }"
             ".mantine-ScrollArea-viewport div:has(> p #status)"
             " { position: sticky; top: 0; z-index: 4; background: var(--mantine-color-body, #fff);"
             " box-shadow: 0 2px 3px rgba(0,0,0,0.08); }"
             f".u-legend .{NO_LEGEND} {{ display: none; }}"
+            f".u-legend .{DASHED_LEGEND} .u-marker {{ border-style: dashed !important; }}"
             ".uplot .u-legend .u-series > * { padding: 0 1px; } .uplot .u-legend .u-series { margin-right: 0.3em; }"
             "</style>")
 STRIP_HEIGHT = 130  # the |p_E|(t) strip under the status line [px]
@@ -86,20 +89,37 @@ def status_text(pub: Published, snap: Snapshot | None) -> str:
     )
 
 
-def legend_html() -> str:
+#: the legend's rows, in this order, of the roles the 3-D view draws (app.session.session.Session.view_roles)
+LEGEND_ROLES = ("reference", "multirate", "single", "baseline", "montecarlo", "gps")
+#: the legend of the first view, before the first result: the runs it will show (no baseline is pinned yet)
+FIRST_ROLES = ("reference", "multirate", "single", "gps")
+
+
+def legend_label(role: str, k: float = 1.0) -> str:
+    """The legend's text of ``role`` (core.style.LABELS); the Monte Carlo flights' says the exaggeration ``k``
+    they are drawn at (app.view.scene: their scatter is not metres of the view)."""
+    label = style.LABELS[role]
+    return f"{label} (deviation x{float(k):g})" if role == "montecarlo" and float(k) != 1.0 else label
+
+
+def legend_html(roles: tuple[str, ...] = FIRST_ROLES, k: float = 1.0) -> str:
     """The 3-D view's legend, fixed at the bottom left of the window over the scene (above viser's axes
     gizmo; notifications come at the top left and must not hide it), in core.style's colours: line
-    swatches for the paths (each run's dash), a dot for the GPS fixes."""
+    swatches for the paths (each run's dash), a dot for the GPS fixes. One row per role of ``roles`` that
+    the view draws now (no baseline row while none is pinned and shown), in LEGEND_ROLES' order; ``k``: the
+    view's exaggeration of the deviation (:func:`legend_label`)."""
     rows = []
-    for role in ("reference", "multirate", "single", "baseline", "gps"):
+    for role in (r for r in LEGEND_ROLES if r in roles):
         c = style.hex_color(role)
         if role == "gps":
             swatch = (f"<span style='display:inline-block;width:8px;height:8px;border-radius:4px;background:{c};"
                       "margin:0 9px'></span>")
         else:
             line = {"single": "dashed", "baseline": "dotted"}.get(role, "solid")
-            swatch = f"<span style='display:inline-block;width:26px;border-top:3px {line} {c};vertical-align:middle'></span>"
-        rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {style.LABELS[role]}</div>")
+            width = 2 if role == "montecarlo" else 3  # the flights are drawn thin
+            swatch = (f"<span style='display:inline-block;width:26px;border-top:{width}px {line} {c};"
+                      "vertical-align:middle'></span>")
+        rows.append(f"<div data-role='{role}' style='white-space:nowrap'>{swatch} {legend_label(role, k)}</div>")
     return (PAGE_CSS + "<div id='legend3d' style='position:fixed;left:12px;bottom:122px;z-index:5;padding:6px 10px;"
             "background:rgba(255,255,255,0.88);border-radius:6px;font-size:12px;line-height:18px;color:#222'>"
             + "".join(rows) + "</div>")
@@ -112,10 +132,18 @@ class StatusPanel:
         self._main, self._busy, self._warm, self._shown = STARTING, "", "", False
         self.status = gui.add_markdown(self._text())
         # the first view's strip: |p_E|(t) of both runs, right under the status line (no scrolling)
-        self.strip = gui.add_uplot((np.array([0.0, 1.0]), np.zeros(2), np.zeros(2)), STRIP_SERIES,
-                                   title="|p_E|(t) [m]", scales={"x": {"time": False, "auto": True}},
-                                   legend={"live": False}, height=STRIP_HEIGHT)
+        # and the playback cursor (app.view.plot_data.with_cursor), as on the Analysis tab's time plots
+        self._strip: tuple[np.ndarray, ...] = ()  # the strip's thinned data of the run shown, without the cursor
+        self.strip = gui.add_uplot((np.array([0.0, 1.0]), np.zeros(2), np.zeros(2), np.full(2, -1.0)),
+                                   STRIP_SERIES + (CURSOR_SERIES,), title="|p_E|(t) [m]",
+                                   scales=strip_scales(1.0), legend={"live": False}, height=STRIP_HEIGHT)
         self.legend = gui.add_html(legend_html())
+
+    def show_legend(self, roles: tuple[str, ...], k: float) -> None:
+        """The legend of what the 3-D view draws now (:func:`legend_html`), sent only when it changes."""
+        html = legend_html(roles, k)
+        if html != self.legend.content:
+            self.legend.content = html
 
     def _text(self) -> str:
         if self._warm:  # a worker compiles (a first run): every request waits for it
@@ -147,15 +175,23 @@ class StatusPanel:
             return
         self._main = starting_text(mission.name)
         self.status.content = self._text()
-        self.strip.scales = {"x": {"time": False, "range": [0.0, max(float(mission.duration), 0.02)]}}
+        self.strip.scales = strip_scales(float(mission.duration))
 
-    def show(self, pub: Published, snap: Snapshot | None) -> None:
-        """Result ``pub``: the status line and the strip (inside the caller's client.atomic())."""
+    def show(self, pub: Published, snap: Snapshot | None, t_now: float = 0.0) -> None:
+        """Result ``pub``: the status line and the strip, its cursor at the playback time ``t_now`` (inside the
+        caller's client.atomic())."""
         self._main, self._shown = status_text(pub, snap), True
         self.status.content = self._text()
         data = strip_data(pub.run, pub.single_run)
         t_end = float(data[0][-1]) if len(data[0]) else 0.0
         # the run's span as a fixed x range: an automatic one is kept from the data the page's plot was built
         # with when its series and data arrive together (seen on new tabs: the strip stuck at 0..1 s for a while)
-        self.strip.scales = {"x": {"time": False, "range": [0.0, max(t_end, 0.02)]}}
-        self.strip.series, self.strip.data = STRIP_SERIES[:len(data)], data
+        self.strip.scales = strip_scales(t_end)
+        self.strip.series = STRIP_SERIES[:len(data)] + (CURSOR_SERIES,)
+        self._strip = data
+        self.draw_cursor(t_now)
+
+    def draw_cursor(self, t_now: float) -> None:
+        """The strip's playback cursor at ``t_now`` [s] (a vertical line; the playback moves it)."""
+        if self._strip:
+            self.strip.data = with_cursor(self._strip, (False,) * (len(self._strip) - 1), t_now)

@@ -3,7 +3,8 @@ the playback cursor and the Table 1 mark (pure functions of the runs; the panels
 
 Every series is thinned to some PLOT_POINTS samples (the page draws some 400 px): a long flight at the
 0.01 s tick is 180,000 samples a series. Colours and dashes are core.style's: the run on screen in the
-channel colours, solid; the single-rate run and the baseline in their role's colour and dash.
+channel colours, solid; the single-rate run in the same channel colours, dashed (each channel's twin
+beside it); the baseline in its role's colour, dotted.
 """
 
 from __future__ import annotations
@@ -89,10 +90,16 @@ def strip_data(run: Any, single_run: Any | None) -> tuple[np.ndarray, ...]:
     return thinned_series((t, multi, on_axis(t, np.asarray(single_run.t, dtype=float), ys)), (False, False))
 
 
-#: the strip's series: time, the multi-rate and the single-rate |p_E|
+#: the strip's series: time, the multi-rate and the single-rate |p_E| (and the playback cursor, CURSOR_SERIES)
 STRIP_SERIES = ({"label": "t [s]"}, {"label": "multi-rate", "stroke": style.hex_color("multirate"), "width": 1.5},
                 {"label": "single-rate", "stroke": style.hex_color("single"), "width": 1.5,
                  "dash": style.uplot_dash("single")})
+
+
+def strip_scales(t_end: float) -> dict:
+    """The strip's uPlot scales: x fixed at the run's span [0, ``t_end``] (at least 0.02 s) and the cursor's
+    own fixed scale (FAILURE_SCALE)."""
+    return {"x": {"time": False, "range": [0.0, max(float(t_end), 0.02)]}, FAILURE_SCALE: PLOT_SCALES[FAILURE_SCALE]}
 
 
 def failure_spike(x: np.ndarray, failure_t: float) -> np.ndarray:
@@ -104,13 +111,30 @@ def failure_spike(x: np.ndarray, failure_t: float) -> np.ndarray:
     return mark
 
 
-def _overlay_series(role: str, k: int) -> dict:
-    """The uPlot series of channel ``k`` of an overlaid run: its role's colour and dash; the legend lists
-    the first channel only (the run's name), the others' rows hidden (NO_LEGEND)."""
+def _overlay_series(role: str, k: int, channel: str = "") -> dict:
+    """The uPlot series of channel ``k`` (labelled ``channel``) of an overlaid run, in its role's dash: the
+    single-rate run in the channel's own colour (each channel's twin beside it), its legend row hidden
+    (NO_LEGEND: :func:`legend_series` names the run once); the baseline in its role's colour, the legend
+    listing its first channel only (the run's name), the others' rows hidden."""
     label, width = OVERLAYS[role]
+    if role == "single":
+        return {"label": f"{channel or k + 1} {label}", "stroke": style.CHANNEL_HEX[k % len(style.CHANNEL_HEX)],
+                "width": width, "dash": style.uplot_dash(role), "class": NO_LEGEND}
     ser = {"label": label if k == 0 else f"{label} {k + 1}", "stroke": style.hex_color(role), "width": width,
            "dash": style.uplot_dash(role)}
     return ser if k == 0 else dict(ser, **{"class": NO_LEGEND})
+
+
+#: the class of a legend row whose marker is drawn dashed (app.session.status_panel.PAGE_CSS)
+DASHED_LEGEND = "mrtrack-dashed"
+
+
+def legend_series(role: str) -> dict:
+    """A series drawn nowhere (on FAILURE_SCALE, below its range: give it -1 everywhere) that names the
+    overlaid run ``role`` once in the legend, its marker in the marker colour and dashed: the run's
+    channels are drawn in the channels' colours."""
+    return {"label": OVERLAYS[role][0], "stroke": style.hex_color("marker"), "width": OVERLAYS[role][1],
+            "scale": FAILURE_SCALE, "class": DASHED_LEGEND}
 
 
 def time_plots(run: Any, overlays: dict[str, Any], failure_t: float | None) -> list[tuple[str, tuple, tuple]]:
@@ -126,9 +150,12 @@ def time_plots(run: Any, overlays: dict[str, Any], failure_t: float | None) -> l
         ser = [{"label": "t [s]"}] + [{"label": lab, "stroke": style.CHANNEL_HEX[i % len(style.CHANNEL_HEX)],
                                        "width": 1.5} for i, (lab, _) in enumerate(series)]
         for role, groups in others.items():
-            for k, (_, y) in enumerate(groups[g][2]):
+            for k, (lab, y) in enumerate(groups[g][2]):
                 data.append(on_axis(x, groups[g][1], y))
-                ser.append(_overlay_series(role, k))
+                ser.append(_overlay_series(role, k, lab))
+            if role == "single":  # its one legend row
+                data.append(np.full(len(x), -1.0))
+                ser.append(legend_series(role))
         if failure_t is not None and len(x):
             data.append(failure_spike(x, failure_t))
             ser.append({"label": "flight failure", "stroke": style.hex_color("failure"), "width": 2,

@@ -565,6 +565,38 @@ def test_the_metrics_table_shows_core_metrics_and_the_differences(flown):
     assert "current - baseline" in with_base and "| +0 |" in with_base
 
 
+def test_round_off_reads_as_0_in_the_metrics_table(flown):
+    """A noise-free flight starts on its reference: its first segment's |p_E| is round-off (some 1e-14 m),
+    shown as 0 with a note, never as 2.251e-14; so is a difference within the round-off."""
+    import dataclasses
+
+    from app.model.state import Published
+    from app.session.compare import ROUND_OFF_NOTE, Snapshot, metrics_table
+    from app.view.text import md_text
+    from core.flight.metrics import ROUND_OFF, SETTLE_BAND_M
+
+    s, fam, run = flown
+    snap = Snapshot.of(Published(3, s, fam, run, None))
+    first, later = snap.metrics.segments[0], snap.metrics.segments[1:]
+    assert 0 < first.rms_p_E_m <= ROUND_OFF and 0 < first.peak_p_E_m <= ROUND_OFF  # the round-off, not 0
+    # the bound lies far below what a flight's errors are (a settled segment's mean error, the settle band)
+    assert min(g.steady_p_e_m for g in later) > 1e3 * ROUND_OFF and SETTLE_BAND_M > 1e6 * ROUND_OFF
+    table = metrics_table(snap)
+    cells = {line.split(" | ")[0].strip("| "): line.split(" | ")[1].strip(" |") for line in table.splitlines()
+             if line.startswith("| seg")}
+    assert cells[md_text("seg 1 RMS |p_E| [m]")] == cells[md_text("seg 1 peak |p_E| [m]")] == "0"
+    assert "e-1" not in table and ROUND_OFF_NOTE in table
+    # a baseline whose first segment differs by round-off: the difference reads +0
+    m = snap.metrics
+    seg1 = dataclasses.replace(first, rms_p_E_m=3 * first.rms_p_E_m)
+    other = dataclasses.replace(snap, metrics=dataclasses.replace(m, segments=(seg1,) + m.segments[1:]))
+    with_base = metrics_table(snap, other)
+    assert f"| {md_text('seg 1 RMS |p_E| [m]')} | 0 | 0 | +0 |" in with_base and "e-1" not in with_base
+    # a table without round-off has no note
+    clean = dataclasses.replace(m, segments=m.segments[1:])
+    assert ROUND_OFF_NOTE not in metrics_table(dataclasses.replace(snap, metrics=clean))
+
+
 def test_the_history_keeps_the_last_ten_distinct_results(flown):
     from app.model.state import Published
     from app.session.compare import History, Snapshot
@@ -639,7 +671,7 @@ def test_a_stopped_study_process_is_replaced_and_the_waiting_studies_go_on(share
     print(f"stopped study process replaced after {replaced_s:.1f} s")
 
 
-def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data():
+def test_the_current_gps_period_is_a_vertical_line_and_the_axis_spans_the_periods_studied():
     from app.session.gps_study import with_mark, x_range
 
     t = np.array([0.02, 0.1, 0.4, 1.0, 2.0])
@@ -653,8 +685,10 @@ def test_the_current_gps_period_is_a_vertical_line_and_the_axis_ends_at_the_data
     x, m, _, mark = with_mark(t, (multi, single), 0.2)
     assert x[2] == x[3] == 0.2 and np.isclose(m[2], 0.12 + (0.17 - 0.12) * np.log(2) / np.log(4))
     assert np.isnan(with_mark(t, (multi, single), 3.0)[-1]).all()  # outside the study: no mark
-    lo, hi = x_range(t)
-    assert lo == pytest.approx(0.02 / 1.1) and hi == pytest.approx(2.2)
+    assert x_range(t) == [0.02, 2.0]  # the axis spans the periods studied, no more
+    assert x_range(x) == [0.02, 2.0]  # with the mark's samples too
+    lo, hi = x_range(np.array([0.4]))
+    assert lo < 0.4 < hi
 
 
 def test_comparisons_name_the_baseline_and_never_match_segments_across_missions(flown):

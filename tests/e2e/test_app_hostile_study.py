@@ -74,7 +74,7 @@ def test_new_controls_refuse_values_they_do_not_offer(dash, clients, capfd):
            ("pin as baseline", "yes", "a button click is true"),
            ("clear baseline", True, "is disabled"),  # nothing pinned yet
            ("cancel study", True, "is disabled"),  # nothing running
-           ("show baseline", 1, "is not true or false"),
+           ("show baseline", 1, "is disabled"),  # nothing pinned yet
            ("input rate", "1," * 600, "characters exceed the limit of 1000"),
            ("load session TOML", {"name": "s.toml", "content": b"x"}, "takes files through an upload only"),
            ("Monte Carlo seeds", "100000", "is not one of the offered options (8, 16, 32, 64)"),

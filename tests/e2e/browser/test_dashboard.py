@@ -66,7 +66,8 @@ def test_the_first_view_states_what_the_slower_gps_costs(dash, page):
     title.wait_for(timeout=10_000)
     box = page.locator(".uplot", has=title).first.bounding_box()
     assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= VIEWPORT["height"], box
-    t, multi, single = dash.status.strip.data
+    t, multi, single, cursor = dash.status.strip.data
+    t, multi, single = (v[cursor < 0] for v in (t, multi, single))  # without the playback cursor's two samples
     k = np.searchsorted(pub.run.t, t)
     np.testing.assert_allclose(multi, np.linalg.norm(pub.run.p_E[k], axis=1), rtol=1e-12)
     np.testing.assert_allclose(single, np.linalg.norm(pub.single_run.p_E[k], axis=1), rtol=1e-12)

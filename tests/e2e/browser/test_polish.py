@@ -293,14 +293,15 @@ def test_legend_axes_and_gps_dots(dash, page):
     legend = page.locator("#legend3d")
     assert legend.is_visible()
     rows = legend.locator("[data-role]")
-    shown = ("reference", "multirate", "single", "baseline", "gps")  # "failure" is the status's and the plots'
+    # what the view draws ("failure" is the status's and the plots'; no baseline is pinned: test_first_use_view.py)
+    shown = ("reference", "multirate", "single", "gps")
     assert [t.strip() for t in rows.all_inner_texts()] == [style.LABELS[r] for r in shown]
     for role in shown:
         sw = legend.locator(f"[data-role={role}] span")
         prop = "background-color" if role == "gps" else "border-top-color"
         assert sw.evaluate(f"e => getComputedStyle(e).getPropertyValue('{prop}')") == css_rgb(style.RGB[role])
-    # each run's own dash (core.style.DASH): the single-rate run dashed, the baseline dotted
-    for role, line in (("multirate", "solid"), ("single", "dashed"), ("baseline", "dotted")):
+    # each run's own dash (core.style.DASH): the single-rate run dashed
+    for role, line in (("multirate", "solid"), ("single", "dashed")):
         assert legend.locator(f"[data-role={role}] span").evaluate("e => getComputedStyle(e).borderTopStyle") == line
     box = legend.bounding_box()
     assert box["x"] + box["width"] < VIEWPORT["width"] - 420 and box["y"] + box["height"] <= VIEWPORT["height"]

@@ -73,16 +73,20 @@ def test_pin_then_change_shows_the_baseline_overlay_and_differences(dash, page):
     assert dash.compare.baseline is pinned and dash.scene.handles["baseline"].visible
     assert np.abs(dash.scene.view["baseline"] - dash.scene.view["flown"]).max() > 1e-3
     # every time plot holds the baseline's series, in the baseline's colour and dash, listed once in the
-    # legend; the single-rate run's in its own (core.style)
+    # legend; the single-rate run's in its own dash, each channel's twin in the channel's colour (core.style),
+    # the run listed once
     from app.view.plot_data import NO_LEGEND
     from core import style
 
     for plot in dash.analysis.plots.values():
-        for role, label in (("baseline", "baseline"), ("single", "single-rate")):
-            ser = [s for s in plot.series if s.get("stroke") == style.hex_color(role)]
-            assert len(ser) >= 3 and all(s["dash"] == list(style.DASH[role]) for s in ser), (role, plot.series)
-            assert ser[0]["label"] == label and "class" not in ser[0]  # listed once in the legend
-            assert all(s.get("class") == NO_LEGEND for s in ser[1:])
+        ser = [s for s in plot.series if s.get("stroke") == style.hex_color("baseline")]
+        assert len(ser) >= 3 and all(s["dash"] == list(style.DASH["baseline"]) for s in ser), plot.series
+        assert ser[0]["label"] == "baseline" and "class" not in ser[0]  # listed once in the legend
+        assert all(s.get("class") == NO_LEGEND for s in ser[1:])
+        twins = [s for s in plot.series if s["label"].endswith(" single-rate")]
+        assert len(twins) >= 3 and all(s["dash"] == list(style.DASH["single"]) and s.get("class") == NO_LEGEND
+                                       and s["stroke"] in style.CHANNEL_HEX for s in twins), plot.series
+        assert [s["label"] for s in plot.series].count("single-rate") == 1
     assert style.DASH["baseline"] != style.DASH["single"]
     tab(page, "Analysis")
     plot = page.locator(".uplot", has_text="p_E [m]").first

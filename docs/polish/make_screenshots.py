@@ -7,6 +7,12 @@ first result and paper-helix after switching to it (the "before" pictures were t
 before the dashboard polish; the helix was then off screen), and with --readme the README's picture: paper-ramp
 with sensor noise, the single-rate run shown beside the multi-rate one, and the Compare tab's metrics
 of both (what the slow GPS costs).
+
+Every picture is taken once the page shows what it is a picture of, read from the page (no sleep): the
+|p_E|(t) strip over the run's span and the scene drawn with the run's paths through the server's camera
+(tests/e2e/browser/capture.py). Beside each PNG, ``<stem>.capture.json`` records what the page showed when
+it was taken (the strip's x range and labels, the run's span, the picture's sha256);
+tests/project/test_pictures.py checks the records against the pictures and the missions.
 """
 
 from __future__ import annotations
@@ -19,19 +25,25 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 
-def close_notes(page) -> None:
-    for note in page.locator(".mantine-Notification-root button").all():
-        try:
-            note.click(timeout=1000)
-        except Exception:
-            pass
-    time.sleep(1)
+def close_notes(page, timeout: float = 10.0) -> None:
+    """Every notification closed (software WebGL's warning would cover the legend): their close buttons
+    clicked until the page shows none (at most ``timeout`` s)."""
+    deadline = time.monotonic() + timeout
+    notes = page.locator(".mantine-Notification-root")
+    while notes.count() and time.monotonic() < deadline:
+        for button in notes.locator("button").all():
+            try:
+                button.click(timeout=1000)
+            except Exception:  # closed meanwhile
+                pass
+        page.wait_for_timeout(100)  # the page's next state, polled
 
 
 def main() -> None:
     from playwright.sync_api import sync_playwright
 
-    from tests.e2e.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, open_folder, tab
+    from tests.e2e.browser.capture import capture
+    from tests.e2e.browser.pages import CHROMIUM, FLAGS, VIEWPORT, choose, label_of, open_folder, tab
     from tests.support.servers import running_dashboard
 
     out, tag = Path(sys.argv[1]), sys.argv[2]
@@ -46,15 +58,14 @@ def main() -> None:
             page.goto(f"http://127.0.0.1:{host.port}/")
             page.locator("#h2norm").wait_for(timeout=30_000)
             dash = host.wait_session()  # each tab is its own session
-            time.sleep(3)
-            close_notes(page)  # software WebGL's warning would cover the legend
-            page.screenshot(path=str(out / f"{tag}-paper-ramp.png"))
+            dash.wait_published(timeout=120)
+            close_notes(page)
+            capture(page, dash, out / f"{tag}-paper-ramp.png")
             rid = dash.state.request_id
             choose(page, "built-in mission", "paper-helix")
             dash.wait_published(rid + 1, timeout=120)
-            time.sleep(4)
             close_notes(page)
-            page.screenshot(path=str(out / f"{tag}-paper-helix.png"))
+            capture(page, dash, out / f"{tag}-paper-helix.png")
             page.context.close()
             if readme is not None:
                 before = [s.client.client_id for s in host.live_sessions()]
@@ -65,18 +76,19 @@ def main() -> None:
                 dash.wait_published(timeout=120)
                 tab(big, "Sensors")
                 rid = dash.state.request_id
-                big.locator("label", has_text="sensor noise").first.click()
+                label_of(big, "sensor noise").click()
                 dash.wait_published(rid + 1, timeout=180)
-                rid = dash.state.request_id
                 open_folder(big, "Playback")  # (it starts closed)
-                big.locator("label", has_text="single-rate run").first.click()
-                dash.wait_published(rid + 1, timeout=180)
+                if not dash.playback.show_single.value:  # the single-rate run beside the multi-rate one
+                    rid = dash.state.request_id
+                    label_of(big, "single-rate run").click()
+                    dash.wait_published(rid + 1, timeout=180)
+                assert dash.state.published.single_run is not None and dash.state.published.settings.noise
                 tab(big, "Compare")
-                time.sleep(2)
+                big.locator("th", has_text="single-rate").first.wait_for(timeout=10_000)  # the metrics of both
                 big.get_by_role("button", name="fit view").click()
-                time.sleep(4)
                 close_notes(big)
-                big.screenshot(path=str(readme))
+                capture(big, dash, readme)
             b.close()
     finally:
         try:

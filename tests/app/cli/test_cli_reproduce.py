@@ -9,6 +9,7 @@ import scipy.linalg as sla
 from app.cli import main
 from core.flight.mission import load_mission
 from core.rotorcraft.design import design_for, frozen_closed_loops
+from core.rotorcraft.presets import load_weights
 
 
 def test_table1_json(tmp_path, capsys):
@@ -65,7 +66,7 @@ def test_check_certify_finds_the_lifted_certificate_and_it_checks_out(tmp_path, 
     assert cert["rho"] - cert["excluded_below"] <= 1e-4  # the bisection's bracket, proven on both sides
     # independent check of the claim, with scipy's generalized eigenvalues on freshly built loops:
     # Phi' P Phi <= rate^2 P for every frozen loop's monodromy, rate = rho^h
-    design = design_for(load_mission("paper-ramp"), "multi")
+    design = design_for(load_mission("paper-ramp"), "multi", weights=load_weights("default"))  # as --weights default
     P = np.asarray(cert["P"])[0]
     loops = frozen_closed_loops(design, np.radians(cert["alphas_deg"]))
     worst = 0.0

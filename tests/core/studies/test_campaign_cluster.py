@@ -14,6 +14,7 @@ from core.flight.metrics import flight_metrics
 from core.flight.mission import load_mission
 from core.flight.simulate import simulate
 from core.rotorcraft.design import design_for
+from core.rotorcraft.presets import load_weights
 from core.studies.campaign.execute import case_settings, local_cluster, run_campaign
 from core.studies.campaign.spec import spec_from_toml
 from core.studies.campaign.store import read_results, schema_for
@@ -69,7 +70,7 @@ def test_a_20_case_campaign_writes_one_row_per_case_with_the_columns(client, tmp
     # one row against a flight flown here, its metrics computed independently of core.flight.metrics
     case = next(c for c in spec.cases() if c.seed == 3 and c.wind_mps == 2.0 and c.model_error)
     m = load_mission("paper-ramp")
-    fam = design_for(m, "multi")
+    fam = design_for(m, "multi", weights=load_weights(case.weights))  # the case's weights (the spec's default: default)
     run = simulate(fam, m, case_settings(case, m, fam))
     pe = np.sqrt((run.p_E ** 2).sum(axis=1))
     r = rows[case.case_id]

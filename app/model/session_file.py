@@ -3,6 +3,8 @@
 Schema (``format = "mrtrack-session-1"``)::
 
     format = "mrtrack-session-1"
+    # vehicle = "hummingbird"      # another vehicle than the X-Cell 60 (core.fleet.registry); its file
+    #                              # gives the suite and no [design.weights] (it designs with its own)
     single_rate = false
     [mission]                      # the mission file schema (core.flight.mission), as a sub-table
     name = "paper-ramp"
@@ -50,9 +52,19 @@ from pathlib import Path
 from typing import Any
 
 from app.model.noise_levels import check_levels, per_channel, shown_unit
-from app.model.state import LIMITS, NOISE_FIELDS, Settings, check_mission, check_range, config_following, segment_fields
+from app.model.state import (
+    DEFAULT_VEHICLE,
+    LIMITS,
+    NOISE_FIELDS,
+    Settings,
+    check_mission,
+    check_range,
+    config_following,
+    segment_fields,
+)
 from app.model.suite_edit import BASE_TICKS, channel_period, gps_row, with_channel_period, with_loaded_suite
 from core.errors import InputError, fmt
+from core.fleet.registry import VEHICLES, vehicle_of
 from core.flight.mission import MAX_FILE_BYTES, MAX_SEGMENTS, check_ticks, mission_from_toml
 from core.limits import period_ticks
 from core.multirate.suite import SensorSuite
@@ -66,7 +78,7 @@ MAX_POSITION_TICKS = LIMITS["position_ticks"][1]  # the position-period slider's
 NOISE_KEYS = ("noise_v_m_s", "noise_omega_deg_s", "noise_p_m", "noise_lambda_deg")  # in NOISE_FIELDS' order
 #: the field tables of a session file (core.toml_input.check_table): the top level, [sensors], [design]
 TOP_FIELDS = {"format": Field(), "single_rate": Field("bool"), "mission": Field(), "sensors": Field("table"),
-              "design": Field("table")}
+              "design": Field("table"), "vehicle": Field("string")}
 #: the Sensors tab's period rows besides the GPS (app.model.suite_edit.rows): (kind, name, key)
 PERIOD_ROWS = tuple((kind, name, f"{name}_period_s" if kind == "sensor" else f"{name}_update_period_s")
                     for kind, name in (("sensor", "velocity"), ("sensor", "gyro"), ("sensor", "attitude"),
@@ -129,20 +141,23 @@ def _said_by_rows(d: Any) -> bool:
 def session_toml(s: Settings) -> str:
     """The session file of ``s`` (module docstring); :func:`session_from_toml` reads it back to ``s``."""
     d = s.design
-    out = ["# mrtrack dashboard session: load it on the Compare tab", f"format = {_toml_value(FORMAT)}",
-           f"single_rate = {_toml_value(s.single_rate)}", "", mission_toml(s.mission, "mission."), "[sensors]",
+    helicopter = s.vehicle == DEFAULT_VEHICLE
+    out = ["# mrtrack dashboard session: load it on the Compare tab", f"format = {_toml_value(FORMAT)}"]
+    out += [] if helicopter else [f"vehicle = {_toml_value(s.vehicle)}"]  # a helicopter's file as before vehicles
+    out += [f"single_rate = {_toml_value(s.single_rate)}", "", mission_toml(s.mission, "mission."), "[sensors]",
            f"base_period_s = {_toml_value(d.base_period)}", f"position_period_s = {_toml_value(d.position_period)}",
            f"noise = {_toml_value(s.noise)}", f"seed = {int(s.seed)}"]
     if len(s.noise_std) == len(NOISE_KEYS):
         out += [f"{k} = {_toml_value(level / to_si)}" for k, (_, to_si), level in zip(NOISE_KEYS, NOISE_FIELDS, s.noise_std)]
     else:
         out.append(f"noise_channels = {_toml_value([v / shown_unit(c)[1] for c, v in zip(MEASURED, per_channel(s.noise_std))])}")
-    if _said_by_rows(d):
+    if helicopter and _said_by_rows(d):
         out += [f"{key} = {_toml_value(channel_period(d, kind, name))}" for kind, name, key in PERIOD_ROWS]
     else:
         out.append(f"suite = {_toml_value(suite_toml(d.sensor_suite))}")
-    out += ["", "[design]", f"alpha_grid_deg = {_toml_value(list(d.alpha_grid_deg))}", "", "[design.weights]",
-            weights_to_toml(d.weights)]
+    out += ["", "[design]", f"alpha_grid_deg = {_toml_value(list(d.alpha_grid_deg))}"]
+    if helicopter:  # another vehicle designs with its own weights (the Design tab's controls are the helicopter's)
+        out += ["", "[design.weights]", weights_to_toml(d.weights)]
     return "\n".join(out)
 
 
@@ -192,6 +207,11 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
         raise InputError(f"{what}: format = {fmt(data.get('format'))} is not {FORMAT!r} "
                          "(is it a mission or a weights file?)")
     check_table(data, TOP_FIELDS, what)
+    name = data.get("vehicle", DEFAULT_VEHICLE)
+    if name not in VEHICLES:
+        raise InputError(f"{what}: vehicle = {fmt(name)} is not one of {', '.join(VEHICLES)}")
+    if name != base.vehicle:  # what the file leaves out: that vehicle's first view
+        base = dataclasses.replace(Settings.initial(vehicle=name), noise=base.noise, seed=base.seed)
     single = data.get("single_rate", base.single_rate)
     mission = base.mission
     if "mission" in data:
@@ -232,6 +252,10 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
         check_ticks(mission, tick)
     except InputError as exc:
         raise InputError(f"session file {source}: {exc}") from None
+    if name != DEFAULT_VEHICLE:
+        config = _other_vehicle(source, mission, d, sensors, design, tick, round(k * tick, 12), grid)
+        return dataclasses.replace(base, mission=mission, design=config, noise=noise, seed=int(seed),
+                                   noise_std=levels, single_rate=single)
     config = config_following(mission, d, base_period=tick, position_period=round(k * tick, 12), weights=weights,
                                alpha_grid_deg=tuple(sorted({float(a) for a in grid})), suite=None)
     if "suite" in sensors:  # a loaded suite, as the Sensors tab loads it; its GPS at position_period_s
@@ -257,6 +281,34 @@ def session_from_toml(text: str | bytes, base: Settings, source: str = "<session
             raise InputError(f"session file {source}: {exc}") from None
     return dataclasses.replace(base, mission=mission, design=config, noise=noise, seed=int(seed), noise_std=levels,
                                single_rate=single)
+
+
+def _other_vehicle(source: str, mission: Any, d: Any, sensors: dict, design: dict, tick: float, period: float,
+                   grid: list) -> Any:
+    """The design of a session file for a vehicle other than the helicopter: ``d`` (that vehicle's design)
+    following ``mission``, with the file's alpha grid, its suite (as the Sensors tab loads one) and its GPS
+    period. Its weights are the vehicle's own: a [design.weights] table, or a helicopter's period row, is
+    refused by name."""
+    what = f"session file {source}"
+    if "weights" in design:
+        raise InputError(f"{what}: [design.weights]: the {vehicle_of(d).title} designs with its own weights")
+    given = [key for _kind, _name, key in PERIOD_ROWS if key in sensors]
+    if given:
+        raise InputError(f"{what}: [sensors] {given[0]} is a row of the X-Cell 60's; give the suite instead")
+    if tick != d.base_period:
+        raise InputError(f"{what}: [sensors] base_period_s = {tick:g} s: the {vehicle_of(d).title} flies at a "
+                         f"{d.base_period:g} s base tick")
+    config = dataclasses.replace(config_following(mission, d), alpha_grid_deg=tuple(sorted({float(a) for a in grid})))
+    if "suite" in sensors:
+        text = sensors["suite"]
+        if not isinstance(text, str):
+            raise InputError(f"{what}: [sensors] suite = {fmt(text)} must be a suite file as a string")
+        config = with_loaded_suite(config, SensorSuite.from_toml(text, source=f"{source} [sensors] suite"),
+                                   f"{source} [sensors] suite")
+    try:
+        return with_channel_period(config, *gps_row(config), period)
+    except InputError as exc:
+        raise InputError(f"{what}: [sensors] position_period_s: {exc}") from None
 
 
 def _noise_levels(sensors: dict, now: tuple[float, ...], what: str) -> tuple[float, ...]:

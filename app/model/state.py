@@ -22,7 +22,7 @@ from app.model.limits import NOISE_FIELDS as NOISE_FIELDS
 from core.angles import GAMMA_LABEL as _GAMMA_LABEL
 from core.angles import degrees_exact
 from core.errors import InputError
-from core.flight.mission import MAX_NAME_CHARS, MAX_TICKS, Mission, Segment, builtin_mission, check_ticks
+from core.flight.mission import MAX_NAME_CHARS, MAX_TICKS, Mission, Segment, check_ticks
 from core.rotorcraft.design import NOISE_STD
 
 if TYPE_CHECKING:
@@ -30,6 +30,8 @@ if TYPE_CHECKING:
     from core.rotorcraft.family import DesignConfig
 
 DEFAULT_MISSION = "paper-ramp"
+#: the vehicle a session starts with (core.fleet.registry)
+DEFAULT_VEHICLE = "xcell60"
 
 #: ticks between the drawn points of the Monte Carlo's flights (0.2 s at the 0.02 s tick)
 STRIDE = 10
@@ -175,13 +177,29 @@ class Settings:
     single_rate: bool = False
 
     @classmethod
-    def initial(cls, mission_name: str = DEFAULT_MISSION) -> Settings:
-        from core.rotorcraft.presets import weights_for
+    def initial(cls, mission_name: str | None = None, vehicle: str = DEFAULT_VEHICLE) -> Settings:
+        """The first view of ``vehicle`` (core.fleet.registry): ``mission_name`` (default: the vehicle's start
+        mission) designed as the library and the command line design it (the mission's weight preset,
+        core.rotorcraft.presets.preset_for, or the vehicle's defaults; its default suite and noise), with
+        the single-rate twin flown from the start: the first view shows what the slower GPS costs."""
+        from app.model.noise_levels import canonical as canonical_noise
+        from core.fleet.registry import vehicle as vehicle_named
 
-        m = builtin_mission(mission_name)
-        # the mission's preset, as the library and the command line design it (core.rotorcraft.presets.preset_for);
-        # the single-rate twin flown from the start: the first view shows what the slower GPS costs
-        return cls(m, config_following(m, weights=weights_for(m)), single_rate=True)
+        v = vehicle_named(vehicle)
+        name = v.start_mission if mission_name is None else mission_name
+        if name not in v.missions:
+            raise InputError(f"mission {name!r} is not one of the {v.title}'s ({', '.join(v.missions)})")
+        m = v.mission(name)
+        if v.name == DEFAULT_VEHICLE:
+            from core.rotorcraft.presets import weights_for
+
+            return cls(m, config_following(m, weights=weights_for(m)), single_rate=True)
+        return cls(m, v.config_for(m), noise_std=canonical_noise(v.default_noise_std), single_rate=True)
+
+    @property
+    def vehicle(self) -> str:
+        """The name of the vehicle this request designs for and flies (core.fleet.registry)."""
+        return getattr(self.design, "vehicle", DEFAULT_VEHICLE)
 
     @property
     def sim(self) -> SimSettings:

@@ -25,9 +25,10 @@ from typing import Any
 
 from app.model.limits import LIMITS
 from core.errors import InputError, fmt
+from core.fleet.registry import vehicle_of
 from core.limits import period_ticks
 from core.multirate.suite import Actuator, Sensor, SensorSuite
-from core.rotorcraft.sensors import INPUTS, MEASURED, paper_suite, position_sensor
+from core.rotorcraft.sensors import MEASURED, paper_suite, position_sensor
 from core.studies.suites import with_sensor_period
 
 __all__ = ["MAX_H_TICKS", "rows", "period_of", "channel_period", "with_channel_period", "with_base_tick",
@@ -40,10 +41,15 @@ BASE_TICKS = (0.01, 0.02, 0.04)
 MAX_H_TICKS = int(LIMITS["position_ticks"][1])
 
 
+def _helicopter(design: Any) -> bool:
+    return vehicle_of(design).name == "xcell60"
+
+
 def rows(design: Any) -> tuple[tuple[str, str], ...]:
     """The tab's rows for ``design``: ("sensor", name) per sensor of its suite, in the suite's order, then
-    ("actuator", input) per input of the helicopter (core.rotorcraft.sensors.INPUTS)."""
-    return tuple(("sensor", s.name) for s in design.sensor_suite.sensors) + tuple(("actuator", u) for u in INPUTS)
+    ("actuator", input) per input of its vehicle (core.fleet.registry)."""
+    inputs = vehicle_of(design).inputs
+    return tuple(("sensor", s.name) for s in design.sensor_suite.sensors) + tuple(("actuator", u) for u in inputs)
 
 
 def row_label(kind: str, name: str) -> str:
@@ -83,8 +89,9 @@ def channel_period(design: Any, kind: str, name: str) -> float:
 
 def normalised(design: Any) -> Any:
     """``design`` with ``suite=None`` when its suite is the paper's at its GPS period and base tick (module
-    docstring), else unchanged."""
-    if design.suite is not None and design.suite == paper_suite(design.position_period, design.base_period):
+    docstring), else unchanged: the helicopter's form (another vehicle's design always holds its suite)."""
+    if (_helicopter(design) and design.suite is not None
+            and design.suite == paper_suite(design.position_period, design.base_period)):
         return dataclasses.replace(design, suite=None)
     return design
 
@@ -124,19 +131,21 @@ def with_channel_period(design: Any, kind: str, name: str, value: Any) -> Any:
         what = row_label(kind, name)[: -len(" [s]")]
         period = period_of(value, base, what)
         if name == position_sensor(suite).name:
-            out = dataclasses.replace(design, position_period=period)
+            out = design.with_position_period(period)
         else:
             out = dataclasses.replace(design, suite=with_sensor_period(suite, name, period))
     elif kind == "actuator":
-        if name not in INPUTS:
-            raise InputError(f"input {name!r} is not one of the helicopter's inputs ({', '.join(INPUTS)})")
+        vehicle = vehicle_of(design)
+        inputs = vehicle.inputs
+        if name not in inputs:
+            raise InputError(f"input {name!r} is not one of the {vehicle.title}'s inputs ({', '.join(inputs)})")
         period = period_of(value, base, row_label(kind, name)[: -len(" [s]")])
         # the input leaves its actuator (one driving others keeps them) and gets its own, none at the base tick
         acts = [dataclasses.replace(a, channels=rest) for a in suite.actuators
                 for rest in (tuple(c for c in a.channels if c != name),) if rest]
         if period != base:
             acts.append(Actuator(name, (), period))
-        acts.sort(key=lambda a: INPUTS.index(a.channels[0]))  # in the inputs' order, as the rows show them
+        acts.sort(key=lambda a: inputs.index(a.channels[0]))  # in the inputs' order, as the rows show them
         out = dataclasses.replace(design, suite=dataclasses.replace(suite, actuators=tuple(acts)))
     else:
         raise InputError(f"row kind {kind!r} is neither sensor nor actuator")
@@ -151,6 +160,11 @@ def with_base_tick(design: Any, base: float) -> Any:
     :data:`MAX_H_TICKS`."""
     lo, hi = LIMITS["position_ticks"]
     old = design.base_period
+    if not _helicopter(design) and base != old:
+        raise InputError(f"base tick {base:g} s: the {vehicle_of(design).title}'s flight steps its motors every "
+                         f"{old:g} s, so its base tick stays {old:g} s")
+    if not _helicopter(design):
+        return design
 
     def moved(period: float) -> float:
         if abs(period - old) <= 1e-12:
@@ -183,8 +197,14 @@ def with_loaded_suite(design: Any, suite: SensorSuite, source: str) -> Any:
     base tick and GPS period the suite's, the suite as given (or ``suite=None`` when it is the paper's,
     :func:`normalised`). InputError naming ``source`` for a suite that does not fit the helicopter's channels,
     a base tick the tab does not offer, or a period or h above :data:`MAX_H_TICKS` base ticks."""
+    vehicle = vehicle_of(design)
     try:
-        suite.check(MEASURED, INPUTS)
+        suite.check(MEASURED, vehicle.inputs)
+        if not _helicopter(design):
+            if suite.base_period != design.base_period:
+                raise InputError(f"base_period = {suite.base_period:g} s: the {vehicle.title} flies at a "
+                                 f"{design.base_period:g} s base tick")
+            return dataclasses.replace(design, suite=_check_h(suite))
         if suite.base_period not in BASE_TICKS:
             raise InputError(f"base_period = {suite.base_period:g} s is not one of this dashboard's base ticks "
                              f"({', '.join(f'{t:g}' for t in BASE_TICKS)} s)")

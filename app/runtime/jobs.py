@@ -185,7 +185,8 @@ class JobResult:
 def _family(job_id: int, config: DesignConfig, lo: float, hi: float) -> tuple[DesignFamily, bool]:
     """The design family for ``config`` (cached here, and on disk by core); True when designed now (not
     taken from either cache)."""
-    from core.rotorcraft.design import cached_family, design_family
+    from core.fleet.registry import vehicle_of
+    from core.rotorcraft.design import cached_family
 
     if config in _families:
         _families.move_to_end(config)
@@ -194,10 +195,11 @@ def _family(job_id: int, config: DesignConfig, lo: float, hi: float) -> tuple[De
         _check_cancel(job_id)  # after each grid point: a stale design stops here
         _progress(job_id, lo + (hi - lo) * f, s)
 
-    fam = cached_family(config)
+    vehicle = vehicle_of(config)
+    fam = cached_family(config) if vehicle.name == "xcell60" else None  # the helicopter's families also on disk
     designed = fam is None
     if fam is None:
-        fam = design_family(config, progress=progress)
+        fam = vehicle.family(config, progress)
     _families[config] = fam
     while len(_families) > _CACHE:
         _families.popitem(last=False)
@@ -306,14 +308,15 @@ def design_ahead(config: DesignConfig, after: int = -1, flight: tuple[Mission, S
 def run_analysis(config: DesignConfig, periods: tuple[float, ...], after: int = -1) -> dict[str, Any]:
     """The slower analyses of a design: the dense multiplier check over alpha and Table 1.
     Stops (Cancelled) between its steps when a request newer than ``after`` arrives."""
-    from core.rotorcraft.design import dense_check, table1
+    from core.fleet.registry import vehicle_of
 
+    vehicle = vehicle_of(config)
     fam, _ = _family(after, config, 0.0, 0.5)
     _check_cancel(after)
     _progress(-1, 0.5, "dense multiplier check")
     # cancelled between its frozen alphas: the check takes about half a second, a request must not wait for it
-    alphas, radii = dense_check(fam, progress=lambda _f, _s: _check_cancel(after))
+    alphas, radii = vehicle.dense_check(fam, progress=lambda _f, _s: _check_cancel(after))
     _check_cancel(after)
     _progress(-1, 0.9, "Table 1 sweep")
-    sweep = table1(config, periods)
+    sweep = vehicle.table1(config, periods)
     return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors}

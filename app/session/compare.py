@@ -37,8 +37,11 @@ OVERLAY_TICKS = 6000
 
 
 def metrics_of(run: Any, family: Any, mission: Any) -> FlightMetrics:
-    """core.flight.metrics.flight_metrics of ``run``, with the family's actuator limits and the mission's length."""
-    return flight_metrics(run, family.trims[0].params.u_max, mission.duration)
+    """core.flight.metrics.flight_metrics of ``run``, with the family's actuator limits (its vehicle's upper input
+    limits, core.fleet.registry, as the sweeps take them) and the mission's length."""
+    from core.fleet.registry import input_max
+
+    return flight_metrics(run, input_max(family), mission.duration)
 
 
 def level_norm(family: Any) -> float:

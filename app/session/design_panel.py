@@ -9,10 +9,18 @@ from app.model.weight_sliders import parse_floats
 from app.session.panel import PanelHost
 from app.session.weights_panel import WeightsPanel
 from core.errors import InputError
+from core.fleet.registry import vehicle as vehicle_named
 from core.multirate.structure import H2Weights
 
 MAX_ALPHA_DEG = 80.0  # a grid angle must lie within (-80, 80) deg
 ALPHA_POINTS = (3, 40)  # how many grid angles the box takes
+
+
+def own_weights(vehicle: str) -> str:
+    """Why the weight controls are off for ``vehicle``: its design uses its own default weights."""
+    title = vehicle_named(vehicle).title
+    return (f"the {title}'s own default weights; the presets and sliders here are the X-Cell 60's (their "
+            "ranges are the helicopter's inputs'), so they are off for this vehicle")
 
 
 def alpha_grid_of(text: str) -> tuple[float, ...]:
@@ -32,7 +40,10 @@ class DesignPanel:
 
     def set_weights(self, weights: H2Weights) -> None:
         """Request a design with ``weights`` (H2Weights named a bad entry already; DesignConfig checks the
-        lengths) and show them."""
+        lengths) and show them; InputError for a vehicle other than the helicopter (:func:`own_weights`)."""
+        s = self.host.state.requested
+        if s.vehicle != "xcell60":
+            raise InputError(f"weights: {own_weights(s.vehicle)}")
         self.host.state.update_design(weights=weights)
         with self.host.writing():
             self.weights.sync(self.host.state.requested.design.weights)
@@ -44,5 +55,8 @@ class DesignPanel:
         self.host.sync_gui()  # the flight-path angle's box takes the new grid's range (its hint says it)
 
     def sync(self, s: Settings) -> None:
-        self.weights.sync(s.design.weights)
+        helicopter = s.vehicle == "xcell60"
+        self.weights.set_enabled(helicopter, "" if helicopter else own_weights(s.vehicle))
+        if helicopter:
+            self.weights.sync(s.design.weights)
         self.alpha_grid.value = ", ".join(f"{a:g}" for a in s.design.alpha_grid_deg)

@@ -62,14 +62,16 @@ def study_sensors(design: Any) -> tuple[str, ...]:
 
 def gps_period_study(progress: Callable[[float, str], None], mission: Any, weights: Any, base_period: float,
                      periods: tuple[float, ...], seeds: int, noise_std: tuple[float, ...] | None = None,
-                     alpha_grid_deg: tuple[float, ...] | None = None, suite: Any = None, sensor: str = "gps") -> dict:
+                     alpha_grid_deg: tuple[float, ...] | None = None, suite: Any = None, sensor: str = "gps",
+                     vehicle: str = "xcell60") -> dict:
     """The study function (runs in the study worker): the noisy sweep of ``sensor``'s period in ``suite``
-    (None: the paper's, the GPS moved by the design's position_period), as ``mrtrack sweep`` writes it."""
+    (None: the paper's, the GPS moved by the design's position_period) on ``vehicle``, as ``mrtrack sweep``
+    writes it."""
     from core.studies.sweep import position_period_sweep
 
     return position_period_sweep(mission, periods, weights=weights, base_period=base_period, noise=True,
                                  seeds=seeds, progress=progress, noise_std=noise_std, alpha_grid_deg=alpha_grid_deg,
-                                 suite=suite, sensor=None if sensor == "gps" else sensor)
+                                 suite=suite, sensor=None if sensor == "gps" else sensor, vehicle=vehicle)
 
 
 def study_request(settings: Any, seeds: int, sensor: str = "gps") -> dict:
@@ -83,6 +85,8 @@ def study_request(settings: Any, seeds: int, sensor: str = "gps") -> dict:
                noise_std=tuple(settings.noise_std), alpha_grid_deg=tuple(d.alpha_grid_deg))
     if d.suite is not None or sensor != "gps":
         out.update(suite=d.suite, sensor=sensor)
+    if settings.vehicle != "xcell60":  # the helicopter's requests (and their cache keys) as before vehicles
+        out.update(vehicle=settings.vehicle)
     return out
 
 

@@ -34,11 +34,11 @@ from app.view import files
 from app.view.notices import notify
 from app.view.text import md_text
 from core.errors import InputError
+from core.fleet.registry import vehicle as vehicle_named
 from core.flight.mission import (
     BUILTIN_MISSIONS,
     MAX_FILE_BYTES,
     Mission,
-    builtin_mission,
     mission_from_toml,
 )
 from core.rotorcraft.presets import MISSION_PRESETS, preset_matching
@@ -46,13 +46,15 @@ from core.rotorcraft.presets import MISSION_PRESETS, preset_matching
 SEGMENT_ACTIONS = ("add", "remove", "up", "down")
 
 
-def mission_label(m: Mission) -> str:
-    """What the mission dropdown shows for ``m``: a built-in's name when ``m`` is that built-in, else its
-    own name (an upload's, "<name> (edited)"), marked when it would read as a built-in's."""
-    if m.name in BUILTIN_MISSIONS and m == builtin_mission(m.name):
+def mission_label(m: Mission, vehicle: str = "xcell60") -> str:
+    """What the mission dropdown shows for ``m``: a built-in's name when ``m`` is that built-in of
+    ``vehicle`` (core.fleet.registry), else its own name (an upload's, "<name> (edited)"), marked when it
+    would read as a built-in's."""
+    v = vehicle_named(vehicle)
+    if m.name in v.missions and m == v.mission(m.name):
         return m.name
     name = m.name or "(unnamed)"
-    return name + " (file)" if name in BUILTIN_MISSIONS else name
+    return name + " (file)" if name in v.missions or name in BUILTIN_MISSIONS else name
 
 
 def segments_table(m: Mission, selected: int) -> str:
@@ -141,11 +143,17 @@ class MissionPanel:
 
     def _choose_mission(self) -> None:
         """A built-in by name; the entry naming the current edited or uploaded mission keeps it."""
-        if self.builtin.value == mission_label(self._mission):
+        vehicle = self.host.state.requested.vehicle
+        if self.builtin.value == mission_label(self._mission, vehicle):
             return
-        self.set_mission(builtin_mission(self.builtin.value))
+        v = vehicle_named(vehicle)
+        if self.builtin.value not in v.missions:  # by name only: a value naming a file, or another vehicle's
+            raise InputError(f"mission {self.builtin.value!r} is not one of the {v.title}'s built-in missions "
+                             f"({', '.join(v.missions)})")
+        self.set_mission(v.mission(self.builtin.value))
         weights = self.host.state.requested.design.weights
-        if self.builtin.value in SUGGESTED_PRESET and preset_matching(weights) != SUGGESTED_PRESET[self.builtin.value]:
+        suggested = SUGGESTED_PRESET.get(self.builtin.value) if vehicle == "xcell60" else None
+        if suggested is not None and preset_matching(weights) != suggested:
             name = SUGGESTED_PRESET[self.builtin.value]
             notify(self.host.client, "suggestion", f"weight preset {name!r} (Design tab): the paper retunes its "
                    "weights for this flight, for sensor-noise rejection")
@@ -237,11 +245,12 @@ class MissionPanel:
         self.seg_fields["yaw_rate_deg"].disabled = f["kind"] != "helix"
         if not self.typing.pending("design_speed"):
             self.design_speed.value = number_text(m.design_speed, digits=None)
-        label = mission_label(m)
-        options = tuple(BUILTIN_MISSIONS) + (() if label in BUILTIN_MISSIONS else (label,))
+        builtins = vehicle_named(s.vehicle).missions
+        label = mission_label(m, s.vehicle)
+        options = tuple(builtins) + (() if label in builtins else (label,))
         if tuple(self.builtin.options) != options:
             if self.builtin.value not in options:
-                self.builtin.value = next(iter(BUILTIN_MISSIONS))
+                self.builtin.value = builtins[0]
             self.builtin.options = options
         self.builtin.value = label
         self.segments_md.content = segments_table(m, i)

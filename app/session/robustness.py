@@ -35,12 +35,12 @@ def robustness_study(progress: Callable[[float, str], None], settings: Any, seed
     """The study function (in the study worker): ``seeds`` noisy flights of ``settings`` (an
     app.model.state.Settings: its design, mission and noise levels), summarized for the tab."""
     from core.errors import Cancelled
+    from core.fleet.registry import vehicle_of
     from core.flight.simulate import SimSettings
-    from core.rotorcraft.design import design_family
     from core.studies.campaign import seed_envelope
 
     progress(0.05, "design (from the design cache when it was made before)")
-    fam = design_family(settings.design)
+    fam = vehicle_of(settings.design).family(settings.design, None)
     settings.mission.check_alpha_range(*fam.alpha_range)
     progress(0.2, f"flying {seeds} noisy flights")
 

@@ -39,10 +39,12 @@ from app.session.result_budget import held_bytes, keep_within_budget
 from app.session.robustness import RobustnessPanel
 from app.session.sensors_panel import SensorsPanel
 from app.session.status_panel import StatusPanel
+from app.session.vehicle_panel import VehiclePanel
 from app.view.notices import notify
 from app.view.scene import SceneView
 from app.view.theme import configure_theme
 from core.errors import MRTrackError
+from core.fleet.registry import vehicle
 
 
 class Session:
@@ -88,6 +90,7 @@ class Session:
         configure_theme(gui)
         self.status = StatusPanel(gui)
         self.playback = PlaybackPanel(gui, self, self.scene, self.status.draw_cursor, lambda t: self.analysis.draw_cursor(t))
+        self.vehicle = VehiclePanel(gui, self)  # above the tabs: it sets what every tab designs for
         tabs = gui.add_tab_group()
         with tabs.add_tab("Mission"):
             self.mission = MissionPanel(gui, self)
@@ -213,9 +216,15 @@ class Session:
         with self.order.lock:
             s = self.state.requested
             with self.writing():
-                for panel in (self.mission, self.sensors, self.design, self.playback):
+                for panel in (self.vehicle, self.mission, self.sensors, self.design, self.playback):
                     panel.sync(s)
             self.order.put_back(self.order.pending())
+
+    def vehicle_changed(self) -> None:
+        """Another vehicle was chosen (app.session.vehicle_panel): every panel written from its settings (its
+        mesh comes with its first flight, :meth:`publish`: a refused design leaves the vehicle on screen)."""
+        self.mission.segment = 0
+        self.sync_gui()
 
     def restore_settings(self, settings: Settings) -> None:
         """Earlier settings (a history entry's, a session file's) become the request again."""
@@ -290,6 +299,7 @@ class Session:
             if self.closed:
                 return
             first = self.state.published is None
+            self.scene.set_vehicle(vehicle(pub.settings.vehicle).mesh)
             self.scene.show_run(pub.run, pub.single_run)
             self.playback.show_run(pub.run)
             snap = self.compare.published(pub, bool(self.playback.show_single.value))

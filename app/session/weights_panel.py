@@ -124,6 +124,20 @@ class WeightsPanel:
             raise InputError(f"{spec.label} = {fmt(value)} is not one slider position")
         self._apply(with_slider(spec, self._current(), value[0]))
 
+    def controls(self) -> list[Any]:
+        """Every control of the panel (its preset, reset, sliders, boxes and vectors)."""
+        return [self.preset, self.reset, *(h for _spec, h in self.sliders.values()), *self.boxes.values(),
+                *self.fields.values()]
+
+    def set_enabled(self, on: bool, note: str = "") -> None:
+        """Enable the controls, or disable them with ``note`` shown as the weights in use (a vehicle whose
+        weights these controls do not describe: their ranges and presets are the helicopter's)."""
+        for h in self.controls():
+            if h.disabled == on:
+                h.disabled = not on
+        if not on:
+            self.preset_md.content = f"weights in use: <span id='weights-in-use'>{md_text(note)}</span>"
+
     def sync(self, weights: H2Weights) -> None:
         """Show ``weights`` (server side; the dashboard ignores the callbacks meanwhile): every slider
         and its box; the preset dropdown follows when they are a preset's (restored from a session

@@ -5,7 +5,7 @@
 - ``plot_data``      what the uPlot plots draw
 - ``maneuver``       the maneuver GIF (matplotlib)
 - ``export``         sanitized file names, PNG of the view, Fig. 6-8 analogs, run files
-- ``make_mesh``      writes static/helicopter.glb (trimesh)
+- ``make_mesh``      writes static/helicopter.glb and static/quadrotor.glb (trimesh)
 - ``text``           md_text: user text as literal text in viser's Markdown
 - ``page``           the page's own script (static/mrtrack-page.js) and its tag in viser's index.html
 """

@@ -1,6 +1,8 @@
-"""Build the dashboard's helicopter mesh: ``python3 -m app.view.make_mesh`` writes static/helicopter.glb.
+"""Build the dashboard's vehicle meshes: ``python3 -m app.view.make_mesh`` writes static/helicopter.glb and
+static/quadrotor.glb.
 
-A stylized X-Cell 60 (main-rotor radius 0.775 m) made of trimesh primitives,
+A stylized X-Cell 60 (main-rotor radius 0.775 m) and a stylized Hummingbird (rotors at 0.17 m from the centre
+in an X, rotor radius 0.10 m: core.quadrotor.params), each made of trimesh primitives,
 in the body frame of the 3-D view: x forward, y left, z up, origin at the
 centre of mass (the NED body frame x forward, y right, z down turned by pi
 about x, the same turn the scene applies to the inertial frame).
@@ -8,13 +10,14 @@ about x, the same turn the scene applies to the inertial frame).
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-OUT = Path(__file__).resolve().parents[2] / "static" / "helicopter.glb"  # the source tree's static/
+STATIC = Path(__file__).resolve().parents[2] / "static"  # the source tree's static/
 
 
 def _colored(mesh: trimesh.Trimesh, rgb: tuple[int, int, int]) -> trimesh.Trimesh:
@@ -66,12 +69,41 @@ def helicopter() -> trimesh.Trimesh:
     return mesh
 
 
+def quadrotor() -> trimesh.Trimesh:
+    """The Hummingbird in an X: the arms at 45 deg to the body x axis (front-left, front-right, rear-right,
+    rear-left), each rotor a disc at the arm's end; the front rotors red, so that the heading reads."""
+    from core.quadrotor.params import DEFAULT_PARAMS
+
+    arm, radius = float(DEFAULT_PARAMS.arm), float(DEFAULT_PARAMS.rotor_radius)
+    body = trimesh.creation.box(extents=(0.09, 0.09, 0.04))
+    parts = [_colored(body, (40, 60, 90))]
+    for sx, sy in ((1, 1), (1, -1), (-1, -1), (-1, 1)):  # view frame: y left
+        end = np.array([sx, sy, 0.0]) * arm / math.sqrt(2.0)
+        parts.append(_colored(_rod((0.0, 0.0, 0.0), end, 0.008), (60, 60, 60)))
+        disc = trimesh.creation.cylinder(radius=radius, height=0.006, sections=32)
+        disc.apply_translation(end + (0.0, 0.0, 0.025))
+        parts.append(_colored(disc, (214, 64, 40) if sx > 0 else (90, 90, 90)))
+    mesh = trimesh.util.concatenate(parts)
+    assert isinstance(mesh, trimesh.Trimesh)
+    return mesh
+
+
+#: the meshes by the name core.fleet.registry gives a vehicle's (Vehicle.mesh)
+BUILDERS = {"helicopter": helicopter, "quadrotor": quadrotor}
+
+
+def glb_of(name: str) -> bytes:
+    """The binary glTF of mesh ``name`` (:data:`BUILDERS`)."""
+    return trimesh.exchange.gltf.export_glb(trimesh.Scene(BUILDERS[name]()))
+
+
 def main(argv: list[str] | None = None) -> int:
-    out = Path(argv[0]) if argv else OUT
-    out.parent.mkdir(parents=True, exist_ok=True)
-    mesh = helicopter()
-    out.write_bytes(trimesh.exchange.gltf.export_glb(trimesh.Scene(mesh)))
-    print(f"wrote {out} ({len(mesh.faces)} faces)")
+    out_dir = Path(argv[0]) if argv else STATIC
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name in BUILDERS:
+        out = out_dir / f"{name}.glb"
+        out.write_bytes(glb_of(name))
+        print(f"wrote {out} ({len(BUILDERS[name]().faces)} faces)")
     return 0
 
 

@@ -121,15 +121,28 @@ POSITION = slice(6, 9)  # truth state: p (NED) at indices 6-8, Euler angles at 9
 EULER = slice(9, 12)
 
 
-def _mesh_bytes() -> bytes:
-    """The shipped mesh; built in memory (app/view/make_mesh.py) if the package was installed without it."""
-    if MESH.is_file():
-        return MESH.read_bytes()
-    import trimesh
+def _mesh_bytes(name: str = "helicopter") -> bytes:
+    """The shipped mesh ``name`` (a vehicle's, core.fleet.registry.Vehicle.mesh); built in memory
+    (app/view/make_mesh.py) if the package was installed without it."""
+    path = static_asset(f"{name}.glb")
+    if path.is_file():
+        return path.read_bytes()
+    from app.view.make_mesh import glb_of
 
-    from app.view.make_mesh import helicopter
+    return glb_of(name)
 
-    return trimesh.exchange.gltf.export_glb(trimesh.Scene(helicopter()))
+
+def frame_client(client, pts: np.ndarray) -> None:
+    """Point ``client``'s camera at ``pts`` (view frame) with its own field of view, aspect and width."""
+    cam = client.camera
+    width = float(getattr(cam, "image_width", 0) or 0)
+    aspect = float(cam.aspect) if cam.aspect and math.isfinite(cam.aspect) else 1.45
+    panel = PANEL_PX / width if width > 2 * PANEL_PX else 0.35
+    pos, look = fit_camera(pts, float(cam.fov), aspect, panel)
+    with client.atomic():  # position first: viser's position setter carries look_at along
+        cam.up_direction = (0.0, 0.0, 1.0)
+        cam.position = tuple(pos)
+        cam.look_at = tuple(look)
 
 
 def attitude_wxyz(euler: np.ndarray) -> np.ndarray:
@@ -228,10 +241,10 @@ def glb_triangles(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     return pos[idx], np.asarray(col, dtype=np.uint8)[idx[:, 0]]
 
 
-@functools.lru_cache(maxsize=1)
-def mesh_triangles() -> tuple[np.ndarray, np.ndarray]:
-    """The helicopter mesh's triangles and colours (:func:`glb_triangles`), read once."""
-    return glb_triangles(_mesh_bytes())
+@functools.lru_cache(maxsize=4)
+def mesh_triangles(name: str = "helicopter") -> tuple[np.ndarray, np.ndarray]:
+    """Mesh ``name``'s triangles and colours (:func:`glb_triangles`), read once."""
+    return glb_triangles(_mesh_bytes(name))
 
 
 def rotation(euler: np.ndarray) -> np.ndarray:
@@ -276,8 +289,19 @@ class SceneView:
         self.axes: dict = {}
         self._axes_pts = np.zeros((1, 3))
         # drawn at 3x its size (rotor radius 0.775 m) to be seen next to a 60 m path
-        self.heli = owner.scene.add_glb("/helicopter", _mesh_bytes(), scale=3.0)
+        self.mesh = "helicopter"
+        self.heli = owner.scene.add_glb("/helicopter", _mesh_bytes(), scale=HELI_PAD)
         self.handles: dict = {}
+
+    def set_vehicle(self, mesh: str) -> None:
+        """Draw the vehicle as mesh ``mesh`` (core.fleet.registry.Vehicle.mesh), at HELI_PAD times its own
+        size, where the one drawn before was; nothing when it is drawn already."""
+        with self._lock:
+            if mesh != self.mesh:
+                old, self.mesh = self.heli, mesh
+                self.heli = self.owner.scene.add_glb("/vehicle/" + mesh, _mesh_bytes(mesh), scale=HELI_PAD,
+                                                     position=tuple(old.position), wxyz=tuple(old.wxyz))
+                old.remove()
 
     # -- what is drawn: each run against its own reference, at the same ticks -------------------
     def drawn_path(self, run: SimResult) -> np.ndarray:
@@ -420,23 +444,9 @@ class SceneView:
         lo, hi = p.min(axis=0) - HELI_PAD, p.max(axis=0) + HELI_PAD
         return np.vstack([p, lo, hi])
 
-    def camera_for(self, points: np.ndarray, fov: float = math.radians(50), aspect: float = 1.45,
-                   panel_fraction: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
-        """A camera (position, look_at) that frames ``points`` from the side (east of the path), above."""
-        return fit_camera(points, fov, aspect, panel_fraction)
-
     def fit_client(self, client, points: np.ndarray | None = None) -> None:
-        """Point ``client``'s camera at the whole mission (its own field of view, aspect and width)."""
-        pts = self.points() if points is None else points
-        cam = client.camera
-        width = float(getattr(cam, "image_width", 0) or 0)
-        aspect = float(cam.aspect) if cam.aspect and math.isfinite(cam.aspect) else 1.45
-        panel = PANEL_PX / width if width > 2 * PANEL_PX else 0.35
-        pos, look = fit_camera(pts, float(cam.fov), aspect, panel)
-        with client.atomic():  # position first: viser's position setter carries look_at along
-            cam.up_direction = (0.0, 0.0, 1.0)
-            cam.position = tuple(pos)
-            cam.look_at = tuple(look)
+        """Point ``client``'s camera at the whole mission (:func:`frame_client`)."""
+        frame_client(client, self.points() if points is None else points)
 
     def follow(self, client) -> None:
         """Keep ``client``'s view offset and move its look-at point to the helicopter."""
@@ -574,4 +584,4 @@ def maneuver_spec(view: SceneView, n_frames: int, width: int, height: int) -> di
         g = view.grid
         grid = (tuple(float(c) for c in g.position), float(g.width), float(g.section_size))
         return {"size": (int(width), int(height)), "t": times, "heli": heli, "R": R, "paths": paths,
-                "grid": grid, "mesh": mesh_triangles(), "k": view.k}
+                "grid": grid, "mesh": mesh_triangles(view.mesh), "k": view.k}

@@ -30,7 +30,7 @@ from core.rotorcraft.design import NOISE_STD
 from core.rotorcraft.trim import trim as heli_trim
 from core.vehicles.channels import MEASURED
 
-__all__ = ["Vehicle", "VEHICLES", "vehicle", "vehicle_of"]
+__all__ = ["Vehicle", "VEHICLES", "vehicle", "vehicle_of", "input_max"]
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,8 @@ class Vehicle:
     bounds of its inputs; ``config_for(mission, suite, weights, **options)`` its design configuration for a mission
     (the cache key of a family), ``family(config, progress)`` the family designed; ``default_noise_std`` the
     flight's sensor noise without a suite of the user's; ``input_meanings`` each input in words;
-    ``config_type()`` the class of its design configuration (a frozen dataclass: the C export's record)."""
+    ``config_type()`` the class of its design configuration (a frozen dataclass: the C export's record); the
+    analyses of a designed family (:attr:`dense_check`, :attr:`table1`)."""
 
     name: str
     title: str
@@ -60,6 +61,15 @@ class Vehicle:
     default_noise_std: tuple[float, ...]
     input_meanings: tuple[str, ...]
     config_type: Callable[[], type]
+    #: the mission a first view of the vehicle flies (the dashboard's vehicle choice)
+    start_mission: str
+    #: the 3-D view's mesh of the vehicle (a name the dashboard knows) and its size [m] (the view scales to it)
+    mesh: str
+    size_m: float
+    #: ``dense_check(family, n, progress)``: Sec. V.D's multiplier check of the family's frozen loops
+    dense_check: Callable[..., Any]
+    #: ``table1(config, periods)``: the closed-loop H2 norm against the GPS period (Table 1)
+    table1: Callable[..., Any]
 
     def design_for(self, mission: Any, suite: Any = None, position_period: float | None = None,
                    progress=None) -> Any:
@@ -149,6 +159,30 @@ def _quad_family(config: Any, progress=None) -> Any:
     return design_family(config, progress)
 
 
+def _heli_dense(family: Any, n: int = 201, progress=None) -> Any:
+    from core.rotorcraft.design import dense_check
+
+    return dense_check(family, n, progress=progress)
+
+
+def _heli_table1(config: Any, periods: Any) -> Any:
+    from core.rotorcraft.design import table1
+
+    return table1(config, periods)
+
+
+def _quad_dense(family: Any, n: int = 201, progress=None) -> Any:
+    from core.quadrotor.family import dense_check
+
+    return dense_check(family, n, progress)
+
+
+def _quad_table1(config: Any, periods: Any) -> Any:
+    from core.quadrotor.family import table1
+
+    return table1(config, periods)
+
+
 def _class(module: str, name: str) -> type:
     import importlib
 
@@ -166,7 +200,8 @@ VEHICLES: dict[str, Vehicle] = {
         lambda name: heli_sensors.paper_suite() if name == "multi" else heli_sensors.load_suite(name),
         _heli_config, _heli_family, NOISE_STD,
         ("main-rotor collective", "longitudinal cyclic", "lateral cyclic", "tail-rotor collective (command)"),
-        lambda: _class("core.rotorcraft.family", "DesignConfig")),
+        lambda: _class("core.rotorcraft.family", "DesignConfig"), "paper-ramp", "helicopter", 1.8, _heli_dense,
+        _heli_table1),
     "hummingbird": Vehicle(
         "hummingbird", "AscTec Hummingbird quadrotor", QUADROTOR, quad_sensors.INPUTS, "rad/s", quad_model.N_TRUTH,
         quad_params.DEFAULT_PARAMS,
@@ -174,7 +209,8 @@ VEHICLES: dict[str, Vehicle] = {
         _quad_limits, tuple(quad_missions.MISSIONS), quad_missions.mission, (quad_sensors.SUITE_NAME,), _quad_suite,
         _quad_config, _quad_family, quad_sensors.default_suite().noise_std(MEASURED),
         tuple(f"{where} rotor speed command" for where in ("front-left", "front-right", "rear-right", "rear-left")),
-        lambda: _class("core.quadrotor.family", "QuadDesignConfig")),
+        lambda: _class("core.quadrotor.family", "QuadDesignConfig"), "quad-helix", "quadrotor", 0.5, _quad_dense,
+        _quad_table1),
 }
 
 
@@ -183,6 +219,12 @@ def vehicle(name: str) -> Vehicle:
     if name not in VEHICLES:
         raise InputError(f"vehicle {name!r} is unknown; {did_you_mean(name, tuple(VEHICLES), 'vehicles')}")
     return VEHICLES[name]
+
+
+def input_max(family: Any) -> np.ndarray:
+    """The upper input limits of a designed family's vehicle, with the family's own parameters: the scale of
+    the flight metrics' actuator use (core.flight.metrics.flight_metrics)."""
+    return vehicle_of(family.config).input_limits(family.trims[0].params)[1]
 
 
 def vehicle_of(config: Any) -> Vehicle:

@@ -31,7 +31,8 @@ from core.multirate.structure import H2Weights, local_controller
 from core.periodic.riccati import batch_size
 from core.periodic.systems import PeriodicSS, lft
 
-__all__ = ["GridDesign", "GridFamily", "design_grid", "frozen_loop", "grid_point", "numeric_failure", "NUMERIC_FAILURES"]
+__all__ = ["GridDesign", "GridFamily", "dense_radii", "design_grid", "frozen_loop", "grid_point", "numeric_failure",
+           "NUMERIC_FAILURES"]
 
 Progress = Callable[[float, str], None]
 
@@ -109,6 +110,23 @@ def frozen_loop(point: tuple, schedule: Schedule, C_K: PeriodicSS) -> PeriodicSS
     P = PeriodicSS(Ga.A, np.concatenate([Ga.B[:, :, :m]] * 2, axis=2), np.concatenate([Ga.C] * 2, axis=1),
                    np.zeros((schedule.h, 2 * Ga.noutputs, 2 * m)))
     return lft(P, C_K, Ga.noutputs, m)
+
+
+def dense_radii(alpha_range: tuple[float, float], loop_at: Callable[[float], PeriodicSS], n: int = 201,
+                progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Sec. V.D's a posteriori check on any vehicle: the spectral radius of ``loop_at(alpha)`` (a frozen loop,
+    :func:`frozen_loop`, with the interpolated C_K and the plant linearized at alpha itself) on ``n`` alphas
+    spanning ``alpha_range`` [rad]. ``progress(fraction, text)`` after each point (an exception it raises stops
+    the check there). Returns (alphas [rad], radii). A radius below 1 says that frozen loop is stable; it
+    says nothing of the loop while alpha moves (the paper's slow-variation argument)."""
+    lo, hi = alpha_range
+    alphas = np.linspace(lo, hi, int(n))
+    radii = np.empty(alphas.size)
+    for i, a in enumerate(alphas):
+        radii[i] = loop_at(float(a)).spectral_radius()
+        if progress:
+            progress((i + 1) / alphas.size, f"dense check {i + 1}/{alphas.size}")
+    return alphas, radii
 
 
 def grid_point(alpha: float) -> str:

@@ -22,7 +22,8 @@ import numpy as np
 
 from core.errors import InputError, check_finite
 from core.limits import check_grid_points
-from core.multirate.grid_design import GridFamily, Progress, design_grid
+from core.multirate.grid_design import GridFamily, Progress, dense_radii, design_grid, frozen_loop
+from core.multirate.local_design import SweepResult, table1_sweep
 from core.multirate.sampling import Schedule
 from core.multirate.structure import H2Weights, zoh
 from core.multirate.suite import SensorSuite
@@ -33,7 +34,7 @@ from core.quadrotor.weights import DEFAULT_WEIGHTS
 from core.vehicles.channels import MEASURED
 from core.vehicles.error_space import regulated_output_matrix
 
-__all__ = ["QuadDesignConfig", "QuadFamily", "ALPHA_GRID_DEG", "linearize", "design_family"]
+__all__ = ["QuadDesignConfig", "QuadFamily", "ALPHA_GRID_DEG", "linearize", "design_family", "dense_check", "table1"]
 
 #: the flight-path angles of the grid points [deg]: climbs and descents to 40 deg at the design speed
 ALPHA_GRID_DEG = (-40.0, -30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0, 40.0)
@@ -104,6 +105,11 @@ class QuadDesignConfig:
         """The same design with the GPS every ``period`` seconds."""
         return replace(self, suite=self.suite.with_period(self.suite.sensor_of("x").name, period))
 
+    def schedule_at(self, position_period: float) -> Schedule:
+        """The schedule with the GPS every ``position_period`` seconds, everything else as it is (the H2-norm
+        sweep of :func:`table1`; not checked against the design limits, as no family is designed from it)."""
+        return suite_schedule(self.suite.with_period(self.suite.sensor_of("x").name, position_period))
+
     def single_rate(self) -> QuadDesignConfig:
         """The single-rate twin: every sensor and actuator at the base tick."""
         return replace(self, suite=self.suite.single_rate())
@@ -140,3 +146,24 @@ def design_family(config: QuadDesignConfig, progress: Progress | None = None) ->
     return QuadFamily(config=config, alphas=config.alphas, trims=grid.trims, controllers=grid.controllers,
                       norms=grid.norms, fit=grid.fit, reports=grid.reports, design_s=time.perf_counter() - t0,
                       residuals=grid.residuals)
+
+
+def dense_check(family: QuadFamily, n: int = 201, progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Sec. V.D's a posteriori check (core.multirate.grid_design.dense_radii): the largest multiplier modulus of
+    the frozen loop with the interpolated C_K on ``n`` alphas spanning the grid, each with its own trim and
+    linearization. Returns (alphas [rad], radii)."""
+    def loop_at(alpha: float):
+        *point, _ = linearize(family.config, alpha)
+        return frozen_loop(tuple(point), family.schedule, family.fit.controller(alpha))
+
+    return dense_radii(family.alpha_range, loop_at, n, progress)
+
+
+def table1(config: QuadDesignConfig, periods=(0.01, 0.02, 0.05, 0.1, 0.2, 0.4), alpha: float = 0.0) -> SweepResult:
+    """The closed-loop H2 norm against the GPS period at one operating point (the paper's Table 1 on the
+    quadrotor): the GPS of ``config``'s suite every period of ``periods`` [s], everything else as ``config``
+    samples it (core.multirate.local_design.table1_sweep; a failed point gives nan and its message)."""
+    tr = trim(config.speed, alpha, config.yaw_rate, config.psi_ct)
+    A_e, B_e = error_jacobians(tr)
+    return table1_sweep(A_e, B_e, np.eye(12), regulated_output_matrix(), config.weights, periods,
+                        schedule_for=config.schedule_at)

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
-from core.multirate.grid_design import NUMERIC_FAILURES, design_grid, frozen_loop, numeric_failure  # noqa: F401  (re-exported)
+from core.multirate.grid_design import NUMERIC_FAILURES, dense_radii, design_grid, frozen_loop, numeric_failure  # noqa: F401  (re-exported)
 from core.multirate.local_design import table1_sweep
 from core.multirate.structure import H2Weights, zoh
 from core.periodic.systems import PeriodicSS
@@ -136,14 +136,7 @@ def dense_check(design: DesignFamily, n: int = 201, model: str = "design",
     exception it raises stops the check there: the dashboard's worker cancels it so). Returns
     (alphas [rad], radii).
     """
-    lo, hi = design.alpha_range
-    alphas = np.linspace(lo, hi, int(n))
-    radii = np.empty(alphas.size)
-    for i, a in enumerate(alphas):
-        radii[i] = _frozen_loop(design, float(a), model).spectral_radius()
-        if progress:
-            progress((i + 1) / alphas.size, f"dense check {i + 1}/{alphas.size}")
-    return alphas, radii
+    return dense_radii(design.alpha_range, lambda a: _frozen_loop(design, a, model), n, progress)
 
 
 def table1(config: DesignConfig, periods: Sequence[float] = (0.02, 0.04, 0.1, 0.2, 0.4), alpha: float = 0.0):

@@ -26,8 +26,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from core.errors import InputError, did_you_mean
+from core.fleet.registry import input_max
 from core.fleet.registry import vehicle as vehicle_by_name
-from core.fleet.registry import vehicle_of
 from core.flight.metrics import flight_metrics
 from core.flight.mission import Mission
 from core.flight.simulate import SimSettings, simulate
@@ -51,7 +51,7 @@ def _level_norm(design: DesignFamily) -> float:
 
 def _fly(design: DesignFamily, mission: Mission, noise: bool, seeds: Sequence[int],
          noise_std: tuple[float, ...]) -> dict:
-    u_max = vehicle_of(design.config).input_limits(design.trims[0].params)[1]
+    u_max = input_max(design)
     runs = [flight_metrics(simulate(design, mission, SimSettings(noise=noise, seed=s, noise_std=noise_std)), u_max,
                            mission.duration) for s in seeds]
     out = {"h2_norm": _level_norm(design), "status": [r.status for r in runs]}

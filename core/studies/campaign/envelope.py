@@ -24,6 +24,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from core.errors import InputError
+from core.fleet.registry import input_max
 from core.flight.metrics import flight_metrics
 from core.flight.mission import Mission
 from core.flight.simulate import SimSettings, simulate_many
@@ -91,7 +92,7 @@ def seed_envelope(design: DesignFamily, mission: Mission, seeds: int | Sequence[
         k = len(r.t)
         P[i, :k] = r.x[:, 6:9]
         E[i, :k] = np.linalg.norm(r.p_E, axis=1)
-    u_max = design.trims[0].params.u_max
+    u_max = input_max(design)
     metrics = [flight_metrics(r, u_max, mission.duration) if r.status != "failed" and len(r.t) else None for r in runs]
     nan = float("nan")
     idx = np.arange(0, n, int(stride))

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
 from core.errors import MRTrackError
+from core.fleet.registry import input_max
 from core.flight.metrics import flight_metrics
 from core.flight.mission import Mission
 from core.flight.simulate import SimResult, SimSettings, simulate_many
@@ -103,7 +104,7 @@ def case_row(case: Case, run: SimResult | None, mission: Mission | None, u_max, 
 def fly_batch(design: DesignFamily, mission: Mission, cases: Sequence[Case], threads: int = 1) -> list[dict]:
     """Fly ``cases`` (one mission, one design) and return their rows; never raises for a case."""
     t0 = time.perf_counter()
-    u_max = design.trims[0].params.u_max
+    u_max = input_max(design)
     settings, rows = [], {}
     for i, c in enumerate(cases):
         try:

@@ -15,6 +15,7 @@ from pathlib import Path
 import pyarrow.compute as pc
 
 from core.errors import InputError, fmt
+from core.fleet.registry import input_max
 from core.flight.simulate import simulate
 from core.rotorcraft.design import design_family
 from core.studies.campaign.execute import case_row, case_settings
@@ -65,7 +66,7 @@ def refly(out_dir: str | Path, case_id: str) -> dict:
         run = simulate(design, mission, case_settings(case, mission, design))
     except Exception as exc:  # as fly_batch records it
         error = f"{type(exc).__name__}: {exc}"
-    row = case_row(case, run, mission, design.trims[0].params.u_max, time.perf_counter() - t0, error)
+    row = case_row(case, run, mission, input_max(design), time.perf_counter() - t0, error)
     p = case.params()
     describe = ", ".join(f"{k} {v}" for k, v in p.items() if v not in ("", 0.0) or k in ("mission", "seed"))
     return {"row": row, "stored": stored, "run": run, "describe": describe}

@@ -56,8 +56,5 @@ class PanelHost(Protocol):
     def sync_gui(self) -> None:
         """Write every panel from the settings requested now."""
 
-    def vehicle_changed(self) -> None:
-        """Another vehicle was chosen: every panel follows its settings."""
-
     def writing(self) -> ContextManager[None]:
         """The server writes controls inside: their callbacks are ignored."""

@@ -26,6 +26,7 @@ from app.model.typed_number import MAX_CHARS, PAUSE_S, TypingPause, parse_number
 from app.session.panel import PanelHost
 from app.view import files
 from core.errors import InputError
+from core.fleet.registry import vehicle_of
 from core.multirate.suite import MAX_SUITE_BYTES, SensorSuite
 from core.rotorcraft.sensors import MEASURED
 
@@ -41,8 +42,8 @@ def position_period_of(value: Any, base: float) -> float:
 
 
 def sensor_key(design: Any) -> tuple:
-    """What the sensor rows show of ``design``'s suite: each sensor's name and channels."""
-    return tuple((s.name, s.channels) for s in design.sensor_suite.sensors)
+    """What the rows show of ``design``: each sensor's name and channels, and its vehicle's inputs."""
+    return tuple((s.name, s.channels) for s in design.sensor_suite.sensors) + (vehicle_of(design).inputs,)
 
 
 class SensorsPanel:
@@ -60,14 +61,10 @@ class SensorsPanel:
         self.periods: dict[tuple[str, str], Any] = {}  # row (kind, name) -> its period slider
         self.noise_fields: dict[str, Any] = {}  # sensor name -> its noise box
         self.rows_box = gui.add_folder(None)  # the sensor rows, built again for a suite with other sensors
+        # the input rows, built again for a vehicle with other inputs
+        self.actuators_box = gui.add_folder("actuators", expand_by_default=False)
         self._shown: tuple = ()
         self._show_rows(design)
-        top = LIMITS["position_ticks"][1]
-        with gui.add_folder("actuators", expand_by_default=False):
-            for kind, name in rows(design):
-                if kind == "actuator":
-                    self._add_period(kind, name, f"input {name}: its update period (held between updates), "
-                                     f"1 to {top} base ticks")
         self.noise = gui.add_checkbox("sensor noise", False)
         self.noise.on_update(lambda e: edit(e, lambda: state.update(noise=bool(self.noise.value))))
         lo, hi = LIMITS["seed"]
@@ -83,10 +80,11 @@ class SensorsPanel:
 
     # -- the rows ----------------------------------------------------------------------------
     def _show_rows(self, design: Any) -> None:
-        """The sensor rows of ``design``'s suite, in its order; the rows shown before (another suite's) removed."""
-        for name in [n for kind, n in self.periods if kind == "sensor"]:
-            self.periods.pop(("sensor", name)).remove()
-            self.typing.drop(("sensor", name))
+        """The sensor rows of ``design``'s suite, in its order, and its vehicle's input rows; the rows shown
+        before (another suite's, another vehicle's) removed."""
+        for key in list(self.periods):
+            self.periods.pop(key).remove()
+            self.typing.drop(key)
         for name in list(self.noise_fields):
             self.noise_fields.pop(name).remove()
             self.typing.drop(("noise", name))
@@ -108,6 +106,11 @@ class SensorsPanel:
                 h.on_update(lambda e, name=name: self.host.edit(e, lambda: self._typed(
                     ("noise", name), e, lambda text: self._set_noise(name, text))))
                 self.noise_fields[name] = h
+        with self.actuators_box:
+            for kind, name in rows(design):
+                if kind == "actuator":
+                    self._add_period(kind, name, f"input {name}: its update period (held between updates), "
+                                     f"1 to {top} base ticks")
         self._shown = sensor_key(design)
 
     def _add_period(self, kind: str, name: str, hint: str) -> None:

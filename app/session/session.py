@@ -90,7 +90,7 @@ class Session:
         configure_theme(gui)
         self.status = StatusPanel(gui)
         self.playback = PlaybackPanel(gui, self, self.scene, self.status.draw_cursor, lambda t: self.analysis.draw_cursor(t))
-        self.vehicle = VehiclePanel(gui, self)  # above the tabs: it sets what every tab designs for
+        self.vehicle = VehiclePanel(gui, self, self.restore_settings)  # above the tabs: what every tab designs for
         tabs = gui.add_tab_group()
         with tabs.add_tab("Mission"):
             self.mission = MissionPanel(gui, self)
@@ -145,9 +145,8 @@ class Session:
             return self.state.published
 
     def close(self, note: str | None = None) -> None:
-        """End the session (idempotent): no more requests served or studies run for it, its results
-        dropped. With ``note`` (the browser is still there: an idle session) its GUI and scene are
-        cleared and ``note`` is shown instead."""
+        """End the session (idempotent): no more requests served or studies run for it, its results dropped.
+        With ``note`` (the browser is still there: an idle session) its GUI and scene are cleared, ``note`` shown."""
         with self._publish_lock:  # a publish under way finishes first; none draws after
             if self.closed:
                 return
@@ -220,14 +219,8 @@ class Session:
                     panel.sync(s)
             self.order.put_back(self.order.pending())
 
-    def vehicle_changed(self) -> None:
-        """Another vehicle was chosen (app.session.vehicle_panel): every panel written from its settings (its
-        mesh comes with its first flight, :meth:`publish`: a refused design leaves the vehicle on screen)."""
-        self.mission.segment = 0
-        self.sync_gui()
-
     def restore_settings(self, settings: Settings) -> None:
-        """Earlier settings (a history entry's, a session file's) become the request again."""
+        """Earlier settings (a history entry's, a session file's, a vehicle's first view) become the request."""
         check_mission(settings.mission)
         self.state.check_ticks(settings.mission, settings.design.base_period)
         self.state.request(settings)
@@ -331,8 +324,7 @@ class Session:
             self.analysis.show(pub, self.compare.current)
 
     def redraw_overlays(self) -> None:
-        """The baseline (pinned, cleared, shown or hidden) redrawn from what the Compare panel holds:
-        no design, no flight."""
+        """The baseline (pinned, cleared, shown or hidden) redrawn from the Compare panel: no design, no flight."""
         with self._publish_lock, self.client.atomic():
             self._draw_overlays()
             self.compare.refresh(bool(self.playback.show_single.value))

@@ -9,7 +9,7 @@ other value (the guard's dropdown check first).
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, Callable
 
 from app.model.state import Settings
 from app.session.panel import PanelHost
@@ -25,8 +25,9 @@ def vehicle_hint() -> str:
 
 
 class VehiclePanel:
-    def __init__(self, gui: Any, host: PanelHost) -> None:
-        self.host = host
+    def __init__(self, gui: Any, host: PanelHost, restore: Callable[[Settings], None]) -> None:
+        """``restore(settings)``: make ``settings`` the request, every panel following (the session's)."""
+        self.host, self._restore = host, restore
         self.choice = gui.add_dropdown("vehicle", NAMES, initial_value=host.state.requested.vehicle,
                                        hint=vehicle_hint())
         self.choice.on_update(lambda e: host.edit(e, self._choose))
@@ -39,10 +40,7 @@ class VehiclePanel:
         s = state.requested
         if name == s.vehicle:
             return
-        first = Settings.initial(vehicle=name)
-        state.check_ticks(first.mission, first.design.base_period)
-        state.request(dataclasses.replace(first, noise=s.noise, seed=s.seed))
-        self.host.vehicle_changed()
+        self._restore(dataclasses.replace(Settings.initial(vehicle=name), noise=s.noise, seed=s.seed))
 
     def sync(self, s: Settings) -> None:
         self.choice.value = s.vehicle

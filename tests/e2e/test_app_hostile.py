@@ -453,3 +453,37 @@ def test_a_sensor_suite_upload_is_read_as_untrusted_text(dash, clients):
         assert any(words in t for t in notes), (words, notes)
     assert (dash.state.request_id, dash.state.requested) == (rid, requested) and set(dash.sensors.periods) == rows
     assert not [m for m in observer.messages[n_obs:] if m.get("type") in ("GuiUpdateMessage", "NotificationMessage")]
+
+
+def test_the_vehicle_choice_takes_only_what_it_offers(dash, clients):
+    """The vehicle dropdown: a path or an unknown name is refused by the guard, naming the vehicles offered;
+    a quadrotor session's weight controls (the helicopter's, disabled for it) refuse a value sent anyway; the
+    other viewer sees none of it, and the helicopter comes back."""
+    from app.model.state import Settings
+
+    attacker, observer = clients
+    settle(dash, attacker, observer)
+    n_obs, n_ref, n_att = len(observer.messages), refusal_mark(dash), len(attacker.messages)
+    rid = dash.state.request_id
+    dd = attacker.uuid_of("GuiDropdownMessage", "vehicle")
+    for bad in ("../../etc/passwd", "core.quadrotor.model", "Hummingbird"):
+        attacker.send("GuiUpdateMessage", uuid=dd, updates={"value": bad})
+    settle(dash, attacker, observer)
+    got = refusals_since(dash, n_ref)
+    assert len(got) == 3 and all("is not one of the offered options (xcell60, hummingbird)" in r for r in got), got
+    assert dash.state.request_id == rid and dash.state.requested.vehicle == "xcell60"
+    # the quadrotor chosen: its first view; the weight preset sent anyway is refused (disabled) by the guard
+    attacker.choose("vehicle", "hummingbird")
+    wait_until(lambda: (p := dash.state.published) is not None and p.settings.vehicle == "hummingbird", 120,
+               "the quadrotor's first view")
+    settle(dash, attacker, observer)
+    n_ref, rid = refusal_mark(dash), dash.state.request_id
+    attacker.choose("weight preset", "default")
+    settle(dash, attacker, observer)
+    got = refusals_since(dash, n_ref)
+    assert len(got) == 1 and "weight preset is disabled" in got[0], got
+    assert dash.state.request_id == rid and dash.state.requested.design == dash.state.published.settings.design
+    attacker.choose("vehicle", "xcell60")
+    wait_until(lambda: (p := dash.state.published) is not None and p.settings == Settings.initial(), 120,
+               "the helicopter's first view again")
+    assert not any(observer.updates_for(dd, n_obs)) and observer.notifications(n_obs) == []

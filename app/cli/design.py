@@ -102,10 +102,14 @@ def _trim_vehicle(args: argparse.Namespace) -> int:
 def run_table1(args: argparse.Namespace) -> int:
     """Table 1: closed-loop H2 norm against the position sampling period (V = 1 m/s, level);
     --position-period is marked (and added when it is not one of the paper's periods)."""
+    from core.fleet.registry import vehicle
     from core.report.payloads import ratio_text, table1_payload
     from core.rotorcraft.design import DesignConfig
     from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 
+    v = vehicle(args.vehicle or "xcell60")
+    if v.name != "xcell60":
+        return _vehicle_table1(args, v)
     suite = sensors_of(args)
     if suite == "single":
         raise InputError("--sensors single: Table 1 varies the GPS period; give a multi-rate suite")
@@ -129,6 +133,42 @@ def run_table1(args: argparse.Namespace) -> int:
     if "trend_max_relative_error" in payload:
         print(f"normalized trend against the paper's: largest relative difference "
               f"{payload['trend_max_relative_error']:.2%}")
+    write_json(args.json, payload)
+    return 0
+
+
+#: the GPS periods of another vehicle's Table 1, in base ticks
+VEHICLE_TABLE1_TICKS = (1, 2, 5, 10, 20, 40)
+
+
+def _vehicle_table1(args: argparse.Namespace, v) -> int:
+    """Table 1 on vehicle ``v`` (not the helicopter): the closed-loop H2 norm at level flight and its start
+    mission's design speed against the GPS period, its default suite and weights (or --sensors), each
+    normalized by the single-rate value (the GPS at the base tick)."""
+    from app.cli.vehicles import not_yet, vehicle_mission_and_suite
+
+    not_yet(args, v, ("--weights", args.weights))
+    check_json(args)
+    args.mission = None
+    mission, suite = vehicle_mission_and_suite(args, v)
+    if args.sensors == "single":
+        raise InputError("--sensors single: Table 1 varies the GPS period; give a multi-rate suite")
+    config = v.config_for(mission, suite)
+    if args.position_period is not None:
+        config = config.with_position_period(args.position_period)
+    tick = config.base_period
+    periods = tuple(sorted({round(k * tick, 12) for k in VEHICLE_TABLE1_TICKS} | {config.position_period}))
+    sweep = v.table1(config, periods)
+    h2 = [float(x) for x in sweep.norms]
+    payload = {"vehicle": v.name, "speed_m_s": config.speed, "base_period_s": tick, "t_sp": list(sweep.periods),
+               "h2": h2, "h2_normalized": [x / h2[0] for x in h2], "errors": list(sweep.errors),
+               "sensors": args.sensors}
+    shown = f"its default suite ({v.suite_names[0]})" if args.sensors == "multi" else f"suite {printable(args.sensors)}"
+    print(f"{v.title}: level flight at {config.speed:g} m/s, its default weights, {shown}")
+    print("t_sp [s]   H2 norm   normalized (by t_sp = the base tick)")
+    for T, x, xn in zip(payload["t_sp"], h2, payload["h2_normalized"]):
+        mark = "  <- the design's GPS period" if abs(T - config.position_period) < 1e-12 else ""
+        print(f"{T:7.2f}  {x:9.5f}   {xn:9.4f}{mark}")
     write_json(args.json, payload)
     return 0
 
@@ -234,6 +274,7 @@ def register(sub) -> None:
     p.set_defaults(func=run_trim)
 
     p = sub.add_parser("table1", help="reproduce Table 1: H2 norm against the position sampling period")
+    add_vehicle_option(p)
     add_design_options(p)
     p.add_argument("--json", default=None)
     p.set_defaults(func=run_table1)

@@ -17,9 +17,12 @@ def run_serve(args: argparse.Namespace) -> int:
     check_range("--idle-minutes", args.idle_minutes, lo / 60, hi / 60, "min")
     lo, hi = SESSION_LIMITS["workers"]
     check_range("--workers", args.workers, lo, hi, "processes")
+    from core.fleet.registry import vehicle
+
+    v = vehicle(args.vehicle or "xcell60")  # an unknown name: one line naming the vehicles, exit 2
     return serve(args.host, args.port, args.export_dir, max_sessions=args.max_sessions,
                  idle_timeout_s=60.0 * args.idle_minutes, workers=args.workers,
-                 memory_budget_mb=args.memory_budget)
+                 memory_budget_mb=args.memory_budget, vehicle=v.name)
 
 
 def run_warm(args: argparse.Namespace) -> int:
@@ -64,6 +67,11 @@ def register(sub) -> None:
                    help="the memory the server may use, in MB, from which the sessions' share, the longest "
                         "flight, the connections and the design cache in memory are derived (default: the "
                         "container's cgroup limit, else the machine's memory)")
+    from core.fleet.registry import VEHICLES
+
+    p.add_argument("--vehicle", default=None, metavar="NAME",
+                   help=f"the vehicle every session starts with: {', '.join(VEHICLES)} (default xcell60); the "
+                        "dashboard's vehicle control changes it per session")
     p.set_defaults(func=run_serve)
 
     p = sub.add_parser("warm", help="compile the flight loop and the model into $MRTRACK_CACHE now (the first "

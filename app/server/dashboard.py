@@ -143,11 +143,13 @@ class _Warm:
 
 class Dashboard:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, export_dir: str | Path = "exports",
-                 mission: str = "paper-ramp", verbose: bool = False, max_sessions: int = MAX_SESSIONS,
+                 mission: str | None = None, verbose: bool = False, max_sessions: int = MAX_SESSIONS,
                  idle_timeout_s: float = IDLE_TIMEOUT_S, workers: int = 1, precompute_study: bool = True,
-                 memory_budget_mb: float | None = None, **dispatcher_options: float) -> None:
-        """``precompute_study``: the GPS-period study of the start design is flown once the start design
-        is ready, in the study worker, and kept for every session (its tab then shows it at once).
+                 memory_budget_mb: float | None = None, vehicle: str = "xcell60", **dispatcher_options: float) -> None:
+        """``vehicle``, ``mission``: what every session starts with (app.model.state.Settings.initial: the
+        vehicle's start mission when ``mission`` is None). ``precompute_study``: the GPS-period study of the
+        start design is flown once the start design is ready, in the study worker, and kept for every
+        session (its tab then shows it at once).
         ``memory_budget_mb``: the memory every bound is derived from (app.guard.budget); None: the
         cgroup limit, else the machine's memory."""
         for name, value in (("max_sessions", max_sessions), ("idle_timeout_s", idle_timeout_s), ("workers", workers)):
@@ -160,7 +162,7 @@ class Dashboard:
         if not port_available(host, port):
             raise InputError(f"port {port} on {host} is in use: stop what holds it or pass --port")
         self.export_dir = Path(export_dir)
-        self.start_settings = Settings.initial(mission)
+        self.start_settings = Settings.initial(mission, vehicle)
         self.budget = budget_for(memory_budget_mb, self.max_sessions, int(workers), cache_root())
         _bound_cache(self.budget)
         # the page's own script (app.view.page) in front of viser's page server

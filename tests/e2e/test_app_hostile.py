@@ -463,7 +463,7 @@ def test_the_vehicle_choice_takes_only_what_it_offers(dash, clients):
 
     attacker, observer = clients
     settle(dash, attacker, observer)
-    n_obs, n_ref, n_att = len(observer.messages), refusal_mark(dash), len(attacker.messages)
+    n_obs, n_ref, _ = len(observer.messages), refusal_mark(dash), len(attacker.messages)
     rid = dash.state.request_id
     dd = attacker.uuid_of("GuiDropdownMessage", "vehicle")
     for bad in ("../../etc/passwd", "core.quadrotor.model", "Hummingbird"):

@@ -124,3 +124,47 @@ def test_trim_vehicle_hummingbird_is_the_librarys_trim_and_names_the_envelope(tm
     assert main(["trim", "--vehicle", "hummingbird", "--speed", "40", "--gamma-deg", "0", "--yaw-rate-deg", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "needs the front-left rotor at 2017 rad/s, outside the motors' range [0, 1500] rad/s" in err[0]
+
+
+def test_table1_vehicle_hummingbird_matches_an_lti_h2_solve_at_the_base_tick(tmp_path, capsys):
+    """`mrtrack table1 --vehicle hummingbird`: the H2 norm against the GPS period at level flight. At the base
+    tick (every channel every tick) it equals the textbook LTI H2 problem of the same plant (scipy's DARE,
+    the loop closed and normed by python-control), independent of the periodic synthesis; the norm grows
+    with the GPS period."""
+    import control
+
+    from core.multirate.structure import h2_plant, zoh
+    from core.periodic.lti_h2 import lti_h2_controller
+    from core.periodic.plant import partition
+    from core.quadrotor.linear import error_jacobians
+    from core.quadrotor.sensors import default_suite, suite_schedule
+    from core.quadrotor.trim import trim
+    from core.vehicles.error_space import regulated_output_matrix
+
+    out = tmp_path / "t1.json"
+    assert main(["table1", "--vehicle", "hummingbird", "--json", str(out)]) == 0
+    assert "<- the design's GPS period" in capsys.readouterr().out
+    got = json.loads(out.read_text())
+    assert got["t_sp"] == [0.01, 0.02, 0.05, 0.1, 0.2, 0.4] and got["vehicle"] == "hummingbird"
+    assert all(a < b for a, b in zip(got["h2"], got["h2"][1:]))
+    config = QuadDesignConfig(speed=2.0)
+    A_e, B_e = error_jacobians(trim(2.0, 0.0, 0.0, 0.0))
+    Ad, Bd = zoh(A_e, B_e, 0.01)
+    sch = suite_schedule(default_suite().single_rate())
+    P = h2_plant(Ad, Bd, np.eye(12), regulated_output_matrix(), sch, config.weights)
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = (M[0] for M in partition(P, sch.n_outputs, sch.n_inputs))
+    K = control.ss(*lti_h2_controller(A, B1, B2, C1, C2, D12, D21), 0.01)
+    plant = control.ss(A, np.hstack([B1, B2]), np.vstack([C1, C2]), P.D[0], 0.01)
+    lti = float(control.norm(plant.lft(K, ny=sch.n_outputs, nu=sch.n_inputs), 2))
+    assert got["h2"][0] == pytest.approx(lti, rel=1e-8)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["table1", "--vehicle", "hummingbird", "--weights", "default"], "--weights: not yet for --vehicle hummingbird"),
+    (["table1", "--vehicle", "hummingbird", "--position-period", "0.015"], "0.015"),
+    (["table1", "--vehicle", "blimp"], "vehicle 'blimp' is unknown"),
+])
+def test_table1_vehicle_bad_input_is_one_line_and_exit_2(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0], err

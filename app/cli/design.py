@@ -175,19 +175,32 @@ def _vehicle_table1(args: argparse.Namespace, v) -> int:
 
 def run_check(args: argparse.Namespace) -> int:
     """Theorem III.3 per grid point, dense-grid stability, the linearization property."""
+    from core.fleet.registry import vehicle
     from core.flight.mission import load_mission
     from core.report.payloads import check_payload
     from core.report.progress import terminal_progress
     from core.rotorcraft.design import design_for
 
-    mission = load_mission(args.mission)
-    sensors = sensors_of(args)
-    check_json(args)
-    weights = weights_of(args, mission)
-    design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
+    v = vehicle(args.vehicle or "xcell60")
+    if v.name != "xcell60":  # its mission, its suite, its default weights (app.cli.vehicles)
+        from app.cli.vehicles import not_yet, vehicle_mission_and_suite
+
+        not_yet(args, v, ("--weights", args.weights), ("--certify", args.certify), ("--per-tick", args.per_tick))
+        mission, suite = vehicle_mission_and_suite(args, v)
+        check_json(args)
+        design = v.design_for(mission, suite.single_rate() if args.sensors == "single" else suite,
+                              args.position_period, terminal_progress())
+        args.weights = "default"
+    else:
+        mission = load_mission(args.mission or "paper-ramp")
+        sensors = sensors_of(args)
+        check_json(args)
+        weights = weights_of(args, mission)
+        design = design_for(mission, sensors, terminal_progress(), args.position_period, weights)
     payload = check_payload(design, certify=args.certify or args.per_tick, per_tick=args.per_tick)
     payload["weights"] = args.weights
     payload["sensors"] = args.sensors
+    payload["vehicle"] = v.name
     for row in payload["theorem_iii3"]:
         ok = all(row["conditions"].values())
         print(f"  gamma {row['alpha_deg']:6.1f} deg: Theorem III.3 {'holds' if ok else 'FAILS'}")
@@ -199,12 +212,13 @@ def run_check(args: argparse.Namespace) -> int:
     print(f"largest closed-loop multiplier on 201 frozen alphas: {payload['dense_grid_max_multiplier']:.6f}")
     print(f"linearization mismatch, Eq. 23 controller: {payload['linearization_mismatch']:.3e}")
     print(f"linearization mismatch, naive trim-feedforward controller: {payload['naive_linearization_mismatch']:.3e}")
-    vel = payload["velocity_implementation"]
-    worst, naive = vel["max_difference_m"], vel["naive_min_difference_m"]
-    print(f"single-rate flights ({', '.join(vel['missions'])}): Eq. 23 and the velocity implementation (Fig. 4(b)) "
-          + ("did not fly equally long" if worst is None else f"at most {worst:.1e} m apart")
-          + ("" if naive is None else f"; the naive scheduler at least {naive:.3f} m away")
-          + "".join(f"; the naive scheduler departed on {m}" for m in vel["naive_departed"]))
+    vel = payload.get("velocity_implementation")  # the helicopter's only (core.report.payloads.check_payload)
+    if vel is not None:
+        worst, naive = vel["max_difference_m"], vel["naive_min_difference_m"]
+        print(f"single-rate flights ({', '.join(vel['missions'])}): Eq. 23 and the velocity implementation (Fig. 4(b)) "
+              + ("did not fly equally long" if worst is None else f"at most {worst:.1e} m apart")
+              + ("" if naive is None else f"; the naive scheduler at least {naive:.3f} m away")
+              + "".join(f"; the naive scheduler departed on {m}" for m in vel["naive_departed"]))
     if "certificate" in payload:
         cert = payload["certificate"]
         print(f"certificate search over {cert['systems']} frozen loops ({cert['route']}): {cert['message']}")
@@ -281,7 +295,9 @@ def register(sub) -> None:
 
     p = sub.add_parser("check", help="Theorem III.3, dense-grid stability, the linearization property and the "
                        "velocity implementation (Sec. IV.B)")
-    p.add_argument("--mission", default="paper-ramp", help="the mission whose design family is checked")
+    p.add_argument("--mission", default=None, help="the mission whose design family is checked (default: paper-ramp, "
+                   "or with --vehicle its helix)")
+    add_vehicle_option(p)
     add_design_options(p)
     p.add_argument("--certify", action="store_true",
                    help="also search a common Lyapunov certificate for the frozen loops (grid and midpoints)")

@@ -70,6 +70,8 @@ class Vehicle:
     dense_check: Callable[..., Any]
     #: ``table1(config, periods)``: the closed-loop H2 norm against the GPS period (Table 1)
     table1: Callable[..., Any]
+    #: ``linearize(config, alpha, trim_point)``: (A_d, B_d, C_dm, C_dr, trim) of its design model at ``alpha``
+    linearize: Callable[..., Any]
 
     def design_for(self, mission: Any, suite: Any = None, position_period: float | None = None,
                    progress=None) -> Any:
@@ -171,6 +173,18 @@ def _heli_table1(config: Any, periods: Any) -> Any:
     return table1(config, periods)
 
 
+def _heli_linearize(config: Any, alpha: float, trim_point: Any = None) -> Any:
+    from core.rotorcraft.design import linearize
+
+    return linearize(config, alpha, trim_point)
+
+
+def _quad_linearize(config: Any, alpha: float, trim_point: Any = None) -> Any:
+    from core.quadrotor.family import linearize
+
+    return linearize(config, alpha, trim_point)
+
+
 def _quad_dense(family: Any, n: int = 201, progress=None) -> Any:
     from core.quadrotor.family import dense_check
 
@@ -201,7 +215,7 @@ VEHICLES: dict[str, Vehicle] = {
         _heli_config, _heli_family, NOISE_STD,
         ("main-rotor collective", "longitudinal cyclic", "lateral cyclic", "tail-rotor collective (command)"),
         lambda: _class("core.rotorcraft.family", "DesignConfig"), "paper-ramp", "helicopter", 1.8, _heli_dense,
-        _heli_table1),
+        _heli_table1, _heli_linearize),
     "hummingbird": Vehicle(
         "hummingbird", "AscTec Hummingbird quadrotor", QUADROTOR, quad_sensors.INPUTS, "rad/s", quad_model.N_TRUTH,
         quad_params.DEFAULT_PARAMS,
@@ -210,7 +224,7 @@ VEHICLES: dict[str, Vehicle] = {
         _quad_config, _quad_family, quad_sensors.default_suite().noise_std(MEASURED),
         tuple(f"{where} rotor speed command" for where in ("front-left", "front-right", "rear-right", "rear-left")),
         lambda: _class("core.quadrotor.family", "QuadDesignConfig"), "quad-helix", "quadrotor", 0.5, _quad_dense,
-        _quad_table1),
+        _quad_table1, _quad_linearize),
 }
 
 

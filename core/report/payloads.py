@@ -12,7 +12,7 @@ from core.flight.mission import Mission
 from core.flight.simulate import SimResult
 from core.multirate.theorem import theorem_iii3
 from core.report.lti_check import lti_h2_norm
-from core.rotorcraft.design import DesignConfig, DesignFamily, dense_check, frozen_closed_loops, linearize, table1
+from core.rotorcraft.design import DesignConfig, DesignFamily, frozen_closed_loops, table1
 from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 
 __all__ = ["table1_payload", "ratio_text", "run_summary", "check_payload", "CERTIFY_MAX_STATES", "certificate_payload"]
@@ -90,15 +90,19 @@ def run_summary(run: SimResult, mission: Mission, u_max) -> dict:
 def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = False, per_tick: bool = False) -> dict:
     """Theorem III.3 per grid point, the dense-grid multiplier, the linearization mismatches, and the
     velocity implementation against Eq. 23 in single-rate flight (Sec. IV.B; core.studies.checks,
-    on the paper's missions with the single-rate designs of ``design``'s weights)."""
+    on the paper's missions with the single-rate designs of ``design``'s weights). Any vehicle's family
+    (core.fleet.registry); the velocity implementation is the helicopter's only (its check flies the paper's
+    missions), so another vehicle's payload has none."""
+    from core.fleet.registry import vehicle_of
     from core.studies.checks import linearization_mismatch, velocity_implementation_check
 
+    v = vehicle_of(design.config)
     rows = []
     for a, tr in zip(design.alphas, design.trims):
-        Ad, Bd, Cm, Cr, _ = linearize(design.config, float(a), tr)
+        Ad, Bd, Cm, Cr, _ = v.linearize(design.config, float(a), tr)
         rep = theorem_iii3(Ad, Bd, Cm, Cr, design.schedule)
         rows.append({"alpha_deg": float(np.degrees(a)), "conditions": {c.name: bool(c.passed) for c in rep.conditions}})
-    _, radii = dense_check(design, dense_n)
+    _, radii = v.dense_check(design, dense_n)
     good, naive = linearization_mismatch(design)
     out = {
         "theorem_iii3": rows,
@@ -108,8 +112,9 @@ def check_payload(design: DesignFamily, dense_n: int = 201, certify: bool = Fals
         "dense_grid_max_multiplier": float(radii.max()),
         "linearization_mismatch": float(good),
         "naive_linearization_mismatch": float(naive),
-        "velocity_implementation": velocity_implementation_check(design.config.weights),
     }
+    if v.name == "xcell60":
+        out["velocity_implementation"] = velocity_implementation_check(design.config.weights)
     if certify:
         out["certificate"] = certificate_payload(design, per_tick=per_tick)
     return out

@@ -4,7 +4,8 @@
 states: Table 1 for the shipped presets, the GPS-period sweep (noise-free and
 with the paper's sensor noise), the noise rejection of each preset on both
 paper missions, the auto-trim under a model error, the flights, the design
-checks and the common Lyapunov certificate. :func:`render` turns those
+checks and the common Lyapunov certificate, and the same on the second vehicle
+(core.report.reproduction_quadrotor). :func:`render` turns those
 numbers into the Markdown document; :func:`write_reproduction` writes
 ``numbers.json``, ``README.md`` and the figures into a folder (``mrtrack
 reproduce --out docs/reproduction``).
@@ -22,6 +23,8 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+
+from core.report.reproduction_quadrotor import quadrotor_numbers, render_quadrotor
 
 __all__ = ["PRESETS", "MODEL_ERROR", "reproduction_numbers", "render", "write_reproduction"]
 
@@ -212,7 +215,7 @@ def _checks(say) -> dict:
 def reproduction_numbers(progress: Callable[[float, str], None] | None = None) -> dict:
     """Every number of the reproduction document (a JSON-able dict; see the module docstring).
     About two minutes on two cores with a cold design cache."""
-    steps = 7
+    steps = 8
     done = [0]
 
     def say(text: str) -> None:
@@ -234,10 +237,12 @@ def reproduction_numbers(progress: Callable[[float, str], None] | None = None) -
     done[0] += 1
     checks = _checks(say)
     done[0] += 1
+    quad = quadrotor_numbers(NOISE_SEEDS, say)
+    done[0] += 1
     say("done")
     return {"table1": t1, "calibration_factors": _calibration_factors(), "helix_factors": _helix_factors(),
             "sweep": sweeps, "noise_rejection": noise,
-            "model_error": me, "flights": fl, "checks": checks}
+            "model_error": me, "flights": fl, "checks": checks, "quadrotor": quad}
 
 
 def write_reproduction(out_dir: str | Path, progress: Callable[[float, str], None] | None = None,
@@ -289,7 +294,11 @@ def _e(v: float) -> str:
 def render(n: dict) -> str:
     """The reproduction document (Markdown) stating the numbers ``n`` of :func:`reproduction_numbers`."""
     return "\n".join(part(n) for part in (_intro, _render_table1, _render_sweep, _render_noise, _render_model_error,
-                                           _render_flights, _render_checks)) + "\n"
+                                           _render_flights, _render_checks, _render_quadrotor)) + "\n"
+
+
+def _render_quadrotor(n: dict) -> str:
+    return render_quadrotor(n, _f, _e, NOISE_SEEDS)
 
 
 def _intro(n: dict) -> str:

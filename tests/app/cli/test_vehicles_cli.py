@@ -168,3 +168,24 @@ def test_table1_vehicle_bad_input_is_one_line_and_exit_2(argv, words, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
+
+
+def test_check_vehicle_hummingbird_reports_the_quadrotors_design_checks(tmp_path, capsys):
+    """`mrtrack check --vehicle hummingbird`: Theorem III.3 at each of its 9 grid points, the Riccati residuals,
+    the frozen loops' largest multiplier, the linearization property (Eq. 23 against the naive scheduler), as
+    the reproduction document states them; the helicopter's velocity-implementation flights are not flown."""
+    from core.quadrotor.family import ALPHA_GRID_DEG, dense_check
+
+    out = tmp_path / "check.json"
+    assert main(["check", "--vehicle", "hummingbird", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.count("Theorem III.3 holds") == len(ALPHA_GRID_DEG) and "velocity implementation" not in text
+    got = json.loads(out.read_text())
+    assert got["vehicle"] == "hummingbird" and "velocity_implementation" not in got
+    assert [r["alpha_deg"] for r in got["theorem_iii3"]] == pytest.approx(list(ALPHA_GRID_DEG), abs=1e-12)
+    assert max(max(r["control_max"], r["filter_max"]) for r in got["riccati_residuals"]) < 1e-12
+    assert got["linearization_mismatch"] < 1e-5 < 1e-2 < got["naive_linearization_mismatch"]
+    fam = design_family(QuadDesignConfig(speed=2.0))
+    assert got["dense_grid_max_multiplier"] == dense_check(fam)[1].max() < 1.0
+    assert main(["check", "--vehicle", "hummingbird", "--certify"]) == 2
+    assert "--certify: not yet for --vehicle hummingbird" in capsys.readouterr().err

@@ -111,8 +111,10 @@ def trim(speed: float, gamma: float, yaw_rate: float = 0.0, psi_ct: float = 0.0,
     z = np.array([0.0, 0.0] + [params.hover_speed] * N_ROTORS)
     sol = root(resid, z, method="hybr", options={"xtol": 1e-14})
     # far from hover the solver may stop short, or reach the spurious root of negative rotor speeds (the thrust
-    # is even in w_i, the drag odd): then continuation in the speed from hover, each trim the next one's guess
-    if not sol.success or np.max(np.abs(sol.fun)) > 1e-8 or np.any(sol.x[2:] < params.rotor_speed_min):
+    # is even in w_i, the drag odd): then continuation in the speed from hover, each trim the next one's guess.
+    # Judged by the residual, not hybr's flag: at round-off it reports "xtol too small" or "not making good
+    # progress" on a root it has found
+    if not np.max(np.abs(sol.fun)) <= 1e-8 or np.any(sol.x[2:] < params.rotor_speed_min):
         for s in np.linspace(0.0, speed, 41)[1:]:
             sol = root(lambda z, s=s: _resid_at(c, out, s, gamma, yaw_rate, psi_ct, z), z, method="hybr",
                        options={"xtol": 1e-14})

@@ -124,7 +124,8 @@ def _simulate_vehicle(args: argparse.Namespace, loaded=None) -> int:
     from core.report.progress import terminal_progress
 
     v = vehicle(args.vehicle)
-    not_yet(args, v, ("--model-error", args.model_error), ("--weights", args.weights))
+    not_yet(args, v, ("--weights", args.weights))
+    error = v.model_error(args.model_error)  # its own parameter names (mrtrack vehicles lists the vehicles)
     if loaded is None:
         if args.compare:
             raise InputError("--compare compares an exported C controller with the Python one: give --controller DIR")
@@ -141,7 +142,8 @@ def _simulate_vehicle(args: argparse.Namespace, loaded=None) -> int:
         design = v.design_for(mission, suite, args.position_period, terminal_progress())
     else:
         design = v.family(config, terminal_progress())
-    settings = SimSettings(noise=args.noise, seed=args.seed, noise_std=design.config.sensor_noise)
+    truth = error.apply(design.trims[0].params) if error else None
+    settings = SimSettings(noise=args.noise, seed=args.seed, truth_params=truth, noise_std=design.config.sensor_noise)
     controller = None
     if loaded is not None:
         from core.codegen.build import CController
@@ -325,7 +327,9 @@ def register(sub) -> None:
                                                           "built-in suites)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--model-error", default="", metavar="SPEC",
-                   help="fly a truth model that differs from the design's, e.g. mass=+10%%,Ixx=-15%%,S_x=+0.02,cg_z=+0.01")
+                   help="fly a truth model that differs from the design's, e.g. mass=+10%%,Ixx=-15%%,S_x=+0.02,cg_z=+0.01 "
+                        "(the helicopter's names); --vehicle hummingbird: mass, Ixx, Iyy, Izz, k_eta, k_m, k_d, k_z, "
+                        "c_Dx, c_Dy, c_Dz, tau_m")
     p.add_argument("--controller", default=None, metavar="DIR",
                    help="fly the C controller exported into DIR (mrtrack export-controller) in place of the Python "
                         "one: compiled with the system C compiler (cc, or $CC), cached under $MRTRACK_CACHE; the "

@@ -72,6 +72,8 @@ class Vehicle:
     table1: Callable[..., Any]
     #: ``linearize(config, alpha, trim_point)``: (A_d, B_d, C_dm, C_dr, trim) of its design model at ``alpha``
     linearize: Callable[..., Any]
+    #: ``model_error(text)``: its truth-model parameter errors (core.vehicles.model_error.ParameterErrors)
+    model_error: Callable[[str], Any]
 
     def design_for(self, mission: Any, suite: Any = None, position_period: float | None = None,
                    progress=None) -> Any:
@@ -185,6 +187,18 @@ def _quad_linearize(config: Any, alpha: float, trim_point: Any = None) -> Any:
     return linearize(config, alpha, trim_point)
 
 
+def _heli_model_error(text: str) -> Any:
+    from core.rotorcraft.model_error import ModelError
+
+    return ModelError.parse(text)
+
+
+def _quad_model_error(text: str) -> Any:
+    from core.quadrotor.model_error import QuadModelError
+
+    return QuadModelError.parse(text)
+
+
 def _quad_dense(family: Any, n: int = 201, progress=None) -> Any:
     from core.quadrotor.family import dense_check
 
@@ -215,7 +229,7 @@ VEHICLES: dict[str, Vehicle] = {
         _heli_config, _heli_family, NOISE_STD,
         ("main-rotor collective", "longitudinal cyclic", "lateral cyclic", "tail-rotor collective (command)"),
         lambda: _class("core.rotorcraft.family", "DesignConfig"), "paper-ramp", "helicopter", 1.8, _heli_dense,
-        _heli_table1, _heli_linearize),
+        _heli_table1, _heli_linearize, _heli_model_error),
     "hummingbird": Vehicle(
         "hummingbird", "AscTec Hummingbird quadrotor", QUADROTOR, quad_sensors.INPUTS, "rad/s", quad_model.N_TRUTH,
         quad_params.DEFAULT_PARAMS,
@@ -224,7 +238,7 @@ VEHICLES: dict[str, Vehicle] = {
         _quad_config, _quad_family, quad_sensors.default_suite().noise_std(MEASURED),
         tuple(f"{where} rotor speed command" for where in ("front-left", "front-right", "rear-right", "rear-left")),
         lambda: _class("core.quadrotor.family", "QuadDesignConfig"), "quad-helix", "quadrotor", 0.5, _quad_dense,
-        _quad_table1, _quad_linearize),
+        _quad_table1, _quad_linearize, _quad_model_error),
 }
 
 

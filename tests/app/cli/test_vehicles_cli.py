@@ -50,7 +50,9 @@ def test_simulate_vehicle_hummingbird_flies_what_the_library_flies(tmp_path, cap
     (["--vehicle", "hummingbird", "--position-period", "0.015"],
      "sensor gps: period = 0.015 s is not an integer multiple of the base tick of 0.01 s (1.5 ticks)"),
     (["--vehicle", "hummingbird", "--weights", "paper-helix"], "--weights: not yet for --vehicle hummingbird"),
-    (["--vehicle", "hummingbird", "--model-error", "mass=+10%"], "--model-error: not yet for --vehicle hummingbird"),
+    (["--vehicle", "hummingbird", "--model-error", "S_x=+10%"], "model error: unknown parameter 'S_x': valid parameters "
+     "are mass, Ixx, Iyy, Izz, k_eta, k_m, k_d, k_z, c_Dx, c_Dy, c_Dz, tau_m"),
+    (["--vehicle", "hummingbird", "--model-error", "k_eta=-60%"], "model error: k_eta -60% is beyond the +-50% accepted"),
 ])
 def test_bad_vehicle_input_is_one_line_and_exit_2(argv, said, capsys):
     assert main(["simulate", *argv]) == 2
@@ -189,3 +191,24 @@ def test_check_vehicle_hummingbird_reports_the_quadrotors_design_checks(tmp_path
     assert got["dense_grid_max_multiplier"] == dense_check(fam)[1].max() < 1.0
     assert main(["check", "--vehicle", "hummingbird", "--certify"]) == 2
     assert "--certify: not yet for --vehicle hummingbird" in capsys.readouterr().err
+
+
+def test_simulate_vehicle_hummingbird_flies_its_model_error(tmp_path, capsys):
+    """`simulate --vehicle hummingbird --model-error ...`: the truth model is the Hummingbird with those
+    parameters changed (checked field by field against HummingbirdParams), flown as the library flies it;
+    the integrators absorb a heavier vehicle with weaker rotors (the steady errors back to millimetres)."""
+    from dataclasses import replace
+
+    from core.quadrotor.model_error import QuadModelError
+
+    out = tmp_path / "run.json"
+    assert main(["simulate", "--vehicle", "hummingbird", "--model-error", "mass=+10%,k_eta=-5%,tau_m=+0.002",
+                 "--out", str(tmp_path / "q"), "--json", str(out)]) == 0
+    truth = QuadModelError.parse("mass=+10%,k_eta=-5%,tau_m=+0.002").apply(QUAD)
+    assert truth == replace(QUAD, m=QUAD.m * 1.1, k_eta=QUAD.k_eta * 0.95, tau_m=QUAD.tau_m + 0.002)
+    fam = design_family(QuadDesignConfig(speed=2.0))
+    run = simulate(fam, mission("quad-helix"), SimSettings(truth_params=truth, noise_std=fam.config.sensor_noise))
+    np.testing.assert_array_equal(np.load(tmp_path / "q.npz")["x"], run.x)
+    payload = json.loads(out.read_text())
+    assert payload["status"] == "ok" and max(s["p_e_m"] for s in payload["segments"][1:]) < 0.01
+    assert run.meta["model_error"]["m"] == [QUAD.m, QUAD.m * 1.1]

@@ -110,6 +110,16 @@ class QuadDesignConfig:
         sweep of :func:`table1`; not checked against the design limits, as no family is designed from it)."""
         return suite_schedule(self.suite.with_period(self.suite.sensor_of("x").name, position_period))
 
+    def key(self) -> str:
+        """A stable hash of the configuration (a task's name in a campaign's graph: equal configurations, one
+        design)."""
+        import hashlib
+        import json
+        from dataclasses import asdict
+
+        blob = json.dumps({"vehicle": self.vehicle, **asdict(self)}, sort_keys=True, default=repr).encode()
+        return hashlib.sha256(blob).hexdigest()[:20]
+
     def single_rate(self) -> QuadDesignConfig:
         """The single-rate twin: every sensor and actuator at the base tick."""
         return replace(self, suite=self.suite.single_rate())

@@ -30,12 +30,11 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Sequence
 
 from core.errors import MRTrackError
-from core.fleet.registry import input_max
+from core.fleet.registry import input_max, vehicle_of
 from core.flight.metrics import flight_metrics
 from core.flight.mission import Mission
 from core.flight.simulate import SimResult, SimSettings, simulate_many
-from core.rotorcraft.design import DesignConfig, DesignFamily, design_family
-from core.rotorcraft.model_error import ModelError
+from core.rotorcraft.design import DesignConfig, DesignFamily
 from core.rotorcraft.sensors import MEASURED
 from core.studies.campaign.spec import CampaignSpec, Case
 from core.studies.campaign.store import ResultStore, clip_text, writer_lock
@@ -70,7 +69,7 @@ def case_settings(case: Case, mission: Mission, design: DesignFamily) -> SimSett
     inertial wind (horizontal, from wind_dir_deg, plus the turbulence), the model error applied to the
     design's parameters, the horizontal start offset (from offset_dir_deg) and the GPS outage."""
     params = design.trims[0].params
-    err = ModelError.parse(case.model_error)
+    err = vehicle_of(design.config).model_error(case.model_error)
     a, b = math.radians(case.wind_dir_deg), math.radians(case.offset_dir_deg)
     turb = case.turbulence.realize(mission.design_speed)
     wind = (case.wind_mps * math.cos(a), case.wind_mps * math.sin(a), 0.0) if case.wind_mps or turb else None
@@ -126,7 +125,7 @@ def fly_batch(design: DesignFamily, mission: Mission, cases: Sequence[Case], thr
 
 
 def _design_task(config: DesignConfig) -> DesignFamily:
-    return design_family(config)
+    return vehicle_of(config).family(config, None)  # the helicopter's: design_family, its disk cache
 
 
 @dataclass

@@ -15,9 +15,8 @@ from pathlib import Path
 import pyarrow.compute as pc
 
 from core.errors import InputError, fmt
-from core.fleet.registry import input_max
+from core.fleet.registry import input_max, vehicle_of
 from core.flight.simulate import simulate
-from core.rotorcraft.design import design_family
 from core.studies.campaign.execute import case_row, case_settings
 from core.studies.campaign.spec import MAX_CASES, spec_from_toml
 from core.studies.campaign.store import TABLE, read_record, read_results, refuse_symlinks
@@ -59,7 +58,8 @@ def refly(out_dir: str | Path, case_id: str) -> dict:
     if case is None:
         raise InputError(f"case {case_id} is not a case of {out_dir}/spec.toml")
     mission = missions[case.mission_index]
-    design = design_family(spec.design_config(mission, case))
+    config = spec.design_config(mission, case)
+    design = vehicle_of(config).family(config, None)
     t0 = time.perf_counter()
     error, run = "", None
     try:

@@ -3,6 +3,7 @@
 Schema (every key but ``name`` and ``missions`` optional)::
 
     name = "ramp-noise"
+    vehicle = "xcell60"                # the vehicle flown (core.fleet.registry; default the helicopter)
     missions = ["paper-ramp"]          # built-in names or TOML paths (relative to the spec's folder)
     metrics = ["peak_actuator_pct"]    # kept besides peak_p_E_m, rms_p_E_m, rms_psi_E_deg (always)
     [design]
@@ -45,6 +46,11 @@ flight adds its suite's noise (the paper's for multi and single). At most
 bytes of printable text; the table gets one float column per factor, ``sensor_period.NAME`` and
 ``sensor_noise.NAME`` (:func:`sensor_column`; null where a single-rate case has no such period).
 
+Another vehicle (``vehicle = "hummingbird"``): its own built-in missions (another vehicle's are refused by
+name), its default weights (``design.weights`` is refused: no presets of its own yet), ``multi`` its default
+suite and ``single`` that suite's single-rate twin, its base tick by default, its model-error names; its case
+ids carry the vehicle's name, and the helicopter's keep the ids they had before vehicles.
+
 Cases: missions x designs x factor points x seeds, where the factor points are the
 full-factorial product of the levels, or ``samples`` Latin-hypercube points (each range
 split into ``samples`` equal strata, one point per stratum, a random permutation per
@@ -75,6 +81,8 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import InputError, did_you_mean, fmt
+from core.fleet.registry import VEHICLES
+from core.fleet.registry import vehicle as vehicle_named
 from core.flight.mission import Mission, check_ticks, load_mission
 from core.flight.turbulence import MODELS, Dryden
 from core.limits import SAMPLING, check_sampling, period_ticks
@@ -122,7 +130,7 @@ MAX_SENSOR_NOISE = 100.0
 DEFAULT_POSITION_PERIOD = 0.4
 SAMPLING_KEYS = ("method", "samples", "seed")
 #: the field tables of a spec (core.toml_input.check_table); the values' meaning is checked by the parser below
-TOP_FIELDS = {"name": Field(), "missions": Field(), "metrics": Field(), "design": Field("table"),
+TOP_FIELDS = {"name": Field(), "missions": Field(), "metrics": Field(), "vehicle": Field("string"), "design": Field("table"),
               "factors": Field("table"), "sampling": Field("table")}
 SECTION_FIELDS = {name: {k: Field() for k in keys}
                   for name, keys in (("design", DESIGN_KEYS), ("factors", FACTORS + ("sensor_noise",)),
@@ -267,18 +275,27 @@ class CampaignSpec:
     sampling_seed: int = 0
     base_dir: str = "."
     text: str = ""
+    vehicle: str = "xcell60"  # the vehicle flown (core.fleet.registry): every design and flight of the campaign
 
     # -- loading -------------------------------------------------------------------------------
+    @property
+    def helicopter(self) -> bool:
+        return self.vehicle == "xcell60"
+
     def mission_objects(self) -> tuple[Mission, ...]:
-        return tuple(load_mission(_resolve(m, self.base_dir)) for m in self.missions)
+        return tuple(_mission_of(self.vehicle, m, self.base_dir) for m in self.missions)
 
     def weights_of(self, name: str) -> H2Weights:
+        if not self.helicopter:  # its own default weights (no presets of its own yet)
+            return vehicle_named(self.vehicle).config_type()().weights
         return load_weights(_resolve(name, self.base_dir))
 
     def suite_of(self, sensors: str) -> SensorSuite:
         """The suite of a ``sensors`` value as given (core.rotorcraft.sensors.load_suite): ``multi`` and
-        ``single`` the built-in ones, any other a built-in name or a file relative to the spec's folder."""
-        return load_suite(_resolve(sensors, self.base_dir))
+        ``single`` the built-in ones, any other a built-in name or a file relative to the spec's folder. Another
+        vehicle's: ``multi`` its default suite, ``single`` that suite's single-rate twin, else its suite by name
+        or file (core.fleet.registry.Vehicle.load_suite)."""
+        return _suite_named(self.vehicle, sensors, self.base_dir)
 
     def design_config(self, mission: Mission, case: Case) -> DesignConfig:
         """The configuration of the case's design: ``multi`` and ``single`` as before suites existed (no suite in
@@ -324,12 +341,16 @@ class CampaignSpec:
             return (self.base_period,)
         if self.position_periods:
             return self.position_periods
-        return (DEFAULT_POSITION_PERIOD,) if sensors == "multi" else (position_sensor(self.suite_of(sensors)).period,)
+        if sensors == "multi" and self.helicopter:
+            return (DEFAULT_POSITION_PERIOD,)
+        return (position_sensor(self.suite_of(sensors)).period,)
 
     def mission_weights(self, mission: Mission | None = None) -> tuple[str, ...]:
         """The weights ``mission`` is flown with: the spec's, or when it gives none the mission's preset (the
         one default of the library, the command line and the dashboard: core.rotorcraft.presets.preset_for;
         None: the preset of a mission without one of its own)."""
+        if not self.helicopter:
+            return ("default",)  # the vehicle's own default weights (weights_of)
         return self.weights or (preset_for(mission),)
 
     def designs(self, mission: Mission | None = None) -> list[tuple[str, float, str, tuple[tuple[str, float], ...]]]:
@@ -373,6 +394,8 @@ class CampaignSpec:
             wkey = {k: list(np.atleast_1d(v).tolist()) for k, v in asdict(weights[w]).items()}
             design = {"sensors": suites.get(sensors, sensors), "position_period": float(T),
                       "base_period": float(self.base_period)}
+            if not self.helicopter:  # only then: the helicopter's cases keep the ids they had before vehicles
+                design["vehicle"] = self.vehicle
             if periods:  # only then: the designs of a spec without sensor periods keep their ids
                 design["sensor_period"] = dict(periods)
             head = hashlib.sha256((json.dumps(mkey, sort_keys=True) + "\n" + json.dumps(wkey, sort_keys=True) + "\n"
@@ -402,7 +425,16 @@ def _config_of(spec: CampaignSpec, sensors: str, position_period: float, sensor_
             base_period: float, options: dict) -> DesignConfig:
     """The configuration of a design (CampaignSpec.design_config): ``multi`` and ``single`` without sensor periods
     configured without a suite (as before suites existed), otherwise the suite (``multi``: the paper's with its
-    GPS at ``position_period``) with each sensor period set."""
+    GPS at ``position_period``) with each sensor period set. Another vehicle's: its suite of ``sensors``
+    (CampaignSpec.suite_of) with its GPS at ``position_period`` and each sensor period set, in its own
+    configuration class (core.fleet.registry)."""
+    if not spec.helicopter:
+        suite = spec.suite_of(sensors)
+        if sensors != "single":
+            suite = with_sensor_period(suite, position_sensor(suite).name, position_period)
+        for name, T in sensor_periods:
+            suite = with_sensor_period(suite, name, T)
+        return vehicle_named(spec.vehicle).config_type()(suite=suite, **options)
     if sensors in ("multi", "single") and not sensor_periods:
         cfg = DesignConfig(position_period=position_period, base_period=base_period, **options)
         return cfg.single_rate() if sensors == "single" else cfg
@@ -413,6 +445,30 @@ def _config_of(spec: CampaignSpec, sensors: str, position_period: float, sensor_
 
 
 # -- parsing ----------------------------------------------------------------------------------------
+
+def _mission_of(vehicle: str, name: str, base_dir: str) -> Mission:
+    """Mission ``name`` of a campaign flying ``vehicle``: one of its built-ins, or a mission file; another
+    vehicle's built-in is refused by name."""
+    v = vehicle_named(vehicle)
+    if name in v.missions:
+        return v.mission(name)
+    other = next((o for o in VEHICLES.values() if o is not v and name in o.missions), None)
+    if other is not None:
+        raise InputError(f"campaign spec: mission {name!r} is the {other.name}'s; vehicle = {v.name!r} flies "
+                         f"{', '.join(v.missions)} (or a mission TOML file)")
+    return load_mission(_resolve(name, base_dir))
+
+
+def _suite_named(vehicle: str, sensors: str, base_dir: str) -> SensorSuite:
+    """A ``sensors`` value's suite (CampaignSpec.suite_of)."""
+    if vehicle == "xcell60":
+        return load_suite(_resolve(sensors, base_dir))
+    v = vehicle_named(vehicle)
+    if sensors in ("multi", "single"):
+        suite = v.load_suite(v.suite_names[0])
+        return suite.single_rate() if sensors == "single" else suite
+    return v.load_suite(_resolve(sensors, base_dir))
+
 
 def _resolve(name: str, base_dir: str) -> str:
     """A built-in or preset name as given; a path (it has a .toml suffix) relative to the spec's folder."""
@@ -478,12 +534,15 @@ def _top(data: dict) -> tuple[str, tuple[str, ...], tuple[str, ...]]:
     return name, tuple(missions), metrics
 
 
-def _design(data: dict, base_dir: str) -> tuple[tuple[str, ...], float, tuple[float, ...], tuple[str, ...],
-                                               dict[str, SensorSuite], dict[str, tuple[float, ...]]]:
+def _design(data: dict, base_dir: str, vehicle: str = "xcell60") -> tuple[
+        tuple[str, ...], float, tuple[float, ...], tuple[str, ...], dict[str, SensorSuite], dict[str, tuple[float, ...]]]:
     """[design]: weights, base period, GPS periods as given (each a whole number of ticks within the limits;
     empty when left out), sensors, their suites (each read and checked against the base tick) and the
     sensor periods (each sensor named by every multi-rate suite, none its GPS)."""
     design = _section(data, "design")
+    if vehicle != "xcell60" and "weights" in design:
+        raise InputError(f"campaign spec: design.weights: not yet for vehicle = {vehicle!r} (it designs with its own "
+                         "default weights)")
     weights = tuple(_list(design["weights"], "design.weights")) if "weights" in design else ()
     if "weights" in design and not weights or not all(isinstance(w, str) and w for w in weights):
         raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")
@@ -491,7 +550,8 @@ def _design(data: dict, base_dir: str) -> tuple[tuple[str, ...], float, tuple[fl
         if len(w.encode("utf-8", "replace")) > MAX_NAME_BYTES:
             raise InputError(f"campaign spec: design.weights {fmt(w)} is {len(w.encode('utf-8', 'replace'))} bytes "
                              f"long; the limit is {MAX_NAME_BYTES}")
-    base = _number(design.get("base_period", 0.02), "design.base_period", *SAMPLING["base_period"], "s")
+    tick = 0.02 if vehicle == "xcell60" else _suite_named(vehicle, "multi", base_dir).base_period
+    base = _number(design.get("base_period", tick), "design.base_period", *SAMPLING["base_period"], "s")
     periods = tuple(_number(v, "design.position_period", base, base * SAMPLING["position_ticks"][1], "s")
                     for v in _list(design["position_period"], "design.position_period")) \
         if "position_period" in design else ()
@@ -508,7 +568,7 @@ def _design(data: dict, base_dir: str) -> tuple[tuple[str, ...], float, tuple[fl
             raise InputError(f"campaign spec: design.sensors {fmt(s)} is {size} bytes long; the limit is "
                              f"{MAX_NAME_BYTES}")
         try:
-            suites[s] = suite = load_suite(_resolve(s, base_dir))
+            suites[s] = suite = _suite_named(vehicle, s, base_dir)
         except InputError as exc:
             raise InputError(f"campaign spec: design.sensors: {exc}") from None
         if suite.base_period != base:
@@ -630,7 +690,7 @@ def _seeds(raw) -> tuple[int, ...]:
                      "list of non-negative integers")
 
 
-def _factors(data: dict, lhs: bool) -> tuple[tuple[int, ...], bool, dict, set]:
+def _factors(data: dict, lhs: bool, vehicle: str = "xcell60") -> tuple[tuple[int, ...], bool, dict, set]:
     """[factors]: seeds, noise, every factor's levels (or range, in lhs mode) and which are ranges."""
     factors = _section(data, "factors")
     seeds = _seeds(factors.get("seeds", 1))
@@ -646,7 +706,8 @@ def _factors(data: dict, lhs: bool) -> tuple[tuple[int, ...], bool, dict, set]:
         if is_range:
             ranges.add(key)
     me = _list(factors.get("model_error", [""]), "factors.model_error")
-    levels["model_error"] = tuple(str(ModelError.parse(v)) for v in me)  # canonical text: one id per error
+    parse = ModelError.parse if vehicle == "xcell60" else vehicle_named(vehicle).model_error  # its own names
+    levels["model_error"] = tuple(str(parse(v)) for v in me)  # canonical text: one id per error
     turb = factors.get("turbulence", ["none"])
     turb = turb if isinstance(turb, list) else [turb]
     levels["turbulence"] = tuple(Turbulence.parse(t, "campaign spec: factors.turbulence")
@@ -669,15 +730,17 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
     """Parse and check a spec (module docstring); every error names the key and the limit."""
     data = parse_toml(text, f"campaign spec {source}", MAX_SPEC_BYTES)
     name, missions, metrics = _top(data)
-    weights, base, periods, sensors, suites, sensor_periods = _design(data, base_dir)
+    vehicle = data.get("vehicle", "xcell60")
+    vehicle_named(vehicle)  # an unknown name: InputError naming the vehicles
+    weights, base, periods, sensors, suites, sensor_periods = _design(data, base_dir, vehicle)
     method, samples, sseed = _sampling(data)
-    seeds, noise, levels, ranges = _factors(data, method == "lhs")
+    seeds, noise, levels, ranges = _factors(data, method == "lhs", vehicle)
     noise_sensors = tuple(sorted(c[1] for c in map(parse_sensor_column, levels) if c))
     _check_noise_sensors(noise_sensors, suites)
     spec = CampaignSpec(name=name, missions=missions, weights=weights, position_periods=periods, base_period=base,
                         sensors=sensors, sensor_periods=sensor_periods, noise_sensors=noise_sensors, metrics=metrics,
                         levels=levels, ranges=frozenset(ranges), seeds=seeds, noise=noise, method=method,
-                        samples=samples, sampling_seed=sseed, base_dir=base_dir, text=text)
+                        samples=samples, sampling_seed=sseed, base_dir=base_dir, text=text, vehicle=vehicle)
     if not noise and len(seeds) > 1 and not any(lv.model != "none" for lv in levels["turbulence"]):
         raise InputError(f"campaign spec: {len(seeds)} seeds with noise = false and no turbulence would fly identical "
                          "flights: give seeds = 1 or noise = true")
@@ -690,9 +753,10 @@ def spec_from_toml(text: str, source: str = "<string>", base_dir: str = ".") -> 
         raise InputError(f"campaign spec: {n} cases; the limit is {MAX_CASES}")
     for w in weights:  # presets, missions and periods checked now, not on a worker
         spec.weights_of(w)
-    for T in periods or ((DEFAULT_POSITION_PERIOD,) if "multi" in sensors else ()):
+    for T in periods or ((DEFAULT_POSITION_PERIOD,) if "multi" in sensors and spec.helicopter else ()):
         DesignConfig(position_period=T, base_period=base)
-    for key in dict.fromkeys((s, T, c) for _w, T, s, c in designs if c or s not in ("multi", "single")):
+    for key in dict.fromkeys((s, T, c) for _w, T, s, c in designs
+                             if c or s not in ("multi", "single") or not spec.helicopter):
         try:  # every suite at every GPS period and sensor period: each a whole number of ticks, h within the limit
             _config_of(spec, *key, base, {})
         except InputError as exc:

@@ -7,6 +7,7 @@ import argparse
 import math
 
 from app.cli.common import add_design_options, check_json, sensors_of, slow_notice, weights_of, write_json
+from app.cli.vehicles import add_vehicle_option
 from core.text import printable
 
 
@@ -17,21 +18,36 @@ def _fmt(x: float | None, spec: str = ".3g") -> str:
 def run_margins(args: argparse.Namespace) -> int:
     """The margins at every grid point of the mission's design and of its single-rate twin; --json writes
     {"multi": {"points": [...]}, "single": {"points": [...]}} (core.rotorcraft.margins)."""
+    from core.fleet.registry import vehicle
     from core.flight.mission import load_mission
-    from core.rotorcraft.design import design_family, design_for
-    from core.rotorcraft.margins import family_margins, margins_payload
+    from core.multirate.grid_margins import margins_payload
+    from core.rotorcraft.design import design_for
 
-    mission = load_mission(args.mission)
-    suite = sensors_of(args)
-    weights = weights_of(args, mission)
-    check_json(args)
+    v = vehicle(args.vehicle or "xcell60")
+    if v.name != "xcell60":  # its mission, its suite, its default weights (app.cli.vehicles)
+        from app.cli.vehicles import not_yet, vehicle_mission_and_suite
+
+        not_yet(args, v, ("--weights", args.weights))
+        mission, suite = vehicle_mission_and_suite(args, v)
+        check_json(args)
+        if args.sensors == "single":
+            suite = suite.single_rate()
+        args.weights = "default"
+    else:
+        mission = load_mission(args.mission or "paper-ramp")
+        suite = sensors_of(args)
+        weights = weights_of(args, mission)
+        check_json(args)
     with slow_notice("designing the multi-rate and single-rate families"):
-        multi = design_for(mission, suite, position_period=args.position_period, weights=weights)
-        single = design_family(multi.config.single_rate())  # the twin: every sensor and actuator at the base tick
+        if v.name == "xcell60":
+            multi = design_for(mission, suite, position_period=args.position_period, weights=weights)
+        else:
+            multi = v.design_for(mission, suite, args.position_period)
+        single = v.family(multi.config.single_rate())  # the twin: every sensor and actuator at the base tick
     with slow_notice("computing the margins on the multipliers"):
-        fm, fs = family_margins(multi), family_margins(single)
+        fm, fs = v.margins(multi), v.margins(single)
     payload = margins_payload(fm, fs)
-    payload.update(mission=mission.name, weights_preset=args.weights,
+    payload.update(vehicle=v.name, mission=mission.name, weights_preset=args.weights,
                    sensors=args.sensors, position_period_s=multi.config.position_period)
     print(f"{printable(mission.name)}, weights {printable(args.weights)}, sensors {printable(args.sensors)}: "
           "margins of the frozen loops, multi-rate / single-rate (inf: none up to the bound)")
@@ -51,7 +67,9 @@ def run_margins(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     p = sub.add_parser("margins", help="gain, phase, delay and disk margins of the frozen loops, multi-rate beside "
                                        "single-rate, at every grid point")
-    p.add_argument("--mission", default="paper-ramp", help="a built-in mission name or a mission TOML file")
+    p.add_argument("--mission", default=None, help="a built-in mission name or a mission TOML file (default: "
+                   "paper-ramp, or with --vehicle its helix)")
+    add_vehicle_option(p)
     add_design_options(p)
     p.add_argument("--json", default=None)
     p.set_defaults(func=run_margins)

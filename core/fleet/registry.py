@@ -74,6 +74,8 @@ class Vehicle:
     linearize: Callable[..., Any]
     #: ``model_error(text)``: its truth-model parameter errors (core.vehicles.model_error.ParameterErrors)
     model_error: Callable[[str], Any]
+    #: ``margins(family)``: the margins of its frozen loops at every grid point (core.multirate.grid_margins)
+    margins: Callable[..., Any]
 
     def design_for(self, mission: Any, suite: Any = None, position_period: float | None = None,
                    progress=None) -> Any:
@@ -199,6 +201,18 @@ def _quad_model_error(text: str) -> Any:
     return QuadModelError.parse(text)
 
 
+def _heli_margins(family: Any, **options: Any) -> Any:
+    from core.rotorcraft.margins import family_margins
+
+    return family_margins(family, **options)
+
+
+def _quad_margins(family: Any, **options: Any) -> Any:
+    from core.quadrotor.margins import family_margins
+
+    return family_margins(family, **options)
+
+
 def _quad_dense(family: Any, n: int = 201, progress=None) -> Any:
     from core.quadrotor.family import dense_check
 
@@ -229,7 +243,7 @@ VEHICLES: dict[str, Vehicle] = {
         _heli_config, _heli_family, NOISE_STD,
         ("main-rotor collective", "longitudinal cyclic", "lateral cyclic", "tail-rotor collective (command)"),
         lambda: _class("core.rotorcraft.family", "DesignConfig"), "paper-ramp", "helicopter", 1.8, _heli_dense,
-        _heli_table1, _heli_linearize, _heli_model_error),
+        _heli_table1, _heli_linearize, _heli_model_error, _heli_margins),
     "hummingbird": Vehicle(
         "hummingbird", "AscTec Hummingbird quadrotor", QUADROTOR, quad_sensors.INPUTS, "rad/s", quad_model.N_TRUTH,
         quad_params.DEFAULT_PARAMS,
@@ -238,7 +252,7 @@ VEHICLES: dict[str, Vehicle] = {
         _quad_config, _quad_family, quad_sensors.default_suite().noise_std(MEASURED),
         tuple(f"{where} rotor speed command" for where in ("front-left", "front-right", "rear-right", "rear-left")),
         lambda: _class("core.quadrotor.family", "QuadDesignConfig"), "quad-helix", "quadrotor", 0.5, _quad_dense,
-        _quad_table1, _quad_linearize, _quad_model_error),
+        _quad_table1, _quad_linearize, _quad_model_error, _quad_margins),
 }
 
 

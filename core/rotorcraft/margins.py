@@ -1,32 +1,15 @@
-"""Margins of the helicopter's frozen loops, multi-rate beside single-rate.
-
-At each grid point alpha_0 of a design family: the plant the local design linearizes
-(core.rotorcraft.design.linearize: Eq. 31 in the error space, ZOH at t_s, Eq. 16), outputs
-y = [y_m; e] = [C_dm; C_dr] x (the reference left out), closed through the periodic controller
-C(alpha_0) of Eq. 21-22 (core.multirate.structure.local_controller on the grid point's C_K), u = C y.
-Off the grid (``alphas`` given) the controller is the interpolated one (DesignFamily.local_controller)
-around that alpha's own linearization. The margins, their conventions and what the disk margin covers:
-core.periodic.margins. Input channels are core.rotorcraft.sensors.INPUTS, sensor channels the
-controller's inputs core.rotorcraft.paper.PAPER_OUTPUT_NAMES (12 measured, then the 4 regulated errors).
-
-The JSON layout (:func:`margins_payload`): ``{"multi": {"points": [...]}, "single": {"points": [...]}}``,
-one point per alpha, ``{"alpha": rad, "inputs": {NAME: {"gain_margin": [lower, upper],
-"delay_margin_ticks": d, "delay_margin_s": s, "phase_margin_rad": p, "disk_margin": a}}, "sensors":
-{...}, "input_disk_margin": a, "spectral_radius": r}``; a margin that is infinite (none found up to the
-stated bound) is written null.
+"""Margins of the helicopter's frozen loops, multi-rate beside single-rate (core.multirate.grid_margins, on the
+helicopter's linearization: core.rotorcraft.design.linearize). Input channels are core.rotorcraft.sensors.INPUTS,
+sensor channels the controller's inputs core.rotorcraft.paper.PAPER_OUTPUT_NAMES (12 measured, then the 4
+regulated errors). The JSON layout: core.multirate.grid_margins.margins_payload.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Sequence
 
-import numpy as np
-
-from core.multirate.structure import local_controller
-from core.periodic.margins import GAIN_BOUND, MAX_DELAY, TOL, LoopMargins, loop_margins
-from core.periodic.systems import PeriodicSS
+from core.multirate.grid_margins import FamilyMargins, grid_margins, margins_payload
+from core.periodic.margins import GAIN_BOUND, MAX_DELAY, TOL
 from core.rotorcraft.design import linearize
 from core.rotorcraft.family import DesignFamily
 from core.rotorcraft.paper import PAPER_OUTPUT_NAMES
@@ -35,53 +18,8 @@ from core.rotorcraft.sensors import INPUTS
 __all__ = ["FamilyMargins", "family_margins", "margins_payload"]
 
 
-@dataclass(frozen=True)
-class FamilyMargins:
-    """The margins of a family's frozen loops: ``alphas`` [rad] and one LoopMargins per alpha."""
-
-    alphas: np.ndarray
-    loops: tuple[LoopMargins, ...]
-
-
 def family_margins(design: DesignFamily, alphas: Sequence[float] | None = None, tol: float = TOL,
                    gain_bound: float = GAIN_BOUND, max_delay: int = MAX_DELAY, phases: bool = True) -> FamilyMargins:
     """The margins (core.periodic.margins.loop_margins) at every grid point of ``design`` with its designed
-    C_K, or at ``alphas`` [rad] with the interpolated one."""
-    config, sch = design.config, design.schedule
-    at = design.alphas if alphas is None else np.asarray(alphas, dtype=float)
-    loops = []
-    for i, a in enumerate(at):
-        Ad, Bd, Cm, Cr, _ = linearize(config, float(a))
-        C = np.vstack([Cm, Cr])
-        plant = PeriodicSS.constant(Ad, Bd, C, np.zeros((C.shape[0], Bd.shape[1])))
-        K = (local_controller(design.controllers[i], sch) if alphas is None
-             else design.local_controller(float(a)))
-        loops.append(loop_margins(plant, K, config.base_period, INPUTS, PAPER_OUTPUT_NAMES, gain_bound=gain_bound,
-                                  max_delay=max_delay, tol=tol, phases=phases))
-    return FamilyMargins(np.asarray(at), tuple(loops))
-
-
-def _num(x: float) -> float | None:
-    return None if not math.isfinite(x) else float(x)
-
-
-def _ticks(x: float) -> int | None:
-    return None if not math.isfinite(x) else int(x)
-
-
-def _points(fm: FamilyMargins) -> list[dict]:
-    def channels(chs) -> dict:
-        return {c.name: {"gain_margin": [_num(c.gain[0]), _num(c.gain[1])], "delay_margin_ticks": _ticks(c.delay_ticks),
-                         "delay_margin_s": _num(c.delay_s), "phase_margin_rad": _num(c.phase),
-                         "disk_margin": _num(c.disk)} for c in chs}
-    return [{"alpha": float(a), "inputs": channels(lm.inputs), "sensors": channels(lm.sensors),
-             "input_disk_margin": _num(lm.input_disk), "spectral_radius": lm.spectral_radius, "h": lm.h,
-             "ts": lm.ts} for a, lm in zip(fm.alphas, fm.loops)]
-
-
-def margins_payload(multi: FamilyMargins, single: FamilyMargins, tol: float = TOL, gain_bound: float = GAIN_BOUND,
-                    max_delay: int = MAX_DELAY) -> dict:
-    """The JSON of the module's docstring, with the bounds the margins were searched to."""
-    return {"multi": {"points": _points(multi)}, "single": {"points": _points(single)},
-            "bounds": {"tolerance": tol, "gain_bound": gain_bound, "max_delay_ticks": max_delay,
-                       "null": "no loss of stability found up to the bound"}}
+    C_K, or at ``alphas`` [rad] with the interpolated one (core.multirate.grid_margins.grid_margins)."""
+    return grid_margins(design, linearize, INPUTS, PAPER_OUTPUT_NAMES, alphas, tol, gain_bound, max_delay, phases)

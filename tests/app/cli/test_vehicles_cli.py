@@ -212,3 +212,47 @@ def test_simulate_vehicle_hummingbird_flies_its_model_error(tmp_path, capsys):
     payload = json.loads(out.read_text())
     assert payload["status"] == "ok" and max(s["p_e_m"] for s in payload["segments"][1:]) < 0.01
     assert run.meta["model_error"]["m"] == [QUAD.m, QUAD.m * 1.1]
+
+
+def test_margins_vehicle_hummingbird_are_the_multipliers_bounds(tmp_path, capsys):
+    """`mrtrack margins --vehicle hummingbird`: one point per grid point for both families, channels named by the
+    quadrotor's inputs and measured channels; at the level grid point each reported sensor gain and delay margin
+    is stable just inside and unstable just outside, by the periodic closed loop's multipliers."""
+    from core.multirate.structure import local_controller
+    from core.periodic.margins import break_loop, closed_multipliers, delayed_multipliers
+    from core.periodic.systems import PeriodicSS
+    from core.quadrotor.family import ALPHA_GRID_DEG, linearize
+    from core.quadrotor.margins import OUTPUT_NAMES
+    from core.quadrotor.sensors import INPUTS
+
+    out = tmp_path / "m.json"
+    assert main(["margins", "--vehicle", "hummingbird", "--json", str(out)]) == 0
+    got = json.loads(out.read_text())
+    assert got["vehicle"] == "hummingbird" and got["mission"] == "quad-helix"
+    for side in ("multi", "single"):
+        assert len(got[side]["points"]) == len(ALPHA_GRID_DEG)
+        assert list(got[side]["points"][0]["inputs"]) == list(INPUTS)
+        assert list(got[side]["points"][0]["sensors"]) == list(OUTPUT_NAMES)
+    design = design_family(QuadDesignConfig(speed=2.0))
+    i = ALPHA_GRID_DEG.index(0.0)
+    point = got["multi"]["points"][i]
+    Ad, Bd, Cm, Cr, _ = linearize(design.config, float(design.alphas[i]))
+    C = np.vstack([Cm, Cr])
+    plant = PeriodicSS.constant(Ad, Bd, C, np.zeros((C.shape[0], Bd.shape[1])))
+    K = local_controller(design.controllers[i], design.schedule)
+    rho = lambda m: float(np.max(np.abs(m)))  # noqa: E731
+    checked = 0
+    for j, name in enumerate(OUTPUT_NAMES[:6]):  # the velocity and rate sensors: finite margins
+        loop = break_loop(plant, K, "sensor", [j])
+        ch = point["sensors"][name]
+        lo, up = ch["gain_margin"]
+        if up is not None:
+            assert rho(closed_multipliers(loop, up * (1 - 1e-3))) < 1 < rho(closed_multipliers(loop, up * (1 + 1e-3)))
+            checked += 1
+        if lo is not None and lo > 1e-3:
+            assert rho(closed_multipliers(loop, lo * (1 + 1e-3))) < 1 < rho(closed_multipliers(loop, lo * (1 - 1e-3)))
+        d = ch["delay_margin_ticks"]
+        if d is not None:
+            assert rho(delayed_multipliers(loop, d - 1)) < 1 <= rho(delayed_multipliers(loop, d))
+            assert ch["delay_margin_s"] == pytest.approx(d * 0.01)
+    assert checked >= 3

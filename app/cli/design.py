@@ -185,7 +185,7 @@ def run_check(args: argparse.Namespace) -> int:
     if v.name != "xcell60":  # its mission, its suite, its default weights (app.cli.vehicles)
         from app.cli.vehicles import not_yet, vehicle_mission_and_suite
 
-        not_yet(args, v, ("--weights", args.weights), ("--certify", args.certify), ("--per-tick", args.per_tick))
+        not_yet(args, v, ("--weights", args.weights), ("--per-tick", args.per_tick))
         mission, suite = vehicle_mission_and_suite(args, v)
         check_json(args)
         design = v.design_for(mission, suite.single_rate() if args.sensors == "single" else suite,

@@ -12,7 +12,7 @@ from core.flight.mission import Mission
 from core.flight.simulate import SimResult
 from core.multirate.theorem import theorem_iii3
 from core.report.lti_check import lti_h2_norm
-from core.rotorcraft.design import DesignConfig, DesignFamily, frozen_closed_loops, table1
+from core.rotorcraft.design import DesignConfig, DesignFamily, table1
 from core.rotorcraft.paper import PAPER_TABLE1, TABLE1_PERIODS
 
 __all__ = ["table1_payload", "ratio_text", "run_summary", "check_payload", "CERTIFY_MAX_STATES", "certificate_payload"]
@@ -144,11 +144,15 @@ def certificate_payload(design: DesignFamily, max_states: int = CERTIFY_MAX_STAT
     loops' coordinates: G_a's states, then C_K's) so that it can be checked
     independently, and the alphas of the loops it covers.
     """
+    from core.fleet.registry import vehicle_of
+    from core.multirate.grid_design import frozen_loop
     from core.periodic import common_lyapunov, lmi
 
     g = design.alphas
     alphas = np.sort(np.concatenate([g, 0.5 * (g[1:] + g[:-1])]))
-    loops = frozen_closed_loops(design, alphas)
+    v = vehicle_of(design.config)  # the frozen loops on the vehicle's own linearization
+    loops = [frozen_loop(tuple(v.linearize(design.config, float(a))[:4]), design.schedule,
+                         design.fit.controller(float(a))) for a in alphas]
     n_cl = loops[0].n
     clarabel = n_cl <= max_states and not per_tick
     if clarabel:

@@ -14,33 +14,17 @@ file, the key and the limit.
 
 from __future__ import annotations
 
-import functools
-from dataclasses import fields
-from importlib import resources
-from pathlib import Path
-
-from core.errors import InputError
 from core.multirate.structure import H2Weights
-from core.toml_input import Field, check_table, parse_toml
+from core.multirate.weight_book import CHANNELS, MAX_PRESET_BYTES, WeightBook
+from core.multirate.weight_book import weights_to_toml as _weights_to_toml
 
 __all__ = ["START_PRESET", "MISSION_PRESETS", "preset_for", "weights_for", "CHANNELS", "WEIGHT_RANGES", "check_weights",
            "preset_names", "preset_matching", "load_weights", "weights_from_toml",
            "weights_to_toml"]
 
-#: Channel count of every H2Weights field on the helicopter's G_a: 12 error states
-#: [v_e, omega_e, p_e, lambda_e], 4 inputs [collective, lon, lat, tail], 4 regulated [p_e, psi_e].
-CHANNELS = {
-    "state": 12,
-    "integrator": 4,
-    "input_rate": 4,
-    "process_noise": 12,
-    "measurement_noise_std": 12,
-    "regulated_noise_std": 4,
-    "integrator_noise": 4,
-    "increment_noise_std": 12,
-}
-#: the field table of a weights file (core.toml_input.check_table): each field a number or an array
-FIELDS = {key: Field("numbers") for key in CHANNELS}
+#: Channel count of every H2Weights field on the helicopter's G_a (core.multirate.weight_book.CHANNELS): 12
+#: error states [v_e, omega_e, p_e, lambda_e], 4 inputs [collective, lon, lat, tail], 4 regulated [p_e, psi_e].
+CHANNELS = CHANNELS
 
 #: The range of every channel of each field [SI: 1/unit for the weights, the channel's unit for the
 #: noise levels], for every front end: a weights file, a session file, a campaign spec and the dashboard's
@@ -89,88 +73,37 @@ def weights_for(mission: object = None) -> H2Weights:
     return load_weights(preset_for(mission))
 
 
-#: The largest preset file read [bytes]: a preset is a few hundred bytes.
-MAX_PRESET_BYTES = 64 * 1024
-
-
-def _folder():
-    """The shipped presets' folder, core/rotorcraft/weight_presets (package data, read through importlib.resources)."""
-    return resources.files("core.rotorcraft") / "weight_presets"
+#: The helicopter's presets (core/rotorcraft/weight_presets, package data) and ranges: the format and its
+#: checks are every vehicle's (core.multirate.weight_book); MAX_PRESET_BYTES the largest file read
+BOOK = WeightBook("core.rotorcraft", tuple(WEIGHT_RANGES.items()))
+MAX_PRESET_BYTES = MAX_PRESET_BYTES
 
 
 def preset_names() -> tuple[str, ...]:
     """The shipped presets' names, sorted ("default" first)."""
-    names = sorted(p.name[: -len(".toml")] for p in _folder().iterdir() if p.name.endswith(".toml"))
-    return tuple(sorted(names, key=lambda n: (n != "default", n)))
-
-
-@functools.cache
-def _shipped() -> tuple[tuple[str, H2Weights], ...]:
-    return tuple((name, load_weights(name)) for name in preset_names())
+    return BOOK.names()
 
 
 def preset_matching(weights: H2Weights) -> str | None:
     """The name of the shipped preset whose weights are ``weights``, or None (read once, then cached:
     the shipped presets are package data)."""
-    return next((name for name, w in _shipped() if w == weights), None)
+    return BOOK.matching(weights)
 
 
 def weights_from_toml(text: str, source: str = "<string>") -> H2Weights:
     """Parse a preset (schema in the module docstring)."""
-    what = f"weights file {source}"
-    data = check_table(parse_toml(text, what, MAX_PRESET_BYTES), FIELDS, what)
-    values = {}
-    for key, value in data.items():
-        items = value if isinstance(value, list) else [value]
-        if isinstance(value, list) and len(value) not in (1, CHANNELS[key]):
-            raise InputError(
-                f"weights file {source}: {key} has {len(value)} entries; it needs {CHANNELS[key]} (one per channel) or 1"
-            )
-        values[key] = tuple(float(v) for v in items) if isinstance(value, list) else float(value)
-    try:
-        weights = H2Weights(**values)
-        check_weights(weights)
-    except InputError as exc:
-        raise InputError(f"weights file {source}: {exc}") from exc
-    return weights
+    return BOOK.from_toml(text, source)
 
 
 def check_weights(weights: H2Weights) -> H2Weights:
     """``weights`` when every channel of every field lies in :data:`WEIGHT_RANGES`; an InputError naming
     the field, the channel, the value and the range otherwise."""
-    for name, (lo, hi) in WEIGHT_RANGES.items():
-        for c, v in enumerate(weights.vector(name, CHANNELS[name])):
-            if not lo <= v <= hi:
-                where = name if len(getattr(weights, name)) == 1 else f"{name}[{c}]"
-                raise InputError(f"{where} = {float(v):.6g} is outside the allowed range [{lo:g}, {hi:g}]")
-    return weights
+    return BOOK.check(weights)
 
 
 def load_weights(name_or_path: str) -> H2Weights:
     """A shipped preset by name (:func:`preset_names`), or a preset TOML file by path."""
-    if name_or_path in preset_names():
-        return weights_from_toml((_folder() / f"{name_or_path}.toml").read_text(), source=name_or_path)
-    path = Path(name_or_path)
-    if path.suffix != ".toml" or not path.is_file():
-        raise InputError(
-            f"weights {name_or_path!r} is neither a preset ({', '.join(preset_names())}) nor a readable .toml file"
-        )
-    if path.stat().st_size > MAX_PRESET_BYTES:
-        raise InputError(f"weights file {path}: {path.stat().st_size} bytes, the limit is {MAX_PRESET_BYTES}")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"weights file {path}: cannot be read as text ({exc})") from exc
-    return weights_from_toml(text, source=str(path))
+    return BOOK.load(name_or_path)
 
 
-def weights_to_toml(weights: H2Weights, comment: str = "") -> str:
-    """The preset file of ``weights``, headed by ``comment`` (each line as a TOML comment);
-    :func:`weights_from_toml` reads it back to the same weights."""
-    lines = [f"# {line}".rstrip() for line in comment.splitlines()]
-    if lines:
-        lines.append("")
-    for f in fields(H2Weights):
-        v = getattr(weights, f.name)
-        lines.append(f"{f.name} = {v[0]!r}" if len(v) == 1 else f"{f.name} = [{', '.join(repr(x) for x in v)}]")
-    return "\n".join(lines) + "\n"
+weights_to_toml = _weights_to_toml  # the file of a set of weights (core.multirate.weight_book)

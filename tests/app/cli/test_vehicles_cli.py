@@ -189,8 +189,8 @@ def test_check_vehicle_hummingbird_reports_the_quadrotors_design_checks(tmp_path
     assert got["linearization_mismatch"] < 1e-5 < 1e-2 < got["naive_linearization_mismatch"]
     fam = design_family(QuadDesignConfig(speed=2.0))
     assert got["dense_grid_max_multiplier"] == dense_check(fam)[1].max() < 1.0
-    assert main(["check", "--vehicle", "hummingbird", "--certify"]) == 2
-    assert "--certify: not yet for --vehicle hummingbird" in capsys.readouterr().err
+    assert main(["check", "--vehicle", "hummingbird", "--certify", "--per-tick"]) == 2
+    assert "--per-tick: not yet for --vehicle hummingbird" in capsys.readouterr().err
 
 
 def test_simulate_vehicle_hummingbird_flies_its_model_error(tmp_path, capsys):
@@ -256,3 +256,28 @@ def test_margins_vehicle_hummingbird_are_the_multipliers_bounds(tmp_path, capsys
             assert rho(delayed_multipliers(loop, d - 1)) < 1 <= rho(delayed_multipliers(loop, d))
             assert ch["delay_margin_s"] == pytest.approx(d * 0.01)
     assert checked >= 3
+
+
+@pytest.mark.slow  # the certificate search over the quadrotor's 17 frozen loops: about two minutes
+def test_check_vehicle_hummingbird_certify_finds_a_certificate_that_checks_out(tmp_path, capsys):
+    """`check --vehicle hummingbird --certify`: the lifted common Lyapunov certificate over the grid and its
+    midpoints, checked independently: Phi' P Phi <= rate^2 P for every freshly built frozen loop's monodromy
+    (scipy's generalized eigenvalues), the loops built from the quadrotor's own linearization."""
+    import scipy.linalg as sla
+
+    from core.multirate.grid_design import frozen_loop
+    from core.quadrotor.family import linearize
+
+    js = tmp_path / "c.json"
+    assert main(["check", "--vehicle", "hummingbird", "--certify", "--json", str(js)]) == 0
+    cert = json.loads(js.read_text())["certificate"]
+    assert cert["found"] is True and cert["systems"] == 17 and cert["blocks"] == 1
+    assert cert["lower_bound"] <= cert["excluded_below"] < cert["rho"] < 1 and cert["margin"] > 0
+    fam = design_family(QuadDesignConfig(speed=2.0))
+    P = np.asarray(cert["P"])[0]
+    worst = 0.0
+    for a in np.radians(cert["alphas_deg"]):
+        loop = frozen_loop(tuple(linearize(fam.config, float(a))[:4]), fam.schedule, fam.fit.controller(float(a)))
+        Phi = np.linalg.multi_dot([loop.A[k] for k in reversed(range(loop.h))])
+        worst = max(worst, sla.eigh(Phi.T @ P @ Phi, P, eigvals_only=True)[-1])
+    assert np.sqrt(worst) == pytest.approx(cert["rate"], rel=1e-8)

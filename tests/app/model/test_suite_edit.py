@@ -107,7 +107,7 @@ def test_the_gps_row_is_the_gps_slider_and_the_paper_suite_stays_none(design):
     ("actuator", "theta_1s", 0.0, "theta_1s update period"),
     ("sensor", "attitude", 0.14, "h = lcm = 140 ticks; this dashboard designs up to h = 100 ticks"),
     ("sensor", "magnetometer", 0.1, "sensor 'magnetometer' is not one of this design's sensors"),
-    ("actuator", "rudder", 0.1, "input 'rudder' is not one of the helicopter's inputs"),
+    ("actuator", "rudder", 0.1, "input 'rudder' is not one of the X-Cell 60 helicopter's inputs"),
 ])
 def test_a_period_the_tab_does_not_offer_is_refused_by_name(design, kind, name, value, words):
     with pytest.raises(InputError, match=words.replace("(", r"\(").replace(")", r"\)")):

@@ -15,7 +15,7 @@ from app.cli.common import (
     weights_of,
     write_json,
 )
-from app.cli.vehicles import add_vehicle_option, not_yet, vehicle_mission_and_suite
+from app.cli.vehicles import add_vehicle_option, not_yet, vehicle_mission_and_suite, vehicle_weights
 from core.errors import InputError
 from core.text import printable
 
@@ -31,12 +31,13 @@ def run_export_controller(args: argparse.Namespace) -> int:
 
     v = vehicle(args.vehicle or "xcell60")
     if v.name != "xcell60":  # its mission, its suite, its default weights (app.cli.vehicles)
-        not_yet(args, v, ("--weights", args.weights), ("--base-period", args.base_period))
+        not_yet(args, v, ("--base-period", args.base_period))
+        weights = vehicle_weights(args, v)
         mission, suite = vehicle_mission_and_suite(args, v)
-        config = v.config_for(mission, suite.single_rate() if args.sensors == "single" else suite)
+        config = v.config_for(mission, suite.single_rate() if args.sensors == "single" else suite, weights)
         if args.position_period is not None:
             config = config.with_position_period(args.position_period)
-        args.weights, args.mission = "default", args.mission or mission.name
+        args.mission = args.mission or mission.name
     else:
         args.mission = args.mission or "paper-ramp"
         mission = load_mission(args.mission)

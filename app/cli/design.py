@@ -145,15 +145,15 @@ def _vehicle_table1(args: argparse.Namespace, v) -> int:
     """Table 1 on vehicle ``v`` (not the helicopter): the closed-loop H2 norm at level flight and its start
     mission's design speed against the GPS period, its default suite and weights (or --sensors), each
     normalized by the single-rate value (the GPS at the base tick)."""
-    from app.cli.vehicles import not_yet, vehicle_mission_and_suite
+    from app.cli.vehicles import vehicle_mission_and_suite, vehicle_weights
 
-    not_yet(args, v, ("--weights", args.weights))
+    weights = vehicle_weights(args, v)
     check_json(args)
     args.mission = None
     mission, suite = vehicle_mission_and_suite(args, v)
     if args.sensors == "single":
         raise InputError("--sensors single: Table 1 varies the GPS period; give a multi-rate suite")
-    config = v.config_for(mission, suite)
+    config = v.config_for(mission, suite, weights)
     if args.position_period is not None:
         config = config.with_position_period(args.position_period)
     tick = config.base_period
@@ -164,7 +164,7 @@ def _vehicle_table1(args: argparse.Namespace, v) -> int:
                "h2": h2, "h2_normalized": [x / h2[0] for x in h2], "errors": list(sweep.errors),
                "sensors": args.sensors}
     shown = f"its default suite ({v.suite_names[0]})" if args.sensors == "multi" else f"suite {printable(args.sensors)}"
-    print(f"{v.title}: level flight at {config.speed:g} m/s, its default weights, {shown}")
+    print(f"{v.title}: level flight at {config.speed:g} m/s, weights {printable(args.weights)}, {shown}")
     print("t_sp [s]   H2 norm   normalized (by t_sp = the base tick)")
     for T, x, xn in zip(payload["t_sp"], h2, payload["h2_normalized"]):
         mark = "  <- the design's GPS period" if abs(T - config.position_period) < 1e-12 else ""
@@ -183,14 +183,14 @@ def run_check(args: argparse.Namespace) -> int:
 
     v = vehicle(args.vehicle or "xcell60")
     if v.name != "xcell60":  # its mission, its suite, its default weights (app.cli.vehicles)
-        from app.cli.vehicles import not_yet, vehicle_mission_and_suite
+        from app.cli.vehicles import not_yet, vehicle_mission_and_suite, vehicle_weights
 
-        not_yet(args, v, ("--weights", args.weights), ("--per-tick", args.per_tick))
+        not_yet(args, v, ("--per-tick", args.per_tick))
+        weights = vehicle_weights(args, v)
         mission, suite = vehicle_mission_and_suite(args, v)
         check_json(args)
         design = v.design_for(mission, suite.single_rate() if args.sensors == "single" else suite,
-                              args.position_period, terminal_progress())
-        args.weights = "default"
+                              args.position_period, terminal_progress(), weights)
     else:
         mission = load_mission(args.mission or "paper-ramp")
         sensors = sensors_of(args)

@@ -16,7 +16,7 @@ from app.cli.common import (
     weights_of,
     write_json,
 )
-from app.cli.vehicles import add_vehicle_option, not_yet, vehicle_mission_and_suite
+from app.cli.vehicles import add_vehicle_option, vehicle_mission_and_suite, vehicle_weights
 from core.errors import InputError
 from core.rotorcraft.model_error import ModelError
 from core.text import printable
@@ -124,7 +124,7 @@ def _simulate_vehicle(args: argparse.Namespace, loaded=None) -> int:
     from core.report.progress import terminal_progress
 
     v = vehicle(args.vehicle)
-    not_yet(args, v, ("--weights", args.weights))
+    weights = None if loaded is not None else vehicle_weights(args, v)  # an export flies its own tables
     error = v.model_error(args.model_error)  # its own parameter names (mrtrack vehicles lists the vehicles)
     if loaded is None:
         if args.compare:
@@ -139,7 +139,7 @@ def _simulate_vehicle(args: argparse.Namespace, loaded=None) -> int:
     check_json(args)
     stem = check_run_output(args.out)
     if loaded is None:
-        design = v.design_for(mission, suite, args.position_period, terminal_progress())
+        design = v.design_for(mission, suite, args.position_period, terminal_progress(), weights)
     else:
         design = v.family(config, terminal_progress())
     truth = error.apply(design.trims[0].params) if error else None
@@ -213,12 +213,11 @@ def run_sweep(args: argparse.Namespace) -> int:
         from core.fleet.registry import vehicle
 
         v = vehicle(args.vehicle)
-        not_yet(args, v, ("--weights", args.weights))
+        weights = vehicle_weights(args, v)
         if args.sensors == "single":
             raise InputError("--sensors single: the sweep flies the single-rate twin of the suite as its reference; "
                              "give a multi-rate suite")
         mission, suite = vehicle_mission_and_suite(args, v)
-        weights, args.weights = None, "default"
     else:
         mission = load_mission(args.mission or "paper-ramp")
         suite = _multi_rate(args, "sweep flies the single-rate twin of the suite as its reference")

@@ -25,14 +25,13 @@ def run_margins(args: argparse.Namespace) -> int:
 
     v = vehicle(args.vehicle or "xcell60")
     if v.name != "xcell60":  # its mission, its suite, its default weights (app.cli.vehicles)
-        from app.cli.vehicles import not_yet, vehicle_mission_and_suite
+        from app.cli.vehicles import vehicle_mission_and_suite, vehicle_weights
 
-        not_yet(args, v, ("--weights", args.weights))
+        weights = vehicle_weights(args, v)
         mission, suite = vehicle_mission_and_suite(args, v)
         check_json(args)
         if args.sensors == "single":
             suite = suite.single_rate()
-        args.weights = "default"
     else:
         mission = load_mission(args.mission or "paper-ramp")
         suite = sensors_of(args)
@@ -42,7 +41,7 @@ def run_margins(args: argparse.Namespace) -> int:
         if v.name == "xcell60":
             multi = design_for(mission, suite, position_period=args.position_period, weights=weights)
         else:
-            multi = v.design_for(mission, suite, args.position_period)
+            multi = v.design_for(mission, suite, args.position_period, weights=weights)
         single = v.family(multi.config.single_rate())  # the twin: every sensor and actuator at the base tick
     with slow_notice("computing the margins on the multipliers"):
         fm, fs = v.margins(multi), v.margins(single)

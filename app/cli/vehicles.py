@@ -44,6 +44,16 @@ def not_yet(args: argparse.Namespace, v, *given: tuple[str, object]) -> None:
                              "default weights)")
 
 
+def vehicle_weights(args: argparse.Namespace, v):
+    """--weights for vehicle ``v``: one of its presets by name or a preset file, checked against its ranges
+    (core.fleet.registry.Vehicle.load_weights); None when left out (its default weights), ``args.weights`` then
+    "default" (the name the outputs record)."""
+    if args.weights is None:
+        args.weights = "default"
+        return None
+    return v.load_weights(args.weights)
+
+
 def vehicle_mission_and_suite(args: argparse.Namespace, v):
     """--mission and --sensors for vehicle ``v`` (core.fleet.registry): its own mission by name (default its
     last, the helix) or a mission file, another vehicle's refused by name; its suite by name or a suite file

@@ -76,12 +76,17 @@ class Vehicle:
     model_error: Callable[[str], Any]
     #: ``margins(family)``: the margins of its frozen loops at every grid point (core.multirate.grid_margins)
     margins: Callable[..., Any]
+    #: ``load_weights(name_or_path)``: one of its shipped weight presets, or a preset file, checked against its
+    #: ranges; ``preset_names()`` its shipped presets (core.multirate.weight_book)
+    load_weights: Callable[[str], Any]
+    preset_names: Callable[[], tuple[str, ...]]
 
     def design_for(self, mission: Any, suite: Any = None, position_period: float | None = None,
-                   progress=None) -> Any:
+                   progress=None, weights: Any = None) -> Any:
         """The design family ``mission`` is flown with: :attr:`config_for` (the vehicle's default weights and
-        suite, or ``suite``), the GPS every ``position_period`` [s] when given, designed by :attr:`family`."""
-        config = self.config_for(mission, suite)
+        suite, or ``suite`` and ``weights``), the GPS every ``position_period`` [s] when given, designed by
+        :attr:`family`."""
+        config = self.config_for(mission, suite, weights)
         if position_period is not None:
             config = config.with_position_period(position_period)
         return self.family(config, progress)
@@ -213,6 +218,30 @@ def _quad_margins(family: Any, **options: Any) -> Any:
     return family_margins(family, **options)
 
 
+def _heli_weights(name_or_path: str) -> Any:
+    from core.rotorcraft.presets import load_weights
+
+    return load_weights(name_or_path)
+
+
+def _heli_presets() -> tuple[str, ...]:
+    from core.rotorcraft.presets import preset_names
+
+    return preset_names()
+
+
+def _quad_weights(name_or_path: str) -> Any:
+    from core.quadrotor.presets import load_weights
+
+    return load_weights(name_or_path)
+
+
+def _quad_presets() -> tuple[str, ...]:
+    from core.quadrotor.presets import preset_names
+
+    return preset_names()
+
+
 def _quad_dense(family: Any, n: int = 201, progress=None) -> Any:
     from core.quadrotor.family import dense_check
 
@@ -243,7 +272,7 @@ VEHICLES: dict[str, Vehicle] = {
         _heli_config, _heli_family, NOISE_STD,
         ("main-rotor collective", "longitudinal cyclic", "lateral cyclic", "tail-rotor collective (command)"),
         lambda: _class("core.rotorcraft.family", "DesignConfig"), "paper-ramp", "helicopter", 1.8, _heli_dense,
-        _heli_table1, _heli_linearize, _heli_model_error, _heli_margins),
+        _heli_table1, _heli_linearize, _heli_model_error, _heli_margins, _heli_weights, _heli_presets),
     "hummingbird": Vehicle(
         "hummingbird", "AscTec Hummingbird quadrotor", QUADROTOR, quad_sensors.INPUTS, "rad/s", quad_model.N_TRUTH,
         quad_params.DEFAULT_PARAMS,
@@ -252,7 +281,7 @@ VEHICLES: dict[str, Vehicle] = {
         _quad_config, _quad_family, quad_sensors.default_suite().noise_std(MEASURED),
         tuple(f"{where} rotor speed command" for where in ("front-left", "front-right", "rear-right", "rear-left")),
         lambda: _class("core.quadrotor.family", "QuadDesignConfig"), "quad-helix", "quadrotor", 0.5, _quad_dense,
-        _quad_table1, _quad_linearize, _quad_model_error, _quad_margins),
+        _quad_table1, _quad_linearize, _quad_model_error, _quad_margins, _quad_weights, _quad_presets),
 }
 
 

@@ -47,7 +47,7 @@ bytes of printable text; the table gets one float column per factor, ``sensor_pe
 ``sensor_noise.NAME`` (:func:`sensor_column`; null where a single-rate case has no such period).
 
 Another vehicle (``vehicle = "hummingbird"``): its own built-in missions (another vehicle's are refused by
-name), its default weights (``design.weights`` is refused: no presets of its own yet), ``multi`` its default
+name), its own weight presets (``design.weights`` left out: its ``default``), ``multi`` its default
 suite and ``single`` that suite's single-rate twin, its base tick by default, its model-error names; its case
 ids carry the vehicle's name, and the helicopter's keep the ids they had before vehicles.
 
@@ -286,8 +286,8 @@ class CampaignSpec:
         return tuple(_mission_of(self.vehicle, m, self.base_dir) for m in self.missions)
 
     def weights_of(self, name: str) -> H2Weights:
-        if not self.helicopter:  # its own default weights (no presets of its own yet)
-            return vehicle_named(self.vehicle).config_type()().weights
+        if not self.helicopter:  # its own presets and ranges (core.fleet.registry.Vehicle.load_weights)
+            return vehicle_named(self.vehicle).load_weights(_resolve(name, self.base_dir))
         return load_weights(_resolve(name, self.base_dir))
 
     def suite_of(self, sensors: str) -> SensorSuite:
@@ -350,7 +350,7 @@ class CampaignSpec:
         one default of the library, the command line and the dashboard: core.rotorcraft.presets.preset_for;
         None: the preset of a mission without one of its own)."""
         if not self.helicopter:
-            return ("default",)  # the vehicle's own default weights (weights_of)
+            return self.weights or ("default",)  # the vehicle's own default preset (weights_of)
         return self.weights or (preset_for(mission),)
 
     def designs(self, mission: Mission | None = None) -> list[tuple[str, float, str, tuple[tuple[str, float], ...]]]:
@@ -540,9 +540,6 @@ def _design(data: dict, base_dir: str, vehicle: str = "xcell60") -> tuple[
     empty when left out), sensors, their suites (each read and checked against the base tick) and the
     sensor periods (each sensor named by every multi-rate suite, none its GPS)."""
     design = _section(data, "design")
-    if vehicle != "xcell60" and "weights" in design:
-        raise InputError(f"campaign spec: design.weights: not yet for vehicle = {vehicle!r} (it designs with its own "
-                         "default weights)")
     weights = tuple(_list(design["weights"], "design.weights")) if "weights" in design else ()
     if "weights" in design and not weights or not all(isinstance(w, str) and w for w in weights):
         raise InputError(f"campaign spec: design.weights = {fmt(list(weights))} must be preset names or files")

@@ -49,7 +49,8 @@ def test_simulate_vehicle_hummingbird_flies_what_the_library_flies(tmp_path, cap
     (["--vehicle", "hummingbird", "--mission", "paper-ramp"], "--mission 'paper-ramp' is the xcell60's"),
     (["--vehicle", "hummingbird", "--position-period", "0.015"],
      "sensor gps: period = 0.015 s is not an integer multiple of the base tick of 0.01 s (1.5 ticks)"),
-    (["--vehicle", "hummingbird", "--weights", "paper-helix"], "--weights: not yet for --vehicle hummingbird"),
+    (["--vehicle", "hummingbird", "--weights", "paper-helix"], "weights 'paper-helix' is neither a preset (default) "
+     "nor a readable .toml file"),
     (["--vehicle", "hummingbird", "--model-error", "S_x=+10%"], "model error: unknown parameter 'S_x': valid parameters "
      "are mass, Ixx, Iyy, Izz, k_eta, k_m, k_d, k_z, c_Dx, c_Dy, c_Dz, tau_m"),
     (["--vehicle", "hummingbird", "--model-error", "k_eta=-60%"], "model error: k_eta -60% is beyond the +-50% accepted"),
@@ -162,7 +163,7 @@ def test_table1_vehicle_hummingbird_matches_an_lti_h2_solve_at_the_base_tick(tmp
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["table1", "--vehicle", "hummingbird", "--weights", "default"], "--weights: not yet for --vehicle hummingbird"),
+    (["table1", "--vehicle", "hummingbird", "--weights", "paper-calibrated"], "weights 'paper-calibrated' is neither"),
     (["table1", "--vehicle", "hummingbird", "--position-period", "0.015"], "0.015"),
     (["table1", "--vehicle", "blimp"], "vehicle 'blimp' is unknown"),
 ])

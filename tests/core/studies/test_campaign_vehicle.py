@@ -5,6 +5,7 @@ specs keep their cases and ids; a foreign mission, weights, model error or unkno
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -73,10 +74,10 @@ def test_a_quadrotor_case_row_is_the_librarys_flight_of_that_case(tmp_path):
 @pytest.mark.parametrize("edit, match", [
     (('vehicle = "hummingbird"', 'vehicle = "blimp"'), "vehicle 'blimp' is unknown"),
     (("quad-helix", "paper-ramp"), "mission 'paper-ramp' is the xcell60's"),
-    (("[design]", '[design]\nweights = "default"'), "design.weights: not yet for vehicle = 'hummingbird'"),
+    (("[design]", '[design]\nweights = "paper-helix"'), "weights 'paper-helix' is neither a preset (default)"),
     (("k_eta=-5%", "S_x=+5%"), "model error: unknown parameter 'S_x'"),
     (("position_period = [0.2, 0.4]", "position_period = [0.015]"), "0.015"),
 ])
 def test_a_bad_quadrotor_spec_gets_a_named_error(edit, match):
-    with pytest.raises(InputError, match=match.replace("(", r"\(").replace(".", r"\.")):
+    with pytest.raises(InputError, match=re.escape(match)):
         spec_from_toml(SPEC.replace(*edit)).cases()

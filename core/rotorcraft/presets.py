@@ -106,4 +106,7 @@ def load_weights(name_or_path: str) -> H2Weights:
     return BOOK.load(name_or_path)
 
 
-weights_to_toml = _weights_to_toml  # the file of a set of weights (core.multirate.weight_book)
+def weights_to_toml(weights: H2Weights, comment: str = "") -> str:
+    """The preset file of ``weights``, headed by ``comment`` (core.multirate.weight_book.weights_to_toml);
+    :func:`weights_from_toml` reads it back to the same weights."""
+    return _weights_to_toml(weights, comment)

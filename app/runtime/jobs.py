@@ -22,6 +22,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable
 
+from app.model.suite_edit import twin_of
 from core.errors import Cancelled, MRTrackError
 
 if TYPE_CHECKING:  # core's numerics load in the worker only (init_worker), not where a Job is made
@@ -317,6 +318,27 @@ def run_analysis(config: DesignConfig, periods: tuple[float, ...], after: int = 
     # cancelled between its frozen alphas: the check takes about half a second, a request must not wait for it
     alphas, radii = vehicle.dense_check(fam, progress=lambda _f, _s: _check_cancel(after))
     _check_cancel(after)
+    _progress(-1, 0.7, "margins at level flight")
+    margins = level_margins(vehicle, fam, _family(after, twin_of(config), 0.7, 0.8)[0])
+    _check_cancel(after)
     _progress(-1, 0.9, "Table 1 sweep")
     sweep = vehicle.table1(config, periods)
-    return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors}
+    return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors,
+            "margins": margins}
+
+
+def level_margins(vehicle: Any, fam: Any, twin: Any) -> dict[str, Any]:
+    """The plant inputs' margins (core.periodic.margins: gain [lower, upper], delay [ticks, s], disk alpha) of the
+    multi-rate family ``fam`` and its single-rate ``twin`` at level flight (gamma = 0, or the grid's nearest
+    angle), each with its interpolated controller, and the disk margin of all inputs at once."""
+    import numpy as np
+
+    lo, hi = fam.alpha_range
+    alpha = float(np.clip(0.0, lo, hi))
+    out: dict[str, Any] = {"alpha": alpha}
+    for key, f in (("multi", fam), ("single", twin)):
+        loop = vehicle.margins(f, alphas=[alpha], sensors=False, phases=False).loops[0]
+        out[key] = [{"name": c.name, "gain": [float(c.gain[0]), float(c.gain[1])], "delay_ticks": float(c.delay_ticks),
+                     "delay_s": float(c.delay_s), "disk": float(c.disk)} for c in loop.inputs]
+        out[f"{key}_input_disk"] = float(loop.input_disk)
+    return out

@@ -41,6 +41,30 @@ def theorem_text(fam: Any) -> str:
     return "FAILED: " + "; ".join(failed)
 
 
+def _g(x: float) -> str:
+    return "inf" if not math.isfinite(x) else f"{x:.3g}"
+
+
+def margins_text(m: dict | None) -> str:
+    """The plant inputs' margins at level flight, multi-rate / single-rate (app.runtime.jobs.level_margins), the
+    worst input (the least multi-rate disk margin) in bold; "" until they arrive."""
+    if not m:
+        return ""
+    worst = min(range(len(m["multi"])), key=lambda i: m["multi"][i]["disk"])
+    rows = ["| input | gain margin [lower, upper] | delay margin [ticks (s)] | disk margin alpha |", "|---|---|---|---|"]
+    for i, (a, b) in enumerate(zip(m["multi"], m["single"])):
+        name = md_text(a["name"])
+        cells = (f"[{_g(a['gain'][0])}, {_g(a['gain'][1])}] / [{_g(b['gain'][0])}, {_g(b['gain'][1])}]",
+                 f"{_g(a['delay_ticks'])} ({_g(a['delay_s'])}) / {_g(b['delay_ticks'])} ({_g(b['delay_s'])})",
+                 f"{_g(a['disk'])} / {_g(b['disk'])}")
+        if i == worst:
+            name, cells = f"**<span id='worst-input'>{name}</span>**", tuple(f"**{c}**" for c in cells)
+        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+    return (f"**Margins at level flight** (gamma = {math.degrees(m['alpha']):.3g} deg, one input at a time, "
+            "multi-rate / single-rate; the worst input in bold; inf: none up to the bound; all inputs at once: "
+            f"disk margin {_g(m['multi_input_disk'])} / {_g(m['single_input_disk'])}):\n\n" + "\n".join(rows) + "\n\n")
+
+
 def analysis_text(pub: Published, snap: Snapshot | None) -> str:
     """The tab's text for result ``pub``; ``snap`` its app.session.compare.Snapshot (None: not flown yet)."""
     fam = pub.family
@@ -60,7 +84,8 @@ def analysis_text(pub: Published, snap: Snapshot | None) -> str:
     split = (f"<span id='design-verdict'>**design (linear):** {md_text(verdict)}, {md_text(passed)}</span>  \n"
              f"<span id='flight-verdict' style='color:{color}'>**flight (truth model):** {md_text(flight)}</span>"
              "\n\n")
-    return split + stable + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
+    margins = margins_text(pub.analysis.get("margins") if pub.analysis else None)
+    return split + stable + margins + "**Theorem III.3**: " + theorem + "\n\n" + "\n".join(rows)
 
 
 class AnalysisPanel:

@@ -40,7 +40,7 @@ class FamilyMargins:
 
 def grid_margins(design: Any, linearize_at: Callable[..., tuple], inputs: Sequence[str], outputs: Sequence[str],
                  alphas: Sequence[float] | None = None, tol: float = TOL, gain_bound: float = GAIN_BOUND,
-                 max_delay: int = MAX_DELAY, phases: bool = True) -> FamilyMargins:
+                 max_delay: int = MAX_DELAY, phases: bool = True, sensors: bool = True) -> FamilyMargins:
     """The margins (core.periodic.margins.loop_margins) at every grid point of ``design`` with its designed
     C_K, or at ``alphas`` [rad] with the interpolated one; ``linearize_at(config, alpha)`` returns (A_d, B_d,
     C_dm, C_dr, ...), ``inputs`` and ``outputs`` name the plant's inputs and the controller's inputs."""
@@ -54,7 +54,7 @@ def grid_margins(design: Any, linearize_at: Callable[..., tuple], inputs: Sequen
         K = (local_controller(design.controllers[i], sch) if alphas is None
              else design.local_controller(float(a)))
         loops.append(loop_margins(plant, K, config.base_period, tuple(inputs), tuple(outputs), gain_bound=gain_bound,
-                                  max_delay=max_delay, tol=tol, phases=phases))
+                                  max_delay=max_delay, tol=tol, phases=phases, sensors=sensors))
     return FamilyMargins(np.asarray(at), tuple(loops))
 
 

@@ -325,8 +325,10 @@ class LoopMargins:
 def loop_margins(plant: PeriodicSS, controller: PeriodicSS, ts: float = 1.0,
                  input_names: Sequence[str] | None = None, sensor_names: Sequence[str] | None = None,
                  gain_bound: float = GAIN_BOUND, max_delay: int = MAX_DELAY, tol: float = TOL,
-                 scan: int = SCAN, frequencies: int = 128, phases: bool = True) -> LoopMargins:
-    """Every margin of the module's docstring for the loop u = K y around P, ``ts`` the tick [s]."""
+                 scan: int = SCAN, frequencies: int = 128, phases: bool = True, sensors: bool = True) -> LoopMargins:
+    """Every margin of the module's docstring for the loop u = K y around P, ``ts`` the tick [s]; without
+    ``sensors`` the plant inputs' only (``sensors`` empty: a fifth of the work on the paper's 4 inputs and 16
+    sensors), without ``phases`` no phase margin (nan)."""
     P, K = _common(plant, controller)
     if not (isinstance(ts, (int, float)) and math.isfinite(ts) and ts > 0):
         raise InputError(f"margins: ts = {ts!r} s must be positive and finite")
@@ -347,5 +349,5 @@ def loop_margins(plant: PeriodicSS, controller: PeriodicSS, ts: float = 1.0,
     rho = float(np.max(np.abs(closed_multipliers(whole, 1.0))))
     return LoopMargins(
         inputs=tuple(channel("input", j, nm) for j, nm in enumerate(ins)),
-        sensors=tuple(channel("sensor", j, nm) for j, nm in enumerate(outs)),
+        sensors=tuple(channel("sensor", j, nm) for j, nm in enumerate(outs)) if sensors else (),
         input_disk=disk_margin(whole, frequencies), spectral_radius=rho, h=P.h, ts=float(ts))

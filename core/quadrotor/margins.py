@@ -21,6 +21,8 @@ OUTPUT_NAMES = MEASURED + tuple(e for e, _ in REGULATED_WITH)
 
 
 def family_margins(design: QuadFamily, alphas: Sequence[float] | None = None, tol: float = TOL,
-                   gain_bound: float = GAIN_BOUND, max_delay: int = MAX_DELAY, phases: bool = True) -> FamilyMargins:
+                   gain_bound: float = GAIN_BOUND, max_delay: int = MAX_DELAY, phases: bool = True,
+                   sensors: bool = True) -> FamilyMargins:
     """The margins at every grid point of ``design`` (or at ``alphas`` [rad], interpolated C_K)."""
-    return grid_margins(design, linearize, INPUTS, OUTPUT_NAMES, alphas, tol, gain_bound, max_delay, phases)
+    return grid_margins(design, linearize, INPUTS, OUTPUT_NAMES, alphas, tol, gain_bound, max_delay, phases,
+                        sensors)

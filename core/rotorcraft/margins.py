@@ -19,7 +19,9 @@ __all__ = ["FamilyMargins", "family_margins", "margins_payload"]
 
 
 def family_margins(design: DesignFamily, alphas: Sequence[float] | None = None, tol: float = TOL,
-                   gain_bound: float = GAIN_BOUND, max_delay: int = MAX_DELAY, phases: bool = True) -> FamilyMargins:
+                   gain_bound: float = GAIN_BOUND, max_delay: int = MAX_DELAY, phases: bool = True,
+                   sensors: bool = True) -> FamilyMargins:
     """The margins (core.periodic.margins.loop_margins) at every grid point of ``design`` with its designed
     C_K, or at ``alphas`` [rad] with the interpolated one (core.multirate.grid_margins.grid_margins)."""
-    return grid_margins(design, linearize, INPUTS, PAPER_OUTPUT_NAMES, alphas, tol, gain_bound, max_delay, phases)
+    return grid_margins(design, linearize, INPUTS, PAPER_OUTPUT_NAMES, alphas, tol, gain_bound, max_delay, phases,
+                        sensors)

@@ -69,7 +69,7 @@ def test_the_prologue_refuses_size_nul_encoding_and_depth():
         parse_toml("a = " + "[" * 5000 + "]" * 5000, "f", 100_000)  # tomllib's recursion, caught
 
 
-@pytest.mark.parametrize("module", ["core/flight/mission.py", "core/rotorcraft/presets.py",
+@pytest.mark.parametrize("module", ["core/flight/mission.py", "core/multirate/weight_book.py",
                                     "core/studies/campaign/spec.py", "core/studies/calibration.py",
                                     "app/model/session_file.py"])
 def test_every_input_file_parser_reads_through_it(module):

@@ -27,6 +27,21 @@ def test_the_vehicle_control_sits_above_the_tabs(dash, page):
     assert vehicle.input_value() == "xcell60"
 
 
+def test_the_analysis_tab_gives_each_inputs_margins_multi_rate_beside_single_rate(dash, page):
+    """The helicopter's first view: once its analyses arrive the Analysis tab tabulates each plant input's gain,
+    delay and disk margins at level flight for the multi-rate loop and its single-rate twin, the worst bold."""
+    wait_until(lambda: (p := dash.state.published) is not None and p.analysis is not None, 120.0, "the analyses")
+    m = dash.state.published.analysis["margins"]
+    tab(page, "Analysis")
+    worst = page.locator("#worst-input").first
+    worst.wait_for(timeout=30_000)
+    assert worst.inner_text() == min(m["multi"], key=lambda c: c["disk"])["name"]
+    row = page.locator("tr", has=page.locator("#worst-input")).first.inner_text()
+    a, b = (c for c in (m["multi"], m["single"]))
+    i = [c["name"] for c in a].index(worst.inner_text())
+    assert f"{a[i]['delay_ticks']:.3g} ({a[i]['delay_s']:.3g}) / {b[i]['delay_ticks']:.3g}" in row
+
+
 def test_choosing_the_hummingbird_flies_its_helix_beside_the_single_rate_twin(dash, page):
     from core.fleet.registry import vehicle
     from core.quadrotor.family import QuadDesignConfig
@@ -70,6 +85,12 @@ def test_every_tab_follows_the_quadrotor(dash, page):
                "the quadrotor's analyses")
     periods, norms = dash.state.published.analysis["table1"]
     assert list(norms) == sorted(norms)  # the slower the GPS, the higher the H2 norm
+    # the margins of its rotor inputs, multi-rate / single-rate, the worst one named
+    tab(page, "Analysis")
+    worst = page.locator("#worst-input").first
+    worst.wait_for(timeout=30_000)
+    assert worst.inner_text() in ("w_fl", "w_fr", "w_rr", "w_rl")
+    assert "Margins at level flight" in page.inner_text("body")
 
 
 def test_a_gps_step_redesigns_the_quadrotor(dash, page):

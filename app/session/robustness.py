@@ -14,6 +14,7 @@ hides the paths until it is run again.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Callable
 
 import numpy as np
@@ -31,13 +32,16 @@ SEED_CHOICES = ("8", "16", "32", "64")
 BINS = 16
 
 
-def robustness_study(progress: Callable[[float, str], None], settings: Any, seeds: int) -> dict:
+def robustness_study(progress: Callable[[float, str], None], settings: Any, seeds: int, ranges: Any = None) -> dict:
     """The study function (in the study worker): ``seeds`` noisy flights of ``settings`` (an
-    app.model.state.Settings: its design, mission and noise levels), summarized for the tab."""
+    app.model.state.Settings: its design, mission and noise levels), each seed with its own model error and
+    gusts drawn within ``ranges`` (core.studies.robustness_factors.FactorRanges; None: the noise alone),
+    summarized for the tab with the worst flight named by its factors."""
     from core.errors import Cancelled
     from core.fleet.registry import vehicle_of
     from core.flight.simulate import SimSettings
     from core.studies.campaign import seed_envelope
+    from core.studies.robustness_factors import factor_settings
 
     progress(0.05, "design (from the design cache when it was made before)")
     fam = vehicle_of(settings.design).family(settings.design, None)
@@ -51,11 +55,24 @@ def robustness_study(progress: Callable[[float, str], None], settings: Any, seed
         except Cancelled:
             return True
 
-    env = seed_envelope(fam, settings.mission, seeds, SimSettings(noise=True, noise_std=settings.noise_std),
-                        stride=STRIDE, cancel=cancel)
+    base = SimSettings(noise=True, noise_std=settings.noise_std)
+    factors: dict[int, dict] = {}
+
+    def settings_of(seed: int) -> Any:
+        s, factors[seed] = factor_settings(fam, settings.mission, base, ranges, seed)
+        return s
+
+    env = seed_envelope(fam, settings.mission, seeds, base, stride=STRIDE, cancel=cancel,
+                        settings_of=settings_of if ranges else None)
     counts, edges = env.histogram("peak_p_E_m", BINS)
     progress(1.0, "done")
+    peak = np.where(np.isfinite(env.peak_p_E_m), env.peak_p_E_m, np.inf)
+    worst = int(np.argmax(peak)) if len(peak) else 0  # a flight that failed (no metrics) counts as the worst
     return {"seeds": len(env.seeds), "paths": env.paths, "status": env.status,
+            "worst": {"seed": int(env.seeds[worst]), "status": env.status[worst],
+                      "peak_p_E_m": float(env.peak_p_E_m[worst]),
+                      "factors": factors.get(int(env.seeds[worst]), {})},
+            "ranges": dataclasses.asdict(ranges) if ranges else {},
             "success_rate": env.success_rate, "peak_p_E_m": env.peak_p_E_m, "rms_p_E_m": env.rms_p_E_m,
             "rms_psi_E_deg": env.rms_psi_E_deg, "radius_max_m": float(np.nanmax(env.radius)),
             "hist_counts": counts, "hist_edges": edges}
@@ -75,13 +92,38 @@ def summary_text(r: dict) -> str:
             "of the reference")
 
 
+#: the factor sliders: FactorRanges field -> (label, top, step, hint)
+FACTORS = {
+    "mass_pct": ("mass error +- [%]", 50.0, 1.0, "each flight's mass drawn uniformly within +- this"),
+    "inertia_pct": ("inertia error +- [%]", 50.0, 1.0, "Ixx, Iyy, Izz each drawn uniformly within +- this"),
+    "drag_pct": ("drag error +- [%]", 50.0, 1.0, "the drag (the helicopter's fuselage areas, the quadrotor's frame "
+                 "drag) drawn within +- this"),
+    "turbulence_mps": ("gusts up to [m/s]", 5.0, 0.1, "each flight's Dryden turbulence intensity drawn in [0, this]"),
+}
+
+
+def factors_line(r: dict) -> str:
+    """What besides the noise a result drew, and its worst flight named by its factors; "" for the noise alone."""
+    from core.studies.robustness_factors import factors_text
+
+    ranges = r.get("ranges") or {}
+    drawn = [f"{FACTORS[k][0].split(' [')[0]} {v:g}" for k, v in ranges.items() if v]
+    w = r.get("worst")
+    if not drawn or not w:
+        return ""
+    said = factors_text(w["factors"]) or "no factor drawn"
+    peak = "no metrics" if not np.isfinite(w["peak_p_E_m"]) else f"peak |p_E| {w['peak_p_E_m']:.3g} m"
+    return (f"  \nper flight also: {md_text(', '.join(drawn))}  \n<span id='mc-worst'>worst: seed {w['seed']} "
+            f"({md_text(said)}): {md_text(w['status'])}, {peak}</span>")
+
+
 def done_text(r: dict, fresh: bool = True) -> str:
     """The tab's status of a finished Monte Carlo ``r``: done, flown with sensor noise over its seeds
     (app.view.text.noise_state), its numbers (:func:`summary_text`) and, unless ``fresh``, that it flew
     an earlier design or mission."""
     note = "" if fresh else "  \n*of an earlier design or mission: run it again (its flights are hidden)*"
     return (f"<span id='mc-state'>Monte Carlo done</span>, <span id='mc-noise'>{noise_state(True, r['seeds'])}</span>"
-            "  \n" + summary_text(r) + note)
+            "  \n" + summary_text(r) + factors_line(r) + note)
 
 
 def histogram_data(r: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -112,6 +154,8 @@ class RobustnessPanel(StudyPanel):
                          "path unless Playback asks for true scale (the legend says which)</span>; the numbers "
                          "below are true metres.")
         self.seeds = gui.add_dropdown("Monte Carlo seeds", SEED_CHOICES, initial_value="32")
+        self.factors = {key: gui.add_slider(label, 0.0, top, step, 0.0, hint=hint)
+                        for key, (label, top, step, hint) in FACTORS.items()}
         self.run = gui.add_button("run Monte Carlo", hint="fly the current design once per seed, with noise")
         self.cancel = gui.add_button("cancel Monte Carlo", disabled=True)
         self.show = gui.add_checkbox("show flights in 3-D", True)
@@ -130,10 +174,13 @@ class RobustnessPanel(StudyPanel):
     def start(self) -> int:
         if self.seeds.value not in SEED_CHOICES:
             raise InputError(f"Monte Carlo seeds = {self.seeds.value!r} is not one of {', '.join(SEED_CHOICES)}")
+        from core.studies.robustness_factors import FactorRanges
+
+        ranges = FactorRanges(**{key: h.value for key, h in self.factors.items()})  # each named past its limit
         s = self._settings()
         self._pending_settings = s
         return self._submit(f"*queued: {self.seeds.value} noisy flights ...*", NAME, robustness_study,
-                            settings=s, seeds=int(self.seeds.value))
+                            settings=s, seeds=int(self.seeds.value), ranges=ranges if ranges else None)
 
     def on_event(self, ev: StudyEvent) -> None:
         """From the runner's thread."""

@@ -30,6 +30,7 @@ over a tick (ZOH), which cuts the spectrum above 1 / (2 dt) = 25 Hz at the 0.02 
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from dataclasses import dataclass
@@ -86,16 +87,12 @@ class Dryden:
             sigma, L = self.sigma_mps[axis], self.length_m[axis]
             if sigma == 0.0:
                 continue
-            A, B, C = _filter(axis, L / self.speed_mps)
-            X = solve_continuous_lyapunov(A, -B @ B.T)
-            K = sigma / math.sqrt((C @ X @ C.T).item())
-            Ad = expm(A * dt)
-            Qd = X - Ad @ X @ Ad.T
-            Lq = np.linalg.cholesky(Qd + 1e-300 * np.eye(len(A)))
-            z = np.linalg.cholesky(X) @ rng.standard_normal(len(A))  # stationary start
-            w = rng.standard_normal((n, len(A))) @ Lq.T
+            Ad, C, Lx, Lq, cxc = _discrete(axis, L / self.speed_mps, dt)
+            K = sigma / math.sqrt(cxc)
+            z = Lx @ rng.standard_normal(len(Ad))  # stationary start
+            w = rng.standard_normal((n, len(Ad))) @ Lq.T
             col = np.empty(n)
-            _propagate(np.ascontiguousarray(Ad), np.ascontiguousarray(K * C[0]), z, np.ascontiguousarray(w), col)
+            _propagate(Ad, np.ascontiguousarray(K * C[0]), z, np.ascontiguousarray(w), col)
             out[:, axis] = col
         ch, sh = math.cos(heading), math.sin(heading)
         rot = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]])
@@ -119,6 +116,23 @@ def _propagate(Ad, c, z, w, out):
             nz[i] = s
         for i in range(m):
             z[i] = nz[i]
+
+
+@functools.lru_cache(maxsize=64)
+def _discrete(axis: int, T: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The axis's filter at the tick ``dt``, computed once per (axis, T, dt) and shared read-only by every flight:
+    (A_d = e^{A dt}, C, chol(X), chol(Q_d), C X C') with X the stationary covariance (A X + X A' + B B' = 0) and
+    Q_d = X - A_d X A_d' the per-tick process noise. A Monte Carlo's flights then make no matrix call of their
+    own here (each was some 0.2 ms, and BLAS calls from the flights' threads contend)."""
+    A, B, C = _filter(axis, T)
+    X = solve_continuous_lyapunov(A, -B @ B.T)
+    Ad = expm(A * dt)
+    Qd = X - Ad @ X @ Ad.T
+    Lq = np.linalg.cholesky(Qd + 1e-300 * np.eye(len(A)))
+    out = (np.ascontiguousarray(Ad), C, np.linalg.cholesky(X), Lq)
+    for a in out:
+        a.flags.writeable = False
+    return out + ((C @ X @ C.T).item(),)
 
 
 def _filter(axis: int, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

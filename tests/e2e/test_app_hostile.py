@@ -487,3 +487,19 @@ def test_the_vehicle_choice_takes_only_what_it_offers(dash, clients):
     wait_until(lambda: (p := dash.state.published) is not None and p.settings == Settings.initial(), 120,
                "the helicopter's first view again")
     assert not any(observer.updates_for(dd, n_obs)) and observer.notifications(n_obs) == []
+
+
+def test_the_robustness_factors_take_only_their_ranges(dash, clients):
+    """The Robustness tab's factor sliders: a value past the slider's range, or not a number, is refused by the
+    guard naming the slider; nothing is applied and the other viewer sees nothing."""
+    attacker, observer = clients
+    settle(dash, attacker, observer)
+    n_obs, n_ref = len(observer.messages), refusal_mark(dash)
+    u = {label: attacker.uuid_of("GuiSliderMessage", label) for label in ("mass error +- [%]", "gusts up to [m/s]")}
+    for label, value in (("mass error +- [%]", 80.0), ("mass error +- [%]", math.nan), ("gusts up to [m/s]", 1e9)):
+        attacker.send("GuiUpdateMessage", uuid=u[label], updates={"value": value})
+    settle(dash, attacker, observer)
+    got = refusals_since(dash, n_ref)
+    assert len(got) == 3 and all(any(label in r for label in u) for r in got), got
+    assert all(h.value == 0.0 for h in dash.robustness.factors.values())
+    assert not any(observer.updates_for(uid, n_obs) for uid in u.values())

@@ -71,16 +71,19 @@ NOISY = SimSettings(noise=True)
 
 def seed_envelope(design: DesignFamily, mission: Mission, seeds: int | Sequence[int] = 32,
                   settings: SimSettings = NOISY, stride: int = 5, workers: int | None = None,
-                  cancel: Callable[[], bool] | None = None) -> SeedEnvelope:
+                  cancel: Callable[[], bool] | None = None,
+                  settings_of: Callable[[int], SimSettings] | None = None) -> SeedEnvelope:
     """Fly ``mission`` once per seed (``seeds``: a count N for 0..N-1, or the seeds) with ``settings``
-    (its seed replaced; noise as it says) and return the envelope (module docstring)."""
+    (its seed replaced; noise as it says), or with ``settings_of(seed)`` when given (each seed its own model
+    error and gusts: core.studies.robustness_factors), and return the envelope (module docstring)."""
     seed_list = tuple(range(int(seeds))) if isinstance(seeds, (int, np.integer)) else tuple(int(s) for s in seeds)
     if not 1 <= len(seed_list) <= MAX_ENVELOPE_SEEDS:
         raise InputError(f"seed envelope: {len(seed_list)} seeds; give 1 to {MAX_ENVELOPE_SEEDS}")
     if not 1 <= int(stride) <= 1000:
         raise InputError(f"seed envelope: stride = {stride} must be in [1, 1000] ticks")
-    runs = simulate_many(design, mission, [dataclasses.replace(settings, seed=s) for s in seed_list],
-                         workers=workers, cancel=cancel)
+    per_seed = [settings_of(s) if settings_of is not None else dataclasses.replace(settings, seed=s)
+                for s in seed_list]
+    runs = simulate_many(design, mission, per_seed, workers=workers, cancel=cancel)
     failed = [r for r in runs if r.status == "failed"]
     if len(failed) == len(runs):
         raise InputError(f"seed envelope: every flight failed: {failed[0].meta.get('error', '')}")

@@ -221,6 +221,32 @@ def test_a_monte_carlo_of_the_current_design_runs_and_can_be_cancelled(dash, pag
     wait_result(dash, page, "back at 0.4 s", lambda p: p.request_id > rid)
 
 
+def test_a_monte_carlo_with_model_error_and_gusts_names_its_worst_flight(dash, page):
+    """The Robustness tab's factors: a mass error of +-10 % and gusts up to 1 m/s drawn per seed beside the
+    sensor noise; the result says what it drew and names the worst flight by its factors; the sliders back
+    at 0 fly the noise alone again."""
+    from core.studies.robustness_factors import FactorRanges, draw_factors
+
+    tab(page, "Robustness")
+    set_number(page, "mass error +- [%]", 10)
+    set_number(page, "gusts up to [m/s]", 1)
+    wait_until(lambda: dash.robustness.factors["turbulence_mps"].value == 1.0
+               and dash.robustness.factors["mass_pct"].value == 10.0, 10.0, "the factors set")
+    choose(page, "Monte Carlo seeds", "8")
+    page.get_by_role("button", name="run Monte Carlo").click()
+    worst = page.locator("#mc-worst").first
+    worst.wait_for(timeout=120_000)
+    r = dash.robustness.result
+    assert r["ranges"]["mass_pct"] == 10.0 and r["ranges"]["turbulence_mps"] == 1.0
+    w = r["worst"]
+    assert w["factors"] == draw_factors(FactorRanges(mass_pct=10, turbulence_mps=1), w["seed"], "xcell60")
+    assert f"worst: seed {w['seed']} (mass" in worst.inner_text() and "gusts" in worst.inner_text()
+    assert w["peak_p_E_m"] == max(r["peak_p_E_m"])
+    for label in ("mass error +- [%]", "gusts up to [m/s]"):
+        set_number(page, label, 0)
+    wait_until(lambda: not any(h.value for h in dash.robustness.factors.values()), 10.0, "the factors back at 0")
+
+
 def box_text(page, label: str) -> str:
     """What the number box labelled ``label`` shows."""
     return input_of(page, label).input_value()

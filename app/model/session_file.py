@@ -341,17 +341,21 @@ def settings_dict(s: Settings) -> dict:
 
 def save_run(export_dir: Path, stem: str, settings: Settings, run: Any, single_run: Any | None = None) -> list[Path]:
     """``stem``.npz + .json of ``run`` (core.flight.simulate.SimResult.save), the JSON holding the design
-    settings (``settings``: the session schema) and, when there is one, the single-rate run's files
-    (``stem``-single.npz + .json, named under ``single_rate_run``). Returns the files written."""
+    settings (``settings``: the session schema), its CSV (``stem``.csv one row per tick and ``stem``.gps.csv
+    one per fix: SimResult.save_csv) and, when there is one, the single-rate run's files (``stem``-single.npz,
+    .json, .csv, .gps.csv, named under ``single_rate_run`` and ``single_rate_csv``). Returns the files written."""
     export_dir.mkdir(parents=True, exist_ok=True)
     out = list(run.save(str(export_dir / stem)))
-    extra: dict[str, Any] = {"settings": settings_dict(settings)}
+    csv = list(run.save_csv(str(export_dir / stem)))  # one row per tick, one per fix: to the bit
+    extra: dict[str, Any] = {"settings": settings_dict(settings), "csv": [p.name for p in csv]}
     if single_run is not None:
         single = list(single_run.save(str(export_dir / f"{stem}-single")))
+        single_csv = list(single_run.save_csv(str(export_dir / f"{stem}-single")))
         extra["single_rate_run"] = [p.name for p in single]
-        out += single
+        extra["single_rate_csv"] = [p.name for p in single_csv]
+        out += single + single_csv
     js = out[1]
     info = json.loads(js.read_text())
     info.update(extra)
     js.write_text(json.dumps(info, indent=2, default=str))
-    return out
+    return out[:2] + csv + out[2:]

@@ -55,7 +55,8 @@ class ExportPanel:
             ("3-D view (PNG)", self.export_view),
             ("figures (PNG)", lambda c: self.export_figures(c, "png")),
             ("figures (PDF)", lambda c: self.export_figures(c, "pdf")),
-            ("run (.npz + JSON)", self.export_run),
+            ("run (.npz + JSON + CSV)", self.export_run),
+            ("design (MATLAB .mat)", self.export_design),
             ("maneuver (GIF)", self.export_animation),
         )
         for label, fn in specs:
@@ -158,6 +159,13 @@ class ExportPanel:
         self.export_md.content = f"*drawing the maneuver: {GIF_FRAMES} frames*"
         content = self._dash.exports.run(maneuver.maneuver_gif, spec, export_title(pub), GIF_FPS)
         return self.offer(client, self.stem(pub.settings.mission.name) + "-maneuver.gif", content)
+
+    def export_design(self, client) -> Path:
+        """The design on screen as a MATLAB ``.mat`` (docs/design-export.md: each grid point's plant and
+        controller; a short .m script there rebuilds ``ss`` objects), made in an export process."""
+        pub = self._require_run()
+        content = self._dash.exports.run(files.design_bytes, pub.settings.design, ".mat")
+        return self.offer(client, self.stem(pub.settings.mission.name) + "-design.mat", content)
 
     def export_run(self, client) -> list[Path]:
         pub = self._require_run()

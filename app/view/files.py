@@ -178,6 +178,18 @@ def run_files(stem: str, settings, run, single_run) -> list[tuple[str, bytes]]:
         return [(p.name, p.read_bytes()) for p in session_file.save_run(Path(tmp), stem, settings, run, single_run)]
 
 
+def design_bytes(config: object, suffix: str = ".mat") -> bytes:
+    """The design file (core.multirate.design_objects.write_design: MATLAB ``.mat`` or numpy ``.npz``) of the
+    family of ``config``, any vehicle's (core.fleet.registry), designed or loaded from the design cache in the
+    export process, written in a temporary folder and read back."""
+    from core.fleet.registry import vehicle_of
+    from core.multirate.design_objects import write_design
+
+    v = vehicle_of(config)
+    with tempfile.TemporaryDirectory(prefix="mrtrack-design-") as tmp:
+        return write_design(v.family(config, None), Path(tmp) / f"design{suffix}", v.linearize).read_bytes()
+
+
 def gif_bytes(frames: list[np.ndarray], fps: float = 10.0) -> bytes:
     """An animated GIF of ``frames`` ((H, W, 3) uint8 each) at ``fps``, looping (Pillow, matplotlib's own
     image dependency). One palette of 255 colours for every frame (the fast octree of the first, middle

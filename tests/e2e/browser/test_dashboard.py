@@ -204,11 +204,26 @@ def test_screenshot_export_png(dash, page):
     img = mpimg.imread(pngs[-1])
     assert img.shape[:2] == (360, 640)
     assert float(np.var(img[..., :3])) > 0.0
-    page.get_by_role("button", name="run (.npz + JSON)").click()
+    page.get_by_role("button", name="run (.npz + JSON + CSV)").click()
     npz = wait_until(lambda: [p for p in sorted(dash.export_dir.glob("*-run.npz")) if p.with_suffix(".json").is_file()],
                      15.0, "the run saved as .npz + .json")
     with np.load(npz[-1]) as data:
         assert data["x"].shape[1] >= 16 and data["t"].size == dash.state.published.run.t.size
+        x = data["x"]
+    # its CSV beside it: one row per tick, the truth state to the bit
+    csv = wait_until(lambda: [p for p in [npz[-1].with_suffix(".csv")] if p.is_file()], 15.0, "the run's CSV")
+    table = np.loadtxt(csv[0], delimiter=",", skiprows=1)
+    assert table.shape[0] == x.shape[0] and np.array_equal(table[:, 1:1 + x.shape[1]], x)
+    # the design as a MATLAB .mat: the library's fields of the design on screen, to the bit
+    from core.multirate.design_objects import design_arrays, read_design
+    from core.rotorcraft.design import design_family, linearize
+
+    page.get_by_role("button", name="design (MATLAB .mat)").click()
+    mat = wait_until(lambda: sorted(dash.export_dir.glob("*-design.mat")), 60.0, "the design file")
+    back = read_design(mat[-1])
+    want = design_arrays(design_family(dash.state.published.settings.design), linearize)
+    for key in ("P_A", "K_B", "K_D", "alpha", "norm"):
+        assert np.array_equal(back[key], want[key]), key
     # one click downloads (no notification to click), and the page names the file, never a server path
     downloads = []
     page.on("download", downloads.append)  # every export's files arrive as downloads (the run's four too)

@@ -506,7 +506,7 @@ def test_exports_are_named_titled_and_animated(dash, page):
     assert np.sum(np.all(np.abs(legend - np.array(style.RGB["gps"])) < 30, axis=-1)) > 5
     page.get_by_role("button", name="figures (PDF)").click()
     wait_until(lambda: (dash.export_dir / "paper-ramp-fig6.pdf").is_file(), 30.0, "paper-ramp-fig6.pdf")
-    page.get_by_role("button", name="run (.npz + JSON)").click()
+    page.get_by_role("button", name="run (.npz + JSON + CSV)").click()
     wait_until(lambda: (dash.export_dir / "paper-ramp-run.npz").is_file()
                and (dash.export_dir / "paper-ramp-run.json").is_file(), 30.0, "paper-ramp-run.npz + .json")
     # the animation: "drawing" while the export process draws it, then a looping 10 fps GIF of the maneuver

@@ -319,12 +319,39 @@ def run_analysis(config: DesignConfig, periods: tuple[float, ...], after: int = 
     alphas, radii = vehicle.dense_check(fam, progress=lambda _f, _s: _check_cancel(after))
     _check_cancel(after)
     _progress(-1, 0.7, "margins at level flight")
-    margins = level_margins(vehicle, fam, _family(after, twin_of(config), 0.7, 0.8)[0])
+    twin = _family(after, twin_of(config), 0.7, 0.8)[0]
+    margins = level_margins(vehicle, fam, twin)
+    _check_cancel(after)
+    responses = level_responses(vehicle, fam, twin)
     _check_cancel(after)
     _progress(-1, 0.9, "Table 1 sweep")
     sweep = vehicle.table1(config, periods)
     return {"dense": (alphas, radii), "table1": (sweep.periods, sweep.norms), "table1_errors": sweep.errors,
-            "margins": margins}
+            "margins": margins, "responses": responses}
+
+
+#: the frequencies of the Analysis tab's loop responses
+RESPONSE_POINTS = 80
+
+
+def level_responses(vehicle: Any, fam: Any, twin: Any) -> dict[str, Any]:
+    """The frozen loops' frequency responses at level flight (core.multirate.grid_margins.frozen_responses),
+    multi-rate and single-rate on one grid up to the multi-rate period's Nyquist frequency, broken at all plant
+    inputs: the largest singular values of the return ratio, of S and of T (the output side is left to the
+    library: a fifty times larger lifted loop)."""
+    import numpy as np
+
+    from core.multirate.grid_margins import frozen_responses
+    from core.periodic.responses import frequency_grid
+
+    lo, hi = fam.alpha_range
+    alpha = float(np.clip(0.0, lo, hi))
+    omegas = frequency_grid(fam.schedule.h, fam.config.base_period, RESPONSE_POINTS)
+    out: dict[str, Any] = {"alpha": alpha, "omega": omegas}
+    for key, f in (("multi", fam), ("single", twin)):
+        r = frozen_responses(f, vehicle.linearize, alpha, omegas, sides=("input",))["input"]
+        out[key] = {"sigma_max": r["sigma"][:, 0], "S_max": r["S_max"], "T_max": r["T_max"]}
+    return out
 
 
 def level_margins(vehicle: Any, fam: Any, twin: Any) -> dict[str, Any]:

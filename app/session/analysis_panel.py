@@ -1,6 +1,7 @@
-"""The Analysis tab: the design and flight verdicts, the Theorem III.3 report, the Fig. 6 time plots (the
-run on screen, the single-rate run and the baseline overlaid, the playback cursor), Table 1 with the
-current GPS period marked, and the closed-loop multipliers over the alpha range."""
+"""The Analysis tab: the design and flight verdicts, the Theorem III.3 report, the plant inputs' margins, the Fig. 6
+time plots (the run on screen, the single-rate run and the baseline overlaid, the playback cursor), Table 1 with the
+current GPS period marked, the closed-loop multipliers over the alpha range, and the sensitivity and
+complementary sensitivity of the loop at the plant input, multi-rate beside single-rate."""
 
 from __future__ import annotations
 
@@ -115,6 +116,16 @@ class AnalysisPanel:
             ({"label": "alpha [deg]"}, {"label": "largest |multiplier|", "stroke": "#286ed6", "width": 2},
              {"label": "stability limit", "stroke": "#888888", "width": 1, "dash": [5, 5]}),
             title="largest closed-loop multiplier vs alpha", scales=x_scale, legend=TIME_LEGEND, height=PLOT_HEIGHT)
+        multi, single = style.hex_color("multirate"), style.hex_color("single")
+        self.resp_plot = gui.add_uplot(
+            (np.array([0.01, 1.0]),) + tuple(np.ones(2) for _ in range(4)),
+            ({"label": "omega [rad/s]"},
+             {"label": "S multi-rate", "stroke": multi, "width": 2},
+             {"label": "S single-rate", "stroke": single, "width": 2, "dash": [6, 4]},
+             {"label": "T multi-rate", "stroke": multi, "width": 1},
+             {"label": "T single-rate", "stroke": single, "width": 1, "dash": [6, 4]}),
+            title="loop at the plant input: largest singular value of S and T (level flight)",
+            scales={"x": {"time": False, "distr": 3}, "y": {"distr": 3}}, legend=TIME_LEGEND, height=PLOT_HEIGHT)
 
     def show(self, pub: Published, snap: Snapshot | None) -> None:
         """Result ``pub``: its text and, when they arrived, its analyses (inside the caller's atomic())."""
@@ -149,6 +160,10 @@ class AnalysisPanel:
         analysis = pub.analysis
         if not analysis:
             return
+        if "responses" in analysis:
+            r = analysis["responses"]
+            self.resp_plot.data = (np.asarray(r["omega"], float), r["multi"]["S_max"], r["single"]["S_max"],
+                                   r["multi"]["T_max"], r["single"]["T_max"])
         a, r = (np.asarray(v, dtype=float) for v in analysis["dense"])
         self.mult_plot.data = (np.degrees(a), r, np.ones_like(r))
         periods, norms = (np.asarray(v, dtype=float) for v in analysis["table1"])

@@ -27,7 +27,7 @@ from core.multirate.structure import local_controller
 from core.periodic.margins import GAIN_BOUND, MAX_DELAY, TOL, LoopMargins, loop_margins
 from core.periodic.systems import PeriodicSS
 
-__all__ = ["FamilyMargins", "grid_margins", "margins_payload"]
+__all__ = ["FamilyMargins", "grid_margins", "margins_payload", "frozen_parts", "frozen_responses"]
 
 
 @dataclass(frozen=True)
@@ -44,18 +44,42 @@ def grid_margins(design: Any, linearize_at: Callable[..., tuple], inputs: Sequen
     """The margins (core.periodic.margins.loop_margins) at every grid point of ``design`` with its designed
     C_K, or at ``alphas`` [rad] with the interpolated one; ``linearize_at(config, alpha)`` returns (A_d, B_d,
     C_dm, C_dr, ...), ``inputs`` and ``outputs`` name the plant's inputs and the controller's inputs."""
-    config, sch = design.config, design.schedule
+    config = design.config
     at = design.alphas if alphas is None else np.asarray(alphas, dtype=float)
     loops = []
     for i, a in enumerate(at):
-        Ad, Bd, Cm, Cr, *_ = linearize_at(config, float(a))
-        C = np.vstack([Cm, Cr])
-        plant = PeriodicSS.constant(Ad, Bd, C, np.zeros((C.shape[0], Bd.shape[1])))
-        K = (local_controller(design.controllers[i], sch) if alphas is None
-             else design.local_controller(float(a)))
+        plant, K = frozen_parts(design, linearize_at, float(a), i if alphas is None else None)
         loops.append(loop_margins(plant, K, config.base_period, tuple(inputs), tuple(outputs), gain_bound=gain_bound,
                                   max_delay=max_delay, tol=tol, phases=phases, sensors=sensors))
     return FamilyMargins(np.asarray(at), tuple(loops))
+
+
+def frozen_parts(design: Any, linearize_at: Callable[..., tuple], alpha: float,
+                 grid_index: int | None = None) -> tuple[PeriodicSS, PeriodicSS]:
+    """The frozen loop's plant (outputs [C_dm; C_dr], the reference left out) and controller at ``alpha``: the
+    controller C(alpha_0) of grid point ``grid_index`` as designed, or (None) the interpolated one."""
+    Ad, Bd, Cm, Cr, *_ = linearize_at(design.config, float(alpha))
+    C = np.vstack([Cm, Cr])
+    plant = PeriodicSS.constant(Ad, Bd, C, np.zeros((C.shape[0], Bd.shape[1])))
+    K = (local_controller(design.controllers[grid_index], design.schedule) if grid_index is not None
+         else design.local_controller(float(alpha)))
+    return plant, K
+
+
+def frozen_responses(design: Any, linearize_at: Callable[..., tuple], alpha: float, omegas: np.ndarray,
+                     sides: tuple[str, ...] = ("input", "output")) -> dict:
+    """The frozen loop at ``alpha`` (interpolated controller) broken at all plant inputs ("input") and at all
+    sensors ("output"), each of ``sides`` (core.periodic.responses.loop_response): the return ratio's singular
+    values and the largest singular values of S and T at ``omegas`` [rad/s]. The output side is the larger
+    (16 sensors against 4 inputs per tick: some 60x the work on the paper's suite)."""
+    from core.periodic.margins import break_loop
+    from core.periodic.responses import loop_response
+
+    plant, K = frozen_parts(design, linearize_at, alpha)
+    ts = design.config.base_period
+    return {side: loop_response(break_loop(plant, K, brk, range(n)), omegas, ts)
+            for side, brk, n in (("input", "input", plant.ninputs), ("output", "sensor", plant.noutputs))
+            if side in sides}
 
 
 def _num(x: float) -> float | None:

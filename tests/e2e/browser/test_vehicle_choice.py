@@ -6,6 +6,7 @@ one page for the module; the tests run in file order.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from tests.e2e.browser.pages import by_label, choose, label_of, open_folder, tab
@@ -40,6 +41,12 @@ def test_the_analysis_tab_gives_each_inputs_margins_multi_rate_beside_single_rat
     a, b = (c for c in (m["multi"], m["single"]))
     i = [c["name"] for c in a].index(worst.inner_text())
     assert f"{a[i]['delay_ticks']:.3g} ({a[i]['delay_s']:.3g}) / {b[i]['delay_ticks']:.3g}" in row
+    # the loop at the plant input: S and T against frequency, multi-rate beside single-rate, as computed
+    r = dash.state.published.analysis["responses"]
+    data = dash.analysis.resp_plot.data
+    assert np.array_equal(data[0], r["omega"]) and np.array_equal(data[1], r["multi"]["S_max"])
+    assert np.array_equal(data[2], r["single"]["S_max"]) and r["omega"][-1] == pytest.approx(np.pi / 0.4)
+    page.get_by_text("loop at the plant input: largest singular value of S and T").first.wait_for(timeout=10_000)
 
 
 def test_choosing_the_hummingbird_flies_its_helix_beside_the_single_rate_twin(dash, page):

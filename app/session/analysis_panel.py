@@ -58,9 +58,10 @@ def margins_text(m: dict | None) -> str:
         cells = (f"[{_g(a['gain'][0])}, {_g(a['gain'][1])}] / [{_g(b['gain'][0])}, {_g(b['gain'][1])}]",
                  f"{_g(a['delay_ticks'])} ({_g(a['delay_s'])}) / {_g(b['delay_ticks'])} ({_g(b['delay_s'])})",
                  f"{_g(a['disk'])} / {_g(b['disk'])}")
+        shown = [f"**{c}**" for c in cells] if i == worst else list(cells)
         if i == worst:
-            name, cells = f"**<span id='worst-input'>{name}</span>**", tuple(f"**{c}**" for c in cells)
-        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+            name = f"**<span id='worst-input'>{name}</span>**"
+        rows.append(f"| {name} | " + " | ".join(shown) + " |")
     return (f"**Margins at level flight** (gamma = {math.degrees(m['alpha']):.3g} deg, one input at a time, "
             "multi-rate / single-rate; the worst input in bold; inf: none up to the bound; all inputs at once: "
             f"disk margin {_g(m['multi_input_disk'])} / {_g(m['single_input_disk'])}):\n\n" + "\n".join(rows) + "\n\n")

@@ -16,7 +16,7 @@ from core.vehicles.model_error import ParameterErrors
 __all__ = ["PARAMETERS", "QuadModelError"]
 
 #: name -> (HummingbirdParams fields it changes, unit, relative changes allowed)
-PARAMETERS = {
+PARAMETERS: dict[str, tuple[tuple[str, ...], str, bool]] = {
     "mass": (("m",), "kg", True),
     "Ixx": (("Ixx",), "kg m^2", True),
     "Iyy": (("Iyy",), "kg m^2", True),

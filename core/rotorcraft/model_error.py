@@ -24,7 +24,7 @@ from core.vehicles.model_error import MAX_RELATIVE, ParameterErrors
 __all__ = ["PARAMETERS", "ModelError", "MAX_RELATIVE"]
 
 #: name -> (XCellParams fields it changes, unit, relative changes allowed)
-PARAMETERS = {
+PARAMETERS: dict[str, tuple[tuple[str, ...], str, bool]] = {
     "mass": (("m",), "kg", True),
     "Ixx": (("Ixx",), "kg m^2", True),
     "Iyy": (("Iyy",), "kg m^2", True),

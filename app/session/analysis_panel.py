@@ -125,7 +125,7 @@ class AnalysisPanel:
              {"label": "S single-rate", "stroke": single, "width": 2, "dash": [6, 4]},
              {"label": "T multi-rate", "stroke": multi, "width": 1},
              {"label": "T single-rate", "stroke": single, "width": 1, "dash": [6, 4]}),
-            title="loop at the plant input: largest singular value of S and T (level flight)",
+            title="S and T at the plant input (largest singular value)",
             scales={"x": {"time": False, "distr": 3}, "y": {"distr": 3}}, legend=TIME_LEGEND, height=PLOT_HEIGHT)
 
     def show(self, pub: Published, snap: Snapshot | None) -> None:

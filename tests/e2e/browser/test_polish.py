@@ -453,7 +453,8 @@ def test_plot_cursor_table1_mark_and_sticky_status(dash, page):
                            "e => [e.textContent, e.scrollWidth, e.clientWidth, "
                            "e.closest('.uplot').getBoundingClientRect().right])")
     panel = page.locator(".mantine-ScrollArea-viewport").first.bounding_box()
-    assert len(widths) == len(dash.analysis.plots) + 3  # the time plots, the |p_E|(t) strip, Table 1, the multipliers
+    # the time plots, the |p_E|(t) strip, Table 1, the multipliers, the loop's S and T
+    assert len(widths) == len(dash.analysis.plots) + 4
     for text, sw, cw, right in widths:
         assert sw <= cw and right <= panel["x"] + panel["width"] + 1, text
     # the status line stays in sight when the panel is scrolled to its end

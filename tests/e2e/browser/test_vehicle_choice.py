@@ -46,7 +46,7 @@ def test_the_analysis_tab_gives_each_inputs_margins_multi_rate_beside_single_rat
     data = dash.analysis.resp_plot.data
     assert np.array_equal(data[0], r["omega"]) and np.array_equal(data[1], r["multi"]["S_max"])
     assert np.array_equal(data[2], r["single"]["S_max"]) and r["omega"][-1] == pytest.approx(np.pi / 0.4)
-    page.get_by_text("loop at the plant input: largest singular value of S and T").first.wait_for(timeout=10_000)
+    page.get_by_text("S and T at the plant input (largest singular value)").first.wait_for(timeout=10_000)
 
 
 def test_choosing_the_hummingbird_flies_its_helix_beside_the_single_rate_twin(dash, page):
